@@ -1,0 +1,34 @@
+# Set-up and everyday commands. Only python3 (>= 3.11) is assumed on the machine.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: help demo test bench lint clean
+
+help:
+	@echo "make demo   - create .venv, install, run the static job on defaults, write out/report.md"
+	@echo "make test   - create .venv, install, run every test (notebooks included)"
+	@echo "make bench  - run the benchmarks, write out/bench.json"
+	@echo "make lint   - ruff on the package and tests"
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip >/dev/null
+	$(PY) -m pip install -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(PY) -m diagrams demo --out out
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check plants systems diagrams tests tools
+
+clean:
+	rm -rf $(VENV) out
