@@ -1,0 +1,409 @@
+"""Published kinematic and inertial parameters of the two arms, as plain numbers.
+
+This module is the single source of the numbers that go into ``plants/models/*.urdf``
+(``tools/generate_urdfs.py`` writes the URDFs from it) and into the numpy forward
+kinematics used as an independent check (``plants/chain_kinematics.py``). Drake never
+reads this module directly: it reads the URDF.
+
+Sources are tagged as in ``reference/parameters.md``: [PUB] published, [OSS] open-source
+model file, [DER] derived here, [EST] estimate.
+
+Units: m, rad, kg, kg·m², N·m, rad/s.
+
+PUMA 560 (Corke & Armstrong-Hélouvry 1994 consensus set, standard DH, as in
+robotics-toolbox-python ``models/DH/Puma560.py``):
+
+- The URDF link frame ``link_i`` is the DH frame i-1 rotated by the joint angle about
+  z_{i-1}, so q = 0 is the consensus zero pose ("qz", L-shape) and every joint turns in
+  the same direction as in the DH model. The DH frame i is the fixed offset
+  ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` from ``link_i``; the next joint sits there.
+- Repairs of physically invalid inertias (each minimal, each documented):
+  1. Link 1 has m = 0 and I = diag(0, 0.35, 0) in the set. Drake stores unit inertia
+     I/m, so a massless link cannot carry 0.35 kg·m². We give it m = 1 kg [EST] with the
+     COM on the J1 axis, and I = diag(0.175, 0.35, 0.175): 0.35 about J1 (frame-1 y axis)
+     is kept; 0.175 about the other two axes is the smallest value that satisfies the
+     triangle inequality (a flat disk). These two only affect the base wrench, not τ1.
+  2. Link 3 has I = diag(0.066, 0.086, 0.0125), which violates Ixx + Izz >= Iyy. We keep
+     Iyy = 0.086 (about the J3 axis, the one that enters τ3) and raise Ixx from 0.066 to
+     0.0735, the smallest value that satisfies the inequality.
+- The pedestal (base link) has no inertial data in the set; we give it 30 kg [EST] as a
+  steel column of radius 0.12 m and height 0.6 m, so that the base sensor sees a
+  plausible total (≈ 55 kg with the links).
+- Effort limits (joint side) are the often-quoted PUMA 560 peak torques
+  97.6, 186.4, 89.4, 24.2, 20.1, 21.3 N·m [EST, not checked against a document].
+- Motor inertia Jm and gear ratio G per actuator are the consensus values; Drake adds the
+  reflected inertia G²·Jm to the mass matrix.
+
+Stäubli TX90L:
+
+- Kinematics from the ros-industrial ``tx90l_macro.xacro`` (all link frames parallel to
+  the base at q = 0, arm pointing straight up), which matches the published DH table
+  (reference §2.2). q is in Stäubli's convention: q = 0 is the arm upright.
+- Mass model [EST]: the CAD masses of the ros-industrial URDF sum to 56.47 kg, about half
+  the published 114 kg arm weight (motors, gears and cables are missing from the CAD
+  shells). We scale every link's mass and inertia by the same factor 114 / 56.47 and
+  keep the CAD COMs, i.e. we assume the missing mass is distributed like the modelled
+  mass. The TX90L link_6 COM z = -0.206293 is a copy/offset error in that file (the COM of
+  a 31 g flange 0.2 m away from it); we use -0.006293 (the TX90 file's value).
+- Gripper [EST]: 6 kg, so that arm + gripper = 120 kg as in Gattringer et al. 2021; a
+  solid cylinder of radius 0.05 m and length 0.15 m on the flange axis; the TCP is
+  0.20 m beyond the flange.
+- Effort limits: the manual's values (via ros-industrial) are 318, 130, 65, 34, 29, 11
+  N·m. With the 114 kg mass model, holding q2 = 90° (the calibration grid of
+  Gattringer et al. §4.4 goes up to q2 = 90° and the paper's robot did it) needs about
+  383 N·m at J2 and 126 N·m at J3 (5 kg tool), so the published 130 N·m and 65 N·m contradict the
+  published arm mass (they are probably rated, not peak, torques). We keep the manual's
+  values for J1, J4, J5 (25 N·m needed), J6 and set J2 and J3 to 1.5 times the largest static gravity
+  torque over the calibration grid with the gripper and a 5 kg tool, rounded up to
+  10 N·m (computed in ``tools/generate_urdfs.py`` and checked by a test).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class LinkSpec:
+    """One rigid link of a serial chain.
+
+    Attributes:
+        name: Link name in the URDF.
+        mass: Mass [kg].
+        p_LoLcm_L: COM position in the link frame L [m].
+        I_Lcm_F: Rotational inertia about the COM [kg·m²], 3x3, expressed in frame F.
+        R_LF_rpy: Roll-pitch-yaw [rad] of the frame F in which I_Lcm_F is given,
+            relative to L.
+    """
+
+    name: str
+    mass: float
+    p_LoLcm_L: np.ndarray
+    I_Lcm_F: np.ndarray
+    R_LF_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass
+class JointSpec:
+    """One revolute joint between two links.
+
+    Attributes:
+        name: Joint name.
+        parent: Parent link name.
+        child: Child link name.
+        p_PJ: Joint origin in the parent link frame [m].
+        rpy_PJ: Joint frame orientation in the parent link frame [rad].
+        axis: Unit axis in the joint (= child) frame.
+        lower: Lower position limit [rad].
+        upper: Upper position limit [rad].
+        effort: Joint-side effort limit [N·m].
+        velocity: Velocity limit [rad/s].
+        gear_ratio: Motor-to-joint gear ratio (joint torque = gear_ratio · motor torque).
+        rotor_inertia: Motor rotor inertia on the motor side [kg·m²].
+        damping: Viscous friction, joint side [N·m·s/rad].
+    """
+
+    name: str
+    parent: str
+    child: str
+    p_PJ: np.ndarray
+    rpy_PJ: np.ndarray
+    axis: np.ndarray
+    lower: float
+    upper: float
+    effort: float
+    velocity: float
+    gear_ratio: float
+    rotor_inertia: float
+    damping: float
+
+
+@dataclass
+class FixedFrameSpec:
+    """A frame fixed to a link (flange, TCP), written to the URDF as a fixed joint.
+
+    Attributes:
+        name: Link name of the frame.
+        parent: Parent link name.
+        p_PF: Position in the parent frame [m].
+        rpy_PF: Orientation in the parent frame [rad].
+        link: Optional inertial body at this frame (a gripper).
+    """
+
+    name: str
+    parent: str
+    p_PF: np.ndarray
+    rpy_PF: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    link: LinkSpec | None = None
+
+
+@dataclass
+class ArmSpec:
+    """A 6-axis arm: links, joints and fixed frames, base link first.
+
+    Attributes:
+        name: Arm name (``puma560`` or ``tx90l``).
+        base: Base link.
+        links: Moving links 1..6.
+        joints: Joints 1..6.
+        fixed_frames: Flange, gripper and TCP frames.
+        flange: Name of the flange frame (tool mounting face).
+        tcp: Name of the TCP frame E.
+    """
+
+    name: str
+    base: LinkSpec
+    links: list[LinkSpec]
+    joints: list[JointSpec]
+    fixed_frames: list[FixedFrameSpec]
+    flange: str
+    tcp: str
+
+    def total_mass(self) -> float:
+        """Mass of base, links and fixed bodies [kg]."""
+        m = self.base.mass + sum(link.mass for link in self.links)
+        return m + sum(f.link.mass for f in self.fixed_frames if f.link is not None)
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _rpy_of(R: np.ndarray) -> np.ndarray:
+    """Roll-pitch-yaw (URDF convention, R = Rz(y) Ry(p) Rx(r)) of a rotation matrix."""
+    pitch = np.arcsin(-np.clip(R[2, 0], -1.0, 1.0))
+    roll = np.arctan2(R[2, 1], R[2, 2])
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def _solid_cylinder_z(m: float, r: float, h: float) -> np.ndarray:
+    ixx = m * (3 * r**2 + h**2) / 12.0
+    return np.diag([ixx, ixx, 0.5 * m * r**2])
+
+
+# ---------------------------------------------------------------------------- PUMA 560
+
+#: Standard DH of the consensus set: rows (d [m], a [m], alpha [rad]), theta = q.
+PUMA560_DH = np.array(
+    [
+        [0.67183, 0.0, np.pi / 2],
+        [0.0, 0.4318, 0.0],
+        [0.15005, 0.0203, -np.pi / 2],
+        [0.4318, 0.0, np.pi / 2],
+        [0.0, 0.0, -np.pi / 2],
+        [0.0, 0.0, 0.0],
+    ]
+)
+
+#: Link masses [kg] (link 1 repaired from 0, see module docstring).
+PUMA560_MASS = np.array([1.0, 17.4, 4.8, 0.82, 0.34, 0.09])
+#: COMs in the DH frame i [m].
+PUMA560_COM = np.array(
+    [
+        [0.0, 0.0, 0.0],
+        [-0.3638, 0.006, 0.2275],
+        [-0.0203, -0.0141, 0.070],
+        [0.0, 0.019, 0.0],
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.032],
+    ]
+)
+#: Principal moments about the COM in DH frame i [kg·m²] (links 1 and 3 repaired).
+PUMA560_INERTIA = np.array(
+    [
+        [0.175, 0.35, 0.175],
+        [0.13, 0.524, 0.539],
+        [0.0735, 0.086, 0.0125],
+        [1.8e-3, 1.3e-3, 1.8e-3],
+        [0.3e-3, 0.4e-3, 0.3e-3],
+        [0.15e-3, 0.15e-3, 0.04e-3],
+    ]
+)
+PUMA560_GEAR = np.array([-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686])
+PUMA560_JM = np.array([200e-6, 200e-6, 200e-6, 33e-6, 33e-6, 33e-6])
+#: Motor-side viscous friction B [N·m·s/rad]; joint side is B·G².
+PUMA560_B_MOTOR = np.array([1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6])
+PUMA560_QLIM_DEG = np.array([160.0, 110.0, 135.0, 266.0, 100.0, 266.0])
+PUMA560_EFFORT = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
+#: No published speed limits in the set; [EST] typical PUMA 560 joint speeds.
+PUMA560_VEL = np.radians([180.0, 180.0, 180.0, 360.0, 360.0, 360.0])
+PUMA560_PEDESTAL_MASS = 30.0
+
+
+def puma560_spec() -> ArmSpec:
+    """The PUMA 560 arm spec (consensus set with documented repairs)."""
+    r = 0.12
+    h = 0.6
+    base = LinkSpec(
+        "base_link",
+        PUMA560_PEDESTAL_MASS,
+        np.array([0.0, 0.0, 0.5 * h]),
+        _solid_cylinder_z(PUMA560_PEDESTAL_MASS, r, h),
+    )
+    links = []
+    joints = []
+    parent = "base_link"
+    p_prev = np.zeros(3)
+    rpy_prev = np.zeros(3)
+    for i in range(6):
+        d, a, alpha = PUMA560_DH[i]
+        # DH frame i seen from link_i frame (= DH frame i-1 after Rz(q_i)).
+        p_LDi = np.array([a, 0.0, d])
+        R_LDi = _rx(alpha)
+        p_LoLcm_L = p_LDi + R_LDi @ PUMA560_COM[i]
+        links.append(
+            LinkSpec(
+                f"link_{i + 1}",
+                PUMA560_MASS[i],
+                p_LoLcm_L,
+                np.diag(PUMA560_INERTIA[i]),
+                np.array([alpha, 0.0, 0.0]),
+            )
+        )
+        G = PUMA560_GEAR[i]
+        joints.append(
+            JointSpec(
+                name=f"joint_{i + 1}",
+                parent=parent,
+                child=f"link_{i + 1}",
+                p_PJ=p_prev.copy(),
+                rpy_PJ=rpy_prev.copy(),
+                axis=np.array([0.0, 0.0, 1.0]),
+                lower=-np.radians(PUMA560_QLIM_DEG[i]),
+                upper=np.radians(PUMA560_QLIM_DEG[i]),
+                effort=PUMA560_EFFORT[i],
+                velocity=PUMA560_VEL[i],
+                gear_ratio=G,
+                rotor_inertia=PUMA560_JM[i],
+                damping=PUMA560_B_MOTOR[i] * G**2,
+            )
+        )
+        parent = f"link_{i + 1}"
+        p_prev = p_LDi
+        rpy_prev = np.array([alpha, 0.0, 0.0])
+    flange = FixedFrameSpec("flange", "link_6", p_prev, rpy_prev)
+    tcp = FixedFrameSpec("tcp", "flange", np.zeros(3))
+    return ArmSpec("puma560", base, links, joints, [flange, tcp], "flange", "tcp")
+
+
+# ---------------------------------------------------------------------------- TX90L
+
+#: Standard DH of the TX90L (reference §2.2): rows (theta offset, d, a, alpha).
+TX90L_DH = np.array(
+    [
+        [0.0, 0.478, 0.050, -np.pi / 2],
+        [-np.pi / 2, 0.050, 0.500, 0.0],
+        [np.pi / 2, 0.0, 0.0, np.pi / 2],
+        [0.0, 0.550, 0.0, -np.pi / 2],
+        [0.0, 0.0, 0.0, np.pi / 2],
+        [0.0, 0.100, 0.0, 0.0],
+    ]
+)
+#: Joint origins in the parent link frame [m] (ros-industrial tx90l_macro.xacro).
+TX90L_JOINT_XYZ = np.array(
+    [
+        [0.0, 0.0, 0.478],
+        [0.050, 0.0, 0.0],
+        [0.0, 0.050, 0.500],
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.550],
+        [0.0, 0.0, 0.100],
+    ]
+)
+TX90L_AXES = np.array([[0, 0, 1], [0, 1, 0], [0, 1, 0], [0, 0, 1], [0, 1, 0], [0, 0, 1.0]])
+TX90L_QLIM_DEG = np.array(
+    [[-180, 180], [-130, 147.5], [-145, 145], [-270, 270], [-115, 140], [-270, 270.0]]
+)
+TX90L_VEL_DEG = np.array([400.0, 390.0, 420.0, 540.0, 475.0, 760.0])
+#: Manual effort limits [N·m] (via ros-industrial); J2 and J3 are replaced, see docstring.
+TX90L_EFFORT_MANUAL = np.array([318.0, 130.0, 65.0, 34.0, 29.0, 11.0])
+#: Effort limits used in the model [N·m]; J2, J3 from tools/generate_urdfs.py.
+TX90L_EFFORT = np.array([318.0, 580.0, 190.0, 34.0, 29.0, 11.0])
+#: Gear ratios [EST]: Stäubli does not publish them; typical for this class.
+TX90L_GEAR = np.array([100.0, 100.0, 100.0, 80.0, 80.0, 50.0])
+#: Motor rotor inertias [kg·m²] [EST]: reflected G²·Jm ≈ 0.1-0.3 kg·m² on J1-J3.
+TX90L_JM = np.array([2.0e-5, 2.0e-5, 1.5e-5, 5.0e-6, 5.0e-6, 5.0e-6])
+#: Viscous friction, joint side [N·m·s/rad] [EST].
+TX90L_DAMPING = np.array([8.0, 8.0, 5.0, 1.0, 1.0, 0.3])
+#: CAD links of ros-industrial tx90l_macro.xacro: mass, COM, (Ixx Iyy Izz Ixy Ixz Iyz).
+TX90L_CAD = [
+    ("base_link", 10.733459, [0.014288, 0.000001, 0.122264],
+     [0.096590, 0.087591, 0.081632, -0.000005, -0.003803, -0.000001]),
+    ("link_1", 16.934564, [0.019143, 0.024764, -0.064596],
+     [0.222318, 0.208959, 0.157081, 0.016499, 0.023794, 0.031663]),
+    ("link_2", 14.350897, [-0.000007, 0.221192, 0.206856],
+     [0.595207, 0.625683, 0.059863, 0.000005, -0.000008, -0.003766]),
+    ("link_3", 7.501506, [0.000002, 0.065008, -0.071428],
+     [0.058902, 0.056884, 0.034271, 0.0, 0.000001, -0.003672]),
+    ("link_4", 6.420429, [-0.001998, 0.049992, 0.360301],
+     [0.103999, 0.098782, 0.019071, 0.000003, -0.001379, -0.000007]),
+    ("link_5", 0.568760, [0.0, 0.049931, 0.022823],
+     [0.001084, 0.001123, 0.000383, 0.0, 0.0, 0.000001]),
+    ("link_6", 0.030977, [-0.000243, 0.050000, -0.006293],
+     [0.000012, 0.000011, 0.000022, 0.0, 0.0, 0.0]),
+]  # fmt: skip
+TX90L_ARM_MASS = 114.0
+TX90L_GRIPPER_MASS = 6.0
+TX90L_GRIPPER_RADIUS = 0.05
+TX90L_GRIPPER_LENGTH = 0.15
+TX90L_TCP_OFFSET = 0.20
+
+
+def _inertia_matrix(ixx, iyy, izz, ixy, ixz, iyz) -> np.ndarray:
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def tx90l_spec() -> ArmSpec:
+    """The Stäubli TX90L arm spec (CAD inertias scaled to 114 kg, 6 kg gripper)."""
+    cad_total = sum(row[1] for row in TX90L_CAD)
+    scale = TX90L_ARM_MASS / cad_total
+    bodies = [
+        LinkSpec(name, m * scale, np.array(com), _inertia_matrix(*inertia) * scale)
+        for name, m, com, inertia in TX90L_CAD
+    ]
+    joints = []
+    for i in range(6):
+        joints.append(
+            JointSpec(
+                name=f"joint_{i + 1}",
+                parent=bodies[i].name,
+                child=bodies[i + 1].name,
+                p_PJ=TX90L_JOINT_XYZ[i].copy(),
+                rpy_PJ=np.zeros(3),
+                axis=TX90L_AXES[i].astype(float),
+                lower=np.radians(TX90L_QLIM_DEG[i, 0]),
+                upper=np.radians(TX90L_QLIM_DEG[i, 1]),
+                effort=TX90L_EFFORT[i],
+                velocity=np.radians(TX90L_VEL_DEG[i]),
+                gear_ratio=TX90L_GEAR[i],
+                rotor_inertia=TX90L_JM[i],
+                damping=TX90L_DAMPING[i],
+            )
+        )
+    m_g, r_g, h_g = TX90L_GRIPPER_MASS, TX90L_GRIPPER_RADIUS, TX90L_GRIPPER_LENGTH
+    gripper = LinkSpec(
+        "gripper", m_g, np.array([0.0, 0.0, 0.5 * h_g]), _solid_cylinder_z(m_g, r_g, h_g)
+    )
+    # The flange face is 0.1 m above joint 5 along z of link_6 (joint_6 origin is the face).
+    flange = FixedFrameSpec("flange", "link_6", np.zeros(3))
+    grip = FixedFrameSpec("gripper", "flange", np.zeros(3), link=gripper)
+    tcp = FixedFrameSpec("tcp", "flange", np.array([0.0, 0.0, TX90L_TCP_OFFSET]))
+    return ArmSpec("tx90l", bodies[0], bodies[1:], joints, [flange, grip, tcp], "flange", "tcp")
+
+
+ARM_SPECS = {"puma560": puma560_spec, "tx90l": tx90l_spec}
+
+
+def arm_spec(name: str) -> ArmSpec:
+    """Returns the spec of arm ``name`` (``puma560`` or ``tx90l``).
+
+    Raises:
+        ValueError: naming the unknown arm and the known ones.
+    """
+    if name not in ARM_SPECS:
+        raise ValueError(f"unknown arm '{name}'; known arms: {', '.join(sorted(ARM_SPECS))}")
+    return ARM_SPECS[name]()
