@@ -1,0 +1,104 @@
+"""Joint drives: motor torque command -> joint torque through the gear, with readouts.
+
+Per joint i: τ_joint = G_i · τ_motor, with the motor torque clamped at the joint effort
+limit divided by |G_i| (Drake would clamp silently; here the clamp is explicit and
+flagged). The measured motor torque is the applied motor torque plus white noise of
+standard deviation ``motor_torque_noise`` (the calibration of issue 4 uses it, as
+Gattringer et al. 2021 eq. (15) uses the joint-2 motor torque), sampled and held at the
+drive period with a seeded generator: the same seed gives the same numbers.
+
+Example:
+    >>> import numpy as np
+    >>> from plants.drive import Drive, DriveConfig
+    >>> drive = Drive(DriveConfig(), gear_ratio=np.full(6, 100.0),
+    ...               effort_limit=np.full(6, 50.0), period=4e-4)
+"""
+
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from plants.validation import check_scalar
+
+
+@dataclass
+class DriveConfig:
+    """Drive electronics.
+
+    Attributes:
+        motor_torque_noise: Std of the measured motor torque noise, motor side [N·m].
+        seed: Seed of the noise generator.
+    """
+
+    motor_torque_noise: float = 0.0
+    seed: int = 0
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_scalar("drive.motor_torque_noise", self.motor_torque_noise, nonnegative=True)
+        check_scalar("drive.seed", self.seed, nonnegative=True)
+
+
+class Drive(LeafSystem):
+    """Six motor drives with gear ratio, torque saturation and a motor torque readout.
+
+    Input ports:
+        motor_torque_command: Commanded motor torque, motor side [N·m] (6).
+
+    Output ports:
+        joint_torque: Torque applied to the joint, joint side [N·m] (6); goes to the
+            plant's motor actuators.
+        measured_motor_torque: Applied motor torque plus noise, motor side [N·m] (6),
+            sampled at ``period``.
+        saturated: 1.0 where the command exceeded the limit and was clamped, else 0.0.
+
+    Example:
+        >>> import numpy as np
+        >>> from plants.drive import Drive, DriveConfig
+        >>> d = Drive(DriveConfig(motor_torque_noise=0.01, seed=3), np.full(6, 50.0),
+        ...           np.full(6, 100.0), period=4e-4)
+    """
+
+    def __init__(self, config: DriveConfig, gear_ratio, effort_limit, period: float):
+        super().__init__()
+        config.validate()
+        self._G = np.asarray(gear_ratio, dtype=float)
+        self._motor_limit = np.asarray(effort_limit, dtype=float) / np.abs(self._G)
+        self._sigma = config.motor_torque_noise
+        self._seed = int(config.seed)
+        self._rng = np.random.default_rng(self._seed)
+        self._cmd = self.DeclareVectorInputPort("motor_torque_command", 6)
+        self._noise = self.DeclareDiscreteState(6)
+        self.DeclareInitializationDiscreteUpdateEvent(self._reseed)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._draw)
+        self.DeclareVectorOutputPort("joint_torque", 6, self._calc_joint)
+        self.DeclareVectorOutputPort("measured_motor_torque", 6, self._calc_measured)
+        self.DeclareVectorOutputPort("saturated", 6, self._calc_saturated)
+
+    def _reseed(self, context, state) -> None:
+        self._rng = np.random.default_rng(self._seed)
+        self._draw(context, state)
+
+    def _draw(self, context, state) -> None:
+        noise = self._sigma * self._rng.standard_normal(6) if self._sigma > 0 else np.zeros(6)
+        state.get_mutable_vector(self._noise).set_value(noise)
+
+    def _applied_motor_torque(self, context) -> np.ndarray:
+        return np.clip(self._cmd.Eval(context), -self._motor_limit, self._motor_limit)
+
+    def _calc_joint(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._G * self._applied_motor_torque(context))
+
+    def _calc_measured(self, context, output: BasicVector) -> None:
+        noise = context.get_discrete_state(self._noise).get_value()
+        output.SetFromVector(self._applied_motor_torque(context) + noise)
+
+    def _calc_saturated(self, context, output: BasicVector) -> None:
+        cmd = self._cmd.Eval(context)
+        output.SetFromVector((np.abs(cmd) > self._motor_limit).astype(float))
+
+    def motor_limit(self) -> np.ndarray:
+        """Motor-side torque limits [N·m]."""
+        return self._motor_limit.copy()

@@ -1,0 +1,361 @@
+"""The physical world of every scenario: an arm on an instrumented, compliant base.
+
+``MakeStation(config)`` returns a Diagram holding the MultibodyPlant (arm, optional tool,
+mount), the joint friction and the drives, and exports ground truth next to the
+signals a controller may use.
+
+Exported input ports (by name):
+    motor_torque_command: Motor-side torque command per joint [N·m] (actuation "drive").
+    desired_state: [q_d (6) rad, v_d (6) rad/s] for Drake's built-in joint PD
+        (actuation "builtin_pd").
+
+Exported output ports:
+    joint_state: Arm joint [q (rad); v (rad/s)] (12).
+    measured_motor_torque: Drive's motor torque readout, motor side [N·m] (drive only).
+    saturated: 1.0 per joint where the drive clamped the command (drive only).
+    true_base_wrench: F_Bo_B, wrench the arm exerts on the sensor, [τ (N·m); f (N)].
+    true_joint_torque: Torque each arm joint transmits to its child link [N·m].
+    true_sensor_wrench, mount_deflection, true_cell_forces, true_gauge_strains: see
+        ``plants/ground_truth.py`` (mount dependent).
+    plant_state: Full plant state (mount joints first, then the arm) [m, rad, m/s, rad/s].
+
+Example:
+    >>> from plants.station import MakeStation, StationConfig
+    >>> station = MakeStation(StationConfig(arm="puma560", mount="six_axis"))
+    >>> station.diagram.HasOutputPort("true_base_wrench")
+    True
+"""
+
+
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains, SpatialInertia
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
+
+from plants.arm_specs import arm_spec
+from plants.compliant_mount import AddCompliantMount, MountHandles
+from plants.drive import Drive, DriveConfig
+from plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
+from plants.ground_truth import GroundTruth
+from plants.mount_load_cells import LoadCellMountConfig
+from plants.mount_six_axis import SixAxisMountConfig
+from plants.mount_spoke_plate import SpokePlateMountConfig
+from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+
+ARMS = ("puma560", "tx90l")
+MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
+ACTUATIONS = ("drive", "builtin_pd")
+
+
+@dataclass
+class ToolConfig:
+    """Optional payload or tool rigidly attached at the TCP frame.
+
+    Attributes:
+        mass: Tool mass [kg]; 0 means no tool (2-5 kg typical).
+        p_TcpToolcm: COM of the tool in the TCP frame [m].
+        radius: Radius of the solid sphere used for its inertia [m].
+    """
+
+    mass: float = 0.0
+    p_TcpToolcm: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.05])
+    radius: float = 0.04
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_scalar("tool.mass", self.mass, nonnegative=True)
+        check_vector("tool.p_TcpToolcm", self.p_TcpToolcm, size=3)
+        check_scalar("tool.radius", self.radius, positive=True)
+
+
+@dataclass
+class StationConfig:
+    """Everything that defines the physical world of a scenario.
+
+    Attributes:
+        arm: ``puma560`` or ``tx90l``.
+        mount: ``six_axis``, ``load_cells``, ``spoke_plate`` or ``ideal`` (a weld read
+            through its reaction force).
+        time_step: Plant discrete step [s]; 0 builds a continuous plant for analysis
+            (mount springs as force elements, no static friction).
+        q0: Initial joint angles [rad].
+        tool: Optional tool at the TCP.
+        friction_file: Friction YAML; empty means the arm's packaged default.
+        friction_enabled: False removes static, Coulomb and Stribeck friction (viscous
+            friction stays as joint damping).
+        actuation: ``drive`` (motor torque command through plants.drive.Drive) or
+            ``builtin_pd`` (Drake's PD on the motor actuators, no Python system).
+        builtin_pd_kp: Joint-side PD stiffness for builtin_pd [N·m/rad].
+        builtin_pd_kd: Joint-side PD damping for builtin_pd [N·m·s/rad].
+        drive: Drive electronics.
+        six_axis: Six-axis sensor mount parameters.
+        load_cells: Load cell mount parameters.
+        spoke_plate: Spoke plate mount parameters.
+    """
+
+    arm: str = "tx90l"
+    mount: str = "load_cells"
+    time_step: float = 4e-4
+    q0: list[float] = field(default_factory=lambda: [0.0] * 6)
+    tool: ToolConfig = field(default_factory=ToolConfig)
+    friction_file: str = ""
+    friction_enabled: bool = True
+    actuation: str = "drive"
+    builtin_pd_kp: list[float] = field(default_factory=lambda: [0.0] * 6)
+    builtin_pd_kd: list[float] = field(default_factory=lambda: [0.0] * 6)
+    drive: DriveConfig = field(default_factory=DriveConfig)
+    six_axis: SixAxisMountConfig = field(default_factory=SixAxisMountConfig)
+    load_cells: LoadCellMountConfig = field(default_factory=LoadCellMountConfig)
+    spoke_plate: SpokePlateMountConfig = field(default_factory=SpokePlateMountConfig)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_choice("arm", self.arm, ARMS)
+        check_choice("mount", self.mount, MOUNTS)
+        check_choice("actuation", self.actuation, ACTUATIONS)
+        check_scalar("time_step", self.time_step, nonnegative=True)
+        q0 = check_vector("q0", self.q0, size=6)
+        spec = arm_spec(self.arm)
+        for i, (qi, j) in enumerate(zip(q0, spec.joints, strict=True)):
+            if not j.lower <= qi <= j.upper:
+                raise ConfigError(
+                    f"q0: joint {i + 1} at {np.degrees(qi):.1f} deg is outside its limits "
+                    f"[{np.degrees(j.lower):.1f}, {np.degrees(j.upper):.1f}] deg"
+                )
+        self.tool.validate()
+        self.drive.validate()
+        check_vector("builtin_pd_kp", self.builtin_pd_kp, size=6, nonnegative=True)
+        check_vector("builtin_pd_kd", self.builtin_pd_kd, size=6, nonnegative=True)
+        if self.actuation == "builtin_pd" and self.time_step == 0:
+            raise ConfigError("actuation: builtin_pd needs a discrete plant (time_step > 0)")
+        if self.mount != "ideal":
+            getattr(self, self.mount).validate()
+
+    def mount_config(self):
+        """The parameters of the selected mount (None for ideal)."""
+        return None if self.mount == "ideal" else getattr(self, self.mount)
+
+
+@dataclass
+class Station:
+    """The built station.
+
+    Attributes:
+        diagram: The Diagram with the exported ports listed in the module docstring.
+        plant: Its MultibodyPlant.
+        arm_instance: Model instance of the arm.
+        arm_joints: The six arm joints.
+        mount: Handles of the compliant mount (None for ideal).
+        sensor_frame: The sensor frame B.
+        tcp_frame: The TCP frame E.
+        friction: The friction parameters in use.
+        config: The config it was built from.
+    """
+
+    diagram: object
+    plant: object
+    arm_instance: object
+    arm_joints: list
+    mount: MountHandles | None
+    sensor_frame: object
+    tcp_frame: object
+    friction: FrictionConfig
+    config: StationConfig
+
+    def SetInitialState(self, root_context, q0=None) -> None:
+        """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities."""
+        ctx = self.plant.GetMyMutableContextFromRoot(root_context)
+        q = np.asarray(self.config.q0 if q0 is None else q0, dtype=float)
+        self.plant.SetPositions(ctx, self.arm_instance, q)
+        self.plant.SetVelocities(ctx, self.arm_instance, np.zeros(6))
+
+
+def _arm_urdf(arm: str) -> str:
+    return str(resources.files("plants.models").joinpath(f"{arm}.urdf"))
+
+
+def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) -> Station:
+    """Builds the arm-on-mount world described by ``config``.
+
+    Args:
+        config: Validated here.
+        builder: Optional; when given, systems are added to it and its ports are not
+            exported (``Station.diagram`` is then None and the caller wires by name).
+
+    Returns:
+        Station.
+
+    Example:
+        >>> from plants.station import MakeStation, StationConfig
+        >>> st = MakeStation(StationConfig(arm="tx90l", mount="spoke_plate"))
+        >>> st.plant.num_positions()
+        12
+    """
+    config.validate()
+    friction = LoadFrictionConfig(config.arm, config.friction_file or None)
+    if not config.friction_enabled:
+        friction = FrictionConfig(viscous=list(friction.viscous))
+    discrete = config.time_step > 0
+    if not discrete and np.any(friction.has_friction()):
+        raise ConfigError(
+            "friction_enabled: static friction needs a discrete plant; set it false "
+            "for a continuous (time_step: 0) build"
+        )
+    own_builder = builder is None
+    builder = builder or DiagramBuilder()
+    plant_config = MultibodyPlantConfig(
+        time_step=config.time_step, discrete_contact_approximation="sap",
+        use_sampled_output_ports=False,
+    )  # fmt: skip
+    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+
+    mount = None
+    if config.mount == "ideal":
+        top = plant.world_body()
+        sensor_frame = plant.world_frame()
+    else:
+        mc = config.mount_config()
+        mount = AddCompliantMount(plant, "mount", mc.stiffness(), top_mass=mc.top_mass,
+                                  p_BoCo_B=mc.p_BoCo_B())  # fmt: skip
+        top = mount.top_body
+        sensor_frame = top.body_frame()
+    arm_instance = Parser(plant).AddModels(_arm_urdf(config.arm))[0]
+    base_weld = plant.WeldFrames(sensor_frame, plant.GetFrameByName("base_link", arm_instance))
+    spec = arm_spec(config.arm)
+    tcp_frame = plant.GetFrameByName(spec.tcp, arm_instance)
+    if config.tool.mass > 0:
+        G = SpatialInertia.SolidSphereWithMass(config.tool.mass, config.tool.radius)
+        tool = plant.AddRigidBody("tool", arm_instance, G)
+        plant.WeldFrames(tcp_frame, tool.body_frame(), RigidTransform(config.tool.p_TcpToolcm))
+    arm_joints = [plant.GetJointByName(f"joint_{i + 1}", arm_instance) for i in range(6)]
+    motors = [plant.GetJointActuatorByName(f"joint_{i + 1}_motor", arm_instance)
+              for i in range(6)]  # fmt: skip
+    for joint, b in zip(arm_joints, friction.viscous, strict=True):
+        joint.set_default_damping(float(b))
+    if config.actuation == "builtin_pd":
+        for motor, kp, kd in zip(motors, config.builtin_pd_kp, config.builtin_pd_kd,
+                                 strict=True):  # fmt: skip
+            motor.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
+
+    limit, _ = friction.limit_and_bias()
+    anchor = None
+    if discrete:
+        if friction.stick_model == "anchor":
+            anchor = FrictionAnchor(friction, config.time_step)
+            kp_f, kd_f = anchor.friction_gains()
+        else:
+            kp_f, kd_f = np.zeros(6), np.full(6, friction.damper_gain)
+        for joint, e, kp, kd in zip(arm_joints, limit, kp_f, kd_f, strict=True):
+            act = plant.AddJointActuator(f"{joint.name()}_friction", joint, max(e, 1e-9))
+            act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd if e > 0 else 0)))
+    plant.Finalize()
+
+    nv = plant.num_velocities()
+    arm_v0 = arm_joints[0].velocity_start()
+    to_generalized = np.zeros((nv, 6))
+    to_generalized[arm_v0:arm_v0 + 6, :] = np.eye(6)
+
+    # Arm actuation: [motor (6), friction feedforward (6) = 0].
+    n_arm_act = plant.num_actuated_dofs(arm_instance)
+    act_mux = builder.AddNamedSystem("arm_actuation_mux", Multiplexer([6, n_arm_act - 6]))
+    builder.Connect(act_mux.get_output_port(), plant.get_actuation_input_port(arm_instance))
+    if n_arm_act > 6:
+        zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
+        builder.Connect(zeros.get_output_port(), act_mux.get_input_port(1))
+    drive = None
+    if config.actuation == "drive":
+        G = np.array([m.default_gear_ratio() for m in motors])
+        effort = np.array([m.effort_limit() for m in motors])
+        drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step
+                                                      or 4e-4))  # fmt: skip
+        builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
+
+    # Desired state of the arm's actuators: [q_d motors, q_d friction, v_d motors, v_d fric].
+    if discrete:
+        motor_des = builder.AddNamedSystem("motor_desired_state_mux", Multiplexer([6, 6]))
+        fric_des_mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([12, 12]))
+        perm = np.zeros((24, 24))
+        for k in range(6):
+            perm[k, k] = 1  # q_d motor
+            perm[6 + k, 12 + k] = 1  # q_d friction
+            perm[12 + k, 6 + k] = 1  # v_d motor
+            perm[18 + k, 18 + k] = 1  # v_d friction
+        permute = builder.AddNamedSystem("desired_state_order", MatrixGain(perm))
+        builder.Connect(fric_des_mux.get_output_port(), permute.get_input_port())
+        builder.Connect(permute.get_output_port(), plant.get_desired_state_input_port(arm_instance))
+        if config.actuation == "drive":
+            zero12 = builder.AddNamedSystem("motor_desired_zero", ConstantVectorSource(np.zeros(12)))
+            builder.Connect(zero12.get_output_port(), fric_des_mux.get_input_port(0))
+            builder.RemoveSystem(motor_des)
+            motor_des = None
+        else:
+            builder.Connect(motor_des.get_output_port(), fric_des_mux.get_input_port(0))
+        arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
+        builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
+        to_gf = builder.AddNamedSystem("friction_to_generalized", MatrixGain(to_generalized))
+        builder.Connect(to_gf.get_output_port(), plant.get_applied_generalized_force_input_port())
+        if anchor is not None:
+            builder.AddNamedSystem("friction_anchor", anchor)
+            select = np.zeros((6, n_arm_act))
+            select[:, 6:] = np.eye(6)
+            fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
+            builder.Connect(plant.get_net_actuation_output_port(arm_instance),
+                            fric_effort.get_input_port())  # fmt: skip
+            builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
+            builder.Connect(arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
+            builder.Connect(anchor.GetOutputPort("friction_desired_state"),
+                            fric_des_mux.get_input_port(1))  # fmt: skip
+            builder.Connect(anchor.GetOutputPort("explicit_torque"), to_gf.get_input_port())
+        else:
+            zero = builder.AddNamedSystem("friction_desired_zero", ConstantVectorSource(np.zeros(12)))
+            builder.Connect(zero.get_output_port(), fric_des_mux.get_input_port(1))
+            bias = builder.AddNamedSystem("friction_bias",
+                                          ConstantVectorSource(friction.explicit_torque(np.zeros(6))))  # fmt: skip
+            builder.Connect(bias.get_output_port(), to_gf.get_input_port())
+    else:
+        arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
+        builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
+        motor_des = None
+
+    if mount is not None:
+        zero6 = builder.AddNamedSystem("mount_actuation_zero", ConstantVectorSource(np.zeros(6)))
+        builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
+        if discrete:
+            zero12m = builder.AddNamedSystem("mount_rest_state", ConstantVectorSource(np.zeros(12)))
+            builder.Connect(zero12m.get_output_port(),
+                            plant.get_desired_state_input_port(mount.instance))  # fmt: skip
+
+    truth = builder.AddNamedSystem(
+        "ground_truth", GroundTruth(plant, arm_joints, base_weld, mount, config.mount_config())
+    )
+    builder.Connect(plant.get_reaction_forces_output_port(), truth.GetInputPort("reaction_forces"))
+    builder.Connect(plant.get_state_output_port(), truth.GetInputPort("plant_state"))
+
+    diagram = None
+    if own_builder:
+        builder.ExportOutput(arm_state.get_output_port(), "joint_state")
+        builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+        for i in range(truth.num_output_ports()):
+            port = truth.get_output_port(i)
+            builder.ExportOutput(port, port.get_name())
+        if drive is not None:
+            builder.ExportInput(drive.GetInputPort("motor_torque_command"), "motor_torque_command")
+            builder.ExportOutput(drive.GetOutputPort("measured_motor_torque"),
+                                 "measured_motor_torque")  # fmt: skip
+            builder.ExportOutput(drive.GetOutputPort("saturated"), "saturated")
+        elif motor_des is not None:
+            builder.ExportInput(motor_des.get_input_port(0), "desired_position")
+            builder.ExportInput(motor_des.get_input_port(1), "desired_velocity")
+        diagram = builder.Build()
+        diagram.set_name(f"station_{config.arm}_{config.mount}")
+    station = Station(diagram, plant, arm_instance, arm_joints, mount, sensor_frame,
+                      tcp_frame, friction, config)  # fmt: skip
+    if diagram is not None:
+        plant.SetDefaultPositions(arm_instance, np.asarray(config.q0, dtype=float))
+    return station
