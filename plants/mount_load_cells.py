@@ -50,6 +50,7 @@ class LoadCellMountConfig:
         transverse_stiffness: Each cell's stiffness across its axis [N/m] [EST].
         rated_force: Each cell's rated capacity [N].
         damping_beta: Stiffness-proportional damping [s].
+        top_radius: Radius of the disc that gives the top body its inertia [m].
         top_mass: Mass of the mounting plate resting on the cells [kg].
     """
 
@@ -62,6 +63,7 @@ class LoadCellMountConfig:
     rated_force: float = PSD_S1_RATED_FORCE
     damping_beta: float = 6.0e-4
     top_mass: float = 15.0
+    top_radius: float = 0.25
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""

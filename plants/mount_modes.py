@@ -64,7 +64,8 @@ def _build(arm: str, mount_config, q, time_step: float, tool_mass: float = 0.0,
            p_TcpToolcm=(0.0, 0.0, 0.05)):  # fmt: skip
     plant = MultibodyPlant(time_step)
     mount = AddCompliantMount(plant, "mount", mount_config.stiffness(),
-                              top_mass=mount_config.top_mass, p_BoCo_B=mount_config.p_BoCo_B())  # fmt: skip
+                              top_mass=mount_config.top_mass, p_BoCo_B=mount_config.p_BoCo_B(),
+                              top_radius=mount_config.top_radius)  # fmt: skip
     instance = Parser(plant).AddModelsFromString(LockedArmUrdf(arm, q), "urdf")[0]
     plant.WeldFrames(mount.top_body.body_frame(), plant.GetFrameByName("base_link", instance))
     if tool_mass > 0:

@@ -32,6 +32,7 @@ class SixAxisMountConfig:
         translational_stiffness: Along x, y, z of B [N/m].
         rotational_stiffness: About x, y, z of B [N·m/rad].
         damping_beta: Stiffness-proportional damping [s].
+        top_radius: Radius of the disc that gives the top body its inertia [m].
         top_mass: Mass of the sensor's top plate above the elastic elements [kg].
         elastic_centre_depth: Depth of the elastic centre below Bo (the top face) [m].
     """
@@ -40,6 +41,7 @@ class SixAxisMountConfig:
     rotational_stiffness: list[float] = field(default_factory=lambda: [8.0e7, 8.0e7, 5.0e7])
     damping_beta: float = 3.2e-5
     top_mass: float = 6.0
+    top_radius: float = 0.25
     elastic_centre_depth: float = 0.04
 
     def validate(self) -> None:

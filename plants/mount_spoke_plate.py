@@ -57,6 +57,7 @@ class SpokePlateMountConfig:
         youngs_modulus: E [Pa].
         shear_modulus: G [Pa].
         damping_beta: Stiffness-proportional damping [s].
+        top_radius: Radius of the disc that gives the top body its inertia [m].
         top_mass: Mass of the hub and the adapter plate above it [kg] [EST].
     """
 
@@ -69,6 +70,7 @@ class SpokePlateMountConfig:
     shear_modulus: float = STEEL_SHEAR_MODULUS
     damping_beta: float = 1.0e-3
     top_mass: float = 8.0
+    top_radius: float = 0.15
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""

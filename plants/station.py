@@ -222,7 +222,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     else:
         mc = config.mount_config()
         mount = AddCompliantMount(plant, "mount", mc.stiffness(), top_mass=mc.top_mass,
-                                  p_BoCo_B=mc.p_BoCo_B())  # fmt: skip
+                                  p_BoCo_B=mc.p_BoCo_B(), top_radius=mc.top_radius)  # fmt: skip
         top = mount.top_body
         sensor_frame = top.body_frame()
     arm_instance = Parser(plant).AddModels(_arm_urdf(config.arm))[0]

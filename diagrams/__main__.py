@@ -1,0 +1,7 @@
+"""``python -m diagrams``: the basesense command line."""
+
+import sys
+
+from diagrams.cli import main
+
+sys.exit(main())

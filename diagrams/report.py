@@ -1,0 +1,73 @@
+"""The demo report: the static job on every arm and mount, with plots, in out/report.md.
+
+Example:
+    >>> from pathlib import Path
+    >>> from diagrams.report import WriteDemoReport
+    >>> WriteDemoReport(Path("out"), short=True)  # doctest: +SKIP
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from diagrams.static_scenario import RunStatic, StaticScenario
+from plants.station import StationConfig
+
+#: Demo poses [rad]: a general pose for each arm (TX90L: q2 = 30°, q5 = 35°).
+DEMO_POSES = {
+    "puma560": [0.3, 0.5, -0.4, 0.2, 0.6, 0.1],
+    "tx90l": [0.3, 0.52, 0.3, 0.2, 0.6, 0.1],
+}
+MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
+
+
+def WriteDemoReport(out: Path, short: bool = False) -> dict:
+    """Runs the static scenario for both arms on every mount; writes report.md.
+
+    Args:
+        out: Output folder (created).
+        short: Short settling (1 s instead of 8 s) for tests.
+
+    Returns:
+        The metrics of every run, keyed "arm/mount".
+    """
+    from diagrams.cli import _plot_static
+
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    rows = []
+    for arm in ("puma560", "tx90l"):
+        for mount in MOUNTS:
+            scenario = StaticScenario(station=StationConfig(arm=arm, mount=mount, q0=DEMO_POSES[arm]))
+            scenario.settle_time = 1.0 if short else 8.0
+            metrics, logs = RunStatic(scenario)
+            key = f"{arm}/{mount}"
+            results[key] = metrics
+            png = f"base_wrench_{arm}_{mount}.png"
+            _plot_static(logs, metrics, out / png)
+            f0 = metrics.get("mount_lowest_natural_frequency_hz", float("nan"))
+            rows.append((arm, mount, metrics["base_wrench_relative_error"], f0,
+                         np.array(metrics["base_wrench_measured"]), png, metrics["saturated_any"]))  # fmt: skip
+    (out / "metrics.json").write_text(json.dumps(results, indent=2))
+    lines = [
+        "# basesense demo: arms at rest on instrumented bases",
+        "",
+        "Each arm holds a pose under joint PD (400 µs) on each mount until it settles; the true",
+        "base wrench (wrench the arm exerts on the sensor, at Bo, in B, from the plant's",
+        "reaction forces) is compared with an independent numpy computation (forward",
+        "kinematics of the deflected pose from the published tables, total mass and COM).",
+        "The lowest mount frequency comes from linearizing the continuous model with the",
+        "arm held at the settled pose.",
+        "",
+        "| arm | mount | rel. error | lowest mode [Hz] | f_z [N] | τ_x [N·m] | τ_y [N·m] | saturated |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for arm, mount, err, f0, w, _, sat in rows:
+        lines.append(f"| {arm} | {mount} | {err:.1e} | {f0:.1f} | {w[5]:.2f} | {w[0]:.2f} | {w[1]:.2f} | {sat} |")
+    lines.append("")
+    for arm, mount, _, _, _, png, _ in rows:
+        lines += [f"## {arm} on {mount}", "", f"![{arm} {mount}]({png})", ""]
+    (out / "report.md").write_text("\n".join(lines))
+    print(f"wrote {out / 'report.md'}")
+    return results

@@ -1,0 +1,180 @@
+"""Static scenario: an arm under joint PD settles at a pose on its mount.
+
+The measured (true) base wrench is compared with an independent computation: numpy
+forward kinematics of the deflected pose (``plants/chain_kinematics.py``, from the
+published tables, not from Drake), total mass and COM, gravity 9.81 m/s².
+
+Example:
+    >>> from diagrams.static_scenario import StaticScenario, RunStatic
+    >>> from plants.station import StationConfig
+    >>> s = StaticScenario(station=StationConfig(arm="puma560", mount="six_axis"))
+    >>> s.settle_time = 0.5
+    >>> metrics, _ = RunStatic(s)
+    >>> metrics["base_wrench_relative_error"] < 1e-3
+    True
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from diagrams.divergence import CheckFinite
+from plants.arm_specs import arm_spec
+from plants.chain_kinematics import arm_com, rot_axis, transform
+from plants.mount_modes import MountModes
+from plants.station import MakeStation, StationConfig
+from plants.validation import check_scalar, check_vector
+from systems.joint_pd_controller import JointPdController
+
+GRAVITY = 9.81
+
+#: Default joint PD gains [N·m/rad, N·m·s/rad] per arm (joint side).
+DEFAULT_GAINS = {
+    "puma560": ([3000.0, 6000.0, 3000.0, 300.0, 300.0, 150.0], [60.0, 120.0, 40.0, 4.0, 4.0, 2.0]),
+    "tx90l": ([3.0e4, 3.0e4, 1.5e4, 1.5e3, 1.5e3, 400.0], [400.0, 1500.0, 500.0, 20.0, 15.0, 4.0]),
+}
+
+
+@dataclass
+class StaticScenario:
+    """Settle at a pose and compare the base wrench with an independent computation.
+
+    Attributes:
+        station: The arm, mount, pose (station.q0) and parameters.
+        kp: Joint PD stiffness [N·m/rad]; empty means the arm's default.
+        kd: Joint PD damping [N·m·s/rad]; empty means the arm's default.
+        settle_time: Simulated time before the readout [s].
+        log_period: Sampling period of the logged signals [s].
+    """
+
+    station: StationConfig = field(default_factory=StationConfig)
+    kp: list[float] = field(default_factory=list)
+    kd: list[float] = field(default_factory=list)
+    settle_time: float = 4.0
+    log_period: float = 4e-3
+
+    def gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """The PD gains in use (defaults filled in)."""
+        kp0, kd0 = DEFAULT_GAINS[self.station.arm]
+        kp = check_vector("kp", self.kp or kp0, size=6, nonnegative=True)
+        kd = check_vector("kd", self.kd or kd0, size=6, nonnegative=True)
+        return kp, kd
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        self.station.validate()
+        self.gains()
+        check_scalar("settle_time", self.settle_time, positive=True)
+        check_scalar("log_period", self.log_period, positive=True)
+
+
+def MakeStaticDiagram(scenario: StaticScenario):
+    """Station + joint PD holding station.q0; returns (diagram, station, loggers)."""
+    scenario.validate()
+    builder = DiagramBuilder()
+    station = MakeStation(scenario.station)
+    builder.AddNamedSystem("station", station.diagram)
+    kp, kd = scenario.gains()
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
+                  for i in range(6)])  # fmt: skip
+    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, scenario.station.time_step))
+    q0 = np.asarray(scenario.station.q0, dtype=float)
+    ref = builder.AddNamedSystem("reference", ConstantVectorSource(np.concatenate([q0, np.zeros(6)])))
+    st = station.diagram
+    builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    builder.Connect(ref.get_output_port(), pd.GetInputPort("desired_state"))
+    builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))
+    loggers = {}
+    for name in ("true_base_wrench", "joint_state", "saturated"):
+        loggers[name] = LogVectorOutput(st.GetOutputPort(name), builder, scenario.log_period)
+    diagram = builder.Build()
+    diagram.set_name("static_scenario")
+    return diagram, station, loggers
+
+
+def SensorPoseInWorld(station, mount_deflection) -> np.ndarray:
+    """X_WB (4x4) from the six mount coordinates, in numpy (rest pose: B = W).
+
+    The chain is translation (x, y, z) then rotations about x, y, z taken in turn, with
+    its origin at the elastic centre Co.
+    """
+    if station.mount is None:
+        return np.eye(4)
+    d = np.asarray(mount_deflection, dtype=float)
+    p_BoCo = station.mount.p_BoCo_B
+    R = rot_axis([1, 0, 0], d[3]) @ rot_axis([0, 1, 0], d[4]) @ rot_axis([0, 0, 1], d[5])
+    X_WC = transform(R, p_BoCo + d[:3])
+    return X_WC @ transform(np.eye(3), -p_BoCo)
+
+
+def ExpectedBaseWrench(station, q, X_WB) -> np.ndarray:
+    """Static wrench of the arm (and tool) on the sensor, at Bo, in B, [τ; f].
+
+    Independent of Drake: numpy FK of the published tables, total mass and COM.
+    """
+    cfg = station.config
+    extra = [("tcp", cfg.tool.mass, np.asarray(cfg.tool.p_TcpToolcm))] if cfg.tool.mass > 0 else []
+    m, p_WCm = arm_com(arm_spec(cfg.arm), q, X_WB, extra)
+    f_W = np.array([0.0, 0.0, -m * GRAVITY])
+    tau_W = np.cross(p_WCm - X_WB[:3, 3], f_W)
+    R_BW = X_WB[:3, :3].T
+    return np.concatenate([R_BW @ tau_W, R_BW @ f_W])
+
+
+def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, dict]:
+    """Runs the static scenario.
+
+    Returns:
+        (metrics, logs): metrics is JSON-ready (lists, SI units); logs maps a signal name
+        to (times [s], data [n x samples]).
+
+    Raises:
+        DivergenceError: if a logged signal becomes non-finite (names it and the time).
+    """
+    diagram, station, loggers = MakeStaticDiagram(scenario)
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    station.SetInitialState(context)
+    sim.AdvanceTo(scenario.settle_time)
+    logs = {}
+    for name, logger in loggers.items():
+        log = logger.FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().copy())
+        CheckFinite(name, *logs[name])
+    st_ctx = diagram.GetSubsystemContext(diagram.GetSubsystemByName("station"), context)
+    st = station.diagram
+    w = st.GetOutputPort("true_base_wrench").Eval(st_ctx)
+    x = st.GetOutputPort("joint_state").Eval(st_ctx)
+    q = x[:6]
+    deflection = st.GetOutputPort("mount_deflection").Eval(st_ctx) if station.mount else np.zeros(6)
+    X_WB = SensorPoseInWorld(station, deflection)
+    expected = ExpectedBaseWrench(station, q, X_WB)
+    err = np.abs(w - expected)
+    metrics = {
+        "arm": scenario.station.arm,
+        "mount": scenario.station.mount,
+        "settle_time_s": scenario.settle_time,
+        "q_commanded_rad": list(map(float, scenario.station.q0)),
+        "q_settled_rad": q.tolist(),
+        "max_joint_speed_at_readout_rad_s": float(np.max(np.abs(x[6:]))),
+        "wrench_order": "[tau_x, tau_y, tau_z, f_x, f_y, f_z] (N m, N); arm on sensor, at Bo, in B",
+        "base_wrench_measured": w.tolist(),
+        "base_wrench_expected": expected.tolist(),
+        "base_wrench_abs_error": err.tolist(),
+        "base_wrench_relative_error": float(np.max(err) / np.max(np.abs(expected))),
+        "mount_deflection": deflection.tolist(),
+        "saturated_any": bool(np.any(logs["saturated"][1] > 0)),
+        "saturated_joints": [int(i + 1) for i in np.nonzero(np.any(logs["saturated"][1] > 0, axis=1))[0]],
+    }
+    for name in ("true_sensor_wrench", "true_cell_forces", "true_gauge_strains"):
+        if st.HasOutputPort(name):
+            metrics[name] = st.GetOutputPort(name).Eval(st_ctx).tolist()
+    if with_modes and station.mount is not None:
+        modes = MountModes(scenario.station.arm, scenario.station.mount_config(), q,
+                           scenario.station.tool.mass)  # fmt: skip
+        metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
+        metrics["mount_lowest_natural_frequency_hz"] = modes.lowest_frequency_hz()
+    return metrics, logs
