@@ -1,0 +1,71 @@
+"""Configuration errors name the field (and the file); the CLI exits 2 with one line."""
+
+import pytest
+
+from diagrams.cli import main
+from plants.friction import LoadFrictionConfig
+from plants.station import MakeStation, StationConfig
+from plants.validation import ConfigError
+
+
+def test_nan_in_friction_file_names_field_and_file(tmp_path):
+    path = tmp_path / "f.yaml"
+    path.write_text((
+        "breakaway_pos: [1, 1, 1, 1, 1, .nan]\nbreakaway_neg: [1, 1, 1, 1, 1, 1]\n"
+        "coulomb_pos: [1, 1, 1, 1, 1, 1]\ncoulomb_neg: [1, 1, 1, 1, 1, 1]\n"
+    ))
+    with pytest.raises(ConfigError, match=r"f\.yaml: friction\.breakaway_pos: must be finite"):
+        LoadFrictionConfig("puma560", str(path))
+
+
+def test_unknown_key_refused(tmp_path):
+    path = tmp_path / "f.yaml"
+    path.write_text("breakaway: [1, 1, 1, 1, 1, 1]\n")
+    with pytest.raises(ConfigError, match="breakaway"):
+        LoadFrictionConfig("puma560", str(path))
+
+
+def test_coulomb_above_breakaway_refused(tmp_path):
+    path = tmp_path / "f.yaml"
+    path.write_text("breakaway_pos: [1, 1, 1, 1, 1, 1]\ncoulomb_pos: [2, 0, 0, 0, 0, 0]\n"
+                    "breakaway_neg: [1, 1, 1, 1, 1, 1]\n")
+    with pytest.raises(ConfigError, match="coulomb_pos: joint 1"):
+        LoadFrictionConfig("puma560", str(path))
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("mount", "bogus", "mount: 'bogus'"),
+    ("time_step", float("nan"), "time_step: must be finite"),
+    ("q0", [0, 3.0, 0, 0, 0, 0], "q0: joint 2"),
+])
+def test_station_config_names_field(field, value, match):
+    cfg = StationConfig()
+    setattr(cfg, field, value)
+    with pytest.raises(ConfigError, match=match):
+        MakeStation(cfg)
+
+
+def test_mount_parameter_named():
+    cfg = StationConfig(mount="spoke_plate")
+    cfg.spoke_plate.thickness = -1.0
+    with pytest.raises(ConfigError, match=r"spoke_plate\.thickness"):
+        MakeStation(cfg)
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["static", "--arm", "nope", "--out", "x"], "--arm: 'nope'"),
+    (["static", "--set", "station.bogus=1", "--out", "x"], "no field 'bogus'"),
+    (["static", "--set", "settle_time=-1", "--out", "x"], "settle_time: must be > 0"),
+    (["static", "--config", "/no/such.yaml", "--out", "x"], "no such file"),
+    (["static", "--q", "1", "--out", "x"], "--q"),
+])
+def test_cli_bad_arguments_exit_2_one_line(argv, match, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as e:
+        code = e.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert match in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err

@@ -1,0 +1,103 @@
+"""Friction: true sticking below breakaway, slip above, asymmetry, Stribeck; drive saturation."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from plants.friction import LoadFrictionConfig
+from plants.station import MakeStation, StationConfig
+
+#: PUMA encoder count (BSC journal paper: 0.00583 deg).
+ENCODER_COUNT = np.radians(0.00583)
+Q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # qz: joint 1 axis vertical, no gravity torque
+
+
+def _run(tau_joint1: float, duration: float):
+    """PUMA on the ideal mount, joints 2-6 under exact gravity compensation, joint 1 pushed."""
+    station = MakeStation(StationConfig(arm="puma560", mount="ideal", q0=list(Q0)))
+    plant = station.plant
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, station.arm_instance, Q0)
+    tau = -plant.CalcGravityGeneralizedForces(ctx)
+    tau[0] = tau_joint1
+    G = np.array([plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    builder = DiagramBuilder()
+    builder.AddSystem(station.diagram)
+    src = builder.AddSystem(ConstantVectorSource(tau / G))
+    builder.Connect(src.get_output_port(), station.diagram.GetInputPort("motor_torque_command"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    station.SetInitialState(sim.get_mutable_context())
+    out = []
+    for t in (1.0, duration):
+        sim.AdvanceTo(t)
+        st_ctx = station.diagram.GetMyContextFromRoot(sim.get_context())
+        out.append(station.diagram.GetOutputPort("joint_state").Eval(st_ctx).copy())
+    return out
+
+
+@pytest.fixture(scope="module")
+def friction():
+    return LoadFrictionConfig("puma560")
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_sticks_below_breakaway(friction, sign):
+    level = friction.breakaway_pos[0] if sign > 0 else friction.breakaway_neg[0]
+    x1, x11 = _run(0.9 * sign * level, 11.0)
+    # No creep: less than 0.01 encoder count in 10 s, after the presliding transient.
+    assert abs(x11[0] - x1[0]) < 0.01 * ENCODER_COUNT
+    # The elastic presliding displacement stays below half an encoder count. (SAP's
+    # regularization softens the presliding spring: ~2.7e-5 rad here for 1.8e-5 nominal.)
+    assert abs(x11[0]) < 0.5 * ENCODER_COUNT
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_slips_above_breakaway(friction, sign):
+    level = friction.breakaway_pos[0] if sign > 0 else friction.breakaway_neg[0]
+    x1, _ = _run(1.1 * sign * level, 1.0)
+    assert sign * x1[0] > 100 * ENCODER_COUNT
+
+
+def test_asymmetry_honoured(friction):
+    sp, sn = friction.breakaway_pos[0], friction.breakaway_neg[0]
+    assert sn > sp
+    mid = 0.5 * (sp + sn)  # above +breakaway, below -breakaway
+    up, _ = _run(mid, 1.0)
+    down, _ = _run(-mid, 1.0)
+    assert up[0] > 100 * ENCODER_COUNT
+    assert abs(down[0]) < 1.0 * ENCODER_COUNT  # presliding only: held
+
+
+def test_sliding_velocity_follows_coulomb_stribeck_viscous(friction):
+    # Steady sliding under a constant torque τ: τ + τ_f(v) = 0 with the closed-form τ_f.
+    tau = 1.1 * friction.breakaway_pos[0]
+    _, x = _run(tau, 10.0)  # ≥ 12 time constants I/b
+    v = x[6]
+    from scipy.optimize import brentq
+
+    v_expected = brentq(lambda w: tau + friction.sliding_torque(np.full(6, w))[0], 1e-6, 10.0)
+    # SAP's regularized effort-limited constraint leaves ~1e-3 N m of the 4.55 N m level.
+    assert v == pytest.approx(v_expected, rel=2e-3)
+    # Without the Stribeck drop (sliding at the breakaway level) it would be much slower.
+    v_no_drop = (tau - friction.breakaway_pos[0]) / friction.viscous[0]
+    assert v > 1.5 * v_no_drop
+
+
+def test_saturating_command_raises_flag():
+    station = MakeStation(StationConfig(arm="puma560", mount="ideal"))
+    d = station.diagram
+    ctx = d.CreateDefaultContext()
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
+                  for i in range(6)])  # fmt: skip
+    limit = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").effort_limit()
+                      for i in range(6)])  # fmt: skip
+    cmd = np.zeros(6)
+    cmd[1] = 2.0 * limit[1] / G[1]
+    d.GetInputPort("motor_torque_command").FixValue(ctx, cmd)
+    flags = d.GetOutputPort("saturated").Eval(ctx)
+    np.testing.assert_array_equal(flags, [0, 1, 0, 0, 0, 0])
+    measured = d.GetOutputPort("measured_motor_torque").Eval(ctx)
+    assert measured[1] == pytest.approx(limit[1] / G[1])
