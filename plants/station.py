@@ -275,6 +275,9 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
         drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step
                                                       or 4e-4))  # fmt: skip
         builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
+    else:
+        motor_ff = builder.AddNamedSystem("motor_feedforward_zero", ConstantVectorSource(np.zeros(6)))
+        builder.Connect(motor_ff.get_output_port(), act_mux.get_input_port(0))
 
     # Desired state of the arm's actuators: [q_d motors, q_d friction, v_d motors, v_d fric].
     if discrete:

@@ -10,10 +10,10 @@ from plants.validation import ConfigError
 
 def test_nan_in_friction_file_names_field_and_file(tmp_path):
     path = tmp_path / "f.yaml"
-    path.write_text((
+    path.write_text(
         "breakaway_pos: [1, 1, 1, 1, 1, .nan]\nbreakaway_neg: [1, 1, 1, 1, 1, 1]\n"
         "coulomb_pos: [1, 1, 1, 1, 1, 1]\ncoulomb_neg: [1, 1, 1, 1, 1, 1]\n"
-    ))
+    )
     with pytest.raises(ConfigError, match=r"f\.yaml: friction\.breakaway_pos: must be finite"):
         LoadFrictionConfig("puma560", str(path))
 
