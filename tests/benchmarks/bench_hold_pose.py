@@ -61,7 +61,8 @@ def bench(mount: str, duration: float) -> dict:
     builder.Connect(qs.get_output_port(), builtin.diagram.GetInputPort("desired_position"))
     builder.Connect(vs.get_output_port(), builtin.diagram.GetInputPort("desired_velocity"))
     d2 = builder.Build()
-    python_systems = [s.get_name() for s in builtin.diagram.GetSystems() if type(s).__module__.startswith(("plants", "systems"))]
+    ours = ("plants", "systems")
+    python_systems = [s.get_name() for s in builtin.diagram.GetSystems() if type(s).__module__.startswith(ours)]
     rtf_builtin = _time(d2, builtin.SetInitialState, duration)
     return {"mount": mount, "rtf_python_stack": rtf_ours, "rtf_builtin_pd": rtf_builtin,
             "ratio_python_over_builtin": rtf_ours / rtf_builtin,
