@@ -41,9 +41,7 @@ def bench(mount: str, duration: float) -> dict:
     cfg = StationConfig(arm="tx90l", mount=mount, q0=Q, actuation="builtin_pd",
                         builtin_pd_kp=kp, builtin_pd_kd=kd)  # fmt: skip
     cfg_friction = station.friction
-    builtin = MakeStation(cfg)
-    builtin.friction.stick_model = "damper"
-    # Rebuild with the damper model so no Python system remains.
+    # The damper stick model, so that no Python system remains.
     import tempfile
 
     import yaml
