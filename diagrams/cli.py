@@ -27,6 +27,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from diagrams.divergence import DivergenceError
+from diagrams.report import PlotBaseWrench, WriteDemoReport
 from diagrams.static_scenario import RunStatic, StaticScenario
 from plants.station import ARMS, MOUNTS
 from plants.validation import ConfigError
@@ -97,40 +98,13 @@ def _load_scenario(args) -> StaticScenario:
     return scenario
 
 
-def _plot_static(logs: dict, metrics: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t, w = logs["true_base_wrench"]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for i, label in enumerate(["τx", "τy", "τz"]):
-        axes[0].plot(t, w[i], label=label)
-    for i, label in enumerate(["fx", "fy", "fz"]):
-        axes[1].plot(t, w[3 + i], label=label)
-    expected = metrics["base_wrench_expected"]
-    for i in range(3):
-        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8)
-        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8)
-    axes[0].set_ylabel("base torque at Bo in B [N·m]")
-    axes[1].set_ylabel("base force in B [N]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(ncol=3)
-    axes[1].legend(ncol=3)
-    axes[0].set_title(f"{metrics['arm']} on {metrics['mount']}: true base wrench (dotted: expected)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
 def _run_static(args) -> int:
     scenario = _load_scenario(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     metrics, logs = RunStatic(scenario)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    _plot_static(logs, metrics, out / "base_wrench.png")
+    PlotBaseWrench(logs, metrics, out / "base_wrench.png")
     print(f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
           f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
           f"{metrics.get('mount_lowest_natural_frequency_hz', float('nan')):.1f} Hz -> {out}")  # fmt: skip
@@ -138,8 +112,6 @@ def _run_static(args) -> int:
 
 
 def _run_demo(args) -> int:
-    from diagrams.report import WriteDemoReport
-
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
 
@@ -162,10 +134,6 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")
     demo.set_defaults(func=_run_demo)
     return parser
-
-
-class _Parser(argparse.ArgumentParser):
-    pass
 
 
 def main(argv=None) -> int:

@@ -22,6 +22,34 @@ DEMO_POSES = {
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
 
 
+def PlotBaseWrench(logs: dict, metrics: dict, path: Path) -> None:
+    """Writes a PNG of the logged true base wrench with the expected values dotted."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, w = logs["true_base_wrench"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, label in enumerate(["τx", "τy", "τz"]):
+        axes[0].plot(t, w[i], label=label)
+    for i, label in enumerate(["fx", "fy", "fz"]):
+        axes[1].plot(t, w[3 + i], label=label)
+    expected = metrics["base_wrench_expected"]
+    for i in range(3):
+        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8)
+        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8)
+    axes[0].set_ylabel("base torque at Bo in B [N·m]")
+    axes[1].set_ylabel("base force in B [N]")
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend(ncol=3)
+    axes[1].legend(ncol=3)
+    axes[0].set_title(f"{metrics['arm']} on {metrics['mount']}: true base wrench (dotted: expected)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
     """Runs the static scenario for both arms on every mount; writes report.md.
 
@@ -32,8 +60,6 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     Returns:
         The metrics of every run, keyed "arm/mount".
     """
-    from diagrams.cli import _plot_static
-
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     rows = []
@@ -45,7 +71,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             key = f"{arm}/{mount}"
             results[key] = metrics
             png = f"base_wrench_{arm}_{mount}.png"
-            _plot_static(logs, metrics, out / png)
+            PlotBaseWrench(logs, metrics, out / png)
             f0 = metrics.get("mount_lowest_natural_frequency_hz", float("nan"))
             rows.append((arm, mount, metrics["base_wrench_relative_error"], f0,
                          np.array(metrics["base_wrench_measured"]), png, metrics["saturated_any"]))  # fmt: skip

@@ -172,14 +172,6 @@ def _rx(a: float) -> np.ndarray:
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
-def _rpy_of(R: np.ndarray) -> np.ndarray:
-    """Roll-pitch-yaw (URDF convention, R = Rz(y) Ry(p) Rx(r)) of a rotation matrix."""
-    pitch = np.arcsin(-np.clip(R[2, 0], -1.0, 1.0))
-    roll = np.arctan2(R[2, 1], R[2, 2])
-    yaw = np.arctan2(R[1, 0], R[0, 0])
-    return np.array([roll, pitch, yaw])
-
-
 def _solid_cylinder_z(m: float, r: float, h: float) -> np.ndarray:
     ixx = m * (3 * r**2 + h**2) / 12.0
     return np.diag([ixx, ixx, 0.5 * m * r**2])

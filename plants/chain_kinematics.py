@@ -30,6 +30,12 @@ def rot_rpy(rpy: np.ndarray) -> np.ndarray:
     return Rz @ Ry @ Rx
 
 
+def rpy_of(R: np.ndarray) -> np.ndarray:
+    """URDF roll-pitch-yaw [rad] of a rotation matrix (inverse of ``rot_rpy``)."""
+    pitch = np.arcsin(-np.clip(R[2, 0], -1.0, 1.0))
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
+
+
 def rot_axis(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation by ``angle`` [rad] about the unit ``axis`` (Rodrigues)."""
     k = np.asarray(axis, dtype=float)

@@ -30,16 +30,11 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVectorOutput
 
-from plants.chain_kinematics import rot_axis, rot_rpy
+from plants.chain_kinematics import rot_axis, rot_rpy, rpy_of
 from plants.compliant_mount import AddCompliantMount
-
-
-def _rpy_of(R: np.ndarray) -> np.ndarray:
-    pitch = np.arcsin(-np.clip(R[2, 0], -1.0, 1.0))
-    return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
 
 
 def LockedArmUrdf(arm: str, q) -> str:
@@ -53,7 +48,7 @@ def LockedArmUrdf(arm: str, q) -> str:
         origin = joint.find("origin")
         axis = np.array([float(x) for x in joint.find("axis").get("xyz").split()])
         rpy = np.array([float(x) for x in origin.get("rpy").split()])
-        origin.set("rpy", " ".join(repr(float(x)) for x in _rpy_of(rot_rpy(rpy) @ rot_axis(axis, q[i]))))
+        origin.set("rpy", " ".join(repr(float(x)) for x in rpy_of(rot_rpy(rpy) @ rot_axis(axis, q[i]))))
         joint.set("type", "fixed")
         for tag in ("axis", "limit", "dynamics"):
             joint.remove(joint.find(tag))
@@ -110,8 +105,8 @@ class MountModes:
             raise RuntimeError("mount equilibrium: fixed-point iteration did not converge")
         plant.SetPositions(context, x_eq)
         plant.SetVelocities(context, np.zeros(6))
-        lin = Linearize(plant, context, input_port_index=_no_input(),
-                        output_port_index=_no_output(), equilibrium_check_tolerance=1e-5)
+        lin = Linearize(plant, context, input_port_index=InputPortSelection.kNoInput,
+                        output_port_index=OutputPortSelection.kNoOutput, equilibrium_check_tolerance=1e-5)
         self.equilibrium = x_eq
         self.A = lin.A()
         eig, vec = np.linalg.eig(self.A)
@@ -137,18 +132,6 @@ class MountModes:
         v = self.eigenvectors[:6, 0]
         v = np.real(v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))])))
         return v / np.max(np.abs(v))
-
-
-def _no_input():
-    from pydrake.systems.framework import InputPortSelection
-
-    return InputPortSelection.kNoInput
-
-
-def _no_output():
-    from pydrake.systems.framework import OutputPortSelection
-
-    return OutputPortSelection.kNoOutput
 
 
 def MountRingdown(modes: MountModes, time_step: float = 2e-5, amplitude: float = 1e-5,

@@ -279,6 +279,9 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
         motor_ff = builder.AddNamedSystem("motor_feedforward_zero", ConstantVectorSource(np.zeros(6)))
         builder.Connect(motor_ff.get_output_port(), act_mux.get_input_port(0))
 
+    arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
+    builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
+
     # Desired state of the arm's actuators: [q_d motors, q_d friction, v_d motors, v_d fric].
     if discrete:
         motor_des = builder.AddNamedSystem("motor_desired_state_mux", Multiplexer([6, 6]))
@@ -299,8 +302,6 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
             motor_des = None
         else:
             builder.Connect(motor_des.get_output_port(), fric_des_mux.get_input_port(0))
-        arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
-        builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
         to_gf = builder.AddNamedSystem("friction_to_generalized", MatrixGain(to_generalized))
         builder.Connect(to_gf.get_output_port(), plant.get_applied_generalized_force_input_port())
         if anchor is not None:
@@ -322,8 +323,6 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
                                           ConstantVectorSource(friction.explicit_torque(np.zeros(6))))  # fmt: skip
             builder.Connect(bias.get_output_port(), to_gf.get_input_port())
     else:
-        arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
-        builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
         motor_des = None
 
     if mount is not None:

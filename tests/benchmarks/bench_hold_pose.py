@@ -10,10 +10,12 @@ systems) and (b) the same plant under Drake's built-in joint PD with the C++-onl
 import argparse
 import json
 import resource
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -42,10 +44,6 @@ def bench(mount: str, duration: float) -> dict:
                         builtin_pd_kp=kp, builtin_pd_kd=kd)  # fmt: skip
     cfg_friction = station.friction
     # The damper stick model, so that no Python system remains.
-    import tempfile
-
-    import yaml
-
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
         data = {k: v for k, v in vars(cfg_friction).items()}
         data["stick_model"] = "damper"
