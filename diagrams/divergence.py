@@ -26,3 +26,106 @@ def CheckFinite(name: str, times: np.ndarray, data: np.ndarray) -> None:
         col = int(np.argmax(np.any(bad, axis=0)))
         row = int(np.argmax(bad[:, col]))
         raise DivergenceError(f"simulation diverged: {name}[{row}] is {data[row, col]} at t = {times[col]:.4f} s")
+
+
+class DivergenceMonitor:
+    """A ``Simulator`` monitor that stops a run whose state leaves its range or turns non-finite.
+
+    Every ``check_every`` steps it looks at every continuous and discrete state; the
+    first element that is NaN/inf or exceeds ``limit`` in magnitude ends the run, and
+    ``raise_if_diverged`` then raises DivergenceError naming that state and the time.
+
+    Args:
+        simulator: The Simulator to watch (its monitor is replaced).
+        diagram: The simulated diagram (to name the state).
+        limit: Largest admissible |state| element [SI units of the state].
+        check_every: Check every this many steps (a Python callback costs ~10 µs).
+        watch: Optional extra signals, name -> (output port of ``diagram``, slice of its
+            elements, limit): e.g. joint speeds, which saturating drives keep bounded
+            long before the state norm would grow.
+
+    Example:
+        >>> from diagrams.single_joint import SingleJointScenario, MakeSingleJointDiagram
+        >>> from pydrake.systems.analysis import Simulator
+        >>> diagram, _ = MakeSingleJointDiagram(SingleJointScenario(kd=500.0))
+        >>> sim = Simulator(diagram)
+        >>> ctx = sim.get_mutable_context()
+        >>> diagram.GetInputPort("desired_state").FixValue(ctx, [0.01, 0.0])
+        ...  # doctest: +ELLIPSIS
+        <...>
+        >>> diagram.GetInputPort("disturbance_torque").FixValue(ctx, [0.0])  # doctest: +ELLIPSIS
+        <...>
+        >>> monitor = MonitorDivergence(sim, diagram, limit=1e3)
+        >>> _ = sim.AdvanceTo(0.5)
+        >>> monitor.diverged
+        True
+    """
+
+    def __init__(self, simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None):
+        self._diagram = diagram
+        self._watch = dict(watch or {})
+        self._limit = float(limit)
+        self._every = max(int(check_every), 1)
+        self._count = 0
+        self.diverged = False
+        self.time = None
+        self.signal = None
+        self.value = None
+        simulator.set_monitor(self._monitor)
+
+    def _monitor(self, context):
+        from pydrake.systems.framework import EventStatus
+
+        self._count += 1
+        if self._count % self._every:
+            return EventStatus.DidNothing()
+        parts = [("continuous", context.get_continuous_state_vector().CopyToVector())]
+        for g in range(context.num_discrete_state_groups()):
+            parts.append((f"discrete{g}", context.get_discrete_state(g).CopyToVector()))
+        for kind, x in parts:
+            bad = ~np.isfinite(x) | (np.abs(x) > self._limit)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                self.diverged, self.time, self.value = True, context.get_time(), float(x[i])
+                self.signal = self._name(context, kind, i)
+                return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
+        for name, (port, sel, limit) in self._watch.items():
+            y = np.asarray(port.Eval(context))[sel]
+            bad = ~np.isfinite(y) | (np.abs(y) > limit)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                self.diverged, self.time, self.value = True, context.get_time(), float(y[i])
+                self.signal = f"{name} {port.get_name()}[{(sel.start or 0) + i}]"
+                self._limit = float(limit)
+                return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
+        return EventStatus.DidNothing()
+
+    def _name(self, context, kind: str, i: int) -> str:
+        from diagrams.linearize import StateNames
+
+        if kind == "continuous":
+            names = StateNames(self._diagram, context, continuous=True)
+        else:
+            g = int(kind[len("discrete"):])
+            offset = sum(context.get_discrete_state(k).size() for k in range(g))
+            names = StateNames(self._diagram, context, continuous=False)
+            i += offset
+        return names[i] if i < len(names) else f"{kind} state [{i}]"
+
+    def raise_if_diverged(self) -> None:
+        """Raises DivergenceError (signal, value, time) if the monitor stopped the run."""
+        if self.diverged:
+            raise DivergenceError(f"simulation diverged: {self.signal} = {self.value:.4g} "
+                                  f"(limit {self._limit:g}) at t = {self.time:.4f} s")  # fmt: skip
+
+
+def MonitorDivergence(simulator, diagram, limit: float, check_every: int = 1,
+                      watch: dict | None = None) -> DivergenceMonitor:  # fmt: skip
+    """Installs a DivergenceMonitor on ``simulator`` and returns it (see the class)."""
+    return DivergenceMonitor(simulator, diagram, limit, check_every, watch)
+
+
+def AdvanceChecked(simulator, monitor: DivergenceMonitor, t_final: float) -> None:
+    """``simulator.AdvanceTo(t_final)``, raising DivergenceError if the monitor stopped it."""
+    simulator.AdvanceTo(t_final)
+    monitor.raise_if_diverged()

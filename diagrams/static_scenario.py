@@ -14,14 +14,16 @@ Example:
     True
 """
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.divergence import CheckFinite
+from diagrams.divergence import AdvanceChecked, CheckFinite, MonitorDivergence
+from diagrams.linearize import RefineFixedPoint
 from plants.arm_specs import arm_spec
 from plants.chain_kinematics import arm_com, rot_axis, transform
 from plants.mount_modes import MountModes
@@ -46,22 +48,34 @@ class StaticScenario:
         station: The arm, mount, pose (station.q0) and parameters.
         kp: Joint PD stiffness [N·m/rad]; empty means the arm's default.
         kd: Joint PD damping [N·m·s/rad]; empty means the arm's default.
+        kp_scale: Factor on every kp (a loop-gain knob for sweeps) [-].
+        kd_scale: Factor on every kd [-].
         settle_time: Simulated time before the readout [s].
         log_period: Sampling period of the logged signals [s].
+        speed_limit: A joint faster than this [rad/s] means the hold has diverged
+            (the drives saturate before the state blows up, so a norm limit alone
+            would miss an unstable hold).
+        state_limit: Any state element beyond this magnitude (SI units) is divergence.
     """
 
     station: StationConfig = field(default_factory=StationConfig)
     kp: list[float] = field(default_factory=list)
     kd: list[float] = field(default_factory=list)
+    kp_scale: float = 1.0
+    kd_scale: float = 1.0
     settle_time: float = 4.0
     log_period: float = 4e-3
+    speed_limit: float = 0.5
+    state_limit: float = 1e3
 
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
-        """The PD gains in use (defaults filled in)."""
+        """The PD gains in use (defaults filled in, scales applied) [N·m/rad, N·m·s/rad]."""
         kp0, kd0 = DEFAULT_GAINS[self.station.arm]
         kp = check_vector("kp", self.kp or kp0, size=6, nonnegative=True)
         kd = check_vector("kd", self.kd or kd0, size=6, nonnegative=True)
-        return kp, kd
+        kps = check_scalar("kp_scale", self.kp_scale, nonnegative=True)
+        kds = check_scalar("kd_scale", self.kd_scale, nonnegative=True)
+        return kp * kps, kd * kds
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -69,30 +83,113 @@ class StaticScenario:
         self.gains()
         check_scalar("settle_time", self.settle_time, positive=True)
         check_scalar("log_period", self.log_period, positive=True)
+        check_scalar("speed_limit", self.speed_limit, positive=True)
+        check_scalar("state_limit", self.state_limit, positive=True)
 
 
-def MakeStaticDiagram(scenario: StaticScenario):
-    """Station + joint PD holding station.q0; returns (diagram, station, loggers)."""
+#: Units of the static diagram's exported ports, per element.
+PORT_UNITS = {
+    "desired_state": ["rad"] * 6 + ["rad/s"] * 6,
+    "feedforward_torque": ["N·m"] * 6,
+    "joint_state": ["rad"] * 6 + ["rad/s"] * 6,
+    "motor_torque_command": ["N·m"] * 6,
+    "measured_motor_torque": ["N·m"] * 6,
+    "saturated": ["-"] * 6,
+    "true_base_wrench": ["N·m"] * 3 + ["N"] * 3,
+    "true_sensor_wrench": ["N·m"] * 3 + ["N"] * 3,
+    "true_joint_torque": ["N·m"] * 6,
+    "mount_deflection": ["m"] * 3 + ["rad"] * 3,
+    "true_cell_forces": ["N"] * 9,
+    "true_gauge_strains": ["-"] * 8,
+}
+
+
+def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
+    """Station + joint PD holding station.q0; returns (diagram, station, loggers).
+
+    Exported inputs: ``desired_state`` [q_d rad, v_d rad/s] (12) and
+    ``feedforward_torque`` (joint side, N·m, 6): fix them (``FixHoldInputs``) before
+    simulating. Exported outputs: the station's, plus ``motor_torque_command``.
+
+    Args:
+        scenario: Validated here.
+        continuous: Build for continuous-time analysis: plant ``time_step = 0``, static
+            friction off, the PD continuous (no sample, no delay), no loggers.
+    """
     scenario.validate()
     builder = DiagramBuilder()
-    station = MakeStation(scenario.station)
+    station_config = scenario.station
+    if continuous:
+        station_config = copy.deepcopy(scenario.station)
+        station_config.time_step = 0.0
+        station_config.friction_enabled = False
+    station = MakeStation(station_config)
     builder.AddNamedSystem("station", station.diagram)
     kp, kd = scenario.gains()
     G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
                   for i in range(6)])  # fmt: skip
-    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, scenario.station.time_step))
-    q0 = np.asarray(scenario.station.q0, dtype=float)
-    ref = builder.AddNamedSystem("reference", ConstantVectorSource(np.concatenate([q0, np.zeros(6)])))
+    period = 0.0 if continuous else scenario.station.time_step
+    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, period))
     st = station.diagram
     builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
-    builder.Connect(ref.get_output_port(), pd.GetInputPort("desired_state"))
     builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))
+    builder.ExportInput(pd.GetInputPort("desired_state"), "desired_state")
+    builder.ExportInput(pd.GetInputPort("feedforward_torque"), "feedforward_torque")
+    for i in range(st.num_output_ports()):
+        port = st.get_output_port(i)
+        if port.get_name() != "plant_state":
+            builder.ExportOutput(port, port.get_name())
+    builder.ExportOutput(pd.get_output_port(), "motor_torque_command")
     loggers = {}
-    for name in ("true_base_wrench", "joint_state", "saturated"):
-        loggers[name] = LogVectorOutput(st.GetOutputPort(name), builder, scenario.log_period)
+    if not continuous:
+        for name in ("true_base_wrench", "joint_state", "saturated"):
+            loggers[name] = LogVectorOutput(st.GetOutputPort(name), builder, scenario.log_period)
     diagram = builder.Build()
     diagram.set_name("static_scenario")
     return diagram, station, loggers
+
+
+def FixHoldInputs(diagram, context, scenario: StaticScenario) -> None:
+    """Fixes the hold reference (q_d = station.q0, v_d = 0) and zero feedforward."""
+    q0 = np.asarray(scenario.station.q0, dtype=float)
+    diagram.GetInputPort("desired_state").FixValue(context, np.concatenate([q0, np.zeros(6)]))
+    diagram.GetInputPort("feedforward_torque").FixValue(context, np.zeros(6))
+
+
+def StaticOperatingPoint(scenario: StaticScenario, continuous: bool = False):
+    """(diagram, context) at the hold equilibrium, for linearization.
+
+    With static friction, the pose is where the arm sticks after ``settle_time`` of
+    simulation (friction makes the equilibrium a set, and the one that matters is the
+    one reached). Then, and directly from q0 without friction, Newton's method puts the
+    state on the fixed point of the sampled loop (``RefineFixedPoint``), which works for
+    gains past the stability limit too. A continuous build takes the plant positions of
+    that fixed point, at rest.
+
+    Raises:
+        DivergenceError: if the settling simulation diverges.
+    """
+    discrete, station, _ = MakeStaticDiagram(scenario)
+    sim = Simulator(discrete)
+    ctx = sim.get_mutable_context()
+    FixHoldInputs(discrete, ctx, scenario)
+    station.SetInitialState(ctx)
+    sim.Initialize()
+    if np.any(station.friction.has_friction()):
+        speeds = discrete.GetOutputPort("joint_state")
+        monitor = MonitorDivergence(sim, discrete, scenario.state_limit,
+                                    watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+        AdvanceChecked(sim, monitor, scenario.settle_time)
+    ctx.SetTime(0.0)
+    RefineFixedPoint(discrete, ctx)
+    if not continuous:
+        return discrete, ctx
+    diagram, cstation, _ = MakeStaticDiagram(scenario, continuous=True)
+    context = diagram.CreateDefaultContext()
+    FixHoldInputs(diagram, context, scenario)
+    p0, p1 = station.plant, cstation.plant
+    p1.SetPositions(p1.GetMyMutableContextFromRoot(context), p0.GetPositions(p0.GetMyContextFromRoot(ctx)))
+    return diagram, context
 
 
 def SensorPoseInWorld(station, mount_deflection) -> np.ndarray:
@@ -137,8 +234,12 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
     diagram, station, loggers = MakeStaticDiagram(scenario)
     sim = Simulator(diagram)
     context = sim.get_mutable_context()
+    FixHoldInputs(diagram, context, scenario)
     station.SetInitialState(context)
-    sim.AdvanceTo(scenario.settle_time)
+    speeds = diagram.GetOutputPort("joint_state")
+    monitor = MonitorDivergence(sim, diagram, scenario.state_limit,
+                                watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+    AdvanceChecked(sim, monitor, scenario.settle_time)
     logs = {}
     for name, logger in loggers.items():
         log = logger.FindLog(context)

@@ -18,7 +18,9 @@ Example:
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from plants.validation import check_scalar
 
@@ -41,64 +43,89 @@ class DriveConfig:
         check_scalar("drive.seed", self.seed, nonnegative=True)
 
 
-class Drive(LeafSystem):
-    """Six motor drives with gear ratio, torque saturation and a motor torque readout.
+@TemplateSystem.define("Drive_", T_list=[float, AutoDiffXd])
+def Drive_(T):
+    class Impl(LeafSystem_[T]):
+        """Six motor drives with gear ratio, torque saturation and a motor torque readout.
 
-    Input ports:
-        motor_torque_command: Commanded motor torque, motor side [N·m] (6).
+        Input ports:
+            motor_torque_command: Commanded motor torque, motor side [N·m] (6).
 
-    Output ports:
-        joint_torque: Torque applied to the joint, joint side [N·m] (6); goes to the
-            plant's motor actuators.
-        measured_motor_torque: Applied motor torque plus noise, motor side [N·m] (6),
-            sampled at ``period``.
-        saturated: 1.0 where the command exceeded the limit and was clamped, else 0.0.
+        Output ports:
+            joint_torque: Torque applied to the joint, joint side [N·m] (6); goes to the
+                plant's motor actuators.
+            measured_motor_torque: Applied motor torque plus noise, motor side [N·m] (6),
+                noise sampled at ``period`` (``period = 0``: a continuous drive, no noise).
+            saturated: 1.0 where the command exceeded the limit and was clamped, else 0.0.
 
-    Example:
-        >>> import numpy as np
-        >>> from plants.drive import Drive, DriveConfig
-        >>> d = Drive(DriveConfig(motor_torque_noise=0.01, seed=3), np.full(6, 50.0),
-        ...           np.full(6, 100.0), period=4e-4)
-    """
+        A TemplateSystem, so a loop through it converts to AutoDiffXd (the noise is a
+        state, constant under differentiation).
 
-    def __init__(self, config: DriveConfig, gear_ratio, effort_limit, period: float):
-        super().__init__()
-        config.validate()
-        self._G = np.asarray(gear_ratio, dtype=float)
-        self._motor_limit = np.asarray(effort_limit, dtype=float) / np.abs(self._G)
-        self._sigma = config.motor_torque_noise
-        self._seed = int(config.seed)
-        self._rng = np.random.default_rng(self._seed)
-        self._cmd = self.DeclareVectorInputPort("motor_torque_command", 6)
-        self._noise = self.DeclareDiscreteState(6)
-        self.DeclareInitializationDiscreteUpdateEvent(self._reseed)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._draw)
-        self.DeclareVectorOutputPort("joint_torque", 6, self._calc_joint)
-        self.DeclareVectorOutputPort("measured_motor_torque", 6, self._calc_measured)
-        self.DeclareVectorOutputPort("saturated", 6, self._calc_saturated)
+        Example:
+            >>> import numpy as np
+            >>> from plants.drive import Drive, DriveConfig
+            >>> d = Drive(DriveConfig(motor_torque_noise=0.01, seed=3), np.full(6, 50.0),
+            ...           np.full(6, 100.0), period=4e-4)
+        """
 
-    def _reseed(self, context, state) -> None:
-        self._rng = np.random.default_rng(self._seed)
-        self._draw(context, state)
+        def _construct(self, config: DriveConfig, gear_ratio, effort_limit, period: float, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            config.validate()
+            self._config = config
+            self._period = float(period)
+            self._G = np.asarray(gear_ratio, dtype=float)
+            self._effort = np.asarray(effort_limit, dtype=float)
+            self._motor_limit = self._effort / np.abs(self._G)
+            self._sigma = config.motor_torque_noise
+            self._seed = int(config.seed)
+            self._rng = np.random.default_rng(self._seed)
+            self._cmd = self.DeclareVectorInputPort("motor_torque_command", 6)
+            self._noise = None
+            if self._period > 0:
+                self._noise = self.DeclareDiscreteState(6)
+                self.DeclareInitializationDiscreteUpdateEvent(self._reseed)
+                self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._draw)
+            elif self._sigma > 0:
+                raise ValueError("drive.motor_torque_noise: a continuous drive (period 0) has no sampled noise")
+            self.DeclareVectorOutputPort("joint_torque", 6, self._calc_joint)
+            self.DeclareVectorOutputPort("measured_motor_torque", 6, self._calc_measured)
+            self.DeclareVectorOutputPort("saturated", 6, self._calc_saturated)
 
-    def _draw(self, context, state) -> None:
-        noise = self._sigma * self._rng.standard_normal(6) if self._sigma > 0 else np.zeros(6)
-        state.get_mutable_vector(self._noise).set_value(noise)
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._config, other._G, other._effort, other._period, converter)
 
-    def _applied_motor_torque(self, context) -> np.ndarray:
-        return np.clip(self._cmd.Eval(context), -self._motor_limit, self._motor_limit)
+        def _reseed(self, context, state) -> None:
+            self._rng = np.random.default_rng(self._seed)
+            self._draw(context, state)
 
-    def _calc_joint(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self._G * self._applied_motor_torque(context))
+        def _draw(self, context, state) -> None:
+            noise = self._sigma * self._rng.standard_normal(6) if self._sigma > 0 else np.zeros(6)
+            state.get_mutable_vector(self._noise).set_value(noise)
 
-    def _calc_measured(self, context, output: BasicVector) -> None:
-        noise = context.get_discrete_state(self._noise).get_value()
-        output.SetFromVector(self._applied_motor_torque(context) + noise)
+        def _applied_motor_torque(self, context) -> np.ndarray:
+            cmd = self._cmd.Eval(context)
+            return np.array([c if -m <= c <= m else T(m if c > 0 else -m)
+                             for c, m in zip(cmd, self._motor_limit, strict=True)])
 
-    def _calc_saturated(self, context, output: BasicVector) -> None:
-        cmd = self._cmd.Eval(context)
-        output.SetFromVector((np.abs(cmd) > self._motor_limit).astype(float))
+        def _calc_joint(self, context, output: BasicVector_[T]) -> None:
+            output.SetFromVector(self._G * self._applied_motor_torque(context))
 
-    def motor_limit(self) -> np.ndarray:
-        """Motor-side torque limits [N·m]."""
-        return self._motor_limit.copy()
+        def _calc_measured(self, context, output: BasicVector_[T]) -> None:
+            tau = self._applied_motor_torque(context)
+            if self._noise is not None:
+                tau = tau + context.get_discrete_state(self._noise).CopyToVector()
+            output.SetFromVector(tau)
+
+        def _calc_saturated(self, context, output: BasicVector_[T]) -> None:
+            cmd = self._cmd.Eval(context)
+            output.SetFromVector(np.array([T(1.0 if abs(c) > m else 0.0)
+                                           for c, m in zip(cmd, self._motor_limit, strict=True)]))
+
+        def motor_limit(self) -> np.ndarray:
+            """Motor-side torque limits [N·m]."""
+            return self._motor_limit.copy()
+
+    return Impl
+
+
+Drive = Drive_[None]

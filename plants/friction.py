@@ -31,8 +31,10 @@ from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from plants.validation import ConfigError, check_choice, check_scalar, check_vector
 
@@ -143,65 +145,76 @@ def LoadFrictionConfig(arm: str, path: str | None = None) -> FrictionConfig:
     return cfg
 
 
-class FrictionAnchor(LeafSystem):
-    """Moves each joint's stick anchor while its friction actuator slides.
+@TemplateSystem.define("FrictionAnchor_", T_list=[float, AutoDiffXd])
+def FrictionAnchor_(T):
+    class Impl(LeafSystem_[T]):
+        """Moves each joint's stick anchor while its friction actuator slides.
 
-    Input ports:
-        joint_state: [q (6), v (6)] of the arm joints [rad, rad/s].
-        friction_effort: Actual effort of the six friction actuators [N·m] (the plant's
-            net actuation, friction part).
+        Input ports:
+            joint_state: [q (6), v (6)] of the arm joints [rad, rad/s].
+            friction_effort: Actual effort of the six friction actuators [N·m] (the plant's
+                net actuation, friction part).
 
-    Output ports:
-        friction_desired_state: [q_anchor (6), 0 (6)] for the friction actuators'
-            PD controllers [rad, rad/s]. Before the first update the anchor is the
-            current joint angle.
-        explicit_torque: Asymmetry bias plus Stribeck drop per joint [N·m].
+        Output ports:
+            friction_desired_state: [q_anchor (6), 0 (6)] for the friction actuators'
+                PD controllers [rad, rad/s].
+            explicit_torque: Asymmetry bias plus Stribeck drop per joint [N·m].
 
-    State: the anchors (NaN until the first update), updated every ``period`` [s].
+        State: the anchors [rad], updated every ``period`` [s]; an initialization event
+        sets them to the joint angles (a context that skips it, e.g. a linearization,
+        sets them itself). A TemplateSystem, so it converts to AutoDiffXd.
 
-    Example:
-        >>> from plants.friction import FrictionAnchor, LoadFrictionConfig
-        >>> anchor = FrictionAnchor(LoadFrictionConfig("puma560"), period=4e-4)
-    """
+        Example:
+            >>> from plants.friction import FrictionAnchor, LoadFrictionConfig
+            >>> anchor = FrictionAnchor(LoadFrictionConfig("puma560"), period=4e-4)
+        """
 
-    def __init__(self, config: FrictionConfig, period: float):
-        super().__init__()
-        self._config = config
-        self._limit, _ = config.limit_and_bias()
-        self._kp = np.where(self._limit > 0, self._limit / config.presliding_displacement, 0.0)
-        self._state_in = self.DeclareVectorInputPort("joint_state", 12)
-        self._effort_in = self.DeclareVectorInputPort("friction_effort", 6)
-        own_state = {self.xd_ticket(), self.input_port_ticket(self._state_in.get_index())}
-        index = self.DeclareDiscreteState(np.full(6, np.nan))
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareVectorOutputPort("friction_desired_state", 12, self._calc_desired,
-                                     prerequisites_of_calc=own_state)  # fmt: skip
-        self.DeclareVectorOutputPort("explicit_torque", 6, self._calc_explicit,
-                                     prerequisites_of_calc={self.input_port_ticket(
-                                         self._state_in.get_index())})  # fmt: skip
-        self._index = index
+        def _construct(self, config: FrictionConfig, period: float, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._config = config
+            self._period = float(period)
+            self._limit, _ = config.limit_and_bias()
+            self._kp = np.where(self._limit > 0, self._limit / config.presliding_displacement, 0.0)
+            self._state_in = self.DeclareVectorInputPort("joint_state", 12)
+            self._effort_in = self.DeclareVectorInputPort("friction_effort", 6)
+            own_state = {self.xd_ticket()}
+            self._index = self.DeclareDiscreteState(6)
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+            self.DeclareVectorOutputPort("friction_desired_state", 12, self._calc_desired,
+                                         prerequisites_of_calc=own_state)  # fmt: skip
+            self.DeclareVectorOutputPort("explicit_torque", 6, self._calc_explicit,
+                                         prerequisites_of_calc={self.input_port_ticket(
+                                             self._state_in.get_index())})  # fmt: skip
 
-    def _anchor(self, context) -> np.ndarray:
-        a = context.get_discrete_state(self._index).get_value()
-        q = self._state_in.Eval(context)[:6]
-        return np.where(np.isnan(a), q, a)
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._config, other._period, converter)
 
-    def _update(self, context, discrete_state) -> None:
-        a = self._anchor(context)
-        q = self._state_in.Eval(context)[:6]
-        u = self._effort_in.Eval(context)
-        sliding = (self._limit > 0) & (np.abs(u) >= self._limit * (1 - 1e-9))
-        kp = np.where(self._kp > 0, self._kp, 1.0)
-        a = np.where(sliding, q + u / kp, a)
-        discrete_state.get_mutable_vector(self._index).set_value(a)
+        def _initialize(self, context, discrete_state) -> None:
+            discrete_state.get_mutable_vector(self._index).set_value(self._state_in.Eval(context)[:6])
 
-    def _calc_desired(self, context, output: BasicVector) -> None:
-        output.SetFromVector(np.concatenate([self._anchor(context), np.zeros(6)]))
+        def _update(self, context, discrete_state) -> None:
+            a = context.get_discrete_state(self._index).CopyToVector()
+            q = self._state_in.Eval(context)[:6]
+            u = self._effort_in.Eval(context)
+            new = [q[i] + u[i] / self._kp[i]
+                   if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
+                   for i in range(6)]  # fmt: skip
+            discrete_state.get_mutable_vector(self._index).set_value(np.array(new))
 
-    def _calc_explicit(self, context, output: BasicVector) -> None:
-        v = self._state_in.Eval(context)[6:]
-        output.SetFromVector(self._config.explicit_torque(v))
+        def _calc_desired(self, context, output: BasicVector_[T]) -> None:
+            a = context.get_discrete_state(self._index).CopyToVector()
+            output.SetFromVector(np.concatenate([a, np.zeros(6)]))
 
-    def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
-        """(kp [N·m/rad], kd [N·m·s/rad]) of the friction actuators."""
-        return self._kp, self._kp * self._config.stick_damping_time
+        def _calc_explicit(self, context, output: BasicVector_[T]) -> None:
+            v = self._state_in.Eval(context)[6:]
+            output.SetFromVector(self._config.explicit_torque(v))
+
+        def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
+            """(kp [N·m/rad], kd [N·m·s/rad]) of the friction actuators."""
+            return self._kp, self._kp * self._config.stick_damping_time
+
+    return Impl
+
+
+FrictionAnchor = FrictionAnchor_[None]

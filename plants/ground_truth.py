@@ -18,92 +18,103 @@ Example:
     >>> # Built and wired by plants.station.MakeStation; see there.
 """
 
-from __future__ import annotations
-
 import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.multibody.math import SpatialForce_
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from plants.compliant_mount import MountHandles
 from plants.mount_load_cells import LoadCellMountConfig, cell_forces
 from plants.mount_spoke_plate import SpokePlateMountConfig
 
 
-class GroundTruth(LeafSystem):
-    """Exports true base wrench, joint torques and the mount's sensing-element loads.
+@TemplateSystem.define("GroundTruth_", T_list=[float, AutoDiffXd])
+def GroundTruth_(T):
+    class Impl(LeafSystem_[T]):
+        """Exports true base wrench, joint torques and the mount's sensing-element loads.
 
-    Input ports:
-        reaction_forces: The plant's reaction forces (abstract, one SpatialForce per joint).
-        plant_state: The plant's full state [q; v].
+        Input ports:
+            reaction_forces: The plant's reaction forces (abstract, one SpatialForce per joint).
+            plant_state: The plant's full state [q; v].
 
-    Output ports:
-        true_base_wrench: F_Bo_B, arm on sensor, [τ (N·m); f (N)] (6).
-        true_sensor_wrench: Top body on elastic elements at Bo, in B (6). Absent for the
-            ideal mount (where it equals the base wrench plus nothing: no top body mass).
-        true_joint_torque: Per arm joint, about its axis [N·m] (6).
-        mount_deflection: Mount joint positions (x, y, z [m], rx, ry, rz [rad]) (6).
-        true_cell_forces: load_cells only: per cell [f_w (compression), f_tx, f_ty] [N] (9).
-        true_gauge_strains: spoke_plate only: eight surface strains [-], spoke 1 top,
-            spoke 1 bottom, ..., spoke 4 bottom.
-    """
+        Output ports:
+            true_base_wrench: F_Bo_B, arm on sensor, [τ (N·m); f (N)] (6).
+            true_sensor_wrench: Top body on elastic elements at Bo, in B (6). Absent for the
+                ideal mount (where it equals the base wrench plus nothing: no top body mass).
+            true_joint_torque: Per arm joint, about its axis [N·m] (6).
+            mount_deflection: Mount joint positions (x, y, z [m], rx, ry, rz [rad]) (6).
+            true_cell_forces: load_cells only: per cell [f_w (compression), f_tx, f_ty] [N] (9).
+            true_gauge_strains: spoke_plate only: eight surface strains [-], spoke 1 top,
+                spoke 1 bottom, ..., spoke 4 bottom.
+        """
 
-    def __init__(self, plant, arm_joints, base_weld, mount: MountHandles | None,
-                 mount_config=None):  # fmt: skip
-        super().__init__()
-        self._arm_joint_indices = [int(j.index()) for j in arm_joints]
-        self._axes = [np.asarray(j.revolute_axis()) for j in arm_joints]
-        self._weld_index = int(base_weld.index())
-        self._mount = mount
-        self._config = mount_config
-        self._reactions = self.DeclareAbstractInputPort(
-            "reaction_forces", AbstractValue.Make([SpatialForce()] * plant.num_joints())
-        )
-        self._state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
-        self._nq = plant.num_positions()
-        self._mount_q = (
-            [j.position_start() for j in mount.joints] if mount is not None else []
-        )
-        self.DeclareVectorOutputPort("true_base_wrench", 6, self._calc_base)
-        self.DeclareVectorOutputPort("true_joint_torque", 6, self._calc_joint_torque)
-        if mount is not None:
-            self.DeclareVectorOutputPort("true_sensor_wrench", 6, self._calc_sensor)
-            self.DeclareVectorOutputPort("mount_deflection", 6, self._calc_deflection)
-        if isinstance(mount_config, LoadCellMountConfig):
-            self.DeclareVectorOutputPort("true_cell_forces", 9, self._calc_cells)
-        if isinstance(mount_config, SpokePlateMountConfig):
-            self._strain_matrix = mount_config.gauge_strain_matrix()
-            self.DeclareVectorOutputPort("true_gauge_strains", 8, self._calc_strains)
+        def _construct(self, plant, arm_joints, base_weld, mount: MountHandles | None, mount_config=None,
+                       converter=None):  # fmt: skip
+            LeafSystem_[T].__init__(self, converter)
+            self._ctor_args = (plant, arm_joints, base_weld, mount, mount_config)
+            self._arm_joint_indices = [int(j.index()) for j in arm_joints]
+            self._axes = [np.asarray(j.revolute_axis()) for j in arm_joints]
+            self._weld_index = int(base_weld.index())
+            self._mount = mount
+            self._config = mount_config
+            self._reactions = self.DeclareAbstractInputPort(
+                "reaction_forces", AbstractValue.Make([SpatialForce_[T]()] * plant.num_joints())
+            )
+            self._state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+            self._nq = plant.num_positions()
+            self._mount_q = (
+                [j.position_start() for j in mount.joints] if mount is not None else []
+            )
+            self.DeclareVectorOutputPort("true_base_wrench", 6, self._calc_base)
+            self.DeclareVectorOutputPort("true_joint_torque", 6, self._calc_joint_torque)
+            if mount is not None:
+                self.DeclareVectorOutputPort("true_sensor_wrench", 6, self._calc_sensor)
+                self.DeclareVectorOutputPort("mount_deflection", 6, self._calc_deflection)
+            if isinstance(mount_config, LoadCellMountConfig):
+                self.DeclareVectorOutputPort("true_cell_forces", 9, self._calc_cells)
+            if isinstance(mount_config, SpokePlateMountConfig):
+                self._strain_matrix = mount_config.gauge_strain_matrix()
+                self.DeclareVectorOutputPort("true_gauge_strains", 8, self._calc_strains)
 
-    def _calc_base(self, context, output: BasicVector) -> None:
-        F = self._reactions.Eval(context)[self._weld_index]
-        output.SetFromVector(-F.get_coeffs())
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, *other._ctor_args, converter=converter)
 
-    def _calc_joint_torque(self, context, output: BasicVector) -> None:
-        reactions = self._reactions.Eval(context)
-        tau = [reactions[i].rotational() @ a for i, a in zip(self._arm_joint_indices,
-                                                              self._axes, strict=True)]
-        output.SetFromVector(np.array(tau))
+        def _calc_base(self, context, output: BasicVector_[T]) -> None:
+            F = self._reactions.Eval(context)[self._weld_index]
+            output.SetFromVector(-F.get_coeffs())
 
-    def _elastic_on_top_C(self, context) -> SpatialForce:
-        return self._reactions.Eval(context)[int(self._mount.joints[-1].index())]
+        def _calc_joint_torque(self, context, output: BasicVector_[T]) -> None:
+            reactions = self._reactions.Eval(context)
+            tau = [reactions[i].rotational() @ a for i, a in zip(self._arm_joint_indices,
+                                                                  self._axes, strict=True)]
+            output.SetFromVector(np.array(tau))
 
-    def _calc_sensor(self, context, output: BasicVector) -> None:
-        # Reaction on T at Co, in C (C is parallel to B); the sensing elements feel the
-        # opposite, shifted from Co to Bo.
-        F_TCo = self._elastic_on_top_C(context)
-        F_Bo = F_TCo.Shift(-self._mount.p_BoCo_B)
-        output.SetFromVector(-F_Bo.get_coeffs())
+        def _elastic_on_top_C(self, context) -> SpatialForce_[T]:
+            return self._reactions.Eval(context)[int(self._mount.joints[-1].index())]
 
-    def _calc_deflection(self, context, output: BasicVector) -> None:
-        x = self._state.Eval(context)
-        output.SetFromVector(np.array([x[i] for i in self._mount_q]))
+        def _calc_sensor(self, context, output: BasicVector_[T]) -> None:
+            # Reaction on T at Co, in C (C is parallel to B); the sensing elements feel the
+            # opposite, shifted from Co to Bo.
+            F_TCo = self._elastic_on_top_C(context)
+            F_Bo = F_TCo.Shift(-self._mount.p_BoCo_B)
+            output.SetFromVector(-F_Bo.get_coeffs())
 
-    def _calc_cells(self, context, output: BasicVector) -> None:
-        F = self._elastic_on_top_C(context)
-        output.SetFromVector(cell_forces(self._config, F.rotational(), F.translational()).ravel())
+        def _calc_deflection(self, context, output: BasicVector_[T]) -> None:
+            x = self._state.Eval(context)
+            output.SetFromVector(np.array([x[i] for i in self._mount_q]))
 
-    def _calc_strains(self, context, output: BasicVector) -> None:
-        x = self._state.Eval(context)
-        twist = np.array([x[i] for i in self._mount_q])
-        output.SetFromVector(self._strain_matrix @ twist)
+        def _calc_cells(self, context, output: BasicVector_[T]) -> None:
+            F = self._elastic_on_top_C(context)
+            output.SetFromVector(cell_forces(self._config, F.rotational(), F.translational()).ravel())
+
+        def _calc_strains(self, context, output: BasicVector_[T]) -> None:
+            x = self._state.Eval(context)
+            twist = np.array([x[i] for i in self._mount_q])
+            output.SetFromVector(self._strain_matrix @ twist)
+
+    return Impl
+
+
+GroundTruth = GroundTruth_[None]

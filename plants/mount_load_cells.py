@@ -119,12 +119,11 @@ def cell_forces(config: LoadCellMountConfig, tau_C: np.ndarray, f_C: np.ndarray)
     r = config.cell_positions_B() - config.p_BoCo_B()
     # Vertical: upward forces f_w,i on the plate satisfy Σ f = f_z, Σ y f = τx, -Σ x f = τy.
     A = np.vstack([np.ones(3), r[:, 1], -r[:, 0]])
-    f_w = np.linalg.solve(A, np.array([f_C[2], tau_C[0], tau_C[1]]))
+    f_w = np.linalg.inv(A) @ np.array([f_C[2], tau_C[0], tau_C[1]])
     rr = np.sum(r[:, 0] ** 2 + r[:, 1] ** 2)
-    out = np.zeros((3, 3))
-    out[:, 0] = f_w
     # Transverse: each cell carries a third of (f_x, f_y) plus its share of M_z; the
-    # cell feels the opposite of what it exerts on the plate.
-    out[:, 1] = -(f_C[0] / 3 - tau_C[2] * r[:, 1] / rr)
-    out[:, 2] = -(f_C[1] / 3 + tau_C[2] * r[:, 0] / rr)
-    return out
+    # cell feels the opposite of what it exerts on the plate. (Plain arithmetic, so the
+    # function also runs on AutoDiffXd arrays.)
+    f_tx = -(f_C[0] / 3 - tau_C[2] * r[:, 1] / rr)
+    f_ty = -(f_C[1] / 3 + tau_C[2] * r[:, 0] / rr)
+    return np.column_stack([f_w, f_tx, f_ty])

@@ -246,14 +246,20 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     limit, _ = friction.limit_and_bias()
     anchor = None
     if discrete:
-        if friction.stick_model == "anchor":
+        if not np.any(friction.has_friction()):
+            kp_f, kd_f = np.zeros(6), np.zeros(6)
+        elif friction.stick_model == "anchor":
             anchor = FrictionAnchor(friction, config.time_step)
             kp_f, kd_f = anchor.friction_gains()
         else:
             kp_f, kd_f = np.zeros(6), np.full(6, friction.damper_gain)
         for joint, e, kp, kd in zip(arm_joints, limit, kp_f, kd_f, strict=True):
             act = plant.AddJointActuator(f"{joint.name()}_friction", joint, max(e, 1e-9))
-            act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd if e > 0 else 0)))
+            # Every friction actuator must be PD-controlled, even where there is no static
+            # friction (e = 0: negligible d, effort 1e-9): in drake 1.51 a joint with two
+            # actuators without PD gains (or with p = d = 0) receives no actuation at all,
+            # so a frictionless joint would ignore its motor (test_station_actuation).
+            act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd) if e > 0 else 1e-9))
     plant.Finalize()
 
     nv = plant.num_velocities()
@@ -263,7 +269,8 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
 
     # Arm actuation: [motor (6), friction feedforward (6) = 0].
     n_arm_act = plant.num_actuated_dofs(arm_instance)
-    act_mux = builder.AddNamedSystem("arm_actuation_mux", Multiplexer([6, n_arm_act - 6]))
+    act_mux = builder.AddNamedSystem("arm_actuation_mux",
+                                     Multiplexer([6, n_arm_act - 6] if n_arm_act > 6 else [6]))  # fmt: skip
     builder.Connect(act_mux.get_output_port(), plant.get_actuation_input_port(arm_instance))
     if n_arm_act > 6:
         zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
@@ -272,8 +279,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     if config.actuation == "drive":
         G = np.array([m.default_gear_ratio() for m in motors])
         effort = np.array([m.effort_limit() for m in motors])
-        drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step
-                                                      or 4e-4))  # fmt: skip
+        drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step))
         builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
     else:
         motor_ff = builder.AddNamedSystem("motor_feedforward_zero", ConstantVectorSource(np.zeros(6)))
@@ -326,8 +332,9 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
         motor_des = None
 
     if mount is not None:
-        zero6 = builder.AddNamedSystem("mount_actuation_zero", ConstantVectorSource(np.zeros(6)))
-        builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
+        if plant.num_actuated_dofs(mount.instance):
+            zero6 = builder.AddNamedSystem("mount_actuation_zero", ConstantVectorSource(np.zeros(6)))
+            builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
         if discrete:
             zero12m = builder.AddNamedSystem("mount_rest_state", ConstantVectorSource(np.zeros(12)))
             builder.Connect(zero12m.get_output_port(),

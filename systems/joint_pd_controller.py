@@ -1,12 +1,14 @@
-"""Discrete joint PD position controller producing motor torque commands.
+"""Joint PD position controller producing motor torque commands.
 
-Every ``period`` [s] it samples the joint state and the reference and holds
+For n joints (n = len(kp)), every ``period`` [s] it samples the joint state and the
+reference and holds
 
     τ_joint = Kp (q_d - q) + Kd (v_d - v) + τ_ff,    τ_motor = τ_joint / G,
 
 so the command reaches the drive one tick after the measurement it is computed from
-(one sample of delay, as a real controller has). Written as a TemplateSystem so a loop
-containing it converts to AutoDiffXd for linearization.
+(one sample of delay, as a real controller has). ``period = 0`` gives the continuous-time
+law (direct feedthrough, no state) for continuous-time analysis builds. Written as a
+TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 
 Example:
     >>> import numpy as np
@@ -25,40 +27,57 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 @TemplateSystem.define("JointPdController_")
 def JointPdController_(T):
     class Impl(LeafSystem_[T]):
-        """PD on six joints; ports as in the module docstring.
+        """PD on n joints; ports as in the module docstring.
 
         Input ports:
-            joint_state: [q (rad); v (rad/s)] (12).
-            desired_state: [q_d (rad); v_d (rad/s)] (12).
-            feedforward_torque: Joint-side feedforward τ_ff [N·m] (6); zero if unconnected.
+            joint_state: [q (rad); v (rad/s)] (2n).
+            desired_state: [q_d (rad); v_d (rad/s)] (2n).
+            feedforward_torque: Joint-side feedforward τ_ff [N·m] (n); zero if unconnected.
 
         Output ports:
-            motor_torque_command: Motor-side torque [N·m] (6), held between ticks.
+            motor_torque_command: Motor-side torque [N·m] (n), held between ticks
+                (``period > 0``) or computed continuously (``period = 0``).
         """
 
         def _construct(self, kp, kd, gear_ratio, period, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            self._kp = np.asarray(kp, dtype=float)
-            self._kd = np.asarray(kd, dtype=float)
-            self._G = np.asarray(gear_ratio, dtype=float)
+            self._kp = np.asarray(kp, dtype=float).ravel()
+            n = self._kp.size
+            self._kd = np.asarray(kd, dtype=float).ravel()
+            self._G = np.asarray(gear_ratio, dtype=float).ravel()
+            if self._kd.size != n or self._G.size != n:
+                raise ValueError(f"JointPdController: kp, kd, gear_ratio need one entry per joint ({n})")
+            self._n = n
             self._period = float(period)
-            self._state_in = self.DeclareVectorInputPort("joint_state", 12)
-            self._desired_in = self.DeclareVectorInputPort("desired_state", 12)
-            self._ff_in = self.DeclareVectorInputPort("feedforward_torque", 6)
-            index = self.DeclareDiscreteState(6)
-            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-            self.DeclareStateOutputPort("motor_torque_command", index)
+            if not self._period >= 0:
+                raise ValueError(f"JointPdController: period must be >= 0, got {period}")
+            self._state_in = self.DeclareVectorInputPort("joint_state", 2 * n)
+            self._desired_in = self.DeclareVectorInputPort("desired_state", 2 * n)
+            self._ff_in = self.DeclareVectorInputPort("feedforward_torque", n)
+            if self._period > 0:
+                index = self.DeclareDiscreteState(n)
+                self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+                self.DeclareStateOutputPort("motor_torque_command", index)
+            else:
+                self.DeclareVectorOutputPort("motor_torque_command", n, self._calc_continuous)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._kp, other._kd, other._G, other._period, converter)
 
-        def _update(self, context, discrete_state):
+        def _command(self, context):
+            n = self._n
             x = self._state_in.Eval(context)
             xd = self._desired_in.Eval(context)
-            tau = self._kp * (xd[:6] - x[:6]) + self._kd * (xd[6:] - x[6:])
+            tau = self._kp * (xd[:n] - x[:n]) + self._kd * (xd[n:] - x[n:])
             if self._ff_in.HasValue(context):
                 tau = tau + self._ff_in.Eval(context)
-            discrete_state.get_mutable_vector(0).SetFromVector(tau / self._G)
+            return tau / self._G
+
+        def _update(self, context, discrete_state):
+            discrete_state.get_mutable_vector(0).SetFromVector(self._command(context))
+
+        def _calc_continuous(self, context, output):
+            output.SetFromVector(self._command(context))
 
     return Impl
 

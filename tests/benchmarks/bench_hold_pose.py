@@ -20,7 +20,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.static_scenario import DEFAULT_GAINS, MakeStaticDiagram, StaticScenario
+from diagrams.static_scenario import DEFAULT_GAINS, FixHoldInputs, MakeStaticDiagram, StaticScenario
 from plants.station import MakeStation, StationConfig
 
 Q = [0.3, 0.52, 0.3, 0.2, 0.6, 0.1]
@@ -38,7 +38,12 @@ def _time(diagram, init, duration):
 def bench(mount: str, duration: float) -> dict:
     scenario = StaticScenario(station=StationConfig(arm="tx90l", mount=mount, q0=Q))
     diagram, station, _ = MakeStaticDiagram(scenario)
-    rtf_ours = _time(diagram, station.SetInitialState, duration)
+
+    def init(context):
+        FixHoldInputs(diagram, context, scenario)
+        station.SetInitialState(context)
+
+    rtf_ours = _time(diagram, init, duration)
     kp, kd = DEFAULT_GAINS["tx90l"]
     cfg = StationConfig(arm="tx90l", mount=mount, q0=Q, actuation="builtin_pd",
                         builtin_pd_kp=kp, builtin_pd_kd=kd)  # fmt: skip

@@ -1,0 +1,148 @@
+"""Single joint under PD: the analysis engine's closed-form reference scenario.
+
+One revolute joint about the vertical axis (gravity does no work on it) with inertia J
+[kg·m²] and viscous damping b [N·m·s/rad], driven by a torque u [N·m]:
+
+    J q̈ = -b q̇ + u + d,     u = Kp (q_d - q) + Kd (v_d - v),
+
+with the PD sampled and held at ``period`` [s] (``systems/joint_pd_controller.py``) and
+d an exported disturbance torque. With ``plant_time_step = 0`` the plant is continuous,
+so the sampled loop is the zero-order-hold discretization of the plant closed through
+the controller, and the continuous loop (``period = 0``) has the textbook poles of
+J s² + (b + Kd) s + Kp: both have closed forms the tests compare against. With
+``plant_time_step = period`` the plant is Drake's discrete SAP plant.
+
+Exported inputs: desired_state [q_d rad, v_d rad/s], disturbance_torque [N·m].
+Exported outputs: joint_state [q rad, v rad/s], motor_torque_command [N·m].
+
+Example:
+    >>> from diagrams.single_joint import SingleJointScenario, RunSingleJoint
+    >>> metrics = RunSingleJoint(SingleJointScenario(duration=0.2))
+    >>> abs(metrics["final_error_rad"]) < 1e-3
+    True
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import RevoluteJoint, RotationalInertia, SpatialInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, LogVectorOutput
+
+from diagrams.divergence import AdvanceChecked, MonitorDivergence
+from plants.validation import check_scalar
+from systems.joint_pd_controller import JointPdController
+
+#: Units of the exported ports, per element.
+PORT_UNITS = {
+    "desired_state": ["rad", "rad/s"],
+    "disturbance_torque": ["N·m"],
+    "joint_state": ["rad", "rad/s"],
+    "motor_torque_command": ["N·m"],
+}
+
+
+@dataclass
+class SingleJointScenario:
+    """A step response of one joint under PD.
+
+    Attributes:
+        inertia: J [kg·m²].
+        damping: Viscous joint damping b [N·m·s/rad].
+        kp: Proportional gain [N·m/rad].
+        kd: Derivative gain [N·m·s/rad].
+        period: Controller period [s]; 0 for a continuous PD (analysis builds).
+        plant_time_step: 0 for a continuous plant, else the SAP plant's step [s].
+        q_ref: Reference angle [rad] (a step from q = 0 at t = 0).
+        duration: Simulated time [s].
+        divergence_limit: |state| above which the run is called unstable [rad, rad/s].
+    """
+
+    inertia: float = 0.05
+    damping: float = 0.1
+    kp: float = 200.0
+    kd: float = 4.0
+    period: float = 4e-4
+    plant_time_step: float = 0.0
+    q_ref: float = 0.01
+    duration: float = 1.0
+    divergence_limit: float = 1e3
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_scalar("inertia", self.inertia, positive=True)
+        check_scalar("damping", self.damping, nonnegative=True)
+        check_scalar("kp", self.kp, nonnegative=True)
+        check_scalar("kd", self.kd, nonnegative=True)
+        check_scalar("period", self.period, nonnegative=True)
+        check_scalar("plant_time_step", self.plant_time_step, nonnegative=True)
+        check_scalar("q_ref", self.q_ref)
+        check_scalar("duration", self.duration, positive=True)
+        check_scalar("divergence_limit", self.divergence_limit, positive=True)
+
+
+def MakeSingleJointDiagram(scenario: SingleJointScenario):
+    """Builds plant + PD; returns (diagram, plant). Inputs and outputs as in the module docstring."""
+    scenario.validate()
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=scenario.plant_time_step,
+                                                      discrete_contact_approximation="sap",
+                                                      use_sampled_output_ports=False), builder)  # fmt: skip
+    J = scenario.inertia
+    body = plant.AddRigidBody("link", SpatialInertia.MakeFromCentralInertia(
+        1.0, np.zeros(3), RotationalInertia(J, J, J)))  # fmt: skip
+    joint = plant.AddJoint(RevoluteJoint("joint", plant.world_frame(), body.body_frame(), [0, 0, 1],
+                                         scenario.damping))  # fmt: skip
+    plant.AddJointActuator("motor", joint)
+    plant.Finalize()
+    pd = builder.AddNamedSystem("joint_pd", JointPdController([scenario.kp], [scenario.kd], [1.0], scenario.period))
+    add = builder.AddNamedSystem("torque_sum", Adder(2, 1))
+    builder.Connect(plant.get_state_output_port(), pd.GetInputPort("joint_state"))
+    builder.Connect(pd.get_output_port(), add.get_input_port(0))
+    builder.Connect(add.get_output_port(), plant.get_actuation_input_port())
+    builder.ExportInput(pd.GetInputPort("desired_state"), "desired_state")
+    builder.ExportInput(add.get_input_port(1), "disturbance_torque")
+    builder.ExportOutput(plant.get_state_output_port(), "joint_state")
+    builder.ExportOutput(pd.get_output_port(), "motor_torque_command")
+    logger = LogVectorOutput(plant.get_state_output_port(), builder, max(scenario.period, 1e-3))
+    logger.set_name("joint_state_log")
+    diagram = builder.Build()
+    diagram.set_name("single_joint")
+    return diagram, plant
+
+
+def _fix_inputs(diagram, context, scenario) -> None:
+    diagram.GetInputPort("desired_state").FixValue(context, np.array([scenario.q_ref, 0.0]))
+    diagram.GetInputPort("disturbance_torque").FixValue(context, np.zeros(1))
+
+
+def SingleJointOperatingPoint(scenario: SingleJointScenario):
+    """(diagram, context, units) at rest at q = q_ref, for linearization."""
+    diagram, plant = MakeSingleJointDiagram(scenario)
+    context = diagram.CreateDefaultContext()
+    _fix_inputs(diagram, context, scenario)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), [scenario.q_ref])
+    return diagram, context, PORT_UNITS
+
+
+def RunSingleJoint(scenario: SingleJointScenario) -> dict:
+    """Step response from q = 0 to q_ref; returns metrics (SI units).
+
+    Raises:
+        DivergenceError: if a state leaves ±divergence_limit or becomes non-finite.
+    """
+    diagram, plant = MakeSingleJointDiagram(scenario)
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    _fix_inputs(diagram, context, scenario)
+    monitor = MonitorDivergence(sim, diagram, scenario.divergence_limit)
+    AdvanceChecked(sim, monitor, scenario.duration)
+    log = diagram.GetSubsystemByName("joint_state_log").FindLog(context)
+    q = log.data()[0]
+    return {
+        "final_error_rad": float(scenario.q_ref - q[-1]),
+        "overshoot": float((np.max(q) - scenario.q_ref) / scenario.q_ref) if scenario.q_ref else 0.0,
+        "max_abs_angle_rad": float(np.max(np.abs(q))),
+    }
