@@ -5,6 +5,11 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense static --arm tx90l --mount load_cells --q 0 0.5 0 0 0.6 0 --out out/static
     basesense static --config my.yaml --set station.tool.mass=3.0 --out out/static
     basesense demo --out out          # static job on every mount, report.md with plots
+    basesense linearize hold --at station.friction_enabled=false --at kd_scale=2 \
+        --inputs feedforward_torque --outputs "joint_state[0:6]" --out out/lin
+    basesense sweep hold --grid kd_scale=2.2:3.0:17 --set station.friction_enabled=false \
+        --set settle_time=1.5 --workers 2 --linearize --out out/sweep_kd [--resume]
+    basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -17,15 +22,14 @@ Example:
 """
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from diagrams.config_overrides import ApplyOverride
 from diagrams.divergence import DivergenceError
 from diagrams.report import PlotBaseWrench, WriteDemoReport
 from diagrams.static_scenario import RunStatic, StaticScenario
@@ -35,33 +39,6 @@ from plants.validation import ConfigError
 
 class UsageError(Exception):
     """A bad command-line argument; printed as one line, exit code 2."""
-
-
-def _apply_set(obj, assignment: str) -> None:
-    if "=" not in assignment:
-        raise UsageError(f"--set {assignment}: expected key=value")
-    key, text = assignment.split("=", 1)
-    target = obj
-    parts = key.split(".")
-    for part in parts[:-1]:
-        if not dataclasses.is_dataclass(target) or not hasattr(target, part):
-            raise UsageError(f"--set {key}: no field '{part}'")
-        target = getattr(target, part)
-    leaf = parts[-1]
-    if not dataclasses.is_dataclass(target) or leaf not in {f.name for f in dataclasses.fields(target)}:
-        raise UsageError(f"--set {key}: no field '{leaf}'")
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        raise UsageError(f"--set {key}: cannot read value '{text}'") from None
-    old = getattr(target, leaf)
-    if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if isinstance(old, list) and isinstance(value, list):
-        value = [float(v) for v in value]
-    if old is not None and not isinstance(value, type(old)):
-        raise UsageError(f"--set {key}: expected {type(old).__name__}, got '{text}'")
-    setattr(target, leaf, value)
 
 
 def _load_scenario(args) -> StaticScenario:
@@ -89,9 +66,9 @@ def _load_scenario(args) -> StaticScenario:
         scenario.station.q0 = [float(np.radians(x)) for x in args.q_deg]
     if args.settle_time is not None:
         scenario.settle_time = args.settle_time
-    for assignment in args.set or []:
-        _apply_set(scenario, assignment)
     try:
+        for assignment in args.set or []:
+            ApplyOverride(scenario, assignment)
         scenario.validate()
     except ConfigError as e:
         raise UsageError(str(e)) from None
@@ -108,6 +85,80 @@ def _run_static(args) -> int:
     print(f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
           f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
           f"{metrics.get('mount_lowest_natural_frequency_hz', float('nan')):.1f} Hz -> {out}")  # fmt: skip
+    return 0
+
+
+def _run_linearize(args) -> int:
+    from diagrams.analysis_plots import PlotBode, PlotEigenvalues
+    from diagrams.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
+    from diagrams.scenarios import GetScenario, MakeConfig
+
+    try:
+        spec = GetScenario(args.scenario)
+        config = MakeConfig(spec, args.at or [])
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    inputs = args.inputs if args.inputs is not None else list(spec.default_inputs)
+    outputs = args.outputs if args.outputs is not None else list(spec.default_outputs)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    diagram, context = spec.operating_point(config, args.continuous)
+    op = {"scenario": spec.name, "at": list(args.at or [])}
+    try:
+        if args.continuous:
+            lin = LinearizeContinuous(diagram, context, inputs, outputs, spec.units, op)
+        else:
+            lin = LinearizeSampled(diagram, context, inputs, outputs, spec.units, op, jacobian=args.jacobian)
+    except LinearizationError as e:
+        raise UsageError(str(e)) from None
+    lin.to_npz(out / "linearization.npz")
+    lin.to_mat(out / "linearization.mat")
+    PlotEigenvalues(lin, out / "eigenvalues.png")
+    PlotBode(lin, out / "bode.png")
+    summary = {"description": lin.description(), "stability": lin.stability(),
+               "equilibrium_residual": lin.equilibrium_residual, "operating_point": lin.operating_point,
+               "inputs": [[c.name, c.units] for c in lin.inputs],
+               "outputs": [[c.name, c.units] for c in lin.outputs], "modes": lin.modes_table()}  # fmt: skip
+    (out / "linearization.json").write_text(json.dumps(summary, indent=1))
+    st = lin.stability()
+    print(f"linearize {spec.name}: {lin.method}, {lin.A.shape[0]} states, {st['verdict']} "
+          f"(margin {st['margin']:.3g}) -> {out}")  # fmt: skip
+    return 0
+
+
+def _run_sweep(args) -> int:
+    from diagrams.analysis_plots import PlotSweep1D, PlotSweep2D
+    from diagrams.scenarios import GetScenario
+    from diagrams.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
+
+    try:
+        spec_s = GetScenario(args.scenario)
+        grid = dict(ParseGridArgument(g) for g in args.grid or [])
+        ranges = dict(ParseRangeArgument(r) for r in args.range or [])
+        if args.random and not ranges:
+            raise ConfigError("--random needs at least one --range key=low:high")
+        if ranges and not args.random:
+            raise ConfigError("--range needs --random N")
+        spec = SweepSpec(scenario=args.scenario, grid=grid, random=ranges, samples=args.random or 0,
+                         seed=args.seed, base=list(args.set or []), linearize=args.linearize)  # fmt: skip
+        result = RunSweep(spec, args.out, executor=args.executor, workers=args.workers,
+                          scheduler=args.scheduler, resume=args.resume, progress=not args.no_progress)  # fmt: skip
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    except KeyboardInterrupt:
+        print(f"basesense: interrupted; finished points are in {args.out}/results.csv (--resume continues)",
+              file=sys.stderr)  # fmt: skip
+        return 130
+    out = Path(args.out)
+    keys = spec.keys()
+    for metric in spec_s.metrics:
+        if len(keys) == 1:
+            PlotSweep1D(result, keys[0], metric, out / f"sweep_{metric}.png")
+        elif len(keys) == 2 and grid:
+            PlotSweep2D(result, keys[0], keys[1], metric, out / f"heatmap_{metric}.png")
+    s = result.summary
+    print(f"sweep {spec.scenario}: {s['recorded']}/{s['points']} points, ok {s['ok']}, unstable {s['unstable']}, "
+          f"failed {s['failed']} -> {out}")  # fmt: skip
     return 0
 
 
@@ -129,6 +180,30 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a field (dotted path)")
     st.add_argument("--out", required=True)
     st.set_defaults(func=_run_static)
+    lin = sub.add_parser("linearize", help="linearize a scenario's loop at an operating point (.npz, .mat, plots)")
+    lin.add_argument("scenario", help="registered scenario (hold, single_joint) or module:SPEC")
+    lin.add_argument("--at", action="append", metavar="KEY=VALUE", help="config field defining the operating point")
+    lin.add_argument("--inputs", nargs="*", help="input channels: port, port[i] or port[i:j]")
+    lin.add_argument("--outputs", nargs="*", help="output channels: port, port[i] or port[i:j]")
+    lin.add_argument("--continuous", action="store_true", help="time_step = 0 build through Drake's Linearize")
+    lin.add_argument("--jacobian", default="auto", choices=["auto", "autodiff", "central_difference"])
+    lin.add_argument("--out", required=True)
+    lin.set_defaults(func=_run_linearize)
+    sw = sub.add_parser("sweep", help="run a scenario over a grid or a random sample; results.csv streamed")
+    sw.add_argument("scenario", help="registered scenario (hold, single_joint) or module:SPEC")
+    sw.add_argument("--grid", action="append", metavar="KEY=START:STOP:N", help="or KEY=v1,v2,...")
+    sw.add_argument("--random", type=int, metavar="N", help="N random points (with --range)")
+    sw.add_argument("--range", action="append", metavar="KEY=LOW:HIGH", help="uniform range for --random")
+    sw.add_argument("--seed", type=int, default=0)
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every point")
+    sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    sw.add_argument("--executor", default="local", choices=["local", "dask"])
+    sw.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
+    sw.add_argument("--linearize", action="store_true", help="also record the linearized verdict per point")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in --out")
+    sw.add_argument("--no-progress", action="store_true")
+    sw.add_argument("--out", required=True)
+    sw.set_defaults(func=_run_sweep)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

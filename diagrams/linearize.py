@@ -232,8 +232,10 @@ class Linearization:
     def description(self) -> str:
         """One line saying what this model is (written into every exported file)."""
         if self.time_step > 0:
-            return (f"discrete-time model, period {self.time_step:g} s: exact AutoDiff Jacobian of one period "
-                    "of the periodic update (x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k])")  # fmt: skip
+            how = self.operating_point.get("jacobian_method", "autodiff")
+            how = "AutoDiff" if how == "autodiff" else "central differences about a moving SAP state"
+            return (f"discrete-time model, period {self.time_step:g} s: Jacobian ({how}) of one period of the "
+                    "periodic update (x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k])")  # fmt: skip
         return "continuous-time model (time_step = 0 build, Drake Linearize): dx/dt = A x + B u, y = C x + D u"
 
     def to_npz(self, path) -> Path:
@@ -659,7 +661,7 @@ def LinearizeContinuous(diagram, context, inputs: list[str], outputs: list[str],
                     diagram, context,
                     input_port_index=diagram.GetInputPort(ip).get_index() if ip else InputPortSelection.kNoInput,
                     output_port_index=diagram.GetOutputPort(op).get_index() if op else OutputPortSelection.kNoOutput,
-                    equilibrium_check_tolerance=None,
+                    equilibrium_check_tolerance=np.inf,  # the residual is reported instead
                 )  # fmt: skip
             except BaseException as e:
                 if isinstance(e, KeyboardInterrupt):

@@ -56,6 +56,9 @@ class StaticScenario:
             (the drives saturate before the state blows up, so a norm limit alone
             would miss an unstable hold).
         state_limit: Any state element beyond this magnitude (SI units) is divergence.
+        stop_on_saturation: A drive saturating while holding means the loop has lost
+            control (an unstable hold ends in a bounded, saturated limit cycle, which
+            neither limit above would see): report it as divergence.
     """
 
     station: StationConfig = field(default_factory=StationConfig)
@@ -67,6 +70,7 @@ class StaticScenario:
     log_period: float = 4e-3
     speed_limit: float = 0.5
     state_limit: float = 1e3
+    stop_on_saturation: bool = True
 
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
         """The PD gains in use (defaults filled in, scales applied) [N·m/rad, N·m·s/rad]."""
@@ -149,6 +153,13 @@ def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
     return diagram, station, loggers
 
 
+def _hold_watch(diagram, scenario: StaticScenario) -> dict:
+    watch = {"joint speed": (diagram.GetOutputPort("joint_state"), slice(6, 12), scenario.speed_limit)}
+    if scenario.stop_on_saturation and diagram.HasOutputPort("saturated"):
+        watch["drive saturation"] = (diagram.GetOutputPort("saturated"), slice(0, 6), 0.5)
+    return watch
+
+
 def FixHoldInputs(diagram, context, scenario: StaticScenario) -> None:
     """Fixes the hold reference (q_d = station.q0, v_d = 0) and zero feedforward."""
     q0 = np.asarray(scenario.station.q0, dtype=float)
@@ -176,9 +187,7 @@ def StaticOperatingPoint(scenario: StaticScenario, continuous: bool = False):
     station.SetInitialState(ctx)
     sim.Initialize()
     if np.any(station.friction.has_friction()):
-        speeds = discrete.GetOutputPort("joint_state")
-        monitor = MonitorDivergence(sim, discrete, scenario.state_limit,
-                                    watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+        monitor = MonitorDivergence(sim, discrete, scenario.state_limit, watch=_hold_watch(discrete, scenario))
         AdvanceChecked(sim, monitor, scenario.settle_time)
     ctx.SetTime(0.0)
     RefineFixedPoint(discrete, ctx)
@@ -236,9 +245,7 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
     context = sim.get_mutable_context()
     FixHoldInputs(diagram, context, scenario)
     station.SetInitialState(context)
-    speeds = diagram.GetOutputPort("joint_state")
-    monitor = MonitorDivergence(sim, diagram, scenario.state_limit,
-                                watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+    monitor = MonitorDivergence(sim, diagram, scenario.state_limit, watch=_hold_watch(diagram, scenario))
     AdvanceChecked(sim, monitor, scenario.settle_time)
     logs = {}
     for name, logger in loggers.items():

@@ -1,0 +1,172 @@
+"""The registry of scenarios the analysis engine (linearize, sweep) can drive.
+
+A scenario is a config dataclass plus three functions: ``run`` (simulate; return scalar
+metrics; raise DivergenceError if it diverges), ``operating_point`` (a diagram and its
+context at the point to linearize about; ``continuous=True`` for a ``time_step = 0``
+build) and the units of its exported ports. Later scenarios register themselves here
+with ``RegisterScenario``; ``basesense linearize`` and ``basesense sweep`` then work on
+them without change.
+
+Registered now:
+    hold: the static scenario's joint PD holding a pose on its mount
+        (``diagrams/static_scenario.py``).
+    single_joint: one joint under sampled PD, the closed-form reference
+        (``diagrams/single_joint.py``).
+
+Example:
+    >>> from diagrams.scenarios import GetScenario, MakeConfig
+    >>> spec = GetScenario("single_joint")
+    >>> config = MakeConfig(spec, ["kd=2.0", "duration=0.1"])
+    >>> sorted(spec.run(config))[:2]
+    ['final_error_rad', 'max_abs_angle_rad']
+"""
+
+import copy
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from diagrams.config_overrides import ApplyOverride, SetField
+from plants.validation import ConfigError
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """How the analysis engine drives one scenario.
+
+    Attributes:
+        name: Registry key.
+        description: One line.
+        config_type: The scenario's config dataclass (defaults = embedded defaults).
+        run: config -> {metric name: float}; raises DivergenceError when it diverges.
+        operating_point: (config, continuous) -> (diagram, context) to linearize about.
+        units: Exported port name -> per-element units.
+        metrics: Names of the scalar metrics ``run`` returns (the sweep's CSV columns).
+        default_inputs, default_outputs: Channels ``basesense linearize`` uses by default.
+        seed_fields: Dotted config paths that take each sweep point's seed.
+    """
+
+    name: str
+    description: str
+    config_type: type
+    run: Callable
+    operating_point: Callable
+    units: dict
+    metrics: tuple
+    default_inputs: tuple = ()
+    default_outputs: tuple = ()
+    seed_fields: tuple = field(default_factory=tuple)
+
+
+_REGISTRY: dict[str, ScenarioSpec] = {}
+
+
+def RegisterScenario(spec: ScenarioSpec) -> None:
+    """Adds (or replaces) a scenario in the registry."""
+    _REGISTRY[spec.name] = spec
+
+
+def ScenarioNames() -> list[str]:
+    """Registered scenario names, sorted."""
+    _register_builtin()
+    return sorted(_REGISTRY)
+
+
+def GetScenario(name: str) -> ScenarioSpec:
+    """The registered scenario ``name``, or ``package.module:ATTRIBUTE`` naming a ScenarioSpec.
+
+    The second form lets a user's own scenario run in sweep workers (which import it)
+    without registering it. ConfigError listing the known names otherwise.
+    """
+    _register_builtin()
+    if ":" in name:
+        import importlib
+
+        module, _, attr = name.partition(":")
+        try:
+            spec = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as e:
+            raise ConfigError(f"scenario: cannot import '{name}' ({e})") from None
+        if not isinstance(spec, ScenarioSpec):
+            raise ConfigError(f"scenario: '{name}' is not a ScenarioSpec")
+        return spec
+    if name not in _REGISTRY:
+        raise ConfigError(f"scenario: '{name}' is not one of {', '.join(sorted(_REGISTRY))}")
+    return _REGISTRY[name]
+
+
+def MakeConfig(spec: ScenarioSpec, overrides: list[str] | None = None, values: dict | None = None,
+               seed: int | None = None):  # fmt: skip
+    """Default config of ``spec`` with ``key=value`` overrides, then ``values`` (key -> value), validated.
+
+    ``seed`` (if given) is written into every ``spec.seed_fields`` path.
+    """
+    config = spec.config_type()
+    for assignment in overrides or []:
+        ApplyOverride(config, assignment)
+    for key, value in (values or {}).items():
+        SetField(config, key, copy.deepcopy(value))
+    if seed is not None:
+        for path in spec.seed_fields:
+            SetField(config, path, int(seed))
+    config.validate()
+    return config
+
+
+# --- built-in scenarios ------------------------------------------------------------
+
+
+def _hold_run(config) -> dict:
+    from diagrams.static_scenario import RunStatic
+
+    metrics, logs = RunStatic(config, with_modes=False)
+    return {
+        "base_wrench_relative_error": metrics["base_wrench_relative_error"],
+        "max_joint_speed_at_readout_rad_s": metrics["max_joint_speed_at_readout_rad_s"],
+        "saturated_any": float(metrics["saturated_any"]),
+    }
+
+
+def _hold_operating_point(config, continuous: bool):
+    from diagrams.static_scenario import StaticOperatingPoint
+
+    return StaticOperatingPoint(config, continuous=continuous)
+
+
+def _single_joint_run(config) -> dict:
+    from diagrams.single_joint import RunSingleJoint
+
+    return RunSingleJoint(config)
+
+
+def _single_joint_operating_point(config, continuous: bool):
+    from diagrams.single_joint import SingleJointOperatingPoint
+
+    if continuous:
+        config = copy.deepcopy(config)
+        config.period = 0.0
+        config.plant_time_step = 0.0
+    diagram, context, _ = SingleJointOperatingPoint(config)
+    return diagram, context
+
+
+def _register_builtin() -> None:
+    if "hold" in _REGISTRY and "single_joint" in _REGISTRY:
+        return
+    from diagrams.single_joint import PORT_UNITS as SINGLE_UNITS
+    from diagrams.single_joint import SingleJointScenario
+    from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
+    from diagrams.static_scenario import StaticScenario
+
+    RegisterScenario(ScenarioSpec(
+        name="hold", description="joint PD holds station.q0 on the compliant mount (static scenario)",
+        config_type=StaticScenario, run=_hold_run, operating_point=_hold_operating_point, units=HOLD_UNITS,
+        metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any"),
+        default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
+        seed_fields=("station.drive.seed",),
+    ))  # fmt: skip
+    RegisterScenario(ScenarioSpec(
+        name="single_joint", description="one joint under sampled PD (closed-form reference)",
+        config_type=SingleJointScenario, run=_single_joint_run, operating_point=_single_joint_operating_point,
+        units=SINGLE_UNITS, metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
+        default_inputs=("desired_state[0]", "disturbance_torque"), default_outputs=("joint_state",),
+    ))  # fmt: skip

@@ -1,0 +1,68 @@
+"""The value of one config field at which a scenario's sampled loop loses stability.
+
+Bisection on the spectral radius of the sampled linearization (``LinearizeSampled`` at
+the scenario's operating point) between a stable and an unstable value of the field:
+the computed gain limits of the later scenarios (PID and BSC integral gains, admittance
+gains, Lange's Ĉ/C) come from here, and a sweep straddling the result confirms it.
+
+Example:
+    >>> from diagrams.stability_limit import StabilityLimit
+    >>> limit = StabilityLimit("single_joint", "kd", 1.0, 1000.0)
+    >>> 200 < limit.value < 300
+    True
+"""
+
+from dataclasses import dataclass
+
+from diagrams.linearize import LinearizeSampled
+from diagrams.scenarios import GetScenario, MakeConfig
+from plants.validation import ConfigError
+
+
+@dataclass
+class StabilityLimitResult:
+    """Attributes:
+    value: The field's value at the boundary (midpoint of the final bracket).
+    stable_side, unstable_side: The final bracket (radius < 1 at the first, > 1 at the second).
+    radius_stable, radius_unstable: Spectral radii at the bracket ends.
+    evaluations: Linearizations computed.
+    """
+
+    value: float
+    stable_side: float
+    unstable_side: float
+    radius_stable: float
+    radius_unstable: float
+    evaluations: int
+
+
+def SpectralRadius(scenario: str, key: str, value: float, base: list[str] | None = None) -> float:
+    """max|z| of the scenario's sampled loop with ``key = value`` (other fields from ``base``)."""
+    spec = GetScenario(scenario)
+    config = MakeConfig(spec, base or [], {key: float(value)})
+    diagram, context = spec.operating_point(config, False)
+    return LinearizeSampled(diagram, context, [], [], spec.units).stability()["spectral_radius"]
+
+
+def StabilityLimit(scenario: str, key: str, stable_value: float, unstable_value: float,
+                   base: list[str] | None = None, rel_tol: float = 1e-4) -> StabilityLimitResult:  # fmt: skip
+    """Bisects ``key`` between a stable and an unstable value until the bracket is ``rel_tol`` wide.
+
+    Raises:
+        ConfigError: if the ends do not bracket the boundary (names both radii).
+    """
+    lo, hi = float(stable_value), float(unstable_value)
+    r_lo, r_hi = SpectralRadius(scenario, key, lo, base), SpectralRadius(scenario, key, hi, base)
+    n = 2
+    if not (r_lo < 1 < r_hi):
+        raise ConfigError(f"{key}: [{lo:g}, {hi:g}] does not bracket the stability limit "
+                          f"(spectral radius {r_lo:.6g} and {r_hi:.6g})")  # fmt: skip
+    while abs(hi - lo) > rel_tol * max(abs(lo), abs(hi)):
+        mid = 0.5 * (lo + hi)
+        r = SpectralRadius(scenario, key, mid, base)
+        n += 1
+        if r < 1:
+            lo, r_lo = mid, r
+        else:
+            hi, r_hi = mid, r
+    return StabilityLimitResult(0.5 * (lo + hi), lo, hi, r_lo, r_hi, n)

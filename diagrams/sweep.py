@@ -1,0 +1,448 @@
+"""Sweeps: run a scenario over a grid or a seeded random sample of its config fields.
+
+Every point is one call of the scenario's ``run`` (``diagrams/scenarios.py``) in a worker
+process, with its own seed (derived from the sweep seed and the point index, so a point
+gives the same numbers whichever worker runs it and in whatever order). Per point the
+results record: the values set, the seed, the metrics, the status (``ok``; ``unstable``
+when the simulation diverged, with the signal and time; ``failed`` with the message),
+the attempts, the wall time and the worker's peak memory. With ``linearize`` each point
+also records the sampled linearization's spectral radius and verdict, so the simulated
+verdict sits beside the linearized one.
+
+Nothing is lost: ``OUT/sweep.json`` (the spec, the point list and package versions) is
+written first; each point is appended to ``OUT/results.csv`` as one line, flushed and
+synced, as soon as it finishes; ``resume=True`` skips the points already in the file
+(and refuses a file written for a different sweep); a worker that dies is retried once,
+then its point is recorded as failed; Ctrl-C stops the sweep between lines.
+
+Executors: any ``concurrent.futures.Executor``; ``"local"`` is a process pool with one
+worker per core (spawned processes: each imports pydrake once); ``"dask"`` connects to
+a Dask scheduler (or starts a LocalCluster when no address is given).
+
+Example:
+    >>> from diagrams.sweep import SweepSpec, RunSweep
+    >>> spec = SweepSpec(scenario="single_joint", grid={"kd": [2.0, 4.0]}, base=["duration=0.1"])
+    >>> result = RunSweep(spec, "out/sweep_example", workers=1, progress=False)  # doctest: +SKIP
+    >>> [row["status"] for row in result.rows]  # doctest: +SKIP
+    ['ok', 'ok']
+"""
+
+import concurrent.futures as cf
+import csv
+import io
+import itertools
+import json
+import multiprocessing
+import os
+import platform
+import sys
+import time
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from diagrams.divergence import DivergenceError
+from diagrams.scenarios import GetScenario, MakeConfig
+from plants.validation import ConfigError
+
+FIXED_COLUMNS = ("point_id", "status", "message", "wall_time_s", "seed", "attempts", "worker_peak_rss_mib")
+LINEARIZATION_COLUMNS = ("lin_spectral_radius", "lin_verdict")
+HEADER_FILE = "sweep.json"
+RESULTS_FILE = "results.csv"
+
+
+@dataclass
+class SweepSpec:
+    """What to sweep.
+
+    Attributes:
+        scenario: Registered scenario name (``diagrams/scenarios.py``).
+        grid: Field path -> values; the points are the cartesian product (first key
+            slowest).
+        random: Field path -> [low, high]: ``samples`` points drawn uniformly.
+        samples: Number of random points (with ``random``).
+        seed: Seeds the random draw and every point's own seed.
+        base: ``key=value`` overrides applied to every point first.
+        linearize: Also record the sampled linearization's verdict per point.
+    """
+
+    scenario: str
+    grid: dict = field(default_factory=dict)
+    random: dict = field(default_factory=dict)
+    samples: int = 0
+    seed: int = 0
+    base: list = field(default_factory=list)
+    linearize: bool = False
+
+    def validate(self) -> None:
+        """Raises ConfigError naming what is wrong (and checks every point's config)."""
+        spec = GetScenario(self.scenario)
+        if bool(self.grid) == bool(self.random):
+            raise ConfigError("sweep: give either a grid or a random sample (not both, not neither)")
+        for key, values in self.grid.items():
+            if not isinstance(values, list) or not values:
+                raise ConfigError(f"grid {key}: needs a non-empty list of values")
+        if self.random:
+            if not isinstance(self.samples, int) or self.samples < 1:
+                raise ConfigError(f"samples: need a positive number of random points, got {self.samples}")
+            for key, bounds in self.random.items():
+                if len(bounds) != 2 or not np.all(np.isfinite(bounds)) or not bounds[0] < bounds[1]:
+                    raise ConfigError(f"random {key}: needs finite [low, high] with low < high, got {bounds}")
+        for values in self.points():
+            MakeConfig(spec, self.base, values)
+
+    def keys(self) -> list[str]:
+        """The swept field paths, in column order."""
+        return list(self.grid or self.random)
+
+    def points(self) -> list[dict]:
+        """Every point as {field path: value}, in point-id order."""
+        if self.grid:
+            keys = list(self.grid)
+            return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*self.grid.values())]
+        rng = np.random.default_rng(self.seed)
+        keys = list(self.random)
+        lows = np.array([self.random[k][0] for k in keys], dtype=float)
+        highs = np.array([self.random[k][1] for k in keys], dtype=float)
+        draws = rng.uniform(lows, highs, size=(self.samples, len(keys)))
+        return [{k: float(v) for k, v in zip(keys, row, strict=True)} for row in draws]
+
+
+def PointSeed(sweep_seed: int, point_id: int) -> int:
+    """The seed of one point: independent of worker and order."""
+    return int(np.random.SeedSequence([int(sweep_seed), int(point_id)]).generate_state(1)[0])
+
+
+def ParseGridArgument(text: str) -> tuple[str, list]:
+    """``key=start:stop:n`` (n values, ends included) or ``key=v1,v2,...`` -> (key, values)."""
+    if "=" not in text:
+        raise ConfigError(f"--grid {text}: expected key=start:stop:n or key=v1,v2,...")
+    key, rhs = text.split("=", 1)
+    try:
+        if ":" in rhs:
+            start, stop, n = rhs.split(":")
+            n = int(n)
+            if n < 1:
+                raise ValueError
+            return key, [float(v) for v in np.linspace(float(start), float(stop), n)]
+        import yaml
+
+        return key, [yaml.safe_load(v) for v in rhs.split(",")]
+    except ValueError:
+        raise ConfigError(f"--grid {text}: expected key=start:stop:n (n >= 1) or key=v1,v2,...") from None
+
+
+def ParseRangeArgument(text: str) -> tuple[str, list[float]]:
+    """``key=low:high`` -> (key, [low, high])."""
+    try:
+        key, rhs = text.split("=", 1)
+        low, high = (float(v) for v in rhs.split(":"))
+    except ValueError:
+        raise ConfigError(f"--range {text}: expected key=low:high") from None
+    return key, [low, high]
+
+
+def _peak_rss_mib() -> float:
+    try:
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    except (ImportError, OSError):
+        return float("nan")
+
+
+def RunPoint(scenario: str, base: list, values: dict, seed: int, linearize: bool = False) -> dict:
+    """Runs one point (in a worker): status, message, metrics, linearized verdict, time, memory."""
+    t0 = time.perf_counter()
+    out = {"status": "ok", "message": "", "metrics": {}}
+    try:
+        spec = GetScenario(scenario)
+        config = MakeConfig(spec, base, values, seed)
+        out["metrics"] = {k: float(v) for k, v in spec.run(config).items()}
+    except DivergenceError as e:
+        out["status"], out["message"] = "unstable", str(e)
+    except Exception as e:  # a point that fails is a result, not a crash of the sweep
+        out["status"], out["message"] = "failed", f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+    if linearize and out["status"] != "failed":
+        out.update(_linearized_verdict(scenario, base, values, seed))
+    out["wall_time_s"] = time.perf_counter() - t0
+    out["worker_peak_rss_mib"] = _peak_rss_mib()
+    return out
+
+
+def _linearized_verdict(scenario, base, values, seed) -> dict:
+    from diagrams.linearize import LinearizeSampled
+
+    try:
+        spec = GetScenario(scenario)
+        config = MakeConfig(spec, base, values, seed)
+        diagram, context = spec.operating_point(config, False)
+        st = LinearizeSampled(diagram, context, [], [], spec.units).stability()
+        return {"lin_spectral_radius": st["spectral_radius"], "lin_verdict": st["verdict"]}
+    except Exception as e:
+        return {"lin_spectral_radius": float("nan"), "lin_verdict": f"error: {type(e).__name__}: {e}"}
+
+
+@dataclass
+class SweepResult:
+    """Rows (one dict per point, in point-id order), the header and a summary."""
+
+    rows: list
+    header: dict
+    summary: dict
+
+
+def _versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for name in ("basesense", "drake", "numpy", "scipy", "dask", "distributed"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def _columns(spec: SweepSpec) -> list[str]:
+    metrics = list(GetScenario(spec.scenario).metrics)
+    return list(FIXED_COLUMNS) + spec.keys() + metrics + (list(LINEARIZATION_COLUMNS) if spec.linearize else [])
+
+
+def _format_row(columns, pid, values, seed, attempts, result) -> dict:
+    row = {c: "" for c in columns}
+    row.update(point_id=pid, status=result["status"], message=result["message"],
+               wall_time_s=repr(float(result.get("wall_time_s", float("nan")))), seed=seed, attempts=attempts,
+               worker_peak_rss_mib=repr(float(result.get("worker_peak_rss_mib", float("nan")))))  # fmt: skip
+    for k, v in values.items():
+        row[k] = json.dumps(v)
+    for k, v in result.get("metrics", {}).items():
+        if k in row:
+            row[k] = repr(float(v))
+    for k in LINEARIZATION_COLUMNS:
+        if k in result and k in row:
+            row[k] = repr(float(result[k])) if k == "lin_spectral_radius" else result[k]
+    return row
+
+
+def _parse_row(header, raw: dict) -> dict:
+    keys, metrics = header["keys"], header["metrics"]
+    row = {"point_id": int(raw["point_id"]), "status": raw["status"], "message": raw["message"],
+           "wall_time_s": float(raw["wall_time_s"]), "seed": int(raw["seed"]), "attempts": int(raw["attempts"]),
+           "worker_peak_rss_mib": float(raw["worker_peak_rss_mib"])}  # fmt: skip
+    for k in keys:
+        row[k] = json.loads(raw[k])
+    for k in metrics:
+        row[k] = float(raw[k]) if raw.get(k, "") != "" else float("nan")
+    if "lin_verdict" in raw:
+        row["lin_spectral_radius"] = float(raw["lin_spectral_radius"]) if raw["lin_spectral_radius"] else float("nan")
+        row["lin_verdict"] = raw["lin_verdict"]
+    return row
+
+
+def LoadSweep(out) -> SweepResult:
+    """Reads ``OUT/sweep.json`` and ``OUT/results.csv`` (rows sorted by point id)."""
+    out = Path(out)
+    header_path = out / HEADER_FILE
+    if not header_path.is_file():
+        raise ConfigError(f"{header_path}: no sweep header here")
+    header = json.loads(header_path.read_text())
+    rows = []
+    path = out / RESULTS_FILE
+    if path.is_file():
+        text = path.read_text()
+        if text and not text.endswith("\n"):
+            text = text[: text.rfind("\n") + 1]  # a line cut by a kill is not a result
+        rows = [_parse_row(header, r) for r in csv.DictReader(io.StringIO(text))]
+    rows.sort(key=lambda r: r["point_id"])
+    return SweepResult(rows, header, _summary(rows, header, None))
+
+
+def _summary(rows, header, elapsed) -> dict:
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "unstable", "failed")}
+    out = {"points": header["n_points"], "recorded": len(rows), **counts}
+    if rows:
+        out["worker_peak_rss_mib_max"] = float(np.nanmax([r["worker_peak_rss_mib"] for r in rows]))
+        out["mean_point_wall_time_s"] = float(np.mean([r["wall_time_s"] for r in rows]))
+    if elapsed:
+        out["elapsed_s"] = elapsed
+    return out
+
+
+class _Executor:
+    """Owns (or borrows) the executor and rebuilds a broken local pool."""
+
+    def __init__(self, executor, workers, scheduler):
+        self._kind = executor if isinstance(executor, str) else "given"
+        self._given = None if isinstance(executor, str) else executor
+        self.workers = workers or os.cpu_count() or 1
+        self._scheduler = scheduler
+        self._client = self._cluster = None
+        if self._kind not in ("local", "dask", "given"):
+            raise ConfigError(f"--executor: '{executor}' is not one of local, dask")
+        self.pool = self._make()
+
+    def _make(self):
+        if self._kind == "given":
+            return self._given
+        if self._kind == "local":
+            return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ConfigError("--executor dask needs Dask distributed: pip install 'basesense[dask]'") from None
+        if self._client is None:
+            if self._scheduler:
+                self._client = Client(self._scheduler)
+            else:
+                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None)  # fmt: skip
+                self._client = Client(self._cluster)
+        return self._client.get_executor()
+
+    def rebuild(self):
+        if self._kind == "local":
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = self._make()
+
+    def close(self, cancel: bool = False):
+        if self._kind == "local":
+            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+            if cancel:
+                for p in list(getattr(self.pool, "_processes", {}).values() or []):
+                    p.terminate()
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def RunSweep(spec: SweepSpec, out, executor="local", workers: int | None = None, scheduler: str | None = None,
+             resume: bool = False, progress: bool = True) -> SweepResult:  # fmt: skip
+    """Runs (or resumes) a sweep, streaming each point to ``OUT/results.csv``.
+
+    Args:
+        spec: What to sweep; validated here (every point's config too).
+        out: Output directory.
+        executor: "local" (process pool), "dask", or any concurrent.futures.Executor.
+        workers: Worker processes (default: one per core).
+        scheduler: Dask scheduler address (``executor="dask"``); none starts a LocalCluster.
+        resume: Continue the sweep recorded in ``out`` (same spec), skipping its points.
+        progress: Show a progress bar with ETA (tqdm) on stderr.
+
+    Returns:
+        SweepResult with every recorded point.
+
+    Raises:
+        ConfigError: a bad spec, an existing sweep without ``resume``, or a resume of a
+            different sweep.
+        KeyboardInterrupt: after Ctrl-C; the file then holds every finished point.
+    """
+    spec.validate()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    points = spec.points()
+    columns = _columns(spec)
+    header = {"spec": asdict(spec), "keys": spec.keys(), "metrics": list(GetScenario(spec.scenario).metrics),
+              "columns": columns, "n_points": len(points), "points": points, "versions": _versions(),
+              "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}  # fmt: skip
+    header_path, results_path = out / HEADER_FILE, out / RESULTS_FILE
+    done = set()
+    if header_path.exists():
+        if not resume:
+            raise ConfigError(f"{out}: a sweep is already recorded here; pass --resume or choose another --out")
+        old = json.loads(header_path.read_text())
+        if old.get("spec") != header["spec"] or old.get("points") != points:
+            raise ConfigError(f"--resume: {header_path} was written for a different sweep")
+        header = old
+        done = {r["point_id"] for r in LoadSweep(out).rows}
+        _truncate_partial_line(results_path)
+    else:
+        header_path.write_text(json.dumps(header, indent=1))
+    if not results_path.exists() or results_path.stat().st_size == 0:
+        with open(results_path, "w", newline="") as f:
+            csv.writer(f).writerow(columns)
+    todo = [i for i in range(len(points)) if i not in done]
+    t_start = time.perf_counter()
+    if todo:
+        _run_points(spec, points, todo, columns, results_path, executor, workers, scheduler, progress, len(done))
+    result = LoadSweep(out)
+    result.summary = _summary(result.rows, result.header, time.perf_counter() - t_start)
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=1))
+    return result
+
+
+def _truncate_partial_line(path: Path) -> None:
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with open(path, "r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
+
+
+def _run_points(spec, points, todo, columns, results_path, executor, workers, scheduler, progress, n_done):
+    from tqdm import tqdm
+
+    ex = _Executor(executor, workers, scheduler)
+    attempts = {pid: 0 for pid in todo}
+    queue = list(todo)
+    pending: dict = {}
+    bar = tqdm(total=len(points), initial=n_done, unit="pt", desc=f"sweep {spec.scenario}", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)  # fmt: skip
+    f = open(results_path, "a", newline="")
+    writer_buf = io.StringIO()
+    writer = csv.DictWriter(writer_buf, fieldnames=columns)
+
+    def write(row):
+        writer_buf.seek(0)
+        writer_buf.truncate()
+        writer.writerow(row)
+        f.write(writer_buf.getvalue())  # one whole line per point
+        f.flush()
+        os.fsync(f.fileno())
+        bar.update(1)
+
+    def submit(pid):
+        attempts[pid] += 1
+        seed = PointSeed(spec.seed, pid)
+        fut = ex.pool.submit(RunPoint, spec.scenario, list(spec.base), points[pid], seed, spec.linearize)
+        pending[fut] = pid
+
+    interrupted = False
+    try:
+        while queue or pending:
+            while queue and len(pending) < ex.workers:
+                submit(queue.pop(0))
+            finished, _ = cf.wait(list(pending), timeout=1.0, return_when=cf.FIRST_COMPLETED)
+            broken = False
+            for fut in finished:
+                pid = pending.pop(fut)
+                seed = PointSeed(spec.seed, pid)
+                try:
+                    result = fut.result()
+                except Exception as e:  # the worker died (or the executor failed), not the point
+                    broken = broken or isinstance(e, BrokenProcessPool)
+                    if attempts[pid] < 2:
+                        queue.insert(0, pid)
+                        continue
+                    result = {"status": "failed", "message": f"worker died twice: {type(e).__name__}: {e}"}
+                write(_format_row(columns, pid, points[pid], seed, attempts[pid], result))
+            if broken:
+                for pid in pending.values():  # every future of a broken pool fails; each used an attempt
+                    if attempts[pid] < 2:
+                        queue.insert(0, pid)
+                    else:
+                        write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid],
+                                          {"status": "failed", "message": "worker died twice"}))  # fmt: skip
+                pending.clear()
+                ex.rebuild()
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:
+        bar.close()
+        f.close()
+        ex.close(cancel=interrupted)
