@@ -315,7 +315,14 @@ def LoadNpz(path) -> Linearization:
 # --- AutoDiff plumbing -------------------------------------------------------------
 
 
+def _leaf_context(root, leaf, context):
+    return context if leaf is root else leaf.GetMyContextFromRoot(context)
+
+
 def _leaf_systems(diagram):
+    if not isinstance(diagram, Diagram):
+        yield diagram
+        return
     for s in diagram.GetSystems():
         if isinstance(s, Diagram):
             yield from _leaf_systems(s)
@@ -349,7 +356,7 @@ def StateNames(diagram, context, continuous: bool) -> list[str]:
     names = []
     for leaf in _leaf_systems(diagram):
         path = leaf.GetSystemPathname().lstrip(":").replace("::", "/")
-        leaf_ctx = leaf.GetMyContextFromRoot(context)
+        leaf_ctx = _leaf_context(diagram, leaf, context)
         if continuous:
             n = leaf_ctx.num_continuous_states()
             if n == 0:
@@ -409,12 +416,14 @@ def _set_discrete_vector(context, x) -> None:
 def _periodic_update_period(diagram) -> float:
     attr = diagram.GetUniquePeriodicDiscreteUpdateAttribute()
     if attr is None:
-        periods = sorted({e.period_sec() for e in diagram.MapPeriodicEventsByTiming().keys()})
-        if not periods:
+        context = diagram.CreateDefaultContext()
+        sampled = [leaf.GetSystemPathname() for leaf in _leaf_systems(diagram)
+                   if _leaf_context(diagram, leaf, context).num_discrete_state_groups()]  # fmt: skip
+        if not sampled:
             raise LinearizationError("sampled linearization: the diagram has no periodic discrete update")
         raise LinearizationError(
-            f"sampled linearization: the discrete updates have several periods or offsets ({periods} s); "
-            "give every sampled system the same period")  # fmt: skip
+            "sampled linearization: the discrete updates have several periods or offsets (systems with "
+            f"discrete state: {', '.join(sampled)}); give every sampled system the same period")  # fmt: skip
     if attr.offset_sec() != 0:
         raise LinearizationError(f"sampled linearization: periodic update offset {attr.offset_sec()} s is not 0")
     return float(attr.period_sec())
@@ -582,7 +591,7 @@ def _sap_offset(diagram, context, nc: int, n: int) -> np.ndarray:
     offset = np.zeros(n)
     k = nc
     for leaf in _leaf_systems(diagram):
-        leaf_ctx = leaf.GetMyContextFromRoot(context)
+        leaf_ctx = _leaf_context(diagram, leaf, context)
         for g in range(leaf_ctx.num_discrete_state_groups()):
             size = leaf_ctx.get_discrete_state(g).size()
             if isinstance(leaf, MultibodyPlant) and leaf.time_step() > 0 and size == leaf.num_multibody_states():

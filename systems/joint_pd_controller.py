@@ -77,7 +77,8 @@ def JointPdController_(T):
             discrete_state.get_mutable_vector(0).SetFromVector(self._command(context))
 
         def _calc_continuous(self, context, output):
-            output.SetFromVector(self._command(context))
+            with np.errstate(invalid="ignore"):  # Drake probes outputs with NaN inputs while building
+                output.SetFromVector(self._command(context))
 
     return Impl
 

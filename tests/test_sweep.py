@@ -1,0 +1,111 @@
+"""Sweeps: determinism across executors, resume after Ctrl-C, worker death, and the hold loop's limit."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.scenarios import GetScenario, MakeConfig
+from diagrams.stability_limit import StabilityLimit
+from diagrams.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
+from plants.validation import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+# kd from well inside to past the sampled limit 2J/h = 250 N·m·s/rad of this joint.
+SINGLE = SweepSpec(scenario="single_joint", grid={"kd": [5.0, 120.0, 240.0, 260.0, 400.0], "kp": [100.0, 300.0]},
+                   base=["duration=0.3"])  # fmt: skip
+SIGNATURE = ("point_id", "status", "seed", "kd", "kp", "final_error_rad", "overshoot", "max_abs_angle_rad")
+
+
+def _signature(result):
+    return [tuple((r[k] if not isinstance(r[k], float) or np.isfinite(r[k]) else "nan") for k in SIGNATURE)
+            for r in result.rows]  # fmt: skip
+
+
+def test_grid_points_seeds_and_arguments():
+    assert ParseGridArgument("kd=1:3:3") == ("kd", [1.0, 2.0, 3.0])
+    assert ParseGridArgument("station.mount=six_axis,ideal") == ("station.mount", ["six_axis", "ideal"])
+    assert len(SINGLE.points()) == 10 and SINGLE.points()[1] == {"kd": 5.0, "kp": 300.0}
+    assert PointSeed(7, 3) == PointSeed(7, 3) != PointSeed(7, 4)
+    r = SweepSpec(scenario="single_joint", random={"kd": [1.0, 2.0]}, samples=4, seed=5)
+    assert r.points() == SweepSpec(scenario="single_joint", random={"kd": [1.0, 2.0]}, samples=4, seed=5).points()
+    assert all(1.0 <= p["kd"] <= 2.0 for p in r.points())
+    with pytest.raises(ConfigError, match="kd: expected float"):
+        SweepSpec(scenario="single_joint", grid={"kd": ["x"]}).validate()
+    with pytest.raises(ConfigError, match="scenario: 'nope'"):
+        SweepSpec(scenario="nope", grid={"kd": [1.0]}).validate()
+    with pytest.raises(ConfigError, match="no field 'kq'"):
+        MakeConfig(GetScenario("single_joint"), ["kq=1"])
+
+
+def test_same_results_local_pool_and_dask_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    local = RunSweep(SINGLE, tmp_path / "local", executor="local", workers=2, progress=False)
+    dask = RunSweep(SINGLE, tmp_path / "dask", executor="dask", workers=2, progress=False)
+    assert _signature(local) == _signature(dask)
+    statuses = {(r["kd"], r["kp"]): r["status"] for r in local.rows}
+    # The simulated verdict follows the sampled loop's limit kd ≈ 2J/h = 250.
+    assert all(statuses[(kd, kp)] == "ok" for kd in (5.0, 120.0, 240.0) for kp in (100.0, 300.0))
+    assert all(statuses[(kd, kp)] == "unstable" for kd in (260.0, 400.0) for kp in (100.0, 300.0))
+    unstable = next(r for r in local.rows if r["status"] == "unstable")
+    assert "diverged" in unstable["message"] and "at t =" in unstable["message"]
+    header = json.loads((tmp_path / "local" / "sweep.json").read_text())
+    assert header["versions"]["drake"] and header["spec"]["grid"]["kd"][0] == 5.0
+    assert 0 < local.summary["worker_peak_rss_mib_max"] < 1536
+
+
+def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
+    full = RunSweep(SINGLE, tmp_path / "full", workers=1, progress=False)
+    out = tmp_path / "cut"
+    cmd = [sys.executable, "-m", "diagrams", "sweep", "single_joint", "--grid", "kd=5,120,240,260,400",
+           "--grid", "kp=100,300", "--set", "duration=0.3", "--workers", "1", "--no-progress", "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    results = out / "results.csv"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if results.exists() and len(results.read_text().splitlines()) >= 3:  # header + 2 points
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
+    proc.wait(timeout=60)
+    partial = LoadSweep(out)
+    assert 2 <= len(partial.rows) < 10, "the interruption must leave a partial, readable file"
+    assert (results.read_text().endswith("\n"))
+    with pytest.raises(ConfigError, match="already recorded"):
+        RunSweep(SINGLE, out, workers=1, progress=False)
+    resumed = RunSweep(SINGLE, out, workers=1, resume=True, progress=False)
+    assert _signature(resumed) == _signature(full)
+    other = SweepSpec(scenario="single_joint", grid={"kd": [5.0]}, base=["duration=0.3"])
+    with pytest.raises(ConfigError, match="different sweep"):
+        RunSweep(other, out, resume=True, progress=False)
+
+
+def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
+    spec = SweepSpec(scenario="tests.sweep_crash_scenario:SPEC", grid={"value": [1.0, 2.0, 3.0, 4.0]},
+                     base=["crash_at=3.0"])  # fmt: skip
+    result = RunSweep(spec, tmp_path / "crash", workers=2, progress=False)
+    by_value = {r["value"]: r for r in result.rows}
+    assert by_value[3.0]["status"] == "failed" and by_value[3.0]["attempts"] == 2
+    assert "worker died" in by_value[3.0]["message"]
+    for v in (1.0, 2.0, 4.0):
+        assert by_value[v]["status"] == "ok" and by_value[v]["square"] == v * v
+
+
+@pytest.mark.slow
+def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_unstable(tmp_path):
+    base = ["station.friction_enabled=false", "settle_time=1.2"]
+    limit = StabilityLimit("hold", "kd_scale", 1.0, 8.0, base, rel_tol=1e-3)
+    factors = 1 + 0.05 * (np.arange(-2, 2) + 0.5)  # 0.925, 0.975, 1.025, 1.075: step 5 % of the limit
+    spec = SweepSpec(scenario="hold", grid={"kd_scale": [float(limit.value * f) for f in factors]}, base=base,
+                     linearize=True)  # fmt: skip
+    result = RunSweep(spec, tmp_path / "hold", workers=2, progress=False)
+    for r, f in zip(result.rows, factors, strict=True):
+        expected = "ok" if f < 1 else "unstable"
+        assert r["status"] == expected, (r["kd_scale"], r["message"])
+        assert r["lin_verdict"] == ("stable" if f < 1 else "unstable")
