@@ -26,6 +26,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json
+	$(PY) -m tests.benchmarks.bench_sweep --out out/bench_sweep.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests tools

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.linalg
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -101,3 +102,35 @@ def test_saturating_command_raises_flag():
     np.testing.assert_array_equal(flags, [0, 1, 0, 0, 0, 0])
     measured = d.GetOutputPort("measured_motor_torque").Eval(ctx)
     assert measured[1] == pytest.approx(limit[1] / G[1])
+
+
+@pytest.mark.parametrize("arm", ["tx90l", "puma560"])
+def test_station_actuation_reaches_a_frictionless_joint(arm):
+    """With friction off, a motor torque accelerates the arm as M v̇ = τ - B v (reflected inertia included).
+
+    Guards a drake 1.51 behaviour: a joint carrying two actuators without PD gains receives
+    no actuation at all (the station gives every friction actuator gains).
+    """
+    q0 = [0.0, 0.3, 0.4, 0.0, 0.5, 0.0]
+    station = MakeStation(StationConfig(arm=arm, mount="ideal", q0=q0, friction_enabled=False))
+    plant = station.plant
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, station.arm_instance, q0)
+    tau = -plant.CalcGravityGeneralizedForces(ctx)
+    M = plant.CalcMassMatrix(ctx)
+    B = np.diag([j.default_damping() for j in station.arm_joints])
+    tau[0] = 5.0
+    G = np.array([plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    builder = DiagramBuilder()
+    builder.AddSystem(station.diagram)
+    src = builder.AddSystem(ConstantVectorSource(tau / G))
+    builder.Connect(src.get_output_port(), station.diagram.GetInputPort("motor_torque_command"))
+    sim = Simulator(builder.Build())
+    station.SetInitialState(sim.get_mutable_context())
+    t = 0.02
+    sim.AdvanceTo(t)
+    v = station.diagram.GetOutputPort("joint_state").Eval(station.diagram.GetMyContextFromRoot(sim.get_context()))[6]
+    # v(t) = (I - exp(-M⁻¹B t)) B⁻¹ e₁ τ₁ from rest (gravity is compensated exactly).
+    A = np.linalg.solve(M, B)
+    expected = ((np.eye(6) - scipy.linalg.expm(-A * t)) @ np.linalg.solve(B, np.eye(6)[:, 0] * 5.0))[0]
+    assert v == pytest.approx(expected, rel=0.02)

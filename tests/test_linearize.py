@@ -216,3 +216,21 @@ def test_fixed_point_refinement_reaches_the_equilibrium_of_an_unstable_loop():
     assert residual < 1e-12
     assert plant.GetPositions(plant.GetMyContextFromRoot(c))[0] == pytest.approx(0.02, abs=1e-10)
     assert LinearizeSampled(d, c, [], [], u).stability()["verdict"] == "unstable"
+
+
+@pytest.mark.slow
+def test_sampled_and_continuous_hold_linearizations_agree_on_the_slow_arm_modes():
+    """Two independent routes (Jacobian of the SAP period map vs Drake Linearize of a continuous build)."""
+    from diagrams.scenarios import GetScenario, MakeConfig
+
+    hold = GetScenario("hold")
+    config = MakeConfig(hold, ["station.friction_enabled=false"])
+    sampled = LinearizeSampled(*hold.operating_point(config, False), [], [], hold.units)
+    continuous = LinearizeContinuous(*hold.operating_point(config, True), [], [], hold.units)
+    assert sampled.equilibrium_residual < 1e-10
+    s = sampled.s_plane_eigenvalues()
+    slow_sampled = np.sort(np.abs(s[np.isfinite(s)]))[:5]
+    slow_continuous = np.sort(np.abs(continuous.eigenvalues()))[:5]
+    # The one-sample delay and SAP's implicit step shift the slow modes by a few per cent only.
+    np.testing.assert_allclose(slow_sampled, slow_continuous, rtol=0.05)
+    assert sampled.stability()["verdict"] == continuous.stability()["verdict"] == "stable"
