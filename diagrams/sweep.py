@@ -411,32 +411,38 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         fut = ex.pool.submit(RunPoint, spec.scenario, list(spec.base), points[pid], seed, spec.linearize)
         pending[fut] = pid
 
+    retries: list = []  # points whose worker died: rerun one at a time, so a crash names its point
+
+    def requeue_or_fail(pid, message):
+        if attempts[pid] < 2:
+            retries.append(pid)
+        else:
+            write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid],
+                              {"status": "failed", "message": message}))  # fmt: skip
+
     interrupted = False
     try:
-        while queue or pending:
-            while queue and len(pending) < ex.workers:
-                submit(queue.pop(0))
+        while queue or pending or retries:
+            if retries:
+                if not pending:
+                    submit(retries.pop(0))
+            else:
+                while queue and len(pending) < ex.workers:
+                    submit(queue.pop(0))
             finished, _ = cf.wait(list(pending), timeout=1.0, return_when=cf.FIRST_COMPLETED)
             broken = False
             for fut in finished:
                 pid = pending.pop(fut)
-                seed = PointSeed(spec.seed, pid)
                 try:
                     result = fut.result()
                 except Exception as e:  # the worker died (or the executor failed), not the point
                     broken = broken or isinstance(e, BrokenProcessPool)
-                    if attempts[pid] < 2:
-                        queue.insert(0, pid)
-                        continue
-                    result = {"status": "failed", "message": f"worker died twice: {type(e).__name__}: {e}"}
-                write(_format_row(columns, pid, points[pid], seed, attempts[pid], result))
+                    requeue_or_fail(pid, f"worker died twice: {type(e).__name__}: {e}")
+                    continue
+                write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid], result))
             if broken:
                 for pid in pending.values():  # every future of a broken pool fails; each used an attempt
-                    if attempts[pid] < 2:
-                        queue.insert(0, pid)
-                    else:
-                        write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid],
-                                          {"status": "failed", "message": "worker died twice"}))  # fmt: skip
+                    requeue_or_fail(pid, "worker died twice")
                 pending.clear()
                 ex.rebuild()
     except KeyboardInterrupt:

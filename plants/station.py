@@ -253,8 +253,13 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
             kp_f, kd_f = anchor.friction_gains()
         else:
             kp_f, kd_f = np.zeros(6), np.full(6, friction.damper_gain)
-        for joint, e, kp, kd in zip(arm_joints, limit, kp_f, kd_f, strict=True):
+        for joint, motor, e, kp, kd in zip(arm_joints, motors, limit, kp_f, kd_f, strict=True):
             act = plant.AddJointActuator(f"{joint.name()}_friction", joint, max(e, 1e-9))
+            # drake 1.51 takes a joint's reflected inertia from the last actuator added to it:
+            # repeat the motor's rotor inertia and gear ratio, or the rotor would vanish from
+            # the mass matrix (test_discrete_station_keeps_the_reflected_rotor_inertia).
+            act.set_default_rotor_inertia(motor.default_rotor_inertia())
+            act.set_default_gear_ratio(motor.default_gear_ratio())
             # Every friction actuator must be PD-controlled, even where there is no static
             # friction (e = 0: negligible d, effort 1e-9): in drake 1.51 a joint with two
             # actuators without PD gains (or with p = d = 0) receives no actuation at all,

@@ -4,6 +4,7 @@ Used as ``tests.sweep_crash_scenario:SPEC``: a sweep worker imports it by name.
 """
 
 import os
+import time
 from dataclasses import dataclass
 
 from diagrams.scenarios import ScenarioSpec
@@ -14,10 +15,12 @@ class CrashConfig:
     """Attributes:
     value: Any number; ``crash_at`` kills the worker process.
     crash_at: The value at which the worker exits abruptly.
+    sleep: Seconds the other points take (so a neighbour is in flight when the crash hits).
     """
 
     value: float = 0.0
     crash_at: float = -1.0
+    sleep: float = 0.0
 
     def validate(self) -> None:
         pass
@@ -26,6 +29,7 @@ class CrashConfig:
 def _run(config: CrashConfig) -> dict:
     if config.value == config.crash_at:
         os._exit(3)  # a segfault or OOM kill looks the same to the pool
+    time.sleep(config.sleep)
     return {"square": config.value**2}
 
 

@@ -134,3 +134,19 @@ def test_station_actuation_reaches_a_frictionless_joint(arm):
     A = np.linalg.solve(M, B)
     expected = ((np.eye(6) - scipy.linalg.expm(-A * t)) @ np.linalg.solve(B, np.eye(6)[:, 0] * 5.0))[0]
     assert v == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.parametrize("arm", ["tx90l", "puma560"])
+def test_discrete_station_keeps_the_reflected_rotor_inertia(arm):
+    """M(q) of the SAP station (two actuators per joint) equals the continuous build's, rotor G²·J_r included."""
+    q0 = [0.1, 0.3, 0.4, 0.2, 0.5, 0.1]
+    mats = []
+    for time_step in (4e-4, 0.0):
+        st = MakeStation(StationConfig(arm=arm, mount="ideal", q0=q0, time_step=time_step, friction_enabled=False))
+        ctx = st.plant.CreateDefaultContext()
+        st.plant.SetPositions(ctx, st.arm_instance, q0)
+        mats.append(st.plant.CalcMassMatrix(ctx))
+        rotor = np.array([m.default_reflected_inertia() for m in
+                          (st.plant.GetJointActuatorByName(f"joint_{i + 1}_motor") for i in range(6))])  # fmt: skip
+        assert np.all(np.diag(mats[-1]) > rotor)
+    np.testing.assert_allclose(mats[0], mats[1], rtol=1e-12, atol=1e-12)

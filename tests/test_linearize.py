@@ -80,6 +80,23 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
         assert (np.max(np.abs(np.linalg.eigvals(A))) > 1) == (verdict == "unstable")
 
 
+def test_stability_limit_bisection_matches_the_closed_form_loop():
+    from scipy.optimize import brentq
+
+    from diagrams.stability_limit import StabilityLimit
+
+    s = SingleJointScenario()
+
+    def radius(kd):
+        s.kd = kd
+        return np.max(np.abs(np.linalg.eigvals(_zoh_closed_form(s)[0]))) - 1
+
+    expected = brentq(radius, 100.0, 400.0, xtol=1e-10)
+    found = StabilityLimit("single_joint", "kd", 100.0, 400.0, rel_tol=1e-7)
+    assert found.value == pytest.approx(expected, rel=1e-6)
+    assert found.radius_stable < 1 < found.radius_unstable
+
+
 def _sap_pd_plant(kp, kd, m=2.0, h=4e-4):
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=h, discrete_contact_approximation="sap",

@@ -87,8 +87,9 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
 
 
 def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
+    # Point 4 is still running when point 3 kills the pool: it must not pay for it.
     spec = SweepSpec(scenario="tests.sweep_crash_scenario:SPEC", grid={"value": [1.0, 2.0, 3.0, 4.0]},
-                     base=["crash_at=3.0"])  # fmt: skip
+                     base=["crash_at=3.0", "sleep=0.5"])  # fmt: skip
     result = RunSweep(spec, tmp_path / "crash", workers=2, progress=False)
     by_value = {r["value"]: r for r in result.rows}
     assert by_value[3.0]["status"] == "failed" and by_value[3.0]["attempts"] == 2
@@ -109,3 +110,23 @@ def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_uns
         expected = "ok" if f < 1 else "unstable"
         assert r["status"] == expected, (r["kd_scale"], r["message"])
         assert r["lin_verdict"] == ("stable" if f < 1 else "unstable")
+
+
+def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
+    from diagrams.analysis_plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
+
+    spec = SweepSpec(scenario="single_joint", grid={"kd": [150.0, 230.0, 270.0, 350.0], "kp": [0.0, 200.0]},
+                     base=["duration=0.3", "damping=0.0"], linearize=True)  # fmt: skip
+    result = RunSweep(spec, tmp_path / "plots", workers=2, progress=False)
+    rows = [r for r in result.rows if r["kp"] == 200.0]
+    boundary = StabilityBoundary1D([r["kd"] for r in rows], [r["lin_spectral_radius"] for r in rows])
+    # The delayed derivative loop's pole leaves |z| = 1 near kd = 2J/h (exactly so for kp = b = 0):
+    # the interpolated crossing lies in the grid cell that holds it.
+    J, h = 0.05, 4e-4
+    assert len(boundary) == 1 and 230.0 < boundary[0] < 270.0 and 230.0 < 2 * J / h < 270.0
+    assert all((r["status"] == "ok") == (r["lin_verdict"] == "stable") for r in rows)
+    # Without kp the angle is a free integrator: z = 1 exactly, "marginal" below the limit.
+    free = [r for r in result.rows if r["kp"] == 0.0]
+    assert [r["lin_verdict"] for r in free] == ["marginal", "marginal", "unstable", "unstable"]
+    assert PlotSweep1D(result, "kd", "overshoot", tmp_path / "curve.png").stat().st_size > 1000
+    assert PlotSweep2D(result, "kd", "kp", "overshoot", tmp_path / "map.png").stat().st_size > 1000
