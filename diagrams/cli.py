@@ -98,6 +98,8 @@ def _run_linearize(args) -> int:
         config = MakeConfig(spec, args.at or [])
     except ConfigError as e:
         raise UsageError(str(e)) from None
+    if spec.operating_point is None:
+        raise UsageError(f"linearize: scenario '{spec.name}' has no operating point to linearize about")
     inputs = args.inputs if args.inputs is not None else list(spec.default_inputs)
     outputs = args.outputs if args.outputs is not None else list(spec.default_outputs)
     out = Path(args.out)

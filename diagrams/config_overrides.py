@@ -38,6 +38,11 @@ def _coerce(key: str, old, value):
         raise ConfigError(f"{key}: expected {type(old).__name__}, got {value!r}")
     if isinstance(old, float) and isinstance(value, int):
         return float(value)
+    if isinstance(old, float) and isinstance(value, str):
+        try:  # YAML 1.1 reads 5e-8 (no dot) as a string
+            return float(value)
+        except ValueError:
+            pass
     if isinstance(old, list) and isinstance(value, list):
         try:
             return [float(v) for v in value]

@@ -90,7 +90,8 @@ class DivergenceMonitor:
                 self.signal = self._name(context, kind, i)
                 return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
         for name, (port, sel, limit) in self._watch.items():
-            y = np.asarray(port.Eval(context))[sel]
+            owner = port.get_system()
+            y = np.asarray(port.Eval(context if owner is self._diagram else owner.GetMyContextFromRoot(context)))[sel]
             bad = ~np.isfinite(y) | (np.abs(y) > limit)
             if np.any(bad):
                 i = int(np.argmax(bad))

@@ -12,6 +12,8 @@ Registered now:
         (``diagrams/static_scenario.py``).
     single_joint: one joint under sampled PD, the closed-form reference
         (``diagrams/single_joint.py``).
+    calibration_pose: one base-sensor calibration measurement
+        (``diagrams/calibration_pose.py``; no operating point to linearize).
 
 Example:
     >>> from diagrams.scenarios import GetScenario, MakeConfig
@@ -149,9 +151,17 @@ def _single_joint_operating_point(config, continuous: bool):
     return diagram, context
 
 
+def _calibration_pose_run(config) -> dict:
+    from diagrams.calibration_pose import RunCalibrationPose
+
+    return RunCalibrationPose(config)
+
+
 def _register_builtin() -> None:
-    if "hold" in _REGISTRY and "single_joint" in _REGISTRY:
+    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose")):
         return
+    from diagrams.calibration_pose import METRICS as CALIBRATION_METRICS
+    from diagrams.calibration_pose import CalibrationPoseScenario
     from diagrams.single_joint import PORT_UNITS as SINGLE_UNITS
     from diagrams.single_joint import SingleJointScenario
     from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
@@ -169,4 +179,10 @@ def _register_builtin() -> None:
         config_type=SingleJointScenario, run=_single_joint_run, operating_point=_single_joint_operating_point,
         units=SINGLE_UNITS, metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
         default_inputs=("desired_state[0]", "disturbance_torque"), default_outputs=("joint_state",),
+    ))  # fmt: skip
+    RegisterScenario(ScenarioSpec(
+        name="calibration_pose", description="settle at a pose, average bridge voltages and joint-2 motor torque",
+        config_type=CalibrationPoseScenario, run=_calibration_pose_run, operating_point=None, units={},
+        metrics=CALIBRATION_METRICS,
+        seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
     ))  # fmt: skip

@@ -62,6 +62,7 @@ class SweepSpec:
         grid: Field path -> values; the points are the cartesian product (first key
             slowest).
         random: Field path -> [low, high]: ``samples`` points drawn uniformly.
+        cases: An explicit list of points, each {field path: value} (same keys in all).
         samples: Number of random points (with ``random``).
         seed: Seeds the random draw and every point's own seed.
         base: ``key=value`` overrides applied to every point first.
@@ -71,6 +72,7 @@ class SweepSpec:
     scenario: str
     grid: dict = field(default_factory=dict)
     random: dict = field(default_factory=dict)
+    cases: list = field(default_factory=list)
     samples: int = 0
     seed: int = 0
     base: list = field(default_factory=list)
@@ -79,8 +81,10 @@ class SweepSpec:
     def validate(self) -> None:
         """Raises ConfigError naming what is wrong (and checks every point's config)."""
         spec = GetScenario(self.scenario)
-        if bool(self.grid) == bool(self.random):
+        if sum(map(bool, (self.grid, self.random, self.cases))) != 1:
             raise ConfigError("sweep: give either a grid or a random sample (not both, not neither)")
+        if self.cases and any(set(c) != set(self.cases[0]) for c in self.cases):
+            raise ConfigError("cases: every case must set the same fields")
         for key, values in self.grid.items():
             if not isinstance(values, list) or not values:
                 raise ConfigError(f"grid {key}: needs a non-empty list of values")
@@ -95,10 +99,12 @@ class SweepSpec:
 
     def keys(self) -> list[str]:
         """The swept field paths, in column order."""
-        return list(self.grid or self.random)
+        return list(self.grid or self.random or (self.cases[0] if self.cases else {}))
 
     def points(self) -> list[dict]:
         """Every point as {field path: value}, in point-id order."""
+        if self.cases:
+            return [dict(c) for c in self.cases]
         if self.grid:
             keys = list(self.grid)
             return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*self.grid.values())]

@@ -1,0 +1,197 @@
+"""One calibration measurement: drive the arm to a pose, settle, average the sensor readings.
+
+The TX90L (or PUMA) on its instrumented mount starts ``approach_offset`` away from the
+target on joints 2 and 3 (below it for ``approach = -1``, above for ``+1``, at it for 0),
+moves there under the joint PD in ``move_time``, settles, and averages over the last
+``average_time``: the bridge voltages (load cells or plate, through their electronics),
+the measured joint-2 motor torque, and the ground truth next to them (true base wrench
+at Bo in B, true transmitted joint-2 torque, TCP position in B). Approaching a pose from
+both sides and averaging is how a real calibration handles the friction that makes the
+held motor torque differ from the gravity torque.
+
+Registered as the ``calibration_pose`` scenario, so the sweep engine runs the many poses
+of a calibration in parallel, resumably (``diagrams/calibration_run.py``).
+
+Example:
+    >>> from diagrams.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
+    >>> s = CalibrationPoseScenario(q=[0.0, 0.5, 0.0, 0.0, 0.0, 0.0], settle_time=0.2)
+    >>> m = RunCalibrationPose(s)  # doctest: +SKIP
+    >>> m["true_f_Bz"] < 0  # doctest: +SKIP
+    True
+"""
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from diagrams.divergence import AdvanceChecked, MonitorDivergence
+from diagrams.static_scenario import DEFAULT_GAINS
+from plants.station import MakeStation, StationConfig
+from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from systems.joint_pd_controller import JointPdController
+from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
+
+#: Scalar results of one measurement (the sweep's CSV columns); u_4 is NaN for load cells.
+METRICS = ("u_1", "u_2", "u_3", "u_4", "motor_torque_2", "true_joint_torque_2", "q1", "q2",
+           "true_f_Bz", "true_M_Bx", "true_M_By", "tcp_x", "tcp_y", "tcp_z", "saturated")  # fmt: skip
+SENSORS = ("load_cells", "spoke_plate")
+
+
+def _default_station() -> StationConfig:
+    return StationConfig(arm="tx90l", mount="load_cells")
+
+
+@dataclass
+class CalibrationPoseScenario:
+    """One pose of a calibration.
+
+    Attributes:
+        station: Arm and mount (``load_cells`` or ``spoke_plate``); ``station.q0`` is
+            replaced by the approach start.
+        q: Target joint angles [rad].
+        payload_mass: Known payload at the TCP [kg] (replaces station.tool.mass).
+        approach: -1 (from below on joints 2 and 3), +1 (from above) or 0 (start there).
+        approach_offset: Start distance from the target on joints 2 and 3 [rad].
+        move_time: Time to reach the target [s].
+        settle_time: Time held at the target before and during the average [s].
+        average_time: Averaging window at the end [s].
+        period: Sampling period of the bridges [s] (the plant's time step by default: 0).
+        load_cell_bridges: Load-cell electronics (``seed`` = the physical sensor).
+        strain_gauge_plate: Plate electronics.
+        speed_limit: Joint speed [rad/s] that means divergence.
+    """
+
+    station: StationConfig = field(default_factory=_default_station)
+    q: list[float] = field(default_factory=lambda: [0.0] * 6)
+    payload_mass: float = 0.0
+    approach: float = 0.0
+    approach_offset: float = float(np.radians(2.0))
+    move_time: float = 0.3
+    settle_time: float = 0.5
+    average_time: float = 0.15
+    period: float = 0.0
+    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
+    strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
+    speed_limit: float = 2.0
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_choice("station.mount", self.station.mount, SENSORS)
+        check_vector("q", self.q, size=6)
+        check_scalar("payload_mass", self.payload_mass, nonnegative=True)
+        if self.approach not in (-1.0, 0.0, 1.0):
+            raise ConfigError(f"approach: expected -1, 0 or 1, got {self.approach}")
+        check_scalar("approach_offset", self.approach_offset, nonnegative=True)
+        check_scalar("move_time", self.move_time, positive=True)
+        check_scalar("settle_time", self.settle_time, positive=True)
+        check_scalar("average_time", self.average_time, positive=True)
+        if self.average_time > self.settle_time:
+            raise ConfigError("average_time: longer than settle_time")
+        check_scalar("period", self.period, nonnegative=True)
+        check_scalar("speed_limit", self.speed_limit, positive=True)
+        self.load_cell_bridges.validate()
+        self.strain_gauge_plate.validate()
+        self.station_config().validate()
+
+    def start(self) -> np.ndarray:
+        """Joint angles at t = 0 [rad]."""
+        q0 = np.array(self.q, dtype=float)
+        q0[1:3] += self.approach * self.approach_offset
+        return q0
+
+    def station_config(self) -> StationConfig:
+        """The station with the approach start and the payload."""
+        st = copy.deepcopy(self.station)
+        st.q0 = [float(v) for v in self.start()]
+        st.tool.mass = float(self.payload_mass)
+        return st
+
+
+def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
+    """Station + PD on a ramp to the pose + bridges; returns (diagram, station, loggers)."""
+    scenario.validate()
+    st_cfg = scenario.station_config()
+    builder = DiagramBuilder()
+    station = MakeStation(st_cfg)
+    builder.AddNamedSystem("station", station.diagram)
+    st = station.diagram
+    kp, kd = DEFAULT_GAINS[st_cfg.arm]
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
+                  for i in range(6)])  # fmt: skip
+    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, st_cfg.time_step))
+    ramp = PiecewisePolynomial.FirstOrderHold([0.0, scenario.move_time],
+                                              np.column_stack([scenario.start(), scenario.q]))  # fmt: skip
+    q_ref = builder.AddNamedSystem("reference", TrajectorySource(ramp, output_derivative_order=1))
+    builder.Connect(q_ref.get_output_port(), pd.GetInputPort("desired_state"))
+    builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))
+    zero = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(6)))
+    builder.Connect(zero.get_output_port(), pd.GetInputPort("feedforward_torque"))
+    period = scenario.period or st_cfg.time_step
+    if st_cfg.mount == "load_cells":
+        bridges = builder.AddNamedSystem("bridges", LoadCellBridges(scenario.load_cell_bridges, period))
+        builder.Connect(st.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
+        voltages = bridges.GetOutputPort("cell_voltages")
+    else:
+        bridges = builder.AddNamedSystem("bridges", StrainGaugePlate(scenario.strain_gauge_plate, period))
+        builder.Connect(st.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
+        voltages = bridges.GetOutputPort("bridge_voltages")
+    log = {
+        "voltages": LogVectorOutput(voltages, builder, period),
+        "sensor_saturated": LogVectorOutput(bridges.GetOutputPort("saturated"), builder, period),
+        "measured_motor_torque": LogVectorOutput(st.GetOutputPort("measured_motor_torque"), builder, period),
+        "true_base_wrench": LogVectorOutput(st.GetOutputPort("true_base_wrench"), builder, period),
+        "true_joint_torque": LogVectorOutput(st.GetOutputPort("true_joint_torque"), builder, period),
+        "joint_state": LogVectorOutput(st.GetOutputPort("joint_state"), builder, period),
+        "drive_saturated": LogVectorOutput(st.GetOutputPort("saturated"), builder, period),
+    }
+    diagram = builder.Build()
+    diagram.set_name("calibration_pose")
+    return diagram, station, log
+
+
+def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
+    """Simulates one measurement; returns the METRICS (window averages, SI units).
+
+    Raises:
+        DivergenceError: if a joint exceeds ``speed_limit`` or a state blows up.
+    """
+    diagram, station, log = MakeCalibrationPoseDiagram(scenario)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    station.SetInitialState(ctx, scenario.start())
+    speeds = diagram.GetSubsystemByName("station").GetOutputPort("joint_state")
+    monitor = MonitorDivergence(sim, diagram, 1e3, check_every=10,
+                                watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+    t_end = scenario.move_time + scenario.settle_time
+    AdvanceChecked(sim, monitor, t_end)
+
+    def window(name):
+        lg = log[name].FindLog(ctx)
+        t, x = lg.sample_times(), lg.data()
+        sel = t >= t_end - scenario.average_time - 1e-12
+        return x[:, sel]
+
+    u = window("voltages").mean(axis=1)
+    w = window("true_base_wrench").mean(axis=1)
+    x = window("joint_state").mean(axis=1)
+    plant = station.plant
+    pctx = plant.GetMyContextFromRoot(ctx)
+    p_tcp = plant.CalcRelativeTransform(pctx, station.sensor_frame, station.tcp_frame).translation()
+    saturated = max(float(np.max(window("sensor_saturated"))), float(np.max(window("drive_saturated"))))
+    u4 = float(u[3]) if u.size > 3 else float("nan")
+    return {
+        "u_1": float(u[0]), "u_2": float(u[1]), "u_3": float(u[2]), "u_4": u4,
+        "motor_torque_2": float(window("measured_motor_torque")[1].mean()),
+        "true_joint_torque_2": float(window("true_joint_torque")[1].mean()),
+        "q1": float(x[0]), "q2": float(x[1]),
+        "true_f_Bz": float(w[5]), "true_M_Bx": float(w[0]), "true_M_By": float(w[1]),
+        "tcp_x": float(p_tcp[0]), "tcp_y": float(p_tcp[1]), "tcp_z": float(p_tcp[2]),
+        "saturated": saturated,
+    }

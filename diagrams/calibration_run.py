@@ -1,0 +1,456 @@
+"""The base-sensor calibration of Gattringer et al. 2021 §4.4, run on the simulated TX90L.
+
+1. Poses. The paper's grid (q1 in {-135, -90, ..., 135} deg; for each, q2 from 90 to -5
+   deg in 5 deg steps; other joints 0), each approached from both sides on joints 2 and
+   3, plus the poses correction (b) needs: known payloads at the tool (0, 2.5, 5 kg) and
+   elbow and wrist angles, which change f_Bz and the bridge pattern independently of q1,
+   q2. Held-out validation poses (seeded, all six joints and payloads) are never fitted.
+2. Measurements: ``calibration_pose`` through the sweep engine (parallel, resumable).
+3. Identification (``systems/calibration.py``) with the corrected eq. (15) and, for
+   comparison, the uncorrected one on the same data.
+4. Validation against the plant's true base wrench on the held-out poses; the error
+   predicted from the injected noise alone (bridge noise and quantization, motor-torque
+   noise), propagated through the fit; the friction bias of the held motor torque.
+5. The eq. (20) static model (with intercept) along a quasi-static path and its error.
+
+Example:
+    >>> from diagrams.calibration_run import CalibrationRunConfig, RunCalibration
+    >>> cfg = CalibrationRunConfig(sensor="load_cells", short=True)
+    >>> report = RunCalibration(cfg, "out/calibration")  # doctest: +SKIP
+    >>> report["validation"]["rms_error"]["f_Bz"] < 5.0  # doctest: +SKIP
+    True
+"""
+
+import copy
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from diagrams.calibration_pose import SENSORS, CalibrationPoseScenario
+from diagrams.sweep import RunSweep, SweepSpec
+from plants.arm_specs import TX90L_DH, arm_spec
+from plants.chain_kinematics import arm_com, link_poses
+from plants.mount_load_cells import LoadCellMountConfig
+from plants.station import MakeStation, StationConfig
+from plants.validation import ConfigError, check_choice, check_scalar
+from systems.calibration import (
+    GRAVITY,
+    FitStaticPathModel,
+    IdentifySensor,
+    LoadCellRegressor,
+    PlateRegressor,
+    PredictStaticPathModel,
+    ReferenceWrench,
+)
+
+COMPONENTS = ("f_Bz", "M_Bx", "M_By")
+
+
+@dataclass
+class CalibrationRunConfig:
+    """A calibration run.
+
+    Attributes:
+        sensor: ``load_cells`` or ``spoke_plate``.
+        seed: The physical sensor (its true gains/offsets/mismatch) and the validation poses.
+        q1_deg: Joint-1 angles of the paper's grid [deg].
+        q2_deg: Joint-2 angles of the paper's grid [deg], in measurement order.
+        payloads: Known payloads of the extension poses [kg].
+        validation_poses: Number of held-out poses.
+        path_points: Points along the quasi-static path of the eq. (20) model.
+        noise: False switches off bridge and motor-torque noise (and ADC rounding stays).
+        friction: False removes joint friction.
+        motor_torque_noise: σ of the drive's motor-torque readout per sample [N·m, motor side].
+        short: A reduced grid (q1 in {-90, 0, 90}, q2 in 15 deg steps) for tests.
+        workers: Sweep worker processes (default: one per core).
+    """
+
+    sensor: str = "load_cells"
+    seed: int = 0
+    q1_deg: list[float] = field(default_factory=lambda: [-135.0, -90.0, -45.0, 0.0, 45.0, 90.0, 135.0])
+    q2_deg: list[float] = field(default_factory=lambda: [90.0 - 5.0 * k for k in range(20)])
+    payloads: list[float] = field(default_factory=lambda: [0.0, 2.5, 5.0])
+    validation_poses: int = 24
+    path_points: int = 15
+    noise: bool = True
+    friction: bool = True
+    motor_torque_noise: float = 2e-3
+    short: bool = False
+    workers: int = 0
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_choice("sensor", self.sensor, SENSORS)
+        check_scalar("seed", self.seed, nonnegative=True)
+        check_scalar("validation_poses", self.validation_poses, positive=True)
+        check_scalar("path_points", self.path_points, positive=True)
+        check_scalar("motor_torque_noise", self.motor_torque_noise, nonnegative=True)
+        if not self.q1_deg or not self.q2_deg:
+            raise ConfigError("q1_deg, q2_deg: need at least one angle each")
+
+
+def ReachSign(arm: str = "tx90l") -> float:
+    """s of ``systems.calibration.ReferenceWrench``: joint-2 holding torque vs the reach moment.
+
+    From numpy forward kinematics (no Drake): the reach moment T = m g x' of the rotating
+    links changes with q2 by -s times the change of the holding torque ∂V/∂q2.
+    """
+    spec = arm_spec(arm)
+
+    def reach_and_torque(q2):
+        q = np.array([0.0, q2, 0.0, 0.0, 0.0, 0.0])
+        m, p = arm_com(spec, q, np.eye(4))
+        h = 1e-6
+        dz = (arm_com(spec, q + [0, h, 0, 0, 0, 0], np.eye(4))[1][2]
+              - arm_com(spec, q - [0, h, 0, 0, 0, 0], np.eye(4))[1][2]) / (2 * h)  # fmt: skip
+        return m * GRAVITY * p[0], m * GRAVITY * dz
+
+    (T1, t1), (T2, t2) = reach_and_torque(0.2), reach_and_torque(0.9)
+    return float(np.sign((T2 - T1) / (t2 - t1)))
+
+
+def BaseStaticMoment(arm: str = "tx90l") -> np.ndarray:
+    """(M_Bx, M_By) [N·m] of the arm's base link weight about Bo, in B (numpy, from the arm spec)."""
+    spec = arm_spec(arm)
+    p = spec.base.p_LoLcm_L
+    return spec.base.mass * GRAVITY * np.array([-p[1], p[0]])
+
+
+def PayloadLateralOffset(arm: str = "tx90l", p_TcpPayload=(0.0, 0.0, 0.05)) -> float:
+    """y' of a payload at the TCP in the frame turning with q1, for q4 = q6 = 0 [m] (numpy FK).
+
+    Constant over q2, q3, q5 (they turn about axes normal to the arm's plane); checked here.
+    """
+    spec = arm_spec(arm)
+    ys = []
+    for q in ([0, 0.3, 0.2, 0, 0.4, 0], [0, 1.2, -0.5, 0, -0.6, 0]):
+        X = link_poses(spec, np.array(q, float), np.eye(4))[spec.tcp]
+        ys.append((X[:3, :3] @ np.asarray(p_TcpPayload) + X[:3, 3])[1])
+    if abs(ys[0] - ys[1]) > 1e-9:
+        raise ConfigError(f"{arm}: the TCP leaves the arm's plane as q2, q3, q5 change ({ys})")
+    return float(ys[0])
+
+
+def CalibrationPoses(config: CalibrationRunConfig) -> dict:
+    """The pose lists: {"grid": [...], "extension": [...], "validation": [...], "path": [...]},
+    each entry {"q": 6 angles [rad], "payload_mass": kg}."""
+    q1s = [-90.0, 0.0, 90.0] if config.short else config.q1_deg
+    q2s = [90.0 - 15.0 * k for k in range(7)] if config.short else config.q2_deg
+    grid = [{"q": [float(np.radians(a)), float(np.radians(b)), 0.0, 0.0, 0.0, 0.0], "payload_mass": 0.0}
+            for a in q1s for b in q2s]  # fmt: skip
+    ext = []
+    ext_q1 = [-90.0, 0.0, 90.0] if config.short else [-135.0, -45.0, 45.0, 135.0]
+    for mp in config.payloads:
+        for a in ext_q1:
+            for b, c, e in ((20.0, 30.0, 0.0), (45.0, -30.0, 40.0), (50.0, 20.0, -30.0)):
+                ext.append({"q": [float(np.radians(v)) for v in (a, b, c, 0.0, e, 0.0)], "payload_mass": float(mp)})
+    rng = np.random.default_rng([int(config.seed), 7])
+    lo = np.radians([-150.0, -5.0, -60.0, -90.0, -60.0, -90.0])
+    hi = np.radians([150.0, 75.0, 80.0, 90.0, 60.0, 90.0])
+    n_val = min(config.validation_poses, 8) if config.short else config.validation_poses
+    val = [{"q": [float(v) for v in rng.uniform(lo, hi)], "payload_mass": float(rng.uniform(0, 5))}
+           for _ in range(n_val)]  # fmt: skip
+    n_path = min(config.path_points, 6) if config.short else config.path_points
+    # A quasi-static tool-change approach: the arm reaches out and down in front of it.
+    path = []
+    for s in np.linspace(0.0, 1.0, n_path):
+        q = np.radians([20.0, 35.0 + 20.0 * s, 40.0 + 15.0 * s, 0.0, 15.0 - 35.0 * s, 0.0])
+        path.append({"q": [float(v) for v in q], "payload_mass": 3.0})
+    return {"grid": grid, "extension": ext, "validation": val, "path": path}
+
+
+def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
+    s = CalibrationPoseScenario()
+    s.station.mount = config.sensor
+    s.station.friction_enabled = bool(config.friction)
+    s.station.drive.motor_torque_noise = float(config.motor_torque_noise if config.noise else 0.0)
+    s.load_cell_bridges.seed = int(config.seed)
+    s.strain_gauge_plate.seed = int(config.seed)
+    if not config.noise:
+        s.load_cell_bridges.channel.noise_density = 0.0
+        s.strain_gauge_plate.channel.noise_density = 0.0
+    return s
+
+
+def _overrides(base: CalibrationPoseScenario) -> list[str]:
+    return [
+        f"station.mount={base.station.mount}",
+        f"station.friction_enabled={'true' if base.station.friction_enabled else 'false'}",
+        f"station.drive.motor_torque_noise={base.station.drive.motor_torque_noise!r}",
+        f"load_cell_bridges.seed={base.load_cell_bridges.seed}",
+        f"strain_gauge_plate.seed={base.strain_gauge_plate.seed}",
+        f"load_cell_bridges.channel.noise_density={base.load_cell_bridges.channel.noise_density!r}",
+        f"strain_gauge_plate.channel.noise_density={base.strain_gauge_plate.channel.noise_density!r}",
+    ]
+
+
+def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: bool) -> dict:
+    """Runs every pose (calibration poses from both sides) through the sweep engine."""
+    cases, keys = [], []
+    for group, entries in poses.items():
+        approaches = (-1.0, 1.0) if group in ("grid", "extension") and config.friction else (0.0,)
+        for i, e in enumerate(entries):
+            for a in approaches:
+                cases.append({"q": e["q"], "payload_mass": e["payload_mass"], "approach": a})
+                keys.append((group, i))
+    spec = SweepSpec(scenario="calibration_pose", cases=cases, base=_overrides(_base_scenario(config)),
+                     seed=int(config.seed))  # fmt: skip
+    result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
+    data: dict = {g: [dict() for _ in poses[g]] for g in poses}
+    excluded = []
+    for (group, i), row in zip(keys, result.rows, strict=True):
+        if row["status"] != "ok" or row["saturated"] > 0:
+            why = row["message"] or "a drive or a sensor channel saturated"
+            if group in ("grid", "extension"):
+                raise ConfigError(f"calibration pose {group}[{i}] (point {row['point_id']}): {why}")
+            excluded.append({"group": group, "index": i, "reason": why})
+            data[group][i]["excluded"] = True
+        data[group][i].setdefault("runs", []).append(row)
+    for group in ("validation", "path"):
+        data[group] = [e for e in data[group] if not e.get("excluded")]
+    data["excluded"] = excluded
+    return data
+
+
+def _arrays(entries: list, sensor: str, gear2: float) -> dict:
+    n_u = 3 if sensor == "load_cells" else 4
+    out = {k: [] for k in ("u", "tau2", "tau2_true", "q1", "payload", "truth", "tcp", "tau2_runs")}
+    for e in entries:
+        runs = e["runs"]
+        out["u"].append(np.mean([[r[f"u_{i + 1}"] for i in range(n_u)] for r in runs], axis=0))
+        taus = [gear2 * r["motor_torque_2"] for r in runs]
+        out["tau2"].append(np.mean(taus))
+        out["tau2_runs"].append(taus)
+        out["tau2_true"].append(np.mean([r["true_joint_torque_2"] for r in runs]))
+        out["q1"].append(np.mean([r["q1"] for r in runs]))
+        out["truth"].append(np.mean([[r["true_f_Bz"], r["true_M_Bx"], r["true_M_By"]] for r in runs], axis=0))
+        out["tcp"].append(np.mean([[r["tcp_x"], r["tcp_y"], r["tcp_z"]] for r in runs], axis=0))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def _predict(cal, u, theta1):
+    return cal.reduced_wrench(u, theta1)
+
+
+def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1, sensor) -> np.ndarray:
+    """Per-component RMS error on the validation poses predicted from the injected noise only."""
+    u_cal = sets["cal"]["u"]
+    A_fit = LoadCellRegressor(u_cal, theta1) if sensor == "load_cells" else PlateRegressor(u_cal)
+    n_sensor = A_fit.shape[1]
+    p = cal.fit.parameters
+    # The fitted regressor (sensor part and offset columns) and its constrained pseudo-inverse.
+    Q, cols = ReferenceWrench(sets["cal"]["q1"], sets["cal"]["tau2"], 1.0, 0.0, None, 1.0)
+    full = np.hstack([A_fit, -cols[:, : len(p) - n_sensor]])
+    N = _free_basis(cal, len(p))
+    pinv = N @ np.linalg.pinv(full @ N)
+    # Reference noise: τ2 noise enters the moment rows as (-sin q1, cos q1) σ_τ.
+    q1 = sets["cal"]["q1"]
+    J_tau = np.zeros((3 * q1.size, q1.size))
+    J_tau[1::3, np.arange(q1.size)] = -np.sin(q1)
+    J_tau[2::3, np.arange(q1.size)] = np.cos(q1)
+    # Voltage noise moves Θ p by (∂h/∂u) δu per pose.
+    H = _dh_du(cal, sets["cal"]["u"], theta1, sensor)
+    cov_Q = sigma_tau**2 * J_tau @ J_tau.T + sigma_u**2 * H @ H.T
+    cov_p = pinv @ cov_Q @ pinv.T
+    # Validation: reading noise plus parameter error.
+    uv = sets["val"]["u"]
+    Hv = _dh_du(cal, uv, theta1, sensor)
+    Jp = np.hstack([LoadCellRegressor(uv, theta1) if sensor == "load_cells" else PlateRegressor(uv),
+                    np.zeros((3 * len(uv), len(p) - n_sensor))])  # fmt: skip
+    var = np.diag(sigma_u**2 * Hv @ Hv.T + Jp @ cov_p @ Jp.T).reshape(-1, 3)
+    return np.sqrt(var.mean(axis=0))
+
+
+def _free_basis(cal, n):
+    from systems.calibration import PlateSaddleConstraints
+
+    if cal.sensor != "spoke_plate":
+        return np.eye(n)
+    C = PlateSaddleConstraints()[0][:, :n]
+    _, s, vt = np.linalg.svd(C)
+    return vt[int(np.sum(s > 1e-12)):].T
+
+
+def _dh_du(cal, u, theta1, sensor) -> np.ndarray:
+    """Block-diagonal ∂h_B,red/∂u over the poses (3N x n_u N)."""
+    p = cal.fit.parameters
+    if sensor == "load_cells":
+        J = theta1 @ np.diag(p[0:6:2])
+    else:
+        J = np.vstack([p[0:4], p[5:9], p[10:14]])
+    n = len(u)
+    return np.kron(np.eye(n), J)
+
+
+def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> dict:
+    """Measures, identifies, validates; writes metrics.json and plots to ``out``; returns the metrics.
+
+    Raises:
+        ConfigError: bad config, a pose that diverged or saturated.
+        CalibrationError: the data do not identify the model (names what).
+    """
+    config.validate()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    poses = CalibrationPoses(config)
+    data = _measure(config, poses, out, progress)
+    spec = arm_spec("tx90l")
+    st = MakeStation(StationConfig(arm="tx90l", mount=config.sensor))
+    gear2 = st.plant.GetJointActuatorByName("joint_2_motor").default_gear_ratio()
+    m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
+    m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
+    theta1 = LoadCellMountConfig().theta1() if config.sensor == "load_cells" else None
+    sets = {"grid": _arrays(data["grid"], config.sensor, gear2),
+            "extension": _arrays(data["extension"], config.sensor, gear2),
+            "val": _arrays(data["validation"], config.sensor, gear2),
+            "path": _arrays(data["path"], config.sensor, gear2)}  # fmt: skip
+    use = ["grid"] if config.sensor == "load_cells" else ["grid", "extension"]
+    payload_of = {"grid": [e["payload_mass"] for e in poses["grid"]],
+                  "extension": [e["payload_mass"] for e in poses["extension"]]}  # fmt: skip
+    cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1", "truth")}
+    cal_payload = np.concatenate([payload_of[g] for g in use])
+    sets["cal"] = cal_set
+    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_payload, s, m0, y_pay)
+    cal = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=True)
+    report: dict = {"excluded_poses": data["excluded"],
+                    "sensor": config.sensor, "seed": config.seed, "noise": config.noise, "friction": config.friction,
+                    "poses": {g: len(v) for g, v in poses.items()}, "calibration_sets": use,
+                    "reach_sign": s, "shoulder_offset_m": a1, "robot_mass_kg": m_rob,
+                    "base_static_moment_Nm": m0.tolist(), "payload_lateral_offset_m": y_pay,
+                    "fit": cal.fit.as_dict(), "M_x_off_Nm": cal.parameter("M_x_off"),
+                    "M_y_off_Nm": cal.parameter("M_y_off")}  # fmt: skip
+    try:
+        uncorrected = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=False)
+        report["uncorrected_fit"] = uncorrected.fit.as_dict()
+    except Exception as e:  # the uncorrected model may not even be identifiable
+        uncorrected = None
+        report["uncorrected_fit"] = {"error": str(e)}
+    if config.sensor == "spoke_plate":  # correction (b): the paper's grid alone cannot identify the plate
+        try:
+            g = sets["grid"]
+            Qg, cg = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, None, s, m0)
+            IdentifySensor("spoke_plate", g["u"], Qg, cg)
+            report["paper_grid_only"] = "identifiable"
+        except Exception as e:
+            report["paper_grid_only"] = str(e)
+    report["true_sensor"] = _true_sensor(config)
+    # Validation against the plant's truth on held-out poses.
+    val = sets["val"]
+    pred = _predict(cal, val["u"], theta1)
+    err = pred - val["truth"]
+    allcal = np.concatenate([sets[g]["truth"] for g in ("grid", "extension")])
+    rng_comp = allcal.max(axis=0) - allcal.min(axis=0)
+    report["validation"] = {
+        "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(err**2, axis=0)).tolist(), strict=True)),
+        "max_error": dict(zip(COMPONENTS, np.max(np.abs(err), axis=0).tolist(), strict=True)),
+        "range_over_grid": dict(zip(COMPONENTS, rng_comp.tolist(), strict=True)),
+        "rms_error_percent_of_range": dict(zip(COMPONENTS, (100 * np.sqrt(np.mean(err**2, axis=0)) / rng_comp).tolist(),
+                                               strict=True)),  # fmt: skip
+    }
+    if uncorrected is not None:
+        e_unc = _predict(uncorrected, val["u"], theta1) - val["truth"]
+        rms_unc = np.sqrt(np.mean(e_unc**2, axis=0)).tolist()
+        report["validation"]["uncorrected_rms_error"] = dict(zip(COMPONENTS, rms_unc, strict=True))
+    base = _base_scenario(config)
+    period = base.station.time_step
+    ch = base.load_cell_bridges.channel if config.sensor == "load_cells" else base.strain_gauge_plate.channel
+    k_avg = int(round(base.average_time / period)) + 1
+    runs = 2 if config.friction else 1
+    sigma_u = ch.reading_sigma(period) / np.sqrt(k_avg * runs) if config.noise else \
+        ch.lsb_at_bridge() / np.sqrt(12.0 * runs)  # fmt: skip
+    sigma_tau = gear2 * base.station.drive.motor_torque_noise / np.sqrt(k_avg * runs)
+    predicted = _noise_prediction(cal, sets, sigma_u, sigma_tau, theta1, config.sensor)
+    report["validation"]["predicted_rms_from_noise"] = dict(zip(COMPONENTS, predicted.tolist(), strict=True))
+    report["noise_model"] = {"reading_sigma_per_sample_V": ch.reading_sigma(period), "samples_averaged": k_avg,
+                             "runs_per_pose": runs, "sigma_u_per_pose_V": sigma_u,
+                             "sigma_tau2_per_pose_Nm": sigma_tau}  # fmt: skip
+    # Friction bias of the held motor torque (joint side).
+    b = np.concatenate([sets[g]["tau2"] - sets[g]["tau2_true"] for g in ("grid", "extension")])
+    report["friction_bias_Nm"] = {"mean_of_both_approaches": float(np.mean(b)), "rms": float(np.sqrt(np.mean(b**2))),
+                                  "max_abs": float(np.max(np.abs(b)))}  # fmt: skip
+    if config.friction:
+        runs_t = np.concatenate([np.array([r for r in sets[g]["tau2_runs"]]) for g in ("grid", "extension")])
+        true_t = np.concatenate([sets[g]["tau2_true"] for g in ("grid", "extension")])
+        report["friction_bias_Nm"]["from_below_mean"] = float(np.mean(runs_t[:, 0] - true_t))
+        report["friction_bias_Nm"]["from_above_mean"] = float(np.mean(runs_t[:, 1] - true_t))
+    # Eq. (20) along the quasi-static path (measured with the calibrated sensor).
+    path = sets["path"]
+    h_path = _predict(cal, path["u"], theta1)
+    static = FitStaticPathModel(path["tcp"], h_path)
+    e_path = PredictStaticPathModel(static, path["tcp"]) - path["truth"]
+    report["static_path_model"] = {"rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e_path**2, axis=0)).tolist(),
+                                                         strict=True)),
+                                   "max_error": dict(zip(COMPONENTS, np.max(np.abs(e_path), axis=0).tolist(),
+                                                         strict=True)),
+                                   "points": len(path["tcp"]), "fit": static.as_dict()}  # fmt: skip
+    (out / "metrics.json").write_text(json.dumps(report, indent=1))
+    _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
+    return report
+
+
+def _true_sensor(config: CalibrationRunConfig) -> dict:
+    base = _base_scenario(config)
+    if config.sensor == "load_cells":
+        t = base.load_cell_bridges.true_calibration()
+        return {"k_w": t["k_w"].tolist(), "d_w_from_bridge_offsets_only": t["d_w"].tolist(),
+                "note": "identified d_w also absorb the plate's weight and the arm base's constant moment"}  # fmt: skip
+    dev = base.strain_gauge_plate.true_deviations()
+    return {"gauge_factors": dev["gauge_factors"].tolist(), "bridge_offsets_V_per_V": dev["offset"].tolist(),
+            "note": "S_m is identifiable only off the saddle pattern u1 - u2 + u3 - u4 (fixed at 0)"}  # fmt: skip
+
+
+def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    # Fig. 9 analogue: calibrated estimate minus eq. (15) reference, and minus plant truth.
+    g = sets["grid"]
+    Q, cols = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, None, s, m0)
+    ref = (Q + cols @ [cal.parameter("M_x_off"), cal.parameter("M_y_off")]).reshape(-1, 3)
+    est = cal.reduced_wrench(g["u"], theta1)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, ("e_f [N]", "e_Mx [N·m]", "e_My [N·m]"), strict=True)):
+        ax.plot(est[:, k] - ref[:, k], ".-", label="estimate - reference (eq. 15 corrected)")
+        ax.plot(est[:, k] - g["truth"][:, k], ".", label="estimate - plant truth")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("calibration pose (q1 sweeps of q2)")
+    axes[0].set_title(f"{config.sensor}: calibration errors over the paper's grid (Fig. 9 analogue)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "calibration_errors.png", dpi=110)
+    plt.close(fig)
+    # Fig. 8 analogue: voltages and motor torque along one q1 sweep.
+    q1_target = np.array([e["q"][0] for e in poses["grid"]])
+    pick = np.argmin(np.abs(q1_target - np.radians(-45.0 if not config.short else -90.0)))
+    sel = np.isclose(q1_target, q1_target[pick])
+    q2 = np.degrees([e["q"][1] for e, m in zip(poses["grid"], sel, strict=True) if m])
+    fig, (a1x, a2x) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i in range(g["u"].shape[1]):
+        a1x.plot(q2, 1e3 * g["u"][sel, i], "o-", label=f"u{i + 1}")
+    a1x.set_ylabel("bridge voltage [mV]")
+    a1x.legend(fontsize=8)
+    a2x.plot(q2, g["tau2"][sel], "o-", label="i_G2 M_mot,2 (mean of both approaches)")
+    a2x.plot(q2, g["tau2_true"][sel], "x", label="true joint-2 torque")
+    a2x.set_ylabel("joint-2 torque [N·m]")
+    a2x.set_xlabel("q2 [deg]")
+    a2x.legend(fontsize=8)
+    a1x.set_title(f"calibration motion at q1 = {np.degrees(q1_target[pick]):.0f} deg (Fig. 8 analogue)", fontsize=9)
+    for a in (a1x, a2x):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "calibration_motion.png", dpi=110)
+    plt.close(fig)
+
+
+def CompareSensors(seed: int, out, short: bool = False, workers: int = 0, progress: bool = True) -> dict:
+    """Both sensor concepts calibrated and validated on the same held-out poses; returns both reports."""
+    reports = {}
+    for sensor in SENSORS:
+        cfg = CalibrationRunConfig(sensor=sensor, seed=seed, short=short, workers=workers)
+        reports[sensor] = RunCalibration(copy.deepcopy(cfg), Path(out) / sensor, progress=progress)
+    return reports

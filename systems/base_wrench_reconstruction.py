@@ -1,0 +1,81 @@
+"""Voltages -> reduced base wrench h_B,red = (f_Bz, M_Bx, M_By) with calibrated parameters.
+
+Load cells: f_wi = k_wi u_wi + d_wi and h_B,red = Θ1 f_w (Gattringer et al. 2021, eqs.
+2-4). Plate: h_B,red = S_m u_m - h_B,red,off (eq. 10). The output keeps the paper's order
+(f_Bz [N], M_Bx [N·m], M_By [N·m]): the wrench the arm exerts on the sensor at Bo,
+expressed in B (at rest f_Bz = -m g). Direct feedthrough (computed once per tick from the
+sampled voltages). A sample with any saturated channel is invalid: ``valid`` = 0 and the
+wrench is NaN, so that it cannot be used silently.
+
+Input ports:
+    voltages: Bridge readings [V] (3 for load cells, 4 for the plate).
+    saturated: Per-channel saturation flags (same size); unconnected means none.
+
+Output ports:
+    h_B_red: (f_Bz, M_Bx, M_By) [N, N·m, N·m] (3), NaN when invalid.
+    valid: 1.0 when every channel is in range, else 0.0.
+
+Example:
+    >>> import numpy as np
+    >>> from systems.base_wrench_reconstruction import BaseWrenchReconstruction
+    >>> theta1 = np.array([[-1.0, -1, -1], [0, -0.15, 0.15], [0.2, -0.1, -0.1]])
+    >>> rec = BaseWrenchReconstruction.ForLoadCells(np.full(3, 1.47e5), np.zeros(3), theta1)
+    >>> ctx = rec.CreateDefaultContext()
+    >>> _ = rec.GetInputPort("voltages").FixValue(ctx, np.full(3, 2.7e-3))
+    >>> round(float(rec.GetOutputPort("h_B_red").Eval(ctx)[0]), 1)
+    -1190.7
+"""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from systems.calibration import SensorCalibration
+
+
+class BaseWrenchReconstruction(LeafSystem):
+    """Affine map voltages -> h_B,red: h = A u + b, with A (3 x n) and b (3) from a calibration."""
+
+    def __init__(self, A: np.ndarray, b: np.ndarray, sensor: str):
+        super().__init__()
+        self._A = np.asarray(A, float)
+        self._b = np.asarray(b, float).ravel()
+        if self._A.shape[0] != 3 or self._b.size != 3 or not np.all(np.isfinite(self._A)):
+            raise ValueError("BaseWrenchReconstruction: need a finite 3 x n map and a 3-vector offset")
+        n = self._A.shape[1]
+        self.sensor = sensor
+        self._u = self.DeclareVectorInputPort("voltages", n)
+        self._sat = self.DeclareVectorInputPort("saturated", n)
+        self.DeclareVectorOutputPort("h_B_red", 3, self._calc_wrench)
+        self.DeclareVectorOutputPort("valid", 1, self._calc_valid)
+
+    @classmethod
+    def ForLoadCells(cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray) -> "BaseWrenchReconstruction":
+        """Eqs. (2)-(4): gains k_w [N/V], offsets d_w [N], footprint Θ1."""
+        theta1 = np.asarray(theta1, float)
+        return cls(theta1 @ np.diag(np.asarray(k_w, float)), theta1 @ np.asarray(d_w, float), "load_cells")
+
+    @classmethod
+    def ForPlate(cls, S_m: np.ndarray, h_off: np.ndarray) -> "BaseWrenchReconstruction":
+        """Eq. (10): sensor matrix S_m (3 x 4) [N/V, N·m/V], offsets h_B,red,off (3)."""
+        return cls(S_m, -np.asarray(h_off, float), "spoke_plate")
+
+    @classmethod
+    def FromCalibration(cls, calibration: SensorCalibration, theta1: np.ndarray | None = None):
+        """From ``systems.calibration.IdentifySensor``'s result."""
+        p = calibration.fit.parameters
+        if calibration.sensor == "load_cells":
+            return cls.ForLoadCells(p[0:6:2], p[1:6:2], theta1)
+        S = np.vstack([p[0:4], p[5:9], p[10:14]])
+        return cls.ForPlate(S, np.array([p[4], p[9], p[14]]))
+
+    def _is_valid(self, context) -> bool:
+        return not (self._sat.HasValue(context) and np.any(self._sat.Eval(context) > 0.5))
+
+    def _calc_wrench(self, context, output) -> None:
+        if not self._is_valid(context):
+            output.SetFromVector(np.full(3, np.nan))
+            return
+        output.SetFromVector(self._A @ self._u.Eval(context) + self._b)
+
+    def _calc_valid(self, context, output) -> None:
+        output.SetFromVector([1.0 if self._is_valid(context) else 0.0])

@@ -1,0 +1,73 @@
+"""Amplifier, noise and ADC of a bridge input channel (shared by the load cells and the plate).
+
+Per channel: the bridge output v_b [V] gets white input-referred noise of density e_n
+[V/√Hz] over the anti-alias bandwidth B = 1/(2·period) (σ = e_n √B, drawn once per
+sample from a seeded generator), an amplifier of gain A, and an ADC of ``adc_bits`` over
+±``adc_range`` [V]: clipped there (flagged) and rounded to LSB = 2·range/2^bits. The
+reading is reported back at the bridge, v = code·LSB/A [V], which is what the papers'
+calibration equations call the voltage.
+
+Defaults [EST]: e_n = 50 nV/√Hz (instrumentation amplifier plus excitation noise; a
+350 Ω bridge's own Johnson noise is 2.4 nV/√Hz), A = 400, 16 bits over ±10 V (LSB
+0.305 mV, 0.76 µV at the bridge, [DER] parameters.md §3.5).
+
+Example:
+    >>> import numpy as np
+    >>> from systems.bridge_electronics import BridgeChannelConfig, Digitize
+    >>> cfg = BridgeChannelConfig(noise_density=0.0)
+    >>> v, clipped = Digitize(np.array([1e-3, 0.1]), cfg, np.zeros(2))
+    >>> bool(clipped[1]), abs(v[0] - 1e-3) < cfg.lsb_at_bridge()
+    (True, True)
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from plants.validation import check_scalar
+
+
+@dataclass
+class BridgeChannelConfig:
+    """Amplifier and ADC of one bridge channel.
+
+    Attributes:
+        noise_density: Input-referred white noise e_n [V/√Hz].
+        amplifier_gain: A [-].
+        adc_bits: ADC resolution [bits].
+        adc_range: ADC input range ±adc_range [V].
+    """
+
+    noise_density: float = 50e-9
+    amplifier_gain: float = 400.0
+    adc_bits: int = 16
+    adc_range: float = 10.0
+
+    def validate(self, prefix: str = "") -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_scalar(f"{prefix}noise_density", self.noise_density, nonnegative=True)
+        check_scalar(f"{prefix}amplifier_gain", self.amplifier_gain, positive=True)
+        check_scalar(f"{prefix}adc_bits", self.adc_bits, positive=True)
+        check_scalar(f"{prefix}adc_range", self.adc_range, positive=True)
+
+    def lsb_at_bridge(self) -> float:
+        """One ADC step referred to the bridge output [V]."""
+        return 2.0 * self.adc_range / 2**self.adc_bits / self.amplifier_gain
+
+    def noise_sigma(self, period: float) -> float:
+        """Per-sample noise σ at the bridge [V] for sampling at ``period`` [s] (bandwidth 1/(2 period))."""
+        return self.noise_density * np.sqrt(0.5 / period)
+
+    def reading_sigma(self, period: float) -> float:
+        """Per-sample σ of a reading [V]: noise and quantization (LSB/√12) combined."""
+        return float(np.hypot(self.noise_sigma(period), self.lsb_at_bridge() / np.sqrt(12.0)))
+
+
+def Digitize(v_bridge: np.ndarray, config: BridgeChannelConfig, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(reading at the bridge [V], clipped flags) for bridge outputs v_bridge [V] plus ``noise`` [V]."""
+    v_amp = config.amplifier_gain * (np.asarray(v_bridge, float) + noise)
+    clipped = np.abs(v_amp) > config.adc_range
+    v_amp = np.clip(v_amp, -config.adc_range, config.adc_range)
+    lsb = 2.0 * config.adc_range / 2**config.adc_bits
+    code = np.round(v_amp / lsb)
+    return code * lsb / config.amplifier_gain, clipped

@@ -1,0 +1,135 @@
+"""The four-spoke plate's eight strain gauges as four half bridges (Gattringer et al. 2021, §3.2, eq. 9).
+
+Bridge i takes the top and bottom gauge of spoke i (HBM 1-DY11-3/350: 350 Ω, gauge
+factor k ≈ 2) as the two active arms of a half bridge, so bending (ε_top = -ε_bottom)
+adds and the axial strain common to both cancels:
+
+    v_b,i / V_ex = (k_top,i ε_top,i - k_bot,i ε_bot,i) / 4 + o_i      (small-signal)
+
+The seeded per-bridge mismatch calibration has to absorb: each gauge's factor differs
+from k by U(±gauge_factor_tolerance) (1 %), and the completion resistors' mismatch gives a
+zero offset o_i ~ U(±resistor_tolerance/4) [V/V] (0.35 % resistors: up to 0.9 mV/V,
+comparable with the 0.9 mV/V of a 700 N·m base moment). Noise, amplifier and ADC are the
+channel's (``systems/bridge_electronics.py``). A gauge beyond ``strain_limit`` or an ADC
+clip sets the bridge's saturated flag.
+
+Input ports:
+    gauge_strains: Eight surface strains [-], spoke 1 top, spoke 1 bottom, ..., spoke 4
+        bottom (the station's ``true_gauge_strains``).
+
+Output ports (sampled and held every ``period``):
+    bridge_voltages: u_m1..u_m4, readings at the bridges [V] (4).
+    saturated: 1.0 per bridge with a gauge over its limit or an ADC clip (4).
+
+Example:
+    >>> from systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
+    >>> plate = StrainGaugePlate(StrainGaugePlateConfig(seed=2), period=4e-4)
+    >>> plate.GetOutputPort("bridge_voltages").size()
+    4
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from plants.validation import check_scalar
+from systems.bridge_electronics import BridgeChannelConfig, Digitize
+
+
+@dataclass
+class StrainGaugePlateConfig:
+    """The plate's four bridges and their input channels.
+
+    Attributes:
+        supply_voltage: Bridge excitation V_ex [V].
+        gauge_factor: Nominal k [-].
+        resistance: Gauge resistance [Ω].
+        gauge_factor_tolerance: Bound of each gauge's seeded factor deviation [-].
+        resistor_tolerance: Bound of the completion-resistor mismatch [-].
+        strain_limit: Largest strain a gauge measures [-] (3000 µε [EST]).
+        seed: Seeds the true mismatch (one seed = one physical plate).
+        noise_seed: Seeds the noise (vary it per run; keep ``seed`` for the same plate).
+        channel: Amplifier, noise and ADC.
+    """
+
+    supply_voltage: float = 10.0
+    gauge_factor: float = 2.0
+    resistance: float = 350.0
+    gauge_factor_tolerance: float = 0.01
+    resistor_tolerance: float = 0.0035
+    strain_limit: float = 3e-3
+    seed: int = 0
+    noise_seed: int = 0
+    channel: BridgeChannelConfig = field(default_factory=BridgeChannelConfig)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        for name in ("supply_voltage", "gauge_factor", "resistance", "strain_limit"):
+            check_scalar(f"strain_gauge_plate.{name}", getattr(self, name), positive=True)
+        for name in ("gauge_factor_tolerance", "resistor_tolerance", "seed", "noise_seed"):
+            check_scalar(f"strain_gauge_plate.{name}", getattr(self, name), nonnegative=True)
+        self.channel.validate("strain_gauge_plate.channel.")
+
+    def true_deviations(self) -> dict:
+        """Seeded truth: gauge factors (4 x 2: top, bottom) and bridge offsets [V/V] (4)."""
+        rng = np.random.default_rng([int(self.seed), 303])
+        k = self.gauge_factor * (1 + rng.uniform(-self.gauge_factor_tolerance, self.gauge_factor_tolerance, (4, 2)))
+        offset = rng.uniform(-self.resistor_tolerance, self.resistor_tolerance, 4) / 4
+        return {"gauge_factors": k, "offset": offset}
+
+    def strain_to_bridge(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G (4 x 8) [V per unit strain], offsets (4) [V]): noise-free v_b = G ε + offsets."""
+        dev = self.true_deviations()
+        G = np.zeros((4, 8))
+        for i in range(4):
+            G[i, 2 * i] = dev["gauge_factors"][i, 0] / 4
+            G[i, 2 * i + 1] = -dev["gauge_factors"][i, 1] / 4
+        return self.supply_voltage * G, self.supply_voltage * dev["offset"]
+
+    def bridge_voltages(self, strains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free bridge outputs [V] (4) and over-limit flags for eight strains."""
+        eps = np.asarray(strains, float).ravel()
+        G, off = self.strain_to_bridge()
+        over = np.any(np.abs(eps.reshape(4, 2)) > self.strain_limit, axis=1)
+        return G @ eps + off, over
+
+
+class StrainGaugePlate(LeafSystem):
+    """The plate's four bridges sampled at ``period``; ports and model in the module docstring."""
+
+    def __init__(self, config: StrainGaugePlateConfig, period: float):
+        super().__init__()
+        config.validate()
+        check_scalar("period", period, positive=True)
+        self._config = config
+        self._period = float(period)
+        self._sigma = config.channel.noise_sigma(period)
+        self._rng = np.random.default_rng([int(config.noise_seed), 404])
+        self._strains = self.DeclareVectorInputPort("gauge_strains", 8)
+        self._state = self.DeclareDiscreteState(8)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
+        self.DeclareVectorOutputPort("bridge_voltages", 4, self._calc_voltages, {self.xd_ticket()})
+        self.DeclareVectorOutputPort("saturated", 4, self._calc_saturated, {self.xd_ticket()})
+
+    def _initialize(self, context, discrete_state) -> None:
+        self._rng = np.random.default_rng([int(self._config.noise_seed), 404])
+        self._sample(context, discrete_state)
+
+    def _sample(self, context, discrete_state) -> None:
+        v_b, over = self._config.bridge_voltages(self._strains.Eval(context))
+        noise = self._sigma * self._rng.standard_normal(4) if self._sigma > 0 else np.zeros(4)
+        v, clipped = Digitize(v_b, self._config.channel, noise)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([v, (over | clipped).astype(float)]))  # fmt: skip
+
+    def _calc_voltages(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[:4])
+
+    def _calc_saturated(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[4:])
+
+    def config(self) -> StrainGaugePlateConfig:
+        """The configuration (with the seeded truth)."""
+        return self._config
