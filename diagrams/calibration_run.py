@@ -63,6 +63,8 @@ class CalibrationRunConfig:
         noise: False switches off bridge and motor-torque noise (and ADC rounding stays).
         friction: False removes joint friction.
         motor_torque_noise: σ of the drive's motor-torque readout per sample [N·m, motor side].
+        mount_stiffness_scale: Factor on the sensor mount's stiffness [-]: eq. (15) assumes a
+            rigid base, and the base's tilt under the arm's moment is its main model error.
         short: A reduced grid (q1 in {-90, 0, 90}, q2 in 15 deg steps) for tests.
         workers: Sweep worker processes (default: one per core).
     """
@@ -77,6 +79,7 @@ class CalibrationRunConfig:
     noise: bool = True
     friction: bool = True
     motor_torque_noise: float = 2e-3
+    mount_stiffness_scale: float = 1.0
     short: bool = False
     workers: int = 0
 
@@ -87,6 +90,7 @@ class CalibrationRunConfig:
         check_scalar("validation_poses", self.validation_poses, positive=True)
         check_scalar("path_points", self.path_points, positive=True)
         check_scalar("motor_torque_noise", self.motor_torque_noise, nonnegative=True)
+        check_scalar("mount_stiffness_scale", self.mount_stiffness_scale, positive=True)
         if not self.q1_deg or not self.q2_deg:
             raise ConfigError("q1_deg, q2_deg: need at least one angle each")
 
@@ -171,6 +175,11 @@ def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
     if not config.noise:
         s.load_cell_bridges.channel.noise_density = 0.0
         s.strain_gauge_plate.channel.noise_density = 0.0
+    k = float(config.mount_stiffness_scale)
+    s.station.load_cells.vertical_stiffness *= k
+    s.station.load_cells.transverse_stiffness *= k
+    s.station.spoke_plate.youngs_modulus *= k
+    s.station.spoke_plate.shear_modulus *= k
     return s
 
 
@@ -183,6 +192,10 @@ def _overrides(base: CalibrationPoseScenario) -> list[str]:
         f"strain_gauge_plate.seed={base.strain_gauge_plate.seed}",
         f"load_cell_bridges.channel.noise_density={base.load_cell_bridges.channel.noise_density!r}",
         f"strain_gauge_plate.channel.noise_density={base.strain_gauge_plate.channel.noise_density!r}",
+        f"station.load_cells.vertical_stiffness={base.station.load_cells.vertical_stiffness!r}",
+        f"station.load_cells.transverse_stiffness={base.station.load_cells.transverse_stiffness!r}",
+        f"station.spoke_plate.youngs_modulus={base.station.spoke_plate.youngs_modulus!r}",
+        f"station.spoke_plate.shear_modulus={base.station.spoke_plate.shear_modulus!r}",
     ]
 
 
@@ -387,6 +400,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
                                    "points": len(path["tcp"]), "fit": static.as_dict()}  # fmt: skip
     (out / "metrics.json").write_text(json.dumps(report, indent=1))
     _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
+    _plot_path(out, h_path, PredictStaticPathModel(static, path["tcp"]), path["truth"])
     return report
 
 
@@ -444,6 +458,27 @@ def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
         a.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "calibration_motion.png", dpi=110)
+    plt.close(fig)
+
+
+def _plot_path(out, measured, model, truth) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, ("f_Bz [N]", "M_Bx [N·m]", "M_By [N·m]"), strict=True)):
+        ax.plot(measured[:, k], "o-", label="measured (calibrated sensor)")
+        ax.plot(model[:, k], "x--", label="eq. (20) static model, with intercept")
+        ax.plot(truth[:, k], ".", label="plant truth")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("point along the quasi-static path")
+    axes[0].set_title("base wrench along the tool-change path (Fig. 10 analogue)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "static_path_model.png", dpi=110)
     plt.close(fig)
 
 

@@ -10,6 +10,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense sweep hold --grid kd_scale=2.2:3.0:17 --set station.friction_enabled=false \
         --set settle_time=1.5 --workers 2 --linearize --out out/sweep_kd [--resume]
     basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
+    basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -164,6 +165,33 @@ def _run_sweep(args) -> int:
     return 0
 
 
+def _run_calibrate(args) -> int:
+    from diagrams.calibration_run import CalibrationRunConfig, RunCalibration
+    from systems.calibration import CalibrationError
+
+    sensors = ["load_cells", "spoke_plate"] if args.sensor == "both" else [args.sensor]
+    out = Path(args.out)
+    reports = {}
+    for sensor in sensors:
+        cfg = CalibrationRunConfig(sensor=sensor, seed=args.seed, short=args.short, workers=args.workers or 0,
+                                   noise=not args.no_noise, friction=not args.no_friction)  # fmt: skip
+        try:
+            cfg.validate()
+            reports[sensor] = RunCalibration(cfg, out / sensor if len(sensors) > 1 else out,
+                                             progress=not args.no_progress)  # fmt: skip
+        except (ConfigError, CalibrationError) as e:
+            raise UsageError(str(e)) from None
+        v = reports[sensor]["validation"]
+        rms, pred = v["rms_error"], v["predicted_rms_from_noise"]
+        print(f"calibrate {sensor}: held-out RMS f_Bz {rms['f_Bz']:.3f} N, M_Bx {rms['M_Bx']:.3f} N·m, "
+              f"M_By {rms['M_By']:.3f} N·m (noise alone predicts {pred['f_Bz']:.3f}, {pred['M_Bx']:.3f}, "
+              f"{pred['M_By']:.3f}); M_x,off {reports[sensor]['M_x_off_Nm']:.2f} N·m")  # fmt: skip
+    if len(sensors) > 1:
+        comparison = {s: reports[s]["validation"] for s in sensors}
+        (out / "comparison.json").write_text(json.dumps(comparison, indent=1))
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -206,6 +234,16 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-progress", action="store_true")
     sw.add_argument("--out", required=True)
     sw.set_defaults(func=_run_sweep)
+    cal = sub.add_parser("calibrate", help="calibrate a base sensor against the robot model (Gattringer §4)")
+    cal.add_argument("--sensor", required=True, choices=["load_cells", "spoke_plate", "both"])
+    cal.add_argument("--seed", type=int, default=0, help="the physical sensor and the held-out poses")
+    cal.add_argument("--short", action="store_true", help="reduced grid (q1 in {-90, 0, 90}, q2 every 15 deg)")
+    cal.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    cal.add_argument("--no-noise", action="store_true", help="switch off bridge and motor-torque noise")
+    cal.add_argument("--no-friction", action="store_true", help="switch off joint friction")
+    cal.add_argument("--no-progress", action="store_true")
+    cal.add_argument("--out", required=True)
+    cal.set_defaults(func=_run_calibrate)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

@@ -52,3 +52,13 @@ def test_sweep_command_random_sample(tmp_path):
     lines = (out / "results.csv").read_text().splitlines()
     assert len(lines) == 5 and lines[0].startswith("point_id,status")
     assert (out / "sweep_overshoot.png").exists()
+
+
+def test_bad_calibrate_arguments_exit_2(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["calibrate", "--sensor", "ideal", "--out", "x"])
+    assert exit_info.value.code == 2 and "--sensor" in capsys.readouterr().err
+    assert main(["calibrate", "--sensor", "load_cells", "--seed", "-3", "--out", "x"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "seed" in err and len(err.splitlines()) == 1
