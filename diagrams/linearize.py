@@ -449,7 +449,8 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
         substeps: RK4 steps per period for the continuous part of a hybrid diagram.
         jacobian: "autodiff", "central_difference", or "auto": AutoDiff, checked against
             central differences along two random directions; if they disagree (relative
-            error > JACOBIAN_CHECK_TOLERANCE) the central-difference Jacobian is used and
+            error > JACOBIAN_CHECK_TOLERANCE), or a subsystem cannot be converted to
+            AutoDiffXd (named in the note), the central-difference Jacobian is used and
             the result says so. Why: in Drake 1.51 the AutoDiffXd discrete update of a
             SAP plant carries no derivative of its constraint impulses, so the joint-built
             mounts and friction actuators (PD actuators) would look like free joints. In
@@ -462,7 +463,8 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
 
     Raises:
         LinearizationError: no or several update periods, a subsystem that cannot be
-            converted to AutoDiffXd (named), a bad channel.
+            converted to AutoDiffXd with ``jacobian="autodiff"`` (named), a bad channel, a
+            period map that is not repeatable (noise on).
     """
     if jacobian not in ("auto", "autodiff", "central_difference"):
         raise LinearizationError(f"jacobian: '{jacobian}' is not one of auto, autodiff, central_difference")
@@ -486,10 +488,20 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
         return np.concatenate([xn, y]).astype(float)
 
     fz0 = f_double(z0)
+    if not np.array_equal(fz0, f_double(z0), equal_nan=True):
+        raise LinearizationError("sampled linearization: one period from the same state gives different results "
+                                 "(a noise source is on?); switch noise off at the operating point")  # fmt: skip
     offset = _sap_offset(diagram, context, nc, nx + nu)
     note = {}
+    ad = None
+    if jacobian == "auto":
+        try:
+            ad = ToAutoDiff(diagram)
+        except LinearizationError as e:
+            jacobian = "central_difference"
+            note["jacobian_note"] = f"{e}; central differences used"
     if jacobian in ("auto", "autodiff"):
-        ad = ToAutoDiff(diagram)
+        ad = ad or ToAutoDiff(diagram)
         ctx = ad.CreateDefaultContext()
         ctx.SetTimeStateAndParametersFrom(context)
         seed = InitializeAutoDiff(z0).ravel()

@@ -202,6 +202,21 @@ def test_a_subsystem_that_cannot_convert_is_named():
     diagram.GetInputPort("u").FixValue(context, [1.0])
     with pytest.raises(LinearizationError, match="plain_gain"):
         LinearizeSampled(diagram, context, ["u"], ["y"], jacobian="autodiff")
+    # "auto" falls back to central differences and says why.
+    lin = LinearizeSampled(diagram, context, ["u"], ["y"])
+    assert lin.operating_point["jacobian_method"] == "central_difference"
+    assert "plain_gain" in lin.operating_point["jacobian_note"]
+    np.testing.assert_allclose(lin.B, [[1.0]], atol=1e-9)  # the hold takes the input in one period
+
+
+def test_a_noisy_loop_is_refused_rather_than_differentiated():
+    from diagrams.scenarios import GetScenario, MakeConfig
+
+    hold = GetScenario("hold")
+    config = MakeConfig(hold, ["station.friction_enabled=false", "station.drive.motor_torque_noise=0.01"])
+    diagram, context = hold.operating_point(config, False)
+    with pytest.raises(LinearizationError, match="noise source"):
+        LinearizeSampled(diagram, context, [], [], hold.units)
 
 
 def test_several_periods_and_bad_channels_are_refused():
