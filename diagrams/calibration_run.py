@@ -21,7 +21,6 @@ Example:
     True
 """
 
-import copy
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -229,7 +228,7 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
 
 def _arrays(entries: list, sensor: str, gear2: float) -> dict:
     n_u = 3 if sensor == "load_cells" else 4
-    out = {k: [] for k in ("u", "tau2", "tau2_true", "q1", "payload", "truth", "tcp", "tau2_runs")}
+    out = {k: [] for k in ("u", "tau2", "tau2_true", "q1", "truth", "tcp", "tau2_runs")}
     for e in entries:
         runs = e["runs"]
         out["u"].append(np.mean([[r[f"u_{i + 1}"] for i in range(n_u)] for r in runs], axis=0))
@@ -241,10 +240,6 @@ def _arrays(entries: list, sensor: str, gear2: float) -> dict:
         out["truth"].append(np.mean([[r["true_f_Bz"], r["true_M_Bx"], r["true_M_By"]] for r in runs], axis=0))
         out["tcp"].append(np.mean([[r["tcp_x"], r["tcp_y"], r["tcp_z"]] for r in runs], axis=0))
     return {k: np.array(v) for k, v in out.items()}
-
-
-def _predict(cal, u, theta1):
-    return cal.reduced_wrench(u, theta1)
 
 
 def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1, sensor) -> np.ndarray:
@@ -351,7 +346,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     report["true_sensor"] = _true_sensor(config)
     # Validation against the plant's truth on held-out poses.
     val = sets["val"]
-    pred = _predict(cal, val["u"], theta1)
+    pred = cal.reduced_wrench(val["u"], theta1)
     err = pred - val["truth"]
     allcal = np.concatenate([sets[g]["truth"] for g in ("grid", "extension")])
     rng_comp = allcal.max(axis=0) - allcal.min(axis=0)
@@ -363,7 +358,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
                                                strict=True)),  # fmt: skip
     }
     if uncorrected is not None:
-        e_unc = _predict(uncorrected, val["u"], theta1) - val["truth"]
+        e_unc = uncorrected.reduced_wrench(val["u"], theta1) - val["truth"]
         rms_unc = np.sqrt(np.mean(e_unc**2, axis=0)).tolist()
         report["validation"]["uncorrected_rms_error"] = dict(zip(COMPONENTS, rms_unc, strict=True))
     base = _base_scenario(config)
@@ -390,7 +385,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         report["friction_bias_Nm"]["from_above_mean"] = float(np.mean(runs_t[:, 1] - true_t))
     # Eq. (20) along the quasi-static path (measured with the calibrated sensor).
     path = sets["path"]
-    h_path = _predict(cal, path["u"], theta1)
+    h_path = cal.reduced_wrench(path["u"], theta1)
     static = FitStaticPathModel(path["tcp"], h_path)
     e_path = PredictStaticPathModel(static, path["tcp"]) - path["truth"]
     report["static_path_model"] = {"rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e_path**2, axis=0)).tolist(),
@@ -480,12 +475,3 @@ def _plot_path(out, measured, model, truth) -> None:
     fig.tight_layout()
     fig.savefig(out / "static_path_model.png", dpi=110)
     plt.close(fig)
-
-
-def CompareSensors(seed: int, out, short: bool = False, workers: int = 0, progress: bool = True) -> dict:
-    """Both sensor concepts calibrated and validated on the same held-out poses; returns both reports."""
-    reports = {}
-    for sensor in SENSORS:
-        cfg = CalibrationRunConfig(sensor=sensor, seed=seed, short=short, workers=workers)
-        reports[sensor] = RunCalibration(copy.deepcopy(cfg), Path(out) / sensor, progress=progress)
-    return reports
