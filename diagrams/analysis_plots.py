@@ -149,3 +149,30 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def PlotObservability(results: dict, path, title: str = "") -> Path:
+    """Bar chart of the singular values of each sensor layout's map from the EE wrench; PNG.
+
+    Args:
+        results: Layout name -> ``systems.observability.Observability``.
+    """
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / max(len(results), 1)
+    for i, (name, obs) in enumerate(results.items()):
+        s = np.zeros(6)
+        s[: obs.singular_values.size] = obs.singular_values
+        ax.bar(np.arange(6) + i * width, np.maximum(s, 1e-12), width, label=f"{name} (rank {obs.rank})")
+    ax.set_yscale("log")
+    ax.set_ylim(1e-8, None)
+    ax.set_xticks(np.arange(6) + 0.4 - width / 2)
+    ax.set_xticklabels([f"σ{i + 1}" for i in range(6)])
+    ax.set_ylabel("singular value (N·m and N per unit EE wrench)")
+    ax.set_title(title or "what each sensor layout sees of the EE wrench", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

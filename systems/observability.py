@@ -1,0 +1,118 @@
+"""Which EE wrench directions a sensor layout can see, at a pose.
+
+Every layout measures a linear map of the external wrench on the EE, F_E_W = [τ; f] at Eo
+in W (the arm at rest, its own loads compensated):
+
+- ``base_reduced``: (f_Bz, M_Bx, M_By) = S T(p_BoEo) F (3 x 6; Gattringer eq. 23);
+- ``base_full``: the 6-axis base wrench T(p_BoEo) F (6 x 6);
+- ``joint_torques``: τ = Jᵀ F with J the EE's geometric Jacobian [ω; v] (6 x 6): one torque
+  sensor per joint;
+- ``in_chain``: a 6-axis F/T sensor at the origin of link k: T(p_SoEo) F (6 x 6).
+
+The singular values of the map say how well each direction is seen; right singular
+vectors with σ below ``tol``·σ_max are the unobservable directions. Joint torque sensors
+go blind where J loses rank: a force whose line of action meets every joint axis loads no
+joint (the iCub paper's observation), while a base or in-chain sensor still sees it.
+
+Example:
+    >>> from systems.observability import ArmModel, EEWrenchObservability
+    >>> model = ArmModel("tx90l")
+    >>> obs = EEWrenchObservability("base_reduced", model, [0, 0.5, 0.5, 0, 0.5, 0])
+    >>> obs.rank
+    3
+"""
+
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from plants.arm_specs import arm_spec
+from systems.ee_wrench_solver import ReducedMap, ShiftMatrix
+
+LAYOUTS = ("base_reduced", "base_full", "joint_torques", "in_chain")
+
+
+@dataclass
+class ArmModel:
+    """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W."""
+
+    arm: str
+
+    def __post_init__(self):
+        self.plant = MultibodyPlant(0.0)
+        urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
+        self.instance = Parser(self.plant).AddModels(urdf)[0]
+        self.plant.WeldFrames(self.plant.world_frame(), self.plant.GetFrameByName("base_link", self.instance))
+        self.plant.Finalize()
+        self.context = self.plant.CreateDefaultContext()
+        self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
+
+    def set_q(self, q) -> None:
+        """Sets the joint angles [rad]."""
+        self.plant.SetPositions(self.context, self.instance, np.asarray(q, float))
+
+    def p_BoEo(self) -> np.ndarray:
+        """TCP position in B = W [m]."""
+        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.tcp).translation()
+
+    def p_BoLink(self, k: int) -> np.ndarray:
+        """Origin of link k (1..6) in B [m]."""
+        frame = self.plant.GetFrameByName(f"link_{k}", self.instance)
+        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), frame).translation()
+
+    def jacobian(self) -> np.ndarray:
+        """Geometric Jacobian of the TCP, [ω; v] in W, w.r.t. the joint velocities (6 x 6)."""
+        return self.plant.CalcJacobianSpatialVelocity(self.context, JacobianWrtVariable.kV, self.tcp, np.zeros(3),
+                                                      self.plant.world_frame(), self.plant.world_frame())  # fmt: skip
+
+
+@dataclass
+class Observability:
+    """Attributes:
+    layout: The sensor layout.
+    singular_values: Of its measurement map, largest first.
+    rank: Number with σ > tol·σ_max.
+    unobservable: Unit EE-wrench directions [τ; f] it cannot see (rows).
+    condition_number: σ_max / σ_min (inf when rank-deficient).
+    """
+
+    layout: str
+    singular_values: np.ndarray
+    rank: int
+    unobservable: np.ndarray
+    condition_number: float
+
+
+def MeasurementMap(layout: str, model: ArmModel, q, link: int | None = None) -> np.ndarray:
+    """The matrix from F_E_W [τ; f] to the layout's measurements at pose q."""
+    model.set_q(q)
+    p = model.p_BoEo()
+    if layout == "base_reduced":
+        return ReducedMap(p)
+    if layout == "base_full":
+        return ShiftMatrix(p)
+    if layout == "joint_torques":
+        return model.jacobian().T
+    if layout == "in_chain":
+        if link is None or not 1 <= link <= 6:
+            raise ValueError("in_chain: give the sensor's link k in 1..6")
+        return ShiftMatrix(p - model.p_BoLink(link))
+    raise ValueError(f"layout: '{layout}' is not one of {', '.join(LAYOUTS)}")
+
+
+def EEWrenchObservability(layout: str, model: ArmModel, q, link: int | None = None,
+                          tol: float = 1e-6) -> Observability:  # fmt: skip
+    """Singular values and unobservable directions of ``layout`` at pose q [rad].
+
+    The torque and force parts of F have different units; the analysis uses them as they
+    are (N·m and N), which is the natural scale for arm-sized lever arms (~1 m).
+    """
+    A = MeasurementMap(layout, model, q, link)
+    _, s, vt = np.linalg.svd(A)
+    rank = int(np.sum(s > tol * s[0]))
+    cond = float(s[0] / s[-1]) if rank == 6 and s[-1] > 0 else float("inf")
+    return Observability(layout, s, rank, vt[rank:], cond)
