@@ -15,7 +15,8 @@ go blind where J loses rank: a force whose line of action meets every joint axis
 joint (the iCub paper's observation), while a base or in-chain sensor still sees it.
 
 Example:
-    >>> from systems.observability import ArmModel, EEWrenchObservability
+    >>> from systems.arm_model import ArmModel
+    >>> from systems.observability import EEWrenchObservability
     >>> model = ArmModel("tx90l")
     >>> obs = EEWrenchObservability("base_reduced", model, [0, 0.5, 0.5, 0, 0.5, 0])
     >>> obs.rank
@@ -23,51 +24,13 @@ Example:
 """
 
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
 
-from plants.arm_specs import arm_spec
+from systems.arm_model import ArmModel
 from systems.ee_wrench_solver import ReducedMap, ShiftMatrix
 
 LAYOUTS = ("base_reduced", "base_full", "joint_torques", "in_chain")
-
-
-@dataclass
-class ArmModel:
-    """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W."""
-
-    arm: str
-
-    def __post_init__(self):
-        self.plant = MultibodyPlant(0.0)
-        urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
-        self.instance = Parser(self.plant).AddModels(urdf)[0]
-        self.plant.WeldFrames(self.plant.world_frame(), self.plant.GetFrameByName("base_link", self.instance))
-        self.plant.Finalize()
-        self.context = self.plant.CreateDefaultContext()
-        self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
-
-    def set_q(self, q) -> None:
-        """Sets the joint angles [rad]."""
-        self.plant.SetPositions(self.context, self.instance, np.asarray(q, float))
-
-    def p_BoEo(self) -> np.ndarray:
-        """TCP position in B = W [m]."""
-        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.tcp).translation()
-
-    def p_BoLink(self, k: int) -> np.ndarray:
-        """Origin of link k (1..6) in B [m]."""
-        frame = self.plant.GetFrameByName(f"link_{k}", self.instance)
-        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), frame).translation()
-
-    def jacobian(self) -> np.ndarray:
-        """Geometric Jacobian of the TCP, [ω; v] in W, w.r.t. the joint velocities (6 x 6)."""
-        return self.plant.CalcJacobianSpatialVelocity(self.context, JacobianWrtVariable.kV, self.tcp, np.zeros(3),
-                                                      self.plant.world_frame(), self.plant.world_frame())  # fmt: skip
 
 
 @dataclass

@@ -1,0 +1,71 @@
+"""The estimators' own copy of an arm: a continuous MultibodyPlant welded at B = W.
+
+Estimators never use the simulator's plant. ``ArmModel`` loads the arm's URDF on its own,
+optionally with seeded errors in the link masses and COMs (a real robot model is never
+exact), and offers the kinematics and rigid-body quantities the estimators need.
+
+Example:
+    >>> from systems.arm_model import ArmModel
+    >>> model = ArmModel("tx90l")
+    >>> model.set_q([0, 0.5, 0.5, 0, 0.5, 0])
+    >>> round(float(model.p_BoEo()[2]), 3) > 0
+    True
+"""
+
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from plants.arm_specs import arm_spec
+
+
+@dataclass
+class ArmModel:
+    """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W."""
+
+    arm: str
+
+    def __post_init__(self):
+        self.plant = MultibodyPlant(0.0)
+        urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
+        self.instance = Parser(self.plant).AddModels(urdf)[0]
+        self.plant.WeldFrames(self.plant.world_frame(), self.plant.GetFrameByName("base_link", self.instance))
+        self.plant.Finalize()
+        self.context = self.plant.CreateDefaultContext()
+        self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
+
+    def set_q(self, q) -> None:
+        """Sets the joint angles [rad]."""
+        self.plant.SetPositions(self.context, self.instance, np.asarray(q, float))
+
+    def p_BoEo(self) -> np.ndarray:
+        """TCP position in B = W [m]."""
+        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.tcp).translation()
+
+    def p_BoLink(self, k: int) -> np.ndarray:
+        """Origin of link k (1..6) in B [m]."""
+        frame = self.plant.GetFrameByName(f"link_{k}", self.instance)
+        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), frame).translation()
+
+    def jacobian(self) -> np.ndarray:
+        """Geometric Jacobian of the TCP, [ω; v] in W, w.r.t. the joint velocities (6 x 6)."""
+        return self.plant.CalcJacobianSpatialVelocity(self.context, JacobianWrtVariable.kV, self.tcp, np.zeros(3),
+                                                      self.plant.world_frame(), self.plant.world_frame())  # fmt: skip
+
+    def joint(self, i: int):
+        """Joint i (1..6)."""
+        return self.plant.GetJointByName(f"joint_{i}", self.instance)
+
+    def proximal_bodies(self, i: int) -> list:
+        """Bodies on the base side of joint i (1..6): the base link and links 1..i-1."""
+        names = ["base_link"] + [f"link_{k}" for k in range(1, i)]
+        return [self.plant.GetBodyByName(n, self.instance) for n in names]
+
+    def set_state(self, q, v=None) -> None:
+        """Sets joint angles [rad] and speeds [rad/s] (zero if None)."""
+        self.plant.SetPositions(self.context, self.instance, np.asarray(q, float))
+        self.plant.SetVelocities(self.context, self.instance, np.zeros(6) if v is None else np.asarray(v, float))

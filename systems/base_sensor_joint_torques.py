@@ -1,0 +1,162 @@
+"""Joint torques from the base wrench (base sensor control; Morel & Dubowsky 1996 eqs. 1-9, BSC 2000 eqs. 1-23).
+
+Newton-Euler on the part of the arm proximal to joint i (the base link and links
+1..i-1), everything at Bo in B (Drake order [τ; f]): the sensor pushes on the arm with
+-F_B (F_B is the arm's wrench on the sensor), gravity adds G_k on each proximal link, the
+distal part pulls with -W_i, and the sum changes the proximal links' momentum, D_k:
+
+    W_i = -F_B + Σ_{k<i} (G_k - D_k),        τ_i = a_i · (moment of W_i about joint i)
+
+W_i is what joint i transmits to the distal chain, so τ_i is the torque the joint
+actually applies to its child link, whatever produced it: motor torque less joint
+friction. No friction model enters (it is internal to the joint), which is why an
+integral loop on τ_i cancels friction.
+
+Modes:
+- ``dynamic`` (eq. 21): D_k from q, q̇, q̈ (q̈ from the encoders by filtered differentiation,
+  or exact in tests);
+- ``quasi_static``: D_k = 0 (gravity only);
+- ``static_offset`` (eq. 23, the simplified BSC): τ = τ_static + A(q)(F_B - F_B,static) with
+  A the axis projections at q, i.e. only changes of the base wrench since a reading
+  taken at rest, at the same pose.
+
+The robot model is the estimator's own (``systems/arm_model.py``); the base sensor frame
+B is taken as the world (its tilt under load is neglected).
+
+Example:
+    >>> import numpy as np
+    >>> from systems.arm_model import ArmModel
+    >>> from systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
+    >>> m = ArmModel("tx90l")
+    >>> tau = JointTorquesFromBaseWrench(m, np.zeros(6), np.r_[0, 0, 0, 0, 0, -1177.2])
+    >>> tau.shape
+    (6,)
+"""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from systems.arm_model import ArmModel
+
+GRAVITY_W = np.array([0.0, 0.0, -9.81])
+
+
+def _body_wrenches(model: ArmModel, vdot) -> dict:
+    """Per body index: (gravity wrench, momentum rate) at Bo (= world origin) in W, [τ; f]."""
+    plant, ctx = model.plant, model.context
+    accel = plant.CalcSpatialAccelerationsFromVdot(ctx, np.zeros(6) if vdot is None else np.asarray(vdot, float))
+    out = {}
+    for i in range(1, 7):
+        for body in model.proximal_bodies(i):
+            if int(body.index()) in out:
+                continue
+            X = body.EvalPoseInWorld(ctx)
+            V = body.EvalSpatialVelocityInWorld(ctx)
+            M = body.default_spatial_inertia()
+            m = M.get_mass()
+            R = X.rotation().matrix()
+            r = R @ M.get_com()  # p_BoBcm_W
+            p_c = X.translation() + r
+            A = accel[int(body.index())]
+            w, alpha, a_o = V.rotational(), A.rotational(), A.translational()
+            a_c = a_o + np.cross(alpha, r) + np.cross(w, np.cross(w, r))
+            I_c = R @ M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3() @ R.T  # about the COM
+            f_g = m * GRAVITY_W
+            gravity = np.concatenate([np.cross(p_c, f_g), f_g])
+            f_d = m * a_c
+            momentum_rate = np.concatenate([np.cross(p_c, f_d) + I_c @ alpha + np.cross(w, I_c @ w), f_d])
+            out[int(body.index())] = (gravity, momentum_rate)
+    return out
+
+
+def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynamic: bool = True) -> np.ndarray:
+    """τ_i [N·m] from the arm's wrench on the sensor F_B = [τ; f] at Bo in B (see the module docstring).
+
+    Args:
+        model: The estimator's arm model.
+        q, v, vdot: Joint angles [rad], speeds [rad/s], accelerations [rad/s²] (v, vdot zero if None).
+        F_B: Base wrench, Drake order [τ (N·m); f (N)].
+        dynamic: Include the proximal links' momentum rate (eq. 21); False is quasi-static.
+    """
+    model.set_state(q, v)
+    parts = _body_wrenches(model, vdot if dynamic else None)
+    F_B = np.asarray(F_B, float)
+    tau = np.zeros(6)
+    for i in range(1, 7):
+        W = -F_B.copy()
+        for body in model.proximal_bodies(i):
+            g, d = parts[int(body.index())]
+            W += g - d if dynamic else g
+        joint = model.joint(i)
+        X_WJ = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), joint.frame_on_child())
+        axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
+        moment = W[:3] - np.cross(X_WJ.translation(), W[3:])
+        tau[i - 1] = axis @ moment
+    return tau
+
+
+def AxisProjection(model: ArmModel, q) -> np.ndarray:
+    """A(q) of eq. (23) (6 x 6): the joint torque change Δτ = A ΔF_B for a base wrench change ΔF_B [τ; f] at rest."""
+    model.set_state(q)
+    A = np.zeros((6, 6))
+    for i in range(1, 7):
+        joint = model.joint(i)
+        X_WJ = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), joint.frame_on_child())
+        a = X_WJ.rotation().matrix() @ joint.revolute_axis()
+        p = X_WJ.translation()
+        # τ_i = a · (W_τ - p × W_f) with W = -ΔF_B.
+        A[i - 1, :3] = -a
+        A[i - 1, 3:] = -np.cross(p, a)
+    return A
+
+
+class BaseSensorJointTorqueEstimator(LeafSystem):
+    """All joint torques from the base wrench, direct feedthrough.
+
+    Args:
+        model: The estimator's arm model.
+        mode: "dynamic", "quasi_static" or "static_offset" (module docstring).
+        static_q, static_base_wrench, static_torques: The rest reading for "static_offset".
+
+    Input ports:
+        base_wrench: F_Bo_B, the arm's wrench on the sensor [τ (N·m); f (N)] (6).
+        joint_state: [q (rad); v (rad/s)] (12).
+        joint_acceleration: q̈ [rad/s²] (6); zero if unconnected (dynamic mode).
+
+    Output ports:
+        joint_torque_estimate: τ̂ transmitted by each joint to its child link [N·m] (6).
+
+    Example:
+        >>> from systems.arm_model import ArmModel
+        >>> from systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+        >>> est = BaseSensorJointTorqueEstimator(ArmModel("puma560"), "quasi_static")
+        >>> est.GetOutputPort("joint_torque_estimate").size()
+        6
+    """
+
+    def __init__(self, model: ArmModel, mode: str = "dynamic", static_q=None, static_base_wrench=None,
+                 static_torques=None):  # fmt: skip
+        super().__init__()
+        if mode not in ("dynamic", "quasi_static", "static_offset"):
+            raise ValueError(f"mode: '{mode}' is not one of dynamic, quasi_static, static_offset")
+        if mode == "static_offset" and (static_q is None or static_base_wrench is None or static_torques is None):
+            raise ValueError("static_offset needs static_q, static_base_wrench and static_torques (the rest reading)")
+        self._model, self._mode = model, mode
+        if mode == "static_offset":
+            self._A = AxisProjection(model, static_q)
+            self._F0 = np.asarray(static_base_wrench, float)
+            self._tau0 = np.asarray(static_torques, float)
+        self._F = self.DeclareVectorInputPort("base_wrench", 6)
+        self._x = self.DeclareVectorInputPort("joint_state", 12)
+        self._a = self.DeclareVectorInputPort("joint_acceleration", 6)
+        self.DeclareVectorOutputPort("joint_torque_estimate", 6, self._calc)
+
+    def _calc(self, context, output) -> None:
+        F = self._F.Eval(context)
+        if self._mode == "static_offset":
+            output.SetFromVector(self._tau0 + self._A @ (F - self._F0))
+            return
+        x = self._x.Eval(context)
+        vdot = self._a.Eval(context) if self._a.HasValue(context) else None
+        tau = JointTorquesFromBaseWrench(self._model, x[:6], F, x[6:], vdot, dynamic=self._mode == "dynamic")
+        output.SetFromVector(tau)
