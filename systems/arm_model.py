@@ -18,16 +18,26 @@ from importlib import resources
 import numpy as np
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
 
 from plants.arm_specs import arm_spec
 
 
 @dataclass
 class ArmModel:
-    """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W."""
+    """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W.
+
+    Attributes:
+        arm: ``puma560`` or ``tx90l``.
+        mass_error: Relative bound of the seeded per-link mass error [-] (0: exact model).
+        com_error: Bound of the seeded per-link COM offset [m].
+        seed: Seeds the errors.
+    """
 
     arm: str
+    mass_error: float = 0.0
+    com_error: float = 0.0
+    seed: int = 0
 
     def __post_init__(self):
         self.plant = MultibodyPlant(0.0)
@@ -37,6 +47,15 @@ class ArmModel:
         self.plant.Finalize()
         self.context = self.plant.CreateDefaultContext()
         self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
+        if self.mass_error > 0 or self.com_error > 0:
+            rng = np.random.default_rng([int(self.seed), 505])
+            for name in ["base_link"] + [f"link_{k}" for k in range(1, 7)]:
+                body = self.plant.GetBodyByName(name, self.instance)
+                M = body.default_spatial_inertia()
+                m = M.get_mass() * (1 + rng.uniform(-self.mass_error, self.mass_error))
+                com = M.get_com() + rng.uniform(-self.com_error, self.com_error, 3)
+                I_cm = M.Shift(M.get_com()).CalcRotationalInertia()
+                body.SetSpatialInertiaInBodyFrame(self.context, SpatialInertia.MakeFromCentralInertia(m, com, I_cm))
 
     def set_q(self, q) -> None:
         """Sets the joint angles [rad]."""

@@ -41,32 +41,37 @@ from systems.arm_model import ArmModel
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
 
-def _body_wrenches(model: ArmModel, vdot) -> dict:
-    """Per body index: (gravity wrench, momentum rate) at Bo (= world origin) in W, [τ; f]."""
-    plant, ctx = model.plant, model.context
-    accel = plant.CalcSpatialAccelerationsFromVdot(ctx, np.zeros(6) if vdot is None else np.asarray(vdot, float))
-    out = {}
-    for i in range(1, 7):
-        for body in model.proximal_bodies(i):
-            if int(body.index()) in out:
-                continue
-            X = body.EvalPoseInWorld(ctx)
-            V = body.EvalSpatialVelocityInWorld(ctx)
-            M = body.default_spatial_inertia()
-            m = M.get_mass()
-            R = X.rotation().matrix()
-            r = R @ M.get_com()  # p_BoBcm_W
-            p_c = X.translation() + r
-            A = accel[int(body.index())]
-            w, alpha, a_o = V.rotational(), A.rotational(), A.translational()
-            a_c = a_o + np.cross(alpha, r) + np.cross(w, np.cross(w, r))
-            I_c = R @ M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3() @ R.T  # about the COM
-            f_g = m * GRAVITY_W
-            gravity = np.concatenate([np.cross(p_c, f_g), f_g])
-            f_d = m * a_c
-            momentum_rate = np.concatenate([np.cross(p_c, f_d) + I_c @ alpha + np.cross(w, I_c @ w), f_d])
-            out[int(body.index())] = (gravity, momentum_rate)
-    return out
+def BodyWrenches(model: ArmModel, body, accelerations) -> tuple[np.ndarray, np.ndarray]:
+    """(gravity wrench, momentum rate) of one body at Bo (= world origin) in W, [τ; f].
+
+    Args:
+        model: With its state set (``set_state``).
+        body: A body of the model.
+        accelerations: The list from ``CalcSpatialAccelerationsFromVdot``.
+    """
+    ctx = model.context
+    X = body.EvalPoseInWorld(ctx)
+    V = body.EvalSpatialVelocityInWorld(ctx)
+    M = body.CalcSpatialInertiaInBodyFrame(ctx)  # the model's own (possibly perturbed) values
+    m = M.get_mass()
+    R = X.rotation().matrix()
+    r = R @ M.get_com()  # p_BoBcm_W
+    p_c = X.translation() + r
+    A = accelerations[int(body.index())]
+    w, alpha, a_o = V.rotational(), A.rotational(), A.translational()
+    a_c = a_o + np.cross(alpha, r) + np.cross(w, np.cross(w, r))
+    I_c = R @ M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3() @ R.T  # about the COM
+    f_g = m * GRAVITY_W
+    f_d = m * a_c
+    gravity = np.concatenate([np.cross(p_c, f_g), f_g])
+    momentum_rate = np.concatenate([np.cross(p_c, f_d) + I_c @ alpha + np.cross(w, I_c @ w), f_d])
+    return gravity, momentum_rate
+
+
+def Accelerations(model: ArmModel, vdot) -> list:
+    """Spatial accelerations of every body for joint accelerations vdot [rad/s²] (zero if None)."""
+    vdot = np.zeros(6) if vdot is None else np.asarray(vdot, float)
+    return model.plant.CalcSpatialAccelerationsFromVdot(model.context, vdot)
 
 
 def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynamic: bool = True) -> np.ndarray:
@@ -79,13 +84,13 @@ def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynam
         dynamic: Include the proximal links' momentum rate (eq. 21); False is quasi-static.
     """
     model.set_state(q, v)
-    parts = _body_wrenches(model, vdot if dynamic else None)
+    acc = Accelerations(model, vdot if dynamic else None)
     F_B = np.asarray(F_B, float)
     tau = np.zeros(6)
     for i in range(1, 7):
         W = -F_B.copy()
         for body in model.proximal_bodies(i):
-            g, d = parts[int(body.index())]
+            g, d = BodyWrenches(model, body, acc)
             W += g - d if dynamic else g
         joint = model.joint(i)
         X_WJ = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), joint.frame_on_child())

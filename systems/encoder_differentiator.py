@@ -1,0 +1,64 @@
+"""Velocities and accelerations from sampled encoder angles by filtered differentiation.
+
+Per joint, a critically damped second-order state-variable filter at the sample period h
+(bandwidth ω_c [rad/s]) tracks the measured angle q_m:
+
+    a = ω_c² (q_m - q̂) - 2 ω_c v̂,   v̂ ← v̂ + h a,   q̂ ← q̂ + h v̂      (semi-implicit Euler)
+
+and outputs (v̂, â): the filtered derivative and second derivative. Their lag is about
+2/ω_c; a higher ω_c passes more encoder quantization noise (which is amplified ∝ ω_c²
+in â). Initialized at rest at the first reading.
+
+Input ports:
+    joint_position: Measured joint angles [rad] (n).
+
+Output ports (held every ``period``):
+    joint_velocity: v̂ [rad/s] (n).
+    joint_acceleration: â [rad/s²] (n).
+
+Example:
+    >>> from systems.encoder_differentiator import EncoderDifferentiator
+    >>> d = EncoderDifferentiator(6, period=4e-4, bandwidth=2 * 3.14159 * 20)
+    >>> d.GetOutputPort("joint_acceleration").size()
+    6
+"""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+
+class EncoderDifferentiator(LeafSystem):
+    """See the module docstring; ``bandwidth`` ω_c [rad/s], ``period`` [s]."""
+
+    def __init__(self, n: int, period: float, bandwidth: float):
+        super().__init__()
+        if not period > 0 or not bandwidth > 0:
+            raise ValueError("EncoderDifferentiator: period and bandwidth must be positive")
+        if bandwidth * period > 0.5:
+            raise ValueError(f"EncoderDifferentiator: bandwidth·period = {bandwidth * period:.3g} > 0.5 "
+                             "is too close to the sampling rate")  # fmt: skip
+        self._n, self._h, self._w = int(n), float(period), float(bandwidth)
+        self._q = self.DeclareVectorInputPort("joint_position", self._n)
+        self._state = self.DeclareDiscreteState(3 * self._n)  # q̂, v̂, â
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
+        n = self._n
+        self.DeclareVectorOutputPort("joint_velocity", n, lambda c, o: o.SetFromVector(self._x(c)[n:2 * n]),
+                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort("joint_acceleration", n, lambda c, o: o.SetFromVector(self._x(c)[2 * n:]),
+                                     {self.xd_ticket()})  # fmt: skip
+
+    def _x(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def _initialize(self, context, state) -> None:
+        state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([self._q.Eval(context), np.zeros(2 * self._n)]))  # fmt: skip
+
+    def _update(self, context, state) -> None:
+        n, h, w = self._n, self._h, self._w
+        x = self._x(context)
+        q_hat, v_hat = x[:n], x[n:2 * n]
+        a = w * w * (self._q.Eval(context) - q_hat) - 2 * w * v_hat
+        v_new = v_hat + h * a
+        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([q_hat + h * v_new, v_new, a]))
