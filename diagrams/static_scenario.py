@@ -105,6 +105,7 @@ PORT_UNITS = {
     "mount_deflection": ["m"] * 3 + ["rad"] * 3,
     "true_cell_forces": ["N"] * 9,
     "true_gauge_strains": ["-"] * 8,
+    "true_chain_sensor_wrench": ["N·m"] * 3 + ["N"] * 3,
 }
 
 

@@ -51,9 +51,10 @@ def GroundTruth_(T):
         """
 
         def _construct(self, plant, arm_joints, base_weld, mount: MountHandles | None, mount_config=None,
-                       converter=None):  # fmt: skip
+                       chain_weld=None, converter=None):  # fmt: skip
             LeafSystem_[T].__init__(self, converter)
-            self._ctor_args = (plant, arm_joints, base_weld, mount, mount_config)
+            self._ctor_args = (plant, arm_joints, base_weld, mount, mount_config, chain_weld)
+            self._chain_index = None if chain_weld is None else int(chain_weld.index())
             self._arm_joint_indices = [int(j.index()) for j in arm_joints]
             self._axes = [np.asarray(j.revolute_axis()) for j in arm_joints]
             self._weld_index = int(base_weld.index())
@@ -69,6 +70,8 @@ def GroundTruth_(T):
             )
             self.DeclareVectorOutputPort("true_base_wrench", 6, self._calc_base)
             self.DeclareVectorOutputPort("true_joint_torque", 6, self._calc_joint_torque)
+            if chain_weld is not None:
+                self.DeclareVectorOutputPort("true_chain_sensor_wrench", 6, self._calc_chain)
             if mount is not None:
                 self.DeclareVectorOutputPort("true_sensor_wrench", 6, self._calc_sensor)
                 self.DeclareVectorOutputPort("mount_deflection", 6, self._calc_deflection)
@@ -84,6 +87,10 @@ def GroundTruth_(T):
         def _calc_base(self, context, output: BasicVector_[T]) -> None:
             F = self._reactions.Eval(context)[self._weld_index]
             output.SetFromVector(-F.get_coeffs())
+
+        def _calc_chain(self, context, output: BasicVector_[T]) -> None:
+            # F on the child (link k) at link k's origin, in link k: the proximal side's wrench on the distal chain.
+            output.SetFromVector(self._reactions.Eval(context)[self._chain_index].get_coeffs())
 
         def _calc_joint_torque(self, context, output: BasicVector_[T]) -> None:
             reactions = self._reactions.Eval(context)

@@ -29,6 +29,7 @@ Example:
 
 from dataclasses import dataclass, field
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -39,6 +40,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
 
 from plants.arm_specs import arm_spec
+from plants.chain_sensor import InsertChainSensor
 from plants.compliant_mount import AddCompliantMount, MountHandles
 from plants.drive import Drive, DriveConfig
 from plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
@@ -97,6 +99,8 @@ class StationConfig:
         six_axis: Six-axis sensor mount parameters.
         load_cells: Load cell mount parameters.
         spoke_plate: Spoke plate mount parameters.
+        chain_sensor_link: 0, or k in 1..6 to put a six-axis F/T sensor between joint k and
+            link k (``plants/chain_sensor.py``; exported as ``true_chain_sensor_wrench``).
     """
 
     arm: str = "tx90l"
@@ -113,6 +117,7 @@ class StationConfig:
     six_axis: SixAxisMountConfig = field(default_factory=SixAxisMountConfig)
     load_cells: LoadCellMountConfig = field(default_factory=LoadCellMountConfig)
     spoke_plate: SpokePlateMountConfig = field(default_factory=SpokePlateMountConfig)
+    chain_sensor_link: int = 0
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -136,6 +141,8 @@ class StationConfig:
             raise ConfigError("actuation: builtin_pd needs a discrete plant (time_step > 0)")
         if self.mount != "ideal":
             getattr(self, self.mount).validate()
+        if self.chain_sensor_link not in range(7):
+            raise ConfigError(f"chain_sensor_link: {self.chain_sensor_link} is not 0 or in 1..6")
 
     def mount_config(self):
         """The parameters of the selected mount (None for ideal)."""
@@ -225,7 +232,11 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
                                   p_BoCo_B=mc.p_BoCo_B(), top_radius=mc.top_radius)  # fmt: skip
         top = mount.top_body
         sensor_frame = top.body_frame()
-    arm_instance = Parser(plant).AddModels(_arm_urdf(config.arm))[0]
+    if config.chain_sensor_link:
+        text = InsertChainSensor(Path(_arm_urdf(config.arm)).read_text(), config.chain_sensor_link)
+        arm_instance = Parser(plant).AddModelsFromString(text, "urdf")[0]
+    else:
+        arm_instance = Parser(plant).AddModels(_arm_urdf(config.arm))[0]
     base_weld = plant.WeldFrames(sensor_frame, plant.GetFrameByName("base_link", arm_instance))
     spec = arm_spec(config.arm)
     tcp_frame = plant.GetFrameByName(spec.tcp, arm_instance)
@@ -346,8 +357,10 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
                             plant.get_desired_state_input_port(mount.instance))  # fmt: skip
 
     truth = builder.AddNamedSystem(
-        "ground_truth", GroundTruth(plant, arm_joints, base_weld, mount, config.mount_config())
-    )
+        "ground_truth", GroundTruth(plant, arm_joints, base_weld, mount, config.mount_config(),
+                                    plant.GetJointByName(f"ft_sensor_{config.chain_sensor_link}", arm_instance)
+                                    if config.chain_sensor_link else None)
+    )  # fmt: skip
     builder.Connect(plant.get_reaction_forces_output_port(), truth.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_state_output_port(), truth.GetInputPort("plant_state"))
 
