@@ -27,6 +27,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json
 	$(PY) -m tests.benchmarks.bench_sweep --out out/bench_sweep.json
+	$(PY) -m tests.benchmarks.bench_estimators --out out/bench_estimators.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests tools

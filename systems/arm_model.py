@@ -18,7 +18,7 @@ from importlib import resources
 import numpy as np
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
 
 from plants.arm_specs import arm_spec
 
@@ -88,3 +88,54 @@ class ArmModel:
         """Sets joint angles [rad] and speeds [rad/s] (zero if None)."""
         self.plant.SetPositions(self.context, self.instance, np.asarray(q, float))
         self.plant.SetVelocities(self.context, self.instance, np.zeros(6) if v is None else np.asarray(v, float))
+
+    def _mounted(self):
+        """A second copy of the arm on six zero-position joints (x, y, z, rx, ry, rz) at Bo, built once.
+
+        Its inverse dynamics gives the wrench the base must apply to the arm as the six
+        generalized forces of those joints, in C++ (~tens of µs).
+        """
+        if getattr(self, "_mount_plant", None) is None:
+            from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
+
+            plant = MultibodyPlant(0.0)
+            urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
+            instance = Parser(plant).AddModels(urdf)[0]
+            parent = plant.world_frame()
+            axes = np.eye(3)
+            for i in range(5):
+                body = plant.AddRigidBody(f"base_dof_{i}", instance, SpatialInertia.Zero())
+                joint_type = PrismaticJoint if i < 3 else RevoluteJoint
+                plant.AddJoint(joint_type(f"base_joint_{i}", parent, body.body_frame(), axes[i % 3]))
+                parent = body.body_frame()
+            plant.AddJoint(RevoluteJoint("base_joint_5", parent, plant.GetFrameByName("base_link", instance), axes[2]))
+            plant.Finalize()
+            context = plant.CreateDefaultContext()
+            for name in ["base_link"] + [f"link_{k}" for k in range(1, 7)]:
+                mine = self.plant.GetBodyByName(name, self.instance).CalcSpatialInertiaInBodyFrame(self.context)
+                plant.GetBodyByName(name, instance).SetSpatialInertiaInBodyFrame(context, mine)
+            # Link dynamics only: a rotor's reflected inertia acts inside its drive, not across the joint.
+            for k in range(1, 7):
+                plant.GetJointActuatorByName(f"joint_{k}_motor", instance).SetRotorInertia(context, 0.0)
+            self._mount_plant, self._mount_context = plant, context
+        return self._mount_plant, self._mount_context
+
+    def inverse_dynamics(self, q, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
+        """(F_B,rob, τ_model): the arm's own wrench on the sensor [τ (N·m); f (N)] at Bo in B, and the
+        joint torques [N·m] the model needs for this motion (gravity, Coriolis, inertia; no damping).
+
+        One inverse-dynamics call of the base-mounted copy, in C++ (~20 µs).
+        """
+        plant, ctx = self._mounted()
+        plant.SetPositions(ctx, np.concatenate([np.zeros(6), np.asarray(q, float)]))
+        plant.SetVelocities(ctx, np.concatenate([np.zeros(6), np.zeros(6) if v is None else np.asarray(v, float)]))
+        vdot_all = np.concatenate([np.zeros(6), np.zeros(6) if vdot is None else np.asarray(vdot, float)])
+        forces = MultibodyForces(plant)
+        forces.mutable_generalized_forces()[:] = plant.CalcGravityGeneralizedForces(ctx)
+        tau = plant.CalcInverseDynamics(ctx, vdot_all, forces)
+        # Base-joint forces: the sensor's (f, τ) on the arm; the arm's on the sensor is minus that.
+        return -np.concatenate([tau[3:6], tau[0:3]]), tau[6:]
+
+    def base_wrench(self, q, v=None, vdot=None) -> np.ndarray:
+        """F_B,rob [τ (N·m); f (N)] at Bo in B from q, q̇, q̈ (zeros when None); see ``inverse_dynamics``."""
+        return self.inverse_dynamics(q, v, vdot)[0]

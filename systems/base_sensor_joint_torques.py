@@ -163,5 +163,10 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
             return
         x = self._x.Eval(context)
         vdot = self._a.Eval(context) if self._a.HasValue(context) else None
-        tau = JointTorquesFromBaseWrench(self._model, x[:6], F, x[6:], vdot, dynamic=self._mode == "dynamic")
-        output.SetFromVector(tau)
+        # Fast form of JointTorquesFromBaseWrench: the model's own torques for this motion, corrected
+        # by the measured-minus-modelled base wrench projected on the joint axes (both proximal sums cancel).
+        if self._mode == "dynamic":
+            F_model, tau_model = self._model.inverse_dynamics(x[:6], x[6:], vdot)
+        else:
+            F_model, tau_model = self._model.inverse_dynamics(x[:6])
+        output.SetFromVector(tau_model + AxisProjection(self._model, x[:6]) @ (F - F_model))

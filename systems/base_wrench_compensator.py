@@ -97,7 +97,10 @@ class BaseWrenchCompensator(LeafSystem):
             self._model.set_q(x[:6])
             return PredictStaticPathModel(self._fit, self._model.p_BoEo())[0]
         vdot = self._a.Eval(context) if self._a.HasValue(context) else None
-        F = RobotBaseWrench(self._model, x[:6], x[6:], vdot, dynamic=self._kind == "dynamics")
+        if self._kind == "dynamics":
+            F = self._model.base_wrench(x[:6], x[6:], vdot)  # C++ inverse dynamics (= RobotBaseWrench)
+        else:
+            F = self._model.base_wrench(x[:6])
         return F[REDUCED_ROWS] if self._reduced else F
 
     def _calc(self, context, output) -> None:

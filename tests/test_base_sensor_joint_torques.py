@@ -83,3 +83,21 @@ def test_simplified_bsc_projection_equals_minus_jacobian_transpose():
     np.testing.assert_allclose(est.GetOutputPort("joint_torque_estimate").Eval(ctx), -J.T @ F, atol=1e-9)
     with pytest.raises(ValueError, match="static_offset needs"):
         BaseSensorJointTorqueEstimator(model, "static_offset")
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "quasi_static"])
+def test_estimator_system_fast_form_equals_newton_euler(mode):
+    """The system's inverse-dynamics form and the Newton-Euler sums give the same torques (any model errors)."""
+    model = ArmModel("tx90l", mass_error=0.03, com_error=0.005, seed=3)
+    x = np.concatenate([Q0, np.array([0.4, -0.2, 0.3, 0.1, -0.5, 0.2])])
+    a = np.array([0.5, -1.0, 2.0, 0.3, -0.7, 1.1])
+    F = np.array([10.0, -150.0, 3.0, 20.0, -5.0, -1150.0])
+    est = BaseSensorJointTorqueEstimator(model, mode)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("base_wrench").FixValue(ctx, F)
+    est.GetInputPort("joint_state").FixValue(ctx, x)
+    est.GetInputPort("joint_acceleration").FixValue(ctx, a)
+    dynamic = mode == "dynamic"
+    reference = JointTorquesFromBaseWrench(model, x[:6], F, x[6:] if dynamic else None, a if dynamic else None,
+                                           dynamic=dynamic)  # fmt: skip
+    np.testing.assert_allclose(est.GetOutputPort("joint_torque_estimate").Eval(ctx), reference, atol=1e-9)

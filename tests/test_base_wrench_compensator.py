@@ -83,3 +83,10 @@ def test_differentiator_recovers_ramp_speed_and_parabola_acceleration(order):
         assert v == pytest.approx(c * 1.0, abs=c * 2.5 / wc)  # lags by about 2/ω_c
     with pytest.raises(ValueError, match="too close"):
         EncoderDifferentiator(1, 4e-4, 2000.0)
+
+
+def test_inverse_dynamics_base_wrench_equals_the_newton_euler_sum():
+    model = ArmModel("tx90l", mass_error=0.03, com_error=0.005, seed=1)
+    q, v, a = Q0, 0.4 * np.ones(6), np.array([0.5, -1.0, 2.0, 0.3, -0.7, 1.1])
+    np.testing.assert_allclose(model.base_wrench(q, v, a), RobotBaseWrench(model, q, v, a), atol=1e-9)
+    np.testing.assert_allclose(model.base_wrench(q), RobotBaseWrench(model, q, dynamic=False), atol=1e-9)
