@@ -11,6 +11,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
         --set settle_time=1.5 --workers 2 --linearize --out out/sweep_kd [--resume]
     basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
+    basesense estimate --mount load_cells --motion slow --compensation dynamic --out out/est
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -192,6 +193,26 @@ def _run_calibrate(args) -> int:
     return 0
 
 
+def _run_estimate(args) -> int:
+    from diagrams.estimation_scenario import EstimationScenario, RunEstimation
+
+    scenario = EstimationScenario(motion=args.motion, compensation=args.compensation, duration=args.duration)
+    scenario.station.arm, scenario.station.mount = args.arm, args.mount
+    scenario.station.friction_enabled = not args.no_friction
+    try:
+        scenario.validate()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = RunEstimation(scenario)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    std = metrics["ee_force_error_std_N"]
+    print(f"estimate {args.arm} on {args.mount}, {args.motion} motion, {args.compensation}: EE force error std "
+          f"({std[0]:.2f}, {std[1]:.2f}, {std[2]:.2f}) N at {scenario.bandwidth_hz:g} Hz -> {out}")  # fmt: skip
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -244,6 +265,15 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--no-progress", action="store_true")
     cal.add_argument("--out", required=True)
     cal.set_defaults(func=_run_calibrate)
+    es = sub.add_parser("estimate", help="a known EE wrench during a motion, estimated from the base sensor")
+    es.add_argument("--arm", default="tx90l", choices=list(ARMS))
+    es.add_argument("--mount", default="six_axis", choices=["six_axis", "ideal", "load_cells"])
+    es.add_argument("--motion", default="slow", choices=["static", "slow", "fast"])
+    es.add_argument("--compensation", default="dynamic", choices=["dynamic", "quasi_static", "static_offset"])
+    es.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
+    es.add_argument("--no-friction", action="store_true")
+    es.add_argument("--out", required=True)
+    es.set_defaults(func=_run_estimate)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

@@ -8,6 +8,8 @@ Exported input ports (by name):
     motor_torque_command: Motor-side torque command per joint [N·m] (actuation "drive").
     desired_state: [q_d (6) rad, v_d (6) rad/s] for Drake's built-in joint PD
         (actuation "builtin_pd").
+    applied_spatial_force: Optional external wrenches on bodies (Drake's abstract
+        list of ExternallyAppliedSpatialForce), e.g. a known load on the EE.
 
 Exported output ports:
     joint_state: Arm joint [q (rad); v (rad/s)] (12).
@@ -368,6 +370,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     if own_builder:
         builder.ExportOutput(arm_state.get_output_port(), "joint_state")
         builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
         for i in range(truth.num_output_ports()):
             port = truth.get_output_port(i)
             builder.ExportOutput(port, port.get_name())
