@@ -23,6 +23,7 @@ Example:
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.systems.framework import LeafSystem
 
 from plants.validation import check_scalar
 
@@ -71,3 +72,52 @@ def Digitize(v_bridge: np.ndarray, config: BridgeChannelConfig, noise: np.ndarra
     lsb = 2.0 * config.adc_range / 2**config.adc_bits
     code = np.round(v_amp / lsb)
     return code * lsb / config.amplifier_gain, clipped
+
+
+class SampledBridges(LeafSystem):
+    """n bridge channels sampled and held every ``period``: input -> analog model -> noise -> ADC.
+
+    The shared machinery of ``LoadCellBridges`` and ``StrainGaugePlate``: a seeded
+    generator (re-seeded at initialization, so the same seed gives the same numbers), one
+    sample at t = 0 and every period after, and two outputs from one discrete state.
+
+    Args:
+        input_name, input_size: The physical input port (forces or strains).
+        output_name, n: The voltage output port and its channel count.
+        bridge_voltages: Maps the input to (noise-free bridge voltages [V] (n), over-range flags (n)).
+        channel: The channels' amplifier, noise and ADC.
+        period: Sampling period [s].
+        noise_seed, stream: Seed the noise generator.
+    """
+
+    def __init__(self, input_name: str, input_size: int, output_name: str, n: int, bridge_voltages,
+                 channel: BridgeChannelConfig, period: float, noise_seed: int, stream: int):  # fmt: skip
+        super().__init__()
+        check_scalar("period", period, positive=True)
+        self._n, self._map, self._channel = int(n), bridge_voltages, channel
+        self._sigma = channel.noise_sigma(period)
+        self._seed = [int(noise_seed), int(stream)]
+        self._rng = np.random.default_rng(self._seed)
+        self._in = self.DeclareVectorInputPort(input_name, input_size)
+        self._state = self.DeclareDiscreteState(2 * self._n)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._sample)
+        self.DeclareVectorOutputPort(output_name, self._n, self._calc_voltages, {self.xd_ticket()})
+        self.DeclareVectorOutputPort("saturated", self._n, self._calc_saturated, {self.xd_ticket()})
+
+    def _initialize(self, context, discrete_state) -> None:
+        self._rng = np.random.default_rng(self._seed)
+        self._sample(context, discrete_state)
+
+    def _sample(self, context, discrete_state) -> None:
+        v_b, over = self._map(self._in.Eval(context))
+        noise = self._sigma * self._rng.standard_normal(self._n) if self._sigma > 0 else np.zeros(self._n)
+        v, clipped = Digitize(v_b, self._channel, noise)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([v, (over | clipped).astype(float)]))  # fmt: skip
+
+    def _calc_voltages(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[: self._n])
+
+    def _calc_saturated(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[self._n :])

@@ -36,11 +36,10 @@ Example:
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
 from plants.mount_load_cells import PSD_S1_RATED_FORCE
 from plants.validation import check_scalar
-from systems.bridge_electronics import BridgeChannelConfig, Digitize
+from systems.bridge_electronics import BridgeChannelConfig, SampledBridges
 
 
 @dataclass
@@ -108,40 +107,14 @@ class LoadCellBridgeConfig:
         return self.volts_per_newton() * (1 + dev["gain"]) * load + dev["offset_v"], over
 
 
-class LoadCellBridges(LeafSystem):
+class LoadCellBridges(SampledBridges):
     """The three load-cell bridges sampled at ``period``; ports and model in the module docstring."""
 
     def __init__(self, config: LoadCellBridgeConfig, period: float):
-        super().__init__()
         config.validate()
-        check_scalar("period", period, positive=True)
+        super().__init__("cell_forces", 9, "cell_voltages", 3, config.bridge_voltages, config.channel, period,
+                         config.noise_seed, 202)
         self._config = config
-        self._period = float(period)
-        self._sigma = config.channel.noise_sigma(period)
-        self._rng = np.random.default_rng([int(config.noise_seed), 202])
-        self._forces = self.DeclareVectorInputPort("cell_forces", 9)
-        self._state = self.DeclareDiscreteState(6)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
-        self.DeclareVectorOutputPort("cell_voltages", 3, self._calc_voltages, {self.xd_ticket()})
-        self.DeclareVectorOutputPort("saturated", 3, self._calc_saturated, {self.xd_ticket()})
-
-    def _initialize(self, context, discrete_state) -> None:
-        self._rng = np.random.default_rng([int(self._config.noise_seed), 202])
-        self._sample(context, discrete_state)
-
-    def _sample(self, context, discrete_state) -> None:
-        v_b, over = self._config.bridge_voltages(self._forces.Eval(context))
-        noise = self._sigma * self._rng.standard_normal(3) if self._sigma > 0 else np.zeros(3)
-        v, clipped = Digitize(v_b, self._config.channel, noise)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([v, (over | clipped).astype(float)]))  # fmt: skip
-
-    def _calc_voltages(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[:3])
-
-    def _calc_saturated(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[3:])
 
     def config(self) -> LoadCellBridgeConfig:
         """The configuration (with the seeded truth)."""

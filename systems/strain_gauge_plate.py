@@ -31,10 +31,9 @@ Example:
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
 from plants.validation import check_scalar
-from systems.bridge_electronics import BridgeChannelConfig, Digitize
+from systems.bridge_electronics import BridgeChannelConfig, SampledBridges
 
 
 @dataclass
@@ -95,40 +94,14 @@ class StrainGaugePlateConfig:
         return G @ eps + off, over
 
 
-class StrainGaugePlate(LeafSystem):
+class StrainGaugePlate(SampledBridges):
     """The plate's four bridges sampled at ``period``; ports and model in the module docstring."""
 
     def __init__(self, config: StrainGaugePlateConfig, period: float):
-        super().__init__()
         config.validate()
-        check_scalar("period", period, positive=True)
+        super().__init__("gauge_strains", 8, "bridge_voltages", 4, config.bridge_voltages, config.channel, period,
+                         config.noise_seed, 404)
         self._config = config
-        self._period = float(period)
-        self._sigma = config.channel.noise_sigma(period)
-        self._rng = np.random.default_rng([int(config.noise_seed), 404])
-        self._strains = self.DeclareVectorInputPort("gauge_strains", 8)
-        self._state = self.DeclareDiscreteState(8)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
-        self.DeclareVectorOutputPort("bridge_voltages", 4, self._calc_voltages, {self.xd_ticket()})
-        self.DeclareVectorOutputPort("saturated", 4, self._calc_saturated, {self.xd_ticket()})
-
-    def _initialize(self, context, discrete_state) -> None:
-        self._rng = np.random.default_rng([int(self._config.noise_seed), 404])
-        self._sample(context, discrete_state)
-
-    def _sample(self, context, discrete_state) -> None:
-        v_b, over = self._config.bridge_voltages(self._strains.Eval(context))
-        noise = self._sigma * self._rng.standard_normal(4) if self._sigma > 0 else np.zeros(4)
-        v, clipped = Digitize(v_b, self._config.channel, noise)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([v, (over | clipped).astype(float)]))  # fmt: skip
-
-    def _calc_voltages(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[:4])
-
-    def _calc_saturated(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[4:])
 
     def config(self) -> StrainGaugePlateConfig:
         """The configuration (with the seeded truth)."""

@@ -1,8 +1,6 @@
 """In-chain F/T sensor (iCub): distal joint torques and one EE wrench, against the plant's truth."""
 
 import numpy as np
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
@@ -14,6 +12,7 @@ from systems.arm_model import ArmModel
 from systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
 from systems.chain_sensor_estimator import FromChainSensor
 from systems.joint_pd_controller import JointPdController
+from tests.locked_arm import LockedArm
 
 Q0 = np.array([0.3, 0.5, 0.4, 0.2, 0.6, 0.1])
 K = 3
@@ -25,32 +24,17 @@ def _station():
 
 
 def test_locked_arm_external_wrench_and_distal_torques_from_the_chain_sensor():
-    st = _station()
-    d, plant = st.diagram, st.plant
-    sim = Simulator(d)
-    ctx = sim.get_mutable_context()
-    d.GetInputPort("motor_torque_command").FixValue(ctx, np.zeros(6))
-    st.SetInitialState(ctx)
-    pctx = plant.GetMyMutableContextFromRoot(ctx)
-    for joint in st.arm_joints:
-        joint.Lock(pctx)
+    arm = LockedArm(chain_sensor_link=K)
     F_E = np.array([1.0, -2.0, 0.5, 30.0, -20.0, -50.0])
-    force = ExternallyAppliedSpatialForce()
-    force.body_index = st.tcp_frame.body().index()
-    force.p_BoBq_B = st.tcp_frame.GetFixedPoseInBodyFrame().translation()
-    force.F_Bq_W = SpatialForce(F_E[:3], F_E[3:])
-    plant.get_applied_spatial_force_input_port().FixValue(pctx, [force])
-    sim.AdvanceTo(0.01)
-    sc = d.GetMyContextFromRoot(sim.get_context())
-    F_S = d.GetOutputPort("true_chain_sensor_wrench").Eval(sc)
-    truth = d.GetOutputPort("true_joint_torque").Eval(sc)
+    arm.apply(F_E)
+    F_S, truth = arm.port("true_chain_sensor_wrench"), arm.port("true_joint_torque")
     tau, F_est = FromChainSensor(ArmModel("tx90l"), K, Q0, F_S)
     np.testing.assert_allclose(F_est, F_E, atol=1e-6)
     np.testing.assert_allclose(tau[K:], truth[K:], atol=1e-6)
     assert np.all(np.isnan(tau[:K]))
     # The base sensor (the k = 0 case) sees the same joints, up to the 50 g sensor flange's weight,
     # which its model (the plain arm) does not carry: at most m g times the reach, 0.05·9.81·1.5 N·m.
-    from_base = JointTorquesFromBaseWrench(ArmModel("tx90l"), Q0, d.GetOutputPort("true_base_wrench").Eval(sc))
+    from_base = JointTorquesFromBaseWrench(ArmModel("tx90l"), Q0, arm.port("true_base_wrench"))
     assert np.max(np.abs(from_base - truth)) < 0.05 * 9.81 * 1.5
 
 

@@ -3,10 +3,7 @@
 import numpy as np
 import pytest
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.analysis import Simulator
 
-from plants.station import MakeStation, StationConfig
 from systems.ee_wrench_solver import (
     ContactForceEEWrench,
     DrakeOrderWeights,
@@ -15,6 +12,7 @@ from systems.ee_wrench_solver import (
     ReducedMap,
     ShiftMatrix,
 )
+from tests.locked_arm import LockedArm
 
 RNG = np.random.default_rng(7)
 
@@ -29,30 +27,13 @@ def test_shift_matrix_is_drakes_spatial_force_shift():
 
 def test_the_plant_transmits_an_ee_wrench_to_the_base_as_the_shift_says():
     """Locked TX90L on the ideal sensor: Δ true_base_wrench = T(p_BoEo) F_E for a wrench applied at the TCP."""
-    q0 = [0.3, 0.5, 0.4, 0.2, 0.6, 0.1]
-    st = MakeStation(StationConfig(arm="tx90l", mount="ideal", friction_enabled=False, q0=q0))
-    d, plant = st.diagram, st.plant
-    sim = Simulator(d)
-    ctx = sim.get_mutable_context()
-    d.GetInputPort("motor_torque_command").FixValue(ctx, np.zeros(6))
-    st.SetInitialState(ctx)
-    pctx = plant.GetMyMutableContextFromRoot(ctx)
-    for joint in st.arm_joints:
-        joint.Lock(pctx)
-    X_BT = st.tcp_frame.GetFixedPoseInBodyFrame()
-
-    def base_wrench(F):
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = st.tcp_frame.body().index()
-        force.p_BoBq_B = X_BT.translation()
-        force.F_Bq_W = SpatialForce(F[:3], F[3:])
-        plant.get_applied_spatial_force_input_port().FixValue(pctx, [force])
-        sim.AdvanceTo(sim.get_context().get_time() + 0.01)
-        return d.GetOutputPort("true_base_wrench").Eval(d.GetMyContextFromRoot(sim.get_context())).copy()
-
+    arm = LockedArm()
     F_E = np.array([1.0, -2.0, 0.5, 30.0, -20.0, -50.0])
-    delta = base_wrench(F_E) - base_wrench(np.zeros(6))
-    p = plant.CalcRelativeTransform(pctx, plant.world_frame(), st.tcp_frame).translation()
+    arm.apply(np.zeros(6))
+    before = arm.port("true_base_wrench")
+    arm.apply(F_E)
+    delta = arm.port("true_base_wrench") - before
+    p = arm.p_WTcp()
     np.testing.assert_allclose(delta, ShiftMatrix(p) @ F_E, atol=1e-6)
     np.testing.assert_allclose(FullEEWrench(delta, p), F_E, atol=1e-6)
     # Reduced sensor, pure force through the TCP: exact.
