@@ -39,7 +39,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.static_scenario import DEFAULT_GAINS
 from plants.station import MakeStation, StationConfig
-from plants.validation import check_choice, check_scalar, check_vector
+from plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from systems.arm_model import ArmModel
 from systems.base_sensor_joint_torques import AxisProjection
 from systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
@@ -97,8 +97,6 @@ class EstimationScenario:
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("duration", self.duration, positive=True)
         if self.duration <= self.t_on + self.settle:
-            from plants.validation import ConfigError
-
             raise ConfigError("duration: must exceed t_on + settle")
 
 
@@ -188,18 +186,13 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5) -> dict:
     model = ArmModel(st_cfg.arm, scenario.model_mass_error, scenario.model_com_error, scenario.model_seed)
     idx = np.arange(0, times.size, sample_every)
     k0 = int(np.searchsorted(times, scenario.t_on - 0.05))  # a rest reading just before the load
-    rob = np.zeros((3 if reduced else 6, times.size))
-    F_static = None
-    for k in idx:
-        if scenario.compensation == "dynamic":
-            F = model.base_wrench(q[:, k], V[:, k], A[:, k])
-        elif scenario.compensation == "quasi_static":
-            F = model.base_wrench(q[:, k])
-        else:
-            F_static = measured[:, k0] if F_static is None else F_static
-            F = None
-        rob[:, k] = F_static if F is None else (F[[5, 0, 1]] if reduced else F)
-    rob = rob[:, idx]
+    if scenario.compensation == "static_offset":
+        rob = np.repeat(measured[:, k0:k0 + 1], idx.size, axis=1)
+    else:
+        dynamic = scenario.compensation == "dynamic"
+        F = np.array([model.base_wrench(q[:, k], V[:, k], A[:, k]) if dynamic else model.base_wrench(q[:, k])
+                      for k in idx]).T  # fmt: skip
+        rob = F[[5, 0, 1]] if reduced else F
     ext = _lowpass(measured[:, idx] - rob, h * sample_every, scenario.bandwidth_hz)
     F_true = np.asarray(scenario.ee_wrench, float)
     est = []

@@ -79,6 +79,12 @@ class ArmModel:
         """Joint i (1..6)."""
         return self.plant.GetJointByName(f"joint_{i}", self.instance)
 
+    def joint_axis_W(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(unit axis, origin) of joint i (1..6) in W at the current state [-, m]."""
+        joint = self.joint(i)
+        X_WJ = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), joint.frame_on_child())
+        return X_WJ.rotation().matrix() @ joint.revolute_axis(), X_WJ.translation()
+
     def proximal_bodies(self, i: int) -> list:
         """Bodies on the base side of joint i (1..6): the base link and links 1..i-1."""
         names = ["base_link"] + [f"link_{k}" for k in range(1, i)]

@@ -87,16 +87,13 @@ def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynam
     acc = Accelerations(model, vdot if dynamic else None)
     F_B = np.asarray(F_B, float)
     tau = np.zeros(6)
+    W = -F_B.copy()
     for i in range(1, 7):
-        W = -F_B.copy()
-        for body in model.proximal_bodies(i):
-            g, d = BodyWrenches(model, body, acc)
-            W += g - d if dynamic else g
-        joint = model.joint(i)
-        X_WJ = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), joint.frame_on_child())
-        axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
-        moment = W[:3] - np.cross(X_WJ.translation(), W[3:])
-        tau[i - 1] = axis @ moment
+        # The proximal set grows by one link per joint: add its gravity less momentum rate once.
+        g, d = BodyWrenches(model, model.proximal_bodies(i)[-1], acc)
+        W += g - d if dynamic else g
+        axis, origin = model.joint_axis_W(i)
+        tau[i - 1] = axis @ (W[:3] - np.cross(origin, W[3:]))
     return tau
 
 
@@ -105,10 +102,7 @@ def AxisProjection(model: ArmModel, q) -> np.ndarray:
     model.set_state(q)
     A = np.zeros((6, 6))
     for i in range(1, 7):
-        joint = model.joint(i)
-        X_WJ = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), joint.frame_on_child())
-        a = X_WJ.rotation().matrix() @ joint.revolute_axis()
-        p = X_WJ.translation()
+        a, p = model.joint_axis_W(i)
         # τ_i = a · (W_τ - p × W_f) with W = -ΔF_B.
         A[i - 1, :3] = -a
         A[i - 1, 3:] = -np.cross(p, a)

@@ -62,10 +62,8 @@ def FromChainSensor(model: ArmModel, k: int, q, F_S_L, v=None, vdot=None) -> tup
         for m in range(k, j):
             g, d = parts[int(plant.GetBodyByName(f"link_{m}", model.instance).index())]
             W += g - d
-        joint = model.joint(j)
-        X_WJ = plant.CalcRelativeTransform(ctx, plant.world_frame(), joint.frame_on_child())
-        axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
-        tau[j - 1] = axis @ (W[:3] - np.cross(X_WJ.translation(), W[3:]))
+        axis, origin = model.joint_axis_W(j)
+        tau[j - 1] = axis @ (W[:3] - np.cross(origin, W[3:]))
     total = F_S + sum(g - d for g, d in parts.values())
     F_ext = -total
     p_E = model.p_BoEo()
@@ -103,6 +101,11 @@ class ChainSensorEstimator(LeafSystem):
         self.DeclareVectorOutputPort("ee_wrench_estimate", 6, lambda c, o: o.SetFromVector(self._solve(c)[1]))
 
     def _solve(self, context):
+        # Both ports come from one solve: reuse it while the inputs are unchanged.
         x = self._x.Eval(context)
         vdot = self._a.Eval(context) if self._a.HasValue(context) else None
-        return FromChainSensor(self._model, self._k, x[:6], self._F.Eval(context), x[6:], vdot)
+        F = self._F.Eval(context)
+        key = (x.tobytes(), F.tobytes(), None if vdot is None else np.asarray(vdot).tobytes())
+        if getattr(self, "_last_key", None) != key:
+            self._last_key, self._last = key, FromChainSensor(self._model, self._k, x[:6], F, x[6:], vdot)
+        return self._last
