@@ -11,7 +11,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
         --set settle_time=1.5 --workers 2 --linearize --out out/sweep_kd [--resume]
     basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
-    basesense estimate --mount load_cells --motion slow --compensation dynamic --out out/est
+    basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -196,20 +196,34 @@ def _run_calibrate(args) -> int:
 def _run_estimate(args) -> int:
     from diagrams.estimation_scenario import EstimationScenario, RunEstimation
 
-    scenario = EstimationScenario(motion=args.motion, compensation=args.compensation, duration=args.duration)
+    first = "dynamic" if args.compensation == "all" else args.compensation
+    scenario = EstimationScenario(motion=args.motion, compensation=first, duration=args.duration,
+                                  model_mass_error=args.model_mass_error, model_com_error=args.model_com_error,
+                                  model_seed=args.model_seed)  # fmt: skip
     scenario.station.arm, scenario.station.mount = args.arm, args.mount
     scenario.station.friction_enabled = not args.no_friction
     try:
+        for assignment in args.set or []:
+            ApplyOverride(scenario, assignment)
         scenario.validate()
     except ConfigError as e:
         raise UsageError(str(e)) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = RunEstimation(scenario)
+    if args.compensation != "all":
+        metrics["models"] = {first: metrics["models"][first]}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    std = metrics["ee_force_error_std_N"]
-    print(f"estimate {args.arm} on {args.mount}, {args.motion} motion, {args.compensation}: EE force error std "
-          f"({std[0]:.2f}, {std[1]:.2f}, {std[2]:.2f}) N at {scenario.bandwidth_hz:g} Hz -> {out}")  # fmt: skip
+    print(f"estimate {args.arm} on {args.mount}, {args.motion} motion ({metrics['max_joint_speed_deg_s']:.1f} deg/s "
+          f"peak), estimate at {scenario.bandwidth_hz:g} Hz; error mean ± std:")  # fmt: skip
+    for name, m in metrics["models"].items():
+        pairs = zip(m["ee_force_error_mean_N"], m["ee_force_error_std_N"], strict=True)
+        f = " ".join(f"{a:+7.2f}±{b:5.2f}" for a, b in pairs)
+        line = f"  {name:13s} EE force [N] {f}"
+        if "joint_torque_error_std_Nm" in m:
+            line += f"   joint torque std max {max(m['joint_torque_error_std_Nm']):.2f} N·m"
+        print(line)
+    print(f"-> {out / 'metrics.json'}")
     return 0
 
 
@@ -269,7 +283,13 @@ def _parser() -> argparse.ArgumentParser:
     es.add_argument("--arm", default="tx90l", choices=list(ARMS))
     es.add_argument("--mount", default="six_axis", choices=["six_axis", "ideal", "load_cells"])
     es.add_argument("--motion", default="slow", choices=["static", "slow", "fast"])
-    es.add_argument("--compensation", default="dynamic", choices=["dynamic", "quasi_static", "static_offset"])
+    es.add_argument("--compensation", default="all",
+                    choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
+                    help="the compensation model scored (all: every one applicable to the mount)")
+    es.add_argument("--model-mass-error", type=float, default=0.0, help="estimator model's link mass error (fraction)")
+    es.add_argument("--model-com-error", type=float, default=0.0, help="estimator model's COM error (fraction)")
+    es.add_argument("--model-seed", type=int, default=0, help="seed of the model errors")
+    es.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     es.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
     es.add_argument("--no-friction", action="store_true")
     es.add_argument("--out", required=True)

@@ -8,12 +8,20 @@ encoders, offline at the control rate:
 2. the base wrench: the 6-axis sensor (``six_axis``/``ideal``: the plant's true base wrench)
    or the load cells' reduced wrench (their true cell forces through Θ1, less the top
    plate's weight, i.e. a perfectly calibrated cell set);
-3. the arm's own wrench by the chosen compensation (dynamic, quasi_static, static_offset
-   read at rest before t_on), from the estimator's own (optionally perturbed) model;
+3. the arm's own wrench by every compensation model, from the estimator's own (optionally
+   perturbed) model: dynamic, quasi_static, static_offset (read at rest before t_on) and, on
+   the reduced wrench, linear (eq. 20 fitted on the estimator model at seeded rest poses
+   around q0, as the paper fits it along the task's path);
 4. the external part low-passed at ``bandwidth_hz`` (first order), then the EE solver
    (exact for six-axis; a pure force at the TCP for the reduced sensor);
-5. joint torques by BSC from the six-axis base wrench, against the transmitted torques,
-   the latter low-passed alike.
+5. joint torques by BSC from the six-axis base wrench (model torques plus A(q) times the
+   base wrench the model does not explain), against the torque each joint transmits
+   (static_offset: the change of both since the rest reading), low-passed alike.
+
+One simulation serves every model. On a compliant mount the estimator still takes the base
+as fixed; ``mount_natural_frequencies_hz`` (at q0, arm held), the lowest mode's shape (x, y, z,
+rx, ry, rz) and the unfiltered error std beside the filtered one say what the mount's
+modes add and what the low-pass takes out.
 
 Errors are taken after ``t_on + settle`` and reported as mean and standard deviation per
 component (the iCub paper's Fig. 10 layout).
@@ -21,7 +29,7 @@ component (the iCub paper's Fig. 10 layout).
 Example:
     >>> from diagrams.estimation_scenario import EstimationScenario, RunEstimation
     >>> m = RunEstimation(EstimationScenario(duration=1.0))  # doctest: +SKIP
-    >>> m["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP
+    >>> m["models"]["dynamic"]["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP
     True
 """
 
@@ -38,15 +46,18 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.static_scenario import DEFAULT_GAINS
+from plants.mount_modes import MountModes
 from plants.station import MakeStation, StationConfig
 from plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from systems.arm_model import ArmModel
 from systems.base_sensor_joint_torques import AxisProjection
+from systems.base_wrench_compensator import REDUCED_ROWS
+from systems.calibration import FitStaticPathModel, PredictStaticPathModel
 from systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
 from systems.joint_pd_controller import JointPdController
 
 MOTIONS = ("static", "slow", "fast")
-COMPENSATIONS = ("dynamic", "quasi_static", "static_offset")
+COMPENSATIONS = ("dynamic", "quasi_static", "static_offset", "linear")
 #: Joint amplitude [rad] and frequency [Hz] of each motion, all six joints (reference peaks: slow
 #: 0.05 rad at 0.3 Hz, 5.4 deg/s, which the PD tracks below 10 deg/s; fast 0.2 rad at 0.8 Hz, 58 deg/s).
 MOTION_PARAMETERS = {"static": (0.0, 0.0), "slow": (0.05, 0.3), "fast": (0.2, 0.8)}
@@ -63,7 +74,7 @@ class EstimationScenario:
     Attributes:
         station: Arm, mount (six_axis, ideal or load_cells), friction.
         motion: static, slow or fast.
-        compensation: dynamic, quasi_static or static_offset.
+        compensation: The model listed first: dynamic, quasi_static, static_offset or linear (load cells).
         ee_wrench: The environment's wrench on the EE from t_on, [τ (N·m); f (N)] in W at the TCP.
         t_on: When the load comes on [s].
         settle: Time after t_on before errors count [s].
@@ -96,6 +107,8 @@ class EstimationScenario:
         for name in ("t_on", "settle", "bandwidth_hz", "encoder_bandwidth_hz"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("duration", self.duration, positive=True)
+        if self.compensation == "linear" and self.station.mount != "load_cells":
+            raise ConfigError("compensation: 'linear' (eq. 20) is a reduced-wrench model; use mount load_cells")
         if self.duration <= self.t_on + self.settle:
             raise ConfigError("duration: must exceed t_on + settle")
 
@@ -140,8 +153,40 @@ def _differentiate(q: np.ndarray, h: float, f_hz: float) -> tuple[np.ndarray, np
     return V, A
 
 
-def RunEstimation(scenario: EstimationScenario, sample_every: int = 5) -> dict:
-    """Simulates and scores the estimates; returns JSON-ready metrics (SI units)."""
+def _linear_fit(model: ArmModel, q0: np.ndarray, amplitude: float, seed: int):
+    """Eq. (20) identified on the estimator's model: 60 seeded rest poses within ±1.5·amplitude of q0."""
+    rng = np.random.default_rng(seed)
+    a = 1.5 * max(amplitude, 0.05)
+    poses = q0 + rng.uniform(-a, a, size=(60, 6))
+    r, hred = [], []
+    for qk in poses:
+        model.set_q(qk)
+        r.append(model.p_BoEo())
+        hred.append(model.base_wrench(qk)[REDUCED_ROWS])
+    return FitStaticPathModel(np.array(r), np.array(hred))
+
+
+def _stats(err: np.ndarray, prefix: str, unit: str) -> dict:
+    mean, std = err.mean(axis=1).tolist(), err.std(axis=1).tolist()
+    return {f"{prefix}_error_mean_{unit}": mean, f"{prefix}_error_std_{unit}": std}
+
+
+def _dominant_frequency_hz(x: np.ndarray, h: float) -> float:
+    """Frequency of the largest spectral peak (mean removed) of the rows of x, sampled every h [Hz]."""
+    X = np.abs(np.fft.rfft(x - x.mean(axis=1, keepdims=True), axis=1)).sum(axis=0)
+    f = np.fft.rfftfreq(x.shape[1], h)
+    return float(f[1 + np.argmax(X[1:])])
+
+
+def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_series: bool = False) -> dict:
+    """Simulates once and scores every applicable compensation model; returns JSON-ready metrics (SI units).
+
+    ``metrics["models"][name]`` holds, per compensation, the EE force and torque error mean and std
+    per component and (six-axis mounts) the BSC joint torque errors; ``scenario.compensation`` is
+    listed first. The estimate is scored at ``bandwidth_hz``; ``*_unfiltered`` adds the error
+    std before that low-pass, with its dominant frequency. ``with_series`` adds ``series``: the
+    sample times [s] and, per model, the estimated EE wrench [τ; f] (6 x N, filtered), for plots.
+    """
     scenario.validate()
     st_cfg = copy.deepcopy(scenario.station)
     station = MakeStation(st_cfg)
@@ -185,45 +230,74 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5) -> dict:
         measured = data["true_base_wrench"]
     model = ArmModel(st_cfg.arm, scenario.model_mass_error, scenario.model_com_error, scenario.model_seed)
     idx = np.arange(0, times.size, sample_every)
-    k0 = int(np.searchsorted(times, scenario.t_on - 0.05))  # a rest reading just before the load
-    if scenario.compensation == "static_offset":
-        rob = np.repeat(measured[:, k0:k0 + 1], idx.size, axis=1)
-    else:
-        dynamic = scenario.compensation == "dynamic"
-        F = np.array([model.base_wrench(q[:, k], V[:, k], A[:, k]) if dynamic else model.base_wrench(q[:, k])
-                      for k in idx]).T  # fmt: skip
-        rob = F[[5, 0, 1]] if reduced else F
-    ext = _lowpass(measured[:, idx] - rob, h * sample_every, scenario.bandwidth_hz)
-    F_true = np.asarray(scenario.ee_wrench, float)
-    est = []
-    for j, k in enumerate(idx):
-        model.set_q(q[:, k])
-        p = model.p_BoEo()
-        est.append(ContactForceEEWrench(ext[:, j], p, np.zeros(3)) if reduced else FullEEWrench(ext[:, j], p))
-    est = np.array(est).T
+    hs = h * sample_every
+    k0 = int(np.searchsorted(times[idx], scenario.t_on - 0.05))  # a rest reading just before the load
     window = times[idx] >= scenario.t_on + scenario.settle
-    err = est[:, window] - F_true[:, None]
-    metrics = {
-        "mount": st_cfg.mount, "motion": scenario.motion, "compensation": scenario.compensation,
-        "bandwidth_hz": scenario.bandwidth_hz, "encoder_bandwidth_hz": scenario.encoder_bandwidth_hz,
-        "max_joint_speed_deg_s": float(np.degrees(np.max(np.abs(data["joint_state"][6:, idx][:, window])))),
-        "ee_force_error_mean_N": err[3:].mean(axis=1).tolist(), "ee_force_error_std_N": err[3:].std(axis=1).tolist(),
-        "ee_torque_error_mean_Nm": err[:3].mean(axis=1).tolist(),
-        "ee_torque_error_std_Nm": err[:3].std(axis=1).tolist(),
-        "wrench_order": "[tau_x, tau_y, tau_z, f_x, f_y, f_z]; reduced sensors estimate a pure force at the TCP",
-    }  # fmt: skip
+    # The estimator model along the measured path, once: (F_B, τ) dynamic and gravity-only, A(q), p_BoEo.
+    F_dyn, tau_dyn, F_grav, tau_grav, A_q, p_E = [], [], [], [], [], []
+    for k in idx:
+        F, tau = model.inverse_dynamics(q[:, k], V[:, k], A[:, k])
+        Fg, taug = model.inverse_dynamics(q[:, k])
+        F_dyn.append(F), tau_dyn.append(tau), F_grav.append(Fg), tau_grav.append(taug)
+        model.set_q(q[:, k])
+        p_E.append(model.p_BoEo())
+        if not reduced:
+            A_q.append(AxisProjection(model, q[:, k]))
+    F_dyn, F_grav, p_E = np.array(F_dyn).T, np.array(F_grav).T, np.array(p_E)
+    meas = measured[:, idx]
+    robot = {"dynamic": F_dyn, "quasi_static": F_grav, "static_offset": np.repeat(meas[:, k0:k0 + 1], idx.size, 1)}
+    if reduced:
+        robot = {name: (F if name == "static_offset" else F[REDUCED_ROWS]) for name, F in robot.items()}
+        robot["linear"] = PredictStaticPathModel(_linear_fit(model, q0, amp, scenario.model_seed), p_E).T
+    order = [scenario.compensation] + [c for c in robot if c != scenario.compensation]
+    F_true = np.asarray(scenario.ee_wrench, float)
     if not reduced:
-        # BSC joint torques from the six-axis base wrench (simplified per tick: model torques plus the projection).
-        tau = []
-        for k in idx:
-            F_model, tau_model = model.inverse_dynamics(q[:, k], V[:, k], A[:, k])
-            tau.append(tau_model + AxisProjection(model, q[:, k]) @ (measured[:, k] - F_model))
-        tau = _lowpass(np.array(tau).T, h * sample_every, scenario.bandwidth_hz)
-        truth = _lowpass(data["true_joint_torque"][:, idx], h * sample_every, scenario.bandwidth_hz)
-        motor = _lowpass(G[:, None] * data["measured_motor_torque"][:, idx], h * sample_every, scenario.bandwidth_hz)
-        e_tau = (tau - truth)[:, window]
-        metrics["joint_torque_error_mean_Nm"] = e_tau.mean(axis=1).tolist()
-        metrics["joint_torque_error_std_Nm"] = e_tau.std(axis=1).tolist()
-        metrics["motor_torque_minus_transmitted_rms_Nm"] = np.sqrt(np.mean((motor - truth)[:, window] ** 2,
-                                                                           axis=1)).tolist()  # fmt: skip
+        truth_tau = data["true_joint_torque"][:, idx]
+        motor = G[:, None] * data["measured_motor_torque"][:, idx]
+        tau_model = {"dynamic": np.array(tau_dyn).T, "quasi_static": np.array(tau_grav).T}
+    metrics = {
+        "arm": st_cfg.arm, "mount": st_cfg.mount, "motion": scenario.motion,
+        "bandwidth_hz": scenario.bandwidth_hz, "encoder_bandwidth_hz": scenario.encoder_bandwidth_hz,
+        "model_mass_error": scenario.model_mass_error, "model_com_error": scenario.model_com_error,
+        "model_seed": scenario.model_seed, "friction_enabled": st_cfg.friction_enabled,
+        "rest_q_rad": q[:, idx[k0]].tolist(), "window_mean_q_rad": q[:, idx][:, window].mean(axis=1).tolist(),
+        "max_joint_speed_deg_s": float(np.degrees(np.max(np.abs(data["joint_state"][6:, idx][:, window])))),
+        "wrench_order": "[tau_x, tau_y, tau_z, f_x, f_y, f_z]; reduced sensors estimate a pure force at the TCP",
+        "joint_torque_truth": "the torque each joint transmits to its child link (motor less friction); "
+                              "static_offset: its change since the rest reading",
+        "models": {},
+    }  # fmt: skip
+    series = {"t": times[idx].tolist(), "ee_wrench_true": F_true.tolist()}
+    for name in order:
+        raw = meas - robot[name]
+        est = {}
+        for tag, ext in (("", _lowpass(raw, hs, scenario.bandwidth_hz)), ("_unfiltered", raw)):
+            cols = [ContactForceEEWrench(ext[:, j], p_E[j], np.zeros(3)) if reduced else FullEEWrench(ext[:, j], p_E[j])
+                    for j in range(idx.size)]  # fmt: skip
+            est[tag] = np.array(cols).T
+            if with_series and tag == "":
+                series[name] = est[tag].tolist()
+            est[tag] = est[tag][:, window] - F_true[:, None]
+        m = {**_stats(est[""][3:], "ee_force", "N"), **_stats(est[""][:3], "ee_torque", "Nm")}
+        m["ee_force_error_std_unfiltered_N"] = est["_unfiltered"][3:].std(axis=1).tolist()
+        m["ee_force_error_dominant_frequency_unfiltered_hz"] = _dominant_frequency_hz(est["_unfiltered"][3:], hs)
+        if not reduced:
+            if name == "static_offset":
+                tau = np.array([A_q[j] @ (meas[:, j] - meas[:, k0]) for j in range(idx.size)]).T
+                truth = truth_tau - truth_tau[:, k0:k0 + 1]
+            else:
+                tau = tau_model[name] + np.array([A_q[j] @ (meas[:, j] - robot[name][:, j]) for j in range(idx.size)]).T
+                truth = truth_tau
+            e_tau = _lowpass(tau, hs, scenario.bandwidth_hz) - _lowpass(truth, hs, scenario.bandwidth_hz)
+            m.update(_stats(e_tau[:, window], "joint_torque", "Nm"))
+        metrics["models"][name] = m
+    if not reduced:
+        gap = _lowpass(motor, hs, scenario.bandwidth_hz) - _lowpass(truth_tau, hs, scenario.bandwidth_hz)
+        metrics["motor_torque_minus_transmitted_rms_Nm"] = np.sqrt(np.mean(gap[:, window] ** 2, axis=1)).tolist()
+    if st_cfg.mount != "ideal":
+        modes = MountModes(st_cfg.arm, st_cfg.mount_config(), q0, st_cfg.tool.mass)
+        metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
+        metrics["mount_lowest_mode_shape"] = modes.lowest_mode_shape().tolist()
+    if with_series:
+        metrics["series"] = series
     return metrics
