@@ -1,9 +1,15 @@
-"""Single joint under PD: the analysis engine's closed-form reference scenario.
+"""Single joint under PD, PID or BSC: the analysis engine's closed-form reference scenario.
 
 One revolute joint about the vertical axis (gravity does no work on it) with inertia J
 [kg·m²] and viscous damping b [N·m·s/rad], driven by a torque u [N·m]:
 
-    J q̈ = -b q̇ + u + d,     u = Kp (q_d - q) + Kd (v_d - v),
+    J q̈ = -b q̇ + u + d,     u = Kp (q_d - q) + Kd (v_d - v) [+ Ki ∫(q_d - q)] + τ_ff,
+
+``controller``: ``pd``, ``pid`` (the integral term, ``ki``), or ``bsc``: the PD output τ_d
+(continuous, plus τ_ff) is the reference of the sampled integral torque loop of
+``systems/bsc_torque_loop.py`` (gain ``bsc_ki``), fed back with the torque the joint
+transmits to its link past the viscous friction, τ̂ = u - b q̇ = J q̈ (what a base sensor
+reads of this joint; no rotor inertia).
 
 with the PD sampled and held at ``period`` [s] (``systems/joint_pd_controller.py``) and
 d an exported disturbance torque. With ``plant_time_step = 0`` the plant is continuous,
@@ -12,7 +18,8 @@ the controller, and the continuous loop (``period = 0``) has the textbook poles 
 J s² + (b + Kd) s + Kp: both have closed forms the tests compare against. With
 ``plant_time_step = period`` the plant is Drake's discrete SAP plant.
 
-Exported inputs: desired_state [q_d rad, v_d rad/s], disturbance_torque [N·m].
+Exported inputs: desired_state [q_d rad, v_d rad/s], disturbance_torque [N·m],
+feedforward_torque τ_ff [N·m].
 Exported outputs: joint_state [q rad, v rad/s], motor_torque_command [N·m].
 
 Example:
@@ -29,16 +36,18 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import RevoluteJoint, RotationalInertia, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, LogVectorOutput
+from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multiplexer
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from plants.validation import check_scalar
+from plants.validation import ConfigError, check_choice, check_scalar
+from systems.bsc_torque_loop import BSCTorqueLoop
 from systems.joint_pd_controller import JointPdController
 
 #: Units of the exported ports, per element.
 PORT_UNITS = {
     "desired_state": ["rad", "rad/s"],
     "disturbance_torque": ["N·m"],
+    "feedforward_torque": ["N·m"],
     "joint_state": ["rad", "rad/s"],
     "motor_torque_command": ["N·m"],
 }
@@ -53,6 +62,10 @@ class SingleJointScenario:
         damping: Viscous joint damping b [N·m·s/rad].
         kp: Proportional gain [N·m/rad].
         kd: Derivative gain [N·m·s/rad].
+        controller: ``pd``, ``pid`` or ``bsc``.
+        ki: PID integral gain [N·m/(rad·s)] (``pid``).
+        bsc_ki: Integral gain of the BSC torque loop [1/s] (``bsc``).
+        bsc_feedforward: The BSC loop's τ_d feedforward (eq. 25).
         period: Controller period [s]; 0 for a continuous PD (analysis builds).
         plant_time_step: 0 for a continuous plant, else the SAP plant's step [s].
         q_ref: Reference angle [rad] (a step from q = 0 at t = 0).
@@ -64,6 +77,10 @@ class SingleJointScenario:
     damping: float = 0.1
     kp: float = 200.0
     kd: float = 4.0
+    controller: str = "pd"
+    ki: float = 0.0
+    bsc_ki: float = 0.0
+    bsc_feedforward: bool = True
     period: float = 4e-4
     plant_time_step: float = 0.0
     q_ref: float = 0.01
@@ -76,6 +93,11 @@ class SingleJointScenario:
         check_scalar("damping", self.damping, nonnegative=True)
         check_scalar("kp", self.kp, nonnegative=True)
         check_scalar("kd", self.kd, nonnegative=True)
+        check_choice("controller", self.controller, ("pd", "pid", "bsc"))
+        check_scalar("ki", self.ki, nonnegative=True)
+        check_scalar("bsc_ki", self.bsc_ki, nonnegative=True)
+        if self.controller == "bsc" and not self.period > 0:
+            raise ConfigError("period: the BSC torque loop is sampled; give a period > 0")
         check_scalar("period", self.period, nonnegative=True)
         check_scalar("plant_time_step", self.plant_time_step, nonnegative=True)
         check_scalar("q_ref", self.q_ref)
@@ -97,15 +119,34 @@ def MakeSingleJointDiagram(scenario: SingleJointScenario):
                                          scenario.damping))  # fmt: skip
     plant.AddJointActuator("motor", joint)
     plant.Finalize()
-    pd = builder.AddNamedSystem("joint_pd", JointPdController([scenario.kp], [scenario.kd], [1.0], scenario.period))
     add = builder.AddNamedSystem("torque_sum", Adder(2, 1))
+    bsc = scenario.controller == "bsc"
+    ki = [scenario.ki] if scenario.controller == "pid" else None
+    # For BSC the PD is the continuous outer loop (τ_d read at the torque loop's tick).
+    pd = builder.AddNamedSystem("joint_pd", JointPdController([scenario.kp], [scenario.kd], [1.0],
+                                                              0.0 if bsc else scenario.period, ki=ki))  # fmt: skip
     builder.Connect(plant.get_state_output_port(), pd.GetInputPort("joint_state"))
-    builder.Connect(pd.get_output_port(), add.get_input_port(0))
+    command = pd.get_output_port()
+    if bsc:
+        loop = builder.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop([scenario.bsc_ki], [1.0], scenario.period,
+                                                                       scenario.bsc_feedforward))  # fmt: skip
+        # τ̂ = u - b q̇ from [u; q; q̇].
+        mux = builder.AddNamedSystem("transmitted_mux", Multiplexer([1, 2]))
+        gain = MatrixGain(np.array([[1.0, 0.0, -scenario.damping]]))
+        transmitted = builder.AddNamedSystem("transmitted_torque", gain)
+        builder.Connect(pd.get_output_port(), loop.GetInputPort("desired_torque"))
+        builder.Connect(loop.GetOutputPort("motor_torque_command"), mux.get_input_port(0))
+        builder.Connect(plant.get_state_output_port(), mux.get_input_port(1))
+        builder.Connect(mux.get_output_port(), transmitted.get_input_port())
+        builder.Connect(transmitted.get_output_port(), loop.GetInputPort("estimated_torque"))
+        command = loop.GetOutputPort("motor_torque_command")
+    builder.Connect(command, add.get_input_port(0))
     builder.Connect(add.get_output_port(), plant.get_actuation_input_port())
     builder.ExportInput(pd.GetInputPort("desired_state"), "desired_state")
     builder.ExportInput(add.get_input_port(1), "disturbance_torque")
+    builder.ExportInput(pd.GetInputPort("feedforward_torque"), "feedforward_torque")
     builder.ExportOutput(plant.get_state_output_port(), "joint_state")
-    builder.ExportOutput(pd.get_output_port(), "motor_torque_command")
+    builder.ExportOutput(command, "motor_torque_command")
     logger = LogVectorOutput(plant.get_state_output_port(), builder, max(scenario.period, 1e-3))
     logger.set_name("joint_state_log")
     diagram = builder.Build()
@@ -116,6 +157,7 @@ def MakeSingleJointDiagram(scenario: SingleJointScenario):
 def _fix_inputs(diagram, context, scenario) -> None:
     diagram.GetInputPort("desired_state").FixValue(context, np.array([scenario.q_ref, 0.0]))
     diagram.GetInputPort("disturbance_torque").FixValue(context, np.zeros(1))
+    diagram.GetInputPort("feedforward_torque").FixValue(context, np.zeros(1))
 
 
 def SingleJointOperatingPoint(scenario: SingleJointScenario):

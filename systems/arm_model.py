@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
@@ -32,18 +33,33 @@ class ArmModel:
         mass_error: Relative bound of the seeded per-link mass error [-] (0: exact model).
         com_error: Bound of the seeded per-link COM offset [m].
         seed: Seeds the errors.
+        tool_mass: A known payload at the TCP [kg] (0: none), a solid sphere as in
+            ``plants.station.ToolConfig``.
+        p_TcpToolcm: Its COM in the TCP frame [m].
+        tool_radius: Its sphere radius [m].
     """
 
     arm: str
     mass_error: float = 0.0
     com_error: float = 0.0
     seed: int = 0
+    tool_mass: float = 0.0
+    p_TcpToolcm: tuple = (0.0, 0.0, 0.05)
+    tool_radius: float = 0.04
+
+    def _add_tool(self, plant, instance) -> None:
+        if self.tool_mass > 0:
+            tool = plant.AddRigidBody("tool", instance, SpatialInertia.SolidSphereWithMass(self.tool_mass,
+                                                                                           self.tool_radius))
+            plant.WeldFrames(plant.GetFrameByName(arm_spec(self.arm).tcp, instance), tool.body_frame(),
+                             RigidTransform(np.asarray(self.p_TcpToolcm, float)))  # fmt: skip
 
     def __post_init__(self):
         self.plant = MultibodyPlant(0.0)
         urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
         self.instance = Parser(self.plant).AddModels(urdf)[0]
         self.plant.WeldFrames(self.plant.world_frame(), self.plant.GetFrameByName("base_link", self.instance))
+        self._add_tool(self.plant, self.instance)
         self.plant.Finalize()
         self.context = self.plant.CreateDefaultContext()
         self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
@@ -115,6 +131,7 @@ class ArmModel:
                 plant.AddJoint(joint_type(f"base_joint_{i}", parent, body.body_frame(), axes[i % 3]))
                 parent = body.body_frame()
             plant.AddJoint(RevoluteJoint("base_joint_5", parent, plant.GetFrameByName("base_link", instance), axes[2]))
+            self._add_tool(plant, instance)
             plant.Finalize()
             context = plant.CreateDefaultContext()
             for name in ["base_link"] + [f"link_{k}" for k in range(1, 7)]:
