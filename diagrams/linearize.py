@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import Diagram, InputPortSelection, OutputPortSelection
+from pydrake.systems.framework import Diagram_, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize as DrakeLinearize
 
 #: Eigenvalues this close to the stability boundary are called marginal (|z| = 1 or Re s = 0).
@@ -319,12 +319,16 @@ def _leaf_context(root, leaf, context):
     return context if leaf is root else leaf.GetMyContextFromRoot(context)
 
 
+#: Diagrams of either scalar type (a converted loop is a Diagram_[AutoDiffXd]).
+_DIAGRAMS = (Diagram_[float], Diagram_[AutoDiffXd])
+
+
 def _leaf_systems(diagram):
-    if not isinstance(diagram, Diagram):
+    if not isinstance(diagram, _DIAGRAMS):
         yield diagram
         return
     for s in diagram.GetSystems():
-        if isinstance(s, Diagram):
+        if isinstance(s, _DIAGRAMS):
             yield from _leaf_systems(s)
         else:
             yield s
@@ -414,19 +418,47 @@ def _set_discrete_vector(context, x) -> None:
 
 
 def _periodic_update_period(diagram) -> float:
+    """The common update period [s]; a multi-rate diagram gives the slowest (see ``_multirate_schedule``)."""
     attr = diagram.GetUniquePeriodicDiscreteUpdateAttribute()
     if attr is None:
-        context = diagram.CreateDefaultContext()
-        sampled = [leaf.GetSystemPathname() for leaf in _leaf_systems(diagram)
-                   if _leaf_context(diagram, leaf, context).num_discrete_state_groups()]  # fmt: skip
-        if not sampled:
-            raise LinearizationError("sampled linearization: the diagram has no periodic discrete update")
-        raise LinearizationError(
-            "sampled linearization: the discrete updates have several periods or offsets (systems with "
-            f"discrete state: {', '.join(sampled)}); give every sampled system the same period")  # fmt: skip
+        schedule = _multirate_schedule(diagram)
+        return schedule[0] * len(schedule[1])
     if attr.offset_sec() != 0:
         raise LinearizationError(f"sampled linearization: periodic update offset {attr.offset_sec()} s is not 0")
     return float(attr.period_sec())
+
+
+def _multirate_schedule(diagram):
+    """(h_fast, due) for a diagram whose leaves update at integer multiples of the fastest period.
+
+    ``due[j]`` is the list of booleans, per leaf with discrete state (in the order of the
+    diagram's discrete state), saying whether it updates at sub-step j of the slow period:
+    one slow period is ``len(due)`` fast steps, every leaf firing at sub-step 0.
+    """
+    context = diagram.CreateDefaultContext()
+    periods, names = [], []
+    for leaf in _leaf_systems(diagram):
+        if not _leaf_context(diagram, leaf, context).num_discrete_state_groups():
+            continue
+        attr = leaf.GetUniquePeriodicDiscreteUpdateAttribute()
+        names.append(leaf.GetSystemPathname())
+        if attr is None or attr.offset_sec() != 0:
+            raise LinearizationError(f"sampled linearization: {leaf.GetSystemPathname()} has no single periodic "
+                                     "update at offset 0")  # fmt: skip
+        periods.append(float(attr.period_sec()))
+    if not periods:
+        raise LinearizationError("sampled linearization: the diagram has no periodic discrete update")
+    fast, slow = min(periods), max(periods)
+    ratios = [p / fast for p in periods]
+    if any(abs(r - round(r)) > 1e-9 * r for r in ratios) or abs(slow / fast - round(slow / fast)) > 1e-9:
+        raise LinearizationError(
+            "sampled linearization: the discrete update periods are not integer multiples of the fastest "
+            f"({', '.join(f'{n}: {p:g} s' for n, p in zip(names, periods, strict=True))})")  # fmt: skip
+    n = round(slow / fast)
+    if any(n % round(r) for r in ratios):
+        raise LinearizationError("sampled linearization: every update period must divide the slowest one")
+    due = [[j % round(r) == 0 for r in ratios] for j in range(n)]
+    return fast, due
 
 
 #: Relative mismatch between the AutoDiff Jacobian and central differences above which
@@ -440,7 +472,9 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     """Exact discrete-time linearization of one period of ``diagram`` at ``context``.
 
     Args:
-        diagram: A Diagram (double) whose discrete updates all share one period, offset 0.
+        diagram: A Diagram (double) whose discrete updates all share one period, offset 0, or (no
+            continuous state) run at integer divisors of the slowest period (one period map = the
+            fast sub-steps, each system updating when due).
         context: Its context at the operating point: time, state, parameters and the
             values of its exported input ports (fixed).
         inputs, outputs: Channel specs (``port``, ``port[i]``, ``port[i:j]``).
@@ -539,12 +573,33 @@ def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps):
         ctx.SetContinuousState(z[:nc])
     _set_discrete_vector(ctx, z[nc:nx])
     y = np.array([system.GetOutputPort(c.port).Eval(ctx)[c.index] for c in out_ch], dtype=object)
+    if system.GetUniquePeriodicDiscreteUpdateAttribute() is None:
+        if nc:
+            raise LinearizationError("sampled linearization: a multi-rate diagram with continuous state is not "
+                                     "supported; make the plant discrete")  # fmt: skip
+        return _multirate_period(system, ctx, t0, z[nc:nx]), y
     xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
     if nc:
         xc_next = _flow_rk4(system, ctx, xd_next, h, substeps)
         ctx.SetTime(t0)
         return np.concatenate([xc_next, xd_next]), y
     return xd_next, y
+
+
+def _multirate_period(system, ctx, t0, xd):
+    """Discrete state after one slow period: fast sub-steps, each leaf updating when it is due."""
+    fast, due = _multirate_schedule(system)
+    leaves = [leaf for leaf in _leaf_systems(system) if _leaf_context(system, leaf, ctx).num_discrete_state_groups()]
+    for j, due_now in enumerate(due):
+        ctx.SetTime(t0 + j * fast)
+        _set_discrete_vector(ctx, xd)
+        parts = []
+        for leaf, fire in zip(leaves, due_now, strict=True):
+            leaf_ctx = _leaf_context(system, leaf, ctx)
+            parts.append(_discrete_vector(leaf.EvalUniquePeriodicDiscreteUpdate(leaf_ctx) if fire else leaf_ctx))
+        xd = np.concatenate(parts)
+    ctx.SetTime(t0)
+    return xd
 
 
 def _directional_check(f, z0, J, offset) -> float:

@@ -219,18 +219,31 @@ def test_a_noisy_loop_is_refused_rather_than_differentiated():
         LinearizeSampled(diagram, context, [], [], hold.units)
 
 
-def test_several_periods_and_bad_channels_are_refused():
+def _two_holds(fast, slow):
     builder = DiagramBuilder()
-    a = builder.AddNamedSystem("a", ZeroOrderHold(1e-3, 1))
-    b = builder.AddNamedSystem("b", ZeroOrderHold(3e-3, 1))
+    a = builder.AddNamedSystem("a", ZeroOrderHold(fast, 1))
+    b = builder.AddNamedSystem("b", ZeroOrderHold(slow, 1))
     builder.Connect(a.get_output_port(), b.get_input_port())
     builder.ExportInput(a.get_input_port(), "u")
     builder.ExportOutput(b.get_output_port(), "y")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("u").FixValue(context, [0.0])
-    with pytest.raises(LinearizationError, match="several periods"):
-        LinearizeSampled(diagram, context, ["u"], ["y"])
+    return diagram, context
+
+
+def test_multirate_period_map_of_two_holds():
+    # Over one 3 ms period: both holds sample at 0 (b takes a's old value), then a resamples u twice.
+    lin = LinearizeSampled(*_two_holds(1e-3, 3e-3), ["u"], ["y"])
+    assert lin.time_step == pytest.approx(3e-3)
+    np.testing.assert_array_equal(lin.A, [[0.0, 0.0], [1.0, 0.0]])
+    np.testing.assert_array_equal(lin.B, [[1.0], [0.0]])
+    np.testing.assert_array_equal(lin.C, [[0.0, 1.0]])
+
+
+def test_incommensurate_periods_and_bad_channels_are_refused():
+    with pytest.raises(LinearizationError, match="integer multiples"):
+        LinearizeSampled(*_two_holds(1e-3, 2.5e-3), ["u"], ["y"])
     d, c, u = SingleJointOperatingPoint(SingleJointScenario())
     with pytest.raises(LinearizationError, match="no input port 'torque'"):
         LinearizeSampled(d, c, ["torque"], [], u)
