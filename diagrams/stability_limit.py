@@ -44,25 +44,37 @@ def SpectralRadius(scenario: str, key: str, value: float, base: list[str] | None
     return LinearizeSampled(diagram, context, [], [], spec.units).stability()["spectral_radius"]
 
 
-def StabilityLimit(scenario: str, key: str, stable_value: float, unstable_value: float,
-                   base: list[str] | None = None, rel_tol: float = 1e-4) -> StabilityLimitResult:  # fmt: skip
-    """Bisects ``key`` between a stable and an unstable value until the bracket is ``rel_tol`` wide.
+def BisectStabilityLimit(radius, stable_value: float, unstable_value: float, rel_tol: float = 1e-4,
+                         name: str = "value") -> StabilityLimitResult:  # fmt: skip
+    """Bisects a scalar x between a stable and an unstable value of ``radius(x)`` (a spectral radius).
 
     Raises:
-        ConfigError: if the ends do not bracket the boundary (names both radii).
+        ConfigError: if the ends do not bracket the boundary (names ``name`` and both radii).
     """
     lo, hi = float(stable_value), float(unstable_value)
-    r_lo, r_hi = SpectralRadius(scenario, key, lo, base), SpectralRadius(scenario, key, hi, base)
+    r_lo, r_hi = radius(lo), radius(hi)
     n = 2
     if not (r_lo < 1 < r_hi):
-        raise ConfigError(f"{key}: [{lo:g}, {hi:g}] does not bracket the stability limit "
+        raise ConfigError(f"{name}: [{lo:g}, {hi:g}] does not bracket the stability limit "
                           f"(spectral radius {r_lo:.6g} and {r_hi:.6g})")  # fmt: skip
     while abs(hi - lo) > rel_tol * max(abs(lo), abs(hi)):
         mid = 0.5 * (lo + hi)
-        r = SpectralRadius(scenario, key, mid, base)
+        r = radius(mid)
         n += 1
         if r < 1:
             lo, r_lo = mid, r
         else:
             hi, r_hi = mid, r
     return StabilityLimitResult(0.5 * (lo + hi), lo, hi, r_lo, r_hi, n)
+
+
+def StabilityLimit(scenario: str, key: str, stable_value: float, unstable_value: float,
+                   base: list[str] | None = None, rel_tol: float = 1e-4) -> StabilityLimitResult:  # fmt: skip
+    """Bisects ``key`` of a registered scenario between a stable and an unstable value until the bracket
+    is ``rel_tol`` wide.
+
+    Raises:
+        ConfigError: if the ends do not bracket the boundary (names both radii).
+    """
+    return BisectStabilityLimit(lambda x: SpectralRadius(scenario, key, x, base), stable_value, unstable_value,
+                                rel_tol, key)  # fmt: skip

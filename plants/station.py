@@ -91,6 +91,8 @@ class StationConfig:
         q0: Initial joint angles [rad].
         tool: Optional tool at the TCP.
         friction_file: Friction YAML; empty means the arm's packaged default.
+        friction_scale: Multiplies the static (breakaway) and Coulomb levels of every joint
+            (1: the file's values; 2: "friction doubled"); viscous friction unchanged.
         friction_enabled: False removes static, Coulomb and Stribeck friction (viscous
             friction stays as joint damping).
         actuation: ``drive`` (motor torque command through plants.drive.Drive) or
@@ -111,6 +113,7 @@ class StationConfig:
     q0: list[float] = field(default_factory=lambda: [0.0] * 6)
     tool: ToolConfig = field(default_factory=ToolConfig)
     friction_file: str = ""
+    friction_scale: float = 1.0
     friction_enabled: bool = True
     actuation: str = "drive"
     builtin_pd_kp: list[float] = field(default_factory=lambda: [0.0] * 6)
@@ -127,6 +130,7 @@ class StationConfig:
         check_choice("mount", self.mount, MOUNTS)
         check_choice("actuation", self.actuation, ACTUATIONS)
         check_scalar("time_step", self.time_step, nonnegative=True)
+        check_scalar("friction_scale", self.friction_scale, nonnegative=True)
         q0 = check_vector("q0", self.q0, size=6)
         spec = arm_spec(self.arm)
         for i, (qi, j) in enumerate(zip(q0, spec.joints, strict=True)):
@@ -177,12 +181,29 @@ class Station:
     friction: FrictionConfig
     config: StationConfig
 
-    def SetInitialState(self, root_context, q0=None) -> None:
-        """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities."""
+    def SetInitialState(self, root_context, q0=None, mount_at_rest: bool = False) -> None:
+        """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities.
+
+        With ``mount_at_rest`` the compliant mount starts deflected to its static equilibrium
+        under the arm's weight at q0 (else undeflected, and it rings at first).
+        """
         ctx = self.plant.GetMyMutableContextFromRoot(root_context)
         q = np.asarray(self.config.q0 if q0 is None else q0, dtype=float)
         self.plant.SetPositions(ctx, self.arm_instance, q)
         self.plant.SetVelocities(ctx, self.arm_instance, np.zeros(6))
+        if mount_at_rest and self.mount is not None:
+            # K x = τ_g(x) on the mount's six joints, by fixed-point iteration (K dominates).
+            dofs = [j.velocity_start() for j in self.mount.joints]
+            x = np.zeros(6)
+            for _ in range(100):
+                for joint, xi in zip(self.mount.joints, x, strict=True):
+                    joint.set_translation(ctx, xi) if hasattr(joint, "set_translation") else joint.set_angle(ctx, xi)
+                x_new = self.plant.CalcGravityGeneralizedForces(ctx)[dofs] / self.mount.stiffness
+                if np.max(np.abs(x_new - x)) < 1e-15:
+                    break
+                x = x_new
+            else:
+                raise RuntimeError("mount equilibrium: fixed-point iteration did not converge")
 
 
 def _arm_urdf(arm: str) -> str:
@@ -208,6 +229,8 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     """
     config.validate()
     friction = LoadFrictionConfig(config.arm, config.friction_file or None)
+    for name in ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg"):
+        setattr(friction, name, [config.friction_scale * x for x in getattr(friction, name)])
     if not config.friction_enabled:
         friction = FrictionConfig(viscous=list(friction.viscous))
     discrete = config.time_step > 0

@@ -4,11 +4,12 @@ Morel & Dubowsky 1996 eq. (11), BSC 2000 eq. (25): with τ_d the desired joint t
 (from the PD outer loop, eq. 27 / eq. 13, plus any gravity feedforward) and τ̂ the joint
 torque estimated from the base wrench (``systems/base_sensor_joint_torques.py``),
 
-    τ_cmd = f·τ_d + K_I ∫(τ_d - τ̂) dt,        f = 1 with feedforward, 0 without,
+    τ_cmd = f·τ_d + K_I ∫(τ_d - τ̂) dt,        f = 1 with feedforward, 0 without (per joint),
 
 sampled every ``period`` [s]: z[k+1] = z[k] + h K_I (τ_d[k] - τ̂[k]), and the command
 f·τ_d[k] + z[k+1] is held until the next tick (one sample of delay from the measurement,
-as in ``systems/joint_pd_controller.py``). Because τ̂ is the torque the joint transmits
+as in ``systems/joint_pd_controller.py``). A joint with K_I = 0 has no integral (its state
+stays 0: a pass-through of f·τ_d, no dormant integrator). Because τ̂ is the torque the joint transmits
 to its link, the integral winds up through a friction torque the motor must overcome:
 that is the friction cancellation. Units: torques joint side [N·m], K_I [1/s].
 
@@ -47,7 +48,8 @@ def BSCTorqueLoop_(T):
             ki: K_I per joint [1/s] (>= 0).
             gear_ratio: G per joint (motor command = joint torque / G).
             period: Sampling period [s] (> 0).
-            feedforward: Adds τ_d to the command (eq. 25); False gives pure integral control.
+            feedforward: Adds τ_d to the command (eq. 25); False gives pure integral control. A bool, or
+                one per joint.
             torque_limit: Joint-side command bound for anti-windup [N·m] per joint; None: none.
         """
 
@@ -57,7 +59,7 @@ def BSCTorqueLoop_(T):
             n = self._ki.size
             self._G = np.asarray(gear_ratio, dtype=float).ravel()
             self._period = float(period)
-            self._ff = bool(feedforward)
+            self._ff = np.broadcast_to(np.asarray(feedforward, dtype=float), self._ki.shape).copy()
             self._limit = None if torque_limit is None else np.asarray(torque_limit, dtype=float).ravel()
             if self._G.size != n or np.any(self._ki < 0) or not np.all(np.isfinite(self._ki)):
                 raise ValueError(f"BSCTorqueLoop: ki (finite, >= 0) and gear_ratio need one entry per joint ({n})")
@@ -82,7 +84,8 @@ def BSCTorqueLoop_(T):
             tau_d = self._desired.Eval(context)
             z = context.get_discrete_state(self._integral_index).CopyToVector() + self._period * self._ki * (
                 tau_d - self._estimated.Eval(context))
-            base = tau_d if self._ff else np.zeros(self._n)
+            z = np.array([zi if k > 0 else 0.0 * zi for zi, k in zip(z, self._ki, strict=True)])
+            base = self._ff * tau_d
             saturated = np.zeros(self._n)
             if self._limit is not None:
                 clamped = []

@@ -6,7 +6,7 @@ reference and holds
     τ_joint = Kp (q_d - q) + Kd (v_d - v) + Ki ∫(q_d - q) dt + τ_ff,    τ_motor = τ_joint / G,
 
 the integral term only when ``ki`` is given (the conventional PID baseline of the BSC
-papers). Sampled, the integral is a running sum updated before the command is formed,
+papers); a joint with Ki = 0 keeps its integral at 0 (no dormant integrator). Sampled, the integral is a running sum updated before the command is formed,
 I[k+1] = I[k] + h e[k]. Anti-windup (sampled form): the integral term Ki·I is clamped to
 ±``integral_limit`` [N·m] (joint side) per joint.
 
@@ -89,7 +89,8 @@ def JointPdController_(T):
 
         def _clamp(self, integral):
             bound = self._limit / np.where(self._ki > 0, self._ki, 1.0)
-            return np.array([min(max(i, -b), b) for i, b in zip(integral, bound, strict=True)])
+            return np.array([min(max(i, -b), b) if k > 0 else 0.0 * i
+                             for i, b, k in zip(integral, bound, self._ki, strict=True)])  # fmt: skip
 
         def _command(self, context, integral=None):
             e, de = self._error(context)

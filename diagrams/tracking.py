@@ -1,0 +1,518 @@
+"""Friction-dominated tracking on the PUMA: PD, PID and BSC + PD (BSC 2000 §3, Morel & Dubowsky 1996 §4).
+
+A PUMA 560 on the ``six_axis`` base sensor with the foundation's joint friction
+(``plants/config/puma560_friction.yaml``: joint 1 breaks away at 5.2/5.8 N·m) follows
+tiny, slow references under one of three controllers, every one sampled at
+``control_period`` (300 Hz as in the papers) on quantized encoders:
+
+- ``pd``: τ = Kp e + Kd ė + g(q0), the conventional baseline;
+- ``pid``: the same plus Ki ∫e;
+- ``bsc``: the PD output τ_d (plus g(q0)) is the reference of the integral torque loop
+  τ_cmd = τ_d + K_I ∫(τ_d - τ̂) (eq. 25), τ̂ the joint torque from the noisy base wrench by
+  the simplified eq. 23, τ̂ = τ_static + A(q0)(w_b - w_static);
+- ``open`` (torque task only): τ_cmd = τ_d, no feedback.
+
+g(q0) is the gravity torque of the controller's arm model (with the declared payload) at
+the start pose: every motion here is below 0.2°. Joints the task does not move are held by
+the same controller without an integral (PD + g).
+
+Tasks: ``triangle`` (joint 1, ±0.1°, 10 s period), ``circle`` (a 350 µm radius horizontal
+circle of the TCP with joints 1-3, wrist locked), ``payload`` (the triangle on joint 2 with a
+payload at the tool), ``torque`` (the papers' torque-tracking test: a ±3 N·m triangle of
+desired torque on joint 1 against > 5 N·m friction). With ``reference: hold`` the arm
+instead stays at q0 after an initial velocity ``kick`` of the task's joints: the stability
+runs that confirm the computed gain limits (``RunTracking`` raises DivergenceError when the
+motion grows).
+
+Gains by the papers' rules (``TrackingGains``): PD for a ``bandwidth_hz`` natural frequency
+and ``damping_ratio`` from the model's mass matrix diagonal (rotor inertia included); the
+PID integral gain at 80 % of the smallest unstable value and the BSC integral gain at 75 %
+of the value at which the loop oscillates, both found on the sampled linearization of the
+loop at rest (``IntegralGainLimit``; friction, quantization and noise off, since the limits
+are those of the linear loop). A negative ``pid_ki_factor`` or ``bsc_ki`` means "by the
+rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp·Kd/J.
+
+Example:
+    >>> from diagrams.tracking import RunTracking, TrackingScenario
+    >>> m = RunTracking(TrackingScenario(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
+    >>> m["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
+    True
+"""
+
+import copy
+import json
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from diagrams.linearize import LinearizeSampled
+from diagrams.stability_limit import BisectStabilityLimit
+from plants.station import MakeStation, StationConfig, ToolConfig
+from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from systems.arm_model import ArmModel
+from systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+from systems.bsc_torque_loop import BSCTorqueLoop
+from systems.joint_pd_controller import JointPdController
+from systems.quantized_encoder import PUMA_ENCODER_RESOLUTION, QuantizedEncoder
+from systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
+
+TASKS = ("triangle", "circle", "payload", "torque")
+CONTROLLERS = ("pd", "pid", "bsc", "open")
+#: The papers' rules: PID integral gain at 80 % of the smallest unstable value, BSC's at 75 %.
+PID_RULE, BSC_RULE = 0.8, 0.75
+#: Units of the exported signals (per element), for the analysis engine.
+PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
+
+
+def _station() -> StationConfig:
+    # A bent-arm pose away from singularities: upper arm 30° up, elbow bent, wrist bent.
+    return StationConfig(arm="puma560", mount="six_axis", q0=[0.0, -0.5, 0.9, 0.0, 0.5, 0.0])
+
+
+@dataclass
+class TrackingScenario:
+    """A tracking task on the PUMA under one controller.
+
+    Attributes:
+        station: The physical world (PUMA on six_axis by default; friction from the foundation).
+        task: triangle, circle, payload or torque (module docstring).
+        reference: ``task`` (the task's reference) or ``hold`` (q_d = q0: stability runs).
+        controller: pd, pid, bsc, or open (torque task only).
+        control_period: Controller and encoder period [s] (1/300 as in the papers; 4e-4 works too).
+        plant_substeps: Plant steps per control period (plant time_step = control_period / this).
+        duration: Simulated time [s].
+        amplitude_deg: Triangle amplitude [deg].
+        period_s: Triangle and circle period [s].
+        circle_radius: Circle radius [m].
+        payload_mass: Payload of the payload task at the tool [kg] (declared to the controller).
+        payload_joint: Joint the payload task moves (2 or 3).
+        torque_amplitude: Desired torque amplitude of the torque task [N·m].
+        torque_period: Its period [s].
+        bandwidth_hz: PD natural frequency [Hz].
+        damping_ratio: PD damping ratio.
+        pid_ki_factor: PID Ki as a fraction of each moved joint's Routh limit Kp·Kd/J; < 0: the rule.
+        bsc_ki: BSC integral gain K_I [1/s] on the moved joints; < 0: the rule.
+        bsc_feedforward: The τ_d feedforward of eq. (25).
+        encoder_resolution: Per joint [rad/count]; 0 = unquantized.
+        velocity_cutoff_hz: Encoder velocity low-pass [Hz].
+        sensor_noise: Base sensor noise std [N·m (3), N (3)].
+        noise_seed: Seeds the base sensor noise.
+        model_mass_error, model_com_error, model_seed: Errors of the controller's arm model.
+        kick: Initial velocity of the moved joints [rad/s].
+        divergence_limit: |q - q_d| [rad] above which the run is reported diverged.
+    """
+
+    station: StationConfig = field(default_factory=_station)
+    task: str = "triangle"
+    reference: str = "task"
+    controller: str = "bsc"
+    control_period: float = 1.0 / 300.0
+    plant_substeps: int = 8
+    duration: float = 20.0
+    amplitude_deg: float = 0.1
+    period_s: float = 10.0
+    circle_radius: float = 350e-6
+    payload_mass: float = 4.0
+    payload_joint: int = 2
+    torque_amplitude: float = 3.0
+    torque_period: float = 4.0
+    bandwidth_hz: float = 5.0
+    damping_ratio: float = 0.5
+    pid_ki_factor: float = -1.0
+    bsc_ki: float = -1.0
+    bsc_feedforward: bool = True
+    encoder_resolution: list[float] = field(default_factory=lambda: list(PUMA_ENCODER_RESOLUTION))
+    velocity_cutoff_hz: float = 50.0
+    sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
+    noise_seed: int = 0
+    model_mass_error: float = 0.0
+    model_com_error: float = 0.0
+    model_seed: int = 0
+    kick: float = 0.0
+    divergence_limit: float = 0.05
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        self.station.validate()
+        check_choice("station.mount", self.station.mount, ("six_axis", "ideal"))
+        check_choice("task", self.task, TASKS)
+        check_choice("reference", self.reference, ("task", "hold"))
+        check_choice("controller", self.controller, CONTROLLERS)
+        if self.controller == "open" and self.task != "torque":
+            raise ConfigError("controller: 'open' (no feedback) is for the torque task only")
+        check_scalar("control_period", self.control_period, positive=True)
+        if not (isinstance(self.plant_substeps, int) and self.plant_substeps >= 1):
+            raise ConfigError(f"plant_substeps: {self.plant_substeps!r} is not an integer >= 1")
+        for name in ("duration", "amplitude_deg", "period_s", "circle_radius", "torque_period", "bandwidth_hz",
+                     "damping_ratio", "velocity_cutoff_hz", "divergence_limit"):  # fmt: skip
+            check_scalar(name, getattr(self, name), positive=True)
+        for name in ("payload_mass", "torque_amplitude", "model_mass_error", "model_com_error"):
+            check_scalar(name, getattr(self, name), nonnegative=True)
+        check_scalar("pid_ki_factor", self.pid_ki_factor)
+        check_scalar("bsc_ki", self.bsc_ki)
+        check_scalar("kick", self.kick)
+        check_choice("payload_joint", self.payload_joint, (2, 3))
+        check_vector("encoder_resolution", self.encoder_resolution, size=6, nonnegative=True)
+        check_vector("sensor_noise", self.sensor_noise, size=6, nonnegative=True)
+        if self.station.arm != "puma560":
+            raise ConfigError("station.arm: the tracking tasks are the PUMA experiments; use puma560")
+
+    def moved_joints(self) -> list[int]:
+        """Indices (0-based) of the joints the task moves."""
+        return {"circle": [0, 1, 2], "payload": [self.payload_joint - 1]}.get(self.task, [0])
+
+    def plant_config(self) -> StationConfig:
+        """The station config with the plant step and (payload task) the payload."""
+        st = copy.deepcopy(self.station)
+        st.time_step = self.control_period / self.plant_substeps
+        if self.task == "payload":
+            st.tool = ToolConfig(mass=self.payload_mass)
+        return st
+
+
+def ControllerModel(scenario: TrackingScenario) -> ArmModel:
+    """The controller's arm model (its own errors; the payload declared in the payload task)."""
+    payload = scenario.payload_mass if scenario.task == "payload" else 0.0
+    return ArmModel("puma560", scenario.model_mass_error, scenario.model_com_error, scenario.model_seed,
+                    tool_mass=payload)  # fmt: skip
+
+
+def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Kp [N·m/rad], Kd [N·m·s/rad], J [kg·m²]) per joint: ω_n = 2π·bandwidth_hz, ζ = damping_ratio.
+
+    J is the diagonal of the model's mass matrix at q0, reflected rotor inertia included.
+    """
+    model = ControllerModel(scenario)
+    model.set_q(scenario.station.q0)
+    J = np.diag(model.plant.CalcMassMatrix(model.context)).copy()
+    w = 2 * np.pi * scenario.bandwidth_hz
+    return J * w**2, 2 * scenario.damping_ratio * w * J, J
+
+
+def _triangle(t: np.ndarray, amplitude: float, period: float) -> np.ndarray:
+    """0 at t = 0, rising first, peaks ±amplitude, period ``period``."""
+    phase = np.mod(t / period + 0.25, 1.0)
+    return amplitude * (4 * np.abs(phase - 0.5) - 1) * -1
+
+
+def _reference(scenario: TrackingScenario) -> PiecewisePolynomial:
+    """Desired joint angles q_d(t) [rad] (6), with their derivative."""
+    q0 = np.asarray(scenario.station.q0, float)
+    T, dur = scenario.period_s, scenario.duration
+    if scenario.reference == "hold":
+        return PiecewisePolynomial.FirstOrderHold([0.0, dur], np.repeat(q0[:, None], 2, axis=1))
+    if scenario.task in ("triangle", "payload"):
+        corners = np.arange(0.0, dur + T / 4, T / 4)
+        offset = np.radians(scenario.amplitude_deg) * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[:corners.size]
+        Q = np.repeat(q0[:, None], corners.size, axis=1)
+        Q[scenario.moved_joints()[0]] += offset
+        return PiecewisePolynomial.FirstOrderHold(corners, Q)
+    if scenario.task == "circle":
+        t = np.linspace(0.0, dur, max(int(dur / T * 200), 2) + 1)
+        return PiecewisePolynomial.CubicShapePreserving(t, CircleJointPath(scenario, t), True)
+    raise ConfigError(f"task: '{scenario.task}' has no position reference")
+
+
+def CircleTcpPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
+    """Desired TCP positions in B [m] (N x 3): a horizontal circle through the start point."""
+    model = ControllerModel(scenario)
+    model.set_q(scenario.station.q0)
+    p0 = model.p_BoEo()
+    th = 2 * np.pi * np.asarray(t) / scenario.period_s
+    r = scenario.circle_radius
+    return p0 + r * np.stack([np.cos(th) - 1, np.sin(th), np.zeros_like(th)], axis=1)
+
+
+def CircleJointPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
+    """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 1-3 (wrist at q0), by Newton."""
+    model = ControllerModel(scenario)
+    q = np.asarray(scenario.station.q0, float).copy()
+    out = []
+    for p in CircleTcpPath(scenario, t):
+        for _ in range(20):
+            model.set_q(q)
+            e = p - model.p_BoEo()
+            if np.linalg.norm(e) < 1e-12:
+                break
+            q[:3] += np.linalg.solve(model.jacobian()[3:, :3], e)
+        else:
+            raise RuntimeError("circle: inverse kinematics did not converge (singular pose?)")
+        out.append(q.copy())
+    return np.array(out).T
+
+
+@dataclass
+class TrackingHandles:
+    """What ``MakeTrackingDiagram`` built (systems by role) and the constants it used."""
+
+    station: object
+    encoder: object
+    controller: object
+    bsc_loop: object | None
+    gravity: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    ki: np.ndarray
+    static_wrench: np.ndarray | None
+    rest_state: list
+    logs: dict
+
+
+def _integral_gains(scenario: TrackingScenario, kp, kd, J) -> np.ndarray:
+    ki = np.zeros(6)
+    moved = scenario.moved_joints()
+    if scenario.controller == "pid":
+        ki[moved] = PidFactor(scenario) * kp[moved] * kd[moved] / J[moved]
+    elif scenario.controller == "bsc":
+        ki[moved] = BscGain(scenario)
+    return ki
+
+
+def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None):
+    """Builds station, encoders, base sensor chain and controller; returns (diagram, handles).
+
+    ``ki`` overrides the integral gains per joint (PID [N·m/(rad·s)], BSC [1/s]).
+    """
+    scenario.validate()
+    st_cfg = scenario.plant_config()
+    h = scenario.control_period
+    b = DiagramBuilder()
+    station = MakeStation(st_cfg)
+    sd = b.AddNamedSystem("station", station.diagram)
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    effort = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").effort_limit() for i in range(6)])
+    model = ControllerModel(scenario)
+    q0 = np.asarray(st_cfg.q0, float)
+    gravity = model.inverse_dynamics(q0)[1]
+    kp, kd, J = PdGains(scenario)
+    if scenario.task == "torque":
+        kp[0] = kd[0] = 0.0  # joint 1 follows the desired torque alone
+    if ki is None:
+        ki = _integral_gains(scenario, kp, kd, J)
+    ki = np.asarray(ki, float)
+    encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h,
+                                                           scenario.velocity_cutoff_hz))  # fmt: skip
+    b.Connect(sd.GetOutputPort("joint_state"), encoder.get_input_port())
+    src = b.AddNamedSystem("reference", TrajectorySource(_reference(scenario), output_derivative_order=1))
+    ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
+    feedforward = ff.get_output_port()
+    if scenario.task == "torque" and scenario.reference == "task":
+        t = np.arange(0.0, scenario.duration + scenario.torque_period / 4, scenario.torque_period / 4)
+        levels = scenario.torque_amplitude * np.array([0, 1, 0, -1] * (t.size // 4 + 1))[:t.size]
+        tau = np.zeros((6, t.size))
+        tau[0] = levels
+        tau_src = b.AddNamedSystem("desired_torque", TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, tau)))
+        total = b.AddNamedSystem("feedforward_sum", Adder(2, 6))
+        b.Connect(ff.get_output_port(), total.get_input_port(0))
+        b.Connect(tau_src.get_output_port(), total.get_input_port(1))
+        feedforward = total.get_output_port()
+    bsc_loop, static_wrench, rest_state = None, None, None
+    if scenario.controller in ("pd", "pid"):
+        ctrl = b.AddNamedSystem("joint_controller", JointPdController(
+            kp, kd, G, h, ki=ki if scenario.controller == "pid" else None, integral_limit=effort))  # fmt: skip
+        command = ctrl.get_output_port()
+    else:
+        ctrl = b.AddNamedSystem("outer_pd", JointPdController(kp, kd, np.ones(6), 0.0))
+        passes = np.ones(6)  # the joints the task does not move: τ_d passes (PD + g)
+        passes[scenario.moved_joints()] = float(scenario.bsc_feedforward or scenario.controller == "open")
+        bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(
+            ki if scenario.controller == "bsc" else np.zeros(6), G, h, passes, torque_limit=effort))  # fmt: skip
+        noise = b.AddNamedSystem("base_sensor_noise", SixAxisSensorNoise(scenario.sensor_noise, h,
+                                                                         scenario.noise_seed))  # fmt: skip
+        rest_state, static_wrench = SettledRest(scenario, gravity)
+        estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
+            model, "static_offset", static_q=q0, static_base_wrench=static_wrench, static_torques=gravity))  # fmt: skip
+        b.Connect(sd.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
+        b.Connect(noise.get_output_port(), estimator.GetInputPort("base_wrench"))
+        b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
+        b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
+        b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
+        command = bsc_loop.GetOutputPort("motor_torque_command")
+    b.Connect(encoder.get_output_port(), ctrl.GetInputPort("joint_state"))
+    b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
+    b.Connect(feedforward, ctrl.GetInputPort("feedforward_torque"))
+    b.Connect(command, sd.GetInputPort("motor_torque_command"))
+    logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, h)
+            for name in ("joint_state", "true_joint_torque", "measured_motor_torque", "saturated")}  # fmt: skip
+    logs["measured_joint_state"] = LogVectorOutput(encoder.get_output_port(), b, h)
+    logs["reference"] = LogVectorOutput(src.get_output_port(), b, h)
+    logs["feedforward"] = LogVectorOutput(feedforward, b, h)
+    if bsc_loop is not None:
+        logs["bsc_saturated"] = LogVectorOutput(bsc_loop.GetOutputPort("saturated"), b, h)
+        logs["estimated_torque"] = LogVectorOutput(estimator.get_output_port(), b, h)
+        logs["desired_torque"] = LogVectorOutput(ctrl.get_output_port(), b, h)
+    diagram = b.Build()
+    diagram.set_name(f"tracking_{scenario.task}_{scenario.controller}")
+    if rest_state is None:
+        rest_state, _ = SettledRest(scenario, gravity)
+    return diagram, TrackingHandles(station, encoder, ctrl, bsc_loop, gravity, kp, kd, ki, static_wrench, rest_state,
+                                    logs)  # fmt: skip
+
+
+#: Simulated rest before every run [s]: the friction model's presliding springs take up the
+#: constant asymmetry torques and the mount settles; the last SETTLE_AVERAGE of it is the static reading.
+SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
+
+
+def SettledRest(scenario: TrackingScenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
+    """The station at rest at q0, arm held by ``gravity`` [N·m] (joint side), after SETTLE_TIME.
+
+    Returns:
+        (state, w_static): the station's discrete state groups (plant, friction anchors, drive),
+        to start a run from, and the base sensor's static reading [τ (N·m); f (N)]: the
+        mean of the true sensor wrench over the last SETTLE_AVERAGE plus the mean of as many
+        noise samples (what averaging the noisy sensor at rest gives).
+    """
+    station = MakeStation(scenario.plant_config())
+    sim = Simulator(station.diagram)
+    ctx = sim.get_mutable_context()
+    station.SetInitialState(ctx, mount_at_rest=True)
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity / G)
+    sim.Initialize()
+    h = scenario.control_period
+    n = max(int(round(SETTLE_AVERAGE / h)), 1)
+    sim.AdvanceTo(SETTLE_TIME - n * h)
+    port = station.diagram.GetOutputPort("true_sensor_wrench")
+    readings = []
+    for k in range(1, n + 1):
+        sim.AdvanceTo(SETTLE_TIME - (n - k) * h)
+        readings.append(port.Eval(ctx).copy())
+    noise = SixAxisSensorNoise(scenario.sensor_noise, h, scenario.noise_seed + 7919)
+    w_static = np.mean(readings, axis=0) + np.mean([noise.noise_at(k * h) for k in range(n)], axis=0)
+    state = [ctx.get_discrete_state(g).CopyToVector() for g in range(ctx.num_discrete_state_groups())]
+    return state, w_static
+
+
+def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, context) -> None:
+    """The settled rest (``SettledRest``; moved joints with ``kick``), encoders at rest, commands = g(q0)."""
+    st = handles.station
+    st_ctx = st.diagram.GetMyMutableContextFromRoot(context)
+    for g, x in enumerate(handles.rest_state):
+        st_ctx.SetDiscreteState(g, x)
+    if scenario.kick:
+        v = np.zeros(6)
+        v[scenario.moved_joints()] = scenario.kick
+        st.plant.SetVelocities(st.plant.GetMyMutableContextFromRoot(context), st.arm_instance, v)
+    handles.encoder.SetAtRest(handles.encoder.GetMyMutableContextFromRoot(context), scenario.station.q0)
+    G = np.array([st.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    if handles.bsc_loop is not None:
+        loop_ctx = handles.bsc_loop.GetMyMutableContextFromRoot(context)
+        if not scenario.bsc_feedforward:  # the moved joints' integrals start on the held torque (bumpless)
+            z = np.zeros(6)
+            z[scenario.moved_joints()] = handles.gravity[scenario.moved_joints()]
+            loop_ctx.SetDiscreteState(handles.bsc_loop.integral_state_index(), z)
+        loop_ctx.SetDiscreteState(handles.bsc_loop.command_state_index(), handles.gravity / G)
+    else:
+        handles.controller.GetMyMutableContextFromRoot(context).SetDiscreteState(0, handles.gravity / G)
+
+
+def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = None):
+    """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
+    s = copy.deepcopy(scenario)
+    s.reference = "hold"
+    s.station.friction_enabled = False
+    s.encoder_resolution = [0.0] * 6
+    s.sensor_noise = [0.0] * 6
+    s.kick = 0.0
+    diagram, handles = MakeTrackingDiagram(s, ki)
+    context = diagram.CreateDefaultContext()
+    _initialize(diagram, handles, s, context)
+    return diagram, context
+
+
+def LoopSpectralRadius(scenario: TrackingScenario, ki: np.ndarray) -> float:
+    """max|z| of the sampled loop at rest with integral gains ``ki`` (central-difference Jacobian)."""
+    diagram, context = TrackingOperatingPoint(scenario, ki)
+    lin = LinearizeSampled(diagram, context, [], [], PORT_UNITS, jacobian="central_difference")
+    return lin.stability()["spectral_radius"]
+
+
+#: Computed limits, per (loop, controller): a bisection costs ~10-20 linearizations.
+_LIMITS: dict = {}
+
+
+def _loop_key(scenario: TrackingScenario) -> str:
+    """What the linear loop at rest depends on (not the reference, noise, quantization or gains)."""
+    s = asdict(scenario)
+    for k in ("controller", "reference", "duration", "pid_ki_factor", "bsc_ki", "encoder_resolution", "sensor_noise",
+              "noise_seed", "kick", "divergence_limit", "amplitude_deg", "period_s", "circle_radius",
+              "torque_amplitude", "torque_period"):  # fmt: skip
+        s.pop(k)
+    s["station"].pop("friction_scale")
+    s["moved"] = scenario.moved_joints()
+    return json.dumps(s, sort_keys=True)
+
+
+def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: float = 2e-3) -> float:
+    """The integral gain at which the sampled loop at rest loses stability (cached per loop).
+
+    PID: as a factor of each moved joint's Routh limit Kp·Kd/J; BSC: K_I [1/s]. Bisection on the
+    spectral radius of ``LinearizeSampled`` (``diagrams/stability_limit.py``).
+    """
+    check_choice("controller", controller, ("pid", "bsc"))
+    key = (_loop_key(scenario), controller, rel_tol)
+    if key not in _LIMITS:
+        s = copy.deepcopy(scenario)
+        s.controller = controller
+        moved = s.moved_joints()
+        kp, kd, J = PdGains(s)
+
+        def gains(x):
+            ki = np.zeros(6)
+            ki[moved] = x * (kp[moved] * kd[moved] / J[moved] if controller == "pid" else 1.0)
+            return ki
+
+        # Brackets: PID in units of the continuous Routh limit; BSC in 1/s (the bare loop's limit is
+        # (1 + e^{bh/J})/h, below 2/h).
+        lo, hi = (0.05, 3.0) if controller == "pid" else (10.0, 4.0 / s.control_period)
+        name = "pid_ki_factor" if controller == "pid" else "bsc_ki"
+        _LIMITS[key] = BisectStabilityLimit(lambda x: LoopSpectralRadius(s, gains(x)), lo, hi, rel_tol, name).value
+    return _LIMITS[key]
+
+
+def PidFactor(scenario: TrackingScenario) -> float:
+    """pid_ki_factor, or the rule's 80 % of the limit when negative."""
+    return scenario.pid_ki_factor if scenario.pid_ki_factor >= 0 else PID_RULE * IntegralGainLimit(scenario, "pid")
+
+
+def BscGain(scenario: TrackingScenario) -> float:
+    """bsc_ki [1/s], or the rule's 75 % of the limit when negative."""
+    return scenario.bsc_ki if scenario.bsc_ki >= 0 else BSC_RULE * IntegralGainLimit(scenario, "bsc")
+
+
+def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -> tuple[dict, TrackingHandles]:
+    """Runs the scenario; returns (logs: name -> (times [s], data), handles).
+
+    Raises:
+        DivergenceError: a state leaves its range, or |q - q_d| of a moved joint exceeds
+            ``divergence_limit``, naming the signal and the time.
+    """
+    diagram, handles = MakeTrackingDiagram(scenario, ki)
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    _initialize(diagram, handles, scenario, context)
+    sim.Initialize()
+    _initialize(diagram, handles, scenario, context)  # initialization events (friction anchors) reset to the rest
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=scenario.plant_substeps)
+    AdvanceChecked(sim, monitor, scenario.duration)
+    logs = {}
+    for name, logger in handles.logs.items():
+        log = logger.FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().copy())
+    if scenario.task != "torque":
+        t, x = logs["joint_state"]
+        _, ref = logs["reference"]
+        moved = scenario.moved_joints()
+        err = np.abs(ref[moved] - x[moved])
+        bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
+        if bad.size:
+            k = int(bad[0])
+            raise DivergenceError(f"simulation diverged: tracking error of joint {moved[int(np.argmax(err[:, k]))] + 1} "
+                                  f"exceeds {scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+    return logs, handles
