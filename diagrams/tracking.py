@@ -95,11 +95,17 @@ class TrackingScenario:
         torque_period: Its period [s].
         bandwidth_hz: PD natural frequency [Hz].
         damping_ratio: PD damping ratio.
-        pid_ki_factor: PID Ki as a fraction of each moved joint's Routh limit Kp·Kd/J; < 0: the rule.
-        bsc_ki: BSC integral gain K_I [1/s] on the moved joints; < 0: the rule.
+        pid_ki_factor: PID Ki as a fraction of each moved joint's Routh limit Kp·Kd/J; < 0: the rule
+            (80 % of each joint's own limit).
+        bsc_ki: BSC integral gain K_I [1/s] on the moved joints; < 0: the rule (75 % of each joint's
+            own limit).
         bsc_feedforward: The τ_d feedforward of eq. (25).
+        bsc_pose_correction: τ̂ by eq. 23 with the model's correction of the proximal links' gravity
+            change (``BaseSensorJointTorqueEstimator`` pose_correction); False: eq. 23 as published.
         encoder_resolution: Per joint [rad/count]; 0 = unquantized.
-        velocity_cutoff_hz: Encoder velocity low-pass [Hz].
+        velocity_cutoff_hz: Encoder velocity low-pass [Hz]. 10 Hz: at 7 counts/s the difference
+            velocity is a train of one-count spikes (Δ/h = 1.7 deg/s at 300 Hz); through the
+            filter one count moves the D term by ~0.4 N·m, well below the friction.
         sensor_noise: Base sensor noise std [N·m (3), N (3)].
         noise_seed: Seeds the base sensor noise.
         model_mass_error, model_com_error, model_seed: Errors of the controller's arm model.
@@ -120,14 +126,15 @@ class TrackingScenario:
     payload_mass: float = 4.0
     payload_joint: int = 2
     torque_amplitude: float = 3.0
-    torque_period: float = 4.0
+    torque_period: float = 2.0
     bandwidth_hz: float = 5.0
     damping_ratio: float = 0.5
     pid_ki_factor: float = -1.0
     bsc_ki: float = -1.0
     bsc_feedforward: bool = True
+    bsc_pose_correction: bool = False
     encoder_resolution: list[float] = field(default_factory=lambda: list(PUMA_ENCODER_RESOLUTION))
-    velocity_cutoff_hz: float = 50.0
+    velocity_cutoff_hz: float = 10.0
     sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
     noise_seed: int = 0
     model_mass_error: float = 0.0
@@ -194,17 +201,11 @@ def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndar
     return J * w**2, 2 * scenario.damping_ratio * w * J, J
 
 
-def _triangle(t: np.ndarray, amplitude: float, period: float) -> np.ndarray:
-    """0 at t = 0, rising first, peaks ±amplitude, period ``period``."""
-    phase = np.mod(t / period + 0.25, 1.0)
-    return amplitude * (4 * np.abs(phase - 0.5) - 1) * -1
-
-
 def _reference(scenario: TrackingScenario) -> PiecewisePolynomial:
     """Desired joint angles q_d(t) [rad] (6), with their derivative."""
     q0 = np.asarray(scenario.station.q0, float)
     T, dur = scenario.period_s, scenario.duration
-    if scenario.reference == "hold":
+    if scenario.reference == "hold" or scenario.task == "torque":
         return PiecewisePolynomial.FirstOrderHold([0.0, dur], np.repeat(q0[:, None], 2, axis=1))
     if scenario.task in ("triangle", "payload"):
         corners = np.arange(0.0, dur + T / 4, T / 4)
@@ -267,9 +268,9 @@ def _integral_gains(scenario: TrackingScenario, kp, kd, J) -> np.ndarray:
     ki = np.zeros(6)
     moved = scenario.moved_joints()
     if scenario.controller == "pid":
-        ki[moved] = PidFactor(scenario) * kp[moved] * kd[moved] / J[moved]
+        ki[moved] = (PidFactor(scenario) * kp * kd / J)[moved]
     elif scenario.controller == "bsc":
-        ki[moved] = BscGain(scenario)
+        ki[moved] = BscGain(scenario)[moved]
     return ki
 
 
@@ -326,7 +327,8 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
                                                                          scenario.noise_seed))  # fmt: skip
         rest_state, static_wrench = SettledRest(scenario, gravity)
         estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
-            model, "static_offset", static_q=q0, static_base_wrench=static_wrench, static_torques=gravity))  # fmt: skip
+            model, "static_offset", static_q=q0, static_base_wrench=static_wrench, static_torques=gravity,
+            pose_correction=scenario.bsc_pose_correction))  # fmt: skip
         b.Connect(sd.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
         b.Connect(noise.get_output_port(), estimator.GetInputPort("base_wrench"))
         b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
@@ -449,41 +451,52 @@ def _loop_key(scenario: TrackingScenario) -> str:
     return json.dumps(s, sort_keys=True)
 
 
-def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: float = 2e-3) -> float:
-    """The integral gain at which the sampled loop at rest loses stability (cached per loop).
+def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: float = 2e-3) -> np.ndarray:
+    """Per joint (6), the integral gain at which the sampled loop at rest loses stability (0 where not moved).
 
-    PID: as a factor of each moved joint's Routh limit Kp·Kd/J; BSC: K_I [1/s]. Bisection on the
-    spectral radius of ``LinearizeSampled`` (``diagrams/stability_limit.py``).
+    Each moved joint is bisected alone (the others without integral), as the papers tune each
+    joint's controller. PID: as a factor of the joint's Routh limit Kp·Kd/J; BSC: K_I [1/s].
+    Bisection on the spectral radius of ``LinearizeSampled`` (``diagrams/stability_limit.py``);
+    cached per loop.
     """
     check_choice("controller", controller, ("pid", "bsc"))
+    if scenario.task == "torque":  # joint 1 has no position loop there: its gain is the triangle loop's
+        scenario = copy.deepcopy(scenario)
+        scenario.task = "triangle"
     key = (_loop_key(scenario), controller, rel_tol)
     if key not in _LIMITS:
         s = copy.deepcopy(scenario)
         s.controller = controller
-        moved = s.moved_joints()
         kp, kd, J = PdGains(s)
-
-        def gains(x):
-            ki = np.zeros(6)
-            ki[moved] = x * (kp[moved] * kd[moved] / J[moved] if controller == "pid" else 1.0)
-            return ki
-
+        unit = kp * kd / J if controller == "pid" else np.ones(6)
         # Brackets: PID in units of the continuous Routh limit; BSC in 1/s (the bare loop's limit is
-        # (1 + e^{bh/J})/h, below 2/h).
-        lo, hi = (0.05, 3.0) if controller == "pid" else (10.0, 4.0 / s.control_period)
-        name = "pid_ki_factor" if controller == "pid" else "bsc_ki"
-        _LIMITS[key] = BisectStabilityLimit(lambda x: LoopSpectralRadius(s, gains(x)), lo, hi, rel_tol, name).value
-    return _LIMITS[key]
+        # (1 + e^{bh/J})/(h α), α the link's share of the joint inertia).
+        lo, hi = (0.05, 3.0) if controller == "pid" else (10.0, 8.0 / s.control_period)
+        limits = np.zeros(6)
+        for j in s.moved_joints():
+            def radius(x, j=j):
+                ki = np.zeros(6)
+                ki[j] = x * unit[j]
+                return LoopSpectralRadius(s, ki)
+
+            name = f"{'pid_ki_factor' if controller == 'pid' else 'bsc_ki'} (joint {j + 1})"
+            limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value
+        _LIMITS[key] = limits
+    return _LIMITS[key].copy()
 
 
-def PidFactor(scenario: TrackingScenario) -> float:
-    """pid_ki_factor, or the rule's 80 % of the limit when negative."""
-    return scenario.pid_ki_factor if scenario.pid_ki_factor >= 0 else PID_RULE * IntegralGainLimit(scenario, "pid")
+def PidFactor(scenario: TrackingScenario) -> np.ndarray:
+    """Per joint: pid_ki_factor, or the rule's 80 % of each joint's limit when negative."""
+    if scenario.pid_ki_factor >= 0:
+        return np.full(6, scenario.pid_ki_factor)
+    return PID_RULE * IntegralGainLimit(scenario, "pid")
 
 
-def BscGain(scenario: TrackingScenario) -> float:
-    """bsc_ki [1/s], or the rule's 75 % of the limit when negative."""
-    return scenario.bsc_ki if scenario.bsc_ki >= 0 else BSC_RULE * IntegralGainLimit(scenario, "bsc")
+def BscGain(scenario: TrackingScenario) -> np.ndarray:
+    """Per joint: bsc_ki [1/s], or the rule's 75 % of each joint's limit when negative."""
+    if scenario.bsc_ki >= 0:
+        return np.full(6, scenario.bsc_ki)
+    return BSC_RULE * IntegralGainLimit(scenario, "bsc")
 
 
 def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -> tuple[dict, TrackingHandles]:
@@ -513,6 +526,124 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
         bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
         if bad.size:
             k = int(bad[0])
-            raise DivergenceError(f"simulation diverged: tracking error of joint {moved[int(np.argmax(err[:, k]))] + 1} "
-                                  f"exceeds {scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+            joint = moved[int(np.argmax(err[:, k]))] + 1
+            raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
+                                  f"{scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
     return logs, handles
+
+
+#: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg].
+PAPER_TRIANGLE = {"pd": {"rms_error_deg": 0.059, "max_error_deg": 0.12},
+                  "pid": {"rms_error_deg": 0.020, "max_error_deg": 0.056},
+                  "bsc": {"rms_error_deg": 0.0042, "max_error_deg": 0.012}}  # fmt: skip
+
+
+def _reversals(scenario: TrackingScenario) -> np.ndarray:
+    """Times [s] where the reference velocity changes sign (triangle corners; circle: per joint below)."""
+    T = scenario.period_s
+    return np.arange(T / 4, scenario.duration, T / 2)
+
+
+def RecoveryTime(t: np.ndarray, error: np.ndarray, t_reversal: float, t_next: float, band: float) -> float:
+    """Seconds after ``t_reversal`` until |error| is back within ``band`` (0 if it never left it) [s].
+
+    When it has not returned by ``t_next``, that whole interval is returned.
+    """
+    w = (t >= t_reversal) & (t < t_next)
+    tw, ew = t[w], np.abs(error[w])
+    out = np.nonzero(ew > band)[0]
+    if out.size == 0:
+        return 0.0
+    back = np.nonzero(ew[out[0]:] <= band)[0]
+    return float(tw[out[0] + back[0]] - t_reversal) if back.size else float(t_next - t_reversal)
+
+
+def _saturation(logs: dict) -> dict:
+    out = {}
+    for name in ("saturated", "bsc_saturated"):
+        if name in logs:
+            t, x = logs[name]
+            hit = np.nonzero(np.any(x > 0.5, axis=0))[0]
+            out[name] = {"any": bool(hit.size), "first_time_s": float(t[hit[0]]) if hit.size else None,
+                         "joints": [int(i) + 1 for i in np.nonzero(np.any(x > 0.5, axis=1))[0]]}  # fmt: skip
+    return out
+
+
+def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
+    """Simulates and scores one controller on one task; JSON-ready metrics (degrees, N·m, µm, s).
+
+    Per moved joint: RMS, max and integral-square error of the true angle (and of the encoder
+    reading), recovery time after each reference velocity reversal (back within two encoder
+    counts). Circle: the TCP's Cartesian error (model kinematics of the true angles, in B).
+    Torque task: error of the transmitted joint-1 torque against the desired one, peak motor
+    torque. ``with_logs`` adds the time series under ``logs``.
+
+    Raises:
+        DivergenceError: the run diverged (named signal and time).
+    """
+    logs, handles = SimulateTracking(scenario)
+    t, x = logs["joint_state"]
+    h = scenario.control_period
+    metrics = {
+        "task": scenario.task, "controller": scenario.controller, "reference": scenario.reference,
+        "control_period_s": h, "plant_time_step_s": h / scenario.plant_substeps, "duration_s": scenario.duration,
+        "friction_scale": scenario.station.friction_scale, "kp": handles.kp.tolist(), "kd": handles.kd.tolist(),
+        "ki": handles.ki.tolist(), "ki_units": "N·m/(rad·s) (pid), 1/s (bsc)",
+        "saturation": _saturation(logs), "joints": {},
+    }  # fmt: skip
+    if scenario.task == "torque":
+        _, tau = logs["true_joint_torque"]
+        _, desired = logs["desired_torque"] if "desired_torque" in logs else logs["feedforward"]
+        e = tau[0] - desired[0]
+        _, motor = logs["measured_motor_torque"]
+        G = handles.station.plant.GetJointActuatorByName("joint_1_motor").default_gear_ratio()
+        metrics["torque"] = {"rms_error_Nm": float(np.sqrt(np.mean(e**2))), "max_error_Nm": float(np.max(np.abs(e))),
+                             "peak_motor_torque_joint_side_Nm": float(np.max(np.abs(G * motor[0]))),
+                             "desired_amplitude_Nm": scenario.torque_amplitude,
+                             "joint1_breakaway_Nm": [float(handles.station.friction.breakaway_pos[0]),
+                                                     float(handles.station.friction.breakaway_neg[0])]}  # fmt: skip
+    else:
+        _, ref = logs["reference"]
+        _, xm = logs["measured_joint_state"]
+        for j in scenario.moved_joints():
+            e = np.degrees(ref[j] - x[j])
+            em = np.degrees(ref[j] - xm[j])
+            count = np.degrees(scenario.encoder_resolution[j])
+            band = 2 * count if count > 0 else 0.002
+            rev = _reversals(scenario) if scenario.task != "circle" else _joint_reversals(t, ref[6 + j])
+            edges = list(rev) + [scenario.duration]
+            recovery = [RecoveryTime(t, e, a, b, band) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+            metrics["joints"][str(j + 1)] = {
+                "rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
+                "ise_deg2_s": float(np.sum(e**2) * h),
+                "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
+                "encoder_max_error_deg": float(np.max(np.abs(em))), "encoder_count_deg": count,
+                "recovery_band_deg": band,
+                "recovery_times_s": recovery,
+            }  # fmt: skip
+        if scenario.task == "circle":
+            metrics["circle"] = _circle_metrics(scenario, t, x)
+    if with_logs:
+        metrics["logs"] = {k: (v[0].tolist(), v[1].tolist()) for k, v in logs.items()}
+    return metrics
+
+
+def _joint_reversals(t: np.ndarray, v_ref: np.ndarray) -> np.ndarray:
+    s = np.sign(v_ref)
+    k = np.nonzero((s[1:] != s[:-1]) & (s[1:] != 0))[0]
+    return t[k + 1]
+
+
+def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
+    model = ArmModel("puma560")
+    p = []
+    for k in range(t.size):
+        model.set_q(x[:6, k])
+        p.append(model.p_BoEo())
+    p = np.array(p)
+    desired = CircleTcpPath(scenario, t)
+    err = np.linalg.norm(p - desired, axis=1) * 1e6
+    c = desired[0] - np.array([-scenario.circle_radius, 0.0, 0.0])  # centre
+    return {"max_error_um": float(np.max(err)), "rms_error_um": float(np.sqrt(np.mean(err**2))),
+            "radius_um": scenario.circle_radius * 1e6, "xy_actual_um": ((p[:, :2] - c[:2]) * 1e6).tolist(),
+            "xy_desired_um": ((desired[:, :2] - c[:2]) * 1e6).tolist()}  # fmt: skip

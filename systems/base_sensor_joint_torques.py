@@ -18,7 +18,11 @@ Modes:
 - ``quasi_static``: D_k = 0 (gravity only);
 - ``static_offset`` (eq. 23, the simplified BSC): τ = τ_static + A(q)(F_B - F_B,static) with
   A the axis projections at q, i.e. only changes of the base wrench since a reading
-  taken at rest, at the same pose.
+  taken at rest, at the same pose. It misreads the proximal links' own gravity change once
+  the pose moves (joint 3 sees link 2's moment change when joint 2 turns). With
+  ``pose_correction`` the model removes that part, and only that part:
+  τ = τ_static + A_s(F_B - F_B,static) - [A_s(F_model(q) - F_model(q_s)) - (τ_model(q) - τ_model(q_s))],
+  so model errors enter in proportion to the pose change, not in full.
 
 The robot model is the estimator's own (``systems/arm_model.py``); the base sensor frame
 B is taken as the world (its tilt under load is neglected).
@@ -116,6 +120,7 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
         model: The estimator's arm model.
         mode: "dynamic", "quasi_static" or "static_offset" (module docstring).
         static_q, static_base_wrench, static_torques: The rest reading for "static_offset".
+        pose_correction: "static_offset" only: subtract the model's proximal-gravity change (above).
 
     Input ports:
         base_wrench: F_Bo_B, the arm's wrench on the sensor [τ (N·m); f (N)] (6).
@@ -134,7 +139,7 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
     """
 
     def __init__(self, model: ArmModel, mode: str = "dynamic", static_q=None, static_base_wrench=None,
-                 static_torques=None):  # fmt: skip
+                 static_torques=None, pose_correction: bool = False):  # fmt: skip
         super().__init__()
         if mode not in ("dynamic", "quasi_static", "static_offset"):
             raise ValueError(f"mode: '{mode}' is not one of dynamic, quasi_static, static_offset")
@@ -145,6 +150,8 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
             self._A = AxisProjection(model, static_q)
             self._F0 = np.asarray(static_base_wrench, float)
             self._tau0 = np.asarray(static_torques, float)
+            self._pose_correction = bool(pose_correction)
+            self._model_rest = model.inverse_dynamics(np.asarray(static_q, float))
         self._F = self.DeclareVectorInputPort("base_wrench", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
         self._a = self.DeclareVectorInputPort("joint_acceleration", 6)
@@ -153,7 +160,12 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
     def _calc(self, context, output) -> None:
         F = self._F.Eval(context)
         if self._mode == "static_offset":
-            output.SetFromVector(self._tau0 + self._A @ (F - self._F0))
+            tau = self._tau0 + self._A @ (F - self._F0)
+            if self._pose_correction:
+                F_m, tau_m = self._model.inverse_dynamics(self._x.Eval(context)[:6])
+                F_m0, tau_m0 = self._model_rest
+                tau = tau - (self._A @ (F_m - F_m0) - (tau_m - tau_m0))
+            output.SetFromVector(tau)
             return
         x = self._x.Eval(context)
         vdot = self._a.Eval(context) if self._a.HasValue(context) else None
