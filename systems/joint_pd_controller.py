@@ -5,13 +5,12 @@ reference and holds
 
     τ_joint = Kp (q_d - q) + Kd (v_d - v) + Ki ∫(q_d - q) dt + τ_ff,    τ_motor = τ_joint / G,
 
-the integral term only when ``ki`` is given (the conventional PID baseline of the BSC
-papers); a joint with Ki = 0 keeps its integral at 0 (no dormant integrator). Sampled, the integral is a running sum updated before the command is formed,
-I[k+1] = I[k] + h e[k]. Anti-windup (sampled form): the integral term Ki·I is clamped to
-±``integral_limit`` [N·m] (joint side) per joint.
-
 so the command reaches the drive one tick after the measurement it is computed from
-(one sample of delay, as a real controller has). ``period = 0`` gives the continuous-time
+(one sample of delay, as a real controller has). The integral term is there only when
+``ki`` is given (the conventional PID baseline of the BSC papers); a joint with Ki = 0
+keeps its integral at 0 (no dormant integrator). Sampled, the integral is a running sum
+updated before the command is formed, I[k+1] = I[k] + h e[k]; anti-windup (sampled form)
+clamps the integral term Ki·I to ±``integral_limit`` [N·m] (joint side) per joint. ``period = 0`` gives the continuous-time
 law (direct feedthrough, no state) for continuous-time analysis builds. Written as a
 TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 
