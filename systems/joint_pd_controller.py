@@ -10,8 +10,9 @@ so the command reaches the drive one tick after the measurement it is computed f
 ``ki`` is given (the conventional PID baseline of the BSC papers); a joint with Ki = 0
 keeps its integral at 0 (no dormant integrator). Sampled, the integral is a running sum
 updated before the command is formed, I[k+1] = I[k] + h e[k]; anti-windup (sampled form)
-clamps the integral term Ki·I to ±``integral_limit`` [N·m] (joint side) per joint. ``period = 0`` gives the continuous-time
-law (direct feedthrough, no state) for continuous-time analysis builds. Written as a
+clamps the integral term Ki·I to ±``integral_limit`` [N·m] (joint side) per joint.
+``period = 0`` gives the continuous-time law (direct feedthrough, no state; a PID then
+integrates in continuous state) for continuous-time analysis builds. Written as a
 TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 
 Example:
