@@ -14,6 +14,8 @@ Registered now:
         (``diagrams/single_joint.py``).
     calibration_pose: one base-sensor calibration measurement
         (``diagrams/calibration_pose.py``; no operating point to linearize).
+    tracking: the PUMA under PD, PID or BSC on a friction-dominated task
+        (``diagrams/tracking.py``; linearized at rest, friction off).
 
 Example:
     >>> from diagrams.scenarios import GetScenario, MakeConfig
@@ -157,8 +159,29 @@ def _calibration_pose_run(config) -> dict:
     return RunCalibrationPose(config)
 
 
+def _tracking_run(config) -> dict:
+    from diagrams.tracking import RunTracking
+
+    m = RunTracking(config)
+    out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
+    if m["joints"]:
+        first = m["joints"][str(config.moved_joints()[0] + 1)]
+        out.update(rms_error_deg=first["rms_error_deg"], max_error_deg=first["max_error_deg"])
+    else:
+        out.update(rms_error_deg=float("nan"), max_error_deg=float("nan"))
+    return out
+
+
+def _tracking_operating_point(config, continuous: bool):
+    from diagrams.tracking import TrackingOperatingPoint
+
+    if continuous:
+        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
+    return TrackingOperatingPoint(config)
+
+
 def _register_builtin() -> None:
-    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose")):
+    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose", "tracking")):
         return
     from diagrams.calibration_pose import METRICS as CALIBRATION_METRICS
     from diagrams.calibration_pose import CalibrationPoseScenario
@@ -166,6 +189,8 @@ def _register_builtin() -> None:
     from diagrams.single_joint import SingleJointScenario
     from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
     from diagrams.static_scenario import StaticScenario
+    from diagrams.tracking import PORT_UNITS as TRACKING_UNITS
+    from diagrams.tracking import TrackingScenario
 
     RegisterScenario(ScenarioSpec(
         name="hold", description="joint PD holds station.q0 on the compliant mount (static scenario)",
@@ -185,4 +210,10 @@ def _register_builtin() -> None:
         config_type=CalibrationPoseScenario, run=_calibration_pose_run, operating_point=None, units={},
         metrics=CALIBRATION_METRICS,
         seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
+    ))  # fmt: skip
+    RegisterScenario(ScenarioSpec(
+        name="tracking", description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
+        config_type=TrackingScenario, run=_tracking_run, operating_point=_tracking_operating_point,
+        units=TRACKING_UNITS, metrics=("rms_error_deg", "max_error_deg", "saturated_any"),
+        seed_fields=("noise_seed",),
     ))  # fmt: skip

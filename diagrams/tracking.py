@@ -518,10 +518,24 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
     for name, logger in handles.logs.items():
         log = logger.FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().copy())
-    if scenario.task != "torque":
-        t, x = logs["joint_state"]
+    t, x = logs["joint_state"]
+    moved = scenario.moved_joints()
+    if scenario.reference == "hold":
+        # Stability runs: the kicked motion must die out. Compare its envelope late against early on.
+        dev = np.max(np.abs(x[moved] - np.asarray(scenario.station.q0)[moved, None]), axis=0)
+        n = dev.size
+        early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
+        if late > early:
+            joints = [j + 1 for j in moved]
+            raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
+                                  f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+    elif scenario.task == "torque":
+        run = np.max(np.abs(x[0] - scenario.station.q0[0]))
+        if run > 1.0:
+            raise DivergenceError(f"torque task: joint 1 ran {run:.2f} rad from q0 (the desired torque moves the free "
+                                  "link; shorten duration)")  # fmt: skip
+    else:
         _, ref = logs["reference"]
-        moved = scenario.moved_joints()
         err = np.abs(ref[moved] - x[moved])
         bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
         if bad.size:
@@ -647,3 +661,37 @@ def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) ->
     return {"max_error_um": float(np.max(err)), "rms_error_um": float(np.sqrt(np.mean(err**2))),
             "radius_um": scenario.circle_radius * 1e6, "xy_actual_um": ((p[:, :2] - c[:2]) * 1e6).tolist(),
             "xy_desired_um": ((desired[:, :2] - c[:2]) * 1e6).tolist()}  # fmt: skip
+
+
+#: Steps of the sweep that confirms a limit: ±2.5 % and ±5 % of it (the issue asks for ≤ 5 %).
+CONFIRM_FACTORS = (0.95, 0.975, 1.025, 1.05)
+
+
+def ConfirmLimit(scenario: TrackingScenario, controller: str, out, factors=CONFIRM_FACTORS, workers: int = 2,
+                 duration: float = 1.5, progress: bool = False) -> dict:  # fmt: skip
+    """Simulates the loop at rest (friction, quantization and noise off, a 1 mrad/s kick) with the
+    integral gain at ``factors`` × its linearized limit, through the sweep runner (``out``/results.csv).
+
+    Single-joint tasks only (the swept field is one scalar). Returns {"limit", "rows": [(factor,
+    gain, simulated status, linearized verdict)], "agree": bool}.
+    """
+    from diagrams.sweep import RunSweep, SweepSpec
+
+    if len(scenario.moved_joints()) != 1:
+        raise ConfigError("task: ConfirmLimit sweeps one joint's gain; use triangle, payload or torque")
+    j = scenario.moved_joints()[0]
+    limit = float(IntegralGainLimit(scenario, controller)[j])
+    key = "pid_ki_factor" if controller == "pid" else "bsc_ki"
+    base = [f"task={scenario.task}", f"controller={controller}", "reference=hold", "kick=0.001",
+            "station.friction_enabled=false", "encoder_resolution=[0,0,0,0,0,0]", "sensor_noise=[0,0,0,0,0,0]",
+            f"duration={duration}", f"control_period={scenario.control_period!r}",
+            f"plant_substeps={scenario.plant_substeps}", f"velocity_cutoff_hz={scenario.velocity_cutoff_hz!r}",
+            f"bandwidth_hz={scenario.bandwidth_hz!r}", f"damping_ratio={scenario.damping_ratio!r}",
+            f"payload_joint={scenario.payload_joint}", f"payload_mass={scenario.payload_mass!r}",
+            f"station.q0={list(scenario.station.q0)}"]  # fmt: skip
+    spec = SweepSpec(scenario="tracking", grid={key: [float(f * limit) for f in factors]}, base=base, linearize=True)
+    result = RunSweep(spec, out, workers=workers, progress=progress)
+    rows = [(f, r[key], r["status"], r["lin_verdict"]) for f, r in zip(factors, result.rows, strict=True)]
+    agree = all(status in ("ok", "unstable") and verdict in ("stable", "unstable")
+                and (status == "ok") == (verdict == "stable") for _, _, status, verdict in rows)  # fmt: skip
+    return {"limit": limit, "parameter": key, "rows": rows, "agree": agree}
