@@ -12,6 +12,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
     basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
+    basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -227,6 +228,54 @@ def _run_estimate(args) -> int:
     return 0
 
 
+def _run_track(args) -> int:
+    from diagrams.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
+    from diagrams.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+
+    scenario = TrackingScenario(task=args.task)
+    if args.task == "torque":
+        scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
+    if args.duration is not None:
+        scenario.duration = args.duration
+    scenario.station.friction_scale = args.friction_scale
+    scenario.bsc_pose_correction = args.pose_correction
+    try:
+        for assignment in args.set or []:
+            ApplyOverride(scenario, assignment)
+        controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
+        for c in controllers:
+            scenario.controller = c
+            scenario.validate()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = RunControllers(scenario, controllers)
+    summary = TrackingSummary(scenario, runs)
+    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    if args.task == "torque":
+        PlotTorqueTracking(runs, out / "torque_tracking.png")
+    else:
+        paper = summary.get("paper_table_1")
+        for j in scenario.moved_joints():
+            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=paper)
+        if args.task == "circle":
+            PlotCircle(runs, out / "circle_xy.png")
+    print(f"track {args.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):")
+    for name, m in summary["controllers"].items():
+        if m["joints"]:
+            parts = [f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
+                     for j, v in m["joints"].items()]  # fmt: skip
+            line = "; ".join(parts)
+        else:
+            line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
+        if "circle" in m:
+            line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
+        print(f"  {name:5s} {line}")
+    print(f"-> {out / 'metrics.json'}")
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -294,6 +343,16 @@ def _parser() -> argparse.ArgumentParser:
     es.add_argument("--no-friction", action="store_true")
     es.add_argument("--out", required=True)
     es.set_defaults(func=_run_estimate)
+    tr = sub.add_parser("track", help="friction-dominated tracking on the PUMA: PD, PID and BSC (BSC papers)")
+    tr.add_argument("--task", default="triangle", choices=["triangle", "circle", "payload", "torque"])
+    tr.add_argument("--controller", default="all", choices=["all", "pd", "pid", "bsc", "open"])
+    tr.add_argument("--duration", type=float, help="simulated time [s] (default 20; torque task 2 periods)")
+    tr.add_argument("--friction-scale", type=float, default=1.0, help="multiplies static and Coulomb friction")
+    tr.add_argument("--pose-correction", action="store_true",
+                    help="BSC torque by eq. 23 with the model's proximal-gravity correction")
+    tr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    tr.add_argument("--out", required=True)
+    tr.set_defaults(func=_run_track)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

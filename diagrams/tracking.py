@@ -19,7 +19,8 @@ the same controller without an integral (PD + g).
 Tasks: ``triangle`` (joint 1, ±0.1°, 10 s period), ``circle`` (a 350 µm radius horizontal
 circle of the TCP with joints 1-3, wrist locked), ``payload`` (the triangle on joint 2 with a
 payload at the tool), ``torque`` (the papers' torque-tracking test: a ±3 N·m triangle of
-desired torque on joint 1 against > 5 N·m friction). With ``reference: hold`` the arm
+desired torque on joint 1 against > 5 N·m friction, starting at its peak so that the
+free link's velocity reverses every half period). With ``reference: hold`` the arm
 instead stays at q0 after an initial velocity ``kick`` of the task's joints: the stability
 runs that confirm the computed gain limits (``RunTracking`` raises DivergenceError when the
 motion grows).
@@ -303,8 +304,10 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     feedforward = ff.get_output_port()
     if scenario.task == "torque" and scenario.reference == "task":
-        t = np.arange(0.0, scenario.duration + scenario.torque_period / 4, scenario.torque_period / 4)
-        levels = scenario.torque_amplitude * np.array([0, 1, 0, -1] * (t.size // 4 + 1))[:t.size]
+        # From +A at t = 0: the link's velocity then swings about zero (reversing every half period)
+        # instead of drifting one way.
+        t = np.arange(0.0, scenario.duration + scenario.torque_period / 2, scenario.torque_period / 2)
+        levels = scenario.torque_amplitude * np.array([1, -1] * (t.size // 2 + 1))[:t.size]
         tau = np.zeros((6, t.size))
         tau[0] = levels
         tau_src = b.AddNamedSystem("desired_torque", TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, tau)))
@@ -461,8 +464,7 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
     """
     check_choice("controller", controller, ("pid", "bsc"))
     if scenario.task == "torque":  # joint 1 has no position loop there: its gain is the triangle loop's
-        scenario = copy.deepcopy(scenario)
-        scenario.task = "triangle"
+        scenario = _as_triangle(scenario)
     key = (_loop_key(scenario), controller, rel_tol)
     if key not in _LIMITS:
         s = copy.deepcopy(scenario)
@@ -606,14 +608,20 @@ def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
         "saturation": _saturation(logs), "joints": {},
     }  # fmt: skip
     if scenario.task == "torque":
-        _, tau = logs["true_joint_torque"]
+        t_tau, tau = logs["true_joint_torque"]
         _, desired = logs["desired_torque"] if "desired_torque" in logs else logs["feedforward"]
         e = tau[0] - desired[0]
         _, motor = logs["measured_motor_torque"]
         G = handles.station.plant.GetJointActuatorByName("joint_1_motor").default_gear_ratio()
         metrics["torque"] = {"rms_error_Nm": float(np.sqrt(np.mean(e**2))), "max_error_Nm": float(np.max(np.abs(e))),
+                             "gear_ratio": float(G),
                              "peak_motor_torque_joint_side_Nm": float(np.max(np.abs(G * motor[0]))),
                              "desired_amplitude_Nm": scenario.torque_amplitude,
+                             "recovery_band_Nm": 0.1 * scenario.torque_amplitude,
+                             "recovery_times_s": [RecoveryTime(t_tau, e, a, a + scenario.torque_period / 2,
+                                                               0.1 * scenario.torque_amplitude)
+                                                  for a in np.arange(scenario.torque_period / 2, scenario.duration,
+                                                                     scenario.torque_period / 2)],
                              "joint1_breakaway_Nm": [float(handles.station.friction.breakaway_pos[0]),
                                                      float(handles.station.friction.breakaway_neg[0])]}  # fmt: skip
     else:
@@ -695,3 +703,44 @@ def ConfirmLimit(scenario: TrackingScenario, controller: str, out, factors=CONFI
     agree = all(status in ("ok", "unstable") and verdict in ("stable", "unstable")
                 and (status == "ok") == (verdict == "stable") for _, _, status, verdict in rows)  # fmt: skip
     return {"limit": limit, "parameter": key, "rows": rows, "agree": agree}
+
+
+def ControllersFor(task: str) -> tuple[str, ...]:
+    """The controllers compared on a task (``all``): PD, PID, BSC; the torque test: open loop and BSC."""
+    return ("open", "bsc") if task == "torque" else ("pd", "pid", "bsc")
+
+
+def RunControllers(scenario: TrackingScenario, controllers=None, with_logs: bool = True) -> dict:
+    """{controller: RunTracking metrics} for the scenario under each controller (gain limits cached)."""
+    runs = {}
+    for name in controllers or ControllersFor(scenario.task):
+        s = copy.deepcopy(scenario)
+        s.controller = name
+        runs[name] = RunTracking(s, with_logs=with_logs)
+    return runs
+
+
+def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
+    """JSON-ready summary of ``RunControllers``: per controller metrics (no logs), the gain rule's
+    limits, and the papers' Table 1 beside the triangle."""
+    out = {"task": scenario.task, "controllers": {}, "rules": {"pid": PID_RULE, "bsc": BSC_RULE}}
+    for name, m in runs.items():
+        out["controllers"][name] = {k: v for k, v in m.items() if k != "logs"}
+        if "circle" in m:
+            out["controllers"][name]["circle"] = {k: v for k, v in m["circle"].items() if not k.startswith("xy")}
+    limits = {}
+    for c in ("pid", "bsc"):
+        key = (_loop_key(scenario if scenario.task != "torque" else _as_triangle(scenario)), c, 2e-3)
+        if key in _LIMITS:
+            limits[c] = _LIMITS[key].tolist()
+    out["integral_gain_limits"] = limits
+    out["integral_gain_limit_units"] = {"pid": "factor of Kp·Kd/J per joint", "bsc": "1/s per joint"}
+    if scenario.task == "triangle":
+        out["paper_table_1"] = PAPER_TRIANGLE
+    return out
+
+
+def _as_triangle(scenario: TrackingScenario) -> TrackingScenario:
+    s = copy.deepcopy(scenario)
+    s.task = "triangle"
+    return s

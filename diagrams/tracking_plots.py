@@ -1,0 +1,115 @@
+"""Pictures of the tracking runs: joint tracking and error vs time (BSC 2000 Fig. 8), the XY circle (Fig. 9),
+the torque-tracking test (Fig. 6).
+
+Each function takes the metrics of ``diagrams.tracking.RunTracking(..., with_logs=True)`` for one
+or more controllers ({controller name: metrics}) and writes a PNG.
+
+Example:
+    >>> from diagrams.tracking import RunTracking, TrackingScenario
+    >>> from diagrams.tracking_plots import PlotJointTracking
+    >>> runs = {"bsc": RunTracking(TrackingScenario(duration=2.0, bsc_ki=500.0), with_logs=True)}  # doctest: +SKIP
+    >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
+"""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {"pd": "tab:gray", "pid": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
+
+
+def _series(metrics: dict, name: str):
+    t, x = metrics["logs"][name]
+    return np.asarray(t), np.asarray(x)
+
+
+def PlotJointTracking(runs: dict, path, joint: int | None = None, paper: dict | None = None) -> Path:
+    """Reference and true angle (offset from the start, deg) above the error (deg), per controller."""
+    first = next(iter(runs.values()))
+    j = (joint or int(next(iter(first["joints"])))) - 1
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for k, (name, m) in enumerate(runs.items()):
+        t, x = _series(m, "joint_state")
+        _, ref = _series(m, "reference")
+        q0 = ref[j, 0]
+        if k == 0:
+            a1.plot(t, np.degrees(ref[j] - q0), "k--", lw=1.0, label="desired")
+        a1.plot(t, np.degrees(x[j] - q0), color=COLORS.get(name), lw=1.0, label=name)
+        stats = m["joints"][str(j + 1)]
+        label = f"{name}: RMS {stats['rms_error_deg']:.4f}°, max {stats['max_error_deg']:.4f}°"
+        if paper and name in paper:
+            label += f" (paper {paper[name]['rms_error_deg']:.4f}° / {paper[name]['max_error_deg']:.3f}°)"
+        a2.plot(t, np.degrees(ref[j] - x[j]), color=COLORS.get(name), lw=0.8, label=label)
+    count = first["joints"][str(j + 1)]["encoder_count_deg"]
+    if count:
+        for s in (-1, 1):
+            a2.axhline(s * count, color="k", lw=0.6, ls=":")
+    a1.set_ylabel(f"joint {j + 1} - q0 [deg]")
+    a2.set_ylabel("error [deg] (dotted: one count)")
+    a2.set_xlabel("t [s]")
+    a1.legend(fontsize=8)
+    a2.legend(fontsize=7)
+    a1.set_title(f"{first['task']}: joint {j + 1} tracking", fontsize=9)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def PlotCircle(runs: dict, path) -> Path:
+    """TCP path in the horizontal plane [µm] about the circle's centre, per controller."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for k, (name, m) in enumerate(runs.items()):
+        c = m["circle"]
+        xy = np.asarray(c["xy_actual_um"])
+        if k == 0:
+            d = np.asarray(c["xy_desired_um"])
+            ax.plot(d[:, 0], d[:, 1], "k--", lw=1.0, label="desired")
+        ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(name), lw=0.8,
+                label=f"{name}: max {c['max_error_um']:.0f} µm, RMS {c['rms_error_um']:.0f} µm")  # fmt: skip
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [µm]")
+    ax.set_ylabel("y [µm]")
+    ax.set_title("350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def PlotTorqueTracking(runs: dict, path) -> Path:
+    """Desired and transmitted joint-1 torque, and the motor torque [N·m], per controller."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for k, (name, m) in enumerate(runs.items()):
+        t, tau = _series(m, "true_joint_torque")
+        _, ff = _series(m, "feedforward")
+        if k == 0:
+            a1.plot(t, ff[0], "k--", lw=1.0, label="desired")
+        stats = m["torque"]
+        a1.plot(t, tau[0], color=COLORS.get(name), lw=0.9,
+                label=f"{name}: transmitted (RMS error {stats['rms_error_Nm']:.2f} N·m)")  # fmt: skip
+        _, motor = _series(m, "measured_motor_torque")
+        G = stats.get("gear_ratio", 1.0)
+        a2.plot(t, G * motor[0], color=COLORS.get(name), lw=0.9, label=f"{name}: motor (joint side)")
+    a1.set_ylabel("joint 1 torque [N·m]")
+    a2.set_ylabel("motor torque [N·m]")
+    a2.set_xlabel("t [s]")
+    a1.set_title("torque tracking against joint friction (BSC 2000 Fig. 6 analogue)", fontsize=9)
+    for a in (a1, a2):
+        a.legend(fontsize=7)
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

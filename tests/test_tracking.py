@@ -1,0 +1,134 @@
+"""Friction-dominated tracking on the PUMA (issue 6): the papers' ordering, robustness, limits confirmed.
+
+Short versions (one 10 s triangle period instead of two); ``basesense track`` and ``make bench``
+run the full 20 s tasks.
+"""
+
+import copy
+
+import numpy as np
+import pytest
+
+from diagrams.tracking import (
+    ConfirmLimit,
+    ControllersFor,  # fmt: skip
+    IntegralGainLimit,
+    RunControllers,
+    RunTracking,
+    TrackingScenario,
+)
+from plants.validation import ConfigError
+from systems.bsc_torque_loop import BSCTorqueLoop
+from systems.quantized_encoder import QuantizedEncoder
+from systems.six_axis_sensor_noise import SixAxisSensorNoise
+
+COUNT_DEG = 0.00583  # joint 1 encoder count
+
+
+@pytest.fixture(scope="module")
+def triangle():
+    return RunControllers(TrackingScenario(task="triangle", duration=10.0), with_logs=False)
+
+
+def _j1(m):
+    return m["joints"]["1"]
+
+
+@pytest.mark.slow
+def test_triangle_pd_barely_moves_bsc_beats_pid_below_one_count(triangle):
+    pd, pid, bsc = (_j1(triangle[c]) for c in ("pd", "pid", "bsc"))
+    assert pd["max_error_deg"] > 0.8 * 0.1  # stuck for most of the ±0.1° stroke
+    assert bsc["rms_error_deg"] < COUNT_DEG
+    assert pid["rms_error_deg"] > 4 * bsc["rms_error_deg"] and pid["max_error_deg"] > 4 * bsc["max_error_deg"]
+    # BSC compensates friction at the reversals at once; PID needs its integral to wind up first.
+    assert max(bsc["recovery_times_s"]) < 0.1 < max(pid["recovery_times_s"])
+    for m in triangle.values():
+        assert not m["saturation"]["saturated"]["any"]
+
+
+@pytest.mark.slow
+def test_bsc_keeps_its_accuracy_with_friction_doubled_and_with_a_payload(triangle):
+    doubled = RunTracking(TrackingScenario(task="triangle", controller="bsc", duration=10.0,
+                                           station=_station_with(friction_scale=2.0)))  # fmt: skip
+    assert _j1(doubled)["rms_error_deg"] < COUNT_DEG
+    assert _j1(doubled)["max_error_deg"] < 2 * _j1(triangle["bsc"])["max_error_deg"] + COUNT_DEG
+    payload = RunTracking(TrackingScenario(task="payload", controller="bsc", duration=10.0))
+    j2 = payload["joints"]["2"]
+    assert j2["rms_error_deg"] < j2["encoder_count_deg"]
+
+
+def _station_with(**fields):
+    s = copy.deepcopy(TrackingScenario().station)
+    for k, v in fields.items():
+        setattr(s, k, v)
+    return s
+
+
+@pytest.mark.slow
+def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
+    s = TrackingScenario(task="triangle", controller="bsc")
+    result = ConfirmLimit(s, "bsc", tmp_path, factors=(0.975, 1.025))
+    assert [r[2] for r in result["rows"]] == ["ok", "unstable"] and result["agree"]
+    # The bare torque loop's closed form bounds it: K_I h α < 1 + e^{-bh/J} with α the link's share
+    # of joint 1's inertia (reflected rotor excluded from what the base sensor sees).
+    assert 0.5 / s.control_period < IntegralGainLimit(s, "bsc")[0] < 2.0 / s.control_period / 0.7
+
+
+def test_torque_tracking_against_friction_larger_than_the_command():
+    runs = RunControllers(TrackingScenario(task="torque", duration=4.0), with_logs=False)
+    open_loop, bsc = runs["open"]["torque"], runs["bsc"]["torque"]
+    # Open loop the motor's ±3 N·m never breaks the joint free: the link receives nothing.
+    assert open_loop["rms_error_Nm"] > 0.5 * 3.0 / np.sqrt(3)
+    assert bsc["rms_error_Nm"] < 0.1 * 3.0
+    assert bsc["peak_motor_torque_joint_side_Nm"] > 3.0 + min(bsc["joint1_breakaway_Nm"])
+    assert max(bsc["recovery_times_s"]) < 0.05
+
+
+def test_circle_pid_error_several_times_bsc():
+    base = TrackingScenario(task="circle", duration=5.0, period_s=5.0, bsc_ki=580.0, pid_ki_factor=0.9)
+    runs = RunControllers(base, ("pid", "bsc"), with_logs=False)
+    assert runs["pid"]["circle"]["max_error_um"] > 3 * runs["bsc"]["circle"]["max_error_um"]
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ConfigError, match="controller"):
+        TrackingScenario(task="triangle", controller="open").validate()
+    with pytest.raises(ConfigError, match="station.arm"):
+        TrackingScenario(station=_station_with(arm="tx90l", q0=[0.0] * 6)).validate()
+    with pytest.raises(ConfigError, match="plant_substeps"):
+        TrackingScenario(plant_substeps=0).validate()
+    assert ControllersFor("torque") == ("open", "bsc")
+
+
+def test_quantized_encoder_counts_and_differentiates():
+    d = np.radians(COUNT_DEG)
+    enc = QuantizedEncoder([d], 1 / 300, velocity_cutoff_hz=10.0)
+    ctx = enc.CreateDefaultContext()
+    enc.SetAtRest(ctx, [0.0])
+    enc.get_input_port().FixValue(ctx, [0.6 * d, 0.0])
+    q_m, v_m = enc.get_output_port().Eval(ctx)
+    assert q_m == pytest.approx(d)  # rounds to the nearest count
+    a = 1 - np.exp(-2 * np.pi * 10.0 / 300)
+    assert v_m == pytest.approx(a * d * 300)  # one count in one tick, through the first-order filter
+
+
+def test_sensor_noise_is_repeatable_with_the_stated_std():
+    sigma = [0.02] * 3 + [0.1] * 3
+    a, b = SixAxisSensorNoise(sigma, 1 / 300, seed=4), SixAxisSensorNoise(sigma, 1 / 300, seed=4)
+    samples = np.array([a.noise_at(k / 300) for k in range(20000)])
+    np.testing.assert_array_equal(samples[:50], [b.noise_at(k / 300) for k in range(50)])
+    np.testing.assert_allclose(samples.std(axis=0), sigma, rtol=0.03)
+    assert np.max(np.abs(samples.mean(axis=0)) / sigma) < 0.03
+
+
+def test_bsc_loop_anti_windup_holds_the_command_at_the_limit():
+    loop = BSCTorqueLoop([300.0], [10.0], 1 / 300, feedforward=True, torque_limit=[5.0])
+    ctx = loop.CreateDefaultContext()
+    loop.GetInputPort("desired_torque").FixValue(ctx, [2.0])
+    loop.GetInputPort("estimated_torque").FixValue(ctx, [0.0])  # stuck: the torque never arrives
+    for _ in range(100):
+        ctx.SetDiscreteState(loop.EvalUniquePeriodicDiscreteUpdate(ctx))
+    assert loop.GetOutputPort("motor_torque_command").Eval(ctx)[0] == pytest.approx(5.0 / 10.0)
+    assert loop.GetOutputPort("saturated").Eval(ctx)[0] == 1.0
+    # The integral stopped at limit - τ_d: it unwinds at once when the torque arrives.
+    assert ctx.get_discrete_state(loop.integral_state_index()).value()[0] == pytest.approx(3.0)
