@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: help demo test bench lint clean
 
 help:
-	@echo "make demo   - create .venv, install, run the static job on defaults, write out/report.md"
+	@echo "make demo   - create .venv, install, run the static job and the BSC triangle, write out/report.md"
 	@echo "make test   - create .venv, install, run every test (notebooks included)"
 	@echo "make bench  - run the benchmarks, write out/bench.json"
 	@echo "make lint   - ruff on the package and tests"
@@ -28,6 +28,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json
 	$(PY) -m tests.benchmarks.bench_sweep --out out/bench_sweep.json
 	$(PY) -m tests.benchmarks.bench_estimators --out out/bench_estimators.json
+	$(PY) -m tests.benchmarks.bench_tracking --out out/bench_tracking.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests tools

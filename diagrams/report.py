@@ -1,4 +1,5 @@
-"""The demo report: the static job on every arm and mount, with plots, in out/report.md.
+"""The demo report, with plots, in out/report.md: the static job on every arm and mount, and the
+BSC triangle on the PUMA (PD, PID, BSC) beside the paper's Table 1.
 
 Example:
     >>> from pathlib import Path
@@ -51,11 +52,11 @@ def PlotBaseWrench(logs: dict, metrics: dict, path: Path) -> None:
 
 
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
-    """Runs the static scenario for both arms on every mount; writes report.md.
+    """Runs the static scenario for both arms on every mount and the BSC triangle; writes report.md.
 
     Args:
         out: Output folder (created).
-        short: Short settling (1 s instead of 8 s) for tests.
+        short: Short settling (1 s instead of 8 s) and a 5 s triangle instead of 20 s, for tests.
 
     Returns:
         The metrics of every run, keyed "arm/mount".
@@ -75,7 +76,6 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             f0 = metrics.get("mount_lowest_natural_frequency_hz", float("nan"))
             rows.append((arm, mount, metrics["base_wrench_relative_error"], f0,
                          np.array(metrics["base_wrench_measured"]), png, metrics["saturated_any"]))  # fmt: skip
-    (out / "metrics.json").write_text(json.dumps(results, indent=2))
     lines = [
         "# basesense demo: arms at rest on instrumented bases",
         "",
@@ -94,6 +94,42 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     lines.append("")
     for arm, mount, _, _, _, png, _ in rows:
         lines += [f"## {arm} on {mount}", "", f"![{arm} {mount}]({png})", ""]
+    tracking, tracking_lines = _tracking_section(out, short)
+    results["tracking_triangle"] = tracking
+    lines += tracking_lines
+    (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
     return results
+
+
+def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
+    """The ±0.1° triangle on the PUMA's joint 1 under PD, PID and BSC, beside BSC 2000 Table 1."""
+    from diagrams.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
+    from diagrams.tracking_plots import PlotJointTracking
+
+    scenario = TrackingScenario(task="triangle", duration=5.0 if short else 20.0)
+    runs = RunControllers(scenario)
+    summary = TrackingSummary(scenario, runs)
+    PlotJointTracking(runs, out / "tracking_triangle.png", paper=PAPER_TRIANGLE)
+    lines = [
+        "# Base sensor control against joint friction (PUMA 560 on the six-axis base sensor)",
+        "",
+        f"Joint 1 follows a ±0.1° triangle of 10 s period ({scenario.duration:g} s simulated, 300 Hz, "
+        "0.00583° encoder counts, noisy base sensor). PD for 5 Hz and ζ = 0.5; PID integral gain at 80 % "
+        "and BSC integral gain at 75 % of the limits of the sampled linearization "
+        f"(PID {summary['integral_gain_limits'].get('pid', [float('nan')])[0]:.3f} × Kp·Kd/J, "
+        f"BSC {summary['integral_gain_limits'].get('bsc', [float('nan')])[0]:.0f} 1/s). "
+        "True joint angle against the reference; the paper's figures are BSC 2000 Table 1 "
+        "(PD from Morel & Dubowsky 1996 Table I).",
+        "",
+        "| controller | RMS error [deg] | paper | max error [deg] | paper | longest recovery after a reversal [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, m in summary["controllers"].items():
+        j = m["joints"]["1"]
+        paper = PAPER_TRIANGLE[name]
+        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
+                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
+    lines += ["", "![triangle tracking](tracking_triangle.png)", ""]
+    return summary, lines
