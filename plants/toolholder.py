@@ -1,0 +1,234 @@
+"""The tool-change contact: a clamping unit (bore with a radius chamfer or a conical opening) and a tool.
+
+Gattringer et al. 2021 §7 (Fig. 13): a cylindrical tool shank slides down the clamp's
+rounded opening into its bore, where the holder dictates the horizontal position. Here:
+
+- the holder is a rigid body of revolution about its z axis, written as a surface mesh (OBJ,
+  cached per geometry): a blind bore of radius r_tool + clearance and ``bore_depth`` (its
+  bottom is the tool's seat), opening through a quarter-circle ``chamfer_radius`` fillet
+  (``opening: radius``) or a 45° cone of the same height (``opening: cone``, the paper's
+  suggested improvement), in a cylinder of ``outer_radius``;
+- the tool is a solid cylinder of ``tool_radius``, ``tool_length``, ``tool_mass``, its frame at
+  the shank's centre. It touches through two bands of ``band_length``: at its bottom rim,
+  and at the height of the bore's mouth when seated (a shank in a bore bears at its rim
+  and, tilted, on the opposite side higher up). Hydroelastic patches cost SAP one
+  constraint per polygon: the bands keep a step at ~3 ms where the full shank took 6-9 ms.
+
+Contact representation, chosen by evidence (``tests/test_toolholder.py``): hydroelastic,
+the tool compliant (``hydroelastic_modulus``), the holder rigid. Point contact is refused:
+Drake's point contact takes a mesh's convex hull, so the bore is not there at all (the same
+test sees no force). The modulus is a numerical stiffness, not steel's: at 1e10 Pa a 50 N
+side load sinks the tool ~10 µm into the wall, well below the clearance, while SAP stays
+implicit at 400 µs. Friction μ and clearance are parameters.
+
+``ContactWrenchOnTool`` sums the hydroelastic contact results into the wrench the holder
+exerts on the tool (the ground truth the insertion is scored on).
+
+Example:
+    >>> from plants.toolholder import ToolholderConfig, HolderMeshPath
+    >>> cfg = ToolholderConfig(clearance=1e-4)
+    >>> HolderMeshPath(cfg).endswith(".obj")
+    True
+"""
+
+import hashlib
+import json
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Cylinder,  # fmt: skip
+    Mesh,
+    ProximityProperties,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import CoulombFriction
+from pydrake.multibody.tree import SpatialInertia
+
+from plants.validation import ConfigError, check_choice, check_scalar
+
+
+@dataclass
+class ToolholderConfig:
+    """Geometry and contact parameters of the tool and its holder.
+
+    Attributes:
+        tool_radius: Shank radius [m].
+        tool_length: Shank length [m].
+        tool_mass: Tool mass [kg] (2-5 kg).
+        clearance: Bore radius minus tool radius [m].
+        opening: ``radius`` (quarter-circle fillet, the paper's clamp) or ``cone`` (45°).
+        chamfer_radius: Fillet radius, or the cone's height and width [m].
+        bore_depth: Depth of the bore below the holder's top [m]; its bottom is the seat.
+        outer_radius: Holder's outer radius [m].
+        friction: Coulomb friction coefficient μ (static = dynamic).
+        hydroelastic_modulus: Tool's hydroelastic modulus [Pa].
+        dissipation: Hunt-Crossley dissipation [s/m].
+        resolution_hint: Tool's hydroelastic mesh size [m] (its polygon lies inside the true
+            cylinder by about r(1 - cos(h/2r)): 2 mm gives ~25 µm on a 20 mm shank).
+        band_length: Length of each of the tool's two contact bands [m] (below).
+        segments: Facets around the axis of the holder mesh.
+        opening_segments: Facets along the fillet (or cone) profile.
+    """
+
+    tool_radius: float = 0.02
+    tool_length: float = 0.1
+    tool_mass: float = 3.0
+    clearance: float = 1e-4
+    opening: str = "radius"
+    chamfer_radius: float = 0.002
+    bore_depth: float = 0.05
+    outer_radius: float = 0.04
+    friction: float = 0.2
+    hydroelastic_modulus: float = 1e10
+    dissipation: float = 5.0
+    resolution_hint: float = 0.002
+    band_length: float = 0.01
+    segments: int = 64
+    opening_segments: int = 16
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        for name in ("tool_radius", "tool_length", "tool_mass", "clearance", "chamfer_radius", "bore_depth",
+                     "outer_radius", "hydroelastic_modulus", "resolution_hint", "band_length"):  # fmt: skip
+            check_scalar(f"toolholder.{name}", getattr(self, name), positive=True)
+        check_scalar("toolholder.friction", self.friction, nonnegative=True)
+        check_scalar("toolholder.dissipation", self.dissipation, nonnegative=True)
+        check_choice("toolholder.opening", self.opening, ("radius", "cone"))
+        for name in ("segments", "opening_segments"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 4):
+                raise ConfigError(f"toolholder.{name}: {getattr(self, name)!r} is not an integer >= 4")
+        if self.outer_radius <= self.tool_radius + self.clearance + self.chamfer_radius:
+            raise ConfigError("toolholder.outer_radius: must exceed tool_radius + clearance + chamfer_radius")
+        if not 2 * self.band_length <= min(self.tool_length, self.bore_depth - self.chamfer_radius):
+            raise ConfigError("toolholder.band_length: two bands must fit on the tool and in the bore")
+        if self.bore_depth <= self.chamfer_radius:
+            raise ConfigError("toolholder.bore_depth: must exceed chamfer_radius")
+
+    def bore_radius(self) -> float:
+        """r_tool + clearance [m]."""
+        return self.tool_radius + self.clearance
+
+
+def HolderProfile(config: ToolholderConfig) -> list[tuple[float, float]]:
+    """(r, z) [m] of the holder's surface of revolution, from the seat's centre outward and round.
+
+    The holder's top is z = 0; the seat is z = -bore_depth.
+    """
+    rb, rc, d = config.bore_radius(), config.chamfer_radius, config.bore_depth
+    profile = [(0.0, -d), (rb, -d), (rb, -rc)]
+    for a in np.linspace(0.0, np.pi / 2, config.opening_segments + 1)[1:]:
+        if config.opening == "radius":  # fillet centred at (rb + rc, -rc)
+            profile.append((rb + rc - rc * np.cos(a), -rc + rc * np.sin(a)))
+        else:
+            s = a / (np.pi / 2)
+            profile.append((rb + rc * s, -rc + rc * s))
+    base = 0.2 * d
+    profile += [(config.outer_radius, 0.0), (config.outer_radius, -d - base), (0.0, -d - base)]
+    return profile
+
+
+def HolderMeshPath(config: ToolholderConfig) -> str:
+    """Writes (once per geometry) the holder's closed surface mesh as OBJ; returns its path."""
+    config.validate()
+    geometry = {k: v for k, v in asdict(config).items() if k in ("tool_radius", "clearance", "opening",
+                                                                   "chamfer_radius", "bore_depth", "outer_radius",
+                                                                   "segments", "opening_segments")}  # fmt: skip
+    key = hashlib.sha1(json.dumps(geometry, sort_keys=True).encode()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / "basesense_meshes" / f"holder_{key}.obj"
+    if path.exists():
+        return str(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    profile = HolderProfile(config)
+    n = config.segments
+    th = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    lines = []
+    # Axis points once each (profile ends), rings elsewhere; faces wound so normals point out of the solid.
+    index = []
+    count = 0
+    for r, z in profile:
+        if r == 0.0:
+            lines.append(f"v 0 0 {z:.9f}")
+            index.append([count] * n)
+            count += 1
+        else:
+            ring = []
+            for t in th:
+                lines.append(f"v {r * np.cos(t):.9f} {r * np.sin(t):.9f} {z:.9f}")
+                ring.append(count)
+                count += 1
+            index.append(ring)
+    for i in range(len(profile) - 1):
+        a_ring, b_ring = index[i], index[i + 1]
+        for j in range(n):
+            a, b = a_ring[j], a_ring[(j + 1) % n]
+            c, d = b_ring[j], b_ring[(j + 1) % n]
+            for tri in ((a, c, b), (b, c, d)):
+                if len(set(tri)) == 3:
+                    lines.append("f " + " ".join(str(k + 1) for k in tri))
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
+    return str(path)
+
+
+def AddToolholder(plant, config: ToolholderConfig, X_WH: RigidTransform, body=None):
+    """Registers the holder (rigid hydroelastic) on ``body`` (default: the world) at X_WH; returns the geometry id."""
+    body = plant.world_body() if body is None else body
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(props)
+    AddContactMaterial(dissipation=config.dissipation, friction=CoulombFriction(config.friction, config.friction),
+                       properties=props)  # fmt: skip
+    mesh = Mesh(HolderMeshPath(config))
+    if plant.geometry_source_is_registered():
+        plant.RegisterVisualGeometry(body, X_WH, mesh, "toolholder_visual", np.array([0.6, 0.6, 0.65, 1.0]))
+    return plant.RegisterCollisionGeometry(body, X_WH, mesh, "toolholder", props)
+
+
+def AddTool(plant, config: ToolholderConfig, instance=None):
+    """Adds the tool body (compliant hydroelastic cylinder, its frame at the shank's centre, axis z)."""
+    args = ("tool_shank",) if instance is None else ("tool_shank", instance)
+    tool = plant.AddRigidBody(*args, SpatialInertia.SolidCylinderWithMass(config.tool_mass, config.tool_radius,
+                                                                          config.tool_length, [0, 0, 1]))  # fmt: skip
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(config.resolution_hint, config.hydroelastic_modulus, props)
+    AddContactMaterial(dissipation=config.dissipation, friction=CoulombFriction(config.friction, config.friction),
+                       properties=props)  # fmt: skip
+    band = Cylinder(config.tool_radius, config.band_length)
+    for name, z in zip(("tool_band_bottom", "tool_band_mouth"), ToolBandCentres(config), strict=True):
+        plant.RegisterCollisionGeometry(tool, RigidTransform([0.0, 0.0, z]), band, name, props)
+    if plant.geometry_source_is_registered():
+        plant.RegisterVisualGeometry(tool, RigidTransform(), Cylinder(config.tool_radius, config.tool_length),
+                                     "tool_shank_visual", np.array([0.8, 0.5, 0.2, 1.0]))  # fmt: skip
+    return tool
+
+
+def ToolBandCentres(config: ToolholderConfig) -> tuple[float, float]:
+    """z of the two contact bands in the tool frame [m]: the bottom rim, and the bore's mouth when seated."""
+    bottom = -config.tool_length / 2
+    mouth = min(config.bore_depth - config.chamfer_radius, config.tool_length) - config.band_length / 2
+    return bottom + config.band_length / 2, bottom + mouth
+
+
+def ContactWrenchOnTool(plant, plant_context, tool) -> SpatialForce:
+    """The holder's wrench on the tool, at the tool's origin To, expressed in W (from the contact results)."""
+    results = plant.get_contact_results_output_port().Eval(plant_context)
+    if results.num_point_pair_contacts():
+        raise RuntimeError("toolholder: point contact found; the tool/holder pair must be hydroelastic")
+    inspector = plant.get_geometry_query_input_port().Eval(plant_context).inspector()
+    p_WTo = tool.EvalPoseInWorld(plant_context).translation()
+    total = SpatialForce(np.zeros(3), np.zeros(3))
+    for i in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(i)
+        surface = info.contact_surface()
+        body_M = plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_M()))
+        # F_Ac_W acts on body A (the one of geometry M) at the surface centroid C.
+        F_C = info.F_Ac_W() if body_M.index() == tool.index() else -info.F_Ac_W()
+        total = total + F_C.Shift(p_WTo - surface.centroid())
+    return total
