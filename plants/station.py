@@ -20,6 +20,7 @@ Exported output ports:
     true_sensor_wrench, mount_deflection, true_cell_forces, true_gauge_strains: see
         ``plants/ground_truth.py`` (mount dependent).
     plant_state: Full plant state (mount joints first, then the arm) [m, rad, m/s, rad/s].
+    contact_results, body_poses: The plant's (abstract), for contact ground truth.
 
 Example:
     >>> from plants.station import MakeStation, StationConfig
@@ -105,6 +106,8 @@ class StationConfig:
         spoke_plate: Spoke plate mount parameters.
         chain_sensor_link: 0, or k in 1..6 to put a six-axis F/T sensor between joint k and
             link k (``plants/chain_sensor.py``; exported as ``true_chain_sensor_wrench``).
+        contact_model: Drake's ``point``, ``hydroelastic`` or ``hydroelastic_with_fallback``
+            (only geometry added through ``MakeStation(before_finalize=...)`` collides).
     """
 
     arm: str = "tx90l"
@@ -123,6 +126,7 @@ class StationConfig:
     load_cells: LoadCellMountConfig = field(default_factory=LoadCellMountConfig)
     spoke_plate: SpokePlateMountConfig = field(default_factory=SpokePlateMountConfig)
     chain_sensor_link: int = 0
+    contact_model: str = "hydroelastic_with_fallback"
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -147,6 +151,7 @@ class StationConfig:
             raise ConfigError("actuation: builtin_pd needs a discrete plant (time_step > 0)")
         if self.mount != "ideal":
             getattr(self, self.mount).validate()
+        check_choice("contact_model", self.contact_model, ("point", "hydroelastic", "hydroelastic_with_fallback"))
         if self.chain_sensor_link not in range(7):
             raise ConfigError(f"chain_sensor_link: {self.chain_sensor_link} is not 0 or in 1..6")
 
@@ -169,6 +174,7 @@ class Station:
         tcp_frame: The TCP frame E.
         friction: The friction parameters in use.
         config: The config it was built from.
+        extras: What ``before_finalize`` returned.
     """
 
     diagram: object
@@ -180,6 +186,7 @@ class Station:
     tcp_frame: object
     friction: FrictionConfig
     config: StationConfig
+    extras: dict = field(default_factory=dict)
 
     def SetInitialState(self, root_context, q0=None, mount_at_rest: bool = False) -> None:
         """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities.
@@ -210,13 +217,16 @@ def _arm_urdf(arm: str) -> str:
     return str(resources.files("plants.models").joinpath(f"{arm}.urdf"))
 
 
-def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) -> Station:
+def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, before_finalize=None) -> Station:
     """Builds the arm-on-mount world described by ``config``.
 
     Args:
         config: Validated here.
         builder: Optional; when given, systems are added to it and its ports are not
             exported (``Station.diagram`` is then None and the caller wires by name).
+        before_finalize: Optional ``f(plant, arm_instance, tcp_frame) -> dict`` called before
+            the plant is finalized (tools, fixtures, contact geometry); its result is
+            ``Station.extras``.
 
     Returns:
         Station.
@@ -243,7 +253,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
     builder = builder or DiagramBuilder()
     plant_config = MultibodyPlantConfig(
         time_step=config.time_step, discrete_contact_approximation="sap",
-        use_sampled_output_ports=False,
+        use_sampled_output_ports=False, contact_model=config.contact_model,
     )  # fmt: skip
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
 
@@ -301,6 +311,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
             # actuators without PD gains (or with p = d = 0) receives no actuation at all,
             # so a frictionless joint would ignore its motor (test_station_actuation).
             act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd) if e > 0 else 1e-9))
+    extras = before_finalize(plant, arm_instance, tcp_frame) if before_finalize else {}
     plant.Finalize()
 
     nv = plant.num_velocities()
@@ -394,6 +405,8 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
         builder.ExportOutput(arm_state.get_output_port(), "joint_state")
         builder.ExportOutput(plant.get_state_output_port(), "plant_state")
         builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
+        builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+        builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
         for i in range(truth.num_output_ports()):
             port = truth.get_output_port(i)
             builder.ExportOutput(port, port.get_name())
@@ -408,7 +421,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None) ->
         diagram = builder.Build()
         diagram.set_name(f"station_{config.arm}_{config.mount}")
     station = Station(diagram, plant, arm_instance, arm_joints, mount, sensor_frame,
-                      tcp_frame, friction, config)  # fmt: skip
+                      tcp_frame, friction, config, extras)  # fmt: skip
     if diagram is not None:
         plant.SetDefaultPositions(arm_instance, np.asarray(config.q0, dtype=float))
     return station

@@ -38,6 +38,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
@@ -48,8 +49,9 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import CoulombFriction
+from pydrake.multibody.plant import ContactResults, CoulombFriction
 from pydrake.multibody.tree import SpatialInertia
+from pydrake.systems.framework import LeafSystem
 
 from plants.validation import ConfigError, check_choice, check_scalar
 
@@ -216,19 +218,62 @@ def ToolBandCentres(config: ToolholderConfig) -> tuple[float, float]:
     return bottom + config.band_length / 2, bottom + mouth
 
 
-def ContactWrenchOnTool(plant, plant_context, tool) -> SpatialForce:
-    """The holder's wrench on the tool, at the tool's origin To, expressed in W (from the contact results)."""
-    results = plant.get_contact_results_output_port().Eval(plant_context)
+def _wrench_on(results, tool_geometries: set, p_WQ: np.ndarray) -> SpatialForce:
+    """Sum of the hydroelastic contact forces on the geometries ``tool_geometries``, at point Q, in W."""
     if results.num_point_pair_contacts():
         raise RuntimeError("toolholder: point contact found; the tool/holder pair must be hydroelastic")
-    inspector = plant.get_geometry_query_input_port().Eval(plant_context).inspector()
-    p_WTo = tool.EvalPoseInWorld(plant_context).translation()
     total = SpatialForce(np.zeros(3), np.zeros(3))
     for i in range(results.num_hydroelastic_contacts()):
         info = results.hydroelastic_contact_info(i)
         surface = info.contact_surface()
-        body_M = plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_M()))
-        # F_Ac_W acts on body A (the one of geometry M) at the surface centroid C.
-        F_C = info.F_Ac_W() if body_M.index() == tool.index() else -info.F_Ac_W()
-        total = total + F_C.Shift(p_WTo - surface.centroid())
+        # F_Ac_W acts on the body of geometry M, at the surface centroid C.
+        if surface.id_M() in tool_geometries:
+            F_C = info.F_Ac_W()
+        elif surface.id_N() in tool_geometries:
+            F_C = -info.F_Ac_W()
+        else:
+            continue
+        total = total + F_C.Shift(p_WQ - surface.centroid())
     return total
+
+
+def ToolGeometries(plant, tool) -> set:
+    """Collision geometry ids of the tool body."""
+    return set(plant.GetCollisionGeometriesForBody(tool))
+
+
+def ContactWrenchOnTool(plant, plant_context, tool, p_ToQ=(0.0, 0.0, 0.0)) -> SpatialForce:
+    """The holder's wrench on the tool at point Q (p_ToQ in the tool frame; default its origin), in W."""
+    results = plant.get_contact_results_output_port().Eval(plant_context)
+    X_WT = tool.EvalPoseInWorld(plant_context)
+    return _wrench_on(results, ToolGeometries(plant, tool), X_WT @ np.asarray(p_ToQ, float))
+
+
+class ToolContactWrench(LeafSystem):
+    """The holder's wrench on the tool at a point Q fixed on it, in W: ground truth of the insertion.
+
+    Input ports:
+        contact_results: The plant's ContactResults (abstract).
+        body_poses: The plant's body poses (abstract list of RigidTransform).
+
+    Output ports:
+        contact_wrench: F_Q_W [τ (N·m); f (N)] (6).
+
+    Example:
+        >>> # wired by diagrams/insertion.py from the station's exported ports
+    """
+
+    def __init__(self, plant, tool, p_ToQ=(0.0, 0.0, 0.0)):
+        super().__init__()
+        self._ids = ToolGeometries(plant, tool)
+        self._index = int(tool.index())
+        self._p_ToQ = np.asarray(p_ToQ, float)
+        self._results = self.DeclareAbstractInputPort("contact_results",
+                                                      AbstractValue.Make(ContactResults()))  # fmt: skip
+        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self.DeclareVectorOutputPort("contact_wrench", 6, self._calc)
+
+    def _calc(self, context, output) -> None:
+        X_WT = self._poses.Eval(context)[self._index]
+        F = _wrench_on(self._results.Eval(context), self._ids, X_WT @ self._p_ToQ)
+        output.SetFromVector(F.get_coeffs())

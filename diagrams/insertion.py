@@ -1,0 +1,295 @@
+"""Tool-change insertion with admittance control (Gattringer et al. 2021 §6-§7), subtask 6.
+
+The TX90L on its base sensor holds a tool (the gripper's grasp is a weld) above the clamp
+of ``plants/toolholder.py`` and inserts it vertically: the vertical TCP position follows a
+straight-line reference at ``speed`` down to the seated height (position control), while
+the admittance law (``systems/admittance_law.py``) lets the horizontal position (and, where
+the wrench source sees moments, the tilt) give way to the contact wrench, so the opening
+guides the tool in. The commanded pose goes through damped-least-squares differential IK
+(``systems/differential_ik.py``) to the industrial joint position loop at 400 µs.
+
+The tool sits in the gripper displaced by the misalignment (dx, dy in the TCP frame, a tilt
+dθ about the TCP x axis): the robot does not know it, and aims the nominal tool at the bore.
+
+Wrench sources (``sensor``): ``ee_ft`` (an ideal EE force/torque sensor, the paper's ATI
+reference: the true contact wrench at the TCP) or ``none`` (position control only). The base
+sensors (``load_cells``, ``spoke_plate``, through bridges, calibration, compensation and the
+EE solver) are the next step and are refused for now with a message.
+
+Robot stiffness [EST, physical reasoning]: an industrial position loop holds its TCP at
+about 1 N/µm (servo with integral action in series with the gearboxes); here the joint loop
+gains give ~0.8 N/µm laterally at the TCP in the insertion pose, the load cells' transverse
+path adding its own compliance. With that, a misalignment beyond the clearance that the
+opening must absorb costs ~1 N per µm of lateral deflection under position control.
+
+Success (per cycle): the tool reaches its seat (bottom within ``seat_tolerance``) and, after
+a ``filter_ms`` low-pass on the true contact wrench at the TCP, |F| < 100 N and |M| < 20 N·m
+throughout; also reported: the peak lateral force and the time it spends above 25 N.
+
+Example:
+    >>> from diagrams.insertion import InsertionScenario, RunInsertion
+    >>> m = RunInsertion(InsertionScenario(sensor="ee_ft", dx=5e-4))  # doctest: +SKIP
+    >>> m["success"]  # doctest: +SKIP
+    True
+"""
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from diagrams.divergence import AdvanceChecked, MonitorDivergence
+from plants.station import MakeStation, StationConfig
+from plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
+from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from systems.admittance_law import AdmittanceLaw
+from systems.arm_model import ArmModel
+from systems.differential_ik import DampedLeastSquaresIK, SolvePose
+from systems.joint_pd_controller import JointPdController
+
+SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
+#: The paper's success criterion (§7.2).
+FORCE_LIMIT_N, MOMENT_LIMIT_NM, LATERAL_WATCH_N = 100.0, 20.0, 25.0
+
+
+def _station() -> StationConfig:
+    return StationConfig(arm="tx90l", mount="load_cells", contact_model="hydroelastic")
+
+
+def _holder() -> ToolholderConfig:
+    # A 10 mm deep clamp keeps a cycle short; the opening and clearance are the paper's kind.
+    return ToolholderConfig(bore_depth=0.01, tool_length=0.04, band_length=0.004, clearance=1e-4,
+                            chamfer_radius=0.002, friction=0.2)  # fmt: skip
+
+
+@dataclass
+class InsertionScenario:
+    """One insertion (subtask 6).
+
+    Attributes:
+        station: The arm on its base (TX90L on load cells; hydroelastic contact).
+        toolholder: Geometry, clearance, friction of tool and clamp.
+        sensor: ee_ft or none (load_cells, spoke_plate: not yet).
+        dx, dy: Tool displacement in the gripper, TCP frame [m].
+        dtheta: Tool tilt in the gripper about the TCP x axis [rad].
+        holder_position: Holder top centre in W [m].
+        gap: Start height of the tool bottom above the holder top [m].
+        speed: Vertical insertion speed [m/s].
+        hold: Time held at the seated height at the end [s].
+        standoff: The reference stops this far above the seat [m] (the vertical axis is
+            position-controlled: driving the stiff robot into the seat would only measure the
+            robot's stiffness).
+        joint_kp, joint_kd: Joint position loop gains (joint side) [N·m/rad, N·m·s/rad].
+        admittance_mass, admittance_damping, admittance_stiffness: M, D, K per axis
+            [rx, ry, rz, x, y, z] (module docstring of ``systems/admittance_law.py``).
+        admittance_deadband: Per-component deadband [N·m, N].
+        admittance_filter_hz: Low-pass of the measured wrench [Hz].
+        ik_gain: Differential IK pull-in gain [1/s].
+        filter_ms: Low-pass of the true contact wrench for the success criterion [ms].
+        seat_tolerance: Tool bottom above the seat at the end that still counts as seated [m].
+    """
+
+    station: StationConfig = field(default_factory=_station)
+    toolholder: ToolholderConfig = field(default_factory=_holder)
+    sensor: str = "ee_ft"
+    dx: float = 0.0
+    dy: float = 0.0
+    dtheta: float = 0.0
+    holder_position: list[float] = field(default_factory=lambda: [0.75, 0.0, 0.25])
+    gap: float = 1e-3
+    speed: float = 0.01
+    hold: float = 0.2
+    standoff: float = 1e-4
+    joint_kp: list[float] = field(default_factory=lambda: [4e5, 4e5, 2e5, 2e4, 2e4, 5e3])
+    joint_kd: list[float] = field(default_factory=lambda: [2e3, 2e3, 1e3, 60.0, 60.0, 15.0])
+    admittance_mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
+    admittance_damping: list[float] = field(default_factory=lambda: [200.0, 200.0, 200.0, 2e4, 2e4, 2e4])
+    admittance_stiffness: list[float] = field(default_factory=lambda: [0.0] * 6)
+    admittance_deadband: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0])
+    admittance_filter_hz: float = 100.0
+    ik_gain: float = 100.0
+    filter_ms: float = 2.0
+    seat_tolerance: float = 3e-4
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        self.station.validate()
+        self.toolholder.validate()
+        check_choice("sensor", self.sensor, SENSORS)
+        if self.sensor in ("load_cells", "spoke_plate"):
+            raise ConfigError(f"sensor: '{self.sensor}' (base sensors in the insertion loop) is not built yet; "
+                              "use ee_ft or none")  # fmt: skip
+        if self.station.arm != "tx90l":
+            raise ConfigError("station.arm: the tool change is the TX90L experiment; use tx90l")
+        if self.station.contact_model != "hydroelastic":
+            raise ConfigError("station.contact_model: the insertion needs 'hydroelastic' (see plants/toolholder.py)")
+        for name in ("dx", "dy", "dtheta"):
+            check_scalar(name, getattr(self, name))
+        check_vector("holder_position", self.holder_position, size=3)
+        for name in ("gap", "speed", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
+            check_scalar(name, getattr(self, name), positive=True)
+        check_scalar("hold", self.hold, nonnegative=True)
+        for name in ("joint_kp", "joint_kd", "admittance_damping", "admittance_stiffness", "admittance_deadband"):
+            check_vector(name, getattr(self, name), size=6, nonnegative=True)
+        check_vector("admittance_mass", self.admittance_mass, size=6, positive=True)
+
+    def axes(self) -> list[float]:
+        """Compliant admittance axes [rx, ry, rz, x, y, z]: none without a sensor; the EE sensor sees tilt too."""
+        if self.sensor == "none":
+            return [0.0] * 6
+        return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0]
+
+    def X_TcpTool(self) -> RigidTransform:
+        """The tool in the gripper: its top at the TCP, hanging along the TCP z axis (its own z axis
+        pointing back to the gripper, so its bottom rim leads), displaced by the misalignment."""
+        h = self.toolholder
+        return RigidTransform(RotationMatrix.MakeXRotation(self.dtheta), [self.dx, self.dy, 0.0]) @ RigidTransform(
+            RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h.tool_length / 2])
+
+
+#: TCP orientation for the insertion: its z axis straight down.
+R_WTCP = RotationMatrix(RollPitchYaw(np.pi, 0.0, 0.0))
+
+
+def TcpHeights(s: InsertionScenario) -> tuple[float, float]:
+    """(start, seated) TCP heights in W [m] for the nominal tool."""
+    top = s.holder_position[2]
+    L = s.toolholder.tool_length
+    return top + s.gap + L, top - s.toolholder.bore_depth + L + s.standoff
+
+
+def _model(s: InsertionScenario) -> ArmModel:
+    h = s.toolholder
+    return ArmModel("tx90l", tool_mass=h.tool_mass, p_TcpToolcm=(0.0, 0.0, h.tool_length / 2))
+
+
+def MakeInsertionDiagram(s: InsertionScenario):
+    """(diagram, handles) of one insertion; handles: station, ik, law, q_start, logs, seated height."""
+    s.validate()
+    st_cfg = copy.deepcopy(s.station)
+    model = _model(s)
+    z0, z1 = TcpHeights(s)
+    x_h, y_h = s.holder_position[:2]
+    q_start = SolvePose(model, [x_h, y_h, z0], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    st_cfg.q0 = q_start.tolist()
+    h = st_cfg.time_step
+
+    def fixtures(plant, arm_instance, tcp_frame):
+        tool = AddTool(plant, s.toolholder, arm_instance)
+        plant.WeldFrames(tcp_frame, tool.body_frame(), s.X_TcpTool())
+        AddToolholder(plant, s.toolholder, RigidTransform(list(s.holder_position)))
+        return {"tool": tool}
+
+    station = MakeStation(st_cfg, before_finalize=fixtures)
+    # Taught positions: the robot stands deflected on its base (mount tilt, joint sag), and the
+    # holder position it was taught is where its TCP actually is. The nominal reference is
+    # corrected by that static offset, measured once at the settled start.
+    st_ctx = station.diagram.CreateDefaultContext()
+    station.SetInitialState(st_ctx, mount_at_rest=True)
+    p_actual = station.tcp_frame.CalcPoseInWorld(station.plant.GetMyContextFromRoot(st_ctx)).translation()
+    taught = np.array([x_h, y_h, z0]) - p_actual
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", station.diagram)
+    plant, tool = station.plant, station.extras["tool"]
+    # Ground truth: the holder's wrench on the tool at the TCP (the tool's top centre), in W.
+    truth = b.AddNamedSystem("contact_truth", ToolContactWrench(plant, tool, s.X_TcpTool().inverse().translation()))
+    b.Connect(sd.GetOutputPort("contact_results"), truth.GetInputPort("contact_results"))
+    b.Connect(sd.GetOutputPort("body_poses"), truth.GetInputPort("body_poses"))
+    # Reference: down at `speed`, then held.
+    t_move = (z0 - z1) / s.speed
+    times = [0.0, t_move, t_move + s.hold]
+    P = np.array([[x_h, y_h, z0], [x_h, y_h, z1], [x_h, y_h, z1]]).T + taught[:, None]
+    ref = b.AddNamedSystem("tcp_reference", TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, P),
+                                                             output_derivative_order=1))  # fmt: skip
+    law = b.AddNamedSystem("admittance", AdmittanceLaw(s.admittance_mass, s.admittance_damping,
+                                                       s.admittance_stiffness, s.axes(), h,
+                                                       deadband=s.admittance_deadband,
+                                                       filter_hz=s.admittance_filter_hz))  # fmt: skip
+    b.Connect(truth.get_output_port(), law.GetInputPort("measured_wrench"))
+    ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q_start, h, gain=s.ik_gain))
+    # p_d = nominal + admittance offset (translation part), θ = its rotation part.
+    split = b.AddNamedSystem("offset_split", Demultiplexer([3, 3]))
+    b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
+    ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
+    b.Connect(ref.get_output_port(), ref_split.get_input_port())
+    from pydrake.systems.primitives import Adder
+
+    p_sum = b.AddNamedSystem("position_sum", Adder(2, 3))
+    b.Connect(ref_split.get_output_port(0), p_sum.get_input_port(0))
+    b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
+    b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
+    b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
+    G = np.array([plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h))
+    gravity = model.inverse_dynamics(q_start)[1]
+    ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
+    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
+    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    b.Connect(ff.get_output_port(), pd.GetInputPort("feedforward_torque"))
+    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, h),
+            "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
+            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
+            "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
+            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
+    diagram = b.Build()
+    return diagram, {"station": station, "ik": ik, "law": law, "pd": pd, "q_start": q_start, "gravity": gravity,
+                     "G": G, "logs": logs, "tool": tool, "duration": times[-1], "model": model, "taught": taught}
+
+
+def _lowpass(x: np.ndarray, h: float, tau: float) -> np.ndarray:
+    a = 1.0 - np.exp(-h / tau)
+    y = np.empty_like(x)
+    y[:, 0] = x[:, 0]
+    for k in range(1, x.shape[1]):
+        y[:, k] = y[:, k - 1] + a * (x[:, k] - y[:, k - 1])
+    return y
+
+
+def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
+    """Simulates one insertion and scores it; JSON-ready metrics (N, N·m, m, s).
+
+    Raises:
+        DivergenceError: the simulation diverged (named signal and time).
+    """
+    diagram, hd = MakeInsertionDiagram(s)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    station = hd["station"]
+    station.SetInitialState(ctx, mount_at_rest=True)
+    hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
+    sim.Initialize()
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
+    AdvanceChecked(sim, monitor, hd["duration"])
+    h = s.station.time_step
+    data = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data()) for k, lg in hd["logs"].items()}
+    t, F = data["contact_wrench"]
+    Ff = _lowpass(F, h, s.filter_ms * 1e-3)
+    f_abs, m_abs = np.linalg.norm(Ff[3:], axis=0), np.linalg.norm(Ff[:3], axis=0)
+    lateral = np.linalg.norm(Ff[3:5], axis=0)
+    plant = station.plant
+    pc = plant.GetMyContextFromRoot(ctx)
+    X_WT = hd["tool"].EvalPoseInWorld(pc)
+    bottom = X_WT @ np.array([0.0, 0.0, -s.toolholder.tool_length / 2])  # the leading rim (tool frame -z)
+    seat_z = s.holder_position[2] - s.toolholder.bore_depth
+    height = float(bottom[2] - seat_z)
+    seated = height < s.seat_tolerance
+    sat = bool(np.any(data["saturated"][1] > 0.5))
+    metrics = {
+        "sensor": s.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta,
+        "seated": bool(seated), "tool_bottom_above_seat_m": height,
+        "max_force_N": float(f_abs.max()), "max_moment_Nm": float(m_abs.max()),
+        "max_lateral_force_N": float(lateral.max()),
+        "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * h),
+        "filter_ms": s.filter_ms, "saturated": sat,
+        "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat),
+        "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
+    }  # fmt: skip
+    if with_logs:
+        metrics["logs"] = {"t": t.tolist(), "contact_wrench_filtered": Ff.tolist()}
+    return metrics

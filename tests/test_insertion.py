@@ -1,0 +1,64 @@
+"""Tool-change insertion, subtask 6 (issue 7, in progress): DLS IK and the closed loop against contact."""
+
+import numpy as np
+import pytest
+from pydrake.math import RotationMatrix
+
+from diagrams.insertion import R_WTCP, InsertionScenario, RunInsertion
+from plants.validation import ConfigError
+from systems.arm_model import ArmModel
+from systems.differential_ik import DampedLeastSquaresIK, RotationError, RotationFromVector, SolvePose
+
+
+def test_solve_pose_and_dls_steps_reach_the_pose():
+    model = ArmModel("tx90l")
+    q = SolvePose(model, [0.7, 0.1, 0.3], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    model.set_q(q)
+    X = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), model.tcp)
+    np.testing.assert_allclose(X.translation(), [0.7, 0.1, 0.3], atol=1e-9)
+    assert np.linalg.norm(RotationError(R_WTCP.matrix(), X.rotation().matrix())) < 1e-9
+    # The sampled DLS loop pulls a 5 mm / 0.01 rad offset in at rate k (error ~ exp(-k t)).
+    h, k = 4e-4, 100.0
+    ik = DampedLeastSquaresIK(model, R_WTCP, q, h, damping=1e-3, gain=k)
+    ctx = ik.CreateDefaultContext()
+    ik.GetInputPort("position_desired").FixValue(ctx, [0.705, 0.1, 0.3])
+    ik.GetInputPort("rotation_offset").FixValue(ctx, [0.0, 0.01, 0.0])
+    for _ in range(int(0.1 / h)):
+        ctx.SetDiscreteState(ik.EvalUniquePeriodicDiscreteUpdate(ctx))
+    model.set_q(ik.GetOutputPort("joint_desired_state").Eval(ctx)[:6])
+    X = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), model.tcp)
+    bound = 0.005 * np.exp(-k * 0.1) * 2  # first-order decay, twice for the discretization and λ
+    assert np.linalg.norm(X.translation() - [0.705, 0.1, 0.3]) < bound
+    R_d = RotationFromVector([0.0, 0.01, 0.0]) @ R_WTCP.matrix()
+    assert np.linalg.norm(RotationError(R_d, X.rotation().matrix())) < 0.01 * np.exp(-k * 0.1) * 2
+    np.testing.assert_allclose(RotationFromVector([0, 0, np.pi / 2]), RotationMatrix.MakeZRotation(np.pi / 2).matrix(),
+                               atol=1e-12)  # fmt: skip
+
+
+def _short(**kw):
+    return InsertionScenario(gap=5e-4, speed=0.02, hold=0.05, **kw)
+
+
+@pytest.mark.slow
+def test_aligned_tool_seats_without_contact_force_under_position_control():
+    m = RunInsertion(_short(sensor="none"))
+    assert m["seated"] and m["success"] and m["max_force_N"] < 1.0
+
+
+@pytest.mark.slow
+def test_admittance_relieves_the_lateral_force_of_a_misaligned_tool():
+    # 0.5 mm off, five times the clearance: the opening must push the tool over.
+    stiff = RunInsertion(_short(sensor="none", dx=5e-4))
+    soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4))
+    assert stiff["seated"] and soft["seated"]
+    assert soft["time_lateral_above_25N_s"] < 0.5 * stiff["time_lateral_above_25N_s"]
+    assert soft["final_offset_m"][0] < -2e-4  # the commanded TCP moved over towards the bore
+
+
+def test_bad_input():
+    with pytest.raises(ConfigError, match="sensor"):
+        InsertionScenario(sensor="load_cells").validate()
+    with pytest.raises(ConfigError, match="contact_model"):
+        s = InsertionScenario()
+        s.station.contact_model = "point"
+        s.validate()
