@@ -13,6 +13,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
     basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
+    basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -276,6 +277,30 @@ def _run_track(args) -> int:
     return 0
 
 
+def _run_insert(args) -> int:
+    from diagrams.insertion import InsertionScenario, PlotInsertion, RunInsertion
+
+    scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
+    scenario.toolholder.opening = args.opening
+    try:
+        for assignment in args.set or []:
+            ApplyOverride(scenario, assignment)
+        scenario.validate()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    m = RunInsertion(scenario, with_logs=True)
+    PlotInsertion(m, out / "insertion_wrench.png")
+    m.pop("logs")
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    print(f"insert ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, dθ {np.degrees(args.dtheta):g}°): "
+          f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
+          f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
+          f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}")  # fmt: skip
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -353,6 +378,15 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     tr.add_argument("--out", required=True)
     tr.set_defaults(func=_run_track)
+    ins = sub.add_parser("insert", help="one tool insertion (subtask 6) with admittance or position control")
+    ins.add_argument("--sensor", default="ee_ft", choices=["ee_ft", "none", "load_cells", "spoke_plate"])
+    ins.add_argument("--dx", type=float, default=0.0, help="tool displacement in the gripper, TCP x [m]")
+    ins.add_argument("--dy", type=float, default=0.0, help="tool displacement in the gripper, TCP y [m]")
+    ins.add_argument("--dtheta", type=float, default=0.0, help="tool tilt in the gripper about TCP x [rad]")
+    ins.add_argument("--opening", default="radius", choices=["radius", "cone"])
+    ins.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    ins.add_argument("--out", required=True)
+    ins.set_defaults(func=_run_insert)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

@@ -293,3 +293,34 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
     if with_logs:
         metrics["logs"] = {"t": t.tolist(), "contact_wrench_filtered": Ff.tolist()}
     return metrics
+
+
+def PlotInsertion(metrics: dict, path) -> None:
+    """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14 analogue)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(metrics["logs"]["t"])
+    F = np.asarray(metrics["logs"]["contact_wrench_filtered"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, c in enumerate("xyz"):
+        a1.plot(t, F[3 + i], lw=0.9, label=f"f_{c}")
+        a2.plot(t, F[i], lw=0.9, label=f"τ_{c}")
+    a1.plot(t, np.linalg.norm(F[3:], axis=0), "k", lw=0.8, label="|f|")
+    a2.plot(t, np.linalg.norm(F[:3], axis=0), "k", lw=0.8, label="|τ|")
+    for a, lim in ((a1, FORCE_LIMIT_N), (a2, MOMENT_LIMIT_NM)):
+        a.axhline(lim, color="r", ls="--", lw=0.8)
+        a.legend(fontsize=7, ncol=4)
+        a.grid(alpha=0.3)
+    a1.axhline(LATERAL_WATCH_N, color="orange", ls=":", lw=0.8)
+    a1.set_ylabel("contact force at the TCP [N]")
+    a2.set_ylabel("contact moment [N·m]")
+    a2.set_xlabel("t [s]")
+    a1.set_title(f"insertion, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
+                 f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
+                 f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
