@@ -11,16 +11,26 @@ guides the tool in. The commanded pose goes through damped-least-squares differe
 The tool sits in the gripper displaced by the misalignment (dx, dy in the TCP frame, a tilt
 dθ about the TCP x axis): the robot does not know it, and aims the nominal tool at the bore.
 
-Wrench sources (``sensor``): ``ee_ft`` (an ideal EE force/torque sensor, the paper's ATI
-reference: the true contact wrench at the TCP) or ``none`` (position control only). The base
-sensors (``load_cells``, ``spoke_plate``, through bridges, calibration, compensation and the
-EE solver) are the next step and are refused for now with a message.
+Wrench sources (``sensor``):
+- ``ee_ft``: an ideal EE force/torque sensor (the paper's ATI reference): the true contact
+  wrench at the TCP; admittance in x, y and the two tilts;
+- ``load_cells``: the three cells' true forces through their bridges (noise, offsets, ADC;
+  ``systems/load_cell_bridges.py``), the reconstruction with that sensor's exact calibration
+  (issue 4 shows calibration reaching it to 0.04 N), the arm's own wrench removed by the
+  quasi-static model (with the tool) and the result tared at rest before the motion (so the
+  model only has to get the change of the arm's wrench over the insertion right, and the
+  plate's weight and offsets drop out), then the EE solver's pure force through the tool's tip;
+  admittance in x, y only (the reduced sensor sees no EE moment);
+- ``none``: position control only.
+``spoke_plate`` is not wired yet and is refused with a message.
 
 Robot stiffness [EST, physical reasoning]: an industrial position loop holds its TCP at
-about 1 N/µm (servo with integral action in series with the gearboxes); here the joint loop
-gains give ~0.8 N/µm laterally at the TCP in the insertion pose, the load cells' transverse
-path adding its own compliance. With that, a misalignment beyond the clearance that the
-opening must absorb costs ~1 N per µm of lateral deflection under position control.
+up to ~1 N/µm (servo with integral action in series with the gearboxes). On the compliant
+load-cell base (modes from 9 Hz) a joint loop sampled at 400 µs with one tick of delay
+limit-cycles above about 4x the static scenario's gains (seen: 13x rings at 0.16 rad/s),
+so the joint gains here are 4x those (Kd 2x): about 0.1-0.2 N/µm laterally at the TCP with
+the cells' transverse path in series. Under position control a misalignment the opening
+must absorb beyond the clearance then costs ~0.1 N per µm.
 
 Success (per cycle): the tool reaches its seat (bottom within ``seat_tolerance``) and, after
 a ``filter_ms`` low-pass on the true contact wrench at the TCP, |F| < 100 N and |M| < 20 N·m
@@ -48,9 +58,14 @@ from plants.station import MakeStation, StationConfig
 from plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
 from plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from systems.admittance_law import AdmittanceLaw
-from systems.arm_model import ArmModel
+from systems.arm_model import ArmModel, ModelTcpPosition
+from systems.base_wrench_compensator import BaseWrenchCompensator
+from systems.base_wrench_reconstruction import BaseWrenchReconstruction
 from systems.differential_ik import DampedLeastSquaresIK, SolvePose
+from systems.ee_wrench_solver import EEWrenchSolver
 from systems.joint_pd_controller import JointPdController
+from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from systems.tare import Tare
 
 SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
 #: The paper's success criterion (§7.2).
@@ -92,6 +107,10 @@ class InsertionScenario:
         ik_gain: Differential IK pull-in gain [1/s].
         filter_ms: Low-pass of the true contact wrench for the success criterion [ms].
         seat_tolerance: Tool bottom above the seat at the end that still counts as seated [m].
+        settle: Rest before the motion [s]: the start is not quite an equilibrium (the friction
+            model's presliding springs take up their constant torques) and the load cells'
+            mount rings at 9-80 Hz; the base sensor is tared at 5/6 of it.
+        load_cell_bridges: The cells' electronics (``seed`` = the physical sensor).
     """
 
     station: StationConfig = field(default_factory=_station)
@@ -105,8 +124,8 @@ class InsertionScenario:
     speed: float = 0.01
     hold: float = 0.2
     standoff: float = 1e-4
-    joint_kp: list[float] = field(default_factory=lambda: [4e5, 4e5, 2e5, 2e4, 2e4, 5e3])
-    joint_kd: list[float] = field(default_factory=lambda: [2e3, 2e3, 1e3, 60.0, 60.0, 15.0])
+    joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
+    joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
     admittance_mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
     admittance_damping: list[float] = field(default_factory=lambda: [200.0, 200.0, 200.0, 2e4, 2e4, 2e4])
     admittance_stiffness: list[float] = field(default_factory=lambda: [0.0] * 6)
@@ -115,15 +134,19 @@ class InsertionScenario:
     ik_gain: float = 100.0
     filter_ms: float = 2.0
     seat_tolerance: float = 3e-4
+    settle: float = 0.3
+    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         self.station.validate()
         self.toolholder.validate()
         check_choice("sensor", self.sensor, SENSORS)
-        if self.sensor in ("load_cells", "spoke_plate"):
-            raise ConfigError(f"sensor: '{self.sensor}' (base sensors in the insertion loop) is not built yet; "
-                              "use ee_ft or none")  # fmt: skip
+        if self.sensor == "spoke_plate":
+            raise ConfigError("sensor: 'spoke_plate' in the insertion loop is not built yet; use ee_ft, load_cells "
+                              "or none")  # fmt: skip
+        if self.sensor == "load_cells" and self.station.mount != "load_cells":
+            raise ConfigError("sensor: 'load_cells' needs station.mount load_cells")
         if self.station.arm != "tx90l":
             raise ConfigError("station.arm: the tool change is the TX90L experiment; use tx90l")
         if self.station.contact_model != "hydroelastic":
@@ -142,6 +165,8 @@ class InsertionScenario:
         """Compliant admittance axes [rx, ry, rz, x, y, z]: none without a sensor; the EE sensor sees tilt too."""
         if self.sensor == "none":
             return [0.0] * 6
+        if self.sensor == "load_cells":
+            return [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]
         return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0]
 
     def X_TcpTool(self) -> RigidTransform:
@@ -202,15 +227,16 @@ def MakeInsertionDiagram(s: InsertionScenario):
     b.Connect(sd.GetOutputPort("body_poses"), truth.GetInputPort("body_poses"))
     # Reference: down at `speed`, then held.
     t_move = (z0 - z1) / s.speed
-    times = [0.0, t_move, t_move + s.hold]
-    P = np.array([[x_h, y_h, z0], [x_h, y_h, z1], [x_h, y_h, z1]]).T + taught[:, None]
+    times = [0.0, s.settle, s.settle + t_move, s.settle + t_move + s.hold]
+    P = np.array([[x_h, y_h, z0], [x_h, y_h, z0], [x_h, y_h, z1], [x_h, y_h, z1]]).T + taught[:, None]
     ref = b.AddNamedSystem("tcp_reference", TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, P),
                                                              output_derivative_order=1))  # fmt: skip
     law = b.AddNamedSystem("admittance", AdmittanceLaw(s.admittance_mass, s.admittance_damping,
                                                        s.admittance_stiffness, s.axes(), h,
                                                        deadband=s.admittance_deadband,
                                                        filter_hz=s.admittance_filter_hz))  # fmt: skip
-    b.Connect(truth.get_output_port(), law.GetInputPort("measured_wrench"))
+    measured = _load_cell_wrench(b, s, sd, model) if s.sensor == "load_cells" else truth.get_output_port()
+    b.Connect(measured, law.GetInputPort("measured_wrench"))
     ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q_start, h, gain=s.ik_gain))
     # p_d = nominal + admittance offset (translation part), θ = its rotation part.
     split = b.AddNamedSystem("offset_split", Demultiplexer([3, 3]))
@@ -235,11 +261,39 @@ def MakeInsertionDiagram(s: InsertionScenario):
     logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, h),
             "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
+            "measured_wrench": LogVectorOutput(measured, b, h),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
             "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
     diagram = b.Build()
     return diagram, {"station": station, "ik": ik, "law": law, "pd": pd, "q_start": q_start, "gravity": gravity,
                      "G": G, "logs": logs, "tool": tool, "duration": times[-1], "model": model, "taught": taught}
+
+
+def _load_cell_wrench(b, s: InsertionScenario, sd, model):
+    """The EE wrench estimated from the load cells (bridges, reconstruction, tare, EE solver); its output port."""
+    h = s.station.time_step
+    bridges = b.AddNamedSystem("load_cell_bridges", LoadCellBridges(s.load_cell_bridges, h))
+    b.Connect(sd.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
+    cal = s.load_cell_bridges.true_calibration()
+    rec = b.AddNamedSystem("reconstruction", BaseWrenchReconstruction.ForLoadCells(
+        cal["k_w"], cal["d_w"], s.station.load_cells.theta1()))  # fmt: skip
+    b.Connect(bridges.GetOutputPort("cell_voltages"), rec.GetInputPort("voltages"))
+    b.Connect(bridges.GetOutputPort("saturated"), rec.GetInputPort("saturated"))
+    # The arm's own wrench by the quasi-static model, then the tare: what is left is the contact, and the
+    # model only has to be right about the small change of the arm's wrench since the tare.
+    comp = b.AddNamedSystem("compensator", BaseWrenchCompensator(model, "quasi_static", reduced=True))
+    b.Connect(rec.GetOutputPort("h_B_red"), comp.GetInputPort("base_wrench"))
+    b.Connect(sd.GetOutputPort("joint_state"), comp.GetInputPort("joint_state"))
+    tare = b.AddNamedSystem("tare", Tare(3, h, 5 * s.settle / 6))
+    b.Connect(comp.GetOutputPort("external_base_wrench"), tare.get_input_port())
+    # The contact acts near the tool's tip: L below the TCP (the tool hangs along -z of W).
+    tip = (0.0, 0.0, -s.toolholder.tool_length)
+    solver = b.AddNamedSystem("ee_wrench_solver", EEWrenchSolver("contact_point", p_EoC_B=tip))
+    tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
+    b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
+    b.Connect(tare.get_output_port(), solver.GetInputPort("h_B_red"))
+    b.Connect(tcp.get_output_port(), solver.GetInputPort("p_BoEo_B"))
+    return solver.GetOutputPort("F_E_B")
 
 
 def _lowpass(x: np.ndarray, h: float, tau: float) -> np.ndarray:

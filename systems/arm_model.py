@@ -20,6 +20,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
+from pydrake.systems.framework import LeafSystem
 
 from plants.arm_specs import arm_spec
 
@@ -162,3 +163,29 @@ class ArmModel:
     def base_wrench(self, q, v=None, vdot=None) -> np.ndarray:
         """F_B,rob [τ (N·m); f (N)] at Bo in B from q, q̇, q̈ (zeros when None); see ``inverse_dynamics``."""
         return self.inverse_dynamics(q, v, vdot)[0]
+
+
+class ModelTcpPosition(LeafSystem):
+    """p_BoEo_B [m] from the encoder angles through the model's kinematics (B = W), for the EE solver.
+
+    Input ports:
+        joint_state: [q (rad); v (rad/s)] (12).
+
+    Output ports:
+        p_BoEo_B: TCP position in B [m] (3).
+
+    Example:
+        >>> from systems.arm_model import ArmModel, ModelTcpPosition
+        >>> ModelTcpPosition(ArmModel("tx90l")).GetOutputPort("p_BoEo_B").size()
+        3
+    """
+
+    def __init__(self, model: ArmModel):
+        super().__init__()
+        self._model = model
+        self._x = self.DeclareVectorInputPort("joint_state", 12)
+        self.DeclareVectorOutputPort("p_BoEo_B", 3, self._calc)
+
+    def _calc(self, context, output) -> None:
+        self._model.set_q(self._x.Eval(context)[:6])
+        output.SetFromVector(self._model.p_BoEo())

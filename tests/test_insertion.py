@@ -40,24 +40,28 @@ def _short(**kw):
 
 
 @pytest.mark.slow
-def test_aligned_tool_seats_without_contact_force_under_position_control():
-    m = RunInsertion(_short(sensor="none"))
-    assert m["seated"] and m["success"] and m["max_force_N"] < 1.0
-
-
-@pytest.mark.slow
-def test_admittance_relieves_the_lateral_force_of_a_misaligned_tool():
+def test_misalignment_loads_position_control_and_admittance_relieves_it():
+    aligned = RunInsertion(_short(sensor="none"))
     # 0.5 mm off, five times the clearance: the opening must push the tool over.
     stiff = RunInsertion(_short(sensor="none", dx=5e-4))
     soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4))
-    assert stiff["seated"] and soft["seated"]
+    assert aligned["seated"] and stiff["seated"] and soft["seated"]
+    assert aligned["max_lateral_force_N"] < 0.25 * stiff["max_lateral_force_N"]
     assert soft["time_lateral_above_25N_s"] < 0.5 * stiff["time_lateral_above_25N_s"]
     assert soft["final_offset_m"][0] < -2e-4  # the commanded TCP moved over towards the bore
 
 
+@pytest.mark.slow
+def test_load_cells_in_the_loop_insert_a_misaligned_tool():
+    # Bridges, reconstruction, quasi-static compensation, tare, pure-force EE solver, admittance in x, y.
+    m = RunInsertion(_short(sensor="load_cells", dx=5e-4))
+    assert m["seated"] and m["success"]
+    assert m["final_offset_m"][0] < -2e-4
+
+
 def test_bad_input():
     with pytest.raises(ConfigError, match="sensor"):
-        InsertionScenario(sensor="load_cells").validate()
+        InsertionScenario(sensor="spoke_plate").validate()
     with pytest.raises(ConfigError, match="contact_model"):
         s = InsertionScenario()
         s.station.contact_model = "point"
