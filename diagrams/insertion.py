@@ -50,7 +50,8 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput,
+                                       TrajectorySource)  # fmt: skip
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
@@ -243,8 +244,6 @@ def MakeInsertionDiagram(s: InsertionScenario):
     b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
-    from pydrake.systems.primitives import Adder
-
     p_sum = b.AddNamedSystem("position_sum", Adder(2, 3))
     b.Connect(ref_split.get_output_port(0), p_sum.get_input_port(0))
     b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
