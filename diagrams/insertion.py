@@ -50,8 +50,13 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput,
-                                       TrajectorySource)  # fmt: skip
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    Demultiplexer,
+    LogVectorOutput,
+    TrajectorySource,  # fmt: skip
+)
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
