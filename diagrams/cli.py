@@ -14,6 +14,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
+    basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -301,6 +302,30 @@ def _run_insert(args) -> int:
     return 0
 
 
+def _run_insert_envelope(args) -> int:
+    from diagrams.insertion_envelope import InsertionEnvelope
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for sensor in args.sensor:
+        for axis in args.axis:
+            inside, outside = (args.lateral if axis == "lateral" else args.tilt)
+            try:
+                r = InsertionEnvelope(sensor, axis, inside, outside, out / f"{sensor}_{axis}", samples=args.samples,
+                                      seed=args.seed, base=args.set, workers=args.workers,
+                                      progress=not args.no_progress)  # fmt: skip
+            except ConfigError as e:
+                raise UsageError(str(e)) from None
+            results[f"{sensor}/{axis}"] = r
+            unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
+            print(f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
+                  f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)")  # fmt: skip
+    (out / "envelope.json").write_text(json.dumps(results, indent=2))
+    print(f"-> {out / 'envelope.json'}")
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -387,6 +412,21 @@ def _parser() -> argparse.ArgumentParser:
     ins.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     ins.add_argument("--out", required=True)
     ins.set_defaults(func=_run_insert)
+    env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
+    env.add_argument("--sensor", nargs="+", default=["none", "ee_ft", "load_cells"],
+                     choices=["none", "ee_ft", "load_cells"])
+    env.add_argument("--axis", nargs="+", default=["lateral", "tilt"], choices=["lateral", "tilt"])
+    env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried")
+    env.add_argument("--seed", type=int, default=0)
+    env.add_argument("--lateral", nargs=2, type=float, default=[2e-4, 2e-3], metavar=("IN", "OUT"),
+                     help="bracket of the lateral search [m]")
+    env.add_argument("--tilt", nargs=2, type=float, default=[1e-3, 3e-2], metavar=("IN", "OUT"),
+                     help="bracket of the tilt search [rad]")
+    env.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every cycle")
+    env.add_argument("--no-progress", action="store_true")
+    env.add_argument("--out", required=True)
+    env.set_defaults(func=_run_insert_envelope)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

@@ -16,6 +16,8 @@ Registered now:
         (``diagrams/calibration_pose.py``; no operating point to linearize).
     tracking: the PUMA under PD, PID or BSC on a friction-dominated task
         (``diagrams/tracking.py``; linearized at rest, friction off).
+    insertion: one tool insertion with a misalignment (``diagrams/insertion.py``; no
+        operating point to linearize yet).
 
 Example:
     >>> from diagrams.scenarios import GetScenario, MakeConfig
@@ -180,11 +182,20 @@ def _tracking_operating_point(config, continuous: bool):
     return TrackingOperatingPoint(config)
 
 
+def _insertion_run(config) -> dict:
+    from diagrams.insertion import RunInsertion
+
+    m = RunInsertion(config)
+    keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
+    return {"success": float(m["success"]), "seated": float(m["seated"]), **{k: m[k] for k in keys}}
+
+
 def _register_builtin() -> None:
-    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose", "tracking")):
+    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose", "tracking", "insertion")):
         return
     from diagrams.calibration_pose import METRICS as CALIBRATION_METRICS
     from diagrams.calibration_pose import CalibrationPoseScenario
+    from diagrams.insertion import InsertionScenario
     from diagrams.single_joint import PORT_UNITS as SINGLE_UNITS
     from diagrams.single_joint import SingleJointScenario
     from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
@@ -216,4 +227,11 @@ def _register_builtin() -> None:
         config_type=TrackingScenario, run=_tracking_run, operating_point=_tracking_operating_point,
         units=TRACKING_UNITS, metrics=("rms_error_deg", "max_error_deg", "saturated_any"),
         seed_fields=("noise_seed",),
+    ))  # fmt: skip
+    RegisterScenario(ScenarioSpec(
+        name="insertion", description="one tool insertion (subtask 6) with a misalignment, admittance or position",
+        config_type=InsertionScenario, run=_insertion_run, operating_point=None, units={},
+        metrics=("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
+                 "time_lateral_above_25N_s"),
+        seed_fields=("load_cell_bridges.noise_seed",),
     ))  # fmt: skip

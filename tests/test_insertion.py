@@ -66,3 +66,22 @@ def test_bad_input():
         s = InsertionScenario()
         s.station.contact_model = "point"
         s.validate()
+
+
+def test_envelope_bisection_and_cases():
+    from diagrams.insertion_envelope import BisectEnvelope, EnvelopeCases
+
+    calls = []
+
+    def succeeds(a):
+        calls.append(a)
+        return a < 0.37e-3
+
+    inside, outside, n = BisectEnvelope(succeeds, 0.1e-3, 2e-3, rel_tol=0.05)
+    assert inside < 0.37e-3 <= outside and outside - inside <= 0.05 * outside and n == len(calls)
+    with pytest.raises(ConfigError, match="inner end"):
+        BisectEnvelope(succeeds, 1e-3, 2e-3)
+    cases = EnvelopeCases("lateral", 1e-3, 6, seed=2)
+    assert cases == EnvelopeCases("lateral", 1e-3, 6, seed=2)  # seeded
+    np.testing.assert_allclose([np.hypot(c["dx"], c["dy"]) for c in cases], 1e-3)
+    assert {abs(c["dtheta"]) for c in EnvelopeCases("tilt", 0.01, 5, seed=1)} == {0.01}
