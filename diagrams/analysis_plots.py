@@ -23,6 +23,15 @@ import numpy as np  # noqa: E402
 STATUS_COLORS = {"ok": "tab:green", "unstable": "tab:red", "failed": "tab:gray"}
 
 
+def SaveFigure(fig, path, dpi: int = 110) -> Path:
+    """Lays out, writes (PNG) and closes a matplotlib figure; returns the path."""
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def PlotEigenvalues(lin, path) -> Path:
     """z-plane (with the unit circle) or s-plane eigenvalues of a Linearization; writes PNG."""
     lam = lin.eigenvalues()
@@ -43,11 +52,7 @@ def PlotEigenvalues(lin, path) -> Path:
     st = lin.stability()
     ax.set_title(f"{title}\n{st['verdict']}, margin {st['margin']:.3g}", fontsize=9)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def PlotBode(lin, path, max_pairs: int = 6) -> Path:
@@ -70,11 +75,7 @@ def PlotBode(lin, path, max_pairs: int = 6) -> Path:
     a1.set_title("Bode" + (f" (sampled, Nyquist {fmax:g} Hz)" if lin.time_step > 0 else " (continuous)"), fontsize=9)
     for a in (a1, a2):
         a.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def StabilityBoundary1D(x: np.ndarray, radius: np.ndarray) -> list[float]:
@@ -116,11 +117,7 @@ def PlotSweep1D(result, key: str, metric: str, path) -> Path:
     ax.set_ylabel(metric)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path) -> Path:
@@ -144,11 +141,7 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path) -> Path:
     ax.set_xlabel(key_x)
     ax.set_ylabel(key_y)
     ax.set_title("x: unstable (red) / failed (grey); dashed: linearized boundary", fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def PlotObservability(results: dict, path, title: str = "") -> Path:
@@ -171,8 +164,4 @@ def PlotObservability(results: dict, path, title: str = "") -> Path:
     ax.set_title(title or "what each sensor layout sees of the EE wrench", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)

@@ -46,6 +46,24 @@ class UsageError(Exception):
     """A bad command-line argument; printed as one line, exit code 2."""
 
 
+def _configure(scenario, assignments, validate=None):
+    """Applies ``--set key=value`` overrides and validates (``validate`` or ``scenario.validate``);
+    a ConfigError becomes a UsageError. Returns the scenario."""
+    try:
+        for assignment in assignments or []:
+            ApplyOverride(scenario, assignment)
+        (validate or scenario.validate)()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    return scenario
+
+
+def _out_dir(args) -> Path:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def _load_scenario(args) -> StaticScenario:
     if args.config:
         path = Path(args.config)
@@ -71,13 +89,7 @@ def _load_scenario(args) -> StaticScenario:
         scenario.station.q0 = [float(np.radians(x)) for x in args.q_deg]
     if args.settle_time is not None:
         scenario.settle_time = args.settle_time
-    try:
-        for assignment in args.set or []:
-            ApplyOverride(scenario, assignment)
-        scenario.validate()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    return scenario
+    return _configure(scenario, args.set)
 
 
 def _run_static(args) -> int:
@@ -205,14 +217,8 @@ def _run_estimate(args) -> int:
                                   model_seed=args.model_seed)  # fmt: skip
     scenario.station.arm, scenario.station.mount = args.arm, args.mount
     scenario.station.friction_enabled = not args.no_friction
-    try:
-        for assignment in args.set or []:
-            ApplyOverride(scenario, assignment)
-        scenario.validate()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _configure(scenario, args.set)
+    out = _out_dir(args)
     metrics = RunEstimation(scenario)
     if args.compensation != "all":
         metrics["models"] = {first: metrics["models"][first]}
@@ -241,17 +247,15 @@ def _run_track(args) -> int:
         scenario.duration = args.duration
     scenario.station.friction_scale = args.friction_scale
     scenario.bsc_pose_correction = args.pose_correction
-    try:
-        for assignment in args.set or []:
-            ApplyOverride(scenario, assignment)
-        controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
+    controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
+
+    def validate_each():
         for c in controllers:
             scenario.controller = c
             scenario.validate()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+
+    _configure(scenario, args.set, validate_each)
+    out = _out_dir(args)
     runs = RunControllers(scenario, controllers)
     summary = TrackingSummary(scenario, runs)
     (out / "metrics.json").write_text(json.dumps(summary, indent=2))
@@ -283,14 +287,8 @@ def _run_insert(args) -> int:
 
     scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
     scenario.toolholder.opening = args.opening
-    try:
-        for assignment in args.set or []:
-            ApplyOverride(scenario, assignment)
-        scenario.validate()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _configure(scenario, args.set)
+    out = _out_dir(args)
     m = RunInsertion(scenario, with_logs=True)
     PlotInsertion(m, out / "insertion_wrench.png")
     m.pop("logs")
@@ -305,8 +303,7 @@ def _run_insert(args) -> int:
 def _run_insert_envelope(args) -> int:
     from diagrams.insertion_envelope import InsertionEnvelope
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args)
     results = {}
     for sensor in args.sensor:
         for axis in args.axis:

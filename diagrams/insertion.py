@@ -355,10 +355,9 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
 
 def PlotInsertion(metrics: dict, path) -> None:
     """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14 analogue)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from diagrams.analysis_plots import SaveFigure
 
     t = np.asarray(metrics["logs"]["t"])
     F = np.asarray(metrics["logs"]["contact_wrench_filtered"])
@@ -379,6 +378,4 @@ def PlotInsertion(metrics: dict, path) -> None:
     a1.set_title(f"insertion, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
                  f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
                  f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    SaveFigure(fig, path)

@@ -19,6 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from diagrams.analysis_plots import SaveFigure  # noqa: E402
+
 COLORS = {"pd": "tab:gray", "pid": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
 
 
@@ -56,11 +58,7 @@ def PlotJointTracking(runs: dict, path, joint: int | None = None, paper: dict | 
     a1.set_title(f"{first['task']}: joint {j + 1} tracking", fontsize=9)
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def PlotCircle(runs: dict, path) -> Path:
@@ -80,11 +78,7 @@ def PlotCircle(runs: dict, path) -> Path:
     ax.set_title("350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
 
 
 def PlotTorqueTracking(runs: dict, path) -> Path:
@@ -108,8 +102,4 @@ def PlotTorqueTracking(runs: dict, path) -> Path:
     for a in (a1, a2):
         a.legend(fontsize=7)
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return SaveFigure(fig, path)
