@@ -193,7 +193,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     b = DiagramBuilder()
     b.AddNamedSystem("station", station.diagram)
     kp, kd = DEFAULT_GAINS[st_cfg.arm]
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    G = station.gear_ratios()
     h = st_cfg.time_step
     pd = b.AddSystem(JointPdController(kp, kd, G, h))
     amp, freq = MOTION_PARAMETERS[scenario.motion]

@@ -254,7 +254,7 @@ def MakeInsertionDiagram(s: InsertionScenario):
     b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
     b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
     b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
-    G = np.array([plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    G = station.gear_ratios()
     pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h))
     gravity = model.inverse_dynamics(q_start)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))

@@ -286,8 +286,8 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     b = DiagramBuilder()
     station = MakeStation(st_cfg)
     sd = b.AddNamedSystem("station", station.diagram)
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
-    effort = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").effort_limit() for i in range(6)])
+    G = station.gear_ratios()
+    effort = station.effort_limits()
     model = ControllerModel(scenario)
     q0 = np.asarray(st_cfg.q0, float)
     gravity = model.inverse_dynamics(q0)[1]
@@ -377,7 +377,7 @@ def SettledRest(scenario: TrackingScenario, gravity: np.ndarray) -> tuple[list, 
     sim = Simulator(station.diagram)
     ctx = sim.get_mutable_context()
     station.SetInitialState(ctx, mount_at_rest=True)
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    G = station.gear_ratios()
     station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity / G)
     sim.Initialize()
     h = scenario.control_period
@@ -405,7 +405,7 @@ def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, c
         v[scenario.moved_joints()] = scenario.kick
         st.plant.SetVelocities(st.plant.GetMyMutableContextFromRoot(context), st.arm_instance, v)
     handles.encoder.SetAtRest(handles.encoder.GetMyMutableContextFromRoot(context), scenario.station.q0)
-    G = np.array([st.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    G = st.gear_ratios()
     if handles.bsc_loop is not None:
         loop_ctx = handles.bsc_loop.GetMyMutableContextFromRoot(context)
         if not scenario.bsc_feedforward:  # the moved joints' integrals start on the held torque (bumpless)

@@ -188,6 +188,16 @@ class Station:
     config: StationConfig
     extras: dict = field(default_factory=dict)
 
+    def gear_ratios(self) -> np.ndarray:
+        """G of the six motors (motor torque = joint torque / G)."""
+        return np.array([self.plant.GetJointActuatorByName(f"joint_{i + 1}_motor", self.arm_instance)
+                         .default_gear_ratio() for i in range(6)])  # fmt: skip
+
+    def effort_limits(self) -> np.ndarray:
+        """The six motors' effort limits, joint side [N·m]."""
+        return np.array([self.plant.GetJointActuatorByName(f"joint_{i + 1}_motor", self.arm_instance).effort_limit()
+                         for i in range(6)])  # fmt: skip
+
     def SetInitialState(self, root_context, q0=None, mount_at_rest: bool = False) -> None:
         """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities.
 
