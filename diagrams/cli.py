@@ -283,10 +283,11 @@ def _run_track(args) -> int:
 
 
 def _run_insert(args) -> int:
-    from diagrams.insertion import InsertionScenario, PlotInsertion, RunInsertion
+    from diagrams.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
 
     scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
     scenario.toolholder.opening = args.opening
+    scenario.station.mount = MountForSensor(args.sensor)
     _configure(scenario, args.set)
     out = _out_dir(args)
     m = RunInsertion(scenario, with_logs=True)
@@ -411,7 +412,7 @@ def _parser() -> argparse.ArgumentParser:
     ins.set_defaults(func=_run_insert)
     env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
     env.add_argument("--sensor", nargs="+", default=["none", "ee_ft", "load_cells"],
-                     choices=["none", "ee_ft", "load_cells"])
+                     choices=["none", "ee_ft", "load_cells", "spoke_plate"])
     env.add_argument("--axis", nargs="+", default=["lateral", "tilt"], choices=["lateral", "tilt"])
     env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried")
     env.add_argument("--seed", type=int, default=0)

@@ -66,7 +66,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
 
     Args:
-        sensor: ee_ft, load_cells or none.
+        sensor: ee_ft, load_cells, spoke_plate or none (on the base ``MountForSensor`` picks).
         axis: lateral [m] or tilt [rad].
         inside, outside: A magnitude expected inside and one outside the envelope.
         out: Output folder (one sweep per magnitude tried).
@@ -74,6 +74,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
         seed: Seeds the directions.
         base: Extra ``key=value`` overrides of the InsertionScenario for every cycle.
     """
+    from diagrams.insertion import MountForSensor
     from diagrams.sweep import RunSweep, SweepSpec
 
     out = Path(out)
@@ -81,7 +82,8 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
 
     def succeeds(a: float) -> bool:
         cases = EnvelopeCases(axis, a, samples, seed)
-        spec = SweepSpec(scenario="insertion", cases=cases, base=[f"sensor={sensor}", *(base or [])], seed=seed)
+        first = [f"sensor={sensor}", f"station.mount={MountForSensor(sensor)}"]
+        spec = SweepSpec(scenario="insertion", cases=cases, base=[*first, *(base or [])], seed=seed)
         result = RunSweep(spec, out / f"a_{a:.6g}", workers=workers, progress=progress)
         ok = [r["status"] == "ok" and r.get("success") == 1.0 for r in result.rows]
         tried[a] = {"cycles": len(ok), "succeeded": int(sum(ok)),

@@ -13,16 +13,18 @@ in +x: the EE gives way. The commanded pose z_c = z_d + e goes to the inner loop
 (differential IK and the joint position loop).
 
 Per axis [rx, ry, rz, x, y, z] (Drake order): M, D, K (diagonal), and whether the axis is
-compliant (``axes``: unselected axes hold e = 0, i.e. position control, as the paper's
-vertical axis during insertion). Compliance about an axis only makes sense where the wrench
+compliant (``axes``: an unselected axis holds its offset, zero unless it was compliant before,
+i.e. position control, as the paper's vertical axis during insertion). ``SetAxes`` switches axes
+mid-run (force control on in some subtasks, off in others) without a jump: an axis switched off
+keeps the offset it had and stops moving. Compliance about an axis only makes sense where the wrench
 source can observe it (a reduced base sensor sees no EE moment: select translations only).
 
 Sampled every ``period`` [s] with semi-implicit Euler (v⁺ = v + h a, e⁺ = e + h v⁺; stable for
 h·sqrt(K/M) < 2 with D ≥ 0). Before the dynamics the measured wrench passes a per-component
 deadband (|F| ≤ db reads 0, above it F − sign(F)·db, continuous) and a first-order low-pass
 (``filter_hz``; 0 = none). |ė| is clamped to ``velocity_limit`` per axis; ``limited`` says
-where. M, D, K are Context parameters: ``SetGains`` changes them mid-run without a jump in
-the output (e is state; only its dynamics change: bumpless).
+where. M, D, K and the axes are Context parameters: ``SetGains`` changes them mid-run without
+a jump in the output (e is state; only its dynamics change: bumpless).
 
 Input ports:
     measured_wrench: F [τ (N·m); f (N)] at Eo in W (6).
@@ -81,6 +83,7 @@ class AdmittanceLaw(LeafSystem):
             raise ValueError("AdmittanceLaw: period must be > 0 and filter_hz >= 0")
         self._alpha = 1.0 if filter_hz == 0 else 1.0 - np.exp(-2 * np.pi * filter_hz * self._h)
         self._gains_index = self.DeclareNumericParameter(BasicVector(np.concatenate(gains)))
+        self._axes_index = self.DeclareNumericParameter(BasicVector(self._axes))
         self._F = self.DeclareVectorInputPort("measured_wrench", 6)
         self._F_ref = self.DeclareVectorInputPort("wrench_reference", 6)
         self._offset = self.DeclareDiscreteState(6)
@@ -103,6 +106,14 @@ class AdmittanceLaw(LeafSystem):
         self._check_gains(*gains)
         context.get_mutable_numeric_parameter(self._gains_index).SetFromVector(np.concatenate(gains))
 
+    def SetAxes(self, context, axes) -> None:
+        """Selects the compliant axes in ``context`` (1 compliant, 0 position-controlled) [rx, ry, rz, x, y, z];
+        bumpless: an axis switched off holds its current offset."""
+        a = np.asarray(axes, float).ravel()
+        if a.size != 6 or not set(a) <= {0.0, 1.0}:
+            raise ValueError("AdmittanceLaw.SetAxes: axes needs 6 entries, each 0 (position) or 1 (compliant)")
+        context.get_mutable_numeric_parameter(self._axes_index).SetFromVector(a)
+
     def Deadband(self, F: np.ndarray) -> np.ndarray:
         """The deadbanded wrench: 0 within ±db, F − sign(F)·db outside."""
         return np.sign(F) * np.maximum(np.abs(F) - self._db, 0.0)
@@ -119,9 +130,10 @@ class AdmittanceLaw(LeafSystem):
         a = (F_f - F_ref - D * v - K * e) / M
         v_new = v + self._h * a
         limited = np.abs(v_new) > self._vmax
-        v_new = np.clip(v_new, -self._vmax, self._vmax) * self._axes
-        e_new = (e + self._h * v_new) * self._axes
+        axes = context.get_numeric_parameter(self._axes_index).get_value()
+        v_new = np.clip(v_new, -self._vmax, self._vmax) * axes
+        e_new = e + self._h * v_new
         discrete_state.get_mutable_vector(self._offset).SetFromVector(e_new)
         discrete_state.get_mutable_vector(self._velocity).SetFromVector(v_new)
         discrete_state.get_mutable_vector(self._filtered).SetFromVector(F_f)
-        discrete_state.get_mutable_vector(self._limited).SetFromVector((limited & (self._axes > 0)).astype(float))
+        discrete_state.get_mutable_vector(self._limited).SetFromVector((limited & (axes > 0)).astype(float))

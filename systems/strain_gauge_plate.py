@@ -106,3 +106,26 @@ class StrainGaugePlate(SampledBridges):
     def config(self) -> StrainGaugePlateConfig:
         """The configuration (with the seeded truth)."""
         return self._config
+
+
+def PlateModelCalibration(plate, gauges: StrainGaugePlateConfig) -> dict:
+    """The S_m (3x4) [N/V, N·m/V] and h_B,red,off (3) [N, N·m] of eqs. (10)-(14) that invert this plate's
+    quasi-static bridge model exactly: what a perfect calibration of the plate would identify.
+
+    The bridges see u = G E K⁻¹ w_C + o (``gauge_strain_matrix`` E, ``hub_stiffness_matrix`` K at the
+    elastic centre Co, the seeded G and offsets o of ``strain_to_bridge``), with the wrench at Co
+    w_C = (f, M_Bo + p_CoBo × f). S_m is the least-squares inverse of the columns of (f_Bz, M_Bx, M_By);
+    the lateral force's moment about Co (4 mm below Bo) and the in-plane components it cannot see are the
+    plate's own cross-talk, left in as a calibration on gravity data would.
+
+    Args:
+        plate: The mount's geometry (``plants.mount_spoke_plate.SpokePlateMountConfig``).
+        gauges: The bridges (``seed`` = the physical plate).
+    """
+    G, off = gauges.strain_to_bridge()
+    K = plate.hub_stiffness_matrix()
+    A = G @ plate.gauge_strain_matrix() @ np.linalg.inv(K)  # 4 x 6 on w_C = (f, M_C)
+    # (f_Bz, M_Bx, M_By) at Bo: f_z moves no moment between Bo and Co (both on the z axis).
+    A_red = A[:, [2, 3, 4]]
+    S_m = np.linalg.pinv(A_red)
+    return {"S_m": S_m, "h_off": S_m @ off}

@@ -69,6 +69,20 @@ def test_gain_change_is_bumpless():
     assert e2[-1, 3] == pytest.approx(10.0 / 400.0, rel=1e-6)
 
 
+def test_switching_an_axis_off_holds_its_offset_and_on_again_resumes():
+    law = _law()
+    e1, ctx = _run(law, [0, 0, 0, 10.0, 0, 0], 20000)
+    law.SetAxes(ctx, [0, 0, 0, 0, 1, 1])  # x now position-controlled, under the same load
+    e2, _ = _run(law, [0, 0, 0, 10.0, 0, 0], 5000, context=ctx)
+    assert np.all(e2[:, 3] == e1[-1, 3])  # held where it was: no jump back to zero
+    assert law.GetOutputPort("offset_velocity").Eval(ctx)[3] == 0.0
+    law.SetAxes(ctx, XYZ)
+    e3, _ = _run(law, [0, 0, 0, 20.0, 0, 0], 40000, context=ctx)
+    assert e3[-1, 3] == pytest.approx(20.0 / 800.0, rel=1e-6)  # and the spring carries on from there
+    with pytest.raises(ValueError, match="axes"):
+        law.SetAxes(ctx, [0, 0, 0, 1, 1, 0.5])
+
+
 def test_bad_gains_are_refused():
     with pytest.raises(ValueError, match="mass"):
         _law(M=0.0)
