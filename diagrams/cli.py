@@ -14,6 +14,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
+    basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
@@ -301,8 +302,31 @@ def _run_insert(args) -> int:
     return 0
 
 
+def _run_tool_change(args) -> int:
+    from diagrams.insertion import MountForSensor, PlotInsertion
+    from diagrams.tool_change import RunToolChange, ToolChangeScenario
+
+    scenario = ToolChangeScenario(dx=args.dx, dy=args.dy, dtheta=args.dtheta, stop_after=args.stop_after)
+    scenario.insertion.sensor = args.sensor
+    scenario.insertion.station.mount = MountForSensor(args.sensor)
+    _configure(scenario, args.set)
+    out = _out_dir(args)
+    m = RunToolChange(scenario, with_logs=True)
+    PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
+    m.pop("logs")
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    print(f"tool change ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, "
+          f"dθ {np.degrees(args.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
+          f"max |F| {m['max_force_N']:.1f} N, max |M| {m['max_moment_Nm']:.2f} N·m")  # fmt: skip
+    for name, v in m["subtasks"].items():
+        print(f"  {name:11s} {v['t_end_s'] - v['t_start_s']:5.2f} s simulated, {v['wall_s']:6.1f} s wall, "
+              f"peak |F| {v['max_force_N']:6.1f} N")  # fmt: skip
+    print(f"-> {out}")
+    return 0
+
+
 def _run_insert_envelope(args) -> int:
-    from diagrams.insertion_envelope import InsertionEnvelope
+    from diagrams.insertion_envelope import InsertionEnvelope, PlotEnvelope
 
     out = _out_dir(args)
     results = {}
@@ -312,7 +336,8 @@ def _run_insert_envelope(args) -> int:
             try:
                 r = InsertionEnvelope(sensor, axis, inside, outside, out / f"{sensor}_{axis}", samples=args.samples,
                                       seed=args.seed, base=args.set, workers=args.workers,
-                                      progress=not args.no_progress)  # fmt: skip
+                                      progress=not args.no_progress, cycle=args.cycle,
+                                      cycles=args.cycles)  # fmt: skip
             except ConfigError as e:
                 raise UsageError(str(e)) from None
             results[f"{sensor}/{axis}"] = r
@@ -320,6 +345,7 @@ def _run_insert_envelope(args) -> int:
             print(f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
                   f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)")  # fmt: skip
     (out / "envelope.json").write_text(json.dumps(results, indent=2))
+    PlotEnvelope(results, out / "envelope_scatter.png")
     print(f"-> {out / 'envelope.json'}")
     return 0
 
@@ -410,11 +436,25 @@ def _parser() -> argparse.ArgumentParser:
     ins.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     ins.add_argument("--out", required=True)
     ins.set_defaults(func=_run_insert)
+    tc = sub.add_parser("tool-change", help="the nine tool-change subtasks, one cycle")
+    tc.add_argument("--sensor", default="ee_ft", choices=["ee_ft", "none", "load_cells", "spoke_plate"])
+    tc.add_argument("--dx", type=float, default=0.0, help="displacement of subtask 5, TCP x [m]")
+    tc.add_argument("--dy", type=float, default=0.0, help="displacement of subtask 5, TCP y [m]")
+    tc.add_argument("--dtheta", type=float, default=0.0, help="tilt of subtask 5 about TCP x [rad]")
+    tc.add_argument("--stop-after", type=int, default=9, help="last subtask simulated (1-9)")
+    tc.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    tc.add_argument("--out", required=True)
+    tc.set_defaults(func=_run_tool_change)
     env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
     env.add_argument("--sensor", nargs="+", default=["none", "ee_ft", "load_cells"],
                      choices=["none", "ee_ft", "load_cells", "spoke_plate"])
     env.add_argument("--axis", nargs="+", default=["lateral", "tilt"], choices=["lateral", "tilt"])
-    env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried")
+    env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried by the bisection")
+    env.add_argument("--cycles", type=int, default=0,
+                     help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287)")
+    env.add_argument("--cycle", default="tool_change", choices=["tool_change", "insertion"],
+                     help="tool_change: subtasks 5-6 from the cached state after the lift; insertion: subtask 6 "
+                          "alone, the tool misplaced in the gripper")
     env.add_argument("--seed", type=int, default=0)
     env.add_argument("--lateral", nargs=2, type=float, default=[2e-4, 2e-3], metavar=("IN", "OUT"),
                      help="bracket of the lateral search [m]")

@@ -60,9 +60,9 @@ from pydrake.systems.primitives import (
     LogVectorOutput,
     TrajectorySource,  # fmt: skip
 )
-from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
+from diagrams.tcp_path import TcpPath
 from plants.station import MakeStation, StationConfig
 from plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
 from plants.validation import ConfigError, check_choice, check_scalar, check_vector
@@ -74,6 +74,7 @@ from systems.differential_ik import DampedLeastSquaresIK, SolvePose
 from systems.ee_wrench_solver import EEWrenchSolver
 from systems.joint_pd_controller import JointPdController
 from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from systems.parameter_switch import ParameterSwitch
 from systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate, StrainGaugePlateConfig
 from systems.tare import Tare
 
@@ -110,6 +111,7 @@ class InsertionScenario:
         holder_position: Holder top centre in W [m].
         gap: Start height of the tool bottom above the holder top [m].
         speed: Vertical insertion speed [m/s].
+        acceleration: The trajectory generator's path acceleration [m/s²] (``diagrams/tcp_path.py``).
         hold: Time held at the seated height at the end [s].
         standoff: The reference stops this far above the seat [m] (the vertical axis is
             position-controlled: driving the stiff robot into the seat would only measure the
@@ -138,6 +140,7 @@ class InsertionScenario:
     holder_position: list[float] = field(default_factory=lambda: [0.75, 0.0, 0.25])
     gap: float = 1e-3
     speed: float = 0.01
+    acceleration: float = 0.1
     hold: float = 0.2
     standoff: float = 1e-4
     joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
@@ -170,7 +173,7 @@ class InsertionScenario:
         for name in ("dx", "dy", "dtheta"):
             check_scalar(name, getattr(self, name))
         check_vector("holder_position", self.holder_position, size=3)
-        for name in ("gap", "speed", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
+        for name in ("gap", "speed", "acceleration", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("hold", self.hold, nonnegative=True)
         for name in ("joint_kp", "joint_kd", "admittance_damping", "admittance_stiffness", "admittance_deadband"):
@@ -227,13 +230,7 @@ def MakeInsertionDiagram(s: InsertionScenario):
         return {"tool": tool}
 
     station = MakeStation(st_cfg, before_finalize=fixtures)
-    # Taught positions: the robot stands deflected on its base (mount tilt, joint sag), and the
-    # holder position it was taught is where its TCP actually is. The nominal reference is
-    # corrected by that static offset, measured once at the settled start.
-    st_ctx = station.diagram.CreateDefaultContext()
-    station.SetInitialState(st_ctx, mount_at_rest=True)
-    p_actual = station.tcp_frame.CalcPoseInWorld(station.plant.GetMyContextFromRoot(st_ctx)).translation()
-    taught = np.array([x_h, y_h, z0]) - p_actual
+    q_start, taught = TaughtStart(station, model, np.array([x_h, y_h, z0]), q_start)
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
     plant, tool = station.plant, station.extras["tool"]
@@ -241,38 +238,20 @@ def MakeInsertionDiagram(s: InsertionScenario):
     truth = b.AddNamedSystem("contact_truth", ToolContactWrench(plant, tool, s.X_TcpTool().inverse().translation()))
     b.Connect(sd.GetOutputPort("contact_results"), truth.GetInputPort("contact_results"))
     b.Connect(sd.GetOutputPort("body_poses"), truth.GetInputPort("body_poses"))
-    # Reference: down at `speed`, then held.
-    t_move = (z0 - z1) / s.speed
-    times = [0.0, s.settle, s.settle + t_move, s.settle + t_move + s.hold]
-    P = np.array([[x_h, y_h, z0], [x_h, y_h, z0], [x_h, y_h, z1], [x_h, y_h, z1]]).T + taught[:, None]
-    ref = b.AddNamedSystem("tcp_reference", TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, P),
-                                                             output_derivative_order=1))  # fmt: skip
-    law = b.AddNamedSystem("admittance", AdmittanceLaw(s.admittance_mass, s.admittance_damping,
-                                                       s.admittance_stiffness, s.axes(), h,
-                                                       deadband=s.admittance_deadband,
-                                                       filter_hz=s.admittance_filter_hz))  # fmt: skip
-    measured = _base_sensor_wrench(b, s, sd, model) if s.sensor in ("load_cells", "spoke_plate") else \
+    # Reference: down at `speed` (trapezoidal, ``diagrams/tcp_path.py``), then held.
+    path = TcpPath(np.r_[np.array([x_h, y_h, z0]) + taught, 0, 0, 0], t0=s.settle)
+    path.move_to(np.r_[np.array([x_h, y_h, z1]) + taught, 0, 0, 0], s.speed, s.acceleration).dwell(s.hold)
+    times = [0.0, path.time]
+    ref = b.AddNamedSystem("tcp_reference", TrajectorySource(path.trajectory()))
+    measured = _base_sensor_wrench(b, s, sd, model)[0] if s.sensor in ("load_cells", "spoke_plate") else \
         truth.get_output_port()
-    b.Connect(measured, law.GetInputPort("measured_wrench"))
-    ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q_start, h, gain=s.ik_gain))
-    # p_d = nominal + admittance offset (translation part), θ = its rotation part.
-    split = b.AddNamedSystem("offset_split", Demultiplexer([3, 3]))
-    b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
-    ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
-    b.Connect(ref.get_output_port(), ref_split.get_input_port())
-    p_sum = b.AddNamedSystem("position_sum", Adder(2, 3))
-    b.Connect(ref_split.get_output_port(0), p_sum.get_input_port(0))
-    b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
-    b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
-    b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
-    G = station.gear_ratios()
-    pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h))
     gravity = model.inverse_dynamics(q_start)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
-    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
-    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
-    b.Connect(ff.get_output_port(), pd.GetInputPort("feedforward_torque"))
-    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
+    b.Connect(ref.get_output_port(), ref_split.get_input_port())
+    G = station.gear_ratios()
+    law, ik, pd = WireInnerLoop(b, s, sd, G, model, q_start, measured, ref_split.get_output_port(0),
+                                ff.get_output_port())  # fmt: skip
     logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, h),
             "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
@@ -284,9 +263,73 @@ def MakeInsertionDiagram(s: InsertionScenario):
                      "G": G, "logs": logs, "tool": tool, "duration": times[-1], "model": model, "taught": taught}
 
 
-def _base_sensor_wrench(b, s: InsertionScenario, sd, model):
-    """The EE wrench estimated from the base sensor (bridges, reconstruction, compensation, tare, EE solver);
-    its output port."""
+def TaughtStart(station, model: ArmModel, p_nominal, q_guess) -> tuple[np.ndarray, np.ndarray]:
+    """The start joint angles [rad] and the taught offset [m] of a TCP position ``p_nominal`` (W).
+
+    The robot stands deflected on its base (mount tilt, joint sag): the positions it was taught
+    are where its TCP actually was, so its model-frame references carry the static offset
+    ``taught = p_nominal - p_actual`` (measured once at the settled pose ``q_guess``). The start
+    pose solves the model for ``p_nominal + taught``, so that the robot starts where its own
+    reference is: with the offset stepped in at t = 0 instead, the IK would move 0.4 mm at once
+    and the joint loop's damping term kick the base into ringing at its 9-12 Hz modes (seen:
+    ±35 N on the load-cell EE estimate at rest).
+    """
+    ctx = station.diagram.CreateDefaultContext()
+    station.SetInitialState(ctx, q0=q_guess, mount_at_rest=True)
+    p_actual = station.tcp_frame.CalcPoseInWorld(station.plant.GetMyContextFromRoot(ctx)).translation()
+    taught = np.asarray(p_nominal, float) - p_actual
+    return SolvePose(model, p_nominal + taught, R_WTCP, q_guess), taught
+
+
+def WireInnerLoop(b, s: InsertionScenario, sd, G, model: ArmModel, q_start, measured, p_ref, feedforward,
+                  theta_ref=None):  # fmt: skip
+    """Admittance law -> damped-least-squares IK -> joint position loop -> the station's motor command.
+
+    Args:
+        b: The DiagramBuilder; sd: the station inside it; G: its gear ratios (6).
+        measured: Output port of the wrench the law yields to ([τ; f] at the TCP, in W).
+        p_ref: Output port of the nominal TCP position [m] (3); the law's translation offset is added.
+        feedforward: Output port of the joint-side torque feedforward [N·m] (6).
+        theta_ref: Optional output port of a reference rotation vector [rad] (3) added to the law's.
+
+    Returns:
+        (law, ik, joint loop) systems.
+    """
+    h = s.station.time_step
+    law = b.AddNamedSystem("admittance", AdmittanceLaw(s.admittance_mass, s.admittance_damping,
+                                                       s.admittance_stiffness, s.axes(), h,
+                                                       deadband=s.admittance_deadband,
+                                                       filter_hz=s.admittance_filter_hz))  # fmt: skip
+    b.Connect(measured, law.GetInputPort("measured_wrench"))
+    ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q_start, h, gain=s.ik_gain))
+    split = b.AddNamedSystem("offset_split", Demultiplexer([3, 3]))
+    b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
+    p_sum = b.AddNamedSystem("position_sum", Adder(2, 3))
+    b.Connect(p_ref, p_sum.get_input_port(0))
+    b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
+    b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
+    if theta_ref is None:
+        b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
+    else:
+        theta_sum = b.AddNamedSystem("rotation_sum", Adder(2, 3))
+        b.Connect(theta_ref, theta_sum.get_input_port(0))
+        b.Connect(split.get_output_port(0), theta_sum.get_input_port(1))
+        b.Connect(theta_sum.get_output_port(), ik.GetInputPort("rotation_offset"))
+    pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h))
+    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
+    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    b.Connect(feedforward, pd.GetInputPort("feedforward_torque"))
+    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    return law, ik, pd
+
+
+def _base_sensor_wrench(b, s: InsertionScenario, sd, model, free_model=None):
+    """The EE wrench estimated from the base sensor (bridges, reconstruction, compensation, tare, EE solver).
+
+    Returns:
+        (its output port, the compensators' payload switch or None): with ``free_model`` (the arm without
+        the tool) both models compensate and the switch picks the one that matches the grasp.
+    """
     h = s.station.time_step
     if s.sensor == "load_cells":
         bridges = b.AddNamedSystem("load_cell_bridges", LoadCellBridges(s.load_cell_bridges, h))
@@ -308,8 +351,18 @@ def _base_sensor_wrench(b, s: InsertionScenario, sd, model):
     comp = b.AddNamedSystem("compensator", BaseWrenchCompensator(model, "quasi_static", reduced=True))
     b.Connect(rec.GetOutputPort("h_B_red"), comp.GetInputPort("base_wrench"))
     b.Connect(sd.GetOutputPort("joint_state"), comp.GetInputPort("joint_state"))
+    external, switch = comp.GetOutputPort("external_base_wrench"), None
+    if free_model is not None:  # the controller's model follows the grasp: with the tool while it is held
+        free = b.AddNamedSystem("compensator_without_tool", BaseWrenchCompensator(free_model, "quasi_static",
+                                                                                  reduced=True))  # fmt: skip
+        b.Connect(rec.GetOutputPort("h_B_red"), free.GetInputPort("base_wrench"))
+        b.Connect(sd.GetOutputPort("joint_state"), free.GetInputPort("joint_state"))
+        switch = b.AddNamedSystem("payload_switch", ParameterSwitch(3))
+        b.Connect(free.GetOutputPort("external_base_wrench"), switch.GetInputPort("off"))
+        b.Connect(external, switch.GetInputPort("on"))
+        external = switch.get_output_port()
     tare = b.AddNamedSystem("tare", Tare(3, h, 5 * s.settle / 6))
-    b.Connect(comp.GetOutputPort("external_base_wrench"), tare.get_input_port())
+    b.Connect(external, tare.get_input_port())
     # The contact acts near the tool's tip: L below the TCP (the tool hangs along -z of W).
     tip = (0.0, 0.0, -s.toolholder.tool_length)
     solver = b.AddNamedSystem("ee_wrench_solver", EEWrenchSolver("contact_point", p_EoC_B=tip))
@@ -317,10 +370,12 @@ def _base_sensor_wrench(b, s: InsertionScenario, sd, model):
     b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
     b.Connect(tare.get_output_port(), solver.GetInputPort("h_B_red"))
     b.Connect(tcp.get_output_port(), solver.GetInputPort("p_BoEo_B"))
-    return solver.GetOutputPort("F_E_B")
+    return solver.GetOutputPort("F_E_B"), switch
 
 
-def _lowpass(x: np.ndarray, h: float, tau: float) -> np.ndarray:
+def LowPass(x: np.ndarray, h: float, tau: float) -> np.ndarray:
+    """First-order low-pass (time constant ``tau`` [s], exact discretization at ``h`` [s]) along the columns of
+    ``x`` (channels x samples), started at the first sample."""
     a = 1.0 - np.exp(-h / tau)
     y = np.empty_like(x)
     y[:, 0] = x[:, 0]
@@ -339,7 +394,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     station = hd["station"]
-    station.SetInitialState(ctx, mount_at_rest=True)
+    station.SetInitialState(ctx, q0=hd["q_start"], mount_at_rest=True)
     hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
     sim.Initialize()
     monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
@@ -347,7 +402,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
     h = s.station.time_step
     data = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data()) for k, lg in hd["logs"].items()}
     t, F = data["contact_wrench"]
-    Ff = _lowpass(F, h, s.filter_ms * 1e-3)
+    Ff = LowPass(F, h, s.filter_ms * 1e-3)
     f_abs, m_abs = np.linalg.norm(Ff[3:], axis=0), np.linalg.norm(Ff[:3], axis=0)
     lateral = np.linalg.norm(Ff[3:5], axis=0)
     plant = station.plant
@@ -379,8 +434,9 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
     return metrics
 
 
-def PlotInsertion(metrics: dict, path) -> None:
-    """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14 analogue)."""
+def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
+    """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14
+    analogue); ``subtasks`` (name -> t_start_s, t_end_s) shades and labels the tool change's subtasks."""
     import matplotlib.pyplot as plt
 
     from diagrams.analysis_plots import SaveFigure
@@ -398,10 +454,16 @@ def PlotInsertion(metrics: dict, path) -> None:
         a.legend(fontsize=7, ncol=4)
         a.grid(alpha=0.3)
     a1.axhline(LATERAL_WATCH_N, color="orange", ls=":", lw=0.8)
+    for i, (name, v) in enumerate((subtasks or {}).items()):
+        for a in (a1, a2):
+            a.axvspan(v["t_start_s"], v["t_end_s"], color="0.85" if i % 2 else "0.93", zorder=0)
+        a1.text(0.5 * (v["t_start_s"] + v["t_end_s"]), 0.97, name.split("_")[0], transform=a1.get_xaxis_transform(),
+                ha="center", va="top", fontsize=7)  # fmt: skip
     a1.set_ylabel("contact force at the TCP [N]")
     a2.set_ylabel("contact moment [N·m]")
     a2.set_xlabel("t [s]")
-    a1.set_title(f"insertion, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
+    what = "tool change" if subtasks else "insertion"
+    a1.set_title(f"{what}, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
                  f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
                  f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
     SaveFigure(fig, path)

@@ -7,7 +7,9 @@ Gattringer et al. 2021 §7.2 report it as ±0.25 mm / ±0.2° under position con
 of ``samples`` seeded cycles at it succeeds (``diagrams/insertion.py``'s criterion), and the
 boundary is found by bisection between a magnitude inside and one outside. Each magnitude's
 cycles run through the analysis engine's sweep runner (``OUT/a_<magnitude>/results.csv``,
-resumable, one process per core).
+resumable, one process per core). A cycle is, by default, the tool change's subtasks 5 and 6
+restored from the cached state after the lift (``diagrams/tool_change.py``): the paper's
+Monte Carlo, which displaced the tool in subtask 5 of each of its 287 cycles.
 
 Example:
     >>> from diagrams.insertion_envelope import BisectEnvelope
@@ -25,6 +27,27 @@ from plants.validation import ConfigError, check_choice
 AXES = ("lateral", "tilt")
 
 
+def SampledCases(axis: str, largest: float, cycles: int, seed: int) -> tuple[list[dict], np.ndarray]:
+    """``cycles`` misalignments with magnitudes uniform in [0, largest] and random directions (lateral) or
+    signs (tilt), seeded: (sweep cases, their magnitudes [m or rad])."""
+    check_choice("axis", axis, AXES)
+    rng = np.random.default_rng([int(seed), 287])
+    a = rng.uniform(0.0, largest, cycles)
+    if axis == "lateral":
+        phi = rng.uniform(0.0, 2 * np.pi, cycles)
+        return [{"dx": float(m * np.cos(p)), "dy": float(m * np.sin(p))} for m, p in zip(a, phi, strict=True)], a
+    sign = rng.choice([-1.0, 1.0], cycles)
+    return [{"dtheta": float(m * g), "dx": 0.0} for m, g in zip(a, sign, strict=True)], a
+
+
+def EnvelopeFromSamples(magnitudes, succeeded) -> tuple[float, float]:
+    """(largest magnitude below every failure that succeeded, smallest failing magnitude; inf if none failed)."""
+    a, ok = np.asarray(magnitudes, float), np.asarray(succeeded, bool)
+    first_failure = float(a[~ok].min()) if np.any(~ok) else np.inf
+    below = a[ok & (a < first_failure)]
+    return (float(below.max()) if below.size else 0.0), first_failure
+
+
 def EnvelopeCases(axis: str, magnitude: float, samples: int, seed: int) -> list[dict]:
     """``samples`` misalignments of the given magnitude [m or rad], seeded: sweep cases (field -> value)."""
     check_choice("axis", axis, AXES)
@@ -35,9 +58,11 @@ def EnvelopeCases(axis: str, magnitude: float, samples: int, seed: int) -> list[
     return [{"dtheta": float(magnitude * s), "dx": 0.0} for s in rng.choice([-1.0, 1.0], samples)]
 
 
-def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1) -> tuple[float, float, int]:
+def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1,
+                   check_outside: bool = True) -> tuple[float, float, int]:  # fmt: skip
     """Bisects the boundary of ``succeeds(magnitude) -> bool`` between a magnitude that succeeds and one
-    that does not, until the bracket is ``rel_tol`` of the outside end wide.
+    that does not, until the bracket is ``rel_tol`` of the outside end wide. ``check_outside=False``: the
+    outside end is already known to fail (not evaluated again).
 
     Returns:
         (largest magnitude found to succeed, smallest found to fail, evaluations).
@@ -45,10 +70,10 @@ def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1
     Raises:
         ConfigError: if the ends do not bracket the boundary.
     """
-    n = 2
+    n = 1 + int(check_outside)
     if not succeeds(inside):
         raise ConfigError(f"envelope: the inner end {inside:g} already fails; lower it")
-    if succeeds(outside):
+    if check_outside and succeeds(outside):
         raise ConfigError(f"envelope: the outer end {outside:g} still succeeds; raise it")
     while outside - inside > rel_tol * outside:
         mid = 0.5 * (inside + outside)
@@ -60,10 +85,20 @@ def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1
     return inside, outside, n
 
 
+#: What one cycle is: ``tool_change`` (subtasks 5-6 from the cached state after the lift, the default) or
+#: ``insertion`` (subtask 6 alone from a settled start, the tool misplaced in the gripper; cheaper to set up).
+CYCLES = ("tool_change", "insertion")
+
+
 def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out, samples: int = 4, seed: int = 0,
                       base: list | None = None, workers: int | None = None, rel_tol: float = 0.1,
-                      progress: bool = False) -> dict:  # fmt: skip
+                      progress: bool = False, cycle: str = "tool_change", cycles: int = 0) -> dict:  # fmt: skip
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
+
+    With ``cycles`` > 0 a Monte Carlo stage comes first: that many cycles at magnitudes uniform in
+    [0, ``outside``] (``SampledCases``); its largest success below the smallest failure and that failure
+    (``EnvelopeFromSamples``) narrow the bracket the bisection then refines. Its points are returned for
+    the success scatter.
 
     Args:
         sensor: ee_ft, load_cells, spoke_plate or none (on the base ``MountForSensor`` picks).
@@ -72,26 +107,84 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
         out: Output folder (one sweep per magnitude tried).
         samples: Cycles per magnitude.
         seed: Seeds the directions.
-        base: Extra ``key=value`` overrides of the InsertionScenario for every cycle.
+        base: Extra ``key=value`` overrides of every cycle's scenario (ToolChangeScenario: the insertion's
+            fields under ``insertion.``; InsertionScenario for ``cycle="insertion"``).
+        cycle: One of ``CYCLES``.
     """
     from diagrams.insertion import MountForSensor
     from diagrams.sweep import RunSweep, SweepSpec
 
+    check_choice("cycle", cycle, CYCLES)
     out = Path(out)
-    tried = {}
+    tried, known_out = {}, False
+
+    pre = "insertion." if cycle == "tool_change" else ""
+    first = [f"{pre}sensor={sensor}", f"{pre}station.mount={MountForSensor(sensor)}"]
+    if cycle == "tool_change":
+        first.append("stop_after=6")
+
+    def run(cases, folder):
+        spec = SweepSpec(scenario=cycle, cases=cases, base=[*first, *(base or [])], seed=seed)
+        rows = RunSweep(spec, out / folder, workers=workers, progress=progress).rows
+        return rows, [r["status"] == "ok" and r.get("success") == 1.0 for r in rows]
+
+    sampled = []
+    if cycles > 0:
+        cases, mags = SampledCases(axis, outside, cycles, seed)
+        rows, ok = run(cases, "sampled")
+        sampled = [{"magnitude": float(a), **c, "success": bool(k), "status": r["status"],
+                    "max_force_N": float(r.get("max_force_N", np.nan))}
+                   for a, c, k, r in zip(mags, cases, ok, rows, strict=True)]  # fmt: skip
+        lo_s, hi_s = EnvelopeFromSamples(mags, ok)
+        known_out = hi_s < np.inf  # a sampled failure is a failure: no need to confirm it
+        outside = hi_s if known_out else outside
+        inside = max(inside, lo_s)
 
     def succeeds(a: float) -> bool:
-        cases = EnvelopeCases(axis, a, samples, seed)
-        first = [f"sensor={sensor}", f"station.mount={MountForSensor(sensor)}"]
-        spec = SweepSpec(scenario="insertion", cases=cases, base=[*first, *(base or [])], seed=seed)
-        result = RunSweep(spec, out / f"a_{a:.6g}", workers=workers, progress=progress)
-        ok = [r["status"] == "ok" and r.get("success") == 1.0 for r in result.rows]
+        rows, ok = run(EnvelopeCases(axis, a, samples, seed), f"a_{a:.6g}")
         tried[a] = {"cycles": len(ok), "succeeded": int(sum(ok)),
-                    "max_force_N": max(float(r.get("max_force_N", np.nan)) for r in result.rows)}  # fmt: skip
+                    "max_force_N": max(float(r.get("max_force_N", np.nan)) for r in rows)}  # fmt: skip
         return all(ok)
 
-    lo, hi, n = BisectEnvelope(succeeds, inside, outside, rel_tol)
-    return {"sensor": sensor, "axis": axis, "unit": "m" if axis == "lateral" else "rad", "envelope": lo,
+    lo, hi, n = BisectEnvelope(succeeds, inside, outside, rel_tol, check_outside=not (cycles > 0 and known_out))
+    return {"sensor": sensor, "axis": axis, "cycle": cycle, "unit": "m" if axis == "lateral" else "rad", "envelope": lo,
             "first_failure": hi, "magnitudes_tried": n, "samples_per_magnitude": samples,
-            "cycles": sum(v["cycles"] for v in tried.values()),
+            "cycles": sum(v["cycles"] for v in tried.values()) + len(sampled), "sampled": sampled,
             "tried": {f"{k:.6g}": v for k, v in sorted(tried.items())}}  # fmt: skip
+
+
+#: The paper's envelopes (§7.2): (lateral [m], tilt [rad]) without and with admittance control.
+PAPER_ENVELOPE = {"position": (2.5e-4, np.radians(0.2)), "admittance": (1e-3, np.radians(1.0))}
+
+
+def PlotEnvelope(results: dict, path) -> None:
+    """Success scatter over the misalignment magnitude (one row per axis, one colour per source), with each
+    source's envelope and the paper's two envelopes as vertical lines; ``results`` as InsertionEnvelope's,
+    keyed ``sensor/axis``."""
+    import matplotlib.pyplot as plt
+
+    from diagrams.analysis_plots import SaveFigure
+
+    axes_present = [a for a in AXES if any(k.endswith("/" + a) for k in results)]
+    fig, axs = plt.subplots(len(axes_present), 1, figsize=(9, 3.2 * len(axes_present)), squeeze=False)
+    for ax, axis in zip(axs[:, 0], axes_present, strict=True):
+        scale, unit = (1e3, "mm") if axis == "lateral" else (np.degrees(1.0), "deg")
+        for i, (key, r) in enumerate(k for k in results.items() if k[0].endswith("/" + axis)):
+            colour = f"C{i}"
+            pts = [(float(a), v["succeeded"] == v["cycles"], v["max_force_N"]) for a, v in r["tried"].items()]
+            pts += [(p["magnitude"], p["success"], p["max_force_N"]) for p in r.get("sampled", [])]
+            for ok, marker in ((True, "o"), (False, "x")):
+                sel = [(a * scale, f) for a, k, f in pts if k == ok]
+                if sel:
+                    ax.scatter(*zip(*sel, strict=True), c=colour, marker=marker, s=18,
+                               label=f"{key.split('/')[0]} {'success' if ok else 'failure'}")  # fmt: skip
+            ax.axvline(r["envelope"] * scale, color=colour, lw=1.0)
+        for name, ls in (("position", ":"), ("admittance", "--")):
+            ax.axvline(PAPER_ENVELOPE[name][0 if axis == "lateral" else 1] * scale, color="k", ls=ls, lw=0.8,
+                       label=f"paper, {name}")  # fmt: skip
+        ax.axhline(100.0, color="r", ls="--", lw=0.6)
+        ax.set_xlabel(f"{axis} misalignment [{unit}]")
+        ax.set_ylabel("peak |F| at the TCP [N]")
+        ax.legend(fontsize=7, ncol=3)
+        ax.grid(alpha=0.3)
+    SaveFigure(fig, path)

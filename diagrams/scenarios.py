@@ -17,7 +17,8 @@ Registered now:
     tracking: the PUMA under PD, PID or BSC on a friction-dominated task
         (``diagrams/tracking.py``; linearized at rest, friction off).
     insertion: one tool insertion with a misalignment (``diagrams/insertion.py``; no
-        operating point to linearize yet).
+        operating point to linearize yet);
+    tool_change: the nine subtasks of the tool change (``diagrams/tool_change.py``).
 
 Example:
     >>> from diagrams.scenarios import GetScenario, MakeConfig
@@ -190,8 +191,19 @@ def _insertion_run(config) -> dict:
     return {"success": float(m["success"]), "seated": float(m["seated"]), **{k: m[k] for k in keys}}
 
 
+def _tool_change_run(config) -> dict:
+    from diagrams.tool_change import RunToolChange
+
+    m = RunToolChange(config)
+    keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
+    insert = m["subtasks"].get("6_insert", {})
+    return {"success": float(m["success"]), "seated": float(m["seated"]), **{k: m[k] for k in keys},
+            "restored": float(m["restored_subtasks_1_to_4"]), "insert_wall_s": insert.get("wall_s", float("nan"))}
+
+
 def _register_builtin() -> None:
-    if all(n in _REGISTRY for n in ("hold", "single_joint", "calibration_pose", "tracking", "insertion")):
+    names = ("hold", "single_joint", "calibration_pose", "tracking", "insertion", "tool_change")
+    if all(n in _REGISTRY for n in names):
         return
     from diagrams.calibration_pose import METRICS as CALIBRATION_METRICS
     from diagrams.calibration_pose import CalibrationPoseScenario
@@ -200,6 +212,7 @@ def _register_builtin() -> None:
     from diagrams.single_joint import SingleJointScenario
     from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
     from diagrams.static_scenario import StaticScenario
+    from diagrams.tool_change import ToolChangeScenario
     from diagrams.tracking import PORT_UNITS as TRACKING_UNITS
     from diagrams.tracking import TrackingScenario
 
@@ -234,4 +247,12 @@ def _register_builtin() -> None:
         metrics=("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
                  "time_lateral_above_25N_s"),
         seed_fields=("load_cell_bridges.noise_seed",),
+    ))  # fmt: skip
+    RegisterScenario(ScenarioSpec(
+        name="tool_change", description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
+                                        "from the cached state after the lift)",
+        config_type=ToolChangeScenario, run=_tool_change_run, operating_point=None, units={},
+        metrics=("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
+                 "time_lateral_above_25N_s", "restored", "insert_wall_s"),
+        seed_fields=(),  # the noise seeds are part of the cached state's key: one realization per configuration
     ))  # fmt: skip

@@ -75,6 +75,8 @@ class ToolholderConfig:
         resolution_hint: Tool's hydroelastic mesh size [m] (its polygon lies inside the true
             cylinder by about r(1 - cos(h/2r)): 2 mm gives ~25 µm on a 20 mm shank).
         band_length: Length of each of the tool's two contact bands [m] (below).
+        seat_width: Radial width of the seat ring the tool's face stands on [m] (a shoulder, as a
+            tool holder's face seat; a full-face seat would cost SAP ~3x the constraints).
         segments: Facets around the axis of the holder mesh.
         opening_segments: Facets along the fillet (or cone) profile.
     """
@@ -92,13 +94,15 @@ class ToolholderConfig:
     dissipation: float = 5.0
     resolution_hint: float = 0.002
     band_length: float = 0.01
+    seat_width: float = 0.003
     segments: int = 64
     opening_segments: int = 16
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         for name in ("tool_radius", "tool_length", "tool_mass", "clearance", "chamfer_radius", "bore_depth",
-                     "outer_radius", "hydroelastic_modulus", "resolution_hint", "band_length"):  # fmt: skip
+                     "outer_radius", "hydroelastic_modulus", "resolution_hint", "band_length",
+                     "seat_width"):  # fmt: skip
             check_scalar(f"toolholder.{name}", getattr(self, name), positive=True)
         check_scalar("toolholder.friction", self.friction, nonnegative=True)
         check_scalar("toolholder.dissipation", self.dissipation, nonnegative=True)
@@ -110,6 +114,8 @@ class ToolholderConfig:
             raise ConfigError("toolholder.outer_radius: must exceed tool_radius + clearance + chamfer_radius")
         if not 2 * self.band_length <= min(self.tool_length, self.bore_depth - self.chamfer_radius):
             raise ConfigError("toolholder.band_length: two bands must fit on the tool and in the bore")
+        if self.seat_width >= self.bore_radius():
+            raise ConfigError("toolholder.seat_width: must be smaller than the bore's radius")
         if self.bore_depth <= self.chamfer_radius:
             raise ConfigError("toolholder.bore_depth: must exceed chamfer_radius")
 
@@ -121,17 +127,19 @@ class ToolholderConfig:
 def HolderProfile(config: ToolholderConfig) -> list[tuple[float, float]]:
     """(r, z) [m] of the holder's surface of revolution, from the seat's centre outward and round.
 
-    The holder's top is z = 0; the seat is z = -bore_depth.
+    The holder's top is z = 0; the seat is the ring of ``seat_width`` at z = -bore_depth round the
+    bore's bottom edge, with a 1 mm recess inside it.
     """
-    rb, rc, d = config.bore_radius(), config.chamfer_radius, config.bore_depth
-    profile = [(0.0, -d), (rb, -d), (rb, -rc)]
+    rb, rc, d, w = config.bore_radius(), config.chamfer_radius, config.bore_depth, config.seat_width
+    recess = 1e-3  # below the seat ring: the tool's face bears on the ring only
+    profile = [(0.0, -d - recess), (rb - w, -d - recess), (rb - w, -d), (rb, -d), (rb, -rc)]
     for a in np.linspace(0.0, np.pi / 2, config.opening_segments + 1)[1:]:
         if config.opening == "radius":  # fillet centred at (rb + rc, -rc)
             profile.append((rb + rc - rc * np.cos(a), -rc + rc * np.sin(a)))
         else:
             s = a / (np.pi / 2)
             profile.append((rb + rc * s, -rc + rc * s))
-    base = 0.2 * d
+    base = 0.2 * d + recess
     profile += [(config.outer_radius, 0.0), (config.outer_radius, -d - base), (0.0, -d - base)]
     return profile
 
@@ -141,7 +149,8 @@ def HolderMeshPath(config: ToolholderConfig) -> str:
     config.validate()
     geometry = {k: v for k, v in asdict(config).items() if k in ("tool_radius", "clearance", "opening",
                                                                    "chamfer_radius", "bore_depth", "outer_radius",
-                                                                   "segments", "opening_segments")}  # fmt: skip
+                                                                   "segments", "opening_segments", "seat_width")}
+    geometry["profile_version"] = 2  # the seat ring  # fmt: skip
     key = hashlib.sha1(json.dumps(geometry, sort_keys=True).encode()).hexdigest()[:16]
     path = Path(tempfile.gettempdir()) / "basesense_meshes" / f"holder_{key}.obj"
     if path.exists():

@@ -97,7 +97,8 @@ def test_point_contact_does_not_see_the_bore():
 def test_profile_and_bad_geometry():
     cfg = ToolholderConfig()
     r = np.array([p[0] for p in HolderProfile(cfg)])
-    assert np.isclose(r[1], cfg.tool_radius + cfg.clearance) and r.max() == cfg.outer_radius
+    assert np.isclose(r[3], cfg.tool_radius + cfg.clearance) and r.max() == cfg.outer_radius
+    assert np.isclose(r[3] - r[1], cfg.seat_width)  # the seat ring round the bore's bottom edge
     with pytest.raises(ConfigError, match="toolholder.clearance"):
         ToolholderConfig(clearance=-1e-4).validate()
     with pytest.raises(ConfigError, match="toolholder.opening"):
