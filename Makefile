@@ -22,13 +22,14 @@ demo: $(STAMP)
 	$(PY) -m diagrams demo --out out
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json
 	$(PY) -m tests.benchmarks.bench_sweep --out out/bench_sweep.json
 	$(PY) -m tests.benchmarks.bench_estimators --out out/bench_estimators.json
 	$(PY) -m tests.benchmarks.bench_tracking --out out/bench_tracking.json
+	$(PY) -m tests.benchmarks.bench_insertion --out out/bench_insertion.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests tools

@@ -16,6 +16,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
+    basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -350,6 +351,30 @@ def _run_insert_envelope(args) -> int:
     return 0
 
 
+def _run_press(args) -> int:
+    from diagrams.press_loop import AnalyticLimit, PlotPressLoop, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+
+    scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
+    _configure(scenario, args.set)
+    out = _out_dir(args)
+    poles = PressLoopPoles(scenario)
+    m = SimulatePressLoop(scenario, with_logs=True)
+    m["spectral_radius"] = float(np.max(np.abs(poles)))
+    m["poles"] = [[float(p.real), float(p.imag)] for p in poles]
+    try:
+        m["analytic_limit_ratio"] = AnalyticLimit(scenario.position_loop, scenario.pole, scenario.lag)
+    except ConfigError:
+        m["analytic_limit_ratio"] = None
+    PlotPressLoop(m, scenario, out / "press_force.png")
+    m.pop("logs")
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
+    print(f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
+          f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
+          f"{m['force_desired_N']}) -> {out}")  # fmt: skip
+    return 0
+
+
 def _run_demo(args) -> int:
     WriteDemoReport(Path(args.out), short=args.short)
     return 0
@@ -465,6 +490,15 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--no-progress", action="store_true")
     env.add_argument("--out", required=True)
     env.set_defaults(func=_run_insert_envelope)
+    pr = sub.add_parser("press", help="position-based force control (Lange eq. 23) pressing on a contact: poles "
+                                      "and simulation")  # fmt: skip
+    pr.add_argument("--ratio", type=float, required=True, help="assumed over true compliance, Ĉ/C")
+    pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
+    pr.add_argument("--position-loop", default="delay", choices=["delay", "first_order"],
+                    help="G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
+    pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    pr.add_argument("--out", required=True)
+    pr.set_defaults(func=_run_press)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

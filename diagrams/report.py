@@ -52,11 +52,12 @@ def PlotBaseWrench(logs: dict, metrics: dict, path: Path) -> None:
 
 
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
-    """Runs the static scenario for both arms on every mount and the BSC triangle; writes report.md.
+    """Runs the static scenario for both arms on every mount, the BSC triangle and the tool change; writes report.md.
 
     Args:
         out: Output folder (created).
-        short: Short settling (1 s instead of 8 s) and a 5 s triangle instead of 20 s, for tests.
+        short: Short settling (1 s instead of 8 s), a 5 s triangle instead of 20 s and one insertion instead of
+            the tool-change cycle and envelope, for tests.
 
     Returns:
         The metrics of every run, keyed "arm/mount".
@@ -97,6 +98,9 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     tracking, tracking_lines = _tracking_section(out, short)
     results["tracking_triangle"] = tracking
     lines += tracking_lines
+    insertion, insertion_lines = _insertion_section(out, short)
+    results["tool_change"] = insertion
+    lines += insertion_lines
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
@@ -133,3 +137,55 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
                      f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
     lines += ["", "![triangle tracking](tracking_triangle.png)", ""]
     return summary, lines
+
+
+def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
+    """One tool-change cycle on the load cells and a small lateral envelope, beside Gattringer et al. 2021 §7.2.
+
+    Short mode: one insertion subtask (0.5 mm, load cells) instead, no envelope.
+    """
+    from diagrams.insertion import InsertionScenario, PlotInsertion, RunInsertion
+    from diagrams.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
+    from diagrams.tool_change import RunToolChange, ToolChangeScenario
+
+    lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
+    if short:
+        m = RunInsertion(InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05),
+                         with_logs=True)  # fmt: skip
+        PlotInsertion(m, out / "insertion_wrench.png")
+        m.pop("logs")
+        lines += [f"Short mode: one insertion (subtask 6), 0.5 mm off: {'success' if m['success'] else 'failure'}, "
+                  f"peak |F| {m['max_force_N']:.1f} N.", "", "![insertion](insertion_wrench.png)", ""]  # fmt: skip
+        return {"insertion": m}, lines
+    s = ToolChangeScenario(dx=8e-4)
+    s.insertion.sensor = "load_cells"
+    m = RunToolChange(s, with_logs=True)
+    PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
+    m.pop("logs")
+    lines += [
+        "The nine subtasks of §7.1 with the tool displaced 0.8 mm in subtask 5 (eight times the 0.1 mm clearance); "
+        "admittance in x, y from the load cells' estimate in subtasks 1, 4 and 6. True contact wrench at the TCP "
+        f"(2 ms low-pass): {'success' if m['success'] else 'failure'}, peak |F| {m['max_force_N']:.1f} N "
+        f"(limit 100 N), peak |M| {m['max_moment_Nm']:.2f} N·m (limit 20 N·m).",
+        "", "| subtask | simulated [s] | wall [s] | peak |F| [N] | peak lateral [N] | estimate's peak [N] |",
+        "|---|---|---|---|---|---|"]  # fmt: skip
+    for name, v in m["subtasks"].items():
+        lines.append(f"| {name} | {v['t_end_s'] - v['t_start_s']:.2f} | {v['wall_s']:.1f} | {v['max_force_N']:.1f} | "
+                     f"{v['max_lateral_force_N']:.1f} | {v['max_measured_force_N']:.1f} |")  # fmt: skip
+    lines += ["", "![tool change](tool_change_wrench.png)", ""]
+    envelopes = {}
+    for sensor in ("none", "load_cells"):
+        envelopes[f"{sensor}/lateral"] = InsertionEnvelope(sensor, "lateral", 2.5e-4, 2.5e-3, out / "envelope" / sensor,
+                                                           samples=2, rel_tol=0.3)  # fmt: skip
+    PlotEnvelope(envelopes, out / "envelope_scatter.png")
+    pos, adm = envelopes["none/lateral"], envelopes["load_cells/lateral"]
+    lines += [
+        "Small lateral envelope (2 random directions per magnitude, bisection to 30 %; `basesense insert-envelope` "
+        "runs the full study): the largest displacement at which every cycle succeeded.", "",
+        "| control | envelope [mm] | first failure [mm] | cycles | paper [mm] |", "|---|---|---|---|---|",
+        f"| position only | ±{pos['envelope'] * 1e3:.2f} | {pos['first_failure'] * 1e3:.2f} | {pos['cycles']} | "
+        f"±{PAPER_ENVELOPE['position'][0] * 1e3:.2f} |",
+        f"| admittance, load cells | ±{adm['envelope'] * 1e3:.2f} | {adm['first_failure'] * 1e3:.2f} | "
+        f"{adm['cycles']} | ±{PAPER_ENVELOPE['admittance'][0] * 1e3:.2f} |",
+        "", "![envelope](envelope_scatter.png)", ""]  # fmt: skip
+    return {"cycle": m, "envelopes": envelopes}, lines
