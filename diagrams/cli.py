@@ -338,7 +338,7 @@ def _run_insert_envelope(args) -> int:
                 r = InsertionEnvelope(sensor, axis, inside, outside, out / f"{sensor}_{axis}", samples=args.samples,
                                       seed=args.seed, base=args.set, workers=args.workers,
                                       progress=not args.no_progress, cycle=args.cycle,
-                                      cycles=args.cycles)  # fmt: skip
+                                      cycles=args.cycles, rel_tol=args.rel_tol)  # fmt: skip
             except ConfigError as e:
                 raise UsageError(str(e)) from None
             results[f"{sensor}/{axis}"] = r
@@ -485,6 +485,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="bracket of the lateral search [m]")
     env.add_argument("--tilt", nargs=2, type=float, default=[1e-3, 3e-2], metavar=("IN", "OUT"),
                      help="bracket of the tilt search [rad]")
+    env.add_argument("--rel-tol", type=float, default=0.1, help="bisection stops at this bracket width / outer end")
     env.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every cycle")
     env.add_argument("--no-progress", action="store_true")
