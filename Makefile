@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: help demo test bench lint clean
 
 help:
-	@echo "make demo   - create .venv, install, run the static job and the BSC triangle, write out/report.md"
+	@echo "make demo   - create .venv, install, run the main job (static, BSC, tool change, stability), out/report.md"
 	@echo "make test   - create .venv, install, run every test (notebooks included)"
 	@echo "make bench  - run the benchmarks, write out/bench.json"
 	@echo "make lint   - ruff on the package and tests"

@@ -284,6 +284,25 @@ def _run_track(args) -> int:
     return 0
 
 
+def _meshcat(args):
+    """A Meshcat server when ``--meshcat`` was given (its URL is printed), else None."""
+    if not getattr(args, "meshcat", False):
+        return None
+    from pydrake.geometry import StartMeshcat
+
+    meshcat = StartMeshcat()
+    print(f"meshcat: {meshcat.web_url()} (the run is recorded; replay it there)")
+    return meshcat
+
+
+def _hold_meshcat(args) -> None:
+    """Keeps the Meshcat server up after the run until Enter (interactive sessions only)."""
+    import sys
+
+    if getattr(args, "meshcat", False) and sys.stdin.isatty():
+        input("press Enter to close Meshcat ")
+
+
 def _run_insert(args) -> int:
     from diagrams.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
 
@@ -292,7 +311,7 @@ def _run_insert(args) -> int:
     scenario.station.mount = MountForSensor(args.sensor)
     _configure(scenario, args.set)
     out = _out_dir(args)
-    m = RunInsertion(scenario, with_logs=True)
+    m = RunInsertion(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "insertion_wrench.png")
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
@@ -300,6 +319,7 @@ def _run_insert(args) -> int:
           f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
           f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
           f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}")  # fmt: skip
+    _hold_meshcat(args)
     return 0
 
 
@@ -312,7 +332,7 @@ def _run_tool_change(args) -> int:
     scenario.insertion.station.mount = MountForSensor(args.sensor)
     _configure(scenario, args.set)
     out = _out_dir(args)
-    m = RunToolChange(scenario, with_logs=True)
+    m = RunToolChange(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
@@ -323,6 +343,7 @@ def _run_tool_change(args) -> int:
         print(f"  {name:11s} {v['t_end_s'] - v['t_start_s']:5.2f} s simulated, {v['wall_s']:6.1f} s wall, "
               f"peak |F| {v['max_force_N']:6.1f} N")  # fmt: skip
     print(f"-> {out}")
+    _hold_meshcat(args)
     return 0
 
 
@@ -459,6 +480,7 @@ def _parser() -> argparse.ArgumentParser:
     ins.add_argument("--dtheta", type=float, default=0.0, help="tool tilt in the gripper about TCP x [rad]")
     ins.add_argument("--opening", default="radius", choices=["radius", "cone"])
     ins.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    ins.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
     ins.add_argument("--out", required=True)
     ins.set_defaults(func=_run_insert)
     tc = sub.add_parser("tool-change", help="the nine tool-change subtasks, one cycle")
@@ -468,6 +490,7 @@ def _parser() -> argparse.ArgumentParser:
     tc.add_argument("--dtheta", type=float, default=0.0, help="tilt of subtask 5 about TCP x [rad]")
     tc.add_argument("--stop-after", type=int, default=9, help="last subtask simulated (1-9)")
     tc.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    tc.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
     tc.add_argument("--out", required=True)
     tc.set_defaults(func=_run_tool_change)
     env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")

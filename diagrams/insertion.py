@@ -212,7 +212,7 @@ def _model(s: InsertionScenario) -> ArmModel:
     return ArmModel("tx90l", tool_mass=h.tool_mass, p_TcpToolcm=(0.0, 0.0, h.tool_length / 2))
 
 
-def MakeInsertionDiagram(s: InsertionScenario):
+def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     """(diagram, handles) of one insertion; handles: station, ik, law, q_start, logs, seated height."""
     s.validate()
     st_cfg = copy.deepcopy(s.station)
@@ -258,6 +258,10 @@ def MakeInsertionDiagram(s: InsertionScenario):
             "measured_wrench": LogVectorOutput(measured, b, h),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
             "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
+    if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
     return diagram, {"station": station, "ik": ik, "law": law, "pd": pd, "q_start": q_start, "gravity": gravity,
                      "G": G, "logs": logs, "tool": tool, "duration": times[-1], "model": model, "taught": taught}
@@ -384,13 +388,15 @@ def LowPass(x: np.ndarray, h: float, tau: float) -> np.ndarray:
     return y
 
 
-def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
+def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) -> dict:
     """Simulates one insertion and scores it; JSON-ready metrics (N, N·m, m, s).
 
     Raises:
         DivergenceError: the simulation diverged (named signal and time).
     """
-    diagram, hd = MakeInsertionDiagram(s)
+    diagram, hd = MakeInsertionDiagram(s, meshcat)
+    if meshcat is not None:
+        meshcat.StartRecording()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     station = hd["station"]
@@ -429,6 +435,9 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False) -> dict:
         "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat),
         "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
     }  # fmt: skip
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()  # replay it in the browser
     if with_logs:
         metrics["logs"] = {"t": t.tolist(), "contact_wrench_filtered": Ff.tolist()}
     return metrics

@@ -101,6 +101,9 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     insertion, insertion_lines = _insertion_section(out, short)
     results["tool_change"] = insertion
     lines += insertion_lines
+    stability, stability_lines = _stability_section(out, short)
+    results["stability"] = stability
+    lines += stability_lines
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
@@ -189,3 +192,24 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
         f"{adm['cycles']} | ±{PAPER_ENVELOPE['admittance'][0] * 1e3:.2f} |",
         "", "![envelope](envelope_scatter.png)", ""]  # fmt: skip
     return {"cycle": m, "envelopes": envelopes}, lines
+
+
+def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
+    """Lange's pressing loop at Ĉ/C = 1.9 and every loop's limit checked by simulation (the BSC row not in short)."""
+    from diagrams.press_loop import PlotPressLoop, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+    from diagrams.stability_table import StabilityTable, StabilityTableMarkdown
+
+    press = PressLoopScenario(ratio=[1.9])
+    m = SimulatePressLoop(press, with_logs=True)
+    m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
+    PlotPressLoop(m, press, out / "press_force.png")
+    m.pop("logs")
+    rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm")
+    lines = ["# Position-based force control (Lange et al.) and every loop's stability", "",
+             "x_d = x + Ĉ(f − f_d) pressing on a 0.003 mm/N contact (the KR16's vertical compliance) behind an ideal "
+             f"position loop, Ĉ = 1.9 C: max|z| = {m['spectral_radius']:.3f}, final force "
+             f"{m['final_force_N'][0]:.3f} N for f_d = 50 N (the paper: stable for Ĉ < 2C, final value f_d).", "",
+             "![press](press_force.png)", "",
+             "Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
+             *StabilityTableMarkdown(rows), ""]  # fmt: skip
+    return {"press": m, "table": rows}, lines

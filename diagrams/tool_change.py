@@ -187,7 +187,7 @@ def NominalTcpTool(s: ToolChangeScenario) -> RigidTransform:
     return RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, s.insertion.toolholder.tool_length / 2])
 
 
-def MakeToolChangeDiagram(s: ToolChangeScenario):
+def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     """(diagram, handles) of one cycle; handles: station, systems to switch, logs, schedule, ..."""
     s.validate()
     ins = s.insertion
@@ -239,6 +239,10 @@ def MakeToolChangeDiagram(s: ToolChangeScenario):
             "measured_wrench": LogVectorOutput(measured, b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h)}  # fmt: skip
+    if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
     switches = [x for x in (ee, ff, payload) if x is not None]
     return diagram, {"station": station, "law": law, "pd": pd, "switches": switches, "grasp": station.extras["grasp"],
@@ -294,7 +298,7 @@ def _score(Ff, S, h) -> dict:
             "saturated": bool(np.any(S > 0.5))}  # fmt: skip
 
 
-def RunToolChange(s: ToolChangeScenario, with_logs: bool = False) -> dict:
+def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) -> dict:
     """Simulates the cycle up to ``stop_after`` and scores it; JSON-ready metrics (N, N·m, m, s).
 
     ``subtasks[name]`` holds each subtask's wall time and its peaks of the true EE wrench (after
@@ -304,7 +308,9 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False) -> dict:
     Raises:
         DivergenceError: the simulation diverged (named signal and time).
     """
-    diagram, hd = MakeToolChangeDiagram(s)
+    diagram, hd = MakeToolChangeDiagram(s, meshcat)
+    if meshcat is not None:
+        meshcat.StartRecording()
     ins, h = s.insertion, s.insertion.station.time_step
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
@@ -366,6 +372,9 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False) -> dict:
                         and not sat),
         "subtasks": subtasks,
     }  # fmt: skip
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()  # replay it in the browser
     if with_logs:
         lg = hd["logs"]["ee_wrench"].FindLog(ctx)
         metrics["logs"] = {"t": lg.sample_times().tolist(),

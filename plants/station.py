@@ -417,6 +417,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
         builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
         builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+        builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")  # for visualizers
         for i in range(truth.num_output_ports()):
             port = truth.get_output_port(i)
             builder.ExportOutput(port, port.get_name())

@@ -1,0 +1,105 @@
+"""Every loop's stability limit, from the analysis engine and checked by simulation on both sides.
+
+For each loop the limit of its gain is bisected on the spectral radius of ``LinearizeSampled``
+(``diagrams/stability_limit.py``), then the loop is simulated at ``margin`` inside and outside
+it (5 % by default, the issue's largest step): the row agrees when the inside run converges and
+the outside run diverges. Loops:
+
+- Lange's position-based force control (``diagrams/press_loop.py``): Ĉ/C behind G(z) = z⁻¹
+  (paper: 2), behind 0.2 z⁻¹/(1 − 0.8 z⁻¹) (paper: 10), with the force one tick late (paper: 1),
+  and the scale of a diagonal Ĉ on a coupled three-axis C (ρ(I − k Ĉ C⁻¹) = 1);
+- the admittance law in contact (``diagrams/admittance_contact_loop.py``): the smallest desired
+  inertia M at the insertion's damping against the robot's lateral stiffness;
+- base sensor control (``diagrams/tracking.py``, optional: a minute of simulation): the BSC
+  integral gain on the PUMA's joint 1 (``ConfirmLimit``).
+
+Example:
+    >>> from diagrams.stability_table import StabilityTable
+    >>> rows = StabilityTable(include_bsc=False)  # doctest: +SKIP
+    >>> all(r["agree"] for r in rows)  # doctest: +SKIP
+    True
+"""
+
+import numpy as np
+
+from diagrams.admittance_contact_loop import (
+    AdmittanceContactPoles,
+    AdmittanceContactScenario,
+    SimulateAdmittanceContact,
+)
+from diagrams.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+from diagrams.stability_limit import BisectStabilityLimit
+
+#: The coupled three-axis compliance of the multi-axis row [m/N] (KR16-like: 0.030 mm/N lateral, 0.003
+#: vertical, a lateral-vertical coupling) and the diagonal Ĉ identified for it.
+C3 = np.array([[3.0e-5, 0.0, 4.0e-6], [0.0, 3.0e-5, 0.0], [4.0e-6, 0.0, 3.0e-6]])
+C3_HAT = np.diag([2.5e-5, 2.5e-5, 2.0e-6])
+
+
+def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margin, rel_tol=1e-7) -> dict:
+    found = BisectStabilityLimit(radius, stable, unstable, rel_tol=rel_tol, name=parameter)
+    inside_factor, outside_factor = (1 - margin, 1 + margin) if unstable > stable else (1 + margin, 1 - margin)
+    inside, outside = simulate(make(found.value * inside_factor)), simulate(make(found.value * outside_factor))
+    return {"loop": loop, "parameter": parameter, "limit": found.value, "paper": paper,
+            "inside": found.value * inside_factor, "outside": found.value * outside_factor,
+            "inside_converged": inside["converged"], "outside_diverged": outside["diverged"],
+            "agree": bool(inside["converged"] and not inside["diverged"] and outside["diverged"])}  # fmt: skip
+
+
+def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None) -> list[dict]:
+    """The rows (module docstring); ``out``: the folder for the BSC confirmation sweep."""
+    rows = []
+    for loop, kw in (("Lange, G = z⁻¹", {}), ("Lange, G = 0.2z⁻¹/(1 − 0.8z⁻¹)", {"position_loop": "first_order"}),
+                     ("Lange, force one tick late", {"lag": 1})):  # fmt: skip
+        def make(r, kw=kw):
+            return PressLoopScenario(ratio=[r], duration=4.0, **kw)
+
+        paper = AnalyticLimit(kw.get("position_loop", "delay"), 0.8, kw.get("lag", 0))
+        rows.append(_row(loop, "Ĉ/C", lambda r, make=make: float(np.max(np.abs(PressLoopPoles(make(r))))), make,
+                         SimulatePressLoop, 0.5 * paper, 1.5 * paper, paper, margin))  # fmt: skip
+
+    def make3(k):
+        return PressLoopScenario(compliance_matrix=C3.tolist(), C_hat_matrix=(k * C3_HAT).tolist(),
+                                 contact_pose=[0.0] * 3, force_desired=[5.0, -5.0, 40.0], start_force=[0.0, 0.0, 10.0],
+                                 duration=4.0)  # fmt: skip
+
+    rho = float(np.max(np.abs(np.linalg.eigvals(np.eye(3) - C3_HAT @ np.linalg.inv(C3)))))
+    rows.append(_row("Lange, three coupled axes", "scale k of Ĉ", lambda k: float(np.max(np.abs(PressLoopPoles(
+        make3(k))))), make3, SimulatePressLoop, 1.0, 5.0, f"ρ(I − ĈC⁻¹) = {rho:.3f} at k = 1", margin))  # fmt: skip
+
+    def make_adm(M):
+        return AdmittanceContactScenario(mass=M)
+
+    rows.append(_row("admittance in contact (D = 2e4 N·s/m, k = 1.3e5 N/m)", "M [kg]",
+                     lambda M: float(np.max(np.abs(AdmittanceContactPoles(make_adm(M))))), make_adm,
+                     SimulateAdmittanceContact, 20.0, 0.5, "h·D/2 = 4.0 (explicit damping)", margin))  # fmt: skip
+    if include_bsc:
+        rows.append(_bsc_row(margin, out))
+    return rows
+
+
+def _bsc_row(margin: float, out) -> dict:
+    import tempfile
+
+    from diagrams.tracking import ConfirmLimit, TrackingScenario
+
+    s = TrackingScenario(task="triangle", controller="bsc")
+    r = ConfirmLimit(s, "bsc", out or tempfile.mkdtemp(), factors=(1 - margin, 1 + margin))
+    (_, g_in, st_in, _), (_, g_out, st_out, _) = r["rows"]
+    return {"loop": "BSC integral loop, PUMA joint 1 on six_axis", "parameter": "K_I [1/s]", "limit": r["limit"],
+            "paper": "—", "inside": g_in, "outside": g_out, "inside_converged": st_in == "ok",
+            "outside_diverged": st_out == "unstable",
+            "agree": bool(st_in == "ok" and st_out == "unstable")}  # fmt: skip
+
+
+def StabilityTableMarkdown(rows: list[dict]) -> list[str]:
+    """The rows as a markdown table."""
+    lines = ["| loop | gain | limit (linearized) | paper | at the inside step | at the outside step | agree |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        paper = f"{r['paper']:.4g}" if isinstance(r["paper"], float) else r["paper"]
+        lines.append(f"| {r['loop']} | {r['parameter']} | {r['limit']:.6g} | {paper} | "
+                     f"{r['inside']:.4g}: {'converges' if r['inside_converged'] else 'does not converge'} | "
+                     f"{r['outside']:.4g}: {'diverges' if r['outside_diverged'] else 'does not diverge'} | "
+                     f"{'yes' if r['agree'] else 'NO'} |")  # fmt: skip
+    return lines
