@@ -187,6 +187,7 @@ def SimulatePressLoop(s: PressLoopScenario, with_logs: bool = False) -> dict:
     converged = bool(not diverged and err[-k:].max() < 1e-2 * err[:k].max())  # the error has decayed 100-fold
     out = {"diverged": diverged, "converged": converged, "time_s": float(t),
            "final_force_N": F[:, -1].tolist(), "force_desired_N": f_d.tolist(),
+           "final_pose_m": hd["logs"]["pose"].FindLog(ctx).data()[:, -1].tolist(),
            "predicted_final_force_N": f_inf.tolist(),
            "max_abs_force_N": float(np.max(np.abs(F)))}  # fmt: skip
     if with_logs:

@@ -1,0 +1,57 @@
+"""Compliance identification from pressing data (Lange et al. eqs. 18, 22; issue 8, item 1)."""
+
+import numpy as np
+import pytest
+
+from diagrams.press_loop import PressLoopPoles, PressLoopScenario, SimulatePressLoop
+from systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
+
+
+def test_eq18_recovers_the_local_compliance_and_contact_height_within_its_noise():
+    rng = np.random.default_rng(4)
+    c, z_e, sigma = 3e-6, 0.25, 2e-7  # 0.003 mm/N, 0.2 µm encoder-level noise
+    fz = np.linspace(10.0, 200.0, 25)
+    f = np.column_stack([rng.normal(0, 0.5, fz.size), rng.normal(0, 0.5, fz.size), fz])
+    z = z_e - c * fz + rng.normal(0, sigma, fz.size)
+    fit = IdentifyContactCompliance(z, f)
+    assert abs(fit["c_z"][2] - c) < 4 * fit["std"][1] and fit["std"][1] < 0.01 * c
+    assert abs(fit["z_e"] - z_e) < 4 * fit["std"][0]
+    assert fit["residual_rms_m"] == pytest.approx(sigma, rel=0.4)
+
+
+def _posture_data(rng, c_q, c_e, n_samples=6):
+    J = rng.normal(0, 0.5, (6, 6))
+    r_z = np.array([0.0, 0.0, 1.0])
+    z_e = rng.uniform(0.1, 0.3)
+    F = np.column_stack([rng.normal(0, 0.5, (n_samples, 3)), rng.normal(0, 1.0, (n_samples, 2)),
+                         np.linspace(20.0, 120.0, n_samples)])  # fmt: skip
+    z = np.array([z_e - r_z @ (J[3:] @ (c_q * (J.T @ Fj)) + np.r_[0, 0, c_e * Fj[5]]) for Fj in F])
+    return {"z": z, "f": F, "J": J, "r_z": r_z}, z_e
+
+
+def test_eq22_separates_joint_and_environment_compliance_over_postures():
+    rng = np.random.default_rng(7)
+    c_q = np.array([2e-7, 4e-7, 5e-7, 3e-6, 4e-6, 6e-6])  # rad/(N·m), distal joints softer
+    c_e = 1e-6
+    data = [_posture_data(rng, c_q, c_e) for _ in range(10)]
+    fit = IdentifyJointCompliance([d for d, _ in data])
+    np.testing.assert_allclose(fit["c_q"], c_q, rtol=1e-6)
+    assert fit["c_e_z"] == pytest.approx(c_e, rel=1e-6)
+    np.testing.assert_allclose(fit["z_e"], [z for _, z in data], atol=1e-12)
+    with pytest.raises(ValueError, match="rank deficient"):
+        IdentifyJointCompliance([data[0][0]])  # one posture cannot separate six joints
+
+
+def test_identified_compliance_makes_the_pressing_loop_deadbeat():
+    # Press with a cautious Ĉ = 0.3 C at three force levels, record the loop's (x, f) at rest, identify C by eq. 18,
+    # and use it: behind G = z⁻¹ the loop's pole moves to 1 − Ĉ/C = 0, the force reached in one tick.
+    C = 3e-6
+    z, f = [], []
+    for fd in (20.0, 50.0, 90.0):
+        m = SimulatePressLoop(PressLoopScenario(compliance=[C], ratio=[0.3], force_desired=[fd], duration=1.0))
+        f.append(m["final_force_N"][0])
+        z.append(m["final_pose_m"][0])  # where the simulated position loop holds the TCP
+    fit = IdentifyContactCompliance(np.array(z), np.column_stack([np.zeros(3), np.zeros(3), f]))
+    assert fit["c_z"][2] == pytest.approx(C, rel=1e-9)
+    poles = PressLoopPoles(PressLoopScenario(compliance=[C], ratio=[fit["c_z"][2] / C]))
+    assert np.max(np.abs(poles)) < 1e-6
