@@ -45,6 +45,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from diagrams.signals import LowPass
 from diagrams.static_scenario import DEFAULT_GAINS
 from plants.mount_modes import MountModes
 from plants.station import MakeStation, StationConfig
@@ -132,12 +133,7 @@ class _StepWrench(LeafSystem):
 
 
 def _lowpass(x: np.ndarray, h: float, f_hz: float) -> np.ndarray:
-    a = 1.0 - np.exp(-2 * np.pi * f_hz * h)
-    y = np.empty_like(x)
-    y[:, 0] = x[:, 0]
-    for k in range(1, x.shape[1]):
-        y[:, k] = y[:, k - 1] + a * (x[:, k] - y[:, k - 1])
-    return y
+    return LowPass(x, h, 1.0 / (2 * np.pi * f_hz))
 
 
 def _differentiate(q: np.ndarray, h: float, f_hz: float) -> tuple[np.ndarray, np.ndarray]:

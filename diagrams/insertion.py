@@ -62,6 +62,7 @@ from pydrake.systems.primitives import (
 )
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
+from diagrams.signals import LowPass
 from diagrams.tcp_path import TcpPath
 from plants.station import MakeStation, StationConfig
 from plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
@@ -375,17 +376,6 @@ def _base_sensor_wrench(b, s: InsertionScenario, sd, model, free_model=None):
     b.Connect(tare.get_output_port(), solver.GetInputPort("h_B_red"))
     b.Connect(tcp.get_output_port(), solver.GetInputPort("p_BoEo_B"))
     return solver.GetOutputPort("F_E_B"), switch
-
-
-def LowPass(x: np.ndarray, h: float, tau: float) -> np.ndarray:
-    """First-order low-pass (time constant ``tau`` [s], exact discretization at ``h`` [s]) along the columns of
-    ``x`` (channels x samples), started at the first sample."""
-    a = 1.0 - np.exp(-h / tau)
-    y = np.empty_like(x)
-    y[:, 0] = x[:, 0]
-    for k in range(1, x.shape[1]):
-        y[:, k] = y[:, k - 1] + a * (x[:, k] - y[:, k - 1])
-    return y
 
 
 def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) -> dict:

@@ -62,11 +62,11 @@ from diagrams.insertion import (
     MOMENT_LIMIT_NM,
     R_WTCP,
     InsertionScenario,
-    LowPass,
     TaughtStart,
     WireInnerLoop,
     _base_sensor_wrench,
 )
+from diagrams.signals import LowPass
 from diagrams.tcp_path import TcpPath
 from plants.station import MakeStation
 from plants.toolholder import AddTool, AddToolholder, ToolContactWrench
