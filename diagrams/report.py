@@ -178,12 +178,12 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
     lines += ["", "![tool change](tool_change_wrench.png)", ""]
     envelopes = {}
     for sensor in ("none", "load_cells"):
-        envelopes[f"{sensor}/lateral"] = InsertionEnvelope(sensor, "lateral", 2.5e-4, 2.5e-3, out / "envelope" / sensor,
-                                                           samples=2, rel_tol=0.3)  # fmt: skip
+        envelopes[f"{sensor}/lateral"] = InsertionEnvelope(sensor, "lateral", 4e-4, 2.4e-3, out / "envelope" / sensor,
+                                                           samples=2, rel_tol=0.4)  # fmt: skip
     PlotEnvelope(envelopes, out / "envelope_scatter.png")
     pos, adm = envelopes["none/lateral"], envelopes["load_cells/lateral"]
     lines += [
-        "Small lateral envelope (2 random directions per magnitude, bisection to 30 %; `basesense insert-envelope` "
+        "Small lateral envelope (2 random directions per magnitude, bisection to 40 %; `basesense insert-envelope` "
         "runs the full study): the largest displacement at which every cycle succeeded.", "",
         "| control | envelope [mm] | first failure [mm] | cycles | paper [mm] |", "|---|---|---|---|---|",
         f"| position only | ±{pos['envelope'] * 1e3:.2f} | {pos['first_failure'] * 1e3:.2f} | {pos['cycles']} | "
