@@ -375,6 +375,8 @@ def _run_insert_envelope(args) -> int:
 def _run_press(args) -> int:
     from diagrams.press_loop import AnalyticLimit, PlotPressLoop, PressLoopPoles, PressLoopScenario, SimulatePressLoop
 
+    if args.model == "arm":
+        return _run_press_arm(args)
     scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
     _configure(scenario, args.set)
     out = _out_dir(args)
@@ -393,6 +395,26 @@ def _run_press(args) -> int:
     print(f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
           f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
           f"{m['force_desired_N']}) -> {out}")  # fmt: skip
+    return 0
+
+
+def _run_press_arm(args) -> int:
+    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario
+
+    scenario = _configure(StiffContactScenario(ratio=args.ratio, lag=args.lag), args.set)
+    out = _out_dir(args)
+    m = RunStiffContact(scenario, with_logs=True)
+    if m.get("contact"):
+        PlotStiffContact(m, out / "stiff_contact.png")
+    m.pop("logs", None)
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    if not m.get("contact"):
+        print(f"press (arm, Ĉ/C {args.ratio:g}): the TCP never touched the table -> {out}")
+        return 0
+    print(f"press (TX90L on the table, Ĉ/C {args.ratio:g}, lag {args.lag}): "
+          f"{'diverged' if m['diverged'] else 'settled' if m['settled'] else 'not settled'}; overshoot "
+          f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
+          f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N -> {out}")  # fmt: skip
     return 0
 
 
@@ -518,8 +540,10 @@ def _parser() -> argparse.ArgumentParser:
                                       "and simulation")  # fmt: skip
     pr.add_argument("--ratio", type=float, required=True, help="assumed over true compliance, Ĉ/C")
     pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
+    pr.add_argument("--model", default="arm", choices=["arm", "analytic"],
+                    help="arm: the TX90L pressing on a table (diagrams/stiff_contact.py); analytic: the loop of §III-B")
     pr.add_argument("--position-loop", default="delay", choices=["delay", "first_order"],
-                    help="G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
+                    help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
     pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     pr.add_argument("--out", required=True)
     pr.set_defaults(func=_run_press)

@@ -1,0 +1,295 @@
+"""An industrial arm pressing on a table under position-based force control (Lange et al. §III, §VI).
+
+The TX90L on its base (six_axis by default: stiff), its TCP pointing down, approaches a table
+at ``approach_speed`` (20 mm/s, the paper's) and presses with f_d. The table is a unilateral
+spring on the TCP, vertical ``compliance`` (0.003 mm/N, the KR16's vertical figure, here all in
+the contact) and lateral ``lateral_compliance`` (0.030 mm/N, anchored where it touched down);
+a stiff EE sensor reads its force exactly, at the instant the encoders are read (condition 2).
+``PositionBasedForceControl`` runs at ``force_period`` (4 ms, an RSI cycle) on the vertical
+axis only (eq. 33: x, y position-controlled), x from the model's kinematics of the joint
+encoders (the mount's deflection is then part of the compliance, as the paper's joint
+compliance is); its x_d goes through damped-least-squares IK to the joint position loop at
+400 µs: the real position loop G(z), a lag of ~1/ik_gain.
+
+Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 % of f_d after
+the first contact) and its steady-state error; impact peak; diverged.
+
+Example:
+    >>> from diagrams.stiff_contact import StiffContactScenario, RunStiffContact
+    >>> m = RunStiffContact(StiffContactScenario(ratio=1.0))  # doctest: +SKIP
+    >>> abs(m["steady_state_error_N"]) < 0.5  # doctest: +SKIP
+    True
+"""
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Multiplexer, TrajectorySource
+
+from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from diagrams.insertion import R_WTCP
+from diagrams.tcp_path import TcpPath
+from plants.station import MakeStation, StationConfig
+from plants.validation import check_scalar, check_vector
+from systems.arm_model import ArmModel, ModelTcpPosition
+from systems.differential_ik import DampedLeastSquaresIK, SolvePose
+from systems.joint_pd_controller import JointPdController
+from systems.position_based_force_control import PositionBasedForceControl
+
+
+def _station() -> StationConfig:
+    return StationConfig(arm="tx90l", mount="six_axis")
+
+
+@dataclass
+class StiffContactScenario:
+    """Pressing on a table.
+
+    Attributes:
+        station: The arm on its base.
+        table_height: z of the table's surface [m].
+        tcp_xy: Where the TCP presses [m] (W).
+        start_height: TCP height above the table at the start [m].
+        approach_speed: Approach speed [m/s].
+        approach_depth: How far below the table the reference goes [m] (so that contact is certain, §IV-B).
+        compliance: Vertical compliance of the contact [m/N].
+        lateral_compliance: Lateral compliance of the contact [m/N].
+        force_desired: f_d, the table's push on the TCP (up) [N].
+        ratio: Ĉ/C on the vertical axis [-].
+        lag: 1: the force one force-control tick late.
+        force_period: Period of the force law [s].
+        contact_threshold: |f| above which the TCP is in contact [N].
+        joint_kp, joint_kd, joint_ki: Joint position loop gains (joint side) [N·m/rad, N·m·s/rad, N·m/(rad·s)]:
+            the integral makes the loop reach its command under load (G(1) = I, which eq. 27 needs; zero
+            gives the PD loop's bias).
+        ik_gain: Differential IK gain [1/s].
+        duration: Simulated time [s].
+        settle_band: Band around f_d for the settling time [-] (0.02: ±2 %).
+    """
+
+    station: StationConfig = field(default_factory=_station)
+    table_height: float = 0.2
+    tcp_xy: list[float] = field(default_factory=lambda: [0.7, 0.0])
+    start_height: float = 0.004
+    approach_speed: float = 0.02
+    approach_depth: float = 0.002
+    compliance: float = 3e-6
+    lateral_compliance: float = 3e-5
+    force_desired: float = 50.0
+    ratio: float = 1.0
+    lag: int = 0
+    force_period: float = 4e-3
+    contact_threshold: float = 2.0
+    joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
+    joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
+    joint_ki: list[float] = field(default_factory=lambda: [1.2e6, 1.2e6, 6e5, 6e4, 6e4, 1.6e4])
+    ik_gain: float = 100.0
+    duration: float = 1.0
+    settle_band: float = 0.02
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        self.station.validate()
+        check_vector("tcp_xy", self.tcp_xy, size=2)
+        for name in ("start_height", "approach_speed", "compliance", "lateral_compliance", "force_desired", "ratio",
+                     "force_period", "ik_gain", "duration", "settle_band"):  # fmt: skip
+            check_scalar(name, getattr(self, name), positive=True)
+        for name in ("approach_depth", "contact_threshold"):
+            check_scalar(name, getattr(self, name), nonnegative=True)
+        check_scalar("table_height", self.table_height)
+        for name in ("joint_kp", "joint_kd", "joint_ki"):
+            check_vector(name, getattr(self, name), size=6, nonnegative=True)
+
+
+class TableContact(LeafSystem):
+    """A unilateral spring table on a body point: the wrench it applies (to the plant) and reads (the sensor).
+
+    Input ports:
+        body_poses: The plant's body poses (abstract).
+        p_WQ: Unused placeholder for the sensed point (kept for wiring symmetry); none.
+
+    Output ports:
+        spatial_forces: ExternallyAppliedSpatialForce list for the plant (abstract).
+        force: The table's force on the TCP [N] (3, W): up while pressed.
+    """
+
+    def __init__(self, body_index, p_BQ, z_table: float, k_z: float, k_xy: float):
+        super().__init__()
+        self._index, self._p = body_index, np.asarray(p_BQ, float)
+        self._z, self._kz, self._kxy = float(z_table), float(k_z), float(k_xy)
+        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._anchor = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))  # [x, y, touching]
+        self.DeclarePerStepDiscreteUpdateEvent(self._update)
+        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                       self._calc_spatial)  # fmt: skip
+        self.DeclareVectorOutputPort("force", 3, self._calc_force)
+
+    def _point(self, context) -> np.ndarray:
+        return self._poses.Eval(context)[int(self._index)] @ self._p
+
+    def Force(self, context) -> np.ndarray:
+        """The table's force on the point [N] (W)."""
+        p = self._point(context)
+        a = context.get_discrete_state(self._anchor).get_value()
+        depth = self._z - p[2]
+        if depth <= 0:
+            return np.zeros(3)
+        anchor = a[:2] if a[2] > 0.5 else p[:2]
+        return np.r_[-self._kxy * (p[:2] - anchor), self._kz * depth]
+
+    def _update(self, context, discrete_state) -> None:
+        p = self._point(context)
+        a = context.get_discrete_state(self._anchor).get_value()
+        if p[2] < self._z:
+            new = a if a[2] > 0.5 else np.r_[p[:2], 1.0]
+        else:
+            new = np.zeros(3)
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(new)
+
+    def _calc_force(self, context, output) -> None:
+        output.SetFromVector(self.Force(context))
+
+    def _calc_spatial(self, context, output) -> None:
+        f = ExternallyAppliedSpatialForce()
+        f.body_index, f.p_BoBq_B = self._index, self._p
+        f.F_Bq_W = SpatialForce(np.zeros(3), self.Force(context))
+        output.set_value([f])
+
+
+def MakeStiffContactDiagram(s: StiffContactScenario):
+    """(diagram, handles) of the pressing run."""
+    s.validate()
+    cfg = copy.deepcopy(s.station)
+    model = ArmModel(cfg.arm)
+    x_t, y_t = s.tcp_xy
+    z0 = s.table_height + s.start_height
+    q0 = SolvePose(model, [x_t, y_t, z0], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    cfg.q0 = q0.tolist()
+    station = MakeStation(cfg)
+    h = cfg.time_step
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", station.diagram)
+    tcp_body = station.tcp_frame.body()
+    X_BT = station.tcp_frame.GetFixedPoseInBodyFrame()
+    table = b.AddNamedSystem("table", TableContact(tcp_body.index(), X_BT.translation(), s.table_height,
+                                                   1.0 / s.compliance, 1.0 / s.lateral_compliance))  # fmt: skip
+    b.Connect(sd.GetOutputPort("body_poses"), table.GetInputPort("body_poses"))
+    b.Connect(table.GetOutputPort("spatial_forces"), sd.GetInputPort("applied_spatial_force"))
+    # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).
+    tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
+    b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
+    path = TcpPath(np.r_[x_t, y_t, z0, 0, 0, 0])
+    path.move_to(np.r_[x_t, y_t, s.table_height - s.approach_depth, 0, 0, 0], s.approach_speed, 0.5)
+    path.dwell(max(0.0, s.duration - path.time))
+    ref = b.AddNamedSystem("reference", TrajectorySource(path.trajectory()))
+    from pydrake.systems.primitives import Demultiplexer
+
+    ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
+    b.Connect(ref.get_output_port(), ref_split.get_input_port())
+    C_hat = np.diag([1e-12, 1e-12, s.ratio * s.compliance])
+    pbfc = b.AddNamedSystem("force_control", PositionBasedForceControl(
+        C_hat, s.force_period, [x_t, y_t, z0], sensed=[0, 0, 1], lag=s.lag, contact_threshold=s.contact_threshold))
+    b.Connect(tcp.get_output_port(), pbfc.GetInputPort("pose"))
+    b.Connect(table.GetOutputPort("force"), pbfc.GetInputPort("wrench"))
+    b.Connect(ref_split.get_output_port(0), pbfc.GetInputPort("reference"))
+    fd = b.AddNamedSystem("force_desired", ConstantVectorSource([0.0, 0.0, s.force_desired]))
+    b.Connect(fd.get_output_port(), pbfc.GetInputPort("wrench_desired"))
+    ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q0, h, gain=s.ik_gain))
+    b.Connect(pbfc.GetOutputPort("pose_desired"), ik.GetInputPort("position_desired"))
+    G = station.gear_ratios()
+    ki = s.joint_ki if any(k > 0 for k in s.joint_ki) else None
+    pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h, ki=ki))
+    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
+    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    gravity = model.inverse_dynamics(q0)[1]
+    ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
+    b.Connect(ff.get_output_port(), pd.GetInputPort("feedforward_torque"))
+    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    both = b.AddNamedSystem("log_mux", Multiplexer([3, 3]))
+    b.Connect(table.GetOutputPort("force"), both.get_input_port(0))
+    b.Connect(tcp.get_output_port(), both.get_input_port(1))
+    log = LogVectorOutput(both.get_output_port(), b, h)
+    diagram = b.Build()
+    return diagram, {"station": station, "pd": pd, "gravity": gravity, "G": G, "q0": q0, "log": log}
+
+
+def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
+    """Simulates the approach and the pressing; JSON-ready metrics [N, s, m]. A diverging run is reported."""
+    diagram, hd = MakeStiffContactDiagram(s)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    hd["station"].SetInitialState(ctx, q0=hd["q0"], mount_at_rest=True)
+    hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
+    sim.Initialize()
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
+    diverged = False
+    try:
+        AdvanceChecked(sim, monitor, s.duration)
+    except DivergenceError:
+        diverged = True
+    lg = hd["log"].FindLog(ctx)
+    t, data = lg.sample_times(), lg.data()
+    f = data[2]
+    touched = np.nonzero(f > s.contact_threshold)[0]
+    m = {"ratio": s.ratio, "lag": s.lag, "diverged": diverged or bool(np.any(~np.isfinite(f)) or f.max() > 1e5)}
+    if touched.size == 0:
+        m.update(contact=False)
+        return m
+    t_touch = float(t[touched[0]])
+    after = t >= t_touch
+    band = s.settle_band * s.force_desired
+    outside = np.nonzero(after & (np.abs(f - s.force_desired) > band))[0]
+    settle = float(t[outside[-1]] - t_touch) if outside.size else 0.0
+    tail = f[t >= t[-1] - 0.1]
+    m.update(contact=True, touch_time_s=t_touch, impact_peak_N=float(f[after][: int(0.02 / (t[1] - t[0]))].max()),
+             overshoot=float((f[after].max() - s.force_desired) / s.force_desired), settling_time_s=settle,
+             settled=bool(outside.size == 0 or t[outside[-1]] < t[-1] - 0.1),
+             steady_state_error_N=float(tail.mean() - s.force_desired), final_force_N=float(f[-1]))  # fmt: skip
+    if with_logs:
+        m["logs"] = {"t": t.tolist(), "force_N": f.tolist(), "tcp_z_m": data[5].tolist()}
+    return m
+
+
+def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_tol: float = 0.05) -> dict:
+    """Bisects by simulation the largest Ĉ/C at which the pressing still settles at f_d (the real position
+    loop has no closed form): between a ratio that settles and one that does not (rings, bounces off the
+    table or diverges). Returns {"largest_settling", "smallest_failing", "runs"}."""
+    from diagrams.insertion_envelope import BisectEnvelope
+
+    def ok(r: float) -> bool:
+        t = copy.deepcopy(s)
+        t.ratio = r
+        m = RunStiffContact(t)
+        return bool(m.get("contact") and m.get("settled") and not m["diverged"])
+
+    lo, hi, n = BisectEnvelope(ok, settles, fails, rel_tol)
+    return {"largest_settling": lo, "smallest_failing": hi, "runs": n}
+
+
+def PlotStiffContact(metrics: dict, path) -> None:
+    """Contact force and TCP height vs time (needs ``RunStiffContact(..., with_logs=True)``)."""
+    import matplotlib.pyplot as plt
+
+    from diagrams.analysis_plots import SaveFigure
+
+    t = np.asarray(metrics["logs"]["t"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    a1.plot(t, metrics["logs"]["force_N"], lw=0.9)
+    a1.set_ylabel("table force on the TCP [N]")
+    a2.plot(t, 1e3 * np.asarray(metrics["logs"]["tcp_z_m"]), lw=0.9)
+    a2.set_ylabel("TCP z from the encoders [mm]")
+    a2.set_xlabel("t [s]")
+    a1.set_title(f"pressing on the table, Ĉ/C = {metrics['ratio']:g}, lag {metrics['lag']}: overshoot "
+                 f"{100 * metrics.get('overshoot', float('nan')):.0f} %, "
+                 f"settling {metrics.get('settling_time_s', 0):.2f} s, "
+                 f"error {metrics.get('steady_state_error_N', float('nan')):.2f} N", fontsize=9)  # fmt: skip
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    SaveFigure(fig, path)

@@ -1,0 +1,39 @@
+"""The TX90L pressing on a table under position-based force control (issue 8, item 3)."""
+
+import numpy as np
+import pytest
+
+from diagrams.insertion import R_WTCP
+from diagrams.stiff_contact import RunStiffContact, StiffContactScenario
+from systems.arm_model import ArmModel
+from systems.differential_ik import SolvePose
+
+
+@pytest.mark.slow
+def test_pressing_with_an_integral_position_loop_settles_at_f_d():
+    s = StiffContactScenario(ratio=3.0, duration=1.0)
+    m = RunStiffContact(s)
+    # Approached at 20 mm/s from 4 mm (0.5 m/s² ramps): the surface is reached after ~0.22 s plus the loop's lag.
+    assert m["contact"] and 0.21 < m["touch_time_s"] < 0.26
+    assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
+    assert m["impact_peak_N"] < 3 * s.force_desired  # the impact sample was not acted on
+
+
+@pytest.mark.slow
+def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
+    # Without integral action the loop does not reach its command under load (G(1) ≠ I): the TCP stands
+    # off by C_s f, C_s = J_p K_q⁻¹ J_pᵀ (the joint gains through the model's Jacobian, friction off so the
+    # joints are only the PD springs), and with the table's lateral spring on x, y the statics are
+    #   (C_s f)_z + Ĉ f_z = Ĉ f_d,   f_xy + k_xy (C_s f)_xy = 0.
+    s = StiffContactScenario(ratio=1.0, duration=1.0, joint_ki=[0.0] * 6)
+    s.station.friction_enabled = False
+    model = ArmModel("tx90l")
+    model.set_q(SolvePose(model, [*s.tcp_xy, s.table_height], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0]))
+    Jp = model.jacobian()[3:]
+    Cs = Jp @ np.diag(1.0 / np.array(s.joint_kp)) @ Jp.T
+    k_xy, C_hat = 1.0 / s.lateral_compliance, s.ratio * s.compliance
+    A = np.vstack([np.eye(3)[:2] + k_xy * Cs[:2], Cs[2] + C_hat * np.eye(3)[2]])
+    predicted = np.linalg.solve(A, [0.0, 0.0, C_hat * s.force_desired])[2]
+    m = RunStiffContact(s)
+    assert m["final_force_N"] == pytest.approx(predicted, rel=0.03)
+    assert m["final_force_N"] < 0.5 * s.force_desired  # a large bias: the servo is softer than the table
