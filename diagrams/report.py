@@ -204,12 +204,22 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
     PlotPressLoop(m, press, out / "press_force.png")
     m.pop("logs")
+    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario
+
+    arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
+    PlotStiffContact(arm, out / "stiff_contact.png")
+    arm.pop("logs")
     rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm")
     lines = ["# Position-based force control (Lange et al.) and every loop's stability", "",
              "x_d = x + Ĉ(f − f_d) pressing on a 0.003 mm/N contact (the KR16's vertical compliance) behind an ideal "
              f"position loop, Ĉ = 1.9 C: max|z| = {m['spectral_radius']:.3f}, final force "
              f"{m['final_force_N'][0]:.3f} N for f_d = 50 N (the paper: stable for Ĉ < 2C, final value f_d).", "",
              "![press](press_force.png)", "",
+             "The TX90L pressing on a table (0.003 mm/N vertical, 0.030 mm/N lateral, the KR16's figures) from a "
+             "20 mm/s approach, f_d = 50 N, Ĉ = 3 C, the force law at 4 ms through DLS IK and a PI joint loop: "
+             f"impact peak {arm['impact_peak_N']:.1f} N, overshoot {100 * arm['overshoot']:.0f} %, settling "
+             f"{arm['settling_time_s']:.2f} s (±2 %), steady-state error {arm['steady_state_error_N']:.2f} N.", "",
+             "![stiff contact](stiff_contact.png)", "",
              "Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
              *StabilityTableMarkdown(rows), ""]  # fmt: skip
-    return {"press": m, "table": rows}, lines
+    return {"press": m, "stiff_contact": arm, "table": rows}, lines
