@@ -41,22 +41,14 @@ def _short(**kw):
 
 @pytest.mark.slow
 def test_misalignment_loads_position_control_and_admittance_relieves_it():
-    aligned = RunInsertion(_short(sensor="none"))
-    # 0.5 mm off, five times the clearance: the opening must push the tool over.
+    # 0.5 mm off, five times the clearance: the opening must push the tool over (the load cells in the loop
+    # are tested by tests/test_tool_change.py's cycle).
     stiff = RunInsertion(_short(sensor="none", dx=5e-4))
     soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4))
-    assert aligned["seated"] and stiff["seated"] and soft["seated"]
-    assert aligned["max_lateral_force_N"] < 0.25 * stiff["max_lateral_force_N"]
+    assert stiff["seated"] and soft["seated"]
+    assert stiff["max_lateral_force_N"] > 25.0  # the robot is pushed 0.4 mm beyond the clearance
     assert soft["time_lateral_above_25N_s"] < 0.5 * stiff["time_lateral_above_25N_s"]
     assert soft["final_offset_m"][0] < -2e-4  # the commanded TCP moved over towards the bore
-
-
-@pytest.mark.slow
-def test_load_cells_in_the_loop_insert_a_misaligned_tool():
-    # Bridges, reconstruction, quasi-static compensation, tare, pure-force EE solver, admittance in x, y.
-    m = RunInsertion(_short(sensor="load_cells", dx=5e-4))
-    assert m["seated"] and m["success"]
-    assert m["final_offset_m"][0] < -2e-4
 
 
 def test_plate_model_calibration_reads_the_plants_true_plate_wrench():
