@@ -83,14 +83,11 @@ def AdmittanceContactPoles(s: AdmittanceContactScenario) -> np.ndarray:
     """The loop's poles (z) from ``LinearizeSampled``, the five position-controlled axes' states dropped
     (exact unit rows and columns of A: they neither move nor act)."""
     from diagrams.linearize import LinearizeSampled
+    from diagrams.stability_limit import PolesWithoutHeldStates
 
     diagram, _ = MakeAdmittanceContactLoop(s)
     ctx = diagram.CreateDefaultContext()
-    A = np.asarray(LinearizeSampled(diagram, ctx, [], ["force"], jacobian="central_difference").A)
-    n = A.shape[0]
-    keep = [i for i in range(n) if not (np.allclose(A[i], np.eye(n)[i], atol=1e-12)
-                                        and np.allclose(A[:, i], np.eye(n)[:, i], atol=1e-12))]  # fmt: skip
-    return np.linalg.eigvals(A[np.ix_(keep, keep)])
+    return PolesWithoutHeldStates(LinearizeSampled(diagram, ctx, [], ["force"], jacobian="central_difference").A)
 
 
 def SimulateAdmittanceContact(s: AdmittanceContactScenario) -> dict:

@@ -154,15 +154,12 @@ def PressLoopPoles(s: PressLoopScenario) -> np.ndarray:
     """The closed loop's poles (z) from ``LinearizeSampled``, without the controller's bookkeeping states
     (flags and counters that neither act on nor follow the loop: an exact unit row and column of A)."""
     from diagrams.linearize import LinearizeSampled
+    from diagrams.stability_limit import PolesWithoutHeldStates
 
     diagram, hd = MakePressLoop(s)
     ctx = _initial_context(s, diagram, hd)
     lin = LinearizeSampled(diagram, ctx, ["force_desired"], ["force"], jacobian="central_difference")
-    A = np.asarray(lin.A)
-    keep = [i for i in range(A.shape[0])
-            if not (np.allclose(A[i], np.eye(A.shape[0])[i], atol=1e-12)
-                    and np.allclose(A[:, i], np.eye(A.shape[0])[:, i], atol=1e-12))]  # fmt: skip
-    return np.linalg.eigvals(A[np.ix_(keep, keep)])
+    return PolesWithoutHeldStates(lin.A)
 
 
 def SimulatePressLoop(s: PressLoopScenario, with_logs: bool = False) -> dict:

@@ -14,6 +14,8 @@ Example:
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from diagrams.linearize import LinearizeSampled
 from diagrams.scenarios import GetScenario, MakeConfig
 from plants.validation import ConfigError
@@ -42,6 +44,18 @@ def SpectralRadius(scenario: str, key: str, value: float, base: list[str] | None
     config = MakeConfig(spec, base or [], {key: float(value)})
     diagram, context = spec.operating_point(config, False)
     return LinearizeSampled(diagram, context, [], [], spec.units).stability()["spectral_radius"]
+
+
+def PolesWithoutHeldStates(A) -> np.ndarray:
+    """Eigenvalues of a sampled A without its held states: those with an exact unit row and column
+    (x_i⁺ = x_i, acting on nothing and acted on by nothing: flags, counters, position-controlled axes),
+    whose eigenvalue 1 says nothing about the loop's stability."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    eye = np.eye(n)
+    keep = [i for i in range(n)
+            if not (np.allclose(A[i], eye[i], atol=1e-12) and np.allclose(A[:, i], eye[:, i], atol=1e-12))]
+    return np.linalg.eigvals(A[np.ix_(keep, keep)])
 
 
 def BisectStabilityLimit(radius, stable_value: float, unstable_value: float, rel_tol: float = 1e-4,

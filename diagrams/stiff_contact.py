@@ -31,7 +31,13 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Multiplexer, TrajectorySource
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    Demultiplexer,
+    LogVectorOutput,
+    Multiplexer,
+    TrajectorySource,
+)
 
 from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from diagrams.insertion import R_WTCP
@@ -113,7 +119,6 @@ class TableContact(LeafSystem):
 
     Input ports:
         body_poses: The plant's body poses (abstract).
-        p_WQ: Unused placeholder for the sensed point (kept for wiring symmetry); none.
 
     Output ports:
         spatial_forces: ExternallyAppliedSpatialForce list for the plant (abstract).
@@ -189,8 +194,6 @@ def MakeStiffContactDiagram(s: StiffContactScenario):
     path.move_to(np.r_[x_t, y_t, s.table_height - s.approach_depth, 0, 0, 0], s.approach_speed, 0.5)
     path.dwell(max(0.0, s.duration - path.time))
     ref = b.AddNamedSystem("reference", TrajectorySource(path.trajectory()))
-    from pydrake.systems.primitives import Demultiplexer
-
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     C_hat = np.diag([1e-12, 1e-12, s.ratio * s.compliance])
