@@ -12,7 +12,10 @@ Exported input ports (by name):
         list of ExternallyAppliedSpatialForce), e.g. a known load on the EE.
 
 Exported output ports:
-    joint_state: Arm joint [q (rad); v (rad/s)] (12).
+    joint_state: Arm joint [q (rad); v (rad/s)] (12), link side.
+    motor_state: The encoders [θ (rad); θ̇ (rad/s)] (12): motor side over the gear ratio with
+        elastic joints (``plants/elastic_joints.py``), else equal to joint_state.
+    spring_torque: Elastic joints only: the torque each joint spring puts on its link [N·m].
     measured_motor_torque: Drive's motor torque readout, motor side [N·m] (drive only).
     saturated: 1.0 per joint where the drive clamped the command (drive only).
     true_base_wrench: F_Bo_B, wrench the arm exerts on the sensor, [τ (N·m); f (N)].
@@ -46,6 +49,7 @@ from plants.arm_specs import arm_spec
 from plants.chain_sensor import InsertChainSensor
 from plants.compliant_mount import AddCompliantMount, MountHandles
 from plants.drive import Drive, DriveConfig
+from plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
 from plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
 from plants.ground_truth import GroundTruth
 from plants.mount_load_cells import LoadCellMountConfig
@@ -108,6 +112,8 @@ class StationConfig:
             link k (``plants/chain_sensor.py``; exported as ``true_chain_sensor_wrench``).
         contact_model: Drake's ``point``, ``hydroelastic`` or ``hydroelastic_with_fallback``
             (only geometry added through ``MakeStation(before_finalize=...)`` collides).
+        elastic_joints: Elastic joints with motor-side encoders (``plants/elastic_joints.py``);
+            needs the drive actuation and a discrete plant.
     """
 
     arm: str = "tx90l"
@@ -127,6 +133,7 @@ class StationConfig:
     spoke_plate: SpokePlateMountConfig = field(default_factory=SpokePlateMountConfig)
     chain_sensor_link: int = 0
     contact_model: str = "hydroelastic_with_fallback"
+    elastic_joints: ElasticJointConfig = field(default_factory=ElasticJointConfig)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -154,6 +161,9 @@ class StationConfig:
         check_choice("contact_model", self.contact_model, ("point", "hydroelastic", "hydroelastic_with_fallback"))
         if self.chain_sensor_link not in range(7):
             raise ConfigError(f"chain_sensor_link: {self.chain_sensor_link} is not 0 or in 1..6")
+        self.elastic_joints.validate()
+        if self.elastic_joints.enabled and (self.actuation != "drive" or self.time_step == 0):
+            raise ConfigError("elastic_joints.enabled: needs actuation 'drive' and a discrete plant (time_step > 0)")
 
     def mount_config(self):
         """The parameters of the selected mount (None for ideal)."""
@@ -175,6 +185,7 @@ class Station:
         friction: The friction parameters in use.
         config: The config it was built from.
         extras: What ``before_finalize`` returned.
+        elastic_motors: The ``ElasticJointMotors`` system (elastic joints only, else None).
     """
 
     diagram: object
@@ -187,6 +198,7 @@ class Station:
     friction: FrictionConfig
     config: StationConfig
     extras: dict = field(default_factory=dict)
+    elastic_motors: object = None
 
     def gear_ratios(self) -> np.ndarray:
         """G of the six motors (motor torque = joint torque / G)."""
@@ -195,19 +207,22 @@ class Station:
 
     def effort_limits(self) -> np.ndarray:
         """The six motors' effort limits, joint side [N·m]."""
-        return np.array([self.plant.GetJointActuatorByName(f"joint_{i + 1}_motor", self.arm_instance).effort_limit()
-                         for i in range(6)])  # fmt: skip
+        return np.array([j.effort for j in arm_spec(self.config.arm).joints])  # as in the URDF
 
     def SetInitialState(self, root_context, q0=None, mount_at_rest: bool = False) -> None:
         """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities.
 
         With ``mount_at_rest`` the compliant mount starts deflected to its static equilibrium
-        under the arm's weight at q0 (else undeflected, and it rings at first).
+        under the arm's weight at q0 (else undeflected, and it rings at first). With elastic
+        joints the motors start where the springs hold the links at q0 against gravity.
         """
         ctx = self.plant.GetMyMutableContextFromRoot(root_context)
         q = np.asarray(self.config.q0 if q0 is None else q0, dtype=float)
         self.plant.SetPositions(ctx, self.arm_instance, q)
         self.plant.SetVelocities(ctx, self.arm_instance, np.zeros(6))
+        self._set_mount_and_motors(root_context, ctx, mount_at_rest)
+
+    def _set_mount_and_motors(self, root_context, ctx, mount_at_rest: bool) -> None:
         if mount_at_rest and self.mount is not None:
             # K x = τ_g(x) on the mount's six joints, by fixed-point iteration (K dominates).
             dofs = [j.velocity_start() for j in self.mount.joints]
@@ -221,6 +236,11 @@ class Station:
                 x = x_new
             else:
                 raise RuntimeError("mount equilibrium: fixed-point iteration did not converge")
+        if self.elastic_motors is not None:
+            v0 = self.arm_joints[0].velocity_start()
+            tau_g = self.plant.CalcGravityGeneralizedForces(ctx)[v0:v0 + 6]
+            q = self.plant.GetPositions(ctx, self.arm_instance)
+            self.elastic_motors.SetRestState(self.elastic_motors.GetMyMutableContextFromRoot(root_context), q, -tau_g)
 
 
 def _arm_urdf(arm: str) -> str:
@@ -294,6 +314,16 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
               for i in range(6)]  # fmt: skip
     for joint, b in zip(arm_joints, friction.viscous, strict=True):
         joint.set_default_damping(float(b))
+    elastic = config.elastic_joints.enabled
+    if elastic:
+        # The motor actuator becomes the joint spring (module plants/elastic_joints.py); the rotor
+        # inertia moves to ElasticJointMotors.
+        K_spring, D_spring = config.elastic_joints.resolved(config.arm)
+        rotor_B = np.array([m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in motors])
+        for motor, k, d in zip(motors, K_spring, D_spring, strict=True):
+            motor.set_controller_gains(PdControllerGains(p=float(k), d=float(d)))
+            motor.set_effort_limit(SPRING_EFFORT_LIMIT)
+            motor.set_default_rotor_inertia(0.0)
     if config.actuation == "builtin_pd":
         for motor, kp, kd in zip(motors, config.builtin_pd_kp, config.builtin_pd_kd,
                                  strict=True):  # fmt: skip
@@ -337,18 +367,27 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     if n_arm_act > 6:
         zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
         builder.Connect(zeros.get_output_port(), act_mux.get_input_port(1))
-    drive = None
+    drive = elastic_motors = None
     if config.actuation == "drive":
         G = np.array([m.default_gear_ratio() for m in motors])
-        effort = np.array([m.effort_limit() for m in motors])
+        effort = np.array([j.effort for j in spec.joints])
         drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step))
-        builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
+        if elastic:
+            elastic_motors = builder.AddNamedSystem(
+                "elastic_joint_motors", ElasticJointMotors(K_spring, D_spring, rotor_B, config.time_step))
+            builder.Connect(drive.GetOutputPort("joint_torque"), elastic_motors.GetInputPort("joint_torque"))
+            spring_ff = builder.AddNamedSystem("spring_feedforward_zero", ConstantVectorSource(np.zeros(6)))
+            builder.Connect(spring_ff.get_output_port(), act_mux.get_input_port(0))
+        else:
+            builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
     else:
         motor_ff = builder.AddNamedSystem("motor_feedforward_zero", ConstantVectorSource(np.zeros(6)))
         builder.Connect(motor_ff.get_output_port(), act_mux.get_input_port(0))
 
     arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
     builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
+    if elastic:
+        builder.Connect(arm_state.get_output_port(), elastic_motors.GetInputPort("joint_state"))
 
     # Desired state of the arm's actuators: [q_d motors, q_d friction, v_d motors, v_d fric].
     if discrete:
@@ -363,7 +402,11 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         permute = builder.AddNamedSystem("desired_state_order", MatrixGain(perm))
         builder.Connect(fric_des_mux.get_output_port(), permute.get_input_port())
         builder.Connect(permute.get_output_port(), plant.get_desired_state_input_port(arm_instance))
-        if config.actuation == "drive":
+        if elastic:
+            builder.Connect(elastic_motors.GetOutputPort("motor_state"), fric_des_mux.get_input_port(0))
+            builder.RemoveSystem(motor_des)
+            motor_des = None
+        elif config.actuation == "drive":
             zero12 = builder.AddNamedSystem("motor_desired_zero", ConstantVectorSource(np.zeros(12)))
             builder.Connect(zero12.get_output_port(), fric_des_mux.get_input_port(0))
             builder.RemoveSystem(motor_des)
@@ -413,6 +456,11 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     diagram = None
     if own_builder:
         builder.ExportOutput(arm_state.get_output_port(), "joint_state")
+        # The encoders: motor-side with elastic joints, else on the joint itself.
+        builder.ExportOutput((elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
+                              else arm_state.get_output_port()), "motor_state")  # fmt: skip
+        if elastic_motors is not None:
+            builder.ExportOutput(elastic_motors.GetOutputPort("spring_torque"), "spring_torque")
         builder.ExportOutput(plant.get_state_output_port(), "plant_state")
         builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
         builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
@@ -432,7 +480,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         diagram = builder.Build()
         diagram.set_name(f"station_{config.arm}_{config.mount}")
     station = Station(diagram, plant, arm_instance, arm_joints, mount, sensor_frame,
-                      tcp_frame, friction, config, extras)  # fmt: skip
+                      tcp_frame, friction, config, extras, elastic_motors)  # fmt: skip
     if diagram is not None:
         plant.SetDefaultPositions(arm_instance, np.asarray(config.q0, dtype=float))
     return station

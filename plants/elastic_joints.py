@@ -1,0 +1,169 @@
+"""Elastic joints: a motor with its encoder, a joint spring, then the link (Lange et al. eqs. 2-5).
+
+With ``StationConfig.elastic_joints.enabled`` each arm joint becomes the two-mass model of an
+elastic-joint robot (Spong's): the motor, of reflected inertia B = G² J_m about the joint axis,
+turns at θ (link-side units, θ = motor angle / G); the link follows at q through a torsional
+spring and damper,
+
+    τ_s = K (θ − q) + D (θ̇ − q̇),      B θ̈ = G τ_m − τ_s,      M(q) q̈ + ... = τ_s + τ_friction + ...
+
+so the static joint deflection under a TCP wrench f is Δq = K⁻¹ Jᵀ f (eq. 2 with C_q = K⁻¹) and
+the TCP moves J K⁻¹ Jᵀ f (eqs. 4-5) while the motor encoders stand still: the encoders measure
+θ, before the joint compliance, as the paper's identification (eq. 18) needs.
+
+How it is built (a stiff spring must be implicit in the discrete SAP plant, DESIGN.md): the
+spring is the joint's motor actuator turned into a PD actuator with gains (K, D) whose desired
+state is the motor state [θ; θ̇]; SAP integrates it implicitly. The motor is this module's
+``ElasticJointMotors``, a discrete system at the plant step h that advances θ by implicit Euler
+in its own spring with the link held at its last sampled state:
+
+    (B + h D + h² K) θ̇⁺ = B θ̇ + h (G τ_m − K (θ − q) + D q̇),      θ⁺ = θ + h θ̇⁺
+
+The two implicit halves, each holding the other at its previous value, are stable for every
+B, M, K, D (checked over B 0.01-1 kg·m², M 0.001-50 kg·m², K 1e4-1e7 N·m/rad); like any
+implicit Euler they damp the joint mode numerically, by about ω h / 2 in damping ratio (ω h ≈
+0.1-0.5 for the defaults, so use ``damping`` as the physical part only). The rotor inertia moves
+from the joint (Drake's reflected inertia, rigid mode) to the motor. Joint friction stays on the
+link side of the spring (the friction actuator of ``plants/friction.py``), i.e. it is the
+gearbox's output friction.
+
+Default stiffnesses are estimates [EST]: neither Stäubli nor the PUMA literature publishes the
+TX90L's; industrial arms of the 15-20 kg payload class (the KR16 of Lange et al.) identify
+around 1e5-1e6 N·m/rad on axes 1-3 and 1e4-1e5 on the wrist. The TX90L's [3e5, 3e5, 1.5e5, 3e4,
+3e4, 1e4] N·m/rad put its lowest locked-motor mode near 20 Hz, and give about 1 µm/N of joint
+compliance at the TCP in the pressing pose, a third of the paper's 0.003 mm/N total.
+
+Example:
+    >>> from plants.station import MakeStation, StationConfig
+    >>> from plants.elastic_joints import ElasticJointConfig
+    >>> st = MakeStation(StationConfig(arm="tx90l", mount="six_axis",
+    ...                                elastic_joints=ElasticJointConfig(enabled=True)))
+    >>> st.diagram.HasOutputPort("motor_state")
+    True
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from plants.validation import ConfigError, check_vector
+
+#: Joint stiffness per arm [N·m/rad] [EST], see the module docstring.
+DEFAULT_STIFFNESS = {"tx90l": [3e5, 3e5, 1.5e5, 3e4, 3e4, 1e4], "puma560": [1e5, 1e5, 5e4, 1e4, 1e4, 5e3]}
+#: Joint damping (the spring's structural damping) per arm [N·m·s/rad] [EST]: about 2 % of critical
+#: against the reflected rotor inertia.
+DEFAULT_DAMPING = {"tx90l": [10.0, 10.0, 6.0, 0.6, 0.6, 0.2], "puma560": [6.0, 6.0, 3.0, 0.3, 0.3, 0.2]}
+#: Effort limit of the spring actuator [N·m]: far above any torque a gear transmits, so Drake never
+#: clamps the spring (the drive's clamp is the motor's, in ``plants/drive.py``).
+SPRING_EFFORT_LIMIT = 1e7
+
+
+@dataclass
+class ElasticJointConfig:
+    """Elastic joints option of the arm models.
+
+    Attributes:
+        enabled: False: rigid joints (the encoder reads the link; rotor inertia reflected on the joint).
+        stiffness: Joint spring K per joint [N·m/rad]; empty: the arm's default (``DEFAULT_STIFFNESS``).
+        damping: Joint spring damping D per joint [N·m·s/rad]; empty: the arm's default.
+    """
+
+    enabled: bool = False
+    stiffness: list[float] = field(default_factory=list)
+    damping: list[float] = field(default_factory=list)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        if self.stiffness:
+            k = check_vector("elastic_joints.stiffness", self.stiffness, size=6, nonnegative=True)
+            if np.any(k <= 0):
+                raise ConfigError("elastic_joints.stiffness: every joint spring needs K > 0 [N·m/rad]")
+        if self.damping:
+            check_vector("elastic_joints.damping", self.damping, size=6, nonnegative=True)
+
+    def resolved(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """(K [N·m/rad], D [N·m·s/rad]) for ``arm``, defaults filled in."""
+        k = self.stiffness or DEFAULT_STIFFNESS[arm]
+        d = self.damping or DEFAULT_DAMPING[arm]
+        return np.asarray(k, dtype=float), np.asarray(d, dtype=float)
+
+
+@TemplateSystem.define("ElasticJointMotors_", T_list=[float, AutoDiffXd])
+def ElasticJointMotors_(T):
+    class Impl(LeafSystem_[T]):
+        """The six motors of elastic joints (module docstring), discrete at ``period``.
+
+        Input ports:
+            joint_torque: Drive torque G τ_m, joint side [N·m] (6) (``Drive``'s output).
+            joint_state: Link-side [q (rad); q̇ (rad/s)] (12).
+
+        Output ports:
+            motor_state: [θ (rad); θ̇ (rad/s)] (12), motor angle over the gear ratio: the motor-side
+                encoders in joint units, and the desired state of the spring actuators.
+            spring_torque: τ_s = K (θ − q) + D (θ̇ − q̇), the torque the spring puts on the link [N·m] (6).
+
+        Example:
+            >>> import numpy as np
+            >>> from plants.elastic_joints import ElasticJointMotors
+            >>> m = ElasticJointMotors(np.full(6, 1e5), np.full(6, 5.0), np.full(6, 0.2), 4e-4)
+            >>> m.GetOutputPort("motor_state").size()
+            12
+        """
+
+        def _construct(self, stiffness, damping, rotor_inertia, period: float, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._K = np.asarray(stiffness, dtype=float)
+            self._D = np.asarray(damping, dtype=float)
+            self._B = np.asarray(rotor_inertia, dtype=float)
+            self._h = float(period)
+            if not self._h > 0:
+                raise ValueError("ElasticJointMotors: needs a discrete plant (period > 0)")
+            if np.any(self._B <= 0):
+                raise ValueError("ElasticJointMotors: every motor needs a reflected rotor inertia > 0 [kg·m²]")
+            self._tau = self.DeclareVectorInputPort("joint_torque", 6)
+            self._x = self.DeclareVectorInputPort("joint_state", 12)
+            self._state = self.DeclareDiscreteState(12)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
+            self.DeclareStateOutputPort("motor_state", self._state)
+            self.DeclareVectorOutputPort("spring_torque", 6, self._calc_spring)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._K, other._D, other._B, other._h, converter)
+
+        def _spring(self, context) -> np.ndarray:
+            s = context.get_discrete_state(self._state).CopyToVector()
+            x = self._x.Eval(context)
+            return self._K * (s[:6] - x[:6]) + self._D * (s[6:] - x[6:])
+
+        def _update(self, context, discrete_state) -> None:
+            s = context.get_discrete_state(self._state).CopyToVector()
+            x = self._x.Eval(context)
+            th, w = s[:6], s[6:]
+            h, K, D, B = self._h, self._K, self._D, self._B
+            w_new = (B * w + h * (self._tau.Eval(context) - K * (th - x[:6]) + D * x[6:])) / (B + h * D + h * h * K)
+            discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([th + h * w_new, w_new]))
+
+        def _calc_spring(self, context, output: BasicVector_[T]) -> None:
+            output.SetFromVector(self._spring(context))
+
+        def stiffness(self) -> np.ndarray:
+            """K [N·m/rad]."""
+            return self._K.copy()
+
+        def rotor_inertia(self) -> np.ndarray:
+            """B = G² J_m, joint side [kg·m²]."""
+            return self._B.copy()
+
+        def SetRestState(self, context, q, tau_hold) -> None:
+            """Sets the motors where the springs hold the link at q [rad] against tau_hold [N·m] (the
+            joint torque the link needs, e.g. −τ_g): θ = q + K⁻¹ τ_hold, θ̇ = 0."""
+            context.SetDiscreteState(np.concatenate([np.asarray(q, float) + np.asarray(tau_hold, float) / self._K,
+                                                     np.zeros(6)]))  # fmt: skip
+
+    return Impl
+
+
+ElasticJointMotors = ElasticJointMotors_[None]

@@ -1,0 +1,136 @@
+"""Elastic joints (issue 8, item 2): the springs' statics (eqs. 2-5) and the motor-against-link mode."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+
+from plants.elastic_joints import ElasticJointConfig
+from plants.station import MakeStation, StationConfig, _arm_urdf
+from plants.validation import ConfigError
+from systems.joint_pd_controller import JointPdController
+
+Q0 = np.array([0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+
+
+def _station(gravity: bool = True):
+    cfg = StationConfig(arm="tx90l", mount="ideal", q0=Q0.tolist(), friction_enabled=False,
+                        elastic_joints=ElasticJointConfig(enabled=True))  # fmt: skip
+
+    def no_gravity(plant, instance, tcp):
+        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+        return {}
+
+    return cfg, MakeStation(cfg, before_finalize=None if gravity else no_gravity)
+
+
+def test_the_springs_hold_the_links_at_rest_deflected_by_K_inverse_tau_g():
+    cfg, st = _station()
+    ctx0 = st.plant.CreateDefaultContext()
+    st.plant.SetPositions(ctx0, st.arm_instance, Q0)
+    tau_g = st.plant.CalcGravityGeneralizedForces(ctx0)
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    hold = b.AddSystem(ConstantVectorSource(-tau_g / st.gear_ratios()))  # G τ_m = −τ_g
+    b.Connect(hold.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    log = LogVectorOutput(sd.GetOutputPort("joint_state"), b, 4e-3)
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    sim.AdvanceTo(0.5)
+    assert np.abs(log.FindLog(ctx).data()[:6] - Q0[:, None]).max() < 1e-9  # nothing moves
+    motors = sd.GetOutputPort("motor_state").Eval(sd.GetMyContextFromRoot(ctx))
+    K, _ = cfg.elastic_joints.resolved("tx90l")
+    np.testing.assert_allclose(motors[:6] - Q0, -tau_g / K, rtol=1e-9, atol=1e-15)
+    assert abs(tau_g[1]) / K[1] > 1e-4  # a visible deflection: 0.6 mrad on joint 2
+    spring = sd.GetOutputPort("spring_torque").Eval(sd.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(spring, -tau_g, rtol=1e-9, atol=1e-9)
+
+
+def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
+    """Eqs. 4-5: a PI loop on the motor-side encoders holds the motors; a TCP force moves the TCP by
+    J K⁻¹ Jᵀ f (gravity off, so the gravity stiffness does not enter)."""
+    cfg, st = _station(gravity=False)
+    K, _ = cfg.elastic_joints.resolved("tx90l")
+    f_W = np.array([20.0, -10.0, 50.0])
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    # Motor-side damping stays below ~B/(2h) (the rotor alone is what the first ticks see).
+    pd = b.AddSystem(JointPdController([1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3], [250, 250, 180, 40, 40, 15],
+                                       st.gear_ratios(), 4e-4, ki=[1.2e6, 1.2e6, 6e5, 6e4, 6e4, 1.6e4]))  # fmt: skip
+    ref = b.AddSystem(ConstantVectorSource(np.r_[Q0, np.zeros(6)]))
+    b.Connect(ref.get_output_port(), pd.GetInputPort("desired_state"))
+    b.Connect(sd.GetOutputPort("motor_state"), pd.GetInputPort("joint_state"))
+    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    F = ExternallyAppliedSpatialForce()
+    F.body_index, F.p_BoBq_B = st.tcp_frame.body().index(), st.tcp_frame.GetFixedPoseInBodyFrame().translation()
+    F.F_Bq_W = SpatialForce(np.zeros(3), f_W)
+    push = b.AddSystem(ConstantValueSource(AbstractValue.Make([F])))
+    b.Connect(push.get_output_port(), sd.GetInputPort("applied_spatial_force"))
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    sim.AdvanceTo(2.0)
+    motors = sd.GetOutputPort("motor_state").Eval(sd.GetMyContextFromRoot(ctx))
+    assert np.abs(motors[:6] - Q0).max() < 1e-6  # the encoders back at their reference
+    pc = st.plant.GetMyContextFromRoot(ctx)
+    ctx0 = st.plant.CreateDefaultContext()
+    st.plant.SetPositions(ctx0, st.arm_instance, Q0)
+    W = st.plant.world_frame()
+    J = st.plant.CalcJacobianTranslationalVelocity(ctx0, JacobianWrtVariable.kQDot, st.tcp_frame, np.zeros(3), W, W)
+    predicted = J @ np.diag(1 / K) @ J.T @ f_W
+    moved = st.tcp_frame.CalcPoseInWorld(pc).translation() - st.tcp_frame.CalcPoseInWorld(ctx0).translation()
+    assert np.linalg.norm(predicted) > 2e-4  # 0.3 mm
+    np.testing.assert_allclose(moved, predicted, rtol=0, atol=2e-3 * np.linalg.norm(predicted))
+
+
+def test_free_motor_mode_matches_the_two_mass_eigenvalue():
+    """With the motors free (no torque, no gravity), a modal initial twist rings at the lowest nonzero
+    frequency of diag(B, M(q)) against [[K, −K], [−K, K]], M from a separate rigid plant of the URDF."""
+    cfg, st = _station(gravity=False)
+    rigid = MultibodyPlant(0.0)
+    Parser(rigid).AddModels(_arm_urdf("tx90l"))
+    rigid.WeldFrames(rigid.world_frame(), rigid.GetFrameByName("base_link"))
+    rigid.Finalize()
+    rc = rigid.CreateDefaultContext()
+    rigid.SetPositions(rc, Q0)
+    reflected = [rigid.get_joint_actuator(i).default_reflected_inertia() for i in rigid.GetJointActuatorIndices()]
+    M = rigid.CalcMassMatrix(rc) - np.diag(reflected)  # the rotors move to the motor side
+    K, _ = cfg.elastic_joints.resolved("tx90l")
+    B = st.elastic_motors.rotor_inertia()
+    np.testing.assert_allclose(B, reflected)
+    Kf = np.block([[np.diag(K), -np.diag(K)], [-np.diag(K), np.diag(K)]])
+    w2, V = sl.eigh(Kf, sl.block_diag(np.diag(B), M))
+    k = int(np.argmax(w2 > 1.0))  # the six rigid modes first
+    mode = V[:, k] / np.abs(V[:, k]).max() * 2e-4
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    off = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    b.Connect(off.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    spring = LogVectorOutput(sd.GetOutputPort("spring_torque"), b, 4e-4)
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx, q0=Q0 + mode[6:])
+    st.elastic_motors.GetMyMutableContextFromRoot(ctx).SetDiscreteState(np.r_[Q0 + mode[:6], np.zeros(6)])
+    sim.AdvanceTo(0.06)
+    lg = spring.FindLog(ctx)
+    signal = lg.data().T @ (mode[:6] - mode[6:])
+    crossings = lg.sample_times()[np.nonzero(np.diff(np.sign(signal)) != 0)[0]]
+    f_sim = 1.0 / (2 * np.mean(np.diff(crossings)))
+    f_expected = np.sqrt(w2[k]) / (2 * np.pi)
+    assert 100 < f_expected < 300  # the rotor against its link, ~160 Hz
+    assert f_sim == pytest.approx(f_expected, rel=0.03)
+
+
+def test_elastic_joints_need_the_drive_and_a_discrete_plant():
+    with pytest.raises(ConfigError, match="elastic_joints.enabled"):
+        StationConfig(actuation="builtin_pd", elastic_joints=ElasticJointConfig(enabled=True)).validate()
+    with pytest.raises(ConfigError, match="elastic_joints.stiffness"):
+        StationConfig(elastic_joints=ElasticJointConfig(enabled=True, stiffness=[1e5] * 5)).validate()
