@@ -9,7 +9,9 @@ a stiff EE sensor reads its force exactly, at the instant the encoders are read 
 axis only (eq. 33: x, y position-controlled), x from the model's kinematics of the joint
 encoders (the mount's deflection is then part of the compliance, as the paper's joint
 compliance is); its x_d goes through damped-least-squares IK to the joint position loop at
-400 µs: the real position loop G(z), a lag of ~1/ik_gain.
+400 µs: the real position loop G(z), a lag of ~1/ik_gain. The encoders are the station's
+``motor_state``: with ``station.elastic_joints.enabled`` they sit before the joint springs (the
+paper's KR16 case, the joint compliance then part of C), else on the joints.
 
 Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 % of f_d after
 the first contact) and its steady-state error; impact peak; diverged.
@@ -42,8 +44,9 @@ from pydrake.systems.primitives import (
 from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from diagrams.insertion import R_WTCP
 from diagrams.tcp_path import TcpPath
+from plants.arm_specs import arm_spec
 from plants.station import MakeStation, StationConfig
-from plants.validation import check_scalar, check_vector
+from plants.validation import ConfigError, check_scalar, check_vector
 from systems.arm_model import ArmModel, ModelTcpPosition
 from systems.differential_ik import DampedLeastSquaresIK, SolvePose
 from systems.joint_pd_controller import JointPdController
@@ -74,7 +77,8 @@ class StiffContactScenario:
         contact_threshold: |f| above which the TCP is in contact [N].
         joint_kp, joint_kd, joint_ki: Joint position loop gains (joint side) [N·m/rad, N·m·s/rad, N·m/(rad·s)]:
             the integral makes the loop reach its command under load (G(1) = I, which eq. 27 needs; zero
-            gives the PD loop's bias).
+            gives the PD loop's bias). With elastic joints the loop acts on the rotor alone at first, and
+            its damping must stay below B/h (B = G² J_m, h the step; ``ELASTIC_JOINT_KD`` is B/(2h)).
         ik_gain: Differential IK gain [1/s].
         duration: Simulated time [s].
         settle_band: Band around f_d for the settling time [-] (0.02: ±2 %).
@@ -112,6 +116,21 @@ class StiffContactScenario:
         check_scalar("table_height", self.table_height)
         for name in ("joint_kp", "joint_kd", "joint_ki"):
             check_vector(name, getattr(self, name), size=6, nonnegative=True)
+        if self.station.elastic_joints.enabled:
+            bound = RotorInertia(self.station.arm) / self.station.time_step
+            if np.any(np.asarray(self.joint_kd) >= bound):
+                raise ConfigError(f"joint_kd: with elastic joints the motor-side damping must stay below B/h = "
+                                  f"{np.round(bound, 1).tolist()} N·m·s/rad (the delayed derivative on the rotor "
+                                  f"alone diverges beyond); ELASTIC_JOINT_KD is B/(2h)")  # fmt: skip
+
+
+def RotorInertia(arm: str) -> np.ndarray:
+    """Reflected rotor inertia G² J_m per joint [kg·m²]."""
+    return np.array([j.gear_ratio ** 2 * j.rotor_inertia for j in arm_spec(arm).joints])
+
+
+#: Joint loop damping for the TX90L with elastic joints at the 400 µs step: B/(2h) [N·m·s/rad].
+ELASTIC_JOINT_KD = [250.0, 250.0, 187.5, 40.0, 40.0, 15.6]
 
 
 class TableContact(LeafSystem):
@@ -168,8 +187,12 @@ class TableContact(LeafSystem):
         output.set_value([f])
 
 
-def MakeStiffContactDiagram(s: StiffContactScenario):
-    """(diagram, handles) of the pressing run."""
+def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None, sensed=(0, 0, 1)):
+    """(diagram, handles) of the pressing run.
+
+    ``path`` replaces the approach (a TcpPath from the start pose, position [m] and rotation vector
+    [rad]); ``sensed`` are the force-controlled axes of W (eq. 33; none: pure position control).
+    """
     s.validate()
     cfg = copy.deepcopy(s.station)
     model = ArmModel(cfg.arm)
@@ -189,16 +212,17 @@ def MakeStiffContactDiagram(s: StiffContactScenario):
     b.Connect(table.GetOutputPort("spatial_forces"), sd.GetInputPort("applied_spatial_force"))
     # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).
     tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
-    b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
-    path = TcpPath(np.r_[x_t, y_t, z0, 0, 0, 0])
-    path.move_to(np.r_[x_t, y_t, s.table_height - s.approach_depth, 0, 0, 0], s.approach_speed, 0.5)
-    path.dwell(max(0.0, s.duration - path.time))
+    b.Connect(sd.GetOutputPort("motor_state"), tcp.get_input_port())
+    if path is None:
+        path = TcpPath(np.r_[x_t, y_t, z0, 0, 0, 0])
+        path.move_to(np.r_[x_t, y_t, s.table_height - s.approach_depth, 0, 0, 0], s.approach_speed, 0.5)
+        path.dwell(max(0.0, s.duration - path.time))
     ref = b.AddNamedSystem("reference", TrajectorySource(path.trajectory()))
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     C_hat = np.diag([1e-12, 1e-12, s.ratio * s.compliance])
     pbfc = b.AddNamedSystem("force_control", PositionBasedForceControl(
-        C_hat, s.force_period, [x_t, y_t, z0], sensed=[0, 0, 1], lag=s.lag, contact_threshold=s.contact_threshold))
+        C_hat, s.force_period, [x_t, y_t, z0], sensed=list(sensed), lag=s.lag, contact_threshold=s.contact_threshold))
     b.Connect(tcp.get_output_port(), pbfc.GetInputPort("pose"))
     b.Connect(table.GetOutputPort("force"), pbfc.GetInputPort("wrench"))
     b.Connect(ref_split.get_output_port(0), pbfc.GetInputPort("reference"))
@@ -210,7 +234,7 @@ def MakeStiffContactDiagram(s: StiffContactScenario):
     ki = s.joint_ki if any(k > 0 for k in s.joint_ki) else None
     pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h, ki=ki))
     b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
-    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    b.Connect(sd.GetOutputPort("motor_state"), pd.GetInputPort("joint_state"))
     gravity = model.inverse_dynamics(q0)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     b.Connect(ff.get_output_port(), pd.GetInputPort("feedforward_torque"))

@@ -157,12 +157,6 @@ def ElasticJointMotors_(T):
             """B = G² J_m, joint side [kg·m²]."""
             return self._B.copy()
 
-        def SetRestState(self, context, q, tau_hold) -> None:
-            """Sets the motors where the springs hold the link at q [rad] against tau_hold [N·m] (the
-            joint torque the link needs, e.g. −τ_g): θ = q + K⁻¹ τ_hold, θ̇ = 0."""
-            context.SetDiscreteState(np.concatenate([np.asarray(q, float) + np.asarray(tau_hold, float) / self._K,
-                                                     np.zeros(6)]))  # fmt: skip
-
     return Impl
 
 

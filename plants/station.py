@@ -214,7 +214,8 @@ class Station:
 
         With ``mount_at_rest`` the compliant mount starts deflected to its static equilibrium
         under the arm's weight at q0 (else undeflected, and it rings at first). With elastic
-        joints the motors start where the springs hold the links at q0 against gravity.
+        joints q0 is the motors' (the encoders'), and the links start where the springs hold
+        them against gravity, q = q0 + K⁻¹ τ_g(q).
         """
         ctx = self.plant.GetMyMutableContextFromRoot(root_context)
         q = np.asarray(self.config.q0 if q0 is None else q0, dtype=float)
@@ -223,24 +224,31 @@ class Station:
         self._set_mount_and_motors(root_context, ctx, mount_at_rest)
 
     def _set_mount_and_motors(self, root_context, ctx, mount_at_rest: bool) -> None:
-        if mount_at_rest and self.mount is not None:
-            # K x = τ_g(x) on the mount's six joints, by fixed-point iteration (K dominates).
-            dofs = [j.velocity_start() for j in self.mount.joints]
-            x = np.zeros(6)
-            for _ in range(100):
-                for joint, xi in zip(self.mount.joints, x, strict=True):
-                    joint.set_translation(ctx, xi) if hasattr(joint, "set_translation") else joint.set_angle(ctx, xi)
-                x_new = self.plant.CalcGravityGeneralizedForces(ctx)[dofs] / self.mount.stiffness
-                if np.max(np.abs(x_new - x)) < 1e-15:
-                    break
-                x = x_new
-            else:
-                raise RuntimeError("mount equilibrium: fixed-point iteration did not converge")
-        if self.elastic_motors is not None:
-            v0 = self.arm_joints[0].velocity_start()
-            tau_g = self.plant.CalcGravityGeneralizedForces(ctx)[v0:v0 + 6]
-            q = self.plant.GetPositions(ctx, self.arm_instance)
-            self.elastic_motors.SetRestState(self.elastic_motors.GetMyMutableContextFromRoot(root_context), q, -tau_g)
+        q0 = self.plant.GetPositions(ctx, self.arm_instance)
+        v0 = self.arm_joints[0].velocity_start()
+        joints = self.elastic_motors is not None
+        K = self.elastic_motors.stiffness() if joints else None
+        if not (joints or (mount_at_rest and self.mount is not None)):
+            return
+        # Static equilibrium by fixed-point iteration (the springs dominate gravity's stiffness):
+        # the mount K_m x = τ_g(x); elastic joints: the motors stay at q0 and the links hang at
+        # q = q0 + K⁻¹ τ_g(q).
+        dofs = [j.velocity_start() for j in self.mount.joints] if mount_at_rest and self.mount is not None else []
+        x, q = np.zeros(len(dofs)), q0.copy()
+        for _ in range(100):
+            for joint, xi in zip(self.mount.joints if dofs else [], x, strict=True):
+                joint.set_translation(ctx, xi) if hasattr(joint, "set_translation") else joint.set_angle(ctx, xi)
+            self.plant.SetPositions(ctx, self.arm_instance, q)
+            tau_g = self.plant.CalcGravityGeneralizedForces(ctx)
+            x_new = tau_g[dofs] / self.mount.stiffness if dofs else x
+            q_new = q0 + tau_g[v0:v0 + 6] / K if joints else q
+            if max(np.max(np.abs(x_new - x), initial=0.0), np.max(np.abs(q_new - q))) < 1e-15:
+                break
+            x, q = x_new, q_new
+        else:
+            raise RuntimeError("static equilibrium (mount, elastic joints): fixed-point iteration did not converge")
+        if joints:
+            self.elastic_motors.GetMyMutableContextFromRoot(root_context).SetDiscreteState(np.r_[q0, np.zeros(6)])
 
 
 def _arm_urdf(arm: str) -> str:

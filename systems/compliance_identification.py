@@ -69,13 +69,17 @@ def IdentifyContactCompliance(z, f, force_components=(2,)) -> dict:
     return {"z_e": float(p[0]), "c_z": c, "std": std, "residual_rms_m": float(np.sqrt(np.mean((A @ p - z) ** 2)))}
 
 
-def IdentifyJointCompliance(postures: list[dict]) -> dict:
+def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
     """Eq. (22) over several contact postures.
 
     Args:
         postures: Each {"z": (N,) motor-side TCP heights [m], "f": (N x 6) sensed wrench in the TCP
             frame [τ; f] [N·m, N] (Drake order), "J": (6 x n) TCP-frame Jacobian [θ; p] rows, "r_z":
             (3,) third row of the TCP rotation R'}.
+        joints: Indices (0-based) of the joints whose compliance is identified; None: every joint the
+            data excite. The others are taken as rigid (c_q = 0): vertical pressing with the TCP
+            pointing down leaves the joints whose axes only move the TCP sideways (the paper's
+            "zero elements in jᵀ_z") unobservable.
 
     Returns:
         {"c_q" [rad/(N·m)] (n), "c_e_z" [m/N] (the environment's normal compliance, TCP frame z),
@@ -89,7 +93,8 @@ def IdentifyJointCompliance(postures: list[dict]) -> dict:
         Jp = J[3:]  # translational rows (TCP frame)
         for zj, Fj in zip(z, F, strict=True):
             # z_e,i = z + r_z · (J C_q Jᵀ F + C_e f): linear in c_q (column per joint) and c_e,z.
-            joint_cols = [r @ (Jp[:, q] * (J[:, q] @ Fj)) for q in range(n)]
+            joint_cols = [r @ (Jp[:, q] * (J[:, q] @ Fj)) if joints is None or q in joints else 0.0
+                          for q in range(n)]  # fmt: skip
             env_col = r[2] * Fj[5]
             row = np.zeros(k + n + 1)
             row[i] = 1.0

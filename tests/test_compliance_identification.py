@@ -55,3 +55,21 @@ def test_identified_compliance_makes_the_pressing_loop_deadbeat():
     assert fit["c_z"][2] == pytest.approx(C, rel=1e-9)
     poles = PressLoopPoles(PressLoopScenario(compliance=[C], ratio=[fit["c_z"][2] / C]))
     assert np.max(np.abs(poles)) < 1e-6
+
+
+@pytest.mark.slow
+def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_table():
+    """Eqs. 18 and 22 on simulated pressing data (motor-side encoders, elastic joints, three postures):
+    joints 2 and 3 come out as K⁻¹ and the table as its compliance."""
+    from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+
+    r = IdentifyArmCompliance(PressingIdentificationScenario())
+    assert r["joints"] == [2, 3]
+    np.testing.assert_allclose(r["c_q_identified_rad_per_Nm"], r["c_q_true_rad_per_Nm"], rtol=0.03)
+    assert r["c_e_identified_m_per_N"] == pytest.approx(r["c_e_true_m_per_N"], rel=0.02)
+    for p in r["postures"]:
+        assert p["max_force_N"] > 40.0  # really pressed
+        # Eq. 18 alone: the local compliance, a few % stiffer than J K⁻¹ Jᵀ + c_e because the table's
+        # lateral spring holds the TCP sideways (eq. 22 accounts for the lateral force, eq. 18 does not).
+        assert p["c_zz_identified_m_per_N"] == pytest.approx(p["c_zz_true_m_per_N"], rel=0.06)
+        assert p["c_zz_identified_m_per_N"] < p["c_zz_true_m_per_N"]

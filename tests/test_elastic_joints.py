@@ -31,27 +31,32 @@ def _station(gravity: bool = True):
     return cfg, MakeStation(cfg, before_finalize=None if gravity else no_gravity)
 
 
-def test_the_springs_hold_the_links_at_rest_deflected_by_K_inverse_tau_g():
+def test_the_motors_start_at_q0_and_the_links_hang_in_the_springs_by_K_inverse_tau_g():
     cfg, st = _station()
-    ctx0 = st.plant.CreateDefaultContext()
-    st.plant.SetPositions(ctx0, st.arm_instance, Q0)
-    tau_g = st.plant.CalcGravityGeneralizedForces(ctx0)
     b = DiagramBuilder()
     sd = b.AddSystem(st.diagram)
-    hold = b.AddSystem(ConstantVectorSource(-tau_g / st.gear_ratios()))  # G τ_m = −τ_g
+    G = st.gear_ratios()
+    hold = b.AddSystem(ConstantVectorSource(np.zeros(6)))
     b.Connect(hold.get_output_port(), sd.GetInputPort("motor_torque_command"))
     log = LogVectorOutput(sd.GetOutputPort("joint_state"), b, 4e-3)
-    sim = Simulator(b.Build())
+    diagram = b.Build()
+    sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     st.SetInitialState(ctx)
-    sim.AdvanceTo(0.5)
-    assert np.abs(log.FindLog(ctx).data()[:6] - Q0[:, None]).max() < 1e-9  # nothing moves
-    motors = sd.GetOutputPort("motor_state").Eval(sd.GetMyContextFromRoot(ctx))
+    pc = st.plant.GetMyContextFromRoot(ctx)
+    q_link = st.plant.GetPositions(pc, st.arm_instance)
+    tau_g = st.plant.CalcGravityGeneralizedForces(pc)
     K, _ = cfg.elastic_joints.resolved("tx90l")
-    np.testing.assert_allclose(motors[:6] - Q0, -tau_g / K, rtol=1e-9, atol=1e-15)
+    motors = sd.GetOutputPort("motor_state").Eval(sd.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(motors, np.r_[Q0, np.zeros(6)], atol=1e-15)  # the encoders read q0
+    np.testing.assert_allclose(q_link - Q0, tau_g / K, rtol=1e-9, atol=1e-15)  # eq. 2 with C_q = K⁻¹
     assert abs(tau_g[1]) / K[1] > 1e-4  # a visible deflection: 0.6 mrad on joint 2
-    spring = sd.GetOutputPort("spring_torque").Eval(sd.GetMyContextFromRoot(ctx))
-    np.testing.assert_allclose(spring, -tau_g, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(sd.GetOutputPort("spring_torque").Eval(sd.GetMyContextFromRoot(ctx)), -tau_g,
+                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    # The drive holds the motors with G τ_m = −τ_g: nothing moves.
+    hold.get_mutable_source_value(hold.GetMyMutableContextFromRoot(ctx)).set_value(-tau_g / G)
+    sim.AdvanceTo(0.5)
+    assert np.abs(log.FindLog(ctx).data()[:6] - q_link[:, None]).max() < 1e-9
 
 
 def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
