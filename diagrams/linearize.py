@@ -468,7 +468,7 @@ JACOBIAN_CHECK_TOLERANCE = 1e-6
 
 def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], units: dict | None = None,
                      operating_point: dict | None = None, substeps: int = 40,
-                     jacobian: str = "auto") -> Linearization:  # fmt: skip
+                     jacobian: str = "auto", sap_velocity_offset: float | None = None) -> Linearization:  # fmt: skip
     """Exact discrete-time linearization of one period of ``diagram`` at ``context``.
 
     Args:
@@ -490,6 +490,9 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
             mounts and friction actuators (PD actuators) would look like free joints. In
             the linear regime (no effort limit active, no contact) one SAP step is affine
             in state and input, so central differences are exact up to round-off.
+        sap_velocity_offset: The plant velocity displacement of the central differences [m/s, rad/s]
+            (``_sap_offset``); None: ``SAP_VELOCITY_OFFSET``. Lower it where a PD actuator with a large
+            kd sits near its effort limit (a stuck joint's friction), which the default would saturate.
 
     Returns:
         Linearization with ``time_step`` = the period [s]; ``operating_point`` gains
@@ -525,7 +528,8 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     if not np.array_equal(fz0, f_double(z0), equal_nan=True):
         raise LinearizationError("sampled linearization: one period from the same state gives different results "
                                  "(a noise source is on?); switch noise off at the operating point")  # fmt: skip
-    offset = _sap_offset(diagram, context, nc, nx + nu)
+    offset = _sap_offset(diagram, context, nc, nx + nu,
+                         SAP_VELOCITY_OFFSET if sap_velocity_offset is None else sap_velocity_offset)
     note = {}
     ad = None
     if jacobian == "auto":
@@ -645,7 +649,7 @@ def _central_difference(f, z0, offset=None) -> np.ndarray:
 SAP_VELOCITY_OFFSET = 1e-3
 
 
-def _sap_offset(diagram, context, nc: int, n: int) -> np.ndarray:
+def _sap_offset(diagram, context, nc: int, n: int, velocity: float = SAP_VELOCITY_OFFSET) -> np.ndarray:
     """Displacement of the discrete plants' velocities within z = [x_c; x_d; u].
 
     SAP stops iterating when its initial guess (the current velocities) already meets
@@ -663,7 +667,7 @@ def _sap_offset(diagram, context, nc: int, n: int) -> np.ndarray:
             size = leaf_ctx.get_discrete_state(g).size()
             if isinstance(leaf, MultibodyPlant) and leaf.time_step() > 0 and size == leaf.num_multibody_states():
                 nq = leaf.num_positions()
-                offset[k + nq:k + size] = SAP_VELOCITY_OFFSET
+                offset[k + nq:k + size] = velocity
             k += size
     return offset
 

@@ -25,7 +25,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
 from diagrams.insertion import R_WTCP
-from diagrams.stiff_contact import ELASTIC_JOINT_KD, MakeStiffContactDiagram, StiffContactScenario
+from diagrams.stiff_contact import MakeStiffContactDiagram, StiffContactScenario, WithElasticJoints
 from diagrams.tcp_path import TcpPath
 from plants.validation import ConfigError, check_scalar, check_vector
 from systems.arm_model import ArmModel
@@ -38,11 +38,8 @@ PRESSED_JOINTS = (1, 2)
 
 
 def _pressing() -> StiffContactScenario:
-    s = StiffContactScenario()
+    s = WithElasticJoints(StiffContactScenario(start_height=0.002))
     s.station.mount = "ideal"
-    s.station.elastic_joints.enabled = True
-    s.joint_kd = list(ELASTIC_JOINT_KD)
-    s.start_height = 0.002
     return s
 
 

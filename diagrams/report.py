@@ -8,6 +8,7 @@ Example:
 """
 
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +63,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     Returns:
         The metrics of every run, keyed "arm/mount".
     """
+    t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     rows = []
@@ -95,15 +97,16 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     lines.append("")
     for arm, mount, _, _, _, png, _ in rows:
         lines += [f"## {arm} on {mount}", "", f"![{arm} {mount}]({png})", ""]
-    tracking, tracking_lines = _tracking_section(out, short)
-    results["tracking_triangle"] = tracking
-    lines += tracking_lines
-    insertion, insertion_lines = _insertion_section(out, short)
-    results["tool_change"] = insertion
-    lines += insertion_lines
-    stability, stability_lines = _stability_section(out, short)
-    results["stability"] = stability
-    lines += stability_lines
+    wall = {"static": time.perf_counter() - t_start}
+    for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
+                         ("stability", _stability_section)):  # fmt: skip
+        t0 = time.perf_counter()
+        results[key], section_lines = section(out, short)
+        lines += section_lines
+        wall[key] = time.perf_counter() - t0
+    results["wall_time_s"] = wall
+    lines += ["# Wall time of this report", "", "| section | wall [s] |", "|---|---|",
+              *[f"| {k} | {v:.0f} |" for k, v in wall.items()], f"| total | {sum(wall.values()):.0f} |", ""]
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
@@ -204,12 +207,21 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
     PlotPressLoop(m, press, out / "press_force.png")
     m.pop("logs")
-    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario
+    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario, WithElasticJoints
 
     arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
     PlotStiffContact(arm, out / "stiff_contact.png")
     arm.pop("logs")
-    rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm")
+    elastic = RunStiffContact(WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)),
+                              with_logs=True)  # fmt: skip
+    PlotStiffContact(elastic, out / "stiff_contact_elastic.png")
+    elastic.pop("logs")
+    identification = None
+    if not short:
+        from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+
+        identification = IdentifyArmCompliance(PressingIdentificationScenario())
+    rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm", include_arm=not short)
     lines = ["# Position-based force control (Lange et al.) and every loop's stability", "",
              "x_d = x + Ĉ(f − f_d) pressing on a 0.003 mm/N contact (the KR16's vertical compliance) behind an ideal "
              f"position loop, Ĉ = 1.9 C: max|z| = {m['spectral_radius']:.3f}, final force "
@@ -220,6 +232,19 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
              f"impact peak {arm['impact_peak_N']:.1f} N, overshoot {100 * arm['overshoot']:.0f} %, settling "
              f"{arm['settling_time_s']:.2f} s (±2 %), steady-state error {arm['steady_state_error_N']:.2f} N.", "",
              "![stiff contact](stiff_contact.png)", "",
-             "Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
-             *StabilityTableMarkdown(rows), ""]  # fmt: skip
-    return {"press": m, "stiff_contact": arm, "table": rows}, lines
+             "The same with elastic joints (motor-side encoders, joint springs; the joint loop retuned for them, "
+             "Ĉ still 3 × the table's compliance): "
+             f"impact peak {elastic['impact_peak_N']:.1f} N, overshoot {100 * elastic['overshoot']:.0f} %, settling "
+             f"{elastic['settling_time_s']:.2f} s, steady-state error {elastic['steady_state_error_N']:.2f} N.", "",
+             "![stiff contact, elastic joints](stiff_contact_elastic.png)", ""]  # fmt: skip
+    if identification is not None:
+        r = identification
+        lines += ["Compliance identification from pressing data (eqs. 18, 22; elastic joints, motor-side encoders, "
+                  f"three postures): joints {r['joints']}: c_q = "
+                  + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_identified_rad_per_Nm"]) + " µrad/(N·m) (true "
+                  + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_true_rad_per_Nm"]) + "); the table "
+                  f"{1e3 * r['c_e_identified_m_per_N']:.5f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.5f}).", ""]
+    lines += ["Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
+              *StabilityTableMarkdown(rows), ""]  # fmt: skip
+    return {"press": m, "stiff_contact": arm, "stiff_contact_elastic": elastic, "identification": identification,
+            "table": rows}, lines

@@ -47,14 +47,15 @@ def SpectralRadius(scenario: str, key: str, value: float, base: list[str] | None
 
 
 def PolesWithoutHeldStates(A) -> np.ndarray:
-    """Eigenvalues of a sampled A without its held states: those with an exact unit row and column
-    (x_i⁺ = x_i, acting on nothing and acted on by nothing: flags, counters, position-controlled axes),
-    whose eigenvalue 1 says nothing about the loop's stability."""
+    """Eigenvalues of a sampled A without its held states: those whose row is an exact unit row
+    (x_i⁺ = x_i whatever the rest does: flags, counters, position-controlled axes, a stuck joint's
+    friction anchor, a contact's touch-down point). A is block triangular in them, so their
+    eigenvalue 1 is exactly theirs and says nothing about the loop's stability; the loop's poles
+    are the eigenvalues of the rest."""
     A = np.asarray(A, float)
     n = A.shape[0]
     eye = np.eye(n)
-    keep = [i for i in range(n)
-            if not (np.allclose(A[i], eye[i], atol=1e-12) and np.allclose(A[:, i], eye[:, i], atol=1e-12))]
+    keep = [i for i in range(n) if not np.allclose(A[i], eye[i], atol=1e-12)]
     return np.linalg.eigvals(A[np.ix_(keep, keep)])
 
 

@@ -11,7 +11,10 @@ the outside run diverges. Loops:
 - the admittance law in contact (``diagrams/admittance_contact_loop.py``): the smallest desired
   inertia M at the insertion's damping against the robot's lateral stiffness;
 - base sensor control (``diagrams/tracking.py``, optional: a minute of simulation): the BSC
-  integral gain on the PUMA's joint 1 (``ConfirmLimit``).
+  integral gain on the PUMA's joint 1 (``ConfirmLimit``);
+- Lange's Ĉ/C on the TX90L pressing on the table (``diagrams/stiff_contact_stability.py``, optional:
+  half a minute per row), with rigid and with elastic joints: the real position loop (DLS IK, joint PI,
+  drives), which has no closed form; simulation starts at the pressing equilibrium with a 2 % step of f_d.
 
 Example:
     >>> from diagrams.stability_table import StabilityTable
@@ -46,7 +49,7 @@ def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margi
             "agree": bool(inside["converged"] and not inside["diverged"] and outside["diverged"])}  # fmt: skip
 
 
-def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None) -> list[dict]:
+def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None, include_arm: bool = False) -> list[dict]:
     """The rows (module docstring); ``out``: the folder for the BSC confirmation sweep."""
     rows = []
     for loop, kw in (("Lange, G = z⁻¹", {}), ("Lange, G = 0.2z⁻¹/(1 − 0.8z⁻¹)", {"position_loop": "first_order"}),
@@ -75,6 +78,27 @@ def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None) ->
                      SimulateAdmittanceContact, 20.0, 0.5, "h·D/2 = 4.0 (explicit damping)", margin))  # fmt: skip
     if include_bsc:
         rows.append(_bsc_row(margin, out))
+    if include_arm:
+        rows += _arm_rows(margin)
+    return rows
+
+
+def _arm_rows(margin: float) -> list[dict]:
+    from diagrams.stiff_contact import StiffContactScenario, WithElasticJoints
+    from diagrams.stiff_contact_stability import PressingOperatingPoint, PressingPoles, SimulateFromOperatingPoint
+
+    rows = []
+    for loop, s, bracket in (("Lange, TX90L on the table (rigid joints)", StiffContactScenario(), (12.0, 40.0)),
+                             ("Lange, TX90L on the table (elastic joints)",
+                              WithElasticJoints(StiffContactScenario(duration=1.5)), (30.0, 120.0))):  # fmt: skip
+        op = PressingOperatingPoint(s)
+
+        def simulate(r, s=s, op=op):
+            v = SimulateFromOperatingPoint(s, r, op)["verdict"]
+            return {"converged": v == "converging", "diverged": v == "diverging"}
+
+        rows.append(_row(loop, "Ĉ/C", lambda r, s=s, op=op: float(np.max(np.abs(PressingPoles(s, r, op)))),
+                         lambda r: r, simulate, *bracket, "— (no closed form)", margin, rel_tol=5e-3))  # fmt: skip
     return rows
 
 

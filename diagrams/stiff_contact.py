@@ -131,6 +131,20 @@ def RotorInertia(arm: str) -> np.ndarray:
 
 #: Joint loop damping for the TX90L with elastic joints at the 400 µs step: B/(2h) [N·m·s/rad].
 ELASTIC_JOINT_KD = [250.0, 250.0, 187.5, 40.0, 40.0, 15.6]
+#: Joint loop stiffness with elastic joints: a fifth of the rigid default, so that the motor-side damping
+#: still damps the links [N·m/rad]; the integral gain is 20/s times it.
+ELASTIC_JOINT_KP = [2.4e4, 2.4e4, 1.2e4, 1.2e3, 1.2e3, 320.0]
+
+
+def WithElasticJoints(s: "StiffContactScenario") -> "StiffContactScenario":
+    """A copy of ``s`` on elastic joints (``plants/elastic_joints.py``) with the joint loop retuned for them
+    (``ELASTIC_JOINT_KP``, ``ELASTIC_JOINT_KD``, Ki = 20/s · Kp): the compliance C then has a joint part
+    J K⁻¹ Jᵀ besides the table's (Ĉ/C stays relative to the table's, ``compliance``)."""
+    t = copy.deepcopy(s)
+    t.station.elastic_joints.enabled = True
+    t.joint_kp, t.joint_kd = list(ELASTIC_JOINT_KP), list(ELASTIC_JOINT_KD)
+    t.joint_ki = [20.0 * k for k in ELASTIC_JOINT_KP]
+    return t
 
 
 class TableContact(LeafSystem):
@@ -144,13 +158,14 @@ class TableContact(LeafSystem):
         force: The table's force on the TCP [N] (3, W): up while pressed.
     """
 
-    def __init__(self, body_index, p_BQ, z_table: float, k_z: float, k_xy: float):
+    def __init__(self, body_index, p_BQ, z_table: float, k_z: float, k_xy: float, period: float):
         super().__init__()
         self._index, self._p = body_index, np.asarray(p_BQ, float)
         self._z, self._kz, self._kxy = float(z_table), float(k_z), float(k_xy)
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self._anchor = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))  # [x, y, touching]
-        self.DeclarePerStepDiscreteUpdateEvent(self._update)
+        # The touch-down anchor, updated every plant step (periodic, so the sampled linearization sees it).
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
                                        self._calc_spatial)  # fmt: skip
         self.DeclareVectorOutputPort("force", 3, self._calc_force)
@@ -207,7 +222,7 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     tcp_body = station.tcp_frame.body()
     X_BT = station.tcp_frame.GetFixedPoseInBodyFrame()
     table = b.AddNamedSystem("table", TableContact(tcp_body.index(), X_BT.translation(), s.table_height,
-                                                   1.0 / s.compliance, 1.0 / s.lateral_compliance))  # fmt: skip
+                                                   1.0 / s.compliance, 1.0 / s.lateral_compliance, h))  # fmt: skip
     b.Connect(sd.GetOutputPort("body_poses"), table.GetInputPort("body_poses"))
     b.Connect(table.GetOutputPort("spatial_forces"), sd.GetInputPort("applied_spatial_force"))
     # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).

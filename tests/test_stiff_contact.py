@@ -37,3 +37,19 @@ def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
     m = RunStiffContact(s)
     assert m["final_force_N"] == pytest.approx(predicted, rel=0.03)
     assert m["final_force_N"] < 0.5 * s.force_desired  # a large bias: the servo is softer than the table
+
+
+@pytest.mark.slow
+def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_the_gravity_sag():
+    from diagrams.stiff_contact import WithElasticJoints
+
+    rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.5))
+    m = RunStiffContact(elastic)
+    assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
+    # The encoders command the motors; the links hang K⁻¹ τ_g lower, so the TCP meets the table sooner
+    # (0.49 mm sag over 20 mm/s: ~25 ms).
+    assert m["touch_time_s"] < RunStiffContact(rigid)["touch_time_s"] - 0.01
+    with pytest.raises(Exception, match="joint_kd"):
+        bad = WithElasticJoints(StiffContactScenario())
+        bad.joint_kd = list(rigid.joint_kd)  # the rigid loop's damping is beyond B/h on the rotor
+        bad.validate()
