@@ -17,6 +17,8 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
     basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
+    basesense press --ratio 3 --elastic --limit 12 120 --out out/press_arm  # + the linearized Ĉ/C limit
+    basesense identify-compliance --out out/ident         # eqs. 18/22 from the elastic arm's pressing
 
 ``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
 ``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
@@ -377,6 +379,8 @@ def _run_press(args) -> int:
 
     if args.model == "arm":
         return _run_press_arm(args)
+    if args.elastic or args.limit:
+        raise UsageError("--elastic, --limit: only with --model arm")
     scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
     _configure(scenario, args.set)
     out = _out_dir(args)
@@ -399,11 +403,30 @@ def _run_press(args) -> int:
 
 
 def _run_press_arm(args) -> int:
-    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario
+    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario, WithElasticJoints
 
-    scenario = _configure(StiffContactScenario(ratio=args.ratio, lag=args.lag), args.set)
+    scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
+    scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args.set)
     out = _out_dir(args)
     m = RunStiffContact(scenario, with_logs=True)
+    if args.limit:
+        from diagrams.stiff_contact_stability import (
+            CompareWithSimulation,
+            PressingOperatingPoint,
+            PressingStabilityLimit,
+        )
+
+        op = PressingOperatingPoint(scenario)
+        try:
+            limit = PressingStabilityLimit(scenario, args.limit[0], args.limit[1], rel_tol=1e-3, op=op)
+        except ConfigError as e:
+            raise UsageError(f"--limit: {e}") from None
+        check = CompareWithSimulation(scenario, limit.value, op)
+        m["linearized_limit_ratio"] = limit.value
+        m["limit_check"] = check
+        print(f"press: linearized Ĉ/C limit {limit.value:.3f}; from the equilibrium, simulation at "
+              f"{check['inside']['ratio']:.3f} {check['inside']['verdict']}, at {check['outside']['ratio']:.3f} "
+              f"{check['outside']['verdict']} ({'agrees' if check['agree'] else 'DISAGREES'})")  # fmt: skip
     if m.get("contact"):
         PlotStiffContact(m, out / "stiff_contact.png")
     m.pop("logs", None)
@@ -415,6 +438,20 @@ def _run_press_arm(args) -> int:
           f"{'diverged' if m['diverged'] else 'settled' if m['settled'] else 'not settled'}; overshoot "
           f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
           f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N -> {out}")  # fmt: skip
+    return 0
+
+
+def _run_identify_compliance(args) -> int:
+    from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+
+    scenario = _configure(PressingIdentificationScenario(), args.set)
+    out = _out_dir(args)
+    r = IdentifyArmCompliance(scenario)
+    (out / "metrics.json").write_text(json.dumps(r, indent=2))
+    print(f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
+          f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
+          f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f})"
+          f" -> {out}")  # fmt: skip
     return 0
 
 
@@ -544,9 +581,17 @@ def _parser() -> argparse.ArgumentParser:
                     help="arm: the TX90L pressing on a table (diagrams/stiff_contact.py); analytic: the loop of §III-B")
     pr.add_argument("--position-loop", default="delay", choices=["delay", "first_order"],
                     help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
+    pr.add_argument("--elastic", action="store_true", help="arm model: elastic joints (motor-side encoders)")
+    pr.add_argument("--limit", type=float, nargs=2, metavar=("STABLE", "UNSTABLE"),
+                    help="arm model: bisect the linearized Ĉ/C limit between these ratios, check it by simulation")
     pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     pr.add_argument("--out", required=True)
     pr.set_defaults(func=_run_press)
+    ic = sub.add_parser("identify-compliance", help="joint and table compliance from the elastic arm's pressing "
+                                                    "data (Lange eqs. 18, 22)")  # fmt: skip
+    ic.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    ic.add_argument("--out", required=True)
+    ic.set_defaults(func=_run_identify_compliance)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")

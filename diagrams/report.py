@@ -8,6 +8,7 @@ Example:
 """
 
 import json
+import pickle
 import time
 from pathlib import Path
 
@@ -98,19 +99,56 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     for arm, mount, _, _, _, png, _ in rows:
         lines += [f"## {arm} on {mount}", "", f"![{arm} {mount}]({png})", ""]
     wall = {"static": time.perf_counter() - t_start}
+    # The insertion envelope (the longest part) runs beside the other sections, on the second core.
+    beside = None if short else _StartBeside(_envelope_section, out)
+    parts = {}
     for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
                          ("stability", _stability_section)):  # fmt: skip
         t0 = time.perf_counter()
-        results[key], section_lines = section(out, short)
-        lines += section_lines
+        parts[key] = section(out, short)
         wall[key] = time.perf_counter() - t0
+    if beside is not None:
+        (envelopes, envelope_lines), wall["envelope (beside the others)"] = _Join(beside)
+        parts["tool_change"][0]["envelopes"] = envelopes
+        parts["tool_change"][1].extend(envelope_lines)
+    for key in ("tracking_triangle", "tool_change", "stability"):
+        results[key], section_lines = parts[key]
+        lines += section_lines
     results["wall_time_s"] = wall
     lines += ["# Wall time of this report", "", "| section | wall [s] |", "|---|---|",
-              *[f"| {k} | {v:.0f} |" for k, v in wall.items()], f"| total | {sum(wall.values()):.0f} |", ""]
+              *[f"| {k} | {v:.0f} |" for k, v in wall.items()], f"| total | {time.perf_counter() - t_start:.0f} |", ""]
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
     return results
+
+
+def _run_section(section, out: Path, result_file: Path) -> None:
+    t0 = time.perf_counter()
+    result = section(out, False)
+    result_file.write_bytes(pickle.dumps((result, time.perf_counter() - t0)))
+
+
+def _StartBeside(section, out: Path):
+    """Starts ``section(out, False)`` in a spawned process (not a daemon: it may start its own workers)."""
+    import multiprocessing
+
+    result_file = out / f".{section.__name__}.pickle"
+    result_file.unlink(missing_ok=True)
+    proc = multiprocessing.get_context("spawn").Process(target=_run_section, args=(section, out, result_file))
+    proc.start()
+    return proc, result_file, section.__name__
+
+
+def _Join(beside) -> tuple:
+    """(the section's (dict, lines), its wall time [s]); a failed section raises, naming it."""
+    proc, result_file, name = beside
+    proc.join()
+    if proc.exitcode != 0 or not result_file.exists():
+        raise RuntimeError(f"demo: {name} failed in its process (exit code {proc.exitcode}); see the output above")
+    result = pickle.loads(result_file.read_bytes())
+    result_file.unlink()
+    return result
 
 
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
@@ -146,12 +184,12 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
 
 
 def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
-    """One tool-change cycle on the load cells and a small lateral envelope, beside Gattringer et al. 2021 §7.2.
+    """One tool-change cycle on the load cells, beside Gattringer et al. 2021 §7.2 (``_envelope_section`` adds
+    the envelope).
 
-    Short mode: one insertion subtask (0.5 mm, load cells) instead, no envelope.
+    Short mode: one insertion subtask (0.5 mm, load cells) instead.
     """
     from diagrams.insertion import InsertionScenario, PlotInsertion, RunInsertion
-    from diagrams.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
     from diagrams.tool_change import RunToolChange, ToolChangeScenario
 
     lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
@@ -179,14 +217,21 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
         lines.append(f"| {name} | {v['t_end_s'] - v['t_start_s']:.2f} | {v['wall_s']:.1f} | {v['max_force_N']:.1f} | "
                      f"{v['max_lateral_force_N']:.1f} | {v['max_measured_force_N']:.1f} |")  # fmt: skip
     lines += ["", "![tool change](tool_change_wrench.png)", ""]
+    return {"cycle": m}, lines
+
+
+def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
+    """A small lateral envelope, position only against admittance from the load cells (full mode only)."""
+    from diagrams.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
+
     envelopes = {}
     for sensor in ("none", "load_cells"):
         envelopes[f"{sensor}/lateral"] = InsertionEnvelope(sensor, "lateral", 4e-4, 2.4e-3, out / "envelope" / sensor,
-                                                           samples=2, rel_tol=0.4)  # fmt: skip
+                                                           samples=1, rel_tol=0.4)  # fmt: skip
     PlotEnvelope(envelopes, out / "envelope_scatter.png")
     pos, adm = envelopes["none/lateral"], envelopes["load_cells/lateral"]
-    lines += [
-        "Small lateral envelope (2 random directions per magnitude, bisection to 40 %; `basesense insert-envelope` "
+    lines = [
+        "Small lateral envelope (1 random direction per magnitude, bisection to 40 %; `basesense insert-envelope` "
         "runs the full study): the largest displacement at which every cycle succeeded.", "",
         "| control | envelope [mm] | first failure [mm] | cycles | paper [mm] |", "|---|---|---|---|---|",
         f"| position only | ±{pos['envelope'] * 1e3:.2f} | {pos['first_failure'] * 1e3:.2f} | {pos['cycles']} | "
@@ -194,7 +239,7 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
         f"| admittance, load cells | ±{adm['envelope'] * 1e3:.2f} | {adm['first_failure'] * 1e3:.2f} | "
         f"{adm['cycles']} | ±{PAPER_ENVELOPE['admittance'][0] * 1e3:.2f} |",
         "", "![envelope](envelope_scatter.png)", ""]  # fmt: skip
-    return {"cycle": m, "envelopes": envelopes}, lines
+    return envelopes, lines
 
 
 def _stability_section(out: Path, short: bool) -> tuple[dict, list]:

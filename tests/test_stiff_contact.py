@@ -53,3 +53,10 @@ def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_t
         bad = WithElasticJoints(StiffContactScenario())
         bad.joint_kd = list(rigid.joint_kd)  # the rigid loop's damping is beyond B/h on the rotor
         bad.validate()
+
+
+def test_cli_press_refuses_the_arm_options_on_the_analytic_model(tmp_path, capsys):
+    from diagrams.cli import main
+
+    assert main(["press", "--ratio", "1", "--model", "analytic", "--elastic", "--out", str(tmp_path)]) == 2
+    assert "only with --model arm" in capsys.readouterr().err
