@@ -21,11 +21,10 @@ import copy
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
 from diagrams.divergence import AdvanceChecked, MonitorDivergence
 from diagrams.insertion import R_WTCP
-from diagrams.stiff_contact import MakeStiffContactDiagram, StiffContactScenario, WithElasticJoints
+from diagrams.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario, WithElasticJoints
 from diagrams.tcp_path import TcpPath
 from plants.validation import ConfigError, check_scalar, check_vector
 from systems.arm_model import ArmModel
@@ -105,11 +104,8 @@ def PressPosture(s: StiffContactScenario, depths, step_time: float, average_time
     t = copy.deepcopy(s)
     t.duration = path.time
     diagram, hd = MakeStiffContactDiagram(t, path=path, sensed=(0, 0, 0))
-    sim = Simulator(diagram)
+    sim = StartPressing(diagram, hd)
     ctx = sim.get_mutable_context()
-    hd["station"].SetInitialState(ctx, q0=hd["q0"], mount_at_rest=True)
-    hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
-    sim.Initialize()
     AdvanceChecked(sim, MonitorDivergence(sim, diagram, 1e6, check_every=25), t.duration)
     lg = hd["log"].FindLog(ctx)
     time, data = lg.sample_times(), lg.data()

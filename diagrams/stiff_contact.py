@@ -262,14 +262,22 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     return diagram, {"station": station, "pd": pd, "gravity": gravity, "G": G, "q0": q0, "log": log}
 
 
-def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
-    """Simulates the approach and the pressing; JSON-ready metrics [N, s, m]. A diverging run is reported."""
-    diagram, hd = MakeStiffContactDiagram(s)
+def StartPressing(diagram, hd) -> Simulator:
+    """A Simulator of ``MakeStiffContactDiagram``'s diagram, initialized at the start pose: the arm (and its
+    mount) at rest under gravity, the joint loop's integral already holding the gravity torque."""
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     hd["station"].SetInitialState(ctx, q0=hd["q0"], mount_at_rest=True)
     hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
     sim.Initialize()
+    return sim
+
+
+def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
+    """Simulates the approach and the pressing; JSON-ready metrics [N, s, m]. A diverging run is reported."""
+    diagram, hd = MakeStiffContactDiagram(s)
+    sim = StartPressing(diagram, hd)
+    ctx = sim.get_mutable_context()
     monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
     diverged = False
     try:

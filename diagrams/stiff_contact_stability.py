@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from diagrams.linearize import LinearizeSampled, _discrete_vector, _set_discrete_vector
 from diagrams.stability_limit import BisectStabilityLimit, PolesWithoutHeldStates, StabilityLimitResult
-from diagrams.stiff_contact import MakeStiffContactDiagram, StiffContactScenario
+from diagrams.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
 #: (breakaway / kd = 5e-3 rad/s for the TX90L), above SAP's convergence tolerance (1e-4 and 1e-5 agree).
@@ -39,11 +39,8 @@ def PressingOperatingPoint(s: StiffContactScenario, settle_ratio: float = 3.0) -
     t = copy.deepcopy(s)
     t.ratio = settle_ratio
     diagram, hd = MakeStiffContactDiagram(t)
-    sim = Simulator(diagram)
+    sim = StartPressing(diagram, hd)
     ctx = sim.get_mutable_context()
-    hd["station"].SetInitialState(ctx, q0=hd["q0"], mount_at_rest=True)
-    hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
-    sim.Initialize()
     sim.AdvanceTo(t.duration)
     f = diagram.GetSubsystemByName("table").GetOutputPort("force").Eval(
         diagram.GetSubsystemByName("table").GetMyContextFromRoot(ctx))  # fmt: skip
