@@ -5,13 +5,19 @@ at ``approach_speed`` (20 mm/s, the paper's) and presses with f_d. The table is 
 spring on the TCP, vertical ``compliance`` (0.003 mm/N, the KR16's vertical figure, here all in
 the contact) and lateral ``lateral_compliance`` (0.030 mm/N, anchored where it touched down);
 a stiff EE sensor reads its force exactly, at the instant the encoders are read (condition 2).
-``PositionBasedForceControl`` runs at ``force_period`` (4 ms, an RSI cycle) on the vertical
+``PositionBasedForceControl`` updates its state at ``force_period`` (4 ms, an RSI cycle) on the vertical
 axis only (eq. 33: x, y position-controlled), x from the model's kinematics of the joint
 encoders (the mount's deflection is then part of the compliance, as the paper's joint
 compliance is); its x_d goes through damped-least-squares IK to the joint position loop at
 400 µs: the real position loop G(z), a lag of ~1/ik_gain. The encoders are the station's
 ``motor_state``: with ``station.elastic_joints.enabled`` they sit before the joint springs (the
 paper's KR16 case, the joint compliance then part of C), else on the joints.
+
+As built, the force law's output x_d is direct feedthrough: the IK reads it every 400 µs, so
+between two 4 ms state updates it follows the current x and f (eq. 23 on this instant's
+measurements, from the last tick's x_d state) rather than holding the tick's value. A real RSI
+cycle would hold it (a 4 ms zero-order hold between the force law and the IK); the arm's
+figures and its linearized Ĉ/C limit are for the loop as built.
 
 Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 % of f_d after
 the first contact) and its steady-state error; impact peak; diverged.
@@ -168,7 +174,7 @@ class TableContact(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
                                        self._calc_spatial)  # fmt: skip
-        self.DeclareVectorOutputPort("force", 3, self._calc_force)
+        self._force = self.DeclareVectorOutputPort("force", 3, self._calc_force)
 
     def _point(self, context) -> np.ndarray:
         return self._poses.Eval(context)[int(self._index)] @ self._p
@@ -198,7 +204,7 @@ class TableContact(LeafSystem):
     def _calc_spatial(self, context, output) -> None:
         f = ExternallyAppliedSpatialForce()
         f.body_index, f.p_BoBq_B = self._index, self._p
-        f.F_Bq_W = SpatialForce(np.zeros(3), self.Force(context))
+        f.F_Bq_W = SpatialForce(np.zeros(3), self._force.Eval(context))  # the cached force, computed once
         output.set_value([f])
 
 
