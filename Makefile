@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m diagrams demo --out out
+	$(PY) -m basesense.diagrams demo --out out
 
 test: $(STAMP)
 	$(PY) -m pytest -q --durations=15
@@ -32,7 +32,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_insertion --out out/bench_insertion.json
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check plants systems diagrams tests tools
+	$(VENV)/bin/ruff check plants systems diagrams tests
 
 clean:
 	rm -rf $(VENV) out

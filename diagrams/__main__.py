@@ -1,7 +1,7 @@
-"""``python -m diagrams``: the basesense command line."""
+"""``python -m basesense.diagrams``: the basesense command line."""
 
 import sys
 
-from diagrams.cli import main
+from basesense.diagrams.cli import main
 
 sys.exit(main())

@@ -1,4 +1,4 @@
-"""The ``basesense`` command line (also ``python -m diagrams``).
+"""The ``basesense`` command line (also ``python -m basesense.diagrams``).
 
 Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
 
@@ -25,7 +25,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
 Bad arguments exit with code 2 and one line saying what is wrong.
 
 Example:
-    >>> from diagrams.cli import main
+    >>> from basesense.diagrams.cli import main
     >>> main(["static", "--arm", "nope"])  # doctest: +SKIP
     basesense: error: --arm: 'nope' is not one of puma560, tx90l
 """
@@ -38,12 +38,12 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
-from diagrams.config_overrides import ApplyOverride
-from diagrams.divergence import DivergenceError
-from diagrams.report import PlotBaseWrench, WriteDemoReport
-from diagrams.static_scenario import RunStatic, StaticScenario
-from plants.station import ARMS, MOUNTS
-from plants.validation import ConfigError
+from basesense.diagrams.analysis.config_overrides import ApplyOverride
+from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.report import PlotBaseWrench, WriteDemoReport
+from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
+from basesense.plants.station import ARMS, MOUNTS
+from basesense.plants.validation import ConfigError
 
 
 class UsageError(Exception):
@@ -110,9 +110,9 @@ def _run_static(args) -> int:
 
 
 def _run_linearize(args) -> int:
-    from diagrams.analysis_plots import PlotBode, PlotEigenvalues
-    from diagrams.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
-    from diagrams.scenarios import GetScenario, MakeConfig
+    from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
+    from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues
+    from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 
     try:
         spec = GetScenario(args.scenario)
@@ -150,9 +150,9 @@ def _run_linearize(args) -> int:
 
 
 def _run_sweep(args) -> int:
-    from diagrams.analysis_plots import PlotSweep1D, PlotSweep2D
-    from diagrams.scenarios import GetScenario
-    from diagrams.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
+    from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D
+    from basesense.diagrams.analysis.registry import GetScenario
+    from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
 
     try:
         spec_s = GetScenario(args.scenario)
@@ -186,8 +186,8 @@ def _run_sweep(args) -> int:
 
 
 def _run_calibrate(args) -> int:
-    from diagrams.calibration_run import CalibrationRunConfig, RunCalibration
-    from systems.calibration import CalibrationError
+    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+    from basesense.systems.calibration import CalibrationError
 
     sensors = ["load_cells", "spoke_plate"] if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
@@ -213,7 +213,7 @@ def _run_calibrate(args) -> int:
 
 
 def _run_estimate(args) -> int:
-    from diagrams.estimation_scenario import EstimationScenario, RunEstimation
+    from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
 
     first = "dynamic" if args.compensation == "all" else args.compensation
     scenario = EstimationScenario(motion=args.motion, compensation=first, duration=args.duration,
@@ -241,8 +241,8 @@ def _run_estimate(args) -> int:
 
 
 def _run_track(args) -> int:
-    from diagrams.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
-    from diagrams.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+    from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
+    from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 
     scenario = TrackingScenario(task=args.task)
     if args.task == "torque":
@@ -306,7 +306,7 @@ def _hold_meshcat(args) -> None:
 
 
 def _run_insert(args) -> int:
-    from diagrams.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
+    from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
 
     scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
     scenario.toolholder.opening = args.opening
@@ -326,8 +326,8 @@ def _run_insert(args) -> int:
 
 
 def _run_tool_change(args) -> int:
-    from diagrams.insertion import MountForSensor, PlotInsertion
-    from diagrams.tool_change import RunToolChange, ToolChangeScenario
+    from basesense.diagrams.scenarios.insertion import MountForSensor, PlotInsertion
+    from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 
     scenario = ToolChangeScenario(dx=args.dx, dy=args.dy, dtheta=args.dtheta, stop_after=args.stop_after)
     scenario.insertion.sensor = args.sensor
@@ -350,7 +350,7 @@ def _run_tool_change(args) -> int:
 
 
 def _run_insert_envelope(args) -> int:
-    from diagrams.insertion_envelope import InsertionEnvelope, PlotEnvelope
+    from basesense.diagrams.studies.insertion_envelope import InsertionEnvelope, PlotEnvelope
 
     out = _out_dir(args)
     results = {}
@@ -375,7 +375,13 @@ def _run_insert_envelope(args) -> int:
 
 
 def _run_press(args) -> int:
-    from diagrams.press_loop import AnalyticLimit, PlotPressLoop, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+    from basesense.diagrams.scenarios.press_loop import (
+        AnalyticLimit,
+        PlotPressLoop,
+        PressLoopPoles,
+        PressLoopScenario,
+        SimulatePressLoop,
+    )
 
     if args.model == "arm":
         return _run_press_arm(args)
@@ -403,14 +409,19 @@ def _run_press(args) -> int:
 
 
 def _run_press_arm(args) -> int:
-    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario, WithElasticJoints
+    from basesense.diagrams.scenarios.stiff_contact import (
+        PlotStiffContact,
+        RunStiffContact,
+        StiffContactScenario,
+        WithElasticJoints,
+    )
 
     scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
     scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args.set)
     out = _out_dir(args)
     m = RunStiffContact(scenario, with_logs=True)
     if args.limit:
-        from diagrams.stiff_contact_stability import (
+        from basesense.diagrams.studies.stiff_contact_stability import (
             CompareWithSimulation,
             PressingOperatingPoint,
             PressingStabilityLimit,
@@ -442,7 +453,7 @@ def _run_press_arm(args) -> int:
 
 
 def _run_identify_compliance(args) -> int:
-    from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+    from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 
     scenario = _configure(PressingIdentificationScenario(), args.set)
     out = _out_dir(args)
@@ -578,7 +589,8 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument("--ratio", type=float, required=True, help="assumed over true compliance, Ĉ/C")
     pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
     pr.add_argument("--model", default="arm", choices=["arm", "analytic"],
-                    help="arm: the TX90L pressing on a table (diagrams/stiff_contact.py); analytic: the loop of §III-B")
+                    help="arm: the TX90L pressing on a table (diagrams/scenarios/stiff_contact.py); "
+                         "analytic: the loop of §III-B")
     pr.add_argument("--position-loop", default="delay", choices=["delay", "first_order"],
                     help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
     pr.add_argument("--elastic", action="store_true", help="arm model: elastic joints (motor-side encoders)")

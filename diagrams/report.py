@@ -3,7 +3,7 @@ BSC triangle on the PUMA (PD, PID, BSC) beside the paper's Table 1.
 
 Example:
     >>> from pathlib import Path
-    >>> from diagrams.report import WriteDemoReport
+    >>> from basesense.diagrams.report import WriteDemoReport
     >>> WriteDemoReport(Path("out"), short=True)  # doctest: +SKIP
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.static_scenario import RunStatic, StaticScenario
-from plants.station import StationConfig
+from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
+from basesense.plants.station import StationConfig
 
 #: Demo poses [rad]: a general pose for each arm (TX90L: q2 = 30°, q5 = 35°).
 DEMO_POSES = {
@@ -153,8 +153,8 @@ def _Join(beside) -> tuple:
 
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     """The ±0.1° triangle on the PUMA's joint 1 under PD, PID and BSC, beside BSC 2000 Table 1."""
-    from diagrams.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
-    from diagrams.tracking_plots import PlotJointTracking
+    from basesense.diagrams.scenarios.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
+    from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 
     scenario = TrackingScenario(task="triangle", duration=5.0 if short else 20.0)
     runs = RunControllers(scenario)
@@ -189,8 +189,8 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
     Short mode: one insertion subtask (0.5 mm, load cells) instead.
     """
-    from diagrams.insertion import InsertionScenario, PlotInsertion, RunInsertion
-    from diagrams.tool_change import RunToolChange, ToolChangeScenario
+    from basesense.diagrams.scenarios.insertion import InsertionScenario, PlotInsertion, RunInsertion
+    from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 
     lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
     if short:
@@ -222,7 +222,7 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
 def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     """A small lateral envelope, position only against admittance from the load cells (full mode only)."""
-    from diagrams.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
+    from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
 
     envelopes = {}
     for sensor in ("none", "load_cells"):
@@ -244,15 +244,25 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
 
 def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     """Lange's pressing loop at Ĉ/C = 1.9 and every loop's limit checked by simulation (the BSC row not in short)."""
-    from diagrams.press_loop import PlotPressLoop, PressLoopPoles, PressLoopScenario, SimulatePressLoop
-    from diagrams.stability_table import StabilityTable, StabilityTableMarkdown
+    from basesense.diagrams.scenarios.press_loop import (
+        PlotPressLoop,
+        PressLoopPoles,
+        PressLoopScenario,
+        SimulatePressLoop,
+    )
+    from basesense.diagrams.studies.stability_table import StabilityTable, StabilityTableMarkdown
 
     press = PressLoopScenario(ratio=[1.9])
     m = SimulatePressLoop(press, with_logs=True)
     m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
     PlotPressLoop(m, press, out / "press_force.png")
     m.pop("logs")
-    from diagrams.stiff_contact import PlotStiffContact, RunStiffContact, StiffContactScenario, WithElasticJoints
+    from basesense.diagrams.scenarios.stiff_contact import (
+        PlotStiffContact,
+        RunStiffContact,
+        StiffContactScenario,
+        WithElasticJoints,
+    )
 
     arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
     PlotStiffContact(arm, out / "stiff_contact.png")
@@ -263,7 +273,10 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     elastic.pop("logs")
     identification = None
     if not short:
-        from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+        from basesense.diagrams.studies.pressing_identification import (
+            IdentifyArmCompliance,
+            PressingIdentificationScenario,
+        )
 
         identification = IdentifyArmCompliance(PressingIdentificationScenario())
     rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm", include_arm=not short)

@@ -1,7 +1,7 @@
 """Published kinematic and inertial parameters of the two arms, as plain numbers.
 
 This module is the single source of the numbers that go into ``plants/models/*.urdf``
-(``tools/generate_urdfs.py`` writes the URDFs from it) and into the numpy forward
+(``plants/models/generate_urdfs.py`` writes the URDFs from it) and into the numpy forward
 kinematics used as an independent check (``plants/chain_kinematics.py``). Drake never
 reads this module directly: it reads the URDF.
 
@@ -55,7 +55,7 @@ Stäubli TX90L:
   published arm mass (they are probably rated, not peak, torques). We keep the manual's
   values for J1, J4, J5 (25 N·m needed), J6 and set J2 and J3 to 1.5 times the largest static gravity
   torque over the calibration grid with the gripper and a 5 kg tool, rounded up to
-  10 N·m (computed in ``tools/generate_urdfs.py`` and checked by a test).
+  10 N·m (computed in ``plants/models/generate_urdfs.py`` and checked by a test).
 """
 
 from __future__ import annotations
@@ -313,7 +313,7 @@ TX90L_QLIM_DEG = np.array(
 TX90L_VEL_DEG = np.array([400.0, 390.0, 420.0, 540.0, 475.0, 760.0])
 #: Manual effort limits [N·m] (via ros-industrial); J2 and J3 are replaced, see docstring.
 TX90L_EFFORT_MANUAL = np.array([318.0, 130.0, 65.0, 34.0, 29.0, 11.0])
-#: Effort limits used in the model [N·m]; J2, J3 from tools/generate_urdfs.py.
+#: Effort limits used in the model [N·m]; J2, J3 from plants/models/generate_urdfs.py.
 TX90L_EFFORT = np.array([318.0, 580.0, 190.0, 34.0, 29.0, 11.0])
 #: Gear ratios [EST]: Stäubli does not publish them; typical for this class.
 TX90L_GEAR = np.array([100.0, 100.0, 100.0, 80.0, 80.0, 50.0])

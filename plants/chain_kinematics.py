@@ -6,8 +6,8 @@ transforms; lengths in m, angles in rad, masses in kg.
 
 Example:
     >>> import numpy as np
-    >>> from plants.arm_specs import arm_spec
-    >>> from plants.chain_kinematics import arm_com
+    >>> from basesense.plants.arm_specs import arm_spec
+    >>> from basesense.plants.chain_kinematics import arm_com
     >>> m, p_WCcm = arm_com(arm_spec("tx90l"), np.zeros(6), np.eye(4))
     >>> round(m, 1)
     120.0
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plants.arm_specs import ArmSpec
+from basesense.plants.arm_specs import ArmSpec
 
 
 def rot_rpy(rpy: np.ndarray) -> np.ndarray:

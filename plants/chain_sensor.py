@@ -10,8 +10,8 @@ side applies to everything distal to the sensor, at link k's origin, in link k's
 
 Example:
     >>> from importlib import resources
-    >>> from plants.chain_sensor import InsertChainSensor
-    >>> text = resources.files("plants.models").joinpath("tx90l.urdf").read_text()
+    >>> from basesense.plants.chain_sensor import InsertChainSensor
+    >>> text = resources.files("basesense.plants.models").joinpath("tx90l.urdf").read_text()
     >>> "ft_sensor_3" in InsertChainSensor(text, 3)
     True
 """

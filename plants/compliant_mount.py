@@ -19,7 +19,7 @@ exerts on the sensor from the reaction of the weld between T and the arm's base.
 
 Example:
     >>> from pydrake.multibody.plant import MultibodyPlant
-    >>> from plants.compliant_mount import AddCompliantMount, MountStiffness
+    >>> from basesense.plants.compliant_mount import AddCompliantMount, MountStiffness
     >>> plant = MultibodyPlant(4e-4)
     >>> k = MountStiffness(translational=[1e6] * 3, rotational=[1e5] * 3, beta=1e-4)
     >>> mount = AddCompliantMount(plant, "m", k, top_mass=5.0, p_BoCo_B=[0, 0, -0.02])

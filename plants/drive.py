@@ -9,7 +9,7 @@ drive period with a seeded generator: the same seed gives the same numbers.
 
 Example:
     >>> import numpy as np
-    >>> from plants.drive import Drive, DriveConfig
+    >>> from basesense.plants.drive import Drive, DriveConfig
     >>> drive = Drive(DriveConfig(), gear_ratio=np.full(6, 100.0),
     ...               effort_limit=np.full(6, 50.0), period=4e-4)
 """
@@ -22,7 +22,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from plants.validation import check_scalar
+from basesense.plants.validation import check_scalar
 
 
 @dataclass
@@ -63,7 +63,7 @@ def Drive_(T):
 
         Example:
             >>> import numpy as np
-            >>> from plants.drive import Drive, DriveConfig
+            >>> from basesense.plants.drive import Drive, DriveConfig
             >>> d = Drive(DriveConfig(motor_torque_noise=0.01, seed=3), np.full(6, 50.0),
             ...           np.full(6, 100.0), period=4e-4)
         """

@@ -34,8 +34,8 @@ around 1e5-1e6 N·m/rad on axes 1-3 and 1e4-1e5 on the wrist. The TX90L's [3e5, 
 compliance at the TCP in the pressing pose, a third of the paper's 0.003 mm/N total.
 
 Example:
-    >>> from plants.station import MakeStation, StationConfig
-    >>> from plants.elastic_joints import ElasticJointConfig
+    >>> from basesense.plants.station import MakeStation, StationConfig
+    >>> from basesense.plants.elastic_joints import ElasticJointConfig
     >>> st = MakeStation(StationConfig(arm="tx90l", mount="six_axis",
     ...                                elastic_joints=ElasticJointConfig(enabled=True)))
     >>> st.diagram.HasOutputPort("motor_state")
@@ -49,7 +49,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from plants.validation import ConfigError, check_vector
+from basesense.plants.validation import ConfigError, check_vector
 
 #: Joint stiffness per arm [N·m/rad] [EST], see the module docstring.
 DEFAULT_STIFFNESS = {"tx90l": [3e5, 3e5, 1.5e5, 3e4, 3e4, 1e4], "puma560": [1e5, 1e5, 5e4, 1e4, 1e4, 5e3]}
@@ -107,7 +107,7 @@ def ElasticJointMotors_(T):
 
         Example:
             >>> import numpy as np
-            >>> from plants.elastic_joints import ElasticJointMotors
+            >>> from basesense.plants.elastic_joints import ElasticJointMotors
             >>> m = ElasticJointMotors(np.full(6, 1e5), np.full(6, 5.0), np.full(6, 0.2), 4e-4)
             >>> m.GetOutputPort("motor_state").size()
             12

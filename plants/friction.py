@@ -20,7 +20,7 @@ joint creeps at τ/kd_eff below breakaway, with kd_eff capped by SAP's regulariz
 (≈ 4e3·I/δt): use it only where creep does not matter (the built-in-PD benchmark).
 
 Example:
-    >>> from plants.friction import LoadFrictionConfig
+    >>> from basesense.plants.friction import LoadFrictionConfig
     >>> cfg = LoadFrictionConfig("puma560")
     >>> round(cfg.breakaway_pos[0] + cfg.breakaway_neg[0], 1)
     11.0
@@ -36,7 +36,7 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 
 
 @dataclass
@@ -129,7 +129,7 @@ def LoadFrictionConfig(arm: str, path: str | None = None) -> FrictionConfig:
         ConfigError: for a bad value, naming the field (and the file).
     """
     if path is None:
-        text = resources.files("plants.config").joinpath(f"{arm}_friction.yaml").read_text()
+        text = resources.files("basesense.plants.config").joinpath(f"{arm}_friction.yaml").read_text()
         name = f"plants/config/{arm}_friction.yaml"
         cfg = yaml_load_typed(schema=FrictionConfig, data=text)
     else:
@@ -165,7 +165,7 @@ def FrictionAnchor_(T):
         sets them itself). A TemplateSystem, so it converts to AutoDiffXd.
 
         Example:
-            >>> from plants.friction import FrictionAnchor, LoadFrictionConfig
+            >>> from basesense.plants.friction import FrictionAnchor, LoadFrictionConfig
             >>> anchor = FrictionAnchor(LoadFrictionConfig("puma560"), period=4e-4)
         """
 

@@ -15,7 +15,7 @@ Sign and frame conventions (DESIGN.md):
   joint axis [N·m] (motor torque after friction and damping).
 
 Example:
-    >>> # Built and wired by plants.station.MakeStation; see there.
+    >>> # Built and wired by basesense.plants.station.MakeStation; see there.
 """
 
 import numpy as np
@@ -25,9 +25,9 @@ from pydrake.multibody.math import SpatialForce_
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from plants.compliant_mount import MountHandles
-from plants.mount_load_cells import LoadCellMountConfig, cell_forces
-from plants.mount_spoke_plate import SpokePlateMountConfig
+from basesense.plants.compliant_mount import MountHandles
+from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
+from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 
 
 @TemplateSystem.define("GroundTruth_", T_list=[float, AutoDiffXd])

@@ -17,7 +17,7 @@ statically determinate from (f_z, M_x, M_y) at Co; the transverse ones follow th
 stiffness split of (f_x, f_y, M_z).
 
 Example:
-    >>> from plants.mount_load_cells import LoadCellMountConfig
+    >>> from basesense.plants.mount_load_cells import LoadCellMountConfig
     >>> cfg = LoadCellMountConfig()
     >>> cfg.cell_positions_B().shape
     (3, 3)
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plants.compliant_mount import MountStiffness
-from plants.validation import ConfigError, check_scalar
+from basesense.plants.compliant_mount import MountStiffness
+from basesense.plants.validation import ConfigError, check_scalar
 
 #: Rated capacity of a PSD-S1 cell: 300 kg [N].
 PSD_S1_RATED_FORCE = 300.0 * 9.80665

@@ -13,8 +13,8 @@ position servo would hold it), so the only degrees of freedom are the mount's si
 
 Example:
     >>> import numpy as np
-    >>> from plants.mount_modes import MountModes
-    >>> from plants.mount_load_cells import LoadCellMountConfig
+    >>> from basesense.plants.mount_modes import MountModes
+    >>> from basesense.plants.mount_load_cells import LoadCellMountConfig
     >>> modes = MountModes("tx90l", LoadCellMountConfig(), np.zeros(6))
     >>> 1.0 < modes.lowest_frequency_hz() < 100.0
     True
@@ -33,13 +33,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVectorOutput
 
-from plants.chain_kinematics import rot_axis, rot_rpy, rpy_of
-from plants.compliant_mount import AddCompliantMount
+from basesense.plants.chain_kinematics import rot_axis, rot_rpy, rpy_of
+from basesense.plants.compliant_mount import AddCompliantMount
 
 
 def LockedArmUrdf(arm: str, q) -> str:
     """URDF text of ``arm`` with every revolute joint welded at angle q [rad]."""
-    path = resources.files("plants.models").joinpath(f"{arm}.urdf")
+    path = resources.files("basesense.plants.models").joinpath(f"{arm}.urdf")
     root = ET.fromstring(path.read_text())
     for tr in root.findall("transmission"):
         root.remove(tr)

@@ -11,7 +11,7 @@ bare plate's vertical mode (top mass only) lies near the ~480 Hz quoted for an O
 and the PUMA on it rocks at ~240 Hz (TX90L: ~135 Hz). Damping ratio ≈ 2 % at 200 Hz.
 
 Example:
-    >>> from plants.mount_six_axis import SixAxisMountConfig
+    >>> from basesense.plants.mount_six_axis import SixAxisMountConfig
     >>> SixAxisMountConfig().validate()
 """
 
@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plants.compliant_mount import MountStiffness
-from plants.validation import check_scalar, check_vector
+from basesense.plants.compliant_mount import MountStiffness
+from basesense.plants.validation import check_scalar, check_vector
 
 
 @dataclass

@@ -24,7 +24,7 @@ pair forms one half bridge in issue 4. Surface strain is ε = ε_axial ∓ (t/2)
 the Hermite shape functions of the element (exact within beam theory for end loads).
 
 Example:
-    >>> from plants.mount_spoke_plate import SpokePlateMountConfig
+    >>> from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
     >>> k = SpokePlateMountConfig().stiffness()
     >>> k.translational[2] > 1e6
     True
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plants.compliant_mount import MountStiffness
-from plants.validation import ConfigError, check_scalar
+from basesense.plants.compliant_mount import MountStiffness
+from basesense.plants.validation import ConfigError, check_scalar
 
 STEEL_YOUNGS_MODULUS = 210e9  # Pa
 STEEL_SHEAR_MODULUS = 81e9  # Pa

@@ -26,7 +26,7 @@ Exported output ports:
     contact_results, body_poses: The plant's (abstract), for contact ground truth.
 
 Example:
-    >>> from plants.station import MakeStation, StationConfig
+    >>> from basesense.plants.station import MakeStation, StationConfig
     >>> station = MakeStation(StationConfig(arm="puma560", mount="six_axis"))
     >>> station.diagram.HasOutputPort("true_base_wrench")
     True
@@ -45,17 +45,17 @@ from pydrake.multibody.tree import PdControllerGains, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
 
-from plants.arm_specs import arm_spec
-from plants.chain_sensor import InsertChainSensor
-from plants.compliant_mount import AddCompliantMount, MountHandles
-from plants.drive import Drive, DriveConfig
-from plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
-from plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
-from plants.ground_truth import GroundTruth
-from plants.mount_load_cells import LoadCellMountConfig
-from plants.mount_six_axis import SixAxisMountConfig
-from plants.mount_spoke_plate import SpokePlateMountConfig
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.chain_sensor import InsertChainSensor
+from basesense.plants.compliant_mount import AddCompliantMount, MountHandles
+from basesense.plants.drive import Drive, DriveConfig
+from basesense.plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
+from basesense.plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
+from basesense.plants.ground_truth import GroundTruth
+from basesense.plants.mount_load_cells import LoadCellMountConfig
+from basesense.plants.mount_six_axis import SixAxisMountConfig
+from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 
 ARMS = ("puma560", "tx90l")
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
@@ -100,7 +100,7 @@ class StationConfig:
             (1: the file's values; 2: "friction doubled"); viscous friction unchanged.
         friction_enabled: False removes static, Coulomb and Stribeck friction (viscous
             friction stays as joint damping).
-        actuation: ``drive`` (motor torque command through plants.drive.Drive) or
+        actuation: ``drive`` (motor torque command through basesense.plants.drive.Drive) or
             ``builtin_pd`` (Drake's PD on the motor actuators, no Python system).
         builtin_pd_kp: Joint-side PD stiffness for builtin_pd [N·m/rad].
         builtin_pd_kd: Joint-side PD damping for builtin_pd [N·m·s/rad].
@@ -252,7 +252,7 @@ class Station:
 
 
 def _arm_urdf(arm: str) -> str:
-    return str(resources.files("plants.models").joinpath(f"{arm}.urdf"))
+    return str(resources.files("basesense.plants.models").joinpath(f"{arm}.urdf"))
 
 
 def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, before_finalize=None) -> Station:
@@ -270,7 +270,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         Station.
 
     Example:
-        >>> from plants.station import MakeStation, StationConfig
+        >>> from basesense.plants.station import MakeStation, StationConfig
         >>> st = MakeStation(StationConfig(arm="tx90l", mount="spoke_plate"))
         >>> st.plant.num_positions()
         12

@@ -25,7 +25,7 @@ implicit at 400 µs. Friction μ and clearance are parameters.
 exerts on the tool (the ground truth the insertion is scored on).
 
 Example:
-    >>> from plants.toolholder import ToolholderConfig, HolderMeshPath
+    >>> from basesense.plants.toolholder import ToolholderConfig, HolderMeshPath
     >>> cfg = ToolholderConfig(clearance=1e-4)
     >>> HolderMeshPath(cfg).endswith(".obj")
     True
@@ -53,7 +53,7 @@ from pydrake.multibody.plant import ContactResults, CoulombFriction
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import LeafSystem
 
-from plants.validation import ConfigError, check_choice, check_scalar
+from basesense.plants.validation import ConfigError, check_choice, check_scalar
 
 
 @dataclass
@@ -269,7 +269,7 @@ class ToolContactWrench(LeafSystem):
         contact_wrench: F_Q_W [τ (N·m); f (N)] (6).
 
     Example:
-        >>> # wired by diagrams/insertion.py from the station's exported ports
+        >>> # wired by diagrams/scenarios/insertion.py from the station's exported ports
     """
 
     def __init__(self, plant, tool, p_ToQ=(0.0, 0.0, 0.0)):

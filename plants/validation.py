@@ -1,7 +1,7 @@
 """Checks shared by every config's ``validate()``: each error names the field.
 
 Example:
-    >>> from plants.validation import check_vector
+    >>> from basesense.plants.validation import check_vector
     >>> check_vector("friction.viscous", [1.0, 2.0], size=2, nonnegative=True)
     array([1., 2.])
 """

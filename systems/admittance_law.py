@@ -37,7 +37,7 @@ Output ports:
 
 Example:
     >>> import numpy as np
-    >>> from systems.admittance_law import AdmittanceLaw
+    >>> from basesense.systems.admittance_law import AdmittanceLaw
     >>> law = AdmittanceLaw(mass=np.full(6, 2.0), damping=np.full(6, 200.0), stiffness=np.full(6, 1e3),
     ...                     axes=[0, 0, 0, 1, 1, 0], period=4e-4)
     >>> law.GetOutputPort("pose_offset").size()

@@ -5,7 +5,7 @@ optionally with seeded errors in the link masses and COMs (a real robot model is
 exact), and offers the kinematics and rigid-body quantities the estimators need.
 
 Example:
-    >>> from systems.arm_model import ArmModel
+    >>> from basesense.systems.arm_model import ArmModel
     >>> model = ArmModel("tx90l")
     >>> model.set_q([0, 0.5, 0.5, 0, 0.5, 0])
     >>> round(float(model.p_BoEo()[2]), 3) > 0
@@ -22,7 +22,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
 from pydrake.systems.framework import LeafSystem
 
-from plants.arm_specs import arm_spec
+from basesense.plants.arm_specs import arm_spec
 
 
 @dataclass
@@ -35,7 +35,7 @@ class ArmModel:
         com_error: Bound of the seeded per-link COM offset [m].
         seed: Seeds the errors.
         tool_mass: A known payload at the TCP [kg] (0: none), a solid sphere as in
-            ``plants.station.ToolConfig``.
+            ``basesense.plants.station.ToolConfig``.
         p_TcpToolcm: Its COM in the TCP frame [m].
         tool_radius: Its sphere radius [m].
     """
@@ -57,7 +57,7 @@ class ArmModel:
 
     def __post_init__(self):
         self.plant = MultibodyPlant(0.0)
-        urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
+        urdf = str(resources.files("basesense.plants.models").joinpath(f"{self.arm}.urdf"))
         self.instance = Parser(self.plant).AddModels(urdf)[0]
         self.plant.WeldFrames(self.plant.world_frame(), self.plant.GetFrameByName("base_link", self.instance))
         self._add_tool(self.plant, self.instance)
@@ -122,7 +122,7 @@ class ArmModel:
             from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
             plant = MultibodyPlant(0.0)
-            urdf = str(resources.files("plants.models").joinpath(f"{self.arm}.urdf"))
+            urdf = str(resources.files("basesense.plants.models").joinpath(f"{self.arm}.urdf"))
             instance = Parser(plant).AddModels(urdf)[0]
             parent = plant.world_frame()
             axes = np.eye(3)
@@ -175,7 +175,7 @@ class ModelTcpPosition(LeafSystem):
         p_BoEo_B: TCP position in B [m] (3).
 
     Example:
-        >>> from systems.arm_model import ArmModel, ModelTcpPosition
+        >>> from basesense.systems.arm_model import ArmModel, ModelTcpPosition
         >>> ModelTcpPosition(ArmModel("tx90l")).GetOutputPort("p_BoEo_B").size()
         3
     """

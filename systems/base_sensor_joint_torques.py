@@ -29,8 +29,8 @@ B is taken as the world (its tilt under load is neglected).
 
 Example:
     >>> import numpy as np
-    >>> from systems.arm_model import ArmModel
-    >>> from systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
     >>> m = ArmModel("tx90l")
     >>> tau = JointTorquesFromBaseWrench(m, np.zeros(6), np.r_[0, 0, 0, 0, 0, -1177.2])
     >>> tau.shape
@@ -40,7 +40,7 @@ Example:
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from systems.arm_model import ArmModel
+from basesense.systems.arm_model import ArmModel
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
@@ -131,8 +131,8 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
         joint_torque_estimate: τ̂ transmitted by each joint to its child link [N·m] (6).
 
     Example:
-        >>> from systems.arm_model import ArmModel
-        >>> from systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+        >>> from basesense.systems.arm_model import ArmModel
+        >>> from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
         >>> est = BaseSensorJointTorqueEstimator(ArmModel("puma560"), "quasi_static")
         >>> est.GetOutputPort("joint_torque_estimate").size()
         6

@@ -11,7 +11,7 @@ the simulator's; seed it with mass/COM errors to see their effect), by one of fo
 - ``static_offset``: a base wrench read at rest before the task, held constant (the
   simplified BSC);
 - ``linear_model`` (eq. 20, reduced wrench only): h_B,red,rob = S r_BE + h0 from
-  ``systems.calibration.FitStaticPathModel`` along the task's path, r_BE from the model.
+  ``basesense.systems.calibration.FitStaticPathModel`` along the task's path, r_BE from the model.
 
 Works on the full 6-axis wrench [τ; f] (Drake order) or on the reduced h_B,red =
 (f_Bz, M_Bx, M_By) (paper order), both at Bo in B; the sign is the sensor's: the arm's
@@ -26,8 +26,8 @@ Output ports:
     external_base_wrench: F_B,ext (same size and order as the input).
 
 Example:
-    >>> from systems.arm_model import ArmModel
-    >>> from systems.base_wrench_compensator import BaseWrenchCompensator
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
     >>> comp = BaseWrenchCompensator(ArmModel("tx90l"), "quasi_static", reduced=True)
     >>> comp.GetOutputPort("external_base_wrench").size()
     3
@@ -36,9 +36,9 @@ Example:
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import Accelerations, BodyWrenches
-from systems.calibration import LeastSquaresResult, PredictStaticPathModel
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import Accelerations, BodyWrenches
+from basesense.systems.calibration import LeastSquaresResult, PredictStaticPathModel
 
 MODELS = ("dynamics", "quasi_static", "static_offset", "linear_model")
 #: (f_Bz, M_Bx, M_By) rows of a Drake-order [τ; f] 6-vector.

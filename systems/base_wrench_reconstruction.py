@@ -17,7 +17,7 @@ Output ports:
 
 Example:
     >>> import numpy as np
-    >>> from systems.base_wrench_reconstruction import BaseWrenchReconstruction
+    >>> from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
     >>> theta1 = np.array([[-1.0, -1, -1], [0, -0.15, 0.15], [0.2, -0.1, -0.1]])
     >>> rec = BaseWrenchReconstruction.ForLoadCells(np.full(3, 1.47e5), np.zeros(3), theta1)
     >>> ctx = rec.CreateDefaultContext()
@@ -29,7 +29,7 @@ Example:
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from systems.calibration import SensorCalibration
+from basesense.systems.calibration import SensorCalibration
 
 
 class BaseWrenchReconstruction(LeafSystem):
@@ -61,7 +61,7 @@ class BaseWrenchReconstruction(LeafSystem):
 
     @classmethod
     def FromCalibration(cls, calibration: SensorCalibration, theta1: np.ndarray | None = None):
-        """From ``systems.calibration.IdentifySensor``'s result."""
+        """From ``basesense.systems.calibration.IdentifySensor``'s result."""
         p = calibration.fit.parameters
         if calibration.sensor == "load_cells":
             return cls.ForLoadCells(p[0:6:2], p[1:6:2], theta1)

@@ -13,7 +13,7 @@ Defaults [EST]: e_n = 50 nV/√Hz (instrumentation amplifier plus excitation noi
 
 Example:
     >>> import numpy as np
-    >>> from systems.bridge_electronics import BridgeChannelConfig, Digitize
+    >>> from basesense.systems.bridge_electronics import BridgeChannelConfig, Digitize
     >>> cfg = BridgeChannelConfig(noise_density=0.0)
     >>> v, clipped = Digitize(np.array([1e-3, 0.1]), cfg, np.zeros(2))
     >>> bool(clipped[1]), abs(v[0] - 1e-3) < cfg.lsb_at_bridge()
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from plants.validation import check_scalar
+from basesense.plants.validation import check_scalar
 
 
 @dataclass

@@ -27,7 +27,7 @@ Output ports:
 
 Example:
     >>> import numpy as np
-    >>> from systems.bsc_torque_loop import BSCTorqueLoop
+    >>> from basesense.systems.bsc_torque_loop import BSCTorqueLoop
     >>> loop = BSCTorqueLoop(ki=[200.0], gear_ratio=[62.6], period=1 / 300)
     >>> loop.GetOutputPort("motor_torque_command").size()
     1

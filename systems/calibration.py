@@ -35,7 +35,7 @@ to be invisible to any base load (the plate's "saddle" bridge pattern) can be fi
 
 Example:
     >>> import numpy as np
-    >>> from systems.calibration import SolveLeastSquares
+    >>> from basesense.systems.calibration import SolveLeastSquares
     >>> A = np.array([[1.0, 0.0], [0.0, 2.0], [1.0, 1.0]])
     >>> fit = SolveLeastSquares(A, A @ [3.0, -1.0], ["a", "b"])
     >>> np.round(fit.parameters, 9).tolist(), fit.rank

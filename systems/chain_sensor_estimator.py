@@ -15,8 +15,8 @@ estimated; a second external wrench on the distal chain would be confused with F
 
 Example:
     >>> import numpy as np
-    >>> from systems.arm_model import ArmModel
-    >>> from systems.chain_sensor_estimator import FromChainSensor
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.chain_sensor_estimator import FromChainSensor
     >>> tau, F_E = FromChainSensor(ArmModel("tx90l"), 3, np.zeros(6), np.zeros(6))
     >>> np.isnan(tau[:3]).all()
     True
@@ -25,8 +25,8 @@ Example:
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import Accelerations, BodyWrenches
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import Accelerations, BodyWrenches
 
 
 def _distal_bodies(model: ArmModel, k: int) -> list:
@@ -83,8 +83,8 @@ class ChainSensorEstimator(LeafSystem):
         ee_wrench_estimate: F_E_W at the TCP in W [τ; f] (6), the environment's wrench on the EE.
 
     Example:
-        >>> from systems.arm_model import ArmModel
-        >>> from systems.chain_sensor_estimator import ChainSensorEstimator
+        >>> from basesense.systems.arm_model import ArmModel
+        >>> from basesense.systems.chain_sensor_estimator import ChainSensorEstimator
         >>> ChainSensorEstimator(ArmModel("tx90l"), 3).GetOutputPort("ee_wrench_estimate").size()
         6
     """

@@ -18,7 +18,7 @@ are scaled to unit columns before solving (the paper's numerical advice).
 
 Example:
     >>> import numpy as np
-    >>> from systems.compliance_identification import IdentifyContactCompliance
+    >>> from basesense.systems.compliance_identification import IdentifyContactCompliance
     >>> f = np.array([[0, 0, 10.0], [0, 0, 20.0], [0, 0, 40.0]])
     >>> z = 0.1 - 3e-6 * f[:, 2]
     >>> fit = IdentifyContactCompliance(z, f)

@@ -25,8 +25,8 @@ Output ports:
 Example:
     >>> import numpy as np
     >>> from pydrake.math import RotationMatrix
-    >>> from systems.arm_model import ArmModel
-    >>> from systems.differential_ik import DampedLeastSquaresIK
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.differential_ik import DampedLeastSquaresIK
     >>> ik = DampedLeastSquaresIK(ArmModel("tx90l"), RotationMatrix(), q0=np.zeros(6), period=4e-4)
     >>> ik.GetOutputPort("joint_desired_state").size()
     12
@@ -36,7 +36,7 @@ import numpy as np
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from systems.arm_model import ArmModel
+from basesense.systems.arm_model import ArmModel
 
 
 def RotationError(R_d: np.ndarray, R: np.ndarray) -> np.ndarray:

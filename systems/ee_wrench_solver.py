@@ -25,7 +25,7 @@ Three solutions:
 
 Example:
     >>> import numpy as np
-    >>> from systems.ee_wrench_solver import ShiftMatrix, FullEEWrench
+    >>> from basesense.systems.ee_wrench_solver import ShiftMatrix, FullEEWrench
     >>> F = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -20.0])  # 20 N down on the EE
     >>> p = np.array([1.0, 0.0, 0.5])
     >>> np.allclose(FullEEWrench(ShiftMatrix(p) @ F, p), F)
@@ -110,7 +110,7 @@ class EEWrenchSolver(LeafSystem):
         F_E_B: Wrench of the environment on the EE at Eo, in B, [τ; f] (6).
 
     Example:
-        >>> from systems.ee_wrench_solver import EEWrenchSolver
+        >>> from basesense.systems.ee_wrench_solver import EEWrenchSolver
         >>> EEWrenchSolver("min_norm").GetOutputPort("F_E_B").size()
         6
     """

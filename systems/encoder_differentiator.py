@@ -17,7 +17,7 @@ Output ports (held every ``period``):
     joint_acceleration: â [rad/s²] (n).
 
 Example:
-    >>> from systems.encoder_differentiator import EncoderDifferentiator
+    >>> from basesense.systems.encoder_differentiator import EncoderDifferentiator
     >>> d = EncoderDifferentiator(6, period=4e-4, bandwidth=2 * 3.14159 * 20)
     >>> d.GetOutputPort("joint_acceleration").size()
     6

@@ -17,7 +17,7 @@ TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 
 Example:
     >>> import numpy as np
-    >>> from systems.joint_pd_controller import JointPdController
+    >>> from basesense.systems.joint_pd_controller import JointPdController
     >>> pd = JointPdController(kp=np.full(6, 100.0), kd=np.full(6, 5.0),
     ...                        gear_ratio=np.full(6, 50.0), period=4e-4)
     >>> pd.get_output_port().get_name()

@@ -27,7 +27,7 @@ Output ports (sampled and held every ``period``):
     saturated: 1.0 per cell at or beyond its rating or clipped by the ADC (3).
 
 Example:
-    >>> from systems.load_cell_bridges import LoadCellBridges, LoadCellBridgeConfig
+    >>> from basesense.systems.load_cell_bridges import LoadCellBridges, LoadCellBridgeConfig
     >>> bridges = LoadCellBridges(LoadCellBridgeConfig(seed=1), period=4e-4)
     >>> bridges.GetOutputPort("cell_voltages").size()
     3
@@ -37,9 +37,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plants.mount_load_cells import PSD_S1_RATED_FORCE
-from plants.validation import check_scalar
-from systems.bridge_electronics import BridgeChannelConfig, SampledBridges
+from basesense.plants.mount_load_cells import PSD_S1_RATED_FORCE
+from basesense.plants.validation import check_scalar
+from basesense.systems.bridge_electronics import BridgeChannelConfig, SampledBridges
 
 
 @dataclass

@@ -15,8 +15,8 @@ go blind where J loses rank: a force whose line of action meets every joint axis
 joint (the iCub paper's observation), while a base or in-chain sensor still sees it.
 
 Example:
-    >>> from systems.arm_model import ArmModel
-    >>> from systems.observability import EEWrenchObservability
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.observability import EEWrenchObservability
     >>> model = ArmModel("tx90l")
     >>> obs = EEWrenchObservability("base_reduced", model, [0, 0.5, 0.5, 0, 0.5, 0])
     >>> obs.rank
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from systems.arm_model import ArmModel
-from systems.ee_wrench_solver import ReducedMap, ShiftMatrix
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.ee_wrench_solver import ReducedMap, ShiftMatrix
 
 LAYOUTS = ("base_reduced", "base_full", "joint_torques", "in_chain")
 

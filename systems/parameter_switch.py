@@ -1,6 +1,6 @@
 """A two-way switch between vector signals, thrown between simulation segments.
 
-The tool change (``diagrams/tool_change.py``) grasps and releases a tool: while it is held,
+The tool change (``diagrams/scenarios/tool_change.py``) grasps and releases a tool: while it is held,
 the EE wrench includes the tool's contact and the controller's model includes the tool's
 mass; while it is not, neither does. The switch's position is a Context parameter, so a
 cached context carries it, and ``Set`` throws it between two ``AdvanceTo`` calls (the
@@ -14,7 +14,7 @@ Output ports:
     y: ``on`` if the switch is on, else ``off`` (n), direct feedthrough, same units.
 
 Example:
-    >>> from systems.parameter_switch import ParameterSwitch
+    >>> from basesense.systems.parameter_switch import ParameterSwitch
     >>> switch = ParameterSwitch(2)
     >>> ctx = switch.CreateDefaultContext()
     >>> _ = switch.GetInputPort("off").FixValue(ctx, [0.0, 0.0])

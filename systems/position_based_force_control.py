@@ -38,7 +38,7 @@ Output ports:
 
 Example:
     >>> import numpy as np
-    >>> from systems.position_based_force_control import PositionBasedForceControl
+    >>> from basesense.systems.position_based_force_control import PositionBasedForceControl
     >>> pbfc = PositionBasedForceControl(np.array([[3e-6]]), period=4e-3, x0=[0.1])
     >>> pbfc.GetOutputPort("pose_desired").size()
     1

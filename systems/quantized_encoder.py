@@ -19,7 +19,7 @@ Output ports:
 
 Example:
     >>> import numpy as np
-    >>> from systems.quantized_encoder import QuantizedEncoder
+    >>> from basesense.systems.quantized_encoder import QuantizedEncoder
     >>> enc = QuantizedEncoder(resolution=[1e-4], period=1 / 300)
     >>> enc.GetOutputPort("joint_state").size()
     2

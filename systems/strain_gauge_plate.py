@@ -22,7 +22,7 @@ Output ports (sampled and held every ``period``):
     saturated: 1.0 per bridge with a gauge over its limit or an ADC clip (4).
 
 Example:
-    >>> from systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
+    >>> from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
     >>> plate = StrainGaugePlate(StrainGaugePlateConfig(seed=2), period=4e-4)
     >>> plate.GetOutputPort("bridge_voltages").size()
     4
@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plants.validation import check_scalar
-from systems.bridge_electronics import BridgeChannelConfig, SampledBridges
+from basesense.plants.validation import check_scalar
+from basesense.systems.bridge_electronics import BridgeChannelConfig, SampledBridges
 
 
 @dataclass
@@ -119,7 +119,7 @@ def PlateModelCalibration(plate, gauges: StrainGaugePlateConfig) -> dict:
     plate's own cross-talk, left in as a calibration on gravity data would.
 
     Args:
-        plate: The mount's geometry (``plants.mount_spoke_plate.SpokePlateMountConfig``).
+        plate: The mount's geometry (``basesense.plants.mount_spoke_plate.SpokePlateMountConfig``).
         gauges: The bridges (``seed`` = the physical plate).
     """
     G, off = gauges.strain_to_bridge()

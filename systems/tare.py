@@ -12,7 +12,7 @@ Output ports:
     tared: reading − reading(tare) (n), same units; zero before the tare.
 
 Example:
-    >>> from systems.tare import Tare
+    >>> from basesense.systems.tare import Tare
     >>> Tare(3, period=4e-4, tare_time=0.01).GetOutputPort("tared").size()
     3
 """

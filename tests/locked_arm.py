@@ -5,7 +5,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 
-from plants.station import MakeStation, StationConfig
+from basesense.plants.station import MakeStation, StationConfig
 
 Q0 = np.array([0.3, 0.5, 0.4, 0.2, 0.6, 0.1])
 

@@ -7,7 +7,7 @@ import os
 import time
 from dataclasses import dataclass
 
-from diagrams.scenarios import ScenarioSpec
+from basesense.diagrams.analysis.registry import ScenarioSpec
 
 
 @dataclass

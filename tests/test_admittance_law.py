@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from systems.admittance_law import AdmittanceLaw
+from basesense.systems.admittance_law import AdmittanceLaw
 
 XYZ = [0, 0, 0, 1, 1, 1]
 

@@ -5,10 +5,10 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from plants.arm_specs import PUMA560_DH, TX90L_DH, arm_spec
-from plants.chain_kinematics import arm_com, dh_flange_pose
-from plants.mount_modes import LockedArmUrdf
-from tools.generate_urdfs import MODELS, calibration_grid_max_torque, gravity_torques, urdf_text
+from basesense.plants.arm_specs import PUMA560_DH, TX90L_DH, arm_spec
+from basesense.plants.chain_kinematics import arm_com, dh_flange_pose
+from basesense.plants.models.generate_urdfs import MODELS, calibration_grid_max_torque, gravity_torques, urdf_text
+from basesense.plants.mount_modes import LockedArmUrdf
 
 
 def _plant(arm):

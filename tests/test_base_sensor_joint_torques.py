@@ -7,16 +7,16 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.static_scenario import DEFAULT_GAINS
-from plants.station import MakeStation, StationConfig
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import (
+from basesense.diagrams.scenarios.static import DEFAULT_GAINS
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import (
     AxisProjection,
     BaseSensorJointTorqueEstimator,
     JointTorquesFromBaseWrench,
 )
-from systems.ee_wrench_solver import ShiftMatrix
-from systems.joint_pd_controller import JointPdController
+from basesense.systems.ee_wrench_solver import ShiftMatrix
+from basesense.systems.joint_pd_controller import JointPdController
 
 Q0 = np.array([0.3, 0.5, 0.4, 0.2, 0.6, 0.1])
 G = np.array([100.0, 100.0, 100.0, 80.0, 80.0, 50.0])

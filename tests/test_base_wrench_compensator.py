@@ -7,10 +7,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from systems.arm_model import ArmModel
-from systems.base_wrench_compensator import BaseWrenchCompensator, RobotBaseWrench
-from systems.calibration import FitStaticPathModel
-from systems.encoder_differentiator import EncoderDifferentiator
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_wrench_compensator import BaseWrenchCompensator, RobotBaseWrench
+from basesense.systems.calibration import FitStaticPathModel
+from basesense.systems.encoder_differentiator import EncoderDifferentiator
 from tests.test_base_sensor_joint_torques import Q0, _run
 
 

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from diagrams.linearize import LinearizeContinuous, LinearizeSampled
-from diagrams.single_joint import SingleJointOperatingPoint, SingleJointScenario
-from diagrams.stability_limit import StabilityLimit
+from basesense.diagrams.analysis.linearize import LinearizeContinuous, LinearizeSampled
+from basesense.diagrams.analysis.stability import StabilityLimit
+from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint, SingleJointScenario
 
 J, B = 3.6, 5.8
 W = 2 * np.pi * 5.0

@@ -11,13 +11,13 @@ import warnings
 import numpy as np
 import pytest
 
-from diagrams.calibration_run import BaseStaticMoment, PayloadLateralOffset, ReachSign
-from plants.arm_specs import TX90L_DH, arm_spec
-from plants.chain_kinematics import arm_com
-from plants.mount_load_cells import LoadCellMountConfig, cell_forces
-from plants.mount_spoke_plate import SpokePlateMountConfig
-from systems.base_wrench_reconstruction import BaseWrenchReconstruction
-from systems.calibration import (
+from basesense.diagrams.studies.calibration_run import BaseStaticMoment, PayloadLateralOffset, ReachSign
+from basesense.plants.arm_specs import TX90L_DH, arm_spec
+from basesense.plants.chain_kinematics import arm_com
+from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
+from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
+from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
+from basesense.systems.calibration import (
     GRAVITY,
     CalibrationError,
     FitStaticPathModel,
@@ -27,8 +27,8 @@ from systems.calibration import (
     ReferenceWrench,
     SolveLeastSquares,
 )
-from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
-from systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
+from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
 
 SPEC = arm_spec("tx90l")
 A1 = float(TX90L_DH[0, 2])
@@ -247,7 +247,7 @@ def test_reconstruction_marks_saturated_samples_invalid():
 @pytest.mark.slow
 @pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
 def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
-    from diagrams.calibration_run import CalibrationRunConfig, RunCalibration
+    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IllConditionedWarning)

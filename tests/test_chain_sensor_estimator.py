@@ -6,12 +6,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.static_scenario import DEFAULT_GAINS
-from plants.station import MakeStation, StationConfig
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
-from systems.chain_sensor_estimator import FromChainSensor
-from systems.joint_pd_controller import JointPdController
+from basesense.diagrams.scenarios.static import DEFAULT_GAINS
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
+from basesense.systems.chain_sensor_estimator import FromChainSensor
+from basesense.systems.joint_pd_controller import JointPdController
 from tests.locked_arm import LockedArm
 
 Q0 = np.array([0.3, 0.5, 0.4, 0.2, 0.6, 0.1])

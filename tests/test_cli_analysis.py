@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from diagrams.cli import main
-from diagrams.linearize import LoadNpz
+from basesense.diagrams.analysis.linearize import LoadNpz
+from basesense.diagrams.cli import main
 
 
 def test_linearize_command_writes_models_and_plots(tmp_path, capsys):

@@ -2,10 +2,10 @@
 
 import pytest
 
-from diagrams.cli import main
-from plants.friction import LoadFrictionConfig
-from plants.station import MakeStation, StationConfig
-from plants.validation import ConfigError
+from basesense.diagrams.cli import main
+from basesense.plants.friction import LoadFrictionConfig
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError
 
 
 def test_nan_in_friction_file_names_field_and_file(tmp_path):

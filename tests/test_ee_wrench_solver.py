@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.math import SpatialForce
 
-from systems.ee_wrench_solver import (
+from basesense.systems.ee_wrench_solver import (
     ContactForceEEWrench,
     DrakeOrderWeights,
     FullEEWrench,
@@ -72,7 +72,7 @@ def test_what_the_reduced_sensor_cannot_see():
 
 
 def test_solver_system_ports_and_modes():
-    from systems.ee_wrench_solver import EEWrenchSolver
+    from basesense.systems.ee_wrench_solver import EEWrenchSolver
 
     p = np.array([0.8, -0.3, 0.7])
     F = np.array([0.0, 0.0, 0.0, 5.0, -8.0, -30.0])

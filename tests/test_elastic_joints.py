@@ -12,10 +12,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-from plants.elastic_joints import ElasticJointConfig
-from plants.station import MakeStation, StationConfig, _arm_urdf
-from plants.validation import ConfigError
-from systems.joint_pd_controller import JointPdController
+from basesense.plants.elastic_joints import ElasticJointConfig
+from basesense.plants.station import MakeStation, StationConfig, _arm_urdf
+from basesense.plants.validation import ConfigError
+from basesense.systems.joint_pd_controller import JointPdController
 
 Q0 = np.array([0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from diagrams.estimation_scenario import EstimationScenario, RunEstimation
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import AxisProjection
-from systems.ee_wrench_solver import FullEEWrench
+from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import AxisProjection
+from basesense.systems.ee_wrench_solver import FullEEWrench
 
 
 def _run(mount="six_axis", motion="slow", friction=True, duration=2.0, mass_error=0.0):
@@ -79,7 +79,7 @@ def test_friction_changes_motor_torques_not_the_estimated_joint_torques():
 def test_cli_writes_every_model_and_refuses_linear_on_a_six_axis_sensor(tmp_path, capsys):
     import json
 
-    from diagrams.cli import main
+    from basesense.diagrams.cli import main
 
     args = ["estimate", "--mount", "ideal", "--motion", "static", "--duration", "1.2", "--out", str(tmp_path)]
     assert main(args) == 0

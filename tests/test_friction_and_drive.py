@@ -7,8 +7,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from plants.friction import LoadFrictionConfig
-from plants.station import MakeStation, StationConfig
+from basesense.plants.friction import LoadFrictionConfig
+from basesense.plants.station import MakeStation, StationConfig
 
 #: PUMA encoder count (BSC journal paper: 0.00583 deg).
 ENCODER_COUNT = np.radians(0.00583)

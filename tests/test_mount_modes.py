@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from plants.mount_load_cells import LoadCellMountConfig, cell_forces
-from plants.mount_modes import MountModes, MountRingdown
-from plants.mount_six_axis import SixAxisMountConfig
-from plants.mount_spoke_plate import SpokePlateMountConfig
+from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
+from basesense.plants.mount_modes import MountModes, MountRingdown
+from basesense.plants.mount_six_axis import SixAxisMountConfig
+from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 
 CASES = [
     ("puma560", SixAxisMountConfig()),
@@ -38,8 +38,8 @@ def test_rocking_mode_closed_form_load_cells():
     cfg = LoadCellMountConfig(transverse_stiffness=1e10, top_mass=1e-3, cell_depth=0.0)
     modes = MountModes("tx90l", cfg, np.zeros(6))
     # Independent: numpy mass properties of the upright TX90L.
-    from plants.arm_specs import arm_spec
-    from plants.chain_kinematics import arm_com, link_poses
+    from basesense.plants.arm_specs import arm_spec
+    from basesense.plants.chain_kinematics import arm_com, link_poses
 
     spec = arm_spec("tx90l")
     m, p = arm_com(spec, np.zeros(6), np.eye(4))

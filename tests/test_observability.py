@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from plants.arm_specs import arm_spec
-from plants.chain_kinematics import link_poses
-from systems.arm_model import ArmModel
-from systems.observability import EEWrenchObservability
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.chain_kinematics import link_poses
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.observability import EEWrenchObservability
 
 STRETCHED = [0.0, 0.3, 0.0, 0.0, 0.5, 0.0]  # TX90L elbow straight: a kinematic singularity
 BENT = [0.4, 0.3, 0.8, 0.2, 0.5, 0.1]

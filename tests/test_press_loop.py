@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from diagrams.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
-from diagrams.stability_limit import BisectStabilityLimit
-from plants.validation import ConfigError
-from systems.position_based_force_control import PositionBasedForceControl
+from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+from basesense.plants.validation import ConfigError
+from basesense.systems.position_based_force_control import PositionBasedForceControl
 
 CASES = [{"position_loop": "delay"}, {"position_loop": "first_order", "pole": 0.8},
          {"position_loop": "delay", "lag": 1}]  # fmt: skip

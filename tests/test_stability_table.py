@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from diagrams.admittance_contact_loop import AdmittanceContactPoles, AdmittanceContactScenario
-from diagrams.stability_table import StabilityTable, StabilityTableMarkdown
+from basesense.diagrams.scenarios.admittance_contact_loop import AdmittanceContactPoles, AdmittanceContactScenario
+from basesense.diagrams.studies.stability_table import StabilityTable, StabilityTableMarkdown
 
 
 def test_admittance_contact_poles_are_the_hand_written_recurrences():

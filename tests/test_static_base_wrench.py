@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from diagrams.static_scenario import ExpectedBaseWrench, RunStatic, SensorPoseInWorld, StaticScenario
-from plants.mount_load_cells import LoadCellMountConfig
-from plants.station import MakeStation, StationConfig
+from basesense.diagrams.scenarios.static import ExpectedBaseWrench, RunStatic, SensorPoseInWorld, StaticScenario
+from basesense.plants.mount_load_cells import LoadCellMountConfig
+from basesense.plants.station import MakeStation, StationConfig
 
 POSES = {
     "puma560": [[0.3, 0.5, -0.4, 0.2, 0.6, 0.1], [-0.8, 1.2, -1.0, 0.0, -0.5, 0.3]],

@@ -4,8 +4,8 @@ the analysis engine's verdict against simulation from the equilibrium 5 % either
 import numpy as np
 import pytest
 
-from diagrams.stiff_contact import StiffContactScenario
-from diagrams.stiff_contact_stability import (
+from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario
+from basesense.diagrams.studies.stiff_contact_stability import (
     CompareWithSimulation,
     PressingOperatingPoint,
     PressingPoles,

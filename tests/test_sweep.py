@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.scenarios import GetScenario, MakeConfig
-from diagrams.stability_limit import StabilityLimit
-from diagrams.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
-from plants.validation import ConfigError
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.diagrams.analysis.stability import StabilityLimit
+from basesense.diagrams.analysis.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
+from basesense.plants.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 # kd from well inside to past the sampled limit 2J/h = 250 N·m·s/rad of this joint.
@@ -63,7 +63,7 @@ def test_same_results_local_pool_and_dask_local_cluster(tmp_path):
 def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
     full = RunSweep(SINGLE, tmp_path / "full", workers=1, progress=False)
     out = tmp_path / "cut"
-    cmd = [sys.executable, "-m", "diagrams", "sweep", "single_joint", "--grid", "kd=5,120,240,260,400",
+    cmd = [sys.executable, "-m", "basesense.diagrams", "sweep", "single_joint", "--grid", "kd=5,120,240,260,400",
            "--grid", "kp=100,300", "--set", "duration=0.3", "--workers", "1", "--no-progress", "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stderr=subprocess.PIPE, text=True)
     results = out / "results.csv"
@@ -113,7 +113,7 @@ def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_uns
 
 
 def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
-    from diagrams.analysis_plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
+    from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
 
     spec = SweepSpec(scenario="single_joint", grid={"kd": [150.0, 230.0, 270.0, 350.0], "kp": [0.0, 200.0]},
                      base=["duration=0.3", "damping=0.0"], linearize=True)  # fmt: skip

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-import diagrams.tool_change as tool_change
-from diagrams.tool_change import SUBTASKS, RunToolChange, Schedule, ToolChangeScenario
-from plants.validation import ConfigError
+import basesense.diagrams.scenarios.tool_change as tool_change
+from basesense.diagrams.scenarios.tool_change import SUBTASKS, RunToolChange, Schedule, ToolChangeScenario
+from basesense.plants.validation import ConfigError
 
 
 def _short(**kw):

@@ -16,7 +16,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
 
-from plants.toolholder import (
+from basesense.plants.toolholder import (
     AddTool,
     AddToolholder,
     ContactWrenchOnTool,
@@ -24,7 +24,7 @@ from plants.toolholder import (
     ToolBandCentres,
     ToolholderConfig,  # fmt: skip
 )
-from plants.validation import ConfigError
+from basesense.plants.validation import ConfigError
 
 
 def _world(config, force_W, rail_x=None, contact_model="hydroelastic", p_ToQ=(0.0, 0.0, 0.0)):

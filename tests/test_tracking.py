@@ -9,7 +9,7 @@ import copy
 import numpy as np
 import pytest
 
-from diagrams.tracking import (
+from basesense.diagrams.scenarios.tracking import (
     ConfirmLimit,
     ControllersFor,  # fmt: skip
     IntegralGainLimit,
@@ -17,10 +17,10 @@ from diagrams.tracking import (
     RunTracking,
     TrackingScenario,
 )
-from plants.validation import ConfigError
-from systems.bsc_torque_loop import BSCTorqueLoop
-from systems.quantized_encoder import QuantizedEncoder
-from systems.six_axis_sensor_noise import SixAxisSensorNoise
+from basesense.plants.validation import ConfigError
+from basesense.systems.bsc_torque_loop import BSCTorqueLoop
+from basesense.systems.quantized_encoder import QuantizedEncoder
+from basesense.systems.six_axis_sensor_noise import SixAxisSensorNoise
 
 COUNT_DEG = 0.00583  # joint 1 encoder count
 

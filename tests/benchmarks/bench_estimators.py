@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
-from systems.base_wrench_compensator import BaseWrenchCompensator
-from systems.chain_sensor_estimator import ChainSensorEstimator
-from systems.ee_wrench_solver import EEWrenchSolver
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
+from basesense.systems.chain_sensor_estimator import ChainSensorEstimator
+from basesense.systems.ee_wrench_solver import EEWrenchSolver
 
 Q = np.array([0.3, 0.5, 0.4, 0.2, 0.6, 0.1])
 

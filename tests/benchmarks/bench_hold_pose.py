@@ -20,8 +20,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.static_scenario import DEFAULT_GAINS, FixHoldInputs, MakeStaticDiagram, StaticScenario
-from plants.station import MakeStation, StationConfig
+from basesense.diagrams.scenarios.static import DEFAULT_GAINS, FixHoldInputs, MakeStaticDiagram, StaticScenario
+from basesense.plants.station import MakeStation, StationConfig
 
 Q = [0.3, 0.52, 0.3, 0.2, 0.6, 0.1]
 

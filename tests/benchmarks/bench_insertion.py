@@ -16,10 +16,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from diagrams.insertion import MountForSensor
-from diagrams.insertion_envelope import SampledCases
-from diagrams.sweep import RunSweep, SweepSpec
-from diagrams.tool_change import RunToolChange, ToolChangeScenario
+from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+from basesense.diagrams.scenarios.insertion import MountForSensor
+from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
+from basesense.diagrams.studies.insertion_envelope import SampledCases
 
 SUBTASKS_CACHED = ("1_approach", "2_engage", "3_unlock", "4_lift")
 

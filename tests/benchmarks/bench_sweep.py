@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.sweep import RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 
 
 def run(workers: int, points: int, root: Path) -> dict:

@@ -13,7 +13,7 @@ import json
 import time
 from pathlib import Path
 
-from diagrams.tracking import (
+from basesense.diagrams.scenarios.tracking import (
     IntegralGainLimit,
     RunControllers,
     RunTracking,

@@ -4,15 +4,15 @@ Gattringer et al. 2021 §7.2 report it as ±0.25 mm / ±0.2° under position con
 ±1 mm / ±1° with admittance, over 287 cycles with random displacements. Here, per axis
 (``lateral``: a displacement of magnitude a in a random direction of the TCP's xy plane;
 ``tilt``: a tilt ±a about the TCP x axis), a magnitude is inside the envelope when every one
-of ``samples`` seeded cycles at it succeeds (``diagrams/insertion.py``'s criterion), and the
+of ``samples`` seeded cycles at it succeeds (``diagrams/scenarios/insertion.py``'s criterion), and the
 boundary is found by bisection between a magnitude inside and one outside. Each magnitude's
 cycles run through the analysis engine's sweep runner (``OUT/a_<magnitude>/results.csv``,
 resumable, one process per core). A cycle is, by default, the tool change's subtasks 5 and 6
-restored from the cached state after the lift (``diagrams/tool_change.py``): the paper's
+restored from the cached state after the lift (``diagrams/scenarios/tool_change.py``): the paper's
 Monte Carlo, which displaced the tool in subtask 5 of each of its 287 cycles.
 
 Example:
-    >>> from diagrams.insertion_envelope import BisectEnvelope
+    >>> from basesense.diagrams.studies.insertion_envelope import BisectEnvelope
     >>> inside, outside, n = BisectEnvelope(lambda a: a < 0.37, 0.1, 1.0, rel_tol=0.01)
     >>> inside < 0.37 <= outside
     True
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plants.validation import ConfigError, check_choice
+from basesense.plants.validation import ConfigError, check_choice
 
 AXES = ("lateral", "tilt")
 
@@ -111,8 +111,8 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
             fields under ``insertion.``; InsertionScenario for ``cycle="insertion"``).
         cycle: One of ``CYCLES``.
     """
-    from diagrams.insertion import MountForSensor
-    from diagrams.sweep import RunSweep, SweepSpec
+    from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+    from basesense.diagrams.scenarios.insertion import MountForSensor
 
     check_choice("cycle", cycle, CYCLES)
     out = Path(out)
@@ -163,7 +163,7 @@ def PlotEnvelope(results: dict, path) -> None:
     keyed ``sensor/axis``."""
     import matplotlib.pyplot as plt
 
-    from diagrams.analysis_plots import SaveFigure
+    from basesense.diagrams.analysis.plots import SaveFigure
 
     axes_present = [a for a in AXES if any(k.endswith("/" + a) for k in results)]
     fig, axs = plt.subplots(len(axes_present), 1, figsize=(9, 3.2 * len(axes_present)), squeeze=False)

@@ -1,7 +1,7 @@
 """Identifying the TX90L's joint and table compliance from pressing data (Lange et al. §II-E, eqs. 18, 22).
 
 The arm, with elastic joints (``plants/elastic_joints.py``), stands on an ideal base and presses on
-the table of ``diagrams/stiff_contact.py`` under pure position control, as the paper does: at each
+the table of ``diagrams/scenarios/stiff_contact.py`` under pure position control, as the paper does: at each
 posture the TCP is moved vertically by Cartesian steps below the contact, and once each step has
 settled the TCP position computed from the *motor-side* encoders (before the joint springs) and the
 sensed force are recorded. Eq. (18) then gives the local compliance c_z and the contact height at
@@ -12,7 +12,8 @@ The ideal base is deliberate: eq. (22) has no term for a base compliance, which 
 attributed to the joints and the table.
 
 Example:
-    >>> from diagrams.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+    >>> from basesense.diagrams.studies.pressing_identification import (
+    ...     IdentifyArmCompliance, PressingIdentificationScenario)
     >>> r = IdentifyArmCompliance(PressingIdentificationScenario())  # doctest: +SKIP
     >>> r["joint_compliance_relative_error"]  # doctest: +SKIP
 """
@@ -22,14 +23,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from diagrams.insertion import R_WTCP
-from diagrams.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario, WithElasticJoints
-from diagrams.tcp_path import TcpPath
-from plants.validation import ConfigError, check_scalar, check_vector
-from systems.arm_model import ArmModel
-from systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
-from systems.differential_ik import SolvePose
+from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.scenarios.insertion import R_WTCP
+from basesense.diagrams.scenarios.stiff_contact import (
+    MakeStiffContactDiagram,
+    StartPressing,
+    StiffContactScenario,
+    WithElasticJoints,
+)
+from basesense.plants.validation import ConfigError, check_scalar, check_vector
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
+from basesense.systems.differential_ik import SolvePose
+from basesense.systems.tcp_path import TcpPath
 
 #: Joints whose compliance vertical pressing with the TCP pointing down excites: 2 and 3 (0-based; the
 #: paper: "only joints 2 and 3 are involved"). Joint 5 sits right above the TCP and only moves it sideways.

@@ -1,6 +1,6 @@
 """Sweeps: run a scenario over a grid or a seeded random sample of its config fields.
 
-Every point is one call of the scenario's ``run`` (``diagrams/scenarios.py``) in a worker
+Every point is one call of the scenario's ``run`` (``diagrams/analysis/registry.py``) in a worker
 process, with its own seed (derived from the sweep seed and the point index, so a point
 gives the same numbers whichever worker runs it and in whatever order). Per point the
 results record: the values set, the seed, the metrics, the status (``ok``; ``unstable``
@@ -20,7 +20,7 @@ worker per core (spawned processes: each imports pydrake once); ``"dask"`` conne
 a Dask scheduler (or starts a LocalCluster when no address is given).
 
 Example:
-    >>> from diagrams.sweep import SweepSpec, RunSweep
+    >>> from basesense.diagrams.analysis.sweep import SweepSpec, RunSweep
     >>> spec = SweepSpec(scenario="single_joint", grid={"kd": [2.0, 4.0]}, base=["duration=0.1"])
     >>> result = RunSweep(spec, "out/sweep_example", workers=1, progress=False)  # doctest: +SKIP
     >>> [row["status"] for row in result.rows]  # doctest: +SKIP
@@ -43,9 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.divergence import DivergenceError
-from diagrams.scenarios import GetScenario, MakeConfig
-from plants.validation import ConfigError
+from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.plants.validation import ConfigError
 
 FIXED_COLUMNS = ("point_id", "status", "message", "wall_time_s", "seed", "attempts", "worker_peak_rss_mib")
 LINEARIZATION_COLUMNS = ("lin_spectral_radius", "lin_verdict")
@@ -58,7 +58,7 @@ class SweepSpec:
     """What to sweep.
 
     Attributes:
-        scenario: Registered scenario name (``diagrams/scenarios.py``).
+        scenario: Registered scenario name (``diagrams/analysis/registry.py``).
         grid: Field path -> values; the points are the cartesian product (first key
             slowest).
         random: Field path -> [low, high]: ``samples`` points drawn uniformly.
@@ -179,7 +179,7 @@ def RunPoint(scenario: str, base: list, values: dict, seed: int, linearize: bool
 
 
 def _linearized_verdict(scenario, base, values, seed) -> dict:
-    from diagrams.linearize import LinearizeSampled
+    from basesense.diagrams.analysis.linearize import LinearizeSampled
 
     try:
         spec = GetScenario(scenario)

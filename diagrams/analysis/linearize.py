@@ -20,11 +20,11 @@ Two routes, and every result says which it took (``Linearization.method``):
 
 Channels are written ``port`` (every element), ``port[i]`` or ``port[i:j]`` with the
 exported port names of the diagram; units come from a table per port (the scenario
-supplies it, see ``diagrams/scenarios.py``).
+supplies it, see ``diagrams/analysis/registry.py``).
 
 Example:
-    >>> from diagrams.single_joint import SingleJointScenario, SingleJointOperatingPoint
-    >>> from diagrams.linearize import LinearizeSampled
+    >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, SingleJointOperatingPoint
+    >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> diagram, context, units = SingleJointOperatingPoint(SingleJointScenario())
     >>> lin = LinearizeSampled(diagram, context, ["desired_state[0]"], ["joint_state[0]"], units)
     >>> lin.stability()["verdict"]

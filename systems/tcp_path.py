@@ -12,7 +12,7 @@ result is a cubic Hermite PiecewisePolynomial, exact for these piecewise-quadrat
 
 Example:
     >>> import numpy as np
-    >>> from diagrams.tcp_path import TcpPath
+    >>> from basesense.systems.tcp_path import TcpPath
     >>> path = TcpPath(np.zeros(6), t0=0.1)
     >>> _ = path.move_to(np.r_[0.0, 0.0, -0.01, 0, 0, 0], speed=0.01, acceleration=0.1).dwell(0.2)
     >>> traj = path.trajectory()

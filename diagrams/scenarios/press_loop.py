@@ -24,7 +24,7 @@ diagram, bookkeeping states of the controller dropped), ``SimulatePressLoop`` ru
 whether it converged or diverged.
 
 Example:
-    >>> from diagrams.press_loop import PressLoopScenario, PressLoopPoles
+    >>> from basesense.diagrams.scenarios.press_loop import PressLoopScenario, PressLoopPoles
     >>> poles = PressLoopPoles(PressLoopScenario(ratio=[1.5]))
     >>> round(float(max(abs(poles))), 6)
     0.5
@@ -37,8 +37,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, ConstantVectorSource, LinearSystem, LogVectorOutput
 
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from systems.position_based_force_control import PositionBasedForceControl
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.position_based_force_control import PositionBasedForceControl
 
 POSITION_LOOPS = ("delay", "first_order")
 
@@ -153,8 +153,8 @@ def _initial_context(s: PressLoopScenario, diagram, hd):
 def PressLoopPoles(s: PressLoopScenario) -> np.ndarray:
     """The closed loop's poles (z) from ``LinearizeSampled``, without the controller's bookkeeping states
     (flags and counters that neither act on nor follow the loop: an exact unit row and column of A)."""
-    from diagrams.linearize import LinearizeSampled
-    from diagrams.stability_limit import PolesWithoutHeldStates
+    from basesense.diagrams.analysis.linearize import LinearizeSampled
+    from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 
     diagram, hd = MakePressLoop(s)
     ctx = _initial_context(s, diagram, hd)
@@ -215,7 +215,7 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path) -> None:
     """The contact force vs time against f_d (needs ``SimulatePressLoop(..., with_logs=True)``)."""
     import matplotlib.pyplot as plt
 
-    from diagrams.analysis_plots import SaveFigure
+    from basesense.diagrams.analysis.plots import SaveFigure
 
     t, F = np.asarray(metrics["logs"]["t"]), np.asarray(metrics["logs"]["force"])
     fig, ax = plt.subplots(figsize=(8, 3.5))

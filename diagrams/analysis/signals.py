@@ -2,7 +2,7 @@
 
 Example:
     >>> import numpy as np
-    >>> from diagrams.signals import LowPass
+    >>> from basesense.diagrams.analysis.signals import LowPass
     >>> y = LowPass(np.ones((1, 5)), h=1e-3, tau=1e-2)
     >>> float(y[0, -1])
     1.0

@@ -5,8 +5,8 @@ forward kinematics of the deflected pose (``plants/chain_kinematics.py``, from t
 published tables, not from Drake), total mass and COM, gravity 9.81 m/s².
 
 Example:
-    >>> from diagrams.static_scenario import StaticScenario, RunStatic
-    >>> from plants.station import StationConfig
+    >>> from basesense.diagrams.scenarios.static import StaticScenario, RunStatic
+    >>> from basesense.plants.station import StationConfig
     >>> s = StaticScenario(station=StationConfig(arm="puma560", mount="six_axis"))
     >>> s.settle_time = 0.5
     >>> metrics, _ = RunStatic(s)
@@ -22,14 +22,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.divergence import AdvanceChecked, CheckFinite, MonitorDivergence
-from diagrams.linearize import RefineFixedPoint
-from plants.arm_specs import arm_spec
-from plants.chain_kinematics import arm_com, rot_axis, transform
-from plants.mount_modes import MountModes
-from plants.station import MakeStation, StationConfig
-from plants.validation import check_scalar, check_vector
-from systems.joint_pd_controller import JointPdController
+from basesense.diagrams.analysis.divergence import AdvanceChecked, CheckFinite, MonitorDivergence
+from basesense.diagrams.analysis.linearize import RefineFixedPoint
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
+from basesense.plants.mount_modes import MountModes
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import check_scalar, check_vector
+from basesense.systems.joint_pd_controller import JointPdController
 
 GRAVITY = 9.81
 

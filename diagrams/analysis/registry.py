@@ -9,19 +9,19 @@ them without change.
 
 Registered now:
     hold: the static scenario's joint PD holding a pose on its mount
-        (``diagrams/static_scenario.py``).
+        (``diagrams/scenarios/static.py``).
     single_joint: one joint under sampled PD, the closed-form reference
-        (``diagrams/single_joint.py``).
+        (``diagrams/scenarios/single_joint.py``).
     calibration_pose: one base-sensor calibration measurement
-        (``diagrams/calibration_pose.py``; no operating point to linearize).
+        (``diagrams/scenarios/calibration_pose.py``; no operating point to linearize).
     tracking: the PUMA under PD, PID or BSC on a friction-dominated task
-        (``diagrams/tracking.py``; linearized at rest, friction off).
-    insertion: one tool insertion with a misalignment (``diagrams/insertion.py``; no
+        (``diagrams/scenarios/tracking.py``; linearized at rest, friction off).
+    insertion: one tool insertion with a misalignment (``diagrams/scenarios/insertion.py``; no
         operating point to linearize yet);
-    tool_change: the nine subtasks of the tool change (``diagrams/tool_change.py``).
+    tool_change: the nine subtasks of the tool change (``diagrams/scenarios/tool_change.py``).
 
 Example:
-    >>> from diagrams.scenarios import GetScenario, MakeConfig
+    >>> from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
     >>> spec = GetScenario("single_joint")
     >>> config = MakeConfig(spec, ["kd=2.0", "duration=0.1"])
     >>> sorted(spec.run(config))[:2]
@@ -32,8 +32,8 @@ import copy
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from diagrams.config_overrides import ApplyOverride, SetField
-from plants.validation import ConfigError
+from basesense.diagrams.analysis.config_overrides import ApplyOverride, SetField
+from basesense.plants.validation import ConfigError
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ def MakeConfig(spec: ScenarioSpec, overrides: list[str] | None = None, values: d
 
 
 def _hold_run(config) -> dict:
-    from diagrams.static_scenario import RunStatic
+    from basesense.diagrams.scenarios.static import RunStatic
 
     metrics, logs = RunStatic(config, with_modes=False)
     return {
@@ -134,19 +134,19 @@ def _hold_run(config) -> dict:
 
 
 def _hold_operating_point(config, continuous: bool):
-    from diagrams.static_scenario import StaticOperatingPoint
+    from basesense.diagrams.scenarios.static import StaticOperatingPoint
 
     return StaticOperatingPoint(config, continuous=continuous)
 
 
 def _single_joint_run(config) -> dict:
-    from diagrams.single_joint import RunSingleJoint
+    from basesense.diagrams.scenarios.single_joint import RunSingleJoint
 
     return RunSingleJoint(config)
 
 
 def _single_joint_operating_point(config, continuous: bool):
-    from diagrams.single_joint import SingleJointOperatingPoint
+    from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint
 
     if continuous:
         config = copy.deepcopy(config)
@@ -157,13 +157,13 @@ def _single_joint_operating_point(config, continuous: bool):
 
 
 def _calibration_pose_run(config) -> dict:
-    from diagrams.calibration_pose import RunCalibrationPose
+    from basesense.diagrams.scenarios.calibration_pose import RunCalibrationPose
 
     return RunCalibrationPose(config)
 
 
 def _tracking_run(config) -> dict:
-    from diagrams.tracking import RunTracking
+    from basesense.diagrams.scenarios.tracking import RunTracking
 
     m = RunTracking(config)
     out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
@@ -176,7 +176,7 @@ def _tracking_run(config) -> dict:
 
 
 def _tracking_operating_point(config, continuous: bool):
-    from diagrams.tracking import TrackingOperatingPoint
+    from basesense.diagrams.scenarios.tracking import TrackingOperatingPoint
 
     if continuous:
         raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
@@ -184,7 +184,7 @@ def _tracking_operating_point(config, continuous: bool):
 
 
 def _insertion_run(config) -> dict:
-    from diagrams.insertion import RunInsertion
+    from basesense.diagrams.scenarios.insertion import RunInsertion
 
     m = RunInsertion(config)
     keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
@@ -192,7 +192,7 @@ def _insertion_run(config) -> dict:
 
 
 def _tool_change_run(config) -> dict:
-    from diagrams.tool_change import RunToolChange
+    from basesense.diagrams.scenarios.tool_change import RunToolChange
 
     m = RunToolChange(config)
     keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
@@ -205,16 +205,16 @@ def _register_builtin() -> None:
     names = ("hold", "single_joint", "calibration_pose", "tracking", "insertion", "tool_change")
     if all(n in _REGISTRY for n in names):
         return
-    from diagrams.calibration_pose import METRICS as CALIBRATION_METRICS
-    from diagrams.calibration_pose import CalibrationPoseScenario
-    from diagrams.insertion import InsertionScenario
-    from diagrams.single_joint import PORT_UNITS as SINGLE_UNITS
-    from diagrams.single_joint import SingleJointScenario
-    from diagrams.static_scenario import PORT_UNITS as HOLD_UNITS
-    from diagrams.static_scenario import StaticScenario
-    from diagrams.tool_change import ToolChangeScenario
-    from diagrams.tracking import PORT_UNITS as TRACKING_UNITS
-    from diagrams.tracking import TrackingScenario
+    from basesense.diagrams.scenarios.calibration_pose import METRICS as CALIBRATION_METRICS
+    from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
+    from basesense.diagrams.scenarios.insertion import InsertionScenario
+    from basesense.diagrams.scenarios.single_joint import PORT_UNITS as SINGLE_UNITS
+    from basesense.diagrams.scenarios.single_joint import SingleJointScenario
+    from basesense.diagrams.scenarios.static import PORT_UNITS as HOLD_UNITS
+    from basesense.diagrams.scenarios.static import StaticScenario
+    from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
+    from basesense.diagrams.scenarios.tracking import PORT_UNITS as TRACKING_UNITS
+    from basesense.diagrams.scenarios.tracking import TrackingScenario
 
     RegisterScenario(ScenarioSpec(
         name="hold", description="joint PD holds station.q0 on the compliant mount (static scenario)",

@@ -1,12 +1,12 @@
 """Pictures of the tracking runs: joint tracking and error vs time (BSC 2000 Fig. 8), the XY circle (Fig. 9),
 the torque-tracking test (Fig. 6).
 
-Each function takes the metrics of ``diagrams.tracking.RunTracking(..., with_logs=True)`` for one
+Each function takes the metrics of ``basesense.diagrams.scenarios.tracking.RunTracking(..., with_logs=True)`` for one
 or more controllers ({controller name: metrics}) and writes a PNG.
 
 Example:
-    >>> from diagrams.tracking import RunTracking, TrackingScenario
-    >>> from diagrams.tracking_plots import PlotJointTracking
+    >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
+    >>> from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
     >>> runs = {"bsc": RunTracking(TrackingScenario(duration=2.0, bsc_ki=500.0), with_logs=True)}  # doctest: +SKIP
     >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
 """
@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from diagrams.analysis_plots import SaveFigure  # noqa: E402
+from basesense.diagrams.analysis.plots import SaveFigure  # noqa: E402
 
 COLORS = {"pd": "tab:gray", "pid": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
 

@@ -5,8 +5,8 @@ is addressed as ``station.q0[1]=0.5``. The type must match the field's current v
 (an int is accepted for a float). Errors name the path.
 
 Example:
-    >>> from diagrams.static_scenario import StaticScenario
-    >>> from diagrams.config_overrides import ApplyOverride
+    >>> from basesense.diagrams.scenarios.static import StaticScenario
+    >>> from basesense.diagrams.analysis.config_overrides import ApplyOverride
     >>> s = StaticScenario()
     >>> ApplyOverride(s, "station.tool.mass=3")
     >>> s.station.tool.mass
@@ -18,7 +18,7 @@ import re
 
 import yaml
 
-from plants.validation import ConfigError
+from basesense.plants.validation import ConfigError
 
 _LEAF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
 

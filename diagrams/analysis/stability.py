@@ -6,7 +6,7 @@ the computed gain limits of the later scenarios (PID and BSC integral gains, adm
 gains, Lange's Ĉ/C) come from here, and a sweep straddling the result confirms it.
 
 Example:
-    >>> from diagrams.stability_limit import StabilityLimit
+    >>> from basesense.diagrams.analysis.stability import StabilityLimit
     >>> limit = StabilityLimit("single_joint", "kd", 1.0, 1000.0)
     >>> 200 < limit.value < 300
     True
@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from diagrams.linearize import LinearizeSampled
-from diagrams.scenarios import GetScenario, MakeConfig
-from plants.validation import ConfigError
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.plants.validation import ConfigError
 
 
 @dataclass

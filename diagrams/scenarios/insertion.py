@@ -40,7 +40,7 @@ a ``filter_ms`` low-pass on the true contact wrench at the TCP, |F| < 100 N and 
 throughout; also reported: the peak lateral force and the time it spends above 25 N.
 
 Example:
-    >>> from diagrams.insertion import InsertionScenario, RunInsertion
+    >>> from basesense.diagrams.scenarios.insertion import InsertionScenario, RunInsertion
     >>> m = RunInsertion(InsertionScenario(sensor="ee_ft", dx=5e-4))  # doctest: +SKIP
     >>> m["success"]  # doctest: +SKIP
     True
@@ -61,23 +61,23 @@ from pydrake.systems.primitives import (
     TrajectorySource,  # fmt: skip
 )
 
-from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from diagrams.signals import LowPass
-from diagrams.tcp_path import TcpPath
-from plants.station import MakeStation, StationConfig
-from plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from systems.admittance_law import AdmittanceLaw
-from systems.arm_model import ArmModel, ModelTcpPosition
-from systems.base_wrench_compensator import BaseWrenchCompensator
-from systems.base_wrench_reconstruction import BaseWrenchReconstruction
-from systems.differential_ik import DampedLeastSquaresIK, SolvePose
-from systems.ee_wrench_solver import EEWrenchSolver
-from systems.joint_pd_controller import JointPdController
-from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
-from systems.parameter_switch import ParameterSwitch
-from systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate, StrainGaugePlateConfig
-from systems.tare import Tare
+from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.signals import LowPass
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.admittance_law import AdmittanceLaw
+from basesense.systems.arm_model import ArmModel, ModelTcpPosition
+from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
+from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
+from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
+from basesense.systems.ee_wrench_solver import EEWrenchSolver
+from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from basesense.systems.parameter_switch import ParameterSwitch
+from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate, StrainGaugePlateConfig
+from basesense.systems.tare import Tare
+from basesense.systems.tcp_path import TcpPath
 
 SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
 #: The paper's success criterion (§7.2).
@@ -112,7 +112,7 @@ class InsertionScenario:
         holder_position: Holder top centre in W [m].
         gap: Start height of the tool bottom above the holder top [m].
         speed: Vertical insertion speed [m/s].
-        acceleration: The trajectory generator's path acceleration [m/s²] (``diagrams/tcp_path.py``).
+        acceleration: The trajectory generator's path acceleration [m/s²] (``systems/tcp_path.py``).
         hold: Time held at the seated height at the end [s].
         standoff: The reference stops this far above the seat [m] (the vertical axis is
             position-controlled: driving the stiff robot into the seat would only measure the
@@ -239,7 +239,7 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     truth = b.AddNamedSystem("contact_truth", ToolContactWrench(plant, tool, s.X_TcpTool().inverse().translation()))
     b.Connect(sd.GetOutputPort("contact_results"), truth.GetInputPort("contact_results"))
     b.Connect(sd.GetOutputPort("body_poses"), truth.GetInputPort("body_poses"))
-    # Reference: down at `speed` (trapezoidal, ``diagrams/tcp_path.py``), then held.
+    # Reference: down at `speed` (trapezoidal, ``systems/tcp_path.py``), then held.
     path = TcpPath(np.r_[np.array([x_h, y_h, z0]) + taught, 0, 0, 0], t0=s.settle)
     path.move_to(np.r_[np.array([x_h, y_h, z1]) + taught, 0, 0, 0], s.speed, s.acceleration).dwell(s.hold)
     times = [0.0, path.time]
@@ -438,7 +438,7 @@ def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
     analogue); ``subtasks`` (name -> t_start_s, t_end_s) shades and labels the tool change's subtasks."""
     import matplotlib.pyplot as plt
 
-    from diagrams.analysis_plots import SaveFigure
+    from basesense.diagrams.analysis.plots import SaveFigure
 
     t = np.asarray(metrics["logs"]["t"])
     F = np.asarray(metrics["logs"]["contact_wrench_filtered"])

@@ -27,7 +27,7 @@ Errors are taken after ``t_on + settle`` and reported as mean and standard devia
 component (the iCub paper's Fig. 10 layout).
 
 Example:
-    >>> from diagrams.estimation_scenario import EstimationScenario, RunEstimation
+    >>> from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
     >>> m = RunEstimation(EstimationScenario(duration=1.0))  # doctest: +SKIP
     >>> m["models"]["dynamic"]["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP
     True
@@ -45,17 +45,17 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.signals import LowPass
-from diagrams.static_scenario import DEFAULT_GAINS
-from plants.mount_modes import MountModes
-from plants.station import MakeStation, StationConfig
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import AxisProjection
-from systems.base_wrench_compensator import REDUCED_ROWS
-from systems.calibration import FitStaticPathModel, PredictStaticPathModel
-from systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
-from systems.joint_pd_controller import JointPdController
+from basesense.diagrams.analysis.signals import LowPass
+from basesense.diagrams.scenarios.static import DEFAULT_GAINS
+from basesense.plants.mount_modes import MountModes
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import AxisProjection
+from basesense.systems.base_wrench_compensator import REDUCED_ROWS
+from basesense.systems.calibration import FitStaticPathModel, PredictStaticPathModel
+from basesense.systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
+from basesense.systems.joint_pd_controller import JointPdController
 
 MOTIONS = ("static", "slow", "fast")
 COMPENSATIONS = ("dynamic", "quasi_static", "static_offset", "linear")
@@ -137,7 +137,7 @@ def _lowpass(x: np.ndarray, h: float, f_hz: float) -> np.ndarray:
 
 
 def _differentiate(q: np.ndarray, h: float, f_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """The recursion of ``systems.encoder_differentiator.EncoderDifferentiator`` over a log (n x N)."""
+    """The recursion of ``basesense.systems.encoder_differentiator.EncoderDifferentiator`` over a log (n x N)."""
     w = 2 * np.pi * f_hz
     q_hat, v_hat = q[:, 0].copy(), np.zeros(q.shape[0])
     V, A = np.zeros_like(q), np.zeros_like(q)

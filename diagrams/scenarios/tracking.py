@@ -34,7 +34,7 @@ are those of the linear loop). A negative ``pid_ki_factor`` or ``bsc_ki`` means 
 rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp·Kd/J.
 
 Example:
-    >>> from diagrams.tracking import RunTracking, TrackingScenario
+    >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
     >>> m = RunTracking(TrackingScenario(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
     >>> m["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
     True
@@ -50,17 +50,17 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
-from diagrams.linearize import LinearizeSampled
-from diagrams.stability_limit import BisectStabilityLimit
-from plants.station import MakeStation, StationConfig, ToolConfig
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from systems.arm_model import ArmModel
-from systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
-from systems.bsc_torque_loop import BSCTorqueLoop
-from systems.joint_pd_controller import JointPdController
-from systems.quantized_encoder import PUMA_ENCODER_RESOLUTION, QuantizedEncoder
-from systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
+from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.plants.station import MakeStation, StationConfig, ToolConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+from basesense.systems.bsc_torque_loop import BSCTorqueLoop
+from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.quantized_encoder import PUMA_ENCODER_RESOLUTION, QuantizedEncoder
+from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
 
 TASKS = ("triangle", "circle", "payload", "torque")
 CONTROLLERS = ("pd", "pid", "bsc", "open")
@@ -459,7 +459,7 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
 
     Each moved joint is bisected alone (the others without integral), as the papers tune each
     joint's controller. PID: as a factor of the joint's Routh limit Kp·Kd/J; BSC: K_I [1/s].
-    Bisection on the spectral radius of ``LinearizeSampled`` (``diagrams/stability_limit.py``);
+    Bisection on the spectral radius of ``LinearizeSampled`` (``diagrams/analysis/stability.py``);
     cached per loop.
     """
     check_choice("controller", controller, ("pid", "bsc"))
@@ -683,7 +683,7 @@ def ConfirmLimit(scenario: TrackingScenario, controller: str, out, factors=CONFI
     Single-joint tasks only (the swept field is one scalar). Returns {"limit", "rows": [(factor,
     gain, simulated status, linearized verdict)], "agree": bool}.
     """
-    from diagrams.sweep import RunSweep, SweepSpec
+    from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 
     if len(scenario.moved_joints()) != 1:
         raise ConfigError("task: ConfirmLimit sweeps one joint's gain; use triangle, payload or torque")

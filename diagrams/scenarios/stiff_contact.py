@@ -23,7 +23,7 @@ Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 %
 the first contact) and its steady-state error; impact peak; diverged.
 
 Example:
-    >>> from diagrams.stiff_contact import StiffContactScenario, RunStiffContact
+    >>> from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, RunStiffContact
     >>> m = RunStiffContact(StiffContactScenario(ratio=1.0))  # doctest: +SKIP
     >>> abs(m["steady_state_error_N"]) < 0.5  # doctest: +SKIP
     True
@@ -47,16 +47,16 @@ from pydrake.systems.primitives import (
     TrajectorySource,
 )
 
-from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
-from diagrams.insertion import R_WTCP
-from diagrams.tcp_path import TcpPath
-from plants.arm_specs import arm_spec
-from plants.station import MakeStation, StationConfig
-from plants.validation import ConfigError, check_scalar, check_vector
-from systems.arm_model import ArmModel, ModelTcpPosition
-from systems.differential_ik import DampedLeastSquaresIK, SolvePose
-from systems.joint_pd_controller import JointPdController
-from systems.position_based_force_control import PositionBasedForceControl
+from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.scenarios.insertion import R_WTCP
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError, check_scalar, check_vector
+from basesense.systems.arm_model import ArmModel, ModelTcpPosition
+from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
+from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.position_based_force_control import PositionBasedForceControl
+from basesense.systems.tcp_path import TcpPath
 
 
 def _station() -> StationConfig:
@@ -317,7 +317,7 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
     """Bisects by simulation the largest Ĉ/C at which the pressing still settles at f_d (the real position
     loop has no closed form): between a ratio that settles and one that does not (rings, bounces off the
     table or diverges). Returns {"largest_settling", "smallest_failing", "runs"}."""
-    from diagrams.insertion_envelope import BisectEnvelope
+    from basesense.diagrams.studies.insertion_envelope import BisectEnvelope
 
     def ok(r: float) -> bool:
         t = copy.deepcopy(s)
@@ -333,7 +333,7 @@ def PlotStiffContact(metrics: dict, path) -> None:
     """Contact force and TCP height vs time (needs ``RunStiffContact(..., with_logs=True)``)."""
     import matplotlib.pyplot as plt
 
-    from diagrams.analysis_plots import SaveFigure
+    from basesense.diagrams.analysis.plots import SaveFigure
 
     t = np.asarray(metrics["logs"]["t"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)

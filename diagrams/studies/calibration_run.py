@@ -14,7 +14,7 @@
 5. The eq. (20) static model (with intercept) along a quasi-static path and its error.
 
 Example:
-    >>> from diagrams.calibration_run import CalibrationRunConfig, RunCalibration
+    >>> from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
     >>> cfg = CalibrationRunConfig(sensor="load_cells", short=True)
     >>> report = RunCalibration(cfg, "out/calibration")  # doctest: +SKIP
     >>> report["validation"]["rms_error"]["f_Bz"] < 5.0  # doctest: +SKIP
@@ -27,14 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.calibration_pose import SENSORS, CalibrationPoseScenario
-from diagrams.sweep import RunSweep, SweepSpec
-from plants.arm_specs import TX90L_DH, arm_spec
-from plants.chain_kinematics import arm_com, link_poses
-from plants.mount_load_cells import LoadCellMountConfig
-from plants.station import MakeStation, StationConfig
-from plants.validation import ConfigError, check_choice, check_scalar
-from systems.calibration import (
+from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+from basesense.diagrams.scenarios.calibration_pose import SENSORS, CalibrationPoseScenario
+from basesense.plants.arm_specs import TX90L_DH, arm_spec
+from basesense.plants.chain_kinematics import arm_com, link_poses
+from basesense.plants.mount_load_cells import LoadCellMountConfig
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar
+from basesense.systems.calibration import (
     GRAVITY,
     FitStaticPathModel,
     IdentifySensor,
@@ -95,7 +95,7 @@ class CalibrationRunConfig:
 
 
 def ReachSign(arm: str = "tx90l") -> float:
-    """s of ``systems.calibration.ReferenceWrench``: joint-2 holding torque vs the reach moment.
+    """s of ``basesense.systems.calibration.ReferenceWrench``: joint-2 holding torque vs the reach moment.
 
     From numpy forward kinematics (no Drake): the reach moment T = m g x' of the rotating
     links changes with q2 by -s times the change of the holding torque ∂V/∂q2.
@@ -272,7 +272,7 @@ def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1,
 
 
 def _free_basis(cal, n):
-    from systems.calibration import PlateSaddleConstraints
+    from basesense.systems.calibration import PlateSaddleConstraints
 
     if cal.sensor != "spoke_plate":
         return np.eye(n)

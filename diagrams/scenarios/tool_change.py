@@ -15,7 +15,7 @@ contacts and weight; the TCP waits ``approach_height`` above its top. Then:
    the TCP x axis) while believing it is still at the holder: the paper's "random
    displacement ... that may have occurred when it was grasped" (the relative pose of tool
    and holder is what matters, and it is the same);
-6. insert: down to the seat as in ``diagrams/insertion.py`` (force control on);
+6. insert: down to the seat as in ``diagrams/scenarios/insertion.py`` (force control on);
 7. lock: a dwell (as 3);
 8. release: the weld is switched off, the payload model back to none;
 9. return: back to the start pose, the displacement undone.
@@ -34,7 +34,7 @@ cached on disk (``CacheDir()``, keyed by the configuration without the misalignm
 cycle restores it and runs 5 and 6, where the verdict is decided.
 
 Example:
-    >>> from diagrams.tool_change import ToolChangeScenario, RunToolChange
+    >>> from basesense.diagrams.scenarios.tool_change import ToolChangeScenario, RunToolChange
     >>> m = RunToolChange(ToolChangeScenario(dx=5e-4))  # doctest: +SKIP
     >>> m["success"], sorted(m["subtasks"])[:2]  # doctest: +SKIP
     (True, ['1_approach', '2_engage'])
@@ -55,8 +55,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from diagrams.insertion import (
+from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.signals import LowPass
+from basesense.diagrams.scenarios.insertion import (
     FORCE_LIMIT_N,
     LATERAL_WATCH_N,
     MOMENT_LIMIT_NM,
@@ -66,14 +67,13 @@ from diagrams.insertion import (
     WireInnerLoop,
     _base_sensor_wrench,
 )
-from diagrams.signals import LowPass
-from diagrams.tcp_path import TcpPath
-from plants.station import MakeStation
-from plants.toolholder import AddTool, AddToolholder, ToolContactWrench
-from plants.validation import ConfigError, check_scalar
-from systems.arm_model import ArmModel
-from systems.differential_ik import SolvePose
-from systems.parameter_switch import ParameterSwitch
+from basesense.plants.station import MakeStation
+from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench
+from basesense.plants.validation import ConfigError, check_scalar
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.differential_ik import SolvePose
+from basesense.systems.parameter_switch import ParameterSwitch
+from basesense.systems.tcp_path import TcpPath
 
 SUBTASKS = ("1_approach", "2_engage", "3_unlock", "4_lift", "5_displace", "6_insert", "7_lock", "8_release",
             "9_return")  # fmt: skip
@@ -146,7 +146,7 @@ class Subtask:
 
 def Schedule(s: ToolChangeScenario, taught=(0.0, 0.0, 0.0)) -> tuple[list[Subtask], PiecewisePolynomial]:
     """The nine subtasks in order after the insertion's settle, and the TCP reference [p; θ] through them
-    (``diagrams/tcp_path.py``: straight legs, trapezoidal speed; positions shifted by the ``taught`` offset)."""
+    (``systems/tcp_path.py``: straight legs, trapezoidal speed; positions shifted by the ``taught`` offset)."""
     ins, h = s.insertion, s.insertion.toolholder
     x_h, y_h, top = ins.holder_position
     z_grasp = top - h.bore_depth + h.tool_length + ins.standoff  # the seated tool's top (+ the standoff)
@@ -261,7 +261,7 @@ def _cache_key(s: ToolChangeScenario) -> str:
     for k in ("dx", "dy", "dtheta", "stop_after", "cache"):
         d.pop(k)
     digest = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode())
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]  # the folder holding plants/, systems/, diagrams/
     for path in sorted(p for pkg in ("plants", "systems", "diagrams") for p in (root / pkg).rglob("*.py")):
         digest.update(path.read_bytes())
     return digest.hexdigest()[:20]

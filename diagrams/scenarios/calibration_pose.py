@@ -10,10 +10,10 @@ both sides and averaging is how a real calibration handles the friction that mak
 held motor torque differ from the gravity torque.
 
 Registered as the ``calibration_pose`` scenario, so the sweep engine runs the many poses
-of a calibration in parallel, resumably (``diagrams/calibration_run.py``).
+of a calibration in parallel, resumably (``diagrams/studies/calibration_run.py``).
 
 Example:
-    >>> from diagrams.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
+    >>> from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
     >>> s = CalibrationPoseScenario(q=[0.0, 0.5, 0.0, 0.0, 0.0, 0.0], settle_time=0.2)
     >>> m = RunCalibrationPose(s)  # doctest: +SKIP
     >>> m["true_f_Bz"] < 0  # doctest: +SKIP
@@ -29,13 +29,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from diagrams.static_scenario import DEFAULT_GAINS
-from plants.station import MakeStation, StationConfig
-from plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from systems.joint_pd_controller import JointPdController
-from systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
-from systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
+from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.scenarios.static import DEFAULT_GAINS
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
 
 #: Scalar results of one measurement (the sweep's CSV columns); u_4 is NaN for load cells.
 METRICS = ("u_1", "u_2", "u_3", "u_4", "motor_torque_2", "true_joint_torque_2", "q1", "q2",

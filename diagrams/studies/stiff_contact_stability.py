@@ -1,7 +1,7 @@
 """The arm's pressing loop linearized: Ĉ/C's stability limit with the real position loop (Lange et al. §III-B).
 
 The paper's limits (2C, 10C, C) assume a position loop G(z) in closed form. For the arm of
-``diagrams/stiff_contact.py`` (DLS IK, the joint PI loop, the drives, the base and optionally
+``diagrams/scenarios/stiff_contact.py`` (DLS IK, the joint PI loop, the drives, the base and optionally
 elastic joints) there is none, so the analysis engine gives it: the whole diagram's sampled
 linearization (``LinearizeSampled``, one 4 ms force period of 10 plant steps, central differences
 through the SAP plant) about the pressing equilibrium. The equilibrium does not depend on Ĉ (the
@@ -10,11 +10,11 @@ every ratio, and the limit is where the spectral radius crosses 1. ``CompareWith
 checks the verdict against simulation 5 % either side, started at the equilibrium with a 2 % step of
 f_d (the linear question). That limit is about the equilibrium; the approach at 20 mm/s adds an
 impact that can bounce the TCP off the unilateral table below it (``StableRatioRange`` in
-``diagrams/stiff_contact.py`` finds that, the practical range, by simulating the approach).
+``diagrams/scenarios/stiff_contact.py`` finds that, the practical range, by simulating the approach).
 
 Example:
-    >>> from diagrams.stiff_contact import StiffContactScenario
-    >>> from diagrams.stiff_contact_stability import PressingStabilityLimit
+    >>> from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario
+    >>> from basesense.diagrams.studies.stiff_contact_stability import PressingStabilityLimit
     >>> limit = PressingStabilityLimit(StiffContactScenario(), 5.0, 40.0)  # doctest: +SKIP
 """
 
@@ -23,10 +23,10 @@ import copy
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from diagrams.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
-from diagrams.linearize import LinearizeSampled, _discrete_vector, _set_discrete_vector
-from diagrams.stability_limit import BisectStabilityLimit, PolesWithoutHeldStates, StabilityLimitResult
-from diagrams.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
+from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.linearize import LinearizeSampled, _discrete_vector, _set_discrete_vector
+from basesense.diagrams.analysis.stability import BisectStabilityLimit, PolesWithoutHeldStates, StabilityLimitResult
+from basesense.diagrams.scenarios.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
 #: (breakaway / kd = 5e-3 rad/s for the TX90L), above SAP's convergence tolerance (1e-4 and 1e-5 agree).

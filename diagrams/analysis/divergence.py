@@ -2,7 +2,7 @@
 
 Example:
     >>> import numpy as np
-    >>> from diagrams.divergence import CheckFinite
+    >>> from basesense.diagrams.analysis.divergence import CheckFinite
     >>> CheckFinite("joint_state", np.array([0.0, 1.0]), np.zeros((2, 2)))
 """
 
@@ -45,7 +45,7 @@ class DivergenceMonitor:
             long before the state norm would grow.
 
     Example:
-        >>> from diagrams.single_joint import SingleJointScenario, MakeSingleJointDiagram
+        >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, MakeSingleJointDiagram
         >>> from pydrake.systems.analysis import Simulator
         >>> diagram, _ = MakeSingleJointDiagram(SingleJointScenario(kd=500.0))
         >>> sim = Simulator(diagram)
@@ -102,7 +102,7 @@ class DivergenceMonitor:
         return EventStatus.DidNothing()
 
     def _name(self, context, kind: str, i: int) -> str:
-        from diagrams.linearize import StateNames
+        from basesense.diagrams.analysis.linearize import StateNames
 
         if kind == "continuous":
             names = StateNames(self._diagram, context, continuous=True)

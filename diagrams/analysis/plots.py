@@ -5,9 +5,9 @@ Where a sweep recorded the linearization's spectral radius, its stability bounda
 contour on a 2-D heatmap.
 
 Example:
-    >>> from diagrams.single_joint import SingleJointScenario, SingleJointOperatingPoint
-    >>> from diagrams.linearize import LinearizeSampled
-    >>> from diagrams.analysis_plots import PlotEigenvalues
+    >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, SingleJointOperatingPoint
+    >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
+    >>> from basesense.diagrams.analysis.plots import PlotEigenvalues
     >>> d, c, u = SingleJointOperatingPoint(SingleJointScenario())
     >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], u), "out/eig.png")  # doctest: +SKIP
 """
@@ -148,7 +148,7 @@ def PlotObservability(results: dict, path, title: str = "") -> Path:
     """Bar chart of the singular values of each sensor layout's map from the EE wrench; PNG.
 
     Args:
-        results: Layout name -> ``systems.observability.Observability``.
+        results: Layout name -> ``basesense.systems.observability.Observability``.
     """
     fig, ax = plt.subplots(figsize=(8, 4))
     width = 0.8 / max(len(results), 1)

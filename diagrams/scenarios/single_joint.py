@@ -23,7 +23,7 @@ feedforward_torque τ_ff [N·m].
 Exported outputs: joint_state [q rad, v rad/s], motor_torque_command [N·m].
 
 Example:
-    >>> from diagrams.single_joint import SingleJointScenario, RunSingleJoint
+    >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, RunSingleJoint
     >>> metrics = RunSingleJoint(SingleJointScenario(duration=0.2))
     >>> abs(metrics["final_error_rad"]) < 1e-3
     True
@@ -38,10 +38,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multiplexer
 
-from diagrams.divergence import AdvanceChecked, MonitorDivergence
-from plants.validation import ConfigError, check_choice, check_scalar
-from systems.bsc_torque_loop import BSCTorqueLoop
-from systems.joint_pd_controller import JointPdController
+from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.plants.validation import ConfigError, check_choice, check_scalar
+from basesense.systems.bsc_torque_loop import BSCTorqueLoop
+from basesense.systems.joint_pd_controller import JointPdController
 
 #: Units of the exported ports, per element.
 PORT_UNITS = {

@@ -1,23 +1,23 @@
 """Every loop's stability limit, from the analysis engine and checked by simulation on both sides.
 
 For each loop the limit of its gain is bisected on the spectral radius of ``LinearizeSampled``
-(``diagrams/stability_limit.py``), then the loop is simulated at ``margin`` inside and outside
+(``diagrams/analysis/stability.py``), then the loop is simulated at ``margin`` inside and outside
 it (5 % by default, the issue's largest step): the row agrees when the inside run converges and
 the outside run diverges. Loops:
 
-- Lange's position-based force control (``diagrams/press_loop.py``): Ĉ/C behind G(z) = z⁻¹
+- Lange's position-based force control (``diagrams/scenarios/press_loop.py``): Ĉ/C behind G(z) = z⁻¹
   (paper: 2), behind 0.2 z⁻¹/(1 − 0.8 z⁻¹) (paper: 10), with the force one tick late (paper: 1),
   and the scale of a diagonal Ĉ on a coupled three-axis C (ρ(I − k Ĉ C⁻¹) = 1);
-- the admittance law in contact (``diagrams/admittance_contact_loop.py``): the smallest desired
+- the admittance law in contact (``diagrams/scenarios/admittance_contact_loop.py``): the smallest desired
   inertia M at the insertion's damping against the robot's lateral stiffness;
-- base sensor control (``diagrams/tracking.py``, optional: a minute of simulation): the BSC
+- base sensor control (``diagrams/scenarios/tracking.py``, optional: a minute of simulation): the BSC
   integral gain on the PUMA's joint 1 (``ConfirmLimit``);
-- Lange's Ĉ/C on the TX90L pressing on the table (``diagrams/stiff_contact_stability.py``, optional:
+- Lange's Ĉ/C on the TX90L pressing on the table (``diagrams/studies/stiff_contact_stability.py``, optional:
   half a minute per row), with rigid and with elastic joints: the real position loop (DLS IK, joint PI,
   drives), which has no closed form; simulation starts at the pressing equilibrium with a 2 % step of f_d.
 
 Example:
-    >>> from diagrams.stability_table import StabilityTable
+    >>> from basesense.diagrams.studies.stability_table import StabilityTable
     >>> rows = StabilityTable(include_bsc=False)  # doctest: +SKIP
     >>> all(r["agree"] for r in rows)  # doctest: +SKIP
     True
@@ -25,13 +25,13 @@ Example:
 
 import numpy as np
 
-from diagrams.admittance_contact_loop import (
+from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.scenarios.admittance_contact_loop import (
     AdmittanceContactPoles,
     AdmittanceContactScenario,
     SimulateAdmittanceContact,
 )
-from diagrams.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
-from diagrams.stability_limit import BisectStabilityLimit
+from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
 
 #: The coupled three-axis compliance of the multi-axis row [m/N] (KR16-like: 0.030 mm/N lateral, 0.003
 #: vertical, a lateral-vertical coupling) and the diagonal Ĉ identified for it.
@@ -84,8 +84,12 @@ def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None, in
 
 
 def _arm_rows(margin: float) -> list[dict]:
-    from diagrams.stiff_contact import StiffContactScenario, WithElasticJoints
-    from diagrams.stiff_contact_stability import PressingOperatingPoint, PressingPoles, SimulateFromOperatingPoint
+    from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, WithElasticJoints
+    from basesense.diagrams.studies.stiff_contact_stability import (
+        PressingOperatingPoint,
+        PressingPoles,
+        SimulateFromOperatingPoint,
+    )
 
     rows = []
     for loop, s, bracket in (("Lange, TX90L on the table (rigid joints)", StiffContactScenario(), (12.0, 40.0)),
@@ -105,7 +109,7 @@ def _arm_rows(margin: float) -> list[dict]:
 def _bsc_row(margin: float, out) -> dict:
     import tempfile
 
-    from diagrams.tracking import ConfirmLimit, TrackingScenario
+    from basesense.diagrams.scenarios.tracking import ConfirmLimit, TrackingScenario
 
     s = TrackingScenario(task="triangle", controller="bsc")
     r = ConfirmLimit(s, "bsc", out or tempfile.mkdtemp(), factors=(1 - margin, 1 + margin))

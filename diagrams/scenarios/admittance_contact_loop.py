@@ -10,7 +10,8 @@ starts pressed 0.5 mm into the wall and says whether the force decays (K = 0: th
 gives way until F = F_ref = 0) or grows.
 
 Example:
-    >>> from diagrams.admittance_contact_loop import AdmittanceContactScenario, AdmittanceContactPoles
+    >>> from basesense.diagrams.scenarios.admittance_contact_loop import (
+    ...     AdmittanceContactPoles, AdmittanceContactScenario)
     >>> bool(max(abs(AdmittanceContactPoles(AdmittanceContactScenario(mass=10.0)))) < 1)
     True
 """
@@ -22,8 +23,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, LinearSystem, LogVectorOutput, MatrixGain
 
-from plants.validation import check_scalar
-from systems.admittance_law import AdmittanceLaw
+from basesense.plants.validation import check_scalar
+from basesense.systems.admittance_law import AdmittanceLaw
 
 
 @dataclass
@@ -33,7 +34,7 @@ class AdmittanceContactScenario:
     Attributes:
         mass, damping, stiffness: M [kg], D [N·s/m], K [N/m] of the compliant axis.
         contact_stiffness: k_env [N/m] (the robot's lateral compliance in series with the wall:
-            ~0.13 N/µm for the TX90L on its load cells, ``diagrams/insertion.py``).
+            ~0.13 N/µm for the TX90L on its load cells, ``diagrams/scenarios/insertion.py``).
         period: Control period [s] (the paper's 400 µs).
         start_penetration: The nominal pose's depth into the wall at the start [m].
         duration: Simulated time [s].
@@ -82,8 +83,8 @@ def MakeAdmittanceContactLoop(s: AdmittanceContactScenario):
 def AdmittanceContactPoles(s: AdmittanceContactScenario) -> np.ndarray:
     """The loop's poles (z) from ``LinearizeSampled``, the five position-controlled axes' states dropped
     (exact unit rows and columns of A: they neither move nor act)."""
-    from diagrams.linearize import LinearizeSampled
-    from diagrams.stability_limit import PolesWithoutHeldStates
+    from basesense.diagrams.analysis.linearize import LinearizeSampled
+    from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 
     diagram, _ = MakeAdmittanceContactLoop(s)
     ctx = diagram.CreateDefaultContext()
