@@ -19,10 +19,15 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
     basesense press --ratio 3 --elastic --limit 12 120 --out out/press_arm  # + the linearized Ĉ/C limit
     basesense identify-compliance --out out/ident         # eqs. 18/22 from the elastic arm's pressing
+    basesense scenarios                                   # every registered scenario, one line each
+    basesense run insertion --config my.yaml --set dx=5e-4 --out out/run   # any scenario, metrics + plots
 
-``--config`` takes a YAML file of the scenario's dataclass (unknown keys are refused),
-``--set key=value`` overrides one field by its dotted path (the value is read as YAML).
-Bad arguments exit with code 2 and one line saying what is wrong.
+Every subcommand that runs a scenario takes ``--config FILE``: a YAML file of the scenario's
+dataclass (unknown keys are refused), loaded on top of what the subcommand's own options set
+(so a field the file names wins over an option), then ``--set key=value`` overrides one field
+by its dotted path (the value is read as YAML) last. The subcommands are presets: ``run``
+drives any registered scenario from its defaults. Bad arguments exit with code 2 and one line
+saying what is wrong; a diverged simulation exits with code 1.
 
 Example:
     >>> from basesense.diagrams.cli import main
@@ -36,27 +41,65 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.geometry import StartMeshcat
 
-from basesense.diagrams.analysis.config_overrides import ApplyOverride
+from basesense.diagrams.analysis.config_overrides import ApplyOverrides
 from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
+from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
+from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, LoadConfig, ScenarioNames
+from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
 from basesense.diagrams.report import PlotBaseWrench, WriteDemoReport
+from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
+from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
+from basesense.diagrams.scenarios.press_loop import (
+    AnalyticLimit,
+    PlotPressLoop,
+    PressLoopPoles,
+    PressLoopScenario,
+    SimulatePressLoop,
+)
 from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
+from basesense.diagrams.scenarios.stiff_contact import (
+    PlotStiffContact,
+    RunStiffContact,
+    StiffContactScenario,
+    WithElasticJoints,
+)
+from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
+from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
+from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.insertion_envelope import InsertionEnvelope, PlotEnvelope
+from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+from basesense.diagrams.studies.stiff_contact_stability import (
+    CompareWithSimulation,
+    PressingOperatingPoint,
+    PressingStabilityLimit,
+)
 from basesense.plants.station import ARMS, MOUNTS
 from basesense.plants.validation import ConfigError
+from basesense.systems.calibration import CalibrationError
 
 
 class UsageError(Exception):
     """A bad command-line argument; printed as one line, exit code 2."""
 
 
-def _configure(scenario, assignments, validate=None):
-    """Applies ``--set key=value`` overrides and validates (``validate`` or ``scenario.validate``);
-    a ConfigError becomes a UsageError. Returns the scenario."""
+def _configure(scenario, args, validate=None):
+    """The subcommand's preset ``scenario`` with ``--config FILE`` loaded on top of it and the ``--set
+    key=value`` overrides applied, validated (``validate(scenario)`` or ``scenario.validate()``); a
+    ConfigError becomes a UsageError. Returns the (new) scenario."""
     try:
-        for assignment in assignments or []:
-            ApplyOverride(scenario, assignment)
-        (validate or scenario.validate)()
+        if getattr(args, "config", None):
+            if not Path(args.config).is_file():
+                raise ConfigError(f"--config {args.config}: no such file")
+            scenario = LoadConfig(type(scenario), filename=args.config, defaults=scenario)
+        ApplyOverrides(scenario, getattr(args, "set", None))
+        if validate is None:
+            scenario.validate()
+        else:
+            validate(scenario)
     except ConfigError as e:
         raise UsageError(str(e)) from None
     return scenario
@@ -69,16 +112,14 @@ def _out_dir(args) -> Path:
 
 
 def _load_scenario(args) -> StaticScenario:
-    if args.config:
-        path = Path(args.config)
-        if not path.is_file():
-            raise UsageError(f"--config {args.config}: no such file")
-        try:
-            scenario = yaml_load_typed(schema=StaticScenario, filename=str(path))
-        except Exception as e:
-            raise UsageError(f"--config {args.config}: {str(e).splitlines()[0]}") from None
-    else:
-        scenario = StaticScenario()
+    """The static scenario: ``--config`` first, then the options given (here they win over the file: they
+    default to unset), then ``--set``."""
+    if args.config and not Path(args.config).is_file():
+        raise UsageError(f"--config {args.config}: no such file")
+    try:
+        scenario = LoadConfig(StaticScenario, filename=args.config) if args.config else StaticScenario()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
     if args.arm:
         if args.arm not in ARMS:
             raise UsageError(f"--arm: '{args.arm}' is not one of {', '.join(ARMS)}")
@@ -93,7 +134,7 @@ def _load_scenario(args) -> StaticScenario:
         scenario.station.q0 = [float(np.radians(x)) for x in args.q_deg]
     if args.settle_time is not None:
         scenario.settle_time = args.settle_time
-    return _configure(scenario, args.set)
+    return _configure(scenario, argparse.Namespace(set=args.set))
 
 
 def _run_static(args) -> int:
@@ -109,16 +150,19 @@ def _run_static(args) -> int:
     return 0
 
 
-def _run_linearize(args) -> int:
-    from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
-    from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues
-    from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
-
+def _scenario_config(args, assignments):
+    """(spec, config) of ``args.scenario``: its defaults, ``--config FILE``, then the ``key=value``
+    assignments, validated."""
     try:
         spec = GetScenario(args.scenario)
-        config = MakeConfig(spec, args.at or [])
     except ConfigError as e:
         raise UsageError(str(e)) from None
+    config = _configure(spec.config_type(), argparse.Namespace(config=args.config, set=assignments))
+    return spec, config
+
+
+def _run_linearize(args) -> int:
+    spec, config = _scenario_config(args, (args.at or []) + (args.set or []))
     if spec.operating_point is None:
         raise UsageError(f"linearize: scenario '{spec.name}' has no operating point to linearize about")
     inputs = args.inputs if args.inputs is not None else list(spec.default_inputs)
@@ -126,7 +170,7 @@ def _run_linearize(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     diagram, context = spec.operating_point(config, args.continuous)
-    op = {"scenario": spec.name, "at": list(args.at or [])}
+    op = {"scenario": spec.name, "at": list(args.at or []) + list(args.set or []), "config": DumpConfig(config)}
     try:
         if args.continuous:
             lin = LinearizeContinuous(diagram, context, inputs, outputs, spec.units, op)
@@ -150,12 +194,8 @@ def _run_linearize(args) -> int:
 
 
 def _run_sweep(args) -> int:
-    from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D
-    from basesense.diagrams.analysis.registry import GetScenario
-    from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
-
+    spec_s, base = _scenario_config(args, args.set)
     try:
-        spec_s = GetScenario(args.scenario)
         grid = dict(ParseGridArgument(g) for g in args.grid or [])
         ranges = dict(ParseRangeArgument(r) for r in args.range or [])
         if args.random and not ranges:
@@ -163,7 +203,7 @@ def _run_sweep(args) -> int:
         if ranges and not args.random:
             raise ConfigError("--range needs --random N")
         spec = SweepSpec(scenario=args.scenario, grid=grid, random=ranges, samples=args.random or 0,
-                         seed=args.seed, base=list(args.set or []), linearize=args.linearize)  # fmt: skip
+                         seed=args.seed, base=DumpConfig(base), linearize=args.linearize)  # fmt: skip
         result = RunSweep(spec, args.out, executor=args.executor, workers=args.workers,
                           scheduler=args.scheduler, resume=args.resume, progress=not args.no_progress)  # fmt: skip
     except ConfigError as e:
@@ -186,17 +226,14 @@ def _run_sweep(args) -> int:
 
 
 def _run_calibrate(args) -> int:
-    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
-    from basesense.systems.calibration import CalibrationError
-
     sensors = ["load_cells", "spoke_plate"] if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
     reports = {}
     for sensor in sensors:
         cfg = CalibrationRunConfig(sensor=sensor, seed=args.seed, short=args.short, workers=args.workers or 0,
                                    noise=not args.no_noise, friction=not args.no_friction)  # fmt: skip
+        cfg = _configure(cfg, args)
         try:
-            cfg.validate()
             reports[sensor] = RunCalibration(cfg, out / sensor if len(sensors) > 1 else out,
                                              progress=not args.no_progress)  # fmt: skip
         except (ConfigError, CalibrationError) as e:
@@ -213,7 +250,6 @@ def _run_calibrate(args) -> int:
 
 
 def _run_estimate(args) -> int:
-    from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
 
     first = "dynamic" if args.compensation == "all" else args.compensation
     scenario = EstimationScenario(motion=args.motion, compensation=first, duration=args.duration,
@@ -221,7 +257,7 @@ def _run_estimate(args) -> int:
                                   model_seed=args.model_seed)  # fmt: skip
     scenario.station.arm, scenario.station.mount = args.arm, args.mount
     scenario.station.friction_enabled = not args.no_friction
-    _configure(scenario, args.set)
+    scenario = _configure(scenario, args)
     out = _out_dir(args)
     metrics = RunEstimation(scenario)
     if args.compensation != "all":
@@ -241,8 +277,6 @@ def _run_estimate(args) -> int:
 
 
 def _run_track(args) -> int:
-    from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
-    from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 
     scenario = TrackingScenario(task=args.task)
     if args.task == "torque":
@@ -253,12 +287,12 @@ def _run_track(args) -> int:
     scenario.bsc_pose_correction = args.pose_correction
     controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
 
-    def validate_each():
+    def validate_each(s):
         for c in controllers:
-            scenario.controller = c
-            scenario.validate()
+            s.controller = c
+            s.validate()
 
-    _configure(scenario, args.set, validate_each)
+    scenario = _configure(scenario, args, validate_each)
     out = _out_dir(args)
     runs = RunControllers(scenario, controllers)
     summary = TrackingSummary(scenario, runs)
@@ -290,7 +324,6 @@ def _meshcat(args):
     """A Meshcat server when ``--meshcat`` was given (its URL is printed), else None."""
     if not getattr(args, "meshcat", False):
         return None
-    from pydrake.geometry import StartMeshcat
 
     meshcat = StartMeshcat()
     print(f"meshcat: {meshcat.web_url()} (the run is recorded; replay it there)")
@@ -299,19 +332,17 @@ def _meshcat(args):
 
 def _hold_meshcat(args) -> None:
     """Keeps the Meshcat server up after the run until Enter (interactive sessions only)."""
-    import sys
 
     if getattr(args, "meshcat", False) and sys.stdin.isatty():
         input("press Enter to close Meshcat ")
 
 
 def _run_insert(args) -> int:
-    from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor, PlotInsertion, RunInsertion
 
     scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
     scenario.toolholder.opening = args.opening
     scenario.station.mount = MountForSensor(args.sensor)
-    _configure(scenario, args.set)
+    scenario = _configure(scenario, args)
     out = _out_dir(args)
     m = RunInsertion(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "insertion_wrench.png")
@@ -326,13 +357,11 @@ def _run_insert(args) -> int:
 
 
 def _run_tool_change(args) -> int:
-    from basesense.diagrams.scenarios.insertion import MountForSensor, PlotInsertion
-    from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 
     scenario = ToolChangeScenario(dx=args.dx, dy=args.dy, dtheta=args.dtheta, stop_after=args.stop_after)
     scenario.insertion.sensor = args.sensor
     scenario.insertion.station.mount = MountForSensor(args.sensor)
-    _configure(scenario, args.set)
+    scenario = _configure(scenario, args)
     out = _out_dir(args)
     m = RunToolChange(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
@@ -350,7 +379,6 @@ def _run_tool_change(args) -> int:
 
 
 def _run_insert_envelope(args) -> int:
-    from basesense.diagrams.studies.insertion_envelope import InsertionEnvelope, PlotEnvelope
 
     out = _out_dir(args)
     results = {}
@@ -375,20 +403,13 @@ def _run_insert_envelope(args) -> int:
 
 
 def _run_press(args) -> int:
-    from basesense.diagrams.scenarios.press_loop import (
-        AnalyticLimit,
-        PlotPressLoop,
-        PressLoopPoles,
-        PressLoopScenario,
-        SimulatePressLoop,
-    )
 
     if args.model == "arm":
         return _run_press_arm(args)
     if args.elastic or args.limit:
         raise UsageError("--elastic, --limit: only with --model arm")
     scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
-    _configure(scenario, args.set)
+    scenario = _configure(scenario, args)
     out = _out_dir(args)
     poles = PressLoopPoles(scenario)
     m = SimulatePressLoop(scenario, with_logs=True)
@@ -409,23 +430,12 @@ def _run_press(args) -> int:
 
 
 def _run_press_arm(args) -> int:
-    from basesense.diagrams.scenarios.stiff_contact import (
-        PlotStiffContact,
-        RunStiffContact,
-        StiffContactScenario,
-        WithElasticJoints,
-    )
 
     scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
-    scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args.set)
+    scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args)
     out = _out_dir(args)
     m = RunStiffContact(scenario, with_logs=True)
     if args.limit:
-        from basesense.diagrams.studies.stiff_contact_stability import (
-            CompareWithSimulation,
-            PressingOperatingPoint,
-            PressingStabilityLimit,
-        )
 
         op = PressingOperatingPoint(scenario)
         try:
@@ -434,10 +444,10 @@ def _run_press_arm(args) -> int:
             raise UsageError(f"--limit: {e}") from None
         check = CompareWithSimulation(scenario, limit.value, op)
         m["linearized_limit_ratio"] = limit.value
-        m["limit_check"] = check
+        m["limit_check"] = check.as_dict()
         print(f"press: linearized Ĉ/C limit {limit.value:.3f}; from the equilibrium, simulation at "
-              f"{check['inside']['ratio']:.3f} {check['inside']['verdict']}, at {check['outside']['ratio']:.3f} "
-              f"{check['outside']['verdict']} ({'agrees' if check['agree'] else 'DISAGREES'})")  # fmt: skip
+              f"{check.inside.value:.3f} {check.inside.detail['verdict']}, at {check.outside.value:.3f} "
+              f"{check.outside.detail['verdict']} ({'agrees' if check.agree else 'DISAGREES'})")  # fmt: skip
     if m.get("contact"):
         PlotStiffContact(m, out / "stiff_contact.png")
     m.pop("logs", None)
@@ -453,9 +463,8 @@ def _run_press_arm(args) -> int:
 
 
 def _run_identify_compliance(args) -> int:
-    from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 
-    scenario = _configure(PressingIdentificationScenario(), args.set)
+    scenario = _configure(PressingIdentificationScenario(), args)
     out = _out_dir(args)
     r = IdentifyArmCompliance(scenario)
     (out / "metrics.json").write_text(json.dumps(r, indent=2))
@@ -463,6 +472,26 @@ def _run_identify_compliance(args) -> int:
           f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
           f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f})"
           f" -> {out}")  # fmt: skip
+    return 0
+
+
+def _run_scenarios(args) -> int:
+    for name in ScenarioNames():
+        spec = GetScenario(name)
+        extras = [w for w, on in (("linearize", spec.operating_point is not None), ("report", spec.report is not None))
+                  if on]  # fmt: skip
+        print(f"{name:24s} {spec.description}" + (f" [{', '.join(extras)}]" if extras else ""))
+    return 0
+
+
+def _run_scenario(args) -> int:
+    spec, config = _scenario_config(args, args.set)
+    out = _out_dir(args)
+    (out / "config.yaml").write_text(DumpConfig(config))
+    metrics = spec.report(config, out) if spec.report is not None else spec.run(config)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+    shown = ", ".join(f"{k} {metrics[k]:.4g}" for k in spec.metrics if isinstance(metrics.get(k), int | float))
+    print(f"run {spec.name}: {shown or 'done'} -> {out}")
     return 0
 
 
@@ -604,10 +633,26 @@ def _parser() -> argparse.ArgumentParser:
     ic.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     ic.add_argument("--out", required=True)
     ic.set_defaults(func=_run_identify_compliance)
+    sc = sub.add_parser("scenarios", help="list every registered scenario with a one-line description")
+    sc.set_defaults(func=_run_scenarios)
+    run = sub.add_parser("run", help="run any registered scenario from its defaults: metrics.json and its plots")
+    run.add_argument("scenario", help="registered scenario (basesense scenarios) or module:SPEC")
+    run.add_argument("--out", required=True)
+    run.set_defaults(func=_run_scenario)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
     demo.add_argument("--short", action="store_true", help="short horizons (tests)")
     demo.set_defaults(func=_run_demo)
+    for name, action in sub.choices.items():  # every scenario-running subcommand takes --config and --set
+        if name in ("demo", "scenarios"):
+            continue
+        have = {o for a in action._actions for o in a.option_strings}
+        if "--config" not in have:
+            action.add_argument("--config", metavar="FILE", help="YAML file of the scenario's config dataclass, "
+                                                                 "loaded over the options above")  # fmt: skip
+        if "--set" not in have:
+            action.add_argument("--set", action="append", metavar="KEY=VALUE",
+                                help="override a config field (dotted path), after --config")  # fmt: skip
     return parser
 
 

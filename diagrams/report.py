@@ -8,13 +8,36 @@ Example:
 """
 
 import json
+import multiprocessing
 import pickle
 import time
 from pathlib import Path
 
 import numpy as np
 
-from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
+from basesense.diagrams.scenarios.insertion import InsertionScenario, PlotInsertion, RunInsertion
+from basesense.diagrams.scenarios.press_loop import (
+    PlotPressLoop,
+    PressLoopPoles,
+    PressLoopScenario,
+    SimulatePressLoop,
+)
+from basesense.diagrams.scenarios.static import PlotBaseWrench, RunStatic, StaticScenario
+from basesense.diagrams.scenarios.stiff_contact import (
+    PlotStiffContact,
+    RunStiffContact,
+    StiffContactScenario,
+    WithElasticJoints,
+)
+from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
+from basesense.diagrams.scenarios.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
+from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
+from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
+from basesense.diagrams.studies.pressing_identification import (
+    IdentifyArmCompliance,
+    PressingIdentificationScenario,
+)
+from basesense.diagrams.studies.stability_table import StabilityTable, StabilityTableMarkdown
 from basesense.plants.station import StationConfig
 
 #: Demo poses [rad]: a general pose for each arm (TX90L: q2 = 30°, q5 = 35°).
@@ -23,34 +46,6 @@ DEMO_POSES = {
     "tx90l": [0.3, 0.52, 0.3, 0.2, 0.6, 0.1],
 }
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
-
-
-def PlotBaseWrench(logs: dict, metrics: dict, path: Path) -> None:
-    """Writes a PNG of the logged true base wrench with the expected values dotted."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t, w = logs["true_base_wrench"]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for i, label in enumerate(["τx", "τy", "τz"]):
-        axes[0].plot(t, w[i], label=label)
-    for i, label in enumerate(["fx", "fy", "fz"]):
-        axes[1].plot(t, w[3 + i], label=label)
-    expected = metrics["base_wrench_expected"]
-    for i in range(3):
-        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8)
-        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8)
-    axes[0].set_ylabel("base torque at Bo in B [N·m]")
-    axes[1].set_ylabel("base force in B [N]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(ncol=3)
-    axes[1].legend(ncol=3)
-    axes[0].set_title(f"{metrics['arm']} on {metrics['mount']}: true base wrench (dotted: expected)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
@@ -131,7 +126,6 @@ def _run_section(section, out: Path, result_file: Path) -> None:
 
 def _StartBeside(section, out: Path):
     """Starts ``section(out, False)`` in a spawned process (not a daemon: it may start its own workers)."""
-    import multiprocessing
 
     result_file = out / f".{section.__name__}.pickle"
     result_file.unlink(missing_ok=True)
@@ -153,8 +147,6 @@ def _Join(beside) -> tuple:
 
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     """The ±0.1° triangle on the PUMA's joint 1 under PD, PID and BSC, beside BSC 2000 Table 1."""
-    from basesense.diagrams.scenarios.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
-    from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 
     scenario = TrackingScenario(task="triangle", duration=5.0 if short else 20.0)
     runs = RunControllers(scenario)
@@ -189,8 +181,6 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
     Short mode: one insertion subtask (0.5 mm, load cells) instead.
     """
-    from basesense.diagrams.scenarios.insertion import InsertionScenario, PlotInsertion, RunInsertion
-    from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 
     lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
     if short:
@@ -222,7 +212,6 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
 def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     """A small lateral envelope, position only against admittance from the load cells (full mode only)."""
-    from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
 
     envelopes = {}
     for sensor in ("none", "load_cells"):
@@ -244,25 +233,12 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
 
 def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     """Lange's pressing loop at Ĉ/C = 1.9 and every loop's limit checked by simulation (the BSC row not in short)."""
-    from basesense.diagrams.scenarios.press_loop import (
-        PlotPressLoop,
-        PressLoopPoles,
-        PressLoopScenario,
-        SimulatePressLoop,
-    )
-    from basesense.diagrams.studies.stability_table import StabilityTable, StabilityTableMarkdown
 
     press = PressLoopScenario(ratio=[1.9])
     m = SimulatePressLoop(press, with_logs=True)
     m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
     PlotPressLoop(m, press, out / "press_force.png")
     m.pop("logs")
-    from basesense.diagrams.scenarios.stiff_contact import (
-        PlotStiffContact,
-        RunStiffContact,
-        StiffContactScenario,
-        WithElasticJoints,
-    )
 
     arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
     PlotStiffContact(arm, out / "stiff_contact.png")
@@ -273,10 +249,6 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     elastic.pop("logs")
     identification = None
     if not short:
-        from basesense.diagrams.studies.pressing_identification import (
-            IdentifyArmCompliance,
-            PressingIdentificationScenario,
-        )
 
         identification = IdentifyArmCompliance(PressingIdentificationScenario())
     rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm", include_arm=not short)
@@ -305,4 +277,4 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     lines += ["Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
               *StabilityTableMarkdown(rows), ""]  # fmt: skip
     return {"press": m, "stiff_contact": arm, "stiff_contact_elastic": elastic, "identification": identification,
-            "table": rows}, lines
+            "table": [r.as_dict() for r in rows]}, lines

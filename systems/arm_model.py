@@ -19,7 +19,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.framework import LeafSystem
 
 from basesense.plants.arm_specs import arm_spec
@@ -119,7 +119,6 @@ class ArmModel:
         generalized forces of those joints, in C++ (~tens of µs).
         """
         if getattr(self, "_mount_plant", None) is None:
-            from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
             plant = MultibodyPlant(0.0)
             urdf = str(resources.files("basesense.plants.models").joinpath(f"{self.arm}.urdf"))

@@ -13,6 +13,7 @@ import pytest
 from scipy.linalg import expm
 
 from basesense.diagrams.analysis.linearize import LinearizeContinuous, LinearizeSampled
+from basesense.diagrams.analysis.registry import DumpConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint, SingleJointScenario
 
@@ -100,8 +101,8 @@ def test_sampled_bsc_loop_matches_the_hand_model_and_jurys_limit():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if JuryStable(np.poly(_hand_model(mid))) else (lo, mid)
     jury = 0.5 * (lo + hi)
-    base = [f"inertia={J}", f"damping={B}", f"kp={KP}", f"kd={KD}", "controller=bsc", f"period={H}",
-            "plant_time_step=0.0", "q_ref=0.0"]  # fmt: skip
+    base = DumpConfig(SingleJointScenario(inertia=J, damping=B, kp=KP, kd=KD, controller="bsc", period=H,
+                                          plant_time_step=0.0, q_ref=0.0))  # fmt: skip
     found = StabilityLimit("single_joint", "bsc_ki", 100.0, 1000.0, base=base, rel_tol=1e-6)
     np.testing.assert_allclose(found.value, jury, rtol=1e-5)
 

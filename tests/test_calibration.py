@@ -10,8 +10,17 @@ import warnings
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from basesense.diagrams.studies.calibration_run import BaseStaticMoment, PayloadLateralOffset, ReachSign
+from basesense.diagrams.studies.calibration_run import (
+    BaseStaticMoment,
+    CalibrationRunConfig,
+    PayloadLateralOffset,
+    ReachSign,
+    RunCalibration,
+)
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com
 from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
@@ -183,9 +192,6 @@ def test_static_path_model_with_intercept_is_exact_on_an_affine_field():
 
 
 def _sample(system, port_in, value, steps, period=4e-4):
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
     b = DiagramBuilder()
     sys_ = b.AddSystem(system)
@@ -247,7 +253,6 @@ def test_reconstruction_marks_saturated_samples_invalid():
 @pytest.mark.slow
 @pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
 def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
-    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IllConditionedWarning)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from basesense.diagrams.scenarios.press_loop import PressLoopPoles, PressLoopScenario, SimulatePressLoop
+from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
 
 
@@ -61,7 +62,6 @@ def test_identified_compliance_makes_the_pressing_loop_deadbeat():
 def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_table():
     """Eqs. 18 and 22 on simulated pressing data (motor-side encoders, elastic joints, three postures):
     joints 2 and 3 come out as K⁻¹ and the table as its compliance."""
-    from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 
     r = IdentifyArmCompliance(PressingIdentificationScenario())
     assert r["joints"] == [2, 3]

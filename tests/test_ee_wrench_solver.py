@@ -7,6 +7,7 @@ from pydrake.multibody.math import SpatialForce
 from basesense.systems.ee_wrench_solver import (
     ContactForceEEWrench,
     DrakeOrderWeights,
+    EEWrenchSolver,
     FullEEWrench,
     MinimumNormEEWrench,
     ReducedMap,
@@ -72,7 +73,6 @@ def test_what_the_reduced_sensor_cannot_see():
 
 
 def test_solver_system_ports_and_modes():
-    from basesense.systems.ee_wrench_solver import EEWrenchSolver
 
     p = np.array([0.8, -0.3, 0.7])
     F = np.array([0.0, 0.0, 0.0, 5.0, -8.0, -30.0])

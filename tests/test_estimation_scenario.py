@@ -1,8 +1,11 @@
 """A known EE wrench during motion, estimated from base sensors (issue 5 acceptance, short runs)."""
 
+import json
+
 import numpy as np
 import pytest
 
+from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
@@ -77,9 +80,6 @@ def test_friction_changes_motor_torques_not_the_estimated_joint_torques():
 
 
 def test_cli_writes_every_model_and_refuses_linear_on_a_six_axis_sensor(tmp_path, capsys):
-    import json
-
-    from basesense.diagrams.cli import main
 
     args = ["estimate", "--mount", "ideal", "--motion", "static", "--duration", "1.2", "--out", str(tmp_path)]
     assert main(args) == 0

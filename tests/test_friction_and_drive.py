@@ -6,6 +6,7 @@ import scipy.linalg
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
+from scipy.optimize import brentq
 
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.station import MakeStation, StationConfig
@@ -77,7 +78,6 @@ def test_sliding_velocity_follows_coulomb_stribeck_viscous(friction):
     tau = 1.1 * friction.breakaway_pos[0]
     _, x = _run(tau, 10.0)  # ≥ 12 time constants I/b
     v = x[6]
-    from scipy.optimize import brentq
 
     v_expected = brentq(lambda w: tau + friction.sliding_torque(np.full(6, w))[0], 1e-6, 10.0)
     # SAP's regularized effort-limited constraint leaves ~1e-3 N m of the 4.55 N m level.

@@ -4,10 +4,15 @@ import numpy as np
 import pytest
 from pydrake.math import RotationMatrix
 
+from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.scenarios.insertion import R_WTCP, InsertionScenario, RunInsertion
+from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
+from basesense.diagrams.studies.insertion_envelope import EnvelopeCases
+from basesense.plants.station import StationConfig
 from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.differential_ik import DampedLeastSquaresIK, RotationError, RotationFromVector, SolvePose
+from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlateConfig
 
 
 def test_solve_pose_and_dls_steps_reach_the_pose():
@@ -54,9 +59,6 @@ def test_misalignment_loads_position_control_and_admittance_relieves_it():
 def test_plate_model_calibration_reads_the_plants_true_plate_wrench():
     # Independent of the calibration's algebra: the plant exports the gauge strains and the plate wrench
     # separately; the bridges (noise-free) and S_m must turn the first into the second.
-    from basesense.diagrams.scenarios.static import RunStatic, StaticScenario
-    from basesense.plants.station import StationConfig
-    from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlateConfig
 
     cfg = StationConfig(arm="tx90l", mount="spoke_plate", q0=[0.3, 0.6, 1.6, 0.2, 0.9, 0.0])
     m, _ = RunStatic(StaticScenario(station=cfg, settle_time=3.0), with_modes=False)  # settled under joint PD
@@ -83,7 +85,6 @@ def test_bad_input():
 
 
 def test_envelope_bisection_and_cases():
-    from basesense.diagrams.studies.insertion_envelope import BisectEnvelope, EnvelopeCases
 
     calls = []
 

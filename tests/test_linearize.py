@@ -9,6 +9,7 @@ from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, Rotational
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Linearize as DrakeLinearize
 from pydrake.systems.primitives import ZeroOrderHold
+from scipy.optimize import brentq
 
 from basesense.diagrams.analysis.linearize import (
     LinearizationError,
@@ -17,7 +18,13 @@ from basesense.diagrams.analysis.linearize import (
     LoadNpz,
     RefineFixedPoint,
 )
-from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint, SingleJointScenario
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.diagrams.analysis.stability import StabilityLimit
+from basesense.diagrams.scenarios.single_joint import (
+    MakeSingleJointDiagram,
+    SingleJointOperatingPoint,
+    SingleJointScenario,
+)
 
 INPUTS = ["desired_state[0]", "disturbance_torque"]
 OUTPUTS = ["joint_state", "motor_torque_command"]
@@ -81,9 +88,6 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
 
 
 def test_stability_limit_bisection_matches_the_closed_form_loop():
-    from scipy.optimize import brentq
-
-    from basesense.diagrams.analysis.stability import StabilityLimit
 
     s = SingleJointScenario()
 
@@ -142,7 +146,6 @@ def test_sap_pd_actuator_is_linearized_by_its_implicit_closed_form():
 def test_sampled_route_agrees_with_drakes_linearize_on_a_single_group_plant():
     # A discrete plant with one state group and no constraint: Drake's Linearize works on it.
     s = SingleJointScenario(plant_time_step=4e-4)
-    from basesense.diagrams.scenarios.single_joint import MakeSingleJointDiagram
 
     _, plant = MakeSingleJointDiagram(s)
     plant_context = plant.CreateDefaultContext()
@@ -210,10 +213,8 @@ def test_a_subsystem_that_cannot_convert_is_named():
 
 
 def test_a_noisy_loop_is_refused_rather_than_differentiated():
-    from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
-
     hold = GetScenario("hold")
-    config = MakeConfig(hold, ["station.friction_enabled=false", "station.drive.motor_torque_noise=0.01"])
+    config = MakeConfig(hold, "station: {friction_enabled: false, drive: {motor_torque_noise: 0.01}}")
     diagram, context = hold.operating_point(config, False)
     with pytest.raises(LinearizationError, match="noise source"):
         LinearizeSampled(diagram, context, [], [], hold.units)
@@ -266,10 +267,8 @@ def test_fixed_point_refinement_reaches_the_equilibrium_of_an_unstable_loop():
 @pytest.mark.slow
 def test_sampled_and_continuous_hold_linearizations_agree_on_the_slow_arm_modes():
     """Two independent routes (Jacobian of the SAP period map vs Drake Linearize of a continuous build)."""
-    from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
-
     hold = GetScenario("hold")
-    config = MakeConfig(hold, ["station.friction_enabled=false"])
+    config = MakeConfig(hold, "station: {friction_enabled: false}")
     sampled = LinearizeSampled(*hold.operating_point(config, False), [], [], hold.units)
     continuous = LinearizeContinuous(*hold.operating_point(config, True), [], [], hold.units)
     assert sampled.equilibrium_residual < 1e-10

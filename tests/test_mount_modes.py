@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
 from basesense.plants.mount_modes import MountModes, MountRingdown
 from basesense.plants.mount_six_axis import SixAxisMountConfig
@@ -38,8 +40,6 @@ def test_rocking_mode_closed_form_load_cells():
     cfg = LoadCellMountConfig(transverse_stiffness=1e10, top_mass=1e-3, cell_depth=0.0)
     modes = MountModes("tx90l", cfg, np.zeros(6))
     # Independent: numpy mass properties of the upright TX90L.
-    from basesense.plants.arm_specs import arm_spec
-    from basesense.plants.chain_kinematics import arm_com, link_poses
 
     spec = arm_spec("tx90l")
     m, p = arm_com(spec, np.zeros(6), np.eye(4))

@@ -21,8 +21,8 @@ def test_admittance_contact_poles_are_the_hand_written_recurrences():
 
 def test_every_limit_agrees_with_simulation_five_percent_either_side():
     rows = StabilityTable(include_bsc=False)
-    assert len(rows) == 5 and all(r["agree"] for r in rows), StabilityTableMarkdown(rows)
+    assert len(rows) == 5 and all(r.agree for r in rows), StabilityTableMarkdown(rows)
     for r in rows[:3]:  # the paper's three closed forms
-        assert r["limit"] == pytest.approx(r["paper"], rel=1e-6)
+        assert r.limit == pytest.approx(r.paper, rel=1e-6)
     # The admittance's limit is the explicit damping bound h·D/2, nudged by the contact.
-    assert rows[4]["limit"] == pytest.approx(4e-4 * 2e4 / 2, rel=0.01)
+    assert rows[4].limit == pytest.approx(4e-4 * 2e4 / 2, rel=0.01)

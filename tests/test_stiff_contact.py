@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.insertion import R_WTCP
-from basesense.diagrams.scenarios.stiff_contact import RunStiffContact, StiffContactScenario
+from basesense.diagrams.scenarios.stiff_contact import RunStiffContact, StiffContactScenario, WithElasticJoints
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.differential_ik import SolvePose
 
@@ -41,7 +42,6 @@ def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
 
 @pytest.mark.slow
 def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_the_gravity_sag():
-    from basesense.diagrams.scenarios.stiff_contact import WithElasticJoints
 
     rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.5))
     m = RunStiffContact(elastic)
@@ -56,7 +56,6 @@ def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_t
 
 
 def test_cli_press_refuses_the_arm_options_on_the_analytic_model(tmp_path, capsys):
-    from basesense.diagrams.cli import main
 
     assert main(["press", "--ratio", "1", "--model", "analytic", "--elastic", "--out", str(tmp_path)]) == 2
     assert "only with --model arm" in capsys.readouterr().err

@@ -22,7 +22,8 @@ def test_the_linearized_limit_of_the_arm_is_confirmed_by_simulation_either_side(
     # The paper's ideal loop would allow 2C, its first-order loop 10C; the real loop sits elsewhere.
     assert 12.0 < limit.value < 40.0 and limit.radius_stable < 1 < limit.radius_unstable
     check = CompareWithSimulation(s, limit.value, op)
-    assert check["inside"]["verdict"] == "converging" and check["outside"]["verdict"] == "diverging", check
+    assert check.inside.detail["verdict"] == "converging" and check.outside.detail["verdict"] == "diverging", check
+    assert check.agree
     # The unstable pair is an oscillation (not a drift): complex, between 50 and 125 Hz at the 4 ms force rate.
     p = PressingPoles(s, 1.05 * limit.value, op)
     top = p[np.argmax(np.abs(p))]

@@ -11,15 +11,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
+from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, MakeConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.analysis.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
+from basesense.diagrams.scenarios.static import StaticScenario
+from basesense.plants.station import StationConfig
 from basesense.plants.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 # kd from well inside to past the sampled limit 2J/h = 250 N·m·s/rad of this joint.
 SINGLE = SweepSpec(scenario="single_joint", grid={"kd": [5.0, 120.0, 240.0, 260.0, 400.0], "kp": [100.0, 300.0]},
-                   base=["duration=0.3"])  # fmt: skip
+                   base="duration: 0.3")  # fmt: skip
 SIGNATURE = ("point_id", "status", "seed", "kd", "kp", "final_error_rad", "overshoot", "max_abs_angle_rad")
 
 
@@ -40,8 +43,8 @@ def test_grid_points_seeds_and_arguments():
         SweepSpec(scenario="single_joint", grid={"kd": ["x"]}).validate()
     with pytest.raises(ConfigError, match="scenario: 'nope'"):
         SweepSpec(scenario="nope", grid={"kd": [1.0]}).validate()
-    with pytest.raises(ConfigError, match="no field 'kq'"):
-        MakeConfig(GetScenario("single_joint"), ["kq=1"])
+    with pytest.raises(ConfigError, match="kq: no such field"):
+        MakeConfig(GetScenario("single_joint"), "kq: 1")
 
 
 def test_same_results_local_pool_and_dask_local_cluster(tmp_path):
@@ -81,7 +84,7 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
         RunSweep(SINGLE, out, workers=1, progress=False)
     resumed = RunSweep(SINGLE, out, workers=1, resume=True, progress=False)
     assert _signature(resumed) == _signature(full)
-    other = SweepSpec(scenario="single_joint", grid={"kd": [5.0]}, base=["duration=0.3"])
+    other = SweepSpec(scenario="single_joint", grid={"kd": [5.0]}, base="duration: 0.3")
     with pytest.raises(ConfigError, match="different sweep"):
         RunSweep(other, out, resume=True, progress=False)
 
@@ -89,7 +92,7 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
 def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
     # Point 4 is still running when point 3 kills the pool: it must not pay for it.
     spec = SweepSpec(scenario="tests.sweep_crash_scenario:SPEC", grid={"value": [1.0, 2.0, 3.0, 4.0]},
-                     base=["crash_at=3.0", "sleep=0.5"])  # fmt: skip
+                     base="{crash_at: 3.0, sleep: 0.5}")  # fmt: skip
     result = RunSweep(spec, tmp_path / "crash", workers=2, progress=False)
     by_value = {r["value"]: r for r in result.rows}
     assert by_value[3.0]["status"] == "failed" and by_value[3.0]["attempts"] == 2
@@ -100,7 +103,7 @@ def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
 
 @pytest.mark.slow
 def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_unstable(tmp_path):
-    base = ["station.friction_enabled=false", "settle_time=1.2"]
+    base = DumpConfig(StaticScenario(station=StationConfig(friction_enabled=False), settle_time=1.2))
     limit = StabilityLimit("hold", "kd_scale", 1.0, 8.0, base, rel_tol=1e-3)
     factors = 1 + 0.05 * (np.arange(-2, 2) + 0.5)  # 0.925, 0.975, 1.025, 1.075: step 5 % of the limit
     spec = SweepSpec(scenario="hold", grid={"kd_scale": [float(limit.value * f) for f in factors]}, base=base,
@@ -113,10 +116,9 @@ def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_uns
 
 
 def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
-    from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
 
     spec = SweepSpec(scenario="single_joint", grid={"kd": [150.0, 230.0, 270.0, 350.0], "kp": [0.0, 200.0]},
-                     base=["duration=0.3", "damping=0.0"], linearize=True)  # fmt: skip
+                     base="{duration: 0.3, damping: 0.0}", linearize=True)  # fmt: skip
     result = RunSweep(spec, tmp_path / "plots", workers=2, progress=False)
     rows = [r for r in result.rows if r["kp"] == 200.0]
     boundary = StabilityBoundary1D([r["kd"] for r in rows], [r["lin_spectral_radius"] for r in rows])

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from basesense.diagrams.scenarios.tracking import (
-    ConfirmLimit,
     ControllersFor,  # fmt: skip
     IntegralGainLimit,
     RunControllers,
     RunTracking,
     TrackingScenario,
 )
+from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.plants.validation import ConfigError
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.quantized_encoder import QuantizedEncoder
@@ -67,8 +67,8 @@ def _station_with(**fields):
 @pytest.mark.slow
 def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
     s = TrackingScenario(task="triangle", controller="bsc")
-    result = ConfirmLimit(s, "bsc", tmp_path, factors=(0.975, 1.025))
-    assert [r[2] for r in result["rows"]] == ["ok", "unstable"] and result["agree"]
+    result = ConfirmIntegralGainLimit(s, "bsc", tmp_path, factors=(0.975, 1.025))
+    assert [c.detail["status"] for c in result.checks] == ["ok", "unstable"] and result.agree
     # The bare torque loop's closed form bounds it: K_I h α < 1 + e^{-bh/J} with α the link's share
     # of joint 1's inertia (reflected rotor excluded from what the base sensor sees).
     assert 0.5 / s.control_period < IntegralGainLimit(s, "bsc")[0] < 2.0 / s.control_period / 0.7

@@ -1,4 +1,8 @@
-"""Setting one field of a scenario config by its dotted path: ``station.tool.mass=3.0``.
+"""Setting one field of a scenario config by its dotted path: ``station.tool.mass=3.0`` (``--set``).
+
+This edits a config object in place; a config travels between processes and into sweeps
+as YAML (``registry.DumpConfig`` / ``registry.LoadConfig``, Drake's ``yaml_dump_typed`` /
+``yaml_load_typed``), never re-serialized field by field.
 
 The value is read as YAML (``1e-3``, ``true``, ``[0, 0.5, 0, 0, 0, 0]``); a list element
 is addressed as ``station.q0[1]=0.5``. The type must match the field's current value
@@ -15,6 +19,8 @@ Example:
 
 import dataclasses
 import re
+import types
+import typing
 
 import yaml
 
@@ -53,6 +59,22 @@ def _coerce(key: str, old, value):
     return value
 
 
+def _union_args(cls, leaf: str) -> tuple:
+    hint = typing.get_type_hints(cls).get(leaf)
+    union = isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union
+    return typing.get_args(hint) if union else ()
+
+
+def _optional(cls, leaf: str) -> bool:
+    return type(None) in _union_args(cls, leaf)
+
+
+def _default_of(cls, leaf: str):
+    """A value of the non-None type an optional field is annotated with (to coerce to it), else None."""
+    kinds = [a for a in _union_args(cls, leaf) if a is not type(None)]
+    return kinds[0]() if len(kinds) == 1 and kinds[0] in (float, int, str, bool) else None
+
+
 def SetField(obj, key: str, value) -> None:
     """Sets the field at dotted path ``key`` (``a.b``, ``a.b[2]``) of dataclass ``obj``."""
     target = obj
@@ -69,6 +91,11 @@ def SetField(obj, key: str, value) -> None:
         raise ConfigError(f"{key}: no field '{leaf}'")
     old = getattr(target, leaf)
     if index is None:
+        if value is None and _optional(type(target), leaf):
+            setattr(target, leaf, None)
+            return
+        if old is None:  # an optional field (``float | None``) now None: its annotation says the type
+            old = _default_of(type(target), leaf)
         setattr(target, leaf, _coerce(key, old, value))
         return
     if not isinstance(old, list):
@@ -77,6 +104,12 @@ def SetField(obj, key: str, value) -> None:
     if i >= len(old):
         raise ConfigError(f"{key}: index {i} outside '{leaf}' of length {len(old)} (set the whole list first)")
     old[i] = _coerce(key, float(old[i]), value)
+
+
+def ApplyOverrides(obj, assignments) -> None:
+    """Applies each ``key=value`` of ``assignments`` (a list, or None) in order."""
+    for assignment in assignments or []:
+        ApplyOverride(obj, assignment)
 
 
 def ApplyOverride(obj, assignment: str) -> None:

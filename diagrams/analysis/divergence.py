@@ -7,6 +7,9 @@ Example:
 """
 
 import numpy as np
+from pydrake.systems.framework import EventStatus
+
+from basesense.diagrams.analysis.linearize import StateNames
 
 
 class DivergenceError(RuntimeError):
@@ -74,7 +77,6 @@ class DivergenceMonitor:
         simulator.set_monitor(self._monitor)
 
     def _monitor(self, context):
-        from pydrake.systems.framework import EventStatus
 
         self._count += 1
         if self._count % self._every:
@@ -102,7 +104,6 @@ class DivergenceMonitor:
         return EventStatus.DidNothing()
 
     def _name(self, context, kind: str, i: int) -> str:
-        from basesense.diagrams.analysis.linearize import StateNames
 
         if kind == "continuous":
             names = StateNames(self._diagram, context, continuous=True)

@@ -41,6 +41,7 @@ from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram_, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize as DrakeLinearize
+from scipy.io import savemat
 
 #: Eigenvalues this close to the stability boundary are called marginal (|z| = 1 or Re s = 0).
 MARGINAL_TOLERANCE = 1e-9
@@ -249,7 +250,6 @@ class Linearization:
 
     def to_mat(self, path) -> Path:
         """Writes the same fields to a MATLAB ``.mat`` file (scipy.io.savemat)."""
-        from scipy.io import savemat
 
         path = Path(path)
         f = self._fields()

@@ -14,11 +14,8 @@ Example:
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 STATUS_COLORS = {"ok": "tab:green", "unstable": "tab:red", "failed": "tab:gray"}
 

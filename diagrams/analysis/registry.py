@@ -1,39 +1,54 @@
-"""The registry of scenarios the analysis engine (linearize, sweep) can drive.
+"""The registry of scenarios the analysis engine (linearize, sweep, run) can drive.
 
-A scenario is a config dataclass plus three functions: ``run`` (simulate; return scalar
-metrics; raise DivergenceError if it diverges), ``operating_point`` (a diagram and its
-context at the point to linearize about; ``continuous=True`` for a ``time_step = 0``
-build) and the units of its exported ports. Later scenarios register themselves here
-with ``RegisterScenario``; ``basesense linearize`` and ``basesense sweep`` then work on
-them without change.
+A scenario is a config dataclass plus the functions of a ``ScenarioSpec``: ``run`` (simulate;
+return scalar metrics; raise DivergenceError if it diverges), ``operating_point`` (a diagram
+and its context at the point to linearize about; ``continuous=True`` for a ``time_step = 0``
+build), the units of its exported ports and, optionally, ``report`` (run with logs, write
+plots, return the full metrics). Each scenario module declares its own ``SPEC``; the registry
+maps names to ``module:SPEC`` strings and imports a module only when its scenario is asked
+for, so the engine never imports a scenario (the layers point one way: scenarios import the
+engine, not the other way round). A user's own scenario is named the same way,
+``package.module:SPEC``, and runs in sweep workers without registering it;
+``RegisterScenario`` adds one under a short name.
 
-Registered now:
-    hold: the static scenario's joint PD holding a pose on its mount
-        (``diagrams/scenarios/static.py``).
-    single_joint: one joint under sampled PD, the closed-form reference
-        (``diagrams/scenarios/single_joint.py``).
-    calibration_pose: one base-sensor calibration measurement
-        (``diagrams/scenarios/calibration_pose.py``; no operating point to linearize).
-    tracking: the PUMA under PD, PID or BSC on a friction-dominated task
-        (``diagrams/scenarios/tracking.py``; linearized at rest, friction off).
-    insertion: one tool insertion with a misalignment (``diagrams/scenarios/insertion.py``; no
-        operating point to linearize yet);
-    tool_change: the nine subtasks of the tool change (``diagrams/scenarios/tool_change.py``).
+Configs are built as Drake's YAML tools build them: ``MakeConfig`` loads a YAML ``base``
+(a whole config or the minimal diff ``yaml_dump_typed(config, defaults=type(config)())``)
+on top of the type's defaults, then sets single fields by dotted path.
 
 Example:
     >>> from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
     >>> spec = GetScenario("single_joint")
-    >>> config = MakeConfig(spec, ["kd=2.0", "duration=0.1"])
+    >>> config = MakeConfig(spec, "duration: 0.1", {"kd": 2.0})
     >>> sorted(spec.run(config))[:2]
     ['final_error_rad', 'max_abs_angle_rad']
 """
 
 import copy
+import dataclasses
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from basesense.diagrams.analysis.config_overrides import ApplyOverride, SetField
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from basesense.diagrams.analysis.config_overrides import SetField
 from basesense.plants.validation import ConfigError
+
+#: The built-in scenarios: name -> ``module:SPEC``, imported on demand.
+BUILTIN_SCENARIOS = {
+    "static": "basesense.diagrams.scenarios.static:STATIC_SPEC",
+    "hold": "basesense.diagrams.scenarios.static:SPEC",
+    "single_joint": "basesense.diagrams.scenarios.single_joint:SPEC",
+    "calibration_pose": "basesense.diagrams.scenarios.calibration_pose:SPEC",
+    "estimation": "basesense.diagrams.scenarios.estimation:SPEC",
+    "tracking": "basesense.diagrams.scenarios.tracking:SPEC",
+    "insertion": "basesense.diagrams.scenarios.insertion:SPEC",
+    "tool_change": "basesense.diagrams.scenarios.tool_change:SPEC",
+    "press_loop": "basesense.diagrams.scenarios.press_loop:SPEC",
+    "admittance_contact_loop": "basesense.diagrams.scenarios.admittance_contact_loop:SPEC",
+    "stiff_contact": "basesense.diagrams.scenarios.stiff_contact:SPEC",
+}
 
 
 @dataclass(frozen=True)
@@ -42,74 +57,149 @@ class ScenarioSpec:
 
     Attributes:
         name: Registry key.
-        description: One line.
+        description: One line (``basesense scenarios`` prints it).
         config_type: The scenario's config dataclass (defaults = embedded defaults).
         run: config -> {metric name: float}; raises DivergenceError when it diverges.
-        operating_point: (config, continuous) -> (diagram, context) to linearize about.
+        operating_point: (config, continuous) -> (diagram, context) to linearize about, or None.
         units: Exported port name -> per-element units.
         metrics: Names of the scalar metrics ``run`` returns (the sweep's CSV columns).
         default_inputs, default_outputs: Channels ``basesense linearize`` uses by default.
         seed_fields: Dotted config paths that take each sweep point's seed.
+        report: Optional (config, out_dir) -> JSON-ready metrics: runs with logs and writes the
+            scenario's plots into out_dir (``basesense run``); without it ``run``'s metrics are written.
     """
 
     name: str
     description: str
     config_type: type
     run: Callable
-    operating_point: Callable
+    operating_point: Callable | None
     units: dict
     metrics: tuple
     default_inputs: tuple = ()
     default_outputs: tuple = ()
     seed_fields: tuple = field(default_factory=tuple)
+    report: Callable | None = None
 
 
-_REGISTRY: dict[str, ScenarioSpec] = {}
+_REGISTRY: dict[str, str | ScenarioSpec] = dict(BUILTIN_SCENARIOS)
 
 
 def RegisterScenario(spec: ScenarioSpec) -> None:
-    """Adds (or replaces) a scenario in the registry."""
+    """Adds (or replaces) a scenario in the registry under ``spec.name`` (this process only: a sweep's
+    workers find a scenario of a user's own module by its ``module:SPEC`` name)."""
     _REGISTRY[spec.name] = spec
 
 
 def ScenarioNames() -> list[str]:
     """Registered scenario names, sorted."""
-    _register_builtin()
     return sorted(_REGISTRY)
+
+
+def _resolve(name: str) -> ScenarioSpec:
+    module, _, attr = name.partition(":")
+    try:
+        spec = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f"scenario: cannot import '{name}' ({e})") from None
+    if not isinstance(spec, ScenarioSpec):
+        raise ConfigError(f"scenario: '{name}' is not a ScenarioSpec")
+    return spec
 
 
 def GetScenario(name: str) -> ScenarioSpec:
     """The registered scenario ``name``, or ``package.module:ATTRIBUTE`` naming a ScenarioSpec.
 
-    The second form lets a user's own scenario run in sweep workers (which import it)
-    without registering it. ConfigError listing the known names otherwise.
+    Raises:
+        ConfigError: listing the known names, or saying why ``module:ATTRIBUTE`` does not resolve.
     """
-    _register_builtin()
     if ":" in name:
-        import importlib
-
-        module, _, attr = name.partition(":")
-        try:
-            spec = getattr(importlib.import_module(module), attr)
-        except (ImportError, AttributeError) as e:
-            raise ConfigError(f"scenario: cannot import '{name}' ({e})") from None
-        if not isinstance(spec, ScenarioSpec):
-            raise ConfigError(f"scenario: '{name}' is not a ScenarioSpec")
-        return spec
+        return _resolve(name)
     if name not in _REGISTRY:
         raise ConfigError(f"scenario: '{name}' is not one of {', '.join(sorted(_REGISTRY))}")
-    return _REGISTRY[name]
+    entry = _REGISTRY[name]
+    return _resolve(entry) if isinstance(entry, str) else entry
 
 
-def MakeConfig(spec: ScenarioSpec, overrides: list[str] | None = None, values: dict | None = None,
+def DumpConfig(config) -> str:
+    """The YAML of ``config``'s fields that differ from its type's defaults (``yaml_dump_typed``)."""
+    return yaml_dump_typed(config, defaults=type(config)())
+
+
+def _check_fields(config, data, prefix: str, where: str) -> None:
+    """ConfigError naming the dotted path of the first key of ``data`` that ``config`` has no field for
+    (Drake's loader refuses it too, but without saying where)."""
+    if not isinstance(data, dict) or not dataclasses.is_dataclass(config):
+        return
+    names = {f.name for f in dataclasses.fields(config)}
+    for key, value in data.items():
+        if key not in names:
+            raise ConfigError(f"{where}: {prefix}{key}: no such field in {type(config).__name__}")
+        old = getattr(config, key)
+        if dataclasses.is_dataclass(old):
+            _check_fields(old, value, f"{prefix}{key}.", where)
+        elif value is not None and not _same_kind(old, value):
+            raise ConfigError(f"{where}: {prefix}{key}: expected {type(old).__name__}, got {value!r}")
+
+
+def _is_number(value) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, int | float):
+        return True
+    try:  # YAML 1.1 (PyYAML) reads 5e-8 as a string; Drake's loader reads it as a float
+        float(value)
+        return isinstance(value, str)
+    except (TypeError, ValueError):
+        return False
+
+
+def _same_kind(old, value) -> bool:
+    if old is None:
+        return True
+    if isinstance(old, bool):
+        return isinstance(value, bool)
+    if isinstance(old, int | float):
+        return _is_number(value)
+    if isinstance(old, list | tuple):
+        return isinstance(value, list)
+    if isinstance(old, str):
+        return isinstance(value, str)
+    return True
+
+
+def LoadConfig(config_type: type, base: str | None = None, filename: str | None = None, defaults=None):
+    """``config_type`` loaded from YAML text ``base`` or a file on top of ``defaults`` (default: the type's
+    defaults); not validated. Bad YAML, unknown keys and wrong types raise ConfigError naming the file
+    (or "config") and the field."""
+    defaults = copy.deepcopy(defaults) if defaults is not None else config_type()
+    if not base and not filename:
+        return defaults
+    where = str(filename) if filename else "config"
+    try:
+        text = open(filename).read() if filename else base
+        _check_fields(defaults, yaml.safe_load(text), "", where)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        raise ConfigError(f"{where}: not valid YAML{at}: {getattr(e, 'problem', None) or e}") from None
+    except OSError as e:
+        raise ConfigError(f"{where}: cannot read ({e.strerror})") from None
+    try:
+        return yaml_load_typed(schema=config_type, data=text, defaults=defaults)
+    except (RuntimeError, ValueError, TypeError) as e:  # what the check above lets through (list elements)
+        raise ConfigError(f"{where}: {str(e).splitlines()[0]}") from None
+
+
+def MakeConfig(spec: ScenarioSpec, base: str | None = None, values: dict | None = None,
                seed: int | None = None):  # fmt: skip
-    """Default config of ``spec`` with ``key=value`` overrides, then ``values`` (key -> value), validated.
+    """The config of ``spec``: YAML ``base`` on its defaults, then ``values`` (dotted path -> value), validated.
 
     ``seed`` (if given) is written into every ``spec.seed_fields`` path.
     """
-    config = spec.config_type()
-    for assignment in overrides or []:
-        ApplyOverride(config, assignment)
+    if base is not None and not isinstance(base, str):
+        raise ConfigError(f"base: expected YAML text (DumpConfig(config)), got {type(base).__name__}")
+    config = LoadConfig(spec.config_type, base)
     for key, value in (values or {}).items():
         SetField(config, key, copy.deepcopy(value))
     if seed is not None:
@@ -117,142 +207,3 @@ def MakeConfig(spec: ScenarioSpec, overrides: list[str] | None = None, values: d
             SetField(config, path, int(seed))
     config.validate()
     return config
-
-
-# --- built-in scenarios ------------------------------------------------------------
-
-
-def _hold_run(config) -> dict:
-    from basesense.diagrams.scenarios.static import RunStatic
-
-    metrics, logs = RunStatic(config, with_modes=False)
-    return {
-        "base_wrench_relative_error": metrics["base_wrench_relative_error"],
-        "max_joint_speed_at_readout_rad_s": metrics["max_joint_speed_at_readout_rad_s"],
-        "saturated_any": float(metrics["saturated_any"]),
-    }
-
-
-def _hold_operating_point(config, continuous: bool):
-    from basesense.diagrams.scenarios.static import StaticOperatingPoint
-
-    return StaticOperatingPoint(config, continuous=continuous)
-
-
-def _single_joint_run(config) -> dict:
-    from basesense.diagrams.scenarios.single_joint import RunSingleJoint
-
-    return RunSingleJoint(config)
-
-
-def _single_joint_operating_point(config, continuous: bool):
-    from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint
-
-    if continuous:
-        config = copy.deepcopy(config)
-        config.period = 0.0
-        config.plant_time_step = 0.0
-    diagram, context, _ = SingleJointOperatingPoint(config)
-    return diagram, context
-
-
-def _calibration_pose_run(config) -> dict:
-    from basesense.diagrams.scenarios.calibration_pose import RunCalibrationPose
-
-    return RunCalibrationPose(config)
-
-
-def _tracking_run(config) -> dict:
-    from basesense.diagrams.scenarios.tracking import RunTracking
-
-    m = RunTracking(config)
-    out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
-    if m["joints"]:
-        first = m["joints"][str(config.moved_joints()[0] + 1)]
-        out.update(rms_error_deg=first["rms_error_deg"], max_error_deg=first["max_error_deg"])
-    else:
-        out.update(rms_error_deg=float("nan"), max_error_deg=float("nan"))
-    return out
-
-
-def _tracking_operating_point(config, continuous: bool):
-    from basesense.diagrams.scenarios.tracking import TrackingOperatingPoint
-
-    if continuous:
-        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
-    return TrackingOperatingPoint(config)
-
-
-def _insertion_run(config) -> dict:
-    from basesense.diagrams.scenarios.insertion import RunInsertion
-
-    m = RunInsertion(config)
-    keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
-    return {"success": float(m["success"]), "seated": float(m["seated"]), **{k: m[k] for k in keys}}
-
-
-def _tool_change_run(config) -> dict:
-    from basesense.diagrams.scenarios.tool_change import RunToolChange
-
-    m = RunToolChange(config)
-    keys = ("max_force_N", "max_moment_Nm", "max_lateral_force_N", "time_lateral_above_25N_s")
-    insert = m["subtasks"].get("6_insert", {})
-    return {"success": float(m["success"]), "seated": float(m["seated"]), **{k: m[k] for k in keys},
-            "restored": float(m["restored_subtasks_1_to_4"]), "insert_wall_s": insert.get("wall_s", float("nan"))}
-
-
-def _register_builtin() -> None:
-    names = ("hold", "single_joint", "calibration_pose", "tracking", "insertion", "tool_change")
-    if all(n in _REGISTRY for n in names):
-        return
-    from basesense.diagrams.scenarios.calibration_pose import METRICS as CALIBRATION_METRICS
-    from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
-    from basesense.diagrams.scenarios.insertion import InsertionScenario
-    from basesense.diagrams.scenarios.single_joint import PORT_UNITS as SINGLE_UNITS
-    from basesense.diagrams.scenarios.single_joint import SingleJointScenario
-    from basesense.diagrams.scenarios.static import PORT_UNITS as HOLD_UNITS
-    from basesense.diagrams.scenarios.static import StaticScenario
-    from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
-    from basesense.diagrams.scenarios.tracking import PORT_UNITS as TRACKING_UNITS
-    from basesense.diagrams.scenarios.tracking import TrackingScenario
-
-    RegisterScenario(ScenarioSpec(
-        name="hold", description="joint PD holds station.q0 on the compliant mount (static scenario)",
-        config_type=StaticScenario, run=_hold_run, operating_point=_hold_operating_point, units=HOLD_UNITS,
-        metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any"),
-        default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
-        seed_fields=("station.drive.seed",),
-    ))  # fmt: skip
-    RegisterScenario(ScenarioSpec(
-        name="single_joint", description="one joint under sampled PD (closed-form reference)",
-        config_type=SingleJointScenario, run=_single_joint_run, operating_point=_single_joint_operating_point,
-        units=SINGLE_UNITS, metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
-        default_inputs=("desired_state[0]", "disturbance_torque"), default_outputs=("joint_state",),
-    ))  # fmt: skip
-    RegisterScenario(ScenarioSpec(
-        name="calibration_pose", description="settle at a pose, average bridge voltages and joint-2 motor torque",
-        config_type=CalibrationPoseScenario, run=_calibration_pose_run, operating_point=None, units={},
-        metrics=CALIBRATION_METRICS,
-        seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
-    ))  # fmt: skip
-    RegisterScenario(ScenarioSpec(
-        name="tracking", description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
-        config_type=TrackingScenario, run=_tracking_run, operating_point=_tracking_operating_point,
-        units=TRACKING_UNITS, metrics=("rms_error_deg", "max_error_deg", "saturated_any"),
-        seed_fields=("noise_seed",),
-    ))  # fmt: skip
-    RegisterScenario(ScenarioSpec(
-        name="insertion", description="one tool insertion (subtask 6) with a misalignment, admittance or position",
-        config_type=InsertionScenario, run=_insertion_run, operating_point=None, units={},
-        metrics=("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                 "time_lateral_above_25N_s"),
-        seed_fields=("load_cell_bridges.noise_seed",),
-    ))  # fmt: skip
-    RegisterScenario(ScenarioSpec(
-        name="tool_change", description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
-                                        "from the cached state after the lift)",
-        config_type=ToolChangeScenario, run=_tool_change_run, operating_point=None, units={},
-        metrics=("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                 "time_lateral_above_25N_s", "restored", "insert_wall_s"),
-        seed_fields=(),  # the noise seeds are part of the cached state's key: one realization per configuration
-    ))  # fmt: skip

@@ -21,7 +21,7 @@ a Dask scheduler (or starts a LocalCluster when no address is given).
 
 Example:
     >>> from basesense.diagrams.analysis.sweep import SweepSpec, RunSweep
-    >>> spec = SweepSpec(scenario="single_joint", grid={"kd": [2.0, 4.0]}, base=["duration=0.1"])
+    >>> spec = SweepSpec(scenario="single_joint", grid={"kd": [2.0, 4.0]}, base="duration: 0.1")
     >>> result = RunSweep(spec, "out/sweep_example", workers=1, progress=False)  # doctest: +SKIP
     >>> [row["status"] for row in result.rows]  # doctest: +SKIP
     ['ok', 'ok']
@@ -35,16 +35,21 @@ import json
 import multiprocessing
 import os
 import platform
+import resource
 import sys
 import time
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+import yaml
+from tqdm import tqdm
 
 from basesense.diagrams.analysis.divergence import DivergenceError
-from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, LoadConfig, MakeConfig
 from basesense.plants.validation import ConfigError
 
 FIXED_COLUMNS = ("point_id", "status", "message", "wall_time_s", "seed", "attempts", "worker_peak_rss_mib")
@@ -65,7 +70,8 @@ class SweepSpec:
         cases: An explicit list of points, each {field path: value} (same keys in all).
         samples: Number of random points (with ``random``).
         seed: Seeds the random draw and every point's own seed.
-        base: ``key=value`` overrides applied to every point first.
+        base: YAML of the config every point starts from, on the scenario's defaults (the minimal
+            diff ``registry.DumpConfig(config)``; empty: the defaults).
         linearize: Also record the sampled linearization's verdict per point.
     """
 
@@ -75,12 +81,14 @@ class SweepSpec:
     cases: list = field(default_factory=list)
     samples: int = 0
     seed: int = 0
-    base: list = field(default_factory=list)
+    base: str = ""
     linearize: bool = False
 
     def validate(self) -> None:
         """Raises ConfigError naming what is wrong (and checks every point's config)."""
         spec = GetScenario(self.scenario)
+        if not isinstance(self.base, str):
+            raise ConfigError(f"base: expected YAML text (registry.DumpConfig(config)), got {type(self.base).__name__}")
         if sum(map(bool, (self.grid, self.random, self.cases))) != 1:
             raise ConfigError("sweep: give either a grid or a random sample (not both, not neither)")
         if self.cases and any(set(c) != set(self.cases[0]) for c in self.cases):
@@ -133,8 +141,6 @@ def ParseGridArgument(text: str) -> tuple[str, list]:
             if n < 1:
                 raise ValueError
             return key, [float(v) for v in np.linspace(float(start), float(stop), n)]
-        import yaml
-
         return key, [yaml.safe_load(v) for v in rhs.split(",")]
     except ValueError:
         raise ConfigError(f"--grid {text}: expected key=start:stop:n (n >= 1) or key=v1,v2,...") from None
@@ -152,14 +158,12 @@ def ParseRangeArgument(text: str) -> tuple[str, list[float]]:
 
 def _peak_rss_mib() -> float:
     try:
-        import resource
-
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    except (ImportError, OSError):
+    except OSError:
         return float("nan")
 
 
-def RunPoint(scenario: str, base: list, values: dict, seed: int, linearize: bool = False) -> dict:
+def RunPoint(scenario: str, base: str, values: dict, seed: int, linearize: bool = False) -> dict:
     """Runs one point (in a worker): status, message, metrics, linearized verdict, time, memory."""
     t0 = time.perf_counter()
     out = {"status": "ok", "message": "", "metrics": {}}
@@ -179,8 +183,6 @@ def RunPoint(scenario: str, base: list, values: dict, seed: int, linearize: bool
 
 
 def _linearized_verdict(scenario, base, values, seed) -> dict:
-    from basesense.diagrams.analysis.linearize import LinearizeSampled
-
     try:
         spec = GetScenario(scenario)
         config = MakeConfig(spec, base, values, seed)
@@ -201,8 +203,6 @@ class SweepResult:
 
 
 def _versions() -> dict:
-    from importlib import metadata
-
     out = {"python": platform.python_version()}
     for name in ("basesense", "drake", "numpy", "scipy", "dask", "distributed"):
         try:
@@ -295,7 +295,7 @@ class _Executor:
             return self._given
         if self._kind == "local":
             return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
-        try:
+        try:  # lazy: Dask is an optional dependency (the dask extra)
             from distributed import Client, LocalCluster
         except ImportError:
             raise ConfigError("--executor dask needs Dask distributed: pip install 'basesense[dask]'") from None
@@ -347,6 +347,9 @@ def RunSweep(spec: SweepSpec, out, executor="local", workers: int | None = None,
         KeyboardInterrupt: after Ctrl-C; the file then holds every finished point.
     """
     spec.validate()
+    # The base in its canonical form (what differs from the defaults), so the same sweep is recognized on
+    # --resume however its YAML was written.
+    spec = replace(spec, base=DumpConfig(LoadConfig(GetScenario(spec.scenario).config_type, spec.base)))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     points = spec.points()
@@ -390,8 +393,6 @@ def _truncate_partial_line(path: Path) -> None:
 
 
 def _run_points(spec, points, todo, columns, results_path, executor, workers, scheduler, progress, n_done):
-    from tqdm import tqdm
-
     ex = _Executor(executor, workers, scheduler)
     attempts = {pid: 0 for pid in todo}
     queue = list(todo)
@@ -414,7 +415,7 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
     def submit(pid):
         attempts[pid] += 1
         seed = PointSeed(spec.seed, pid)
-        fut = ex.pool.submit(RunPoint, spec.scenario, list(spec.base), points[pid], seed, spec.linearize)
+        fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
         pending[fut] = pid
 
     retries: list = []  # points whose worker died: rerun one at a time, so a crash names its point

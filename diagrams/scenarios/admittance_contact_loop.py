@@ -23,7 +23,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, LinearSystem, LogVectorOutput, MatrixGain
 
-from basesense.plants.validation import check_scalar
+from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
+from basesense.plants.validation import ConfigError, check_scalar
 from basesense.systems.admittance_law import AdmittanceLaw
 
 
@@ -83,8 +87,6 @@ def MakeAdmittanceContactLoop(s: AdmittanceContactScenario):
 def AdmittanceContactPoles(s: AdmittanceContactScenario) -> np.ndarray:
     """The loop's poles (z) from ``LinearizeSampled``, the five position-controlled axes' states dropped
     (exact unit rows and columns of A: they neither move nor act)."""
-    from basesense.diagrams.analysis.linearize import LinearizeSampled
-    from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 
     diagram, _ = MakeAdmittanceContactLoop(s)
     ctx = diagram.CreateDefaultContext()
@@ -108,3 +110,28 @@ def SimulateAdmittanceContact(s: AdmittanceContactScenario) -> dict:
     k = max(3, F.size // 10)
     return {"diverged": diverged, "converged": bool(not diverged and F[-k:].max() < 1e-2 * F[:k].max()),
             "time_s": float(t), "max_abs_force_N": float(F.max()), "final_force_N": float(F[-1])}  # fmt: skip
+
+
+def _run(config: AdmittanceContactScenario) -> dict:
+    m = SimulateAdmittanceContact(config)
+    if m["diverged"]:
+        raise DivergenceError(f"simulation diverged: the wall force left ±{config.divergence_limit:g} N "
+                              f"within {config.duration:g} s")  # fmt: skip
+    return {"spectral_radius": float(np.max(np.abs(AdmittanceContactPoles(config)))),
+            "converged": float(m["converged"])}  # fmt: skip
+
+
+def _operating_point(config: AdmittanceContactScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("admittance_contact_loop: the loop is sampled (the law's period); no continuous build")
+    diagram, _ = MakeAdmittanceContactLoop(config)
+    return diagram, diagram.CreateDefaultContext()
+
+
+SPEC = ScenarioSpec(
+    name="admittance_contact_loop", description="one compliant axis of the admittance law against a wall "
+                                                "(its limit: the explicit damping bound)",
+    config_type=AdmittanceContactScenario, run=_run, operating_point=_operating_point,
+    units={"force": ["N·m"] * 3 + ["N"] * 3}, metrics=("spectral_radius", "converged"),
+    default_outputs=("force[3]",),
+)  # fmt: skip

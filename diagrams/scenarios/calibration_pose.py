@@ -30,6 +30,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
@@ -195,3 +196,10 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
         "tcp_x": float(p_tcp[0]), "tcp_y": float(p_tcp[1]), "tcp_z": float(p_tcp[2]),
         "saturated": saturated,
     }
+
+
+SPEC = ScenarioSpec(
+    name="calibration_pose", description="settle at a pose, average bridge voltages and the joint-2 motor torque",
+    config_type=CalibrationPoseScenario, run=RunCalibrationPose, operating_point=None, units={}, metrics=METRICS,
+    seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
+)  # fmt: skip

@@ -45,6 +45,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.mount_modes import MountModes
@@ -297,3 +298,25 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     if with_series:
         metrics["series"] = series
     return metrics
+
+
+def _run(config: EstimationScenario) -> dict:
+    m = RunEstimation(config)["models"][config.compensation]
+    out = {"ee_force_error_std_max_N": max(m["ee_force_error_std_N"]),
+           "ee_force_error_mean_max_abs_N": max(abs(x) for x in m["ee_force_error_mean_N"]),
+           "ee_torque_error_std_max_Nm": max(m["ee_torque_error_std_Nm"])}  # fmt: skip
+    out["joint_torque_error_std_max_Nm"] = max(m.get("joint_torque_error_std_Nm", [float("nan")]))
+    return out
+
+
+def _report(config: EstimationScenario, out) -> dict:
+    return RunEstimation(config)  # every model's errors (no plots: notebook 03 draws them)
+
+
+SPEC = ScenarioSpec(
+    name="estimation", description="a known EE wrench during a motion, estimated from the base sensor against truth",
+    config_type=EstimationScenario, run=_run, operating_point=None, units={},
+    metrics=("ee_force_error_std_max_N", "ee_force_error_mean_max_abs_N", "ee_torque_error_std_max_Nm",
+             "joint_torque_error_std_max_Nm"),
+    seed_fields=("model_seed",), report=_report,
+)  # fmt: skip

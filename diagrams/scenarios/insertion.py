@@ -48,8 +48,11 @@ Example:
 
 import copy
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
+from pydrake.geometry import MeshcatVisualizer
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -62,6 +65,8 @@ from pydrake.systems.primitives import (
 )
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
@@ -260,7 +265,6 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
             "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
-        from pydrake.geometry import MeshcatVisualizer
 
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -436,9 +440,6 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
 def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
     """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14
     analogue); ``subtasks`` (name -> t_start_s, t_end_s) shades and labels the tool change's subtasks."""
-    import matplotlib.pyplot as plt
-
-    from basesense.diagrams.analysis.plots import SaveFigure
 
     t = np.asarray(metrics["logs"]["t"])
     F = np.asarray(metrics["logs"]["contact_wrench_filtered"])
@@ -466,3 +467,27 @@ def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
                  f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
                  f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
     SaveFigure(fig, path)
+
+
+#: The scalar metrics of one insertion (the sweep's columns).
+INSERTION_METRICS = ("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
+                     "time_lateral_above_25N_s")  # fmt: skip
+
+
+def _run(config: InsertionScenario) -> dict:
+    m = RunInsertion(config)
+    return {k: float(m[k]) for k in INSERTION_METRICS}
+
+
+def _report(config: InsertionScenario, out) -> dict:
+    m = RunInsertion(config, with_logs=True)
+    PlotInsertion(m, Path(out) / "insertion_wrench.png")
+    m.pop("logs")
+    return m
+
+
+SPEC = ScenarioSpec(
+    name="insertion", description="one tool insertion (subtask 6) with a misalignment, admittance or position",
+    config_type=InsertionScenario, run=_run, operating_point=None, units={}, metrics=INSERTION_METRICS,
+    seed_fields=("load_cell_bridges.noise_seed",), report=_report,
+)  # fmt: skip

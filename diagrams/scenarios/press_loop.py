@@ -31,12 +31,19 @@ Example:
 """
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, ConstantVectorSource, LinearSystem, LogVectorOutput
 
+from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from basesense.systems.position_based_force_control import PositionBasedForceControl
 
@@ -153,8 +160,6 @@ def _initial_context(s: PressLoopScenario, diagram, hd):
 def PressLoopPoles(s: PressLoopScenario) -> np.ndarray:
     """The closed loop's poles (z) from ``LinearizeSampled``, without the controller's bookkeeping states
     (flags and counters that neither act on nor follow the loop: an exact unit row and column of A)."""
-    from basesense.diagrams.analysis.linearize import LinearizeSampled
-    from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 
     diagram, hd = MakePressLoop(s)
     ctx = _initial_context(s, diagram, hd)
@@ -213,9 +218,6 @@ def AnalyticLimit(position_loop: str = "delay", pole: float = 0.8, lag: int = 0)
 
 def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path) -> None:
     """The contact force vs time against f_d (needs ``SimulatePressLoop(..., with_logs=True)``)."""
-    import matplotlib.pyplot as plt
-
-    from basesense.diagrams.analysis.plots import SaveFigure
 
     t, F = np.asarray(metrics["logs"]["t"]), np.asarray(metrics["logs"]["force"])
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -231,3 +233,36 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     SaveFigure(fig, path)
+
+
+def _run(config: PressLoopScenario) -> dict:
+    m = SimulatePressLoop(config)
+    if m["diverged"]:
+        raise DivergenceError(f"simulation diverged: the contact force left ±{config.divergence_limit:g} N "
+                              f"within {config.duration:g} s")
+    return {"spectral_radius": float(np.max(np.abs(PressLoopPoles(config)))), "converged": float(m["converged"]),
+            "final_force_error_N": float(np.max(np.abs(np.subtract(m["final_force_N"], config.force_desired))))}
+
+
+def _operating_point(config: PressLoopScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("press_loop: the loop is sampled (the controller's 4 ms period); no continuous build")
+    diagram, hd = MakePressLoop(config)
+    return diagram, _initial_context(config, diagram, hd)
+
+
+def _report(config: PressLoopScenario, out) -> dict:
+    m = SimulatePressLoop(config, with_logs=True)
+    m["spectral_radius"] = float(np.max(np.abs(PressLoopPoles(config))))
+    PlotPressLoop(m, config, Path(out) / "press_force.png")
+    m.pop("logs")
+    return m
+
+
+SPEC = ScenarioSpec(
+    name="press_loop", description="Lange's position-based force control through G(z) on a compliant contact",
+    config_type=PressLoopScenario, run=_run, operating_point=_operating_point,
+    units={"force_desired": ["N"] * 3, "pose": ["m"] * 3, "force": ["N"] * 3},
+    metrics=("spectral_radius", "converged", "final_force_error_N"),
+    default_inputs=("force_desired",), default_outputs=("force",), report=_report,
+)  # fmt: skip

@@ -29,6 +29,7 @@ Example:
     True
 """
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multiplexer
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.plants.validation import ConfigError, check_choice, check_scalar
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
@@ -188,3 +190,20 @@ def RunSingleJoint(scenario: SingleJointScenario) -> dict:
         "overshoot": float((np.max(q) - scenario.q_ref) / scenario.q_ref) if scenario.q_ref else 0.0,
         "max_abs_angle_rad": float(np.max(np.abs(q))),
     }
+
+
+def _operating_point(config: SingleJointScenario, continuous: bool):
+    if continuous:
+        config = copy.deepcopy(config)
+        config.period = 0.0
+        config.plant_time_step = 0.0
+    diagram, context, _ = SingleJointOperatingPoint(config)
+    return diagram, context
+
+
+SPEC = ScenarioSpec(
+    name="single_joint", description="one joint under sampled PD, PID or BSC (the closed-form reference)",
+    config_type=SingleJointScenario, run=RunSingleJoint, operating_point=_operating_point,
+    units=PORT_UNITS, metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
+    default_inputs=("desired_state[0]", "disturbance_torque"), default_outputs=("joint_state",),
+)  # fmt: skip

@@ -16,7 +16,9 @@ Example:
 
 import copy
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -24,6 +26,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, CheckFinite, MonitorDivergence
 from basesense.diagrams.analysis.linearize import RefineFixedPoint
+from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
 from basesense.plants.mount_modes import MountModes
@@ -287,3 +291,70 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
         metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
         metrics["mount_lowest_natural_frequency_hz"] = modes.lowest_frequency_hz()
     return metrics, logs
+
+
+def PlotBaseWrench(logs: dict, metrics: dict, path=None):
+    """The logged true base wrench with the expected values dotted (``RunStatic``'s logs and metrics);
+    a matplotlib Figure, also written as PNG to ``path`` if given."""
+    t, w = logs["true_base_wrench"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, label in enumerate(["τx", "τy", "τz"]):
+        axes[0].plot(t, w[i], label=label)
+    for i, label in enumerate(["fx", "fy", "fz"]):
+        axes[1].plot(t, w[3 + i], label=label)
+    expected = metrics["base_wrench_expected"]
+    for i in range(3):
+        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8)
+        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8)
+    axes[0].set_ylabel("base torque at Bo in B [N·m]")
+    axes[1].set_ylabel("base force in B [N]")
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend(ncol=3)
+    axes[1].legend(ncol=3)
+    axes[0].set_title(f"{metrics['arm']} on {metrics['mount']}: true base wrench (dotted: expected)")
+    return SaveFigure(fig, path, dpi=100) if path is not None else fig
+
+
+def _hold_run(config: StaticScenario) -> dict:
+    return _hold_run_metrics(RunStatic(config, with_modes=False)[0])
+
+
+def _hold_operating_point(config: StaticScenario, continuous: bool):
+    return StaticOperatingPoint(config, continuous=continuous)
+
+
+def _static_run(config: StaticScenario) -> dict:
+    metrics, _ = RunStatic(config)
+    return {**_hold_run_metrics(metrics),
+            "mount_lowest_natural_frequency_hz": metrics.get("mount_lowest_natural_frequency_hz", float("nan"))}
+
+
+def _hold_run_metrics(metrics: dict) -> dict:
+    return {k: float(metrics[k]) for k in ("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s",
+                                          "saturated_any")}  # fmt: skip
+
+
+def _static_report(config: StaticScenario, out) -> dict:
+    metrics, logs = RunStatic(config)
+    PlotBaseWrench(logs, metrics, Path(out) / "base_wrench.png")
+    return metrics
+
+
+#: The hold loop for the analysis engine (``basesense linearize hold``, ``basesense sweep hold``).
+SPEC = ScenarioSpec(
+    name="hold", description="joint PD holds station.q0 on the compliant mount (the static scenario's loop)",
+    config_type=StaticScenario, run=_hold_run, operating_point=_hold_operating_point, units=PORT_UNITS,
+    metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any"),
+    default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
+    seed_fields=("station.drive.seed",), report=_static_report,
+)  # fmt: skip
+
+#: The static job: settle, the base wrench against the independent computation, the mount's modes.
+STATIC_SPEC = ScenarioSpec(
+    name="static", description="settle at a pose; base wrench against an independent computation; mount modes",
+    config_type=StaticScenario, run=_static_run, operating_point=_hold_operating_point, units=PORT_UNITS,
+    metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any",
+             "mount_lowest_natural_frequency_hz"),
+    default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
+    seed_fields=("station.drive.seed",), report=_static_report,
+)  # fmt: skip

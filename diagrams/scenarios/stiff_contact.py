@@ -31,14 +31,12 @@ Example:
 
 import copy
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource,
     Demultiplexer,
@@ -48,9 +46,14 @@ from pydrake.systems.primitives import (
 )
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.linearize import _discrete_vector, _set_discrete_vector
+from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.table_contact import AddTableContact, TableContactConfig
 from basesense.plants.validation import ConfigError, check_scalar, check_vector
 from basesense.systems.arm_model import ArmModel, ModelTcpPosition
 from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
@@ -153,61 +156,6 @@ def WithElasticJoints(s: "StiffContactScenario") -> "StiffContactScenario":
     return t
 
 
-class TableContact(LeafSystem):
-    """A unilateral spring table on a body point: the wrench it applies (to the plant) and reads (the sensor).
-
-    Input ports:
-        body_poses: The plant's body poses (abstract).
-
-    Output ports:
-        spatial_forces: ExternallyAppliedSpatialForce list for the plant (abstract).
-        force: The table's force on the TCP [N] (3, W): up while pressed.
-    """
-
-    def __init__(self, body_index, p_BQ, z_table: float, k_z: float, k_xy: float, period: float):
-        super().__init__()
-        self._index, self._p = body_index, np.asarray(p_BQ, float)
-        self._z, self._kz, self._kxy = float(z_table), float(k_z), float(k_xy)
-        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self._anchor = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))  # [x, y, touching]
-        # The touch-down anchor, updated every plant step (periodic, so the sampled linearization sees it).
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc_spatial)  # fmt: skip
-        self._force = self.DeclareVectorOutputPort("force", 3, self._calc_force)
-
-    def _point(self, context) -> np.ndarray:
-        return self._poses.Eval(context)[int(self._index)] @ self._p
-
-    def Force(self, context) -> np.ndarray:
-        """The table's force on the point [N] (W)."""
-        p = self._point(context)
-        a = context.get_discrete_state(self._anchor).get_value()
-        depth = self._z - p[2]
-        if depth <= 0:
-            return np.zeros(3)
-        anchor = a[:2] if a[2] > 0.5 else p[:2]
-        return np.r_[-self._kxy * (p[:2] - anchor), self._kz * depth]
-
-    def _update(self, context, discrete_state) -> None:
-        p = self._point(context)
-        a = context.get_discrete_state(self._anchor).get_value()
-        if p[2] < self._z:
-            new = a if a[2] > 0.5 else np.r_[p[:2], 1.0]
-        else:
-            new = np.zeros(3)
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(new)
-
-    def _calc_force(self, context, output) -> None:
-        output.SetFromVector(self.Force(context))
-
-    def _calc_spatial(self, context, output) -> None:
-        f = ExternallyAppliedSpatialForce()
-        f.body_index, f.p_BoBq_B = self._index, self._p
-        f.F_Bq_W = SpatialForce(np.zeros(3), self._force.Eval(context))  # the cached force, computed once
-        output.set_value([f])
-
-
 def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None, sensed=(0, 0, 1)):
     """(diagram, handles) of the pressing run.
 
@@ -225,12 +173,8 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     h = cfg.time_step
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
-    tcp_body = station.tcp_frame.body()
-    X_BT = station.tcp_frame.GetFixedPoseInBodyFrame()
-    table = b.AddNamedSystem("table", TableContact(tcp_body.index(), X_BT.translation(), s.table_height,
-                                                   1.0 / s.compliance, 1.0 / s.lateral_compliance, h))  # fmt: skip
-    b.Connect(sd.GetOutputPort("body_poses"), table.GetInputPort("body_poses"))
-    b.Connect(table.GetOutputPort("spatial_forces"), sd.GetInputPort("applied_spatial_force"))
+    table = AddTableContact(b, sd, station.tcp_frame, TableContactConfig(
+        height=s.table_height, compliance=s.compliance, lateral_compliance=s.lateral_compliance), h)  # fmt: skip
     # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).
     tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
     b.Connect(sd.GetOutputPort("motor_state"), tcp.get_input_port())
@@ -317,7 +261,6 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
     """Bisects by simulation the largest Ĉ/C at which the pressing still settles at f_d (the real position
     loop has no closed form): between a ratio that settles and one that does not (rings, bounces off the
     table or diverges). Returns {"largest_settling", "smallest_failing", "runs"}."""
-    from basesense.diagrams.studies.insertion_envelope import BisectEnvelope
 
     def ok(r: float) -> bool:
         t = copy.deepcopy(s)
@@ -331,9 +274,6 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
 
 def PlotStiffContact(metrics: dict, path) -> None:
     """Contact force and TCP height vs time (needs ``RunStiffContact(..., with_logs=True)``)."""
-    import matplotlib.pyplot as plt
-
-    from basesense.diagrams.analysis.plots import SaveFigure
 
     t = np.asarray(metrics["logs"]["t"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
@@ -349,3 +289,64 @@ def PlotStiffContact(metrics: dict, path) -> None:
     for a in (a1, a2):
         a.grid(alpha=0.3)
     SaveFigure(fig, path)
+
+
+def PressingOperatingPoint(s: StiffContactScenario, settle_ratio: float = 3.0) -> dict:
+    """The settled pressing state: {"time" [s], "state" (the diagram's discrete state), "force_N",
+    "settle_ratio"}, from a run of ``s`` at Ĉ/C = ``settle_ratio`` (stable) for ``s.duration``."""
+    t = copy.deepcopy(s)
+    t.ratio = settle_ratio
+    diagram, hd = MakeStiffContactDiagram(t)
+    sim = StartPressing(diagram, hd)
+    ctx = sim.get_mutable_context()
+    sim.AdvanceTo(t.duration)
+    f = diagram.GetSubsystemByName("table").GetOutputPort("force").Eval(
+        diagram.GetSubsystemByName("table").GetMyContextFromRoot(ctx))  # fmt: skip
+    if abs(f[2] - s.force_desired) > 0.02 * s.force_desired:
+        raise RuntimeError(f"pressing operating point: the run at Ĉ/C = {settle_ratio:g} ends at {f[2]:.2f} N, "
+                           f"not at f_d = {s.force_desired:g} N; lengthen duration or lower settle_ratio")  # fmt: skip
+    return {"time": ctx.get_time(), "state": _discrete_vector(ctx), "force_N": float(f[2]),
+            "settle_ratio": settle_ratio}  # fmt: skip
+
+
+def PressingContext(s: StiffContactScenario, op: dict):
+    """(diagram, context) of the pressing run at ``s.ratio`` set to the equilibrium ``op``
+    (``PressingOperatingPoint``): what the loop is linearized about."""
+    diagram, _ = MakeStiffContactDiagram(s)
+    ctx = diagram.CreateDefaultContext()
+    ctx.SetTime(op["time"])
+    _set_discrete_vector(ctx, op["state"])
+    return diagram, ctx
+
+
+def _run(config: StiffContactScenario) -> dict:
+    m = RunStiffContact(config)
+    if m["diverged"]:
+        raise DivergenceError(f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} "
+                              f"within {config.duration:g} s")
+    keys = ("impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N")
+    return {"contact": float(m["contact"]), "settled": float(m.get("settled", False)),
+            **{k: float(m.get(k, float("nan"))) for k in keys}}  # fmt: skip
+
+
+def _operating_point(config: StiffContactScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("stiff_contact: no continuous build (a SAP plant with stiction); use the sampled one")
+    return PressingContext(config, PressingOperatingPoint(config))
+
+
+def _report(config: StiffContactScenario, out) -> dict:
+    m = RunStiffContact(config, with_logs=True)
+    if m.get("contact"):
+        PlotStiffContact(m, Path(out) / "stiff_contact.png")
+    m.pop("logs", None)
+    return m
+
+
+SPEC = ScenarioSpec(
+    name="stiff_contact", description="the TX90L pressing on a stiff table under position-based force control "
+                                      "(DLS IK, joint PI loop)",
+    config_type=StiffContactScenario, run=_run, operating_point=_operating_point, units={},
+    metrics=("contact", "settled", "impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N"),
+    report=_report,
+)  # fmt: skip

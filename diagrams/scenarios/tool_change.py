@@ -49,6 +49,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import MeshcatVisualizer
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -56,13 +57,16 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, LogV
 from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.diagrams.scenarios.insertion import (
     FORCE_LIMIT_N,
+    INSERTION_METRICS,
     LATERAL_WATCH_N,
     MOMENT_LIMIT_NM,
     R_WTCP,
     InsertionScenario,
+    PlotInsertion,
     TaughtStart,
     WireInnerLoop,
     _base_sensor_wrench,
@@ -240,7 +244,6 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
-        from pydrake.geometry import MeshcatVisualizer
 
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -397,3 +400,27 @@ def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: flo
         sel = (t >= v["t_start_s"]) & (t < v["t_end_s"] + 0.5 * h) & (t >= settle)
         v.update(_score(Ff[:, sel], S[:, sel], h))
         v["max_measured_force_N"] = float(f_meas[sel].max(initial=0.0))  # what the law saw (unfiltered)
+
+
+def _run(config: ToolChangeScenario) -> dict:
+    m = RunToolChange(config)
+    insert = m["subtasks"].get("6_insert", {})
+    return {**{k: float(m[k]) for k in INSERTION_METRICS}, "restored": float(m["restored_subtasks_1_to_4"]),
+            "insert_wall_s": insert.get("wall_s", float("nan"))}  # fmt: skip
+
+
+def _report(config: ToolChangeScenario, out) -> dict:
+    m = RunToolChange(config, with_logs=True)
+    PlotInsertion(m, Path(out) / "tool_change_wrench.png", subtasks=m["subtasks"])
+    m.pop("logs")
+    return m
+
+
+SPEC = ScenarioSpec(
+    name="tool_change", description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
+                                    "from the cached state after the lift)",
+    config_type=ToolChangeScenario, run=_run, operating_point=None, units={},
+    metrics=(*INSERTION_METRICS, "restored", "insert_wall_s"),
+    seed_fields=(),  # the noise seeds are part of the cached state's key: one realization per configuration
+    report=_report,
+)  # fmt: skip

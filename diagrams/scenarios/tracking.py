@@ -43,6 +43,7 @@ Example:
 import copy
 import json
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -52,7 +53,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from basesense.systems.arm_model import ArmModel
@@ -96,9 +99,9 @@ class TrackingScenario:
         torque_period: Its period [s].
         bandwidth_hz: PD natural frequency [Hz].
         damping_ratio: PD damping ratio.
-        pid_ki_factor: PID Ki as a fraction of each moved joint's Routh limit Kp·Kd/J; < 0: the rule
+        pid_ki_factor: PID Ki as a fraction of each moved joint's Routh limit Kp·Kd/J; None: the rule
             (80 % of each joint's own limit).
-        bsc_ki: BSC integral gain K_I [1/s] on the moved joints; < 0: the rule (75 % of each joint's
+        bsc_ki: BSC integral gain K_I [1/s] on the moved joints; None: the rule (75 % of each joint's
             own limit).
         bsc_feedforward: The τ_d feedforward of eq. (25).
         bsc_pose_correction: τ̂ by eq. 23 with the model's correction of the proximal links' gravity
@@ -130,8 +133,8 @@ class TrackingScenario:
     torque_period: float = 2.0
     bandwidth_hz: float = 5.0
     damping_ratio: float = 0.5
-    pid_ki_factor: float = -1.0
-    bsc_ki: float = -1.0
+    pid_ki_factor: float | None = None
+    bsc_ki: float | None = None
     bsc_feedforward: bool = True
     bsc_pose_correction: bool = False
     encoder_resolution: list[float] = field(default_factory=lambda: list(PUMA_ENCODER_RESOLUTION))
@@ -161,8 +164,9 @@ class TrackingScenario:
             check_scalar(name, getattr(self, name), positive=True)
         for name in ("payload_mass", "torque_amplitude", "model_mass_error", "model_com_error"):
             check_scalar(name, getattr(self, name), nonnegative=True)
-        check_scalar("pid_ki_factor", self.pid_ki_factor)
-        check_scalar("bsc_ki", self.bsc_ki)
+        for name in ("pid_ki_factor", "bsc_ki"):
+            if getattr(self, name) is not None:
+                check_scalar(name, getattr(self, name), nonnegative=True)
         check_scalar("kick", self.kick)
         check_choice("payload_joint", self.payload_joint, (2, 3))
         check_vector("encoder_resolution", self.encoder_resolution, size=6, nonnegative=True)
@@ -488,15 +492,15 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
 
 
 def PidFactor(scenario: TrackingScenario) -> np.ndarray:
-    """Per joint: pid_ki_factor, or the rule's 80 % of each joint's limit when negative."""
-    if scenario.pid_ki_factor >= 0:
+    """Per joint: pid_ki_factor, or the rule's 80 % of each joint's limit when it is None."""
+    if scenario.pid_ki_factor is not None:
         return np.full(6, scenario.pid_ki_factor)
     return PID_RULE * IntegralGainLimit(scenario, "pid")
 
 
 def BscGain(scenario: TrackingScenario) -> np.ndarray:
-    """Per joint: bsc_ki [1/s], or the rule's 75 % of each joint's limit when negative."""
-    if scenario.bsc_ki >= 0:
+    """Per joint: bsc_ki [1/s], or the rule's 75 % of each joint's limit when it is None."""
+    if scenario.bsc_ki is not None:
         return np.full(6, scenario.bsc_ki)
     return BSC_RULE * IntegralGainLimit(scenario, "bsc")
 
@@ -671,40 +675,6 @@ def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) ->
             "xy_desired_um": ((desired[:, :2] - c[:2]) * 1e6).tolist()}  # fmt: skip
 
 
-#: Steps of the sweep that confirms a limit: ±2.5 % and ±5 % of it (the issue asks for ≤ 5 %).
-CONFIRM_FACTORS = (0.95, 0.975, 1.025, 1.05)
-
-
-def ConfirmLimit(scenario: TrackingScenario, controller: str, out, factors=CONFIRM_FACTORS, workers: int = 2,
-                 duration: float = 1.5, progress: bool = False) -> dict:  # fmt: skip
-    """Simulates the loop at rest (friction, quantization and noise off, a 1 mrad/s kick) with the
-    integral gain at ``factors`` × its linearized limit, through the sweep runner (``out``/results.csv).
-
-    Single-joint tasks only (the swept field is one scalar). Returns {"limit", "rows": [(factor,
-    gain, simulated status, linearized verdict)], "agree": bool}.
-    """
-    from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
-
-    if len(scenario.moved_joints()) != 1:
-        raise ConfigError("task: ConfirmLimit sweeps one joint's gain; use triangle, payload or torque")
-    j = scenario.moved_joints()[0]
-    limit = float(IntegralGainLimit(scenario, controller)[j])
-    key = "pid_ki_factor" if controller == "pid" else "bsc_ki"
-    base = [f"task={scenario.task}", f"controller={controller}", "reference=hold", "kick=0.001",
-            "station.friction_enabled=false", "encoder_resolution=[0,0,0,0,0,0]", "sensor_noise=[0,0,0,0,0,0]",
-            f"duration={duration}", f"control_period={scenario.control_period!r}",
-            f"plant_substeps={scenario.plant_substeps}", f"velocity_cutoff_hz={scenario.velocity_cutoff_hz!r}",
-            f"bandwidth_hz={scenario.bandwidth_hz!r}", f"damping_ratio={scenario.damping_ratio!r}",
-            f"payload_joint={scenario.payload_joint}", f"payload_mass={scenario.payload_mass!r}",
-            f"station.q0={list(scenario.station.q0)}"]  # fmt: skip
-    spec = SweepSpec(scenario="tracking", grid={key: [float(f * limit) for f in factors]}, base=base, linearize=True)
-    result = RunSweep(spec, out, workers=workers, progress=progress)
-    rows = [(f, r[key], r["status"], r["lin_verdict"]) for f, r in zip(factors, result.rows, strict=True)]
-    agree = all(status in ("ok", "unstable") and verdict in ("stable", "unstable")
-                and (status == "ok") == (verdict == "stable") for _, _, status, verdict in rows)  # fmt: skip
-    return {"limit": limit, "parameter": key, "rows": rows, "agree": agree}
-
-
 def ControllersFor(task: str) -> tuple[str, ...]:
     """The controllers compared on a task (``all``): PD, PID, BSC; the torque test: open loop and BSC."""
     return ("open", "bsc") if task == "torque" else ("pd", "pid", "bsc")
@@ -744,3 +714,41 @@ def _as_triangle(scenario: TrackingScenario) -> TrackingScenario:
     s = copy.deepcopy(scenario)
     s.task = "triangle"
     return s
+
+
+def _run(config: TrackingScenario) -> dict:
+    m = RunTracking(config)
+    out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
+    if m["joints"]:
+        first = m["joints"][str(config.moved_joints()[0] + 1)]
+        out.update(rms_error_deg=first["rms_error_deg"], max_error_deg=first["max_error_deg"])
+    else:
+        out.update(rms_error_deg=float("nan"), max_error_deg=float("nan"))
+    return out
+
+
+def _operating_point(config: TrackingScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
+    return TrackingOperatingPoint(config)
+
+
+def _report(config: TrackingScenario, out) -> dict:
+    run = RunTracking(config, with_logs=True)
+    runs = {config.controller: run}
+    out = Path(out)
+    if config.task == "torque":
+        PlotTorqueTracking(runs, out / "torque_tracking.png")
+    else:
+        for j in config.moved_joints():
+            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1)
+        if config.task == "circle":
+            PlotCircle(runs, out / "circle_xy.png")
+    return TrackingSummary(config, runs)
+
+
+SPEC = ScenarioSpec(
+    name="tracking", description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
+    config_type=TrackingScenario, run=_run, operating_point=_operating_point, units=PORT_UNITS,
+    metrics=("rms_error_deg", "max_error_deg", "saturated_any"), seed_fields=("noise_seed",), report=_report,
+)  # fmt: skip

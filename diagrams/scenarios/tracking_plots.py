@@ -13,13 +13,10 @@ Example:
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from basesense.diagrams.analysis.plots import SaveFigure  # noqa: E402
+from basesense.diagrams.analysis.plots import SaveFigure
 
 COLORS = {"pd": "tab:gray", "pid": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
 

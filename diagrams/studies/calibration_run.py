@@ -25,8 +25,10 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
+from basesense.diagrams.analysis.registry import DumpConfig
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import SENSORS, CalibrationPoseScenario
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
@@ -40,6 +42,7 @@ from basesense.systems.calibration import (
     IdentifySensor,
     LoadCellRegressor,
     PlateRegressor,
+    PlateSaddleConstraints,
     PredictStaticPathModel,
     ReferenceWrench,
 )
@@ -182,22 +185,6 @@ def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
     return s
 
 
-def _overrides(base: CalibrationPoseScenario) -> list[str]:
-    return [
-        f"station.mount={base.station.mount}",
-        f"station.friction_enabled={'true' if base.station.friction_enabled else 'false'}",
-        f"station.drive.motor_torque_noise={base.station.drive.motor_torque_noise!r}",
-        f"load_cell_bridges.seed={base.load_cell_bridges.seed}",
-        f"strain_gauge_plate.seed={base.strain_gauge_plate.seed}",
-        f"load_cell_bridges.channel.noise_density={base.load_cell_bridges.channel.noise_density!r}",
-        f"strain_gauge_plate.channel.noise_density={base.strain_gauge_plate.channel.noise_density!r}",
-        f"station.load_cells.vertical_stiffness={base.station.load_cells.vertical_stiffness!r}",
-        f"station.load_cells.transverse_stiffness={base.station.load_cells.transverse_stiffness!r}",
-        f"station.spoke_plate.youngs_modulus={base.station.spoke_plate.youngs_modulus!r}",
-        f"station.spoke_plate.shear_modulus={base.station.spoke_plate.shear_modulus!r}",
-    ]
-
-
 def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: bool) -> dict:
     """Runs every pose (calibration poses from both sides) through the sweep engine."""
     cases, keys = [], []
@@ -207,7 +194,7 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
             for a in approaches:
                 cases.append({"q": e["q"], "payload_mass": e["payload_mass"], "approach": a})
                 keys.append((group, i))
-    spec = SweepSpec(scenario="calibration_pose", cases=cases, base=_overrides(_base_scenario(config)),
+    spec = SweepSpec(scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)),
                      seed=int(config.seed))  # fmt: skip
     result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
     data: dict = {g: [dict() for _ in poses[g]] for g in poses}
@@ -272,7 +259,6 @@ def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1,
 
 
 def _free_basis(cal, n):
-    from basesense.systems.calibration import PlateSaddleConstraints
 
     if cal.sensor != "spoke_plate":
         return np.eye(n)
@@ -411,10 +397,6 @@ def _true_sensor(config: CalibrationRunConfig) -> dict:
 
 
 def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     # Fig. 9 analogue: calibrated estimate minus eq. (15) reference, and minus plant truth.
     g = sets["grid"]
@@ -457,10 +439,6 @@ def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
 
 
 def _plot_path(out, measured, model, truth) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for k, (ax, name) in enumerate(zip(axes, ("f_Bz [N]", "M_Bx [N·m]", "M_By [N·m]"), strict=True)):

@@ -12,17 +12,25 @@ restored from the cached state after the lift (``diagrams/scenarios/tool_change.
 Monte Carlo, which displaced the tool in subtask 5 of each of its 287 cycles.
 
 Example:
-    >>> from basesense.diagrams.studies.insertion_envelope import BisectEnvelope
-    >>> inside, outside, n = BisectEnvelope(lambda a: a < 0.37, 0.1, 1.0, rel_tol=0.01)
-    >>> inside < 0.37 <= outside
-    True
+    >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeCases
+    >>> [sorted(c) for c in EnvelopeCases("lateral", 1e-3, samples=2, seed=0)]
+    [['dx', 'dy'], ['dx', 'dy']]
+    >>> r = InsertionEnvelope("ee_ft", "lateral", 2e-4, 2e-3, "out/envelope")  # doctest: +SKIP
 """
 
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
-from basesense.plants.validation import ConfigError, check_choice
+from basesense.diagrams.analysis.config_overrides import ApplyOverrides
+from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import DumpConfig
+from basesense.diagrams.analysis.stability import BisectEnvelope
+from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor
+from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
+from basesense.plants.validation import check_choice
 
 AXES = ("lateral", "tilt")
 
@@ -58,40 +66,13 @@ def EnvelopeCases(axis: str, magnitude: float, samples: int, seed: int) -> list[
     return [{"dtheta": float(magnitude * s), "dx": 0.0} for s in rng.choice([-1.0, 1.0], samples)]
 
 
-def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1,
-                   check_outside: bool = True) -> tuple[float, float, int]:  # fmt: skip
-    """Bisects the boundary of ``succeeds(magnitude) -> bool`` between a magnitude that succeeds and one
-    that does not, until the bracket is ``rel_tol`` of the outside end wide. ``check_outside=False``: the
-    outside end is already known to fail (not evaluated again).
-
-    Returns:
-        (largest magnitude found to succeed, smallest found to fail, evaluations).
-
-    Raises:
-        ConfigError: if the ends do not bracket the boundary.
-    """
-    n = 1 + int(check_outside)
-    if not succeeds(inside):
-        raise ConfigError(f"envelope: the inner end {inside:g} already fails; lower it")
-    if check_outside and succeeds(outside):
-        raise ConfigError(f"envelope: the outer end {outside:g} still succeeds; raise it")
-    while outside - inside > rel_tol * outside:
-        mid = 0.5 * (inside + outside)
-        n += 1
-        if succeeds(mid):
-            inside = mid
-        else:
-            outside = mid
-    return inside, outside, n
-
-
 #: What one cycle is: ``tool_change`` (subtasks 5-6 from the cached state after the lift, the default) or
 #: ``insertion`` (subtask 6 alone from a settled start, the tool misplaced in the gripper; cheaper to set up).
 CYCLES = ("tool_change", "insertion")
 
 
 def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out, samples: int = 4, seed: int = 0,
-                      base: list | None = None, workers: int | None = None, rel_tol: float = 0.1,
+                      base: list[str] | None = None, workers: int | None = None, rel_tol: float = 0.1,
                       progress: bool = False, cycle: str = "tool_change", cycles: int = 0) -> dict:  # fmt: skip
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
 
@@ -111,20 +92,21 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
             fields under ``insertion.``; InsertionScenario for ``cycle="insertion"``).
         cycle: One of ``CYCLES``.
     """
-    from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
-    from basesense.diagrams.scenarios.insertion import MountForSensor
-
     check_choice("cycle", cycle, CYCLES)
     out = Path(out)
     tried, known_out = {}, False
 
-    pre = "insertion." if cycle == "tool_change" else ""
-    first = [f"{pre}sensor={sensor}", f"{pre}station.mount={MountForSensor(sensor)}"]
     if cycle == "tool_change":
-        first.append("stop_after=6")
+        config = ToolChangeScenario(stop_after=6)
+        config.insertion.sensor, config.insertion.station.mount = sensor, MountForSensor(sensor)
+    else:
+        config = InsertionScenario(sensor=sensor)
+        config.station.mount = MountForSensor(sensor)
+    ApplyOverrides(config, base or [])
+    base_yaml = DumpConfig(config)
 
     def run(cases, folder):
-        spec = SweepSpec(scenario=cycle, cases=cases, base=[*first, *(base or [])], seed=seed)
+        spec = SweepSpec(scenario=cycle, cases=cases, base=base_yaml, seed=seed)
         rows = RunSweep(spec, out / folder, workers=workers, progress=progress).rows
         return rows, [r["status"] == "ok" and r.get("success") == 1.0 for r in rows]
 
@@ -161,10 +143,6 @@ def PlotEnvelope(results: dict, path) -> None:
     """Success scatter over the misalignment magnitude (one row per axis, one colour per source), with each
     source's envelope and the paper's two envelopes as vertical lines; ``results`` as InsertionEnvelope's,
     keyed ``sensor/axis``."""
-    import matplotlib.pyplot as plt
-
-    from basesense.diagrams.analysis.plots import SaveFigure
-
     axes_present = [a for a in AXES if any(k.endswith("/" + a) for k in results)]
     fig, axs = plt.subplots(len(axes_present), 1, figsize=(9, 3.2 * len(axes_present)), squeeze=False)
     for ax, axis in zip(axs[:, 0], axes_present, strict=True):

@@ -11,27 +11,39 @@ the outside run diverges. Loops:
 - the admittance law in contact (``diagrams/scenarios/admittance_contact_loop.py``): the smallest desired
   inertia M at the insertion's damping against the robot's lateral stiffness;
 - base sensor control (``diagrams/scenarios/tracking.py``, optional: a minute of simulation): the BSC
-  integral gain on the PUMA's joint 1 (``ConfirmLimit``);
+  integral gain on the PUMA's joint 1 (``diagrams/studies/limit_confirmation.py``);
 - Lange's Ĉ/C on the TX90L pressing on the table (``diagrams/studies/stiff_contact_stability.py``, optional:
   half a minute per row), with rigid and with elastic joints: the real position loop (DLS IK, joint PI,
   drives), which has no closed form; simulation starts at the pressing equilibrium with a 2 % step of f_d.
 
+Every row is a ``ConfirmedLimit`` (``diagrams/analysis/stability.py``).
+
 Example:
     >>> from basesense.diagrams.studies.stability_table import StabilityTable
     >>> rows = StabilityTable(include_bsc=False)  # doctest: +SKIP
-    >>> all(r["agree"] for r in rows)  # doctest: +SKIP
+    >>> all(r.agree for r in rows)  # doctest: +SKIP
     True
 """
 
+import tempfile
+
 import numpy as np
 
-from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.analysis.stability import BisectStabilityLimit, ConfirmedLimit, ConfirmLimit
 from basesense.diagrams.scenarios.admittance_contact_loop import (
     AdmittanceContactPoles,
     AdmittanceContactScenario,
     SimulateAdmittanceContact,
 )
 from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
+from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, WithElasticJoints
+from basesense.diagrams.scenarios.tracking import TrackingScenario
+from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
+from basesense.diagrams.studies.stiff_contact_stability import (
+    PressingOperatingPoint,
+    PressingPoles,
+    SimulateFromOperatingPoint,
+)
 
 #: The coupled three-axis compliance of the multi-axis row [m/N] (KR16-like: 0.030 mm/N lateral, 0.003
 #: vertical, a lateral-vertical coupling) and the diagonal Ĉ identified for it.
@@ -39,17 +51,16 @@ C3 = np.array([[3.0e-5, 0.0, 4.0e-6], [0.0, 3.0e-5, 0.0], [4.0e-6, 0.0, 3.0e-6]]
 C3_HAT = np.diag([2.5e-5, 2.5e-5, 2.0e-6])
 
 
-def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margin, rel_tol=1e-7) -> dict:
+def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margin, rel_tol=1e-7) -> ConfirmedLimit:
     found = BisectStabilityLimit(radius, stable, unstable, rel_tol=rel_tol, name=parameter)
-    inside_factor, outside_factor = (1 - margin, 1 + margin) if unstable > stable else (1 + margin, 1 - margin)
-    inside, outside = simulate(make(found.value * inside_factor)), simulate(make(found.value * outside_factor))
-    return {"loop": loop, "parameter": parameter, "limit": found.value, "paper": paper,
-            "inside": found.value * inside_factor, "outside": found.value * outside_factor,
-            "inside_converged": inside["converged"], "outside_diverged": outside["diverged"],
-            "agree": bool(inside["converged"] and not inside["diverged"] and outside["diverged"])}  # fmt: skip
+    stable_below = unstable > stable
+    factors = (1 - margin, 1 + margin) if stable_below else (1 + margin, 1 - margin)  # inside first
+    return ConfirmLimit(found.value, lambda values: [simulate(make(v)) for v in values], factors, stable_below,
+                        parameter, loop, paper)  # fmt: skip
 
 
-def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None, include_arm: bool = False) -> list[dict]:
+def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None,
+                   include_arm: bool = False) -> list[ConfirmedLimit]:  # fmt: skip
     """The rows (module docstring); ``out``: the folder for the BSC confirmation sweep."""
     rows = []
     for loop, kw in (("Lange, G = z⁻¹", {}), ("Lange, G = 0.2z⁻¹/(1 − 0.8z⁻¹)", {"position_loop": "first_order"}),
@@ -83,14 +94,7 @@ def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None, in
     return rows
 
 
-def _arm_rows(margin: float) -> list[dict]:
-    from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, WithElasticJoints
-    from basesense.diagrams.studies.stiff_contact_stability import (
-        PressingOperatingPoint,
-        PressingPoles,
-        SimulateFromOperatingPoint,
-    )
-
+def _arm_rows(margin: float) -> list[ConfirmedLimit]:
     rows = []
     for loop, s, bracket in (("Lange, TX90L on the table (rigid joints)", StiffContactScenario(), (12.0, 40.0)),
                              ("Lange, TX90L on the table (elastic joints)",
@@ -106,28 +110,22 @@ def _arm_rows(margin: float) -> list[dict]:
     return rows
 
 
-def _bsc_row(margin: float, out) -> dict:
-    import tempfile
-
-    from basesense.diagrams.scenarios.tracking import ConfirmLimit, TrackingScenario
-
+def _bsc_row(margin: float, out) -> ConfirmedLimit:
     s = TrackingScenario(task="triangle", controller="bsc")
-    r = ConfirmLimit(s, "bsc", out or tempfile.mkdtemp(), factors=(1 - margin, 1 + margin))
-    (_, g_in, st_in, _), (_, g_out, st_out, _) = r["rows"]
-    return {"loop": "BSC integral loop, PUMA joint 1 on six_axis", "parameter": "K_I [1/s]", "limit": r["limit"],
-            "paper": "—", "inside": g_in, "outside": g_out, "inside_converged": st_in == "ok",
-            "outside_diverged": st_out == "unstable",
-            "agree": bool(st_in == "ok" and st_out == "unstable")}  # fmt: skip
+    r = ConfirmIntegralGainLimit(s, "bsc", out or tempfile.mkdtemp(), factors=(1 - margin, 1 + margin))
+    r.loop, r.parameter, r.paper = "BSC integral loop, PUMA joint 1 on six_axis", "K_I [1/s]", "—"
+    return r
 
 
-def StabilityTableMarkdown(rows: list[dict]) -> list[str]:
+def StabilityTableMarkdown(rows: list[ConfirmedLimit]) -> list[str]:
     """The rows as a markdown table."""
     lines = ["| loop | gain | limit (linearized) | paper | at the inside step | at the outside step | agree |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in rows:
-        paper = f"{r['paper']:.4g}" if isinstance(r["paper"], float) else r["paper"]
-        lines.append(f"| {r['loop']} | {r['parameter']} | {r['limit']:.6g} | {paper} | "
-                     f"{r['inside']:.4g}: {'converges' if r['inside_converged'] else 'does not converge'} | "
-                     f"{r['outside']:.4g}: {'diverges' if r['outside_diverged'] else 'does not diverge'} | "
-                     f"{'yes' if r['agree'] else 'NO'} |")  # fmt: skip
+        paper = f"{r.paper:.4g}" if isinstance(r.paper, float) else r.paper
+        inside, outside = r.inside, r.outside
+        lines.append(f"| {r.loop} | {r.parameter} | {r.limit:.6g} | {paper} | "
+                     f"{inside.value:.4g}: {'converges' if inside.converged else 'does not converge'} | "
+                     f"{outside.value:.4g}: {'diverges' if outside.diverged else 'does not diverge'} | "
+                     f"{'yes' if r.agree else 'NO'} |")  # fmt: skip
     return lines

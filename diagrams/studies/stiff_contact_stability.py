@@ -24,31 +24,24 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
-from basesense.diagrams.analysis.linearize import LinearizeSampled, _discrete_vector, _set_discrete_vector
-from basesense.diagrams.analysis.stability import BisectStabilityLimit, PolesWithoutHeldStates, StabilityLimitResult
-from basesense.diagrams.scenarios.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
+from basesense.diagrams.analysis.linearize import LinearizeSampled, _set_discrete_vector
+from basesense.diagrams.analysis.stability import (
+    BisectStabilityLimit,
+    ConfirmedLimit,
+    ConfirmLimit,
+    PolesWithoutHeldStates,
+    StabilityLimitResult,
+)
+from basesense.diagrams.scenarios.stiff_contact import (
+    MakeStiffContactDiagram,
+    PressingContext,
+    PressingOperatingPoint,
+    StiffContactScenario,
+)
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
 #: (breakaway / kd = 5e-3 rad/s for the TX90L), above SAP's convergence tolerance (1e-4 and 1e-5 agree).
 SAP_VELOCITY_OFFSET = 1e-5
-
-
-def PressingOperatingPoint(s: StiffContactScenario, settle_ratio: float = 3.0) -> dict:
-    """The settled pressing state: {"time" [s], "state" (the diagram's discrete state), "force_N",
-    "settle_ratio"}, from a run of ``s`` at Ĉ/C = ``settle_ratio`` (stable) for ``s.duration``."""
-    t = copy.deepcopy(s)
-    t.ratio = settle_ratio
-    diagram, hd = MakeStiffContactDiagram(t)
-    sim = StartPressing(diagram, hd)
-    ctx = sim.get_mutable_context()
-    sim.AdvanceTo(t.duration)
-    f = diagram.GetSubsystemByName("table").GetOutputPort("force").Eval(
-        diagram.GetSubsystemByName("table").GetMyContextFromRoot(ctx))  # fmt: skip
-    if abs(f[2] - s.force_desired) > 0.02 * s.force_desired:
-        raise RuntimeError(f"pressing operating point: the run at Ĉ/C = {settle_ratio:g} ends at {f[2]:.2f} N, "
-                           f"not at f_d = {s.force_desired:g} N; lengthen duration or lower settle_ratio")  # fmt: skip
-    return {"time": ctx.get_time(), "state": _discrete_vector(ctx), "force_N": float(f[2]),
-            "settle_ratio": settle_ratio}  # fmt: skip
 
 
 def PressingPoles(s: StiffContactScenario, ratio: float, op: dict) -> np.ndarray:
@@ -56,10 +49,7 @@ def PressingPoles(s: StiffContactScenario, ratio: float, op: dict) -> np.ndarray
     held states (the table's touch-down anchor, the force law's bookkeeping)."""
     t = copy.deepcopy(s)
     t.ratio = float(ratio)
-    diagram, _ = MakeStiffContactDiagram(t)
-    ctx = diagram.CreateDefaultContext()
-    ctx.SetTime(op["time"])
-    _set_discrete_vector(ctx, op["state"])
+    diagram, ctx = PressingContext(t, op)
     # The stuck joints' friction actuators (kd ~ 1e3 N·m·s/rad) would saturate under the default
     # 1e-3 rad/s velocity offset of the central differences (slipping, their damping gone).
     lin = LinearizeSampled(diagram, ctx, [], [], jacobian="central_difference",
@@ -111,10 +101,17 @@ def SimulateFromOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, 
 
 
 def CompareWithSimulation(s: StiffContactScenario, limit: float, op: dict, margin: float = 0.05,
-                          duration: float = 1.0) -> dict:  # fmt: skip
-    """The linear verdict against simulation from the equilibrium at (1 ∓ margin)·limit: {"inside",
-    "outside": ``SimulateFromOperatingPoint`` results, "agree": converging inside and diverging outside}."""
-    inside = SimulateFromOperatingPoint(s, (1 - margin) * limit, op, duration)
-    outside = SimulateFromOperatingPoint(s, (1 + margin) * limit, op, duration)
-    return {"inside": inside, "outside": outside,
-            "agree": inside["verdict"] == "converging" and outside["verdict"] == "diverging"}  # fmt: skip
+                          duration: float = 1.0) -> ConfirmedLimit:  # fmt: skip
+    """The linear verdict against simulation from the equilibrium at (1 ∓ margin)·limit: a ``ConfirmedLimit``
+    whose checks' details are ``SimulateFromOperatingPoint``'s results (agree: converging inside, diverging
+    outside)."""
+
+    def simulate(ratios):
+        out = []
+        for r in ratios:
+            v = SimulateFromOperatingPoint(s, r, op, duration)
+            out.append({**v, "converged": v["verdict"] == "converging", "diverged": v["verdict"] == "diverging"})
+        return out
+
+    return ConfirmLimit(limit, simulate, (1 - margin, 1 + margin), parameter="Ĉ/C",
+                        loop="Lange, the arm pressing on the table, from its equilibrium")

@@ -58,7 +58,7 @@ def main() -> None:
               f"restored cycle {cycle:.1f} s")
     cases, _ = SampledCases("lateral", 1.5e-3, args.cycles, seed=1)
     spec = SweepSpec(scenario="tool_change", cases=cases, seed=1,
-                     base=["insertion.sensor=load_cells", "insertion.station.mount=load_cells", "stop_after=6"])
+                     base="{insertion: {sensor: load_cells, station: {mount: load_cells}}, stop_after: 6}")
     t0 = time.perf_counter()
     result = RunSweep(spec, Path(tempfile.mkdtemp()) / "mc", workers=args.workers, progress=False)
     wall = time.perf_counter() - t0

@@ -24,7 +24,7 @@ from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 
 def run(workers: int, points: int, root: Path) -> dict:
     spec = SweepSpec(scenario="hold", grid={"kd_scale": [0.5 + 1.4 * k / points for k in range(points)]},
-                     base=["settle_time=1.5"])  # fmt: skip
+                     base="settle_time: 1.5")  # fmt: skip
     out = root / f"w{workers}"
     shutil.rmtree(out, ignore_errors=True)
     result = RunSweep(spec, out, workers=workers, progress=False)

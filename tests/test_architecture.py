@@ -1,0 +1,106 @@
+"""The package's layers, read from its source: imports point one way and nothing hides a cycle.
+
+cli/report -> studies -> scenarios -> analysis -> systems -> plants (DESIGN: one name, layers a
+reader sees in the tree). Checked on the AST of every module, so a new file is covered without
+listing it.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Folder (relative to the repository) -> installed package name.
+PACKAGES = {"plants": "basesense.plants", "systems": "basesense.systems", "diagrams": "basesense.diagrams"}
+#: Layer of a module, by the longest matching prefix; a module may import its own layer or lower ones.
+LAYERS = {
+    "basesense.plants": 0,
+    "basesense.systems": 1,
+    "basesense.diagrams.analysis": 2,
+    "basesense.diagrams.scenarios": 3,
+    "basesense.diagrams.studies": 4,
+    "basesense.diagrams": 5,  # cli, report, __main__
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for folder, package in PACKAGES.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            parts = path.relative_to(ROOT / folder).with_suffix("").parts
+            name = ".".join((package, *parts))
+            out[name.removesuffix(".__init__")] = path
+    return out
+
+
+def _layer(module: str) -> int:
+    best = max((p for p in LAYERS if module == p or module.startswith(p + ".")), key=len)
+    return LAYERS[best]
+
+
+def _imports(path: Path) -> list[tuple[str, bool, int]]:
+    """(imported module, at module level, line) for every basesense import of the file."""
+    tree = ast.parse(path.read_text())
+    top = {id(n) for n in tree.body}
+    out = []
+    for node in ast.walk(tree):
+        names = []
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names = [node.module]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        for n in names:
+            if n.split(".")[0] in ("basesense", "plants", "systems", "diagrams", "tools"):
+                out.append((n, id(node) in top, node.lineno))
+    return out
+
+
+MODULES = _modules()
+
+
+def test_every_import_uses_the_installed_name():
+    bad = [f"{p.relative_to(ROOT)}:{line} imports {m}" for p in MODULES.values() for m, _, line in _imports(p)
+           if not m.startswith("basesense.")]  # fmt: skip
+    assert not bad, bad
+
+
+def test_layers_import_only_downward():
+    bad = []
+    for name, path in MODULES.items():
+        for m, _, line in _imports(path):
+            if m in MODULES and _layer(m) > _layer(name):
+                bad.append(f"{path.relative_to(ROOT)}:{line} ({name}, layer {_layer(name)}) imports {m} "
+                           f"(layer {_layer(m)})")  # fmt: skip
+    assert not bad, "\n".join(bad)
+
+
+def test_no_function_local_import_of_the_package():
+    """Local imports dodge cycles; lazy imports of optional dependencies (control, dask) are not ours."""
+    bad = [f"{p.relative_to(ROOT)}:{line} imports {m} inside a function" for p in MODULES.values()
+           for m, top, line in _imports(p) if not top]  # fmt: skip
+    assert not bad, bad
+
+
+def test_no_import_cycle():
+    graph = {name: {m for m, _, _ in _imports(path) if m in MODULES and m != name} for name, path in MODULES.items()}
+    state: dict[str, int] = {}
+
+    def visit(node, stack):
+        state[node] = 1
+        for nxt in graph[node]:
+            if state.get(nxt) == 1:
+                pytest.fail("import cycle: " + " -> ".join([*stack[stack.index(nxt):], nxt]))
+            if nxt not in state:
+                visit(nxt, [*stack, nxt])
+        state[node] = 2
+
+    for name in graph:
+        if name not in state:
+            visit(name, [name])
+
+
+def test_the_tree_holds_the_layers():
+    for folder in ("diagrams/analysis", "diagrams/scenarios", "diagrams/studies"):
+        assert (ROOT / folder / "__init__.py").is_file(), folder
+    assert not (ROOT / "tools").exists(), "tools/ would install a top-level 'tools' package"
