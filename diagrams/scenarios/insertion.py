@@ -57,7 +57,6 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
-    Adder,
     ConstantVectorSource,
     Demultiplexer,
     LogVectorOutput,
@@ -71,17 +70,12 @@ from basesense.diagrams.analysis.signals import LowPass
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
-from basesense.systems.admittance_law import AdmittanceLaw
-from basesense.systems.arm_model import ArmModel, ModelTcpPosition
-from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
-from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
-from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
-from basesense.systems.ee_wrench_solver import EEWrenchSolver
-from basesense.systems.joint_pd_controller import JointPdController
-from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
-from basesense.systems.parameter_switch import ParameterSwitch
-from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate, StrainGaugePlateConfig
-from basesense.systems.tare import Tare
+from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
+from basesense.systems.differential_ik import SolvePose
+from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
+from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 from basesense.systems.tcp_path import TcpPath
 
 SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
@@ -194,6 +188,24 @@ class InsertionScenario:
             return [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]
         return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0]
 
+    def wrench_estimate_config(self) -> BaseSensorWrenchEstimateConfig:
+        """The wrench source as ``AddBaseSensorWrenchEstimate`` builds it: the sensor's true calibration,
+        quasi-static compensation, a tare at 5/6 of the settle, a pure force through the tool's tip (L below
+        the TCP: the tool hangs along -z of W). ``none`` reads the (unused) ideal EE sensor."""
+        return BaseSensorWrenchEstimateConfig(
+            source="ee_ft" if self.sensor in ("ee_ft", "none") else self.sensor, compensation="quasi_static",
+            tare_time=5 * self.settle / 6, solver="contact_point",
+            contact_point=[0.0, 0.0, -self.toolholder.tool_length], load_cell_bridges=self.load_cell_bridges,
+            strain_gauge_plate=self.strain_gauge_plate)  # fmt: skip
+
+    def inner_loop_config(self) -> AdmittanceInnerLoopConfig:
+        """The admittance inner loop's gains (``AddAdmittanceInnerLoop``), on the compliant ``axes()``."""
+        return AdmittanceInnerLoopConfig(
+            mass=list(self.admittance_mass), damping=list(self.admittance_damping),
+            stiffness=list(self.admittance_stiffness), axes=self.axes(), deadband=list(self.admittance_deadband),
+            filter_hz=self.admittance_filter_hz, ik_gain=self.ik_gain, joint_kp=list(self.joint_kp),
+            joint_kd=list(self.joint_kd))  # fmt: skip
+
     def X_TcpTool(self) -> RigidTransform:
         """The tool in the gripper: its top at the TCP, hanging along the TCP z axis (its own z axis
         pointing back to the gripper, so its bottom rim leads), displaced by the misalignment."""
@@ -249,15 +261,16 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     path.move_to(np.r_[np.array([x_h, y_h, z1]) + taught, 0, 0, 0], s.speed, s.acceleration).dwell(s.hold)
     times = [0.0, path.time]
     ref = b.AddNamedSystem("tcp_reference", TrajectorySource(path.trajectory()))
-    measured = _base_sensor_wrench(b, s, sd, model)[0] if s.sensor in ("load_cells", "spoke_plate") else \
-        truth.get_output_port()
+    measured = AddBaseSensorWrenchEstimate(b, sd, station, model, s.wrench_estimate_config(),
+                                           true_ee_wrench=truth.get_output_port()).wrench  # fmt: skip
     gravity = model.inverse_dynamics(q_start)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     G = station.gear_ratios()
-    law, ik, pd = WireInnerLoop(b, s, sd, G, model, q_start, measured, ref_split.get_output_port(0),
-                                ff.get_output_port())  # fmt: skip
+    loop = AddAdmittanceInnerLoop(b, sd, station, model, s.inner_loop_config(), measured,
+                                  ref_split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start)  # fmt: skip
+    law, ik, pd = loop.law, loop.ik, loop.joint_loop
     logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, h),
             "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
@@ -265,7 +278,6 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
             "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
-
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
     return diagram, {"station": station, "ik": ik, "law": law, "pd": pd, "q_start": q_start, "gravity": gravity,
@@ -288,98 +300,6 @@ def TaughtStart(station, model: ArmModel, p_nominal, q_guess) -> tuple[np.ndarra
     p_actual = station.tcp_frame.CalcPoseInWorld(station.plant.GetMyContextFromRoot(ctx)).translation()
     taught = np.asarray(p_nominal, float) - p_actual
     return SolvePose(model, p_nominal + taught, R_WTCP, q_guess), taught
-
-
-def WireInnerLoop(b, s: InsertionScenario, sd, G, model: ArmModel, q_start, measured, p_ref, feedforward,
-                  theta_ref=None):  # fmt: skip
-    """Admittance law -> damped-least-squares IK -> joint position loop -> the station's motor command.
-
-    Args:
-        b: The DiagramBuilder; sd: the station inside it; G: its gear ratios (6).
-        measured: Output port of the wrench the law yields to ([τ; f] at the TCP, in W).
-        p_ref: Output port of the nominal TCP position [m] (3); the law's translation offset is added.
-        feedforward: Output port of the joint-side torque feedforward [N·m] (6).
-        theta_ref: Optional output port of a reference rotation vector [rad] (3) added to the law's.
-
-    Returns:
-        (law, ik, joint loop) systems.
-    """
-    h = s.station.time_step
-    law = b.AddNamedSystem("admittance", AdmittanceLaw(s.admittance_mass, s.admittance_damping,
-                                                       s.admittance_stiffness, s.axes(), h,
-                                                       deadband=s.admittance_deadband,
-                                                       filter_hz=s.admittance_filter_hz))  # fmt: skip
-    b.Connect(measured, law.GetInputPort("measured_wrench"))
-    ik = b.AddNamedSystem("differential_ik", DampedLeastSquaresIK(model, R_WTCP, q_start, h, gain=s.ik_gain))
-    split = b.AddNamedSystem("offset_split", Demultiplexer([3, 3]))
-    b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
-    p_sum = b.AddNamedSystem("position_sum", Adder(2, 3))
-    b.Connect(p_ref, p_sum.get_input_port(0))
-    b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
-    b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
-    if theta_ref is None:
-        b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
-    else:
-        theta_sum = b.AddNamedSystem("rotation_sum", Adder(2, 3))
-        b.Connect(theta_ref, theta_sum.get_input_port(0))
-        b.Connect(split.get_output_port(0), theta_sum.get_input_port(1))
-        b.Connect(theta_sum.get_output_port(), ik.GetInputPort("rotation_offset"))
-    pd = b.AddNamedSystem("joint_position_loop", JointPdController(s.joint_kp, s.joint_kd, G, h))
-    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
-    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
-    b.Connect(feedforward, pd.GetInputPort("feedforward_torque"))
-    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    return law, ik, pd
-
-
-def _base_sensor_wrench(b, s: InsertionScenario, sd, model, free_model=None):
-    """The EE wrench estimated from the base sensor (bridges, reconstruction, compensation, tare, EE solver).
-
-    Returns:
-        (its output port, the compensators' payload switch or None): with ``free_model`` (the arm without
-        the tool) both models compensate and the switch picks the one that matches the grasp.
-    """
-    h = s.station.time_step
-    if s.sensor == "load_cells":
-        bridges = b.AddNamedSystem("load_cell_bridges", LoadCellBridges(s.load_cell_bridges, h))
-        b.Connect(sd.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
-        cal = s.load_cell_bridges.true_calibration()
-        rec = b.AddNamedSystem("reconstruction", BaseWrenchReconstruction.ForLoadCells(
-            cal["k_w"], cal["d_w"], s.station.load_cells.theta1()))  # fmt: skip
-        volts = bridges.GetOutputPort("cell_voltages")
-    else:
-        bridges = b.AddNamedSystem("plate_bridges", StrainGaugePlate(s.strain_gauge_plate, h))
-        b.Connect(sd.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
-        cal = PlateModelCalibration(s.station.spoke_plate, s.strain_gauge_plate)
-        rec = b.AddNamedSystem("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"]))
-        volts = bridges.GetOutputPort("bridge_voltages")
-    b.Connect(volts, rec.GetInputPort("voltages"))
-    b.Connect(bridges.GetOutputPort("saturated"), rec.GetInputPort("saturated"))
-    # The arm's own wrench by the quasi-static model, then the tare: what is left is the contact, and the
-    # model only has to be right about the small change of the arm's wrench since the tare.
-    comp = b.AddNamedSystem("compensator", BaseWrenchCompensator(model, "quasi_static", reduced=True))
-    b.Connect(rec.GetOutputPort("h_B_red"), comp.GetInputPort("base_wrench"))
-    b.Connect(sd.GetOutputPort("joint_state"), comp.GetInputPort("joint_state"))
-    external, switch = comp.GetOutputPort("external_base_wrench"), None
-    if free_model is not None:  # the controller's model follows the grasp: with the tool while it is held
-        free = b.AddNamedSystem("compensator_without_tool", BaseWrenchCompensator(free_model, "quasi_static",
-                                                                                  reduced=True))  # fmt: skip
-        b.Connect(rec.GetOutputPort("h_B_red"), free.GetInputPort("base_wrench"))
-        b.Connect(sd.GetOutputPort("joint_state"), free.GetInputPort("joint_state"))
-        switch = b.AddNamedSystem("payload_switch", ParameterSwitch(3))
-        b.Connect(free.GetOutputPort("external_base_wrench"), switch.GetInputPort("off"))
-        b.Connect(external, switch.GetInputPort("on"))
-        external = switch.get_output_port()
-    tare = b.AddNamedSystem("tare", Tare(3, h, 5 * s.settle / 6))
-    b.Connect(external, tare.get_input_port())
-    # The contact acts near the tool's tip: L below the TCP (the tool hangs along -z of W).
-    tip = (0.0, 0.0, -s.toolholder.tool_length)
-    solver = b.AddNamedSystem("ee_wrench_solver", EEWrenchSolver("contact_point", p_EoC_B=tip))
-    tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
-    b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
-    b.Connect(tare.get_output_port(), solver.GetInputPort("h_B_red"))
-    b.Connect(tcp.get_output_port(), solver.GetInputPort("p_BoEo_B"))
-    return solver.GetOutputPort("F_E_B"), switch
 
 
 def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) -> dict:

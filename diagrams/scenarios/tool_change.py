@@ -68,13 +68,13 @@ from basesense.diagrams.scenarios.insertion import (
     InsertionScenario,
     PlotInsertion,
     TaughtStart,
-    WireInnerLoop,
-    _base_sensor_wrench,
 )
 from basesense.plants.station import MakeStation
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench
 from basesense.plants.validation import ConfigError, check_scalar
+from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop
 from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tcp_path import TcpPath
@@ -224,11 +224,10 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     b.Connect(b.AddNamedSystem("no_wrench", ConstantVectorSource(np.zeros(6))).get_output_port(),
               ee.GetInputPort("off"))  # fmt: skip
     b.Connect(truth.get_output_port(), ee.GetInputPort("on"))
-    payload = None
-    if ins.sensor in ("load_cells", "spoke_plate"):
-        measured, payload = _base_sensor_wrench(b, ins, sd, tool_model, free_model=free_model)
-    else:
-        measured = ee.get_output_port()
+    # The wrench source (``none``: the unused ideal EE sensor); a base sensor's compensation follows the grasp.
+    estimate = AddBaseSensorWrenchEstimate(b, sd, station, tool_model, ins.wrench_estimate_config(),
+                                           free_model=free_model, true_ee_wrench=ee.get_output_port())  # fmt: skip
+    measured, payload = estimate.wrench, estimate.payload_switch
     ff = b.AddNamedSystem("feedforward_switch", ParameterSwitch(6))
     for port, model in (("off", free_model), ("on", tool_model)):
         src = b.AddNamedSystem(f"gravity_{port}", ConstantVectorSource(model.inverse_dynamics(q_start)[1]))
@@ -237,14 +236,15 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), split.get_input_port())
     G = station.gear_ratios()
-    law, ik, pd = WireInnerLoop(b, ins, sd, G, tool_model, q_start, measured, split.get_output_port(0),
-                                ff.get_output_port(), theta_ref=split.get_output_port(1))  # fmt: skip
+    loop = AddAdmittanceInnerLoop(b, sd, station, tool_model, ins.inner_loop_config(), measured,
+                                  split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
+                                  rotation_reference=split.get_output_port(1))  # fmt: skip
+    law, pd = loop.law, loop.joint_loop
     logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, h),
             "measured_wrench": LogVectorOutput(measured, b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
-
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
     switches = [x for x in (ee, ff, payload) if x is not None]

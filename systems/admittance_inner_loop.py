@@ -1,0 +1,144 @@
+"""The admittance inner loop of Gattringer et al. 2021 §6: admittance law -> differential IK -> joint loop.
+
+The admittance law (eq. 32, ``systems/admittance_law.py``) turns the measured EE wrench into a
+pose offset on its compliant axes; the offset is added to the nominal TCP reference (position
+[m] and, optionally, a rotation vector [rad]); damped-least-squares differential IK
+(``systems/differential_ik.py``) turns the TCP reference into joint references about the fixed
+TCP orientation ``R_WE``; the industrial joint position loop (``systems/joint_pd_controller.py``,
+a sampled PD with one tick of delay, optional integral action) drives the station's motors.
+All three run at the station's time step (the paper's 400 µs controller cycle).
+
+Example:
+    >>> import numpy as np
+    >>> from pydrake.math import RollPitchYaw, RotationMatrix
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> from pydrake.systems.primitives import ConstantVectorSource
+    >>> from basesense.plants.station import MakeStation, StationConfig
+    >>> from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> station = MakeStation(StationConfig(arm="tx90l", mount="six_axis"))
+    >>> b = DiagramBuilder()
+    >>> sd = b.AddNamedSystem("station", station.diagram)
+    >>> wrench = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    >>> p_ref = b.AddSystem(ConstantVectorSource([0.75, 0.0, 0.3]))
+    >>> ff = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    >>> loop = AddAdmittanceInnerLoop(b, sd, station, ArmModel("tx90l"), AdmittanceInnerLoopConfig(),
+    ...     wrench.get_output_port(), p_ref.get_output_port(), ff.get_output_port(),
+    ...     RotationMatrix(RollPitchYaw(np.pi, 0, 0)), q_start=[0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    >>> loop.law.GetOutputPort("pose_offset").size()
+    6
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.primitives import Adder, Demultiplexer
+
+from basesense.plants.validation import check_scalar, check_vector
+from basesense.systems.admittance_law import AdmittanceLaw
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.differential_ik import DampedLeastSquaresIK
+from basesense.systems.joint_pd_controller import JointPdController
+
+
+@dataclass
+class AdmittanceInnerLoopConfig:
+    """Gains of the three stages (defaults: the insertion's, TX90L on load cells).
+
+    Attributes:
+        mass, damping, stiffness: The admittance's M, D, K per axis [rx, ry, rz, x, y, z]
+            [kg·m², N·m·s/rad, N·m/rad; kg, N·s/m, N/m].
+        axes: 1 where the axis is compliant (admittance), 0 where it is position-controlled.
+        deadband: Per-component deadband of the measured wrench [N·m, N].
+        filter_hz: Low-pass of the measured wrench [Hz] (0: none).
+        ik_gain: The differential IK's pull-in gain [1/s].
+        joint_kp, joint_kd: The joint position loop's gains (joint side) [N·m/rad, N·m·s/rad].
+        joint_ki: Integral gains [N·m/(rad·s)]; all zero: a PD loop.
+    """
+
+    mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
+    damping: list[float] = field(default_factory=lambda: [200.0, 200.0, 200.0, 2e4, 2e4, 2e4])
+    stiffness: list[float] = field(default_factory=lambda: [0.0] * 6)
+    axes: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 1.0, 1.0, 0.0])
+    deadband: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0])
+    filter_hz: float = 100.0
+    ik_gain: float = 100.0
+    joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
+    joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
+    joint_ki: list[float] = field(default_factory=lambda: [0.0] * 6)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_vector("mass", self.mass, size=6, positive=True)
+        for name in ("damping", "stiffness", "axes", "deadband", "joint_kp", "joint_kd", "joint_ki"):
+            check_vector(name, getattr(self, name), size=6, nonnegative=True)
+        check_scalar("filter_hz", self.filter_hz, nonnegative=True)
+        check_scalar("ik_gain", self.ik_gain, positive=True)
+
+
+@dataclass
+class AdmittanceInnerLoop:
+    """The systems ``AddAdmittanceInnerLoop`` added: the admittance ``law`` (its ``pose_offset`` output is
+    [θ (rad, 3); p (m, 3)]), the differential ``ik`` and the ``joint_loop``."""
+
+    law: AdmittanceLaw
+    ik: DampedLeastSquaresIK
+    joint_loop: object
+
+
+def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, config: AdmittanceInnerLoopConfig,
+                           measured_wrench, position_reference, feedforward_torque, R_WE, q_start,
+                           rotation_reference=None, prefix: str = "") -> AdmittanceInnerLoop:  # fmt: skip
+    """Adds admittance law -> DLS IK -> joint position loop and connects it to the station's motor command.
+
+    Args:
+        builder: The DiagramBuilder holding the station.
+        station_system: The station's diagram inside ``builder`` (``joint_state`` in,
+            ``motor_torque_command`` out of the controller).
+        station: The ``Station`` (time step, gear ratios).
+        model: The controller's arm model (with its payload) for the IK.
+        config: The gains; validated here.
+        measured_wrench: Output port of the wrench the law yields to ([τ; f] at the TCP, in W), e.g.
+            ``AddBaseSensorWrenchEstimate(...).wrench``.
+        position_reference: Output port of the nominal TCP position in W [m] (3).
+        feedforward_torque: Output port of the joint-side torque feedforward [N·m] (6), e.g. gravity.
+        R_WE: The TCP orientation the IK holds (a RotationMatrix).
+        q_start: The joint angles the IK starts from [rad] (6).
+        rotation_reference: Optional output port of a reference rotation vector [rad] (3) added to the law's.
+        prefix: Prepended to the added systems' names.
+
+    Returns:
+        AdmittanceInnerLoop.
+    """
+    config.validate()
+    h = station.config.time_step
+    b = builder
+
+    def add(name, system):
+        return b.AddNamedSystem(prefix + name, system)
+
+    law = add("admittance", AdmittanceLaw(config.mass, config.damping, config.stiffness, config.axes, h,
+                                          deadband=config.deadband, filter_hz=config.filter_hz))  # fmt: skip
+    b.Connect(measured_wrench, law.GetInputPort("measured_wrench"))
+    ik = add("differential_ik", DampedLeastSquaresIK(model, R_WE, np.asarray(q_start, float), h, gain=config.ik_gain))
+    split = add("offset_split", Demultiplexer([3, 3]))
+    b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())
+    p_sum = add("position_sum", Adder(2, 3))
+    b.Connect(position_reference, p_sum.get_input_port(0))
+    b.Connect(split.get_output_port(1), p_sum.get_input_port(1))
+    b.Connect(p_sum.get_output_port(), ik.GetInputPort("position_desired"))
+    if rotation_reference is None:
+        b.Connect(split.get_output_port(0), ik.GetInputPort("rotation_offset"))
+    else:
+        theta_sum = add("rotation_sum", Adder(2, 3))
+        b.Connect(rotation_reference, theta_sum.get_input_port(0))
+        b.Connect(split.get_output_port(0), theta_sum.get_input_port(1))
+        b.Connect(theta_sum.get_output_port(), ik.GetInputPort("rotation_offset"))
+    ki = config.joint_ki if any(k > 0 for k in config.joint_ki) else None
+    pd = add("joint_position_loop", JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h,
+                                                      ki=ki))  # fmt: skip
+    b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
+    b.Connect(station_system.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    b.Connect(feedforward_torque, pd.GetInputPort("feedforward_torque"))
+    b.Connect(pd.get_output_port(), station_system.GetInputPort("motor_torque_command"))
+    return AdmittanceInnerLoop(law, ik, pd)

@@ -1,0 +1,232 @@
+"""The EE wrench estimated from a base sensor: the project's central pipeline, as one builder.
+
+Gattringer et al. 2021 §3-§5: the sensor's electronics, the reconstruction of the base wrench
+with the sensor's calibration, the arm's own wrench removed with the robot model, a tare at rest,
+and the EE wrench solver. ``AddBaseSensorWrenchEstimate`` adds that chain to a builder beside a
+station for any of the wrench sources:
+
+- ``load_cells``: the three cells' forces through their bridges (``LoadCellBridges``: noise,
+  offsets, ADC, saturation), the reconstruction h_B,red = (f_Bz, M_Bx, M_By) with the cells'
+  calibration (by default the physical sensor's true one; pass an identified one, e.g. from
+  ``basesense.systems.calibration``), then the reduced compensation, tare and solver;
+- ``spoke_plate``: the plate's eight gauges through its four half bridges (``StrainGaugePlate``),
+  the reconstruction with the plate's exact model calibration (``PlateModelCalibration``), then as
+  for the load cells;
+- ``six_axis``: the six-axis sensor's wrench (the station's ``true_base_wrench``) with its noise
+  (``SixAxisSensorNoise``), the full compensation, tare and the exact solver (no contact point
+  needed: the sensor sees all six components);
+- ``ee_ft``: an ideal EE force/torque sensor: the caller's true contact wrench port, passed on.
+
+The reduced sources (f_Bz, M_Bx, M_By) fix only three combinations of the EE wrench; the solver
+takes a pure force through ``contact_point`` (the paper's eq. 22 with a known contact), or the
+weighted minimum-norm solution of eqs. 24-27 (``solver="min_norm"``). Every stage between the
+sampled electronics and the solver is direct feedthrough, so the estimate has the electronics'
+sample and hold as its only delay.
+
+Frames and sign: the estimate ``F_E_B`` is the wrench of the environment on the EE at Eo,
+expressed in B (Drake order [τ (N·m); f (N)]); with the arm's base frame aligned with W (all the
+stations here) it is also expressed in W.
+
+Example:
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> from basesense.plants.station import MakeStation, StationConfig
+    >>> from basesense.systems.arm_model import ArmModel
+    >>> from basesense.systems.base_sensor_wrench_estimate import (
+    ...     AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig)
+    >>> station = MakeStation(StationConfig(arm="tx90l", mount="load_cells"))
+    >>> b = DiagramBuilder()
+    >>> sd = b.AddNamedSystem("station", station.diagram)
+    >>> est = AddBaseSensorWrenchEstimate(b, sd, station, ArmModel("tx90l"),
+    ...                                   BaseSensorWrenchEstimateConfig(source="load_cells", tare_time=0.1))
+    >>> est.wrench.size(), est.valid.size()
+    (6, 1)
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.primitives import ConstantVectorSource
+
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.systems.arm_model import ArmModel, ModelTcpPosition
+from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
+from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
+from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWrenchSolver
+from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
+from basesense.systems.parameter_switch import ParameterSwitch
+from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
+from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate, StrainGaugePlateConfig
+from basesense.systems.tare import Tare
+
+SOURCES = ("load_cells", "spoke_plate", "six_axis", "ee_ft")
+#: The station mount each base source reads.
+MOUNT_OF_SOURCE = {"load_cells": "load_cells", "spoke_plate": "spoke_plate", "six_axis": "six_axis"}
+COMPENSATIONS = ("quasi_static", "dynamics")
+SOLVERS = ("contact_point", "min_norm")
+
+
+@dataclass
+class BaseSensorWrenchEstimateConfig:
+    """What the estimate is made of.
+
+    Attributes:
+        source: load_cells, spoke_plate, six_axis or ee_ft (module docstring).
+        compensation: The arm's own wrench by ``quasi_static`` (gravity) or ``dynamics`` (gravity and
+            momentum; needs a ``joint_acceleration`` port passed to the builder).
+        tare_time: When the tare reads the compensated wrench at rest [s]; None: no tare.
+        solver: Reduced sources: ``contact_point`` (a pure force through ``contact_point``) or
+            ``min_norm`` (eqs. 24-27 with the paper's weights).
+        contact_point: p_EoC_B, the contact from Eo in B [m] (3) (``contact_point`` solver).
+        load_cell_bridges: The cells' electronics (``seed`` = the physical sensor).
+        strain_gauge_plate: The plate's electronics (``seed`` = the physical plate).
+        six_axis_noise: The six-axis sensor's noise std [N·m (3), N (3)].
+        six_axis_noise_seed: Seeds that noise.
+    """
+
+    source: str = "load_cells"
+    compensation: str = "quasi_static"
+    tare_time: float | None = None
+    solver: str = "contact_point"
+    contact_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
+    strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
+    six_axis_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
+    six_axis_noise_seed: int = 0
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_choice("source", self.source, SOURCES)
+        check_choice("compensation", self.compensation, COMPENSATIONS)
+        check_choice("solver", self.solver, SOLVERS)
+        if self.tare_time is not None:
+            check_scalar("tare_time", self.tare_time, nonnegative=True)
+        check_vector("contact_point", self.contact_point, size=3)
+        check_vector("six_axis_noise", self.six_axis_noise, size=6, nonnegative=True)
+        self.strain_gauge_plate.validate()
+
+
+@dataclass
+class BaseSensorWrenchEstimate:
+    """What ``AddBaseSensorWrenchEstimate`` added.
+
+    Attributes:
+        wrench: Output port of F_E_B, the environment's wrench on the EE at Eo in B [N·m (3), N (3)].
+        valid: Output port (1): 1 while every channel is live and unsaturated (the reconstruction's
+            flag; the six-axis and ideal sources have no fault model and are always 1).
+        base_wrench: Output port of the measured base wrench: h_B,red (f_Bz [N], M_Bx, M_By [N·m]) for
+            the reduced sources, F_Bo_B [τ; f] for six_axis, None for ee_ft.
+        payload_switch: The ``ParameterSwitch`` choosing the compensation with or without the payload
+            (only with ``free_model``), else None.
+        systems: The systems added, by name.
+    """
+
+    wrench: object
+    valid: object
+    base_wrench: object
+    payload_switch: object = None
+    systems: dict = field(default_factory=dict)
+
+
+def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmModel,
+                                config: BaseSensorWrenchEstimateConfig, *, free_model: ArmModel | None = None,
+                                true_ee_wrench=None, joint_acceleration=None, calibration: dict | None = None,
+                                prefix: str = "") -> BaseSensorWrenchEstimate:  # fmt: skip
+    """Adds the estimate of the EE wrench from the station's base sensor to ``builder``.
+
+    Args:
+        builder: The DiagramBuilder holding the station.
+        station_system: The station's diagram inside ``builder`` (``MakeStation(...).diagram``).
+        station: The ``Station`` (its config gives the mount and the time step, the sampling period).
+        model: The estimator's arm model (with the payload it carries, if any).
+        config: The chain; validated here.
+        free_model: The arm without the payload: both models compensate and ``payload_switch`` picks
+            (set it on while the payload is held).
+        true_ee_wrench: Output port of the true contact wrench at the TCP ([τ; f], W): the ``ee_ft``
+            source's reading.
+        joint_acceleration: Output port of q̈ [rad/s²] (6) for ``compensation="dynamics"``.
+        calibration: The load cells' {"k_w", "d_w"} (per-cell gains [N/V] and offsets [N]); default:
+            the physical sensor's true calibration.
+        prefix: Prepended to the added systems' names (two estimates in one diagram).
+
+    Returns:
+        BaseSensorWrenchEstimate (its ``wrench`` port feeds a controller, e.g. the admittance law).
+
+    Raises:
+        ConfigError: a bad config, a source the station's mount cannot feed, or a missing port.
+    """
+    config.validate()
+    st = station.config
+    h = st.time_step
+    if config.source in MOUNT_OF_SOURCE and st.mount != MOUNT_OF_SOURCE[config.source]:
+        raise ConfigError(f"source: '{config.source}' reads the {MOUNT_OF_SOURCE[config.source]} mount, but "
+                          f"station.mount is {st.mount!r}")  # fmt: skip
+    if config.compensation == "dynamics" and joint_acceleration is None:
+        raise ConfigError("compensation: 'dynamics' needs the joint_acceleration port")
+    if h <= 0:
+        raise ConfigError("station.time_step: the sensor electronics sample at the plant step; it must be > 0")
+    b, sd, systems = builder, station_system, {}
+
+    def add(name, system):
+        systems[name] = b.AddNamedSystem(prefix + name, system)
+        return systems[name]
+
+    if config.source == "ee_ft":
+        if true_ee_wrench is None:
+            raise ConfigError("source: 'ee_ft' (an ideal EE sensor) needs the true_ee_wrench port")
+        valid = add("ee_ft_valid", ConstantVectorSource([1.0]))
+        return BaseSensorWrenchEstimate(true_ee_wrench, valid.get_output_port(), None, None, systems)
+    reduced = config.source != "six_axis"
+    if config.source == "load_cells":
+        bridges = add("load_cell_bridges", LoadCellBridges(config.load_cell_bridges, h))
+        b.Connect(sd.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
+        cal = calibration or config.load_cell_bridges.true_calibration()
+        rec = add("reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"],
+                                                                          st.load_cells.theta1()))  # fmt: skip
+        b.Connect(bridges.GetOutputPort("cell_voltages"), rec.GetInputPort("voltages"))
+    elif config.source == "spoke_plate":
+        bridges = add("plate_bridges", StrainGaugePlate(config.strain_gauge_plate, h))
+        b.Connect(sd.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
+        cal = PlateModelCalibration(st.spoke_plate, config.strain_gauge_plate)
+        rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"]))
+        b.Connect(bridges.GetOutputPort("bridge_voltages"), rec.GetInputPort("voltages"))
+    if reduced:
+        b.Connect(bridges.GetOutputPort("saturated"), rec.GetInputPort("saturated"))
+        measured, valid = rec.GetOutputPort("h_B_red"), rec.GetOutputPort("valid")
+    else:
+        noise = add("six_axis_noise", SixAxisSensorNoise(config.six_axis_noise, h, config.six_axis_noise_seed))
+        b.Connect(sd.GetOutputPort("true_base_wrench"), noise.GetInputPort("wrench"))
+        measured = noise.GetOutputPort("measured_wrench")
+        valid = add("six_axis_valid", ConstantVectorSource([1.0])).get_output_port()
+
+    def compensator(name, arm_model):
+        comp = add(name, BaseWrenchCompensator(arm_model, config.compensation, reduced=reduced))
+        b.Connect(measured, comp.GetInputPort("base_wrench"))
+        b.Connect(sd.GetOutputPort("joint_state"), comp.GetInputPort("joint_state"))
+        if joint_acceleration is not None:
+            b.Connect(joint_acceleration, comp.GetInputPort("joint_acceleration"))
+        return comp.GetOutputPort("external_base_wrench")
+
+    # The arm's own wrench by its model, then (optionally) the tare: what is left is the contact, and the
+    # model only has to be right about the change of the arm's wrench since the tare.
+    external, switch = compensator("compensator", model), None
+    if free_model is not None:  # the controller's model follows the grasp: with the payload while it is held
+        free = compensator("compensator_without_tool", free_model)
+        switch = add("payload_switch", ParameterSwitch(3 if reduced else 6))
+        b.Connect(free, switch.GetInputPort("off"))
+        b.Connect(external, switch.GetInputPort("on"))
+        external = switch.get_output_port()
+    if config.tare_time is not None:
+        tare = add("tare", Tare(3 if reduced else 6, h, config.tare_time))
+        b.Connect(external, tare.get_input_port())
+        external = tare.get_output_port()
+    if not reduced:
+        solver = add("ee_wrench_solver", EEWrenchSolver("full"))
+        b.Connect(external, solver.GetInputPort("base_wrench"))
+    else:
+        solver = add("ee_wrench_solver", EEWrenchSolver(config.solver, PAPER_WEIGHTS_FORCE_FIRST,
+                                                        p_EoC_B=np.asarray(config.contact_point, float)))  # fmt: skip
+        b.Connect(external, solver.GetInputPort("h_B_red"))
+    tcp = add("model_tcp", ModelTcpPosition(model))
+    b.Connect(sd.GetOutputPort("joint_state"), tcp.get_input_port())
+    b.Connect(tcp.get_output_port(), solver.GetInputPort("p_BoEo_B"))
+    return BaseSensorWrenchEstimate(solver.GetOutputPort("F_E_B"), valid, measured, switch, systems)
