@@ -10,14 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from basesense.diagrams.scenarios.insertion import R_WTCP
+from basesense.plants.applied_wrench import AddStepWrenchOnTcp
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
@@ -32,24 +30,6 @@ PUSH_N = np.array([30.0, -20.0, 40.0])  # on the TCP, in W, from T_ON
 T_ON, T_TARE, T_END = 0.3, 0.25, 0.8
 
 
-class _Push(LeafSystem):
-    """A force on the TCP body's TCP point, switched on at T_ON (the plant's applied_spatial_force)."""
-
-    def __init__(self, station):
-        super().__init__()
-        self._index = station.tcp_frame.body().index()
-        self._p = station.tcp_frame.GetFixedPoseInBodyFrame().translation()
-        self.DeclareAbstractOutputPort("forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc)  # fmt: skip
-
-    def _calc(self, context, output):
-        f = ExternallyAppliedSpatialForce()
-        f.body_index, f.p_BoBq_B = self._index, self._p
-        on = context.get_time() >= T_ON
-        f.F_Bq_W = SpatialForce(np.zeros(3), PUSH_N if on else np.zeros(3))
-        output.set_value([f])
-
-
 def _push_run(mount: str, source: str):
     """(estimate F_E_B at T_END, the plant's true base-wrench change from T_TARE to T_END, p_BoEo_B)."""
     model = ArmModel("tx90l")
@@ -57,8 +37,7 @@ def _push_run(mount: str, source: str):
     station = MakeStation(StationConfig(arm="tx90l", mount=mount, friction_enabled=False, q0=q0.tolist()))
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
-    push = b.AddSystem(_Push(station))
-    b.Connect(push.get_output_port(), sd.GetInputPort("applied_spatial_force"))
+    AddStepWrenchOnTcp(b, sd, station, np.r_[0.0, 0.0, 0.0, PUSH_N], T_ON)
     estimate = AddBaseSensorWrenchEstimate(b, sd, station, model, BaseSensorWrenchEstimateConfig(
         source=source, tare_time=T_TARE))  # a pure force through the TCP (contact_point 0)
     zero = b.AddSystem(ConstantVectorSource(np.zeros(6)))

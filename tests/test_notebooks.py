@@ -1,11 +1,12 @@
 """Every notebook runs (short horizons) and is committed with outputs cleared."""
 
-import os
 from pathlib import Path
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
+
+from basesense.diagrams.analysis.runtime import SHORT_ENV
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
@@ -23,7 +24,6 @@ def test_notebook_outputs_cleared(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_runs(path, monkeypatch):
     root = str(path.parents[1])
-    monkeypatch.setenv("BASESENSE_SHORT", "1")
-    monkeypatch.setenv("PYTHONPATH", root + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    monkeypatch.setenv(SHORT_ENV, "1")
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": root}}).execute()

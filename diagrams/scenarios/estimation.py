@@ -37,17 +37,15 @@ import copy
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
+from basesense.plants.applied_wrench import StepWrench
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
@@ -113,24 +111,6 @@ class EstimationScenario:
             raise ConfigError("compensation: 'linear' (eq. 20) is a reduced-wrench model; use mount load_cells")
         if self.duration <= self.t_on + self.settle:
             raise ConfigError("duration: must exceed t_on + settle")
-
-
-class _StepWrench(LeafSystem):
-    """The known wrench on the TCP body from t_on (abstract output for the plant)."""
-
-    def __init__(self, body_index, p_BoBq_B, F_W, t_on):
-        super().__init__()
-        self._args = (body_index, np.asarray(p_BoBq_B, float), np.asarray(F_W, float), float(t_on))
-        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc)  # fmt: skip
-
-    def _calc(self, context, output) -> None:
-        body, p, F, t_on = self._args
-        f = ExternallyAppliedSpatialForce()
-        f.body_index, f.p_BoBq_B = body, p
-        on = context.get_time() >= t_on
-        f.F_Bq_W = SpatialForce(F[:3] * on, F[3:] * on)
-        output.set_value([f])
 
 
 def _lowpass(x: np.ndarray, h: float, f_hz: float) -> np.ndarray:
@@ -202,9 +182,9 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     sd = station.diagram
     b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    load = b.AddSystem(_StepWrench(station.tcp_frame.body().index(),
-                                   station.tcp_frame.GetFixedPoseInBodyFrame().translation(),
-                                   scenario.ee_wrench, scenario.t_on))  # fmt: skip
+    load = b.AddSystem(StepWrench(station.tcp_frame.body().index(),
+                                  station.tcp_frame.GetFixedPoseInBodyFrame().translation(),
+                                  scenario.ee_wrench, scenario.t_on))  # fmt: skip
     b.Connect(load.get_output_port(), sd.GetInputPort("applied_spatial_force"))
     names = ["joint_state", "true_base_wrench", "true_joint_torque", "measured_motor_torque"]
     if st_cfg.mount == "load_cells":
