@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import Cylinder
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
@@ -124,6 +125,15 @@ def AddCompliantMount(
     I_cm = UnitInertia.SolidCylinder(top_radius, thickness, [0, 0, 1]) * top_mass
     M_top = SpatialInertia.MakeFromCentralInertia(top_mass, [0, 0, -thickness / 2], I_cm)
     top = plant.AddRigidBody(f"{name}_top", instance, M_top)
+    if plant.geometry_source_is_registered():  # illustration only: the mounting plate and a pedestal under it
+        plate = np.array([0.45, 0.47, 0.5, 1.0])
+        plant.RegisterVisualGeometry(top, RigidTransform([0.0, 0.0, -thickness / 2]), Cylinder(top_radius, thickness),
+                                     f"{name}_plate_visual", plate)  # fmt: skip
+        pedestal_top = (X_WBo @ RigidTransform(p_BoCo_B)).translation()[2] - 0.01
+        if pedestal_top > 0.02:
+            X_WP = RigidTransform(X_WBo.translation() * [1.0, 1.0, 0.0] + [0.0, 0.0, pedestal_top / 2])
+            plant.RegisterVisualGeometry(plant.world_body(), X_WP, Cylinder(0.8 * top_radius, pedestal_top),
+                                         f"{name}_pedestal_visual", np.array([0.3, 0.3, 0.32, 1.0]))  # fmt: skip
     world_C = plant.AddFrame(
         FixedOffsetFrame(f"{name}_rest_C", plant.world_frame(), X_WBo @ RigidTransform(p_BoCo_B))
     )

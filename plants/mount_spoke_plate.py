@@ -26,7 +26,7 @@ the Hermite shape functions of the element (exact within beam theory for end loa
 Example:
     >>> from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
     >>> k = SpokePlateMountConfig().stiffness()
-    >>> k.translational[2] > 1e6
+    >>> bool(k.translational[2] > 1e6)
     True
 """
 

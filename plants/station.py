@@ -38,6 +38,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
@@ -316,6 +317,8 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     if config.tool.mass > 0:
         G = SpatialInertia.SolidSphereWithMass(config.tool.mass, config.tool.radius)
         tool = plant.AddRigidBody("tool", arm_instance, G)
+        plant.RegisterVisualGeometry(tool, RigidTransform(), Sphere(config.tool.radius), "tool_visual",
+                                     np.array([0.3, 0.5, 0.8, 1.0]))  # fmt: skip
         plant.WeldFrames(tcp_frame, tool.body_frame(), RigidTransform(config.tool.p_TcpToolcm))
     arm_joints = [plant.GetJointByName(f"joint_{i + 1}", arm_instance) for i in range(6)]
     motors = [plant.GetJointActuatorByName(f"joint_{i + 1}_motor", arm_instance)

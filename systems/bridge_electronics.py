@@ -16,7 +16,7 @@ Example:
     >>> from basesense.systems.bridge_electronics import BridgeChannelConfig, Digitize
     >>> cfg = BridgeChannelConfig(noise_density=0.0)
     >>> v, clipped = Digitize(np.array([1e-3, 0.1]), cfg, np.zeros(2))
-    >>> bool(clipped[1]), abs(v[0] - 1e-3) < cfg.lsb_at_bridge()
+    >>> bool(clipped[1]), bool(abs(v[0] - 1e-3) < cfg.lsb_at_bridge())
     (True, True)
 """
 

@@ -18,7 +18,7 @@ Example:
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.chain_sensor_estimator import FromChainSensor
     >>> tau, F_E = FromChainSensor(ArmModel("tx90l"), 3, np.zeros(6), np.zeros(6))
-    >>> np.isnan(tau[:3]).all()
+    >>> bool(np.isnan(tau[:3]).all())
     True
 """
 

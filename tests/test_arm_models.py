@@ -9,6 +9,7 @@ from basesense.plants.arm_specs import PUMA560_DH, TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, dh_flange_pose
 from basesense.plants.models.generate_urdfs import MODELS, calibration_grid_max_torque, gravity_torques, urdf_text
 from basesense.plants.mount_modes import LockedArmUrdf
+from basesense.plants.station import MakeStation, StationConfig, ToolConfig
 
 
 def _plant(arm):
@@ -103,3 +104,16 @@ def test_locked_urdf_matches_posed_arm():
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q)
     np.testing.assert_allclose(X, plant.GetFrameByName("tcp").CalcPoseInWorld(ctx).GetAsMatrix4(), atol=1e-12)
+
+
+@pytest.mark.parametrize("arm", ["puma560", "tx90l"])
+def test_every_arm_body_and_the_mount_plate_can_be_seen(arm):
+    """Meshcat shows the robot: every body of the arm, the mount's plate and the tool carry visual geometry,
+    and none of it collides (illustration role only)."""
+    st = MakeStation(StationConfig(arm=arm, mount="load_cells", tool=ToolConfig(mass=2.0)))
+    plant = st.plant
+    bodies = [plant.get_body(i) for i in plant.GetBodyIndices(st.arm_instance)]
+    blind = [b.name() for b in bodies if not plant.GetVisualGeometriesForBody(b)]
+    assert not blind, f"{arm}: bodies without visual geometry: {blind}"
+    assert plant.GetVisualGeometriesForBody(st.mount.top_body)
+    assert all(not plant.GetCollisionGeometriesForBody(b) for b in bodies)

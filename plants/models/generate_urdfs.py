@@ -4,6 +4,20 @@ Run ``python -m basesense.plants.models.generate_urdfs`` after changing a number
 suite checks that the committed URDFs equal what this script writes. With
 ``--effort-check`` it prints the static gravity torques over the calibration grid of
 Gattringer et al. 2021 §4.4 that the TX90L J2/J3 effort limits are derived from.
+
+Visual geometry (illustration only: no collision, no effect on the dynamics) is sized from each
+link's kinematics: a sphere at the link's origin (its joint housing, radius from the link's mass)
+and a cylinder from there to the origin of every joint and frame the link carries; the flange is a
+disc, the gripper a box, the TCP a small marker sphere.
+
+Example:
+    >>> from basesense.plants.arm_specs import arm_spec
+    >>> from basesense.plants.models.generate_urdfs import urdf_text
+    >>> text = urdf_text(arm_spec("tx90l"))
+    >>> text.count("<visual>") >= text.count("<link ")  # every link drawn
+    True
+    >>> all(f'<link name="{n}">' in text for n in ("base_link", "link_6", "tcp"))
+    True
 """
 
 from __future__ import annotations
@@ -12,6 +26,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from basesense.plants.arm_specs import ArmSpec, LinkSpec, arm_spec
 from basesense.plants.chain_kinematics import link_poses
@@ -40,6 +55,64 @@ def _inertial(link: LinkSpec) -> str:
     )
 
 
+#: Link colours (RGBA): the TX90L in Stäubli's yellow, the PUMA in grey; fixtures darker.
+COLOURS = {"tx90l": "1 0.78 0.1 1", "puma560": "0.72 0.72 0.74 1"}
+FIXTURE_COLOUR = "0.25 0.25 0.28 1"
+
+
+def _radius(mass: float) -> float:
+    """Visual radius of a link [m] from its mass [kg]: 2.5 cm per kg^(1/3), 2-9 cm."""
+    return float(np.clip(0.025 * max(mass, 0.0) ** (1.0 / 3.0), 0.02, 0.09))
+
+
+def _visual(geometry: str, xyz, rpy, rgba: str) -> str:
+    return (f'    <visual>\n      <origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>\n'
+            f'      <geometry>{geometry}</geometry>\n'
+            f'      <material><color rgba="{rgba}"/></material>\n    </visual>\n')
+
+
+def _segment(p, r: float, rgba: str) -> str:
+    """A cylinder of radius r from the link origin to p (in the link frame)."""
+    p = np.asarray(p, float)
+    length = float(np.linalg.norm(p))
+    if length < 1e-6:
+        return ""
+    z = p / length
+    axis = np.cross([0.0, 0.0, 1.0], z)
+    s, c = np.linalg.norm(axis), float(z[2])
+    if s < 1e-12:
+        R = RotationMatrix() if c > 0 else RotationMatrix.MakeXRotation(np.pi)
+    else:
+        R = RotationMatrix(_axis_angle(axis / s, np.arctan2(s, c)))
+    rpy = RollPitchYaw(R).vector()
+    return _visual(f'<cylinder radius="{_f(r)}" length="{_f(length)}"/>', p / 2, rpy, rgba)
+
+
+def _axis_angle(k, angle: float) -> np.ndarray:
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _link_visuals(spec: ArmSpec, link: LinkSpec) -> str:
+    rgba = COLOURS.get(spec.name, FIXTURE_COLOUR)
+    r = _radius(link.mass)
+    children = [j.p_PJ for j in spec.joints if j.parent == link.name]
+    children += [fr.p_PF for fr in spec.fixed_frames if fr.parent == link.name]
+    out = _visual(f'<sphere radius="{_f(r)}"/>', np.zeros(3), np.zeros(3), rgba)
+    return out + "".join(_segment(p, 0.75 * r, rgba) for p in children)
+
+
+def _frame_visuals(spec: ArmSpec, name: str) -> str:
+    if name == spec.tcp:
+        return _visual('<sphere radius="0.008"/>', np.zeros(3), np.zeros(3), "0.9 0.1 0.1 1")
+    if name == spec.flange:
+        return _visual('<cylinder radius="0.04" length="0.01"/>', [0.0, 0.0, -0.005], np.zeros(3), FIXTURE_COLOUR)
+    children = [fr.p_PF for fr in spec.fixed_frames if fr.parent == name]  # a gripper: a box out to its TCP
+    depth = max([float(np.linalg.norm(p)) for p in children] + [0.05])
+    return _visual(f'<box size="0.08 0.06 {_f(0.6 * depth)}"/>', [0.0, 0.0, 0.3 * depth], np.zeros(3),
+                   FIXTURE_COLOUR)
+
+
 def urdf_text(spec: ArmSpec) -> str:
     """URDF text of an arm spec (Drake extensions for rotor inertia and gear ratio)."""
     out = [
@@ -49,7 +122,7 @@ def urdf_text(spec: ArmSpec) -> str:
         f'<robot name="{spec.name}" xmlns:drake="http://drake.mit.edu">\n',
     ]
     for link in [spec.base, *spec.links]:
-        out.append(f'  <link name="{link.name}">\n{_inertial(link)}  </link>\n')
+        out.append(f'  <link name="{link.name}">\n{_inertial(link)}{_link_visuals(spec, link)}  </link>\n')
     for j in spec.joints:
         out.append(
             f'  <joint name="{j.name}" type="revolute">\n'
@@ -62,7 +135,7 @@ def urdf_text(spec: ArmSpec) -> str:
         )
     for fr in spec.fixed_frames:
         body = _inertial(fr.link) if fr.link is not None else ""
-        out.append(f'  <link name="{fr.name}">\n{body}  </link>\n')
+        out.append(f'  <link name="{fr.name}">\n{body}{_frame_visuals(spec, fr.name)}  </link>\n')
         out.append(
             f'  <joint name="{fr.name}_weld" type="fixed">\n'
             f'    <parent link="{fr.parent}"/>\n    <child link="{fr.name}"/>\n'

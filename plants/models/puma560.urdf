@@ -8,6 +8,11 @@
       <mass value="30"/>
       <inertia ixx="1.008" iyy="1.008" izz="0.216" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.077680812648846465"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_1">
     <inertial>
@@ -15,6 +20,16 @@
       <mass value="1"/>
       <inertia ixx="0.17499999999999999" iyy="0.34999999999999998" izz="0.17499999999999999" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.025000000000000001"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.33591500000000002" rpy="0 -0 0"/>
+      <geometry><cylinder radius="0.018750000000000003" length="0.67183000000000004"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_2">
     <inertial>
@@ -22,6 +37,16 @@
       <mass value="17.399999999999999"/>
       <inertia ixx="0.13" iyy="0.52400000000000002" izz="0.53900000000000003" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.064782309223490597"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.21590000000000001 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.048586731917617948" length="0.43180000000000002"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_3">
     <inertial>
@@ -29,6 +54,16 @@
       <mass value="4.7999999999999998"/>
       <inertia ixx="0.073499999999999996" iyy="0.085999999999999993" izz="0.012500000000000001" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.042171633265087466"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.010149999999999999 0 0.075024999999999994" rpy="0 0.13447179528216183 0"/>
+      <geometry><cylinder radius="0.031628724948815599" length="0.15141694918337245"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_4">
     <inertial>
@@ -36,6 +71,16 @@
       <mass value="0.81999999999999995"/>
       <inertia ixx="0.0018" iyy="0.0012999999999999999" izz="0.0018" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.023399754057852894"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.21590000000000001" rpy="0 -0 0"/>
+      <geometry><cylinder radius="0.01754981554338967" length="0.43180000000000002"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_5">
     <inertial>
@@ -43,6 +88,11 @@
       <mass value="0.34000000000000002"/>
       <inertia ixx="0.00029999999999999997" iyy="0.00040000000000000002" izz="0.00029999999999999997" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <link name="link_6">
     <inertial>
@@ -50,6 +100,11 @@
       <mass value="0.089999999999999997"/>
       <inertia ixx="0.00014999999999999999" iyy="0.00014999999999999999" izz="4.0000000000000003e-05" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material><color rgba="0.72 0.72 0.74 1"/></material>
+    </visual>
   </link>
   <joint name="joint_1" type="revolute">
     <parent link="base_link"/>
@@ -100,6 +155,11 @@
     <dynamics damping="0.21582325327320001"/>
   </joint>
   <link name="flange">
+    <visual>
+      <origin xyz="0 0 -0.0050000000000000001" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.01"/></geometry>
+      <material><color rgba="0.25 0.25 0.28 1"/></material>
+    </visual>
   </link>
   <joint name="flange_weld" type="fixed">
     <parent link="link_6"/>
@@ -107,6 +167,11 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
   </joint>
   <link name="tcp">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.008"/></geometry>
+      <material><color rgba="0.9 0.1 0.1 1"/></material>
+    </visual>
   </link>
   <joint name="tcp_weld" type="fixed">
     <parent link="flange"/>

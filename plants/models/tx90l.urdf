@@ -8,6 +8,16 @@
       <mass value="21.641342665814324"/>
       <inertia ixx="0.19474964110740123" iyy="0.17660540236296079" izz="0.16459056530571878" ixy="-1.0081252774997476e-05" ixz="-0.0076678008606630797" iyz="-2.0162505549994951e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.069668224484700697"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.23899999999999999" rpy="0 -0 0"/>
+      <geometry><cylinder radius="0.052251168363525523" length="0.47799999999999998"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_1">
     <inertial>
@@ -15,6 +25,16 @@
       <mass value="34.144324063674475"/>
       <inertia ixx="0.44824879088637776" iyy="0.4213136997221395" izz="0.3167146534298757" ixy="0.033266117906936669" ixz="0.047974665705657983" iyz="0.063840541322949002"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.081104729819680199"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.025000000000000001 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.060828547364760149" length="0.050000000000000003"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_2">
     <inertial>
@@ -22,6 +42,16 @@
       <mass value="28.935004040990588"/>
       <inertia ixx="1.2000864440895846" iyy="1.2615336960037491" izz="0.12069880697393477" ixy="1.0081252774997476e-05" ixz="-1.6130004439995961e-05" iyz="-0.0075931995901280984"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.076750496059520001"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0.025000000000000001 0.25" rpy="-0.099668652491162024 -0 0"/>
+      <geometry><cylinder radius="0.057562872044640001" length="0.50249378105604448"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_3">
     <inertial>
@@ -29,6 +59,11 @@
       <mass value="15.124915635832043"/>
       <inertia ixx="0.11876119019058026" iyy="0.11469239657059127" izz="0.069098922770387705" ixy="0" ixz="2.0162505549994951e-06" iyz="-0.0074036720379581462"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.061825978089278838"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_4">
     <inertial>
@@ -36,6 +71,16 @@
       <mass value="12.945193534584854"/>
       <inertia ixx="0.20968804146939249" iyy="0.19916926232396012" izz="0.038451914334395376" ixy="6.0487516649984854e-06" ixz="-0.0027804095153443039" iyz="-1.4113753884996466e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.058700642919618219"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.27500000000000002" rpy="0 -0 0"/>
+      <geometry><cylinder radius="0.044025482189713666" length="0.55000000000000004"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_5">
     <inertial>
@@ -43,6 +88,16 @@
       <mass value="1.1467626656615129"/>
       <inertia ixx="0.0021856156016194523" iyy="0.0022642493732644331" izz="0.00077222396256480656" ixy="0" ixz="0" iyz="2.0162505549994951e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.026167638039425352"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.050000000000000003" rpy="0 -0 0"/>
+      <geometry><cylinder radius="0.019625728529569016" length="0.10000000000000001"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <link name="link_6">
     <inertial>
@@ -50,6 +105,11 @@
       <mass value="0.062457393442219365"/>
       <inertia ixx="2.4195006659993942e-05" iyy="2.2178756104994445e-05" izz="4.435751220998889e-05" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material><color rgba="1 0.78 0.1 1"/></material>
+    </visual>
   </link>
   <joint name="joint_1" type="revolute">
     <parent link="base_link"/>
@@ -100,6 +160,11 @@
     <dynamics damping="0.29999999999999999"/>
   </joint>
   <link name="flange">
+    <visual>
+      <origin xyz="0 0 -0.0050000000000000001" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.01"/></geometry>
+      <material><color rgba="0.25 0.25 0.28 1"/></material>
+    </visual>
   </link>
   <joint name="flange_weld" type="fixed">
     <parent link="link_6"/>
@@ -112,6 +177,11 @@
       <mass value="6"/>
       <inertia ixx="0.014999999999999999" iyy="0.014999999999999999" izz="0.0075000000000000015" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.014999999999999999" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.06 0.029999999999999999"/></geometry>
+      <material><color rgba="0.25 0.25 0.28 1"/></material>
+    </visual>
   </link>
   <joint name="gripper_weld" type="fixed">
     <parent link="flange"/>
@@ -119,6 +189,11 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
   </joint>
   <link name="tcp">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.008"/></geometry>
+      <material><color rgba="0.9 0.1 0.1 1"/></material>
+    </visual>
   </link>
   <joint name="tcp_weld" type="fixed">
     <parent link="flange"/>
