@@ -10,6 +10,12 @@ model file, [DER] derived here, [EST] estimate.
 
 Units: m, rad, kg, kg·m², N·m, rad/s.
 
+Example:
+    >>> from basesense.plants.arm_specs import arm_spec
+    >>> spec = arm_spec("tx90l")
+    >>> len(spec.joints), spec.tcp
+    (6, 'tcp')
+
 PUMA 560 (Corke & Armstrong-Hélouvry 1994 consensus set, standard DH, as in
 robotics-toolbox-python ``models/DH/Puma560.py``):
 

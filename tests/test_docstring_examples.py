@@ -43,11 +43,16 @@ def test_docstring_examples_run(name, tmp_path, monkeypatch):
     assert result.failed == 0, f"{name}: {result.failed} of {result.attempted} docstring examples failed"
 
 
-def test_every_public_builder_and_system_has_an_example():
-    """Drake's idiom: a public ``Add…``/``Make…`` builder, a LeafSystem or a ``*Config`` module shows its use."""
-    missing = []
+def test_every_module_shows_its_use_and_every_package_says_what_it_holds():
+    """Every module's docstring has a runnable example (Drake's idiom for public builders and systems);
+    every package's docstring says what the folder holds (the layers a reader sees in the tree)."""
+    missing, silent = [], []
     for name in MODULES:
         module = importlib.import_module(name)
-        if name.count(".") >= 2 and not (module.__doc__ and ">>>" in module.__doc__):
+        if module.__file__.endswith("__init__.py"):
+            if not (module.__doc__ and len(module.__doc__.strip()) > 40):
+                silent.append(name)
+        elif not (module.__doc__ and ">>>" in module.__doc__):
             missing.append(name)
     assert not missing, f"modules without a docstring example: {missing}"
+    assert not silent, f"packages without a docstring: {silent}"

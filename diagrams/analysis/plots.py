@@ -16,20 +16,23 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 STATUS_COLORS = {"ok": "tab:green", "unstable": "tab:red", "failed": "tab:gray"}
 
 
-def SaveFigure(fig, path, dpi: int = 110) -> Path:
-    """Lays out, writes (PNG) and closes a matplotlib figure; returns the path."""
+def SaveFigure(fig, path=None, dpi: int = 110) -> Figure:
+    """Lays out a matplotlib figure and, with a ``path``, writes it (PNG) and closes it (pyplot forgets it;
+    the Figure still displays and saves). Returns the Figure: every Plot function of the library ends here,
+    so a notebook shows what it returns and a script passes a path."""
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    if path is not None:
+        fig.savefig(Path(path), dpi=dpi)
+        plt.close(fig)
+    return fig
 
 
-def PlotEigenvalues(lin, path) -> Path:
+def PlotEigenvalues(lin, path=None) -> Figure:
     """z-plane (with the unit circle) or s-plane eigenvalues of a Linearization; writes PNG."""
     lam = lin.eigenvalues()
     fig, ax = plt.subplots(figsize=(5.5, 5))
@@ -52,7 +55,7 @@ def PlotEigenvalues(lin, path) -> Path:
     return SaveFigure(fig, path)
 
 
-def PlotBode(lin, path, max_pairs: int = 6) -> Path:
+def PlotBode(lin, path=None, max_pairs: int = 6) -> Figure:
     """Magnitude and phase from each input channel to each output channel (first pairs); PNG."""
     pairs = [(i, j) for j in range(len(lin.inputs)) for i in range(len(lin.outputs))][:max_pairs]
     fmax = 0.5 / lin.time_step if lin.time_step > 0 else 1e3
@@ -88,7 +91,7 @@ def StabilityBoundary1D(x: np.ndarray, radius: np.ndarray) -> list[float]:
     return out
 
 
-def PlotSweep1D(result, key: str, metric: str, path) -> Path:
+def PlotSweep1D(result, key: str, metric: str, path=None) -> Figure:
     """A metric along one swept field, coloured by status, with the linearized boundary; PNG."""
     rows = [r for r in result.rows if isinstance(r[key], int | float)]
     x = np.array([r[key] for r in rows], float)
@@ -117,7 +120,7 @@ def PlotSweep1D(result, key: str, metric: str, path) -> Path:
     return SaveFigure(fig, path)
 
 
-def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path) -> Path:
+def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figure:
     """Heatmap of a metric over two swept fields, unstable/failed points marked, boundary contour; PNG."""
     rows = result.rows
     xs = sorted({r[key_x] for r in rows})
@@ -141,7 +144,7 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path) -> Path:
     return SaveFigure(fig, path)
 
 
-def PlotObservability(results: dict, path, title: str = "") -> Path:
+def PlotObservability(results: dict, path=None, title: str = "") -> Figure:
     """Bar chart of the singular values of each sensor layout's map from the EE wrench; PNG.
 
     Args:

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from pydrake.geometry import MeshcatVisualizer
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
@@ -357,7 +358,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     return metrics
 
 
-def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
+def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Figure:
     """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14
     analogue); ``subtasks`` (name -> t_start_s, t_end_s) shades and labels the tool change's subtasks."""
 
@@ -386,7 +387,7 @@ def PlotInsertion(metrics: dict, path, subtasks: dict | None = None) -> None:
     a1.set_title(f"{what}, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
                  f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
                  f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
-    SaveFigure(fig, path)
+    return SaveFigure(fig, path)
 
 
 #: The scalar metrics of one insertion (the sweep's columns).

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, ConstantVectorSource, LinearSystem, LogVectorOutput
@@ -216,7 +217,7 @@ def AnalyticLimit(position_loop: str = "delay", pole: float = 0.8, lag: int = 0)
     return 2.0 / (1.0 - (pole if position_loop == "first_order" else 0.0))
 
 
-def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path) -> None:
+def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path=None) -> Figure:
     """The contact force vs time against f_d (needs ``SimulatePressLoop(..., with_logs=True)``)."""
 
     t, F = np.asarray(metrics["logs"]["t"]), np.asarray(metrics["logs"]["force"])
@@ -232,7 +233,7 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path) -> None:
     ax.set_ylabel("contact force [N]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    SaveFigure(fig, path)
+    return SaveFigure(fig, path)
 
 
 def _run(config: PressLoopScenario) -> dict:

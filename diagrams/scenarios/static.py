@@ -20,6 +20,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
@@ -293,7 +294,7 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
     return metrics, logs
 
 
-def PlotBaseWrench(logs: dict, metrics: dict, path=None):
+def PlotBaseWrench(logs: dict, metrics: dict, path=None) -> Figure:
     """The logged true base wrench with the expected values dotted (``RunStatic``'s logs and metrics);
     a matplotlib Figure, also written as PNG to ``path`` if given."""
     t, w = logs["true_base_wrench"]
@@ -312,7 +313,7 @@ def PlotBaseWrench(logs: dict, metrics: dict, path=None):
     axes[0].legend(ncol=3)
     axes[1].legend(ncol=3)
     axes[0].set_title(f"{metrics['arm']} on {metrics['mount']}: true base wrench (dotted: expected)")
-    return SaveFigure(fig, path, dpi=100) if path is not None else fig
+    return SaveFigure(fig, path, dpi=100)
 
 
 def _hold_run(config: StaticScenario) -> dict:

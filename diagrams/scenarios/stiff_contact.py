@@ -35,6 +35,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
@@ -272,7 +273,7 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
     return {"largest_settling": lo, "smallest_failing": hi, "runs": n}
 
 
-def PlotStiffContact(metrics: dict, path) -> None:
+def PlotStiffContact(metrics: dict, path=None) -> Figure:
     """Contact force and TCP height vs time (needs ``RunStiffContact(..., with_logs=True)``)."""
 
     t = np.asarray(metrics["logs"]["t"])
@@ -288,7 +289,7 @@ def PlotStiffContact(metrics: dict, path) -> None:
                  f"error {metrics.get('steady_state_error_N', float('nan')):.2f} N", fontsize=9)  # fmt: skip
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    SaveFigure(fig, path)
+    return SaveFigure(fig, path)
 
 
 def PressingOperatingPoint(s: StiffContactScenario, settle_ratio: float = 3.0) -> dict:

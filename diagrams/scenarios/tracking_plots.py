@@ -11,10 +11,10 @@ Example:
     >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
 """
 
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.plots import SaveFigure
 
@@ -26,7 +26,7 @@ def _series(metrics: dict, name: str):
     return np.asarray(t), np.asarray(x)
 
 
-def PlotJointTracking(runs: dict, path, joint: int | None = None, paper: dict | None = None) -> Path:
+def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: dict | None = None) -> Figure:
     """Reference and true angle (offset from the start, deg) above the error (deg), per controller."""
     first = next(iter(runs.values()))
     j = (joint or int(next(iter(first["joints"])))) - 1
@@ -58,7 +58,7 @@ def PlotJointTracking(runs: dict, path, joint: int | None = None, paper: dict | 
     return SaveFigure(fig, path)
 
 
-def PlotCircle(runs: dict, path) -> Path:
+def PlotCircle(runs: dict, path=None) -> Figure:
     """TCP path in the horizontal plane [µm] about the circle's centre, per controller."""
     fig, ax = plt.subplots(figsize=(6, 6))
     for k, (name, m) in enumerate(runs.items()):
@@ -78,7 +78,7 @@ def PlotCircle(runs: dict, path) -> Path:
     return SaveFigure(fig, path)
 
 
-def PlotTorqueTracking(runs: dict, path) -> Path:
+def PlotTorqueTracking(runs: dict, path=None) -> Figure:
     """Desired and transmitted joint-1 torque, and the motor torque [N·m], per controller."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for k, (name, m) in enumerate(runs.items()):

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.config_overrides import ApplyOverrides
 from basesense.diagrams.analysis.plots import SaveFigure
@@ -139,7 +140,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
 PAPER_ENVELOPE = {"position": (2.5e-4, np.radians(0.2)), "admittance": (1e-3, np.radians(1.0))}
 
 
-def PlotEnvelope(results: dict, path) -> None:
+def PlotEnvelope(results: dict, path=None) -> Figure:
     """Success scatter over the misalignment magnitude (one row per axis, one colour per source), with each
     source's envelope and the paper's two envelopes as vertical lines; ``results`` as InsertionEnvelope's,
     keyed ``sensor/axis``."""
@@ -165,4 +166,4 @@ def PlotEnvelope(results: dict, path) -> None:
         ax.set_ylabel("peak |F| at the TCP [N]")
         ax.legend(fontsize=7, ncol=3)
         ax.grid(alpha=0.3)
-    SaveFigure(fig, path)
+    return SaveFigure(fig, path)
