@@ -259,6 +259,13 @@ def _arm_urdf(arm: str) -> str:
 def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, before_finalize=None) -> Station:
     """Builds the arm-on-mount world described by ``config``.
 
+    The steps, each a function below: the friction in use (``_ResolveFriction``); the plant, the mount
+    and the arm on it (``_AddArmOnMount``); the arm's joints and motors (``_ConfigureMotors``); the
+    friction actuators (``_AddFrictionActuators``); the caller's fixtures and Finalize; then the wiring:
+    actuation through the drive (``_WireActuation``), the actuators' desired states and the friction
+    anchor (``_WireDesiredStates``), the mount's rest (``_WireMount``), the ground truth
+    (``_AddGroundTruth``) and the exported ports (``_ExportPorts``).
+
     Args:
         config: Validated here.
         builder: Optional; when given, systems are added to it and its ports are not
@@ -277,17 +284,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         12
     """
     config.validate()
-    friction = LoadFrictionConfig(config.arm, config.friction_file or None)
-    for name in ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg"):
-        setattr(friction, name, [config.friction_scale * x for x in getattr(friction, name)])
-    if not config.friction_enabled:
-        friction = FrictionConfig(viscous=list(friction.viscous))
-    discrete = config.time_step > 0
-    if not discrete and np.any(friction.has_friction()):
-        raise ConfigError(
-            "friction_enabled: static friction needs a discrete plant; set it false "
-            "for a continuous (time_step: 0) build"
-        )
+    friction = _ResolveFriction(config)
     own_builder = builder is None
     builder = builder or DiagramBuilder()
     plant_config = MultibodyPlantConfig(
@@ -295,17 +292,66 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         use_sampled_output_ports=False, contact_model=config.contact_model,
     )  # fmt: skip
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+    arm = _AddArmOnMount(plant, config)
+    elastic = _ConfigureMotors(plant, config, arm, friction)
+    anchor = _AddFrictionActuators(plant, config, arm, friction)
+    extras = before_finalize(plant, arm.instance, arm.tcp_frame) if before_finalize else {}
+    plant.Finalize()
 
+    wiring = _WireActuation(builder, plant, config, arm, elastic)
+    motor_des = _WireDesiredStates(builder, plant, config, arm, friction, anchor, wiring)
+    _WireMount(builder, plant, config, arm.mount)
+    truth = _AddGroundTruth(builder, plant, config, arm)
+
+    diagram = None
+    if own_builder:
+        diagram = _ExportPorts(builder, plant, scene_graph, config, wiring, motor_des, truth)
+    station = Station(diagram, plant, arm.instance, arm.joints, arm.mount, arm.sensor_frame,
+                      arm.tcp_frame, friction, config, extras, wiring.elastic_motors)  # fmt: skip
+    if diagram is not None:
+        plant.SetDefaultPositions(arm.instance, np.asarray(config.q0, dtype=float))
+    return station
+
+
+def _ResolveFriction(config: StationConfig) -> FrictionConfig:
+    """The friction in use: the arm's file, scaled, or viscous only when friction is off."""
+    friction = LoadFrictionConfig(config.arm, config.friction_file or None)
+    for name in ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg"):
+        setattr(friction, name, [config.friction_scale * x for x in getattr(friction, name)])
+    if not config.friction_enabled:
+        friction = FrictionConfig(viscous=list(friction.viscous))
+    if config.time_step <= 0 and np.any(friction.has_friction()):
+        raise ConfigError(
+            "friction_enabled: static friction needs a discrete plant; set it false "
+            "for a continuous (time_step: 0) build"
+        )
+    return friction
+
+
+@dataclass
+class _Arm:
+    """What ``_AddArmOnMount`` put in the plant."""
+
+    instance: object
+    mount: MountHandles | None
+    sensor_frame: object
+    base_weld: object
+    tcp_frame: object
+    joints: list
+    motors: list
+    spec: object
+
+
+def _AddArmOnMount(plant, config: StationConfig) -> _Arm:
+    """The mount (none for ``ideal``), the arm welded on its sensor frame B, and the station's tool sphere."""
     mount = None
     if config.mount == "ideal":
-        top = plant.world_body()
         sensor_frame = plant.world_frame()
     else:
         mc = config.mount_config()
         mount = AddCompliantMount(plant, "mount", mc.stiffness(), top_mass=mc.top_mass,
                                   p_BoCo_B=mc.p_BoCo_B(), top_radius=mc.top_radius)  # fmt: skip
-        top = mount.top_body
-        sensor_frame = top.body_frame()
+        sensor_frame = mount.top_body.body_frame()
     if config.chain_sensor_link:
         text = InsertChainSensor(Path(_arm_urdf(config.arm)).read_text(), config.chain_sensor_link)
         arm_instance = Parser(plant).AddModelsFromString(text, "urdf")[0]
@@ -320,72 +366,101 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         plant.RegisterVisualGeometry(tool, RigidTransform(), Sphere(config.tool.radius), "tool_visual",
                                      np.array([0.3, 0.5, 0.8, 1.0]))  # fmt: skip
         plant.WeldFrames(tcp_frame, tool.body_frame(), RigidTransform(config.tool.p_TcpToolcm))
-    arm_joints = [plant.GetJointByName(f"joint_{i + 1}", arm_instance) for i in range(6)]
-    motors = [plant.GetJointActuatorByName(f"joint_{i + 1}_motor", arm_instance)
-              for i in range(6)]  # fmt: skip
-    for joint, b in zip(arm_joints, friction.viscous, strict=True):
+    joints = [plant.GetJointByName(f"joint_{i + 1}", arm_instance) for i in range(6)]
+    motors = [plant.GetJointActuatorByName(f"joint_{i + 1}_motor", arm_instance) for i in range(6)]
+    return _Arm(arm_instance, mount, sensor_frame, base_weld, tcp_frame, joints, motors, spec)
+
+
+@dataclass
+class _ElasticJoints:
+    """The joint springs' gains and the rotor inertias moved to the motor side (elastic joints only)."""
+
+    K: np.ndarray
+    D: np.ndarray
+    rotor_B: np.ndarray
+
+
+def _ConfigureMotors(plant, config: StationConfig, arm: _Arm, friction: FrictionConfig) -> _ElasticJoints | None:
+    """Viscous friction as joint damping; with elastic joints the motor actuators become the joint springs;
+    with ``builtin_pd`` actuation the motors get Drake's PD gains."""
+    for joint, b in zip(arm.joints, friction.viscous, strict=True):
         joint.set_default_damping(float(b))
-    elastic = config.elastic_joints.enabled
-    if elastic:
+    elastic = None
+    if config.elastic_joints.enabled:
         # The motor actuator becomes the joint spring (module plants/elastic_joints.py); the rotor
         # inertia moves to ElasticJointMotors.
         K_spring, D_spring = config.elastic_joints.resolved(config.arm)
-        rotor_B = np.array([m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in motors])
-        for motor, k, d in zip(motors, K_spring, D_spring, strict=True):
+        rotor_B = np.array([m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in arm.motors])
+        for motor, k, d in zip(arm.motors, K_spring, D_spring, strict=True):
             motor.set_controller_gains(PdControllerGains(p=float(k), d=float(d)))
             motor.set_effort_limit(SPRING_EFFORT_LIMIT)
             motor.set_default_rotor_inertia(0.0)
+        elastic = _ElasticJoints(K_spring, D_spring, rotor_B)
     if config.actuation == "builtin_pd":
-        for motor, kp, kd in zip(motors, config.builtin_pd_kp, config.builtin_pd_kd,
+        for motor, kp, kd in zip(arm.motors, config.builtin_pd_kp, config.builtin_pd_kd,
                                  strict=True):  # fmt: skip
             motor.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
+    return elastic
 
+
+def _AddFrictionActuators(plant, config: StationConfig, arm: _Arm, friction: FrictionConfig):
+    """Static and Coulomb friction as a second, implicit PD actuator per joint with an effort limit at the
+    breakaway torque (DESIGN: SAP holds it exactly below breakaway). Returns the FrictionAnchor or None."""
     limit, _ = friction.limit_and_bias()
     anchor = None
-    if discrete:
-        if not np.any(friction.has_friction()):
-            kp_f, kd_f = np.zeros(6), np.zeros(6)
-        elif friction.stick_model == "anchor":
-            anchor = FrictionAnchor(friction, config.time_step)
-            kp_f, kd_f = anchor.friction_gains()
-        else:
-            kp_f, kd_f = np.zeros(6), np.full(6, friction.damper_gain)
-        for joint, motor, e, kp, kd in zip(arm_joints, motors, limit, kp_f, kd_f, strict=True):
-            act = plant.AddJointActuator(f"{joint.name()}_friction", joint, max(e, 1e-9))
-            # drake 1.51 takes a joint's reflected inertia from the last actuator added to it:
-            # repeat the motor's rotor inertia and gear ratio, or the rotor would vanish from
-            # the mass matrix (test_discrete_station_keeps_the_reflected_rotor_inertia).
-            act.set_default_rotor_inertia(motor.default_rotor_inertia())
-            act.set_default_gear_ratio(motor.default_gear_ratio())
-            # Every friction actuator must be PD-controlled, even where there is no static
-            # friction (e = 0: negligible d, effort 1e-9): in drake 1.51 a joint with two
-            # actuators without PD gains (or with p = d = 0) receives no actuation at all,
-            # so a frictionless joint would ignore its motor (test_station_actuation).
-            act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd) if e > 0 else 1e-9))
-    extras = before_finalize(plant, arm_instance, tcp_frame) if before_finalize else {}
-    plant.Finalize()
+    if config.time_step <= 0:
+        return anchor
+    if not np.any(friction.has_friction()):
+        kp_f, kd_f = np.zeros(6), np.zeros(6)
+    elif friction.stick_model == "anchor":
+        anchor = FrictionAnchor(friction, config.time_step)
+        kp_f, kd_f = anchor.friction_gains()
+    else:
+        kp_f, kd_f = np.zeros(6), np.full(6, friction.damper_gain)
+    for joint, motor, e, kp, kd in zip(arm.joints, arm.motors, limit, kp_f, kd_f, strict=True):
+        act = plant.AddJointActuator(f"{joint.name()}_friction", joint, max(e, 1e-9))
+        # drake 1.51 takes a joint's reflected inertia from the last actuator added to it:
+        # repeat the motor's rotor inertia and gear ratio, or the rotor would vanish from
+        # the mass matrix (test_discrete_station_keeps_the_reflected_rotor_inertia).
+        act.set_default_rotor_inertia(motor.default_rotor_inertia())
+        act.set_default_gear_ratio(motor.default_gear_ratio())
+        # Every friction actuator must be PD-controlled, even where there is no static
+        # friction (e = 0: negligible d, effort 1e-9): in drake 1.51 a joint with two
+        # actuators without PD gains (or with p = d = 0) receives no actuation at all,
+        # so a frictionless joint would ignore its motor (test_station_actuation).
+        act.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd) if e > 0 else 1e-9))
+    return anchor
 
-    nv = plant.num_velocities()
-    arm_v0 = arm_joints[0].velocity_start()
-    to_generalized = np.zeros((nv, 6))
-    to_generalized[arm_v0:arm_v0 + 6, :] = np.eye(6)
 
-    # Arm actuation: [motor (6), friction feedforward (6) = 0].
-    n_arm_act = plant.num_actuated_dofs(arm_instance)
+@dataclass
+class _Wiring:
+    """The systems of the actuation path (``_WireActuation``)."""
+
+    act_mux: object
+    arm_state: object
+    drive: object = None
+    elastic_motors: object = None
+    n_arm_act: int = 6
+
+
+def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _ElasticJoints | None) -> _Wiring:
+    """Arm actuation [motor (6), friction feedforward (6) = 0] from the drive (or the elastic joints' motors,
+    or zero for built-in PD), and the arm's state passed through."""
+    n_arm_act = plant.num_actuated_dofs(arm.instance)
     act_mux = builder.AddNamedSystem("arm_actuation_mux",
                                      Multiplexer([6, n_arm_act - 6] if n_arm_act > 6 else [6]))  # fmt: skip
-    builder.Connect(act_mux.get_output_port(), plant.get_actuation_input_port(arm_instance))
+    builder.Connect(act_mux.get_output_port(), plant.get_actuation_input_port(arm.instance))
     if n_arm_act > 6:
         zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
         builder.Connect(zeros.get_output_port(), act_mux.get_input_port(1))
     drive = elastic_motors = None
     if config.actuation == "drive":
-        G = np.array([m.default_gear_ratio() for m in motors])
-        effort = np.array([j.effort for j in spec.joints])
+        G = np.array([m.default_gear_ratio() for m in arm.motors])
+        effort = np.array([j.effort for j in arm.spec.joints])
         drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step))
-        if elastic:
+        if elastic is not None:
             elastic_motors = builder.AddNamedSystem(
-                "elastic_joint_motors", ElasticJointMotors(K_spring, D_spring, rotor_B, config.time_step))
+                "elastic_joint_motors", ElasticJointMotors(elastic.K, elastic.D, elastic.rotor_B, config.time_step))
             builder.Connect(drive.GetOutputPort("joint_torque"), elastic_motors.GetInputPort("joint_torque"))
             spring_ff = builder.AddNamedSystem("spring_feedforward_zero", ConstantVectorSource(np.zeros(6)))
             builder.Connect(spring_ff.get_output_port(), act_mux.get_input_port(0))
@@ -396,102 +471,117 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
         builder.Connect(motor_ff.get_output_port(), act_mux.get_input_port(0))
 
     arm_state = builder.AddNamedSystem("arm_state_passthrough", MatrixGain(np.eye(12)))
-    builder.Connect(plant.get_state_output_port(arm_instance), arm_state.get_input_port())
-    if elastic:
+    builder.Connect(plant.get_state_output_port(arm.instance), arm_state.get_input_port())
+    if elastic is not None:
         builder.Connect(arm_state.get_output_port(), elastic_motors.GetInputPort("joint_state"))
+    return _Wiring(act_mux, arm_state, drive, elastic_motors, n_arm_act)
 
-    # Desired state of the arm's actuators: [q_d motors, q_d friction, v_d motors, v_d fric].
-    if discrete:
-        motor_des = builder.AddNamedSystem("motor_desired_state_mux", Multiplexer([6, 6]))
-        fric_des_mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([12, 12]))
-        perm = np.zeros((24, 24))
-        for k in range(6):
-            perm[k, k] = 1  # q_d motor
-            perm[6 + k, 12 + k] = 1  # q_d friction
-            perm[12 + k, 6 + k] = 1  # v_d motor
-            perm[18 + k, 18 + k] = 1  # v_d friction
-        permute = builder.AddNamedSystem("desired_state_order", MatrixGain(perm))
-        builder.Connect(fric_des_mux.get_output_port(), permute.get_input_port())
-        builder.Connect(permute.get_output_port(), plant.get_desired_state_input_port(arm_instance))
-        if elastic:
-            builder.Connect(elastic_motors.GetOutputPort("motor_state"), fric_des_mux.get_input_port(0))
-            builder.RemoveSystem(motor_des)
-            motor_des = None
-        elif config.actuation == "drive":
-            zero12 = builder.AddNamedSystem("motor_desired_zero", ConstantVectorSource(np.zeros(12)))
-            builder.Connect(zero12.get_output_port(), fric_des_mux.get_input_port(0))
-            builder.RemoveSystem(motor_des)
-            motor_des = None
-        else:
-            builder.Connect(motor_des.get_output_port(), fric_des_mux.get_input_port(0))
-        to_gf = builder.AddNamedSystem("friction_to_generalized", MatrixGain(to_generalized))
-        builder.Connect(to_gf.get_output_port(), plant.get_applied_generalized_force_input_port())
-        if anchor is not None:
-            builder.AddNamedSystem("friction_anchor", anchor)
-            select = np.zeros((6, n_arm_act))
-            select[:, 6:] = np.eye(6)
-            fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
-            builder.Connect(plant.get_net_actuation_output_port(arm_instance),
-                            fric_effort.get_input_port())  # fmt: skip
-            builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
-            builder.Connect(arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
-            builder.Connect(anchor.GetOutputPort("friction_desired_state"),
-                            fric_des_mux.get_input_port(1))  # fmt: skip
-            builder.Connect(anchor.GetOutputPort("explicit_torque"), to_gf.get_input_port())
-        else:
-            zero = builder.AddNamedSystem("friction_desired_zero", ConstantVectorSource(np.zeros(12)))
-            builder.Connect(zero.get_output_port(), fric_des_mux.get_input_port(1))
-            bias = builder.AddNamedSystem("friction_bias",
-                                          ConstantVectorSource(friction.explicit_torque(np.zeros(6))))  # fmt: skip
-            builder.Connect(bias.get_output_port(), to_gf.get_input_port())
-    else:
+
+def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, friction: FrictionConfig, anchor,
+                       wiring: _Wiring):  # fmt: skip
+    """Desired state of the arm's actuators [q_d motors, q_d friction, v_d motors, v_d friction] and the
+    friction anchor's loop. Returns the built-in PD's desired-state mux (exported) or None."""
+    if config.time_step <= 0:
+        return None
+    nv = plant.num_velocities()
+    arm_v0 = arm.joints[0].velocity_start()
+    to_generalized = np.zeros((nv, 6))
+    to_generalized[arm_v0:arm_v0 + 6, :] = np.eye(6)
+    motor_des = builder.AddNamedSystem("motor_desired_state_mux", Multiplexer([6, 6]))
+    fric_des_mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([12, 12]))
+    perm = np.zeros((24, 24))
+    for k in range(6):
+        perm[k, k] = 1  # q_d motor
+        perm[6 + k, 12 + k] = 1  # q_d friction
+        perm[12 + k, 6 + k] = 1  # v_d motor
+        perm[18 + k, 18 + k] = 1  # v_d friction
+    permute = builder.AddNamedSystem("desired_state_order", MatrixGain(perm))
+    builder.Connect(fric_des_mux.get_output_port(), permute.get_input_port())
+    builder.Connect(permute.get_output_port(), plant.get_desired_state_input_port(arm.instance))
+    if wiring.elastic_motors is not None:
+        builder.Connect(wiring.elastic_motors.GetOutputPort("motor_state"), fric_des_mux.get_input_port(0))
+        builder.RemoveSystem(motor_des)
         motor_des = None
+    elif config.actuation == "drive":
+        zero12 = builder.AddNamedSystem("motor_desired_zero", ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero12.get_output_port(), fric_des_mux.get_input_port(0))
+        builder.RemoveSystem(motor_des)
+        motor_des = None
+    else:
+        builder.Connect(motor_des.get_output_port(), fric_des_mux.get_input_port(0))
+    to_gf = builder.AddNamedSystem("friction_to_generalized", MatrixGain(to_generalized))
+    builder.Connect(to_gf.get_output_port(), plant.get_applied_generalized_force_input_port())
+    if anchor is not None:
+        builder.AddNamedSystem("friction_anchor", anchor)
+        select = np.zeros((6, wiring.n_arm_act))
+        select[:, 6:] = np.eye(6)
+        fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
+        builder.Connect(plant.get_net_actuation_output_port(arm.instance),
+                        fric_effort.get_input_port())  # fmt: skip
+        builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
+        builder.Connect(wiring.arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
+        builder.Connect(anchor.GetOutputPort("friction_desired_state"),
+                        fric_des_mux.get_input_port(1))  # fmt: skip
+        builder.Connect(anchor.GetOutputPort("explicit_torque"), to_gf.get_input_port())
+    else:
+        zero = builder.AddNamedSystem("friction_desired_zero", ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero.get_output_port(), fric_des_mux.get_input_port(1))
+        bias = builder.AddNamedSystem("friction_bias",
+                                      ConstantVectorSource(friction.explicit_torque(np.zeros(6))))  # fmt: skip
+        builder.Connect(bias.get_output_port(), to_gf.get_input_port())
+    return motor_des
 
-    if mount is not None:
-        if plant.num_actuated_dofs(mount.instance):
-            zero6 = builder.AddNamedSystem("mount_actuation_zero", ConstantVectorSource(np.zeros(6)))
-            builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
-        if discrete:
-            zero12m = builder.AddNamedSystem("mount_rest_state", ConstantVectorSource(np.zeros(12)))
-            builder.Connect(zero12m.get_output_port(),
-                            plant.get_desired_state_input_port(mount.instance))  # fmt: skip
 
+def _WireMount(builder, plant, config: StationConfig, mount: MountHandles | None) -> None:
+    """The mount's joints: no actuation, and their PD springs held about the rest state."""
+    if mount is None:
+        return
+    if plant.num_actuated_dofs(mount.instance):
+        zero6 = builder.AddNamedSystem("mount_actuation_zero", ConstantVectorSource(np.zeros(6)))
+        builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
+    if config.time_step > 0:
+        zero12m = builder.AddNamedSystem("mount_rest_state", ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero12m.get_output_port(),
+                        plant.get_desired_state_input_port(mount.instance))  # fmt: skip
+
+
+def _AddGroundTruth(builder, plant, config: StationConfig, arm: _Arm):
+    """The ground-truth system (true base wrench, joint torques, cell forces, gauge strains, ...)."""
+    chain_joint = (plant.GetJointByName(f"ft_sensor_{config.chain_sensor_link}", arm.instance)
+                   if config.chain_sensor_link else None)  # fmt: skip
     truth = builder.AddNamedSystem(
-        "ground_truth", GroundTruth(plant, arm_joints, base_weld, mount, config.mount_config(),
-                                    plant.GetJointByName(f"ft_sensor_{config.chain_sensor_link}", arm_instance)
-                                    if config.chain_sensor_link else None)
+        "ground_truth", GroundTruth(plant, arm.joints, arm.base_weld, arm.mount, config.mount_config(), chain_joint)
     )  # fmt: skip
     builder.Connect(plant.get_reaction_forces_output_port(), truth.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_state_output_port(), truth.GetInputPort("plant_state"))
+    return truth
 
-    diagram = None
-    if own_builder:
-        builder.ExportOutput(arm_state.get_output_port(), "joint_state")
-        # The encoders: motor-side with elastic joints, else on the joint itself.
-        builder.ExportOutput((elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
-                              else arm_state.get_output_port()), "motor_state")  # fmt: skip
-        if elastic_motors is not None:
-            builder.ExportOutput(elastic_motors.GetOutputPort("spring_torque"), "spring_torque")
-        builder.ExportOutput(plant.get_state_output_port(), "plant_state")
-        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
-        builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
-        builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-        builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")  # for visualizers
-        for i in range(truth.num_output_ports()):
-            port = truth.get_output_port(i)
-            builder.ExportOutput(port, port.get_name())
-        if drive is not None:
-            builder.ExportInput(drive.GetInputPort("motor_torque_command"), "motor_torque_command")
-            builder.ExportOutput(drive.GetOutputPort("measured_motor_torque"),
-                                 "measured_motor_torque")  # fmt: skip
-            builder.ExportOutput(drive.GetOutputPort("saturated"), "saturated")
-        elif motor_des is not None:
-            builder.ExportInput(motor_des.get_input_port(0), "desired_position")
-            builder.ExportInput(motor_des.get_input_port(1), "desired_velocity")
-        diagram = builder.Build()
-        diagram.set_name(f"station_{config.arm}_{config.mount}")
-    station = Station(diagram, plant, arm_instance, arm_joints, mount, sensor_frame,
-                      tcp_frame, friction, config, extras, elastic_motors)  # fmt: skip
-    if diagram is not None:
-        plant.SetDefaultPositions(arm_instance, np.asarray(config.q0, dtype=float))
-    return station
+
+def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wiring, motor_des, truth):
+    """Exports the station's ports (module docstring) and builds its diagram."""
+    elastic_motors = wiring.elastic_motors
+    builder.ExportOutput(wiring.arm_state.get_output_port(), "joint_state")
+    # The encoders: motor-side with elastic joints, else on the joint itself.
+    builder.ExportOutput((elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
+                          else wiring.arm_state.get_output_port()), "motor_state")  # fmt: skip
+    if elastic_motors is not None:
+        builder.ExportOutput(elastic_motors.GetOutputPort("spring_torque"), "spring_torque")
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")  # for visualizers
+    for i in range(truth.num_output_ports()):
+        port = truth.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+    if wiring.drive is not None:
+        builder.ExportInput(wiring.drive.GetInputPort("motor_torque_command"), "motor_torque_command")
+        builder.ExportOutput(wiring.drive.GetOutputPort("measured_motor_torque"),
+                             "measured_motor_torque")  # fmt: skip
+        builder.ExportOutput(wiring.drive.GetOutputPort("saturated"), "saturated")
+    elif motor_des is not None:
+        builder.ExportInput(motor_des.get_input_port(0), "desired_position")
+        builder.ExportInput(motor_des.get_input_port(1), "desired_velocity")
+    diagram = builder.Build()
+    diagram.set_name(f"station_{config.arm}_{config.mount}")
+    return diagram
