@@ -40,6 +40,7 @@ import json
 import sys
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from pydrake.geometry import StartMeshcat
 
@@ -493,6 +494,9 @@ def _run_scenario(args) -> int:
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     shown = ", ".join(f"{k} {metrics[k]:.4g}" for k in spec.metrics if isinstance(metrics.get(k), int | float))
     print(f"run {spec.name}: {shown or 'done'} -> {out}")
+    if metrics.get("diverged") is True:  # a report that records divergence instead of raising it
+        print(f"basesense: simulation diverged ({spec.name}; {out / 'metrics.json'} holds the run)", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -659,6 +663,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Entry point; returns the exit code (2 for bad arguments, 1 for a diverged run)."""
+    matplotlib.use("Agg")  # the command line writes PNG files; it never opens a window
     parser = _parser()
 
     def _error(message):

@@ -48,6 +48,11 @@ DEMO_POSES = {
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
 
 
+def _progress(message: str) -> None:
+    """One line per step of the demo, so that six minutes are not silent."""
+    print(f"demo: {message}", flush=True)
+
+
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
     """Runs the static scenario for both arms on every mount, the BSC triangle and the tool change; writes report.md.
 
@@ -67,7 +72,10 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         for mount in MOUNTS:
             scenario = StaticScenario(station=StationConfig(arm=arm, mount=mount, q0=DEMO_POSES[arm]))
             scenario.settle_time = 1.0 if short else 8.0
+            t0 = time.perf_counter()
             metrics, logs = RunStatic(scenario)
+            _progress(f"static {arm} on {mount}: relative error {metrics['base_wrench_relative_error']:.1e} "
+                      f"({time.perf_counter() - t0:.0f} s)")  # fmt: skip
             key = f"{arm}/{mount}"
             results[key] = metrics
             png = f"base_wrench_{arm}_{mount}.png"
@@ -96,14 +104,20 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     wall = {"static": time.perf_counter() - t_start}
     # The insertion envelope (the longest part) runs beside the other sections, on the second core.
     beside = None if short else _StartBeside(_envelope_section, out)
+    if beside is not None:
+        _progress("the insertion envelope runs beside the other sections (progress bars on stderr)")
     parts = {}
     for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
                          ("stability", _stability_section)):  # fmt: skip
+        _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
         wall[key] = time.perf_counter() - t0
+        _progress(f"{key} done ({wall[key]:.0f} s)")
     if beside is not None:
+        _progress("waiting for the insertion envelope ...")
         (envelopes, envelope_lines), wall["envelope (beside the others)"] = _Join(beside)
+        _progress(f"insertion envelope done ({wall['envelope (beside the others)']:.0f} s)")
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
     for key in ("tracking_triangle", "tool_change", "stability"):
@@ -216,7 +230,9 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     envelopes = {}
     for sensor in ("none", "load_cells"):
         envelopes[f"{sensor}/lateral"] = InsertionEnvelope(sensor, "lateral", 4e-4, 2.4e-3, out / "envelope" / sensor,
-                                                           samples=1, rel_tol=0.4)  # fmt: skip
+                                                           samples=1, rel_tol=0.4, progress=True)  # fmt: skip
+        r = envelopes[f"{sensor}/lateral"]
+        _progress(f"envelope {sensor}: ±{r['envelope'] * 1e3:.2f} mm ({r['cycles']} cycles)")
     PlotEnvelope(envelopes, out / "envelope_scatter.png")
     pos, adm = envelopes["none/lateral"], envelopes["load_cells/lateral"]
     lines = [

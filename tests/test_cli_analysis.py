@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from basesense.diagrams.analysis.linearize import LoadNpz
+from basesense.diagrams.analysis.registry import ScenarioNames
 from basesense.diagrams.cli import main
 
 
@@ -62,3 +63,37 @@ def test_bad_calibrate_arguments_exit_2(capsys, tmp_path, monkeypatch):
     assert main(["calibrate", "--sensor", "load_cells", "--seed", "-3", "--out", "x"]) == 2
     err = capsys.readouterr().err.strip()
     assert "seed" in err and len(err.splitlines()) == 1
+
+
+def test_scenarios_lists_every_registered_scenario(capsys):
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == ScenarioNames() and len(lines) >= 11
+
+
+def test_run_drives_any_scenario_from_a_config_file(tmp_path, capsys):
+    config = tmp_path / "press.yaml"
+    config.write_text("ratio: [1.5]\nduration: 1.0\n")
+    assert main(["run", "press_loop", "--config", str(config), "--set", "lag=0", "--out", str(tmp_path / "p")]) == 0
+    metrics = json.loads((tmp_path / "p" / "metrics.json").read_text())
+    # Lange et al.: behind G = z⁻¹ the loop's poles are those of 1 - Ĉ/C: |z| = 0.5 at Ĉ = 1.5 C.
+    assert metrics["spectral_radius"] == pytest.approx(0.5, abs=1e-6)
+    assert (tmp_path / "p" / "press_force.png").is_file()
+    assert "ratio" in (tmp_path / "p" / "config.yaml").read_text()
+    assert "run press_loop" in capsys.readouterr().out
+
+
+def test_run_reports_a_diverged_scenario_with_exit_1(tmp_path, capsys):
+    assert main(["run", "press_loop", "--set", "ratio=[2.5]", "--out", str(tmp_path / "d")]) == 1
+    assert "diverged" in capsys.readouterr().err
+
+
+def test_config_errors_name_the_field_on_every_subcommand(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("toolholder: {clearence: 1.0e-4}\n")
+    assert main(["insert", "--config", str(bad), "--out", str(tmp_path / "i")]) == 2
+    assert "toolholder.clearence: no such field" in capsys.readouterr().err
+    assert main(["run", "nope", "--out", str(tmp_path / "n")]) == 2
+    assert "scenario: 'nope' is not one of" in capsys.readouterr().err
+    assert main(["run", "single_joint", "--config", str(tmp_path / "missing.yaml"), "--out", str(tmp_path)]) == 2
+    assert "no such file" in capsys.readouterr().err

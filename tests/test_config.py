@@ -1,7 +1,11 @@
 """Configuration errors name the field (and the file); the CLI exits 2 with one line."""
 
-import pytest
+from pathlib import Path
 
+import pytest
+import yaml
+
+from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, MakeConfig, ScenarioNames
 from basesense.diagrams.cli import main
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.station import MakeStation, StationConfig
@@ -69,3 +73,27 @@ def test_cli_bad_arguments_exit_2_one_line(argv, match, capsys):
     assert match in err
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
+
+
+SCENARIO_CASES = yaml.safe_load((Path(__file__).parent / "scenarios.yaml").read_text())
+
+
+def test_every_registered_scenario_has_its_cases():
+    assert set(SCENARIO_CASES) == set(ScenarioNames())
+    assert all(set(v) == {"defaults", "everything"} for v in SCENARIO_CASES.values())
+
+
+@pytest.mark.parametrize("name,case", [(n, c) for n in sorted(SCENARIO_CASES) for c in ("defaults", "everything")])
+def test_scenario_configs_round_trip_through_yaml(name, case):
+    """dump -> load -> validate: what a sweep, a worker and a --config file rely on (Drake's typed YAML)."""
+    spec = GetScenario(name)
+    text = yaml.safe_dump(SCENARIO_CASES[name][case])
+    config = MakeConfig(spec, text)  # loaded on the defaults, validated
+    dumped = DumpConfig(config)
+    again = MakeConfig(spec, dumped)
+    assert again == config
+    assert DumpConfig(again) == dumped
+    if case == "defaults":
+        assert config == spec.config_type() and dumped.strip() == "{}"
+    else:  # every field the case sets is in the minimal diff
+        assert set(SCENARIO_CASES[name][case]) <= set(yaml.safe_load(dumped))

@@ -99,6 +99,9 @@ def _holder() -> ToolholderConfig:
                             chamfer_radius=0.002, friction=0.2)  # fmt: skip
 
 
+_LOOP = AdmittanceInnerLoopConfig()
+
+
 @dataclass
 class InsertionScenario:
     """One insertion (subtask 6).
@@ -144,14 +147,15 @@ class InsertionScenario:
     acceleration: float = 0.1
     hold: float = 0.2
     standoff: float = 1e-4
-    joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
-    joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
-    admittance_mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
-    admittance_damping: list[float] = field(default_factory=lambda: [200.0, 200.0, 200.0, 2e4, 2e4, 2e4])
-    admittance_stiffness: list[float] = field(default_factory=lambda: [0.0] * 6)
-    admittance_deadband: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0])
-    admittance_filter_hz: float = 100.0
-    ik_gain: float = 100.0
+    # The inner loop's gains: AdmittanceInnerLoopConfig's defaults are the insertion's.
+    joint_kp: list[float] = field(default_factory=lambda: list(_LOOP.joint_kp))
+    joint_kd: list[float] = field(default_factory=lambda: list(_LOOP.joint_kd))
+    admittance_mass: list[float] = field(default_factory=lambda: list(_LOOP.mass))
+    admittance_damping: list[float] = field(default_factory=lambda: list(_LOOP.damping))
+    admittance_stiffness: list[float] = field(default_factory=lambda: list(_LOOP.stiffness))
+    admittance_deadband: list[float] = field(default_factory=lambda: list(_LOOP.deadband))
+    admittance_filter_hz: float = _LOOP.filter_hz
+    ik_gain: float = _LOOP.ik_gain
     filter_ms: float = 2.0
     seat_tolerance: float = 3e-4
     settle: float = 0.3

@@ -1,0 +1,87 @@
+# Every registered scenario's config: its defaults, and one of everything (a nested dataclass, a list, a
+# bool, a choice, an int, a float, an optional value) set away from them. tests/test_config.py loads each
+# on the defaults, validates, dumps the minimal diff, loads that back and checks it is the same config.
+admittance_contact_loop:
+  defaults: {}
+  everything: {mass: 12.0, damping: 1.5e4, stiffness: 100.0, period: 2.0e-4, duration: 0.5}
+calibration_pose:
+  defaults: {}
+  everything:
+    station: {mount: spoke_plate, friction_enabled: false, drive: {motor_torque_noise: 0.0}}
+    q: [0.1, 0.5, -0.2, 0.0, 0.3, 0.0]
+    payload_mass: 3.0
+    approach: -1.0
+    load_cell_bridges: {seed: 4}
+    strain_gauge_plate: {seed: 5}
+estimation:
+  defaults: {}
+  everything:
+    station: {mount: load_cells, friction_enabled: false}
+    motion: fast
+    compensation: linear
+    ee_wrench: [0.0, 0.0, 0.0, 10.0, -5.0, -20.0]
+    model_mass_error: 0.03
+    model_seed: 7
+hold:
+  defaults: {}
+  everything:
+    station: {arm: puma560, mount: six_axis, q0: [0.3, 0.5, -0.4, 0.2, 0.6, 0.1], tool: {mass: 2.0}}
+    kd_scale: 2.0
+    stop_on_saturation: false
+insertion:
+  defaults: {}
+  everything:
+    station: {mount: spoke_plate}
+    toolholder: {clearance: 2.0e-4, friction: 0.3}
+    sensor: spoke_plate
+    dx: 5.0e-4
+    dtheta: 0.002
+    holder_position: [0.7, 0.05, 0.25]
+    joint_kp: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.5e3]
+    load_cell_bridges: {seed: 3}
+press_loop:
+  defaults: {}
+  everything:
+    compliance_matrix: [[3.0e-5, 0.0], [0.0, 3.0e-6]]
+    C_hat_matrix: [[2.5e-5, 0.0], [0.0, 2.0e-6]]
+    position_loop: first_order
+    lag: 1
+    contact_pose: [0.0, 0.0]
+    force_desired: [5.0, 40.0]
+    start_force: [0.0, 10.0]
+single_joint:
+  defaults: {}
+  everything: {controller: bsc, bsc_ki: 300.0, bsc_feedforward: false, period: 1.0e-3, plant_time_step: 1.0e-3, kd: 3.0}
+static:
+  defaults: {}
+  everything:
+    station: {arm: tx90l, mount: load_cells, load_cells: {cell_depth: 0.06}, elastic_joints: {enabled: true}}
+    kp_scale: 1.5
+    settle_time: 2.0
+stiff_contact:
+  defaults: {}
+  everything:
+    station: {elastic_joints: {enabled: true}}
+    ratio: 5.0
+    lag: 1
+    joint_kd: [200.0, 200.0, 150.0, 30.0, 30.0, 10.0]
+    joint_ki: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.0e3]
+    tcp_xy: [0.6, 0.1]
+tool_change:
+  defaults: {}
+  everything:
+    insertion: {sensor: load_cells, dx: 0.0, toolholder: {opening: cone}}
+    dx: 8.0e-4
+    stop_after: 6
+    cache: false
+tracking:
+  defaults: {}
+  everything:
+    station: {friction_scale: 2.0}
+    task: payload
+    controller: pid
+    pid_ki_factor: 0.5
+    bsc_ki: 400.0
+    payload_joint: 3
+    encoder_resolution: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    bsc_pose_correction: true
