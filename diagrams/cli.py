@@ -44,11 +44,11 @@ import matplotlib
 import numpy as np
 from pydrake.geometry import StartMeshcat
 
-from basesense.diagrams.analysis.config_overrides import ApplyOverrides
+from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
 from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
-from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, LoadConfig, ScenarioNames
+from basesense.diagrams.analysis.registry import GetScenario, ScenarioNames
 from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
 from basesense.diagrams.report import PlotBaseWrench, WriteDemoReport
 from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation

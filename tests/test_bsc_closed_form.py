@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.linearize import LinearizeContinuous, LinearizeSampled
-from basesense.diagrams.analysis.registry import DumpConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.scenarios.single_joint import SingleJointOperatingPoint, SingleJointScenario
 

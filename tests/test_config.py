@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, MakeConfig, ScenarioNames
+from basesense.diagrams.analysis.configs import DumpConfig
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig, ScenarioNames
 from basesense.diagrams.cli import main
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.station import MakeStation, StationConfig
@@ -58,7 +59,7 @@ def test_mount_parameter_named():
 
 @pytest.mark.parametrize("argv,match", [
     (["static", "--arm", "nope", "--out", "x"], "--arm: 'nope'"),
-    (["static", "--set", "station.bogus=1", "--out", "x"], "no field 'bogus'"),
+    (["static", "--set", "station.bogus=1", "--out", "x"], "station.bogus: no such field in StationConfig"),
     (["static", "--set", "settle_time=-1", "--out", "x"], "settle_time: must be > 0"),
     (["static", "--config", "/no/such.yaml", "--out", "x"], "no such file"),
     (["static", "--q", "1", "--out", "x"], "--q"),

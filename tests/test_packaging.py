@@ -7,6 +7,7 @@ hook is not active there, so only the wheel provides ``basesense``.
 """
 
 import json
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -21,9 +22,13 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("packaging")
+    # Build from a copy of the sources (setuptools writes build/ and *.egg-info next to them).
+    source = tmp / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "out", "build", "*.egg-info",
+                                                                "__pycache__", ".pytest_cache", ".ruff_cache"))
     wheels = tmp / "wheels"
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                    str(wheels), str(ROOT)], check=True, cwd=tmp)  # fmt: skip
+                    str(wheels), str(source)], check=True, cwd=tmp)  # fmt: skip
     wheel = next(wheels.glob("basesense-*.whl"))
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)

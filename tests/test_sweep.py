@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
-from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, MakeConfig
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.analysis.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
 from basesense.diagrams.scenarios.static import StaticScenario
@@ -130,5 +131,7 @@ def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
     # Without kp the angle is a free integrator: z = 1 exactly, "marginal" below the limit.
     free = [r for r in result.rows if r["kp"] == 0.0]
     assert [r["lin_verdict"] for r in free] == ["marginal", "marginal", "unstable", "unstable"]
-    assert PlotSweep1D(result, "kd", "overshoot", tmp_path / "curve.png").stat().st_size > 1000
-    assert PlotSweep2D(result, "kd", "kp", "overshoot", tmp_path / "map.png").stat().st_size > 1000
+    fig = PlotSweep1D(result, "kd", "overshoot", tmp_path / "curve.png")
+    assert fig.axes and (tmp_path / "curve.png").stat().st_size > 1000  # returns the Figure, writes the PNG
+    PlotSweep2D(result, "kd", "kp", "overshoot", tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 1000

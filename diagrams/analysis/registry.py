@@ -24,15 +24,11 @@ Example:
 """
 
 import copy
-import dataclasses
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import yaml
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
-
-from basesense.diagrams.analysis.config_overrides import SetField
+from basesense.diagrams.analysis.configs import LoadConfig, SetField
 from basesense.plants.validation import ConfigError
 
 #: The built-in scenarios: name -> ``module:SPEC``, imported on demand.
@@ -119,76 +115,6 @@ def GetScenario(name: str) -> ScenarioSpec:
         raise ConfigError(f"scenario: '{name}' is not one of {', '.join(sorted(_REGISTRY))}")
     entry = _REGISTRY[name]
     return _resolve(entry) if isinstance(entry, str) else entry
-
-
-def DumpConfig(config) -> str:
-    """The YAML of ``config``'s fields that differ from its type's defaults (``yaml_dump_typed``)."""
-    return yaml_dump_typed(config, defaults=type(config)())
-
-
-def _check_fields(config, data, prefix: str, where: str) -> None:
-    """ConfigError naming the dotted path of the first key of ``data`` that ``config`` has no field for
-    (Drake's loader refuses it too, but without saying where)."""
-    if not isinstance(data, dict) or not dataclasses.is_dataclass(config):
-        return
-    names = {f.name for f in dataclasses.fields(config)}
-    for key, value in data.items():
-        if key not in names:
-            raise ConfigError(f"{where}: {prefix}{key}: no such field in {type(config).__name__}")
-        old = getattr(config, key)
-        if dataclasses.is_dataclass(old):
-            _check_fields(old, value, f"{prefix}{key}.", where)
-        elif value is not None and not _same_kind(old, value):
-            raise ConfigError(f"{where}: {prefix}{key}: expected {type(old).__name__}, got {value!r}")
-
-
-def _is_number(value) -> bool:
-    if isinstance(value, bool):
-        return False
-    if isinstance(value, int | float):
-        return True
-    try:  # YAML 1.1 (PyYAML) reads 5e-8 as a string; Drake's loader reads it as a float
-        float(value)
-        return isinstance(value, str)
-    except (TypeError, ValueError):
-        return False
-
-
-def _same_kind(old, value) -> bool:
-    if old is None:
-        return True
-    if isinstance(old, bool):
-        return isinstance(value, bool)
-    if isinstance(old, int | float):
-        return _is_number(value)
-    if isinstance(old, list | tuple):
-        return isinstance(value, list)
-    if isinstance(old, str):
-        return isinstance(value, str)
-    return True
-
-
-def LoadConfig(config_type: type, base: str | None = None, filename: str | None = None, defaults=None):
-    """``config_type`` loaded from YAML text ``base`` or a file on top of ``defaults`` (default: the type's
-    defaults); not validated. Bad YAML, unknown keys and wrong types raise ConfigError naming the file
-    (or "config") and the field."""
-    defaults = copy.deepcopy(defaults) if defaults is not None else config_type()
-    if not base and not filename:
-        return defaults
-    where = str(filename) if filename else "config"
-    try:
-        text = open(filename).read() if filename else base
-        _check_fields(defaults, yaml.safe_load(text), "", where)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        raise ConfigError(f"{where}: not valid YAML{at}: {getattr(e, 'problem', None) or e}") from None
-    except OSError as e:
-        raise ConfigError(f"{where}: cannot read ({e.strerror})") from None
-    try:
-        return yaml_load_typed(schema=config_type, data=text, defaults=defaults)
-    except (RuntimeError, ValueError, TypeError) as e:  # what the check above lets through (list elements)
-        raise ConfigError(f"{where}: {str(e).splitlines()[0]}") from None
 
 
 def MakeConfig(spec: ScenarioSpec, base: str | None = None, values: dict | None = None,

@@ -47,9 +47,10 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
+from basesense.diagrams.analysis.configs import DumpConfig, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizeSampled
-from basesense.diagrams.analysis.registry import DumpConfig, GetScenario, LoadConfig, MakeConfig
+from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.plants.validation import ConfigError
 
 FIXED_COLUMNS = ("point_id", "status", "message", "wall_time_s", "seed", "attempts", "worker_peak_rss_mib")
@@ -71,7 +72,7 @@ class SweepSpec:
         samples: Number of random points (with ``random``).
         seed: Seeds the random draw and every point's own seed.
         base: YAML of the config every point starts from, on the scenario's defaults (the minimal
-            diff ``registry.DumpConfig(config)``; empty: the defaults).
+            diff ``configs.DumpConfig(config)``; empty: the defaults).
         linearize: Also record the sampled linearization's verdict per point.
     """
 
@@ -88,7 +89,7 @@ class SweepSpec:
         """Raises ConfigError naming what is wrong (and checks every point's config)."""
         spec = GetScenario(self.scenario)
         if not isinstance(self.base, str):
-            raise ConfigError(f"base: expected YAML text (registry.DumpConfig(config)), got {type(self.base).__name__}")
+            raise ConfigError(f"base: expected YAML text (configs.DumpConfig(config)), got {type(self.base).__name__}")
         if sum(map(bool, (self.grid, self.random, self.cases))) != 1:
             raise ConfigError("sweep: give either a grid or a random sample (not both, not neither)")
         if self.cases and any(set(c) != set(self.cases[0]) for c in self.cases):

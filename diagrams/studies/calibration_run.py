@@ -28,7 +28,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from basesense.diagrams.analysis.registry import DumpConfig
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import SENSORS, CalibrationPoseScenario
 from basesense.plants.arm_specs import TX90L_DH, arm_spec

@@ -24,9 +24,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from basesense.diagrams.analysis.config_overrides import ApplyOverrides
+from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig
 from basesense.diagrams.analysis.plots import SaveFigure
-from basesense.diagrams.analysis.registry import DumpConfig
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor

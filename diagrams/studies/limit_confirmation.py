@@ -17,7 +17,7 @@ Example:
 
 import copy
 
-from basesense.diagrams.analysis.registry import DumpConfig
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.stability import ConfirmedLimit, ConfirmLimit
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.tracking import IntegralGainLimit, TrackingScenario

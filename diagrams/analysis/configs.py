@@ -1,0 +1,181 @@
+"""Scenario configs as Drake's typed YAML: load on defaults, dump the minimal diff, set one field by path.
+
+A config is a plain dataclass. It travels between processes, into sweeps and through files as
+YAML, never field by field: ``DumpConfig(config)`` is Drake's ``yaml_dump_typed(config,
+defaults=type(config)())`` (what differs from the defaults), ``LoadConfig(type, yaml)`` is
+``yaml_load_typed(..., defaults=...)`` after a check that names the dotted path of an unknown
+field or a value of the wrong kind (Drake's loader refuses both, but does not say where).
+``SetField(config, "station.tool.mass", 3.0)`` and ``ApplyOverride(config, "station.tool.mass=3")``
+(the command line's ``--set``) go through the same loader; only a list element
+(``station.q0[1]=0.5``) is set directly. Values on the command line are read as YAML (``1e-3``,
+``true``, ``[0, 0.5, 0, 0, 0, 0]``, ``null`` for an optional field).
+
+Example:
+    >>> from basesense.diagrams.scenarios.static import StaticScenario
+    >>> from basesense.diagrams.analysis.configs import ApplyOverride, DumpConfig, LoadConfig
+    >>> s = StaticScenario()
+    >>> ApplyOverride(s, "station.tool.mass=3")
+    >>> s.station.tool.mass
+    3.0
+    >>> print(DumpConfig(s), end="")
+    station:
+      tool:
+        mass: 3.0
+    >>> LoadConfig(StaticScenario, DumpConfig(s)) == s
+    True
+"""
+
+import copy
+import dataclasses
+import re
+
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from basesense.plants.validation import ConfigError
+
+_LEAF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def DumpConfig(config) -> str:
+    """The YAML of ``config``'s fields that differ from its type's defaults (``yaml_dump_typed``)."""
+    return yaml_dump_typed(config, defaults=type(config)())
+
+
+def _check_fields(config, data, prefix: str, where: str) -> None:
+    """ConfigError naming the dotted path of the first key of ``data`` that ``config`` has no field for
+    (Drake's loader refuses it too, but without saying where)."""
+    if not isinstance(data, dict) or not dataclasses.is_dataclass(config):
+        return
+    names = {f.name for f in dataclasses.fields(config)}
+    for key, value in data.items():
+        if key not in names:
+            raise ConfigError(f"{where}{prefix}{key}: no such field in {type(config).__name__}")
+        old = getattr(config, key)
+        if dataclasses.is_dataclass(old):
+            _check_fields(old, value, f"{prefix}{key}.", where)
+        elif value is not None and not _same_kind(old, value):
+            raise ConfigError(f"{where}{prefix}{key}: expected {type(old).__name__}, got {value!r}")
+
+
+def _is_number(value) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, int | float):
+        return True
+    try:  # YAML 1.1 (PyYAML) reads 5e-8 as a string; Drake's loader reads it as a float
+        float(value)
+        return isinstance(value, str)
+    except (TypeError, ValueError):
+        return False
+
+
+def _same_kind(old, value) -> bool:
+    if old is None:
+        return True
+    if isinstance(old, bool):
+        return isinstance(value, bool)
+    if isinstance(old, int | float):
+        return _is_number(value)
+    if isinstance(old, list | tuple):
+        return isinstance(value, list)
+    if isinstance(old, str):
+        return isinstance(value, str)
+    return True
+
+
+def LoadConfig(config_type: type, base: str | None = None, filename: str | None = None, defaults=None,
+               where: str | None = None):  # fmt: skip
+    """``config_type`` loaded from YAML text ``base`` or a file on top of ``defaults`` (default: the type's
+    defaults); not validated. Bad YAML, unknown keys and wrong types raise ConfigError naming ``where``
+    (default: the file, or "config") and the field."""
+    defaults = copy.deepcopy(defaults) if defaults is not None else config_type()
+    if not base and not filename:
+        return defaults
+    where = where if where is not None else (str(filename) if filename else "config")
+    try:
+        text = open(filename).read() if filename else base
+        _check_fields(defaults, yaml.safe_load(text), "", f"{where}: " if where else "")
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        raise ConfigError(f"{where or 'config'}: not valid YAML{at}: {getattr(e, 'problem', None) or e}") from None
+    except OSError as e:
+        raise ConfigError(f"{where or 'config'}: cannot read ({e.strerror})") from None
+    try:
+        return yaml_load_typed(schema=config_type, data=text, defaults=defaults)
+    except (RuntimeError, ValueError, TypeError) as e:  # what the check above lets through (list elements)
+        raise ConfigError(f"{where or 'config'}: {str(e).splitlines()[0]}") from None
+
+
+
+
+def ReadValue(key: str, text: str):
+    """Reads ``text`` as YAML; ConfigError naming ``key`` if it cannot."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise ConfigError(f"{key}: cannot read value '{text}'") from None
+
+
+def _plain(value):
+    """``value`` as YAML-safe Python (numpy scalars and arrays from a sweep's grid)."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def SetField(obj, key: str, value) -> None:
+    """Sets the field at dotted path ``key`` (``a.b``, ``a.b[2]``) of dataclass ``obj``, in place, through
+    Drake's loader (``LoadConfig``); ConfigError naming ``key`` if there is no such field or the value
+    does not fit it."""
+    parts = key.split(".")
+    m = _LEAF.match(parts[-1])
+    if m is None:
+        raise ConfigError(f"{key}: no field '{parts[-1]}'")
+    leaf, index = m.group(1), m.group(2)
+    path = [*parts[:-1], leaf]
+    if index is None:
+        doc = _plain(value)
+        for part in reversed(path):
+            doc = {part: doc}
+        try:
+            new = LoadConfig(type(obj), yaml.safe_dump(doc), defaults=obj, where="")
+        except ConfigError as e:
+            message = str(e)
+            raise ConfigError(message if message.startswith(key) else f"{key}: {message}") from None
+        for f in dataclasses.fields(obj):
+            setattr(obj, f.name, getattr(new, f.name))
+        return
+    target = obj
+    for part in path[:-1]:
+        if not dataclasses.is_dataclass(target) or part not in {f.name for f in dataclasses.fields(target)}:
+            raise ConfigError(f"{key}: no field '{part}'")
+        target = getattr(target, part)
+    if not dataclasses.is_dataclass(target) or leaf not in {f.name for f in dataclasses.fields(target)}:
+        raise ConfigError(f"{key}: no field '{leaf}'")
+    old = getattr(target, leaf)
+    if not isinstance(old, list):
+        raise ConfigError(f"{key}: '{leaf}' is not a list")
+    i = int(index)
+    if i >= len(old):
+        raise ConfigError(f"{key}: index {i} outside '{leaf}' of length {len(old)} (set the whole list first)")
+    if not _is_number(value):
+        raise ConfigError(f"{key}: expected a number, got {value!r}")
+    old[i] = float(value)
+
+
+def ApplyOverrides(obj, assignments) -> None:
+    """Applies each ``key=value`` of ``assignments`` (a list, or None) in order, in place."""
+    for assignment in assignments or []:
+        ApplyOverride(obj, assignment)
+
+
+def ApplyOverride(obj, assignment: str) -> None:
+    """Applies one ``key=value`` assignment to dataclass ``obj`` in place (see the module docstring)."""
+    if "=" not in assignment:
+        raise ConfigError(f"{assignment}: expected key=value")
+    key, text = assignment.split("=", 1)
+    SetField(obj, key.strip(), ReadValue(key, text))
