@@ -21,6 +21,7 @@ from basesense.diagrams.analysis.linearize import (
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.scenarios.single_joint import (
+    PORT_UNITS,
     MakeSingleJointDiagram,
     SingleJointOperatingPoint,
     SingleJointScenario,
@@ -47,8 +48,8 @@ def _zoh_closed_form(s: SingleJointScenario):
 
 def test_sampled_single_joint_matches_zero_order_hold_closed_form():
     s = SingleJointScenario(inertia=0.05, damping=0.1, kp=200.0, kd=4.0, period=4e-4)
-    diagram, context, units = SingleJointOperatingPoint(s)
-    lin = LinearizeSampled(diagram, context, INPUTS, OUTPUTS, units)
+    diagram, context = SingleJointOperatingPoint(s)
+    lin = LinearizeSampled(diagram, context, INPUTS, OUTPUTS, PORT_UNITS)
     A, B, C, D = _zoh_closed_form(s)
     assert lin.time_step == pytest.approx(4e-4)
     assert lin.operating_point["jacobian_method"] == "autodiff"
@@ -61,8 +62,9 @@ def test_sampled_single_joint_matches_zero_order_hold_closed_form():
 
 def test_continuous_single_joint_matches_closed_form():
     s = SingleJointScenario(inertia=0.05, damping=0.1, kp=200.0, kd=4.0, period=0.0)
-    diagram, context, units = SingleJointOperatingPoint(s)
-    lin = LinearizeContinuous(diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"], units)
+    diagram, context = SingleJointOperatingPoint(s)
+    lin = LinearizeContinuous(diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"],
+                              PORT_UNITS)
     J = s.inertia
     np.testing.assert_allclose(lin.A, [[0, 1], [-s.kp / J, -(s.damping + s.kd) / J]], atol=1e-9)
     np.testing.assert_allclose(lin.B, [[0, 0], [s.kp / J, 1 / J]], atol=1e-9)
@@ -79,8 +81,8 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
     for kd, verdict in ((240.0, "stable"), (260.0, "unstable")):
         s = SingleJointScenario(kd=kd, **base)
         A = _zoh_closed_form(s)[0]
-        d, c, u = SingleJointOperatingPoint(s)
-        lin = LinearizeSampled(d, c, [], [], u)
+        d, c = SingleJointOperatingPoint(s)
+        lin = LinearizeSampled(d, c, [], [], PORT_UNITS)
         np.testing.assert_allclose(np.sort(np.abs(lin.eigenvalues())), np.sort(np.abs(np.linalg.eigvals(A))),
                                    atol=1e-9)  # fmt: skip
         assert lin.stability()["verdict"] in (verdict, "marginal")
@@ -147,7 +149,7 @@ def test_sampled_route_agrees_with_drakes_linearize_on_a_single_group_plant():
     # A discrete plant with one state group and no constraint: Drake's Linearize works on it.
     s = SingleJointScenario(plant_time_step=4e-4)
 
-    _, plant = MakeSingleJointDiagram(s)
+    plant = MakeSingleJointDiagram(s)[1]["plant"]
     plant_context = plant.CreateDefaultContext()
     plant.get_actuation_input_port().FixValue(plant_context, [0.3])
     plant.SetPositions(plant_context, [0.2])
@@ -163,8 +165,8 @@ def test_sampled_route_agrees_with_drakes_linearize_on_a_single_group_plant():
 def test_mat_npz_and_python_control_exports_reproduce_the_poles(tmp_path):
     control = pytest.importorskip("control")
     s = SingleJointScenario()
-    d, c, u = SingleJointOperatingPoint(s)
-    lin = LinearizeSampled(d, c, INPUTS, OUTPUTS, u, operating_point={"scenario": "single_joint"})
+    d, c = SingleJointOperatingPoint(s)
+    lin = LinearizeSampled(d, c, INPUTS, OUTPUTS, PORT_UNITS, operating_point={"scenario": "single_joint"})
     eig = np.sort_complex(lin.eigenvalues())
     mat = scipy.io.loadmat(lin.to_mat(tmp_path / "lin.mat"))
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(mat["A"])), eig, atol=1e-12)
@@ -245,23 +247,23 @@ def test_multirate_period_map_of_two_holds():
 def test_incommensurate_periods_and_bad_channels_are_refused():
     with pytest.raises(LinearizationError, match="integer multiples"):
         LinearizeSampled(*_two_holds(1e-3, 2.5e-3), ["u"], ["y"])
-    d, c, u = SingleJointOperatingPoint(SingleJointScenario())
+    d, c = SingleJointOperatingPoint(SingleJointScenario())
     with pytest.raises(LinearizationError, match="no input port 'torque'"):
-        LinearizeSampled(d, c, ["torque"], [], u)
+        LinearizeSampled(d, c, ["torque"], [], PORT_UNITS)
     with pytest.raises(LinearizationError, match="index 5 outside port 'joint_state' of size 2"):
-        LinearizeSampled(d, c, [], ["joint_state[5]"], u)
+        LinearizeSampled(d, c, [], ["joint_state[5]"], PORT_UNITS)
 
 
 def test_fixed_point_refinement_reaches_the_equilibrium_of_an_unstable_loop():
     # kd past the limit: a simulation cannot settle there, Newton still finds q = q_ref.
     s = SingleJointScenario(kd=400.0, q_ref=0.02)
-    d, c, u = SingleJointOperatingPoint(s)
+    d, c = SingleJointOperatingPoint(s)
     plant = d.GetSubsystemByName("plant")
     plant.SetPositions(plant.GetMyMutableContextFromRoot(c), [0.015])
     residual = RefineFixedPoint(d, c)
     assert residual < 1e-12
     assert plant.GetPositions(plant.GetMyContextFromRoot(c))[0] == pytest.approx(0.02, abs=1e-10)
-    assert LinearizeSampled(d, c, [], [], u).stability()["verdict"] == "unstable"
+    assert LinearizeSampled(d, c, [], [], PORT_UNITS).stability()["verdict"] == "unstable"
 
 
 @pytest.mark.slow

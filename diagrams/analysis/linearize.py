@@ -23,10 +23,10 @@ exported port names of the diagram; units come from a table per port (the scenar
 supplies it, see ``diagrams/analysis/registry.py``).
 
 Example:
-    >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, SingleJointOperatingPoint
+    >>> from basesense.diagrams.scenarios.single_joint import PORT_UNITS, SingleJointOperatingPoint, SingleJointScenario
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
-    >>> diagram, context, units = SingleJointOperatingPoint(SingleJointScenario())
-    >>> lin = LinearizeSampled(diagram, context, ["desired_state[0]"], ["joint_state[0]"], units)
+    >>> diagram, context = SingleJointOperatingPoint(SingleJointScenario())
+    >>> lin = LinearizeSampled(diagram, context, ["desired_state[0]"], ["joint_state[0]"], PORT_UNITS)
     >>> lin.stability()["verdict"]
     'stable'
 """

@@ -5,11 +5,11 @@ Where a sweep recorded the linearization's spectral radius, its stability bounda
 contour on a 2-D heatmap.
 
 Example:
-    >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, SingleJointOperatingPoint
+    >>> from basesense.diagrams.scenarios.single_joint import PORT_UNITS, SingleJointOperatingPoint, SingleJointScenario
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> from basesense.diagrams.analysis.plots import PlotEigenvalues
-    >>> d, c, u = SingleJointOperatingPoint(SingleJointScenario())
-    >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], u), "out/eig.png")  # doctest: +SKIP
+    >>> d, c = SingleJointOperatingPoint(SingleJointScenario())
+    >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], PORT_UNITS), "out/eig.png")  # doctest: +SKIP
 """
 
 from pathlib import Path

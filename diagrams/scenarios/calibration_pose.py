@@ -115,7 +115,7 @@ class CalibrationPoseScenario:
 
 
 def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
-    """Station + PD on a ramp to the pose + bridges; returns (diagram, station, loggers)."""
+    """Station + PD on a ramp to the pose + bridges; returns (diagram, handles: "station", "log")."""
     scenario.validate()
     st_cfg = scenario.station_config()
     builder = DiagramBuilder()
@@ -154,7 +154,7 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     }
     diagram = builder.Build()
     diagram.set_name("calibration_pose")
-    return diagram, station, log
+    return diagram, {"station": station, "log": log}
 
 
 def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
@@ -163,7 +163,8 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
     Raises:
         DivergenceError: if a joint exceeds ``speed_limit`` or a state blows up.
     """
-    diagram, station, log = MakeCalibrationPoseDiagram(scenario)
+    diagram, hd = MakeCalibrationPoseDiagram(scenario)
+    station, log = hd["station"], hd["log"]
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     station.SetInitialState(ctx, scenario.start())

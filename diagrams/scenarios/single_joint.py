@@ -108,7 +108,7 @@ class SingleJointScenario:
 
 
 def MakeSingleJointDiagram(scenario: SingleJointScenario):
-    """Builds plant + PD; returns (diagram, plant). Inputs and outputs as in the module docstring."""
+    """Builds plant + PD; returns (diagram, handles: "plant"). Inputs and outputs as in the module docstring."""
     scenario.validate()
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=scenario.plant_time_step,
@@ -153,7 +153,7 @@ def MakeSingleJointDiagram(scenario: SingleJointScenario):
     logger.set_name("joint_state_log")
     diagram = builder.Build()
     diagram.set_name("single_joint")
-    return diagram, plant
+    return diagram, {"plant": plant}
 
 
 def _fix_inputs(diagram, context, scenario) -> None:
@@ -163,12 +163,13 @@ def _fix_inputs(diagram, context, scenario) -> None:
 
 
 def SingleJointOperatingPoint(scenario: SingleJointScenario):
-    """(diagram, context, units) at rest at q = q_ref, for linearization."""
-    diagram, plant = MakeSingleJointDiagram(scenario)
+    """(diagram, context) at rest at q = q_ref, for linearization (units: ``PORT_UNITS``)."""
+    diagram, hd = MakeSingleJointDiagram(scenario)
+    plant = hd["plant"]
     context = diagram.CreateDefaultContext()
     _fix_inputs(diagram, context, scenario)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), [scenario.q_ref])
-    return diagram, context, PORT_UNITS
+    return diagram, context
 
 
 def RunSingleJoint(scenario: SingleJointScenario) -> dict:
@@ -177,7 +178,7 @@ def RunSingleJoint(scenario: SingleJointScenario) -> dict:
     Raises:
         DivergenceError: if a state leaves ±divergence_limit or becomes non-finite.
     """
-    diagram, plant = MakeSingleJointDiagram(scenario)
+    diagram, _ = MakeSingleJointDiagram(scenario)
     sim = Simulator(diagram)
     context = sim.get_mutable_context()
     _fix_inputs(diagram, context, scenario)
@@ -197,8 +198,7 @@ def _operating_point(config: SingleJointScenario, continuous: bool):
         config = copy.deepcopy(config)
         config.period = 0.0
         config.plant_time_step = 0.0
-    diagram, context, _ = SingleJointOperatingPoint(config)
-    return diagram, context
+    return SingleJointOperatingPoint(config)
 
 
 SPEC = ScenarioSpec(

@@ -115,7 +115,7 @@ PORT_UNITS = {
 
 
 def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
-    """Station + joint PD holding station.q0; returns (diagram, station, loggers).
+    """Station + joint PD holding station.q0; returns (diagram, handles: "station", "loggers").
 
     Exported inputs: ``desired_state`` [q_d rad, v_d rad/s] (12) and
     ``feedforward_torque`` (joint side, N·m, 6): fix them (``FixHoldInputs``) before
@@ -156,7 +156,7 @@ def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
             loggers[name] = LogVectorOutput(st.GetOutputPort(name), builder, scenario.log_period)
     diagram = builder.Build()
     diagram.set_name("static_scenario")
-    return diagram, station, loggers
+    return diagram, {"station": station, "loggers": loggers}
 
 
 def _hold_watch(diagram, scenario: StaticScenario) -> dict:
@@ -186,7 +186,8 @@ def StaticOperatingPoint(scenario: StaticScenario, continuous: bool = False):
     Raises:
         DivergenceError: if the settling simulation diverges.
     """
-    discrete, station, _ = MakeStaticDiagram(scenario)
+    discrete, hd = MakeStaticDiagram(scenario)
+    station = hd["station"]
     sim = Simulator(discrete)
     ctx = sim.get_mutable_context()
     FixHoldInputs(discrete, ctx, scenario)
@@ -199,7 +200,8 @@ def StaticOperatingPoint(scenario: StaticScenario, continuous: bool = False):
     RefineFixedPoint(discrete, ctx)
     if not continuous:
         return discrete, ctx
-    diagram, cstation, _ = MakeStaticDiagram(scenario, continuous=True)
+    diagram, chd = MakeStaticDiagram(scenario, continuous=True)
+    cstation = chd["station"]
     context = diagram.CreateDefaultContext()
     FixHoldInputs(diagram, context, scenario)
     p0, p1 = station.plant, cstation.plant
@@ -246,7 +248,8 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
     Raises:
         DivergenceError: if a logged signal becomes non-finite (names it and the time).
     """
-    diagram, station, loggers = MakeStaticDiagram(scenario)
+    diagram, hd = MakeStaticDiagram(scenario)
+    station, loggers = hd["station"], hd["loggers"]
     sim = Simulator(diagram)
     context = sim.get_mutable_context()
     FixHoldInputs(diagram, context, scenario)

@@ -37,7 +37,8 @@ def _time(diagram, init, duration):
 
 def bench(mount: str, duration: float) -> dict:
     scenario = StaticScenario(station=StationConfig(arm="tx90l", mount=mount, q0=Q))
-    diagram, station, _ = MakeStaticDiagram(scenario)
+    diagram, hd = MakeStaticDiagram(scenario)
+    station = hd["station"]
 
     def init(context):
         FixHoldInputs(diagram, context, scenario)
