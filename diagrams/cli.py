@@ -113,14 +113,8 @@ def _out_dir(args) -> Path:
 
 
 def _load_scenario(args) -> StaticScenario:
-    """The static scenario: ``--config`` first, then the options given (here they win over the file: they
-    default to unset), then ``--set``."""
-    if args.config and not Path(args.config).is_file():
-        raise UsageError(f"--config {args.config}: no such file")
-    try:
-        scenario = LoadConfig(StaticScenario, filename=args.config) if args.config else StaticScenario()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
+    """The static scenario: the options given, then ``--config`` over them, then ``--set`` (as everywhere)."""
+    scenario = StaticScenario()
     if args.arm:
         if args.arm not in ARMS:
             raise UsageError(f"--arm: '{args.arm}' is not one of {', '.join(ARMS)}")
@@ -135,7 +129,7 @@ def _load_scenario(args) -> StaticScenario:
         scenario.station.q0 = [float(np.radians(x)) for x in args.q_deg]
     if args.settle_time is not None:
         scenario.settle_time = args.settle_time
-    return _configure(scenario, argparse.Namespace(set=args.set))
+    return _configure(scenario, args)
 
 
 def _run_static(args) -> int:
