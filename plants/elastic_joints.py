@@ -11,7 +11,7 @@ so the static joint deflection under a TCP wrench f is Δq = K⁻¹ Jᵀ f (eq. 
 the TCP moves J K⁻¹ Jᵀ f (eqs. 4-5) while the motor encoders stand still: the encoders measure
 θ, before the joint compliance, as the paper's identification (eq. 18) needs.
 
-How it is built (a stiff spring must be implicit in the discrete SAP plant, DESIGN.md): the
+How it is built (a stiff spring must be implicit in the discrete SAP plant, CONVENTIONS.md): the
 spring is the joint's motor actuator turned into a PD actuator with gains (K, D) whose desired
 state is the motor state [θ; θ̇]; SAP integrates it implicitly. The motor is this module's
 ``ElasticJointMotors``, a discrete system at the plant step h that advances θ by implicit Euler

@@ -6,7 +6,7 @@ Model per joint (joint side, velocity v [rad/s]):
                e = (τs⁺ + τs⁻)/2, so it breaks away at +τs⁺ or -τs⁻;
     sliding:   τ_f(v) = -sgn(v) [τc± + (τs± - τc±) exp(-(v/vs)²)] - b v.
 
-How it is built so that SAP integrates it implicitly (DESIGN.md, compliance and
+How it is built so that SAP integrates it implicitly (CONVENTIONS.md, compliance and
 friction): a second actuator on each joint with PD gains and effort limit e. Its kp is a
 presliding stiffness e / δ_pre (δ_pre the presliding displacement at breakaway) about an
 anchor angle, its kd = kp·t_d. ``FrictionAnchor`` (below) moves the anchor with the joint

@@ -3,7 +3,7 @@
 Everything here is read from what the plant itself computes (reaction forces of its
 joints, its state), never from an estimator, so estimates can be tested against it.
 
-Sign and frame conventions (DESIGN.md):
+Sign and frame conventions (CONVENTIONS.md):
 - ``true_base_wrench``: the wrench the arm exerts on the sensor, at Bo, expressed in B,
   Drake order [τx τy τz fx fy fz] (at rest f_z = -m g). It is minus the reaction force
   of the weld between the sensor's top body and the arm's base link (F_CJc_Jc, on the

@@ -405,7 +405,7 @@ def _ConfigureMotors(plant, config: StationConfig, arm: _Arm, friction: Friction
 
 def _AddFrictionActuators(plant, config: StationConfig, arm: _Arm, friction: FrictionConfig):
     """Static and Coulomb friction as a second, implicit PD actuator per joint with an effort limit at the
-    breakaway torque (DESIGN: SAP holds it exactly below breakaway). Returns the FrictionAnchor or None."""
+    breakaway torque (CONVENTIONS.md: SAP holds it exactly below breakaway). Returns the FrictionAnchor or None."""
     limit, _ = friction.limit_and_bias()
     anchor = None
     if config.time_step <= 0:

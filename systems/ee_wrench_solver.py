@@ -17,7 +17,7 @@ Three solutions:
   W-weighted minimum-norm solution F = W⁻¹Aᵀ(A W⁻¹ Aᵀ)⁻¹ h (eqs. 24-26), default W =
   diag(1,1,1,50,50,50) in the paper's force-first order (eq. 27), i.e. the torques cost
   50 times more. What the reduced sensor cannot see (f_Ex, f_Ey and M_Ez in their lever-arm
-  combinations, see DESIGN.md) comes out as the smallest consistent guess.
+  combinations, see CONVENTIONS.md) comes out as the smallest consistent guess.
 - ``ContactForceEEWrench``: a pure force f through a known contact point C (p_EoC_B):
   F = [p_EoC × f; f]; with the reduced sensor this is 3 equations in 3 unknowns, exact
   when the system is regular.

@@ -1,8 +1,8 @@
 """The package's layers, read from its source: imports point one way and nothing hides a cycle.
 
-cli/report -> studies -> scenarios -> analysis -> systems -> plants (DESIGN: one name, layers a
-reader sees in the tree). Checked on the AST of every module, so a new file is covered without
-listing it.
+cli/report -> studies -> scenarios -> analysis -> systems -> plants (the README's layout: one name,
+layers a reader sees in the tree). Checked on the AST of every module, so a new file is covered
+without listing it.
 """
 
 import ast
