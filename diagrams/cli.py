@@ -321,7 +321,7 @@ def _meshcat(args):
         return None
 
     meshcat = StartMeshcat()
-    meshcat.SetCameraPose([1.9, -1.5, 1.1], [0.6, 0.0, 0.35])  # the arm and the toolholder in front of it
+    meshcat.SetCameraPose([1.5, -1.0, 0.8], [0.6, 0.0, 0.3])  # the arm and the toolholder in front of it
     print(f"meshcat: {meshcat.web_url()} (the run is recorded; replay it there)")
     return meshcat
 

@@ -107,10 +107,11 @@ def _frame_visuals(spec: ArmSpec, name: str) -> str:
         return _visual('<sphere radius="0.008"/>', np.zeros(3), np.zeros(3), "0.9 0.1 0.1 1")
     if name == spec.flange:
         return _visual('<cylinder radius="0.04" length="0.01"/>', [0.0, 0.0, -0.005], np.zeros(3), FIXTURE_COLOUR)
-    children = [fr.p_PF for fr in spec.fixed_frames if fr.parent == name]  # a gripper: a box out to its TCP
-    depth = max([float(np.linalg.norm(p)) for p in children] + [0.05])
-    return _visual(f'<box size="0.08 0.06 {_f(0.6 * depth)}"/>', [0.0, 0.0, 0.3 * depth], np.zeros(3),
-                   FIXTURE_COLOUR)
+    # A gripper: a box from its frame to the TCP (the TCP hangs off the same parent, or off the gripper).
+    parent = next(fr.parent for fr in spec.fixed_frames if fr.name == name)
+    tcp = next(fr for fr in spec.fixed_frames if fr.name == spec.tcp)
+    depth = float(np.linalg.norm(tcp.p_PF)) if tcp.parent in (name, parent) else 0.05
+    return _visual(f'<box size="0.06 0.05 {_f(depth)}"/>', [0.0, 0.0, 0.5 * depth], np.zeros(3), FIXTURE_COLOUR)
 
 
 def urdf_text(spec: ArmSpec) -> str:

@@ -178,8 +178,8 @@
       <inertia ixx="0.014999999999999999" iyy="0.014999999999999999" izz="0.0075000000000000015" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.014999999999999999" rpy="0 0 0"/>
-      <geometry><box size="0.08 0.06 0.029999999999999999"/></geometry>
+      <origin xyz="0 0 0.10000000000000001" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.05 0.20000000000000001"/></geometry>
       <material><color rgba="0.25 0.25 0.28 1"/></material>
     </visual>
   </link>
