@@ -80,7 +80,8 @@ SCENARIO_CASES = yaml.safe_load((Path(__file__).parent / "scenarios.yaml").read_
 
 
 def test_every_registered_scenario_has_its_cases():
-    assert set(SCENARIO_CASES) == set(ScenarioNames())
+    assert set(SCENARIO_CASES) == set(ScenarioNames()) and len(ScenarioNames()) >= 11
+    assert all(GetScenario(n).name == n for n in ScenarioNames())  # each module's SPEC under its own name
     assert all(set(v) == {"defaults", "everything"} for v in SCENARIO_CASES.values())
 
 
