@@ -281,7 +281,12 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
 
 
 def _run(config: EstimationScenario) -> dict:
-    m = RunEstimation(config)["models"][config.compensation]
+    return _scalars(config, RunEstimation(config))
+
+
+def _scalars(config: EstimationScenario, metrics: dict) -> dict:
+    """The sweep's metrics: the listed-first compensation model's largest errors [N, N·m]."""
+    m = metrics["models"][config.compensation]
     out = {"ee_force_error_std_max_N": max(m["ee_force_error_std_N"]),
            "ee_force_error_mean_max_abs_N": max(abs(x) for x in m["ee_force_error_mean_N"]),
            "ee_torque_error_std_max_Nm": max(m["ee_torque_error_std_Nm"])}  # fmt: skip
@@ -290,7 +295,8 @@ def _run(config: EstimationScenario) -> dict:
 
 
 def _report(config: EstimationScenario, out) -> dict:
-    return RunEstimation(config)  # every model's errors (no plots: notebook 03 draws them)
+    metrics = RunEstimation(config)  # every model's errors (no plots: notebook 03 draws them)
+    return {**_scalars(config, metrics), **metrics}
 
 
 SPEC = ScenarioSpec(
