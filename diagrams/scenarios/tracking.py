@@ -717,7 +717,11 @@ def _as_triangle(scenario: TrackingScenario) -> TrackingScenario:
 
 
 def _run(config: TrackingScenario) -> dict:
-    m = RunTracking(config)
+    return _scalars(config, RunTracking(config))
+
+
+def _scalars(config: TrackingScenario, m: dict) -> dict:
+    """The sweep's metrics: the first moved joint's RMS and max error [deg], saturation."""
     out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
     if m["joints"]:
         first = m["joints"][str(config.moved_joints()[0] + 1)]
@@ -744,7 +748,7 @@ def _report(config: TrackingScenario, out) -> dict:
             PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1)
         if config.task == "circle":
             PlotCircle(runs, out / "circle_xy.png")
-    return TrackingSummary(config, runs)
+    return {**_scalars(config, run), **TrackingSummary(config, runs)}
 
 
 SPEC = ScenarioSpec(
