@@ -10,6 +10,7 @@ Example:
 import json
 import multiprocessing
 import pickle
+import shutil
 import time
 from pathlib import Path
 
@@ -66,6 +67,8 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     """
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
+    for previous in ("envelope", "bsc_confirm"):  # the sweeps of a previous report: this one runs them afresh
+        shutil.rmtree(out / previous, ignore_errors=True)
     results = {}
     rows = []
     for arm in ("puma560", "tx90l"):
