@@ -51,8 +51,11 @@ def test_misalignment_loads_position_control_and_admittance_relieves_it():
     stiff = RunInsertion(_short(sensor="none", dx=5e-4))
     soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4))
     assert stiff["seated"] and soft["seated"]
-    assert stiff["max_lateral_force_N"] > 25.0  # the robot is pushed 0.4 mm beyond the clearance
-    assert soft["time_lateral_above_25N_s"] < 0.5 * stiff["time_lateral_above_25N_s"]
+    # Seated, the position-controlled robot stays pushed 0.4 mm beyond the clearance: at its 0.04-0.07 N/µm
+    # lateral stiffness at the TCP (issue 17's estimate) 16-28 N, less what its joints' friction and the
+    # tool's tilt take up; admittance moves the commanded TCP over and leaves a fraction of it.
+    assert stiff["final_lateral_force_N"] > 10.0
+    assert soft["final_lateral_force_N"] < 0.5 * stiff["final_lateral_force_N"]
     assert soft["final_offset_m"][0] < -2e-4  # the commanded TCP moved over towards the bore
 
 
@@ -80,7 +83,7 @@ def test_bad_input():
         InsertionScenario(sensor="spoke_plate").validate()
     with pytest.raises(ConfigError, match="contact_model"):
         s = InsertionScenario()
-        s.station.contact_model = "point"
+        s.station.contact_model = "hydroelastic"
         s.validate()
 
 

@@ -1,17 +1,20 @@
-"""Evidence for the contact representation of the tool change (issue 7, item 1).
+"""Evidence for the contact representation of the tool change (issues 7 and 16).
 
-A tool pushed sideways into the bore wall, and pushed down onto the opening on a vertical rail,
-must see forces of the right direction and size: at equilibrium the holder's wrench on the tool
-balances the applied load, and on the opening its direction is the surface normal there.
+Both models (``contact: point``, the default: the holder as convex boxes and the tool's rims as rings of
+spheres; ``hydroelastic``: a rigid holder mesh and compliant bands) must give forces of the right direction
+and size on known configurations: a tool pushed sideways into the bore wall balances the push at the wall
+(at the clearance the model's polygons allow), pushed down onto the opening it is pushed towards the axis
+along the surface normal there, dropped in it seats and carries its weight, and tilted beyond the angle the
+geometry allows it wedges above the seat.
 """
 
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import AddMultibodyPlant, ExternallyAppliedSpatialForce, MultibodyPlantConfig
-from pydrake.multibody.tree import FixedOffsetFrame, PrismaticJoint
+from pydrake.multibody.tree import FixedOffsetFrame, PrismaticJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
@@ -19,10 +22,12 @@ from pydrake.systems.primitives import ConstantValueSource
 from basesense.plants.toolholder import (
     AddTool,
     AddToolholder,
+    ClearanceRange,
     ContactWrenchOnTool,
     HolderProfile,
+    RimSpheres,
     ToolBandCentres,
-    ToolholderConfig,  # fmt: skip
+    ToolholderConfig,
 )
 from basesense.plants.validation import ConfigError
 
@@ -48,31 +53,44 @@ def _world(config, force_W, rail_x=None, contact_model="hydroelastic", p_ToQ=(0.
     return sim, plant, tool, joint
 
 
-def test_side_push_into_the_bore_wall_is_resisted_horizontally_by_the_load():
-    cfg = ToolholderConfig(friction=0.0)
+@pytest.mark.parametrize("contact, angle_deg", [("point", 0.0), ("point", 1.4), ("hydroelastic", 0.0)])
+def test_side_push_into_the_bore_wall_is_resisted_horizontally_by_the_load(contact, angle_deg):
+    # 1.4°: between two of the point model's wall boxes (5.6° apart) and two rim spheres (3.75°).
+    cfg = ToolholderConfig(friction=0.0, contact=contact)
+    u = np.array([np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg)), 0.0])
     # Pushed midway between its two bands, so that it translates without tilting.
-    sim, plant, tool, _ = _world(cfg, [50.0, 0.0, 0.0], p_ToQ=(0.0, 0.0, float(np.mean(ToolBandCentres(cfg)))))
+    sim, plant, tool, _ = _world(cfg, 50.0 * u, contact_model=contact,
+                                 p_ToQ=(0.0, 0.0, float(np.mean(ToolBandCentres(cfg)))))  # fmt: skip
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     z = -cfg.bore_depth + cfg.tool_length / 2 + 1e-3  # 1 mm above the seat, inside the bore
     plant.SetFreeBodyPose(ctx, tool, RigidTransform([0.0, 0.0, z]))
     sim.AdvanceTo(0.3)
     F = ContactWrenchOnTool(plant, ctx, tool)
-    np.testing.assert_allclose(F.translational(), [-50.0, 0.0, 0.0], atol=0.5)
-    x = tool.EvalPoseInWorld(ctx).translation()[0]
-    # At the wall: the clearance, plus the tool polygon's inset (~ r(1 - cos(hint / 2r))), plus < 10 µm sinking.
-    inset = cfg.tool_radius * (1 - np.cos(cfg.resolution_hint / (2 * cfg.tool_radius)))
-    assert cfg.clearance <= x < cfg.clearance + 2 * inset + 1e-5
+    # At rest the wall carries the push (1 % for what is left of the motion after 0.3 s).
+    np.testing.assert_allclose(F.translational(), -50.0 * u, atol=0.5)
+    travel = tool.EvalPoseInWorld(ctx).translation() @ u
+    # At the wall: within the play the model's polygons allow, plus its sinking into the wall (the point
+    # model's spheres have ``point_stiffness`` each and at least one per band bears; the hydroelastic
+    # tool sinks < 10 µm at 1e10 Pa).
+    least, largest = ClearanceRange(cfg)
+    sink = 50.0 / cfg.point_stiffness if contact == "point" else 1e-5
+    assert least <= travel < largest + sink
 
 
+@pytest.mark.parametrize("contact", ["point", "hydroelastic"])
 @pytest.mark.parametrize("opening", ["radius", "cone"])
-def test_pressing_down_on_the_opening_pushes_the_tool_towards_the_axis_along_the_normal(opening):
+def test_pressing_down_on_the_opening_pushes_the_tool_towards_the_axis_along_the_normal(opening, contact):
     # The tool on a vertical rail at the lateral offset where its rim meets the opening's 45° point.
-    cfg = ToolholderConfig(friction=0.0, opening=opening)
+    cfg = ToolholderConfig(friction=0.0, opening=opening, contact=contact)
     rb, rc = cfg.bore_radius(), cfg.chamfer_radius
     r45 = rb + rc - rc * np.cos(np.pi / 4) if opening == "radius" else rb + rc / 2
     z45 = -rc + rc * np.sin(np.pi / 4) if opening == "radius" else -rc / 2
-    offset = r45 - cfg.tool_radius
-    sim, plant, tool, joint = _world(cfg, [0.0, 0.0, -50.0], rail_x=offset)
+    # The point model's rim is rounded (spheres of rim_radius): its 45° point lies rim_radius (1 - 1/√2)
+    # inside the shank's radius and above its bottom.
+    inset = cfg.rim_radius * (1 - np.sqrt(0.5)) if contact == "point" else 0.0
+    offset = r45 - cfg.tool_radius + inset
+    z45 -= inset
+    sim, plant, tool, joint = _world(cfg, [0.0, 0.0, -50.0], rail_x=offset, contact_model=contact)
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     joint.set_translation(ctx, z45 + cfg.tool_length / 2 + 5e-5)
     sim.AdvanceTo(0.4)
@@ -84,9 +102,9 @@ def test_pressing_down_on_the_opening_pushes_the_tool_towards_the_axis_along_the
     assert np.tan(np.pi / 4 - facet) <= -f[0] / f[2] <= np.tan(np.pi / 4 + facet)
 
 
-def test_point_contact_does_not_see_the_bore():
-    # Why hydroelastic: point contact uses the mesh's convex hull, a solid cylinder without a bore.
-    cfg = ToolholderConfig(friction=0.0)
+def test_point_contact_on_the_holder_mesh_does_not_see_the_bore():
+    # Why the point model is built of boxes: point contact uses a mesh's convex hull, a solid without a bore.
+    cfg = ToolholderConfig(friction=0.0, contact="hydroelastic")
     sim, plant, tool, _ = _world(cfg, [50.0, 0.0, 0.0], contact_model="point")
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     plant.SetFreeBodyPose(ctx, tool, RigidTransform([0.0, 0.0, -cfg.bore_depth + cfg.tool_length / 2 + 1e-3]))
@@ -103,3 +121,83 @@ def test_profile_and_bad_geometry():
         ToolholderConfig(clearance=-1e-4).validate()
     with pytest.raises(ConfigError, match="toolholder.opening"):
         ToolholderConfig(opening="square").validate()
+
+
+def test_a_tool_dropped_in_seats_and_carries_its_weight():
+    cfg = ToolholderConfig(friction=0.2)
+    b = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap",
+                                                      contact_model="point"), b)  # fmt: skip
+    AddToolholder(plant, cfg, RigidTransform())
+    tool = AddTool(plant, cfg)
+    plant.Finalize()
+    sim = Simulator(b.Build())
+    ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    seated = -cfg.bore_depth + cfg.tool_length / 2
+    plant.SetFreeBodyPose(ctx, tool, RigidTransform([3e-5, -2e-5, seated + 2e-3]))  # 2 mm above the seat
+    sim.AdvanceTo(0.5)
+    X = tool.EvalPoseInWorld(ctx)
+    F = ContactWrenchOnTool(plant, ctx, tool)
+    weight = cfg.tool_mass * 9.81
+    # At rest on the seat: the seat carries the weight (0.5 % for the remaining bounce), nothing lateral.
+    np.testing.assert_allclose(F.translational(), [0.0, 0.0, weight], atol=0.005 * weight)
+    # Its bottom on the seat, sunk by the weight over three pads' spheres at most (each point_stiffness).
+    assert -weight / cfg.point_stiffness <= X.translation()[2] - seated <= 1e-6
+    assert np.hypot(*X.translation()[:2]) <= ClearanceRange(cfg)[1]  # inside the bore
+    assert abs(RollPitchYaw(X.rotation()).vector()).max() < 1e-3  # upright
+
+
+def JamAngle(cfg) -> float:
+    """The tilt [rad] above which the point model's two rim rings cannot both enter the bore: their
+    horizontal span l sin θ + 2 ((r - ρ) cos θ + ρ) reaches the bore's diameter (l: the rings' separation)."""
+    z = RimSpheres(cfg)[:, 2]
+    sep = z.max() - z.min()
+    R, rho, rb = cfg.tool_radius - cfg.rim_radius, cfg.rim_radius, cfg.bore_radius()
+    lo, hi = 0.0, 0.2
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if sep * np.sin(mid) + 2 * (R * np.cos(mid) + rho) < 2 * rb else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("factor", [0.8, 1.25])
+def test_a_tilted_tool_wedges_at_the_angle_the_geometry_predicts(factor):
+    # The tool held at a fixed tilt about x, free to slide along y and z, pushed down by 50 N, friction 0.2
+    # (the insertion's). Below the jam angle it slides in and seats; above it the two rims bear on opposite
+    # sides of the bore and it wedges with its mouth-band ring on the opening, above the seat (frictionless,
+    # the wedge's near-vertical bearing at the bottom of the fillet would squeeze it in through the contact
+    # compliance: a steel tool with friction does not). Seen: it still seats at 1.1x the angle, wedges from
+    # 1.25x: the contacts' give under the wedge's forces (~10 µm a side at 1e7 N/m) is 10 % of the span.
+    cfg = ToolholderConfig(friction=0.2)
+    theta = factor * JamAngle(cfg)
+    b = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap",
+                                                      contact_model="point"), b)  # fmt: skip
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    AddToolholder(plant, cfg, RigidTransform())
+    tool = AddTool(plant, cfg)
+    carriage = plant.AddRigidBody("carriage", SpatialInertia.SolidSphereWithMass(0.1, 0.01))
+    plant.AddJoint(PrismaticJoint("rail_y", plant.world_frame(), carriage.body_frame(), [0.0, 1.0, 0.0]))
+    tilted = plant.AddFrame(FixedOffsetFrame("tilted", tool.body_frame(),
+                                             RigidTransform(RotationMatrix.MakeXRotation(-theta))))  # fmt: skip
+    rail_z = plant.AddJoint(PrismaticJoint("rail_z", carriage.body_frame(), tilted, [0.0, 0.0, 1.0]))
+    plant.Finalize()
+    f = ExternallyAppliedSpatialForce()
+    f.body_index, f.p_BoBq_B, f.F_Bq_W = tool.index(), np.zeros(3), SpatialForce(np.zeros(3), [0.0, 0.0, -50.0])
+    src = b.AddSystem(ConstantValueSource(AbstractValue.Make([f])))
+    b.Connect(src.get_output_port(), plant.get_applied_spatial_force_input_port())
+    sim = Simulator(b.Build())
+    ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    # Start centred with the bottom rim 1 mm inside the bore (below the opening).
+    rail_z.set_translation(ctx, -cfg.chamfer_radius - 1e-3 + cfg.tool_length / 2)
+    sim.AdvanceTo(0.6)
+    X_WT = tool.EvalPoseInWorld(ctx)
+    bottom = (X_WT @ np.array([0.0, 0.0, -cfg.tool_length / 2]))[2] + cfg.bore_depth  # above the seat
+    if factor < 1:
+        assert bottom < 1e-4  # seated (the rim spheres' sinking is ~µm)
+    else:
+        # Wedged: the bottom rim against one wall, the mouth ring's sphere centres on the opening
+        # (between the bore's mouth z = -chamfer_radius and the top), the tool 5 mm short of its seat.
+        ring = (X_WT @ RimSpheres(cfg).T)[2, cfg.rim_spheres:]
+        assert -cfg.chamfer_radius <= ring.mean() <= 0.0
+        assert bottom > 1e-3

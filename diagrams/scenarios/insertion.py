@@ -37,7 +37,8 @@ must absorb beyond the clearance then costs ~0.1 N per µm.
 
 Success (per cycle): the tool reaches its seat (bottom within ``seat_tolerance``) and, after
 a ``filter_ms`` low-pass on the true contact wrench at the TCP, |F| < 100 N and |M| < 20 N·m
-throughout; also reported: the peak lateral force and the time it spends above 25 N.
+throughout; also reported: the peak lateral force, the time it spends above 25 N and the lateral
+force left at the end (the preload a stiff robot keeps on the seated tool).
 
 Example:
     >>> from basesense.diagrams.scenarios.insertion import InsertionScenario, RunInsertion
@@ -90,7 +91,7 @@ def MountForSensor(sensor: str) -> str:
 
 
 def _station() -> StationConfig:
-    return StationConfig(arm="tx90l", mount="load_cells", contact_model="hydroelastic")
+    return StationConfig(arm="tx90l", mount="load_cells", contact_model="point")
 
 
 def _holder() -> ToolholderConfig:
@@ -107,7 +108,7 @@ class InsertionScenario:
     """One insertion (subtask 6).
 
     Attributes:
-        station: The arm on its base (TX90L on load cells; hydroelastic contact).
+        station: The arm on its base (TX90L on load cells; point contact, as the toolholder's default).
         toolholder: Geometry, clearance, friction of tool and clamp.
         sensor: ee_ft, load_cells, spoke_plate or none (module docstring).
         dx, dy: Tool displacement in the gripper, TCP frame [m].
@@ -173,8 +174,10 @@ class InsertionScenario:
         self.strain_gauge_plate.validate()
         if self.station.arm != "tx90l":
             raise ConfigError("station.arm: the tool change is the TX90L experiment; use tx90l")
-        if self.station.contact_model != "hydroelastic":
-            raise ConfigError("station.contact_model: the insertion needs 'hydroelastic' (see plants/toolholder.py)")
+        if self.station.contact_model != self.toolholder.contact:
+            raise ConfigError(f"station.contact_model: toolholder.contact {self.toolholder.contact!r} needs the "
+                              f"station's contact_model {self.toolholder.contact!r} (it is "
+                              f"{self.station.contact_model!r}; see plants/toolholder.py)")  # fmt: skip
         for name in ("dx", "dy", "dtheta"):
             check_scalar(name, getattr(self, name))
         check_vector("holder_position", self.holder_position, size=3)
@@ -350,6 +353,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
         "max_force_N": float(f_abs.max()), "max_moment_Nm": float(m_abs.max()),
         "max_lateral_force_N": float(lateral.max()),
         "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * h),
+        "final_lateral_force_N": float(lateral[-1]),
         "filter_ms": s.filter_ms, "saturated": sat, "saturated_during_settle": sat_settle,
         "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat),
         "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
@@ -396,7 +400,7 @@ def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Fig
 
 #: The scalar metrics of one insertion (the sweep's columns).
 INSERTION_METRICS = ("success", "seated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                     "time_lateral_above_25N_s")  # fmt: skip
+                     "time_lateral_above_25N_s", "final_lateral_force_N")  # fmt: skip
 
 
 def _run(config: InsertionScenario) -> dict:

@@ -298,6 +298,7 @@ def _score(Ff, S, h) -> dict:
     return {"max_force_N": float(f.max(initial=0.0)), "max_moment_Nm": float(m.max(initial=0.0)),
             "max_lateral_force_N": float(lat.max(initial=0.0)),
             "time_lateral_above_25N_s": float(np.sum(lat > LATERAL_WATCH_N) * h),
+            "final_lateral_force_N": float(lat[-1]) if lat.size else 0.0,
             "saturated": bool(np.any(S > 0.5))}  # fmt: skip
 
 
@@ -370,6 +371,7 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
         "sensor": ins.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta, "stop_after": s.stop_after,
         "restored_subtasks_1_to_4": restored, "seated": bool(seated), "tool_bottom_above_seat_m": height, **peaks,
         "time_lateral_above_25N_s": float(sum(v["time_lateral_above_25N_s"] for v in subtasks.values())),
+        "final_lateral_force_N": list(subtasks.values())[-1]["final_lateral_force_N"] if subtasks else 0.0,
         "saturated": sat, "filter_ms": ins.filter_ms,
         "success": bool(seated and peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM
                         and not sat),
