@@ -104,6 +104,8 @@ def Drive_(T):
 
         def _applied_motor_torque(self, context) -> np.ndarray:
             cmd = self._cmd.Eval(context)
+            if T is float:
+                return np.clip(cmd, -self._motor_limit, self._motor_limit)
             return np.array([c if -m <= c <= m else T(m if c > 0 else -m)
                              for c, m in zip(cmd, self._motor_limit, strict=True)])
 
@@ -118,6 +120,9 @@ def Drive_(T):
 
         def _calc_saturated(self, context, output: BasicVector_[T]) -> None:
             cmd = self._cmd.Eval(context)
+            if T is float:
+                output.SetFromVector((np.abs(cmd) > self._motor_limit).astype(float))
+                return
             output.SetFromVector(np.array([T(1.0 if abs(c) > m else 0.0)
                                            for c, m in zip(cmd, self._motor_limit, strict=True)]))
 

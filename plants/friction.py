@@ -100,12 +100,19 @@ class FrictionConfig:
 
     def explicit_torque(self, v: np.ndarray) -> np.ndarray:
         """The explicit part: asymmetry bias plus Stribeck drop, at velocity v [N·m]."""
+        return self.explicit_torque_function()(v)
+
+    def explicit_torque_function(self):
+        """``explicit_torque`` with the parameters' arrays formed once (what a system calls per step)."""
         _, c = self.limit_and_bias()
         vs = np.asarray(self.stribeck_velocity, float)
-        shape = 1.0 - np.exp(-((v / vs) ** 2))
         drop_pos = np.asarray(self.breakaway_pos, float) - np.asarray(self.coulomb_pos, float)
-        drop_neg = np.asarray(self.breakaway_neg, float) - np.asarray(self.coulomb_neg, float)
-        return c + np.where(v >= 0, drop_pos, -drop_neg) * shape
+        drop_neg = -(np.asarray(self.breakaway_neg, float) - np.asarray(self.coulomb_neg, float))
+
+        def torque(v: np.ndarray) -> np.ndarray:
+            return c + np.where(v >= 0, drop_pos, drop_neg) * (1.0 - np.exp(-((v / vs) ** 2)))
+
+        return torque
 
     def sliding_torque(self, v: np.ndarray) -> np.ndarray:
         """Closed-form sliding friction τ_f(v) of the model (for tests and plots) [N·m]."""
@@ -175,6 +182,8 @@ def FrictionAnchor_(T):
             self._period = float(period)
             self._limit, _ = config.limit_and_bias()
             self._kp = np.where(self._limit > 0, self._limit / config.presliding_displacement, 0.0)
+            self._kp_safe = np.where(self._kp > 0, self._kp, 1.0)
+            self._explicit = config.explicit_torque_function()
             self._state_in = self.DeclareVectorInputPort("joint_state", 12)
             self._effort_in = self.DeclareVectorInputPort("friction_effort", 6)
             own_state = {self.xd_ticket()}
@@ -197,6 +206,10 @@ def FrictionAnchor_(T):
             a = context.get_discrete_state(self._index).CopyToVector()
             q = self._state_in.Eval(context)[:6]
             u = self._effort_in.Eval(context)
+            if T is float:
+                sliding = (self._limit > 0) & (np.abs(u) >= self._limit * (1 - 1e-9))
+                discrete_state.get_mutable_vector(self._index).set_value(np.where(sliding, q + u / self._kp_safe, a))
+                return
             new = [q[i] + u[i] / self._kp[i]
                    if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
                    for i in range(6)]  # fmt: skip
@@ -208,7 +221,7 @@ def FrictionAnchor_(T):
 
         def _calc_explicit(self, context, output: BasicVector_[T]) -> None:
             v = self._state_in.Eval(context)[6:]
-            output.SetFromVector(self._config.explicit_torque(v))
+            output.SetFromVector(self._explicit(v))
 
         def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
             """(kp [N·m/rad], kd [N·m·s/rad]) of the friction actuators."""

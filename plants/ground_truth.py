@@ -76,6 +76,9 @@ def GroundTruth_(T):
                 self.DeclareVectorOutputPort("true_sensor_wrench", 6, self._calc_sensor)
                 self.DeclareVectorOutputPort("mount_deflection", 6, self._calc_deflection)
             if isinstance(mount_config, LoadCellMountConfig):
+                # cell_forces is linear in the elastic wrench [τ; f]: its 9 x 6 matrix, once.
+                basis = np.eye(6)
+                self._cell_map = np.column_stack([cell_forces(mount_config, e[:3], e[3:]).ravel() for e in basis])
                 self.DeclareVectorOutputPort("true_cell_forces", 9, self._calc_cells)
             if isinstance(mount_config, SpokePlateMountConfig):
                 self._strain_matrix = mount_config.gauge_strain_matrix()
@@ -113,8 +116,7 @@ def GroundTruth_(T):
             output.SetFromVector(np.array([x[i] for i in self._mount_q]))
 
         def _calc_cells(self, context, output: BasicVector_[T]) -> None:
-            F = self._elastic_on_top_C(context)
-            output.SetFromVector(cell_forces(self._config, F.rotational(), F.translational()).ravel())
+            output.SetFromVector(self._cell_map @ self._elastic_on_top_C(context).get_coeffs())
 
         def _calc_strains(self, context, output: BasicVector_[T]) -> None:
             x = self._state.Eval(context)

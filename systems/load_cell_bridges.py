@@ -99,12 +99,21 @@ class LoadCellBridgeConfig:
 
     def bridge_voltages(self, cell_forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free bridge outputs [V] (3) and over-rating flags for ``cell_forces`` (9 or 3 x 3)."""
-        f = np.asarray(cell_forces, float).reshape(3, 3)
+        return self.bridge_model()(cell_forces)
+
+    def bridge_model(self):
+        """``bridge_voltages`` with the seeded truth drawn once: the function a sampled system calls per tick."""
         dev = self.true_deviations()
-        load = f[:, 0] + np.sum(dev["cross"] * f[:, 1:], axis=1)
-        over = np.abs(load) >= self.rated_force
-        load = np.clip(load, -self.rated_force, self.rated_force)
-        return self.volts_per_newton() * (1 + dev["gain"]) * load + dev["offset_v"], over
+        cross, rated = dev["cross"], float(self.rated_force)
+        gain, offset = self.volts_per_newton() * (1 + dev["gain"]), dev["offset_v"]
+
+        def voltages(cell_forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            f = np.asarray(cell_forces, float).reshape(3, 3)
+            load = f[:, 0] + np.sum(cross * f[:, 1:], axis=1)
+            over = np.abs(load) >= rated
+            return gain * np.clip(load, -rated, rated) + offset, over
+
+        return voltages
 
 
 class LoadCellBridges(SampledBridges):
@@ -112,7 +121,7 @@ class LoadCellBridges(SampledBridges):
 
     def __init__(self, config: LoadCellBridgeConfig, period: float):
         config.validate()
-        super().__init__("cell_forces", 9, "cell_voltages", 3, config.bridge_voltages, config.channel, period,
+        super().__init__("cell_forces", 9, "cell_voltages", 3, config.bridge_model(), config.channel, period,
                          config.noise_seed, 202)
         self._config = config
 
