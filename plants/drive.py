@@ -43,6 +43,12 @@ class DriveConfig:
         check_scalar("drive.seed", self.seed, nonnegative=True)
 
 
+def SaturationFlags(excess: np.ndarray) -> np.ndarray:
+    """1.0 where the drive clamped, else 0.0, from a log of the station's ``saturation_excess`` [N·m]
+    (command minus applied motor torque: exactly zero inside the limits)."""
+    return (np.abs(np.asarray(excess, float)) > 0.0).astype(float)
+
+
 @TemplateSystem.define("Drive_", T_list=[float, AutoDiffXd])
 def Drive_(T):
     class Impl(LeafSystem_[T]):
@@ -81,7 +87,7 @@ def Drive_(T):
             self._rng = np.random.default_rng(self._seed)
             self._cmd = self.DeclareVectorInputPort("motor_torque_command", 6)
             self._noise = None
-            if self._period > 0:
+            if self._period > 0 and self._sigma > 0:
                 self._noise = self.DeclareDiscreteState(6)
                 self.DeclareInitializationDiscreteUpdateEvent(self._reseed)
                 self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._draw)

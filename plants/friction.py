@@ -186,12 +186,11 @@ def FrictionAnchor_(T):
             self._explicit = config.explicit_torque_function()
             self._state_in = self.DeclareVectorInputPort("joint_state", 12)
             self._effort_in = self.DeclareVectorInputPort("friction_effort", 6)
-            own_state = {self.xd_ticket()}
-            self._index = self.DeclareDiscreteState(6)
+            # [anchors (6), 0 (6)]: the desired state itself, so that its output port is Drake's (no Python).
+            self._index = self.DeclareDiscreteState(12)
             self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-            self.DeclareVectorOutputPort("friction_desired_state", 12, self._calc_desired,
-                                         prerequisites_of_calc=own_state)  # fmt: skip
+            self.DeclareStateOutputPort("friction_desired_state", self._index)
             self.DeclareVectorOutputPort("explicit_torque", 6, self._calc_explicit,
                                          prerequisites_of_calc={self.input_port_ticket(
                                              self._state_in.get_index())})  # fmt: skip
@@ -200,24 +199,22 @@ def FrictionAnchor_(T):
             Impl._construct(self, other._config, other._period, converter)
 
         def _initialize(self, context, discrete_state) -> None:
-            discrete_state.get_mutable_vector(self._index).set_value(self._state_in.Eval(context)[:6])
+            discrete_state.get_mutable_vector(self._index).set_value(
+                np.concatenate([self._state_in.Eval(context)[:6], np.zeros(6)]))  # fmt: skip
 
         def _update(self, context, discrete_state) -> None:
-            a = context.get_discrete_state(self._index).CopyToVector()
+            a = context.get_discrete_state(self._index).CopyToVector()[:6]
             q = self._state_in.Eval(context)[:6]
             u = self._effort_in.Eval(context)
             if T is float:
                 sliding = (self._limit > 0) & (np.abs(u) >= self._limit * (1 - 1e-9))
-                discrete_state.get_mutable_vector(self._index).set_value(np.where(sliding, q + u / self._kp_safe, a))
+                discrete_state.get_mutable_vector(self._index).set_value(
+                    np.concatenate([np.where(sliding, q + u / self._kp_safe, a), np.zeros(6)]))  # fmt: skip
                 return
             new = [q[i] + u[i] / self._kp[i]
                    if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
                    for i in range(6)]  # fmt: skip
-            discrete_state.get_mutable_vector(self._index).set_value(np.array(new))
-
-        def _calc_desired(self, context, output: BasicVector_[T]) -> None:
-            a = context.get_discrete_state(self._index).CopyToVector()
-            output.SetFromVector(np.concatenate([a, np.zeros(6)]))
+            discrete_state.get_mutable_vector(self._index).set_value(np.array(new + [T(0.0)] * 6))
 
         def _calc_explicit(self, context, output: BasicVector_[T]) -> None:
             v = self._state_in.Eval(context)[6:]

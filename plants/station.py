@@ -17,7 +17,9 @@ Exported output ports:
         elastic joints (``plants/elastic_joints.py``), else equal to joint_state.
     spring_torque: Elastic joints only: the torque each joint spring puts on its link [N·m].
     measured_motor_torque: Drive's motor torque readout, motor side [N·m] (drive only).
-    saturated: 1.0 per joint where the drive clamped the command (drive only).
+    saturated: 1.0 per joint where the drive clamped the command (drive only; a Python output).
+    saturation_excess: Command minus applied motor torque [N·m] per joint, nonzero where the drive
+        clamped (drive only; Drake primitives, what a per-tick logger should read).
     true_base_wrench: F_Bo_B, wrench the arm exerts on the sensor, [τ (N·m); f (N)].
     true_joint_torque: Torque each arm joint transmits to its child link [N·m].
     true_sensor_wrench, mount_deflection, true_cell_forces, true_gauge_strains: see
@@ -44,7 +46,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer, PassThrough, Saturation
 
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.chain_sensor import InsertChainSensor
@@ -441,6 +443,8 @@ class _Wiring:
     drive: object = None
     elastic_motors: object = None
     n_arm_act: int = 6
+    command: object = None
+    excess: object = None
 
 
 def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _ElasticJoints | None) -> _Wiring:
@@ -453,19 +457,33 @@ def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _E
     if n_arm_act > 6:
         zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
         builder.Connect(zeros.get_output_port(), act_mux.get_input_port(1))
-    drive = elastic_motors = None
+    drive = elastic_motors = command = excess = None
     if config.actuation == "drive":
         G = np.array([m.default_gear_ratio() for m in arm.motors])
         effort = np.array([j.effort for j in arm.spec.joints])
+        # The drive's torque path in Drake primitives (clamp, gear: no Python per step); the Python Drive
+        # gives the readouts (measured motor torque, saturation flags), evaluated only where pulled, and the
+        # clamp's excess (command - applied) [N·m] flags saturation for a C++ logger.
         drive = builder.AddNamedSystem("drive", Drive(config.drive, G, effort, config.time_step))
+        command = builder.AddNamedSystem("drive_command", PassThrough(6))
+        clamp = builder.AddNamedSystem("drive_clamp", Saturation(-drive.motor_limit(), drive.motor_limit()))
+        gear = builder.AddNamedSystem("drive_gear", MatrixGain(np.diag(G)))
+        excess_mux = builder.AddNamedSystem("drive_excess_mux", Multiplexer([6, 6]))
+        excess = builder.AddNamedSystem("drive_saturation_excess", MatrixGain(np.hstack([np.eye(6), -np.eye(6)])))
+        builder.Connect(command.get_output_port(), drive.GetInputPort("motor_torque_command"))
+        builder.Connect(command.get_output_port(), clamp.get_input_port())
+        builder.Connect(clamp.get_output_port(), gear.get_input_port())
+        builder.Connect(command.get_output_port(), excess_mux.get_input_port(0))
+        builder.Connect(clamp.get_output_port(), excess_mux.get_input_port(1))
+        builder.Connect(excess_mux.get_output_port(), excess.get_input_port())
         if elastic is not None:
             elastic_motors = builder.AddNamedSystem(
                 "elastic_joint_motors", ElasticJointMotors(elastic.K, elastic.D, elastic.rotor_B, config.time_step))
-            builder.Connect(drive.GetOutputPort("joint_torque"), elastic_motors.GetInputPort("joint_torque"))
+            builder.Connect(gear.get_output_port(), elastic_motors.GetInputPort("joint_torque"))
             spring_ff = builder.AddNamedSystem("spring_feedforward_zero", ConstantVectorSource(np.zeros(6)))
             builder.Connect(spring_ff.get_output_port(), act_mux.get_input_port(0))
         else:
-            builder.Connect(drive.GetOutputPort("joint_torque"), act_mux.get_input_port(0))
+            builder.Connect(gear.get_output_port(), act_mux.get_input_port(0))
     else:
         motor_ff = builder.AddNamedSystem("motor_feedforward_zero", ConstantVectorSource(np.zeros(6)))
         builder.Connect(motor_ff.get_output_port(), act_mux.get_input_port(0))
@@ -474,7 +492,7 @@ def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _E
     builder.Connect(plant.get_state_output_port(arm.instance), arm_state.get_input_port())
     if elastic is not None:
         builder.Connect(arm_state.get_output_port(), elastic_motors.GetInputPort("joint_state"))
-    return _Wiring(act_mux, arm_state, drive, elastic_motors, n_arm_act)
+    return _Wiring(act_mux, arm_state, drive, elastic_motors, n_arm_act, command, excess)
 
 
 def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, friction: FrictionConfig, anchor,
@@ -575,10 +593,11 @@ def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wi
         port = truth.get_output_port(i)
         builder.ExportOutput(port, port.get_name())
     if wiring.drive is not None:
-        builder.ExportInput(wiring.drive.GetInputPort("motor_torque_command"), "motor_torque_command")
+        builder.ExportInput(wiring.command.get_input_port(), "motor_torque_command")
         builder.ExportOutput(wiring.drive.GetOutputPort("measured_motor_torque"),
                              "measured_motor_torque")  # fmt: skip
         builder.ExportOutput(wiring.drive.GetOutputPort("saturated"), "saturated")
+        builder.ExportOutput(wiring.excess.get_output_port(), "saturation_excess")
     elif motor_des is not None:
         builder.ExportInput(motor_des.get_input_port(0), "desired_position")
         builder.ExportInput(motor_des.get_input_port(1), "desired_velocity")

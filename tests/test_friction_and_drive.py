@@ -8,6 +8,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from scipy.optimize import brentq
 
+from basesense.plants.drive import SaturationFlags
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.station import MakeStation, StationConfig
 
@@ -102,6 +103,14 @@ def test_saturating_command_raises_flag():
     np.testing.assert_array_equal(flags, [0, 1, 0, 0, 0, 0])
     measured = d.GetOutputPort("measured_motor_torque").Eval(ctx)
     assert measured[1] == pytest.approx(limit[1] / G[1])
+    # The Drake-primitive path the plant sees: the excess is the command beyond the limit, zero elsewhere,
+    # and the plant's motor actuators apply G times the clamped command (the effort limit on joint 2).
+    excess = d.GetOutputPort("saturation_excess").Eval(ctx)
+    np.testing.assert_allclose(excess, [0, limit[1] / G[1], 0, 0, 0, 0], rtol=1e-12)
+    np.testing.assert_array_equal(SaturationFlags(excess), flags)
+    plant = station.plant
+    actuation = plant.get_net_actuation_output_port(station.arm_instance).Eval(plant.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(actuation[:6][1], limit[1], rtol=1e-9)
 
 
 @pytest.mark.parametrize("arm", ["tx90l", "puma560"])

@@ -69,6 +69,7 @@ from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDiverg
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
+from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
@@ -283,7 +284,7 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
             "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
             "measured_wrench": LogVectorOutput(measured, b, h),
-            "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h),
+            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
             "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
@@ -343,7 +344,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     # Saturation counts from the end of the settle: the first ticks of every start kick joint 2 (the drives and
     # the friction's presliding springs take up the holding torques), which on the soft spoke plate touches
     # its effort limit for a tick or two before anything moves. That is reported, not scored.
-    t_sat, S = data["saturated"]
+    t_sat, S = data["saturated"][0], SaturationFlags(data["saturated"][1])
     moving = t_sat >= s.settle
     sat = bool(np.any(S[:, moving] > 0.5))
     sat_settle = bool(np.any(S[:, ~moving] > 0.5))

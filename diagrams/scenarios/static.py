@@ -31,6 +31,7 @@ from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
+from basesense.plants.drive import SaturationFlags
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import check_scalar, check_vector
@@ -152,7 +153,7 @@ def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
     builder.ExportOutput(pd.get_output_port(), "motor_torque_command")
     loggers = {}
     if not continuous:
-        for name in ("true_base_wrench", "joint_state", "saturated"):
+        for name in ("true_base_wrench", "joint_state", "saturation_excess"):
             loggers[name] = LogVectorOutput(st.GetOutputPort(name), builder, scenario.log_period)
     diagram = builder.Build()
     diagram.set_name("static_scenario")
@@ -270,6 +271,7 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
     X_WB = SensorPoseInWorld(station, deflection)
     expected = ExpectedBaseWrench(station, q, X_WB)
     err = np.abs(w - expected)
+    saturated = SaturationFlags(logs["saturation_excess"][1])
     metrics = {
         "arm": scenario.station.arm,
         "mount": scenario.station.mount,
@@ -283,8 +285,8 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
         "base_wrench_abs_error": err.tolist(),
         "base_wrench_relative_error": float(np.max(err) / np.max(np.abs(expected))),
         "mount_deflection": deflection.tolist(),
-        "saturated_any": bool(np.any(logs["saturated"][1] > 0)),
-        "saturated_joints": [int(i + 1) for i in np.nonzero(np.any(logs["saturated"][1] > 0, axis=1))[0]],
+        "saturated_any": bool(np.any(saturated > 0)),
+        "saturated_joints": [int(i + 1) for i in np.nonzero(np.any(saturated > 0, axis=1))[0]],
     }
     for name in ("true_sensor_wrench", "true_cell_forces", "true_gauge_strains"):
         if st.HasOutputPort(name):

@@ -69,6 +69,7 @@ from basesense.diagrams.scenarios.insertion import (
     PlotInsertion,
     TaughtStart,
 )
+from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import MakeStation
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench
 from basesense.plants.validation import ConfigError, check_scalar
@@ -243,7 +244,7 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, h),
             "measured_wrench": LogVectorOutput(measured, b, h),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
-            "saturated": LogVectorOutput(sd.GetOutputPort("saturated"), b, h)}  # fmt: skip
+            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -394,7 +395,7 @@ def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: flo
     if t.size == 0:
         return
     Ff = LowPass(F, h, filter_ms * 1e-3)
-    S = hd["logs"]["saturated"].FindLog(ctx).data()
+    S = SaturationFlags(hd["logs"]["saturated"].FindLog(ctx).data())
     f_meas = np.linalg.norm(hd["logs"]["measured_wrench"].FindLog(ctx).data()[3:], axis=0)
     for v in subtasks.values():
         if "max_force_N" in v:

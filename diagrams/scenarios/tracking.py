@@ -56,6 +56,7 @@ from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from basesense.systems.arm_model import ArmModel
@@ -347,7 +348,8 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     b.Connect(feedforward, ctrl.GetInputPort("feedforward_torque"))
     b.Connect(command, sd.GetInputPort("motor_torque_command"))
     logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, h)
-            for name in ("joint_state", "true_joint_torque", "measured_motor_torque", "saturated")}  # fmt: skip
+            for name in ("joint_state", "true_joint_torque", "measured_motor_torque")}  # fmt: skip
+    logs["saturated"] = LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)  # flags: _saturation
     logs["measured_joint_state"] = LogVectorOutput(encoder.get_output_port(), b, h)
     logs["reference"] = LogVectorOutput(src.get_output_port(), b, h)
     logs["feedforward"] = LogVectorOutput(feedforward, b, h)
@@ -583,6 +585,7 @@ def _saturation(logs: dict) -> dict:
     for name in ("saturated", "bsc_saturated"):
         if name in logs:
             t, x = logs[name]
+            x = SaturationFlags(x) if name == "saturated" else x
             hit = np.nonzero(np.any(x > 0.5, axis=0))[0]
             out[name] = {"any": bool(hit.size), "first_time_s": float(t[hit[0]]) if hit.size else None,
                          "joints": [int(i) + 1 for i in np.nonzero(np.any(x > 0.5, axis=1))[0]]}  # fmt: skip
