@@ -29,7 +29,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_sweep --out out/bench_sweep.json
 	$(PY) -m tests.benchmarks.bench_estimators --out out/bench_estimators.json
 	$(PY) -m tests.benchmarks.bench_tracking --out out/bench_tracking.json
-	$(PY) -m tests.benchmarks.bench_insertion --out out/bench_insertion.json
+	$(PY) -m tests.benchmarks.bench_speed --out out/bench_speed.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests

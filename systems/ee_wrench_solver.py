@@ -54,8 +54,10 @@ def ShiftMatrix(p_BoEo_B: np.ndarray) -> np.ndarray:
 
 
 def ReducedMap(p_BoEo_B: np.ndarray) -> np.ndarray:
-    """A = S T: EE wrench [τ; f] -> h_B,red = (f_Bz, M_Bx, M_By) (3x6)."""
-    return ShiftMatrix(p_BoEo_B)[list(REDUCED_ROWS)]
+    """A = S T: EE wrench [τ; f] -> h_B,red = (f_Bz, M_Bx, M_By) (3x6): rows 5, 0, 1 of ``ShiftMatrix``,
+    written out (the solver forms it every tick)."""
+    x, y, z = (float(c) for c in p_BoEo_B)
+    return np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0, -z, y], [0.0, 1.0, 0.0, z, 0.0, -x]])
 
 
 def DrakeOrderWeights(force_first: np.ndarray = PAPER_WEIGHTS_FORCE_FIRST) -> np.ndarray:
@@ -79,10 +81,14 @@ def ContactForceEEWrench(h_B_red: np.ndarray, p_BoEo_B: np.ndarray, p_EoC_B: np.
     Raises:
         np.linalg.LinAlgError: if the geometry makes the 3x3 system singular.
     """
-    p_EoC = np.asarray(p_EoC_B, float)
-    G = np.vstack([_skew(p_EoC), np.eye(3)])  # f -> [p × f; f]
+    G = _ForceToWrench(p_EoC_B)
     f = np.linalg.solve(ReducedMap(p_BoEo_B) @ G, np.asarray(h_B_red, float))
     return G @ f
+
+
+def _ForceToWrench(p_EoC_B) -> np.ndarray:
+    """G (6x3): a force f through C -> the wrench [p_EoC × f; f] at Eo."""
+    return np.vstack([_skew(np.asarray(p_EoC_B, float)), np.eye(3)])
 
 
 def FullEEWrench(F_Bo_B: np.ndarray, p_BoEo_B: np.ndarray) -> np.ndarray:
@@ -122,6 +128,7 @@ class EEWrenchSolver(LeafSystem):
         self._mode = mode
         self._w = np.asarray(weights_force_first, float)
         self._c = np.asarray(p_EoC_B, float)
+        self._G = _ForceToWrench(self._c)
         if mode == "full":
             self._h = self.DeclareVectorInputPort("base_wrench", 6)
         else:
@@ -133,7 +140,7 @@ class EEWrenchSolver(LeafSystem):
         h, p = self._h.Eval(context), self._p.Eval(context)
         if self._mode == "full":
             output.SetFromVector(FullEEWrench(h, p))
-        elif self._mode == "contact_point":
-            output.SetFromVector(ContactForceEEWrench(h, p, self._c))
+        elif self._mode == "contact_point":  # ContactForceEEWrench with its constant G formed once
+            output.SetFromVector(self._G @ np.linalg.solve(ReducedMap(p) @ self._G, h))
         else:
             output.SetFromVector(MinimumNormEEWrench(h, p, self._w))
