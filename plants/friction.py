@@ -33,7 +33,9 @@ from importlib import resources
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.symbolic import MakeVectorVariable, exp, if_then_else
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.primitives import SymbolicVectorSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
@@ -164,8 +166,9 @@ def FrictionAnchor_(T):
 
         Output ports:
             friction_desired_state: [q_anchor (6), 0 (6)] for the friction actuators'
-                PD controllers [rad, rad/s].
-            explicit_torque: Asymmetry bias plus Stribeck drop per joint [N·m].
+                PD controllers [rad, rad/s] (a state output port: no Python per read).
+
+        The explicit part (asymmetry bias plus Stribeck drop) is ``ExplicitFrictionTorque``.
 
         State: the anchors [rad], updated every ``period`` [s]; an initialization event
         sets them to the joint angles (a context that skips it, e.g. a linearization,
@@ -183,7 +186,7 @@ def FrictionAnchor_(T):
             self._limit, _ = config.limit_and_bias()
             self._kp = np.where(self._limit > 0, self._limit / config.presliding_displacement, 0.0)
             self._kp_safe = np.where(self._kp > 0, self._kp, 1.0)
-            self._explicit = config.explicit_torque_function()
+            self._has_limit, self._threshold = self._limit > 0, self._limit * (1 - 1e-9)
             self._state_in = self.DeclareVectorInputPort("joint_state", 12)
             self._effort_in = self.DeclareVectorInputPort("friction_effort", 6)
             # [anchors (6), 0 (6)]: the desired state itself, so that its output port is Drake's (no Python).
@@ -191,9 +194,6 @@ def FrictionAnchor_(T):
             self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
             self.DeclareStateOutputPort("friction_desired_state", self._index)
-            self.DeclareVectorOutputPort("explicit_torque", 6, self._calc_explicit,
-                                         prerequisites_of_calc={self.input_port_ticket(
-                                             self._state_in.get_index())})  # fmt: skip
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._period, converter)
@@ -203,22 +203,22 @@ def FrictionAnchor_(T):
                 np.concatenate([self._state_in.Eval(context)[:6], np.zeros(6)]))  # fmt: skip
 
         def _update(self, context, discrete_state) -> None:
+            if T is float:  # the state is pre-set to the current anchors: write only when one slides
+                u = self._effort_in.Eval(context)
+                sliding = self._has_limit & (np.abs(u) >= self._threshold)
+                if sliding.any():
+                    a = context.get_discrete_state(self._index).get_value()[:6]
+                    q = self._state_in.Eval(context)[:6]
+                    discrete_state.get_mutable_vector(self._index).SetFromVector(
+                        np.concatenate([np.where(sliding, q + u / self._kp_safe, a), np.zeros(6)]))  # fmt: skip
+                return
             a = context.get_discrete_state(self._index).CopyToVector()[:6]
             q = self._state_in.Eval(context)[:6]
             u = self._effort_in.Eval(context)
-            if T is float:
-                sliding = (self._limit > 0) & (np.abs(u) >= self._limit * (1 - 1e-9))
-                discrete_state.get_mutable_vector(self._index).set_value(
-                    np.concatenate([np.where(sliding, q + u / self._kp_safe, a), np.zeros(6)]))  # fmt: skip
-                return
             new = [q[i] + u[i] / self._kp[i]
                    if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
                    for i in range(6)]  # fmt: skip
             discrete_state.get_mutable_vector(self._index).set_value(np.array(new + [T(0.0)] * 6))
-
-        def _calc_explicit(self, context, output: BasicVector_[T]) -> None:
-            v = self._state_in.Eval(context)[6:]
-            output.SetFromVector(self._explicit(v))
 
         def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
             """(kp [N·m/rad], kd [N·m·s/rad]) of the friction actuators."""
@@ -228,3 +228,31 @@ def FrictionAnchor_(T):
 
 
 FrictionAnchor = FrictionAnchor_[None]
+
+
+def ExplicitFrictionTorque(config: FrictionConfig) -> SymbolicVectorSystem:
+    """``FrictionConfig.explicit_torque`` as a Drake system evaluated in C++ (a symbolic expression; no
+    Python per plant step; converts to AutoDiffXd).
+
+    Input port: joint_state [q (6), v (6)] [rad, rad/s]. Output port: the explicit torque per joint [N·m].
+
+    Example:
+        >>> import numpy as np
+        >>> from basesense.plants.friction import ExplicitFrictionTorque, LoadFrictionConfig
+        >>> cfg = LoadFrictionConfig("puma560")
+        >>> system = ExplicitFrictionTorque(cfg)
+        >>> ctx = system.CreateDefaultContext()
+        >>> x = np.r_[np.zeros(6), 0.01, -0.02, 0.0, 1e-3, -1e-4, 0.5]
+        >>> _ = system.get_input_port().FixValue(ctx, x)
+        >>> bool(np.allclose(system.get_output_port().Eval(ctx), cfg.explicit_torque(x[6:]), rtol=1e-15))
+        True
+    """
+    _, c = config.limit_and_bias()
+    vs = np.asarray(config.stribeck_velocity, float)
+    drop_pos = np.asarray(config.breakaway_pos, float) - np.asarray(config.coulomb_pos, float)
+    drop_neg = -(np.asarray(config.breakaway_neg, float) - np.asarray(config.coulomb_neg, float))
+    x = MakeVectorVariable(12, "joint_state")
+    v = x[6:]
+    torque = [float(c[i]) + if_then_else(v[i] >= 0, float(drop_pos[i]), float(drop_neg[i]))
+              * (1.0 - exp(-((v[i] / float(vs[i])) ** 2))) for i in range(6)]  # fmt: skip
+    return SymbolicVectorSystem(input=x, output=torque)

@@ -53,7 +53,7 @@ from basesense.plants.chain_sensor import InsertChainSensor
 from basesense.plants.compliant_mount import AddCompliantMount, MountHandles
 from basesense.plants.drive import Drive, DriveConfig
 from basesense.plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
-from basesense.plants.friction import FrictionAnchor, FrictionConfig, LoadFrictionConfig
+from basesense.plants.friction import ExplicitFrictionTorque, FrictionAnchor, FrictionConfig, LoadFrictionConfig
 from basesense.plants.ground_truth import GroundTruth
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_six_axis import SixAxisMountConfig
@@ -540,7 +540,9 @@ def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, frictio
         builder.Connect(wiring.arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
         builder.Connect(anchor.GetOutputPort("friction_desired_state"),
                         fric_des_mux.get_input_port(1))  # fmt: skip
-        builder.Connect(anchor.GetOutputPort("explicit_torque"), to_gf.get_input_port())
+        explicit = builder.AddNamedSystem("friction_explicit_torque", ExplicitFrictionTorque(friction))
+        builder.Connect(wiring.arm_state.get_output_port(), explicit.get_input_port())
+        builder.Connect(explicit.get_output_port(), to_gf.get_input_port())
     else:
         zero = builder.AddNamedSystem("friction_desired_zero", ConstantVectorSource(np.zeros(12)))
         builder.Connect(zero.get_output_port(), fric_des_mux.get_input_port(1))

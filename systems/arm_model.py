@@ -151,6 +151,9 @@ class ArmModel:
         """
         plant, ctx = self._mounted()
         plant.SetPositions(ctx, np.concatenate([np.zeros(6), np.asarray(q, float)]))
+        if v is None and vdot is None:  # at rest: inverse dynamics is minus the gravity forces, exactly
+            tau = -plant.CalcGravityGeneralizedForces(ctx)
+            return -np.concatenate([tau[3:6], tau[0:3]]), tau[6:]
         plant.SetVelocities(ctx, np.concatenate([np.zeros(6), np.zeros(6) if v is None else np.asarray(v, float)]))
         vdot_all = np.concatenate([np.zeros(6), np.zeros(6) if vdot is None else np.asarray(vdot, float)])
         forces = MultibodyForces(plant)

@@ -99,11 +99,13 @@ class SampledBridges(LeafSystem):
         self._seed = [int(noise_seed), int(stream)]
         self._rng = np.random.default_rng(self._seed)
         self._in = self.DeclareVectorInputPort(input_name, input_size)
-        self._state = self.DeclareDiscreteState(2 * self._n)
+        # Two state groups, the outputs themselves: Drake's state output ports (no Python per read).
+        self._state = self.DeclareDiscreteState(self._n)
+        self._flags = self.DeclareDiscreteState(self._n)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._sample)
-        self.DeclareVectorOutputPort(output_name, self._n, self._calc_voltages, {self.xd_ticket()})
-        self.DeclareVectorOutputPort("saturated", self._n, self._calc_saturated, {self.xd_ticket()})
+        self.DeclareStateOutputPort(output_name, self._state)
+        self.DeclareStateOutputPort("saturated", self._flags)
 
     def _initialize(self, context, discrete_state) -> None:
         self._rng = np.random.default_rng(self._seed)
@@ -113,11 +115,5 @@ class SampledBridges(LeafSystem):
         v_b, over = self._map(self._in.Eval(context))
         noise = self._sigma * self._rng.standard_normal(self._n) if self._sigma > 0 else np.zeros(self._n)
         v, clipped = Digitize(v_b, self._channel, noise)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([v, (over | clipped).astype(float)]))  # fmt: skip
-
-    def _calc_voltages(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[: self._n])
-
-    def _calc_saturated(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[self._n :])
+        discrete_state.get_mutable_vector(self._state).SetFromVector(v)
+        discrete_state.get_mutable_vector(self._flags).SetFromVector((over | clipped).astype(float))

@@ -31,7 +31,12 @@ class Tare(LeafSystem):
         self._n, self._t = int(n), float(tare_time)
         self._in = self.DeclareVectorInputPort("reading", self._n)
         self._stored = self.DeclareDiscreteState(self._n + 1)  # [reading; done]
-        self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._update)
+        # One event, at the first tick at or after tare_time (k·period, as Drake times the ticks of every
+        # system sampled at ``period``): no Python call on the other ticks.
+        k = max(int(np.floor(self._t / period)) - 1, 0)
+        while k * float(period) < self._t - 1e-12:
+            k += 1
+        self.DeclarePeriodicDiscreteUpdateEvent(1e9, k * float(period), self._update)
         self.DeclareVectorOutputPort("tared", self._n, self._calc, prerequisites_of_calc={self.all_sources_ticket()})
 
     def _update(self, context, discrete_state) -> None:

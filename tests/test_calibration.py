@@ -260,7 +260,9 @@ def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
     val = report["validation"]
     for c in ("f_Bz", "M_Bx", "M_By"):
         assert val["rms_error_percent_of_range"][c] < 1.0
-        assert val["uncorrected_rms_error"][c] >= val["rms_error"][c] * (5 if c != "f_Bz" else 1)
+        # The moments gain 5x from calibration; f_Bz is not made worse (on the plate the two are equal to
+        # ~1e-11 relative, so the comparison allows rounding: 1e-9).
+        assert val["uncorrected_rms_error"][c] >= val["rms_error"][c] * (5 if c != "f_Bz" else 1 - 1e-9)
     fb = report["friction_bias_Nm"]
     assert fb["from_below_mean"] > 0 > fb["from_above_mean"]  # friction holds back each approach
     assert abs(fb["mean_of_both_approaches"]) < 0.25 * abs(fb["from_below_mean"])

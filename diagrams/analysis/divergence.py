@@ -42,7 +42,10 @@ class DivergenceMonitor:
         simulator: The Simulator to watch (its monitor is replaced).
         diagram: The simulated diagram (to name the state).
         limit: Largest admissible |state| element [SI units of the state].
-        check_every: Check every this many steps (a Python callback costs ~10 µs).
+        check_every: Check every this many steps (a Python callback costs ~10 µs, and the monitor is
+            called on every step to count them).
+        check_period: Instead, check every this much simulated time [s]: ``AdvanceChecked`` then advances
+            in chunks of it and checks between them, with no call per step (what the long loops use).
         watch: Optional extra signals, name -> (output port of ``diagram``, slice of its
             elements, limit): e.g. joint speeds, which saturating drives keep bounded
             long before the state norm would grow.
@@ -64,7 +67,11 @@ class DivergenceMonitor:
         True
     """
 
-    def __init__(self, simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None):
+    def __init__(self, simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None,
+                 check_period: float | None = None):  # fmt: skip
+        if check_period is not None and not check_period > 0:
+            raise ValueError(f"check_period: {check_period!r} is not > 0")
+        self.check_period = None if check_period is None else float(check_period)
         self._diagram = diagram
         self._watch = dict(watch or {})
         self._limit = float(limit)
@@ -74,13 +81,18 @@ class DivergenceMonitor:
         self.time = None
         self.signal = None
         self.value = None
-        simulator.set_monitor(self._monitor)
+        if self.check_period is None:
+            simulator.set_monitor(self._monitor)
 
     def _monitor(self, context):
 
         self._count += 1
-        if self._count % self._every:
+        if self._count % self._every or not self.check(context):
             return EventStatus.DidNothing()
+        return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
+
+    def check(self, context) -> bool:
+        """Looks at the state and the watched signals now; True (and the details recorded) if diverged."""
         parts = [("continuous", context.get_continuous_state_vector().CopyToVector())]
         for g in range(context.num_discrete_state_groups()):
             parts.append((f"discrete{g}", context.get_discrete_state(g).CopyToVector()))
@@ -90,7 +102,7 @@ class DivergenceMonitor:
                 i = int(np.argmax(bad))
                 self.diverged, self.time, self.value = True, context.get_time(), float(x[i])
                 self.signal = self._name(context, kind, i)
-                return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
+                return True
         for name, (port, sel, limit) in self._watch.items():
             owner = port.get_system()
             y = np.asarray(port.Eval(context if owner is self._diagram else owner.GetMyContextFromRoot(context)))[sel]
@@ -100,8 +112,8 @@ class DivergenceMonitor:
                 self.diverged, self.time, self.value = True, context.get_time(), float(y[i])
                 self.signal = f"{name} {port.get_name()}[{(sel.start or 0) + i}]"
                 self._limit = float(limit)
-                return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
-        return EventStatus.DidNothing()
+                return True
+        return False
 
     def _name(self, context, kind: str, i: int) -> str:
 
@@ -122,12 +134,20 @@ class DivergenceMonitor:
 
 
 def MonitorDivergence(simulator, diagram, limit: float, check_every: int = 1,
-                      watch: dict | None = None) -> DivergenceMonitor:  # fmt: skip
+                      watch: dict | None = None, check_period: float | None = None) -> DivergenceMonitor:  # fmt: skip
     """Installs a DivergenceMonitor on ``simulator`` and returns it (see the class)."""
-    return DivergenceMonitor(simulator, diagram, limit, check_every, watch)
+    return DivergenceMonitor(simulator, diagram, limit, check_every, watch, check_period)
 
 
 def AdvanceChecked(simulator, monitor: DivergenceMonitor, t_final: float) -> None:
-    """``simulator.AdvanceTo(t_final)``, raising DivergenceError if the monitor stopped it."""
-    simulator.AdvanceTo(t_final)
+    """``simulator.AdvanceTo(t_final)``, raising DivergenceError if the monitor stopped it (with a
+    ``check_period``: in chunks of it, checked between them; a discrete loop steps the same either way)."""
+    if monitor.check_period is None:
+        simulator.AdvanceTo(t_final)
+    else:
+        t = simulator.get_context().get_time()
+        while t < t_final and not monitor.diverged:
+            t = min(t + monitor.check_period, t_final)
+            simulator.AdvanceTo(t)
+            monitor.check(simulator.get_context())
     monitor.raise_if_diverged()

@@ -326,7 +326,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     station.SetInitialState(ctx, q0=hd["q_start"], mount_at_rest=True)
     hd["pd"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(0, hd["gravity"] / hd["G"])
     sim.Initialize()
-    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_period=25 * s.station.time_step)
     AdvanceChecked(sim, monitor, hd["duration"])
     h = s.station.time_step
     data = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data()) for k, lg in hd["logs"].items()}

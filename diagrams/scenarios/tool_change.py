@@ -342,7 +342,7 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     # A restored context is mid-run: its initialization events (the friction's presliding anchors, the
     # bridges' first sample, the noise generators) would reset state the cache carries.
     sim.Initialize(InitializeParams(suppress_initialization_events=restored))
-    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=25)
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_period=25 * ins.station.time_step)
     if not restored:
         AdvanceChecked(sim, monitor, ins.settle)
     seated_after_insert = None

@@ -520,7 +520,7 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
     _initialize(diagram, handles, scenario, context)
     sim.Initialize()
     _initialize(diagram, handles, scenario, context)  # initialization events (friction anchors) reset to the rest
-    monitor = MonitorDivergence(sim, diagram, 1e6, check_every=scenario.plant_substeps)
+    monitor = MonitorDivergence(sim, diagram, 1e6, check_period=10 * scenario.control_period)
     AdvanceChecked(sim, monitor, scenario.duration)
     logs = {}
     for name, logger in handles.logs.items():
