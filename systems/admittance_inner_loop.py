@@ -38,7 +38,7 @@ from basesense.plants.validation import check_scalar, check_vector
 from basesense.systems.admittance_law import AdmittanceLaw
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.differential_ik import DampedLeastSquaresIK
-from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
 
 
 @dataclass
@@ -135,8 +135,9 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
         b.Connect(split.get_output_port(0), theta_sum.get_input_port(1))
         b.Connect(theta_sum.get_output_port(), ik.GetInputPort("rotation_offset"))
     ki = config.joint_ki if any(k > 0 for k in config.joint_ki) else None
-    pd = add("joint_position_loop", JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h,
-                                                      ki=ki))  # fmt: skip
+    pd = add("joint_position_loop",
+             JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h, ki=ki) if ki is not None
+             else SampledJointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h))  # fmt: skip
     b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
     b.Connect(station_system.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     b.Connect(feedforward_torque, pd.GetInputPort("feedforward_torque"))

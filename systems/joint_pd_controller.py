@@ -14,6 +14,8 @@ clamps the integral term Ki·I to ±``integral_limit`` [N·m] (joint side) per j
 ``period = 0`` gives the continuous-time law (direct feedthrough, no state; a PID then
 integrates in continuous state) for continuous-time analysis builds. Written as a
 TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
+``SampledJointPdController`` is the sampled PD without integral in Drake primitives (no Python
+per tick), what the loops use when they have no integral action.
 
 Example:
     >>> import numpy as np
@@ -25,7 +27,8 @@ Example:
 """
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import LinearSystem, Multiplexer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 
@@ -125,3 +128,47 @@ def JointPdController_(T):
 
 
 JointPdController = JointPdController_[None]
+
+
+def SampledJointPdController(kp, kd, gear_ratio, period: float) -> Diagram:
+    """``JointPdController`` without integral action, sampled (``period`` > 0), in Drake primitives: a
+    discrete ``LinearSystem`` holding τ_motor[k+1] = (Kp (q_d - q) + Kd (v_d - v) + τ_ff) / G, so that no
+    Python runs per tick (the same ports, the same one tick of delay; converts to AutoDiffXd).
+
+    Input ports: joint_state [q; v] (2n), desired_state [q_d; v_d] (2n), feedforward_torque (n, joint side,
+    N·m; must be connected or fixed). Output port: motor_torque_command [N·m] (n), the held state.
+
+    Example:
+        >>> import numpy as np
+        >>> from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
+        >>> fast = SampledJointPdController(np.full(6, 100.0), np.full(6, 5.0), np.full(6, 50.0), 4e-4)
+        >>> ref = JointPdController(np.full(6, 100.0), np.full(6, 5.0), np.full(6, 50.0), 4e-4)
+        >>> x, xd, ff = np.linspace(-1, 1, 12), np.linspace(0.5, -0.3, 12), np.arange(6.0)
+        >>> outs = []
+        >>> for system in (fast, ref):
+        ...     ctx = system.CreateDefaultContext()
+        ...     for name, value in (("joint_state", x), ("desired_state", xd), ("feedforward_torque", ff)):
+        ...         _ = system.GetInputPort(name).FixValue(ctx, value)
+        ...     update = system.EvalUniquePeriodicDiscreteUpdate(ctx)
+        ...     outs.append(update.get_vector(0).CopyToVector())
+        >>> bool(np.allclose(outs[0], outs[1], rtol=1e-14, atol=1e-14))
+        True
+    """
+    kp, kd = np.asarray(kp, float).ravel(), np.asarray(kd, float).ravel()
+    G = np.asarray(gear_ratio, float).ravel()
+    n = kp.size
+    if kd.size != n or G.size != n:
+        raise ValueError(f"SampledJointPdController: kp, kd, gear_ratio need one entry per joint ({n})")
+    if not period > 0:
+        raise ValueError(f"SampledJointPdController: period must be > 0, got {period}")
+    Ginv = np.diag(1.0 / G)
+    B = Ginv @ np.hstack([-np.diag(kp), -np.diag(kd), np.diag(kp), np.diag(kd), np.eye(n)])
+    b = DiagramBuilder()
+    inputs = b.AddNamedSystem("inputs", Multiplexer([2 * n, 2 * n, n]))
+    law = b.AddNamedSystem("pd_law", LinearSystem(np.zeros((n, n)), B, np.eye(n), np.zeros((n, 5 * n)),
+                                                  float(period)))  # fmt: skip
+    b.Connect(inputs.get_output_port(), law.get_input_port())
+    for i, name in enumerate(("joint_state", "desired_state", "feedforward_torque")):
+        b.ExportInput(inputs.get_input_port(i), name)
+    b.ExportOutput(law.get_output_port(), "motor_torque_command")
+    return b.Build()

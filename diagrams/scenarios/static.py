@@ -35,7 +35,7 @@ from basesense.plants.drive import SaturationFlags
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import check_scalar, check_vector
-from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
 
 GRAVITY = 9.81
 
@@ -140,7 +140,8 @@ def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
     G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
                   for i in range(6)])  # fmt: skip
     period = 0.0 if continuous else scenario.station.time_step
-    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, period))
+    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, period) if continuous
+                                else SampledJointPdController(kp, kd, G, period))  # fmt: skip
     st = station.diagram
     builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))

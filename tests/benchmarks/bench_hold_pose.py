@@ -26,13 +26,19 @@ from basesense.plants.station import MakeStation, StationConfig
 Q = [0.3, 0.52, 0.3, 0.2, 0.6, 0.1]
 
 
+REPEATS = 3  # best of: the machine's speed varies between runs (seen: the same run 30 % slower)
+
+
 def _time(diagram, init, duration):
-    sim = Simulator(diagram)
-    init(sim.get_mutable_context())
-    sim.Initialize()
-    t0 = time.perf_counter()
-    sim.AdvanceTo(duration)
-    return duration / (time.perf_counter() - t0)
+    best = np.inf
+    for _ in range(REPEATS):
+        sim = Simulator(diagram)
+        init(sim.get_mutable_context())
+        sim.Initialize()
+        t0 = time.perf_counter()
+        sim.AdvanceTo(duration)
+        best = min(best, time.perf_counter() - t0)
+    return duration / best
 
 
 def bench(mount: str, duration: float) -> dict:

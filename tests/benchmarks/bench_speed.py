@@ -2,7 +2,8 @@
 
 The bare plant is the same arm on the same mount under Drake's built-in joint PD with the C++-only
 ("damper") friction: no Python system at all, timed in the same process for the same simulated time.
-Each line ends PASS or MISS against its target:
+Single runs take the best of two (the bare plant and the hold: of three), as the machine's speed
+varies between runs. Each line ends PASS or MISS against its target:
 
 - one insertion (subtask 6) per wrench source: wall time / simulated time <= 2 and wall time / bare
   plant <= 8 (the targets are set for the load cells; the other sources are reported beside them);
@@ -38,6 +39,7 @@ from basesense.plants.station import MakeStation, StationConfig
 from tests.benchmarks.bench_hold_pose import bench as bench_hold
 
 SOURCES = ("none", "ee_ft", "load_cells", "spoke_plate")
+REPEATS = 3  # best of, for the cheap bare-plant runs (the machine's speed varies between runs)
 TARGETS = {"insertion_real_time": 2.0, "insertion_over_bare": 8.0, "mc_287_min": 10.0, "tracking_rtf": 5.0,
            "hold_over_builtin": 0.8}  # fmt: skip
 
@@ -56,12 +58,25 @@ def BarePlantWall(arm: str, mount: str, q0, duration: float, time_step: float = 
     b.AddSystem(station.diagram)
     for name, value in (("desired_position", np.asarray(q0, float)), ("desired_velocity", np.zeros(6))):
         b.Connect(b.AddSystem(ConstantVectorSource(value)).get_output_port(), station.diagram.GetInputPort(name))
-    sim = Simulator(b.Build())
-    station.SetInitialState(sim.get_mutable_context())
-    sim.Initialize()
-    t0 = time.perf_counter()
-    sim.AdvanceTo(duration)
-    return time.perf_counter() - t0
+    diagram, best = b.Build(), np.inf
+    for _ in range(REPEATS):
+        sim = Simulator(diagram)
+        station.SetInitialState(sim.get_mutable_context())
+        sim.Initialize()
+        t0 = time.perf_counter()
+        sim.AdvanceTo(duration)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def BestWall(run, repeats: int = 2):
+    """(least wall time [s] of ``repeats`` calls of ``run()``, the last result): the machine's speed varies."""
+    best, result = np.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = run()
+        best = min(best, time.perf_counter() - t0)
+    return best, result
 
 
 def _verdict(ok: bool) -> str:
@@ -73,9 +88,7 @@ def _insertion(sensor: str) -> dict:
     s.station.mount = MountForSensor(sensor)
     _, hd = MakeInsertionDiagram(s)
     duration = hd["duration"]
-    t0 = time.perf_counter()
-    m = RunInsertion(s)
-    wall = time.perf_counter() - t0
+    wall, m = BestWall(lambda: RunInsertion(s))
     bare = BarePlantWall("tx90l", s.station.mount, hd["q_start"], duration)
     r = {"simulated_s": duration, "wall_s": wall, "bare_plant_wall_s": bare, "wall_over_simulated": wall / duration,
          "wall_over_bare": wall / bare, "success": m["success"], "max_force_N": m["max_force_N"]}  # fmt: skip
@@ -90,9 +103,7 @@ def _restored_cycle(sensor: str) -> dict:
     s = ToolChangeScenario(dx=5e-4, stop_after=6)
     s.insertion.sensor, s.insertion.station.mount = sensor, MountForSensor(sensor)
     RunToolChange(s)  # computes (or finds) the cached state after the lift
-    t0 = time.perf_counter()
-    m = RunToolChange(s)
-    wall = time.perf_counter() - t0
+    wall, m = BestWall(lambda: RunToolChange(s))
     sub = m["subtasks"]
     simulated = sum(sub[k]["t_end_s"] - sub[k]["t_start_s"] for k in ("5_displace", "6_insert"))
     bare = BarePlantWall("tx90l", s.insertion.station.mount, s.insertion.station.q0, simulated)
@@ -124,9 +135,7 @@ def _tracking() -> dict:
     s = TrackingScenario(task="triangle", controller="bsc")
     for controller in ("pid", "bsc"):  # the gain rule's limit search, outside the timing (as bench_tracking)
         IntegralGainLimit(s, controller)
-    t0 = time.perf_counter()
-    RunTracking(s)
-    wall = time.perf_counter() - t0
+    wall, _ = BestWall(lambda: RunTracking(s))
     st = s.plant_config()
     bare = BarePlantWall(st.arm, st.mount, st.q0, s.duration, st.time_step)
     r = {"simulated_s": s.duration, "wall_s": wall, "real_time_factor": s.duration / wall,
