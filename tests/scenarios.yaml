@@ -39,6 +39,7 @@ insertion:
     holder_position: [0.7, 0.05, 0.25]
     joint_kp: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.5e3]
     load_cell_bridges: {seed: 3}
+    log_period: 8.0e-4
 press_loop:
   defaults: {}
   everything:
@@ -70,7 +71,8 @@ stiff_contact:
 tool_change:
   defaults: {}
   everything:
-    insertion: {sensor: load_cells, dx: 0.0, toolholder: {opening: cone}}
+    insertion: {sensor: load_cells, dx: 0.0, toolholder: {opening: cone, contact: hydroelastic},
+                station: {contact_model: hydroelastic}}
     dx: 8.0e-4
     stop_after: 6
     cache: false

@@ -78,9 +78,24 @@ def test_plate_model_calibration_reads_the_plants_true_plate_wrench():
     assert abs(w[0]) > 10 and abs(w[1]) > 10  # a bent, turned pose: both moments are there
 
 
+@pytest.mark.slow
+def test_logging_every_second_tick_scores_the_same_insertion():
+    # The loop is the same (only the loggers sample less often): the same seated tool and saturation, and
+    # the same quasi-static lateral force at the end, to what the 2 ms low-pass leaves of the contact's
+    # sub-millisecond ringing (1 %). The peaks are not compared: sampled at 0.8 ms, a contact spike is held
+    # twice as long through the filter (seen: 40.7 against 33.4 N), the aliasing a coarser log accepts.
+    every = RunInsertion(_short(sensor="load_cells", dx=5e-4))
+    second = RunInsertion(_short(sensor="load_cells", dx=5e-4, log_period=8e-4))
+    assert every["seated"] and second["seated"] and every["saturated"] == second["saturated"]
+    assert every["tool_bottom_above_seat_m"] == second["tool_bottom_above_seat_m"]  # the same run
+    assert second["final_lateral_force_N"] == pytest.approx(every["final_lateral_force_N"], rel=0.01)
+
+
 def test_bad_input():
     with pytest.raises(ConfigError, match="sensor: 'spoke_plate' needs station.mount spoke_plate"):
         InsertionScenario(sensor="spoke_plate").validate()
+    with pytest.raises(ConfigError, match="log_period: 0.0005 s is not a whole multiple"):
+        InsertionScenario(log_period=5e-4).validate()
     with pytest.raises(ConfigError, match="contact_model"):
         s = InsertionScenario()
         s.station.contact_model = "hydroelastic"

@@ -86,6 +86,21 @@ SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
 FORCE_LIMIT_N, MOMENT_LIMIT_NM, LATERAL_WATCH_N = 100.0, 20.0, 25.0
 
 
+def CheckLogPeriod(name: str, log_period: float | None, tick: float) -> None:
+    """Raises ConfigError unless ``log_period`` [s] is None or a positive whole multiple of ``tick`` [s]."""
+    if log_period is None:
+        return
+    check_scalar(name, log_period, positive=True)
+    k = log_period / tick
+    if abs(k - round(k)) > 1e-9 * max(k, 1.0):
+        raise ConfigError(f"{name}: {log_period!r} s is not a whole multiple of the control tick ({tick!r} s)")
+
+
+def LogPeriod(log_period: float | None, tick: float) -> float:
+    """The log period in use [s]: ``log_period``, or the control tick when it is None."""
+    return tick if log_period is None else round(log_period / tick) * tick
+
+
 def MountForSensor(sensor: str) -> str:
     """The base a wrench source needs: the plate for ``spoke_plate``, the load cells for the others."""
     return "spoke_plate" if sensor == "spoke_plate" else "load_cells"
@@ -135,6 +150,10 @@ class InsertionScenario:
             mount rings at 9-80 Hz; the base sensor is tared at 5/6 of it.
         load_cell_bridges: The cells' electronics (``seed`` = the physical sensor).
         strain_gauge_plate: The plate's bridges (``seed`` = the physical plate).
+        log_period: Sampling of the logged and scored signals (the true contact wrench, the estimate, the
+            pose offset, the joint state) [s]: None = every control tick (``station.time_step``), else a
+            whole multiple of it. The drives' saturation is logged every tick regardless (a clamp between
+            samples must not go unseen; it is a C++ port).
     """
 
     station: StationConfig = field(default_factory=_station)
@@ -163,10 +182,12 @@ class InsertionScenario:
     settle: float = 0.3
     load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
     strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
+    log_period: float | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         self.station.validate()
+        CheckLogPeriod("log_period", self.log_period, self.station.time_step)
         self.toolholder.validate()
         check_choice("sensor", self.sensor, SENSORS)
         for name in ("load_cells", "spoke_plate"):
@@ -280,12 +301,13 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     loop = AddAdmittanceInnerLoop(b, sd, station, model, s.inner_loop_config(), measured,
                                   ref_split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start)  # fmt: skip
     law, ik, pd = loop.law, loop.ik, loop.joint_loop
-    logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, h),
-            "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, h),
-            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
-            "measured_wrench": LogVectorOutput(measured, b, h),
+    p = LogPeriod(s.log_period, h)
+    logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, p),
+            "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, p),
+            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
+            "measured_wrench": LogVectorOutput(measured, b, p),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
-            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, h)}  # fmt: skip
+            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, p)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -329,9 +351,10 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     monitor = MonitorDivergence(sim, diagram, 1e6, check_period=25 * s.station.time_step)
     AdvanceChecked(sim, monitor, hd["duration"])
     h = s.station.time_step
+    p = LogPeriod(s.log_period, h)
     data = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data()) for k, lg in hd["logs"].items()}
     t, F = data["contact_wrench"]
-    Ff = LowPass(F, h, s.filter_ms * 1e-3)
+    Ff = LowPass(F, p, s.filter_ms * 1e-3)
     f_abs, m_abs = np.linalg.norm(Ff[3:], axis=0), np.linalg.norm(Ff[:3], axis=0)
     lateral = np.linalg.norm(Ff[3:5], axis=0)
     plant = station.plant
@@ -353,7 +376,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
         "seated": bool(seated), "tool_bottom_above_seat_m": height,
         "max_force_N": float(f_abs.max()), "max_moment_Nm": float(m_abs.max()),
         "max_lateral_force_N": float(lateral.max()),
-        "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * h),
+        "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * p),
         "final_lateral_force_N": float(lateral[-1]),
         "filter_ms": s.filter_ms, "saturated": sat, "saturated_during_settle": sat_settle,
         "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat),

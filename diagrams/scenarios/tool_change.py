@@ -66,6 +66,7 @@ from basesense.diagrams.scenarios.insertion import (
     MOMENT_LIMIT_NM,
     R_WTCP,
     InsertionScenario,
+    LogPeriod,
     PlotInsertion,
     TaughtStart,
 )
@@ -241,9 +242,10 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
                                   split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
                                   rotation_reference=split.get_output_port(1))  # fmt: skip
     law, pd = loop.law, loop.joint_loop
-    logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, h),
-            "measured_wrench": LogVectorOutput(measured, b, h),
-            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, h),
+    p = LogPeriod(ins.log_period, h)
+    logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, p),
+            "measured_wrench": LogVectorOutput(measured, b, p),
+            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)}  # fmt: skip
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
@@ -294,7 +296,7 @@ def _tool_bottom_above_seat(ctx, s: ToolChangeScenario, hd) -> float:
 
 
 def _score(Ff, S, h) -> dict:
-    """Peaks of the filtered EE wrench ``Ff`` (6 x samples) and the saturation flags ``S`` over the samples."""
+    """Peaks of the filtered EE wrench ``Ff`` (6 x samples, every ``h`` [s]) and the saturation flags ``S``."""
     f, m, lat = (np.linalg.norm(Ff[3:], axis=0), np.linalg.norm(Ff[:3], axis=0), np.linalg.norm(Ff[3:5], axis=0))
     return {"max_force_N": float(f.max(initial=0.0)), "max_moment_Nm": float(m.max(initial=0.0)),
             "max_lateral_force_N": float(lat.max(initial=0.0)),
@@ -357,13 +359,13 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
         if sub.name == "6_insert":
             seated_after_insert = _tool_bottom_above_seat(ctx, s, hd)
         if sub.name == "4_lift" and s.cache and not restored and s.stop_after >= 5:
-            _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle)
+            _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle, LogPeriod(ins.log_period, h))
             cache.parent.mkdir(parents=True, exist_ok=True)
             tmp = cache.with_suffix(".tmp.npz")
             np.savez(tmp, time=ctx.get_time(), subtasks=json.dumps(subtasks),
                      **{f"x{i}": ctx.get_discrete_state(i).value() for i in range(ctx.num_discrete_state_groups())})
             tmp.replace(cache)  # atomic: parallel workers may race to write it
-    _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle)
+    _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle, LogPeriod(ins.log_period, h))
     height = _tool_bottom_above_seat(ctx, s, hd) if seated_after_insert is None else seated_after_insert
     seated = s.stop_after >= 6 and height < ins.seat_tolerance
     peaks = {k: max(v[k] for v in subtasks.values()) for k in ("max_force_N", "max_moment_Nm", "max_lateral_force_N")}
@@ -384,24 +386,28 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     if with_logs:
         lg = hd["logs"]["ee_wrench"].FindLog(ctx)
         metrics["logs"] = {"t": lg.sample_times().tolist(),
-                           "contact_wrench_filtered": LowPass(lg.data(), h, ins.filter_ms * 1e-3).tolist()}
+                           "contact_wrench_filtered": LowPass(lg.data(), LogPeriod(ins.log_period, h),
+                                                              ins.filter_ms * 1e-3).tolist()}  # fmt: skip
     return metrics
 
 
-def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: float) -> None:
-    """Fills each simulated subtask's peaks from the logs (the ones not scored yet)."""
+def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: float, p: float) -> None:
+    """Fills each simulated subtask's peaks from the logs (the ones not scored yet); ``h`` the control tick
+    (the saturation log's period), ``p`` the other logs' [s]."""
     lg = hd["logs"]["ee_wrench"].FindLog(ctx)
     t, F = lg.sample_times(), lg.data()
     if t.size == 0:
         return
-    Ff = LowPass(F, h, filter_ms * 1e-3)
-    S = SaturationFlags(hd["logs"]["saturated"].FindLog(ctx).data())
+    Ff = LowPass(F, p, filter_ms * 1e-3)
+    sat = hd["logs"]["saturated"].FindLog(ctx)
+    t_sat, S = sat.sample_times(), SaturationFlags(sat.data())
     f_meas = np.linalg.norm(hd["logs"]["measured_wrench"].FindLog(ctx).data()[3:], axis=0)
     for v in subtasks.values():
         if "max_force_N" in v:
             continue
-        sel = (t >= v["t_start_s"]) & (t < v["t_end_s"] + 0.5 * h) & (t >= settle)
-        v.update(_score(Ff[:, sel], S[:, sel], h))
+        sel = (t >= v["t_start_s"]) & (t < v["t_end_s"] + 0.5 * p) & (t >= settle)
+        sel_sat = (t_sat >= v["t_start_s"]) & (t_sat < v["t_end_s"] + 0.5 * h) & (t_sat >= settle)
+        v.update(_score(Ff[:, sel], S[:, sel_sat], p))
         v["max_measured_force_N"] = float(f_meas[sel].max(initial=0.0))  # what the law saw (unfiltered)
 
 
