@@ -241,8 +241,8 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     lines = [
         "Small lateral envelope (1 random direction per magnitude, bisection to 40 %; `basesense insert-envelope` "
         "runs the full study): the largest displacement at which every cycle succeeded. Point contact of the tool's "
-        "rim spheres on the clamp's boxes (`plants/toolholder.py`); with the hydroelastic model this table read "
-        "±0.90 mm (first failure 1.40 mm) position only and ±1.40 mm (1.90 mm) with admittance from the load cells.",
+        "rim spheres on the clamp's boxes (`plants/toolholder.py`); the hydroelastic model gave the same table "
+        "(±0.90 mm, first failure 1.40 mm, position only; ±1.40 mm, 1.90 mm, with admittance from the load cells).",
         "",
         "| control | envelope [mm] | first failure [mm] | cycles | paper [mm] |", "|---|---|---|---|---|",
         f"| position only | ±{pos['envelope'] * 1e3:.2f} | {pos['first_failure'] * 1e3:.2f} | {pos['cycles']} | "

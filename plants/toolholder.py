@@ -21,7 +21,7 @@ of the geometry and wedges above it):
   holder is convex boxes (``HolderBoxes``: per sector of ``segments``, the bore wall, the opening's
   facets and the top; a three-pad seat), the tool's two rims are rings of ``rim_spheres`` spheres of
   ``rim_radius`` (``RimSpheres``). The polygons add play: between ``clearance`` and
-  ``ClearanceRange(config)[1]`` (34 µm more at the defaults), depending on the direction round the
+  ``ClearanceRange(config)[1]`` (35 µm more at the defaults), depending on the direction round the
   axis. About 0.3 ms per 400 µs step with the tool in the bore (the queries of ~250 sphere-box
   pairs), against 3-13 ms for the hydroelastic model; a holder of 64 convex sector pieces instead of
   boxes registered faster but queried 3-4x slower (GJK), so boxes.
@@ -93,7 +93,9 @@ class ToolholderConfig:
         opening_segments: Facets along the fillet (or cone) profile.
         contact: ``point`` (default: the holder as convex boxes, the tool's rims as rings of spheres) or
             ``hydroelastic`` (the holder as a rigid mesh, the tool's bands compliant); module docstring.
-        rim_radius: Point model: radius of the spheres that make the tool's rims [m] (the rim's round).
+        rim_radius: Point model: radius of the spheres that make the tool's rims [m]: the rim's round, which
+            widens the opening's capture range by about itself (0.25 mm: nearly the hydroelastic bands'
+            sharp edge; a 1 mm round let a 2.4 mm misalignment in).
         rim_spheres: Point model: spheres per rim ring.
         point_stiffness: Point model: contact stiffness per sphere [N/m] (holder and tool each get twice it;
             Drake combines them in series).
@@ -119,7 +121,7 @@ class ToolholderConfig:
     segments: int = 64
     opening_segments: int = 8
     contact: str = "point"
-    rim_radius: float = 1e-3
+    rim_radius: float = 2.5e-4
     rim_spheres: int = 96
     point_stiffness: float = 1e7
     relaxation_time: float = 1e-3
