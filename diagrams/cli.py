@@ -640,8 +640,9 @@ def _parser() -> argparse.ArgumentParser:
                           "alone, the tool misplaced in the gripper")
     env.add_argument("--seed", type=int, default=0)
     env.add_argument("--chain", default="ideal", choices=["ideal", "paper"],
-                     help="the load cells' chain: ideal (true calibration, quasi-static + tare, tip force) or paper "
-                          "(identified calibration, eq. 20, minimum norm; --cycle insertion)")
+                     help="the base sensor's chain (load cells, spoke plate): ideal (true calibration, "
+                          "quasi-static + tare, tip force) or paper (identified calibration, eq. 20, minimum norm; "
+                          "--cycle insertion)")
     env.add_argument("--lateral", nargs=2, type=float, default=[2e-4, 2e-3], metavar=("IN", "OUT"),
                      help="bracket of the lateral search [m]")
     env.add_argument("--tilt", nargs=2, type=float, default=[1e-3, 3e-2], metavar=("IN", "OUT"),

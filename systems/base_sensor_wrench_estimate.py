@@ -154,8 +154,9 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
         true_ee_wrench: Output port of the true contact wrench at the TCP ([τ; f], W): the ``ee_ft``
             source's reading.
         joint_acceleration: Output port of q̈ [rad/s²] (6) for ``compensation="dynamics"``.
-        calibration: The load cells' {"k_w", "d_w"} (per-cell gains [N/V] and offsets [N]); default:
-            the physical sensor's true calibration.
+        calibration: The sensor's identified calibration: the load cells' {"k_w", "d_w"} (per-cell gains [N/V]
+            and offsets [N]) or the plate's {"S_m", "h_off"} (eq. 10's 3 x 4 sensor matrix [N/V, N·m/V] and
+            offsets [N, N·m]); default: the physical sensor's true calibration (the plate's exact model inverse).
         prefix: Prepended to the added systems' names (two estimates in one diagram).
 
     Returns:
@@ -197,7 +198,7 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
     elif config.source == "spoke_plate":
         bridges = add("plate_bridges", StrainGaugePlate(config.strain_gauge_plate, h))
         b.Connect(sd.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
-        cal = PlateModelCalibration(st.spoke_plate, config.strain_gauge_plate)
+        cal = calibration or PlateModelCalibration(st.spoke_plate, config.strain_gauge_plate)
         rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"]))
         b.Connect(bridges.GetOutputPort("bridge_voltages"), rec.GetInputPort("voltages"))
     if reduced:

@@ -29,7 +29,7 @@ Example:
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from basesense.systems.calibration import SensorCalibration
+from basesense.systems.calibration import PlateCalibration, SensorCalibration
 
 
 class BaseWrenchReconstruction(LeafSystem):
@@ -65,8 +65,8 @@ class BaseWrenchReconstruction(LeafSystem):
         p = calibration.fit.parameters
         if calibration.sensor == "load_cells":
             return cls.ForLoadCells(p[0:6:2], p[1:6:2], theta1)
-        S = np.vstack([p[0:4], p[5:9], p[10:14]])
-        return cls.ForPlate(S, np.array([p[4], p[9], p[14]]))
+        plate = PlateCalibration(p)
+        return cls.ForPlate(plate["S_m"], plate["h_off"])
 
     def _is_valid(self, context) -> bool:
         return not (self._sat.HasValue(context) and np.any(self._sat.Eval(context) > 0.5))

@@ -212,6 +212,15 @@ PLATE_NAMES = [name for r, off in ((1, "f_Bz_off"), (2, "M_Bx_off"), (3, "M_By_o
 OFFSET_NAMES = ["M_x_off", "M_y_off"]
 
 
+def PlateCalibration(parameters) -> dict:
+    """The plate's {"S_m": sensor matrix (3 x 4) [N/V, N·m/V], "h_off": offsets (3) [N, N·m]} (h = S_m u - h_off)
+    from its 15 identified parameters in ``PLATE_NAMES`` order (extra trailing parameters, the M_off, ignored)."""
+    p = np.asarray(parameters, float).ravel()
+    if p.size < 15:
+        raise CalibrationError(f"spoke_plate: 15 parameters (PLATE_NAMES) are needed, got {p.size}")
+    return {"S_m": np.vstack([p[0:4], p[5:9], p[10:14]]), "h_off": p[[4, 9, 14]].copy()}
+
+
 def PlateRegressor(u_m: np.ndarray) -> np.ndarray:
     """Θ_m of eqs. (12)-(13), columns (S_m,1 (4), f_Bz,off, S_m,2, M_Bx,off, S_m,3, M_By,off); h = S u - off."""
     u_m = np.atleast_2d(np.asarray(u_m, float))

@@ -19,6 +19,17 @@ from basesense.plants.validation import ConfigError
 from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
 from basesense.systems.calibration import PredictStaticPathModel
 from basesense.systems.differential_ik import SolvePose
+from basesense.systems.strain_gauge_plate import PlateModelCalibration
+
+
+def _scenario(sensor: str) -> tuple[InsertionScenario, dict]:
+    """The insertion on ``sensor`` and the sensor's true calibration (the cells' gains and offsets, the plate's
+    exact model inverse): the identified one stands in for it, which takes minutes to identify."""
+    s = InsertionScenario(sensor=sensor)
+    s.station.mount = sensor
+    if sensor == "load_cells":
+        return s, s.load_cell_bridges.true_calibration()
+    return s, PlateModelCalibration(s.station.spoke_plate, s.strain_gauge_plate)
 
 
 def _reading_at(s: InsertionScenario, cal: dict, dp) -> tuple[np.ndarray, np.ndarray]:
@@ -31,17 +42,22 @@ def _reading_at(s: InsertionScenario, cal: dict, dp) -> tuple[np.ndarray, np.nda
     hd["station"].SetInitialState(sim.get_mutable_context(), q0=q, mount_at_rest=True)
     sim.Initialize()
     sd = diagram.GetSubsystemByName("station")
-    cells = sd.GetOutputPort("true_cell_forces").Eval(sd.GetMyContextFromRoot(sim.get_context()))
-    rec = BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], s.station.load_cells.theta1())
+    sd_ctx = sd.GetMyContextFromRoot(sim.get_context())
+    if s.sensor == "load_cells":
+        rec = BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], s.station.load_cells.theta1())
+        u = s.load_cell_bridges.bridge_model()(sd.GetOutputPort("true_cell_forces").Eval(sd_ctx))[0]
+    else:
+        rec = BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"])
+        u = s.strain_gauge_plate.bridge_voltages(sd.GetOutputPort("true_gauge_strains").Eval(sd_ctx))[0]
     ctx = rec.CreateDefaultContext()
-    rec.GetInputPort("voltages").FixValue(ctx, s.load_cell_bridges.bridge_model()(cells)[0])
+    rec.GetInputPort("voltages").FixValue(ctx, u)
     model.set_q(q)
     return rec.GetOutputPort("h_B_red").Eval(ctx), model.p_BoEo()
 
 
-def test_the_eq20_path_model_predicts_the_sensor_at_a_pose_it_was_not_fitted_on():
-    s = InsertionScenario(sensor="load_cells")
-    cal = s.load_cell_bridges.true_calibration()
+@pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
+def test_the_eq20_path_model_predicts_the_sensor_at_a_pose_it_was_not_fitted_on(sensor):
+    s, cal = _scenario(sensor)
     fit = FitInsertionStaticModel(s, cal)
     # 0.05 N, 0.05 N·m: the arm's wrench is linear in the TCP position to that over a ±2 mm, 20 mm tall region
     # (its second-order terms: m g · (2 mm)² / 1 m ~ 1e-3 N·m); the fit's own residual was 0.003.
@@ -58,16 +74,28 @@ def test_the_paper_chain_needs_its_identified_parts():
         s.validate()
     with pytest.raises(ConfigError, match="chain"):
         InsertionScenario(sensor="load_cells", chain="exact").validate()
+    plate = InsertionScenario(sensor="spoke_plate", chain="paper", calibration_k_w=[1.0] * 3, calibration_d_w=[0.0] * 3)
+    plate.station.mount = "spoke_plate"
+    with pytest.raises(ConfigError, match="calibration_plate"):  # the plate's calibration is its own 15 parameters
+        plate.validate()
 
 
 @pytest.mark.slow
-def test_admittance_through_the_paper_chain_yields_to_the_opening():
-    """0.5 mm off, the load cells through the eq. 20 model and the minimum-norm solver (with the true calibration
+@pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
+def test_admittance_through_the_paper_chain_yields_to_the_opening(sensor):
+    """0.5 mm off, the base sensor through the eq. 20 model and the minimum-norm solver (with the true calibration
     standing in for the identified one, which takes minutes): the tool goes in and the preload is relieved."""
-    s = InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05)
-    cal = s.load_cell_bridges.true_calibration()
+    s, cal = _scenario(sensor)
+    # The plate relaxes slower through the minimum-norm solver (measured: 9.6 N left after a 0.05 s hold, 1.6 N
+    # after 0.4 s; the cells 0.05 s): the hold is long enough for the relaxation, the bound is the physics's.
+    s.dx, s.gap, s.speed, s.hold = 5e-4, 5e-4, 0.02, (0.05 if sensor == "load_cells" else 0.4)
     s.static_model = list(FitInsertionStaticModel(s, cal).parameters)
-    s.chain, s.calibration_k_w, s.calibration_d_w = "paper", list(cal["k_w"]), list(cal["d_w"])
+    s.chain = "paper"
+    if sensor == "load_cells":
+        s.calibration_k_w, s.calibration_d_w = list(cal["k_w"]), list(cal["d_w"])
+    else:
+        S, off = cal["S_m"], cal["h_off"]
+        s.calibration_plate = [float(v) for r in range(3) for v in [*S[r], off[r]]]  # PLATE_NAMES order
     m = RunInsertion(s)
     assert m["success"] and m["seated"]
     # Position control keeps ~52 N on the seated tool (tests/test_insertion.py); yielding leaves a few N.
@@ -90,3 +118,30 @@ def test_the_identified_calibration_is_read_back_from_its_cache(tmp_path):
     np.testing.assert_array_equal(cal["k_w"], [1.5e5, 1.6e5, 1.7e5])
     np.testing.assert_array_equal(cal["d_w"], [-20.0, 30.0, 5.0])
     assert CalibrationKey(CalibrationRunConfig(sensor="load_cells", seed=8)) != key  # another sensor, another run
+
+
+def test_the_plates_identified_calibration_is_its_sensor_matrix_and_offsets(tmp_path):
+    """The plate's 15 parameters (PLATE_NAMES: per row four S_m entries, then the row's offset) come back as the
+    S_m and h_off the reconstruction inverts: h = S_m u - h_off (eq. 10)."""
+    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig
+    from basesense.diagrams.studies.paper_chain import CalibrationKey, IdentifiedCalibration
+
+    folder = tmp_path / f"spoke_plate_seed3_{CalibrationKey(CalibrationRunConfig(sensor='spoke_plate', seed=3))}"
+    folder.mkdir()
+    p = np.arange(1.0, 18.0)  # 15 sensor parameters, then M_x,off and M_y,off
+    (folder / "metrics.json").write_text(json.dumps({"fit": {"parameters": p.tolist()},
+                                                     "validation": {"rms_error": {"f_Bz": 0.1}}}))  # fmt: skip
+    cal = IdentifiedCalibration("spoke_plate", 3, cache_dir=tmp_path)
+    np.testing.assert_array_equal(cal["S_m"], [[1, 2, 3, 4], [6, 7, 8, 9], [11, 12, 13, 14]])
+    np.testing.assert_array_equal(cal["h_off"], [5, 10, 15])
+    u = np.array([0.1, -0.2, 0.3, 0.05])
+    rec = BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"])
+    ctx = rec.CreateDefaultContext()
+    rec.GetInputPort("voltages").FixValue(ctx, u)
+    rec.GetInputPort("saturated").FixValue(ctx, np.zeros(4))
+    np.testing.assert_allclose(rec.GetOutputPort("h_B_red").Eval(ctx), cal["S_m"] @ u - cal["h_off"])
+    s = InsertionScenario(sensor="spoke_plate", chain="paper", calibration_plate=cal["parameters"].tolist(),
+                          static_model=[0.0] * 12)  # fmt: skip
+    s.station.mount = "spoke_plate"
+    s.validate()
+    np.testing.assert_array_equal(s.calibration()["S_m"], cal["S_m"])

@@ -77,6 +77,7 @@ from basesense.plants.validation import ConfigError, check_choice, check_scalar,
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
+from basesense.systems.calibration import PlateCalibration
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
@@ -162,12 +163,16 @@ class InsertionScenario:
         strain_gauge_plate: The plate's bridges (``seed`` = the physical plate).
         chain: The base sensors' chain: ``ideal`` (the sensor's true calibration, quasi-static compensation, a tare
             at rest, a pure force through the tool's tip) or ``paper`` (Gattringer et al. 2021 as run: the
-            calibration identified by eqs. 8/14/17, ``calibration_k_w``/``calibration_d_w``; the eq. 20 static
+            calibration identified by eqs. 8/14/17, ``calibration_k_w``/``calibration_d_w`` for the cells,
+            ``calibration_plate`` for the plate; the eq. 20 static
             model along the path, ``static_model``; the weighted minimum-norm solver of eqs. 25-27 with the paper's
             W; no tare). Admittance on x and y (the paper's horizontal axes) either way.
             ``diagrams/studies/paper_chain.py`` identifies and fits both (``PaperChainOverrides``). ``ee_ft`` and
             ``none`` have no chain.
         calibration_k_w, calibration_d_w: The load cells' identified gains [N/V] and offsets [N] (3 each; ``paper``).
+        calibration_plate: The plate's 15 identified parameters (``paper``), in the order of
+            ``systems/calibration.py``'s ``PLATE_NAMES``: per row of (f_Bz, M_Bx, M_By) the four entries of S_m
+            [N/V, N·m/V] then the row's offset of h_B,red,off [N, N·m].
         static_model: The eq. 20 model's 12 parameters (``BaseSensorWrenchEstimateConfig.static_model``; ``paper``).
         log_period: Sampling of the logged and scored signals (the true contact wrench, the estimate, the
             pose offset, the joint state) [s]: None = every control tick (``station.time_step``), else a
@@ -206,6 +211,7 @@ class InsertionScenario:
     chain: str = "ideal"
     calibration_k_w: list[float] = field(default_factory=list)
     calibration_d_w: list[float] = field(default_factory=list)
+    calibration_plate: list[float] = field(default_factory=list)
     static_model: list[float] = field(default_factory=list)
 
     def validate(self) -> None:
@@ -239,12 +245,17 @@ class InsertionScenario:
             if not np.all((axes == 0) | (axes == 1)):
                 raise ConfigError(f"admittance_axes: {[float(a) for a in axes]} must be 0 or 1 per axis "
                                   "[rx, ry, rz, x, y, z]")  # fmt: skip
-        if self.chain == "paper" and self.sensor in ("load_cells", "spoke_plate"):
-            if self.sensor == "spoke_plate":
-                raise ConfigError("chain: 'paper' is built for the load cells so far; use chain ideal on the plate")
-            check_vector("calibration_k_w", self.calibration_k_w, size=3, positive=True)
-            check_vector("calibration_d_w", self.calibration_d_w, size=3)
+        if self._paper_chain():
+            if self.sensor == "load_cells":
+                check_vector("calibration_k_w", self.calibration_k_w, size=3, positive=True)
+                check_vector("calibration_d_w", self.calibration_d_w, size=3)
+            else:
+                check_vector("calibration_plate", self.calibration_plate, size=15)
             check_vector("static_model", self.static_model, size=12)
+
+    def _paper_chain(self) -> bool:
+        """Whether a base sensor runs through the paper's chain (``chain: paper``; ``ee_ft``/``none`` have none)."""
+        return self.chain == "paper" and self.sensor in ("load_cells", "spoke_plate")
 
     def axes(self) -> list[float]:
         """Compliant admittance axes [rx, ry, rz, x, y, z]: ``admittance_axes`` if given; else none without a
@@ -262,10 +273,11 @@ class InsertionScenario:
         quasi-static compensation, a tare at 5/6 of the settle, a pure force through the tool's tip (L below
         the TCP: the tool hangs along -z of W). ``none`` reads the (unused) ideal EE sensor. With ``chain: paper``:
         the eq. 20 model, no tare, the minimum-norm solver (the calibration goes to the builder, ``calibration()``)."""
-        if self.chain == "paper" and self.sensor == "load_cells":
+        if self._paper_chain():
             return BaseSensorWrenchEstimateConfig(
                 source=self.sensor, compensation="linear_model", static_model=list(self.static_model), tare_time=None,
-                solver="min_norm", load_cell_bridges=self.load_cell_bridges)  # fmt: skip
+                solver="min_norm", load_cell_bridges=self.load_cell_bridges,
+                strain_gauge_plate=self.strain_gauge_plate)  # fmt: skip
         return BaseSensorWrenchEstimateConfig(
             source="ee_ft" if self.sensor in ("ee_ft", "none") else self.sensor, compensation="quasi_static",
             tare_time=5 * self.settle / 6, solver="contact_point",
@@ -273,10 +285,13 @@ class InsertionScenario:
             strain_gauge_plate=self.strain_gauge_plate)  # fmt: skip
 
     def calibration(self) -> dict | None:
-        """The load cells' calibration the chain uses: the identified one (``paper``), else None (the true one)."""
-        if self.chain == "paper" and self.sensor == "load_cells":
+        """The base sensor's calibration the chain uses: the identified one (``paper``: the cells' {"k_w", "d_w"},
+        the plate's {"S_m", "h_off"}), else None (the true one)."""
+        if not self._paper_chain():
+            return None
+        if self.sensor == "load_cells":
             return {"k_w": np.asarray(self.calibration_k_w, float), "d_w": np.asarray(self.calibration_d_w, float)}
-        return None
+        return PlateCalibration(self.calibration_plate)
 
     def inner_loop_config(self) -> AdmittanceInnerLoopConfig:
         """The admittance inner loop's gains (``AddAdmittanceInnerLoop``), on the compliant ``axes()``."""

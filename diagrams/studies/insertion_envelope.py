@@ -30,7 +30,7 @@ from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
-from basesense.diagrams.studies.paper_chain import PaperChainOverrides
+from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
 from basesense.plants.validation import ConfigError, check_choice
 
 AXES = ("lateral", "tilt")
@@ -94,7 +94,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
             fields under ``insertion.``; InsertionScenario for ``cycle="insertion"``).
         cycle: One of ``CYCLES``.
         chain: ``ideal`` or ``paper``: the base sensor's chain (``InsertionScenario.chain``); ``paper`` identifies
-            the load cells' calibration and fits the eq. 20 model first (``diagrams/studies/paper_chain.py``;
+            the base sensor's calibration and fits the eq. 20 model first (``diagrams/studies/paper_chain.py``;
             insertion cycles only; no effect on ``none`` and ``ee_ft``).
         resume: Reuse the magnitudes already recorded under ``out`` by an interrupted run of the same study (their
             sweeps resume; the cycles they finished are not run again).
@@ -114,7 +114,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
         config = InsertionScenario(sensor=sensor)
         config.station.mount = MountForSensor(sensor)
     ApplyOverrides(config, base or [])
-    if chain == "paper" and sensor == "load_cells":
+    if chain == "paper" and sensor in PAPER_CHAIN_SENSORS:
         ApplyOverrides(config, PaperChainOverrides(config, progress=progress))
     base_yaml = DumpConfig(config)
 

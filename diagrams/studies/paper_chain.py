@@ -17,6 +17,9 @@ The insertion's ``chain: paper`` needs two things identified, as the paper did b
    y, at three heights from the start up (5 mm apart), where the tool clears the holder (inside the bore a
    lateral step would be a contact): together they span the region the insertion moves through.
 
+Both base sensors: the load cells (eq. 8) and the spoke plate (eq. 14, with the payload poses of correction (b)
+that the plate's calibration run adds).
+
 ``PaperChainOverrides`` returns both as ``key=value`` overrides of an ``InsertionScenario``.
 
 Example:
@@ -48,13 +51,16 @@ from basesense.diagrams.scenarios.insertion import (
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.plants.validation import ConfigError, check_choice
 from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
-from basesense.systems.calibration import FitStaticPathModel, LeastSquaresResult
+from basesense.systems.calibration import FitStaticPathModel, LeastSquaresResult, PlateCalibration
 from basesense.systems.differential_ik import SolvePose
 
 #: The modules whose source keys the cached calibration (relative to the package root).
-_CALIBRATION_SOURCES = ("systems/calibration.py", "systems/load_cell_bridges.py", "systems/bridge_electronics.py",
-                        "plants/mount_load_cells.py", "diagrams/studies/calibration_run.py",
-                        "diagrams/scenarios/calibration_pose.py")  # fmt: skip
+_CALIBRATION_SOURCES = ("systems/calibration.py", "systems/load_cell_bridges.py", "systems/strain_gauge_plate.py",
+                        "systems/bridge_electronics.py", "plants/mount_load_cells.py", "plants/mount_spoke_plate.py",
+                        "diagrams/studies/calibration_run.py", "diagrams/scenarios/calibration_pose.py")  # fmt: skip
+
+#: The base sensors the paper's chain runs on.
+PAPER_CHAIN_SENSORS = ("load_cells", "spoke_plate")
 
 
 def CalibrationCacheDir() -> Path:
@@ -73,13 +79,15 @@ def CalibrationKey(config: CalibrationRunConfig) -> str:
 
 
 def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=None, progress: bool = False) -> dict:
-    """The load cells' calibration identified by the paper's calibration run on physical sensor ``seed``.
+    """A base sensor's calibration identified by the paper's calibration run on physical sensor ``seed``.
 
-    Returns {"k_w": gains [N/V] (3), "d_w": offsets [N] (3), "validation_rms": the run's held-out RMS error per
-    component [N, N·m], "folder": where the run lives}. The first call runs the calibration (minutes on two
-    cores); later calls read the cache.
+    Returns, for the load cells, {"k_w": gains [N/V] (3), "d_w": offsets [N] (3)}, for the plate {"S_m": sensor
+    matrix (3 x 4) [N/V, N·m/V], "h_off": offsets (3) [N, N·m], "parameters": the 15 of ``PLATE_NAMES``}; both
+    with "validation_rms": the run's held-out RMS error per component [N, N·m] and "folder": where the run lives.
+    The first call runs the calibration (minutes on two cores; the plate's grid is larger); later calls read the
+    cache.
     """
-    check_choice("sensor", sensor, ("load_cells",))
+    check_choice("sensor", sensor, PAPER_CHAIN_SENSORS)
     config = CalibrationRunConfig(sensor=sensor, seed=int(seed))
     folder = Path(cache_dir or CalibrationCacheDir()) / f"{sensor}_seed{seed}_{CalibrationKey(config)}"
     metrics = folder / "metrics.json"
@@ -87,25 +95,32 @@ def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=N
         RunCalibration(config, folder, progress=progress)
     report = json.loads(metrics.read_text())
     p = np.asarray(report["fit"]["parameters"], float)
-    return {"k_w": p[0:6:2], "d_w": p[1:6:2], "validation_rms": report["validation"]["rms_error"],
-            "folder": str(folder)}  # fmt: skip
+    common = {"validation_rms": report["validation"]["rms_error"], "folder": str(folder)}
+    if sensor == "load_cells":
+        return {"k_w": p[0:6:2], "d_w": p[1:6:2], **common}
+    return {**PlateCalibration(p), "parameters": p[:15], **common}
 
 
 def FitInsertionStaticModel(s: InsertionScenario, calibration: dict, points: int = 5,
                             lateral: float = 2e-3) -> LeastSquaresResult:  # fmt: skip
     """Eq. 20 fitted along the insertion's path: ``points`` heights from the start to the seated height, and at the
     start and 5 and 10 mm above it four points ``lateral`` [m] beside the path in ±x, ±y (module docstring);
-    ``calibration`` {"k_w", "d_w"} reads the cells."""
-    if s.sensor != "load_cells":
-        raise ConfigError(f"sensor: the eq. 20 path model is fitted on the load cells, not {s.sensor!r}")
+    ``calibration`` reads the sensor: the cells' {"k_w", "d_w"} or the plate's {"S_m", "h_off"}."""
+    if s.sensor not in PAPER_CHAIN_SENSORS:
+        raise ConfigError(f"sensor: the eq. 20 path model is fitted on a base sensor {PAPER_CHAIN_SENSORS}, "
+                          f"not {s.sensor!r}")  # fmt: skip
     if points < 2 or not lateral > 0:
         raise ConfigError(f"points: {points}, lateral: {lateral}; eq. 20 needs two heights and a lateral step > 0")
     diagram, hd = MakeInsertionDiagram(s)
     station, taught = hd["station"], hd["taught"]
     model = ControllerModel(s)  # its own: the diagram's systems set the loop's model while they initialize
-    bridges = s.load_cell_bridges.bridge_model()
-    rec = BaseWrenchReconstruction.ForLoadCells(calibration["k_w"], calibration["d_w"],
-                                                s.station.load_cells.theta1())  # fmt: skip
+    if s.sensor == "load_cells":
+        bridges, load = s.load_cell_bridges.bridge_model(), "true_cell_forces"
+        rec = BaseWrenchReconstruction.ForLoadCells(calibration["k_w"], calibration["d_w"],
+                                                    s.station.load_cells.theta1())  # fmt: skip
+    else:
+        bridges, load = s.strain_gauge_plate.bridge_voltages, "true_gauge_strains"
+        rec = BaseWrenchReconstruction.ForPlate(calibration["S_m"], calibration["h_off"])
     rec_ctx = rec.CreateDefaultContext()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
@@ -119,8 +134,7 @@ def FitInsertionStaticModel(s: InsertionScenario, calibration: dict, points: int
         q = SolvePose(model, np.r_[s.holder_position[0] + dx, s.holder_position[1] + dy, z] + taught, R_WTCP, q)
         station.SetInitialState(ctx, q0=q, mount_at_rest=True)
         sim.Initialize()  # the friction anchors take the rest pose (else their presliding springs pull to 0)
-        cells = sd.GetOutputPort("true_cell_forces").Eval(sd.GetMyContextFromRoot(ctx))
-        u, _ = bridges(cells)
+        u, _ = bridges(sd.GetOutputPort(load).Eval(sd.GetMyContextFromRoot(ctx)))
         rec.GetInputPort("voltages").FixValue(rec_ctx, u)
         h.append(rec.GetOutputPort("h_B_red").Eval(rec_ctx))
         model.set_q(q)  # the encoders: the motors stand at q
@@ -129,13 +143,19 @@ def FitInsertionStaticModel(s: InsertionScenario, calibration: dict, points: int
 
 
 def PaperChainOverrides(s: InsertionScenario, cache_dir=None, points: int = 5, progress: bool = False) -> list[str]:
-    """``key=value`` overrides that put ``s`` (load cells) on the paper's chain: ``chain=paper``, the identified
-    calibration of its physical sensor (``s.load_cell_bridges.seed``) and the eq. 20 model along its path."""
-    cal = IdentifiedCalibration("load_cells", s.load_cell_bridges.seed, cache_dir, progress)
+    """``key=value`` overrides that put ``s`` (load cells or spoke plate) on the paper's chain: ``chain=paper``,
+    the identified calibration of its physical sensor (``s.load_cell_bridges.seed`` or
+    ``s.strain_gauge_plate.seed``) and the eq. 20 model along its path."""
+    check_choice("sensor", s.sensor, PAPER_CHAIN_SENSORS)
+    seed = s.load_cell_bridges.seed if s.sensor == "load_cells" else s.strain_gauge_plate.seed
+    cal = IdentifiedCalibration(s.sensor, seed, cache_dir, progress)
     fit = FitInsertionStaticModel(s, cal, points)
 
     def vec(x) -> str:
         return "[" + ", ".join(f"{v:.12g}" for v in np.asarray(x, float)) + "]"
 
-    return ["chain=paper", f"calibration_k_w={vec(cal['k_w'])}", f"calibration_d_w={vec(cal['d_w'])}",
-            f"static_model={vec(fit.parameters)}"]  # fmt: skip
+    if s.sensor == "load_cells":
+        calibration = [f"calibration_k_w={vec(cal['k_w'])}", f"calibration_d_w={vec(cal['d_w'])}"]
+    else:
+        calibration = [f"calibration_plate={vec(cal['parameters'])}"]
+    return ["chain=paper", *calibration, f"static_model={vec(fit.parameters)}"]
