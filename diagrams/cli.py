@@ -37,7 +37,10 @@ Example:
 
 import argparse
 import json
+import os
+import re
 import sys
+import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -71,7 +74,12 @@ from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeSc
 from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
-from basesense.diagrams.studies.insertion_envelope import EnvelopeMarkdown, InsertionEnvelope, PlotEnvelope
+from basesense.diagrams.studies.insertion_envelope import (
+    CheckEnvelopeArguments,
+    EnvelopeMarkdown,
+    InsertionEnvelope,
+    PlotEnvelope,
+)
 from basesense.diagrams.studies.insertion_sensitivity import (
     FACTORS,
     PARAMETERS,
@@ -113,9 +121,29 @@ def _configure(scenario, args, validate=None):
 
 
 def _out_dir(args) -> Path:
+    """``--out``, created (``main`` checked it could be)."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def CheckOutFolder(path: str) -> None:
+    """Raises UsageError unless ``--out`` names a folder that exists or can be created and written, without
+    creating it: not empty, not an existing file, not under a file, not in a read-only place."""
+    if not str(path).strip():
+        raise UsageError("--out: an empty path; name a folder")
+    p = Path(path).expanduser().absolute()
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"--out: {path} is an existing file, not a folder")
+    parent = p
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"--out: {path} lies under the file {parent}")
+    try:  # a folder made and removed at once: the only sure test (root passes os.access in /sys, say)
+        os.rmdir(tempfile.mkdtemp(prefix=".basesense-probe-", dir=parent))
+    except OSError as e:
+        raise UsageError(f"--out: {path} cannot be written ({parent}: {e.strerror})") from None
 
 
 def _load_scenario(args) -> StaticScenario:
@@ -140,8 +168,7 @@ def _load_scenario(args) -> StaticScenario:
 
 def _run_static(args) -> int:
     scenario = _load_scenario(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args)
     metrics, logs = RunStatic(scenario)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     PlotBaseWrench(logs, metrics, out / "base_wrench.png")
@@ -168,8 +195,7 @@ def _run_linearize(args) -> int:
         raise UsageError(f"linearize: scenario '{spec.name}' has no operating point to linearize about")
     inputs = args.inputs if args.inputs is not None else list(spec.default_inputs)
     outputs = args.outputs if args.outputs is not None else list(spec.default_outputs)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args)
     diagram, context = spec.operating_point(config, args.continuous)
     op = {"scenario": spec.name, "at": list(args.at or []) + list(args.set or []), "config": DumpConfig(config)}
     try:
@@ -197,12 +223,16 @@ def _run_linearize(args) -> int:
 def _run_sweep(args) -> int:
     spec_s, base = _scenario_config(args, args.set)
     try:
-        grid = dict(ParseGridArgument(g) for g in args.grid or [])
-        ranges = dict(ParseRangeArgument(r) for r in args.range or [])
+        grid = _unique("--grid", [ParseGridArgument(g) for g in args.grid or []])
+        ranges = _unique("--range", [ParseRangeArgument(r) for r in args.range or []])
+        if args.random is not None and args.random < 1:
+            raise ConfigError(f"--random: {args.random} must be at least 1 (random points)")
         if args.random and not ranges:
             raise ConfigError("--random needs at least one --range key=low:high")
         if ranges and not args.random:
             raise ConfigError("--range needs --random N")
+        if args.workers is not None and args.workers < 1:
+            raise ConfigError(f"--workers: {args.workers} must be at least 1")
         spec = SweepSpec(scenario=args.scenario, grid=grid, random=ranges, samples=args.random or 0,
                          seed=args.seed, base=DumpConfig(base), linearize=args.linearize)  # fmt: skip
         result = RunSweep(spec, args.out, executor=args.executor, workers=args.workers,
@@ -213,7 +243,7 @@ def _run_sweep(args) -> int:
         print(f"basesense: interrupted; finished points are in {args.out}/results.csv (--resume continues)",
               file=sys.stderr)  # fmt: skip
         return 130
-    out = Path(args.out)
+    out = _out_dir(args)
     keys = spec.keys()
     for metric in spec_s.metrics:
         if len(keys) == 1:
@@ -229,11 +259,14 @@ def _run_sweep(args) -> int:
 def _run_calibrate(args) -> int:
     sensors = ["load_cells", "spoke_plate"] if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: {args.workers} must be at least 1")
+    configs = {sensor: _configure(CalibrationRunConfig(sensor=sensor, seed=args.seed, short=args.short,
+                                                       workers=args.workers or 0, noise=not args.no_noise,
+                                                       friction=not args.no_friction), args)
+               for sensor in sensors}  # fmt: skip
     reports = {}
-    for sensor in sensors:
-        cfg = CalibrationRunConfig(sensor=sensor, seed=args.seed, short=args.short, workers=args.workers or 0,
-                                   noise=not args.no_noise, friction=not args.no_friction)  # fmt: skip
-        cfg = _configure(cfg, args)
+    for sensor, cfg in configs.items():
         try:
             reports[sensor] = RunCalibration(cfg, out / sensor if len(sensors) > 1 else out,
                                              progress=not args.no_progress)  # fmt: skip
@@ -384,6 +417,16 @@ def _run_insert_envelope(args) -> int:
 
     if args.chain == "paper" and args.cycle != "insertion":
         raise UsageError("--chain: paper fits the eq. 20 model along the insertion's path; add --cycle insertion")
+    for sensor in args.sensor:
+        for axis in args.axis:
+            try:
+                CheckEnvelopeArguments(sensor, axis, *(args.lateral if axis == "lateral" else args.tilt),
+                                       samples=args.samples, rel_tol=args.rel_tol, cycles=args.cycles,
+                                       workers=args.workers)  # fmt: skip
+            except ConfigError as e:
+                name = str(e).split(":", 1)[0]
+                option = {"rel_tol": "--rel-tol"}.get(name, f"--{name}")
+                raise UsageError(f"{option}:{str(e).split(':', 1)[1]}") from None
     out = _out_dir(args)
     results = {}
     for sensor in args.sensor:
@@ -459,6 +502,10 @@ def _run_press(args) -> int:
     print(f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
           f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
           f"{m['force_desired_N']}) -> {out}")  # fmt: skip
+    if m["diverged"]:
+        print(f"basesense: simulation diverged (press, Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds the run)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     return 0
 
 
@@ -466,6 +513,9 @@ def _run_press_arm(args) -> int:
 
     scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
     scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args)
+    if args.limit and not (np.all(np.isfinite(args.limit)) and 0 < args.limit[0] < args.limit[1]):
+        raise UsageError(f"--limit: STABLE {args.limit[0]:g} and UNSTABLE {args.limit[1]:g} need "
+                         "0 < STABLE < UNSTABLE, both finite")  # fmt: skip
     out = _out_dir(args)
     m = RunStiffContact(scenario, with_logs=True)
     if args.limit:
@@ -492,6 +542,10 @@ def _run_press_arm(args) -> int:
           f"{'diverged' if m['diverged'] else 'settled' if m['settled'] else 'not settled'}; overshoot "
           f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
           f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N -> {out}")  # fmt: skip
+    if m["diverged"]:
+        print(f"basesense: simulation diverged (press, the arm at Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds "
+              "the run)", file=sys.stderr)  # fmt: skip
+        return 1
     return 0
 
 
@@ -536,8 +590,27 @@ def _run_demo(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse that reads ``-1e-3`` as a number (argparse's own pattern knows ``-1`` and ``-.5`` only), so
+    ``--dx -1e-3`` works as ``--dx=-1e-3`` does."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _unique(option: str, pairs: list) -> dict:
+    """{key: value} of repeated ``option`` arguments; a key given twice is an error, not the last one winning."""
+    seen = {}
+    for key, value in pairs:
+        if key in seen:
+            raise ConfigError(f"{option}: {key} is given twice; give each key once")
+        seen[key] = value
+    return seen
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="basesense", description="Base-sensed force control in pydrake.")
+    parser = _Parser(prog="basesense", description="Base-sensed force control in pydrake.")
     sub = parser.add_subparsers(dest="command", required=True)
     st = sub.add_parser("static", help="settle at a pose; compare the base wrench with an independent computation")
     st.add_argument("--arm")
@@ -724,8 +797,10 @@ def main(argv=None) -> int:
         action.error = _error
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "out", None) is not None:
+            CheckOutFolder(args.out)
         return args.func(args)
-    except UsageError as e:
+    except (UsageError, ConfigError, CalibrationError) as e:  # a config's validate() names the field
         print(f"basesense: error: {e}", file=sys.stderr)
         return 2
     except DivergenceError as e:

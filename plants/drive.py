@@ -81,6 +81,12 @@ def Drive_(T):
             self._period = float(period)
             self._G = np.asarray(gear_ratio, dtype=float)
             self._effort = np.asarray(effort_limit, dtype=float)
+            if self._G.shape != (6,) or not np.all(np.isfinite(self._G) & (self._G != 0)):
+                raise ValueError(f"Drive: gear_ratio needs 6 finite, non-zero entries, got {self._G.tolist()}")
+            if self._effort.shape != (6,) or not np.all(self._effort > 0):
+                raise ValueError(f"Drive: effort_limit needs 6 entries > 0 [N·m], got {self._effort.tolist()}")
+            if not self._period >= 0:
+                raise ValueError(f"Drive: period must be >= 0 [s], got {period}")
             self._motor_limit = self._effort / np.abs(self._G)
             self._sigma = config.motor_torque_noise
             self._seed = int(config.seed)

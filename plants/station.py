@@ -63,11 +63,14 @@ from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_six_axis import SixAxisMountConfig
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.servo import IndustrialServoConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, show
 
 ARMS = ("puma560", "tx90l")
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
 ACTUATIONS = ("drive", "builtin_pd", "servo")
+#: The longest plant step accepted [s]: ten steps per period of the load cells' lowest mount mode (9 Hz) need
+#: <= 11 ms; every controller of the papers runs at 4 ms or faster.
+MAX_TIME_STEP = 1e-2
 
 
 @dataclass
@@ -152,6 +155,9 @@ class StationConfig:
         check_choice("mount", self.mount, MOUNTS)
         check_choice("actuation", self.actuation, ACTUATIONS)
         check_scalar("time_step", self.time_step, nonnegative=True)
+        if self.time_step > MAX_TIME_STEP:
+            raise ConfigError(f"time_step: {show(self.time_step)} s is longer than {MAX_TIME_STEP:g} s; the mounts' "
+                              "lowest modes (9 Hz on the load cells) need ten steps per period or more")  # fmt: skip
         check_scalar("friction_scale", self.friction_scale, nonnegative=True)
         q0 = check_vector("q0", self.q0, size=6)
         spec = arm_spec(self.arm)
@@ -182,6 +188,9 @@ class StationConfig:
                               "(elastic_joints.enabled: true); a rigid arm under it would be infinitely stiff")
         if self.actuation == "servo" and self.drive.motor_torque_noise > 0:
             raise ConfigError("drive.motor_torque_noise: the servo's motor torque readout has no noise model; set 0")
+        if self.friction_file and not Path(self.friction_file).is_file():
+            raise ConfigError(f"friction_file: {self.friction_file!r} is not a file")
+        _ResolveFriction(self)  # the friction file's fields, and friction against a continuous build
 
     def mount_config(self):
         """The parameters of the selected mount (None for ideal)."""

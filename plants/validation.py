@@ -8,11 +8,42 @@ Example:
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 
 class ConfigError(ValueError):
     """Bad configuration; the message starts with the offending field's name."""
+
+
+def show(value) -> str:
+    """``value`` as a message shows it: plain numbers (``1.5``, ``nan``, ``[1.0, 2.0]``), never ``np.float64(…)``."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(show(v) for v in value) + "]"
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+@contextmanager
+def field_prefix(prefix: str):
+    """Prepends ``prefix`` (a parent's field, e.g. ``"station."``) to the field a nested ``validate()`` names,
+    so a message gives the full dotted path (``station.tool.mass: ...``).
+
+    Example:
+        >>> with field_prefix("station."):  # doctest: +SKIP
+        ...     station.validate()
+    """
+    try:
+        yield
+    except ConfigError as e:
+        message = str(e)
+        if message.startswith(prefix):
+            raise
+        raise ConfigError(prefix + message) from None
 
 
 def check_scalar(
@@ -26,9 +57,9 @@ def check_scalar(
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(f"{field}: expected a number, got {value!r}") from None
+        raise ConfigError(f"{field}: expected a number, got {show(value)}") from None
     if not np.isfinite(x):
-        raise ConfigError(f"{field}: must be finite, got {value!r}")
+        raise ConfigError(f"{field}: must be finite, got {show(x)}")
     if positive and not x > 0:
         raise ConfigError(f"{field}: must be > 0, got {x}")
     if nonnegative and x < 0:
@@ -47,15 +78,15 @@ def check_vector(
     try:
         x = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ConfigError(f"{field}: expected {size} numbers, got {value!r}") from None
+        raise ConfigError(f"{field}: expected {size} numbers, got {show(value)}") from None
     if x.size != size:
         raise ConfigError(f"{field}: expected {size} numbers, got {x.size}")
     if not np.all(np.isfinite(x)):
-        raise ConfigError(f"{field}: must be finite, got {list(x)}")
+        raise ConfigError(f"{field}: must be finite, got {show(x)}")
     if positive and not np.all(x > 0):
-        raise ConfigError(f"{field}: every entry must be > 0, got {list(x)}")
+        raise ConfigError(f"{field}: every entry must be > 0, got {show(x)}")
     if nonnegative and not np.all(x >= 0):
-        raise ConfigError(f"{field}: every entry must be >= 0, got {list(x)}")
+        raise ConfigError(f"{field}: every entry must be >= 0, got {show(x)}")
     return x
 
 
@@ -66,5 +97,5 @@ def check_choice(field: str, value: str, choices) -> str:
         ConfigError: naming ``field`` and the allowed values.
     """
     if value not in choices:
-        raise ConfigError(f"{field}: '{value}' is not one of {', '.join(choices)}")
+        raise ConfigError(f"{field}: {show(value)} is not one of {', '.join(map(str, choices))}")
     return value

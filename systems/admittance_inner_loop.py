@@ -34,7 +34,7 @@ Example:
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.primitives import Adder, Demultiplexer
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, Multiplexer
 
 from basesense.plants.servo import ServoPositionLoop
 from basesense.plants.validation import check_scalar, check_vector
@@ -100,7 +100,8 @@ class AdmittanceInnerLoop:
 
 def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, config: AdmittanceInnerLoopConfig,
                            measured_wrench, position_reference, feedforward_torque, R_WE, q_start,
-                           rotation_reference=None, prefix: str = "") -> AdmittanceInnerLoop:  # fmt: skip
+                           rotation_reference=None, wrench_valid=None,
+                           prefix: str = "") -> AdmittanceInnerLoop:  # fmt: skip
     """Adds admittance law -> DLS IK -> joint position loop and connects it to the station's motor command.
 
     Args:
@@ -117,6 +118,9 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
         R_WE: The TCP orientation the IK holds (a RotationMatrix).
         q_start: The joint angles the IK starts from [rad] (6).
         rotation_reference: Optional output port of a reference rotation vector [rad] (3) added to the law's.
+        wrench_valid: Optional output port (1) saying whether ``measured_wrench`` may be used, e.g.
+            ``AddBaseSensorWrenchEstimate(...).valid``: on an invalid tick the law latches a sensor fault and the
+            robot stops where it is commanded (``systems/admittance_law.py``). A non-finite wrench stops it too.
         prefix: Prepended to the added systems' names.
 
     Returns:
@@ -132,6 +136,15 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
     law = add("admittance", AdmittanceLaw(config.mass, config.damping, config.stiffness, config.axes, h,
                                           deadband=config.deadband, filter_hz=config.filter_hz))  # fmt: skip
     b.Connect(measured_wrench, law.GetInputPort("measured_wrench"))
+    if wrench_valid is not None:
+        b.Connect(wrench_valid, law.GetInputPort("wrench_valid"))
+    # The nominal pose [θ; p] the law's stop on a sensor fault holds the commanded pose against.
+    nominal = add("nominal_pose", Multiplexer([3, 3]))
+    if rotation_reference is None:
+        rotation_reference = add("no_rotation_reference", ConstantVectorSource(np.zeros(3))).get_output_port()
+    b.Connect(rotation_reference, nominal.get_input_port(0))
+    b.Connect(position_reference, nominal.get_input_port(1))
+    b.Connect(nominal.get_output_port(), law.GetInputPort("nominal_pose"))
     ik = add("differential_ik", DampedLeastSquaresIK(model, R_WE, np.asarray(q_start, float), h, gain=config.ik_gain))
     split = add("offset_split", Demultiplexer([3, 3]))
     b.Connect(law.GetOutputPort("pose_offset"), split.get_input_port())

@@ -26,14 +26,25 @@ deadband (|F| ≤ db reads 0, above it F − sign(F)·db, continuous) and a firs
 where. M, D, K and the axes are Context parameters: ``SetGains`` changes them mid-run without
 a jump in the output (e is state; only its dynamics change: bumpless).
 
+A sensor fault stops the law: when ``wrench_valid`` reads 0 or the measured wrench is not finite (a dead,
+stuck or saturated channel upstream), the law latches ``sensor_fault``, stops its velocity and never takes
+the bad sample into its state. With ``nominal_pose`` connected it holds the commanded pose z_c = z_d + e
+where it was at the last valid tick (e follows z_c,hold − z_d, so a nominal path that goes on moving does
+not move the robot: the robot stops where it is); without it, e holds. The latch stays set until
+``ClearSensorFault`` (a real cell restarts after an operator has looked).
+
 Input ports:
     measured_wrench: F [τ (N·m); f (N)] at Eo in W (6).
     wrench_reference: F_ref (6); zero if unconnected.
+    wrench_valid: 1.0 while the measured wrench may be used (1); always if unconnected.
+    nominal_pose: z_d [θ (rad); p (m)] (6), the nominal reference the offset is added to; unconnected: the
+        fault holds e instead of z_c.
 
 Output ports:
     pose_offset: e [θ (rad); p (m)] (6), held.
     offset_velocity: ė [rad/s; m/s] (6), held.
     limited: 1.0 per axis where the velocity limit clamped ė at the last tick.
+    sensor_fault: 1.0 from the first invalid tick on (latched).
 
 Example:
     >>> import numpy as np
@@ -86,14 +97,19 @@ class AdmittanceLaw(LeafSystem):
         self._axes_index = self.DeclareNumericParameter(BasicVector(self._axes))
         self._F = self.DeclareVectorInputPort("measured_wrench", 6)
         self._F_ref = self.DeclareVectorInputPort("wrench_reference", 6)
+        self._valid = self.DeclareVectorInputPort("wrench_valid", 1)
+        self._nominal = self.DeclareVectorInputPort("nominal_pose", 6)
         self._offset = self.DeclareDiscreteState(6)
         self._velocity = self.DeclareDiscreteState(6)
         self._filtered = self.DeclareDiscreteState(6)
         self._limited = self.DeclareDiscreteState(6)
+        self._fault = self.DeclareDiscreteState(1)
+        self._held = self.DeclareDiscreteState(6)  # z_c (or e) at the last valid tick
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
         self.DeclareStateOutputPort("pose_offset", self._offset)
         self.DeclareStateOutputPort("offset_velocity", self._velocity)
         self.DeclareStateOutputPort("limited", self._limited)
+        self.DeclareStateOutputPort("sensor_fault", self._fault)
 
     @staticmethod
     def _check_gains(M, D, K) -> None:
@@ -114,14 +130,38 @@ class AdmittanceLaw(LeafSystem):
             raise ValueError("AdmittanceLaw.SetAxes: axes needs 6 entries, each 0 (position) or 1 (compliant)")
         context.get_mutable_numeric_parameter(self._axes_index).SetFromVector(a)
 
+    def ClearSensorFault(self, context) -> None:
+        """Releases the sensor-fault latch in ``context`` (the offset carries on from where it was held)."""
+        context.get_mutable_discrete_state(self._fault).SetFromVector([0.0])
+
+    def _hold(self, context, discrete_state) -> None:
+        """The fallback of an invalid tick (module docstring): latch, stop, hold z_c (or e)."""
+        e = context.get_discrete_state(self._offset).get_value()
+        nominal = self._nominal.Eval(context) if self._nominal.HasValue(context) else None
+        if context.get_discrete_state(self._fault).get_value()[0] < 0.5:
+            discrete_state.get_mutable_vector(self._fault).SetFromVector([1.0])
+            held = e + nominal if nominal is not None else e
+            discrete_state.get_mutable_vector(self._held).SetFromVector(held)
+        else:
+            held = context.get_discrete_state(self._held).get_value()
+        discrete_state.get_mutable_vector(self._offset).SetFromVector(held - nominal if nominal is not None else held)
+        discrete_state.get_mutable_vector(self._velocity).SetFromVector(np.zeros(6))
+        discrete_state.get_mutable_vector(self._limited).SetFromVector(np.zeros(6))
+
     def Deadband(self, F: np.ndarray) -> np.ndarray:
         """The deadbanded wrench: 0 within ±db, F − sign(F)·db outside."""
         return np.sign(F) * np.maximum(np.abs(F) - self._db, 0.0)
 
     def _update(self, context, discrete_state) -> None:
+        F_raw = self._F.Eval(context)
+        valid = not self._valid.HasValue(context) or self._valid.Eval(context)[0] > 0.5
+        if context.get_discrete_state(self._fault).get_value()[0] > 0.5 or not valid or \
+                not np.all(np.isfinite(F_raw)):  # fmt: skip
+            self._hold(context, discrete_state)
+            return
         g = context.get_numeric_parameter(self._gains_index).get_value()
         M, D, K = g[:6], g[6:12], g[12:]
-        F = self.Deadband(self._F.Eval(context))
+        F = self.Deadband(F_raw)
         F_ref = self._F_ref.Eval(context) if self._F_ref.HasValue(context) else np.zeros(6)
         F_f = context.get_discrete_state(self._filtered).get_value()
         F_f = F_f + self._alpha * (F - F_f)

@@ -22,7 +22,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.framework import LeafSystem
 
-from basesense.plants.arm_specs import arm_spec
+from basesense.plants.arm_specs import ARM_SPECS, arm_spec
 
 
 def _finite(name: str, x) -> np.ndarray:
@@ -64,6 +64,15 @@ class ArmModel:
                              RigidTransform(np.asarray(self.p_TcpToolcm, float)))  # fmt: skip
 
     def __post_init__(self):
+        if self.arm not in ARM_SPECS:
+            raise ValueError(f"ArmModel: arm {self.arm!r} is not one of {', '.join(sorted(ARM_SPECS))}")
+        if not (np.isfinite(self.mass_error) and 0 <= self.mass_error < 1):
+            raise ValueError(f"ArmModel: mass_error {float(self.mass_error)!r} must lie in [0, 1) (a relative bound; "
+                             "at 1 or more a link's mass may reach zero)")  # fmt: skip
+        if not (np.isfinite(self.com_error) and self.com_error >= 0):
+            raise ValueError(f"ArmModel: com_error {float(self.com_error)!r} must be finite and >= 0 [m]")
+        if not (np.isfinite(self.tool_mass) and self.tool_mass >= 0):
+            raise ValueError(f"ArmModel: tool_mass {float(self.tool_mass)!r} must be finite and >= 0 [kg]")
         self.plant = MultibodyPlant(0.0)
         urdf = str(resources.files("basesense.plants.models").joinpath(f"{self.arm}.urdf"))
         self.instance = Parser(self.plant).AddModels(urdf)[0]

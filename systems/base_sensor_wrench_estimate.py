@@ -85,6 +85,9 @@ class BaseSensorWrenchEstimateConfig:
         strain_gauge_plate: The plate's electronics (``seed`` = the physical plate).
         six_axis_noise: The six-axis sensor's noise std [N·m (3), N (3)].
         six_axis_noise_seed: Seeds that noise.
+        stuck_samples: A bridge channel whose reading repeats this many samples running is stuck (invalid;
+            ``systems/base_wrench_reconstruction.py``); 0: no stuck detection. Off by itself on noise-free
+            channels (``channel.noise_density`` 0), whose readings repeat by nature at rest.
     """
 
     source: str = "load_cells"
@@ -97,6 +100,7 @@ class BaseSensorWrenchEstimateConfig:
     strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
     six_axis_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
     six_axis_noise_seed: int = 0
+    stuck_samples: int = 50
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -112,7 +116,10 @@ class BaseSensorWrenchEstimateConfig:
                 raise ConfigError(f"compensation: 'linear_model' (eq. 20) models the reduced base wrench; source "
                                   f"{self.source!r} is not a reduced sensor")  # fmt: skip
         check_vector("six_axis_noise", self.six_axis_noise, size=6, nonnegative=True)
+        if not isinstance(self.stuck_samples, int) or self.stuck_samples < 0:
+            raise ConfigError(f"stuck_samples: {self.stuck_samples!r} must be an integer >= 0 (0: no detection)")
         self.strain_gauge_plate.validate()
+        self.load_cell_bridges.validate()
 
 
 @dataclass
@@ -192,14 +199,16 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
         bridges = add("load_cell_bridges", LoadCellBridges(config.load_cell_bridges, h))
         b.Connect(sd.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
         cal = calibration or config.load_cell_bridges.true_calibration()
-        rec = add("reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"],
-                                                                          st.load_cells.theta1()))  # fmt: skip
+        stuck = config.stuck_samples if config.load_cell_bridges.channel.noise_density > 0 else 0
+        rec = add("reconstruction", BaseWrenchReconstruction.ForLoadCells(
+            cal["k_w"], cal["d_w"], st.load_cells.theta1(), stuck, h))  # fmt: skip
         b.Connect(bridges.GetOutputPort("cell_voltages"), rec.GetInputPort("voltages"))
     elif config.source == "spoke_plate":
         bridges = add("plate_bridges", StrainGaugePlate(config.strain_gauge_plate, h))
         b.Connect(sd.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
         cal = calibration or PlateModelCalibration(st.spoke_plate, config.strain_gauge_plate)
-        rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"]))
+        stuck = config.stuck_samples if config.strain_gauge_plate.channel.noise_density > 0 else 0
+        rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"], stuck, h))
         b.Connect(bridges.GetOutputPort("bridge_voltages"), rec.GetInputPort("voltages"))
     if reduced:
         b.Connect(bridges.GetOutputPort("saturated"), rec.GetInputPort("saturated"))

@@ -20,12 +20,38 @@ Example:
     (True, True)
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from basesense.plants.validation import check_scalar
+from basesense.plants.validation import ConfigError, check_choice, check_scalar
+
+#: The faults a channel can be given (``ChannelFault.kind``).
+FAULT_KINDS = ("dead", "stuck", "saturated")
+
+
+@dataclass
+class ChannelFault:
+    """A fault injected into one bridge channel from ``time`` on (for fault-handling studies).
+
+    Attributes:
+        channel: The channel's index (0-based: cell 1 is 0).
+        time: When it starts [s].
+        kind: ``dead`` (a broken wire or a lost amplifier: the reading is NaN), ``stuck`` (the ADC keeps its last
+            code) or ``saturated`` (the input at full scale: the reading at +range, the over-range flag set).
+    """
+
+    channel: int = 0
+    time: float = 0.0
+    kind: str = "dead"
+
+    def validate(self, prefix: str = "") -> None:
+        """Raises ConfigError naming the first bad field."""
+        if not isinstance(self.channel, int) or self.channel < 0:
+            raise ConfigError(f"{prefix}channel: {self.channel!r} must be an integer >= 0")
+        check_scalar(f"{prefix}time", self.time, nonnegative=True)
+        check_choice(f"{prefix}kind", self.kind, FAULT_KINDS)
 
 
 @dataclass
@@ -37,12 +63,14 @@ class BridgeChannelConfig:
         amplifier_gain: A [-].
         adc_bits: ADC resolution [bits].
         adc_range: ADC input range ±adc_range [V].
+        faults: Faults injected into the channels (``ChannelFault``); none by default.
     """
 
     noise_density: float = 50e-9
     amplifier_gain: float = 400.0
     adc_bits: int = 16
     adc_range: float = 10.0
+    faults: list[ChannelFault] = field(default_factory=list)
 
     def validate(self, prefix: str = "") -> None:
         """Raises ConfigError naming the first bad field."""
@@ -50,6 +78,8 @@ class BridgeChannelConfig:
         check_scalar(f"{prefix}amplifier_gain", self.amplifier_gain, positive=True)
         check_scalar(f"{prefix}adc_bits", self.adc_bits, positive=True)
         check_scalar(f"{prefix}adc_range", self.adc_range, positive=True)
+        for i, fault in enumerate(self.faults):
+            fault.validate(f"{prefix}faults[{i}].")
 
     def lsb_at_bridge(self) -> float:
         """One ADC step referred to the bridge output [V]."""
@@ -93,8 +123,14 @@ class SampledBridges(LeafSystem):
     def __init__(self, input_name: str, input_size: int, output_name: str, n: int, bridge_voltages,
                  channel: BridgeChannelConfig, period: float, noise_seed: int, stream: int):  # fmt: skip
         super().__init__()
+        self.reads_faults_as_nan = True  # a dead channel's reading (``ChannelFault``) is NaN, not a divergence
         check_scalar("period", period, positive=True)
         self._n, self._map, self._channel = int(n), bridge_voltages, channel
+        channel.validate()
+        for i, fault in enumerate(channel.faults):
+            if fault.channel >= self._n:
+                raise ConfigError(f"channel.faults[{i}].channel: {fault.channel} is not below the {self._n} channels")
+        self._faults = [(f.channel, float(f.time), f.kind) for f in channel.faults]
         self._sigma = channel.noise_sigma(period)
         self._seed = [int(noise_seed), int(stream)]
         self._rng = np.random.default_rng(self._seed)
@@ -115,5 +151,15 @@ class SampledBridges(LeafSystem):
         v_b, over = self._map(self._in.Eval(context))
         noise = self._sigma * self._rng.standard_normal(self._n) if self._sigma > 0 else np.zeros(self._n)
         v, clipped = Digitize(v_b, self._channel, noise)
+        if self._faults:
+            t = context.get_time()
+            for c, t_fault, kind in self._faults:
+                if t >= t_fault:
+                    if kind == "dead":
+                        v[c] = np.nan
+                    elif kind == "stuck":
+                        v[c] = context.get_discrete_state(self._state).get_value()[c]
+                    else:
+                        v[c], clipped[c] = self._channel.adc_range / self._channel.amplifier_gain, True
         discrete_state.get_mutable_vector(self._state).SetFromVector(v)
         discrete_state.get_mutable_vector(self._flags).SetFromVector((over | clipped).astype(float))

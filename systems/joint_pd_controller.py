@@ -55,6 +55,12 @@ def JointPdController_(T):
             self._G = np.asarray(gear_ratio, dtype=float).ravel()
             if self._kd.size != n or self._G.size != n:
                 raise ValueError(f"JointPdController: kp, kd, gear_ratio need one entry per joint ({n})")
+            for name, x in (("kp", self._kp), ("kd", self._kd)):
+                if not np.all(np.isfinite(x) & (x >= 0)):
+                    raise ValueError(f"JointPdController: {name} must be finite and >= 0 per joint, got {x.tolist()}")
+            if not np.all(np.isfinite(self._G) & (self._G != 0)):
+                raise ValueError(f"JointPdController: gear_ratio must be finite and non-zero per joint (it divides "
+                                 f"the joint torque into motor torque), got {self._G.tolist()}")  # fmt: skip
             self._ki = None if ki is None else np.asarray(ki, dtype=float).ravel()
             self._limit = (np.full(n, np.inf) if integral_limit is None
                            else np.asarray(integral_limit, dtype=float).ravel())  # fmt: skip

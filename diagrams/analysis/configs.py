@@ -28,6 +28,7 @@ Example:
 import copy
 import dataclasses
 import re
+import typing
 
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
@@ -56,6 +57,22 @@ def _check_fields(config, data, prefix: str, where: str) -> None:
             _check_fields(old, value, f"{prefix}{key}.", where)
         elif value is not None and not _same_kind(old, value):
             raise ConfigError(f"{where}{prefix}{key}: expected {type(old).__name__}, got {value!r}")
+        elif isinstance(value, list) and _numbers_field(config, key, old):
+            for i, v in enumerate(value):
+                if not _is_number(v):
+                    raise ConfigError(f"{where}{prefix}{key}[{i}]: expected a number, got {v!r}")
+
+
+def _numbers_field(config, key: str, old) -> bool:
+    """Whether field ``key`` of ``config`` holds a list of numbers (its annotation ``list[float]``, or its
+    present value a list of numbers)."""
+    try:
+        hint = typing.get_type_hints(type(config)).get(key)
+    except Exception:  # an annotation that does not resolve: judge by the value
+        hint = None
+    if hint is not None and typing.get_origin(hint) is list:
+        return typing.get_args(hint) in ((float,), (int,))
+    return isinstance(old, list) and bool(old) and all(_is_number(v) for v in old)
 
 
 def _is_number(value) -> bool:

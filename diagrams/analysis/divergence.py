@@ -9,7 +9,7 @@ Example:
 import numpy as np
 from pydrake.systems.framework import EventStatus
 
-from basesense.diagrams.analysis.linearize import StateNames
+from basesense.diagrams.analysis.linearize import StateNames, _leaf_systems
 
 
 class DivergenceError(RuntimeError):
@@ -91,13 +91,30 @@ class DivergenceMonitor:
             return EventStatus.DidNothing()
         return EventStatus.ReachedTermination(self._diagram, f"diverged: {self.signal}")
 
+    def _nan_allowed(self, context) -> np.ndarray:
+        """Per discrete state (in group order): whether it belongs to a system that reads a fault as NaN
+        (``reads_faults_as_nan``: the bridges, the reconstruction's stuck detector): a lost channel is a sensor
+        fault, which the loop handles and reports, not a divergence."""
+        if getattr(self, "_allowed", None) is None:
+            prefixes = [leaf.GetSystemPathname().lstrip(":").replace("::", "/") + "/"
+                        for leaf in _leaf_systems(self._diagram) if getattr(leaf, "reads_faults_as_nan", False)]
+            names = StateNames(self._diagram, context, continuous=False) if prefixes else []
+            self._allowed = np.array([any(n.startswith(p) for p in prefixes) for n in names], bool)
+        return self._allowed
+
     def check(self, context) -> bool:
         """Looks at the state and the watched signals now; True (and the details recorded) if diverged."""
         parts = [("continuous", context.get_continuous_state_vector().CopyToVector())]
         for g in range(context.num_discrete_state_groups()):
             parts.append((f"discrete{g}", context.get_discrete_state(g).CopyToVector()))
+        offset = 0
         for kind, x in parts:
             bad = ~np.isfinite(x) | (np.abs(x) > self._limit)
+            if kind != "continuous":
+                allowed = self._nan_allowed(context)[offset : offset + x.size] if np.any(np.isnan(x)) else None
+                offset += x.size
+                if allowed is not None and allowed.size == x.size:
+                    bad &= ~(np.isnan(x) & allowed)
             if np.any(bad):
                 i = int(np.argmax(bad))
                 self.diverged, self.time, self.value = True, context.get_time(), float(x[i])

@@ -363,6 +363,8 @@ def RunSweep(spec: SweepSpec, out, executor="local", workers: int | None = None,
         KeyboardInterrupt: after Ctrl-C; the file then holds every finished point.
     """
     spec.validate()
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ConfigError(f"workers: {workers!r} must be an integer >= 1 (or None: one per core)")
     # The base in its canonical form (what differs from the defaults), so the same sweep is recognized on
     # --resume however its YAML was written.
     spec = replace(spec, base=DumpConfig(LoadConfig(GetScenario(spec.scenario).config_type, spec.base)))

@@ -33,7 +33,7 @@ from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDiverg
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
 from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
@@ -96,9 +96,11 @@ class CalibrationPoseScenario:
             raise ConfigError("average_time: longer than settle_time")
         check_scalar("period", self.period, nonnegative=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
-        self.load_cell_bridges.validate()
+        with field_prefix("load_cell_bridges."):
+            self.load_cell_bridges.validate()
         self.strain_gauge_plate.validate()
-        self.station_config().validate()
+        with field_prefix("station."):
+            self.station_config().validate()
 
     def start(self) -> np.ndarray:
         """Joint angles at t = 0 [rad]."""

@@ -48,7 +48,7 @@ from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import StepWrench
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix, show
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.base_wrench_compensator import REDUCED_ROWS
@@ -99,7 +99,8 @@ class EstimationScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.station.validate()
+        with field_prefix("station."):
+            self.station.validate()
         check_choice("station.mount", self.station.mount, ("six_axis", "ideal", "load_cells"))
         check_choice("motion", self.motion, MOTIONS)
         check_choice("compensation", self.compensation, COMPENSATIONS)
@@ -107,6 +108,11 @@ class EstimationScenario:
         for name in ("t_on", "settle", "bandwidth_hz", "encoder_bandwidth_hz"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("duration", self.duration, positive=True)
+        if not 0 <= check_scalar("model_mass_error", self.model_mass_error) < 1:
+            raise ConfigError(f"model_mass_error: {show(self.model_mass_error)} must lie in [0, 1) (the bound of each "
+                              "link's relative mass error; at 1 a link's mass may reach zero)")  # fmt: skip
+        check_scalar("model_com_error", self.model_com_error, nonnegative=True)
+        check_scalar("model_seed", self.model_seed, nonnegative=True)
         if self.compensation == "linear" and self.station.mount != "load_cells":
             raise ConfigError("compensation: 'linear' (eq. 20) is a reduced-wrench model; use mount load_cells")
         if self.duration <= self.t_on + self.settle:

@@ -73,7 +73,7 @@ from basesense.plants.drive import SaturationFlags
 from basesense.plants.elastic_joints import ElasticJointConfig
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix, show
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
@@ -85,6 +85,8 @@ from basesense.systems.tcp_path import TcpPath
 
 SENSORS = ("ee_ft", "none", "load_cells", "spoke_plate")
 CHAINS = ("ideal", "paper")
+#: The largest tilt of the tool in the gripper accepted [rad].
+MAX_TILT = np.pi / 6
 #: The paper's success criterion (§7.2).
 FORCE_LIMIT_N, MOMENT_LIMIT_NM, LATERAL_WATCH_N = 100.0, 20.0, 25.0
 
@@ -216,14 +218,18 @@ class InsertionScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.station.validate()
+        with field_prefix("station."):
+            self.station.validate()
         CheckLogPeriod("log_period", self.log_period, self.station.time_step)
-        self.toolholder.validate()
+        with field_prefix("toolholder."):
+            self.toolholder.validate()
         check_choice("sensor", self.sensor, SENSORS)
         for name in ("load_cells", "spoke_plate"):
             if self.sensor == name and self.station.mount != name:
                 raise ConfigError(f"sensor: '{name}' needs station.mount {name} (it is {self.station.mount!r})")
         self.strain_gauge_plate.validate()
+        with field_prefix("load_cell_bridges."):
+            self.load_cell_bridges.validate()
         if self.station.arm != "tx90l":
             raise ConfigError("station.arm: the tool change is the TX90L experiment; use tx90l")
         if self.station.contact_model != self.toolholder.contact:
@@ -232,6 +238,13 @@ class InsertionScenario:
                               f"{self.station.contact_model!r}; see plants/toolholder.py)")  # fmt: skip
         for name in ("dx", "dy", "dtheta"):
             check_scalar(name, getattr(self, name))
+        if np.hypot(self.dx, self.dy) >= self.toolholder.tool_radius:
+            raise ConfigError(f"dx, dy: a misalignment of {np.hypot(self.dx, self.dy):.4g} m is not below the "
+                              f"tool's radius {show(self.toolholder.tool_radius)} m: the tool would land beside the "
+                              "bore, not in it")  # fmt: skip
+        if abs(self.dtheta) >= MAX_TILT:
+            raise ConfigError(f"dtheta: {show(self.dtheta)} rad is not below {MAX_TILT:g} rad (30°): the tool's rim "
+                              "would meet the holder's top before its bottom reaches the bore")  # fmt: skip
         check_vector("holder_position", self.holder_position, size=3)
         for name in ("gap", "speed", "acceleration", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
             check_scalar(name, getattr(self, name), positive=True)
@@ -357,16 +370,18 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     path.move_to(np.r_[np.array([x_h, y_h, z1]) + taught, 0, 0, 0], s.speed, s.acceleration).dwell(s.hold)
     times = [0.0, path.time]
     ref = b.AddNamedSystem("tcp_reference", TrajectorySource(path.trajectory()))
-    measured = AddBaseSensorWrenchEstimate(b, sd, station, model, s.wrench_estimate_config(),
+    estimate = AddBaseSensorWrenchEstimate(b, sd, station, model, s.wrench_estimate_config(),
                                            true_ee_wrench=truth.get_output_port(),
-                                           calibration=s.calibration()).wrench  # fmt: skip
+                                           calibration=s.calibration())  # fmt: skip
+    measured = estimate.wrench
     gravity = model.inverse_dynamics(q_start)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     G = station.gear_ratios()
     loop = AddAdmittanceInnerLoop(b, sd, station, model, s.inner_loop_config(), measured,
-                                  ref_split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start)  # fmt: skip
+                                  ref_split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
+                                  wrench_valid=estimate.valid if s.sensor != "none" else None)  # fmt: skip
     law, ik, pd = loop.law, loop.ik, loop.joint_loop
     p = LogPeriod(s.log_period, h)
     logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, p),
@@ -374,7 +389,10 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
             "measured_wrench": LogVectorOutput(measured, b, p),
             "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
-            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, p)}  # fmt: skip
+            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, p),
+            "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
+    if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
+        logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -439,6 +457,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     moving = t_sat >= s.settle
     sat = bool(np.any(S[:, moving] > 0.5))
     sat_settle = bool(np.any(S[:, ~moving] > 0.5))
+    fault = SensorFaultReport(data)
     metrics = {
         "sensor": s.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta,
         "seated": bool(seated), "tool_bottom_above_seat_m": height,
@@ -447,8 +466,11 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
         "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * p),
         "final_lateral_force_N": float(lateral[-1]),
         "filter_ms": s.filter_ms, "saturated": sat, "saturated_during_settle": sat_settle,
-        "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat),
+        "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat
+                        and not fault["sensor_fault"]),
+        "within_force_limit": bool(f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM),
         "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
+        **fault,
     }  # fmt: skip
     if meshcat is not None:
         meshcat.StopRecording()
@@ -456,6 +478,26 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     if with_logs:
         metrics["logs"] = {"t": t.tolist(), "contact_wrench_filtered": Ff.tolist()}
     return metrics
+
+
+def SensorFaultReport(data: dict) -> dict:
+    """{"sensor_fault": whether the admittance law stopped on an invalid wrench, "sensor_fault_time_s": when
+    (None without one), "sensor_fault_channels": the bridge channels (0-based) faulty then (empty for a source
+    without channels)} from a run's logs ``sensor_fault`` and, if present, ``channel_fault``."""
+    t, flag = data["sensor_fault"]
+    hit = np.flatnonzero(flag[0] > 0.5)
+    if hit.size == 0:
+        return {"sensor_fault": False, "sensor_fault_time_s": None, "sensor_fault_channels": []}
+    # The law latches on the tick after the reading went bad: the channel flags at or just before that tick.
+    t_fault = float(t[hit[0]])
+    channels = []
+    if "channel_fault" in data:
+        tc, cf = data["channel_fault"]
+        bad = np.flatnonzero(np.any(cf > 0.5, axis=0) & (tc <= t_fault + 1e-12))
+        if bad.size:
+            channels = [int(c) for c in np.flatnonzero(cf[:, bad[0]] > 0.5)]
+            t_fault = float(tc[bad[0]])
+    return {"sensor_fault": True, "sensor_fault_time_s": t_fault, "sensor_fault_channels": channels}
 
 
 def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Figure:

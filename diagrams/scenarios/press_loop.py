@@ -106,7 +106,9 @@ class PressLoopScenario:
         for name in ("contact_pose", "force_desired", "start_force"):
             check_vector(name, getattr(self, name), size=n)
         if not self.C_hat_matrix:
-            check_vector("ratio", self.ratio, size=n)
+            check_vector("ratio", self.ratio, size=n, positive=True)  # Ĉ = ratio·C: an assumed compliance is > 0
+        elif np.any(~np.isfinite(self.C_hat())) or abs(np.linalg.det(self.C_hat())) < 1e-300:
+            raise ConfigError("C_hat_matrix: Ĉ must be finite and invertible")
         check_scalar("pole", self.pole, nonnegative=True)
         if self.pole >= 1:
             raise ConfigError("pole: a must be < 1 (a stable position loop)")

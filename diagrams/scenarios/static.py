@@ -34,7 +34,7 @@ from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix, show
 from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
 
 GRAVITY = 9.81
@@ -89,13 +89,19 @@ class StaticScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.station.validate()
+        with field_prefix("station."):
+            self.station.validate()
         self.gains()
-        check_scalar("settle_time", self.settle_time, positive=True)
+        if check_scalar("settle_time", self.settle_time, positive=True) > MAX_SETTLE_TIME:
+            raise ConfigError(f"settle_time: {show(self.settle_time)} s is longer than {MAX_SETTLE_TIME:g} s (the "
+                              "mounts settle in seconds; an hour of simulated time takes hours to run)")  # fmt: skip
         check_scalar("log_period", self.log_period, positive=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
         check_scalar("state_limit", self.state_limit, positive=True)
 
+
+#: The longest settle accepted [s].
+MAX_SETTLE_TIME = 3600.0
 
 #: Units of the static diagram's exported ports, per element.
 PORT_UNITS = {

@@ -55,7 +55,7 @@ from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.table_contact import AddTableContact, TableContactConfig
-from basesense.plants.validation import ConfigError, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel, ModelTcpPosition
 from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
 from basesense.systems.joint_pd_controller import JointPdController
@@ -116,7 +116,8 @@ class StiffContactScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.station.validate()
+        with field_prefix("station."):
+            self.station.validate()
         check_vector("tcp_xy", self.tcp_xy, size=2)
         for name in ("start_height", "approach_speed", "compliance", "lateral_compliance", "force_desired", "ratio",
                      "force_period", "ik_gain", "duration", "settle_band"):  # fmt: skip

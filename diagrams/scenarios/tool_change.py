@@ -73,7 +73,7 @@ from basesense.diagrams.scenarios.insertion import (
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import MakeStation
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench
-from basesense.plants.validation import ConfigError, check_scalar
+from basesense.plants.validation import ConfigError, check_scalar, field_prefix
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate
@@ -126,7 +126,8 @@ class ToolChangeScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.insertion.validate()
+        with field_prefix("insertion."):
+            self.insertion.validate()
         for name in ("dx", "dy", "dtheta"):
             if getattr(self.insertion, name) != 0.0:
                 raise ConfigError(f"insertion.{name}: the tool change displaces in subtask 5; set {name} instead")

@@ -58,7 +58,7 @@ from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
@@ -150,7 +150,8 @@ class TrackingScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.station.validate()
+        with field_prefix("station."):
+            self.station.validate()
         check_choice("station.mount", self.station.mount, ("six_axis", "ideal"))
         check_choice("task", self.task, TASKS)
         check_choice("reference", self.reference, ("task", "hold"))

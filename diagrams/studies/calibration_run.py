@@ -93,6 +93,8 @@ class CalibrationRunConfig:
         check_scalar("path_points", self.path_points, positive=True)
         check_scalar("motor_torque_noise", self.motor_torque_noise, nonnegative=True)
         check_scalar("mount_stiffness_scale", self.mount_stiffness_scale, positive=True)
+        if not isinstance(self.workers, int) or self.workers < 0:
+            raise ConfigError(f"workers: {self.workers!r} must be an integer >= 1 (0: one per core)")
         if not self.q1_deg or not self.q2_deg:
             raise ConfigError("q1_deg, q2_deg: need at least one angle each")
 
@@ -196,7 +198,13 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
                 keys.append((group, i))
     spec = SweepSpec(scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)),
                      seed=int(config.seed))  # fmt: skip
-    result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
+    try:  # a run into the same folder continues its measurements
+        result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
+    except ConfigError as e:
+        if not str(e).startswith("--resume:"):
+            raise
+        raise ConfigError(f"out: {out} holds the measurements of another calibration (sensor, seed or options "
+                          "differ); choose another folder or delete it") from None  # fmt: skip
     data: dict = {g: [dict() for _ in poses[g]] for g in poses}
     excluded = []
     for (group, i), row in zip(keys, result.rows, strict=True):

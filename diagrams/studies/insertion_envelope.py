@@ -28,10 +28,10 @@ from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
-from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor
+from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
 from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
-from basesense.plants.validation import ConfigError, check_choice
+from basesense.plants.validation import ConfigError, check_choice, show
 
 AXES = ("lateral", "tilt")
 
@@ -72,6 +72,26 @@ def EnvelopeCases(axis: str, magnitude: float, samples: int, seed: int) -> list[
 CYCLES = ("tool_change", "insertion")
 
 
+def CheckEnvelopeArguments(sensor: str, axis: str, inside: float, outside: float, samples: int = 4,
+                           rel_tol: float = 0.1, cycles: int = 0, workers: int | None = None) -> None:  # fmt: skip
+    """Raises ConfigError naming the first bad argument of ``InsertionEnvelope`` (before anything runs)."""
+    check_choice("sensor", sensor, SENSORS)
+    check_choice("axis", axis, ("lateral", "tilt"))
+    unit = "m" if axis == "lateral" else "rad"
+    bracket = "lateral" if axis == "lateral" else "tilt"
+    if not (np.isfinite(inside) and np.isfinite(outside) and 0 < inside < outside):
+        raise ConfigError(f"{bracket}: the bracket {show(float(inside))} {unit} (in) .. {show(float(outside))} {unit} "
+                          "(out) needs 0 < in < out, both finite")  # fmt: skip
+    if not isinstance(samples, int) or samples < 1:
+        raise ConfigError(f"samples: {show(samples)} must be an integer >= 1 (cycles per magnitude)")
+    if not (np.isfinite(rel_tol) and 0 < rel_tol < 1):
+        raise ConfigError(f"rel_tol: {show(rel_tol)} must lie in (0, 1) (the bisection's bracket width / outer end)")
+    if not isinstance(cycles, int) or cycles < 0:
+        raise ConfigError(f"cycles: {show(cycles)} must be an integer >= 0")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ConfigError(f"workers: {show(workers)} must be an integer >= 1")
+
+
 def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out, samples: int = 4, seed: int = 0,
                       base: list[str] | None = None, workers: int | None = None, rel_tol: float = 0.1,
                       progress: bool = False, cycle: str = "tool_change", cycles: int = 0,
@@ -99,6 +119,7 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
         resume: Reuse the magnitudes already recorded under ``out`` by an interrupted run of the same study (their
             sweeps resume; the cycles they finished are not run again).
     """
+    CheckEnvelopeArguments(sensor, axis, inside, outside, samples, rel_tol, cycles, workers)
     check_choice("cycle", cycle, CYCLES)
     check_choice("chain", chain, ("ideal", "paper"))
     if chain == "paper" and cycle != "insertion":

@@ -31,7 +31,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
-from basesense.plants.validation import ConfigError, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
 from basesense.systems.differential_ik import SolvePose
@@ -68,7 +68,8 @@ class PressingIdentificationScenario:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        self.pressing.validate()
+        with field_prefix("pressing."):
+            self.pressing.validate()
         if not self.pressing.station.elastic_joints.enabled:
             raise ConfigError("pressing.station.elastic_joints.enabled: the identification needs motor-side "
                               "encoders before a joint compliance")  # fmt: skip
