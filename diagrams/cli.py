@@ -388,7 +388,17 @@ def _run_insert(args) -> int:
           f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
           f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}")  # fmt: skip
     _hold_meshcat(args)
-    return 0
+    return _report_sensor_fault(m)
+
+
+def _report_sensor_fault(m: dict) -> int:
+    """Exit code of an insertion or tool change: 1 (with a line on stderr) if the loop stopped on a sensor fault."""
+    if not m.get("sensor_fault"):
+        return 0
+    channels = ", ".join(str(c + 1) for c in m["sensor_fault_channels"]) or "the sensor"
+    print(f"basesense: sensor fault at t = {m['sensor_fault_time_s']:.4f} s (channel {channels}): the robot stopped "
+          f"where it was commanded; peak |F| {m['max_force_N']:.1f} N", file=sys.stderr)  # fmt: skip
+    return 1
 
 
 def _run_tool_change(args) -> int:
@@ -410,7 +420,7 @@ def _run_tool_change(args) -> int:
               f"peak |F| {v['max_force_N']:6.1f} N")  # fmt: skip
     print(f"-> {out}")
     _hold_meshcat(args)
-    return 0
+    return _report_sensor_fault(m)
 
 
 def _run_insert_envelope(args) -> int:
@@ -806,6 +816,9 @@ def main(argv=None) -> int:
     except DivergenceError as e:
         print(f"basesense: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:  # a study's sweeps keep what they finished: the same command with --resume goes on
+        print(f"basesense: interrupted; what finished is in {getattr(args, 'out', '.')}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

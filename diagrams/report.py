@@ -9,7 +9,6 @@ Example:
 
 import json
 import multiprocessing
-import pickle
 import shutil
 import time
 from pathlib import Path
@@ -138,13 +137,14 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
 def _run_section(section, out: Path, result_file: Path) -> None:
     t0 = time.perf_counter()
     result = section(out, False)
-    result_file.write_bytes(pickle.dumps((result, time.perf_counter() - t0)))
+    # JSON, not a pickle: nothing the library reads back from disk can run code.
+    result_file.write_text(json.dumps({"result": result, "wall_s": time.perf_counter() - t0}))
 
 
 def _StartBeside(section, out: Path):
     """Starts ``section(out, False)`` in a spawned process (not a daemon: it may start its own workers)."""
 
-    result_file = out / f".{section.__name__}.pickle"
+    result_file = out / f".{section.__name__}.json"
     result_file.unlink(missing_ok=True)
     proc = multiprocessing.get_context("spawn").Process(target=_run_section, args=(section, out, result_file))
     proc.start()
@@ -157,9 +157,10 @@ def _Join(beside) -> tuple:
     proc.join()
     if proc.exitcode != 0 or not result_file.exists():
         raise RuntimeError(f"demo: {name} failed in its process (exit code {proc.exitcode}); see the output above")
-    result = pickle.loads(result_file.read_bytes())
+    data = json.loads(result_file.read_text())
     result_file.unlink()
-    return result
+    (envelopes, lines), wall = data["result"], data["wall_s"]
+    return (envelopes, lines), wall
 
 
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:

@@ -85,7 +85,8 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
         lin = LinearizeSampled(d, c, [], [], PORT_UNITS)
         np.testing.assert_allclose(np.sort(np.abs(lin.eigenvalues())), np.sort(np.abs(np.linalg.eigvals(A))),
                                    atol=1e-9)  # fmt: skip
-        assert lin.stability()["verdict"] in (verdict, "marginal")
+        # kp = 0: the angle is a free integrator, a pole at z = 1 exactly, so the stable side is "marginal".
+        assert lin.stability()["verdict"] == ("marginal" if verdict == "stable" else verdict)
         assert (np.max(np.abs(np.linalg.eigvals(A))) > 1) == (verdict == "unstable")
 
 

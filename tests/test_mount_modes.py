@@ -56,8 +56,11 @@ def test_rocking_mode_closed_form_load_cells():
     # x-offset of the COM couples rocking with vertical motion; keep it small in this check.
     assert abs(p[0] - c[0]) < 0.05
     omega = np.sqrt((k_ry - m * 9.81 * h) / Iyy)
-    f_ry = [f for f in modes.natural_frequencies_hz() if abs(f - omega / 2 / np.pi) < 0.1 * omega / 2 / np.pi]
-    assert f_ry, (omega / 2 / np.pi, modes.natural_frequencies_hz())
+    f_closed = omega / 2 / np.pi
+    nearest = min(modes.natural_frequencies_hz(), key=lambda f: abs(f - f_closed))
+    # 0.1 % (measured: 3e-5): what the closed form leaves out, the COM's x offset coupling rocking with vertical
+    # motion (< 5 cm here, a second-order shift); the neighbouring mode lies 14 % away, which a 10 % bound let match.
+    assert nearest == pytest.approx(f_closed, rel=1e-3), (f_closed, modes.natural_frequencies_hz())
 
 
 def test_spoke_gauge_strain_closed_form():

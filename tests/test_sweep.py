@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pytest
 
 from basesense.diagrams.analysis.configs import DumpConfig
@@ -16,9 +17,11 @@ from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, Stabilit
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
 from basesense.diagrams.analysis.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
+from basesense.diagrams.scenarios.single_joint import SingleJointScenario
 from basesense.diagrams.scenarios.static import StaticScenario
 from basesense.plants.station import StationConfig
 from basesense.plants.validation import ConfigError
+from tests.test_linearize import _zoh_closed_form
 
 ROOT = Path(__file__).resolve().parents[1]
 # kd from well inside to past the sampled limit 2J/h = 250 N·m·s/rad of this joint.
@@ -76,8 +79,14 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
         if results.exists() and len(results.read_text().splitlines()) >= 3:  # header + 2 points
             break
         time.sleep(0.05)
+    workers = psutil.Process(proc.pid).children(recursive=True)
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
     proc.wait(timeout=60)
+    err = proc.stderr.read()
+    assert proc.returncode == 130 and "interrupted" in err and "--resume continues" in err, err
+    assert "Traceback" not in err, err  # neither the main process's nor a worker's
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive, "the workers must end with the sweep"
     partial = LoadSweep(out)
     assert 2 <= len(partial.rows) < 10, "the interruption must leave a partial, readable file"
     assert (results.read_text().endswith("\n"))
@@ -88,6 +97,25 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
     other = SweepSpec(scenario="single_joint", grid={"kd": [5.0]}, base="duration: 0.3")
     with pytest.raises(ConfigError, match="different sweep"):
         RunSweep(other, out, resume=True, progress=False)
+
+
+def test_workers_of_a_killed_sweep_do_not_outlive_it(tmp_path):
+    """SIGKILL of the main process (no cleanup can run): the workers notice their parent is gone and exit
+    (within their 0.5 s watch period; 10 s allows for a loaded machine) instead of running on as orphans."""
+    cmd = [sys.executable, "-m", "basesense.diagrams", "sweep", "tests.sweep_crash_scenario:SPEC", "--grid",
+           "value=1,2,3,4,5,6", "--set", "sleep=30", "--workers", "2", "--no-progress", "--out", str(tmp_path / "k")]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    workers = []
+    while time.time() - t0 < 120 and len(workers) < 2:
+        children = psutil.Process(proc.pid).children(recursive=True)
+        workers = [c for c in children if "spawn_main" in " ".join(c.cmdline())]
+        time.sleep(0.2)
+    assert len(workers) >= 2, "the sweep's workers did not start"
+    proc.kill()
+    proc.wait(timeout=10)
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive, [p.pid for p in alive]
 
 
 def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
@@ -125,8 +153,17 @@ def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
     boundary = StabilityBoundary1D([r["kd"] for r in rows], [r["lin_spectral_radius"] for r in rows])
     # The delayed derivative loop's pole leaves |z| = 1 near kd = 2J/h (exactly so for kp = b = 0):
     # the interpolated crossing lies in the grid cell that holds it.
-    J, h = 0.05, 4e-4
-    assert len(boundary) == 1 and 230.0 < boundary[0] < 270.0 and 230.0 < 2 * J / h < 270.0
+    # Independently: the zero-order-hold closed form of the same loop (tests/test_linearize.py), its spectral
+    # radius at the grid's two kd either side, interpolated as the boundary is: equal to 1e-6 (the engine's
+    # matrices match the closed form to 1e-9); and the closed form's own crossing inside that cell.
+    def radius(kd):
+        s = SingleJointScenario(inertia=0.05, damping=0.0, kp=200.0, kd=kd, period=4e-4)
+        return np.max(np.abs(np.linalg.eigvals(_zoh_closed_form(s)[0])))
+
+    r_lo, r_hi = radius(230.0), radius(270.0)
+    expected = 230.0 + (1.0 - r_lo) / (r_hi - r_lo) * 40.0
+    assert len(boundary) == 1 and boundary[0] == pytest.approx(expected, abs=1e-6)
+    assert r_lo < 1.0 < r_hi
     assert all((r["status"] == "ok") == (r["lin_verdict"] == "stable") for r in rows)
     # Without kp the angle is a free integrator: z = 1 exactly, "marginal" below the limit.
     free = [r for r in result.rows if r["kp"] == 0.0]

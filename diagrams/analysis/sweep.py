@@ -36,7 +36,9 @@ import multiprocessing
 import os
 import platform
 import resource
+import signal
 import sys
+import threading
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field, replace
@@ -265,14 +267,25 @@ def LoadSweep(out) -> SweepResult:
     header_path = out / HEADER_FILE
     if not header_path.is_file():
         raise ConfigError(f"{header_path}: no sweep header here")
-    header = json.loads(header_path.read_text())
+    try:
+        header = json.loads(header_path.read_text())
+        header["keys"], header["metrics"], header["n_points"]  # noqa: B018 (what a sweep's header must hold)
+    except json.JSONDecodeError as e:
+        raise ConfigError(f"{header_path}: not a sweep header (corrupt JSON at line {e.lineno}: {e.msg})") from None
+    except (KeyError, TypeError):
+        raise ConfigError(f"{header_path}: not a sweep header (no keys, metrics or n_points)") from None
     rows = []
     path = out / RESULTS_FILE
     if path.is_file():
         text = path.read_text()
         if text and not text.endswith("\n"):
             text = text[: text.rfind("\n") + 1]  # a line cut by a kill is not a result
-        rows = [_parse_row(header, r) for r in csv.DictReader(io.StringIO(text))]
+        for line, raw in enumerate(csv.DictReader(io.StringIO(text)), start=2):
+            try:
+                rows.append(_parse_row(header, raw))
+            except (KeyError, TypeError, ValueError, AttributeError) as e:
+                raise ConfigError(f"{path}: line {line} is not a row of this sweep ({type(e).__name__}: {e}); "
+                                  "repair or remove the line, then --resume reruns its point") from None  # fmt: skip
     rows.sort(key=lambda r: r["point_id"])
     return SweepResult(rows, header, _summary(rows, header, None))
 
@@ -286,6 +299,21 @@ def _summary(rows, header, elapsed) -> dict:
     if elapsed:
         out["elapsed_s"] = elapsed
     return out
+
+
+def _WorkerInit(parent_pid: int) -> None:
+    """Each local worker: Ctrl-C is the parent's to handle (the terminal sends SIGINT to the whole process group;
+    the parent ends the workers), and a worker whose parent is gone (killed with SIGKILL, say) exits within a
+    second instead of living on as an orphan."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 class _Executor:
@@ -310,7 +338,8 @@ class _Executor:
             # collector cannot see; ~90 MB per insertion diagram), so a long sweep in one worker grew to 11 GB
             # by 120 cycles and swapped the machine.
             return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                          max_tasks_per_child=WORKER_TASKS)  # fmt: skip
+                                          max_tasks_per_child=WORKER_TASKS, initializer=_WorkerInit,
+                                          initargs=(os.getpid(),))  # fmt: skip
         try:  # lazy: Dask is an optional dependency (the dask extra)
             from distributed import Client, LocalCluster
         except ImportError:
@@ -331,10 +360,14 @@ class _Executor:
 
     def close(self, cancel: bool = False):
         if self._kind == "local":
+            # The worker processes, taken before shutdown (which drops the pool's table of them).
+            processes = list((getattr(self.pool, "_processes", None) or {}).values())
             self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
             if cancel:
-                for p in list(getattr(self.pool, "_processes", {}).values() or []):
+                for p in processes:
                     p.terminate()
+                for p in processes:
+                    p.join(timeout=5.0)
         if self._client is not None:
             self._client.close()
         if self._cluster is not None:

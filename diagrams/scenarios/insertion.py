@@ -534,7 +534,7 @@ def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Fig
 
 #: The scalar metrics of one insertion (the sweep's columns).
 INSERTION_METRICS = ("success", "seated", "saturated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                     "time_lateral_above_25N_s", "final_lateral_force_N")  # fmt: skip
+                     "time_lateral_above_25N_s", "final_lateral_force_N", "sensor_fault")  # fmt: skip
 
 
 def _run(config: InsertionScenario) -> dict:

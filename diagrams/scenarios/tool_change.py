@@ -45,6 +45,7 @@ import hashlib
 import json
 import tempfile
 import time
+import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -68,6 +69,7 @@ from basesense.diagrams.scenarios.insertion import (
     InsertionScenario,
     LogPeriod,
     PlotInsertion,
+    SensorFaultReport,
     TaughtStart,
 )
 from basesense.plants.drive import SaturationFlags
@@ -241,13 +243,17 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     G = station.gear_ratios()
     loop = AddAdmittanceInnerLoop(b, sd, station, tool_model, ins.inner_loop_config(), measured,
                                   split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
-                                  rotation_reference=split.get_output_port(1))  # fmt: skip
+                                  rotation_reference=split.get_output_port(1),
+                                  wrench_valid=estimate.valid if ins.sensor != "none" else None)  # fmt: skip
     law, pd = loop.law, loop.joint_loop
     p = LogPeriod(ins.log_period, h)
     logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, p),
             "measured_wrench": LogVectorOutput(measured, b, p),
             "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
-            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)}  # fmt: skip
+            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
+            "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
+    if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
+        logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -328,13 +334,22 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     cache = CacheDir() / f"{_cache_key(s)}.npz"
     subtasks, restored = {}, False
     if s.cache and s.stop_after >= 5 and cache.exists():
-        data = np.load(cache, allow_pickle=False)
-        ctx.SetTime(float(data["time"]))
-        for i in range(ctx.num_discrete_state_groups()):
-            ctx.SetDiscreteState(i, data[f"x{i}"])
+        try:  # all of it read and checked before any of it is set
+            with np.load(cache, allow_pickle=False) as data:
+                saved = {k: data[k] for k in data.files}
+            x = [np.asarray(saved[f"x{i}"], float) for i in range(ctx.num_discrete_state_groups())]
+            if any(xi.shape != (ctx.get_discrete_state(i).size(),) for i, xi in enumerate(x)):
+                raise ValueError("its state does not fit this diagram")
+            t_saved, done = float(saved["time"]), json.loads(str(saved["subtasks"]))
+        except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile) as e:
+            raise ConfigError(f"{cache}: a corrupt or foreign tool-change cache ({type(e).__name__}: {e}); delete it "
+                              "(the next run rebuilds it)") from None  # fmt: skip
+        ctx.SetTime(t_saved)
+        for i, xi in enumerate(x):
+            ctx.SetDiscreteState(i, xi)
         _set_grasp(ctx, hd, True)
         hd["law"].SetAxes(law_ctx, np.zeros(6))
-        subtasks = json.loads(str(data["subtasks"]))
+        subtasks = done
         schedule = [sub for sub in schedule if sub.name not in subtasks]
         restored = True
     else:
@@ -372,6 +387,8 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     seated = s.stop_after >= 6 and height < ins.seat_tolerance
     peaks = {k: max(v[k] for v in subtasks.values()) for k in ("max_force_N", "max_moment_Nm", "max_lateral_force_N")}
     sat = any(v["saturated"] for v in subtasks.values())
+    fault = SensorFaultReport({k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data())
+                               for k, lg in hd["logs"].items() if k in ("sensor_fault", "channel_fault")})
     metrics = {
         "sensor": ins.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta, "stop_after": s.stop_after,
         "restored_subtasks_1_to_4": restored, "seated": bool(seated), "tool_bottom_above_seat_m": height, **peaks,
@@ -379,7 +396,9 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
         "final_lateral_force_N": list(subtasks.values())[-1]["final_lateral_force_N"] if subtasks else 0.0,
         "saturated": sat, "filter_ms": ins.filter_ms,
         "success": bool(seated and peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM
-                        and not sat),
+                        and not sat and not fault["sensor_fault"]),
+        "within_force_limit": bool(peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM),
+        **fault,
         "subtasks": subtasks,
     }  # fmt: skip
     if meshcat is not None:
