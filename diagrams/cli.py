@@ -392,7 +392,13 @@ def _run_insert(args) -> int:
 
 
 def _report_sensor_fault(m: dict) -> int:
-    """Exit code of an insertion or tool change: 1 (with a line on stderr) if the loop stopped on a sensor fault."""
+    """Exit code of an insertion or tool change: 1 (with a line on stderr) if the loop stopped on a sensor or an
+    encoder fault."""
+    if m.get("encoder_fault"):
+        joints = ", ".join(str(j + 1) for j in m["encoder_fault_joints"])
+        print(f"basesense: encoder fault at t = {m['encoder_fault_time_s']:.4f} s (joint {joints} stopped counting): "
+              f"the drives stopped; peak |F| {m['max_force_N']:.1f} N", file=sys.stderr)  # fmt: skip
+        return 1
     if not m.get("sensor_fault"):
         return 0
     channels = ", ".join(str(c + 1) for c in m["sensor_fault_channels"]) or "the sensor"

@@ -57,6 +57,7 @@ from basesense.plants.chain_sensor import InsertChainSensor
 from basesense.plants.compliant_mount import AddCompliantMount, MountHandles
 from basesense.plants.drive import Drive, DriveConfig
 from basesense.plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
+from basesense.plants.encoder_faults import EncoderFault, FaultyEncoders
 from basesense.plants.friction import ExplicitFrictionTorque, FrictionAnchor, FrictionConfig, LoadFrictionConfig
 from basesense.plants.ground_truth import GroundTruth
 from basesense.plants.mount_load_cells import LoadCellMountConfig
@@ -125,6 +126,8 @@ class StationConfig:
             link k (``plants/chain_sensor.py``; exported as ``true_chain_sensor_wrench``).
         contact_model: Drake's ``point``, ``hydroelastic`` or ``hydroelastic_with_fallback``
             (only geometry added through ``MakeStation(before_finalize=...)`` collides).
+        encoder_faults: Encoders that stop counting (``plants/encoder_faults.py``): what ``motor_state``
+            reports; none by default.
         elastic_joints: Elastic joints with motor-side encoders (``plants/elastic_joints.py``);
             needs the drive actuation and a discrete plant.
     """
@@ -146,6 +149,7 @@ class StationConfig:
     load_cells: LoadCellMountConfig = field(default_factory=LoadCellMountConfig)
     spoke_plate: SpokePlateMountConfig = field(default_factory=SpokePlateMountConfig)
     chain_sensor_link: int = 0
+    encoder_faults: list[EncoderFault] = field(default_factory=list)
     contact_model: str = "hydroelastic_with_fallback"
     elastic_joints: ElasticJointConfig = field(default_factory=ElasticJointConfig)
 
@@ -188,6 +192,10 @@ class StationConfig:
                               "(elastic_joints.enabled: true); a rigid arm under it would be infinitely stiff")
         if self.actuation == "servo" and self.drive.motor_torque_noise > 0:
             raise ConfigError("drive.motor_torque_noise: the servo's motor torque readout has no noise model; set 0")
+        for i, fault in enumerate(self.encoder_faults):
+            fault.validate(f"encoder_faults[{i}].")
+        if self.encoder_faults and self.time_step <= 0:
+            raise ConfigError("encoder_faults: a faulty encoder is sampled; it needs a discrete plant (time_step > 0)")
         if self.friction_file and not Path(self.friction_file).is_file():
             raise ConfigError(f"friction_file: {self.friction_file!r} is not a file")
         _ResolveFriction(self)  # the friction file's fields, and friction against a continuous build
@@ -647,8 +655,13 @@ def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wi
     elastic_motors = wiring.elastic_motors
     builder.ExportOutput(wiring.arm_state.get_output_port(), "joint_state")
     # The encoders: motor-side with elastic joints, else on the joint itself.
-    builder.ExportOutput((elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
-                          else wiring.arm_state.get_output_port()), "motor_state")  # fmt: skip
+    encoders = (elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
+                else wiring.arm_state.get_output_port())  # fmt: skip
+    if config.encoder_faults:  # only what the controller reads; the station's own loops see the truth
+        faulty = builder.AddNamedSystem("faulty_encoders", FaultyEncoders(config.encoder_faults, config.time_step))
+        builder.Connect(encoders, faulty.GetInputPort("motor_state"))
+        encoders = faulty.GetOutputPort("motor_state")
+    builder.ExportOutput(encoders, "motor_state")
     if elastic_motors is not None:
         builder.ExportOutput(elastic_motors.GetOutputPort("spring_torque"), "spring_torque")
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")

@@ -37,10 +37,11 @@ import numpy as np
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, Multiplexer
 
 from basesense.plants.servo import ServoPositionLoop
-from basesense.plants.validation import check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_scalar, check_vector
 from basesense.systems.admittance_law import AdmittanceLaw
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.differential_ik import DampedLeastSquaresIK
+from basesense.systems.encoder_monitor import EncoderMonitor
 from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
 
 
@@ -57,6 +58,8 @@ class AdmittanceInnerLoopConfig:
         ik_gain: The differential IK's pull-in gain [1/s].
         joint_kp, joint_kd: The joint position loop's gains (joint side) [N·m/rad, N·m·s/rad].
         joint_ki: Integral gains [N·m/(rad·s)]; all zero: a PD loop.
+        encoder_stuck_samples: With the servo, an encoder whose reading repeats this many ticks running has
+            stopped: every drive gets zero speed (``systems/encoder_monitor.py``); 0: no monitor.
     """
 
     mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
@@ -69,6 +72,7 @@ class AdmittanceInnerLoopConfig:
     joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
     joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
     joint_ki: list[float] = field(default_factory=lambda: [0.0] * 6)
+    encoder_stuck_samples: int = 50
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -77,16 +81,20 @@ class AdmittanceInnerLoopConfig:
             check_vector(name, getattr(self, name), size=6, nonnegative=True)
         check_scalar("filter_hz", self.filter_hz, nonnegative=True)
         check_scalar("ik_gain", self.ik_gain, positive=True)
+        if not isinstance(self.encoder_stuck_samples, int) or self.encoder_stuck_samples < 0:
+            raise ConfigError(f"encoder_stuck_samples: {self.encoder_stuck_samples!r} must be an integer >= 0")
 
 
 @dataclass
 class AdmittanceInnerLoop:
     """The systems ``AddAdmittanceInnerLoop`` added: the admittance ``law`` (its ``pose_offset`` output is
-    [θ (rad, 3); p (m, 3)]), the differential ``ik`` and the ``joint_loop``."""
+    [θ (rad, 3); p (m, 3)]), the differential ``ik``, the ``joint_loop`` and, with the servo, the
+    ``encoder_monitor`` (else None)."""
 
     law: AdmittanceLaw
     ik: DampedLeastSquaresIK
     joint_loop: object
+    encoder_monitor: EncoderMonitor | None = None
 
     def SetHoldingTorque(self, station, root_context, joint_torque) -> None:
         """Starts the joint loop holding ``joint_torque`` [N·m] (joint side, e.g. the gravity feedforward): the
@@ -165,9 +173,15 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
         servo = add("joint_position_loop", ServoPositionLoop(station.config.servo, h))
         b.Connect(ik.GetOutputPort("joint_desired_state"), servo.GetInputPort("desired_state"))
         b.Connect(station_system.GetOutputPort("motor_state"), servo.GetInputPort("motor_state"))
-        b.Connect(servo.GetOutputPort("speed_reference"), station_system.GetInputPort("speed_reference"))
+        speed_reference, monitor = servo.GetOutputPort("speed_reference"), None
+        if config.encoder_stuck_samples > 0:
+            monitor = add("encoder_monitor", EncoderMonitor(config.encoder_stuck_samples, h))
+            b.Connect(station_system.GetOutputPort("motor_state"), monitor.GetInputPort("motor_state"))
+            b.Connect(speed_reference, monitor.GetInputPort("speed_reference"))
+            speed_reference = monitor.GetOutputPort("speed_reference")
+        b.Connect(speed_reference, station_system.GetInputPort("speed_reference"))
         b.Connect(feedforward_torque, station_system.GetInputPort("torque_feedforward"))
-        return AdmittanceInnerLoop(law, ik, servo)
+        return AdmittanceInnerLoop(law, ik, servo, monitor)
     ki = config.joint_ki if any(k > 0 for k in config.joint_ki) else None
     pd = add("joint_position_loop",
              JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h, ki=ki) if ki is not None

@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, Sine
 
 from basesense.diagrams.scenarios.insertion import FORCE_LIMIT_N, InsertionScenario, RunInsertion
+from basesense.plants.encoder_faults import EncoderFault
 from basesense.systems.admittance_law import AdmittanceLaw
 from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
 from basesense.systems.bridge_electronics import ChannelFault
+from basesense.systems.encoder_monitor import EncoderMonitor
 
 THETA1 = np.array([[-1.0, -1, -1], [0, -0.15, 0.15], [0.2, -0.1, -0.1]])
 
@@ -105,3 +107,50 @@ def test_a_channel_that_fails_mid_insertion_stops_the_robot_and_is_reported(sens
     assert abs(m["sensor_fault_time_s"] - (t_fault + delay)) <= 2 * s.station.time_step
     assert m["within_force_limit"] and m["max_force_N"] < FORCE_LIMIT_N
     assert not m["seated"]  # it stopped on the way in
+
+
+def test_a_stuck_encoder_stops_every_drive():
+    """A constant reading on one joint for ``stuck_samples`` ticks latches its fault and zeroes every speed
+    reference; readings that change (a live encoder) never trip it."""
+    b = DiagramBuilder()
+    monitor = b.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
+    enc = b.AddSystem(Sine(np.r_[np.full(6, 1e-3), np.zeros(6)], np.full(12, 50.0), np.zeros(12)))
+    b.Connect(enc.get_output_port(0), monitor.GetInputPort("motor_state"))
+    b.Connect(b.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
+              monitor.GetInputPort("speed_reference"))  # fmt: skip
+    sim = Simulator(b.Build())
+    sub = monitor.GetMyContextFromRoot(sim.get_context())
+    sim.AdvanceTo(0.5)  # the angles 1 mm·sin(50 t) change every tick (the velocities, zero, are not watched)
+    assert not np.any(monitor.GetOutputPort("encoder_fault").Eval(sub))
+    np.testing.assert_array_equal(monitor.GetOutputPort("speed_reference").Eval(sub), np.full(6, 0.1))
+
+    stuck = DiagramBuilder()
+    monitor = stuck.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
+    stuck.Connect(stuck.AddSystem(ConstantVectorSource(np.r_[0.3, np.zeros(11)])).get_output_port(),
+                  monitor.GetInputPort("motor_state"))  # fmt: skip
+    stuck.Connect(stuck.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
+                  monitor.GetInputPort("speed_reference"))  # fmt: skip
+    sim = Simulator(stuck.Build())
+    sub = monitor.GetMyContextFromRoot(sim.get_context())
+    sim.AdvanceTo(4.5e-3)
+    assert not np.any(monitor.GetOutputPort("encoder_fault").Eval(sub))
+    sim.AdvanceTo(6.5e-3)
+    np.testing.assert_array_equal(monitor.GetOutputPort("encoder_fault").Eval(sub), np.ones(6))
+    np.testing.assert_array_equal(monitor.GetOutputPort("speed_reference").Eval(sub), np.zeros(6))
+
+
+@pytest.mark.slow
+def test_an_encoder_that_stops_counting_mid_insertion_stops_the_drives_and_is_reported():
+    """Joint 2's encoder stops 0.15 s into the motion: the position loop would wind its frozen error into a
+    runaway; the monitor sees the repeated reading after its 50 ticks (20 ms), stops the drives, and the run
+    says: encoder fault, joint 2, when, within the force criterion."""
+    s = InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.1)
+    s.station.mount = "load_cells"
+    t_fault = s.settle + 0.15
+    s.station.encoder_faults = [EncoderFault(joint=1, time=t_fault)]
+    m = RunInsertion(s)
+    assert m["encoder_fault"] and m["encoder_fault_joints"] == [1] and not m["success"]
+    # The fault holds at the first tick at or after its time; the monitor latches 50 ticks later (+1: its count
+    # starts at the first repeat).
+    assert abs(m["encoder_fault_time_s"] - (t_fault + 50 * s.station.time_step)) <= 2 * s.station.time_step
+    assert m["within_force_limit"] and not m["seated"]

@@ -393,6 +393,8 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
             "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
     if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
         logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
+    if loop.encoder_monitor is not None:
+        logs["encoder_fault"] = LogVectorOutput(loop.encoder_monitor.GetOutputPort("encoder_fault"), b, h)
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -457,7 +459,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     moving = t_sat >= s.settle
     sat = bool(np.any(S[:, moving] > 0.5))
     sat_settle = bool(np.any(S[:, ~moving] > 0.5))
-    fault = SensorFaultReport(data)
+    fault = {**SensorFaultReport(data), **EncoderFaultReport(data)}
     metrics = {
         "sensor": s.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta,
         "seated": bool(seated), "tool_bottom_above_seat_m": height,
@@ -467,7 +469,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
         "final_lateral_force_N": float(lateral[-1]),
         "filter_ms": s.filter_ms, "saturated": sat, "saturated_during_settle": sat_settle,
         "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat
-                        and not fault["sensor_fault"]),
+                        and not fault["sensor_fault"] and not fault["encoder_fault"]),
         "within_force_limit": bool(f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM),
         "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
         **fault,
@@ -498,6 +500,20 @@ def SensorFaultReport(data: dict) -> dict:
             channels = [int(c) for c in np.flatnonzero(cf[:, bad[0]] > 0.5)]
             t_fault = float(tc[bad[0]])
     return {"sensor_fault": True, "sensor_fault_time_s": t_fault, "sensor_fault_channels": channels}
+
+
+def EncoderFaultReport(data: dict) -> dict:
+    """{"encoder_fault": whether the encoder monitor stopped the drives, "encoder_fault_time_s": when (None
+    without), "encoder_fault_joints": the joints (0-based) whose encoders stopped} from a run's ``encoder_fault``
+    log (absent without the servo's monitor: no fault)."""
+    if "encoder_fault" not in data:
+        return {"encoder_fault": False, "encoder_fault_time_s": None, "encoder_fault_joints": []}
+    t, flags = data["encoder_fault"]
+    hit = np.flatnonzero(np.any(flags > 0.5, axis=0))
+    if hit.size == 0:
+        return {"encoder_fault": False, "encoder_fault_time_s": None, "encoder_fault_joints": []}
+    return {"encoder_fault": True, "encoder_fault_time_s": float(t[hit[0]]),
+            "encoder_fault_joints": [int(j) for j in np.flatnonzero(flags[:, hit[0]] > 0.5)]}  # fmt: skip
 
 
 def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Figure:
@@ -534,7 +550,7 @@ def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Fig
 
 #: The scalar metrics of one insertion (the sweep's columns).
 INSERTION_METRICS = ("success", "seated", "saturated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                     "time_lateral_above_25N_s", "final_lateral_force_N", "sensor_fault")  # fmt: skip
+                     "time_lateral_above_25N_s", "final_lateral_force_N", "sensor_fault", "encoder_fault")  # fmt: skip
 
 
 def _run(config: InsertionScenario) -> dict:

@@ -66,6 +66,7 @@ from basesense.diagrams.scenarios.insertion import (
     LATERAL_WATCH_N,
     MOMENT_LIMIT_NM,
     R_WTCP,
+    EncoderFaultReport,
     InsertionScenario,
     LogPeriod,
     PlotInsertion,
@@ -254,6 +255,8 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
             "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
     if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
         logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
+    if loop.encoder_monitor is not None:
+        logs["encoder_fault"] = LogVectorOutput(loop.encoder_monitor.GetOutputPort("encoder_fault"), b, h)
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
@@ -387,8 +390,9 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     seated = s.stop_after >= 6 and height < ins.seat_tolerance
     peaks = {k: max(v[k] for v in subtasks.values()) for k in ("max_force_N", "max_moment_Nm", "max_lateral_force_N")}
     sat = any(v["saturated"] for v in subtasks.values())
-    fault = SensorFaultReport({k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data())
-                               for k, lg in hd["logs"].items() if k in ("sensor_fault", "channel_fault")})
+    faults = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data())
+              for k, lg in hd["logs"].items() if k in ("sensor_fault", "channel_fault", "encoder_fault")}
+    fault = {**SensorFaultReport(faults), **EncoderFaultReport(faults)}
     metrics = {
         "sensor": ins.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta, "stop_after": s.stop_after,
         "restored_subtasks_1_to_4": restored, "seated": bool(seated), "tool_bottom_above_seat_m": height, **peaks,
@@ -396,7 +400,7 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
         "final_lateral_force_N": list(subtasks.values())[-1]["final_lateral_force_N"] if subtasks else 0.0,
         "saturated": sat, "filter_ms": ins.filter_ms,
         "success": bool(seated and peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM
-                        and not sat and not fault["sensor_fault"]),
+                        and not sat and not fault["sensor_fault"] and not fault["encoder_fault"]),
         "within_force_limit": bool(peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM),
         **fault,
         "subtasks": subtasks,
