@@ -4,21 +4,29 @@ The sensor at link k's origin reads F_S, the wrench the proximal side applies to
 distal sub-chain (links k..6 and the tool), expressed in link k. Newton-Euler outward
 from the sensor, everything at the world origin in W (Drake order [τ; f]):
 
-    W_j = F_S + Σ_{k ≤ m < j} (G_m - D_m)            (what joint j > k transmits outward)
+    W_j = F_S + Σ_{k ≤ m < j} (G_m - D_m)            (what joint j ≥ k transmits outward)
+    W_j = F_S - Σ_{j ≤ m < k} (G_m - D_m)            (joint j < k: it also carries links j..k-1)
     τ_j = a_j · (moment of W_j about joint j)
     F_E = -(F_S + Σ_{m ≥ k} (G_m - D_m))   shifted to Eo      (one external wrench at the EE)
 
 with G_m the gravity and D_m the momentum rate of link m (from q, q̇, q̈ in the
-estimator's own model). The base sensor is the case k = 0 with F_S = -F_B
-(``systems/base_sensor_joint_torques.py``). Joints proximal to the sensor are not
-estimated; a second external wrench on the distal chain would be confused with F_E.
+estimator's own model). Joint k itself is W_k = F_S (the iCub paper's eq. 6): the sensor
+sits between the joint and its link. The joints proximal to the sensor (the iCub's shoulder,
+below its upper-arm sensor) follow from the sensor and the proximal links' own dynamics,
+with no base reaction needed, as long as nothing else touches links j..k-1. The base
+sensor is the case k = 0 with F_S = -F_B (``systems/base_sensor_joint_torques.py``). A
+second external wrench on the distal chain would be confused with F_E.
+
+Joint torque sensors beside the F/T sensor (iCub §II-D, §III-B): ``CalibrateJointTorqueSensors``
+fits each sensor's gain and offset by least squares against the F/T-based estimates, and
+``FuseJointTorques`` falls back on the F/T-based estimate where a joint sensor has failed.
 
 Example:
     >>> import numpy as np
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.chain_sensor_estimator import FromChainSensor
     >>> tau, F_E = FromChainSensor(ArmModel("tx90l"), 3, np.zeros(6), np.zeros(6))
-    >>> bool(np.isnan(tau[:3]).all())
+    >>> bool(np.isfinite(tau).all())  # every joint, the proximal ones too
     True
 """
 
@@ -29,15 +37,16 @@ from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import Accelerations, BodyWrenches
 
 
-def _distal_bodies(model: ArmModel, k: int) -> list:
-    chain = [f"link_{m}" for m in range(k, 7)]
+def _chain_bodies(model: ArmModel) -> list:
+    """The six links and what is welded to them (the tool): every body but the base."""
+    chain = [f"link_{m}" for m in range(1, 7)]
     extras = [model.plant.get_body(i) for i in model.plant.GetBodyIndices(model.instance)
               if model.plant.get_body(i).name() not in {"base_link"} | {f"link_{m}" for m in range(1, 7)}]  # fmt: skip
     return [model.plant.GetBodyByName(n, model.instance) for n in chain] + extras
 
 
 def FromChainSensor(model: ArmModel, k: int, q, F_S_L, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
-    """(τ [N·m] with NaN for joints 1..k, F_E_W [τ; f] at the TCP in W) from the sensor at link k.
+    """(τ [N·m] for the six joints, F_E_W [τ; f] at the TCP in W) from the sensor at link k.
 
     Args:
         model: The estimator's arm model.
@@ -55,23 +64,27 @@ def FromChainSensor(model: ArmModel, k: int, q, F_S_L, v=None, vdot=None) -> tup
     F = np.asarray(F_S_L, float)
     f_W = R @ F[3:]
     F_S = np.concatenate([R @ F[:3] + np.cross(p, f_W), f_W])  # at the world origin
-    parts = {int(b.index()): BodyWrenches(model, b, acc) for b in _distal_bodies(model, k)}
-    tau = np.full(6, np.nan)
-    for j in range(k + 1, 7):
+    bodies = _chain_bodies(model)
+    parts = {int(b.index()): BodyWrenches(model, b, acc) for b in bodies}
+    link = {m: parts[int(plant.GetBodyByName(f"link_{m}", model.instance).index())] for m in range(1, 7)}
+    tau = np.empty(6)
+    for j in range(1, 7):
         W = F_S.copy()
-        for m in range(k, j):
-            g, d = parts[int(plant.GetBodyByName(f"link_{m}", model.instance).index())]
-            W += g - d
+        for m in range(k, j):  # distal of the sensor (j > k): links k..j-1 are carried by the sensor, not joint j
+            W += link[m][0] - link[m][1]
+        for m in range(j, k):  # proximal (j < k): joint j carries links j..k-1 as well
+            W -= link[m][0] - link[m][1]
         axis, origin = model.joint_axis_W(j)
         tau[j - 1] = axis @ (W[:3] - np.cross(origin, W[3:]))
-    total = F_S + sum(g - d for g, d in parts.values())
+    proximal = {f"link_{m}" for m in range(1, k)}  # the EE wrench is what the sensor's distal side needs
+    total = F_S + sum(parts[int(b.index())][0] - parts[int(b.index())][1] for b in bodies if b.name() not in proximal)
     F_ext = -total
     p_E = model.p_BoEo()
     return tau, np.concatenate([F_ext[:3] - np.cross(p_E, F_ext[3:]), F_ext[3:]])
 
 
 class ChainSensorEstimator(LeafSystem):
-    """Distal joint torques and the EE wrench from an in-chain sensor at link ``k``, direct feedthrough.
+    """The joint torques and the EE wrench from an in-chain sensor at link ``k``, direct feedthrough.
 
     Input ports:
         chain_sensor_wrench: F_S at link k's origin, in link k [τ (N·m); f (N)] (6).
@@ -79,7 +92,7 @@ class ChainSensorEstimator(LeafSystem):
         joint_acceleration: q̈ [rad/s²] (6); zero if unconnected.
 
     Output ports:
-        joint_torque_estimate: τ̂ [N·m] (6), NaN for joints 1..k (not observable from here).
+        joint_torque_estimate: τ̂ [N·m] (6), every joint (the proximal ones through links 1..k-1).
         ee_wrench_estimate: F_E_W at the TCP in W [τ; f] (6), the environment's wrench on the EE.
 
     Example:
