@@ -122,7 +122,7 @@ def _configure(scenario, args, validate=None):
 
 def _out_dir(args) -> Path:
     """``--out``, created (``main`` checked it could be)."""
-    out = Path(args.out)
+    out = Path(args.out).expanduser()
     out.mkdir(parents=True, exist_ok=True)
     return out
 
@@ -388,10 +388,10 @@ def _run_insert(args) -> int:
           f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
           f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}")  # fmt: skip
     _hold_meshcat(args)
-    return _report_sensor_fault(m)
+    return _report_fault(m)
 
 
-def _report_sensor_fault(m: dict) -> int:
+def _report_fault(m: dict) -> int:
     """Exit code of an insertion or tool change: 1 (with a line on stderr) if the loop stopped on a sensor or an
     encoder fault."""
     if m.get("encoder_fault"):
@@ -426,7 +426,7 @@ def _run_tool_change(args) -> int:
               f"peak |F| {v['max_force_N']:6.1f} N")  # fmt: skip
     print(f"-> {out}")
     _hold_meshcat(args)
-    return _report_sensor_fault(m)
+    return _report_fault(m)
 
 
 def _run_insert_envelope(args) -> int:
