@@ -269,11 +269,10 @@ def LoadSweep(out) -> SweepResult:
         raise ConfigError(f"{header_path}: no sweep header here")
     try:
         header = json.loads(header_path.read_text())
-        header["keys"], header["metrics"], header["n_points"]  # noqa: B018 (what a sweep's header must hold)
     except json.JSONDecodeError as e:
         raise ConfigError(f"{header_path}: not a sweep header (corrupt JSON at line {e.lineno}: {e.msg})") from None
-    except (KeyError, TypeError):
-        raise ConfigError(f"{header_path}: not a sweep header (no keys, metrics or n_points)") from None
+    if not isinstance(header, dict) or not {"keys", "metrics", "n_points"} <= set(header):
+        raise ConfigError(f"{header_path}: not a sweep header (no keys, metrics or n_points)")
     rows = []
     path = out / RESULTS_FILE
     if path.is_file():
