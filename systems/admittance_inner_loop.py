@@ -174,7 +174,7 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
         b.Connect(ik.GetOutputPort("joint_desired_state"), servo.GetInputPort("desired_state"))
         b.Connect(station_system.GetOutputPort("motor_state"), servo.GetInputPort("motor_state"))
         speed_reference, monitor = servo.GetOutputPort("speed_reference"), None
-        if config.encoder_stuck_samples > 0:
+        if config.encoder_stuck_samples > 0:  # a stopped encoder zeroes every drive's speed reference
             monitor = add("encoder_monitor", EncoderMonitor(config.encoder_stuck_samples, h))
             b.Connect(station_system.GetOutputPort("motor_state"), monitor.GetInputPort("motor_state"))
             b.Connect(speed_reference, monitor.GetInputPort("speed_reference"))

@@ -18,7 +18,8 @@ Input ports:
 Output ports:
     h_B_red: (f_Bz, M_Bx, M_By) [N, N·m, N·m] (3), NaN when invalid.
     valid: 1.0 when every channel is in range, else 0.0.
-    channel_fault: 1.0 per channel that is saturated, dead or stuck (3 or 4).
+    channel_fault: 1.0 per channel that is saturated, dead or stuck (3 or 4); with a ``period``, latched: the
+        channels found faulty at any tick so far, a state port (its log costs no Python callback per tick).
 
 Example:
     >>> import numpy as np
@@ -58,12 +59,17 @@ class BaseWrenchReconstruction(LeafSystem):
         self._n, self._stuck_samples = n, stuck_samples
         self._u = self.DeclareVectorInputPort("voltages", n)
         self._sat = self.DeclareVectorInputPort("saturated", n)
+        self._last = None
         if stuck_samples > 0:  # [last reading (n), samples it has repeated (n)]
             self._last = self.DeclareDiscreteState(np.full(2 * n, np.nan))
-            self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._count_repeats)
         self.DeclareVectorOutputPort("h_B_red", 3, self._calc_wrench)
         self.DeclareVectorOutputPort("valid", 1, self._calc_valid)
-        self.DeclareVectorOutputPort("channel_fault", n, self._calc_channel_fault)
+        if period > 0:  # one update per tick: the repeats counted, the faulty channels latched
+            self._seen = self.DeclareDiscreteState(n)
+            self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._update)
+            self.DeclareStateOutputPort("channel_fault", self._seen)
+        else:
+            self.DeclareVectorOutputPort("channel_fault", n, self._calc_channel_fault)
 
     @classmethod
     def ForLoadCells(cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray, stuck_samples: int = 0,
@@ -89,11 +95,14 @@ class BaseWrenchReconstruction(LeafSystem):
         plate = PlateCalibration(p)
         return cls.ForPlate(plate["S_m"], plate["h_off"])
 
-    def _count_repeats(self, context, discrete_state) -> None:
-        x = context.get_discrete_state(self._last).get_value()
-        u = self._u.Eval(context)
-        count = np.where(u == x[: self._n], x[self._n :] + 1.0, 0.0)
-        discrete_state.get_mutable_vector(self._last).SetFromVector(np.r_[u, count])
+    def _update(self, context, discrete_state) -> None:
+        seen = np.maximum(context.get_discrete_state(self._seen).get_value(), self._channel_faults(context))
+        discrete_state.get_mutable_vector(self._seen).SetFromVector(seen)
+        if self._last is not None:
+            x = context.get_discrete_state(self._last).get_value()
+            u = self._u.Eval(context)
+            count = np.where(u == x[: self._n], x[self._n :] + 1.0, 0.0)
+            discrete_state.get_mutable_vector(self._last).SetFromVector(np.r_[u, count])
 
     def _channel_faults(self, context) -> np.ndarray:
         bad = ~np.isfinite(self._u.Eval(context))

@@ -1,4 +1,4 @@
-"""A stuck-encoder monitor between the servo's position loop and the drives: a quick stop on a lost encoder.
+"""A stuck-encoder monitor for the servo's position loop: a quick stop on a lost encoder.
 
 An encoder that stops counting leaves the position loop blind on its joint: its error stays what it was, the
 integral winds it into a growing speed reference, and the drive, whose speed loop measures the motor itself,
@@ -6,7 +6,9 @@ runs the joint away. A live encoder on a servo-held joint never repeats its read
 being corrected by a few nanoradians), so a reading that repeats ``stuck_samples`` ticks running is a stopped
 encoder (the same rule as the bridges' in ``systems/base_wrench_reconstruction.py``). The monitor then latches
 ``encoder_fault`` for that joint and commands every drive to zero speed (a quick stop: the drives' speed loops
-hold the motors where they are, as a controlled stop of category 1 would before the brakes).
+hold the motors where they are, as a controlled stop of category 1 would before the brakes). Per tick it costs
+one Python update and the gate's evaluation (pydrake 1.51 binds neither a multiplier nor variable saturation
+limits to do the gate in C++); ``encoder_fault`` is a state port, free to log.
 
 Input ports:
     motor_state: The encoders [θ (rad); θ̇ (rad/s)] (12), what the position loop reads.
@@ -14,6 +16,7 @@ Input ports:
 
 Output ports:
     speed_reference: The same while no encoder is stuck, zero on every joint after (6).
+    drives_enabled: 1.0 on every joint while no encoder is stuck, 0.0 on all after (6).
     encoder_fault: 1.0 per joint from the tick its encoder was found stuck (latched) (6).
 
 Example:
@@ -44,22 +47,23 @@ class EncoderMonitor(LeafSystem):
         self._n = stuck_samples
         self._enc = self.DeclareVectorInputPort("motor_state", 12)
         self._ref = self.DeclareVectorInputPort("speed_reference", 6)
-        # [the last angle (6), the repeats (6), 1 where latched (6)]
-        self._state = self.DeclareDiscreteState(np.r_[np.full(6, np.nan), np.zeros(12)])
+        self._repeats = self.DeclareDiscreteState(np.r_[np.full(6, np.nan), np.zeros(6)])  # [last angle, repeats]
+        self._fault = self.DeclareDiscreteState(6)
+        self._enabled = self.DeclareDiscreteState(np.ones(6))
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._update)
         self.DeclareVectorOutputPort("speed_reference", 6, self._calc_reference)
-        self.DeclareVectorOutputPort("encoder_fault", 6, self._calc_fault)
+        self.DeclareStateOutputPort("drives_enabled", self._enabled)
+        self.DeclareStateOutputPort("encoder_fault", self._fault)
 
     def _update(self, context, discrete_state) -> None:
-        x = context.get_discrete_state(self._state).get_value()
+        x = context.get_discrete_state(self._repeats).get_value()
         q = self._enc.Eval(context)[:6]
-        count = np.where(q == x[:6], x[6:12] + 1.0, 0.0)
-        latched = np.maximum(x[12:], (count >= self._n).astype(float))
-        discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[q, count, latched])
+        count = np.where(q == x[:6], x[6:] + 1.0, 0.0)
+        fault = np.maximum(context.get_discrete_state(self._fault).get_value(), (count >= self._n).astype(float))
+        discrete_state.get_mutable_vector(self._repeats).SetFromVector(np.r_[q, count])
+        discrete_state.get_mutable_vector(self._fault).SetFromVector(fault)
+        discrete_state.get_mutable_vector(self._enabled).SetFromVector(np.full(6, 0.0 if fault.any() else 1.0))
 
     def _calc_reference(self, context, output) -> None:
-        stopped = np.any(context.get_discrete_state(self._state).get_value()[12:] > 0.5)
-        output.SetFromVector(np.zeros(6) if stopped else self._ref.Eval(context))
-
-    def _calc_fault(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value()[12:])
+        enabled = context.get_discrete_state(self._enabled).get_value()
+        output.SetFromVector(self._ref.Eval(context) if enabled[0] > 0.5 else np.zeros(6))

@@ -103,39 +103,38 @@ def test_a_channel_that_fails_mid_insertion_stops_the_robot_and_is_reported(sens
     assert m["sensor_fault"] and not m["success"]
     assert m["sensor_fault_channels"] == [1]
     delay = 0.0 if kind == "dead" else 50 * s.station.time_step
-    # Within two control ticks of the fault (and of its detection delay): the sample the bridges take at it.
-    assert abs(m["sensor_fault_time_s"] - (t_fault + delay)) <= 2 * s.station.time_step
+    # Within three control ticks of the fault (and of its detection delay): the bridges sample it, the
+    # reconstruction latches the channel on the next tick, its state port shows it on the one after.
+    assert abs(m["sensor_fault_time_s"] - (t_fault + delay)) <= 3 * s.station.time_step + 1e-9
     assert m["within_force_limit"] and m["max_force_N"] < FORCE_LIMIT_N
     assert not m["seated"]  # it stopped on the way in
 
 
 def test_a_stuck_encoder_stops_every_drive():
-    """A constant reading on one joint for ``stuck_samples`` ticks latches its fault and zeroes every speed
-    reference; readings that change (a live encoder) never trip it."""
-    b = DiagramBuilder()
-    monitor = b.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
-    enc = b.AddSystem(Sine(np.r_[np.full(6, 1e-3), np.zeros(6)], np.full(12, 50.0), np.zeros(12)))
-    b.Connect(enc.get_output_port(0), monitor.GetInputPort("motor_state"))
-    b.Connect(b.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
-              monitor.GetInputPort("speed_reference"))  # fmt: skip
-    sim = Simulator(b.Build())
-    sub = monitor.GetMyContextFromRoot(sim.get_context())
-    sim.AdvanceTo(0.5)  # the angles 1 mm·sin(50 t) change every tick (the velocities, zero, are not watched)
+    """A constant reading on one joint for ``stuck_samples`` ticks latches its fault and disables every drive;
+    readings that change (a live encoder) never trip it."""
+    def monitor_on(encoders):
+        b = DiagramBuilder()
+        monitor = b.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
+        b.Connect(b.AddSystem(encoders).get_output_port(0), monitor.GetInputPort("motor_state"))
+        b.Connect(b.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
+                  monitor.GetInputPort("speed_reference"))  # fmt: skip
+        sim = Simulator(b.Build())
+        return sim, monitor, monitor.GetMyContextFromRoot(sim.get_context())
+
+    # The angles 1 mm·sin(50 t) change every tick (the velocities, zero, are not watched).
+    sim, monitor, sub = monitor_on(Sine(np.r_[np.full(6, 1e-3), np.zeros(6)], np.full(12, 50.0), np.zeros(12)))
+    sim.AdvanceTo(0.5)
     assert not np.any(monitor.GetOutputPort("encoder_fault").Eval(sub))
+    np.testing.assert_array_equal(monitor.GetOutputPort("drives_enabled").Eval(sub), np.ones(6))
     np.testing.assert_array_equal(monitor.GetOutputPort("speed_reference").Eval(sub), np.full(6, 0.1))
 
-    stuck = DiagramBuilder()
-    monitor = stuck.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
-    stuck.Connect(stuck.AddSystem(ConstantVectorSource(np.r_[0.3, np.zeros(11)])).get_output_port(),
-                  monitor.GetInputPort("motor_state"))  # fmt: skip
-    stuck.Connect(stuck.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
-                  monitor.GetInputPort("speed_reference"))  # fmt: skip
-    sim = Simulator(stuck.Build())
-    sub = monitor.GetMyContextFromRoot(sim.get_context())
+    sim, monitor, sub = monitor_on(ConstantVectorSource(np.r_[0.3, np.zeros(11)]))
     sim.AdvanceTo(4.5e-3)
     assert not np.any(monitor.GetOutputPort("encoder_fault").Eval(sub))
     sim.AdvanceTo(6.5e-3)
     np.testing.assert_array_equal(monitor.GetOutputPort("encoder_fault").Eval(sub), np.ones(6))
+    np.testing.assert_array_equal(monitor.GetOutputPort("drives_enabled").Eval(sub), np.zeros(6))
     np.testing.assert_array_equal(monitor.GetOutputPort("speed_reference").Eval(sub), np.zeros(6))
 
 
