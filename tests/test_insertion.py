@@ -133,3 +133,33 @@ def test_failure_modes_tell_a_stall_from_the_force_limit():
                                "tried": {"0.0008": {"cycles": 4, "succeeded": 0, **FailureModes(rows)}}}}
     table = EnvelopeMarkdown(result)
     assert "| none | lateral | ±0.70 mm | 0.80 mm | 1 / 1 / 1 | 8 | ±0.25 mm |" in table
+
+
+def test_a_sampled_success_the_bisections_directions_do_not_share_ends_the_bracket(tmp_path, monkeypatch):
+    """A cycle succeeds below 1 mm, and above it only within 30° of +x (a direction-dependent envelope). The
+    Monte Carlo's largest success below its first failure may lie in that lucky sector, where the bisection's
+    own directions at the same magnitude fail: that magnitude is then the bracket's failing end, not an error
+    ("the inner end already fails"), and the envelope comes out below 1 mm."""
+    from types import SimpleNamespace
+
+    import basesense.diagrams.studies.insertion_envelope as E
+
+    def fake_sweep(spec, out, **kwargs):
+        rows = []
+        for c in spec.cases:
+            a, phi = np.hypot(c["dx"], c["dy"]), np.arctan2(c["dy"], c["dx"])
+            ok = a < 1e-3 or (a < 1.5e-3 and abs(phi) < np.radians(30))
+            rows.append({"status": "ok", "success": float(ok), "seated": 1.0, "saturated": 0.0, "max_force_N": 50.0})
+        return SimpleNamespace(rows=rows)
+
+    monkeypatch.setattr(E, "RunSweep", fake_sweep)
+    # Seed 4, 60 cycles: the sampled cycles' largest success below their first failure is a +x one above 1 mm,
+    # where the bisection's four directions at that magnitude are not all lucky.
+    cases, mags = E.SampledCases("lateral", 2e-3, 60, 4)
+    ok = [fake_sweep(SimpleNamespace(cases=[c]), None).rows[0]["success"] == 1.0 for c in cases]
+    assert E.EnvelopeFromSamples(mags, ok)[0] > 1e-3
+    r = E.InsertionEnvelope("none", "lateral", 2e-4, 2e-3, tmp_path, samples=4, seed=4, cycle="insertion",
+                            cycles=60, rel_tol=0.05)  # fmt: skip
+    # The bisection's answer lies below the sampled lucky success; its directions at 1-1.05 mm are seeded per
+    # magnitude, so only "below the lucky sample, within its own 5 % bracket" is what the fake makes certain.
+    assert r["envelope"] < E.EnvelopeFromSamples(mags, ok)[0] and r["first_failure"] - r["envelope"] <= 0.05 * 2e-3

@@ -155,14 +155,22 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
         lo_s, hi_s = EnvelopeFromSamples(mags, ok)
         known_out = hi_s < np.inf  # a sampled failure is a failure: no need to confirm it
         outside = hi_s if known_out else outside
-        inside = max(inside, lo_s)
 
     def succeeds(a: float) -> bool:
+        if a in tried:  # a magnitude is run once (its sweep folder is its record)
+            return tried[a]["succeeded"] == tried[a]["cycles"]
         rows, ok = run(EnvelopeCases(axis, a, samples, seed), f"a_{a:.6g}")
         tried[a] = {"cycles": len(ok), "succeeded": int(sum(ok)),
                     "max_force_N": max(float(r.get("max_force_N", np.nan)) for r in rows), **FailureModes(rows)}
         return all(ok)
 
+    if cycles > 0 and lo_s > inside:
+        # The sampled cycles' largest success below their first failure narrows the bracket from inside, but only
+        # if the bisection's own directions at that magnitude succeed too; else it is a failure, the outer end.
+        if succeeds(lo_s):
+            inside = lo_s
+        else:
+            outside, known_out = lo_s, True
     lo, hi, n = BisectEnvelope(succeeds, inside, outside, rel_tol, check_outside=not (cycles > 0 and known_out))
     return {"sensor": sensor, "axis": axis, "cycle": cycle, "unit": "m" if axis == "lateral" else "rad", "envelope": lo,
             "first_failure": hi, "magnitudes_tried": n, "samples_per_magnitude": samples,
