@@ -92,6 +92,17 @@ class LoadCellMountConfig:
         """Elastic centre (cell centroid at cell depth) relative to Bo, in B [m]."""
         return self.cell_positions_B().mean(axis=0)
 
+    def p_BoBs_B(self) -> np.ndarray:
+        """The point Bs the reduced wrench (f_Bz, M_Bx, M_By) of eq. (2) is about, from Bo, in B [m].
+
+        Θ1 takes the cells' moments about the vertical through Bo; the cells carry the unmeasured transverse
+        forces at their own depth, where those have no lever arm. So eq. (2) gives the moments about Bs, on
+        that vertical at ``cell_depth`` below Bo: M_Bs = M_Bo + d ẑ × f (M_x - d f_y, M_y + d f_x). An EE
+        solver that took them about Bo would read a lateral force at height z above Bo (z + d)/z times too
+        high (1.14x at a TCP 0.35 m above Bo with d = 0.05 m; measured 1.13-1.14x, tests/test_building_blocks.py).
+        """
+        return np.array([0.0, 0.0, -self.cell_depth])
+
     def stiffness(self) -> MountStiffness:
         """Diagonal stiffness at the elastic centre."""
         r = self.cell_positions_B() - self.p_BoCo_B()

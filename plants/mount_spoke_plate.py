@@ -88,6 +88,13 @@ class SpokePlateMountConfig:
         """Elastic centre (hub centre at mid-thickness) relative to Bo, in B [m]."""
         return np.array([0.0, 0.0, -0.5 * self.thickness])
 
+    def p_BoBs_B(self) -> np.ndarray:
+        """The point Bs the gauges' reduced wrench (f_Bz, M_Bx, M_By) is about, from Bo, in B [m]: the hub's
+        centre at mid-thickness, where the strains are computed (``gauge_strain_matrix``). A lateral force,
+        carried in the plate's plane, has no lever arm there; about Bo it would have t/2 (a 1 % error at the
+        insertion's height, kept out all the same)."""
+        return self.p_BoCo_B()
+
     # -- beam model -----------------------------------------------------------------
     def _local_stiffness(self) -> np.ndarray:
         """6x6 hub-end stiffness of one spoke in local axes, order (u, v, w, θx, θy, θz)."""

@@ -17,12 +17,15 @@ Modes:
   or exact in tests);
 - ``quasi_static``: D_k = 0 (gravity only);
 - ``static_offset`` (eq. 23, the simplified BSC): τ = τ_static + A(q)(F_B - F_B,static) with
-  A the axis projections at q, i.e. only changes of the base wrench since a reading
-  taken at rest, at the same pose. It misreads the proximal links' own gravity change once
-  the pose moves (joint 3 sees link 2's moment change when joint 2 turns). With
-  ``pose_correction`` the model removes that part, and only that part:
-  τ = τ_static + A_s(F_B - F_B,static) - [A_s(F_model(q) - F_model(q_s)) - (τ_model(q) - τ_model(q_s))],
-  so model errors enter in proportion to the pose change, not in full.
+  A(q) the axis projections at the current pose (BSC 2000 §2: "a simple kinematic calculation
+  represented by A(q)", the Jacobian's transpose at Bo), i.e. only changes of the base wrench since a
+  reading taken at rest. It misreads the proximal links' own gravity change once the pose moves (joint 3
+  sees link 2's moment change when joint 2 turns). With ``pose_correction`` the model removes that part,
+  and only that part:
+  τ = τ_static + A(q)(F_B - F_B,static) - [A(q)(F_model(q) - F_model(q_s)) - (τ_model(q) - τ_model(q_s))],
+  so model errors enter in proportion to the pose change, not in full. (Until 2026-12-17 A was frozen
+  at the rest pose q_s: a wrench change read at a pose q was projected on the axes of q_s, an error of
+  (A(q_s) - A(q)) ΔF_B, the size of the pose change times the wrench change.)
 
 The robot model is the estimator's own (``systems/arm_model.py``); the base sensor frame
 B is taken as the world (its tilt under load is neglected).
@@ -147,7 +150,6 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
             raise ValueError("static_offset needs static_q, static_base_wrench and static_torques (the rest reading)")
         self._model, self._mode = model, mode
         if mode == "static_offset":
-            self._A = AxisProjection(model, static_q)
             self._F0 = np.asarray(static_base_wrench, float)
             self._tau0 = np.asarray(static_torques, float)
             self._pose_correction = bool(pose_correction)
@@ -160,11 +162,13 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
     def _calc(self, context, output) -> None:
         F = self._F.Eval(context)
         if self._mode == "static_offset":
-            tau = self._tau0 + self._A @ (F - self._F0)
+            q = self._x.Eval(context)[:6]
+            A = AxisProjection(self._model, q)  # A(q) of eq. 23, at the current pose
+            tau = self._tau0 + A @ (F - self._F0)
             if self._pose_correction:
-                F_m, tau_m = self._model.inverse_dynamics(self._x.Eval(context)[:6])
+                F_m, tau_m = self._model.inverse_dynamics(q)
                 F_m0, tau_m0 = self._model_rest
-                tau = tau - (self._A @ (F_m - F_m0) - (tau_m - tau_m0))
+                tau = tau - (A @ (F_m - F_m0) - (tau_m - tau_m0))
             output.SetFromVector(tau)
             return
         x = self._x.Eval(context)

@@ -17,7 +17,9 @@ station for any of the wrench sources:
   needed: the sensor sees all six components);
 - ``ee_ft``: an ideal EE force/torque sensor: the caller's true contact wrench port, passed on.
 
-The reduced sources (f_Bz, M_Bx, M_By) fix only three combinations of the EE wrench; the solver
+The reduced sources read (f_Bz, M_Bx, M_By) about their own point Bs (``ReducedSensingPoint``: the load
+cells' plane 0.05 m below Bo, the plate's mid-plane), and the compensation and the solver take their lever
+arms from there. They fix only three combinations of the EE wrench; the solver
 takes a pure force through ``contact_point`` (the paper's eq. 22 with a known contact), or the
 weighted minimum-norm solution of eqs. 24-27 (``solver="min_norm"``). Every stage between the
 sampled electronics and the solver is direct feedthrough, so the estimate has the electronics'
@@ -64,6 +66,21 @@ SOURCES = ("load_cells", "spoke_plate", "six_axis", "ee_ft")
 MOUNT_OF_SOURCE = {"load_cells": "load_cells", "spoke_plate": "spoke_plate", "six_axis": "six_axis"}
 COMPENSATIONS = ("quasi_static", "dynamics", "linear_model")
 SOLVERS = ("contact_point", "min_norm")
+
+
+def ReducedSensingPoint(station_config, source: str) -> np.ndarray:
+    """p_BoBs_B [m]: the point a reduced source reads its moments about, from Bo, in B (zero for the full ones).
+
+    Example:
+        >>> from basesense.plants.station import StationConfig
+        >>> ReducedSensingPoint(StationConfig(mount="load_cells"), "load_cells").tolist()
+        [0.0, 0.0, -0.05]
+    """
+    if source == "load_cells":
+        return station_config.load_cells.p_BoBs_B()
+    if source == "spoke_plate":
+        return station_config.spoke_plate.p_BoBs_B()
+    return np.zeros(3)
 
 
 @dataclass
@@ -219,9 +236,13 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
         measured = noise.GetOutputPort("measured_wrench")
         valid = add("six_axis_valid", ConstantVectorSource([1.0])).get_output_port()
 
+    # A reduced sensor reads its moments about its own point Bs (the cells' plane, the plate's mid-plane).
+    p_BoBs_B = ReducedSensingPoint(st, config.source)
+
     def compensator(name, arm_model):
         fit = StaticPathModel(config.static_model) if config.compensation == "linear_model" else None
-        comp = add(name, BaseWrenchCompensator(arm_model, config.compensation, reduced=reduced, linear_fit=fit))
+        comp = add(name, BaseWrenchCompensator(arm_model, config.compensation, reduced=reduced, linear_fit=fit,
+                                               p_BoBs_B=p_BoBs_B))  # fmt: skip
         b.Connect(measured, comp.GetInputPort("base_wrench"))
         b.Connect(encoders, comp.GetInputPort("joint_state"))
         if joint_acceleration is not None:
@@ -249,7 +270,8 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
         b.Connect(external, solver.GetInputPort("base_wrench"))
     else:
         solver = add("ee_wrench_solver", EEWrenchSolver(config.solver, PAPER_WEIGHTS_FORCE_FIRST,
-                                                        p_EoC_B=np.asarray(config.contact_point, float)))  # fmt: skip
+                                                        p_EoC_B=np.asarray(config.contact_point, float),
+                                                        p_BoBs_B=p_BoBs_B))  # fmt: skip
         b.Connect(external, solver.GetInputPort("h_B_red"))
     tcp = add("model_tcp", ModelTcpPosition(model))
     b.Connect(encoders, tcp.get_input_port())

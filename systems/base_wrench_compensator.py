@@ -14,8 +14,9 @@ the simulator's; seed it with mass/COM errors to see their effect), by one of fo
   ``basesense.systems.calibration.FitStaticPathModel`` along the task's path, r_BE from the model.
 
 Works on the full 6-axis wrench [τ; f] (Drake order) or on the reduced h_B,red =
-(f_Bz, M_Bx, M_By) (paper order), both at Bo in B; the sign is the sensor's: the arm's
-wrench on the sensor. Direct feedthrough.
+(f_Bz, M_Bx, M_By) (paper order), the full one at Bo, the reduced one about the point Bs the sensor reads
+its moments about (``p_BoBs_B``), both in B; the sign is the sensor's: the arm's wrench on the sensor.
+Direct feedthrough.
 
 Input ports:
     base_wrench: Measured F_B (6) or h_B,red (3).
@@ -59,6 +60,13 @@ def RobotBaseWrench(model: ArmModel, q, v=None, vdot=None, dynamic: bool = True)
     return total
 
 
+def ShiftToSensingPoint(F_Bo_B: np.ndarray, p_BsBo_B: np.ndarray) -> np.ndarray:
+    """The wrench [τ (N·m); f (N)] at Bo moved to the point Bs, p_BsBo_B [m] from Bs to Bo: τ + p_BsBo × f."""
+    F = np.array(F_Bo_B, float)
+    F[:3] += np.cross(p_BsBo_B, F[3:])
+    return F
+
+
 class BaseWrenchCompensator(LeafSystem):
     """See the module docstring.
 
@@ -68,10 +76,13 @@ class BaseWrenchCompensator(LeafSystem):
         reduced: True for h_B,red (3), False for the full F_B (6).
         static_base_wrench: The rest reading (``static_offset``), same size as the input.
         linear_fit: Eq. (20) fit (``linear_model``, reduced only).
+        p_BoBs_B: The point Bs a reduced sensor reads its moments about, from Bo, in B [m] (the mount's
+            ``p_BoBs_B()``); the model's wrench at Bo is moved there before it is reduced (M_Bs = M_Bo + p_BsBo
+            × f; zero change for the arm's weight when Bs is straight below Bo, not for its inertial forces).
     """
 
     def __init__(self, model: ArmModel, kind: str = "dynamics", reduced: bool = False, static_base_wrench=None,
-                 linear_fit: LeastSquaresResult | None = None):  # fmt: skip
+                 linear_fit: LeastSquaresResult | None = None, p_BoBs_B=(0.0, 0.0, 0.0)):  # fmt: skip
         super().__init__()
         if kind not in MODELS:
             raise ValueError(f"kind: '{kind}' is not one of {', '.join(MODELS)}")
@@ -82,6 +93,9 @@ class BaseWrenchCompensator(LeafSystem):
         self._model, self._kind, self._reduced = model, kind, reduced
         self._static = None if static_base_wrench is None else np.asarray(static_base_wrench, float)
         self._fit = linear_fit
+        self._p_BsBo = -np.asarray(p_BoBs_B, float)
+        if not reduced and np.any(self._p_BsBo):
+            raise ValueError("p_BoBs_B is for a reduced sensor; the full wrench is taken at Bo")
         n = 3 if reduced else 6
         self._F = self.DeclareVectorInputPort("base_wrench", n)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
@@ -101,7 +115,9 @@ class BaseWrenchCompensator(LeafSystem):
             F = self._model.base_wrench(x[:6], x[6:], vdot)  # C++ inverse dynamics (= RobotBaseWrench)
         else:
             F = self._model.base_wrench(x[:6])
-        return F[REDUCED_ROWS] if self._reduced else F
+        if not self._reduced:
+            return F
+        return ShiftToSensingPoint(F, self._p_BsBo)[REDUCED_ROWS]
 
     def _calc(self, context, output) -> None:
         output.SetFromVector(self._F.Eval(context) - self.robot_wrench(context))

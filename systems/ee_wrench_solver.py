@@ -106,9 +106,12 @@ class EEWrenchSolver(LeafSystem):
             ``p_EoC_B``, reduced sensor) or "full" (6-axis sensor, exact).
         weights_force_first: W of eq. (24) in the paper's (f, M) order (min_norm).
         p_EoC_B: Contact point from Eo, in B [m] (contact_point).
+        p_BoBs_B: The point Bs a reduced sensor reads its moments about, from Bo, in B [m] (the mount's
+            ``p_BoBs_B()``: the load cells' plane, the plate's mid-plane). The solver takes the lever arms
+            from Bs: p_BsEo_B = p_BoEo_B - p_BoBs_B. Zero for a full sensor, whose wrench is shifted to Bo.
 
     Input ports:
-        h_B_red: (f_Bz [N], M_Bx, M_By [N·m]) external part at Bo in B (reduced modes), or
+        h_B_red: (f_Bz [N], M_Bx, M_By [N·m]) external part about Bs in B (reduced modes), or
         base_wrench: ΔF_Bo_B [τ (N·m); f (N)] (full mode).
         p_BoEo_B: EE position from Bo in B [m] (3), from the estimator's own kinematics.
 
@@ -121,11 +124,15 @@ class EEWrenchSolver(LeafSystem):
         6
     """
 
-    def __init__(self, mode: str = "min_norm", weights_force_first=PAPER_WEIGHTS_FORCE_FIRST, p_EoC_B=(0.0, 0.0, 0.0)):
+    def __init__(self, mode: str = "min_norm", weights_force_first=PAPER_WEIGHTS_FORCE_FIRST, p_EoC_B=(0.0, 0.0, 0.0),
+                 p_BoBs_B=(0.0, 0.0, 0.0)):  # fmt: skip
         super().__init__()
         if mode not in ("min_norm", "contact_point", "full"):
             raise ValueError(f"EEWrenchSolver: mode '{mode}' is not one of min_norm, contact_point, full")
         self._mode = mode
+        self._p_BoBs = np.asarray(p_BoBs_B, float)
+        if mode == "full" and np.any(self._p_BoBs):
+            raise ValueError("EEWrenchSolver: p_BoBs_B is for a reduced sensor; the full wrench is taken at Bo")
         self._w = np.asarray(weights_force_first, float)
         self._c = np.asarray(p_EoC_B, float)
         self._G = _ForceToWrench(self._c)
@@ -137,7 +144,7 @@ class EEWrenchSolver(LeafSystem):
         self.DeclareVectorOutputPort("F_E_B", 6, self._calc)
 
     def _calc(self, context, output) -> None:
-        h, p = self._h.Eval(context), self._p.Eval(context)
+        h, p = self._h.Eval(context), self._p.Eval(context) - self._p_BoBs
         if self._mode == "full":
             output.SetFromVector(FullEEWrench(h, p))
         elif self._mode == "contact_point":  # ContactForceEEWrench with its constant G formed once

@@ -85,6 +85,34 @@ def test_simplified_bsc_projection_equals_minus_jacobian_transpose():
         BaseSensorJointTorqueEstimator(model, "static_offset")
 
 
+@pytest.mark.parametrize("pose_correction", [False, True])
+def test_simplified_bsc_projects_on_the_axes_of_the_current_pose(pose_correction):
+    """Eq. 23 is written with A(q): at a pose q away from the rest reading's q_s, an EE wrench read through
+    the base changes the joint torques by -J(q)ᵀ F (Drake's Jacobian, an independent computation), not by
+    the projection on the rest pose's axes. Here joint 1 has turned 0.3 rad and joint 2 0.2 rad since the
+    rest reading (a frozen A(q_s) errs by 22 N·m on joints 4 and 6 and 1-2 N·m on joints 2-3 for this wrench)."""
+    model = ArmModel("tx90l")
+    q_s, q = Q0, Q0 + np.array([0.3, 0.2, 0.0, 0.0, 0.0, 0.0])
+    F_rest, tau_rest = model.inverse_dynamics(q_s)  # the rest reading: the base wrench and torques at q_s
+    F_q, tau_q = model.inverse_dynamics(q)  # the arm's own base wrench and torques at q
+    model.set_q(q)
+    p_E, J = model.p_BoEo(), model.jacobian()  # at q
+    F = np.array([1.0, -2.0, 0.5, 30.0, -20.0, -50.0])  # on the EE, at Eo, in B
+    est = BaseSensorJointTorqueEstimator(model, "static_offset", static_q=q_s, static_base_wrench=F_rest,
+                                         static_torques=tau_rest, pose_correction=pose_correction)  # fmt: skip
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("base_wrench").FixValue(ctx, F_q + ShiftMatrix(p_E) @ F)
+    est.GetInputPort("joint_state").FixValue(ctx, np.concatenate([q, np.zeros(6)]))
+    change = est.GetOutputPort("joint_torque_estimate").Eval(ctx) - tau_rest
+    A_s, A_q = AxisProjection(model, q_s), AxisProjection(model, q)
+    if pose_correction:  # the model accounts for the pose change exactly (the model is the plant here)
+        np.testing.assert_allclose(change, tau_q - tau_rest - J.T @ F, atol=1e-8)
+    else:  # eq. 23 as published: the arm's own base wrench change is read as if external
+        expected = A_q @ (F_q - F_rest) - J.T @ F
+        np.testing.assert_allclose(change, expected, atol=1e-8)
+    assert np.max(np.abs((A_s - A_q) @ ShiftMatrix(p_E) @ F)) > 5.0
+
+
 @pytest.mark.parametrize("mode", ["dynamic", "quasi_static"])
 def test_estimator_system_fast_form_equals_newton_euler(mode):
     """The system's inverse-dynamics form and the Newton-Euler sums give the same torques (any model errors)."""

@@ -16,7 +16,6 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.plants.applied_wrench import AddStepWrenchOnTcp
-from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
@@ -30,8 +29,9 @@ PUSH_N = np.array([30.0, -20.0, 40.0])  # on the TCP, in W, from T_ON
 T_ON, T_TARE, T_END = 0.3, 0.25, 0.8
 
 
-def _push_run(mount: str, source: str):
-    """(estimate F_E_B at T_END, the plant's true base-wrench change from T_TARE to T_END, p_BoEo_B)."""
+def _push_run(mount: str, source: str, window_mean: float | None = None):
+    """(estimate F_E_B at T_END, the plant's true base-wrench change from T_TARE to T_END, p_BoEo_B); with
+    ``window_mean`` [s], the estimate's mean over that window after T_END instead (no truth)."""
     model = ArmModel("tx90l")
     q0 = SolvePose(model, [0.75, 0.0, 0.35], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
     station = MakeStation(StationConfig(arm="tx90l", mount=mount, friction_enabled=False, q0=q0.tolist()))
@@ -58,7 +58,13 @@ def _push_run(mount: str, source: str):
     before = read(sd.GetOutputPort("true_base_wrench"))
     sim.AdvanceTo(T_END)
     p = read(estimate.systems["model_tcp"].get_output_port())
-    return read(estimate.wrench), read(sd.GetOutputPort("true_base_wrench")) - before, p
+    if window_mean is None:
+        return read(estimate.wrench), read(sd.GetOutputPort("true_base_wrench")) - before, p
+    F_sum, steps = np.zeros(6), int(round(window_mean / station.config.time_step))
+    for k in range(1, steps + 1):  # the mean over the window, one plant step at a time
+        sim.AdvanceTo(T_END + k * station.config.time_step)
+        F_sum += read(estimate.wrench)
+    return F_sum / steps, None, p
 
 
 def _tcp(model, q):
@@ -76,21 +82,29 @@ def test_six_axis_estimate_reads_a_known_push_on_the_tcp():
 
 
 @pytest.mark.parametrize("mount", ["load_cells", "spoke_plate"])
-def test_reduced_estimate_solves_what_the_sensor_physically_sees(mount):
-    """A reduced sensor reads (f_Bz, M_Bx, M_By) of the plant's true base wrench, except that the load cells
-    (eq. 2) see the moments about their own plane, ``cell_depth`` below Bo: M_x - d f_y, M_y + d f_x. The
-    compliant bases tilt under the push, so the truth is not the rigid-base statics of the push; the
-    estimate must be the solver applied to what the sensor sees."""
+def test_reduced_estimate_reads_the_push_from_the_sensors_own_plane(mount):
+    """A reduced sensor reads (f_Bz, M_Bx, M_By) about its own point Bs: the load cells (eq. 2) see the
+    moments about their plane, ``cell_depth`` below Bo (M_x - d f_y, M_y + d f_x), the plate about its
+    mid-plane. Solved with the lever arms from Bs, the estimate is the push; solved from Bo, the load cells
+    read the lateral components (z + d)/z = 1.14x too high at this TCP (z = 0.35 m above Bo)."""
     F, dF_true, p = _push_run(mount, mount)
-    h = dF_true[list(REDUCED_ROWS)]
-    if mount == "load_cells":
-        d = LoadCellMountConfig().cell_depth
-        h = h + np.array([0.0, -d * dF_true[4], d * dF_true[3]])
-    expected = ContactForceEEWrench(h, p, np.zeros(3))
+    p_BoBs = getattr(StationConfig(), mount).p_BoBs_B()
+    h = dF_true[list(REDUCED_ROWS)] + np.r_[0.0, np.cross(-p_BoBs, dF_true[3:])[:2]]  # about Bs
     # Tolerance: the bridges' noise and ADC quantization through the calibration, and the mount's ringing
     # at 9-80 Hz, both seen by the estimate at one instant (measured residuals 0.1-0.8 N).
-    np.testing.assert_allclose(F[3:], expected[3:], atol=1.0)
-    assert abs(F[5] - PUSH_N[2]) < 0.02 * abs(PUSH_N[2])  # f_Bz is the vertical push itself
+    np.testing.assert_allclose(F[3:], ContactForceEEWrench(h, p - p_BoBs, np.zeros(3))[3:], atol=1.0)
+
+
+@pytest.mark.parametrize("mount", ["load_cells", "spoke_plate"])
+def test_reduced_estimate_reads_the_push_itself(mount):
+    """Averaged over 0.5 s (4.5 periods of the base's 9 Hz lateral mode, which the step excites with a
+    few N), the estimate is the push. Read from Bo instead of the sensor's plane, the load cells would give
+    the lateral components (z + d)/z = 1.14x: 4 N high on the 30 N (measured on the old code: 34.3 N, -22.7 N)."""
+    F, _, p = _push_run(mount, mount, window_mean=0.5)
+    assert abs(p[2] - 0.35) < 0.06  # the TCP's height above Bo, as the docstring's 1.14x assumes
+    # Tolerance: a mode's residual over a partial period (< 4 % of its few-N amplitude), the noise's mean
+    # (< 0.1 N) and the base's tilt under the push (~1e-5 rad: the arm's weight moves ~0.01 N·m).
+    np.testing.assert_allclose(F[3:], PUSH_N, atol=0.8)
 
 
 def test_a_source_the_mount_cannot_feed_is_refused():

@@ -229,8 +229,11 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     F_dyn, F_grav, p_E = np.array(F_dyn).T, np.array(F_grav).T, np.array(p_E)
     meas = measured[:, idx]
     robot = {"dynamic": F_dyn, "quasi_static": F_grav, "static_offset": np.repeat(meas[:, k0:k0 + 1], idx.size, 1)}
+    p_BoBs = st_cfg.load_cells.p_BoBs_B() if reduced else np.zeros(3)  # the cells read moments about Bs
     if reduced:
-        robot = {name: (F if name == "static_offset" else F[REDUCED_ROWS]) for name, F in robot.items()}
+        robot = {name: (F if name == "static_offset" else (F + np.vstack([np.cross(-p_BoBs, F[3:].T).T,
+                                                                          np.zeros_like(F[3:])]))[REDUCED_ROWS])
+                 for name, F in robot.items()}  # fmt: skip
         robot["linear"] = PredictStaticPathModel(_linear_fit(model, q0, amp, scenario.model_seed), p_E).T
     order = [scenario.compensation] + [c for c in robot if c != scenario.compensation]
     F_true = np.asarray(scenario.ee_wrench, float)
@@ -255,7 +258,8 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         raw = meas - robot[name]
         est = {}
         for tag, ext in (("", _lowpass(raw, hs, scenario.bandwidth_hz)), ("_unfiltered", raw)):
-            cols = [ContactForceEEWrench(ext[:, j], p_E[j], np.zeros(3)) if reduced else FullEEWrench(ext[:, j], p_E[j])
+            cols = [ContactForceEEWrench(ext[:, j], p_E[j] - p_BoBs, np.zeros(3)) if reduced
+                    else FullEEWrench(ext[:, j], p_E[j])
                     for j in range(idx.size)]  # fmt: skip
             est[tag] = np.array(cols).T
             if with_series and tag == "":
