@@ -54,6 +54,13 @@ Stäubli TX90L:
 - Gripper [EST]: 6 kg, so that arm + gripper = 120 kg as in Gattringer et al. 2021; a
   solid cylinder of radius 0.05 m and length 0.15 m on the flange axis; the TCP is
   0.20 m beyond the flange.
+- Known deviation (flagged, not fitted): stretched out horizontally (q2 = 90°) the model's COM
+  lies 0.30 m from the J1 axis and the arm's weight loads the base with 357 N·m; the paper's §3.2
+  estimates 0.5 m and "almost 600 N·m" for that pose (a design load case for the plate's FE
+  analysis, with the same 120 kg), 1.7x ours. Reaching 0.5 m would need the missing non-CAD mass
+  (motors, gears, cables) placed toward the wrist instead of like the CAD shells'. It scales the
+  moment range of the calibration grid (q2 up to 90°) and the cells' peak loads there, not the
+  insertion or the tracking figures (both at poses far from stretched).
 - Effort limits: the manual's values (via ros-industrial) are 318, 130, 65, 34, 29, 11
   N·m. With the 114 kg mass model, holding q2 = 90° (the calibration grid of
   Gattringer et al. §4.4 goes up to q2 = 90° and the paper's robot did it) needs about

@@ -17,7 +17,11 @@ the start pose: every motion here is below 0.2°. Joints the task does not move 
 the same controller without an integral (PD + g).
 
 Tasks: ``triangle`` (joint 1, ±0.1°, 10 s period), ``circle`` (a 350 µm radius horizontal
-circle of the TCP with joints 1-3, wrist locked), ``payload`` (the triangle on joint 2 with a
+circle of the TCP with joints 1-3, wrist locked; BSC 2000 Fig. 9: max error < 30 µm. Flagged: at
+this circle's pose one encoder count moves the TCP 27.9, 22.2 and 50.6 µm on joints 1-3, with
+joint 1's count the paper's 0.00583° and joints 2-3 the PUMA 560's Trident scales; the paper's
+arm is a Puma 550 at a pose it does not give. Our floor, 57-85 µm, is 1.1-1.7 joint-3 counts; the
+paper's < 30 µm is 0.6 of one here, so its encoders or its pose must have been finer), ``payload`` (the triangle on joint 2 with a
 payload at the tool), ``torque`` (the papers' torque-tracking test: a ±3 N·m triangle of
 desired torque on joint 1 against > 5 N·m friction, starting at its peak so that the
 free link's velocity reverses every half period). With ``reference: hold`` the arm
