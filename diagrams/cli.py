@@ -17,7 +17,8 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
     basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
-    basesense press --ratio 3 --elastic --limit 12 120 --out out/press_arm  # + the linearized Ĉ/C limit
+    basesense press --ratio 3 --elastic --limit 2 120 --out out/press_arm  # + the linearized Ĉ/C limit
+    basesense press --arm-limits --out out/arm_limits  # every variant of the arm, both compliances
     basesense identify-compliance --out out/ident         # eqs. 18/22 from the elastic arm's pressing
     basesense scenarios                                   # every registered scenario, one line each
     basesense run insertion --config my.yaml --set dx=5e-4 --out out/run   # any scenario, metrics + plots
@@ -88,6 +89,8 @@ from basesense.diagrams.studies.insertion_sensitivity import (
 )
 from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 from basesense.diagrams.studies.stiff_contact_stability import (
+    ArmLimits,
+    ArmLimitsMarkdown,
     CompareWithSimulation,
     PressingOperatingPoint,
     PressingStabilityLimit,
@@ -495,11 +498,13 @@ def _run_insert_sensitivity(args) -> int:
 
 
 def _run_press(args) -> int:
+    if args.ratio is None and not args.arm_limits:
+        raise UsageError("--ratio: required (the assumed over the true compliance, Ĉ/C)")
 
     if args.model == "arm":
         return _run_press_arm(args)
-    if args.elastic or args.limit:
-        raise UsageError("--elastic, --limit: only with --model arm")
+    if args.elastic or args.limit or args.arm_limits:
+        raise UsageError("--elastic, --limit, --arm-limits: only with --model arm")
     scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
     scenario = _configure(scenario, args)
     out = _out_dir(args)
@@ -525,8 +530,25 @@ def _run_press(args) -> int:
     return 0
 
 
+def _run_arm_limits(args) -> int:
+
+    out = _out_dir(args)
+    rows = ArmLimits()
+    (out / "arm_limits.json").write_text(json.dumps(rows, indent=2, default=float))
+    table = ArmLimitsMarkdown(rows)
+    (out / "arm_limits.md").write_text("\n".join(table) + "\n")
+    print("\n".join(table))
+    print(f"-> {out}")
+    return 0
+
+
 def _run_press_arm(args) -> int:
 
+    if args.arm_limits:
+        if args.limit or args.elastic or args.set or getattr(args, "config", None):
+            raise UsageError("--arm-limits: runs every variant from its defaults; drop --limit, --elastic, --set "
+                             "and --config")  # fmt: skip
+        return _run_arm_limits(args)
     scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
     scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args)
     if args.limit and not (np.all(np.isfinite(args.limit)) and 0 < args.limit[0] < args.limit[1]):
@@ -758,7 +780,7 @@ def _parser() -> argparse.ArgumentParser:
     sen.set_defaults(func=_run_insert_sensitivity)
     pr = sub.add_parser("press", help="position-based force control (Lange eq. 23) pressing on a contact: poles "
                                       "and simulation")  # fmt: skip
-    pr.add_argument("--ratio", type=float, required=True, help="assumed over true compliance, Ĉ/C")
+    pr.add_argument("--ratio", type=float, help="assumed over true compliance, Ĉ/C (required but with --arm-limits)")
     pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
     pr.add_argument("--model", default="arm", choices=["arm", "analytic"],
                     help="arm: the TX90L pressing on a table (diagrams/scenarios/stiff_contact.py); "
@@ -768,6 +790,9 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument("--elastic", action="store_true", help="arm model: elastic joints (motor-side encoders)")
     pr.add_argument("--limit", type=float, nargs=2, metavar=("STABLE", "UNSTABLE"),
                     help="arm model: bisect the linearized Ĉ/C limit between these ratios, check it by simulation")
+    pr.add_argument("--arm-limits", action="store_true",
+                    help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
+                         "friction locked/off) against the table's and the total compliance (~8 min)")
     pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     pr.add_argument("--out", required=True)
     pr.set_defaults(func=_run_press)

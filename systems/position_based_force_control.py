@@ -31,8 +31,11 @@ Input ports:
     wrench_desired: f_d [N, N·m] (n).
 
 Output ports:
-    pose_desired: x_d(k) (n), computed from this tick's inputs (direct feedthrough: the position loop
-        receives it in the tick the measurements arrive).
+    pose_desired: x_d(k) (n). With ``held_output`` (what a real controller cycle does), the value the
+        tick's update computed, held for the period: a position loop that samples at the same instant reads
+        the previous x_d there and this one from its next tick on. Without it, computed from the current
+        inputs (direct feedthrough): a faster position loop then re-reads the law between its ticks, on
+        the measurements of that instant.
     in_contact: 1.0 while |f| exceeds the threshold (after the impact tick).
     search_exhausted: 1.0 once the search has run ``max_search`` without contact.
 
@@ -62,11 +65,17 @@ class PositionBasedForceControl(LeafSystem):
         max_search: Longest total search [m].
         expected_contact: x̂_e, where contact is expected (n); default x0.
         impact_handling: Discard the first sample after a collision (eq. 28).
+        held_output: Hold x_d for the period (module docstring); False: direct feedthrough.
+        tick: The rate [s] its update event is declared at, a whole fraction of ``period`` (the law acts at
+            the ticks that are multiples of ``period``, by the tick count of the time); None: ``period``.
+            Give the position loop's own tick, so that the law's instants are exactly the loop's: two
+            periodic events of 4 ms and 400 µs fall an ulp apart at 19 % of the 4 ms instants, and the
+            simulator would then order the law and the loop by rounding.
     """
 
     def __init__(self, C_hat, period: float, x0, sensed=None, lag: int = 0, contact_threshold: float = 0.0,
                  search_step: float = 0.0, max_search: float = 0.0, impact_handling: bool = True,
-                 expected_contact=None):  # fmt: skip
+                 expected_contact=None, held_output: bool = False, tick: float | None = None):  # fmt: skip
         super().__init__()
         self._C = np.atleast_2d(np.asarray(C_hat, float))
         n = self._C.shape[0]
@@ -79,6 +88,12 @@ class PositionBasedForceControl(LeafSystem):
         if lag not in (0, 1) or not period > 0 or contact_threshold < 0 or search_step < 0 or max_search < 0:
             raise ValueError("PositionBasedForceControl: need lag 0|1, period > 0 and nonnegative thresholds")
         self._n, self._h, self._lag = n, float(period), int(lag)
+        self._tick = self._h if tick is None else float(tick)
+        ratio = self._h / self._tick if self._tick > 0 else np.nan
+        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise ValueError(f"PositionBasedForceControl: tick {tick} must divide period {period} a whole number "
+                             f"of times")  # fmt: skip
+        self._ticks_per_period = int(round(ratio))
         self._threshold, self._search_step, self._max = float(contact_threshold), float(search_step), float(max_search)
         self._impact = bool(impact_handling)
         self._x = self.DeclareVectorInputPort("pose", n)
@@ -89,14 +104,21 @@ class PositionBasedForceControl(LeafSystem):
         # State: [x_d (n), previous x_r (n), previous f (n), in contact, searched length, exhausted, x̂_e (n)].
         self._state = self.DeclareDiscreteState(BasicVector(np.r_[x0, x0, np.zeros(n), 0.0, 0.0, 0.0, x_e]))
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
-        # x_d(k) leaves in the tick its measurements arrive (direct feedthrough): the loop's only delay is the
-        # position loop's own.
-        self.DeclareVectorOutputPort("pose_desired", n, lambda c, o: o.SetFromVector(self._step(c)[:n]))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._tick, 0.0, self._update)
+        if held_output:  # the tick's x_d, held for the period (no feedthrough)
+            self.DeclareVectorOutputPort("pose_desired", n, lambda c, o: o.SetFromVector(self._get(c)[:n]),
+                                         {self.xd_ticket()})  # fmt: skip
+        else:  # x_d(k) from the current measurements (direct feedthrough)
+            self.DeclareVectorOutputPort("pose_desired", n, lambda c, o: o.SetFromVector(self._step(c)[:n]))
         self.DeclareVectorOutputPort("in_contact", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n]]),
                                      {self.xd_ticket()})  # fmt: skip
         self.DeclareVectorOutputPort("search_exhausted", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n + 2]]),
                                      {self.xd_ticket()})  # fmt: skip
+
+    def TicksPerCycle(self) -> int:
+        """Update ticks per law period (1 unless ``tick`` divides the period): a linearization of a diagram
+        holding this law covers that many ticks (``LinearizeSampled``'s ``ticks``)."""
+        return self._ticks_per_period
 
     def _get(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).get_value()
@@ -124,6 +146,8 @@ class PositionBasedForceControl(LeafSystem):
         discrete_state.get_mutable_vector(self._state).SetFromVector(s)
 
     def _update(self, context, discrete_state) -> None:
+        if int(round(context.get_time() / self._tick)) % self._ticks_per_period:
+            return  # between the law's instants: the state stays
         discrete_state.get_mutable_vector(self._state).SetFromVector(self._step(context))
 
     def _step(self, context) -> np.ndarray:

@@ -32,6 +32,7 @@ Example:
 """
 
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -468,7 +469,8 @@ JACOBIAN_CHECK_TOLERANCE = 1e-6
 
 def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], units: dict | None = None,
                      operating_point: dict | None = None, substeps: int = 40,
-                     jacobian: str = "auto", sap_velocity_offset: float | None = None) -> Linearization:  # fmt: skip
+                     jacobian: str = "auto", sap_velocity_offset: float | None = None,
+                     ticks: int | None = None) -> Linearization:  # fmt: skip
     """Exact discrete-time linearization of one period of ``diagram`` at ``context``.
 
     Args:
@@ -493,9 +495,16 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
         sap_velocity_offset: The plant velocity displacement of the central differences [m/s, rad/s]
             (``_sap_offset``); None: ``SAP_VELOCITY_OFFSET``. Lower it where a PD actuator with a large
             kd sits near its effort limit (a stuck joint's friction), which the default would saturate.
+        ticks: The map of this many consecutive periods of a single-rate diagram without continuous state: for
+            a system that acts on a whole multiple of the diagram's tick from inside its tick-rate update
+            (``PositionBasedForceControl``'s ``tick``), with ``context`` at the start of its cycle. One
+            update period for every system makes simultaneous events simultaneous: separate periods of 4 ms
+            and 400 µs fall an ulp apart at 19 % of the 4 ms ticks (10 n · 4e-4 != n · 4e-3 in floating
+            point), so the simulator would order them by rounding. None: the least common multiple of the
+            leaves' ``TicksPerCycle()`` (the systems that act on a multiple of their tick declare it), else 1.
 
     Returns:
-        Linearization with ``time_step`` = the period [s]; ``operating_point`` gains
+        Linearization with ``time_step`` = the period [s] (times ``ticks``); ``operating_point`` gains
         ``jacobian_method`` and ``jacobian_check_error``.
 
     Raises:
@@ -508,6 +517,13 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     in_ch = ParseChannels(diagram, inputs, "input", units)
     out_ch = ParseChannels(diagram, outputs, "output", units)
     h = _periodic_update_period(diagram)
+    if ticks is None:
+        ticks = math.lcm(1, *(int(leaf.TicksPerCycle()) for leaf in _leaf_systems(diagram)
+                              if hasattr(leaf, "TicksPerCycle")))  # fmt: skip
+    if not (isinstance(ticks, int) and ticks >= 1):
+        raise LinearizationError(f"ticks: {ticks!r} must be an integer >= 1")
+    if ticks > 1 and (context.num_continuous_states() or diagram.GetUniquePeriodicDiscreteUpdateAttribute() is None):
+        raise LinearizationError("ticks > 1 needs a single-rate diagram without continuous state")
     fixed = _fixed_inputs(diagram, context)
     xc0 = context.get_continuous_state_vector().CopyToVector()
     xd0 = _discrete_vector(context)
@@ -521,7 +537,7 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     work.SetTimeStateAndParametersFrom(context)
 
     def f_double(z):
-        xn, y = _period_map(diagram, work, context.get_time(), fixed, in_ch, out_ch, z, nc, nx, h, substeps)
+        xn, y = _period_map(diagram, work, context.get_time(), fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks)
         return np.concatenate([xn, y]).astype(float)
 
     fz0 = f_double(z0)
@@ -543,7 +559,7 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
         ctx = ad.CreateDefaultContext()
         ctx.SetTimeStateAndParametersFrom(context)
         seed = InitializeAutoDiff(z0).ravel()
-        xn, y = _period_map(ad, ctx, context.get_time(), fixed, in_ch, out_ch, seed, nc, nx, h, substeps)
+        xn, y = _period_map(ad, ctx, context.get_time(), fixed, in_ch, out_ch, seed, nc, nx, h, substeps, ticks)
         Jall = _jacobian(np.concatenate([xn, y]), nx + nu)
         method = "autodiff"
         if jacobian == "auto" and nx + nu:
@@ -562,15 +578,16 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     if len(names) != nx:
         names = [f"x[{i}]" for i in range(nx)]
     return Linearization(
-        A=J[:, :nx], B=J[:, nx:], C=Jy[:, :nx], D=Jy[:, nx:], time_step=h, method="sampled",
+        A=J[:, :nx], B=J[:, nx:], C=Jy[:, :nx], D=Jy[:, nx:], time_step=h * ticks, method="sampled",
         state_names=names, inputs=in_ch, outputs=out_ch, x0=x0, u0=u0, y0=fz0[nx:],
         operating_point={**dict(operating_point or {}), **note},
         equilibrium_residual=float(np.max(np.abs(fz0[:nx] - x0))) if nx else 0.0,
     )  # fmt: skip
 
 
-def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps):
-    """(x[k+1], y[k]) of one period from z = [x_c; x_d; u], on a context of ``system``'s scalar type."""
+def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks=1):
+    """(x[k+1], y[k]) of one period (``ticks`` unique periods) from z = [x_c; x_d; u], on a context of
+    ``system``'s scalar type."""
     ctx.SetTime(t0)
     _fix_inputs_scalar(system, ctx, fixed, in_ch, z[nx:])
     if nc:
@@ -583,6 +600,12 @@ def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps):
                                      "supported; make the plant discrete")  # fmt: skip
         return _multirate_period(system, ctx, t0, z[nc:nx]), y
     xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
+    for j in range(1, ticks):  # the following ticks of the cycle (single rate, no continuous state)
+        ctx.SetTime(t0 + j * h)
+        _set_discrete_vector(ctx, xd_next)
+        xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
+    if ticks > 1:
+        ctx.SetTime(t0)
     if nc:
         xc_next = _flow_rk4(system, ctx, xd_next, h, substeps)
         ctx.SetTime(t0)

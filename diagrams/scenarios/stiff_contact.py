@@ -13,11 +13,12 @@ compliance is); its x_d goes through damped-least-squares IK to the joint positi
 ``motor_state``: with ``station.elastic_joints.enabled`` they sit before the joint springs (the
 paper's KR16 case, the joint compliance then part of C), else on the joints.
 
-As built, the force law's output x_d is direct feedthrough: the IK reads it every 400 µs, so
-between two 4 ms state updates it follows the current x and f (eq. 23 on this instant's
-measurements, from the last tick's x_d state) rather than holding the tick's value. A real RSI
-cycle would hold it (a 4 ms zero-order hold between the force law and the IK); the arm's
-figures and its linearized Ĉ/C limit are for the loop as built.
+The force law's x_d is held for its 4 ms period, as a real RSI cycle holds it (``hold_force_law``):
+the law acts at every tenth plant tick, inside a 400 µs update (its ``tick``), so that its instants
+are exactly the loop's; the IK, sampling at the same instant, reads the previous x_d there and the
+new one from its next tick on. ``hold_force_law: false`` gives the loop as first built: x_d direct
+feedthrough, re-read by the IK every 400 µs on that instant's x and f, which leaks the law at
+2.5 kHz and raised the arm's Ĉ/C limit from 7.3 to 19 (``diagrams/studies/stiff_contact_stability.py``).
 
 Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 % of f_d after
 the first contact) and its steady-state error; impact peak; diverged.
@@ -84,6 +85,8 @@ class StiffContactScenario:
         ratio: Ĉ/C on the vertical axis [-].
         lag: 1: the force one force-control tick late.
         force_period: Period of the force law [s].
+        hold_force_law: The law's x_d held for ``force_period`` (a real controller cycle); False: direct
+            feedthrough, re-read by the IK every plant step (the loop as first built, module docstring).
         contact_threshold: |f| above which the TCP is in contact [N].
         joint_kp, joint_kd, joint_ki: Joint position loop gains (joint side) [N·m/rad, N·m·s/rad, N·m/(rad·s)]:
             the integral makes the loop reach its command under load (G(1) = I, which eq. 27 needs; zero
@@ -106,6 +109,7 @@ class StiffContactScenario:
     ratio: float = 1.0
     lag: int = 0
     force_period: float = 4e-3
+    hold_force_law: bool = True
     contact_threshold: float = 2.0
     joint_kp: list[float] = field(default_factory=lambda: [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3])
     joint_kd: list[float] = field(default_factory=lambda: [800.0, 3000.0, 1000.0, 40.0, 30.0, 8.0])
@@ -189,7 +193,8 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     C_hat = np.diag([1e-12, 1e-12, s.ratio * s.compliance])
     pbfc = b.AddNamedSystem("force_control", PositionBasedForceControl(
-        C_hat, s.force_period, [x_t, y_t, z0], sensed=list(sensed), lag=s.lag, contact_threshold=s.contact_threshold))
+        C_hat, s.force_period, [x_t, y_t, z0], sensed=list(sensed), lag=s.lag, contact_threshold=s.contact_threshold,
+        held_output=s.hold_force_law, tick=h))
     b.Connect(tcp.get_output_port(), pbfc.GetInputPort("pose"))
     b.Connect(table.GetOutputPort("force"), pbfc.GetInputPort("wrench"))
     b.Connect(ref_split.get_output_port(0), pbfc.GetInputPort("reference"))

@@ -21,8 +21,8 @@ circle of the TCP with joints 1-3, wrist locked; BSC 2000 Fig. 9: max error < 30
 this circle's pose one encoder count moves the TCP 27.9, 22.2 and 50.6 µm on joints 1-3, with
 joint 1's count the paper's 0.00583° and joints 2-3 the PUMA 560's Trident scales; the paper's
 arm is a Puma 550 at a pose it does not give. Our floor, 57-85 µm, is 1.1-1.7 joint-3 counts; the
-paper's < 30 µm is 0.6 of one here, so its encoders or its pose must have been finer), ``payload`` (the triangle on joint 2 with a
-payload at the tool), ``torque`` (the papers' torque-tracking test: a ±3 N·m triangle of
+paper's < 30 µm is 0.6 of one here, so its encoders or its pose must have been finer), ``payload``
+(the triangle on joint 2 with a payload at the tool), ``torque`` (the papers' torque-tracking test: a ±3 N·m triangle of
 desired torque on joint 1 against > 5 N·m friction, starting at its peak so that the
 free link's velocity reverses every half period). With ``reference: hold`` the arm
 instead stays at q0 after an initial velocity ``kick`` of the task's joints: the stability

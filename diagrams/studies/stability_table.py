@@ -13,8 +13,10 @@ the outside run diverges. Loops:
 - base sensor control (``diagrams/scenarios/tracking.py``, optional: a minute of simulation): the BSC
   integral gain on the PUMA's joint 1 (``diagrams/studies/limit_confirmation.py``);
 - Lange's Ĉ/C on the TX90L pressing on the table (``diagrams/studies/stiff_contact_stability.py``, optional:
-  half a minute per row), with rigid and with elastic joints: the real position loop (DLS IK, joint PI,
-  drives), which has no closed form; simulation starts at the pressing equilibrium with a 2 % step of f_d.
+  half a minute per row), with rigid and with elastic joints and the force law's x_d held for its 4 ms
+  period: the real position loop (DLS IK, joint PI, drives), which has no closed form; simulation starts at
+  the pressing equilibrium with a 2 % step of f_d. The limit is given against the table's compliance and
+  against the total C the law works against (``PressingCompliance``: table + what the encoders do not see).
 
 Every row is a ``ConfirmedLimit`` (``diagrams/analysis/stability.py``).
 
@@ -40,9 +42,11 @@ from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, Wit
 from basesense.diagrams.scenarios.tracking import TrackingScenario
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.diagrams.studies.stiff_contact_stability import (
+    PressingCompliance,
     PressingOperatingPoint,
     PressingPoles,
     SimulateFromOperatingPoint,
+    SimulationLength,
 )
 
 #: The coupled three-axis compliance of the multi-axis row [m/N] (KR16-like: 0.030 mm/N lateral, 0.003
@@ -96,17 +100,22 @@ def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None,
 
 def _arm_rows(margin: float) -> list[ConfirmedLimit]:
     rows = []
-    for loop, s, bracket in (("Lange, TX90L on the table (rigid joints)", StiffContactScenario(), (12.0, 40.0)),
-                             ("Lange, TX90L on the table (elastic joints)",
-                              WithElasticJoints(StiffContactScenario(duration=1.5)), (30.0, 120.0))):  # fmt: skip
+    for loop, s, bracket in (("Lange, TX90L on the table (rigid joints, force law held 4 ms)", StiffContactScenario(),
+                              (2.0, 40.0)),
+                             ("Lange, TX90L on the table (elastic joints, force law held 4 ms)",
+                              WithElasticJoints(StiffContactScenario(duration=1.5)), (2.0, 200.0))):  # fmt: skip
         op = PressingOperatingPoint(s)
 
-        def simulate(r, s=s, op=op):
-            v = SimulateFromOperatingPoint(s, r, op)["verdict"]
+        def simulate(r, s=s, op=op):  # long enough for the linear mode to grow or decay tenfold
+            v = SimulateFromOperatingPoint(s, r, op, SimulationLength(s, r, op))["verdict"]
             return {"converged": v == "converging", "diverged": v == "diverging"}
 
-        rows.append(_row(loop, "Ĉ/C", lambda r, s=s, op=op: float(np.max(np.abs(PressingPoles(s, r, op)))),
-                         lambda r: r, simulate, *bracket, "— (no closed form)", margin, rel_tol=5e-3))  # fmt: skip
+        row = _row(loop, "Ĉ/C (C: the table's)", lambda r, s=s, op=op: float(np.max(np.abs(PressingPoles(s, r, op)))),
+                   lambda r: r, simulate, *bracket, "", margin, rel_tol=5e-3)  # fmt: skip
+        C = PressingCompliance(s, op)
+        row.paper = (f"— (no closed form); against the total C = table + unseen {C['unseen'] * 1e6:.2f} µm/N: "
+                     f"Ĉ/C = {row.limit * C['table'] / C['total']:.4g}")  # fmt: skip
+        rows.append(row)
     return rows
 
 
