@@ -7,6 +7,7 @@ Example:
     >>> WriteDemoReport(Path("out"), short=True)  # doctest: +SKIP
 """
 
+import copy
 import json
 import multiprocessing
 import shutil
@@ -30,7 +31,13 @@ from basesense.diagrams.scenarios.stiff_contact import (
     WithElasticJoints,
 )
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
-from basesense.diagrams.scenarios.tracking import PAPER_TRIANGLE, RunControllers, TrackingScenario, TrackingSummary
+from basesense.diagrams.scenarios.tracking import (
+    PAPER_TRIANGLE,
+    LimitPole,
+    RunControllers,
+    TrackingScenario,
+    TrackingSummary,
+)
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
 from basesense.diagrams.studies.pressing_identification import (
@@ -190,6 +197,36 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
         lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
                      f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
     lines += ["", "![triangle tracking](tracking_triangle.png)", ""]
+    if short:
+        return summary, lines
+    # The gain rules on the structure (issue 18 item 3): the limits above are the sampling's (the unstable pole
+    # at 150 Hz, the same on a 100x stiffer base); the papers raised K_I to the onset of structural oscillation.
+    rigid_pole = LimitPole(scenario, "bsc")
+    elastic = copy.deepcopy(scenario)
+    elastic.station.elastic_joints.enabled = True
+    runs_e = RunControllers(elastic, with_logs=False)
+    summary_e = TrackingSummary(elastic, runs_e)
+    pole = LimitPole(elastic, "bsc")
+    summary["structural"] = {"summary": summary_e, "bsc_limit_pole": pole, "rigid_bsc_limit_pole": rigid_pole}
+    lines += [
+        "The same table with the PUMA's gears elastic (`station.elastic_joints`, K = 1e5 N·m/rad on joint 1 "
+        "[EST]), so that the gain rules meet a structure: the BSC limit falls from "
+        f"{summary['integral_gain_limits'].get('bsc', [float('nan')])[0]:.0f} 1/s (its unstable pole at "
+        f"{rigid_pole['frequency_hz']:.0f} Hz, the sampling's Nyquist frequency) to "
+        f"{summary_e['integral_gain_limits'].get('bsc', [float('nan')])[0]:.1f} 1/s (pole at "
+        f"{pole['frequency_hz']:.1f} Hz, the joint's gear mode); K_I at 75 % of that. PID at 80 % of its own "
+        f"limit there ({summary_e['integral_gain_limits'].get('pid', [float('nan')])[0]:.3f} × Kp·Kd/J). "
+        "The paper's recovery after a reversal: PID ~2.5 s, BSC ~50 ms (BSC 2000 §3.3).",
+        "",
+        "| controller | RMS error [deg] | paper | max error [deg] | paper | longest recovery after a reversal [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, m in summary_e["controllers"].items():
+        j = m["joints"]["1"]
+        paper = PAPER_TRIANGLE[name]
+        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
+                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
+    lines.append("")
     return summary, lines
 
 

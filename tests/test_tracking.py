@@ -12,12 +12,16 @@ import pytest
 from basesense.diagrams.scenarios.tracking import (
     ControllersFor,  # fmt: skip
     IntegralGainLimit,
+    LimitPole,
     RunControllers,
     RunTracking,
     TrackingScenario,
 )
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.elastic_joints import ElasticJointConfig
 from basesense.plants.validation import ConfigError
+from basesense.systems.arm_model import ArmModel
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.quantized_encoder import QuantizedEncoder
 from basesense.systems.six_axis_sensor_noise import SixAxisSensorNoise
@@ -132,3 +136,28 @@ def test_bsc_loop_anti_windup_holds_the_command_at_the_limit():
     assert loop.GetOutputPort("saturated").Eval(ctx)[0] == 1.0
     # The integral stopped at limit - τ_d: it unwinds at once when the torque arrives.
     assert ctx.get_discrete_state(loop.integral_state_index()).value()[0] == pytest.approx(3.0)
+
+
+@pytest.mark.slow
+def test_the_bsc_gain_limit_is_the_sampling_on_rigid_gears_and_the_gear_mode_on_elastic_ones():
+    """The papers raised K_I to the onset of structural oscillation. On rigid gears the sampled loop's limit
+    is the sampling's: its unstable pole sits at 150 Hz, Nyquist at 300 Hz (a 100x stiffer six-axis base gave
+    788 against 784 1/s). With the gears elastic the limit drops tenfold and the pole moves to the joint's
+    two-mass mode, sqrt(K (1/J_link + 1/J_rotor)) / 2π from K, the link inertia about joint 1 and the
+    reflected rotor (closed form; 5 %: it leaves out the PD loop, the gear damping and the other links'
+    coupling; measured 1.5 %)."""
+    rigid = TrackingScenario(task="triangle", controller="bsc")
+    assert LimitPole(rigid, "bsc")["frequency_hz"] == pytest.approx(150.0, abs=0.5)
+    elastic = copy.deepcopy(rigid)
+    elastic.station.elastic_joints.enabled = True
+    pole = LimitPole(elastic, "bsc")
+    K = ElasticJointConfig().resolved("puma560")[0][0]
+    joint = arm_spec("puma560").joints[0]
+    J_rotor = joint.gear_ratio**2 * joint.rotor_inertia
+    model = ArmModel("puma560")
+    model.set_q(elastic.station.q0)
+    J_link = model.plant.CalcMassMatrix(model.context)[0, 0] - J_rotor  # the model's M carries the rotor
+    f_gear = np.sqrt(K * (1 / J_link + 1 / J_rotor)) / (2 * np.pi)
+    assert pole["magnitude"] > 1 and pole["frequency_hz"] == pytest.approx(f_gear, rel=0.05)
+    assert IntegralGainLimit(elastic, "bsc")[0] < 0.2 * IntegralGainLimit(rigid, "bsc")[0]
+

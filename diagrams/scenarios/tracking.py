@@ -498,6 +498,24 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
     return _LIMITS[key].copy()
 
 
+def LimitPole(scenario: TrackingScenario, controller: str, factor: float = 1.05) -> dict:
+    """The least stable pole of joint 1's loop at ``factor`` times its integral-gain limit: {"magnitude",
+    "frequency_hz"}. It says what sets the limit: at the sampling's Nyquist frequency (150 Hz at 300 Hz, a
+    real pole at z < 0) a sampling limit; at a structural mode (the gears' two-mass mode with elastic joints,
+    ``station.elastic_joints``) the structural oscillation the papers tuned K_I against."""
+    limit = IntegralGainLimit(scenario, controller)
+    kp, kd, J = PdGains(scenario)
+    ki = np.zeros(6)
+    ki[0] = factor * limit[0] * (kp[0] * kd[0] / J[0] if controller == "pid" else 1.0)
+    s = copy.deepcopy(scenario)
+    s.controller = controller
+    diagram, context = TrackingOperatingPoint(s, ki)
+    lin = LinearizeSampled(diagram, context, [], [], PORT_UNITS, jacobian="central_difference")
+    w = np.linalg.eigvals(lin.A)
+    top = w[np.argmax(np.abs(w))]
+    return {"magnitude": float(abs(top)), "frequency_hz": float(abs(np.angle(top)) / (2 * np.pi * lin.time_step))}
+
+
 def PidFactor(scenario: TrackingScenario) -> np.ndarray:
     """Per joint: pid_ki_factor, or the rule's 80 % of each joint's limit when it is None."""
     if scenario.pid_ki_factor is not None:
