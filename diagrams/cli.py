@@ -15,7 +15,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
-    basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope
+    basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope  # the paper's chain
     basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
     basesense press --ratio 3 --elastic --limit 2 120 --out out/press_arm  # + the linearized Ĉ/C limit
     basesense press --arm-limits --out out/arm_limits  # every variant of the arm, both compliances
@@ -434,6 +434,8 @@ def _run_tool_change(args) -> int:
 
 def _run_insert_envelope(args) -> int:
 
+    if args.chain is None:  # the study as the paper ran it: its chain where the cycle allows it
+        args.chain = "paper" if args.cycle == "insertion" else "ideal"
     if args.chain == "paper" and args.cycle != "insertion":
         raise UsageError("--chain: paper fits the eq. 20 model along the insertion's path; add --cycle insertion")
     for sensor in args.sensor:
@@ -746,14 +748,16 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried by the bisection")
     env.add_argument("--cycles", type=int, default=0,
                      help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287)")
-    env.add_argument("--cycle", default="tool_change", choices=["tool_change", "insertion"],
-                     help="tool_change: subtasks 5-6 from the cached state after the lift; insertion: subtask 6 "
-                          "alone, the tool misplaced in the gripper")
+    env.add_argument("--cycle", default="insertion", choices=["tool_change", "insertion"],
+                     help="insertion (default): subtask 6 alone, the tool misplaced in the gripper; tool_change: "
+                          "subtasks 5-6 from the cached state after the lift (its payload switch needs the ideal "
+                          "chain)")
     env.add_argument("--seed", type=int, default=0)
-    env.add_argument("--chain", default="ideal", choices=["ideal", "paper"],
-                     help="the base sensor's chain (load cells, spoke plate): ideal (true calibration, "
-                          "quasi-static + tare, tip force) or paper (identified calibration, eq. 20, minimum norm; "
-                          "--cycle insertion)")
+    env.add_argument("--chain", default=None, choices=["ideal", "paper"],
+                     help="the base sensor's chain (load cells, spoke plate): paper (the default with --cycle "
+                          "insertion: identified calibration, run once per sensor and cached, ~5 min; eq. 20; "
+                          "minimum norm) or ideal (the default with --cycle tool_change: true calibration, "
+                          "quasi-static + tare, tip force)")
     env.add_argument("--lateral", nargs=2, type=float, default=[2e-4, 2e-3], metavar=("IN", "OUT"),
                      help="bracket of the lateral search [m]")
     env.add_argument("--tilt", nargs=2, type=float, default=[1e-3, 3e-2], metavar=("IN", "OUT"),
