@@ -170,6 +170,17 @@ def _Join(beside) -> tuple:
     return (envelopes, lines), wall
 
 
+def _table1(summary: dict) -> list[str]:
+    """The triangle's rows beside BSC 2000 Table 1, as markdown lines."""
+    lines = ["| controller | RMS error [deg] | paper | max error [deg] | paper "
+             "| longest recovery after a reversal [s] |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for name, m in summary["controllers"].items():
+        j, paper = m["joints"]["1"], PAPER_TRIANGLE[name]
+        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
+                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
+    return lines
+
+
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     """The ±0.1° triangle on the PUMA's joint 1 under PD, PID and BSC, beside BSC 2000 Table 1."""
 
@@ -188,15 +199,11 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
         "True joint angle against the reference; the paper's figures are BSC 2000 Table 1 "
         "(PD from Morel & Dubowsky 1996 Table I).",
         "",
-        "| controller | RMS error [deg] | paper | max error [deg] | paper | longest recovery after a reversal [s] |",
-        "|---|---|---|---|---|---|",
+        *_table1(summary),
+        "",
+        "![triangle tracking](tracking_triangle.png)",
+        "",
     ]
-    for name, m in summary["controllers"].items():
-        j = m["joints"]["1"]
-        paper = PAPER_TRIANGLE[name]
-        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
-                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
-    lines += ["", "![triangle tracking](tracking_triangle.png)", ""]
     if short:
         return summary, lines
     # The gain rules on the structure (issue 18 item 3): the limits above are the sampling's (the unstable pole
@@ -218,15 +225,9 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
         f"limit there ({summary_e['integral_gain_limits'].get('pid', [float('nan')])[0]:.3f} × Kp·Kd/J). "
         "The paper's recovery after a reversal: PID ~2.5 s, BSC ~50 ms (BSC 2000 §3.3).",
         "",
-        "| controller | RMS error [deg] | paper | max error [deg] | paper | longest recovery after a reversal [s] |",
-        "|---|---|---|---|---|---|",
+        *_table1(summary_e),
+        "",
     ]
-    for name, m in summary_e["controllers"].items():
-        j = m["joints"]["1"]
-        paper = PAPER_TRIANGLE[name]
-        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
-                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
-    lines.append("")
     return summary, lines
 
 
