@@ -39,6 +39,7 @@ from basesense.diagrams.scenarios.tracking import (
     TrackingSummary,
 )
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
+from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
 from basesense.diagrams.studies.pressing_identification import (
     IdentifyArmCompliance,
@@ -117,7 +118,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         _progress("the insertion envelope runs beside the other sections (progress bars on stderr)")
     parts = {}
     for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
-                         ("stability", _stability_section)):  # fmt: skip
+                         ("stability", _stability_section), ("calibration", _calibration_section)):  # fmt: skip
         _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
@@ -129,7 +130,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         _progress(f"insertion envelope done ({wall['envelope (beside the others)']:.0f} s)")
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
-    for key in ("tracking_triangle", "tool_change", "stability"):
+    for key in ("tracking_triangle", "tool_change", "stability", "calibration"):
         results[key], section_lines = parts[key]
         lines += section_lines
     results["wall_time_s"] = wall
@@ -168,6 +169,48 @@ def _Join(beside) -> tuple:
     result_file.unlink()
     (envelopes, lines), wall = data["result"], data["wall_s"]
     return (envelopes, lines), wall
+
+
+def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
+    """Both base sensors calibrated on the reduced grid (``CalibrationRunConfig.short``), the held-out floor with the
+    rigid eq. (15) and with the tilt-aware reference; the full grid is ``basesense calibrate --sensor both``."""
+    if short:
+        return {}, []
+    reports, rows = {}, []
+    for sensor in ("load_cells", "spoke_plate"):
+        r = RunCalibration(CalibrationRunConfig(sensor=sensor, short=True, workers=1), out / "calibration" / sensor,
+                           progress=False)  # fmt: skip
+        reports[sensor] = {"validation": r["validation"], "tilt_aware": r["tilt_aware"]}
+        v, t = r["validation"], r["tilt_aware"]
+        c = t["compliance_rad_per_Nm"]
+        fmt = lambda d: " | ".join(f"{d[k]:.3f}" for k in ("f_Bz", "M_Bx", "M_By"))  # noqa: E731
+        sets = " + ".join(r["calibration_sets"])
+        rows.append(f"| {sensor} | rigid eq. 15 (corrected), {sets} | {fmt(v['rms_error'])} | |")
+        if r["calibration_sets"] != t["calibration_sets"]:
+            rows.append(f"| {sensor} | rigid, grid + extension | {fmt(t['rigid_rms_error'])} | |")
+        rows += [f"| {sensor} | tilt-aware, grid + extension | {fmt(t['rms_error'])} | "
+                 f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
+                 f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
+                 f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
+                 f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
+                 f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
+                 f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |"]
+    lines = [
+        "# Base-sensor calibration floor (Gattringer et al. 2021 §4)",
+        "",
+        "Both sensors calibrated on the reduced grid (q1 in {-90, 0, 90}°, q2 in 15° steps, each pose approached "
+        "from both sides, the base standing loaded before each measurement) plus the payload and elbow/wrist poses; "
+        "held-out RMS error against the plant's true reduced base wrench about the sensing point. The tilt-aware "
+        "reference adds the lean of the arm on the mount's rotational compliance C_Bx, C_By (identified with the "
+        "rest; the mount's design value beside it). The full grid: `basesense calibrate --sensor both`, figures in "
+        "the README.",
+        "",
+        "| sensor | reference, calibration poses | f_Bz [N] | M_Bx [N·m] | M_By [N·m] | C_Bx, C_By [µrad/(N·m)] |",
+        "|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
+    return reports, lines
 
 
 def _table1(summary: dict) -> list[str]:

@@ -24,6 +24,17 @@ Identification forms:
   q1) puts a constant moment on the sensor that eq. (15) omits; the sensor offsets then
   absorb it and every later estimate is off by it (3 N·m for the TX90L model). It is
   added from the robot model, like m_rob (``static_moment``).
+- tilt-aware reference (``TiltColumns``, ``IdentifySensorTiltAware``): eq. (15) takes the base as
+  rigid. The mount turns under the arm's moment by θ = diag(C_Bx, C_By) M_Co [rad], and in the
+  tilted base every weight above the sensing element leans: a mass m at height z above Bs adds
+  m g z θ to the moment about Bs (first order). τ2 is measured in the tilted base, so it already
+  holds the lean of the links beyond joint 2 about the joint-2 axis; what it misses is their lean
+  at the height z_J2 of that axis and the lean of the base link and link 1. In the frame turning
+  with q1 that gives ΔM_lat = g Z_lat θ_lat and ΔM_reach = g Z_reach θ_reach with
+  Z_lat = Σ m z over everything above the element and Z_reach = Σ_{base, link 1} m z + m_distal z_J2
+  [kg·m] (from the robot model, like m_rob). The two compliances C_Bx, C_By [rad/(N·m)] are
+  identified with the rest; the moment they multiply is the reference's own, so the fit iterates
+  on it (the correction is ~0.1 % of M: two or three passes).
 - static model along a path, eqs. (20)-(21), with an intercept: h_B,red = S rᴮᴱ + h0.
 
 Solver: ``SolveLeastSquares``, SVD of the column-equilibrated regressor with a stated
@@ -210,6 +221,8 @@ LOAD_CELL_NAMES = ["k_w1", "d_w1", "k_w2", "d_w2", "k_w3", "d_w3"]
 PLATE_NAMES = [name for r, off in ((1, "f_Bz_off"), (2, "M_Bx_off"), (3, "M_By_off"))
                for name in [f"S_m{r}{c}" for c in range(1, 5)] + [off]]  # fmt: skip
 OFFSET_NAMES = ["M_x_off", "M_y_off"]
+#: The tilt-aware reference's parameters: the mount's rotational compliance about x and y of B [rad/(N·m)].
+TILT_NAMES = ["C_Bx", "C_By"]
 
 
 def PlateCalibration(parameters) -> dict:
@@ -274,8 +287,8 @@ class SensorCalibration:
 
 
 def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_columns: np.ndarray,
-                   theta1: np.ndarray | None = None, corrected: bool = True,
-                   rcond: float = RCOND) -> SensorCalibration:  # fmt: skip
+                   theta1: np.ndarray | None = None, corrected: bool = True, rcond: float = RCOND,
+                   tilt_columns: np.ndarray | None = None) -> SensorCalibration:  # fmt: skip
     """Solves eq. (17): Q̄ = [Θ | -offset columns] (p, M_off) for one sensor.
 
     Args:
@@ -285,6 +298,8 @@ def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_col
         reference, offset_columns: From ``ReferenceWrench``.
         corrected: False drops the M_y,off column (the paper's eq. 15 as printed).
         rcond: Singular-value cut-off.
+        tilt_columns: From ``TiltColumns`` (3N x 2): the base wrench gains ``tilt_columns @ (C_Bx, C_By)`` and
+            the two compliances are identified with the rest (``TILT_NAMES``, after the offsets).
 
     Raises:
         CalibrationError: rank deficiency (names the combinations), unknown sensor.
@@ -298,9 +313,12 @@ def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_col
     else:
         raise CalibrationError(f"sensor: '{sensor}' is not one of load_cells, spoke_plate")
     cols = offset_columns if corrected else offset_columns[:, :1]
+    names += OFFSET_NAMES[: cols.shape[1]]
+    if tilt_columns is not None:
+        cols = np.hstack([cols, np.asarray(tilt_columns, float)])
+        names += TILT_NAMES
     # The base wrench is Q̄ + cols·M_off, and Θ p equals it: Q̄ = Θ p - cols·M_off.
     A = np.hstack([Theta, -cols])
-    names += OFFSET_NAMES[: cols.shape[1]]
     C = fixed = None
     if sensor == "spoke_plate":
         f_ref = np.asarray(reference, float)[0::3]
@@ -312,9 +330,95 @@ def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_col
                 "f_Bz of the reference is the same in every pose; add poses with known payloads at the tool"
             )  # fmt: skip
         C, fixed = PlateSaddleConstraints()
-        C = C[:, : A.shape[1]]
+        C = np.hstack([C, np.zeros((3, A.shape[1] - C.shape[1]))]) if A.shape[1] > C.shape[1] else C[:, : A.shape[1]]
     fit = SolveLeastSquares(A, reference, names, rcond=rcond, fixed_combinations=C, fixed_names=fixed)
     return SensorCalibration(sensor, fit, corrected)
+
+
+def TiltColumns(q1: np.ndarray, moment_B: np.ndarray, heights: np.ndarray, f_Bz: np.ndarray | None = None,
+                p_CoBs_B=(0.0, 0.0, 0.0), g: float = GRAVITY) -> np.ndarray:  # fmt: skip
+    """The base wrench's change per unit rotational compliance of the mount, stacked like ``ReferenceWrench``.
+
+    Args:
+        q1: Joint-1 angles [rad] (N).
+        moment_B: (M_Bx, M_By) the arm exerts about Bs, in B [N·m] (N x 2): the reference's own.
+        heights: (Z_lat, Z_reach) [kg·m] per pose (N x 2), see the module docstring.
+        f_Bz: The vertical force on the sensor [N] (N), needed when the mount's elastic centre Co is off the
+            vertical through Bs (the tilt follows the moment about Co).
+        p_CoBs_B: Bs from Co, in B [m].
+        g: Gravity [m/s²].
+
+    Returns:
+        (3N x 2): the base wrench gains ``columns @ (C_Bx, C_By)`` [N·m per rad/(N·m)]; the f_Bz rows are 0.
+
+    Example:
+        >>> import numpy as np
+        >>> from basesense.systems.calibration import TiltColumns
+        >>> T = TiltColumns([0.0], [[0.0, 300.0]], [[80.0, 54.0]])  # reach moment 300 N·m along +y of B
+        >>> round(float(T[2, 1] * 2e-6), 4)  # 2 µrad/(N·m): 9.81 · 54 kg·m · 6e-4 rad
+        0.3178
+    """
+    q1 = np.asarray(q1, float).ravel()
+    M = np.atleast_2d(np.asarray(moment_B, float)).copy()
+    Z = np.atleast_2d(np.asarray(heights, float))
+    d = np.asarray(p_CoBs_B, float)
+    if f_Bz is not None and np.any(d[:2] != 0.0):
+        fz = np.asarray(f_Bz, float).ravel()
+        M = M + np.column_stack([d[1] * fz, -d[0] * fz])  # the moment about Co
+    c, s = np.cos(q1), np.sin(q1)
+    out = np.zeros((3 * q1.size, 2))
+    for j in range(2):
+        theta = np.zeros_like(M)
+        theta[:, j] = M[:, j]  # the tilt per unit C_Bj [rad per rad/(N·m)]
+        lat, reach = c * theta[:, 0] + s * theta[:, 1], -s * theta[:, 0] + c * theta[:, 1]
+        d_lat, d_reach = g * Z[:, 0] * lat, g * Z[:, 1] * reach
+        out[1::3, j], out[2::3, j] = c * d_lat - s * d_reach, s * d_lat + c * d_reach
+    return out
+
+
+def IdentifySensorTiltAware(sensor: str, u: np.ndarray, reference: np.ndarray, offset_columns: np.ndarray,
+                            q1: np.ndarray, heights: np.ndarray, theta1: np.ndarray | None = None,
+                            p_CoBs_B=(0.0, 0.0, 0.0), compliance=None, rcond: float = RCOND,
+                            iterations: int = 20, tol: float = 1e-9) -> SensorCalibration:  # fmt: skip
+    """``IdentifySensor`` with the tilt-aware reference: also identifies the mount's compliance (C_Bx, C_By), or
+    takes it as known.
+
+    The tilt multiplies the reference moment, which holds the unknown offsets, so the fit is repeated with the
+    moment of the previous pass (starting from the rigid fit) until the offsets change by less than ``tol``
+    relative; the correction is ~0.1 % of the moment, so it converges in a few passes.
+
+    Args:
+        sensor, u, reference, offset_columns, theta1, rcond: As ``IdentifySensor`` (corrected eq. 15).
+        q1: Joint-1 angles of the poses [rad] (N).
+        heights: (Z_lat, Z_reach) per pose [kg·m] (N x 2) (``TiltColumns``).
+        p_CoBs_B: Bs from the mount's elastic centre Co, in B [m].
+        compliance: (C_Bx, C_By) [rad/(N·m)] known from the mount's design (its FE or beam model, the cells'
+            datasheet): the lean joins the reference and only the sensor and the offsets are fitted (the
+            result's names then hold no ``TILT_NAMES``). None identifies them.
+
+    Raises:
+        CalibrationError: as ``IdentifySensor``; or the passes do not converge.
+    """
+    Q = np.asarray(reference, float).ravel()
+    f_Bz = Q[0::3]
+    cal = IdentifySensor(sensor, u, Q, offset_columns, theta1, rcond=rcond)
+    m_off = cal.fit.parameters[-2:]
+    tilt = np.zeros((Q.size, 2))
+    known = compliance is not None
+    C = np.asarray(compliance, float) if known else np.zeros(2)
+    for _ in range(int(iterations)):
+        moment = (Q + offset_columns @ m_off + tilt @ C).reshape(-1, 3)[:, 1:]
+        tilt = TiltColumns(q1, moment, heights, f_Bz, p_CoBs_B)
+        if known:
+            cal = IdentifySensor(sensor, u, Q + tilt @ C, offset_columns, theta1, rcond=rcond)
+            new_off = cal.fit.parameters[-2:]
+        else:
+            cal = IdentifySensor(sensor, u, Q, offset_columns, theta1, rcond=rcond, tilt_columns=tilt)
+            new_off, C = cal.fit.parameters[-4:-2], cal.fit.parameters[-2:]
+        if np.max(np.abs(new_off - m_off)) <= tol * max(1.0, np.max(np.abs(new_off))):
+            return cal
+        m_off = new_off
+    raise CalibrationError(f"tilt-aware reference: the offsets did not converge in {iterations} passes")
 
 
 def FitStaticPathModel(r_BE: np.ndarray, h_red: np.ndarray, rcond: float = RCOND) -> LeastSquaresResult:

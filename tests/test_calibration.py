@@ -14,27 +14,32 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
 from basesense.diagrams.studies.calibration_run import (
     BaseStaticMoment,
     CalibrationRunConfig,
     PayloadLateralOffset,
     ReachSign,
     RunCalibration,
+    TiltHeights,
 )
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
-from basesense.plants.chain_kinematics import arm_com
+from basesense.plants.chain_kinematics import arm_com, rot_axis
 from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
+from basesense.plants.station import MakeStation
 from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
 from basesense.systems.calibration import (
     GRAVITY,
     CalibrationError,
     FitStaticPathModel,
     IdentifySensor,
+    IdentifySensorTiltAware,
     IllConditionedWarning,
     PredictStaticPathModel,
     ReferenceWrench,
     SolveLeastSquares,
+    TiltColumns,
 )
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig, LoadCellBridges
 from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
@@ -180,6 +185,108 @@ def _cells_args(poses, s, m0):
     u, q1, t2, mp, _ = _dataset(poses, lambda h: _cells_voltages(h, bridges, mount))
     Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, s, m0)
     return u, Q, cols, mount.theta1()
+
+
+def _tilted_base(q, payload, compliance, depth):
+    """(h_B at Bo in B, τ2, M about Bs in B) of the arm on a base that turns by θ = C ⊙ M_Bs, numpy only.
+
+    The exact lean, solved by fixed-point iteration: the arm's weight is taken in the turned base frame and the
+    joint-2 holding torque from the potential energy there; nothing of the tilt-aware reference's first-order
+    model (its heights Z_lat, Z_reach) is used.
+    """
+    extra = [("tcp", payload, TOOL_COM)] if payload > 0 else None
+    theta, X = np.zeros(3), np.eye(4)
+    for _ in range(60):
+        a = np.linalg.norm(theta)
+        X[:3, :3] = rot_axis(theta / a, a) if a > 0 else np.eye(3)
+        m, p = arm_com(SPEC, q, X, extra)
+        weight = np.array([0.0, 0.0, -m * GRAVITY])
+        f_B, tau_B = X[:3, :3].T @ weight, X[:3, :3].T @ np.cross(p, weight)
+        M_Bs = tau_B + np.cross([0.0, 0.0, depth], f_B)
+        new = np.array([compliance[0] * M_Bs[0], compliance[1] * M_Bs[1], 0.0])
+        if np.max(np.abs(new - theta)) < 1e-15:
+            break
+        theta = new
+    h, e2 = 1e-6, np.array([0, 1e-6, 0, 0, 0, 0])
+    tau2 = m * GRAVITY * (arm_com(SPEC, q + e2, X, extra)[1][2] - arm_com(SPEC, q - e2, X, extra)[1][2]) / (2 * h)
+    return np.concatenate([tau_B, f_B]), tau2, M_Bs
+
+
+def test_the_tilt_aware_reference_recovers_the_cells_and_the_compliance_of_a_tilting_base():
+    """On a base that turns under the arm's moment by the cells' own compliance (2.3 and 1.7 µrad/(N·m)), the rigid
+    eq. (15) biases the gains by 0.1 % and misreads held-out poses by 0.4 N·m; the tilt-aware reference recovers
+    gains and compliance and leaves the second-order rest (θ² ~ 1e-6 of M)."""
+    bridges, mount = LoadCellBridgeConfig(seed=4, cross_sensitivity=0.0), LoadCellMountConfig()
+    compliance, depth = 1.0 / mount.stiffness().diagonal()[3:5], -mount.p_BoBs_B()[2]
+    assert np.allclose(mount.p_BoCo_B(), mount.p_BoBs_B())  # the cells tilt about Bs itself
+
+    def dataset(poses):
+        data = [_tilted_base(q, mp, compliance, depth) for q, mp in poses]
+        u = np.array([_cells_voltages(h, bridges, mount) for h, _, _ in data])
+        return u, np.array([q[0] for q, _ in poses]), np.array([d[1] for d in data]), data
+
+    poses = [(q, 0.0) for q in _paper_grid(5.0)] + list(_extension())
+    u, q1, t2, _ = dataset(poses)
+    mp = np.array([m for _, m in poses])
+    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, ReachSign("tx90l"), BaseStaticMoment("tx90l"),
+                              PayloadLateralOffset("tx90l"))  # fmt: skip
+    rigid = IdentifySensor("load_cells", u, Q, cols, mount.theta1())
+    heights = TiltHeights([{"q": q, "payload_mass": m} for q, m in poses], mount.p_BoBs_B())
+    tilt = IdentifySensorTiltAware("load_cells", u, Q, cols, q1, heights, mount.theta1())
+    k_true = bridges.true_calibration()["k_w"]
+    assert np.max(np.abs(rigid.fit.parameters[0:6:2] / k_true - 1)) > 5e-4
+    np.testing.assert_allclose(tilt.fit.parameters[0:6:2], k_true, rtol=1e-5)
+    np.testing.assert_allclose([tilt.parameter("C_Bx"), tilt.parameter("C_By")], compliance, rtol=5e-3)
+    rng = np.random.default_rng(1)
+    held = [(np.radians(rng.uniform([-150, 0, -50, -80, -50, -80], [150, 70, 70, 80, 50, 80])), m)
+            for m in rng.uniform(0, 5, 10)]  # fmt: skip
+    uh, _, _, data = dataset(held)
+    truth = np.array([[h[5], M[0], M[1]] for h, _, M in data])
+    assert np.max(np.abs(rigid.reduced_wrench(uh, mount.theta1()) - truth)) > 0.2
+    assert np.max(np.abs(tilt.reduced_wrench(uh, mount.theta1()) - truth)) < 2e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
+def test_the_tilt_aware_reference_explains_the_plants_reach_moment(sensor):
+    """Reaching out from q2 = 0 to 1.4 rad (q1 = 0) raises the reach moment by ~313 N·m. On the plant's compliant
+    mount its change differs from s Δτ2 (the rigid eq. 15, offsets cancel) by the lean: 0.28 N·m on the cells,
+    0.66 N·m on the plate. The tilt-aware columns with the mount's true compliance (1/k_rx, 1/k_ry of its design)
+    account for it to 0.01 N·m (the rest: the 0.5 s window's residual sway, below the calibration's noise floor)."""
+    runs = []
+    for q2 in (0.0, 1.4):
+        s = CalibrationPoseScenario(q=[0.0, q2, 0.0, 0.0, 0.0, 0.0], settle_time=1.2, average_time=0.5)
+        s.station.mount, s.station.friction_enabled = sensor, False
+        runs.append(RunCalibrationPose(s))
+    mount = getattr(s.station, sensor)
+    top = MakeStation(s.station_config()).mount.top_body
+    poses = [{"q": [0.0, q2, 0.0, 0.0, 0.0, 0.0], "payload_mass": 0.0} for q2 in (0.0, 1.4)]
+    heights = TiltHeights(poses, mount.p_BoBs_B(), top.default_mass(), top.default_com())
+    M = np.array([[r["true_M_Bx"], r["true_M_By"]] for r in runs])
+    lean = TiltColumns([0.0, 0.0], M, heights) @ (1.0 / mount.stiffness().diagonal()[3:5])
+    change = M[1, 1] - M[0, 1]
+    rigid = ReachSign("tx90l") * (runs[1]["true_joint_torque_2"] - runs[0]["true_joint_torque_2"])
+    assert change == pytest.approx(313.0, abs=2.0)
+    assert abs(rigid - change) > 0.2
+    assert abs(rigid + lean[5] - lean[2] - change) < 0.01
+
+
+@pytest.mark.slow
+def test_a_calibration_pose_starts_on_a_loaded_base_and_reads_it_settled():
+    """The measurement window (0.5 s after a 0.3 s approach) reads the base at rest: averaged over the two
+    approaches, as the calibration does, the window's true lateral and reach moments are within 0.1 N·m of
+    those 3 s later (about the injected noise's share of the fitted moments, 0.06 N·m). Started on an undeflected
+    mount, the plate's 8 Hz lateral sway was still 4 N·m off in that window."""
+    diff = []
+    for approach in (-1.0, 1.0):
+        read = []
+        for settle in (0.5, 3.0):
+            s = CalibrationPoseScenario(q=[0.3, 0.0, 0.2, 0.0, 0.0, 0.0], approach=approach, settle_time=settle)
+            s.station.mount = "spoke_plate"
+            m = RunCalibrationPose(s)
+            read.append([m["true_M_Bx"], m["true_M_By"]])
+        diff.append(np.subtract(*read))
+    assert np.all(np.abs(np.mean(diff, axis=0)) < 0.1)
 
 
 def test_static_path_model_with_intercept_is_exact_on_an_affine_field():

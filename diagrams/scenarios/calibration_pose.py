@@ -4,10 +4,18 @@ The TX90L (or PUMA) on its instrumented mount starts ``approach_offset`` away fr
 target on joints 2 and 3 (below it for ``approach = -1``, above for ``+1``, at it for 0),
 moves there under the joint PD in ``move_time``, settles, and averages over the last
 ``average_time``: the bridge voltages (load cells or plate, through their electronics),
-the measured joint-2 motor torque, and the ground truth next to them (true base wrench
-at Bo in B, true transmitted joint-2 torque, TCP position in B). Approaching a pose from
+the measured joint-2 motor torque, and the ground truth next to them (true reduced base
+wrench about the sensing point Bs the sensor's moments are about, in B; true transmitted
+joint-2 torque, TCP position in B). Approaching a pose from
 both sides and averaging is how a real calibration handles the friction that makes the
 held motor torque differ from the gravity torque.
+
+The base starts loaded (``mount_at_rest``): a robot stands deflected on its mount before any
+measurement. Started undeflected, the mount drops under the arm's weight and its lateral modes
+(8.3 Hz on the plate, 10.3 Hz on the cells, about 3 % damping) still ring in the averaging
+window: at q2 = 0 the window's mean lateral moment was 3.8-4.4 N·m off its settled value on the
+plate, and it was most of the first runs' calibration floor (issue 18, item 4;
+``tests/test_calibration.py``).
 
 Registered as the ``calibration_pose`` scenario, so the sweep engine runs the many poses
 of a calibration in parallel, resumably (``diagrams/studies/calibration_run.py``).
@@ -66,6 +74,8 @@ class CalibrationPoseScenario:
         load_cell_bridges: Load-cell electronics (``seed`` = the physical sensor).
         strain_gauge_plate: Plate electronics.
         speed_limit: Joint speed [rad/s] that means divergence.
+        mount_at_rest: Start the mount deflected to its static equilibrium at the start pose (see
+            above); False starts it undeflected (the first runs' protocol).
     """
 
     station: StationConfig = field(default_factory=_default_station)
@@ -80,6 +90,7 @@ class CalibrationPoseScenario:
     load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
     strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
     speed_limit: float = 2.0
+    mount_at_rest: bool = True
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -169,7 +180,7 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
     station, log = hd["station"], hd["log"]
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
-    station.SetInitialState(ctx, scenario.start())
+    station.SetInitialState(ctx, scenario.start(), mount_at_rest=bool(scenario.mount_at_rest))
     speeds = diagram.GetSubsystemByName("station").GetOutputPort("joint_state")
     monitor = MonitorDivergence(sim, diagram, 1e3, check_every=10,
                                 watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
@@ -184,6 +195,10 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
 
     u = window("voltages").mean(axis=1)
     w = window("true_base_wrench").mean(axis=1)
+    # The truth about Bs, as the sensor reads it: M_Bs = M_Bo + (Bo - Bs) × f; on the cells the tilted base's
+    # horizontal weight (~0.7 N at a 350 N·m reach moment) is 0.035 N·m there.
+    d = -scenario.station_config().mount_config().p_BoBs_B()[2]
+    w[0], w[1] = w[0] - d * w[4], w[1] + d * w[3]
     x = window("joint_state").mean(axis=1)
     plant = station.plant
     pctx = plant.GetMyContextFromRoot(ctx)

@@ -38,8 +38,10 @@ from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar
 from basesense.systems.calibration import (
     GRAVITY,
+    TILT_NAMES,
     FitStaticPathModel,
     IdentifySensor,
+    IdentifySensorTiltAware,
     LoadCellRegressor,
     PlateRegressor,
     PlateSaddleConstraints,
@@ -139,6 +141,45 @@ def PayloadLateralOffset(arm: str = "tx90l", p_TcpPayload=(0.0, 0.0, 0.05)) -> f
     if abs(ys[0] - ys[1]) > 1e-9:
         raise ConfigError(f"{arm}: the TCP leaves the arm's plane as q2, q3, q5 change ({ys})")
     return float(ys[0])
+
+
+def TiltHeights(poses: list, p_BoBs_B, top_mass: float = 0.0, p_BoTopcm_B=(0.0, 0.0, 0.0), arm: str = "tx90l",
+                p_TcpPayload=(0.0, 0.0, 0.05)) -> np.ndarray:  # fmt: skip
+    """(Z_lat, Z_reach) [kg·m] of the tilt-aware reference per pose (``basesense.systems.calibration``).
+
+    From the arm spec (numpy forward kinematics, as ``ReachSign``): Z_lat = Σ m z over the links, the gripper,
+    the pose's payload and the mount's top body, heights z above the sensing point Bs; Z_reach the same sum with
+    every body beyond joint 2 taken at the height of the joint-2 axis.
+
+    Args:
+        poses: Entries {"q": 6 angles [rad], "payload_mass": kg}.
+        p_BoBs_B: The sensing point from Bo [m].
+        top_mass, p_BoTopcm_B: The mount's top body above the sensing element [kg, m].
+        p_TcpPayload: The payload's COM in the TCP frame [m].
+    """
+    spec = arm_spec(arm)
+    z_s = float(np.asarray(p_BoBs_B, float)[2])
+    proximal = {spec.base.name, spec.links[0].name}
+    proximal |= {f.name for f in spec.fixed_frames if f.parent in proximal}
+    bodies = [(spec.base.name, spec.base)] + [(link.name, link) for link in spec.links]
+    bodies += [(f.name, f.link) for f in spec.fixed_frames if f.link is not None]
+    z_top = top_mass * (float(np.asarray(p_BoTopcm_B, float)[2]) - z_s)
+    out = []
+    for e in poses:
+        X = link_poses(spec, np.asarray(e["q"], float), np.eye(4))
+        z_j2 = X[spec.links[1].name][2, 3] - z_s  # the joint-2 axis passes through link 2's origin
+        z_lat = z_reach = z_top
+        for name, link in bodies:
+            z = (X[name][:3, :3] @ link.p_LoLcm_L + X[name][:3, 3])[2] - z_s
+            z_lat += link.mass * z
+            z_reach += link.mass * (z if name in proximal else z_j2)
+        mp = float(e.get("payload_mass", 0.0))
+        if mp:
+            X_t = X[spec.tcp]
+            z_lat += mp * ((X_t[:3, :3] @ np.asarray(p_TcpPayload, float) + X_t[:3, 3])[2] - z_s)
+            z_reach += mp * z_j2
+        out.append((z_lat, z_reach))
+    return np.array(out)
 
 
 def CalibrationPoses(config: CalibrationRunConfig) -> dict:
@@ -338,6 +379,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         except Exception as e:
             report["paper_grid_only"] = str(e)
     report["true_sensor"] = _true_sensor(config)
+    tilt = _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, theta1)
     # Validation against the plant's truth on held-out poses.
     val = sets["val"]
     pred = cal.reduced_wrench(val["u"], theta1)
@@ -351,6 +393,11 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "rms_error_percent_of_range": dict(zip(COMPONENTS, (100 * np.sqrt(np.mean(err**2, axis=0)) / rng_comp).tolist(),
                                                strict=True)),  # fmt: skip
     }
+    report["tilt_aware"] = {k: v for k, v in tilt.items() if k not in ("cal", "rigid", "design")}
+    for key, fit in (("rms_error", tilt["cal"]), ("rigid_rms_error", tilt["rigid"]),
+                     ("design_compliance_rms_error", tilt["design"])):  # fmt: skip
+        e_t = fit.reduced_wrench(val["u"], theta1) - val["truth"]
+        report["tilt_aware"][key] = dict(zip(COMPONENTS, np.sqrt(np.mean(e_t**2, axis=0)).tolist(), strict=True))
     if uncorrected is not None:
         e_unc = uncorrected.reduced_wrench(val["u"], theta1) - val["truth"]
         rms_unc = np.sqrt(np.mean(e_unc**2, axis=0)).tolist()
@@ -391,6 +438,39 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
     _plot_path(out, h_path, PredictStaticPathModel(static, path["tcp"]), path["truth"])
     return report
+
+
+def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, theta1) -> dict:
+    """The tilt-aware reference on the grid and the extension poses: the compliance identified, and taken from the
+    mount's design (its 1/k_rx, 1/k_ry); beside them the rigid reference on the same poses.
+
+    On the load cells' paper grid alone the compliance is barely identified (on the first runs its standard errors
+    exceeded the values): there the payload is 0, so Z_reach is the same in every pose and f_Bz is constant, and
+    the lean is close to a scale of the reach moment. The extension poses vary both. What limits it even then is
+    the held joint-2 torque's friction scatter (0.23 N·m RMS after averaging both approaches, the size of the
+    lean itself over the grid).
+    """
+    use = ["grid", "extension"]
+    cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1")}
+    payload = np.concatenate([payload_of[g] for g in use])
+    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, payload, s, m0, y_pay)
+    mount = getattr(_base_scenario(config).station, config.sensor)
+    top = st.mount.top_body
+    heights = TiltHeights([e for g in use for e in poses[g]], mount.p_BoBs_B(), top.default_mass(),
+                          top.default_com())  # fmt: skip
+    p_CoBs_B = mount.p_BoBs_B() - mount.p_BoCo_B()
+    rigid = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1)
+    cal = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B)
+    k_rot = mount.stiffness().diagonal()[3:5]
+    design = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B,
+                                     compliance=1.0 / k_rot)  # fmt: skip
+    i = [cal.fit.names.index(n) for n in TILT_NAMES]
+    return {"calibration_sets": use, "fit": cal.fit.as_dict(), "cal": cal, "rigid": rigid, "design": design,
+            "compliance_rad_per_Nm": {"identified": cal.fit.parameters[i].tolist(),
+                                      "standard_error": cal.fit.standard_errors[i].tolist(),
+                                      "mount_true": (1.0 / k_rot).tolist()},
+            "heights_kg_m": {"Z_lat_range": [float(heights[:, 0].min()), float(heights[:, 0].max())],
+                             "Z_reach_range": [float(heights[:, 1].min()), float(heights[:, 1].max())]}}  # fmt: skip
 
 
 def _true_sensor(config: CalibrationRunConfig) -> dict:
