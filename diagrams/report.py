@@ -202,8 +202,9 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
         "from both sides, the base standing loaded before each measurement) plus the payload and elbow/wrist poses; "
         "held-out RMS error against the plant's true reduced base wrench about the sensing point. The tilt-aware "
         "reference adds the lean of the arm on the mount's rotational compliance C_Bx, C_By (identified with the "
-        "rest; the mount's design value beside it). The full grid: `basesense calibrate --sensor both`, figures in "
-        "the README.",
+        "rest; the mount's design value beside it). With a fifth of the full grid's poses the held joint-2 "
+        "torque's friction scatter averages out less, so these floors sit above the full grid's; those are "
+        "`basesense calibrate --sensor both`, in the README.",
         "",
         "| sensor | reference, calibration poses | f_Bz [N] | M_Bx [N·m] | M_By [N·m] | C_Bx, C_By [µrad/(N·m)] |",
         "|---|---|---|---|---|---|",
