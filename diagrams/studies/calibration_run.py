@@ -7,7 +7,9 @@
    q2. Held-out validation poses (seeded, all six joints and payloads) are never fitted.
 2. Measurements: ``calibration_pose`` through the sweep engine (parallel, resumable).
 3. Identification (``systems/calibration.py``) with the corrected eq. (15) and, for
-   comparison, the uncorrected one on the same data.
+   comparison, the uncorrected one on the same data; beside them (``tilt_aware`` in the
+   metrics) the tilt-aware reference on the grid and extension poses, with the mount's
+   compliance identified and with its design value.
 4. Validation against the plant's true base wrench on the held-out poses; the error
    predicted from the injected noise alone (bridge noise and quantization, motor-torque
    noise), propagated through the fit; the friction bias of the held motor torque.
@@ -447,8 +449,8 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
     On the load cells' paper grid alone the compliance is barely identified (on the first runs its standard errors
     exceeded the values): there the payload is 0, so Z_reach is the same in every pose and f_Bz is constant, and
     the lean is close to a scale of the reach moment. The extension poses vary both. What limits it even then is
-    the held joint-2 torque's friction scatter (0.23 N·m RMS after averaging both approaches, the size of the
-    lean itself over the grid).
+    the held joint-2 torque's friction scatter (0.23-0.33 N·m RMS after averaging both approaches, the size of
+    the lean itself over the grid).
     """
     use = ["grid", "extension"]
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1")}
