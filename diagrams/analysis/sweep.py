@@ -463,9 +463,15 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         bar.update(1)
 
     def submit(pid):
-        attempts[pid] += 1
         seed = PointSeed(spec.seed, pid)
-        fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
+        try:
+            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
+        except BrokenProcessPool:
+            # A worker died after the last result was read (the pool breaks between wait and submit under
+            # load): this point never ran, so it uses no attempt; the ones in flight do, as below.
+            rebuild_broken_pool()
+            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
+        attempts[pid] += 1
         pending[fut] = pid
 
     retries: list = []  # points whose worker died: rerun one at a time, so a crash names its point
@@ -476,6 +482,15 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         else:
             write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid],
                               {"status": "failed", "message": message}))  # fmt: skip
+
+    def rebuild_broken_pool():
+        for fut, pid in pending.items():
+            if fut.done() and not fut.cancelled() and fut.exception() is None:  # finished before the break
+                write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid], fut.result()))
+            else:  # every other future of a broken pool fails; each used an attempt
+                requeue_or_fail(pid, "worker died twice")
+        pending.clear()
+        ex.rebuild()
 
     interrupted = False
     try:
@@ -498,10 +513,7 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
                     continue
                 write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid], result))
             if broken:
-                for pid in pending.values():  # every future of a broken pool fails; each used an attempt
-                    requeue_or_fail(pid, "worker died twice")
-                pending.clear()
-                ex.rebuild()
+                rebuild_broken_pool()
     except KeyboardInterrupt:
         interrupted = True
         raise
