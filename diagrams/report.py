@@ -62,12 +62,13 @@ def _progress(message: str) -> None:
 
 
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
-    """Runs the static scenario for both arms on every mount, the BSC triangle and the tool change; writes report.md.
+    """Runs the static scenario for both arms on every mount, the BSC triangle, the tool change, the stability table and
+    the calibration floor of both base sensors (reduced grid); writes report.md.
 
     Args:
         out: Output folder (created).
-        short: Short settling (1 s instead of 8 s), a 5 s triangle instead of 20 s and one insertion instead of
-            the tool-change cycle and envelope, for tests.
+        short: Short settling (1 s instead of 8 s), a 5 s triangle instead of 20 s, one insertion instead of
+            the tool-change cycle and envelope, and no calibration, for tests.
 
     Returns:
         The metrics of every run, keyed "arm/mount".
