@@ -1,4 +1,4 @@
-"""Published kinematic and inertial parameters of the two arms, as plain numbers.
+"""Published kinematic and inertial parameters of the arms, as plain numbers.
 
 This module is the single source of the numbers that go into ``plants/models/*.urdf``
 (``plants/models/generate_urdfs.py`` writes the URDFs from it) and into the numpy forward
@@ -15,6 +15,8 @@ Example:
     >>> spec = arm_spec("tx90l")
     >>> len(spec.joints), spec.tcp
     (6, 'tcp')
+    >>> arm_spec("icub").ft_sensor  # the iCub's F/T sensor is built into its upper arm
+    'upper_arm'
 
 PUMA 560 (Corke & Armstrong-Hélouvry 1994 consensus set, standard DH, as in
 robotics-toolbox-python ``models/DH/Puma560.py``):
@@ -69,6 +71,30 @@ Stäubli TX90L:
   values for J1, J4, J5 (25 N·m needed), J6 and set J2 and J3 to 1.5 times the largest static gravity
   torque over the calibration grid with the gripper and a 5 kg tool, rounded up to
   10 N·m (computed in ``plants/models/generate_urdfs.py`` and checked by a test).
+
+iCub right arm (the iCub arm paper's testbed), on a rigid stand:
+
+- Kinematics and inertias [OSS]: robotology/icub-models, ``iCub/robots/iCubGenova04/model.urdf``
+  (a CAD export of a real iCub; its Gazebo models pad the shoulder inertias to 0.01 kg·m², this
+  one does not). The numbers below are that file's, frame for frame: the link frames are iCub's,
+  so q is iCub's joint convention. The base link is the iCub's ``root_link`` frame (z up, x back,
+  y to the robot's right) with the torso locked at zero and the chest's mass on it; joint 1's
+  origin is the chest's ``r_shoulder_pitch`` joint composed with the torso chain at zero.
+- Six joints of the seven: shoulder pitch, roll, yaw (joints 1-3), elbow (4), wrist
+  pronosupination (5) and pitch (6). The wrist yaw is locked at zero and the hand welded to the
+  wrist: the paper's experiments hold the wrist, and its joint torque sensors are on joints 1-4.
+- The six-axis F/T sensor sits between the shoulder and the elbow, as on the robot: the fixed
+  joint ``upper_arm_weld`` (the file's ``r_arm_ft_sensor``) between link 3 (``r_shoulder_3``) and
+  the upper arm, whose frame is the sensor frame. ``ArmSpec.ft_sensor`` names it; the station
+  reads it like an inserted chain sensor (``true_chain_sensor_wrench``).
+- The TCP is the file's ``r_hand_dh_frame`` (the palm frame of iCub's kinematics).
+- Drives [EST]: the file gives no gear ratios, rotor inertias, effort or speed limits (it writes
+  50000). Gear 100 (harmonic drives of this size); rotor inertia 3e-6 kg·m² (a frameless motor
+  of ~50 mm); effort limits three times the largest static torque with a 1 kg load at the TCP
+  over the joint limits, rounded up (7.5, 7.5, 3.5, 3.1, 0.7, 0.8 N·m over 20000 random poses
+  give 24, 24, 12, 10, 2.5, 2.5 N·m); speed limit 4 rad/s (the paper's 180 deg/s elbow motion
+  fits); viscous friction 0.05 N·m·s/rad. None of them enters the paper's figures,
+  which compare torque estimates against the torques the joints transmit.
 """
 
 from __future__ import annotations
@@ -156,14 +182,22 @@ class FixedFrameSpec:
 class ArmSpec:
     """A 6-axis arm: links, joints and fixed frames, base link first.
 
+    A joint's parent may be a fixed frame that carries a body (the iCub's elbow hangs from its upper
+    arm, welded to link 3 through the F/T sensor).
+
     Attributes:
-        name: Arm name (``puma560`` or ``tx90l``).
+        name: Arm name (``puma560``, ``tx90l`` or ``icub``).
         base: Base link.
         links: Moving links 1..6.
         joints: Joints 1..6.
         fixed_frames: Flange, gripper and TCP frames.
         flange: Name of the flange frame (tool mounting face).
         tcp: Name of the TCP frame E.
+        ft_sensor: Empty, or the fixed frame whose weld to its parent is a built-in six-axis F/T
+            sensor (the iCub's upper arm): the sensor frame is that frame, and it reads the wrench
+            the proximal side applies to it.
+        model_bodies: Fixed frames whose bodies are links of the arm (not a tool), so that an
+            estimator's model with seeded errors perturbs them like the moving links.
     """
 
     name: str
@@ -173,6 +207,8 @@ class ArmSpec:
     fixed_frames: list[FixedFrameSpec]
     flange: str
     tcp: str
+    ft_sensor: str = ""
+    model_bodies: tuple[str, ...] = ()
 
     def total_mass(self) -> float:
         """Mass of base, links and fixed bodies [kg]."""
@@ -400,11 +436,82 @@ def tx90l_spec() -> ArmSpec:
     return ArmSpec("tx90l", bodies[0], bodies[1:], joints, [flange, grip, tcp], "flange", "tcp")
 
 
-ARM_SPECS = {"puma560": puma560_spec, "tx90l": tx90l_spec}
+# ---------------------------------------------------------------------------- iCub right arm
+
+#: iCubGenova04 ``model.urdf`` [OSS]: (name, parent, xyz [m], rpy [rad], axis) of the six joints in use.
+ICUB_JOINTS = [
+    ("joint_1", "base_link", [-0.0134668, 0.120016, 0.1748], [-1.570796327, 0.0, 2.094395211],
+     [-0.9659259262, 0.0, 0.2588192755]),  # r_shoulder_pitch (composed with the torso at zero)
+    ("joint_2", "link_1", [-0.007580465732, 0.0, 0.01421024636], [-0.2705976116, -0.2526801546, -1.5015568],
+     [-0.258819, 0.0, -0.965926]),  # r_shoulder_roll
+    ("joint_3", "link_2", [-0.02534607132, 2.327504273e-07, -0.005387648065],
+     [-0.2526895462, 0.008518618321, 0.06703988914], [0.9659258439, 0.0, -0.2588189794]),  # r_shoulder_yaw
+    ("joint_4", "upper_arm", [0.0, -0.0224999, 0.07926], [0.0, 1.308997007, 0.0], [0.0, 1.0, 0.0]),  # r_elbow
+    ("joint_5", "link_4", [-0.0384624299, 0.0224999, -0.005223168194], [0.0, 0.0, 0.0],
+     [0.9659258439, 0.0, -0.2588189794]),  # r_wrist_prosup
+    ("joint_6", "link_5", [-0.1035052089, 7e-06, 0.02519770299], [0.0, 0.0, 0.0],
+     [0.2588189794, 0.0, 0.9659258439]),  # r_wrist_pitch
+]  # fmt: skip
+#: Joint limits [rad] of the same file.
+ICUB_QLIM = np.array([[-1.6667894357, 0.1745329252], [0.0, 2.8064894372], [-0.6457718232, 1.3962634016],
+                      [0.2617993878, 1.8500490071], [-1.0471975512, 1.0471975512], [-1.3962634016, 0.4363323130]])
+#: Link inertials [OSS]: (name, mass [kg], COM [m], inertia rpy [rad], (Ixx Iyy Izz Ixy Ixz Iyz) [kg·m²]).
+#: ``base_link`` is the chest, moved into the root frame (torso at zero).
+ICUB_LINKS = [
+    ("base_link", 7.638, [0.0417406, -0.000188619, 0.155091], [0.0, 0.0, 0.0],
+     [0.02605632499, 0.04303248786, 0.04408357255, 0.0001819852299, 0.0004291064091, -2.910753888e-05]),
+    ("link_1", 0.114862, [-0.01226560141, 3.2e-05, -0.003210642904], [0.0, 0.0, 0.0],
+     [2.24541e-05, 2.29582e-05, 1.00116e-05, -1.65173e-08, -3.55626e-06, -6.13337e-08]),  # r_shoulder_1
+    ("link_2", 0.238162, [-0.02141417094, 0.0002717252726, -0.01944023445], [0.0, 0.0, 0.0],
+     [0.000158626, 0.000206526, 0.000104956, -1.12091e-07, 1.02574e-05, 1.19785e-06]),  # r_shoulder_2
+    ("link_3", 0.35913, [-0.02676207669, -7e-06, 0.01469992077], [0.0, 0.0, 0.0],
+     [0.000142333, 0.000197746, 0.000151821, 3.60361e-07, 4.94445e-05, 2.65919e-07]),  # r_shoulder_3
+    ("link_4", 0.267903, [-0.006739129328, 0.0188019, -0.004657692362], [0.0, 0.0, 0.0],
+     [8.13344e-05, 5.86947e-05, 9.68353e-05, 7.36974e-06, -1.04536e-05, 3.92498e-06]),  # r_elbow_1
+    ("link_5", 0.6347, [-0.04043911339, -0.000328, 0.005327334484], [0.0, 0.0, 0.0],
+     [0.000370044, 0.000672279, 0.000553637, -1.65419e-06, 0.00010538, 1.1456e-06]),  # r_forearm
+    ("link_6", 0.0362615, [0.0009861019555, -0.001176, 0.004101327367], [0.0, 0.0, 0.0],
+     [5.57722e-06, 5.29845e-06, 1.87724e-06, -3.10462e-08, -9.44554e-07, -1.59685e-07]),  # r_wrist_1
+    ("upper_arm", 0.745104, [-0.006087, 0.000126, 0.0293121], [0.0, 1.308997007, 0.0],
+     [0.000509527, 0.000668487, 0.000599254, 1.19292e-06, -1.17426e-05, 1.13363e-06]),  # r_upper_arm
+    ("hand", 0.248289, [-0.06466816372, 0.0056002, 0.02268129409], [0.0, 0.0, 0.0],
+     [0.000162381, 0.00043138, 0.00030575, -2.3536e-06, 3.61526e-05, 2.07146e-05]),  # r_hand
+]  # fmt: skip
+#: The F/T sensor frame in link 3 (``r_arm_ft_sensor``) [m, rad] [OSS].
+ICUB_FT_XYZ, ICUB_FT_RPY = [-0.05089730177, 0.0, 0.02916702962], [0.0, -1.308997007, 0.0]
+#: The hand in link 6 (``r_wrist_yaw`` at zero) and the TCP in the hand (``r_hand_dh_frame``) [m, rad] [OSS].
+ICUB_HAND_XYZ = [0.0006341064996, -0.0194999, 0.002366518318]
+ICUB_TCP_XYZ, ICUB_TCP_RPY = [-0.05765429784, -0.0055568, 0.01369383231], [-1.570796327, -0.2617993198, 3.141592654]
+#: Drives [EST], see the module docstring.
+ICUB_EFFORT = np.array([24.0, 24.0, 12.0, 10.0, 2.5, 2.5])
+ICUB_GEAR, ICUB_JM, ICUB_VEL, ICUB_DAMPING = 100.0, 3.0e-6, 4.0, 0.05
+
+
+def icub_spec() -> ArmSpec:
+    """The iCub right arm on a rigid stand (iCubGenova04 model, wrist yaw locked, F/T sensor in the upper arm)."""
+    bodies = {name: LinkSpec(name, m, np.array(com), _inertia_matrix(*inertia), np.array(rpy))
+              for name, m, com, rpy, inertia in ICUB_LINKS}  # fmt: skip
+    joints = [
+        JointSpec(name=name, parent=parent, child=f"link_{i + 1}", p_PJ=np.array(xyz), rpy_PJ=np.array(rpy),
+                  axis=np.array(axis), lower=ICUB_QLIM[i, 0], upper=ICUB_QLIM[i, 1], effort=ICUB_EFFORT[i],
+                  velocity=ICUB_VEL, gear_ratio=ICUB_GEAR, rotor_inertia=ICUB_JM, damping=ICUB_DAMPING)
+        for i, (name, parent, xyz, rpy, axis) in enumerate(ICUB_JOINTS)
+    ]  # fmt: skip
+    frames = [
+        FixedFrameSpec("upper_arm", "link_3", np.array(ICUB_FT_XYZ), np.array(ICUB_FT_RPY), bodies["upper_arm"]),
+        FixedFrameSpec("hand", "link_6", np.array(ICUB_HAND_XYZ), np.zeros(3), bodies["hand"]),
+        FixedFrameSpec("tcp", "hand", np.array(ICUB_TCP_XYZ), np.array(ICUB_TCP_RPY)),
+    ]
+    links = [bodies[f"link_{i}"] for i in range(1, 7)]
+    return ArmSpec("icub", bodies["base_link"], links, joints, frames, "hand", "tcp", ft_sensor="upper_arm",
+                   model_bodies=("upper_arm", "hand"))  # fmt: skip
+
+
+ARM_SPECS = {"puma560": puma560_spec, "tx90l": tx90l_spec, "icub": icub_spec}
 
 
 def arm_spec(name: str) -> ArmSpec:
-    """Returns the spec of arm ``name`` (``puma560`` or ``tx90l``).
+    """Returns the spec of arm ``name`` (``puma560``, ``tx90l`` or ``icub``).
 
     Raises:
         ValueError: naming the unknown arm and the known ones.

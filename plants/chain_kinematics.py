@@ -67,13 +67,37 @@ def link_poses(spec: ArmSpec, q: np.ndarray, X_WBase: np.ndarray) -> dict[str, n
     if q.shape != (6,):
         raise ValueError(f"q must have shape (6,), got {q.shape}")
     X = {spec.base.name: np.asarray(X_WBase, dtype=float)}
-    for joint, qi in zip(spec.joints, q, strict=True):
-        X_PJ = transform(rot_rpy(joint.rpy_PJ), joint.p_PJ)
-        X_JC = transform(rot_axis(joint.axis, qi), np.zeros(3))
-        X[joint.child] = X[joint.parent] @ X_PJ @ X_JC
-    for frame in spec.fixed_frames:
-        X[frame.name] = X[frame.parent] @ transform(rot_rpy(frame.rpy_PF), frame.p_PF)
+    # (parent, child, X_PC) of every joint and fixed frame, resolved parent first: a joint may hang
+    # from a fixed frame (the iCub's elbow from its upper arm).
+    edges = [(j.parent, j.child, transform(rot_rpy(j.rpy_PJ), j.p_PJ) @ transform(rot_axis(j.axis, qi), np.zeros(3)))
+             for j, qi in zip(spec.joints, q, strict=True)]  # fmt: skip
+    edges += [(f.parent, f.name, transform(rot_rpy(f.rpy_PF), f.p_PF)) for f in spec.fixed_frames]
+    while edges:
+        ready = [e for e in edges if e[0] in X]
+        if not ready:
+            raise ValueError(f"{spec.name}: frames {[e[1] for e in edges]} do not hang from the base")
+        for parent, child, X_PC in ready:
+            X[child] = X[parent] @ X_PC
+        edges = [e for e in edges if e[1] not in X]
     return X
+
+
+def parent_map(spec: ArmSpec) -> dict[str, str]:
+    """Each link and fixed frame of the arm mapped to its parent (the base has none)."""
+    out = {j.child: j.parent for j in spec.joints}
+    out.update({f.name: f.parent for f in spec.fixed_frames})
+    return out
+
+
+def is_outboard(spec: ArmSpec, name: str, joint_index: int) -> bool:
+    """True if link or frame ``name`` moves with joint ``joint_index`` (0-based): it is the joint's child
+    or hangs from it."""
+    parents, child = parent_map(spec), spec.joints[joint_index].child
+    while name != child:
+        if name not in parents:
+            return False
+        name = parents[name]
+    return True
 
 
 def dh_flange_pose(dh: np.ndarray, q: np.ndarray, theta_offset: np.ndarray | None = None):

@@ -56,7 +56,12 @@ from basesense.plants.arm_specs import arm_spec
 from basesense.plants.chain_sensor import InsertChainSensor
 from basesense.plants.compliant_mount import AddCompliantMount, MountHandles
 from basesense.plants.drive import Drive, DriveConfig
-from basesense.plants.elastic_joints import SPRING_EFFORT_LIMIT, ElasticJointConfig, ElasticJointMotors
+from basesense.plants.elastic_joints import (
+    DEFAULT_STIFFNESS,
+    SPRING_EFFORT_LIMIT,
+    ElasticJointConfig,
+    ElasticJointMotors,
+)
 from basesense.plants.encoder_faults import EncoderFault, FaultyEncoders
 from basesense.plants.friction import ExplicitFrictionTorque, FrictionAnchor, FrictionConfig, LoadFrictionConfig
 from basesense.plants.ground_truth import GroundTruth
@@ -66,7 +71,7 @@ from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.servo import IndustrialServoConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, show
 
-ARMS = ("puma560", "tx90l")
+ARMS = ("puma560", "tx90l", "icub")
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
 ACTUATIONS = ("drive", "builtin_pd", "servo")
 #: The longest plant step accepted [s]: ten steps per period of the load cells' lowest mount mode (9 Hz) need
@@ -100,7 +105,8 @@ class StationConfig:
     """Everything that defines the physical world of a scenario.
 
     Attributes:
-        arm: ``puma560`` or ``tx90l``.
+        arm: ``puma560``, ``tx90l`` or ``icub`` (the iCub right arm; its F/T sensor is built into the upper
+            arm and exported as ``true_chain_sensor_wrench``; stand it on the ``ideal`` mount, a rigid stand).
         mount: ``six_axis``, ``load_cells``, ``spoke_plate`` or ``ideal`` (a weld read
             through its reaction force).
         time_step: Plant discrete step [s]; 0 builds a continuous plant for analysis
@@ -182,6 +188,13 @@ class StationConfig:
         check_choice("contact_model", self.contact_model, ("point", "hydroelastic", "hydroelastic_with_fallback"))
         if self.chain_sensor_link not in range(7):
             raise ConfigError(f"chain_sensor_link: {self.chain_sensor_link} is not 0 or in 1..6")
+        if self.chain_sensor_link and spec.ft_sensor:
+            raise ConfigError(f"chain_sensor_link: the {self.arm} arm has its F/T sensor built in (in its "
+                              f"{spec.ft_sensor}); leave it 0")  # fmt: skip
+        if self.elastic_joints.enabled and self.arm not in DEFAULT_STIFFNESS and not (
+                self.elastic_joints.stiffness and self.elastic_joints.damping):
+            raise ConfigError(f"elastic_joints.stiffness: the {self.arm} arm has no default joint stiffness and "
+                              "damping; give six values of each [N·m/rad, N·m·s/rad]")  # fmt: skip
         self.elastic_joints.validate()
         if self.elastic_joints.enabled and (self.actuation == "builtin_pd" or self.time_step == 0):
             raise ConfigError("elastic_joints.enabled: needs actuation 'drive' or 'servo' and a discrete plant "
@@ -640,8 +653,11 @@ def _WireMount(builder, plant, config: StationConfig, mount: MountHandles | None
 
 def _AddGroundTruth(builder, plant, config: StationConfig, arm: _Arm):
     """The ground-truth system (true base wrench, joint torques, cell forces, gauge strains, ...)."""
-    chain_joint = (plant.GetJointByName(f"ft_sensor_{config.chain_sensor_link}", arm.instance)
-                   if config.chain_sensor_link else None)  # fmt: skip
+    chain_joint = None
+    if config.chain_sensor_link:
+        chain_joint = plant.GetJointByName(f"ft_sensor_{config.chain_sensor_link}", arm.instance)
+    elif arm.spec.ft_sensor:  # built in (the iCub's upper arm): the weld to the sensor frame's body
+        chain_joint = plant.GetJointByName(f"{arm.spec.ft_sensor}_weld", arm.instance)
     truth = builder.AddNamedSystem(
         "ground_truth", GroundTruth(plant, arm.joints, arm.base_weld, arm.mount, config.mount_config(), chain_joint)
     )  # fmt: skip

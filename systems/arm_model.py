@@ -38,7 +38,7 @@ class ArmModel:
     """The estimator's own copy of an arm: a continuous MultibodyPlant welded at B = W.
 
     Attributes:
-        arm: ``puma560`` or ``tx90l``.
+        arm: ``puma560``, ``tx90l`` or ``icub``.
         mass_error: Relative bound of the seeded per-link mass error [-] (0: exact model).
         com_error: Bound of the seeded per-link COM offset [m].
         seed: Seeds the errors.
@@ -83,13 +83,18 @@ class ArmModel:
         self.tcp = self.plant.GetFrameByName(arm_spec(self.arm).tcp, self.instance)
         if self.mass_error > 0 or self.com_error > 0:
             rng = np.random.default_rng([int(self.seed), 505])
-            for name in ["base_link"] + [f"link_{k}" for k in range(1, 7)]:
+            for name in self._link_names():
                 body = self.plant.GetBodyByName(name, self.instance)
                 M = body.default_spatial_inertia()
                 m = M.get_mass() * (1 + rng.uniform(-self.mass_error, self.mass_error))
                 com = M.get_com() + rng.uniform(-self.com_error, self.com_error, 3)
                 I_cm = M.Shift(M.get_com()).CalcRotationalInertia()
                 body.SetSpatialInertiaInBodyFrame(self.context, SpatialInertia.MakeFromCentralInertia(m, com, I_cm))
+
+    def _link_names(self) -> list[str]:
+        """The bodies that are links of the arm: the base, links 1..6 and the spec's ``model_bodies`` (the iCub's
+        upper arm and hand; a tool or gripper is not among them)."""
+        return ["base_link"] + [f"link_{k}" for k in range(1, 7)] + list(arm_spec(self.arm).model_bodies)
 
     def set_q(self, q) -> None:
         """Sets the joint angles [rad].
@@ -103,9 +108,9 @@ class ArmModel:
         """TCP position in B = W [m]."""
         return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.tcp).translation()
 
-    def p_BoLink(self, k: int) -> np.ndarray:
-        """Origin of link k (1..6) in B [m]."""
-        frame = self.plant.GetFrameByName(f"link_{k}", self.instance)
+    def p_BoLink(self, k: int | str) -> np.ndarray:
+        """Origin of link k (1..6), or of the body named k (the iCub's ``upper_arm``), in B [m]."""
+        frame = self.plant.GetFrameByName(f"link_{k}" if isinstance(k, int) else k, self.instance)
         return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), frame).translation()
 
     def jacobian(self) -> np.ndarray:
@@ -123,10 +128,26 @@ class ArmModel:
         X_WJ = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), joint.frame_on_child())
         return X_WJ.rotation().matrix() @ joint.revolute_axis(), X_WJ.translation()
 
+    def outboard_bodies(self, body) -> list:
+        """``body`` and every body that hangs from it (the sub-chain it carries), in body-index order."""
+        if getattr(self, "_children", None) is None:
+            self._children = {}
+            for index in self.plant.GetJointIndices(self.instance):
+                joint = self.plant.get_joint(index)
+                self._children.setdefault(int(joint.parent_body().index()), []).append(joint.child_body())
+        out, stack = [], [body]
+        while stack:
+            b = stack.pop()
+            out.append(b)
+            stack.extend(self._children.get(int(b.index()), []))
+        return sorted(out, key=lambda b: int(b.index()))
+
     def proximal_bodies(self, i: int) -> list:
-        """Bodies on the base side of joint i (1..6): the base link and links 1..i-1."""
-        names = ["base_link"] + [f"link_{k}" for k in range(1, i)]
-        return [self.plant.GetBodyByName(n, self.instance) for n in names]
+        """Bodies on the base side of joint i (1..6): the base link, links 1..i-1 and what is welded to them
+        (the iCub's upper arm for its elbow), massless frames left out."""
+        distal = {int(b.index()) for b in self.outboard_bodies(self.joint(i).child_body())}
+        bodies = [self.plant.get_body(k) for k in self.plant.GetBodyIndices(self.instance)]
+        return [b for b in bodies if int(b.index()) not in distal and b.default_mass() > 0]
 
     def set_state(self, q, v=None) -> None:
         """Sets joint angles [rad] and speeds [rad/s] (zero if None); a value that is not finite raises ValueError."""
@@ -155,7 +176,7 @@ class ArmModel:
             self._add_tool(plant, instance)
             plant.Finalize()
             context = plant.CreateDefaultContext()
-            for name in ["base_link"] + [f"link_{k}" for k in range(1, 7)]:
+            for name in self._link_names():
                 mine = self.plant.GetBodyByName(name, self.instance).CalcSpatialInertiaInBodyFrame(self.context)
                 plant.GetBodyByName(name, instance).SetSpatialInertiaInBodyFrame(context, mine)
             # Link dynamics only: a rotor's reflected inertia acts inside its drive, not across the joint.

@@ -94,11 +94,14 @@ def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynam
     acc = Accelerations(model, vdot if dynamic else None)
     F_B = np.asarray(F_B, float)
     tau = np.zeros(6)
-    W = -F_B.copy()
+    parts = {}  # per proximal body: its gravity less (dynamic) its momentum rate, once
     for i in range(1, 7):
-        # The proximal set grows by one link per joint: add its gravity less momentum rate once.
-        g, d = BodyWrenches(model, model.proximal_bodies(i)[-1], acc)
-        W += g - d if dynamic else g
+        W = -F_B.copy()
+        for body in model.proximal_bodies(i):
+            if int(body.index()) not in parts:
+                g, d = BodyWrenches(model, body, acc)
+                parts[int(body.index())] = g - d if dynamic else g
+            W += parts[int(body.index())]
         axis, origin = model.joint_axis_W(i)
         tau[i - 1] = axis @ (W[:3] - np.cross(origin, W[3:]))
     return tau

@@ -1,21 +1,23 @@
 """Joint torques and the EE wrench from a six-axis F/T sensor inside the chain (iCub paper §II-C, §IV).
 
-The sensor at link k's origin reads F_S, the wrench the proximal side applies to the
-distal sub-chain (links k..6 and the tool), expressed in link k. Newton-Euler outward
-from the sensor, everything at the world origin in W (Drake order [τ; f]):
+The sensor reads F_S, the wrench the proximal side applies to the distal sub-chain D (the bodies
+that hang from the sensor body, the tool included), at the sensor body's origin in its frame:
+link k's origin for a sensor inserted between joint k and link k (``plants/chain_sensor.py``), the
+sensor frame for one built into a link (the iCub's upper arm, ``ArmSpec.ft_sensor``). Newton-Euler
+on sub-chains, everything at the world origin in W (Drake order [τ; f]), with S_j the bodies joint
+j carries and G_m, D_m the gravity and momentum rate of body m (from q, q̇, q̈ in the estimator's
+own model):
 
-    W_j = F_S + Σ_{k ≤ m < j} (G_m - D_m)            (what joint j ≥ k transmits outward)
-    W_j = F_S - Σ_{j ≤ m < k} (G_m - D_m)            (joint j < k: it also carries links j..k-1)
+    W_j = F_S + Σ_{m ∈ S_j ∖ D} (D_m - G_m) - Σ_{m ∈ D ∖ S_j} (D_m - G_m)   (what joint j transmits)
     τ_j = a_j · (moment of W_j about joint j)
-    F_E = -(F_S + Σ_{m ≥ k} (G_m - D_m))   shifted to Eo      (one external wrench at the EE)
+    F_E = Σ_{m ∈ D} (D_m - G_m) - F_S   shifted to Eo      (one external wrench at the EE)
 
-with G_m the gravity and D_m the momentum rate of link m (from q, q̇, q̈ in the
-estimator's own model). Joint k itself is W_k = F_S (the iCub paper's eq. 6): the sensor
-sits between the joint and its link. The joints proximal to the sensor (the iCub's shoulder,
-below its upper-arm sensor) follow from the sensor and the proximal links' own dynamics,
-with no base reaction needed, as long as nothing else touches links j..k-1. The base
-sensor is the case k = 0 with F_S = -F_B (``systems/base_sensor_joint_torques.py``). A
-second external wrench on the distal chain would be confused with F_E.
+A joint distal to the sensor (S_j ⊂ D) subtracts the bodies between the sensor and itself; a
+proximal one (the iCub's shoulder, below its upper-arm sensor) adds the bodies between itself and
+the sensor, and needs no base reaction, as long as nothing else touches them. A joint right at the
+sensor (S_j = D) reads the sensor alone (the iCub paper's eq. 6). The base sensor is the case D =
+the whole arm with F_S = -F_B (``systems/base_sensor_joint_torques.py``). A second external wrench
+on the distal chain would be confused with F_E.
 
 Joint torque sensors beside the F/T sensor (iCub §II-D, §III-B): ``CalibrateJointTorqueSensors``
 fits each sensor's gain and offset by least squares against the F/T-based estimates, and
@@ -37,57 +39,65 @@ from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import Accelerations, BodyWrenches
 
 
-def _chain_bodies(model: ArmModel) -> list:
-    """The six links and what is welded to them (the tool): every body but the base."""
-    chain = [f"link_{m}" for m in range(1, 7)]
-    extras = [model.plant.get_body(i) for i in model.plant.GetBodyIndices(model.instance)
-              if model.plant.get_body(i).name() not in {"base_link"} | {f"link_{m}" for m in range(1, 7)}]  # fmt: skip
-    return [model.plant.GetBodyByName(n, model.instance) for n in chain] + extras
+def SensorBody(model: ArmModel, sensor: int | str):
+    """The body the sensor reads the wrench on: link k for a sensor inserted at link k (1..6), else the body
+    named ``sensor`` (the iCub's built-in ``upper_arm``)."""
+    if isinstance(sensor, str):
+        if not model.plant.HasBodyNamed(sensor, model.instance):
+            raise ValueError(f"FromChainSensor: the {model.arm} arm has no body {sensor!r}")
+        return model.plant.GetBodyByName(sensor, model.instance)
+    if not 1 <= int(sensor) <= 6:
+        raise ValueError(f"FromChainSensor: link {sensor} is not in 1..6")
+    return model.plant.GetBodyByName(f"link_{int(sensor)}", model.instance)
 
 
-def FromChainSensor(model: ArmModel, k: int, q, F_S_L, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
+def FromChainSensor(model: ArmModel, k: int | str, q, F_S_L, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
     """(τ [N·m] for the six joints, F_E_W [τ; f] at the TCP in W) from the sensor at link k.
 
     Args:
         model: The estimator's arm model.
-        k: The sensor's link (1..6).
+        k: The sensor: its link (1..6; it sits at that link's origin, between joint k and the link) or the name
+            of the body whose weld is the sensor (the iCub's ``upper_arm``, ``ArmSpec.ft_sensor``).
         q, v, vdot: Joint angles, speeds, accelerations [rad, rad/s, rad/s²].
-        F_S_L: Sensor reading [τ (N·m); f (N)] at link k's origin, in link k.
+        F_S_L: Sensor reading [τ (N·m); f (N)] at the sensor body's origin, in its frame.
     """
-    if not 1 <= k <= 6:
-        raise ValueError(f"FromChainSensor: link {k} is not in 1..6")
+    sensor = SensorBody(model, k)
     model.set_state(q, v)
     acc = Accelerations(model, vdot)
     plant, ctx = model.plant, model.context
-    X_WL = plant.GetBodyByName(f"link_{k}", model.instance).EvalPoseInWorld(ctx)
+    X_WL = sensor.EvalPoseInWorld(ctx)
     R, p = X_WL.rotation().matrix(), X_WL.translation()
     F = np.asarray(F_S_L, float)
     f_W = R @ F[3:]
     F_S = np.concatenate([R @ F[:3] + np.cross(p, f_W), f_W])  # at the world origin
-    bodies = _chain_bodies(model)
-    parts = {int(b.index()): BodyWrenches(model, b, acc) for b in bodies}
-    link = {m: parts[int(plant.GetBodyByName(f"link_{m}", model.instance).index())] for m in range(1, 7)}
+    bodies = [plant.get_body(i) for i in plant.GetBodyIndices(model.instance)]
+    need = {}  # per body with mass: its momentum rate less its gravity, D - G, what the rest must supply to it
+    for b in bodies:
+        if b.default_mass() > 0:
+            gravity, momentum_rate = BodyWrenches(model, b, acc)
+            need[int(b.index())] = momentum_rate - gravity
+    D = {int(b.index()) for b in model.outboard_bodies(sensor)}  # the sensor's distal sub-chain
     tau = np.empty(6)
     for j in range(1, 7):
-        W = F_S.copy()
-        for m in range(k, j):  # distal of the sensor (j > k): links k..j-1 are carried by the sensor, not joint j
-            W += link[m][0] - link[m][1]
-        for m in range(j, k):  # proximal (j < k): joint j carries links j..k-1 as well
-            W -= link[m][0] - link[m][1]
+        S = {int(b.index()) for b in model.outboard_bodies(model.joint(j).child_body())}  # what joint j carries
+        # Joint j carries S_j; the sensor carries D; the external wrench acts on the EE, in both:
+        # W_j = F_S + Σ_{S_j ∖ D} (D - G) - Σ_{D ∖ S_j} (D - G).
+        W = F_S + sum((need[b] for b in S - D if b in need), np.zeros(6))
+        W -= sum((need[b] for b in D - S if b in need), np.zeros(6))
         axis, origin = model.joint_axis_W(j)
         tau[j - 1] = axis @ (W[:3] - np.cross(origin, W[3:]))
-    proximal = {f"link_{m}" for m in range(1, k)}  # the EE wrench is what the sensor's distal side needs
-    total = F_S + sum(parts[int(b.index())][0] - parts[int(b.index())][1] for b in bodies if b.name() not in proximal)
-    F_ext = -total
+    # The EE wrench is what the distal sub-chain needs beyond the sensor: F_E = Σ_D (D - G) - F_S.
+    F_ext = sum((need[b] for b in D if b in need), np.zeros(6)) - F_S
     p_E = model.p_BoEo()
     return tau, np.concatenate([F_ext[:3] - np.cross(p_E, F_ext[3:]), F_ext[3:]])
 
 
 class ChainSensorEstimator(LeafSystem):
-    """The joint torques and the EE wrench from an in-chain sensor at link ``k``, direct feedthrough.
+    """The joint torques and the EE wrench from an in-chain sensor at link ``k`` (or the body named ``k``, the
+    iCub's ``upper_arm``), direct feedthrough.
 
     Input ports:
-        chain_sensor_wrench: F_S at link k's origin, in link k [τ (N·m); f (N)] (6).
+        chain_sensor_wrench: F_S at the sensor body's origin, in its frame [τ (N·m); f (N)] (6).
         joint_state: [q (rad); q̇ (rad/s)] (12).
         joint_acceleration: q̈ [rad/s²] (6); zero if unconnected.
 
@@ -102,11 +112,10 @@ class ChainSensorEstimator(LeafSystem):
         6
     """
 
-    def __init__(self, model: ArmModel, k: int):
+    def __init__(self, model: ArmModel, k: int | str):
         super().__init__()
-        if not 1 <= k <= 6:
-            raise ValueError(f"ChainSensorEstimator: link {k} is not in 1..6")
-        self._model, self._k = model, int(k)
+        SensorBody(model, k)  # a bad sensor raises here, before any simulation
+        self._model, self._k = model, k
         self._F = self.DeclareVectorInputPort("chain_sensor_wrench", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
         self._a = self.DeclareVectorInputPort("joint_acceleration", 6)

@@ -43,6 +43,9 @@ GRAVITY = 9.81
 DEFAULT_GAINS = {
     "puma560": ([3000.0, 6000.0, 3000.0, 300.0, 300.0, 150.0], [60.0, 120.0, 40.0, 4.0, 4.0, 2.0]),
     "tx90l": ([3.0e4, 3.0e4, 1.5e4, 1.5e3, 1.5e3, 400.0], [400.0, 1500.0, 500.0, 20.0, 15.0, 4.0]),
+    # [EST] the iCub's position loop: damping ratio 0.4-0.6 on the reflected rotor inertia (0.03 kg·m²) and
+    # the links, natural frequencies 10 Hz (shoulder, elbow) and 3 Hz (wrist).
+    "icub": ([200.0, 200.0, 100.0, 100.0, 10.0, 10.0], [4.0, 4.0, 2.0, 2.0, 0.5, 0.5]),
 }
 
 

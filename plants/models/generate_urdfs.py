@@ -1,4 +1,4 @@
-"""Writes plants/models/{puma560,tx90l}.urdf from plants/arm_specs.py.
+"""Writes plants/models/{puma560,tx90l,icub}.urdf from plants/arm_specs.py.
 
 Run ``python -m basesense.plants.models.generate_urdfs`` after changing a number in arm_specs.py; the test
 suite checks that the committed URDFs equal what this script writes. With
@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from basesense.plants.arm_specs import ArmSpec, LinkSpec, arm_spec
-from basesense.plants.chain_kinematics import link_poses
+from basesense.plants.arm_specs import ARM_SPECS, ArmSpec, LinkSpec, arm_spec
+from basesense.plants.chain_kinematics import is_outboard, link_poses
 
 #: Where the URDFs live: this folder (in the source tree, the one the package installs from).
 MODELS = Path(__file__).resolve().parent
@@ -55,8 +55,8 @@ def _inertial(link: LinkSpec) -> str:
     )
 
 
-#: Link colours (RGBA): the TX90L in Stäubli's yellow, the PUMA in grey; fixtures darker.
-COLOURS = {"tx90l": "1 0.78 0.1 1", "puma560": "0.72 0.72 0.74 1"}
+#: Link colours (RGBA): the TX90L in Stäubli's yellow, the PUMA in grey, the iCub in white; fixtures darker.
+COLOURS = {"tx90l": "1 0.78 0.1 1", "puma560": "0.72 0.72 0.74 1", "icub": "0.9 0.9 0.92 1"}
 FIXTURE_COLOUR = "0.25 0.25 0.28 1"
 
 
@@ -103,6 +103,9 @@ def _link_visuals(spec: ArmSpec, link: LinkSpec) -> str:
 
 
 def _frame_visuals(spec: ArmSpec, name: str) -> str:
+    frame = next(fr for fr in spec.fixed_frames if fr.name == name)
+    if frame.link is not None and name in spec.model_bodies:  # a link of the arm (the iCub's upper arm, hand)
+        return _link_visuals(spec, frame.link)
     if name == spec.tcp:
         return _visual('<sphere radius="0.008"/>', np.zeros(3), np.zeros(3), "0.9 0.1 0.1 1")
     if name == spec.flange:
@@ -163,15 +166,12 @@ def gravity_torques(spec: ArmSpec, q: np.ndarray, tool_mass: float) -> np.ndarra
     bodies = [(link.name, link.mass, link.p_LoLcm_L) for link in spec.links]
     bodies += [(f.name, f.link.mass, f.link.p_LoLcm_L) for f in spec.fixed_frames if f.link]
     bodies.append((spec.tcp, tool_mass, np.zeros(3)))
-    names = [link.name for link in spec.links]
     tau = np.zeros(6)
     for i, joint in enumerate(spec.joints):
         X_J = X[joint.child]
         axis_W = X_J[:3, :3] @ joint.axis
         for name, m, p in bodies:
-            # A body is outboard of joint i if its frame hangs below link i.
-            owner = name if name in names else spec.links[-1].name
-            if names.index(owner) < i:
+            if not is_outboard(spec, name, i):
                 continue
             p_W = X[name][:3, :3] @ p + X[name][:3, 3]
             f_W = np.array([0.0, 0.0, -m * GRAVITY])
@@ -198,7 +198,7 @@ def main() -> None:
         print("TX90L max static torque over the calibration grid [N m]:", np.round(worst, 1))
         print("1.5x, rounded up to 10 N m:", np.ceil(1.5 * worst / 10) * 10)
         return
-    for name in ("puma560", "tx90l"):
+    for name in ARM_SPECS:
         path = MODELS / f"{name}.urdf"
         path.write_text(urdf_text(arm_spec(name)))
         print("wrote", path)
