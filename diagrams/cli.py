@@ -20,6 +20,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense press --ratio 3 --elastic --limit 2 120 --out out/press_arm  # + the linearized Ĉ/C limit
     basesense press --arm-limits --out out/arm_limits  # every variant of the arm, both compliances
     basesense identify-compliance --out out/ident         # eqs. 18/22 from the elastic arm's pressing
+    basesense icub --out out/icub [--attribute]           # the iCub arm paper's Figs. 7c-10 on the iCub arm
     basesense scenarios                                   # every registered scenario, one line each
     basesense run insertion --config my.yaml --set dx=5e-4 --out out/run   # any scenario, metrics + plots
 
@@ -33,7 +34,7 @@ saying what is wrong; a diverged simulation exits with code 1.
 Example:
     >>> from basesense.diagrams.cli import main
     >>> main(["static", "--arm", "nope"])  # doctest: +SKIP
-    basesense: error: --arm: 'nope' is not one of puma560, tx90l
+    basesense: error: --arm: 'nope' is not one of puma560, tx90l, icub
 """
 
 import argparse
@@ -75,6 +76,15 @@ from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeSc
 from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.icub_arm import (
+    SOURCES,
+    AttributeSources,
+    AttributionMarkdown,
+    ICubMarkdown,
+    ICubStudyConfig,
+    PlotICub,
+    RunICubStudy,
+)
 from basesense.diagrams.studies.insertion_envelope import (
     CheckEnvelopeArguments,
     EnvelopeMarkdown,
@@ -602,6 +612,29 @@ def _run_identify_compliance(args) -> int:
     return 0
 
 
+def _run_icub(args) -> int:
+    config = ICubStudyConfig(seed=args.seed)
+    if args.short:
+        config.push_duration, config.motion_duration, config.calibration_poses = 4.0, 3.0, 4
+    for source in args.without or []:
+        if source not in SOURCES:
+            raise UsageError(f"--without: '{source}' is not one of {', '.join(SOURCES)}")
+        config.sources = [s for s in config.sources if s != source]
+    config = _configure(config, args)
+    out = _out_dir(args)
+    metrics = RunICubStudy(config)
+    text = ICubMarkdown(metrics)
+    if args.attribute:
+        metrics["attribution"] = AttributeSources(config)
+        text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "report.md").write_text(text)
+    PlotICub(metrics, out / "icub.png")
+    print(text)
+    print(f"-> {out / 'report.md'}")
+    return 0
+
+
 def _run_scenarios(args) -> int:
     for name in ScenarioNames():
         spec = GetScenario(name)
@@ -805,6 +838,14 @@ def _parser() -> argparse.ArgumentParser:
     ic.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     ic.add_argument("--out", required=True)
     ic.set_defaults(func=_run_identify_compliance)
+    icub = sub.add_parser("icub", help="the iCub arm paper's experiments on the iCub arm: joint torques and the EE "
+                                       "wrench from its proximal F/T sensor (Figs. 7c-10)")  # fmt: skip
+    icub.add_argument("--seed", type=int, default=0, help="noise, raw sensor gains, model errors, the push")
+    icub.add_argument("--without", nargs="+", metavar="SOURCE", help=f"switch error sources off: {', '.join(SOURCES)}")
+    icub.add_argument("--attribute", action="store_true", help="also run each error source alone (7 more runs)")
+    icub.add_argument("--short", action="store_true", help="4 s push, 3 s swings, 4 calibration poses")
+    icub.add_argument("--out", required=True)
+    icub.set_defaults(func=_run_icub)
     sc = sub.add_parser("scenarios", help="list every registered scenario with a one-line description")
     sc.set_defaults(func=_run_scenarios)
     run = sub.add_parser("run", help="run any registered scenario from its defaults: metrics.json and its plots")

@@ -4,6 +4,8 @@ The iCub and Gattringer papers check their estimates against a known external wr
 end effector. ``StepWrench`` is that load for the plant's ``applied_spatial_force`` input: the
 wrench F_Bq_W ([τ (N·m); f (N)], Drake order, at the point Bq of body B, expressed in W), zero
 before ``t_on`` [s] and constant from it. ``AddStepWrenchOnTcp`` applies it at a station's TCP.
+``WrenchOnBody`` applies whatever wrench its input port carries (a hand pushing the arm, from a
+``TrajectorySource``).
 
 Example:
     >>> from pydrake.systems.framework import DiagramBuilder
@@ -54,6 +56,41 @@ class StepWrench(LeafSystem):
         f.body_index, f.p_BoBq_B = body, p
         on = context.get_time() >= t_on
         f.F_Bq_W = SpatialForce(F[:3] * on, F[3:] * on)
+        output.set_value([f])
+
+
+class WrenchOnBody(LeafSystem):
+    """The wrench on its input port applied at a body point: F_Bq_W [τ (N·m, 3); f (N, 3)] at Bq, in W.
+
+    Args:
+        body_index: The plant BodyIndex of B.
+        p_BoBq_B: The point Bq in B [m] (3).
+
+    Input ports:
+        F_W: The wrench [τ (N·m); f (N)] at Bq, expressed in W (6).
+
+    Output ports:
+        spatial_forces: ExternallyAppliedSpatialForce list for the plant (abstract).
+
+    Example:
+        >>> from pydrake.multibody.tree import BodyIndex
+        >>> from basesense.plants.applied_wrench import WrenchOnBody
+        >>> WrenchOnBody(BodyIndex(1), [0.0, 0.0, 0.1]).GetInputPort("F_W").size()
+        6
+    """
+
+    def __init__(self, body_index, p_BoBq_B):
+        super().__init__()
+        self._body, self._p = body_index, check_vector("p_BoBq_B", p_BoBq_B, size=3)
+        self._F = self.DeclareVectorInputPort("F_W", 6)
+        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                       self._calc)  # fmt: skip
+
+    def _calc(self, context, output) -> None:
+        F = self._F.Eval(context)
+        f = ExternallyAppliedSpatialForce()
+        f.body_index, f.p_BoBq_B = self._body, self._p
+        f.F_Bq_W = SpatialForce(F[:3], F[3:])
         output.set_value([f])
 
 

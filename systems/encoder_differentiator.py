@@ -27,6 +27,29 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 
+def DifferentiateLog(q: np.ndarray, h: float, bandwidth_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """The same recursion over a log of angles q (n x N, sampled every h [s]), offline: (v̂ [rad/s], â [rad/s²]),
+    each n x N. ``bandwidth_hz`` is ω_c / 2π [Hz].
+
+    Example:
+        >>> import numpy as np
+        >>> t = np.arange(0.0, 2.0, 1e-3)
+        >>> v, a = DifferentiateLog(np.atleast_2d(0.5 * t**2), 1e-3, 20.0)  # q̈ = 1 rad/s²
+        >>> round(float(a[0, -1]), 3), round(float(v[0, -1] - t[-1]), 3)  # lags 2/ω_c = 16 ms, less a step
+        (1.0, -0.015)
+    """
+    w = 2 * np.pi * bandwidth_hz
+    q = np.atleast_2d(np.asarray(q, float))
+    q_hat, v_hat = q[:, 0].copy(), np.zeros(q.shape[0])
+    V, A = np.zeros_like(q), np.zeros_like(q)
+    for k in range(q.shape[1]):
+        a = w * w * (q[:, k] - q_hat) - 2 * w * v_hat
+        v_hat = v_hat + h * a
+        q_hat = q_hat + h * v_hat
+        V[:, k], A[:, k] = v_hat, a
+    return V, A
+
+
 class EncoderDifferentiator(LeafSystem):
     """See the module docstring; ``bandwidth`` ω_c [rad/s], ``period`` [s]."""
 

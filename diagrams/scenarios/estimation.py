@@ -54,6 +54,7 @@ from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.base_wrench_compensator import REDUCED_ROWS
 from basesense.systems.calibration import FitStaticPathModel, PredictStaticPathModel
 from basesense.systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
+from basesense.systems.encoder_differentiator import DifferentiateLog
 from basesense.systems.joint_pd_controller import JointPdController
 
 MOTIONS = ("static", "slow", "fast")
@@ -123,19 +124,6 @@ def _lowpass(x: np.ndarray, h: float, f_hz: float) -> np.ndarray:
     return LowPass(x, h, 1.0 / (2 * np.pi * f_hz))
 
 
-def _differentiate(q: np.ndarray, h: float, f_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """The recursion of ``basesense.systems.encoder_differentiator.EncoderDifferentiator`` over a log (n x N)."""
-    w = 2 * np.pi * f_hz
-    q_hat, v_hat = q[:, 0].copy(), np.zeros(q.shape[0])
-    V, A = np.zeros_like(q), np.zeros_like(q)
-    for k in range(q.shape[1]):
-        a = w * w * (q[:, k] - q_hat) - 2 * w * v_hat
-        v_hat = v_hat + h * a
-        q_hat = q_hat + h * v_hat
-        V[:, k], A[:, k] = v_hat, a
-    return V, A
-
-
 def _linear_fit(model: ArmModel, q0: np.ndarray, amplitude: float, seed: int):
     """Eq. (20) identified on the estimator's model: 60 seeded rest poses within ±1.5·amplitude of q0."""
     rng = np.random.default_rng(seed)
@@ -202,7 +190,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     data = {n: lg.FindLog(sim.get_context()).data() for n, lg in logs.items()}
     times = logs["joint_state"].FindLog(sim.get_context()).sample_times()
     q = data["joint_state"][:6]
-    V, A = _differentiate(q, h, scenario.encoder_bandwidth_hz)
+    V, A = DifferentiateLog(q, h, scenario.encoder_bandwidth_hz)
     reduced = st_cfg.mount == "load_cells"
     if reduced:
         cells = data["true_cell_forces"].reshape(3, 3, -1)[:, 0, :]  # compressions
