@@ -40,6 +40,7 @@ from basesense.diagrams.scenarios.tracking import (
 )
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.icub_arm import ICubMarkdown, ICubStudyConfig, PlotICub, RunICubStudy
 from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
 from basesense.diagrams.studies.pressing_identification import (
     IdentifyArmCompliance,
@@ -62,13 +63,13 @@ def _progress(message: str) -> None:
 
 
 def WriteDemoReport(out: Path, short: bool = False) -> dict:
-    """Runs the static scenario for both arms on every mount, the BSC triangle, the tool change, the stability table and
-    the calibration floor of both base sensors (reduced grid); writes report.md.
+    """Runs the static scenario for both arms on every mount, the BSC triangle, the tool change, the stability table,
+    the calibration floor of both base sensors (reduced grid) and the iCub arm's experiments; writes report.md.
 
     Args:
         out: Output folder (created).
         short: Short settling (1 s instead of 8 s), a 5 s triangle instead of 20 s, one insertion instead of
-            the tool-change cycle and envelope, and no calibration, for tests.
+            the tool-change cycle and envelope, and no calibration or iCub section, for tests.
 
     Returns:
         The metrics of every run, keyed "arm/mount".
@@ -119,7 +120,8 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         _progress("the insertion envelope runs beside the other sections (progress bars on stderr)")
     parts = {}
     for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
-                         ("stability", _stability_section), ("calibration", _calibration_section)):  # fmt: skip
+                         ("stability", _stability_section), ("calibration", _calibration_section),
+                         ("icub", _icub_section)):  # fmt: skip
         _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
@@ -131,7 +133,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         _progress(f"insertion envelope done ({wall['envelope (beside the others)']:.0f} s)")
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
-    for key in ("tracking_triangle", "tool_change", "stability", "calibration"):
+    for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub"):
         results[key], section_lines = parts[key]
         lines += section_lines
     results["wall_time_s"] = wall
@@ -170,6 +172,21 @@ def _Join(beside) -> tuple:
     result_file.unlink()
     (envelopes, lines), wall = data["result"], data["wall_s"]
     return (envelopes, lines), wall
+
+
+def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
+    """The iCub arm paper's experiments on the iCub arm, a short version (4 s push, 3 s swings, 4 calibration poses);
+    the full one, with a run per error source, is ``basesense icub --attribute``."""
+    if short:
+        return {}, []
+    metrics = RunICubStudy(ICubStudyConfig(push_duration=4.0, motion_duration=3.0, calibration_poses=4))
+    PlotICub(metrics, out / "icub.png")
+    text = ICubMarkdown(metrics).replace("### iCub arm", "# The iCub arm", 1)
+    note = ("A short version (4 s of pushing, 3 s per elbow speed, 4 calibration poses per weight); "
+            "`basesense icub --attribute --out DIR` runs the full one and each error source alone, "
+            "the README gives its figures and the causes of the differences from the paper.")  # fmt: skip
+    head, rest = text.split("\n", 1)
+    return metrics, [head, "", note, *rest.splitlines(), "", "![iCub Figs. 8 and 9](icub.png)", ""]
 
 
 def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
