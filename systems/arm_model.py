@@ -129,25 +129,33 @@ class ArmModel:
         return X_WJ.rotation().matrix() @ joint.revolute_axis(), X_WJ.translation()
 
     def outboard_bodies(self, body) -> list:
-        """``body`` and every body that hangs from it (the sub-chain it carries), in body-index order."""
-        if getattr(self, "_children", None) is None:
-            self._children = {}
+        """``body`` and every body that hangs from it (the sub-chain it carries), in body-index order (the
+        topology is fixed: computed once per body)."""
+        if getattr(self, "_outboard", None) is None:
+            self._outboard, self._children = {}, {}
             for index in self.plant.GetJointIndices(self.instance):
                 joint = self.plant.get_joint(index)
                 self._children.setdefault(int(joint.parent_body().index()), []).append(joint.child_body())
-        out, stack = [], [body]
-        while stack:
-            b = stack.pop()
-            out.append(b)
-            stack.extend(self._children.get(int(b.index()), []))
-        return sorted(out, key=lambda b: int(b.index()))
+        key = int(body.index())
+        if key not in self._outboard:
+            out, stack = [], [body]
+            while stack:
+                b = stack.pop()
+                out.append(b)
+                stack.extend(self._children.get(int(b.index()), []))
+            self._outboard[key] = sorted(out, key=lambda b: int(b.index()))
+        return self._outboard[key]
 
     def proximal_bodies(self, i: int) -> list:
         """Bodies on the base side of joint i (1..6): the base link, links 1..i-1 and what is welded to them
-        (the iCub's upper arm for its elbow), massless frames left out."""
-        distal = {int(b.index()) for b in self.outboard_bodies(self.joint(i).child_body())}
-        bodies = [self.plant.get_body(k) for k in self.plant.GetBodyIndices(self.instance)]
-        return [b for b in bodies if int(b.index()) not in distal and b.default_mass() > 0]
+        (the iCub's upper arm for its elbow), massless frames left out (computed once per joint)."""
+        if getattr(self, "_proximal", None) is None:
+            self._proximal = {}
+        if i not in self._proximal:
+            distal = {int(b.index()) for b in self.outboard_bodies(self.joint(i).child_body())}
+            bodies = [self.plant.get_body(k) for k in self.plant.GetBodyIndices(self.instance)]
+            self._proximal[i] = [b for b in bodies if int(b.index()) not in distal and b.default_mass() > 0]
+        return self._proximal[i]
 
     def set_state(self, q, v=None) -> None:
         """Sets joint angles [rad] and speeds [rad/s] (zero if None); a value that is not finite raises ValueError."""
