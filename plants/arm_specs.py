@@ -72,6 +72,18 @@ Stäubli TX90L:
   torque over the calibration grid with the gripper and a 5 kg tool, rounded up to
   10 N·m (computed in ``plants/models/generate_urdfs.py`` and checked by a test).
 
+Schilling Titan II (the BSC paper's hydraulic arm, §4), every figure [EST] unless marked:
+
+- No kinematic table is public. The structure is ROBOOP's (``Schilling_DH``): an azimuth joint, three parallel
+  pitch joints, wrist yaw and roll. The lengths (a1 0.15, a2 0.65, a3 0.65, a4 0.15, d6 0.30 m; shoulder
+  height d1 0.30 m) sum to the paper's 1.9 m reach from the azimuth axis with the wrist stretched out.
+- 77 kg (the paper's figure) split as base 12 kg, links 14, 20, 16, 6, 5, 4 kg; solid cylinders along each
+  link for the inertias.
+- Ungeared (the paper: "an ungeared, lightweight arm"): gear ratio 1, no rotor. Its joints are driven by the
+  valve-controlled actuators of ``plants/hydraulic_actuator.py`` through ``motor_torque_command``.
+- Effort limits from the static torques with the paper's 210 N payload (``TITAN2_EFFORT``); friction in
+  ``plants/config/titan2_friction.yaml``.
+
 iCub right arm (the iCub arm paper's testbed), on a rigid stand:
 
 - Kinematics and inertias [OSS]: robotology/icub-models, ``iCub/robots/iCubGenova04/model.urdf``
@@ -186,7 +198,7 @@ class ArmSpec:
     arm, welded to link 3 through the F/T sensor).
 
     Attributes:
-        name: Arm name (``puma560``, ``tx90l`` or ``icub``).
+        name: Arm name (``puma560``, ``tx90l``, ``icub`` or ``titan2``).
         base: Base link.
         links: Moving links 1..6.
         joints: Joints 1..6.
@@ -275,6 +287,26 @@ PUMA560_VEL = np.radians([180.0, 180.0, 180.0, 360.0, 360.0, 360.0])
 PUMA560_PEDESTAL_MASS = 30.0
 
 
+def _standard_dh_chain(dh, masses, coms, inertias, limits, effort, velocity, gear, rotor, damping):
+    """Links and joints of a standard-DH arm, base link ``base_link``: the URDF link frame ``link_i`` is the DH
+    frame i-1 turned by q_i about its z, so q = 0 is the table's zero; the DH frame i is the fixed offset
+    ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` from ``link_i`` and the next joint sits there. COMs and principal inertias
+    are given in the DH frame i. Returns (links, joints, the last DH frame's offset and rpy in link 6)."""
+    links, joints = [], []
+    parent, p_prev, rpy_prev = "base_link", np.zeros(3), np.zeros(3)
+    for i in range(6):
+        d, a, alpha = dh[i]
+        p_LDi = np.array([a, 0.0, d])  # DH frame i seen from link_i
+        links.append(LinkSpec(f"link_{i + 1}", masses[i], p_LDi + _rx(alpha) @ coms[i], np.diag(inertias[i]),
+                              np.array([alpha, 0.0, 0.0])))  # fmt: skip
+        joints.append(JointSpec(name=f"joint_{i + 1}", parent=parent, child=f"link_{i + 1}", p_PJ=p_prev.copy(),
+                                rpy_PJ=rpy_prev.copy(), axis=np.array([0.0, 0.0, 1.0]), lower=limits[i][0],
+                                upper=limits[i][1], effort=effort[i], velocity=velocity[i], gear_ratio=gear[i],
+                                rotor_inertia=rotor[i], damping=damping[i]))  # fmt: skip
+        parent, p_prev, rpy_prev = f"link_{i + 1}", p_LDi, np.array([alpha, 0.0, 0.0])
+    return links, joints, p_prev, rpy_prev
+
+
 def puma560_spec() -> ArmSpec:
     """The PUMA 560 arm spec (consensus set with documented repairs)."""
     r = 0.12
@@ -285,48 +317,11 @@ def puma560_spec() -> ArmSpec:
         np.array([0.0, 0.0, 0.5 * h]),
         _solid_cylinder_z(PUMA560_PEDESTAL_MASS, r, h),
     )
-    links = []
-    joints = []
-    parent = "base_link"
-    p_prev = np.zeros(3)
-    rpy_prev = np.zeros(3)
-    for i in range(6):
-        d, a, alpha = PUMA560_DH[i]
-        # DH frame i seen from link_i frame (= DH frame i-1 after Rz(q_i)).
-        p_LDi = np.array([a, 0.0, d])
-        R_LDi = _rx(alpha)
-        p_LoLcm_L = p_LDi + R_LDi @ PUMA560_COM[i]
-        links.append(
-            LinkSpec(
-                f"link_{i + 1}",
-                PUMA560_MASS[i],
-                p_LoLcm_L,
-                np.diag(PUMA560_INERTIA[i]),
-                np.array([alpha, 0.0, 0.0]),
-            )
-        )
-        G = PUMA560_GEAR[i]
-        joints.append(
-            JointSpec(
-                name=f"joint_{i + 1}",
-                parent=parent,
-                child=f"link_{i + 1}",
-                p_PJ=p_prev.copy(),
-                rpy_PJ=rpy_prev.copy(),
-                axis=np.array([0.0, 0.0, 1.0]),
-                lower=-np.radians(PUMA560_QLIM_DEG[i]),
-                upper=np.radians(PUMA560_QLIM_DEG[i]),
-                effort=PUMA560_EFFORT[i],
-                velocity=PUMA560_VEL[i],
-                gear_ratio=G,
-                rotor_inertia=PUMA560_JM[i],
-                damping=PUMA560_B_MOTOR[i] * G**2,
-            )
-        )
-        parent = f"link_{i + 1}"
-        p_prev = p_LDi
-        rpy_prev = np.array([alpha, 0.0, 0.0])
-    flange = FixedFrameSpec("flange", "link_6", p_prev, rpy_prev)
+    limits = [(-np.radians(x), np.radians(x)) for x in PUMA560_QLIM_DEG]
+    links, joints, p_end, rpy_end = _standard_dh_chain(
+        PUMA560_DH, PUMA560_MASS, PUMA560_COM, PUMA560_INERTIA, limits, PUMA560_EFFORT, PUMA560_VEL,
+        PUMA560_GEAR, PUMA560_JM, PUMA560_B_MOTOR * PUMA560_GEAR**2)  # fmt: skip
+    flange = FixedFrameSpec("flange", "link_6", p_end, rpy_end)
     tcp = FixedFrameSpec("tcp", "flange", np.zeros(3))
     return ArmSpec("puma560", base, links, joints, [flange, tcp], "flange", "tcp")
 
@@ -438,7 +433,8 @@ def tx90l_spec() -> ArmSpec:
 
 # ---------------------------------------------------------------------------- iCub right arm
 
-#: iCubGenova04 ``model.urdf`` [OSS]: (name, parent, xyz [m], rpy [rad], axis) of the six joints in use.
+#: iCubGenova04 ``model.urdf`` [OSS]: (name, parent, xyz [m], rpy [rad], axis) of the six joints in use. The file's
+#: axes are unit to 1e-7 only; the spec normalizes them, as Drake does when it reads a URDF.
 ICUB_JOINTS = [
     ("joint_1", "base_link", [-0.0134668, 0.120016, 0.1748], [-1.570796327, 0.0, 2.094395211],
      [-0.9659259262, 0.0, 0.2588192755]),  # r_shoulder_pitch (composed with the torso at zero)
@@ -493,7 +489,8 @@ def icub_spec() -> ArmSpec:
               for name, m, com, rpy, inertia in ICUB_LINKS}  # fmt: skip
     joints = [
         JointSpec(name=name, parent=parent, child=f"link_{i + 1}", p_PJ=np.array(xyz), rpy_PJ=np.array(rpy),
-                  axis=np.array(axis), lower=ICUB_QLIM[i, 0], upper=ICUB_QLIM[i, 1], effort=ICUB_EFFORT[i],
+                  axis=np.array(axis) / np.linalg.norm(axis), lower=ICUB_QLIM[i, 0], upper=ICUB_QLIM[i, 1],
+                  effort=ICUB_EFFORT[i],
                   velocity=ICUB_VEL, gear_ratio=ICUB_GEAR, rotor_inertia=ICUB_JM, damping=ICUB_DAMPING)
         for i, (name, parent, xyz, rpy, axis) in enumerate(ICUB_JOINTS)
     ]  # fmt: skip
@@ -507,11 +504,54 @@ def icub_spec() -> ArmSpec:
                    model_bodies=("upper_arm", "hand"))  # fmt: skip
 
 
-ARM_SPECS = {"puma560": puma560_spec, "tx90l": tx90l_spec, "icub": icub_spec}
+# ---------------------------------------------------------------------------- Schilling Titan II
+
+#: Standard DH of the Titan II [EST], rows (d [m], a [m], alpha [rad]): ROBOOP's structure (azimuth, three
+#: parallel pitch joints, wrist yaw, roll), lengths summing to the 1.9 m reach.
+TITAN2_DH = np.array([[0.30, 0.15, -np.pi / 2], [0.0, 0.65, 0.0], [0.0, 0.65, 0.0],
+                      [0.0, 0.15, np.pi / 2], [0.0, 0.0, -np.pi / 2], [0.30, 0.0, 0.0]])  # fmt: skip
+#: Masses [kg] [EST]: base 12 + links = 77 kg, the arm's published weight; the heavy links are the upper arm
+#: and forearm with their cylinders.
+TITAN2_BASE_MASS = 12.0
+TITAN2_MASS = np.array([14.0, 20.0, 16.0, 6.0, 5.0, 4.0])
+#: Link radii for the inertias (solid cylinders along the link) [m] [EST].
+TITAN2_RADIUS = np.array([0.10, 0.07, 0.06, 0.05, 0.05, 0.05])
+TITAN2_QLIM_DEG = np.array([170.0, 120.0, 135.0, 180.0, 120.0, 360.0])
+#: Joint-side effort limits [N·m] [DER]: 1.5 times the largest static torque with the paper's 210 N payload at the
+#: TCP over q2 in [-90, 90], q3 in [-135, 135], q4 in [-90, 90] deg, q5 in {-90, 0, 90} deg, rounded up to 10 N·m
+#: (799, 401, 118, 69 N·m on joints 2-5; a test recomputes it). Joints 1 and 6 carry no static torque: joint 1
+#: gets joint 2's actuator class, joint 6 100 N·m [EST].
+TITAN2_EFFORT = np.array([1200.0, 1200.0, 610.0, 180.0, 110.0, 100.0])
+TITAN2_PAYLOAD_N = 210.0
+TITAN2_VEL = np.ones(6)  # rad/s [EST]
+
+
+def titan2_spec() -> ArmSpec:
+    """The Schilling Titan II [EST]: ROBOOP's kinematic structure at a 1.9 m reach, 77 kg, ungeared hydraulic joints
+    (gear ratio 1, no rotor: ``plants/hydraulic_actuator.py`` drives them)."""
+    base = LinkSpec("base_link", TITAN2_BASE_MASS, np.array([0.0, 0.0, 0.15]),
+                    _solid_cylinder_z(TITAN2_BASE_MASS, 0.12, 0.30))  # fmt: skip
+    coms, inertias = [], []
+    for (d, a, _), m, r in zip(TITAN2_DH, TITAN2_MASS, TITAN2_RADIUS, strict=True):
+        length = max(a, d, 0.1)
+        # In the DH frame i, link i runs back along -x over a (or along -z over d): its COM at the middle.
+        coms.append(np.array([-a / 2, 0.0, 0.0]) if a > 0 else np.array([0.0, 0.0, -d / 2]))
+        axial, lateral = 0.5 * m * r**2, m * (3 * r**2 + length**2) / 12.0
+        inertias.append([axial, lateral, lateral] if a > 0 else [lateral, lateral, axial])
+    limits = [(-np.radians(x), np.radians(x)) for x in TITAN2_QLIM_DEG]
+    links, joints, p_end, rpy_end = _standard_dh_chain(TITAN2_DH, TITAN2_MASS, np.array(coms), np.array(inertias),
+                                                       limits, TITAN2_EFFORT, TITAN2_VEL, np.ones(6), np.zeros(6),
+                                                       np.zeros(6))  # fmt: skip
+    flange = FixedFrameSpec("flange", "link_6", p_end, rpy_end)
+    tcp = FixedFrameSpec("tcp", "flange", np.zeros(3))
+    return ArmSpec("titan2", base, links, joints, [flange, tcp], "flange", "tcp")
+
+
+ARM_SPECS = {"puma560": puma560_spec, "tx90l": tx90l_spec, "icub": icub_spec, "titan2": titan2_spec}
 
 
 def arm_spec(name: str) -> ArmSpec:
-    """Returns the spec of arm ``name`` (``puma560``, ``tx90l`` or ``icub``).
+    """Returns the spec of arm ``name`` (``puma560``, ``tx90l``, ``icub`` or ``titan2``).
 
     Raises:
         ValueError: naming the unknown arm and the known ones.

@@ -71,7 +71,7 @@ from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.servo import IndustrialServoConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, show
 
-ARMS = ("puma560", "tx90l", "icub")
+ARMS = ("puma560", "tx90l", "icub", "titan2")
 MOUNTS = ("six_axis", "load_cells", "spoke_plate", "ideal")
 ACTUATIONS = ("drive", "builtin_pd", "servo")
 #: The longest plant step accepted [s]: ten steps per period of the load cells' lowest mount mode (9 Hz) need
@@ -105,8 +105,10 @@ class StationConfig:
     """Everything that defines the physical world of a scenario.
 
     Attributes:
-        arm: ``puma560``, ``tx90l`` or ``icub`` (the iCub right arm; its F/T sensor is built into the upper
-            arm and exported as ``true_chain_sensor_wrench``; stand it on the ``ideal`` mount, a rigid stand).
+        arm: ``puma560``, ``tx90l``, ``icub`` (the iCub right arm; its F/T sensor is built into the upper
+            arm and exported as ``true_chain_sensor_wrench``; stand it on the ``ideal`` mount, a rigid stand) or
+            ``titan2`` (the Schilling Titan II: ungeared, its ``motor_torque_command`` is the joint torque,
+            from ``plants/hydraulic_actuator.py``).
         mount: ``six_axis``, ``load_cells``, ``spoke_plate`` or ``ideal`` (a weld read
             through its reaction force).
         time_step: Plant discrete step [s]; 0 builds a continuous plant for analysis

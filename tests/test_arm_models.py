@@ -21,7 +21,7 @@ def _plant(arm):
     return plant
 
 
-@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub"])
+@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub", "titan2"])
 def test_committed_urdf_matches_generator(arm):
     assert (MODELS / f"{arm}.urdf").read_text() == urdf_text(arm_spec(arm))
 
@@ -56,7 +56,7 @@ def test_tx90l_upright_at_zero_and_mass():
     assert plant.CalcTotalMass(ctx) == pytest.approx(120.0, rel=1e-12)  # 114 kg arm + 6 kg gripper
 
 
-@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub"])
+@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub", "titan2"])
 def test_com_matches_numpy(arm):
     plant = _plant(arm)
     ctx = plant.CreateDefaultContext()
@@ -67,7 +67,7 @@ def test_com_matches_numpy(arm):
     np.testing.assert_allclose(plant.CalcCenterOfMassPositionInWorld(ctx), p, atol=1e-12)
 
 
-@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub"])
+@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub", "titan2"])
 def test_gravity_torques_match_drake(arm):
     plant = _plant(arm)
     ctx = plant.CreateDefaultContext()
@@ -107,7 +107,7 @@ def test_locked_urdf_matches_posed_arm():
     np.testing.assert_allclose(X, plant.GetFrameByName("tcp").CalcPoseInWorld(ctx).GetAsMatrix4(), atol=1e-12)
 
 
-@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub"])
+@pytest.mark.parametrize("arm", ["puma560", "tx90l", "icub", "titan2"])
 def test_every_arm_body_and_the_mount_plate_can_be_seen(arm):
     """Meshcat shows the robot: every body of the arm, the mount's plate and the tool carry visual geometry,
     and none of it collides (illustration role only)."""

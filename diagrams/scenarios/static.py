@@ -46,6 +46,9 @@ DEFAULT_GAINS = {
     # [EST] the iCub's position loop: damping ratio 0.4-0.6 on the reflected rotor inertia (0.03 kg·m²) and
     # the links, natural frequencies 10 Hz (shoulder, elbow) and 3 Hz (wrist).
     "icub": ([200.0, 200.0, 100.0, 100.0, 10.0, 10.0], [4.0, 4.0, 2.0, 2.0, 0.5, 0.5]),
+    # [EST] the Titan II as a torque-controlled arm (its hydraulics are plants/hydraulic_actuator.py): 5 Hz and a
+    # damping ratio of 0.7 on M_ii at its reference pose.
+    "titan2": ([4.9e4, 3.8e4, 1.1e4, 260.0, 130.0, 5.0], [2200.0, 1700.0, 480.0, 11.5, 5.7, 0.22]),
 }
 
 

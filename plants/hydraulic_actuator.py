@@ -1,0 +1,194 @@
+"""Valve-controlled hydraulic joint actuators (the Schilling Titan II of the BSC paper, §4).
+
+Per joint, a servo valve feeds a rotary-equivalent actuator of displacement D [m³/rad] (a cylinder
+on a linkage is the same to first order about a pose). For the slow, small motions of the paper
+the valve is linear about its null (Merritt's flow gain and flow-pressure coefficient), and the
+oil between valve and piston is a spring (bulk modulus β over the trapped volume V):
+
+    Q = K_q u,                 u ∈ [-1, 1] the valve command (full opening at ±1)
+    Ṗ = (4β / V) (Q − D q̇ − C P)      P the load pressure [Pa], C the leakage and flow-pressure coefficient
+    τ = D P                          the torque on the joint [N·m]
+
+So a held valve (u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
+leak-off, and an open valve drives the joint at Q / D. The link on that spring is the structure's
+lowest mode, ω_h = √(k_h / J): the "structural oscillation" whose onset the paper tunes its gains
+by. The load pressure is bounded by the supply, |P| ≤ P_s (a relief); a command beyond ±1 is
+clamped and flagged (``valve_saturated``), never silently.
+
+The actuator is a discrete system at the plant step h, outside the station: its torque goes to
+the station's ``motor_torque_command`` (the arm's gear ratios are 1 and its rotor inertias 0:
+there is no motor), its input is the joint state. The pressure advances implicitly in its own
+leak-off, the joint held at its last sampled speed,
+
+    P⁺ = (P + h (4β/V)(K_q u − D q̇)) / (1 + h (4β/V) C),
+
+which with the plant's update is symplectic Euler on the oil spring: stable for ω_h h < 2. Seal
+friction is the station's joint friction (``plants/friction.py``, with stiction), on the link side.
+
+Units: Pa, m³/rad, m³/s, N·m, rad, s.
+
+Example:
+    >>> import numpy as np
+    >>> from basesense.plants.hydraulic_actuator import HydraulicActuators, HydraulicConfig
+    >>> cfg = HydraulicConfig(displacement=[1e-4] * 6, volume=[4e-4] * 6, valve_gain=[1e-4] * 6, leakage=[1e-13] * 6)
+    >>> act = HydraulicActuators(cfg, period=1e-3)
+    >>> round(float(cfg.oil_stiffness()[0]))  # 4 β D² / V [N·m/rad]
+    100000
+    >>> act.GetOutputPort("joint_torque").size()
+    6
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from basesense.plants.arm_specs import arm_spec
+from basesense.plants.validation import ConfigError, check_scalar, check_vector
+
+
+@dataclass
+class HydraulicConfig:
+    """The six actuators (joint-side, rotary-equivalent).
+
+    Attributes:
+        supply_pressure: P_s [Pa]; the load pressure's bound.
+        bulk_modulus: β of the oil with its entrained air and hose compliance [Pa].
+        displacement: D per joint [m³/rad] (torque per pressure).
+        volume: V, the oil trapped between valve and piston per joint [m³].
+        valve_gain: K_q per joint, the flow at full opening [m³/s].
+        leakage: C per joint, leakage plus the valve's flow-pressure coefficient [m³/(s·Pa)].
+    """
+
+    supply_pressure: float = 20.7e6
+    bulk_modulus: float = 1.0e9
+    displacement: list[float] = field(default_factory=list)
+    volume: list[float] = field(default_factory=list)
+    valve_gain: list[float] = field(default_factory=list)
+    leakage: list[float] = field(default_factory=list)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_scalar("hydraulic.supply_pressure", self.supply_pressure, positive=True)
+        check_scalar("hydraulic.bulk_modulus", self.bulk_modulus, positive=True)
+        for name in ("displacement", "volume", "valve_gain"):
+            check_vector(f"hydraulic.{name}", getattr(self, name), size=6, positive=True)
+        check_vector("hydraulic.leakage", self.leakage, size=6, nonnegative=True)
+
+    def oil_stiffness(self) -> np.ndarray:
+        """k_h = 4 β D² / V per joint [N·m/rad]: the held valve's torsional stiffness."""
+        D, V = np.asarray(self.displacement, float), np.asarray(self.volume, float)
+        return 4.0 * self.bulk_modulus * D**2 / V
+
+    def torque_limit(self) -> np.ndarray:
+        """D P_s per joint [N·m]: the most torque the supply can give."""
+        return np.asarray(self.displacement, float) * self.supply_pressure
+
+
+class HydraulicActuators(LeafSystem):
+    """Six valve-controlled actuators, discrete at ``period`` [s]; see the module docstring.
+
+    Input ports:
+        valve_command: u per joint [-] (6), full opening at ±1.
+        joint_state: [q (rad); q̇ (rad/s)] (12).
+
+    Output ports:
+        joint_torque: τ = D P [N·m] (6).
+        load_pressure: P [Pa] (6).
+        valve_saturated: 1.0 per joint where the last command was beyond ±1 (6).
+
+    Example:
+        >>> import numpy as np
+        >>> from basesense.plants.hydraulic_actuator import HydraulicActuators, HydraulicConfig
+        >>> cfg = HydraulicConfig(displacement=[1e-4] * 6, volume=[4e-4] * 6, valve_gain=[1e-4] * 6,
+        ...                       leakage=[0.0] * 6)
+        >>> HydraulicActuators(cfg, 1e-3).GetInputPort("valve_command").size()
+        6
+    """
+
+    def __init__(self, config: HydraulicConfig, period: float, initial_pressure=None):
+        super().__init__()
+        config.validate()
+        if not period > 0:
+            raise ConfigError(f"period: {period!r} s must be positive")
+        self._h = float(period)
+        self._c = 4.0 * config.bulk_modulus / np.asarray(config.volume, float)
+        self._D = np.asarray(config.displacement, float)
+        self._Kq = np.asarray(config.valve_gain, float)
+        self._C = np.asarray(config.leakage, float)
+        self._Ps = float(config.supply_pressure)
+        P0 = np.zeros(6) if initial_pressure is None else check_vector("initial_pressure", initial_pressure, size=6)
+        self._u = self.DeclareVectorInputPort("valve_command", 6)
+        self._x = self.DeclareVectorInputPort("joint_state", 12)
+        # State: [P (6), saturated flags (6)].
+        self._state = self.DeclareDiscreteState(np.concatenate([np.clip(P0, -self._Ps, self._Ps), np.zeros(6)]))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
+        self.DeclareVectorOutputPort("joint_torque", 6, lambda c, o: o.SetFromVector(self._D * self._P(c)),
+                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._P(c)), {self.xd_ticket()})
+        self.DeclareVectorOutputPort("valve_saturated", 6,
+                                     lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[6:]),
+                                     {self.xd_ticket()})  # fmt: skip
+
+    def _P(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()[:6]
+
+    def _update(self, context, state) -> None:
+        u_cmd = self._u.Eval(context)
+        u = np.clip(u_cmd, -1.0, 1.0)
+        qdot = self._x.Eval(context)[6:]
+        h, c = self._h, self._c
+        P = (self._P(context) + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
+        flags = (np.abs(u_cmd) > 1.0).astype(float)
+        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([np.clip(P, -self._Ps, self._Ps), flags]))
+
+
+def AddHydraulicActuators(builder, station_system, station, config: HydraulicConfig) -> HydraulicActuators:
+    """Adds ``HydraulicActuators`` named "hydraulics" between the station's joint state and its motor torque command
+    (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the
+    controller's.
+
+    Raises:
+        ConfigError: the arm has a gear (its drive would scale the actuator's torque).
+    """
+    if not np.allclose(station.gear_ratios(), 1.0):
+        raise ConfigError(f"hydraulic: the {station.config.arm} arm has gears {station.gear_ratios().tolist()}; "
+                          "a hydraulic arm's joints are ungeared (gear ratio 1)")  # fmt: skip
+    act = builder.AddNamedSystem("hydraulics", HydraulicActuators(config, station.config.time_step))
+    builder.Connect(station_system.GetOutputPort("joint_state"), act.GetInputPort("joint_state"))
+    builder.Connect(act.GetOutputPort("joint_torque"), station_system.GetInputPort("motor_torque_command"))
+    return act
+
+
+#: The Titan II's reference pose [rad] [EST]: the upper arm raised 30 deg, the forearm 30 deg below it, the wrist
+#: level; the pose its actuators' damping is set at and the tracking tasks start from.
+TITAN2_REFERENCE_POSE = np.radians([0.0, -30.0, 60.0, -30.0, 0.0, 0.0]).tolist()
+#: M_ii of the Titan II model at that pose [kg·m²] [DER: from its URDF; a test recomputes them].
+TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005])
+#: Damping ratio of each joint's oil-column mode at the reference pose [EST]: the paper's "high inherent damping"
+#: (underlapped valves and leakage); 0.3.
+TITAN2_OIL_DAMPING_RATIO = 0.3
+
+
+def Titan2Hydraulics() -> HydraulicConfig:
+    """The Titan II's actuators [EST], each figure's reasoning here:
+
+    - supply 20.7 MPa (3000 psi, the usual supply of subsea manipulators of this class);
+    - displacement D = effort limit / supply (the joint's effort limit is what full pressure gives);
+    - trapped volume V = 2 rad × D (the chambers of a ±1 rad stroke; hose volume folded in);
+    - bulk modulus 1 GPa (mineral oil 1.4-1.6 GPa, less with entrained air and hose compliance);
+    - valve gain: full opening drives the unloaded joint at 1 rad/s;
+    - leakage C for a damping ratio of 0.3 of each oil-column mode at the reference pose:
+      ζ = (4β/V) C / (2 ω_h), ω_h = √(k_h / M_ii).
+
+    The held-valve stiffness is then 4βD²/V = 2βD: 1.16e5 N·m/rad on joints 1-2, 5.9e4 on joint 3, whose mode is
+    near 12 Hz at the reference pose.
+    """
+    supply, beta = 20.7e6, 1.0e9
+    D = np.array([j.effort for j in arm_spec("titan2").joints]) / supply
+    V = 2.0 * D
+    k_h = 4.0 * beta * D**2 / V
+    omega = np.sqrt(k_h / TITAN2_REFERENCE_INERTIA)
+    C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
+    return HydraulicConfig(supply_pressure=supply, bulk_modulus=beta, displacement=D.tolist(), volume=V.tolist(),
+                           valve_gain=(D * 1.0).tolist(), leakage=C.tolist())  # fmt: skip

@@ -1,0 +1,147 @@
+"""The Titan II model and its valve-controlled actuators against closed forms: the valve's pressure build-up, the
+held valve's oil spring and the structural mode it sets."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from basesense.plants.arm_specs import TITAN2_EFFORT, TITAN2_PAYLOAD_N, arm_spec
+from basesense.plants.chain_kinematics import link_poses
+from basesense.plants.hydraulic_actuator import (
+    TITAN2_OIL_DAMPING_RATIO,
+    TITAN2_REFERENCE_INERTIA,
+    TITAN2_REFERENCE_POSE,
+    AddHydraulicActuators,
+    HydraulicActuators,
+    Titan2Hydraulics,
+)
+from basesense.plants.models.generate_urdfs import gravity_torques
+from basesense.plants.station import MakeStation, StationConfig
+from basesense.plants.validation import ConfigError
+
+
+def test_the_titan2_model_has_the_published_weight_and_reach():
+    """77 kg and a 1.9 m reach from the azimuth axis, the wrist stretched out (BSC paper §4)."""
+    spec = arm_spec("titan2")
+    assert spec.total_mass() == pytest.approx(77.0, abs=1e-12)
+    X = link_poses(spec, np.radians([0.0, 0.0, 0.0, 0.0, -90.0, 0.0]), np.eye(4))
+    assert np.hypot(*X["tcp"][:2, 3]) == pytest.approx(1.9, abs=1e-9)
+    assert all(j.gear_ratio == 1.0 and j.rotor_inertia == 0.0 for j in spec.joints)  # ungeared, no motor
+
+
+def test_the_titan2_effort_limits_follow_their_rule():
+    """1.5 x the largest static torque with the 210 N payload over the stated grid, rounded up to 10 N·m."""
+    spec, worst = arm_spec("titan2"), np.zeros(6)
+    for q2 in np.radians(np.arange(-90, 91, 10)):
+        for q3 in np.radians(np.arange(-135, 136, 15)):
+            for q4 in np.radians(np.arange(-90, 91, 30)):
+                for q5 in np.radians([-90, 0, 90]):
+                    q = np.array([0.0, q2, q3, q4, q5, 0.0])
+                    worst = np.maximum(worst, np.abs(gravity_torques(spec, q, TITAN2_PAYLOAD_N / 9.81)))
+    np.testing.assert_array_equal(np.ceil(1.5 * worst[1:5] / 10) * 10, TITAN2_EFFORT[1:5])
+
+
+def test_the_reference_inertias_are_the_models():
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from basesense.plants.models.generate_urdfs import MODELS
+
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(MODELS / "titan2.urdf"))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, TITAN2_REFERENCE_POSE)
+    np.testing.assert_allclose(np.diag(plant.CalcMassMatrix(ctx)), TITAN2_REFERENCE_INERTIA, rtol=2e-3)  # 4 digits
+
+
+def test_an_opened_valve_on_a_still_joint_builds_pressure_to_the_leak_balance():
+    """q̇ = 0, u held: Ṗ = (4β/V)(K_q u - C P), so P = (K_q u / C)(1 - e^{-t/T}), T = V / (4β C). The implicit
+    step differs from it by at most h/(2T) of the final value (first order in h/T)."""
+    cfg = Titan2Hydraulics()
+    h = 4e-4
+    act = HydraulicActuators(cfg, h)
+    ctx = act.CreateDefaultContext()
+    u = np.full(6, 0.01)
+    act.GetInputPort("valve_command").FixValue(ctx, u)
+    act.GetInputPort("joint_state").FixValue(ctx, np.zeros(12))
+    sim = Simulator(act, ctx)
+    V, D, C, Kq = (np.asarray(getattr(cfg, n)) for n in ("volume", "displacement", "leakage", "valve_gain"))
+    T = V / (4 * cfg.bulk_modulus * C)
+    P_final = Kq * u / C
+    assert np.all(P_final < cfg.supply_pressure)  # below the relief: the balance is reached
+    for t in (0.5 * T.min(), 2.0 * T.min()):
+        sim.AdvanceTo(round(t / h) * h)
+        P = act.GetOutputPort("load_pressure").Eval(sim.get_context())
+        exact = P_final * (1 - np.exp(-sim.get_context().get_time() / T))
+        assert np.all(np.abs(P - exact) <= h / (2 * T) * P_final + 1e-9 * P_final)
+        np.testing.assert_allclose(act.GetOutputPort("joint_torque").Eval(sim.get_context()), D * P)
+
+
+def test_a_command_beyond_full_opening_is_clamped_and_flagged():
+    act = HydraulicActuators(Titan2Hydraulics(), 4e-4)
+    ctx = act.CreateDefaultContext()
+    act.GetInputPort("valve_command").FixValue(ctx, [1.5, -2.0, 0.5, 0.0, 0.0, 1.0])
+    act.GetInputPort("joint_state").FixValue(ctx, np.zeros(12))
+    sim = Simulator(act, ctx)
+    sim.AdvanceTo(4e-4)
+    np.testing.assert_array_equal(act.GetOutputPort("valve_saturated").Eval(sim.get_context()), [1, 1, 0, 0, 0, 0])
+
+
+def test_the_held_valve_is_the_oil_spring_and_sets_the_structural_mode():
+    """Joint 3 alone (the others locked) at the reference pose, its valve at the offset that balances the leak
+    under the gravity load, kicked: it rings at ω_h √(1 - ζ²), ω_h = √(2βD / M_33) with the oil spring
+    4βD²/V = 2βD, and decays with the damping ratio the leakage was set for (0.3). Tolerances: 2 % on the
+    frequency (gravity's own stiffness, 0.25 % of the oil's, and the step's (ω h)² / 24), 0.03 on ζ (the
+    log decrement over one period of a sampled signal)."""
+    cfg = Titan2Hydraulics()
+    st = MakeStation(StationConfig(arm="titan2", mount="ideal", friction_enabled=False, q0=TITAN2_REFERENCE_POSE))
+    q0 = np.asarray(TITAN2_REFERENCE_POSE)
+    ctx0 = st.plant.CreateDefaultContext()
+    st.plant.SetPositions(ctx0, q0)
+    tau_g = -st.plant.CalcGravityGeneralizedForces(ctx0)
+    D, C, Kq = (np.asarray(getattr(cfg, n)) for n in ("displacement", "leakage", "valve_gain"))
+    P0 = tau_g / D
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", st.diagram)
+    act = b.AddNamedSystem("hydraulics", HydraulicActuators(cfg, st.config.time_step, initial_pressure=P0))
+    b.Connect(sd.GetOutputPort("joint_state"), act.GetInputPort("joint_state"))
+    b.Connect(act.GetOutputPort("joint_torque"), sd.GetInputPort("motor_torque_command"))
+    hold = b.AddSystem(ConstantVectorSource(C * P0 / Kq))  # the flow that balances the leak under the load
+    b.Connect(hold.get_output_port(), act.GetInputPort("valve_command"))
+    log = LogVectorOutput(sd.GetOutputPort("joint_state"), b, publish_period=st.config.time_step)
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    plant_ctx = st.plant.GetMyMutableContextFromRoot(ctx)
+    for i, joint in enumerate(st.arm_joints):
+        if i != 2:
+            joint.Lock(plant_ctx)
+    st.arm_joints[2].set_angular_rate(plant_ctx, 0.02)
+    sim.AdvanceTo(1.0)
+    data = log.FindLog(sim.get_context())
+    t, x = data.sample_times(), data.data()[2]
+    # The sampled free response of a damped mode obeys x[k+1] = a1 x[k] + a2 x[k-1] + c (c: where it settles,
+    # the kick's displacement that the leak's zero root keeps); the roots of z² - a1 z - a2 give the mode.
+    m = t < 0.4  # before it has decayed into the step's rounding
+    xs = x[m]
+    A = np.column_stack([xs[1:-1], xs[:-2], np.ones(xs.size - 2)])
+    (a1, a2, _), *_ = np.linalg.lstsq(A, xs[2:], rcond=None)
+    s = np.log(np.roots([1.0, -a1, -a2]).astype(complex)[0]) / st.config.time_step
+    w0 = np.sqrt(2 * cfg.bulk_modulus * D[2] / TITAN2_REFERENCE_INERTIA[2])
+    viscous = st.friction.viscous[2]  # the joint's own viscous friction adds b / (2 ω M_33)
+    assert abs(s) == pytest.approx(w0, rel=0.01)
+    zeta = TITAN2_OIL_DAMPING_RATIO + viscous / (2 * w0 * TITAN2_REFERENCE_INERTIA[2])
+    assert -s.real / abs(s) == pytest.approx(zeta, abs=0.025)
+
+
+def test_the_actuators_refuse_a_geared_arm():
+    st = MakeStation(StationConfig(arm="puma560", mount="ideal"))
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", st.diagram)
+    with pytest.raises(ConfigError, match="hydraulic: the puma560 arm has gears"):
+        AddHydraulicActuators(b, sd, st, Titan2Hydraulics())
