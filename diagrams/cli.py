@@ -34,7 +34,7 @@ saying what is wrong; a diverged simulation exits with code 1.
 Example:
     >>> from basesense.diagrams.cli import main
     >>> main(["static", "--arm", "nope"])  # doctest: +SKIP
-    basesense: error: --arm: 'nope' is not one of puma560, tx90l, icub
+    basesense: error: --arm: 'nope' is not one of puma560, tx90l, icub, titan2
 """
 
 import argparse
