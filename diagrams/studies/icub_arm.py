@@ -450,8 +450,8 @@ def _pushed_arm(config: ICubStudyConfig, inst: _Instruments, cal_A) -> tuple[dic
             "ft_max_abs_Nm": np.abs(err_ft).max(axis=0).tolist(),
             "torque_range_Nm": np.ptp(tau_j[:, k], axis=1).tolist(), "samples": int(k.size)}  # fmt: skip
     fig10 = {"mean": err_w.mean(axis=0).tolist(), "std": err_w.std(axis=0).tolist(),
-             "max_force_N": float(np.max(np.abs(err_w[:, 3:]).mean(axis=0) + err_w[:, 3:].std(axis=0))),
-             "max_moment_Nm": float(np.max(np.abs(err_w[:, :3]).mean(axis=0) + err_w[:, :3].std(axis=0))),
+             "max_force_N": float(np.max(np.abs(err_w[:, 3:].mean(axis=0)) + err_w[:, 3:].std(axis=0))),  # |E| + σ
+             "max_moment_Nm": float(np.max(np.abs(err_w[:, :3].mean(axis=0)) + err_w[:, :3].std(axis=0))),
              "push_rms": np.sqrt(np.mean(F_push[:, k] ** 2, axis=1)).tolist()}  # fmt: skip
     return fig8, fig10
 
