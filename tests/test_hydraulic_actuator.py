@@ -20,6 +20,7 @@ from basesense.plants.hydraulic_actuator import (
 from basesense.plants.models.generate_urdfs import gravity_torques
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
+from basesense.systems.arm_model import ArmModel
 
 
 def test_the_titan2_model_has_the_published_weight_and_reach():
@@ -44,16 +45,8 @@ def test_the_titan2_effort_limits_follow_their_rule():
 
 
 def test_the_reference_inertias_are_the_models():
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from basesense.plants.models.generate_urdfs import MODELS
-
-    plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(MODELS / "titan2.urdf"))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
-    plant.Finalize()
-    ctx = plant.CreateDefaultContext()
+    model = ArmModel("titan2")  # its URDF, welded at the base
+    plant, ctx = model.plant, model.context
     plant.SetPositions(ctx, TITAN2_REFERENCE_POSE)
     np.testing.assert_allclose(np.diag(plant.CalcMassMatrix(ctx)), TITAN2_REFERENCE_INERTIA, rtol=2e-3)  # 4 digits
 

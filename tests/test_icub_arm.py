@@ -4,14 +4,12 @@ the joint torque sensors' blind force, and the iCub paper's experiments with eve
 import numpy as np
 import pytest
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 
 from basesense.diagrams.cli import main
 from basesense.diagrams.studies.icub_arm import SENSED, ICubStudyConfig, RunICubStudy
 from basesense.plants.arm_specs import arm_spec
-from basesense.plants.models.generate_urdfs import MODELS
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
@@ -27,11 +25,8 @@ def test_the_icub_model_is_robotologys_icubgenova04():
     welded at root_link, torso and wrist yaw at zero, the six right-arm joints at Q): the palm frame
     r_hand_dh_frame, the F/T sensor frame r_upper_arm and the gravity torques. Our URDF, written from our own
     tables, must reproduce them to the 10 digits they were printed with."""
-    plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(MODELS / "icub.urdf"))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
-    plant.Finalize()
-    ctx = plant.CreateDefaultContext()
+    model = ArmModel("icub")  # our URDF, welded at its base, no errors
+    plant, ctx = model.plant, model.context
     plant.SetPositions(ctx, Q)
     np.testing.assert_allclose(plant.GetFrameByName("tcp").CalcPoseInWorld(ctx).translation(),
                                [-0.3135127272, 0.1630400072, 0.0826662087], atol=1e-9)  # fmt: skip
