@@ -22,7 +22,10 @@ leak-off, the joint held at its last sampled speed,
 
     P⁺ = (P + h (4β/V)(K_q u − D q̇)) / (1 + h (4β/V) C),
 
-which with the plant's update is symplectic Euler on the oil spring: stable for ω_h h < 2. Seal
+which with the plant's update is symplectic Euler on the oil spring: stable for ω_h h < 2. The state is
+kept as the torque D P [N·m], not the pressure: a sampled linearization perturbs each state in
+proportion to its own size, and pressures of 10⁷ Pa beside a pressure at 0 would make that step
+(1e-9 Pa) fall below the others' rounding, which fills the Jacobian with noise. Seal
 friction is the station's joint friction (``plants/friction.py``, with stiction), on the link side.
 
 Units: Pa, m³/rad, m³/s, N·m, rad, s.
@@ -120,10 +123,12 @@ class HydraulicActuators(LeafSystem):
         P0 = np.zeros(6) if initial_pressure is None else check_vector("initial_pressure", initial_pressure, size=6)
         self._u = self.DeclareVectorInputPort("valve_command", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
-        # State: [P (6), saturated flags (6)].
-        self._state = self.DeclareDiscreteState(np.concatenate([np.clip(P0, -self._Ps, self._Ps), np.zeros(6)]))
+        # State: [τ = D P (6) [N·m], saturated flags (6)].
+        self._state = self.DeclareDiscreteState(np.concatenate([self._D * np.clip(P0, -self._Ps, self._Ps),
+                                                                np.zeros(6)]))  # fmt: skip
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
-        self.DeclareVectorOutputPort("joint_torque", 6, lambda c, o: o.SetFromVector(self._D * self._P(c)),
+        self.DeclareVectorOutputPort("joint_torque", 6,
+                                     lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[:6]),
                                      {self.xd_ticket()})  # fmt: skip
         self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._P(c)), {self.xd_ticket()})
         self.DeclareVectorOutputPort("valve_saturated", 6,
@@ -131,7 +136,11 @@ class HydraulicActuators(LeafSystem):
                                      {self.xd_ticket()})  # fmt: skip
 
     def _P(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._state).get_value()[:6]
+        return context.get_discrete_state(self._state).get_value()[:6] / self._D
+
+    def state_index(self) -> int:
+        """Discrete state group [τ = D P (6) [N·m]; saturated flags (6)]: set τ to start from a holding pressure."""
+        return int(self._state)
 
     def _update(self, context, state) -> None:
         u_cmd = self._u.Eval(context)
@@ -140,7 +149,8 @@ class HydraulicActuators(LeafSystem):
         h, c = self._h, self._c
         P = (self._P(context) + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
         flags = (np.abs(u_cmd) > 1.0).astype(float)
-        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([np.clip(P, -self._Ps, self._Ps), flags]))
+        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps),
+                                                                            flags]))  # fmt: skip
 
 
 def AddHydraulicActuators(builder, station_system, station, config: HydraulicConfig) -> HydraulicActuators:
