@@ -13,6 +13,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
     basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
+    basesense track --arm titan2 --task small_triangle --out out/titan  # or triangle, circle, payload (Tables 2-4)
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope  # the paper's chain
@@ -72,9 +73,21 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.diagrams.scenarios.titan2_tracking import (
+    PAPER_TABLES,
+    RunTitan2Controllers,
+    Titan2Markdown,
+    Titan2Summary,
+    Titan2TrackingScenario,
+)
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
-from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+from basesense.diagrams.scenarios.tracking_plots import (
+    PlotCircle,
+    PlotJointTracking,
+    PlotTitan2Circle,
+    PlotTorqueTracking,
+)
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import (
     SOURCES,
@@ -323,8 +336,19 @@ def _run_estimate(args) -> int:
     return 0
 
 
-def _run_track(args) -> int:
+TITAN2_TASKS = ("triangle", "small_triangle", "circle", "payload")
+PUMA_TASKS = ("triangle", "circle", "payload", "torque")
 
+
+def _run_track(args) -> int:
+    if args.arm == "titan2":
+        return _run_track_titan2(args)
+    if args.task not in PUMA_TASKS:
+        raise UsageError(f"--task: '{args.task}' is not one of the PUMA's tasks ({', '.join(PUMA_TASKS)}); "
+                         "small_triangle is the Titan II's (--arm titan2)")  # fmt: skip
+    if args.controller == "pi":
+        raise UsageError("--controller: 'pi' is the Titan II's conventional controller (--arm titan2); the PUMA's "
+                         "are pd, pid, bsc, open")  # fmt: skip
     scenario = TrackingScenario(task=args.task)
     if args.task == "torque":
         scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
@@ -364,6 +388,42 @@ def _run_track(args) -> int:
             line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
         print(f"  {name:5s} {line}")
     print(f"-> {out / 'metrics.json'}")
+    return 0
+
+
+def _run_track_titan2(args) -> int:
+    if args.task not in TITAN2_TASKS:
+        raise UsageError(f"--task: '{args.task}' is not one of the Titan II's tasks ({', '.join(TITAN2_TASKS)})")
+    if args.controller not in ("all", "pi", "bsc"):
+        raise UsageError(f"--controller: '{args.controller}' is not one of the Titan II's (all, pi, bsc)")
+    if args.friction_scale != 1.0 or args.pose_correction:
+        raise UsageError("--friction-scale and --pose-correction are the PUMA's options; for the Titan II use "
+                         "--set station.friction_scale=... or --set station.friction_file=...")  # fmt: skip
+    scenario = Titan2TrackingScenario(task=args.task, duration=args.duration)
+    controllers = ("pi", "bsc") if args.controller == "all" else (args.controller,)
+
+    def validate_each(s):
+        for c in controllers:
+            s.controller = c
+            s.validate()
+
+    scenario = _configure(scenario, args, validate_each)
+    out = _out_dir(args)
+    runs = RunTitan2Controllers(scenario, controllers)
+    summary = Titan2Summary(scenario, runs)
+    text = Titan2Markdown({args.task: summary})
+    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    (out / "report.md").write_text(f"# Titan II, {args.task}\n\n{text}\n{summary['paper_remark']}\n")
+    paper = PAPER_TABLES.get(args.task)
+    paper = None if paper is None or paper["unit"] != "deg" else {
+        c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in ("pi", "bsc")}  # fmt: skip
+    for j in scenario.moved_joints():
+        PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=paper)
+    if args.task == "circle":
+        PlotTitan2Circle(runs, out / "circle_plane.png")
+    print(f"track titan2 {args.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):")
+    print(text)
+    print(f"-> {out / 'report.md'}")
     return 0
 
 
@@ -744,10 +804,15 @@ def _parser() -> argparse.ArgumentParser:
     es.add_argument("--no-friction", action="store_true")
     es.add_argument("--out", required=True)
     es.set_defaults(func=_run_estimate)
-    tr = sub.add_parser("track", help="friction-dominated tracking on the PUMA: PD, PID and BSC (BSC papers)")
-    tr.add_argument("--task", default="triangle", choices=["triangle", "circle", "payload", "torque"])
-    tr.add_argument("--controller", default="all", choices=["all", "pd", "pid", "bsc", "open"])
-    tr.add_argument("--duration", type=float, help="simulated time [s] (default 20; torque task 2 periods)")
+    tr = sub.add_parser("track", help="friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II "
+                                      "under PI and BSC-based P (BSC papers)")  # fmt: skip
+    tr.add_argument("--arm", default="puma560", choices=["puma560", "titan2"])
+    tr.add_argument("--task", default="triangle", choices=sorted(set(PUMA_TASKS) | set(TITAN2_TASKS)),
+                    help="PUMA: triangle, circle, payload, torque; Titan II: triangle, small_triangle, circle, payload")
+    tr.add_argument("--controller", default="all", choices=["all", "pd", "pid", "bsc", "open", "pi"],
+                    help="PUMA: pd, pid, bsc, open; Titan II: pi, bsc")
+    tr.add_argument("--duration", type=float, help="simulated time [s] (default PUMA 20, its torque task 2 periods; "
+                                                   "Titan II two periods, its circle one turn, 361 s)")
     tr.add_argument("--friction-scale", type=float, default=1.0, help="multiplies static and Coulomb friction")
     tr.add_argument("--pose-correction", action="store_true",
                     help="BSC torque by eq. 23 with the model's proximal-gravity correction")

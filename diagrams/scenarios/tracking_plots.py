@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.plots import SaveFigure
 
-COLORS = {"pd": "tab:gray", "pid": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
+COLORS = {"pd": "tab:gray", "pid": "tab:orange", "pi": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
 
 
 def _series(metrics: dict, name: str):
@@ -99,4 +99,25 @@ def PlotTorqueTracking(runs: dict, path=None) -> Figure:
     for a in (a1, a2):
         a.legend(fontsize=7)
         a.grid(alpha=0.3)
+    return SaveFigure(fig, path)
+
+
+def PlotTitan2Circle(runs: dict, path=None) -> Figure:
+    """The Titan II's TCP in the plane of joints 2 and 3 [mm] about the circle's centre, per controller (the metrics
+    of ``basesense.diagrams.scenarios.titan2_tracking.RunTitan2Tracking``; BSC 2000 Fig. 12 analogue)."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for k, (name, m) in enumerate(runs.items()):
+        c = m["circle"]
+        xy = np.asarray(c["plane_actual_mm"])
+        if k == 0:
+            d = np.asarray(c["plane_desired_mm"])
+            ax.plot(d[:, 0], d[:, 1], "k--", lw=1.0, label="desired")
+        ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(name), lw=0.8,
+                label=f"{name}: max {c['max_error_mm']:.2f} mm, RMS {c['rms_error_mm']:.2f} mm")  # fmt: skip
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the reach [mm]")
+    ax.set_ylabel("up [mm]")
+    ax.set_title(f"{c['radius_mm']:g} mm circle with joints 2-3 (BSC 2000 Fig. 12 analogue)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
     return SaveFigure(fig, path)

@@ -1,0 +1,842 @@
+"""Slow, small motions of the hydraulic Titan II: PI control against BSC-based P control (BSC 2000 §4).
+
+The Schilling Titan II (``arm="titan2"``, ungeared, seal friction with stiction from
+``plants/config/titan2_friction.yaml``) stands on the six-axis base sensor; its joints are
+the valve-controlled actuators of ``plants/hydraulic_actuator.py`` (``Titan2Hydraulics``).
+Its resolvers reach the controller as quadrature counts of 0.0873° (the paper's figure), and
+the controller runs at 300 Hz on the PUMA's hardware (the paper: "identical"). Two laws:
+
+- ``pi``, the conventional controller: u S = Kp e + Ki ∫e;
+- ``bsc``, BSC-based P control (Fig. 7 without its derivative): the outer P loop gives the
+  desired torque change τ_d = Kp e, and the inner integral torque loop (eq. 26) the command
+  u S = τ_d + K_I ∫(τ_d − Δτ̂), with Δτ̂ = A(q)(w_b − w_static) the joint torque's change from
+  the rest, from the noisy base wrench by the simplified eq. 23.
+
+u ∈ [-1, 1] is the valve opening and S = D P_s the joint's rated torque: the PUMA hardware's
+torque command scaled so that the rated torque opens the valve fully.
+
+**The valve is a flow valve, no pressure loop closed around it** [EST]. The paper names no
+pressure sensing on the Titan and says its control hardware was the PUMA's; the Titan's joints
+have flow-control servo valves. So the command sets a flow: a valve held open drives the joint
+(u S = Kp e alone is already the classic hydraulic position servo, type 1, and the "high
+damping inherent in the system" that lets the paper drop the derivative term is the valve's
+flow-pressure damping), while the pressure behind a stuck joint rises only to K_q u / C (the
+leakage C drains it), so friction leaves a stall error that only an integral removes. The
+torque loop therefore integrates twice below the leakage corner C·4β/V (≈ 45 rad/s): a
+pure-integral loop would oscillate on the link's inertia, which is why the τ_d feedforward
+of Fig. 7 (the P servo through the valve) is kept (``bsc_feedforward``).
+
+The joints the task does not move are held by the P servo with the valve's null trimmed to
+the opening that replaces the leakage at the rest pose (u₀ = C P₀ / K_q, P₀ the holding
+pressure): what a technician's null adjustment does. Every run starts from that rest: the
+arm settled on its mount, the actuators at P₀, integrals at u₀ S (bumpless).
+
+Tasks (joint 3 is index 2): ``triangle`` (Table 2: 1.5° triangle at 0.1 Hz, "17 counts"),
+``small_triangle`` (Table 3: 0.5°), ``circle`` (Table 4: the TCP on a 15 mm radius circle in
+the plane of joints 2 and 3 at 0.166 rpm, one turn in 361 s) and ``payload`` (Fig. 13: a 1°
+sine at 0.1 Hz on joint 3 with 210 N at the tool, declared to the model).
+
+Gains by the paper's rule (``Titan2Gains``): "tuned to 75 % of the level causing structural
+oscillation", found on the sampled linearization of the loop at rest (friction, quantization
+and noise off): Kp at 75 % of the P loop's limit; then, with that Kp, PI's Ki and BSC's K_I at
+75 % of their own limits. Each moved joint is bisected alone.
+
+Units: rad, deg (metrics), N·m, mm (circle), s.
+
+Example:
+    >>> from basesense.diagrams.scenarios.titan2_tracking import RunTitan2Tracking, Titan2TrackingScenario
+    >>> m = RunTitan2Tracking(Titan2TrackingScenario(controller="bsc", duration=2.0))  # doctest: +SKIP
+    >>> m["joints"]["3"]["rms_error_deg"] < 0.1  # doctest: +SKIP
+    True
+"""
+
+import copy
+import json
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.plants.hydraulic_actuator import (
+    TITAN2_REFERENCE_POSE,
+    AddHydraulicActuators,
+    HydraulicConfig,
+    Titan2Hydraulics,
+)
+from basesense.plants.station import MakeStation, StationConfig, ToolConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
+from basesense.systems.arm_model import ArmModel
+from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+from basesense.systems.bsc_torque_loop import BSCTorqueLoop
+from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.quantized_encoder import QuantizedEncoder
+from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
+
+TASKS = ("triangle", "small_triangle", "circle", "payload")
+CONTROLLERS = ("pi", "bsc")
+#: The paper's rule: gains at 75 % of the level causing structural oscillation.
+GAIN_RULE = 0.75
+#: The Titan II's resolvers as quadrature counts [rad/count]: "an effective resolution of 0.0873°" [PUB].
+TITAN2_ENCODER_RESOLUTION = float(np.radians(0.0873))
+#: Standard gravity [m/s²]: the 210 N payload as a mass.
+GRAVITY = 9.81
+#: Tables 2-4 of BSC 2000 [deg; circle mm]: RMS and maximum tracking errors.
+PAPER_TABLES = {
+    "triangle": {"table": 2, "unit": "deg", "pi": {"rms": 0.3671, "max": 0.7860},
+                 "bsc": {"rms": 0.0861, "max": 0.3460}},
+    "small_triangle": {"table": 3, "unit": "deg", "pi": {"rms": 0.1863, "max": 0.4480},
+                       "bsc": {"rms": 0.0845, "max": 0.2520}},
+    "circle": {"table": 4, "unit": "mm", "pi": {"rms": 3.033, "max": 4.643}, "bsc": {"rms": 0.776, "max": 1.365}},
+}  # fmt: skip
+#: What the paper says of each task where it gives no table (Fig. 13) and of the times to zero error (§4).
+PAPER_REMARKS = {
+    "triangle": "PI needs ~6 s to reach zero-error tracking, BSC ~0.5 s",
+    "small_triangle": "BSC needs ~1 s to compensate friction at velocity reversals",
+    "circle": "",
+    "payload": "Fig. 13, no table: PI 'substantially degraded' by the payload; BSC zero-error tracking",
+}
+
+
+def _station() -> StationConfig:
+    return StationConfig(arm="titan2", mount="six_axis", q0=list(TITAN2_REFERENCE_POSE))
+
+
+@dataclass
+class Titan2TrackingScenario:
+    """A tracking task on the Titan II under one controller.
+
+    Attributes:
+        station: The physical world (Titan II on six_axis at the reference pose; seal friction from the file).
+        task: triangle, small_triangle, circle or payload (module docstring).
+        reference: ``task`` or ``hold`` (q_d = q0; with ``kick``: stability runs).
+        controller: pi or bsc.
+        hydraulics: The actuators; None: ``Titan2Hydraulics()``.
+        control_period: Controller and encoder period [s] (1/300: the PUMA hardware's).
+        plant_substeps: Plant (and actuator) steps per control period.
+        duration: Simulated time [s]; None: the task's own (two periods; the circle one turn).
+        amplitude_deg: Triangle or sine amplitude [deg]; None: the task's (1.5, 0.5, -, 1.0).
+        period_s: Triangle or sine period [s] (0.1 Hz).
+        circle_radius: [m] (15 mm).
+        circle_rpm: Turns per minute of the circle (0.166).
+        payload_force: Weight at the tool in the payload task [N] (210).
+        kp: Kp [N·m/rad] on the moved joints; None: the rule.
+        ki: PI's Ki [N·m/(rad·s)] on the moved joints; None: the rule.
+        bsc_ki: BSC's K_I [1/s] on the moved joints; None: the rule.
+        bsc_feedforward: The τ_d term of eq. 26 (the P servo through the valve; module docstring).
+        hold_kv: Velocity gain of the held joints' P servo [1/s] (Kp = hold_kv · S).
+        encoder_resolution: Per joint [rad/count]; 0 = unquantized.
+        sensor_noise: Base sensor noise std [N·m (3), N (3)].
+        noise_seed: Seeds the base sensor noise.
+        kick: Initial velocity of the moved joints [rad/s] (stability runs).
+        divergence_limit: |q - q_d| of a moved joint [rad] above which the run is reported diverged.
+    """
+
+    station: StationConfig = field(default_factory=_station)
+    task: str = "triangle"
+    reference: str = "task"
+    controller: str = "bsc"
+    hydraulics: HydraulicConfig | None = None
+    control_period: float = 1.0 / 300.0
+    plant_substeps: int = 8
+    duration: float | None = None
+    amplitude_deg: float | None = None
+    period_s: float = 10.0
+    circle_radius: float = 0.015
+    circle_rpm: float = 0.166
+    payload_force: float = 210.0
+    kp: float | None = None
+    ki: float | None = None
+    bsc_ki: float | None = None
+    bsc_feedforward: bool = True
+    hold_kv: float = 10.0
+    encoder_resolution: list[float] = field(default_factory=lambda: [TITAN2_ENCODER_RESOLUTION] * 6)
+    sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
+    noise_seed: int = 0
+    kick: float = 0.0
+    divergence_limit: float = 0.05
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        with field_prefix("station."):
+            self.station.validate()
+        if self.station.arm != "titan2":
+            raise ConfigError("station.arm: these are the Titan II experiments; use titan2")
+        check_choice("station.mount", self.station.mount, ("six_axis", "ideal"))
+        check_choice("task", self.task, TASKS)
+        check_choice("reference", self.reference, ("task", "hold"))
+        check_choice("controller", self.controller, CONTROLLERS)
+        if self.hydraulics is not None:
+            self.hydraulics.validate()
+        check_scalar("control_period", self.control_period, positive=True)
+        if not (isinstance(self.plant_substeps, int) and self.plant_substeps >= 1):
+            raise ConfigError(f"plant_substeps: {self.plant_substeps!r} is not an integer >= 1")
+        for name in ("duration", "amplitude_deg", "kp", "ki", "bsc_ki"):
+            if getattr(self, name) is not None:
+                check_scalar(name, getattr(self, name), positive=name in ("duration", "amplitude_deg", "kp"),
+                             nonnegative=True)  # fmt: skip
+        for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv", "divergence_limit"):
+            check_scalar(name, getattr(self, name), positive=True)
+        check_scalar("payload_force", self.payload_force, nonnegative=True)
+        check_scalar("kick", self.kick)
+        check_vector("encoder_resolution", self.encoder_resolution, size=6, nonnegative=True)
+        check_vector("sensor_noise", self.sensor_noise, size=6, nonnegative=True)
+
+    def moved_joints(self) -> list[int]:
+        """Indices (0-based) of the joints the task moves: joint 3, and joint 2 on the circle."""
+        return [1, 2] if self.task == "circle" else [2]
+
+    def task_duration(self) -> float:
+        """``duration``, or the task's own [s]: two periods; the circle one turn (60 / rpm)."""
+        if self.duration is not None:
+            return float(self.duration)
+        return 60.0 / self.circle_rpm if self.task == "circle" else 2.0 * self.period_s
+
+    def task_amplitude(self) -> float:
+        """``amplitude_deg`` or the task's [rad]."""
+        a = self.amplitude_deg if self.amplitude_deg is not None else {"triangle": 1.5, "small_triangle": 0.5,
+                                                                      "payload": 1.0}.get(self.task, 0.0)  # fmt: skip
+        return float(np.radians(a))
+
+    def payload_mass(self) -> float:
+        """The tool mass [kg]: the payload task's weight over g, else 0."""
+        return self.payload_force / GRAVITY if self.task == "payload" else 0.0
+
+    def hydraulic_config(self) -> HydraulicConfig:
+        return self.hydraulics if self.hydraulics is not None else Titan2Hydraulics()
+
+    def plant_config(self) -> StationConfig:
+        """The station config with the plant step and (payload task) the payload at the tool."""
+        st = copy.deepcopy(self.station)
+        st.time_step = self.control_period / self.plant_substeps
+        if self.task == "payload":
+            st.tool = ToolConfig(mass=self.payload_mass())
+        return st
+
+
+def ControllerModel(scenario: Titan2TrackingScenario) -> ArmModel:
+    """The controller's arm model (the payload declared)."""
+    return ArmModel("titan2", tool_mass=scenario.payload_mass())
+
+
+def RestHolding(scenario: Titan2TrackingScenario) -> dict:
+    """The rest at q0 of the actuators: {"gravity": g(q0) [N·m], "pressure": P₀ = g / D [Pa],
+    "null_opening": u₀ = C P₀ / K_q [-], "rated_torque": S = D P_s [N·m]} per joint."""
+    hyd = scenario.hydraulic_config()
+    g = ControllerModel(scenario).inverse_dynamics(np.asarray(scenario.station.q0, float))[1]
+    D = np.asarray(hyd.displacement, float)
+    P0 = g / D
+    return {"gravity": g, "pressure": P0, "null_opening": np.asarray(hyd.leakage) * P0 / np.asarray(hyd.valve_gain),
+            "rated_torque": hyd.torque_limit()}  # fmt: skip
+
+
+def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:
+    """Desired joint angles q_d(t) [rad] (6), with their derivative."""
+    q0 = np.asarray(scenario.station.q0, float)
+    dur, T, A = scenario.task_duration(), scenario.period_s, scenario.task_amplitude()
+    if scenario.reference == "hold":
+        return PiecewisePolynomial.FirstOrderHold([0.0, dur], np.repeat(q0[:, None], 2, axis=1))
+    if scenario.task in ("triangle", "small_triangle"):
+        corners = np.arange(0.0, dur + T / 4, T / 4)
+        offset = A * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[:corners.size]
+        Q = np.repeat(q0[:, None], corners.size, axis=1)
+        Q[2] += offset
+        return PiecewisePolynomial.FirstOrderHold(corners, Q)
+    t = np.linspace(0.0, dur, max(int(dur / (T if scenario.task == "payload" else 60 / scenario.circle_rpm) * 200),
+                                  2) + 1)  # fmt: skip
+    if scenario.task == "payload":
+        Q = np.repeat(q0[:, None], t.size, axis=1)
+        Q[2] += A * np.sin(2 * np.pi * t / T)
+    else:
+        Q = CircleJointPath(scenario, t)
+    return PiecewisePolynomial.CubicShapePreserving(t, Q, True)
+
+
+def CirclePlane(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p0, e1, e2): the TCP at q0 in B [m] and two unit vectors spanning the plane the circle lies in
+    (perpendicular to the parallel axes of joints 2 and 3): e1 along the TCP's reach, e2 up within the plane."""
+    model = ControllerModel(scenario)
+    model.set_q(scenario.station.q0)
+    axis = model.jacobian()[:3, 1]
+    axis = axis / np.linalg.norm(axis)
+    up = np.array([0.0, 0.0, 1.0])
+    e2 = up - axis * (axis @ up)
+    e2 /= np.linalg.norm(e2)
+    return model.p_BoEo(), np.cross(e2, axis), e2
+
+
+def CircleTcpPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
+    """Desired TCP positions in B [m] (N x 3): the circle through the start point, counter-clockwise in (e1, e2)."""
+    p0, e1, e2 = CirclePlane(scenario)
+    th = 2 * np.pi * np.asarray(t) * scenario.circle_rpm / 60.0
+    r = scenario.circle_radius
+    return p0 + r * ((np.cos(th) - 1)[:, None] * e1 + np.sin(th)[:, None] * e2)
+
+
+def CircleJointPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
+    """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 2 and 3 (the others at q0), by Newton."""
+    model = ControllerModel(scenario)
+    _, e1, e2 = CirclePlane(scenario)
+    E = np.stack([e1, e2])
+    q = np.asarray(scenario.station.q0, float).copy()
+    out = []
+    for p in CircleTcpPath(scenario, t):
+        for _ in range(20):
+            model.set_q(q)
+            e = E @ (p - model.p_BoEo())
+            if np.linalg.norm(e) < 1e-12:
+                break
+            q[1:3] += np.linalg.solve(E @ model.jacobian()[3:, 1:3], e)
+        else:
+            raise RuntimeError("circle: inverse kinematics did not converge (singular pose?)")
+        out.append(q.copy())
+    return np.array(out).T
+
+
+@dataclass
+class Titan2Handles:
+    """What ``MakeTitan2Diagram`` built and the constants it used."""
+
+    station: object
+    hydraulics: object
+    encoder: object
+    controller: object
+    bsc_loop: object | None
+    rest: dict
+    kp: np.ndarray
+    ki: np.ndarray
+    static_wrench: np.ndarray
+    rest_state: list
+    logs: dict
+
+
+def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = None):
+    """Builds station, hydraulics, encoders, base sensor chain and controller; returns (diagram, handles).
+
+    ``gains`` overrides the rule: {"kp": per joint [N·m/rad], "ki": per joint (PI [N·m/(rad·s)], BSC [1/s])}.
+    """
+    scenario.validate()
+    st_cfg = scenario.plant_config()
+    h = scenario.control_period
+    b = DiagramBuilder()
+    station = MakeStation(st_cfg)
+    sd = b.AddNamedSystem("station", station.diagram)
+    hyd = AddHydraulicActuators(b, sd, station, scenario.hydraulic_config())
+    rest = RestHolding(scenario)
+    S = rest["rated_torque"]
+    moved = scenario.moved_joints()
+    if gains is None:
+        gains = Titan2Gains(scenario)
+    kp, ki = np.asarray(gains["kp"], float), np.asarray(gains["ki"], float)
+    # The trimmed null of the joints without integral, as a torque-scaled command [N·m] (held joints; a moved
+    # joint's integral starts there instead).
+    bias = np.where(ki > 0, 0.0, rest["null_opening"] * S)
+    encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h, 10.0))
+    b.Connect(sd.GetOutputPort("joint_state"), encoder.get_input_port())
+    src = b.AddNamedSystem("reference", TrajectorySource(_reference(scenario), output_derivative_order=1))
+    null = b.AddNamedSystem("valve_null", ConstantVectorSource(bias))
+    rest_state, static_wrench = SettledRest(scenario, rest["gravity"])
+    bsc_loop = estimator = None
+    if scenario.controller == "pi":
+        ctrl = b.AddNamedSystem("joint_controller", JointPdController(kp, np.zeros(6), S, h, ki=ki, integral_limit=S))
+        command = ctrl.get_output_port()
+    else:
+        ctrl = b.AddNamedSystem("outer_p", JointPdController(kp, np.zeros(6), np.ones(6), 0.0))
+        passes = np.ones(6)
+        passes[moved] = float(scenario.bsc_feedforward)
+        bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(ki, S, h, passes, torque_limit=S))
+        noise = b.AddNamedSystem("base_sensor_noise", SixAxisSensorNoise(scenario.sensor_noise, h,
+                                                                         scenario.noise_seed))  # fmt: skip
+        estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
+            ControllerModel(scenario), "static_offset", static_q=scenario.station.q0,
+            static_base_wrench=static_wrench, static_torques=np.zeros(6)))  # fmt: skip
+        b.Connect(sd.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
+        b.Connect(noise.get_output_port(), estimator.GetInputPort("base_wrench"))
+        b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
+        b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
+        b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
+        command = bsc_loop.GetOutputPort("motor_torque_command")
+    b.Connect(encoder.get_output_port(), ctrl.GetInputPort("joint_state"))
+    b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
+    b.Connect(null.get_output_port(), ctrl.GetInputPort("feedforward_torque"))
+    b.Connect(command, hyd.GetInputPort("valve_command"))
+    logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, h) for name in ("joint_state", "true_joint_torque")}
+    logs["measured_joint_state"] = LogVectorOutput(encoder.get_output_port(), b, h)
+    logs["reference"] = LogVectorOutput(src.get_output_port(), b, h)
+    logs["valve_command"] = LogVectorOutput(command, b, h)
+    logs["valve_saturated"] = LogVectorOutput(hyd.GetOutputPort("valve_saturated"), b, h)
+    logs["load_pressure"] = LogVectorOutput(hyd.GetOutputPort("load_pressure"), b, h)
+    if bsc_loop is not None:
+        logs["estimated_torque"] = LogVectorOutput(estimator.get_output_port(), b, h)
+        logs["desired_torque"] = LogVectorOutput(ctrl.get_output_port(), b, h)
+    diagram = b.Build()
+    diagram.set_name(f"titan2_{scenario.task}_{scenario.controller}")
+    return diagram, Titan2Handles(station, hyd, encoder, ctrl, bsc_loop, rest, kp, ki, static_wrench, rest_state,
+                                  logs)  # fmt: skip
+
+
+#: Simulated rest before every run [s], the last SETTLE_AVERAGE of it the base sensor's static reading.
+SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
+_RESTS: dict = {}
+
+
+def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
+    """The station at rest at q0 held by ``gravity`` [N·m] after SETTLE_TIME: (its discrete state groups, the
+    base sensor's static reading [τ (N·m); f (N)], the mean over SETTLE_AVERAGE plus as many noise samples' mean).
+    Cached per station and noise."""
+    key = json.dumps([asdict(scenario.plant_config()), scenario.sensor_noise, scenario.noise_seed,
+                      scenario.control_period], sort_keys=True)  # fmt: skip
+    if key not in _RESTS:
+        station = MakeStation(scenario.plant_config())
+        sim = Simulator(station.diagram)
+        ctx = sim.get_mutable_context()
+        station.SetInitialState(ctx, mount_at_rest=True)
+        station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity)
+        sim.Initialize()
+        h = scenario.control_period
+        n = max(int(round(SETTLE_AVERAGE / h)), 1)
+        sim.AdvanceTo(SETTLE_TIME - n * h)
+        port = station.diagram.GetOutputPort("true_sensor_wrench")
+        readings = []
+        for k in range(1, n + 1):
+            sim.AdvanceTo(SETTLE_TIME - (n - k) * h)
+            readings.append(port.Eval(ctx).copy())
+        noise = SixAxisSensorNoise(scenario.sensor_noise, h, scenario.noise_seed + 7919)
+        w_static = np.mean(readings, axis=0) + np.mean([noise.noise_at(k * h) for k in range(n)], axis=0)
+        state = [ctx.get_discrete_state(g).CopyToVector() for g in range(ctx.num_discrete_state_groups())]
+        _RESTS[key] = (state, w_static)
+    state, w_static = _RESTS[key]
+    return [x.copy() for x in state], w_static.copy()
+
+
+def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenario, context) -> None:
+    """The settled rest; actuators at the holding pressure; integrals at the null opening (bumpless)."""
+    st = handles.station
+    st_ctx = st.diagram.GetMyMutableContextFromRoot(context)
+    for g, x in enumerate(handles.rest_state):
+        st_ctx.SetDiscreteState(g, x)
+    moved = scenario.moved_joints()
+    if scenario.kick:
+        v = np.zeros(6)
+        v[moved] = scenario.kick
+        st.plant.SetVelocities(st.plant.GetMyMutableContextFromRoot(context), st.arm_instance, v)
+    handles.encoder.SetAtRest(handles.encoder.GetMyMutableContextFromRoot(context), scenario.station.q0)
+    rest = handles.rest
+    hctx = handles.hydraulics.GetMyMutableContextFromRoot(context)
+    hctx.SetDiscreteState(handles.hydraulics.state_index(), np.concatenate([rest["gravity"], np.zeros(6)]))
+    S, u0 = rest["rated_torque"], rest["null_opening"]
+    # The joints with an integral start it at the null opening (the others have it as their valve_null bias).
+    start = np.where(handles.ki > 0, u0 * S, 0.0)
+    if handles.bsc_loop is not None:
+        loop_ctx = handles.bsc_loop.GetMyMutableContextFromRoot(context)
+        loop_ctx.SetDiscreteState(handles.bsc_loop.integral_state_index(), start)
+        loop_ctx.SetDiscreteState(handles.bsc_loop.command_state_index(), u0)
+    else:
+        ctx = handles.controller.GetMyMutableContextFromRoot(context)
+        ctx.SetDiscreteState(0, u0)
+        ctx.SetDiscreteState(1, start / np.where(handles.ki > 0, handles.ki, 1.0))
+
+
+def Titan2OperatingPoint(scenario: Titan2TrackingScenario, gains: dict):
+    """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
+    s = copy.deepcopy(scenario)
+    s.reference = "hold"
+    s.station.friction_enabled = False
+    s.encoder_resolution = [0.0] * 6
+    s.sensor_noise = [0.0] * 6
+    s.kick = 0.0
+    diagram, handles = MakeTitan2Diagram(s, gains)
+    context = diagram.CreateDefaultContext()
+    _initialize(diagram, handles, s, context)
+    return diagram, context
+
+
+#: The plant velocity offset of the central differences [rad/s, m/s]. The default 1e-5 moves the six-axis mount
+#: enough that, through the base wrench and a high K_I, one period's command leaves the valve's ±1 (clamped): the
+#: Jacobian then misses the loop and a K_I of 1e4 1/s, which oscillates in simulation, read stable.
+SAP_VELOCITY_OFFSET = 1e-8
+
+
+def LoopSpectralRadius(scenario: Titan2TrackingScenario, gains: dict) -> float:
+    """max|z| of the sampled loop at rest with ``gains`` (central-difference Jacobian)."""
+    diagram, context = Titan2OperatingPoint(scenario, gains)
+    lin = LinearizeSampled(diagram, context, [], [], None, jacobian="central_difference",
+                           sap_velocity_offset=SAP_VELOCITY_OFFSET)  # fmt: skip
+    return lin.stability()["spectral_radius"]
+
+
+_LIMITS: dict = {}
+
+
+def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
+    s = asdict(scenario)
+    for k in ("reference", "duration", "amplitude_deg", "period_s", "circle_radius", "circle_rpm", "kp", "ki",
+              "bsc_ki", "encoder_resolution", "sensor_noise", "noise_seed", "kick", "divergence_limit"):  # fmt: skip
+        s.pop(k)
+    s["station"].pop("friction_scale")
+    s["task"] = "circle" if scenario.task == "circle" else "joint3"
+    s["what"] = what
+    if what == "kp":
+        s.pop("controller")
+    return json.dumps(s, sort_keys=True, default=str)
+
+
+def _hold_gains(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarray]:
+    kp = scenario.hold_kv * RestHolding(scenario)["rated_torque"]
+    return kp, np.zeros(6)
+
+
+def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np.ndarray:
+    """The sampled linear P loop's Kp limit per moved joint [N·m/rad] (0 elsewhere); cached per loop."""
+    key_kp = _loop_key(scenario, "kp")
+    if key_kp not in _LIMITS:
+        limits = np.zeros(6)
+        S = RestHolding(scenario)["rated_torque"]
+        for j in scenario.moved_joints():
+            def radius(kv, j=j):
+                kp, ki = _hold_gains(scenario)
+                kp[j] = kv * S[j]
+                s = copy.deepcopy(scenario)
+                s.controller = "pi"
+                return LoopSpectralRadius(s, {"kp": kp, "ki": ki})
+
+            name = f"kp (joint {j + 1}, as Kp/S [1/s])"
+            limits[j] = BisectStabilityLimit(radius, 1.0, 2000.0, rel_tol, name).value * S[j]
+        _LIMITS[key_kp] = limits
+    return _LIMITS[key_kp].copy()
+
+
+def LinearGainLimits(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> dict:
+    """Where the sampled linear loop at rest (friction, quantization, noise off) loses stability, per moved joint
+    (0 elsewhere): "kp" [N·m/rad] of the P loop (no integral; the same for both controllers, BSC with K_I = 0 being
+    P control); "ki" with Kp at the rule's (``GainLimits``): PI's Ki [N·m/(rad·s)] or BSC's K_I [1/s]. Each moved
+    joint is bisected alone, the others held by their P servo. Cached per loop."""
+    out = {"kp": LinearKpLimit(scenario, rel_tol)}
+    kp_rule = GAIN_RULE * _kp_limit(scenario)
+    key_ki = _loop_key(scenario, "ki") + json.dumps(kp_rule.tolist())
+    if key_ki not in _LIMITS:
+        limits = np.zeros(6)
+        for j in scenario.moved_joints():
+            def radius(x, j=j):
+                kp, ki = _hold_gains(scenario)
+                kp[j] = kp_rule[j]
+                ki[j] = x * (kp_rule[j] if scenario.controller == "pi" else 1.0)
+                return LoopSpectralRadius(scenario, {"kp": kp, "ki": ki})
+
+            lo, hi = (1e-2, 1e3) if scenario.controller == "pi" else (1.0, 1e5)
+            unit = kp_rule[j] if scenario.controller == "pi" else 1.0
+            name = f"{'ki (as Ki/Kp [1/s])' if scenario.controller == 'pi' else 'bsc_ki [1/s]'} (joint {j + 1})"
+            limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value * unit
+        _LIMITS[key_ki] = limits
+    out["ki"] = _LIMITS[key_ki].copy()
+    return out
+
+
+#: The simulated onset of oscillation (``GainLimits``): runs of ONSET_DURATION [s] on the task's reference, the error
+#: above ONSET_CUTOFF_HZ [Hz] (above the 0.1 Hz references' content, below the 5-25 Hz of the arm's modes and
+#: hunting) over the run's second half; "oscillating" past one encoder count of amplitude, a motion the encoder shows.
+ONSET_DURATION, ONSET_CUTOFF_HZ = 6.0, 2.0
+#: Bisection of the onset: on log(gain), down to a bracket this wide (ratio) [-].
+ONSET_REL_TOL = 0.05
+_ONSETS: dict = {}
+
+
+def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ONSET_CUTOFF_HZ) -> float:
+    """Half the peak-to-peak of ``error``'s content above ``cutoff_hz`` [Hz] over the second half of the record
+    (FFT high-pass of the uniformly sampled ``error`` at times ``t`` [s]); in ``error``'s unit."""
+    w = t >= t[-1] / 2
+    y = error[w] - np.mean(error[w])
+    Y = np.fft.rfft(y)
+    Y[np.fft.rfftfreq(y.size, t[1] - t[0]) < cutoff_hz] = 0.0
+    z = np.fft.irfft(Y, y.size)
+    return float(0.5 * (z.max() - z.min()))
+
+
+def Oscillates(scenario: Titan2TrackingScenario, gains: dict, joint: int) -> tuple[bool, float]:
+    """(oscillating, amplitude [rad]) of ``joint`` (0-based) over ONSET_DURATION of the task with ``gains``, friction,
+    quantization and noise as the scenario has them; a diverging run oscillates (amplitude inf)."""
+    s = copy.deepcopy(scenario)
+    s.duration, s.reference, s.kick = ONSET_DURATION, "task", 0.0
+    try:
+        logs, _ = SimulateTitan2(s, gains)
+    except DivergenceError:
+        return True, float("inf")
+    t, x = logs["joint_state"]
+    _, ref = logs["reference"]
+    a = OscillationAmplitude(t, ref[joint] - x[joint])
+    count = scenario.encoder_resolution[joint] or TITAN2_ENCODER_RESOLUTION
+    return a > count, a
+
+
+def _onset(oscillates, lo: float, hi: float, name: str) -> float:
+    """The gain in [lo, hi] where ``oscillates(gain)`` turns true, bisected on log(gain) to ONSET_REL_TOL; ``hi``
+    when even ``hi`` is quiet. Raises ConfigError if ``lo`` already oscillates (names ``name``)."""
+    if not oscillates(hi):
+        return hi
+    if oscillates(lo):
+        raise ConfigError(f"{name}: the arm oscillates already at {lo:g}, the bottom of the search; its onset is lower")
+    while hi / lo > 1.0 + ONSET_REL_TOL:
+        mid = float(np.sqrt(lo * hi))
+        if oscillates(mid):
+            hi = mid
+        else:
+            lo = mid
+    return float(np.sqrt(lo * hi))
+
+
+def _onset_key(scenario: Titan2TrackingScenario, what: str) -> str:
+    s = asdict(scenario)
+    for k in ("reference", "duration", "kp", "ki", "bsc_ki", "kick", "divergence_limit"):
+        s.pop(k)
+    s["what"] = what
+    if what == "kp":
+        s.pop("controller")
+    return json.dumps(s, sort_keys=True, default=str)
+
+
+def _kp_limit(scenario: Titan2TrackingScenario) -> np.ndarray:
+    key = _onset_key(scenario, "kp")
+    if key not in _ONSETS:
+        linear = LinearKpLimit(scenario)
+        limits = np.zeros(6)
+        for j in scenario.moved_joints():
+            def oscillates(kp_j, j=j):
+                kp, ki = _hold_gains(scenario)
+                kp[j] = kp_j
+                s = copy.deepcopy(scenario)
+                s.controller = "pi"
+                return Oscillates(s, {"kp": kp, "ki": ki}, j)[0]
+
+            limits[j] = _onset(oscillates, 0.05 * linear[j], linear[j], f"kp (joint {j + 1})")
+        _ONSETS[key] = limits
+    return _ONSETS[key].copy()
+
+
+def GainLimits(scenario: Titan2TrackingScenario) -> dict:
+    """The levels "causing structural oscillation" the rule takes GAIN_RULE of, per moved joint (0 elsewhere):
+
+    - "kp" [N·m/rad]: the P loop's (no integral), the same for both controllers;
+    - "ki": with Kp at the rule, PI's Ki [N·m/(rad·s)] or BSC's K_I [1/s];
+    - "kp_linear", "ki_linear": the sampled linear loop's limits (``LinearGainLimits``).
+
+    Each is the lower of the linear limit and the simulated onset of oscillation (``Oscillates``: the arm with its
+    friction, encoder and noise on the task, more than one count of motion above 2 Hz). The paper's experimenters
+    raised the gain on the real arm until it oscillated; stiction and quantization make an arm hunt well below the
+    linear limit of an integral gain (PI at 30 % of its linear limit hunts 0.15 deg on the 1.5 deg triangle here).
+    Each moved joint alone, the others held by their P servo. Cached per scenario.
+    """
+    kp = _kp_limit(scenario)
+    kp_rule = GAIN_RULE * kp
+    linear = LinearGainLimits(scenario)
+    key = _onset_key(scenario, "ki") + json.dumps(kp_rule.tolist())
+    if key not in _ONSETS:
+        limits = np.zeros(6)
+        for j in scenario.moved_joints():
+            def oscillates(ki_j, j=j):
+                g_kp, g_ki = _hold_gains(scenario)
+                g_kp[j], g_ki[j] = kp_rule[j], ki_j
+                return Oscillates(scenario, {"kp": g_kp, "ki": g_ki}, j)[0]
+
+            limits[j] = _onset(oscillates, 1e-3 * linear["ki"][j], linear["ki"][j],
+                               f"{'ki' if scenario.controller == 'pi' else 'bsc_ki'} (joint {j + 1})")  # fmt: skip
+        _ONSETS[key] = limits
+    return {"kp": kp, "ki": _ONSETS[key].copy(), "kp_linear": linear["kp"], "ki_linear": linear["ki"]}
+
+
+def Titan2Gains(scenario: Titan2TrackingScenario) -> dict:
+    """{"kp", "ki"} per joint: the scenario's given gains on the moved joints, or the rule's GAIN_RULE of
+    ``GainLimits``; the held joints' P servo (``hold_kv``) elsewhere."""
+    kp, ki = _hold_gains(scenario)
+    moved = scenario.moved_joints()
+    integral = scenario.ki if scenario.controller == "pi" else scenario.bsc_ki
+    if scenario.kp is None or integral is None:
+        limits = GainLimits(scenario) if scenario.kp is None else None
+        if scenario.kp is None:
+            kp[moved] = GAIN_RULE * limits["kp"][moved]
+        else:
+            kp[moved] = scenario.kp
+        if integral is None:
+            if limits is None:
+                raise ConfigError("ki: with kp given, give the integral gain too (ki for pi, bsc_ki for bsc): "
+                                  "the rule's integral limit is found at the rule's Kp")  # fmt: skip
+            ki[moved] = GAIN_RULE * limits["ki"][moved]
+        else:
+            ki[moved] = integral
+    else:
+        kp[moved], ki[moved] = scenario.kp, integral
+    return {"kp": kp, "ki": ki}
+
+
+def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) -> tuple[dict, Titan2Handles]:
+    """Runs the scenario; returns (logs: name -> (times [s], data), handles).
+
+    Raises:
+        DivergenceError: a state leaves its range, |q - q_d| of a moved joint exceeds ``divergence_limit``,
+            or (``reference: hold``) the kicked motion grows.
+    """
+    diagram, handles = MakeTitan2Diagram(scenario, gains)
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    _initialize(diagram, handles, scenario, context)
+    sim.Initialize()
+    _initialize(diagram, handles, scenario, context)
+    monitor = MonitorDivergence(sim, diagram, 1e9, check_period=10 * scenario.control_period)
+    AdvanceChecked(sim, monitor, scenario.task_duration())
+    logs = {}
+    for name, logger in handles.logs.items():
+        log = logger.FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().copy())
+    t, x = logs["joint_state"]
+    moved = scenario.moved_joints()
+    if scenario.reference == "hold":
+        dev = np.max(np.abs(x[moved] - np.asarray(scenario.station.q0)[moved, None]), axis=0)
+        n = dev.size
+        early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
+        if late > early:
+            joints = [j + 1 for j in moved]
+            raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick "
+                                  f"grows ({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+    else:
+        _, ref = logs["reference"]
+        err = np.abs(ref[moved] - x[moved])
+        bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
+        if bad.size:
+            k = int(bad[0])
+            joint = moved[int(np.argmax(err[:, k]))] + 1
+            raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
+                                  f"{scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+    return logs, handles
+
+
+def ZeroErrorTimes(t: np.ndarray, error: np.ndarray, reversals: np.ndarray, end: float, band: float) -> list[float]:
+    """Seconds from each reversal until |error| [same unit as ``band``] stays within ``band`` up to the next
+    reversal (the paper's "time to reach zero-error tracking"); the whole interval if it never settles."""
+    edges = list(reversals) + [end]
+    out = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        w = (t >= a) & (t < b)
+        outside = np.nonzero(np.abs(error[w]) > band)[0]
+        out.append(0.0 if outside.size == 0 else float(min(t[w][outside[-1]] + (t[1] - t[0]), b) - a))
+    return out
+
+
+def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False) -> dict:
+    """Simulates and scores one controller on one task; JSON-ready metrics (deg, mm, s).
+
+    Per moved joint: RMS and max error of the true angle and of the encoder reading; from each
+    reference reversal, the time until the true error stays within one encoder count. Circle: the TCP's
+    error (model kinematics of the true angles, in B) [mm]. ``valve_saturated``: a command beyond full
+    opening (clamped) anywhere in the run, and when first.
+
+    Raises:
+        DivergenceError: the run diverged (named signal and time).
+    """
+    logs, handles = SimulateTitan2(scenario)
+    t, x = logs["joint_state"]
+    _, ref = logs["reference"]
+    _, xm = logs["measured_joint_state"]
+    ts, sat = logs["valve_saturated"]
+    hit = np.nonzero(np.any(sat > 0.5, axis=0))[0]
+    metrics = {
+        "task": scenario.task, "controller": scenario.controller, "reference": scenario.reference,
+        "duration_s": scenario.task_duration(), "control_period_s": scenario.control_period,
+        "amplitude_deg": float(np.degrees(scenario.task_amplitude())), "payload_N": scenario.payload_mass() * GRAVITY,
+        "kp_Nm_per_rad": handles.kp.tolist(), "ki": handles.ki.tolist(),
+        "ki_units": "N·m/(rad·s) (pi), 1/s (bsc)",
+        "kp_velocity_gain_per_s": (handles.kp / handles.rest["rated_torque"]).tolist(),
+        "gain_limits": ({k: v.tolist() for k, v in GainLimits(scenario).items()} if scenario.kp is None else None),
+        "valve_saturated": {"any": bool(hit.size), "first_time_s": float(ts[hit[0]]) if hit.size else None},
+        "peak_valve_opening": float(np.max(np.abs(logs["valve_command"][1]))),
+        "joints": {},
+    }  # fmt: skip
+    count = np.degrees(TITAN2_ENCODER_RESOLUTION)
+    for j in scenario.moved_joints():
+        e = np.degrees(ref[j] - x[j])
+        em = np.degrees(ref[j] - xm[j])
+        v = ref[6 + j]
+        s = np.sign(np.where(np.abs(v) > 1e-9, v, 0.0))
+        k = np.nonzero((s[1:] != s[:-1]) & (s[1:] != 0) & (s[:-1] != 0))[0]
+        reversals = np.concatenate([[0.0], t[k + 1]])
+        metrics["joints"][str(j + 1)] = {
+            "rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
+            "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
+            "encoder_max_error_deg": float(np.max(np.abs(em))), "encoder_count_deg": float(count),
+            "zero_error_band_deg": float(count),
+            "zero_error_times_s": ZeroErrorTimes(t, e, reversals, scenario.task_duration(), count),
+        }  # fmt: skip
+    if scenario.task == "circle":
+        metrics["circle"] = _circle_metrics(scenario, t, x)
+    if with_logs:
+        metrics["logs"] = {k: (v[0].tolist(), v[1].tolist()) for k, v in logs.items()}
+    return metrics
+
+
+def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
+    model = ControllerModel(scenario)
+    p = []
+    for k in range(t.size):
+        model.set_q(x[:6, k])
+        p.append(model.p_BoEo())
+    p = np.array(p)
+    desired = CircleTcpPath(scenario, t)
+    err = np.linalg.norm(p - desired, axis=1) * 1e3
+    p0, e1, e2 = CirclePlane(scenario)
+    c = p0 - scenario.circle_radius * e1
+    plane = np.stack([e1, e2], axis=1)
+    return {"rms_error_mm": float(np.sqrt(np.mean(err**2))), "max_error_mm": float(np.max(err)),
+            "radius_mm": scenario.circle_radius * 1e3,
+            "plane_actual_mm": ((p - c) @ plane * 1e3).tolist(),
+            "plane_desired_mm": ((desired - c) @ plane * 1e3).tolist()}  # fmt: skip
+
+
+def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS, with_logs: bool = True) -> dict:
+    """{controller: RunTitan2Tracking metrics} for the scenario under each controller (gain limits cached)."""
+    runs = {}
+    for name in controllers:
+        s = copy.deepcopy(scenario)
+        s.controller = name
+        runs[name] = RunTitan2Tracking(s, with_logs=with_logs)
+    return runs
+
+
+def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
+    """JSON-ready: per controller its headline errors (no logs), the paper's table beside them, the gain limits."""
+    out = {"task": scenario.task, "rule": GAIN_RULE, "controllers": {}, "paper": PAPER_TABLES.get(scenario.task),
+           "paper_remark": PAPER_REMARKS[scenario.task]}  # fmt: skip
+    for name, m in runs.items():
+        row = {k: v for k, v in m.items() if k != "logs"}
+        if "circle" in m:
+            row["circle"] = {k: v for k, v in m["circle"].items() if not k.startswith("plane")}
+        out["controllers"][name] = row
+    return out
+
+
+def Headline(summary: dict, controller: str) -> tuple[float, float, str]:
+    """(RMS, max, unit) of a controller's run: the circle's TCP error [mm], else joint 3's [deg]."""
+    m = summary["controllers"][controller]
+    if "circle" in m:
+        return m["circle"]["rms_error_mm"], m["circle"]["max_error_mm"], "mm"
+    j = m["joints"]["3"]
+    return j["rms_error_deg"], j["max_error_deg"], "deg"
+
+
+def Titan2Markdown(summaries: dict) -> str:
+    """A markdown table of {task: Titan2Summary}: ours beside the paper's, per controller."""
+    lines = ["| task | controller | RMS ours | RMS paper | max ours | max paper | zero-error time per reversal [s] |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for task, summ in summaries.items():
+        paper = summ.get("paper") or {}
+        for name in summ["controllers"]:
+            rms, mx, unit = Headline(summ, name)
+            p = paper.get(name, {})
+            times = summ["controllers"][name]["joints"]["3"]["zero_error_times_s"]
+            pr = f"{p['rms']:g} {unit}" if p else "-"
+            pm = f"{p['max']:g} {unit}" if p else "-"
+            lines.append(f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
+                         f"{', '.join(f'{x:.2f}' for x in times)} |")  # fmt: skip
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,91 @@
+"""The Titan II's tracking loops (BSC 2000 §4): the hydraulic P servo against its flow balance, the gain rule's
+limit against simulation, and the CLI's refusals.
+
+The tables themselves (seconds to minutes per run) are ``basesense track --arm titan2 --task ...``.
+"""
+
+import copy
+
+import numpy as np
+import pytest
+
+from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.cli import main
+from basesense.diagrams.scenarios.titan2_tracking import (
+    GAIN_RULE,
+    ControllerModel,
+    LinearKpLimit,
+    RestHolding,
+    RunTitan2Tracking,
+    SimulateTitan2,
+    Titan2TrackingScenario,
+)
+
+
+def _linear(s: Titan2TrackingScenario) -> Titan2TrackingScenario:
+    """Friction, quantization and noise off: the loop the closed forms and the linearization describe."""
+    s = copy.deepcopy(s)
+    s.station.friction_enabled = False
+    s.encoder_resolution = [0.0] * 6
+    s.sensor_noise = [0.0] * 6
+    return s
+
+
+def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error():
+    """A flow valve under P control: at a steady ramp the valve passes the piston's flow D q̇ plus the leakage of the
+    pressure change the pose needs, K_q (Kp e / S + u₀) = D q̇ + C P, so e = S (D q̇ + C Δg / D) / (K_q Kp).
+    Checked mid-ramp on joint 3 (after 6 time constants 1/Kv of the servo); 2 %: the oil's compression flow
+    (V / 4β) Ṗ and the link's inertia, both below 1 % at this speed."""
+    kv = 20.0
+    s = _linear(Titan2TrackingScenario(task="triangle", controller="pi", kp=kv * 610.0, ki=0.0, duration=2.2))
+    logs, handles = SimulateTitan2(s)
+    t, x = logs["joint_state"]
+    _, ref = logs["reference"]
+    k = int(np.searchsorted(t, 2.0))
+    hyd = s.hydraulic_config()
+    D, Kq, C = hyd.displacement[2], hyd.valve_gain[2], hyd.leakage[2]
+    S = RestHolding(s)["rated_torque"][2]
+    model = ControllerModel(s)
+    dg = model.inverse_dynamics(x[:6, k])[1][2] - model.inverse_dynamics(np.asarray(s.station.q0))[1][2]
+    expected = S * (D * ref[8, k] + C * dg / D) / (Kq * kv * S)
+    assert ref[8, k] > 0.01  # the 1.5 deg / 2.5 s ramp [rad/s]
+    assert ref[2, k] - x[2, k] == pytest.approx(expected, rel=0.02)
+
+
+def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
+    """The linearization's Kp limit against the nonlinear simulation (friction and quantization off): a kicked joint 3
+    settles at the rule's 75 % and oscillates with growing amplitude 20 % above the limit."""
+    s = _linear(Titan2TrackingScenario(task="triangle", controller="pi"))
+    limit = LinearKpLimit(s, rel_tol=0.02)[2]
+    assert 20.0 < limit / RestHolding(s)["rated_torque"][2] < 200.0  # a velocity gain [1/s] of a hydraulic servo
+    run = copy.deepcopy(s)
+    run.reference, run.kick, run.duration, run.ki = "hold", 0.01, 1.5, 0.0
+    run.kp = GAIN_RULE * limit
+    SimulateTitan2(run)  # settles: no DivergenceError
+    run.kp = 1.2 * limit
+    with pytest.raises(DivergenceError, match="grows"):
+        SimulateTitan2(run)
+
+
+def test_bsc_holds_joint_3_against_seal_friction_within_counts():
+    """A short BSC run of the 0.5 deg triangle with the rule's gains: no valve saturation, and the joint stays within
+    a few encoder counts (its friction, 36.6 N·m Coulomb, is 76 % of the torque one count of P gives)."""
+    m = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0))
+    j = m["joints"]["3"]
+    assert j["max_error_deg"] < 4 * j["encoder_count_deg"]
+    assert m["ki"][2] > 0 and m["kp_Nm_per_rad"][2] > 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["track", "--arm", "titan2", "--task", "torque"], "--task"),
+    (["track", "--arm", "titan2", "--controller", "pid"], "--controller"),
+    (["track", "--task", "small_triangle"], "--task"),
+    (["track", "--controller", "pi"], "--controller"),
+    (["track", "--arm", "titan2", "--set", "circle_rpm=-1"], "circle_rpm"),
+])  # fmt: skip
+def test_track_refuses_the_other_arms_tasks_and_bad_fields(argv, message, tmp_path, capsys):
+    """Exit 2, one line naming the option or field, before any simulation and before --out is made."""
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "o").exists()
