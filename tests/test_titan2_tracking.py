@@ -13,8 +13,11 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
+    CircleJointPath,
+    CirclePlane,
     ControllerModel,
     LinearKpLimit,
+    OscillationAmplitude,
     RestHolding,
     RunTitan2Tracking,
     SimulateTitan2,
@@ -68,12 +71,46 @@ def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
 
 
 def test_bsc_holds_joint_3_against_seal_friction_within_counts():
-    """A short BSC run of the 0.5 deg triangle with the rule's gains: no valve saturation, and the joint stays within
-    a few encoder counts (its friction, 36.6 N·m Coulomb, is 76 % of the torque one count of P gives)."""
-    m = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0))
+    """A short BSC run of the 0.5 deg triangle (6 counts) at the rule's gains (recorded from ``basesense track --arm
+    titan2``, whose search takes minutes): the joint stays within two encoder counts of the reference. Without the
+    torque loop the seal's 36.6 N·m Coulomb friction would hold the joint until the P term beat it, 0.8 counts of
+    error at this Kp, at every reversal; the valve never saturates."""
+    m = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0,
+                                                 kp=30656.0, bsc_ki=2660.0))  # fmt: skip
     j = m["joints"]["3"]
-    assert j["max_error_deg"] < 4 * j["encoder_count_deg"]
-    assert m["ki"][2] > 0 and m["kp_Nm_per_rad"][2] > 0
+    assert j["max_error_deg"] < 2 * j["encoder_count_deg"]
+    assert not m["valve_saturated"]["any"]
+
+
+def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
+    """The onset criterion's measure: a 5 Hz, 0.1 deg oscillation reads 0.1 deg times the filter's closed-form gain
+    r⁴ / (1 + r⁴) at r = 5 / 2 (to 1 %: the record's ends); a 1.5 deg, 0.1 Hz triangle with a corner in the window
+    reads under 2 % of its amplitude (the corner's transient)."""
+    t = np.arange(0.0, 8.0, 1 / 300)
+    r = 5.0 / 2.0
+    assert OscillationAmplitude(t, 0.1 * np.sin(2 * np.pi * 5.0 * t)) == pytest.approx(0.1 * r**4 / (1 + r**4),
+                                                                                       rel=0.01)  # fmt: skip
+    tri = 1.5 * (2 / np.pi) * np.arcsin(np.sin(2 * np.pi * 0.1 * t))
+    assert OscillationAmplitude(t, tri) < 0.02 * 1.5
+
+
+def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
+    """The circle task's joint path through the model's own kinematics: every point 15 mm from the centre (1e-9 m,
+    Newton's tolerance), in the plane normal to the joint-2 axis, with joints 1 and 4-6 still."""
+    s = Titan2TrackingScenario(task="circle")
+    t = np.linspace(0.0, s.task_duration(), 9)
+    Q = CircleJointPath(s, t)
+    p0, e1, e2 = CirclePlane(s)
+    centre = p0 - s.circle_radius * e1
+    model = ControllerModel(s)
+    normal = np.cross(e1, e2)
+    for q in Q.T:
+        model.set_q(q)
+        d = model.p_BoEo() - centre
+        assert np.linalg.norm(d) == pytest.approx(0.015, abs=1e-9)
+        assert abs(d @ normal) < 1e-9
+    assert np.allclose(Q[[0, 3, 4, 5]], np.asarray(s.station.q0)[[0, 3, 4, 5], None])
+    assert np.ptp(Q[1]) > 1e-3 and np.ptp(Q[2]) > 1e-3
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -59,6 +59,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
+from scipy.signal import butter, sosfiltfilt
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from basesense.diagrams.analysis.linearize import LinearizeSampled
@@ -547,13 +548,11 @@ _ONSETS: dict = {}
 
 
 def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ONSET_CUTOFF_HZ) -> float:
-    """Half the peak-to-peak of ``error``'s content above ``cutoff_hz`` [Hz] over the second half of the record
-    (FFT high-pass of the uniformly sampled ``error`` at times ``t`` [s]); in ``error``'s unit."""
-    w = t >= t[-1] / 2
-    y = error[w] - np.mean(error[w])
-    Y = np.fft.rfft(y)
-    Y[np.fft.rfftfreq(y.size, t[1] - t[0]) < cutoff_hz] = 0.0
-    z = np.fft.irfft(Y, y.size)
+    """Half the peak-to-peak of ``error`` through a zero-phase second-order Butterworth high-pass at ``cutoff_hz``
+    [Hz] (``sosfiltfilt``: gain r⁴ / (1 + r⁴) at r = f / cutoff), over the record's second half less its last
+    1 / cutoff (the filter's end transient); ``error`` sampled uniformly at times ``t`` [s], the result in its unit."""
+    sos = butter(2, cutoff_hz, "highpass", fs=1.0 / (t[1] - t[0]), output="sos")
+    z = sosfiltfilt(sos, error)[(t >= t[-1] / 2) & (t <= t[-1] - 1.0 / cutoff_hz)]
     return float(0.5 * (z.max() - z.min()))
 
 
