@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_estimators --out out/bench_estimators.json
 	$(PY) -m tests.benchmarks.bench_tracking --out out/bench_tracking.json
 	$(PY) -m tests.benchmarks.bench_speed --out out/bench_speed.json
+	$(PY) -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests

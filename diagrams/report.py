@@ -30,6 +30,13 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.diagrams.scenarios.titan2_tracking import (
+    RECORDED_RULE_GAINS,
+    RunTitan2Controllers,
+    Titan2Markdown,
+    Titan2Summary,
+    Titan2TrackingScenario,
+)
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 from basesense.diagrams.scenarios.tracking import (
     PAPER_TRIANGLE,
@@ -121,7 +128,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     parts = {}
     for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
                          ("stability", _stability_section), ("calibration", _calibration_section),
-                         ("icub", _icub_section)):  # fmt: skip
+                         ("icub", _icub_section), ("titan2", _titan2_section)):  # fmt: skip
         _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
@@ -133,7 +140,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         _progress(f"insertion envelope done ({wall['envelope (beside the others)']:.0f} s)")
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
-    for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub"):
+    for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub", "titan2"):
         results[key], section_lines = parts[key]
         lines += section_lines
     results["wall_time_s"] = wall
@@ -187,6 +194,36 @@ def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
             "the README gives its figures and the causes of the differences from the paper.")  # fmt: skip
     head, rest = text.split("\n", 1)
     return metrics, [head, "", note, *rest.splitlines(), "", "![iCub Figs. 8 and 9](icub.png)", ""]
+
+
+def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
+    """The Titan II's 0.5 deg triangle (BSC 2000 Table 3) under PI and BSC-based P for one period, at the rule's gains
+    as ``basesense track --arm titan2`` records them (``RECORDED_RULE_GAINS``; its search takes minutes per task)."""
+    if short:
+        return {}, []
+    scenario = Titan2TrackingScenario(task="small_triangle", duration=10.0)
+    g = RECORDED_RULE_GAINS["small_triangle"]
+    scenario.kp, scenario.ki, scenario.bsc_ki = g["kp"], g["pi_ki"], g["bsc_ki"]
+    runs = RunTitan2Controllers(scenario)
+    summary = Titan2Summary(scenario, runs)
+    paper = {c: {"rms_error_deg": summary["paper"][c]["rms"], "max_error_deg": summary["paper"][c]["max"]}
+             for c in ("pi", "bsc")}  # fmt: skip
+    PlotJointTracking(runs, out / "titan2_small_triangle.png", joint=3, paper=paper)
+    lines = [
+        "# The hydraulic Titan II: PI against BSC-based P (BSC 2000 §4)",
+        "",
+        "Joint 3 of the Titan II (flow-valve actuators, seal friction with stiction, 0.0873° counts, the six-axis "
+        "base sensor) follows the 0.5° triangle at 0.1 Hz for one period (the paper's Table 3 is over its whole "
+        "run). Gains at 75 % of the onset of oscillation, as `basesense track --arm titan2` searches them "
+        f"(Kp {g['kp']:.0f} N·m/rad, PI Ki {g['pi_ki']:.3g} N·m/(rad·s), BSC K_I {g['bsc_ki']:.0f} 1/s). "
+        "`basesense track --arm titan2 --task triangle|small_triangle|circle|payload` runs each table in full; "
+        "the README gives them all and what sets the differences.",
+        "",
+        Titan2Markdown({"small_triangle": summary}),
+        "![Titan II, 0.5 deg triangle](titan2_small_triangle.png)",
+        "",
+    ]
+    return summary, lines
 
 
 def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:

@@ -72,11 +72,11 @@ class HydraulicConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        check_scalar("hydraulic.supply_pressure", self.supply_pressure, positive=True)
-        check_scalar("hydraulic.bulk_modulus", self.bulk_modulus, positive=True)
+        check_scalar("supply_pressure", self.supply_pressure, positive=True)
+        check_scalar("bulk_modulus", self.bulk_modulus, positive=True)
         for name in ("displacement", "volume", "valve_gain"):
-            check_vector(f"hydraulic.{name}", getattr(self, name), size=6, positive=True)
-        check_vector("hydraulic.leakage", self.leakage, size=6, nonnegative=True)
+            check_vector(name, getattr(self, name), size=6, positive=True)
+        check_vector("leakage", self.leakage, size=6, nonnegative=True)
 
     def oil_stiffness(self) -> np.ndarray:
         """k_h = 4 β D² / V per joint [N·m/rad]: the held valve's torsional stiffness."""
@@ -180,8 +180,9 @@ TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005
 TITAN2_OIL_DAMPING_RATIO = 0.3
 
 
-def Titan2Hydraulics() -> HydraulicConfig:
-    """The Titan II's actuators [EST], each figure's reasoning here:
+def Titan2Hydraulics(bulk_modulus: float = 1.0e9) -> HydraulicConfig:
+    """The Titan II's actuators [EST], each figure's reasoning here (``bulk_modulus`` [Pa] for a sensitivity: the
+    leakage follows it, so the damping ratio stays 0.3 while the oil column softens):
 
     - supply 20.7 MPa (3000 psi, the usual supply of subsea manipulators of this class);
     - displacement D = effort limit / supply (the joint's effort limit is what full pressure gives);
@@ -194,7 +195,7 @@ def Titan2Hydraulics() -> HydraulicConfig:
     The held-valve stiffness is then 4βD²/V = 2βD: 1.16e5 N·m/rad on joints 1-2, 5.9e4 on joint 3, whose mode is
     near 12 Hz at the reference pose.
     """
-    supply, beta = 20.7e6, 1.0e9
+    supply, beta = 20.7e6, check_scalar("bulk_modulus", bulk_modulus, positive=True)
     D = np.array([j.effort for j in arm_spec("titan2").joints]) / supply
     V = 2.0 * D
     k_h = 4.0 * beta * D**2 / V

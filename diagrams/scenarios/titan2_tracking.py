@@ -104,6 +104,15 @@ PAPER_REMARKS = {
 }
 
 
+#: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (commit of 2026-12-17), for
+#: the short runs of the notebook and the demo report, whose budget the search (minutes per task) does not fit:
+#: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
+RECORDED_RULE_GAINS = {
+    "triangle": {"kp": 30655.7, "pi_ki": 642013.5, "bsc_ki": 2660.3},
+    "small_triangle": {"kp": 30655.7, "pi_ki": 642013.5, "bsc_ki": 2660.3},
+}
+
+
 def _station() -> StationConfig:
     return StationConfig(arm="titan2", mount="six_axis", q0=list(TITAN2_REFERENCE_POSE))
 
@@ -117,7 +126,8 @@ class Titan2TrackingScenario:
         task: triangle, small_triangle, circle or payload (module docstring).
         reference: ``task`` or ``hold`` (q_d = q0; with ``kick``: stability runs).
         controller: pi or bsc.
-        hydraulics: The actuators; None: ``Titan2Hydraulics()``.
+        hydraulics: The actuators (``Titan2Hydraulics()``; its leakage is set for the damping at the default
+            bulk modulus and volumes: change those and the damping ratio changes with them).
         control_period: Controller and encoder period [s] (1/300: the PUMA hardware's).
         plant_substeps: Plant (and actuator) steps per control period.
         duration: Simulated time [s]; None: the task's own (two periods; the circle one turn).
@@ -142,7 +152,7 @@ class Titan2TrackingScenario:
     task: str = "triangle"
     reference: str = "task"
     controller: str = "bsc"
-    hydraulics: HydraulicConfig | None = None
+    hydraulics: HydraulicConfig = field(default_factory=Titan2Hydraulics)
     control_period: float = 1.0 / 300.0
     plant_substeps: int = 8
     duration: float | None = None
@@ -172,7 +182,7 @@ class Titan2TrackingScenario:
         check_choice("task", self.task, TASKS)
         check_choice("reference", self.reference, ("task", "hold"))
         check_choice("controller", self.controller, CONTROLLERS)
-        if self.hydraulics is not None:
+        with field_prefix("hydraulics."):
             self.hydraulics.validate()
         check_scalar("control_period", self.control_period, positive=True)
         if not (isinstance(self.plant_substeps, int) and self.plant_substeps >= 1):
@@ -209,7 +219,8 @@ class Titan2TrackingScenario:
         return self.payload_force / GRAVITY if self.task == "payload" else 0.0
 
     def hydraulic_config(self) -> HydraulicConfig:
-        return self.hydraulics if self.hydraulics is not None else Titan2Hydraulics()
+        """The actuators' parameters (``hydraulics``)."""
+        return self.hydraulics
 
     def plant_config(self) -> StationConfig:
         """The station config with the plant step and (payload task) the payload at the tool."""
@@ -730,7 +741,8 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
     Per moved joint: RMS and max error of the true angle and of the encoder reading; from each
     reference reversal, the time until the true error stays within one encoder count. Circle: the TCP's
     error (model kinematics of the true angles, in B) [mm]. ``valve_saturated``: a command beyond full
-    opening (clamped) anywhere in the run, and when first.
+    opening (clamped) anywhere in the run, and when first; ``full_opening_fraction``: the share of control ticks
+    with some valve fully open, where the controllers' anti-windup holds their commands (at ±1, not beyond).
 
     Raises:
         DivergenceError: the run diverged (named signal and time).
@@ -751,6 +763,7 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
         "gain_limits": ({k: v.tolist() for k, v in GainLimits(scenario).items()} if scenario.kp is None else None),
         "valve_saturated": {"any": bool(hit.size), "first_time_s": float(ts[hit[0]]) if hit.size else None},
         "peak_valve_opening": float(np.max(np.abs(logs["valve_command"][1]))),
+        "full_opening_fraction": float(np.mean(np.any(np.abs(logs["valve_command"][1]) >= 1.0 - 1e-9, axis=0))),
         "joints": {},
     }  # fmt: skip
     count = np.degrees(TITAN2_ENCODER_RESOLUTION)

@@ -1,0 +1,81 @@
+"""Benchmark: the Titan II's Tables 2-4 and Fig. 13 (BSC 2000 §4), ours beside the paper's, and what sets them.
+
+Runs every task under PI and BSC-based P with the paper's gain rule (75 % of the onset of oscillation, searched on
+each task), then two sensitivities on the 1.5 deg triangle:
+
+- the seal friction at 30 % of the rated torque instead of 8 % (``friction_scale`` 3.75): Lischinsky, Canudas de Wit
+  and Morel (1999) report friction up to about 30 % of the nominal torque on this arm;
+- the oil column four times softer (bulk modulus 0.25 GPa instead of 1 GPa: entrained air and long hoses, the
+  low end of what hydraulic arms show), the damping ratio kept: the structural modes, and so every gain, drop;
+- the gains of the linear rule alone (75 % of the sampled linear loop's limits, no simulated onset).
+
+Writes the JSON and a markdown table beside it; about 40 min on one core (the circle is one 361 s turn).
+
+    python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json [--part tables|sensitivities]
+"""
+
+import argparse
+import copy
+import json
+import time
+from pathlib import Path
+
+from basesense.diagrams.scenarios.titan2_tracking import (
+    GAIN_RULE,
+    TASKS,
+    LinearGainLimits,
+    RunTitan2Controllers,
+    Titan2Markdown,
+    Titan2Summary,
+    Titan2TrackingScenario,
+)
+from basesense.plants.hydraulic_actuator import Titan2Hydraulics
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="out/bench_titan2.json")
+    parser.add_argument("--part", default="all", choices=["all", "tables", "sensitivities"],
+                        help="the four tasks, the three sensitivities on the triangle, or both")
+    args = parser.parse_args()
+    report, tables = {}, {}
+    for task in TASKS if args.part != "sensitivities" else ():
+        t0 = time.perf_counter()
+        s = Titan2TrackingScenario(task=task)
+        tables[task] = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
+        report[task] = {**tables[task], "wall_s": time.perf_counter() - t0}
+        print(Titan2Markdown({task: tables[task]}), flush=True)
+    text = ""
+    if tables:
+        text = "## Tables 2-4 and Fig. 13 (rule: 75 % of the onset of oscillation)\n\n" + Titan2Markdown(tables)
+    if args.part != "tables":
+        s = Titan2TrackingScenario(task="triangle")
+        s.station.friction_scale = 3.75
+        friction = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
+        report["friction_30_percent"] = friction["triangle"]
+        text += "\n## The 1.5 deg triangle with seal friction at 30 % of rated torque\n\n" + Titan2Markdown(friction)
+        s = Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(bulk_modulus=0.25e9))
+        soft = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
+        report["oil_column_4x_softer"] = soft["triangle"]
+        text += "\n## The 1.5 deg triangle with the oil column four times softer (0.25 GPa)\n\n" + Titan2Markdown(soft)
+        linear = {}
+        for c in ("pi", "bsc"):
+            s = Titan2TrackingScenario(task="triangle", controller=c)
+            lim = LinearGainLimits(s)
+            s.kp, integral = GAIN_RULE * lim["kp"][2], GAIN_RULE * lim["ki"][2]
+            if c == "pi":
+                s.ki = integral
+            else:
+                s.bsc_ki = integral
+            linear.update(RunTitan2Controllers(copy.deepcopy(s), (c,), with_logs=False))
+        report["linear_rule"] = Titan2Summary(s, linear)
+        text += "\n## The 1.5 deg triangle with the linear rule's gains\n\n" + Titan2Markdown({"triangle": report[
+            "linear_rule"]})  # fmt: skip
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(report, indent=2))
+    Path(args.out).with_suffix(".md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
