@@ -5,11 +5,12 @@ on a linkage is the same to first order about a pose). For the slow, small motio
 the valve is linear about its null (Merritt's flow gain and flow-pressure coefficient), and the
 oil between valve and piston is a spring (bulk modulus β over the trapped volume V):
 
-    Q = K_q u,                 u ∈ [-1, 1] the valve command (full opening at ±1)
+    Q = K_q dz(u),             u ∈ [-1, 1] the valve command (full opening at ±1)
     Ṗ = (4β / V) (Q − D q̇ − C P)      P the load pressure [Pa], C the leakage and flow-pressure coefficient
     τ = D P                          the torque on the joint [N·m]
 
-So a held valve (u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
+dz(u) = sign(u) max(|u| − δ, 0) is the spool's overlap δ (``deadband``, 0 by default: a servo valve is
+critically lapped; an overlapped proportional valve passes no flow about its null). So a held valve (u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
 leak-off, and an open valve drives the joint at Q / D. The link on that spring is the structure's
 lowest mode, ω_h = √(k_h / J): the "structural oscillation" whose onset the paper tunes its gains
 by. The load pressure is bounded by the supply, |P| ≤ P_s (a relief); a command beyond ±1 is
@@ -61,6 +62,7 @@ class HydraulicConfig:
         volume: V, the oil trapped between valve and piston per joint [m³].
         valve_gain: K_q per joint, the flow at full opening [m³/s].
         leakage: C per joint, leakage plus the valve's flow-pressure coefficient [m³/(s·Pa)].
+        deadband: δ, the spool's overlap as a fraction of full opening [-] (the same on every joint).
     """
 
     supply_pressure: float = 20.7e6
@@ -69,6 +71,7 @@ class HydraulicConfig:
     volume: list[float] = field(default_factory=list)
     valve_gain: list[float] = field(default_factory=list)
     leakage: list[float] = field(default_factory=list)
+    deadband: float = 0.0
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -77,6 +80,9 @@ class HydraulicConfig:
         for name in ("displacement", "volume", "valve_gain"):
             check_vector(name, getattr(self, name), size=6, positive=True)
         check_vector("leakage", self.leakage, size=6, nonnegative=True)
+        check_scalar("deadband", self.deadband, nonnegative=True)
+        if not self.deadband < 1.0:
+            raise ConfigError(f"deadband: {self.deadband:g} leaves no opening (it is a fraction of full opening, < 1)")
 
     def oil_stiffness(self) -> np.ndarray:
         """k_h = 4 β D² / V per joint [N·m/rad]: the held valve's torsional stiffness."""
@@ -119,6 +125,7 @@ class HydraulicActuators(LeafSystem):
         self._D = np.asarray(config.displacement, float)
         self._Kq = np.asarray(config.valve_gain, float)
         self._C = np.asarray(config.leakage, float)
+        self._deadband = float(config.deadband)
         self._Ps = float(config.supply_pressure)
         P0 = np.zeros(6) if initial_pressure is None else check_vector("initial_pressure", initial_pressure, size=6)
         self._u = self.DeclareVectorInputPort("valve_command", 6)
@@ -145,6 +152,7 @@ class HydraulicActuators(LeafSystem):
     def _update(self, context, state) -> None:
         u_cmd = self._u.Eval(context)
         u = np.clip(u_cmd, -1.0, 1.0)
+        u = np.sign(u) * np.maximum(np.abs(u) - self._deadband, 0.0)
         qdot = self._x.Eval(context)[6:]
         h, c = self._h, self._c
         P = (self._P(context) + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
@@ -180,15 +188,17 @@ TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005
 TITAN2_OIL_DAMPING_RATIO = 0.3
 
 
-def Titan2Hydraulics(bulk_modulus: float = 1.0e9) -> HydraulicConfig:
-    """The Titan II's actuators [EST], each figure's reasoning here (``bulk_modulus`` [Pa] for a sensitivity: the
-    leakage follows it, so the damping ratio stays 0.3 while the oil column softens):
+def Titan2Hydraulics(bulk_modulus: float = 1.0e9, deadband: float = 0.0) -> HydraulicConfig:
+    """The Titan II's actuators [EST], each figure's reasoning here (``bulk_modulus`` [Pa] and ``deadband`` [-] for
+    sensitivities; the leakage follows the bulk modulus, so the damping ratio stays 0.3 while the oil column
+    softens):
 
     - supply 20.7 MPa (3000 psi, the usual supply of subsea manipulators of this class);
     - displacement D = effort limit / supply (the joint's effort limit is what full pressure gives);
     - trapped volume V = 2 rad × D (the chambers of a ±1 rad stroke; hose volume folded in);
     - bulk modulus 1 GPa (mineral oil 1.4-1.6 GPa, less with entrained air and hose compliance);
     - valve gain: full opening drives the unloaded joint at 1 rad/s;
+    - no deadband (servo valves are critically lapped);
     - leakage C for a damping ratio of 0.3 of each oil-column mode at the reference pose:
       ζ = (4β/V) C / (2 ω_h), ω_h = √(k_h / M_ii).
 
@@ -202,4 +212,4 @@ def Titan2Hydraulics(bulk_modulus: float = 1.0e9) -> HydraulicConfig:
     omega = np.sqrt(k_h / TITAN2_REFERENCE_INERTIA)
     C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
     return HydraulicConfig(supply_pressure=supply, bulk_modulus=beta, displacement=D.tolist(), volume=V.tolist(),
-                           valve_gain=(D * 1.0).tolist(), leakage=C.tolist())  # fmt: skip
+                           valve_gain=(D * 1.0).tolist(), leakage=C.tolist(), deadband=deadband)  # fmt: skip

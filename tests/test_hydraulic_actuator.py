@@ -138,3 +138,24 @@ def test_the_actuators_refuse_a_geared_arm():
     sd = b.AddNamedSystem("station", st.diagram)
     with pytest.raises(ConfigError, match="hydraulic: the puma560 arm has gears"):
         AddHydraulicActuators(b, sd, st, Titan2Hydraulics())
+
+
+def test_an_overlapped_spool_passes_no_flow_inside_its_deadband():
+    """δ = 0.05: a command of 0.04 leaves the pressure at 0; 0.09 builds it as 0.04 would without the overlap
+    (the flow is K_q (|u| − δ)), one implicit step compared to its closed form."""
+    h = 4e-4
+    cfg = Titan2Hydraulics(deadband=0.05)
+    P = {}
+    for label, config, u in (("inside", cfg, 0.04), ("past", cfg, 0.09), ("reference", Titan2Hydraulics(), 0.04)):
+        act = HydraulicActuators(config, h)
+        ctx = act.CreateDefaultContext()
+        act.GetInputPort("valve_command").FixValue(ctx, np.full(6, u))
+        act.GetInputPort("joint_state").FixValue(ctx, np.zeros(12))
+        sim = Simulator(act, ctx)
+        sim.AdvanceTo(h)
+        P[label] = act.GetOutputPort("load_pressure").Eval(sim.get_context())
+    c = 4 * cfg.bulk_modulus / np.asarray(cfg.volume)
+    expected = h * c * np.asarray(cfg.valve_gain) * 0.04 / (1 + h * c * np.asarray(cfg.leakage))
+    np.testing.assert_array_equal(P["inside"], 0.0)
+    np.testing.assert_allclose(P["past"], expected, rtol=1e-12)
+    np.testing.assert_allclose(P["reference"], expected, rtol=1e-12)

@@ -109,7 +109,7 @@ PAPER_REMARKS = {
 #: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
 RECORDED_RULE_GAINS = {
     "triangle": {"kp": 30655.7, "pi_ki": 642013.5, "bsc_ki": 2660.3},
-    "small_triangle": {"kp": 30655.7, "pi_ki": 642013.5, "bsc_ki": 2660.3},
+    "small_triangle": {"kp": 30655.7, "pi_ki": 659573.1, "bsc_ki": 2660.3},
 }
 
 
@@ -238,13 +238,15 @@ def ControllerModel(scenario: Titan2TrackingScenario) -> ArmModel:
 
 def RestHolding(scenario: Titan2TrackingScenario) -> dict:
     """The rest at q0 of the actuators: {"gravity": g(q0) [N·m], "pressure": P₀ = g / D [Pa],
-    "null_opening": u₀ = C P₀ / K_q [-], "rated_torque": S = D P_s [N·m]} per joint."""
+    "null_opening": u₀ = C P₀ / K_q [-] (plus the valve's deadband, with the sign of P₀), "rated_torque":
+    S = D P_s [N·m]} per joint."""
     hyd = scenario.hydraulic_config()
     g = ControllerModel(scenario).inverse_dynamics(np.asarray(scenario.station.q0, float))[1]
     D = np.asarray(hyd.displacement, float)
     P0 = g / D
-    return {"gravity": g, "pressure": P0, "null_opening": np.asarray(hyd.leakage) * P0 / np.asarray(hyd.valve_gain),
-            "rated_torque": hyd.torque_limit()}  # fmt: skip
+    u0 = np.asarray(hyd.leakage) * P0 / np.asarray(hyd.valve_gain)
+    u0 = u0 + np.sign(u0) * hyd.deadband  # past the spool's overlap
+    return {"gravity": g, "pressure": P0, "null_opening": u0, "rated_torque": hyd.torque_limit()}
 
 
 def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:

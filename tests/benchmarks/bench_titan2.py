@@ -7,6 +7,8 @@ each task), then two sensitivities on the 1.5 deg triangle:
   and Morel (1999) report friction up to about 30 % of the nominal torque on this arm;
 - the oil column four times softer (bulk modulus 0.25 GPa instead of 1 GPa: entrained air and long hoses, the
   low end of what hydraulic arms show), the damping ratio kept: the structural modes, and so every gain, drop;
+- a valve spool overlapped by 5 % of full opening (``hydraulics.deadband``; the Titan's valves are servo valves,
+  critically lapped, in the default): no flow about the null, as in an industrial proportional valve;
 - the gains of the linear rule alone (75 % of the sampled linear loop's limits, no simulated onset).
 
 Writes the JSON and a markdown table beside it; about 40 min on one core (the circle is one 361 s turn).
@@ -58,6 +60,10 @@ def main() -> None:
         soft = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
         report["oil_column_4x_softer"] = soft["triangle"]
         text += "\n## The 1.5 deg triangle with the oil column four times softer (0.25 GPa)\n\n" + Titan2Markdown(soft)
+        s = Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))
+        dead = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
+        report["valve_deadband_5_percent"] = dead["triangle"]
+        text += "\n## The 1.5 deg triangle with a 5 % valve deadband\n\n" + Titan2Markdown(dead)
         linear = {}
         for c in ("pi", "bsc"):
             s = Titan2TrackingScenario(task="triangle", controller=c)
