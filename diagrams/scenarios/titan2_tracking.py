@@ -520,7 +520,7 @@ def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np
                 return LoopSpectralRadius(s, {"kp": kp, "ki": ki})
 
             name = f"kp (joint {j + 1}, as Kp/S [1/s])"
-            limits[j] = BisectStabilityLimit(radius, 1.0, 2000.0, rel_tol, name).value * S[j]
+            limits[j] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol, name).value * S[j]
         _LIMITS[key_kp] = limits
     return _LIMITS[key_kp].copy()
 
