@@ -737,6 +737,17 @@ def ZeroErrorTimes(t: np.ndarray, error: np.ndarray, reversals: np.ndarray, end:
     return out
 
 
+def VelocityReversals(t: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """Times [s] where ``velocity`` changes sign, a sample at exactly zero (a sine's extremum on a knot of its
+    spline) taking the sign before it."""
+    s = np.sign(velocity)
+    for k in range(1, s.size):
+        if s[k] == 0:
+            s[k] = s[k - 1]
+    k = np.nonzero((s[1:] != s[:-1]) & (s[:-1] != 0))[0]
+    return t[k + 1]
+
+
 def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False) -> dict:
     """Simulates and scores one controller on one task; JSON-ready metrics (deg, mm, s).
 
@@ -772,10 +783,7 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
     for j in scenario.moved_joints():
         e = np.degrees(ref[j] - x[j])
         em = np.degrees(ref[j] - xm[j])
-        v = ref[6 + j]
-        s = np.sign(np.where(np.abs(v) > 1e-9, v, 0.0))
-        k = np.nonzero((s[1:] != s[:-1]) & (s[1:] != 0) & (s[:-1] != 0))[0]
-        reversals = np.concatenate([[0.0], t[k + 1]])
+        reversals = np.concatenate([[0.0], VelocityReversals(t, ref[6 + j])])
         metrics["joints"][str(j + 1)] = {
             "rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
             "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),

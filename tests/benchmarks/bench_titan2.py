@@ -1,14 +1,16 @@
 """Benchmark: the Titan II's Tables 2-4 and Fig. 13 (BSC 2000 §4), ours beside the paper's, and what sets them.
 
 Runs every task under PI and BSC-based P with the paper's gain rule (75 % of the onset of oscillation, searched on
-each task), then two sensitivities on the 1.5 deg triangle:
+each task), then four sensitivities on the 1.5 deg triangle:
 
 - the seal friction at 30 % of the rated torque instead of 8 % (``friction_scale`` 3.75): Lischinsky, Canudas de Wit
-  and Morel (1999) report friction up to about 30 % of the nominal torque on this arm;
+  and Morel (1999) report friction up to about 30 % of the nominal torque on this arm (at the default model's
+  gains: with this friction the stick-slip alone reads as oscillation to the onset search);
 - the oil column four times softer (bulk modulus 0.25 GPa instead of 1 GPa: entrained air and long hoses, the
   low end of what hydraulic arms show), the damping ratio kept: the structural modes, and so every gain, drop;
 - a valve spool overlapped by 5 % of full opening (``hydraulics.deadband``; the Titan's valves are servo valves,
-  critically lapped, in the default): no flow about the null, as in an industrial proportional valve;
+  critically lapped, in the default): no flow about the null, as in an industrial proportional valve (at the default
+  model's gains: inside the deadband the joints without gravity have no position feedback, the linear search none);
 - the gains of the linear rule alone (75 % of the sampled linear loop's limits, no simulated onset).
 
 Writes the JSON and a markdown table beside it; about 40 min on one core (the circle is one 361 s turn).
@@ -24,6 +26,7 @@ from pathlib import Path
 
 from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
+    RECORDED_RULE_GAINS,
     TASKS,
     LinearGainLimits,
     RunTitan2Controllers,
@@ -51,19 +54,28 @@ def main() -> None:
     if tables:
         text = "## Tables 2-4 and Fig. 13 (rule: 75 % of the onset of oscillation)\n\n" + Titan2Markdown(tables)
     if args.part != "tables":
-        s = Titan2TrackingScenario(task="triangle")
-        s.station.friction_scale = 3.75
-        friction = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
-        report["friction_30_percent"] = friction["triangle"]
-        text += "\n## The 1.5 deg triangle with seal friction at 30 % of rated torque\n\n" + Titan2Markdown(friction)
-        s = Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(bulk_modulus=0.25e9))
-        soft = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
-        report["oil_column_4x_softer"] = soft["triangle"]
-        text += "\n## The 1.5 deg triangle with the oil column four times softer (0.25 GPa)\n\n" + Titan2Markdown(soft)
-        s = Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))
-        dead = {"triangle": Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))}
-        report["valve_deadband_5_percent"] = dead["triangle"]
-        text += "\n## The 1.5 deg triangle with a 5 % valve deadband\n\n" + Titan2Markdown(dead)
+        rule = RECORDED_RULE_GAINS["triangle"]
+
+        def at_rule_gains(s: Titan2TrackingScenario) -> Titan2TrackingScenario:
+            s.kp, s.ki, s.bsc_ki = rule["kp"], rule["pi_ki"], rule["bsc_ki"]
+            return s
+
+        cases = {
+            "friction_30_percent": ("seal friction at 30 % of rated torque, the default model's gains",
+                                    at_rule_gains(Titan2TrackingScenario(task="triangle"))),
+            "valve_deadband_5_percent": ("a 5 % valve deadband, the default model's gains",
+                                         at_rule_gains(Titan2TrackingScenario(
+                                             task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05)))),
+            "oil_column_4x_softer": ("the oil column four times softer (0.25 GPa), gains by the rule on it",
+                                     Titan2TrackingScenario(task="triangle",
+                                                            hydraulics=Titan2Hydraulics(bulk_modulus=0.25e9))),
+        }  # fmt: skip
+        cases["friction_30_percent"][1].station.friction_scale = 3.75
+        for key, (title, s) in cases.items():
+            summary = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
+            report[key] = summary
+            text += f"\n## The 1.5 deg triangle with {title}\n\n" + Titan2Markdown({"triangle": summary})
+            print(text, flush=True)
         linear = {}
         for c in ("pi", "bsc"):
             s = Titan2TrackingScenario(task="triangle", controller=c)
