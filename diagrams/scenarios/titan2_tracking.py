@@ -36,10 +36,11 @@ Tasks (joint 3 is index 2): ``triangle`` (Table 2: 1.5° triangle at 0.1 Hz, "17
 the plane of joints 2 and 3 at 0.166 rpm, one turn in 361 s) and ``payload`` (Fig. 13: a 1°
 sine at 0.1 Hz on joint 3 with 210 N at the tool, declared to the model).
 
-Gains by the paper's rule (``Titan2Gains``): "tuned to 75 % of the level causing structural
-oscillation", found on the sampled linearization of the loop at rest (friction, quantization
-and noise off): Kp at 75 % of the P loop's limit; then, with that Kp, PI's Ki and BSC's K_I at
-75 % of their own limits. Each moved joint is bisected alone.
+Gains by the paper's rule (``Titan2Gains``, ``GainLimits``): "tuned to 75 % of the level causing
+structural oscillation", that level the lower of the sampled linear loop's limit (friction,
+quantization and noise off) and the onset of oscillation in simulation of the arm as it is (more
+than one encoder count of motion above 2 Hz on the task): Kp at 75 % of the P loop's level; then,
+with that Kp, PI's Ki and BSC's K_I at 75 % of theirs. The moved joints are raised together.
 
 Units: rad, deg (metrics), N·m, mm (circle), s.
 
@@ -506,46 +507,49 @@ def _hold_gains(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarra
 
 
 def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np.ndarray:
-    """The sampled linear P loop's Kp limit per moved joint [N·m/rad] (0 elsewhere); cached per loop."""
+    """The sampled linear P loop's Kp limit per moved joint [N·m/rad] (0 elsewhere), the moved joints raised together
+    at one velocity gain Kp / S (the circle's joints 2 and 3 couple); cached per loop."""
     key_kp = _loop_key(scenario, "kp")
     if key_kp not in _LIMITS:
-        limits = np.zeros(6)
         S = RestHolding(scenario)["rated_torque"]
-        for j in scenario.moved_joints():
-            def radius(kv, j=j):
-                kp, ki = _hold_gains(scenario)
-                kp[j] = kv * S[j]
-                s = copy.deepcopy(scenario)
-                s.controller = "pi"
-                return LoopSpectralRadius(s, {"kp": kp, "ki": ki})
+        moved = scenario.moved_joints()
+        s = copy.deepcopy(scenario)
+        s.controller = "pi"
 
-            name = f"kp (joint {j + 1}, as Kp/S [1/s])"
-            limits[j] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol, name).value * S[j]
+        def radius(kv):
+            kp, ki = _hold_gains(scenario)
+            kp[moved] = kv * S[moved]
+            return LoopSpectralRadius(s, {"kp": kp, "ki": ki})
+
+        limits = np.zeros(6)
+        name = f"kp (joints {[j + 1 for j in moved]}, as Kp/S [1/s])"
+        limits[moved] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol, name).value * S[moved]
         _LIMITS[key_kp] = limits
     return _LIMITS[key_kp].copy()
 
 
 def LinearGainLimits(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> dict:
     """Where the sampled linear loop at rest (friction, quantization, noise off) loses stability, per moved joint
-    (0 elsewhere): "kp" [N·m/rad] of the P loop (no integral; the same for both controllers, BSC with K_I = 0 being
-    P control); "ki" with Kp at the rule's (``GainLimits``): PI's Ki [N·m/(rad·s)] or BSC's K_I [1/s]. Each moved
-    joint is bisected alone, the others held by their P servo. Cached per loop."""
+    (0 elsewhere): "kp" [N·m/rad] of the P loop (``LinearKpLimit``; the same for both controllers, BSC with K_I = 0
+    being P control); "ki" with Kp at the rule's (``GainLimits``): PI's Ki [N·m/(rad·s)] at one Ki / Kp on every
+    moved joint, or BSC's K_I [1/s], one for all. The other joints are held by their P servo. Cached per loop."""
     out = {"kp": LinearKpLimit(scenario, rel_tol)}
     kp_rule = GAIN_RULE * _kp_limit(scenario)
     key_ki = _loop_key(scenario, "ki") + json.dumps(kp_rule.tolist())
     if key_ki not in _LIMITS:
-        limits = np.zeros(6)
-        for j in scenario.moved_joints():
-            def radius(x, j=j):
-                kp, ki = _hold_gains(scenario)
-                kp[j] = kp_rule[j]
-                ki[j] = x * (kp_rule[j] if scenario.controller == "pi" else 1.0)
-                return LoopSpectralRadius(scenario, {"kp": kp, "ki": ki})
+        moved = scenario.moved_joints()
+        unit = kp_rule if scenario.controller == "pi" else np.ones(6)
 
-            lo, hi = (1e-2, 1e3) if scenario.controller == "pi" else (1.0, 1e5)
-            unit = kp_rule[j] if scenario.controller == "pi" else 1.0
-            name = f"{'ki (as Ki/Kp [1/s])' if scenario.controller == 'pi' else 'bsc_ki [1/s]'} (joint {j + 1})"
-            limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value * unit
+        def radius(x):
+            kp, ki = _hold_gains(scenario)
+            kp[moved] = kp_rule[moved]
+            ki[moved] = x * unit[moved]
+            return LoopSpectralRadius(scenario, {"kp": kp, "ki": ki})
+
+        lo, hi = (1e-2, 1e3) if scenario.controller == "pi" else (1.0, 1e5)
+        name = f"{'ki (as Ki/Kp [1/s])' if scenario.controller == 'pi' else 'bsc_ki [1/s]'} (joints {moved})"
+        limits = np.zeros(6)
+        limits[moved] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value * unit[moved]
         _LIMITS[key_ki] = limits
     out["ki"] = _LIMITS[key_ki].copy()
     return out
@@ -569,9 +573,10 @@ def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ON
     return float(0.5 * (z.max() - z.min()))
 
 
-def Oscillates(scenario: Titan2TrackingScenario, gains: dict, joint: int) -> tuple[bool, float]:
-    """(oscillating, amplitude [rad]) of ``joint`` (0-based) over ONSET_DURATION of the task with ``gains``, friction,
-    quantization and noise as the scenario has them; a diverging run oscillates (amplitude inf)."""
+def Oscillates(scenario: Titan2TrackingScenario, gains: dict) -> tuple[bool, float]:
+    """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
+    noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
+    counts; oscillating past one. A diverging run oscillates (amplitude inf)."""
     s = copy.deepcopy(scenario)
     s.duration, s.reference, s.kick = ONSET_DURATION, "task", 0.0
     try:
@@ -580,18 +585,21 @@ def Oscillates(scenario: Titan2TrackingScenario, gains: dict, joint: int) -> tup
         return True, float("inf")
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
-    a = OscillationAmplitude(t, ref[joint] - x[joint])
-    count = scenario.encoder_resolution[joint] or TITAN2_ENCODER_RESOLUTION
-    return a > count, a
+    a = max(OscillationAmplitude(t, ref[j] - x[j]) / (scenario.encoder_resolution[j] or TITAN2_ENCODER_RESOLUTION)
+            for j in scenario.moved_joints())  # fmt: skip
+    return a > 1.0, float(a)
 
 
 def _onset(oscillates, lo: float, hi: float, name: str) -> float:
-    """The gain in [lo, hi] where ``oscillates(gain)`` turns true, bisected on log(gain) to ONSET_REL_TOL; ``hi``
-    when even ``hi`` is quiet. Raises ConfigError if ``lo`` already oscillates (names ``name``)."""
+    """The fraction f in [lo, hi] of a linear limit where ``oscillates(f)`` turns true, bisected on log(f) to
+    ONSET_REL_TOL; ``hi`` when even ``hi`` is quiet. Raises ConfigError if ``lo`` already oscillates (names
+    ``name``)."""
     if not oscillates(hi):
         return hi
     if oscillates(lo):
-        raise ConfigError(f"{name}: the arm oscillates already at {lo:g}, the bottom of the search; its onset is lower")
+        raise ConfigError(f"{name}: the arm oscillates already at {lo:g} of the linear limit, the bottom of the "
+                          "search; its onset is lower (or what the search reads as oscillation is stick-slip: give "
+                          "the gains)")  # fmt: skip
     while hi / lo > 1.0 + ONSET_REL_TOL:
         mid = float(np.sqrt(lo * hi))
         if oscillates(mid):
@@ -615,17 +623,16 @@ def _kp_limit(scenario: Titan2TrackingScenario) -> np.ndarray:
     key = _onset_key(scenario, "kp")
     if key not in _ONSETS:
         linear = LinearKpLimit(scenario)
-        limits = np.zeros(6)
-        for j in scenario.moved_joints():
-            def oscillates(kp_j, j=j):
-                kp, ki = _hold_gains(scenario)
-                kp[j] = kp_j
-                s = copy.deepcopy(scenario)
-                s.controller = "pi"
-                return Oscillates(s, {"kp": kp, "ki": ki}, j)[0]
+        moved = scenario.moved_joints()
+        s = copy.deepcopy(scenario)
+        s.controller = "pi"
 
-            limits[j] = _onset(oscillates, 0.05 * linear[j], linear[j], f"kp (joint {j + 1})")
-        _ONSETS[key] = limits
+        def oscillates(f):
+            kp, ki = _hold_gains(scenario)
+            kp[moved] = f * linear[moved]
+            return Oscillates(s, {"kp": kp, "ki": ki})[0]
+
+        _ONSETS[key] = _onset(oscillates, 0.05, 1.0, f"kp (joints {[j + 1 for j in moved]})") * linear
     return _ONSETS[key].copy()
 
 
@@ -637,26 +644,27 @@ def GainLimits(scenario: Titan2TrackingScenario) -> dict:
     - "kp_linear", "ki_linear": the sampled linear loop's limits (``LinearGainLimits``).
 
     Each is the lower of the linear limit and the simulated onset of oscillation (``Oscillates``: the arm with its
-    friction, encoder and noise on the task, more than one count of motion above 2 Hz). The paper's experimenters
-    raised the gain on the real arm until it oscillated; stiction and quantization make an arm hunt well below the
-    linear limit of an integral gain (PI at 30 % of its linear limit hunts 0.15 deg on the 1.5 deg triangle here).
-    Each moved joint alone, the others held by their P servo. Cached per scenario.
+    friction, encoder and noise on the task, more than one count of motion above 2 Hz), searched as a fraction of
+    the linear limit. The paper's experimenters raised the gain on the real arm until it oscillated; stiction and
+    quantization make an arm hunt well below the linear limit of an integral gain (PI at 30 % of its linear limit
+    hunts 0.15 deg on the 1.5 deg triangle here). The moved joints are raised together (the circle's joints 2 and
+    3 couple through the arm and, for BSC, through the base wrench); the others are held by their P servo. Cached
+    per scenario.
     """
     kp = _kp_limit(scenario)
     kp_rule = GAIN_RULE * kp
     linear = LinearGainLimits(scenario)
     key = _onset_key(scenario, "ki") + json.dumps(kp_rule.tolist())
     if key not in _ONSETS:
-        limits = np.zeros(6)
-        for j in scenario.moved_joints():
-            def oscillates(ki_j, j=j):
-                g_kp, g_ki = _hold_gains(scenario)
-                g_kp[j], g_ki[j] = kp_rule[j], ki_j
-                return Oscillates(scenario, {"kp": g_kp, "ki": g_ki}, j)[0]
+        moved = scenario.moved_joints()
 
-            limits[j] = _onset(oscillates, 1e-3 * linear["ki"][j], linear["ki"][j],
-                               f"{'ki' if scenario.controller == 'pi' else 'bsc_ki'} (joint {j + 1})")  # fmt: skip
-        _ONSETS[key] = limits
+        def oscillates(f):
+            g_kp, g_ki = _hold_gains(scenario)
+            g_kp[moved], g_ki[moved] = kp_rule[moved], f * linear["ki"][moved]
+            return Oscillates(scenario, {"kp": g_kp, "ki": g_ki})[0]
+
+        name = f"{'ki' if scenario.controller == 'pi' else 'bsc_ki'} (joints {[j + 1 for j in moved]})"
+        _ONSETS[key] = _onset(oscillates, 1e-3, 1.0, name) * linear["ki"]
     return {"kp": kp, "ki": _ONSETS[key].copy(), "kp_linear": linear["kp"], "ki_linear": linear["ki"]}
 
 
