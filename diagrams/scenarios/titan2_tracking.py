@@ -74,7 +74,7 @@ from basesense.plants.hydraulic_actuator import (
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel
-from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
+from basesense.systems.base_sensor_joint_torques import AxisProjection, BaseSensorJointTorqueEstimator
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import QuantizedEncoder
@@ -109,8 +109,8 @@ PAPER_REMARKS = {
 #: the short runs of the notebook and the demo report, whose budget the search (minutes per task) does not fit:
 #: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
 RECORDED_RULE_GAINS = {
-    "triangle": {"kp": 30655.7, "pi_ki": 642013.5, "bsc_ki": 2660.3},
-    "small_triangle": {"kp": 30655.7, "pi_ki": 659573.1, "bsc_ki": 2660.3},
+    "triangle": {"kp": 30642.6, "pi_ki": 674373.0, "bsc_ki": 2660.3},
+    "small_triangle": {"kp": 30642.6, "pi_ki": 711766.7, "bsc_ki": 2660.3},
 }
 
 
@@ -822,6 +822,36 @@ def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarr
             "radius_mm": scenario.circle_radius * 1e3,
             "plane_actual_mm": ((p - c) @ plane * 1e3).tolist(),
             "plane_desired_mm": ((desired - c) @ plane * 1e3).tolist()}  # fmt: skip
+
+
+def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721) -> dict:
+    """The TCP error [mm] BSC-based P must leave on the circle with no friction, no noise and exact counts: it has
+    no position integral, so each joint stands off by τ_d / Kp, τ_d = Δτ̂ the torque change eq. 23 reads off the
+    static base wrench along the path (the model's, independent of the simulation; at 0.166 rpm the dynamics are
+    negligible). Joint 3's reading carries link 2's gravity change as joint 2 turns (the published eq. 23's
+    simplification): {"rms_error_mm", "max_error_mm", "max_needed_Nm" (the joints' true torque change, joints 2-3),
+    "max_misread_Nm" (Δτ̂ minus it)}. ``kp``: per joint [N·m/rad]."""
+    t = np.linspace(0.0, scenario.task_duration(), samples)
+    Q = CircleJointPath(scenario, t)
+    model = ControllerModel(scenario)
+    q0 = np.asarray(scenario.station.q0, float)
+    F0, tau0 = model.inverse_dynamics(q0)
+    kp = np.asarray(kp, float)
+    moved = scenario.moved_joints()
+    err, need, misread = [], [], []
+    for q in Q.T:
+        F, tau = model.inverse_dynamics(q)
+        read = AxisProjection(model, q) @ (F - F0)
+        e = np.zeros(6)
+        e[moved] = read[moved] / kp[moved]
+        model.set_q(q)
+        err.append(np.linalg.norm(model.jacobian()[3:, :] @ e) * 1e3)
+        need.append(np.abs(tau - tau0)[moved])
+        misread.append(np.abs(read - (tau - tau0))[moved])
+    err = np.asarray(err)
+    return {"rms_error_mm": float(np.sqrt(np.mean(err**2))), "max_error_mm": float(np.max(err)),
+            "max_needed_Nm": np.max(need, axis=0).tolist(),
+            "max_misread_Nm": np.max(misread, axis=0).tolist()}  # fmt: skip
 
 
 def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS, with_logs: bool = True) -> dict:

@@ -1,13 +1,11 @@
 """Benchmark: the Titan II's Tables 2-4 and Fig. 13 (BSC 2000 §4), ours beside the paper's, and what sets them.
 
 Runs every task under PI and BSC-based P with the paper's gain rule (75 % of the onset of oscillation, searched on
-each task), then four sensitivities on the 1.5 deg triangle:
+each task), then three sensitivities on the 1.5 deg triangle:
 
 - the seal friction at 30 % of the rated torque instead of 8 % (``friction_scale`` 3.75): Lischinsky, Canudas de Wit
   and Morel (1999) report friction up to about 30 % of the nominal torque on this arm (at the default model's
   gains: with this friction the stick-slip alone reads as oscillation to the onset search);
-- the oil column four times softer (bulk modulus 0.25 GPa instead of 1 GPa: entrained air and long hoses, the
-  low end of what hydraulic arms show), the damping ratio kept: the structural modes, and so every gain, drop;
 - a valve spool overlapped by 5 % of full opening (``hydraulics.deadband``; the Titan's valves are servo valves,
   critically lapped, in the default): no flow about the null, as in an industrial proportional valve (at the default
   model's gains: inside the deadband the joints without gravity have no position feedback, the linear search none);
@@ -28,6 +26,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
     RECORDED_RULE_GAINS,
     TASKS,
+    CircleStaticPError,
     LinearGainLimits,
     RunTitan2Controllers,
     Titan2Markdown,
@@ -49,6 +48,11 @@ def main() -> None:
         s = Titan2TrackingScenario(task=task)
         tables[task] = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
         report[task] = {**tables[task], "wall_s": time.perf_counter() - t0}
+        if task == "circle":
+            static = CircleStaticPError(s, tables[task]["controllers"]["bsc"]["kp_Nm_per_rad"])
+            report[task]["bsc_static_p_error"] = static
+            print(f"circle, BSC-based P's static stand-off (model, eq. 23): RMS {static['rms_error_mm']:.3f} mm, "
+                  f"max {static['max_error_mm']:.3f} mm")  # fmt: skip
         print(Titan2Markdown({task: tables[task]}), flush=True)
     text = ""
     if tables:
@@ -66,16 +70,14 @@ def main() -> None:
             "valve_deadband_5_percent": ("a 5 % valve deadband, the default model's gains",
                                          at_rule_gains(Titan2TrackingScenario(
                                              task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05)))),
-            "oil_column_4x_softer": ("the oil column four times softer (0.25 GPa), gains by the rule on it",
-                                     Titan2TrackingScenario(task="triangle",
-                                                            hydraulics=Titan2Hydraulics(bulk_modulus=0.25e9))),
         }  # fmt: skip
         cases["friction_30_percent"][1].station.friction_scale = 3.75
         for key, (title, s) in cases.items():
             summary = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
             report[key] = summary
-            text += f"\n## The 1.5 deg triangle with {title}\n\n" + Titan2Markdown({"triangle": summary})
-            print(text, flush=True)
+            part = f"\n## The 1.5 deg triangle with {title}\n\n" + Titan2Markdown({"triangle": summary})
+            text += part
+            print(part, flush=True)
         linear = {}
         for c in ("pi", "bsc"):
             s = Titan2TrackingScenario(task="triangle", controller=c)
