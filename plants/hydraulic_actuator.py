@@ -10,7 +10,8 @@ oil between valve and piston is a spring (bulk modulus β over the trapped volum
     τ = D P                          the torque on the joint [N·m]
 
 dz(u) = sign(u) max(|u| − δ, 0) is the spool's overlap δ (``deadband``, 0 by default: a servo valve is
-critically lapped; an overlapped proportional valve passes no flow about its null). So a held valve (u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
+critically lapped; an overlapped proportional valve passes no flow about its null). So a held valve
+(u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
 leak-off, and an open valve drives the joint at Q / D. The link on that spring is the structure's
 lowest mode, ω_h = √(k_h / J): the "structural oscillation" whose onset the paper tunes its gains
 by. The load pressure is bounded by the supply, |P| ≤ P_s (a relief); a command beyond ±1 is
