@@ -22,9 +22,9 @@ have flow-control servo valves. So the command sets a flow: a valve held open dr
 damping inherent in the system" that lets the paper drop the derivative term is the valve's
 flow-pressure damping), while the pressure behind a stuck joint rises only to K_q u / C (the
 leakage C drains it), so friction leaves a stall error that only an integral removes. The
-torque loop therefore integrates twice below the leakage corner C·4β/V (≈ 45 rad/s): a
-pure-integral loop would oscillate on the link's inertia, which is why the τ_d feedforward
-of Fig. 7 (the P servo through the valve) is kept (``bsc_feedforward``).
+torque loop therefore integrates twice below the leakage corner C·4β/V (≈ 45 rad/s); the τ_d
+feedforward of Fig. 7 (``bsc_feedforward``, kept) passes the P servo through the valve, so the
+position loop has the valve's damping under BSC as under PI.
 
 The joints the task does not move are held by the P servo with the valve's null trimmed to
 the opening that replaces the leakage at the rest pose (u₀ = C P₀ / K_q, P₀ the holding
@@ -46,8 +46,13 @@ Units: rad, deg (metrics), N·m, mm (circle), s.
 
 Example:
     >>> from basesense.diagrams.scenarios.titan2_tracking import RunTitan2Tracking, Titan2TrackingScenario
-    >>> m = RunTitan2Tracking(Titan2TrackingScenario(controller="bsc", duration=2.0))  # doctest: +SKIP
-    >>> m["joints"]["3"]["rms_error_deg"] < 0.1  # doctest: +SKIP
+    >>> s = Titan2TrackingScenario(task="small_triangle", controller="bsc")
+    >>> s.validate()
+    >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
+    ([2], 20.0, 0.00873)
+    >>> s.kp, s.bsc_ki = 30642.6, 2660.3  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
+    >>> m = RunTitan2Tracking(s)  # doctest: +SKIP
+    >>> m["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True
 """
 
