@@ -70,6 +70,8 @@ from scipy.signal import butter, sosfiltfilt
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.scenarios.tracking import CheckKickDiesOut, CheckTrackingError
+from basesense.diagrams.scenarios.tracking import SettledRest as PumaSettledRest
 from basesense.plants.hydraulic_actuator import (
     TITAN2_REFERENCE_POSE,
     AddHydraulicActuators,
@@ -400,36 +402,17 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
                                   logs)  # fmt: skip
 
 
-#: Simulated rest before every run [s], the last SETTLE_AVERAGE of it the base sensor's static reading.
-SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
 _RESTS: dict = {}
 
 
 def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
-    """The station at rest at q0 held by ``gravity`` [N·m] after SETTLE_TIME: (its discrete state groups, the
-    base sensor's static reading [τ (N·m); f (N)], the mean over SETTLE_AVERAGE plus as many noise samples' mean).
-    Cached per station and noise."""
+    """The PUMA scenario's ``SettledRest`` (the station at rest at q0 held by ``gravity`` [N·m]: its discrete state
+    groups and the base sensor's static reading [τ (N·m); f (N)]) on the Titan, whose gear ratios of 1 make the
+    motor command the joint torque; cached per station and noise."""
     key = json.dumps([asdict(scenario.plant_config()), scenario.sensor_noise, scenario.noise_seed,
                       scenario.control_period], sort_keys=True)  # fmt: skip
     if key not in _RESTS:
-        station = MakeStation(scenario.plant_config())
-        sim = Simulator(station.diagram)
-        ctx = sim.get_mutable_context()
-        station.SetInitialState(ctx, mount_at_rest=True)
-        station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity)
-        sim.Initialize()
-        h = scenario.control_period
-        n = max(int(round(SETTLE_AVERAGE / h)), 1)
-        sim.AdvanceTo(SETTLE_TIME - n * h)
-        port = station.diagram.GetOutputPort("true_sensor_wrench")
-        readings = []
-        for k in range(1, n + 1):
-            sim.AdvanceTo(SETTLE_TIME - (n - k) * h)
-            readings.append(port.Eval(ctx).copy())
-        noise = SixAxisSensorNoise(scenario.sensor_noise, h, scenario.noise_seed + 7919)
-        w_static = np.mean(readings, axis=0) + np.mean([noise.noise_at(k * h) for k in range(n)], axis=0)
-        state = [ctx.get_discrete_state(g).CopyToVector() for g in range(ctx.num_discrete_state_groups())]
-        _RESTS[key] = (state, w_static)
+        _RESTS[key] = PumaSettledRest(scenario, gravity)
     state, w_static = _RESTS[key]
     return [x.copy() for x in state], w_static.copy()
 
@@ -717,24 +700,10 @@ def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) 
         log = logger.FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().copy())
     t, x = logs["joint_state"]
-    moved = scenario.moved_joints()
     if scenario.reference == "hold":
-        dev = np.max(np.abs(x[moved] - np.asarray(scenario.station.q0)[moved, None]), axis=0)
-        n = dev.size
-        early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
-        if late > early:
-            joints = [j + 1 for j in moved]
-            raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick "
-                                  f"grows ({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+        CheckKickDiesOut(x, scenario.station.q0, scenario.moved_joints())
     else:
-        _, ref = logs["reference"]
-        err = np.abs(ref[moved] - x[moved])
-        bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
-        if bad.size:
-            k = int(bad[0])
-            joint = moved[int(np.argmax(err[:, k]))] + 1
-            raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
-                                  f"{scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+        CheckTrackingError(t, x, logs["reference"][1], scenario.moved_joints(), scenario.divergence_limit)
     return logs, handles
 
 

@@ -552,29 +552,47 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
     t, x = logs["joint_state"]
     moved = scenario.moved_joints()
     if scenario.reference == "hold":
-        # Stability runs: the kicked motion must die out. Compare its envelope late against early on.
-        dev = np.max(np.abs(x[moved] - np.asarray(scenario.station.q0)[moved, None]), axis=0)
-        n = dev.size
-        early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
-        if late > early:
-            joints = [j + 1 for j in moved]
-            raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
-                                  f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+        CheckKickDiesOut(x, scenario.station.q0, moved)
     elif scenario.task == "torque":
         run = np.max(np.abs(x[0] - scenario.station.q0[0]))
         if run > 1.0:
             raise DivergenceError(f"torque task: joint 1 ran {run:.2f} rad from q0 (the desired torque moves the free "
                                   "link; shorten duration)")  # fmt: skip
     else:
-        _, ref = logs["reference"]
-        err = np.abs(ref[moved] - x[moved])
-        bad = np.nonzero(np.max(err, axis=0) > scenario.divergence_limit)[0]
-        if bad.size:
-            k = int(bad[0])
-            joint = moved[int(np.argmax(err[:, k]))] + 1
-            raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
-                                  f"{scenario.divergence_limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+        CheckTrackingError(t, x, logs["reference"][1], moved, scenario.divergence_limit)
     return logs, handles
+
+
+def CheckKickDiesOut(x: np.ndarray, q0, moved: list[int]) -> None:
+    """Stability runs: the kicked motion of the ``moved`` joints (0-based) in the logged joint state ``x`` [rad]
+    (rows q then v) must die out; its envelope about ``q0`` [rad] over [0.7, 1] of the run is compared with
+    [0.1, 0.4].
+
+    Raises:
+        DivergenceError: the late envelope is the larger (the factor named).
+    """
+    dev = np.max(np.abs(x[moved] - np.asarray(q0)[moved, None]), axis=0)
+    n = dev.size
+    early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
+    if late > early:
+        joints = [j + 1 for j in moved]
+        raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
+                              f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+
+
+def CheckTrackingError(t: np.ndarray, x: np.ndarray, ref: np.ndarray, moved: list[int], limit: float) -> None:
+    """The ``moved`` joints' |q_d - q| [rad] (``ref`` and ``x`` logged at times ``t`` [s]) must stay within ``limit``.
+
+    Raises:
+        DivergenceError: naming the joint (1-based) and the first time past the limit.
+    """
+    err = np.abs(ref[moved] - x[moved])
+    bad = np.nonzero(np.max(err, axis=0) > limit)[0]
+    if bad.size:
+        k = int(bad[0])
+        joint = moved[int(np.argmax(err[:, k]))] + 1
+        raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
+                              f"{limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
 
 
 #: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg].
