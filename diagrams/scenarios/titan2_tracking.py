@@ -61,32 +61,26 @@ import json
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.signal import butter, sosfiltfilt
 
-from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
-from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
-from basesense.diagrams.scenarios.tracking import CheckKickDiesOut, CheckTrackingError
-from basesense.diagrams.scenarios.tracking import SettledRest as PumaSettledRest
+from basesense.diagrams.scenarios import tracking_loop as loop
 from basesense.plants.hydraulic_actuator import (
     TITAN2_REFERENCE_POSE,
     AddHydraulicActuators,
     HydraulicConfig,
     Titan2Hydraulics,
 )
-from basesense.plants.station import MakeStation, StationConfig, ToolConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
+from basesense.plants.station import StationConfig
+from basesense.plants.validation import ConfigError, check_scalar, field_prefix
 from basesense.systems.arm_model import ArmModel
-from basesense.systems.base_sensor_joint_torques import AxisProjection, BaseSensorJointTorqueEstimator
-from basesense.systems.base_sensors import FullWrenchMounts, ReadsFullWrench
+from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import QuantizedEncoder
-from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
 
 TASKS = ("triangle", "small_triangle", "circle", "payload")
 CONTROLLERS = ("pi", "bsc")
@@ -127,7 +121,7 @@ def _station() -> StationConfig:
 
 
 @dataclass
-class Titan2TrackingScenario:
+class Titan2TrackingScenario(loop.LoopConfig):
     """A tracking task on the Titan II under one controller.
 
     Attributes:
@@ -158,56 +152,32 @@ class Titan2TrackingScenario:
     """
 
     station: StationConfig = field(default_factory=_station)
-    task: str = "triangle"
-    reference: str = "task"
-    controller: str = "bsc"
     hydraulics: HydraulicConfig = field(default_factory=Titan2Hydraulics)
-    control_period: float = 1.0 / 300.0
-    plant_substeps: int = 8
     duration: float | None = None
     amplitude_deg: float | None = None
-    period_s: float = 10.0
     circle_radius: float = 0.015
     circle_rpm: float = 0.166
     payload_force: float = 210.0
     kp: float | None = None
     ki: float | None = None
     bsc_ki: float | None = None
-    bsc_feedforward: bool = True
     hold_kv: float = 10.0
     encoder_resolution: list[float] = field(default_factory=lambda: [TITAN2_ENCODER_RESOLUTION] * 6)
-    sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
-    noise_seed: int = 0
-    kick: float = 0.0
-    divergence_limit: float = 0.05
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        with field_prefix("station."):
-            self.station.validate()
+        loop.ValidateLoop(self, TASKS, CONTROLLERS)
         if self.station.arm != "titan2":
             raise ConfigError("station.arm: these are the Titan II experiments; use titan2")
-        if not ReadsFullWrench(self.station.mount):
-            raise ConfigError(f"station.mount: BSC reads the full base wrench; the {self.station.mount_name()} "
-                              f"sensor reads a reduced one ({', '.join(FullWrenchMounts())} do)")  # fmt: skip
-        check_choice("task", self.task, TASKS)
-        check_choice("reference", self.reference, ("task", "hold"))
-        check_choice("controller", self.controller, CONTROLLERS)
         with field_prefix("hydraulics."):
             self.hydraulics.validate()
-        check_scalar("control_period", self.control_period, positive=True)
-        if not (isinstance(self.plant_substeps, int) and self.plant_substeps >= 1):
-            raise ConfigError(f"plant_substeps: {self.plant_substeps!r} is not an integer >= 1")
         for name in ("duration", "amplitude_deg", "kp", "ki", "bsc_ki"):
             if getattr(self, name) is not None:
                 check_scalar(name, getattr(self, name), positive=name in ("duration", "amplitude_deg", "kp"),
                              nonnegative=True)  # fmt: skip
-        for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv", "divergence_limit"):
+        for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("payload_force", self.payload_force, nonnegative=True)
-        check_scalar("kick", self.kick)
-        check_vector("encoder_resolution", self.encoder_resolution, size=6, nonnegative=True)
-        check_vector("sensor_noise", self.sensor_noise, size=6, nonnegative=True)
 
     def moved_joints(self) -> list[int]:
         """Indices (0-based) of the joints the task moves: joint 3, and joint 2 on the circle."""
@@ -235,11 +205,7 @@ class Titan2TrackingScenario:
 
     def plant_config(self) -> StationConfig:
         """The station config with the plant step and (payload task) the payload at the tool."""
-        st = copy.deepcopy(self.station)
-        st.time_step = self.control_period / self.plant_substeps
-        if self.task == "payload":
-            st.tool = ToolConfig(mass=self.payload_mass())
-        return st
+        return loop.LoopPlantConfig(self, self.payload_mass())
 
 
 def ControllerModel(scenario: Titan2TrackingScenario) -> ArmModel:
@@ -265,13 +231,9 @@ def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:
     q0 = np.asarray(scenario.station.q0, float)
     dur, T, A = scenario.task_duration(), scenario.period_s, scenario.task_amplitude()
     if scenario.reference == "hold":
-        return PiecewisePolynomial.FirstOrderHold([0.0, dur], np.repeat(q0[:, None], 2, axis=1))
+        return loop.HoldReference(q0, dur)
     if scenario.task in ("triangle", "small_triangle"):
-        corners = np.arange(0.0, dur + T / 4, T / 4)
-        offset = A * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[:corners.size]
-        Q = np.repeat(q0[:, None], corners.size, axis=1)
-        Q[2] += offset
-        return PiecewisePolynomial.FirstOrderHold(corners, Q)
+        return loop.TriangleReference(q0, joint=2, amplitude=A, period=T, duration=dur)
     t = np.linspace(0.0, dur, max(int(dur / (T if scenario.task == "payload" else 60 / scenario.circle_rpm) * 200),
                                   2) + 1)  # fmt: skip
     if scenario.task == "payload":
@@ -305,22 +267,9 @@ def CircleTcpPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray
 
 def CircleJointPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 2 and 3 (the others at q0), by Newton."""
-    model = ControllerModel(scenario)
     _, e1, e2 = CirclePlane(scenario)
-    E = np.stack([e1, e2])
-    q = np.asarray(scenario.station.q0, float).copy()
-    out = []
-    for p in CircleTcpPath(scenario, t):
-        for _ in range(20):
-            model.set_q(q)
-            e = E @ (p - model.p_BoEo())
-            if np.linalg.norm(e) < 1e-12:
-                break
-            q[1:3] += np.linalg.solve(E @ model.jacobian()[3:, 1:3], e)
-        else:
-            raise RuntimeError("circle: inverse kinematics did not converge (singular pose?)")
-        out.append(q.copy())
-    return np.array(out).T
+    return loop.SolveJointPath(ControllerModel(scenario), scenario.station.q0, CircleTcpPath(scenario, t), [1, 2],
+                          plane=np.stack([e1, e2]))  # fmt: skip
 
 
 @dataclass
@@ -345,12 +294,8 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
 
     ``gains`` overrides the rule: {"kp": per joint [N·m/rad], "ki": per joint (PI [N·m/(rad·s)], BSC [1/s])}.
     """
-    scenario.validate()
-    st_cfg = scenario.plant_config()
+    b, station, sd = loop.StartLoopDiagram(scenario)
     h = scenario.control_period
-    b = DiagramBuilder()
-    station = MakeStation(st_cfg)
-    sd = b.AddNamedSystem("station", station.diagram)
     hyd = AddHydraulicActuators(b, sd, station, scenario.hydraulic_config())
     rest = RestHolding(scenario)
     S = rest["rated_torque"]
@@ -375,14 +320,9 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
         passes = np.ones(6)
         passes[moved] = float(scenario.bsc_feedforward)
         bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(ki, S, h, passes, torque_limit=S))
-        noise = b.AddNamedSystem("base_sensor_noise", SixAxisSensorNoise(scenario.sensor_noise, h,
-                                                                         scenario.noise_seed))  # fmt: skip
-        estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
-            ControllerModel(scenario), "static_offset", static_q=scenario.station.q0,
-            static_base_wrench=static_wrench, static_torques=np.zeros(6)))  # fmt: skip
-        b.Connect(sd.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
-        b.Connect(noise.get_output_port(), estimator.GetInputPort("base_wrench"))
-        b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
+        estimator, static_wrench = loop.AddBscEstimate(b, sd, station, ControllerModel(scenario), scenario,
+                                                  encoder=encoder, static_wrench=static_wrench,
+                                                  static_torques=np.zeros(6))  # fmt: skip
         b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
         b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
         command = bsc_loop.GetOutputPort("motor_torque_command")
@@ -390,9 +330,7 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
     b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
     b.Connect(null.get_output_port(), ctrl.GetInputPort("feedforward_torque"))
     b.Connect(command, hyd.GetInputPort("valve_command"))
-    logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, h) for name in ("joint_state", "true_joint_torque")}
-    logs["measured_joint_state"] = LogVectorOutput(encoder.get_output_port(), b, h)
-    logs["reference"] = LogVectorOutput(src.get_output_port(), b, h)
+    logs = loop.AddLoopLogs(b, sd, encoder, src, h, ("joint_state", "true_joint_torque"))
     logs["valve_command"] = LogVectorOutput(command, b, h)
     logs["valve_saturated"] = LogVectorOutput(hyd.GetOutputPort("valve_saturated"), b, h)
     logs["load_pressure"] = LogVectorOutput(hyd.GetOutputPort("load_pressure"), b, h)
@@ -415,23 +353,14 @@ def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[
     key = json.dumps([asdict(scenario.plant_config()), scenario.sensor_noise, scenario.noise_seed,
                       scenario.control_period], sort_keys=True)  # fmt: skip
     if key not in _RESTS:
-        _RESTS[key] = PumaSettledRest(scenario, gravity)
+        _RESTS[key] = loop.SettledRest(scenario, gravity)
     state, w_static = _RESTS[key]
     return [x.copy() for x in state], w_static.copy()
 
 
 def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenario, context) -> None:
     """The settled rest; actuators at the holding pressure; integrals at the null opening (bumpless)."""
-    st = handles.station
-    st_ctx = st.diagram.GetMyMutableContextFromRoot(context)
-    for g, x in enumerate(handles.rest_state):
-        st_ctx.SetDiscreteState(g, x)
-    moved = scenario.moved_joints()
-    if scenario.kick:
-        v = np.zeros(6)
-        v[moved] = scenario.kick
-        st.plant.SetVelocities(st.plant.GetMyMutableContextFromRoot(context), st.arm_instance, v)
-    handles.encoder.SetAtRest(handles.encoder.GetMyMutableContextFromRoot(context), scenario.station.q0)
+    loop.StartAtRest(context, handles, scenario)
     rest = handles.rest
     hctx = handles.hydraulics.GetMyMutableContextFromRoot(context)
     hctx.SetDiscreteState(handles.hydraulics.state_index(), np.concatenate([rest["gravity"], np.zeros(6)]))
@@ -450,12 +379,7 @@ def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenari
 
 def Titan2OperatingPoint(scenario: Titan2TrackingScenario, gains: dict):
     """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
-    s = copy.deepcopy(scenario)
-    s.reference = "hold"
-    s.station.friction_enabled = False
-    s.encoder_resolution = [0.0] * 6
-    s.sensor_noise = [0.0] * 6
-    s.kick = 0.0
+    s = loop.QuietLoop(scenario)
     diagram, handles = MakeTitan2Diagram(s, gains)
     context = diagram.CreateDefaultContext()
     _initialize(diagram, handles, s, context)
@@ -470,10 +394,7 @@ SAP_VELOCITY_OFFSET = 1e-8
 
 def LoopSpectralRadius(scenario: Titan2TrackingScenario, gains: dict) -> float:
     """max|z| of the sampled loop at rest with ``gains`` (central-difference Jacobian)."""
-    diagram, context = Titan2OperatingPoint(scenario, gains)
-    lin = LinearizeSampled(diagram, context, [], [], None, jacobian="central_difference",
-                           sap_velocity_offset=SAP_VELOCITY_OFFSET)  # fmt: skip
-    return lin.stability()["spectral_radius"]
+    return loop.SpectralRadius(*Titan2OperatingPoint(scenario, gains), sap_velocity_offset=SAP_VELOCITY_OFFSET)
 
 
 _LIMITS: dict = {}
@@ -691,22 +612,11 @@ def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) 
             or (``reference: hold``) the kicked motion grows.
     """
     diagram, handles = MakeTitan2Diagram(scenario, gains)
-    sim = Simulator(diagram)
-    context = sim.get_mutable_context()
-    _initialize(diagram, handles, scenario, context)
-    sim.Initialize()
-    _initialize(diagram, handles, scenario, context)
-    monitor = MonitorDivergence(sim, diagram, 1e9, check_period=10 * scenario.control_period)
-    AdvanceChecked(sim, monitor, scenario.task_duration())
-    logs = {}
-    for name, logger in handles.logs.items():
-        log = logger.FindLog(context)
-        logs[name] = (log.sample_times().copy(), log.data().copy())
-    t, x = logs["joint_state"]
-    if scenario.reference == "hold":
-        CheckKickDiesOut(x, scenario.station.q0, scenario.moved_joints())
-    else:
-        CheckTrackingError(t, x, logs["reference"][1], scenario.moved_joints(), scenario.divergence_limit)
+    def initialize(context):
+        _initialize(diagram, handles, scenario, context)
+
+    logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.task_duration(), 1e9)  # fmt: skip
+    loop.CheckLoopRun(scenario, logs)
     return logs, handles
 
 
@@ -748,9 +658,6 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
     logs, handles = SimulateTitan2(scenario)
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
-    _, xm = logs["measured_joint_state"]
-    ts, sat = logs["valve_saturated"]
-    hit = np.nonzero(np.any(sat > 0.5, axis=0))[0]
     metrics = {
         "task": scenario.task, "controller": scenario.controller, "reference": scenario.reference,
         "duration_s": scenario.task_duration(), "control_period_s": scenario.control_period,
@@ -759,39 +666,30 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
         "ki_units": "N·m/(rad·s) (pi), 1/s (bsc)",
         "kp_velocity_gain_per_s": (handles.kp / handles.rest["rated_torque"]).tolist(),
         "gain_limits": ({k: v.tolist() for k, v in GainLimits(scenario).items()} if scenario.kp is None else None),
-        "valve_saturated": {"any": bool(hit.size), "first_time_s": float(ts[hit[0]]) if hit.size else None},
+        "valve_saturated": loop.FirstFlag(*logs["valve_saturated"]),
         "peak_valve_opening": float(np.max(np.abs(logs["valve_command"][1]))),
         "full_opening_fraction": float(np.mean(np.any(np.abs(logs["valve_command"][1]) >= 1.0 - 1e-9, axis=0))),
         "joints": {},
     }  # fmt: skip
     count = np.degrees(TITAN2_ENCODER_RESOLUTION)
     for j in scenario.moved_joints():
-        e = np.degrees(ref[j] - x[j])
-        em = np.degrees(ref[j] - xm[j])
+        e, joint = loop.JointErrors(logs, j, count)
         reversals = np.concatenate([[0.0], VelocityReversals(t, ref[6 + j])])
         metrics["joints"][str(j + 1)] = {
-            "rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
-            "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
-            "encoder_max_error_deg": float(np.max(np.abs(em))), "encoder_count_deg": float(count),
-            "zero_error_band_deg": float(count),
+            **joint, "zero_error_band_deg": float(count),
             "zero_error_times_s": ZeroErrorTimes(t, e, reversals, scenario.task_duration(), count),
         }  # fmt: skip
     if scenario.task == "circle":
         metrics["circle"] = _circle_metrics(scenario, t, x)
     if with_logs:
-        metrics["logs"] = {k: (v[0].tolist(), v[1].tolist()) for k, v in logs.items()}
+        metrics["logs"] = loop.SeriesAsLists(logs)
     return metrics
 
 
 def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
-    model = ControllerModel(scenario)
-    p = []
-    for k in range(t.size):
-        model.set_q(x[:6, k])
-        p.append(model.p_BoEo())
-    p = np.array(p)
     desired = CircleTcpPath(scenario, t)
-    err = np.linalg.norm(p - desired, axis=1) * 1e3
+    p, err = loop.TcpError(ControllerModel(scenario), x, desired)
+    err = err * 1e3
     p0, e1, e2 = CirclePlane(scenario)
     c = p0 - scenario.circle_radius * e1
     plane = np.stack([e1, e2], axis=1)
@@ -833,12 +731,7 @@ def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721)
 
 def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS, with_logs: bool = True) -> dict:
     """{controller: RunTitan2Tracking metrics} for the scenario under each controller (gain limits cached)."""
-    runs = {}
-    for name in controllers:
-        s = copy.deepcopy(scenario)
-        s.controller = name
-        runs[name] = RunTitan2Tracking(s, with_logs=with_logs)
-    return runs
+    return loop.RunEachController(scenario, controllers, RunTitan2Tracking, with_logs)
 
 
 def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
@@ -846,10 +739,7 @@ def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
     out = {"task": scenario.task, "rule": GAIN_RULE, "controllers": {}, "paper": PAPER_TABLES.get(scenario.task),
            "paper_remark": PAPER_REMARKS[scenario.task]}  # fmt: skip
     for name, m in runs.items():
-        row = {k: v for k, v in m.items() if k != "logs"}
-        if "circle" in m:
-            row["circle"] = {k: v for k, v in m["circle"].items() if not k.startswith("plane")}
-        out["controllers"][name] = row
+        out["controllers"][name] = loop.WithoutSeries(m, "plane")
     return out
 
 

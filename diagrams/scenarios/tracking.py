@@ -54,27 +54,23 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
+from basesense.diagrams.scenarios import tracking_loop as loop
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
 from basesense.plants.arm_profile import IsHydraulic
 from basesense.plants.drive import SaturationFlags
-from basesense.plants.station import MakeStation, StationConfig, ToolConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
+from basesense.plants.station import StationConfig
+from basesense.plants.validation import ConfigError, check_choice, check_scalar
 from basesense.systems.arm_model import ArmModel
-from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
-from basesense.systems.base_sensors import AddBscReading, FullWrenchMounts, QuietMount, ReadsFullWrench
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import PUMA_ENCODER_RESOLUTION, QuantizedEncoder
-from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
 
 TASKS = ("triangle", "circle", "payload", "torque")
 CONTROLLERS = ("pd", "pid", "bsc", "open")
@@ -90,7 +86,7 @@ def _station() -> StationConfig:
 
 
 @dataclass
-class TrackingScenario:
+class TrackingScenario(loop.LoopConfig):
     """A tracking task on the PUMA under one controller.
 
     Attributes:
@@ -129,14 +125,8 @@ class TrackingScenario:
     """
 
     station: StationConfig = field(default_factory=_station)
-    task: str = "triangle"
-    reference: str = "task"
-    controller: str = "bsc"
-    control_period: float = 1.0 / 300.0
-    plant_substeps: int = 8
     duration: float = 20.0
     amplitude_deg: float = 0.1
-    period_s: float = 10.0
     circle_radius: float = 350e-6
     payload_mass: float = 4.0
     payload_joint: int = 2
@@ -146,45 +136,27 @@ class TrackingScenario:
     damping_ratio: float = 0.5
     pid_ki_factor: float | None = None
     bsc_ki: float | None = None
-    bsc_feedforward: bool = True
     bsc_pose_correction: bool = False
     encoder_resolution: list[float] = field(default_factory=lambda: list(PUMA_ENCODER_RESOLUTION))
     velocity_cutoff_hz: float = 10.0
-    sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
-    noise_seed: int = 0
     model_mass_error: float = 0.0
     model_com_error: float = 0.0
     model_seed: int = 0
-    kick: float = 0.0
-    divergence_limit: float = 0.05
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        with field_prefix("station."):
-            self.station.validate()
-        if not ReadsFullWrench(self.station.mount):
-            raise ConfigError(f"station.mount: BSC reads the full base wrench; the {self.station.mount_name()} "
-                              f"sensor reads a reduced one ({', '.join(FullWrenchMounts())} do)")  # fmt: skip
-        check_choice("task", self.task, TASKS)
-        check_choice("reference", self.reference, ("task", "hold"))
-        check_choice("controller", self.controller, CONTROLLERS)
+        loop.ValidateLoop(self, TASKS, CONTROLLERS)
         if self.controller == "open" and self.task != "torque":
             raise ConfigError("controller: 'open' (no feedback) is for the torque task only")
-        check_scalar("control_period", self.control_period, positive=True)
-        if not (isinstance(self.plant_substeps, int) and self.plant_substeps >= 1):
-            raise ConfigError(f"plant_substeps: {self.plant_substeps!r} is not an integer >= 1")
         for name in ("duration", "amplitude_deg", "period_s", "circle_radius", "torque_period", "bandwidth_hz",
-                     "damping_ratio", "velocity_cutoff_hz", "divergence_limit"):  # fmt: skip
+                     "damping_ratio", "velocity_cutoff_hz"):  # fmt: skip
             check_scalar(name, getattr(self, name), positive=True)
         for name in ("payload_mass", "torque_amplitude", "model_mass_error", "model_com_error"):
             check_scalar(name, getattr(self, name), nonnegative=True)
         for name in ("pid_ki_factor", "bsc_ki"):
             if getattr(self, name) is not None:
                 check_scalar(name, getattr(self, name), nonnegative=True)
-        check_scalar("kick", self.kick)
         check_choice("payload_joint", self.payload_joint, (2, 3))
-        check_vector("encoder_resolution", self.encoder_resolution, size=6, nonnegative=True)
-        check_vector("sensor_noise", self.sensor_noise, size=6, nonnegative=True)
         if IsHydraulic(self.station.arm):
             raise ConfigError(f"station.arm: {self.station.arm!r} has hydraulic drives; its tracking is "
                               "diagrams/scenarios/titan2_tracking.py (basesense track --arm titan2)")
@@ -195,11 +167,7 @@ class TrackingScenario:
 
     def plant_config(self) -> StationConfig:
         """The station config with the plant step and (payload task) the payload."""
-        st = copy.deepcopy(self.station)
-        st.time_step = self.control_period / self.plant_substeps
-        if self.task == "payload":
-            st.tool = ToolConfig(mass=self.payload_mass)
-        return st
+        return loop.LoopPlantConfig(self, self.payload_mass if self.task == "payload" else 0.0)
 
 
 def ControllerModel(scenario: TrackingScenario) -> ArmModel:
@@ -223,16 +191,13 @@ def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def _reference(scenario: TrackingScenario) -> PiecewisePolynomial:
     """Desired joint angles q_d(t) [rad] (6), with their derivative."""
-    q0 = np.asarray(scenario.station.q0, float)
+    q0 = scenario.station.q0
     T, dur = scenario.period_s, scenario.duration
     if scenario.reference == "hold" or scenario.task == "torque":
-        return PiecewisePolynomial.FirstOrderHold([0.0, dur], np.repeat(q0[:, None], 2, axis=1))
+        return loop.HoldReference(q0, dur)
     if scenario.task in ("triangle", "payload"):
-        corners = np.arange(0.0, dur + T / 4, T / 4)
-        offset = np.radians(scenario.amplitude_deg) * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[:corners.size]
-        Q = np.repeat(q0[:, None], corners.size, axis=1)
-        Q[scenario.moved_joints()[0]] += offset
-        return PiecewisePolynomial.FirstOrderHold(corners, Q)
+        amplitude = np.radians(scenario.amplitude_deg)
+        return loop.TriangleReference(q0, joint=scenario.moved_joints()[0], amplitude=amplitude, period=T, duration=dur)
     if scenario.task == "circle":
         t = np.linspace(0.0, dur, max(int(dur / T * 200), 2) + 1)
         return PiecewisePolynomial.CubicShapePreserving(t, CircleJointPath(scenario, t), True)
@@ -251,20 +216,7 @@ def CircleTcpPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
 
 def CircleJointPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 1-3 (wrist at q0), by Newton."""
-    model = ControllerModel(scenario)
-    q = np.asarray(scenario.station.q0, float).copy()
-    out = []
-    for p in CircleTcpPath(scenario, t):
-        for _ in range(20):
-            model.set_q(q)
-            e = p - model.p_BoEo()
-            if np.linalg.norm(e) < 1e-12:
-                break
-            q[:3] += np.linalg.solve(model.jacobian()[3:, :3], e)
-        else:
-            raise RuntimeError("circle: inverse kinematics did not converge (singular pose?)")
-        out.append(q.copy())
-    return np.array(out).T
+    return loop.SolveJointPath(ControllerModel(scenario), scenario.station.q0, CircleTcpPath(scenario, t), [0, 1, 2])
 
 
 @dataclass
@@ -299,16 +251,12 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
 
     ``ki`` overrides the integral gains per joint (PID [N·m/(rad·s)], BSC [1/s]).
     """
-    scenario.validate()
-    st_cfg = scenario.plant_config()
+    b, station, sd = loop.StartLoopDiagram(scenario)
     h = scenario.control_period
-    b = DiagramBuilder()
-    station = MakeStation(st_cfg)
-    sd = b.AddNamedSystem("station", station.diagram)
     G = station.gear_ratios()
     effort = station.effort_limits()
     model = ControllerModel(scenario)
-    q0 = np.asarray(st_cfg.q0, float)
+    q0 = np.asarray(scenario.station.q0, float)
     gravity = model.inverse_dynamics(q0)[1]
     kp, kd, J = PdGains(scenario)
     if scenario.task == "torque":
@@ -345,20 +293,10 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
         passes[scenario.moved_joints()] = float(scenario.bsc_feedforward or scenario.controller == "open")
         bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(
             ki if scenario.controller == "bsc" else np.zeros(6), G, h, passes, torque_limit=effort))  # fmt: skip
-        rest_state, static_wrench = SettledRest(scenario, gravity)
-        own = AddBscReading(b, sd, station, model)  # a base sensor with its own chain (the force plate)
-        if own is None:  # the papers' six-axis sensor: the sensing elements' load with its noise
-            noise = b.AddNamedSystem("base_sensor_noise", SixAxisSensorNoise(scenario.sensor_noise, h,
-                                                                             scenario.noise_seed))  # fmt: skip
-            b.Connect(sd.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
-            reading = noise.get_output_port()
-        else:
-            reading, static_wrench = own
-        estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
-            model, "static_offset", static_q=q0, static_base_wrench=static_wrench, static_torques=gravity,
-            pose_correction=scenario.bsc_pose_correction))  # fmt: skip
-        b.Connect(reading, estimator.GetInputPort("base_wrench"))
-        b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
+        rest_state, static_wrench = loop.SettledRest(scenario, gravity)
+        estimator, static_wrench = loop.AddBscEstimate(b, sd, station, model, scenario, encoder=encoder,
+                                                  static_wrench=static_wrench, static_torques=gravity,
+                                                  pose_correction=scenario.bsc_pose_correction)  # fmt: skip
         b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
         b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
         command = bsc_loop.GetOutputPort("motor_torque_command")
@@ -366,11 +304,8 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
     b.Connect(feedforward, ctrl.GetInputPort("feedforward_torque"))
     b.Connect(command, sd.GetInputPort("motor_torque_command"))
-    logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, h)
-            for name in ("joint_state", "true_joint_torque", "measured_motor_torque")}  # fmt: skip
+    logs = loop.AddLoopLogs(b, sd, encoder, src, h, ("joint_state", "true_joint_torque", "measured_motor_torque"))
     logs["saturated"] = LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)  # flags: _saturation
-    logs["measured_joint_state"] = LogVectorOutput(encoder.get_output_port(), b, h)
-    logs["reference"] = LogVectorOutput(src.get_output_port(), b, h)
     logs["feedforward"] = LogVectorOutput(feedforward, b, h)
     if bsc_loop is not None:
         logs["bsc_saturated"] = LogVectorOutput(bsc_loop.GetOutputPort("saturated"), b, h)
@@ -379,58 +314,15 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     diagram = b.Build()
     diagram.set_name(f"tracking_{scenario.task}_{scenario.controller}")
     if rest_state is None:
-        rest_state, _ = SettledRest(scenario, gravity)
+        rest_state, _ = loop.SettledRest(scenario, gravity)
     return diagram, TrackingHandles(station, encoder, ctrl, bsc_loop, gravity, kp, kd, ki, static_wrench, rest_state,
                                     logs)  # fmt: skip
 
 
-#: Simulated rest before every run [s]: the friction model's presliding springs take up the
-#: constant asymmetry torques and the mount settles; the last SETTLE_AVERAGE of it is the static reading.
-SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
-
-
-def SettledRest(scenario: TrackingScenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
-    """The station at rest at q0, arm held by ``gravity`` [N·m] (joint side), after SETTLE_TIME.
-
-    Returns:
-        (state, w_static): the station's discrete state groups (plant, friction anchors, drive),
-        to start a run from, and the base sensor's static reading [τ (N·m); f (N)]: the
-        mean of the true sensor wrench over the last SETTLE_AVERAGE plus the mean of as many
-        noise samples (what averaging the noisy sensor at rest gives).
-    """
-    station = MakeStation(scenario.plant_config())
-    sim = Simulator(station.diagram)
-    ctx = sim.get_mutable_context()
-    station.SetInitialState(ctx, mount_at_rest=True)
-    G = station.gear_ratios()
-    station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity / G)
-    sim.Initialize()
-    h = scenario.control_period
-    n = max(int(round(SETTLE_AVERAGE / h)), 1)
-    sim.AdvanceTo(SETTLE_TIME - n * h)
-    port = station.diagram.GetOutputPort("true_sensor_wrench")
-    readings = []
-    for k in range(1, n + 1):
-        sim.AdvanceTo(SETTLE_TIME - (n - k) * h)
-        readings.append(port.Eval(ctx).copy())
-    noise = SixAxisSensorNoise(scenario.sensor_noise, h, scenario.noise_seed + 7919)
-    w_static = np.mean(readings, axis=0) + np.mean([noise.noise_at(k * h) for k in range(n)], axis=0)
-    state = [ctx.get_discrete_state(g).CopyToVector() for g in range(ctx.num_discrete_state_groups())]
-    return state, w_static
-
-
 def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, context) -> None:
     """The settled rest (``SettledRest``; moved joints with ``kick``), encoders at rest, commands = g(q0)."""
-    st = handles.station
-    st_ctx = st.diagram.GetMyMutableContextFromRoot(context)
-    for g, x in enumerate(handles.rest_state):
-        st_ctx.SetDiscreteState(g, x)
-    if scenario.kick:
-        v = np.zeros(6)
-        v[scenario.moved_joints()] = scenario.kick
-        st.plant.SetVelocities(st.plant.GetMyMutableContextFromRoot(context), st.arm_instance, v)
-    handles.encoder.SetAtRest(handles.encoder.GetMyMutableContextFromRoot(context), scenario.station.q0)
-    G = st.gear_ratios()
+    loop.StartAtRest(context, handles, scenario)
+    G = handles.station.gear_ratios()
     if handles.bsc_loop is not None:
         loop_ctx = handles.bsc_loop.GetMyMutableContextFromRoot(context)
         if not scenario.bsc_feedforward:  # the moved joints' integrals start on the held torque (bumpless)
@@ -444,13 +336,7 @@ def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, c
 
 def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = None):
     """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
-    s = copy.deepcopy(scenario)
-    s.reference = "hold"
-    s.station.friction_enabled = False
-    s.encoder_resolution = [0.0] * 6
-    s.sensor_noise = [0.0] * 6
-    s.station.mount = QuietMount(s.station.mount)
-    s.kick = 0.0
+    s = loop.QuietLoop(scenario)
     diagram, handles = MakeTrackingDiagram(s, ki)
     context = diagram.CreateDefaultContext()
     _initialize(diagram, handles, s, context)
@@ -459,9 +345,7 @@ def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = N
 
 def LoopSpectralRadius(scenario: TrackingScenario, ki: np.ndarray) -> float:
     """max|z| of the sampled loop at rest with integral gains ``ki`` (central-difference Jacobian)."""
-    diagram, context = TrackingOperatingPoint(scenario, ki)
-    lin = LinearizeSampled(diagram, context, [], [], PORT_UNITS, jacobian="central_difference")
-    return lin.stability()["spectral_radius"]
+    return loop.SpectralRadius(*TrackingOperatingPoint(scenario, ki))
 
 
 #: Computed limits, per (loop, controller): a bisection costs ~10-20 linearizations.
@@ -553,61 +437,18 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
             ``divergence_limit``, naming the signal and the time.
     """
     diagram, handles = MakeTrackingDiagram(scenario, ki)
-    sim = Simulator(diagram)
-    context = sim.get_mutable_context()
-    _initialize(diagram, handles, scenario, context)
-    sim.Initialize()
-    _initialize(diagram, handles, scenario, context)  # initialization events (friction anchors) reset to the rest
-    monitor = MonitorDivergence(sim, diagram, 1e6, check_period=10 * scenario.control_period)
-    AdvanceChecked(sim, monitor, scenario.duration)
-    logs = {}
-    for name, logger in handles.logs.items():
-        log = logger.FindLog(context)
-        logs[name] = (log.sample_times().copy(), log.data().copy())
-    t, x = logs["joint_state"]
-    moved = scenario.moved_joints()
-    if scenario.reference == "hold":
-        CheckKickDiesOut(x, scenario.station.q0, moved)
-    elif scenario.task == "torque":
-        run = np.max(np.abs(x[0] - scenario.station.q0[0]))
+    def initialize(context):
+        _initialize(diagram, handles, scenario, context)
+
+    logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.duration, 1e6)  # fmt: skip
+    if scenario.task == "torque" and scenario.reference == "task":
+        run = np.max(np.abs(logs["joint_state"][1][0] - scenario.station.q0[0]))
         if run > 1.0:
             raise DivergenceError(f"torque task: joint 1 ran {run:.2f} rad from q0 (the desired torque moves the free "
                                   "link; shorten duration)")  # fmt: skip
     else:
-        CheckTrackingError(t, x, logs["reference"][1], moved, scenario.divergence_limit)
+        loop.CheckLoopRun(scenario, logs)
     return logs, handles
-
-
-def CheckKickDiesOut(x: np.ndarray, q0, moved: list[int]) -> None:
-    """Stability runs: the kicked motion of the ``moved`` joints (0-based) in the logged joint state ``x`` [rad]
-    (rows q then v) must die out; its envelope about ``q0`` [rad] over [0.7, 1] of the run is compared with
-    [0.1, 0.4].
-
-    Raises:
-        DivergenceError: the late envelope is the larger (the factor named).
-    """
-    dev = np.max(np.abs(x[moved] - np.asarray(q0)[moved, None]), axis=0)
-    n = dev.size
-    early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
-    if late > early:
-        joints = [j + 1 for j in moved]
-        raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
-                              f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
-
-
-def CheckTrackingError(t: np.ndarray, x: np.ndarray, ref: np.ndarray, moved: list[int], limit: float) -> None:
-    """The ``moved`` joints' |q_d - q| [rad] (``ref`` and ``x`` logged at times ``t`` [s]) must stay within ``limit``.
-
-    Raises:
-        DivergenceError: naming the joint (1-based) and the first time past the limit.
-    """
-    err = np.abs(ref[moved] - x[moved])
-    bad = np.nonzero(np.max(err, axis=0) > limit)[0]
-    if bad.size:
-        k = int(bad[0])
-        joint = moved[int(np.argmax(err[:, k]))] + 1
-        raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
-                              f"{limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
 
 
 #: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg].
@@ -642,9 +483,7 @@ def _saturation(logs: dict) -> dict:
         if name in logs:
             t, x = logs[name]
             x = SaturationFlags(x) if name == "saturated" else x
-            hit = np.nonzero(np.any(x > 0.5, axis=0))[0]
-            out[name] = {"any": bool(hit.size), "first_time_s": float(t[hit[0]]) if hit.size else None,
-                         "joints": [int(i) + 1 for i in np.nonzero(np.any(x > 0.5, axis=1))[0]]}  # fmt: skip
+            out[name] = {**loop.FirstFlag(t, x), "joints": [int(i) + 1 for i in np.nonzero(np.any(x > 0.5, axis=1))[0]]}
     return out
 
 
@@ -689,27 +528,20 @@ def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
                                                      float(handles.station.friction.breakaway_neg[0])]}  # fmt: skip
     else:
         _, ref = logs["reference"]
-        _, xm = logs["measured_joint_state"]
         for j in scenario.moved_joints():
-            e = np.degrees(ref[j] - x[j])
-            em = np.degrees(ref[j] - xm[j])
             count = np.degrees(scenario.encoder_resolution[j])
+            e, joint = loop.JointErrors(logs, j, count)
             band = 2 * count if count > 0 else 0.002
             rev = _reversals(scenario) if scenario.task != "circle" else _joint_reversals(t, ref[6 + j])
             edges = list(rev) + [scenario.duration]
             recovery = [RecoveryTime(t, e, a, b, band) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-            metrics["joints"][str(j + 1)] = {
-                "rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
-                "ise_deg2_s": float(np.sum(e**2) * h),
-                "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
-                "encoder_max_error_deg": float(np.max(np.abs(em))), "encoder_count_deg": count,
-                "recovery_band_deg": band,
-                "recovery_times_s": recovery,
-            }  # fmt: skip
+            metrics["joints"][str(j + 1)] = {**joint, "ise_deg2_s": float(np.sum(e**2) * h),
+                                             "recovery_band_deg": float(band),
+                                             "recovery_times_s": recovery}  # fmt: skip
         if scenario.task == "circle":
             metrics["circle"] = _circle_metrics(scenario, t, x)
     if with_logs:
-        metrics["logs"] = {k: (v[0].tolist(), v[1].tolist()) for k, v in logs.items()}
+        metrics["logs"] = loop.SeriesAsLists(logs)
     return metrics
 
 
@@ -720,14 +552,9 @@ def _joint_reversals(t: np.ndarray, v_ref: np.ndarray) -> np.ndarray:
 
 
 def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
-    model = ArmModel(scenario.station.arm)
-    p = []
-    for k in range(t.size):
-        model.set_q(x[:6, k])
-        p.append(model.p_BoEo())
-    p = np.array(p)
     desired = CircleTcpPath(scenario, t)
-    err = np.linalg.norm(p - desired, axis=1) * 1e6
+    p, err = loop.TcpError(ArmModel(scenario.station.arm), x, desired)
+    err = err * 1e6
     c = desired[0] - np.array([-scenario.circle_radius, 0.0, 0.0])  # centre
     return {"max_error_um": float(np.max(err)), "rms_error_um": float(np.sqrt(np.mean(err**2))),
             "radius_um": scenario.circle_radius * 1e6, "xy_actual_um": ((p[:, :2] - c[:2]) * 1e6).tolist(),
@@ -741,12 +568,7 @@ def ControllersFor(task: str) -> tuple[str, ...]:
 
 def RunControllers(scenario: TrackingScenario, controllers=None, with_logs: bool = True) -> dict:
     """{controller: RunTracking metrics} for the scenario under each controller (gain limits cached)."""
-    runs = {}
-    for name in controllers or ControllersFor(scenario.task):
-        s = copy.deepcopy(scenario)
-        s.controller = name
-        runs[name] = RunTracking(s, with_logs=with_logs)
-    return runs
+    return loop.RunEachController(scenario, controllers or ControllersFor(scenario.task), RunTracking, with_logs)
 
 
 def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
@@ -754,9 +576,7 @@ def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
     limits, and the papers' Table 1 beside the triangle."""
     out = {"task": scenario.task, "controllers": {}, "rules": {"pid": PID_RULE, "bsc": BSC_RULE}}
     for name, m in runs.items():
-        out["controllers"][name] = {k: v for k, v in m.items() if k != "logs"}
-        if "circle" in m:
-            out["controllers"][name]["circle"] = {k: v for k, v in m["circle"].items() if not k.startswith("xy")}
+        out["controllers"][name] = loop.WithoutSeries(m, "xy")
     limits = {}
     for c in ("pid", "bsc"):
         key = (_loop_key(scenario if scenario.task != "torque" else _as_triangle(scenario)), c, 2e-3)
