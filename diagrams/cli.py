@@ -81,7 +81,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
     WithElasticJoints,
 )
 from basesense.diagrams.scenarios.titan2_tracking import (
-    PAPER_TABLES,
+    PlotTitan2Runs,
     RunTitan2Controllers,
     Titan2Markdown,
     Titan2Summary,
@@ -92,30 +92,18 @@ from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers
 from basesense.diagrams.scenarios.tracking_plots import (
     PlotCircle,
     PlotJointTracking,
-    PlotTitan2Circle,
     PlotTorqueTracking,
 )
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
-from basesense.diagrams.studies.icub_arm import (
-    SOURCES,
-    AttributeSources,
-    AttributionMarkdown,
-    ICubMarkdown,
-    ICubStudyConfig,
-    PlotICub,
-    RunICubStudy,
-)
-from basesense.diagrams.studies.insertion_envelope import (
-    CheckEnvelopeArguments,
-    EnvelopeMarkdown,
-    InsertionEnvelope,
-    PlotEnvelope,
-)
+from basesense.diagrams.studies.icub_arm import SOURCES, ICubStudyConfig, WriteICubStudy
+from basesense.diagrams.studies.insertion_envelope import AXES as ENVELOPE_AXES
+from basesense.diagrams.studies.insertion_envelope import CYCLES as ENVELOPE_CYCLES
+from basesense.diagrams.studies.insertion_envelope import EnvelopeMarkdown, EnvelopeStudyConfig, RunEnvelopeStudy
 from basesense.diagrams.studies.insertion_sensitivity import (
-    FACTORS,
     PARAMETERS,
     InsertionSensitivity,
     SensitivityMarkdown,
+    SensitivityStudyConfig,
 )
 from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 from basesense.diagrams.studies.stiff_contact_stability import (
@@ -143,9 +131,7 @@ def _configure(scenario, args, validate=None):
     ConfigError becomes a UsageError. Returns the (new) scenario."""
     try:
         if getattr(args, "config", None):
-            if not Path(args.config).is_file():
-                raise ConfigError(f"--config {args.config}: no such file")
-            scenario = LoadConfig(type(scenario), filename=args.config, defaults=scenario)
+            scenario = LoadConfig(type(scenario), filename=ConfigFile(args.config), defaults=scenario)
         ApplyOverrides(scenario, getattr(args, "set", None))
         if validate is None:
             scenario.validate()
@@ -154,6 +140,29 @@ def _configure(scenario, args, validate=None):
     except ConfigError as e:
         raise UsageError(str(e)) from None
     return scenario
+
+
+#: The presets shipped in the package: YAML configs of registered scenarios and studies, named by their stem.
+PRESETS = Path(__file__).parent / "presets"
+
+
+def PresetNames() -> list[str]:
+    """The shipped presets' names (``--config NAME``), sorted."""
+    return sorted(p.stem for p in PRESETS.glob("*.yaml"))
+
+
+def ConfigFile(value: str) -> Path:
+    """The YAML file ``--config`` names: a path, or a shipped preset's name (``PresetNames``).
+
+    Raises:
+        ConfigError: neither exists (the presets listed).
+    """
+    path = Path(value).expanduser()
+    if path.is_file():
+        return path
+    if (PRESETS / f"{value}.yaml").is_file():
+        return PRESETS / f"{value}.yaml"
+    raise ConfigError(f"--config {value}: no such file, nor a preset ({', '.join(PresetNames())})")
 
 
 def _out_dir(args) -> Path:
@@ -372,6 +381,23 @@ def _use_arm(scenario, arm: str) -> None:
         scenario.encoder_resolution = [j.encoder_resolution for j in profile.joints]
 
 
+def _track_runs(args, scenario, controllers, run_each, summarize):
+    """The ``track`` command's runs of one family: the options applied and checked for every controller before
+    ``--out`` is made, then (scenario, out, runs, summary) with the summary written to metrics.json."""
+
+    def validate_each(s):
+        for c in controllers:
+            s.controller = c
+            s.validate()
+
+    scenario = _configure(scenario, args, validate_each)
+    out = _out_dir(args)
+    runs = run_each(scenario, controllers)
+    summary = summarize(scenario, runs)
+    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    return scenario, out, runs, summary
+
+
 def _run_track(args) -> int:
     if IsHydraulic(args.arm):  # the Titan II's scenario (it refuses another hydraulic arm, naming station.arm)
         return _run_track_titan2(args)
@@ -390,17 +416,7 @@ def _run_track(args) -> int:
     scenario.station.friction_scale = args.friction_scale
     scenario.bsc_pose_correction = args.pose_correction
     controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
-
-    def validate_each(s):
-        for c in controllers:
-            s.controller = c
-            s.validate()
-
-    scenario = _configure(scenario, args, validate_each)
-    out = _out_dir(args)
-    runs = RunControllers(scenario, controllers)
-    summary = TrackingSummary(scenario, runs)
-    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    scenario, out, runs, summary = _track_runs(args, scenario, controllers, RunControllers, TrackingSummary)
     if args.task == "torque":
         PlotTorqueTracking(runs, out / "torque_tracking.png")
     else:
@@ -435,26 +451,10 @@ def _run_track_titan2(args) -> int:
     scenario = Titan2TrackingScenario(task=args.task, duration=args.duration)
     _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the scenario, naming station.arm
     controllers = ("pi", "bsc") if args.controller == "all" else (args.controller,)
-
-    def validate_each(s):
-        for c in controllers:
-            s.controller = c
-            s.validate()
-
-    scenario = _configure(scenario, args, validate_each)
-    out = _out_dir(args)
-    runs = RunTitan2Controllers(scenario, controllers)
-    summary = Titan2Summary(scenario, runs)
+    scenario, out, runs, summary = _track_runs(args, scenario, controllers, RunTitan2Controllers, Titan2Summary)
     text = Titan2Markdown({args.task: summary})
-    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
     (out / "report.md").write_text(f"# Titan II, {args.task}\n\n{text}\n{summary['paper_remark']}\n")
-    paper = PAPER_TABLES.get(args.task)
-    paper = None if paper is None or paper["unit"] != "deg" else {
-        c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in ("pi", "bsc")}  # fmt: skip
-    for j in scenario.moved_joints():
-        PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=paper)
-    if args.task == "circle":
-        PlotTitan2Circle(runs, out / "circle_plane.png")
+    PlotTitan2Runs(scenario, runs, out)
     print(f"track titan2 {args.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):")
     print(text)
     print(f"-> {out / 'report.md'}")
@@ -537,69 +537,62 @@ def _run_tool_change(args) -> int:
     return _report_fault(m)
 
 
-def _run_insert_envelope(args) -> int:
+#: The study options of ``insert-envelope`` and ``insert-sensitivity``: config field -> option. The option's value,
+#: where given, sets the field; a ConfigError naming the field (``ConfigError.field``) is reported under the option.
+ENVELOPE_OPTIONS = {"sensors": "--sensor", "axes": "--axis", "samples": "--samples", "cycles": "--cycles",
+                    "cycle": "--cycle", "seed": "--seed", "chain": "--chain", "lateral": "--lateral",
+                    "tilt": "--tilt", "rel_tol": "--rel-tol", "workers": "--workers", "overrides": "--set"}  # fmt: skip
+SENSITIVITY_OPTIONS = {"parameters": "--parameter", "factors": "--factor", "sensors": "--sensor", "axis": "--axis",
+                       "samples": "--samples", "rel_tol": "--rel-tol", "workers": "--workers", "seed": "--seed",
+                       "outside": "--outside"}  # fmt: skip
 
-    if args.chain is None:  # the study as the paper ran it: its chain where the cycle allows it
-        args.chain = "paper" if args.cycle == "insertion" else "ideal"
-    if args.chain == "paper" and args.cycle != "insertion":
-        raise UsageError("--chain: paper fits the eq. 20 model along the insertion's path; add --cycle insertion")
-    for sensor in args.sensor:
-        for axis in args.axis:
-            try:
-                CheckEnvelopeArguments(sensor, axis, *(args.lateral if axis == "lateral" else args.tilt),
-                                       samples=args.samples, rel_tol=args.rel_tol, cycles=args.cycles,
-                                       workers=args.workers)  # fmt: skip
-            except ConfigError as e:
-                name = str(e).split(":", 1)[0]
-                option = {"rel_tol": "--rel-tol"}.get(name, f"--{name}")
-                raise UsageError(f"{option}:{str(e).split(':', 1)[1]}") from None
+
+def _option_error(error: ConfigError, options: dict) -> UsageError:
+    """``error`` reported under the option that sets its field (``options``: field -> option), else as it is."""
+    root = error.field.split(".")[0].split("[")[0] if error.field else None
+    return UsageError(f"{options[root]}: {error.reason}" if root in options else str(error))
+
+
+def _study_config(config, args, options: dict):
+    """A study's ``config`` with ``--config FILE`` loaded on top of it, then the ``options`` given on the command
+    line (field -> option; an option left out keeps the field), validated; errors name the option (or the field,
+    for one set in the file)."""
+    try:
+        if getattr(args, "config", None):
+            config = LoadConfig(type(config), filename=ConfigFile(args.config), defaults=config)
+        for name, option in options.items():
+            value = getattr(args, option.lstrip("-").replace("-", "_"))
+            if value is not None:
+                setattr(config, name, value)
+        if "--set" not in options.values():
+            ApplyOverrides(config, getattr(args, "set", None))
+        config.validate()
+    except ConfigError as e:
+        raise _option_error(e, options) from None
+    return config
+
+
+def _run_insert_envelope(args) -> int:
+    config = _study_config(EnvelopeStudyConfig(), args, ENVELOPE_OPTIONS)
     out = _out_dir(args)
-    results = {}
-    for sensor in args.sensor:
-        for axis in args.axis:
-            inside, outside = (args.lateral if axis == "lateral" else args.tilt)
-            try:
-                r = InsertionEnvelope(sensor, axis, inside, outside, out / f"{sensor}_{axis}", samples=args.samples,
-                                      seed=args.seed, base=args.set, workers=args.workers,
-                                      progress=not args.no_progress, cycle=args.cycle,
-                                      cycles=args.cycles, rel_tol=args.rel_tol, chain=args.chain,
-                                      resume=args.resume)  # fmt: skip
-            except ConfigError as e:
-                raise UsageError(str(e)) from None
-            results[f"{sensor}/{axis}"] = r
-            unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
-            print(f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
-                  f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)")  # fmt: skip
-    (out / "envelope.json").write_text(json.dumps(results, indent=2))
-    (out / "envelope.md").write_text(EnvelopeMarkdown(results) + "\n")
-    PlotEnvelope(results, out / "envelope_scatter.png")
+    print(f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):")
+    try:
+        results = RunEnvelopeStudy(config, out, progress=not args.no_progress, resume=args.resume, echo=print)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
     print(EnvelopeMarkdown(results))
     print(f"-> {out / 'envelope.json'}")
     return 0
 
 
 def _run_insert_sensitivity(args) -> int:
-
-    if args.samples < 1:
-        raise UsageError(f"--samples: {args.samples} must be at least 1")
-    if not 0 < args.rel_tol < 1:
-        raise UsageError(f"--rel-tol: {args.rel_tol} must lie in (0, 1)")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers: {args.workers} must be at least 1")
-    if any(not (np.isfinite(f) and f > 0) for f in args.factor):
-        raise UsageError(f"--factor: {args.factor} must be finite numbers > 0")
+    config = _study_config(SensitivityStudyConfig(), args, SENSITIVITY_OPTIONS)
     out = _out_dir(args)
     try:
-        result = InsertionSensitivity(out, parameters=args.parameter, factors=args.factor, sensors=args.sensor,
-                                      samples=args.samples, rel_tol=args.rel_tol, axis=args.axis,
-                                      workers=args.workers, progress=not args.no_progress,
-                                      resume=args.resume)  # fmt: skip
+        result = InsertionSensitivity(config, out, progress=not args.no_progress, resume=args.resume)
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    (out / "sensitivity.json").write_text(json.dumps(result, indent=2))
-    table = SensitivityMarkdown(result)
-    (out / "sensitivity.md").write_text(table + "\n")
-    print(table)
+    print(SensitivityMarkdown(result))
     print(f"-> {out / 'sensitivity.json'}")
     return 0
 
@@ -717,25 +710,22 @@ def _run_icub(args) -> int:
         config.sources = [s for s in config.sources if s != source]
     config = _configure(config, args)
     out = _out_dir(args)
-    metrics = RunICubStudy(config)
-    text = ICubMarkdown(metrics)
-    if args.attribute:
-        metrics["attribution"] = AttributeSources(config)
-        text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    (out / "report.md").write_text(text)
-    PlotICub(metrics, out / "icub.png")
+    _, text = WriteICubStudy(config, out, attribute=args.attribute)
     print(text)
     print(f"-> {out / 'report.md'}")
     return 0
 
 
 def _run_scenarios(args) -> int:
-    for name in ScenarioNames():
-        spec = GetScenario(name)
-        extras = [w for w, on in (("linearize", spec.operating_point is not None), ("report", spec.report is not None))
-                  if on]  # fmt: skip
-        print(f"{name:24s} {spec.description}" + (f" [{', '.join(extras)}]" if extras else ""))
+    specs = [GetScenario(name) for name in ScenarioNames()]
+    for title, study in (("scenarios (one run: basesense run, sweep, linearize)", False),
+                         ("studies (many runs behind one config: basesense run, sweep)", True)):  # fmt: skip
+        print(title + ":")
+        for spec in (s for s in specs if s.study == study):
+            extras = [w for w, on in (("linearize", spec.operating_point is not None),
+                                      ("report", spec.report is not None and not study)) if on]  # fmt: skip
+            print(f"  {spec.name:24s} {spec.description}" + (f" [{', '.join(extras)}]" if extras else ""))
+    print("presets (--config NAME): " + ", ".join(PresetNames()))
     return 0
 
 
@@ -886,41 +876,49 @@ def _parser() -> argparse.ArgumentParser:
     tc.add_argument("--out", required=True)
     tc.set_defaults(func=_run_tool_change)
     env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
-    env.add_argument("--sensor", nargs="+", default=["none", "ee_ft", "load_cells"], choices=list(SENSORS))
-    env.add_argument("--axis", nargs="+", default=["lateral", "tilt"], choices=["lateral", "tilt"])
-    env.add_argument("--samples", type=int, default=4, help="cycles per magnitude tried by the bisection")
-    env.add_argument("--cycles", type=int, default=0,
-                     help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287)")
-    env.add_argument("--cycle", default="insertion", choices=["tool_change", "insertion"],
+    d = EnvelopeStudyConfig()
+    env.add_argument("--sensor", nargs="+", choices=list(SENSORS), help=f"wrench sources (default {d.sensors})")
+    env.add_argument("--axis", nargs="+", choices=list(ENVELOPE_AXES), help=f"axes (default {d.axes})")
+    env.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
+    env.add_argument("--cycles", type=int,
+                     help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287; default 0)")
+    env.add_argument("--cycle", choices=list(ENVELOPE_CYCLES),
                      help="insertion (default): subtask 6 alone, the tool misplaced in the gripper; tool_change: "
                           "subtasks 5-6 from the cached state after the lift (its payload switch needs the ideal "
                           "chain)")
-    env.add_argument("--seed", type=int, default=0)
-    env.add_argument("--chain", default=None, choices=["ideal", "paper"],
+    env.add_argument("--seed", type=int, help="seeds the directions (default 0)")
+    env.add_argument("--chain", choices=["ideal", "paper"],
                      help="the base sensor's chain (load cells, spoke plate): paper (the default with --cycle "
                           "insertion: identified calibration, run once per sensor and cached, ~5 min; eq. 20; "
                           "minimum norm) or ideal (the default with --cycle tool_change: true calibration, "
                           "quasi-static + tare, tip force)")
-    env.add_argument("--lateral", nargs=2, type=float, default=[2e-4, 2e-3], metavar=("IN", "OUT"),
-                     help="bracket of the lateral search [m]")
-    env.add_argument("--tilt", nargs=2, type=float, default=[1e-3, 3e-2], metavar=("IN", "OUT"),
-                     help="bracket of the tilt search [rad]")
-    env.add_argument("--rel-tol", type=float, default=0.1, help="bisection stops at this bracket width / outer end")
+    env.add_argument("--lateral", nargs=2, type=float, metavar=("IN", "OUT"),
+                     help=f"bracket of the lateral search [m] (default {d.lateral})")
+    env.add_argument("--tilt", nargs=2, type=float, metavar=("IN", "OUT"),
+                     help=f"bracket of the tilt search [rad] (default {d.tilt})")
+    env.add_argument("--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end "
+                                                   f"(default {d.rel_tol})")  # fmt: skip
     env.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every cycle")
+    env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override of every cycle's scenario")
+    env.add_argument("--config", help="an EnvelopeStudyConfig YAML file (the options given override it)")
     env.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
     env.add_argument("--no-progress", action="store_true")
     env.add_argument("--out", required=True)
     env.set_defaults(func=_run_insert_envelope)
     sen = sub.add_parser("insert-sensitivity", help="one-at-a-time sensitivity of the lateral insertion envelope to "
                                                    "the estimated figures that set it")  # fmt: skip
-    sen.add_argument("--parameter", nargs="+", default=list(PARAMETERS), choices=list(PARAMETERS))
-    sen.add_argument("--factor", nargs="+", type=float, default=list(FACTORS), help="scale factors (1 = default)")
-    sen.add_argument("--sensor", nargs="+", default=["none", "load_cells"], choices=["none", "ee_ft", "load_cells"])
-    sen.add_argument("--axis", default="lateral", choices=["lateral", "tilt"])
-    sen.add_argument("--samples", type=int, default=2, help="cycles per magnitude tried by the bisection")
-    sen.add_argument("--rel-tol", type=float, default=0.15, help="bisection stops at this bracket width / outer end")
+    d = SensitivityStudyConfig()
+    sen.add_argument("--parameter", nargs="+", choices=list(PARAMETERS), help="the parameters scaled (default all)")
+    sen.add_argument("--factor", nargs="+", type=float, help=f"scale factors (1 = default; default {d.factors})")
+    sen.add_argument("--sensor", nargs="+", choices=list(SENSORS), help=f"wrench sources (default {d.sensors})")
+    sen.add_argument("--axis", choices=list(ENVELOPE_AXES), help=f"the axis (default {d.axis})")
+    sen.add_argument("--outside", type=float, help="the bisection's outer start [m or rad] (default 4 mm, 3 deg)")
+    sen.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
+    sen.add_argument("--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end "
+                                                   f"(default {d.rel_tol})")  # fmt: skip
+    sen.add_argument("--seed", type=int, help="seeds the directions (default 0)")
     sen.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    sen.add_argument("--config", help="a SensitivityStudyConfig YAML file (the options given override it)")
     sen.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
     sen.add_argument("--no-progress", action="store_true")
     sen.add_argument("--out", required=True)

@@ -32,6 +32,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
 )
 from basesense.diagrams.scenarios.titan2_tracking import (
     RECORDED_RULE_GAINS,
+    PaperJointFigures,
     RunTitan2Controllers,
     Titan2Markdown,
     Titan2Summary,
@@ -48,7 +49,12 @@ from basesense.diagrams.scenarios.tracking import (
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import ICubMarkdown, ICubStudyConfig, PlotICub, RunICubStudy
-from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope, PlotEnvelope
+from basesense.diagrams.studies.insertion_envelope import (
+    PAPER_ENVELOPE,
+    EnvelopeStudyConfig,
+    InsertionEnvelope,
+    PlotEnvelope,
+)
 from basesense.diagrams.studies.pressing_identification import (
     IdentifyArmCompliance,
     PressingIdentificationScenario,
@@ -206,9 +212,7 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
     scenario.kp, scenario.ki, scenario.bsc_ki = g["kp"], g["pi_ki"], g["bsc_ki"]
     runs = RunTitan2Controllers(scenario)
     summary = Titan2Summary(scenario, runs)
-    paper = {c: {"rms_error_deg": summary["paper"][c]["rms"], "max_error_deg": summary["paper"][c]["max"]}
-             for c in ("pi", "bsc")}  # fmt: skip
-    PlotJointTracking(runs, out / "titan2_small_triangle.png", joint=3, paper=paper)
+    PlotJointTracking(runs, out / "titan2_small_triangle.png", joint=3, paper=PaperJointFigures(scenario.task))
     lines = [
         "# The hydraulic Titan II: PI against BSC-based P (BSC 2000 §4)",
         "",
@@ -369,12 +373,13 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     """A small envelope, position only against admittance from the load cells, lateral and tilt (full mode only)."""
 
     envelopes = {}
-    brackets = {"lateral": (4e-4, 2.4e-3), "tilt": (2e-3, 3e-2)}
-    for axis in ("lateral", "tilt"):
-        for sensor in ("none", "load_cells"):
+    config = EnvelopeStudyConfig(sensors=["none", "load_cells"], axes=["lateral", "tilt"], lateral=[4e-4, 2.4e-3],
+                                 tilt=[2e-3, 3e-2], samples=1, rel_tol=0.4, cycle="tool_change", chain="ideal")
+    for axis in config.axes:
+        for sensor in config.sensors:
             key = f"{sensor}/{axis}"
-            envelopes[key] = InsertionEnvelope(sensor, axis, *brackets[axis], out / "envelope" / f"{sensor}_{axis}",
-                                               samples=1, rel_tol=0.4, progress=True)  # fmt: skip
+            envelopes[key] = InsertionEnvelope(config, sensor, axis, out / "envelope" / f"{sensor}_{axis}",
+                                               progress=True)  # fmt: skip
             r = envelopes[key]
             unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
             _progress(f"envelope {key}: ±{r['envelope'] * scale:.2f} {unit} ({r['cycles']} cycles)")

@@ -8,13 +8,36 @@ Example:
 
 from __future__ import annotations
 
+import re
 from contextlib import contextmanager
 
 import numpy as np
 
+#: A config field's dotted path as messages start with it: ``station.mount.cell_stiffness``, ``q0[2]``.
+_FIELD_PATH = re.compile(r"^([A-Za-z_][\w]*(?:\[\d+\])?(?:\.[A-Za-z_][\w]*(?:\[\d+\])?)*): ")
+
 
 class ConfigError(ValueError):
-    """Bad configuration; the message starts with the offending field's name."""
+    """Bad configuration; the message starts with the offending field's dotted path.
+
+    Attributes:
+        field: That path (``station.mount.cell_stiffness``), or None when the error names no single field. A
+            command line maps it to its option (``basesense.diagrams.cli``) without reading the message.
+        reason: The message after the path.
+
+    Example:
+        >>> e = ConfigError("station.tool.mass: must be >= 0, got -1.0")
+        >>> e.field, e.reason
+        ('station.tool.mass', 'must be >= 0, got -1.0')
+    """
+
+    def __init__(self, message: str, *, field: str | None = None):
+        super().__init__(message)
+        if field is None:
+            match = _FIELD_PATH.match(message)
+            field = match.group(1) if match else None
+        self.field = field
+        self.reason = message[len(field) + 2:] if field is not None and message.startswith(field + ": ") else message
 
 
 def show(value) -> str:
@@ -43,7 +66,7 @@ def field_prefix(prefix: str):
         message = str(e)
         if message.startswith(prefix):
             raise
-        raise ConfigError(prefix + message) from None
+        raise ConfigError(prefix + message, field=None if e.field is None else prefix + e.field) from None
 
 
 def check_scalar(

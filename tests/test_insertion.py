@@ -158,8 +158,9 @@ def test_a_sampled_success_the_bisections_directions_do_not_share_ends_the_brack
     cases, mags = E.SampledCases("lateral", 2e-3, 60, 4)
     ok = [fake_sweep(SimpleNamespace(cases=[c]), None).rows[0]["success"] == 1.0 for c in cases]
     assert E.EnvelopeFromSamples(mags, ok)[0] > 1e-3
-    r = E.InsertionEnvelope("none", "lateral", 2e-4, 2e-3, tmp_path, samples=4, seed=4, cycle="insertion",
-                            cycles=60, rel_tol=0.05)  # fmt: skip
+    config = E.EnvelopeStudyConfig(lateral=[2e-4, 2e-3], samples=4, seed=4, cycle="insertion", cycles=60,
+                                   rel_tol=0.05, chain="ideal")  # fmt: skip
+    r = E.InsertionEnvelope(config, "none", "lateral", tmp_path)
     # The bisection's answer lies below the sampled lucky success; its directions at 1-1.05 mm are seeded per
     # magnitude, so only "below the lucky sample, within its own 5 % bracket" is what the fake makes certain.
     assert r["envelope"] < E.EnvelopeFromSamples(mags, ok)[0] and r["first_failure"] - r["envelope"] <= 0.05 * 2e-3

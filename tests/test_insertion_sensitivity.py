@@ -12,6 +12,7 @@ from basesense.diagrams.studies.insertion_sensitivity import (
     PARAMETERS,
     InsertionSensitivity,
     SensitivityOverrides,
+    SensitivityStudyConfig,
 )
 from basesense.plants.validation import ConfigError
 
@@ -43,7 +44,7 @@ def test_bad_parameters_and_factors_are_refused_before_any_cycle(tmp_path):
     with pytest.raises(ConfigError, match="factor"):
         SensitivityOverrides("clearance", -1.0)
     with pytest.raises(ConfigError, match="factors"):
-        InsertionSensitivity(tmp_path, factors=(1.0, float("nan")))
+        InsertionSensitivity(SensitivityStudyConfig(factors=[1.0, float("nan")]), tmp_path)
     assert not any(tmp_path.iterdir())
 
 

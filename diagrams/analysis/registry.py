@@ -44,6 +44,15 @@ BUILTIN_SCENARIOS = {
     "press_loop": "basesense.diagrams.scenarios.press_loop:SPEC",
     "admittance_contact_loop": "basesense.diagrams.scenarios.admittance_contact_loop:SPEC",
     "stiff_contact": "basesense.diagrams.scenarios.stiff_contact:SPEC",
+    "titan2_tracking": "basesense.diagrams.scenarios.titan2_tracking:SPEC",
+}
+#: The built-in studies (many runs behind one config, writing their tables and plots into a folder).
+BUILTIN_STUDIES = {
+    "insertion_envelope": "basesense.diagrams.studies.insertion_envelope:SPEC",
+    "insertion_sensitivity": "basesense.diagrams.studies.insertion_sensitivity:SPEC",
+    "calibration_run": "basesense.diagrams.studies.calibration_run:SPEC",
+    "icub_study": "basesense.diagrams.studies.icub_arm:SPEC",
+    "titan2_tables": "basesense.diagrams.scenarios.titan2_tracking:TABLES_SPEC",
 }
 
 
@@ -63,6 +72,8 @@ class ScenarioSpec:
         seed_fields: Dotted config paths that take each sweep point's seed.
         report: Optional (config, out_dir) -> JSON-ready metrics: runs with logs and writes the
             scenario's plots into out_dir (``basesense run``); without it ``run``'s metrics are written.
+        study: A study (many runs behind one config; ``run`` gives its headline scalars, ``report`` writes its
+            tables and plots) rather than one scenario run; ``basesense scenarios`` lists the two apart.
     """
 
     name: str
@@ -76,9 +87,10 @@ class ScenarioSpec:
     default_outputs: tuple = ()
     seed_fields: tuple = field(default_factory=tuple)
     report: Callable | None = None
+    study: bool = False
 
 
-_REGISTRY: dict[str, str | ScenarioSpec] = dict(BUILTIN_SCENARIOS)
+_REGISTRY: dict[str, str | ScenarioSpec] = {**BUILTIN_SCENARIOS, **BUILTIN_STUDIES}
 
 
 def RegisterScenario(spec: ScenarioSpec) -> None:

@@ -59,6 +59,7 @@ Example:
 import copy
 import json
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
@@ -66,8 +67,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from scipy.signal import butter, sosfiltfilt
 
 from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios import tracking_loop as loop
+from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking, PlotTitan2Circle
 from basesense.plants.hydraulic_actuator import (
     TITAN2_REFERENCE_POSE,
     AddHydraulicActuators,
@@ -75,7 +78,7 @@ from basesense.plants.hydraulic_actuator import (
     Titan2Hydraulics,
 )
 from basesense.plants.station import StationConfig
-from basesense.plants.validation import ConfigError, check_scalar, field_prefix
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
@@ -767,3 +770,138 @@ def Titan2Markdown(summaries: dict) -> str:
             lines.append(f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
                          f"{', '.join(f'{x:.2f}' for x in times)} |")  # fmt: skip
     return "\n".join(lines) + "\n"
+
+
+def PaperJointFigures(task: str) -> dict | None:
+    """The paper's table for ``task`` as the joint plots label it ({controller: {"rms_error_deg", "max_error_deg"}}),
+    or None where the paper gives none in degrees (the circle's is in mm, the payload's a figure)."""
+    paper = PAPER_TABLES.get(task)
+    if paper is None or paper["unit"] != "deg":
+        return None
+    return {c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in CONTROLLERS}
+
+
+def PlotTitan2Runs(scenario: Titan2TrackingScenario, runs: dict, out, prefix: str = "") -> None:
+    """Writes the runs' plots into ``out``: ``<prefix>tracking_joint<j>.png`` per moved joint (the paper's figures
+    in the legend) and, on the circle, ``<prefix>circle_plane.png``."""
+    out = Path(out)
+    for j in scenario.moved_joints():
+        PlotJointTracking(runs, out / f"{prefix}tracking_joint{j + 1}.png", joint=j + 1,
+                          paper=PaperJointFigures(scenario.task))  # fmt: skip
+    if scenario.task == "circle":
+        PlotTitan2Circle(runs, out / f"{prefix}circle_plane.png")
+
+
+def _scalars(summary: dict, controller: str) -> dict:
+    """The sweep's metrics of one run: its headline RMS and max (joint 3 [deg]; the circle's TCP [mm]), and
+    whether a valve command passed full opening."""
+    rms, mx, _ = Headline(summary, controller)
+    return {"rms_error": rms, "max_error": mx,
+            "valve_saturated_any": float(summary["controllers"][controller]["valve_saturated"]["any"])}  # fmt: skip
+
+
+def _run(config: Titan2TrackingScenario) -> dict:
+    runs = {config.controller: RunTitan2Tracking(config)}
+    return _scalars(Titan2Summary(config, runs), config.controller)
+
+
+def _report(config: Titan2TrackingScenario, out) -> dict:
+    runs = {config.controller: RunTitan2Tracking(config, with_logs=True)}
+    summary = Titan2Summary(config, runs)
+    PlotTitan2Runs(config, runs, out)
+    return {**_scalars(summary, config.controller), **summary}
+
+
+def _operating_point(config: Titan2TrackingScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("titan2_tracking: no continuous build (a SAP plant with stiction); use the sampled "
+                          "linearization")  # fmt: skip
+    return Titan2OperatingPoint(config, Titan2Gains(config))
+
+
+#: Units of the exported signals (per element), for the analysis engine.
+PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
+
+SPEC = ScenarioSpec(
+    name="titan2_tracking", description="the hydraulic Titan II on six_axis under PI or BSC-based P (BSC 2000 §4)",
+    config_type=Titan2TrackingScenario, run=_run, operating_point=_operating_point, units=PORT_UNITS,
+    metrics=("rms_error", "max_error", "valve_saturated_any"), seed_fields=("noise_seed",), report=_report,
+)  # fmt: skip
+
+
+@dataclass
+class Titan2TablesConfig:
+    """BSC 2000 Tables 2-4 and Fig. 13: every task under every controller on the Titan II.
+
+    Attributes:
+        scenario: The runs' common config (its ``task`` and ``controller`` are set per run); its gains None
+            search the paper's rule per task (minutes a task), given they are used as they are.
+        tasks: The tasks (``TASKS``): triangle (Table 2), small_triangle (Table 3), circle (Table 4), payload.
+        controllers: The controllers (``CONTROLLERS``).
+    """
+
+    scenario: Titan2TrackingScenario = field(default_factory=Titan2TrackingScenario)
+    tasks: list[str] = field(default_factory=lambda: list(TASKS))
+    controllers: list[str] = field(default_factory=lambda: list(CONTROLLERS))
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field (every task's and controller's run checked)."""
+        if not self.tasks:
+            raise ConfigError(f"tasks: name at least one of {', '.join(TASKS)}")
+        if not self.controllers:
+            raise ConfigError(f"controllers: name at least one of {', '.join(CONTROLLERS)}")
+        for k, task in enumerate(self.tasks):
+            check_choice(f"tasks[{k}]", task, TASKS)
+        for k, controller in enumerate(self.controllers):
+            check_choice(f"controllers[{k}]", controller, CONTROLLERS)
+        for task in self.tasks:
+            for controller in self.controllers:
+                with field_prefix("scenario."):
+                    self.run_config(task, controller).validate()
+
+    def run_config(self, task: str, controller: str | None = None) -> Titan2TrackingScenario:
+        """The scenario of one task (and controller)."""
+        s = copy.deepcopy(self.scenario)
+        s.task = task
+        if controller is not None:
+            s.controller = controller
+        return s
+
+
+def RunTitan2Tables(config: Titan2TablesConfig, out=None) -> dict:
+    """{task: Titan2Summary} of every task under every controller; with ``out``, writes there ``report.md`` (the
+    tables beside the paper's, ``Titan2Markdown``), ``metrics.json`` and each task's plots (``<task>_...png``)."""
+    config.validate()
+    summaries = {}
+    for task in config.tasks:
+        scenario = config.run_config(task)
+        runs = RunTitan2Controllers(scenario, config.controllers, with_logs=out is not None)
+        summaries[task] = Titan2Summary(scenario, runs)
+        if out is not None:
+            PlotTitan2Runs(scenario, runs, out, prefix=f"{task}_")
+    if out is not None:
+        out = Path(out)
+        remarks = "".join(f"- {task}: {s['paper_remark']}\n" for task, s in summaries.items() if s["paper_remark"])
+        (out / "report.md").write_text(f"# Titan II, BSC 2000 §4\n\n{Titan2Markdown(summaries)}\n{remarks}")
+        (out / "metrics.json").write_text(json.dumps(summaries, indent=2))
+    return summaries
+
+
+def _tables_scalars(summaries: dict) -> dict:
+    return {f"{name}_{task}_{c}": v for task, s in summaries.items() for c in s["controllers"]
+            for name, v in zip(("rms", "max"), Headline(s, c)[:2], strict=True)}  # fmt: skip
+
+
+def _tables_report(config: Titan2TablesConfig, out) -> dict:
+    summaries = RunTitan2Tables(config, out)
+    return {**_tables_scalars(summaries), "tables": summaries}
+
+
+TABLES_SPEC = ScenarioSpec(
+    name="titan2_tables", description="the Titan II's Tables 2-4 and Fig. 13: every task under PI and BSC",
+    config_type=Titan2TablesConfig, run=lambda config: _tables_scalars(RunTitan2Tables(config)),
+    operating_point=None, units={},
+    metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in CONTROLLERS for n in ("rms", "max")),
+    seed_fields=("scenario.noise_seed",), report=_tables_report,
+    study=True,
+)  # fmt: skip

@@ -58,24 +58,34 @@ def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: di
     return SaveFigure(fig, path)
 
 
-def PlotCircle(runs: dict, path=None) -> Figure:
-    """TCP path in the horizontal plane [µm] about the circle's centre, per controller."""
+def _plot_plane(runs: dict, path, *, series: str, unit: str, digits: int, axes: tuple[str, str], title: str) -> Figure:
+    """The TCP's path in a plane about the circle's centre, per controller: the circle metrics'
+    ``<series>_actual_<unit>`` and ``<series>_desired_<unit>`` point lists and their ``max_error_<unit>`` and
+    ``rms_error_<unit>``."""
     fig, ax = plt.subplots(figsize=(6, 6))
     for k, (name, m) in enumerate(runs.items()):
         c = m["circle"]
-        xy = np.asarray(c["xy_actual_um"])
+        xy = np.asarray(c[f"{series}_actual_{unit}"])
         if k == 0:
-            d = np.asarray(c["xy_desired_um"])
+            d = np.asarray(c[f"{series}_desired_{unit}"])
             ax.plot(d[:, 0], d[:, 1], "k--", lw=1.0, label="desired")
+        shown = unit.replace("um", "µm")
         ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(name), lw=0.8,
-                label=f"{name}: max {c['max_error_um']:.0f} µm, RMS {c['rms_error_um']:.0f} µm")  # fmt: skip
+                label=f"{name}: max {c[f'max_error_{unit}']:.{digits}f} {shown}, "
+                      f"RMS {c[f'rms_error_{unit}']:.{digits}f} {shown}")  # fmt: skip
     ax.set_aspect("equal")
-    ax.set_xlabel("x [µm]")
-    ax.set_ylabel("y [µm]")
-    ax.set_title("350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)", fontsize=9)
+    ax.set_xlabel(axes[0])
+    ax.set_ylabel(axes[1])
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return SaveFigure(fig, path)
+
+
+def PlotCircle(runs: dict, path=None) -> Figure:
+    """TCP path in the horizontal plane [µm] about the circle's centre, per controller."""
+    return _plot_plane(runs, path, series="xy", unit="um", digits=0, axes=("x [µm]", "y [µm]"),
+                       title="350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)")  # fmt: skip
 
 
 def PlotTorqueTracking(runs: dict, path=None) -> Figure:
@@ -105,19 +115,6 @@ def PlotTorqueTracking(runs: dict, path=None) -> Figure:
 def PlotTitan2Circle(runs: dict, path=None) -> Figure:
     """The Titan II's TCP in the plane of joints 2 and 3 [mm] about the circle's centre, per controller (the metrics
     of ``basesense.diagrams.scenarios.titan2_tracking.RunTitan2Tracking``; BSC 2000 Fig. 12 analogue)."""
-    fig, ax = plt.subplots(figsize=(6, 6))
-    for k, (name, m) in enumerate(runs.items()):
-        c = m["circle"]
-        xy = np.asarray(c["plane_actual_mm"])
-        if k == 0:
-            d = np.asarray(c["plane_desired_mm"])
-            ax.plot(d[:, 0], d[:, 1], "k--", lw=1.0, label="desired")
-        ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(name), lw=0.8,
-                label=f"{name}: max {c['max_error_mm']:.2f} mm, RMS {c['rms_error_mm']:.2f} mm")  # fmt: skip
-    ax.set_aspect("equal")
-    ax.set_xlabel("along the reach [mm]")
-    ax.set_ylabel("up [mm]")
-    ax.set_title(f"{c['radius_mm']:g} mm circle with joints 2-3 (BSC 2000 Fig. 12 analogue)", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    return SaveFigure(fig, path)
+    radius = next(iter(runs.values()))["circle"]["radius_mm"]
+    return _plot_plane(runs, path, series="plane", unit="mm", digits=2, axes=("along the reach [mm]", "up [mm]"),
+                       title=f"{radius:g} mm circle with joints 2-3 (BSC 2000 Fig. 12 analogue)")  # fmt: skip

@@ -40,7 +40,9 @@ Example:
      'paper']
 """
 
+import json
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -49,6 +51,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import WrenchOnBody
 from basesense.plants.arm_specs import arm_spec
@@ -640,3 +643,40 @@ def PlotICub(metrics: dict, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def WriteICubStudy(config: ICubStudyConfig, out, *, attribute: bool = False) -> tuple[dict, str]:
+    """Runs the study (and, with ``attribute``, each error source alone, ``AttributeSources``) and writes
+    ``metrics.json``, ``report.md`` and ``icub.png`` into ``out``; returns (metrics, the report's markdown)."""
+    metrics = RunICubStudy(config)
+    text = ICubMarkdown(metrics)
+    if attribute:
+        metrics["attribution"] = AttributeSources(config)
+        text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "report.md").write_text(text)
+    PlotICub(metrics, out / "icub.png")
+    return metrics, text
+
+
+def _scalars(metrics: dict) -> dict:
+    """The study's scalars: Fig. 8's σ(τ_j − τ_ft) per joint 0-3 [N·m] and Fig. 10's largest |E| + σ [N, N·m]."""
+    f8, f10 = metrics["fig8_joint_torques"], metrics["fig10_ee_wrench"]
+    out = {f"fig8_ft_std_joint{j}_Nm": float(v) for j, v in enumerate(f8["ft_std_Nm"])}
+    return {**out, "fig10_max_force_N": float(f10["max_force_N"]), "fig10_max_moment_Nm": float(f10["max_moment_Nm"])}
+
+
+def _report(config: ICubStudyConfig, out) -> dict:
+    metrics, _ = WriteICubStudy(config, out)
+    return {**_scalars(metrics), **metrics}
+
+
+SPEC = ScenarioSpec(
+    name="icub_study", description="the iCub arm: joint torques and the EE wrench from the proximal F/T sensor",
+    config_type=ICubStudyConfig, run=lambda config: _scalars(RunICubStudy(config)), operating_point=None, units={},
+    metrics=("fig8_ft_std_joint0_Nm", "fig8_ft_std_joint1_Nm", "fig8_ft_std_joint2_Nm", "fig8_ft_std_joint3_Nm",
+             "fig10_max_force_N", "fig10_max_moment_Nm"),
+    seed_fields=("seed",), report=_report, study=True,
+)  # fmt: skip

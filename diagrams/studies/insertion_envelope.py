@@ -12,12 +12,17 @@ restored from the cached state after the lift (``diagrams/scenarios/tool_change.
 Monte Carlo, which displaced the tool in subtask 5 of each of its 287 cycles.
 
 Example:
-    >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeCases
+    >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeCases, EnvelopeStudyConfig, RunEnvelopeStudy
     >>> [sorted(c) for c in EnvelopeCases("lateral", 1e-3, samples=2, seed=0)]
     [['dx', 'dy'], ['dx', 'dy']]
-    >>> r = InsertionEnvelope("ee_ft", "lateral", 2e-4, 2e-3, "out/envelope")  # doctest: +SKIP
+    >>> config = EnvelopeStudyConfig(sensors=["ee_ft"], axes=["lateral"], samples=2)
+    >>> config.validate()
+    >>> r = RunEnvelopeStudy(config, "out/envelope")  # doctest: +SKIP
 """
 
+import json
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -26,12 +31,13 @@ from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig
 from basesense.diagrams.analysis.plots import SaveFigure
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
 from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
-from basesense.plants.validation import ConfigError, check_choice, show
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
 
 AXES = ("lateral", "tilt")
 
@@ -72,72 +78,131 @@ def EnvelopeCases(axis: str, magnitude: float, samples: int, seed: int) -> list[
 CYCLES = ("tool_change", "insertion")
 
 
-def CheckEnvelopeArguments(sensor: str, axis: str, inside: float, outside: float, samples: int = 4,
-                           rel_tol: float = 0.1, cycles: int = 0, workers: int | None = None) -> None:  # fmt: skip
-    """Raises ConfigError naming the first bad argument of ``InsertionEnvelope`` (before anything runs)."""
-    check_choice("sensor", sensor, SENSORS)
-    check_choice("axis", axis, ("lateral", "tilt"))
-    unit = "m" if axis == "lateral" else "rad"
-    bracket = "lateral" if axis == "lateral" else "tilt"
-    if not (np.isfinite(inside) and np.isfinite(outside) and 0 < inside < outside):
-        raise ConfigError(f"{bracket}: the bracket {show(float(inside))} {unit} (in) .. {show(float(outside))} {unit} "
-                          "(out) needs 0 < in < out, both finite")  # fmt: skip
-    if not isinstance(samples, int) or samples < 1:
-        raise ConfigError(f"samples: {show(samples)} must be an integer >= 1 (cycles per magnitude)")
-    if not (np.isfinite(rel_tol) and 0 < rel_tol < 1):
-        raise ConfigError(f"rel_tol: {show(rel_tol)} must lie in (0, 1) (the bisection's bracket width / outer end)")
-    if not isinstance(cycles, int) or cycles < 0:
-        raise ConfigError(f"cycles: {show(cycles)} must be an integer >= 0")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ConfigError(f"workers: {show(workers)} must be an integer >= 1")
+@dataclass
+class EnvelopeStudyConfig:
+    """The envelope study: per wrench source and axis, the largest misalignment every cycle survives.
+
+    Attributes:
+        sensors: Wrench sources (``SENSORS``: ee_ft, load_cells, spoke_plate, none = position control); on the base
+            ``MountForSensor`` picks the mount.
+        axes: ``lateral`` [m] and/or ``tilt`` [rad].
+        lateral: The lateral search's bracket [m]: a magnitude inside the envelope and one outside.
+        tilt: The tilt search's bracket [rad].
+        samples: Cycles per magnitude the bisection tries (seeded directions).
+        cycles: Monte Carlo cycles at magnitudes uniform in [0, outside] before the bisection (the paper ran 287).
+        cycle: One of ``CYCLES``.
+        chain: ``ideal`` or ``paper``, the base sensor's chain (``InsertionScenario.chain``); None: the cycle's own,
+            ``paper`` for insertion cycles (identified calibration and the eq. 20 model; no effect on none and
+            ee_ft), ``ideal`` for the tool change (its payload switch needs the quasi-static model).
+        rel_tol: The bisection stops at this bracket width over its outer end.
+        seed: Seeds the directions and the sampled magnitudes.
+        overrides: ``key=value`` overrides of every cycle's scenario (ToolChangeScenario: the insertion's fields
+            under ``insertion.``; InsertionScenario for ``cycle: insertion``).
+        workers: Sweep worker processes; None: one per core.
+    """
+
+    sensors: list[str] = field(default_factory=lambda: ["none", "ee_ft", "load_cells"])
+    axes: list[str] = field(default_factory=lambda: ["lateral", "tilt"])
+    lateral: list[float] = field(default_factory=lambda: [2e-4, 2e-3])
+    tilt: list[float] = field(default_factory=lambda: [1e-3, 3e-2])
+    samples: int = 4
+    cycles: int = 0
+    cycle: str = "insertion"
+    chain: str | None = None
+    rel_tol: float = 0.1
+    seed: int = 0
+    overrides: list[str] = field(default_factory=list)
+    workers: int | None = None
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field (before anything runs)."""
+        if not self.sensors:
+            raise ConfigError("sensors: name at least one wrench source")
+        for k, sensor in enumerate(self.sensors):
+            check_choice(f"sensors[{k}]", sensor, SENSORS)
+        if not self.axes:
+            raise ConfigError("axes: name at least one of lateral, tilt")
+        for k, axis in enumerate(self.axes):
+            check_choice(f"axes[{k}]", axis, AXES)
+        for axis, unit in (("lateral", "m"), ("tilt", "rad")):
+            bracket = getattr(self, axis)
+            ok = isinstance(bracket, list | tuple) and len(bracket) == 2 and all(isinstance(x, int | float)
+                                                                                 for x in bracket)  # fmt: skip
+            if not (ok and np.isfinite(bracket).all() and 0 < bracket[0] < bracket[1]):
+                raise ConfigError(f"{axis}: the bracket {show(bracket)} {unit} needs two finite numbers, "
+                                  "0 < in < out (a magnitude inside the envelope, one outside)")  # fmt: skip
+        if not isinstance(self.samples, int) or self.samples < 1:
+            raise ConfigError(f"samples: {show(self.samples)} must be an integer >= 1 (cycles per magnitude)")
+        if not isinstance(self.cycles, int) or self.cycles < 0:
+            raise ConfigError(f"cycles: {show(self.cycles)} must be an integer >= 0")
+        check_choice("cycle", self.cycle, CYCLES)
+        if self.chain is not None:
+            check_choice("chain", self.chain, ("ideal", "paper"))
+        if self.resolved_chain() == "paper" and self.cycle != "insertion":
+            raise ConfigError("chain: 'paper' fits the eq. 20 model along the insertion's path; use cycle insertion "
+                              "(the tool change's payload switch needs the quasi-static model)")  # fmt: skip
+        if not (isinstance(self.rel_tol, int | float) and np.isfinite(self.rel_tol) and 0 < self.rel_tol < 1):
+            raise ConfigError(f"rel_tol: {show(self.rel_tol)} must lie in (0, 1) (the bisection's bracket width / "
+                              "outer end)")  # fmt: skip
+        check_scalar("seed", self.seed, nonnegative=True)
+        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
+            raise ConfigError(f"workers: {show(self.workers)} must be an integer >= 1 (None: one per core)")
+        if not all(isinstance(o, str) and "=" in o for o in self.overrides):
+            raise ConfigError(f"overrides: {show(self.overrides)} must be key=value strings")
+        for sensor in self.sensors:
+            self.cycle_config(sensor)  # an override of an unknown field or of a wrong type is refused here
+
+    def resolved_chain(self) -> str:
+        """``chain``, or the cycle's own when it is None."""
+        if self.chain is not None:
+            return self.chain
+        return "paper" if self.cycle == "insertion" else "ideal"
+
+    def cycle_config(self, sensor: str):
+        """The scenario one cycle of ``sensor`` runs (before the paper chain's identified calibration), with the
+        overrides applied and validated."""
+        if self.cycle == "tool_change":
+            config = ToolChangeScenario(stop_after=6)
+            config.insertion.sensor, config.insertion.station.mount = sensor, MountForSensor(sensor)
+        else:
+            config = InsertionScenario(sensor=sensor)
+            config.station.mount = MountForSensor(sensor)
+        try:
+            ApplyOverrides(config, self.overrides)
+            config.validate()
+        except ConfigError as e:
+            raise ConfigError(f"overrides: {e}", field="overrides") from None
+        return config
 
 
-def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out, samples: int = 4, seed: int = 0,
-                      base: list[str] | None = None, workers: int | None = None, rel_tol: float = 0.1,
-                      progress: bool = False, cycle: str = "tool_change", cycles: int = 0,
-                      chain: str = "ideal", resume: bool = False) -> dict:  # fmt: skip
+def InsertionEnvelope(config: EnvelopeStudyConfig, sensor: str, axis: str, out, *, progress: bool = False,
+                      resume: bool = False) -> dict:  # fmt: skip
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
 
-    With ``cycles`` > 0 a Monte Carlo stage comes first: that many cycles at magnitudes uniform in
-    [0, ``outside``] (``SampledCases``); its largest success below the smallest failure and that failure
+    With ``config.cycles`` > 0 a Monte Carlo stage comes first: that many cycles at magnitudes uniform in
+    [0, outside] (``SampledCases``); its largest success below the smallest failure and that failure
     (``EnvelopeFromSamples``) narrow the bracket the bisection then refines. Its points are returned for
     the success scatter.
 
     Args:
-        sensor: ee_ft, load_cells, spoke_plate or none (on the base ``MountForSensor`` picks).
+        config: The study (its bracket for ``axis``, samples, cycle, chain, overrides, workers).
+        sensor: A wrench source of ``SENSORS``.
         axis: lateral [m] or tilt [rad].
-        inside, outside: A magnitude expected inside and one outside the envelope.
         out: Output folder (one sweep per magnitude tried).
-        samples: Cycles per magnitude.
-        seed: Seeds the directions.
-        base: Extra ``key=value`` overrides of every cycle's scenario (ToolChangeScenario: the insertion's
-            fields under ``insertion.``; InsertionScenario for ``cycle="insertion"``).
-        cycle: One of ``CYCLES``.
-        chain: ``ideal`` or ``paper``: the base sensor's chain (``InsertionScenario.chain``); ``paper`` identifies
-            the base sensor's calibration and fits the eq. 20 model first (``diagrams/studies/paper_chain.py``;
-            insertion cycles only; no effect on ``none`` and ``ee_ft``).
         resume: Reuse the magnitudes already recorded under ``out`` by an interrupted run of the same study (their
             sweeps resume; the cycles they finished are not run again).
     """
-    CheckEnvelopeArguments(sensor, axis, inside, outside, samples, rel_tol, cycles, workers)
-    check_choice("cycle", cycle, CYCLES)
-    check_choice("chain", chain, ("ideal", "paper"))
-    if chain == "paper" and cycle != "insertion":
-        raise ConfigError("chain: 'paper' fits the eq. 20 model along the insertion's path; use cycle insertion "
-                          "(the tool change's payload switch needs the quasi-static model)")  # fmt: skip
+    config.validate()
+    check_choice("sensor", sensor, SENSORS)
+    check_choice("axis", axis, AXES)
+    inside, outside = getattr(config, axis)
+    samples, seed, cycle, cycles, workers = config.samples, config.seed, config.cycle, config.cycles, config.workers
     out = Path(out)
     tried, known_out = {}, False
-
-    if cycle == "tool_change":
-        config = ToolChangeScenario(stop_after=6)
-        config.insertion.sensor, config.insertion.station.mount = sensor, MountForSensor(sensor)
-    else:
-        config = InsertionScenario(sensor=sensor)
-        config.station.mount = MountForSensor(sensor)
-    ApplyOverrides(config, base or [])
-    if chain == "paper" and sensor in PAPER_CHAIN_SENSORS:
-        ApplyOverrides(config, PaperChainOverrides(config, progress=progress))
-    base_yaml = DumpConfig(config)
+    scenario = config.cycle_config(sensor)
+    if config.resolved_chain() == "paper" and sensor in PAPER_CHAIN_SENSORS:
+        ApplyOverrides(scenario, PaperChainOverrides(scenario, progress=progress))
+    base_yaml = DumpConfig(scenario)
 
     def run(cases, folder):
         spec = SweepSpec(scenario=cycle, cases=cases, base=base_yaml, seed=seed)
@@ -171,11 +236,44 @@ def InsertionEnvelope(sensor: str, axis: str, inside: float, outside: float, out
             inside = lo_s
         else:
             outside, known_out = lo_s, True
-    lo, hi, n = BisectEnvelope(succeeds, inside, outside, rel_tol, check_outside=not (cycles > 0 and known_out))
+    lo, hi, n = BisectEnvelope(succeeds, inside, outside, config.rel_tol, check_outside=not (cycles > 0 and known_out))
     return {"sensor": sensor, "axis": axis, "cycle": cycle, "unit": "m" if axis == "lateral" else "rad", "envelope": lo,
             "first_failure": hi, "magnitudes_tried": n, "samples_per_magnitude": samples,
             "cycles": sum(v["cycles"] for v in tried.values()) + len(sampled), "sampled": sampled,
             "tried": {f"{k:.6g}": v for k, v in sorted(tried.items())}}  # fmt: skip
+
+
+def RunEnvelopeStudy(config: EnvelopeStudyConfig, out, *, progress: bool = False, resume: bool = False,
+                     echo=None) -> dict:  # fmt: skip
+    """Every source and axis of ``config`` (``InsertionEnvelope`` each, in ``out/<sensor>_<axis>``); writes
+    ``envelope.json``, ``envelope.md`` and ``envelope_scatter.png`` into ``out``; returns the results keyed
+    ``sensor/axis``. ``echo(line)`` (optional) is told each envelope as it is found."""
+    config.validate()
+    out = Path(out)
+    results = {}
+    for sensor in config.sensors:
+        for axis in config.axes:
+            r = InsertionEnvelope(config, sensor, axis, out / f"{sensor}_{axis}", progress=progress, resume=resume)
+            results[f"{sensor}/{axis}"] = r
+            if echo is not None:
+                unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
+                echo(f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
+                     f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)")  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "envelope.json").write_text(json.dumps(results, indent=2))
+    (out / "envelope.md").write_text(EnvelopeMarkdown(results) + "\n")
+    PlotEnvelope(results, out / "envelope_scatter.png")
+    return results
+
+
+def EnvelopeMetrics(results: dict) -> dict:
+    """The study's scalars (a sweep's columns): ``envelope_<sensor>_<axis>`` and ``first_failure_<sensor>_<axis>``
+    [m or rad] and the ``cycles`` run."""
+    out = {"cycles": float(sum(r["cycles"] for r in results.values()))}
+    for key, r in results.items():
+        name = key.replace("/", "_")
+        out[f"envelope_{name}"], out[f"first_failure_{name}"] = r["envelope"], r["first_failure"]
+    return out
 
 
 def FailureModes(rows: list) -> dict:
@@ -238,3 +336,22 @@ def PlotEnvelope(results: dict, path=None) -> Figure:
         ax.legend(fontsize=7, ncol=3)
         ax.grid(alpha=0.3)
     return SaveFigure(fig, path)
+
+
+def _run(config: EnvelopeStudyConfig) -> dict:
+    with tempfile.TemporaryDirectory(prefix="basesense-envelope-") as folder:
+        return EnvelopeMetrics(RunEnvelopeStudy(config, folder))
+
+
+def _report(config: EnvelopeStudyConfig, out) -> dict:
+    results = RunEnvelopeStudy(config, out, progress=True)
+    return {**EnvelopeMetrics(results), "envelopes": results}
+
+
+SPEC = ScenarioSpec(
+    name="insertion_envelope", description="the misalignment envelope per wrench source and axis (Gattringer §7.2)",
+    config_type=EnvelopeStudyConfig, run=_run, operating_point=None, units={},
+    metrics=("cycles", "envelope_none_lateral", "envelope_none_tilt", "envelope_ee_ft_lateral", "envelope_ee_ft_tilt",
+             "envelope_load_cells_lateral", "envelope_load_cells_tilt"),
+    seed_fields=("seed",), report=_report, study=True,
+)  # fmt: skip

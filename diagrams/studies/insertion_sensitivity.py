@@ -1,7 +1,8 @@
-"""One-at-a-time sensitivity of the insertion envelope to the estimated figures that set it (issue 17, item 2).
+"""One-at-a-time sensitivity of the insertion envelope to the estimated figures that set it.
 
 Each parameter below is an [EST] of the model (or a geometry chosen to keep cycles short) that the study's outcome
-rests on. ``InsertionSensitivity`` scales one at a time by each factor (default x0.3, x1, x3) and computes the
+rests on. ``InsertionSensitivity`` (a ``SensitivityStudyConfig``) scales one at a time by each factor (default
+x0.3, x1, x3) and computes the
 lateral (or tilt) envelope per wrench source (default: position only, ``none``, and admittance from the load cells) with
 ``InsertionEnvelope`` (sampling plus bisection), everything else at its default. The x1 row is the study's own.
 
@@ -26,14 +27,18 @@ Example:
     ['bore_depth', 'cell_transverse_stiffness']
 """
 
+import json
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from basesense.diagrams.analysis.configs import ApplyOverrides
-from basesense.diagrams.scenarios.insertion import InsertionScenario, MountForSensor
-from basesense.diagrams.studies.insertion_envelope import PAPER_ENVELOPE, InsertionEnvelope
-from basesense.plants.validation import ConfigError, check_choice
+from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
+from basesense.diagrams.studies.insertion_envelope import AXES, PAPER_ENVELOPE, EnvelopeStudyConfig, InsertionEnvelope
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
 
 #: The parameters and what each scales (module docstring).
 PARAMETERS = {
@@ -75,59 +80,121 @@ def SensitivityOverrides(parameter: str, factor: float) -> list[str]:
                                                      else [])  # fmt: skip
 
 
-def InsertionSensitivity(out, parameters=tuple(PARAMETERS), factors=FACTORS, sensors=("none", "load_cells"),
-                         samples: int = 2, rel_tol: float = 0.15, axis: str = "lateral", outside: float | None = None,
-                         seed: int = 0, workers: int | None = None, progress: bool = False,
-                         resume: bool = False) -> dict:  # fmt: skip
-    """The envelope along ``axis`` (lateral [m] or tilt [rad]) per parameter, factor and wrench source (insertion
-    cycles, subtask 6); JSON-ready.
+@dataclass
+class SensitivityStudyConfig:
+    """The sensitivity study (module docstring).
 
-    The bisection starts inside from half the clearance in use (lateral: a misalignment inside the clearance never
-    touches) or 1 mrad (tilt), outside from ``outside`` (default 4 mm or 3°); the x1 runs are shared by every
-    parameter. Returns ``{"rows": [...], "baseline": {...}}``, each row with its parameter, factor, overrides and
-    ``envelope`` / ``first_failure`` [m or rad] per sensor. Every scaled scenario is validated before the first
-    cycle runs; ``resume`` reuses what an interrupted run of the same study recorded under ``out``.
+    Attributes:
+        parameters: The parameters scaled, one at a time (``PARAMETERS``).
+        factors: The factors each is scaled by [-] (x1 is the study's own row, run once for every parameter).
+        sensors: The wrench sources compared (``SENSORS``).
+        axis: ``lateral`` [m] or ``tilt`` [rad].
+        outside: The bisection's outer start [m or rad]; None: 4 mm lateral, 3 deg tilt. It starts inside from
+            half the clearance in use (lateral: a misalignment inside the clearance never touches) or 1 mrad.
+        samples: Cycles per magnitude.
+        rel_tol: The bisection stops at this bracket width over its outer end.
+        seed: Seeds the directions.
+        workers: Sweep worker processes; None: one per core.
     """
-    check_choice("axis", axis, ("lateral", "tilt"))
-    outside = outside if outside is not None else (4e-3 if axis == "lateral" else np.radians(3.0))
-    for p in parameters:
-        check_choice("parameter", p, tuple(PARAMETERS))
-    if not factors or any(not (np.isfinite(f) and f > 0) for f in factors):
-        raise ConfigError(f"factors: {list(factors)} must be finite numbers > 0")
+
+    parameters: list[str] = field(default_factory=lambda: list(PARAMETERS))
+    factors: list[float] = field(default_factory=lambda: list(FACTORS))
+    sensors: list[str] = field(default_factory=lambda: ["none", "load_cells"])
+    axis: str = "lateral"
+    outside: float | None = None
+    samples: int = 2
+    rel_tol: float = 0.15
+    seed: int = 0
+    workers: int | None = None
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field; every scaled scenario is validated (before anything runs)."""
+        if not self.parameters:
+            raise ConfigError("parameters: name at least one of " + ", ".join(PARAMETERS))
+        for k, p in enumerate(self.parameters):
+            check_choice(f"parameters[{k}]", p, tuple(PARAMETERS))
+        if not self.factors or any(not (isinstance(f, int | float) and np.isfinite(f) and f > 0)
+                                   for f in self.factors):  # fmt: skip
+            raise ConfigError(f"factors: {show(self.factors)} must be finite numbers > 0")
+        if not self.sensors:
+            raise ConfigError("sensors: name at least one wrench source")
+        for k, sensor in enumerate(self.sensors):
+            check_choice(f"sensors[{k}]", sensor, SENSORS)
+        check_choice("axis", self.axis, AXES)
+        if self.outside is not None:
+            check_scalar("outside", self.outside, positive=True)
+        self.envelope_config(1e-6, 1.0).validate()  # samples, rel_tol, seed, workers
+        for p in self.parameters:
+            for f in self.factors:
+                for sensor in self.sensors:
+                    scaled = InsertionScenario(sensor=sensor)
+                    scaled.station.mount = MountForSensor(sensor)
+                    try:
+                        ApplyOverrides(scaled, SensitivityOverrides(p, f))
+                        scaled.validate()
+                    except ConfigError as e:
+                        raise ConfigError(f"{p} x{f:g}: {e}", field="factors") from None
+
+    def outer_start(self) -> float:
+        """``outside``, or the axis's default [m or rad]."""
+        if self.outside is not None:
+            return float(self.outside)
+        return 4e-3 if self.axis == "lateral" else float(np.radians(3.0))
+
+    def envelope_config(self, inside: float, outside: float, overrides: list[str] | None = None) -> EnvelopeStudyConfig:
+        """One envelope of the study: insertion cycles with the ideal chain, this axis's bracket."""
+        bracket = {"lateral": [2e-4, 2e-3], "tilt": [1e-3, 3e-2], self.axis: [inside, outside]}
+        return EnvelopeStudyConfig(sensors=list(self.sensors), axes=[self.axis], lateral=bracket["lateral"],
+                                   tilt=bracket["tilt"], samples=self.samples, cycle="insertion", chain="ideal",
+                                   rel_tol=self.rel_tol, seed=self.seed, overrides=list(overrides or []),
+                                   workers=self.workers)  # fmt: skip
+
+
+def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool = False,
+                         resume: bool = False) -> dict:  # fmt: skip
+    """The envelope along ``config.axis`` per parameter, factor and wrench source (insertion cycles, subtask 6);
+    JSON-ready; also written to ``out/sensitivity.json`` and ``out/sensitivity.md``.
+
+    Returns ``{"rows": [...], "baseline": {...}}``, each row with its parameter, factor, overrides and
+    ``envelope`` / ``first_failure`` [m or rad] per sensor. ``resume`` reuses what an interrupted run of the same
+    study recorded under ``out``.
+    """
+    config.validate()
     out = Path(out)
     clearance0 = _default().toolholder.clearance
-    for p in parameters:
-        for f in factors:
-            for sensor in sensors:
-                scaled = InsertionScenario(sensor=sensor)
-                scaled.station.mount = MountForSensor(sensor)
-                try:
-                    ApplyOverrides(scaled, SensitivityOverrides(p, f))
-                    scaled.validate()
-                except ConfigError as e:
-                    raise ConfigError(f"{p} x{f:g}: {e}") from None
+    outside = config.outer_start()
 
     def envelopes(overrides: list[str], clearance: float, folder: str) -> dict:
+        inside = 0.5 * clearance if config.axis == "lateral" else 1e-3
+        envelope = config.envelope_config(inside, outside, overrides)
         result = {}
-        for sensor in sensors:
-            inside = 0.5 * clearance if axis == "lateral" else 1e-3
-            r = InsertionEnvelope(sensor, axis, inside, outside, out / folder / sensor, samples=samples, seed=seed,
-                                  base=overrides, workers=workers, rel_tol=rel_tol, progress=progress,
-                                  cycle="insertion", resume=resume)  # fmt: skip
+        for sensor in config.sensors:
+            r = InsertionEnvelope(envelope, sensor, config.axis, out / folder / sensor, progress=progress,
+                                  resume=resume)  # fmt: skip
             result[sensor] = {"envelope": r["envelope"], "first_failure": r["first_failure"], "cycles": r["cycles"]}
         return result
 
     baseline = envelopes([], clearance0, "baseline")
     rows = []
-    for p in parameters:
-        for f in factors:
+    for p in config.parameters:
+        for f in config.factors:
             overrides = SensitivityOverrides(p, f)
             clearance = clearance0 * f if p == "clearance" else clearance0
             res = baseline if f == 1.0 else envelopes(overrides, clearance, f"{p}_x{f:g}")
             rows.append({"parameter": p, "factor": f, "overrides": [] if f == 1.0 else overrides, **res})
-    return {"axis": axis, "unit": "m" if axis == "lateral" else "rad", "samples_per_magnitude": samples,
-            "rel_tol": rel_tol, "sensors": list(sensors),
-            "baseline": baseline, "rows": rows}  # fmt: skip
+    result = {"axis": config.axis, "unit": "m" if config.axis == "lateral" else "rad",
+              "samples_per_magnitude": config.samples, "rel_tol": config.rel_tol, "sensors": list(config.sensors),
+              "baseline": baseline, "rows": rows}  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sensitivity.json").write_text(json.dumps(result, indent=2))
+    (out / "sensitivity.md").write_text(SensitivityMarkdown(result) + "\n")
+    return result
+
+
+def SensitivityMetrics(result: dict) -> dict:
+    """The study's scalars (a sweep's columns): ``envelope_<sensor>_<parameter>_x<factor>`` [m or rad]."""
+    return {f"envelope_{s}_{r['parameter']}_x{r['factor']:g}": r[s]["envelope"]
+            for r in result["rows"] for s in result["sensors"]}  # fmt: skip
 
 
 def SensitivityMarkdown(result: dict) -> str:
@@ -145,3 +212,21 @@ def SensitivityMarkdown(result: dict) -> str:
     lines += ["", f"Paper (Gattringer et al. 2021 §7.2): ±{pos:.2f} {unit} position only, ±{adm:.2f} {unit} with "
                   "admittance."]  # fmt: skip
     return "\n".join(lines)
+
+
+def _run(config: SensitivityStudyConfig) -> dict:
+    with tempfile.TemporaryDirectory(prefix="basesense-sensitivity-") as folder:
+        return SensitivityMetrics(InsertionSensitivity(config, folder))
+
+
+def _report(config: SensitivityStudyConfig, out) -> dict:
+    result = InsertionSensitivity(config, out, progress=True)
+    return {**SensitivityMetrics(result), "sensitivity": result}
+
+
+SPEC = ScenarioSpec(
+    name="insertion_sensitivity", description="the insertion envelope's sensitivity to the estimated figures",
+    config_type=SensitivityStudyConfig, run=_run, operating_point=None, units={},
+    metrics=tuple(f"envelope_{s}_{p}_x{f:g}" for p in PARAMETERS for f in FACTORS for s in ("none", "load_cells")),
+    seed_fields=("seed",), report=_report, study=True,
+)  # fmt: skip

@@ -1,0 +1,1 @@
+"""Shipped YAML configs of registered scenarios and studies (``basesense run NAME --config PRESET``)."""

@@ -1,0 +1,99 @@
+"""Every study is registered beside the scenarios and reached by ``basesense run`` and ``sweep`` from its YAML;
+the shipped presets load; a config error carries its field as data, and the study commands report it under the
+option that set it."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from basesense.diagrams.analysis.registry import BUILTIN_STUDIES, GetScenario, ScenarioNames
+from basesense.diagrams.cli import PresetNames, main
+from basesense.diagrams.scenarios.titan2_tracking import RECORDED_RULE_GAINS, RunTitan2Tracking, Titan2TrackingScenario
+from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig
+from basesense.plants.validation import ConfigError, check_scalar, field_prefix
+
+
+def test_studies_are_registered_and_listed_apart_from_the_scenarios(capsys):
+    assert main(["scenarios"]) == 0
+    text = capsys.readouterr().out
+    scenarios, studies = text.split("studies (")
+    for name in BUILTIN_STUDIES:
+        assert GetScenario(name).study and name in studies and name not in scenarios
+    for name in ("tracking", "titan2_tracking", "static"):
+        assert not GetScenario(name).study and name in scenarios
+    assert set(BUILTIN_STUDIES) <= set(ScenarioNames())
+    assert all(p in text for p in PresetNames())
+
+
+@pytest.mark.parametrize("preset", ["titan2_table2", "titan2_table3", "icub_fig8"])
+def test_every_preset_loads_and_validates_for_its_study(tmp_path, preset):
+    """A preset names its command in its first comment; its config loads and validates for that study."""
+    from basesense.diagrams.analysis.configs import LoadConfig
+    from basesense.diagrams.cli import ConfigFile
+
+    path = ConfigFile(preset)
+    study = next(w for w in path.read_text().split() if w in BUILTIN_STUDIES)
+    LoadConfig(GetScenario(study).config_type, filename=path).validate()
+
+
+def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
+    """``basesense run titan2_tables --config titan2_table3`` runs the Table 3 task at the preset's gains: the same
+    errors as the scenario run directly with those gains (not the rule's search, which would take minutes)."""
+    out = tmp_path / "t3"
+    assert main(["run", "titan2_tables", "--config", "titan2_table3", "--set", "controllers=[bsc]",
+                 "--set", "scenario.duration=1.0", "--out", str(out)]) == 0  # fmt: skip
+    import json
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    g = RECORDED_RULE_GAINS["small_triangle"]
+    direct = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=1.0,
+                                                      kp=g["kp"], bsc_ki=g["bsc_ki"]))  # fmt: skip
+    assert metrics["rms_small_triangle_bsc"] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)
+    assert (out / "report.md").read_text().count("small_triangle | bsc") == 1
+    assert (out / "small_triangle_tracking_joint3.png").is_file()
+
+
+def test_sweep_reaches_a_titan2_gain(tmp_path):
+    """``basesense sweep titan2_tracking`` over BSC's K_I: each point runs with its gain (the errors differ)."""
+    out = tmp_path / "sw"
+    assert main(["sweep", "titan2_tracking", "--grid", "bsc_ki=500,2660.3", "--set", "task=small_triangle",
+                 "--set", "kp=30642.6", "--set", "duration=1.0", "--workers", "1", "--no-progress",
+                 "--out", str(out)]) == 0  # fmt: skip
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    rms = [float(r["rms_error"]) for r in rows]
+    assert np.all(np.isfinite(rms)) and rms[0] != rms[1]
+
+
+def test_a_config_error_carries_its_field_through_nesting():
+    with pytest.raises(ConfigError) as e:
+        with field_prefix("station."), field_prefix("tool."):
+            check_scalar("mass", -1.0, nonnegative=True)
+    assert e.value.field == "station.tool.mass" and e.value.reason == "must be >= 0, got -1.0"
+    with pytest.raises(ConfigError) as e:
+        EnvelopeStudyConfig(overrides=["no_such_field=1"]).validate()
+    assert e.value.field == "overrides" and "no_such_field" in e.value.reason
+
+
+def _refused(capsys, argv, *expected):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    for text in expected:
+        assert text in err, err
+
+
+def test_study_options_config_and_set_are_read_and_refused_by_name(capsys, tmp_path):
+    """The study commands read every option they offer: ``--config`` and ``--set`` of insert-sensitivity,
+    ``--config`` of insert-envelope (their values refused under their own names, nothing written)."""
+    out = tmp_path / "o"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("samples: 0\n")
+    _refused(capsys, ["insert-sensitivity", "--set", "samples=0", "--out", str(out)], "--samples")
+    _refused(capsys, ["insert-sensitivity", "--config", str(bad), "--out", str(out)], "--samples")
+    _refused(capsys, ["insert-envelope", "--config", str(bad), "--out", str(out)], "--samples")
+    _refused(capsys, ["insert-envelope", "--set", "no_such_field=1", "--out", str(out)], "--set", "no_such_field")
+    _refused(capsys, ["insert-envelope", "--chain", "paper", "--cycle", "tool_change", "--out", str(out)], "--chain")
+    assert not out.exists()
