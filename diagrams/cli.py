@@ -286,7 +286,8 @@ def _run_sweep(args) -> int:
         if args.workers is not None and args.workers < 1:
             raise ConfigError(f"--workers: {args.workers} must be at least 1")
         spec = SweepSpec(scenario=args.scenario, grid=grid, random=ranges, samples=args.random or 0,
-                         seed=args.seed, base=DumpConfig(base), linearize=args.linearize)  # fmt: skip
+                         seed=args.seed, base=DumpConfig(base), linearize=args.linearize,
+                         common_seed=args.common_seed)  # fmt: skip
         result = RunSweep(spec, args.out, executor=args.executor, workers=args.workers,
                           scheduler=args.scheduler, resume=args.resume, progress=not args.no_progress)  # fmt: skip
     except ConfigError as e:
@@ -782,7 +783,7 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--out", required=True)
     st.set_defaults(func=_run_static)
     lin = sub.add_parser("linearize", help="linearize a scenario's loop at an operating point (.npz, .mat, plots)")
-    lin.add_argument("scenario", help="registered scenario (hold, single_joint) or module:SPEC")
+    lin.add_argument("scenario", help="registered scenario (basesense scenarios lists them) or module:SPEC")
     lin.add_argument("--at", action="append", metavar="KEY=VALUE", help="config field defining the operating point")
     lin.add_argument("--inputs", nargs="*", help="input channels: port, port[i] or port[i:j]")
     lin.add_argument("--outputs", nargs="*", help="output channels: port, port[i] or port[i:j]")
@@ -791,11 +792,13 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--out", required=True)
     lin.set_defaults(func=_run_linearize)
     sw = sub.add_parser("sweep", help="run a scenario over a grid or a random sample; results.csv streamed")
-    sw.add_argument("scenario", help="registered scenario (hold, single_joint) or module:SPEC")
+    sw.add_argument("scenario", help="registered scenario or study (basesense scenarios lists them) or module:SPEC")
     sw.add_argument("--grid", action="append", metavar="KEY=START:STOP:N", help="or KEY=v1,v2,...")
     sw.add_argument("--random", type=int, metavar="N", help="N random points (with --range)")
     sw.add_argument("--range", action="append", metavar="KEY=LOW:HIGH", help="uniform range for --random")
     sw.add_argument("--seed", type=int, default=0)
+    sw.add_argument("--common-seed", action="store_true",
+                    help="every point runs with --seed itself (common random numbers, for comparing gains)")
     sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every point")
     sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     sw.add_argument("--executor", default="local", choices=["local", "dask"])

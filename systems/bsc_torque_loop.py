@@ -13,6 +13,9 @@ stays 0: a pass-through of f·τ_d, no dormant integrator). Because τ̂ is the 
 to its link, the integral winds up through a friction torque the motor must overcome:
 that is the friction cancellation. Units: torques joint side [N·m], K_I [1/s].
 
+K_I is a numeric parameter of the Context (the constructor's value is its default; ``SetKi``), so a gain
+search builds the loop once and sets each K_I in a fresh Context.
+
 Anti-windup: when ``torque_limit`` (joint side, per joint) is given, the integral is held
 so that the command never asks for more than the limit (conditional integration by
 clamping); ``saturated`` reads 1 where that clamp is active.
@@ -35,7 +38,7 @@ Example:
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 
@@ -68,6 +71,7 @@ def BSCTorqueLoop_(T):
             if self._limit is not None and (self._limit.size != n or np.any(~(self._limit > 0))):
                 raise ValueError(f"BSCTorqueLoop: torque_limit needs one entry > 0 per joint ({n})")
             self._n = n
+            self._ki_param = self.DeclareNumericParameter(BasicVector_[T](self._ki))
             self._desired = self.DeclareVectorInputPort("desired_torque", n)
             self._estimated = self.DeclareVectorInputPort("estimated_torque", n)
             self._command_index = self.DeclareDiscreteState(n)
@@ -80,11 +84,23 @@ def BSCTorqueLoop_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._ki, other._G, other._period, other._ff, other._limit, converter)
 
+        def SetKi(self, context, ki) -> None:
+            """Sets K_I [1/s] (n, finite, >= 0) in this system's ``context``. Raises ValueError."""
+            x = np.asarray(ki, dtype=float).ravel()
+            if x.size != self._n or not np.all(np.isfinite(x) & (x >= 0)):
+                raise ValueError(f"BSCTorqueLoop: ki needs {self._n} finite entries >= 0, got {x.tolist()}")
+            context.get_mutable_numeric_parameter(self._ki_param).SetFromVector(x)
+
+        def Ki(self, context) -> np.ndarray:
+            """K_I [1/s] in this system's ``context``."""
+            return context.get_numeric_parameter(self._ki_param).CopyToVector()
+
         def _update(self, context, discrete_state) -> None:
             tau_d = self._desired.Eval(context)
-            z = context.get_discrete_state(self._integral_index).CopyToVector() + self._period * self._ki * (
+            ki = context.get_numeric_parameter(self._ki_param).CopyToVector()
+            z = context.get_discrete_state(self._integral_index).CopyToVector() + self._period * ki * (
                 tau_d - self._estimated.Eval(context))
-            z = np.array([zi if k > 0 else 0.0 * zi for zi, k in zip(z, self._ki, strict=True)])
+            z = np.array([zi if k > 0 else 0.0 * zi for zi, k in zip(z, ki, strict=True)])
             base = self._ff * tau_d
             saturated = np.zeros(self._n)
             if self._limit is not None:

@@ -12,7 +12,11 @@ keeps its integral at 0 (no dormant integrator). Sampled, the integral is a runn
 updated before the command is formed, I[k+1] = I[k] + h e[k]; anti-windup (sampled form)
 clamps the integral term Ki·I to ±``integral_limit`` [N·m] (joint side) per joint.
 ``period = 0`` gives the continuous-time law (direct feedthrough, no state; a PID then
-integrates in continuous state) for continuous-time analysis builds. Written as a
+integrates in continuous state) for continuous-time analysis builds.
+
+The gains Kp, Kd and (with ``ki``) Ki are numeric parameters of the Context (the constructor's values are
+their defaults): a gain search or a sweep builds the loop once and sets each point's gains in a fresh
+Context with ``SetGains``, as Drake's own systems keep their parameters. Written as a
 TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 ``SampledJointPdController`` is the sampled PD without integral in Drake primitives (no Python
 per tick), what the loops use when they have no integral action.
@@ -27,7 +31,7 @@ Example:
 """
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.framework import BasicVector_, Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import LinearSystem, Multiplexer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -72,6 +76,10 @@ def JointPdController_(T):
             self._period = float(period)
             if not self._period >= 0:
                 raise ValueError(f"JointPdController: period must be >= 0, got {period}")
+            self._kp_param = self.DeclareNumericParameter(BasicVector_[T](self._kp))
+            self._kd_param = self.DeclareNumericParameter(BasicVector_[T](self._kd))
+            if self._ki is not None:
+                self._ki_param = self.DeclareNumericParameter(BasicVector_[T](self._ki))
             self._state_in = self.DeclareVectorInputPort("joint_state", 2 * n)
             self._desired_in = self.DeclareVectorInputPort("desired_state", 2 * n)
             self._ff_in = self.DeclareVectorInputPort("feedforward_torque", n)
@@ -96,16 +104,40 @@ def JointPdController_(T):
             xd = self._desired_in.Eval(context)
             return xd[:n] - x[:n], xd[n:] - x[n:]
 
-        def _clamp(self, integral):
-            bound = self._limit / np.where(self._ki > 0, self._ki, 1.0)
+        def SetGains(self, context, *, kp=None, kd=None, ki=None) -> None:
+            """Sets the gains in this system's ``context`` (n each, >= 0; None keeps one): Kp [N·m/rad], Kd
+            [N·m·s/rad], Ki [N·m/(rad·s)] (only when built with ``ki``). Raises ValueError naming the gain."""
+            for name, values, index in (("kp", kp, self._kp_param), ("kd", kd, self._kd_param),
+                                        ("ki", ki, getattr(self, "_ki_param", None))):  # fmt: skip
+                if values is None:
+                    continue
+                if index is None:
+                    raise ValueError("JointPdController: ki is set only on a controller built with ki (a PID)")
+                x = np.asarray(values, dtype=float).ravel()
+                if x.size != self._n or not np.all(np.isfinite(x) & (x >= 0)):
+                    raise ValueError(f"JointPdController: {name} needs {self._n} finite entries >= 0, got {x.tolist()}")
+                context.get_mutable_numeric_parameter(index).SetFromVector(x)
+
+        def Gains(self, context) -> dict:
+            """{"kp", "kd"[, "ki"]}: the gains in this system's ``context`` (units as ``SetGains``)."""
+            out = {"kp": context.get_numeric_parameter(self._kp_param).CopyToVector(),
+                   "kd": context.get_numeric_parameter(self._kd_param).CopyToVector()}  # fmt: skip
+            if self._ki is not None:
+                out["ki"] = context.get_numeric_parameter(self._ki_param).CopyToVector()
+            return out
+
+        def _clamp(self, integral, ki):
+            bound = self._limit / np.where(ki > 0, ki, 1.0)
             return np.array([min(max(i, -b), b) if k > 0 else 0.0 * i
-                             for i, b, k in zip(integral, bound, self._ki, strict=True)])  # fmt: skip
+                             for i, b, k in zip(integral, bound, ki, strict=True)])  # fmt: skip
 
         def _command(self, context, integral=None):
             e, de = self._error(context)
-            tau = self._kp * e + self._kd * de
+            kp = context.get_numeric_parameter(self._kp_param).CopyToVector()
+            kd = context.get_numeric_parameter(self._kd_param).CopyToVector()
+            tau = kp * e + kd * de
             if integral is not None:
-                tau = tau + self._ki * integral
+                tau = tau + context.get_numeric_parameter(self._ki_param).CopyToVector() * integral
             if self._ff_in.HasValue(context):
                 tau = tau + self._ff_in.Eval(context)
             return tau / self._G
@@ -115,7 +147,8 @@ def JointPdController_(T):
             if self._ki is not None:
                 e, _ = self._error(context)
                 previous = context.get_discrete_state(self._integral_index).CopyToVector()
-                integral = self._clamp(previous + self._period * e)
+                ki = context.get_numeric_parameter(self._ki_param).CopyToVector()
+                integral = self._clamp(previous + self._period * e, ki)
                 discrete_state.get_mutable_vector(self._integral_index).SetFromVector(integral)
             discrete_state.get_mutable_vector(0).SetFromVector(self._command(context, integral))
 

@@ -78,6 +78,9 @@ class SweepSpec:
         base: YAML of the config every point starts from, on the scenario's defaults (the minimal
             diff ``configs.DumpConfig(config)``; empty: the defaults).
         linearize: Also record the sampled linearization's verdict per point.
+        common_seed: Every point takes ``seed`` itself (common random numbers: the points differ only in the
+            swept fields, the usual choice when comparing gains, and a scenario can reuse one build for all of
+            them); False (the default): each point its own seed drawn from ``seed`` and its id.
     """
 
     scenario: str
@@ -88,6 +91,11 @@ class SweepSpec:
     seed: int = 0
     base: str = ""
     linearize: bool = False
+    common_seed: bool = False
+
+    def point_seed(self, point_id: int) -> int:
+        """The seed point ``point_id`` runs with (``common_seed``: ``seed``; else ``PointSeed``)."""
+        return int(self.seed) if self.common_seed else PointSeed(self.seed, point_id)
 
     def validate(self) -> None:
         """Raises ConfigError naming what is wrong (and checks every point's config)."""
@@ -463,7 +471,7 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         bar.update(1)
 
     def submit(pid):
-        seed = PointSeed(spec.seed, pid)
+        seed = spec.point_seed(pid)
         try:
             fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
         except BrokenProcessPool:
@@ -480,13 +488,13 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         if attempts[pid] < 2:
             retries.append(pid)
         else:
-            write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid],
+            write(_format_row(columns, pid, points[pid], spec.point_seed(pid), attempts[pid],
                               {"status": "failed", "message": message}))  # fmt: skip
 
     def rebuild_broken_pool():
         for fut, pid in pending.items():
             if fut.done() and not fut.cancelled() and fut.exception() is None:  # finished before the break
-                write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid], fut.result()))
+                write(_format_row(columns, pid, points[pid], spec.point_seed(pid), attempts[pid], fut.result()))
             else:  # every other future of a broken pool fails; each used an attempt
                 requeue_or_fail(pid, "worker died twice")
         pending.clear()
@@ -511,7 +519,7 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
                     broken = broken or isinstance(e, BrokenProcessPool)
                     requeue_or_fail(pid, f"worker died twice: {type(e).__name__}: {e}")
                     continue
-                write(_format_row(columns, pid, points[pid], PointSeed(spec.seed, pid), attempts[pid], result))
+                write(_format_row(columns, pid, points[pid], spec.point_seed(pid), attempts[pid], result))
             if broken:
                 rebuild_broken_pool()
     except KeyboardInterrupt:

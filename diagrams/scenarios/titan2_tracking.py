@@ -58,7 +58,7 @@ Example:
 
 import copy
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -284,6 +284,7 @@ class Titan2Handles:
     encoder: object
     controller: object
     bsc_loop: object | None
+    valve_null: object
     rest: dict
     kp: np.ndarray
     ki: np.ndarray
@@ -306,9 +307,7 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
     if gains is None:
         gains = Titan2Gains(scenario)
     kp, ki = np.asarray(gains["kp"], float), np.asarray(gains["ki"], float)
-    # The trimmed null of the joints without integral, as a torque-scaled command [N·m] (held joints; a moved
-    # joint's integral starts there instead).
-    bias = np.where(ki > 0, 0.0, rest["null_opening"] * S)
+    bias = NullBias(rest, ki)
     encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h, 10.0))
     b.Connect(sd.GetOutputPort("joint_state"), encoder.get_input_port())
     src = b.AddNamedSystem("reference", TrajectorySource(_reference(scenario), output_derivative_order=1))
@@ -342,8 +341,27 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
         logs["desired_torque"] = LogVectorOutput(ctrl.get_output_port(), b, h)
     diagram = b.Build()
     diagram.set_name(f"titan2_{scenario.task}_{scenario.controller}")
-    return diagram, Titan2Handles(station, hyd, encoder, ctrl, bsc_loop, rest, kp, ki, static_wrench, rest_state,
-                                  logs)  # fmt: skip
+    return diagram, Titan2Handles(station, hyd, encoder, ctrl, bsc_loop, null, rest, kp, ki, static_wrench,
+                                  rest_state, logs)  # fmt: skip
+
+
+def NullBias(rest: dict, ki) -> np.ndarray:
+    """The trimmed valve null of the joints without integral, as a torque-scaled command [N·m] (the held joints; a
+    joint with an integral starts it there instead): u₀ S where ``ki`` is 0, else 0."""
+    return np.where(np.asarray(ki, float) > 0, 0.0, rest["null_opening"] * rest["rated_torque"])
+
+
+def SetTitan2Gains(handles: Titan2Handles, context, gains: dict) -> None:
+    """Sets {"kp", "ki"} per joint (units as ``MakeTitan2Diagram``) in the root ``context``: the controllers' Context
+    parameters and the held joints' valve null that depends on which joints integrate."""
+    kp, ki = np.asarray(gains["kp"], float), np.asarray(gains["ki"], float)
+    handles.controller.SetGains(handles.controller.GetMyMutableContextFromRoot(context), kp=kp)
+    if handles.bsc_loop is not None:
+        handles.bsc_loop.SetKi(handles.bsc_loop.GetMyMutableContextFromRoot(context), ki)
+    else:
+        handles.controller.SetGains(handles.controller.GetMyMutableContextFromRoot(context), ki=ki)
+    null_ctx = handles.valve_null.GetMyMutableContextFromRoot(context)
+    handles.valve_null.get_mutable_source_value(null_ctx).SetFromVector(NullBias(handles.rest, ki))
 
 
 _RESTS: dict = {}
@@ -361,15 +379,17 @@ def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[
     return [x.copy() for x in state], w_static.copy()
 
 
-def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenario, context) -> None:
-    """The settled rest; actuators at the holding pressure; integrals at the null opening (bumpless)."""
+def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenario, context, ki=None) -> None:
+    """The settled rest; actuators at the holding pressure; integrals at the null opening (bumpless) for the
+    integral gains ``ki`` (None: those the diagram was built with)."""
+    ki = handles.ki if ki is None else np.asarray(ki, float)
     loop.StartAtRest(context, handles, scenario)
     rest = handles.rest
     hctx = handles.hydraulics.GetMyMutableContextFromRoot(context)
     hctx.SetDiscreteState(handles.hydraulics.state_index(), np.concatenate([rest["gravity"], np.zeros(6)]))
     S, u0 = rest["rated_torque"], rest["null_opening"]
     # The joints with an integral start it at the null opening (the others have it as their valve_null bias).
-    start = np.where(handles.ki > 0, u0 * S, 0.0)
+    start = np.where(ki > 0, u0 * S, 0.0)
     if handles.bsc_loop is not None:
         loop_ctx = handles.bsc_loop.GetMyMutableContextFromRoot(context)
         loop_ctx.SetDiscreteState(handles.bsc_loop.integral_state_index(), start)
@@ -377,7 +397,7 @@ def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenari
     else:
         ctx = handles.controller.GetMyMutableContextFromRoot(context)
         ctx.SetDiscreteState(0, u0)
-        ctx.SetDiscreteState(1, start / np.where(handles.ki > 0, handles.ki, 1.0))
+        ctx.SetDiscreteState(1, start / np.where(ki > 0, ki, 1.0))
 
 
 def Titan2OperatingPoint(scenario: Titan2TrackingScenario, gains: dict):
@@ -396,8 +416,42 @@ SAP_VELOCITY_OFFSET = 1e-8
 
 
 def LoopSpectralRadius(scenario: Titan2TrackingScenario, gains: dict) -> float:
-    """max|z| of the sampled loop at rest with ``gains`` (central-difference Jacobian)."""
+    """max|z| of the sampled loop at rest with ``gains`` (central-difference Jacobian), built for these gains
+    (``Titan2Loop`` builds once for many)."""
     return loop.SpectralRadius(*Titan2OperatingPoint(scenario, gains), sap_velocity_offset=SAP_VELOCITY_OFFSET)
+
+
+class Titan2Loop:
+    """One controller's loop on one task, built once; each gain point set as Context parameters in a fresh Context
+    (``SetTitan2Gains``): the gain searches' linearizations (``quiet``: the loop at rest, friction, quantization and
+    noise off) or simulations, without a rebuild or a new settle per point.
+
+    Example:
+        >>> s = Titan2TrackingScenario(task="small_triangle", controller="pi")
+        >>> at_rest = Titan2Loop(s, quiet=True)  # doctest: +SKIP
+        >>> at_rest.radius({"kp": ..., "ki": ...})  # doctest: +SKIP
+    """
+
+    def __init__(self, scenario: Titan2TrackingScenario, quiet: bool = False):
+        self.scenario = loop.QuietLoop(scenario) if quiet else copy.deepcopy(scenario)
+        self.diagram, self.handles = MakeTitan2Diagram(self.scenario, _hold_gains_dict(self.scenario))
+
+    def _initialize(self, context, gains: dict) -> None:
+        _initialize(self.diagram, self.handles, self.scenario, context, gains["ki"])
+        SetTitan2Gains(self.handles, context, gains)
+
+    def radius(self, gains: dict) -> float:
+        """max|z| of the sampled loop with ``gains`` (central-difference Jacobian)."""
+        context = self.diagram.CreateDefaultContext()
+        self._initialize(context, gains)
+        return loop.SpectralRadius(self.diagram, context, sap_velocity_offset=SAP_VELOCITY_OFFSET)
+
+    def simulate(self, gains: dict) -> dict:
+        """The run with ``gains`` (``SimulateTitan2``'s logs and checks). Raises DivergenceError."""
+        logs = loop.SimulateLoop(self.diagram, self.handles, self.scenario, lambda c: self._initialize(c, gains),
+                                 self.scenario.task_duration(), 1e9)  # fmt: skip
+        loop.CheckLoopRun(self.scenario, logs)
+        return logs
 
 
 _LIMITS: dict = {}
@@ -410,6 +464,7 @@ def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
         s.pop(k)
     s["station"].pop("friction_scale")
     s["task"] = "circle" if scenario.task == "circle" else "joint3"
+    s["tool_mass"] = scenario.payload_mass()  # the payload task's loop carries the payload (M_33 10.9 -> 24.1 kg·m²)
     s["what"] = what
     if what == "kp":
         s.pop("controller")
@@ -421,6 +476,11 @@ def _hold_gains(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarra
     return kp, np.zeros(6)
 
 
+def _hold_gains_dict(scenario: Titan2TrackingScenario) -> dict:
+    kp, ki = _hold_gains(scenario)
+    return {"kp": kp, "ki": ki}
+
+
 def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np.ndarray:
     """The sampled linear P loop's Kp limit per moved joint [N·m/rad] (0 elsewhere), the moved joints raised together
     at one velocity gain Kp / S (the circle's joints 2 and 3 couple); cached per loop."""
@@ -430,11 +490,12 @@ def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np
         moved = scenario.moved_joints()
         s = copy.deepcopy(scenario)
         s.controller = "pi"
+        at_rest = Titan2Loop(s, quiet=True)
 
         def radius(kv):
             kp, ki = _hold_gains(scenario)
             kp[moved] = kv * S[moved]
-            return LoopSpectralRadius(s, {"kp": kp, "ki": ki})
+            return at_rest.radius({"kp": kp, "ki": ki})
 
         limits = np.zeros(6)
         name = f"kp (joints {[j + 1 for j in moved]}, as Kp/S [1/s])"
@@ -454,12 +515,13 @@ def LinearGainLimits(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) ->
     if key_ki not in _LIMITS:
         moved = scenario.moved_joints()
         unit = kp_rule if scenario.controller == "pi" else np.ones(6)
+        at_rest = Titan2Loop(scenario, quiet=True)
 
         def radius(x):
             kp, ki = _hold_gains(scenario)
             kp[moved] = kp_rule[moved]
             ki[moved] = x * unit[moved]
-            return LoopSpectralRadius(scenario, {"kp": kp, "ki": ki})
+            return at_rest.radius({"kp": kp, "ki": ki})
 
         lo, hi = (1e-2, 1e3) if scenario.controller == "pi" else (1.0, 1e5)
         name = f"{'ki (as Ki/Kp [1/s])' if scenario.controller == 'pi' else 'bsc_ki [1/s]'} (joints {moved})"
@@ -488,14 +550,21 @@ def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ON
     return float(0.5 * (z.max() - z.min()))
 
 
-def Oscillates(scenario: Titan2TrackingScenario, gains: dict) -> tuple[bool, float]:
-    """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
-    noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
-    counts; oscillating past one. A diverging run oscillates (amplitude inf)."""
+def OnsetLoop(scenario: Titan2TrackingScenario) -> Titan2Loop:
+    """The loop ``Oscillates`` simulates, built once: ONSET_DURATION of the task, no kick."""
     s = copy.deepcopy(scenario)
     s.duration, s.reference, s.kick = ONSET_DURATION, "task", 0.0
+    return Titan2Loop(s)
+
+
+def Oscillates(scenario: Titan2TrackingScenario, gains: dict,
+               onset_loop: Titan2Loop | None = None) -> tuple[bool, float]:  # fmt: skip
+    """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
+    noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
+    counts; oscillating past one. A diverging run oscillates (amplitude inf). ``onset_loop``: the scenario's
+    ``OnsetLoop``, when a search has built it."""
     try:
-        logs, _ = SimulateTitan2(s, gains)
+        logs = (onset_loop or OnsetLoop(scenario)).simulate(gains)
     except DivergenceError:
         return True, float("inf")
     t, x = logs["joint_state"]
@@ -541,11 +610,12 @@ def _kp_limit(scenario: Titan2TrackingScenario) -> np.ndarray:
         moved = scenario.moved_joints()
         s = copy.deepcopy(scenario)
         s.controller = "pi"
+        onset_loop = OnsetLoop(s)
 
         def oscillates(f):
             kp, ki = _hold_gains(scenario)
             kp[moved] = f * linear[moved]
-            return Oscillates(s, {"kp": kp, "ki": ki})[0]
+            return Oscillates(s, {"kp": kp, "ki": ki}, onset_loop)[0]
 
         _ONSETS[key] = _onset(oscillates, 0.05, 1.0, f"kp (joints {[j + 1 for j in moved]})") * linear
     return _ONSETS[key].copy()
@@ -572,11 +642,12 @@ def GainLimits(scenario: Titan2TrackingScenario) -> dict:
     key = _onset_key(scenario, "ki") + json.dumps(kp_rule.tolist())
     if key not in _ONSETS:
         moved = scenario.moved_joints()
+        onset_loop = OnsetLoop(scenario)
 
         def oscillates(f):
             g_kp, g_ki = _hold_gains(scenario)
             g_kp[moved], g_ki[moved] = kp_rule[moved], f * linear["ki"][moved]
-            return Oscillates(scenario, {"kp": g_kp, "ki": g_ki})[0]
+            return Oscillates(scenario, {"kp": g_kp, "ki": g_ki}, onset_loop)[0]
 
         name = f"{'ki' if scenario.controller == 'pi' else 'bsc_ki'} (joints {[j + 1 for j in moved]})"
         _ONSETS[key] = _onset(oscillates, 1e-3, 1.0, name) * linear["ki"]
@@ -614,13 +685,33 @@ def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) 
         DivergenceError: a state leaves its range, |q - q_d| of a moved joint exceeds ``divergence_limit``,
             or (``reference: hold``) the kicked motion grows.
     """
-    diagram, handles = MakeTitan2Diagram(scenario, gains)
-    def initialize(context):
-        _initialize(diagram, handles, scenario, context)
+    scenario.validate()
+    gains = Titan2Gains(scenario) if gains is None else gains
+    built = BuiltTitan2(scenario)
+    logs = built.simulate(gains)
+    return logs, replace(built.handles, kp=np.asarray(gains["kp"], float), ki=np.asarray(gains["ki"], float))
 
-    logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.task_duration(), 1e9)  # fmt: skip
-    loop.CheckLoopRun(scenario, logs)
-    return logs, handles
+
+#: The scenario's gain fields (Context parameters of its controllers): a run that differs from a built one only in
+#: these reuses that build (``BuiltTitan2``).
+GAIN_FIELDS = ("kp", "ki", "bsc_ki")
+#: Builds kept per process.
+BUILDS_KEPT = 2
+_BUILT: dict = {}
+
+
+def BuiltTitan2(scenario: Titan2TrackingScenario) -> Titan2Loop:
+    """The scenario's loop, built once per process for every scenario that differs from it only in ``GAIN_FIELDS``
+    (the last BUILDS_KEPT kept): a gain sweep's points reuse it, each with its gains in a fresh Context."""
+    fields = asdict(scenario)
+    for name in GAIN_FIELDS:
+        fields.pop(name)
+    key = json.dumps(fields, sort_keys=True, default=str)
+    if key not in _BUILT:
+        while len(_BUILT) >= BUILDS_KEPT:
+            _BUILT.pop(next(iter(_BUILT)))
+        _BUILT[key] = Titan2Loop(scenario)
+    return _BUILT[key]
 
 
 def ZeroErrorTimes(t: np.ndarray, error: np.ndarray, reversals: np.ndarray, end: float, band: float) -> list[float]:

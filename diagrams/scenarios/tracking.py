@@ -50,7 +50,7 @@ Example:
 
 import copy
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -344,8 +344,43 @@ def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = N
 
 
 def LoopSpectralRadius(scenario: TrackingScenario, ki: np.ndarray) -> float:
-    """max|z| of the sampled loop at rest with integral gains ``ki`` (central-difference Jacobian)."""
+    """max|z| of the sampled loop at rest with integral gains ``ki`` (central-difference Jacobian), built for these
+    gains (``LoopAtRest`` builds once for many)."""
     return loop.SpectralRadius(*TrackingOperatingPoint(scenario, ki))
+
+
+def SetIntegralGains(handles: TrackingHandles, context, ki) -> None:
+    """Sets the loop's integral gains per joint (PID [N·m/(rad·s)], BSC [1/s]) in the root ``context``: the
+    Context parameters of the PID controller or of the BSC torque loop."""
+    if handles.bsc_loop is not None:
+        handles.bsc_loop.SetKi(handles.bsc_loop.GetMyMutableContextFromRoot(context), ki)
+    else:
+        handles.controller.SetGains(handles.controller.GetMyMutableContextFromRoot(context), ki=ki)
+
+
+class LoopAtRest:
+    """The sampled loop at rest (``TrackingOperatingPoint``) of one controller, built once: its spectral radius at
+    any integral gains, set as Context parameters in a fresh Context (no rebuild, no new settle).
+
+    Example:
+        >>> loop_at_rest = LoopAtRest(TrackingScenario(), "bsc")  # doctest: +SKIP
+        >>> loop_at_rest.radius([200.0, 0, 0, 0, 0, 0]) < 1.0  # doctest: +SKIP
+        True
+    """
+
+    def __init__(self, scenario: TrackingScenario, controller: str):
+        check_choice("controller", controller, ("pid", "bsc"))
+        s = copy.deepcopy(scenario)
+        s.controller = controller
+        self.scenario = loop.QuietLoop(s)
+        self.diagram, self.handles = MakeTrackingDiagram(self.scenario, np.zeros(6))
+
+    def radius(self, ki) -> float:
+        """max|z| with integral gains ``ki`` per joint (PID [N·m/(rad·s)], BSC [1/s])."""
+        context = self.diagram.CreateDefaultContext()
+        _initialize(self.diagram, self.handles, self.scenario, context)
+        SetIntegralGains(self.handles, context, ki)
+        return loop.SpectralRadius(self.diagram, context)
 
 
 #: Computed limits, per (loop, controller): a bisection costs ~10-20 linearizations.
@@ -369,8 +404,8 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
 
     Each moved joint is bisected alone (the others without integral), as the papers tune each
     joint's controller. PID: as a factor of the joint's Routh limit Kp·Kd/J; BSC: K_I [1/s].
-    Bisection on the spectral radius of ``LinearizeSampled`` (``diagrams/analysis/stability.py``);
-    cached per loop.
+    Bisection on the spectral radius of ``LinearizeSampled`` (``diagrams/analysis/stability.py``) of one build of
+    the loop (``LoopAtRest``: each gain a Context parameter); cached per loop.
     """
     check_choice("controller", controller, ("pid", "bsc"))
     if scenario.task == "torque":  # joint 1 has no position loop there: its gain is the triangle loop's
@@ -385,11 +420,12 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
         # (1 + e^{bh/J})/(h α), α the link's share of the joint inertia).
         lo, hi = (0.05, 3.0) if controller == "pid" else (10.0, 8.0 / s.control_period)
         limits = np.zeros(6)
+        at_rest = LoopAtRest(s, controller)
         for j in s.moved_joints():
             def radius(x, j=j):
                 ki = np.zeros(6)
                 ki[j] = x * unit[j]
-                return LoopSpectralRadius(s, ki)
+                return at_rest.radius(ki)
 
             name = f"{'pid_ki_factor' if controller == 'pid' else 'bsc_ki'} (joint {j + 1})"
             limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value
@@ -429,16 +465,68 @@ def BscGain(scenario: TrackingScenario) -> np.ndarray:
     return BSC_RULE * IntegralGainLimit(scenario, "bsc")
 
 
+#: The scenario's gain fields: they set Context parameters of its controllers (Kp, Kd, Ki, K_I), so a run that
+#: differs from a built one only in these reuses that build (``BuiltTracking``).
+GAIN_FIELDS = ("bandwidth_hz", "damping_ratio", "pid_ki_factor", "bsc_ki")
+#: Builds kept per process (a sweep worker runs its points one after another).
+BUILDS_KEPT = 2
+_BUILT: dict = {}
+
+
+def TrackingGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Kp [N·m/rad], Kd [N·m·s/rad], Ki (PID [N·m/(rad·s)], BSC [1/s])) per joint, by the scenario's rules; the
+    torque task's joint 1 without position gains (it follows the desired torque alone)."""
+    kp, kd, J = PdGains(scenario)
+    if scenario.task == "torque":
+        kp[0] = kd[0] = 0.0
+    return kp, kd, _integral_gains(scenario, kp, kd, J)
+
+
+def BuiltTracking(scenario: TrackingScenario) -> tuple:
+    """(diagram, handles) of the scenario, built once per process for every scenario that differs from it only in
+    ``GAIN_FIELDS`` (the last BUILDS_KEPT kept): a gain sweep's or search's points reuse it, each setting its gains
+    in a fresh Context (``SetTrackingGains``)."""
+    fields = asdict(scenario)
+    for name in GAIN_FIELDS:
+        fields.pop(name)
+    key = json.dumps(fields, sort_keys=True, default=str)
+    if key not in _BUILT:
+        while len(_BUILT) >= BUILDS_KEPT:
+            _BUILT.pop(next(iter(_BUILT)))
+        _BUILT[key] = MakeTrackingDiagram(scenario)
+    return _BUILT[key]
+
+
+def SetTrackingGains(handles: TrackingHandles, context) -> None:
+    """Sets ``handles``' Kp, Kd and Ki in the root ``context`` (the Context parameters of its controllers)."""
+    ctrl = handles.controller
+    ctrl_ctx = ctrl.GetMyMutableContextFromRoot(context)
+    ctrl.SetGains(ctrl_ctx, kp=handles.kp, kd=handles.kd)
+    if handles.bsc_loop is not None or "ki" in ctrl.Gains(ctrl_ctx):
+        SetIntegralGains(handles, context, handles.ki)
+
+
 def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -> tuple[dict, TrackingHandles]:
     """Runs the scenario; returns (logs: name -> (times [s], data), handles).
+
+    With ``ki`` None the run reuses the process's build of the scenario (``BuiltTracking``) with its own gains set
+    in a fresh Context; ``ki`` (per joint: PID [N·m/(rad·s)], BSC [1/s]) builds the loop for those integral gains.
 
     Raises:
         DivergenceError: a state leaves its range, or |q - q_d| of a moved joint exceeds
             ``divergence_limit``, naming the signal and the time.
     """
-    diagram, handles = MakeTrackingDiagram(scenario, ki)
+    if ki is None:
+        scenario.validate()
+        diagram, built = BuiltTracking(scenario)
+        kp, kd, gains_ki = TrackingGains(scenario)
+        handles = replace(built, kp=kp, kd=kd, ki=gains_ki)
+    else:
+        diagram, handles = MakeTrackingDiagram(scenario, ki)
+
     def initialize(context):
         _initialize(diagram, handles, scenario, context)
+        SetTrackingGains(handles, context)
 
     logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.duration, 1e6)  # fmt: skip
     if scenario.task == "torque" and scenario.reference == "task":
