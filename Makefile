@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_tracking --out out/bench_tracking.json
 	$(PY) -m tests.benchmarks.bench_speed --out out/bench_speed.json
 	$(PY) -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json
+	$(PY) -m tests.benchmarks.bench_context_gains --out out/bench_context_gains.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests
