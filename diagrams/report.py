@@ -309,7 +309,7 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     ]
     if short:
         return summary, lines
-    # The gain rules on the structure (issue 18 item 3): the limits above are the sampling's (the unstable pole
+    # The gain rules on the structure: the limits above are the sampling's (the unstable pole
     # at 150 Hz, the same on a 100x stiffer base); the papers raised K_I to the onset of structural oscillation.
     rigid_pole = LimitPole(scenario, "bsc")
     elastic = copy.deepcopy(scenario)

@@ -3,7 +3,7 @@
 Per joint i: τ_joint = G_i · τ_motor, with the motor torque clamped at the joint effort
 limit divided by |G_i| (Drake would clamp silently; here the clamp is explicit and
 flagged). The measured motor torque is the applied motor torque plus white noise of
-standard deviation ``motor_torque_noise`` (the calibration of issue 4 uses it, as
+standard deviation ``motor_torque_noise`` (the base sensor's calibration, Gattringer §4, uses it, as
 Gattringer et al. 2021 eq. (15) uses the joint-2 motor torque), sampled and held at the
 drive period with a seeded generator: the same seed gives the same numbers.
 

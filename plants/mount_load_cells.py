@@ -12,7 +12,7 @@ k_v. An S-beam measures along its axis through two bending flexures; across it t
 flexures bend sideways and its rod ends or mounting bolts add their own give, so a side load
 meets a stiffness a few to a few tens of times below the axial one; no datasheet gives it. It
 sets the base's lateral modes (9-12 Hz with the TX90L) and ~1 µm/N of the TCP's lateral
-compliance; the insertion envelope's sensitivity to x0.3 and x3 is issue 17's table]. Three
+compliance; the insertion envelope's sensitivity to x0.3 and x3 is `basesense insert-sensitivity`'s table]. Three
 identical cells make the plate's stiffness diagonal at their centroid (the elastic centre
 Co, at cell depth): k_x = k_y = 3 k_t, k_z = 3 k_v, k_rx = k_v Σ y_i², k_ry = k_v Σ x_i²,
 k_rz = k_t Σ (x_i² + y_i²), coordinates relative to Co (exact for small deflection).

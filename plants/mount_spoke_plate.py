@@ -20,7 +20,7 @@ Co (the four-fold symmetry cancels every coupling; ``stiffness()`` checks it).
 
 Gauges: two per spoke (top and bottom face, on the spoke's centre line, at distance
 ``gauge_distance`` from the hub along it, the narrowing where bending strain peaks); the
-pair forms one half bridge in issue 4. Surface strain is ε = ε_axial ∓ (t/2) w''(s), from
+pair forms one half bridge in the calibration (Gattringer §4). Surface strain is ε = ε_axial ∓ (t/2) w''(s), from
 the Hermite shape functions of the element (exact within beam theory for end loads).
 
 Example:

@@ -9,7 +9,7 @@ Exported input ports (by name):
     speed_reference: The drives' speed references θ̇_ref, joint units [rad/s] (actuation "servo"; from
         ``plants/servo.py``'s ``ServoPositionLoop``).
     torque_feedforward: The drives' torque feedforward τ_ff, joint side [N·m] (actuation "servo").
-    desired_state: [q_d (6) rad, v_d (6) rad/s] for Drake's built-in joint PD
+    desired_position, desired_velocity: q_d (6) [rad] and v_d (6) [rad/s] for Drake's built-in joint PD
         (actuation "builtin_pd").
     applied_spatial_force: Optional external wrenches on bodies (Drake's abstract
         list of ExternallyAppliedSpatialForce), e.g. a known load on the EE.

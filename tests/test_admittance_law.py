@@ -1,4 +1,4 @@
-"""AdmittanceLaw against the closed-form mass-spring-damper (issue 7, item 2)."""
+"""AdmittanceLaw against the closed-form mass-spring-damper."""
 
 import numpy as np
 import pytest

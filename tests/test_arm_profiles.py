@@ -91,7 +91,7 @@ def test_ur10_static_base_wrench_against_pinocchio(q):
     f = np.array([0.0, 0.0, -mass * 9.81])
     expected = np.concatenate([np.cross(com, f), f])
     measured = np.array(metrics["base_wrench_measured"])
-    # 1e-6 relative: the arm still moves at the readout by ~1e-9 rad/s (the issue's figure, met with margin).
+    # 1e-6 relative: the arm still moves at the readout by ~1e-9 rad/s (the UR10's asked figure, with margin).
     assert np.max(np.abs(measured - expected)) < 1e-6 * np.max(np.abs(expected))
 
 

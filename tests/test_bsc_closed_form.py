@@ -1,4 +1,4 @@
-"""Closed-form stability checks of the baseline and BSC loops on a viscous-only joint (issue 6, item 4).
+"""Closed-form stability checks of the baseline and BSC loops on a viscous-only joint.
 
 The plant is one joint, J q̈ = -b q̇ + u (PUMA joint 1 figures: J = 3.6 kg·m², b = 5.8 N·m·s/rad),
 PD gains for 5 Hz and ζ = 0.5. Checked against the analysis engine's linearizations:

@@ -1,4 +1,4 @@
-"""Every bad input of issue 19's table: exit 2, one line naming the option or field (its full dotted path, plain
+"""Bad command-line inputs, a row per class: exit 2, one line naming the option or field (its full dotted path, plain
 numbers), before any simulation runs and before --out is created. None of these runs a simulation: each is
 refused by a check, so the whole file takes seconds."""
 

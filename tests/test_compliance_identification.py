@@ -1,4 +1,4 @@
-"""Compliance identification from pressing data (Lange et al. eqs. 18, 22; issue 8, item 1)."""
+"""Compliance identification from pressing data (Lange et al. eqs. 18, 22)."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,5 @@
 """Files the library reads back (a sweep's header and results, the tool change's state cache) are refused with a
-message naming the file when corrupt or truncated, never half-loaded (issue 19, item 5)."""
+message naming the file when corrupt or truncated, never half-loaded."""
 
 import pytest
 

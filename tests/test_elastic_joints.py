@@ -1,4 +1,4 @@
-"""Elastic joints (issue 8, item 2): the springs' statics (eqs. 2-5) and the motor-against-link mode."""
+"""Elastic joints (Lange et al. §II): the springs' statics (eqs. 2-5) and the motor-against-link mode."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""A known EE wrench during motion, estimated from base sensors (issue 5 acceptance, short runs)."""
+"""A known EE wrench during motion, estimated from base sensors (short runs)."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""Tool-change insertion, subtask 6 (issue 7, in progress): DLS IK and the closed loop against contact."""
+"""Tool-change insertion, subtask 6: DLS IK and the closed loop against contact."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""What limits the tilt a tool may have in the gripper (issue 17, item 4), as an argument in three insertions.
+"""What limits the tilt a tool may have in the gripper, as an argument in three insertions.
 
 A tool tilted by θ in the gripper and held at its orientation (position control of the tilts) cannot sit flat:
 it rests on its bottom rim. Tilted toward one of the seat's three pads (at 90°, 210°, 330°: the test's -θ about
@@ -7,12 +7,12 @@ spheres'), so the insertion's success, "seated within seat_tolerance", ends at �
 0.87° there; tilted between two pads it rests on both at R cos 60° and the limit doubles (1.74°). The envelopes'
 random directions see both: ±0.84-0.98° (first failures 0.89-1.07°, all toward a pad) for every source. A deeper
 clamp ends it earlier by jamming: x3 depth (30 mm, rim rings 25.75 mm apart) jams at 0.45°, and the tilt
-envelope fell to ±0.43° (issue 17's sensitivity table); the robot's stiffness does not move it with admittance
+envelope fell to ±0.43° (the sensitivity study's table); the robot's stiffness does not move it with admittance
 (x0.3, x3: ±0.98°). Orientation admittance from a sensor that measures the EE moment aligns the tool on its
 seat and goes past it; the paper's ±1° from the base load cells would need the same, but their reduced sensor
 gives no EE moment (only the minimum-norm split, eqs. 25-27) and the eq. 20 model ignores the orientation the
 admittance changes: tilt admittance through that chain failed (D = 200 N·m·s/rad) or diverged (50, 10) in this
-model (issue 17's closing note).
+model.
 """
 
 import numpy as np

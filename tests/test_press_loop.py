@@ -1,4 +1,4 @@
-"""Lange et al.'s stability claims for position-based force control (issue 8, items 1 and 4)."""
+"""Lange et al.'s stability claims for position-based force control (§III)."""
 
 import numpy as np
 import pytest

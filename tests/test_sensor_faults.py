@@ -1,4 +1,4 @@
-"""Sensor faults as a feature (issue 19): a dead, stuck or saturated bridge channel makes the wrench invalid, the
+"""Sensor faults as a feature: a dead, stuck or saturated bridge channel makes the wrench invalid, the
 admittance law stops on it without ever storing a NaN, and an insertion reports the fault with its time and
 channel while the robot stops within the force criterion."""
 

@@ -1,4 +1,4 @@
-"""Every loop's limit: the analysis engine against simulation on both sides (issue 8, item 5)."""
+"""Every loop's limit: the analysis engine against simulation on both sides."""
 
 import numpy as np
 import pytest

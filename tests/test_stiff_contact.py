@@ -1,4 +1,4 @@
-"""The TX90L pressing on a table under position-based force control (issue 8, item 3)."""
+"""The TX90L pressing on a table under position-based force control (Lange et al. §IV)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The arm's pressing loop linearized (issue 8 items 4-5, issue 18 item 1): Ĉ/C's limit with the real position
+"""The arm's pressing loop linearized: Ĉ/C's limit with the real position
 loop and the force law held for its 4 ms period, the analysis engine's verdict against simulation from the
 equilibrium 5 % either side, and which limit holds once the stuck joints leave presliding."""
 

@@ -1,4 +1,4 @@
-"""The nine-subtask tool change (issue 7, item 3): grasp, lift, displace, insert, release, and the cache."""
+"""The nine-subtask tool change (Gattringer et al. §7): grasp, lift, displace, insert, release, and the cache."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Evidence for the contact representation of the tool change (issues 7 and 16).
+"""Evidence for the contact representation of the tool change.
 
 Both models (``contact: point``, the default: the holder as convex boxes and the tool's rims as rings of
 spheres; ``hydroelastic``: a rigid holder mesh and compliant bands) must give forces of the right direction

@@ -1,4 +1,4 @@
-"""Friction-dominated tracking on the PUMA (issue 6): the papers' ordering, robustness, limits confirmed.
+"""Friction-dominated tracking on the PUMA (BSC 2000 §3): the papers' ordering, robustness, limits confirmed.
 
 Short versions (one 10 s triangle period instead of two); ``basesense track`` and ``make bench``
 run the full 20 s tasks.

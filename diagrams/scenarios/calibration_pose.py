@@ -14,8 +14,8 @@ The base starts loaded (``mount_at_rest``): a robot stands deflected on its moun
 measurement. Started undeflected, the mount drops under the arm's weight and its lateral modes
 (8.3 Hz on the plate, 10.3 Hz on the cells, about 3 % damping) still ring in the averaging
 window: at q2 = 0 the window's mean lateral moment was 3.8-4.4 N·m off its settled value on the
-plate, and it was most of the plate's first-run calibration floor (2.7 N·m, 0.5 N·m since; issue 18,
-item 4; ``tests/test_calibration.py``).
+plate, and it was most of the plate's first-run calibration floor (2.7 N·m, 0.5 N·m since;
+``tests/test_calibration.py``).
 
 Registered as the ``calibration_pose`` scenario, so the sweep engine runs the many poses
 of a calibration in parallel, resumably (``diagrams/studies/calibration_run.py``).

@@ -16,7 +16,7 @@ Wrench sources (``sensor``):
   wrench at the TCP; admittance in x, y and the two tilts;
 - ``load_cells``: the three cells' true forces through their bridges (noise, offsets, ADC;
   ``systems/load_cell_bridges.py``), the reconstruction with that sensor's exact calibration
-  (issue 4 shows calibration reaching it to 0.04 N), the arm's own wrench removed by the
+  (the calibration run reaches it to 0.04 N), the arm's own wrench removed by the
   quasi-static model (with the tool) and the result tared at rest before the motion (so the
   model only has to get the change of the arm's wrench over the insertion right, and the
   plate's weight and offsets drop out), then the EE solver's pure force through the tool's tip;
@@ -121,7 +121,7 @@ def _station() -> StationConfig:
 def _holder() -> ToolholderConfig:
     # [EST] The paper gives no dimensions (its Fig. 13 is a drawing). Clearance 0.1 mm radial: a locating fit of a
     # tool changer, below the paper's own position-only envelope (±0.25 mm bounds c from above). A 10 mm deep clamp
-    # keeps a cycle short: the lateral envelope does not move with the depth (x0.3-x3, issue 17's sensitivity
+    # keeps a cycle short: the lateral envelope does not move with the depth (x0.3-x3, the sensitivity study's
     # table) and the tilt's limit is the seat (tests/test_insertion_tilt.py).
     return ToolholderConfig(bore_depth=0.01, tool_length=0.04, band_length=0.004, clearance=1e-4,
                             chamfer_radius=0.002, friction=0.2)  # fmt: skip

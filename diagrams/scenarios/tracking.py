@@ -38,8 +38,9 @@ and ``damping_ratio`` from the model's mass matrix diagonal (rotor inertia inclu
 PID integral gain at 80 % of the smallest unstable value and the BSC integral gain at 75 %
 of the value at which the loop oscillates, both found on the sampled linearization of the
 loop at rest (``IntegralGainLimit``; friction, quantization and noise off, since the limits
-are those of the linear loop). A negative ``pid_ki_factor`` or ``bsc_ki`` means "by the
-rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp·Kd/J.
+are those of the linear loop). ``pid_ki_factor`` or ``bsc_ki`` left None means "by the
+rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp·Kd/J. The gains are
+Context parameters of the controllers: a run that differs from a built one only in its gains reuses it.
 
 Example:
     >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario

@@ -23,7 +23,7 @@ from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.tracking import IntegralGainLimit, TrackingScenario
 from basesense.plants.validation import ConfigError, check_choice
 
-#: Steps of the sweep that confirms a limit: ±2.5 % and ±5 % of it (the issue asks for ≤ 5 %).
+#: Steps of the sweep that confirms a limit: ±2.5 % and ±5 % of it (a limit is confirmed within 5 %).
 CONFIRM_FACTORS = (0.95, 0.975, 1.025, 1.05)
 
 

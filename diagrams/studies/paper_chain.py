@@ -1,4 +1,4 @@
-"""The base sensor's chain as Gattringer et al. 2021 ran it, identified for an insertion (issue 17, item 3).
+"""The base sensor's chain as Gattringer et al. 2021 ran it, identified for an insertion.
 
 The insertion's ``chain: paper`` needs two things identified, as the paper did before its tool-change cycles:
 

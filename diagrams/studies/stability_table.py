@@ -2,7 +2,7 @@
 
 For each loop the limit of its gain is bisected on the spectral radius of ``LinearizeSampled``
 (``diagrams/analysis/stability.py``), then the loop is simulated at ``margin`` inside and outside
-it (5 % by default, the issue's largest step): the row agrees when the inside run converges and
+it (5 % by default): the row agrees when the inside run converges and
 the outside run diverges. Loops:
 
 - Lange's position-based force control (``diagrams/scenarios/press_loop.py``): Ĉ/C behind G(z) = z⁻¹

@@ -1,4 +1,4 @@
-"""Benchmark: every loop's cost against its target (issue 16), each as a ratio to the bare plant.
+"""Benchmark: every loop's cost against its target (README, "Speed"), each as a ratio to the bare plant.
 
 The bare plant is the same arm on the same mount under Drake's built-in joint PD with the C++-only
 ("damper") friction: no Python system at all, timed in the same process for the same simulated time.

@@ -1,4 +1,4 @@
-"""Benchmark: real-time factor of the 20 s triangle with BSC, and the full issue-6 figures.
+"""Benchmark: real-time factor of the 20 s triangle with BSC, and the full tracking figures (BSC 2000 §3).
 
 Runs the ±0.1° triangle (20 s) under PD, PID and BSC with the papers' gain rules, the circle
 and the payload task under PID and BSC, and the torque test; times the BSC triangle (simulated
