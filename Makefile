@@ -35,6 +35,7 @@ bench: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests
+	$(VENV)/bin/ruff format --check plants systems diagrams tests
 
 clean:
 	rm -rf $(VENV) out

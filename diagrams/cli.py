@@ -224,9 +224,11 @@ def _run_static(args) -> int:
     metrics, logs = RunStatic(scenario)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     PlotBaseWrench(logs, metrics, out / "base_wrench.png")
-    print(f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
-          f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
-          f"{metrics.get('mount_lowest_natural_frequency_hz', float('nan')):.1f} Hz -> {out}")  # fmt: skip
+    print(
+        f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
+        f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
+        f"{metrics.get('mount_lowest_natural_frequency_hz', float('nan')):.1f} Hz -> {out}"
+    )
     return 0
 
 
@@ -261,14 +263,21 @@ def _run_linearize(args) -> int:
     lin.to_mat(out / "linearization.mat")
     PlotEigenvalues(lin, out / "eigenvalues.png")
     PlotBode(lin, out / "bode.png")
-    summary = {"description": lin.description(), "stability": lin.stability(),
-               "equilibrium_residual": lin.equilibrium_residual, "operating_point": lin.operating_point,
-               "inputs": [[c.name, c.units] for c in lin.inputs],
-               "outputs": [[c.name, c.units] for c in lin.outputs], "modes": lin.modes_table()}  # fmt: skip
+    summary = {
+        "description": lin.description(),
+        "stability": lin.stability(),
+        "equilibrium_residual": lin.equilibrium_residual,
+        "operating_point": lin.operating_point,
+        "inputs": [[c.name, c.units] for c in lin.inputs],
+        "outputs": [[c.name, c.units] for c in lin.outputs],
+        "modes": lin.modes_table(),
+    }
     (out / "linearization.json").write_text(json.dumps(summary, indent=1))
     st = lin.stability()
-    print(f"linearize {spec.name}: {lin.method}, {lin.A.shape[0]} states, {st['verdict']} "
-          f"(margin {st['margin']:.3g}) -> {out}")  # fmt: skip
+    print(
+        f"linearize {spec.name}: {lin.method}, {lin.A.shape[0]} states, {st['verdict']} "
+        f"(margin {st['margin']:.3g}) -> {out}"
+    )
     return 0
 
 
@@ -285,16 +294,32 @@ def _run_sweep(args) -> int:
             raise ConfigError("--range needs --random N")
         if args.workers is not None and args.workers < 1:
             raise ConfigError(f"--workers: {args.workers} must be at least 1")
-        spec = SweepSpec(scenario=args.scenario, grid=grid, random=ranges, samples=args.random or 0,
-                         seed=args.seed, base=DumpConfig(base), linearize=args.linearize,
-                         common_seed=args.common_seed)  # fmt: skip
-        result = RunSweep(spec, args.out, executor=args.executor, workers=args.workers,
-                          scheduler=args.scheduler, resume=args.resume, progress=not args.no_progress)  # fmt: skip
+        spec = SweepSpec(
+            scenario=args.scenario,
+            grid=grid,
+            random=ranges,
+            samples=args.random or 0,
+            seed=args.seed,
+            base=DumpConfig(base),
+            linearize=args.linearize,
+            common_seed=args.common_seed,
+        )
+        result = RunSweep(
+            spec,
+            args.out,
+            executor=args.executor,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=not args.no_progress,
+        )
     except ConfigError as e:
         raise UsageError(str(e)) from None
     except KeyboardInterrupt:
-        print(f"basesense: interrupted; finished points are in {args.out}/results.csv (--resume continues)",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"basesense: interrupted; finished points are in {args.out}/results.csv (--resume continues)",
+            file=sys.stderr,
+        )
         return 130
     out = _out_dir(args)
     keys = spec.keys()
@@ -304,8 +329,10 @@ def _run_sweep(args) -> int:
         elif len(keys) == 2 and grid:
             PlotSweep2D(result, keys[0], keys[1], metric, out / f"heatmap_{metric}.png")
     s = result.summary
-    print(f"sweep {spec.scenario}: {s['recorded']}/{s['points']} points, ok {s['ok']}, unstable {s['unstable']}, "
-          f"failed {s['failed']} -> {out}")  # fmt: skip
+    print(
+        f"sweep {spec.scenario}: {s['recorded']}/{s['points']} points, ok {s['ok']}, unstable {s['unstable']}, "
+        f"failed {s['failed']} -> {out}"
+    )
     return 0
 
 
@@ -314,22 +341,35 @@ def _run_calibrate(args) -> int:
     out = Path(args.out)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers: {args.workers} must be at least 1")
-    configs = {sensor: _configure(CalibrationRunConfig(sensor=sensor, seed=args.seed, short=args.short,
-                                                       workers=args.workers or 0, noise=not args.no_noise,
-                                                       friction=not args.no_friction), args)
-               for sensor in sensors}  # fmt: skip
+    configs = {
+        sensor: _configure(
+            CalibrationRunConfig(
+                sensor=sensor,
+                seed=args.seed,
+                short=args.short,
+                workers=args.workers or 0,
+                noise=not args.no_noise,
+                friction=not args.no_friction,
+            ),
+            args,
+        )
+        for sensor in sensors
+    }
     reports = {}
     for sensor, cfg in configs.items():
         try:
-            reports[sensor] = RunCalibration(cfg, out / sensor if len(sensors) > 1 else out,
-                                             progress=not args.no_progress)  # fmt: skip
+            reports[sensor] = RunCalibration(
+                cfg, out / sensor if len(sensors) > 1 else out, progress=not args.no_progress
+            )
         except (ConfigError, CalibrationError) as e:
             raise UsageError(str(e)) from None
         v = reports[sensor]["validation"]
         rms, pred = v["rms_error"], v["predicted_rms_from_noise"]
-        print(f"calibrate {sensor}: held-out RMS f_Bz {rms['f_Bz']:.3f} N, M_Bx {rms['M_Bx']:.3f} N·m, "
-              f"M_By {rms['M_By']:.3f} N·m (noise alone predicts {pred['f_Bz']:.3f}, {pred['M_Bx']:.3f}, "
-              f"{pred['M_By']:.3f}); M_x,off {reports[sensor]['M_x_off_Nm']:.2f} N·m")  # fmt: skip
+        print(
+            f"calibrate {sensor}: held-out RMS f_Bz {rms['f_Bz']:.3f} N, M_Bx {rms['M_Bx']:.3f} N·m, "
+            f"M_By {rms['M_By']:.3f} N·m (noise alone predicts {pred['f_Bz']:.3f}, {pred['M_Bx']:.3f}, "
+            f"{pred['M_By']:.3f}); M_x,off {reports[sensor]['M_x_off_Nm']:.2f} N·m"
+        )
     if len(sensors) > 1:
         comparison = {s: reports[s]["validation"] for s in sensors}
         (out / "comparison.json").write_text(json.dumps(comparison, indent=1))
@@ -339,9 +379,14 @@ def _run_calibrate(args) -> int:
 def _run_estimate(args) -> int:
 
     first = "dynamic" if args.compensation == "all" else args.compensation
-    scenario = EstimationScenario(motion=args.motion, compensation=first, duration=args.duration,
-                                  model_mass_error=args.model_mass_error, model_com_error=args.model_com_error,
-                                  model_seed=args.model_seed)  # fmt: skip
+    scenario = EstimationScenario(
+        motion=args.motion,
+        compensation=first,
+        duration=args.duration,
+        model_mass_error=args.model_mass_error,
+        model_com_error=args.model_com_error,
+        model_seed=args.model_seed,
+    )
     scenario.station.mount = args.mount
     _use_arm(scenario, args.arm)
     scenario.station.friction_enabled = not args.no_friction
@@ -351,8 +396,10 @@ def _run_estimate(args) -> int:
     if args.compensation != "all":
         metrics["models"] = {first: metrics["models"][first]}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    print(f"estimate {args.arm} on {args.mount}, {args.motion} motion ({metrics['max_joint_speed_deg_s']:.1f} deg/s "
-          f"peak), estimate at {scenario.bandwidth_hz:g} Hz; error mean ± std:")  # fmt: skip
+    print(
+        f"estimate {args.arm} on {args.mount}, {args.motion} motion ({metrics['max_joint_speed_deg_s']:.1f} deg/s "
+        f"peak), estimate at {scenario.bandwidth_hz:g} Hz; error mean ± std:"
+    )
     for name, m in metrics["models"].items():
         pairs = zip(m["ee_force_error_mean_N"], m["ee_force_error_std_N"], strict=True)
         f = " ".join(f"{a:+7.2f}±{b:5.2f}" for a, b in pairs)
@@ -403,11 +450,15 @@ def _run_track(args) -> int:
     if IsHydraulic(args.arm):  # the Titan II's scenario (it refuses another hydraulic arm, naming station.arm)
         return _run_track_titan2(args)
     if args.task not in PUMA_TASKS:
-        raise UsageError(f"--task: '{args.task}' is not one of the PUMA's tasks ({', '.join(PUMA_TASKS)}); "
-                         "small_triangle is the Titan II's (--arm titan2)")  # fmt: skip
+        raise UsageError(
+            f"--task: '{args.task}' is not one of the PUMA's tasks ({', '.join(PUMA_TASKS)}); "
+            "small_triangle is the Titan II's (--arm titan2)"
+        )
     if args.controller == "pi":
-        raise UsageError("--controller: 'pi' is the Titan II's conventional controller (--arm titan2); the PUMA's "
-                         "are pd, pid, bsc, open")  # fmt: skip
+        raise UsageError(
+            "--controller: 'pi' is the Titan II's conventional controller (--arm titan2); the PUMA's "
+            "are pd, pid, bsc, open"
+        )
     scenario = TrackingScenario(task=args.task)
     _use_arm(scenario, args.arm)
     if args.task == "torque":
@@ -429,8 +480,10 @@ def _run_track(args) -> int:
     print(f"track {args.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):")
     for name, m in summary["controllers"].items():
         if m["joints"]:
-            parts = [f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
-                     for j, v in m["joints"].items()]  # fmt: skip
+            parts = [
+                f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
+                for j, v in m["joints"].items()
+            ]
             line = "; ".join(parts)
         else:
             line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
@@ -447,8 +500,10 @@ def _run_track_titan2(args) -> int:
     if args.controller not in ("all", "pi", "bsc"):
         raise UsageError(f"--controller: '{args.controller}' is not one of the Titan II's (all, pi, bsc)")
     if args.friction_scale != 1.0 or args.pose_correction:
-        raise UsageError("--friction-scale and --pose-correction are the PUMA's options; for the Titan II use "
-                         "--set station.friction_scale=... or --set station.friction_file=...")  # fmt: skip
+        raise UsageError(
+            "--friction-scale and --pose-correction are the PUMA's options; for the Titan II use "
+            "--set station.friction_scale=... or --set station.friction_file=..."
+        )
     scenario = Titan2TrackingScenario(task=args.task, duration=args.duration)
     _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the scenario, naming station.arm
     controllers = ("pi", "bsc") if args.controller == "all" else (args.controller,)
@@ -492,10 +547,12 @@ def _run_insert(args) -> int:
     PlotInsertion(m, out / "insertion_wrench.png")
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
-    print(f"insert ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, dθ {np.degrees(args.dtheta):g}°): "
-          f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
-          f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
-          f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}")  # fmt: skip
+    print(
+        f"insert ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, dθ {np.degrees(args.dtheta):g}°): "
+        f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
+        f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
+        f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}"
+    )
     _hold_meshcat(args)
     return _report_fault(m)
 
@@ -505,14 +562,20 @@ def _report_fault(m: dict) -> int:
     encoder fault."""
     if m.get("encoder_fault"):
         joints = ", ".join(str(j + 1) for j in m["encoder_fault_joints"])
-        print(f"basesense: encoder fault at t = {m['encoder_fault_time_s']:.4f} s (joint {joints} stopped counting): "
-              f"the drives stopped; peak |F| {m['max_force_N']:.1f} N", file=sys.stderr)  # fmt: skip
+        print(
+            f"basesense: encoder fault at t = {m['encoder_fault_time_s']:.4f} s (joint {joints} stopped counting): "
+            f"the drives stopped; peak |F| {m['max_force_N']:.1f} N",
+            file=sys.stderr,
+        )
         return 1
     if not m.get("sensor_fault"):
         return 0
     channels = ", ".join(str(c + 1) for c in m["sensor_fault_channels"]) or "the sensor"
-    print(f"basesense: sensor fault at t = {m['sensor_fault_time_s']:.4f} s (channel {channels}): the robot stopped "
-          f"where it was commanded; peak |F| {m['max_force_N']:.1f} N", file=sys.stderr)  # fmt: skip
+    print(
+        f"basesense: sensor fault at t = {m['sensor_fault_time_s']:.4f} s (channel {channels}): the robot stopped "
+        f"where it was commanded; peak |F| {m['max_force_N']:.1f} N",
+        file=sys.stderr,
+    )
     return 1
 
 
@@ -527,12 +590,16 @@ def _run_tool_change(args) -> int:
     PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
-    print(f"tool change ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, "
-          f"dθ {np.degrees(args.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
-          f"max |F| {m['max_force_N']:.1f} N, max |M| {m['max_moment_Nm']:.2f} N·m")  # fmt: skip
+    print(
+        f"tool change ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, "
+        f"dθ {np.degrees(args.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
+        f"max |F| {m['max_force_N']:.1f} N, max |M| {m['max_moment_Nm']:.2f} N·m"
+    )
     for name, v in m["subtasks"].items():
-        print(f"  {name:11s} {v['t_end_s'] - v['t_start_s']:5.2f} s simulated, {v['wall_s']:6.1f} s wall, "
-              f"peak |F| {v['max_force_N']:6.1f} N")  # fmt: skip
+        print(
+            f"  {name:11s} {v['t_end_s'] - v['t_start_s']:5.2f} s simulated, {v['wall_s']:6.1f} s wall, "
+            f"peak |F| {v['max_force_N']:6.1f} N"
+        )
     print(f"-> {out}")
     _hold_meshcat(args)
     return _report_fault(m)
@@ -540,12 +607,31 @@ def _run_tool_change(args) -> int:
 
 #: The study options of ``insert-envelope`` and ``insert-sensitivity``: config field -> option. The option's value,
 #: where given, sets the field; a ConfigError naming the field (``ConfigError.field``) is reported under the option.
-ENVELOPE_OPTIONS = {"sensors": "--sensor", "axes": "--axis", "samples": "--samples", "cycles": "--cycles",
-                    "cycle": "--cycle", "seed": "--seed", "chain": "--chain", "lateral": "--lateral",
-                    "tilt": "--tilt", "rel_tol": "--rel-tol", "workers": "--workers", "overrides": "--set"}  # fmt: skip
-SENSITIVITY_OPTIONS = {"parameters": "--parameter", "factors": "--factor", "sensors": "--sensor", "axis": "--axis",
-                       "samples": "--samples", "rel_tol": "--rel-tol", "workers": "--workers", "seed": "--seed",
-                       "outside": "--outside"}  # fmt: skip
+ENVELOPE_OPTIONS = {
+    "sensors": "--sensor",
+    "axes": "--axis",
+    "samples": "--samples",
+    "cycles": "--cycles",
+    "cycle": "--cycle",
+    "seed": "--seed",
+    "chain": "--chain",
+    "lateral": "--lateral",
+    "tilt": "--tilt",
+    "rel_tol": "--rel-tol",
+    "workers": "--workers",
+    "overrides": "--set",
+}
+SENSITIVITY_OPTIONS = {
+    "parameters": "--parameter",
+    "factors": "--factor",
+    "sensors": "--sensor",
+    "axis": "--axis",
+    "samples": "--samples",
+    "rel_tol": "--rel-tol",
+    "workers": "--workers",
+    "seed": "--seed",
+    "outside": "--outside",
+}
 
 
 def _option_error(error: ConfigError, options: dict) -> UsageError:
@@ -621,12 +707,16 @@ def _run_press(args) -> int:
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
-    print(f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
-          f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
-          f"{m['force_desired_N']}) -> {out}")  # fmt: skip
+    print(
+        f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
+        f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
+        f"{m['force_desired_N']}) -> {out}"
+    )
     if m["diverged"]:
-        print(f"basesense: simulation diverged (press, Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds the run)",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"basesense: simulation diverged (press, Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds the run)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -647,18 +737,19 @@ def _run_press_arm(args) -> int:
 
     if args.arm_limits:
         if args.limit or args.elastic or args.set or getattr(args, "config", None):
-            raise UsageError("--arm-limits: runs every variant from its defaults; drop --limit, --elastic, --set "
-                             "and --config")  # fmt: skip
+            raise UsageError(
+                "--arm-limits: runs every variant from its defaults; drop --limit, --elastic, --set and --config"
+            )
         return _run_arm_limits(args)
     scenario = StiffContactScenario(ratio=args.ratio, lag=args.lag)
     scenario = _configure(WithElasticJoints(scenario) if args.elastic else scenario, args)
     if args.limit and not (np.all(np.isfinite(args.limit)) and 0 < args.limit[0] < args.limit[1]):
-        raise UsageError(f"--limit: STABLE {args.limit[0]:g} and UNSTABLE {args.limit[1]:g} need "
-                         "0 < STABLE < UNSTABLE, both finite")  # fmt: skip
+        raise UsageError(
+            f"--limit: STABLE {args.limit[0]:g} and UNSTABLE {args.limit[1]:g} need 0 < STABLE < UNSTABLE, both finite"
+        )
     out = _out_dir(args)
     m = RunStiffContact(scenario, with_logs=True)
     if args.limit:
-
         op = PressingOperatingPoint(scenario)
         try:
             limit = PressingStabilityLimit(scenario, args.limit[0], args.limit[1], rel_tol=1e-3, op=op)
@@ -667,9 +758,11 @@ def _run_press_arm(args) -> int:
         check = CompareWithSimulation(scenario, limit.value, op)
         m["linearized_limit_ratio"] = limit.value
         m["limit_check"] = check.as_dict()
-        print(f"press: linearized Ĉ/C limit {limit.value:.3f}; from the equilibrium, simulation at "
-              f"{check.inside.value:.3f} {check.inside.detail['verdict']}, at {check.outside.value:.3f} "
-              f"{check.outside.detail['verdict']} ({'agrees' if check.agree else 'DISAGREES'})")  # fmt: skip
+        print(
+            f"press: linearized Ĉ/C limit {limit.value:.3f}; from the equilibrium, simulation at "
+            f"{check.inside.value:.3f} {check.inside.detail['verdict']}, at {check.outside.value:.3f} "
+            f"{check.outside.detail['verdict']} ({'agrees' if check.agree else 'DISAGREES'})"
+        )
     if m.get("contact"):
         PlotStiffContact(m, out / "stiff_contact.png")
     m.pop("logs", None)
@@ -677,13 +770,18 @@ def _run_press_arm(args) -> int:
     if not m.get("contact"):
         print(f"press (arm, Ĉ/C {args.ratio:g}): the TCP never touched the table -> {out}")
         return 0
-    print(f"press (TX90L on the table, Ĉ/C {args.ratio:g}, lag {args.lag}): "
-          f"{'diverged' if m['diverged'] else 'settled' if m['settled'] else 'not settled'}; overshoot "
-          f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
-          f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N -> {out}")  # fmt: skip
+    print(
+        f"press (TX90L on the table, Ĉ/C {args.ratio:g}, lag {args.lag}): "
+        f"{'diverged' if m['diverged'] else 'settled' if m['settled'] else 'not settled'}; overshoot "
+        f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
+        f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N -> {out}"
+    )
     if m["diverged"]:
-        print(f"basesense: simulation diverged (press, the arm at Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds "
-              "the run)", file=sys.stderr)  # fmt: skip
+        print(
+            f"basesense: simulation diverged (press, the arm at Ĉ/C {args.ratio:g}; {out / 'metrics.json'} holds "
+            "the run)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -694,10 +792,12 @@ def _run_identify_compliance(args) -> int:
     out = _out_dir(args)
     r = IdentifyArmCompliance(scenario)
     (out / "metrics.json").write_text(json.dumps(r, indent=2))
-    print(f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
-          f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
-          f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f})"
-          f" -> {out}")  # fmt: skip
+    print(
+        f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
+        f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
+        f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f})"
+        f" -> {out}"
+    )
     return 0
 
 
@@ -719,12 +819,20 @@ def _run_icub(args) -> int:
 
 def _run_scenarios(args) -> int:
     specs = [GetScenario(name) for name in ScenarioNames()]
-    for title, study in (("scenarios (one run: basesense run, sweep, linearize)", False),
-                         ("studies (many runs behind one config: basesense run, sweep)", True)):  # fmt: skip
+    for title, study in (
+        ("scenarios (one run: basesense run, sweep, linearize)", False),
+        ("studies (many runs behind one config: basesense run, sweep)", True),
+    ):
         print(title + ":")
         for spec in (s for s in specs if s.study == study):
-            extras = [w for w, on in (("linearize", spec.operating_point is not None),
-                                      ("report", spec.report is not None and not study)) if on]  # fmt: skip
+            extras = [
+                w
+                for w, on in (
+                    ("linearize", spec.operating_point is not None),
+                    ("report", spec.report is not None and not study),
+                )
+                if on
+            ]
             print(f"  {spec.name:24s} {spec.description}" + (f" [{', '.join(extras)}]" if extras else ""))
     print("presets (--config NAME): " + ", ".join(PresetNames()))
     return 0
@@ -773,8 +881,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     st = sub.add_parser("static", help="settle at a pose; compare the base wrench with an independent computation")
     st.add_argument("--arm", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path")
-    st.add_argument("--mount", help="the base: " + ", ".join(MOUNTS) + " (at its defaults; --set "
-                    "station.mount.FIELD=VALUE changes one)")
+    st.add_argument(
+        "--mount",
+        help="the base: " + ", ".join(MOUNTS) + " (at its defaults; --set station.mount.FIELD=VALUE changes one)",
+    )
     st.add_argument("--q", nargs=6, type=float, metavar="RAD", help="joint angles [rad]")
     st.add_argument("--q-deg", nargs=6, type=float, metavar="DEG", help="joint angles [deg]")
     st.add_argument("--settle-time", type=float, help="simulated time before the readout [s]")
@@ -797,8 +907,11 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--random", type=int, metavar="N", help="N random points (with --range)")
     sw.add_argument("--range", action="append", metavar="KEY=LOW:HIGH", help="uniform range for --random")
     sw.add_argument("--seed", type=int, default=0)
-    sw.add_argument("--common-seed", action="store_true",
-                    help="every point runs with --seed itself (common random numbers, for comparing gains)")
+    sw.add_argument(
+        "--common-seed",
+        action="store_true",
+        help="every point runs with --seed itself (common random numbers, for comparing gains)",
+    )
     sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every point")
     sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     sw.add_argument("--executor", default="local", choices=["local", "dask"])
@@ -809,9 +922,13 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", required=True)
     sw.set_defaults(func=_run_sweep)
     cal = sub.add_parser("calibrate", help="calibrate a base sensor against the robot model (Gattringer §4)")
-    cal.add_argument("--sensor", required=True, choices=[*(t.KIND for t in BASE_SENSORS), "both"],
-                     help="the base sensor to identify (both: " + ", ".join(CALIBRATION_SENSORS) + "; the others "
-                          "are refused with the reason)")
+    cal.add_argument(
+        "--sensor",
+        required=True,
+        choices=[*(t.KIND for t in BASE_SENSORS), "both"],
+        help="the base sensor to identify (both: " + ", ".join(CALIBRATION_SENSORS) + "; the others "
+        "are refused with the reason)",
+    )
     cal.add_argument("--seed", type=int, default=0, help="the physical sensor and the held-out poses")
     cal.add_argument("--short", action="store_true", help="reduced grid (q1 in {-90, 0, 90}, q2 every 15 deg)")
     cal.add_argument("--workers", type=int, help="worker processes (default: one per core)")
@@ -821,14 +938,22 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--out", required=True)
     cal.set_defaults(func=_run_calibrate)
     es = sub.add_parser("estimate", help="a known EE wrench during a motion, estimated from the base sensor")
-    es.add_argument("--arm", default="tx90l", type=_arm_option,
-                    help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path")
-    es.add_argument("--mount", default="six_axis", choices=list(MOUNTS),
-                    help="the base (a sensor the scenario can read offline, or ideal)")
+    es.add_argument(
+        "--arm", default="tx90l", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path"
+    )
+    es.add_argument(
+        "--mount",
+        default="six_axis",
+        choices=list(MOUNTS),
+        help="the base (a sensor the scenario can read offline, or ideal)",
+    )
     es.add_argument("--motion", default="slow", choices=["static", "slow", "fast"])
-    es.add_argument("--compensation", default="all",
-                    choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
-                    help="the compensation model scored (all: every one applicable to the mount)")
+    es.add_argument(
+        "--compensation",
+        default="all",
+        choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
+        help="the compensation model scored (all: every one applicable to the mount)",
+    )
     es.add_argument("--model-mass-error", type=float, default=0.0, help="estimator model's link mass error (fraction)")
     es.add_argument("--model-com-error", type=float, default=0.0, help="estimator model's COM error (fraction)")
     es.add_argument("--model-seed", type=int, default=0, help="seed of the model errors")
@@ -837,29 +962,59 @@ def _parser() -> argparse.ArgumentParser:
     es.add_argument("--no-friction", action="store_true")
     es.add_argument("--out", required=True)
     es.set_defaults(func=_run_estimate)
-    tr = sub.add_parser("track", help="friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II "
-                                      "under PI and BSC-based P (BSC papers)")  # fmt: skip
-    tr.add_argument("--arm", default="puma560", type=_arm_option,
-                    help="puma560 (the paper's), titan2 (hydraulic: Tables 2-4), or any electric arm: a built-in "
-                         "name or a profile's path (its home pose and encoder resolution)")
-    tr.add_argument("--task", default="triangle", choices=sorted(set(PUMA_TASKS) | set(TITAN2_TASKS)),
-                    help="PUMA: triangle, circle, payload, torque; Titan II: triangle, small_triangle, circle, payload")
-    tr.add_argument("--controller", default="all", choices=["all", "pd", "pid", "bsc", "open", "pi"],
-                    help="PUMA: pd, pid, bsc, open; Titan II: pi, bsc")
-    tr.add_argument("--duration", type=float, help="simulated time [s] (default PUMA 20, its torque task 2 periods; "
-                                                   "Titan II two periods, its circle one turn, 361 s)")
+    tr = sub.add_parser(
+        "track",
+        help="friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II "
+        "under PI and BSC-based P (BSC papers)",
+    )
+    tr.add_argument(
+        "--arm",
+        default="puma560",
+        type=_arm_option,
+        help="puma560 (the paper's), titan2 (hydraulic: Tables 2-4), or any electric arm: a built-in "
+        "name or a profile's path (its home pose and encoder resolution)",
+    )
+    tr.add_argument(
+        "--task",
+        default="triangle",
+        choices=sorted(set(PUMA_TASKS) | set(TITAN2_TASKS)),
+        help="PUMA: triangle, circle, payload, torque; Titan II: triangle, small_triangle, circle, payload",
+    )
+    tr.add_argument(
+        "--controller",
+        default="all",
+        choices=["all", "pd", "pid", "bsc", "open", "pi"],
+        help="PUMA: pd, pid, bsc, open; Titan II: pi, bsc",
+    )
+    tr.add_argument(
+        "--duration",
+        type=float,
+        help="simulated time [s] (default PUMA 20, its torque task 2 periods; "
+        "Titan II two periods, its circle one turn, 361 s)",
+    )
     tr.add_argument("--friction-scale", type=float, default=1.0, help="multiplies static and Coulomb friction")
-    tr.add_argument("--pose-correction", action="store_true",
-                    help="BSC torque by eq. 23 with the model's proximal-gravity correction")
+    tr.add_argument(
+        "--pose-correction",
+        action="store_true",
+        help="BSC torque by eq. 23 with the model's proximal-gravity correction",
+    )
     tr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     tr.add_argument("--out", required=True)
     tr.set_defaults(func=_run_track)
     ins = sub.add_parser("insert", help="one tool insertion (subtask 6) with admittance or position control")
-    ins.add_argument("--arm", default="tx90l", type=_arm_option,
-                     help="tx90l (the paper's) or any electric arm with joint springs: a built-in name or a profile's "
-                          "path (the holder stays at holder_position: keep it in the arm's reach)")
-    ins.add_argument("--sensor", default="ee_ft", choices=list(SENSORS),
-                     help="the wrench source: the EE sensor, none (position only) or a base sensor (its mount)")
+    ins.add_argument(
+        "--arm",
+        default="tx90l",
+        type=_arm_option,
+        help="tx90l (the paper's) or any electric arm with joint springs: a built-in name or a profile's "
+        "path (the holder stays at holder_position: keep it in the arm's reach)",
+    )
+    ins.add_argument(
+        "--sensor",
+        default="ee_ft",
+        choices=list(SENSORS),
+        help="the wrench source: the EE sensor, none (position only) or a base sensor (its mount)",
+    )
     ins.add_argument("--dx", type=float, default=0.0, help="tool displacement in the gripper, TCP x [m]")
     ins.add_argument("--dy", type=float, default=0.0, help="tool displacement in the gripper, TCP y [m]")
     ins.add_argument("--dtheta", type=float, default=0.0, help="tool tilt in the gripper about TCP x [rad]")
@@ -883,24 +1038,44 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--sensor", nargs="+", choices=list(SENSORS), help=f"wrench sources (default {d.sensors})")
     env.add_argument("--axis", nargs="+", choices=list(ENVELOPE_AXES), help=f"axes (default {d.axes})")
     env.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
-    env.add_argument("--cycles", type=int,
-                     help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287; default 0)")
-    env.add_argument("--cycle", choices=list(ENVELOPE_CYCLES),
-                     help="insertion (default): subtask 6 alone, the tool misplaced in the gripper; tool_change: "
-                          "subtasks 5-6 from the cached state after the lift (its payload switch needs the ideal "
-                          "chain)")
+    env.add_argument(
+        "--cycles",
+        type=int,
+        help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287; default 0)",
+    )
+    env.add_argument(
+        "--cycle",
+        choices=list(ENVELOPE_CYCLES),
+        help="insertion (default): subtask 6 alone, the tool misplaced in the gripper; tool_change: "
+        "subtasks 5-6 from the cached state after the lift (its payload switch needs the ideal "
+        "chain)",
+    )
     env.add_argument("--seed", type=int, help="seeds the directions (default 0)")
-    env.add_argument("--chain", choices=["ideal", "paper"],
-                     help="the base sensor's chain (load cells, spoke plate): paper (the default with --cycle "
-                          "insertion: identified calibration, run once per sensor and cached, ~5 min; eq. 20; "
-                          "minimum norm) or ideal (the default with --cycle tool_change: true calibration, "
-                          "quasi-static + tare, tip force)")
-    env.add_argument("--lateral", nargs=2, type=float, metavar=("IN", "OUT"),
-                     help=f"bracket of the lateral search [m] (default {d.lateral})")
-    env.add_argument("--tilt", nargs=2, type=float, metavar=("IN", "OUT"),
-                     help=f"bracket of the tilt search [rad] (default {d.tilt})")
-    env.add_argument("--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end "
-                                                   f"(default {d.rel_tol})")  # fmt: skip
+    env.add_argument(
+        "--chain",
+        choices=["ideal", "paper"],
+        help="the base sensor's chain (load cells, spoke plate): paper (the default with --cycle "
+        "insertion: identified calibration, run once per sensor and cached, ~5 min; eq. 20; "
+        "minimum norm) or ideal (the default with --cycle tool_change: true calibration, "
+        "quasi-static + tare, tip force)",
+    )
+    env.add_argument(
+        "--lateral",
+        nargs=2,
+        type=float,
+        metavar=("IN", "OUT"),
+        help=f"bracket of the lateral search [m] (default {d.lateral})",
+    )
+    env.add_argument(
+        "--tilt",
+        nargs=2,
+        type=float,
+        metavar=("IN", "OUT"),
+        help=f"bracket of the tilt search [rad] (default {d.tilt})",
+    )
+    env.add_argument(
+        "--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end (default {d.rel_tol})"
+    )
     env.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override of every cycle's scenario")
     env.add_argument("--config", help="an EnvelopeStudyConfig YAML file (the options given override it)")
@@ -908,8 +1083,10 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--no-progress", action="store_true")
     env.add_argument("--out", required=True)
     env.set_defaults(func=_run_insert_envelope)
-    sen = sub.add_parser("insert-sensitivity", help="one-at-a-time sensitivity of the lateral insertion envelope to "
-                                                   "the estimated figures that set it")  # fmt: skip
+    sen = sub.add_parser(
+        "insert-sensitivity",
+        help="one-at-a-time sensitivity of the lateral insertion envelope to the estimated figures that set it",
+    )
     d = SensitivityStudyConfig()
     sen.add_argument("--parameter", nargs="+", choices=list(PARAMETERS), help="the parameters scaled (default all)")
     sen.add_argument("--factor", nargs="+", type=float, help=f"scale factors (1 = default; default {d.factors})")
@@ -917,8 +1094,9 @@ def _parser() -> argparse.ArgumentParser:
     sen.add_argument("--axis", choices=list(ENVELOPE_AXES), help=f"the axis (default {d.axis})")
     sen.add_argument("--outside", type=float, help="the bisection's outer start [m or rad] (default 4 mm, 3 deg)")
     sen.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
-    sen.add_argument("--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end "
-                                                   f"(default {d.rel_tol})")  # fmt: skip
+    sen.add_argument(
+        "--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end (default {d.rel_tol})"
+    )
     sen.add_argument("--seed", type=int, help="seeds the directions (default 0)")
     sen.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     sen.add_argument("--config", help="a SensitivityStudyConfig YAML file (the options given override it)")
@@ -926,31 +1104,52 @@ def _parser() -> argparse.ArgumentParser:
     sen.add_argument("--no-progress", action="store_true")
     sen.add_argument("--out", required=True)
     sen.set_defaults(func=_run_insert_sensitivity)
-    pr = sub.add_parser("press", help="position-based force control (Lange eq. 23) pressing on a contact: poles "
-                                      "and simulation")  # fmt: skip
+    pr = sub.add_parser(
+        "press", help="position-based force control (Lange eq. 23) pressing on a contact: poles and simulation"
+    )
     pr.add_argument("--ratio", type=float, help="assumed over true compliance, Ĉ/C (required but with --arm-limits)")
     pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
-    pr.add_argument("--model", default="arm", choices=["arm", "analytic"],
-                    help="arm: the TX90L pressing on a table (diagrams/scenarios/stiff_contact.py); "
-                         "analytic: the loop of §III-B")
-    pr.add_argument("--position-loop", default="delay", choices=["delay", "first_order"],
-                    help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)")
+    pr.add_argument(
+        "--model",
+        default="arm",
+        choices=["arm", "analytic"],
+        help="arm: the TX90L pressing on a table (diagrams/scenarios/stiff_contact.py); analytic: the loop of §III-B",
+    )
+    pr.add_argument(
+        "--position-loop",
+        default="delay",
+        choices=["delay", "first_order"],
+        help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)",
+    )
     pr.add_argument("--elastic", action="store_true", help="arm model: elastic joints (motor-side encoders)")
-    pr.add_argument("--limit", type=float, nargs=2, metavar=("STABLE", "UNSTABLE"),
-                    help="arm model: bisect the linearized Ĉ/C limit between these ratios, check it by simulation")
-    pr.add_argument("--arm-limits", action="store_true",
-                    help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
-                         "friction locked/off) against the table's and the total compliance (~8 min)")
+    pr.add_argument(
+        "--limit",
+        type=float,
+        nargs=2,
+        metavar=("STABLE", "UNSTABLE"),
+        help="arm model: bisect the linearized Ĉ/C limit between these ratios, check it by simulation",
+    )
+    pr.add_argument(
+        "--arm-limits",
+        action="store_true",
+        help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
+        "friction locked/off) against the table's and the total compliance (~8 min)",
+    )
     pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     pr.add_argument("--out", required=True)
     pr.set_defaults(func=_run_press)
-    ic = sub.add_parser("identify-compliance", help="joint and table compliance from the elastic arm's pressing "
-                                                    "data (Lange eqs. 18, 22)")  # fmt: skip
+    ic = sub.add_parser(
+        "identify-compliance",
+        help="joint and table compliance from the elastic arm's pressing data (Lange eqs. 18, 22)",
+    )
     ic.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
     ic.add_argument("--out", required=True)
     ic.set_defaults(func=_run_identify_compliance)
-    icub = sub.add_parser("icub", help="the iCub arm paper's experiments on the iCub arm: joint torques and the EE "
-                                       "wrench from its proximal F/T sensor (Figs. 7c-10)")  # fmt: skip
+    icub = sub.add_parser(
+        "icub",
+        help="the iCub arm paper's experiments on the iCub arm: joint torques and the EE "
+        "wrench from its proximal F/T sensor (Figs. 7c-10)",
+    )
     icub.add_argument("--seed", type=int, default=0, help="noise, raw sensor gains, model errors, the push")
     icub.add_argument("--without", nargs="+", metavar="SOURCE", help=f"switch error sources off: {', '.join(SOURCES)}")
     icub.add_argument("--attribute", action="store_true", help="also run each error source alone (7 more runs)")
@@ -972,11 +1171,18 @@ def _parser() -> argparse.ArgumentParser:
             continue
         have = {o for a in action._actions for o in a.option_strings}
         if "--config" not in have:
-            action.add_argument("--config", metavar="FILE", help="YAML file of the scenario's config dataclass, "
-                                                                 "loaded over the options above")  # fmt: skip
+            action.add_argument(
+                "--config",
+                metavar="FILE",
+                help="YAML file of the scenario's config dataclass, loaded over the options above",
+            )
         if "--set" not in have:
-            action.add_argument("--set", action="append", metavar="KEY=VALUE",
-                                help="override a config field (dotted path), after --config")  # fmt: skip
+            action.add_argument(
+                "--set",
+                action="append",
+                metavar="KEY=VALUE",
+                help="override a config field (dotted path), after --config",
+            )
     return parser
 
 

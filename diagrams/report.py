@@ -99,15 +99,26 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             scenario.settle_time = 1.0 if short else 8.0
             t0 = time.perf_counter()
             metrics, logs = RunStatic(scenario)
-            _progress(f"static {arm} on {mount}: relative error {metrics['base_wrench_relative_error']:.1e} "
-                      f"({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+            _progress(
+                f"static {arm} on {mount}: relative error {metrics['base_wrench_relative_error']:.1e} "
+                f"({time.perf_counter() - t0:.0f} s)"
+            )
             key = f"{arm}/{mount}"
             results[key] = metrics
             png = f"base_wrench_{arm}_{mount}.png"
             PlotBaseWrench(logs, metrics, out / png)
             f0 = metrics.get("mount_lowest_natural_frequency_hz", float("nan"))
-            rows.append((arm, mount, metrics["base_wrench_relative_error"], f0,
-                         np.array(metrics["base_wrench_measured"]), png, metrics["saturated_any"]))  # fmt: skip
+            rows.append(
+                (
+                    arm,
+                    mount,
+                    metrics["base_wrench_relative_error"],
+                    f0,
+                    np.array(metrics["base_wrench_measured"]),
+                    png,
+                    metrics["saturated_any"],
+                )
+            )
     lines = [
         "# basesense demo: arms at rest on instrumented bases",
         "",
@@ -132,9 +143,14 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     if beside is not None:
         _progress("the insertion envelope runs beside the other sections (progress bars on stderr)")
     parts = {}
-    for key, section in (("tracking_triangle", _tracking_section), ("tool_change", _insertion_section),
-                         ("stability", _stability_section), ("calibration", _calibration_section),
-                         ("icub", _icub_section), ("titan2", _titan2_section)):  # fmt: skip
+    for key, section in (
+        ("tracking_triangle", _tracking_section),
+        ("tool_change", _insertion_section),
+        ("stability", _stability_section),
+        ("calibration", _calibration_section),
+        ("icub", _icub_section),
+        ("titan2", _titan2_section),
+    ):
         _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
@@ -150,8 +166,15 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         results[key], section_lines = parts[key]
         lines += section_lines
     results["wall_time_s"] = wall
-    lines += ["# Wall time of this report", "", "| section | wall [s] |", "|---|---|",
-              *[f"| {k} | {v:.0f} |" for k, v in wall.items()], f"| total | {time.perf_counter() - t_start:.0f} |", ""]
+    lines += [
+        "# Wall time of this report",
+        "",
+        "| section | wall [s] |",
+        "|---|---|",
+        *[f"| {k} | {v:.0f} |" for k, v in wall.items()],
+        f"| total | {time.perf_counter() - t_start:.0f} |",
+        "",
+    ]
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
@@ -195,9 +218,11 @@ def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
     metrics = RunICubStudy(ICubStudyConfig(push_duration=4.0, motion_duration=3.0, calibration_poses=4))
     PlotICub(metrics, out / "icub.png")
     text = ICubMarkdown(metrics).replace("### iCub arm", "# The iCub arm", 1)
-    note = ("A short version (4 s of pushing, 3 s per elbow speed, 4 calibration poses per weight); "
-            "`basesense icub --attribute --out DIR` runs the full one and each error source alone, "
-            "the README gives its figures and the causes of the differences from the paper.")  # fmt: skip
+    note = (
+        "A short version (4 s of pushing, 3 s per elbow speed, 4 calibration poses per weight); "
+        "`basesense icub --attribute --out DIR` runs the full one and each error source alone, "
+        "the README gives its figures and the causes of the differences from the paper."
+    )
     head, rest = text.split("\n", 1)
     return metrics, [head, "", note, *rest.splitlines(), "", "![iCub Figs. 8 and 9](icub.png)", ""]
 
@@ -237,8 +262,9 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
         return {}, []
     reports, rows = {}, []
     for sensor in ("load_cells", "spoke_plate"):
-        r = RunCalibration(CalibrationRunConfig(sensor=sensor, short=True, workers=1), out / "calibration" / sensor,
-                           progress=False)  # fmt: skip
+        r = RunCalibration(
+            CalibrationRunConfig(sensor=sensor, short=True, workers=1), out / "calibration" / sensor, progress=False
+        )
         reports[sensor] = {"validation": r["validation"], "tilt_aware": r["tilt_aware"]}
         v, t = r["validation"], r["tilt_aware"]
         c = t["compliance_rad_per_Nm"]
@@ -247,13 +273,15 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
         rows.append(f"| {sensor} | rigid eq. 15 (corrected), {sets} | {fmt(v['rms_error'])} | |")
         if r["calibration_sets"] != t["calibration_sets"]:
             rows.append(f"| {sensor} | rigid, grid + extension | {fmt(t['rigid_rms_error'])} | |")
-        rows += [f"| {sensor} | tilt-aware, grid + extension | {fmt(t['rms_error'])} | "
-                 f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
-                 f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
-                 f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
-                 f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
-                 f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
-                 f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |"]
+        rows += [
+            f"| {sensor} | tilt-aware, grid + extension | {fmt(t['rms_error'])} | "
+            f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
+            f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
+            f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
+            f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
+            f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
+            f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",
+        ]
     lines = [
         "# Base-sensor calibration floor (Gattringer et al. 2021 §4)",
         "",
@@ -275,12 +303,16 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
 
 def _table1(summary: dict) -> list[str]:
     """The triangle's rows beside BSC 2000 Table 1, as markdown lines."""
-    lines = ["| controller | RMS error [deg] | paper | max error [deg] | paper "
-             "| longest recovery after a reversal [s] |", "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| controller | RMS error [deg] | paper | max error [deg] | paper | longest recovery after a reversal [s] |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, m in summary["controllers"].items():
         j, paper = m["joints"]["1"], PAPER_TRIANGLE[name]
-        lines.append(f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
-                     f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |")  # fmt: skip
+        lines.append(
+            f"| {name} | {j['rms_error_deg']:.4f} | {paper['rms_error_deg']:.4f} | {j['max_error_deg']:.4f} | "
+            f"{paper['max_error_deg']:.3f} | {max(j['recovery_times_s'] or [0.0]):.2f} |"
+        )
     return lines
 
 
@@ -343,12 +375,18 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
     lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
     if short:
-        m = RunInsertion(InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05),
-                         with_logs=True)  # fmt: skip
+        m = RunInsertion(
+            InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05), with_logs=True
+        )
         PlotInsertion(m, out / "insertion_wrench.png")
         m.pop("logs")
-        lines += [f"Short mode: one insertion (subtask 6), 0.5 mm off: {'success' if m['success'] else 'failure'}, "
-                  f"peak |F| {m['max_force_N']:.1f} N.", "", "![insertion](insertion_wrench.png)", ""]  # fmt: skip
+        lines += [
+            f"Short mode: one insertion (subtask 6), 0.5 mm off: {'success' if m['success'] else 'failure'}, "
+            f"peak |F| {m['max_force_N']:.1f} N.",
+            "",
+            "![insertion](insertion_wrench.png)",
+            "",
+        ]
         return {"insertion": m}, lines
     s = ToolChangeScenario(dx=8e-4)
     s.insertion.sensor = "load_cells"
@@ -360,11 +398,15 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
         "admittance in x, y from the load cells' estimate in subtasks 1, 4 and 6. True contact wrench at the TCP "
         f"(2 ms low-pass): {'success' if m['success'] else 'failure'}, peak |F| {m['max_force_N']:.1f} N "
         f"(limit 100 N), peak |M| {m['max_moment_Nm']:.2f} N·m (limit 20 N·m).",
-        "", "| subtask | simulated [s] | wall [s] | peak |F| [N] | peak lateral [N] | estimate's peak [N] |",
-        "|---|---|---|---|---|---|"]  # fmt: skip
+        "",
+        "| subtask | simulated [s] | wall [s] | peak |F| [N] | peak lateral [N] | estimate's peak [N] |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, v in m["subtasks"].items():
-        lines.append(f"| {name} | {v['t_end_s'] - v['t_start_s']:.2f} | {v['wall_s']:.1f} | {v['max_force_N']:.1f} | "
-                     f"{v['max_lateral_force_N']:.1f} | {v['max_measured_force_N']:.1f} |")  # fmt: skip
+        lines.append(
+            f"| {name} | {v['t_end_s'] - v['t_start_s']:.2f} | {v['wall_s']:.1f} | {v['max_force_N']:.1f} | "
+            f"{v['max_lateral_force_N']:.1f} | {v['max_measured_force_N']:.1f} |"
+        )
     lines += ["", "![tool change](tool_change_wrench.png)", ""]
     return {"cycle": m}, lines
 
@@ -373,13 +415,22 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
     """A small envelope, position only against admittance from the load cells, lateral and tilt (full mode only)."""
 
     envelopes = {}
-    config = EnvelopeStudyConfig(sensors=["none", "load_cells"], axes=["lateral", "tilt"], lateral=[4e-4, 2.4e-3],
-                                 tilt=[2e-3, 3e-2], samples=1, rel_tol=0.4, cycle="tool_change", chain="ideal")
+    config = EnvelopeStudyConfig(
+        sensors=["none", "load_cells"],
+        axes=["lateral", "tilt"],
+        lateral=[4e-4, 2.4e-3],
+        tilt=[2e-3, 3e-2],
+        samples=1,
+        rel_tol=0.4,
+        cycle="tool_change",
+        chain="ideal",
+    )
     for axis in config.axes:
         for sensor in config.sensors:
             key = f"{sensor}/{axis}"
-            envelopes[key] = InsertionEnvelope(config, sensor, axis, out / "envelope" / f"{sensor}_{axis}",
-                                               progress=True)  # fmt: skip
+            envelopes[key] = InsertionEnvelope(
+                config, sensor, axis, out / "envelope" / f"{sensor}_{axis}", progress=True
+            )
             r = envelopes[key]
             unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
             _progress(f"envelope {key}: ±{r['envelope'] * scale:.2f} {unit} ({r['cycles']} cycles)")
@@ -397,14 +448,20 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
         "45 N), the servo reaches the force limit (~100 N). The tilt's limit is the seat: a tool held at its tilt "
         "rests on its rim (`tests/test_insertion_tilt.py`).",
         "",
-        "| control | axis | envelope | first failure | cycles | paper |", "|---|---|---|---|---|---|"]  # fmt: skip
+        "| control | axis | envelope | first failure | cycles | paper |",
+        "|---|---|---|---|---|---|",
+    ]
     for axis in ("lateral", "tilt"):
         unit, scale, k = ("mm", 1e3, 0) if axis == "lateral" else ("deg", np.degrees(1.0), 1)
-        for sensor, name, paper in (("none", "position only", "position"), ("load_cells", "admittance, load cells",
-                                                                             "admittance")):  # fmt: skip
+        for sensor, name, paper in (
+            ("none", "position only", "position"),
+            ("load_cells", "admittance, load cells", "admittance"),
+        ):
             r = envelopes[f"{sensor}/{axis}"]
-            lines.append(f"| {name} | {axis} | ±{r['envelope'] * scale:.2f} {unit} | {r['first_failure'] * scale:.2f} "
-                         f"{unit} | {r['cycles']} | ±{PAPER_ENVELOPE[paper][k] * scale:.2f} {unit} |")  # fmt: skip
+            lines.append(
+                f"| {name} | {axis} | ±{r['envelope'] * scale:.2f} {unit} | {r['first_failure'] * scale:.2f} "
+                f"{unit} | {r['cycles']} | ±{PAPER_ENVELOPE[paper][k] * scale:.2f} {unit} |"
+            )
     lines += ["", "![envelope](envelope_scatter.png)", ""]
     return envelopes, lines
 
@@ -421,38 +478,61 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
     PlotStiffContact(arm, out / "stiff_contact.png")
     arm.pop("logs")
-    elastic = RunStiffContact(WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)),
-                              with_logs=True)  # fmt: skip
+    elastic = RunStiffContact(
+        WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)), with_logs=True
+    )
     PlotStiffContact(elastic, out / "stiff_contact_elastic.png")
     elastic.pop("logs")
     identification = None
     if not short:
-
         identification = IdentifyArmCompliance(PressingIdentificationScenario())
     rows = StabilityTable(include_bsc=not short, out=out / "bsc_confirm", include_arm=not short)
-    lines = ["# Position-based force control (Lange et al.) and every loop's stability", "",
-             "x_d = x + Ĉ(f − f_d) pressing on a 0.003 mm/N contact (the KR16's vertical compliance) behind an ideal "
-             f"position loop, Ĉ = 1.9 C: max|z| = {m['spectral_radius']:.3f}, final force "
-             f"{m['final_force_N'][0]:.3f} N for f_d = 50 N (the paper: stable for Ĉ < 2C, final value f_d).", "",
-             "![press](press_force.png)", "",
-             "The TX90L pressing on a table (0.003 mm/N vertical, 0.030 mm/N lateral, the KR16's figures) from a "
-             "20 mm/s approach, f_d = 50 N, Ĉ = 3 C, the force law at 4 ms through DLS IK and a PI joint loop: "
-             f"impact peak {arm['impact_peak_N']:.1f} N, overshoot {100 * arm['overshoot']:.0f} %, settling "
-             f"{arm['settling_time_s']:.2f} s (±2 %), steady-state error {arm['steady_state_error_N']:.2f} N.", "",
-             "![stiff contact](stiff_contact.png)", "",
-             "The same with elastic joints (motor-side encoders, joint springs; the joint loop retuned for them, "
-             "Ĉ still 3 × the table's compliance): "
-             f"impact peak {elastic['impact_peak_N']:.1f} N, overshoot {100 * elastic['overshoot']:.0f} %, settling "
-             f"{elastic['settling_time_s']:.2f} s, steady-state error {elastic['steady_state_error_N']:.2f} N.", "",
-             "![stiff contact, elastic joints](stiff_contact_elastic.png)", ""]  # fmt: skip
+    lines = [
+        "# Position-based force control (Lange et al.) and every loop's stability",
+        "",
+        "x_d = x + Ĉ(f − f_d) pressing on a 0.003 mm/N contact (the KR16's vertical compliance) behind an ideal "
+        f"position loop, Ĉ = 1.9 C: max|z| = {m['spectral_radius']:.3f}, final force "
+        f"{m['final_force_N'][0]:.3f} N for f_d = 50 N (the paper: stable for Ĉ < 2C, final value f_d).",
+        "",
+        "![press](press_force.png)",
+        "",
+        "The TX90L pressing on a table (0.003 mm/N vertical, 0.030 mm/N lateral, the KR16's figures) from a "
+        "20 mm/s approach, f_d = 50 N, Ĉ = 3 C, the force law at 4 ms through DLS IK and a PI joint loop: "
+        f"impact peak {arm['impact_peak_N']:.1f} N, overshoot {100 * arm['overshoot']:.0f} %, settling "
+        f"{arm['settling_time_s']:.2f} s (±2 %), steady-state error {arm['steady_state_error_N']:.2f} N.",
+        "",
+        "![stiff contact](stiff_contact.png)",
+        "",
+        "The same with elastic joints (motor-side encoders, joint springs; the joint loop retuned for them, "
+        "Ĉ still 3 × the table's compliance): "
+        f"impact peak {elastic['impact_peak_N']:.1f} N, overshoot {100 * elastic['overshoot']:.0f} %, settling "
+        f"{elastic['settling_time_s']:.2f} s, steady-state error {elastic['steady_state_error_N']:.2f} N.",
+        "",
+        "![stiff contact, elastic joints](stiff_contact_elastic.png)",
+        "",
+    ]
     if identification is not None:
         r = identification
-        lines += ["Compliance identification from pressing data (eqs. 18, 22; elastic joints, motor-side encoders, "
-                  f"three postures): joints {r['joints']}: c_q = "
-                  + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_identified_rad_per_Nm"]) + " µrad/(N·m) (true "
-                  + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_true_rad_per_Nm"]) + "); the table "
-                  f"{1e3 * r['c_e_identified_m_per_N']:.5f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.5f}).", ""]
-    lines += ["Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:", "",
-              *StabilityTableMarkdown(rows), ""]  # fmt: skip
-    return {"press": m, "stiff_contact": arm, "stiff_contact_elastic": elastic, "identification": identification,
-            "table": [r.as_dict() for r in rows]}, lines
+        lines += [
+            "Compliance identification from pressing data (eqs. 18, 22; elastic joints, motor-side encoders, "
+            f"three postures): joints {r['joints']}: c_q = "
+            + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_identified_rad_per_Nm"])
+            + " µrad/(N·m) (true "
+            + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_true_rad_per_Nm"])
+            + "); the table "
+            f"{1e3 * r['c_e_identified_m_per_N']:.5f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.5f}).",
+            "",
+        ]
+    lines += [
+        "Each loop's limit from the sampled linearization, and simulation 5 % inside and outside it:",
+        "",
+        *StabilityTableMarkdown(rows),
+        "",
+    ]
+    return {
+        "press": m,
+        "stiff_contact": arm,
+        "stiff_contact_elastic": elastic,
+        "identification": identification,
+        "table": [r.as_dict() for r in rows],
+    }, lines

@@ -47,8 +47,9 @@ class StepWrench(LeafSystem):
         check_vector("p_BoBq_B", p_BoBq_B, size=3)
         check_scalar("t_on", t_on, nonnegative=True)
         self._args = (body_index, np.asarray(p_BoBq_B, float), np.asarray(F_W, float), float(t_on))
-        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc)  # fmt: skip
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]), self._calc
+        )
 
     def _calc(self, context, output) -> None:
         body, p, F, t_on = self._args
@@ -83,8 +84,9 @@ class WrenchOnBody(LeafSystem):
         super().__init__()
         self._body, self._p = body_index, check_vector("p_BoBq_B", p_BoBq_B, size=3)
         self._F = self.DeclareVectorInputPort("F_W", 6)
-        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc)  # fmt: skip
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]), self._calc
+        )
 
     def _calc(self, context, output) -> None:
         F = self._F.Eval(context)
@@ -105,7 +107,8 @@ def AddStepWrenchOnTcp(builder, station_system, station, F_W, t_on: float) -> St
         t_on: When it starts [s].
     """
     frame = station.tcp_frame
-    load = builder.AddNamedSystem("tcp_load", StepWrench(frame.body().index(),
-                                                         frame.GetFixedPoseInBodyFrame().translation(), F_W, t_on))
+    load = builder.AddNamedSystem(
+        "tcp_load", StepWrench(frame.body().index(), frame.GetFixedPoseInBodyFrame().translation(), F_W, t_on)
+    )
     builder.Connect(load.get_output_port(), station_system.GetInputPort("applied_spatial_force"))
     return load

@@ -136,11 +136,14 @@ class ArmProfile:
                 raise ConfigError(f"{name}: not set")
         check_choice("drive", self.drive, DRIVES)
         if len(self.joints) < NUM_JOINTS:
-            raise ConfigError(f"joints: {len(self.joints)} given; the library's scenarios need {NUM_JOINTS} "
-                              "actuated joints")  # fmt: skip
+            raise ConfigError(
+                f"joints: {len(self.joints)} given; the library's scenarios need {NUM_JOINTS} actuated joints"
+            )
         if len(self.joints) > NUM_JOINTS:
-            raise ConfigError(f"joints: {len(self.joints)} given; give the {NUM_JOINTS} the library drives (weld "
-                              "the others in the model)")  # fmt: skip
+            raise ConfigError(
+                f"joints: {len(self.joints)} given; give the {NUM_JOINTS} the library drives (weld "
+                "the others in the model)"
+            )
         names = [j.name for j in self.joints]
         for i, joint in enumerate(self.joints):
             with field_prefix(f"joints[{i}]."):
@@ -149,8 +152,9 @@ class ArmProfile:
                 if names.count(joint.name) > 1:
                     raise ConfigError(f"name: {joint.name!r} is listed twice")
                 if joint.gear_ratio is not None and check_scalar("gear_ratio", joint.gear_ratio) == 0:
-                    raise ConfigError("gear_ratio: 0; a motor drives its joint through a nonzero ratio (its sign "
-                                      "is the direction)")
+                    raise ConfigError(
+                        "gear_ratio: 0; a motor drives its joint through a nonzero ratio (its sign is the direction)"
+                    )
                 if joint.rotor_inertia is not None:
                     check_scalar("rotor_inertia", joint.rotor_inertia, nonnegative=True)
                 for limit in ("effort", "velocity"):
@@ -281,19 +285,21 @@ def _load(path: str, _mtime: int) -> LoadedArm:
         text, skipped, link_names = _canonical_urdf(root, profile, model, packages)
         spec = _spec_of(ET.fromstring(text), profile, link_names)
     if skipped:
-        warnings.warn(f"arm {profile.name}: {len(skipped)} visual meshes Drake cannot read are left out "
-                      f"(first: {skipped[0]})", stacklevel=3)  # fmt: skip
+        warnings.warn(
+            f"arm {profile.name}: {len(skipped)} visual meshes Drake cannot read are left out (first: {skipped[0]})",
+            stacklevel=3,
+        )
     return LoadedArm(profile, source, text, spec, tuple(j.name for j in profile.joints), friction, tuple(skipped))
 
 
 def _resolve_uri(uri: str, base: Path, packages: dict[str, str], name: str) -> Path:
     """A file address of a profile or a URDF (relative, absolute, ``file://`` or ``package://``) as a path."""
     if uri.startswith("file://"):
-        return Path(uri[len("file://"):])
+        return Path(uri[len("file://") :])
     if not uri.startswith("package://"):
         path = Path(uri)
         return path if path.is_absolute() else (base / path).resolve()
-    package, _, rest = uri[len("package://"):].partition("/")
+    package, _, rest = uri[len("package://") :].partition("/")
     return _find_package(package, base, packages, name) / rest
 
 
@@ -306,8 +312,10 @@ def _find_package(package: str, base: Path, packages: dict[str, str], name: str)
     for folder in candidates:
         if folder.is_dir():
             return folder
-    raise ConfigError(f"{name}: package {package!r} not found (give it under packages:, in ROS_PACKAGE_PATH, "
-                      "or install it; the UR10's is `pip install example-robot-data`)")  # fmt: skip
+    raise ConfigError(
+        f"{name}: package {package!r} not found (give it under packages:, in ROS_PACKAGE_PATH, "
+        "or install it; the UR10's is `pip install example-robot-data`)"
+    )
 
 
 def _tree(root: ET.Element):
@@ -326,38 +334,47 @@ def _canonical_urdf(root: ET.Element, profile: ArmProfile, model: Path, packages
     links, joints, parent_joint = _tree(root)
     for joint in joints.values():
         if joint.get("type") in ("floating", "planar"):
-            raise ConfigError(f"model: joint {joint.get('name')!r} is {joint.get('type')}; the arm must stand on its "
-                              "base (a fixed base link), not float")  # fmt: skip
+            raise ConfigError(
+                f"model: joint {joint.get('name')!r} is {joint.get('type')}; the arm must stand on its "
+                "base (a fixed base link), not float"
+            )
     if profile.base_link not in links:
         raise ConfigError(f"base_link: the model has no link {profile.base_link!r}")
     above = parent_joint.get(profile.base_link)
     if above is not None:  # a world link welded to the base is ROS's habit; anything else is refused
         parent = above.find("parent").get("link")
         if parent != "world" or above.get("type") != "fixed" or parent in parent_joint:
-            raise ConfigError(f"base_link: {profile.base_link!r} hangs from {parent!r} through joint "
-                              f"{above.get('name')!r}; the base link must be the root of the model's tree")  # fmt: skip
+            raise ConfigError(
+                f"base_link: {profile.base_link!r} hangs from {parent!r} through joint "
+                f"{above.get('name')!r}; the base link must be the root of the model's tree"
+            )
         root.remove(above)
         root.remove(links.pop("world"))
         joints.pop(above.get("name"))
     roots = [name for name in links if name not in {j.find("child").get("link") for j in joints.values()}]
     if roots != [profile.base_link]:
-        raise ConfigError(f"model: the tree has roots {roots}; only the base link {profile.base_link!r} may be one "
-                          "(a second root would float)")  # fmt: skip
+        raise ConfigError(
+            f"model: the tree has roots {roots}; only the base link {profile.base_link!r} may be one "
+            "(a second root would float)"
+        )
     _, _, parent_joint = _tree(root)
     for i, jp in enumerate(profile.joints):
         joint = joints.get(jp.name)
         if joint is None:
             raise ConfigError(f"joints[{i}].name: the model has no joint {jp.name!r}")
         if joint.get("type") not in ("revolute", "continuous"):
-            raise ConfigError(f"joints[{i}].name: joint {jp.name!r} is {joint.get('type')}; the library drives "
-                              "revolute joints")  # fmt: skip
+            raise ConfigError(
+                f"joints[{i}].name: joint {jp.name!r} is {joint.get('type')}; the library drives revolute joints"
+            )
         if i > 0:  # joint i must hang from joint i-1's child through fixed joints only
             link, previous = joint.find("parent").get("link"), joints[profile.joints[i - 1].name]
             while link != previous.find("child").get("link"):
                 up = parent_joint.get(link)
                 if up is None or up.get("type") != "fixed":
-                    raise ConfigError(f"joints[{i}].name: joint {jp.name!r} does not follow "
-                                      f"{profile.joints[i - 1].name!r} in one serial chain")  # fmt: skip
+                    raise ConfigError(
+                        f"joints[{i}].name: joint {jp.name!r} does not follow "
+                        f"{profile.joints[i - 1].name!r} in one serial chain"
+                    )
                 link = up.find("parent").get("link")
     for name, what in ((profile.tcp, "tcp"), (profile.flange, "flange"), (profile.ft_sensor, "ft_sensor")):
         if name is not None and name not in links:
@@ -408,8 +425,9 @@ def _canonical_urdf(root: ET.Element, profile: ArmProfile, model: Path, packages
             element.set("link", link_names.get(element.get("link"), element.get("link")))
         joint.set("name", joint_names.get(joint.get("name"), joint.get("name")))
         _normalize_joint(joint)
-    for k, (jp, joint) in enumerate(zip(profile.joints, [root.find(f"./joint[@name='joint_{k}']")
-                                                          for k in range(1, 7)], strict=True), start=1):  # fmt: skip
+    for k, (jp, joint) in enumerate(
+        zip(profile.joints, [root.find(f"./joint[@name='joint_{k}']") for k in range(1, 7)], strict=True), start=1
+    ):
         _apply_drive(joint, jp, k, root, drive_data.get(jp.name, (None, None)))
     root.set("name", profile.name)
     ET.indent(root)
@@ -454,8 +472,9 @@ def _apply_drive(joint: ET.Element, jp: JointProfile, k: int, root: ET.Element, 
         if value is None:
             value = float(limit.get(attr, "nan"))
             if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"{name}.{attr}: not set, and the model's joint {jp.name!r} gives no finite "
-                                  f"{attr} limit")  # fmt: skip
+                raise ConfigError(
+                    f"{name}.{attr}: not set, and the model's joint {jp.name!r} gives no finite {attr} limit"
+                )
         limit.set(attr, repr(float(value)))
     if joint.find("dynamics") is None:
         ET.SubElement(joint, "dynamics", damping="0")
@@ -467,8 +486,9 @@ def _apply_drive(joint: ET.Element, jp: JointProfile, k: int, root: ET.Element, 
         raise ConfigError(f"{name}.gear_ratio: the model's {gear!r} for {jp.name!r} is not a finite nonzero number")
     transmission = ET.SubElement(root, "transmission", name=f"joint_{k}_transmission")
     ET.SubElement(transmission, "type").text = "transmission_interface/SimpleTransmission"
-    ET.SubElement(ET.SubElement(transmission, "joint", name=f"joint_{k}"), "hardwareInterface").text = (
-        "EffortJointInterface")  # fmt: skip
+    ET.SubElement(
+        ET.SubElement(transmission, "joint", name=f"joint_{k}"), "hardwareInterface"
+    ).text = "EffortJointInterface"
     actuator = ET.SubElement(transmission, "actuator", name=f"joint_{k}_motor")
     ET.SubElement(actuator, _DRAKE + "rotor_inertia", value=repr(float(rotor or 0.0)))
     ET.SubElement(actuator, _DRAKE + "gear_ratio", value=repr(float(gear)))
@@ -487,12 +507,21 @@ def _link_spec(link: ET.Element) -> LinkSpec:
     origin = inertial.find("origin")
     i = inertial.find("inertia")
     get = (lambda a: float(i.get(a, "0"))) if i is not None else (lambda a: 0.0)
-    inertia = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
-                        [get("ixz"), get("iyz"), get("izz")]])  # fmt: skip
+    inertia = np.array(
+        [
+            [get("ixx"), get("ixy"), get("ixz")],
+            [get("ixy"), get("iyy"), get("iyz")],
+            [get("ixz"), get("iyz"), get("izz")],
+        ]
+    )
     mass = inertial.find("mass")
-    return LinkSpec(link.get("name"), float(mass.get("value")) if mass is not None else 0.0,
-                    _floats(origin.get("xyz") if origin is not None else None, 3),
-                    inertia, _floats(origin.get("rpy") if origin is not None else None, 3))  # fmt: skip
+    return LinkSpec(
+        link.get("name"),
+        float(mass.get("value")) if mass is not None else 0.0,
+        _floats(origin.get("xyz") if origin is not None else None, 3),
+        inertia,
+        _floats(origin.get("rpy") if origin is not None else None, 3),
+    )
 
 
 def _spec_of(root: ET.Element, profile: ArmProfile, link_names: dict[str, str]) -> ArmSpec:
@@ -504,22 +533,46 @@ def _spec_of(root: ET.Element, profile: ArmProfile, link_names: dict[str, str]) 
         actuator = root.find(f"./transmission[@name='joint_{k}_transmission']/actuator")
         limit, origin, dynamics = j.find("limit"), j.find("origin"), j.find("dynamics")
         axis = _floats(j.find("axis").get("xyz"), 3)
-        joints.append(JointSpec(
-            f"joint_{k}", j.find("parent").get("link"), j.find("child").get("link"),
-            _floats(origin.get("xyz"), 3), _floats(origin.get("rpy"), 3), axis / np.linalg.norm(axis),
-            float(limit.get("lower", "-inf")), float(limit.get("upper", "inf")), float(limit.get("effort")),
-            float(limit.get("velocity")), float(actuator.find(_DRAKE + "gear_ratio").get("value")),
-            float(actuator.find(_DRAKE + "rotor_inertia").get("value")), float(dynamics.get("damping", "0")),
-        ))  # fmt: skip
+        joints.append(
+            JointSpec(
+                f"joint_{k}",
+                j.find("parent").get("link"),
+                j.find("child").get("link"),
+                _floats(origin.get("xyz"), 3),
+                _floats(origin.get("rpy"), 3),
+                axis / np.linalg.norm(axis),
+                float(limit.get("lower", "-inf")),
+                float(limit.get("upper", "inf")),
+                float(limit.get("effort")),
+                float(limit.get("velocity")),
+                float(actuator.find(_DRAKE + "gear_ratio").get("value")),
+                float(actuator.find(_DRAKE + "rotor_inertia").get("value")),
+                float(dynamics.get("damping", "0")),
+            )
+        )
     for j in root.findall("joint"):
         if j.get("type") != "fixed":
             continue
         child, origin = j.find("child").get("link"), j.find("origin")
         body = _link_spec(links[child])
-        fixed.append(FixedFrameSpec(child, j.find("parent").get("link"), _floats(origin.get("xyz"), 3),
-                                    _floats(origin.get("rpy"), 3), body if body.mass > 0 else None))  # fmt: skip
+        fixed.append(
+            FixedFrameSpec(
+                child,
+                j.find("parent").get("link"),
+                _floats(origin.get("xyz"), 3),
+                _floats(origin.get("rpy"), 3),
+                body if body.mass > 0 else None,
+            )
+        )
     named = lambda name: link_names.get(name, name)  # noqa: E731
-    return ArmSpec(profile.name, _link_spec(links["base_link"]), [_link_spec(links[j.child]) for j in joints],
-                   joints, fixed, named(profile.flange or profile.tcp), named(profile.tcp),
-                   named(profile.ft_sensor) if profile.ft_sensor else "",
-                   tuple(named(name) for name in profile.model_bodies))  # fmt: skip
+    return ArmSpec(
+        profile.name,
+        _link_spec(links["base_link"]),
+        [_link_spec(links[j.child]) for j in joints],
+        joints,
+        fixed,
+        named(profile.flange or profile.tcp),
+        named(profile.tcp),
+        named(profile.ft_sensor) if profile.ft_sensor else "",
+        tuple(named(name) for name in profile.model_bodies),
+    )

@@ -297,12 +297,32 @@ def _standard_dh_chain(dh, masses, coms, inertias, limits, effort, velocity, gea
     for i in range(6):
         d, a, alpha = dh[i]
         p_LDi = np.array([a, 0.0, d])  # DH frame i seen from link_i
-        links.append(LinkSpec(f"link_{i + 1}", masses[i], p_LDi + _rx(alpha) @ coms[i], np.diag(inertias[i]),
-                              np.array([alpha, 0.0, 0.0])))  # fmt: skip
-        joints.append(JointSpec(name=f"joint_{i + 1}", parent=parent, child=f"link_{i + 1}", p_PJ=p_prev.copy(),
-                                rpy_PJ=rpy_prev.copy(), axis=np.array([0.0, 0.0, 1.0]), lower=limits[i][0],
-                                upper=limits[i][1], effort=effort[i], velocity=velocity[i], gear_ratio=gear[i],
-                                rotor_inertia=rotor[i], damping=damping[i]))  # fmt: skip
+        links.append(
+            LinkSpec(
+                f"link_{i + 1}",
+                masses[i],
+                p_LDi + _rx(alpha) @ coms[i],
+                np.diag(inertias[i]),
+                np.array([alpha, 0.0, 0.0]),
+            )
+        )
+        joints.append(
+            JointSpec(
+                name=f"joint_{i + 1}",
+                parent=parent,
+                child=f"link_{i + 1}",
+                p_PJ=p_prev.copy(),
+                rpy_PJ=rpy_prev.copy(),
+                axis=np.array([0.0, 0.0, 1.0]),
+                lower=limits[i][0],
+                upper=limits[i][1],
+                effort=effort[i],
+                velocity=velocity[i],
+                gear_ratio=gear[i],
+                rotor_inertia=rotor[i],
+                damping=damping[i],
+            )
+        )
         parent, p_prev, rpy_prev = f"link_{i + 1}", p_LDi, np.array([alpha, 0.0, 0.0])
     return links, joints, p_prev, rpy_prev
 
@@ -319,8 +339,17 @@ def puma560_spec() -> ArmSpec:
     )
     limits = [(-np.radians(x), np.radians(x)) for x in PUMA560_QLIM_DEG]
     links, joints, p_end, rpy_end = _standard_dh_chain(
-        PUMA560_DH, PUMA560_MASS, PUMA560_COM, PUMA560_INERTIA, limits, PUMA560_EFFORT, PUMA560_VEL,
-        PUMA560_GEAR, PUMA560_JM, PUMA560_B_MOTOR * PUMA560_GEAR**2)  # fmt: skip
+        PUMA560_DH,
+        PUMA560_MASS,
+        PUMA560_COM,
+        PUMA560_INERTIA,
+        limits,
+        PUMA560_EFFORT,
+        PUMA560_VEL,
+        PUMA560_GEAR,
+        PUMA560_JM,
+        PUMA560_B_MOTOR * PUMA560_GEAR**2,
+    )
     flange = FixedFrameSpec("flange", "link_6", p_end, rpy_end)
     tcp = FixedFrameSpec("tcp", "flange", np.zeros(3))
     return ArmSpec("puma560", base, links, joints, [flange, tcp], "flange", "tcp")
@@ -351,9 +380,7 @@ TX90L_JOINT_XYZ = np.array(
     ]
 )
 TX90L_AXES = np.array([[0, 0, 1], [0, 1, 0], [0, 1, 0], [0, 0, 1], [0, 1, 0], [0, 0, 1.0]])
-TX90L_QLIM_DEG = np.array(
-    [[-180, 180], [-130, 147.5], [-145, 145], [-270, 270], [-115, 140], [-270, 270.0]]
-)
+TX90L_QLIM_DEG = np.array([[-180, 180], [-130, 147.5], [-145, 145], [-270, 270], [-115, 140], [-270, 270.0]])
 TX90L_VEL_DEG = np.array([400.0, 390.0, 420.0, 540.0, 475.0, 760.0])
 #: Manual effort limits [N·m] (via ros-industrial); J2 and J3 are replaced, see docstring.
 TX90L_EFFORT_MANUAL = np.array([318.0, 130.0, 65.0, 34.0, 29.0, 11.0])
@@ -367,21 +394,34 @@ TX90L_JM = np.array([2.0e-5, 2.0e-5, 1.5e-5, 5.0e-6, 5.0e-6, 5.0e-6])
 TX90L_DAMPING = np.array([8.0, 8.0, 5.0, 1.0, 1.0, 0.3])
 #: CAD links of ros-industrial tx90l_macro.xacro: mass, COM, (Ixx Iyy Izz Ixy Ixz Iyz).
 TX90L_CAD = [
-    ("base_link", 10.733459, [0.014288, 0.000001, 0.122264],
-     [0.096590, 0.087591, 0.081632, -0.000005, -0.003803, -0.000001]),
-    ("link_1", 16.934564, [0.019143, 0.024764, -0.064596],
-     [0.222318, 0.208959, 0.157081, 0.016499, 0.023794, 0.031663]),
-    ("link_2", 14.350897, [-0.000007, 0.221192, 0.206856],
-     [0.595207, 0.625683, 0.059863, 0.000005, -0.000008, -0.003766]),
-    ("link_3", 7.501506, [0.000002, 0.065008, -0.071428],
-     [0.058902, 0.056884, 0.034271, 0.0, 0.000001, -0.003672]),
-    ("link_4", 6.420429, [-0.001998, 0.049992, 0.360301],
-     [0.103999, 0.098782, 0.019071, 0.000003, -0.001379, -0.000007]),
-    ("link_5", 0.568760, [0.0, 0.049931, 0.022823],
-     [0.001084, 0.001123, 0.000383, 0.0, 0.0, 0.000001]),
-    ("link_6", 0.030977, [-0.000243, 0.050000, -0.006293],
-     [0.000012, 0.000011, 0.000022, 0.0, 0.0, 0.0]),
-]  # fmt: skip
+    (
+        "base_link",
+        10.733459,
+        [0.014288, 0.000001, 0.122264],
+        [0.096590, 0.087591, 0.081632, -0.000005, -0.003803, -0.000001],
+    ),
+    (
+        "link_1",
+        16.934564,
+        [0.019143, 0.024764, -0.064596],
+        [0.222318, 0.208959, 0.157081, 0.016499, 0.023794, 0.031663],
+    ),
+    (
+        "link_2",
+        14.350897,
+        [-0.000007, 0.221192, 0.206856],
+        [0.595207, 0.625683, 0.059863, 0.000005, -0.000008, -0.003766],
+    ),
+    ("link_3", 7.501506, [0.000002, 0.065008, -0.071428], [0.058902, 0.056884, 0.034271, 0.0, 0.000001, -0.003672]),
+    (
+        "link_4",
+        6.420429,
+        [-0.001998, 0.049992, 0.360301],
+        [0.103999, 0.098782, 0.019071, 0.000003, -0.001379, -0.000007],
+    ),
+    ("link_5", 0.568760, [0.0, 0.049931, 0.022823], [0.001084, 0.001123, 0.000383, 0.0, 0.0, 0.000001]),
+    ("link_6", 0.030977, [-0.000243, 0.050000, -0.006293], [0.000012, 0.000011, 0.000022, 0.0, 0.0, 0.0]),
+]
 TX90L_ARM_MASS = 114.0
 TX90L_GRIPPER_MASS = 6.0
 TX90L_GRIPPER_RADIUS = 0.05
@@ -421,9 +461,7 @@ def tx90l_spec() -> ArmSpec:
             )
         )
     m_g, r_g, h_g = TX90L_GRIPPER_MASS, TX90L_GRIPPER_RADIUS, TX90L_GRIPPER_LENGTH
-    gripper = LinkSpec(
-        "gripper", m_g, np.array([0.0, 0.0, 0.5 * h_g]), _solid_cylinder_z(m_g, r_g, h_g)
-    )
+    gripper = LinkSpec("gripper", m_g, np.array([0.0, 0.0, 0.5 * h_g]), _solid_cylinder_z(m_g, r_g, h_g))
     # The flange face is 0.1 m above joint 5 along z of link_6 (joint_6 origin is the face).
     flange = FixedFrameSpec("flange", "link_6", np.zeros(3))
     grip = FixedFrameSpec("gripper", "flange", np.zeros(3), link=gripper)
@@ -436,43 +474,121 @@ def tx90l_spec() -> ArmSpec:
 #: iCubGenova04 ``model.urdf`` [OSS]: (name, parent, xyz [m], rpy [rad], axis) of the six joints in use. The file's
 #: axes are unit to 1e-7 only; the spec normalizes them, as Drake does when it reads a URDF.
 ICUB_JOINTS = [
-    ("joint_1", "base_link", [-0.0134668, 0.120016, 0.1748], [-1.570796327, 0.0, 2.094395211],
-     [-0.9659259262, 0.0, 0.2588192755]),  # r_shoulder_pitch (composed with the torso at zero)
-    ("joint_2", "link_1", [-0.007580465732, 0.0, 0.01421024636], [-0.2705976116, -0.2526801546, -1.5015568],
-     [-0.258819, 0.0, -0.965926]),  # r_shoulder_roll
-    ("joint_3", "link_2", [-0.02534607132, 2.327504273e-07, -0.005387648065],
-     [-0.2526895462, 0.008518618321, 0.06703988914], [0.9659258439, 0.0, -0.2588189794]),  # r_shoulder_yaw
+    (
+        "joint_1",
+        "base_link",
+        [-0.0134668, 0.120016, 0.1748],
+        [-1.570796327, 0.0, 2.094395211],
+        [-0.9659259262, 0.0, 0.2588192755],
+    ),  # r_shoulder_pitch (composed with the torso at zero)
+    (
+        "joint_2",
+        "link_1",
+        [-0.007580465732, 0.0, 0.01421024636],
+        [-0.2705976116, -0.2526801546, -1.5015568],
+        [-0.258819, 0.0, -0.965926],
+    ),  # r_shoulder_roll
+    (
+        "joint_3",
+        "link_2",
+        [-0.02534607132, 2.327504273e-07, -0.005387648065],
+        [-0.2526895462, 0.008518618321, 0.06703988914],
+        [0.9659258439, 0.0, -0.2588189794],
+    ),  # r_shoulder_yaw
     ("joint_4", "upper_arm", [0.0, -0.0224999, 0.07926], [0.0, 1.308997007, 0.0], [0.0, 1.0, 0.0]),  # r_elbow
-    ("joint_5", "link_4", [-0.0384624299, 0.0224999, -0.005223168194], [0.0, 0.0, 0.0],
-     [0.9659258439, 0.0, -0.2588189794]),  # r_wrist_prosup
-    ("joint_6", "link_5", [-0.1035052089, 7e-06, 0.02519770299], [0.0, 0.0, 0.0],
-     [0.2588189794, 0.0, 0.9659258439]),  # r_wrist_pitch
-]  # fmt: skip
+    (
+        "joint_5",
+        "link_4",
+        [-0.0384624299, 0.0224999, -0.005223168194],
+        [0.0, 0.0, 0.0],
+        [0.9659258439, 0.0, -0.2588189794],
+    ),  # r_wrist_prosup
+    (
+        "joint_6",
+        "link_5",
+        [-0.1035052089, 7e-06, 0.02519770299],
+        [0.0, 0.0, 0.0],
+        [0.2588189794, 0.0, 0.9659258439],
+    ),  # r_wrist_pitch
+]
 #: Joint limits [rad] of the same file.
-ICUB_QLIM = np.array([[-1.6667894357, 0.1745329252], [0.0, 2.8064894372], [-0.6457718232, 1.3962634016],
-                      [0.2617993878, 1.8500490071], [-1.0471975512, 1.0471975512], [-1.3962634016, 0.4363323130]])
+ICUB_QLIM = np.array(
+    [
+        [-1.6667894357, 0.1745329252],
+        [0.0, 2.8064894372],
+        [-0.6457718232, 1.3962634016],
+        [0.2617993878, 1.8500490071],
+        [-1.0471975512, 1.0471975512],
+        [-1.3962634016, 0.4363323130],
+    ]
+)
 #: Link inertials [OSS]: (name, mass [kg], COM [m], inertia rpy [rad], (Ixx Iyy Izz Ixy Ixz Iyz) [kg·m²]).
 #: ``base_link`` is the chest, moved into the root frame (torso at zero).
 ICUB_LINKS = [
-    ("base_link", 7.638, [0.0417406, -0.000188619, 0.155091], [0.0, 0.0, 0.0],
-     [0.02605632499, 0.04303248786, 0.04408357255, 0.0001819852299, 0.0004291064091, -2.910753888e-05]),
-    ("link_1", 0.114862, [-0.01226560141, 3.2e-05, -0.003210642904], [0.0, 0.0, 0.0],
-     [2.24541e-05, 2.29582e-05, 1.00116e-05, -1.65173e-08, -3.55626e-06, -6.13337e-08]),  # r_shoulder_1
-    ("link_2", 0.238162, [-0.02141417094, 0.0002717252726, -0.01944023445], [0.0, 0.0, 0.0],
-     [0.000158626, 0.000206526, 0.000104956, -1.12091e-07, 1.02574e-05, 1.19785e-06]),  # r_shoulder_2
-    ("link_3", 0.35913, [-0.02676207669, -7e-06, 0.01469992077], [0.0, 0.0, 0.0],
-     [0.000142333, 0.000197746, 0.000151821, 3.60361e-07, 4.94445e-05, 2.65919e-07]),  # r_shoulder_3
-    ("link_4", 0.267903, [-0.006739129328, 0.0188019, -0.004657692362], [0.0, 0.0, 0.0],
-     [8.13344e-05, 5.86947e-05, 9.68353e-05, 7.36974e-06, -1.04536e-05, 3.92498e-06]),  # r_elbow_1
-    ("link_5", 0.6347, [-0.04043911339, -0.000328, 0.005327334484], [0.0, 0.0, 0.0],
-     [0.000370044, 0.000672279, 0.000553637, -1.65419e-06, 0.00010538, 1.1456e-06]),  # r_forearm
-    ("link_6", 0.0362615, [0.0009861019555, -0.001176, 0.004101327367], [0.0, 0.0, 0.0],
-     [5.57722e-06, 5.29845e-06, 1.87724e-06, -3.10462e-08, -9.44554e-07, -1.59685e-07]),  # r_wrist_1
-    ("upper_arm", 0.745104, [-0.006087, 0.000126, 0.0293121], [0.0, 1.308997007, 0.0],
-     [0.000509527, 0.000668487, 0.000599254, 1.19292e-06, -1.17426e-05, 1.13363e-06]),  # r_upper_arm
-    ("hand", 0.248289, [-0.06466816372, 0.0056002, 0.02268129409], [0.0, 0.0, 0.0],
-     [0.000162381, 0.00043138, 0.00030575, -2.3536e-06, 3.61526e-05, 2.07146e-05]),  # r_hand
-]  # fmt: skip
+    (
+        "base_link",
+        7.638,
+        [0.0417406, -0.000188619, 0.155091],
+        [0.0, 0.0, 0.0],
+        [0.02605632499, 0.04303248786, 0.04408357255, 0.0001819852299, 0.0004291064091, -2.910753888e-05],
+    ),
+    (
+        "link_1",
+        0.114862,
+        [-0.01226560141, 3.2e-05, -0.003210642904],
+        [0.0, 0.0, 0.0],
+        [2.24541e-05, 2.29582e-05, 1.00116e-05, -1.65173e-08, -3.55626e-06, -6.13337e-08],
+    ),  # r_shoulder_1
+    (
+        "link_2",
+        0.238162,
+        [-0.02141417094, 0.0002717252726, -0.01944023445],
+        [0.0, 0.0, 0.0],
+        [0.000158626, 0.000206526, 0.000104956, -1.12091e-07, 1.02574e-05, 1.19785e-06],
+    ),  # r_shoulder_2
+    (
+        "link_3",
+        0.35913,
+        [-0.02676207669, -7e-06, 0.01469992077],
+        [0.0, 0.0, 0.0],
+        [0.000142333, 0.000197746, 0.000151821, 3.60361e-07, 4.94445e-05, 2.65919e-07],
+    ),  # r_shoulder_3
+    (
+        "link_4",
+        0.267903,
+        [-0.006739129328, 0.0188019, -0.004657692362],
+        [0.0, 0.0, 0.0],
+        [8.13344e-05, 5.86947e-05, 9.68353e-05, 7.36974e-06, -1.04536e-05, 3.92498e-06],
+    ),  # r_elbow_1
+    (
+        "link_5",
+        0.6347,
+        [-0.04043911339, -0.000328, 0.005327334484],
+        [0.0, 0.0, 0.0],
+        [0.000370044, 0.000672279, 0.000553637, -1.65419e-06, 0.00010538, 1.1456e-06],
+    ),  # r_forearm
+    (
+        "link_6",
+        0.0362615,
+        [0.0009861019555, -0.001176, 0.004101327367],
+        [0.0, 0.0, 0.0],
+        [5.57722e-06, 5.29845e-06, 1.87724e-06, -3.10462e-08, -9.44554e-07, -1.59685e-07],
+    ),  # r_wrist_1
+    (
+        "upper_arm",
+        0.745104,
+        [-0.006087, 0.000126, 0.0293121],
+        [0.0, 1.308997007, 0.0],
+        [0.000509527, 0.000668487, 0.000599254, 1.19292e-06, -1.17426e-05, 1.13363e-06],
+    ),  # r_upper_arm
+    (
+        "hand",
+        0.248289,
+        [-0.06466816372, 0.0056002, 0.02268129409],
+        [0.0, 0.0, 0.0],
+        [0.000162381, 0.00043138, 0.00030575, -2.3536e-06, 3.61526e-05, 2.07146e-05],
+    ),  # r_hand
+]
 #: The F/T sensor frame in link 3 (``r_arm_ft_sensor``) [m, rad] [OSS].
 ICUB_FT_XYZ, ICUB_FT_RPY = [-0.05089730177, 0.0, 0.02916702962], [0.0, -1.308997007, 0.0]
 #: The hand in link 6 (``r_wrist_yaw`` at zero) and the TCP in the hand (``r_hand_dh_frame``) [m, rad] [OSS].
@@ -485,31 +601,61 @@ ICUB_GEAR, ICUB_JM, ICUB_VEL, ICUB_DAMPING = 100.0, 3.0e-6, 4.0, 0.05
 
 def icub_spec() -> ArmSpec:
     """The iCub right arm on a rigid stand (iCubGenova04 model, wrist yaw locked, F/T sensor in the upper arm)."""
-    bodies = {name: LinkSpec(name, m, np.array(com), _inertia_matrix(*inertia), np.array(rpy))
-              for name, m, com, rpy, inertia in ICUB_LINKS}  # fmt: skip
+    bodies = {
+        name: LinkSpec(name, m, np.array(com), _inertia_matrix(*inertia), np.array(rpy))
+        for name, m, com, rpy, inertia in ICUB_LINKS
+    }
     joints = [
-        JointSpec(name=name, parent=parent, child=f"link_{i + 1}", p_PJ=np.array(xyz), rpy_PJ=np.array(rpy),
-                  axis=np.array(axis) / np.linalg.norm(axis), lower=ICUB_QLIM[i, 0], upper=ICUB_QLIM[i, 1],
-                  effort=ICUB_EFFORT[i],
-                  velocity=ICUB_VEL, gear_ratio=ICUB_GEAR, rotor_inertia=ICUB_JM, damping=ICUB_DAMPING)
+        JointSpec(
+            name=name,
+            parent=parent,
+            child=f"link_{i + 1}",
+            p_PJ=np.array(xyz),
+            rpy_PJ=np.array(rpy),
+            axis=np.array(axis) / np.linalg.norm(axis),
+            lower=ICUB_QLIM[i, 0],
+            upper=ICUB_QLIM[i, 1],
+            effort=ICUB_EFFORT[i],
+            velocity=ICUB_VEL,
+            gear_ratio=ICUB_GEAR,
+            rotor_inertia=ICUB_JM,
+            damping=ICUB_DAMPING,
+        )
         for i, (name, parent, xyz, rpy, axis) in enumerate(ICUB_JOINTS)
-    ]  # fmt: skip
+    ]
     frames = [
         FixedFrameSpec("upper_arm", "link_3", np.array(ICUB_FT_XYZ), np.array(ICUB_FT_RPY), bodies["upper_arm"]),
         FixedFrameSpec("hand", "link_6", np.array(ICUB_HAND_XYZ), np.zeros(3), bodies["hand"]),
         FixedFrameSpec("tcp", "hand", np.array(ICUB_TCP_XYZ), np.array(ICUB_TCP_RPY)),
     ]
     links = [bodies[f"link_{i}"] for i in range(1, 7)]
-    return ArmSpec("icub", bodies["base_link"], links, joints, frames, "hand", "tcp", ft_sensor="upper_arm",
-                   model_bodies=("upper_arm", "hand"))  # fmt: skip
+    return ArmSpec(
+        "icub",
+        bodies["base_link"],
+        links,
+        joints,
+        frames,
+        "hand",
+        "tcp",
+        ft_sensor="upper_arm",
+        model_bodies=("upper_arm", "hand"),
+    )
 
 
 # ---------------------------------------------------------------------------- Schilling Titan II
 
 #: Standard DH of the Titan II [EST], rows (d [m], a [m], alpha [rad]): ROBOOP's structure (azimuth, three
 #: parallel pitch joints, wrist yaw, roll), lengths summing to the 1.9 m reach.
-TITAN2_DH = np.array([[0.30, 0.15, -np.pi / 2], [0.0, 0.65, 0.0], [0.0, 0.65, 0.0],
-                      [0.0, 0.15, np.pi / 2], [0.0, 0.0, -np.pi / 2], [0.30, 0.0, 0.0]])  # fmt: skip
+TITAN2_DH = np.array(
+    [
+        [0.30, 0.15, -np.pi / 2],
+        [0.0, 0.65, 0.0],
+        [0.0, 0.65, 0.0],
+        [0.0, 0.15, np.pi / 2],
+        [0.0, 0.0, -np.pi / 2],
+        [0.30, 0.0, 0.0],
+    ]
+)
 #: Masses [kg] [EST]: base 12 + links = 77 kg, the arm's published weight; the heavy links are the upper arm
 #: and forearm with their cylinders.
 TITAN2_BASE_MASS = 12.0
@@ -529,8 +675,9 @@ TITAN2_VEL = np.ones(6)  # rad/s [EST]
 def titan2_spec() -> ArmSpec:
     """The Schilling Titan II [EST]: ROBOOP's kinematic structure at a 1.9 m reach, 77 kg, ungeared hydraulic joints
     (gear ratio 1, no rotor: ``plants/hydraulic_actuator.py`` drives them)."""
-    base = LinkSpec("base_link", TITAN2_BASE_MASS, np.array([0.0, 0.0, 0.15]),
-                    _solid_cylinder_z(TITAN2_BASE_MASS, 0.12, 0.30))  # fmt: skip
+    base = LinkSpec(
+        "base_link", TITAN2_BASE_MASS, np.array([0.0, 0.0, 0.15]), _solid_cylinder_z(TITAN2_BASE_MASS, 0.12, 0.30)
+    )
     coms, inertias = [], []
     for (d, a, _), m, r in zip(TITAN2_DH, TITAN2_MASS, TITAN2_RADIUS, strict=True):
         length = max(a, d, 0.1)
@@ -539,9 +686,18 @@ def titan2_spec() -> ArmSpec:
         axial, lateral = 0.5 * m * r**2, m * (3 * r**2 + length**2) / 12.0
         inertias.append([axial, lateral, lateral] if a > 0 else [lateral, lateral, axial])
     limits = [(-np.radians(x), np.radians(x)) for x in TITAN2_QLIM_DEG]
-    links, joints, p_end, rpy_end = _standard_dh_chain(TITAN2_DH, TITAN2_MASS, np.array(coms), np.array(inertias),
-                                                       limits, TITAN2_EFFORT, TITAN2_VEL, np.ones(6), np.zeros(6),
-                                                       np.zeros(6))  # fmt: skip
+    links, joints, p_end, rpy_end = _standard_dh_chain(
+        TITAN2_DH,
+        TITAN2_MASS,
+        np.array(coms),
+        np.array(inertias),
+        limits,
+        TITAN2_EFFORT,
+        TITAN2_VEL,
+        np.ones(6),
+        np.zeros(6),
+        np.zeros(6),
+    )
     flange = FixedFrameSpec("flange", "link_6", p_end, rpy_end)
     tcp = FixedFrameSpec("tcp", "flange", np.zeros(3))
     return ArmSpec("titan2", base, links, joints, [flange, tcp], "flange", "tcp")

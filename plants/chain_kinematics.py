@@ -69,8 +69,10 @@ def link_poses(spec: ArmSpec, q: np.ndarray, X_WBase: np.ndarray) -> dict[str, n
     X = {spec.base.name: np.asarray(X_WBase, dtype=float)}
     # (parent, child, X_PC) of every joint and fixed frame, resolved parent first: a joint may hang
     # from a fixed frame (the iCub's elbow from its upper arm).
-    edges = [(j.parent, j.child, transform(rot_rpy(j.rpy_PJ), j.p_PJ) @ transform(rot_axis(j.axis, qi), np.zeros(3)))
-             for j, qi in zip(spec.joints, q, strict=True)]  # fmt: skip
+    edges = [
+        (j.parent, j.child, transform(rot_rpy(j.rpy_PJ), j.p_PJ) @ transform(rot_axis(j.axis, qi), np.zeros(3)))
+        for j, qi in zip(spec.joints, q, strict=True)
+    ]
     edges += [(f.parent, f.name, transform(rot_rpy(f.rpy_PF), f.p_PF)) for f in spec.fixed_frames]
     while edges:
         ready = [e for e in edges if e[0] in X]
@@ -117,9 +119,8 @@ def dh_flange_pose(dh: np.ndarray, q: np.ndarray, theta_offset: np.ndarray | Non
         th = qi + off
         ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(alpha), np.sin(alpha)
         X = X @ np.array(
-            [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
-             [0, sa, ca, d], [0, 0, 0, 1]]
-        )  # fmt: skip
+            [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]]
+        )
     return X
 
 

@@ -127,16 +127,24 @@ def AddCompliantMount(
     top = plant.AddRigidBody(f"{name}_top", instance, M_top)
     if plant.geometry_source_is_registered():  # illustration only: the mounting plate and a pedestal under it
         plate = np.array([0.45, 0.47, 0.5, 1.0])
-        plant.RegisterVisualGeometry(top, RigidTransform([0.0, 0.0, -thickness / 2]), Cylinder(top_radius, thickness),
-                                     f"{name}_plate_visual", plate)  # fmt: skip
+        plant.RegisterVisualGeometry(
+            top,
+            RigidTransform([0.0, 0.0, -thickness / 2]),
+            Cylinder(top_radius, thickness),
+            f"{name}_plate_visual",
+            plate,
+        )
         pedestal_top = (X_WBo @ RigidTransform(p_BoCo_B)).translation()[2] - 0.01
         if pedestal_top > 0.02:
             X_WP = RigidTransform(X_WBo.translation() * [1.0, 1.0, 0.0] + [0.0, 0.0, pedestal_top / 2])
-            plant.RegisterVisualGeometry(plant.world_body(), X_WP, Cylinder(0.8 * top_radius, pedestal_top),
-                                         f"{name}_pedestal_visual", np.array([0.3, 0.3, 0.32, 1.0]))  # fmt: skip
-    world_C = plant.AddFrame(
-        FixedOffsetFrame(f"{name}_rest_C", plant.world_frame(), X_WBo @ RigidTransform(p_BoCo_B))
-    )
+            plant.RegisterVisualGeometry(
+                plant.world_body(),
+                X_WP,
+                Cylinder(0.8 * top_radius, pedestal_top),
+                f"{name}_pedestal_visual",
+                np.array([0.3, 0.3, 0.32, 1.0]),
+            )
+    world_C = plant.AddFrame(FixedOffsetFrame(f"{name}_rest_C", plant.world_frame(), X_WBo @ RigidTransform(p_BoCo_B)))
     top_C = plant.AddFrame(FixedOffsetFrame(f"{name}_top_C", top.body_frame(), RigidTransform(p_BoCo_B)))
     k = stiffness.diagonal()
     c = stiffness.beta * k
@@ -153,9 +161,7 @@ def AddCompliantMount(
         jname = f"{name}_{suffix}"
         damping = 0.0 if discrete else c[i]
         if i < 3:
-            joint = plant.AddJoint(
-                PrismaticJoint(jname, parent, child, axes[i], damping=damping)
-            )
+            joint = plant.AddJoint(PrismaticJoint(jname, parent, child, axes[i], damping=damping))
         else:
             joint = plant.AddJoint(RevoluteJoint(jname, parent, child, axes[i - 3], damping))
         if discrete:

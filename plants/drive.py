@@ -14,7 +14,6 @@ Example:
     ...               effort_limit=np.full(6, 50.0), period=4e-4)
 """
 
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,8 +117,9 @@ def Drive_(T):
             cmd = self._cmd.Eval(context)
             if T is float:
                 return np.clip(cmd, -self._motor_limit, self._motor_limit)
-            return np.array([c if -m <= c <= m else T(m if c > 0 else -m)
-                             for c, m in zip(cmd, self._motor_limit, strict=True)])
+            return np.array(
+                [c if -m <= c <= m else T(m if c > 0 else -m) for c, m in zip(cmd, self._motor_limit, strict=True)]
+            )
 
         def _calc_joint(self, context, output: BasicVector_[T]) -> None:
             output.SetFromVector(self._G * self._applied_motor_torque(context))
@@ -135,8 +135,9 @@ def Drive_(T):
             if T is float:
                 output.SetFromVector((np.abs(cmd) > self._motor_limit).astype(float))
                 return
-            output.SetFromVector(np.array([T(1.0 if abs(c) > m else 0.0)
-                                           for c, m in zip(cmd, self._motor_limit, strict=True)]))
+            output.SetFromVector(
+                np.array([T(1.0 if abs(c) > m else 0.0) for c, m in zip(cmd, self._motor_limit, strict=True)])
+            )
 
         def motor_limit(self) -> np.ndarray:
             """Motor-side torque limits [N·m]."""

@@ -123,8 +123,9 @@ def ElasticJointMotors_(T):
             12
         """
 
-        def _construct(self, stiffness, damping, rotor_inertia, period: float, speed_gain=None, effort_limit=None,
-                       converter=None):  # fmt: skip
+        def _construct(
+            self, stiffness, damping, rotor_inertia, period: float, speed_gain=None, effort_limit=None, converter=None
+        ):
             LeafSystem_[T].__init__(self, converter)
             self._K = np.asarray(stiffness, dtype=float)
             self._D = np.asarray(damping, dtype=float)
@@ -180,8 +181,9 @@ def ElasticJointMotors_(T):
             free = B + h * D + h * h * K
             w_cmd = (rest + h * (Kv * v_ref + tau_ff)) / (free + h * Kv)
             command = Kv * (v_ref - w_cmd) + tau_ff
-            applied = np.array([c if -m <= c <= m else T(m if c > 0 else -m)
-                                for c, m in zip(command, self._limit, strict=True)])  # fmt: skip
+            applied = np.array(
+                [c if -m <= c <= m else T(m if c > 0 else -m) for c, m in zip(command, self._limit, strict=True)]
+            )
             clamped = np.array([not (-m <= c <= m) for c, m in zip(command, self._limit, strict=True)])
             w_new = np.where(clamped, (rest + h * applied) / free, w_cmd)
             discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([th + h * w_new, w_new]))

@@ -26,7 +26,6 @@ Example:
     11.0
 """
 
-
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -74,10 +73,8 @@ class FrictionConfig:
         names = ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg", "viscous")
         for name in names:
             check_vector(f"friction.{name}", getattr(self, name), size=6, nonnegative=True)
-        check_vector("friction.stribeck_velocity", self.stribeck_velocity, size=6,
-                     positive=True)  # fmt: skip
-        check_scalar("friction.presliding_displacement", self.presliding_displacement,
-                     positive=True)  # fmt: skip
+        check_vector("friction.stribeck_velocity", self.stribeck_velocity, size=6, positive=True)
+        check_scalar("friction.presliding_displacement", self.presliding_displacement, positive=True)
         check_scalar("friction.stick_damping_time", self.stick_damping_time, nonnegative=True)
         check_scalar("friction.damper_gain", self.damper_gain, positive=True)
         check_choice("friction.stick_model", self.stick_model, ("anchor", "damper"))
@@ -86,9 +83,7 @@ class FrictionConfig:
             c = np.asarray(getattr(self, f"coulomb_{sign}"))
             bad = np.nonzero(c > s + 1e-12)[0]
             if bad.size:
-                raise ConfigError(
-                    f"friction.coulomb_{sign}: joint {bad[0] + 1} exceeds breakaway_{sign}"
-                )
+                raise ConfigError(f"friction.coulomb_{sign}: joint {bad[0] + 1} exceeds breakaway_{sign}")
 
     def limit_and_bias(self) -> tuple[np.ndarray, np.ndarray]:
         """(e, c): friction actuator effort limit and constant bias per joint [N·m]."""
@@ -200,7 +195,8 @@ def FrictionAnchor_(T):
 
         def _initialize(self, context, discrete_state) -> None:
             discrete_state.get_mutable_vector(self._index).set_value(
-                np.concatenate([self._state_in.Eval(context)[:6], np.zeros(6)]))  # fmt: skip
+                np.concatenate([self._state_in.Eval(context)[:6], np.zeros(6)])
+            )
 
         def _update(self, context, discrete_state) -> None:
             if T is float:  # the state is pre-set to the current anchors: write only when one slides
@@ -210,14 +206,16 @@ def FrictionAnchor_(T):
                     a = context.get_discrete_state(self._index).get_value()[:6]
                     q = self._state_in.Eval(context)[:6]
                     discrete_state.get_mutable_vector(self._index).SetFromVector(
-                        np.concatenate([np.where(sliding, q + u / self._kp_safe, a), np.zeros(6)]))  # fmt: skip
+                        np.concatenate([np.where(sliding, q + u / self._kp_safe, a), np.zeros(6)])
+                    )
                 return
             a = context.get_discrete_state(self._index).CopyToVector()[:6]
             q = self._state_in.Eval(context)[:6]
             u = self._effort_in.Eval(context)
-            new = [q[i] + u[i] / self._kp[i]
-                   if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
-                   for i in range(6)]  # fmt: skip
+            new = [
+                q[i] + u[i] / self._kp[i] if self._limit[i] > 0 and abs(u[i]) >= self._limit[i] * (1 - 1e-9) else a[i]
+                for i in range(6)
+            ]
             discrete_state.get_mutable_vector(self._index).set_value(np.array(new + [T(0.0)] * 6))
 
         def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -253,6 +251,9 @@ def ExplicitFrictionTorque(config: FrictionConfig) -> SymbolicVectorSystem:
     drop_neg = -(np.asarray(config.breakaway_neg, float) - np.asarray(config.coulomb_neg, float))
     x = MakeVectorVariable(12, "joint_state")
     v = x[6:]
-    torque = [float(c[i]) + if_then_else(v[i] >= 0, float(drop_pos[i]), float(drop_neg[i]))
-              * (1.0 - exp(-((v[i] / float(vs[i])) ** 2))) for i in range(6)]  # fmt: skip
+    torque = [
+        float(c[i])
+        + if_then_else(v[i] >= 0, float(drop_pos[i]), float(drop_neg[i])) * (1.0 - exp(-((v[i] / float(vs[i])) ** 2)))
+        for i in range(6)
+    ]
     return SymbolicVectorSystem(input=x, output=torque)

@@ -48,8 +48,16 @@ def GroundTruth_(T):
             true_gauge_strains (spoke plate: eight surface strains [-], spoke 1 top, spoke 1 bottom, ...).
         """
 
-        def _construct(self, plant, arm_joints, base_weld, mount: MountHandles | None, mount_config=None,
-                       chain_weld=None, converter=None):  # fmt: skip
+        def _construct(
+            self,
+            plant,
+            arm_joints,
+            base_weld,
+            mount: MountHandles | None,
+            mount_config=None,
+            chain_weld=None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self._ctor_args = (plant, arm_joints, base_weld, mount, mount_config, chain_weld)
             self._chain_index = None if chain_weld is None else int(chain_weld.index())
@@ -63,9 +71,7 @@ def GroundTruth_(T):
             )
             self._state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
             self._nq = plant.num_positions()
-            self._mount_q = (
-                [j.position_start() for j in mount.joints] if mount is not None else []
-            )
+            self._mount_q = [j.position_start() for j in mount.joints] if mount is not None else []
             self.DeclareVectorOutputPort("true_base_wrench", 6, self._calc_base)
             self.DeclareVectorOutputPort("true_joint_torque", 6, self._calc_joint_torque)
             if chain_weld is not None:
@@ -76,8 +82,9 @@ def GroundTruth_(T):
             if mount is not None:  # each a linear map of the elastic wrench or of the deflection, once
                 for name, (basis, matrix) in mount_config.sensing_outputs().items():
                     calc = self._calc_from_wrench if basis == "elastic_wrench" else self._calc_from_deflection
-                    self.DeclareVectorOutputPort(name, matrix.shape[0],
-                                                 lambda context, output, M=matrix, f=calc: f(context, output, M))
+                    self.DeclareVectorOutputPort(
+                        name, matrix.shape[0], lambda context, output, M=matrix, f=calc: f(context, output, M)
+                    )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, *other._ctor_args, converter=converter)
@@ -92,8 +99,7 @@ def GroundTruth_(T):
 
         def _calc_joint_torque(self, context, output: BasicVector_[T]) -> None:
             reactions = self._reactions.Eval(context)
-            tau = [reactions[i].rotational() @ a for i, a in zip(self._arm_joint_indices,
-                                                                  self._axes, strict=True)]
+            tau = [reactions[i].rotational() @ a for i, a in zip(self._arm_joint_indices, self._axes, strict=True)]
             output.SetFromVector(np.array(tau))
 
         def _elastic_on_top_C(self, context) -> SpatialForce_[T]:

@@ -132,16 +132,23 @@ class HydraulicActuators(LeafSystem):
         self._u = self.DeclareVectorInputPort("valve_command", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
         # State: [τ = D P (6) [N·m], saturated flags (6)].
-        self._state = self.DeclareDiscreteState(np.concatenate([self._D * np.clip(P0, -self._Ps, self._Ps),
-                                                                np.zeros(6)]))  # fmt: skip
+        self._state = self.DeclareDiscreteState(
+            np.concatenate([self._D * np.clip(P0, -self._Ps, self._Ps), np.zeros(6)])
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
-        self.DeclareVectorOutputPort("joint_torque", 6,
-                                     lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[:6]),
-                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort(
+            "joint_torque",
+            6,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[:6]),
+            {self.xd_ticket()},
+        )
         self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._P(c)), {self.xd_ticket()})
-        self.DeclareVectorOutputPort("valve_saturated", 6,
-                                     lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[6:]),
-                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort(
+            "valve_saturated",
+            6,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[6:]),
+            {self.xd_ticket()},
+        )
 
     def _P(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).get_value()[:6] / self._D
@@ -158,8 +165,9 @@ class HydraulicActuators(LeafSystem):
         h, c = self._h, self._c
         P = (self._P(context) + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
         flags = (np.abs(u_cmd) > 1.0).astype(float)
-        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps),
-                                                                            flags]))  # fmt: skip
+        state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps), flags])
+        )
 
 
 def AddHydraulicActuators(builder, station_system, station, config: HydraulicConfig) -> HydraulicActuators:
@@ -171,8 +179,10 @@ def AddHydraulicActuators(builder, station_system, station, config: HydraulicCon
         ConfigError: the arm has a gear (its drive would scale the actuator's torque).
     """
     if not np.allclose(station.gear_ratios(), 1.0):
-        raise ConfigError(f"hydraulic: the {station.config.arm} arm has gears {station.gear_ratios().tolist()}; "
-                          "a hydraulic arm's joints are ungeared (gear ratio 1)")  # fmt: skip
+        raise ConfigError(
+            f"hydraulic: the {station.config.arm} arm has gears {station.gear_ratios().tolist()}; "
+            "a hydraulic arm's joints are ungeared (gear ratio 1)"
+        )
     act = builder.AddNamedSystem("hydraulics", HydraulicActuators(config, station.config.time_step))
     builder.Connect(station_system.GetOutputPort("joint_state"), act.GetInputPort("joint_state"))
     builder.Connect(act.GetOutputPort("joint_torque"), station_system.GetInputPort("motor_torque_command"))
@@ -212,5 +222,12 @@ def Titan2Hydraulics(bulk_modulus: float = 1.0e9, deadband: float = 0.0) -> Hydr
     k_h = 4.0 * beta * D**2 / V
     omega = np.sqrt(k_h / TITAN2_REFERENCE_INERTIA)
     C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
-    return HydraulicConfig(supply_pressure=supply, bulk_modulus=beta, displacement=D.tolist(), volume=V.tolist(),
-                           valve_gain=(D * 1.0).tolist(), leakage=C.tolist(), deadband=deadband)  # fmt: skip
+    return HydraulicConfig(
+        supply_pressure=supply,
+        bulk_modulus=beta,
+        displacement=D.tolist(),
+        volume=V.tolist(),
+        valve_gain=(D * 1.0).tolist(),
+        leakage=C.tolist(),
+        deadband=deadband,
+    )

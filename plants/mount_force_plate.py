@@ -153,7 +153,7 @@ class ForcePlateMountConfig:
             on_plate[0, 3], on_plate[0, 2] = 0.25, -y / (4 * (a**2 + b**2))
             on_plate[1, 4], on_plate[1, 2] = 0.25, x / (4 * (a**2 + b**2))
             on_plate[2, 5], on_plate[2, 0], on_plate[2, 1] = 0.25, y / (4 * b**2), -x / (4 * a**2)
-            M[3 * i:3 * i + 3] = -on_plate  # the sensor feels the opposite
+            M[3 * i : 3 * i + 3] = -on_plate  # the sensor feels the opposite
         return M
 
     def sensing_outputs(self) -> dict:

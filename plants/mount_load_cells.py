@@ -28,7 +28,6 @@ Example:
     (3, 3)
 """
 
-
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -78,8 +77,7 @@ class LoadCellMountConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        for name in ("b_B", "l_B1", "l_B2", "vertical_stiffness", "transverse_stiffness",
-                     "rated_force", "top_mass"):  # fmt: skip
+        for name in ("b_B", "l_B1", "l_B2", "vertical_stiffness", "transverse_stiffness", "rated_force", "top_mass"):
             check_scalar(f"mount.{name}", getattr(self, name), positive=True)
         check_scalar("mount.cell_depth", self.cell_depth, nonnegative=True)
         check_scalar("mount.damping_beta", self.damping_beta, nonnegative=True)
@@ -89,10 +87,7 @@ class LoadCellMountConfig:
     def cell_positions_B(self) -> np.ndarray:
         """Load points of cells 1-3 relative to Bo, in B [m], one row per cell."""
         z = -self.cell_depth
-        return np.array(
-            [[self.l_B1, 0.0, z], [-self.l_B2, 0.5 * self.b_B, z],
-             [-self.l_B2, -0.5 * self.b_B, z]]
-        )  # fmt: skip
+        return np.array([[self.l_B1, 0.0, z], [-self.l_B2, 0.5 * self.b_B, z], [-self.l_B2, -0.5 * self.b_B, z]])
 
     def p_BoCo_B(self) -> np.ndarray:
         """Elastic centre (cell centroid at cell depth) relative to Bo, in B [m]."""
@@ -115,10 +110,9 @@ class LoadCellMountConfig:
         kv, kt = self.vertical_stiffness, self.transverse_stiffness
         return MountStiffness(
             translational=[3 * kt, 3 * kt, 3 * kv],
-            rotational=[kv * np.sum(r[:, 1] ** 2), kv * np.sum(r[:, 0] ** 2),
-                        kt * np.sum(r[:, 0] ** 2 + r[:, 1] ** 2)],
+            rotational=[kv * np.sum(r[:, 1] ** 2), kv * np.sum(r[:, 0] ** 2), kt * np.sum(r[:, 0] ** 2 + r[:, 1] ** 2)],
             beta=self.damping_beta,
-        )  # fmt: skip
+        )
 
     def sensing_outputs(self) -> dict:
         """Ground-truth ports of the sensing elements: ``true_cell_forces`` (9), per cell [f_w (compression),

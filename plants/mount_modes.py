@@ -54,18 +54,21 @@ def LockedArmUrdf(arm: str, q) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _build(arm: str, mount_config, q, time_step: float, tool_mass: float = 0.0,
-           p_TcpToolcm=(0.0, 0.0, 0.05)):  # fmt: skip
+def _build(arm: str, mount_config, q, time_step: float, tool_mass: float = 0.0, p_TcpToolcm=(0.0, 0.0, 0.05)):
     plant = MultibodyPlant(time_step)
-    mount = AddCompliantMount(plant, "mount", mount_config.stiffness(),
-                              top_mass=mount_config.top_mass, p_BoCo_B=mount_config.p_BoCo_B(),
-                              top_radius=mount_config.top_radius)  # fmt: skip
+    mount = AddCompliantMount(
+        plant,
+        "mount",
+        mount_config.stiffness(),
+        top_mass=mount_config.top_mass,
+        p_BoCo_B=mount_config.p_BoCo_B(),
+        top_radius=mount_config.top_radius,
+    )
     instance = Parser(plant).AddModelsFromString(LockedArmUrdf(arm, q), "urdf")[0]
     plant.WeldFrames(mount.top_body.body_frame(), plant.GetFrameByName("base_link", instance))
     if tool_mass > 0:
         tool = plant.AddRigidBody("tool", instance, SpatialInertia.SolidSphereWithMass(tool_mass, 0.04))
-        plant.WeldFrames(plant.GetFrameByName("tcp", instance), tool.body_frame(),
-                         RigidTransform(list(p_TcpToolcm)))  # fmt: skip
+        plant.WeldFrames(plant.GetFrameByName("tcp", instance), tool.body_frame(), RigidTransform(list(p_TcpToolcm)))
     plant.Finalize()
     return plant, mount
 
@@ -104,8 +107,13 @@ class MountModes:
             raise RuntimeError("mount equilibrium: fixed-point iteration did not converge")
         plant.SetPositions(context, x_eq)
         plant.SetVelocities(context, np.zeros(6))
-        lin = Linearize(plant, context, input_port_index=InputPortSelection.kNoInput,
-                        output_port_index=OutputPortSelection.kNoOutput, equilibrium_check_tolerance=1e-5)
+        lin = Linearize(
+            plant,
+            context,
+            input_port_index=InputPortSelection.kNoInput,
+            output_port_index=OutputPortSelection.kNoOutput,
+            equilibrium_check_tolerance=1e-5,
+        )
         self.equilibrium = x_eq
         self.A = lin.A()
         eig, vec = np.linalg.eig(self.A)
@@ -133,8 +141,7 @@ class MountModes:
         return v / np.max(np.abs(v))
 
 
-def MountRingdown(modes: MountModes, time_step: float = 2e-5, amplitude: float = 1e-5,
-                  cycles: int = 6) -> float:  # fmt: skip
+def MountRingdown(modes: MountModes, time_step: float = 2e-5, amplitude: float = 1e-5, cycles: int = 6) -> float:
     """Frequency [Hz] of a simulated ringdown of the discrete SAP mount.
 
     Args:

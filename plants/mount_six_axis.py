@@ -15,7 +15,6 @@ Example:
     >>> SixAxisMountConfig().validate()
 """
 
-
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -52,21 +51,19 @@ class SixAxisMountConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        check_vector("mount.translational_stiffness", self.translational_stiffness,
-                     size=3, positive=True)  # fmt: skip
-        check_vector("mount.rotational_stiffness", self.rotational_stiffness,
-                     size=3, positive=True)  # fmt: skip
+        check_vector("mount.translational_stiffness", self.translational_stiffness, size=3, positive=True)
+        check_vector("mount.rotational_stiffness", self.rotational_stiffness, size=3, positive=True)
         check_scalar("mount.damping_beta", self.damping_beta, nonnegative=True)
         check_scalar("mount.top_mass", self.top_mass, positive=True)
-        check_scalar("mount.elastic_centre_depth", self.elastic_centre_depth,
-                     nonnegative=True)  # fmt: skip
+        check_scalar("mount.elastic_centre_depth", self.elastic_centre_depth, nonnegative=True)
 
     def stiffness(self) -> MountStiffness:
         """Diagonal stiffness at the elastic centre."""
         return MountStiffness(
-            list(self.translational_stiffness), list(self.rotational_stiffness),
+            list(self.translational_stiffness),
+            list(self.rotational_stiffness),
             self.damping_beta,
-        )  # fmt: skip
+        )
 
     def p_BoCo_B(self) -> np.ndarray:
         """Elastic centre relative to Bo, in B [m]."""

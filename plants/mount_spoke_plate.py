@@ -30,7 +30,6 @@ Example:
     True
 """
 
-
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -80,8 +79,15 @@ class SpokePlateMountConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        for name in ("thickness", "hub_radius", "spoke_length", "spoke_width",
-                     "youngs_modulus", "shear_modulus", "top_mass"):  # fmt: skip
+        for name in (
+            "thickness",
+            "hub_radius",
+            "spoke_length",
+            "spoke_width",
+            "youngs_modulus",
+            "shear_modulus",
+            "top_mass",
+        ):
             check_scalar(f"mount.{name}", getattr(self, name), positive=True)
         check_scalar("mount.damping_beta", self.damping_beta, nonnegative=True)
         check_scalar("mount.gauge_distance", self.gauge_distance, nonnegative=True)

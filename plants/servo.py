@@ -114,8 +114,7 @@ def ServoPositionLoop(config: IndustrialServoConfig, period: float, n: int = 6) 
     eye, zero = np.eye(n), np.zeros((n, n))
     # u = [q_d, q̇_d, θ, θ̇]; x = [z, θ̇_ref].
     A = np.block([[eye, zero], [ki * eye, zero]])
-    B = np.block([[T * eye, zero, -T * eye, zero],
-                  [(kp + ki * T) * eye, eye, -(kp + ki * T) * eye, zero]])  # fmt: skip
+    B = np.block([[T * eye, zero, -T * eye, zero], [(kp + ki * T) * eye, eye, -(kp + ki * T) * eye, zero]])
     C = np.hstack([zero, eye])
     b = DiagramBuilder()
     inputs = b.AddNamedSystem("inputs", Multiplexer([2 * n, 2 * n]))

@@ -38,7 +38,6 @@ Example:
     True
 """
 
-
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -158,8 +157,10 @@ class StationConfig:
         check_choice("actuation", self.actuation, ACTUATIONS)
         check_scalar("time_step", self.time_step, nonnegative=True)
         if self.time_step > MAX_TIME_STEP:
-            raise ConfigError(f"time_step: {show(self.time_step)} s is longer than {MAX_TIME_STEP:g} s; the mounts' "
-                              "lowest modes (9 Hz on the load cells) need ten steps per period or more")  # fmt: skip
+            raise ConfigError(
+                f"time_step: {show(self.time_step)} s is longer than {MAX_TIME_STEP:g} s; the mounts' "
+                "lowest modes (9 Hz on the load cells) need ten steps per period or more"
+            )
         check_scalar("friction_scale", self.friction_scale, nonnegative=True)
         q0 = check_vector("q0", self.q0, size=6)
         spec = loaded.spec
@@ -180,20 +181,30 @@ class StationConfig:
         if self.chain_sensor_link not in range(7):
             raise ConfigError(f"chain_sensor_link: {self.chain_sensor_link} is not 0 or in 1..6")
         if self.chain_sensor_link and spec.ft_sensor:
-            raise ConfigError(f"chain_sensor_link: the {self.arm} arm has its F/T sensor built in (in its "
-                              f"{spec.ft_sensor}); leave it 0")  # fmt: skip
-        if self.elastic_joints.enabled and loaded.profile.joint_stiffness is None and not (
-                self.elastic_joints.stiffness and self.elastic_joints.damping):
-            raise ConfigError(f"elastic_joints.stiffness: the {self.arm} arm has no default joint stiffness and "
-                              "damping; give six values of each [N·m/rad, N·m·s/rad]")  # fmt: skip
+            raise ConfigError(
+                f"chain_sensor_link: the {self.arm} arm has its F/T sensor built in (in its "
+                f"{spec.ft_sensor}); leave it 0"
+            )
+        if (
+            self.elastic_joints.enabled
+            and loaded.profile.joint_stiffness is None
+            and not (self.elastic_joints.stiffness and self.elastic_joints.damping)
+        ):
+            raise ConfigError(
+                f"elastic_joints.stiffness: the {self.arm} arm has no default joint stiffness and "
+                "damping; give six values of each [N·m/rad, N·m·s/rad]"
+            )
         self.elastic_joints.validate()
         if self.elastic_joints.enabled and (self.actuation == "builtin_pd" or self.time_step == 0):
-            raise ConfigError("elastic_joints.enabled: needs actuation 'drive' or 'servo' and a discrete plant "
-                              "(time_step > 0)")  # fmt: skip
+            raise ConfigError(
+                "elastic_joints.enabled: needs actuation 'drive' or 'servo' and a discrete plant (time_step > 0)"
+            )
         self.servo.validate()
         if self.actuation == "servo" and not self.elastic_joints.enabled:
-            raise ConfigError("actuation: 'servo' holds the motor angles, so it needs elastic joints "
-                              "(elastic_joints.enabled: true); a rigid arm under it would be infinitely stiff")
+            raise ConfigError(
+                "actuation: 'servo' holds the motor angles, so it needs elastic joints "
+                "(elastic_joints.enabled: true); a rigid arm under it would be infinitely stiff"
+            )
         if self.actuation == "servo" and self.drive.motor_torque_noise > 0:
             raise ConfigError("drive.motor_torque_noise: the servo's motor torque readout has no noise model; set 0")
         for i, fault in enumerate(self.encoder_faults):
@@ -254,8 +265,12 @@ class Station:
 
     def gear_ratios(self) -> np.ndarray:
         """G of the six motors (motor torque = joint torque / G)."""
-        return np.array([self.plant.GetJointActuatorByName(f"joint_{i + 1}_motor", self.arm_instance)
-                         .default_gear_ratio() for i in range(6)])  # fmt: skip
+        return np.array(
+            [
+                self.plant.GetJointActuatorByName(f"joint_{i + 1}_motor", self.arm_instance).default_gear_ratio()
+                for i in range(6)
+            ]
+        )
 
     def effort_limits(self) -> np.ndarray:
         """The six motors' effort limits, joint side [N·m]."""
@@ -293,7 +308,7 @@ class Station:
             self.plant.SetPositions(ctx, self.arm_instance, q)
             tau_g = self.plant.CalcGravityGeneralizedForces(ctx)
             x_new = tau_g[dofs] / self.mount.stiffness if dofs else x
-            q_new = q0 + tau_g[v0:v0 + 6] / K if joints else q
+            q_new = q0 + tau_g[v0 : v0 + 6] / K if joints else q
             if max(np.max(np.abs(x_new - x), initial=0.0), np.max(np.abs(q_new - q))) < 1e-15:
                 break
             x, q = x_new, q_new
@@ -335,9 +350,11 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     own_builder = builder is None
     builder = builder or DiagramBuilder()
     plant_config = MultibodyPlantConfig(
-        time_step=config.time_step, discrete_contact_approximation="sap",
-        use_sampled_output_ports=False, contact_model=config.contact_model,
-    )  # fmt: skip
+        time_step=config.time_step,
+        discrete_contact_approximation="sap",
+        use_sampled_output_ports=False,
+        contact_model=config.contact_model,
+    )
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     arm = _AddArmOnMount(plant, config)
     elastic = _ConfigureMotors(plant, config, arm, friction)
@@ -353,8 +370,19 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     diagram = None
     if own_builder:
         diagram = _ExportPorts(builder, plant, scene_graph, config, wiring, motor_des, truth)
-    station = Station(diagram, plant, arm.instance, arm.joints, arm.mount, arm.sensor_frame,
-                      arm.tcp_frame, friction, config, extras, wiring.elastic_motors)  # fmt: skip
+    station = Station(
+        diagram,
+        plant,
+        arm.instance,
+        arm.joints,
+        arm.mount,
+        arm.sensor_frame,
+        arm.tcp_frame,
+        friction,
+        config,
+        extras,
+        wiring.elastic_motors,
+    )
     if diagram is not None:
         plant.SetDefaultPositions(arm.instance, np.asarray(config.q0, dtype=float))
     return station
@@ -396,8 +424,9 @@ def _AddArmOnMount(plant, config: StationConfig) -> _Arm:
         sensor_frame = plant.world_frame()
     else:
         mc = config.mount_config()
-        mount = AddCompliantMount(plant, "mount", mc.stiffness(), top_mass=mc.top_mass,
-                                  p_BoCo_B=mc.p_BoCo_B(), top_radius=mc.top_radius)  # fmt: skip
+        mount = AddCompliantMount(
+            plant, "mount", mc.stiffness(), top_mass=mc.top_mass, p_BoCo_B=mc.p_BoCo_B(), top_radius=mc.top_radius
+        )
         sensor_frame = mount.top_body.body_frame()
     loaded = LoadArm(config.arm)
     text = loaded.urdf_text
@@ -410,8 +439,9 @@ def _AddArmOnMount(plant, config: StationConfig) -> _Arm:
     if config.tool.mass > 0:
         G = SpatialInertia.SolidSphereWithMass(config.tool.mass, config.tool.radius)
         tool = plant.AddRigidBody("tool", arm_instance, G)
-        plant.RegisterVisualGeometry(tool, RigidTransform(), Sphere(config.tool.radius), "tool_visual",
-                                     np.array([0.3, 0.5, 0.8, 1.0]))  # fmt: skip
+        plant.RegisterVisualGeometry(
+            tool, RigidTransform(), Sphere(config.tool.radius), "tool_visual", np.array([0.3, 0.5, 0.8, 1.0])
+        )
         plant.WeldFrames(tcp_frame, tool.body_frame(), RigidTransform(config.tool.p_TcpToolcm))
     joints = [plant.GetJointByName(f"joint_{i + 1}", arm_instance) for i in range(6)]
     motors = [plant.GetJointActuatorByName(f"joint_{i + 1}_motor", arm_instance) for i in range(6)]
@@ -444,8 +474,7 @@ def _ConfigureMotors(plant, config: StationConfig, arm: _Arm, friction: Friction
             motor.set_default_rotor_inertia(0.0)
         elastic = _ElasticJoints(K_spring, D_spring, rotor_B)
     if config.actuation == "builtin_pd":
-        for motor, kp, kd in zip(arm.motors, config.builtin_pd_kp, config.builtin_pd_kd,
-                                 strict=True):  # fmt: skip
+        for motor, kp, kd in zip(arm.motors, config.builtin_pd_kp, config.builtin_pd_kd, strict=True):
             motor.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
     return elastic
 
@@ -499,7 +528,7 @@ def _AxisInertia(plant, config: StationConfig, arm: _Arm, rotor_B: np.ndarray) -
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, arm.instance, np.asarray(config.q0, dtype=float))
     v0 = arm.joints[0].velocity_start()
-    return rotor_B + np.diag(plant.CalcMassMatrix(ctx))[v0:v0 + 6]
+    return rotor_B + np.diag(plant.CalcMassMatrix(ctx))[v0 : v0 + 6]
 
 
 def _WireServo(builder, plant, config: StationConfig, arm: _Arm, elastic: _ElasticJoints, act_mux) -> _Wiring:
@@ -508,30 +537,29 @@ def _WireServo(builder, plant, config: StationConfig, arm: _Arm, elastic: _Elast
     G = np.array([m.default_gear_ratio() for m in arm.motors])
     effort = np.array([j.effort for j in arm.spec.joints])
     Kv = config.servo.speed_gains(_AxisInertia(plant, config, arm, elastic.rotor_B))
-    motors = builder.AddNamedSystem("elastic_joint_motors", ElasticJointMotors(
-        elastic.K, elastic.D, elastic.rotor_B, config.time_step, speed_gain=Kv, effort_limit=effort))
+    motors = builder.AddNamedSystem(
+        "elastic_joint_motors",
+        ElasticJointMotors(elastic.K, elastic.D, elastic.rotor_B, config.time_step, speed_gain=Kv, effort_limit=effort),
+    )
     v_ref = builder.AddNamedSystem("servo_speed_reference", PassThrough(6))
     tau_ff = builder.AddNamedSystem("servo_torque_feedforward", PassThrough(6))
     builder.Connect(v_ref.get_output_port(), motors.GetInputPort("speed_reference"))
     builder.Connect(tau_ff.get_output_port(), motors.GetInputPort("torque_feedforward"))
     Ginv = np.diag(1.0 / G)
-    measured = builder.AddNamedSystem("servo_measured_motor_torque",
-                                      MatrixGain(np.hstack([Ginv, np.zeros((6, 6))])))  # fmt: skip
+    measured = builder.AddNamedSystem("servo_measured_motor_torque", MatrixGain(np.hstack([Ginv, np.zeros((6, 6))])))
     excess = builder.AddNamedSystem("servo_saturation_excess", MatrixGain(np.hstack([np.zeros((6, 6)), Ginv])))
     builder.Connect(motors.GetOutputPort("drive_torque"), measured.get_input_port())
     builder.Connect(motors.GetOutputPort("drive_torque"), excess.get_input_port())
     spring_ff = builder.AddNamedSystem("spring_feedforward_zero", ConstantVectorSource(np.zeros(6)))
     builder.Connect(spring_ff.get_output_port(), act_mux.get_input_port(0))
-    return _Wiring(act_mux, None, elastic_motors=motors, excess=excess, measured=measured,
-                   servo_inputs=(v_ref, tau_ff))  # fmt: skip
+    return _Wiring(act_mux, None, elastic_motors=motors, excess=excess, measured=measured, servo_inputs=(v_ref, tau_ff))
 
 
 def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _ElasticJoints | None) -> _Wiring:
     """Arm actuation [motor (6), friction feedforward (6) = 0] from the drive (or the elastic joints' motors,
     or zero for built-in PD), and the arm's state passed through."""
     n_arm_act = plant.num_actuated_dofs(arm.instance)
-    act_mux = builder.AddNamedSystem("arm_actuation_mux",
-                                     Multiplexer([6, n_arm_act - 6] if n_arm_act > 6 else [6]))  # fmt: skip
+    act_mux = builder.AddNamedSystem("arm_actuation_mux", Multiplexer([6, n_arm_act - 6] if n_arm_act > 6 else [6]))
     builder.Connect(act_mux.get_output_port(), plant.get_actuation_input_port(arm.instance))
     if n_arm_act > 6:
         zeros = builder.AddNamedSystem("friction_feedforward", ConstantVectorSource(np.zeros(6)))
@@ -561,7 +589,8 @@ def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _E
         builder.Connect(excess_mux.get_output_port(), excess.get_input_port())
         if elastic is not None:
             elastic_motors = builder.AddNamedSystem(
-                "elastic_joint_motors", ElasticJointMotors(elastic.K, elastic.D, elastic.rotor_B, config.time_step))
+                "elastic_joint_motors", ElasticJointMotors(elastic.K, elastic.D, elastic.rotor_B, config.time_step)
+            )
             builder.Connect(gear.get_output_port(), elastic_motors.GetInputPort("joint_torque"))
             spring_ff = builder.AddNamedSystem("spring_feedforward_zero", ConstantVectorSource(np.zeros(6)))
             builder.Connect(spring_ff.get_output_port(), act_mux.get_input_port(0))
@@ -581,8 +610,9 @@ def _WireActuation(builder, plant, config: StationConfig, arm: _Arm, elastic: _E
     return _Wiring(act_mux, arm_state, drive, elastic_motors, n_arm_act, command, excess)
 
 
-def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, friction: FrictionConfig, anchor,
-                       wiring: _Wiring):  # fmt: skip
+def _WireDesiredStates(
+    builder, plant, config: StationConfig, arm: _Arm, friction: FrictionConfig, anchor, wiring: _Wiring
+):
     """Desired state of the arm's actuators [q_d motors, q_d friction, v_d motors, v_d friction] and the
     friction anchor's loop. Returns the built-in PD's desired-state mux (exported) or None."""
     if config.time_step <= 0:
@@ -590,7 +620,7 @@ def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, frictio
     nv = plant.num_velocities()
     arm_v0 = arm.joints[0].velocity_start()
     to_generalized = np.zeros((nv, 6))
-    to_generalized[arm_v0:arm_v0 + 6, :] = np.eye(6)
+    to_generalized[arm_v0 : arm_v0 + 6, :] = np.eye(6)
     motor_des = builder.AddNamedSystem("motor_desired_state_mux", Multiplexer([6, 6]))
     fric_des_mux = builder.AddNamedSystem("desired_state_mux", Multiplexer([12, 12]))
     perm = np.zeros((24, 24))
@@ -620,20 +650,17 @@ def _WireDesiredStates(builder, plant, config: StationConfig, arm: _Arm, frictio
         select = np.zeros((6, wiring.n_arm_act))
         select[:, 6:] = np.eye(6)
         fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
-        builder.Connect(plant.get_net_actuation_output_port(arm.instance),
-                        fric_effort.get_input_port())  # fmt: skip
+        builder.Connect(plant.get_net_actuation_output_port(arm.instance), fric_effort.get_input_port())
         builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
         builder.Connect(wiring.arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
-        builder.Connect(anchor.GetOutputPort("friction_desired_state"),
-                        fric_des_mux.get_input_port(1))  # fmt: skip
+        builder.Connect(anchor.GetOutputPort("friction_desired_state"), fric_des_mux.get_input_port(1))
         explicit = builder.AddNamedSystem("friction_explicit_torque", ExplicitFrictionTorque(friction))
         builder.Connect(wiring.arm_state.get_output_port(), explicit.get_input_port())
         builder.Connect(explicit.get_output_port(), to_gf.get_input_port())
     else:
         zero = builder.AddNamedSystem("friction_desired_zero", ConstantVectorSource(np.zeros(12)))
         builder.Connect(zero.get_output_port(), fric_des_mux.get_input_port(1))
-        bias = builder.AddNamedSystem("friction_bias",
-                                      ConstantVectorSource(friction.explicit_torque(np.zeros(6))))  # fmt: skip
+        bias = builder.AddNamedSystem("friction_bias", ConstantVectorSource(friction.explicit_torque(np.zeros(6))))
         builder.Connect(bias.get_output_port(), to_gf.get_input_port())
     return motor_des
 
@@ -647,8 +674,7 @@ def _WireMount(builder, plant, config: StationConfig, mount: MountHandles | None
         builder.Connect(zero6.get_output_port(), plant.get_actuation_input_port(mount.instance))
     if config.time_step > 0:
         zero12m = builder.AddNamedSystem("mount_rest_state", ConstantVectorSource(np.zeros(12)))
-        builder.Connect(zero12m.get_output_port(),
-                        plant.get_desired_state_input_port(mount.instance))  # fmt: skip
+        builder.Connect(zero12m.get_output_port(), plant.get_desired_state_input_port(mount.instance))
 
 
 def _AddGroundTruth(builder, plant, config: StationConfig, arm: _Arm):
@@ -660,7 +686,7 @@ def _AddGroundTruth(builder, plant, config: StationConfig, arm: _Arm):
         chain_joint = plant.GetJointByName(f"{arm.spec.ft_sensor}_weld", arm.instance)
     truth = builder.AddNamedSystem(
         "ground_truth", GroundTruth(plant, arm.joints, arm.base_weld, arm.mount, config.mount_config(), chain_joint)
-    )  # fmt: skip
+    )
     builder.Connect(plant.get_reaction_forces_output_port(), truth.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_state_output_port(), truth.GetInputPort("plant_state"))
     return truth
@@ -671,8 +697,11 @@ def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wi
     elastic_motors = wiring.elastic_motors
     builder.ExportOutput(wiring.arm_state.get_output_port(), "joint_state")
     # The encoders: motor-side with elastic joints, else on the joint itself.
-    encoders = (elastic_motors.GetOutputPort("motor_state") if elastic_motors is not None
-                else wiring.arm_state.get_output_port())  # fmt: skip
+    encoders = (
+        elastic_motors.GetOutputPort("motor_state")
+        if elastic_motors is not None
+        else wiring.arm_state.get_output_port()
+    )
     if config.encoder_faults:  # only what the controller reads; the station's own loops see the truth
         faulty = builder.AddNamedSystem("faulty_encoders", FaultyEncoders(config.encoder_faults, config.time_step))
         builder.Connect(encoders, faulty.GetInputPort("motor_state"))
@@ -690,8 +719,7 @@ def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wi
         builder.ExportOutput(port, port.get_name())
     if wiring.drive is not None:
         builder.ExportInput(wiring.command.get_input_port(), "motor_torque_command")
-        builder.ExportOutput(wiring.drive.GetOutputPort("measured_motor_torque"),
-                             "measured_motor_torque")  # fmt: skip
+        builder.ExportOutput(wiring.drive.GetOutputPort("measured_motor_torque"), "measured_motor_torque")
         builder.ExportOutput(wiring.drive.GetOutputPort("saturated"), "saturated")
         builder.ExportOutput(wiring.excess.get_output_port(), "saturation_excess")
     elif wiring.servo_inputs:

@@ -84,8 +84,9 @@ class TableContact(LeafSystem):
         self._anchor = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))  # [x, y, touching]
         # The touch-down anchor, updated every plant step (periodic, so the sampled linearization sees it).
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc_spatial)  # fmt: skip
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]), self._calc_spatial
+        )
         self._force = self.DeclareVectorOutputPort("force", 3, self._calc_force)
 
     def _point(self, context) -> np.ndarray:
@@ -137,9 +138,17 @@ def AddTableContact(builder, station_system, frame, config: TableContactConfig, 
     config.validate()
     check_scalar("period", period, positive=True)
     X_BQ = frame.GetFixedPoseInBodyFrame()
-    table = builder.AddNamedSystem("table", TableContact(frame.body().index(), X_BQ.translation(), config.height,
-                                                         1.0 / config.compliance, 1.0 / config.lateral_compliance,
-                                                         period))  # fmt: skip
+    table = builder.AddNamedSystem(
+        "table",
+        TableContact(
+            frame.body().index(),
+            X_BQ.translation(),
+            config.height,
+            1.0 / config.compliance,
+            1.0 / config.lateral_compliance,
+            period,
+        ),
+    )
     builder.Connect(station_system.GetOutputPort("body_poses"), table.GetInputPort("body_poses"))
     builder.Connect(table.GetOutputPort("spatial_forces"), station_system.GetInputPort("applied_spatial_force"))
     return table

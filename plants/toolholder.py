@@ -128,9 +128,19 @@ class ToolholderConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        for name in ("tool_radius", "tool_length", "tool_mass", "clearance", "chamfer_radius", "bore_depth",
-                     "outer_radius", "hydroelastic_modulus", "resolution_hint", "band_length",
-                     "seat_width"):  # fmt: skip
+        for name in (
+            "tool_radius",
+            "tool_length",
+            "tool_mass",
+            "clearance",
+            "chamfer_radius",
+            "bore_depth",
+            "outer_radius",
+            "hydroelastic_modulus",
+            "resolution_hint",
+            "band_length",
+            "seat_width",
+        ):
             check_scalar(f"toolholder.{name}", getattr(self, name), positive=True)
         check_scalar("toolholder.friction", self.friction, nonnegative=True)
         check_scalar("toolholder.dissipation", self.dissipation, nonnegative=True)
@@ -181,10 +191,23 @@ def HolderProfile(config: ToolholderConfig) -> list[tuple[float, float]]:
 def HolderMeshPath(config: ToolholderConfig) -> str:
     """Writes (once per geometry) the holder's closed surface mesh as OBJ; returns its path."""
     config.validate()
-    geometry = {k: v for k, v in asdict(config).items() if k in ("tool_radius", "clearance", "opening",
-                                                                   "chamfer_radius", "bore_depth", "outer_radius",
-                                                                   "segments", "opening_segments", "seat_width")}
-    geometry["profile_version"] = 2  # the seat ring  # fmt: skip
+    geometry = {
+        k: v
+        for k, v in asdict(config).items()
+        if k
+        in (
+            "tool_radius",
+            "clearance",
+            "opening",
+            "chamfer_radius",
+            "bore_depth",
+            "outer_radius",
+            "segments",
+            "opening_segments",
+            "seat_width",
+        )
+    }
+    geometry["profile_version"] = 2  # the seat ring
     key = hashlib.sha1(json.dumps(geometry, sort_keys=True).encode()).hexdigest()[:16]
     path = Path(tempfile.gettempdir()) / "basesense_meshes" / f"holder_{key}.obj"
     if path.exists():
@@ -233,18 +256,25 @@ def AddToolholder(plant, config: ToolholderConfig, X_WH: RigidTransform, body=No
         plant.RegisterVisualGeometry(body, X_WH, mesh, "toolholder_visual", np.array([0.6, 0.6, 0.65, 1.0]))
     if config.contact == "hydroelastic":
         AddRigidHydroelasticProperties(props)
-        AddContactMaterial(dissipation=config.dissipation,
-                           friction=CoulombFriction(config.friction, config.friction), properties=props)  # fmt: skip
+        AddContactMaterial(
+            dissipation=config.dissipation, friction=CoulombFriction(config.friction, config.friction), properties=props
+        )
         return [plant.RegisterCollisionGeometry(body, X_WH, mesh, "toolholder", props)]
     _PointMaterial(config, props)
-    return [plant.RegisterCollisionGeometry(body, X_WH @ X_HB, box, f"toolholder_{i}", props)
-            for i, (box, X_HB) in enumerate(HolderBoxes(config))]
+    return [
+        plant.RegisterCollisionGeometry(body, X_WH @ X_HB, box, f"toolholder_{i}", props)
+        for i, (box, X_HB) in enumerate(HolderBoxes(config))
+    ]
 
 
 def _PointMaterial(config: ToolholderConfig, props: ProximityProperties) -> None:
     """The point model's contact material on one side of the pair (half the pair's compliance and time scale)."""
-    AddContactMaterial(dissipation=config.dissipation, point_stiffness=2 * config.point_stiffness,
-                       friction=CoulombFriction(config.friction, config.friction), properties=props)  # fmt: skip
+    AddContactMaterial(
+        dissipation=config.dissipation,
+        point_stiffness=2 * config.point_stiffness,
+        friction=CoulombFriction(config.friction, config.friction),
+        properties=props,
+    )
     props.AddProperty("material", "relaxation_time", config.relaxation_time / 2)
 
 
@@ -267,7 +297,7 @@ def HolderBoxes(config: ToolholderConfig) -> list[tuple[Box, RigidTransform]]:
     profile = HolderProfile(config)
     rb, rc, d, t, n = config.bore_radius(), config.chamfer_radius, config.bore_depth, _BOX_THICKNESS, config.segments
     start = profile.index((rb, -rc))
-    opening = profile[start:start + config.opening_segments + 1]
+    opening = profile[start : start + config.opening_segments + 1]
     if config.opening == "cone":
         opening = [opening[0], opening[-1]]
     facets = [((rb, -d), (rb, -rc))] + list(zip(opening[:-1], opening[1:], strict=True))
@@ -286,8 +316,9 @@ def HolderBoxes(config: ToolholderConfig) -> list[tuple[Box, RigidTransform]]:
     pad = min(config.seat_width, 2e-3)
     for theta in np.radians([90.0, 210.0, 330.0]):
         X_HS = RigidTransform(RotationMatrix.MakeZRotation(theta), np.zeros(3))
-        boxes.append((Box(config.seat_width, pad, t), X_HS @ RigidTransform([rb - config.seat_width / 2, 0.0,
-                                                                            -d - t / 2])))  # fmt: skip
+        boxes.append(
+            (Box(config.seat_width, pad, t), X_HS @ RigidTransform([rb - config.seat_width / 2, 0.0, -d - t / 2]))
+        )
     return boxes
 
 
@@ -295,8 +326,9 @@ def AddTool(plant, config: ToolholderConfig, instance=None):
     """Adds the tool body (its frame at the shank's centre, axis z) with its contact geometry: two compliant
     hydroelastic bands, or the point model's two rings of rim spheres (``RimSpheres``)."""
     args = ("tool_shank",) if instance is None else ("tool_shank", instance)
-    tool = plant.AddRigidBody(*args, SpatialInertia.SolidCylinderWithMass(config.tool_mass, config.tool_radius,
-                                                                          config.tool_length, [0, 0, 1]))  # fmt: skip
+    tool = plant.AddRigidBody(
+        *args, SpatialInertia.SolidCylinderWithMass(config.tool_mass, config.tool_radius, config.tool_length, [0, 0, 1])
+    )
     props = ProximityProperties()
     friction = CoulombFriction(config.friction, config.friction)
     if config.contact == "hydroelastic":
@@ -311,8 +343,13 @@ def AddTool(plant, config: ToolholderConfig, instance=None):
         for i, p_TS in enumerate(RimSpheres(config)):
             plant.RegisterCollisionGeometry(tool, RigidTransform(p_TS), sphere, f"tool_rim_{i}", props)
     if plant.geometry_source_is_registered():
-        plant.RegisterVisualGeometry(tool, RigidTransform(), Cylinder(config.tool_radius, config.tool_length),
-                                     "tool_shank_visual", np.array([0.8, 0.5, 0.2, 1.0]))  # fmt: skip
+        plant.RegisterVisualGeometry(
+            tool,
+            RigidTransform(),
+            Cylinder(config.tool_radius, config.tool_length),
+            "tool_shank_visual",
+            np.array([0.8, 0.5, 0.2, 1.0]),
+        )
     return tool
 
 
@@ -411,8 +448,7 @@ class ToolContactWrench(LeafSystem):
         self._ids = ToolGeometries(plant, tool)
         self._index = int(tool.index())
         self._p_ToQ = np.asarray(p_ToQ, float)
-        self._results = self.DeclareAbstractInputPort("contact_results",
-                                                      AbstractValue.Make(ContactResults()))  # fmt: skip
+        self._results = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self.DeclareVectorOutputPort("contact_wrench", 6, self._calc)
 

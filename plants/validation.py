@@ -37,7 +37,7 @@ class ConfigError(ValueError):
             match = _FIELD_PATH.match(message)
             field = match.group(1) if match else None
         self.field = field
-        self.reason = message[len(field) + 2:] if field is not None and message.startswith(field + ": ") else message
+        self.reason = message[len(field) + 2 :] if field is not None and message.startswith(field + ": ") else message
 
 
 def show(value) -> str:
@@ -69,9 +69,7 @@ def field_prefix(prefix: str):
         raise ConfigError(prefix + message, field=None if e.field is None else prefix + e.field) from None
 
 
-def check_scalar(
-    field: str, value, *, positive: bool = False, nonnegative: bool = False
-) -> float:
+def check_scalar(field: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
     """Returns ``value`` as float after checking it is finite (and its sign).
 
     Raises:
@@ -90,9 +88,7 @@ def check_scalar(
     return x
 
 
-def check_vector(
-    field: str, value, *, size: int, positive: bool = False, nonnegative: bool = False
-) -> np.ndarray:
+def check_vector(field: str, value, *, size: int, positive: bool = False, nonnegative: bool = False) -> np.ndarray:
     """Returns ``value`` as a float array after checking size, finiteness and sign.
 
     Raises:

@@ -103,13 +103,25 @@ class AdmittanceInnerLoop:
         if station.config.actuation == "servo":
             return
         self.joint_loop.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
-            0, np.asarray(joint_torque, float) / station.gear_ratios())
+            0, np.asarray(joint_torque, float) / station.gear_ratios()
+        )
 
 
-def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, config: AdmittanceInnerLoopConfig,
-                           measured_wrench, position_reference, feedforward_torque, R_WE, q_start,
-                           rotation_reference=None, wrench_valid=None,
-                           prefix: str = "") -> AdmittanceInnerLoop:  # fmt: skip
+def AddAdmittanceInnerLoop(
+    builder,
+    station_system,
+    station,
+    model: ArmModel,
+    config: AdmittanceInnerLoopConfig,
+    measured_wrench,
+    position_reference,
+    feedforward_torque,
+    R_WE,
+    q_start,
+    rotation_reference=None,
+    wrench_valid=None,
+    prefix: str = "",
+) -> AdmittanceInnerLoop:
     """Adds admittance law -> DLS IK -> joint position loop and connects it to the station's motor command.
 
     Args:
@@ -141,8 +153,18 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
     def add(name, system):
         return b.AddNamedSystem(prefix + name, system)
 
-    law = add("admittance", AdmittanceLaw(config.mass, config.damping, config.stiffness, config.axes, h,
-                                          deadband=config.deadband, filter_hz=config.filter_hz))  # fmt: skip
+    law = add(
+        "admittance",
+        AdmittanceLaw(
+            config.mass,
+            config.damping,
+            config.stiffness,
+            config.axes,
+            h,
+            deadband=config.deadband,
+            filter_hz=config.filter_hz,
+        ),
+    )
     b.Connect(measured_wrench, law.GetInputPort("measured_wrench"))
     if wrench_valid is not None:
         b.Connect(wrench_valid, law.GetInputPort("wrench_valid"))
@@ -183,9 +205,12 @@ def AddAdmittanceInnerLoop(builder, station_system, station, model: ArmModel, co
         b.Connect(feedforward_torque, station_system.GetInputPort("torque_feedforward"))
         return AdmittanceInnerLoop(law, ik, servo, monitor)
     ki = config.joint_ki if any(k > 0 for k in config.joint_ki) else None
-    pd = add("joint_position_loop",
-             JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h, ki=ki) if ki is not None
-             else SampledJointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h))  # fmt: skip
+    pd = add(
+        "joint_position_loop",
+        JointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h, ki=ki)
+        if ki is not None
+        else SampledJointPdController(config.joint_kp, config.joint_kd, station.gear_ratios(), h),
+    )
     b.Connect(ik.GetOutputPort("joint_desired_state"), pd.GetInputPort("desired_state"))
     b.Connect(station_system.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     b.Connect(feedforward_torque, pd.GetInputPort("feedforward_torque"))

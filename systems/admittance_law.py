@@ -73,15 +73,22 @@ class AdmittanceLaw(LeafSystem):
         velocity_limit: |ė| bound per axis [rad/s, m/s] (6); default unbounded.
     """
 
-    def __init__(self, mass, damping, stiffness, axes, period: float, deadband=None, filter_hz: float = 0.0,
-                 velocity_limit=None):  # fmt: skip
+    def __init__(
+        self, mass, damping, stiffness, axes, period: float, deadband=None, filter_hz: float = 0.0, velocity_limit=None
+    ):
         super().__init__()
         self._axes = np.asarray(axes, float).ravel()
         gains = [np.asarray(g, float).ravel() for g in (mass, damping, stiffness)]
         self._db = np.zeros(6) if deadband is None else np.asarray(deadband, float).ravel()
         self._vmax = np.full(6, np.inf) if velocity_limit is None else np.asarray(velocity_limit, float).ravel()
-        for name, v in (("mass", gains[0]), ("damping", gains[1]), ("stiffness", gains[2]), ("axes", self._axes),
-                        ("deadband", self._db), ("velocity_limit", self._vmax)):  # fmt: skip
+        for name, v in (
+            ("mass", gains[0]),
+            ("damping", gains[1]),
+            ("stiffness", gains[2]),
+            ("axes", self._axes),
+            ("deadband", self._db),
+            ("velocity_limit", self._vmax),
+        ):
             if v.size != 6:
                 raise ValueError(f"AdmittanceLaw: {name} needs 6 entries [rx, ry, rz, x, y, z], got {v.size}")
         self._check_gains(*gains)
@@ -155,8 +162,7 @@ class AdmittanceLaw(LeafSystem):
     def _update(self, context, discrete_state) -> None:
         F_raw = self._F.Eval(context)
         valid = not self._valid.HasValue(context) or self._valid.Eval(context)[0] > 0.5
-        if context.get_discrete_state(self._fault).get_value()[0] > 0.5 or not valid or \
-                not np.all(np.isfinite(F_raw)):  # fmt: skip
+        if context.get_discrete_state(self._fault).get_value()[0] > 0.5 or not valid or not np.all(np.isfinite(F_raw)):
             self._hold(context, discrete_state)
             return
         g = context.get_numeric_parameter(self._gains_index).get_value()

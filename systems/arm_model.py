@@ -59,10 +59,14 @@ class ArmModel:
 
     def _add_tool(self, plant, instance) -> None:
         if self.tool_mass > 0:
-            tool = plant.AddRigidBody("tool", instance, SpatialInertia.SolidSphereWithMass(self.tool_mass,
-                                                                                           self.tool_radius))
-            plant.WeldFrames(plant.GetFrameByName(self.loaded.spec.tcp, instance), tool.body_frame(),
-                             RigidTransform(np.asarray(self.p_TcpToolcm, float)))  # fmt: skip
+            tool = plant.AddRigidBody(
+                "tool", instance, SpatialInertia.SolidSphereWithMass(self.tool_mass, self.tool_radius)
+            )
+            plant.WeldFrames(
+                plant.GetFrameByName(self.loaded.spec.tcp, instance),
+                tool.body_frame(),
+                RigidTransform(np.asarray(self.p_TcpToolcm, float)),
+            )
 
     def __post_init__(self):
         try:
@@ -70,8 +74,10 @@ class ArmModel:
         except ConfigError as e:
             raise ValueError(f"ArmModel: {e}") from None
         if not (np.isfinite(self.mass_error) and 0 <= self.mass_error < 1):
-            raise ValueError(f"ArmModel: mass_error {float(self.mass_error)!r} must lie in [0, 1) (a relative bound; "
-                             "at 1 or more a link's mass may reach zero)")  # fmt: skip
+            raise ValueError(
+                f"ArmModel: mass_error {float(self.mass_error)!r} must lie in [0, 1) (a relative bound; "
+                "at 1 or more a link's mass may reach zero)"
+            )
         if not (np.isfinite(self.com_error) and self.com_error >= 0):
             raise ValueError(f"ArmModel: com_error {float(self.com_error)!r} must be finite and >= 0 [m]")
         if not (np.isfinite(self.tool_mass) and self.tool_mass >= 0):
@@ -117,8 +123,14 @@ class ArmModel:
 
     def jacobian(self) -> np.ndarray:
         """Geometric Jacobian of the TCP, [ω; v] in W, w.r.t. the joint velocities (6 x 6)."""
-        return self.plant.CalcJacobianSpatialVelocity(self.context, JacobianWrtVariable.kV, self.tcp, np.zeros(3),
-                                                      self.plant.world_frame(), self.plant.world_frame())  # fmt: skip
+        return self.plant.CalcJacobianSpatialVelocity(
+            self.context,
+            JacobianWrtVariable.kV,
+            self.tcp,
+            np.zeros(3),
+            self.plant.world_frame(),
+            self.plant.world_frame(),
+        )
 
     def joint(self, i: int):
         """Joint i (1..6)."""
@@ -171,7 +183,6 @@ class ArmModel:
         generalized forces of those joints, in C++ (~tens of µs).
         """
         if getattr(self, "_mount_plant", None) is None:
-
             plant = MultibodyPlant(0.0)
             instance = Parser(plant).AddModelsFromString(self.loaded.urdf_text, "urdf")[0]
             parent = plant.world_frame()

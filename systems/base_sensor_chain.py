@@ -77,8 +77,9 @@ class BaseSensor:
         Raises:
             ConfigError: the sensor has no identification here, or a field is malformed (named).
         """
-        raise ConfigError(f"chain: the {self.mount_type.KIND} sensor has no identified calibration here: "
-                          f"{self.no_calibration}")
+        raise ConfigError(
+            f"chain: the {self.mount_type.KIND} sensor has no identified calibration here: {self.no_calibration}"
+        )
 
     def quiet(self, mount):
         """The mount config with this sensor's own noise and quantization off (a linearization's operating

@@ -144,8 +144,15 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
         6
     """
 
-    def __init__(self, model: ArmModel, mode: str = "dynamic", static_q=None, static_base_wrench=None,
-                 static_torques=None, pose_correction: bool = False):  # fmt: skip
+    def __init__(
+        self,
+        model: ArmModel,
+        mode: str = "dynamic",
+        static_q=None,
+        static_base_wrench=None,
+        static_torques=None,
+        pose_correction: bool = False,
+    ):
         super().__init__()
         if mode not in ("dynamic", "quasi_static", "static_offset"):
             raise ValueError(f"mode: '{mode}' is not one of dynamic, quasi_static, static_offset")

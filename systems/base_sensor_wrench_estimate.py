@@ -127,8 +127,10 @@ class BaseSensorWrenchEstimateConfig:
         if self.compensation == "linear_model":
             check_vector("static_model", self.static_model, size=12)
             if not (IsBaseSource(self.source) and SensorOfSource(self.source).reduced):
-                raise ConfigError(f"compensation: 'linear_model' (eq. 20) models the reduced base wrench; source "
-                                  f"{self.source!r} is not a reduced sensor")  # fmt: skip
+                raise ConfigError(
+                    f"compensation: 'linear_model' (eq. 20) models the reduced base wrench; source "
+                    f"{self.source!r} is not a reduced sensor"
+                )
         check_vector("six_axis_noise", self.six_axis_noise, size=6, nonnegative=True)
         if not isinstance(self.stuck_samples, int) or self.stuck_samples < 0:
             raise ConfigError(f"stuck_samples: {self.stuck_samples!r} must be an integer >= 0 (0: no detection)")
@@ -158,10 +160,19 @@ class BaseSensorWrenchEstimate:
     systems: dict = field(default_factory=dict)
 
 
-def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmModel,
-                                config: BaseSensorWrenchEstimateConfig, *, free_model: ArmModel | None = None,
-                                true_ee_wrench=None, joint_acceleration=None, calibration: dict | None = None,
-                                prefix: str = "") -> BaseSensorWrenchEstimate:  # fmt: skip
+def AddBaseSensorWrenchEstimate(
+    builder,
+    station_system,
+    station,
+    model: ArmModel,
+    config: BaseSensorWrenchEstimateConfig,
+    *,
+    free_model: ArmModel | None = None,
+    true_ee_wrench=None,
+    joint_acceleration=None,
+    calibration: dict | None = None,
+    prefix: str = "",
+) -> BaseSensorWrenchEstimate:
     """Adds the estimate of the EE wrench from the station's base sensor to ``builder``.
 
     Args:
@@ -216,8 +227,10 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
 
     def compensator(name, arm_model):
         fit = StaticPathModel(config.static_model) if config.compensation == "linear_model" else None
-        comp = add(name, BaseWrenchCompensator(arm_model, config.compensation, reduced=reduced, linear_fit=fit,
-                                               p_BoBs_B=p_BoBs_B))  # fmt: skip
+        comp = add(
+            name,
+            BaseWrenchCompensator(arm_model, config.compensation, reduced=reduced, linear_fit=fit, p_BoBs_B=p_BoBs_B),
+        )
         b.Connect(measured, comp.GetInputPort("base_wrench"))
         b.Connect(encoders, comp.GetInputPort("joint_state"))
         if joint_acceleration is not None:
@@ -228,8 +241,10 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
     # model only has to be right about the change of the arm's wrench since the tare.
     external, switch = compensator("compensator", model), None
     if free_model is not None and config.compensation == "linear_model":
-        raise ConfigError("compensation: 'linear_model' (eq. 20) is fitted with one payload; a payload switch "
-                          "(free_model) needs quasi_static or dynamics")  # fmt: skip
+        raise ConfigError(
+            "compensation: 'linear_model' (eq. 20) is fitted with one payload; a payload switch "
+            "(free_model) needs quasi_static or dynamics"
+        )
     if free_model is not None:  # the controller's model follows the grasp: with the payload while it is held
         free = compensator("compensator_without_tool", free_model)
         switch = add("payload_switch", ParameterSwitch(3 if reduced else 6))
@@ -244,9 +259,15 @@ def AddBaseSensorWrenchEstimate(builder, station_system, station, model: ArmMode
         solver = add("ee_wrench_solver", EEWrenchSolver("full"))
         b.Connect(external, solver.GetInputPort("base_wrench"))
     else:
-        solver = add("ee_wrench_solver", EEWrenchSolver(config.solver, PAPER_WEIGHTS_FORCE_FIRST,
-                                                        p_EoC_B=np.asarray(config.contact_point, float),
-                                                        p_BoBs_B=p_BoBs_B))  # fmt: skip
+        solver = add(
+            "ee_wrench_solver",
+            EEWrenchSolver(
+                config.solver,
+                PAPER_WEIGHTS_FORCE_FIRST,
+                p_EoC_B=np.asarray(config.contact_point, float),
+                p_BoBs_B=p_BoBs_B,
+            ),
+        )
         b.Connect(external, solver.GetInputPort("h_B_red"))
     tcp = add("model_tcp", ModelTcpPosition(model))
     b.Connect(encoders, tcp.get_input_port())

@@ -52,8 +52,9 @@ class LoadCellSensor(BaseSensor):
         voltages, saturated = self.add_electronics(add, builder, station_system, config, h)
         cal = calibration or config.load_cell_bridges.true_calibration()
         stuck = config.stuck_samples if config.load_cell_bridges.channel.noise_density > 0 else 0
-        rec = add("reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], mount.theta1(),
-                                                                          stuck, h))  # fmt: skip
+        rec = add(
+            "reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], mount.theta1(), stuck, h)
+        )
         builder.Connect(voltages, rec.GetInputPort("voltages"))
         builder.Connect(saturated, rec.GetInputPort("saturated"))
         return SensorReading(rec.GetOutputPort("h_B_red"), rec.GetOutputPort("valid"))
@@ -101,8 +102,10 @@ class SpokePlateSensor(BaseSensor):
 class SixAxisSensor(BaseSensor):
     """The six-axis sensor: the full wrench at Bo with its noise (``SixAxisSensorNoise``)."""
 
-    no_calibration = ("the six-axis sensor comes calibrated (its own 6 x 6 matrix); Gattringer's identification "
-                      "is for the reduced sensors, load_cells and spoke_plate")  # fmt: skip
+    no_calibration = (
+        "the six-axis sensor comes calibrated (its own 6 x 6 matrix); Gattringer's identification "
+        "is for the reduced sensors, load_cells and spoke_plate"
+    )
 
     mount_type = SixAxisMountConfig
 
@@ -118,12 +121,15 @@ class SixAxisSensor(BaseSensor):
 
 
 #: Mount config type -> its sensor chain (each chain names its ``mount_type``). A new base sensor adds its line here.
-BASE_SENSORS = {sensor.mount_type: sensor for sensor in (
-    LoadCellSensor(),
-    SpokePlateSensor(),
-    SixAxisSensor(),
-    ForcePlateSensor(),
-)}  # fmt: skip
+BASE_SENSORS = {
+    sensor.mount_type: sensor
+    for sensor in (
+        LoadCellSensor(),
+        SpokePlateSensor(),
+        SixAxisSensor(),
+        ForcePlateSensor(),
+    )
+}
 #: The wrench sources of the estimate: every base sensor, and ``ee_ft`` (an ideal EE force/torque sensor).
 SOURCES = (*(t.KIND for t in BASE_SENSORS), "ee_ft")
 
@@ -147,8 +153,9 @@ def AddBscReading(builder, station_system, station, model):
     sensor = BASE_SENSORS.get(type(station.config.mount))
     if sensor is None:
         return None
-    return sensor.add_bsc_reading(lambda name, system: builder.AddNamedSystem(name, system), builder,
-                                  station_system, station, model)
+    return sensor.add_bsc_reading(
+        lambda name, system: builder.AddNamedSystem(name, system), builder, station_system, station, model
+    )
 
 
 def QuietMount(mount):

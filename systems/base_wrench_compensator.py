@@ -81,8 +81,15 @@ class BaseWrenchCompensator(LeafSystem):
             × f; zero change for the arm's weight when Bs is straight below Bo, not for its inertial forces).
     """
 
-    def __init__(self, model: ArmModel, kind: str = "dynamics", reduced: bool = False, static_base_wrench=None,
-                 linear_fit: LeastSquaresResult | None = None, p_BoBs_B=(0.0, 0.0, 0.0)):  # fmt: skip
+    def __init__(
+        self,
+        model: ArmModel,
+        kind: str = "dynamics",
+        reduced: bool = False,
+        static_base_wrench=None,
+        linear_fit: LeastSquaresResult | None = None,
+        p_BoBs_B=(0.0, 0.0, 0.0),
+    ):
         super().__init__()
         if kind not in MODELS:
             raise ValueError(f"kind: '{kind}' is not one of {', '.join(MODELS)}")

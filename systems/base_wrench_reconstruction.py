@@ -72,16 +72,23 @@ class BaseWrenchReconstruction(LeafSystem):
             self.DeclareVectorOutputPort("channel_fault", n, self._calc_channel_fault)
 
     @classmethod
-    def ForLoadCells(cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray, stuck_samples: int = 0,
-                     period: float = 0.0) -> "BaseWrenchReconstruction":  # fmt: skip
+    def ForLoadCells(
+        cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray, stuck_samples: int = 0, period: float = 0.0
+    ) -> "BaseWrenchReconstruction":
         """Eqs. (2)-(4): gains k_w [N/V], offsets d_w [N], footprint Θ1; stuck detection as in ``__init__``."""
         theta1 = np.asarray(theta1, float)
-        return cls(theta1 @ np.diag(np.asarray(k_w, float)), theta1 @ np.asarray(d_w, float), "load_cells",
-                   stuck_samples, period)  # fmt: skip
+        return cls(
+            theta1 @ np.diag(np.asarray(k_w, float)),
+            theta1 @ np.asarray(d_w, float),
+            "load_cells",
+            stuck_samples,
+            period,
+        )
 
     @classmethod
-    def ForPlate(cls, S_m: np.ndarray, h_off: np.ndarray, stuck_samples: int = 0,
-                 period: float = 0.0) -> "BaseWrenchReconstruction":  # fmt: skip
+    def ForPlate(
+        cls, S_m: np.ndarray, h_off: np.ndarray, stuck_samples: int = 0, period: float = 0.0
+    ) -> "BaseWrenchReconstruction":
         """Eq. (10): sensor matrix S_m (3 x 4) [N/V, N·m/V], offsets h_B,red,off (3); stuck detection as in
         ``__init__``."""
         return cls(S_m, -np.asarray(h_off, float), "spoke_plate", stuck_samples, period)

@@ -120,8 +120,18 @@ class SampledBridges(LeafSystem):
         noise_seed, stream: Seed the noise generator.
     """
 
-    def __init__(self, input_name: str, input_size: int, output_name: str, n: int, bridge_voltages,
-                 channel: BridgeChannelConfig, period: float, noise_seed: int, stream: int):  # fmt: skip
+    def __init__(
+        self,
+        input_name: str,
+        input_size: int,
+        output_name: str,
+        n: int,
+        bridge_voltages,
+        channel: BridgeChannelConfig,
+        period: float,
+        noise_seed: int,
+        stream: int,
+    ):
         super().__init__()
         self.reads_faults_as_nan = True  # a dead channel's reading (``ChannelFault``) is NaN, not a divergence
         check_scalar("period", period, positive=True)

@@ -99,7 +99,8 @@ def BSCTorqueLoop_(T):
             tau_d = self._desired.Eval(context)
             ki = context.get_numeric_parameter(self._ki_param).CopyToVector()
             z = context.get_discrete_state(self._integral_index).CopyToVector() + self._period * ki * (
-                tau_d - self._estimated.Eval(context))
+                tau_d - self._estimated.Eval(context)
+            )
             z = np.array([zi if k > 0 else 0.0 * zi for zi, k in zip(z, ki, strict=True)])
             base = self._ff * tau_d
             saturated = np.zeros(self._n)

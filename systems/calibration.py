@@ -99,10 +99,15 @@ class LeastSquaresResult:
 
     def as_dict(self) -> dict:
         """JSON-ready summary."""
-        return {"names": list(self.names), "parameters": self.parameters.tolist(),
-                "standard_errors": self.standard_errors.tolist(), "rank": self.rank,
-                "condition_number": self.condition_number, "residual_rms": self.residual_rms,
-                "fixed_combinations": list(self.fixed)}  # fmt: skip
+        return {
+            "names": list(self.names),
+            "parameters": self.parameters.tolist(),
+            "standard_errors": self.standard_errors.tolist(),
+            "rank": self.rank,
+            "condition_number": self.condition_number,
+            "residual_rms": self.residual_rms,
+            "fixed_combinations": list(self.fixed),
+        }
 
 
 def DescribeCombination(vector: np.ndarray, names: list, terms: int = 5) -> str:
@@ -115,9 +120,15 @@ def DescribeCombination(vector: np.ndarray, names: list, terms: int = 5) -> str:
     return text + (" ..." if np.sum(np.abs(v) > 1e-6) > terms else "")
 
 
-def SolveLeastSquares(Theta: np.ndarray, Q: np.ndarray, names: list, rcond: float = RCOND,
-                      fixed_combinations: np.ndarray | None = None, fixed_names: list | None = None,
-                      condition_warning: float = CONDITION_WARNING) -> LeastSquaresResult:  # fmt: skip
+def SolveLeastSquares(
+    Theta: np.ndarray,
+    Q: np.ndarray,
+    names: list,
+    rcond: float = RCOND,
+    fixed_combinations: np.ndarray | None = None,
+    fixed_names: list | None = None,
+    condition_warning: float = CONDITION_WARNING,
+) -> LeastSquaresResult:
     """min ‖Q - Θ p‖ by SVD, with p constrained to C p = 0 for the rows C of ``fixed_combinations``.
 
     Raises:
@@ -134,7 +145,7 @@ def SolveLeastSquares(Theta: np.ndarray, Q: np.ndarray, names: list, rcond: floa
     if fixed_combinations is not None and len(fixed_combinations):
         C = np.atleast_2d(np.asarray(fixed_combinations, float))
         _, sc, vct = np.linalg.svd(C)
-        N = vct[int(np.sum(sc > 1e-12 * sc.max())):].T  # basis of {p : C p = 0}
+        N = vct[int(np.sum(sc > 1e-12 * sc.max())) :].T  # basis of {p : C p = 0}
     else:
         N = np.eye(n)
     A = Theta @ N
@@ -146,12 +157,13 @@ def SolveLeastSquares(Theta: np.ndarray, Q: np.ndarray, names: list, rcond: floa
         null = (N @ (Vt[rank:].T / scale[:, None])).T
         combos = [DescribeCombination(v, names) for v in null]
         raise CalibrationError(
-            f"calibration data identify {rank} of {A.shape[1]} free parameters; not identifiable: "
-            + "; ".join(combos))  # fmt: skip
+            f"calibration data identify {rank} of {A.shape[1]} free parameters; not identifiable: " + "; ".join(combos)
+        )
     cond = float(s[0] / s[-1])
     if cond > condition_warning:
-        warnings.warn(f"calibration is ill-conditioned (condition number {cond:.3g})", IllConditionedWarning,
-                      stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"calibration is ill-conditioned (condition number {cond:.3g})", IllConditionedWarning, stacklevel=2
+        )
     z = (Vt.T @ ((U.T @ Q) / s)) / scale
     p = N @ z
     r = Q - Theta @ p
@@ -159,17 +171,33 @@ def SolveLeastSquares(Theta: np.ndarray, Q: np.ndarray, names: list, rcond: floa
     sigma2 = float(r @ r / dof) if dof > 0 else np.nan
     cov_z = (Vt.T / s**2) @ Vt
     cov = sigma2 * (N / scale) @ cov_z @ (N / scale).T
-    return LeastSquaresResult(list(names), p, np.sqrt(np.abs(np.diag(cov))), cov, r, rank, cond,
-                              float(np.sqrt(np.mean(r**2))) if m else 0.0, list(fixed_names or []))  # fmt: skip
+    return LeastSquaresResult(
+        list(names),
+        p,
+        np.sqrt(np.abs(np.diag(cov))),
+        cov,
+        r,
+        rank,
+        cond,
+        float(np.sqrt(np.mean(r**2))) if m else 0.0,
+        list(fixed_names or []),
+    )
 
 
 # --- reference wrench (eqs. 15-17, corrected) ----------------------------------------
 
 
-def ReferenceWrench(q1: np.ndarray, joint2_torque: np.ndarray, total_mass: float, shoulder_offset: float,
-                    payload_mass: np.ndarray | None = None, reach_sign: float = 1.0,
-                    static_moment: np.ndarray | None = None, payload_lateral_offset: float = 0.0,
-                    g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def ReferenceWrench(
+    q1: np.ndarray,
+    joint2_torque: np.ndarray,
+    total_mass: float,
+    shoulder_offset: float,
+    payload_mass: np.ndarray | None = None,
+    reach_sign: float = 1.0,
+    static_moment: np.ndarray | None = None,
+    payload_lateral_offset: float = 0.0,
+    g: float = GRAVITY,
+) -> tuple[np.ndarray, np.ndarray]:
     """Known part Q̄ and offset columns of eq. (16), stacked per pose as (f_Bz, M_Bx, M_By).
 
     Args:
@@ -197,8 +225,9 @@ def ReferenceWrench(q1: np.ndarray, joint2_torque: np.ndarray, total_mass: float
     c, s = np.cos(q1), np.sin(q1)
     m0 = np.zeros(2) if static_moment is None else np.asarray(static_moment, float)
     lateral = -mp * g * payload_lateral_offset
-    Q = np.column_stack([-(total_mass + mp) * g, -s * reach + c * lateral + m0[0],
-                         c * reach + s * lateral + m0[1]]).ravel()  # fmt: skip
+    Q = np.column_stack(
+        [-(total_mass + mp) * g, -s * reach + c * lateral + m0[0], c * reach + s * lateral + m0[1]]
+    ).ravel()
     cols = np.zeros((3 * q1.size, 2))
     cols[1::3, 0], cols[2::3, 0] = c, s  # M_x,off
     cols[1::3, 1], cols[2::3, 1] = -s, c  # M_y,off (correction a)
@@ -218,8 +247,11 @@ def LoadCellRegressor(u_w: np.ndarray, theta1: np.ndarray) -> np.ndarray:
 
 
 LOAD_CELL_NAMES = ["k_w1", "d_w1", "k_w2", "d_w2", "k_w3", "d_w3"]
-PLATE_NAMES = [name for r, off in ((1, "f_Bz_off"), (2, "M_Bx_off"), (3, "M_By_off"))
-               for name in [f"S_m{r}{c}" for c in range(1, 5)] + [off]]  # fmt: skip
+PLATE_NAMES = [
+    name
+    for r, off in ((1, "f_Bz_off"), (2, "M_Bx_off"), (3, "M_By_off"))
+    for name in [f"S_m{r}{c}" for c in range(1, 5)] + [off]
+]
 OFFSET_NAMES = ["M_x_off", "M_y_off"]
 #: The tilt-aware reference's parameters: the mount's rotational compliance about x and y of B [rad/(N·m)].
 TILT_NAMES = ["C_Bx", "C_By"]
@@ -241,7 +273,7 @@ def PlateRegressor(u_m: np.ndarray) -> np.ndarray:
     for u in u_m:
         block = np.zeros((3, 15))
         for i in range(3):
-            block[i, 5 * i:5 * i + 4] = u
+            block[i, 5 * i : 5 * i + 4] = u
             block[i, 5 * i + 4] = -1.0
         rows.append(block)
     return np.vstack(rows)
@@ -255,7 +287,7 @@ def PlateSaddleConstraints() -> tuple[np.ndarray, list]:
     """Rows fixing S_m,r · saddle = 0 for each row r (3 x 17 with the two offset columns)."""
     C = np.zeros((3, 17))
     for r in range(3):
-        C[r, 5 * r:5 * r + 4] = PLATE_SADDLE
+        C[r, 5 * r : 5 * r + 4] = PLATE_SADDLE
     return C, [f"S_m,{r + 1}·(u1 - u2 + u3 - u4)/2 = 0" for r in range(3)]
 
 
@@ -286,9 +318,16 @@ class SensorCalibration:
         return (PlateRegressor(u) @ self.fit.parameters[:15]).reshape(-1, 3)
 
 
-def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_columns: np.ndarray,
-                   theta1: np.ndarray | None = None, corrected: bool = True, rcond: float = RCOND,
-                   tilt_columns: np.ndarray | None = None) -> SensorCalibration:  # fmt: skip
+def IdentifySensor(
+    sensor: str,
+    u: np.ndarray,
+    reference: np.ndarray,
+    offset_columns: np.ndarray,
+    theta1: np.ndarray | None = None,
+    corrected: bool = True,
+    rcond: float = RCOND,
+    tilt_columns: np.ndarray | None = None,
+) -> SensorCalibration:
     """Solves eq. (17): Q̄ = [Θ | -offset columns] (p, M_off) for one sensor.
 
     Args:
@@ -328,15 +367,21 @@ def IdentifySensor(sensor: str, u: np.ndarray, reference: np.ndarray, offset_col
             raise CalibrationError(
                 "not identifiable: S_m,r·(u1 + u2 + u3 + u4) against the offsets (f_Bz_off, M_Bx_off, M_By_off): "
                 "f_Bz of the reference is the same in every pose; add poses with known payloads at the tool"
-            )  # fmt: skip
+            )
         C, fixed = PlateSaddleConstraints()
         C = np.hstack([C, np.zeros((3, A.shape[1] - C.shape[1]))]) if A.shape[1] > C.shape[1] else C[:, : A.shape[1]]
     fit = SolveLeastSquares(A, reference, names, rcond=rcond, fixed_combinations=C, fixed_names=fixed)
     return SensorCalibration(sensor, fit, corrected)
 
 
-def TiltColumns(q1: np.ndarray, moment_B: np.ndarray, heights: np.ndarray, f_Bz: np.ndarray | None = None,
-                p_CoBs_B=(0.0, 0.0, 0.0), g: float = GRAVITY) -> np.ndarray:  # fmt: skip
+def TiltColumns(
+    q1: np.ndarray,
+    moment_B: np.ndarray,
+    heights: np.ndarray,
+    f_Bz: np.ndarray | None = None,
+    p_CoBs_B=(0.0, 0.0, 0.0),
+    g: float = GRAVITY,
+) -> np.ndarray:
     """The base wrench's change per unit rotational compliance of the mount, stacked like ``ReferenceWrench``.
 
     Args:
@@ -376,10 +421,20 @@ def TiltColumns(q1: np.ndarray, moment_B: np.ndarray, heights: np.ndarray, f_Bz:
     return out
 
 
-def IdentifySensorTiltAware(sensor: str, u: np.ndarray, reference: np.ndarray, offset_columns: np.ndarray,
-                            q1: np.ndarray, heights: np.ndarray, theta1: np.ndarray | None = None,
-                            p_CoBs_B=(0.0, 0.0, 0.0), compliance=None, rcond: float = RCOND,
-                            iterations: int = 20, tol: float = 1e-9) -> SensorCalibration:  # fmt: skip
+def IdentifySensorTiltAware(
+    sensor: str,
+    u: np.ndarray,
+    reference: np.ndarray,
+    offset_columns: np.ndarray,
+    q1: np.ndarray,
+    heights: np.ndarray,
+    theta1: np.ndarray | None = None,
+    p_CoBs_B=(0.0, 0.0, 0.0),
+    compliance=None,
+    rcond: float = RCOND,
+    iterations: int = 20,
+    tol: float = 1e-9,
+) -> SensorCalibration:
     """``IdentifySensor`` with the tilt-aware reference: also identifies the mount's compliance (C_Bx, C_By), or
     takes it as known.
 
@@ -436,11 +491,12 @@ def FitStaticPathModel(r_BE: np.ndarray, h_red: np.ndarray, rcond: float = RCOND
     for p in r:
         block = np.zeros((3, 12))
         for i in range(3):
-            block[i, 4 * i:4 * i + 3] = p
+            block[i, 4 * i : 4 * i + 3] = p
             block[i, 4 * i + 3] = 1.0
         blocks.append(block)
-    return SolveLeastSquares(np.vstack(blocks), np.asarray(h_red, float).ravel(), list(STATIC_PATH_MODEL_NAMES),
-                             rcond=rcond)  # fmt: skip
+    return SolveLeastSquares(
+        np.vstack(blocks), np.asarray(h_red, float).ravel(), list(STATIC_PATH_MODEL_NAMES), rcond=rcond
+    )
 
 
 STATIC_PATH_MODEL_NAMES = [f"{w}_{c}" for w in ("f_Bz", "M_Bx", "M_By") for c in ("x", "y", "z", "0")]
@@ -453,8 +509,9 @@ def StaticPathModel(parameters) -> LeastSquaresResult:
     if p.size != 12 or not np.all(np.isfinite(p)):
         raise CalibrationError(f"static path model: needs 12 finite parameters, got {p.size}")
     nan = np.full(12, np.nan)
-    return LeastSquaresResult(list(STATIC_PATH_MODEL_NAMES), p, nan, np.full((12, 12), np.nan), np.array([]), 12,
-                              np.nan, np.nan)  # fmt: skip
+    return LeastSquaresResult(
+        list(STATIC_PATH_MODEL_NAMES), p, nan, np.full((12, 12), np.nan), np.array([]), 12, np.nan, np.nan
+    )
 
 
 def PredictStaticPathModel(fit: LeastSquaresResult, r_BE: np.ndarray) -> np.ndarray:

@@ -82,4 +82,5 @@ class ChargeAmplifiers(LeafSystem):
         if not operating:
             V = np.zeros(8)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.r_[y, F, V, saturated.astype(float), float(operating), float(operating)])
+            np.r_[y, F, V, saturated.astype(float), float(operating), float(operating)]
+        )

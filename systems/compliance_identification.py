@@ -36,8 +36,10 @@ def _solve_scaled(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]
         raise ValueError("compliance identification: a parameter is not excited by the data (a zero column)")
     As = A / scale
     if np.linalg.matrix_rank(As) < A.shape[1]:
-        raise ValueError("compliance identification: the data do not separate the parameters (rank deficient); "
-                         "add postures or force directions")  # fmt: skip
+        raise ValueError(
+            "compliance identification: the data do not separate the parameters (rank deficient); "
+            "add postures or force directions"
+        )
     p, res, _, _ = np.linalg.lstsq(As, b, rcond=None)
     dof = max(1, A.shape[0] - A.shape[1])
     sigma2 = float(res[0]) / dof if res.size else 0.0
@@ -93,12 +95,11 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
         Jp = J[3:]  # translational rows (TCP frame)
         for zj, Fj in zip(z, F, strict=True):
             # z_e,i = z + r_z · (J C_q Jᵀ F + C_e f): linear in c_q (column per joint) and c_e,z.
-            joint_cols = [r @ (Jp[:, q] * (J[:, q] @ Fj)) if joints is None or q in joints else 0.0
-                          for q in range(n)]  # fmt: skip
+            joint_cols = [r @ (Jp[:, q] * (J[:, q] @ Fj)) if joints is None or q in joints else 0.0 for q in range(n)]
             env_col = r[2] * Fj[5]
             row = np.zeros(k + n + 1)
             row[i] = 1.0
-            row[k:k + n] = [-c for c in joint_cols]
+            row[k : k + n] = [-c for c in joint_cols]
             row[-1] = -env_col
             rows.append(row)
             rhs.append(zj)
@@ -107,4 +108,4 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
     p = np.zeros(A.shape[1])
     std = np.full(A.shape[1], np.nan)
     p[used], std[used] = _solve_scaled(A[:, used], b)
-    return {"z_e": p[:k], "c_q": p[k:k + n], "c_e_z": float(p[-1]), "std": std, "identified_joints": used[k:k + n]}
+    return {"z_e": p[:k], "c_q": p[k : k + n], "c_e_z": float(p[-1]), "std": std, "identified_joints": used[k : k + n]}

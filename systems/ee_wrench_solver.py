@@ -66,8 +66,9 @@ def DrakeOrderWeights(force_first: np.ndarray = PAPER_WEIGHTS_FORCE_FIRST) -> np
     return np.concatenate([w[3:], w[:3]])
 
 
-def MinimumNormEEWrench(h_B_red: np.ndarray, p_BoEo_B: np.ndarray,
-                        weights_force_first: np.ndarray = PAPER_WEIGHTS_FORCE_FIRST) -> np.ndarray:  # fmt: skip
+def MinimumNormEEWrench(
+    h_B_red: np.ndarray, p_BoEo_B: np.ndarray, weights_force_first: np.ndarray = PAPER_WEIGHTS_FORCE_FIRST
+) -> np.ndarray:
     """Eq. (25): the W-weighted minimum-norm F_E_B [τ (N·m); f (N)] from h_B,red [N, N·m, N·m]."""
     A = ReducedMap(p_BoEo_B)
     w_inv = 1.0 / DrakeOrderWeights(weights_force_first)
@@ -124,8 +125,13 @@ class EEWrenchSolver(LeafSystem):
         6
     """
 
-    def __init__(self, mode: str = "min_norm", weights_force_first=PAPER_WEIGHTS_FORCE_FIRST, p_EoC_B=(0.0, 0.0, 0.0),
-                 p_BoBs_B=(0.0, 0.0, 0.0)):  # fmt: skip
+    def __init__(
+        self,
+        mode: str = "min_norm",
+        weights_force_first=PAPER_WEIGHTS_FORCE_FIRST,
+        p_EoC_B=(0.0, 0.0, 0.0),
+        p_BoBs_B=(0.0, 0.0, 0.0),
+    ):
         super().__init__()
         if mode not in ("min_norm", "contact_point", "full"):
             raise ValueError(f"EEWrenchSolver: mode '{mode}' is not one of min_norm, contact_point, full")

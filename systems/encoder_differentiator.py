@@ -58,30 +58,35 @@ class EncoderDifferentiator(LeafSystem):
         if not period > 0 or not bandwidth > 0:
             raise ValueError("EncoderDifferentiator: period and bandwidth must be positive")
         if bandwidth * period > 0.5:
-            raise ValueError(f"EncoderDifferentiator: bandwidth·period = {bandwidth * period:.3g} > 0.5 "
-                             "is too close to the sampling rate")  # fmt: skip
+            raise ValueError(
+                f"EncoderDifferentiator: bandwidth·period = {bandwidth * period:.3g} > 0.5 "
+                "is too close to the sampling rate"
+            )
         self._n, self._h, self._w = int(n), float(period), float(bandwidth)
         self._q = self.DeclareVectorInputPort("joint_position", self._n)
         self._state = self.DeclareDiscreteState(3 * self._n)  # q̂, v̂, â
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
         n = self._n
-        self.DeclareVectorOutputPort("joint_velocity", n, lambda c, o: o.SetFromVector(self._x(c)[n:2 * n]),
-                                     {self.xd_ticket()})  # fmt: skip
-        self.DeclareVectorOutputPort("joint_acceleration", n, lambda c, o: o.SetFromVector(self._x(c)[2 * n:]),
-                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort(
+            "joint_velocity", n, lambda c, o: o.SetFromVector(self._x(c)[n : 2 * n]), {self.xd_ticket()}
+        )
+        self.DeclareVectorOutputPort(
+            "joint_acceleration", n, lambda c, o: o.SetFromVector(self._x(c)[2 * n :]), {self.xd_ticket()}
+        )
 
     def _x(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).get_value()
 
     def _initialize(self, context, state) -> None:
         state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([self._q.Eval(context), np.zeros(2 * self._n)]))  # fmt: skip
+            np.concatenate([self._q.Eval(context), np.zeros(2 * self._n)])
+        )
 
     def _update(self, context, state) -> None:
         n, h, w = self._n, self._h, self._w
         x = self._x(context)
-        q_hat, v_hat = x[:n], x[n:2 * n]
+        q_hat, v_hat = x[:n], x[n : 2 * n]
         a = w * w * (self._q.Eval(context) - q_hat) - 2 * w * v_hat
         v_new = v_hat + h * a
         state.get_mutable_vector(self._state).SetFromVector(np.concatenate([q_hat + h * v_new, v_new, a]))

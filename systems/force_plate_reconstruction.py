@@ -36,8 +36,9 @@ class ForcePlateReconstruction(LeafSystem):
         super().__init__()
         plate.validate()
         amp = plate.amplifier
-        self._K = PlateFormulae(plate.a, plate.b, plate.sensor_depth) @ np.diag(amp.channel_ranges()
-                                                                                / amp.full_scale_voltage)
+        self._K = PlateFormulae(plate.a, plate.b, plate.sensor_depth) @ np.diag(
+            amp.channel_ranges() / amp.full_scale_voltage
+        )
         self._offset = np.zeros(6) if offset is None else np.asarray(offset, float).reshape(6)
         self._u = self.DeclareVectorInputPort("channel_voltages", 8)
         self._sat = self.DeclareVectorInputPort("saturated", 8)

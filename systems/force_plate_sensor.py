@@ -30,8 +30,10 @@ class ForcePlateSensor(BaseSensor):
 
     mount_type = ForcePlateMountConfig
     reduced = False
-    no_calibration = ("a piezo force plate comes factory-calibrated (channel sensitivities, a, b, az0 on its "
-                      "sheet); Gattringer's identification is for the reduced sensors, load_cells and spoke_plate")
+    no_calibration = (
+        "a piezo force plate comes factory-calibrated (channel sensitivities, a, b, az0 on its "
+        "sheet); Gattringer's identification is for the reduced sensors, load_cells and spoke_plate"
+    )
 
     def _chain(self, add, builder, station_system, station, model):
         """(reconstruction, the offset at reset [τ (N·m); f (N)])."""

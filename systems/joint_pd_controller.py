@@ -63,11 +63,14 @@ def JointPdController_(T):
                 if not np.all(np.isfinite(x) & (x >= 0)):
                     raise ValueError(f"JointPdController: {name} must be finite and >= 0 per joint, got {x.tolist()}")
             if not np.all(np.isfinite(self._G) & (self._G != 0)):
-                raise ValueError(f"JointPdController: gear_ratio must be finite and non-zero per joint (it divides "
-                                 f"the joint torque into motor torque), got {self._G.tolist()}")  # fmt: skip
+                raise ValueError(
+                    f"JointPdController: gear_ratio must be finite and non-zero per joint (it divides "
+                    f"the joint torque into motor torque), got {self._G.tolist()}"
+                )
             self._ki = None if ki is None else np.asarray(ki, dtype=float).ravel()
-            self._limit = (np.full(n, np.inf) if integral_limit is None
-                           else np.asarray(integral_limit, dtype=float).ravel())  # fmt: skip
+            self._limit = (
+                np.full(n, np.inf) if integral_limit is None else np.asarray(integral_limit, dtype=float).ravel()
+            )
             if self._ki is not None and (self._ki.size != n or np.any(self._ki < 0)):
                 raise ValueError(f"JointPdController: ki needs one entry >= 0 per joint ({n})")
             if self._limit.size != n or np.any(~(self._limit > 0)):
@@ -95,8 +98,16 @@ def JointPdController_(T):
                 self.DeclareVectorOutputPort("motor_torque_command", n, self._calc_continuous)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._kp, other._kd, other._G, other._period, other._ki,
-                            None if np.all(np.isinf(other._limit)) else other._limit, converter)  # fmt: skip
+            Impl._construct(
+                self,
+                other._kp,
+                other._kd,
+                other._G,
+                other._period,
+                other._ki,
+                None if np.all(np.isinf(other._limit)) else other._limit,
+                converter,
+            )
 
         def _error(self, context):
             n = self._n
@@ -107,8 +118,11 @@ def JointPdController_(T):
         def SetGains(self, context, *, kp=None, kd=None, ki=None) -> None:
             """Sets the gains in this system's ``context`` (n each, >= 0; None keeps one): Kp [N·m/rad], Kd
             [N·m·s/rad], Ki [N·m/(rad·s)] (only when built with ``ki``). Raises ValueError naming the gain."""
-            for name, values, index in (("kp", kp, self._kp_param), ("kd", kd, self._kd_param),
-                                        ("ki", ki, getattr(self, "_ki_param", None))):  # fmt: skip
+            for name, values, index in (
+                ("kp", kp, self._kp_param),
+                ("kd", kd, self._kd_param),
+                ("ki", ki, getattr(self, "_ki_param", None)),
+            ):
                 if values is None:
                     continue
                 if index is None:
@@ -120,16 +134,19 @@ def JointPdController_(T):
 
         def Gains(self, context) -> dict:
             """{"kp", "kd"[, "ki"]}: the gains in this system's ``context`` (units as ``SetGains``)."""
-            out = {"kp": context.get_numeric_parameter(self._kp_param).CopyToVector(),
-                   "kd": context.get_numeric_parameter(self._kd_param).CopyToVector()}  # fmt: skip
+            out = {
+                "kp": context.get_numeric_parameter(self._kp_param).CopyToVector(),
+                "kd": context.get_numeric_parameter(self._kd_param).CopyToVector(),
+            }
             if self._ki is not None:
                 out["ki"] = context.get_numeric_parameter(self._ki_param).CopyToVector()
             return out
 
         def _clamp(self, integral, ki):
             bound = self._limit / np.where(ki > 0, ki, 1.0)
-            return np.array([min(max(i, -b), b) if k > 0 else 0.0 * i
-                             for i, b, k in zip(integral, bound, ki, strict=True)])  # fmt: skip
+            return np.array(
+                [min(max(i, -b), b) if k > 0 else 0.0 * i for i, b, k in zip(integral, bound, ki, strict=True)]
+            )
 
         def _command(self, context, integral=None):
             e, de = self._error(context)
@@ -204,8 +221,7 @@ def SampledJointPdController(kp, kd, gear_ratio, period: float) -> Diagram:
     B = Ginv @ np.hstack([-np.diag(kp), -np.diag(kd), np.diag(kp), np.diag(kd), np.eye(n)])
     b = DiagramBuilder()
     inputs = b.AddNamedSystem("inputs", Multiplexer([2 * n, 2 * n, n]))
-    law = b.AddNamedSystem("pd_law", LinearSystem(np.zeros((n, n)), B, np.eye(n), np.zeros((n, 5 * n)),
-                                                  float(period)))  # fmt: skip
+    law = b.AddNamedSystem("pd_law", LinearSystem(np.zeros((n, n)), B, np.eye(n), np.zeros((n, 5 * n)), float(period)))
     b.Connect(inputs.get_output_port(), law.get_input_port())
     for i, name in enumerate(("joint_state", "desired_state", "feedforward_torque")):
         b.ExportInput(inputs.get_input_port(i), name)

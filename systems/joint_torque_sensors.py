@@ -46,15 +46,19 @@ def CalibrateJointTorqueSensors(readings, reference) -> JointTorqueSensorCalibra
     """
     s, r = np.atleast_2d(np.asarray(readings, float)), np.atleast_2d(np.asarray(reference, float))
     if s.shape != r.shape or s.shape[0] < 2:
-        raise ValueError(f"CalibrateJointTorqueSensors: readings {s.shape} and reference {r.shape} need the "
-                         "same shape, two samples or more")  # fmt: skip
+        raise ValueError(
+            f"CalibrateJointTorqueSensors: readings {s.shape} and reference {r.shape} need the "
+            "same shape, two samples or more"
+        )
     if not (np.all(np.isfinite(s)) and np.all(np.isfinite(r))):
         raise ValueError("CalibrateJointTorqueSensors: the data must be finite (drop the samples of a failed sensor)")
     gains, offsets, rms = (np.empty(s.shape[1]) for _ in range(3))
     for j in range(s.shape[1]):
         if np.ptp(r[:, j]) <= 1e-9 * max(1.0, np.max(np.abs(r[:, j]))):
-            raise ValueError(f"CalibrateJointTorqueSensors: joint {j + 1}'s reference torque does not vary; "
-                             "add poses or loads that change it")  # fmt: skip
+            raise ValueError(
+                f"CalibrateJointTorqueSensors: joint {j + 1}'s reference torque does not vary; "
+                "add poses or loads that change it"
+            )
         A = np.column_stack([r[:, j], np.ones(len(r))])
         (gains[j], offsets[j]), *_ = np.linalg.lstsq(A, s[:, j], rcond=None)
         rms[j] = np.sqrt(np.mean((A @ [gains[j], offsets[j]] - s[:, j]) ** 2))

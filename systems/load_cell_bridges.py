@@ -121,8 +121,9 @@ class LoadCellBridges(SampledBridges):
 
     def __init__(self, config: LoadCellBridgeConfig, period: float):
         config.validate()
-        super().__init__("cell_forces", 9, "cell_voltages", 3, config.bridge_model(), config.channel, period,
-                         config.noise_seed, 202)
+        super().__init__(
+            "cell_forces", 9, "cell_voltages", 3, config.bridge_model(), config.channel, period, config.noise_seed, 202
+        )
         self._config = config
 
     def config(self) -> LoadCellBridgeConfig:

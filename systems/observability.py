@@ -51,8 +51,9 @@ class Observability:
     condition_number: float
 
 
-def MeasurementMap(layout: str, model: ArmModel, q, link: int | str | None = None,
-                   joints: list[int] | None = None) -> np.ndarray:  # fmt: skip
+def MeasurementMap(
+    layout: str, model: ArmModel, q, link: int | str | None = None, joints: list[int] | None = None
+) -> np.ndarray:
     """The matrix from F_E_W [τ; f] to the layout's measurements at pose q.
 
     Args:
@@ -82,8 +83,9 @@ def MeasurementMap(layout: str, model: ArmModel, q, link: int | str | None = Non
     raise ValueError(f"layout: '{layout}' is not one of {', '.join(LAYOUTS)}")
 
 
-def EEWrenchObservability(layout: str, model: ArmModel, q, link: int | str | None = None,
-                          tol: float = 1e-6, joints: list[int] | None = None) -> Observability:  # fmt: skip
+def EEWrenchObservability(
+    layout: str, model: ArmModel, q, link: int | str | None = None, tol: float = 1e-6, joints: list[int] | None = None
+) -> Observability:
     """Singular values and unobservable directions of ``layout`` at pose q [rad] (``link``, ``joints``: as in
     ``MeasurementMap``).
 

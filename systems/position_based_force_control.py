@@ -73,9 +73,21 @@ class PositionBasedForceControl(LeafSystem):
             simulator would then order the law and the loop by rounding.
     """
 
-    def __init__(self, C_hat, period: float, x0, sensed=None, lag: int = 0, contact_threshold: float = 0.0,
-                 search_step: float = 0.0, max_search: float = 0.0, impact_handling: bool = True,
-                 expected_contact=None, held_output: bool = False, tick: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        C_hat,
+        period: float,
+        x0,
+        sensed=None,
+        lag: int = 0,
+        contact_threshold: float = 0.0,
+        search_step: float = 0.0,
+        max_search: float = 0.0,
+        impact_handling: bool = True,
+        expected_contact=None,
+        held_output: bool = False,
+        tick: float | None = None,
+    ):
         super().__init__()
         self._C = np.atleast_2d(np.asarray(C_hat, float))
         n = self._C.shape[0]
@@ -91,8 +103,9 @@ class PositionBasedForceControl(LeafSystem):
         self._tick = self._h if tick is None else float(tick)
         ratio = self._h / self._tick if self._tick > 0 else np.nan
         if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise ValueError(f"PositionBasedForceControl: tick {tick} must divide period {period} a whole number "
-                             f"of times")  # fmt: skip
+            raise ValueError(
+                f"PositionBasedForceControl: tick {tick} must divide period {period} a whole number of times"
+            )
         self._ticks_per_period = int(round(ratio))
         self._threshold, self._search_step, self._max = float(contact_threshold), float(search_step), float(max_search)
         self._impact = bool(impact_handling)
@@ -106,14 +119,17 @@ class PositionBasedForceControl(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._tick, 0.0, self._update)
         if held_output:  # the tick's x_d, held for the period (no feedthrough)
-            self.DeclareVectorOutputPort("pose_desired", n, lambda c, o: o.SetFromVector(self._get(c)[:n]),
-                                         {self.xd_ticket()})  # fmt: skip
+            self.DeclareVectorOutputPort(
+                "pose_desired", n, lambda c, o: o.SetFromVector(self._get(c)[:n]), {self.xd_ticket()}
+            )
         else:  # x_d(k) from the current measurements (direct feedthrough)
             self.DeclareVectorOutputPort("pose_desired", n, lambda c, o: o.SetFromVector(self._step(c)[:n]))
-        self.DeclareVectorOutputPort("in_contact", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n]]),
-                                     {self.xd_ticket()})  # fmt: skip
-        self.DeclareVectorOutputPort("search_exhausted", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n + 2]]),
-                                     {self.xd_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort(
+            "in_contact", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n]]), {self.xd_ticket()}
+        )
+        self.DeclareVectorOutputPort(
+            "search_exhausted", 1, lambda c, o: o.SetFromVector([self._get(c)[3 * n + 2]]), {self.xd_ticket()}
+        )
 
     def TicksPerCycle(self) -> int:
         """Update ticks per law period (1 unless ``tick`` divides the period): a linearization of a diagram
@@ -127,7 +143,7 @@ class PositionBasedForceControl(LeafSystem):
         """Sets x_d [m] and the previous reference [m] and wrench [N] (e.g. a linearization's operating point)."""
         s = self._get(context).copy()
         n = self._n
-        s[:n], s[n:2 * n], s[2 * n:3 * n] = x_d, x_r, f
+        s[:n], s[n : 2 * n], s[2 * n : 3 * n] = x_d, x_r, f
         s[3 * n] = float(np.linalg.norm(f) > self._threshold)
         context.SetDiscreteState(self._state, s)
 
@@ -140,9 +156,9 @@ class PositionBasedForceControl(LeafSystem):
         s = self._get(context).copy()
         n = self._n
         if self._xr.HasValue(context):
-            s[n:2 * n] = self._xr.Eval(context)
-        s[2 * n:3 * n] = self._f.Eval(context)
-        s[3 * n] = float(np.linalg.norm(s[2 * n:3 * n]) > self._threshold)
+            s[n : 2 * n] = self._xr.Eval(context)
+        s[2 * n : 3 * n] = self._f.Eval(context)
+        s[3 * n] = float(np.linalg.norm(s[2 * n : 3 * n]) > self._threshold)
         discrete_state.get_mutable_vector(self._state).SetFromVector(s)
 
     def _update(self, context, discrete_state) -> None:
@@ -153,7 +169,7 @@ class PositionBasedForceControl(LeafSystem):
     def _step(self, context) -> np.ndarray:
         """The state after this tick's measurements (its first n entries: x_d(k))."""
         n, s = self._n, self._get(context).copy()
-        x_d, xr_prev, f_prev = s[:n], s[n:2 * n], s[2 * n:3 * n]
+        x_d, xr_prev, f_prev = s[:n], s[n : 2 * n], s[2 * n : 3 * n]
         contact, searched, exhausted = s[3 * n], s[3 * n + 1], s[3 * n + 2]
         x, f_now, f_d = self._x.Eval(context), self._f.Eval(context), self._fd.Eval(context)
         x_r = self._xr.Eval(context) if self._xr.HasValue(context) else xr_prev
@@ -168,13 +184,13 @@ class PositionBasedForceControl(LeafSystem):
         else:
             step = np.zeros(n)
             d = -self._C @ f_d  # the desired deflection, into the surface
-            x_e = s[3 * n + 3:]
+            x_e = s[3 * n + 3 :]
             if self._search_step > 0 and not exhausted and np.linalg.norm(d) > 0 and (x - x_e) @ d >= 0:
                 step = self._search_step * d / np.linalg.norm(d)  # eq. (32)
-                s[3 * n + 3:] = x_e + step
+                s[3 * n + 3 :] = x_e + step
                 searched += self._search_step
                 exhausted = float(searched >= self._max - 1e-15)
             x_d = np.where(sensed, x_d + dx_r + step, x_r)
-        s[:n], s[n:2 * n], s[2 * n:3 * n] = x_d, x_r, f_now
+        s[:n], s[n : 2 * n], s[2 * n : 3 * n] = x_d, x_r, f_now
         s[3 * n], s[3 * n + 1], s[3 * n + 2] = float(touching), searched, exhausted
         return s

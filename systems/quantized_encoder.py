@@ -71,8 +71,9 @@ def QuantizedEncoder_(T):
             for qi, d in zip(q, self._res, strict=True):
                 if d > 0:
                     if not isinstance(qi, float | np.floating):
-                        raise ValueError("QuantizedEncoder: quantization is not differentiable; set resolution 0 "
-                                         "to linearize")  # fmt: skip
+                        raise ValueError(
+                            "QuantizedEncoder: quantization is not differentiable; set resolution 0 to linearize"
+                        )
                     qi = d * np.round(qi / d)
                 out.append(qi)
             return np.array(out)

@@ -99,8 +99,17 @@ class StrainGaugePlate(SampledBridges):
 
     def __init__(self, config: StrainGaugePlateConfig, period: float):
         config.validate()
-        super().__init__("gauge_strains", 8, "bridge_voltages", 4, config.bridge_voltages, config.channel, period,
-                         config.noise_seed, 404)
+        super().__init__(
+            "gauge_strains",
+            8,
+            "bridge_voltages",
+            4,
+            config.bridge_voltages,
+            config.channel,
+            period,
+            config.noise_seed,
+            404,
+        )
         self._config = config
 
     def config(self) -> StrainGaugePlateConfig:

@@ -60,8 +60,9 @@ class TcpPath:
             self._knot(self.time + duration, self.pose, np.zeros(6))
         return self
 
-    def move_to(self, target, speed: float | None = None, acceleration: float = 0.1,
-                duration: float | None = None) -> "TcpPath":  # fmt: skip
+    def move_to(
+        self, target, speed: float | None = None, acceleration: float = 0.1, duration: float | None = None
+    ) -> "TcpPath":
         """A straight leg to ``target`` (6): at ``speed`` with ramps at ``acceleration``, or, given
         ``duration`` [s] instead, a triangular profile taking that long."""
         a_pose, b_pose = self.pose, np.asarray(target, float).ravel()

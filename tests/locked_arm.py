@@ -14,9 +14,15 @@ class LockedArm:
     """``apply(F)`` puts F_E_W [τ; f] at the TCP and steps 10 ms; ``port(name)`` reads a station output."""
 
     def __init__(self, chain_sensor_link: int = 0, q0=Q0):
-        self.station = MakeStation(StationConfig(arm="tx90l", mount="ideal", friction_enabled=False,
-                                                 q0=[float(v) for v in q0],
-                                                 chain_sensor_link=chain_sensor_link))  # fmt: skip
+        self.station = MakeStation(
+            StationConfig(
+                arm="tx90l",
+                mount="ideal",
+                friction_enabled=False,
+                q0=[float(v) for v in q0],
+                chain_sensor_link=chain_sensor_link,
+            )
+        )
         self.sim = Simulator(self.station.diagram)
         ctx = self.sim.get_mutable_context()
         self.station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, np.zeros(6))

@@ -33,5 +33,12 @@ def _run(config: CrashConfig) -> dict:
     return {"square": config.value**2}
 
 
-SPEC = ScenarioSpec(name="crash", description="dies at crash_at", config_type=CrashConfig, run=_run,
-                    operating_point=None, units={}, metrics=("square",))  # fmt: skip
+SPEC = ScenarioSpec(
+    name="crash",
+    description="dies at crash_at",
+    config_type=CrashConfig,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=("square",),
+)

@@ -60,8 +60,12 @@ MODULES = _modules()
 
 
 def test_every_import_uses_the_installed_name():
-    bad = [f"{p.relative_to(ROOT)}:{line} imports {m}" for p in MODULES.values() for m, _, line in _imports(p)
-           if not m.startswith("basesense.")]  # fmt: skip
+    bad = [
+        f"{p.relative_to(ROOT)}:{line} imports {m}"
+        for p in MODULES.values()
+        for m, _, line in _imports(p)
+        if not m.startswith("basesense.")
+    ]
     assert not bad, bad
 
 
@@ -70,15 +74,20 @@ def test_layers_import_only_downward():
     for name, path in MODULES.items():
         for m, _, line in _imports(path):
             if m in MODULES and _layer(m) > _layer(name):
-                bad.append(f"{path.relative_to(ROOT)}:{line} ({name}, layer {_layer(name)}) imports {m} "
-                           f"(layer {_layer(m)})")  # fmt: skip
+                bad.append(
+                    f"{path.relative_to(ROOT)}:{line} ({name}, layer {_layer(name)}) imports {m} (layer {_layer(m)})"
+                )
     assert not bad, "\n".join(bad)
 
 
 def test_no_function_local_import_of_the_package():
     """Local imports dodge cycles; lazy imports of optional dependencies (control, dask) are not ours."""
-    bad = [f"{p.relative_to(ROOT)}:{line} imports {m} inside a function" for p in MODULES.values()
-           for m, top, line in _imports(p) if not top]  # fmt: skip
+    bad = [
+        f"{p.relative_to(ROOT)}:{line} imports {m} inside a function"
+        for p in MODULES.values()
+        for m, top, line in _imports(p)
+        if not top
+    ]
     assert not bad, bad
 
 
@@ -90,7 +99,7 @@ def test_no_import_cycle():
         state[node] = 1
         for nxt in graph[node]:
             if state.get(nxt) == 1:
-                pytest.fail("import cycle: " + " -> ".join([*stack[stack.index(nxt):], nxt]))
+                pytest.fail("import cycle: " + " -> ".join([*stack[stack.index(nxt) :], nxt]))
             if nxt not in state:
                 visit(nxt, [*stack, nxt])
         state[node] = 2
@@ -109,7 +118,9 @@ def test_the_tree_holds_the_layers():
 #: The plug-in layer: the only modules that may compare a mount, wrench-source or arm kind's name (CONVENTIONS.md,
 #: "Plug-ins"): the registries, each mount's own module and its sensor chain, the profile loader.
 PLUGIN_LAYER = {
-    "basesense.plants.mounts", "basesense.plants.arm_profile", "basesense.systems.base_sensors",
+    "basesense.plants.mounts",
+    "basesense.plants.arm_profile",
+    "basesense.systems.base_sensors",
     "basesense.systems.base_sensor_chain",
     *(m for m in MODULES if m.startswith("basesense.plants.mount_")),
     *(m for m in MODULES if m.endswith("_sensor") and m.startswith("basesense.systems.")),
@@ -119,8 +130,10 @@ PAPER_ROBOT_STUDIES = {"basesense.diagrams.scenarios.titan2_tracking"}
 #: Gattringer's identification of its two reduced sensors (eqs. 8/14/17): its regressors and results are per
 #: sensor by nature, named by the calibration's format, not dispatched on a mount (the study about that paper).
 IDENTIFICATION = {
-    "basesense.systems.calibration", "basesense.systems.base_wrench_reconstruction",
-    "basesense.diagrams.studies.calibration_run", "basesense.diagrams.studies.paper_chain",
+    "basesense.systems.calibration",
+    "basesense.systems.base_wrench_reconstruction",
+    "basesense.diagrams.studies.calibration_run",
+    "basesense.diagrams.studies.paper_chain",
 }
 
 

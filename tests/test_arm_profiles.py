@@ -58,16 +58,25 @@ def test_profile_yaml_round_trip_to_arm_model(arm, tmp_path):
 
 def test_ur10_canonical_names_and_drive_data():
     arm = LoadArm("ur10")
-    assert arm.joint_names == ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-                               "wrist_2_joint", "wrist_3_joint")  # fmt: skip
+    assert arm.joint_names == (
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    )
     np.testing.assert_allclose(arm.effort_limits(), [330, 330, 150, 54, 54, 54])  # the URDF's
     np.testing.assert_allclose(arm.gear_ratios(), 101.0)  # the profile's
     station = MakeStation(StationConfig(arm="ur10", mount="ideal", q0=list(arm.profile.home)))
     plant = station.plant
     motors = [plant.GetJointActuatorByName(f"joint_{k}_motor", station.arm_instance) for k in range(1, 7)]
     # Rotor inertia of the profile reaches the plant: reflected G² J_m (a joint keeps its last actuator's).
-    np.testing.assert_allclose([m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in motors],
-                               arm.reflected_rotor_inertia(), rtol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        [m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in motors],
+        arm.reflected_rotor_inertia(),
+        rtol=1e-12,
+    )
     assert "world" not in [plant.get_body(b).name() for b in plant.GetBodyIndices(station.arm_instance)]
 
 
@@ -107,7 +116,7 @@ def _bad_profile(tmp_path, **changes) -> Path:
     profile.friction_file = str(loaded.friction_file)
     for key, value in changes.items():
         if key.startswith("joint0_"):
-            setattr(profile.joints[0], key[len("joint0_"):], value)
+            setattr(profile.joints[0], key[len("joint0_") :], value)
         else:
             setattr(profile, key, value)
     path = tmp_path / "bad.yaml"
@@ -151,8 +160,12 @@ def test_floating_base_is_refused(tmp_path):
 def test_bad_profile_exits_2_on_the_command_line_before_running(tmp_path):
     path = _bad_profile(tmp_path, joint0_gear_ratio=0.0)
     out = tmp_path / "out"
-    run = subprocess.run([sys.executable, "-m", "basesense.diagrams", "static", "--arm", str(path), "--out", str(out)],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    run = subprocess.run(
+        [sys.executable, "-m", "basesense.diagrams", "static", "--arm", str(path), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 2
     assert run.stderr.strip().count("\n") == 0 and "joints[0].gear_ratio: 0" in run.stderr
     assert not out.exists()
@@ -177,6 +190,9 @@ def test_a_package_named_in_the_profile_is_found_from_the_profiles_folder(tmp_pa
     share = Path(_ur10_urdf_path("package://example-robot-data"))
     (tmp_path / "vendor").mkdir()
     (tmp_path / "vendor" / "my_robots").symlink_to(share)
-    path = _bad_profile(tmp_path, model="package://my_robots/robots/ur_description/urdf/ur10_robot.urdf",
-                        packages={"my_robots": "vendor/my_robots"})  # fmt: skip
+    path = _bad_profile(
+        tmp_path,
+        model="package://my_robots/robots/ur_description/urdf/ur10_robot.urdf",
+        packages={"my_robots": "vendor/my_robots"},
+    )
     np.testing.assert_allclose(ArmModel(str(path)).base_wrench(np.zeros(6)), ArmModel("ur10").base_wrench(np.zeros(6)))

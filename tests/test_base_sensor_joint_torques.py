@@ -40,8 +40,10 @@ def _run(friction: bool, amplitude: float, t_end: float = 1.0):
     sim.AdvanceTo(t_end)
     sc = st.diagram.GetMyContextFromRoot(sim.get_context())
     pc = st.plant.GetMyContextFromRoot(sim.get_context())
-    out = {name: st.diagram.GetOutputPort(name).Eval(sc).copy()
-           for name in ("true_base_wrench", "joint_state", "true_joint_torque", "measured_motor_torque")}  # fmt: skip
+    out = {
+        name: st.diagram.GetOutputPort(name).Eval(sc).copy()
+        for name in ("true_base_wrench", "joint_state", "true_joint_torque", "measured_motor_torque")
+    }
     out["vdot"] = st.plant.get_generalized_acceleration_output_port().Eval(pc).copy()
     return out
 
@@ -75,8 +77,9 @@ def test_simplified_bsc_projection_equals_minus_jacobian_transpose():
     J = model.jacobian()
     F = np.array([1.0, -2.0, 0.5, 30.0, -20.0, -50.0])
     np.testing.assert_allclose(A @ ShiftMatrix(model.p_BoEo()) @ F, -J.T @ F, atol=1e-9)
-    est = BaseSensorJointTorqueEstimator(model, "static_offset", static_q=Q0, static_base_wrench=np.zeros(6),
-                                         static_torques=np.zeros(6))  # fmt: skip
+    est = BaseSensorJointTorqueEstimator(
+        model, "static_offset", static_q=Q0, static_base_wrench=np.zeros(6), static_torques=np.zeros(6)
+    )
     ctx = est.CreateDefaultContext()
     est.GetInputPort("base_wrench").FixValue(ctx, ShiftMatrix(model.p_BoEo()) @ F)
     est.GetInputPort("joint_state").FixValue(ctx, np.concatenate([Q0, np.zeros(6)]))
@@ -98,8 +101,14 @@ def test_simplified_bsc_projects_on_the_axes_of_the_current_pose(pose_correction
     model.set_q(q)
     p_E, J = model.p_BoEo(), model.jacobian()  # at q
     F = np.array([1.0, -2.0, 0.5, 30.0, -20.0, -50.0])  # on the EE, at Eo, in B
-    est = BaseSensorJointTorqueEstimator(model, "static_offset", static_q=q_s, static_base_wrench=F_rest,
-                                         static_torques=tau_rest, pose_correction=pose_correction)  # fmt: skip
+    est = BaseSensorJointTorqueEstimator(
+        model,
+        "static_offset",
+        static_q=q_s,
+        static_base_wrench=F_rest,
+        static_torques=tau_rest,
+        pose_correction=pose_correction,
+    )
     ctx = est.CreateDefaultContext()
     est.GetInputPort("base_wrench").FixValue(ctx, F_q + ShiftMatrix(p_E) @ F)
     est.GetInputPort("joint_state").FixValue(ctx, np.concatenate([q, np.zeros(6)]))
@@ -126,6 +135,7 @@ def test_estimator_system_fast_form_equals_newton_euler(mode):
     est.GetInputPort("joint_state").FixValue(ctx, x)
     est.GetInputPort("joint_acceleration").FixValue(ctx, a)
     dynamic = mode == "dynamic"
-    reference = JointTorquesFromBaseWrench(model, x[:6], F, x[6:] if dynamic else None, a if dynamic else None,
-                                           dynamic=dynamic)  # fmt: skip
+    reference = JointTorquesFromBaseWrench(
+        model, x[:6], F, x[6:] if dynamic else None, a if dynamic else None, dynamic=dynamic
+    )
     np.testing.assert_allclose(est.GetOutputPort("joint_torque_estimate").Eval(ctx), reference, atol=1e-9)

@@ -33,8 +33,11 @@ def test_compensator_system_modes():
     x = np.concatenate([Q0, np.zeros(6)])
     F_rob = RobotBaseWrench(model, Q0)
     F_ext = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -20.0])
-    for kind, reduced, kwargs in (("quasi_static", False, {}), ("dynamics", True, {}),
-                                  ("static_offset", False, {"static_base_wrench": F_rob})):  # fmt: skip
+    for kind, reduced, kwargs in (
+        ("quasi_static", False, {}),
+        ("dynamics", True, {}),
+        ("static_offset", False, {"static_base_wrench": F_rob}),
+    ):
         comp = BaseWrenchCompensator(model, kind, reduced=reduced, **kwargs)
         ctx = comp.CreateDefaultContext()
         measured = F_rob + F_ext
@@ -65,8 +68,11 @@ def test_differentiator_recovers_ramp_speed_and_parabola_acceleration(order):
     c, h, wc = 0.3, 4e-4, 2 * np.pi * 20
     t = np.array([0.0, 2.0])
     q = np.array([[0.0, c * 2.0]]) if order == 1 else None
-    traj = (PiecewisePolynomial.FirstOrderHold(t, q) if order == 1
-            else PiecewisePolynomial.CubicHermite(t, [[0.0, 0.5 * c * 4.0]], [[0.0, 2 * c]]))  # fmt: skip
+    traj = (
+        PiecewisePolynomial.FirstOrderHold(t, q)
+        if order == 1
+        else PiecewisePolynomial.CubicHermite(t, [[0.0, 0.5 * c * 4.0]], [[0.0, 2 * c]])
+    )
     b = DiagramBuilder()
     src = b.AddSystem(TrajectorySource(traj))
     diff = b.AddSystem(EncoderDifferentiator(1, h, wc))

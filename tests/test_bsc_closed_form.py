@@ -37,8 +37,9 @@ def JuryStable(coefficients) -> bool:
 
 
 def _bsc(ki, kp=KP, kd=KD):
-    return SingleJointScenario(inertia=J, damping=B, kp=kp, kd=kd, controller="bsc", bsc_ki=ki, period=H,
-                               plant_time_step=0.0, q_ref=0.0)  # fmt: skip
+    return SingleJointScenario(
+        inertia=J, damping=B, kp=kp, kd=kd, controller="bsc", bsc_ki=ki, period=H, plant_time_step=0.0, q_ref=0.0
+    )
 
 
 def _hand_model(ki, kp=KP, kd=KD, feedforward=True) -> np.ndarray:
@@ -59,13 +60,23 @@ def _hand_model(ki, kp=KP, kd=KD, feedforward=True) -> np.ndarray:
 def test_continuous_pid_limit_is_routh():
     limit = KP * (KD + B) / J
     for factor, stable in ((0.99, True), (1.01, False)):
-        s = SingleJointScenario(inertia=J, damping=B, kp=KP, kd=KD, controller="pid", ki=factor * limit, period=0.0,
-                                plant_time_step=0.0, q_ref=0.0)  # fmt: skip
+        s = SingleJointScenario(
+            inertia=J,
+            damping=B,
+            kp=KP,
+            kd=KD,
+            controller="pid",
+            ki=factor * limit,
+            period=0.0,
+            plant_time_step=0.0,
+            q_ref=0.0,
+        )
         diagram, context = SingleJointOperatingPoint(s)
         eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], PORT_UNITS).A)
         assert (np.max(eig.real) < 0) == stable
-    s = SingleJointScenario(inertia=J, damping=B, kp=KP, kd=KD, controller="pid", ki=limit, period=0.0,
-                            plant_time_step=0.0, q_ref=0.0)  # fmt: skip
+    s = SingleJointScenario(
+        inertia=J, damping=B, kp=KP, kd=KD, controller="pid", ki=limit, period=0.0, plant_time_step=0.0, q_ref=0.0
+    )
     diagram, context = SingleJointOperatingPoint(s)
     eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], PORT_UNITS).A)
     crossing = eig[np.argmax(eig.real)]
@@ -101,14 +112,19 @@ def test_sampled_bsc_loop_matches_the_hand_model_and_jurys_limit():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if JuryStable(np.poly(_hand_model(mid))) else (lo, mid)
     jury = 0.5 * (lo + hi)
-    base = DumpConfig(SingleJointScenario(inertia=J, damping=B, kp=KP, kd=KD, controller="bsc", period=H,
-                                          plant_time_step=0.0, q_ref=0.0))  # fmt: skip
+    base = DumpConfig(
+        SingleJointScenario(
+            inertia=J, damping=B, kp=KP, kd=KD, controller="bsc", period=H, plant_time_step=0.0, q_ref=0.0
+        )
+    )
     found = StabilityLimit("single_joint", "bsc_ki", 100.0, 1000.0, base=base, rel_tol=1e-6)
     np.testing.assert_allclose(found.value, jury, rtol=1e-5)
 
 
-@pytest.mark.parametrize("coefficients, stable", [([1, -0.5], True), ([1, 0, 0.81], True), ([1, 0, 1.21], False),
-                                                  ([1, -1.5, 0.56], True), ([1, -2.1, 1.1], False)])  # fmt: skip
+@pytest.mark.parametrize(
+    "coefficients, stable",
+    [([1, -0.5], True), ([1, 0, 0.81], True), ([1, 0, 1.21], False), ([1, -1.5, 0.56], True), ([1, -2.1, 1.1], False)],
+)
 def test_jury_criterion_itself(coefficients, stable):
     assert JuryStable(coefficients) == stable
     assert (np.max(np.abs(np.roots(coefficients))) < 1) == stable

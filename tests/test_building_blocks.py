@@ -38,14 +38,25 @@ def _push_run(mount: str, source: str, window_mean: float | None = None):
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
     AddStepWrenchOnTcp(b, sd, station, np.r_[0.0, 0.0, 0.0, PUSH_N], T_ON)
-    estimate = AddBaseSensorWrenchEstimate(b, sd, station, model, BaseSensorWrenchEstimateConfig(
-        source=source, tare_time=T_TARE))  # a pure force through the TCP (contact_point 0)
+    estimate = AddBaseSensorWrenchEstimate(
+        b, sd, station, model, BaseSensorWrenchEstimateConfig(source=source, tare_time=T_TARE)
+    )  # a pure force through the TCP (contact_point 0)
     zero = b.AddSystem(ConstantVectorSource(np.zeros(6)))
     p_ref = b.AddSystem(ConstantVectorSource(_tcp(model, q0)))
     ff = b.AddSystem(ConstantVectorSource(model.inverse_dynamics(q0)[1]))
     # Position control only (no compliant axis): the arm holds its pose against the push.
-    AddAdmittanceInnerLoop(b, sd, station, model, AdmittanceInnerLoopConfig(axes=[0.0] * 6), zero.get_output_port(),
-                           p_ref.get_output_port(), ff.get_output_port(), R_WTCP, q0)  # fmt: skip
+    AddAdmittanceInnerLoop(
+        b,
+        sd,
+        station,
+        model,
+        AdmittanceInnerLoopConfig(axes=[0.0] * 6),
+        zero.get_output_port(),
+        p_ref.get_output_port(),
+        ff.get_output_port(),
+        R_WTCP,
+        q0,
+    )
     diagram = b.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
@@ -119,7 +130,7 @@ def test_a_source_the_mount_cannot_feed_is_refused():
 
 def test_the_readme_ten_lines_run_and_read_the_push():
     text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Ten lines"):]
+    section = text[text.index("## Ten lines") :]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example

@@ -69,8 +69,12 @@ def _paper_grid(step=15.0):
 
 
 def _extension():
-    return [(np.radians([a, b, c, 0, e, 0]), mp) for mp in (0.0, 2.5, 5.0) for a in (-90.0, 30.0)
-            for b, c, e in ((20.0, 30.0, 0.0), (45.0, -30.0, 40.0))]  # fmt: skip
+    return [
+        (np.radians([a, b, c, 0, e, 0]), mp)
+        for mp in (0.0, 2.5, 5.0)
+        for a in (-90.0, 30.0)
+        for b, c, e in ((20.0, 30.0, 0.0), (45.0, -30.0, 40.0))
+    ]
 
 
 def _cells_voltages(h_B, bridges: LoadCellBridgeConfig, mount: LoadCellMountConfig):
@@ -228,8 +232,9 @@ def test_the_tilt_aware_reference_recovers_the_cells_and_the_compliance_of_a_til
     poses = [(q, 0.0) for q in _paper_grid(5.0)] + list(_extension())
     u, q1, t2, _ = dataset(poses)
     mp = np.array([m for _, m in poses])
-    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, ReachSign("tx90l"), BaseStaticMoment("tx90l"),
-                              PayloadLateralOffset("tx90l"))  # fmt: skip
+    Q, cols = ReferenceWrench(
+        q1, t2, SPEC.total_mass(), A1, mp, ReachSign("tx90l"), BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
+    )
     rigid = IdentifySensor("load_cells", u, Q, cols, mount.theta1())
     heights = TiltHeights([{"q": q, "payload_mass": m} for q, m in poses], mount.p_BoBs_B())
     tilt = IdentifySensorTiltAware("load_cells", u, Q, cols, q1, heights, mount.theta1())
@@ -238,8 +243,10 @@ def test_the_tilt_aware_reference_recovers_the_cells_and_the_compliance_of_a_til
     np.testing.assert_allclose(tilt.fit.parameters[0:6:2], k_true, rtol=1e-5)
     np.testing.assert_allclose([tilt.parameter("C_Bx"), tilt.parameter("C_By")], compliance, rtol=5e-3)
     rng = np.random.default_rng(1)
-    held = [(np.radians(rng.uniform([-150, 0, -50, -80, -50, -80], [150, 70, 70, 80, 50, 80])), m)
-            for m in rng.uniform(0, 5, 10)]  # fmt: skip
+    held = [
+        (np.radians(rng.uniform([-150, 0, -50, -80, -50, -80], [150, 70, 70, 80, 50, 80])), m)
+        for m in rng.uniform(0, 5, 10)
+    ]
     uh, _, _, data = dataset(held)
     truth = np.array([[h[5], M[0], M[1]] for h, _, M in data])
     assert np.max(np.abs(rigid.reduced_wrench(uh, mount.theta1()) - truth)) > 0.2
@@ -324,7 +331,7 @@ def test_load_cell_bridges_gain_noise_and_saturation():
     np.testing.assert_allclose(volts.std(axis=1), sigma, rtol=0.1)
     assert not sat.any()
     again, _ = _sample(LoadCellBridges(cfg, 4e-4), "cell_forces", forces, 50)
-    np.testing.assert_array_equal(again, volts[:, :again.shape[1]])  # same seed, same numbers
+    np.testing.assert_array_equal(again, volts[:, : again.shape[1]])  # same seed, same numbers
     over_rating = forces.copy()
     over_rating[3] = 1.01 * cfg.rated_force
     _, sat = _sample(LoadCellBridges(cfg, 4e-4), "cell_forces", over_rating, 5)

@@ -22,8 +22,9 @@ K = 3
 
 
 def _station():
-    return MakeStation(StationConfig(arm="tx90l", mount="ideal", friction_enabled=False, q0=list(Q0),
-                                     chain_sensor_link=K))  # fmt: skip
+    return MakeStation(
+        StationConfig(arm="tx90l", mount="ideal", friction_enabled=False, q0=list(Q0), chain_sensor_link=K)
+    )
 
 
 def _flange_moments(model: ArmModel, k: int) -> np.ndarray:

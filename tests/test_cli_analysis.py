@@ -12,13 +12,29 @@ from basesense.diagrams.cli import main
 
 def test_linearize_command_writes_models_and_plots(tmp_path, capsys):
     out = tmp_path / "lin"
-    code = main(["linearize", "single_joint", "--at", "kd=4.0", "--at", "kp=200", "--continuous",
-                 "--inputs", "desired_state[0]", "--outputs", "joint_state[0]", "--out", str(out)])  # fmt: skip
+    code = main(
+        [
+            "linearize",
+            "single_joint",
+            "--at",
+            "kd=4.0",
+            "--at",
+            "kp=200",
+            "--continuous",
+            "--inputs",
+            "desired_state[0]",
+            "--outputs",
+            "joint_state[0]",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     lin = LoadNpz(out / "linearization.npz")
     J, b = 0.05, 0.1
-    np.testing.assert_allclose(np.sort_complex(lin.eigenvalues()), np.sort_complex(np.roots([J, b + 4.0, 200.0])),
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        np.sort_complex(lin.eigenvalues()), np.sort_complex(np.roots([J, b + 4.0, 200.0])), atol=1e-9
+    )
     summary = json.loads((out / "linearization.json").read_text())
     assert summary["stability"]["verdict"] == "stable" and summary["inputs"] == [["desired_state[0]", "rad"]]
     for name in ("linearization.mat", "eigenvalues.png", "bode.png"):
@@ -47,8 +63,23 @@ def test_bad_analysis_arguments_exit_2_with_one_line(argv, message, capsys, tmp_
 
 def test_sweep_command_random_sample(tmp_path):
     out = tmp_path / "mc"
-    argv = ["sweep", "single_joint", "--random", "4", "--seed", "2", "--range", "kd=1:100", "--set", "duration=0.1",
-            "--workers", "2", "--no-progress", "--out", str(out)]  # fmt: skip
+    argv = [
+        "sweep",
+        "single_joint",
+        "--random",
+        "4",
+        "--seed",
+        "2",
+        "--range",
+        "kd=1:100",
+        "--set",
+        "duration=0.1",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     assert main(argv) == 0
     lines = (out / "results.csv").read_text().splitlines()
     assert len(lines) == 5 and lines[0].startswith("point_id,status")

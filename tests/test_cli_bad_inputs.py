@@ -26,8 +26,16 @@ def _refused(capsys, argv: list, *expected: str) -> str:
     return err
 
 
-@pytest.mark.parametrize("command", [["static"], ["linearize", "hold"], ["sweep", "hold", "--grid", "kd_scale=1,2"],
-                                     ["calibrate", "--sensor", "load_cells"], ["demo"]])  # fmt: skip
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["static"],
+        ["linearize", "hold"],
+        ["sweep", "hold", "--grid", "kd_scale=1,2"],
+        ["calibrate", "--sensor", "load_cells"],
+        ["demo"],
+    ],
+)
 def test_row1_an_out_folder_that_cannot_be_written(capsys, tmp_path, command):
     afile = tmp_path / "afile"
     afile.write_text("")
@@ -47,8 +55,12 @@ def test_row2_a_continuous_plant_with_friction_is_refused_by_validate(capsys, tm
 
 def test_row3_a_missing_friction_file(capsys, tmp_path):
     out = tmp_path / "o"
-    _refused(capsys, ["static", "--set", "station.friction_file=/no/such.yaml", "--out", str(out)],
-             "station.friction_file", "/no/such.yaml")  # fmt: skip
+    _refused(
+        capsys,
+        ["static", "--set", "station.friction_file=/no/such.yaml", "--out", str(out)],
+        "station.friction_file",
+        "/no/such.yaml",
+    )
     assert not out.exists()
 
 
@@ -60,13 +72,21 @@ def test_row4_workers_below_one_before_anything_is_written(capsys, tmp_path):
 
 
 def test_row5_a_grid_key_given_twice(capsys, tmp_path):
-    _refused(capsys, ["sweep", "hold", "--grid", "kd_scale=1,2", "--grid", "kd_scale=3,4", "--out",
-                      str(tmp_path / "o")], "--grid", "kd_scale", "twice")  # fmt: skip
+    _refused(
+        capsys,
+        ["sweep", "hold", "--grid", "kd_scale=1,2", "--grid", "kd_scale=3,4", "--out", str(tmp_path / "o")],
+        "--grid",
+        "kd_scale",
+        "twice",
+    )
 
 
 def test_row6_random_zero(capsys, tmp_path):
-    _refused(capsys, ["sweep", "hold", "--random", "0", "--range", "kd_scale=1:2", "--out", str(tmp_path / "o")],
-             "--random: 0")  # fmt: skip
+    _refused(
+        capsys,
+        ["sweep", "hold", "--random", "0", "--range", "kd_scale=1:2", "--out", str(tmp_path / "o")],
+        "--random: 0",
+    )
 
 
 @pytest.mark.parametrize("value", ["nan", "-2", "5", "1"])
@@ -89,21 +109,34 @@ def test_row10_a_diverged_press_exits_1(capsys, tmp_path):
     assert "diverged" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [["press", "--ratio", "3", "--limit", "40", "12"],
-                                  ["press", "--ratio", "3", "--limit", "nan", "12"],
-                                  ["insert-envelope", "--lateral", "2e-3", "2e-4"],
-                                  ["insert-envelope", "--lateral", "-1", "2e-3"],
-                                  ["insert-envelope", "--tilt", "0", "3e-2"]])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["press", "--ratio", "3", "--limit", "40", "12"],
+        ["press", "--ratio", "3", "--limit", "nan", "12"],
+        ["insert-envelope", "--lateral", "2e-3", "2e-4"],
+        ["insert-envelope", "--lateral", "-1", "2e-3"],
+        ["insert-envelope", "--tilt", "0", "3e-2"],
+    ],
+)
 def test_rows11_13_brackets_in_the_wrong_order_or_sign(capsys, tmp_path, argv):
     out = tmp_path / "o"
     _refused(capsys, [*argv, "--out", str(out)], argv[-3])
     assert not out.exists()
 
 
-@pytest.mark.parametrize("argv, option", [(["--rel-tol", "0"], "--rel-tol"), (["--rel-tol", "-0.1"], "--rel-tol"),
-                                          (["--rel-tol", "1"], "--rel-tol"), (["--samples", "0"], "--samples"),
-                                          (["--samples", "-1"], "--samples"), (["--cycles", "-3"], "--cycles"),
-                                          (["--workers", "0"], "--workers")])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["--rel-tol", "0"], "--rel-tol"),
+        (["--rel-tol", "-0.1"], "--rel-tol"),
+        (["--rel-tol", "1"], "--rel-tol"),
+        (["--samples", "0"], "--samples"),
+        (["--samples", "-1"], "--samples"),
+        (["--cycles", "-3"], "--cycles"),
+        (["--workers", "0"], "--workers"),
+    ],
+)
 def test_rows12_13_envelope_options(capsys, tmp_path, argv, option):
     out = tmp_path / "o"
     _refused(capsys, ["insert-envelope", *argv, "--out", str(out)], option)
@@ -118,8 +151,11 @@ def test_row14_calibrate_into_a_folder_of_another_calibration(capsys, tmp_path):
     measurements = tmp_path / "cal" / "measurements"
     measurements.mkdir(parents=True)
     (measurements / HEADER_FILE).write_text(json.dumps({"spec": {"scenario": "calibration_pose"}, "points": []}))
-    err = _refused(capsys, ["calibrate", "--sensor", "load_cells", "--short", "--out", str(tmp_path / "cal")],
-                   "another calibration")  # fmt: skip
+    err = _refused(
+        capsys,
+        ["calibrate", "--sensor", "load_cells", "--short", "--out", str(tmp_path / "cal")],
+        "another calibration",
+    )
     assert "--resume" not in err
 
 
@@ -128,8 +164,12 @@ def test_row15_negative_numbers_full_paths_plain_numbers(capsys, tmp_path):
     # -1e-3 is read as a number (argparse alone reads it as an option); dx = 2 m is then refused by the scenario.
     _refused(capsys, ["insert", "--dx", "-1e-3", "--set", "dy=2.0", "--out", str(out)], "dx, dy", "misalignment of 2 m")
     _refused(capsys, ["static", "--set", "station.tool.mass=-1", "--out", str(out)], "station.tool.mass", "-1.0")
-    _refused(capsys, ["static", "--set", "station.servo.speed_bandwidth_hz=.nan", "--out", str(out)],
-             "station.servo.speed_bandwidth_hz", "nan")  # fmt: skip
+    _refused(
+        capsys,
+        ["static", "--set", "station.servo.speed_bandwidth_hz=.nan", "--out", str(out)],
+        "station.servo.speed_bandwidth_hz",
+        "nan",
+    )
     bad_type = tmp_path / "type.yaml"
     bad_type.write_text("station:\n  q0: [0, 0.5, x, 0, 0, 0]\n")
     _refused(capsys, ["static", "--config", str(bad_type), "--out", str(out)], "station.q0[2]", "'x'")
@@ -139,10 +179,15 @@ def test_row15_negative_numbers_full_paths_plain_numbers(capsys, tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("argv, field", [(["static", "--set", "station.time_step=0.5"], "station.time_step"),
-                                         (["static", "--set", "settle_time=1e9"], "settle_time"),
-                                         (["insert", "--dx", "1.0"], "dx, dy"),
-                                         (["insert", "--dtheta", "1.0"], "dtheta")])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["static", "--set", "station.time_step=0.5"], "station.time_step"),
+        (["static", "--set", "settle_time=1e9"], "settle_time"),
+        (["insert", "--dx", "1.0"], "dx, dy"),
+        (["insert", "--dtheta", "1.0"], "dtheta"),
+    ],
+)
 def test_row16_values_no_study_can_mean(capsys, tmp_path, argv, field):
     out = tmp_path / "o"
     _refused(capsys, [*argv, "--out", str(out)], field)

@@ -24,8 +24,9 @@ def _posture_data(rng, c_q, c_e, n_samples=6):
     J = rng.normal(0, 0.5, (6, 6))
     r_z = np.array([0.0, 0.0, 1.0])
     z_e = rng.uniform(0.1, 0.3)
-    F = np.column_stack([rng.normal(0, 0.5, (n_samples, 3)), rng.normal(0, 1.0, (n_samples, 2)),
-                         np.linspace(20.0, 120.0, n_samples)])  # fmt: skip
+    F = np.column_stack(
+        [rng.normal(0, 0.5, (n_samples, 3)), rng.normal(0, 1.0, (n_samples, 2)), np.linspace(20.0, 120.0, n_samples)]
+    )
     z = np.array([z_e - r_z @ (J[3:] @ (c_q * (J.T @ Fj)) + np.r_[0, 0, c_e * Fj[5]]) for Fj in F])
     return {"z": z, "f": F, "J": J, "r_z": r_z}, z_e
 

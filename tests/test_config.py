@@ -32,17 +32,21 @@ def test_unknown_key_refused(tmp_path):
 
 def test_coulomb_above_breakaway_refused(tmp_path):
     path = tmp_path / "f.yaml"
-    path.write_text("breakaway_pos: [1, 1, 1, 1, 1, 1]\ncoulomb_pos: [2, 0, 0, 0, 0, 0]\n"
-                    "breakaway_neg: [1, 1, 1, 1, 1, 1]\n")
+    path.write_text(
+        "breakaway_pos: [1, 1, 1, 1, 1, 1]\ncoulomb_pos: [2, 0, 0, 0, 0, 0]\nbreakaway_neg: [1, 1, 1, 1, 1, 1]\n"
+    )
     with pytest.raises(ConfigError, match="coulomb_pos: joint 1"):
         LoadFrictionConfig("puma560", str(path))
 
 
-@pytest.mark.parametrize("field,value,match", [
-    ("mount", "bogus", "mount: 'bogus'"),
-    ("time_step", float("nan"), "time_step: must be finite"),
-    ("q0", [0, 3.0, 0, 0, 0, 0], "q0: joint 2"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("mount", "bogus", "mount: 'bogus'"),
+        ("time_step", float("nan"), "time_step: must be finite"),
+        ("q0", [0, 3.0, 0, 0, 0, 0], "q0: joint 2"),
+    ],
+)
 def test_station_config_names_field(field, value, match):
     cfg = StationConfig()
     with pytest.raises(ConfigError, match=match):  # a mount's name is refused when assigned, the rest when built
@@ -57,13 +61,16 @@ def test_mount_parameter_named():
         MakeStation(cfg)
 
 
-@pytest.mark.parametrize("argv,match", [
-    (["static", "--arm", "nope", "--out", "x"], "--arm: 'nope'"),
-    (["static", "--set", "station.bogus=1", "--out", "x"], "station.bogus: no such field in StationConfig"),
-    (["static", "--set", "settle_time=-1", "--out", "x"], "settle_time: must be > 0"),
-    (["static", "--config", "/no/such.yaml", "--out", "x"], "no such file"),
-    (["static", "--q", "1", "--out", "x"], "--q"),
-])
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["static", "--arm", "nope", "--out", "x"], "--arm: 'nope'"),
+        (["static", "--set", "station.bogus=1", "--out", "x"], "station.bogus: no such field in StationConfig"),
+        (["static", "--set", "settle_time=-1", "--out", "x"], "settle_time: must be > 0"),
+        (["static", "--config", "/no/such.yaml", "--out", "x"], "no such file"),
+        (["static", "--q", "1", "--out", "x"], "--q"),
+    ],
+)
 def test_cli_bad_arguments_exit_2_one_line(argv, match, capsys):
     try:
         code = main(argv)

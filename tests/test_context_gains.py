@@ -52,8 +52,9 @@ def test_bsc_loop_reads_its_integral_gain_from_the_context():
     update = loop.EvalUniquePeriodicDiscreteUpdate(ctx)
     z = h * np.array([200.0, 50.0]) * (tau_d - tau_hat)
     np.testing.assert_allclose(update.get_vector(loop.integral_state_index()).CopyToVector(), z, rtol=1e-15)
-    np.testing.assert_allclose(update.get_vector(loop.command_state_index()).CopyToVector(), (tau_d + z) / G,
-                               rtol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(
+        update.get_vector(loop.command_state_index()).CopyToVector(), (tau_d + z) / G, rtol=1e-15
+    )
 
 
 def _same_logs(a: dict, b: dict) -> bool:
@@ -96,8 +97,9 @@ def test_a_reused_titan2_build_runs_exactly_as_a_fresh_build_for_its_gains():
     fresh_diagram, fresh_handles = titan.MakeTitan2Diagram(s, gains)
     from basesense.diagrams.scenarios import tracking_loop as loop
 
-    fresh = loop.SimulateLoop(fresh_diagram, fresh_handles, s,
-                              lambda c: titan._initialize(fresh_diagram, fresh_handles, s, c), 0.5, 1e9)  # fmt: skip
+    fresh = loop.SimulateLoop(
+        fresh_diagram, fresh_handles, s, lambda c: titan._initialize(fresh_diagram, fresh_handles, s, c), 0.5, 1e9
+    )
     assert _same_logs(titan.Titan2Loop(s).simulate(gains), fresh)
 
 
@@ -106,8 +108,7 @@ def test_the_titan2_linear_limit_cache_tells_the_payload_from_the_triangle():
     triangle = titan.Titan2TrackingScenario(task="triangle")
     payload = titan.Titan2TrackingScenario(task="payload")
     assert titan._loop_key(triangle, "kp") != titan._loop_key(payload, "kp")
-    assert titan._loop_key(triangle, "kp") == titan._loop_key(titan.Titan2TrackingScenario(task="small_triangle"),
-                                                             "kp")  # fmt: skip
+    assert titan._loop_key(triangle, "kp") == titan._loop_key(titan.Titan2TrackingScenario(task="small_triangle"), "kp")
 
 
 def test_a_common_seed_sweep_gives_every_point_the_sweeps_seed():

@@ -76,8 +76,10 @@ def test_solver_system_ports_and_modes():
 
     p = np.array([0.8, -0.3, 0.7])
     F = np.array([0.0, 0.0, 0.0, 5.0, -8.0, -30.0])
-    for mode, inp, value in (("full", "base_wrench", ShiftMatrix(p) @ F),
-                             ("contact_point", "h_B_red", (ShiftMatrix(p) @ F)[[5, 0, 1]])):  # fmt: skip
+    for mode, inp, value in (
+        ("full", "base_wrench", ShiftMatrix(p) @ F),
+        ("contact_point", "h_B_red", (ShiftMatrix(p) @ F)[[5, 0, 1]]),
+    ):
         solver = EEWrenchSolver(mode)
         ctx = solver.CreateDefaultContext()
         solver.GetInputPort(inp).FixValue(ctx, value)

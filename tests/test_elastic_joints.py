@@ -22,8 +22,13 @@ Q0 = np.array([0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
 
 
 def _station(gravity: bool = True):
-    cfg = StationConfig(arm="tx90l", mount="ideal", q0=Q0.tolist(), friction_enabled=False,
-                        elastic_joints=ElasticJointConfig(enabled=True))  # fmt: skip
+    cfg = StationConfig(
+        arm="tx90l",
+        mount="ideal",
+        q0=Q0.tolist(),
+        friction_enabled=False,
+        elastic_joints=ElasticJointConfig(enabled=True),
+    )
 
     def no_gravity(plant, instance, tcp):
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
@@ -52,8 +57,9 @@ def test_the_motors_start_at_q0_and_the_links_hang_in_the_springs_by_K_inverse_t
     np.testing.assert_allclose(motors, np.r_[Q0, np.zeros(6)], atol=1e-15)  # the encoders read q0
     np.testing.assert_allclose(q_link - Q0, tau_g / K, rtol=1e-9, atol=1e-15)  # eq. 2 with C_q = K⁻¹
     assert abs(tau_g[1]) / K[1] > 1e-4  # a visible deflection: 0.6 mrad on joint 2
-    np.testing.assert_allclose(sd.GetOutputPort("spring_torque").Eval(sd.GetMyContextFromRoot(ctx)), -tau_g,
-                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        sd.GetOutputPort("spring_torque").Eval(sd.GetMyContextFromRoot(ctx)), -tau_g, rtol=1e-9, atol=1e-9
+    )
     # The drive holds the motors with G τ_m = −τ_g: nothing moves.
     hold.get_mutable_source_value(hold.GetMyMutableContextFromRoot(ctx)).set_value(-tau_g / G)
     sim.AdvanceTo(0.5)
@@ -69,8 +75,15 @@ def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
     b = DiagramBuilder()
     sd = b.AddSystem(st.diagram)
     # Motor-side damping stays below ~B/(2h) (the rotor alone is what the first ticks see).
-    pd = b.AddSystem(JointPdController([1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3], [250, 250, 180, 40, 40, 15],
-                                       st.gear_ratios(), 4e-4, ki=[1.2e6, 1.2e6, 6e5, 6e4, 6e4, 1.6e4]))  # fmt: skip
+    pd = b.AddSystem(
+        JointPdController(
+            [1.2e5, 1.2e5, 6e4, 6e3, 6e3, 1.6e3],
+            [250, 250, 180, 40, 40, 15],
+            st.gear_ratios(),
+            4e-4,
+            ki=[1.2e6, 1.2e6, 6e5, 6e4, 6e4, 1.6e4],
+        )
+    )
     ref = b.AddSystem(ConstantVectorSource(np.r_[Q0, np.zeros(6)]))
     b.Connect(ref.get_output_port(), pd.GetInputPort("desired_state"))
     b.Connect(sd.GetOutputPort("motor_state"), pd.GetInputPort("joint_state"))

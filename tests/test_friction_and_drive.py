@@ -92,10 +92,8 @@ def test_saturating_command_raises_flag():
     station = MakeStation(StationConfig(arm="puma560", mount="ideal"))
     d = station.diagram
     ctx = d.CreateDefaultContext()
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
-                  for i in range(6)])  # fmt: skip
-    limit = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").effort_limit()
-                      for i in range(6)])  # fmt: skip
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
+    limit = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").effort_limit() for i in range(6)])
     cmd = np.zeros(6)
     cmd[1] = 2.0 * limit[1] / G[1]
     d.GetInputPort("motor_torque_command").FixValue(ctx, cmd)
@@ -155,7 +153,11 @@ def test_discrete_station_keeps_the_reflected_rotor_inertia(arm):
         ctx = st.plant.CreateDefaultContext()
         st.plant.SetPositions(ctx, st.arm_instance, q0)
         mats.append(st.plant.CalcMassMatrix(ctx))
-        rotor = np.array([m.default_reflected_inertia() for m in
-                          (st.plant.GetJointActuatorByName(f"joint_{i + 1}_motor") for i in range(6))])  # fmt: skip
+        rotor = np.array(
+            [
+                m.default_reflected_inertia()
+                for m in (st.plant.GetJointActuatorByName(f"joint_{i + 1}_motor") for i in range(6))
+            ]
+        )
         assert np.all(np.diag(mats[-1]) > rotor)
     np.testing.assert_allclose(mats[0], mats[1], rtol=1e-12, atol=1e-12)

@@ -28,13 +28,21 @@ def test_the_icub_model_is_robotologys_icubgenova04():
     model = ArmModel("icub")  # our URDF, welded at its base, no errors
     plant, ctx = model.plant, model.context
     plant.SetPositions(ctx, Q)
-    np.testing.assert_allclose(plant.GetFrameByName("tcp").CalcPoseInWorld(ctx).translation(),
-                               [-0.3135127272, 0.1630400072, 0.0826662087], atol=1e-9)  # fmt: skip
-    np.testing.assert_allclose(plant.GetFrameByName("upper_arm").CalcPoseInWorld(ctx).translation(),
-                               [-0.0655149612, 0.1408403181, 0.1239032121], atol=1e-9)  # fmt: skip
-    np.testing.assert_allclose(-plant.CalcGravityGeneralizedForces(ctx),
-                               [-2.3695097311, 1.6648021715, -0.6056331389, 0.916159813, 0.0237810158, -0.11069009],
-                               atol=1e-8)  # fmt: skip
+    np.testing.assert_allclose(
+        plant.GetFrameByName("tcp").CalcPoseInWorld(ctx).translation(),
+        [-0.3135127272, 0.1630400072, 0.0826662087],
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(
+        plant.GetFrameByName("upper_arm").CalcPoseInWorld(ctx).translation(),
+        [-0.0655149612, 0.1408403181, 0.1239032121],
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(
+        -plant.CalcGravityGeneralizedForces(ctx),
+        [-2.3695097311, 1.6648021715, -0.6056331389, 0.916159813, 0.0237810158, -0.11069009],
+        atol=1e-8,
+    )
     arm = plant.CalcTotalMass(ctx) - plant.GetBodyByName("base_link").default_mass()
     assert arm == pytest.approx(2.6444115, abs=1e-9)  # the eight right-arm bodies of the file
 
@@ -57,8 +65,10 @@ def _locked_icub(q=Q):
         st.diagram.GetInputPort("applied_spatial_force").FixValue(sim.get_mutable_context(), [force])
         sim.AdvanceTo(sim.get_context().get_time() + 0.01)
         d_ctx = st.diagram.GetMyContextFromRoot(sim.get_context())
-        return {n: st.diagram.GetOutputPort(n).Eval(d_ctx).copy()
-                for n in ("true_chain_sensor_wrench", "true_joint_torque", "true_base_wrench")}  # fmt: skip
+        return {
+            n: st.diagram.GetOutputPort(n).Eval(d_ctx).copy()
+            for n in ("true_chain_sensor_wrench", "true_joint_torque", "true_base_wrench")
+        }
 
     return apply
 
@@ -75,8 +85,9 @@ def test_the_upper_arm_sensor_gives_every_joint_torque_and_the_hand_wrench():
     tau, F_est = FromChainSensor(model, "upper_arm", Q, truth["true_chain_sensor_wrench"])
     np.testing.assert_allclose(F_est, F_E, atol=1e-6)
     np.testing.assert_allclose(tau, truth["true_joint_torque"], atol=1e-6)
-    np.testing.assert_allclose(JointTorquesFromBaseWrench(model, Q, truth["true_base_wrench"]),
-                               truth["true_joint_torque"], atol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(
+        JointTorquesFromBaseWrench(model, Q, truth["true_base_wrench"]), truth["true_joint_torque"], atol=1e-6
+    )
 
 
 def test_the_four_joint_sensors_barely_see_a_force_the_ft_sensor_reads():
@@ -97,8 +108,10 @@ def test_the_four_joint_sensors_barely_see_a_force_the_ft_sensor_reads():
     assert np.linalg.norm(d_tau) == pytest.approx(10.0 * s[-1], abs=1e-6) and s[-1] < 0.01
     q90 = q.copy()
     q90[3] = np.pi / 2
-    assert np.linalg.svd(MeasurementMap("joint_torques", model, q90, joints=list(SENSED))[:, 3:],
-                         compute_uv=False)[-1] > 0.08  # fmt: skip
+    assert (
+        np.linalg.svd(MeasurementMap("joint_torques", model, q90, joints=list(SENSED))[:, 3:], compute_uv=False)[-1]
+        > 0.08
+    )
     _, F_est = FromChainSensor(model, "upper_arm", q, after["true_chain_sensor_wrench"])
     np.testing.assert_allclose(F_est[3:], f, atol=1e-6)
 
@@ -138,9 +151,11 @@ def test_with_every_error_source_off_the_ft_route_is_exact_and_only_the_differen
 
 
 def test_the_icub_command_refuses_bad_input_before_running(tmp_path, capsys):
-    for argv, message in ((["--without", "nope"], "--without: 'nope' is not one of"),
-                          (["--set", "elbow_amplitude=1.0"], "elbow_center, elbow_amplitude: the swing"),
-                          (["--set", "push_band_hz=[1.0, 0.5]"], "push_band_hz: [1, 0.5] must rise")):  # fmt: skip
+    for argv, message in (
+        (["--without", "nope"], "--without: 'nope' is not one of"),
+        (["--set", "elbow_amplitude=1.0"], "elbow_center, elbow_amplitude: the swing"),
+        (["--set", "push_band_hz=[1.0, 0.5]"], "push_band_hz: [1, 0.5] must rise"),
+    ):
         assert main(["icub", *argv, "--out", str(tmp_path / "x")]) == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "x" / "metrics.json").exists()

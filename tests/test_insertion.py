@@ -36,8 +36,9 @@ def test_solve_pose_and_dls_steps_reach_the_pose():
     assert np.linalg.norm(X.translation() - [0.705, 0.1, 0.3]) < bound
     R_d = RotationFromVector([0.0, 0.01, 0.0]) @ R_WTCP.matrix()
     assert np.linalg.norm(RotationError(R_d, X.rotation().matrix())) < 0.01 * np.exp(-k * 0.1) * 2
-    np.testing.assert_allclose(RotationFromVector([0, 0, np.pi / 2]), RotationMatrix.MakeZRotation(np.pi / 2).matrix(),
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        RotationFromVector([0, 0, np.pi / 2]), RotationMatrix.MakeZRotation(np.pi / 2).matrix(), atol=1e-12
+    )
 
 
 def _short(**kw):
@@ -123,14 +124,22 @@ def test_envelope_bisection_and_cases():
 def test_failure_modes_tell_a_stall_from_the_force_limit():
     from basesense.diagrams.studies.insertion_envelope import EnvelopeMarkdown, FailureModes
 
-    rows = [{"status": "ok", "seated": 0.0, "success": 0.0, "saturated": 0.0},  # stopped short: a stall
-            {"status": "ok", "seated": 1.0, "success": 0.0, "saturated": 0.0},  # seated over 100 N
-            {"status": "ok", "seated": 1.0, "success": 0.0, "saturated": 1.0},  # a drive clamped
-            {"status": "ok", "seated": 1.0, "success": 1.0, "saturated": 0.0},
-            {"status": "unstable", "message": "diverged"}]  # fmt: skip
+    rows = [
+        {"status": "ok", "seated": 0.0, "success": 0.0, "saturated": 0.0},  # stopped short: a stall
+        {"status": "ok", "seated": 1.0, "success": 0.0, "saturated": 0.0},  # seated over 100 N
+        {"status": "ok", "seated": 1.0, "success": 0.0, "saturated": 1.0},  # a drive clamped
+        {"status": "ok", "seated": 1.0, "success": 1.0, "saturated": 0.0},
+        {"status": "unstable", "message": "diverged"},
+    ]
     assert FailureModes(rows) == {"unseated": 1, "over_limit": 1, "saturated": 1, "errors": 1}
-    result = {"none/lateral": {"envelope": 7e-4, "first_failure": 8e-4, "cycles": 8,
-                               "tried": {"0.0008": {"cycles": 4, "succeeded": 0, **FailureModes(rows)}}}}
+    result = {
+        "none/lateral": {
+            "envelope": 7e-4,
+            "first_failure": 8e-4,
+            "cycles": 8,
+            "tried": {"0.0008": {"cycles": 4, "succeeded": 0, **FailureModes(rows)}},
+        }
+    }
     table = EnvelopeMarkdown(result)
     assert "| none | lateral | ±0.70 mm | 0.80 mm | 1 / 1 / 1 | 8 | ±0.25 mm |" in table
 
@@ -158,8 +167,9 @@ def test_a_sampled_success_the_bisections_directions_do_not_share_ends_the_brack
     cases, mags = E.SampledCases("lateral", 2e-3, 60, 4)
     ok = [fake_sweep(SimpleNamespace(cases=[c]), None).rows[0]["success"] == 1.0 for c in cases]
     assert E.EnvelopeFromSamples(mags, ok)[0] > 1e-3
-    config = E.EnvelopeStudyConfig(lateral=[2e-4, 2e-3], samples=4, seed=4, cycle="insertion", cycles=60,
-                                   rel_tol=0.05, chain="ideal")  # fmt: skip
+    config = E.EnvelopeStudyConfig(
+        lateral=[2e-4, 2e-3], samples=4, seed=4, cycle="insertion", cycles=60, rel_tol=0.05, chain="ideal"
+    )
     r = E.InsertionEnvelope(config, "none", "lateral", tmp_path)
     # The bisection's answer lies below the sampled lucky success; its directions at 1-1.05 mm are seeded per
     # magnitude, so only "below the lucky sample, within its own 5 % bracket" is what the fake makes certain.

@@ -25,11 +25,16 @@ def test_each_override_scales_its_default_and_nothing_else(parameter):
     value = {
         "cell_transverse_stiffness": lambda s: s.station.mount.transverse_stiffness,
         "joint_stiffness": lambda s: s.station.elastic_joints.resolved("tx90l")[0],
-        "servo_bandwidth": lambda s: np.array([s.station.servo.speed_bandwidth_hz, s.station.servo.position_gain,
-                                               np.sqrt(s.station.servo.position_integral_gain)]),
+        "servo_bandwidth": lambda s: np.array(
+            [
+                s.station.servo.speed_bandwidth_hz,
+                s.station.servo.position_gain,
+                np.sqrt(s.station.servo.position_integral_gain),
+            ]
+        ),
         "clearance": lambda s: s.toolholder.clearance,
         "bore_depth": lambda s: s.toolholder.bore_depth,
-    }[parameter]  # fmt: skip
+    }[parameter]
     np.testing.assert_allclose(value(scaled), 3.0 * np.asarray(value(base)), rtol=1e-5)  # printed to 6 digits
     # The minimal YAML diff against the defaults: its leaf lines are the fields changed.
     headers = re.compile(r":(\s+![A-Za-z]\w*)?\s*$")  # a key opening a mapping (a typed variant's with its tag)

@@ -63,8 +63,9 @@ def test_sampled_single_joint_matches_zero_order_hold_closed_form():
 def test_continuous_single_joint_matches_closed_form():
     s = SingleJointScenario(inertia=0.05, damping=0.1, kp=200.0, kd=4.0, period=0.0)
     diagram, context = SingleJointOperatingPoint(s)
-    lin = LinearizeContinuous(diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"],
-                              PORT_UNITS)
+    lin = LinearizeContinuous(
+        diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"], PORT_UNITS
+    )
     J = s.inertia
     np.testing.assert_allclose(lin.A, [[0, 1], [-s.kp / J, -(s.damping + s.kd) / J]], atol=1e-9)
     np.testing.assert_allclose(lin.B, [[0, 0], [s.kp / J, 1 / J]], atol=1e-9)
@@ -83,8 +84,7 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
         A = _zoh_closed_form(s)[0]
         d, c = SingleJointOperatingPoint(s)
         lin = LinearizeSampled(d, c, [], [], PORT_UNITS)
-        np.testing.assert_allclose(np.sort(np.abs(lin.eigenvalues())), np.sort(np.abs(np.linalg.eigvals(A))),
-                                   atol=1e-9)  # fmt: skip
+        np.testing.assert_allclose(np.sort(np.abs(lin.eigenvalues())), np.sort(np.abs(np.linalg.eigvals(A))), atol=1e-9)
         # kp = 0: the angle is a free integrator, a pole at z = 1 exactly, so the stable side is "marginal".
         assert lin.stability()["verdict"] == ("marginal" if verdict == "stable" else verdict)
         assert (np.max(np.abs(np.linalg.eigvals(A))) > 1) == (verdict == "unstable")
@@ -106,16 +106,18 @@ def test_stability_limit_bisection_matches_the_closed_form_loop():
 
 def _sap_pd_plant(kp, kd, m=2.0, h=4e-4):
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=h, discrete_contact_approximation="sap",
-                                                      use_sampled_output_ports=False), builder)  # fmt: skip
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=h, discrete_contact_approximation="sap", use_sampled_output_ports=False), builder
+    )
     body = plant.AddRigidBody("body", SpatialInertia.MakeFromCentralInertia(m, np.zeros(3), RotationalInertia(1, 1, 1)))
     joint = plant.AddJoint(PrismaticJoint("x", plant.world_frame(), body.body_frame(), [1, 0, 0]))
     act = plant.AddJointActuator("spring", joint)
     act.set_controller_gains(PdControllerGains(p=kp, d=kd))
     plant.Finalize()
     builder.ExportInput(plant.get_actuation_input_port(), "force")
-    builder.ExportInput(plant.get_desired_state_input_port(plant.GetModelInstanceByName("DefaultModelInstance")),
-                        "desired_state")  # fmt: skip
+    builder.ExportInput(
+        plant.get_desired_state_input_port(plant.GetModelInstanceByName("DefaultModelInstance")), "desired_state"
+    )
     builder.ExportOutput(plant.get_state_output_port(), "state")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
@@ -154,9 +156,13 @@ def test_sampled_route_agrees_with_drakes_linearize_on_a_single_group_plant():
     plant_context = plant.CreateDefaultContext()
     plant.get_actuation_input_port().FixValue(plant_context, [0.3])
     plant.SetPositions(plant_context, [0.2])
-    drake_lin = DrakeLinearize(plant, plant_context, plant.get_actuation_input_port().get_index(),
-                               plant.get_state_output_port().get_index(),
-                               equilibrium_check_tolerance=np.inf)  # fmt: skip
+    drake_lin = DrakeLinearize(
+        plant,
+        plant_context,
+        plant.get_actuation_input_port().get_index(),
+        plant.get_state_output_port().get_index(),
+        equilibrium_check_tolerance=np.inf,
+    )
     ours = LinearizeSampled(plant, plant_context, ["actuation"], ["state"], jacobian="autodiff")
     np.testing.assert_allclose(ours.A, drake_lin.A(), atol=1e-12)
     np.testing.assert_allclose(ours.B, drake_lin.B(), atol=1e-12)

@@ -24,18 +24,28 @@ def installed(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("packaging")
     # Build from a copy of the sources (setuptools writes build/ and *.egg-info next to them).
     source = tmp / "source"
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "out", "build", "*.egg-info",
-                                                                "__pycache__", ".pytest_cache", ".ruff_cache"))
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".ruff_cache"
+        ),
+    )
     wheels = tmp / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                    str(wheels), str(source)], check=True, cwd=tmp)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(source)], check=True, cwd=tmp
+    )
     wheel = next(wheels.glob("basesense-*.whl"))
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
     subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], check=True)
-    site = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          check=True, capture_output=True, text=True).stdout.strip()  # fmt: skip
+    site = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
     # The dependencies from this venv: a plain path entry (its .pth files, the editable hook among them, are
     # not processed from there).
     (Path(site) / "borrowed_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
@@ -52,21 +62,27 @@ def test_the_wheel_installs_one_top_level_name(installed):
     names = zipfile.ZipFile(installed["wheel"]).namelist()
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert tops == {"basesense"}, tops
-    for data in ("basesense/plants/models/tx90l.urdf", "basesense/plants/models/puma560.urdf",
-                 "basesense/plants/config/tx90l_friction.yaml", "basesense/plants/config/puma560_friction.yaml"):
+    for data in (
+        "basesense/plants/models/tx90l.urdf",
+        "basesense/plants/models/puma560.urdf",
+        "basesense/plants/config/tx90l_friction.yaml",
+        "basesense/plants/config/puma560_friction.yaml",
+    ):
         assert data in names, data
     for name in ("plants", "systems", "diagrams", "tools"):
         assert not (installed["site"] / name).exists(), name
 
 
 def test_installed_package_imports_and_reads_its_data(installed):
-    code = ("import basesense.plants.station, basesense.diagrams.analysis\n"
-            "from importlib import resources\n"
-            "from basesense.plants.friction import LoadFrictionConfig\n"
-            "urdf = resources.files('basesense.plants.models').joinpath('tx90l.urdf').read_text()\n"
-            "assert '<robot name=\"tx90l\"' in urdf\n"
-            "print(basesense.plants.station.__file__)\n"
-            "print(len(LoadFrictionConfig('puma560').breakaway_pos))\n")  # fmt: skip
+    code = (
+        "import basesense.plants.station, basesense.diagrams.analysis\n"
+        "from importlib import resources\n"
+        "from basesense.plants.friction import LoadFrictionConfig\n"
+        "urdf = resources.files('basesense.plants.models').joinpath('tx90l.urdf').read_text()\n"
+        "assert '<robot name=\"tx90l\"' in urdf\n"
+        "print(basesense.plants.station.__file__)\n"
+        "print(len(LoadFrictionConfig('puma560').breakaway_pos))\n"
+    )
     out = _run(installed, str(installed["python"]), "-c", code).stdout.split()
     assert out[0].startswith(str(installed["site"])), out  # the wheel's copy, not the source tree
     assert out[1] == "6"

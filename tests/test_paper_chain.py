@@ -112,8 +112,9 @@ def test_the_identified_calibration_is_read_back_from_its_cache(tmp_path):
     folder = tmp_path / f"load_cells_seed7_{key}"
     folder.mkdir()
     fit = [1.5e5, -20.0, 1.6e5, 30.0, 1.7e5, 5.0, 0.1, 0.2]
-    (folder / "metrics.json").write_text(json.dumps({"fit": {"parameters": fit},
-                                                     "validation": {"rms_error": {"f_Bz": 0.05}}}))  # fmt: skip
+    (folder / "metrics.json").write_text(
+        json.dumps({"fit": {"parameters": fit}, "validation": {"rms_error": {"f_Bz": 0.05}}})
+    )
     cal = IdentifiedCalibration("load_cells", 7, cache_dir=tmp_path)
     np.testing.assert_array_equal(cal["k_w"], [1.5e5, 1.6e5, 1.7e5])
     np.testing.assert_array_equal(cal["d_w"], [-20.0, 30.0, 5.0])
@@ -129,8 +130,9 @@ def test_the_plates_identified_calibration_is_its_sensor_matrix_and_offsets(tmp_
     folder = tmp_path / f"spoke_plate_seed3_{CalibrationKey(CalibrationRunConfig(sensor='spoke_plate', seed=3))}"
     folder.mkdir()
     p = np.arange(1.0, 18.0)  # 15 sensor parameters, then M_x,off and M_y,off
-    (folder / "metrics.json").write_text(json.dumps({"fit": {"parameters": p.tolist()},
-                                                     "validation": {"rms_error": {"f_Bz": 0.1}}}))  # fmt: skip
+    (folder / "metrics.json").write_text(
+        json.dumps({"fit": {"parameters": p.tolist()}, "validation": {"rms_error": {"f_Bz": 0.1}}})
+    )
     cal = IdentifiedCalibration("spoke_plate", 3, cache_dir=tmp_path)
     np.testing.assert_array_equal(cal["S_m"], [[1, 2, 3, 4], [6, 7, 8, 9], [11, 12, 13, 14]])
     np.testing.assert_array_equal(cal["h_off"], [5, 10, 15])
@@ -140,8 +142,9 @@ def test_the_plates_identified_calibration_is_its_sensor_matrix_and_offsets(tmp_
     rec.GetInputPort("voltages").FixValue(ctx, u)
     rec.GetInputPort("saturated").FixValue(ctx, np.zeros(4))
     np.testing.assert_allclose(rec.GetOutputPort("h_B_red").Eval(ctx), cal["S_m"] @ u - cal["h_off"])
-    s = InsertionScenario(sensor="spoke_plate", chain="paper", calibration_plate=cal["parameters"].tolist(),
-                          static_model=[0.0] * 12)  # fmt: skip
+    s = InsertionScenario(
+        sensor="spoke_plate", chain="paper", calibration_plate=cal["parameters"].tolist(), static_model=[0.0] * 12
+    )
     s.station.mount = "spoke_plate"
     s.validate()
     np.testing.assert_array_equal(s.calibration()["S_m"], cal["S_m"])

@@ -8,8 +8,11 @@ from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPole
 from basesense.plants.validation import ConfigError
 from basesense.systems.position_based_force_control import PositionBasedForceControl
 
-CASES = [{"position_loop": "delay"}, {"position_loop": "first_order", "pole": 0.8},
-         {"position_loop": "delay", "lag": 1}]  # fmt: skip
+CASES = [
+    {"position_loop": "delay"},
+    {"position_loop": "first_order", "pole": 0.8},
+    {"position_loop": "delay", "lag": 1},
+]
 PAPER = {"delay": 2.0, "first_order": 10.0, "delay_lag": 1.0}
 
 
@@ -35,8 +38,12 @@ def test_several_axes_are_stable_while_the_spectral_radius_of_I_minus_Chat_Cinv_
     # KR16-like: 0.003 mm/N vertical, 0.030 mm/N lateral, coupled; Ĉ identified diagonal and a bit stiff.
     C = np.array([[3.0e-5, 0.0, 4.0e-6], [0.0, 3.0e-5, 0.0], [4.0e-6, 0.0, 3.0e-6]])
     C_hat = np.diag([2.5e-5, 2.5e-5, 2.0e-6])
-    base = dict(compliance_matrix=C.tolist(), contact_pose=[0.0] * 3, force_desired=[5.0, -5.0, 40.0],
-                start_force=[0.0, 0.0, 10.0])  # fmt: skip
+    base = dict(
+        compliance_matrix=C.tolist(),
+        contact_pose=[0.0] * 3,
+        force_desired=[5.0, -5.0, 40.0],
+        start_force=[0.0, 0.0, 10.0],
+    )
 
     def scenario(k):
         return PressLoopScenario(C_hat_matrix=(k * C_hat).tolist(), **base)
@@ -95,15 +102,29 @@ def test_impact_sample_is_discarded_then_the_law_and_the_reference_increments_ap
 
 def test_contact_search_steps_into_the_surface_and_stops_at_its_maximum():
     # Contact expected at 0; the TCP stands there without feeling it: search along -Ĉ f_d (down).
-    pbfc = PositionBasedForceControl(np.array([[1e-5]]), 4e-3, x0=[0.0], contact_threshold=1.0,
-                                     search_step=1e-4, max_search=5e-4, expected_contact=[0.0])  # fmt: skip
+    pbfc = PositionBasedForceControl(
+        np.array([[1e-5]]),
+        4e-3,
+        x0=[0.0],
+        contact_threshold=1.0,
+        search_step=1e-4,
+        max_search=5e-4,
+        expected_contact=[0.0],
+    )
     ctx = pbfc.CreateDefaultContext()
     xs = [_step(pbfc, ctx, [x], [0.0], [20.0])[0] for x in (0.0, -1e-4, -2e-4, -3e-4, -4e-4, -5e-4, -5e-4)]
     np.testing.assert_allclose(xs[:5], [-1e-4, -2e-4, -3e-4, -4e-4, -5e-4], atol=1e-12)
     assert xs[-1] == pytest.approx(-5e-4) and pbfc.GetOutputPort("search_exhausted").Eval(ctx)[0] == 1.0
     # Above the expected contact it does not search (eq. 32's condition), it waits for the reference.
-    above = PositionBasedForceControl(np.array([[1e-5]]), 4e-3, x0=[1e-3], contact_threshold=1.0,
-                                      search_step=1e-4, max_search=5e-4, expected_contact=[0.0])  # fmt: skip
+    above = PositionBasedForceControl(
+        np.array([[1e-5]]),
+        4e-3,
+        x0=[1e-3],
+        contact_threshold=1.0,
+        search_step=1e-4,
+        max_search=5e-4,
+        expected_contact=[0.0],
+    )
     assert _step(above, above.CreateDefaultContext(), [1e-3], [0.0], [20.0])[0] == pytest.approx(1e-3)
 
 

@@ -42,10 +42,12 @@ def test_a_stuck_channel_is_invalid_after_its_repeats():
     """A reading that repeats ``stuck_samples`` samples running is stuck: constant voltages into the detector with
     N = 5 at 1 ms are valid up to the fifth repeat and invalid after it."""
     b = DiagramBuilder()
-    rec = b.AddSystem(BaseWrenchReconstruction.ForLoadCells(np.full(3, 1.47e5), np.zeros(3), THETA1,
-                                                            stuck_samples=5, period=1e-3))  # fmt: skip
-    b.Connect(b.AddSystem(ConstantVectorSource([2.7e-3, 2.8e-3, 2.6e-3])).get_output_port(),
-              rec.GetInputPort("voltages"))  # fmt: skip
+    rec = b.AddSystem(
+        BaseWrenchReconstruction.ForLoadCells(np.full(3, 1.47e5), np.zeros(3), THETA1, stuck_samples=5, period=1e-3)
+    )
+    b.Connect(
+        b.AddSystem(ConstantVectorSource([2.7e-3, 2.8e-3, 2.6e-3])).get_output_port(), rec.GetInputPort("voltages")
+    )
     sim = Simulator(b.Build())
     sub = rec.GetMyContextFromRoot(sim.get_context())
     sim.AdvanceTo(4.5e-3)  # samples at 0..4 ms: four repeats
@@ -81,8 +83,9 @@ def test_the_admittance_law_stops_on_an_invalid_wrench_and_holds_the_commanded_p
     e = law.GetOutputPort("pose_offset").Eval(ctx)
     assert law.GetOutputPort("sensor_fault").Eval(ctx)[0] == 1.0
     root = sim.get_context()
-    assert all(np.all(np.isfinite(root.get_discrete_state(g).CopyToVector()))
-               for g in range(root.num_discrete_state_groups()))  # fmt: skip
+    assert all(
+        np.all(np.isfinite(root.get_discrete_state(g).CopyToVector())) for g in range(root.num_discrete_state_groups())
+    )
     # z_c held: e + z_d equals z_c at the fault (0.1 µm: the tick the fault latched moved it by h·v at most)
     np.testing.assert_allclose(e + [0, 0, 0, 0, 0, -0.01], z_c, atol=1e-6)
     np.testing.assert_allclose(law.GetOutputPort("offset_velocity").Eval(ctx), 0.0)
@@ -113,12 +116,15 @@ def test_a_channel_that_fails_mid_insertion_stops_the_robot_and_is_reported(sens
 def test_a_stuck_encoder_stops_every_drive():
     """A constant reading on one joint for ``stuck_samples`` ticks latches its fault and disables every drive;
     readings that change (a live encoder) never trip it."""
+
     def monitor_on(encoders):
         b = DiagramBuilder()
         monitor = b.AddSystem(EncoderMonitor(stuck_samples=5, period=1e-3))
         b.Connect(b.AddSystem(encoders).get_output_port(0), monitor.GetInputPort("motor_state"))
-        b.Connect(b.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
-                  monitor.GetInputPort("speed_reference"))  # fmt: skip
+        b.Connect(
+            b.AddSystem(ConstantVectorSource(np.full(6, 0.1))).get_output_port(),
+            monitor.GetInputPort("speed_reference"),
+        )
         sim = Simulator(b.Build())
         return sim, monitor, monitor.GetMyContextFromRoot(sim.get_context())
 

@@ -22,8 +22,14 @@ H = 4e-4
 def _servo_hold(mount: str, q_d, F_W=None, t_on: float = 0.3):
     """The TX90L on ``mount`` under the servo holding q_d (gravity feedforward at Q0), friction off (it would
     add its presliding stiffness to the gears'), an optional step wrench [τ; f] on the TCP."""
-    cfg = StationConfig(arm="tx90l", mount=mount, q0=Q0.tolist(), friction_enabled=False, actuation="servo",
-                        elastic_joints=ElasticJointConfig(enabled=True))  # fmt: skip
+    cfg = StationConfig(
+        arm="tx90l",
+        mount=mount,
+        q0=Q0.tolist(),
+        friction_enabled=False,
+        actuation="servo",
+        elastic_joints=ElasticJointConfig(enabled=True),
+    )
     st = MakeStation(cfg)
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", st.diagram)
@@ -38,8 +44,10 @@ def _servo_hold(mount: str, q_d, F_W=None, t_on: float = 0.3):
     b.Connect(ff.get_output_port(), sd.GetInputPort("torque_feedforward"))
     if F_W is not None:
         AddStepWrenchOnTcp(b, sd, st, F_W, t_on=t_on)
-    logs = {name: LogVectorOutput(sd.GetOutputPort(name), b, H)
-            for name in ("motor_state", "saturation_excess", "measured_motor_torque")}  # fmt: skip
+    logs = {
+        name: LogVectorOutput(sd.GetOutputPort(name), b, H)
+        for name in ("motor_state", "saturation_excess", "measured_motor_torque")
+    }
     sim = Simulator(b.Build())
     st.SetInitialState(sim.get_mutable_context(), mount_at_rest=True)
     return cfg, st, sim, logs
@@ -55,8 +63,9 @@ def test_the_servo_shows_the_gears_and_the_base_stiffness_at_the_tcp(mount):
     sim.AdvanceTo(0.3)
     pc = st.plant.GetMyContextFromRoot(sim.get_context())
     p0 = st.tcp_frame.CalcPoseInWorld(pc).translation().copy()
-    J = st.plant.CalcJacobianTranslationalVelocity(pc, JacobianWrtVariable.kV, st.tcp_frame, [0, 0, 0],
-                                                   st.plant.world_frame(), st.plant.world_frame())  # fmt: skip
+    J = st.plant.CalcJacobianTranslationalVelocity(
+        pc, JacobianWrtVariable.kV, st.tcp_frame, [0, 0, 0], st.plant.world_frame(), st.plant.world_frame()
+    )
     k = st.elastic_motors.stiffness()
     if mount != "ideal":
         k = np.r_[cfg.mount_config().stiffness().diagonal(), k]
@@ -132,8 +141,11 @@ def test_bad_servo_configs_are_refused_with_the_field_named():
     with pytest.raises(ConfigError, match="elastic joints"):
         StationConfig(actuation="servo").validate()
     with pytest.raises(ConfigError, match="servo.position_gain"):
-        StationConfig(actuation="servo", elastic_joints=ElasticJointConfig(enabled=True),
-                      servo=IndustrialServoConfig(position_gain=float("nan"))).validate()  # fmt: skip
+        StationConfig(
+            actuation="servo",
+            elastic_joints=ElasticJointConfig(enabled=True),
+            servo=IndustrialServoConfig(position_gain=float("nan")),
+        ).validate()
     with pytest.raises(ConfigError, match="motor_torque_noise"):
         cfg = StationConfig(actuation="servo", elastic_joints=ElasticJointConfig(enabled=True))
         cfg.drive.motor_torque_noise = 0.01

@@ -41,14 +41,30 @@ def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
     """``basesense run titan2_tables --config titan2_table3`` runs the Table 3 task at the preset's gains: the same
     errors as the scenario run directly with those gains (not the rule's search, which would take minutes)."""
     out = tmp_path / "t3"
-    assert main(["run", "titan2_tables", "--config", "titan2_table3", "--set", "controllers=[bsc]",
-                 "--set", "scenario.duration=1.0", "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "run",
+                "titan2_tables",
+                "--config",
+                "titan2_table3",
+                "--set",
+                "controllers=[bsc]",
+                "--set",
+                "scenario.duration=1.0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     import json
 
     metrics = json.loads((out / "metrics.json").read_text())
     g = RECORDED_RULE_GAINS["small_triangle"]
-    direct = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=1.0,
-                                                      kp=g["kp"], bsc_ki=g["bsc_ki"]))  # fmt: skip
+    direct = RunTitan2Tracking(
+        Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], bsc_ki=g["bsc_ki"])
+    )
     assert metrics["rms_small_triangle_bsc"] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)
     assert (out / "report.md").read_text().count("small_triangle | bsc") == 1
     assert (out / "small_triangle_tracking_joint3.png").is_file()
@@ -57,9 +73,28 @@ def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
 def test_sweep_reaches_a_titan2_gain(tmp_path):
     """``basesense sweep titan2_tracking`` over BSC's K_I: each point runs with its gain (the errors differ)."""
     out = tmp_path / "sw"
-    assert main(["sweep", "titan2_tracking", "--grid", "bsc_ki=500,2660.3", "--set", "task=small_triangle",
-                 "--set", "kp=30642.6", "--set", "duration=1.0", "--workers", "1", "--no-progress",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "sweep",
+                "titan2_tracking",
+                "--grid",
+                "bsc_ki=500,2660.3",
+                "--set",
+                "task=small_triangle",
+                "--set",
+                "kp=30642.6",
+                "--set",
+                "duration=1.0",
+                "--workers",
+                "1",
+                "--no-progress",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["status"] for r in rows] == ["ok", "ok"]

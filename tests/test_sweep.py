@@ -25,14 +25,17 @@ from tests.test_linearize import _zoh_closed_form
 
 ROOT = Path(__file__).resolve().parents[1]
 # kd from well inside to past the sampled limit 2J/h = 250 N·m·s/rad of this joint.
-SINGLE = SweepSpec(scenario="single_joint", grid={"kd": [5.0, 120.0, 240.0, 260.0, 400.0], "kp": [100.0, 300.0]},
-                   base="duration: 0.3")  # fmt: skip
+SINGLE = SweepSpec(
+    scenario="single_joint", grid={"kd": [5.0, 120.0, 240.0, 260.0, 400.0], "kp": [100.0, 300.0]}, base="duration: 0.3"
+)
 SIGNATURE = ("point_id", "status", "seed", "kd", "kp", "final_error_rad", "overshoot", "max_abs_angle_rad")
 
 
 def _signature(result):
-    return [tuple((r[k] if not isinstance(r[k], float) or np.isfinite(r[k]) else "nan") for k in SIGNATURE)
-            for r in result.rows]  # fmt: skip
+    return [
+        tuple((r[k] if not isinstance(r[k], float) or np.isfinite(r[k]) else "nan") for k in SIGNATURE)
+        for r in result.rows
+    ]
 
 
 def test_grid_points_seeds_and_arguments():
@@ -70,8 +73,24 @@ def test_same_results_local_pool_and_dask_local_cluster(tmp_path):
 def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
     full = RunSweep(SINGLE, tmp_path / "full", workers=1, progress=False)
     out = tmp_path / "cut"
-    cmd = [sys.executable, "-m", "basesense.diagrams", "sweep", "single_joint", "--grid", "kd=5,120,240,260,400",
-           "--grid", "kp=100,300", "--set", "duration=0.3", "--workers", "1", "--no-progress", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "basesense.diagrams",
+        "sweep",
+        "single_joint",
+        "--grid",
+        "kd=5,120,240,260,400",
+        "--grid",
+        "kp=100,300",
+        "--set",
+        "duration=0.3",
+        "--workers",
+        "1",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stderr=subprocess.PIPE, text=True)
     results = out / "results.csv"
     t0 = time.time()
@@ -89,7 +108,7 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
     assert not alive, "the workers must end with the sweep"
     partial = LoadSweep(out)
     assert 2 <= len(partial.rows) < 10, "the interruption must leave a partial, readable file"
-    assert (results.read_text().endswith("\n"))
+    assert results.read_text().endswith("\n")
     with pytest.raises(ConfigError, match="already recorded"):
         RunSweep(SINGLE, out, workers=1, progress=False)
     resumed = RunSweep(SINGLE, out, workers=1, resume=True, progress=False)
@@ -102,8 +121,22 @@ def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):
 def test_workers_of_a_killed_sweep_do_not_outlive_it(tmp_path):
     """SIGKILL of the main process (no cleanup can run): the workers notice their parent is gone and exit
     (within their 0.5 s watch period; 10 s allows for a loaded machine) instead of running on as orphans."""
-    cmd = [sys.executable, "-m", "basesense.diagrams", "sweep", "tests.sweep_crash_scenario:SPEC", "--grid",
-           "value=1,2,3,4,5,6", "--set", "sleep=30", "--workers", "2", "--no-progress", "--out", str(tmp_path / "k")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "basesense.diagrams",
+        "sweep",
+        "tests.sweep_crash_scenario:SPEC",
+        "--grid",
+        "value=1,2,3,4,5,6",
+        "--set",
+        "sleep=30",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--out",
+        str(tmp_path / "k"),
+    ]
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stderr=subprocess.DEVNULL)
     t0 = time.time()
     workers = []
@@ -120,8 +153,11 @@ def test_workers_of_a_killed_sweep_do_not_outlive_it(tmp_path):
 
 def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
     # Point 4 is still running when point 3 kills the pool: it must not pay for it.
-    spec = SweepSpec(scenario="tests.sweep_crash_scenario:SPEC", grid={"value": [1.0, 2.0, 3.0, 4.0]},
-                     base="{crash_at: 3.0, sleep: 0.5}")  # fmt: skip
+    spec = SweepSpec(
+        scenario="tests.sweep_crash_scenario:SPEC",
+        grid={"value": [1.0, 2.0, 3.0, 4.0]},
+        base="{crash_at: 3.0, sleep: 0.5}",
+    )
     result = RunSweep(spec, tmp_path / "crash", workers=2, progress=False)
     by_value = {r["value"]: r for r in result.rows}
     assert by_value[3.0]["status"] == "failed" and by_value[3.0]["attempts"] == 2
@@ -135,8 +171,9 @@ def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_uns
     base = DumpConfig(StaticScenario(station=StationConfig(friction_enabled=False), settle_time=1.2))
     limit = StabilityLimit("hold", "kd_scale", 1.0, 8.0, base, rel_tol=1e-3)
     factors = 1 + 0.05 * (np.arange(-2, 2) + 0.5)  # 0.925, 0.975, 1.025, 1.075: step 5 % of the limit
-    spec = SweepSpec(scenario="hold", grid={"kd_scale": [float(limit.value * f) for f in factors]}, base=base,
-                     linearize=True)  # fmt: skip
+    spec = SweepSpec(
+        scenario="hold", grid={"kd_scale": [float(limit.value * f) for f in factors]}, base=base, linearize=True
+    )
     result = RunSweep(spec, tmp_path / "hold", workers=2, progress=False)
     for r, f in zip(result.rows, factors, strict=True):
         expected = "ok" if f < 1 else "unstable"
@@ -146,11 +183,16 @@ def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_uns
 
 def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
 
-    spec = SweepSpec(scenario="single_joint", grid={"kd": [150.0, 230.0, 270.0, 350.0], "kp": [0.0, 200.0]},
-                     base="{duration: 0.3, damping: 0.0}", linearize=True)  # fmt: skip
+    spec = SweepSpec(
+        scenario="single_joint",
+        grid={"kd": [150.0, 230.0, 270.0, 350.0], "kp": [0.0, 200.0]},
+        base="{duration: 0.3, damping: 0.0}",
+        linearize=True,
+    )
     result = RunSweep(spec, tmp_path / "plots", workers=2, progress=False)
     rows = [r for r in result.rows if r["kp"] == 200.0]
     boundary = StabilityBoundary1D([r["kd"] for r in rows], [r["lin_spectral_radius"] for r in rows])
+
     # The delayed derivative loop's pole leaves |z| = 1 near kd = 2J/h (exactly so for kp = b = 0):
     # the interpolated crossing lies in the grid cell that holds it.
     # Independently: the zero-order-hold closed form of the same loop (tests/test_linearize.py), its spectral

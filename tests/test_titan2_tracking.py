@@ -75,8 +75,9 @@ def test_bsc_holds_joint_3_against_seal_friction_within_counts():
     titan2``, whose search takes minutes): the joint stays within two encoder counts of the reference. Without the
     torque loop the seal's 36.6 N·m Coulomb friction would hold the joint until the P term beat it, 0.8 counts of
     error at this Kp, at every reversal; the valve never saturates."""
-    m = RunTitan2Tracking(Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0,
-                                                 kp=30656.0, bsc_ki=2660.0))  # fmt: skip
+    m = RunTitan2Tracking(
+        Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0, kp=30656.0, bsc_ki=2660.0)
+    )
     j = m["joints"]["3"]
     assert j["max_error_deg"] < 2 * j["encoder_count_deg"]
     assert not m["valve_saturated"]["any"]
@@ -88,8 +89,9 @@ def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
     reads under 2 % of its amplitude (the corner's transient)."""
     t = np.arange(0.0, 8.0, 1 / 300)
     r = 5.0 / 2.0
-    assert OscillationAmplitude(t, 0.1 * np.sin(2 * np.pi * 5.0 * t)) == pytest.approx(0.1 * r**4 / (1 + r**4),
-                                                                                       rel=0.01)  # fmt: skip
+    assert OscillationAmplitude(t, 0.1 * np.sin(2 * np.pi * 5.0 * t)) == pytest.approx(
+        0.1 * r**4 / (1 + r**4), rel=0.01
+    )
     tri = 1.5 * (2 / np.pi) * np.arcsin(np.sin(2 * np.pi * 0.1 * t))
     assert OscillationAmplitude(t, tri) < 0.02 * 1.5
 
@@ -113,13 +115,16 @@ def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
     assert np.ptp(Q[1]) > 1e-3 and np.ptp(Q[2]) > 1e-3
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["track", "--arm", "titan2", "--task", "torque"], "--task"),
-    (["track", "--arm", "titan2", "--controller", "pid"], "--controller"),
-    (["track", "--task", "small_triangle"], "--task"),
-    (["track", "--controller", "pi"], "--controller"),
-    (["track", "--arm", "titan2", "--set", "circle_rpm=-1"], "circle_rpm"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["track", "--arm", "titan2", "--task", "torque"], "--task"),
+        (["track", "--arm", "titan2", "--controller", "pid"], "--controller"),
+        (["track", "--task", "small_triangle"], "--task"),
+        (["track", "--controller", "pi"], "--controller"),
+        (["track", "--arm", "titan2", "--set", "circle_rpm=-1"], "circle_rpm"),
+    ],
+)
 def test_track_refuses_the_other_arms_tasks_and_bad_fields(argv, message, tmp_path, capsys):
     """Exit 2, one line naming the option or field, before any simulation and before --out is made."""
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2

@@ -9,8 +9,16 @@ from basesense.plants.validation import ConfigError
 
 
 def _short(**kw):
-    s = ToolChangeScenario(approach_height=2e-3, engage_time=0.05, unlock_time=0.02, lock_time=0.02,
-                           release_time=0.02, displace_time=0.15, dwell=0.03, **kw)  # fmt: skip
+    s = ToolChangeScenario(
+        approach_height=2e-3,
+        engage_time=0.05,
+        unlock_time=0.02,
+        lock_time=0.02,
+        release_time=0.02,
+        displace_time=0.15,
+        dwell=0.03,
+        **kw,
+    )
     s.insertion.sensor, s.insertion.speed, s.insertion.hold, s.insertion.gap = "load_cells", 0.03, 0.05, 5e-4
     # A shallower clamp keeps the test short; noise-free bridges make the restored run repeat the fresh one
     # (the noise generator's state is not in the Context: a restore draws a new realization from the seed).
@@ -27,8 +35,9 @@ def test_schedule_is_the_papers_sequence_with_the_displacement_in_subtask_5():
     by = {x.name: x for x in subtasks}
     h = s.insertion.toolholder
     # Lifted: the tool's bottom `gap` above the holder; inserted: the seat (+ standoff); returned: the start.
-    assert by["4_lift"].p_end[2] - by["6_insert"].p_end[2] == pytest.approx(h.bore_depth + s.insertion.gap
-                                                                            - s.insertion.standoff)  # fmt: skip
+    assert by["4_lift"].p_end[2] - by["6_insert"].p_end[2] == pytest.approx(
+        h.bore_depth + s.insertion.gap - s.insertion.standoff
+    )
     # The displacement, in W (the TCP's z points down: its y is W's -y), appears in 5 and is undone in 9.
     np.testing.assert_allclose(by["5_displace"].p_end[:2] - by["4_lift"].p_end[:2], [6e-4, 2e-4], atol=1e-12)
     np.testing.assert_allclose(by["5_displace"].theta_end, [0.004, 0.0, 0.0], atol=1e-12)

@@ -34,8 +34,9 @@ from basesense.plants.validation import ConfigError
 
 def _world(config, force_W, rail_x=None, contact_model="hydroelastic", p_ToQ=(0.0, 0.0, 0.0)):
     b = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap",
-                                                      contact_model=contact_model), b)  # fmt: skip
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap", contact_model=contact_model), b
+    )
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     AddToolholder(plant, config, RigidTransform())
     tool = AddTool(plant, config)
@@ -59,8 +60,9 @@ def test_side_push_into_the_bore_wall_is_resisted_horizontally_by_the_load(conta
     cfg = ToolholderConfig(friction=0.0, contact=contact)
     u = np.array([np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg)), 0.0])
     # Pushed midway between its two bands, so that it translates without tilting.
-    sim, plant, tool, _ = _world(cfg, 50.0 * u, contact_model=contact,
-                                 p_ToQ=(0.0, 0.0, float(np.mean(ToolBandCentres(cfg)))))  # fmt: skip
+    sim, plant, tool, _ = _world(
+        cfg, 50.0 * u, contact_model=contact, p_ToQ=(0.0, 0.0, float(np.mean(ToolBandCentres(cfg))))
+    )
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     z = -cfg.bore_depth + cfg.tool_length / 2 + 1e-3  # 1 mm above the seat, inside the bore
     plant.SetFreeBodyPose(ctx, tool, RigidTransform([0.0, 0.0, z]))
@@ -126,8 +128,9 @@ def test_profile_and_bad_geometry():
 def test_a_tool_dropped_in_seats_and_carries_its_weight():
     cfg = ToolholderConfig(friction=0.2)
     b = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap",
-                                                      contact_model="point"), b)  # fmt: skip
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap", contact_model="point"), b
+    )
     AddToolholder(plant, cfg, RigidTransform())
     tool = AddTool(plant, cfg)
     plant.Finalize()
@@ -171,15 +174,17 @@ def test_a_tilted_tool_wedges_at_the_angle_the_geometry_predicts(factor):
     cfg = ToolholderConfig(friction=0.2)
     theta = factor * JamAngle(cfg)
     b = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap",
-                                                      contact_model="point"), b)  # fmt: skip
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=4e-4, discrete_contact_approximation="sap", contact_model="point"), b
+    )
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     AddToolholder(plant, cfg, RigidTransform())
     tool = AddTool(plant, cfg)
     carriage = plant.AddRigidBody("carriage", SpatialInertia.SolidSphereWithMass(0.1, 0.01))
     plant.AddJoint(PrismaticJoint("rail_y", plant.world_frame(), carriage.body_frame(), [0.0, 1.0, 0.0]))
-    tilted = plant.AddFrame(FixedOffsetFrame("tilted", tool.body_frame(),
-                                             RigidTransform(RotationMatrix.MakeXRotation(-theta))))  # fmt: skip
+    tilted = plant.AddFrame(
+        FixedOffsetFrame("tilted", tool.body_frame(), RigidTransform(RotationMatrix.MakeXRotation(-theta)))
+    )
     rail_z = plant.AddJoint(PrismaticJoint("rail_z", carriage.body_frame(), tilted, [0.0, 0.0, 1.0]))
     plant.Finalize()
     f = ExternallyAppliedSpatialForce()
@@ -198,6 +203,6 @@ def test_a_tilted_tool_wedges_at_the_angle_the_geometry_predicts(factor):
     else:
         # Wedged: the bottom rim against one wall, the mouth ring's sphere centres on the opening
         # (between the bore's mouth z = -chamfer_radius and the top), the tool 5 mm short of its seat.
-        ring = (X_WT @ RimSpheres(cfg).T)[2, cfg.rim_spheres:]
+        ring = (X_WT @ RimSpheres(cfg).T)[2, cfg.rim_spheres :]
         assert -cfg.chamfer_radius <= ring.mean() <= 0.0
         assert bottom > 1e-3

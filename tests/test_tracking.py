@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from basesense.diagrams.scenarios.tracking import (
-    ControllersFor,  # fmt: skip
+    ControllersFor,
     IntegralGainLimit,
     LimitPole,
     RunControllers,
@@ -52,8 +52,9 @@ def test_triangle_pd_barely_moves_bsc_beats_pid_below_one_count(triangle):
 
 @pytest.mark.slow
 def test_bsc_keeps_its_accuracy_with_friction_doubled_and_with_a_payload(triangle):
-    doubled = RunTracking(TrackingScenario(task="triangle", controller="bsc", duration=10.0,
-                                           station=_station_with(friction_scale=2.0)))  # fmt: skip
+    doubled = RunTracking(
+        TrackingScenario(task="triangle", controller="bsc", duration=10.0, station=_station_with(friction_scale=2.0))
+    )
     assert _j1(doubled)["rms_error_deg"] < COUNT_DEG
     assert _j1(doubled)["max_error_deg"] < 2 * _j1(triangle["bsc"])["max_error_deg"] + COUNT_DEG
     payload = RunTracking(TrackingScenario(task="payload", controller="bsc", duration=10.0))
@@ -160,4 +161,3 @@ def test_the_bsc_gain_limit_is_the_sampling_on_rigid_gears_and_the_gear_mode_on_
     f_gear = np.sqrt(K * (1 / J_link + 1 / J_rotor)) / (2 * np.pi)
     assert pole["magnitude"] > 1 and pole["frequency_hz"] == pytest.approx(f_gear, rel=0.05)
     assert IntegralGainLimit(elastic, "bsc")[0] < 0.2 * IntegralGainLimit(rigid, "bsc")[0]
-

@@ -166,9 +166,11 @@ class _TagKeepingDumper(yaml.SafeDumper):
 
 
 _TagKeepingDumper.add_representer(
-    _Tagged, lambda dumper, data: dumper.represent_mapping(data.tag, dict(data), flow_style=not data))
-_TagKeepingDumper.add_representer(dict, lambda dumper, data: dumper.represent_mapping(
-    "tag:yaml.org,2002:map", data, flow_style=not data))
+    _Tagged, lambda dumper, data: dumper.represent_mapping(data.tag, dict(data), flow_style=not data)
+)
+_TagKeepingDumper.add_representer(
+    dict, lambda dumper, data: dumper.represent_mapping("tag:yaml.org,2002:map", data, flow_style=not data)
+)
 
 
 def ReadYamlDocument(text: str):
@@ -228,8 +230,9 @@ def _with_variant_tags(config, data, prefix: str):
     return out
 
 
-def LoadConfig(config_type: type, base: str | None = None, filename: str | None = None, defaults=None,
-               where: str | None = None):  # fmt: skip
+def LoadConfig(
+    config_type: type, base: str | None = None, filename: str | None = None, defaults=None, where: str | None = None
+):
     """``config_type`` loaded from YAML text ``base`` or a file on top of ``defaults`` (default: the type's
     defaults); not validated. Bad YAML, unknown keys and wrong types raise ConfigError naming ``where``
     (default: the file, or "config") and the field. A typed variant (a field whose annotation is a Union of

@@ -67,8 +67,15 @@ class DivergenceMonitor:
         True
     """
 
-    def __init__(self, simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None,
-                 check_period: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        simulator,
+        diagram,
+        limit: float,
+        check_every: int = 1,
+        watch: dict | None = None,
+        check_period: float | None = None,
+    ):
         if check_period is not None and not check_period > 0:
             raise ValueError(f"check_period: {check_period!r} is not > 0")
         self.check_period = None if check_period is None else float(check_period)
@@ -96,8 +103,11 @@ class DivergenceMonitor:
         (``reads_faults_as_nan``: the bridges, the reconstruction's stuck detector): a lost channel is a sensor
         fault, which the loop handles and reports, not a divergence."""
         if getattr(self, "_allowed", None) is None:
-            prefixes = [leaf.GetSystemPathname().lstrip(":").replace("::", "/") + "/"
-                        for leaf in _leaf_systems(self._diagram) if getattr(leaf, "reads_faults_as_nan", False)]
+            prefixes = [
+                leaf.GetSystemPathname().lstrip(":").replace("::", "/") + "/"
+                for leaf in _leaf_systems(self._diagram)
+                if getattr(leaf, "reads_faults_as_nan", False)
+            ]
             names = StateNames(self._diagram, context, continuous=False) if prefixes else []
             self._allowed = np.array([any(n.startswith(p) for p in prefixes) for n in names], bool)
         return self._allowed
@@ -137,7 +147,7 @@ class DivergenceMonitor:
         if kind == "continuous":
             names = StateNames(self._diagram, context, continuous=True)
         else:
-            g = int(kind[len("discrete"):])
+            g = int(kind[len("discrete") :])
             offset = sum(context.get_discrete_state(k).size() for k in range(g))
             names = StateNames(self._diagram, context, continuous=False)
             i += offset
@@ -146,12 +156,15 @@ class DivergenceMonitor:
     def raise_if_diverged(self) -> None:
         """Raises DivergenceError (signal, value, time) if the monitor stopped the run."""
         if self.diverged:
-            raise DivergenceError(f"simulation diverged: {self.signal} = {self.value:.4g} "
-                                  f"(limit {self._limit:g}) at t = {self.time:.4f} s")  # fmt: skip
+            raise DivergenceError(
+                f"simulation diverged: {self.signal} = {self.value:.4g} "
+                f"(limit {self._limit:g}) at t = {self.time:.4f} s"
+            )
 
 
-def MonitorDivergence(simulator, diagram, limit: float, check_every: int = 1,
-                      watch: dict | None = None, check_period: float | None = None) -> DivergenceMonitor:  # fmt: skip
+def MonitorDivergence(
+    simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None, check_period: float | None = None
+) -> DivergenceMonitor:
     """Installs a DivergenceMonitor on ``simulator`` and returns it (see the class)."""
     return DivergenceMonitor(simulator, diagram, limit, check_every, watch, check_period)
 

@@ -91,8 +91,9 @@ def ParseChannels(system, specs: list[str], kind: str, units: dict | None = None
     has = system.HasInputPort if kind == "input" else system.HasOutputPort
     get = system.GetInputPort if kind == "input" else system.GetOutputPort
     count = system.num_input_ports() if kind == "input" else system.num_output_ports()
-    names = [(system.get_input_port(i) if kind == "input" else system.get_output_port(i)).get_name()
-             for i in range(count)]  # fmt: skip
+    names = [
+        (system.get_input_port(i) if kind == "input" else system.get_output_port(i)).get_name() for i in range(count)
+    ]
     channels = []
     for spec in specs:
         m = _SPEC.match(spec.strip())
@@ -100,8 +101,9 @@ def ParseChannels(system, specs: list[str], kind: str, units: dict | None = None
             raise LinearizationError(f"{kind} channel '{spec}': expected port, port[i] or port[i:j]")
         port_name = m.group(1)
         if not has(port_name):
-            raise LinearizationError(f"{kind} channel '{spec}': no {kind} port '{port_name}' "
-                                     f"(have: {', '.join(names) or 'none'})")  # fmt: skip
+            raise LinearizationError(
+                f"{kind} channel '{spec}': no {kind} port '{port_name}' (have: {', '.join(names) or 'none'})"
+            )
         port = get(port_name)
         size = port.size()
         if m.group(2) is None:
@@ -114,7 +116,8 @@ def ParseChannels(system, specs: list[str], kind: str, units: dict | None = None
         for i in indices:
             if not 0 <= i < size:
                 raise LinearizationError(
-                    f"{kind} channel '{spec}': index {i} outside port '{port_name}' of size {size}")
+                    f"{kind} channel '{spec}': index {i} outside port '{port_name}' of size {size}"
+                )
             u = port_units if isinstance(port_units, str) else port_units[i]
             channels.append(Channel(port_name, int(i), u))
     if not channels and specs:
@@ -211,33 +214,47 @@ class Linearization:
         lam = self.eigenvalues()
         fn, zeta = self.natural_frequencies_hz(), self.damping_ratios()
         order = np.argsort(-np.abs(lam)) if self.time_step > 0 else np.argsort(-lam.real)
-        return [{"eigenvalue_real": float(lam[i].real), "eigenvalue_imag": float(lam[i].imag),
-                 "natural_frequency_hz": float(fn[i]), "damping_ratio": float(zeta[i])}
-                for i in order]  # fmt: skip
+        return [
+            {
+                "eigenvalue_real": float(lam[i].real),
+                "eigenvalue_imag": float(lam[i].imag),
+                "natural_frequency_hz": float(fn[i]),
+                "damping_ratio": float(zeta[i]),
+            }
+            for i in order
+        ]
 
     def _fields(self) -> dict:
         return {
-            "A": self.A, "B": self.B, "C": self.C, "D": self.D,
-            "time_step": float(self.time_step), "method": self.method,
+            "A": self.A,
+            "B": self.B,
+            "C": self.C,
+            "D": self.D,
+            "time_step": float(self.time_step),
+            "method": self.method,
             "state_names": np.array(self.state_names, dtype=object),
             "input_names": np.array([c.name for c in self.inputs], dtype=object),
             "input_units": np.array([c.units for c in self.inputs], dtype=object),
             "output_names": np.array([c.name for c in self.outputs], dtype=object),
             "output_units": np.array([c.units for c in self.outputs], dtype=object),
-            "x0": self.x0, "u0": self.u0, "y0": self.y0,
+            "x0": self.x0,
+            "u0": self.u0,
+            "y0": self.y0,
             "eigenvalues": self.eigenvalues(),
             "equilibrium_residual": float(self.equilibrium_residual),
             "operating_point": json.dumps(self.operating_point),
             "description": self.description(),
-        }  # fmt: skip
+        }
 
     def description(self) -> str:
         """One line saying what this model is (written into every exported file)."""
         if self.time_step > 0:
             how = self.operating_point.get("jacobian_method", "autodiff")
             how = "AutoDiff" if how == "autodiff" else "central differences about a moving SAP state"
-            return (f"discrete-time model, period {self.time_step:g} s: Jacobian ({how}) of one period of the "
-                    "periodic update (x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k])")  # fmt: skip
+            return (
+                f"discrete-time model, period {self.time_step:g} s: Jacobian ({how}) of one period of the "
+                "periodic update (x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k])"
+            )
         return "continuous-time model (time_step = 0 build, Drake Linearize): dx/dt = A x + B u, y = C x + D u"
 
     def to_npz(self, path) -> Path:
@@ -268,10 +285,16 @@ class Linearization:
         except ImportError:
             raise ImportError("to_control needs python-control: pip install 'basesense[control]'") from None
         clean = [re.sub(r"\W", "_", n) for n in self.state_names]
-        return control.ss(self.A, self.B, self.C, self.D, dt=self.time_step or 0,
-                          inputs=[f"{c.port}_{c.index}" for c in self.inputs],
-                          outputs=[f"{c.port}_{c.index}" for c in self.outputs],
-                          states=_unique(clean))  # fmt: skip
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            dt=self.time_step or 0,
+            inputs=[f"{c.port}_{c.index}" for c in self.inputs],
+            outputs=[f"{c.port}_{c.index}" for c in self.outputs],
+            states=_unique(clean),
+        )
 
     def frequency_response(self, frequencies_hz: np.ndarray) -> np.ndarray:
         """H(f) = C (zI - A)⁻¹ B + D (z = e^{j2πf h}; s = j2πf if continuous), shape (nf, ny, nu)."""
@@ -305,12 +328,21 @@ def LoadNpz(path) -> Linearization:
         return out
 
     return Linearization(
-        A=f["A"], B=f["B"], C=f["C"], D=f["D"], time_step=float(f["time_step"]), method=str(f["method"]),
-        state_names=[str(s) for s in f["state_names"]], inputs=chans("input_names", "input_units"),
-        outputs=chans("output_names", "output_units"), x0=f["x0"], u0=f["u0"], y0=f["y0"],
+        A=f["A"],
+        B=f["B"],
+        C=f["C"],
+        D=f["D"],
+        time_step=float(f["time_step"]),
+        method=str(f["method"]),
+        state_names=[str(s) for s in f["state_names"]],
+        inputs=chans("input_names", "input_units"),
+        outputs=chans("output_names", "output_units"),
+        x0=f["x0"],
+        u0=f["u0"],
+        y0=f["y0"],
         operating_point=json.loads(str(f["operating_point"])),
         equilibrium_residual=float(f["equilibrium_residual"]),
-    )  # fmt: skip
+    )
 
 
 # --- AutoDiff plumbing -------------------------------------------------------------
@@ -414,7 +446,7 @@ def _set_discrete_vector(context, x) -> None:
     k = 0
     for g in range(context.num_discrete_state_groups()):
         n = context.get_discrete_state(g).size()
-        context.SetDiscreteState(g, x[k:k + n])
+        context.SetDiscreteState(g, x[k : k + n])
         k += n
 
 
@@ -444,8 +476,9 @@ def _multirate_schedule(diagram):
         attr = leaf.GetUniquePeriodicDiscreteUpdateAttribute()
         names.append(leaf.GetSystemPathname())
         if attr is None or attr.offset_sec() != 0:
-            raise LinearizationError(f"sampled linearization: {leaf.GetSystemPathname()} has no single periodic "
-                                     "update at offset 0")  # fmt: skip
+            raise LinearizationError(
+                f"sampled linearization: {leaf.GetSystemPathname()} has no single periodic update at offset 0"
+            )
         periods.append(float(attr.period_sec()))
     if not periods:
         raise LinearizationError("sampled linearization: the diagram has no periodic discrete update")
@@ -454,7 +487,8 @@ def _multirate_schedule(diagram):
     if any(abs(r - round(r)) > 1e-9 * r for r in ratios) or abs(slow / fast - round(slow / fast)) > 1e-9:
         raise LinearizationError(
             "sampled linearization: the discrete update periods are not integer multiples of the fastest "
-            f"({', '.join(f'{n}: {p:g} s' for n, p in zip(names, periods, strict=True))})")  # fmt: skip
+            f"({', '.join(f'{n}: {p:g} s' for n, p in zip(names, periods, strict=True))})"
+        )
     n = round(slow / fast)
     if any(n % round(r) for r in ratios):
         raise LinearizationError("sampled linearization: every update period must divide the slowest one")
@@ -467,10 +501,18 @@ def _multirate_schedule(diagram):
 JACOBIAN_CHECK_TOLERANCE = 1e-6
 
 
-def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], units: dict | None = None,
-                     operating_point: dict | None = None, substeps: int = 40,
-                     jacobian: str = "auto", sap_velocity_offset: float | None = None,
-                     ticks: int | None = None) -> Linearization:  # fmt: skip
+def LinearizeSampled(
+    diagram,
+    context,
+    inputs: list[str],
+    outputs: list[str],
+    units: dict | None = None,
+    operating_point: dict | None = None,
+    substeps: int = 40,
+    jacobian: str = "auto",
+    sap_velocity_offset: float | None = None,
+    ticks: int | None = None,
+) -> Linearization:
     """Exact discrete-time linearization of one period of ``diagram`` at ``context``.
 
     Args:
@@ -518,8 +560,9 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     out_ch = ParseChannels(diagram, outputs, "output", units)
     h = _periodic_update_period(diagram)
     if ticks is None:
-        ticks = math.lcm(1, *(int(leaf.TicksPerCycle()) for leaf in _leaf_systems(diagram)
-                              if hasattr(leaf, "TicksPerCycle")))  # fmt: skip
+        ticks = math.lcm(
+            1, *(int(leaf.TicksPerCycle()) for leaf in _leaf_systems(diagram) if hasattr(leaf, "TicksPerCycle"))
+        )
     if not (isinstance(ticks, int) and ticks >= 1):
         raise LinearizationError(f"ticks: {ticks!r} must be an integer >= 1")
     if ticks > 1 and (context.num_continuous_states() or diagram.GetUniquePeriodicDiscreteUpdateAttribute() is None):
@@ -542,10 +585,13 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
 
     fz0 = f_double(z0)
     if not np.array_equal(fz0, f_double(z0), equal_nan=True):
-        raise LinearizationError("sampled linearization: one period from the same state gives different results "
-                                 "(a noise source is on?); switch noise off at the operating point")  # fmt: skip
-    offset = _sap_offset(diagram, context, nc, nx + nu,
-                         SAP_VELOCITY_OFFSET if sap_velocity_offset is None else sap_velocity_offset)
+        raise LinearizationError(
+            "sampled linearization: one period from the same state gives different results "
+            "(a noise source is on?); switch noise off at the operating point"
+        )
+    offset = _sap_offset(
+        diagram, context, nc, nx + nu, SAP_VELOCITY_OFFSET if sap_velocity_offset is None else sap_velocity_offset
+    )
     note = {}
     ad = None
     if jacobian == "auto":
@@ -567,9 +613,11 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
             note["jacobian_check_error"] = err
             if err > JACOBIAN_CHECK_TOLERANCE:
                 Jall, method = _central_difference(f_double, z0, offset), "central_difference"
-                note["jacobian_note"] = ("AutoDiff Jacobian disagreed with central differences (relative error "
-                                         f"{err:.2e}; a SAP plant's constraint impulses carry no derivative in "
-                                         "Drake 1.51); central differences used")  # fmt: skip
+                note["jacobian_note"] = (
+                    "AutoDiff Jacobian disagreed with central differences (relative error "
+                    f"{err:.2e}; a SAP plant's constraint impulses carry no derivative in "
+                    "Drake 1.51); central differences used"
+                )
     else:
         Jall, method = _central_difference(f_double, z0, offset), "central_difference"
     note["jacobian_method"] = method
@@ -578,11 +626,21 @@ def LinearizeSampled(diagram, context, inputs: list[str], outputs: list[str], un
     if len(names) != nx:
         names = [f"x[{i}]" for i in range(nx)]
     return Linearization(
-        A=J[:, :nx], B=J[:, nx:], C=Jy[:, :nx], D=Jy[:, nx:], time_step=h * ticks, method="sampled",
-        state_names=names, inputs=in_ch, outputs=out_ch, x0=x0, u0=u0, y0=fz0[nx:],
+        A=J[:, :nx],
+        B=J[:, nx:],
+        C=Jy[:, :nx],
+        D=Jy[:, nx:],
+        time_step=h * ticks,
+        method="sampled",
+        state_names=names,
+        inputs=in_ch,
+        outputs=out_ch,
+        x0=x0,
+        u0=u0,
+        y0=fz0[nx:],
         operating_point={**dict(operating_point or {}), **note},
         equilibrium_residual=float(np.max(np.abs(fz0[:nx] - x0))) if nx else 0.0,
-    )  # fmt: skip
+    )
 
 
 def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks=1):
@@ -596,8 +654,10 @@ def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, t
     y = np.array([system.GetOutputPort(c.port).Eval(ctx)[c.index] for c in out_ch], dtype=object)
     if system.GetUniquePeriodicDiscreteUpdateAttribute() is None:
         if nc:
-            raise LinearizationError("sampled linearization: a multi-rate diagram with continuous state is not "
-                                     "supported; make the plant discrete")  # fmt: skip
+            raise LinearizationError(
+                "sampled linearization: a multi-rate diagram with continuous state is not "
+                "supported; make the plant discrete"
+            )
         return _multirate_period(system, ctx, t0, z[nc:nx]), y
     xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
     for j in range(1, ticks):  # the following ticks of the cycle (single rate, no continuous state)
@@ -690,7 +750,7 @@ def _sap_offset(diagram, context, nc: int, n: int, velocity: float = SAP_VELOCIT
             size = leaf_ctx.get_discrete_state(g).size()
             if isinstance(leaf, MultibodyPlant) and leaf.time_step() > 0 and size == leaf.num_multibody_states():
                 nq = leaf.num_positions()
-                offset[k + nq:k + size] = velocity
+                offset[k + nq : k + size] = velocity
             k += size
     return offset
 
@@ -738,8 +798,14 @@ def _flow_rk4(ad, ctx, xd_held, h: float, substeps: int) -> np.ndarray:
     return x
 
 
-def LinearizeContinuous(diagram, context, inputs: list[str], outputs: list[str], units: dict | None = None,
-                        operating_point: dict | None = None) -> Linearization:  # fmt: skip
+def LinearizeContinuous(
+    diagram,
+    context,
+    inputs: list[str],
+    outputs: list[str],
+    units: dict | None = None,
+    operating_point: dict | None = None,
+) -> Linearization:
     """Continuous-time linearization of a ``time_step = 0`` build through Drake's ``Linearize``.
 
     Args and Raises: as ``LinearizeSampled``; the diagram must have no discrete state.
@@ -747,8 +813,10 @@ def LinearizeContinuous(diagram, context, inputs: list[str], outputs: list[str],
     in_ch = ParseChannels(diagram, inputs, "input", units)
     out_ch = ParseChannels(diagram, outputs, "output", units)
     if context.num_discrete_state_groups() and _discrete_vector(context).size:
-        raise LinearizationError("continuous linearization: the diagram has discrete state; build it with "
-                                 "time_step = 0 and continuous controllers")  # fmt: skip
+        raise LinearizationError(
+            "continuous linearization: the diagram has discrete state; build it with "
+            "time_step = 0 and continuous controllers"
+        )
     ToAutoDiff(diagram)  # names a non-convertible subsystem before Drake does
     in_ports = sorted({c.port for c in in_ch}, key=lambda p: diagram.GetInputPort(p).get_index())
     out_ports = sorted({c.port for c in out_ch}, key=lambda p: diagram.GetOutputPort(p).get_index())
@@ -761,11 +829,12 @@ def LinearizeContinuous(diagram, context, inputs: list[str], outputs: list[str],
         for op in out_ports or [None]:
             try:
                 sys = DrakeLinearize(
-                    diagram, context,
+                    diagram,
+                    context,
                     input_port_index=diagram.GetInputPort(ip).get_index() if ip else InputPortSelection.kNoInput,
                     output_port_index=diagram.GetOutputPort(op).get_index() if op else OutputPortSelection.kNoOutput,
                     equilibrium_check_tolerance=np.inf,  # the residual is reported instead
-                )  # fmt: skip
+                )
             except BaseException as e:
                 if isinstance(e, KeyboardInterrupt):
                     raise
@@ -783,13 +852,21 @@ def LinearizeContinuous(diagram, context, inputs: list[str], outputs: list[str],
     xdot = diagram.EvalTimeDerivatives(context).CopyToVector()
     y0 = np.array([diagram.GetOutputPort(c.port).Eval(context)[c.index] for c in out_ch])
     return Linearization(
-        A=np.asarray(A), B=B, C=C, D=D, time_step=0.0, method="continuous",
+        A=np.asarray(A),
+        B=B,
+        C=C,
+        D=D,
+        time_step=0.0,
+        method="continuous",
         state_names=StateNames(diagram, context, True) or [f"x[{i}]" for i in range(nx)],
-        inputs=in_ch, outputs=out_ch, x0=context.get_continuous_state_vector().CopyToVector(),
-        u0=_channel_values(diagram, context, in_ch, "input"), y0=y0,
+        inputs=in_ch,
+        outputs=out_ch,
+        x0=context.get_continuous_state_vector().CopyToVector(),
+        u0=_channel_values(diagram, context, in_ch, "input"),
+        y0=y0,
         operating_point=dict(operating_point or {}),
         equilibrium_residual=float(np.max(np.abs(xdot))) if xdot.size else 0.0,
-    )  # fmt: skip
+    )
 
 
 def RefineFixedPoint(diagram, context, max_iterations: int = 8, tolerance: float = 1e-12) -> float:

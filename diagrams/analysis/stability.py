@@ -63,8 +63,9 @@ def PolesWithoutHeldStates(A) -> np.ndarray:
     return np.linalg.eigvals(A[np.ix_(keep, keep)])
 
 
-def BisectStabilityLimit(radius, stable_value: float, unstable_value: float, rel_tol: float = 1e-4,
-                         name: str = "value") -> StabilityLimitResult:  # fmt: skip
+def BisectStabilityLimit(
+    radius, stable_value: float, unstable_value: float, rel_tol: float = 1e-4, name: str = "value"
+) -> StabilityLimitResult:
     """Bisects a scalar x between a stable and an unstable value of ``radius(x)`` (a spectral radius).
 
     Raises:
@@ -74,8 +75,9 @@ def BisectStabilityLimit(radius, stable_value: float, unstable_value: float, rel
     r_lo, r_hi = radius(lo), radius(hi)
     n = 2
     if not (r_lo < 1 < r_hi):
-        raise ConfigError(f"{name}: [{lo:g}, {hi:g}] does not bracket the stability limit "
-                          f"(spectral radius {r_lo:.6g} and {r_hi:.6g})")  # fmt: skip
+        raise ConfigError(
+            f"{name}: [{lo:g}, {hi:g}] does not bracket the stability limit (spectral radius {r_lo:.6g} and {r_hi:.6g})"
+        )
     while abs(hi - lo) > rel_tol * max(abs(lo), abs(hi)):
         mid = 0.5 * (lo + hi)
         r = radius(mid)
@@ -87,16 +89,18 @@ def BisectStabilityLimit(radius, stable_value: float, unstable_value: float, rel
     return StabilityLimitResult(0.5 * (lo + hi), lo, hi, r_lo, r_hi, n)
 
 
-def StabilityLimit(scenario: str, key: str, stable_value: float, unstable_value: float,
-                   base: str | None = None, rel_tol: float = 1e-4) -> StabilityLimitResult:  # fmt: skip
+def StabilityLimit(
+    scenario: str, key: str, stable_value: float, unstable_value: float, base: str | None = None, rel_tol: float = 1e-4
+) -> StabilityLimitResult:
     """Bisects ``key`` of a registered scenario between a stable and an unstable value until the bracket
     is ``rel_tol`` wide; ``base``: YAML of the other fields (``DumpConfig``).
 
     Raises:
         ConfigError: if the ends do not bracket the boundary (names both radii).
     """
-    return BisectStabilityLimit(lambda x: SpectralRadius(scenario, key, x, base), stable_value, unstable_value,
-                                rel_tol, key)  # fmt: skip
+    return BisectStabilityLimit(
+        lambda x: SpectralRadius(scenario, key, x, base), stable_value, unstable_value, rel_tol, key
+    )
 
 
 @dataclass
@@ -164,8 +168,15 @@ class ConfirmedLimit:
         return {**asdict(self), "agree": self.agree}
 
 
-def ConfirmLimit(limit: float, simulate: Callable[[list], list], factors=(0.95, 1.05), stable_below: bool = True,
-                 parameter: str = "value", loop: str = "", paper=None) -> ConfirmedLimit:  # fmt: skip
+def ConfirmLimit(
+    limit: float,
+    simulate: Callable[[list], list],
+    factors=(0.95, 1.05),
+    stable_below: bool = True,
+    parameter: str = "value",
+    loop: str = "",
+    paper=None,
+) -> ConfirmedLimit:
     """Simulates a loop at ``factors`` x ``limit`` and returns the ``ConfirmedLimit``.
 
     Args:
@@ -189,8 +200,9 @@ def ConfirmLimit(limit: float, simulate: Callable[[list], list], factors=(0.95, 
     return ConfirmedLimit(parameter, float(limit), checks, loop, paper)
 
 
-def BisectEnvelope(succeeds, inside: float, outside: float, rel_tol: float = 0.1,
-                   check_outside: bool = True) -> tuple[float, float, int]:  # fmt: skip
+def BisectEnvelope(
+    succeeds, inside: float, outside: float, rel_tol: float = 0.1, check_outside: bool = True
+) -> tuple[float, float, int]:
     """Bisects the boundary of ``succeeds(magnitude) -> bool`` between a magnitude that succeeds and one
     that does not, until the bracket is ``rel_tol`` of the outside end wide. ``check_outside=False``: the
     outside end is already known to fail (not evaluated again).

@@ -240,9 +240,15 @@ def _columns(spec: SweepSpec) -> list[str]:
 
 def _format_row(columns, pid, values, seed, attempts, result) -> dict:
     row = {c: "" for c in columns}
-    row.update(point_id=pid, status=result["status"], message=result["message"],
-               wall_time_s=repr(float(result.get("wall_time_s", float("nan")))), seed=seed, attempts=attempts,
-               worker_peak_rss_mib=repr(float(result.get("worker_peak_rss_mib", float("nan")))))  # fmt: skip
+    row.update(
+        point_id=pid,
+        status=result["status"],
+        message=result["message"],
+        wall_time_s=repr(float(result.get("wall_time_s", float("nan")))),
+        seed=seed,
+        attempts=attempts,
+        worker_peak_rss_mib=repr(float(result.get("worker_peak_rss_mib", float("nan")))),
+    )
     for k, v in values.items():
         row[k] = json.dumps(v)
     for k, v in result.get("metrics", {}).items():
@@ -256,9 +262,15 @@ def _format_row(columns, pid, values, seed, attempts, result) -> dict:
 
 def _parse_row(header, raw: dict) -> dict:
     keys, metrics = header["keys"], header["metrics"]
-    row = {"point_id": int(raw["point_id"]), "status": raw["status"], "message": raw["message"],
-           "wall_time_s": float(raw["wall_time_s"]), "seed": int(raw["seed"]), "attempts": int(raw["attempts"]),
-           "worker_peak_rss_mib": float(raw["worker_peak_rss_mib"])}  # fmt: skip
+    row = {
+        "point_id": int(raw["point_id"]),
+        "status": raw["status"],
+        "message": raw["message"],
+        "wall_time_s": float(raw["wall_time_s"]),
+        "seed": int(raw["seed"]),
+        "attempts": int(raw["attempts"]),
+        "worker_peak_rss_mib": float(raw["worker_peak_rss_mib"]),
+    }
     for k in keys:
         row[k] = json.loads(raw[k])
     for k in metrics:
@@ -291,8 +303,10 @@ def LoadSweep(out) -> SweepResult:
             try:
                 rows.append(_parse_row(header, raw))
             except (KeyError, TypeError, ValueError, AttributeError) as e:
-                raise ConfigError(f"{path}: line {line} is not a row of this sweep ({type(e).__name__}: {e}); "
-                                  "repair or remove the line, then --resume reruns its point") from None  # fmt: skip
+                raise ConfigError(
+                    f"{path}: line {line} is not a row of this sweep ({type(e).__name__}: {e}); "
+                    "repair or remove the line, then --resume reruns its point"
+                ) from None
     rows.sort(key=lambda r: r["point_id"])
     return SweepResult(rows, header, _summary(rows, header, None))
 
@@ -344,9 +358,13 @@ class _Executor:
             # (Python systems that keep the plant they read form a cycle through C++ ownership that Python's
             # collector cannot see; ~90 MB per insertion diagram), so a long sweep in one worker grew to 11 GB
             # by 120 cycles and swapped the machine.
-            return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                          max_tasks_per_child=WORKER_TASKS, initializer=_WorkerInit,
-                                          initargs=(os.getpid(),))  # fmt: skip
+            return cf.ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                max_tasks_per_child=WORKER_TASKS,
+                initializer=_WorkerInit,
+                initargs=(os.getpid(),),
+            )
         try:  # lazy: Dask is an optional dependency (the dask extra)
             from distributed import Client, LocalCluster
         except ImportError:
@@ -355,8 +373,9 @@ class _Executor:
             if self._scheduler:
                 self._client = Client(self._scheduler)
             else:
-                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=None)  # fmt: skip
+                self._cluster = LocalCluster(
+                    n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=None
+                )
                 self._client = Client(self._cluster)
         return self._client.get_executor()
 
@@ -381,8 +400,15 @@ class _Executor:
             self._cluster.close()
 
 
-def RunSweep(spec: SweepSpec, out, executor="local", workers: int | None = None, scheduler: str | None = None,
-             resume: bool = False, progress: bool = True) -> SweepResult:  # fmt: skip
+def RunSweep(
+    spec: SweepSpec,
+    out,
+    executor="local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> SweepResult:
     """Runs (or resumes) a sweep, streaming each point to ``OUT/results.csv``.
 
     Args:
@@ -412,9 +438,16 @@ def RunSweep(spec: SweepSpec, out, executor="local", workers: int | None = None,
     out.mkdir(parents=True, exist_ok=True)
     points = spec.points()
     columns = _columns(spec)
-    header = {"spec": asdict(spec), "keys": spec.keys(), "metrics": list(GetScenario(spec.scenario).metrics),
-              "columns": columns, "n_points": len(points), "points": points, "versions": _versions(),
-              "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}  # fmt: skip
+    header = {
+        "spec": asdict(spec),
+        "keys": spec.keys(),
+        "metrics": list(GetScenario(spec.scenario).metrics),
+        "columns": columns,
+        "n_points": len(points),
+        "points": points,
+        "versions": _versions(),
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
     header_path, results_path = out / HEADER_FILE, out / RESULTS_FILE
     done = set()
     if header_path.exists():
@@ -455,8 +488,15 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
     attempts = {pid: 0 for pid in todo}
     queue = list(todo)
     pending: dict = {}
-    bar = tqdm(total=len(points), initial=n_done, unit="pt", desc=f"sweep {spec.scenario}", disable=not progress,
-               file=sys.stderr, dynamic_ncols=True)  # fmt: skip
+    bar = tqdm(
+        total=len(points),
+        initial=n_done,
+        unit="pt",
+        desc=f"sweep {spec.scenario}",
+        disable=not progress,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
     f = open(results_path, "a", newline="")
     writer_buf = io.StringIO()
     writer = csv.DictWriter(writer_buf, fieldnames=columns)
@@ -488,8 +528,16 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
         if attempts[pid] < 2:
             retries.append(pid)
         else:
-            write(_format_row(columns, pid, points[pid], spec.point_seed(pid), attempts[pid],
-                              {"status": "failed", "message": message}))  # fmt: skip
+            write(
+                _format_row(
+                    columns,
+                    pid,
+                    points[pid],
+                    spec.point_seed(pid),
+                    attempts[pid],
+                    {"status": "failed", "message": message},
+                )
+            )
 
     def rebuild_broken_pool():
         for fut, pid in pending.items():

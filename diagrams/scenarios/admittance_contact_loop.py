@@ -68,13 +68,18 @@ def MakeAdmittanceContactLoop(s: AdmittanceContactScenario):
     b = DiagramBuilder()
     ones = np.ones(6)
     axes = [0, 0, 0, 1, 0, 0]
-    law = b.AddNamedSystem("admittance", AdmittanceLaw(ones * s.mass, ones * s.damping, ones * s.stiffness, axes,
-                                                       s.period))  # fmt: skip
+    law = b.AddNamedSystem(
+        "admittance", AdmittanceLaw(ones * s.mass, ones * s.damping, ones * s.stiffness, axes, s.period)
+    )
     pick = b.AddNamedSystem("x_offset", MatrixGain(np.eye(6)[[3]]))  # e_x of [θ; p]
     loop = b.AddNamedSystem("position_loop", LinearSystem([[0.0]], [[1.0]], [[1.0]], [[0.0]], s.period))
     # The wall 0 at x_e = -start_penetration (nominal pose x_n = 0): F_x = k (x_e − x), into [τ; f].
-    wall = b.AddNamedSystem("wall", AffineSystem(D=-s.contact_stiffness * np.eye(6)[:, [3]],
-                                                 y0=-s.contact_stiffness * s.start_penetration * np.eye(6)[3]))
+    wall = b.AddNamedSystem(
+        "wall",
+        AffineSystem(
+            D=-s.contact_stiffness * np.eye(6)[:, [3]], y0=-s.contact_stiffness * s.start_penetration * np.eye(6)[3]
+        ),
+    )
     b.Connect(law.GetOutputPort("pose_offset"), pick.get_input_port())
     b.Connect(pick.get_output_port(), loop.get_input_port())
     b.Connect(loop.get_output_port(), wall.get_input_port())
@@ -108,17 +113,25 @@ def SimulateAdmittanceContact(s: AdmittanceContactScenario) -> dict:
             break
     F = np.abs(hd["log"].FindLog(ctx).data()[3])
     k = max(3, F.size // 10)
-    return {"diverged": diverged, "converged": bool(not diverged and F[-k:].max() < 1e-2 * F[:k].max()),
-            "time_s": float(t), "max_abs_force_N": float(F.max()), "final_force_N": float(F[-1])}  # fmt: skip
+    return {
+        "diverged": diverged,
+        "converged": bool(not diverged and F[-k:].max() < 1e-2 * F[:k].max()),
+        "time_s": float(t),
+        "max_abs_force_N": float(F.max()),
+        "final_force_N": float(F[-1]),
+    }
 
 
 def _run(config: AdmittanceContactScenario) -> dict:
     m = SimulateAdmittanceContact(config)
     if m["diverged"]:
-        raise DivergenceError(f"simulation diverged: the wall force left ±{config.divergence_limit:g} N "
-                              f"within {config.duration:g} s")  # fmt: skip
-    return {"spectral_radius": float(np.max(np.abs(AdmittanceContactPoles(config)))),
-            "converged": float(m["converged"])}  # fmt: skip
+        raise DivergenceError(
+            f"simulation diverged: the wall force left ±{config.divergence_limit:g} N within {config.duration:g} s"
+        )
+    return {
+        "spectral_radius": float(np.max(np.abs(AdmittanceContactPoles(config)))),
+        "converged": float(m["converged"]),
+    }
 
 
 def _operating_point(config: AdmittanceContactScenario, continuous: bool):
@@ -129,9 +142,12 @@ def _operating_point(config: AdmittanceContactScenario, continuous: bool):
 
 
 SPEC = ScenarioSpec(
-    name="admittance_contact_loop", description="one compliant axis of the admittance law against a wall "
-                                                "(its limit: the explicit damping bound)",
-    config_type=AdmittanceContactScenario, run=_run, operating_point=_operating_point,
-    units={"force": ["N·m"] * 3 + ["N"] * 3}, metrics=("spectral_radius", "converged"),
+    name="admittance_contact_loop",
+    description="one compliant axis of the admittance law against a wall (its limit: the explicit damping bound)",
+    config_type=AdmittanceContactScenario,
+    run=_run,
+    operating_point=_operating_point,
+    units={"force": ["N·m"] * 3 + ["N"] * 3},
+    metrics=("spectral_radius", "converged"),
     default_outputs=("force[3]",),
-)  # fmt: skip
+)

@@ -48,8 +48,23 @@ from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 
 #: Scalar results of one measurement (the sweep's CSV columns); u_4 is NaN for load cells.
-METRICS = ("u_1", "u_2", "u_3", "u_4", "motor_torque_2", "true_joint_torque_2", "q1", "q2",
-           "true_f_Bz", "true_M_Bx", "true_M_By", "tcp_x", "tcp_y", "tcp_z", "saturated")  # fmt: skip
+METRICS = (
+    "u_1",
+    "u_2",
+    "u_3",
+    "u_4",
+    "motor_torque_2",
+    "true_joint_torque_2",
+    "q1",
+    "q2",
+    "true_f_Bz",
+    "true_M_Bx",
+    "true_M_By",
+    "tcp_x",
+    "tcp_y",
+    "tcp_z",
+    "saturated",
+)
 #: The base sensors Gattringer's identification calibrates (``systems/base_sensors.py``'s ``calibration``).
 SENSORS = tuple(t.KIND for t, sensor in BASE_SENSORS.items() if sensor.calibration is not None)
 
@@ -138,11 +153,11 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     builder.AddNamedSystem("station", station.diagram)
     st = station.diagram
     kp, kd = DEFAULT_GAINS[st_cfg.arm]
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
-                  for i in range(6)])  # fmt: skip
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
     pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, st_cfg.time_step))
-    ramp = PiecewisePolynomial.FirstOrderHold([0.0, scenario.move_time],
-                                              np.column_stack([scenario.start(), scenario.q]))  # fmt: skip
+    ramp = PiecewisePolynomial.FirstOrderHold(
+        [0.0, scenario.move_time], np.column_stack([scenario.start(), scenario.q])
+    )
     q_ref = builder.AddNamedSystem("reference", TrajectorySource(ramp, output_derivative_order=1))
     builder.Connect(q_ref.get_output_port(), pd.GetInputPort("desired_state"))
     builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
@@ -151,7 +166,8 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     builder.Connect(zero.get_output_port(), pd.GetInputPort("feedforward_torque"))
     period = scenario.period or st_cfg.time_step
     voltages, saturated = SensorFor(st_cfg.mount).add_electronics(
-        lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario, period)
+        lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario, period
+    )
     log = {
         "voltages": LogVectorOutput(voltages, builder, period),
         "sensor_saturated": LogVectorOutput(saturated, builder, period),
@@ -178,8 +194,9 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
     ctx = sim.get_mutable_context()
     station.SetInitialState(ctx, scenario.start(), mount_at_rest=bool(scenario.mount_at_rest))
     speeds = diagram.GetSubsystemByName("station").GetOutputPort("joint_state")
-    monitor = MonitorDivergence(sim, diagram, 1e3, check_every=10,
-                                watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)})  # fmt: skip
+    monitor = MonitorDivergence(
+        sim, diagram, 1e3, check_every=10, watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)}
+    )
     t_end = scenario.move_time + scenario.settle_time
     AdvanceChecked(sim, monitor, t_end)
 
@@ -202,18 +219,31 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
     saturated = max(float(np.max(window("sensor_saturated"))), float(np.max(window("drive_saturated"))))
     u4 = float(u[3]) if u.size > 3 else float("nan")
     return {
-        "u_1": float(u[0]), "u_2": float(u[1]), "u_3": float(u[2]), "u_4": u4,
+        "u_1": float(u[0]),
+        "u_2": float(u[1]),
+        "u_3": float(u[2]),
+        "u_4": u4,
         "motor_torque_2": float(window("measured_motor_torque")[1].mean()),
         "true_joint_torque_2": float(window("true_joint_torque")[1].mean()),
-        "q1": float(x[0]), "q2": float(x[1]),
-        "true_f_Bz": float(w[5]), "true_M_Bx": float(w[0]), "true_M_By": float(w[1]),
-        "tcp_x": float(p_tcp[0]), "tcp_y": float(p_tcp[1]), "tcp_z": float(p_tcp[2]),
+        "q1": float(x[0]),
+        "q2": float(x[1]),
+        "true_f_Bz": float(w[5]),
+        "true_M_Bx": float(w[0]),
+        "true_M_By": float(w[1]),
+        "tcp_x": float(p_tcp[0]),
+        "tcp_y": float(p_tcp[1]),
+        "tcp_z": float(p_tcp[2]),
         "saturated": saturated,
     }
 
 
 SPEC = ScenarioSpec(
-    name="calibration_pose", description="settle at a pose, average bridge voltages and the joint-2 motor torque",
-    config_type=CalibrationPoseScenario, run=RunCalibrationPose, operating_point=None, units={}, metrics=METRICS,
+    name="calibration_pose",
+    description="settle at a pose, average bridge voltages and the joint-2 motor torque",
+    config_type=CalibrationPoseScenario,
+    run=RunCalibrationPose,
+    operating_point=None,
+    units={},
+    metrics=METRICS,
     seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
-)  # fmt: skip
+)

@@ -105,8 +105,10 @@ class EstimationScenario:
             self.station.validate()
         mount = self.station.mount
         if HasSensor(mount) and not SensorFor(mount).offline_reading:
-            raise ConfigError(f"station.mount: the {self.station.mount_name()} sensor has no offline reading here "
-                              "(the ideal mount and the sensors of systems/base_sensors.py with offline_reading do)")
+            raise ConfigError(
+                f"station.mount: the {self.station.mount_name()} sensor has no offline reading here "
+                "(the ideal mount and the sensors of systems/base_sensors.py with offline_reading do)"
+            )
         check_choice("motion", self.motion, MOTIONS)
         check_choice("compensation", self.compensation, COMPENSATIONS)
         check_vector("ee_wrench", self.ee_wrench, size=6)
@@ -114,13 +116,16 @@ class EstimationScenario:
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("duration", self.duration, positive=True)
         if not 0 <= check_scalar("model_mass_error", self.model_mass_error) < 1:
-            raise ConfigError(f"model_mass_error: {show(self.model_mass_error)} must lie in [0, 1) (the bound of each "
-                              "link's relative mass error; at 1 a link's mass may reach zero)")  # fmt: skip
+            raise ConfigError(
+                f"model_mass_error: {show(self.model_mass_error)} must lie in [0, 1) (the bound of each "
+                "link's relative mass error; at 1 a link's mass may reach zero)"
+            )
         check_scalar("model_com_error", self.model_com_error, nonnegative=True)
         check_scalar("model_seed", self.model_seed, nonnegative=True)
         if self.compensation == "linear" and not (HasSensor(mount) and SensorFor(mount).reduced):
-            raise ConfigError("compensation: 'linear' (eq. 20) is a reduced-wrench model; use a reduced sensor's "
-                              "mount (load_cells)")
+            raise ConfigError(
+                "compensation: 'linear' (eq. 20) is a reduced-wrench model; use a reduced sensor's mount (load_cells)"
+            )
         if self.duration <= self.t_on + self.settle:
             raise ConfigError("duration: must exceed t_on + settle")
 
@@ -181,9 +186,14 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     sd = station.diagram
     b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    load = b.AddSystem(StepWrench(station.tcp_frame.body().index(),
-                                  station.tcp_frame.GetFixedPoseInBodyFrame().translation(),
-                                  scenario.ee_wrench, scenario.t_on))  # fmt: skip
+    load = b.AddSystem(
+        StepWrench(
+            station.tcp_frame.body().index(),
+            station.tcp_frame.GetFixedPoseInBodyFrame().translation(),
+            scenario.ee_wrench,
+            scenario.t_on,
+        )
+    )
     b.Connect(load.get_output_port(), sd.GetInputPort("applied_spatial_force"))
     names = ["joint_state", "true_base_wrench", "true_joint_torque", "measured_motor_torque"]
     names += list(st_cfg.mount.sensing_outputs())
@@ -215,12 +225,17 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
             A_q.append(AxisProjection(model, q[:, k]))
     F_dyn, F_grav, p_E = np.array(F_dyn).T, np.array(F_grav).T, np.array(p_E)
     meas = measured[:, idx]
-    robot = {"dynamic": F_dyn, "quasi_static": F_grav, "static_offset": np.repeat(meas[:, k0:k0 + 1], idx.size, 1)}
+    robot = {"dynamic": F_dyn, "quasi_static": F_grav, "static_offset": np.repeat(meas[:, k0 : k0 + 1], idx.size, 1)}
     p_BoBs = sensor.sensing_point(st_cfg.mount) if sensor is not None else np.zeros(3)  # a reduced sensor: about Bs
     if reduced:
-        robot = {name: (F if name == "static_offset" else (F + np.vstack([np.cross(-p_BoBs, F[3:].T).T,
-                                                                          np.zeros_like(F[3:])]))[REDUCED_ROWS])
-                 for name, F in robot.items()}  # fmt: skip
+        robot = {
+            name: (
+                F
+                if name == "static_offset"
+                else (F + np.vstack([np.cross(-p_BoBs, F[3:].T).T, np.zeros_like(F[3:])]))[REDUCED_ROWS]
+            )
+            for name, F in robot.items()
+        }
         robot["linear"] = PredictStaticPathModel(_linear_fit(model, q0, amp, scenario.model_seed), p_E).T
     order = [scenario.compensation] + [c for c in robot if c != scenario.compensation]
     F_true = np.asarray(scenario.ee_wrench, float)
@@ -229,25 +244,34 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         motor = G[:, None] * data["measured_motor_torque"][:, idx]
         tau_model = {"dynamic": np.array(tau_dyn).T, "quasi_static": np.array(tau_grav).T}
     metrics = {
-        "arm": st_cfg.arm, "mount": st_cfg.mount_name(), "motion": scenario.motion,
-        "bandwidth_hz": scenario.bandwidth_hz, "encoder_bandwidth_hz": scenario.encoder_bandwidth_hz,
-        "model_mass_error": scenario.model_mass_error, "model_com_error": scenario.model_com_error,
-        "model_seed": scenario.model_seed, "friction_enabled": st_cfg.friction_enabled,
-        "rest_q_rad": q[:, idx[k0]].tolist(), "window_mean_q_rad": q[:, idx][:, window].mean(axis=1).tolist(),
+        "arm": st_cfg.arm,
+        "mount": st_cfg.mount_name(),
+        "motion": scenario.motion,
+        "bandwidth_hz": scenario.bandwidth_hz,
+        "encoder_bandwidth_hz": scenario.encoder_bandwidth_hz,
+        "model_mass_error": scenario.model_mass_error,
+        "model_com_error": scenario.model_com_error,
+        "model_seed": scenario.model_seed,
+        "friction_enabled": st_cfg.friction_enabled,
+        "rest_q_rad": q[:, idx[k0]].tolist(),
+        "window_mean_q_rad": q[:, idx][:, window].mean(axis=1).tolist(),
         "max_joint_speed_deg_s": float(np.degrees(np.max(np.abs(data["joint_state"][6:, idx][:, window])))),
         "wrench_order": "[tau_x, tau_y, tau_z, f_x, f_y, f_z]; reduced sensors estimate a pure force at the TCP",
         "joint_torque_truth": "the torque each joint transmits to its child link (motor less friction); "
-                              "static_offset: its change since the rest reading",
+        "static_offset: its change since the rest reading",
         "models": {},
-    }  # fmt: skip
+    }
     series = {"t": times[idx].tolist(), "ee_wrench_true": F_true.tolist()}
     for name in order:
         raw = meas - robot[name]
         est = {}
         for tag, ext in (("", _lowpass(raw, hs, scenario.bandwidth_hz)), ("_unfiltered", raw)):
-            cols = [ContactForceEEWrench(ext[:, j], p_E[j] - p_BoBs, np.zeros(3)) if reduced
-                    else FullEEWrench(ext[:, j], p_E[j])
-                    for j in range(idx.size)]  # fmt: skip
+            cols = [
+                ContactForceEEWrench(ext[:, j], p_E[j] - p_BoBs, np.zeros(3))
+                if reduced
+                else FullEEWrench(ext[:, j], p_E[j])
+                for j in range(idx.size)
+            ]
             est[tag] = np.array(cols).T
             if with_series and tag == "":
                 series[name] = est[tag].tolist()
@@ -258,7 +282,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         if not reduced:
             if name == "static_offset":
                 tau = np.array([A_q[j] @ (meas[:, j] - meas[:, k0]) for j in range(idx.size)]).T
-                truth = truth_tau - truth_tau[:, k0:k0 + 1]
+                truth = truth_tau - truth_tau[:, k0 : k0 + 1]
             else:
                 tau = tau_model[name] + np.array([A_q[j] @ (meas[:, j] - robot[name][:, j]) for j in range(idx.size)]).T
                 truth = truth_tau
@@ -284,9 +308,11 @@ def _run(config: EstimationScenario) -> dict:
 def _scalars(config: EstimationScenario, metrics: dict) -> dict:
     """The sweep's metrics: the listed-first compensation model's largest errors [N, N·m]."""
     m = metrics["models"][config.compensation]
-    out = {"ee_force_error_std_max_N": max(m["ee_force_error_std_N"]),
-           "ee_force_error_mean_max_abs_N": max(abs(x) for x in m["ee_force_error_mean_N"]),
-           "ee_torque_error_std_max_Nm": max(m["ee_torque_error_std_Nm"])}  # fmt: skip
+    out = {
+        "ee_force_error_std_max_N": max(m["ee_force_error_std_N"]),
+        "ee_force_error_mean_max_abs_N": max(abs(x) for x in m["ee_force_error_mean_N"]),
+        "ee_torque_error_std_max_Nm": max(m["ee_torque_error_std_Nm"]),
+    }
     out["joint_torque_error_std_max_Nm"] = max(m.get("joint_torque_error_std_Nm", [float("nan")]))
     return out
 
@@ -297,9 +323,18 @@ def _report(config: EstimationScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="estimation", description="a known EE wrench during a motion, estimated from the base sensor against truth",
-    config_type=EstimationScenario, run=_run, operating_point=None, units={},
-    metrics=("ee_force_error_std_max_N", "ee_force_error_mean_max_abs_N", "ee_torque_error_std_max_Nm",
-             "joint_torque_error_std_max_Nm"),
-    seed_fields=("model_seed",), report=_report,
-)  # fmt: skip
+    name="estimation",
+    description="a known EE wrench during a motion, estimated from the base sensor against truth",
+    config_type=EstimationScenario,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=(
+        "ee_force_error_std_max_N",
+        "ee_force_error_mean_max_abs_N",
+        "ee_torque_error_std_max_Nm",
+        "joint_torque_error_std_max_Nm",
+    ),
+    seed_fields=("model_seed",),
+    report=_report,
+)

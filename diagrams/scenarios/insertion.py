@@ -62,7 +62,7 @@ from pydrake.systems.primitives import (
     ConstantVectorSource,
     Demultiplexer,
     LogVectorOutput,
-    TrajectorySource,  # fmt: skip
+    TrajectorySource,
 )
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
@@ -114,8 +114,13 @@ def MountForSensor(sensor: str) -> str:
 
 
 def _station() -> StationConfig:
-    return StationConfig(arm="tx90l", mount="load_cells", contact_model="point", actuation="servo",
-                         elastic_joints=ElasticJointConfig(enabled=True))  # fmt: skip
+    return StationConfig(
+        arm="tx90l",
+        mount="load_cells",
+        contact_model="point",
+        actuation="servo",
+        elastic_joints=ElasticJointConfig(enabled=True),
+    )
 
 
 def _holder() -> ToolholderConfig:
@@ -123,8 +128,9 @@ def _holder() -> ToolholderConfig:
     # tool changer, below the paper's own position-only envelope (±0.25 mm bounds c from above). A 10 mm deep clamp
     # keeps a cycle short: the lateral envelope does not move with the depth (x0.3-x3, the sensitivity study's
     # table) and the tilt's limit is the seat (tests/test_insertion_tilt.py).
-    return ToolholderConfig(bore_depth=0.01, tool_length=0.04, band_length=0.004, clearance=1e-4,
-                            chamfer_radius=0.002, friction=0.2)  # fmt: skip
+    return ToolholderConfig(
+        bore_depth=0.01, tool_length=0.04, band_length=0.004, clearance=1e-4, chamfer_radius=0.002, friction=0.2
+    )
 
 
 _LOOP = AdmittanceInnerLoopConfig()
@@ -227,27 +233,36 @@ class InsertionScenario:
             self.toolholder.validate()
         check_choice("sensor", self.sensor, SENSORS)
         if IsBaseSource(self.sensor) and self.sensor != SourceOfMount(self.station.mount):
-            raise ConfigError(f"sensor: '{self.sensor}' needs station.mount {self.sensor} (it is "
-                              f"{self.station.mount_name()!r})")  # fmt: skip
+            raise ConfigError(
+                f"sensor: '{self.sensor}' needs station.mount {self.sensor} (it is {self.station.mount_name()!r})"
+            )
         self.strain_gauge_plate.validate()
         with field_prefix("load_cell_bridges."):
             self.load_cell_bridges.validate()
         if IsHydraulic(self.station.arm):
-            raise ConfigError(f"station.arm: {self.station.arm!r} has hydraulic drives; the insertion runs an "
-                              "electric arm's industrial servo")  # fmt: skip
+            raise ConfigError(
+                f"station.arm: {self.station.arm!r} has hydraulic drives; the insertion runs an "
+                "electric arm's industrial servo"
+            )
         if self.station.contact_model != self.toolholder.contact:
-            raise ConfigError(f"station.contact_model: toolholder.contact {self.toolholder.contact!r} needs the "
-                              f"station's contact_model {self.toolholder.contact!r} (it is "
-                              f"{self.station.contact_model!r}; see plants/toolholder.py)")  # fmt: skip
+            raise ConfigError(
+                f"station.contact_model: toolholder.contact {self.toolholder.contact!r} needs the "
+                f"station's contact_model {self.toolholder.contact!r} (it is "
+                f"{self.station.contact_model!r}; see plants/toolholder.py)"
+            )
         for name in ("dx", "dy", "dtheta"):
             check_scalar(name, getattr(self, name))
         if np.hypot(self.dx, self.dy) >= self.toolholder.tool_radius:
-            raise ConfigError(f"dx, dy: a misalignment of {np.hypot(self.dx, self.dy):.4g} m is not below the "
-                              f"tool's radius {show(self.toolholder.tool_radius)} m: the tool would land beside the "
-                              "bore, not in it")  # fmt: skip
+            raise ConfigError(
+                f"dx, dy: a misalignment of {np.hypot(self.dx, self.dy):.4g} m is not below the "
+                f"tool's radius {show(self.toolholder.tool_radius)} m: the tool would land beside the "
+                "bore, not in it"
+            )
         if abs(self.dtheta) >= MAX_TILT:
-            raise ConfigError(f"dtheta: {show(self.dtheta)} rad is not below {MAX_TILT:g} rad (30°): the tool's rim "
-                              "would meet the holder's top before its bottom reaches the bore")  # fmt: skip
+            raise ConfigError(
+                f"dtheta: {show(self.dtheta)} rad is not below {MAX_TILT:g} rad (30°): the tool's rim "
+                "would meet the holder's top before its bottom reaches the bore"
+            )
         check_vector("holder_position", self.holder_position, size=3)
         for name in ("gap", "speed", "acceleration", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
             check_scalar(name, getattr(self, name), positive=True)
@@ -259,8 +274,9 @@ class InsertionScenario:
         if self.admittance_axes:
             axes = check_vector("admittance_axes", self.admittance_axes, size=6)
             if not np.all((axes == 0) | (axes == 1)):
-                raise ConfigError(f"admittance_axes: {[float(a) for a in axes]} must be 0 or 1 per axis "
-                                  "[rx, ry, rz, x, y, z]")  # fmt: skip
+                raise ConfigError(
+                    f"admittance_axes: {[float(a) for a in axes]} must be 0 or 1 per axis [rx, ry, rz, x, y, z]"
+                )
         if self._paper_chain():
             SensorFor(self.station.mount).identified_calibration(self, check=True)
             check_vector("static_model", self.static_model, size=12)
@@ -287,14 +303,23 @@ class InsertionScenario:
         the eq. 20 model, no tare, the minimum-norm solver (the calibration goes to the builder, ``calibration()``)."""
         if self._paper_chain():
             return BaseSensorWrenchEstimateConfig(
-                source=self.sensor, compensation="linear_model", static_model=list(self.static_model), tare_time=None,
-                solver="min_norm", load_cell_bridges=self.load_cell_bridges,
-                strain_gauge_plate=self.strain_gauge_plate)  # fmt: skip
+                source=self.sensor,
+                compensation="linear_model",
+                static_model=list(self.static_model),
+                tare_time=None,
+                solver="min_norm",
+                load_cell_bridges=self.load_cell_bridges,
+                strain_gauge_plate=self.strain_gauge_plate,
+            )
         return BaseSensorWrenchEstimateConfig(
-            source=self.sensor if IsBaseSource(self.sensor) else "ee_ft", compensation="quasi_static",
-            tare_time=5 * self.settle / 6, solver="contact_point",
-            contact_point=[0.0, 0.0, -self.toolholder.tool_length], load_cell_bridges=self.load_cell_bridges,
-            strain_gauge_plate=self.strain_gauge_plate)  # fmt: skip
+            source=self.sensor if IsBaseSource(self.sensor) else "ee_ft",
+            compensation="quasi_static",
+            tare_time=5 * self.settle / 6,
+            solver="contact_point",
+            contact_point=[0.0, 0.0, -self.toolholder.tool_length],
+            load_cell_bridges=self.load_cell_bridges,
+            strain_gauge_plate=self.strain_gauge_plate,
+        )
 
     def calibration(self) -> dict | None:
         """The base sensor's calibration the chain uses: the identified one (``paper``: the cells' {"k_w", "d_w"},
@@ -306,17 +331,24 @@ class InsertionScenario:
     def inner_loop_config(self) -> AdmittanceInnerLoopConfig:
         """The admittance inner loop's gains (``AddAdmittanceInnerLoop``), on the compliant ``axes()``."""
         return AdmittanceInnerLoopConfig(
-            mass=list(self.admittance_mass), damping=list(self.admittance_damping),
-            stiffness=list(self.admittance_stiffness), axes=self.axes(), deadband=list(self.admittance_deadband),
-            filter_hz=self.admittance_filter_hz, ik_gain=self.ik_gain, joint_kp=list(self.joint_kp),
-            joint_kd=list(self.joint_kd))  # fmt: skip
+            mass=list(self.admittance_mass),
+            damping=list(self.admittance_damping),
+            stiffness=list(self.admittance_stiffness),
+            axes=self.axes(),
+            deadband=list(self.admittance_deadband),
+            filter_hz=self.admittance_filter_hz,
+            ik_gain=self.ik_gain,
+            joint_kp=list(self.joint_kp),
+            joint_kd=list(self.joint_kd),
+        )
 
     def X_TcpTool(self) -> RigidTransform:
         """The tool in the gripper: its top at the TCP, hanging along the TCP z axis (its own z axis
         pointing back to the gripper, so its bottom rim leads), displaced by the misalignment."""
         h = self.toolholder
         return RigidTransform(RotationMatrix.MakeXRotation(self.dtheta), [self.dx, self.dy, 0.0]) @ RigidTransform(
-            RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h.tool_length / 2])
+            RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, h.tool_length / 2]
+        )
 
 
 #: The inverse kinematics' first guess for the TX90L's start pose (elbow up, wrist down) [rad]; another arm starts
@@ -373,27 +405,45 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     path.move_to(np.r_[np.array([x_h, y_h, z1]) + taught, 0, 0, 0], s.speed, s.acceleration).dwell(s.hold)
     times = [0.0, path.time]
     ref = b.AddNamedSystem("tcp_reference", TrajectorySource(path.trajectory()))
-    estimate = AddBaseSensorWrenchEstimate(b, sd, station, model, s.wrench_estimate_config(),
-                                           true_ee_wrench=truth.get_output_port(),
-                                           calibration=s.calibration())  # fmt: skip
+    estimate = AddBaseSensorWrenchEstimate(
+        b,
+        sd,
+        station,
+        model,
+        s.wrench_estimate_config(),
+        true_ee_wrench=truth.get_output_port(),
+        calibration=s.calibration(),
+    )
     measured = estimate.wrench
     gravity = model.inverse_dynamics(q_start)[1]
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     G = station.gear_ratios()
-    loop = AddAdmittanceInnerLoop(b, sd, station, model, s.inner_loop_config(), measured,
-                                  ref_split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
-                                  wrench_valid=estimate.valid if s.sensor != "none" else None)  # fmt: skip
+    loop = AddAdmittanceInnerLoop(
+        b,
+        sd,
+        station,
+        model,
+        s.inner_loop_config(),
+        measured,
+        ref_split.get_output_port(0),
+        ff.get_output_port(),
+        R_WTCP,
+        q_start,
+        wrench_valid=estimate.valid if s.sensor != "none" else None,
+    )
     law, ik, pd = loop.law, loop.ik, loop.joint_loop
     p = LogPeriod(s.log_period, h)
-    logs = {"contact_wrench": LogVectorOutput(truth.get_output_port(), b, p),
-            "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, p),
-            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
-            "measured_wrench": LogVectorOutput(measured, b, p),
-            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
-            "tcp_reference": LogVectorOutput(ref.get_output_port(), b, p),
-            "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
+    logs = {
+        "contact_wrench": LogVectorOutput(truth.get_output_port(), b, p),
+        "joint_state": LogVectorOutput(sd.GetOutputPort("joint_state"), b, p),
+        "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
+        "measured_wrench": LogVectorOutput(measured, b, p),
+        "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
+        "tcp_reference": LogVectorOutput(ref.get_output_port(), b, p),
+        "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h),
+    }
     if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
         logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
     if loop.encoder_monitor is not None:
@@ -401,9 +451,21 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     if meshcat is not None:  # watch it: pydrake.geometry.StartMeshcat()
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
-    return diagram, {"station": station, "ik": ik, "law": law, "pd": pd, "loop": loop, "q_start": q_start,
-                     "gravity": gravity, "G": G, "logs": logs, "tool": tool, "duration": times[-1], "model": model,
-                     "taught": taught}
+    return diagram, {
+        "station": station,
+        "ik": ik,
+        "law": law,
+        "pd": pd,
+        "loop": loop,
+        "q_start": q_start,
+        "gravity": gravity,
+        "G": G,
+        "logs": logs,
+        "tool": tool,
+        "duration": times[-1],
+        "model": model,
+        "taught": taught,
+    }
 
 
 def TaughtStart(station, model: ArmModel, p_nominal, q_guess) -> tuple[np.ndarray, np.ndarray]:
@@ -464,19 +526,33 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     sat_settle = bool(np.any(S[:, ~moving] > 0.5))
     fault = {**SensorFaultReport(data), **EncoderFaultReport(data)}
     metrics = {
-        "sensor": s.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta,
-        "seated": bool(seated), "tool_bottom_above_seat_m": height,
-        "max_force_N": float(f_abs.max()), "max_moment_Nm": float(m_abs.max()),
+        "sensor": s.sensor,
+        "dx_m": s.dx,
+        "dy_m": s.dy,
+        "dtheta_rad": s.dtheta,
+        "seated": bool(seated),
+        "tool_bottom_above_seat_m": height,
+        "max_force_N": float(f_abs.max()),
+        "max_moment_Nm": float(m_abs.max()),
         "max_lateral_force_N": float(lateral.max()),
         "time_lateral_above_25N_s": float(np.sum(lateral > LATERAL_WATCH_N) * p),
         "final_lateral_force_N": float(lateral[-1]),
-        "filter_ms": s.filter_ms, "saturated": sat, "saturated_during_settle": sat_settle,
-        "success": bool(seated and f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM and not sat
-                        and not fault["sensor_fault"] and not fault["encoder_fault"]),
+        "filter_ms": s.filter_ms,
+        "saturated": sat,
+        "saturated_during_settle": sat_settle,
+        "success": bool(
+            seated
+            and f_abs.max() < FORCE_LIMIT_N
+            and m_abs.max() < MOMENT_LIMIT_NM
+            and not sat
+            and not fault["sensor_fault"]
+            and not fault["encoder_fault"]
+        ),
         "within_force_limit": bool(f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM),
-        "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(), "taught_offset_m": hd["taught"].tolist(),
+        "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(),
+        "taught_offset_m": hd["taught"].tolist(),
         **fault,
-    }  # fmt: skip
+    }
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
@@ -515,8 +591,11 @@ def EncoderFaultReport(data: dict) -> dict:
     hit = np.flatnonzero(np.any(flags > 0.5, axis=0))
     if hit.size == 0:
         return {"encoder_fault": False, "encoder_fault_time_s": None, "encoder_fault_joints": []}
-    return {"encoder_fault": True, "encoder_fault_time_s": float(t[hit[0]]),
-            "encoder_fault_joints": [int(j) for j in np.flatnonzero(flags[:, hit[0]] > 0.5)]}  # fmt: skip
+    return {
+        "encoder_fault": True,
+        "encoder_fault_time_s": float(t[hit[0]]),
+        "encoder_fault_joints": [int(j) for j in np.flatnonzero(flags[:, hit[0]] > 0.5)],
+    }
 
 
 def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Figure:
@@ -539,21 +618,41 @@ def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Fig
     for i, (name, v) in enumerate((subtasks or {}).items()):
         for a in (a1, a2):
             a.axvspan(v["t_start_s"], v["t_end_s"], color="0.85" if i % 2 else "0.93", zorder=0)
-        a1.text(0.5 * (v["t_start_s"] + v["t_end_s"]), 0.97, name.split("_")[0], transform=a1.get_xaxis_transform(),
-                ha="center", va="top", fontsize=7)  # fmt: skip
+        a1.text(
+            0.5 * (v["t_start_s"] + v["t_end_s"]),
+            0.97,
+            name.split("_")[0],
+            transform=a1.get_xaxis_transform(),
+            ha="center",
+            va="top",
+            fontsize=7,
+        )
     a1.set_ylabel("contact force at the TCP [N]")
     a2.set_ylabel("contact moment [N·m]")
     a2.set_xlabel("t [s]")
     what = "tool change" if subtasks else "insertion"
-    a1.set_title(f"{what}, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
-                 f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
-                 f"{'success' if metrics['success'] else 'failure'}", fontsize=9)  # fmt: skip
+    a1.set_title(
+        f"{what}, sensor {metrics['sensor']}, misalignment dx {metrics['dx_m'] * 1e3:.2f} mm, "
+        f"dy {metrics['dy_m'] * 1e3:.2f} mm, dθ {np.degrees(metrics['dtheta_rad']):.2f}°: "
+        f"{'success' if metrics['success'] else 'failure'}",
+        fontsize=9,
+    )
     return SaveFigure(fig, path)
 
 
 #: The scalar metrics of one insertion (the sweep's columns).
-INSERTION_METRICS = ("success", "seated", "saturated", "max_force_N", "max_moment_Nm", "max_lateral_force_N",
-                     "time_lateral_above_25N_s", "final_lateral_force_N", "sensor_fault", "encoder_fault")  # fmt: skip
+INSERTION_METRICS = (
+    "success",
+    "seated",
+    "saturated",
+    "max_force_N",
+    "max_moment_Nm",
+    "max_lateral_force_N",
+    "time_lateral_above_25N_s",
+    "final_lateral_force_N",
+    "sensor_fault",
+    "encoder_fault",
+)
 
 
 def _run(config: InsertionScenario) -> dict:
@@ -569,7 +668,13 @@ def _report(config: InsertionScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="insertion", description="one tool insertion (subtask 6) with a misalignment, admittance or position",
-    config_type=InsertionScenario, run=_run, operating_point=None, units={}, metrics=INSERTION_METRICS,
-    seed_fields=("load_cell_bridges.noise_seed",), report=_report,
-)  # fmt: skip
+    name="insertion",
+    description="one tool insertion (subtask 6) with a misalignment, admittance or position",
+    config_type=InsertionScenario,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=INSERTION_METRICS,
+    seed_fields=("load_cell_bridges.noise_seed",),
+    report=_report,
+)

@@ -129,11 +129,13 @@ def MakePressLoop(s: PressLoopScenario):
     x0 = x_e - C @ np.asarray(s.start_force, float)
     a = s.pole if s.position_loop == "first_order" else 0.0
     b = DiagramBuilder()
-    ctrl = b.AddNamedSystem("force_control", PositionBasedForceControl(C_hat, s.period, x0, lag=s.lag,
-                                                                       impact_handling=False))  # fmt: skip
+    ctrl = b.AddNamedSystem(
+        "force_control", PositionBasedForceControl(C_hat, s.period, x0, lag=s.lag, impact_handling=False)
+    )
     eye = np.eye(n)
-    loop = b.AddNamedSystem("position_loop", LinearSystem(a * eye, (1 - a) * s.static_gain * eye, eye, 0 * eye,
-                                                          s.period))  # fmt: skip
+    loop = b.AddNamedSystem(
+        "position_loop", LinearSystem(a * eye, (1 - a) * s.static_gain * eye, eye, 0 * eye, s.period)
+    )
     contact = b.AddNamedSystem("contact", AffineSystem(D=-K, y0=K @ x_e))  # f = C⁻¹ (x_e − x)
     b.Connect(ctrl.GetOutputPort("pose_desired"), loop.get_input_port())
     b.Connect(loop.get_output_port(), contact.get_input_port())
@@ -155,8 +157,9 @@ def _initial_context(s: PressLoopScenario, diagram, hd):
     # At rest at x0 in contact with the start force: the loop's state is its output x0, and the controller's
     # previous wrench is that force (the lagged law's operating point).
     hd["loop"].GetMyMutableContextFromRoot(ctx).SetDiscreteState(hd["x0"])
-    hd["controller"].SetState(hd["controller"].GetMyMutableContextFromRoot(ctx), hd["x0"], hd["x0"],
-                              np.asarray(s.start_force, float))  # fmt: skip
+    hd["controller"].SetState(
+        hd["controller"].GetMyMutableContextFromRoot(ctx), hd["x0"], hd["x0"], np.asarray(s.start_force, float)
+    )
     return ctx
 
 
@@ -190,11 +193,16 @@ def SimulatePressLoop(s: PressLoopScenario, with_logs: bool = False) -> dict:
     err = np.max(np.abs(F - f_inf[:, None]), axis=0)
     k = max(3, F.shape[1] // 10)
     converged = bool(not diverged and err[-k:].max() < 1e-2 * err[:k].max())  # the error has decayed 100-fold
-    out = {"diverged": diverged, "converged": converged, "time_s": float(t),
-           "final_force_N": F[:, -1].tolist(), "force_desired_N": f_d.tolist(),
-           "final_pose_m": hd["logs"]["pose"].FindLog(ctx).data()[:, -1].tolist(),
-           "predicted_final_force_N": f_inf.tolist(),
-           "max_abs_force_N": float(np.max(np.abs(F)))}  # fmt: skip
+    out = {
+        "diverged": diverged,
+        "converged": converged,
+        "time_s": float(t),
+        "final_force_N": F[:, -1].tolist(),
+        "force_desired_N": f_d.tolist(),
+        "final_pose_m": hd["logs"]["pose"].FindLog(ctx).data()[:, -1].tolist(),
+        "predicted_final_force_N": f_inf.tolist(),
+        "max_abs_force_N": float(np.max(np.abs(F))),
+    }
     if with_logs:
         out["logs"] = {"t": hd["logs"]["force"].FindLog(ctx).sample_times().tolist(), "force": F.tolist()}
     return out
@@ -229,8 +237,11 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path=None) -> Figu
         ax.axhline(metrics["force_desired_N"][i], color=f"C{i}", ls="--", lw=0.7)
     verdict = "diverged" if metrics["diverged"] else ("converged" if metrics["converged"] else "not settled")
     ratio = np.diag(scenario.C_hat() @ np.linalg.inv(scenario.C()))
-    ax.set_title(f"x_d = x + Ĉ(f − f_d), Ĉ/C = {np.round(ratio, 3).tolist()}, {scenario.position_loop} loop, "
-                 f"lag {scenario.lag}: {verdict} (max|z| = {metrics['spectral_radius']:.4f})", fontsize=9)  # fmt: skip
+    ax.set_title(
+        f"x_d = x + Ĉ(f − f_d), Ĉ/C = {np.round(ratio, 3).tolist()}, {scenario.position_loop} loop, "
+        f"lag {scenario.lag}: {verdict} (max|z| = {metrics['spectral_radius']:.4f})",
+        fontsize=9,
+    )
     ax.set_xlabel("t [s]")
     ax.set_ylabel("contact force [N]")
     ax.grid(alpha=0.3)
@@ -241,10 +252,14 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path=None) -> Figu
 def _run(config: PressLoopScenario) -> dict:
     m = SimulatePressLoop(config)
     if m["diverged"]:
-        raise DivergenceError(f"simulation diverged: the contact force left ±{config.divergence_limit:g} N "
-                              f"within {config.duration:g} s")
-    return {"spectral_radius": float(np.max(np.abs(PressLoopPoles(config)))), "converged": float(m["converged"]),
-            "final_force_error_N": float(np.max(np.abs(np.subtract(m["final_force_N"], config.force_desired))))}
+        raise DivergenceError(
+            f"simulation diverged: the contact force left ±{config.divergence_limit:g} N within {config.duration:g} s"
+        )
+    return {
+        "spectral_radius": float(np.max(np.abs(PressLoopPoles(config)))),
+        "converged": float(m["converged"]),
+        "final_force_error_N": float(np.max(np.abs(np.subtract(m["final_force_N"], config.force_desired)))),
+    }
 
 
 def _operating_point(config: PressLoopScenario, continuous: bool):
@@ -263,9 +278,14 @@ def _report(config: PressLoopScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="press_loop", description="Lange's position-based force control through G(z) on a compliant contact",
-    config_type=PressLoopScenario, run=_run, operating_point=_operating_point,
+    name="press_loop",
+    description="Lange's position-based force control through G(z) on a compliant contact",
+    config_type=PressLoopScenario,
+    run=_run,
+    operating_point=_operating_point,
     units={"force_desired": ["N"] * 3, "pose": ["m"] * 3, "force": ["N"] * 3},
     metrics=("spectral_radius", "converged", "final_force_error_N"),
-    default_inputs=("force_desired",), default_outputs=("force",), report=_report,
-)  # fmt: skip
+    default_inputs=("force_desired",),
+    default_outputs=("force",),
+    report=_report,
+)

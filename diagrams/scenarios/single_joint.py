@@ -111,27 +111,32 @@ def MakeSingleJointDiagram(scenario: SingleJointScenario):
     """Builds plant + PD; returns (diagram, handles: "plant"). Inputs and outputs as in the module docstring."""
     scenario.validate()
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=scenario.plant_time_step,
-                                                      discrete_contact_approximation="sap",
-                                                      use_sampled_output_ports=False), builder)  # fmt: skip
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=scenario.plant_time_step, discrete_contact_approximation="sap", use_sampled_output_ports=False
+        ),
+        builder,
+    )
     J = scenario.inertia
-    body = plant.AddRigidBody("link", SpatialInertia.MakeFromCentralInertia(
-        1.0, np.zeros(3), RotationalInertia(J, J, J)))  # fmt: skip
-    joint = plant.AddJoint(RevoluteJoint("joint", plant.world_frame(), body.body_frame(), [0, 0, 1],
-                                         scenario.damping))  # fmt: skip
+    body = plant.AddRigidBody(
+        "link", SpatialInertia.MakeFromCentralInertia(1.0, np.zeros(3), RotationalInertia(J, J, J))
+    )
+    joint = plant.AddJoint(RevoluteJoint("joint", plant.world_frame(), body.body_frame(), [0, 0, 1], scenario.damping))
     plant.AddJointActuator("motor", joint)
     plant.Finalize()
     add = builder.AddNamedSystem("torque_sum", Adder(2, 1))
     bsc = scenario.controller == "bsc"
     ki = [scenario.ki] if scenario.controller == "pid" else None
     # For BSC the PD is the continuous outer loop (τ_d read at the torque loop's tick).
-    pd = builder.AddNamedSystem("joint_pd", JointPdController([scenario.kp], [scenario.kd], [1.0],
-                                                              0.0 if bsc else scenario.period, ki=ki))  # fmt: skip
+    pd = builder.AddNamedSystem(
+        "joint_pd", JointPdController([scenario.kp], [scenario.kd], [1.0], 0.0 if bsc else scenario.period, ki=ki)
+    )
     builder.Connect(plant.get_state_output_port(), pd.GetInputPort("joint_state"))
     command = pd.get_output_port()
     if bsc:
-        loop = builder.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop([scenario.bsc_ki], [1.0], scenario.period,
-                                                                       scenario.bsc_feedforward))  # fmt: skip
+        loop = builder.AddNamedSystem(
+            "bsc_torque_loop", BSCTorqueLoop([scenario.bsc_ki], [1.0], scenario.period, scenario.bsc_feedforward)
+        )
         # τ̂ = u - b q̇ from [u; q; q̇].
         mux = builder.AddNamedSystem("transmitted_mux", Multiplexer([1, 2]))
         gain = MatrixGain(np.array([[1.0, 0.0, -scenario.damping]]))
@@ -202,8 +207,13 @@ def _operating_point(config: SingleJointScenario, continuous: bool):
 
 
 SPEC = ScenarioSpec(
-    name="single_joint", description="one joint under sampled PD, PID or BSC (the closed-form reference)",
-    config_type=SingleJointScenario, run=RunSingleJoint, operating_point=_operating_point,
-    units=PORT_UNITS, metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
-    default_inputs=("desired_state[0]", "disturbance_torque"), default_outputs=("joint_state",),
-)  # fmt: skip
+    name="single_joint",
+    description="one joint under sampled PD, PID or BSC (the closed-form reference)",
+    config_type=SingleJointScenario,
+    run=RunSingleJoint,
+    operating_point=_operating_point,
+    units=PORT_UNITS,
+    metrics=("final_error_rad", "overshoot", "max_abs_angle_rad"),
+    default_inputs=("desired_state[0]", "disturbance_torque"),
+    default_outputs=("joint_state",),
+)

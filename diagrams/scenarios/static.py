@@ -40,6 +40,7 @@ from basesense.systems.joint_pd_controller import JointPdController, SampledJoin
 
 GRAVITY = 9.81
 
+
 class _HoldGains(Mapping):
     """Default joint PD gains per arm (joint side) [N·m/rad, N·m·s/rad]: ``DEFAULT_GAINS[arm]`` is (kp, kd) from the
     arm's profile (``hold_kp``, ``hold_kd``); ``arm`` is a built-in name or a profile's path."""
@@ -105,8 +106,10 @@ class StaticScenario:
             self.station.validate()
         self.gains()
         if check_scalar("settle_time", self.settle_time, positive=True) > MAX_SETTLE_TIME:
-            raise ConfigError(f"settle_time: {show(self.settle_time)} s is longer than {MAX_SETTLE_TIME:g} s (the "
-                              "mounts settle in seconds; an hour of simulated time takes hours to run)")  # fmt: skip
+            raise ConfigError(
+                f"settle_time: {show(self.settle_time)} s is longer than {MAX_SETTLE_TIME:g} s (the "
+                "mounts settle in seconds; an hour of simulated time takes hours to run)"
+            )
         check_scalar("log_period", self.log_period, positive=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
         check_scalar("state_limit", self.state_limit, positive=True)
@@ -155,11 +158,11 @@ def MakeStaticDiagram(scenario: StaticScenario, continuous: bool = False):
     station = MakeStation(station_config)
     builder.AddNamedSystem("station", station.diagram)
     kp, kd = scenario.gains()
-    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio()
-                  for i in range(6)])  # fmt: skip
+    G = np.array([station.plant.GetJointActuatorByName(f"joint_{i + 1}_motor").default_gear_ratio() for i in range(6)])
     period = 0.0 if continuous else scenario.station.time_step
-    pd = builder.AddNamedSystem("joint_pd", JointPdController(kp, kd, G, period) if continuous
-                                else SampledJointPdController(kp, kd, G, period))  # fmt: skip
+    pd = builder.AddNamedSystem(
+        "joint_pd", JointPdController(kp, kd, G, period) if continuous else SampledJointPdController(kp, kd, G, period)
+    )
     st = station.diagram
     builder.Connect(st.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))
@@ -312,8 +315,7 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
         if st.HasOutputPort(name):
             metrics[name] = st.GetOutputPort(name).Eval(st_ctx).tolist()
     if with_modes and station.mount is not None:
-        modes = MountModes(scenario.station.arm, scenario.station.mount_config(), q,
-                           scenario.station.tool.mass)  # fmt: skip
+        modes = MountModes(scenario.station.arm, scenario.station.mount_config(), q, scenario.station.tool.mass)
         metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
         metrics["mount_lowest_natural_frequency_hz"] = modes.lowest_frequency_hz()
     return metrics, logs
@@ -351,13 +353,17 @@ def _hold_operating_point(config: StaticScenario, continuous: bool):
 
 def _static_run(config: StaticScenario) -> dict:
     metrics, _ = RunStatic(config)
-    return {**_hold_run_metrics(metrics),
-            "mount_lowest_natural_frequency_hz": metrics.get("mount_lowest_natural_frequency_hz", float("nan"))}
+    return {
+        **_hold_run_metrics(metrics),
+        "mount_lowest_natural_frequency_hz": metrics.get("mount_lowest_natural_frequency_hz", float("nan")),
+    }
 
 
 def _hold_run_metrics(metrics: dict) -> dict:
-    return {k: float(metrics[k]) for k in ("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s",
-                                          "saturated_any")}  # fmt: skip
+    return {
+        k: float(metrics[k])
+        for k in ("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any")
+    }
 
 
 def _static_report(config: StaticScenario, out) -> dict:
@@ -368,19 +374,35 @@ def _static_report(config: StaticScenario, out) -> dict:
 
 #: The hold loop for the analysis engine (``basesense linearize hold``, ``basesense sweep hold``).
 SPEC = ScenarioSpec(
-    name="hold", description="joint PD holds station.q0 on the compliant mount (the static scenario's loop)",
-    config_type=StaticScenario, run=_hold_run, operating_point=_hold_operating_point, units=PORT_UNITS,
+    name="hold",
+    description="joint PD holds station.q0 on the compliant mount (the static scenario's loop)",
+    config_type=StaticScenario,
+    run=_hold_run,
+    operating_point=_hold_operating_point,
+    units=PORT_UNITS,
     metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any"),
-    default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
-    seed_fields=("station.drive.seed",), report=_static_report,
-)  # fmt: skip
+    default_inputs=("feedforward_torque",),
+    default_outputs=("joint_state[0:6]", "true_base_wrench"),
+    seed_fields=("station.drive.seed",),
+    report=_static_report,
+)
 
 #: The static job: settle, the base wrench against the independent computation, the mount's modes.
 STATIC_SPEC = ScenarioSpec(
-    name="static", description="settle at a pose; base wrench against an independent computation; mount modes",
-    config_type=StaticScenario, run=_static_run, operating_point=_hold_operating_point, units=PORT_UNITS,
-    metrics=("base_wrench_relative_error", "max_joint_speed_at_readout_rad_s", "saturated_any",
-             "mount_lowest_natural_frequency_hz"),
-    default_inputs=("feedforward_torque",), default_outputs=("joint_state[0:6]", "true_base_wrench"),
-    seed_fields=("station.drive.seed",), report=_static_report,
-)  # fmt: skip
+    name="static",
+    description="settle at a pose; base wrench against an independent computation; mount modes",
+    config_type=StaticScenario,
+    run=_static_run,
+    operating_point=_hold_operating_point,
+    units=PORT_UNITS,
+    metrics=(
+        "base_wrench_relative_error",
+        "max_joint_speed_at_readout_rad_s",
+        "saturated_any",
+        "mount_lowest_natural_frequency_hz",
+    ),
+    default_inputs=("feedforward_torque",),
+    default_outputs=("joint_state[0:6]", "true_base_wrench"),
+    seed_fields=("station.drive.seed",),
+    report=_static_report,
+)

@@ -123,8 +123,18 @@ class StiffContactScenario:
         with field_prefix("station."):
             self.station.validate()
         check_vector("tcp_xy", self.tcp_xy, size=2)
-        for name in ("start_height", "approach_speed", "compliance", "lateral_compliance", "force_desired", "ratio",
-                     "force_period", "ik_gain", "duration", "settle_band"):  # fmt: skip
+        for name in (
+            "start_height",
+            "approach_speed",
+            "compliance",
+            "lateral_compliance",
+            "force_desired",
+            "ratio",
+            "force_period",
+            "ik_gain",
+            "duration",
+            "settle_band",
+        ):
             check_scalar(name, getattr(self, name), positive=True)
         for name in ("approach_depth", "contact_threshold"):
             check_scalar(name, getattr(self, name), nonnegative=True)
@@ -134,9 +144,11 @@ class StiffContactScenario:
         if self.station.elastic_joints.enabled:
             bound = RotorInertia(self.station.arm) / self.station.time_step
             if np.any(np.asarray(self.joint_kd) >= bound):
-                raise ConfigError(f"joint_kd: with elastic joints the motor-side damping must stay below B/h = "
-                                  f"{np.round(bound, 1).tolist()} N·m·s/rad (the delayed derivative on the rotor "
-                                  f"alone diverges beyond); ELASTIC_JOINT_KD is B/(2h)")  # fmt: skip
+                raise ConfigError(
+                    f"joint_kd: with elastic joints the motor-side damping must stay below B/h = "
+                    f"{np.round(bound, 1).tolist()} N·m·s/rad (the delayed derivative on the rotor "
+                    f"alone diverges beyond); ELASTIC_JOINT_KD is B/(2h)"
+                )
 
 
 def RotorInertia(arm: str) -> np.ndarray:
@@ -179,8 +191,13 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     h = cfg.time_step
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
-    table = AddTableContact(b, sd, station.tcp_frame, TableContactConfig(
-        height=s.table_height, compliance=s.compliance, lateral_compliance=s.lateral_compliance), h)  # fmt: skip
+    table = AddTableContact(
+        b,
+        sd,
+        station.tcp_frame,
+        TableContactConfig(height=s.table_height, compliance=s.compliance, lateral_compliance=s.lateral_compliance),
+        h,
+    )
     # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).
     tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))
     b.Connect(sd.GetOutputPort("motor_state"), tcp.get_input_port())
@@ -192,9 +209,19 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     ref_split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), ref_split.get_input_port())
     C_hat = np.diag([1e-12, 1e-12, s.ratio * s.compliance])
-    pbfc = b.AddNamedSystem("force_control", PositionBasedForceControl(
-        C_hat, s.force_period, [x_t, y_t, z0], sensed=list(sensed), lag=s.lag, contact_threshold=s.contact_threshold,
-        held_output=s.hold_force_law, tick=h))
+    pbfc = b.AddNamedSystem(
+        "force_control",
+        PositionBasedForceControl(
+            C_hat,
+            s.force_period,
+            [x_t, y_t, z0],
+            sensed=list(sensed),
+            lag=s.lag,
+            contact_threshold=s.contact_threshold,
+            held_output=s.hold_force_law,
+            tick=h,
+        ),
+    )
     b.Connect(tcp.get_output_port(), pbfc.GetInputPort("pose"))
     b.Connect(table.GetOutputPort("force"), pbfc.GetInputPort("wrench"))
     b.Connect(ref_split.get_output_port(0), pbfc.GetInputPort("reference"))
@@ -255,10 +282,16 @@ def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
     outside = np.nonzero(after & (np.abs(f - s.force_desired) > band))[0]
     settle = float(t[outside[-1]] - t_touch) if outside.size else 0.0
     tail = f[t >= t[-1] - 0.1]
-    m.update(contact=True, touch_time_s=t_touch, impact_peak_N=float(f[after][: int(0.02 / (t[1] - t[0]))].max()),
-             overshoot=float((f[after].max() - s.force_desired) / s.force_desired), settling_time_s=settle,
-             settled=bool(outside.size == 0 or t[outside[-1]] < t[-1] - 0.1),
-             steady_state_error_N=float(tail.mean() - s.force_desired), final_force_N=float(f[-1]))  # fmt: skip
+    m.update(
+        contact=True,
+        touch_time_s=t_touch,
+        impact_peak_N=float(f[after][: int(0.02 / (t[1] - t[0]))].max()),
+        overshoot=float((f[after].max() - s.force_desired) / s.force_desired),
+        settling_time_s=settle,
+        settled=bool(outside.size == 0 or t[outside[-1]] < t[-1] - 0.1),
+        steady_state_error_N=float(tail.mean() - s.force_desired),
+        final_force_N=float(f[-1]),
+    )
     if with_logs:
         m["logs"] = {"t": t.tolist(), "force_N": f.tolist(), "tcp_z_m": data[5].tolist()}
     return m
@@ -289,10 +322,13 @@ def PlotStiffContact(metrics: dict, path=None) -> Figure:
     a2.plot(t, 1e3 * np.asarray(metrics["logs"]["tcp_z_m"]), lw=0.9)
     a2.set_ylabel("TCP z from the encoders [mm]")
     a2.set_xlabel("t [s]")
-    a1.set_title(f"pressing on the table, Ĉ/C = {metrics['ratio']:g}, lag {metrics['lag']}: overshoot "
-                 f"{100 * metrics.get('overshoot', float('nan')):.0f} %, "
-                 f"settling {metrics.get('settling_time_s', 0):.2f} s, "
-                 f"error {metrics.get('steady_state_error_N', float('nan')):.2f} N", fontsize=9)  # fmt: skip
+    a1.set_title(
+        f"pressing on the table, Ĉ/C = {metrics['ratio']:g}, lag {metrics['lag']}: overshoot "
+        f"{100 * metrics.get('overshoot', float('nan')):.0f} %, "
+        f"settling {metrics.get('settling_time_s', 0):.2f} s, "
+        f"error {metrics.get('steady_state_error_N', float('nan')):.2f} N",
+        fontsize=9,
+    )
     for a in (a1, a2):
         a.grid(alpha=0.3)
     return SaveFigure(fig, path)
@@ -307,13 +343,22 @@ def PressingOperatingPoint(s: StiffContactScenario, settle_ratio: float = 3.0) -
     sim = StartPressing(diagram, hd)
     ctx = sim.get_mutable_context()
     sim.AdvanceTo(t.duration)
-    f = diagram.GetSubsystemByName("table").GetOutputPort("force").Eval(
-        diagram.GetSubsystemByName("table").GetMyContextFromRoot(ctx))  # fmt: skip
+    f = (
+        diagram.GetSubsystemByName("table")
+        .GetOutputPort("force")
+        .Eval(diagram.GetSubsystemByName("table").GetMyContextFromRoot(ctx))
+    )
     if abs(f[2] - s.force_desired) > 0.02 * s.force_desired:
-        raise RuntimeError(f"pressing operating point: the run at Ĉ/C = {settle_ratio:g} ends at {f[2]:.2f} N, "
-                           f"not at f_d = {s.force_desired:g} N; lengthen duration or lower settle_ratio")  # fmt: skip
-    return {"time": ctx.get_time(), "state": _discrete_vector(ctx), "force_N": float(f[2]),
-            "settle_ratio": settle_ratio}  # fmt: skip
+        raise RuntimeError(
+            f"pressing operating point: the run at Ĉ/C = {settle_ratio:g} ends at {f[2]:.2f} N, "
+            f"not at f_d = {s.force_desired:g} N; lengthen duration or lower settle_ratio"
+        )
+    return {
+        "time": ctx.get_time(),
+        "state": _discrete_vector(ctx),
+        "force_N": float(f[2]),
+        "settle_ratio": settle_ratio,
+    }
 
 
 def PressingContext(s: StiffContactScenario, op: dict):
@@ -329,11 +374,15 @@ def PressingContext(s: StiffContactScenario, op: dict):
 def _run(config: StiffContactScenario) -> dict:
     m = RunStiffContact(config)
     if m["diverged"]:
-        raise DivergenceError(f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} "
-                              f"within {config.duration:g} s")
+        raise DivergenceError(
+            f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} within {config.duration:g} s"
+        )
     keys = ("impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N")
-    return {"contact": float(m["contact"]), "settled": float(m.get("settled", False)),
-            **{k: float(m.get(k, float("nan"))) for k in keys}}  # fmt: skip
+    return {
+        "contact": float(m["contact"]),
+        "settled": float(m.get("settled", False)),
+        **{k: float(m.get(k, float("nan"))) for k in keys},
+    }
 
 
 def _operating_point(config: StiffContactScenario, continuous: bool):
@@ -351,9 +400,12 @@ def _report(config: StiffContactScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="stiff_contact", description="the TX90L pressing on a stiff table under position-based force control "
-                                      "(DLS IK, joint PI loop)",
-    config_type=StiffContactScenario, run=_run, operating_point=_operating_point, units={},
+    name="stiff_contact",
+    description="the TX90L pressing on a stiff table under position-based force control (DLS IK, joint PI loop)",
+    config_type=StiffContactScenario,
+    run=_run,
+    operating_point=_operating_point,
+    units={},
     metrics=("contact", "settled", "impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N"),
     report=_report,
-)  # fmt: skip
+)

@@ -95,12 +95,20 @@ TITAN2_ENCODER_RESOLUTION = float(np.radians(0.0873))
 GRAVITY = 9.81
 #: Tables 2-4 of BSC 2000 [deg; circle mm]: RMS and maximum tracking errors.
 PAPER_TABLES = {
-    "triangle": {"table": 2, "unit": "deg", "pi": {"rms": 0.3671, "max": 0.7860},
-                 "bsc": {"rms": 0.0861, "max": 0.3460}},
-    "small_triangle": {"table": 3, "unit": "deg", "pi": {"rms": 0.1863, "max": 0.4480},
-                       "bsc": {"rms": 0.0845, "max": 0.2520}},
+    "triangle": {
+        "table": 2,
+        "unit": "deg",
+        "pi": {"rms": 0.3671, "max": 0.7860},
+        "bsc": {"rms": 0.0861, "max": 0.3460},
+    },
+    "small_triangle": {
+        "table": 3,
+        "unit": "deg",
+        "pi": {"rms": 0.1863, "max": 0.4480},
+        "bsc": {"rms": 0.0845, "max": 0.2520},
+    },
     "circle": {"table": 4, "unit": "mm", "pi": {"rms": 3.033, "max": 4.643}, "bsc": {"rms": 0.776, "max": 1.365}},
-}  # fmt: skip
+}
 #: What the paper says of each task where it gives no table (Fig. 13) and of the times to zero error (§4).
 PAPER_REMARKS = {
     "triangle": "PI needs ~6 s to reach zero-error tracking, BSC ~0.5 s",
@@ -176,8 +184,9 @@ class Titan2TrackingScenario(loop.LoopConfig):
             self.hydraulics.validate()
         for name in ("duration", "amplitude_deg", "kp", "ki", "bsc_ki"):
             if getattr(self, name) is not None:
-                check_scalar(name, getattr(self, name), positive=name in ("duration", "amplitude_deg", "kp"),
-                             nonnegative=True)  # fmt: skip
+                check_scalar(
+                    name, getattr(self, name), positive=name in ("duration", "amplitude_deg", "kp"), nonnegative=True
+                )
         for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("payload_force", self.payload_force, nonnegative=True)
@@ -194,8 +203,11 @@ class Titan2TrackingScenario(loop.LoopConfig):
 
     def task_amplitude(self) -> float:
         """``amplitude_deg`` or the task's [rad]."""
-        a = self.amplitude_deg if self.amplitude_deg is not None else {"triangle": 1.5, "small_triangle": 0.5,
-                                                                      "payload": 1.0}.get(self.task, 0.0)  # fmt: skip
+        a = (
+            self.amplitude_deg
+            if self.amplitude_deg is not None
+            else {"triangle": 1.5, "small_triangle": 0.5, "payload": 1.0}.get(self.task, 0.0)
+        )
         return float(np.radians(a))
 
     def payload_mass(self) -> float:
@@ -237,8 +249,9 @@ def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:
         return loop.HoldReference(q0, dur)
     if scenario.task in ("triangle", "small_triangle"):
         return loop.TriangleReference(q0, joint=2, amplitude=A, period=T, duration=dur)
-    t = np.linspace(0.0, dur, max(int(dur / (T if scenario.task == "payload" else 60 / scenario.circle_rpm) * 200),
-                                  2) + 1)  # fmt: skip
+    t = np.linspace(
+        0.0, dur, max(int(dur / (T if scenario.task == "payload" else 60 / scenario.circle_rpm) * 200), 2) + 1
+    )
     if scenario.task == "payload":
         Q = np.repeat(q0[:, None], t.size, axis=1)
         Q[2] += A * np.sin(2 * np.pi * t / T)
@@ -271,8 +284,9 @@ def CircleTcpPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray
 def CircleJointPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 2 and 3 (the others at q0), by Newton."""
     _, e1, e2 = CirclePlane(scenario)
-    return loop.SolveJointPath(ControllerModel(scenario), scenario.station.q0, CircleTcpPath(scenario, t), [1, 2],
-                          plane=np.stack([e1, e2]))  # fmt: skip
+    return loop.SolveJointPath(
+        ControllerModel(scenario), scenario.station.q0, CircleTcpPath(scenario, t), [1, 2], plane=np.stack([e1, e2])
+    )
 
 
 @dataclass
@@ -322,9 +336,16 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
         passes = np.ones(6)
         passes[moved] = float(scenario.bsc_feedforward)
         bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(ki, S, h, passes, torque_limit=S))
-        estimator, static_wrench = loop.AddBscEstimate(b, sd, station, ControllerModel(scenario), scenario,
-                                                  encoder=encoder, static_wrench=static_wrench,
-                                                  static_torques=np.zeros(6))  # fmt: skip
+        estimator, static_wrench = loop.AddBscEstimate(
+            b,
+            sd,
+            station,
+            ControllerModel(scenario),
+            scenario,
+            encoder=encoder,
+            static_wrench=static_wrench,
+            static_torques=np.zeros(6),
+        )
         b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
         b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
         command = bsc_loop.GetOutputPort("motor_torque_command")
@@ -341,8 +362,9 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
         logs["desired_torque"] = LogVectorOutput(ctrl.get_output_port(), b, h)
     diagram = b.Build()
     diagram.set_name(f"titan2_{scenario.task}_{scenario.controller}")
-    return diagram, Titan2Handles(station, hyd, encoder, ctrl, bsc_loop, null, rest, kp, ki, static_wrench,
-                                  rest_state, logs)  # fmt: skip
+    return diagram, Titan2Handles(
+        station, hyd, encoder, ctrl, bsc_loop, null, rest, kp, ki, static_wrench, rest_state, logs
+    )
 
 
 def NullBias(rest: dict, ki) -> np.ndarray:
@@ -371,8 +393,10 @@ def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[
     """The PUMA scenario's ``SettledRest`` (the station at rest at q0 held by ``gravity`` [N·m]: its discrete state
     groups and the base sensor's static reading [τ (N·m); f (N)]) on the Titan, whose gear ratios of 1 make the
     motor command the joint torque; cached per station and noise."""
-    key = json.dumps([asdict(scenario.plant_config()), scenario.sensor_noise, scenario.noise_seed,
-                      scenario.control_period], sort_keys=True)  # fmt: skip
+    key = json.dumps(
+        [asdict(scenario.plant_config()), scenario.sensor_noise, scenario.noise_seed, scenario.control_period],
+        sort_keys=True,
+    )
     if key not in _RESTS:
         _RESTS[key] = loop.SettledRest(scenario, gravity)
     state, w_static = _RESTS[key]
@@ -448,8 +472,14 @@ class Titan2Loop:
 
     def simulate(self, gains: dict) -> dict:
         """The run with ``gains`` (``SimulateTitan2``'s logs and checks). Raises DivergenceError."""
-        logs = loop.SimulateLoop(self.diagram, self.handles, self.scenario, lambda c: self._initialize(c, gains),
-                                 self.scenario.task_duration(), 1e9)  # fmt: skip
+        logs = loop.SimulateLoop(
+            self.diagram,
+            self.handles,
+            self.scenario,
+            lambda c: self._initialize(c, gains),
+            self.scenario.task_duration(),
+            1e9,
+        )
         loop.CheckLoopRun(self.scenario, logs)
         return logs
 
@@ -459,8 +489,22 @@ _LIMITS: dict = {}
 
 def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
     s = asdict(scenario)
-    for k in ("reference", "duration", "amplitude_deg", "period_s", "circle_radius", "circle_rpm", "kp", "ki",
-              "bsc_ki", "encoder_resolution", "sensor_noise", "noise_seed", "kick", "divergence_limit"):  # fmt: skip
+    for k in (
+        "reference",
+        "duration",
+        "amplitude_deg",
+        "period_s",
+        "circle_radius",
+        "circle_rpm",
+        "kp",
+        "ki",
+        "bsc_ki",
+        "encoder_resolution",
+        "sensor_noise",
+        "noise_seed",
+        "kick",
+        "divergence_limit",
+    ):
         s.pop(k)
     s["station"].pop("friction_scale")
     s["task"] = "circle" if scenario.task == "circle" else "joint3"
@@ -557,8 +601,9 @@ def OnsetLoop(scenario: Titan2TrackingScenario) -> Titan2Loop:
     return Titan2Loop(s)
 
 
-def Oscillates(scenario: Titan2TrackingScenario, gains: dict,
-               onset_loop: Titan2Loop | None = None) -> tuple[bool, float]:  # fmt: skip
+def Oscillates(
+    scenario: Titan2TrackingScenario, gains: dict, onset_loop: Titan2Loop | None = None
+) -> tuple[bool, float]:
     """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
     noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
     counts; oscillating past one. A diverging run oscillates (amplitude inf). ``onset_loop``: the scenario's
@@ -569,8 +614,10 @@ def Oscillates(scenario: Titan2TrackingScenario, gains: dict,
         return True, float("inf")
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
-    a = max(OscillationAmplitude(t, ref[j] - x[j]) / (scenario.encoder_resolution[j] or TITAN2_ENCODER_RESOLUTION)
-            for j in scenario.moved_joints())  # fmt: skip
+    a = max(
+        OscillationAmplitude(t, ref[j] - x[j]) / (scenario.encoder_resolution[j] or TITAN2_ENCODER_RESOLUTION)
+        for j in scenario.moved_joints()
+    )
     return a > 1.0, float(a)
 
 
@@ -581,9 +628,11 @@ def _onset(oscillates, lo: float, hi: float, name: str) -> float:
     if not oscillates(hi):
         return hi
     if oscillates(lo):
-        raise ConfigError(f"{name}: the arm oscillates already at {lo:g} of the linear limit, the bottom of the "
-                          "search; its onset is lower (or what the search reads as oscillation is stick-slip: give "
-                          "the gains)")  # fmt: skip
+        raise ConfigError(
+            f"{name}: the arm oscillates already at {lo:g} of the linear limit, the bottom of the "
+            "search; its onset is lower (or what the search reads as oscillation is stick-slip: give "
+            "the gains)"
+        )
     while hi / lo > 1.0 + ONSET_REL_TOL:
         mid = float(np.sqrt(lo * hi))
         if oscillates(mid):
@@ -668,8 +717,10 @@ def Titan2Gains(scenario: Titan2TrackingScenario) -> dict:
             kp[moved] = scenario.kp
         if integral is None:
             if limits is None:
-                raise ConfigError("ki: with kp given, give the integral gain too (ki for pi, bsc_ki for bsc): "
-                                  "the rule's integral limit is found at the rule's Kp")  # fmt: skip
+                raise ConfigError(
+                    "ki: with kp given, give the integral gain too (ki for pi, bsc_ki for bsc): "
+                    "the rule's integral limit is found at the rule's Kp"
+                )
             ki[moved] = GAIN_RULE * limits["ki"][moved]
         else:
             ki[moved] = integral
@@ -753,10 +804,15 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
     metrics = {
-        "task": scenario.task, "controller": scenario.controller, "reference": scenario.reference,
-        "duration_s": scenario.task_duration(), "control_period_s": scenario.control_period,
-        "amplitude_deg": float(np.degrees(scenario.task_amplitude())), "payload_N": scenario.payload_mass() * GRAVITY,
-        "kp_Nm_per_rad": handles.kp.tolist(), "ki": handles.ki.tolist(),
+        "task": scenario.task,
+        "controller": scenario.controller,
+        "reference": scenario.reference,
+        "duration_s": scenario.task_duration(),
+        "control_period_s": scenario.control_period,
+        "amplitude_deg": float(np.degrees(scenario.task_amplitude())),
+        "payload_N": scenario.payload_mass() * GRAVITY,
+        "kp_Nm_per_rad": handles.kp.tolist(),
+        "ki": handles.ki.tolist(),
         "ki_units": "N·m/(rad·s) (pi), 1/s (bsc)",
         "kp_velocity_gain_per_s": (handles.kp / handles.rest["rated_torque"]).tolist(),
         "gain_limits": ({k: v.tolist() for k, v in GainLimits(scenario).items()} if scenario.kp is None else None),
@@ -764,15 +820,16 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
         "peak_valve_opening": float(np.max(np.abs(logs["valve_command"][1]))),
         "full_opening_fraction": float(np.mean(np.any(np.abs(logs["valve_command"][1]) >= 1.0 - 1e-9, axis=0))),
         "joints": {},
-    }  # fmt: skip
+    }
     count = np.degrees(TITAN2_ENCODER_RESOLUTION)
     for j in scenario.moved_joints():
         e, joint = loop.JointErrors(logs, j, count)
         reversals = np.concatenate([[0.0], VelocityReversals(t, ref[6 + j])])
         metrics["joints"][str(j + 1)] = {
-            **joint, "zero_error_band_deg": float(count),
+            **joint,
+            "zero_error_band_deg": float(count),
             "zero_error_times_s": ZeroErrorTimes(t, e, reversals, scenario.task_duration(), count),
-        }  # fmt: skip
+        }
     if scenario.task == "circle":
         metrics["circle"] = _circle_metrics(scenario, t, x)
     if with_logs:
@@ -787,10 +844,13 @@ def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarr
     p0, e1, e2 = CirclePlane(scenario)
     c = p0 - scenario.circle_radius * e1
     plane = np.stack([e1, e2], axis=1)
-    return {"rms_error_mm": float(np.sqrt(np.mean(err**2))), "max_error_mm": float(np.max(err)),
-            "radius_mm": scenario.circle_radius * 1e3,
-            "plane_actual_mm": ((p - c) @ plane * 1e3).tolist(),
-            "plane_desired_mm": ((desired - c) @ plane * 1e3).tolist()}  # fmt: skip
+    return {
+        "rms_error_mm": float(np.sqrt(np.mean(err**2))),
+        "max_error_mm": float(np.max(err)),
+        "radius_mm": scenario.circle_radius * 1e3,
+        "plane_actual_mm": ((p - c) @ plane * 1e3).tolist(),
+        "plane_desired_mm": ((desired - c) @ plane * 1e3).tolist(),
+    }
 
 
 def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721) -> dict:
@@ -818,9 +878,12 @@ def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721)
         need.append(np.abs(tau - tau0)[moved])
         misread.append(np.abs(read - (tau - tau0))[moved])
     err = np.asarray(err)
-    return {"rms_error_mm": float(np.sqrt(np.mean(err**2))), "max_error_mm": float(np.max(err)),
-            "max_needed_Nm": np.max(need, axis=0).tolist(),
-            "max_misread_Nm": np.max(misread, axis=0).tolist()}  # fmt: skip
+    return {
+        "rms_error_mm": float(np.sqrt(np.mean(err**2))),
+        "max_error_mm": float(np.max(err)),
+        "max_needed_Nm": np.max(need, axis=0).tolist(),
+        "max_misread_Nm": np.max(misread, axis=0).tolist(),
+    }
 
 
 def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS, with_logs: bool = True) -> dict:
@@ -830,8 +893,13 @@ def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLE
 
 def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
     """JSON-ready: per controller its headline errors (no logs), the paper's table beside them, the gain limits."""
-    out = {"task": scenario.task, "rule": GAIN_RULE, "controllers": {}, "paper": PAPER_TABLES.get(scenario.task),
-           "paper_remark": PAPER_REMARKS[scenario.task]}  # fmt: skip
+    out = {
+        "task": scenario.task,
+        "rule": GAIN_RULE,
+        "controllers": {},
+        "paper": PAPER_TABLES.get(scenario.task),
+        "paper_remark": PAPER_REMARKS[scenario.task],
+    }
     for name, m in runs.items():
         out["controllers"][name] = loop.WithoutSeries(m, "plane")
     return out
@@ -848,8 +916,10 @@ def Headline(summary: dict, controller: str) -> tuple[float, float, str]:
 
 def Titan2Markdown(summaries: dict) -> str:
     """A markdown table of {task: Titan2Summary}: ours beside the paper's, per controller."""
-    lines = ["| task | controller | RMS ours | RMS paper | max ours | max paper | zero-error time per reversal [s] |",
-             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| task | controller | RMS ours | RMS paper | max ours | max paper | zero-error time per reversal [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for task, summ in summaries.items():
         paper = summ.get("paper") or {}
         for name in summ["controllers"]:
@@ -858,8 +928,10 @@ def Titan2Markdown(summaries: dict) -> str:
             times = summ["controllers"][name]["joints"]["3"]["zero_error_times_s"]
             pr = f"{p['rms']:g} {unit}" if p else "-"
             pm = f"{p['max']:g} {unit}" if p else "-"
-            lines.append(f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
-                         f"{', '.join(f'{x:.2f}' for x in times)} |")  # fmt: skip
+            lines.append(
+                f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
+                f"{', '.join(f'{x:.2f}' for x in times)} |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -877,8 +949,9 @@ def PlotTitan2Runs(scenario: Titan2TrackingScenario, runs: dict, out, prefix: st
     in the legend) and, on the circle, ``<prefix>circle_plane.png``."""
     out = Path(out)
     for j in scenario.moved_joints():
-        PlotJointTracking(runs, out / f"{prefix}tracking_joint{j + 1}.png", joint=j + 1,
-                          paper=PaperJointFigures(scenario.task))  # fmt: skip
+        PlotJointTracking(
+            runs, out / f"{prefix}tracking_joint{j + 1}.png", joint=j + 1, paper=PaperJointFigures(scenario.task)
+        )
     if scenario.task == "circle":
         PlotTitan2Circle(runs, out / f"{prefix}circle_plane.png")
 
@@ -887,8 +960,11 @@ def _scalars(summary: dict, controller: str) -> dict:
     """The sweep's metrics of one run: its headline RMS and max (joint 3 [deg]; the circle's TCP [mm]), and
     whether a valve command passed full opening."""
     rms, mx, _ = Headline(summary, controller)
-    return {"rms_error": rms, "max_error": mx,
-            "valve_saturated_any": float(summary["controllers"][controller]["valve_saturated"]["any"])}  # fmt: skip
+    return {
+        "rms_error": rms,
+        "max_error": mx,
+        "valve_saturated_any": float(summary["controllers"][controller]["valve_saturated"]["any"]),
+    }
 
 
 def _run(config: Titan2TrackingScenario) -> dict:
@@ -905,8 +981,9 @@ def _report(config: Titan2TrackingScenario, out) -> dict:
 
 def _operating_point(config: Titan2TrackingScenario, continuous: bool):
     if continuous:
-        raise ConfigError("titan2_tracking: no continuous build (a SAP plant with stiction); use the sampled "
-                          "linearization")  # fmt: skip
+        raise ConfigError(
+            "titan2_tracking: no continuous build (a SAP plant with stiction); use the sampled linearization"
+        )
     return Titan2OperatingPoint(config, Titan2Gains(config))
 
 
@@ -914,10 +991,16 @@ def _operating_point(config: Titan2TrackingScenario, continuous: bool):
 PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
 
 SPEC = ScenarioSpec(
-    name="titan2_tracking", description="the hydraulic Titan II on six_axis under PI or BSC-based P (BSC 2000 §4)",
-    config_type=Titan2TrackingScenario, run=_run, operating_point=_operating_point, units=PORT_UNITS,
-    metrics=("rms_error", "max_error", "valve_saturated_any"), seed_fields=("noise_seed",), report=_report,
-)  # fmt: skip
+    name="titan2_tracking",
+    description="the hydraulic Titan II on six_axis under PI or BSC-based P (BSC 2000 §4)",
+    config_type=Titan2TrackingScenario,
+    run=_run,
+    operating_point=_operating_point,
+    units=PORT_UNITS,
+    metrics=("rms_error", "max_error", "valve_saturated_any"),
+    seed_fields=("noise_seed",),
+    report=_report,
+)
 
 
 @dataclass
@@ -979,8 +1062,12 @@ def RunTitan2Tables(config: Titan2TablesConfig, out=None) -> dict:
 
 
 def _tables_scalars(summaries: dict) -> dict:
-    return {f"{name}_{task}_{c}": v for task, s in summaries.items() for c in s["controllers"]
-            for name, v in zip(("rms", "max"), Headline(s, c)[:2], strict=True)}  # fmt: skip
+    return {
+        f"{name}_{task}_{c}": v
+        for task, s in summaries.items()
+        for c in s["controllers"]
+        for name, v in zip(("rms", "max"), Headline(s, c)[:2], strict=True)
+    }
 
 
 def _tables_report(config: Titan2TablesConfig, out) -> dict:
@@ -989,10 +1076,14 @@ def _tables_report(config: Titan2TablesConfig, out) -> dict:
 
 
 TABLES_SPEC = ScenarioSpec(
-    name="titan2_tables", description="the Titan II's Tables 2-4 and Fig. 13: every task under PI and BSC",
-    config_type=Titan2TablesConfig, run=lambda config: _tables_scalars(RunTitan2Tables(config)),
-    operating_point=None, units={},
+    name="titan2_tables",
+    description="the Titan II's Tables 2-4 and Fig. 13: every task under PI and BSC",
+    config_type=Titan2TablesConfig,
+    run=lambda config: _tables_scalars(RunTitan2Tables(config)),
+    operating_point=None,
+    units={},
     metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in CONTROLLERS for n in ("rms", "max")),
-    seed_fields=("scenario.noise_seed",), report=_tables_report,
+    seed_fields=("scenario.noise_seed",),
+    report=_tables_report,
     study=True,
-)  # fmt: skip
+)

@@ -84,8 +84,7 @@ from basesense.systems.differential_ik import SolvePose
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tcp_path import TcpPath
 
-SUBTASKS = ("1_approach", "2_engage", "3_unlock", "4_lift", "5_displace", "6_insert", "7_lock", "8_release",
-            "9_return")  # fmt: skip
+SUBTASKS = ("1_approach", "2_engage", "3_unlock", "4_lift", "5_displace", "6_insert", "7_lock", "8_release", "9_return")
 #: Subtasks with force control (the paper's 1, 4 and 6).
 FORCE_CONTROLLED = ("1_approach", "4_lift", "6_insert")
 #: Subtasks with the tool in the gripper.
@@ -170,15 +169,17 @@ def Schedule(s: ToolChangeScenario, taught=(0.0, 0.0, 0.0)) -> tuple[list[Subtas
 
     path = TcpPath(pose(z_start), t0=ins.settle)
     fast, slow, acc = s.approach_speed, ins.speed, ins.acceleration
-    legs = [("1_approach", lambda: path.move_to(pose(z_grasp), fast, acc).dwell(s.dwell)),
-            ("2_engage", lambda: path.dwell(s.engage_time)),
-            ("3_unlock", lambda: path.dwell(s.unlock_time)),
-            ("4_lift", lambda: path.move_to(pose(z_lifted), slow, acc).dwell(s.dwell)),
-            ("5_displace", lambda: path.move_to(pose(z_lifted, True), duration=s.displace_time).dwell(s.dwell)),
-            ("6_insert", lambda: path.move_to(pose(z_grasp, True), slow, acc).dwell(ins.hold)),
-            ("7_lock", lambda: path.dwell(s.lock_time)),
-            ("8_release", lambda: path.dwell(s.release_time)),
-            ("9_return", lambda: path.move_to(pose(z_start), s.return_speed, acc).dwell(s.dwell))]  # fmt: skip
+    legs = [
+        ("1_approach", lambda: path.move_to(pose(z_grasp), fast, acc).dwell(s.dwell)),
+        ("2_engage", lambda: path.dwell(s.engage_time)),
+        ("3_unlock", lambda: path.dwell(s.unlock_time)),
+        ("4_lift", lambda: path.move_to(pose(z_lifted), slow, acc).dwell(s.dwell)),
+        ("5_displace", lambda: path.move_to(pose(z_lifted, True), duration=s.displace_time).dwell(s.dwell)),
+        ("6_insert", lambda: path.move_to(pose(z_grasp, True), slow, acc).dwell(ins.hold)),
+        ("7_lock", lambda: path.dwell(s.lock_time)),
+        ("8_release", lambda: path.dwell(s.release_time)),
+        ("9_return", lambda: path.move_to(pose(z_start), s.return_speed, acc).dwell(s.dwell)),
+    ]
     out = []
     for name, leg in legs:
         t0 = path.time
@@ -214,8 +215,9 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     def fixtures(plant, arm_instance, tcp_frame):
         tool = AddTool(plant, ins.toolholder, plant.AddModelInstance("tool"))  # a free body of its own
         AddToolholder(plant, ins.toolholder, RigidTransform(list(ins.holder_position)))
-        grasp = plant.AddWeldConstraint(tcp_frame.body(), tcp_frame.GetFixedPoseInBodyFrame() @ X_TcpTool,
-                                        tool, RigidTransform())  # fmt: skip
+        grasp = plant.AddWeldConstraint(
+            tcp_frame.body(), tcp_frame.GetFixedPoseInBodyFrame() @ X_TcpTool, tool, RigidTransform()
+        )
         return {"tool": tool, "grasp": grasp}
 
     station = MakeStation(st_cfg, before_finalize=fixtures)
@@ -228,12 +230,20 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     b.Connect(sd.GetOutputPort("body_poses"), truth.GetInputPort("body_poses"))
     # The EE wrench: the holder's on the tool while it is held.
     ee = b.AddNamedSystem("grasp_switch", ParameterSwitch(6))
-    b.Connect(b.AddNamedSystem("no_wrench", ConstantVectorSource(np.zeros(6))).get_output_port(),
-              ee.GetInputPort("off"))  # fmt: skip
+    b.Connect(
+        b.AddNamedSystem("no_wrench", ConstantVectorSource(np.zeros(6))).get_output_port(), ee.GetInputPort("off")
+    )
     b.Connect(truth.get_output_port(), ee.GetInputPort("on"))
     # The wrench source (``none``: the unused ideal EE sensor); a base sensor's compensation follows the grasp.
-    estimate = AddBaseSensorWrenchEstimate(b, sd, station, tool_model, ins.wrench_estimate_config(),
-                                           free_model=free_model, true_ee_wrench=ee.get_output_port())  # fmt: skip
+    estimate = AddBaseSensorWrenchEstimate(
+        b,
+        sd,
+        station,
+        tool_model,
+        ins.wrench_estimate_config(),
+        free_model=free_model,
+        true_ee_wrench=ee.get_output_port(),
+    )
     measured, payload = estimate.wrench, estimate.payload_switch
     ff = b.AddNamedSystem("feedforward_switch", ParameterSwitch(6))
     for port, model in (("off", free_model), ("on", tool_model)):
@@ -243,17 +253,29 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
     split = b.AddNamedSystem("reference_split", Demultiplexer([3, 3]))
     b.Connect(ref.get_output_port(), split.get_input_port())
     G = station.gear_ratios()
-    loop = AddAdmittanceInnerLoop(b, sd, station, tool_model, ins.inner_loop_config(), measured,
-                                  split.get_output_port(0), ff.get_output_port(), R_WTCP, q_start,
-                                  rotation_reference=split.get_output_port(1),
-                                  wrench_valid=estimate.valid if ins.sensor != "none" else None)  # fmt: skip
+    loop = AddAdmittanceInnerLoop(
+        b,
+        sd,
+        station,
+        tool_model,
+        ins.inner_loop_config(),
+        measured,
+        split.get_output_port(0),
+        ff.get_output_port(),
+        R_WTCP,
+        q_start,
+        rotation_reference=split.get_output_port(1),
+        wrench_valid=estimate.valid if ins.sensor != "none" else None,
+    )
     law, pd = loop.law, loop.joint_loop
     p = LogPeriod(ins.log_period, h)
-    logs = {"ee_wrench": LogVectorOutput(ee.get_output_port(), b, p),
-            "measured_wrench": LogVectorOutput(measured, b, p),
-            "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
-            "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
-            "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h)}  # fmt: skip
+    logs = {
+        "ee_wrench": LogVectorOutput(ee.get_output_port(), b, p),
+        "measured_wrench": LogVectorOutput(measured, b, p),
+        "pose_offset": LogVectorOutput(law.GetOutputPort("pose_offset"), b, p),
+        "saturated": LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h),
+        "sensor_fault": LogVectorOutput(law.GetOutputPort("sensor_fault"), b, h),
+    }
     if "reconstruction" in estimate.systems:  # every tick: a fault between samples must not go unseen
         logs["channel_fault"] = LogVectorOutput(estimate.systems["reconstruction"].GetOutputPort("channel_fault"), b, h)
     if loop.encoder_monitor is not None:
@@ -262,10 +284,21 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
         MeshcatVisualizer.AddToBuilder(b, sd.GetOutputPort("query_object"), meshcat)
     diagram = b.Build()
     switches = [x for x in (ee, ff, payload) if x is not None]
-    return diagram, {"station": station, "law": law, "pd": pd, "loop": loop, "switches": switches,
-                     "grasp": station.extras["grasp"], "tool": tool, "logs": logs, "schedule": schedule,
-                     "q_start": q_start, "taught": taught,
-                     "gravity": free_model.inverse_dynamics(q_start)[1], "G": G}  # fmt: skip
+    return diagram, {
+        "station": station,
+        "law": law,
+        "pd": pd,
+        "loop": loop,
+        "switches": switches,
+        "grasp": station.extras["grasp"],
+        "tool": tool,
+        "logs": logs,
+        "schedule": schedule,
+        "q_start": q_start,
+        "taught": taught,
+        "gravity": free_model.inverse_dynamics(q_start)[1],
+        "G": G,
+    }
 
 
 def CacheDir() -> Path:
@@ -296,8 +329,9 @@ def _seat_tool(ctx, s: ToolChangeScenario, hd) -> None:
     ins, h = s.insertion, s.insertion.toolholder
     x_h, y_h, top = ins.holder_position
     pc = hd["station"].plant.GetMyMutableContextFromRoot(ctx)
-    hd["station"].plant.SetFreeBodyPose(pc, hd["tool"], RigidTransform([x_h, y_h, top - h.bore_depth +
-                                                                         h.tool_length / 2 + 1e-6]))  # fmt: skip
+    hd["station"].plant.SetFreeBodyPose(
+        pc, hd["tool"], RigidTransform([x_h, y_h, top - h.bore_depth + h.tool_length / 2 + 1e-6])
+    )
 
 
 def _tool_bottom_above_seat(ctx, s: ToolChangeScenario, hd) -> float:
@@ -310,11 +344,14 @@ def _tool_bottom_above_seat(ctx, s: ToolChangeScenario, hd) -> float:
 def _score(Ff, S, h) -> dict:
     """Peaks of the filtered EE wrench ``Ff`` (6 x samples, every ``h`` [s]) and the saturation flags ``S``."""
     f, m, lat = (np.linalg.norm(Ff[3:], axis=0), np.linalg.norm(Ff[:3], axis=0), np.linalg.norm(Ff[3:5], axis=0))
-    return {"max_force_N": float(f.max(initial=0.0)), "max_moment_Nm": float(m.max(initial=0.0)),
-            "max_lateral_force_N": float(lat.max(initial=0.0)),
-            "time_lateral_above_25N_s": float(np.sum(lat > LATERAL_WATCH_N) * h),
-            "final_lateral_force_N": float(lat[-1]) if lat.size else 0.0,
-            "saturated": bool(np.any(S > 0.5))}  # fmt: skip
+    return {
+        "max_force_N": float(f.max(initial=0.0)),
+        "max_moment_Nm": float(m.max(initial=0.0)),
+        "max_lateral_force_N": float(lat.max(initial=0.0)),
+        "time_lateral_above_25N_s": float(np.sum(lat > LATERAL_WATCH_N) * h),
+        "final_lateral_force_N": float(lat[-1]) if lat.size else 0.0,
+        "saturated": bool(np.any(S > 0.5)),
+    }
 
 
 def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) -> dict:
@@ -346,8 +383,10 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
                 raise ValueError("its state does not fit this diagram")
             t_saved, done = float(saved["time"]), json.loads(str(saved["subtasks"]))
         except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile) as e:
-            raise ConfigError(f"{cache}: a corrupt or foreign tool-change cache ({type(e).__name__}: {e}); delete it "
-                              "(the next run rebuilds it)") from None  # fmt: skip
+            raise ConfigError(
+                f"{cache}: a corrupt or foreign tool-change cache ({type(e).__name__}: {e}); delete it "
+                "(the next run rebuilds it)"
+            ) from None
         ctx.SetTime(t_saved)
         for i, xi in enumerate(x):
             ctx.SetDiscreteState(i, xi)
@@ -374,46 +413,71 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
         hd["law"].SetAxes(law_ctx, ins.axes() if sub.name in FORCE_CONTROLLED else np.zeros(6))
         wall = time.perf_counter()
         AdvanceChecked(sim, monitor, sub.t_end)
-        subtasks[sub.name] = {"t_start_s": float(sub.t_start), "t_end_s": float(sub.t_end),
-                              "wall_s": time.perf_counter() - wall,
-                              "tool_bottom_above_seat_m": _tool_bottom_above_seat(ctx, s, hd)}  # at its end
+        subtasks[sub.name] = {
+            "t_start_s": float(sub.t_start),
+            "t_end_s": float(sub.t_end),
+            "wall_s": time.perf_counter() - wall,
+            "tool_bottom_above_seat_m": _tool_bottom_above_seat(ctx, s, hd),
+        }  # at its end
         if sub.name == "6_insert":
             seated_after_insert = _tool_bottom_above_seat(ctx, s, hd)
         if sub.name == "4_lift" and s.cache and not restored and s.stop_after >= 5:
             _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle, LogPeriod(ins.log_period, h))
             cache.parent.mkdir(parents=True, exist_ok=True)
             tmp = cache.with_suffix(".tmp.npz")
-            np.savez(tmp, time=ctx.get_time(), subtasks=json.dumps(subtasks),
-                     **{f"x{i}": ctx.get_discrete_state(i).value() for i in range(ctx.num_discrete_state_groups())})
+            np.savez(
+                tmp,
+                time=ctx.get_time(),
+                subtasks=json.dumps(subtasks),
+                **{f"x{i}": ctx.get_discrete_state(i).value() for i in range(ctx.num_discrete_state_groups())},
+            )
             tmp.replace(cache)  # atomic: parallel workers may race to write it
     _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle, LogPeriod(ins.log_period, h))
     height = _tool_bottom_above_seat(ctx, s, hd) if seated_after_insert is None else seated_after_insert
     seated = s.stop_after >= 6 and height < ins.seat_tolerance
     peaks = {k: max(v[k] for v in subtasks.values()) for k in ("max_force_N", "max_moment_Nm", "max_lateral_force_N")}
     sat = any(v["saturated"] for v in subtasks.values())
-    faults = {k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data())
-              for k, lg in hd["logs"].items() if k in ("sensor_fault", "channel_fault", "encoder_fault")}
+    faults = {
+        k: (lg.FindLog(ctx).sample_times(), lg.FindLog(ctx).data())
+        for k, lg in hd["logs"].items()
+        if k in ("sensor_fault", "channel_fault", "encoder_fault")
+    }
     fault = {**SensorFaultReport(faults), **EncoderFaultReport(faults)}
     metrics = {
-        "sensor": ins.sensor, "dx_m": s.dx, "dy_m": s.dy, "dtheta_rad": s.dtheta, "stop_after": s.stop_after,
-        "restored_subtasks_1_to_4": restored, "seated": bool(seated), "tool_bottom_above_seat_m": height, **peaks,
+        "sensor": ins.sensor,
+        "dx_m": s.dx,
+        "dy_m": s.dy,
+        "dtheta_rad": s.dtheta,
+        "stop_after": s.stop_after,
+        "restored_subtasks_1_to_4": restored,
+        "seated": bool(seated),
+        "tool_bottom_above_seat_m": height,
+        **peaks,
         "time_lateral_above_25N_s": float(sum(v["time_lateral_above_25N_s"] for v in subtasks.values())),
         "final_lateral_force_N": list(subtasks.values())[-1]["final_lateral_force_N"] if subtasks else 0.0,
-        "saturated": sat, "filter_ms": ins.filter_ms,
-        "success": bool(seated and peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM
-                        and not sat and not fault["sensor_fault"] and not fault["encoder_fault"]),
+        "saturated": sat,
+        "filter_ms": ins.filter_ms,
+        "success": bool(
+            seated
+            and peaks["max_force_N"] < FORCE_LIMIT_N
+            and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM
+            and not sat
+            and not fault["sensor_fault"]
+            and not fault["encoder_fault"]
+        ),
         "within_force_limit": bool(peaks["max_force_N"] < FORCE_LIMIT_N and peaks["max_moment_Nm"] < MOMENT_LIMIT_NM),
         **fault,
         "subtasks": subtasks,
-    }  # fmt: skip
+    }
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
     if with_logs:
         lg = hd["logs"]["ee_wrench"].FindLog(ctx)
-        metrics["logs"] = {"t": lg.sample_times().tolist(),
-                           "contact_wrench_filtered": LowPass(lg.data(), LogPeriod(ins.log_period, h),
-                                                              ins.filter_ms * 1e-3).tolist()}  # fmt: skip
+        metrics["logs"] = {
+            "t": lg.sample_times().tolist(),
+            "contact_wrench_filtered": LowPass(lg.data(), LogPeriod(ins.log_period, h), ins.filter_ms * 1e-3).tolist(),
+        }
     return metrics
 
 
@@ -440,8 +504,11 @@ def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: flo
 def _run(config: ToolChangeScenario) -> dict:
     m = RunToolChange(config)
     insert = m["subtasks"].get("6_insert", {})
-    return {**{k: float(m[k]) for k in INSERTION_METRICS}, "restored": float(m["restored_subtasks_1_to_4"]),
-            "insert_wall_s": insert.get("wall_s", float("nan"))}  # fmt: skip
+    return {
+        **{k: float(m[k]) for k in INSERTION_METRICS},
+        "restored": float(m["restored_subtasks_1_to_4"]),
+        "insert_wall_s": insert.get("wall_s", float("nan")),
+    }
 
 
 def _report(config: ToolChangeScenario, out) -> dict:
@@ -452,10 +519,14 @@ def _report(config: ToolChangeScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="tool_change", description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
-                                    "from the cached state after the lift)",
-    config_type=ToolChangeScenario, run=_run, operating_point=None, units={},
+    name="tool_change",
+    description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
+    "from the cached state after the lift)",
+    config_type=ToolChangeScenario,
+    run=_run,
+    operating_point=None,
+    units={},
     metrics=(*INSERTION_METRICS, "restored", "insert_wall_s"),
     seed_fields=(),  # the noise seeds are part of the cached state's key: one realization per configuration
     report=_report,
-)  # fmt: skip
+)

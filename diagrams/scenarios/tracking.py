@@ -149,8 +149,16 @@ class TrackingScenario(loop.LoopConfig):
         loop.ValidateLoop(self, TASKS, CONTROLLERS)
         if self.controller == "open" and self.task != "torque":
             raise ConfigError("controller: 'open' (no feedback) is for the torque task only")
-        for name in ("duration", "amplitude_deg", "period_s", "circle_radius", "torque_period", "bandwidth_hz",
-                     "damping_ratio", "velocity_cutoff_hz"):  # fmt: skip
+        for name in (
+            "duration",
+            "amplitude_deg",
+            "period_s",
+            "circle_radius",
+            "torque_period",
+            "bandwidth_hz",
+            "damping_ratio",
+            "velocity_cutoff_hz",
+        ):
             check_scalar(name, getattr(self, name), positive=True)
         for name in ("payload_mass", "torque_amplitude", "model_mass_error", "model_com_error"):
             check_scalar(name, getattr(self, name), nonnegative=True)
@@ -159,8 +167,10 @@ class TrackingScenario(loop.LoopConfig):
                 check_scalar(name, getattr(self, name), nonnegative=True)
         check_choice("payload_joint", self.payload_joint, (2, 3))
         if IsHydraulic(self.station.arm):
-            raise ConfigError(f"station.arm: {self.station.arm!r} has hydraulic drives; its tracking is "
-                              "diagrams/scenarios/titan2_tracking.py (basesense track --arm titan2)")
+            raise ConfigError(
+                f"station.arm: {self.station.arm!r} has hydraulic drives; its tracking is "
+                "diagrams/scenarios/titan2_tracking.py (basesense track --arm titan2)"
+            )
 
     def moved_joints(self) -> list[int]:
         """Indices (0-based) of the joints the task moves."""
@@ -174,8 +184,13 @@ class TrackingScenario(loop.LoopConfig):
 def ControllerModel(scenario: TrackingScenario) -> ArmModel:
     """The controller's arm model (its own errors; the payload declared in the payload task)."""
     payload = scenario.payload_mass if scenario.task == "payload" else 0.0
-    return ArmModel(scenario.station.arm, scenario.model_mass_error, scenario.model_com_error, scenario.model_seed,
-                    tool_mass=payload)  # fmt: skip
+    return ArmModel(
+        scenario.station.arm,
+        scenario.model_mass_error,
+        scenario.model_com_error,
+        scenario.model_seed,
+        tool_mass=payload,
+    )
 
 
 def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -265,8 +280,7 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     if ki is None:
         ki = _integral_gains(scenario, kp, kd, J)
     ki = np.asarray(ki, float)
-    encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h,
-                                                           scenario.velocity_cutoff_hz))  # fmt: skip
+    encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h, scenario.velocity_cutoff_hz))
     b.Connect(sd.GetOutputPort("joint_state"), encoder.get_input_port())
     src = b.AddNamedSystem("reference", TrajectorySource(_reference(scenario), output_derivative_order=1))
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
@@ -275,7 +289,7 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
         # From +A at t = 0: the link's velocity then swings about zero (reversing every half period)
         # instead of drifting one way.
         t = np.arange(0.0, scenario.duration + scenario.torque_period / 2, scenario.torque_period / 2)
-        levels = scenario.torque_amplitude * np.array([1, -1] * (t.size // 2 + 1))[:t.size]
+        levels = scenario.torque_amplitude * np.array([1, -1] * (t.size // 2 + 1))[: t.size]
         tau = np.zeros((6, t.size))
         tau[0] = levels
         tau_src = b.AddNamedSystem("desired_torque", TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, tau)))
@@ -285,19 +299,31 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
         feedforward = total.get_output_port()
     bsc_loop, static_wrench, rest_state = None, None, None
     if scenario.controller in ("pd", "pid"):
-        ctrl = b.AddNamedSystem("joint_controller", JointPdController(
-            kp, kd, G, h, ki=ki if scenario.controller == "pid" else None, integral_limit=effort))  # fmt: skip
+        ctrl = b.AddNamedSystem(
+            "joint_controller",
+            JointPdController(kp, kd, G, h, ki=ki if scenario.controller == "pid" else None, integral_limit=effort),
+        )
         command = ctrl.get_output_port()
     else:
         ctrl = b.AddNamedSystem("outer_pd", JointPdController(kp, kd, np.ones(6), 0.0))
         passes = np.ones(6)  # the joints the task does not move: τ_d passes (PD + g)
         passes[scenario.moved_joints()] = float(scenario.bsc_feedforward or scenario.controller == "open")
-        bsc_loop = b.AddNamedSystem("bsc_torque_loop", BSCTorqueLoop(
-            ki if scenario.controller == "bsc" else np.zeros(6), G, h, passes, torque_limit=effort))  # fmt: skip
+        bsc_loop = b.AddNamedSystem(
+            "bsc_torque_loop",
+            BSCTorqueLoop(ki if scenario.controller == "bsc" else np.zeros(6), G, h, passes, torque_limit=effort),
+        )
         rest_state, static_wrench = loop.SettledRest(scenario, gravity)
-        estimator, static_wrench = loop.AddBscEstimate(b, sd, station, model, scenario, encoder=encoder,
-                                                  static_wrench=static_wrench, static_torques=gravity,
-                                                  pose_correction=scenario.bsc_pose_correction)  # fmt: skip
+        estimator, static_wrench = loop.AddBscEstimate(
+            b,
+            sd,
+            station,
+            model,
+            scenario,
+            encoder=encoder,
+            static_wrench=static_wrench,
+            static_torques=gravity,
+            pose_correction=scenario.bsc_pose_correction,
+        )
         b.Connect(ctrl.get_output_port(), bsc_loop.GetInputPort("desired_torque"))
         b.Connect(estimator.get_output_port(), bsc_loop.GetInputPort("estimated_torque"))
         command = bsc_loop.GetOutputPort("motor_torque_command")
@@ -316,8 +342,9 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     diagram.set_name(f"tracking_{scenario.task}_{scenario.controller}")
     if rest_state is None:
         rest_state, _ = loop.SettledRest(scenario, gravity)
-    return diagram, TrackingHandles(station, encoder, ctrl, bsc_loop, gravity, kp, kd, ki, static_wrench, rest_state,
-                                    logs)  # fmt: skip
+    return diagram, TrackingHandles(
+        station, encoder, ctrl, bsc_loop, gravity, kp, kd, ki, static_wrench, rest_state, logs
+    )
 
 
 def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, context) -> None:
@@ -391,9 +418,23 @@ _LIMITS: dict = {}
 def _loop_key(scenario: TrackingScenario) -> str:
     """What the linear loop at rest depends on (not the reference, noise, quantization or gains)."""
     s = asdict(scenario)
-    for k in ("controller", "reference", "duration", "pid_ki_factor", "bsc_ki", "encoder_resolution", "sensor_noise",
-              "noise_seed", "kick", "divergence_limit", "amplitude_deg", "period_s", "circle_radius",
-              "torque_amplitude", "torque_period"):  # fmt: skip
+    for k in (
+        "controller",
+        "reference",
+        "duration",
+        "pid_ki_factor",
+        "bsc_ki",
+        "encoder_resolution",
+        "sensor_noise",
+        "noise_seed",
+        "kick",
+        "divergence_limit",
+        "amplitude_deg",
+        "period_s",
+        "circle_radius",
+        "torque_amplitude",
+        "torque_period",
+    ):
         s.pop(k)
     s["station"].pop("friction_scale")
     s["moved"] = scenario.moved_joints()
@@ -423,6 +464,7 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
         limits = np.zeros(6)
         at_rest = LoopAtRest(s, controller)
         for j in s.moved_joints():
+
             def radius(x, j=j):
                 ki = np.zeros(6)
                 ki[j] = x * unit[j]
@@ -529,21 +571,25 @@ def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -
         _initialize(diagram, handles, scenario, context)
         SetTrackingGains(handles, context)
 
-    logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.duration, 1e6)  # fmt: skip
+    logs = loop.SimulateLoop(diagram, handles, scenario, initialize, scenario.duration, 1e6)
     if scenario.task == "torque" and scenario.reference == "task":
         run = np.max(np.abs(logs["joint_state"][1][0] - scenario.station.q0[0]))
         if run > 1.0:
-            raise DivergenceError(f"torque task: joint 1 ran {run:.2f} rad from q0 (the desired torque moves the free "
-                                  "link; shorten duration)")  # fmt: skip
+            raise DivergenceError(
+                f"torque task: joint 1 ran {run:.2f} rad from q0 (the desired torque moves the free "
+                "link; shorten duration)"
+            )
     else:
         loop.CheckLoopRun(scenario, logs)
     return logs, handles
 
 
 #: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg].
-PAPER_TRIANGLE = {"pd": {"rms_error_deg": 0.059, "max_error_deg": 0.12},
-                  "pid": {"rms_error_deg": 0.020, "max_error_deg": 0.056},
-                  "bsc": {"rms_error_deg": 0.0042, "max_error_deg": 0.012}}  # fmt: skip
+PAPER_TRIANGLE = {
+    "pd": {"rms_error_deg": 0.059, "max_error_deg": 0.12},
+    "pid": {"rms_error_deg": 0.020, "max_error_deg": 0.056},
+    "bsc": {"rms_error_deg": 0.0042, "max_error_deg": 0.012},
+}
 
 
 def _reversals(scenario: TrackingScenario) -> np.ndarray:
@@ -562,7 +608,7 @@ def RecoveryTime(t: np.ndarray, error: np.ndarray, t_reversal: float, t_next: fl
     out = np.nonzero(ew > band)[0]
     if out.size == 0:
         return 0.0
-    back = np.nonzero(ew[out[0]:] <= band)[0]
+    back = np.nonzero(ew[out[0] :] <= band)[0]
     return float(tw[out[0] + back[0]] - t_reversal) if back.size else float(t_next - t_reversal)
 
 
@@ -592,29 +638,42 @@ def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
     t, x = logs["joint_state"]
     h = scenario.control_period
     metrics = {
-        "task": scenario.task, "controller": scenario.controller, "reference": scenario.reference,
-        "control_period_s": h, "plant_time_step_s": h / scenario.plant_substeps, "duration_s": scenario.duration,
-        "friction_scale": scenario.station.friction_scale, "kp": handles.kp.tolist(), "kd": handles.kd.tolist(),
-        "ki": handles.ki.tolist(), "ki_units": "N·m/(rad·s) (pid), 1/s (bsc)",
-        "saturation": _saturation(logs), "joints": {},
-    }  # fmt: skip
+        "task": scenario.task,
+        "controller": scenario.controller,
+        "reference": scenario.reference,
+        "control_period_s": h,
+        "plant_time_step_s": h / scenario.plant_substeps,
+        "duration_s": scenario.duration,
+        "friction_scale": scenario.station.friction_scale,
+        "kp": handles.kp.tolist(),
+        "kd": handles.kd.tolist(),
+        "ki": handles.ki.tolist(),
+        "ki_units": "N·m/(rad·s) (pid), 1/s (bsc)",
+        "saturation": _saturation(logs),
+        "joints": {},
+    }
     if scenario.task == "torque":
         t_tau, tau = logs["true_joint_torque"]
         _, desired = logs["desired_torque"] if "desired_torque" in logs else logs["feedforward"]
         e = tau[0] - desired[0]
         _, motor = logs["measured_motor_torque"]
         G = handles.station.plant.GetJointActuatorByName("joint_1_motor").default_gear_ratio()
-        metrics["torque"] = {"rms_error_Nm": float(np.sqrt(np.mean(e**2))), "max_error_Nm": float(np.max(np.abs(e))),
-                             "gear_ratio": float(G),
-                             "peak_motor_torque_joint_side_Nm": float(np.max(np.abs(G * motor[0]))),
-                             "desired_amplitude_Nm": scenario.torque_amplitude,
-                             "recovery_band_Nm": 0.1 * scenario.torque_amplitude,
-                             "recovery_times_s": [RecoveryTime(t_tau, e, a, a + scenario.torque_period / 2,
-                                                               0.1 * scenario.torque_amplitude)
-                                                  for a in np.arange(scenario.torque_period / 2, scenario.duration,
-                                                                     scenario.torque_period / 2)],
-                             "joint1_breakaway_Nm": [float(handles.station.friction.breakaway_pos[0]),
-                                                     float(handles.station.friction.breakaway_neg[0])]}  # fmt: skip
+        metrics["torque"] = {
+            "rms_error_Nm": float(np.sqrt(np.mean(e**2))),
+            "max_error_Nm": float(np.max(np.abs(e))),
+            "gear_ratio": float(G),
+            "peak_motor_torque_joint_side_Nm": float(np.max(np.abs(G * motor[0]))),
+            "desired_amplitude_Nm": scenario.torque_amplitude,
+            "recovery_band_Nm": 0.1 * scenario.torque_amplitude,
+            "recovery_times_s": [
+                RecoveryTime(t_tau, e, a, a + scenario.torque_period / 2, 0.1 * scenario.torque_amplitude)
+                for a in np.arange(scenario.torque_period / 2, scenario.duration, scenario.torque_period / 2)
+            ],
+            "joint1_breakaway_Nm": [
+                float(handles.station.friction.breakaway_pos[0]),
+                float(handles.station.friction.breakaway_neg[0]),
+            ],
+        }
     else:
         _, ref = logs["reference"]
         for j in scenario.moved_joints():
@@ -624,9 +683,12 @@ def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
             rev = _reversals(scenario) if scenario.task != "circle" else _joint_reversals(t, ref[6 + j])
             edges = list(rev) + [scenario.duration]
             recovery = [RecoveryTime(t, e, a, b, band) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-            metrics["joints"][str(j + 1)] = {**joint, "ise_deg2_s": float(np.sum(e**2) * h),
-                                             "recovery_band_deg": float(band),
-                                             "recovery_times_s": recovery}  # fmt: skip
+            metrics["joints"][str(j + 1)] = {
+                **joint,
+                "ise_deg2_s": float(np.sum(e**2) * h),
+                "recovery_band_deg": float(band),
+                "recovery_times_s": recovery,
+            }
         if scenario.task == "circle":
             metrics["circle"] = _circle_metrics(scenario, t, x)
     if with_logs:
@@ -645,9 +707,13 @@ def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) ->
     p, err = loop.TcpError(ArmModel(scenario.station.arm), x, desired)
     err = err * 1e6
     c = desired[0] - np.array([-scenario.circle_radius, 0.0, 0.0])  # centre
-    return {"max_error_um": float(np.max(err)), "rms_error_um": float(np.sqrt(np.mean(err**2))),
-            "radius_um": scenario.circle_radius * 1e6, "xy_actual_um": ((p[:, :2] - c[:2]) * 1e6).tolist(),
-            "xy_desired_um": ((desired[:, :2] - c[:2]) * 1e6).tolist()}  # fmt: skip
+    return {
+        "max_error_um": float(np.max(err)),
+        "rms_error_um": float(np.sqrt(np.mean(err**2))),
+        "radius_um": scenario.circle_radius * 1e6,
+        "xy_actual_um": ((p[:, :2] - c[:2]) * 1e6).tolist(),
+        "xy_desired_um": ((desired[:, :2] - c[:2]) * 1e6).tolist(),
+    }
 
 
 def ControllersFor(task: str) -> tuple[str, ...]:
@@ -720,7 +786,13 @@ def _report(config: TrackingScenario, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="tracking", description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
-    config_type=TrackingScenario, run=_run, operating_point=_operating_point, units=PORT_UNITS,
-    metrics=("rms_error_deg", "max_error_deg", "saturated_any"), seed_fields=("noise_seed",), report=_report,
-)  # fmt: skip
+    name="tracking",
+    description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
+    config_type=TrackingScenario,
+    run=_run,
+    operating_point=_operating_point,
+    units=PORT_UNITS,
+    metrics=("rms_error_deg", "max_error_deg", "saturated_any"),
+    seed_fields=("noise_seed",),
+    report=_report,
+)

@@ -84,8 +84,10 @@ def ValidateLoop(config, tasks: tuple, controllers: tuple) -> None:
     with field_prefix("station."):
         config.station.validate()
     if not ReadsFullWrench(config.station.mount):
-        raise ConfigError(f"station.mount: BSC reads the full base wrench; the {config.station.mount_name()} "
-                          f"sensor reads a reduced one ({', '.join(FullWrenchMounts())} do)")  # fmt: skip
+        raise ConfigError(
+            f"station.mount: BSC reads the full base wrench; the {config.station.mount_name()} "
+            f"sensor reads a reduced one ({', '.join(FullWrenchMounts())} do)"
+        )
     check_choice("task", config.task, tasks)
     check_choice("reference", config.reference, ("task", "hold"))
     check_choice("controller", config.controller, controllers)
@@ -119,7 +121,7 @@ def TriangleReference(q0, *, joint: int, amplitude: float, period: float, durati
     rising from q0 at t = 0, over ``duration`` [s]."""
     q0 = np.asarray(q0, float)
     corners = np.arange(0.0, duration + period / 4, period / 4)
-    offset = amplitude * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[:corners.size]
+    offset = amplitude * np.array([0, 1, 0, -1] * (corners.size // 4 + 1))[: corners.size]
     Q = np.repeat(q0[:, None], corners.size, axis=1)
     Q[joint] += offset
     return PiecewisePolynomial.FirstOrderHold(corners, Q)
@@ -199,8 +201,18 @@ def SettledRest(scenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
     return state, w_static
 
 
-def AddBscEstimate(builder, station_system, station, model, scenario, *, encoder, static_wrench: np.ndarray,
-                   static_torques: np.ndarray, pose_correction: bool = False):  # fmt: skip
+def AddBscEstimate(
+    builder,
+    station_system,
+    station,
+    model,
+    scenario,
+    *,
+    encoder,
+    static_wrench: np.ndarray,
+    static_torques: np.ndarray,
+    pose_correction: bool = False,
+):
     """Adds the joint-torque estimate of the BSC loops: the base sensor's reading (a sensor with its own chain,
     such as the force plate, adds it; the six-axis sensor is its sensing elements' load plus
     ``SixAxisSensorNoise``) through ``BaseSensorJointTorqueEstimator`` (simplified eq. 23 about the rest
@@ -214,9 +226,17 @@ def AddBscEstimate(builder, station_system, station, model, scenario, *, encoder
         reading = noise.get_output_port()
     else:
         reading, static_wrench = own
-    estimator = b.AddNamedSystem("bsc_estimator", BaseSensorJointTorqueEstimator(
-        model, "static_offset", static_q=scenario.station.q0, static_base_wrench=static_wrench,
-        static_torques=static_torques, pose_correction=pose_correction))  # fmt: skip
+    estimator = b.AddNamedSystem(
+        "bsc_estimator",
+        BaseSensorJointTorqueEstimator(
+            model,
+            "static_offset",
+            static_q=scenario.station.q0,
+            static_base_wrench=static_wrench,
+            static_torques=static_torques,
+            pose_correction=pose_correction,
+        ),
+    )
     b.Connect(reading, estimator.GetInputPort("base_wrench"))
     b.Connect(encoder.get_output_port(), estimator.GetInputPort("joint_state"))
     return estimator, static_wrench
@@ -308,11 +328,13 @@ def CheckKickDiesOut(x: np.ndarray, q0, moved: list[int]) -> None:
     """
     dev = np.max(np.abs(x[moved] - np.asarray(q0)[moved, None]), axis=0)
     n = dev.size
-    early, late = np.max(dev[n // 10:(4 * n) // 10]), np.max(dev[(7 * n) // 10:])
+    early, late = np.max(dev[n // 10 : (4 * n) // 10]), np.max(dev[(7 * n) // 10 :])
     if late > early:
         joints = [j + 1 for j in moved]
-        raise DivergenceError(f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
-                              f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)")  # fmt: skip
+        raise DivergenceError(
+            f"simulation diverged: the motion of joint(s) {joints} after the kick grows "
+            f"({late / early:.3g}x from [0.1, 0.4] to [0.7, 1] of the run)"
+        )
 
 
 def CheckTrackingError(t: np.ndarray, x: np.ndarray, ref: np.ndarray, moved: list[int], limit: float) -> None:
@@ -326,8 +348,9 @@ def CheckTrackingError(t: np.ndarray, x: np.ndarray, ref: np.ndarray, moved: lis
     if bad.size:
         k = int(bad[0])
         joint = moved[int(np.argmax(err[:, k]))] + 1
-        raise DivergenceError(f"simulation diverged: tracking error of joint {joint} exceeds "
-                              f"{limit:g} rad at t = {t[k]:.4f} s")  # fmt: skip
+        raise DivergenceError(
+            f"simulation diverged: tracking error of joint {joint} exceeds {limit:g} rad at t = {t[k]:.4f} s"
+        )
 
 
 def FirstFlag(t: np.ndarray, flags: np.ndarray) -> dict:
@@ -344,9 +367,13 @@ def JointErrors(logs: dict, j: int, count_deg: float) -> tuple[np.ndarray, dict]
     _, xm = logs["measured_joint_state"]
     e = np.degrees(ref[j] - x[j])
     em = np.degrees(ref[j] - xm[j])
-    return e, {"rms_error_deg": float(np.sqrt(np.mean(e**2))), "max_error_deg": float(np.max(np.abs(e))),
-               "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
-               "encoder_max_error_deg": float(np.max(np.abs(em))), "encoder_count_deg": float(count_deg)}  # fmt: skip
+    return e, {
+        "rms_error_deg": float(np.sqrt(np.mean(e**2))),
+        "max_error_deg": float(np.max(np.abs(e))),
+        "encoder_rms_error_deg": float(np.sqrt(np.mean(em**2))),
+        "encoder_max_error_deg": float(np.max(np.abs(em))),
+        "encoder_count_deg": float(count_deg),
+    }
 
 
 def SeriesAsLists(logs: dict) -> dict:

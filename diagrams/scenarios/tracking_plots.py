@@ -11,7 +11,6 @@ Example:
     >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
 """
 
-
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
@@ -70,9 +69,14 @@ def _plot_plane(runs: dict, path, *, series: str, unit: str, digits: int, axes: 
             d = np.asarray(c[f"{series}_desired_{unit}"])
             ax.plot(d[:, 0], d[:, 1], "k--", lw=1.0, label="desired")
         shown = unit.replace("um", "µm")
-        ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(name), lw=0.8,
-                label=f"{name}: max {c[f'max_error_{unit}']:.{digits}f} {shown}, "
-                      f"RMS {c[f'rms_error_{unit}']:.{digits}f} {shown}")  # fmt: skip
+        ax.plot(
+            xy[:, 0],
+            xy[:, 1],
+            color=COLORS.get(name),
+            lw=0.8,
+            label=f"{name}: max {c[f'max_error_{unit}']:.{digits}f} {shown}, "
+            f"RMS {c[f'rms_error_{unit}']:.{digits}f} {shown}",
+        )
     ax.set_aspect("equal")
     ax.set_xlabel(axes[0])
     ax.set_ylabel(axes[1])
@@ -84,8 +88,15 @@ def _plot_plane(runs: dict, path, *, series: str, unit: str, digits: int, axes: 
 
 def PlotCircle(runs: dict, path=None) -> Figure:
     """TCP path in the horizontal plane [µm] about the circle's centre, per controller."""
-    return _plot_plane(runs, path, series="xy", unit="um", digits=0, axes=("x [µm]", "y [µm]"),
-                       title="350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)")  # fmt: skip
+    return _plot_plane(
+        runs,
+        path,
+        series="xy",
+        unit="um",
+        digits=0,
+        axes=("x [µm]", "y [µm]"),
+        title="350 µm circle with joints 1-3 (BSC 2000 Fig. 9 analogue)",
+    )
 
 
 def PlotTorqueTracking(runs: dict, path=None) -> Figure:
@@ -97,8 +108,13 @@ def PlotTorqueTracking(runs: dict, path=None) -> Figure:
         if k == 0:
             a1.plot(t, ff[0], "k--", lw=1.0, label="desired")
         stats = m["torque"]
-        a1.plot(t, tau[0], color=COLORS.get(name), lw=0.9,
-                label=f"{name}: transmitted (RMS error {stats['rms_error_Nm']:.2f} N·m)")  # fmt: skip
+        a1.plot(
+            t,
+            tau[0],
+            color=COLORS.get(name),
+            lw=0.9,
+            label=f"{name}: transmitted (RMS error {stats['rms_error_Nm']:.2f} N·m)",
+        )
         _, motor = _series(m, "measured_motor_torque")
         G = stats.get("gear_ratio", 1.0)
         a2.plot(t, G * motor[0], color=COLORS.get(name), lw=0.9, label=f"{name}: motor (joint side)")
@@ -116,5 +132,12 @@ def PlotTitan2Circle(runs: dict, path=None) -> Figure:
     """The Titan II's TCP in the plane of joints 2 and 3 [mm] about the circle's centre, per controller (the metrics
     of ``basesense.diagrams.scenarios.titan2_tracking.RunTitan2Tracking``; BSC 2000 Fig. 12 analogue)."""
     radius = next(iter(runs.values()))["circle"]["radius_mm"]
-    return _plot_plane(runs, path, series="plane", unit="mm", digits=2, axes=("along the reach [mm]", "up [mm]"),
-                       title=f"{radius:g} mm circle with joints 2-3 (BSC 2000 Fig. 12 analogue)")  # fmt: skip
+    return _plot_plane(
+        runs,
+        path,
+        series="plane",
+        unit="mm",
+        digits=2,
+        axes=("along the reach [mm]", "up [mm]"),
+        title=f"{radius:g} mm circle with joints 2-3 (BSC 2000 Fig. 12 analogue)",
+    )

@@ -120,8 +120,10 @@ def ReachSign(arm: str = "tx90l") -> float:
         q = np.array([0.0, q2, 0.0, 0.0, 0.0, 0.0])
         m, p = arm_com(spec, q, np.eye(4))
         h = 1e-6
-        dz = (arm_com(spec, q + [0, h, 0, 0, 0, 0], np.eye(4))[1][2]
-              - arm_com(spec, q - [0, h, 0, 0, 0, 0], np.eye(4))[1][2]) / (2 * h)  # fmt: skip
+        dz = (
+            arm_com(spec, q + [0, h, 0, 0, 0, 0], np.eye(4))[1][2]
+            - arm_com(spec, q - [0, h, 0, 0, 0, 0], np.eye(4))[1][2]
+        ) / (2 * h)
         return m * GRAVITY * p[0], m * GRAVITY * dz
 
     (T1, t1), (T2, t2) = reach_and_torque(0.2), reach_and_torque(0.9)
@@ -150,8 +152,14 @@ def PayloadLateralOffset(arm: str = "tx90l", p_TcpPayload=(0.0, 0.0, 0.05)) -> f
     return float(ys[0])
 
 
-def TiltHeights(poses: list, p_BoBs_B, top_mass: float = 0.0, p_BoTopcm_B=(0.0, 0.0, 0.0), arm: str = "tx90l",
-                p_TcpPayload=(0.0, 0.0, 0.05)) -> np.ndarray:  # fmt: skip
+def TiltHeights(
+    poses: list,
+    p_BoBs_B,
+    top_mass: float = 0.0,
+    p_BoTopcm_B=(0.0, 0.0, 0.0),
+    arm: str = "tx90l",
+    p_TcpPayload=(0.0, 0.0, 0.05),
+) -> np.ndarray:
     """(Z_lat, Z_reach) [kg·m] of the tilt-aware reference per pose (``basesense.systems.calibration``).
 
     From the arm spec (numpy forward kinematics, as ``ReachSign``): Z_lat = Σ m z over the links, the gripper,
@@ -194,8 +202,11 @@ def CalibrationPoses(config: CalibrationRunConfig) -> dict:
     each entry {"q": 6 angles [rad], "payload_mass": kg}."""
     q1s = [-90.0, 0.0, 90.0] if config.short else config.q1_deg
     q2s = [90.0 - 15.0 * k for k in range(7)] if config.short else config.q2_deg
-    grid = [{"q": [float(np.radians(a)), float(np.radians(b)), 0.0, 0.0, 0.0, 0.0], "payload_mass": 0.0}
-            for a in q1s for b in q2s]  # fmt: skip
+    grid = [
+        {"q": [float(np.radians(a)), float(np.radians(b)), 0.0, 0.0, 0.0, 0.0], "payload_mass": 0.0}
+        for a in q1s
+        for b in q2s
+    ]
     ext = []
     ext_q1 = [-90.0, 0.0, 90.0] if config.short else [-135.0, -45.0, 45.0, 135.0]
     for mp in config.payloads:
@@ -206,8 +217,9 @@ def CalibrationPoses(config: CalibrationRunConfig) -> dict:
     lo = np.radians([-150.0, -5.0, -60.0, -90.0, -60.0, -90.0])
     hi = np.radians([150.0, 75.0, 80.0, 90.0, 60.0, 90.0])
     n_val = min(config.validation_poses, 8) if config.short else config.validation_poses
-    val = [{"q": [float(v) for v in rng.uniform(lo, hi)], "payload_mass": float(rng.uniform(0, 5))}
-           for _ in range(n_val)]  # fmt: skip
+    val = [
+        {"q": [float(v) for v in rng.uniform(lo, hi)], "payload_mass": float(rng.uniform(0, 5))} for _ in range(n_val)
+    ]
     n_path = min(config.path_points, 6) if config.short else config.path_points
     # A quasi-static tool-change approach: the arm reaches out and down in front of it.
     path = []
@@ -243,15 +255,18 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
             for a in approaches:
                 cases.append({"q": e["q"], "payload_mass": e["payload_mass"], "approach": a})
                 keys.append((group, i))
-    spec = SweepSpec(scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)),
-                     seed=int(config.seed))  # fmt: skip
+    spec = SweepSpec(
+        scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)), seed=int(config.seed)
+    )
     try:  # a run into the same folder continues its measurements
         result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
     except ConfigError as e:
         if not str(e).startswith("--resume:"):
             raise
-        raise ConfigError(f"out: {out} holds the measurements of another calibration (sensor, seed or options "
-                          "differ); choose another folder or delete it") from None  # fmt: skip
+        raise ConfigError(
+            f"out: {out} holds the measurements of another calibration (sensor, seed or options "
+            "differ); choose another folder or delete it"
+        ) from None
     data: dict = {g: [dict() for _ in poses[g]] for g in poses}
     excluded = []
     for (group, i), row in zip(keys, result.rows, strict=True):
@@ -307,8 +322,12 @@ def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1,
     # Validation: reading noise plus parameter error.
     uv = sets["val"]["u"]
     Hv = _dh_du(cal, uv, theta1, sensor)
-    Jp = np.hstack([LoadCellRegressor(uv, theta1) if sensor == "load_cells" else PlateRegressor(uv),
-                    np.zeros((3 * len(uv), len(p) - n_sensor))])  # fmt: skip
+    Jp = np.hstack(
+        [
+            LoadCellRegressor(uv, theta1) if sensor == "load_cells" else PlateRegressor(uv),
+            np.zeros((3 * len(uv), len(p) - n_sensor)),
+        ]
+    )
     var = np.diag(sigma_u**2 * Hv @ Hv.T + Jp @ cov_p @ Jp.T).reshape(-1, 3)
     return np.sqrt(var.mean(axis=0))
 
@@ -319,7 +338,7 @@ def _free_basis(cal, n):
         return np.eye(n)
     C = PlateSaddleConstraints()[0][:, :n]
     _, s, vt = np.linalg.svd(C)
-    return vt[int(np.sum(s > 1e-12)):].T
+    return vt[int(np.sum(s > 1e-12)) :].T
 
 
 def _dh_du(cal, u, theta1, sensor) -> np.ndarray:
@@ -351,25 +370,39 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
     m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
     theta1 = LoadCellMountConfig().theta1() if config.sensor == "load_cells" else None
-    sets = {"grid": _arrays(data["grid"], config.sensor, gear2),
-            "extension": _arrays(data["extension"], config.sensor, gear2),
-            "val": _arrays(data["validation"], config.sensor, gear2),
-            "path": _arrays(data["path"], config.sensor, gear2)}  # fmt: skip
+    sets = {
+        "grid": _arrays(data["grid"], config.sensor, gear2),
+        "extension": _arrays(data["extension"], config.sensor, gear2),
+        "val": _arrays(data["validation"], config.sensor, gear2),
+        "path": _arrays(data["path"], config.sensor, gear2),
+    }
     use = ["grid"] if config.sensor == "load_cells" else ["grid", "extension"]
-    payload_of = {"grid": [e["payload_mass"] for e in poses["grid"]],
-                  "extension": [e["payload_mass"] for e in poses["extension"]]}  # fmt: skip
+    payload_of = {
+        "grid": [e["payload_mass"] for e in poses["grid"]],
+        "extension": [e["payload_mass"] for e in poses["extension"]],
+    }
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1", "truth")}
     cal_payload = np.concatenate([payload_of[g] for g in use])
     sets["cal"] = cal_set
     Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_payload, s, m0, y_pay)
     cal = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=True)
-    report: dict = {"excluded_poses": data["excluded"],
-                    "sensor": config.sensor, "seed": config.seed, "noise": config.noise, "friction": config.friction,
-                    "poses": {g: len(v) for g, v in poses.items()}, "calibration_sets": use,
-                    "reach_sign": s, "shoulder_offset_m": a1, "robot_mass_kg": m_rob,
-                    "base_static_moment_Nm": m0.tolist(), "payload_lateral_offset_m": y_pay,
-                    "fit": cal.fit.as_dict(), "M_x_off_Nm": cal.parameter("M_x_off"),
-                    "M_y_off_Nm": cal.parameter("M_y_off")}  # fmt: skip
+    report: dict = {
+        "excluded_poses": data["excluded"],
+        "sensor": config.sensor,
+        "seed": config.seed,
+        "noise": config.noise,
+        "friction": config.friction,
+        "poses": {g: len(v) for g, v in poses.items()},
+        "calibration_sets": use,
+        "reach_sign": s,
+        "shoulder_offset_m": a1,
+        "robot_mass_kg": m_rob,
+        "base_static_moment_Nm": m0.tolist(),
+        "payload_lateral_offset_m": y_pay,
+        "fit": cal.fit.as_dict(),
+        "M_x_off_Nm": cal.parameter("M_x_off"),
+        "M_y_off_Nm": cal.parameter("M_y_off"),
+    }
     try:
         uncorrected = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=False)
         report["uncorrected_fit"] = uncorrected.fit.as_dict()
@@ -396,12 +429,16 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(err**2, axis=0)).tolist(), strict=True)),
         "max_error": dict(zip(COMPONENTS, np.max(np.abs(err), axis=0).tolist(), strict=True)),
         "range_over_grid": dict(zip(COMPONENTS, rng_comp.tolist(), strict=True)),
-        "rms_error_percent_of_range": dict(zip(COMPONENTS, (100 * np.sqrt(np.mean(err**2, axis=0)) / rng_comp).tolist(),
-                                               strict=True)),  # fmt: skip
+        "rms_error_percent_of_range": dict(
+            zip(COMPONENTS, (100 * np.sqrt(np.mean(err**2, axis=0)) / rng_comp).tolist(), strict=True)
+        ),
     }
     report["tilt_aware"] = {k: v for k, v in tilt.items() if k not in ("cal", "rigid", "design")}
-    for key, fit in (("rms_error", tilt["cal"]), ("rigid_rms_error", tilt["rigid"]),
-                     ("design_compliance_rms_error", tilt["design"])):  # fmt: skip
+    for key, fit in (
+        ("rms_error", tilt["cal"]),
+        ("rigid_rms_error", tilt["rigid"]),
+        ("design_compliance_rms_error", tilt["design"]),
+    ):
         e_t = fit.reduced_wrench(val["u"], theta1) - val["truth"]
         report["tilt_aware"][key] = dict(zip(COMPONENTS, np.sqrt(np.mean(e_t**2, axis=0)).tolist(), strict=True))
     if uncorrected is not None:
@@ -413,18 +450,26 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     ch = base.load_cell_bridges.channel if config.sensor == "load_cells" else base.strain_gauge_plate.channel
     k_avg = int(round(base.average_time / period)) + 1
     runs = 2 if config.friction else 1
-    sigma_u = ch.reading_sigma(period) / np.sqrt(k_avg * runs) if config.noise else \
-        ch.lsb_at_bridge() / np.sqrt(12.0 * runs)  # fmt: skip
+    sigma_u = (
+        ch.reading_sigma(period) / np.sqrt(k_avg * runs) if config.noise else ch.lsb_at_bridge() / np.sqrt(12.0 * runs)
+    )
     sigma_tau = gear2 * base.station.drive.motor_torque_noise / np.sqrt(k_avg * runs)
     predicted = _noise_prediction(cal, sets, sigma_u, sigma_tau, theta1, config.sensor)
     report["validation"]["predicted_rms_from_noise"] = dict(zip(COMPONENTS, predicted.tolist(), strict=True))
-    report["noise_model"] = {"reading_sigma_per_sample_V": ch.reading_sigma(period), "samples_averaged": k_avg,
-                             "runs_per_pose": runs, "sigma_u_per_pose_V": sigma_u,
-                             "sigma_tau2_per_pose_Nm": sigma_tau}  # fmt: skip
+    report["noise_model"] = {
+        "reading_sigma_per_sample_V": ch.reading_sigma(period),
+        "samples_averaged": k_avg,
+        "runs_per_pose": runs,
+        "sigma_u_per_pose_V": sigma_u,
+        "sigma_tau2_per_pose_Nm": sigma_tau,
+    }
     # Friction bias of the held motor torque (joint side).
     b = np.concatenate([sets[g]["tau2"] - sets[g]["tau2_true"] for g in ("grid", "extension")])
-    report["friction_bias_Nm"] = {"mean_of_both_approaches": float(np.mean(b)), "rms": float(np.sqrt(np.mean(b**2))),
-                                  "max_abs": float(np.max(np.abs(b)))}  # fmt: skip
+    report["friction_bias_Nm"] = {
+        "mean_of_both_approaches": float(np.mean(b)),
+        "rms": float(np.sqrt(np.mean(b**2))),
+        "max_abs": float(np.max(np.abs(b))),
+    }
     if config.friction:
         runs_t = np.concatenate([np.array([r for r in sets[g]["tau2_runs"]]) for g in ("grid", "extension")])
         true_t = np.concatenate([sets[g]["tau2_true"] for g in ("grid", "extension")])
@@ -435,11 +480,12 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     h_path = cal.reduced_wrench(path["u"], theta1)
     static = FitStaticPathModel(path["tcp"], h_path)
     e_path = PredictStaticPathModel(static, path["tcp"]) - path["truth"]
-    report["static_path_model"] = {"rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e_path**2, axis=0)).tolist(),
-                                                         strict=True)),
-                                   "max_error": dict(zip(COMPONENTS, np.max(np.abs(e_path), axis=0).tolist(),
-                                                         strict=True)),
-                                   "points": len(path["tcp"]), "fit": static.as_dict()}  # fmt: skip
+    report["static_path_model"] = {
+        "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e_path**2, axis=0)).tolist(), strict=True)),
+        "max_error": dict(zip(COMPONENTS, np.max(np.abs(e_path), axis=0).tolist(), strict=True)),
+        "points": len(path["tcp"]),
+        "fit": static.as_dict(),
+    }
     (out / "metrics.json").write_text(json.dumps(report, indent=1))
     _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
     _plot_path(out, h_path, PredictStaticPathModel(static, path["tcp"]), path["truth"])
@@ -462,32 +508,48 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
     Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, payload, s, m0, y_pay)
     mount = _base_scenario(config).station.mount
     top = st.mount.top_body
-    heights = TiltHeights([e for g in use for e in poses[g]], mount.p_BoBs_B(), top.default_mass(),
-                          top.default_com())  # fmt: skip
+    heights = TiltHeights([e for g in use for e in poses[g]], mount.p_BoBs_B(), top.default_mass(), top.default_com())
     p_CoBs_B = mount.p_BoBs_B() - mount.p_BoCo_B()
     rigid = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1)
     cal = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B)
     k_rot = mount.stiffness().diagonal()[3:5]
-    design = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B,
-                                     compliance=1.0 / k_rot)  # fmt: skip
+    design = IdentifySensorTiltAware(
+        config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B, compliance=1.0 / k_rot
+    )
     i = [cal.fit.names.index(n) for n in TILT_NAMES]
-    return {"calibration_sets": use, "fit": cal.fit.as_dict(), "cal": cal, "rigid": rigid, "design": design,
-            "compliance_rad_per_Nm": {"identified": cal.fit.parameters[i].tolist(),
-                                      "standard_error": cal.fit.standard_errors[i].tolist(),
-                                      "mount_true": (1.0 / k_rot).tolist()},
-            "heights_kg_m": {"Z_lat_range": [float(heights[:, 0].min()), float(heights[:, 0].max())],
-                             "Z_reach_range": [float(heights[:, 1].min()), float(heights[:, 1].max())]}}  # fmt: skip
+    return {
+        "calibration_sets": use,
+        "fit": cal.fit.as_dict(),
+        "cal": cal,
+        "rigid": rigid,
+        "design": design,
+        "compliance_rad_per_Nm": {
+            "identified": cal.fit.parameters[i].tolist(),
+            "standard_error": cal.fit.standard_errors[i].tolist(),
+            "mount_true": (1.0 / k_rot).tolist(),
+        },
+        "heights_kg_m": {
+            "Z_lat_range": [float(heights[:, 0].min()), float(heights[:, 0].max())],
+            "Z_reach_range": [float(heights[:, 1].min()), float(heights[:, 1].max())],
+        },
+    }
 
 
 def _true_sensor(config: CalibrationRunConfig) -> dict:
     base = _base_scenario(config)
     if config.sensor == "load_cells":
         t = base.load_cell_bridges.true_calibration()
-        return {"k_w": t["k_w"].tolist(), "d_w_from_bridge_offsets_only": t["d_w"].tolist(),
-                "note": "identified d_w also absorb the plate's weight and the arm base's constant moment"}  # fmt: skip
+        return {
+            "k_w": t["k_w"].tolist(),
+            "d_w_from_bridge_offsets_only": t["d_w"].tolist(),
+            "note": "identified d_w also absorb the plate's weight and the arm base's constant moment",
+        }
     dev = base.strain_gauge_plate.true_deviations()
-    return {"gauge_factors": dev["gauge_factors"].tolist(), "bridge_offsets_V_per_V": dev["offset"].tolist(),
-            "note": "S_m is identifiable only off the saddle pattern u1 - u2 + u3 - u4 (fixed at 0)"}  # fmt: skip
+    return {
+        "gauge_factors": dev["gauge_factors"].tolist(),
+        "bridge_offsets_V_per_V": dev["offset"].tolist(),
+        "note": "S_m is identifiable only off the saddle pattern u1 - u2 + u3 - u4 (fixed at 0)",
+    }
 
 
 def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
@@ -566,8 +628,14 @@ def _report(config: CalibrationRunConfig, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="calibration_run", description="a base sensor's calibration against the robot model (Gattringer §4)",
-    config_type=CalibrationRunConfig, run=_run, operating_point=None, units={},
-    metrics=("rms_error_f_Bz", "rms_error_M_Bx", "rms_error_M_By", "M_x_off_Nm"), seed_fields=("seed",),
-    report=_report, study=True,
-)  # fmt: skip
+    name="calibration_run",
+    description="a base sensor's calibration against the robot model (Gattringer §4)",
+    config_type=CalibrationRunConfig,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=("rms_error_f_Bz", "rms_error_M_Bx", "rms_error_M_By", "M_x_off_Nm"),
+    seed_fields=("seed",),
+    report=_report,
+    study=True,
+)

@@ -163,8 +163,17 @@ class ICubStudyConfig:
             raise ConfigError(f"estimate_period: {show(self.estimate_period)} s must lie in (0, 0.1]")
         if abs(self.estimate_period / self.time_step - round(self.estimate_period / self.time_step)) > 1e-9:
             raise ConfigError("estimate_period: must be a whole number of time steps")
-        for name in ("ft_force_noise", "ft_torque_noise", "ee_force_noise", "ee_torque_noise", "joint_sensor_noise",
-                     "joint_sensor_offset_spread", "model_com_error", "push_force", "push_moment"):
+        for name in (
+            "ft_force_noise",
+            "ft_torque_noise",
+            "ee_force_noise",
+            "ee_torque_noise",
+            "joint_sensor_noise",
+            "joint_sensor_offset_spread",
+            "model_com_error",
+            "push_force",
+            "push_moment",
+        ):
             check_scalar(name, getattr(self, name), nonnegative=True)
         if not 0 <= check_scalar("joint_sensor_gain_spread", self.joint_sensor_gain_spread) < 0.9:
             raise ConfigError(f"joint_sensor_gain_spread: {show(self.joint_sensor_gain_spread)} must lie in [0, 0.9)")
@@ -177,8 +186,10 @@ class ICubStudyConfig:
             raise ConfigError("differentiator_hz: too close to the sampling rate (2π f h > 0.5)")
         lo, hi = check_vector("push_band_hz", self.push_band_hz, size=2, positive=True)
         if lo >= hi or hi >= 0.5 / self.estimate_period:
-            raise ConfigError(f"push_band_hz: [{lo:g}, {hi:g}] must rise and stay below the observer's Nyquist "
-                              f"frequency {0.5 / self.estimate_period:g} Hz")  # fmt: skip
+            raise ConfigError(
+                f"push_band_hz: [{lo:g}, {hi:g}] must rise and stay below the observer's Nyquist "
+                f"frequency {0.5 / self.estimate_period:g} Hz"
+            )
         for name in ("push_duration", "motion_duration"):
             if check_scalar(name, getattr(self, name), positive=True) < 1.0:
                 raise ConfigError(f"{name}: {show(getattr(self, name))} s is too short; give 1 s or more")
@@ -188,15 +199,18 @@ class ICubStudyConfig:
         a = check_scalar("elbow_amplitude", self.elbow_amplitude, positive=True)
         c = check_scalar("elbow_center", self.elbow_center)
         if c - a < elbow.lower or c + a > elbow.upper:
-            raise ConfigError(f"elbow_center, elbow_amplitude: the swing [{np.degrees(c - a):.1f}, "
-                              f"{np.degrees(c + a):.1f}] deg leaves the elbow's limits [{np.degrees(elbow.lower):.1f},"
-                              f" {np.degrees(elbow.upper):.1f}] deg")  # fmt: skip
+            raise ConfigError(
+                f"elbow_center, elbow_amplitude: the swing [{np.degrees(c - a):.1f}, "
+                f"{np.degrees(c + a):.1f}] deg leaves the elbow's limits [{np.degrees(elbow.lower):.1f},"
+                f" {np.degrees(elbow.upper):.1f}] deg"
+            )
         speeds = np.atleast_1d(np.asarray(self.elbow_speeds_deg_s, float))
         if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
             raise ConfigError(f"elbow_speeds_deg_s: {show(self.elbow_speeds_deg_s)} must be positive speeds")
         if np.any(np.radians(speeds) > elbow.velocity):
-            raise ConfigError(f"elbow_speeds_deg_s: above the elbow's speed limit "
-                              f"{np.degrees(elbow.velocity):.0f} deg/s")  # fmt: skip
+            raise ConfigError(
+                f"elbow_speeds_deg_s: above the elbow's speed limit {np.degrees(elbow.velocity):.0f} deg/s"
+            )
         if int(self.calibration_poses) != self.calibration_poses or self.calibration_poses < 2:
             raise ConfigError(f"calibration_poses: {show(self.calibration_poses)} must be a whole number >= 2")
         w = np.atleast_1d(np.asarray(self.calibration_weights, float))
@@ -222,10 +236,18 @@ def _simulate(config: ICubStudyConfig, q_traj, duration: float, payload: float =
     t [s], joint state, true joint torques [N·m], the F/T sensor's true reading [τ; f]."""
     kp, kd = DEFAULT_GAINS["icub"]
     q0 = q_traj.value(0.0).ravel()
-    station = MakeStation(StationConfig(
-        arm="icub", mount=STAND, q0=[float(v) for v in q0], time_step=config.time_step, actuation="builtin_pd",
-        builtin_pd_kp=kp, builtin_pd_kd=kd, tool=ToolConfig(mass=payload, radius=0.04) if payload > 0 else ToolConfig(),
-    ))  # fmt: skip
+    station = MakeStation(
+        StationConfig(
+            arm="icub",
+            mount=STAND,
+            q0=[float(v) for v in q0],
+            time_step=config.time_step,
+            actuation="builtin_pd",
+            builtin_pd_kp=kp,
+            builtin_pd_kd=kd,
+            tool=ToolConfig(mass=payload, radius=0.04) if payload > 0 else ToolConfig(),
+        )
+    )
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
     ref = b.AddSystem(TrajectorySource(q_traj, output_derivative_order=1))
@@ -281,8 +303,12 @@ class _Instruments:
         self.raw_gain = 1.0 + self.rng.uniform(-g, g, len(STRAIN_GAUGED))
         self.raw_offset = self.rng.uniform(-o, o, len(STRAIN_GAUGED))
         on = config.on("model")
-        self.model = ArmModel("icub", mass_error=config.model_mass_error if on else 0.0,
-                              com_error=config.model_com_error if on else 0.0, seed=config.seed)  # fmt: skip
+        self.model = ArmModel(
+            "icub",
+            mass_error=config.model_mass_error if on else 0.0,
+            com_error=config.model_com_error if on else 0.0,
+            seed=config.seed,
+        )
         self.truth_model = ArmModel("icub")  # for the EE sensor's own kinematics (a real sensor needs none)
         self.spec = arm_spec("icub")
 
@@ -409,18 +435,24 @@ def _calibration(config: ICubStudyConfig, inst: _Instruments) -> tuple[dict, obj
                 ft_estimate.append(tau_ft[[j - 1 for j in STRAIN_GAUGED]])
     s_all = np.vstack([np.array(readings[w]) for w in config.calibration_weights])
     cal_A = CalibrateJointTorqueSensors(s_all, np.vstack([np.array(truth[w]) for w in config.calibration_weights]))
-    metrics = {"method_A_gain_error": (cal_A.gains / inst.raw_gain - 1).tolist(),
-               "method_A_rms_residual_Nm": cal_A.rms_residual.tolist()}  # fmt: skip
+    metrics = {
+        "method_A_gain_error": (cal_A.gains / inst.raw_gain - 1).tolist(),
+        "method_A_rms_residual_Nm": cal_A.rms_residual.tolist(),
+    }
     if 0.0 in readings:
         cal_B = CalibrateJointTorqueSensors(np.array(readings[0.0]), np.array(ft_estimate))
         diff = np.abs(cal_A.apply(s_all) - cal_B.apply(s_all))
-        metrics.update({
-            "method_B_gain_error": (cal_B.gains / inst.raw_gain - 1).tolist(),
-            "method_B_rms_residual_Nm": cal_B.rms_residual.tolist(),
-            "max_difference_Nm": diff.max(axis=0).tolist(),
-            "range_A_Nm": np.ptp(np.vstack([np.array(truth[w]) for w in config.calibration_weights]), axis=0).tolist(),
-            "range_B_Nm": np.ptp(np.array(ft_estimate), axis=0).tolist(),
-        })  # fmt: skip
+        metrics.update(
+            {
+                "method_B_gain_error": (cal_B.gains / inst.raw_gain - 1).tolist(),
+                "method_B_rms_residual_Nm": cal_B.rms_residual.tolist(),
+                "max_difference_Nm": diff.max(axis=0).tolist(),
+                "range_A_Nm": np.ptp(
+                    np.vstack([np.array(truth[w]) for w in config.calibration_weights]), axis=0
+                ).tolist(),
+                "range_B_Nm": np.ptp(np.array(ft_estimate), axis=0).tolist(),
+            }
+        )
     else:
         metrics["max_difference_Nm"] = None  # method B needs the poses without a weight
     return metrics, cal_A
@@ -448,14 +480,22 @@ def _pushed_arm(config: ICubStudyConfig, inst: _Instruments, cal_A) -> tuple[dic
         err_model.append(tau_j[:, ki] - _model_torques(inst.model, q[:, di], None, None, w_e[:, di])[:4])
         err_w.append(_to_tcp_frame(inst.model, q[:, di], w_e[:, ki] - w_ft))
     err_ft, err_model, err_w = np.array(err_ft), np.array(err_model), np.array(err_w)
-    fig8 = {"ft_mean_Nm": err_ft.mean(axis=0).tolist(), "ft_std_Nm": err_ft.std(axis=0).tolist(),
-            "model_mean_Nm": err_model.mean(axis=0).tolist(), "model_std_Nm": err_model.std(axis=0).tolist(),
-            "ft_max_abs_Nm": np.abs(err_ft).max(axis=0).tolist(),
-            "torque_range_Nm": np.ptp(tau_j[:, k], axis=1).tolist(), "samples": int(k.size)}  # fmt: skip
-    fig10 = {"mean": err_w.mean(axis=0).tolist(), "std": err_w.std(axis=0).tolist(),
-             "max_force_N": float(np.max(np.abs(err_w[:, 3:].mean(axis=0)) + err_w[:, 3:].std(axis=0))),  # |E| + σ
-             "max_moment_Nm": float(np.max(np.abs(err_w[:, :3].mean(axis=0)) + err_w[:, :3].std(axis=0))),
-             "push_rms": np.sqrt(np.mean(F_push[:, k] ** 2, axis=1)).tolist()}  # fmt: skip
+    fig8 = {
+        "ft_mean_Nm": err_ft.mean(axis=0).tolist(),
+        "ft_std_Nm": err_ft.std(axis=0).tolist(),
+        "model_mean_Nm": err_model.mean(axis=0).tolist(),
+        "model_std_Nm": err_model.std(axis=0).tolist(),
+        "ft_max_abs_Nm": np.abs(err_ft).max(axis=0).tolist(),
+        "torque_range_Nm": np.ptp(tau_j[:, k], axis=1).tolist(),
+        "samples": int(k.size),
+    }
+    fig10 = {
+        "mean": err_w.mean(axis=0).tolist(),
+        "std": err_w.std(axis=0).tolist(),
+        "max_force_N": float(np.max(np.abs(err_w[:, 3:].mean(axis=0)) + err_w[:, 3:].std(axis=0))),  # |E| + σ
+        "max_moment_Nm": float(np.max(np.abs(err_w[:, :3].mean(axis=0)) + err_w[:, :3].std(axis=0))),
+        "push_rms": np.sqrt(np.mean(F_push[:, k] ** 2, axis=1)).tolist(),
+    }
     return fig8, fig10
 
 
@@ -484,17 +524,20 @@ def _elbow_motion(config: ICubStudyConfig, inst: _Instruments, cal_A) -> dict:
         for ki, di in zip(k, d, strict=True):
             sensor = inst.spec.ft_sensor
             e_static.append(tau_j[:, ki] - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di])[0][:4])
-            e_dyn_ft.append(tau_j[:, ki] - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di],
-                                                           V[:, di], A[:, di])[0][:4])  # fmt: skip
+            e_dyn_ft.append(
+                tau_j[:, ki] - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di], V[:, di], A[:, di])[0][:4]
+            )
             e_model.append(tau_j[:, ki] - _model_torques(inst.model, q[:, di], V[:, di], A[:, di], w_e[:, di])[:4])
         rms = lambda e: np.sqrt(np.mean(np.array(e) ** 2, axis=0)).tolist()  # noqa: E731
         v_true = logs["joint_state"][9, k]
         out[f"{speed:g}"] = {
-            "ft_static_rms_Nm": rms(e_static), "ft_dynamic_rms_Nm": rms(e_dyn_ft), "model_rms_Nm": rms(e_model),
+            "ft_static_rms_Nm": rms(e_static),
+            "ft_dynamic_rms_Nm": rms(e_dyn_ft),
+            "model_rms_Nm": rms(e_model),
             "peak_speed_deg_s": float(np.degrees(np.max(np.abs(v_true)))),
             "peak_acceleration_rad_s2": float(np.max(np.abs(np.gradient(logs["joint_state"][9], config.time_step)))),
             "elbow_torque_range_Nm": float(np.ptp(tau_j[3, k])),
-        }  # fmt: skip
+        }
     return out
 
 
@@ -509,10 +552,15 @@ def _observability(config: ICubStudyConfig) -> dict:
         qq = q.copy()
         qq[3] = np.radians(elbow_deg)
         A = MeasurementMap("joint_torques", model, qq, joints=list(SENSED))[:, 3:]  # pure forces at the TCP
-        sweep.append({"elbow_deg": float(elbow_deg),
-                      "sigma_min_force_m": float(np.linalg.svd(A, compute_uv=False)[-1])})  # fmt: skip
-    return {"joint_sensors_rank": joints.rank, "ft_rank": ft.rank,
-            "joint_sensors_unobservable": joints.unobservable.tolist(), "pure_force_sweep": sweep}  # fmt: skip
+        sweep.append(
+            {"elbow_deg": float(elbow_deg), "sigma_min_force_m": float(np.linalg.svd(A, compute_uv=False)[-1])}
+        )
+    return {
+        "joint_sensors_rank": joints.rank,
+        "ft_rank": ft.rank,
+        "joint_sensors_unobservable": joints.unobservable.tolist(),
+        "pure_force_sweep": sweep,
+    }
 
 
 def RunICubStudy(config: ICubStudyConfig) -> dict:
@@ -527,8 +575,15 @@ def RunICubStudy(config: ICubStudyConfig) -> dict:
     fig7c, cal_A = _calibration(config, inst)
     fig8, fig10 = _pushed_arm(config, inst, cal_A)
     fig9 = _elbow_motion(config, inst, cal_A)
-    return {"config": asdict(config), "paper": PAPER, "fig7c_calibration": fig7c, "fig8_joint_torques": fig8,
-            "fig10_ee_wrench": fig10, "fig9_elbow_motion": fig9, "observability": _observability(config)}  # fmt: skip
+    return {
+        "config": asdict(config),
+        "paper": PAPER,
+        "fig7c_calibration": fig7c,
+        "fig8_joint_torques": fig8,
+        "fig10_ee_wrench": fig10,
+        "fig9_elbow_motion": fig9,
+        "observability": _observability(config),
+    }
 
 
 def _row(values, fmt="{:+.3f}") -> str:
@@ -537,49 +592,77 @@ def _row(values, fmt="{:+.3f}") -> str:
 
 def ICubMarkdown(metrics: dict) -> str:
     """The study's tables, ours beside the paper's (markdown)."""
-    p, f8, f10, f7 = metrics["paper"], metrics["fig8_joint_torques"], metrics["fig10_ee_wrench"], \
-        metrics["fig7c_calibration"]  # fmt: skip
-    lines = ["### iCub arm: joint torques from the proximal F/T sensor (iCub paper Figs. 7c-10)", "",
-             f"Error sources on: {', '.join(metrics['config']['sources']) or 'none'}.", "",
-             "**Fig. 8** (pushed arm held in place), per joint 0-3 (shoulder pitch, roll, yaw, elbow) [N·m]:", "",
-             "| | joint 0 | joint 1 | joint 2 | joint 3 |", "|---|---|---|---|---|",
-             f"| E(τ_j − τ_ft), ours | {_row(f8['ft_mean_Nm'])} |", f"| paper | {_row(p['fig8_ft_mean_Nm'])} |",
-             f"| σ(τ_j − τ_ft), ours | {_row(f8['ft_std_Nm'], '{:.3f}')} |",
-             f"| paper | {_row(p['fig8_ft_std_Nm'], '{:.3f}')} |",
-             f"| E(τ_j − (τ_m + τ_e)), ours | {_row(f8['model_mean_Nm'])} |",
-             f"| paper | {_row(p['fig8_model_mean_Nm'])} |",
-             f"| σ(τ_j − (τ_m + τ_e)), ours | {_row(f8['model_std_Nm'], '{:.3f}')} |",
-             f"| paper | {_row(p['fig8_model_std_Nm'], '{:.3f}')} |", "",
-             "**Fig. 10** (EE wrench from the F/T sensor against the EE sensor, TCP frame) [N, N·m]:", "",
-             "| | F1 | F2 | F3 | μ1 | μ2 | μ3 |", "|---|---|---|---|---|---|---|",
-             f"| E(w_e − w_ft), ours | {_row(f10['mean'][3:] + f10['mean'][:3])} |",
-             f"| paper | {_row(p['fig10_mean'])} |",
-             f"| σ(w_e − w_ft), ours | {_row(f10['std'][3:] + f10['std'][:3], '{:.3f}')} |",
-             f"| paper | {_row(p['fig10_std'], '{:.3f}')} |", "",
-             f"Largest |E| + σ: {f10['max_force_N']:.2f} N, {f10['max_moment_Nm']:.3f} N·m (paper: max error "
-             f"{p['fig10_max_force_N']} N, {p['fig10_max_moment_Nm']} N·m).", "",
-             "**Fig. 9** (elbow swing, 1 kg at the hand), RMS error, joints 0 / 1 / 2 / 3 [N·m]:", "",
-             "| peak speed | τ_ft, static information | τ_ft with q̇, q̈ | τ_m + τ_e (q̇, q̈ from the encoders) |",
-             "|---|---|---|---|"]  # fmt: skip
+    p, f8, f10, f7 = (
+        metrics["paper"],
+        metrics["fig8_joint_torques"],
+        metrics["fig10_ee_wrench"],
+        metrics["fig7c_calibration"],
+    )
+    lines = [
+        "### iCub arm: joint torques from the proximal F/T sensor (iCub paper Figs. 7c-10)",
+        "",
+        f"Error sources on: {', '.join(metrics['config']['sources']) or 'none'}.",
+        "",
+        "**Fig. 8** (pushed arm held in place), per joint 0-3 (shoulder pitch, roll, yaw, elbow) [N·m]:",
+        "",
+        "| | joint 0 | joint 1 | joint 2 | joint 3 |",
+        "|---|---|---|---|---|",
+        f"| E(τ_j − τ_ft), ours | {_row(f8['ft_mean_Nm'])} |",
+        f"| paper | {_row(p['fig8_ft_mean_Nm'])} |",
+        f"| σ(τ_j − τ_ft), ours | {_row(f8['ft_std_Nm'], '{:.3f}')} |",
+        f"| paper | {_row(p['fig8_ft_std_Nm'], '{:.3f}')} |",
+        f"| E(τ_j − (τ_m + τ_e)), ours | {_row(f8['model_mean_Nm'])} |",
+        f"| paper | {_row(p['fig8_model_mean_Nm'])} |",
+        f"| σ(τ_j − (τ_m + τ_e)), ours | {_row(f8['model_std_Nm'], '{:.3f}')} |",
+        f"| paper | {_row(p['fig8_model_std_Nm'], '{:.3f}')} |",
+        "",
+        "**Fig. 10** (EE wrench from the F/T sensor against the EE sensor, TCP frame) [N, N·m]:",
+        "",
+        "| | F1 | F2 | F3 | μ1 | μ2 | μ3 |",
+        "|---|---|---|---|---|---|---|",
+        f"| E(w_e − w_ft), ours | {_row(f10['mean'][3:] + f10['mean'][:3])} |",
+        f"| paper | {_row(p['fig10_mean'])} |",
+        f"| σ(w_e − w_ft), ours | {_row(f10['std'][3:] + f10['std'][:3], '{:.3f}')} |",
+        f"| paper | {_row(p['fig10_std'], '{:.3f}')} |",
+        "",
+        f"Largest |E| + σ: {f10['max_force_N']:.2f} N, {f10['max_moment_Nm']:.3f} N·m (paper: max error "
+        f"{p['fig10_max_force_N']} N, {p['fig10_max_moment_Nm']} N·m).",
+        "",
+        "**Fig. 9** (elbow swing, 1 kg at the hand), RMS error, joints 0 / 1 / 2 / 3 [N·m]:",
+        "",
+        "| peak speed | τ_ft, static information | τ_ft with q̇, q̈ | τ_m + τ_e (q̇, q̈ from the encoders) |",
+        "|---|---|---|---|",
+    ]
     cell = lambda v: " / ".join(f"{x:.3f}" for x in v)  # noqa: E731
     for speed, m in metrics["fig9_elbow_motion"].items():
-        lines.append(f"| {speed} deg/s ({m['peak_speed_deg_s']:.0f} reached) | {cell(m['ft_static_rms_Nm'])}"
-                     f" | {cell(m['ft_dynamic_rms_Nm'])} | {cell(m['model_rms_Nm'])} |")
+        lines.append(
+            f"| {speed} deg/s ({m['peak_speed_deg_s']:.0f} reached) | {cell(m['ft_static_rms_Nm'])}"
+            f" | {cell(m['ft_dynamic_rms_Nm'])} | {cell(m['model_rms_Nm'])} |"
+        )
     if f7.get("max_difference_Nm") is not None:
-        lines += ["", "**Fig. 7c** (joint sensors calibrated with known weights against with the F/T estimates): "
-                  f"largest difference {_row(f7['max_difference_Nm'], '{:.3f}')} N·m for the shoulder pitch | roll | "
-                  f"elbow sensors (paper: within "
-                  f"{p['fig7c_max_difference_Nm']} N·m)."]  # fmt: skip
+        lines += [
+            "",
+            "**Fig. 7c** (joint sensors calibrated with known weights against with the F/T estimates): "
+            f"largest difference {_row(f7['max_difference_Nm'], '{:.3f}')} N·m for the shoulder pitch | roll | "
+            f"elbow sensors (paper: within "
+            f"{p['fig7c_max_difference_Nm']} N·m).",
+        ]
     obs = metrics["observability"]
     worst = min(obs["pure_force_sweep"], key=lambda s: s["sigma_min_force_m"])
-    lines += ["", f"**Observability** at the Fig. 8 pose: the four joint torque sensors see rank "
-              f"{obs['joint_sensors_rank']} of the six EE wrench components, the F/T sensor rank {obs['ft_rank']}. "
-              "Smallest singular value of the joint sensors' pure-force map [m] (the lever arm of the worst-seen "
-              "force at the hand) as the elbow straightens: "
-              + ", ".join(f"{s['elbow_deg']:g} deg: {s['sigma_min_force_m']:.4f}" for s in obs["pure_force_sweep"]
-                          if s["elbow_deg"] % 15 == 0)
-              + f"; least {worst['sigma_min_force_m']:.4f} m at {worst['elbow_deg']:g} deg (the iCub's elbow stops at "
-              "15 deg)."]  # fmt: skip
+    lines += [
+        "",
+        f"**Observability** at the Fig. 8 pose: the four joint torque sensors see rank "
+        f"{obs['joint_sensors_rank']} of the six EE wrench components, the F/T sensor rank {obs['ft_rank']}. "
+        "Smallest singular value of the joint sensors' pure-force map [m] (the lever arm of the worst-seen "
+        "force at the hand) as the elbow straightens: "
+        + ", ".join(
+            f"{s['elbow_deg']:g} deg: {s['sigma_min_force_m']:.4f}"
+            for s in obs["pure_force_sweep"]
+            if s["elbow_deg"] % 15 == 0
+        )
+        + f"; least {worst['sigma_min_force_m']:.4f} m at {worst['elbow_deg']:g} deg (the iCub's elbow stops at "
+        "15 deg).",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -605,15 +688,19 @@ def AttributeSources(config: ICubStudyConfig) -> dict:
 
 def AttributionMarkdown(attribution: dict) -> str:
     """The attribution table (markdown): one row per source alone."""
-    lines = ["| source alone | Fig. 8 σ(τ_j − τ_ft) [N·m] | Fig. 8 σ(τ_j − (τ_m + τ_e)) | Fig. 10 max [N, N·m] | "
-             "Fig. 9 fastest, τ_ft static RMS | Fig. 9 fastest, τ_m + τ_e RMS | Fig. 7c max difference |",
-             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| source alone | Fig. 8 σ(τ_j − τ_ft) [N·m] | Fig. 8 σ(τ_j − (τ_m + τ_e)) | Fig. 10 max [N, N·m] | "
+        "Fig. 9 fastest, τ_ft static RMS | Fig. 9 fastest, τ_m + τ_e RMS | Fig. 7c max difference |",
+        "|---|---|---|---|---|---|---|",
+    ]
     cell = lambda v: " / ".join(f"{x:.3f}" for x in v) if v is not None else "-"  # noqa: E731
     for source, f in attribution.items():
-        lines.append(f"| {source} | {cell(f['fig8_ft_std_Nm'])} | {cell(f['fig8_model_std_Nm'])} | "
-                     f"{f['fig10_max_force_N']:.2f}, {f['fig10_max_moment_Nm']:.3f} | "
-                     f"{cell(f['fig9_fastest_ft_static_rms_Nm'])} | {cell(f['fig9_fastest_model_rms_Nm'])} | "
-                     f"{cell(f['fig7c_max_difference_Nm'])} |")  # fmt: skip
+        lines.append(
+            f"| {source} | {cell(f['fig8_ft_std_Nm'])} | {cell(f['fig8_model_std_Nm'])} | "
+            f"{f['fig10_max_force_N']:.2f}, {f['fig10_max_moment_Nm']:.3f} | "
+            f"{cell(f['fig9_fastest_ft_static_rms_Nm'])} | {cell(f['fig9_fastest_model_rms_Nm'])} | "
+            f"{cell(f['fig7c_max_difference_Nm'])} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -624,10 +711,14 @@ def PlotICub(metrics: dict, path) -> None:
     fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
     x = np.arange(4)
     f8, p = metrics["fig8_joint_torques"], metrics["paper"]
-    for i, (label, values) in enumerate((("σ(τ_j − τ_ft), ours", f8["ft_std_Nm"]),
-                                         ("σ(τ_j − τ_ft), paper", p["fig8_ft_std_Nm"]),
-                                         ("σ(τ_j − (τ_m + τ_e)), ours", f8["model_std_Nm"]),
-                                         ("σ(τ_j − (τ_m + τ_e)), paper", p["fig8_model_std_Nm"]))):  # fmt: skip
+    for i, (label, values) in enumerate(
+        (
+            ("σ(τ_j − τ_ft), ours", f8["ft_std_Nm"]),
+            ("σ(τ_j − τ_ft), paper", p["fig8_ft_std_Nm"]),
+            ("σ(τ_j − (τ_m + τ_e)), ours", f8["model_std_Nm"]),
+            ("σ(τ_j − (τ_m + τ_e)), paper", p["fig8_model_std_Nm"]),
+        )
+    ):
         ax[0].bar(x + 0.2 * i - 0.3, values, 0.2, label=label)
     ax[0].set_xticks(x, ["sh. pitch", "sh. roll", "sh. yaw", "elbow"])
     ax[0].set_ylabel("N·m")
@@ -674,9 +765,21 @@ def _report(config: ICubStudyConfig, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="icub_study", description="the iCub arm: joint torques and the EE wrench from the proximal F/T sensor",
-    config_type=ICubStudyConfig, run=lambda config: _scalars(RunICubStudy(config)), operating_point=None, units={},
-    metrics=("fig8_ft_std_joint0_Nm", "fig8_ft_std_joint1_Nm", "fig8_ft_std_joint2_Nm", "fig8_ft_std_joint3_Nm",
-             "fig10_max_force_N", "fig10_max_moment_Nm"),
-    seed_fields=("seed",), report=_report, study=True,
-)  # fmt: skip
+    name="icub_study",
+    description="the iCub arm: joint torques and the EE wrench from the proximal F/T sensor",
+    config_type=ICubStudyConfig,
+    run=lambda config: _scalars(RunICubStudy(config)),
+    operating_point=None,
+    units={},
+    metrics=(
+        "fig8_ft_std_joint0_Nm",
+        "fig8_ft_std_joint1_Nm",
+        "fig8_ft_std_joint2_Nm",
+        "fig8_ft_std_joint3_Nm",
+        "fig10_max_force_N",
+        "fig10_max_moment_Nm",
+    ),
+    seed_fields=("seed",),
+    report=_report,
+    study=True,
+)

@@ -126,11 +126,16 @@ class EnvelopeStudyConfig:
             check_choice(f"axes[{k}]", axis, AXES)
         for axis, unit in (("lateral", "m"), ("tilt", "rad")):
             bracket = getattr(self, axis)
-            ok = isinstance(bracket, list | tuple) and len(bracket) == 2 and all(isinstance(x, int | float)
-                                                                                 for x in bracket)  # fmt: skip
+            ok = (
+                isinstance(bracket, list | tuple)
+                and len(bracket) == 2
+                and all(isinstance(x, int | float) for x in bracket)
+            )
             if not (ok and np.isfinite(bracket).all() and 0 < bracket[0] < bracket[1]):
-                raise ConfigError(f"{axis}: the bracket {show(bracket)} {unit} needs two finite numbers, "
-                                  "0 < in < out (a magnitude inside the envelope, one outside)")  # fmt: skip
+                raise ConfigError(
+                    f"{axis}: the bracket {show(bracket)} {unit} needs two finite numbers, "
+                    "0 < in < out (a magnitude inside the envelope, one outside)"
+                )
         if not isinstance(self.samples, int) or self.samples < 1:
             raise ConfigError(f"samples: {show(self.samples)} must be an integer >= 1 (cycles per magnitude)")
         if not isinstance(self.cycles, int) or self.cycles < 0:
@@ -139,11 +144,14 @@ class EnvelopeStudyConfig:
         if self.chain is not None:
             check_choice("chain", self.chain, ("ideal", "paper"))
         if self.resolved_chain() == "paper" and self.cycle != "insertion":
-            raise ConfigError("chain: 'paper' fits the eq. 20 model along the insertion's path; use cycle insertion "
-                              "(the tool change's payload switch needs the quasi-static model)")  # fmt: skip
+            raise ConfigError(
+                "chain: 'paper' fits the eq. 20 model along the insertion's path; use cycle insertion "
+                "(the tool change's payload switch needs the quasi-static model)"
+            )
         if not (isinstance(self.rel_tol, int | float) and np.isfinite(self.rel_tol) and 0 < self.rel_tol < 1):
-            raise ConfigError(f"rel_tol: {show(self.rel_tol)} must lie in (0, 1) (the bisection's bracket width / "
-                              "outer end)")  # fmt: skip
+            raise ConfigError(
+                f"rel_tol: {show(self.rel_tol)} must lie in (0, 1) (the bisection's bracket width / outer end)"
+            )
         check_scalar("seed", self.seed, nonnegative=True)
         if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
             raise ConfigError(f"workers: {show(self.workers)} must be an integer >= 1 (None: one per core)")
@@ -175,8 +183,9 @@ class EnvelopeStudyConfig:
         return config
 
 
-def InsertionEnvelope(config: EnvelopeStudyConfig, sensor: str, axis: str, out, *, progress: bool = False,
-                      resume: bool = False) -> dict:  # fmt: skip
+def InsertionEnvelope(
+    config: EnvelopeStudyConfig, sensor: str, axis: str, out, *, progress: bool = False, resume: bool = False
+) -> dict:
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
 
     With ``config.cycles`` > 0 a Monte Carlo stage comes first: that many cycles at magnitudes uniform in
@@ -214,9 +223,16 @@ def InsertionEnvelope(config: EnvelopeStudyConfig, sensor: str, axis: str, out, 
     if cycles > 0:
         cases, mags = SampledCases(axis, outside, cycles, seed)
         rows, ok = run(cases, "sampled")
-        sampled = [{"magnitude": float(a), **c, "success": bool(k), "status": r["status"],
-                    "max_force_N": float(r.get("max_force_N", np.nan))}
-                   for a, c, k, r in zip(mags, cases, ok, rows, strict=True)]  # fmt: skip
+        sampled = [
+            {
+                "magnitude": float(a),
+                **c,
+                "success": bool(k),
+                "status": r["status"],
+                "max_force_N": float(r.get("max_force_N", np.nan)),
+            }
+            for a, c, k, r in zip(mags, cases, ok, rows, strict=True)
+        ]
         lo_s, hi_s = EnvelopeFromSamples(mags, ok)
         known_out = hi_s < np.inf  # a sampled failure is a failure: no need to confirm it
         outside = hi_s if known_out else outside
@@ -225,8 +241,12 @@ def InsertionEnvelope(config: EnvelopeStudyConfig, sensor: str, axis: str, out, 
         if a in tried:  # a magnitude is run once (its sweep folder is its record)
             return tried[a]["succeeded"] == tried[a]["cycles"]
         rows, ok = run(EnvelopeCases(axis, a, samples, seed), f"a_{a:.6g}")
-        tried[a] = {"cycles": len(ok), "succeeded": int(sum(ok)),
-                    "max_force_N": max(float(r.get("max_force_N", np.nan)) for r in rows), **FailureModes(rows)}
+        tried[a] = {
+            "cycles": len(ok),
+            "succeeded": int(sum(ok)),
+            "max_force_N": max(float(r.get("max_force_N", np.nan)) for r in rows),
+            **FailureModes(rows),
+        }
         return all(ok)
 
     if cycles > 0 and lo_s > inside:
@@ -237,14 +257,24 @@ def InsertionEnvelope(config: EnvelopeStudyConfig, sensor: str, axis: str, out, 
         else:
             outside, known_out = lo_s, True
     lo, hi, n = BisectEnvelope(succeeds, inside, outside, config.rel_tol, check_outside=not (cycles > 0 and known_out))
-    return {"sensor": sensor, "axis": axis, "cycle": cycle, "unit": "m" if axis == "lateral" else "rad", "envelope": lo,
-            "first_failure": hi, "magnitudes_tried": n, "samples_per_magnitude": samples,
-            "cycles": sum(v["cycles"] for v in tried.values()) + len(sampled), "sampled": sampled,
-            "tried": {f"{k:.6g}": v for k, v in sorted(tried.items())}}  # fmt: skip
+    return {
+        "sensor": sensor,
+        "axis": axis,
+        "cycle": cycle,
+        "unit": "m" if axis == "lateral" else "rad",
+        "envelope": lo,
+        "first_failure": hi,
+        "magnitudes_tried": n,
+        "samples_per_magnitude": samples,
+        "cycles": sum(v["cycles"] for v in tried.values()) + len(sampled),
+        "sampled": sampled,
+        "tried": {f"{k:.6g}": v for k, v in sorted(tried.items())},
+    }
 
 
-def RunEnvelopeStudy(config: EnvelopeStudyConfig, out, *, progress: bool = False, resume: bool = False,
-                     echo=None) -> dict:  # fmt: skip
+def RunEnvelopeStudy(
+    config: EnvelopeStudyConfig, out, *, progress: bool = False, resume: bool = False, echo=None
+) -> dict:
     """Every source and axis of ``config`` (``InsertionEnvelope`` each, in ``out/<sensor>_<axis>``); writes
     ``envelope.json``, ``envelope.md`` and ``envelope_scatter.png`` into ``out``; returns the results keyed
     ``sensor/axis``. ``echo(line)`` (optional) is told each envelope as it is found."""
@@ -257,8 +287,10 @@ def RunEnvelopeStudy(config: EnvelopeStudyConfig, out, *, progress: bool = False
             results[f"{sensor}/{axis}"] = r
             if echo is not None:
                 unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
-                echo(f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
-                     f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)")  # fmt: skip
+                echo(
+                    f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
+                    f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)"
+                )
     out.mkdir(parents=True, exist_ok=True)
     (out / "envelope.json").write_text(json.dumps(results, indent=2))
     (out / "envelope.md").write_text(EnvelopeMarkdown(results) + "\n")
@@ -281,27 +313,38 @@ def FailureModes(rows: list) -> dict:
     criterion does not see), ``over_limit`` (seated, but the contact force or moment passed the limit),
     ``saturated`` (a drive clamped), ``errors`` (a cycle did not finish: diverged or failed)."""
     done = [r for r in rows if r.get("status") == "ok"]
-    return {"unseated": sum(1 for r in done if r.get("seated") == 0.0),
-            "over_limit": sum(1 for r in done if r.get("seated") == 1.0 and r.get("success") == 0.0
-                              and not r.get("saturated")),
-            "saturated": sum(1 for r in done if r.get("saturated") == 1.0),
-            "errors": len(rows) - len(done)}  # fmt: skip
+    return {
+        "unseated": sum(1 for r in done if r.get("seated") == 0.0),
+        "over_limit": sum(
+            1 for r in done if r.get("seated") == 1.0 and r.get("success") == 0.0 and not r.get("saturated")
+        ),
+        "saturated": sum(1 for r in done if r.get("saturated") == 1.0),
+        "errors": len(rows) - len(done),
+    }
 
 
 def EnvelopeMarkdown(results: dict) -> str:
     """The envelope table of ``InsertionEnvelope`` results keyed ``sensor/axis``, with how the first failing
     magnitude failed and the paper's envelope beside each (Gattringer et al. 2021 §7.2)."""
-    lines = ["| source | axis | envelope | first failure | its cycles: unseated / over the limit / saturated | "
-             "cycles | paper |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| source | axis | envelope | first failure | its cycles: unseated / over the limit / saturated | "
+        "cycles | paper |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for key, r in results.items():
         sensor, axis = key.split("/")
         unit, scale, k = ("mm", 1e3, 0) if axis == "lateral" else ("deg", np.degrees(1.0), 1)
         paper = PAPER_ENVELOPE["position" if sensor == "none" else "admittance"][k] * scale
         first = r["tried"].get(f"{r['first_failure']:.6g}", {})
-        modes = (f"{first.get('unseated', '-')} / {first.get('over_limit', '-')} / {first.get('saturated', '-')}"
-                 if first else "-")  # fmt: skip
-        lines.append(f"| {sensor} | {axis} | ±{r['envelope'] * scale:.2f} {unit} | {r['first_failure'] * scale:.2f} "
-                     f"{unit} | {modes} | {r['cycles']} | ±{paper:.2f} {unit} |")  # fmt: skip
+        modes = (
+            f"{first.get('unseated', '-')} / {first.get('over_limit', '-')} / {first.get('saturated', '-')}"
+            if first
+            else "-"
+        )
+        lines.append(
+            f"| {sensor} | {axis} | ±{r['envelope'] * scale:.2f} {unit} | {r['first_failure'] * scale:.2f} "
+            f"{unit} | {modes} | {r['cycles']} | ±{paper:.2f} {unit} |"
+        )
     return "\n".join(lines)
 
 
@@ -324,12 +367,22 @@ def PlotEnvelope(results: dict, path=None) -> Figure:
             for ok, marker in ((True, "o"), (False, "x")):
                 sel = [(a * scale, f) for a, k, f in pts if k == ok]
                 if sel:
-                    ax.scatter(*zip(*sel, strict=True), c=colour, marker=marker, s=18,
-                               label=f"{key.split('/')[0]} {'success' if ok else 'failure'}")  # fmt: skip
+                    ax.scatter(
+                        *zip(*sel, strict=True),
+                        c=colour,
+                        marker=marker,
+                        s=18,
+                        label=f"{key.split('/')[0]} {'success' if ok else 'failure'}",
+                    )
             ax.axvline(r["envelope"] * scale, color=colour, lw=1.0)
         for name, ls in (("position", ":"), ("admittance", "--")):
-            ax.axvline(PAPER_ENVELOPE[name][0 if axis == "lateral" else 1] * scale, color="k", ls=ls, lw=0.8,
-                       label=f"paper, {name}")  # fmt: skip
+            ax.axvline(
+                PAPER_ENVELOPE[name][0 if axis == "lateral" else 1] * scale,
+                color="k",
+                ls=ls,
+                lw=0.8,
+                label=f"paper, {name}",
+            )
         ax.axhline(100.0, color="r", ls="--", lw=0.6)
         ax.set_xlabel(f"{axis} misalignment [{unit}]")
         ax.set_ylabel("peak |F| at the TCP [N]")
@@ -349,9 +402,22 @@ def _report(config: EnvelopeStudyConfig, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="insertion_envelope", description="the misalignment envelope per wrench source and axis (Gattringer §7.2)",
-    config_type=EnvelopeStudyConfig, run=_run, operating_point=None, units={},
-    metrics=("cycles", "envelope_none_lateral", "envelope_none_tilt", "envelope_ee_ft_lateral", "envelope_ee_ft_tilt",
-             "envelope_load_cells_lateral", "envelope_load_cells_tilt"),
-    seed_fields=("seed",), report=_report, study=True,
-)  # fmt: skip
+    name="insertion_envelope",
+    description="the misalignment envelope per wrench source and axis (Gattringer §7.2)",
+    config_type=EnvelopeStudyConfig,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=(
+        "cycles",
+        "envelope_none_lateral",
+        "envelope_none_tilt",
+        "envelope_ee_ft_lateral",
+        "envelope_ee_ft_tilt",
+        "envelope_load_cells_lateral",
+        "envelope_load_cells_tilt",
+    ),
+    seed_fields=("seed",),
+    report=_report,
+    study=True,
+)

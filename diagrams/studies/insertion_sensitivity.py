@@ -68,16 +68,19 @@ def SensitivityOverrides(parameter: str, factor: float) -> list[str]:
         return ["station.elastic_joints.stiffness=[" + ", ".join(f"{x:.6g}" for x in k) + "]"]
     if parameter == "servo_bandwidth":
         v = s.station.servo
-        return [f"station.servo.speed_bandwidth_hz={v.speed_bandwidth_hz * factor:.6g}",
-                f"station.servo.position_gain={v.position_gain * factor:.6g}",
-                f"station.servo.position_integral_gain={v.position_integral_gain * factor**2:.6g}"]  # fmt: skip
+        return [
+            f"station.servo.speed_bandwidth_hz={v.speed_bandwidth_hz * factor:.6g}",
+            f"station.servo.position_gain={v.position_gain * factor:.6g}",
+            f"station.servo.position_integral_gain={v.position_integral_gain * factor**2:.6g}",
+        ]
     if parameter == "clearance":
         return [f"toolholder.clearance={s.toolholder.clearance * factor:.6g}"]
     h = s.toolholder
     depth = h.bore_depth * factor
     band = min(h.band_length, (depth - h.chamfer_radius) / 2)
-    return [f"toolholder.bore_depth={depth:.6g}"] + ([f"toolholder.band_length={band:.6g}"] if band < h.band_length
-                                                     else [])  # fmt: skip
+    return [f"toolholder.bore_depth={depth:.6g}"] + (
+        [f"toolholder.band_length={band:.6g}"] if band < h.band_length else []
+    )
 
 
 @dataclass
@@ -113,8 +116,7 @@ class SensitivityStudyConfig:
             raise ConfigError("parameters: name at least one of " + ", ".join(PARAMETERS))
         for k, p in enumerate(self.parameters):
             check_choice(f"parameters[{k}]", p, tuple(PARAMETERS))
-        if not self.factors or any(not (isinstance(f, int | float) and np.isfinite(f) and f > 0)
-                                   for f in self.factors):  # fmt: skip
+        if not self.factors or any(not (isinstance(f, int | float) and np.isfinite(f) and f > 0) for f in self.factors):
             raise ConfigError(f"factors: {show(self.factors)} must be finite numbers > 0")
         if not self.sensors:
             raise ConfigError("sensors: name at least one wrench source")
@@ -144,14 +146,22 @@ class SensitivityStudyConfig:
     def envelope_config(self, inside: float, outside: float, overrides: list[str] | None = None) -> EnvelopeStudyConfig:
         """One envelope of the study: insertion cycles with the ideal chain, this axis's bracket."""
         bracket = {"lateral": [2e-4, 2e-3], "tilt": [1e-3, 3e-2], self.axis: [inside, outside]}
-        return EnvelopeStudyConfig(sensors=list(self.sensors), axes=[self.axis], lateral=bracket["lateral"],
-                                   tilt=bracket["tilt"], samples=self.samples, cycle="insertion", chain="ideal",
-                                   rel_tol=self.rel_tol, seed=self.seed, overrides=list(overrides or []),
-                                   workers=self.workers)  # fmt: skip
+        return EnvelopeStudyConfig(
+            sensors=list(self.sensors),
+            axes=[self.axis],
+            lateral=bracket["lateral"],
+            tilt=bracket["tilt"],
+            samples=self.samples,
+            cycle="insertion",
+            chain="ideal",
+            rel_tol=self.rel_tol,
+            seed=self.seed,
+            overrides=list(overrides or []),
+            workers=self.workers,
+        )
 
 
-def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool = False,
-                         resume: bool = False) -> dict:  # fmt: skip
+def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool = False, resume: bool = False) -> dict:
     """The envelope along ``config.axis`` per parameter, factor and wrench source (insertion cycles, subtask 6);
     JSON-ready; also written to ``out/sensitivity.json`` and ``out/sensitivity.md``.
 
@@ -169,8 +179,9 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
         envelope = config.envelope_config(inside, outside, overrides)
         result = {}
         for sensor in config.sensors:
-            r = InsertionEnvelope(envelope, sensor, config.axis, out / folder / sensor, progress=progress,
-                                  resume=resume)  # fmt: skip
+            r = InsertionEnvelope(
+                envelope, sensor, config.axis, out / folder / sensor, progress=progress, resume=resume
+            )
             result[sensor] = {"envelope": r["envelope"], "first_failure": r["first_failure"], "cycles": r["cycles"]}
         return result
 
@@ -182,9 +193,15 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
             clearance = clearance0 * f if p == "clearance" else clearance0
             res = baseline if f == 1.0 else envelopes(overrides, clearance, f"{p}_x{f:g}")
             rows.append({"parameter": p, "factor": f, "overrides": [] if f == 1.0 else overrides, **res})
-    result = {"axis": config.axis, "unit": "m" if config.axis == "lateral" else "rad",
-              "samples_per_magnitude": config.samples, "rel_tol": config.rel_tol, "sensors": list(config.sensors),
-              "baseline": baseline, "rows": rows}  # fmt: skip
+    result = {
+        "axis": config.axis,
+        "unit": "m" if config.axis == "lateral" else "rad",
+        "samples_per_magnitude": config.samples,
+        "rel_tol": config.rel_tol,
+        "sensors": list(config.sensors),
+        "baseline": baseline,
+        "rows": rows,
+    }
     out.mkdir(parents=True, exist_ok=True)
     (out / "sensitivity.json").write_text(json.dumps(result, indent=2))
     (out / "sensitivity.md").write_text(SensitivityMarkdown(result) + "\n")
@@ -193,8 +210,11 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
 
 def SensitivityMetrics(result: dict) -> dict:
     """The study's scalars (a sweep's columns): ``envelope_<sensor>_<parameter>_x<factor>`` [m or rad]."""
-    return {f"envelope_{s}_{r['parameter']}_x{r['factor']:g}": r[s]["envelope"]
-            for r in result["rows"] for s in result["sensors"]}  # fmt: skip
+    return {
+        f"envelope_{s}_{r['parameter']}_x{r['factor']:g}": r[s]["envelope"]
+        for r in result["rows"]
+        for s in result["sensors"]
+    }
 
 
 def SensitivityMarkdown(result: dict) -> str:
@@ -205,12 +225,15 @@ def SensitivityMarkdown(result: dict) -> str:
     head = "| parameter | factor | " + " | ".join(f"{s} {result['axis']} envelope [{unit}]" for s in sensors) + " |"
     lines = [head, "|---|---|" + "---|" * len(sensors)]
     for r in result["rows"]:
-        cells = " | ".join(f"±{r[s]['envelope'] * scale:.2f} (fails {r[s]['first_failure'] * scale:.2f})"
-                           for s in sensors)  # fmt: skip
+        cells = " | ".join(
+            f"±{r[s]['envelope'] * scale:.2f} (fails {r[s]['first_failure'] * scale:.2f})" for s in sensors
+        )
         lines.append(f"| {PARAMETERS[r['parameter']]} | x{r['factor']:g} | {cells} |")
     pos, adm = PAPER_ENVELOPE["position"][k] * scale, PAPER_ENVELOPE["admittance"][k] * scale
-    lines += ["", f"Paper (Gattringer et al. 2021 §7.2): ±{pos:.2f} {unit} position only, ±{adm:.2f} {unit} with "
-                  "admittance."]  # fmt: skip
+    lines += [
+        "",
+        f"Paper (Gattringer et al. 2021 §7.2): ±{pos:.2f} {unit} position only, ±{adm:.2f} {unit} with admittance.",
+    ]
     return "\n".join(lines)
 
 
@@ -225,8 +248,14 @@ def _report(config: SensitivityStudyConfig, out) -> dict:
 
 
 SPEC = ScenarioSpec(
-    name="insertion_sensitivity", description="the insertion envelope's sensitivity to the estimated figures",
-    config_type=SensitivityStudyConfig, run=_run, operating_point=None, units={},
+    name="insertion_sensitivity",
+    description="the insertion envelope's sensitivity to the estimated figures",
+    config_type=SensitivityStudyConfig,
+    run=_run,
+    operating_point=None,
+    units={},
     metrics=tuple(f"envelope_{s}_{p}_x{f:g}" for p in PARAMETERS for f in FACTORS for s in ("none", "load_cells")),
-    seed_fields=("seed",), report=_report, study=True,
-)  # fmt: skip
+    seed_fields=("seed",),
+    report=_report,
+    study=True,
+)

@@ -27,9 +27,15 @@ from basesense.plants.validation import ConfigError, check_choice
 CONFIRM_FACTORS = (0.95, 0.975, 1.025, 1.05)
 
 
-def ConfirmIntegralGainLimit(scenario: TrackingScenario, controller: str, out, factors=CONFIRM_FACTORS,
-                             workers: int = 2, duration: float = 1.5,
-                             progress: bool = False) -> ConfirmedLimit:  # fmt: skip
+def ConfirmIntegralGainLimit(
+    scenario: TrackingScenario,
+    controller: str,
+    out,
+    factors=CONFIRM_FACTORS,
+    workers: int = 2,
+    duration: float = 1.5,
+    progress: bool = False,
+) -> ConfirmedLimit:
     """Simulates the loop at rest with the integral gain at ``factors`` x its linearized limit.
 
     Single-joint tasks only (the swept field is one scalar). Every other field of ``scenario`` is
@@ -56,9 +62,21 @@ def ConfirmIntegralGainLimit(scenario: TrackingScenario, controller: str, out, f
     def simulate(values):
         spec = SweepSpec(scenario="tracking", grid={key: values}, base=DumpConfig(s), linearize=True)
         rows = RunSweep(spec, out, workers=workers, progress=progress).rows
-        return [{"converged": r["status"] == "ok", "diverged": r["status"] == "unstable", "status": r["status"],
-                 "linearized_verdict": r["lin_verdict"]} for r in rows]  # fmt: skip
+        return [
+            {
+                "converged": r["status"] == "ok",
+                "diverged": r["status"] == "unstable",
+                "status": r["status"],
+                "linearized_verdict": r["lin_verdict"],
+            }
+            for r in rows
+        ]
 
     unit = "factor of Kp·Kd/J" if controller == "pid" else "1/s"
-    return ConfirmLimit(limit, simulate, factors, parameter=f"{key} (joint {j + 1}) [{unit}]",
-                        loop=f"{controller.upper()} integral loop, PUMA joint {j + 1} on {s.station.mount_name()}")
+    return ConfirmLimit(
+        limit,
+        simulate,
+        factors,
+        parameter=f"{key} (joint {j + 1}) [{unit}]",
+        loop=f"{controller.upper()} integral loop, PUMA joint {j + 1} on {s.station.mount_name()}",
+    )

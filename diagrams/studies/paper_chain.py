@@ -55,9 +55,16 @@ from basesense.systems.calibration import FitStaticPathModel, LeastSquaresResult
 from basesense.systems.differential_ik import SolvePose
 
 #: The modules whose source keys the cached calibration (relative to the package root).
-_CALIBRATION_SOURCES = ("systems/calibration.py", "systems/load_cell_bridges.py", "systems/strain_gauge_plate.py",
-                        "systems/bridge_electronics.py", "plants/mount_load_cells.py", "plants/mount_spoke_plate.py",
-                        "diagrams/studies/calibration_run.py", "diagrams/scenarios/calibration_pose.py")  # fmt: skip
+_CALIBRATION_SOURCES = (
+    "systems/calibration.py",
+    "systems/load_cell_bridges.py",
+    "systems/strain_gauge_plate.py",
+    "systems/bridge_electronics.py",
+    "plants/mount_load_cells.py",
+    "plants/mount_spoke_plate.py",
+    "diagrams/studies/calibration_run.py",
+    "diagrams/scenarios/calibration_pose.py",
+)
 
 #: The base sensors the paper's chain runs on.
 PAPER_CHAIN_SENSORS = ("load_cells", "spoke_plate")
@@ -101,14 +108,16 @@ def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=N
     return {**PlateCalibration(p), "parameters": p[:15], **common}
 
 
-def FitInsertionStaticModel(s: InsertionScenario, calibration: dict, points: int = 5,
-                            lateral: float = 2e-3) -> LeastSquaresResult:  # fmt: skip
+def FitInsertionStaticModel(
+    s: InsertionScenario, calibration: dict, points: int = 5, lateral: float = 2e-3
+) -> LeastSquaresResult:
     """Eq. 20 fitted along the insertion's path: ``points`` heights from the start to the seated height, and at the
     start and 5 and 10 mm above it four points ``lateral`` [m] beside the path in ±x, ±y (module docstring);
     ``calibration`` reads the sensor: the cells' {"k_w", "d_w"} or the plate's {"S_m", "h_off"}."""
     if s.sensor not in PAPER_CHAIN_SENSORS:
-        raise ConfigError(f"sensor: the eq. 20 path model is fitted on a base sensor {PAPER_CHAIN_SENSORS}, "
-                          f"not {s.sensor!r}")  # fmt: skip
+        raise ConfigError(
+            f"sensor: the eq. 20 path model is fitted on a base sensor {PAPER_CHAIN_SENSORS}, not {s.sensor!r}"
+        )
     if points < 2 or not lateral > 0:
         raise ConfigError(f"points: {points}, lateral: {lateral}; eq. 20 needs two heights and a lateral step > 0")
     diagram, hd = MakeInsertionDiagram(s)
@@ -116,8 +125,7 @@ def FitInsertionStaticModel(s: InsertionScenario, calibration: dict, points: int
     model = ControllerModel(s)  # its own: the diagram's systems set the loop's model while they initialize
     if s.sensor == "load_cells":
         bridges, load = s.load_cell_bridges.bridge_model(), "true_cell_forces"
-        rec = BaseWrenchReconstruction.ForLoadCells(calibration["k_w"], calibration["d_w"],
-                                                    s.station.mount.theta1())  # fmt: skip
+        rec = BaseWrenchReconstruction.ForLoadCells(calibration["k_w"], calibration["d_w"], s.station.mount.theta1())
     else:
         bridges, load = s.strain_gauge_plate.bridge_voltages, "true_gauge_strains"
         rec = BaseWrenchReconstruction.ForPlate(calibration["S_m"], calibration["h_off"])

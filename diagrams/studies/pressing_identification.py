@@ -71,8 +71,10 @@ class PressingIdentificationScenario:
         with field_prefix("pressing."):
             self.pressing.validate()
         if not self.pressing.station.elastic_joints.enabled:
-            raise ConfigError("pressing.station.elastic_joints.enabled: the identification needs motor-side "
-                              "encoders before a joint compliance")  # fmt: skip
+            raise ConfigError(
+                "pressing.station.elastic_joints.enabled: the identification needs motor-side "
+                "encoders before a joint compliance"
+            )
         if len(self.tcp_x) < 2:
             raise ConfigError("tcp_x: eq. 22 needs at least two postures")
         check_vector("tcp_x", self.tcp_x, size=len(self.tcp_x))
@@ -150,18 +152,29 @@ def IdentifyArmCompliance(s: PressingIdentificationScenario) -> dict:
         r_z = X.rotation().matrix()[2]
         fit = IdentifyContactCompliance(run["z"], run["f_W"])
         truth = (J_W[3:] @ np.diag(1 / K) @ J_W[3:].T)[2, 2] + c_e  # eq. 5 plus the table, z row
-        local.append({"tcp_x_m": float(x), "c_zz_identified_m_per_N": float(fit["c_z"][2]),
-                      "c_zz_true_m_per_N": float(truth), "z_e_m": fit["z_e"],
-                      "predicted_contact_z_m": run["predicted_contact_z_m"],
-                      "max_force_N": float(run["f_W"][:, 2].max()),
-                      "residual_rms_m": fit["residual_rms_m"]})  # fmt: skip
+        local.append(
+            {
+                "tcp_x_m": float(x),
+                "c_zz_identified_m_per_N": float(fit["c_z"][2]),
+                "c_zz_true_m_per_N": float(truth),
+                "z_e_m": fit["z_e"],
+                "predicted_contact_z_m": run["predicted_contact_z_m"],
+                "max_force_N": float(run["f_W"][:, 2].max()),
+                "residual_rms_m": fit["residual_rms_m"],
+            }
+        )
         postures.append({"z": run["z"], "f": F_T, "J": J_T, "r_z": r_z})
     fit = IdentifyJointCompliance(postures, joints=PRESSED_JOINTS)
     idx = list(PRESSED_JOINTS)
     c_q_true = 1.0 / K[idx]
     rel = fit["c_q"][idx] / c_q_true - 1.0
-    return {"postures": local, "joints": [i + 1 for i in idx],
-            "c_q_identified_rad_per_Nm": fit["c_q"][idx].tolist(), "c_q_true_rad_per_Nm": c_q_true.tolist(),
-            "joint_compliance_relative_error": rel.tolist(),
-            "c_e_identified_m_per_N": fit["c_e_z"], "c_e_true_m_per_N": c_e,
-            "c_e_relative_error": fit["c_e_z"] / c_e - 1.0}  # fmt: skip
+    return {
+        "postures": local,
+        "joints": [i + 1 for i in idx],
+        "c_q_identified_rad_per_Nm": fit["c_q"][idx].tolist(),
+        "c_q_true_rad_per_Nm": c_q_true.tolist(),
+        "joint_compliance_relative_error": rel.tolist(),
+        "c_e_identified_m_per_N": fit["c_e_z"],
+        "c_e_true_m_per_N": c_e,
+        "c_e_relative_error": fit["c_e_z"] / c_e - 1.0,
+    }

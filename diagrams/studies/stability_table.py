@@ -59,38 +59,81 @@ def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margi
     found = BisectStabilityLimit(radius, stable, unstable, rel_tol=rel_tol, name=parameter)
     stable_below = unstable > stable
     factors = (1 - margin, 1 + margin) if stable_below else (1 + margin, 1 - margin)  # inside first
-    return ConfirmLimit(found.value, lambda values: [simulate(make(v)) for v in values], factors, stable_below,
-                        parameter, loop, paper)  # fmt: skip
+    return ConfirmLimit(
+        found.value, lambda values: [simulate(make(v)) for v in values], factors, stable_below, parameter, loop, paper
+    )
 
 
-def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None,
-                   include_arm: bool = False) -> list[ConfirmedLimit]:  # fmt: skip
+def StabilityTable(
+    include_bsc: bool = False, margin: float = 0.05, out=None, include_arm: bool = False
+) -> list[ConfirmedLimit]:
     """The rows (module docstring); ``out``: the folder for the BSC confirmation sweep."""
     rows = []
-    for loop, kw in (("Lange, G = z⁻¹", {}), ("Lange, G = 0.2z⁻¹/(1 − 0.8z⁻¹)", {"position_loop": "first_order"}),
-                     ("Lange, force one tick late", {"lag": 1})):  # fmt: skip
+    for loop, kw in (
+        ("Lange, G = z⁻¹", {}),
+        ("Lange, G = 0.2z⁻¹/(1 − 0.8z⁻¹)", {"position_loop": "first_order"}),
+        ("Lange, force one tick late", {"lag": 1}),
+    ):
+
         def make(r, kw=kw):
             return PressLoopScenario(ratio=[r], duration=4.0, **kw)
 
         paper = AnalyticLimit(kw.get("position_loop", "delay"), 0.8, kw.get("lag", 0))
-        rows.append(_row(loop, "Ĉ/C", lambda r, make=make: float(np.max(np.abs(PressLoopPoles(make(r))))), make,
-                         SimulatePressLoop, 0.5 * paper, 1.5 * paper, paper, margin))  # fmt: skip
+        rows.append(
+            _row(
+                loop,
+                "Ĉ/C",
+                lambda r, make=make: float(np.max(np.abs(PressLoopPoles(make(r))))),
+                make,
+                SimulatePressLoop,
+                0.5 * paper,
+                1.5 * paper,
+                paper,
+                margin,
+            )
+        )
 
     def make3(k):
-        return PressLoopScenario(compliance_matrix=C3.tolist(), C_hat_matrix=(k * C3_HAT).tolist(),
-                                 contact_pose=[0.0] * 3, force_desired=[5.0, -5.0, 40.0], start_force=[0.0, 0.0, 10.0],
-                                 duration=4.0)  # fmt: skip
+        return PressLoopScenario(
+            compliance_matrix=C3.tolist(),
+            C_hat_matrix=(k * C3_HAT).tolist(),
+            contact_pose=[0.0] * 3,
+            force_desired=[5.0, -5.0, 40.0],
+            start_force=[0.0, 0.0, 10.0],
+            duration=4.0,
+        )
 
     rho = float(np.max(np.abs(np.linalg.eigvals(np.eye(3) - C3_HAT @ np.linalg.inv(C3)))))
-    rows.append(_row("Lange, three coupled axes", "scale k of Ĉ", lambda k: float(np.max(np.abs(PressLoopPoles(
-        make3(k))))), make3, SimulatePressLoop, 1.0, 5.0, f"ρ(I − ĈC⁻¹) = {rho:.3f} at k = 1", margin))  # fmt: skip
+    rows.append(
+        _row(
+            "Lange, three coupled axes",
+            "scale k of Ĉ",
+            lambda k: float(np.max(np.abs(PressLoopPoles(make3(k))))),
+            make3,
+            SimulatePressLoop,
+            1.0,
+            5.0,
+            f"ρ(I − ĈC⁻¹) = {rho:.3f} at k = 1",
+            margin,
+        )
+    )
 
     def make_adm(M):
         return AdmittanceContactScenario(mass=M)
 
-    rows.append(_row("admittance in contact (D = 2e4 N·s/m, k = 1.3e5 N/m)", "M [kg]",
-                     lambda M: float(np.max(np.abs(AdmittanceContactPoles(make_adm(M))))), make_adm,
-                     SimulateAdmittanceContact, 20.0, 0.5, "h·D/2 = 4.0 (explicit damping)", margin))  # fmt: skip
+    rows.append(
+        _row(
+            "admittance in contact (D = 2e4 N·s/m, k = 1.3e5 N/m)",
+            "M [kg]",
+            lambda M: float(np.max(np.abs(AdmittanceContactPoles(make_adm(M))))),
+            make_adm,
+            SimulateAdmittanceContact,
+            20.0,
+            0.5,
+            "h·D/2 = 4.0 (explicit damping)",
+            margin,
+        )
+    )
     if include_bsc:
         rows.append(_bsc_row(margin, out))
     if include_arm:
@@ -100,21 +143,36 @@ def StabilityTable(include_bsc: bool = False, margin: float = 0.05, out=None,
 
 def _arm_rows(margin: float) -> list[ConfirmedLimit]:
     rows = []
-    for loop, s, bracket in (("Lange, TX90L on the table (rigid joints, force law held 4 ms)", StiffContactScenario(),
-                              (2.0, 40.0)),
-                             ("Lange, TX90L on the table (elastic joints, force law held 4 ms)",
-                              WithElasticJoints(StiffContactScenario(duration=1.5)), (2.0, 200.0))):  # fmt: skip
+    for loop, s, bracket in (
+        ("Lange, TX90L on the table (rigid joints, force law held 4 ms)", StiffContactScenario(), (2.0, 40.0)),
+        (
+            "Lange, TX90L on the table (elastic joints, force law held 4 ms)",
+            WithElasticJoints(StiffContactScenario(duration=1.5)),
+            (2.0, 200.0),
+        ),
+    ):
         op = PressingOperatingPoint(s)
 
         def simulate(r, s=s, op=op):  # long enough for the linear mode to grow or decay tenfold
             v = SimulateFromOperatingPoint(s, r, op, SimulationLength(s, r, op))["verdict"]
             return {"converged": v == "converging", "diverged": v == "diverging"}
 
-        row = _row(loop, "Ĉ/C (C: the table's)", lambda r, s=s, op=op: float(np.max(np.abs(PressingPoles(s, r, op)))),
-                   lambda r: r, simulate, *bracket, "", margin, rel_tol=5e-3)  # fmt: skip
+        row = _row(
+            loop,
+            "Ĉ/C (C: the table's)",
+            lambda r, s=s, op=op: float(np.max(np.abs(PressingPoles(s, r, op)))),
+            lambda r: r,
+            simulate,
+            *bracket,
+            "",
+            margin,
+            rel_tol=5e-3,
+        )
         C = PressingCompliance(s, op)
-        row.paper = (f"— (no closed form); against the total C = table + unseen {C['unseen'] * 1e6:.2f} µm/N: "
-                     f"Ĉ/C = {row.limit * C['table'] / C['total']:.4g}")  # fmt: skip
+        row.paper = (
+            f"— (no closed form); against the total C = table + unseen {C['unseen'] * 1e6:.2f} µm/N: "
+            f"Ĉ/C = {row.limit * C['table'] / C['total']:.4g}"
+        )
         rows.append(row)
     return rows
 
@@ -128,13 +186,17 @@ def _bsc_row(margin: float, out) -> ConfirmedLimit:
 
 def StabilityTableMarkdown(rows: list[ConfirmedLimit]) -> list[str]:
     """The rows as a markdown table."""
-    lines = ["| loop | gain | limit (linearized) | paper | at the inside step | at the outside step | agree |",
-             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| loop | gain | limit (linearized) | paper | at the inside step | at the outside step | agree |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         paper = f"{r.paper:.4g}" if isinstance(r.paper, float) else r.paper
         inside, outside = r.inside, r.outside
-        lines.append(f"| {r.loop} | {r.parameter} | {r.limit:.6g} | {paper} | "
-                     f"{inside.value:.4g}: {'converges' if inside.converged else 'does not converge'} | "
-                     f"{outside.value:.4g}: {'diverges' if outside.diverged else 'does not diverge'} | "
-                     f"{'yes' if r.agree else 'NO'} |")  # fmt: skip
+        lines.append(
+            f"| {r.loop} | {r.parameter} | {r.limit:.6g} | {paper} | "
+            f"{inside.value:.4g}: {'converges' if inside.converged else 'does not converge'} | "
+            f"{outside.value:.4g}: {'diverges' if outside.diverged else 'does not diverge'} | "
+            f"{'yes' if r.agree else 'NO'} |"
+        )
     return lines

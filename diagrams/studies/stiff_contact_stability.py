@@ -55,17 +55,18 @@ def PressingPoles(s: StiffContactScenario, ratio: float, op: dict) -> np.ndarray
     # One 4 ms law cycle of ten plant ticks (the law's TicksPerCycle). The stuck joints' friction actuators
     # (kd ~ 1e3 N·m·s/rad) would saturate under the default
     # 1e-3 rad/s velocity offset of the central differences (slipping, their damping gone).
-    lin = LinearizeSampled(diagram, ctx, [], [], jacobian="central_difference",
-                           sap_velocity_offset=SAP_VELOCITY_OFFSET)  # fmt: skip
+    lin = LinearizeSampled(diagram, ctx, [], [], jacobian="central_difference", sap_velocity_offset=SAP_VELOCITY_OFFSET)
     return PolesWithoutHeldStates(lin.A)
 
 
-def PressingStabilityLimit(s: StiffContactScenario, stable_ratio: float, unstable_ratio: float,
-                           rel_tol: float = 1e-3, op: dict | None = None) -> StabilityLimitResult:  # fmt: skip
+def PressingStabilityLimit(
+    s: StiffContactScenario, stable_ratio: float, unstable_ratio: float, rel_tol: float = 1e-3, op: dict | None = None
+) -> StabilityLimitResult:
     """The Ĉ/C at which the arm's pressing loop's spectral radius reaches 1, by bisection."""
     op = op or PressingOperatingPoint(s)
-    return BisectStabilityLimit(lambda r: float(np.max(np.abs(PressingPoles(s, r, op)))), stable_ratio,
-                                unstable_ratio, rel_tol, name="ratio")  # fmt: skip
+    return BisectStabilityLimit(
+        lambda r: float(np.max(np.abs(PressingPoles(s, r, op)))), stable_ratio, unstable_ratio, rel_tol, name="ratio"
+    )
 
 
 def SimulatorAtOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, force_desired: float | None = None):
@@ -89,8 +90,9 @@ def SimulatorAtOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, f
     return sim, diagram, hd
 
 
-def SimulateFromOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, duration: float = 1.0,
-                               step: float = 0.02) -> dict:  # fmt: skip
+def SimulateFromOperatingPoint(
+    s: StiffContactScenario, ratio: float, op: dict, duration: float = 1.0, step: float = 0.02
+) -> dict:
     """Simulates the pressing at Ĉ/C = ``ratio`` from the equilibrium ``op`` after a small step of f_d
     (``step``·f_d): the linear question, free of the approach's impact, as long as the step keeps the stuck
     joints inside presliding (~1-5 N here: beyond it they slide and the friction-free limit applies).
@@ -112,12 +114,18 @@ def SimulateFromOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, 
     last = np.abs(e[time > time[-1] - 0.2]).max()
     growth = float(last / first) if not diverged else float("inf")
     lost = bool(np.any(f[after] <= 0.0))  # a growing oscillation meets the unilateral table
-    return {"ratio": float(ratio), "growth": growth, "lost_contact": lost, "diverged": diverged,
-            "verdict": "converging" if growth < 1 and not lost else "diverging"}  # fmt: skip
+    return {
+        "ratio": float(ratio),
+        "growth": growth,
+        "lost_contact": lost,
+        "diverged": diverged,
+        "verdict": "converging" if growth < 1 and not lost else "diverging",
+    }
 
 
-def SimulationLength(s: StiffContactScenario, ratio: float, op: dict, growth: float = 10.0,
-                     shortest: float = 1.0, longest: float = 8.0) -> float:  # fmt: skip
+def SimulationLength(
+    s: StiffContactScenario, ratio: float, op: dict, growth: float = 10.0, shortest: float = 1.0, longest: float = 8.0
+) -> float:
     """How long [s] a run from ``op`` at Ĉ/C = ``ratio`` must be for the linearization's least stable mode to
     change by ``growth`` (x10 up, or down, after 0.5 s of the step's transient), within [shortest, longest].
     Near a limit the mode is barely unstable: 1.05x the elastic arm's held limit has |z| = 1.0026 per 4 ms,
@@ -128,8 +136,9 @@ def SimulationLength(s: StiffContactScenario, ratio: float, op: dict, growth: fl
     return float(np.clip(0.5 + np.log(growth) / abs(np.log(rho)) * s.force_period, shortest, longest))
 
 
-def CompareWithSimulation(s: StiffContactScenario, limit: float, op: dict, margin: float = 0.05,
-                          duration: float | None = None) -> ConfirmedLimit:  # fmt: skip
+def CompareWithSimulation(
+    s: StiffContactScenario, limit: float, op: dict, margin: float = 0.05, duration: float | None = None
+) -> ConfirmedLimit:
     """The linear verdict against simulation from the equilibrium at (1 ∓ margin)·limit: a ``ConfirmedLimit``
     whose checks' details are ``SimulateFromOperatingPoint``'s results (agree: converging inside, diverging
     outside). ``duration`` [s]: None picks each run's length by ``SimulationLength``."""
@@ -139,12 +148,23 @@ def CompareWithSimulation(s: StiffContactScenario, limit: float, op: dict, margi
         for r in ratios:
             length = duration if duration is not None else SimulationLength(s, r, op)
             v = SimulateFromOperatingPoint(s, r, op, length)
-            out.append({**v, "duration_s": length, "converged": v["verdict"] == "converging",
-                        "diverged": v["verdict"] == "diverging"})  # fmt: skip
+            out.append(
+                {
+                    **v,
+                    "duration_s": length,
+                    "converged": v["verdict"] == "converging",
+                    "diverged": v["verdict"] == "diverging",
+                }
+            )
         return out
 
-    return ConfirmLimit(limit, simulate, (1 - margin, 1 + margin), parameter="Ĉ/C",
-                        loop="Lange, the arm pressing on the table, from its equilibrium")
+    return ConfirmLimit(
+        limit,
+        simulate,
+        (1 - margin, 1 + margin),
+        parameter="Ĉ/C",
+        loop="Lange, the arm pressing on the table, from its equilibrium",
+    )
 
 
 def PressingCompliance(s: StiffContactScenario, op: dict) -> dict:
@@ -161,8 +181,9 @@ def PressingCompliance(s: StiffContactScenario, op: dict) -> dict:
     _set_discrete_vector(ctx, op["state"])
     st = hd["station"]
     pc = st.plant.GetMyContextFromRoot(ctx)
-    J = st.plant.CalcJacobianTranslationalVelocity(pc, JacobianWrtVariable.kV, st.tcp_frame, [0, 0, 0],
-                                                   st.plant.world_frame(), st.plant.world_frame())  # fmt: skip
+    J = st.plant.CalcJacobianTranslationalVelocity(
+        pc, JacobianWrtVariable.kV, st.tcp_frame, [0, 0, 0], st.plant.world_frame(), st.plant.world_frame()
+    )
     cfg = s.station
     joints = st.elastic_motors.stiffness() if st.elastic_motors is not None else np.full(6, np.inf)
     k = np.r_[cfg.mount_config().stiffness().diagonal(), joints] if cfg.mount.COMPLIANT else joints
@@ -171,8 +192,12 @@ def PressingCompliance(s: StiffContactScenario, op: dict) -> dict:
 
 
 #: The arm's pressing-limit variants: (joints, force law, friction) -> what is changed.
-ARM_LIMIT_VARIANTS = tuple((joints, law, friction) for joints in ("rigid", "elastic")
-                           for law in ("held", "feedthrough") for friction in ("locked", "off"))  # fmt: skip
+ARM_LIMIT_VARIANTS = tuple(
+    (joints, law, friction)
+    for joints in ("rigid", "elastic")
+    for law in ("held", "feedthrough")
+    for friction in ("locked", "off")
+)
 
 
 def ArmLimitScenario(joints: str, law: str, friction: str) -> StiffContactScenario:
@@ -186,8 +211,9 @@ def ArmLimitScenario(joints: str, law: str, friction: str) -> StiffContactScenar
     return s
 
 
-def ArmLimits(variants=ARM_LIMIT_VARIANTS, bracket=(2.0, 200.0), rel_tol: float = 1e-3,
-              margin: float = 0.05) -> list[dict]:  # fmt: skip
+def ArmLimits(
+    variants=ARM_LIMIT_VARIANTS, bracket=(2.0, 200.0), rel_tol: float = 1e-3, margin: float = 0.05
+) -> list[dict]:
     """Ĉ/C limits of the arm's pressing loop per variant, each against the table's and the total compliance and
     checked by simulation from the equilibrium (1 ∓ ``margin``)·limit. Rows: {"joints", "law", "friction",
     "limit_vs_table", "limit_vs_total", "compliance" (``PressingCompliance``), "agree", "inside", "outside"}."""
@@ -198,18 +224,33 @@ def ArmLimits(variants=ARM_LIMIT_VARIANTS, bracket=(2.0, 200.0), rel_tol: float 
         limit = PressingStabilityLimit(s, *bracket, rel_tol=rel_tol, op=op).value
         C = PressingCompliance(s, op)
         check = CompareWithSimulation(s, limit, op, margin)
-        rows.append({"joints": joints, "law": law, "friction": friction, "limit_vs_table": limit,
-                     "limit_vs_total": limit * C["table"] / C["total"], "compliance": C, "agree": check.agree,
-                     "inside": check.inside.detail, "outside": check.outside.detail})  # fmt: skip
+        rows.append(
+            {
+                "joints": joints,
+                "law": law,
+                "friction": friction,
+                "limit_vs_table": limit,
+                "limit_vs_total": limit * C["table"] / C["total"],
+                "compliance": C,
+                "agree": check.agree,
+                "inside": check.inside.detail,
+                "outside": check.outside.detail,
+            }
+        )
     return rows
 
 
 def ArmLimitsMarkdown(rows: list[dict]) -> list[str]:
     """``ArmLimits``' rows as a markdown table."""
-    lines = ["| joints | force law | joint friction | Ĉ/C limit, C the table's | Ĉ/C limit, C total (unseen µm/N) "
-             "| simulation 5 % inside / outside |", "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| joints | force law | joint friction | Ĉ/C limit, C the table's | Ĉ/C limit, C total (unseen µm/N) "
+        "| simulation 5 % inside / outside |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['joints']} | {r['law']} | {r['friction']} | {r['limit_vs_table']:.3f} | "
-                     f"{r['limit_vs_total']:.3f} ({r['compliance']['unseen'] * 1e6:.2f}) | "
-                     f"{r['inside']['verdict']} / {r['outside']['verdict']} |")  # fmt: skip
+        lines.append(
+            f"| {r['joints']} | {r['law']} | {r['friction']} | {r['limit_vs_table']:.3f} | "
+            f"{r['limit_vs_total']:.3f} ({r['compliance']['unseen'] * 1e6:.2f}) | "
+            f"{r['inside']['verdict']} / {r['outside']['verdict']} |"
+        )
     return lines

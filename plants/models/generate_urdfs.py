@@ -71,9 +71,11 @@ def _radius(mass: float) -> float:
 def _visual(geometry: str, xyz, rpy, rgba: str, material: str) -> str:
     """A visual element; its material is named (urdfdom, the parser of ROS, RViz and Pinocchio, refuses a
     material without a name)."""
-    return (f'    <visual>\n      <origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>\n'
-            f'      <geometry>{geometry}</geometry>\n'
-            f'      <material name="{material}"><color rgba="{rgba}"/></material>\n    </visual>\n')
+    return (
+        f'    <visual>\n      <origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>\n'
+        f"      <geometry>{geometry}</geometry>\n"
+        f'      <material name="{material}"><color rgba="{rgba}"/></material>\n    </visual>\n'
+    )
 
 
 def _segment(p, r: float, rgba: str, material: str) -> str:

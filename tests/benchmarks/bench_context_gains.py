@@ -55,9 +55,14 @@ class _TitanRebuilding(titan.Titan2Loop):
 
     def simulate(self, gains: dict) -> dict:
         diagram, handles = titan.MakeTitan2Diagram(self.scenario, gains)
-        logs = loop.SimulateLoop(diagram, handles, self.scenario,
-                                 lambda c: titan._initialize(diagram, handles, self.scenario, c),
-                                 self.scenario.task_duration(), 1e9)  # fmt: skip
+        logs = loop.SimulateLoop(
+            diagram,
+            handles,
+            self.scenario,
+            lambda c: titan._initialize(diagram, handles, self.scenario, c),
+            self.scenario.task_duration(),
+            1e9,
+        )
         loop.CheckLoopRun(self.scenario, logs)
         return logs
 
@@ -120,8 +125,14 @@ def bench_sweep(points: int = 16, duration: float = 4.0) -> dict:
     tracking._BUILT.clear()
     after, t_after = _timed(run_all)
     assert before == after, (before, after)
-    return {"points": points, "duration_s": duration, "rms_error_deg": after, "before_s": t_before,
-            "after_s": t_after, "speedup": t_before / t_after}  # fmt: skip
+    return {
+        "points": points,
+        "duration_s": duration,
+        "rms_error_deg": after,
+        "before_s": t_before,
+        "after_s": t_after,
+        "speedup": t_before / t_after,
+    }
 
 
 def main() -> None:
@@ -129,8 +140,11 @@ def main() -> None:
     p.add_argument("--out", default="out/bench_context_gains.json")
     args = p.parse_args()
     report = {}
-    for name, job in (("puma_gain_search", bench_puma), ("titan2_gain_search", bench_titan),
-                      ("gain_sweep_16", bench_sweep)):  # fmt: skip
+    for name, job in (
+        ("puma_gain_search", bench_puma),
+        ("titan2_gain_search", bench_titan),
+        ("gain_sweep_16", bench_sweep),
+    ):
         report[name] = job()
         print(name, json.dumps(report[name], default=float)[:400], flush=True)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -46,22 +46,29 @@ def main() -> None:
     a = 0.5 * np.ones(6)
     F = np.array([10.0, -20.0, 1.0, 5.0, -3.0, -1180.0])
     cases = {
-        "compensator_dynamics_full": (BaseWrenchCompensator(model, "dynamics"),
-                                      {"base_wrench": F, "joint_state": x, "joint_acceleration": a},
-                                      "external_base_wrench"),
-        "compensator_quasi_static_reduced": (BaseWrenchCompensator(model, "quasi_static", reduced=True),
-                                             {"base_wrench": F[[5, 0, 1]], "joint_state": x},
-                                             "external_base_wrench"),
-        "ee_solver_min_norm": (EEWrenchSolver("min_norm"), {"h_B_red": F[[5, 0, 1]], "p_BoEo_B": np.ones(3)},
-                               "F_E_B"),
+        "compensator_dynamics_full": (
+            BaseWrenchCompensator(model, "dynamics"),
+            {"base_wrench": F, "joint_state": x, "joint_acceleration": a},
+            "external_base_wrench",
+        ),
+        "compensator_quasi_static_reduced": (
+            BaseWrenchCompensator(model, "quasi_static", reduced=True),
+            {"base_wrench": F[[5, 0, 1]], "joint_state": x},
+            "external_base_wrench",
+        ),
+        "ee_solver_min_norm": (EEWrenchSolver("min_norm"), {"h_B_red": F[[5, 0, 1]], "p_BoEo_B": np.ones(3)}, "F_E_B"),
         "ee_solver_full": (EEWrenchSolver("full"), {"base_wrench": F, "p_BoEo_B": np.ones(3)}, "F_E_B"),
-        "bsc_joint_torques_dynamic": (BaseSensorJointTorqueEstimator(model, "dynamic"),
-                                      {"base_wrench": F, "joint_state": x, "joint_acceleration": a},
-                                      "joint_torque_estimate"),
-        "chain_sensor_link3": (ChainSensorEstimator(model, 3),
-                               {"chain_sensor_wrench": F, "joint_state": x, "joint_acceleration": a},
-                               "ee_wrench_estimate"),
-    }  # fmt: skip
+        "bsc_joint_torques_dynamic": (
+            BaseSensorJointTorqueEstimator(model, "dynamic"),
+            {"base_wrench": F, "joint_state": x, "joint_acceleration": a},
+            "joint_torque_estimate",
+        ),
+        "chain_sensor_link3": (
+            ChainSensorEstimator(model, 3),
+            {"chain_sensor_wrench": F, "joint_state": x, "joint_acceleration": a},
+            "ee_wrench_estimate",
+        ),
+    }
     result = {name: _time(system, inputs, port, args.calls) for name, (system, inputs, port) in cases.items()}
     result["compensation_plus_solver_us"] = result["compensator_dynamics_full"] + result["ee_solver_min_norm"]
     result["target_us"] = 100.0

@@ -52,8 +52,7 @@ def bench(mount: str, duration: float) -> dict:
 
     rtf_ours = _time(diagram, init, duration)
     kp, kd = DEFAULT_GAINS["tx90l"]
-    cfg = StationConfig(arm="tx90l", mount=mount, q0=Q, actuation="builtin_pd",
-                        builtin_pd_kp=kp, builtin_pd_kd=kd)  # fmt: skip
+    cfg = StationConfig(arm="tx90l", mount=mount, q0=Q, actuation="builtin_pd", builtin_pd_kp=kp, builtin_pd_kd=kd)
     cfg_friction = station.friction
     # The damper stick model, so that no Python system remains.
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
@@ -72,9 +71,13 @@ def bench(mount: str, duration: float) -> dict:
     ours = ("plants", "systems")
     python_systems = [s.get_name() for s in builtin.diagram.GetSystems() if type(s).__module__.startswith(ours)]
     rtf_builtin = _time(d2, builtin.SetInitialState, duration)
-    return {"mount": mount, "rtf_python_stack": rtf_ours, "rtf_builtin_pd": rtf_builtin,
-            "ratio_python_over_builtin": rtf_ours / rtf_builtin,
-            "python_systems_in_builtin_variant": python_systems}  # fmt: skip
+    return {
+        "mount": mount,
+        "rtf_python_stack": rtf_ours,
+        "rtf_builtin_pd": rtf_builtin,
+        "ratio_python_over_builtin": rtf_ours / rtf_builtin,
+        "python_systems_in_builtin_variant": python_systems,
+    }
 
 
 def main() -> None:
@@ -90,8 +93,10 @@ def main() -> None:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=2))
     for e in entries:
-        print(f"{e['mount']:12s} RTF ours {e['rtf_python_stack']:.2f}  built-in {e['rtf_builtin_pd']:.2f}  "
-              f"ratio {e['ratio_python_over_builtin']:.2f}")
+        print(
+            f"{e['mount']:12s} RTF ours {e['rtf_python_stack']:.2f}  built-in {e['rtf_builtin_pd']:.2f}  "
+            f"ratio {e['ratio_python_over_builtin']:.2f}"
+        )
     print(f"peak memory {result['peak_memory_mb']:.0f} MB -> {args.out}")
 
 

@@ -40,15 +40,27 @@ from tests.benchmarks.bench_hold_pose import bench as bench_hold
 
 SOURCES = ("none", "ee_ft", "load_cells", "spoke_plate")
 REPEATS = 3  # best of, for the cheap bare-plant runs (the machine's speed varies between runs)
-TARGETS = {"insertion_real_time": 2.0, "insertion_over_bare": 8.0, "mc_287_min": 10.0, "tracking_rtf": 5.0,
-           "hold_over_builtin": 0.8}  # fmt: skip
+TARGETS = {
+    "insertion_real_time": 2.0,
+    "insertion_over_bare": 8.0,
+    "mc_287_min": 10.0,
+    "tracking_rtf": 5.0,
+    "hold_over_builtin": 0.8,
+}
 
 
 def BarePlantWall(arm: str, mount: str, q0, duration: float, time_step: float = 4e-4) -> float:
     """Wall time [s] of ``arm`` on ``mount`` under Drake's built-in PD (damper friction), for ``duration`` [s]."""
     kp, kd = DEFAULT_GAINS[arm]
-    cfg = StationConfig(arm=arm, mount=mount, q0=list(q0), actuation="builtin_pd", builtin_pd_kp=kp, builtin_pd_kd=kd,
-                        time_step=time_step)  # fmt: skip
+    cfg = StationConfig(
+        arm=arm,
+        mount=mount,
+        q0=list(q0),
+        actuation="builtin_pd",
+        builtin_pd_kp=kp,
+        builtin_pd_kd=kd,
+        time_step=time_step,
+    )
     friction = MakeStation(StationConfig(arm=arm, mount=mount, q0=list(q0), time_step=time_step)).friction
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
         yaml.safe_dump({**vars(friction), "stick_model": "damper"}, f)
@@ -90,12 +102,24 @@ def _insertion(sensor: str) -> dict:
     duration = hd["duration"]
     wall, m = BestWall(lambda: RunInsertion(s))
     bare = BarePlantWall("tx90l", s.station.mount, hd["q_start"], duration)
-    r = {"simulated_s": duration, "wall_s": wall, "bare_plant_wall_s": bare, "wall_over_simulated": wall / duration,
-         "wall_over_bare": wall / bare, "success": m["success"], "max_force_N": m["max_force_N"]}  # fmt: skip
-    r["verdict"] = _verdict(r["wall_over_simulated"] <= TARGETS["insertion_real_time"]
-                            and r["wall_over_bare"] <= TARGETS["insertion_over_bare"])  # fmt: skip
-    print(f"insertion {sensor:11s}: {wall:5.1f} s for {duration:.2f} s simulated ({r['wall_over_simulated']:.1f}x; "
-          f"target <= 2), {r['wall_over_bare']:.1f}x the bare plant (target <= 8)  {r['verdict']}", flush=True)
+    r = {
+        "simulated_s": duration,
+        "wall_s": wall,
+        "bare_plant_wall_s": bare,
+        "wall_over_simulated": wall / duration,
+        "wall_over_bare": wall / bare,
+        "success": m["success"],
+        "max_force_N": m["max_force_N"],
+    }
+    r["verdict"] = _verdict(
+        r["wall_over_simulated"] <= TARGETS["insertion_real_time"]
+        and r["wall_over_bare"] <= TARGETS["insertion_over_bare"]
+    )
+    print(
+        f"insertion {sensor:11s}: {wall:5.1f} s for {duration:.2f} s simulated ({r['wall_over_simulated']:.1f}x; "
+        f"target <= 2), {r['wall_over_bare']:.1f}x the bare plant (target <= 8)  {r['verdict']}",
+        flush=True,
+    )
     return r
 
 
@@ -107,10 +131,19 @@ def _restored_cycle(sensor: str) -> dict:
     sub = m["subtasks"]
     simulated = sum(sub[k]["t_end_s"] - sub[k]["t_start_s"] for k in ("5_displace", "6_insert"))
     bare = BarePlantWall("tx90l", s.insertion.station.mount, s.insertion.station.q0, simulated)
-    r = {"simulated_s": simulated, "wall_s": wall, "wall_over_simulated": wall / simulated,
-         "wall_over_bare": wall / bare, "restored": m["restored_subtasks_1_to_4"], "success": m["success"]}  # fmt: skip
-    print(f"restored cycle {sensor:11s}: {wall:5.1f} s for {simulated:.2f} s simulated "
-          f"({r['wall_over_simulated']:.1f}x), {r['wall_over_bare']:.1f}x the bare plant", flush=True)
+    r = {
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "wall_over_simulated": wall / simulated,
+        "wall_over_bare": wall / bare,
+        "restored": m["restored_subtasks_1_to_4"],
+        "success": m["success"],
+    }
+    print(
+        f"restored cycle {sensor:11s}: {wall:5.1f} s for {simulated:.2f} s simulated "
+        f"({r['wall_over_simulated']:.1f}x), {r['wall_over_bare']:.1f}x the bare plant",
+        flush=True,
+    )
     return r
 
 
@@ -122,12 +155,21 @@ def _monte_carlo(sensor: str, cycles: int, workers: int) -> dict:
     result = RunSweep(spec, Path(tempfile.mkdtemp()) / "mc", workers=workers, progress=False)
     wall = time.perf_counter() - t0
     minutes_287 = wall / cycles * 287 / 60
-    r = {"cycles": cycles, "workers": workers, "wall_s": wall, "per_cycle_s": wall / cycles,
-         "completed": sum(row["status"] == "ok" for row in result.rows),
-         "successes": sum(row.get("success") == 1.0 for row in result.rows),
-         "minutes_for_287": minutes_287, "verdict": _verdict(minutes_287 < TARGETS["mc_287_min"])}  # fmt: skip
-    print(f"Monte Carlo {sensor:11s}: {cycles} cycles on {workers} workers in {wall:.0f} s: 287 cycles "
-          f"{'take' if cycles == 287 else '~'} {minutes_287:.1f} min (target < 10)  {r['verdict']}", flush=True)
+    r = {
+        "cycles": cycles,
+        "workers": workers,
+        "wall_s": wall,
+        "per_cycle_s": wall / cycles,
+        "completed": sum(row["status"] == "ok" for row in result.rows),
+        "successes": sum(row.get("success") == 1.0 for row in result.rows),
+        "minutes_for_287": minutes_287,
+        "verdict": _verdict(minutes_287 < TARGETS["mc_287_min"]),
+    }
+    print(
+        f"Monte Carlo {sensor:11s}: {cycles} cycles on {workers} workers in {wall:.0f} s: 287 cycles "
+        f"{'take' if cycles == 287 else '~'} {minutes_287:.1f} min (target < 10)  {r['verdict']}",
+        flush=True,
+    )
     return r
 
 
@@ -138,10 +180,18 @@ def _tracking() -> dict:
     wall, _ = BestWall(lambda: RunTracking(s))
     st = s.plant_config()
     bare = BarePlantWall(st.arm, st.mount, st.q0, s.duration, st.time_step)
-    r = {"simulated_s": s.duration, "wall_s": wall, "real_time_factor": s.duration / wall,
-         "wall_over_bare": wall / bare, "verdict": _verdict(s.duration / wall >= TARGETS["tracking_rtf"])}  # fmt: skip
-    print(f"tracking (BSC triangle): {s.duration:g} s simulated in {wall:.1f} s: {r['real_time_factor']:.2f}x real "
-          f"time (target >= 5), {r['wall_over_bare']:.1f}x the bare plant  {r['verdict']}", flush=True)
+    r = {
+        "simulated_s": s.duration,
+        "wall_s": wall,
+        "real_time_factor": s.duration / wall,
+        "wall_over_bare": wall / bare,
+        "verdict": _verdict(s.duration / wall >= TARGETS["tracking_rtf"]),
+    }
+    print(
+        f"tracking (BSC triangle): {s.duration:g} s simulated in {wall:.1f} s: {r['real_time_factor']:.2f}x real "
+        f"time (target >= 5), {r['wall_over_bare']:.1f}x the bare plant  {r['verdict']}",
+        flush=True,
+    )
     return r
 
 
@@ -150,8 +200,11 @@ def _hold(duration: float) -> list:
     for mount in ("six_axis", "load_cells", "spoke_plate", "ideal"):
         e = bench_hold(mount, duration)
         e["verdict"] = _verdict(e["ratio_python_over_builtin"] >= TARGETS["hold_over_builtin"])
-        print(f"hold {mount:11s}: {e['ratio_python_over_builtin']:.2f}x the built-in PD's speed (target >= 0.8)  "
-              f"{e['verdict']}", flush=True)
+        print(
+            f"hold {mount:11s}: {e['ratio_python_over_builtin']:.2f}x the built-in PD's speed (target >= 0.8)  "
+            f"{e['verdict']}",
+            flush=True,
+        )
         rows.append(e)
     return rows
 
@@ -160,8 +213,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="out/bench_speed.json")
     parser.add_argument("--cycles", type=int, default=287, help="Monte Carlo cycles (the paper ran 287)")
-    parser.add_argument("--mc-sources", nargs="+", default=list(SOURCES), choices=[*SOURCES, "none_skip"],
-                        help="wrench sources of the Monte Carlo ('none_skip' alone: no Monte Carlo)")
+    parser.add_argument(
+        "--mc-sources",
+        nargs="+",
+        default=list(SOURCES),
+        choices=[*SOURCES, "none_skip"],
+        help="wrench sources of the Monte Carlo ('none_skip' alone: no Monte Carlo)",
+    )
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--hold-duration", type=float, default=10.0)
     args = parser.parse_args()

@@ -39,8 +39,12 @@ from basesense.plants.hydraulic_actuator import Titan2Hydraulics
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="out/bench_titan2.json")
-    parser.add_argument("--part", default="all", choices=["all", "tables", "sensitivities"],
-                        help="the four tasks, the three sensitivities on the triangle, or both")
+    parser.add_argument(
+        "--part",
+        default="all",
+        choices=["all", "tables", "sensitivities"],
+        help="the four tasks, the three sensitivities on the triangle, or both",
+    )
     args = parser.parse_args()
     report, tables = {}, {}
     for task in TASKS if args.part != "sensitivities" else ():
@@ -51,8 +55,10 @@ def main() -> None:
         if task == "circle":
             static = CircleStaticPError(s, tables[task]["controllers"]["bsc"]["kp_Nm_per_rad"])
             report[task]["bsc_static_p_error"] = static
-            print(f"circle, BSC-based P's static stand-off (model, eq. 23): RMS {static['rms_error_mm']:.3f} mm, "
-                  f"max {static['max_error_mm']:.3f} mm")  # fmt: skip
+            print(
+                f"circle, BSC-based P's static stand-off (model, eq. 23): RMS {static['rms_error_mm']:.3f} mm, "
+                f"max {static['max_error_mm']:.3f} mm"
+            )
         print(Titan2Markdown({task: tables[task]}), flush=True)
     text = ""
     if tables:
@@ -65,12 +71,15 @@ def main() -> None:
             return s
 
         cases = {
-            "friction_30_percent": ("seal friction at 30 % of rated torque, the default model's gains",
-                                    at_rule_gains(Titan2TrackingScenario(task="triangle"))),
-            "valve_deadband_5_percent": ("a 5 % valve deadband, the default model's gains",
-                                         at_rule_gains(Titan2TrackingScenario(
-                                             task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05)))),
-        }  # fmt: skip
+            "friction_30_percent": (
+                "seal friction at 30 % of rated torque, the default model's gains",
+                at_rule_gains(Titan2TrackingScenario(task="triangle")),
+            ),
+            "valve_deadband_5_percent": (
+                "a 5 % valve deadband, the default model's gains",
+                at_rule_gains(Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))),
+            ),
+        }
         cases["friction_30_percent"][1].station.friction_scale = 3.75
         for key, (title, s) in cases.items():
             summary = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
@@ -89,8 +98,9 @@ def main() -> None:
                 s.bsc_ki = integral
             linear.update(RunTitan2Controllers(copy.deepcopy(s), (c,), with_logs=False))
         report["linear_rule"] = Titan2Summary(s, linear)
-        text += "\n## The 1.5 deg triangle with the linear rule's gains\n\n" + Titan2Markdown({"triangle": report[
-            "linear_rule"]})  # fmt: skip
+        text += "\n## The 1.5 deg triangle with the linear rule's gains\n\n" + Titan2Markdown(
+            {"triangle": report["linear_rule"]}
+        )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2))
     Path(args.out).with_suffix(".md").write_text(text)

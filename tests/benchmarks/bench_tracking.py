@@ -18,7 +18,7 @@ from basesense.diagrams.scenarios.tracking import (
     RunControllers,
     RunTracking,
     TrackingScenario,
-    TrackingSummary,  # fmt: skip
+    TrackingSummary,
 )
 
 
@@ -36,17 +36,31 @@ def main() -> None:
     t0 = time.perf_counter()
     m = RunTracking(tri)
     wall = time.perf_counter() - t0
-    report["bsc_triangle"] = {"simulated_s": tri.duration, "wall_s": wall, "real_time_factor": tri.duration / wall,
-                              "rms_error_deg": m["joints"]["1"]["rms_error_deg"],
-                              "max_error_deg": m["joints"]["1"]["max_error_deg"]}  # fmt: skip
+    report["bsc_triangle"] = {
+        "simulated_s": tri.duration,
+        "wall_s": wall,
+        "real_time_factor": tri.duration / wall,
+        "rms_error_deg": m["joints"]["1"]["rms_error_deg"],
+        "max_error_deg": m["joints"]["1"]["max_error_deg"],
+    }
     print(f"BSC triangle: {tri.duration:g} s simulated in {wall:.1f} s (real-time factor {tri.duration / wall:.2f})")
     if not args.quick:
-        for task, controllers in (("triangle", None), ("circle", ("pid", "bsc")), ("payload", ("pid", "bsc")),
-                                  ("torque", None)):  # fmt: skip
+        for task, controllers in (
+            ("triangle", None),
+            ("circle", ("pid", "bsc")),
+            ("payload", ("pid", "bsc")),
+            ("torque", None),
+        ):
             s = TrackingScenario(task=task, duration=4.0 if task == "torque" else 20.0)
             report[task] = TrackingSummary(s, RunControllers(s, controllers, with_logs=False))
-            print(task, {c: (v["joints"] and {j: round(x["rms_error_deg"], 5) for j, x in v["joints"].items()})
-                         or v.get("torque", {}).get("rms_error_Nm") for c, v in report[task]["controllers"].items()})
+            print(
+                task,
+                {
+                    c: (v["joints"] and {j: round(x["rms_error_deg"], 5) for j, x in v["joints"].items()})
+                    or v.get("torque", {}).get("rms_error_Nm")
+                    for c, v in report[task]["controllers"].items()
+                },
+            )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2))
 
