@@ -56,6 +56,7 @@ from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeC
 from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
 from basesense.diagrams.analysis.registry import GetScenario, ScenarioNames
 from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
+from basesense.diagrams.field_options import AddFieldOptions, ApplyFieldOptions, FieldOption, OptionError
 from basesense.diagrams.report import PlotBaseWrench, WriteDemoReport
 from basesense.diagrams.scenarios.calibration_pose import SENSORS as CALIBRATION_SENSORS
 from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
@@ -125,20 +126,32 @@ class UsageError(Exception):
     """A bad command-line argument; printed as one line, exit code 2."""
 
 
-def _configure(scenario, args, validate=None):
-    """The subcommand's preset ``scenario`` with ``--config FILE`` loaded on top of it and the ``--set
-    key=value`` overrides applied, validated (``validate(scenario)`` or ``scenario.validate()``); a
-    ConfigError becomes a UsageError. Returns the (new) scenario."""
+def _configure(scenario, args, validate=None, *, options: tuple = (), apply=None, set_row=None):
+    """The config a command runs, the same way for every command: its preset ``scenario``, then ``--config FILE``
+    (a path or a shipped preset) loaded over it, then the command's options that were given (``options``, rows of
+    ``FieldOption``, and ``apply(config)`` for those that are more than one field), then ``--set key=value``
+    (with ``set_row``: appended to that list field instead), validated (``validate(config)`` or
+    ``config.validate()``). A ConfigError becomes a UsageError naming the option that set the field (or the
+    field). Returns the (new) config."""
+    given = tuple(o for o in options if getattr(args, o.dest, None) is not None)
+    if set_row is not None and getattr(args, "set", None):
+        given += (set_row,)
     try:
         if getattr(args, "config", None):
             scenario = LoadConfig(type(scenario), filename=ConfigFile(args.config), defaults=scenario)
-        ApplyOverrides(scenario, getattr(args, "set", None))
+        ApplyFieldOptions(scenario, args, options)
+        if apply is not None:
+            apply(scenario)
+        if set_row is None:
+            ApplyOverrides(scenario, getattr(args, "set", None))
+        elif getattr(args, "set", None):
+            setattr(scenario, set_row.field, [*getattr(scenario, set_row.field), *args.set])
         if validate is None:
             scenario.validate()
         else:
             validate(scenario)
     except ConfigError as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(OptionError(e, given)) from None
     return scenario
 
 
@@ -200,22 +213,30 @@ def _arm_option(value: str) -> str:
     return value
 
 
+#: ``static``'s options (``--q-deg`` is ``--q`` in degrees).
+STATIC_OPTIONS = (
+    FieldOption(
+        "--mount",
+        "station.mount",
+        "the base (at its defaults; --set station.mount.FIELD=VALUE changes one)",
+        choices=tuple(MOUNTS),
+    ),
+    FieldOption("--q", "station.q0", "joint angles [rad]", metavar=("RAD",) * 6),
+    FieldOption("--settle-time", "settle_time", "simulated time before the readout [s]"),
+)
+
+
 def _load_scenario(args) -> StaticScenario:
-    """The static scenario: the options given, then ``--config`` over them, then ``--set`` (as everywhere)."""
+    """The static scenario (``_configure``): the arm's profile as the preset, then --config, the options, --set."""
     scenario = StaticScenario()
     if args.arm:
         _use_arm(scenario, args.arm)
-    if args.mount:
-        if args.mount not in MOUNTS:
-            raise UsageError(f"--mount: '{args.mount}' is not one of {', '.join(MOUNTS)}")
-        scenario.station.mount = args.mount
-    if args.q is not None:
-        scenario.station.q0 = [float(x) for x in args.q]
-    if args.q_deg is not None:
-        scenario.station.q0 = [float(np.radians(x)) for x in args.q_deg]
-    if args.settle_time is not None:
-        scenario.settle_time = args.settle_time
-    return _configure(scenario, args)
+
+    def in_degrees(s):
+        if args.q_deg is not None:
+            s.station.q0 = [float(np.radians(x)) for x in args.q_deg]
+
+    return _configure(scenario, args, options=STATIC_OPTIONS, apply=in_degrees)
 
 
 def _run_static(args) -> int:
@@ -336,23 +357,27 @@ def _run_sweep(args) -> int:
     return 0
 
 
+#: ``calibrate``'s options (with its flags --short, --no-noise, --no-friction).
+CALIBRATE_OPTIONS = (
+    FieldOption("--seed", "seed", "the physical sensor and the held-out poses"),
+    FieldOption("--workers", "workers", "worker processes (0: one per core)"),
+)
+
+
 def _run_calibrate(args) -> int:
     sensors = list(CALIBRATION_SENSORS) if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers: {args.workers} must be at least 1")
+
+    def flags(config):
+        if args.short:
+            config.short = True
+        if args.no_noise:
+            config.noise = False
+        if args.no_friction:
+            config.friction = False
+
     configs = {
-        sensor: _configure(
-            CalibrationRunConfig(
-                sensor=sensor,
-                seed=args.seed,
-                short=args.short,
-                workers=args.workers or 0,
-                noise=not args.no_noise,
-                friction=not args.no_friction,
-            ),
-            args,
-        )
+        sensor: _configure(CalibrationRunConfig(sensor=sensor), args, options=CALIBRATE_OPTIONS, apply=flags)
         for sensor in sensors
     }
     reports = {}
@@ -376,28 +401,33 @@ def _run_calibrate(args) -> int:
     return 0
 
 
-def _run_estimate(args) -> int:
+#: ``estimate``'s options.
+ESTIMATE_OPTIONS = (
+    FieldOption(
+        "--mount", "station.mount", "the base (a sensor the scenario can read offline, or ideal)", choices=tuple(MOUNTS)
+    ),
+    FieldOption("--motion", "motion", "the arm's motion", choices=("static", "slow", "fast")),
+    FieldOption("--model-mass-error", "model_mass_error", "estimator model's link mass error (fraction)"),
+    FieldOption("--model-com-error", "model_com_error", "estimator model's COM error (fraction)"),
+    FieldOption("--model-seed", "model_seed", "seed of the model errors"),
+    FieldOption("--duration", "duration", "simulated time [s]"),
+)
 
+
+def _run_estimate(args) -> int:
     first = "dynamic" if args.compensation == "all" else args.compensation
-    scenario = EstimationScenario(
-        motion=args.motion,
-        compensation=first,
-        duration=args.duration,
-        model_mass_error=args.model_mass_error,
-        model_com_error=args.model_com_error,
-        model_seed=args.model_seed,
-    )
-    scenario.station.mount = args.mount
+    scenario = EstimationScenario(compensation=first)
     _use_arm(scenario, args.arm)
     scenario.station.friction_enabled = not args.no_friction
-    scenario = _configure(scenario, args)
+    scenario = _configure(scenario, args, options=ESTIMATE_OPTIONS)
     out = _out_dir(args)
     metrics = RunEstimation(scenario)
     if args.compensation != "all":
         metrics["models"] = {first: metrics["models"][first]}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     print(
-        f"estimate {args.arm} on {args.mount}, {args.motion} motion ({metrics['max_joint_speed_deg_s']:.1f} deg/s "
+        f"estimate {scenario.station.arm} on {scenario.station.mount_name()}, {scenario.motion} motion "
+        f"({metrics['max_joint_speed_deg_s']:.1f} deg/s "
         f"peak), estimate at {scenario.bandwidth_hz:g} Hz; error mean ± std:"
     )
     for name, m in metrics["models"].items():
@@ -429,7 +459,19 @@ def _use_arm(scenario, arm: str) -> None:
         scenario.encoder_resolution = [j.encoder_resolution for j in profile.joints]
 
 
-def _track_runs(args, scenario, controllers, run_each, summarize):
+#: ``track``'s options for both families.
+TRACK_OPTIONS = (
+    FieldOption(
+        "--duration",
+        "duration",
+        "simulated time [s] (default PUMA 20, its torque task 2 periods; Titan II two periods, its circle one "
+        "turn, 361 s)",
+    ),
+    FieldOption("--friction-scale", "station.friction_scale", "multiplies static and Coulomb friction"),
+)
+
+
+def _track_runs(args, scenario, controllers, run_each, summarize, apply=None):
     """The ``track`` command's runs of one family: the options applied and checked for every controller before
     ``--out`` is made, then (scenario, out, runs, summary) with the summary written to metrics.json."""
 
@@ -438,7 +480,7 @@ def _track_runs(args, scenario, controllers, run_each, summarize):
             s.controller = c
             s.validate()
 
-    scenario = _configure(scenario, args, validate_each)
+    scenario = _configure(scenario, args, validate_each, options=TRACK_OPTIONS, apply=apply)
     out = _out_dir(args)
     runs = run_each(scenario, controllers)
     summary = summarize(scenario, runs)
@@ -463,12 +505,15 @@ def _run_track(args) -> int:
     _use_arm(scenario, args.arm)
     if args.task == "torque":
         scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
-    if args.duration is not None:
-        scenario.duration = args.duration
-    scenario.station.friction_scale = args.friction_scale
-    scenario.bsc_pose_correction = args.pose_correction
+
+    def pose_correction(s):
+        if args.pose_correction:
+            s.bsc_pose_correction = True
+
     controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
-    scenario, out, runs, summary = _track_runs(args, scenario, controllers, RunControllers, TrackingSummary)
+    scenario, out, runs, summary = _track_runs(
+        args, scenario, controllers, RunControllers, TrackingSummary, apply=pose_correction
+    )
     if args.task == "torque":
         PlotTorqueTracking(runs, out / "torque_tracking.png")
     else:
@@ -499,12 +544,12 @@ def _run_track_titan2(args) -> int:
         raise UsageError(f"--task: '{args.task}' is not one of the Titan II's tasks ({', '.join(TITAN2_TASKS)})")
     if args.controller not in ("all", "pi", "bsc"):
         raise UsageError(f"--controller: '{args.controller}' is not one of the Titan II's (all, pi, bsc)")
-    if args.friction_scale != 1.0 or args.pose_correction:
+    if args.pose_correction:
         raise UsageError(
-            "--friction-scale and --pose-correction are the PUMA's options; for the Titan II use "
-            "--set station.friction_scale=... or --set station.friction_file=..."
+            "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
+            "Titan II's BSC-based P reads the published eq. 23"
         )
-    scenario = Titan2TrackingScenario(task=args.task, duration=args.duration)
+    scenario = Titan2TrackingScenario(task=args.task)
     _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the scenario, naming station.arm
     controllers = ("pi", "bsc") if args.controller == "all" else (args.controller,)
     scenario, out, runs, summary = _track_runs(args, scenario, controllers, RunTitan2Controllers, Titan2Summary)
@@ -535,20 +580,46 @@ def _hold_meshcat(args) -> None:
         input("press Enter to close Meshcat ")
 
 
-def _run_insert(args) -> int:
+#: ``insert``'s options (``--sensor`` also puts the source's mount under the arm).
+INSERT_OPTIONS = (
+    FieldOption(
+        "--sensor",
+        "sensor",
+        "the wrench source: the EE sensor, none (position only) or a base sensor (its mount)",
+        choices=tuple(SENSORS),
+    ),
+    FieldOption("--dx", "dx", "tool displacement in the gripper, TCP x [m]"),
+    FieldOption("--dy", "dy", "tool displacement in the gripper, TCP y [m]"),
+    FieldOption("--dtheta", "dtheta", "tool tilt in the gripper about TCP x [rad]"),
+    FieldOption("--opening", "toolholder.opening", "the bore's opening", choices=("radius", "cone")),
+)
+#: ``tool-change``'s options.
+TOOL_CHANGE_OPTIONS = (
+    FieldOption("--sensor", "insertion.sensor", "the wrench source (its mount under the arm)", choices=tuple(SENSORS)),
+    FieldOption("--dx", "dx", "displacement of subtask 5, TCP x [m]"),
+    FieldOption("--dy", "dy", "displacement of subtask 5, TCP y [m]"),
+    FieldOption("--dtheta", "dtheta", "tilt of subtask 5 about TCP x [rad]"),
+    FieldOption("--stop-after", "stop_after", "last subtask simulated (1-9)"),
+)
 
-    scenario = InsertionScenario(sensor=args.sensor, dx=args.dx, dy=args.dy, dtheta=args.dtheta)
+
+def _run_insert(args) -> int:
+    scenario = InsertionScenario()
     _use_arm(scenario, args.arm)
-    scenario.toolholder.opening = args.opening
-    scenario.station.mount = MountForSensor(args.sensor)
-    scenario = _configure(scenario, args)
+
+    def mount_of_sensor(s):
+        if args.sensor is not None:
+            s.station.mount = MountForSensor(s.sensor)
+
+    scenario = _configure(scenario, args, options=INSERT_OPTIONS, apply=mount_of_sensor)
     out = _out_dir(args)
     m = RunInsertion(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "insertion_wrench.png")
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
-        f"insert ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, dθ {np.degrees(args.dtheta):g}°): "
+        f"insert ({scenario.sensor}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
+        f"dθ {np.degrees(scenario.dtheta):g}°): "
         f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
         f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
         f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}"
@@ -580,19 +651,19 @@ def _report_fault(m: dict) -> int:
 
 
 def _run_tool_change(args) -> int:
+    def mount_of_sensor(s):
+        if args.sensor is not None:
+            s.insertion.station.mount = MountForSensor(s.insertion.sensor)
 
-    scenario = ToolChangeScenario(dx=args.dx, dy=args.dy, dtheta=args.dtheta, stop_after=args.stop_after)
-    scenario.insertion.sensor = args.sensor
-    scenario.insertion.station.mount = MountForSensor(args.sensor)
-    scenario = _configure(scenario, args)
+    scenario = _configure(ToolChangeScenario(), args, options=TOOL_CHANGE_OPTIONS, apply=mount_of_sensor)
     out = _out_dir(args)
     m = RunToolChange(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
-        f"tool change ({args.sensor}, dx {args.dx * 1e3:g} mm, dy {args.dy * 1e3:g} mm, "
-        f"dθ {np.degrees(args.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
+        f"tool change ({scenario.insertion.sensor}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
+        f"dθ {np.degrees(scenario.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
         f"max |F| {m['max_force_N']:.1f} N, max |M| {m['max_moment_Nm']:.2f} N·m"
     )
     for name, v in m["subtasks"].items():
@@ -605,62 +676,51 @@ def _run_tool_change(args) -> int:
     return _report_fault(m)
 
 
-#: The study options of ``insert-envelope`` and ``insert-sensitivity``: config field -> option. The option's value,
-#: where given, sets the field; a ConfigError naming the field (``ConfigError.field``) is reported under the option.
-ENVELOPE_OPTIONS = {
-    "sensors": "--sensor",
-    "axes": "--axis",
-    "samples": "--samples",
-    "cycles": "--cycles",
-    "cycle": "--cycle",
-    "seed": "--seed",
-    "chain": "--chain",
-    "lateral": "--lateral",
-    "tilt": "--tilt",
-    "rel_tol": "--rel-tol",
-    "workers": "--workers",
-    "overrides": "--set",
-}
-SENSITIVITY_OPTIONS = {
-    "parameters": "--parameter",
-    "factors": "--factor",
-    "sensors": "--sensor",
-    "axis": "--axis",
-    "samples": "--samples",
-    "rel_tol": "--rel-tol",
-    "workers": "--workers",
-    "seed": "--seed",
-    "outside": "--outside",
-}
-
-
-def _option_error(error: ConfigError, options: dict) -> UsageError:
-    """``error`` reported under the option that sets its field (``options``: field -> option), else as it is."""
-    root = error.field.split(".")[0].split("[")[0] if error.field else None
-    return UsageError(f"{options[root]}: {error.reason}" if root in options else str(error))
-
-
-def _study_config(config, args, options: dict):
-    """A study's ``config`` with ``--config FILE`` loaded on top of it, then the ``options`` given on the command
-    line (field -> option; an option left out keeps the field), validated; errors name the option (or the field,
-    for one set in the file)."""
-    try:
-        if getattr(args, "config", None):
-            config = LoadConfig(type(config), filename=ConfigFile(args.config), defaults=config)
-        for name, option in options.items():
-            value = getattr(args, option.lstrip("-").replace("-", "_"))
-            if value is not None:
-                setattr(config, name, value)
-        if "--set" not in options.values():
-            ApplyOverrides(config, getattr(args, "set", None))
-        config.validate()
-    except ConfigError as e:
-        raise _option_error(e, options) from None
-    return config
+#: The convenience options of the study commands, one row each (``diagrams/field_options.py``): the option sets the
+#: field, its type and default come from the config; a ConfigError naming the field is reported under the option.
+ENVELOPE_OPTIONS = (
+    FieldOption("--sensor", "sensors", "wrench sources", choices=tuple(SENSORS)),
+    FieldOption("--axis", "axes", "axes", choices=ENVELOPE_AXES),
+    FieldOption("--samples", "samples", "cycles per magnitude tried by the bisection"),
+    FieldOption("--cycles", "cycles", "Monte Carlo cycles at random magnitudes before the bisection (the paper: 287)"),
+    FieldOption(
+        "--cycle",
+        "cycle",
+        "insertion: subtask 6 alone, the tool misplaced in the gripper; tool_change: subtasks 5-6 from the cached "
+        "state after the lift (its payload switch needs the ideal chain)",
+        choices=ENVELOPE_CYCLES,
+    ),
+    FieldOption("--seed", "seed", "seeds the directions"),
+    FieldOption(
+        "--chain",
+        "chain",
+        "the base sensor's chain (load cells, spoke plate): paper (the default with --cycle insertion: identified "
+        "calibration, run once per sensor and cached, ~5 min; eq. 20; minimum norm) or ideal (the default with "
+        "--cycle tool_change: true calibration, quasi-static + tare, tip force)",
+        choices=("ideal", "paper"),
+    ),
+    FieldOption("--lateral", "lateral", "bracket of the lateral search [m]", metavar=("IN", "OUT")),
+    FieldOption("--tilt", "tilt", "bracket of the tilt search [rad]", metavar=("IN", "OUT")),
+    FieldOption("--rel-tol", "rel_tol", "bisection stops at this bracket width / outer end"),
+    FieldOption("--workers", "workers", "worker processes (default: one per core)"),
+)
+#: insert-envelope's ``--set`` (repeated): an override of every cycle's scenario, appended to ``overrides``.
+ENVELOPE_SET = FieldOption("--set", "overrides", "override of every cycle's scenario")
+SENSITIVITY_OPTIONS = (
+    FieldOption("--parameter", "parameters", "the parameters scaled", choices=tuple(PARAMETERS)),
+    FieldOption("--factor", "factors", "scale factors (1 = default)"),
+    FieldOption("--sensor", "sensors", "wrench sources", choices=tuple(SENSORS)),
+    FieldOption("--axis", "axis", "the axis", choices=ENVELOPE_AXES),
+    FieldOption("--outside", "outside", "the bisection's outer start [m or rad] (default 4 mm, 3 deg)"),
+    FieldOption("--samples", "samples", "cycles per magnitude tried by the bisection"),
+    FieldOption("--rel-tol", "rel_tol", "bisection stops at this bracket width / outer end"),
+    FieldOption("--seed", "seed", "seeds the directions"),
+    FieldOption("--workers", "workers", "worker processes (default: one per core)"),
+)
 
 
 def _run_insert_envelope(args) -> int:
-    config = _study_config(EnvelopeStudyConfig(), args, ENVELOPE_OPTIONS)
+    config = _configure(EnvelopeStudyConfig(), args, options=ENVELOPE_OPTIONS, set_row=ENVELOPE_SET)
     out = _out_dir(args)
     print(f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):")
     try:
@@ -673,7 +733,7 @@ def _run_insert_envelope(args) -> int:
 
 
 def _run_insert_sensitivity(args) -> int:
-    config = _study_config(SensitivityStudyConfig(), args, SENSITIVITY_OPTIONS)
+    config = _configure(SensitivityStudyConfig(), args, options=SENSITIVITY_OPTIONS)
     out = _out_dir(args)
     try:
         result = InsertionSensitivity(config, out, progress=not args.no_progress, resume=args.resume)
@@ -801,15 +861,19 @@ def _run_identify_compliance(args) -> int:
     return 0
 
 
+#: ``icub``'s options.
+ICUB_OPTIONS = (FieldOption("--seed", "seed", "noise, raw sensor gains, model errors, the push"),)
+
+
 def _run_icub(args) -> int:
-    config = ICubStudyConfig(seed=args.seed)
+    config = ICubStudyConfig()
     if args.short:
         config.push_duration, config.motion_duration, config.calibration_poses = 4.0, 3.0, 4
     for source in args.without or []:
         if source not in SOURCES:
             raise UsageError(f"--without: '{source}' is not one of {', '.join(SOURCES)}")
         config.sources = [s for s in config.sources if s != source]
-    config = _configure(config, args)
+    config = _configure(config, args, options=ICUB_OPTIONS)
     out = _out_dir(args)
     _, text = WriteICubStudy(config, out, attribute=args.attribute)
     print(text)
@@ -876,21 +940,25 @@ def _unique(option: str, pairs: list) -> dict:
     return seen
 
 
+OUT_HELP = "the folder the run writes into (made if missing)"
+
+
+def _add_run_options(parser, progress: bool = True) -> None:
+    """The options of a study that runs many cycles into ``--out``: --resume, --no-progress, --out."""
+    parser.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
+    if progress:
+        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--out", required=True, help=OUT_HELP)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="basesense", description="Base-sensed force control in pydrake.")
     sub = parser.add_subparsers(dest="command", required=True)
     st = sub.add_parser("static", help="settle at a pose; compare the base wrench with an independent computation")
     st.add_argument("--arm", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path")
-    st.add_argument(
-        "--mount",
-        help="the base: " + ", ".join(MOUNTS) + " (at its defaults; --set station.mount.FIELD=VALUE changes one)",
-    )
-    st.add_argument("--q", nargs=6, type=float, metavar="RAD", help="joint angles [rad]")
+    AddFieldOptions(st, StaticScenario(), STATIC_OPTIONS)
     st.add_argument("--q-deg", nargs=6, type=float, metavar="DEG", help="joint angles [deg]")
-    st.add_argument("--settle-time", type=float, help="simulated time before the readout [s]")
-    st.add_argument("--config", help="YAML file of the StaticScenario dataclass")
-    st.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a field (dotted path)")
-    st.add_argument("--out", required=True)
+    st.add_argument("--out", required=True, help=OUT_HELP)
     st.set_defaults(func=_run_static)
     lin = sub.add_parser("linearize", help="linearize a scenario's loop at an operating point (.npz, .mat, plots)")
     lin.add_argument("scenario", help="registered scenario (basesense scenarios lists them) or module:SPEC")
@@ -899,7 +967,7 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--outputs", nargs="*", help="output channels: port, port[i] or port[i:j]")
     lin.add_argument("--continuous", action="store_true", help="time_step = 0 build through Drake's Linearize")
     lin.add_argument("--jacobian", default="auto", choices=["auto", "autodiff", "central_difference"])
-    lin.add_argument("--out", required=True)
+    lin.add_argument("--out", required=True, help=OUT_HELP)
     lin.set_defaults(func=_run_linearize)
     sw = sub.add_parser("sweep", help="run a scenario over a grid or a random sample; results.csv streamed")
     sw.add_argument("scenario", help="registered scenario or study (basesense scenarios lists them) or module:SPEC")
@@ -919,7 +987,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--linearize", action="store_true", help="also record the linearized verdict per point")
     sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in --out")
     sw.add_argument("--no-progress", action="store_true")
-    sw.add_argument("--out", required=True)
+    sw.add_argument("--out", required=True, help=OUT_HELP)
     sw.set_defaults(func=_run_sweep)
     cal = sub.add_parser("calibrate", help="calibrate a base sensor against the robot model (Gattringer §4)")
     cal.add_argument(
@@ -929,38 +997,26 @@ def _parser() -> argparse.ArgumentParser:
         help="the base sensor to identify (both: " + ", ".join(CALIBRATION_SENSORS) + "; the others "
         "are refused with the reason)",
     )
-    cal.add_argument("--seed", type=int, default=0, help="the physical sensor and the held-out poses")
+    AddFieldOptions(cal, CalibrationRunConfig(), CALIBRATE_OPTIONS)
     cal.add_argument("--short", action="store_true", help="reduced grid (q1 in {-90, 0, 90}, q2 every 15 deg)")
-    cal.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     cal.add_argument("--no-noise", action="store_true", help="switch off bridge and motor-torque noise")
     cal.add_argument("--no-friction", action="store_true", help="switch off joint friction")
     cal.add_argument("--no-progress", action="store_true")
-    cal.add_argument("--out", required=True)
+    cal.add_argument("--out", required=True, help=OUT_HELP)
     cal.set_defaults(func=_run_calibrate)
     es = sub.add_parser("estimate", help="a known EE wrench during a motion, estimated from the base sensor")
     es.add_argument(
         "--arm", default="tx90l", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path"
     )
-    es.add_argument(
-        "--mount",
-        default="six_axis",
-        choices=list(MOUNTS),
-        help="the base (a sensor the scenario can read offline, or ideal)",
-    )
-    es.add_argument("--motion", default="slow", choices=["static", "slow", "fast"])
+    AddFieldOptions(es, EstimationScenario(), ESTIMATE_OPTIONS)
     es.add_argument(
         "--compensation",
         default="all",
         choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
         help="the compensation model scored (all: every one applicable to the mount)",
     )
-    es.add_argument("--model-mass-error", type=float, default=0.0, help="estimator model's link mass error (fraction)")
-    es.add_argument("--model-com-error", type=float, default=0.0, help="estimator model's COM error (fraction)")
-    es.add_argument("--model-seed", type=int, default=0, help="seed of the model errors")
-    es.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
-    es.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
-    es.add_argument("--no-friction", action="store_true")
-    es.add_argument("--out", required=True)
+    es.add_argument("--no-friction", action="store_true", help="switch off joint friction")
+    es.add_argument("--out", required=True, help=OUT_HELP)
     es.set_defaults(func=_run_estimate)
     tr = sub.add_parser(
         "track",
@@ -986,20 +1042,13 @@ def _parser() -> argparse.ArgumentParser:
         choices=["all", "pd", "pid", "bsc", "open", "pi"],
         help="PUMA: pd, pid, bsc, open; Titan II: pi, bsc",
     )
-    tr.add_argument(
-        "--duration",
-        type=float,
-        help="simulated time [s] (default PUMA 20, its torque task 2 periods; "
-        "Titan II two periods, its circle one turn, 361 s)",
-    )
-    tr.add_argument("--friction-scale", type=float, default=1.0, help="multiplies static and Coulomb friction")
+    AddFieldOptions(tr, TrackingScenario(), TRACK_OPTIONS)
     tr.add_argument(
         "--pose-correction",
         action="store_true",
         help="BSC torque by eq. 23 with the model's proximal-gravity correction",
     )
-    tr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
-    tr.add_argument("--out", required=True)
+    tr.add_argument("--out", required=True, help=OUT_HELP)
     tr.set_defaults(func=_run_track)
     ins = sub.add_parser("insert", help="one tool insertion (subtask 6) with admittance or position control")
     ins.add_argument(
@@ -1009,100 +1058,26 @@ def _parser() -> argparse.ArgumentParser:
         help="tx90l (the paper's) or any electric arm with joint springs: a built-in name or a profile's "
         "path (the holder stays at holder_position: keep it in the arm's reach)",
     )
-    ins.add_argument(
-        "--sensor",
-        default="ee_ft",
-        choices=list(SENSORS),
-        help="the wrench source: the EE sensor, none (position only) or a base sensor (its mount)",
-    )
-    ins.add_argument("--dx", type=float, default=0.0, help="tool displacement in the gripper, TCP x [m]")
-    ins.add_argument("--dy", type=float, default=0.0, help="tool displacement in the gripper, TCP y [m]")
-    ins.add_argument("--dtheta", type=float, default=0.0, help="tool tilt in the gripper about TCP x [rad]")
-    ins.add_argument("--opening", default="radius", choices=["radius", "cone"])
-    ins.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    AddFieldOptions(ins, InsertionScenario(), INSERT_OPTIONS)
     ins.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
-    ins.add_argument("--out", required=True)
+    ins.add_argument("--out", required=True, help=OUT_HELP)
     ins.set_defaults(func=_run_insert)
     tc = sub.add_parser("tool-change", help="the nine tool-change subtasks, one cycle")
-    tc.add_argument("--sensor", default="ee_ft", choices=list(SENSORS))
-    tc.add_argument("--dx", type=float, default=0.0, help="displacement of subtask 5, TCP x [m]")
-    tc.add_argument("--dy", type=float, default=0.0, help="displacement of subtask 5, TCP y [m]")
-    tc.add_argument("--dtheta", type=float, default=0.0, help="tilt of subtask 5 about TCP x [rad]")
-    tc.add_argument("--stop-after", type=int, default=9, help="last subtask simulated (1-9)")
-    tc.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
+    AddFieldOptions(tc, ToolChangeScenario(), TOOL_CHANGE_OPTIONS)
     tc.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
-    tc.add_argument("--out", required=True)
+    tc.add_argument("--out", required=True, help=OUT_HELP)
     tc.set_defaults(func=_run_tool_change)
     env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
-    d = EnvelopeStudyConfig()
-    env.add_argument("--sensor", nargs="+", choices=list(SENSORS), help=f"wrench sources (default {d.sensors})")
-    env.add_argument("--axis", nargs="+", choices=list(ENVELOPE_AXES), help=f"axes (default {d.axes})")
-    env.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
-    env.add_argument(
-        "--cycles",
-        type=int,
-        help="Monte Carlo cycles at random magnitudes before the bisection (the paper ran 287; default 0)",
-    )
-    env.add_argument(
-        "--cycle",
-        choices=list(ENVELOPE_CYCLES),
-        help="insertion (default): subtask 6 alone, the tool misplaced in the gripper; tool_change: "
-        "subtasks 5-6 from the cached state after the lift (its payload switch needs the ideal "
-        "chain)",
-    )
-    env.add_argument("--seed", type=int, help="seeds the directions (default 0)")
-    env.add_argument(
-        "--chain",
-        choices=["ideal", "paper"],
-        help="the base sensor's chain (load cells, spoke plate): paper (the default with --cycle "
-        "insertion: identified calibration, run once per sensor and cached, ~5 min; eq. 20; "
-        "minimum norm) or ideal (the default with --cycle tool_change: true calibration, "
-        "quasi-static + tare, tip force)",
-    )
-    env.add_argument(
-        "--lateral",
-        nargs=2,
-        type=float,
-        metavar=("IN", "OUT"),
-        help=f"bracket of the lateral search [m] (default {d.lateral})",
-    )
-    env.add_argument(
-        "--tilt",
-        nargs=2,
-        type=float,
-        metavar=("IN", "OUT"),
-        help=f"bracket of the tilt search [rad] (default {d.tilt})",
-    )
-    env.add_argument(
-        "--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end (default {d.rel_tol})"
-    )
-    env.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    env.add_argument("--set", action="append", metavar="KEY=VALUE", help="override of every cycle's scenario")
-    env.add_argument("--config", help="an EnvelopeStudyConfig YAML file (the options given override it)")
-    env.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
-    env.add_argument("--no-progress", action="store_true")
-    env.add_argument("--out", required=True)
+    AddFieldOptions(env, EnvelopeStudyConfig(), ENVELOPE_OPTIONS)
+    env.add_argument("--set", action="append", metavar="KEY=VALUE", help=ENVELOPE_SET.help)
+    _add_run_options(env)
     env.set_defaults(func=_run_insert_envelope)
     sen = sub.add_parser(
         "insert-sensitivity",
         help="one-at-a-time sensitivity of the lateral insertion envelope to the estimated figures that set it",
     )
-    d = SensitivityStudyConfig()
-    sen.add_argument("--parameter", nargs="+", choices=list(PARAMETERS), help="the parameters scaled (default all)")
-    sen.add_argument("--factor", nargs="+", type=float, help=f"scale factors (1 = default; default {d.factors})")
-    sen.add_argument("--sensor", nargs="+", choices=list(SENSORS), help=f"wrench sources (default {d.sensors})")
-    sen.add_argument("--axis", choices=list(ENVELOPE_AXES), help=f"the axis (default {d.axis})")
-    sen.add_argument("--outside", type=float, help="the bisection's outer start [m or rad] (default 4 mm, 3 deg)")
-    sen.add_argument("--samples", type=int, help=f"cycles per magnitude tried by the bisection (default {d.samples})")
-    sen.add_argument(
-        "--rel-tol", type=float, help=f"bisection stops at this bracket width / outer end (default {d.rel_tol})"
-    )
-    sen.add_argument("--seed", type=int, help="seeds the directions (default 0)")
-    sen.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    sen.add_argument("--config", help="a SensitivityStudyConfig YAML file (the options given override it)")
-    sen.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
-    sen.add_argument("--no-progress", action="store_true")
-    sen.add_argument("--out", required=True)
+    AddFieldOptions(sen, SensitivityStudyConfig(), SENSITIVITY_OPTIONS)
+    _add_run_options(sen)
     sen.set_defaults(func=_run_insert_sensitivity)
     pr = sub.add_parser(
         "press", help="position-based force control (Lange eq. 23) pressing on a contact: poles and simulation"
@@ -1135,32 +1110,30 @@ def _parser() -> argparse.ArgumentParser:
         help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
         "friction locked/off) against the table's and the total compliance (~8 min)",
     )
-    pr.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
-    pr.add_argument("--out", required=True)
+    pr.add_argument("--out", required=True, help=OUT_HELP)
     pr.set_defaults(func=_run_press)
     ic = sub.add_parser(
         "identify-compliance",
         help="joint and table compliance from the elastic arm's pressing data (Lange eqs. 18, 22)",
     )
-    ic.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field (dotted path)")
-    ic.add_argument("--out", required=True)
+    ic.add_argument("--out", required=True, help=OUT_HELP)
     ic.set_defaults(func=_run_identify_compliance)
     icub = sub.add_parser(
         "icub",
         help="the iCub arm paper's experiments on the iCub arm: joint torques and the EE "
         "wrench from its proximal F/T sensor (Figs. 7c-10)",
     )
-    icub.add_argument("--seed", type=int, default=0, help="noise, raw sensor gains, model errors, the push")
+    AddFieldOptions(icub, ICubStudyConfig(), ICUB_OPTIONS)
     icub.add_argument("--without", nargs="+", metavar="SOURCE", help=f"switch error sources off: {', '.join(SOURCES)}")
     icub.add_argument("--attribute", action="store_true", help="also run each error source alone (7 more runs)")
     icub.add_argument("--short", action="store_true", help="4 s push, 3 s swings, 4 calibration poses")
-    icub.add_argument("--out", required=True)
+    icub.add_argument("--out", required=True, help=OUT_HELP)
     icub.set_defaults(func=_run_icub)
     sc = sub.add_parser("scenarios", help="list every registered scenario with a one-line description")
     sc.set_defaults(func=_run_scenarios)
     run = sub.add_parser("run", help="run any registered scenario from its defaults: metrics.json and its plots")
     run.add_argument("scenario", help="registered scenario (basesense scenarios) or module:SPEC")
-    run.add_argument("--out", required=True)
+    run.add_argument("--out", required=True, help=OUT_HELP)
     run.set_defaults(func=_run_scenario)
     demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
     demo.add_argument("--out", default="out")
@@ -1174,7 +1147,7 @@ def _parser() -> argparse.ArgumentParser:
             action.add_argument(
                 "--config",
                 metavar="FILE",
-                help="YAML file of the scenario's config dataclass, loaded over the options above",
+                help="YAML file (or a shipped preset's name) of the command's config; the options given override it",
             )
         if "--set" not in have:
             action.add_argument(

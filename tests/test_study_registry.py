@@ -122,13 +122,18 @@ def _refused(capsys, argv, *expected):
 
 def test_study_options_config_and_set_are_read_and_refused_by_name(capsys, tmp_path):
     """The study commands read every option they offer: ``--config`` and ``--set`` of insert-sensitivity,
-    ``--config`` of insert-envelope (their values refused under their own names, nothing written)."""
+    ``--config`` of insert-envelope; a bad value is refused under the name the user gave it (the option typed, or
+    the field a file or --set set), nothing written."""
     out = tmp_path / "o"
     bad = tmp_path / "bad.yaml"
     bad.write_text("samples: 0\n")
-    _refused(capsys, ["insert-sensitivity", "--set", "samples=0", "--out", str(out)], "--samples")
-    _refused(capsys, ["insert-sensitivity", "--config", str(bad), "--out", str(out)], "--samples")
-    _refused(capsys, ["insert-envelope", "--config", str(bad), "--out", str(out)], "--samples")
+    _refused(capsys, ["insert-sensitivity", "--samples", "0", "--out", str(out)], "--samples: 0")
+    _refused(capsys, ["insert-sensitivity", "--set", "samples=0", "--out", str(out)], "error: samples: 0")
+    _refused(capsys, ["insert-sensitivity", "--config", str(bad), "--out", str(out)], "error: samples: 0")
+    _refused(capsys, ["insert-envelope", "--config", str(bad), "--out", str(out)], "error: samples: 0")
+    ok = tmp_path / "ok.yaml"
+    ok.write_text("samples: 3\n")  # the option given overrides the file
+    _refused(capsys, ["insert-envelope", "--config", str(ok), "--samples", "0", "--out", str(out)], "--samples: 0")
     _refused(capsys, ["insert-envelope", "--set", "no_such_field=1", "--out", str(out)], "--set", "no_such_field")
     _refused(capsys, ["insert-envelope", "--chain", "paper", "--cycle", "tool_change", "--out", str(out)], "--chain")
     assert not out.exists()

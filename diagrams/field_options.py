@@ -1,0 +1,118 @@
+"""Command-line options generated from a config's fields: one table row per option, its type from the field.
+
+A subcommand's convenience options are rows of ``FieldOption`` (the option, the dotted field it sets, a help
+line, optionally its choices): ``AddFieldOptions`` declares them with argparse, reading each one's type from the
+field's annotation (``int``, ``float``, ``str``, a ``list`` of them taking one or more values, a fixed count
+with ``metavar`` a tuple, ``X | None`` as ``X``) and showing the field's default; ``ApplyFieldOptions`` sets the
+fields of the options given, leaving the others as the config (its defaults, or a ``--config`` file) has them;
+``OptionError`` reports a ``ConfigError`` under the option that sets its field (``ConfigError.field``), so a
+message never has to be parsed back into an option name.
+
+Example:
+    >>> import argparse
+    >>> from basesense.diagrams.field_options import AddFieldOptions, ApplyFieldOptions, FieldOption
+    >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig
+    >>> rows = (FieldOption("--samples", "samples", "cycles per magnitude"),)
+    >>> parser = argparse.ArgumentParser()
+    >>> AddFieldOptions(parser, EnvelopeStudyConfig(), rows)
+    >>> config = EnvelopeStudyConfig()
+    >>> ApplyFieldOptions(config, parser.parse_args(["--samples", "7"]), rows)
+    >>> config.samples
+    7
+"""
+
+import argparse
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass
+
+from basesense.diagrams.analysis.configs import SetField
+from basesense.plants.validation import ConfigError, show
+
+
+@dataclass(frozen=True)
+class FieldOption:
+    """One command-line option that sets one config field.
+
+    Attributes:
+        option: The option (``--rel-tol``); its argparse destination is the name without dashes (``rel_tol``).
+        field: The dotted path of the field it sets (``station.mount``, ``rel_tol``).
+        help: One line; the field's default is appended.
+        choices: The values it takes, where the field is one of a few names.
+        metavar: A tuple gives a fixed number of values (a bracket: ``("IN", "OUT")``).
+    """
+
+    option: str
+    field: str
+    help: str
+    choices: tuple | None = None
+    metavar: tuple | str | None = None
+
+    @property
+    def dest(self) -> str:
+        """The argparse destination."""
+        return self.option.lstrip("-").replace("-", "_")
+
+
+def FieldType(config_type: type, path: str):
+    """The annotation of the field at dotted ``path`` of dataclass ``config_type``, ``X | None`` read as ``X``."""
+    hint = None
+    for part in path.split("."):
+        hint = typing.get_type_hints(config_type)[part]
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+            hint = args[0] if len(args) == 1 else hint
+        if dataclasses.is_dataclass(hint):
+            config_type = hint
+    return hint
+
+
+def _field_value(config, path: str):
+    for part in path.split("."):
+        config = getattr(config, part)
+    return config
+
+
+def AddFieldOptions(parser: argparse.ArgumentParser, config, options: tuple) -> None:
+    """Declares ``options`` (FieldOption rows) on ``parser``, each typed by its field of ``config`` (a config
+    instance: its values are the defaults shown). An option left out parses as None."""
+    for o in options:
+        hint = FieldType(type(config), o.field)
+        kwargs = {"dest": o.dest, "default": None}
+        element = hint
+        if typing.get_origin(hint) is list:
+            element = typing.get_args(hint)[0]
+            kwargs["nargs"] = len(o.metavar) if isinstance(o.metavar, tuple) else "+"
+        if element is bool:
+            raise TypeError(f"{o.option}: a bool field takes a flag of its own (store_true/store_false)")
+        if element in (int, float):
+            kwargs["type"] = element
+        if o.choices is not None:
+            kwargs["choices"] = list(o.choices)
+        if o.metavar is not None:
+            kwargs["metavar"] = o.metavar
+        default = _field_value(config, o.field)
+        shown = default if not hasattr(default, "KIND") else default.KIND  # a typed variant by its kind's name
+        help_text = o.help if default is None or "default" in o.help else f"{o.help} (default {show(shown)})"
+        parser.add_argument(o.option, help=help_text, **kwargs)
+
+
+def ApplyFieldOptions(config, args: argparse.Namespace, options: tuple) -> None:
+    """Sets the field of every option in ``options`` that ``args`` gives (not None), in place."""
+    for o in options:
+        value = getattr(args, o.dest, None)
+        if value is not None:
+            SetField(config, o.field, value)
+
+
+def OptionError(error: ConfigError, options: tuple) -> str:
+    """``error``'s message under the option that sets its field (the longest field path it lies under), else as
+    it is."""
+    if error.field is not None:
+        matches = [
+            o for o in options if error.field == o.field or error.field.startswith((o.field + ".", o.field + "["))
+        ]
+        if matches:
+            return f"{max(matches, key=lambda o: len(o.field)).option}: {error.reason}"
+    return str(error)
