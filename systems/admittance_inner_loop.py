@@ -24,9 +24,10 @@ Example:
     >>> wrench = b.AddSystem(ConstantVectorSource(np.zeros(6)))
     >>> p_ref = b.AddSystem(ConstantVectorSource([0.75, 0.0, 0.3]))
     >>> ff = b.AddSystem(ConstantVectorSource(np.zeros(6)))
-    >>> loop = AddAdmittanceInnerLoop(b, sd, station, ArmModel("tx90l"), AdmittanceInnerLoopConfig(),
-    ...     wrench.get_output_port(), p_ref.get_output_port(), ff.get_output_port(),
-    ...     RotationMatrix(RollPitchYaw(np.pi, 0, 0)), q_start=[0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    >>> loop = AddAdmittanceInnerLoop(b, sd, station, model=ArmModel("tx90l"), config=AdmittanceInnerLoopConfig(),
+    ...     measured_wrench=wrench.get_output_port(), position_reference=p_ref.get_output_port(),
+    ...     feedforward_torque=ff.get_output_port(), R_WE=RotationMatrix(RollPitchYaw(np.pi, 0, 0)),
+    ...     q_start=[0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
     >>> loop.law.GetOutputPort("pose_offset").size()
     6
 """
@@ -111,6 +112,7 @@ def AddAdmittanceInnerLoop(
     builder,
     station_system,
     station,
+    *,
     model: ArmModel,
     config: AdmittanceInnerLoopConfig,
     measured_wrench,

@@ -37,7 +37,7 @@ insertion:
     dx: 5.0e-4
     dtheta: 0.002
     holder_position: [0.7, 0.05, 0.25]
-    joint_kp: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.5e3]
+    admittance: {joint_kp: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.5e3]}
     load_cell_bridges: {seed: 3}
     log_period: 8.0e-4
 press_loop:

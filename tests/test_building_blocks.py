@@ -49,13 +49,13 @@ def _push_run(mount: str, source: str, window_mean: float | None = None):
         b,
         sd,
         station,
-        model,
-        AdmittanceInnerLoopConfig(axes=[0.0] * 6),
-        zero.get_output_port(),
-        p_ref.get_output_port(),
-        ff.get_output_port(),
-        R_WTCP,
-        q0,
+        model=model,
+        config=AdmittanceInnerLoopConfig(axes=[0.0] * 6),
+        measured_wrench=zero.get_output_port(),
+        position_reference=p_ref.get_output_port(),
+        feedforward_torque=ff.get_output_port(),
+        R_WE=R_WTCP,
+        q_start=q0,
     )
     diagram = b.Build()
     sim = Simulator(diagram)

@@ -46,7 +46,7 @@ def test_orientation_admittance_from_an_ee_sensor_aligns_the_tool_past_the_seat_
     seating moment (~1 N·m) turn the tool by θ within the insertion (10 N·m·s/rad: 0.1 rad/s), it seats."""
     s = InsertionScenario(sensor="ee_ft")
     s.dtheta = -1.5 * _theta_seat(s)
-    s.admittance_damping = [10.0, 10.0, 10.0] + list(s.admittance_damping[3:])
+    s.admittance.damping = [10.0, 10.0, 10.0] + list(s.admittance.damping[3:])
     m = RunInsertion(s)
     assert m["seated"] and m["success"]
     h = s.toolholder

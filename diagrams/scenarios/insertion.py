@@ -48,7 +48,7 @@ Example:
 """
 
 import copy
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -133,9 +133,6 @@ def _holder() -> ToolholderConfig:
     )
 
 
-_LOOP = AdmittanceInnerLoopConfig()
-
-
 @dataclass
 class InsertionScenario:
     """One insertion (subtask 6).
@@ -155,15 +152,11 @@ class InsertionScenario:
         standoff: The reference stops this far above the seat [m] (the vertical axis is
             position-controlled: driving the stiff robot into the seat would only measure the
             robot's stiffness).
-        joint_kp, joint_kd: The sampled joint PD's gains (joint side) [N·m/rad, N·m·s/rad], used only with
-            ``station.actuation: drive``; the servo's tuning is ``station.servo``.
-        admittance_mass, admittance_damping, admittance_stiffness: M, D, K per axis
-            [rx, ry, rz, x, y, z] (module docstring of ``systems/admittance_law.py``).
-        admittance_deadband: Per-component deadband [N·m, N].
-        admittance_axes: 1 where an axis [rx, ry, rz, x, y, z] is compliant; empty: the sensor's default (``axes``);
-            ignored without a sensor.
-        admittance_filter_hz: Low-pass of the measured wrench [Hz].
-        ik_gain: Differential IK pull-in gain [1/s].
+        admittance: The inner loop (``AdmittanceInnerLoopConfig``: the admittance's M, D, K and deadband per axis
+            [rx, ry, rz, x, y, z], its wrench low-pass, the differential IK's gain, the sampled joint PD's gains,
+            used only with ``station.actuation: drive``, the servo's tuning being ``station.servo``). Its
+            ``axes`` (1 where an axis is compliant) left empty: the sensor's default (``axes()``); ignored
+            without a sensor.
         filter_ms: Low-pass of the true contact wrench for the success criterion [ms].
         seat_tolerance: Tool bottom above the seat at the end that still counts as seated [m].
         settle: Rest before the motion [s]: the start is not quite an equilibrium (the friction
@@ -202,16 +195,7 @@ class InsertionScenario:
     acceleration: float = 0.1
     hold: float = 0.2
     standoff: float = 1e-4
-    # The inner loop's gains: AdmittanceInnerLoopConfig's defaults are the insertion's.
-    joint_kp: list[float] = field(default_factory=lambda: list(_LOOP.joint_kp))
-    joint_kd: list[float] = field(default_factory=lambda: list(_LOOP.joint_kd))
-    admittance_mass: list[float] = field(default_factory=lambda: list(_LOOP.mass))
-    admittance_damping: list[float] = field(default_factory=lambda: list(_LOOP.damping))
-    admittance_stiffness: list[float] = field(default_factory=lambda: list(_LOOP.stiffness))
-    admittance_deadband: list[float] = field(default_factory=lambda: list(_LOOP.deadband))
-    admittance_axes: list[float] = field(default_factory=list)
-    admittance_filter_hz: float = _LOOP.filter_hz
-    ik_gain: float = _LOOP.ik_gain
+    admittance: AdmittanceInnerLoopConfig = field(default_factory=lambda: AdmittanceInnerLoopConfig(axes=[]))
     filter_ms: float = 2.0
     seat_tolerance: float = 3e-4
     settle: float = 0.3
@@ -264,19 +248,20 @@ class InsertionScenario:
                 "would meet the holder's top before its bottom reaches the bore"
             )
         check_vector("holder_position", self.holder_position, size=3)
-        for name in ("gap", "speed", "acceleration", "admittance_filter_hz", "ik_gain", "filter_ms", "seat_tolerance"):
+        for name in ("gap", "speed", "acceleration", "filter_ms", "seat_tolerance"):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("hold", self.hold, nonnegative=True)
-        for name in ("joint_kp", "joint_kd", "admittance_damping", "admittance_stiffness", "admittance_deadband"):
-            check_vector(name, getattr(self, name), size=6, nonnegative=True)
-        check_vector("admittance_mass", self.admittance_mass, size=6, positive=True)
         check_choice("chain", self.chain, CHAINS)
-        if self.admittance_axes:
-            axes = check_vector("admittance_axes", self.admittance_axes, size=6)
+        if self.admittance.axes:
+            axes = check_vector("admittance.axes", self.admittance.axes, size=6)
             if not np.all((axes == 0) | (axes == 1)):
                 raise ConfigError(
-                    f"admittance_axes: {[float(a) for a in axes]} must be 0 or 1 per axis [rx, ry, rz, x, y, z]"
+                    f"admittance.axes: {[float(a) for a in axes]} must be 0 or 1 per axis [rx, ry, rz, x, y, z]"
                 )
+        with field_prefix("admittance."):
+            self.inner_loop_config().validate()
+        check_scalar("admittance.ik_gain", self.admittance.ik_gain, positive=True)
+        check_scalar("admittance.filter_hz", self.admittance.filter_hz, positive=True)
         if self._paper_chain():
             SensorFor(self.station.mount).identified_calibration(self, check=True)
             check_vector("static_model", self.static_model, size=12)
@@ -286,12 +271,12 @@ class InsertionScenario:
         return self.chain == "paper" and IsBaseSource(self.sensor)
 
     def axes(self) -> list[float]:
-        """Compliant admittance axes [rx, ry, rz, x, y, z]: ``admittance_axes`` if given; else none without a
+        """Compliant admittance axes [rx, ry, rz, x, y, z]: ``admittance.axes`` if given; else none without a
         sensor, x and y from the base sensors (the paper's horizontal axes), the tilts too from the EE sensor."""
         if self.sensor == "none":
             return [0.0] * 6
-        if self.admittance_axes:
-            return [float(a) for a in self.admittance_axes]
+        if self.admittance.axes:
+            return [float(a) for a in self.admittance.axes]
         if IsBaseSource(self.sensor):
             return [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]
         return [1.0, 1.0, 0.0, 1.0, 1.0, 0.0]
@@ -330,17 +315,7 @@ class InsertionScenario:
 
     def inner_loop_config(self) -> AdmittanceInnerLoopConfig:
         """The admittance inner loop's gains (``AddAdmittanceInnerLoop``), on the compliant ``axes()``."""
-        return AdmittanceInnerLoopConfig(
-            mass=list(self.admittance_mass),
-            damping=list(self.admittance_damping),
-            stiffness=list(self.admittance_stiffness),
-            axes=self.axes(),
-            deadband=list(self.admittance_deadband),
-            filter_hz=self.admittance_filter_hz,
-            ik_gain=self.ik_gain,
-            joint_kp=list(self.joint_kp),
-            joint_kd=list(self.joint_kd),
-        )
+        return replace(self.admittance, axes=self.axes())
 
     def X_TcpTool(self) -> RigidTransform:
         """The tool in the gripper: its top at the TCP, hanging along the TCP z axis (its own z axis
@@ -424,13 +399,13 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
         b,
         sd,
         station,
-        model,
-        s.inner_loop_config(),
-        measured,
-        ref_split.get_output_port(0),
-        ff.get_output_port(),
-        R_WTCP,
-        q_start,
+        model=model,
+        config=s.inner_loop_config(),
+        measured_wrench=measured,
+        position_reference=ref_split.get_output_port(0),
+        feedforward_torque=ff.get_output_port(),
+        R_WE=R_WTCP,
+        q_start=q_start,
         wrench_valid=estimate.valid if s.sensor != "none" else None,
     )
     law, ik, pd = loop.law, loop.ik, loop.joint_loop
