@@ -14,7 +14,7 @@ Example:
     >>> station = MakeStation(StationConfig(arm="tx90l", mount="six_axis"))
     >>> b = DiagramBuilder()
     >>> sd = b.AddNamedSystem("station", station.diagram)
-    >>> load = AddStepWrenchOnTcp(b, sd, station, [0, 0, 0, 30.0, 0, -40.0], t_on=0.3)
+    >>> load = AddStepWrenchOnTcp(b, sd, station, F_W=[0, 0, 0, 30.0, 0, -40.0], t_on=0.3)
     >>> load.GetOutputPort("spatial_forces").get_name()
     'spatial_forces'
 """
@@ -96,7 +96,7 @@ class WrenchOnBody(LeafSystem):
         output.set_value([f])
 
 
-def AddStepWrenchOnTcp(builder, station_system, station, F_W, t_on: float) -> StepWrench:
+def AddStepWrenchOnTcp(builder, station_system, station, *, F_W, t_on: float) -> StepWrench:
     """Adds a ``StepWrench`` named "tcp_load" at the station's TCP and connects it to ``applied_spatial_force``.
 
     Args:

@@ -170,7 +170,7 @@ class HydraulicActuators(LeafSystem):
         )
 
 
-def AddHydraulicActuators(builder, station_system, station, config: HydraulicConfig) -> HydraulicActuators:
+def AddHydraulicActuators(builder, station_system, station, *, config: HydraulicConfig) -> HydraulicActuators:
     """Adds ``HydraulicActuators`` named "hydraulics" between the station's joint state and its motor torque command
     (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the
     controller's.

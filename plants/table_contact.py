@@ -13,7 +13,7 @@ Example:
     >>> station = MakeStation(StationConfig(arm="tx90l", mount="six_axis"))
     >>> b = DiagramBuilder()
     >>> sd = b.AddNamedSystem("station", station.diagram)
-    >>> table = AddTableContact(b, sd, station.tcp_frame, TableContactConfig(height=0.3), 4e-4)
+    >>> table = AddTableContact(b, sd, station.tcp_frame, config=TableContactConfig(height=0.3), period=4e-4)
     >>> table.GetOutputPort("force").size()
     3
 """
@@ -121,7 +121,7 @@ class TableContact(LeafSystem):
         output.set_value([f])
 
 
-def AddTableContact(builder, station_system, frame, config: TableContactConfig, period: float) -> TableContact:
+def AddTableContact(builder, station_system, frame, *, config: TableContactConfig, period: float) -> TableContact:
     """Adds a ``TableContact`` named "table" under ``frame``'s origin and wires it to the station.
 
     Args:

@@ -246,7 +246,7 @@ def HolderMeshPath(config: ToolholderConfig) -> str:
     return str(path)
 
 
-def AddToolholder(plant, config: ToolholderConfig, X_WH: RigidTransform, body=None) -> list:
+def AddToolholder(plant, config: ToolholderConfig, X_WH: RigidTransform, *, body=None) -> list:
     """Registers the holder on ``body`` (default: the world) at X_WH, as ``config.contact`` says: a rigid
     hydroelastic mesh, or the point model's convex boxes (``HolderBoxes``). Returns the collision geometry ids."""
     body = plant.world_body() if body is None else body

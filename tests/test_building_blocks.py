@@ -37,7 +37,7 @@ def _push_run(mount: str, source: str, window_mean: float | None = None):
     station = MakeStation(StationConfig(arm="tx90l", mount=mount, friction_enabled=False, q0=q0.tolist()))
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
-    AddStepWrenchOnTcp(b, sd, station, np.r_[0.0, 0.0, 0.0, PUSH_N], T_ON)
+    AddStepWrenchOnTcp(b, sd, station, F_W=np.r_[0.0, 0.0, 0.0, PUSH_N], t_on=T_ON)
     estimate = AddBaseSensorWrenchEstimate(
         b, sd, station, model, BaseSensorWrenchEstimateConfig(source=source, tare_time=T_TARE)
     )  # a pure force through the TCP (contact_point 0)

@@ -137,7 +137,7 @@ def test_the_actuators_refuse_a_geared_arm():
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", st.diagram)
     with pytest.raises(ConfigError, match="hydraulic: the puma560 arm has gears"):
-        AddHydraulicActuators(b, sd, st, Titan2Hydraulics())
+        AddHydraulicActuators(b, sd, st, config=Titan2Hydraulics())
 
 
 def test_an_overlapped_spool_passes_no_flow_inside_its_deadband():

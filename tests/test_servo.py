@@ -43,7 +43,7 @@ def _servo_hold(mount: str, q_d, F_W=None, t_on: float = 0.3):
     ff = b.AddNamedSystem("gravity", ConstantVectorSource(-st.plant.CalcGravityGeneralizedForces(pc)[-6:]))
     b.Connect(ff.get_output_port(), sd.GetInputPort("torque_feedforward"))
     if F_W is not None:
-        AddStepWrenchOnTcp(b, sd, st, F_W, t_on=t_on)
+        AddStepWrenchOnTcp(b, sd, st, F_W=F_W, t_on=t_on)
     logs = {
         name: LogVectorOutput(sd.GetOutputPort(name), b, H)
         for name in ("motor_state", "saturation_excess", "measured_motor_torque")

@@ -195,8 +195,10 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
         b,
         sd,
         station.tcp_frame,
-        TableContactConfig(height=s.table_height, compliance=s.compliance, lateral_compliance=s.lateral_compliance),
-        h,
+        config=TableContactConfig(
+            height=s.table_height, compliance=s.compliance, lateral_compliance=s.lateral_compliance
+        ),
+        period=h,
     )
     # Measured pose: the model's TCP from the encoders (condition 2: read in the same tick as the force).
     tcp = b.AddNamedSystem("model_tcp", ModelTcpPosition(model))

@@ -314,7 +314,7 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
     """
     b, station, sd = loop.StartLoopDiagram(scenario)
     h = scenario.control_period
-    hyd = AddHydraulicActuators(b, sd, station, scenario.hydraulic_config())
+    hyd = AddHydraulicActuators(b, sd, station, config=scenario.hydraulic_config())
     rest = RestHolding(scenario)
     S = rest["rated_torque"]
     moved = scenario.moved_joints()
@@ -353,7 +353,9 @@ def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = Non
     b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
     b.Connect(null.get_output_port(), ctrl.GetInputPort("feedforward_torque"))
     b.Connect(command, hyd.GetInputPort("valve_command"))
-    logs = loop.AddLoopLogs(b, sd, encoder, src, h, ("joint_state", "true_joint_torque"))
+    logs = loop.AddLoopLogs(
+        b, sd, encoder=encoder, reference=src, period=h, station_ports=("joint_state", "true_joint_torque")
+    )
     logs["valve_command"] = LogVectorOutput(command, b, h)
     logs["valve_saturated"] = LogVectorOutput(hyd.GetOutputPort("valve_saturated"), b, h)
     logs["load_pressure"] = LogVectorOutput(hyd.GetOutputPort("load_pressure"), b, h)

@@ -331,7 +331,14 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     b.Connect(src.get_output_port(), ctrl.GetInputPort("desired_state"))
     b.Connect(feedforward, ctrl.GetInputPort("feedforward_torque"))
     b.Connect(command, sd.GetInputPort("motor_torque_command"))
-    logs = loop.AddLoopLogs(b, sd, encoder, src, h, ("joint_state", "true_joint_torque", "measured_motor_torque"))
+    logs = loop.AddLoopLogs(
+        b,
+        sd,
+        encoder=encoder,
+        reference=src,
+        period=h,
+        station_ports=("joint_state", "true_joint_torque", "measured_motor_torque"),
+    )
     logs["saturated"] = LogVectorOutput(sd.GetOutputPort("saturation_excess"), b, h)  # flags: _saturation
     logs["feedforward"] = LogVectorOutput(feedforward, b, h)
     if bsc_loop is not None:

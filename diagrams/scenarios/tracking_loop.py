@@ -242,7 +242,7 @@ def AddBscEstimate(
     return estimator, static_wrench
 
 
-def AddLoopLogs(builder, station_system, encoder, reference, period: float, station_ports: tuple) -> dict:
+def AddLoopLogs(builder, station_system, *, encoder, reference, period: float, station_ports: tuple) -> dict:
     """Loggers at ``period`` [s] of the station's ``station_ports``, the encoder reading
     (``measured_joint_state``) and the reference (``reference``): name -> VectorLogSink."""
     logs = {name: LogVectorOutput(station_system.GetOutputPort(name), builder, period) for name in station_ports}
