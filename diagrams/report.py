@@ -346,7 +346,7 @@ def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     rigid_pole = LimitPole(scenario, "bsc")
     elastic = copy.deepcopy(scenario)
     elastic.station.elastic_joints.enabled = True
-    runs_e = RunControllers(elastic, with_logs=False)
+    runs_e = RunControllers(elastic)
     summary_e = TrackingSummary(elastic, runs_e)
     pole = LimitPole(elastic, "bsc")
     summary["structural"] = {"summary": summary_e, "bsc_limit_pole": pole, "rigid_bsc_limit_pole": rigid_pole}

@@ -64,7 +64,7 @@ def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
     g = RECORDED_RULE_GAINS["small_triangle"]
     direct = RunTitan2Tracking(
         Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], bsc_ki=g["bsc_ki"])
-    )
+    ).metrics
     assert metrics["rms_small_triangle_bsc"] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)
     assert (out / "report.md").read_text().count("small_triangle | bsc") == 1
     assert (out / "small_triangle_tracking_joint3.png").is_file()

@@ -77,7 +77,7 @@ def test_bsc_holds_joint_3_against_seal_friction_within_counts():
     error at this Kp, at every reversal; the valve never saturates."""
     m = RunTitan2Tracking(
         Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0, kp=30656.0, bsc_ki=2660.0)
-    )
+    ).metrics
     j = m["joints"]["3"]
     assert j["max_error_deg"] < 2 * j["encoder_count_deg"]
     assert not m["valve_saturated"]["any"]

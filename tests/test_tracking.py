@@ -31,7 +31,7 @@ COUNT_DEG = 0.00583  # joint 1 encoder count
 
 @pytest.fixture(scope="module")
 def triangle():
-    return RunControllers(TrackingScenario(task="triangle", duration=10.0), with_logs=False)
+    return {c: run.metrics for c, run in RunControllers(TrackingScenario(task="triangle", duration=10.0)).items()}
 
 
 def _j1(m):
@@ -54,10 +54,10 @@ def test_triangle_pd_barely_moves_bsc_beats_pid_below_one_count(triangle):
 def test_bsc_keeps_its_accuracy_with_friction_doubled_and_with_a_payload(triangle):
     doubled = RunTracking(
         TrackingScenario(task="triangle", controller="bsc", duration=10.0, station=_station_with(friction_scale=2.0))
-    )
+    ).metrics
     assert _j1(doubled)["rms_error_deg"] < COUNT_DEG
     assert _j1(doubled)["max_error_deg"] < 2 * _j1(triangle["bsc"])["max_error_deg"] + COUNT_DEG
-    payload = RunTracking(TrackingScenario(task="payload", controller="bsc", duration=10.0))
+    payload = RunTracking(TrackingScenario(task="payload", controller="bsc", duration=10.0)).metrics
     j2 = payload["joints"]["2"]
     assert j2["rms_error_deg"] < j2["encoder_count_deg"]
 
@@ -80,8 +80,8 @@ def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
 
 
 def test_torque_tracking_against_friction_larger_than_the_command():
-    runs = RunControllers(TrackingScenario(task="torque", duration=4.0), with_logs=False)
-    open_loop, bsc = runs["open"]["torque"], runs["bsc"]["torque"]
+    runs = RunControllers(TrackingScenario(task="torque", duration=4.0))
+    open_loop, bsc = runs["open"].metrics["torque"], runs["bsc"].metrics["torque"]
     # Open loop the motor's ±3 N·m never breaks the joint free: the link receives nothing.
     assert open_loop["rms_error_Nm"] > 0.5 * 3.0 / np.sqrt(3)
     assert bsc["rms_error_Nm"] < 0.1 * 3.0
@@ -91,8 +91,8 @@ def test_torque_tracking_against_friction_larger_than_the_command():
 
 def test_circle_pid_error_several_times_bsc():
     base = TrackingScenario(task="circle", duration=5.0, period_s=5.0, bsc_ki=580.0, pid_ki_factor=0.9)
-    runs = RunControllers(base, ("pid", "bsc"), with_logs=False)
-    assert runs["pid"]["circle"]["max_error_um"] > 3 * runs["bsc"]["circle"]["max_error_um"]
+    runs = RunControllers(base, ("pid", "bsc"))
+    assert runs["pid"].metrics["circle"]["max_error_um"] > 3 * runs["bsc"].metrics["circle"]["max_error_um"]
 
 
 def test_bad_input_is_named():

@@ -51,8 +51,8 @@ Example:
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
     >>> s.kp, s.bsc_ki = 30642.6, 2660.3  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
-    >>> m = RunTitan2Tracking(s)  # doctest: +SKIP
-    >>> m["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
+    >>> run = RunTitan2Tracking(s)  # doctest: +SKIP
+    >>> run.metrics["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True
 """
 
@@ -790,7 +790,7 @@ def VelocityReversals(t: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     return t[k + 1]
 
 
-def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False) -> dict:
+def RunTitan2Tracking(scenario: Titan2TrackingScenario) -> loop.TrackingRun:
     """Simulates and scores one controller on one task; JSON-ready metrics (deg, mm, s).
 
     Per moved joint: RMS and max error of the true angle and of the encoder reading; from each
@@ -834,9 +834,7 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario, with_logs: bool = False)
         }
     if scenario.task == "circle":
         metrics["circle"] = _circle_metrics(scenario, t, x)
-    if with_logs:
-        metrics["logs"] = loop.SeriesAsLists(logs)
-    return metrics
+    return loop.TrackingRun(metrics, logs)
 
 
 def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
@@ -888,9 +886,9 @@ def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721)
     }
 
 
-def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS, with_logs: bool = True) -> dict:
-    """{controller: RunTitan2Tracking metrics} for the scenario under each controller (gain limits cached)."""
-    return loop.RunEachController(scenario, controllers, RunTitan2Tracking, with_logs)
+def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS) -> dict:
+    """{controller: RunTitan2Tracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
+    return loop.RunEachController(scenario, controllers, RunTitan2Tracking)
 
 
 def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
@@ -975,7 +973,7 @@ def _run(config: Titan2TrackingScenario) -> dict:
 
 
 def _report(config: Titan2TrackingScenario, out) -> dict:
-    runs = {config.controller: RunTitan2Tracking(config, with_logs=True)}
+    runs = {config.controller: RunTitan2Tracking(config)}
     summary = Titan2Summary(config, runs)
     PlotTitan2Runs(config, runs, out)
     return {**_scalars(summary, config.controller), **summary}
@@ -1051,7 +1049,7 @@ def RunTitan2Tables(config: Titan2TablesConfig, out=None) -> dict:
     summaries = {}
     for task in config.tasks:
         scenario = config.run_config(task)
-        runs = RunTitan2Controllers(scenario, config.controllers, with_logs=out is not None)
+        runs = RunTitan2Controllers(scenario, config.controllers)
         summaries[task] = Titan2Summary(scenario, runs)
         if out is not None:
             PlotTitan2Runs(scenario, runs, out, prefix=f"{task}_")

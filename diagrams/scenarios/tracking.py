@@ -44,8 +44,8 @@ Context parameters of the controllers: a run that differs from a built one only 
 
 Example:
     >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
-    >>> m = RunTracking(TrackingScenario(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
-    >>> m["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
+    >>> run = RunTracking(TrackingScenario(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
+    >>> run.metrics["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
     True
 """
 
@@ -629,14 +629,14 @@ def _saturation(logs: dict) -> dict:
     return out
 
 
-def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
-    """Simulates and scores one controller on one task; JSON-ready metrics (degrees, N·m, µm, s).
+def RunTracking(scenario: TrackingScenario) -> loop.TrackingRun:
+    """Simulates and scores one controller on one task: its JSON-ready metrics (degrees, N·m, µm, s) and its logs.
 
     Per moved joint: RMS, max and integral-square error of the true angle (and of the encoder
     reading), recovery time after each reference velocity reversal (back within two encoder
     counts). Circle: the TCP's Cartesian error (model kinematics of the true angles, in B).
     Torque task: error of the transmitted joint-1 torque against the desired one, peak motor
-    torque. ``with_logs`` adds the time series under ``logs``.
+    torque.
 
     Raises:
         DivergenceError: the run diverged (named signal and time).
@@ -698,9 +698,7 @@ def RunTracking(scenario: TrackingScenario, with_logs: bool = False) -> dict:
             }
         if scenario.task == "circle":
             metrics["circle"] = _circle_metrics(scenario, t, x)
-    if with_logs:
-        metrics["logs"] = loop.SeriesAsLists(logs)
-    return metrics
+    return loop.TrackingRun(metrics, logs)
 
 
 def _joint_reversals(t: np.ndarray, v_ref: np.ndarray) -> np.ndarray:
@@ -728,9 +726,9 @@ def ControllersFor(task: str) -> tuple[str, ...]:
     return ("open", "bsc") if task == "torque" else ("pd", "pid", "bsc")
 
 
-def RunControllers(scenario: TrackingScenario, controllers=None, with_logs: bool = True) -> dict:
-    """{controller: RunTracking metrics} for the scenario under each controller (gain limits cached)."""
-    return loop.RunEachController(scenario, controllers or ControllersFor(scenario.task), RunTracking, with_logs)
+def RunControllers(scenario: TrackingScenario, controllers=None) -> dict:
+    """{controller: RunTracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
+    return loop.RunEachController(scenario, controllers or ControllersFor(scenario.task), RunTracking)
 
 
 def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
@@ -758,11 +756,11 @@ def _as_triangle(scenario: TrackingScenario) -> TrackingScenario:
 
 
 def _run(config: TrackingScenario) -> dict:
-    return _scalars(config, RunTracking(config))
+    return _scalars(config, RunTracking(config).metrics)
 
 
 def _scalars(config: TrackingScenario, m: dict) -> dict:
-    """The sweep's metrics: the first moved joint's RMS and max error [deg], saturation."""
+    """The sweep's metrics (of a run's ``metrics``): the first moved joint's RMS and max error [deg], saturation."""
     out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
     if m["joints"]:
         first = m["joints"][str(config.moved_joints()[0] + 1)]
@@ -779,7 +777,7 @@ def _operating_point(config: TrackingScenario, continuous: bool):
 
 
 def _report(config: TrackingScenario, out) -> dict:
-    run = RunTracking(config, with_logs=True)
+    run = RunTracking(config)
     runs = {config.controller: run}
     out = Path(out)
     if config.task == "torque":
@@ -789,7 +787,7 @@ def _report(config: TrackingScenario, out) -> dict:
             PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1)
         if config.task == "circle":
             PlotCircle(runs, out / "circle_xy.png")
-    return {**_scalars(config, run), **TrackingSummary(config, runs)}
+    return {**_scalars(config, run.metrics), **TrackingSummary(config, runs)}
 
 
 SPEC = ScenarioSpec(

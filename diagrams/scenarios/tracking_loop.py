@@ -376,24 +376,36 @@ def JointErrors(logs: dict, j: int, count_deg: float) -> tuple[np.ndarray, dict]
     }
 
 
-def SeriesAsLists(logs: dict) -> dict:
-    """The logs as JSON-ready lists: name -> (times, data)."""
-    return {k: (v[0].tolist(), v[1].tolist()) for k, v in logs.items()}
+@dataclass
+class TrackingRun:
+    """One controller's run on one task.
+
+    Attributes:
+        metrics: JSON-ready scores (deg, N·m, µm or mm, s; the family's ``Run...Tracking`` says which).
+        logs: The logged signals apart: name -> (times [s] (k), values (n x k)), numpy arrays.
+    """
+
+    metrics: dict
+    logs: dict
+
+    def logs_as_lists(self) -> dict:
+        """The logs as JSON-ready lists: name -> (times, values)."""
+        return {k: (v[0].tolist(), v[1].tolist()) for k, v in self.logs.items()}
 
 
-def RunEachController(scenario, controllers, run: Callable, with_logs: bool) -> dict:
-    """{controller: run(scenario with that controller, with_logs=...)}, in the order of ``controllers``."""
+def RunEachController(scenario, controllers, run: Callable) -> dict:
+    """{controller: run(scenario with that controller)} (TrackingRun each), in the order of ``controllers``."""
     runs = {}
     for name in controllers:
         s = copy.deepcopy(scenario)
         s.controller = name
-        runs[name] = run(s, with_logs=with_logs)
+        runs[name] = run(s)
     return runs
 
 
-def WithoutSeries(metrics: dict, circle_series: str) -> dict:
-    """A run's metrics without its logs and without the circle's point lists (keys starting ``circle_series``)."""
-    row = {k: v for k, v in metrics.items() if k != "logs"}
-    if "circle" in metrics:
-        row["circle"] = {k: v for k, v in metrics["circle"].items() if not k.startswith(circle_series)}
+def WithoutSeries(run: TrackingRun, circle_series: str) -> dict:
+    """A run's metrics without the circle's point lists (keys starting ``circle_series``)."""
+    row = dict(run.metrics)
+    if "circle" in row:
+        row["circle"] = {k: v for k, v in row["circle"].items() if not k.startswith(circle_series)}
     return row

@@ -1,13 +1,13 @@
 """Pictures of the tracking runs: joint tracking and error vs time (BSC 2000 Fig. 8), the XY circle (Fig. 9),
 the torque-tracking test (Fig. 6).
 
-Each function takes the metrics of ``basesense.diagrams.scenarios.tracking.RunTracking(..., with_logs=True)`` for one
-or more controllers ({controller name: metrics}) and writes a PNG.
+Each function takes the runs of ``basesense.diagrams.scenarios.tracking.RunTracking`` (or the Titan II's
+``RunTitan2Tracking``) for one or more controllers ({controller name: TrackingRun}) and writes a PNG.
 
 Example:
     >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
     >>> from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
-    >>> runs = {"bsc": RunTracking(TrackingScenario(duration=2.0, bsc_ki=500.0), with_logs=True)}  # doctest: +SKIP
+    >>> runs = {"bsc": RunTracking(TrackingScenario(duration=2.0, bsc_ki=500.0))}  # doctest: +SKIP
     >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
 """
 
@@ -20,15 +20,15 @@ from basesense.diagrams.analysis.plots import SaveFigure
 COLORS = {"pd": "tab:gray", "pid": "tab:orange", "pi": "tab:orange", "bsc": "tab:blue", "open": "tab:gray"}
 
 
-def _series(metrics: dict, name: str):
-    t, x = metrics["logs"][name]
+def _series(run, name: str):
+    t, x = run.logs[name]
     return np.asarray(t), np.asarray(x)
 
 
 def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: dict | None = None) -> Figure:
     """Reference and true angle (offset from the start, deg) above the error (deg), per controller."""
     first = next(iter(runs.values()))
-    j = (joint or int(next(iter(first["joints"])))) - 1
+    j = (joint or int(next(iter(first.metrics["joints"])))) - 1
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for k, (name, m) in enumerate(runs.items()):
         t, x = _series(m, "joint_state")
@@ -37,12 +37,12 @@ def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: di
         if k == 0:
             a1.plot(t, np.degrees(ref[j] - q0), "k--", lw=1.0, label="desired")
         a1.plot(t, np.degrees(x[j] - q0), color=COLORS.get(name), lw=1.0, label=name)
-        stats = m["joints"][str(j + 1)]
+        stats = m.metrics["joints"][str(j + 1)]
         label = f"{name}: RMS {stats['rms_error_deg']:.4f}°, max {stats['max_error_deg']:.4f}°"
         if paper and name in paper:
             label += f" (paper {paper[name]['rms_error_deg']:.4f}° / {paper[name]['max_error_deg']:.3f}°)"
         a2.plot(t, np.degrees(ref[j] - x[j]), color=COLORS.get(name), lw=0.8, label=label)
-    count = first["joints"][str(j + 1)]["encoder_count_deg"]
+    count = first.metrics["joints"][str(j + 1)]["encoder_count_deg"]
     if count:
         for s in (-1, 1):
             a2.axhline(s * count, color="k", lw=0.6, ls=":")
@@ -51,7 +51,7 @@ def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: di
     a2.set_xlabel("t [s]")
     a1.legend(fontsize=8)
     a2.legend(fontsize=7)
-    a1.set_title(f"{first['task']}: joint {j + 1} tracking", fontsize=9)
+    a1.set_title(f"{first.metrics['task']}: joint {j + 1} tracking", fontsize=9)
     for a in (a1, a2):
         a.grid(alpha=0.3)
     return SaveFigure(fig, path)
@@ -63,7 +63,7 @@ def _plot_plane(runs: dict, path, *, series: str, unit: str, digits: int, axes: 
     ``rms_error_<unit>``."""
     fig, ax = plt.subplots(figsize=(6, 6))
     for k, (name, m) in enumerate(runs.items()):
-        c = m["circle"]
+        c = m.metrics["circle"]
         xy = np.asarray(c[f"{series}_actual_{unit}"])
         if k == 0:
             d = np.asarray(c[f"{series}_desired_{unit}"])
@@ -107,7 +107,7 @@ def PlotTorqueTracking(runs: dict, path=None) -> Figure:
         _, ff = _series(m, "feedforward")
         if k == 0:
             a1.plot(t, ff[0], "k--", lw=1.0, label="desired")
-        stats = m["torque"]
+        stats = m.metrics["torque"]
         a1.plot(
             t,
             tau[0],
@@ -131,7 +131,7 @@ def PlotTorqueTracking(runs: dict, path=None) -> Figure:
 def PlotTitan2Circle(runs: dict, path=None) -> Figure:
     """The Titan II's TCP in the plane of joints 2 and 3 [mm] about the circle's centre, per controller (the metrics
     of ``basesense.diagrams.scenarios.titan2_tracking.RunTitan2Tracking``; BSC 2000 Fig. 12 analogue)."""
-    radius = next(iter(runs.values()))["circle"]["radius_mm"]
+    radius = next(iter(runs.values())).metrics["circle"]["radius_mm"]
     return _plot_plane(
         runs,
         path,

@@ -50,7 +50,7 @@ def main() -> None:
     for task in TASKS if args.part != "sensitivities" else ():
         t0 = time.perf_counter()
         s = Titan2TrackingScenario(task=task)
-        tables[task] = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
+        tables[task] = Titan2Summary(s, RunTitan2Controllers(s))
         report[task] = {**tables[task], "wall_s": time.perf_counter() - t0}
         if task == "circle":
             static = CircleStaticPError(s, tables[task]["controllers"]["bsc"]["kp_Nm_per_rad"])
@@ -82,7 +82,7 @@ def main() -> None:
         }
         cases["friction_30_percent"][1].station.friction_scale = 3.75
         for key, (title, s) in cases.items():
-            summary = Titan2Summary(s, RunTitan2Controllers(s, with_logs=False))
+            summary = Titan2Summary(s, RunTitan2Controllers(s))
             report[key] = summary
             part = f"\n## The 1.5 deg triangle with {title}\n\n" + Titan2Markdown({"triangle": summary})
             text += part
@@ -96,7 +96,7 @@ def main() -> None:
                 s.ki = integral
             else:
                 s.bsc_ki = integral
-            linear.update(RunTitan2Controllers(copy.deepcopy(s), (c,), with_logs=False))
+            linear.update(RunTitan2Controllers(copy.deepcopy(s), (c,)))
         report["linear_rule"] = Titan2Summary(s, linear)
         text += "\n## The 1.5 deg triangle with the linear rule's gains\n\n" + Titan2Markdown(
             {"triangle": report["linear_rule"]}

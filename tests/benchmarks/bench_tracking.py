@@ -34,7 +34,7 @@ def main() -> None:
     report["gain_limit_search_s"] = time.perf_counter() - t0
     report["integral_gain_limits_triangle"] = limits
     t0 = time.perf_counter()
-    m = RunTracking(tri)
+    m = RunTracking(tri).metrics
     wall = time.perf_counter() - t0
     report["bsc_triangle"] = {
         "simulated_s": tri.duration,
@@ -52,7 +52,7 @@ def main() -> None:
             ("torque", None),
         ):
             s = TrackingScenario(task=task, duration=4.0 if task == "torque" else 20.0)
-            report[task] = TrackingSummary(s, RunControllers(s, controllers, with_logs=False))
+            report[task] = TrackingSummary(s, RunControllers(s, controllers))
             print(
                 task,
                 {
