@@ -748,23 +748,13 @@ def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) 
 #: The scenario's gain fields (Context parameters of its controllers): a run that differs from a built one only in
 #: these reuses that build (``BuiltTitan2``).
 GAIN_FIELDS = ("kp", "ki", "bsc_ki")
-#: Builds kept per process.
-BUILDS_KEPT = 2
-_BUILT: dict = {}
+_BUILT = loop.BuildCache(GAIN_FIELDS, lambda scenario: Titan2Loop(scenario))
 
 
 def BuiltTitan2(scenario: Titan2TrackingScenario) -> Titan2Loop:
     """The scenario's loop, built once per process for every scenario that differs from it only in ``GAIN_FIELDS``
-    (the last BUILDS_KEPT kept): a gain sweep's points reuse it, each with its gains in a fresh Context."""
-    fields = asdict(scenario)
-    for name in GAIN_FIELDS:
-        fields.pop(name)
-    key = json.dumps(fields, sort_keys=True, default=str)
-    if key not in _BUILT:
-        while len(_BUILT) >= BUILDS_KEPT:
-            _BUILT.pop(next(iter(_BUILT)))
-        _BUILT[key] = Titan2Loop(scenario)
-    return _BUILT[key]
+    (``tracking_loop.BuildCache``): a gain sweep's points reuse it, each with its gains in a fresh Context."""
+    return _BUILT.get(scenario)
 
 
 def ZeroErrorTimes(t: np.ndarray, error: np.ndarray, reversals: np.ndarray, end: float, band: float) -> list[float]:

@@ -518,9 +518,6 @@ def BscGain(scenario: TrackingScenario) -> np.ndarray:
 #: The scenario's gain fields: they set Context parameters of its controllers (Kp, Kd, Ki, K_I), so a run that
 #: differs from a built one only in these reuses that build (``BuiltTracking``).
 GAIN_FIELDS = ("bandwidth_hz", "damping_ratio", "pid_ki_factor", "bsc_ki")
-#: Builds kept per process (a sweep worker runs its points one after another).
-BUILDS_KEPT = 2
-_BUILT: dict = {}
 
 
 def TrackingGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -534,17 +531,12 @@ def TrackingGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, n
 
 def BuiltTracking(scenario: TrackingScenario) -> tuple:
     """(diagram, handles) of the scenario, built once per process for every scenario that differs from it only in
-    ``GAIN_FIELDS`` (the last BUILDS_KEPT kept): a gain sweep's or search's points reuse it, each setting its gains
+    ``GAIN_FIELDS`` (``tracking_loop.BuildCache``): a gain sweep's or search's points reuse it, each setting its gains
     in a fresh Context (``SetTrackingGains``)."""
-    fields = asdict(scenario)
-    for name in GAIN_FIELDS:
-        fields.pop(name)
-    key = json.dumps(fields, sort_keys=True, default=str)
-    if key not in _BUILT:
-        while len(_BUILT) >= BUILDS_KEPT:
-            _BUILT.pop(next(iter(_BUILT)))
-        _BUILT[key] = MakeTrackingDiagram(scenario)
-    return _BUILT[key]
+    return _BUILT.get(scenario)
+
+
+_BUILT = loop.BuildCache(GAIN_FIELDS, lambda scenario: MakeTrackingDiagram(scenario))
 
 
 def SetTrackingGains(handles: TrackingHandles, context) -> None:

@@ -20,8 +20,9 @@ Example:
 """
 
 import copy
+import json
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -169,6 +170,33 @@ def StartLoopDiagram(scenario) -> tuple:
     builder = DiagramBuilder()
     station = MakeStation(scenario.plant_config())
     return builder, station, builder.AddNamedSystem("station", station.diagram)
+
+
+class BuildCache:
+    """Per process, the loops built for configs that differ only in their gains (Context parameters of their
+    controllers): ``get(config)`` returns the build for ``config`` without its ``gain_fields``, building it with
+    ``build(config)`` the first time; the last ``kept`` builds are kept (a sweep worker runs its points one after
+    another)."""
+
+    def __init__(self, gain_fields: tuple, build: Callable, kept: int = 2):
+        self.gain_fields, self.build, self.kept = tuple(gain_fields), build, int(kept)
+        self._builds: dict = {}
+
+    def get(self, config):
+        """The build of ``config``'s loop (shared by every config equal to it but in the gain fields)."""
+        fields = asdict(config)
+        for name in self.gain_fields:
+            fields.pop(name)
+        key = json.dumps(fields, sort_keys=True, default=str)
+        if key not in self._builds:
+            while len(self._builds) >= max(self.kept, 1):
+                self._builds.pop(next(iter(self._builds)))
+            self._builds[key] = self.build(config)
+        return self._builds[key]
+
+    def clear(self) -> None:
+        """Forgets every build."""
+        self._builds.clear()
 
 
 def SettledRest(scenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
