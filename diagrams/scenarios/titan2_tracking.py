@@ -977,16 +977,13 @@ def _operating_point(config: Titan2TrackingScenario, continuous: bool):
     return Titan2OperatingPoint(config, Titan2Gains(config))
 
 
-#: Units of the exported signals (per element), for the analysis engine.
-PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
-
 SPEC = ScenarioSpec(
     name="titan2_tracking",
     description="the hydraulic Titan II on six_axis under PI or BSC-based P (BSC 2000 §4)",
     config_type=Titan2TrackingScenario,
     run=_run,
     operating_point=_operating_point,
-    units=PORT_UNITS,
+    units=loop.PORT_UNITS,
     metrics=("rms_error", "max_error", "valve_saturated_any"),
     seed_fields=("noise_seed",),
     report=_report,

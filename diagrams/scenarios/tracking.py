@@ -78,7 +78,7 @@ CONTROLLERS = ("pd", "pid", "bsc", "open")
 #: The papers' rules: PID integral gain at 80 % of the smallest unstable value, BSC's at 75 %.
 PID_RULE, BSC_RULE = 0.8, 0.75
 #: Units of the exported signals (per element), for the analysis engine.
-PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
+PORT_UNITS = loop.PORT_UNITS
 
 
 def _station() -> StationConfig:

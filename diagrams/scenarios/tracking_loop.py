@@ -38,6 +38,8 @@ from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEst
 from basesense.systems.base_sensors import AddBscReading, FullWrenchMounts, QuietMount, ReadsFullWrench
 from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA, SixAxisSensorNoise
 
+#: Units of the signals a tracking loop exports (per element), for the analysis engine.
+PORT_UNITS = {"joint_state": ["rad"] * 6 + ["rad/s"] * 6}
 #: Simulated rest before every run [s]: the friction model's presliding springs take up the
 #: constant asymmetry torques and the mount settles; the last SETTLE_AVERAGE of it is the static reading.
 SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
