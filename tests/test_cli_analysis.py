@@ -99,7 +99,8 @@ def test_bad_calibrate_arguments_exit_2(capsys, tmp_path, monkeypatch):
 def test_scenarios_lists_every_registered_scenario(capsys):
     assert main(["scenarios"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in lines] == ScenarioNames() and len(lines) >= 11
+    entries = [line.split()[0] for line in lines if line.startswith("  ")]  # one indented line each, in two groups
+    assert sorted(entries) == ScenarioNames() and len(entries) == len(set(entries)) >= 16
 
 
 def test_run_drives_any_scenario_from_a_config_file(tmp_path, capsys):
