@@ -87,3 +87,68 @@ tracking:
     payload_joint: 3
     encoder_resolution: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     bsc_pose_correction: true
+titan2_tracking:
+  defaults: {}
+  everything:
+    task: circle
+    controller: pi
+    hydraulics: {deadband: 0.01}
+    duration: 30.0
+    circle_rpm: 0.2
+    kp: 30000.0
+    ki: 5.0e5
+    bsc_feedforward: false
+    hold_kv: 12.0
+    kick: 0.001
+    noise_seed: 4
+# The studies.
+insertion_envelope:
+  defaults: {}
+  everything:
+    sensors: [none, load_cells]
+    axes: [lateral]
+    lateral: [3.0e-4, 2.0e-3]
+    samples: 2
+    cycles: 10
+    chain: ideal
+    rel_tol: 0.2
+    seed: 3
+    overrides: ["toolholder.friction=0.3"]
+    workers: 2
+insertion_sensitivity:
+  defaults: {}
+  everything:
+    parameters: [clearance]
+    factors: [0.5, 1.0]
+    sensors: [none]
+    axis: tilt
+    outside: 0.05
+    samples: 1
+    rel_tol: 0.2
+    seed: 2
+    workers: 1
+calibration_run:
+  defaults: {}
+  everything:
+    sensor: spoke_plate
+    seed: 2
+    q1_deg: [-90.0, 0.0]
+    payloads: [0.0, 2.5]
+    noise: false
+    motor_torque_noise: 1.0e-3
+    short: true
+    workers: 1
+icub_study:
+  defaults: {}
+  everything:
+    push_duration: 5.0
+    payload: 0.5
+    elbow_speeds_deg_s: [90.0]
+    calibration_poses: 4
+    seed: 3
+titan2_tables:
+  defaults: {}
+  everything:
+    scenario: {kp: 30642.6, ki: 711766.7, bsc_ki: 2660.3, duration: 10.0}
+    tasks: [small_triangle]
+    controllers: [bsc]
