@@ -490,25 +490,7 @@ _LIMITS: dict = {}
 
 
 def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
-    s = asdict(scenario)
-    for k in (
-        "reference",
-        "duration",
-        "amplitude_deg",
-        "period_s",
-        "circle_radius",
-        "circle_rpm",
-        "kp",
-        "ki",
-        "bsc_ki",
-        "encoder_resolution",
-        "sensor_noise",
-        "noise_seed",
-        "kick",
-        "divergence_limit",
-    ):
-        s.pop(k)
-    s["station"].pop("friction_scale")
+    s = loop.LoopAtRestFields(scenario, also=("circle_rpm", "kp", "ki"))
     s["task"] = "circle" if scenario.task == "circle" else "joint3"
     s["tool_mass"] = scenario.payload_mass()  # the payload task's loop carries the payload (M_33 10.9 -> 24.1 kg·m²)
     s["what"] = what

@@ -51,7 +51,7 @@ Example:
 
 import copy
 import json
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -424,26 +424,7 @@ _LIMITS: dict = {}
 
 def _loop_key(scenario: TrackingScenario) -> str:
     """What the linear loop at rest depends on (not the reference, noise, quantization or gains)."""
-    s = asdict(scenario)
-    for k in (
-        "controller",
-        "reference",
-        "duration",
-        "pid_ki_factor",
-        "bsc_ki",
-        "encoder_resolution",
-        "sensor_noise",
-        "noise_seed",
-        "kick",
-        "divergence_limit",
-        "amplitude_deg",
-        "period_s",
-        "circle_radius",
-        "torque_amplitude",
-        "torque_period",
-    ):
-        s.pop(k)
-    s["station"].pop("friction_scale")
+    s = loop.LoopAtRestFields(scenario, also=("controller", "pid_ki_factor", "torque_amplitude", "torque_period"))
     s["moved"] = scenario.moved_joints()
     return json.dumps(s, sort_keys=True)
 

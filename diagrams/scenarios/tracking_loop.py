@@ -174,6 +174,33 @@ def StartLoopDiagram(scenario) -> tuple:
     return builder, station, builder.AddNamedSystem("station", station.diagram)
 
 
+#: The fields the linear loop at rest does not depend on: the reference and the run's length, the noise, the
+#: quantization, the kick, the divergence check, and the integral gain a search varies.
+NOT_OF_THE_LOOP_AT_REST = (
+    "reference",
+    "duration",
+    "amplitude_deg",
+    "period_s",
+    "circle_radius",
+    "bsc_ki",
+    "encoder_resolution",
+    "sensor_noise",
+    "noise_seed",
+    "kick",
+    "divergence_limit",
+)
+
+
+def LoopAtRestFields(config, also: tuple = ()) -> dict:
+    """``asdict(config)`` without ``NOT_OF_THE_LOOP_AT_REST``, the family's own such fields (``also``) and the
+    station's friction scale (friction is off at rest): what a cached gain limit is keyed on."""
+    fields = asdict(config)
+    for name in NOT_OF_THE_LOOP_AT_REST + tuple(also):
+        fields.pop(name)
+    fields["station"].pop("friction_scale")
+    return fields
+
+
 class BuildCache:
     """Per process, the loops built for configs that differ only in their gains (Context parameters of their
     controllers): ``get(config)`` returns the build for ``config`` without its ``gain_fields``, building it with
