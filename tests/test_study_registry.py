@@ -137,3 +137,38 @@ def test_study_options_config_and_set_are_read_and_refused_by_name(capsys, tmp_p
     _refused(capsys, ["insert-envelope", "--set", "no_such_field=1", "--out", str(out)], "--set", "no_such_field")
     _refused(capsys, ["insert-envelope", "--chain", "paper", "--cycle", "tool_change", "--out", str(out)], "--chain")
     assert not out.exists()
+
+
+def test_a_study_spec_runs_in_a_temporary_folder_and_reports_into_the_runs_folder(tmp_path):
+    """``StudySpec``: ``run`` gives the scalars of a study written into a folder that is gone afterwards; ``report``
+    writes into the run's folder and gives the scalars with the whole result."""
+    from dataclasses import dataclass
+    from pathlib import Path
+
+    from basesense.diagrams.analysis.registry import StudySpec
+
+    @dataclass
+    class Config:
+        n: int = 3
+
+    folders = []
+
+    def study(config, out, progress):
+        folders.append(Path(out))
+        (Path(out) / "table.md").write_text("x" * config.n)
+        return {"rows": list(range(config.n)), "progress": progress}
+
+    spec = StudySpec(
+        name="toy",
+        description="",
+        config_type=Config,
+        study=study,
+        scalars=lambda r: {"count": float(len(r["rows"]))},
+        metrics=("count",),
+        result_key="table",
+    )
+    assert spec.study and spec.run(Config(n=4)) == {"count": 4.0}
+    assert not folders[-1].exists()  # the temporary folder is removed
+    report = spec.report(Config(n=2), tmp_path)
+    assert report == {"count": 2.0, "table": {"rows": [0, 1], "progress": True}}
+    assert (tmp_path / "table.md").read_text() == "xx"

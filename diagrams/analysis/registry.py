@@ -25,6 +25,7 @@ Example:
 
 import copy
 import importlib
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -88,6 +89,44 @@ class ScenarioSpec:
     seed_fields: tuple = field(default_factory=tuple)
     report: Callable | None = None
     study: bool = False
+
+
+def StudySpec(
+    *,
+    name: str,
+    description: str,
+    config_type: type,
+    study: Callable,
+    scalars: Callable,
+    metrics: tuple,
+    result_key: str,
+    seed_fields: tuple = ("seed",),
+) -> ScenarioSpec:
+    """The ``ScenarioSpec`` of a study that writes into a folder: ``study(config, out_dir, progress)`` runs it and
+    returns its result, ``scalars(result)`` its headline figures (the sweep's columns, ``metrics``). Its ``run``
+    runs the study in a temporary folder and gives the scalars; its ``report`` runs it into the run's folder and
+    gives the scalars with the whole result under ``result_key``."""
+
+    def run(config) -> dict:
+        with tempfile.TemporaryDirectory(prefix=f"basesense-{name}-") as folder:
+            return scalars(study(config, folder, False))
+
+    def report(config, out) -> dict:
+        result = study(config, out, True)
+        return {**scalars(result), result_key: result}
+
+    return ScenarioSpec(
+        name=name,
+        description=description,
+        config_type=config_type,
+        run=run,
+        operating_point=None,
+        units={},
+        metrics=metrics,
+        seed_fields=seed_fields,
+        report=report,
+        study=True,
+    )
 
 
 _REGISTRY: dict[str, str | ScenarioSpec] = {**BUILTIN_SCENARIOS, **BUILTIN_STUDIES}

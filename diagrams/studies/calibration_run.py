@@ -24,7 +24,6 @@ Example:
 """
 
 import json
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +31,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from basesense.diagrams.analysis.configs import DumpConfig
-from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
@@ -617,25 +616,12 @@ def _metrics(report: dict) -> dict:
     return {**{f"rms_error_{k}": float(v) for k, v in rms.items()}, "M_x_off_Nm": float(report["M_x_off_Nm"])}
 
 
-def _run(config: CalibrationRunConfig) -> dict:
-    with tempfile.TemporaryDirectory(prefix="basesense-calibration-") as folder:
-        return _metrics(RunCalibration(config, folder, progress=False))
-
-
-def _report(config: CalibrationRunConfig, out) -> dict:
-    report = RunCalibration(config, out)
-    return {**_metrics(report), **report}
-
-
-SPEC = ScenarioSpec(
+SPEC = StudySpec(
     name="calibration_run",
     description="a base sensor's calibration against the robot model (Gattringer §4)",
     config_type=CalibrationRunConfig,
-    run=_run,
-    operating_point=None,
-    units={},
+    study=lambda config, out, progress: RunCalibration(config, out, progress=progress),
+    scalars=_metrics,
     metrics=("rms_error_f_Bz", "rms_error_M_Bx", "rms_error_M_By", "M_x_off_Nm"),
-    seed_fields=("seed",),
-    report=_report,
-    study=True,
+    result_key="calibration",
 )

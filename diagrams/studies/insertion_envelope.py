@@ -21,7 +21,6 @@ Example:
 """
 
 import json
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +30,7 @@ from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig
 from basesense.diagrams.analysis.plots import SaveFigure
-from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
@@ -391,23 +390,13 @@ def PlotEnvelope(results: dict, path=None) -> Figure:
     return SaveFigure(fig, path)
 
 
-def _run(config: EnvelopeStudyConfig) -> dict:
-    with tempfile.TemporaryDirectory(prefix="basesense-envelope-") as folder:
-        return EnvelopeMetrics(RunEnvelopeStudy(config, folder))
-
-
-def _report(config: EnvelopeStudyConfig, out) -> dict:
-    results = RunEnvelopeStudy(config, out, progress=True)
-    return {**EnvelopeMetrics(results), "envelopes": results}
-
-
-SPEC = ScenarioSpec(
+SPEC = StudySpec(
     name="insertion_envelope",
     description="the misalignment envelope per wrench source and axis (Gattringer §7.2)",
     config_type=EnvelopeStudyConfig,
-    run=_run,
-    operating_point=None,
-    units={},
+    study=lambda config, out, progress: RunEnvelopeStudy(config, out, progress=progress),
+    scalars=EnvelopeMetrics,
+    result_key="envelopes",
     metrics=(
         "cycles",
         "envelope_none_lateral",
@@ -417,7 +406,4 @@ SPEC = ScenarioSpec(
         "envelope_load_cells_lateral",
         "envelope_load_cells_tilt",
     ),
-    seed_fields=("seed",),
-    report=_report,
-    study=True,
 )

@@ -28,14 +28,13 @@ Example:
 """
 
 import json
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from basesense.diagrams.analysis.configs import ApplyOverrides
-from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.studies.insertion_envelope import AXES, PAPER_ENVELOPE, EnvelopeStudyConfig, InsertionEnvelope
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
@@ -237,25 +236,12 @@ def SensitivityMarkdown(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _run(config: SensitivityStudyConfig) -> dict:
-    with tempfile.TemporaryDirectory(prefix="basesense-sensitivity-") as folder:
-        return SensitivityMetrics(InsertionSensitivity(config, folder))
-
-
-def _report(config: SensitivityStudyConfig, out) -> dict:
-    result = InsertionSensitivity(config, out, progress=True)
-    return {**SensitivityMetrics(result), "sensitivity": result}
-
-
-SPEC = ScenarioSpec(
+SPEC = StudySpec(
     name="insertion_sensitivity",
     description="the insertion envelope's sensitivity to the estimated figures",
     config_type=SensitivityStudyConfig,
-    run=_run,
-    operating_point=None,
-    units={},
+    study=lambda config, out, progress: InsertionSensitivity(config, out, progress=progress),
+    scalars=SensitivityMetrics,
     metrics=tuple(f"envelope_{s}_{p}_x{f:g}" for p in PARAMETERS for f in FACTORS for s in ("none", "load_cells")),
-    seed_fields=("seed",),
-    report=_report,
-    study=True,
+    result_key="sensitivity",
 )
