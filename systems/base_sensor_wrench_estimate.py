@@ -38,8 +38,8 @@ Example:
     >>> station = MakeStation(StationConfig(arm="tx90l", mount="load_cells"))
     >>> b = DiagramBuilder()
     >>> sd = b.AddNamedSystem("station", station.diagram)
-    >>> est = AddBaseSensorWrenchEstimate(b, sd, station, ArmModel("tx90l"),
-    ...                                   BaseSensorWrenchEstimateConfig(source="load_cells", tare_time=0.1))
+    >>> est = AddBaseSensorWrenchEstimate(b, sd, station, model=ArmModel("tx90l"),
+    ...                                   config=BaseSensorWrenchEstimateConfig(source="load_cells", tare_time=0.1))
     >>> est.wrench.size(), est.valid.size()
     (6, 1)
 """
@@ -164,9 +164,9 @@ def AddBaseSensorWrenchEstimate(
     builder,
     station_system,
     station,
+    *,
     model: ArmModel,
     config: BaseSensorWrenchEstimateConfig,
-    *,
     free_model: ArmModel | None = None,
     true_ee_wrench=None,
     joint_acceleration=None,

@@ -147,7 +147,7 @@ def SensorFor(mount, field: str = "station.mount") -> BaseSensor:
     return sensor
 
 
-def AddBscReading(builder, station_system, station, model):
+def AddBscReading(builder, station_system, station, *, model):
     """(port, rest reading) of the full base wrench through the station mount's own sensor chain, where its
     sensor has one for BSC (``BaseSensor.add_bsc_reading``); None: the caller's six-axis reading."""
     sensor = BASE_SENSORS.get(type(station.config.mount))

@@ -39,7 +39,7 @@ def _push_run(mount: str, source: str, window_mean: float | None = None):
     sd = b.AddNamedSystem("station", station.diagram)
     AddStepWrenchOnTcp(b, sd, station, F_W=np.r_[0.0, 0.0, 0.0, PUSH_N], t_on=T_ON)
     estimate = AddBaseSensorWrenchEstimate(
-        b, sd, station, model, BaseSensorWrenchEstimateConfig(source=source, tare_time=T_TARE)
+        b, sd, station, model=model, config=BaseSensorWrenchEstimateConfig(source=source, tare_time=T_TARE)
     )  # a pure force through the TCP (contact_point 0)
     zero = b.AddSystem(ConstantVectorSource(np.zeros(6)))
     p_ref = b.AddSystem(ConstantVectorSource(_tcp(model, q0)))
@@ -123,9 +123,11 @@ def test_a_source_the_mount_cannot_feed_is_refused():
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
     with pytest.raises(ConfigError, match="source: 'load_cells' reads the load_cells mount"):
-        AddBaseSensorWrenchEstimate(b, sd, station, ArmModel("tx90l"), BaseSensorWrenchEstimateConfig())
+        AddBaseSensorWrenchEstimate(b, sd, station, model=ArmModel("tx90l"), config=BaseSensorWrenchEstimateConfig())
     with pytest.raises(ConfigError, match="needs the true_ee_wrench port"):
-        AddBaseSensorWrenchEstimate(b, sd, station, ArmModel("tx90l"), BaseSensorWrenchEstimateConfig(source="ee_ft"))
+        AddBaseSensorWrenchEstimate(
+            b, sd, station, model=ArmModel("tx90l"), config=BaseSensorWrenchEstimateConfig(source="ee_ft")
+        )
 
 
 def test_the_readme_ten_lines_run_and_read_the_push():

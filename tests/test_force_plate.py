@@ -150,7 +150,7 @@ def test_estimate_through_the_plate_reads_a_push():
     load = b.AddSystem(StepWrench(tcp.body().index(), tcp.GetFixedPoseInBodyFrame().translation(), push, 0.4))
     b.Connect(load.get_output_port(), sd.GetInputPort("applied_spatial_force"))
     config = BaseSensorWrenchEstimateConfig(source="force_plate", tare_time=0.3)
-    est = AddBaseSensorWrenchEstimate(b, sd, station, model, config)
+    est = AddBaseSensorWrenchEstimate(b, sd, station, model=model, config=config)
     diagram = b.Build()
     sim = Simulator(diagram)
     station.SetInitialState(sim.get_mutable_context(), mount_at_rest=True)

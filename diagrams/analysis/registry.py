@@ -168,7 +168,7 @@ def GetScenario(name: str) -> ScenarioSpec:
     return _resolve(entry) if isinstance(entry, str) else entry
 
 
-def MakeConfig(spec: ScenarioSpec, base: str | None = None, values: dict | None = None, seed: int | None = None):
+def MakeConfig(spec: ScenarioSpec, base: str | None = None, values: dict | None = None, *, seed: int | None = None):
     """The config of ``spec``: YAML ``base`` on its defaults, then ``values`` (dotted path -> value), validated.
 
     ``seed`` (if given) is written into every ``spec.seed_fields`` path.

@@ -190,7 +190,7 @@ def RunPoint(scenario: str, base: str, values: dict, seed: int, linearize: bool 
     out = {"status": "ok", "message": "", "metrics": {}}
     try:
         spec = GetScenario(scenario)
-        config = MakeConfig(spec, base, values, seed)
+        config = MakeConfig(spec, base, values, seed=seed)
         out["metrics"] = {k: float(v) for k, v in spec.run(config).items()}
     except DivergenceError as e:
         out["status"], out["message"] = "unstable", str(e)
@@ -206,7 +206,7 @@ def RunPoint(scenario: str, base: str, values: dict, seed: int, linearize: bool 
 def _linearized_verdict(scenario, base, values, seed) -> dict:
     try:
         spec = GetScenario(scenario)
-        config = MakeConfig(spec, base, values, seed)
+        config = MakeConfig(spec, base, values, seed=seed)
         diagram, context = spec.operating_point(config, False)
         st = LinearizeSampled(diagram, context, [], [], spec.units).stability()
         return {"lin_spectral_radius": st["spectral_radius"], "lin_verdict": st["verdict"]}

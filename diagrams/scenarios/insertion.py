@@ -384,8 +384,8 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
         b,
         sd,
         station,
-        model,
-        s.wrench_estimate_config(),
+        model=model,
+        config=s.wrench_estimate_config(),
         true_ee_wrench=truth.get_output_port(),
         calibration=s.calibration(),
     )

@@ -239,8 +239,8 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
         b,
         sd,
         station,
-        tool_model,
-        ins.wrench_estimate_config(),
+        model=tool_model,
+        config=ins.wrench_estimate_config(),
         free_model=free_model,
         true_ee_wrench=ee.get_output_port(),
     )

@@ -262,9 +262,9 @@ def AddBscEstimate(
     builder,
     station_system,
     station,
+    *,
     model,
     scenario,
-    *,
     encoder,
     static_wrench: np.ndarray,
     static_torques: np.ndarray,
@@ -276,7 +276,7 @@ def AddBscEstimate(
     ``static_wrench`` [N·m, N] and ``static_torques`` [N·m] at q0), fed by ``encoder``. Returns
     (estimator, static_wrench): the sensor's own chain gives its own static reading."""
     b, h = builder, scenario.control_period
-    own = AddBscReading(b, station_system, station, model)
+    own = AddBscReading(b, station_system, station, model=model)
     if own is None:
         noise = b.AddNamedSystem("base_sensor_noise", SixAxisSensorNoise(scenario.sensor_noise, h, scenario.noise_seed))
         b.Connect(station_system.GetOutputPort("true_sensor_wrench"), noise.get_input_port())
