@@ -460,7 +460,8 @@ class Titan2Loop:
 
     def __init__(self, scenario: Titan2TrackingScenario, quiet: bool = False):
         self.scenario = loop.QuietLoop(scenario) if quiet else copy.deepcopy(scenario)
-        self.diagram, self.handles = MakeTitan2Diagram(self.scenario, _hold_gains_dict(self.scenario))
+        kp, ki = _hold_gains(self.scenario)
+        self.diagram, self.handles = MakeTitan2Diagram(self.scenario, {"kp": kp, "ki": ki})
 
     def _initialize(self, context, gains: dict) -> None:
         _initialize(self.diagram, self.handles, self.scenario, context, gains["ki"])
@@ -502,11 +503,6 @@ def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
 def _hold_gains(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarray]:
     kp = scenario.hold_kv * RestHolding(scenario)["rated_torque"]
     return kp, np.zeros(6)
-
-
-def _hold_gains_dict(scenario: Titan2TrackingScenario) -> dict:
-    kp, ki = _hold_gains(scenario)
-    return {"kp": kp, "ki": ki}
 
 
 def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np.ndarray:

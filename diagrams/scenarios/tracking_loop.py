@@ -445,10 +445,6 @@ class TrackingRun:
     metrics: dict
     logs: dict
 
-    def logs_as_lists(self) -> dict:
-        """The logs as JSON-ready lists: name -> (times, values)."""
-        return {k: (v[0].tolist(), v[1].tolist()) for k, v in self.logs.items()}
-
 
 def RunEachController(scenario, controllers, run: Callable) -> dict:
     """{controller: run(scenario with that controller)} (TrackingRun each), in the order of ``controllers``."""
