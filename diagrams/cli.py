@@ -618,7 +618,7 @@ def _run_insert(args) -> int:
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
-        f"insert ({scenario.sensor}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
+        f"insert ({scenario.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
         f"dθ {np.degrees(scenario.dtheta):g}°): "
         f"{'success' if m['success'] else 'failure'}; seated {m['seated']}, max |F| {m['max_force_N']:.1f} N, "
         f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
@@ -662,7 +662,7 @@ def _run_tool_change(args) -> int:
     m.pop("logs")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
-        f"tool change ({scenario.insertion.sensor}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
+        f"tool change ({scenario.insertion.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
         f"dθ {np.degrees(scenario.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
         f"max |F| {m['max_force_N']:.1f} N, max |M| {m['max_moment_Nm']:.2f} N·m"
     )

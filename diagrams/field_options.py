@@ -107,12 +107,14 @@ def ApplyFieldOptions(config, args: argparse.Namespace, options: tuple) -> None:
 
 
 def OptionError(error: ConfigError, options: tuple) -> str:
-    """``error``'s message under the option that sets its field (the longest field path it lies under), else as
-    it is."""
+    """``error``'s message under the option that sets its field (the longest field path it lies under; a field
+    inside it keeps its full path: ``--sensor: sensor.bridges.channel...: ...``), else as it is."""
     if error.field is not None:
         matches = [
             o for o in options if error.field == o.field or error.field.startswith((o.field + ".", o.field + "["))
         ]
         if matches:
-            return f"{max(matches, key=lambda o: len(o.field)).option}: {error.reason}"
+            option = max(matches, key=lambda o: len(o.field))
+            inside = "" if error.field == option.field else f"{error.field}: "
+            return f"{option.option}: {inside}{error.reason}"
     return str(error)

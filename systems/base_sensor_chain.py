@@ -35,12 +35,15 @@ class BaseSensor:
 
     Attributes:
         mount_type: The mount config type it reads (``plants/mounts.py``).
+        source_type: Its wrench source config type (``systems/wrench_sources.py``): the settings of its own
+            electronics an estimate reads it with.
         reduced: True: it reads h_B,red = (f_Bz, M_Bx, M_By) about ``sensing_point``; False: the full wrench.
         calibration: The sensor's name in ``systems/calibration.py``'s identification (eqs. 8/14/17), or None.
         no_calibration: Why there is none (when ``calibration`` is None).
     """
 
     mount_type: type | None = None
+    source_type: type | None = None
     reduced: bool = False
     calibration: str | None = None
     no_calibration: str = ""
@@ -54,20 +57,19 @@ class BaseSensor:
         """p_BoBs_B [m]: the point the reading's moments are about, from Bo, in B (Bo for a full sensor)."""
         return np.zeros(3)
 
-    def add(self, add, builder, station_system, station, config, calibration, model) -> SensorReading:
+    def add(self, add, builder, station_system, station, source, calibration, model) -> SensorReading:
         """Adds the electronics and the reconstruction; ``add(name, system)`` adds a named system.
 
         Args:
-            config: The estimate's ``BaseSensorWrenchEstimateConfig`` (its electronics' settings).
+            source: Its ``source_type`` config (the electronics' settings).
             calibration: An identified calibration (the sensor's own format), or None for the true one.
             model: The estimator's ``ArmModel``.
         """
         raise NotImplementedError
 
-    def add_electronics(self, add, builder, station_system, settings, period: float):
+    def add_electronics(self, add, builder, station_system, source, period: float):
         """Adds the sensor's electronics alone (a calibration records their raw output): returns the ports
-        (voltages [V], saturated flags). ``settings`` holds the electronics' configs (``load_cell_bridges``,
-        ``strain_gauge_plate``: an estimate config or a calibration scenario)."""
+        (voltages [V], saturated flags). ``source`` is its ``source_type`` config (the electronics' settings)."""
         raise ConfigError(f"station.mount: the {type(self).__name__} has no raw electronics to record")
 
     def identified_calibration(self, fields, check: bool = False):

@@ -3,7 +3,8 @@
 Gattringer et al. 2021 §3-§5: the sensor's electronics, the reconstruction of the base wrench
 with the sensor's calibration, the arm's own wrench removed with the robot model, a tare at rest,
 and the EE wrench solver. ``AddBaseSensorWrenchEstimate`` adds that chain to a builder beside a
-station for any of the wrench sources:
+station for any of the wrench sources (``source``: a typed variant of ``systems/wrench_sources.py``,
+each holding its own electronics' settings; a kind's name is shorthand for it at its defaults):
 
 - ``load_cells``: the three cells' forces through their bridges (``LoadCellBridges``: noise,
   offsets, ADC, saturation), the reconstruction h_B,red = (f_Bz, M_Bx, M_By) with the cells'
@@ -49,29 +50,35 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.primitives import ConstantVectorSource
 
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel, ModelTcpPosition
-from basesense.systems.base_sensors import SOURCES, CheckSourceFitsMount, IsBaseSource, SensorFor, SensorOfSource
+from basesense.systems.base_sensors import (
+    SOURCE_TYPES,
+    CheckSourceFitsMount,
+    IsBaseSource,
+    SensorFor,
+    SensorOfSource,
+    WrenchSourceConfig,
+)
 from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
 from basesense.systems.calibration import StaticPathModel
 from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWrenchSolver
-from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.parameter_switch import ParameterSwitch
-from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA
-from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 from basesense.systems.tare import Tare
+from basesense.systems.wrench_sources import AssignSource, LoadCellSource
 
 COMPENSATIONS = ("quasi_static", "dynamics", "linear_model")
 SOLVERS = ("contact_point", "min_norm")
 
 
-def ReducedSensingPoint(station_config, source: str) -> np.ndarray:
-    """p_BoBs_B [m]: the point a base source reads its moments about, from Bo, in B (zero for the full ones and
-    for ``ee_ft``).
+def ReducedSensingPoint(station_config, source) -> np.ndarray:
+    """p_BoBs_B [m]: the point a base source (a source config) reads its moments about, from Bo, in B (zero for
+    the full ones and for ``ee_ft``).
 
     Example:
         >>> from basesense.plants.station import StationConfig
-        >>> ReducedSensingPoint(StationConfig(mount="load_cells"), "load_cells").tolist()
+        >>> from basesense.systems.wrench_sources import LoadCellSource
+        >>> ReducedSensingPoint(StationConfig(mount="load_cells"), LoadCellSource()).tolist()
         [0.0, 0.0, -0.05]
     """
     if not IsBaseSource(source):
@@ -84,8 +91,9 @@ class BaseSensorWrenchEstimateConfig:
     """What the estimate is made of.
 
     Attributes:
-        source: The station mount's base sensor by its kind (load_cells, spoke_plate, six_axis, ...: every
-            sensor of ``systems/base_sensors.py``), or ee_ft (module docstring).
+        source: The station mount's base sensor (``LoadCellSource``, ``SpokePlateSource``, ``SixAxisSource``,
+            ...: every sensor of ``systems/base_sensors.py``) or ``EeFtSource``, with its electronics' settings;
+            a kind's name (``"load_cells"``) is shorthand for it at its defaults (module docstring).
         compensation: The arm's own wrench by ``quasi_static`` (gravity), ``dynamics`` (gravity and
             momentum; needs a ``joint_acceleration`` port passed to the builder) or ``linear_model`` (the
             paper's eq. 20 static model along the task's path, ``static_model``; reduced sources only).
@@ -95,30 +103,24 @@ class BaseSensorWrenchEstimateConfig:
         solver: Reduced sources: ``contact_point`` (a pure force through ``contact_point``) or
             ``min_norm`` (eqs. 24-27 with the paper's weights).
         contact_point: p_EoC_B, the contact from Eo in B [m] (3) (``contact_point`` solver).
-        load_cell_bridges: The cells' electronics (``seed`` = the physical sensor).
-        strain_gauge_plate: The plate's electronics (``seed`` = the physical plate).
-        six_axis_noise: The six-axis sensor's noise std [N·m (3), N (3)].
-        six_axis_noise_seed: Seeds that noise.
-        stuck_samples: A bridge channel whose reading repeats this many samples running is stuck (invalid;
-            ``systems/base_wrench_reconstruction.py``); 0: no stuck detection. Off by itself on noise-free
-            channels (``channel.noise_density`` 0), whose readings repeat by nature at rest.
     """
 
-    source: str = "load_cells"
+    source: WrenchSourceConfig = field(default_factory=LoadCellSource)
     compensation: str = "quasi_static"
     tare_time: float | None = None
     solver: str = "contact_point"
     contact_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     static_model: list[float] = field(default_factory=list)
-    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
-    strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
-    six_axis_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
-    six_axis_noise_seed: int = 0
-    stuck_samples: int = 50
+
+    def __setattr__(self, name, value):
+        if name == "source":  # a kind's name is shorthand for that source at its defaults
+            value = AssignSource(self.__dict__.get("source"), value, SOURCE_TYPES)
+        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        check_choice("source", self.source, SOURCES)
+        with field_prefix("source."):
+            self.source.validate()
         check_choice("compensation", self.compensation, COMPENSATIONS)
         check_choice("solver", self.solver, SOLVERS)
         if self.tare_time is not None:
@@ -129,13 +131,8 @@ class BaseSensorWrenchEstimateConfig:
             if not (IsBaseSource(self.source) and SensorOfSource(self.source).reduced):
                 raise ConfigError(
                     f"compensation: 'linear_model' (eq. 20) models the reduced base wrench; source "
-                    f"{self.source!r} is not a reduced sensor"
+                    f"{self.source.KIND!r} is not a reduced sensor"
                 )
-        check_vector("six_axis_noise", self.six_axis_noise, size=6, nonnegative=True)
-        if not isinstance(self.stuck_samples, int) or self.stuck_samples < 0:
-            raise ConfigError(f"stuck_samples: {self.stuck_samples!r} must be an integer >= 0 (0: no detection)")
-        self.strain_gauge_plate.validate()
-        self.load_cell_bridges.validate()
 
 
 @dataclass
@@ -219,7 +216,7 @@ def AddBaseSensorWrenchEstimate(
         return BaseSensorWrenchEstimate(true_ee_wrench, valid.get_output_port(), None, None, systems)
     sensor = SensorFor(st.mount)  # the mount's electronics and reconstruction (systems/base_sensors.py)
     reduced = sensor.reduced
-    reading = sensor.add(add, b, sd, station, config, calibration, model)
+    reading = sensor.add(add, b, sd, station, config.source, calibration, model)
     measured, valid = reading.measured, reading.valid
 
     # A reduced sensor reads its moments about its own point Bs (the cells' plane, the plate's mid-plane).

@@ -15,6 +15,9 @@ Example:
     (True, 'load_cells')
 """
 
+import functools
+import operator
+
 import numpy as np
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -30,28 +33,30 @@ from basesense.systems.force_plate_sensor import ForcePlateSensor
 from basesense.systems.load_cell_bridges import LoadCellBridges
 from basesense.systems.six_axis_sensor_noise import SixAxisSensorNoise
 from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate
+from basesense.systems.wrench_sources import EeFtSource, LoadCellSource, SixAxisSource, SpokePlateSource
 
 
 class LoadCellSensor(BaseSensor):
     """Three load cells through their bridges (``LoadCellBridges``) and eq. (2)'s reconstruction."""
 
     mount_type = LoadCellMountConfig
+    source_type = LoadCellSource
     reduced = True
     calibration = "load_cells"
 
     def sensing_point(self, mount: LoadCellMountConfig) -> np.ndarray:
         return mount.p_BoBs_B()
 
-    def add_electronics(self, add, builder, station_system, settings, period: float):
-        bridges = add("load_cell_bridges", LoadCellBridges(settings.load_cell_bridges, period))
+    def add_electronics(self, add, builder, station_system, source: LoadCellSource, period: float):
+        bridges = add("load_cell_bridges", LoadCellBridges(source.bridges, period))
         builder.Connect(station_system.GetOutputPort("true_cell_forces"), bridges.GetInputPort("cell_forces"))
         return bridges.GetOutputPort("cell_voltages"), bridges.GetOutputPort("saturated")
 
-    def add(self, add, builder, station_system, station, config, calibration, model) -> SensorReading:
+    def add(self, add, builder, station_system, station, source, calibration, model) -> SensorReading:
         h, mount = station.config.time_step, station.config.mount
-        voltages, saturated = self.add_electronics(add, builder, station_system, config, h)
-        cal = calibration or config.load_cell_bridges.true_calibration()
-        stuck = config.stuck_samples if config.load_cell_bridges.channel.noise_density > 0 else 0
+        voltages, saturated = self.add_electronics(add, builder, station_system, source, h)
+        cal = calibration or source.bridges.true_calibration()
+        stuck = source.stuck_samples if source.bridges.channel.noise_density > 0 else 0
         rec = add(
             "reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], mount.theta1(), stuck, h)
         )
@@ -73,6 +78,7 @@ class SpokePlateSensor(BaseSensor):
     """The four-spoke plate's gauges through its half bridges (``StrainGaugePlate``) and eq. (10)."""
 
     mount_type = SpokePlateMountConfig
+    source_type = SpokePlateSource
     reduced = True
     calibration = "spoke_plate"
 
@@ -83,16 +89,16 @@ class SpokePlateSensor(BaseSensor):
         check_vector("calibration_plate", fields.calibration_plate, size=15)
         return None if check else PlateCalibration(fields.calibration_plate)
 
-    def add_electronics(self, add, builder, station_system, settings, period: float):
-        bridges = add("plate_bridges", StrainGaugePlate(settings.strain_gauge_plate, period))
+    def add_electronics(self, add, builder, station_system, source: SpokePlateSource, period: float):
+        bridges = add("plate_bridges", StrainGaugePlate(source.bridges, period))
         builder.Connect(station_system.GetOutputPort("true_gauge_strains"), bridges.GetInputPort("gauge_strains"))
         return bridges.GetOutputPort("bridge_voltages"), bridges.GetOutputPort("saturated")
 
-    def add(self, add, builder, station_system, station, config, calibration, model) -> SensorReading:
+    def add(self, add, builder, station_system, station, source, calibration, model) -> SensorReading:
         h, mount = station.config.time_step, station.config.mount
-        voltages, saturated = self.add_electronics(add, builder, station_system, config, h)
-        cal = calibration or PlateModelCalibration(mount, config.strain_gauge_plate)
-        stuck = config.stuck_samples if config.strain_gauge_plate.channel.noise_density > 0 else 0
+        voltages, saturated = self.add_electronics(add, builder, station_system, source, h)
+        cal = calibration or PlateModelCalibration(mount, source.bridges)
+        stuck = source.stuck_samples if source.bridges.channel.noise_density > 0 else 0
         rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"], stuck, h))
         builder.Connect(voltages, rec.GetInputPort("voltages"))
         builder.Connect(saturated, rec.GetInputPort("saturated"))
@@ -108,10 +114,11 @@ class SixAxisSensor(BaseSensor):
     )
 
     mount_type = SixAxisMountConfig
+    source_type = SixAxisSource
 
-    def add(self, add, builder, station_system, station, config, calibration, model) -> SensorReading:
+    def add(self, add, builder, station_system, station, source, calibration, model) -> SensorReading:
         h = station.config.time_step
-        noise = add("six_axis_noise", SixAxisSensorNoise(config.six_axis_noise, h, config.six_axis_noise_seed))
+        noise = add("six_axis_noise", SixAxisSensorNoise(source.noise, h, source.noise_seed))
         builder.Connect(station_system.GetOutputPort("true_base_wrench"), noise.GetInputPort("wrench"))
         valid = add("six_axis_valid", ConstantVectorSource([1.0])).get_output_port()
         return SensorReading(noise.GetOutputPort("measured_wrench"), valid)
@@ -130,8 +137,12 @@ BASE_SENSORS = {
         ForcePlateSensor(),
     )
 }
-#: The wrench sources of the estimate: every base sensor, and ``ee_ft`` (an ideal EE force/torque sensor).
-SOURCES = (*(t.KIND for t in BASE_SENSORS), "ee_ft")
+#: Every wrench source config type (``systems/wrench_sources.py``): each base sensor's, then the ideal EE sensor's.
+SOURCE_TYPES = (*(sensor.source_type for sensor in BASE_SENSORS.values()), EeFtSource)
+#: The typed variant of a wrench source (``BaseSensorWrenchEstimateConfig.source``): the Union of ``SOURCE_TYPES``.
+WrenchSourceConfig = functools.reduce(operator.or_, SOURCE_TYPES)
+#: The wrench sources' names, in the order of ``SOURCE_TYPES``.
+SOURCES = tuple(t.KIND for t in SOURCE_TYPES)
 
 
 def SensorFor(mount, field: str = "station.mount") -> BaseSensor:
@@ -180,28 +191,31 @@ def FullWrenchMounts() -> tuple[str, ...]:
     return tuple(t.KIND for t in MOUNT_TYPES if ReadsFullWrench(t()))
 
 
-def SourceOfMount(mount) -> str:
-    """The wrench source that reads this mount (its kind's name)."""
-    SensorFor(mount)
-    return MountName(mount)
+def SourceOfMount(mount):
+    """The wrench source that reads this mount, at its defaults (``SensorFor``'s refusal for the ideal weld)."""
+    return SensorFor(mount).source_type()
 
 
-def CheckSourceFitsMount(source: str, mount, field: str = "source") -> None:
-    """ConfigError naming ``field`` unless ``source`` is ``ee_ft`` or the sensor of this mount."""
-    if source not in SOURCES:
-        raise ConfigError(f"{field}: {source!r} is not one of {', '.join(SOURCES)}")
-    if source != "ee_ft" and source != MountName(mount):
-        raise ConfigError(f"{field}: '{source}' reads the {source} mount, but station.mount is {MountName(mount)!r}")
+def CheckSourceFitsMount(source, mount, field: str = "source") -> None:
+    """ConfigError naming ``field`` unless ``source`` (a source config) is the EE sensor's or the one of this
+    mount's sensor."""
+    if not isinstance(source, SOURCE_TYPES):
+        raise ConfigError(f"{field}: {type(source).__name__} is not one of {', '.join(SOURCES)}")
+    sensor = BASE_SENSORS.get(type(mount))
+    if IsBaseSource(source) and (sensor is None or not isinstance(source, sensor.source_type)):
+        raise ConfigError(
+            f"{field}: '{source.KIND}' reads the {source.KIND} mount, but station.mount is {MountName(mount)!r}"
+        )
 
 
-def SensorOfSource(source: str) -> BaseSensor:
-    """The sensor chain a base wrench source names (its mount's kind)."""
-    return next(sensor for mount_type, sensor in BASE_SENSORS.items() if mount_type.KIND == source)
+def SensorOfSource(source) -> BaseSensor:
+    """The sensor chain a base wrench source (a source config) reads."""
+    return next(sensor for sensor in BASE_SENSORS.values() if isinstance(source, sensor.source_type))
 
 
-def IsBaseSource(source: str) -> bool:
-    """Whether a wrench source reads a base sensor (not the EE sensor)."""
-    return source in SOURCES and source != "ee_ft"
+def IsBaseSource(source) -> bool:
+    """Whether a wrench source (a source config) reads a base sensor."""
+    return any(isinstance(source, sensor.source_type) for sensor in BASE_SENSORS.values())
 
 
 def CalibrationName(mount, field: str = "sensor") -> str:

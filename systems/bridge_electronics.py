@@ -72,14 +72,19 @@ class BridgeChannelConfig:
     adc_range: float = 10.0
     faults: list[ChannelFault] = field(default_factory=list)
 
-    def validate(self, prefix: str = "") -> None:
-        """Raises ConfigError naming the first bad field."""
+    def validate(self, prefix: str = "", channels: int | None = None) -> None:
+        """Raises ConfigError naming the first bad field; with ``channels`` (how many the sensor has), also a
+        fault on a channel it does not have."""
         check_scalar(f"{prefix}noise_density", self.noise_density, nonnegative=True)
         check_scalar(f"{prefix}amplifier_gain", self.amplifier_gain, positive=True)
         check_scalar(f"{prefix}adc_bits", self.adc_bits, positive=True)
         check_scalar(f"{prefix}adc_range", self.adc_range, positive=True)
         for i, fault in enumerate(self.faults):
             fault.validate(f"{prefix}faults[{i}].")
+            if channels is not None and fault.channel >= channels:
+                raise ConfigError(
+                    f"{prefix}faults[{i}].channel: {fault.channel} is not below the sensor's {channels} channels"
+                )
 
     def lsb_at_bridge(self) -> float:
         """One ADC step referred to the bridge output [V]."""

@@ -16,6 +16,8 @@ Example:
 """
 
 import copy
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -25,10 +27,22 @@ from basesense.systems.charge_amplifiers import ChargeAmplifiers
 from basesense.systems.force_plate_reconstruction import ForcePlateReconstruction
 
 
+@dataclass
+class ForcePlateSource:
+    """The force plate as a wrench source: no settings of its own (its charge amplifiers come with the plate,
+    ``mount.amplifier``, as a Kistler plate ships with its amplifiers)."""
+
+    KIND: ClassVar[str] = "force_plate"
+
+    def validate(self) -> None:
+        """Nothing to check (the amplifiers are checked with the mount)."""
+
+
 class ForcePlateSensor(BaseSensor):
     """Four three-axis piezo sensors, eight charge amplifiers, Kistler's formulae: the full wrench at Bo."""
 
     mount_type = ForcePlateMountConfig
+    source_type = ForcePlateSource
     reduced = False
     no_calibration = (
         "a piezo force plate comes factory-calibrated (channel sensitivities, a, b, az0 on its "
@@ -46,7 +60,7 @@ class ForcePlateSensor(BaseSensor):
             builder.Connect(amps.GetOutputPort(name), rec.GetInputPort(name))
         return rec, offset
 
-    def add(self, add, builder, station_system, station, config, calibration, model) -> SensorReading:
+    def add(self, add, builder, station_system, station, source, calibration, model) -> SensorReading:
         rec, _ = self._chain(add, builder, station_system, station, model)
         return SensorReading(rec.GetOutputPort("F_Bo_B"), rec.GetOutputPort("valid"))
 

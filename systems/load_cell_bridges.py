@@ -73,10 +73,10 @@ class LoadCellBridgeConfig:
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         for name in ("supply_voltage", "sensitivity", "rated_force", "resistance"):
-            check_scalar(f"load_cell_bridges.{name}", getattr(self, name), positive=True)
+            check_scalar(name, getattr(self, name), positive=True)
         for name in ("gain_tolerance", "zero_balance", "cross_sensitivity", "seed", "noise_seed"):
-            check_scalar(f"load_cell_bridges.{name}", getattr(self, name), nonnegative=True)
-        self.channel.validate("load_cell_bridges.channel.")
+            check_scalar(name, getattr(self, name), nonnegative=True)
+        self.channel.validate("channel.", channels=3)
 
     def volts_per_newton(self) -> float:
         """Nominal bridge output per newton [V/N]."""

@@ -65,10 +65,10 @@ class StrainGaugePlateConfig:
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         for name in ("supply_voltage", "gauge_factor", "resistance", "strain_limit"):
-            check_scalar(f"strain_gauge_plate.{name}", getattr(self, name), positive=True)
+            check_scalar(name, getattr(self, name), positive=True)
         for name in ("gauge_factor_tolerance", "resistor_tolerance", "seed", "noise_seed"):
-            check_scalar(f"strain_gauge_plate.{name}", getattr(self, name), nonnegative=True)
-        self.channel.validate("strain_gauge_plate.channel.")
+            check_scalar(name, getattr(self, name), nonnegative=True)
+        self.channel.validate("channel.", channels=4)
 
     def true_deviations(self) -> dict:
         """Seeded truth: gauge factors (4 x 2: top, bottom) and bridge offsets [V/V] (4)."""

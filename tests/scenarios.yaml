@@ -11,8 +11,7 @@ calibration_pose:
     q: [0.1, 0.5, -0.2, 0.0, 0.3, 0.0]
     payload_mass: 3.0
     approach: -1.0
-    load_cell_bridges: {seed: 4}
-    strain_gauge_plate: {seed: 5}
+    sensor: !SpokePlateSource {bridges: {seed: 5}, stuck_samples: 20}
 estimation:
   defaults: {}
   everything:
@@ -33,12 +32,11 @@ insertion:
   everything:
     station: {mount: spoke_plate}
     toolholder: {clearance: 2.0e-4, friction: 0.3}
-    sensor: spoke_plate
+    sensor: !SpokePlateSource {bridges: {seed: 3, channel: {noise_density: 1.0e-8}}}
     dx: 5.0e-4
     dtheta: 0.002
     holder_position: [0.7, 0.05, 0.25]
     admittance: {joint_kp: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.5e3]}
-    load_cell_bridges: {seed: 3}
     log_period: 8.0e-4
 press_loop:
   defaults: {}

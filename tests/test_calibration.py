@@ -263,7 +263,7 @@ def test_the_tilt_aware_reference_explains_the_plants_reach_moment(sensor):
     runs = []
     for q2 in (0.0, 1.4):
         s = CalibrationPoseScenario(q=[0.0, q2, 0.0, 0.0, 0.0, 0.0], settle_time=1.2, average_time=0.5)
-        s.station.mount, s.station.friction_enabled = sensor, False
+        s.station.mount, s.sensor, s.station.friction_enabled = sensor, sensor, False
         runs.append(RunCalibrationPose(s))
     mount = s.station.mount
     top = MakeStation(s.station_config()).mount.top_body
@@ -289,7 +289,7 @@ def test_a_calibration_pose_starts_on_a_loaded_base_and_reads_it_settled():
         read = []
         for settle in (0.5, 3.0):
             s = CalibrationPoseScenario(q=[0.3, 0.0, 0.2, 0.0, 0.0, 0.0], approach=approach, settle_time=settle)
-            s.station.mount = "spoke_plate"
+            s.station.mount = s.sensor = "spoke_plate"
             m = RunCalibrationPose(s)
             read.append([m["true_M_Bx"], m["true_M_By"]])
         diff.append(np.subtract(*read))

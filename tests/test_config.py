@@ -3,9 +3,8 @@
 from pathlib import Path
 
 import pytest
-import yaml
 
-from basesense.diagrams.analysis.configs import DumpConfig, ReadYamlDocument
+from basesense.diagrams.analysis.configs import DumpConfig, ReadYamlDocument, WriteYamlDocument
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig, ScenarioNames
 from basesense.diagrams.cli import main
 from basesense.plants.friction import LoadFrictionConfig
@@ -83,7 +82,7 @@ def test_cli_bad_arguments_exit_2_one_line(argv, match, capsys):
     assert "Traceback" not in err
 
 
-SCENARIO_CASES = yaml.safe_load((Path(__file__).parent / "scenarios.yaml").read_text())
+SCENARIO_CASES = ReadYamlDocument((Path(__file__).parent / "scenarios.yaml").read_text())  # variants' tags kept
 
 
 def test_every_registered_scenario_has_its_cases():
@@ -96,7 +95,7 @@ def test_every_registered_scenario_has_its_cases():
 def test_scenario_configs_round_trip_through_yaml(name, case):
     """dump -> load -> validate: what a sweep, a worker and a --config file rely on (Drake's typed YAML)."""
     spec = GetScenario(name)
-    text = yaml.safe_dump(SCENARIO_CASES[name][case])
+    text = WriteYamlDocument(SCENARIO_CASES[name][case])
     config = MakeConfig(spec, text)  # loaded on the defaults, validated
     dumped = DumpConfig(config)
     again = MakeConfig(spec, dumped)

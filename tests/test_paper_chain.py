@@ -28,8 +28,8 @@ def _scenario(sensor: str) -> tuple[InsertionScenario, dict]:
     s = InsertionScenario(sensor=sensor)
     s.station.mount = sensor
     if sensor == "load_cells":
-        return s, s.load_cell_bridges.true_calibration()
-    return s, PlateModelCalibration(s.station.mount, s.strain_gauge_plate)
+        return s, s.sensor.bridges.true_calibration()
+    return s, PlateModelCalibration(s.station.mount, s.sensor.bridges)
 
 
 def _reading_at(s: InsertionScenario, cal: dict, dp) -> tuple[np.ndarray, np.ndarray]:
@@ -43,12 +43,12 @@ def _reading_at(s: InsertionScenario, cal: dict, dp) -> tuple[np.ndarray, np.nda
     sim.Initialize()
     sd = diagram.GetSubsystemByName("station")
     sd_ctx = sd.GetMyContextFromRoot(sim.get_context())
-    if s.sensor == "load_cells":
+    if s.sensor.KIND == "load_cells":
         rec = BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], s.station.mount.theta1())
-        u = s.load_cell_bridges.bridge_model()(sd.GetOutputPort("true_cell_forces").Eval(sd_ctx))[0]
+        u = s.sensor.bridges.bridge_model()(sd.GetOutputPort("true_cell_forces").Eval(sd_ctx))[0]
     else:
         rec = BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"])
-        u = s.strain_gauge_plate.bridge_voltages(sd.GetOutputPort("true_gauge_strains").Eval(sd_ctx))[0]
+        u = s.sensor.bridges.bridge_voltages(sd.GetOutputPort("true_gauge_strains").Eval(sd_ctx))[0]
     ctx = rec.CreateDefaultContext()
     rec.GetInputPort("voltages").FixValue(ctx, u)
     model.set_q(q)

@@ -100,7 +100,7 @@ def test_a_channel_that_fails_mid_insertion_stops_the_robot_and_is_reported(sens
     s = InsertionScenario(sensor=sensor, dx=5e-4, gap=5e-4, speed=0.02, hold=0.1)
     s.station.mount = sensor
     t_fault = s.settle + 0.15
-    bridges = s.load_cell_bridges if sensor == "load_cells" else s.strain_gauge_plate
+    bridges = s.sensor.bridges
     bridges.channel.faults = [ChannelFault(channel=1, time=t_fault, kind=kind)]
     m = RunInsertion(s)
     assert m["sensor_fault"] and not m["success"]

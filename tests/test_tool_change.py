@@ -23,7 +23,7 @@ def _short(**kw):
     # A shallower clamp keeps the test short; noise-free bridges make the restored run repeat the fresh one
     # (the noise generator's state is not in the Context: a restore draws a new realization from the seed).
     s.insertion.toolholder.bore_depth, s.insertion.toolholder.band_length = 0.006, 0.002
-    s.insertion.load_cell_bridges.channel.noise_density = 0.0
+    s.insertion.sensor.bridges.channel.noise_density = 0.0
     return s
 
 

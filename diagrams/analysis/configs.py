@@ -179,6 +179,11 @@ def ReadYamlDocument(text: str):
     return yaml.load(text, Loader=_TagKeepingLoader)
 
 
+def WriteYamlDocument(data) -> str:
+    """``ReadYamlDocument``'s inverse: plain Python as YAML text, a typed variant's tagged mapping with its tag."""
+    return yaml.dump(data, Dumper=_TagKeepingDumper)
+
+
 def VariantTypes(config_type: type, name: str) -> tuple[type, ...]:
     """The dataclass alternatives of field ``name`` of ``config_type`` when its annotation is a Union of
     dataclasses (a typed variant, chosen in YAML by its tag), else ()."""
@@ -277,6 +282,30 @@ def _plain(value):
     if isinstance(value, list | tuple):
         return [_plain(v) for v in value]
     return value
+
+
+def HeldVariantLacks(obj, key: str) -> bool:
+    """Whether dotted path ``key`` of dataclass ``obj`` leads through a typed variant whose alternative held now has
+    no such field, though another alternative has (a noise seed under ``sensor`` when it holds the EE sensor): such
+    a path does not apply to this config. False for a path that exists, or that no alternative has (a typo)."""
+    parts, target = key.split("."), obj
+    for i, part in enumerate(parts):
+        if not dataclasses.is_dataclass(target) or part not in {f.name for f in dataclasses.fields(target)}:
+            return False
+        alternatives = VariantTypes(type(target), part)
+        target = getattr(target, part)
+        rest = parts[i + 1 :]
+        if alternatives and rest and not _has_path(target, rest):
+            return any(_has_path(a(), rest) for a in alternatives)
+    return False
+
+
+def _has_path(obj, parts: list[str]) -> bool:
+    for part in parts:
+        if not dataclasses.is_dataclass(obj) or part not in {f.name for f in dataclasses.fields(obj)}:
+            return False
+        obj = getattr(obj, part)
+    return True
 
 
 def SetField(obj, key: str, value) -> None:

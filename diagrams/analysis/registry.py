@@ -29,7 +29,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from basesense.diagrams.analysis.configs import LoadConfig, SetField
+from basesense.diagrams.analysis.configs import HeldVariantLacks, LoadConfig, SetField
 from basesense.plants.validation import ConfigError
 
 #: The built-in scenarios: name -> ``module:SPEC``, imported on demand.
@@ -70,7 +70,8 @@ class ScenarioSpec:
         units: Exported port name -> per-element units.
         metrics: Names of the scalar metrics ``run`` returns (the sweep's CSV columns).
         default_inputs, default_outputs: Channels ``basesense linearize`` uses by default.
-        seed_fields: Dotted config paths that take each sweep point's seed.
+        seed_fields: Dotted config paths that take each sweep point's seed; a path under a typed variant applies
+            where the alternative the config holds has it (``sensor.noise_seed``: not with the EE sensor).
         report: Optional (config, out_dir) -> JSON-ready metrics: runs with logs and writes the
             scenario's plots into out_dir (``basesense run``); without it ``run``'s metrics are written.
         study: A study (many runs behind one config; ``run`` gives its headline scalars, ``report`` writes its
@@ -180,6 +181,7 @@ def MakeConfig(spec: ScenarioSpec, base: str | None = None, values: dict | None 
         SetField(config, key, copy.deepcopy(value))
     if seed is not None:
         for path in spec.seed_fields:
-            SetField(config, path, int(seed))
+            if not HeldVariantLacks(config, path):  # the EE sensor has no noise seed
+                SetField(config, path, int(seed))
     config.validate()
     return config

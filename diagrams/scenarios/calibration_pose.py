@@ -29,6 +29,8 @@ Example:
 """
 
 import copy
+import functools
+import operator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,10 +44,9 @@ from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
-from basesense.systems.base_sensors import BASE_SENSORS, CalibrationName, SensorFor
+from basesense.systems.base_sensors import BASE_SENSORS, CalibrationName, CheckSourceFitsMount, SensorFor
 from basesense.systems.joint_pd_controller import JointPdController
-from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
-from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
+from basesense.systems.wrench_sources import AssignSource, LoadCellSource
 
 #: Scalar results of one measurement (the sweep's CSV columns); u_4 is NaN for load cells.
 METRICS = (
@@ -67,6 +68,10 @@ METRICS = (
 )
 #: The base sensors Gattringer's identification calibrates (``systems/base_sensors.py``'s ``calibration``).
 SENSORS = tuple(t.KIND for t, sensor in BASE_SENSORS.items() if sensor.calibration is not None)
+#: Their wrench source config types: the alternatives of ``CalibrationPoseScenario.sensor``.
+SENSOR_TYPES = tuple(sensor.source_type for sensor in BASE_SENSORS.values() if sensor.calibration is not None)
+#: The typed variant of ``CalibrationPoseScenario.sensor``.
+CalibrationSensorConfig = functools.reduce(operator.or_, SENSOR_TYPES)
 
 
 def _default_station() -> StationConfig:
@@ -88,8 +93,9 @@ class CalibrationPoseScenario:
         settle_time: Time held at the target before and during the average [s].
         average_time: Averaging window at the end [s].
         period: Sampling period of the bridges [s] (the plant's time step by default: 0).
-        load_cell_bridges: Load-cell electronics (``seed`` = the physical sensor).
-        strain_gauge_plate: Plate electronics.
+        sensor: The station mount's sensor with its electronics' settings (``LoadCellSource`` or
+            ``SpokePlateSource`` of ``systems/wrench_sources.py``: ``bridges.seed`` = the physical sensor); a kind's
+            name is shorthand for it at its defaults. It must be the mount's.
         speed_limit: Joint speed [rad/s] that means divergence.
         mount_at_rest: Start the mount deflected to its static equilibrium at the start pose (see
             above); False starts it undeflected (the first runs' protocol).
@@ -104,14 +110,19 @@ class CalibrationPoseScenario:
     settle_time: float = 0.5
     average_time: float = 0.15
     period: float = 0.0
-    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
-    strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
+    sensor: CalibrationSensorConfig = field(default_factory=LoadCellSource)
     speed_limit: float = 2.0
     mount_at_rest: bool = True
+
+    def __setattr__(self, name, value):
+        if name == "sensor":  # a kind's name is shorthand for that source at its defaults
+            value = AssignSource(self.__dict__.get("sensor"), value, SENSOR_TYPES, "sensor")
+        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         CalibrationName(self.station.mount, "station.mount")  # a sensor Gattringer's identification calibrates
+        CheckSourceFitsMount(self.sensor, self.station.mount, "sensor")
         check_vector("q", self.q, size=6)
         check_scalar("payload_mass", self.payload_mass, nonnegative=True)
         if self.approach not in (-1.0, 0.0, 1.0):
@@ -124,9 +135,8 @@ class CalibrationPoseScenario:
             raise ConfigError("average_time: longer than settle_time")
         check_scalar("period", self.period, nonnegative=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
-        with field_prefix("load_cell_bridges."):
-            self.load_cell_bridges.validate()
-        self.strain_gauge_plate.validate()
+        with field_prefix("sensor."):
+            self.sensor.validate()
         with field_prefix("station."):
             self.station_config().validate()
 
@@ -166,7 +176,7 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     builder.Connect(zero.get_output_port(), pd.GetInputPort("feedforward_torque"))
     period = scenario.period or st_cfg.time_step
     voltages, saturated = SensorFor(st_cfg.mount).add_electronics(
-        lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario, period
+        lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario.sensor, period
     )
     log = {
         "voltages": LogVectorOutput(voltages, builder, period),
@@ -245,5 +255,5 @@ SPEC = ScenarioSpec(
     operating_point=None,
     units={},
     metrics=METRICS,
-    seed_fields=("station.drive.seed", "load_cell_bridges.noise_seed", "strain_gauge_plate.noise_seed"),
+    seed_fields=("station.drive.seed", "sensor.bridges.noise_seed"),
 )

@@ -11,7 +11,8 @@ guides the tool in. The commanded pose goes through damped-least-squares differe
 The tool sits in the gripper displaced by the misalignment (dx, dy in the TCP frame, a tilt
 dθ about the TCP x axis): the robot does not know it, and aims the nominal tool at the bore.
 
-Wrench sources (``sensor``):
+Wrench sources (``sensor``: a typed variant of ``systems/wrench_sources.py`` with its electronics' settings; a
+kind's name is shorthand for it at its defaults):
 - ``ee_ft``: an ideal EE force/torque sensor (the paper's ATI reference): the true contact
   wrench at the TCP; admittance in x, y and the two tilts;
 - ``load_cells``: the three cells' true forces through their bridges (noise, offsets, ADC;
@@ -48,6 +49,8 @@ Example:
 """
 
 import copy
+import functools
+import operator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -78,14 +81,18 @@ from basesense.plants.validation import ConfigError, check_choice, check_scalar,
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
-from basesense.systems.base_sensors import SOURCES, IsBaseSource, SensorFor, SourceOfMount
+from basesense.systems.base_sensors import SOURCE_TYPES, IsBaseSource, SensorFor
 from basesense.systems.differential_ik import SolvePose
-from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
-from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 from basesense.systems.tcp_path import TcpPath
+from basesense.systems.wrench_sources import AssignSource, EeFtSource, NoSensor
 
-#: The wrench sources: the EE sensor, none (position control), or a base sensor by its mount's kind.
-SENSORS = ("ee_ft", "none", *(source for source in SOURCES if IsBaseSource(source)))
+#: The wrench source config types of ``InsertionScenario.sensor``: the EE sensor, none (position control), or a
+#: base sensor (its mount's).
+SENSOR_TYPES = (EeFtSource, NoSensor, *(t for t in SOURCE_TYPES if t is not EeFtSource))
+#: The typed variant of ``InsertionScenario.sensor``.
+InsertionSensorConfig = functools.reduce(operator.or_, SENSOR_TYPES)
+#: Their kinds' names.
+SENSORS = tuple(t.KIND for t in SENSOR_TYPES)
 CHAINS = ("ideal", "paper")
 #: The largest tilt of the tool in the gripper accepted [rad].
 MAX_TILT = np.pi / 6
@@ -108,9 +115,11 @@ def LogPeriod(log_period: float | None, tick: float) -> float:
     return tick if log_period is None else round(log_period / tick) * tick
 
 
-def MountForSensor(sensor: str) -> str:
-    """The base a wrench source needs: the plate for ``spoke_plate``, the load cells for the others."""
-    return sensor if IsBaseSource(sensor) else "load_cells"
+def MountForSensor(sensor) -> str:
+    """The base a wrench source (a source config or a kind's name) needs: its own mount for a base sensor, the load
+    cells for the others."""
+    source = AssignSource(None, sensor, SENSOR_TYPES, "sensor")
+    return source.KIND if IsBaseSource(source) else "load_cells"
 
 
 def _station() -> StationConfig:
@@ -141,7 +150,9 @@ class InsertionScenario:
         station: The arm on its base (TX90L on load cells under the industrial servo with elastic joints;
             point contact, as the toolholder's default).
         toolholder: Geometry, clearance, friction of tool and clamp.
-        sensor: ee_ft, load_cells, spoke_plate or none (module docstring).
+        sensor: The wrench source (``SENSOR_TYPES``: ``EeFtSource``, ``NoSensor``, ``LoadCellSource``, ...) with
+            its electronics' settings (a base sensor's ``bridges.seed`` = the physical sensor); a kind's name (ee_ft,
+            none, load_cells, spoke_plate, ...) is shorthand for it at its defaults (module docstring).
         dx, dy: Tool displacement in the gripper, TCP frame [m].
         dtheta: Tool tilt in the gripper about the TCP x axis [rad].
         holder_position: Holder top centre in W [m].
@@ -162,8 +173,6 @@ class InsertionScenario:
         settle: Rest before the motion [s]: the start is not quite an equilibrium (the friction
             model's presliding springs take up their constant torques) and the load cells'
             mount rings at 9-80 Hz; the base sensor is tared at 5/6 of it.
-        load_cell_bridges: The cells' electronics (``seed`` = the physical sensor).
-        strain_gauge_plate: The plate's bridges (``seed`` = the physical plate).
         chain: The base sensors' chain: ``ideal`` (the sensor's true calibration, quasi-static compensation, a tare
             at rest, a pure force through the tool's tip) or ``paper`` (Gattringer et al. 2021 as run: the
             calibration identified by eqs. 8/14/17, ``calibration_k_w``/``calibration_d_w`` for the cells,
@@ -185,7 +194,7 @@ class InsertionScenario:
 
     station: StationConfig = field(default_factory=_station)
     toolholder: ToolholderConfig = field(default_factory=_holder)
-    sensor: str = "ee_ft"
+    sensor: InsertionSensorConfig = field(default_factory=EeFtSource)
     dx: float = 0.0
     dy: float = 0.0
     dtheta: float = 0.0
@@ -199,14 +208,17 @@ class InsertionScenario:
     filter_ms: float = 2.0
     seat_tolerance: float = 3e-4
     settle: float = 0.3
-    load_cell_bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
-    strain_gauge_plate: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
     log_period: float | None = None
     chain: str = "ideal"
     calibration_k_w: list[float] = field(default_factory=list)
     calibration_d_w: list[float] = field(default_factory=list)
     calibration_plate: list[float] = field(default_factory=list)
     static_model: list[float] = field(default_factory=list)
+
+    def __setattr__(self, name, value):
+        if name == "sensor":  # a kind's name is shorthand for that source at its defaults
+            value = AssignSource(self.__dict__.get("sensor"), value, SENSOR_TYPES, "sensor")
+        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -215,14 +227,13 @@ class InsertionScenario:
         CheckLogPeriod("log_period", self.log_period, self.station.time_step)
         with field_prefix("toolholder."):
             self.toolholder.validate()
-        check_choice("sensor", self.sensor, SENSORS)
-        if IsBaseSource(self.sensor) and self.sensor != SourceOfMount(self.station.mount):
+        if IsBaseSource(self.sensor) and MountForSensor(self.sensor) != self.station.mount_name():
             raise ConfigError(
-                f"sensor: '{self.sensor}' needs station.mount {self.sensor} (it is {self.station.mount_name()!r})"
+                f"sensor: '{self.sensor.KIND}' needs station.mount {self.sensor.KIND} (it is "
+                f"{self.station.mount_name()!r})"
             )
-        self.strain_gauge_plate.validate()
-        with field_prefix("load_cell_bridges."):
-            self.load_cell_bridges.validate()
+        with field_prefix("sensor."):
+            self.sensor.validate()
         if IsHydraulic(self.station.arm):
             raise ConfigError(
                 f"station.arm: {self.station.arm!r} has hydraulic drives; the insertion runs an "
@@ -273,7 +284,7 @@ class InsertionScenario:
     def axes(self) -> list[float]:
         """Compliant admittance axes [rx, ry, rz, x, y, z]: ``admittance.axes`` if given; else none without a
         sensor, x and y from the base sensors (the paper's horizontal axes), the tilts too from the EE sensor."""
-        if self.sensor == "none":
+        if isinstance(self.sensor, NoSensor):
             return [0.0] * 6
         if self.admittance.axes:
             return [float(a) for a in self.admittance.axes]
@@ -293,17 +304,13 @@ class InsertionScenario:
                 static_model=list(self.static_model),
                 tare_time=None,
                 solver="min_norm",
-                load_cell_bridges=self.load_cell_bridges,
-                strain_gauge_plate=self.strain_gauge_plate,
             )
         return BaseSensorWrenchEstimateConfig(
-            source=self.sensor if IsBaseSource(self.sensor) else "ee_ft",
+            source=self.sensor if IsBaseSource(self.sensor) else EeFtSource(),
             compensation="quasi_static",
             tare_time=5 * self.settle / 6,
             solver="contact_point",
             contact_point=[0.0, 0.0, -self.toolholder.tool_length],
-            load_cell_bridges=self.load_cell_bridges,
-            strain_gauge_plate=self.strain_gauge_plate,
         )
 
     def calibration(self) -> dict | None:
@@ -406,7 +413,7 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
         feedforward_torque=ff.get_output_port(),
         R_WE=R_WTCP,
         q_start=q_start,
-        wrench_valid=estimate.valid if s.sensor != "none" else None,
+        wrench_valid=estimate.valid if not isinstance(s.sensor, NoSensor) else None,
     )
     law, ik, pd = loop.law, loop.ik, loop.joint_loop
     p = LogPeriod(s.log_period, h)
@@ -501,7 +508,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     sat_settle = bool(np.any(S[:, ~moving] > 0.5))
     fault = {**SensorFaultReport(data), **EncoderFaultReport(data)}
     metrics = {
-        "sensor": s.sensor,
+        "sensor": s.sensor.KIND,
         "dx_m": s.dx,
         "dy_m": s.dy,
         "dtheta_rad": s.dtheta,
@@ -650,6 +657,6 @@ SPEC = ScenarioSpec(
     operating_point=None,
     units={},
     metrics=INSERTION_METRICS,
-    seed_fields=("load_cell_bridges.noise_seed",),
+    seed_fields=("sensor.bridges.noise_seed", "sensor.noise_seed"),
     report=_report,
 )

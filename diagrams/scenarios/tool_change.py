@@ -83,6 +83,7 @@ from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEst
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tcp_path import TcpPath
+from basesense.systems.wrench_sources import NoSensor
 
 SUBTASKS = ("1_approach", "2_engage", "3_unlock", "4_lift", "5_displace", "6_insert", "7_lock", "8_release", "9_return")
 #: Subtasks with force control (the paper's 1, 4 and 6).
@@ -265,7 +266,7 @@ def MakeToolChangeDiagram(s: ToolChangeScenario, meshcat=None):
         R_WE=R_WTCP,
         q_start=q_start,
         rotation_reference=split.get_output_port(1),
-        wrench_valid=estimate.valid if ins.sensor != "none" else None,
+        wrench_valid=estimate.valid if not isinstance(ins.sensor, NoSensor) else None,
     )
     law, pd = loop.law, loop.joint_loop
     p = LogPeriod(ins.log_period, h)
@@ -311,6 +312,9 @@ def _cache_key(s: ToolChangeScenario) -> str:
     d = asdict(s)
     for k in ("dx", "dy", "dtheta", "stop_after", "cache"):
         d.pop(k)
+    # The typed variants by their type too: ``asdict`` drops it, and alternatives without fields (the EE sensor,
+    # none) would share a key.
+    d["variants"] = [type(s.insertion.sensor).__name__, type(s.insertion.station.mount).__name__]
     digest = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode())
     root = Path(__file__).resolve().parents[2]  # the folder holding plants/, systems/, diagrams/
     for path in sorted(p for pkg in ("plants", "systems", "diagrams") for p in (root / pkg).rglob("*.py")):
@@ -444,7 +448,7 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     }
     fault = {**SensorFaultReport(faults), **EncoderFaultReport(faults)}
     metrics = {
-        "sensor": ins.sensor,
+        "sensor": ins.sensor.KIND,
         "dx_m": s.dx,
         "dy_m": s.dy,
         "dtheta_rad": s.dtheta,

@@ -230,14 +230,12 @@ def CalibrationPoses(config: CalibrationRunConfig) -> dict:
 
 def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
     s = CalibrationPoseScenario()
-    s.station.mount = config.sensor
+    s.station.mount = s.sensor = config.sensor
     s.station.friction_enabled = bool(config.friction)
     s.station.drive.motor_torque_noise = float(config.motor_torque_noise if config.noise else 0.0)
-    s.load_cell_bridges.seed = int(config.seed)
-    s.strain_gauge_plate.seed = int(config.seed)
+    s.sensor.bridges.seed = int(config.seed)
     if not config.noise:
-        s.load_cell_bridges.channel.noise_density = 0.0
-        s.strain_gauge_plate.channel.noise_density = 0.0
+        s.sensor.bridges.channel.noise_density = 0.0
     k, mount = float(config.mount_stiffness_scale), s.station.mount
     for name in ("vertical_stiffness", "transverse_stiffness", "youngs_modulus", "shear_modulus"):  # the cells', the
         if hasattr(mount, name):  # plate's
@@ -446,7 +444,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         report["validation"]["uncorrected_rms_error"] = dict(zip(COMPONENTS, rms_unc, strict=True))
     base = _base_scenario(config)
     period = base.station.time_step
-    ch = base.load_cell_bridges.channel if config.sensor == "load_cells" else base.strain_gauge_plate.channel
+    ch = base.sensor.bridges.channel
     k_avg = int(round(base.average_time / period)) + 1
     runs = 2 if config.friction else 1
     sigma_u = (
@@ -537,13 +535,13 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
 def _true_sensor(config: CalibrationRunConfig) -> dict:
     base = _base_scenario(config)
     if config.sensor == "load_cells":
-        t = base.load_cell_bridges.true_calibration()
+        t = base.sensor.bridges.true_calibration()
         return {
             "k_w": t["k_w"].tolist(),
             "d_w_from_bridge_offsets_only": t["d_w"].tolist(),
             "note": "identified d_w also absorb the plate's weight and the arm base's constant moment",
         }
-    dev = base.strain_gauge_plate.true_deviations()
+    dev = base.sensor.bridges.true_deviations()
     return {
         "gauge_factors": dev["gauge_factors"].tolist(),
         "bridge_offsets_V_per_V": dev["offset"].tolist(),

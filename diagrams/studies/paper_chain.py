@@ -26,7 +26,7 @@ Example:
     >>> from basesense.diagrams.scenarios.insertion import InsertionScenario
     >>> from basesense.diagrams.studies.paper_chain import FitInsertionStaticModel
     >>> s = InsertionScenario(sensor="load_cells")
-    >>> cal = s.load_cell_bridges.true_calibration()
+    >>> cal = s.sensor.bridges.true_calibration()
     >>> fit = FitInsertionStaticModel(s, cal, points=5)
     >>> fit.parameters.size
     12
@@ -114,20 +114,20 @@ def FitInsertionStaticModel(
     """Eq. 20 fitted along the insertion's path: ``points`` heights from the start to the seated height, and at the
     start and 5 and 10 mm above it four points ``lateral`` [m] beside the path in ±x, ±y (module docstring);
     ``calibration`` reads the sensor: the cells' {"k_w", "d_w"} or the plate's {"S_m", "h_off"}."""
-    if s.sensor not in PAPER_CHAIN_SENSORS:
+    if s.sensor.KIND not in PAPER_CHAIN_SENSORS:
         raise ConfigError(
-            f"sensor: the eq. 20 path model is fitted on a base sensor {PAPER_CHAIN_SENSORS}, not {s.sensor!r}"
+            f"sensor: the eq. 20 path model is fitted on a base sensor {PAPER_CHAIN_SENSORS}, not {s.sensor.KIND!r}"
         )
     if points < 2 or not lateral > 0:
         raise ConfigError(f"points: {points}, lateral: {lateral}; eq. 20 needs two heights and a lateral step > 0")
     diagram, hd = MakeInsertionDiagram(s)
     station, taught = hd["station"], hd["taught"]
     model = ControllerModel(s)  # its own: the diagram's systems set the loop's model while they initialize
-    if s.sensor == "load_cells":
-        bridges, load = s.load_cell_bridges.bridge_model(), "true_cell_forces"
+    if s.sensor.KIND == "load_cells":
+        bridges, load = s.sensor.bridges.bridge_model(), "true_cell_forces"
         rec = BaseWrenchReconstruction.ForLoadCells(calibration["k_w"], calibration["d_w"], s.station.mount.theta1())
     else:
-        bridges, load = s.strain_gauge_plate.bridge_voltages, "true_gauge_strains"
+        bridges, load = s.sensor.bridges.bridge_voltages, "true_gauge_strains"
         rec = BaseWrenchReconstruction.ForPlate(calibration["S_m"], calibration["h_off"])
     rec_ctx = rec.CreateDefaultContext()
     sim = Simulator(diagram)
@@ -152,17 +152,16 @@ def FitInsertionStaticModel(
 
 def PaperChainOverrides(s: InsertionScenario, cache_dir=None, points: int = 5, progress: bool = False) -> list[str]:
     """``key=value`` overrides that put ``s`` (load cells or spoke plate) on the paper's chain: ``chain=paper``,
-    the identified calibration of its physical sensor (``s.load_cell_bridges.seed`` or
-    ``s.strain_gauge_plate.seed``) and the eq. 20 model along its path."""
-    check_choice("sensor", s.sensor, PAPER_CHAIN_SENSORS)
-    seed = s.load_cell_bridges.seed if s.sensor == "load_cells" else s.strain_gauge_plate.seed
-    cal = IdentifiedCalibration(s.sensor, seed, cache_dir, progress)
+    the identified calibration of its physical sensor (``s.sensor.bridges.seed``) and the eq. 20 model along its
+    path."""
+    check_choice("sensor", s.sensor.KIND, PAPER_CHAIN_SENSORS)
+    cal = IdentifiedCalibration(s.sensor.KIND, s.sensor.bridges.seed, cache_dir, progress)
     fit = FitInsertionStaticModel(s, cal, points)
 
     def vec(x) -> str:
         return "[" + ", ".join(f"{v:.12g}" for v in np.asarray(x, float)) + "]"
 
-    if s.sensor == "load_cells":
+    if s.sensor.KIND == "load_cells":
         calibration = [f"calibration_k_w={vec(cal['k_w'])}", f"calibration_d_w={vec(cal['d_w'])}"]
     else:
         calibration = [f"calibration_plate={vec(cal['parameters'])}"]
