@@ -31,7 +31,7 @@ from basesense.plants.mount_ideal import IdealMountConfig
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_six_axis import SixAxisMountConfig
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
-from basesense.plants.validation import ConfigError
+from basesense.plants.validation import resolve_kind
 
 #: Every mount config type: the alternatives of ``StationConfig.mount``. A new mount adds its line here.
 MOUNT_TYPES = (
@@ -54,13 +54,7 @@ def ResolveMount(value, field: str = "mount"):
     Raises:
         ConfigError: naming ``field`` and the known kinds.
     """
-    if isinstance(value, MOUNT_TYPES):
-        return value
-    if isinstance(value, str):
-        for mount_type in MOUNT_TYPES:
-            if mount_type.KIND == value:
-                return mount_type()
-    raise ConfigError(f"{field}: {value!r} is not one of {', '.join(MOUNTS)}")
+    return resolve_kind(field, value, MOUNT_TYPES)
 
 
 def MountName(config) -> str:

@@ -118,3 +118,20 @@ def check_choice(field: str, value: str, choices) -> str:
     if value not in choices:
         raise ConfigError(f"{field}: {show(value)} is not one of {', '.join(map(str, choices))}")
     return value
+
+
+def resolve_kind(field: str, value, alternatives: tuple):
+    """The typed variant's alternative for ``value``: an instance of one of ``alternatives`` (returned as is) or a
+    kind's name (the alternative whose ``KIND`` it is, at its defaults).
+
+    Raises:
+        ConfigError: naming ``field`` and the known kinds.
+    """
+    if isinstance(value, alternatives):
+        return value
+    if isinstance(value, str):
+        for alternative in alternatives:
+            if alternative.KIND == value:
+                return alternative()
+    shown = value if isinstance(value, str) else type(value).__name__
+    raise ConfigError(f"{field}: {shown!r} is not one of {', '.join(a.KIND for a in alternatives)}")

@@ -19,19 +19,25 @@ Example:
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from basesense.plants.validation import ConfigError, check_vector, field_prefix
+from basesense.plants.validation import ConfigError, check_vector, field_prefix, resolve_kind
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA
 from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 
 
-def _check_stuck(stuck_samples) -> None:
-    if isinstance(stuck_samples, bool) or not isinstance(stuck_samples, int) or stuck_samples < 0:
-        raise ConfigError(f"stuck_samples: {stuck_samples!r} must be an integer >= 0 (0: no detection)")
+class _BridgedSource:
+    """What a source read through bridges checks: its bridges' config, then the stuck detection."""
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        with field_prefix("bridges."):
+            self.bridges.validate()
+        if isinstance(self.stuck_samples, bool) or not isinstance(self.stuck_samples, int) or self.stuck_samples < 0:
+            raise ConfigError(f"stuck_samples: {self.stuck_samples!r} must be an integer >= 0 (0: no detection)")
 
 
 @dataclass
-class LoadCellSource:
+class LoadCellSource(_BridgedSource):
     """The three load cells read through their bridges.
 
     Attributes:
@@ -45,15 +51,9 @@ class LoadCellSource:
     bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
     stuck_samples: int = 50
 
-    def validate(self) -> None:
-        """Raises ConfigError naming the first bad field."""
-        with field_prefix("bridges."):
-            self.bridges.validate()
-        _check_stuck(self.stuck_samples)
-
 
 @dataclass
-class SpokePlateSource:
+class SpokePlateSource(_BridgedSource):
     """The four-spoke plate's eight gauges read through its four half bridges.
 
     Attributes:
@@ -64,12 +64,6 @@ class SpokePlateSource:
     KIND: ClassVar[str] = "spoke_plate"
     bridges: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
     stuck_samples: int = 50
-
-    def validate(self) -> None:
-        """Raises ConfigError naming the first bad field."""
-        with field_prefix("bridges."):
-            self.bridges.validate()
-        _check_stuck(self.stuck_samples)
 
 
 @dataclass
@@ -122,15 +116,7 @@ def ResolveSource(value, alternatives: tuple, field: str = "source"):
     Raises:
         ConfigError: naming ``field`` and the known kinds.
     """
-    if isinstance(value, alternatives):
-        return value
-    if isinstance(value, str):
-        for alternative in alternatives:
-            if alternative.KIND == value:
-                return alternative()
-    kinds = ", ".join(a.KIND for a in alternatives)
-    shown = value if isinstance(value, str) else type(value).__name__
-    raise ConfigError(f"{field}: {shown!r} is not one of {kinds}")
+    return resolve_kind(field, value, alternatives)
 
 
 def AssignSource(current, value, alternatives: tuple, field: str = "source"):
