@@ -72,12 +72,12 @@ class BaseSensor:
         (voltages [V], saturated flags). ``source`` is its ``source_type`` config (the electronics' settings)."""
         raise ConfigError(f"station.mount: the {type(self).__name__} has no raw electronics to record")
 
-    def identified_calibration(self, fields, check: bool = False):
-        """The identified calibration held in a scenario's ``fields`` (``calibration_k_w``, ``calibration_d_w``,
-        ``calibration_plate``: Gattringer's chain) in the sensor's own format; with ``check``, only validated.
+    def identified_calibration(self, source):
+        """The identified calibration its ``source`` config holds (Gattringer's chain), in the sensor's own format
+        (the reconstruction's), or None when it holds none.
 
         Raises:
-            ConfigError: the sensor has no identification here, or a field is malformed (named).
+            ConfigError: the sensor has no identification here.
         """
         raise ConfigError(
             f"chain: the {self.mount_type.KIND} sensor has no identified calibration here: {self.no_calibration}"

@@ -98,7 +98,8 @@ class BaseSensorWrenchEstimateConfig:
             momentum; needs a ``joint_acceleration`` port passed to the builder) or ``linear_model`` (the
             paper's eq. 20 static model along the task's path, ``static_model``; reduced sources only).
         static_model: The eq. 20 model's 12 parameters (``systems/calibration.py``'s ``FitStaticPathModel``
-            order: per component f_Bz, M_Bx, M_By its S_i [N/m, N·m/m] (3) and intercept [N, N·m]).
+            order: per component f_Bz, M_Bx, M_By its S_i [N/m, N·m/m] (3) and intercept [N, N·m]); None: not
+            fitted (``linear_model`` needs it).
         tare_time: When the tare reads the compensated wrench at rest [s]; None: no tare.
         solver: Reduced sources: ``contact_point`` (a pure force through ``contact_point``) or
             ``min_norm`` (eqs. 24-27 with the paper's weights).
@@ -110,7 +111,7 @@ class BaseSensorWrenchEstimateConfig:
     tare_time: float | None = None
     solver: str = "contact_point"
     contact_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    static_model: list[float] = field(default_factory=list)
+    static_model: list[float] | None = None
 
     def __setattr__(self, name, value):
         if name == "source":  # a kind's name is shorthand for that source at its defaults
@@ -126,8 +127,11 @@ class BaseSensorWrenchEstimateConfig:
         if self.tare_time is not None:
             check_scalar("tare_time", self.tare_time, nonnegative=True)
         check_vector("contact_point", self.contact_point, size=3)
-        if self.compensation == "linear_model":
+        if self.compensation == "linear_model" and self.static_model is None:
+            raise ConfigError("static_model: compensation 'linear_model' needs the eq. 20 model's 12 parameters")
+        if self.static_model is not None:
             check_vector("static_model", self.static_model, size=12)
+        if self.compensation == "linear_model":
             if not (IsBaseSource(self.source) and SensorOfSource(self.source).reduced):
                 raise ConfigError(
                     f"compensation: 'linear_model' (eq. 20) models the reduced base wrench; source "

@@ -25,10 +25,9 @@ from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_six_axis import SixAxisMountConfig
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.mounts import MOUNT_TYPES, MountName
-from basesense.plants.validation import ConfigError, check_vector
+from basesense.plants.validation import ConfigError
 from basesense.systems.base_sensor_chain import BaseSensor, SensorReading
 from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
-from basesense.systems.calibration import PlateCalibration
 from basesense.systems.force_plate_sensor import ForcePlateSensor
 from basesense.systems.load_cell_bridges import LoadCellBridges
 from basesense.systems.six_axis_sensor_noise import SixAxisSensorNoise
@@ -64,10 +63,8 @@ class LoadCellSensor(BaseSensor):
         builder.Connect(saturated, rec.GetInputPort("saturated"))
         return SensorReading(rec.GetOutputPort("h_B_red"), rec.GetOutputPort("valid"))
 
-    def identified_calibration(self, fields, check: bool = False):
-        k_w = check_vector("calibration_k_w", fields.calibration_k_w, size=3, positive=True)
-        d_w = check_vector("calibration_d_w", fields.calibration_d_w, size=3)
-        return None if check else {"k_w": k_w, "d_w": d_w}
+    def identified_calibration(self, source: LoadCellSource):
+        return source.identified()
 
     def truth_reading(self, mount: LoadCellMountConfig, truth: dict) -> np.ndarray:
         cells = truth["true_cell_forces"].reshape(3, 3, -1)[:, 0, :]  # compressions
@@ -85,9 +82,8 @@ class SpokePlateSensor(BaseSensor):
     def sensing_point(self, mount: SpokePlateMountConfig) -> np.ndarray:
         return mount.p_BoBs_B()
 
-    def identified_calibration(self, fields, check: bool = False):
-        check_vector("calibration_plate", fields.calibration_plate, size=15)
-        return None if check else PlateCalibration(fields.calibration_plate)
+    def identified_calibration(self, source: SpokePlateSource):
+        return source.identified()
 
     def add_electronics(self, add, builder, station_system, source: SpokePlateSource, period: float):
         bridges = add("plate_bridges", StrainGaugePlate(source.bridges, period))

@@ -19,14 +19,35 @@ Example:
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import numpy as np
+
 from basesense.plants.validation import ConfigError, check_vector, field_prefix, resolve_kind
+from basesense.systems.calibration import PlateCalibration
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA
 from basesense.systems.strain_gauge_plate import StrainGaugePlateConfig
 
 
+@dataclass
+class LoadCellCalibration:
+    """The load cells' calibration identified by Gattringer's eq. 8 (``systems/calibration.py``).
+
+    Attributes:
+        k_w: Per-cell gains [N/V] (3).
+        d_w: Per-cell offsets [N] (3).
+    """
+
+    k_w: list[float] = field(default_factory=list)
+    d_w: list[float] = field(default_factory=list)
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_vector("k_w", self.k_w, size=3, positive=True)
+        check_vector("d_w", self.d_w, size=3)
+
+
 class _BridgedSource:
-    """What a source read through bridges checks: its bridges' config, then the stuck detection."""
+    """What a source read through bridges checks: its bridges' config, the stuck detection, its calibration."""
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -34,6 +55,8 @@ class _BridgedSource:
             self.bridges.validate()
         if isinstance(self.stuck_samples, bool) or not isinstance(self.stuck_samples, int) or self.stuck_samples < 0:
             raise ConfigError(f"stuck_samples: {self.stuck_samples!r} must be an integer >= 0 (0: no detection)")
+        if self.calibration is not None:
+            self._check_calibration()
 
 
 @dataclass
@@ -45,11 +68,24 @@ class LoadCellSource(_BridgedSource):
         stuck_samples: A channel whose reading repeats this many samples running is stuck (invalid;
             ``systems/base_wrench_reconstruction.py``); 0: no stuck detection. Off by itself on noise-free
             channels (``bridges.channel.noise_density`` 0), whose readings repeat by nature at rest.
+        calibration: The cells' identified calibration (``LoadCellCalibration``), what Gattringer's chain
+            reconstructs with; None: not identified (the ideal chain uses the sensor's true one).
     """
 
     KIND: ClassVar[str] = "load_cells"
     bridges: LoadCellBridgeConfig = field(default_factory=LoadCellBridgeConfig)
     stuck_samples: int = 50
+    calibration: LoadCellCalibration | None = None
+
+    def _check_calibration(self) -> None:
+        with field_prefix("calibration."):
+            self.calibration.validate()
+
+    def identified(self) -> dict | None:
+        """The identified calibration as the reconstruction takes it, {"k_w", "d_w"} (arrays), or None."""
+        if self.calibration is None:
+            return None
+        return {"k_w": np.asarray(self.calibration.k_w, float), "d_w": np.asarray(self.calibration.d_w, float)}
 
 
 @dataclass
@@ -59,11 +95,24 @@ class SpokePlateSource(_BridgedSource):
     Attributes:
         bridges: The plate's electronics (``seed`` = the physical plate, ``noise_seed`` = the run's noise).
         stuck_samples: As for ``LoadCellSource``.
+        calibration: The plate's 15 parameters identified by eq. 14, in the order of ``systems/calibration.py``'s
+            ``PLATE_NAMES`` (per row of (f_Bz, M_Bx, M_By) the four entries of S_m [N/V, N·m/V], then the row's
+            offset [N, N·m]); None: not identified (the ideal chain uses the plate's exact model inverse).
     """
 
     KIND: ClassVar[str] = "spoke_plate"
     bridges: StrainGaugePlateConfig = field(default_factory=StrainGaugePlateConfig)
     stuck_samples: int = 50
+    calibration: list[float] | None = None
+
+    def _check_calibration(self) -> None:
+        if not isinstance(self.calibration, list):
+            raise ConfigError(f"calibration: expected a list of 15 numbers (PLATE_NAMES), got {self.calibration!r}")
+        check_vector("calibration", self.calibration, size=15)
+
+    def identified(self) -> dict | None:
+        """The identified calibration as the reconstruction takes it, {"S_m" (3 x 4), "h_off" (3)}, or None."""
+        return None if self.calibration is None else PlateCalibration(self.calibration)
 
 
 @dataclass

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from basesense.diagrams.analysis.configs import ApplyOverride
 from basesense.diagrams.scenarios.insertion import (
     R_WTCP,
     ControllerModel,
@@ -20,6 +21,7 @@ from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstructio
 from basesense.systems.calibration import PredictStaticPathModel
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.strain_gauge_plate import PlateModelCalibration
+from basesense.systems.wrench_sources import LoadCellCalibration, SpokePlateSource
 
 
 def _scenario(sensor: str) -> tuple[InsertionScenario, dict]:
@@ -70,14 +72,23 @@ def test_the_eq20_path_model_predicts_the_sensor_at_a_pose_it_was_not_fitted_on(
 
 def test_the_paper_chain_needs_its_identified_parts():
     s = InsertionScenario(sensor="load_cells", chain="paper")
-    with pytest.raises(ConfigError, match="calibration_k_w"):
+    with pytest.raises(ConfigError, match="^sensor.calibration: chain 'paper' reconstructs with"):
+        s.validate()
+    s.sensor.calibration = LoadCellCalibration(k_w=[1.0e3] * 3, d_w=[0.0] * 3)
+    with pytest.raises(ConfigError, match="^static_model: chain 'paper' compensates"):
+        s.validate()
+    s.sensor.calibration.k_w = [1.0e3, 0.0, 1.0e3]
+    with pytest.raises(ConfigError, match=r"^sensor\.calibration\.k_w: "):  # a gain of 0 reads no force
         s.validate()
     with pytest.raises(ConfigError, match="chain"):
         InsertionScenario(sensor="load_cells", chain="exact").validate()
-    plate = InsertionScenario(sensor="spoke_plate", chain="paper", calibration_k_w=[1.0] * 3, calibration_d_w=[0.0] * 3)
+    plate = InsertionScenario(sensor="spoke_plate", chain="paper", static_model=[0.0] * 12)
     plate.station.mount = "spoke_plate"
-    with pytest.raises(ConfigError, match="calibration_plate"):  # the plate's calibration is its own 15 parameters
+    ApplyOverride(plate, "sensor.calibration=[1.0, 2.0]")
+    with pytest.raises(ConfigError, match="^sensor.calibration: "):  # the plate's calibration is its 15 parameters
         plate.validate()
+    with pytest.raises(ConfigError, match="^sensor.calibration: expected list"):  # nor the cells' format
+        ApplyOverride(plate, "sensor.calibration={k_w: [1, 1, 1], d_w: [0, 0, 0]}")
 
 
 @pytest.mark.slow
@@ -92,10 +103,10 @@ def test_admittance_through_the_paper_chain_yields_to_the_opening(sensor):
     s.static_model = list(FitInsertionStaticModel(s, cal).parameters)
     s.chain = "paper"
     if sensor == "load_cells":
-        s.calibration_k_w, s.calibration_d_w = list(cal["k_w"]), list(cal["d_w"])
+        s.sensor.calibration = LoadCellCalibration(k_w=list(cal["k_w"]), d_w=list(cal["d_w"]))
     else:
         S, off = cal["S_m"], cal["h_off"]
-        s.calibration_plate = [float(v) for r in range(3) for v in [*S[r], off[r]]]  # PLATE_NAMES order
+        s.sensor.calibration = [float(v) for r in range(3) for v in [*S[r], off[r]]]  # PLATE_NAMES order
     m = RunInsertion(s)
     assert m["success"] and m["seated"]
     # Position control keeps ~52 N on the seated tool (tests/test_insertion.py); yielding leaves a few N.
@@ -143,7 +154,7 @@ def test_the_plates_identified_calibration_is_its_sensor_matrix_and_offsets(tmp_
     rec.GetInputPort("saturated").FixValue(ctx, np.zeros(4))
     np.testing.assert_allclose(rec.GetOutputPort("h_B_red").Eval(ctx), cal["S_m"] @ u - cal["h_off"])
     s = InsertionScenario(
-        sensor="spoke_plate", chain="paper", calibration_plate=cal["parameters"].tolist(), static_model=[0.0] * 12
+        sensor=SpokePlateSource(calibration=cal["parameters"].tolist()), chain="paper", static_model=[0.0] * 12
     )
     s.station.mount = "spoke_plate"
     s.validate()

@@ -175,17 +175,12 @@ class InsertionScenario:
             mount rings at 9-80 Hz; the base sensor is tared at 5/6 of it.
         chain: The base sensors' chain: ``ideal`` (the sensor's true calibration, quasi-static compensation, a tare
             at rest, a pure force through the tool's tip) or ``paper`` (Gattringer et al. 2021 as run: the
-            calibration identified by eqs. 8/14/17, ``calibration_k_w``/``calibration_d_w`` for the cells,
-            ``calibration_plate`` for the plate; the eq. 20 static
-            model along the path, ``static_model``; the weighted minimum-norm solver of eqs. 25-27 with the paper's
-            W; no tare). Admittance on x and y (the paper's horizontal axes) either way.
-            ``diagrams/studies/paper_chain.py`` identifies and fits both (``PaperChainOverrides``). ``ee_ft`` and
-            ``none`` have no chain.
-        calibration_k_w, calibration_d_w: The load cells' identified gains [N/V] and offsets [N] (3 each; ``paper``).
-        calibration_plate: The plate's 15 identified parameters (``paper``), in the order of
-            ``systems/calibration.py``'s ``PLATE_NAMES``: per row of (f_Bz, M_Bx, M_By) the four entries of S_m
-            [N/V, N·m/V] then the row's offset of h_B,red,off [N, N·m].
-        static_model: The eq. 20 model's 12 parameters (``BaseSensorWrenchEstimateConfig.static_model``; ``paper``).
+            calibration identified by eqs. 8/14/17, the source's ``sensor.calibration``; the eq. 20 static model
+            along the path, ``static_model``; the weighted minimum-norm solver of eqs. 25-27 with the paper's W; no
+            tare). Admittance on x and y (the paper's horizontal axes) either way. ``diagrams/studies/paper_chain.py``
+            identifies and fits both (``PaperChainOverrides``). ``ee_ft`` and ``none`` have no chain.
+        static_model: The eq. 20 model's 12 parameters (``BaseSensorWrenchEstimateConfig.static_model``; ``paper``);
+            None: not fitted.
         log_period: Sampling of the logged and scored signals (the true contact wrench, the estimate, the
             pose offset, the joint state) [s]: None = every control tick (``station.time_step``), else a
             whole multiple of it. The drives' saturation is logged every tick regardless (a clamp between
@@ -210,10 +205,7 @@ class InsertionScenario:
     settle: float = 0.3
     log_period: float | None = None
     chain: str = "ideal"
-    calibration_k_w: list[float] = field(default_factory=list)
-    calibration_d_w: list[float] = field(default_factory=list)
-    calibration_plate: list[float] = field(default_factory=list)
-    static_model: list[float] = field(default_factory=list)
+    static_model: list[float] | None = None
 
     def __setattr__(self, name, value):
         if name == "sensor":  # a kind's name is shorthand for that source at its defaults
@@ -274,7 +266,18 @@ class InsertionScenario:
         check_scalar("admittance.ik_gain", self.admittance.ik_gain, positive=True)
         check_scalar("admittance.filter_hz", self.admittance.filter_hz, positive=True)
         if self._paper_chain():
-            SensorFor(self.station.mount).identified_calibration(self, check=True)
+            if SensorFor(self.station.mount).identified_calibration(self.sensor) is None:
+                raise ConfigError(
+                    "sensor.calibration: chain 'paper' reconstructs with the sensor's identified calibration; "
+                    "none is set (diagrams/studies/paper_chain.py's PaperChainOverrides identifies it)"
+                )
+            if self.static_model is None:
+                raise ConfigError(
+                    "static_model: chain 'paper' compensates with the eq. 20 model along the path; none is set "
+                    "(PaperChainOverrides fits it)"
+                )
+            check_vector("static_model", self.static_model, size=12)
+        elif self.static_model is not None:
             check_vector("static_model", self.static_model, size=12)
 
     def _paper_chain(self) -> bool:
@@ -318,7 +321,7 @@ class InsertionScenario:
         the plate's {"S_m", "h_off"}), else None (the true one)."""
         if not self._paper_chain():
             return None
-        return SensorFor(self.station.mount).identified_calibration(self)
+        return SensorFor(self.station.mount).identified_calibration(self.sensor)
 
     def inner_loop_config(self) -> AdmittanceInnerLoopConfig:
         """The admittance inner loop's gains (``AddAdmittanceInnerLoop``), on the compliant ``axes()``."""

@@ -162,7 +162,7 @@ def PaperChainOverrides(s: InsertionScenario, cache_dir=None, points: int = 5, p
         return "[" + ", ".join(f"{v:.12g}" for v in np.asarray(x, float)) + "]"
 
     if s.sensor.KIND == "load_cells":
-        calibration = [f"calibration_k_w={vec(cal['k_w'])}", f"calibration_d_w={vec(cal['d_w'])}"]
+        calibration = f"sensor.calibration={{k_w: {vec(cal['k_w'])}, d_w: {vec(cal['d_w'])}}}"
     else:
-        calibration = [f"calibration_plate={vec(cal['parameters'])}"]
-    return ["chain=paper", *calibration, f"static_model={vec(fit.parameters)}"]
+        calibration = f"sensor.calibration={vec(cal['parameters'])}"
+    return ["chain=paper", calibration, f"static_model={vec(fit.parameters)}"]
