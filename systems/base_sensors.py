@@ -187,11 +187,6 @@ def FullWrenchMounts() -> tuple[str, ...]:
     return tuple(t.KIND for t in MOUNT_TYPES if ReadsFullWrench(t()))
 
 
-def SourceOfMount(mount):
-    """The wrench source that reads this mount, at its defaults (``SensorFor``'s refusal for the ideal weld)."""
-    return SensorFor(mount).source_type()
-
-
 def CheckSourceFitsMount(source, mount, field: str = "source") -> None:
     """ConfigError naming ``field`` unless ``source`` (a source config) is the EE sensor's or the one of this
     mount's sensor."""
