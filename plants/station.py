@@ -40,6 +40,7 @@ Example:
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 from pydrake.geometry import Sphere
@@ -59,9 +60,9 @@ from basesense.plants.encoder_faults import EncoderFault, FaultyEncoders
 from basesense.plants.friction import ExplicitFrictionTorque, FrictionAnchor, FrictionConfig, LoadFrictionConfig
 from basesense.plants.ground_truth import GroundTruth
 from basesense.plants.mount_load_cells import LoadCellMountConfig
-from basesense.plants.mounts import MountConfig, MountName, ResolveMount
+from basesense.plants.mounts import MOUNT_TYPES, MountConfig, MountName
 from basesense.plants.servo import IndustrialServoConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, show
+from basesense.plants.validation import ConfigError, KindShorthand, check_choice, check_scalar, check_vector, show
 
 #: The built-in arms (``StationConfig.arm`` also takes a profile's path: ``plants/arm_profile.py``).
 ARMS = BUILTIN_ARMS
@@ -93,7 +94,7 @@ class ToolConfig:
 
 
 @dataclass
-class StationConfig:
+class StationConfig(KindShorthand):
     """Everything that defines the physical world of a scenario.
 
     Attributes:
@@ -133,6 +134,7 @@ class StationConfig:
             needs the drive actuation and a discrete plant.
     """
 
+    KIND_FIELDS: ClassVar[dict] = {"mount": MOUNT_TYPES}  # a kind's name is shorthand for that mount
     arm: str = "tx90l"
     mount: MountConfig = field(default_factory=LoadCellMountConfig)
     time_step: float = 4e-4
@@ -214,15 +216,6 @@ class StationConfig:
         if self.friction_file and not Path(self.friction_file).is_file():
             raise ConfigError(f"friction_file: {self.friction_file!r} is not a file")
         _ResolveFriction(self)  # the friction file's fields, and friction against a continuous build
-
-    def __setattr__(self, name, value):
-        # A kind's name is shorthand for that mount at its defaults (or the mount held now, when it is of that
-        # kind already: selecting a kind keeps its parameters): ``mount`` always holds a typed config.
-        if name == "mount":
-            current = self.__dict__.get("mount")
-            same = isinstance(value, str) and getattr(current, "KIND", None) == value
-            value = current if same else ResolveMount(value)
-        super().__setattr__(name, value)
 
     def mount_config(self):
         """The mount's config (the variant ``mount`` holds)."""

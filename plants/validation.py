@@ -135,3 +135,31 @@ def resolve_kind(field: str, value, alternatives: tuple):
                 return alternative()
     shown = value if isinstance(value, str) else type(value).__name__
     raise ConfigError(f"{field}: {shown!r} is not one of {', '.join(a.KIND for a in alternatives)}")
+
+
+class KindShorthand:
+    """Mixin of a config dataclass whose typed-variant fields take a kind's name as shorthand.
+
+    ``KIND_FIELDS`` (a ClassVar) maps each such field to its alternatives. Assigning a name stores that
+    alternative at its defaults (``resolve_kind``), or keeps the config held now when it is of that kind already
+    (selecting a kind keeps its settings); assigning a config of an alternative stores it as is.
+
+    Example:
+        >>> from basesense.plants.station import StationConfig
+        >>> st = StationConfig(mount="load_cells")
+        >>> st.mount.cell_depth = 0.07
+        >>> st.mount = "load_cells"
+        >>> st.mount.cell_depth
+        0.07
+    """
+
+    KIND_FIELDS: dict = {}
+
+    def __setattr__(self, name, value):
+        alternatives = self.KIND_FIELDS.get(name)
+        if alternatives is not None:
+            current = self.__dict__.get(name)
+            if not (isinstance(value, str) and getattr(current, "KIND", None) == value):
+                current = resolve_kind(name, value, alternatives)
+            value = current
+        super().__setattr__(name, value)

@@ -46,11 +46,19 @@ Example:
 """
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.primitives import ConstantVectorSource
 
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
+from basesense.plants.validation import (
+    ConfigError,
+    KindShorthand,
+    check_choice,
+    check_scalar,
+    check_vector,
+    field_prefix,
+)
 from basesense.systems.arm_model import ArmModel, ModelTcpPosition
 from basesense.systems.base_sensors import (
     SOURCE_TYPES,
@@ -65,7 +73,7 @@ from basesense.systems.calibration import StaticPathModel
 from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWrenchSolver
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tare import Tare
-from basesense.systems.wrench_sources import AssignSource, LoadCellSource
+from basesense.systems.wrench_sources import LoadCellSource
 
 COMPENSATIONS = ("quasi_static", "dynamics", "linear_model")
 SOLVERS = ("contact_point", "min_norm")
@@ -87,7 +95,7 @@ def ReducedSensingPoint(station_config, source) -> np.ndarray:
 
 
 @dataclass
-class BaseSensorWrenchEstimateConfig:
+class BaseSensorWrenchEstimateConfig(KindShorthand):
     """What the estimate is made of.
 
     Attributes:
@@ -106,17 +114,13 @@ class BaseSensorWrenchEstimateConfig:
         contact_point: p_EoC_B, the contact from Eo in B [m] (3) (``contact_point`` solver).
     """
 
+    KIND_FIELDS: ClassVar[dict] = {"source": SOURCE_TYPES}  # a kind's name is shorthand for that source
     source: WrenchSourceConfig = field(default_factory=LoadCellSource)
     compensation: str = "quasi_static"
     tare_time: float | None = None
     solver: str = "contact_point"
     contact_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     static_model: list[float] | None = None
-
-    def __setattr__(self, name, value):
-        if name == "source":  # a kind's name is shorthand for that source at its defaults
-            value = AssignSource(self.__dict__.get("source"), value, SOURCE_TYPES)
-        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""

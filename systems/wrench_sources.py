@@ -8,12 +8,13 @@ without force feedback) is an alternative only where a scenario offers it (the i
 chosen by its tag (``source: !LoadCellSource {bridges: {seed: 3}}``) or, at its defaults, by its kind's name
 (``source: load_cells``, ``--sensor load_cells``, ``BaseSensorWrenchEstimateConfig(source="load_cells")``).
 
+A config holding a source takes the name through ``plants/validation.py``'s ``KindShorthand``.
+
 Example:
-    >>> from basesense.systems.wrench_sources import LoadCellSource, ResolveSource, SIMPLE_SOURCES
-    >>> ResolveSource("load_cells", SIMPLE_SOURCES).bridges.seed
-    0
-    >>> ResolveSource(LoadCellSource(stuck_samples=0), SIMPLE_SOURCES).stuck_samples
-    0
+    >>> from basesense.systems.base_sensor_wrench_estimate import BaseSensorWrenchEstimateConfig
+    >>> config = BaseSensorWrenchEstimateConfig(source="load_cells")
+    >>> config.source.bridges.seed, config.source.calibration
+    (0, None)
 """
 
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from basesense.plants.validation import ConfigError, check_vector, field_prefix, resolve_kind
+from basesense.plants.validation import ConfigError, check_vector, field_prefix
 from basesense.systems.calibration import PlateCalibration
 from basesense.systems.load_cell_bridges import LoadCellBridgeConfig
 from basesense.systems.six_axis_sensor_noise import DEFAULT_SIGMA
@@ -152,30 +153,3 @@ class NoSensor:
     def validate(self) -> None:
         """Nothing to check."""
 
-
-#: The built-in sources with a type of their own here (the force plate's is in ``systems/force_plate_sensor.py``;
-#: every source of the estimate is ``systems/base_sensors.py``'s ``SOURCE_TYPES``).
-SIMPLE_SOURCES = (LoadCellSource, SpokePlateSource, SixAxisSource, EeFtSource)
-
-
-def ResolveSource(value, alternatives: tuple, field: str = "source"):
-    """The source config for ``value``: one of ``alternatives`` (returned as is) or a kind's name (that
-    alternative at its defaults).
-
-    Raises:
-        ConfigError: naming ``field`` and the known kinds.
-    """
-    return resolve_kind(field, value, alternatives)
-
-
-def AssignSource(current, value, alternatives: tuple, field: str = "source"):
-    """What a config stores when ``value`` is assigned to its source field holding ``current`` (call it from the
-    config's ``__setattr__``): a kind's name gives that alternative at its defaults, or keeps ``current`` when
-    it is of that kind already (selecting a kind keeps its settings); a source config is kept as is.
-
-    Raises:
-        ConfigError: naming ``field``, for a value that is none of ``alternatives``.
-    """
-    if isinstance(value, str) and getattr(current, "KIND", None) == value:
-        return current
-    return ResolveSource(value, alternatives, field)

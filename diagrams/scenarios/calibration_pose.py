@@ -32,6 +32,7 @@ import copy
 import functools
 import operator
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -43,10 +44,10 @@ from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDiverg
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
+from basesense.plants.validation import ConfigError, KindShorthand, check_scalar, check_vector, field_prefix
 from basesense.systems.base_sensors import BASE_SENSORS, CalibrationName, CheckSourceFitsMount, SensorFor
 from basesense.systems.joint_pd_controller import JointPdController
-from basesense.systems.wrench_sources import AssignSource, LoadCellSource
+from basesense.systems.wrench_sources import LoadCellSource
 
 #: Scalar results of one measurement (the sweep's CSV columns); u_4 is NaN for load cells.
 METRICS = (
@@ -79,7 +80,7 @@ def _default_station() -> StationConfig:
 
 
 @dataclass
-class CalibrationPoseScenario:
+class CalibrationPoseScenario(KindShorthand):
     """One pose of a calibration.
 
     Attributes:
@@ -101,6 +102,7 @@ class CalibrationPoseScenario:
             above); False starts it undeflected (the first runs' protocol).
     """
 
+    KIND_FIELDS: ClassVar[dict] = {"sensor": SENSOR_TYPES}  # a kind's name is shorthand for that source
     station: StationConfig = field(default_factory=_default_station)
     q: list[float] = field(default_factory=lambda: [0.0] * 6)
     payload_mass: float = 0.0
@@ -113,11 +115,6 @@ class CalibrationPoseScenario:
     sensor: CalibrationSensorConfig = field(default_factory=LoadCellSource)
     speed_limit: float = 2.0
     mount_at_rest: bool = True
-
-    def __setattr__(self, name, value):
-        if name == "sensor":  # a kind's name is shorthand for that source at its defaults
-            value = AssignSource(self.__dict__.get("sensor"), value, SENSOR_TYPES, "sensor")
-        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""

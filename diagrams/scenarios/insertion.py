@@ -53,6 +53,7 @@ import functools
 import operator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -77,14 +78,23 @@ from basesense.plants.drive import SaturationFlags
 from basesense.plants.elastic_joints import ElasticJointConfig
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.toolholder import AddTool, AddToolholder, ToolContactWrench, ToolholderConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix, show
+from basesense.plants.validation import (
+    ConfigError,
+    KindShorthand,
+    check_choice,
+    check_scalar,
+    check_vector,
+    field_prefix,
+    resolve_kind,
+    show,
+)
 from basesense.systems.admittance_inner_loop import AddAdmittanceInnerLoop, AdmittanceInnerLoopConfig
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
 from basesense.systems.base_sensors import SOURCE_TYPES, IsBaseSource, SensorFor
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.tcp_path import TcpPath
-from basesense.systems.wrench_sources import AssignSource, EeFtSource, NoSensor
+from basesense.systems.wrench_sources import EeFtSource, NoSensor
 
 #: The wrench source config types of ``InsertionScenario.sensor``: the EE sensor, none (position control), or a
 #: base sensor (its mount's).
@@ -118,7 +128,7 @@ def LogPeriod(log_period: float | None, tick: float) -> float:
 def MountForSensor(sensor) -> str:
     """The base a wrench source (a source config or a kind's name) needs: its own mount for a base sensor, the load
     cells for the others."""
-    source = AssignSource(None, sensor, SENSOR_TYPES, "sensor")
+    source = resolve_kind("sensor", sensor, SENSOR_TYPES)
     return source.KIND if IsBaseSource(source) else "load_cells"
 
 
@@ -143,7 +153,7 @@ def _holder() -> ToolholderConfig:
 
 
 @dataclass
-class InsertionScenario:
+class InsertionScenario(KindShorthand):
     """One insertion (subtask 6).
 
     Attributes:
@@ -187,6 +197,7 @@ class InsertionScenario:
             samples must not go unseen; it is a C++ port).
     """
 
+    KIND_FIELDS: ClassVar[dict] = {"sensor": SENSOR_TYPES}  # a kind's name is shorthand for that source
     station: StationConfig = field(default_factory=_station)
     toolholder: ToolholderConfig = field(default_factory=_holder)
     sensor: InsertionSensorConfig = field(default_factory=EeFtSource)
@@ -206,11 +217,6 @@ class InsertionScenario:
     log_period: float | None = None
     chain: str = "ideal"
     static_model: list[float] | None = None
-
-    def __setattr__(self, name, value):
-        if name == "sensor":  # a kind's name is shorthand for that source at its defaults
-            value = AssignSource(self.__dict__.get("sensor"), value, SENSOR_TYPES, "sensor")
-        super().__setattr__(name, value)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
