@@ -46,7 +46,7 @@ import json
 import tempfile
 import time
 import zipfile
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +57,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.signals import LowPass
@@ -308,14 +309,13 @@ def CacheDir() -> Path:
 
 
 def _cache_key(s: ToolChangeScenario) -> str:
-    """The configuration without the misalignment, and the library's source (a changed model is a new key)."""
-    d = asdict(s)
+    """The configuration without the misalignment, and the library's source (a changed model is a new key). The
+    configuration as ``DumpConfig`` writes it: every typed variant with its tag, so two alternatives without fields
+    (the EE sensor, none) are two keys."""
+    keyed, defaults = copy.deepcopy(s), ToolChangeScenario()
     for k in ("dx", "dy", "dtheta", "stop_after", "cache"):
-        d.pop(k)
-    # The typed variants by their type too: ``asdict`` drops it, and alternatives without fields (the EE sensor,
-    # none) would share a key.
-    d["variants"] = [type(s.insertion.sensor).__name__, type(s.insertion.station.mount).__name__]
-    digest = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode())
+        setattr(keyed, k, getattr(defaults, k))
+    digest = hashlib.sha256(DumpConfig(keyed).encode())
     root = Path(__file__).resolve().parents[2]  # the folder holding plants/, systems/, diagrams/
     for path in sorted(p for pkg in ("plants", "systems", "diagrams") for p in (root / pkg).rglob("*.py")):
         digest.update(path.read_bytes())
