@@ -8,11 +8,11 @@ each holding its own electronics' settings; a kind's name is shorthand for it at
 
 - ``load_cells``: the three cells' forces through their bridges (``LoadCellBridges``: noise,
   offsets, ADC, saturation), the reconstruction h_B,red = (f_Bz, M_Bx, M_By) with the cells'
-  calibration (by default the physical sensor's true one; pass an identified one, e.g. from
-  ``basesense.systems.calibration``), then the reduced compensation, tare and solver;
+  calibration (the source's identified one, ``source.calibration``, where it holds one, else the physical
+  sensor's true one; or one passed to the builder), then the reduced compensation, tare and solver;
 - ``spoke_plate``: the plate's eight gauges through its four half bridges (``StrainGaugePlate``),
-  the reconstruction with the plate's exact model calibration (``PlateModelCalibration``), then as
-  for the load cells;
+  the reconstruction with the plate's identified calibration where the source holds one, else its exact model
+  calibration (``PlateModelCalibration``), then as for the load cells;
 - ``six_axis``: the six-axis sensor's wrench (the station's ``true_base_wrench``) with its noise
   (``SixAxisSensorNoise``), the full compensation, tare and the exact solver (no contact point
   needed: the sensor sees all six components);
@@ -193,7 +193,8 @@ def AddBaseSensorWrenchEstimate(
         joint_acceleration: Output port of q̈ [rad/s²] (6) for ``compensation="dynamics"``.
         calibration: The sensor's identified calibration: the load cells' {"k_w", "d_w"} (per-cell gains [N/V]
             and offsets [N]) or the plate's {"S_m", "h_off"} (eq. 10's 3 x 4 sensor matrix [N/V, N·m/V] and
-            offsets [N, N·m]); default: the physical sensor's true calibration (the plate's exact model inverse).
+            offsets [N, N·m]); default: the one ``config.source.calibration`` holds, else the physical sensor's
+            true calibration (the plate's exact model inverse).
         prefix: Prepended to the added systems' names (two estimates in one diagram).
 
     Returns:
@@ -224,6 +225,8 @@ def AddBaseSensorWrenchEstimate(
         return BaseSensorWrenchEstimate(true_ee_wrench, valid.get_output_port(), None, None, systems)
     sensor = SensorFor(st.mount)  # the mount's electronics and reconstruction (systems/base_sensors.py)
     reduced = sensor.reduced
+    if calibration is None and sensor.calibration is not None:  # a sensor with an identification here
+        calibration = sensor.identified_calibration(config.source)  # None where the source holds none
     reading = sensor.add(add, b, sd, station, config.source, calibration, model)
     measured, valid = reading.measured, reading.valid
 

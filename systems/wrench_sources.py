@@ -69,8 +69,8 @@ class LoadCellSource(_BridgedSource):
         stuck_samples: A channel whose reading repeats this many samples running is stuck (invalid;
             ``systems/base_wrench_reconstruction.py``); 0: no stuck detection. Off by itself on noise-free
             channels (``bridges.channel.noise_density`` 0), whose readings repeat by nature at rest.
-        calibration: The cells' identified calibration (``LoadCellCalibration``), what Gattringer's chain
-            reconstructs with; None: not identified (the ideal chain uses the sensor's true one).
+        calibration: The cells' identified calibration (``LoadCellCalibration``): what an estimate of this source
+            reconstructs with (``AddBaseSensorWrenchEstimate``); None: not identified (the sensor's true one).
     """
 
     KIND: ClassVar[str] = "load_cells"
@@ -98,7 +98,8 @@ class SpokePlateSource(_BridgedSource):
         stuck_samples: As for ``LoadCellSource``.
         calibration: The plate's 15 parameters identified by eq. 14, in the order of ``systems/calibration.py``'s
             ``PLATE_NAMES`` (per row of (f_Bz, M_Bx, M_By) the four entries of S_m [N/V, N·m/V], then the row's
-            offset [N, N·m]); None: not identified (the ideal chain uses the plate's exact model inverse).
+            offset [N, N·m]): what an estimate of this source reconstructs with; None: not identified (the plate's
+            exact model inverse).
     """
 
     KIND: ClassVar[str] = "spoke_plate"
@@ -152,4 +153,3 @@ class NoSensor:
 
     def validate(self) -> None:
         """Nothing to check."""
-

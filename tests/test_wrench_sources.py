@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from basesense.diagrams.analysis.configs import ApplyOverride, DumpConfig, HeldVariantLacks, LoadConfig
@@ -13,7 +14,14 @@ from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
 from basesense.systems.base_sensors import BASE_SENSORS, SOURCE_TYPES
-from basesense.systems.wrench_sources import EeFtSource, LoadCellSource, NoSensor, SixAxisSource, SpokePlateSource
+from basesense.systems.wrench_sources import (
+    EeFtSource,
+    LoadCellCalibration,
+    LoadCellSource,
+    NoSensor,
+    SixAxisSource,
+    SpokePlateSource,
+)
 
 
 def test_every_base_sensor_names_a_source_type_of_its_own():
@@ -103,3 +111,41 @@ def test_the_tool_change_cache_tells_sources_without_fields_apart():
     ee, none = ToolChangeScenario(), ToolChangeScenario()
     ee.insertion.sensor, none.insertion.sensor = "ee_ft", "none"
     assert _cache_key(ee) != _cache_key(none)
+
+
+def _cells_at_rest(calibration_in_source, calibration_passed=None):
+    """h_B,red (f_Bz [N], M_Bx, M_By [N·m]) the load cells' chain reads at its first sample, the TX90L at rest."""
+    station = MakeStation(StationConfig(arm="tx90l", mount="load_cells"))
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", station.diagram)
+    source = LoadCellSource(calibration=calibration_in_source)
+    source.bridges.channel.noise_density = 0.0
+    est = AddBaseSensorWrenchEstimate(
+        b,
+        sd,
+        station,
+        model=ArmModel("tx90l"),
+        config=BaseSensorWrenchEstimateConfig(source=source),
+        calibration=calibration_passed,
+    )
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    station.SetInitialState(sim.get_mutable_context(), mount_at_rest=True)  # the cells carry the arm
+    sim.Initialize()  # the bridges' first sample
+    rec = est.systems["reconstruction"]
+    return est.base_wrench.Eval(rec.GetMyContextFromRoot(sim.get_context()))
+
+
+def test_an_identified_calibration_in_the_source_is_what_the_reconstruction_uses():
+    """Eq. 2 is linear in the gains: with the offsets at 0, twice the gains read twice the wrench. The source's
+    calibration reads as the same calibration passed to the builder does, and unlike the true one."""
+    true = LoadCellSource().bridges.true_calibration()
+    k, d = [float(v) for v in true["k_w"]], [float(v) for v in true["d_w"]]
+    once = _cells_at_rest(LoadCellCalibration(k_w=k, d_w=[0.0] * 3))
+    twice = _cells_at_rest(LoadCellCalibration(k_w=[2 * v for v in k], d_w=[0.0] * 3))
+    np.testing.assert_allclose(twice, 2 * once, rtol=1e-12)
+    assert abs(once[0]) > 500.0  # the arm's weight on the cells: a reading, not zeros
+    identified = LoadCellCalibration(k_w=[1.01 * v for v in k], d_w=d)
+    passed = {"k_w": np.array(identified.k_w), "d_w": np.array(d)}
+    np.testing.assert_array_equal(_cells_at_rest(identified), _cells_at_rest(None, calibration_passed=passed))
+    assert abs(_cells_at_rest(identified)[0] - _cells_at_rest(None)[0]) > 5.0  # 1 % of ~1.2 kN: not the true one

@@ -183,8 +183,9 @@ class InsertionScenario(KindShorthand):
         settle: Rest before the motion [s]: the start is not quite an equilibrium (the friction
             model's presliding springs take up their constant torques) and the load cells'
             mount rings at 9-80 Hz; the base sensor is tared at 5/6 of it.
-        chain: The base sensors' chain: ``ideal`` (the sensor's true calibration, quasi-static compensation, a tare
-            at rest, a pure force through the tool's tip) or ``paper`` (Gattringer et al. 2021 as run: the
+        chain: The base sensors' chain: ``ideal`` (the sensor's true calibration, or the identified one where
+            ``sensor.calibration`` holds one; quasi-static compensation, a tare at rest, a pure force through the
+            tool's tip) or ``paper`` (Gattringer et al. 2021 as run: the
             calibration identified by eqs. 8/14/17, the source's ``sensor.calibration``; the eq. 20 static model
             along the path, ``static_model``; the weighted minimum-norm solver of eqs. 25-27 with the paper's W; no
             tare). Admittance on x and y (the paper's horizontal axes) either way. ``diagrams/studies/paper_chain.py``
@@ -323,9 +324,10 @@ class InsertionScenario(KindShorthand):
         )
 
     def calibration(self) -> dict | None:
-        """The base sensor's calibration the chain uses: the identified one (``paper``: the cells' {"k_w", "d_w"},
-        the plate's {"S_m", "h_off"}), else None (the true one)."""
-        if not self._paper_chain():
+        """The identified calibration the base sensor reconstructs with (the source's ``sensor.calibration``, which
+        ``AddBaseSensorWrenchEstimate`` reads: the cells' {"k_w", "d_w"}, the plate's {"S_m", "h_off"}), or None
+        (the true one; no base sensor, or one without an identification here)."""
+        if not IsBaseSource(self.sensor) or SensorFor(self.station.mount).calibration is None:
             return None
         return SensorFor(self.station.mount).identified_calibration(self.sensor)
 
@@ -403,7 +405,6 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
         model=model,
         config=s.wrench_estimate_config(),
         true_ee_wrench=truth.get_output_port(),
-        calibration=s.calibration(),
     )
     measured = estimate.wrench
     gravity = model.inverse_dynamics(q_start)[1]
