@@ -11,7 +11,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
         --set settle_time=1.5 --workers 2 --linearize --out out/sweep_kd [--resume]
     basesense sweep single_joint --random 50 --seed 3 --range kd=1:300 --executor dask --out out/mc
     basesense calibrate --sensor load_cells --seed 1 --out out/cal     # or spoke_plate, or both
-    basesense estimate --mount load_cells --motion slow --model-mass-error 0.03 --out out/est
+    basesense estimate --mount load_cells --motion slow --set model_mass_error=0.03 --out out/est
     basesense track --task triangle --controller all --out out/track    # or circle, payload, torque
     basesense track --arm titan2 --task small_triangle --out out/titan  # or triangle, circle, payload (Tables 2-4)
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
@@ -25,12 +25,14 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense scenarios                                   # every registered scenario, one line each
     basesense run insertion --config my.yaml --set dx=5e-4 --out out/run   # any scenario, metrics + plots
 
-Every subcommand that runs a scenario takes ``--config FILE``: a YAML file of the scenario's
-dataclass (unknown keys are refused), loaded on top of what the subcommand's own options set
-(so a field the file names wins over an option), then ``--set key=value`` overrides one field
-by its dotted path (the value is read as YAML) last. The subcommands are presets: ``run``
-drives any registered scenario from its defaults. Bad arguments exit with code 2 and one line
-saying what is wrong; a diverged simulation exits with code 1.
+The named subcommands are presets of the registered scenarios and studies, and every one builds
+its config the same way: the preset (the scenario's defaults, or the arm's profile), then
+``--config FILE`` (a YAML file of the config's dataclass, unknown keys refused, or a shipped
+preset's name), then the few options given (``FIELD_OPTIONS``: one table, each row an option and
+the field it sets), then ``--set key=value`` (a field by its dotted path, the value read as YAML).
+Options several commands share are declared once (``COMMON_OPTIONS``). ``run`` drives any
+registered scenario or study from its config. Bad arguments exit with code 2 and one line saying
+what is wrong, naming the option or the field; a diverged simulation exits with code 1.
 
 Example:
     >>> from basesense.diagrams.cli import main
@@ -44,6 +46,8 @@ import os
 import re
 import sys
 import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -81,6 +85,8 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.diagrams.scenarios.titan2_tracking import CONTROLLERS as HYDRAULIC_CONTROLLERS
+from basesense.diagrams.scenarios.titan2_tracking import TASKS as HYDRAULIC_TASKS
 from basesense.diagrams.scenarios.titan2_tracking import (
     PlotTitan2Runs,
     RunTitan2Controllers,
@@ -89,6 +95,8 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     Titan2TrackingScenario,
 )
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
+from basesense.diagrams.scenarios.tracking import CONTROLLERS as ELECTRIC_CONTROLLERS
+from basesense.diagrams.scenarios.tracking import TASKS as ELECTRIC_TASKS
 from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
 from basesense.diagrams.scenarios.tracking_plots import (
     PlotCircle,
@@ -213,17 +221,121 @@ def _arm_option(value: str) -> str:
     return value
 
 
-#: ``static``'s options (``--q-deg`` is ``--q`` in degrees).
-STATIC_OPTIONS = (
-    FieldOption(
-        "--mount",
-        "station.mount",
-        "the base (at its defaults; --set station.mount.FIELD=VALUE changes one)",
-        choices=tuple(MOUNTS),
+#: Every preset command's convenience options in one table, a row each: the commands it serves and the option,
+#: which sets one field of the command's config (``diagrams/field_options.py``: its type and default come from the
+#: field, and a ConfigError naming the field is reported under the option). Any other field is reached with
+#: ``--set FIELD=VALUE`` or ``--config FILE``.
+FIELD_OPTIONS = (
+    (
+        ("static", "estimate"),
+        FieldOption(
+            "--mount",
+            "station.mount",
+            "the base, at its defaults (--set station.mount.FIELD=VALUE changes one)",
+            choices=tuple(MOUNTS),
+        ),
     ),
-    FieldOption("--q", "station.q0", "joint angles [rad]", metavar=("RAD",) * 6),
-    FieldOption("--settle-time", "settle_time", "simulated time before the readout [s]"),
+    (("static",), FieldOption("--q", "station.q0", "joint angles [rad]", metavar=("RAD",) * 6)),
+    (("estimate",), FieldOption("--motion", "motion", "the arm's motion", choices=("static", "slow", "fast"))),
+    (("estimate",), FieldOption("--duration", "duration", "simulated time [s]")),
+    (
+        ("track",),
+        FieldOption(
+            "--duration",
+            "duration",
+            "simulated time [s] (default: PUMA 20 s, its torque task 2 periods; Titan II two periods, its circle "
+            "one turn, 361 s)",
+        ),
+    ),
+    (
+        ("insert",),
+        FieldOption(
+            "--sensor",
+            "sensor",
+            "the wrench source: the EE sensor, none (position only) or a base sensor (its mount under the arm)",
+            choices=tuple(SENSORS),
+        ),
+    ),
+    (
+        ("tool-change",),
+        FieldOption(
+            "--sensor", "insertion.sensor", "the wrench source (its mount under the arm)", choices=tuple(SENSORS)
+        ),
+    ),
+    (
+        ("insert-envelope", "insert-sensitivity"),
+        FieldOption("--sensor", "sensors", "wrench sources", choices=tuple(SENSORS)),
+    ),
+    (
+        ("insert", "tool-change"),
+        FieldOption("--dx", "dx", "tool displacement in the gripper, TCP x [m] (tool-change: subtask 5's)"),
+    ),
+    (("insert", "tool-change"), FieldOption("--dtheta", "dtheta", "tool tilt in the gripper about TCP x [rad]")),
+    (("insert-envelope",), FieldOption("--axis", "axes", "axes", choices=ENVELOPE_AXES)),
+    (("insert-sensitivity",), FieldOption("--axis", "axis", "the axis", choices=ENVELOPE_AXES)),
+    (
+        ("insert-envelope", "insert-sensitivity"),
+        FieldOption("--samples", "samples", "cycles per magnitude tried by the bisection"),
+    ),
+    (
+        ("insert-envelope",),
+        FieldOption(
+            "--cycles", "cycles", "Monte Carlo cycles at random magnitudes before the bisection (the paper: 287)"
+        ),
+    ),
+    (
+        ("insert-envelope",),
+        FieldOption(
+            "--cycle",
+            "cycle",
+            "insertion: subtask 6 alone, the tool misplaced in the gripper; tool_change: subtasks 5-6 from the "
+            "cached state after the lift (its payload switch needs the ideal chain)",
+            choices=ENVELOPE_CYCLES,
+        ),
+    ),
+    (
+        ("insert-envelope",),
+        FieldOption(
+            "--chain",
+            "chain",
+            "the base sensor's chain (load cells, spoke plate): paper (the default with --cycle insertion: "
+            "identified calibration, run once per sensor and cached, ~5 min; eq. 20; minimum norm) or ideal (the "
+            "default with --cycle tool_change: true calibration, quasi-static + tare, tip force)",
+            choices=("ideal", "paper"),
+        ),
+    ),
+    (
+        ("insert-envelope",),
+        FieldOption("--lateral", "lateral", "bracket of the lateral search [m]", metavar=("IN", "OUT")),
+    ),
+    (("insert-envelope",), FieldOption("--tilt", "tilt", "bracket of the tilt search [rad]", metavar=("IN", "OUT"))),
+    (
+        ("insert-envelope", "insert-sensitivity"),
+        FieldOption("--rel-tol", "rel_tol", "bisection stops at this bracket width / outer end"),
+    ),
+    (
+        ("insert-sensitivity",),
+        FieldOption("--parameter", "parameters", "the parameters scaled", choices=tuple(PARAMETERS)),
+    ),
+    (
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
+        FieldOption(
+            "--seed",
+            "seed",
+            "the run's seed (calibrate: the physical sensor and the held-out poses; envelope and sensitivity: the "
+            "directions; icub: noise, raw sensor gains, model errors, the push)",
+        ),
+    ),
+    (
+        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        FieldOption("--workers", "workers", "worker processes (default: one per core)"),
+    ),
 )
+
+
+def FieldOptions(command: str) -> tuple:
+    """The FieldOption rows of ``command`` (its name on the command line) in ``FIELD_OPTIONS``."""
+    return tuple(option for commands, option in FIELD_OPTIONS if command in commands)
 
 
 def _load_scenario(args) -> StaticScenario:
@@ -231,12 +343,7 @@ def _load_scenario(args) -> StaticScenario:
     scenario = StaticScenario()
     if args.arm:
         _use_arm(scenario, args.arm)
-
-    def in_degrees(s):
-        if args.q_deg is not None:
-            s.station.q0 = [float(np.radians(x)) for x in args.q_deg]
-
-    return _configure(scenario, args, options=STATIC_OPTIONS, apply=in_degrees)
+    return _configure(scenario, args, options=FieldOptions("static"))
 
 
 def _run_static(args) -> int:
@@ -357,27 +464,16 @@ def _run_sweep(args) -> int:
     return 0
 
 
-#: ``calibrate``'s options (with its flags --short, --no-noise, --no-friction).
-CALIBRATE_OPTIONS = (
-    FieldOption("--seed", "seed", "the physical sensor and the held-out poses"),
-    FieldOption("--workers", "workers", "worker processes (0: one per core)"),
-)
-
-
 def _run_calibrate(args) -> int:
     sensors = list(CALIBRATION_SENSORS) if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
 
-    def flags(config):
+    def short(config):
         if args.short:
             config.short = True
-        if args.no_noise:
-            config.noise = False
-        if args.no_friction:
-            config.friction = False
 
     configs = {
-        sensor: _configure(CalibrationRunConfig(sensor=sensor), args, options=CALIBRATE_OPTIONS, apply=flags)
+        sensor: _configure(CalibrationRunConfig(sensor=sensor), args, options=FieldOptions("calibrate"), apply=short)
         for sensor in sensors
     }
     reports = {}
@@ -401,25 +497,11 @@ def _run_calibrate(args) -> int:
     return 0
 
 
-#: ``estimate``'s options.
-ESTIMATE_OPTIONS = (
-    FieldOption(
-        "--mount", "station.mount", "the base (a sensor the scenario can read offline, or ideal)", choices=tuple(MOUNTS)
-    ),
-    FieldOption("--motion", "motion", "the arm's motion", choices=("static", "slow", "fast")),
-    FieldOption("--model-mass-error", "model_mass_error", "estimator model's link mass error (fraction)"),
-    FieldOption("--model-com-error", "model_com_error", "estimator model's COM error (fraction)"),
-    FieldOption("--model-seed", "model_seed", "seed of the model errors"),
-    FieldOption("--duration", "duration", "simulated time [s]"),
-)
-
-
 def _run_estimate(args) -> int:
     first = "dynamic" if args.compensation == "all" else args.compensation
     scenario = EstimationScenario(compensation=first)
     _use_arm(scenario, args.arm)
-    scenario.station.friction_enabled = not args.no_friction
-    scenario = _configure(scenario, args, options=ESTIMATE_OPTIONS)
+    scenario = _configure(scenario, args, options=FieldOptions("estimate"))
     out = _out_dir(args)
     metrics = RunEstimation(scenario)
     if args.compensation != "all":
@@ -441,10 +523,6 @@ def _run_estimate(args) -> int:
     return 0
 
 
-TITAN2_TASKS = ("triangle", "small_triangle", "circle", "payload")
-PUMA_TASKS = ("triangle", "circle", "payload", "torque")
-
-
 def _use_arm(scenario, arm: str) -> None:
     """Puts ``arm`` in the scenario's station. An arm other than the scenario's own stands at its profile's home
     pose where the profile gives one, and a tracking scenario reads it through the profile's encoders where the
@@ -459,106 +537,131 @@ def _use_arm(scenario, arm: str) -> None:
         scenario.encoder_resolution = [j.encoder_resolution for j in profile.joints]
 
 
-#: ``track``'s options for both families.
-TRACK_OPTIONS = (
-    FieldOption(
-        "--duration",
-        "duration",
-        "simulated time [s] (default PUMA 20, its torque task 2 periods; Titan II two periods, its circle one "
-        "turn, 361 s)",
+@dataclass(frozen=True)
+class TrackFamily:
+    """The ``track`` command's view of one controller family; the arm's drive kind picks it.
+
+    Attributes:
+        name: The family's arms in messages.
+        arm: The paper's arm of the family.
+        scenario: The config of a task: ``scenario(task)``.
+        tasks, controllers: What ``--task`` and ``--controller`` take (``--controller all``: ``each(task)``).
+        each: The controllers ``all`` runs for a task.
+        run: ``run(scenario, controllers)``: {controller: TrackingRun}.
+        summary: ``summary(scenario, runs)``: the metrics.json document.
+        write: ``write(scenario, runs, summary, out)``: the plots and report, returning the lines to print.
+    """
+
+    name: str
+    arm: str
+    scenario: Callable
+    tasks: tuple
+    controllers: tuple
+    each: Callable
+    run: Callable
+    summary: Callable
+    write: Callable
+
+
+def _electric_scenario(task: str) -> TrackingScenario:
+    scenario = TrackingScenario(task=task)
+    if task == "torque":
+        scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
+    return scenario
+
+
+def _write_electric(scenario, runs, summary, out) -> list[str]:
+    if scenario.task == "torque":
+        PlotTorqueTracking(runs, out / "torque_tracking.png")
+    else:
+        for j in scenario.moved_joints():
+            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=summary.get("paper_table_1"))
+        if scenario.task == "circle":
+            PlotCircle(runs, out / "circle_xy.png")
+    lines = [f"track {scenario.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):"]
+    for name, m in summary["controllers"].items():
+        if m["joints"]:
+            line = "; ".join(
+                f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
+                for j, v in m["joints"].items()
+            )
+        else:
+            line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
+        if "circle" in m:
+            line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
+        lines.append(f"  {name:5s} {line}")
+    return [*lines, f"-> {out / 'metrics.json'}"]
+
+
+def _write_hydraulic(scenario, runs, summary, out) -> list[str]:
+    text = Titan2Markdown({scenario.task: summary})
+    (out / "report.md").write_text(f"# Titan II, {scenario.task}\n\n{text}\n{summary['paper_remark']}\n")
+    PlotTitan2Runs(scenario, runs, out)
+    head = f"track titan2 {scenario.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):"
+    return [head, text, f"-> {out / 'report.md'}"]
+
+
+#: The two controller families of ``track`` by the arm's drive kind (hydraulic or not).
+TRACK_FAMILIES = {
+    False: TrackFamily(
+        name="an electric arm",
+        arm="puma560",
+        scenario=_electric_scenario,
+        tasks=ELECTRIC_TASKS,
+        controllers=ELECTRIC_CONTROLLERS,
+        each=ControllersFor,
+        run=RunControllers,
+        summary=TrackingSummary,
+        write=_write_electric,
     ),
-    FieldOption("--friction-scale", "station.friction_scale", "multiplies static and Coulomb friction"),
-)
-
-
-def _track_runs(args, scenario, controllers, run_each, summarize, apply=None):
-    """The ``track`` command's runs of one family: the options applied and checked for every controller before
-    ``--out`` is made, then (scenario, out, runs, summary) with the summary written to metrics.json."""
-
-    def validate_each(s):
-        for c in controllers:
-            s.controller = c
-            s.validate()
-
-    scenario = _configure(scenario, args, validate_each, options=TRACK_OPTIONS, apply=apply)
-    out = _out_dir(args)
-    runs = run_each(scenario, controllers)
-    summary = summarize(scenario, runs)
-    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
-    return scenario, out, runs, summary
+    True: TrackFamily(
+        name="the Titan II",
+        arm="titan2",
+        scenario=lambda task: Titan2TrackingScenario(task=task),
+        tasks=HYDRAULIC_TASKS,
+        controllers=HYDRAULIC_CONTROLLERS,
+        each=lambda task: HYDRAULIC_CONTROLLERS,
+        run=RunTitan2Controllers,
+        summary=Titan2Summary,
+        write=_write_hydraulic,
+    ),
+}
 
 
 def _run_track(args) -> int:
-    if IsHydraulic(args.arm):  # the Titan II's scenario (it refuses another hydraulic arm, naming station.arm)
-        return _run_track_titan2(args)
-    if args.task not in PUMA_TASKS:
+    hydraulic = IsHydraulic(args.arm)
+    family, other = TRACK_FAMILIES[hydraulic], TRACK_FAMILIES[not hydraulic]
+    for option, value, known in (
+        ("--task", args.task, family.tasks),
+        ("--controller", args.controller, family.controllers),
+    ):
+        if value != "all" and value not in known:
+            where = f"; {other.name} takes it (--arm {other.arm})" if value in (other.tasks + other.controllers) else ""
+            raise UsageError(f"{option}: '{value}' is not one for {family.name} ({', '.join(known)}){where}")
+    if args.pose_correction and hydraulic:
         raise UsageError(
-            f"--task: '{args.task}' is not one of the PUMA's tasks ({', '.join(PUMA_TASKS)}); "
-            "small_triangle is the Titan II's (--arm titan2)"
+            "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
+            "Titan II's BSC-based P reads the published eq. 23"
         )
-    if args.controller == "pi":
-        raise UsageError(
-            "--controller: 'pi' is the Titan II's conventional controller (--arm titan2); the PUMA's "
-            "are pd, pid, bsc, open"
-        )
-    scenario = TrackingScenario(task=args.task)
-    _use_arm(scenario, args.arm)
-    if args.task == "torque":
-        scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
+    scenario = family.scenario(args.task)
+    _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the Titan II's scenario, naming station.arm
+    controllers = family.each(args.task) if args.controller == "all" else (args.controller,)
 
     def pose_correction(s):
         if args.pose_correction:
             s.bsc_pose_correction = True
 
-    controllers = ControllersFor(args.task) if args.controller == "all" else (args.controller,)
-    scenario, out, runs, summary = _track_runs(
-        args, scenario, controllers, RunControllers, TrackingSummary, apply=pose_correction
-    )
-    if args.task == "torque":
-        PlotTorqueTracking(runs, out / "torque_tracking.png")
-    else:
-        paper = summary.get("paper_table_1")
-        for j in scenario.moved_joints():
-            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=paper)
-        if args.task == "circle":
-            PlotCircle(runs, out / "circle_xy.png")
-    print(f"track {args.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):")
-    for name, m in summary["controllers"].items():
-        if m["joints"]:
-            parts = [
-                f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
-                for j, v in m["joints"].items()
-            ]
-            line = "; ".join(parts)
-        else:
-            line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
-        if "circle" in m:
-            line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
-        print(f"  {name:5s} {line}")
-    print(f"-> {out / 'metrics.json'}")
-    return 0
+    def validate_each(s):  # every controller checked before --out is made
+        for c in controllers:
+            s.controller = c
+            s.validate()
 
-
-def _run_track_titan2(args) -> int:
-    if args.task not in TITAN2_TASKS:
-        raise UsageError(f"--task: '{args.task}' is not one of the Titan II's tasks ({', '.join(TITAN2_TASKS)})")
-    if args.controller not in ("all", "pi", "bsc"):
-        raise UsageError(f"--controller: '{args.controller}' is not one of the Titan II's (all, pi, bsc)")
-    if args.pose_correction:
-        raise UsageError(
-            "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
-            "Titan II's BSC-based P reads the published eq. 23"
-        )
-    scenario = Titan2TrackingScenario(task=args.task)
-    _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the scenario, naming station.arm
-    controllers = ("pi", "bsc") if args.controller == "all" else (args.controller,)
-    scenario, out, runs, summary = _track_runs(args, scenario, controllers, RunTitan2Controllers, Titan2Summary)
-    text = Titan2Markdown({args.task: summary})
-    (out / "report.md").write_text(f"# Titan II, {args.task}\n\n{text}\n{summary['paper_remark']}\n")
-    PlotTitan2Runs(scenario, runs, out)
-    print(f"track titan2 {args.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):")
-    print(text)
-    print(f"-> {out / 'report.md'}")
+    scenario = _configure(scenario, args, validate_each, options=FieldOptions("track"), apply=pose_correction)
+    out = _out_dir(args)
+    runs = family.run(scenario, controllers)
+    summary = family.summary(scenario, runs)
+    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    print("\n".join(family.write(scenario, runs, summary, out)))
     return 0
 
 
@@ -580,29 +683,6 @@ def _hold_meshcat(args) -> None:
         input("press Enter to close Meshcat ")
 
 
-#: ``insert``'s options (``--sensor`` also puts the source's mount under the arm).
-INSERT_OPTIONS = (
-    FieldOption(
-        "--sensor",
-        "sensor",
-        "the wrench source: the EE sensor, none (position only) or a base sensor (its mount)",
-        choices=tuple(SENSORS),
-    ),
-    FieldOption("--dx", "dx", "tool displacement in the gripper, TCP x [m]"),
-    FieldOption("--dy", "dy", "tool displacement in the gripper, TCP y [m]"),
-    FieldOption("--dtheta", "dtheta", "tool tilt in the gripper about TCP x [rad]"),
-    FieldOption("--opening", "toolholder.opening", "the bore's opening", choices=("radius", "cone")),
-)
-#: ``tool-change``'s options.
-TOOL_CHANGE_OPTIONS = (
-    FieldOption("--sensor", "insertion.sensor", "the wrench source (its mount under the arm)", choices=tuple(SENSORS)),
-    FieldOption("--dx", "dx", "displacement of subtask 5, TCP x [m]"),
-    FieldOption("--dy", "dy", "displacement of subtask 5, TCP y [m]"),
-    FieldOption("--dtheta", "dtheta", "tilt of subtask 5 about TCP x [rad]"),
-    FieldOption("--stop-after", "stop_after", "last subtask simulated (1-9)"),
-)
-
-
 def _run_insert(args) -> int:
     scenario = InsertionScenario()
     _use_arm(scenario, args.arm)
@@ -611,7 +691,7 @@ def _run_insert(args) -> int:
         if args.sensor is not None:
             s.station.mount = MountForSensor(s.sensor)
 
-    scenario = _configure(scenario, args, options=INSERT_OPTIONS, apply=mount_of_sensor)
+    scenario = _configure(scenario, args, options=FieldOptions("insert"), apply=mount_of_sensor)
     out = _out_dir(args)
     m = RunInsertion(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "insertion_wrench.png")
@@ -655,7 +735,7 @@ def _run_tool_change(args) -> int:
         if args.sensor is not None:
             s.insertion.station.mount = MountForSensor(s.insertion.sensor)
 
-    scenario = _configure(ToolChangeScenario(), args, options=TOOL_CHANGE_OPTIONS, apply=mount_of_sensor)
+    scenario = _configure(ToolChangeScenario(), args, options=FieldOptions("tool-change"), apply=mount_of_sensor)
     out = _out_dir(args)
     m = RunToolChange(scenario, with_logs=True, meshcat=_meshcat(args))
     PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
@@ -676,51 +756,12 @@ def _run_tool_change(args) -> int:
     return _report_fault(m)
 
 
-#: The convenience options of the study commands, one row each (``diagrams/field_options.py``): the option sets the
-#: field, its type and default come from the config; a ConfigError naming the field is reported under the option.
-ENVELOPE_OPTIONS = (
-    FieldOption("--sensor", "sensors", "wrench sources", choices=tuple(SENSORS)),
-    FieldOption("--axis", "axes", "axes", choices=ENVELOPE_AXES),
-    FieldOption("--samples", "samples", "cycles per magnitude tried by the bisection"),
-    FieldOption("--cycles", "cycles", "Monte Carlo cycles at random magnitudes before the bisection (the paper: 287)"),
-    FieldOption(
-        "--cycle",
-        "cycle",
-        "insertion: subtask 6 alone, the tool misplaced in the gripper; tool_change: subtasks 5-6 from the cached "
-        "state after the lift (its payload switch needs the ideal chain)",
-        choices=ENVELOPE_CYCLES,
-    ),
-    FieldOption("--seed", "seed", "seeds the directions"),
-    FieldOption(
-        "--chain",
-        "chain",
-        "the base sensor's chain (load cells, spoke plate): paper (the default with --cycle insertion: identified "
-        "calibration, run once per sensor and cached, ~5 min; eq. 20; minimum norm) or ideal (the default with "
-        "--cycle tool_change: true calibration, quasi-static + tare, tip force)",
-        choices=("ideal", "paper"),
-    ),
-    FieldOption("--lateral", "lateral", "bracket of the lateral search [m]", metavar=("IN", "OUT")),
-    FieldOption("--tilt", "tilt", "bracket of the tilt search [rad]", metavar=("IN", "OUT")),
-    FieldOption("--rel-tol", "rel_tol", "bisection stops at this bracket width / outer end"),
-    FieldOption("--workers", "workers", "worker processes (default: one per core)"),
-)
 #: insert-envelope's ``--set`` (repeated): an override of every cycle's scenario, appended to ``overrides``.
 ENVELOPE_SET = FieldOption("--set", "overrides", "override of every cycle's scenario")
-SENSITIVITY_OPTIONS = (
-    FieldOption("--parameter", "parameters", "the parameters scaled", choices=tuple(PARAMETERS)),
-    FieldOption("--factor", "factors", "scale factors (1 = default)"),
-    FieldOption("--sensor", "sensors", "wrench sources", choices=tuple(SENSORS)),
-    FieldOption("--axis", "axis", "the axis", choices=ENVELOPE_AXES),
-    FieldOption("--outside", "outside", "the bisection's outer start [m or rad] (default 4 mm, 3 deg)"),
-    FieldOption("--samples", "samples", "cycles per magnitude tried by the bisection"),
-    FieldOption("--rel-tol", "rel_tol", "bisection stops at this bracket width / outer end"),
-    FieldOption("--seed", "seed", "seeds the directions"),
-    FieldOption("--workers", "workers", "worker processes (default: one per core)"),
-)
 
 
 def _run_insert_envelope(args) -> int:
-    config = _configure(EnvelopeStudyConfig(), args, options=ENVELOPE_OPTIONS, set_row=ENVELOPE_SET)
+    config = _configure(EnvelopeStudyConfig(), args, options=FieldOptions("insert-envelope"), set_row=ENVELOPE_SET)
     out = _out_dir(args)
     print(f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):")
     try:
@@ -733,7 +774,7 @@ def _run_insert_envelope(args) -> int:
 
 
 def _run_insert_sensitivity(args) -> int:
-    config = _configure(SensitivityStudyConfig(), args, options=SENSITIVITY_OPTIONS)
+    config = _configure(SensitivityStudyConfig(), args, options=FieldOptions("insert-sensitivity"))
     out = _out_dir(args)
     try:
         result = InsertionSensitivity(config, out, progress=not args.no_progress, resume=args.resume)
@@ -752,7 +793,7 @@ def _run_press(args) -> int:
         return _run_press_arm(args)
     if args.elastic or args.limit or args.arm_limits:
         raise UsageError("--elastic, --limit, --arm-limits: only with --model arm")
-    scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag, position_loop=args.position_loop)
+    scenario = PressLoopScenario(ratio=[args.ratio], lag=args.lag)
     scenario = _configure(scenario, args)
     out = _out_dir(args)
     poles = PressLoopPoles(scenario)
@@ -768,8 +809,8 @@ def _run_press(args) -> int:
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
     print(
-        f"press (Ĉ/C {args.ratio:g}, {args.position_loop} loop, lag {args.lag}): max|z| {m['spectral_radius']:.6f}, "
-        f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
+        f"press (Ĉ/C {args.ratio:g}, {scenario.position_loop} loop, lag {scenario.lag}): "
+        f"max|z| {m['spectral_radius']:.6f}, {verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d "
         f"{m['force_desired_N']}) -> {out}"
     )
     if m["diverged"]:
@@ -861,10 +902,6 @@ def _run_identify_compliance(args) -> int:
     return 0
 
 
-#: ``icub``'s options.
-ICUB_OPTIONS = (FieldOption("--seed", "seed", "noise, raw sensor gains, model errors, the push"),)
-
-
 def _run_icub(args) -> int:
     config = ICubStudyConfig()
     if args.short:
@@ -873,7 +910,7 @@ def _run_icub(args) -> int:
         if source not in SOURCES:
             raise UsageError(f"--without: '{source}' is not one of {', '.join(SOURCES)}")
         config.sources = [s for s in config.sources if s != source]
-    config = _configure(config, args, options=ICUB_OPTIONS)
+    config = _configure(config, args, options=FieldOptions("icub"))
     out = _out_dir(args)
     _, text = WriteICubStudy(config, out, attribute=args.attribute)
     print(text)
@@ -940,36 +977,70 @@ def _unique(option: str, pairs: list) -> dict:
     return seen
 
 
-OUT_HELP = "the folder the run writes into (made if missing)"
+#: The options several commands share, each declared once here: a command names the ones it takes (``_declare``).
+COMMON_OPTIONS = {
+    "--arm": {
+        "type": _arm_option,
+        "help": "a built-in arm (" + ", ".join(ARMS) + ") or a profile's path; another arm than the command's own "
+        "stands at its profile's home pose (default %(default)s)",
+    },
+    "--meshcat": {"action": "store_true", "help": "watch it in a browser (Meshcat)"},
+    "--short": {"action": "store_true", "help": "the command's short version (its description says what it cuts)"},
+    "--resume": {"action": "store_true", "help": "reuse what an interrupted run recorded in --out"},
+    "--no-progress": {"action": "store_true", "help": "no progress bar"},
+    "--config": {
+        "metavar": "FILE",
+        "help": "YAML file (or a shipped preset's name) of the command's config; the options given override it",
+    },
+    "--set": {
+        "action": "append",
+        "metavar": "KEY=VALUE",
+        "help": "override a config field (dotted path, value read as YAML), after --config and the options",
+    },
+    "--out": {"required": True, "help": "the folder the run writes into (made if missing)"},
+}
 
 
-def _add_run_options(parser, progress: bool = True) -> None:
-    """The options of a study that runs many cycles into ``--out``: --resume, --no-progress, --out."""
-    parser.add_argument("--resume", action="store_true", help="reuse what an interrupted run recorded in --out")
-    if progress:
-        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--out", required=True, help=OUT_HELP)
+def _declare(parser, *names: str, config=None, command: str | None = None, **defaults) -> None:
+    """Declares the shared options ``names`` (``COMMON_OPTIONS``) on ``parser``, then, with ``config`` (an
+    instance), the ``FIELD_OPTIONS`` rows of ``command``; ``defaults`` are the command's own defaults
+    (``arm="tx90l"``)."""
+    if config is not None:
+        AddFieldOptions(parser, config, FieldOptions(command))
+    for name in names:
+        parser.add_argument(name, **COMMON_OPTIONS[name])
+    if defaults:
+        parser.set_defaults(**defaults)
+
+
+#: Every command that runs something takes these, after its own.
+RUN_OPTIONS = ("--config", "--set", "--out")
+
+
+def _command(sub, name: str, help: str, func, description: str | None = None):
+    parser = sub.add_parser(name, help=help, description=description or help)
+    parser.set_defaults(func=func)
+    return parser
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="basesense", description="Base-sensed force control in pydrake.")
     sub = parser.add_subparsers(dest="command", required=True)
-    st = sub.add_parser("static", help="settle at a pose; compare the base wrench with an independent computation")
-    st.add_argument("--arm", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path")
-    AddFieldOptions(st, StaticScenario(), STATIC_OPTIONS)
-    st.add_argument("--q-deg", nargs=6, type=float, metavar="DEG", help="joint angles [deg]")
-    st.add_argument("--out", required=True, help=OUT_HELP)
-    st.set_defaults(func=_run_static)
-    lin = sub.add_parser("linearize", help="linearize a scenario's loop at an operating point (.npz, .mat, plots)")
+    st = _command(
+        sub, "static", "settle at a pose; compare the base wrench with an independent computation", _run_static
+    )
+    _declare(st, "--arm", *RUN_OPTIONS, config=StaticScenario(), command="static", arm=StaticScenario().station.arm)
+    lin = _command(
+        sub, "linearize", "linearize a scenario's loop at an operating point (.npz, .mat, plots)", _run_linearize
+    )
     lin.add_argument("scenario", help="registered scenario (basesense scenarios lists them) or module:SPEC")
     lin.add_argument("--at", action="append", metavar="KEY=VALUE", help="config field defining the operating point")
     lin.add_argument("--inputs", nargs="*", help="input channels: port, port[i] or port[i:j]")
     lin.add_argument("--outputs", nargs="*", help="output channels: port, port[i] or port[i:j]")
     lin.add_argument("--continuous", action="store_true", help="time_step = 0 build through Drake's Linearize")
     lin.add_argument("--jacobian", default="auto", choices=["auto", "autodiff", "central_difference"])
-    lin.add_argument("--out", required=True, help=OUT_HELP)
-    lin.set_defaults(func=_run_linearize)
-    sw = sub.add_parser("sweep", help="run a scenario over a grid or a random sample; results.csv streamed")
+    _declare(lin, *RUN_OPTIONS)
+    sw = _command(sub, "sweep", "run a scenario over a grid or a random sample; results.csv streamed", _run_sweep)
     sw.add_argument("scenario", help="registered scenario or study (basesense scenarios lists them) or module:SPEC")
     sw.add_argument("--grid", action="append", metavar="KEY=START:STOP:N", help="or KEY=v1,v2,...")
     sw.add_argument("--random", type=int, metavar="N", help="N random points (with --range)")
@@ -980,16 +1051,19 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="every point runs with --seed itself (common random numbers, for comparing gains)",
     )
-    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every point")
     sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     sw.add_argument("--executor", default="local", choices=["local", "dask"])
     sw.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--linearize", action="store_true", help="also record the linearized verdict per point")
-    sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in --out")
-    sw.add_argument("--no-progress", action="store_true")
-    sw.add_argument("--out", required=True, help=OUT_HELP)
-    sw.set_defaults(func=_run_sweep)
-    cal = sub.add_parser("calibrate", help="calibrate a base sensor against the robot model (Gattringer §4)")
+    _declare(sw, "--resume", "--no-progress", *RUN_OPTIONS)
+    cal = _command(
+        sub,
+        "calibrate",
+        "calibrate a base sensor against the robot model (Gattringer §4)",
+        _run_calibrate,
+        "calibrate a base sensor against the robot model (Gattringer §4); --short: the reduced grid (q1 in "
+        "{-90, 0, 90}, q2 every 15 deg); noise and friction off: --set noise=false, --set friction=false",
+    )
     cal.add_argument(
         "--sensor",
         required=True,
@@ -997,90 +1071,70 @@ def _parser() -> argparse.ArgumentParser:
         help="the base sensor to identify (both: " + ", ".join(CALIBRATION_SENSORS) + "; the others "
         "are refused with the reason)",
     )
-    AddFieldOptions(cal, CalibrationRunConfig(), CALIBRATE_OPTIONS)
-    cal.add_argument("--short", action="store_true", help="reduced grid (q1 in {-90, 0, 90}, q2 every 15 deg)")
-    cal.add_argument("--no-noise", action="store_true", help="switch off bridge and motor-torque noise")
-    cal.add_argument("--no-friction", action="store_true", help="switch off joint friction")
-    cal.add_argument("--no-progress", action="store_true")
-    cal.add_argument("--out", required=True, help=OUT_HELP)
-    cal.set_defaults(func=_run_calibrate)
-    es = sub.add_parser("estimate", help="a known EE wrench during a motion, estimated from the base sensor")
-    es.add_argument(
-        "--arm", default="tx90l", type=_arm_option, help="a built-in arm (" + ", ".join(ARMS) + ") or a profile's path"
-    )
-    AddFieldOptions(es, EstimationScenario(), ESTIMATE_OPTIONS)
+    _declare(cal, "--short", "--no-progress", *RUN_OPTIONS, config=CalibrationRunConfig(), command="calibrate")
+    es = _command(sub, "estimate", "a known EE wrench during a motion, estimated from the base sensor", _run_estimate)
     es.add_argument(
         "--compensation",
         default="all",
         choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
         help="the compensation model scored (all: every one applicable to the mount)",
     )
-    es.add_argument("--no-friction", action="store_true", help="switch off joint friction")
-    es.add_argument("--out", required=True, help=OUT_HELP)
-    es.set_defaults(func=_run_estimate)
-    tr = sub.add_parser(
+    _declare(es, "--arm", *RUN_OPTIONS, config=EstimationScenario(), command="estimate", arm="tx90l")
+    tr = _command(
+        sub,
         "track",
-        help="friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II "
-        "under PI and BSC-based P (BSC papers)",
+        "friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II under PI and BSC-based P "
+        "(BSC papers)",
+        _run_track,
+        "friction-dominated tracking on any arm; its drive kind picks the controller family: the electric arms "
+        "(the PUMA: the paper's) under PD, PID and BSC, the hydraulic Titan II under PI and BSC-based P "
+        "(Tables 2-4)",
     )
-    tr.add_argument(
-        "--arm",
-        default="puma560",
-        type=_arm_option,
-        help="puma560 (the paper's), titan2 (hydraulic: Tables 2-4), or any electric arm: a built-in "
-        "name or a profile's path (its home pose and encoder resolution)",
-    )
+    tasks = dict.fromkeys((*ELECTRIC_TASKS, *HYDRAULIC_TASKS))
     tr.add_argument(
         "--task",
         default="triangle",
-        choices=sorted(set(PUMA_TASKS) | set(TITAN2_TASKS)),
-        help="PUMA: triangle, circle, payload, torque; Titan II: triangle, small_triangle, circle, payload",
+        choices=list(tasks),
+        help=f"electric arms: {', '.join(ELECTRIC_TASKS)}; Titan II: {', '.join(HYDRAULIC_TASKS)}",
     )
     tr.add_argument(
         "--controller",
         default="all",
-        choices=["all", "pd", "pid", "bsc", "open", "pi"],
-        help="PUMA: pd, pid, bsc, open; Titan II: pi, bsc",
+        choices=list(dict.fromkeys(("all", *ELECTRIC_CONTROLLERS, *HYDRAULIC_CONTROLLERS))),
+        help=f"electric arms: {', '.join(ELECTRIC_CONTROLLERS)}; Titan II: {', '.join(HYDRAULIC_CONTROLLERS)}",
     )
-    AddFieldOptions(tr, TrackingScenario(), TRACK_OPTIONS)
     tr.add_argument(
         "--pose-correction",
         action="store_true",
-        help="BSC torque by eq. 23 with the model's proximal-gravity correction",
+        help="electric arms: BSC torque by eq. 23 with the model's proximal-gravity correction",
     )
-    tr.add_argument("--out", required=True, help=OUT_HELP)
-    tr.set_defaults(func=_run_track)
-    ins = sub.add_parser("insert", help="one tool insertion (subtask 6) with admittance or position control")
-    ins.add_argument(
-        "--arm",
-        default="tx90l",
-        type=_arm_option,
-        help="tx90l (the paper's) or any electric arm with joint springs: a built-in name or a profile's "
-        "path (the holder stays at holder_position: keep it in the arm's reach)",
+    _declare(tr, "--arm", *RUN_OPTIONS, config=TrackingScenario(), command="track", arm="puma560")
+    ins = _command(sub, "insert", "one tool insertion (subtask 6) with admittance or position control", _run_insert)
+    _declare(ins, "--arm", "--meshcat", *RUN_OPTIONS, config=InsertionScenario(), command="insert", arm="tx90l")
+    tc = _command(sub, "tool-change", "the nine tool-change subtasks, one cycle", _run_tool_change)
+    _declare(tc, "--meshcat", *RUN_OPTIONS, config=ToolChangeScenario(), command="tool-change")
+    env = _command(
+        sub, "insert-envelope", "misalignment envelope per wrench source, sampling + bisection", _run_insert_envelope
     )
-    AddFieldOptions(ins, InsertionScenario(), INSERT_OPTIONS)
-    ins.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
-    ins.add_argument("--out", required=True, help=OUT_HELP)
-    ins.set_defaults(func=_run_insert)
-    tc = sub.add_parser("tool-change", help="the nine tool-change subtasks, one cycle")
-    AddFieldOptions(tc, ToolChangeScenario(), TOOL_CHANGE_OPTIONS)
-    tc.add_argument("--meshcat", action="store_true", help="watch it in a browser (Meshcat)")
-    tc.add_argument("--out", required=True, help=OUT_HELP)
-    tc.set_defaults(func=_run_tool_change)
-    env = sub.add_parser("insert-envelope", help="misalignment envelope per wrench source, sampling + bisection")
-    AddFieldOptions(env, EnvelopeStudyConfig(), ENVELOPE_OPTIONS)
+    _declare(env, "--resume", "--no-progress", config=EnvelopeStudyConfig(), command="insert-envelope")
     env.add_argument("--set", action="append", metavar="KEY=VALUE", help=ENVELOPE_SET.help)
-    _add_run_options(env)
-    env.set_defaults(func=_run_insert_envelope)
-    sen = sub.add_parser(
+    _declare(env, "--config", "--out")
+    sen = _command(
+        sub,
         "insert-sensitivity",
-        help="one-at-a-time sensitivity of the lateral insertion envelope to the estimated figures that set it",
+        "one-at-a-time sensitivity of the lateral insertion envelope to the estimated figures that set it",
+        _run_insert_sensitivity,
     )
-    AddFieldOptions(sen, SensitivityStudyConfig(), SENSITIVITY_OPTIONS)
-    _add_run_options(sen)
-    sen.set_defaults(func=_run_insert_sensitivity)
-    pr = sub.add_parser(
-        "press", help="position-based force control (Lange eq. 23) pressing on a contact: poles and simulation"
+    _declare(
+        sen, "--resume", "--no-progress", *RUN_OPTIONS, config=SensitivityStudyConfig(), command="insert-sensitivity"
+    )
+    pr = _command(
+        sub,
+        "press",
+        "position-based force control (Lange eq. 23) pressing on a contact: poles and simulation",
+        _run_press,
+        "position-based force control (Lange eq. 23) pressing on a contact: poles and simulation; the analytic "
+        "model's first-order position loop (the paper's footnote 6): --set position_loop=first_order",
     )
     pr.add_argument("--ratio", type=float, help="assumed over true compliance, Ĉ/C (required but with --arm-limits)")
     pr.add_argument("--lag", type=int, default=0, choices=[0, 1], help="1: the force one sample late")
@@ -1089,12 +1143,6 @@ def _parser() -> argparse.ArgumentParser:
         default="arm",
         choices=["arm", "analytic"],
         help="arm: the TX90L pressing on a table (diagrams/scenarios/stiff_contact.py); analytic: the loop of §III-B",
-    )
-    pr.add_argument(
-        "--position-loop",
-        default="delay",
-        choices=["delay", "first_order"],
-        help="analytic model: G(z) = z^-1, or 0.2 z^-1/(1 - 0.8 z^-1) (the paper's footnote 6)",
     )
     pr.add_argument("--elastic", action="store_true", help="arm model: elastic joints (motor-side encoders)")
     pr.add_argument(
@@ -1110,52 +1158,42 @@ def _parser() -> argparse.ArgumentParser:
         help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
         "friction locked/off) against the table's and the total compliance (~8 min)",
     )
-    pr.add_argument("--out", required=True, help=OUT_HELP)
-    pr.set_defaults(func=_run_press)
-    ic = sub.add_parser(
+    _declare(pr, *RUN_OPTIONS)
+    ic = _command(
+        sub,
         "identify-compliance",
-        help="joint and table compliance from the elastic arm's pressing data (Lange eqs. 18, 22)",
+        "joint and table compliance from the elastic arm's pressing data (Lange eqs. 18, 22)",
+        _run_identify_compliance,
     )
-    ic.add_argument("--out", required=True, help=OUT_HELP)
-    ic.set_defaults(func=_run_identify_compliance)
-    icub = sub.add_parser(
+    _declare(ic, *RUN_OPTIONS)
+    icub = _command(
+        sub,
         "icub",
-        help="the iCub arm paper's experiments on the iCub arm: joint torques and the EE "
-        "wrench from its proximal F/T sensor (Figs. 7c-10)",
+        "the iCub arm paper's experiments on the iCub arm: joint torques and the EE wrench from its proximal F/T "
+        "sensor (Figs. 7c-10)",
+        _run_icub,
+        "the iCub arm paper's experiments on the iCub arm: joint torques and the EE wrench from its proximal F/T "
+        "sensor (Figs. 7c-10); --short: a 4 s push, 3 s swings, 4 calibration poses",
     )
-    AddFieldOptions(icub, ICubStudyConfig(), ICUB_OPTIONS)
     icub.add_argument("--without", nargs="+", metavar="SOURCE", help=f"switch error sources off: {', '.join(SOURCES)}")
     icub.add_argument("--attribute", action="store_true", help="also run each error source alone (7 more runs)")
-    icub.add_argument("--short", action="store_true", help="4 s push, 3 s swings, 4 calibration poses")
-    icub.add_argument("--out", required=True, help=OUT_HELP)
-    icub.set_defaults(func=_run_icub)
-    sc = sub.add_parser("scenarios", help="list every registered scenario with a one-line description")
-    sc.set_defaults(func=_run_scenarios)
-    run = sub.add_parser("run", help="run any registered scenario from its defaults: metrics.json and its plots")
-    run.add_argument("scenario", help="registered scenario (basesense scenarios) or module:SPEC")
-    run.add_argument("--out", required=True, help=OUT_HELP)
-    run.set_defaults(func=_run_scenario)
-    demo = sub.add_parser("demo", help="static job on every mount with both arms; out/report.md")
-    demo.add_argument("--out", default="out")
-    demo.add_argument("--short", action="store_true", help="short horizons (tests)")
-    demo.set_defaults(func=_run_demo)
-    for name, action in sub.choices.items():  # every scenario-running subcommand takes --config and --set
-        if name in ("demo", "scenarios"):
-            continue
-        have = {o for a in action._actions for o in a.option_strings}
-        if "--config" not in have:
-            action.add_argument(
-                "--config",
-                metavar="FILE",
-                help="YAML file (or a shipped preset's name) of the command's config; the options given override it",
-            )
-        if "--set" not in have:
-            action.add_argument(
-                "--set",
-                action="append",
-                metavar="KEY=VALUE",
-                help="override a config field (dotted path), after --config",
-            )
+    _declare(icub, "--short", *RUN_OPTIONS, config=ICubStudyConfig(), command="icub")
+    _command(sub, "scenarios", "list every registered scenario and study with a one-line description", _run_scenarios)
+    run = _command(
+        sub, "run", "run any registered scenario or study from its config: metrics.json and its plots", _run_scenario
+    )
+    run.add_argument("scenario", help="registered scenario or study (basesense scenarios) or module:SPEC")
+    _declare(run, *RUN_OPTIONS)
+    demo = _command(
+        sub,
+        "demo",
+        "the main job: static on every arm and mount, estimation, tracking, insertion; out/report.md with plots",
+        _run_demo,
+        "the main job: static on every arm and mount, estimation, tracking, insertion; out/report.md with plots; "
+        "--short: short horizons (tests)",
+    )
+    _declare(demo, "--short")
+    demo.add_argument("--out", default="out", help="the folder the report is written into")
     return parser
 
 

@@ -92,7 +92,7 @@ def test_row6_random_zero(capsys, tmp_path):
 @pytest.mark.parametrize("value", ["nan", "-2", "5", "1"])
 def test_rows7_8_a_model_mass_error_outside_zero_one(capsys, tmp_path, value):
     out = tmp_path / "o"
-    _refused(capsys, ["estimate", f"--model-mass-error={value}", "--out", str(out)], "--model-mass-error")
+    _refused(capsys, ["estimate", "--set", f"model_mass_error={value}", "--out", str(out)], "model_mass_error")
     assert not out.exists()
     with pytest.raises(ValueError, match="mass_error"):  # the model refuses it itself (a mass reaching 0)
         ArmModel("tx90l", mass_error=float(value))

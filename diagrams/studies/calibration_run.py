@@ -75,7 +75,7 @@ class CalibrationRunConfig:
         mount_stiffness_scale: Factor on the sensor mount's stiffness [-]: eq. (15) assumes a
             rigid base, and the base's tilt under the arm's moment is its main model error.
         short: A reduced grid (q1 in {-90, 0, 90}, q2 in 15 deg steps) for tests.
-        workers: Sweep worker processes (default: one per core).
+        workers: Sweep worker processes; None: one per core.
     """
 
     sensor: str = "load_cells"
@@ -90,7 +90,7 @@ class CalibrationRunConfig:
     motor_torque_noise: float = 2e-3
     mount_stiffness_scale: float = 1.0
     short: bool = False
-    workers: int = 0
+    workers: int | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -101,8 +101,8 @@ class CalibrationRunConfig:
         check_scalar("path_points", self.path_points, positive=True)
         check_scalar("motor_torque_noise", self.motor_torque_noise, nonnegative=True)
         check_scalar("mount_stiffness_scale", self.mount_stiffness_scale, positive=True)
-        if not isinstance(self.workers, int) or self.workers < 0:
-            raise ConfigError(f"workers: {self.workers!r} must be an integer >= 1 (0: one per core)")
+        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
+            raise ConfigError(f"workers: {self.workers!r} must be an integer >= 1 (None: one per core)")
         if not self.q1_deg or not self.q2_deg:
             raise ConfigError("q1_deg, q2_deg: need at least one angle each")
 
@@ -256,7 +256,7 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
         scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)), seed=int(config.seed)
     )
     try:  # a run into the same folder continues its measurements
-        result = RunSweep(spec, out / "measurements", workers=config.workers or None, resume=True, progress=progress)
+        result = RunSweep(spec, out / "measurements", workers=config.workers, resume=True, progress=progress)
     except ConfigError as e:
         if not str(e).startswith("--resume:"):
             raise
