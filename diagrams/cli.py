@@ -46,8 +46,6 @@ import os
 import re
 import sys
 import tempfile
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -85,24 +83,8 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
-from basesense.diagrams.scenarios.titan2_tracking import CONTROLLERS as HYDRAULIC_CONTROLLERS
-from basesense.diagrams.scenarios.titan2_tracking import TASKS as HYDRAULIC_TASKS
-from basesense.diagrams.scenarios.titan2_tracking import (
-    PlotTitan2Runs,
-    RunTitan2Controllers,
-    Titan2Markdown,
-    Titan2Summary,
-    Titan2TrackingScenario,
-)
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
-from basesense.diagrams.scenarios.tracking import CONTROLLERS as ELECTRIC_CONTROLLERS
-from basesense.diagrams.scenarios.tracking import TASKS as ELECTRIC_TASKS
-from basesense.diagrams.scenarios.tracking import ControllersFor, RunControllers, TrackingScenario, TrackingSummary
-from basesense.diagrams.scenarios.tracking_plots import (
-    PlotCircle,
-    PlotJointTracking,
-    PlotTorqueTracking,
-)
+from basesense.diagrams.scenarios.tracking_scenario import FAMILIES, FamilyOfArm, TrackingScenario
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import SOURCES, ICubStudyConfig, WriteICubStudy
 from basesense.diagrams.studies.insertion_envelope import AXES as ENVELOPE_AXES
@@ -122,7 +104,7 @@ from basesense.diagrams.studies.stiff_contact_stability import (
     PressingOperatingPoint,
     PressingStabilityLimit,
 )
-from basesense.plants.arm_profile import IsHydraulic, LoadArm
+from basesense.plants.arm_profile import LoadArm
 from basesense.plants.mounts import MOUNTS
 from basesense.plants.station import ARMS
 from basesense.plants.validation import ConfigError
@@ -242,7 +224,7 @@ FIELD_OPTIONS = (
         ("track",),
         FieldOption(
             "--duration",
-            "duration",
+            "family.duration",
             "simulated time [s] (default: PUMA 20 s, its torque task 2 periods; Titan II two periods, its circle "
             "one turn, 361 s)",
         ),
@@ -537,119 +519,31 @@ def _use_arm(scenario, arm: str) -> None:
         scenario.encoder_resolution = [j.encoder_resolution for j in profile.joints]
 
 
-@dataclass(frozen=True)
-class TrackFamily:
-    """The ``track`` command's view of one controller family; the arm's drive kind picks it.
-
-    Attributes:
-        name: The family's arms in messages.
-        arm: The paper's arm of the family.
-        scenario: The config of a task: ``scenario(task)``.
-        tasks, controllers: What ``--task`` and ``--controller`` take (``--controller all``: ``each(task)``).
-        each: The controllers ``all`` runs for a task.
-        run: ``run(scenario, controllers)``: {controller: TrackingRun}.
-        summary: ``summary(scenario, runs)``: the metrics.json document.
-        write: ``write(scenario, runs, summary, out)``: the plots and report, returning the lines to print.
-    """
-
-    name: str
-    arm: str
-    scenario: Callable
-    tasks: tuple
-    controllers: tuple
-    each: Callable
-    run: Callable
-    summary: Callable
-    write: Callable
-
-
-def _electric_scenario(task: str) -> TrackingScenario:
-    scenario = TrackingScenario(task=task)
-    if task == "torque":
-        scenario.duration = 2 * scenario.torque_period  # the free link runs off otherwise
-    return scenario
-
-
-def _write_electric(scenario, runs, summary, out) -> list[str]:
-    if scenario.task == "torque":
-        PlotTorqueTracking(runs, out / "torque_tracking.png")
-    else:
-        for j in scenario.moved_joints():
-            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=summary.get("paper_table_1"))
-        if scenario.task == "circle":
-            PlotCircle(runs, out / "circle_xy.png")
-    lines = [f"track {scenario.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):"]
-    for name, m in summary["controllers"].items():
-        if m["joints"]:
-            line = "; ".join(
-                f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
-                for j, v in m["joints"].items()
-            )
-        else:
-            line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
-        if "circle" in m:
-            line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
-        lines.append(f"  {name:5s} {line}")
-    return [*lines, f"-> {out / 'metrics.json'}"]
-
-
-def _write_hydraulic(scenario, runs, summary, out) -> list[str]:
-    text = Titan2Markdown({scenario.task: summary})
-    (out / "report.md").write_text(f"# Titan II, {scenario.task}\n\n{text}\n{summary['paper_remark']}\n")
-    PlotTitan2Runs(scenario, runs, out)
-    head = f"track titan2 {scenario.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):"
-    return [head, text, f"-> {out / 'report.md'}"]
-
-
-#: The two controller families of ``track`` by the arm's drive kind (hydraulic or not).
-TRACK_FAMILIES = {
-    False: TrackFamily(
-        name="an electric arm",
-        arm="puma560",
-        scenario=_electric_scenario,
-        tasks=ELECTRIC_TASKS,
-        controllers=ELECTRIC_CONTROLLERS,
-        each=ControllersFor,
-        run=RunControllers,
-        summary=TrackingSummary,
-        write=_write_electric,
-    ),
-    True: TrackFamily(
-        name="the Titan II",
-        arm="titan2",
-        scenario=lambda task: Titan2TrackingScenario(task=task),
-        tasks=HYDRAULIC_TASKS,
-        controllers=HYDRAULIC_CONTROLLERS,
-        each=lambda task: HYDRAULIC_CONTROLLERS,
-        run=RunTitan2Controllers,
-        summary=Titan2Summary,
-        write=_write_hydraulic,
-    ),
-}
-
-
 def _run_track(args) -> int:
-    hydraulic = IsHydraulic(args.arm)
-    family, other = TRACK_FAMILIES[hydraulic], TRACK_FAMILIES[not hydraulic]
+    family = FamilyOfArm(args.arm)
+    other = next(f for f in FAMILIES.values() if f is not family)
     for option, value, known in (
         ("--task", args.task, family.tasks),
         ("--controller", args.controller, family.controllers),
     ):
         if value != "all" and value not in known:
-            where = f"; {other.name} takes it (--arm {other.arm})" if value in (other.tasks + other.controllers) else ""
+            where = (
+                f"; {other.name} takes it (--arm {other.paper_arm})" if value in other.tasks + other.controllers else ""
+            )
             raise UsageError(f"{option}: '{value}' is not one for {family.name} ({', '.join(known)}){where}")
-    if args.pose_correction and hydraulic:
+    if args.pose_correction and family is not FAMILIES["electric"]:
         raise UsageError(
             "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
             "Titan II's BSC-based P reads the published eq. 23"
         )
-    scenario = family.scenario(args.task)
-    _use_arm(scenario, args.arm)  # another hydraulic arm is refused by the Titan II's scenario, naming station.arm
+    scenario = TrackingScenario.ForArm(args.arm, task=args.task)
+    if args.task == "torque":
+        scenario.family.duration = 2 * scenario.family.torque_period  # the free link runs off otherwise
     controllers = family.each(args.task) if args.controller == "all" else (args.controller,)
 
     def pose_correction(s):
         if args.pose_correction:
-            s.bsc_pose_correction = True
+            s.family.bsc_pose_correction = True
 
     def validate_each(s):  # every controller checked before --out is made
         for c in controllers:
@@ -657,11 +551,12 @@ def _run_track(args) -> int:
             s.validate()
 
     scenario = _configure(scenario, args, validate_each, options=FieldOptions("track"), apply=pose_correction)
+    config = scenario.resolved()
     out = _out_dir(args)
-    runs = family.run(scenario, controllers)
-    summary = family.summary(scenario, runs)
+    runs = family.run_each(config, controllers)
+    summary = family.summary(config, runs)
     (out / "metrics.json").write_text(json.dumps(summary, indent=2))
-    print("\n".join(family.write(scenario, runs, summary, out)))
+    print("\n".join(family.write(config, runs, summary, out)))
     return 0
 
 
@@ -1090,25 +985,26 @@ def _parser() -> argparse.ArgumentParser:
         "(the PUMA: the paper's) under PD, PID and BSC, the hydraulic Titan II under PI and BSC-based P "
         "(Tables 2-4)",
     )
-    tasks = dict.fromkeys((*ELECTRIC_TASKS, *HYDRAULIC_TASKS))
+    electric, hydraulic = FAMILIES["electric"], FAMILIES["hydraulic"]
+    tasks = dict.fromkeys((*electric.tasks, *hydraulic.tasks))
     tr.add_argument(
         "--task",
         default="triangle",
         choices=list(tasks),
-        help=f"electric arms: {', '.join(ELECTRIC_TASKS)}; Titan II: {', '.join(HYDRAULIC_TASKS)}",
+        help=f"electric arms: {', '.join(electric.tasks)}; Titan II: {', '.join(hydraulic.tasks)}",
     )
     tr.add_argument(
         "--controller",
         default="all",
-        choices=list(dict.fromkeys(("all", *ELECTRIC_CONTROLLERS, *HYDRAULIC_CONTROLLERS))),
-        help=f"electric arms: {', '.join(ELECTRIC_CONTROLLERS)}; Titan II: {', '.join(HYDRAULIC_CONTROLLERS)}",
+        choices=list(dict.fromkeys(("all", *electric.controllers, *hydraulic.controllers))),
+        help=f"electric arms: {', '.join(electric.controllers)}; Titan II: {', '.join(hydraulic.controllers)}",
     )
     tr.add_argument(
         "--pose-correction",
         action="store_true",
         help="electric arms: BSC torque by eq. 23 with the model's proximal-gravity correction",
     )
-    _declare(tr, "--arm", *RUN_OPTIONS, config=TrackingScenario(), command="track", arm="puma560")
+    _declare(tr, "--arm", *RUN_OPTIONS, config=TrackingScenario.ForArm("puma560"), command="track", arm="puma560")
     ins = _command(sub, "insert", "one tool insertion (subtask 6) with admittance or position control", _run_insert)
     _declare(ins, "--arm", "--meshcat", *RUN_OPTIONS, config=InsertionScenario(), command="insert", arm="tx90l")
     tc = _command(sub, "tool-change", "the nine tool-change subtasks, one cycle", _run_tool_change)

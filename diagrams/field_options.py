@@ -22,7 +22,6 @@ Example:
 """
 
 import argparse
-import dataclasses
 import types
 import typing
 from dataclasses import dataclass
@@ -55,16 +54,16 @@ class FieldOption:
         return self.option.lstrip("-").replace("-", "_")
 
 
-def FieldType(config_type: type, path: str):
-    """The annotation of the field at dotted ``path`` of dataclass ``config_type``, ``X | None`` read as ``X``."""
-    hint = None
-    for part in path.split("."):
-        hint = typing.get_type_hints(config_type)[part]
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-            hint = args[0] if len(args) == 1 else hint
-        if dataclasses.is_dataclass(hint):
-            config_type = hint
+def FieldType(config, path: str):
+    """The annotation of the field at dotted ``path`` of the dataclass instance ``config``, ``X | None`` read as
+    ``X``; a typed variant's field is the one of the alternative ``config`` holds."""
+    *parents, leaf = path.split(".")
+    for part in parents:
+        config = getattr(config, part)
+    hint = typing.get_type_hints(type(config))[leaf]
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if (isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union) and len(args) == 1:
+        hint = args[0]
     return hint
 
 
@@ -78,7 +77,7 @@ def AddFieldOptions(parser: argparse.ArgumentParser, config, options: tuple) -> 
     """Declares ``options`` (FieldOption rows) on ``parser``, each typed by its field of ``config`` (a config
     instance: its values are the defaults shown). An option left out parses as None."""
     for o in options:
-        hint = FieldType(type(config), o.field)
+        hint = FieldType(config, o.field)
         kwargs = {"dest": o.dest, "default": None}
         element = hint
         if typing.get_origin(hint) is list:

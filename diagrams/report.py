@@ -32,18 +32,18 @@ from basesense.diagrams.scenarios.stiff_contact import (
 )
 from basesense.diagrams.scenarios.titan2_tracking import (
     RECORDED_RULE_GAINS,
+    HydraulicTracking,
     PaperJointFigures,
     RunTitan2Controllers,
     Titan2Markdown,
     Titan2Summary,
-    Titan2TrackingScenario,
 )
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 from basesense.diagrams.scenarios.tracking import (
     PAPER_TRIANGLE,
+    ElectricTracking,
     LimitPole,
     RunControllers,
-    TrackingScenario,
     TrackingSummary,
 )
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
@@ -232,7 +232,7 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
     as ``basesense track --arm titan2`` records them (``RECORDED_RULE_GAINS``; its search takes minutes per task)."""
     if short:
         return {}, []
-    scenario = Titan2TrackingScenario(task="small_triangle", duration=10.0)
+    scenario = HydraulicTracking(task="small_triangle", duration=10.0)
     g = RECORDED_RULE_GAINS["small_triangle"]
     scenario.kp, scenario.ki, scenario.bsc_ki = g["kp"], g["pi_ki"], g["bsc_ki"]
     runs = RunTitan2Controllers(scenario)
@@ -319,7 +319,7 @@ def _table1(summary: dict) -> list[str]:
 def _tracking_section(out: Path, short: bool) -> tuple[dict, list]:
     """The ±0.1° triangle on the PUMA's joint 1 under PD, PID and BSC, beside BSC 2000 Table 1."""
 
-    scenario = TrackingScenario(task="triangle", duration=5.0 if short else 20.0)
+    scenario = ElectricTracking(task="triangle", duration=5.0 if short else 20.0)
     runs = RunControllers(scenario)
     summary = TrackingSummary(scenario, runs)
     PlotJointTracking(runs, out / "tracking_triangle.png", paper=PAPER_TRIANGLE)

@@ -121,20 +121,21 @@ def check_choice(field: str, value: str, choices) -> str:
 
 
 def resolve_kind(field: str, value, alternatives: tuple):
-    """The typed variant's alternative for ``value``: an instance of one of ``alternatives`` (returned as is) or a
-    kind's name (the alternative whose ``KIND`` it is, at its defaults).
+    """The typed variant's alternative for ``value``: an instance of one of ``alternatives`` (returned as is; with
+    ``type(None)`` among them, None too) or a kind's name (the alternative whose ``KIND`` it is, at its defaults).
 
     Raises:
         ConfigError: naming ``field`` and the known kinds.
     """
     if isinstance(value, alternatives):
         return value
+    kinds = [a for a in alternatives if hasattr(a, "KIND")]  # type(None) among them: None is a value
     if isinstance(value, str):
-        for alternative in alternatives:
+        for alternative in kinds:
             if alternative.KIND == value:
                 return alternative()
     shown = value if isinstance(value, str) else type(value).__name__
-    raise ConfigError(f"{field}: {shown!r} is not one of {', '.join(a.KIND for a in alternatives)}")
+    raise ConfigError(f"{field}: {shown!r} is not one of {', '.join(a.KIND for a in kinds)}")
 
 
 class KindShorthand:

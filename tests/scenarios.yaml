@@ -80,25 +80,26 @@ tracking:
     station: {friction_scale: 2.0}
     task: payload
     controller: pid
-    pid_ki_factor: 0.5
-    bsc_ki: 400.0
-    payload_joint: 3
-    encoder_resolution: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    bsc_pose_correction: true
-titan2_tracking:
-  defaults: {}
-  everything:
+    family: !ElectricFamily
+      pid_ki_factor: 0.5
+      bsc_ki: 400.0
+      payload_joint: 3
+      encoder_resolution: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+      bsc_pose_correction: true
+  hydraulic:
+    station: {arm: titan2, q0: [0.0, -0.5, 1.0, -0.5, 0.0, 0.0]}
     task: circle
     controller: pi
-    hydraulics: {deadband: 0.01}
-    duration: 30.0
-    circle_rpm: 0.2
-    kp: 30000.0
-    ki: 5.0e5
     bsc_feedforward: false
-    hold_kv: 12.0
     kick: 0.001
     noise_seed: 4
+    family: !HydraulicFamily
+      hydraulics: {deadband: 0.01}
+      duration: 30.0
+      circle_rpm: 0.2
+      kp: 30000.0
+      ki: 5.0e5
+      hold_kv: 12.0
 # The studies.
 insertion_envelope:
   defaults: {}

@@ -88,10 +88,10 @@ SCENARIO_CASES = ReadYamlDocument((Path(__file__).parent / "scenarios.yaml").rea
 def test_every_registered_scenario_has_its_cases():
     assert set(SCENARIO_CASES) == set(ScenarioNames()) and len(ScenarioNames()) >= 11
     assert all(GetScenario(n).name == n for n in ScenarioNames())  # each module's SPEC under its own name
-    assert all(set(v) == {"defaults", "everything"} for v in SCENARIO_CASES.values())
+    assert all({"defaults", "everything"} <= set(v) for v in SCENARIO_CASES.values())
 
 
-@pytest.mark.parametrize("name,case", [(n, c) for n in sorted(SCENARIO_CASES) for c in ("defaults", "everything")])
+@pytest.mark.parametrize("name,case", [(n, c) for n in sorted(SCENARIO_CASES) for c in SCENARIO_CASES[n]])
 def test_scenario_configs_round_trip_through_yaml(name, case):
     """dump -> load -> validate: what a sweep, a worker and a --config file rely on (Drake's typed YAML)."""
     spec = GetScenario(name)

@@ -64,7 +64,7 @@ def _same_logs(a: dict, b: dict) -> bool:
 def test_a_reused_tracking_build_runs_exactly_as_a_fresh_build_for_its_gains():
     """BSC on the PUMA: the process's build of one scenario, re-gained for another bandwidth and K_I, gives the
     run a build for those gains gives (bit for bit), and a different one from the first gains'."""
-    first = tracking.TrackingScenario(controller="bsc", bsc_ki=200.0, duration=0.5)
+    first = tracking.ElectricTracking(controller="bsc", bsc_ki=200.0, duration=0.5)
     second = copy.deepcopy(first)
     second.bandwidth_hz, second.bsc_ki = 4.0, 120.0
     logs_first, _ = tracking.SimulateTracking(first)  # builds
@@ -77,7 +77,7 @@ def test_a_reused_tracking_build_runs_exactly_as_a_fresh_build_for_its_gains():
 
 def test_the_puma_gain_search_on_one_build_equals_rebuilding_per_point():
     """The integral-gain limit's radius on the build-once loop equals a build per gain, at two gains."""
-    s = tracking.TrackingScenario()
+    s = tracking.ElectricTracking()
     at_rest = tracking.LoopAtRest(s, "bsc")
     bsc = copy.deepcopy(s)
     bsc.controller = "bsc"
@@ -90,7 +90,7 @@ def test_the_puma_gain_search_on_one_build_equals_rebuilding_per_point():
 def test_a_reused_titan2_build_runs_exactly_as_a_fresh_build_for_its_gains():
     """PI on the Titan II: a loop built at the holding gains and re-gained (Kp, Ki and the held joints' valve
     null, which depends on which joints integrate) equals a build for the gains."""
-    s = titan.Titan2TrackingScenario(task="small_triangle", controller="pi", duration=0.5)
+    s = titan.HydraulicTracking(task="small_triangle", controller="pi", duration=0.5)
     kp, ki = titan._hold_gains(s)
     kp[2], ki[2] = 30642.6, 711766.7
     gains = {"kp": kp, "ki": ki}
@@ -105,10 +105,10 @@ def test_a_reused_titan2_build_runs_exactly_as_a_fresh_build_for_its_gains():
 
 def test_the_titan2_linear_limit_cache_tells_the_payload_from_the_triangle():
     """The payload task's loop carries 210 N at the tool: its cached limits are not the triangle's."""
-    triangle = titan.Titan2TrackingScenario(task="triangle")
-    payload = titan.Titan2TrackingScenario(task="payload")
+    triangle = titan.HydraulicTracking(task="triangle")
+    payload = titan.HydraulicTracking(task="payload")
     assert titan._loop_key(triangle, "kp") != titan._loop_key(payload, "kp")
-    assert titan._loop_key(triangle, "kp") == titan._loop_key(titan.Titan2TrackingScenario(task="small_triangle"), "kp")
+    assert titan._loop_key(triangle, "kp") == titan._loop_key(titan.HydraulicTracking(task="small_triangle"), "kp")
 
 
 def test_a_common_seed_sweep_gives_every_point_the_sweeps_seed():

@@ -172,9 +172,9 @@ def test_bsc_loop_through_the_plate_linearizes_and_is_stable_at_a_small_gain():
     # amplifiers' noise and digitizer off (BaseSensor.quiet; with them on, two periods from one state differ and
     # the linearization refuses). A small integral gain (20 1/s on joint 1; the tests run BSC at hundreds of 1/s) is
     # stable: |z| < 1.
-    from basesense.diagrams.scenarios.tracking import LoopSpectralRadius, TrackingScenario
+    from basesense.diagrams.scenarios.tracking import ElectricTracking, LoopSpectralRadius
 
-    s = TrackingScenario(controller="bsc")
+    s = ElectricTracking(controller="bsc")
     s.station.mount = "force_plate"
     ki = np.zeros(6)
     ki[0] = 20.0

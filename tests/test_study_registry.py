@@ -9,7 +9,7 @@ import pytest
 
 from basesense.diagrams.analysis.registry import BUILTIN_STUDIES, GetScenario, ScenarioNames
 from basesense.diagrams.cli import PresetNames, main
-from basesense.diagrams.scenarios.titan2_tracking import RECORDED_RULE_GAINS, RunTitan2Tracking, Titan2TrackingScenario
+from basesense.diagrams.scenarios.titan2_tracking import RECORDED_RULE_GAINS, HydraulicTracking, RunTitan2Tracking
 from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig
 from basesense.plants.validation import ConfigError, check_scalar, field_prefix
 
@@ -20,21 +20,24 @@ def test_studies_are_registered_and_listed_apart_from_the_scenarios(capsys):
     scenarios, studies = text.split("studies (")
     for name in BUILTIN_STUDIES:
         assert GetScenario(name).study and name in studies and name not in scenarios
-    for name in ("tracking", "titan2_tracking", "static"):
+    for name in ("tracking", "static"):
         assert not GetScenario(name).study and name in scenarios
     assert set(BUILTIN_STUDIES) <= set(ScenarioNames())
     assert all(p in text for p in PresetNames())
 
 
-@pytest.mark.parametrize("preset", ["titan2_table2", "titan2_table3", "icub_fig8"])
-def test_every_preset_loads_and_validates_for_its_study(tmp_path, preset):
-    """A preset names its command in its first comment; its config loads and validates for that study."""
+@pytest.mark.parametrize("preset", PresetNames())
+def test_every_preset_loads_and_validates_for_what_it_names(tmp_path, preset):
+    """A preset names its command in its first comment (``basesense run NAME``); its config loads and validates for
+    that scenario or study."""
     from basesense.diagrams.analysis.configs import LoadConfig
     from basesense.diagrams.cli import ConfigFile
 
     path = ConfigFile(preset)
-    study = next(w for w in path.read_text().split() if w in BUILTIN_STUDIES)
-    LoadConfig(GetScenario(study).config_type, filename=path).validate()
+    words = path.read_text().split()
+    name = words[words.index("run") + 1]
+    assert name in ScenarioNames(), name
+    LoadConfig(GetScenario(name).config_type, filename=path).validate()
 
 
 def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
@@ -63,7 +66,7 @@ def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     g = RECORDED_RULE_GAINS["small_triangle"]
     direct = RunTitan2Tracking(
-        Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], bsc_ki=g["bsc_ki"])
+        HydraulicTracking(task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], bsc_ki=g["bsc_ki"])
     ).metrics
     assert metrics["rms_small_triangle_bsc"] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)
     assert (out / "report.md").read_text().count("small_triangle | bsc") == 1
@@ -71,35 +74,25 @@ def test_titan2_table_from_its_preset_runs_the_scenario_it_names(tmp_path):
 
 
 def test_sweep_reaches_a_titan2_gain(tmp_path):
-    """``basesense sweep titan2_tracking`` over BSC's K_I: each point runs with its gain (the errors differ)."""
+    """``basesense sweep tracking`` from the Titan II's preset over BSC's K_I: the hydraulic family runs, each point
+    with its gain (the errors differ), the first one as the scenario run directly at that gain (--common-seed: the
+    noise seed 0 at every point, as in the direct run)."""
     out = tmp_path / "sw"
-    assert (
-        main(
-            [
-                "sweep",
-                "titan2_tracking",
-                "--grid",
-                "bsc_ki=500,2660.3",
-                "--set",
-                "task=small_triangle",
-                "--set",
-                "kp=30642.6",
-                "--set",
-                "duration=1.0",
-                "--workers",
-                "1",
-                "--no-progress",
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
+    argv = ["sweep", "tracking", "--config", "titan2_small_triangle", "--grid", "family.bsc_ki=500,2660.3"]
+    argv += ["--set", "family.duration=1.0", "--common-seed", "--workers", "1", "--no-progress", "--out", str(out)]
+    assert main(argv) == 0
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["status"] for r in rows] == ["ok", "ok"]
     rms = [float(r["rms_error"]) for r in rows]
     assert np.all(np.isfinite(rms)) and rms[0] != rms[1]
+    g = RECORDED_RULE_GAINS["small_triangle"]
+    direct = RunTitan2Tracking(
+        HydraulicTracking(
+            task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], ki=g["pi_ki"], bsc_ki=500.0
+        )
+    ).metrics
+    assert rms[0] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)  # the same run, so equal
 
 
 def test_a_config_error_carries_its_field_through_nesting():

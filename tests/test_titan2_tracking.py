@@ -16,16 +16,16 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     CircleJointPath,
     CirclePlane,
     ControllerModel,
+    HydraulicTracking,
     LinearKpLimit,
     OscillationAmplitude,
     RestHolding,
     RunTitan2Tracking,
     SimulateTitan2,
-    Titan2TrackingScenario,
 )
 
 
-def _linear(s: Titan2TrackingScenario) -> Titan2TrackingScenario:
+def _linear(s: HydraulicTracking) -> HydraulicTracking:
     """Friction, quantization and noise off: the loop the closed forms and the linearization describe."""
     s = copy.deepcopy(s)
     s.station.friction_enabled = False
@@ -40,7 +40,7 @@ def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error():
     Checked mid-ramp on joint 3 (after 6 time constants 1/Kv of the servo); 2 %: the oil's compression flow
     (V / 4β) Ṗ and the link's inertia, both below 1 % at this speed."""
     kv = 20.0
-    s = _linear(Titan2TrackingScenario(task="triangle", controller="pi", kp=kv * 610.0, ki=0.0, duration=2.2))
+    s = _linear(HydraulicTracking(task="triangle", controller="pi", kp=kv * 610.0, ki=0.0, duration=2.2))
     logs, handles = SimulateTitan2(s)
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
@@ -58,7 +58,7 @@ def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error():
 def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
     """The linearization's Kp limit against the nonlinear simulation (friction and quantization off): a kicked joint 3
     settles at the rule's 75 % and oscillates with growing amplitude 20 % above the limit."""
-    s = _linear(Titan2TrackingScenario(task="triangle", controller="pi"))
+    s = _linear(HydraulicTracking(task="triangle", controller="pi"))
     limit = LinearKpLimit(s, rel_tol=0.02)[2]
     assert 20.0 < limit / RestHolding(s)["rated_torque"][2] < 200.0  # a velocity gain [1/s] of a hydraulic servo
     run = copy.deepcopy(s)
@@ -76,7 +76,7 @@ def test_bsc_holds_joint_3_against_seal_friction_within_counts():
     torque loop the seal's 36.6 N·m Coulomb friction would hold the joint until the P term beat it, 0.8 counts of
     error at this Kp, at every reversal; the valve never saturates."""
     m = RunTitan2Tracking(
-        Titan2TrackingScenario(task="small_triangle", controller="bsc", duration=3.0, kp=30656.0, bsc_ki=2660.0)
+        HydraulicTracking(task="small_triangle", controller="bsc", duration=3.0, kp=30656.0, bsc_ki=2660.0)
     ).metrics
     j = m["joints"]["3"]
     assert j["max_error_deg"] < 2 * j["encoder_count_deg"]
@@ -99,7 +99,7 @@ def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
 def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
     """The circle task's joint path through the model's own kinematics: every point 15 mm from the centre (1e-9 m,
     Newton's tolerance), in the plane normal to the joint-2 axis, with joints 1 and 4-6 still."""
-    s = Titan2TrackingScenario(task="circle")
+    s = HydraulicTracking(task="circle")
     t = np.linspace(0.0, s.task_duration(), 9)
     Q = CircleJointPath(s, t)
     p0, e1, e2 = CirclePlane(s)
@@ -122,7 +122,8 @@ def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
         (["track", "--arm", "titan2", "--controller", "pid"], "--controller"),
         (["track", "--task", "small_triangle"], "--task"),
         (["track", "--controller", "pi"], "--controller"),
-        (["track", "--arm", "titan2", "--set", "circle_rpm=-1"], "circle_rpm"),
+        (["track", "--arm", "titan2", "--set", "family.circle_rpm=-1"], "family.circle_rpm: must be > 0"),
+        (["track", "--arm", "titan2", "--set", "family=electric"], "family: ElectricFamily is the electric family's"),
     ],
 )
 def test_track_refuses_the_other_arms_tasks_and_bad_fields(argv, message, tmp_path, capsys):

@@ -11,11 +11,11 @@ import pytest
 
 from basesense.diagrams.scenarios.tracking import (
     ControllersFor,
+    ElectricTracking,
     IntegralGainLimit,
     LimitPole,
     RunControllers,
     RunTracking,
-    TrackingScenario,
 )
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.plants.arm_specs import arm_spec
@@ -31,7 +31,7 @@ COUNT_DEG = 0.00583  # joint 1 encoder count
 
 @pytest.fixture(scope="module")
 def triangle():
-    return {c: run.metrics for c, run in RunControllers(TrackingScenario(task="triangle", duration=10.0)).items()}
+    return {c: run.metrics for c, run in RunControllers(ElectricTracking(task="triangle", duration=10.0)).items()}
 
 
 def _j1(m):
@@ -53,17 +53,17 @@ def test_triangle_pd_barely_moves_bsc_beats_pid_below_one_count(triangle):
 @pytest.mark.slow
 def test_bsc_keeps_its_accuracy_with_friction_doubled_and_with_a_payload(triangle):
     doubled = RunTracking(
-        TrackingScenario(task="triangle", controller="bsc", duration=10.0, station=_station_with(friction_scale=2.0))
+        ElectricTracking(task="triangle", controller="bsc", duration=10.0, station=_station_with(friction_scale=2.0))
     ).metrics
     assert _j1(doubled)["rms_error_deg"] < COUNT_DEG
     assert _j1(doubled)["max_error_deg"] < 2 * _j1(triangle["bsc"])["max_error_deg"] + COUNT_DEG
-    payload = RunTracking(TrackingScenario(task="payload", controller="bsc", duration=10.0)).metrics
+    payload = RunTracking(ElectricTracking(task="payload", controller="bsc", duration=10.0)).metrics
     j2 = payload["joints"]["2"]
     assert j2["rms_error_deg"] < j2["encoder_count_deg"]
 
 
 def _station_with(**fields):
-    s = copy.deepcopy(TrackingScenario().station)
+    s = copy.deepcopy(ElectricTracking().station)
     for k, v in fields.items():
         setattr(s, k, v)
     return s
@@ -71,7 +71,7 @@ def _station_with(**fields):
 
 @pytest.mark.slow
 def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
-    s = TrackingScenario(task="triangle", controller="bsc")
+    s = ElectricTracking(task="triangle", controller="bsc")
     result = ConfirmIntegralGainLimit(s, "bsc", tmp_path, factors=(0.975, 1.025))
     assert [c.detail["status"] for c in result.checks] == ["ok", "unstable"] and result.agree
     # The bare torque loop's closed form bounds it: K_I h α < 1 + e^{-bh/J} with α the link's share
@@ -80,7 +80,7 @@ def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
 
 
 def test_torque_tracking_against_friction_larger_than_the_command():
-    runs = RunControllers(TrackingScenario(task="torque", duration=4.0))
+    runs = RunControllers(ElectricTracking(task="torque", duration=4.0))
     open_loop, bsc = runs["open"].metrics["torque"], runs["bsc"].metrics["torque"]
     # Open loop the motor's ±3 N·m never breaks the joint free: the link receives nothing.
     assert open_loop["rms_error_Nm"] > 0.5 * 3.0 / np.sqrt(3)
@@ -90,18 +90,18 @@ def test_torque_tracking_against_friction_larger_than_the_command():
 
 
 def test_circle_pid_error_several_times_bsc():
-    base = TrackingScenario(task="circle", duration=5.0, period_s=5.0, bsc_ki=580.0, pid_ki_factor=0.9)
+    base = ElectricTracking(task="circle", duration=5.0, period_s=5.0, bsc_ki=580.0, pid_ki_factor=0.9)
     runs = RunControllers(base, ("pid", "bsc"))
     assert runs["pid"].metrics["circle"]["max_error_um"] > 3 * runs["bsc"].metrics["circle"]["max_error_um"]
 
 
 def test_bad_input_is_named():
     with pytest.raises(ConfigError, match="controller"):
-        TrackingScenario(task="triangle", controller="open").validate()
+        ElectricTracking(task="triangle", controller="open").validate()
     with pytest.raises(ConfigError, match="station.arm: 'titan2' has hydraulic drives"):
-        TrackingScenario(station=_station_with(arm="titan2", q0=[0.0] * 6)).validate()
+        ElectricTracking(station=_station_with(arm="titan2", q0=[0.0] * 6)).validate()
     with pytest.raises(ConfigError, match="plant_substeps"):
-        TrackingScenario(plant_substeps=0).validate()
+        ElectricTracking(plant_substeps=0).validate()
     assert ControllersFor("torque") == ("open", "bsc")
 
 
@@ -147,7 +147,7 @@ def test_the_bsc_gain_limit_is_the_sampling_on_rigid_gears_and_the_gear_mode_on_
     two-mass mode, sqrt(K (1/J_link + 1/J_rotor)) / 2π from K, the link inertia about joint 1 and the
     reflected rotor (closed form; 5 %: it leaves out the PD loop, the gear damping and the other links'
     coupling; measured 1.5 %)."""
-    rigid = TrackingScenario(task="triangle", controller="bsc")
+    rigid = ElectricTracking(task="triangle", controller="bsc")
     assert LimitPole(rigid, "bsc")["frequency_hz"] == pytest.approx(150.0, abs=0.5)
     elastic = copy.deepcopy(rigid)
     elastic.station.elastic_joints.enabled = True

@@ -43,13 +43,33 @@ def DumpConfig(config) -> str:
     """The YAML of ``config``'s fields that differ from its type's defaults (``yaml_dump_typed``), every typed
     variant written with its tag (Drake leaves the first alternative's out, which ``LoadConfig`` would read as
     "the variant held now")."""
-    text = yaml_dump_typed(config, defaults=type(config)())
-    data = ReadYamlDocument(text)
+    defaults, held = type(config)(), []
+    _fill_none_defaults(config, defaults, held)
+    text = yaml_dump_typed(config, defaults=defaults)
+    data = ReadYamlDocument(text) or {}
+    for path in held:  # a dataclass held where the default is None: written even when at its own defaults
+        node = data
+        for key in path[:-1]:
+            node = node.setdefault(key, {})
+        node.setdefault(path[-1], {})
     variants = []
     tagged = _tag_variants(config, data, variants)
-    if not variants:
+    if not variants and not held:
         return text  # no variant in the diff: Drake's text as it is
     return yaml.dump(tagged, Dumper=_TagKeepingDumper, sort_keys=False, default_flow_style=None)
+
+
+def _fill_none_defaults(config, defaults, held: list, prefix: tuple = ()) -> None:
+    """Gives ``defaults`` (``config``'s type's defaults) the defaults of the dataclass ``config`` holds wherever its
+    own default is None (Drake's ``yaml_dump_typed`` cannot subtract a mapping from a None), recording each such
+    field's path in ``held``; recursively."""
+    for f in dataclasses.fields(config):
+        value, default = getattr(config, f.name), getattr(defaults, f.name)
+        if dataclasses.is_dataclass(value) and default is None:
+            setattr(defaults, f.name, type(value)())
+            held.append((*prefix, f.name))
+        elif dataclasses.is_dataclass(value) and type(value) is type(default):
+            _fill_none_defaults(value, default, held, (*prefix, f.name))
 
 
 def _tag_variants(config, data, variants: list):
@@ -223,6 +243,12 @@ def _with_variant_tags(config, data, prefix: str):
         if alternatives and isinstance(value, str):
             value = _Tagged("!" + type(VariantByKind(alternatives, value, prefix + key)).__name__, {})
         elif alternatives and isinstance(value, dict) and not isinstance(value, _Tagged):
+            if old is None:
+                kinds = ", ".join(getattr(a, "KIND", a.__name__) for a in alternatives)
+                raise ConfigError(
+                    f"{prefix}{key}: None holds no settings to change; choose one first ({kinds}, or a tag)",
+                    field=prefix + key,
+                )
             value = _Tagged("!" + type(old).__name__, value)
         if isinstance(value, _Tagged) and alternatives:
             chosen = _alternative(alternatives, value.tag)

@@ -39,13 +39,12 @@ BUILTIN_SCENARIOS = {
     "single_joint": "basesense.diagrams.scenarios.single_joint:SPEC",
     "calibration_pose": "basesense.diagrams.scenarios.calibration_pose:SPEC",
     "estimation": "basesense.diagrams.scenarios.estimation:SPEC",
-    "tracking": "basesense.diagrams.scenarios.tracking:SPEC",
+    "tracking": "basesense.diagrams.scenarios.tracking_scenario:SPEC",
     "insertion": "basesense.diagrams.scenarios.insertion:SPEC",
     "tool_change": "basesense.diagrams.scenarios.tool_change:SPEC",
     "press_loop": "basesense.diagrams.scenarios.press_loop:SPEC",
     "admittance_contact_loop": "basesense.diagrams.scenarios.admittance_contact_loop:SPEC",
     "stiff_contact": "basesense.diagrams.scenarios.stiff_contact:SPEC",
-    "titan2_tracking": "basesense.diagrams.scenarios.titan2_tracking:SPEC",
 }
 #: The built-in studies (many runs behind one config, writing their tables and plots into a folder).
 BUILTIN_STUDIES = {

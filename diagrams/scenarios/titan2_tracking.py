@@ -45,8 +45,8 @@ with that Kp, PI's Ki and BSC's K_I at 75 % of theirs. The moved joints are rais
 Units: rad, deg (metrics), N·m, mm (circle), s.
 
 Example:
-    >>> from basesense.diagrams.scenarios.titan2_tracking import RunTitan2Tracking, Titan2TrackingScenario
-    >>> s = Titan2TrackingScenario(task="small_triangle", controller="bsc")
+    >>> from basesense.diagrams.scenarios.titan2_tracking import RunTitan2Tracking, HydraulicTracking
+    >>> s = HydraulicTracking(task="small_triangle", controller="bsc")
     >>> s.validate()
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
@@ -60,6 +60,7 @@ import copy
 import json
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
@@ -132,37 +133,27 @@ def _station() -> StationConfig:
 
 
 @dataclass
-class Titan2TrackingScenario(loop.LoopConfig):
-    """A tracking task on the Titan II under one controller.
+class HydraulicFamily:
+    """The hydraulic family's settings of a tracking task (``diagrams/scenarios/tracking_scenario.py`` holds them
+    as its ``family``; ``HydraulicTracking`` is a run's whole config).
 
     Attributes:
-        station: The physical world (Titan II on six_axis at the reference pose; seal friction from the file).
-        task: triangle, small_triangle, circle or payload (module docstring).
-        reference: ``task`` or ``hold`` (q_d = q0; with ``kick``: stability runs).
-        controller: pi or bsc.
         hydraulics: The actuators (``Titan2Hydraulics()``; its leakage is set for the damping at the default
             bulk modulus and volumes: change those and the damping ratio changes with them).
-        control_period: Controller and encoder period [s] (1/300: the PUMA hardware's).
-        plant_substeps: Plant (and actuator) steps per control period.
         duration: Simulated time [s]; None: the task's own (two periods; the circle one turn).
         amplitude_deg: Triangle or sine amplitude [deg]; None: the task's (1.5, 0.5, -, 1.0).
-        period_s: Triangle or sine period [s] (0.1 Hz).
         circle_radius: [m] (15 mm).
         circle_rpm: Turns per minute of the circle (0.166).
         payload_force: Weight at the tool in the payload task [N] (210).
         kp: Kp [N·m/rad] on the moved joints; None: the rule.
         ki: PI's Ki [N·m/(rad·s)] on the moved joints; None: the rule.
         bsc_ki: BSC's K_I [1/s] on the moved joints; None: the rule.
-        bsc_feedforward: The τ_d term of eq. 26 (the P servo through the valve; module docstring).
         hold_kv: Velocity gain of the held joints' P servo [1/s] (Kp = hold_kv · S).
-        encoder_resolution: Per joint [rad/count]; 0 = unquantized.
-        sensor_noise: Base sensor noise std [N·m (3), N (3)].
-        noise_seed: Seeds the base sensor noise.
-        kick: Initial velocity of the moved joints [rad/s] (stability runs).
-        divergence_limit: |q - q_d| of a moved joint [rad] above which the run is reported diverged.
+        encoder_resolution: Per joint [rad/count]; 0 = unquantized (the resolvers' 0.0873° counts by default).
     """
 
-    station: StationConfig = field(default_factory=_station)
+    KIND: ClassVar[str] = "hydraulic"
+
     hydraulics: HydraulicConfig = field(default_factory=Titan2Hydraulics)
     duration: float | None = None
     amplitude_deg: float | None = None
@@ -174,6 +165,30 @@ class Titan2TrackingScenario(loop.LoopConfig):
     bsc_ki: float | None = None
     hold_kv: float = 10.0
     encoder_resolution: list[float] = field(default_factory=lambda: [TITAN2_ENCODER_RESOLUTION] * 6)
+
+
+@dataclass
+class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
+    """A tracking task on the Titan II under one controller: the loop's fields (``tracking_loop.LoopConfig``) and
+    the hydraulic family's (``HydraulicFamily``).
+
+    Attributes:
+        station: The physical world (Titan II on six_axis at the reference pose; seal friction from the file).
+        task: triangle, small_triangle, circle or payload (module docstring).
+        reference: ``task`` or ``hold`` (q_d = q0; with ``kick``: stability runs).
+        controller: pi or bsc.
+        control_period: Controller and encoder period [s] (1/300: the PUMA hardware's).
+        plant_substeps: Plant (and actuator) steps per control period.
+        period_s: Triangle or sine period [s] (0.1 Hz).
+        bsc_feedforward: The τ_d term of eq. 26 (the P servo through the valve; module docstring).
+        sensor_noise: Base sensor noise std [N·m (3), N (3)].
+        noise_seed: Seeds the base sensor noise.
+        kick: Initial velocity of the moved joints [rad/s] (stability runs).
+        divergence_limit: |q - q_d| of a moved joint [rad] above which the run is reported diverged.
+        (the others): ``HydraulicFamily``'s.
+    """
+
+    station: StationConfig = field(default_factory=_station)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -223,12 +238,12 @@ class Titan2TrackingScenario(loop.LoopConfig):
         return loop.LoopPlantConfig(self, self.payload_mass())
 
 
-def ControllerModel(scenario: Titan2TrackingScenario) -> ArmModel:
+def ControllerModel(scenario: HydraulicTracking) -> ArmModel:
     """The controller's arm model (the payload declared)."""
     return ArmModel("titan2", tool_mass=scenario.payload_mass())
 
 
-def RestHolding(scenario: Titan2TrackingScenario) -> dict:
+def RestHolding(scenario: HydraulicTracking) -> dict:
     """The rest at q0 of the actuators: {"gravity": g(q0) [N·m], "pressure": P₀ = g / D [Pa],
     "null_opening": u₀ = C P₀ / K_q [-] (plus the valve's deadband, with the sign of P₀), "rated_torque":
     S = D P_s [N·m]} per joint."""
@@ -241,7 +256,7 @@ def RestHolding(scenario: Titan2TrackingScenario) -> dict:
     return {"gravity": g, "pressure": P0, "null_opening": u0, "rated_torque": hyd.torque_limit()}
 
 
-def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:
+def _reference(scenario: HydraulicTracking) -> PiecewisePolynomial:
     """Desired joint angles q_d(t) [rad] (6), with their derivative."""
     q0 = np.asarray(scenario.station.q0, float)
     dur, T, A = scenario.task_duration(), scenario.period_s, scenario.task_amplitude()
@@ -260,7 +275,7 @@ def _reference(scenario: Titan2TrackingScenario) -> PiecewisePolynomial:
     return PiecewisePolynomial.CubicShapePreserving(t, Q, True)
 
 
-def CirclePlane(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def CirclePlane(scenario: HydraulicTracking) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(p0, e1, e2): the TCP at q0 in B [m] and two unit vectors spanning the plane the circle lies in
     (perpendicular to the parallel axes of joints 2 and 3): e1 along the TCP's reach, e2 up within the plane."""
     model = ControllerModel(scenario)
@@ -273,7 +288,7 @@ def CirclePlane(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarra
     return model.p_BoEo(), np.cross(e2, axis), e2
 
 
-def CircleTcpPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
+def CircleTcpPath(scenario: HydraulicTracking, t: np.ndarray) -> np.ndarray:
     """Desired TCP positions in B [m] (N x 3): the circle through the start point, counter-clockwise in (e1, e2)."""
     p0, e1, e2 = CirclePlane(scenario)
     th = 2 * np.pi * np.asarray(t) * scenario.circle_rpm / 60.0
@@ -281,7 +296,7 @@ def CircleTcpPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray
     return p0 + r * ((np.cos(th) - 1)[:, None] * e1 + np.sin(th)[:, None] * e2)
 
 
-def CircleJointPath(scenario: Titan2TrackingScenario, t: np.ndarray) -> np.ndarray:
+def CircleJointPath(scenario: HydraulicTracking, t: np.ndarray) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 2 and 3 (the others at q0), by Newton."""
     _, e1, e2 = CirclePlane(scenario)
     return loop.SolveJointPath(
@@ -307,7 +322,7 @@ class Titan2Handles:
     logs: dict
 
 
-def MakeTitan2Diagram(scenario: Titan2TrackingScenario, gains: dict | None = None):
+def MakeTitan2Diagram(scenario: HydraulicTracking, gains: dict | None = None):
     """Builds station, hydraulics, encoders, base sensor chain and controller; returns (diagram, handles).
 
     ``gains`` overrides the rule: {"kp": per joint [N·m/rad], "ki": per joint (PI [N·m/(rad·s)], BSC [1/s])}.
@@ -391,7 +406,7 @@ def SetTitan2Gains(handles: Titan2Handles, context, gains: dict) -> None:
 _RESTS: dict = {}
 
 
-def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
+def SettledRest(scenario: HydraulicTracking, gravity: np.ndarray) -> tuple[list, np.ndarray]:
     """The PUMA scenario's ``SettledRest`` (the station at rest at q0 held by ``gravity`` [N·m]: its discrete state
     groups and the base sensor's static reading [τ (N·m); f (N)]) on the Titan, whose gear ratios of 1 make the
     motor command the joint torque; cached per station and noise."""
@@ -405,7 +420,7 @@ def SettledRest(scenario: Titan2TrackingScenario, gravity: np.ndarray) -> tuple[
     return [x.copy() for x in state], w_static.copy()
 
 
-def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenario, context, ki=None) -> None:
+def _initialize(diagram, handles: Titan2Handles, scenario: HydraulicTracking, context, ki=None) -> None:
     """The settled rest; actuators at the holding pressure; integrals at the null opening (bumpless) for the
     integral gains ``ki`` (None: those the diagram was built with)."""
     ki = handles.ki if ki is None else np.asarray(ki, float)
@@ -426,7 +441,7 @@ def _initialize(diagram, handles: Titan2Handles, scenario: Titan2TrackingScenari
         ctx.SetDiscreteState(1, start / np.where(ki > 0, ki, 1.0))
 
 
-def Titan2OperatingPoint(scenario: Titan2TrackingScenario, gains: dict):
+def Titan2OperatingPoint(scenario: HydraulicTracking, gains: dict):
     """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
     s = loop.QuietLoop(scenario)
     diagram, handles = MakeTitan2Diagram(s, gains)
@@ -441,7 +456,7 @@ def Titan2OperatingPoint(scenario: Titan2TrackingScenario, gains: dict):
 SAP_VELOCITY_OFFSET = 1e-8
 
 
-def LoopSpectralRadius(scenario: Titan2TrackingScenario, gains: dict) -> float:
+def LoopSpectralRadius(scenario: HydraulicTracking, gains: dict) -> float:
     """max|z| of the sampled loop at rest with ``gains`` (central-difference Jacobian), built for these gains
     (``Titan2Loop`` builds once for many)."""
     return loop.SpectralRadius(*Titan2OperatingPoint(scenario, gains), sap_velocity_offset=SAP_VELOCITY_OFFSET)
@@ -453,12 +468,12 @@ class Titan2Loop:
     noise off) or simulations, without a rebuild or a new settle per point.
 
     Example:
-        >>> s = Titan2TrackingScenario(task="small_triangle", controller="pi")
+        >>> s = HydraulicTracking(task="small_triangle", controller="pi")
         >>> at_rest = Titan2Loop(s, quiet=True)  # doctest: +SKIP
         >>> at_rest.radius({"kp": ..., "ki": ...})  # doctest: +SKIP
     """
 
-    def __init__(self, scenario: Titan2TrackingScenario, quiet: bool = False):
+    def __init__(self, scenario: HydraulicTracking, quiet: bool = False):
         self.scenario = loop.QuietLoop(scenario) if quiet else copy.deepcopy(scenario)
         kp, ki = _hold_gains(self.scenario)
         self.diagram, self.handles = MakeTitan2Diagram(self.scenario, {"kp": kp, "ki": ki})
@@ -490,7 +505,7 @@ class Titan2Loop:
 _LIMITS: dict = {}
 
 
-def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
+def _loop_key(scenario: HydraulicTracking, what: str) -> str:
     s = loop.LoopAtRestFields(scenario, also=("circle_rpm", "kp", "ki"))
     s["task"] = "circle" if scenario.task == "circle" else "joint3"
     s["tool_mass"] = scenario.payload_mass()  # the payload task's loop carries the payload (M_33 10.9 -> 24.1 kg·m²)
@@ -500,12 +515,12 @@ def _loop_key(scenario: Titan2TrackingScenario, what: str) -> str:
     return json.dumps(s, sort_keys=True, default=str)
 
 
-def _hold_gains(scenario: Titan2TrackingScenario) -> tuple[np.ndarray, np.ndarray]:
+def _hold_gains(scenario: HydraulicTracking) -> tuple[np.ndarray, np.ndarray]:
     kp = scenario.hold_kv * RestHolding(scenario)["rated_torque"]
     return kp, np.zeros(6)
 
 
-def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np.ndarray:
+def LinearKpLimit(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> np.ndarray:
     """The sampled linear P loop's Kp limit per moved joint [N·m/rad] (0 elsewhere), the moved joints raised together
     at one velocity gain Kp / S (the circle's joints 2 and 3 couple); cached per loop."""
     key_kp = _loop_key(scenario, "kp")
@@ -528,7 +543,7 @@ def LinearKpLimit(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> np
     return _LIMITS[key_kp].copy()
 
 
-def LinearGainLimits(scenario: Titan2TrackingScenario, rel_tol: float = 5e-3) -> dict:
+def LinearGainLimits(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> dict:
     """Where the sampled linear loop at rest (friction, quantization, noise off) loses stability, per moved joint
     (0 elsewhere): "kp" [N·m/rad] of the P loop (``LinearKpLimit``; the same for both controllers, BSC with K_I = 0
     being P control); "ki" with Kp at the rule's (``GainLimits``): PI's Ki [N·m/(rad·s)] at one Ki / Kp on every
@@ -574,16 +589,14 @@ def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ON
     return float(0.5 * (z.max() - z.min()))
 
 
-def OnsetLoop(scenario: Titan2TrackingScenario) -> Titan2Loop:
+def OnsetLoop(scenario: HydraulicTracking) -> Titan2Loop:
     """The loop ``Oscillates`` simulates, built once: ONSET_DURATION of the task, no kick."""
     s = copy.deepcopy(scenario)
     s.duration, s.reference, s.kick = ONSET_DURATION, "task", 0.0
     return Titan2Loop(s)
 
 
-def Oscillates(
-    scenario: Titan2TrackingScenario, gains: dict, onset_loop: Titan2Loop | None = None
-) -> tuple[bool, float]:
+def Oscillates(scenario: HydraulicTracking, gains: dict, onset_loop: Titan2Loop | None = None) -> tuple[bool, float]:
     """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
     noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
     counts; oscillating past one. A diverging run oscillates (amplitude inf). ``onset_loop``: the scenario's
@@ -622,7 +635,7 @@ def _onset(oscillates, lo: float, hi: float, name: str) -> float:
     return float(np.sqrt(lo * hi))
 
 
-def _onset_key(scenario: Titan2TrackingScenario, what: str) -> str:
+def _onset_key(scenario: HydraulicTracking, what: str) -> str:
     s = asdict(scenario)
     for k in ("reference", "duration", "kp", "ki", "bsc_ki", "kick", "divergence_limit"):
         s.pop(k)
@@ -632,7 +645,7 @@ def _onset_key(scenario: Titan2TrackingScenario, what: str) -> str:
     return json.dumps(s, sort_keys=True, default=str)
 
 
-def _kp_limit(scenario: Titan2TrackingScenario) -> np.ndarray:
+def _kp_limit(scenario: HydraulicTracking) -> np.ndarray:
     key = _onset_key(scenario, "kp")
     if key not in _ONSETS:
         linear = LinearKpLimit(scenario)
@@ -650,7 +663,7 @@ def _kp_limit(scenario: Titan2TrackingScenario) -> np.ndarray:
     return _ONSETS[key].copy()
 
 
-def GainLimits(scenario: Titan2TrackingScenario) -> dict:
+def GainLimits(scenario: HydraulicTracking) -> dict:
     """The levels "causing structural oscillation" the rule takes GAIN_RULE of, per moved joint (0 elsewhere):
 
     - "kp" [N·m/rad]: the P loop's (no integral), the same for both controllers;
@@ -683,7 +696,7 @@ def GainLimits(scenario: Titan2TrackingScenario) -> dict:
     return {"kp": kp, "ki": _ONSETS[key].copy(), "kp_linear": linear["kp"], "ki_linear": linear["ki"]}
 
 
-def Titan2Gains(scenario: Titan2TrackingScenario) -> dict:
+def Titan2Gains(scenario: HydraulicTracking) -> dict:
     """{"kp", "ki"} per joint: the scenario's given gains on the moved joints, or the rule's GAIN_RULE of
     ``GainLimits``; the held joints' P servo (``hold_kv``) elsewhere."""
     kp, ki = _hold_gains(scenario)
@@ -709,7 +722,7 @@ def Titan2Gains(scenario: Titan2TrackingScenario) -> dict:
     return {"kp": kp, "ki": ki}
 
 
-def SimulateTitan2(scenario: Titan2TrackingScenario, gains: dict | None = None) -> tuple[dict, Titan2Handles]:
+def SimulateTitan2(scenario: HydraulicTracking, gains: dict | None = None) -> tuple[dict, Titan2Handles]:
     """Runs the scenario; returns (logs: name -> (times [s], data), handles).
 
     Raises:
@@ -729,7 +742,7 @@ GAIN_FIELDS = ("kp", "ki", "bsc_ki")
 _BUILT = loop.BuildCache(GAIN_FIELDS, lambda scenario: Titan2Loop(scenario))
 
 
-def BuiltTitan2(scenario: Titan2TrackingScenario) -> Titan2Loop:
+def BuiltTitan2(scenario: HydraulicTracking) -> Titan2Loop:
     """The scenario's loop, built once per process for every scenario that differs from it only in ``GAIN_FIELDS``
     (``tracking_loop.BuildCache``): a gain sweep's points reuse it, each with its gains in a fresh Context."""
     return _BUILT.get(scenario)
@@ -758,7 +771,7 @@ def VelocityReversals(t: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     return t[k + 1]
 
 
-def RunTitan2Tracking(scenario: Titan2TrackingScenario) -> loop.TrackingRun:
+def RunTitan2Tracking(scenario: HydraulicTracking) -> loop.TrackingRun:
     """Simulates and scores one controller on one task; JSON-ready metrics (deg, mm, s).
 
     Per moved joint: RMS and max error of the true angle and of the encoder reading; from each
@@ -805,7 +818,7 @@ def RunTitan2Tracking(scenario: Titan2TrackingScenario) -> loop.TrackingRun:
     return loop.TrackingRun(metrics, logs)
 
 
-def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
+def _circle_metrics(scenario: HydraulicTracking, t: np.ndarray, x: np.ndarray) -> dict:
     desired = CircleTcpPath(scenario, t)
     p, err = loop.TcpError(ControllerModel(scenario), x, desired)
     err = err * 1e3
@@ -821,7 +834,7 @@ def _circle_metrics(scenario: Titan2TrackingScenario, t: np.ndarray, x: np.ndarr
     }
 
 
-def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721) -> dict:
+def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> dict:
     """The TCP error [mm] BSC-based P must leave on the circle with no friction, no noise and exact counts: it has
     no position integral, so each joint stands off by τ_d / Kp, τ_d = Δτ̂ the torque change eq. 23 reads off the
     static base wrench along the path (the model's, independent of the simulation; at 0.166 rpm the dynamics are
@@ -854,12 +867,12 @@ def CircleStaticPError(scenario: Titan2TrackingScenario, kp, samples: int = 721)
     }
 
 
-def RunTitan2Controllers(scenario: Titan2TrackingScenario, controllers=CONTROLLERS) -> dict:
+def RunTitan2Controllers(scenario: HydraulicTracking, controllers=CONTROLLERS) -> dict:
     """{controller: RunTitan2Tracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
     return loop.RunEachController(scenario, controllers, RunTitan2Tracking)
 
 
-def Titan2Summary(scenario: Titan2TrackingScenario, runs: dict) -> dict:
+def Titan2Summary(scenario: HydraulicTracking, runs: dict) -> dict:
     """JSON-ready: per controller its headline errors (no logs), the paper's table beside them, the gain limits."""
     out = {
         "task": scenario.task,
@@ -912,7 +925,7 @@ def PaperJointFigures(task: str) -> dict | None:
     return {c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in CONTROLLERS}
 
 
-def PlotTitan2Runs(scenario: Titan2TrackingScenario, runs: dict, out, prefix: str = "") -> None:
+def PlotTitan2Runs(scenario: HydraulicTracking, runs: dict, out, prefix: str = "") -> None:
     """Writes the runs' plots into ``out``: ``<prefix>tracking_joint<j>.png`` per moved joint (the paper's figures
     in the legend) and, on the circle, ``<prefix>circle_plane.png``."""
     out = Path(out)
@@ -931,40 +944,45 @@ def _scalars(summary: dict, controller: str) -> dict:
     return {
         "rms_error": rms,
         "max_error": mx,
-        "valve_saturated_any": float(summary["controllers"][controller]["valve_saturated"]["any"]),
+        "saturated_any": float(summary["controllers"][controller]["valve_saturated"]["any"]),
     }
 
 
-def _run(config: Titan2TrackingScenario) -> dict:
-    runs = {config.controller: RunTitan2Tracking(config)}
-    return _scalars(Titan2Summary(config, runs), config.controller)
+def _run_scalars(config: HydraulicTracking, run: loop.TrackingRun) -> dict:
+    return _scalars(Titan2Summary(config, {config.controller: run}), config.controller)
 
 
-def _report(config: Titan2TrackingScenario, out) -> dict:
-    runs = {config.controller: RunTitan2Tracking(config)}
-    summary = Titan2Summary(config, runs)
-    PlotTitan2Runs(config, runs, out)
-    return {**_scalars(summary, config.controller), **summary}
+def WriteTitan2Tracking(scenario: HydraulicTracking, runs: dict, summary: dict, out) -> list[str]:
+    """Writes ``report.md`` (the task's table beside the paper's) and the runs' plots into ``out``; returns the lines
+    ``basesense track`` prints."""
+    out = Path(out)
+    text = Titan2Markdown({scenario.task: summary})
+    (out / "report.md").write_text(f"# Titan II, {scenario.task}\n\n{text}\n{summary['paper_remark']}\n")
+    PlotTitan2Runs(scenario, runs, out)
+    head = f"track titan2 {scenario.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):"
+    return [head, text, f"-> {out / 'report.md'}"]
 
 
-def _operating_point(config: Titan2TrackingScenario, continuous: bool):
+def _operating_point(config: HydraulicTracking, continuous: bool):
     if continuous:
-        raise ConfigError(
-            "titan2_tracking: no continuous build (a SAP plant with stiction); use the sampled linearization"
-        )
+        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
     return Titan2OperatingPoint(config, Titan2Gains(config))
 
 
-SPEC = ScenarioSpec(
-    name="titan2_tracking",
-    description="the hydraulic Titan II on six_axis under PI or BSC-based P (BSC 2000 §4)",
-    config_type=Titan2TrackingScenario,
-    run=_run,
+#: The hydraulic family: PI and BSC-based P on the Titan II's valve-controlled joints (BSC 2000 §4).
+FAMILY = loop.TrackingFamily(
+    settings=HydraulicFamily,
+    config=HydraulicTracking,
+    name="the Titan II",
+    paper_arm="titan2",
+    tasks=TASKS,
+    controllers=CONTROLLERS,
+    each=lambda task: CONTROLLERS,
+    run_each=RunTitan2Controllers,
+    summary=Titan2Summary,
+    scalars=_run_scalars,
+    write=WriteTitan2Tracking,
     operating_point=_operating_point,
-    units=loop.PORT_UNITS,
-    metrics=("rms_error", "max_error", "valve_saturated_any"),
-    seed_fields=("noise_seed",),
-    report=_report,
 )
 
 
@@ -979,7 +997,7 @@ class Titan2TablesConfig:
         controllers: The controllers (``CONTROLLERS``).
     """
 
-    scenario: Titan2TrackingScenario = field(default_factory=Titan2TrackingScenario)
+    scenario: HydraulicTracking = field(default_factory=HydraulicTracking)
     tasks: list[str] = field(default_factory=lambda: list(TASKS))
     controllers: list[str] = field(default_factory=lambda: list(CONTROLLERS))
 
@@ -998,7 +1016,7 @@ class Titan2TablesConfig:
                 with field_prefix("scenario."):
                     self.run_config(task, controller).validate()
 
-    def run_config(self, task: str, controller: str | None = None) -> Titan2TrackingScenario:
+    def run_config(self, task: str, controller: str | None = None) -> HydraulicTracking:
         """The scenario of one task (and controller)."""
         s = copy.deepcopy(self.scenario)
         s.task = task

@@ -43,8 +43,8 @@ rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp
 Context parameters of the controllers: a run that differs from a built one only in its gains reuses it.
 
 Example:
-    >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
-    >>> run = RunTracking(TrackingScenario(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
+    >>> from basesense.diagrams.scenarios.tracking import RunTracking, ElectricTracking
+    >>> run = RunTracking(ElectricTracking(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
     >>> run.metrics["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
     True
 """
@@ -53,6 +53,7 @@ import copy
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, TrajectorySource
@@ -60,7 +61,6 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizeSampled
-from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios import tracking_loop as loop
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
@@ -87,19 +87,13 @@ def _station() -> StationConfig:
 
 
 @dataclass
-class TrackingScenario(loop.LoopConfig):
-    """A tracking task on the PUMA under one controller.
+class ElectricFamily:
+    """The electric family's settings of a tracking task (``diagrams/scenarios/tracking_scenario.py`` holds
+    them as its ``family``; ``ElectricTracking`` is a run's whole config).
 
     Attributes:
-        station: The physical world (PUMA on six_axis by default; friction from the foundation).
-        task: triangle, circle, payload or torque (module docstring).
-        reference: ``task`` (the task's reference) or ``hold`` (q_d = q0: stability runs).
-        controller: pd, pid, bsc, or open (torque task only).
-        control_period: Controller and encoder period [s] (1/300 as in the papers; 4e-4 works too).
-        plant_substeps: Plant steps per control period (plant time_step = control_period / this).
         duration: Simulated time [s].
         amplitude_deg: Triangle amplitude [deg].
-        period_s: Triangle and circle period [s].
         circle_radius: Circle radius [m].
         payload_mass: Payload of the payload task at the tool [kg] (declared to the controller).
         payload_joint: Joint the payload task moves (2 or 3).
@@ -111,21 +105,17 @@ class TrackingScenario(loop.LoopConfig):
             (80 % of each joint's own limit).
         bsc_ki: BSC integral gain K_I [1/s] on the moved joints; None: the rule (75 % of each joint's
             own limit).
-        bsc_feedforward: The τ_d feedforward of eq. (25).
         bsc_pose_correction: τ̂ by eq. 23 with the model's correction of the proximal links' gravity
             change (``BaseSensorJointTorqueEstimator`` pose_correction); False: eq. 23 as published.
-        encoder_resolution: Per joint [rad/count]; 0 = unquantized.
+        encoder_resolution: Per joint [rad/count]; 0 = unquantized (the PUMA's by default).
         velocity_cutoff_hz: Encoder velocity low-pass [Hz]. 10 Hz: at 7 counts/s the difference
             velocity is a train of one-count spikes (Δ/h = 1.7 deg/s at 300 Hz); through the
             filter one count moves the D term by ~0.4 N·m, well below the friction.
-        sensor_noise: Base sensor noise std [N·m (3), N (3)].
-        noise_seed: Seeds the base sensor noise.
         model_mass_error, model_com_error, model_seed: Errors of the controller's arm model.
-        kick: Initial velocity of the moved joints [rad/s].
-        divergence_limit: |q - q_d| [rad] above which the run is reported diverged.
     """
 
-    station: StationConfig = field(default_factory=_station)
+    KIND: ClassVar[str] = "electric"
+
     duration: float = 20.0
     amplitude_deg: float = 0.1
     circle_radius: float = 350e-6
@@ -143,6 +133,30 @@ class TrackingScenario(loop.LoopConfig):
     model_mass_error: float = 0.0
     model_com_error: float = 0.0
     model_seed: int = 0
+
+
+@dataclass
+class ElectricTracking(ElectricFamily, loop.LoopConfig):
+    """A tracking task on an electric arm under one controller: the loop's fields (``tracking_loop.LoopConfig``)
+    and the electric family's (``ElectricFamily``).
+
+    Attributes:
+        station: The physical world (PUMA on six_axis by default; friction from the foundation).
+        task: triangle, circle, payload or torque (module docstring).
+        reference: ``task`` (the task's reference) or ``hold`` (q_d = q0: stability runs).
+        controller: pd, pid, bsc, or open (torque task only).
+        control_period: Controller and encoder period [s] (1/300 as in the papers; 4e-4 works too).
+        plant_substeps: Plant steps per control period (plant time_step = control_period / this).
+        period_s: Triangle and circle period [s].
+        bsc_feedforward: The τ_d feedforward of eq. (25).
+        sensor_noise: Base sensor noise std [N·m (3), N (3)].
+        noise_seed: Seeds the base sensor noise.
+        kick: Initial velocity of the moved joints [rad/s].
+        divergence_limit: |q - q_d| [rad] above which the run is reported diverged.
+        (the others): ``ElectricFamily``'s.
+    """
+
+    station: StationConfig = field(default_factory=_station)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -181,7 +195,7 @@ class TrackingScenario(loop.LoopConfig):
         return loop.LoopPlantConfig(self, self.payload_mass if self.task == "payload" else 0.0)
 
 
-def ControllerModel(scenario: TrackingScenario) -> ArmModel:
+def ControllerModel(scenario: ElectricTracking) -> ArmModel:
     """The controller's arm model (its own errors; the payload declared in the payload task)."""
     payload = scenario.payload_mass if scenario.task == "payload" else 0.0
     return ArmModel(
@@ -193,7 +207,7 @@ def ControllerModel(scenario: TrackingScenario) -> ArmModel:
     )
 
 
-def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def PdGains(scenario: ElectricTracking) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Kp [N·m/rad], Kd [N·m·s/rad], J [kg·m²]) per joint: ω_n = 2π·bandwidth_hz, ζ = damping_ratio.
 
     J is the diagonal of the model's mass matrix at q0, reflected rotor inertia included.
@@ -205,7 +219,7 @@ def PdGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndar
     return J * w**2, 2 * scenario.damping_ratio * w * J, J
 
 
-def _reference(scenario: TrackingScenario) -> PiecewisePolynomial:
+def _reference(scenario: ElectricTracking) -> PiecewisePolynomial:
     """Desired joint angles q_d(t) [rad] (6), with their derivative."""
     q0 = scenario.station.q0
     T, dur = scenario.period_s, scenario.duration
@@ -220,7 +234,7 @@ def _reference(scenario: TrackingScenario) -> PiecewisePolynomial:
     raise ConfigError(f"task: '{scenario.task}' has no position reference")
 
 
-def CircleTcpPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
+def CircleTcpPath(scenario: ElectricTracking, t: np.ndarray) -> np.ndarray:
     """Desired TCP positions in B [m] (N x 3): a horizontal circle through the start point."""
     model = ControllerModel(scenario)
     model.set_q(scenario.station.q0)
@@ -230,7 +244,7 @@ def CircleTcpPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
     return p0 + r * np.stack([np.cos(th) - 1, np.sin(th), np.zeros_like(th)], axis=1)
 
 
-def CircleJointPath(scenario: TrackingScenario, t: np.ndarray) -> np.ndarray:
+def CircleJointPath(scenario: ElectricTracking, t: np.ndarray) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the TCP on the circle with joints 1-3 (wrist at q0), by Newton."""
     return loop.SolveJointPath(ControllerModel(scenario), scenario.station.q0, CircleTcpPath(scenario, t), [0, 1, 2])
 
@@ -252,7 +266,7 @@ class TrackingHandles:
     logs: dict
 
 
-def _integral_gains(scenario: TrackingScenario, kp, kd, J) -> np.ndarray:
+def _integral_gains(scenario: ElectricTracking, kp, kd, J) -> np.ndarray:
     ki = np.zeros(6)
     moved = scenario.moved_joints()
     if scenario.controller == "pid":
@@ -262,7 +276,7 @@ def _integral_gains(scenario: TrackingScenario, kp, kd, J) -> np.ndarray:
     return ki
 
 
-def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None):
+def MakeTrackingDiagram(scenario: ElectricTracking, ki: np.ndarray | None = None):
     """Builds station, encoders, base sensor chain and controller; returns (diagram, handles).
 
     ``ki`` overrides the integral gains per joint (PID [N·m/(rad·s)], BSC [1/s]).
@@ -354,7 +368,7 @@ def MakeTrackingDiagram(scenario: TrackingScenario, ki: np.ndarray | None = None
     )
 
 
-def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, context) -> None:
+def _initialize(diagram, handles: TrackingHandles, scenario: ElectricTracking, context) -> None:
     """The settled rest (``SettledRest``; moved joints with ``kick``), encoders at rest, commands = g(q0)."""
     loop.StartAtRest(context, handles, scenario)
     G = handles.station.gear_ratios()
@@ -369,7 +383,7 @@ def _initialize(diagram, handles: TrackingHandles, scenario: TrackingScenario, c
         handles.controller.GetMyMutableContextFromRoot(context).SetDiscreteState(0, handles.gravity / G)
 
 
-def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = None):
+def TrackingOperatingPoint(scenario: ElectricTracking, ki: np.ndarray | None = None):
     """(diagram, context) of the loop at rest at q0 for linearization: friction, quantization and noise off."""
     s = loop.QuietLoop(scenario)
     diagram, handles = MakeTrackingDiagram(s, ki)
@@ -378,7 +392,7 @@ def TrackingOperatingPoint(scenario: TrackingScenario, ki: np.ndarray | None = N
     return diagram, context
 
 
-def LoopSpectralRadius(scenario: TrackingScenario, ki: np.ndarray) -> float:
+def LoopSpectralRadius(scenario: ElectricTracking, ki: np.ndarray) -> float:
     """max|z| of the sampled loop at rest with integral gains ``ki`` (central-difference Jacobian), built for these
     gains (``LoopAtRest`` builds once for many)."""
     return loop.SpectralRadius(*TrackingOperatingPoint(scenario, ki))
@@ -398,12 +412,12 @@ class LoopAtRest:
     any integral gains, set as Context parameters in a fresh Context (no rebuild, no new settle).
 
     Example:
-        >>> loop_at_rest = LoopAtRest(TrackingScenario(), "bsc")  # doctest: +SKIP
+        >>> loop_at_rest = LoopAtRest(ElectricTracking(), "bsc")  # doctest: +SKIP
         >>> loop_at_rest.radius([200.0, 0, 0, 0, 0, 0]) < 1.0  # doctest: +SKIP
         True
     """
 
-    def __init__(self, scenario: TrackingScenario, controller: str):
+    def __init__(self, scenario: ElectricTracking, controller: str):
         check_choice("controller", controller, ("pid", "bsc"))
         s = copy.deepcopy(scenario)
         s.controller = controller
@@ -422,14 +436,14 @@ class LoopAtRest:
 _LIMITS: dict = {}
 
 
-def _loop_key(scenario: TrackingScenario) -> str:
+def _loop_key(scenario: ElectricTracking) -> str:
     """What the linear loop at rest depends on (not the reference, noise, quantization or gains)."""
     s = loop.LoopAtRestFields(scenario, also=("controller", "pid_ki_factor", "torque_amplitude", "torque_period"))
     s["moved"] = scenario.moved_joints()
     return json.dumps(s, sort_keys=True)
 
 
-def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: float = 2e-3) -> np.ndarray:
+def IntegralGainLimit(scenario: ElectricTracking, controller: str, rel_tol: float = 2e-3) -> np.ndarray:
     """Per joint (6), the integral gain at which the sampled loop at rest loses stability (0 where not moved).
 
     Each moved joint is bisected alone (the others without integral), as the papers tune each
@@ -464,7 +478,7 @@ def IntegralGainLimit(scenario: TrackingScenario, controller: str, rel_tol: floa
     return _LIMITS[key].copy()
 
 
-def LimitPole(scenario: TrackingScenario, controller: str, factor: float = 1.05) -> dict:
+def LimitPole(scenario: ElectricTracking, controller: str, factor: float = 1.05) -> dict:
     """The least stable pole of joint 1's loop at ``factor`` times its integral-gain limit: {"magnitude",
     "frequency_hz"}. It says what sets the limit: at the sampling's Nyquist frequency (150 Hz at 300 Hz, a
     real pole at z < 0) a sampling limit; at a structural mode (the gears' two-mass mode with elastic joints,
@@ -482,14 +496,14 @@ def LimitPole(scenario: TrackingScenario, controller: str, factor: float = 1.05)
     return {"magnitude": float(abs(top)), "frequency_hz": float(abs(np.angle(top)) / (2 * np.pi * lin.time_step))}
 
 
-def PidFactor(scenario: TrackingScenario) -> np.ndarray:
+def PidFactor(scenario: ElectricTracking) -> np.ndarray:
     """Per joint: pid_ki_factor, or the rule's 80 % of each joint's limit when it is None."""
     if scenario.pid_ki_factor is not None:
         return np.full(6, scenario.pid_ki_factor)
     return PID_RULE * IntegralGainLimit(scenario, "pid")
 
 
-def BscGain(scenario: TrackingScenario) -> np.ndarray:
+def BscGain(scenario: ElectricTracking) -> np.ndarray:
     """Per joint: bsc_ki [1/s], or the rule's 75 % of each joint's limit when it is None."""
     if scenario.bsc_ki is not None:
         return np.full(6, scenario.bsc_ki)
@@ -501,7 +515,7 @@ def BscGain(scenario: TrackingScenario) -> np.ndarray:
 GAIN_FIELDS = ("bandwidth_hz", "damping_ratio", "pid_ki_factor", "bsc_ki")
 
 
-def TrackingGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def TrackingGains(scenario: ElectricTracking) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Kp [N·m/rad], Kd [N·m·s/rad], Ki (PID [N·m/(rad·s)], BSC [1/s])) per joint, by the scenario's rules; the
     torque task's joint 1 without position gains (it follows the desired torque alone)."""
     kp, kd, J = PdGains(scenario)
@@ -510,7 +524,7 @@ def TrackingGains(scenario: TrackingScenario) -> tuple[np.ndarray, np.ndarray, n
     return kp, kd, _integral_gains(scenario, kp, kd, J)
 
 
-def BuiltTracking(scenario: TrackingScenario) -> tuple:
+def BuiltTracking(scenario: ElectricTracking) -> tuple:
     """(diagram, handles) of the scenario, built once per process for every scenario that differs from it only in
     ``GAIN_FIELDS`` (``tracking_loop.BuildCache``): a gain sweep's or search's points reuse it, each setting its gains
     in a fresh Context (``SetTrackingGains``)."""
@@ -529,7 +543,7 @@ def SetTrackingGains(handles: TrackingHandles, context) -> None:
         SetIntegralGains(handles, context, handles.ki)
 
 
-def SimulateTracking(scenario: TrackingScenario, ki: np.ndarray | None = None) -> tuple[dict, TrackingHandles]:
+def SimulateTracking(scenario: ElectricTracking, ki: np.ndarray | None = None) -> tuple[dict, TrackingHandles]:
     """Runs the scenario; returns (logs: name -> (times [s], data), handles).
 
     With ``ki`` None the run reuses the process's build of the scenario (``BuiltTracking``) with its own gains set
@@ -572,7 +586,7 @@ PAPER_TRIANGLE = {
 }
 
 
-def _reversals(scenario: TrackingScenario) -> np.ndarray:
+def _reversals(scenario: ElectricTracking) -> np.ndarray:
     """Times [s] where the reference velocity changes sign (triangle corners; circle: per joint below)."""
     T = scenario.period_s
     return np.arange(T / 4, scenario.duration, T / 2)
@@ -602,7 +616,7 @@ def _saturation(logs: dict) -> dict:
     return out
 
 
-def RunTracking(scenario: TrackingScenario) -> loop.TrackingRun:
+def RunTracking(scenario: ElectricTracking) -> loop.TrackingRun:
     """Simulates and scores one controller on one task: its JSON-ready metrics (degrees, N·m, µm, s) and its logs.
 
     Per moved joint: RMS, max and integral-square error of the true angle (and of the encoder
@@ -680,7 +694,7 @@ def _joint_reversals(t: np.ndarray, v_ref: np.ndarray) -> np.ndarray:
     return t[k + 1]
 
 
-def _circle_metrics(scenario: TrackingScenario, t: np.ndarray, x: np.ndarray) -> dict:
+def _circle_metrics(scenario: ElectricTracking, t: np.ndarray, x: np.ndarray) -> dict:
     desired = CircleTcpPath(scenario, t)
     p, err = loop.TcpError(ArmModel(scenario.station.arm), x, desired)
     err = err * 1e6
@@ -699,12 +713,12 @@ def ControllersFor(task: str) -> tuple[str, ...]:
     return ("open", "bsc") if task == "torque" else ("pd", "pid", "bsc")
 
 
-def RunControllers(scenario: TrackingScenario, controllers=None) -> dict:
+def RunControllers(scenario: ElectricTracking, controllers=None) -> dict:
     """{controller: RunTracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
     return loop.RunEachController(scenario, controllers or ControllersFor(scenario.task), RunTracking)
 
 
-def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
+def TrackingSummary(scenario: ElectricTracking, runs: dict) -> dict:
     """JSON-ready summary of ``RunControllers``: per controller metrics (no logs), the gain rule's
     limits, and the papers' Table 1 beside the triangle."""
     out = {"task": scenario.task, "controllers": {}, "rules": {"pid": PID_RULE, "bsc": BSC_RULE}}
@@ -722,55 +736,69 @@ def TrackingSummary(scenario: TrackingScenario, runs: dict) -> dict:
     return out
 
 
-def _as_triangle(scenario: TrackingScenario) -> TrackingScenario:
+def _as_triangle(scenario: ElectricTracking) -> ElectricTracking:
     s = copy.deepcopy(scenario)
     s.task = "triangle"
     return s
 
 
-def _run(config: TrackingScenario) -> dict:
-    return _scalars(config, RunTracking(config).metrics)
-
-
-def _scalars(config: TrackingScenario, m: dict) -> dict:
-    """The sweep's metrics (of a run's ``metrics``): the first moved joint's RMS and max error [deg], saturation."""
+def _scalars(config: ElectricTracking, run: loop.TrackingRun) -> dict:
+    """The sweep's metrics of one run: the first moved joint's RMS and max error [deg] (nan on the torque task),
+    and whether a drive saturated."""
+    m = run.metrics
     out = {"saturated_any": float(any(v["any"] for v in m["saturation"].values()))}
     if m["joints"]:
         first = m["joints"][str(config.moved_joints()[0] + 1)]
-        out.update(rms_error_deg=first["rms_error_deg"], max_error_deg=first["max_error_deg"])
+        out.update(rms_error=first["rms_error_deg"], max_error=first["max_error_deg"])
     else:
-        out.update(rms_error_deg=float("nan"), max_error_deg=float("nan"))
+        out.update(rms_error=float("nan"), max_error=float("nan"))
     return out
 
 
-def _operating_point(config: TrackingScenario, continuous: bool):
+def _operating_point(config: ElectricTracking, continuous: bool):
     if continuous:
         raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
     return TrackingOperatingPoint(config)
 
 
-def _report(config: TrackingScenario, out) -> dict:
-    run = RunTracking(config)
-    runs = {config.controller: run}
+def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) -> list[str]:
+    """Writes the runs' plots into ``out`` (per moved joint, the paper's Table 1 beside the PUMA's triangle; the
+    circle's path; the torque task's torque) and returns the lines ``basesense track`` prints."""
     out = Path(out)
-    if config.task == "torque":
+    if scenario.task == "torque":
         PlotTorqueTracking(runs, out / "torque_tracking.png")
     else:
-        for j in config.moved_joints():
-            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1)
-        if config.task == "circle":
+        for j in scenario.moved_joints():
+            PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=summary.get("paper_table_1"))
+        if scenario.task == "circle":
             PlotCircle(runs, out / "circle_xy.png")
-    return {**_scalars(config, run.metrics), **TrackingSummary(config, runs)}
+    lines = [f"track {scenario.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):"]
+    for name, m in summary["controllers"].items():
+        if m["joints"]:
+            line = "; ".join(
+                f"joint {j}: RMS {v['rms_error_deg']:.4f} deg, max {v['max_error_deg']:.4f} deg"
+                for j, v in m["joints"].items()
+            )
+        else:
+            line = f"torque error RMS {m['torque']['rms_error_Nm']:.3f} N·m, max {m['torque']['max_error_Nm']:.3f} N·m"
+        if "circle" in m:
+            line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
+        lines.append(f"  {name:5s} {line}")
+    return [*lines, f"-> {out / 'metrics.json'}"]
 
 
-SPEC = ScenarioSpec(
-    name="tracking",
-    description="PUMA on six_axis under PD, PID or BSC+PD (friction-dominated tracking)",
-    config_type=TrackingScenario,
-    run=_run,
+#: The electric family: PD, PID, BSC + PD and open loop on any electric arm (the papers' PUMA).
+FAMILY = loop.TrackingFamily(
+    settings=ElectricFamily,
+    config=ElectricTracking,
+    name="an electric arm",
+    paper_arm="puma560",
+    tasks=TASKS,
+    controllers=CONTROLLERS,
+    each=ControllersFor,
+    run_each=RunControllers,
+    summary=TrackingSummary,
+    scalars=_scalars,
+    write=WriteTracking,
     operating_point=_operating_point,
-    units=PORT_UNITS,
-    metrics=("rms_error_deg", "max_error_deg", "saturated_any"),
-    seed_fields=("noise_seed",),
-    report=_report,
 )

@@ -47,7 +47,8 @@ SETTLE_TIME, SETTLE_AVERAGE = 0.6, 0.2
 
 @dataclass
 class LoopConfig:
-    """What every tracking family's config has (a family redeclares a field to change its default).
+    """What every tracking family's config has (a family redeclares a field to change its default); each family
+    adds its own settings, the encoders' resolution among them.
 
     Attributes:
         station: The physical world: the arm on its mount at q0 (the mount must read the full base wrench).
@@ -58,7 +59,6 @@ class LoopConfig:
         plant_substeps: Plant steps per control period (plant time_step = control_period / this).
         period_s: The reference's period [s] (the triangle's, the sine's; 0.1 Hz as in the papers).
         bsc_feedforward: The τ_d feedforward of the BSC torque loop (BSC 2000 eqs. 25-26).
-        encoder_resolution: Per joint [rad/count]; 0 = unquantized.
         sensor_noise: Base sensor noise std [N·m (3), N (3)].
         noise_seed: Seeds the base sensor noise.
         kick: Initial velocity of the moved joints [rad/s] (stability runs).
@@ -73,7 +73,6 @@ class LoopConfig:
     plant_substeps: int = 8
     period_s: float = 10.0
     bsc_feedforward: bool = True
-    encoder_resolution: list[float] = field(default_factory=lambda: [0.0] * 6)
     sensor_noise: list[float] = field(default_factory=lambda: list(DEFAULT_SIGMA))
     noise_seed: int = 0
     kick: float = 0.0
@@ -462,3 +461,36 @@ def WithoutSeries(run: TrackingRun, circle_series: str) -> dict:
     if "circle" in row:
         row["circle"] = {k: v for k, v in row["circle"].items() if not k.startswith(circle_series)}
     return row
+
+
+@dataclass(frozen=True)
+class TrackingFamily:
+    """One controller family of tracking, as the one tracking scenario (``tracking_scenario.py``) and
+    ``basesense track`` drive it; the arm's drive kind picks the family (``settings.KIND``).
+
+    Attributes:
+        settings: The family's settings type (``TrackingScenario.family``); its ``KIND`` is the drive kind served.
+        config: A run's whole config type: ``LoopConfig``'s fields and the settings'.
+        name: The family's arms in messages ("an electric arm").
+        paper_arm: The papers' arm of the family.
+        tasks, controllers: The names the family takes.
+        each: task -> the controllers compared on it (``--controller all``).
+        run_each: (config, controllers) -> {controller: TrackingRun}.
+        summary: (config, runs) -> the JSON-ready summary (metrics.json).
+        scalars: (config, run) -> {"rms_error", "max_error", "saturated_any"} of one run (a sweep's columns).
+        write: (config, runs, summary, out) -> the lines to print; writes the plots (and a report) into ``out``.
+        operating_point: (config, continuous) -> (diagram, context) to linearize about.
+    """
+
+    settings: type
+    config: type
+    name: str
+    paper_arm: str
+    tasks: tuple
+    controllers: tuple
+    each: Callable
+    run_each: Callable
+    summary: Callable
+    scalars: Callable
+    write: Callable
+    operating_point: Callable

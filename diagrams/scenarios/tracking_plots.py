@@ -5,9 +5,9 @@ Each function takes the runs of ``basesense.diagrams.scenarios.tracking.RunTrack
 ``RunTitan2Tracking``) for one or more controllers ({controller name: TrackingRun}) and writes a PNG.
 
 Example:
-    >>> from basesense.diagrams.scenarios.tracking import RunTracking, TrackingScenario
+    >>> from basesense.diagrams.scenarios.tracking import RunTracking, ElectricTracking
     >>> from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
-    >>> runs = {"bsc": RunTracking(TrackingScenario(duration=2.0, bsc_ki=500.0))}  # doctest: +SKIP
+    >>> runs = {"bsc": RunTracking(ElectricTracking(duration=2.0, bsc_ki=500.0))}  # doctest: +SKIP
     >>> PlotJointTracking(runs, "out/track.png")  # doctest: +SKIP
 """
 

@@ -8,9 +8,9 @@ verdict recorded beside its simulated one), and the result is the analysis engin
 ``ConfirmedLimit``: the same type as the stability table's rows and the arm's pressing limit.
 
 Example:
-    >>> from basesense.diagrams.scenarios.tracking import TrackingScenario
+    >>> from basesense.diagrams.scenarios.tracking import ElectricTracking
     >>> from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
-    >>> r = ConfirmIntegralGainLimit(TrackingScenario(), "bsc", "out/confirm")  # doctest: +SKIP
+    >>> r = ConfirmIntegralGainLimit(ElectricTracking(), "bsc", "out/confirm")  # doctest: +SKIP
     >>> r.agree  # doctest: +SKIP
     True
 """
@@ -20,7 +20,8 @@ import copy
 from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.stability import ConfirmedLimit, ConfirmLimit
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
-from basesense.diagrams.scenarios.tracking import IntegralGainLimit, TrackingScenario
+from basesense.diagrams.scenarios.tracking import ElectricTracking, IntegralGainLimit
+from basesense.diagrams.scenarios.tracking_scenario import TrackingScenario
 from basesense.plants.validation import ConfigError, check_choice
 
 #: Steps of the sweep that confirms a limit: ±2.5 % and ±5 % of it (a limit is confirmed within 5 %).
@@ -28,7 +29,7 @@ CONFIRM_FACTORS = (0.95, 0.975, 1.025, 1.05)
 
 
 def ConfirmIntegralGainLimit(
-    scenario: TrackingScenario,
+    scenario: ElectricTracking,
     controller: str,
     out,
     factors=CONFIRM_FACTORS,
@@ -60,7 +61,8 @@ def ConfirmIntegralGainLimit(
     s.encoder_resolution, s.sensor_noise = [0.0] * 6, [0.0] * 6
 
     def simulate(values):
-        spec = SweepSpec(scenario="tracking", grid={key: values}, base=DumpConfig(s), linearize=True)
+        base = DumpConfig(TrackingScenario.Of(s))
+        spec = SweepSpec(scenario="tracking", grid={f"family.{key}": values}, base=base, linearize=True)
         rows = RunSweep(spec, out, workers=workers, progress=progress).rows
         return [
             {

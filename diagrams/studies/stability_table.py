@@ -39,7 +39,7 @@ from basesense.diagrams.scenarios.admittance_contact_loop import (
 )
 from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
 from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, WithElasticJoints
-from basesense.diagrams.scenarios.tracking import TrackingScenario
+from basesense.diagrams.scenarios.tracking import ElectricTracking
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.diagrams.studies.stiff_contact_stability import (
     PressingCompliance,
@@ -178,7 +178,7 @@ def _arm_rows(margin: float) -> list[ConfirmedLimit]:
 
 
 def _bsc_row(margin: float, out) -> ConfirmedLimit:
-    s = TrackingScenario(task="triangle", controller="bsc")
+    s = ElectricTracking(task="triangle", controller="bsc")
     r = ConfirmIntegralGainLimit(s, "bsc", out or tempfile.mkdtemp(), factors=(1 - margin, 1 + margin))
     r.loop, r.parameter, r.paper = "BSC integral loop, PUMA joint 1 on six_axis", "K_I [1/s]", "—"
     return r

@@ -28,7 +28,7 @@ from basesense.diagrams.scenarios import tracking
 from basesense.diagrams.scenarios import tracking_loop as loop
 
 
-def _puma_search_rebuilding(scenario: tracking.TrackingScenario, controller: str) -> float:
+def _puma_search_rebuilding(scenario: tracking.ElectricTracking, controller: str) -> float:
     """Joint 1's limit by the same bisection as ``IntegralGainLimit``, building the loop for every gain."""
     s = copy.deepcopy(scenario)
     s.controller = controller
@@ -74,7 +74,7 @@ def _timed(fn):
 
 
 def bench_puma() -> dict:
-    s = tracking.TrackingScenario()
+    s = tracking.ElectricTracking()
     out = {}
     for controller in ("bsc", "pid"):
         before, t_before = _timed(lambda c=controller: _puma_search_rebuilding(s, c))
@@ -86,7 +86,7 @@ def bench_puma() -> dict:
 
 
 def bench_titan() -> dict:
-    s = titan.Titan2TrackingScenario(task="small_triangle", controller="bsc")
+    s = titan.HydraulicTracking(task="small_triangle", controller="bsc")
     results = {}
     for name, cls in (("before", _TitanRebuilding), ("after", titan.Titan2Loop)):
         titan._LIMITS.clear()
@@ -107,13 +107,13 @@ def bench_titan() -> dict:
 def bench_sweep(points: int = 16, duration: float = 4.0) -> dict:
     spec = GetScenario("tracking")
     gains = np.linspace(50.0, 800.0, points)
-    base = f"duration: {duration}\n"
+    base = f"family: !ElectricFamily {{duration: {duration}}}\n"
 
     def run_all():
         rows = []
         for k in gains:
-            config = MakeConfig(spec, base, {"bsc_ki": float(k)}, seed=0)
-            rows.append(spec.run(config)["rms_error_deg"])
+            config = MakeConfig(spec, base, {"family.bsc_ki": float(k)}, seed=0)
+            rows.append(spec.run(config)["rms_error"])
         return rows
 
     built = tracking.BuiltTracking

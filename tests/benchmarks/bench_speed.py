@@ -33,7 +33,7 @@ from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import InsertionScenario, MakeInsertionDiagram, MountForSensor, RunInsertion
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
-from basesense.diagrams.scenarios.tracking import IntegralGainLimit, RunTracking, TrackingScenario
+from basesense.diagrams.scenarios.tracking import ElectricTracking, IntegralGainLimit, RunTracking
 from basesense.diagrams.studies.insertion_envelope import SampledCases
 from basesense.plants.station import MakeStation, StationConfig
 from tests.benchmarks.bench_hold_pose import bench as bench_hold
@@ -174,7 +174,7 @@ def _monte_carlo(sensor: str, cycles: int, workers: int) -> dict:
 
 
 def _tracking() -> dict:
-    s = TrackingScenario(task="triangle", controller="bsc")
+    s = ElectricTracking(task="triangle", controller="bsc")
     for controller in ("pid", "bsc"):  # the gain rule's limit search, outside the timing (as bench_tracking)
         IntegralGainLimit(s, controller)
     wall, _ = BestWall(lambda: RunTracking(s))

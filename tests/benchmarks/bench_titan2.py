@@ -27,11 +27,11 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     RECORDED_RULE_GAINS,
     TASKS,
     CircleStaticPError,
+    HydraulicTracking,
     LinearGainLimits,
     RunTitan2Controllers,
     Titan2Markdown,
     Titan2Summary,
-    Titan2TrackingScenario,
 )
 from basesense.plants.hydraulic_actuator import Titan2Hydraulics
 
@@ -49,7 +49,7 @@ def main() -> None:
     report, tables = {}, {}
     for task in TASKS if args.part != "sensitivities" else ():
         t0 = time.perf_counter()
-        s = Titan2TrackingScenario(task=task)
+        s = HydraulicTracking(task=task)
         tables[task] = Titan2Summary(s, RunTitan2Controllers(s))
         report[task] = {**tables[task], "wall_s": time.perf_counter() - t0}
         if task == "circle":
@@ -66,18 +66,18 @@ def main() -> None:
     if args.part != "tables":
         rule = RECORDED_RULE_GAINS["triangle"]
 
-        def at_rule_gains(s: Titan2TrackingScenario) -> Titan2TrackingScenario:
+        def at_rule_gains(s: HydraulicTracking) -> HydraulicTracking:
             s.kp, s.ki, s.bsc_ki = rule["kp"], rule["pi_ki"], rule["bsc_ki"]
             return s
 
         cases = {
             "friction_30_percent": (
                 "seal friction at 30 % of rated torque, the default model's gains",
-                at_rule_gains(Titan2TrackingScenario(task="triangle")),
+                at_rule_gains(HydraulicTracking(task="triangle")),
             ),
             "valve_deadband_5_percent": (
                 "a 5 % valve deadband, the default model's gains",
-                at_rule_gains(Titan2TrackingScenario(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))),
+                at_rule_gains(HydraulicTracking(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))),
             ),
         }
         cases["friction_30_percent"][1].station.friction_scale = 3.75
@@ -89,7 +89,7 @@ def main() -> None:
             print(part, flush=True)
         linear = {}
         for c in ("pi", "bsc"):
-            s = Titan2TrackingScenario(task="triangle", controller=c)
+            s = HydraulicTracking(task="triangle", controller=c)
             lim = LinearGainLimits(s)
             s.kp, integral = GAIN_RULE * lim["kp"][2], GAIN_RULE * lim["ki"][2]
             if c == "pi":

@@ -14,10 +14,10 @@ import time
 from pathlib import Path
 
 from basesense.diagrams.scenarios.tracking import (
+    ElectricTracking,
     IntegralGainLimit,
     RunControllers,
     RunTracking,
-    TrackingScenario,
     TrackingSummary,
 )
 
@@ -28,7 +28,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="the BSC triangle only")
     args = parser.parse_args()
     report = {}
-    tri = TrackingScenario(task="triangle", controller="bsc")
+    tri = ElectricTracking(task="triangle", controller="bsc")
     t0 = time.perf_counter()
     limits = {c: IntegralGainLimit(tri, c).tolist() for c in ("pid", "bsc")}
     report["gain_limit_search_s"] = time.perf_counter() - t0
@@ -51,7 +51,7 @@ def main() -> None:
             ("payload", ("pid", "bsc")),
             ("torque", None),
         ):
-            s = TrackingScenario(task=task, duration=4.0 if task == "torque" else 20.0)
+            s = ElectricTracking(task=task, duration=4.0 if task == "torque" else 20.0)
             report[task] = TrackingSummary(s, RunControllers(s, controllers))
             print(
                 task,
