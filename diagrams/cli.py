@@ -588,9 +588,9 @@ def _run_insert(args) -> int:
 
     scenario = _configure(scenario, args, options=FieldOptions("insert"), apply=mount_of_sensor)
     out = _out_dir(args)
-    m = RunInsertion(scenario, with_logs=True, meshcat=_meshcat(args))
-    PlotInsertion(m, out / "insertion_wrench.png")
-    m.pop("logs")
+    run = RunInsertion(scenario, meshcat=_meshcat(args))
+    PlotInsertion(run, out / "insertion_wrench.png")
+    m = run.metrics
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
         f"insert ({scenario.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
@@ -632,9 +632,9 @@ def _run_tool_change(args) -> int:
 
     scenario = _configure(ToolChangeScenario(), args, options=FieldOptions("tool-change"), apply=mount_of_sensor)
     out = _out_dir(args)
-    m = RunToolChange(scenario, with_logs=True, meshcat=_meshcat(args))
-    PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
-    m.pop("logs")
+    run = RunToolChange(scenario, meshcat=_meshcat(args))
+    PlotInsertion(run, out / "tool_change_wrench.png", subtasks=run.metrics["subtasks"])
+    m = run.metrics
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(
         f"tool change ({scenario.insertion.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
@@ -692,15 +692,15 @@ def _run_press(args) -> int:
     scenario = _configure(scenario, args)
     out = _out_dir(args)
     poles = PressLoopPoles(scenario)
-    m = SimulatePressLoop(scenario, with_logs=True)
+    run = SimulatePressLoop(scenario)
+    m = run.metrics
     m["spectral_radius"] = float(np.max(np.abs(poles)))
     m["poles"] = [[float(p.real), float(p.imag)] for p in poles]
     try:
         m["analytic_limit_ratio"] = AnalyticLimit(scenario.position_loop, scenario.pole, scenario.lag)
     except ConfigError:
         m["analytic_limit_ratio"] = None
-    PlotPressLoop(m, scenario, out / "press_force.png")
-    m.pop("logs")
+    PlotPressLoop(run, scenario, out / "press_force.png")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
     print(
@@ -744,7 +744,8 @@ def _run_press_arm(args) -> int:
             f"--limit: STABLE {args.limit[0]:g} and UNSTABLE {args.limit[1]:g} need 0 < STABLE < UNSTABLE, both finite"
         )
     out = _out_dir(args)
-    m = RunStiffContact(scenario, with_logs=True)
+    run = RunStiffContact(scenario)
+    m = run.metrics
     if args.limit:
         op = PressingOperatingPoint(scenario)
         try:
@@ -760,8 +761,7 @@ def _run_press_arm(args) -> int:
             f"{check.outside.detail['verdict']} ({'agrees' if check.agree else 'DISAGREES'})"
         )
     if m.get("contact"):
-        PlotStiffContact(m, out / "stiff_contact.png")
-    m.pop("logs", None)
+        PlotStiffContact(run, out / "stiff_contact.png")
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     if not m.get("contact"):
         print(f"press (arm, Ĉ/C {args.ratio:g}): the TCP never touched the table -> {out}")

@@ -375,11 +375,9 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
 
     lines = ["# Tool change with admittance control from the base load cells (TX90L)", ""]
     if short:
-        m = RunInsertion(
-            InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05), with_logs=True
-        )
-        PlotInsertion(m, out / "insertion_wrench.png")
-        m.pop("logs")
+        run = RunInsertion(InsertionScenario(sensor="load_cells", dx=5e-4, gap=5e-4, speed=0.02, hold=0.05))
+        PlotInsertion(run, out / "insertion_wrench.png")
+        m = run.metrics
         lines += [
             f"Short mode: one insertion (subtask 6), 0.5 mm off: {'success' if m['success'] else 'failure'}, "
             f"peak |F| {m['max_force_N']:.1f} N.",
@@ -390,9 +388,9 @@ def _insertion_section(out: Path, short: bool) -> tuple[dict, list]:
         return {"insertion": m}, lines
     s = ToolChangeScenario(dx=8e-4)
     s.insertion.sensor = "load_cells"
-    m = RunToolChange(s, with_logs=True)
-    PlotInsertion(m, out / "tool_change_wrench.png", subtasks=m["subtasks"])
-    m.pop("logs")
+    run = RunToolChange(s)
+    PlotInsertion(run, out / "tool_change_wrench.png", subtasks=run.metrics["subtasks"])
+    m = run.metrics
     lines += [
         "The nine subtasks of §7.1 with the tool displaced 0.8 mm in subtask 5 (eight times the 0.1 mm clearance); "
         "admittance in x, y from the load cells' estimate in subtasks 1, 4 and 6. True contact wrench at the TCP "
@@ -470,19 +468,17 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     """Lange's pressing loop at Ĉ/C = 1.9 and every loop's limit checked by simulation (the BSC row not in short)."""
 
     press = PressLoopScenario(ratio=[1.9])
-    m = SimulatePressLoop(press, with_logs=True)
-    m["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
-    PlotPressLoop(m, press, out / "press_force.png")
-    m.pop("logs")
+    run = SimulatePressLoop(press)
+    run.metrics["spectral_radius"] = float(max(abs(PressLoopPoles(press))))
+    PlotPressLoop(run, press, out / "press_force.png")
+    m = run.metrics
 
-    arm = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0), with_logs=True)
-    PlotStiffContact(arm, out / "stiff_contact.png")
-    arm.pop("logs")
-    elastic = RunStiffContact(
-        WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)), with_logs=True
-    )
-    PlotStiffContact(elastic, out / "stiff_contact_elastic.png")
-    elastic.pop("logs")
+    run = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0))
+    PlotStiffContact(run, out / "stiff_contact.png")
+    arm = run.metrics
+    run = RunStiffContact(WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)))
+    PlotStiffContact(run, out / "stiff_contact_elastic.png")
+    elastic = run.metrics
     identification = None
     if not short:
         identification = IdentifyArmCompliance(PressingIdentificationScenario())

@@ -50,7 +50,7 @@ def test_identified_compliance_makes_the_pressing_loop_deadbeat():
     C = 3e-6
     z, f = [], []
     for fd in (20.0, 50.0, 90.0):
-        m = SimulatePressLoop(PressLoopScenario(compliance=[C], ratio=[0.3], force_desired=[fd], duration=1.0))
+        m = SimulatePressLoop(PressLoopScenario(compliance=[C], ratio=[0.3], force_desired=[fd], duration=1.0)).metrics
         f.append(m["final_force_N"][0])
         z.append(m["final_pose_m"][0])  # where the simulated position loop holds the TCP
     fit = IdentifyContactCompliance(np.array(z), np.column_stack([np.zeros(3), np.zeros(3), f]))

@@ -49,8 +49,8 @@ def _short(**kw):
 def test_misalignment_loads_position_control_and_admittance_relieves_it():
     # 0.5 mm off, five times the clearance: the opening must push the tool over (the load cells in the loop
     # are tested by tests/test_tool_change.py's cycle).
-    stiff = RunInsertion(_short(sensor="none", dx=5e-4))
-    soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4))
+    stiff = RunInsertion(_short(sensor="none", dx=5e-4)).metrics
+    soft = RunInsertion(_short(sensor="ee_ft", dx=5e-4)).metrics
     assert stiff["seated"] and soft["seated"]
     # Seated, the position-controlled robot stays pushed 0.4 mm beyond the clearance: at the servo's 0.16 N/µm
     # lateral stiffness at the TCP (tests/test_servo.py) ~64 N, less what the joints' friction and the tool's
@@ -85,8 +85,8 @@ def test_logging_every_second_tick_scores_the_same_insertion():
     # the same quasi-static lateral force at the end, to what the 2 ms low-pass leaves of the contact's
     # sub-millisecond ringing (1 %). The peaks are not compared: sampled at 0.8 ms, a contact spike is held
     # twice as long through the filter (seen: 40.7 against 33.4 N), the aliasing a coarser log accepts.
-    every = RunInsertion(_short(sensor="load_cells", dx=5e-4))
-    second = RunInsertion(_short(sensor="load_cells", dx=5e-4, log_period=8e-4))
+    every = RunInsertion(_short(sensor="load_cells", dx=5e-4)).metrics
+    second = RunInsertion(_short(sensor="load_cells", dx=5e-4, log_period=8e-4)).metrics
     assert every["seated"] and second["seated"] and every["saturated"] == second["saturated"]
     assert every["tool_bottom_above_seat_m"] == second["tool_bottom_above_seat_m"]  # the same run
     assert second["final_lateral_force_N"] == pytest.approx(every["final_lateral_force_N"], rel=0.01)

@@ -31,7 +31,7 @@ def _theta_seat(s: InsertionScenario) -> float:
 def test_a_tool_held_at_its_tilt_rests_on_its_rim_beyond_the_seat_angle(factor):
     s = InsertionScenario(sensor="none")
     s.dtheta = -factor * _theta_seat(s)
-    m = RunInsertion(s)
+    m = RunInsertion(s).metrics
     h = s.toolholder
     rests = (h.tool_radius - h.rim_radius) * np.sin(abs(s.dtheta))  # the bottom centre over the lowest rim point
     # 0.02 mm: the rim sphere's sinking into the seat at the seating force (~µm at 1e7 N/m) and the
@@ -47,7 +47,7 @@ def test_orientation_admittance_from_an_ee_sensor_aligns_the_tool_past_the_seat_
     s = InsertionScenario(sensor="ee_ft")
     s.dtheta = -1.5 * _theta_seat(s)
     s.admittance.damping = [10.0, 10.0, 10.0] + list(s.admittance.damping[3:])
-    m = RunInsertion(s)
+    m = RunInsertion(s).metrics
     assert m["seated"] and m["success"]
     h = s.toolholder
     assert m["tool_bottom_above_seat_m"] < 0.5 * (h.tool_radius - h.rim_radius) * np.sin(abs(s.dtheta))  # aligned

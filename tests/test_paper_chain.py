@@ -107,7 +107,7 @@ def test_admittance_through_the_paper_chain_yields_to_the_opening(sensor):
     else:
         S, off = cal["S_m"], cal["h_off"]
         s.sensor.calibration = [float(v) for r in range(3) for v in [*S[r], off[r]]]  # PLATE_NAMES order
-    m = RunInsertion(s)
+    m = RunInsertion(s).metrics
     assert m["success"] and m["seated"]
     # Position control keeps ~52 N on the seated tool (tests/test_insertion.py); yielding leaves a few N.
     assert m["final_lateral_force_N"] < 5.0 and m["final_offset_m"][0] < -2e-4

@@ -28,8 +28,8 @@ def test_the_linearized_poles_reach_the_unit_circle_at_the_papers_limit(case):
     found = BisectStabilityLimit(lambda r: _radius(r, **case), 0.5 * limit, 1.5 * limit, rel_tol=1e-7)
     assert found.value == pytest.approx(limit, rel=1e-6)
     # Simulation agrees on both sides, 5 % from the limit; inside, the force settles at f_d (G(1) = 1).
-    inside = SimulatePressLoop(PressLoopScenario(ratio=[0.95 * limit], duration=4.0, **case))
-    outside = SimulatePressLoop(PressLoopScenario(ratio=[1.05 * limit], duration=4.0, **case))
+    inside = SimulatePressLoop(PressLoopScenario(ratio=[0.95 * limit], duration=4.0, **case)).metrics
+    outside = SimulatePressLoop(PressLoopScenario(ratio=[1.05 * limit], duration=4.0, **case)).metrics
     assert inside["converged"] and not inside["diverged"] and outside["diverged"]
     assert inside["final_force_N"][0] == pytest.approx(50.0, rel=1e-6)
 
@@ -55,16 +55,16 @@ def test_several_axes_are_stable_while_the_spectral_radius_of_I_minus_Chat_Cinv_
     # The scale at which ρ(I - k Ĉ C⁻¹) = 1, and the simulation on both sides of it.
     rho = lambda k: float(np.max(np.abs(np.linalg.eigvals(np.eye(3) - k * C_hat @ np.linalg.inv(C)))))  # noqa: E731
     k_lim = BisectStabilityLimit(rho, 1.0, 5.0, rel_tol=1e-9).value
-    assert SimulatePressLoop(scenario(0.95 * k_lim))["converged"]
-    assert SimulatePressLoop(scenario(1.05 * k_lim))["diverged"]
-    m = SimulatePressLoop(scenario(1.0))
+    assert SimulatePressLoop(scenario(0.95 * k_lim)).metrics["converged"]
+    assert SimulatePressLoop(scenario(1.05 * k_lim)).metrics["diverged"]
+    m = SimulatePressLoop(scenario(1.0)).metrics
     np.testing.assert_allclose(m["final_force_N"], base["force_desired"], rtol=1e-6)
 
 
 def test_final_value_is_f_d_when_G1_is_one_and_carries_the_eq27_bias_when_not():
-    exact = SimulatePressLoop(PressLoopScenario(ratio=[0.5], position_loop="first_order"))
+    exact = SimulatePressLoop(PressLoopScenario(ratio=[0.5], position_loop="first_order")).metrics
     assert exact["final_force_N"][0] == pytest.approx(50.0, rel=1e-9)
-    biased = SimulatePressLoop(PressLoopScenario(ratio=[0.5], static_gain=0.9))
+    biased = SimulatePressLoop(PressLoopScenario(ratio=[0.5], static_gain=0.9)).metrics
     # x_∞ = (1 - g C̃)⁻¹ g (r x_e - Ĉ f_d) with x_e = 0, C̃ = 1 - r: f_∞ = g r f_d / (1 - g (1 - r)).
     g, r = 0.9, 0.5
     assert biased["final_force_N"][0] == pytest.approx(g * r * 50.0 / (1 - g * (1 - r)), rel=1e-9)

@@ -102,7 +102,7 @@ def test_a_channel_that_fails_mid_insertion_stops_the_robot_and_is_reported(sens
     t_fault = s.settle + 0.15
     bridges = s.sensor.bridges
     bridges.channel.faults = [ChannelFault(channel=1, time=t_fault, kind=kind)]
-    m = RunInsertion(s)
+    m = RunInsertion(s).metrics
     assert m["sensor_fault"] and not m["success"]
     assert m["sensor_fault_channels"] == [1]
     delay = 0.0 if kind == "dead" else 50 * s.station.time_step
@@ -153,7 +153,7 @@ def test_an_encoder_that_stops_counting_mid_insertion_stops_the_drives_and_is_re
     s.station.mount = "load_cells"
     t_fault = s.settle + 0.15
     s.station.encoder_faults = [EncoderFault(joint=1, time=t_fault)]
-    m = RunInsertion(s)
+    m = RunInsertion(s).metrics
     assert m["encoder_fault"] and m["encoder_fault_joints"] == [1] and not m["success"]
     # The fault holds at the first tick at or after its time; the monitor latches 50 ticks later (+1: its count
     # starts at the first repeat).

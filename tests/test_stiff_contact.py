@@ -13,7 +13,7 @@ from basesense.systems.differential_ik import SolvePose
 @pytest.mark.slow
 def test_pressing_with_an_integral_position_loop_settles_at_f_d():
     s = StiffContactScenario(ratio=3.0, duration=1.0)
-    m = RunStiffContact(s)
+    m = RunStiffContact(s).metrics
     # Approached at 20 mm/s from 4 mm (0.5 m/s² ramps): the surface is reached after ~0.22 s plus the loop's lag.
     assert m["contact"] and 0.21 < m["touch_time_s"] < 0.26
     assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
@@ -35,7 +35,7 @@ def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
     k_xy, C_hat = 1.0 / s.lateral_compliance, s.ratio * s.compliance
     A = np.vstack([np.eye(3)[:2] + k_xy * Cs[:2], Cs[2] + C_hat * np.eye(3)[2]])
     predicted = np.linalg.solve(A, [0.0, 0.0, C_hat * s.force_desired])[2]
-    m = RunStiffContact(s)
+    m = RunStiffContact(s).metrics
     assert m["final_force_N"] == pytest.approx(predicted, rel=0.03)
     assert m["final_force_N"] < 0.5 * s.force_desired  # a large bias: the servo is softer than the table
 
@@ -44,11 +44,11 @@ def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
 def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_the_gravity_sag():
 
     rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.5))
-    m = RunStiffContact(elastic)
+    m = RunStiffContact(elastic).metrics
     assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
     # The encoders command the motors; the links hang K⁻¹ τ_g lower, so the TCP meets the table sooner
     # (0.49 mm sag over 20 mm/s: ~25 ms).
-    assert m["touch_time_s"] < RunStiffContact(rigid)["touch_time_s"] - 0.01
+    assert m["touch_time_s"] < RunStiffContact(rigid).metrics["touch_time_s"] - 0.01
     with pytest.raises(Exception, match="joint_kd"):
         bad = WithElasticJoints(StiffContactScenario())
         bad.joint_kd = list(rigid.joint_kd)  # the rigid loop's damping is beyond B/h on the rotor

@@ -51,7 +51,7 @@ def test_schedule_is_the_papers_sequence_with_the_displacement_in_subtask_5():
 def test_cycle_grasps_lifts_inserts_releases_and_the_cached_state_reproduces_it(tmp_path, monkeypatch):
     monkeypatch.setattr(tool_change, "CacheDir", lambda: tmp_path)
     s = _short(dx=6e-4, stop_after=6)
-    first = RunToolChange(s)
+    first = RunToolChange(s).metrics
     assert not first["restored_subtasks_1_to_4"] and len(list(tmp_path.glob("*.npz"))) == 1
     sub = first["subtasks"]
     h = s.insertion.toolholder
@@ -62,7 +62,7 @@ def test_cycle_grasps_lifts_inserts_releases_and_the_cached_state_reproduces_it(
     assert first["seated"] and first["success"] and sub["6_insert"]["max_lateral_force_N"] > 5.0
     # The full cycle from the cache: the same insertion, then the release.
     s.stop_after = 9
-    full = RunToolChange(s)
+    full = RunToolChange(s).metrics
     assert full["restored_subtasks_1_to_4"]
     assert full["subtasks"]["6_insert"]["max_force_N"] == pytest.approx(sub["6_insert"]["max_force_N"], rel=1e-6)
     end = full["subtasks"]["9_return"]

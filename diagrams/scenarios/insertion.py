@@ -43,8 +43,8 @@ force left at the end (the preload a stiff robot keeps on the seated tool).
 
 Example:
     >>> from basesense.diagrams.scenarios.insertion import InsertionScenario, RunInsertion
-    >>> m = RunInsertion(InsertionScenario(sensor="ee_ft", dx=5e-4))  # doctest: +SKIP
-    >>> m["success"]  # doctest: +SKIP
+    >>> run = RunInsertion(InsertionScenario(sensor="ee_ft", dx=5e-4))  # doctest: +SKIP
+    >>> run.metrics["success"]  # doctest: +SKIP
     True
 """
 
@@ -72,6 +72,7 @@ from pydrake.systems.primitives import (
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.plants.arm_profile import IsHydraulic, LoadArm
 from basesense.plants.drive import SaturationFlags
@@ -478,8 +479,9 @@ def TaughtStart(station, model: ArmModel, p_nominal, q_guess) -> tuple[np.ndarra
     return SolvePose(model, p_nominal + taught, R_WTCP, q_guess), taught
 
 
-def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) -> dict:
-    """Simulates one insertion and scores it; JSON-ready metrics (N, N·m, m, s).
+def RunInsertion(s: InsertionScenario, meshcat=None) -> RunResult:
+    """Simulates one insertion and scores it: JSON-ready metrics (N, N·m, m, s) and the logs ``t`` [s] (k) and
+    ``contact_wrench_filtered`` (6 x k: the TCP's contact wrench [τ (N·m); f (N)], filtered as scored).
 
     Raises:
         DivergenceError: the simulation diverged (named signal and time).
@@ -548,9 +550,7 @@ def RunInsertion(s: InsertionScenario, with_logs: bool = False, meshcat=None) ->
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
-    if with_logs:
-        metrics["logs"] = {"t": t.tolist(), "contact_wrench_filtered": Ff.tolist()}
-    return metrics
+    return RunResult(metrics, {"t": np.asarray(t), "contact_wrench_filtered": np.asarray(Ff)})
 
 
 def SensorFaultReport(data: dict) -> dict:
@@ -590,12 +590,13 @@ def EncoderFaultReport(data: dict) -> dict:
     }
 
 
-def PlotInsertion(metrics: dict, path=None, subtasks: dict | None = None) -> Figure:
+def PlotInsertion(run: RunResult, path=None, subtasks: dict | None = None) -> Figure:
     """Contact force and moment at the TCP vs time (filtered as scored), with the success limits (Fig. 14
     analogue); ``subtasks`` (name -> t_start_s, t_end_s) shades and labels the tool change's subtasks."""
 
-    t = np.asarray(metrics["logs"]["t"])
-    F = np.asarray(metrics["logs"]["contact_wrench_filtered"])
+    metrics = run.metrics
+    t = np.asarray(run.logs["t"])
+    F = np.asarray(run.logs["contact_wrench_filtered"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, c in enumerate("xyz"):
         a1.plot(t, F[3 + i], lw=0.9, label=f"f_{c}")
@@ -648,15 +649,14 @@ INSERTION_METRICS = (
 
 
 def _run(config: InsertionScenario) -> dict:
-    m = RunInsertion(config)
+    m = RunInsertion(config).metrics
     return {k: float(m[k]) for k in INSERTION_METRICS}
 
 
 def _report(config: InsertionScenario, out) -> dict:
-    m = RunInsertion(config, with_logs=True)
-    PlotInsertion(m, Path(out) / "insertion_wrench.png")
-    m.pop("logs")
-    return m
+    run = RunInsertion(config)
+    PlotInsertion(run, Path(out) / "insertion_wrench.png")
+    return run.metrics
 
 
 SPEC = ScenarioSpec(

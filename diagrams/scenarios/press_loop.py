@@ -44,6 +44,7 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
 from basesense.systems.position_based_force_control import PositionBasedForceControl
@@ -173,8 +174,9 @@ def PressLoopPoles(s: PressLoopScenario) -> np.ndarray:
     return PolesWithoutHeldStates(lin.A)
 
 
-def SimulatePressLoop(s: PressLoopScenario, with_logs: bool = False) -> dict:
-    """Runs the loop; JSON-ready metrics: converged/diverged, final force and pose, their predictions."""
+def SimulatePressLoop(s: PressLoopScenario) -> RunResult:
+    """Runs the loop: JSON-ready metrics (converged/diverged, final force [N] and pose [m], their predictions) and
+    the logs ``t`` [s] (k) and ``force`` (n x k, the contact force [N])."""
     diagram, hd = MakePressLoop(s)
     sim = Simulator(diagram, _initial_context(s, diagram, hd))
     ctx = sim.get_mutable_context()
@@ -203,9 +205,7 @@ def SimulatePressLoop(s: PressLoopScenario, with_logs: bool = False) -> dict:
         "predicted_final_force_N": f_inf.tolist(),
         "max_abs_force_N": float(np.max(np.abs(F))),
     }
-    if with_logs:
-        out["logs"] = {"t": hd["logs"]["force"].FindLog(ctx).sample_times().tolist(), "force": F.tolist()}
-    return out
+    return RunResult(out, {"t": np.array(hd["logs"]["force"].FindLog(ctx).sample_times()), "force": np.array(F)})
 
 
 def PredictedFinalPose(s: PressLoopScenario) -> np.ndarray:
@@ -227,10 +227,11 @@ def AnalyticLimit(position_loop: str = "delay", pole: float = 0.8, lag: int = 0)
     return 2.0 / (1.0 - (pole if position_loop == "first_order" else 0.0))
 
 
-def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path=None) -> Figure:
-    """The contact force vs time against f_d (needs ``SimulatePressLoop(..., with_logs=True)``)."""
+def PlotPressLoop(run: RunResult, scenario: PressLoopScenario, path=None) -> Figure:
+    """The contact force vs time against f_d of a ``SimulatePressLoop`` run (its metrics with the loop's
+    ``spectral_radius`` added, as the report and the command line do)."""
 
-    t, F = np.asarray(metrics["logs"]["t"]), np.asarray(metrics["logs"]["force"])
+    metrics, t, F = run.metrics, np.asarray(run.logs["t"]), np.asarray(run.logs["force"])
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for i in range(F.shape[0]):
         ax.step(t, F[i], where="post", lw=0.9, label=f"f[{i}]")
@@ -250,7 +251,7 @@ def PlotPressLoop(metrics: dict, scenario: PressLoopScenario, path=None) -> Figu
 
 
 def _run(config: PressLoopScenario) -> dict:
-    m = SimulatePressLoop(config)
+    m = SimulatePressLoop(config).metrics
     if m["diverged"]:
         raise DivergenceError(
             f"simulation diverged: the contact force left ±{config.divergence_limit:g} N within {config.duration:g} s"
@@ -270,11 +271,10 @@ def _operating_point(config: PressLoopScenario, continuous: bool):
 
 
 def _report(config: PressLoopScenario, out) -> dict:
-    m = SimulatePressLoop(config, with_logs=True)
-    m["spectral_radius"] = float(np.max(np.abs(PressLoopPoles(config))))
-    PlotPressLoop(m, config, Path(out) / "press_force.png")
-    m.pop("logs")
-    return m
+    run = SimulatePressLoop(config)
+    run.metrics["spectral_radius"] = float(np.max(np.abs(PressLoopPoles(config))))
+    PlotPressLoop(run, config, Path(out) / "press_force.png")
+    return run.metrics
 
 
 SPEC = ScenarioSpec(

@@ -25,7 +25,7 @@ the first contact) and its steady-state error; impact peak; diverged.
 
 Example:
     >>> from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, RunStiffContact
-    >>> m = RunStiffContact(StiffContactScenario(ratio=1.0))  # doctest: +SKIP
+    >>> m = RunStiffContact(StiffContactScenario(ratio=1.0)).metrics  # doctest: +SKIP
     >>> abs(m["steady_state_error_N"]) < 0.5  # doctest: +SKIP
     True
 """
@@ -51,6 +51,7 @@ from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceErr
 from basesense.diagrams.analysis.linearize import _discrete_vector, _set_discrete_vector
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.plants.arm_profile import LoadArm
@@ -259,8 +260,10 @@ def StartPressing(diagram, hd) -> Simulator:
     return sim
 
 
-def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
-    """Simulates the approach and the pressing; JSON-ready metrics [N, s, m]. A diverging run is reported."""
+def RunStiffContact(s: StiffContactScenario) -> RunResult:
+    """Simulates the approach and the pressing: JSON-ready metrics [N, s, m] (a diverging run is reported in them,
+    ``diverged``) and the logs ``t`` [s], ``force_N`` (the table's force on the TCP) and ``tcp_z_m`` (the TCP's
+    height from the encoders)."""
     diagram, hd = MakeStiffContactDiagram(s)
     sim = StartPressing(diagram, hd)
     ctx = sim.get_mutable_context()
@@ -275,9 +278,10 @@ def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
     f = data[2]
     touched = np.nonzero(f > s.contact_threshold)[0]
     m = {"ratio": s.ratio, "lag": s.lag, "diverged": diverged or bool(np.any(~np.isfinite(f)) or f.max() > 1e5)}
+    logs = {"t": np.array(t), "force_N": np.array(f), "tcp_z_m": np.array(data[5])}
     if touched.size == 0:
         m.update(contact=False)
-        return m
+        return RunResult(m, logs)
     t_touch = float(t[touched[0]])
     after = t >= t_touch
     band = s.settle_band * s.force_desired
@@ -294,9 +298,7 @@ def RunStiffContact(s: StiffContactScenario, with_logs: bool = False) -> dict:
         steady_state_error_N=float(tail.mean() - s.force_desired),
         final_force_N=float(f[-1]),
     )
-    if with_logs:
-        m["logs"] = {"t": t.tolist(), "force_N": f.tolist(), "tcp_z_m": data[5].tolist()}
-    return m
+    return RunResult(m, logs)
 
 
 def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_tol: float = 0.05) -> dict:
@@ -307,21 +309,21 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
     def ok(r: float) -> bool:
         t = copy.deepcopy(s)
         t.ratio = r
-        m = RunStiffContact(t)
+        m = RunStiffContact(t).metrics
         return bool(m.get("contact") and m.get("settled") and not m["diverged"])
 
     lo, hi, n = BisectEnvelope(ok, settles, fails, rel_tol)
     return {"largest_settling": lo, "smallest_failing": hi, "runs": n}
 
 
-def PlotStiffContact(metrics: dict, path=None) -> Figure:
-    """Contact force and TCP height vs time (needs ``RunStiffContact(..., with_logs=True)``)."""
+def PlotStiffContact(run: RunResult, path=None) -> Figure:
+    """Contact force and TCP height vs time of a ``RunStiffContact`` run."""
 
-    t = np.asarray(metrics["logs"]["t"])
+    metrics, t = run.metrics, np.asarray(run.logs["t"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    a1.plot(t, metrics["logs"]["force_N"], lw=0.9)
+    a1.plot(t, run.logs["force_N"], lw=0.9)
     a1.set_ylabel("table force on the TCP [N]")
-    a2.plot(t, 1e3 * np.asarray(metrics["logs"]["tcp_z_m"]), lw=0.9)
+    a2.plot(t, 1e3 * np.asarray(run.logs["tcp_z_m"]), lw=0.9)
     a2.set_ylabel("TCP z from the encoders [mm]")
     a2.set_xlabel("t [s]")
     a1.set_title(
@@ -374,7 +376,7 @@ def PressingContext(s: StiffContactScenario, op: dict):
 
 
 def _run(config: StiffContactScenario) -> dict:
-    m = RunStiffContact(config)
+    m = RunStiffContact(config).metrics
     if m["diverged"]:
         raise DivergenceError(
             f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} within {config.duration:g} s"
@@ -394,11 +396,10 @@ def _operating_point(config: StiffContactScenario, continuous: bool):
 
 
 def _report(config: StiffContactScenario, out) -> dict:
-    m = RunStiffContact(config, with_logs=True)
-    if m.get("contact"):
-        PlotStiffContact(m, Path(out) / "stiff_contact.png")
-    m.pop("logs", None)
-    return m
+    run = RunStiffContact(config)
+    if run.metrics.get("contact"):
+        PlotStiffContact(run, Path(out) / "stiff_contact.png")
+    return run.metrics
 
 
 SPEC = ScenarioSpec(

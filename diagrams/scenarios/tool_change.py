@@ -35,7 +35,7 @@ cycle restores it and runs 5 and 6, where the verdict is decided.
 
 Example:
     >>> from basesense.diagrams.scenarios.tool_change import ToolChangeScenario, RunToolChange
-    >>> m = RunToolChange(ToolChangeScenario(dx=5e-4))  # doctest: +SKIP
+    >>> m = RunToolChange(ToolChangeScenario(dx=5e-4)).metrics  # doctest: +SKIP
     >>> m["success"], sorted(m["subtasks"])[:2]  # doctest: +SKIP
     (True, ['1_approach', '2_engage'])
 """
@@ -60,6 +60,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.diagrams.scenarios.insertion import (
     FORCE_LIMIT_N,
@@ -358,8 +359,9 @@ def _score(Ff, S, h) -> dict:
     }
 
 
-def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) -> dict:
-    """Simulates the cycle up to ``stop_after`` and scores it; JSON-ready metrics (N, N·m, m, s).
+def RunToolChange(s: ToolChangeScenario, meshcat=None) -> RunResult:
+    """Simulates the cycle up to ``stop_after`` and scores it: JSON-ready metrics (N, N·m, m, s) and the logs ``t``
+    [s] (k) and ``contact_wrench_filtered`` (6 x k: the true EE wrench [τ (N·m); f (N)], filtered as scored).
 
     ``subtasks[name]`` holds each subtask's wall time and its peaks of the true EE wrench (after
     the insertion's ``filter_ms`` low-pass). ``success``: the tool seated at the end of subtask 6
@@ -476,13 +478,12 @@ def RunToolChange(s: ToolChangeScenario, with_logs: bool = False, meshcat=None) 
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
-    if with_logs:
-        lg = hd["logs"]["ee_wrench"].FindLog(ctx)
-        metrics["logs"] = {
-            "t": lg.sample_times().tolist(),
-            "contact_wrench_filtered": LowPass(lg.data(), LogPeriod(ins.log_period, h), ins.filter_ms * 1e-3).tolist(),
-        }
-    return metrics
+    lg = hd["logs"]["ee_wrench"].FindLog(ctx)
+    logs = {
+        "t": np.array(lg.sample_times()),
+        "contact_wrench_filtered": LowPass(lg.data(), LogPeriod(ins.log_period, h), ins.filter_ms * 1e-3),
+    }
+    return RunResult(metrics, logs)
 
 
 def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: float, p: float) -> None:
@@ -506,7 +507,7 @@ def _score_into(subtasks: dict, hd, ctx, h: float, filter_ms: float, settle: flo
 
 
 def _run(config: ToolChangeScenario) -> dict:
-    m = RunToolChange(config)
+    m = RunToolChange(config).metrics
     insert = m["subtasks"].get("6_insert", {})
     return {
         **{k: float(m[k]) for k in INSERTION_METRICS},
@@ -516,10 +517,9 @@ def _run(config: ToolChangeScenario) -> dict:
 
 
 def _report(config: ToolChangeScenario, out) -> dict:
-    m = RunToolChange(config, with_logs=True)
-    PlotInsertion(m, Path(out) / "tool_change_wrench.png", subtasks=m["subtasks"])
-    m.pop("logs")
-    return m
+    run = RunToolChange(config)
+    PlotInsertion(run, Path(out) / "tool_change_wrench.png", subtasks=run.metrics["subtasks"])
+    return run.metrics
 
 
 SPEC = ScenarioSpec(

@@ -32,6 +32,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from basesense.diagrams.analysis.linearize import LinearizeSampled
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix
 from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
@@ -432,17 +433,9 @@ def JointErrors(logs: dict, j: int, count_deg: float) -> tuple[np.ndarray, dict]
     }
 
 
-@dataclass
-class TrackingRun:
-    """One controller's run on one task.
-
-    Attributes:
-        metrics: JSON-ready scores (deg, N·m, µm or mm, s; the family's ``Run...Tracking`` says which).
-        logs: The logged signals apart: name -> (times [s] (k), values (n x k)), numpy arrays.
-    """
-
-    metrics: dict
-    logs: dict
+#: One controller's run on one task: metrics (deg, N·m, µm or mm, s; the family's ``Run...Tracking`` says which)
+#: and logs (name -> (times [s] (k), values (n x k))).
+TrackingRun = RunResult
 
 
 def RunEachController(scenario, controllers, run: Callable) -> dict:

@@ -100,7 +100,7 @@ def _insertion(sensor: str) -> dict:
     s.station.mount = MountForSensor(sensor)
     _, hd = MakeInsertionDiagram(s)
     duration = hd["duration"]
-    wall, m = BestWall(lambda: RunInsertion(s))
+    wall, m = BestWall(lambda: RunInsertion(s).metrics)
     bare = BarePlantWall("tx90l", s.station.mount, hd["q_start"], duration)
     r = {
         "simulated_s": duration,
@@ -127,7 +127,7 @@ def _restored_cycle(sensor: str) -> dict:
     s = ToolChangeScenario(dx=5e-4, stop_after=6)
     s.insertion.sensor, s.insertion.station.mount = sensor, MountForSensor(sensor)
     RunToolChange(s)  # computes (or finds) the cached state after the lift
-    wall, m = BestWall(lambda: RunToolChange(s))
+    wall, m = BestWall(lambda: RunToolChange(s).metrics)
     sub = m["subtasks"]
     simulated = sum(sub[k]["t_end_s"] - sub[k]["t_start_s"] for k in ("5_displace", "6_insert"))
     bare = BarePlantWall("tx90l", s.insertion.station.mount, s.insertion.station.q0, simulated)
