@@ -42,7 +42,7 @@ Example:
     True
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
@@ -65,29 +65,29 @@ class ElasticJointConfig:
 
     Attributes:
         enabled: False: rigid joints (the encoder reads the link; rotor inertia reflected on the joint).
-        stiffness: Joint spring K per joint [N·m/rad]; empty: the arm's default (its profile's
+        stiffness: Joint spring K per joint [N·m/rad]; None: the arm's default (its profile's
             ``joint_stiffness``).
-        damping: Joint spring damping D per joint [N·m·s/rad]; empty: the arm's default.
+        damping: Joint spring damping D per joint [N·m·s/rad]; None: the arm's default.
     """
 
     enabled: bool = False
-    stiffness: list[float] = field(default_factory=list)
-    damping: list[float] = field(default_factory=list)
+    stiffness: list[float] | None = None
+    damping: list[float] | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        if self.stiffness:
+        if self.stiffness is not None:
             k = check_vector("elastic_joints.stiffness", self.stiffness, size=6, nonnegative=True)
             if np.any(k <= 0):
                 raise ConfigError("elastic_joints.stiffness: every joint spring needs K > 0 [N·m/rad]")
-        if self.damping:
+        if self.damping is not None:
             check_vector("elastic_joints.damping", self.damping, size=6, nonnegative=True)
 
     def resolved(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         """(K [N·m/rad], D [N·m·s/rad]) for ``arm`` (a built-in name or a profile's path), defaults filled in."""
         profile = LoadArm(arm).profile
-        k = self.stiffness or profile.joint_stiffness
-        d = self.damping or profile.joint_damping
+        k = self.stiffness if self.stiffness is not None else profile.joint_stiffness
+        d = self.damping if self.damping is not None else profile.joint_damping
         return np.asarray(k, dtype=float), np.asarray(d, dtype=float)
 
 

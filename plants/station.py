@@ -112,7 +112,7 @@ class StationConfig(KindShorthand):
             (mount springs as force elements, no static friction).
         q0: Initial joint angles [rad].
         tool: Optional tool at the TCP.
-        friction_file: Friction YAML; empty means the arm's packaged default.
+        friction_file: Friction YAML; None: the arm's packaged default (its profile's).
         friction_scale: Multiplies the static (breakaway) and Coulomb levels of every joint
             (1: the file's values; 2: "friction doubled"); viscous friction unchanged.
         friction_enabled: False removes static, Coulomb and Stribeck friction (viscous
@@ -140,7 +140,7 @@ class StationConfig(KindShorthand):
     time_step: float = 4e-4
     q0: list[float] = field(default_factory=lambda: [0.0] * 6)
     tool: ToolConfig = field(default_factory=ToolConfig)
-    friction_file: str = ""
+    friction_file: str | None = None
     friction_scale: float = 1.0
     friction_enabled: bool = True
     actuation: str = "drive"
@@ -190,7 +190,7 @@ class StationConfig(KindShorthand):
         if (
             self.elastic_joints.enabled
             and loaded.profile.joint_stiffness is None
-            and not (self.elastic_joints.stiffness and self.elastic_joints.damping)
+            and (self.elastic_joints.stiffness is None or self.elastic_joints.damping is None)
         ):
             raise ConfigError(
                 f"elastic_joints.stiffness: the {self.arm} arm has no default joint stiffness and "
@@ -213,7 +213,7 @@ class StationConfig(KindShorthand):
             fault.validate(f"encoder_faults[{i}].")
         if self.encoder_faults and self.time_step <= 0:
             raise ConfigError("encoder_faults: a faulty encoder is sampled; it needs a discrete plant (time_step > 0)")
-        if self.friction_file and not Path(self.friction_file).is_file():
+        if self.friction_file is not None and not Path(self.friction_file).is_file():
             raise ConfigError(f"friction_file: {self.friction_file!r} is not a file")
         _ResolveFriction(self)  # the friction file's fields, and friction against a continuous build
 
@@ -383,7 +383,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
 
 def _ResolveFriction(config: StationConfig) -> FrictionConfig:
     """The friction in use: the arm's file, scaled, or viscous only when friction is off."""
-    friction = LoadFrictionConfig(config.arm, config.friction_file or None)
+    friction = LoadFrictionConfig(config.arm, config.friction_file)
     for name in ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg"):
         setattr(friction, name, [config.friction_scale * x for x in getattr(friction, name)])
     if not config.friction_enabled:

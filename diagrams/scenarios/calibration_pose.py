@@ -93,7 +93,7 @@ class CalibrationPoseScenario(KindShorthand):
         move_time: Time to reach the target [s].
         settle_time: Time held at the target before and during the average [s].
         average_time: Averaging window at the end [s].
-        period: Sampling period of the bridges [s] (the plant's time step by default: 0).
+        period: Sampling period of the bridges [s]; None: the plant's time step.
         sensor: The station mount's sensor with its electronics' settings (``LoadCellSource`` or
             ``SpokePlateSource`` of ``systems/wrench_sources.py``: ``bridges.seed`` = the physical sensor); a kind's
             name is shorthand for it at its defaults. It must be the mount's.
@@ -111,7 +111,7 @@ class CalibrationPoseScenario(KindShorthand):
     move_time: float = 0.3
     settle_time: float = 0.5
     average_time: float = 0.15
-    period: float = 0.0
+    period: float | None = None
     sensor: CalibrationSensorConfig = field(default_factory=LoadCellSource)
     speed_limit: float = 2.0
     mount_at_rest: bool = True
@@ -130,7 +130,8 @@ class CalibrationPoseScenario(KindShorthand):
         check_scalar("average_time", self.average_time, positive=True)
         if self.average_time > self.settle_time:
             raise ConfigError("average_time: longer than settle_time")
-        check_scalar("period", self.period, nonnegative=True)
+        if self.period is not None:
+            check_scalar("period", self.period, positive=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
         with field_prefix("sensor."):
             self.sensor.validate()
@@ -171,7 +172,7 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     builder.Connect(pd.get_output_port(), st.GetInputPort("motor_torque_command"))
     zero = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(6)))
     builder.Connect(zero.get_output_port(), pd.GetInputPort("feedforward_torque"))
-    period = scenario.period or st_cfg.time_step
+    period = scenario.period if scenario.period is not None else st_cfg.time_step
     voltages, saturated = SensorFor(st_cfg.mount).add_electronics(
         lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario.sensor, period
     )
