@@ -34,14 +34,17 @@ def _linear(s: HydraulicTracking) -> HydraulicTracking:
     return s
 
 
-def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error():
-    """A flow valve under P control: at a steady ramp the valve passes the piston's flow D q̇ plus the leakage of the
-    pressure change the pose needs, K_q (Kp e / S + u₀) = D q̇ + C P, so e = S (D q̇ + C Δg / D) / (K_q Kp).
-    Checked mid-ramp on joint 3 (after 6 time constants 1/Kv of the servo); 2 %: the oil's compression flow
-    (V / 4β) Ṗ and the link's inertia, both below 1 % at this speed."""
+@pytest.mark.parametrize("controller", ["p", "pi"])
+def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error(controller):
+    """A flow valve under P control (the plain-P reference, and PI with no integral gain): at a steady ramp the valve
+    passes the piston's flow D q̇ plus the leakage of the pressure change the pose needs, K_q (Kp e / S + u₀) =
+    D q̇ + C P, so e = S (D q̇ + C Δg / D) / (K_q Kp). Checked mid-ramp on joint 3 (after 6 time constants 1/Kv of
+    the servo); 2 %: the oil's compression flow (V / 4β) Ṗ and the link's inertia, both below 1 % at this speed."""
     kv = 20.0
-    s = _linear(HydraulicTracking(task="triangle", controller="pi", kp=kv * 610.0, ki=0.0, duration=2.2))
+    ki = 0.0 if controller == "pi" else None  # plain P takes no integral gain
+    s = _linear(HydraulicTracking(task="triangle", controller=controller, kp=kv * 610.0, ki=ki, duration=2.2))
     logs, handles = SimulateTitan2(s)
+    assert handles.bsc_loop is None and not np.any(handles.ki)
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
     k = int(np.searchsorted(t, 2.0))

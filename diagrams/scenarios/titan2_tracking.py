@@ -4,13 +4,16 @@ The Schilling Titan II (``arm="titan2"``, ungeared, seal friction with stiction 
 ``plants/config/titan2_friction.yaml``) stands on the six-axis base sensor; its joints are
 the valve-controlled actuators of ``plants/hydraulic_actuator.py`` (``Titan2Hydraulics``).
 Its resolvers reach the controller as quadrature counts of 0.0873° (the paper's figure), and
-the controller runs at 300 Hz on the PUMA's hardware (the paper: "identical"). Two laws:
+the controller runs at 300 Hz on the PUMA's hardware (the paper: "identical"). The paper's two laws and
+a reference:
 
 - ``pi``, the conventional controller: u S = Kp e + Ki ∫e;
 - ``bsc``, BSC-based P control (Fig. 7 without its derivative): the outer P loop gives the
   desired torque change τ_d = Kp e, and the inner integral torque loop (eq. 26) the command
   u S = τ_d + K_I ∫(τ_d − Δτ̂), with Δτ̂ = A(q)(w_b − w_static) the joint torque's change from
-  the rest, from the noisy base wrench by the simplified eq. 23.
+  the rest, from the noisy base wrench by the simplified eq. 23;
+- ``p``, plain P (the reference without an integral or the torque loop): u S = Kp e, the valve's null
+  trimmed as on the held joints, at the rule's Kp (the P loop's, shared by both laws).
 
 u ∈ [-1, 1] is the valve opening and S = D P_s the joint's rated torque: the PUMA hardware's
 torque command scaled so that the rated torque opens the valve fully.
@@ -87,7 +90,9 @@ from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import QuantizedEncoder
 
 TASKS = ("triangle", "small_triangle", "circle", "payload")
-CONTROLLERS = ("pi", "bsc")
+CONTROLLERS = ("pi", "bsc", "p")
+#: The paper's controllers (Tables 2-4): what the tables and ``--controller all`` run.
+PAPER_CONTROLLERS = ("pi", "bsc")
 #: The paper's rule: gains at 75 % of the level causing structural oscillation.
 GAIN_RULE = 0.75
 #: The Titan II's resolvers as quadrature counts [rad/count]: "an effective resolution of 0.0873°" [PUB].
@@ -176,7 +181,7 @@ class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
         station: The physical world (Titan II on six_axis at the reference pose; seal friction from the file).
         task: triangle, small_triangle, circle or payload (module docstring).
         reference: ``task`` or ``hold`` (q_d = q0; with ``kick``: stability runs).
-        controller: pi or bsc.
+        controller: pi, bsc, or p (plain P, the reference: module docstring).
         control_period: Controller and encoder period [s] (1/300: the PUMA hardware's).
         plant_substeps: Plant (and actuator) steps per control period.
         period_s: Triangle or sine period [s] (0.1 Hz).
@@ -343,7 +348,7 @@ def MakeTitan2Diagram(scenario: HydraulicTracking, gains: dict | None = None):
     null = b.AddNamedSystem("valve_null", ConstantVectorSource(bias))
     rest_state, static_wrench = SettledRest(scenario, rest["gravity"])
     bsc_loop = estimator = None
-    if scenario.controller == "pi":
+    if scenario.controller in ("pi", "p"):  # plain P: the PI law with no integral gain (``Titan2Gains``)
         ctrl = b.AddNamedSystem("joint_controller", JointPdController(kp, np.zeros(6), S, h, ki=ki, integral_limit=S))
         command = ctrl.get_output_port()
     else:
@@ -678,6 +683,8 @@ def GainLimits(scenario: HydraulicTracking) -> dict:
     3 couple through the arm and, for BSC, through the base wrench); the others are held by their P servo. Cached
     per scenario.
     """
+    if scenario.controller == "p":
+        raise ConfigError("controller: plain P has no integral gain to limit; its Kp is the P loop's (LinearKpLimit)")
     kp = _kp_limit(scenario)
     kp_rule = GAIN_RULE * kp
     linear = LinearGainLimits(scenario)
@@ -701,6 +708,9 @@ def Titan2Gains(scenario: HydraulicTracking) -> dict:
     ``GainLimits``; the held joints' P servo (``hold_kv``) elsewhere."""
     kp, ki = _hold_gains(scenario)
     moved = scenario.moved_joints()
+    if scenario.controller == "p":  # no integral: the rule's Kp (the P loop's, ``_kp_limit``) or the given one
+        kp[moved] = scenario.kp if scenario.kp is not None else GAIN_RULE * _kp_limit(scenario)[moved]
+        return {"kp": kp, "ki": ki}
     integral = scenario.ki if scenario.controller == "pi" else scenario.bsc_ki
     if scenario.kp is None or integral is None:
         limits = GainLimits(scenario) if scenario.kp is None else None
@@ -796,9 +806,13 @@ def RunTitan2Tracking(scenario: HydraulicTracking) -> loop.TrackingRun:
         "payload_N": scenario.payload_mass() * GRAVITY,
         "kp_Nm_per_rad": handles.kp.tolist(),
         "ki": handles.ki.tolist(),
-        "ki_units": "N·m/(rad·s) (pi), 1/s (bsc)",
+        "ki_units": "N·m/(rad·s) (pi; 0 under p), 1/s (bsc)",
         "kp_velocity_gain_per_s": (handles.kp / handles.rest["rated_torque"]).tolist(),
-        "gain_limits": ({k: v.tolist() for k, v in GainLimits(scenario).items()} if scenario.kp is None else None),
+        "gain_limits": (
+            {k: v.tolist() for k, v in GainLimits(scenario).items()}
+            if scenario.kp is None and scenario.controller != "p"
+            else None
+        ),
         "valve_saturated": loop.FirstFlag(*logs["valve_saturated"]),
         "peak_valve_opening": float(np.max(np.abs(logs["valve_command"][1]))),
         "full_opening_fraction": float(np.mean(np.any(np.abs(logs["valve_command"][1]) >= 1.0 - 1e-9, axis=0))),
@@ -867,7 +881,7 @@ def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> d
     }
 
 
-def RunTitan2Controllers(scenario: HydraulicTracking, controllers=CONTROLLERS) -> dict:
+def RunTitan2Controllers(scenario: HydraulicTracking, controllers=PAPER_CONTROLLERS) -> dict:
     """{controller: RunTitan2Tracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
     return loop.RunEachController(scenario, controllers, RunTitan2Tracking)
 
@@ -922,7 +936,7 @@ def PaperJointFigures(task: str) -> dict | None:
     paper = PAPER_TABLES.get(task)
     if paper is None or paper["unit"] != "deg":
         return None
-    return {c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in CONTROLLERS}
+    return {c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in PAPER_CONTROLLERS}
 
 
 def PlotTitan2Runs(scenario: HydraulicTracking, runs: dict, out, prefix: str = "") -> None:
@@ -977,7 +991,7 @@ FAMILY = loop.TrackingFamily(
     paper_arm="titan2",
     tasks=TASKS,
     controllers=CONTROLLERS,
-    each=lambda task: CONTROLLERS,
+    each=lambda task: PAPER_CONTROLLERS,
     run_each=RunTitan2Controllers,
     summary=Titan2Summary,
     scalars=_run_scalars,
@@ -994,12 +1008,12 @@ class Titan2TablesConfig:
         scenario: The runs' common config (its ``task`` and ``controller`` are set per run); its gains None
             search the paper's rule per task (minutes a task), given they are used as they are.
         tasks: The tasks (``TASKS``): triangle (Table 2), small_triangle (Table 3), circle (Table 4), payload.
-        controllers: The controllers (``CONTROLLERS``).
+        controllers: The controllers (the paper's two, ``PAPER_CONTROLLERS``; ``p`` too: ``CONTROLLERS``).
     """
 
     scenario: HydraulicTracking = field(default_factory=HydraulicTracking)
     tasks: list[str] = field(default_factory=lambda: list(TASKS))
-    controllers: list[str] = field(default_factory=lambda: list(CONTROLLERS))
+    controllers: list[str] = field(default_factory=lambda: list(PAPER_CONTROLLERS))
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field (every task's and controller's run checked)."""
@@ -1065,7 +1079,7 @@ TABLES_SPEC = ScenarioSpec(
     run=lambda config: _tables_scalars(RunTitan2Tables(config)),
     operating_point=None,
     units={},
-    metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in CONTROLLERS for n in ("rms", "max")),
+    metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in PAPER_CONTROLLERS for n in ("rms", "max")),
     seed_fields=("scenario.noise_seed",),
     report=_tables_report,
     study=True,
