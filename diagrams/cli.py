@@ -41,7 +41,6 @@ Example:
 """
 
 import argparse
-import json
 import os
 import re
 import sys
@@ -54,10 +53,17 @@ from pydrake.geometry import StartMeshcat
 
 from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
 from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
 from basesense.diagrams.analysis.registry import GetScenario, ScenarioNames
-from basesense.diagrams.analysis.sweep import ParseGridArgument, ParseRangeArgument, RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import (
+    ClaimStudyFolder,
+    ParseGridArgument,
+    ParseRangeArgument,
+    RunSweep,
+    SweepSpec,
+)
 from basesense.diagrams.field_options import AddFieldOptions, ApplyFieldOptions, FieldOption, OptionError
 from basesense.diagrams.report import PlotBaseWrench, WriteDemoReport
 from basesense.diagrams.scenarios.calibration_pose import SENSORS as CALIBRATION_SENSORS
@@ -332,7 +338,7 @@ def _run_static(args) -> int:
     scenario = _load_scenario(args)
     out = _out_dir(args)
     metrics, logs = RunStatic(scenario)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
     PlotBaseWrench(logs, metrics, out / "base_wrench.png")
     print(
         f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
@@ -359,7 +365,6 @@ def _run_linearize(args) -> int:
         raise UsageError(f"linearize: scenario '{spec.name}' has no operating point to linearize about")
     inputs = args.inputs if args.inputs is not None else list(spec.default_inputs)
     outputs = args.outputs if args.outputs is not None else list(spec.default_outputs)
-    out = _out_dir(args)
     diagram, context = spec.operating_point(config, args.continuous)
     op = {"scenario": spec.name, "at": list(args.at or []) + list(args.set or []), "config": DumpConfig(config)}
     try:
@@ -369,6 +374,7 @@ def _run_linearize(args) -> int:
             lin = LinearizeSampled(diagram, context, inputs, outputs, spec.units, op, jacobian=args.jacobian)
     except LinearizationError as e:
         raise UsageError(str(e)) from None
+    out = _out_dir(args)  # made once the ports and the model are known to be good
     lin.to_npz(out / "linearization.npz")
     lin.to_mat(out / "linearization.mat")
     PlotEigenvalues(lin, out / "eigenvalues.png")
@@ -382,7 +388,7 @@ def _run_linearize(args) -> int:
         "outputs": [[c.name, c.units] for c in lin.outputs],
         "modes": lin.modes_table(),
     }
-    (out / "linearization.json").write_text(json.dumps(summary, indent=1))
+    (out / "linearization.json").write_text(StrictJson(summary, indent=1))
     st = lin.stability()
     print(
         f"linearize {spec.name}: {lin.method}, {lin.A.shape[0]} states, {st['verdict']} "
@@ -475,7 +481,7 @@ def _run_calibrate(args) -> int:
         )
     if len(sensors) > 1:
         comparison = {s: reports[s]["validation"] for s in sensors}
-        (out / "comparison.json").write_text(json.dumps(comparison, indent=1))
+        (out / "comparison.json").write_text(StrictJson(comparison, indent=1))
     return 0
 
 
@@ -488,7 +494,7 @@ def _run_estimate(args) -> int:
     metrics = RunEstimation(scenario)
     if args.compensation != "all":
         metrics["models"] = {first: metrics["models"][first]}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
     print(
         f"estimate {scenario.station.arm} on {scenario.station.mount_name()}, {scenario.motion} motion "
         f"({metrics['max_joint_speed_deg_s']:.1f} deg/s "
@@ -555,7 +561,7 @@ def _run_track(args) -> int:
     out = _out_dir(args)
     runs = family.run_each(config, controllers)
     summary = family.summary(config, runs)
-    (out / "metrics.json").write_text(json.dumps(summary, indent=2))
+    (out / "metrics.json").write_text(StrictJson(summary, indent=2))
     print("\n".join(family.write(config, runs, summary, out)))
     return 0
 
@@ -575,7 +581,10 @@ def _hold_meshcat(args) -> None:
     """Keeps the Meshcat server up after the run until Enter (interactive sessions only)."""
 
     if getattr(args, "meshcat", False) and sys.stdin.isatty():
-        input("press Enter to close Meshcat ")
+        try:
+            input("press Enter to close Meshcat ")
+        except EOFError:  # end of input (Ctrl-D) closes it as Enter does
+            print()
 
 
 def _run_insert(args) -> int:
@@ -591,7 +600,7 @@ def _run_insert(args) -> int:
     run = RunInsertion(scenario, meshcat=_meshcat(args))
     PlotInsertion(run, out / "insertion_wrench.png")
     m = run.metrics
-    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    (out / "metrics.json").write_text(StrictJson(m, indent=2))
     print(
         f"insert ({scenario.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
         f"dθ {np.degrees(scenario.dtheta):g}°): "
@@ -635,7 +644,7 @@ def _run_tool_change(args) -> int:
     run = RunToolChange(scenario, meshcat=_meshcat(args))
     PlotInsertion(run, out / "tool_change_wrench.png", subtasks=run.metrics["subtasks"])
     m = run.metrics
-    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    (out / "metrics.json").write_text(StrictJson(m, indent=2))
     print(
         f"tool change ({scenario.insertion.sensor.KIND}, dx {scenario.dx * 1e3:g} mm, dy {scenario.dy * 1e3:g} mm, "
         f"dθ {np.degrees(scenario.dtheta):g}°): {'success' if m['success'] else 'failure'}; seated {m['seated']}, "
@@ -655,8 +664,17 @@ def _run_tool_change(args) -> int:
 ENVELOPE_SET = FieldOption("--set", "overrides", "override of every cycle's scenario")
 
 
+def _claim(out: str, study: str, resume: bool) -> None:
+    """``ClaimStudyFolder``'s check before ``--out`` is made (the study marks the folder when it starts)."""
+    try:
+        ClaimStudyFolder(Path(out).expanduser(), study, resume, write=False)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+
+
 def _run_insert_envelope(args) -> int:
     config = _configure(EnvelopeStudyConfig(), args, options=FieldOptions("insert-envelope"), set_row=ENVELOPE_SET)
+    _claim(args.out, "insertion_envelope", args.resume)
     out = _out_dir(args)
     print(f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):")
     try:
@@ -670,6 +688,7 @@ def _run_insert_envelope(args) -> int:
 
 def _run_insert_sensitivity(args) -> int:
     config = _configure(SensitivityStudyConfig(), args, options=FieldOptions("insert-sensitivity"))
+    _claim(args.out, "insertion_sensitivity", args.resume)
     out = _out_dir(args)
     try:
         result = InsertionSensitivity(config, out, progress=not args.no_progress, resume=args.resume)
@@ -701,7 +720,7 @@ def _run_press(args) -> int:
     except ConfigError:
         m["analytic_limit_ratio"] = None
     PlotPressLoop(run, scenario, out / "press_force.png")
-    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    (out / "metrics.json").write_text(StrictJson(m, indent=2))
     verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
     print(
         f"press (Ĉ/C {args.ratio:g}, {scenario.position_loop} loop, lag {scenario.lag}): "
@@ -721,7 +740,7 @@ def _run_arm_limits(args) -> int:
 
     out = _out_dir(args)
     rows = ArmLimits()
-    (out / "arm_limits.json").write_text(json.dumps(rows, indent=2, default=float))
+    (out / "arm_limits.json").write_text(StrictJson(rows, indent=2))
     table = ArmLimitsMarkdown(rows)
     (out / "arm_limits.md").write_text("\n".join(table) + "\n")
     print("\n".join(table))
@@ -762,7 +781,7 @@ def _run_press_arm(args) -> int:
         )
     if m.get("contact"):
         PlotStiffContact(run, out / "stiff_contact.png")
-    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    (out / "metrics.json").write_text(StrictJson(m, indent=2))
     if not m.get("contact"):
         print(f"press (arm, Ĉ/C {args.ratio:g}): the TCP never touched the table -> {out}")
         return 0
@@ -787,7 +806,7 @@ def _run_identify_compliance(args) -> int:
     scenario = _configure(PressingIdentificationScenario(), args)
     out = _out_dir(args)
     r = IdentifyArmCompliance(scenario)
-    (out / "metrics.json").write_text(json.dumps(r, indent=2))
+    (out / "metrics.json").write_text(StrictJson(r, indent=2))
     print(
         f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
         f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
@@ -839,7 +858,7 @@ def _run_scenario(args) -> int:
     out = _out_dir(args)
     (out / "config.yaml").write_text(DumpConfig(config))
     metrics = spec.report(config, out) if spec.report is not None else spec.run(config)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+    (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
     shown = ", ".join(f"{k} {metrics[k]:.4g}" for k in spec.metrics if isinstance(metrics.get(k), int | float))
     print(f"run {spec.name}: {shown or 'done'} -> {out}")
     if metrics.get("diverged") is True:  # a report that records divergence instead of raising it

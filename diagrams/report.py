@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.scenarios.insertion import InsertionScenario, PlotInsertion, RunInsertion
 from basesense.diagrams.scenarios.press_loop import (
     PlotPressLoop,
@@ -175,7 +176,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         f"| total | {time.perf_counter() - t_start:.0f} |",
         "",
     ]
-    (out / "metrics.json").write_text(json.dumps(results, indent=2))
+    (out / "metrics.json").write_text(StrictJson(results, indent=2))
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
     return results
@@ -184,7 +185,8 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
 def _run_section(section, out: Path, result_file: Path) -> None:
     t0 = time.perf_counter()
     result = section(out, False)
-    # JSON, not a pickle: nothing the library reads back from disk can run code.
+    # JSON, not a pickle: nothing the library reads back from disk can run code. Python's own JSON (NaN kept): only
+    # this process's parent reads it back.
     result_file.write_text(json.dumps({"result": result, "wall_s": time.perf_counter() - t0}))
 
 

@@ -88,6 +88,27 @@ def check_scalar(field: str, value, *, positive: bool = False, nonnegative: bool
     return x
 
 
+#: The longest simulated horizon a scenario accepts [s]: every loop here runs at 250 Hz to 5 kHz, so an hour simulated
+#: takes hours of wall time; the longest run of the papers is the Titan II's circle, one turn in 361 s.
+MAX_SIMULATED_TIME = 3600.0
+
+
+def check_duration(field: str, value) -> float:
+    """Returns ``value`` [s] as float after checking it is a finite positive time no longer than
+    ``MAX_SIMULATED_TIME``.
+
+    Raises:
+        ConfigError: naming ``field``.
+    """
+    t = check_scalar(field, value, positive=True)
+    if t > MAX_SIMULATED_TIME:
+        raise ConfigError(
+            f"{field}: {show(t)} s is longer than {MAX_SIMULATED_TIME:g} s of simulated time (the loops run at kHz "
+            "rates: an hour simulated takes hours to run)"
+        )
+    return t
+
+
 def check_vector(field: str, value, *, size: int, positive: bool = False, nonnegative: bool = False) -> np.ndarray:
     """Returns ``value`` as a float array after checking size, finiteness and sign.
 

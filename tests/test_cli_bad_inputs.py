@@ -205,3 +205,114 @@ def test_row17_the_python_api_refuses_non_physical_parameters():
         ArmModel("nope")
     # A negative gear ratio is a motor turning the other way (the PUMA's joints 1 and 3): accepted.
     JointPdController(kp=[1.0] * 6, kd=[1.0] * 6, gear_ratio=[-62.6] + [100.0] * 5, period=4e-4)
+
+
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        (b"\x00\x01\xff\xfe", "not a text file"),
+        (b"- a\n- b\n", "holds a list"),
+        (b"42\n", "holds a number"),
+        (b"", "holds nothing"),
+    ],
+    ids=["binary", "list", "scalar", "empty"],
+)
+def test_row18_a_config_file_that_is_no_mapping_of_fields(capsys, tmp_path, content, expected):
+    """A binary file or a YAML document whose root is no mapping: one line naming the file, nothing written."""
+    path = tmp_path / "c.yaml"
+    path.write_bytes(content)
+    out = tmp_path / "o"
+    _refused(capsys, ["static", "--config", str(path), "--out", str(out)], str(path), expected)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["foo", "[1, 2]", "3"])
+def test_row19_a_scalar_where_a_nested_config_belongs(capsys, tmp_path, value):
+    out = tmp_path / "o"
+    _refused(capsys, ["run", "static", "--set", f"station={value}", "--out", str(out)], "station: ", "StationConfig")
+    _refused(capsys, ["run", "static", "--set", f"station.tool={value}", "--out", str(out)], "station.tool: ")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["track", "--duration", "1e300"], "--duration"),
+        (["track", "--arm", "titan2", "--duration", "1e300"], "--duration"),
+        (["track", "--arm", "titan2", "--task", "circle", "--set", "family.circle_rpm=1e-6"], "family.circle_rpm"),
+        (["icub", "--set", "push_duration=1e300"], "push_duration"),
+        (["estimate", "--duration", "4000"], "--duration"),
+        (["run", "press_loop", "--set", "duration=1e5"], "duration"),
+        (["tool-change", "--dx", "0.5"], "dx, dy"),
+    ],
+)
+def test_row20_absurd_horizons_and_misalignments_are_refused_before_anything_runs(capsys, tmp_path, argv, field):
+    """A horizon beyond an hour of simulated time (MAX_SIMULATED_TIME) or a misalignment off the bore, on every
+    command alike (the tool change as the insertion)."""
+    out = tmp_path / "o"
+    _refused(capsys, [*argv, "--out", str(out)], field)
+    assert not out.exists()
+
+
+def test_row21_an_unreachable_scheduler_and_a_huge_grid_are_refused_in_seconds(capsys, tmp_path):
+    import socket
+    import time
+
+    with socket.socket() as s:  # a port nothing listens on: bound, never listening
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+        out = tmp_path / "o"
+        t0 = time.perf_counter()
+        argv = ["sweep", "hold", "--grid", "kd_scale=1,2", "--executor", "dask", "--scheduler", f"127.0.0.1:{port}"]
+        _refused(capsys, [*argv, "--out", str(out)], "--scheduler", "no Dask scheduler")
+        assert time.perf_counter() - t0 < 10.0  # Dask's own client waits 30 s
+    _refused(capsys, ["sweep", "hold", "--grid", "kd_scale=1:2:1000000000", "--out", str(out)], "at most 100,000")
+    argv = ["sweep", "hold", "--grid", "kd_scale=1:2:1000", "--grid", "settle_time=1:2:1000", "--out", str(out)]
+    _refused(capsys, argv, "1,000,000 points")
+    assert time.perf_counter() - t0 < 30.0  # nothing built point by point
+    assert not out.exists()
+
+
+def test_row22_linearize_refuses_a_bad_channel_before_out_is_made(capsys, tmp_path):
+    out = tmp_path / "o"
+    base = ["linearize", "hold", "--at", "station.friction_enabled=false"]
+    _refused(capsys, [*base, "--inputs", "nope", "--out", str(out)], "no input port 'nope'")
+    _refused(capsys, [*base, "--outputs", "joint_state[0:99]", "--out", str(out)], "outside port 'joint_state'")
+    _refused(capsys, [*base, "--continuous", "--at", "station.time_step=0", "--out", str(out)], "station.time_step")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command, study", [("insert-envelope", "insertion_envelope"), ("insert-sensitivity", "x")])
+def test_row23_resume_continues_only_a_run_of_the_same_study(capsys, tmp_path, command, study):
+    other = tmp_path / "track"
+    other.mkdir()
+    (other / "metrics.json").write_text("{}")  # another command's output, no study marker
+    _refused(capsys, [command, "--resume", "--out", str(other)], "--resume", "holds no")
+    (other / ".basesense-study").write_text("calibration_run\n")
+    _refused(capsys, [command, "--out", str(other)], "--out", "holds a run of calibration_run")
+    assert sorted(p.name for p in other.iterdir()) == [".basesense-study", "metrics.json"]
+
+
+def test_row24_end_of_input_at_the_meshcat_prompt_closes_it(monkeypatch, capsys):
+    import argparse
+    import sys
+
+    from basesense.diagrams import cli
+
+    def end_of_input(prompt):
+        raise EOFError
+
+    monkeypatch.setattr(sys.stdin, "isatty", lambda: True, raising=False)
+    monkeypatch.setattr("builtins.input", end_of_input)
+    cli._hold_meshcat(argparse.Namespace(meshcat=True))  # no EOFError
+
+
+def test_row25_written_json_is_strict(tmp_path):
+    """linearization.json holds infinite time constants as null: strict parsers (no NaN, no Infinity) read it."""
+    out = tmp_path / "lin"
+    assert main(["linearize", "single_joint", "--out", str(out)]) == 0  # an integrator's infinite time constant
+
+    def refuse(constant):
+        raise ValueError(f"non-standard JSON constant {constant}")
+
+    json.loads((out / "linearization.json").read_text(), parse_constant=refuse)

@@ -30,6 +30,7 @@ import dataclasses
 import re
 import types
 import typing
+from pathlib import Path
 
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
@@ -111,6 +112,11 @@ def _check_fields(config, data, prefix: str, where: str) -> None:
             _check_fields(old if isinstance(old, chosen) else chosen(), value, f"{prefix}{key}.", where)
             continue
         if dataclasses.is_dataclass(old):
+            if value is not None and not isinstance(value, dict):
+                raise ConfigError(
+                    f"{where}{prefix}{key}: {value!r} where a {type(old).__name__} belongs; give a mapping of its "
+                    f"fields, or set one ({prefix}{key}.FIELD=VALUE)"
+                )
             _check_fields(old, value, f"{prefix}{key}.", where)
         elif value is not None and not _same_kind(old, value):
             raise ConfigError(f"{where}{prefix}{key}: expected {type(old).__name__}, got {value!r}")
@@ -275,8 +281,11 @@ def LoadConfig(
         return defaults
     where = where if where is not None else (str(filename) if filename else "config")
     try:
-        text = open(filename).read() if filename else base
+        text = Path(filename).read_bytes().decode("utf-8") if filename else base
         data = yaml.load(text, Loader=_TagKeepingLoader)
+        if not isinstance(data, dict):  # a config is a mapping of its fields (an empty file holds none)
+            shown = "nothing (an empty document)" if data is None else f"a {_yaml_kind(data)}"
+            raise ConfigError(f"{where or 'config'}: holds {shown}; a config is a mapping of its fields (key: value)")
         _check_fields(defaults, data, "", f"{where}: " if where else "")
         if isinstance(data, dict):
             data = _with_variant_tags(defaults, data, f"{where}: " if where else "")
@@ -287,10 +296,19 @@ def LoadConfig(
         raise ConfigError(f"{where or 'config'}: not valid YAML{at}: {getattr(e, 'problem', None) or e}") from None
     except OSError as e:
         raise ConfigError(f"{where or 'config'}: cannot read ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{where or 'config'}: not a text file (byte {e.start} is not UTF-8); give YAML") from None
     try:
         return yaml_load_typed(schema=config_type, data=text, defaults=defaults)
     except (RuntimeError, ValueError, TypeError) as e:  # what the check above lets through (list elements)
         raise ConfigError(f"{where or 'config'}: {str(e).splitlines()[0]}") from None
+
+
+def _yaml_kind(data) -> str:
+    """What a YAML document's root is, in words."""
+    if isinstance(data, list):
+        return "list"
+    return "string" if isinstance(data, str) else "number" if _is_number(data) else type(data).__name__
 
 
 def ReadValue(key: str, text: str):

@@ -27,16 +27,19 @@ Example:
     ['ok', 'ok']
 """
 
+import asyncio
 import concurrent.futures as cf
 import csv
 import io
 import itertools
 import json
+import math
 import multiprocessing
 import os
 import platform
 import resource
 import signal
+import socket
 import sys
 import threading
 import time
@@ -51,6 +54,7 @@ from tqdm import tqdm
 
 from basesense.diagrams.analysis.configs import DumpConfig, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.plants.validation import ConfigError
@@ -109,6 +113,11 @@ class SweepSpec:
         for key, values in self.grid.items():
             if not isinstance(values, list) or not values:
                 raise ConfigError(f"grid {key}: needs a non-empty list of values")
+        count = len(self.cases) if self.cases else math.prod(map(len, self.grid.values())) if self.grid else 0
+        if max(count, self.samples if isinstance(self.samples, int) else 0) > MAX_SWEEP_POINTS:
+            raise ConfigError(
+                f"sweep: {max(count, self.samples):,} points; a sweep takes at most {MAX_SWEEP_POINTS:,} (split it)"
+            )
         if self.random:
             if not isinstance(self.samples, int) or self.samples < 1:
                 raise ConfigError(f"samples: need a positive number of random points, got {self.samples}")
@@ -142,21 +151,28 @@ def PointSeed(sweep_seed: int, point_id: int) -> int:
     return int(np.random.SeedSequence([int(sweep_seed), int(point_id)]).generate_state(1)[0])
 
 
+#: The most points a sweep accepts: each is a simulation of a tenth of a second to minutes, so 100 000 points are
+#: hours to days of a cluster's time; a grid beyond it is a typing error more often than a plan.
+MAX_SWEEP_POINTS = 100_000
+
+
 def ParseGridArgument(text: str) -> tuple[str, list]:
     """``key=start:stop:n`` (n values, ends included) or ``key=v1,v2,...`` -> (key, values)."""
     if "=" not in text:
         raise ConfigError(f"--grid {text}: expected key=start:stop:n or key=v1,v2,...")
     key, rhs = text.split("=", 1)
     try:
-        if ":" in rhs:
-            start, stop, n = rhs.split(":")
-            n = int(n)
-            if n < 1:
-                raise ValueError
-            return key, [float(v) for v in np.linspace(float(start), float(stop), n)]
-        return key, [yaml.safe_load(v) for v in rhs.split(",")]
-    except ValueError:
+        if ":" not in rhs:
+            return key, [yaml.safe_load(v) for v in rhs.split(",")]
+        start, stop, n = rhs.split(":")
+        start, stop, n = float(start), float(stop), int(n)
+        if n < 1:
+            raise ValueError
+    except (ValueError, yaml.YAMLError):
         raise ConfigError(f"--grid {text}: expected key=start:stop:n (n >= 1) or key=v1,v2,...") from None
+    if n > MAX_SWEEP_POINTS:
+        raise ConfigError(f"--grid {text}: {n:,} values; a sweep takes at most {MAX_SWEEP_POINTS:,} points")
+    return key, [float(v) for v in np.linspace(start, stop, n)]
 
 
 def ParseRangeArgument(text: str) -> tuple[str, list[float]]:
@@ -400,6 +416,63 @@ class _Executor:
             self._cluster.close()
 
 
+#: The file that says which study a folder holds (its registered name), so that ``--resume`` continues only that.
+STUDY_MARKER = ".basesense-study"
+
+
+def ClaimStudyFolder(out, study: str, resume: bool, *, write: bool = True) -> None:
+    """Checks that folder ``out`` may take study ``study``'s run, then (``write``) marks it as that study's.
+
+    With ``resume`` the folder must hold a run of the same study (its ``STUDY_MARKER``); without, it must not hold
+    another study's. A folder with other files and no marker is no study's run to resume.
+
+    Raises:
+        ConfigError: naming ``--resume`` or ``--out``.
+    """
+    out = Path(out)
+    marker = out / STUDY_MARKER
+    held = marker.read_text().strip() if marker.is_file() else None
+    if resume and held is None:
+        raise ConfigError(f"--resume: {out} holds no {study} run to continue (no {STUDY_MARKER} in it)")
+    if held is not None and held != study:
+        raise ConfigError(f"--out: {out} holds a run of {held}, not of {study}; choose another --out")
+    if write:
+        out.mkdir(parents=True, exist_ok=True)
+        marker.write_text(study + "\n")
+
+
+def CheckScheduler(address: str, timeout: float = 5.0) -> None:
+    """Refuses a Dask scheduler ``address`` (``tcp://host:port``, ``host:port`` or ``host``; port 8786 by default)
+    that does not answer as one within ``timeout`` [s], before anything is written (Dask's own client waits 30 s and
+    then fails mid-run): a TCP connection first (refused or silent: at once), then Dask's handshake (something else
+    listening there).
+
+    Raises:
+        ConfigError: naming ``--scheduler`` and the reason.
+    """
+    rest = address.split("://", 1)[-1].rstrip("/")
+    host, _, port = rest.rpartition(":") if ":" in rest else (rest, "", "8786")
+    try:
+        socket.create_connection((host.strip("[]") or "localhost", int(port)), timeout=timeout).close()
+    except ValueError:
+        raise ConfigError(f"--scheduler {address}: expected tcp://HOST:PORT") from None
+    except OSError as e:
+        reason = "no answer" if isinstance(e, TimeoutError) else (e.strerror or str(e))
+        raise ConfigError(f"--scheduler {address}: no Dask scheduler there ({reason} within {timeout:g} s)") from None
+    from distributed.comm import connect
+
+    async def handshake():
+        comm = await connect(address, timeout=timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(handshake())
+    except Exception as e:  # a timeout, a refused handshake, or garbage read as a message
+        raise ConfigError(
+            f"--scheduler {address}: something answers there, but not a Dask scheduler ({type(e).__name__})"
+        ) from None
+
+
 def RunSweep(
     spec: SweepSpec,
     out,
@@ -431,6 +504,8 @@ def RunSweep(
     spec.validate()
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ConfigError(f"workers: {workers!r} must be an integer >= 1 (or None: one per core)")
+    if executor == "dask" and scheduler:
+        CheckScheduler(scheduler)
     # The base in its canonical form (what differs from the defaults), so the same sweep is recognized on
     # --resume however its YAML was written.
     spec = replace(spec, base=DumpConfig(LoadConfig(GetScenario(spec.scenario).config_type, spec.base)))
@@ -470,7 +545,7 @@ def RunSweep(
         _run_points(spec, points, todo, columns, results_path, executor, workers, scheduler, progress, len(done))
     result = LoadSweep(out)
     result.summary = _summary(result.rows, result.header, time.perf_counter() - t_start)
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=1))
+    (out / "summary.json").write_text(StrictJson(result.summary, indent=1))
     return result
 
 

@@ -27,7 +27,7 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
-from basesense.plants.validation import ConfigError, check_scalar
+from basesense.plants.validation import ConfigError, check_duration, check_scalar
 from basesense.systems.admittance_law import AdmittanceLaw
 
 
@@ -58,6 +58,7 @@ class AdmittanceContactScenario:
         """Raises ConfigError naming the first bad field."""
         for name in ("mass", "contact_stiffness", "period", "duration", "divergence_limit"):
             check_scalar(name, getattr(self, name), positive=True)
+        check_duration("duration", self.duration)
         for name in ("damping", "stiffness", "start_penetration"):
             check_scalar(name, getattr(self, name), nonnegative=True)
 

@@ -48,7 +48,15 @@ from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import StepWrench
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector, field_prefix, show
+from basesense.plants.validation import (
+    ConfigError,
+    check_choice,
+    check_duration,
+    check_scalar,
+    check_vector,
+    field_prefix,
+    show,
+)
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.base_sensors import HasSensor, SensorFor
@@ -114,7 +122,7 @@ class EstimationScenario:
         check_vector("ee_wrench", self.ee_wrench, size=6)
         for name in ("t_on", "settle", "bandwidth_hz", "encoder_bandwidth_hz"):
             check_scalar(name, getattr(self, name), positive=True)
-        check_scalar("duration", self.duration, positive=True)
+        check_duration("duration", self.duration)
         if not 0 <= check_scalar("model_mass_error", self.model_mass_error) < 1:
             raise ConfigError(
                 f"model_mass_error: {show(self.model_mass_error)} must lie in [0, 1) (the bound of each "

@@ -153,6 +153,27 @@ def _holder() -> ToolholderConfig:
     )
 
 
+def CheckMisalignment(dx, dy, dtheta, tool_radius: float) -> None:
+    """Refuses a misalignment the insertion cannot start from: a lateral offset ``dx``, ``dy`` [m] not below the
+    tool's radius [m] (the tool would land beside the bore) or a tilt ``dtheta`` [rad] not below ``MAX_TILT``.
+
+    Raises:
+        ConfigError: naming the fields.
+    """
+    for name, value in (("dx", dx), ("dy", dy), ("dtheta", dtheta)):
+        check_scalar(name, value)
+    if np.hypot(dx, dy) >= tool_radius:
+        raise ConfigError(
+            f"dx, dy: a misalignment of {np.hypot(dx, dy):.4g} m is not below the tool's radius {show(tool_radius)} m: "
+            "the tool would land beside the bore, not in it"
+        )
+    if abs(dtheta) >= MAX_TILT:
+        raise ConfigError(
+            f"dtheta: {show(dtheta)} rad is not below {MAX_TILT:g} rad (30°): the tool's rim would meet the holder's "
+            "top before its bottom reaches the bore"
+        )
+
+
 @dataclass
 class InsertionScenario(KindShorthand):
     """One insertion (subtask 6).
@@ -245,19 +266,7 @@ class InsertionScenario(KindShorthand):
                 f"station's contact_model {self.toolholder.contact!r} (it is "
                 f"{self.station.contact_model!r}; see plants/toolholder.py)"
             )
-        for name in ("dx", "dy", "dtheta"):
-            check_scalar(name, getattr(self, name))
-        if np.hypot(self.dx, self.dy) >= self.toolholder.tool_radius:
-            raise ConfigError(
-                f"dx, dy: a misalignment of {np.hypot(self.dx, self.dy):.4g} m is not below the "
-                f"tool's radius {show(self.toolholder.tool_radius)} m: the tool would land beside the "
-                "bore, not in it"
-            )
-        if abs(self.dtheta) >= MAX_TILT:
-            raise ConfigError(
-                f"dtheta: {show(self.dtheta)} rad is not below {MAX_TILT:g} rad (30°): the tool's rim "
-                "would meet the holder's top before its bottom reaches the bore"
-            )
+        CheckMisalignment(self.dx, self.dy, self.dtheta, self.toolholder.tool_radius)
         check_vector("holder_position", self.holder_position, size=3)
         for name in ("gap", "speed", "acceleration", "filter_ms", "seat_tolerance"):
             check_scalar(name, getattr(self, name), positive=True)

@@ -46,7 +46,7 @@ from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.stability import PolesWithoutHeldStates
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_duration, check_scalar, check_vector
 from basesense.systems.position_based_force_control import PositionBasedForceControl
 
 POSITION_LOOPS = ("delay", "first_order")
@@ -115,6 +115,7 @@ class PressLoopScenario:
             raise ConfigError("pole: a must be < 1 (a stable position loop)")
         for name in ("static_gain", "period", "duration", "divergence_limit"):
             check_scalar(name, getattr(self, name), positive=True)
+        check_duration("duration", self.duration)
         if self.lag not in (0, 1):
             raise ConfigError(f"lag: {self.lag!r} is not 0 or 1")
 

@@ -41,7 +41,7 @@ from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain, Multi
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.registry import ScenarioSpec
-from basesense.plants.validation import ConfigError, check_choice, check_scalar
+from basesense.plants.validation import ConfigError, check_choice, check_duration, check_scalar
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 
@@ -103,7 +103,7 @@ class SingleJointScenario:
         check_scalar("period", self.period, nonnegative=True)
         check_scalar("plant_time_step", self.plant_time_step, nonnegative=True)
         check_scalar("q_ref", self.q_ref)
-        check_scalar("duration", self.duration, positive=True)
+        check_duration("duration", self.duration)
         check_scalar("divergence_limit", self.divergence_limit, positive=True)
 
 

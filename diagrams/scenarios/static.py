@@ -35,7 +35,7 @@ from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.mount_modes import MountModes
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix, show
+from basesense.plants.validation import ConfigError, check_duration, check_scalar, check_vector, field_prefix
 from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
 
 GRAVITY = 9.81
@@ -104,19 +104,17 @@ class StaticScenario:
         """Raises ConfigError naming the first bad field."""
         with field_prefix("station."):
             self.station.validate()
-        self.gains()
-        if check_scalar("settle_time", self.settle_time, positive=True) > MAX_SETTLE_TIME:
+        if self.station.time_step <= 0:
             raise ConfigError(
-                f"settle_time: {show(self.settle_time)} s is longer than {MAX_SETTLE_TIME:g} s (the "
-                "mounts settle in seconds; an hour of simulated time takes hours to run)"
+                "station.time_step: the hold's controller is sampled at the plant step, so it needs one > 0 "
+                "(linearize --continuous builds the continuous plant itself)"
             )
+        self.gains()
+        check_duration("settle_time", self.settle_time)
         check_scalar("log_period", self.log_period, positive=True)
         check_scalar("speed_limit", self.speed_limit, positive=True)
         check_scalar("state_limit", self.state_limit, positive=True)
 
-
-#: The longest settle accepted [s].
-MAX_SETTLE_TIME = 3600.0
 
 #: Units of the static diagram's exported ports, per element.
 PORT_UNITS = {

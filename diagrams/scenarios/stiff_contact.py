@@ -57,7 +57,7 @@ from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.plants.arm_profile import LoadArm
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.table_contact import AddTableContact, TableContactConfig
-from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
+from basesense.plants.validation import ConfigError, check_duration, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel, ModelTcpPosition
 from basesense.systems.differential_ik import DampedLeastSquaresIK, SolvePose
 from basesense.systems.joint_pd_controller import JointPdController
@@ -137,6 +137,7 @@ class StiffContactScenario:
             "settle_band",
         ):
             check_scalar(name, getattr(self, name), positive=True)
+        check_duration("duration", self.duration)
         for name in ("approach_depth", "contact_threshold"):
             check_scalar(name, getattr(self, name), nonnegative=True)
         check_scalar("table_height", self.table_height)

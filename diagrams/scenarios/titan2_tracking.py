@@ -71,6 +71,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from scipy.signal import butter, sosfiltfilt
 
 from basesense.diagrams.analysis.divergence import DivergenceError
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios import tracking_loop as loop
@@ -82,7 +83,15 @@ from basesense.plants.hydraulic_actuator import (
     Titan2Hydraulics,
 )
 from basesense.plants.station import StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix
+from basesense.plants.validation import (
+    MAX_SIMULATED_TIME,
+    ConfigError,
+    check_choice,
+    check_duration,
+    check_scalar,
+    field_prefix,
+    show,
+)
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
@@ -209,6 +218,14 @@ class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
                 )
         for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv"):
             check_scalar(name, getattr(self, name), positive=True)
+        if self.duration is not None:
+            check_duration("duration", self.duration)
+        elif self.task_duration() > MAX_SIMULATED_TIME:
+            name = "circle_rpm" if self.task == "circle" else "period_s"
+            raise ConfigError(
+                f"{name}: {show(getattr(self, name))} makes the task's own run (one turn; two periods) "
+                f"{self.task_duration():.4g} s, longer than {MAX_SIMULATED_TIME:g} s of simulated time"
+            )
         check_scalar("payload_force", self.payload_force, nonnegative=True)
 
     def moved_joints(self) -> list[int]:
@@ -1054,7 +1071,7 @@ def RunTitan2Tables(config: Titan2TablesConfig, out=None) -> dict:
         out = Path(out)
         remarks = "".join(f"- {task}: {s['paper_remark']}\n" for task, s in summaries.items() if s["paper_remark"])
         (out / "report.md").write_text(f"# Titan II, BSC 2000 §4\n\n{Titan2Markdown(summaries)}\n{remarks}")
-        (out / "metrics.json").write_text(json.dumps(summaries, indent=2))
+        (out / "metrics.json").write_text(StrictJson(summaries, indent=2))
     return summaries
 
 

@@ -68,6 +68,7 @@ from basesense.diagrams.scenarios.insertion import (
     LATERAL_WATCH_N,
     MOMENT_LIMIT_NM,
     R_WTCP,
+    CheckMisalignment,
     EncoderFaultReport,
     InsertionScenario,
     LogPeriod,
@@ -136,7 +137,7 @@ class ToolChangeScenario:
         for name in ("dx", "dy", "dtheta"):
             if getattr(self.insertion, name) != 0.0:
                 raise ConfigError(f"insertion.{name}: the tool change displaces in subtask 5; set {name} instead")
-            check_scalar(name, getattr(self, name))
+        CheckMisalignment(self.dx, self.dy, self.dtheta, self.insertion.toolholder.tool_radius)
         for name in ("approach_height", "approach_speed", "return_speed", "displace_time"):
             check_scalar(name, getattr(self, name), positive=True)
         for name in ("engage_time", "unlock_time", "lock_time", "release_time", "dwell"):

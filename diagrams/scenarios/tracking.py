@@ -67,7 +67,7 @@ from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTra
 from basesense.plants.arm_profile import IsHydraulic
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar
+from basesense.plants.validation import ConfigError, check_choice, check_duration, check_scalar
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
@@ -174,6 +174,7 @@ class ElectricTracking(ElectricFamily, loop.LoopConfig):
             "velocity_cutoff_hz",
         ):
             check_scalar(name, getattr(self, name), positive=True)
+        check_duration("duration", self.duration)
         for name in ("payload_mass", "torque_amplitude", "model_mass_error", "model_com_error"):
             check_scalar(name, getattr(self, name), nonnegative=True)
         for name in ("pid_ki_factor", "bsc_ki"):

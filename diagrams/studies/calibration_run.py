@@ -23,7 +23,6 @@ Example:
     True
 """
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,6 +30,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from basesense.diagrams.analysis.configs import DumpConfig
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
@@ -483,7 +483,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "points": len(path["tcp"]),
         "fit": static.as_dict(),
     }
-    (out / "metrics.json").write_text(json.dumps(report, indent=1))
+    (out / "metrics.json").write_text(StrictJson(report, indent=1))
     _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
     _plot_path(out, h_path, PredictStaticPathModel(static, path["tcp"]), path["truth"])
     return report

@@ -40,7 +40,6 @@ Example:
      'paper']
 """
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -51,12 +50,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import WrenchOnBody
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
-from basesense.plants.validation import ConfigError, check_scalar, check_vector, show
+from basesense.plants.validation import ConfigError, check_duration, check_scalar, check_vector, show
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.chain_sensor_estimator import FromChainSensor
 from basesense.systems.encoder_differentiator import DifferentiateLog
@@ -191,7 +191,7 @@ class ICubStudyConfig:
                 f"frequency {0.5 / self.estimate_period:g} Hz"
             )
         for name in ("push_duration", "motion_duration"):
-            if check_scalar(name, getattr(self, name), positive=True) < 1.0:
+            if check_duration(name, getattr(self, name)) < 1.0:
                 raise ConfigError(f"{name}: {show(getattr(self, name))} s is too short; give 1 s or more")
         check_scalar("payload", self.payload, nonnegative=True)
         spec = arm_spec("icub")
@@ -746,7 +746,7 @@ def WriteICubStudy(config: ICubStudyConfig, out, *, attribute: bool = False) -> 
         text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
     (out / "report.md").write_text(text)
     PlotICub(metrics, out / "icub.png")
     return metrics, text

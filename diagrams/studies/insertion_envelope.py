@@ -20,7 +20,6 @@ Example:
     >>> r = RunEnvelopeStudy(config, "out/envelope")  # doctest: +SKIP
 """
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,10 +28,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.stability import BisectEnvelope
-from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import ClaimStudyFolder, RunSweep, SweepSpec
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
 from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
@@ -279,6 +279,7 @@ def RunEnvelopeStudy(
     ``sensor/axis``. ``echo(line)`` (optional) is told each envelope as it is found."""
     config.validate()
     out = Path(out)
+    ClaimStudyFolder(out, "insertion_envelope", resume)
     results = {}
     for sensor in config.sensors:
         for axis in config.axes:
@@ -291,7 +292,7 @@ def RunEnvelopeStudy(
                     f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)"
                 )
     out.mkdir(parents=True, exist_ok=True)
-    (out / "envelope.json").write_text(json.dumps(results, indent=2))
+    (out / "envelope.json").write_text(StrictJson(results, indent=2))
     (out / "envelope.md").write_text(EnvelopeMarkdown(results) + "\n")
     PlotEnvelope(results, out / "envelope_scatter.png")
     return results

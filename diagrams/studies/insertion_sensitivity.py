@@ -27,14 +27,15 @@ Example:
     ['bore_depth', 'cell_transverse_stiffness']
 """
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from basesense.diagrams.analysis.configs import ApplyOverrides
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
+from basesense.diagrams.analysis.sweep import ClaimStudyFolder
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.studies.insertion_envelope import AXES, PAPER_ENVELOPE, EnvelopeStudyConfig, InsertionEnvelope
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
@@ -170,6 +171,7 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
     """
     config.validate()
     out = Path(out)
+    ClaimStudyFolder(out, "insertion_sensitivity", resume)
     clearance0 = _default().toolholder.clearance
     outside = config.outer_start()
 
@@ -202,7 +204,7 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
         "rows": rows,
     }
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sensitivity.json").write_text(json.dumps(result, indent=2))
+    (out / "sensitivity.json").write_text(StrictJson(result, indent=2))
     (out / "sensitivity.md").write_text(SensitivityMarkdown(result) + "\n")
     return result
 
