@@ -7,7 +7,8 @@ in two controller families, one per drive kind (``plants/arm_profile.py``'s ``dr
   open loop of the torque task; tasks triangle, circle, payload, torque; gains by the papers' rules
   on the sampled loop's limits;
 - ``hydraulic`` (``titan2_tracking.py``, the Titan II's valve-controlled joints): PI and BSC-based
-  P; tasks triangle, small_triangle, circle, payload; gains at 75 % of the onset of oscillation.
+  P, and plain P as the reference; tasks triangle, small_triangle, circle, payload; gains at 75 % of
+  the onset of oscillation.
 
 ``TrackingScenario`` holds what both share (``tracking_loop.LoopConfig``: the station, task,
 controller, periods, noise, kick) and the family's own settings as ``family``: an ``ElectricFamily``
@@ -28,7 +29,7 @@ Example:
     >>> s.validate()
     >>> type(s.resolved()).__name__, s.resolved().moved_joints()
     ('HydraulicTracking', [2])
-    >>> s.family = "hydraulic"  # the kind's name: its settings at their defaults, to change one
+    >>> s.family = "hydraulic"  # a kind's name selects that family (the settings held kept if it is held)
     >>> s.family.kp, s.family.bsc_ki = 30642.6, 2660.3  # the rule's gains on joint 3 (None searches them)
     >>> TrackingScenario().resolved().controller, type(TrackingScenario().resolved()).__name__
     ('bsc', 'ElectricTracking')
