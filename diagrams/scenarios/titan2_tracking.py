@@ -994,9 +994,7 @@ def WriteTitan2Tracking(scenario: HydraulicTracking, runs: dict, summary: dict, 
     return [head, text, f"-> {out / 'report.md'}"]
 
 
-def _operating_point(config: HydraulicTracking, continuous: bool):
-    if continuous:
-        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
+def _operating_point(config: HydraulicTracking):
     return Titan2OperatingPoint(config, Titan2Gains(config))
 
 

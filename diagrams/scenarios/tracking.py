@@ -756,12 +756,6 @@ def _scalars(config: ElectricTracking, run: loop.TrackingRun) -> dict:
     return out
 
 
-def _operating_point(config: ElectricTracking, continuous: bool):
-    if continuous:
-        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
-    return TrackingOperatingPoint(config)
-
-
 def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) -> list[str]:
     """Writes the runs' plots into ``out`` (per moved joint, the paper's Table 1 beside the PUMA's triangle; the
     circle's path; the torque task's torque) and returns the lines ``basesense track`` prints."""
@@ -801,5 +795,5 @@ FAMILY = loop.TrackingFamily(
     summary=TrackingSummary,
     scalars=_scalars,
     write=WriteTracking,
-    operating_point=_operating_point,
+    operating_point=TrackingOperatingPoint,
 )

@@ -472,7 +472,7 @@ class TrackingFamily:
         summary: (config, runs) -> the JSON-ready summary (metrics.json).
         scalars: (config, run) -> {"rms_error", "max_error", "saturated_any"} of one run (a sweep's columns).
         write: (config, runs, summary, out) -> the lines to print; writes the plots (and a report) into ``out``.
-        operating_point: (config, continuous) -> (diagram, context) to linearize about.
+        operating_point: config -> (diagram, context) of the sampled loop to linearize about.
     """
 
     settings: type

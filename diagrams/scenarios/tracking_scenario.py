@@ -158,7 +158,9 @@ def _report(config: TrackingScenario, out) -> dict:
 
 
 def _operating_point(config: TrackingScenario, continuous: bool):
-    return config.Family().operating_point(config.resolved(), continuous)
+    if continuous:
+        raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
+    return config.Family().operating_point(config.resolved())
 
 
 SPEC = ScenarioSpec(
