@@ -111,12 +111,21 @@ def _check_fields(config, data, prefix: str, where: str) -> None:
                 raise ConfigError(f"{where}{prefix}{key}: tag {value.tag} is not one of {tags}")
             _check_fields(old if isinstance(old, chosen) else chosen(), value, f"{prefix}{key}.", where)
             continue
+        nested, optional = _NestedTypes(type(config), key)
+        if nested and not isinstance(value, dict) and (value is not None or not optional):
+            raise ConfigError(
+                f"{where}{prefix}{key}: {value!r} where a {' or '.join(t.__name__ for t in nested)} belongs; give a "
+                f"mapping of its fields, or set one ({prefix}{key}.FIELD=VALUE)"
+            )
+        element = _ListOfDataclass(type(config), key)
+        if element is not None and isinstance(value, list):
+            for i, item in enumerate(value):
+                if not isinstance(item, dict):
+                    raise ConfigError(
+                        f"{where}{prefix}{key}[{i}]: {item!r} where a {element.__name__} belongs; give a mapping of "
+                        "its fields"
+                    )
         if dataclasses.is_dataclass(old):
-            if value is not None and not isinstance(value, dict):
-                raise ConfigError(
-                    f"{where}{prefix}{key}: {value!r} where a {type(old).__name__} belongs; give a mapping of its "
-                    f"fields, or set one ({prefix}{key}.FIELD=VALUE)"
-                )
             _check_fields(old, value, f"{prefix}{key}.", where)
         elif value is not None and not _same_kind(old, value):
             raise ConfigError(f"{where}{prefix}{key}: expected {type(old).__name__}, got {value!r}")
@@ -208,6 +217,33 @@ def ReadYamlDocument(text: str):
 def WriteYamlDocument(data) -> str:
     """``ReadYamlDocument``'s inverse: plain Python as YAML text, a typed variant's tagged mapping with its tag."""
     return yaml.dump(data, Dumper=_TagKeepingDumper)
+
+
+def _hint(config_type: type, name: str):
+    try:
+        return typing.get_type_hints(config_type).get(name)
+    except Exception:  # an annotation that does not resolve
+        return None
+
+
+def _NestedTypes(config_type: type, name: str) -> tuple[tuple[type, ...], bool]:
+    """(the dataclasses field ``name`` of ``config_type`` may hold: ``X``, ``X | None`` or a typed variant, else ();
+    whether it may be None)."""
+    hint = _hint(config_type, name)
+    if dataclasses.is_dataclass(hint):
+        return (hint,), False
+    args = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else ()
+    kinds = tuple(a for a in args if a is not type(None))
+    if kinds and all(dataclasses.is_dataclass(a) for a in kinds):
+        return kinds, type(None) in args
+    return (), False
+
+
+def _ListOfDataclass(config_type: type, name: str):
+    """The element type of field ``name`` when it is a ``list`` of one dataclass, else None."""
+    hint = _hint(config_type, name)
+    args = typing.get_args(hint) if typing.get_origin(hint) is list else ()
+    return args[0] if len(args) == 1 and dataclasses.is_dataclass(args[0]) else None
 
 
 def VariantTypes(config_type: type, name: str) -> tuple[type, ...]:

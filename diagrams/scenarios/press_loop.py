@@ -99,17 +99,31 @@ class PressLoopScenario:
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         check_choice("position_loop", self.position_loop, POSITION_LOOPS)
-        n = self.C().shape[0]
-        if self.C().shape != (n, n) or self.C_hat().shape != (n, n):
-            raise ConfigError("compliance_matrix / C_hat_matrix: must be square and of the same size")
-        if np.any(~np.isfinite(self.C())) or np.any(np.linalg.eigvals(self.C() + self.C().T).real <= 0):
-            raise ConfigError("compliance: C must be finite and positive definite")
-        for name in ("contact_pose", "force_desired", "start_force"):
-            check_vector(name, getattr(self, name), size=n)
-        if not self.C_hat_matrix:
-            check_vector("ratio", self.ratio, size=n, positive=True)  # Ĉ = ratio·C: an assumed compliance is > 0
-        elif np.any(~np.isfinite(self.C_hat())) or abs(np.linalg.det(self.C_hat())) < 1e-300:
-            raise ConfigError("C_hat_matrix: Ĉ must be finite and invertible")
+        name = "compliance_matrix" if self.compliance_matrix else "compliance"
+        try:
+            C = self.C()
+        except (TypeError, ValueError):
+            raise ConfigError(f"{name}: expected numbers (compliance_matrix: n rows of n) [m/N]") from None
+        n = C.shape[0] if C.ndim else 0
+        if n == 0 or C.shape != (n, n):
+            raise ConfigError(f"{name}: C must be square (n x n) with n >= 1, got shape {list(C.shape)}")
+        if np.any(~np.isfinite(C)) or np.any(np.linalg.eigvals(C + C.T).real <= 0):
+            raise ConfigError(f"{name}: C must be finite and positive definite")
+        per_axis = ("contact_pose", "force_desired", "start_force") + (() if self.C_hat_matrix else ("ratio",))
+        for field_name in per_axis:
+            given = getattr(self, field_name)
+            if isinstance(given, list) and len(given) != n:  # the axes are C's: say so
+                raise ConfigError(f"{field_name}: {len(given)} values for the {n} axes of {name}")
+            check_vector(field_name, given, size=n, positive=field_name == "ratio")  # an assumed compliance is > 0
+        if self.C_hat_matrix:
+            try:
+                C_hat = np.array(self.C_hat_matrix, float)
+            except (TypeError, ValueError):
+                raise ConfigError("C_hat_matrix: expected n rows of n numbers [m/N]") from None
+            if C_hat.shape != (n, n):
+                raise ConfigError(f"C_hat_matrix: must be {n} x {n} as C is, got shape {list(C_hat.shape)}")
+            if np.any(~np.isfinite(C_hat)) or abs(np.linalg.det(C_hat)) < 1e-300:
+                raise ConfigError("C_hat_matrix: Ĉ must be finite and invertible")
         check_scalar("pole", self.pole, nonnegative=True)
         if self.pole >= 1:
             raise ConfigError("pole: a must be < 1 (a stable position loop)")

@@ -147,7 +147,8 @@ class StiffContactScenario:
             bound = RotorInertia(self.station.arm) / self.station.time_step
             if np.any(np.asarray(self.joint_kd) >= bound):
                 raise ConfigError(
-                    f"joint_kd: with elastic joints the motor-side damping must stay below B/h = "
+                    f"joint_kd: with elastic joints (station.elastic_joints.enabled) the motor-side damping must stay "
+                    f"below B/h = "
                     f"{np.round(bound, 1).tolist()} N·m·s/rad (the delayed derivative on the rotor "
                     f"alone diverges beyond); ELASTIC_JOINT_KD is B/(2h)"
                 )

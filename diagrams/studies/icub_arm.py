@@ -157,12 +157,25 @@ class ICubStudyConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field, before any simulation."""
-        StationConfig(arm="icub", mount=STAND, q0=list(self.pose)).validate()
+        try:
+            StationConfig(arm="icub", mount=STAND, q0=list(check_vector("pose", self.pose, size=6))).validate()
+        except ConfigError as e:  # the pose is the station's q0: say so under its own name
+            if e.field != "q0":
+                raise
+            raise ConfigError(f"pose: {e.reason}", field="pose") from None
         check_scalar("time_step", self.time_step, positive=True)
         if not 0 < check_scalar("estimate_period", self.estimate_period, positive=True) <= 0.1:
             raise ConfigError(f"estimate_period: {show(self.estimate_period)} s must lie in (0, 0.1]")
+        if self.time_step > self.estimate_period:
+            raise ConfigError(
+                f"time_step: {show(self.time_step)} s is longer than estimate_period {show(self.estimate_period)} s "
+                "(the plant steps at least once an estimate)"
+            )
         if abs(self.estimate_period / self.time_step - round(self.estimate_period / self.time_step)) > 1e-9:
-            raise ConfigError("estimate_period: must be a whole number of time steps")
+            raise ConfigError(
+                f"estimate_period: {show(self.estimate_period)} s must be a whole number of time_step "
+                f"({show(self.time_step)} s)"
+            )
         for name in (
             "ft_force_noise",
             "ft_torque_noise",
