@@ -65,8 +65,8 @@ class StaticScenario:
 
     Attributes:
         station: The arm, mount, pose (station.q0) and parameters.
-        kp: Joint PD stiffness [N·m/rad]; empty means the arm's default.
-        kd: Joint PD damping [N·m·s/rad]; empty means the arm's default.
+        kp: Joint PD stiffness [N·m/rad]; None: the arm's default (its profile's ``hold_kp``).
+        kd: Joint PD damping [N·m·s/rad]; None: the arm's default.
         kp_scale: Factor on every kp (a loop-gain knob for sweeps) [-].
         kd_scale: Factor on every kd [-].
         settle_time: Simulated time before the readout [s].
@@ -81,8 +81,8 @@ class StaticScenario:
     """
 
     station: StationConfig = field(default_factory=StationConfig)
-    kp: list[float] = field(default_factory=list)
-    kd: list[float] = field(default_factory=list)
+    kp: list[float] | None = None
+    kd: list[float] | None = None
     kp_scale: float = 1.0
     kd_scale: float = 1.0
     settle_time: float = 4.0
@@ -94,8 +94,8 @@ class StaticScenario:
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
         """The PD gains in use (defaults filled in, scales applied) [N·m/rad, N·m·s/rad]."""
         kp0, kd0 = DEFAULT_GAINS[self.station.arm]
-        kp = check_vector("kp", self.kp or kp0, size=6, nonnegative=True)
-        kd = check_vector("kd", self.kd or kd0, size=6, nonnegative=True)
+        kp = check_vector("kp", kp0 if self.kp is None else self.kp, size=6, nonnegative=True)
+        kd = check_vector("kd", kd0 if self.kd is None else self.kd, size=6, nonnegative=True)
         kps = check_scalar("kp_scale", self.kp_scale, nonnegative=True)
         kds = check_scalar("kd_scale", self.kd_scale, nonnegative=True)
         return kp * kps, kd * kds
