@@ -532,7 +532,7 @@ def _run_track(args) -> int:
         ("--task", args.task, family.tasks),
         ("--controller", args.controller, family.controllers),
     ):
-        if value != "all" and value not in known:
+        if value not in (None, "all") and value not in known:
             where = (
                 f"; {other.name} takes it (--arm {other.paper_arm})" if value in other.tasks + other.controllers else ""
             )
@@ -542,21 +542,28 @@ def _run_track(args) -> int:
             "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
             "Titan II's BSC-based P reads the published eq. 23"
         )
-    scenario = TrackingScenario.ForArm(args.arm, task=args.task)
-    if args.task == "torque":
-        scenario.family.duration = 2 * scenario.family.torque_period  # the free link runs off otherwise
-    controllers = family.each(args.task) if args.controller == "all" else (args.controller,)
 
-    def pose_correction(s):
+    def options(s):  # after --config, as every option is
+        if args.task is not None:
+            s.task = args.task
+        if args.task == "torque" and args.duration is None:
+            s.family.duration = 2 * s.family.torque_period  # the free link runs off otherwise
         if args.pose_correction:
             s.family.bsc_pose_correction = True
 
+    def controllers_of(s) -> tuple:  # the family of the arm the config ends with (--config may name another)
+        return s.Family().each(s.task) if args.controller == "all" else (args.controller,)
+
     def validate_each(s):  # every controller checked before --out is made
-        for c in controllers:
+        s.Family()
+        for c in controllers_of(s):
             s.controller = c
             s.validate()
 
-    scenario = _configure(scenario, args, validate_each, options=FieldOptions("track"), apply=pose_correction)
+    scenario = _configure(
+        TrackingScenario.ForArm(args.arm), args, validate_each, options=FieldOptions("track"), apply=options
+    )
+    family, controllers = scenario.Family(), controllers_of(scenario)
     config = scenario.resolved()
     out = _out_dir(args)
     runs = family.run_each(config, controllers)
@@ -1008,9 +1015,9 @@ def _parser() -> argparse.ArgumentParser:
     tasks = dict.fromkeys((*electric.tasks, *hydraulic.tasks))
     tr.add_argument(
         "--task",
-        default="triangle",
         choices=list(tasks),
-        help=f"electric arms: {', '.join(electric.tasks)}; Titan II: {', '.join(hydraulic.tasks)}",
+        help=f"electric arms: {', '.join(electric.tasks)}; Titan II: {', '.join(hydraulic.tasks)} (default triangle; "
+        "torque without --duration runs two periods)",
     )
     tr.add_argument(
         "--controller",

@@ -101,3 +101,15 @@ def test_run_tracking_on_the_titan_is_the_hydraulic_familys_run(tmp_path):
     assert metrics["rms_error"] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)
     assert (out / "tracking_joint3.png").is_file()
     assert GetScenario("tracking").config_type is TrackingScenario
+
+
+def test_track_follows_the_arm_its_config_names(tmp_path):
+    """``basesense track --config FILE`` whose station is the Titan II runs the hydraulic family (the default --arm is
+    the PUMA's): the family is the configured arm's, and --duration overrides the file as every option does."""
+    out = tmp_path / "track"
+    argv = ["track", "--config", "titan2_small_triangle", "--controller", "bsc", "--duration", "1.0", "--out", str(out)]
+    assert main(argv) == 0
+    summary = json.loads((out / "metrics.json").read_text())
+    assert summary["task"] == "small_triangle" and list(summary["controllers"]) == ["bsc"]
+    assert summary["controllers"]["bsc"]["duration_s"] == 1.0
+    assert (out / "report.md").is_file()
