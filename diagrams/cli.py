@@ -330,7 +330,7 @@ def _load_scenario(args) -> StaticScenario:
     """The static scenario (``_configure``): the arm's profile as the preset, then --config, the options, --set."""
     scenario = StaticScenario()
     if args.arm:
-        _use_arm(scenario, args.arm)
+        scenario.station.use_arm(args.arm)
     return _configure(scenario, args, options=FieldOptions("static"))
 
 
@@ -488,7 +488,7 @@ def _run_calibrate(args) -> int:
 def _run_estimate(args) -> int:
     first = "dynamic" if args.compensation == "all" else args.compensation
     scenario = EstimationScenario(compensation=first)
-    _use_arm(scenario, args.arm)
+    scenario.station.use_arm(args.arm)
     scenario = _configure(scenario, args, options=FieldOptions("estimate"))
     out = _out_dir(args)
     metrics = RunEstimation(scenario)
@@ -509,20 +509,6 @@ def _run_estimate(args) -> int:
         print(line)
     print(f"-> {out / 'metrics.json'}")
     return 0
-
-
-def _use_arm(scenario, arm: str) -> None:
-    """Puts ``arm`` in the scenario's station. An arm other than the scenario's own stands at its profile's home
-    pose where the profile gives one, and a tracking scenario reads it through the profile's encoders where the
-    profile gives them (else the scenario's defaults stay)."""
-    if arm == scenario.station.arm:
-        return
-    profile = LoadArm(arm).profile
-    scenario.station.arm = arm
-    if profile.home is not None:
-        scenario.station.q0 = list(profile.home)
-    if hasattr(scenario, "encoder_resolution") and any(j.encoder_resolution for j in profile.joints):
-        scenario.encoder_resolution = [j.encoder_resolution for j in profile.joints]
 
 
 def _run_track(args) -> int:
@@ -596,7 +582,7 @@ def _hold_meshcat(args) -> None:
 
 def _run_insert(args) -> int:
     scenario = InsertionScenario()
-    _use_arm(scenario, args.arm)
+    scenario.station.use_arm(args.arm)
 
     def mount_of_sensor(s):
         if args.sensor is not None:

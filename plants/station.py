@@ -225,6 +225,16 @@ class StationConfig(KindShorthand):
         """The mount's kind (``load_cells``, ...), for reports and names."""
         return MountName(self.mount)
 
+    def use_arm(self, arm: str) -> None:
+        """Puts ``arm`` (a built-in name or a profile's path) on this station, in place: an arm other than the one
+        it holds stands at its profile's home pose where the profile gives one (else ``q0`` stays)."""
+        if arm == self.arm:
+            return
+        home = LoadArm(arm).profile.home
+        self.arm = arm
+        if home is not None:
+            self.q0 = list(home)
+
 
 @dataclass
 class Station:

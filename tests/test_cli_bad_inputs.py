@@ -316,3 +316,38 @@ def test_row25_written_json_is_strict(tmp_path):
         raise ValueError(f"non-standard JSON constant {constant}")
 
     json.loads((out / "linearization.json").read_text(), parse_constant=refuse)
+
+
+def test_row21b_a_real_scheduler_passes_the_check(tmp_path):
+    """The scheduler check refuses no real scheduler: ``dask scheduler`` started as a user starts it, on 127.0.0.1."""
+    import shutil
+    import socket
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from basesense.diagrams.analysis.sweep import CheckScheduler
+
+    dask = shutil.which("dask") or str(Path(sys.executable).with_name("dask"))
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 60.0  # a scheduler starts in seconds
+        while True:
+            try:
+                CheckScheduler(f"tcp://127.0.0.1:{port}")
+                break
+            except ConfigError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)

@@ -465,8 +465,9 @@ def CheckScheduler(address: str, timeout: float = 5.0) -> None:
         comm = await connect(address, timeout=timeout)
         await comm.close()
 
-    try:
-        asyncio.run(handshake())
+    try:  # in a thread of its own: asyncio.run refuses a running event loop (a notebook's)
+        with cf.ThreadPoolExecutor(1) as pool:
+            pool.submit(asyncio.run, handshake()).result()
     except Exception as e:  # a timeout, a refused handshake, or garbage read as a message
         raise ConfigError(
             f"--scheduler {address}: something answers there, but not a Dask scheduler ({type(e).__name__})"

@@ -89,16 +89,12 @@ class TrackingScenario(KindShorthand, loop.LoopConfig):
         pose), the family's settings at their defaults, for another arm with its profile's encoder resolution where
         the profile gives it."""
         family = FamilyOfArm(arm)
-        own = family.config()
-        settings = family.settings()
-        station = own.station
+        station, settings = family.config().station, family.settings()
         if arm != station.arm:
-            profile = LoadArm(arm).profile
-            station.arm = arm
-            if profile.home is not None:
-                station.q0 = list(profile.home)
-            if any(j.encoder_resolution for j in profile.joints):
-                settings.encoder_resolution = [j.encoder_resolution for j in profile.joints]
+            station.use_arm(arm)
+            joints = LoadArm(arm).profile.joints
+            if any(j.encoder_resolution for j in joints):
+                settings.encoder_resolution = [j.encoder_resolution for j in joints]
         return cls(station=station, family=settings, **fields)
 
     @classmethod
