@@ -74,7 +74,7 @@ class SweepSpec:
     Attributes:
         scenario: Registered scenario name (``diagrams/analysis/registry.py``).
         grid: Field path -> values; the points are the cartesian product (first key
-            slowest).
+            slowest), at most ``MAX_SWEEP_POINTS`` (100 000) of them, as for ``cases`` and ``samples``.
         random: Field path -> [low, high]: ``samples`` points drawn uniformly.
         cases: An explicit list of points, each {field path: value} (same keys in all).
         samples: Number of random points (with ``random``).

@@ -41,7 +41,7 @@ class AdmittanceContactScenario:
             ~0.13 N/µm for the TX90L on its load cells, ``diagrams/scenarios/insertion.py``).
         period: Control period [s] (the paper's 400 µs).
         start_penetration: The nominal pose's depth into the wall at the start [m].
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         divergence_limit: |F| beyond this [N] means diverged.
     """
 

@@ -88,7 +88,7 @@ class EstimationScenario:
         ee_wrench: The environment's wrench on the EE from t_on, [τ (N·m); f (N)] in W at the TCP.
         t_on: When the load comes on [s].
         settle: Time after t_on before errors count [s].
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         bandwidth_hz: First-order low-pass of the estimate [Hz].
         encoder_bandwidth_hz: Differentiator bandwidth [Hz].
         model_mass_error, model_com_error, model_seed: The estimator model's seeded errors.

@@ -69,7 +69,7 @@ class PressLoopScenario:
         contact_pose: x_e [m] per axis.
         force_desired: f_d [N] per axis.
         start_force: The force at the start, in contact [N] per axis (a step of f_d − this).
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         divergence_limit: |f| beyond this [N] means diverged.
     """
 

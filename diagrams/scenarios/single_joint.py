@@ -71,7 +71,7 @@ class SingleJointScenario:
         period: Controller period [s]; 0 for a continuous PD (analysis builds).
         plant_time_step: 0 for a continuous plant, else the SAP plant's step [s].
         q_ref: Reference angle [rad] (a step from q = 0 at t = 0).
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         divergence_limit: |state| above which the run is called unstable [rad, rad/s].
     """
 

@@ -69,7 +69,7 @@ class StaticScenario:
         kd: Joint PD damping [N·m·s/rad]; None: the arm's default.
         kp_scale: Factor on every kp (a loop-gain knob for sweeps) [-].
         kd_scale: Factor on every kd [-].
-        settle_time: Simulated time before the readout [s].
+        settle_time: Simulated time before the readout [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         log_period: Sampling period of the logged signals [s].
         speed_limit: A joint faster than this [rad/s] means the hold has diverged
             (the drives saturate before the state blows up, so a norm limit alone

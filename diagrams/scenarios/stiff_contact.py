@@ -94,7 +94,7 @@ class StiffContactScenario:
             gives the PD loop's bias). With elastic joints the loop acts on the rotor alone at first, and
             its damping must stay below B/h (B = G² J_m, h the step; ``ELASTIC_JOINT_KD`` is B/(2h)).
         ik_gain: Differential IK gain [1/s].
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         settle_band: Band around f_d for the settling time [-] (0.02: ±2 %).
     """
 

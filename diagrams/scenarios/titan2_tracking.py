@@ -154,7 +154,8 @@ class HydraulicFamily:
     Attributes:
         hydraulics: The actuators (``Titan2Hydraulics()``; its leakage is set for the damping at the default
             bulk modulus and volumes: change those and the damping ratio changes with them).
-        duration: Simulated time [s]; None: the task's own (two periods; the circle one turn).
+        duration: Simulated time [s]; None: the task's own (two periods; the circle one turn); either at most
+            ``MAX_SIMULATED_TIME`` (3600 s).
         amplitude_deg: Triangle or sine amplitude [deg]; None: the task's (1.5, 0.5, -, 1.0).
         circle_radius: [m] (15 mm).
         circle_rpm: Turns per minute of the circle (0.166).

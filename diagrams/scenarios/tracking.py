@@ -92,7 +92,7 @@ class ElectricFamily:
     them as its ``family``; ``ElectricTracking`` is a run's whole config).
 
     Attributes:
-        duration: Simulated time [s].
+        duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         amplitude_deg: Triangle amplitude [deg].
         circle_radius: Circle radius [m].
         payload_mass: Payload of the payload task at the tool [kg] (declared to the controller).

@@ -114,11 +114,11 @@ class ICubStudyConfig:
         push_force, push_moment: RMS of each component of the pushing wrench [N, N·m] [EST: a person
             pushing a 2.6 kg arm's hand].
         push_band_hz: Frequency band of the push [Hz] [EST: hand motion, 0.1-1 Hz].
-        push_duration: Length of the Fig. 8 experiment [s].
+        push_duration: Length of the Fig. 8 experiment [s] (1 s to ``MAX_SIMULATED_TIME``, 3600 s).
         payload: The weight at the hand in Fig. 9 [kg] [PUB: 1 kg].
         elbow_center, elbow_amplitude: The elbow's swing [rad] [EST: within its 15-106 deg range].
         elbow_speeds_deg_s: Peak elbow speeds [deg/s] [PUB: 90 and 180].
-        motion_duration: Length of each Fig. 9 run [s].
+        motion_duration: Length of each Fig. 9 run [s] (1 s to ``MAX_SIMULATED_TIME``, 3600 s).
         calibration_poses: Static poses per weight in the calibration (Fig. 7c).
         calibration_weights: The known weights of method A [kg] [EST: the paper's are not given].
         settle: Time each calibration pose settles before its 0.2 s average [s].
