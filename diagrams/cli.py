@@ -90,7 +90,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
     WithElasticJoints,
 )
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
-from basesense.diagrams.scenarios.tracking_scenario import FAMILIES, FamilyOfArm, TrackingScenario
+from basesense.diagrams.scenarios.tracking_scenario import FAMILIES, TrackingScenario
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import SOURCES, ICubStudyConfig, WriteICubStudy
 from basesense.diagrams.studies.insertion_envelope import AXES as ENVELOPE_AXES
@@ -512,36 +512,35 @@ def _run_estimate(args) -> int:
 
 
 def _run_track(args) -> int:
-    family = FamilyOfArm(args.arm)
-    other = next(f for f in FAMILIES.values() if f is not family)
-    for option, value, known in (
-        ("--task", args.task, family.tasks),
-        ("--controller", args.controller, family.controllers),
-    ):
-        if value not in (None, "all") and value not in known:
-            where = (
-                f"; {other.name} takes it (--arm {other.paper_arm})" if value in other.tasks + other.controllers else ""
-            )
-            raise UsageError(f"{option}: '{value}' is not one for {family.name} ({', '.join(known)}){where}")
-    if args.pose_correction and family is not FAMILIES["electric"]:
-        raise UsageError(
-            "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); the "
-            "Titan II's BSC-based P reads the published eq. 23"
-        )
-
     def options(s):  # after --config, as every option is
+        if s.family is None:  # the arm's family at its defaults, held so that the options below can set it
+            s.family = s.Family().settings()
         if args.task is not None:
             s.task = args.task
-        if args.task == "torque" and args.duration is None:
-            s.family.duration = 2 * s.family.torque_period  # the free link runs off otherwise
-        if args.pose_correction:
+        if args.task == "torque" and args.duration is None and hasattr(s.family, "torque_period"):
+            s.family.duration = 2 * s.family.torque_period  # the free link runs off otherwise (the electric task)
+        if args.pose_correction and hasattr(s.family, "bsc_pose_correction"):
             s.family.bsc_pose_correction = True
 
     def controllers_of(s) -> tuple:  # the family of the arm the config ends with (--config may name another)
         return s.Family().each(s.task) if args.controller == "all" else (args.controller,)
 
-    def validate_each(s):  # every controller checked before --out is made
-        s.Family()
+    def validate_each(s):  # the options against the configured arm's family, then every controller's run
+        family = s.Family()
+        other = next(f for f in FAMILIES.values() if f is not family)
+        for option, value, known in (
+            ("--task", args.task, family.tasks),
+            ("--controller", args.controller, family.controllers),
+        ):
+            if value not in (None, "all") and value not in known:
+                takes = value in other.tasks + other.controllers
+                where = f"; {other.name} takes it (--arm {other.paper_arm})" if takes else ""
+                raise UsageError(f"{option}: '{value}' is not one for {family.name} ({', '.join(known)}){where}")
+        if args.pose_correction and family is not FAMILIES["electric"]:
+            raise UsageError(
+                "--pose-correction: the electric arms' BSC option (eq. 23 with the proximal links' gravity change); "
+                "the Titan II's BSC-based P reads the published eq. 23"
+            )
         for c in controllers_of(s):
             s.controller = c
             s.validate()
