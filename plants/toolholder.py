@@ -42,6 +42,7 @@ Example:
 
 import hashlib
 import json
+import os
 import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -240,7 +241,7 @@ def HolderMeshPath(config: ToolholderConfig) -> str:
             for tri in ((a, c, b), (b, c, d)):
                 if len(set(tri)) == 3:
                     lines.append("f " + " ".join(str(k + 1) for k in tri))
-    tmp = path.with_suffix(".tmp")
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")  # one a process: parallel builders never share it
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(path)
     return str(path)

@@ -43,6 +43,7 @@ Example:
 import copy
 import hashlib
 import json
+import os
 import tempfile
 import time
 import zipfile
@@ -431,7 +432,7 @@ def RunToolChange(s: ToolChangeScenario, meshcat=None) -> RunResult:
         if sub.name == "4_lift" and s.cache and not restored and s.stop_after >= 5:
             _score_into(subtasks, hd, ctx, h, ins.filter_ms, ins.settle, LogPeriod(ins.log_period, h))
             cache.parent.mkdir(parents=True, exist_ok=True)
-            tmp = cache.with_suffix(".tmp.npz")
+            tmp = cache.with_suffix(f".{os.getpid()}.tmp.npz")
             np.savez(
                 tmp,
                 time=ctx.get_time(),
