@@ -17,6 +17,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense insert --sensor ee_ft --dx 0.0005 --out out/insert        # or --sensor none
     basesense tool-change --sensor load_cells --dx 0.0008 --out out/tool_change   # the nine subtasks
     basesense insert-envelope --sensor none ee_ft --axis lateral --samples 4 --out out/envelope  # the paper's chain
+    basesense insert-envelope --cycles 287 --executor dask --scheduler tcp://host:8786 --out out/env  # on a cluster
     basesense press --ratio 1.9 --lag 0 --out out/press   # Lange's position-based force control
     basesense press --ratio 3 --elastic --limit 2 120 --out out/press_arm  # + the linearized Ĉ/C limit
     basesense press --arm-limits --out out/arm_limits  # every variant of the arm, both compliances
@@ -58,6 +59,8 @@ from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeC
 from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
 from basesense.diagrams.analysis.registry import GetScenario, ScenarioNames
 from basesense.diagrams.analysis.sweep import (
+    EXECUTORS,
+    CheckScheduler,
     ClaimStudyFolder,
     ParseGridArgument,
     ParseRangeArgument,
@@ -316,7 +319,20 @@ FIELD_OPTIONS = (
     ),
     (
         ("calibrate", "insert-envelope", "insert-sensitivity"),
-        FieldOption("--workers", "workers", "worker processes (default: one per core)"),
+        FieldOption("--workers", "execution.workers", "worker processes (default: one per core)"),
+    ),
+    (
+        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        FieldOption(
+            "--executor",
+            "execution.executor",
+            "where the runs go: local (a process pool) or dask (a cluster: --scheduler, or a LocalCluster)",
+            choices=EXECUTORS,
+        ),
+    ),
+    (
+        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        FieldOption("--scheduler", "execution.scheduler", "the Dask scheduler's address, tcp://HOST:PORT"),
     ),
 )
 
@@ -408,8 +424,6 @@ def _run_sweep(args) -> int:
             raise ConfigError("--random needs at least one --range key=low:high")
         if ranges and not args.random:
             raise ConfigError("--range needs --random N")
-        if args.workers is not None and args.workers < 1:
-            raise ConfigError(f"--workers: {args.workers} must be at least 1")
         spec = SweepSpec(
             scenario=args.scenario,
             grid=grid,
@@ -430,6 +444,8 @@ def _run_sweep(args) -> int:
             progress=not args.no_progress,
         )
     except ConfigError as e:
+        if e.field in ("executor", "scheduler", "workers"):  # RunSweep's own arguments: their options here
+            raise UsageError(f"--{e.field}: {e.reason}") from None
         raise UsageError(str(e)) from None
     except KeyboardInterrupt:
         print(
@@ -452,6 +468,13 @@ def _run_sweep(args) -> int:
     return 0
 
 
+def _validate_study(config) -> None:
+    """A study's ``validate()``, then its Dask scheduler reached (within seconds, before ``--out`` is made)."""
+    config.validate()
+    if config.execution.scheduler is not None:
+        CheckScheduler(config.execution.scheduler, field="execution.scheduler")
+
+
 def _run_calibrate(args) -> int:
     sensors = list(CALIBRATION_SENSORS) if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
@@ -461,7 +484,9 @@ def _run_calibrate(args) -> int:
             config.short = True
 
     configs = {
-        sensor: _configure(CalibrationRunConfig(sensor=sensor), args, options=FieldOptions("calibrate"), apply=short)
+        sensor: _configure(
+            CalibrationRunConfig(sensor=sensor), args, _validate_study, options=FieldOptions("calibrate"), apply=short
+        )
         for sensor in sensors
     }
     reports = {}
@@ -665,7 +690,9 @@ def _claim(out: str, study: str, resume: bool) -> None:
 
 
 def _run_insert_envelope(args) -> int:
-    config = _configure(EnvelopeStudyConfig(), args, options=FieldOptions("insert-envelope"), set_row=ENVELOPE_SET)
+    config = _configure(
+        EnvelopeStudyConfig(), args, _validate_study, options=FieldOptions("insert-envelope"), set_row=ENVELOPE_SET
+    )
     _claim(args.out, "insertion_envelope", args.resume)
     out = _out_dir(args)
     print(f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):")
@@ -679,7 +706,7 @@ def _run_insert_envelope(args) -> int:
 
 
 def _run_insert_sensitivity(args) -> int:
-    config = _configure(SensitivityStudyConfig(), args, options=FieldOptions("insert-sensitivity"))
+    config = _configure(SensitivityStudyConfig(), args, _validate_study, options=FieldOptions("insert-sensitivity"))
     _claim(args.out, "insertion_sensitivity", args.resume)
     out = _out_dir(args)
     try:
@@ -958,7 +985,7 @@ def _parser() -> argparse.ArgumentParser:
         help="every point runs with --seed itself (common random numbers, for comparing gains)",
     )
     sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    sw.add_argument("--executor", default="local", choices=["local", "dask"])
+    sw.add_argument("--executor", default="local", choices=EXECUTORS)
     sw.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--linearize", action="store_true", help="also record the linearized verdict per point")
     _declare(sw, "--resume", "--no-progress", *RUN_OPTIONS)

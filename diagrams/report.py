@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from basesense.diagrams.analysis.json_output import StrictJson
+from basesense.diagrams.analysis.sweep import SweepExecution
 from basesense.diagrams.scenarios.insertion import InsertionScenario, PlotInsertion, RunInsertion
 from basesense.diagrams.scenarios.press_loop import (
     PlotPressLoop,
@@ -265,7 +266,9 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
     reports, rows = {}, []
     for sensor in ("load_cells", "spoke_plate"):
         r = RunCalibration(
-            CalibrationRunConfig(sensor=sensor, short=True, workers=1), out / "calibration" / sensor, progress=False
+            CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(workers=1)),
+            out / "calibration" / sensor,
+            progress=False,
         )
         reports[sensor] = {"validation": r["validation"], "tilt_aware": r["tilt_aware"]}
         v, t = r["validation"], r["tilt_aware"]

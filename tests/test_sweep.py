@@ -214,3 +214,35 @@ def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
     assert fig.axes and (tmp_path / "curve.png").stat().st_size > 1000  # returns the Figure, writes the PNG
     PlotSweep2D(result, "kd", "kp", "overshoot", tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 1000
+
+
+def test_a_studys_parts_run_at_once_on_a_cluster_and_one_after_another_locally():
+    """RunConcurrently: on a Dask (or any given) executor every part is in flight together, so a part that waits
+    for another to start finishes; locally they run in order. A barrier of two parts proves the overlap: run one
+    after another, the first would wait forever (here: its 10 s timeout, then BrokenBarrierError)."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from basesense.diagrams.analysis.sweep import RunConcurrently
+
+    barrier = threading.Barrier(2, timeout=10.0)
+    order = []
+
+    def part(name):
+        def run():
+            barrier.wait()
+            order.append(name)
+            return name.upper()
+
+        return run
+
+    with ThreadPoolExecutor(1) as executor:  # stands for the cluster's executor: only its type matters here
+        told = []
+        done = RunConcurrently({"a": part("a"), "b": part("b")}, executor, lambda k, r: told.append((k, r)))
+    assert list(done.items()) == [("a", "A"), ("b", "B")] and sorted(told) == [("a", "A"), ("b", "B")]
+    local = []
+    assert RunConcurrently({"x": lambda: local.append("x"), "y": lambda: local.append("y")}, "local") == {
+        "x": None,
+        "y": None,
+    }
+    assert local == ["x", "y"]

@@ -29,6 +29,7 @@ Example:
 
 import asyncio
 import concurrent.futures as cf
+import contextlib
 import csv
 import io
 import itertools
@@ -57,7 +58,48 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
-from basesense.plants.validation import ConfigError
+from basesense.plants.validation import ConfigError, field_prefix
+
+#: Where a sweep can run: a process pool on this machine, or a Dask cluster.
+EXECUTORS = ("local", "dask")
+
+
+@dataclass
+class SweepExecution:
+    """Where a sweep, or every sweep of a study, runs.
+
+    Attributes:
+        executor: ``local`` (a process pool on this machine) or ``dask`` (a Dask cluster).
+        scheduler: The Dask scheduler's address (``tcp://HOST:PORT``), with ``executor: dask``; None starts a
+            LocalCluster on this machine. With a scheduler the cluster's workers run the points (``workers`` must be
+            None) and every point is submitted at once: the scheduler queues them.
+        workers: Worker processes of the local pool or of the LocalCluster; None: one per core.
+
+    Example:
+        >>> SweepExecution(executor="dask", scheduler="tcp://127.0.0.1:8786").validate()
+    """
+
+    executor: str = "local"
+    scheduler: str | None = None
+    workers: int | None = None
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field (no connection is tried: ``CheckScheduler`` does that)."""
+        if self.executor not in EXECUTORS:
+            raise ConfigError(f"executor: {self.executor!r} is not one of {', '.join(EXECUTORS)}", field="executor")
+        if self.scheduler is not None:
+            if not isinstance(self.scheduler, str) or not self.scheduler.strip():
+                raise ConfigError(f"scheduler: {self.scheduler!r} must be an address, tcp://HOST:PORT (or None)")
+            if self.executor != "dask":
+                raise ConfigError("scheduler: a scheduler address needs executor dask", field="scheduler")
+        if self.workers is not None:
+            if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
+                raise ConfigError(f"workers: {self.workers!r} must be an integer >= 1 (or None: one per core)")
+            if self.scheduler is not None:
+                raise ConfigError(
+                    "workers: the scheduler's cluster has its own workers; leave workers unset with a scheduler"
+                )
+
 
 #: Points a local worker runs before it is replaced by a fresh one (bounds its memory; see ``_Executor._make``).
 WORKER_TASKS = 16
@@ -363,8 +405,15 @@ class _Executor:
         self._scheduler = scheduler
         self._client = self._cluster = None
         if self._kind not in ("local", "dask", "given"):
-            raise ConfigError(f"--executor: '{executor}' is not one of local, dask")
+            raise ConfigError(f"executor: '{executor}' is not one of local, dask")
         self.pool = self._make()
+
+    @property
+    def in_flight(self) -> float:
+        """Points submitted at a time: one a worker for the local pool (the rest wait in the queue, so a point that
+        kills its worker is known); every point for Dask or a given executor, which queue them (a cluster of many
+        workers then has work)."""
+        return self.workers if self._kind == "local" else math.inf
 
     def _make(self):
         if self._kind == "given":
@@ -441,24 +490,26 @@ def ClaimStudyFolder(out, study: str, resume: bool, *, write: bool = True) -> No
         marker.write_text(study + "\n")
 
 
-def CheckScheduler(address: str, timeout: float = 5.0) -> None:
+def CheckScheduler(address: str, timeout: float = 5.0, *, field: str = "--scheduler") -> None:
     """Refuses a Dask scheduler ``address`` (``tcp://host:port``, ``host:port`` or ``host``; port 8786 by default)
     that does not answer as one within ``timeout`` [s], before anything is written (Dask's own client waits 30 s and
     then fails mid-run): a TCP connection first (refused or silent: at once), then Dask's handshake (something else
     listening there).
 
     Raises:
-        ConfigError: naming ``--scheduler`` and the reason.
+        ConfigError: naming ``field`` (the option or config field that gave the address) and the reason.
     """
     rest = address.split("://", 1)[-1].rstrip("/")
     host, _, port = rest.rpartition(":") if ":" in rest else (rest, "", "8786")
     try:
         socket.create_connection((host.strip("[]") or "localhost", int(port)), timeout=timeout).close()
     except ValueError:
-        raise ConfigError(f"--scheduler {address}: expected tcp://HOST:PORT") from None
+        raise ConfigError(f"{field}: {address}: expected tcp://HOST:PORT", field=field) from None
     except OSError as e:
         reason = "no answer" if isinstance(e, TimeoutError) else (e.strerror or str(e))
-        raise ConfigError(f"--scheduler {address}: no Dask scheduler there ({reason} within {timeout:g} s)") from None
+        raise ConfigError(
+            f"{field}: {address}: no Dask scheduler there ({reason} within {timeout:g} s)", field=field
+        ) from None
     from distributed.comm import connect
 
     async def handshake():
@@ -470,8 +521,77 @@ def CheckScheduler(address: str, timeout: float = 5.0) -> None:
             pool.submit(asyncio.run, handshake()).result()
     except Exception as e:  # a timeout, a refused handshake, or garbage read as a message
         raise ConfigError(
-            f"--scheduler {address}: something answers there, but not a Dask scheduler ({type(e).__name__})"
+            f"{field}: {address}: something answers there, but not a Dask scheduler ({type(e).__name__})", field=field
         ) from None
+
+
+@contextlib.contextmanager
+def StudyExecutor(execution: SweepExecution, *, field: str = "execution"):
+    """One executor for every sweep of a study (its rounds, its sources), as a context manager.
+
+    Yields what ``RunSweep``'s ``executor`` takes: ``"local"`` (each sweep its own process pool on this machine),
+    or the executor of one Dask client, connected to ``execution.scheduler`` (checked first, within seconds: see
+    ``CheckScheduler``) or to a LocalCluster of ``execution.workers`` processes, closed on exit. A Dask worker that
+    dies mid-study loses nothing: the scheduler runs its points again on the others, with the same seeds.
+
+    Args:
+        execution: Where the study runs (validated here).
+        field: The config field that holds ``execution``, named in errors (``execution.scheduler: ...``).
+
+    Raises:
+        ConfigError: a bad ``execution``, or a scheduler that does not answer.
+
+    Example:
+        >>> with StudyExecutor(SweepExecution()) as executor:
+        ...     executor
+        'local'
+    """
+    with field_prefix(f"{field}."):
+        execution.validate()
+        if execution.scheduler is not None:
+            CheckScheduler(execution.scheduler, field="scheduler")
+    if execution.executor == "local":
+        yield "local"
+        return
+    ex = _Executor("dask", execution.workers, execution.scheduler)
+    try:
+        yield ex.pool
+    finally:
+        ex.close()
+
+
+def RunConcurrently(jobs: dict, executor, done=None) -> dict:
+    """Runs a study's independent parts, ``jobs`` ({name: a callable of no arguments whose sweeps run on
+    ``executor``}), and returns {name: its result} in the jobs' order.
+
+    On the local executor one after another (each sweep has a process pool of every core); on a Dask one all at
+    once, each in a thread of its own, so that the cluster holds every part's points at once (the parts of a
+    bisection wait on each other; different sources, axes or factors need not). ``done(name, result)`` is told
+    each as it ends. The first part that raises stops the rest from starting and is raised.
+
+    Example:
+        >>> RunConcurrently({"a": lambda: 1, "b": lambda: 2}, "local")
+        {'a': 1, 'b': 2}
+    """
+    results = {}
+    if executor == "local":
+        for name, job in jobs.items():
+            results[name] = job()
+            if done is not None:
+                done(name, results[name])
+        return results
+    pool = cf.ThreadPoolExecutor(max(1, len(jobs)), thread_name_prefix="study")
+    try:
+        futures = {pool.submit(job): name for name, job in jobs.items()}
+        for fut in cf.as_completed(futures):
+            results[futures[fut]] = fut.result()
+            if done is not None:
+                done(futures[fut], results[futures[fut]])
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return {name: results[name] for name in jobs}
 
 
 def RunSweep(
@@ -503,10 +623,12 @@ def RunSweep(
         KeyboardInterrupt: after Ctrl-C; the file then holds every finished point.
     """
     spec.validate()
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
+    if isinstance(executor, str):
+        SweepExecution(executor, scheduler, workers).validate()
+        if scheduler is not None:
+            CheckScheduler(scheduler, field="scheduler")
+    elif workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ConfigError(f"workers: {workers!r} must be an integer >= 1 (or None: one per core)")
-    if executor == "dask" and scheduler:
-        CheckScheduler(scheduler)
     # The base in its canonical form (what differs from the defaults), so the same sweep is recognized on
     # --resume however its YAML was written.
     spec = replace(spec, base=DumpConfig(LoadConfig(GetScenario(spec.scenario).config_type, spec.base)))
@@ -631,7 +753,7 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
                 if not pending:
                     submit(retries.pop(0))
             else:
-                while queue and len(pending) < ex.workers:
+                while queue and len(pending) < ex.in_flight:
                     submit(queue.pop(0))
             finished, _ = cf.wait(list(pending), timeout=1.0, return_when=cf.FIRST_COMPLETED)
             broken = False

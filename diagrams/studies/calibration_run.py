@@ -32,14 +32,14 @@ import numpy as np
 from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
-from basesense.diagrams.analysis.sweep import RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import CheckScheduler, RunSweep, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mounts import ResolveMount
 from basesense.plants.station import MakeStation, StationConfig
-from basesense.plants.validation import ConfigError, check_choice, check_scalar
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix
 from basesense.systems.base_sensors import BASE_SENSORS, CalibrationName
 from basesense.systems.calibration import (
     GRAVITY,
@@ -75,7 +75,7 @@ class CalibrationRunConfig:
         mount_stiffness_scale: Factor on the sensor mount's stiffness [-]: eq. (15) assumes a
             rigid base, and the base's tilt under the arm's moment is its main model error.
         short: A reduced grid (q1 in {-90, 0, 90}, q2 in 15 deg steps) for tests.
-        workers: Sweep worker processes; None: one per core.
+        execution: Where the poses run (``SweepExecution``): a local process pool, or a Dask cluster.
     """
 
     sensor: str = "load_cells"
@@ -90,7 +90,7 @@ class CalibrationRunConfig:
     motor_torque_noise: float = 2e-3
     mount_stiffness_scale: float = 1.0
     short: bool = False
-    workers: int | None = None
+    execution: SweepExecution = field(default_factory=SweepExecution)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -101,8 +101,8 @@ class CalibrationRunConfig:
         check_scalar("path_points", self.path_points, positive=True)
         check_scalar("motor_torque_noise", self.motor_torque_noise, nonnegative=True)
         check_scalar("mount_stiffness_scale", self.mount_stiffness_scale, positive=True)
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
-            raise ConfigError(f"workers: {self.workers!r} must be an integer >= 1 (None: one per core)")
+        with field_prefix("execution."):
+            self.execution.validate()
         if not self.q1_deg or not self.q2_deg:
             raise ConfigError("q1_deg, q2_deg: need at least one angle each")
 
@@ -255,8 +255,17 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
     spec = SweepSpec(
         scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)), seed=int(config.seed)
     )
+    ex = config.execution
     try:  # a run into the same folder continues its measurements
-        result = RunSweep(spec, out / "measurements", workers=config.workers, resume=True, progress=progress)
+        result = RunSweep(
+            spec,
+            out / "measurements",
+            executor=ex.executor,
+            workers=ex.workers,
+            scheduler=ex.scheduler,
+            resume=True,
+            progress=progress,
+        )
     except ConfigError as e:
         if not str(e).startswith("--resume:"):
             raise
@@ -357,6 +366,8 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         CalibrationError: the data do not identify the model (names what).
     """
     config.validate()
+    if config.execution.scheduler is not None:  # refused in seconds, before ``out`` is made
+        CheckScheduler(config.execution.scheduler, field="execution.scheduler")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     poses = CalibrationPoses(config)

@@ -20,6 +20,7 @@ Example:
     >>> r = RunEnvelopeStudy(config, "out/envelope")  # doctest: +SKIP
 """
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,11 +33,18 @@ from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.stability import BisectEnvelope
-from basesense.diagrams.analysis.sweep import ClaimStudyFolder, RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import (
+    ClaimStudyFolder,
+    RunConcurrently,
+    RunSweep,
+    StudyExecutor,
+    SweepExecution,
+    SweepSpec,
+)
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
 from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
-from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix, show
 
 AXES = ("lateral", "tilt")
 
@@ -97,7 +105,8 @@ class EnvelopeStudyConfig:
         seed: Seeds the directions and the sampled magnitudes.
         overrides: ``key=value`` overrides of every cycle's scenario (ToolChangeScenario: the insertion's fields
             under ``insertion.``; InsertionScenario for ``cycle: insertion``).
-        workers: Sweep worker processes; None: one per core.
+        execution: Where its cycles run: a local process pool (``workers`` of them; None: one per core) or a Dask
+            cluster (``executor: dask``, ``scheduler: tcp://HOST:PORT``), one client for the whole study.
     """
 
     sensors: list[str] = field(default_factory=lambda: ["none", "ee_ft", "load_cells"])
@@ -111,7 +120,7 @@ class EnvelopeStudyConfig:
     rel_tol: float = 0.1
     seed: int = 0
     overrides: list[str] = field(default_factory=list)
-    workers: int | None = None
+    execution: SweepExecution = field(default_factory=SweepExecution)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field (before anything runs)."""
@@ -152,8 +161,8 @@ class EnvelopeStudyConfig:
                 f"rel_tol: {show(self.rel_tol)} must lie in (0, 1) (the bisection's bracket width / outer end)"
             )
         check_scalar("seed", self.seed, nonnegative=True)
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
-            raise ConfigError(f"workers: {show(self.workers)} must be an integer >= 1 (None: one per core)")
+        with field_prefix("execution."):
+            self.execution.validate()
         if not all(isinstance(o, str) and "=" in o for o in self.overrides):
             raise ConfigError(f"overrides: {show(self.overrides)} must be key=value strings")
         for sensor in self.sensors:
@@ -182,8 +191,25 @@ class EnvelopeStudyConfig:
         return config
 
 
+def CycleBase(config: EnvelopeStudyConfig, sensor: str, *, progress: bool = False) -> str:
+    """The YAML of the scenario every cycle of ``sensor`` starts from: ``config.cycle_config(sensor)``, on the paper's
+    chain (identified calibration, eq. 20) where ``config`` asks for it; the calibration is run once and cached."""
+    scenario = config.cycle_config(sensor)
+    if config.resolved_chain() == "paper" and sensor in PAPER_CHAIN_SENSORS:
+        ApplyOverrides(scenario, PaperChainOverrides(scenario, progress=progress))
+    return DumpConfig(scenario)
+
+
 def InsertionEnvelope(
-    config: EnvelopeStudyConfig, sensor: str, axis: str, out, *, progress: bool = False, resume: bool = False
+    config: EnvelopeStudyConfig,
+    sensor: str,
+    axis: str,
+    out,
+    *,
+    progress: bool = False,
+    resume: bool = False,
+    executor=None,
+    base: str | None = None,
 ) -> dict:
     """The envelope of one wrench source along one axis, by sampling plus bisection; JSON-ready.
 
@@ -199,23 +225,28 @@ def InsertionEnvelope(
         out: Output folder (one sweep per magnitude tried).
         resume: Reuse the magnitudes already recorded under ``out`` by an interrupted run of the same study (their
             sweeps resume; the cycles they finished are not run again).
+        executor: What ``StudyExecutor(config.execution)`` yields, when a study shares one; None opens its own.
+        base: ``CycleBase(config, sensor)``, when the caller has it; None computes it.
     """
     config.validate()
     check_choice("sensor", sensor, SENSORS)
     check_choice("axis", axis, AXES)
+    if executor is None:
+        with StudyExecutor(config.execution) as executor:
+            return InsertionEnvelope(
+                config, sensor, axis, out, progress=progress, resume=resume, executor=executor, base=base
+            )
     inside, outside = getattr(config, axis)
-    samples, seed, cycle, cycles, workers = config.samples, config.seed, config.cycle, config.cycles, config.workers
+    samples, seed, cycle, cycles = config.samples, config.seed, config.cycle, config.cycles
+    workers = config.execution.workers if executor == "local" else None  # a given executor has its own
     out = Path(out)
     tried, known_out = {}, False
-    scenario = config.cycle_config(sensor)
-    if config.resolved_chain() == "paper" and sensor in PAPER_CHAIN_SENSORS:
-        ApplyOverrides(scenario, PaperChainOverrides(scenario, progress=progress))
-    base_yaml = DumpConfig(scenario)
+    base_yaml = CycleBase(config, sensor, progress=progress) if base is None else base
 
     def run(cases, folder):
         spec = SweepSpec(scenario=cycle, cases=cases, base=base_yaml, seed=seed)
         again = resume and (out / folder / "sweep.json").exists()
-        rows = RunSweep(spec, out / folder, workers=workers, progress=progress, resume=again).rows
+        rows = RunSweep(spec, out / folder, executor=executor, workers=workers, progress=progress, resume=again).rows
         return rows, [r["status"] == "ok" and r.get("success") == 1.0 for r in rows]
 
     sampled = []
@@ -279,18 +310,36 @@ def RunEnvelopeStudy(
     ``sensor/axis``. ``echo(line)`` (optional) is told each envelope as it is found."""
     config.validate()
     out = Path(out)
-    ClaimStudyFolder(out, "insertion_envelope", resume)
-    results = {}
-    for sensor in config.sensors:
-        for axis in config.axes:
-            r = InsertionEnvelope(config, sensor, axis, out / f"{sensor}_{axis}", progress=progress, resume=resume)
-            results[f"{sensor}/{axis}"] = r
+    ClaimStudyFolder(out, "insertion_envelope", resume, write=False)  # before a cluster is reached
+    with StudyExecutor(config.execution) as executor:
+        ClaimStudyFolder(out, "insertion_envelope", resume)
+        bases = {sensor: CycleBase(config, sensor, progress=progress) for sensor in config.sensors}
+        jobs = {
+            f"{sensor}/{axis}": functools.partial(
+                InsertionEnvelope,
+                config,
+                sensor,
+                axis,
+                out / f"{sensor}_{axis}",
+                progress=progress,
+                resume=resume,
+                executor=executor,
+                base=bases[sensor],
+            )
+            for sensor in config.sensors
+            for axis in config.axes
+        }
+
+        def found(key: str, r: dict) -> None:
             if echo is not None:
+                sensor, axis = key.split("/")
                 unit, scale = ("mm", 1e3) if axis == "lateral" else ("deg", np.degrees(1.0))
                 echo(
                     f"  {sensor:10s} {axis:7s} envelope ±{r['envelope'] * scale:.3g} {unit} (first failure at "
                     f"{r['first_failure'] * scale:.3g} {unit}; {r['cycles']} cycles)"
                 )
+
+        results = RunConcurrently(jobs, executor, found)
     out.mkdir(parents=True, exist_ok=True)
     (out / "envelope.json").write_text(StrictJson(results, indent=2))
     (out / "envelope.md").write_text(EnvelopeMarkdown(results) + "\n")

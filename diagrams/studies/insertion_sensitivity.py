@@ -27,6 +27,7 @@ Example:
     ['bore_depth', 'cell_transverse_stiffness']
 """
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,9 +36,15 @@ import numpy as np
 from basesense.diagrams.analysis.configs import ApplyOverrides
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
-from basesense.diagrams.analysis.sweep import ClaimStudyFolder
+from basesense.diagrams.analysis.sweep import ClaimStudyFolder, RunConcurrently, StudyExecutor, SweepExecution
 from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
-from basesense.diagrams.studies.insertion_envelope import AXES, PAPER_ENVELOPE, EnvelopeStudyConfig, InsertionEnvelope
+from basesense.diagrams.studies.insertion_envelope import (
+    AXES,
+    PAPER_ENVELOPE,
+    CycleBase,
+    EnvelopeStudyConfig,
+    InsertionEnvelope,
+)
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, show
 
 #: The parameters and what each scales (module docstring).
@@ -97,7 +104,8 @@ class SensitivityStudyConfig:
         samples: Cycles per magnitude.
         rel_tol: The bisection stops at this bracket width over its outer end.
         seed: Seeds the directions.
-        workers: Sweep worker processes; None: one per core.
+        execution: Where its cycles run (``SweepExecution``): a local pool, or a Dask cluster that then holds every
+            envelope's cycles at once.
     """
 
     parameters: list[str] = field(default_factory=lambda: list(PARAMETERS))
@@ -108,7 +116,7 @@ class SensitivityStudyConfig:
     samples: int = 2
     rel_tol: float = 0.15
     seed: int = 0
-    workers: int | None = None
+    execution: SweepExecution = field(default_factory=SweepExecution)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field; every scaled scenario is validated (before anything runs)."""
@@ -125,7 +133,7 @@ class SensitivityStudyConfig:
         check_choice("axis", self.axis, AXES)
         if self.outside is not None:
             check_scalar("outside", self.outside, positive=True)
-        self.envelope_config(1e-6, 1.0).validate()  # samples, rel_tol, seed, workers
+        self.envelope_config(1e-6, 1.0).validate()  # samples, rel_tol, seed, execution
         for p in self.parameters:
             for f in self.factors:
                 for sensor in self.sensors:
@@ -157,7 +165,7 @@ class SensitivityStudyConfig:
             rel_tol=self.rel_tol,
             seed=self.seed,
             overrides=list(overrides or []),
-            workers=self.workers,
+            execution=self.execution,
         )
 
 
@@ -171,29 +179,50 @@ def InsertionSensitivity(config: SensitivityStudyConfig, out, *, progress: bool 
     """
     config.validate()
     out = Path(out)
-    ClaimStudyFolder(out, "insertion_sensitivity", resume)
+    ClaimStudyFolder(out, "insertion_sensitivity", resume, write=False)  # before a cluster is reached
     clearance0 = _default().toolholder.clearance
     outside = config.outer_start()
-
-    def envelopes(overrides: list[str], clearance: float, folder: str) -> dict:
-        inside = 0.5 * clearance if config.axis == "lateral" else 1e-3
-        envelope = config.envelope_config(inside, outside, overrides)
-        result = {}
-        for sensor in config.sensors:
-            r = InsertionEnvelope(
-                envelope, sensor, config.axis, out / folder / sensor, progress=progress, resume=resume
-            )
-            result[sensor] = {"envelope": r["envelope"], "first_failure": r["first_failure"], "cycles": r["cycles"]}
-        return result
-
-    baseline = envelopes([], clearance0, "baseline")
+    variants = {"baseline": ([], clearance0)}  # folder -> (overrides, clearance); x1 is the baseline's row
+    for p in config.parameters:
+        for f in config.factors:
+            if f != 1.0:
+                variants[f"{p}_x{f:g}"] = (
+                    SensitivityOverrides(p, f),
+                    clearance0 * f if p == "clearance" else clearance0,
+                )
+    with StudyExecutor(config.execution) as executor:
+        ClaimStudyFolder(out, "insertion_sensitivity", resume)
+        jobs = {}
+        for folder, (overrides, clearance) in variants.items():
+            inside = 0.5 * clearance if config.axis == "lateral" else 1e-3
+            envelope = config.envelope_config(inside, outside, overrides)
+            for sensor in config.sensors:
+                jobs[folder, sensor] = functools.partial(
+                    InsertionEnvelope,
+                    envelope,
+                    sensor,
+                    config.axis,
+                    out / folder / sensor,
+                    progress=progress,
+                    resume=resume,
+                    executor=executor,
+                    base=CycleBase(envelope, sensor),
+                )
+        found = RunConcurrently(jobs, executor)
+    envelopes = {
+        folder: {
+            sensor: {k: found[folder, sensor][k] for k in ("envelope", "first_failure", "cycles")}
+            for sensor in config.sensors
+        }
+        for folder in variants
+    }
+    baseline = envelopes["baseline"]
     rows = []
     for p in config.parameters:
         for f in config.factors:
-            overrides = SensitivityOverrides(p, f)
-            clearance = clearance0 * f if p == "clearance" else clearance0
-            res = baseline if f == 1.0 else envelopes(overrides, clearance, f"{p}_x{f:g}")
-            rows.append({"parameter": p, "factor": f, "overrides": [] if f == 1.0 else overrides, **res})
+            res = baseline if f == 1.0 else envelopes[f"{p}_x{f:g}"]
+            overrides = [] if f == 1.0 else variants[f"{p}_x{f:g}"][0]
+            rows.append({"parameter": p, "factor": f, "overrides": overrides, **res})
     result = {
         "axis": config.axis,
         "unit": "m" if config.axis == "lateral" else "rad",
