@@ -14,15 +14,16 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from basesense.diagrams.analysis.sweep import SweepExecution
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
 from basesense.diagrams.studies.calibration_run import (
     BaseStaticMoment,
     CalibrationRunConfig,
     PayloadLateralOffset,
     ReachSign,
-    RunCalibration,
     TiltHeights,
 )
+from basesense.diagrams.studies.paper_chain import CachedCalibrationRun
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, rot_axis
 from basesense.plants.mount_load_cells import LoadCellMountConfig, cell_forces
@@ -366,11 +367,14 @@ def test_reconstruction_marks_saturated_samples_invalid():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
-def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
-
+def test_simulated_calibration_validates_against_plant_truth(sensor):
+    """The reduced grid's run (shared through the calibration cache with notebook 02, which reads the same run:
+    the suite's temporary folder is its own, tests/conftest.py, so the run is this code's)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IllConditionedWarning)
-        report = RunCalibration(CalibrationRunConfig(sensor=sensor, short=True, workers=2), tmp_path, progress=False)
+        report, folder = CachedCalibrationRun(
+            CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(workers=2))
+        )
     val = report["validation"]
     for c in ("f_Bz", "M_Bx", "M_By"):
         assert val["rms_error_percent_of_range"][c] < 1.0
@@ -386,4 +390,4 @@ def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
     else:
         assert "not identifiable" in report["paper_grid_only"]
     for name in ("metrics.json", "calibration_errors.png", "calibration_motion.png"):
-        assert (tmp_path / name).stat().st_size > 0
+        assert (folder / name).stat().st_size > 0

@@ -32,6 +32,7 @@ Example:
     12
 """
 
+import fcntl
 import hashlib
 import json
 import tempfile
@@ -77,12 +78,31 @@ def CalibrationCacheDir() -> Path:
 
 def CalibrationKey(config: CalibrationRunConfig) -> str:
     """The cache key of a calibration run: its config and the source of the modules that define the sensor and the
-    identification (``_CALIBRATION_SOURCES``)."""
-    digest = hashlib.sha256(json.dumps(asdict(config), sort_keys=True).encode())
+    identification (``_CALIBRATION_SOURCES``); not where it ran (``execution``: the same poses, the same seeds)."""
+    what = {k: v for k, v in asdict(config).items() if k != "execution"}
+    digest = hashlib.sha256(json.dumps(what, sort_keys=True).encode())
     root = Path(__file__).resolve().parents[2]
     for name in _CALIBRATION_SOURCES:
         digest.update((root / name).read_bytes())
     return digest.hexdigest()[:20]
+
+
+def CachedCalibrationRun(config: CalibrationRunConfig, cache_dir=None, *, progress: bool = False) -> tuple[dict, Path]:
+    """``RunCalibration(config)``'s metrics (as ``metrics.json`` holds them) and its folder, run once per key
+    (``CalibrationKey``) under ``cache_dir`` (default ``CalibrationCacheDir()``) and read back after.
+
+    Processes that ask for the same key at once (parallel tests, a notebook beside them) take turns on a lock file
+    beside the folder: the first runs it, the others read its result.
+    """
+    config.validate()
+    folder = Path(cache_dir or CalibrationCacheDir()) / f"{config.sensor}_seed{config.seed}_{CalibrationKey(config)}"
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    metrics = folder / "metrics.json"
+    with open(folder.with_name(folder.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, or the process ends
+        if not metrics.exists():
+            RunCalibration(config, folder, progress=progress)
+    return json.loads(metrics.read_text()), folder
 
 
 def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=None, progress: bool = False) -> dict:
@@ -95,12 +115,9 @@ def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=N
     cache.
     """
     check_choice("sensor", sensor, PAPER_CHAIN_SENSORS)
-    config = CalibrationRunConfig(sensor=sensor, seed=int(seed))
-    folder = Path(cache_dir or CalibrationCacheDir()) / f"{sensor}_seed{seed}_{CalibrationKey(config)}"
-    metrics = folder / "metrics.json"
-    if not metrics.exists():
-        RunCalibration(config, folder, progress=progress)
-    report = json.loads(metrics.read_text())
+    report, folder = CachedCalibrationRun(
+        CalibrationRunConfig(sensor=sensor, seed=int(seed)), cache_dir, progress=progress
+    )
     p = np.asarray(report["fit"]["parameters"], float)
     common = {"validation_rms": report["validation"]["rms_error"], "folder": str(folder)}
     if sensor == "load_cells":
