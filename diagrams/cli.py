@@ -318,11 +318,11 @@ FIELD_OPTIONS = (
         ),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
         FieldOption("--workers", "execution.workers", "worker processes (default: one per core)"),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
         FieldOption(
             "--executor",
             "execution.executor",
@@ -331,7 +331,7 @@ FIELD_OPTIONS = (
         ),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
         FieldOption("--scheduler", "execution.scheduler", "the Dask scheduler's address, tcp://HOST:PORT"),
     ),
 )
@@ -843,7 +843,7 @@ def _run_icub(args) -> int:
         if source not in SOURCES:
             raise UsageError(f"--without: '{source}' is not one of {', '.join(SOURCES)}")
         config.sources = [s for s in config.sources if s != source]
-    config = _configure(config, args, options=FieldOptions("icub"))
+    config = _configure(config, args, _validate_study, options=FieldOptions("icub"))
     out = _out_dir(args)
     _, text = WriteICubStudy(config, out, attribute=args.attribute)
     print(text)

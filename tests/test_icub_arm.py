@@ -8,7 +8,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 
 from basesense.diagrams.cli import main
-from basesense.diagrams.studies.icub_arm import SENSED, ICubStudyConfig, RunICubStudy
+from basesense.diagrams.studies.icub_arm import SENSED, AttributeSources, ICubStudyConfig, RunICubStudy
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
@@ -148,6 +148,22 @@ def test_with_every_error_source_off_the_ft_route_is_exact_and_only_the_differen
         assert fast["model_rms_Nm"][joint] > 1.5 * slow["model_rms_Nm"][joint]
         assert fast["ft_static_rms_Nm"][joint] < 0.25 * fast["model_rms_Nm"][joint]
     assert exact_study["observability"]["joint_sensors_rank"] == 4 and exact_study["observability"]["ft_rank"] == 6
+
+
+def test_the_attribution_runs_on_the_sweep_engine_each_run_as_the_study_alone(exact_study, tmp_path):
+    """``AttributeSources`` runs its study once per source and once with none, as one sweep (a worker process per
+    run, each with the config's seed): its run with none is the study run directly with every source off, to the
+    last digit, and the F/T sensor's noise alone shows where it should, in Fig. 8's τ_j − τ_ft scatter."""
+    config = ICubStudyConfig(sources=["ft_noise"], push_duration=3.0, motion_duration=3.0, calibration_poses=3)
+    runs = AttributeSources(config, tmp_path / "attribution")
+    assert list(runs) == ["ft_noise", "none"] and (tmp_path / "attribution" / "results.csv").exists()
+    f8, f9, f10 = (exact_study[k] for k in ("fig8_joint_torques", "fig9_elbow_motion", "fig10_ee_wrench"))
+    assert runs["none"]["fig8_ft_std_Nm"] == f8["ft_std_Nm"] and runs["none"]["fig8_model_std_Nm"] == f8["model_std_Nm"]
+    assert runs["none"]["fig9_fastest_model_rms_Nm"] == f9["180"]["model_rms_Nm"]
+    assert runs["none"]["fig10_max_force_N"] == f10["max_force_N"]
+    assert runs["none"]["fig7c_max_difference_Nm"] == exact_study["fig7c_calibration"]["max_difference_Nm"]
+    # Exact without it (< 2 mN·m, above); the noise of the F/T sensor adds scatter on the joints that carry the push.
+    assert max(runs["ft_noise"]["fig8_ft_std_Nm"]) > 5 * max(f8["ft_std_Nm"])
 
 
 def test_the_icub_command_refuses_bad_input_before_running(tmp_path, capsys):

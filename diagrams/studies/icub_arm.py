@@ -40,6 +40,7 @@ Example:
      'paper']
 """
 
+import copy
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -50,13 +51,15 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.sweep import RunSweep, StudyExecutor, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import WrenchOnBody
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig, ToolConfig
-from basesense.plants.validation import ConfigError, check_duration, check_scalar, check_vector, show
+from basesense.plants.validation import ConfigError, check_duration, check_scalar, check_vector, field_prefix, show
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.chain_sensor_estimator import FromChainSensor
 from basesense.systems.encoder_differentiator import DifferentiateLog
@@ -124,6 +127,8 @@ class ICubStudyConfig:
         settle: Time each calibration pose settles before its 0.2 s average [s].
         sources: The error sources switched on (``SOURCES``); the rest are off.
         seed: Seeds the noise, the sensors' raw gains, the model's errors and the push.
+        execution: Where the attribution's runs go (``AttributeSources``, ``basesense icub --attribute``): a local
+            process pool, or a Dask cluster (``SweepExecution``); the study's own run is one process.
     """
 
     pose: list[float] = field(default_factory=lambda: [-0.5, 0.6, 0.3, 1.2, 0.0, -0.3])
@@ -154,6 +159,7 @@ class ICubStudyConfig:
     settle: float = 0.8
     sources: list[str] = field(default_factory=lambda: list(SOURCES))
     seed: int = 0
+    execution: SweepExecution = field(default_factory=SweepExecution)
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field, before any simulation."""
@@ -234,6 +240,8 @@ class ICubStudyConfig:
             if s not in SOURCES:
                 raise ConfigError(f"sources: '{s}' is not one of {', '.join(SOURCES)}")
         check_scalar("seed", self.seed, nonnegative=True)
+        with field_prefix("execution."):
+            self.execution.validate()
 
     def on(self, source: str) -> bool:
         """Whether error ``source`` is switched on."""
@@ -679,24 +687,44 @@ def ICubMarkdown(metrics: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def AttributeSources(config: ICubStudyConfig) -> dict:
-    """Each error source alone (the others off), then none: the study's headline figures per run, so that a
-    difference from the paper is assigned to a source. Returns {source or "none": figures}."""
-    out = {}
-    for source in [*SOURCES, "none"]:
-        run = ICubStudyConfig(**{**asdict(config), "sources": [] if source == "none" else [source]})
-        m = RunICubStudy(run)
-        fastest = max(m["fig9_elbow_motion"], key=float)
-        out[source] = {
-            "fig8_ft_std_Nm": m["fig8_joint_torques"]["ft_std_Nm"],
-            "fig8_model_std_Nm": m["fig8_joint_torques"]["model_std_Nm"],
-            "fig10_max_force_N": m["fig10_ee_wrench"]["max_force_N"],
-            "fig10_max_moment_Nm": m["fig10_ee_wrench"]["max_moment_Nm"],
-            "fig9_fastest_model_rms_Nm": m["fig9_elbow_motion"][fastest]["model_rms_Nm"],
-            "fig9_fastest_ft_static_rms_Nm": m["fig9_elbow_motion"][fastest]["ft_static_rms_Nm"],
-            "fig7c_max_difference_Nm": m["fig7c_calibration"]["max_difference_Nm"],
-        }
-    return out
+#: The attribution's figures per run: (its name in ``AttributeSources``' result, the scalar columns that hold it).
+ATTRIBUTION_FIGURES = {
+    "fig8_ft_std_Nm": tuple(f"fig8_ft_std_joint{j}_Nm" for j in range(4)),
+    "fig8_model_std_Nm": tuple(f"fig8_model_std_joint{j}_Nm" for j in range(4)),
+    "fig10_max_force_N": ("fig10_max_force_N",),
+    "fig10_max_moment_Nm": ("fig10_max_moment_Nm",),
+    "fig9_fastest_model_rms_Nm": tuple(f"fig9_fastest_model_rms_joint{j}_Nm" for j in range(4)),
+    "fig9_fastest_ft_static_rms_Nm": tuple(f"fig9_fastest_ft_static_rms_joint{j}_Nm" for j in range(4)),
+    "fig7c_max_difference_Nm": tuple(f"fig7c_max_difference_sensor{k}_Nm" for k in range(3)),
+}
+
+
+def AttributeSources(config: ICubStudyConfig, out, *, progress: bool = False) -> dict:
+    """Each error source of ``config.sources`` alone (the others off), then none: the study's headline figures per
+    run, so that a difference from the paper is assigned to a source. The runs are one sweep of this study (``out/results.csv``,
+    on ``config.execution``: a local pool or a Dask cluster), every run with ``config.seed``. Returns
+    {source or "none": figures} (``ATTRIBUTION_FIGURES``: per joint [N·m], Fig. 10's force [N] and moment [N·m]).
+
+    Raises:
+        RuntimeError: a run that failed, naming its source.
+    """
+    config.validate()
+    names = [*config.sources, "none"]
+    cases = [{"sources": [] if source == "none" else [source]} for source in names]
+    execution, base = config.execution, copy.deepcopy(config)
+    base.execution = SweepExecution()  # a run's own config: where it runs is not its business
+    spec = SweepSpec(scenario="icub_study", cases=cases, base=DumpConfig(base), seed=int(config.seed), common_seed=True)
+    with StudyExecutor(execution) as executor:
+        workers = execution.workers if executor == "local" else None
+        rows = RunSweep(spec, out, executor=executor, workers=workers, progress=progress).rows
+    result = {}
+    for row in sorted(rows, key=lambda r: r["point_id"]):
+        source = names[row["point_id"]]
+        if row["status"] != "ok":
+            raise RuntimeError(f"icub --attribute: the run with {source} alone {row['status']}: {row['message']}")
+        figures = {name: [float(row[c]) for c in columns] for name, columns in ATTRIBUTION_FIGURES.items()}
+        result[source] = {k: v[0] if len(v) == 1 else v for k, v in figures.items()}
+    return result
 
 
 def AttributionMarkdown(attribution: dict) -> str:
@@ -750,12 +778,13 @@ def PlotICub(metrics: dict, path) -> None:
 
 
 def WriteICubStudy(config: ICubStudyConfig, out, *, attribute: bool = False) -> tuple[dict, str]:
-    """Runs the study (and, with ``attribute``, each error source alone, ``AttributeSources``) and writes
-    ``metrics.json``, ``report.md`` and ``icub.png`` into ``out``; returns (metrics, the report's markdown)."""
+    """Runs the study (and, with ``attribute``, each error source alone, ``AttributeSources``, its sweep in
+    ``out/attribution`` on ``config.execution``) and writes ``metrics.json``, ``report.md`` and ``icub.png`` into
+    ``out``; returns (metrics, the report's markdown)."""
     metrics = RunICubStudy(config)
     text = ICubMarkdown(metrics)
     if attribute:
-        metrics["attribution"] = AttributeSources(config)
+        metrics["attribution"] = AttributeSources(config, Path(out) / "attribution")
         text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -766,10 +795,25 @@ def WriteICubStudy(config: ICubStudyConfig, out, *, attribute: bool = False) -> 
 
 
 def _scalars(metrics: dict) -> dict:
-    """The study's scalars: Fig. 8's σ(τ_j − τ_ft) per joint 0-3 [N·m] and Fig. 10's largest |E| + σ [N, N·m]."""
-    f8, f10 = metrics["fig8_joint_torques"], metrics["fig10_ee_wrench"]
-    out = {f"fig8_ft_std_joint{j}_Nm": float(v) for j, v in enumerate(f8["ft_std_Nm"])}
-    return {**out, "fig10_max_force_N": float(f10["max_force_N"]), "fig10_max_moment_Nm": float(f10["max_moment_Nm"])}
+    """The study's scalars (``ATTRIBUTION_FIGURES``' columns): Fig. 8's σ(τ_j − τ_ft) and σ(τ_j − (τ_m + τ_e)) per
+    joint 0-3 [N·m], Fig. 10's largest |E| + σ [N, N·m], Fig. 9's RMS errors per joint at the fastest swing [N·m],
+    Fig. 7c's largest difference per strain-gauge sensor [N·m]."""
+    f8, f10, f9 = metrics["fig8_joint_torques"], metrics["fig10_ee_wrench"], metrics["fig9_elbow_motion"]
+    fastest = f9[max(f9, key=float)]
+    vectors = {
+        "fig8_ft_std_Nm": f8["ft_std_Nm"],
+        "fig8_model_std_Nm": f8["model_std_Nm"],
+        "fig10_max_force_N": [f10["max_force_N"]],
+        "fig10_max_moment_Nm": [f10["max_moment_Nm"]],
+        "fig9_fastest_model_rms_Nm": fastest["model_rms_Nm"],
+        "fig9_fastest_ft_static_rms_Nm": fastest["ft_static_rms_Nm"],
+        "fig7c_max_difference_Nm": metrics["fig7c_calibration"]["max_difference_Nm"],
+    }
+    return {
+        column: float(v)
+        for name, columns in ATTRIBUTION_FIGURES.items()
+        for column, v in zip(columns, vectors[name], strict=True)
+    }
 
 
 def _report(config: ICubStudyConfig, out) -> dict:
@@ -784,14 +828,7 @@ SPEC = ScenarioSpec(
     run=lambda config: _scalars(RunICubStudy(config)),
     operating_point=None,
     units={},
-    metrics=(
-        "fig8_ft_std_joint0_Nm",
-        "fig8_ft_std_joint1_Nm",
-        "fig8_ft_std_joint2_Nm",
-        "fig8_ft_std_joint3_Nm",
-        "fig10_max_force_N",
-        "fig10_max_moment_Nm",
-    ),
+    metrics=tuple(column for columns in ATTRIBUTION_FIGURES.values() for column in columns),
     seed_fields=("seed",),
     report=_report,
     study=True,
