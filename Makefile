@@ -21,9 +21,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(PY) -m basesense.diagrams demo --out out
 
-# Every core, one module to a worker (its module fixtures built once; tests/conftest.py orders the longest first).
+# Every core (tests/conftest.py: the longest first, a module fixture's tests on one worker).
 test: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist loadscope --durations=15
+	$(PY) -m pytest -q -n auto --dist loadgroup --durations=15
 
 bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_hold_pose --out out/bench.json

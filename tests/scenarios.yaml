@@ -113,7 +113,7 @@ insertion_envelope:
     rel_tol: 0.2
     seed: 3
     overrides: ["toolholder.friction=0.3"]
-    workers: 2
+    execution: {executor: dask, scheduler: "tcp://127.0.0.1:8786"}
 insertion_sensitivity:
   defaults: {}
   everything:
@@ -125,7 +125,7 @@ insertion_sensitivity:
     samples: 1
     rel_tol: 0.2
     seed: 2
-    workers: 1
+    execution: {workers: 1}
 calibration_run:
   defaults: {}
   everything:
@@ -136,7 +136,7 @@ calibration_run:
     noise: false
     motor_torque_noise: 1.0e-3
     short: true
-    workers: 1
+    execution: {executor: dask, workers: 2}
 icub_study:
   defaults: {}
   everything:
@@ -145,6 +145,7 @@ icub_study:
     elbow_speeds_deg_s: [90.0]
     calibration_poses: 4
     seed: 3
+    execution: {workers: 1}
 titan2_tables:
   defaults: {}
   everything:
