@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_speed --out out/bench_speed.json
 	$(PY) -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json
 	$(PY) -m tests.benchmarks.bench_context_gains --out out/bench_context_gains.json
+	$(PY) -m tests.benchmarks.bench_cluster --out out/bench_cluster.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check plants systems diagrams tests
