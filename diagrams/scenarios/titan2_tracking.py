@@ -76,6 +76,7 @@ from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios import tracking_loop as loop
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking, PlotTitan2Circle
+from basesense.diagrams.scenarios.tracking_tasks import Task, TaskNames
 from basesense.plants.hydraulic_actuator import (
     TITAN2_REFERENCE_POSE,
     AddHydraulicActuators,
@@ -98,7 +99,7 @@ from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import QuantizedEncoder
 
-TASKS = ("triangle", "small_triangle", "circle", "payload")
+TASKS = TaskNames("hydraulic")
 CONTROLLERS = ("pi", "bsc", "p")
 #: The paper's controllers (Tables 2-4): what the tables and ``--controller all`` run.
 PAPER_CONTROLLERS = ("pi", "bsc")
@@ -108,29 +109,14 @@ GAIN_RULE = 0.75
 TITAN2_ENCODER_RESOLUTION = float(np.radians(0.0873))
 #: Standard gravity [m/s²]: the 210 N payload as a mass.
 GRAVITY = 9.81
-#: Tables 2-4 of BSC 2000 [deg; circle mm]: RMS and maximum tracking errors.
+#: Tables 2-4 of BSC 2000 [deg; circle mm]: RMS and maximum tracking errors (``tracking_tasks.TRACKING_TASKS``).
 PAPER_TABLES = {
-    "triangle": {
-        "table": 2,
-        "unit": "deg",
-        "pi": {"rms": 0.3671, "max": 0.7860},
-        "bsc": {"rms": 0.0861, "max": 0.3460},
-    },
-    "small_triangle": {
-        "table": 3,
-        "unit": "deg",
-        "pi": {"rms": 0.1863, "max": 0.4480},
-        "bsc": {"rms": 0.0845, "max": 0.2520},
-    },
-    "circle": {"table": 4, "unit": "mm", "pi": {"rms": 3.033, "max": 4.643}, "bsc": {"rms": 0.776, "max": 1.365}},
+    t.name: {"table": t.table, "unit": t.unit, **{c: {"rms": f.rms, "max": f.max} for c, f in t.figures.items()}}
+    for t in map(lambda name: Task("hydraulic", name), TASKS)
+    if t.figures
 }
 #: What the paper says of each task where it gives no table (Fig. 13) and of the times to zero error (§4).
-PAPER_REMARKS = {
-    "triangle": "PI needs ~6 s to reach zero-error tracking, BSC ~0.5 s",
-    "small_triangle": "BSC needs ~1 s to compensate friction at velocity reversals",
-    "circle": "",
-    "payload": "Fig. 13, no table: PI 'substantially degraded' by the payload; BSC zero-error tracking",
-}
+PAPER_REMARKS = {name: Task("hydraulic", name).remark for name in TASKS}
 
 
 #: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (commit of 2026-12-17), for
@@ -230,8 +216,8 @@ class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
         check_scalar("payload_force", self.payload_force, nonnegative=True)
 
     def moved_joints(self) -> list[int]:
-        """Indices (0-based) of the joints the task moves: joint 3, and joint 2 on the circle."""
-        return [1, 2] if self.task == "circle" else [2]
+        """Indices (0-based) of the joints the task moves (``tracking_tasks``): joint 3, and joint 2 on the circle."""
+        return [j - 1 for j in Task("hydraulic", self.task).joints]
 
     def task_duration(self) -> float:
         """``duration``, or the task's own [s]: two periods; the circle one turn (60 / rpm)."""

@@ -64,6 +64,7 @@ from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.stability import BisectStabilityLimit
 from basesense.diagrams.scenarios import tracking_loop as loop
 from basesense.diagrams.scenarios.tracking_plots import PlotCircle, PlotJointTracking, PlotTorqueTracking
+from basesense.diagrams.scenarios.tracking_tasks import Task, TaskNames
 from basesense.plants.arm_profile import IsHydraulic
 from basesense.plants.drive import SaturationFlags
 from basesense.plants.station import StationConfig
@@ -73,7 +74,7 @@ from basesense.systems.bsc_torque_loop import BSCTorqueLoop
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.quantized_encoder import PUMA_ENCODER_RESOLUTION, QuantizedEncoder
 
-TASKS = ("triangle", "circle", "payload", "torque")
+TASKS = TaskNames("electric")
 CONTROLLERS = ("pd", "pid", "bsc", "open")
 #: The papers' rules: PID integral gain at 80 % of the smallest unstable value, BSC's at 75 %.
 PID_RULE, BSC_RULE = 0.8, 0.75
@@ -188,8 +189,10 @@ class ElectricTracking(ElectricFamily, loop.LoopConfig):
             )
 
     def moved_joints(self) -> list[int]:
-        """Indices (0-based) of the joints the task moves."""
-        return {"circle": [0, 1, 2], "payload": [self.payload_joint - 1]}.get(self.task, [0])
+        """Indices (0-based) of the joints the task moves (``tracking_tasks``; the payload's ``payload_joint``)."""
+        if self.task == "payload":
+            return [self.payload_joint - 1]
+        return [j - 1 for j in Task("electric", self.task).joints]
 
     def plant_config(self) -> StationConfig:
         """The station config with the plant step and (payload task) the payload."""
@@ -579,11 +582,10 @@ def SimulateTracking(scenario: ElectricTracking, ki: np.ndarray | None = None) -
     return logs, handles
 
 
-#: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg].
+#: Table 1 of BSC 2000 and Table I of Morel & Dubowsky 1996: the ±0.1° triangle on joint 1 [deg]
+#: (``tracking_tasks.TRACKING_TASKS``).
 PAPER_TRIANGLE = {
-    "pd": {"rms_error_deg": 0.059, "max_error_deg": 0.12},
-    "pid": {"rms_error_deg": 0.020, "max_error_deg": 0.056},
-    "bsc": {"rms_error_deg": 0.0042, "max_error_deg": 0.012},
+    c: {"rms_error_deg": f.rms, "max_error_deg": f.max} for c, f in Task("electric", "triangle").figures.items()
 }
 
 

@@ -701,8 +701,9 @@ ATTRIBUTION_FIGURES = {
 
 def AttributeSources(config: ICubStudyConfig, out, *, progress: bool = False) -> dict:
     """Each error source of ``config.sources`` alone (the others off), then none: the study's headline figures per
-    run, so that a difference from the paper is assigned to a source. The runs are one sweep of this study (``out/results.csv``,
-    on ``config.execution``: a local pool or a Dask cluster), every run with ``config.seed``. Returns
+    run, so that a difference from the paper is assigned to a source. The runs are one sweep of this study
+    (``out/results.csv``, on ``config.execution``: a local pool or a Dask cluster), every run with ``config.seed``.
+    Returns
     {source or "none": figures} (``ATTRIBUTION_FIGURES``: per joint [N·m], Fig. 10's force [N] and moment [N·m]).
 
     Raises:
