@@ -171,6 +171,10 @@ def test_the_icub_command_refuses_bad_input_before_running(tmp_path, capsys):
         (["--without", "nope"], "--without: 'nope' is not one of"),
         (["--set", "elbow_amplitude=1.0"], "elbow_center, elbow_amplitude: the swing"),
         (["--set", "push_band_hz=[1.0, 0.5]"], "push_band_hz: [1, 0.5] must rise"),
+        # Fig. 9 is read after the swing's 1 s ramp and the differentiator's settling: 1.2 s left nothing to score
+        # (a numpy traceback at the end of the run before).
+        (["--set", "motion_duration=1.2"], "motion_duration: 1.2 s leaves no sample to score"),
+        (["--executor", "local", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: a scheduler address needs"),
     ):
         assert main(["icub", *argv, "--out", str(tmp_path / "x")]) == 2
         assert message in capsys.readouterr().err

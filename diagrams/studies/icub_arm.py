@@ -73,6 +73,9 @@ SENSED = (1, 2, 3, 4)
 STRAIN_GAUGED = (1, 2, 4)
 #: The error sources ``ICubStudyConfig.sources`` may list.
 SOURCES = ("ft_noise", "ee_noise", "joint_sensor_noise", "model", "delay", "encoders")
+#: Fig. 9's errors are read from this time of each swing on [s]: its amplitude ramps up over the first second, and
+#: the encoder differentiator settles in the half second after.
+MOTION_SETTLE_S = 1.5
 #: The paper's figures (iCub paper Figs. 7c, 8, 9, 10).
 PAPER = {
     "fig7c_max_difference_Nm": 0.1,
@@ -121,7 +124,7 @@ class ICubStudyConfig:
         payload: The weight at the hand in Fig. 9 [kg] [PUB: 1 kg].
         elbow_center, elbow_amplitude: The elbow's swing [rad] [EST: within its 15-106 deg range].
         elbow_speeds_deg_s: Peak elbow speeds [deg/s] [PUB: 90 and 180].
-        motion_duration: Length of each Fig. 9 run [s] (1 s to ``MAX_SIMULATED_TIME``, 3600 s).
+        motion_duration: Length of each Fig. 9 run [s] (``MOTION_SETTLE_S``, 1.5 s, to ``MAX_SIMULATED_TIME``, 3600 s).
         calibration_poses: Static poses per weight in the calibration (Fig. 7c).
         calibration_weights: The known weights of method A [kg] [EST: the paper's are not given].
         settle: Time each calibration pose settles before its 0.2 s average [s].
@@ -212,6 +215,11 @@ class ICubStudyConfig:
         for name in ("push_duration", "motion_duration"):
             if check_duration(name, getattr(self, name)) < 1.0:
                 raise ConfigError(f"{name}: {show(getattr(self, name))} s is too short; give 1 s or more")
+        if self.motion_duration < MOTION_SETTLE_S:
+            raise ConfigError(
+                f"motion_duration: {show(self.motion_duration)} s leaves no sample to score: the swing ramps up over "
+                f"1 s and Fig. 9's errors are read after {MOTION_SETTLE_S:g} s"
+            )
         check_scalar("payload", self.payload, nonnegative=True)
         spec = arm_spec("icub")
         elbow = spec.joints[3]
@@ -539,7 +547,7 @@ def _elbow_motion(config: ICubStudyConfig, inst: _Instruments, cal_A) -> dict:
         tau_j = inst.joint_sensors(cal_A, logs["true_joint_torque"], F_S, q)
         V, A = DifferentiateLog(q, config.time_step, config.differentiator_hz)
         k, d = _observer_samples(config, logs["t"].size)
-        keep = logs["t"][k] >= 1.5
+        keep = logs["t"][k] >= MOTION_SETTLE_S
         k, d = k[keep], d[keep]
         e_static, e_dyn_ft, e_model = [], [], []
         for ki, di in zip(k, d, strict=True):
