@@ -319,7 +319,9 @@ FIELD_OPTIONS = (
     ),
     (
         ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
-        FieldOption("--workers", "execution.workers", "worker processes (default: one per core)"),
+        FieldOption(
+            "--workers", "execution.workers", "worker processes of the local pool or a LocalCluster (one per core)"
+        ),
     ),
     (
         ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
@@ -984,7 +986,9 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="every point runs with --seed itself (common random numbers, for comparing gains)",
     )
-    sw.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    sw.add_argument(
+        "--workers", type=int, help="worker processes of the local pool or a LocalCluster (default: one per core)"
+    )
     sw.add_argument("--executor", default="local", choices=EXECUTORS)
     sw.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--linearize", action="store_true", help="also record the linearized verdict per point")
