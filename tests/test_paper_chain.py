@@ -159,3 +159,35 @@ def test_the_plates_identified_calibration_is_its_sensor_matrix_and_offsets(tmp_
     s.station.mount = "spoke_plate"
     s.validate()
     np.testing.assert_array_equal(s.calibration()["S_m"], cal["S_m"])
+
+
+def test_a_calibration_asked_for_twice_at_once_runs_once(tmp_path, monkeypatch):
+    """CachedCalibrationRun: two askers of one key at the same time (parallel tests, a notebook beside them) take
+    turns on the lock file, so the run happens once and both read its result. Without the lock both would see no
+    metrics.json and run it (the stand-in run takes 0.5 s, long enough for the second to arrive meanwhile)."""
+    import threading
+    import time
+
+    from basesense.diagrams.studies import paper_chain
+    from basesense.diagrams.studies.calibration_run import CalibrationRunConfig
+
+    runs = []
+
+    def slow_run(config, folder, progress=False):
+        runs.append(config.sensor)
+        time.sleep(0.5)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "metrics.json").write_text(json.dumps({"fit": {"parameters": [1.0]}, "run": len(runs)}))
+
+    monkeypatch.setattr(paper_chain, "RunCalibration", slow_run)
+    config = CalibrationRunConfig(sensor="load_cells", seed=5, short=True)
+    reports = []
+    threads = [
+        threading.Thread(target=lambda: reports.append(paper_chain.CachedCalibrationRun(config, tmp_path)[0]))
+        for _ in range(2)
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert runs == ["load_cells"] and [r["run"] for r in reports] == [1, 1]

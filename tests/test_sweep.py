@@ -246,3 +246,25 @@ def test_a_studys_parts_run_at_once_on_a_cluster_and_one_after_another_locally()
         "y": None,
     }
     assert local == ["x", "y"]
+
+
+def test_a_cluster_gets_every_point_at_once(tmp_path, monkeypatch):
+    """On Dask (or any executor given to RunSweep) every point is submitted at once, so a cluster of many workers has
+    work; the local pool gets one a worker, so that a point that kills its worker is known. Ten stand-in points that
+    each wait for all ten to be running pass only if all ten were submitted together (a barrier; one a core would
+    leave it waiting until its 10 s timeout, and every point failed)."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from basesense.diagrams.analysis import sweep
+
+    barrier = threading.Barrier(len(SINGLE.points()), timeout=10.0)
+
+    def waits_for_all(scenario, base, values, seed, linearize=False):
+        barrier.wait()
+        return {"status": "ok", "message": "", "metrics": {}, "wall_time_s": 0.0, "worker_peak_rss_mib": 1.0}
+
+    monkeypatch.setattr(sweep, "RunPoint", waits_for_all)
+    with ThreadPoolExecutor(len(SINGLE.points())) as executor:
+        result = RunSweep(SINGLE, tmp_path / "all", executor=executor, progress=False)
+    assert [r["status"] for r in result.rows] == ["ok"] * len(SINGLE.points())
