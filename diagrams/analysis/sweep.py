@@ -609,7 +609,8 @@ def RunSweep(
         spec: What to sweep; validated here (every point's config too).
         out: Output directory.
         executor: "local" (process pool), "dask", or any concurrent.futures.Executor.
-        workers: Worker processes (default: one per core).
+        workers: Worker processes of the local pool or the LocalCluster (default: one per core); unused with a
+            given executor (``StudyExecutor`` made it with its workers).
         scheduler: Dask scheduler address (``executor="dask"``); none starts a LocalCluster.
         resume: Continue the sweep recorded in ``out`` (same spec), skipping its points.
         progress: Show a progress bar with ETA (tqdm) on stderr.

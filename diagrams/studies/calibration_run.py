@@ -32,7 +32,7 @@ import numpy as np
 from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
-from basesense.diagrams.analysis.sweep import CheckScheduler, RunSweep, SweepExecution, SweepSpec
+from basesense.diagrams.analysis.sweep import RunSweep, StudyExecutor, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
@@ -243,8 +243,9 @@ def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
     return s
 
 
-def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: bool) -> dict:
-    """Runs every pose (calibration poses from both sides) through the sweep engine."""
+def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: bool, executor) -> dict:
+    """Runs every pose (calibration poses from both sides) through the sweep engine, on ``executor``
+    (``StudyExecutor(config.execution)``)."""
     cases, keys = [], []
     for group, entries in poses.items():
         approaches = (-1.0, 1.0) if group in ("grid", "extension") and config.friction else (0.0,)
@@ -255,14 +256,12 @@ def _measure(config: CalibrationRunConfig, poses: dict, out: Path, progress: boo
     spec = SweepSpec(
         scenario="calibration_pose", cases=cases, base=DumpConfig(_base_scenario(config)), seed=int(config.seed)
     )
-    ex = config.execution
     try:  # a run into the same folder continues its measurements
         result = RunSweep(
             spec,
             out / "measurements",
-            executor=ex.executor,
-            workers=ex.workers,
-            scheduler=ex.scheduler,
+            executor=executor,
+            workers=config.execution.workers,
             resume=True,
             progress=progress,
         )
@@ -366,12 +365,11 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         CalibrationError: the data do not identify the model (names what).
     """
     config.validate()
-    if config.execution.scheduler is not None:  # refused in seconds, before ``out`` is made
-        CheckScheduler(config.execution.scheduler, field="execution.scheduler")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    poses = CalibrationPoses(config)
-    data = _measure(config, poses, out, progress)
+    with StudyExecutor(config.execution) as executor:  # a scheduler is reached (or refused) before ``out`` is made
+        out.mkdir(parents=True, exist_ok=True)
+        poses = CalibrationPoses(config)
+        data = _measure(config, poses, out, progress, executor)
     spec = arm_spec("tx90l")
     st = MakeStation(StationConfig(arm="tx90l", mount=config.sensor))
     gear2 = st.plant.GetJointActuatorByName("joint_2_motor").default_gear_ratio()

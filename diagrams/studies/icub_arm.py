@@ -724,8 +724,7 @@ def AttributeSources(config: ICubStudyConfig, out, *, progress: bool = False) ->
     base.execution = SweepExecution()  # a run's own config: where it runs is not its business
     spec = SweepSpec(scenario="icub_study", cases=cases, base=DumpConfig(base), seed=int(config.seed), common_seed=True)
     with StudyExecutor(execution) as executor:
-        workers = execution.workers if executor == "local" else None
-        rows = RunSweep(spec, out, executor=executor, workers=workers, progress=progress).rows
+        rows = RunSweep(spec, out, executor=executor, workers=execution.workers, progress=progress).rows
     result = {}
     for row in sorted(rows, key=lambda r: r["point_id"]):
         source = names[row["point_id"]]

@@ -238,7 +238,6 @@ def InsertionEnvelope(
             )
     inside, outside = getattr(config, axis)
     samples, seed, cycle, cycles = config.samples, config.seed, config.cycle, config.cycles
-    workers = config.execution.workers if executor == "local" else None  # a given executor has its own
     out = Path(out)
     tried, known_out = {}, False
     base_yaml = CycleBase(config, sensor, progress=progress) if base is None else base
@@ -246,7 +245,9 @@ def InsertionEnvelope(
     def run(cases, folder):
         spec = SweepSpec(scenario=cycle, cases=cases, base=base_yaml, seed=seed)
         again = resume and (out / folder / "sweep.json").exists()
-        rows = RunSweep(spec, out / folder, executor=executor, workers=workers, progress=progress, resume=again).rows
+        rows = RunSweep(
+            spec, out / folder, executor=executor, workers=config.execution.workers, progress=progress, resume=again
+        ).rows
         return rows, [r["status"] == "ok" and r.get("success") == 1.0 for r in rows]
 
     sampled = []

@@ -49,8 +49,8 @@ def run(way: str, workers: int, cycles: int, root: Path) -> dict:
     out = root / f"{way}_{workers}"
     shutil.rmtree(out, ignore_errors=True)
     spec = cycles_spec(cycles)
-    t0 = time.perf_counter()
     if way == "local":
+        t0 = time.perf_counter()  # the pool's start counts: it is the sweep's
         result = RunSweep(spec, out, workers=workers, progress=False)
     else:
         with DaskProcesses(workers) as (address, _):
