@@ -42,6 +42,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.window_log import LogOnDemand, RecordInWindow
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, KindShorthand, check_scalar, check_vector, field_prefix
@@ -153,7 +154,10 @@ class CalibrationPoseScenario(KindShorthand):
 
 
 def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
-    """Station + PD on a ramp to the pose + bridges; returns (diagram, handles: "station", "log")."""
+    """Station + PD on a ramp to the pose + bridges; returns (diagram, handles: "station", "log").
+
+    The "log" loggers other than "voltages" record only when forced (``RecordInWindow``, which
+    ``RunCalibrationPose`` installs for the averaging window)."""
     scenario.validate()
     st_cfg = scenario.station_config()
     builder = DiagramBuilder()
@@ -176,14 +180,16 @@ def MakeCalibrationPoseDiagram(scenario: CalibrationPoseScenario):
     voltages, saturated = SensorFor(st_cfg.mount).add_electronics(
         lambda name, system: builder.AddNamedSystem("bridges", system), builder, st, scenario.sensor, period
     )
+    # The voltages are logged at every sample; the rest only in the averaging window, at the same instants
+    # (RecordInWindow in RunCalibrationPose): the true base wrench alone was 40 % of a pose's run.
     log = {
         "voltages": LogVectorOutput(voltages, builder, period),
-        "sensor_saturated": LogVectorOutput(saturated, builder, period),
-        "measured_motor_torque": LogVectorOutput(st.GetOutputPort("measured_motor_torque"), builder, period),
-        "true_base_wrench": LogVectorOutput(st.GetOutputPort("true_base_wrench"), builder, period),
-        "true_joint_torque": LogVectorOutput(st.GetOutputPort("true_joint_torque"), builder, period),
-        "joint_state": LogVectorOutput(st.GetOutputPort("joint_state"), builder, period),
-        "drive_saturated": LogVectorOutput(st.GetOutputPort("saturated"), builder, period),
+        "sensor_saturated": LogOnDemand(saturated, builder),
+        "measured_motor_torque": LogOnDemand(st.GetOutputPort("measured_motor_torque"), builder),
+        "true_base_wrench": LogOnDemand(st.GetOutputPort("true_base_wrench"), builder),
+        "true_joint_torque": LogOnDemand(st.GetOutputPort("true_joint_torque"), builder),
+        "joint_state": LogOnDemand(st.GetOutputPort("joint_state"), builder),
+        "drive_saturated": LogOnDemand(st.GetOutputPort("saturated"), builder),
     }
     diagram = builder.Build()
     diagram.set_name("calibration_pose")
@@ -206,6 +212,8 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
         sim, diagram, 1e3, check_every=10, watch={"joint speed": (speeds, slice(6, 12), scenario.speed_limit)}
     )
     t_end = scenario.move_time + scenario.settle_time
+    in_window = [logger for name, logger in log.items() if name != "voltages"]
+    RecordInWindow(sim, diagram, log["voltages"], in_window, t_start=t_end - scenario.average_time)
     AdvanceChecked(sim, monitor, t_end)
 
     def window(name):
