@@ -35,7 +35,7 @@ Options several commands share are declared once (``COMMON_OPTIONS``). ``run`` d
 registered scenario or study from its config. Bad arguments exit with code 2 and one line saying
 what is wrong, naming the option or the field; a diverged simulation exits with code 1.
 
-Example:
+Examples:
     >>> from basesense.diagrams.cli import main
     >>> main(["static", "--arm", "nope"])  # doctest: +SKIP
     basesense: error: argument --arm: 'nope' is neither a built-in arm (puma560, ...) nor a profile's path

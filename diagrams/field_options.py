@@ -8,7 +8,7 @@ fields of the options given, leaving the others as the config (its defaults, or 
 ``OptionError`` reports a ``ConfigError`` under the option that sets its field (``ConfigError.field``), so a
 message never has to be parsed back into an option name.
 
-Example:
+Examples:
     >>> import argparse
     >>> from basesense.diagrams.field_options import AddFieldOptions, ApplyFieldOptions, FieldOption
     >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig

@@ -7,7 +7,7 @@ before ``t_on`` [s] and constant from it. ``AddStepWrenchOnTcp`` applies it at a
 ``WrenchOnBody`` applies whatever wrench its input port carries (a hand pushing the arm, from a
 ``TrajectorySource``).
 
-Example:
+Examples:
     >>> from pydrake.systems.framework import DiagramBuilder
     >>> from basesense.plants.station import MakeStation, StationConfig
     >>> from basesense.plants.applied_wrench import AddStepWrenchOnTcp
@@ -73,7 +73,7 @@ class WrenchOnBody(LeafSystem):
     Output ports:
         spatial_forces: ExternallyAppliedSpatialForce list for the plant (abstract).
 
-    Example:
+    Examples:
         >>> from pydrake.multibody.tree import BodyIndex
         >>> from basesense.plants.applied_wrench import WrenchOnBody
         >>> WrenchOnBody(BodyIndex(1), [0.0, 0.0, 0.1]).GetInputPort("F_W").size()

@@ -25,7 +25,7 @@ the user's names. The user's file is never edited: the text is rewritten in memo
 
 Units: m, rad, kg, kg·m², N·m, rad/s.
 
-Example:
+Examples:
     >>> from basesense.plants.arm_profile import LoadArm
     >>> arm = LoadArm("tx90l")
     >>> arm.profile.drive, arm.spec.tcp, len(arm.spec.joints)

@@ -10,7 +10,7 @@ model file, [DER] derived here, [EST] estimate.
 
 Units: m, rad, kg, kg·m², N·m, rad/s.
 
-Example:
+Examples:
     >>> from basesense.plants.arm_specs import arm_spec
     >>> spec = arm_spec("tx90l")
     >>> len(spec.joints), spec.tcp
@@ -388,9 +388,9 @@ TX90L_EFFORT_MANUAL = np.array([318.0, 130.0, 65.0, 34.0, 29.0, 11.0])
 TX90L_EFFORT = np.array([318.0, 580.0, 190.0, 34.0, 29.0, 11.0])
 #: Gear ratios [EST]: Stäubli does not publish them; typical for this class.
 TX90L_GEAR = np.array([100.0, 100.0, 100.0, 80.0, 80.0, 50.0])
-#: Motor rotor inertias [kg·m²] [EST]: reflected G²·Jm ≈ 0.1-0.3 kg·m² on J1-J3.
+#: Motor rotor inertias [kg·m²], [EST]: reflected G²·Jm ≈ 0.1-0.3 kg·m² on J1-J3.
 TX90L_JM = np.array([2.0e-5, 2.0e-5, 1.5e-5, 5.0e-6, 5.0e-6, 5.0e-6])
-#: Viscous friction, joint side [N·m·s/rad] [EST].
+#: Viscous friction, joint side [N·m·s/rad], [EST].
 TX90L_DAMPING = np.array([8.0, 8.0, 5.0, 1.0, 1.0, 0.3])
 #: CAD links of ros-industrial tx90l_macro.xacro: mass, COM, (Ixx Iyy Izz Ixy Ixz Iyz).
 TX90L_CAD = [
@@ -589,9 +589,9 @@ ICUB_LINKS = [
         [0.000162381, 0.00043138, 0.00030575, -2.3536e-06, 3.61526e-05, 2.07146e-05],
     ),  # r_hand
 ]
-#: The F/T sensor frame in link 3 (``r_arm_ft_sensor``) [m, rad] [OSS].
+#: The F/T sensor frame in link 3 (``r_arm_ft_sensor``) [m, rad], [OSS].
 ICUB_FT_XYZ, ICUB_FT_RPY = [-0.05089730177, 0.0, 0.02916702962], [0.0, -1.308997007, 0.0]
-#: The hand in link 6 (``r_wrist_yaw`` at zero) and the TCP in the hand (``r_hand_dh_frame``) [m, rad] [OSS].
+#: The hand in link 6 (``r_wrist_yaw`` at zero) and the TCP in the hand (``r_hand_dh_frame``) [m, rad], [OSS].
 ICUB_HAND_XYZ = [0.0006341064996, -0.0194999, 0.002366518318]
 ICUB_TCP_XYZ, ICUB_TCP_RPY = [-0.05765429784, -0.0055568, 0.01369383231], [-1.570796327, -0.2617993198, 3.141592654]
 #: Drives [EST], see the module docstring.
@@ -656,14 +656,14 @@ TITAN2_DH = np.array(
         [0.30, 0.0, 0.0],
     ]
 )
-#: Masses [kg] [EST]: base 12 + links = 77 kg, the arm's published weight; the heavy links are the upper arm
+#: Masses [kg], [EST]: base 12 + links = 77 kg, the arm's published weight; the heavy links are the upper arm
 #: and forearm with their cylinders.
 TITAN2_BASE_MASS = 12.0
 TITAN2_MASS = np.array([14.0, 20.0, 16.0, 6.0, 5.0, 4.0])
-#: Link radii for the inertias (solid cylinders along the link) [m] [EST].
+#: Link radii for the inertias (solid cylinders along the link) [m], [EST].
 TITAN2_RADIUS = np.array([0.10, 0.07, 0.06, 0.05, 0.05, 0.05])
 TITAN2_QLIM_DEG = np.array([170.0, 120.0, 135.0, 180.0, 120.0, 360.0])
-#: Joint-side effort limits [N·m] [DER]: 1.5 times the largest static torque with the paper's 210 N payload at the
+#: Joint-side effort limits [N·m], [DER]: 1.5 times the largest static torque with the paper's 210 N payload at the
 #: TCP over q2 in [-90, 90], q3 in [-135, 135], q4 in [-90, 90] deg, q5 in {-90, 0, 90} deg, rounded up to 10 N·m
 #: (799, 401, 118, 69 N·m on joints 2-5; a test recomputes it). Joints 1 and 6 carry no static torque: joint 1
 #: gets joint 2's actuator class, joint 6 100 N·m [EST].

@@ -4,7 +4,7 @@ An independent computation, used to check Drake (the URDF parsed into a Multibod
 against the published numbers: it never touches pydrake. Poses are 4x4 homogeneous
 transforms; lengths in m, angles in rad, masses in kg.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.plants.arm_specs import arm_spec
     >>> from basesense.plants.chain_kinematics import arm_com

@@ -8,7 +8,7 @@ reaction force (F on the child, link k, at the weld's child frame, expressed in 
 side applies to everything distal to the sensor, at link k's origin, in link k's frame,
 [τ (N·m); f (N)].
 
-Example:
+Examples:
     >>> from importlib import resources
     >>> from basesense.plants.chain_sensor import InsertChainSensor
     >>> text = resources.files("basesense.plants.models").joinpath("tx90l.urdf").read_text()

@@ -17,7 +17,7 @@ The elastic wrench on T is read exactly from the reaction force of the last join
 (F_TCo_C: on T at Co, expressed in the joint frame C fixed to T), and the wrench the arm
 exerts on the sensor from the reaction of the weld between T and the arm's base.
 
-Example:
+Examples:
     >>> from pydrake.multibody.plant import MultibodyPlant
     >>> from basesense.plants.compliant_mount import AddCompliantMount, MountStiffness
     >>> plant = MultibodyPlant(4e-4)

@@ -7,7 +7,7 @@ standard deviation ``motor_torque_noise`` (the base sensor's calibration, Gattri
 Gattringer et al. 2021 eq. (15) uses the joint-2 motor torque), sampled and held at the
 drive period with a seeded generator: the same seed gives the same numbers.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.plants.drive import Drive, DriveConfig
     >>> drive = Drive(DriveConfig(), gear_ratio=np.full(6, 100.0),
@@ -66,7 +66,7 @@ def Drive_(T):
         A TemplateSystem, so a loop through it converts to AutoDiffXd (the noise is a
         state, constant under differentiation).
 
-        Example:
+        Examples:
             >>> import numpy as np
             >>> from basesense.plants.drive import Drive, DriveConfig
             >>> d = Drive(DriveConfig(motor_torque_noise=0.01, seed=3), np.full(6, 50.0),

@@ -33,7 +33,7 @@ around 1e5-1e6 N·m/rad on axes 1-3 and 1e4-1e5 on the wrist. The TX90L's [3e5, 
 3e4, 1e4] N·m/rad put its lowest locked-motor mode near 20 Hz, and give about 1 µm/N of joint
 compliance at the TCP in the pressing pose, a third of the paper's 0.003 mm/N total.
 
-Example:
+Examples:
     >>> from basesense.plants.station import MakeStation, StationConfig
     >>> from basesense.plants.elastic_joints import ElasticJointConfig
     >>> st = MakeStation(StationConfig(arm="tx90l", mount="six_axis",
@@ -52,7 +52,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from basesense.plants.arm_profile import LoadArm
 from basesense.plants.validation import ConfigError, check_vector
 
-# The arms' default joint springs [N·m/rad] [EST] and their structural damping [N·m·s/rad] (about 2 % of critical
+# The arms' default joint springs [N·m/rad], [EST] and their structural damping [N·m·s/rad] (about 2 % of critical
 # against the reflected rotor inertia) are the profiles' ``joint_stiffness`` and ``joint_damping``.
 #: Effort limit of the spring actuator [N·m]: far above any torque a gear transmits, so Drake never
 #: clamps the spring (the drive's clamp is the motor's, in ``plants/drive.py``).
@@ -113,9 +113,9 @@ def ElasticJointMotors_(T):
                 encoders in joint units, and the desired state of the spring actuators.
             spring_torque: τ_s = K (θ − q) + D (θ̇ − q̇), the torque the spring puts on the link [N·m] (6).
             drive_torque (speed-controlled only): [G τ_m applied over the last step, joint side (6);
-                command minus applied (6), zero inside the limits] [N·m] (12), a state output.
+                command minus applied (6), zero inside the limits], [N·m] (12), a state output.
 
-        Example:
+        Examples:
             >>> import numpy as np
             >>> from basesense.plants.elastic_joints import ElasticJointMotors
             >>> m = ElasticJointMotors(np.full(6, 1e5), np.full(6, 5.0), np.full(6, 0.2), 4e-4)

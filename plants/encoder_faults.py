@@ -12,7 +12,7 @@ Output ports:
     motor_state: The readings with the faults [θ (rad); θ̇ (rad/s)] (12): the true ones (direct feedthrough)
         but for the frozen joints; a fault takes hold at the first ``period`` tick at or after its time.
 
-Example:
+Examples:
     >>> from basesense.plants.encoder_faults import EncoderFault, FaultyEncoders
     >>> enc = FaultyEncoders([EncoderFault(joint=1, time=0.5)], period=4e-4)
     >>> enc.GetOutputPort("motor_state").size()

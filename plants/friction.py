@@ -19,7 +19,7 @@ generalized forces; viscous friction b is joint damping (implicit).
 joint creeps at τ/kd_eff below breakaway, with kd_eff capped by SAP's regularization
 (≈ 4e3·I/δt): use it only where creep does not matter (the built-in-PD benchmark).
 
-Example:
+Examples:
     >>> from basesense.plants.friction import LoadFrictionConfig
     >>> cfg = LoadFrictionConfig("puma560")
     >>> round(cfg.breakaway_pos[0] + cfg.breakaway_neg[0], 1)
@@ -169,7 +169,7 @@ def FrictionAnchor_(T):
         sets them to the joint angles (a context that skips it, e.g. a linearization,
         sets them itself). A TemplateSystem, so it converts to AutoDiffXd.
 
-        Example:
+        Examples:
             >>> from basesense.plants.friction import FrictionAnchor, LoadFrictionConfig
             >>> anchor = FrictionAnchor(LoadFrictionConfig("puma560"), period=4e-4)
         """
@@ -232,9 +232,9 @@ def ExplicitFrictionTorque(config: FrictionConfig) -> SymbolicVectorSystem:
     """``FrictionConfig.explicit_torque`` as a Drake system evaluated in C++ (a symbolic expression; no
     Python per plant step; converts to AutoDiffXd).
 
-    Input port: joint_state [q (6), v (6)] [rad, rad/s]. Output port: the explicit torque per joint [N·m].
+    Input port: joint_state [q (6), v (6)], [rad, rad/s]. Output port: the explicit torque per joint [N·m].
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from basesense.plants.friction import ExplicitFrictionTorque, LoadFrictionConfig
         >>> cfg = LoadFrictionConfig("puma560")

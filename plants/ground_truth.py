@@ -14,7 +14,7 @@ Sign and frame conventions (CONVENTIONS.md):
 - ``true_joint_torque``: torque transmitted by each arm joint to its child link about the
   joint axis [N·m] (motor torque after friction and damping).
 
-Example:
+Examples:
     >>> # Built and wired by basesense.plants.station.MakeStation; see there.
 """
 
@@ -44,7 +44,7 @@ def GroundTruth_(T):
             true_joint_torque: Per arm joint, about its axis [N·m] (6).
             mount_deflection: Mount joint positions (x, y, z [m], rx, ry, rz [rad]) (6).
             The mount's sensing elements, its config's ``sensing_outputs()`` (``plants/mounts.py``): e.g.
-            true_cell_forces (load cells: per cell [f_w (compression), f_tx, f_ty] [N] (9)) or
+            true_cell_forces (load cells: per cell [f_w (compression), f_tx, f_ty], [N] (9)) or
             true_gauge_strains (spoke plate: eight surface strains [-], spoke 1 top, spoke 1 bottom, ...).
         """
 

@@ -32,7 +32,7 @@ friction is the station's joint friction (``plants/friction.py``, with stiction)
 
 Units: Pa, m³/rad, m³/s, N·m, rad, s.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.plants.hydraulic_actuator import HydraulicActuators, HydraulicConfig
     >>> cfg = HydraulicConfig(displacement=[1e-4] * 6, volume=[4e-4] * 6, valve_gain=[1e-4] * 6, leakage=[1e-13] * 6)
@@ -107,7 +107,7 @@ class HydraulicActuators(LeafSystem):
         load_pressure: P [Pa] (6).
         valve_saturated: 1.0 per joint where the last command was beyond ±1 (6).
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from basesense.plants.hydraulic_actuator import HydraulicActuators, HydraulicConfig
         >>> cfg = HydraulicConfig(displacement=[1e-4] * 6, volume=[4e-4] * 6, valve_gain=[1e-4] * 6,
@@ -189,10 +189,10 @@ def AddHydraulicActuators(builder, station_system, station, *, config: Hydraulic
     return act
 
 
-#: The Titan II's reference pose [rad] [EST]: the upper arm raised 30 deg, the forearm 30 deg below it, the wrist
+#: The Titan II's reference pose [rad], [EST]: the upper arm raised 30 deg, the forearm 30 deg below it, the wrist
 #: level; the pose its actuators' damping is set at and the tracking tasks start from.
 TITAN2_REFERENCE_POSE = np.radians([0.0, -30.0, 60.0, -30.0, 0.0, 0.0]).tolist()
-#: M_ii of the Titan II model at that pose [kg·m²] [DER: from its URDF; a test recomputes them].
+#: M_ii of the Titan II model at that pose [kg·m²], [DER: from its URDF; a test recomputes them].
 TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005])
 #: Damping ratio of each joint's oil-column mode at the reference pose [EST]: the paper's "high inherent damping"
 #: (underlapped valves and leakage); 0.3.

@@ -26,7 +26,7 @@ b = 0.20 m), their plane 50 mm below the top surface; 30 kg of top plate; per se
 1.0e8 N/m in shear, which put the bare plate's vertical mode at 920 Hz and its lateral one at 580 Hz
 (Kistler quotes about 1 kHz for its plates on a rigid foundation); damping 2 % at 300 Hz.
 
-Example:
+Examples:
     >>> from basesense.plants.mount_force_plate import ForcePlateMountConfig
     >>> plate = ForcePlateMountConfig()
     >>> plate.validate()

@@ -3,7 +3,7 @@
 No compliance and no sensing elements: ``true_base_wrench`` is exact. It stands for a rigid stand (the
 iCub's) and for an ideal six-axis sensor.
 
-Example:
+Examples:
     >>> from basesense.plants.mount_ideal import IdealMountConfig
     >>> IdealMountConfig().validate()
 """

@@ -21,7 +21,7 @@ Cell forces are read from the elastic wrench on the plate: the vertical ones are
 statically determinate from (f_z, M_x, M_y) at Co; the transverse ones follow the
 stiffness split of (f_x, f_y, M_z).
 
-Example:
+Examples:
     >>> from basesense.plants.mount_load_cells import LoadCellMountConfig
     >>> cfg = LoadCellMountConfig()
     >>> cfg.cell_positions_B().shape
@@ -38,7 +38,7 @@ from basesense.plants.validation import ConfigError, check_scalar
 
 #: Rated capacity of a PSD-S1 cell: 300 kg [N].
 PSD_S1_RATED_FORCE = 300.0 * 9.80665
-#: Deflection at rated load [m] [EST].
+#: Deflection at rated load [m], [EST].
 PSD_S1_RATED_DEFLECTION = 0.3e-3
 
 
@@ -52,7 +52,7 @@ class LoadCellMountConfig:
         l_B2: Distance of cells 2 and 3 behind Bo along x of B [m].
         cell_depth: Depth of the cells' load points below Bo [m].
         vertical_stiffness: Each cell's axial stiffness [N/m].
-        transverse_stiffness: Each cell's stiffness across its axis [N/m] [EST].
+        transverse_stiffness: Each cell's stiffness across its axis [N/m], [EST].
         rated_force: Each cell's rated capacity [N].
         damping_beta: Stiffness-proportional damping [s].
         top_radius: Radius of the disc that gives the top body its inertia [m].
@@ -116,7 +116,7 @@ class LoadCellMountConfig:
 
     def sensing_outputs(self) -> dict:
         """Ground-truth ports of the sensing elements: ``true_cell_forces`` (9), per cell [f_w (compression),
-        f_tx, f_ty] [N] (``cell_forces``), a linear map of the elastic wrench on the plate at Co, in C [τ; f]."""
+        f_tx, f_ty], [N] (``cell_forces``), a linear map of the elastic wrench on the plate at Co, in C [τ; f]."""
         basis = np.eye(6)
         cell_map = np.column_stack([cell_forces(self, e[:3], e[3:]).ravel() for e in basis])
         return {"true_cell_forces": ("elastic_wrench", cell_map)}

@@ -11,7 +11,7 @@ position servo would hold it), so the only degrees of freedom are the mount's si
   oscillation frequency from the zero crossings of the response. An independent check of
   the same physics through a different Drake mechanism.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.plants.mount_modes import MountModes
     >>> from basesense.plants.mount_load_cells import LoadCellMountConfig

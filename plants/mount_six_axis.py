@@ -10,7 +10,7 @@ Stiffness values are [EST]: AMTI does not publish them; they are chosen so that 
 bare plate's vertical mode (top mass only) lies near the ~480 Hz quoted for an OR6-7,
 and the PUMA on it rocks at ~240 Hz (TX90L: ~135 Hz). Damping ratio ≈ 2 % at 200 Hz.
 
-Example:
+Examples:
     >>> from basesense.plants.mount_six_axis import SixAxisMountConfig
     >>> SixAxisMountConfig().validate()
 """

@@ -23,7 +23,7 @@ Gauges: two per spoke (top and bottom face, on the spoke's centre line, at dista
 pair forms one half bridge in the calibration (Gattringer §4). Surface strain is ε = ε_axial ∓ (t/2) w''(s), from
 the Hermite shape functions of the element (exact within beam theory for end loads).
 
-Example:
+Examples:
     >>> from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
     >>> k = SpokePlateMountConfig().stiffness()
     >>> bool(k.translational[2] > 1e6)
@@ -50,15 +50,15 @@ class SpokePlateMountConfig:
 
     Attributes:
         thickness: Plate thickness t [m] (8 mm in the paper).
-        hub_radius: Radius of the rigid hub carrying the arm [m] [EST].
-        spoke_length: Free length of each spoke, hub to ring [m] [EST].
-        spoke_width: Width of each spoke [m] [EST].
+        hub_radius: Radius of the rigid hub carrying the arm [m], [EST].
+        spoke_length: Free length of each spoke, hub to ring [m], [EST].
+        spoke_width: Width of each spoke [m], [EST].
         gauge_distance: Gauge section's distance from the hub along the spoke [m].
         youngs_modulus: E [Pa].
         shear_modulus: G [Pa].
         damping_beta: Stiffness-proportional damping [s].
         top_radius: Radius of the disc that gives the top body its inertia [m].
-        top_mass: Mass of the hub and the adapter plate above it [kg] [EST].
+        top_mass: Mass of the hub and the adapter plate above it [kg], [EST].
     """
 
     #: The variant's name (``mount: spoke_plate`` in YAML, ``--mount spoke_plate``).

@@ -16,7 +16,7 @@ The sensor side (electronics, reconstruction, estimate, calibration) is ``system
 registry, keyed by these types. A new base sensor is a config module here plus its line in ``MOUNT_TYPES``, and
 its sensor chain plus its line there.
 
-Example:
+Examples:
     >>> from basesense.plants.mounts import MountName, ResolveMount
     >>> cfg = ResolveMount("load_cells")
     >>> MountName(cfg), cfg.COMPLIANT

@@ -37,7 +37,7 @@ Figures (physical reasoning; no manufacturer publishes the TX90L's drive tuning)
   s² + K_p s + K_i (ideal speed loop) at K_p / 2, critically damped; the PI's zero at K_i / K_p still
   gives a step ~15 % of overshoot (the two-mass cascade test in ``tests/test_servo.py``: 18 % on axis 1).
 
-Example:
+Examples:
     >>> from basesense.plants.servo import IndustrialServoConfig, ServoPositionLoop
     >>> loop = ServoPositionLoop(IndustrialServoConfig(), period=4e-4)
     >>> loop.GetOutputPort("speed_reference").size()
@@ -95,7 +95,7 @@ def ServoPositionLoop(config: IndustrialServoConfig, period: float, n: int = 6) 
         speed_reference: θ̇_ref [rad/s] (n), held from the last tick (one tick of delay, as a controller cycle);
             to the station's ``speed_reference``. The state is [z (rad·s, n); θ̇_ref (n)], zero by default.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from basesense.plants.servo import IndustrialServoConfig, ServoPositionLoop
         >>> cfg = IndustrialServoConfig(position_gain=50.0, position_integral_gain=600.0)

@@ -31,7 +31,7 @@ Exported output ports:
     plant_state: Full plant state (mount joints first, then the arm) [m, rad, m/s, rad/s].
     contact_results, body_poses: The plant's (abstract), for contact ground truth.
 
-Example:
+Examples:
     >>> from basesense.plants.station import MakeStation, StationConfig
     >>> station = MakeStation(StationConfig(arm="puma560", mount="six_axis"))
     >>> station.diagram.HasOutputPort("true_base_wrench")
@@ -342,7 +342,7 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     Returns:
         Station.
 
-    Example:
+    Examples:
         >>> from basesense.plants.station import MakeStation, StationConfig
         >>> st = MakeStation(StationConfig(arm="tx90l", mount="spoke_plate"))
         >>> st.plant.num_positions()

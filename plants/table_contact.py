@@ -6,7 +6,7 @@ whole of them: a unilateral spring on one point of a body (the TCP), applied to 
 through its ``applied_spatial_force`` input and read back exactly as a stiff EE force sensor
 would read it. ``AddTableContact`` wires it to a station in a builder.
 
-Example:
+Examples:
     >>> from pydrake.systems.framework import DiagramBuilder
     >>> from basesense.plants.station import MakeStation, StationConfig
     >>> from basesense.plants.table_contact import AddTableContact, TableContactConfig

@@ -33,7 +33,7 @@ Friction μ and clearance are parameters. ``ContactWrenchOnTool`` sums the conta
 pairs or hydroelastic patches) into the wrench the holder exerts on the tool (the ground truth the
 insertion is scored on).
 
-Example:
+Examples:
     >>> from basesense.plants.toolholder import ToolholderConfig, HolderMeshPath
     >>> cfg = ToolholderConfig(clearance=1e-4)
     >>> HolderMeshPath(cfg).endswith(".obj")
@@ -440,7 +440,7 @@ class ToolContactWrench(LeafSystem):
     Output ports:
         contact_wrench: F_Q_W [τ (N·m); f (N)] (6).
 
-    Example:
+    Examples:
         >>> # wired by diagrams/scenarios/insertion.py from the station's exported ports
     """
 

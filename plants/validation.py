@@ -1,6 +1,6 @@
 """Checks shared by every config's ``validate()``: each error names the field.
 
-Example:
+Examples:
     >>> from basesense.plants.validation import check_vector
     >>> check_vector("friction.viscous", [1.0, 2.0], size=2, nonnegative=True)
     array([1., 2.])
@@ -25,7 +25,7 @@ class ConfigError(ValueError):
             command line maps it to its option (``basesense.diagrams.cli``) without reading the message.
         reason: The message after the path.
 
-    Example:
+    Examples:
         >>> e = ConfigError("station.tool.mass: must be >= 0, got -1.0")
         >>> e.field, e.reason
         ('station.tool.mass', 'must be >= 0, got -1.0')
@@ -56,7 +56,7 @@ def field_prefix(prefix: str):
     """Prepends ``prefix`` (a parent's field, e.g. ``"station."``) to the field a nested ``validate()`` names,
     so a message gives the full dotted path (``station.tool.mass: ...``).
 
-    Example:
+    Examples:
         >>> with field_prefix("station."):  # doctest: +SKIP
         ...     station.validate()
     """
@@ -166,7 +166,7 @@ class KindShorthand:
     alternative at its defaults (``resolve_kind``), or keeps the config held now when it is of that kind already
     (selecting a kind keeps its settings); assigning a config of an alternative stores it as is.
 
-    Example:
+    Examples:
         >>> from basesense.plants.station import StationConfig
         >>> st = StationConfig(mount="load_cells")
         >>> st.mount.cell_depth = 0.07

@@ -10,7 +10,7 @@ motor encoders, the drives' speed loops in the station), else ``systems/joint_pd
 PD with one tick of delay (optional integral action) on the motor torque command.
 All three run at the station's time step (the paper's 400 µs controller cycle).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from pydrake.math import RollPitchYaw, RotationMatrix
     >>> from pydrake.systems.framework import DiagramBuilder
@@ -51,7 +51,7 @@ class AdmittanceInnerLoopConfig:
     """Gains of the three stages (defaults: the insertion's, TX90L on load cells).
 
     Attributes:
-        mass, damping, stiffness: The admittance's M, D, K per axis [rx, ry, rz, x, y, z]
+        mass, damping, stiffness: The admittance's M, D, K per axis (rx, ry, rz, x, y, z)
             [kg·m², N·m·s/rad, N·m/rad; kg, N·s/m, N/m].
         axes: 1 where the axis is compliant (admittance), 0 where it is position-controlled.
         deadband: Per-component deadband of the measured wrench [N·m, N].

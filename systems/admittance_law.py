@@ -46,7 +46,7 @@ Output ports:
     limited: 1.0 per axis where the velocity limit clamped ė at the last tick.
     sensor_fault: 1.0 from the first invalid tick on (latched).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.admittance_law import AdmittanceLaw
     >>> law = AdmittanceLaw(mass=np.full(6, 2.0), damping=np.full(6, 200.0), stiffness=np.full(6, 1e3),

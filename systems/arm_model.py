@@ -4,7 +4,7 @@ Estimators never use the simulator's plant. ``ArmModel`` loads the arm's URDF on
 optionally with seeded errors in the link masses and COMs (a real robot model is never
 exact), and offers the kinematics and rigid-body quantities the estimators need.
 
-Example:
+Examples:
     >>> from basesense.systems.arm_model import ArmModel
     >>> model = ArmModel("tx90l")
     >>> model.set_q([0, 0.5, 0.5, 0, 0.5, 0])
@@ -238,7 +238,7 @@ class ModelTcpPosition(LeafSystem):
     Output ports:
         p_BoEo_B: TCP position in B [m] (3).
 
-    Example:
+    Examples:
         >>> from basesense.systems.arm_model import ArmModel, ModelTcpPosition
         >>> ModelTcpPosition(ArmModel("tx90l")).GetOutputPort("p_BoEo_B").size()
         3

@@ -3,7 +3,7 @@
 ``BaseSensor`` is subclassed once per mount type, and the subclass is registered in ``systems/base_sensors.py``'s
 ``BASE_SENSORS``; ``SensorReading`` is what its ``add`` puts in a diagram.
 
-Example:
+Examples:
     >>> from basesense.systems.base_sensor_chain import BaseSensor
     >>> BaseSensor().sensing_point(None).tolist()
     [0.0, 0.0, 0.0]

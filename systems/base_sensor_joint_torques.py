@@ -30,7 +30,7 @@ Modes:
 The robot model is the estimator's own (``systems/arm_model.py``); the base sensor frame
 B is taken as the world (its tilt under load is neglected).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
@@ -136,7 +136,7 @@ class BaseSensorJointTorqueEstimator(LeafSystem):
     Output ports:
         joint_torque_estimate: τ̂ transmitted by each joint to its child link [N·m] (6).
 
-    Example:
+    Examples:
         >>> from basesense.systems.arm_model import ArmModel
         >>> from basesense.systems.base_sensor_joint_torques import BaseSensorJointTorqueEstimator
         >>> est = BaseSensorJointTorqueEstimator(ArmModel("puma560"), "quasi_static")

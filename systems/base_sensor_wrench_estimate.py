@@ -30,7 +30,7 @@ Frames and sign: the estimate ``F_E_B`` is the wrench of the environment on the 
 expressed in B (Drake order [τ (N·m); f (N)]); with the arm's base frame aligned with W (all the
 stations here) it is also expressed in W.
 
-Example:
+Examples:
     >>> from pydrake.systems.framework import DiagramBuilder
     >>> from basesense.plants.station import MakeStation, StationConfig
     >>> from basesense.systems.arm_model import ArmModel
@@ -83,7 +83,7 @@ def ReducedSensingPoint(station_config, source) -> np.ndarray:
     """p_BoBs_B [m]: the point a base source (a source config) reads its moments about, from Bo, in B (zero for
     the full ones and for ``ee_ft``).
 
-    Example:
+    Examples:
         >>> from basesense.plants.station import StationConfig
         >>> from basesense.systems.wrench_sources import LoadCellSource
         >>> ReducedSensingPoint(StationConfig(mount="load_cells"), LoadCellSource()).tolist()

@@ -7,7 +7,7 @@ whether Gattringer's calibration (``systems/calibration.py``) identifies it, or 
 (``systems/base_sensor_wrench_estimate.py``) and the scenarios ask this registry; nothing else looks at a
 mount's kind. A mount without an entry (the ideal weld) has no sensor chain: its true wrench is read directly.
 
-Example:
+Examples:
     >>> from basesense.plants.mounts import ResolveMount
     >>> from basesense.systems.base_sensors import SensorFor
     >>> sensor = SensorFor(ResolveMount("load_cells"))

@@ -26,7 +26,7 @@ Input ports:
 Output ports:
     external_base_wrench: F_B,ext (same size and order as the input).
 
-Example:
+Examples:
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
     >>> comp = BaseWrenchCompensator(ArmModel("tx90l"), "quasi_static", reduced=True)

@@ -21,7 +21,7 @@ Output ports:
     channel_fault: 1.0 per channel that is saturated, dead or stuck (3 or 4); with a ``period``, latched: the
         channels found faulty at any tick so far, a state port (its log costs no Python callback per tick).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.base_wrench_reconstruction import BaseWrenchReconstruction
     >>> theta1 = np.array([[-1.0, -1, -1], [0, -0.15, 0.15], [0.2, -0.1, -0.1]])

@@ -11,7 +11,7 @@ Defaults [EST]: e_n = 50 nV/√Hz (instrumentation amplifier plus excitation noi
 350 Ω bridge's own Johnson noise is 2.4 nV/√Hz), A = 400, 16 bits over ±10 V (LSB
 0.305 mV, 0.76 µV at the bridge, [DER] parameters.md §3.5).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.bridge_electronics import BridgeChannelConfig, Digitize
     >>> cfg = BridgeChannelConfig(noise_density=0.0)

@@ -28,7 +28,7 @@ Output ports:
     motor_torque_command: τ_cmd / G, motor side [N·m] (n), held.
     saturated: 1.0 per joint where the anti-windup clamp held the integral at the last tick.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.bsc_torque_loop import BSCTorqueLoop
     >>> loop = BSCTorqueLoop(ki=[200.0], gear_ratio=[62.6], period=1 / 300)

@@ -44,7 +44,7 @@ of parameters the data cannot separate; an ill-conditioned one warns. Combinatio
 to be invisible to any base load (the plate's "saddle" bridge pattern) can be fixed at 0
 (``fixed_combinations``), the standard gauge fixing of identification.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.calibration import SolveLeastSquares
     >>> A = np.array([[1.0, 0.0], [0.0, 2.0], [1.0, 1.0]])
@@ -396,7 +396,7 @@ def TiltColumns(
     Returns:
         (3N x 2): the base wrench gains ``columns @ (C_Bx, C_By)`` [N·m per rad/(N·m)]; the f_Bz rows are 0.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from basesense.systems.calibration import TiltColumns
         >>> T = TiltColumns([0.0], [[0.0, 300.0]], [[80.0, 54.0]])  # reach moment 300 N·m along +y of B

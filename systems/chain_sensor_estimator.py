@@ -23,7 +23,7 @@ Joint torque sensors beside the F/T sensor (iCub §II-D, §III-B): ``CalibrateJo
 fits each sensor's gain and offset by least squares against the F/T-based estimates, and
 ``FuseJointTorques`` falls back on the F/T-based estimate where a joint sensor has failed.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.chain_sensor_estimator import FromChainSensor
@@ -105,7 +105,7 @@ class ChainSensorEstimator(LeafSystem):
         joint_torque_estimate: τ̂ [N·m] (6), every joint (the proximal ones through links 1..k-1).
         ee_wrench_estimate: F_E_W at the TCP in W [τ; f] (6), the environment's wrench on the EE.
 
-    Example:
+    Examples:
         >>> from basesense.systems.arm_model import ArmModel
         >>> from basesense.systems.chain_sensor_estimator import ChainSensorEstimator
         >>> ChainSensorEstimator(ArmModel("tx90l"), 3).GetOutputPort("ee_wrench_estimate").size()

@@ -22,7 +22,7 @@ Output ports (held from the last sample):
     saturated: 1 per channel clipped at full scale (8).
     operating: 1 once the amplifiers left reset (1).
 
-Example:
+Examples:
     >>> from basesense.plants.mount_force_plate import ChargeAmplifierConfig
     >>> from basesense.systems.charge_amplifiers import ChargeAmplifiers
     >>> ChargeAmplifiers(ChargeAmplifierConfig(), period=4e-4).GetOutputPort("channel_voltages").size()

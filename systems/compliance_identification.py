@@ -16,7 +16,7 @@ TCP-frame form: r'_z the third row of the TCP rotation):
 again linear in (z_e,i per posture, c_q, c_e,z). Parameters of different orders of magnitude
 are scaled to unit columns before solving (the paper's numerical advice).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.compliance_identification import IdentifyContactCompliance
     >>> f = np.array([[0, 0, 10.0], [0, 0, 20.0], [0, 0, 40.0]])
@@ -63,7 +63,7 @@ def IdentifyContactCompliance(z, f, force_components=(2,)) -> dict:
     if f.shape != (z.size, 3) or z.size < len(force_components) + 2:
         raise ValueError("IdentifyContactCompliance: need N >= parameters + 1 samples of z (N) and f (N x 3)")
     cols = list(force_components)
-    # z = z_e - c f  ->  [1, -f] [z_e; c] = z
+    # z = z_e - c f  ->  [1, -f]·[z_e; c] = z
     A = np.column_stack([np.ones(z.size), -f[:, cols]])
     p, std = _solve_scaled(A, z)
     c = np.zeros(3)
@@ -76,7 +76,7 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
 
     Args:
         postures: Each {"z": (N,) motor-side TCP heights [m], "f": (N x 6) sensed wrench in the TCP
-            frame [τ; f] [N·m, N] (Drake order), "J": (6 x n) TCP-frame Jacobian [θ; p] rows, "r_z":
+            frame [τ; f], [N·m, N] (Drake order), "J": (6 x n) TCP-frame Jacobian [θ; p] rows, "r_z":
             (3,) third row of the TCP rotation R'}.
         joints: Indices (0-based) of the joints whose compliance is identified; None: every joint the
             data excite. The others are taken as rigid (c_q = 0): vertical pressing with the TCP
@@ -85,7 +85,7 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
 
     Returns:
         {"c_q" [rad/(N·m)] (n), "c_e_z" [m/N] (the environment's normal compliance, TCP frame z),
-         "z_e" [m] per posture, "std"}.
+        "z_e" [m] per posture, "std"}.
     """
     rows, rhs = [], []
     n = np.asarray(postures[0]["J"]).shape[1]

@@ -22,7 +22,7 @@ Input ports:
 Output ports:
     joint_desired_state: [q_c (rad); q̇_c (rad/s)] (12), held (for the joint position loop).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from pydrake.math import RotationMatrix
     >>> from basesense.systems.arm_model import ArmModel

@@ -23,7 +23,7 @@ Three solutions:
   when the system is regular.
 - ``FullEEWrench``: a 6-axis base sensor gives F = T⁻¹ ΔF_Bo_B exactly.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.ee_wrench_solver import ShiftMatrix, FullEEWrench
     >>> F = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -20.0])  # 20 N down on the EE
@@ -119,7 +119,7 @@ class EEWrenchSolver(LeafSystem):
     Output ports:
         F_E_B: Wrench of the environment on the EE at Eo, in B, [τ; f] (6).
 
-    Example:
+    Examples:
         >>> from basesense.systems.ee_wrench_solver import EEWrenchSolver
         >>> EEWrenchSolver("min_norm").GetOutputPort("F_E_B").size()
         6

@@ -16,7 +16,7 @@ Output ports (held every ``period``):
     joint_velocity: v̂ [rad/s] (n).
     joint_acceleration: â [rad/s²] (n).
 
-Example:
+Examples:
     >>> from basesense.systems.encoder_differentiator import EncoderDifferentiator
     >>> d = EncoderDifferentiator(6, period=4e-4, bandwidth=2 * 3.14159 * 20)
     >>> d.GetOutputPort("joint_acceleration").size()
@@ -31,7 +31,7 @@ def DifferentiateLog(q: np.ndarray, h: float, bandwidth_hz: float) -> tuple[np.n
     """The same recursion over a log of angles q (n x N, sampled every h [s]), offline: (v̂ [rad/s], â [rad/s²]),
     each n x N. ``bandwidth_hz`` is ω_c / 2π [Hz].
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> t = np.arange(0.0, 2.0, 1e-3)
         >>> v, a = DifferentiateLog(np.atleast_2d(0.5 * t**2), 1e-3, 20.0)  # q̈ = 1 rad/s²

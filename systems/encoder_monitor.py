@@ -19,7 +19,7 @@ Output ports:
     drives_enabled: 1.0 on every joint while no encoder is stuck, 0.0 on all after (6).
     encoder_fault: 1.0 per joint from the tick its encoder was found stuck (latched) (6).
 
-Example:
+Examples:
     >>> from basesense.systems.encoder_monitor import EncoderMonitor
     >>> monitor = EncoderMonitor(stuck_samples=50, period=4e-4)
     >>> monitor.GetOutputPort("encoder_fault").size()

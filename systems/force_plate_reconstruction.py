@@ -16,7 +16,7 @@ Output ports:
     valid: 1 while the amplifiers operate and every channel is finite and unsaturated (1).
     channel_fault: 1 per channel that is saturated or not finite (8).
 
-Example:
+Examples:
     >>> from basesense.plants.mount_force_plate import ForcePlateMountConfig
     >>> from basesense.systems.force_plate_reconstruction import ForcePlateReconstruction
     >>> ForcePlateReconstruction(ForcePlateMountConfig()).GetOutputPort("F_Bo_B").size()

@@ -8,7 +8,7 @@ No calibration here: a piezo plate comes factory-calibrated (each channel's sens
 calibration sheet), and Gattringer's identification (``systems/calibration.py``) is for the reduced
 strain-gauge sensors.
 
-Example:
+Examples:
     >>> from basesense.plants.mounts import ResolveMount
     >>> from basesense.systems.base_sensors import SensorFor
     >>> SensorFor(ResolveMount("force_plate")).reduced

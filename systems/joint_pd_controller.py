@@ -21,7 +21,7 @@ TemplateSystem so a loop containing it converts to AutoDiffXd for linearization.
 ``SampledJointPdController`` is the sampled PD without integral in Drake primitives (no Python
 per tick), what the loops use when they have no integral action.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.joint_pd_controller import JointPdController
     >>> pd = JointPdController(kp=np.full(6, 100.0), kd=np.full(6, 5.0),
@@ -194,7 +194,7 @@ def SampledJointPdController(kp, kd, gear_ratio, period: float) -> Diagram:
     Input ports: joint_state [q; v] (2n), desired_state [q_d; v_d] (2n), feedforward_torque (n, joint side,
     N·m; must be connected or fixed). Output port: motor_torque_command [N·m] (n), the held state.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from basesense.systems.joint_pd_controller import JointPdController, SampledJointPdController
         >>> fast = SampledJointPdController(np.full(6, 100.0), np.full(6, 5.0), np.full(6, 50.0), 4e-4)

@@ -6,7 +6,7 @@ estimate τ̂_j are fitted by least squares as s_j = g_j τ̂_j + o_j (gain g_j 
 calibrated sensor then reads (s_j - o_j) / g_j. When a joint sensor fails, that joint's torque is the
 F/T-based estimate instead (§II-D); when the F/T sensor fails, the calibrated joint sensors stand alone.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.joint_torque_sensors import CalibrateJointTorqueSensors
     >>> tau = np.random.default_rng(0).normal(0.0, 10.0, (50, 4))

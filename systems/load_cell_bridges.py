@@ -19,14 +19,14 @@ defaults), then amplifier and ADC. A cell loaded beyond its rating saturates: it
 voltage is clamped at the rated output and its flag is 1 (as is an ADC clip).
 
 Input ports:
-    cell_forces: Per cell [f_w (compression), f_tx, f_ty] [N] (9), e.g. the station's
+    cell_forces: Per cell [f_w (compression), f_tx, f_ty], [N] (9), e.g. the station's
         ``true_cell_forces``.
 
 Output ports (sampled and held every ``period``):
     cell_voltages: u_w1..u_w3, the readings at the bridges [V] (3).
     saturated: 1.0 per cell at or beyond its rating or clipped by the ADC (3).
 
-Example:
+Examples:
     >>> from basesense.systems.load_cell_bridges import LoadCellBridges, LoadCellBridgeConfig
     >>> bridges = LoadCellBridges(LoadCellBridgeConfig(seed=1), period=4e-4)
     >>> bridges.GetOutputPort("cell_voltages").size()

@@ -15,7 +15,7 @@ vectors with σ below ``tol``·σ_max are the unobservable directions. Joint tor
 go blind where J loses rank: a force whose line of action meets every joint axis loads no
 joint (the iCub paper's observation), while a base or in-chain sensor still sees it.
 
-Example:
+Examples:
     >>> from basesense.systems.arm_model import ArmModel
     >>> from basesense.systems.observability import EEWrenchObservability
     >>> model = ArmModel("tx90l")

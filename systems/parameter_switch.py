@@ -13,7 +13,7 @@ Input ports:
 Output ports:
     y: ``on`` if the switch is on, else ``off`` (n), direct feedthrough, same units.
 
-Example:
+Examples:
     >>> from basesense.systems.parameter_switch import ParameterSwitch
     >>> switch = ParameterSwitch(2)
     >>> ctx = switch.CreateDefaultContext()

@@ -39,7 +39,7 @@ Output ports:
     in_contact: 1.0 while |f| exceeds the threshold (after the impact tick).
     search_exhausted: 1.0 once the search has run ``max_search`` without contact.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.position_based_force_control import PositionBasedForceControl
     >>> pbfc = PositionBasedForceControl(np.array([[3e-6]]), period=4e-3, x0=[0.1])

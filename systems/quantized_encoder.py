@@ -17,7 +17,7 @@ Input ports:
 Output ports:
     joint_state: Measured [q_m (rad); v_m (rad/s)] (2n).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.quantized_encoder import QuantizedEncoder
     >>> enc = QuantizedEncoder(resolution=[1e-4], period=1 / 300)

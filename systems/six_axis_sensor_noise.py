@@ -16,7 +16,7 @@ Input ports:
 Output ports:
     measured_wrench: wrench + noise (6).
 
-Example:
+Examples:
     >>> from basesense.systems.six_axis_sensor_noise import SixAxisSensorNoise
     >>> noise = SixAxisSensorNoise(sigma=[0.02] * 3 + [0.1] * 3, period=1 / 300, seed=1)
     >>> noise.GetOutputPort("measured_wrench").size()

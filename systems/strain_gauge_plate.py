@@ -21,7 +21,7 @@ Output ports (sampled and held every ``period``):
     bridge_voltages: u_m1..u_m4, readings at the bridges [V] (4).
     saturated: 1.0 per bridge with a gauge over its limit or an ADC clip (4).
 
-Example:
+Examples:
     >>> from basesense.systems.strain_gauge_plate import StrainGaugePlate, StrainGaugePlateConfig
     >>> plate = StrainGaugePlate(StrainGaugePlateConfig(seed=2), period=4e-4)
     >>> plate.GetOutputPort("bridge_voltages").size()

@@ -11,7 +11,7 @@ Input ports:
 Output ports:
     tared: reading − reading(tare) (n), same units; zero before the tare.
 
-Example:
+Examples:
     >>> from basesense.systems.tare import Tare
     >>> Tare(3, period=4e-4, tare_time=0.01).GetOutputPort("tared").size()
     3

@@ -10,7 +10,7 @@ to its end pose (position [m] and rotation vector [rad], six numbers) with path 
 reached at ``acceleration`` [m/s²]; a leg too short to reach it runs a triangular profile. The
 result is a cubic Hermite PiecewisePolynomial, exact for these piecewise-quadratic profiles.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.systems.tcp_path import TcpPath
     >>> path = TcpPath(np.zeros(6), t0=0.1)

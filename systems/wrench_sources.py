@@ -10,7 +10,7 @@ chosen by its tag (``source: !LoadCellSource {bridges: {seed: 3}}``) or, at its 
 
 A config holding a source takes the name through ``plants/validation.py``'s ``KindShorthand``.
 
-Example:
+Examples:
     >>> from basesense.systems.base_sensor_wrench_estimate import BaseSensorWrenchEstimateConfig
     >>> config = BaseSensorWrenchEstimateConfig(source="load_cells")
     >>> config.source.bridges.seed, config.source.calibration

@@ -10,7 +10,7 @@ field or a value of the wrong kind (Drake's loader refuses both, but does not sa
 (``station.q0[1]=0.5``) is set directly. Values on the command line are read as YAML (``1e-3``,
 ``true``, ``[0, 0.5, 0, 0, 0, 0]``, ``null`` for an optional field).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.static import StaticScenario
     >>> from basesense.diagrams.analysis.configs import ApplyOverride, DumpConfig, LoadConfig
     >>> s = StaticScenario()

@@ -1,6 +1,6 @@
 """Reporting a diverging simulation as such: which signal, at what time.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.diagrams.analysis.divergence import CheckFinite
     >>> CheckFinite("joint_state", np.array([0.0, 1.0]), np.zeros((2, 2)))
@@ -50,7 +50,7 @@ class DivergenceMonitor:
             elements, limit): e.g. joint speeds, which saturating drives keep bounded
             long before the state norm would grow.
 
-    Example:
+    Examples:
         >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, MakeSingleJointDiagram
         >>> from pydrake.systems.analysis import Simulator
         >>> diagram, _ = MakeSingleJointDiagram(SingleJointScenario(kd=500.0))

@@ -5,7 +5,7 @@ languages' standard readers) refuse. Here a non-finite number is written as ``nu
 metric a task does not have), numpy scalars and arrays as plain numbers and lists, and anything else JSON cannot
 hold is an error, not a silent ``str``.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.diagrams.analysis.json_output import StrictJson
     >>> StrictJson({"margin": float("inf"), "rms": np.float64(0.5), "modes": np.array([1.0, float("nan")])})

@@ -22,7 +22,7 @@ Channels are written ``port`` (every element), ``port[i]`` or ``port[i:j]`` with
 exported port names of the diagram; units come from a table per port (the scenario
 supplies it, see ``diagrams/analysis/registry.py``).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.single_joint import PORT_UNITS, SingleJointOperatingPoint, SingleJointScenario
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> diagram, context = SingleJointOperatingPoint(SingleJointScenario())

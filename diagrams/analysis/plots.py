@@ -4,7 +4,7 @@ Where a sweep recorded the linearization's spectral radius, its stability bounda
 (radius = 1) is drawn over the simulated results: a vertical line on a 1-D curve, a
 contour on a 2-D heatmap.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.single_joint import PORT_UNITS, SingleJointOperatingPoint, SingleJointScenario
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> from basesense.diagrams.analysis.plots import PlotEigenvalues

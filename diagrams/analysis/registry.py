@@ -15,7 +15,7 @@ Configs are built as Drake's YAML tools build them: ``MakeConfig`` loads a YAML 
 (a whole config or the minimal diff ``yaml_dump_typed(config, defaults=type(config)())``)
 on top of the type's defaults, then sets single fields by dotted path.
 
-Example:
+Examples:
     >>> from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
     >>> spec = GetScenario("single_joint")
     >>> config = MakeConfig(spec, "duration: 0.1", {"kd": 2.0})

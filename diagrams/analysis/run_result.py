@@ -4,7 +4,7 @@ The way python-control's ``TimeResponseData`` keeps a response's outputs apart f
 its JSON-ready metrics (written to metrics.json as they are) apart from its logs (numpy arrays, for plots and
 checks), so a caller never pops series out of the metrics.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.diagrams.analysis.run_result import RunResult
     >>> run = RunResult(metrics={"max_force_N": 12.5}, logs={"t": np.linspace(0.0, 1.0, 3)})

@@ -4,7 +4,7 @@ The tests execute every notebook with ``BASESENSE_SHORT=1`` (``tests/test_notebo
 notebooks then use short horizons and reduced grids. A notebook asks ``running_as_test()``
 instead of reading the environment itself.
 
-Example:
+Examples:
     >>> import os
     >>> from basesense.diagrams.analysis.runtime import SHORT_ENV, running_as_test
     >>> os.environ[SHORT_ENV] = "1"

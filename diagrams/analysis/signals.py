@@ -1,6 +1,6 @@
 """Offline signal processing of logged runs (channels x samples).
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.diagrams.analysis.signals import LowPass
     >>> y = LowPass(np.ones((1, 5)), h=1e-3, tau=1e-2)

@@ -8,7 +8,7 @@ and a step outside the limit and returns one ``ConfirmedLimit`` (the stability t
 gain rule and the arm's pressing limit all report that type). ``BisectEnvelope`` is the
 same bisection on a simulated success/failure instead of a spectral radius.
 
-Example:
+Examples:
     >>> from basesense.diagrams.analysis.stability import StabilityLimit
     >>> limit = StabilityLimit("single_joint", "kd", 1.0, 1000.0)
     >>> 200 < limit.value < 300
@@ -186,7 +186,7 @@ def ConfirmLimit(
         factors: Multiples of the limit simulated (positive).
         stable_below: The loop is stable below the limit (a gain), else above it (a desired inertia).
 
-    Example:
+    Examples:
         >>> r = ConfirmLimit(2.0, lambda xs: [{"converged": x < 2, "diverged": x > 2} for x in xs])
         >>> r.agree, r.inside.value, r.outside.value
         (True, 1.9, 2.1)
@@ -213,7 +213,7 @@ def BisectEnvelope(
     Raises:
         ConfigError: if the ends do not bracket the boundary.
 
-    Example:
+    Examples:
         >>> lo, hi, n = BisectEnvelope(lambda a: a < 0.3, 0.1, 1.0, rel_tol=0.01)
         >>> lo < 0.3 <= hi, round(hi - lo, 3) <= 0.01
         (True, True)

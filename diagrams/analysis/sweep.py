@@ -19,7 +19,7 @@ Executors: any ``concurrent.futures.Executor``; ``"local"`` is a process pool wi
 worker per core (spawned processes: each imports pydrake once); ``"dask"`` connects to
 a Dask scheduler (or starts a LocalCluster when no address is given).
 
-Example:
+Examples:
     >>> from basesense.diagrams.analysis.sweep import SweepSpec, RunSweep
     >>> spec = SweepSpec(scenario="single_joint", grid={"kd": [2.0, 4.0]}, base="duration: 0.1")
     >>> result = RunSweep(spec, "out/sweep_example", workers=1, progress=False)  # doctest: +SKIP
@@ -75,7 +75,7 @@ class SweepExecution:
             None) and every point is submitted at once: the scheduler queues them.
         workers: Worker processes of the local pool or of the LocalCluster; None: one per core.
 
-    Example:
+    Examples:
         >>> SweepExecution(executor="dask", scheduler="tcp://127.0.0.1:8786").validate()
     """
 
@@ -541,7 +541,7 @@ def StudyExecutor(execution: SweepExecution, *, field: str = "execution"):
     Raises:
         ConfigError: a bad ``execution``, or a scheduler that does not answer.
 
-    Example:
+    Examples:
         >>> with StudyExecutor(SweepExecution()) as executor:
         ...     executor
         'local'
@@ -569,7 +569,7 @@ def RunConcurrently(jobs: dict, executor, done=None) -> dict:
     bisection wait on each other; different sources, axes or factors need not). ``done(name, result)`` is told
     each as it ends. The first part that raises stops the rest from starting and is raised.
 
-    Example:
+    Examples:
         >>> RunConcurrently({"a": lambda: 1, "b": lambda: 2}, "local")
         {'a': 1, 'b': 2}
     """

@@ -7,7 +7,7 @@ and ``RecordInWindow`` forces it at exactly the instants a periodic logger of th
 "clock"), from ``t_start`` on. Inside the window the samples are the ones the periodic logger would have taken:
 same times, same values; before it nothing of them is computed.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from pydrake.systems.analysis import Simulator
     >>> from pydrake.systems.framework import DiagramBuilder

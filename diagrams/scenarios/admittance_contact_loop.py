@@ -9,7 +9,7 @@ h·D/M) loses it. The analysis engine (``LinearizeSampled``) gives the poles; th
 starts pressed 0.5 mm into the wall and says whether the force decays (K = 0: the admittance
 gives way until F = F_ref = 0) or grows.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.admittance_contact_loop import (
     ...     AdmittanceContactPoles, AdmittanceContactScenario)
     >>> bool(max(abs(AdmittanceContactPoles(AdmittanceContactScenario(mass=10.0)))) < 1)

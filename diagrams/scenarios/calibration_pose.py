@@ -20,7 +20,7 @@ plate, and it was most of the plate's first-run calibration floor (2.7 N·m, 0.5
 Registered as the ``calibration_pose`` scenario, so the sweep engine runs the many poses
 of a calibration in parallel, resumably (``diagrams/studies/calibration_run.py``).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
     >>> s = CalibrationPoseScenario(q=[0.0, 0.5, 0.0, 0.0, 0.0, 0.0], settle_time=0.2)
     >>> m = RunCalibrationPose(s)  # doctest: +SKIP

@@ -26,7 +26,7 @@ modes add and what the low-pass takes out.
 Errors are taken after ``t_on + settle`` and reported as mean and standard deviation per
 component (the iCub paper's Fig. 10 layout).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
     >>> m = RunEstimation(EstimationScenario(duration=1.0))  # doctest: +SKIP
     >>> m["models"]["dynamic"]["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP

@@ -41,7 +41,7 @@ a ``filter_ms`` low-pass on the true contact wrench at the TCP, |F| < 100 N and 
 throughout; also reported: the peak lateral force, the time it spends above 25 N and the lateral
 force left at the end (the preload a stiff robot keeps on the seated tool).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.insertion import InsertionScenario, RunInsertion
     >>> run = RunInsertion(InsertionScenario(sensor="ee_ft", dx=5e-4))  # doctest: +SKIP
     >>> run.metrics["success"]  # doctest: +SKIP

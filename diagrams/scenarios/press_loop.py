@@ -23,7 +23,7 @@ Closed forms (G(z) = z⁻¹ unless stated; r = Ĉ/C on one axis):
 diagram, bookkeeping states of the controller dropped), ``SimulatePressLoop`` runs it and says
 whether it converged or diverged.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.press_loop import PressLoopScenario, PressLoopPoles
     >>> poles = PressLoopPoles(PressLoopScenario(ratio=[1.5]))
     >>> round(float(max(abs(poles))), 6)

@@ -22,7 +22,7 @@ Exported inputs: desired_state [q_d rad, v_d rad/s], disturbance_torque [N·m],
 feedforward_torque τ_ff [N·m].
 Exported outputs: joint_state [q rad, v rad/s], motor_torque_command [N·m].
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.single_joint import SingleJointScenario, RunSingleJoint
     >>> metrics = RunSingleJoint(SingleJointScenario(duration=0.2))
     >>> abs(metrics["final_error_rad"]) < 1e-3

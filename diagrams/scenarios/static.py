@@ -4,7 +4,7 @@ The measured (true) base wrench is compared with an independent computation: num
 forward kinematics of the deflected pose (``plants/chain_kinematics.py``, from the
 published tables, not from Drake), total mass and COM, gravity 9.81 m/s².
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.static import StaticScenario, RunStatic
     >>> from basesense.plants.station import StationConfig
     >>> s = StaticScenario(station=StationConfig(arm="puma560", mount="six_axis"))

@@ -23,7 +23,7 @@ feedthrough, re-read by the IK every 400 µs on that instant's x and f, which le
 Metrics: the force's overshoot over f_d, its settling time (last exit from ±2 % of f_d after
 the first contact) and its steady-state error; impact peak; diverged.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, RunStiffContact
     >>> m = RunStiffContact(StiffContactScenario(ratio=1.0)).metrics  # doctest: +SKIP
     >>> abs(m["steady_state_error_N"]) < 0.5  # doctest: +SKIP

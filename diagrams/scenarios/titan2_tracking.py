@@ -47,7 +47,7 @@ with that Kp, PI's Ki and BSC's K_I at 75 % of theirs. The moved joints are rais
 
 Units: rad, deg (metrics), N·m, mm (circle), s.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.titan2_tracking import RunTitan2Tracking, HydraulicTracking
     >>> s = HydraulicTracking(task="small_triangle", controller="bsc")
     >>> s.validate()
@@ -476,7 +476,7 @@ class Titan2Loop:
     (``SetTitan2Gains``): the gain searches' linearizations (``quiet``: the loop at rest, friction, quantization and
     noise off) or simulations, without a rebuild or a new settle per point.
 
-    Example:
+    Examples:
         >>> s = HydraulicTracking(task="small_triangle", controller="pi")
         >>> at_rest = Titan2Loop(s, quiet=True)  # doctest: +SKIP
         >>> at_rest.radius({"kp": ..., "ki": ...})  # doctest: +SKIP

@@ -33,7 +33,7 @@ state (arm, mount, tool, every controller state) is computed once per configurat
 cached on disk (``CacheDir()``, keyed by the configuration without the misalignment); each
 cycle restores it and runs 5 and 6, where the verdict is decided.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tool_change import ToolChangeScenario, RunToolChange
     >>> m = RunToolChange(ToolChangeScenario(dx=5e-4)).metrics  # doctest: +SKIP
     >>> m["success"], sorted(m["subtasks"])[:2]  # doctest: +SKIP

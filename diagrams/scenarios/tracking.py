@@ -42,7 +42,7 @@ are those of the linear loop). ``pid_ki_factor`` or ``bsc_ki`` left None means "
 rule"; PID gains are given as a factor of each joint's continuous Routh limit Kp·Kd/J. The gains are
 Context parameters of the controllers: a run that differs from a built one only in its gains reuses it.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tracking import RunTracking, ElectricTracking
     >>> run = RunTracking(ElectricTracking(controller="bsc", bsc_ki=200.0, duration=2.0))  # doctest: +SKIP
     >>> run.metrics["joints"]["1"]["rms_error_deg"] < 0.0058  # doctest: +SKIP
@@ -415,7 +415,7 @@ class LoopAtRest:
     """The sampled loop at rest (``TrackingOperatingPoint``) of one controller, built once: its spectral radius at
     any integral gains, set as Context parameters in a fresh Context (no rebuild, no new settle).
 
-    Example:
+    Examples:
         >>> loop_at_rest = LoopAtRest(ElectricTracking(), "bsc")  # doctest: +SKIP
         >>> loop_at_rest.radius([200.0, 0, 0, 0, 0, 0]) < 1.0  # doctest: +SKIP
         True

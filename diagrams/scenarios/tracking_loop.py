@@ -11,7 +11,7 @@ rule and the paper's figures it is compared with.
 A family's config extends ``LoopConfig`` (the fields every family has) and adds the methods
 ``moved_joints()`` (0-based) and ``plant_config()``.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from basesense.diagrams.scenarios.tracking_loop import TriangleReference
     >>> q_d = TriangleReference(np.zeros(6), joint=0, amplitude=0.01, period=4.0, duration=8.0)
@@ -114,7 +114,7 @@ def LoopPlantConfig(config, tool_mass: float = 0.0) -> StationConfig:
 
 
 def HoldReference(q0, duration: float) -> PiecewisePolynomial:
-    """q_d(t) = q0 [rad] (6) over [0, duration] [s]."""
+    """q_d(t) = q0 [rad] (6) over 0 <= t <= duration [s]."""
     q0 = np.asarray(q0, float)
     return PiecewisePolynomial.FirstOrderHold([0.0, duration], np.repeat(q0[:, None], 2, axis=1))
 

@@ -4,7 +4,7 @@ the torque-tracking test (Fig. 6).
 Each function takes the runs of ``basesense.diagrams.scenarios.tracking.RunTracking`` (or the Titan II's
 ``RunTitan2Tracking``) for one or more controllers ({controller name: TrackingRun}) and writes a PNG.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tracking import RunTracking, ElectricTracking
     >>> from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
     >>> runs = {"bsc": RunTracking(ElectricTracking(duration=2.0, bsc_ki=500.0))}  # doctest: +SKIP

@@ -23,7 +23,7 @@ profile's encoder resolution. ``basesense track --arm ARM`` and ``basesense run 
 
 Units: rad, s; the families' metrics in degrees, N·m, µm or mm (the Titan II's circle).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tracking_scenario import TrackingScenario
     >>> s = TrackingScenario.ForArm("titan2", task="small_triangle", controller="bsc")
     >>> s.validate()

@@ -7,7 +7,7 @@ it, and the paper's figures per controller (RMS and maximum error, in the table'
 it gives no table. A family's task names, the figures its summaries print beside the runs and its plots' paper
 markers are all read from here.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tracking_tasks import Task, TaskNames
     >>> TaskNames("hydraulic")
     ('triangle', 'small_triangle', 'circle', 'payload')

@@ -15,7 +15,7 @@
    noise), propagated through the fit; the friction bias of the held motor torque.
 5. The eq. (20) static model (with intercept) along a quasi-static path and its error.
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
     >>> cfg = CalibrationRunConfig(sensor="load_cells", short=True)
     >>> report = RunCalibration(cfg, "out/calibration")  # doctest: +SKIP

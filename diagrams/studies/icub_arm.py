@@ -32,7 +32,7 @@ Every error source is fixed here, before any run, with its reasoning (``ICubStud
 be switched off one at a time (``sources``), so that each figure's difference from the paper is
 attributed to a source, not guessed.
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.icub_arm import ICubStudyConfig, RunICubStudy
     >>> m = RunICubStudy(ICubStudyConfig(push_duration=2.0, motion_duration=1.5, calibration_poses=4))
     >>> sorted(m)  # doctest: +NORMALIZE_WHITESPACE
@@ -101,32 +101,32 @@ class ICubStudyConfig:
     Attributes:
         pose: The Fig. 8 pose [rad]: the upper arm forward and out, the elbow bent to 69 deg [EST: a
             pose where every sensed joint carries gravity].
-        time_step: Plant step and the joint sensors' rate [s] [PUB: §V, the torque sensors on the CAN
+        time_step: Plant step and the joint sensors' rate [s], [PUB: §V, the torque sensors on the CAN
             bus every millisecond].
-        estimate_period: The observer's period, and its latency [s] [PUB: §II-D, about ten milliseconds].
-        ft_force_noise, ft_torque_noise: The arm's F/T sensor, white, per axis [N, N·m] [EST: a 16-bit
+        estimate_period: The observer's period, and its latency [s], [PUB: §II-D, about ten milliseconds].
+        ft_force_noise, ft_torque_noise: The arm's F/T sensor, white, per axis [N, N·m], [EST: a 16-bit
             ADC over ±100 N and ±3 N·m resolves 3 mN and 0.1 mN·m; strain-gauge bridges of this size
             show 0.05-0.1 N and 2-5 mN·m noise].
-        ee_force_noise, ee_torque_noise: The EE F/T sensor of Fig. 6e [N, N·m] [EST: the same class].
-        joint_sensor_noise: The joint torque sensors, white [N·m] [PUB: §III-A, "about 0.02 Nm"].
+        ee_force_noise, ee_torque_noise: The EE F/T sensor of Fig. 6e [N, N·m], [EST: the same class].
+        joint_sensor_noise: The joint torque sensors, white [N·m], [PUB: §III-A, "about 0.02 Nm"].
         joint_sensor_gain_spread, joint_sensor_offset_spread: The raw sensors' gain and offset before
-            calibration, uniform ± these [-, N·m] [EST: what calibration must remove; any values do].
+            calibration, uniform ± these [-, N·m], [EST: what calibration must remove; any values do].
         model_mass_error, model_com_error: The estimator model's link mass (relative) and COM (m)
             errors, uniform ± these [EST: a CAD model against the built arm, cables and covers
             missing: 10 % and 5 mm].
         encoder_counts: Counts per joint revolution of the encoders the observer differentiates
             [EST: 1024-line motor encoders, x4, through 100:1 gears].
-        differentiator_hz: Bandwidth of the encoder differentiator [Hz] [EST: the project's default].
-        push_force, push_moment: RMS of each component of the pushing wrench [N, N·m] [EST: a person
+        differentiator_hz: Bandwidth of the encoder differentiator [Hz], [EST: the project's default].
+        push_force, push_moment: RMS of each component of the pushing wrench [N, N·m], [EST: a person
             pushing a 2.6 kg arm's hand].
-        push_band_hz: Frequency band of the push [Hz] [EST: hand motion, 0.1-1 Hz].
+        push_band_hz: Frequency band of the push [Hz], [EST: hand motion, 0.1-1 Hz].
         push_duration: Length of the Fig. 8 experiment [s] (1 s to ``MAX_SIMULATED_TIME``, 3600 s).
-        payload: The weight at the hand in Fig. 9 [kg] [PUB: 1 kg].
-        elbow_center, elbow_amplitude: The elbow's swing [rad] [EST: within its 15-106 deg range].
-        elbow_speeds_deg_s: Peak elbow speeds [deg/s] [PUB: 90 and 180].
+        payload: The weight at the hand in Fig. 9 [kg], [PUB: 1 kg].
+        elbow_center, elbow_amplitude: The elbow's swing [rad], [EST: within its 15-106 deg range].
+        elbow_speeds_deg_s: Peak elbow speeds [deg/s], [PUB: 90 and 180].
         motion_duration: Length of each Fig. 9 run [s] (``MOTION_SETTLE_S``, 1.5 s, to ``MAX_SIMULATED_TIME``, 3600 s).
         calibration_poses: Static poses per weight in the calibration (Fig. 7c).
-        calibration_weights: The known weights of method A [kg] [EST: the paper's are not given].
+        calibration_weights: The known weights of method A [kg], [EST: the paper's are not given].
         settle: Time each calibration pose settles before its 0.2 s average [s].
         sources: The error sources switched on (``SOURCES``); the rest are off.
         seed: Seeds the noise, the sensors' raw gains, the model's errors and the push.

@@ -11,7 +11,7 @@ resumable, one process per core). A cycle is, by default, the tool change's subt
 restored from the cached state after the lift (``diagrams/scenarios/tool_change.py``): the paper's
 Monte Carlo, which displaced the tool in subtask 5 of each of its 287 cycles.
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.insertion_envelope import EnvelopeCases, EnvelopeStudyConfig, RunEnvelopeStudy
     >>> [sorted(c) for c in EnvelopeCases("lateral", 1e-3, samples=2, seed=0)]
     [['dx', 'dy'], ['dx', 'dy']]

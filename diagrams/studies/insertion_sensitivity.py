@@ -19,7 +19,7 @@ Parameters (the scenario field each scales, from its default):
   tool's two contact bands shrink with a bore too shallow for them (``band_length`` at most half the bore below
   its opening), so x0.3 is a 3 mm clamp with 0.5 mm bands.
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.insertion_sensitivity import PARAMETERS, SensitivityOverrides
     >>> SensitivityOverrides("clearance", 3.0)
     ['toolholder.clearance=0.0003']

@@ -7,7 +7,7 @@ through the sweep runner (``OUT/results.csv``, one process per core, each point'
 verdict recorded beside its simulated one), and the result is the analysis engine's
 ``ConfirmedLimit``: the same type as the stability table's rows and the arm's pressing limit.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.tracking import ElectricTracking
     >>> from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
     >>> r = ConfirmIntegralGainLimit(ElectricTracking(), "bsc", "out/confirm")  # doctest: +SKIP

@@ -22,7 +22,7 @@ that the plate's calibration run adds).
 
 ``PaperChainOverrides`` returns both as ``key=value`` overrides of an ``InsertionScenario``.
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.insertion import InsertionScenario
     >>> from basesense.diagrams.studies.paper_chain import FitInsertionStaticModel
     >>> s = InsertionScenario(sensor="load_cells")

@@ -11,7 +11,7 @@ The truth is known here: C_q = K⁻¹ (the joint springs) and c_e = the table's 
 The ideal base is deliberate: eq. (22) has no term for a base compliance, which would otherwise be
 attributed to the joints and the table.
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.pressing_identification import (
     ...     IdentifyArmCompliance, PressingIdentificationScenario)
     >>> r = IdentifyArmCompliance(PressingIdentificationScenario())  # doctest: +SKIP

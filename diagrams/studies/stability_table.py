@@ -20,7 +20,7 @@ the outside run diverges. Loops:
 
 Every row is a ``ConfirmedLimit`` (``diagrams/analysis/stability.py``).
 
-Example:
+Examples:
     >>> from basesense.diagrams.studies.stability_table import StabilityTable
     >>> rows = StabilityTable(include_bsc=False)  # doctest: +SKIP
     >>> all(r.agree for r in rows)  # doctest: +SKIP

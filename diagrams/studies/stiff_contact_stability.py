@@ -12,7 +12,7 @@ f_d (the linear question). That limit is about the equilibrium; the approach at 
 impact that can bounce the TCP off the unilateral table below it (``StableRatioRange`` in
 ``diagrams/scenarios/stiff_contact.py`` finds that, the practical range, by simulating the approach).
 
-Example:
+Examples:
     >>> from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario
     >>> from basesense.diagrams.studies.stiff_contact_stability import PressingStabilityLimit
     >>> limit = PressingStabilityLimit(StiffContactScenario(), 5.0, 40.0)  # doctest: +SKIP

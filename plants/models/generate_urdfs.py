@@ -10,7 +10,7 @@ link's kinematics: a sphere at the link's origin (its joint housing, radius from
 and a cylinder from there to the origin of every joint and frame the link carries; the flange is a
 disc, the gripper a box, the TCP a small marker sphere.
 
-Example:
+Examples:
     >>> from basesense.plants.arm_specs import arm_spec
     >>> from basesense.plants.models.generate_urdfs import urdf_text
     >>> text = urdf_text(arm_spec("tx90l"))
