@@ -4,13 +4,14 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help demo test bench lint clean
+.PHONY: help demo test bench lint docs clean
 
 help:
 	@echo "make demo   - create .venv, install, run the main job (static, BSC, tool change, stability), out/report.md"
 	@echo "make test   - create .venv, install, run every test (notebooks included)"
 	@echo "make bench  - run the benchmarks, write out/bench.json"
 	@echo "make lint   - ruff on the package and tests"
+	@echo "make docs   - the documentation site into site/ (warnings are errors; runs the notebooks, ~5 min)"
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,9 +36,19 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_context_gains --out out/bench_context_gains.json
 	$(PY) -m tests.benchmarks.bench_cluster --out out/bench_cluster.json
 
+DOCS_STAMP := $(VENV)/.docs-installed
+$(DOCS_STAMP): pyproject.toml $(STAMP)
+	$(PY) -m pip install -e ".[docs]"
+	touch $(DOCS_STAMP)
+
+# The pages read off the code and the executed notebooks (docs/generate.py), then the site, warnings as errors.
+docs: $(DOCS_STAMP)
+	$(PY) docs/generate.py --notebooks
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 lint: $(STAMP)
-	$(VENV)/bin/ruff check plants systems diagrams tests
-	$(VENV)/bin/ruff format --check plants systems diagrams tests
+	$(VENV)/bin/ruff check plants systems diagrams tests docs/generate.py
+	$(VENV)/bin/ruff format --check plants systems diagrams tests docs/generate.py
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out site build docs/generated docs/api docs/notebooks

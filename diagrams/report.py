@@ -1,7 +1,7 @@
 """The demo report, with plots, in out/report.md: the static job on every arm and mount, and the
 BSC triangle on the PUMA (PD, PID, BSC) beside the paper's Table 1.
 
-Example:
+Examples:
     >>> from pathlib import Path
     >>> from basesense.diagrams.report import WriteDemoReport
     >>> WriteDemoReport(Path("out"), short=True)  # doctest: +SKIP
@@ -224,7 +224,7 @@ def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
     note = (
         "A short version (4 s of pushing, 3 s per elbow speed, 4 calibration poses per weight); "
         "`basesense icub --attribute --out DIR` runs the full one and each error source alone, "
-        "the README gives its figures and the causes of the differences from the paper."
+        "the documentation (docs/studies/icub.md) gives its figures and the causes of the differences from the paper."
     )
     head, rest = text.split("\n", 1)
     return metrics, [head, "", note, *rest.splitlines(), "", "![iCub Figs. 8 and 9](icub.png)", ""]
@@ -249,7 +249,7 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
         "run). Gains at 75 % of the onset of oscillation, as `basesense track --arm titan2` searches them "
         f"(Kp {g['kp']:.0f} N·m/rad, PI Ki {g['pi_ki']:.3g} N·m/(rad·s), BSC K_I {g['bsc_ki']:.0f} 1/s). "
         "`basesense track --arm titan2 --task triangle|small_triangle|circle|payload` runs each table in full; "
-        "the README gives them all and what sets the differences.",
+        "the documentation (docs/studies/titan2.md) gives them all and what sets the differences.",
         "",
         Titan2Markdown({"small_triangle": summary}),
         "![Titan II, 0.5 deg triangle](titan2_small_triangle.png)",
@@ -296,7 +296,7 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
         "reference adds the lean of the arm on the mount's rotational compliance C_Bx, C_By (identified with the "
         "rest; the mount's design value beside it). With a fifth of the full grid's poses the held joint-2 "
         "torque's friction scatter averages out less, so these floors sit above the full grid's; those are "
-        "`basesense calibrate --sensor both`, in the README.",
+        "`basesense calibrate --sensor both`, in the documentation (docs/studies/calibration.md).",
         "",
         "| sensor | reference, calibration poses | f_Bz [N] | M_Bx [N·m] | M_By [N·m] | C_Bx, C_By [µrad/(N·m)] |",
         "|---|---|---|---|---|---|",

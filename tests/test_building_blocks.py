@@ -2,7 +2,7 @@
 
 A known force pushes on the TCP of the TCP-down TX90L held by its joint loop; each base source's
 estimate (``AddBaseSensorWrenchEstimate``) must read it, tared at rest before the push. The
-README's "Ten lines" block runs here as written.
+README's "Ten lines" block and the documentation's "A diagram by hand" run here as written.
 """
 
 import re
@@ -130,11 +130,26 @@ def test_a_source_the_mount_cannot_feed_is_refused():
         )
 
 
-def test_the_readme_ten_lines_run_and_read_the_push():
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Ten lines") :]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+def _python_block(path, heading: str) -> str:
+    text = (ROOT / path).read_text()
+    return re.search(r"```python\n(.*?)```", text[text.index(heading) :], re.S).group(1)
+
+
+def test_the_getting_started_diagram_by_hand_runs_and_reads_the_push():
+    code = _python_block("docs/getting-started.md", "## A diagram by hand")
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    exec(compile(code, "docs/getting-started.md", "exec"), namespace)  # noqa: S102 - the page's own example
     F, push = namespace["F_estimate"], namespace["push"]
     np.testing.assert_allclose(F[3:], push, atol=0.03 * np.linalg.norm(push))
+
+
+def test_the_readme_ten_lines_are_ten_and_the_base_wrench_matches_the_independent_computation():
+    code = _python_block("README.md", "## Ten lines")
+    assert len([line for line in code.splitlines() if line.strip()]) <= 10
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    metrics = namespace["metrics"]
+    measured, expected = np.array(metrics["base_wrench_measured"]), np.array(metrics["base_wrench_expected"])
+    # The static scenario's own bound (its docstring): the settled plant against numpy kinematics, 1e-3 relative.
+    assert np.linalg.norm(measured - expected) < 1e-3 * np.linalg.norm(expected)
+    assert metrics["arm"] == "tx90l" and metrics["mount"] == "load_cells"
