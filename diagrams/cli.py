@@ -50,13 +50,13 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-from pydrake.geometry import StartMeshcat
 
 from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
 from basesense.diagrams.analysis.plots import PlotBode, PlotEigenvalues, PlotSweep1D, PlotSweep2D
+from basesense.diagrams.analysis.recording import CheckRecordPath, MeshcatRecording, WaitForEnter
 from basesense.diagrams.analysis.registry import GetScenario, ScenarioNames
 from basesense.diagrams.analysis.sweep import (
     EXECUTORS,
@@ -585,27 +585,6 @@ def _run_track(args) -> int:
     return 0
 
 
-def _meshcat(args):
-    """A Meshcat server when ``--meshcat`` was given (its URL is printed), else None."""
-    if not getattr(args, "meshcat", False):
-        return None
-
-    meshcat = StartMeshcat()
-    meshcat.SetCameraPose([1.5, -1.0, 0.8], [0.6, 0.0, 0.3])  # the arm and the toolholder in front of it
-    print(f"meshcat: {meshcat.web_url()} (the run is recorded; replay it there)")
-    return meshcat
-
-
-def _hold_meshcat(args) -> None:
-    """Keeps the Meshcat server up after the run until Enter (interactive sessions only)."""
-
-    if getattr(args, "meshcat", False) and sys.stdin.isatty():
-        try:
-            input("press Enter to close Meshcat ")
-        except EOFError:  # end of input (Ctrl-D) closes it as Enter does
-            print()
-
-
 def _run_insert(args) -> int:
     scenario = InsertionScenario()
     scenario.station.use_arm(args.arm)
@@ -616,7 +595,7 @@ def _run_insert(args) -> int:
 
     scenario = _configure(scenario, args, options=FieldOptions("insert"), apply=mount_of_sensor)
     out = _out_dir(args)
-    run = RunInsertion(scenario, meshcat=_meshcat(args))
+    run = RunInsertion(scenario)  # drawn by --meshcat / --meshcat-record (main: MeshcatRecording)
     PlotInsertion(run, out / "insertion_wrench.png")
     m = run.metrics
     (out / "metrics.json").write_text(StrictJson(m, indent=2))
@@ -627,7 +606,6 @@ def _run_insert(args) -> int:
         f"max |M| {m['max_moment_Nm']:.2f} N·m, lateral peak {m['max_lateral_force_N']:.1f} N, "
         f"{m['time_lateral_above_25N_s']:.3f} s above 25 N -> {out}"
     )
-    _hold_meshcat(args)
     return _report_fault(m)
 
 
@@ -660,7 +638,7 @@ def _run_tool_change(args) -> int:
 
     scenario = _configure(ToolChangeScenario(), args, options=FieldOptions("tool-change"), apply=mount_of_sensor)
     out = _out_dir(args)
-    run = RunToolChange(scenario, meshcat=_meshcat(args))
+    run = RunToolChange(scenario)  # drawn by --meshcat / --meshcat-record (main: MeshcatRecording)
     PlotInsertion(run, out / "tool_change_wrench.png", subtasks=run.metrics["subtasks"])
     m = run.metrics
     (out / "metrics.json").write_text(StrictJson(m, indent=2))
@@ -675,7 +653,6 @@ def _run_tool_change(args) -> int:
             f"peak |F| {v['max_force_N']:6.1f} N"
         )
     print(f"-> {out}")
-    _hold_meshcat(args)
     return _report_fault(m)
 
 
@@ -919,7 +896,15 @@ COMMON_OPTIONS = {
         "help": "a built-in arm (" + ", ".join(ARMS) + ") or a profile's path; another arm than the command's own "
         "stands at its profile's home pose (default %(default)s)",
     },
-    "--meshcat": {"action": "store_true", "help": "watch it in a browser (Meshcat)"},
+    "--meshcat": {
+        "action": "store_true",
+        "help": "watch the run in a browser (Meshcat: its URL is printed; in a terminal it stays up until Enter)",
+    },
+    "--meshcat-record": {
+        "metavar": "FILE.html",
+        "help": "write the run as a self-contained animation (Meshcat's static HTML, opens offline in any "
+        "browser); a command that simulates several runs keeps the last",
+    },
     "--short": {"action": "store_true", "help": "the command's short version (its description says what it cuts)"},
     "--resume": {"action": "store_true", "help": "reuse what an interrupted run recorded in --out"},
     "--no-progress": {"action": "store_true", "help": "no progress bar"},
@@ -950,6 +935,8 @@ def _declare(parser, *names: str, config=None, command: str | None = None, **def
 
 #: Every command that runs something takes these, after its own.
 RUN_OPTIONS = ("--config", "--set", "--out")
+#: The commands that simulate one scenario in this process take these (drawn by ``MeshcatRecording``).
+VIEW_OPTIONS = ("--meshcat", "--meshcat-record")
 
 
 def _command(sub, name: str, help: str, func, description: str | None = None):
@@ -964,7 +951,15 @@ def _parser() -> argparse.ArgumentParser:
     st = _command(
         sub, "static", "settle at a pose; compare the base wrench with an independent computation", _run_static
     )
-    _declare(st, "--arm", *RUN_OPTIONS, config=StaticScenario(), command="static", arm=StaticScenario().station.arm)
+    _declare(
+        st,
+        "--arm",
+        *VIEW_OPTIONS,
+        *RUN_OPTIONS,
+        config=StaticScenario(),
+        command="static",
+        arm=StaticScenario().station.arm,
+    )
     lin = _command(
         sub, "linearize", "linearize a scenario's loop at an operating point (.npz, .mat, plots)", _run_linearize
     )
@@ -1016,7 +1011,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=["all", "dynamic", "quasi_static", "static_offset", "linear"],
         help="the compensation model scored (all: every one applicable to the mount)",
     )
-    _declare(es, "--arm", *RUN_OPTIONS, config=EstimationScenario(), command="estimate", arm="tx90l")
+    _declare(es, "--arm", *VIEW_OPTIONS, *RUN_OPTIONS, config=EstimationScenario(), command="estimate", arm="tx90l")
     tr = _command(
         sub,
         "track",
@@ -1046,11 +1041,19 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="electric arms: BSC torque by eq. 23 with the model's proximal-gravity correction",
     )
-    _declare(tr, "--arm", *RUN_OPTIONS, config=TrackingScenario.ForArm("puma560"), command="track", arm="puma560")
+    _declare(
+        tr,
+        "--arm",
+        *VIEW_OPTIONS,
+        *RUN_OPTIONS,
+        config=TrackingScenario.ForArm("puma560"),
+        command="track",
+        arm="puma560",
+    )
     ins = _command(sub, "insert", "one tool insertion (subtask 6) with admittance or position control", _run_insert)
-    _declare(ins, "--arm", "--meshcat", *RUN_OPTIONS, config=InsertionScenario(), command="insert", arm="tx90l")
+    _declare(ins, "--arm", *VIEW_OPTIONS, *RUN_OPTIONS, config=InsertionScenario(), command="insert", arm="tx90l")
     tc = _command(sub, "tool-change", "the nine tool-change subtasks, one cycle", _run_tool_change)
-    _declare(tc, "--meshcat", *RUN_OPTIONS, config=ToolChangeScenario(), command="tool-change")
+    _declare(tc, *VIEW_OPTIONS, *RUN_OPTIONS, config=ToolChangeScenario(), command="tool-change")
     env = _command(
         sub, "insert-envelope", "misalignment envelope per wrench source, sampling + bisection", _run_insert_envelope
     )
@@ -1096,7 +1099,7 @@ def _parser() -> argparse.ArgumentParser:
         help="arm model: the limit of every variant (rigid/elastic joints, law held/fed through, "
         "friction locked/off) against the table's and the total compliance (~8 min)",
     )
-    _declare(pr, *RUN_OPTIONS)
+    _declare(pr, *VIEW_OPTIONS, *RUN_OPTIONS)
     ic = _command(
         sub,
         "identify-compliance",
@@ -1121,7 +1124,7 @@ def _parser() -> argparse.ArgumentParser:
         sub, "run", "run any registered scenario or study from its config: metrics.json and its plots", _run_scenario
     )
     run.add_argument("scenario", help="registered scenario or study (basesense scenarios) or module:SPEC")
-    _declare(run, *RUN_OPTIONS)
+    _declare(run, *VIEW_OPTIONS, *RUN_OPTIONS)
     demo = _command(
         sub,
         "demo",
@@ -1133,6 +1136,22 @@ def _parser() -> argparse.ArgumentParser:
     _declare(demo, "--short")
     demo.add_argument("--out", default="out", help="the folder the report is written into")
     return parser
+
+
+def _CheckViewOptions(args) -> Path | None:
+    """The ``--meshcat-record`` path, checked (None when not given); refuses, before anything runs, a view of a
+    run that draws no arm in this process: a study's (its runs are in worker processes) or the analytic press."""
+    record_to = getattr(args, "meshcat_record", None)
+    if not (record_to or getattr(args, "meshcat", False)):
+        return None
+    option = "--meshcat-record" if record_to else "--meshcat"
+    if args.command == "run" and GetScenario(args.scenario).study:
+        raise UsageError(f"{option}: {args.scenario} is a study (many runs in worker processes); view one of its runs")
+    if args.command == "press" and (args.model == "analytic" or args.arm_limits or args.limit):
+        raise UsageError(
+            f"{option}: press draws the arm of one --model arm run (not --arm-limits, --limit or analytic)"
+        )
+    return CheckRecordPath(record_to) if record_to else None
 
 
 def main(argv=None) -> int:
@@ -1149,9 +1168,16 @@ def main(argv=None) -> int:
         action.error = _error
     args = parser.parse_args(argv)
     try:
+        record_to = _CheckViewOptions(args)
         if getattr(args, "out", None) is not None:
             CheckOutFolder(args.out)
-        return args.func(args)
+        if not (getattr(args, "meshcat", False) or record_to):
+            return args.func(args)
+        with MeshcatRecording(record_to=record_to, live=args.meshcat):
+            code = args.func(args)
+            if args.meshcat:
+                WaitForEnter()
+        return code
     except (UsageError, ConfigError, CalibrationError) as e:  # a config's validate() names the field
         print(f"basesense: error: {e}", file=sys.stderr)
         return 2

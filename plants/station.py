@@ -38,6 +38,7 @@ Examples:
     True
 """
 
+import contextlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
@@ -321,6 +322,32 @@ class Station:
             self.elastic_motors.GetMyMutableContextFromRoot(root_context).SetDiscreteState(0, np.r_[q0, np.zeros(6)])
 
 
+#: Callables ``hook(builder, scene_graph, config)`` that MakeStation calls for each station it builds, after the
+#: wiring and before the station's diagram is built: how a recording (``basesense.diagrams.analysis.recording``)
+#: draws every arm a command simulates without each scenario taking a visualizer. Use ``StationHook``.
+_STATION_HOOKS: list = []
+
+
+@contextlib.contextmanager
+def StationHook(hook):
+    """While the ``with`` block runs, ``hook(builder, scene_graph, config)`` is called for each station
+    ``MakeStation`` builds (``builder``: the one the station's systems are in; ``config``: its StationConfig).
+
+    Examples:
+        >>> from basesense.plants.station import MakeStation, StationConfig, StationHook
+        >>> seen = []
+        >>> with StationHook(lambda builder, scene_graph, config: seen.append(config.arm)):
+        ...     _ = MakeStation(StationConfig(arm="tx90l"))
+        >>> seen
+        ['tx90l']
+    """
+    _STATION_HOOKS.append(hook)
+    try:
+        yield hook
+    finally:
+        _STATION_HOOKS.remove(hook)
+
+
 def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, before_finalize=None) -> Station:
     """Builds the arm-on-mount world described by ``config``.
 
@@ -369,6 +396,8 @@ def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, be
     motor_des = _WireDesiredStates(builder, plant, config, arm, friction, anchor, wiring)
     _WireMount(builder, plant, config, arm.mount)
     truth = _AddGroundTruth(builder, plant, config, arm)
+    for hook in list(_STATION_HOOKS):
+        hook(builder, scene_graph, config)
 
     diagram = None
     if own_builder:

@@ -294,17 +294,51 @@ def test_row23_resume_continues_only_a_run_of_the_same_study(capsys, tmp_path, c
 
 
 def test_row24_end_of_input_at_the_meshcat_prompt_closes_it(monkeypatch, capsys):
-    import argparse
     import sys
 
-    from basesense.diagrams import cli
+    from basesense.diagrams.analysis.recording import WaitForEnter
 
     def end_of_input(prompt):
         raise EOFError
 
-    monkeypatch.setattr(sys.stdin, "isatty", lambda: True, raising=False)
+    class Terminal:  # a terminal at the end of its input
+        closed = False
+
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(sys, "stdin", Terminal())
     monkeypatch.setattr("builtins.input", end_of_input)
-    cli._hold_meshcat(argparse.Namespace(meshcat=True))  # no EOFError
+    WaitForEnter()  # no EOFError
+    monkeypatch.setattr(sys, "stdin", None)  # no standard input at all (its descriptor closed): no prompt
+    WaitForEnter()
+
+
+def test_row26_a_recording_that_cannot_be_written_or_has_nothing_to_draw(capsys, tmp_path):
+    out = tmp_path / "o"
+    _refused(capsys, ["static", "--meshcat-record", str(tmp_path / "a.png"), "--out", str(out)], "--meshcat-record")
+    (tmp_path / "a.html").mkdir()
+    _refused(capsys, ["static", "--meshcat-record", str(tmp_path / "a.html"), "--out", str(out)], "is a folder")
+    missing = tmp_path / "no" / "a.html"
+    _refused(capsys, ["insert", "--meshcat-record", str(missing), "--out", str(out)], "does not exist")
+    _refused(capsys, ["run", "calibration_run", "--meshcat", "--out", str(out)], "--meshcat", "study")
+    _refused(
+        capsys,
+        [
+            "press",
+            "--ratio",
+            "1.9",
+            "--model",
+            "analytic",
+            "--meshcat-record",
+            str(tmp_path / "p.html"),
+            "--out",
+            str(out),
+        ],
+        "--meshcat-record",
+        "analytic",
+    )
+    assert not out.exists()
 
 
 def test_row25_written_json_is_strict(tmp_path):
