@@ -122,7 +122,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
                 )
             )
     lines = [
-        "# basesense demo: arms at rest on instrumented bases",
+        "# Arms at rest on instrumented bases",
         "",
         "Each arm holds a pose under joint PD (400 µs) on each mount until it settles; the true",
         "base wrench (wrench the arm exerts on the sensor, at Bo, in B, from the plant's",
@@ -135,10 +135,22 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         "|---|---|---|---|---|---|---|---|",
     ]
     for arm, mount, err, f0, w, _, sat in rows:
-        lines.append(f"| {arm} | {mount} | {err:.1e} | {f0:.1f} | {w[5]:.2f} | {w[0]:.2f} | {w[1]:.2f} | {sat} |")
+        mode = f"{f0:.1f}" if np.isfinite(f0) else "none (rigid weld)"
+        lines.append(f"| {arm} | {mount} | {err:.1e} | {mode} | {w[5]:.2f} | {w[0]:.2f} | {w[1]:.2f} | {sat} |")
+    mounts = list(dict.fromkeys(row[1] for row in rows))
+    lines += [
+        "",
+        "The true base wrench while each arm settles (dotted: the independent computation), a row an arm:",
+        "",
+        "| arm | " + " | ".join(mounts) + " |",
+        "|---|" + "---|" * len(mounts),
+    ]
+    for arm in dict.fromkeys(row[0] for row in rows):
+        cells = {mount: png for a, mount, _, _, _, png, _ in rows if a == arm}
+        lines.append(
+            f"| {arm} | " + " | ".join(f"![{arm} on {m}]({cells[m]})" if m in cells else "" for m in mounts) + " |"
+        )
     lines.append("")
-    for arm, mount, _, _, _, png, _ in rows:
-        lines += [f"## {arm} on {mount}", "", f"![{arm} {mount}]({png})", ""]
     wall = {"static": time.perf_counter() - t_start}
     # The insertion envelope (the longest part) runs beside the other sections, on the second core.
     beside = None if short else _StartBeside(_envelope_section, out)
@@ -178,9 +190,29 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         "",
     ]
     (out / "metrics.json").write_text(StrictJson(results, indent=2))
-    (out / "report.md").write_text("\n".join(lines))
+    (out / "report.md").write_text(_Titled(lines, short))
     print(f"wrote {out / 'report.md'}")
     return results
+
+
+def _Titled(lines: list[str], short: bool) -> str:
+    """The report's text: one title and a list of its sections over the sections' own text, each section's
+    headings one level down (a section is written with a top-level heading of its own)."""
+    body, fenced = [], False
+    for line in "\n".join(lines).split("\n"):
+        fenced ^= line.startswith("```")
+        body.append("#" + line if line.startswith("#") and not fenced else line)
+    sections = [line[3:] for line in body if line.startswith("## ")]
+    head = [
+        "# basesense demo report" + (" (short horizons)" if short else ""),
+        "",
+        "What `make demo` ran, each figure beside the paper's where the paper gives one; the documentation's study "
+        "pages give the full studies and the commands that run them.",
+        "",
+        *[f"{k + 1}. {title}" for k, title in enumerate(sections)],
+        "",
+    ]
+    return "\n".join(head + body)
 
 
 def _run_section(section, out: Path, result_file: Path) -> None:

@@ -62,16 +62,19 @@ def PlotBode(lin, path=None, max_pairs: int = 6) -> Figure:
     f = np.logspace(-1, np.log10(fmax * 0.999), 400)
     H = lin.frequency_response(f) if pairs else None
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for i, j in pairs:
+    styles = ("-", "--", "-.", ":")  # pairs with the same curve (a phase shared by two outputs) stay visible
+    for k, (i, j) in enumerate(pairs):
         h = H[:, i, j]
         label = f"{lin.inputs[j].name} -> {lin.outputs[i].name} [{lin.outputs[i].units}/{lin.inputs[j].units}]"
-        a1.loglog(f, np.maximum(np.abs(h), 1e-300), label=label)
-        a2.semilogx(f, np.degrees(np.unwrap(np.angle(h))))
-    a1.set_ylabel("|H|")
+        style = {"color": f"C{k}", "ls": styles[k % len(styles)], "lw": 1.6 - 0.2 * (k % len(styles))}
+        a1.loglog(f, np.maximum(np.abs(h), 1e-300), label=label, **style)
+        a2.semilogx(f, np.degrees(np.unwrap(np.angle(h))), label=label, **style)
+    a1.set_ylabel("|H| [output units / input units]")
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [Hz]")
     if pairs:
         a1.legend(fontsize=7)
+        a2.legend(fontsize=7)
     a1.set_title("Bode" + (f" (sampled, Nyquist {fmax:g} Hz)" if lin.time_step > 0 else " (continuous)"), fontsize=9)
     for a in (a1, a2):
         a.grid(alpha=0.3, which="both")

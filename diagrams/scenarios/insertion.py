@@ -606,17 +606,36 @@ def PlotInsertion(run: RunResult, path=None, subtasks: dict | None = None) -> Fi
     metrics = run.metrics
     t = np.asarray(run.logs["t"])
     F = np.asarray(run.logs["contact_wrench_filtered"])
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     for i, c in enumerate("xyz"):
         a1.plot(t, F[3 + i], lw=0.9, label=f"f_{c}")
         a2.plot(t, F[i], lw=0.9, label=f"τ_{c}")
     a1.plot(t, np.linalg.norm(F[3:], axis=0), "k", lw=0.8, label="|f|")
     a2.plot(t, np.linalg.norm(F[:3], axis=0), "k", lw=0.8, label="|τ|")
-    for a, lim in ((a1, FORCE_LIMIT_N), (a2, MOMENT_LIMIT_NM)):
-        a.axhline(lim, color="r", ls="--", lw=0.8)
-        a.legend(fontsize=7, ncol=4)
+    # Each panel's axis is set by its data; a limit far above the data is named in the legend, off scale, rather
+    # than squashing the data to the bottom of the panel.
+    limits = (
+        (
+            a1,
+            F[3:],
+            ((FORCE_LIMIT_N, "r", "--", "force limit [N]"), (LATERAL_WATCH_N, "orange", ":", "lateral watch [N]")),
+        ),
+        (a2, F[:3], ((MOMENT_LIMIT_NM, "r", "--", "moment limit [N·m]"),)),
+    )
+    for a, data, lines in limits:
+        norms = np.linalg.norm(data, axis=0)
+        good = np.isfinite(norms)
+        low, high = (float(data[:, good].min()), float(norms[good].max())) if good.any() else (0.0, 1.0)
+        for value, colour, style, name in lines:
+            shown = value <= 1.5 * high
+            a.axhline(
+                value, color=colour, ls=style, lw=0.8, label=f"{name}: {value:g}" + ("" if shown else ", off scale")
+            )
+            high = max(high, value) if shown else high
+        span = max(high - min(low, 0.0), 1e-9)
+        a.set_ylim(min(low, 0.0) - 0.05 * span, high + 0.08 * span)
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         a.grid(alpha=0.3)
-    a1.axhline(LATERAL_WATCH_N, color="orange", ls=":", lw=0.8)
     for i, (name, v) in enumerate((subtasks or {}).items()):
         for a in (a1, a2):
             a.axvspan(v["t_start_s"], v["t_end_s"], color="0.85" if i % 2 else "0.93", zorder=0)

@@ -931,6 +931,12 @@ def Titan2Markdown(summaries: dict) -> str:
                 f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
                 f"{', '.join(f'{x:.2f}' for x in times)} |"
             )
+    lines += [
+        "",
+        "Zero-error time: the seconds after each reversal until joint 3's error stays within one resolver count "
+        f"({np.degrees(TITAN2_ENCODER_RESOLUTION):.4f}°) up to the next; 0.00 where it never leaves that band (the "
+        "paper gives, on the 1.5° triangle of Table 2: PI about 6 s, BSC about 0.5 s).",
+    ]
     return "\n".join(lines) + "\n"
 
 

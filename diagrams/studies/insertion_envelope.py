@@ -41,7 +41,7 @@ from basesense.diagrams.analysis.sweep import (
     SweepExecution,
     SweepSpec,
 )
-from basesense.diagrams.scenarios.insertion import SENSORS, InsertionScenario, MountForSensor
+from basesense.diagrams.scenarios.insertion import FORCE_LIMIT_N, SENSORS, InsertionScenario, MountForSensor
 from basesense.diagrams.scenarios.tool_change import ToolChangeScenario
 from basesense.diagrams.studies.paper_chain import PAPER_CHAIN_SENSORS, PaperChainOverrides
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix, show
@@ -424,7 +424,7 @@ def PlotEnvelope(results: dict, path=None) -> Figure:
                         s=18,
                         label=f"{key.split('/')[0]} {'success' if ok else 'failure'}",
                     )
-            ax.axvline(r["envelope"] * scale, color=colour, lw=1.0)
+            ax.axvline(r["envelope"] * scale, color=colour, lw=1.0, label=f"{key.split('/')[0]} envelope")
         for name, ls in (("position", ":"), ("admittance", "--")):
             ax.axvline(
                 PAPER_ENVELOPE[name][0 if axis == "lateral" else 1] * scale,
@@ -433,11 +433,15 @@ def PlotEnvelope(results: dict, path=None) -> Figure:
                 lw=0.8,
                 label=f"paper, {name}",
             )
-        ax.axhline(100.0, color="r", ls="--", lw=0.6)
+        ax.axhline(FORCE_LIMIT_N, color="r", ls="--", lw=0.6, label=f"force limit, {FORCE_LIMIT_N:g} N (§7.2)")
+        # A failed cycle's force reaches thousands of newtons where the cycles that matter stay near 100 N: a
+        # logarithmic axis shows both.
+        ax.set_yscale("log")
         ax.set_xlabel(f"{axis} misalignment [{unit}]")
         ax.set_ylabel("peak |F| at the TCP [N]")
-        ax.legend(fontsize=7, ncol=3)
-        ax.grid(alpha=0.3)
+        ax.set_title(f"Insertion envelope, {axis}: each cycle's peak force (o success, x failure)")
+        ax.legend(fontsize=7, ncol=3, loc="upper left")
+        ax.grid(alpha=0.3, which="both")
     return SaveFigure(fig, path)
 
 
