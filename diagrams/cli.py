@@ -1128,10 +1128,14 @@ def _parser() -> argparse.ArgumentParser:
     demo = _command(
         sub,
         "demo",
-        "the main job: static on every arm and mount, estimation, tracking, insertion; out/report.md with plots",
+        "the main job (make demo): the papers' figures in seven sections; out/report.md with plots",
         _run_demo,
-        "the main job: static on every arm and mount, estimation, tracking, insertion; out/report.md with plots; "
-        "--short: short horizons (tests)",
+        "the main job (make demo), into out/report.md with plots, in seven sections: the PUMA and the TX90L at rest "
+        "on every mount (base wrench against an independent computation, mount modes); BSC against friction on "
+        "the PUMA (Table 1, rigid and elastic gears); the tool change with a small insertion envelope (run beside "
+        "the others); every loop's stability limit; both base sensors calibrated (reduced grid); the iCub arm's "
+        "experiments (short version); the Titan II's 0.5 deg triangle under PI and BSC-based P. --short: short "
+        "horizons (tests)",
     )
     _declare(demo, "--short")
     demo.add_argument("--out", default="out", help="the folder the report is written into")

@@ -77,7 +77,7 @@ def test_the_recording_of_an_insertion_opens_offline_and_shows_the_arm(tmp_path,
 
 def test_recording_does_not_change_the_run(tmp_path):
     """The visualizer publishes on the station's step grid: the run is the same to the last bit."""
-    args = ["static", "--arm", "tx90l", "--set", "settle_time=0.3"]
+    args = ["run", "hold", "--set", "settle_time=0.3"]  # the static loop, without its modes
     assert main([*args, "--out", str(tmp_path / "plain")]) == 0
     assert main([*args, "--meshcat-record", str(tmp_path / "a.html"), "--out", str(tmp_path / "recorded")]) == 0
     plain, recorded = (json.loads((tmp_path / d / "metrics.json").read_text()) for d in ("plain", "recorded"))
