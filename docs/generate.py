@@ -183,7 +183,6 @@ def _notebooks() -> list[str]:
     from basesense.diagrams.analysis.runtime import SHORT_ENV
 
     os.environ[SHORT_ENV] = "1"
-    os.environ.setdefault("MPLBACKEND", "Agg")
     target = DOCS / "notebooks"
     shutil.rmtree(target, ignore_errors=True)
     target.mkdir()
