@@ -94,7 +94,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
 )
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 from basesense.diagrams.scenarios.tracking_scenario import FAMILIES, TrackingScenario
-from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.calibration_run import CalibrateFromLog, CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import SOURCES, ICubStudyConfig, WriteICubStudy
 from basesense.diagrams.studies.insertion_envelope import AXES as ENVELOPE_AXES
 from basesense.diagrams.studies.insertion_envelope import CYCLES as ENVELOPE_CYCLES
@@ -477,7 +477,28 @@ def _validate_study(config) -> None:
         CheckScheduler(config.execution.scheduler, field="execution.scheduler")
 
 
+def _calibrate_from_log(args) -> int:
+    if args.sensor == "both":
+        raise UsageError("--from-log: a log is one sensor's; give --sensor load_cells or spoke_plate")
+    try:
+        report = CalibrateFromLog(args.sensor, args.from_log, args.out)
+    except (ConfigError, CalibrationError) as e:
+        raise UsageError(str(e)) from None
+    parts = [("calibration poses, residual", report["calibration_residual"]), ("held-out", report["validation"])]
+    for what, errors in parts:
+        if errors is not None:
+            rms = errors["rms_error"]
+            print(
+                f"calibrate {args.sensor} from {args.from_log}: {what} RMS against the model f_Bz {rms['f_Bz']:.3f} N, "
+                f"M_Bx {rms['M_Bx']:.3f} N·m, M_By {rms['M_By']:.3f} N·m"
+            )
+    print(f"  M_x,off {report['M_x_off_Nm']:.2f} N·m, M_y,off {report['M_y_off_Nm']:.2f} N·m -> {args.out}")
+    return 0
+
+
 def _run_calibrate(args) -> int:
+    if args.from_log is not None:
+        return _calibrate_from_log(args)
     sensors = list(CALIBRATION_SENSORS) if args.sensor == "both" else [args.sensor]
     out = Path(args.out)
 
@@ -1002,6 +1023,12 @@ def _parser() -> argparse.ArgumentParser:
         choices=[*(t.KIND for t in BASE_SENSORS), "both"],
         help="the base sensor to identify (both: " + ", ".join(CALIBRATION_SENSORS) + "; the others "
         "are refused with the reason)",
+    )
+    cal.add_argument(
+        "--from-log",
+        metavar="FILE",
+        help="identify from a recorded log instead of simulating (CSV, a row a sample: the schema is in "
+        "basesense.diagrams.studies.calibration_log; a simulated run leaves one in calibration_log.csv)",
     )
     _declare(cal, "--short", "--no-progress", *RUN_OPTIONS, config=CalibrationRunConfig(), command="calibrate")
     es = _command(sub, "estimate", "a known EE wrench during a motion, estimated from the base sensor", _run_estimate)

@@ -6,6 +6,7 @@ sharing of the cells and the beam-theory strains of the plate, and the bridges' 
 outputs. The simulated run (Drake) is checked against the plant's ground truth.
 """
 
+import json
 import warnings
 
 import numpy as np
@@ -15,6 +16,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from basesense.diagrams.analysis.sweep import SweepExecution
+from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario, RunCalibrationPose
 from basesense.diagrams.studies.calibration_run import (
     BaseStaticMoment,
@@ -367,7 +369,7 @@ def test_reconstruction_marks_saturated_samples_invalid():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sensor", ["load_cells", "spoke_plate"])
-def test_simulated_calibration_validates_against_plant_truth(sensor):
+def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
     """The reduced grid's run (shared through the calibration cache with notebook 02, which reads the same run:
     the suite's temporary folder is its own, tests/conftest.py, so the run is this code's)."""
     with warnings.catch_warnings():
@@ -389,5 +391,21 @@ def test_simulated_calibration_validates_against_plant_truth(sensor):
         np.testing.assert_allclose(k, report["true_sensor"]["k_w"], rtol=3e-3)
     else:
         assert "not identifiable" in report["paper_grid_only"]
-    for name in ("metrics.json", "calibration_errors.png", "calibration_motion.png"):
+    for name in ("metrics.json", "calibration_errors.png", "calibration_motion.png", "calibration_log.csv"):
         assert (folder / name).stat().st_size > 0
+    # The round trip: the run's measurements, written as a user's log, identify the same sensor from the log alone
+    # (the log's averages and the run's are the same means, in another order of summation: 1e-9 is rounding).
+    out = tmp_path / "from_log"
+    assert (
+        main(["calibrate", "--sensor", sensor, "--from-log", str(folder / "calibration_log.csv"), "--out", str(out)])
+        == 0
+    )
+    from_log = json.loads((out / "metrics.json").read_text())
+    assert from_log["fit"]["names"] == report["fit"]["names"]
+    np.testing.assert_allclose(from_log["fit"]["parameters"], report["fit"]["parameters"], rtol=1e-9, atol=1e-12)
+    assert from_log["M_x_off_Nm"] == pytest.approx(report["M_x_off_Nm"], rel=1e-9)
+    held_out = report["poses"]["validation"] - sum(e["group"] == "validation" for e in report["excluded_poses"])
+    assert from_log["poses"] == {
+        "calibration": sum(report["poses"][g] for g in report["calibration_sets"]),
+        "validation": held_out,
+    }

@@ -385,3 +385,49 @@ def test_row21b_a_real_scheduler_passes_the_check(tmp_path):
     finally:
         proc.terminate()
         proc.wait(timeout=30)
+
+
+def _log(tmp_path, poses=3, rows=2):
+    """A log in the schema (numbers plausible, not identifying anything: each case below is refused earlier)."""
+    from basesense.diagrams.studies.calibration_log import WriteCalibrationLog
+
+    entries = [
+        {
+            "pose": p,
+            "set": "calibration",
+            "rows": [
+                {
+                    "time": 0.1 * k,
+                    "q": [0.1 * p, 0.5, 0, 0, 0, 0],
+                    "payload": 0.0,
+                    "motor_torque_2": -3.0,
+                    "u": [5e-3] * 4,
+                }
+                for k in range(rows)
+            ],
+        }
+        for p in range(poses)
+    ]
+    return WriteCalibrationLog(tmp_path / "log.csv", entries, "load_cells", 100.0)
+
+
+def test_row27_a_malformed_calibration_log_names_the_row_or_the_column(capsys, tmp_path):
+    out = tmp_path / "o"
+    log = _log(tmp_path)
+    text = log.read_text().splitlines()
+    cases = {
+        "missing column": ([text[0].replace("u3 [V]", "u9 [V]")] + text[1:], "column 'u3' is missing"),
+        "unit": ([text[0].replace("q2 [rad]", "q2 [furlong]")] + text[1:], "column 'q2': unit 'furlong'"),
+        "NaN row": (text[:3] + [text[3].replace("-3.0", "nan")] + text[4:], "row 4, column 'motor_torque_2'"),
+        "too few rows": (text[:-1], "pose 2 (row 6) has 1 row(s)"),
+        "not a number": (text[:2] + [text[2].replace("0.5", "half")] + text[3:], "row 3, column 'q2'"),
+    }
+    for name, (lines, expected) in cases.items():
+        bad = tmp_path / f"{name.replace(' ', '_')}.csv"
+        bad.write_text("\n".join(lines) + "\n")
+        _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(bad), "--out", str(out)], expected)
+    _refused(capsys, ["calibrate", "--sensor", "both", "--from-log", str(log), "--out", str(out)], "--from-log")
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(binary), "--out", str(out)], "as text")
+    assert not out.exists()

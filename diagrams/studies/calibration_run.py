@@ -23,6 +23,7 @@ Examples:
     True
 """
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +35,7 @@ from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.sweep import RunSweep, StudyExecutor, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
+from basesense.diagrams.studies.calibration_log import CalibrationLogError, ReadCalibrationLog, WriteCalibrationLog
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig
@@ -387,6 +389,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "grid": [e["payload_mass"] for e in poses["grid"]],
         "extension": [e["payload_mass"] for e in poses["extension"]],
     }
+    WriteCalibrationLog(out / "calibration_log.csv", _LogEntries(data, use), config.sensor, gear2)
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1", "truth")}
     cal_payload = np.concatenate([payload_of[g] for g in use])
     sets["cal"] = cal_set
@@ -615,6 +618,80 @@ def _plot_path(out, measured, model, truth) -> None:
     fig.tight_layout()
     fig.savefig(out / "static_path_model.png", dpi=110)
     plt.close(fig)
+
+
+def _LogEntries(data: dict, use: list) -> list[dict]:
+    """The measurements as a user's log holds them (``calibration_log``): a pose a calibration or held-out pose, a
+    row a run (each approach's window mean, at the window's end), the joint-2 motor torque on the motor side."""
+    entries = []
+    for which, groups in (("calibration", use), ("validation", ["validation"])):
+        for group in groups:
+            for e in data[group]:
+                rows = []
+                for r in e["runs"]:
+                    q = json.loads(r["q"]) if isinstance(r["q"], str) else list(r["q"])
+                    rows.append(
+                        {
+                            "time": 0.0,
+                            "q": [r["q1"], r["q2"], *q[2:]],
+                            "payload": r["payload_mass"],
+                            "motor_torque_2": r["motor_torque_2"],
+                            "u": [r[f"u_{i + 1}"] for i in range(4)],
+                        }
+                    )
+                entries.append({"pose": len(entries), "set": which, "rows": rows})
+    return entries
+
+
+def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
+    """Identifies ``sensor`` from a recorded log (``calibration_log``: the schema) as ``RunCalibration`` identifies
+    it from simulated poses (the corrected eq. 15: the reference wrench from the joint-2 torque and the robot
+    model, with both offsets), and validates it on the log's held-out poses against the same model reference
+    with the identified offsets: no plant truth, as on a real robot. Writes ``metrics.json`` into ``out``.
+
+    Returns:
+        {"sensor", "log", "poses", "rows_per_pose", "fit", "M_x_off_Nm", "M_y_off_Nm",
+         "calibration_residual" and "validation" ({"rms_error", "max_error"} per component [N, N·m])}.
+
+    Raises:
+        CalibrationLogError: the log breaks its schema (names the row or the column).
+        CalibrationError: the log's poses do not identify the sensor (names what).
+    """
+    data = ReadCalibrationLog(log, sensor)
+    spec = arm_spec("tx90l")
+    m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
+    m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
+    theta1 = LoadCellMountConfig().theta1() if sensor == "load_cells" else None
+    cal_set, val_set = data.select("calibration"), data.select("validation")
+    if cal_set["u"].shape[0] == 0:
+        raise CalibrationLogError(f"{log}: no pose in set 'calibration'")
+    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_set["payload"], s, m0, y_pay)
+    cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1, corrected=True)
+    offsets = np.array([cal.parameter("M_x_off"), cal.parameter("M_y_off")])
+
+    def errors(part) -> dict:
+        q_ref, c_ref = ReferenceWrench(part["q1"], part["tau2"], m_rob, a1, part["payload"], s, m0, y_pay)
+        e = cal.reduced_wrench(part["u"], theta1) - (q_ref + c_ref @ offsets).reshape(-1, 3)
+        return {
+            "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e**2, axis=0)).tolist(), strict=True)),
+            "max_error": dict(zip(COMPONENTS, np.max(np.abs(e), axis=0).tolist(), strict=True)),
+        }
+
+    report = {
+        "sensor": sensor,
+        "log": str(log),
+        "poses": {which: int(sum(x == which for x in data.sets)) for which in ("calibration", "validation")},
+        "rows_per_pose": {"min": int(min(data.rows)), "max": int(max(data.rows))},
+        "fit": cal.fit.as_dict(),
+        "M_x_off_Nm": offsets[0],
+        "M_y_off_Nm": offsets[1],
+        "calibration_residual": errors(cal_set),
+        "validation": errors(val_set) if val_set["u"].shape[0] else None,
+    }
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(StrictJson(report, indent=2))
+    return report
 
 
 def _metrics(report: dict) -> dict:
