@@ -43,6 +43,8 @@ from basesense.plants.validation import ConfigError
 #: Rows a calibration pose needs: one from each side (the paper approaches each pose twice against friction).
 MIN_CALIBRATION_ROWS = 2
 SETS = ("calibration", "validation")
+#: The bridge voltages each calibrated sensor's log carries (u1 ... un).
+BRIDGE_CHANNELS = {"load_cells": 3, "spoke_plate": 4}
 #: Each quantity's accepted units and their factor to SI.
 UNITS = {
     "angle": {"rad": 1.0, "deg": math.pi / 180.0},
@@ -113,9 +115,9 @@ def ReadCalibrationLog(path: str | Path, sensor: str) -> CalibrationLog:
         CalibrationLogError: naming the column, or the row (the file's line number), that breaks the schema.
     """
     path = Path(path)
-    n_u = {"load_cells": 3, "spoke_plate": 4}.get(sensor)
+    n_u = BRIDGE_CHANNELS.get(sensor)
     if n_u is None:
-        raise CalibrationLogError(f"sensor: '{sensor}' has no calibration from a log (load_cells, spoke_plate)")
+        raise CalibrationLogError(f"sensor: '{sensor}' has no calibration from a log ({', '.join(BRIDGE_CHANNELS)})")
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as e:
@@ -207,7 +209,7 @@ def ReadCalibrationLog(path: str | Path, sensor: str) -> CalibrationLog:
 def WriteCalibrationLog(path: str | Path, entries: list[dict], sensor: str, gear_ratio_2: float) -> Path:
     """Writes poses in the schema: ``entries`` of {"pose", "set", "rows": [{"time", "q" (6) [rad], "payload" [kg],
     "motor_torque_2" [N·m, motor side], "u" [V]}]}, every number as Python's shortest exact repr."""
-    n_u = 3 if sensor == "load_cells" else 4
+    n_u = BRIDGE_CHANNELS[sensor]
     header = ["pose", "set", "time [s]", *(f"q{i} [rad]" for i in range(1, 7)), "payload [kg]", "gear_ratio_2 [-]"]
     header += ["motor_torque_2 [N·m]", *(f"u{i} [V]" for i in range(1, n_u + 1))]
     path = Path(path)
