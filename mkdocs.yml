@@ -4,7 +4,6 @@
 # their short mode (BASESENSE_SHORT=1: docs/generate.py --notebooks runs them before the build).
 site_name: basesense
 site_description: Force control of industrial robots through sensors at the robot's base, in pydrake
-repo_url: https://github.com/basesense/basesense
 docs_dir: docs
 site_dir: site
 strict: true
