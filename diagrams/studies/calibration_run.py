@@ -651,7 +651,7 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
 
     Returns:
         {"sensor", "log", "poses", "rows_per_pose", "fit", "M_x_off_Nm", "M_y_off_Nm",
-         "calibration_residual" and "validation" ({"rms_error", "max_error"} per component [N, N·m])}.
+        "calibration_residual" and "validation" ({"rms_error", "max_error"} per component [N, N·m])}.
 
     Raises:
         CalibrationLogError: the log breaks its schema (names the row or the column).
