@@ -62,7 +62,8 @@ def test_the_recording_of_an_insertion_opens_offline_and_shows_the_arm(tmp_path,
     html = tmp_path / "insertion.html"
     assert main(["insert", "--dx", "5e-4", "--meshcat-record", str(html), "--out", str(tmp_path / "run")]) == 0
     text = html.read_text()
-    assert "http://" not in text.split("<body", 1)[0] or "<script" in text  # the viewer is inlined, not fetched
+    # Offline: no script or style is fetched (the viewer is inlined); the render below runs with no network.
+    assert not re.search(r'<(script|link)[^>]+(src|href)="https?://', text)
     empty = tmp_path / "empty.html"
     meshcat = StartMeshcat()
     meshcat.SetCameraPose(*CAMERA)
