@@ -480,6 +480,11 @@ def _validate_study(config) -> None:
 def _calibrate_from_log(args) -> int:
     if args.sensor == "both":
         raise UsageError("--from-log: a log is one sensor's; give --sensor load_cells or spoke_plate")
+    simulated = [("--short", args.short), ("--config", args.config), ("--set", args.set)]
+    simulated += [(row.option, getattr(args, row.dest, None)) for row in FieldOptions("calibrate")]
+    ignored = [option for option, value in simulated if value not in (None, False, [])]
+    if ignored:  # they configure the simulated run, which a log replaces
+        raise UsageError(f"--from-log: {', '.join(ignored)} set the simulated calibration, which the log replaces")
     try:
         report = CalibrateFromLog(args.sensor, args.from_log, args.out)
     except (ConfigError, CalibrationError) as e:

@@ -427,6 +427,9 @@ def test_row27_a_malformed_calibration_log_names_the_row_or_the_column(capsys, t
         bad.write_text("\n".join(lines) + "\n")
         _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(bad), "--out", str(out)], expected)
     _refused(capsys, ["calibrate", "--sensor", "both", "--from-log", str(log), "--out", str(out)], "--from-log")
+    for option in (["--short"], ["--seed", "3"], ["--set", "noise=false"]):  # they set a simulation that never runs
+        argv = ["calibrate", "--sensor", "load_cells", "--from-log", str(log), *option, "--out", str(out)]
+        _refused(capsys, argv, "--from-log", option[0])
     binary = tmp_path / "binary.csv"
     binary.write_bytes(b"\xff\xfe\x00\x81")
     _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(binary), "--out", str(out)], "as text")
