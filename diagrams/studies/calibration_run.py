@@ -359,6 +359,17 @@ def _dh_du(cal, u, theta1, sensor) -> np.ndarray:
     return np.kron(np.eye(n), J)
 
 
+def _ReferenceModel(sensor: str) -> tuple:
+    """What the reference wrench (eq. 16) and the reconstruction take from the TX90L's model: m_rob [kg], a1 [m],
+    the reach sign, the base's static moment [N·m] (2), the payload's lateral offset [m], and the cells' Θ1
+    (None for the plate)."""
+    spec = arm_spec("tx90l")
+    m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
+    m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
+    theta1 = LoadCellMountConfig().theta1() if sensor == "load_cells" else None
+    return m_rob, a1, s, m0, y_pay, theta1
+
+
 def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> dict:
     """Measures, identifies, validates; writes metrics.json and plots to ``out``; returns the metrics.
 
@@ -372,12 +383,9 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         out.mkdir(parents=True, exist_ok=True)
         poses = CalibrationPoses(config)
         data = _measure(config, poses, out, progress, executor)
-    spec = arm_spec("tx90l")
     st = MakeStation(StationConfig(arm="tx90l", mount=config.sensor))
     gear2 = st.plant.GetJointActuatorByName("joint_2_motor").default_gear_ratio()
-    m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
-    m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
-    theta1 = LoadCellMountConfig().theta1() if config.sensor == "load_cells" else None
+    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(config.sensor)
     sets = {
         "grid": _arrays(data["grid"], config.sensor, gear2),
         "extension": _arrays(data["extension"], config.sensor, gear2),
@@ -658,10 +666,7 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
         CalibrationError: the log's poses do not identify the sensor (names what).
     """
     data = ReadCalibrationLog(log, sensor)
-    spec = arm_spec("tx90l")
-    m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
-    m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
-    theta1 = LoadCellMountConfig().theta1() if sensor == "load_cells" else None
+    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(sensor)
     cal_set, val_set = data.select("calibration"), data.select("validation")
     if cal_set["u"].shape[0] == 0:
         raise CalibrationLogError(f"{log}: no pose in set 'calibration'")
