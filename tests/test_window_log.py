@@ -25,7 +25,7 @@ def _diagram():
 def test_the_window_holds_the_periodic_loggers_samples_and_nothing_before():
     diagram, clock, every, late = _diagram()
     sim = Simulator(diagram)
-    RecordInWindow(sim, diagram, clock, [late], t_start=0.65)
+    RecordInWindow(sim, clock, [late], t_start=0.65)
     sim.AdvanceTo(0.8)
     ctx = sim.get_context()
     t_all, y_all = every.FindLog(ctx).sample_times(), every.FindLog(ctx).data()
@@ -49,7 +49,7 @@ def test_the_monitor_in_place_before_keeps_its_verdict():
         return EventStatus.DidNothing()
 
     sim.set_monitor(stop_at_half)
-    RecordInWindow(sim, diagram, clock, [late], t_start=0.4)
+    RecordInWindow(sim, clock, [late], t_start=0.4)
     sim.AdvanceTo(1.0)
     assert 0.5 <= sim.get_context().get_time() < 0.5 + PERIOD and len(calls) > 100
     assert late.FindLog(sim.get_context()).sample_times()[0] >= 0.4 - 1e-12

@@ -19,7 +19,7 @@ Examples:
     >>> late = LogOnDemand(source.get_output_port(), builder)
     >>> diagram = builder.Build()
     >>> sim = Simulator(diagram)
-    >>> recorder = RecordInWindow(sim, diagram, clock, [late], t_start=0.5)
+    >>> recorder = RecordInWindow(sim, clock, [late], t_start=0.5)
     >>> sim.AdvanceTo(1.0)  # doctest: +ELLIPSIS
     <...>
     >>> np.round(late.FindLog(sim.get_context()).sample_times(), 6).tolist()
@@ -39,20 +39,19 @@ def LogOnDemand(port, builder) -> VectorLogSink:
 class RecordInWindow:
     """A ``Simulator`` monitor that makes on-demand loggers record with a periodic one, from ``t_start`` on.
 
-    After each step it looks whether ``clock`` (a periodic logger of ``diagram``) took a sample in that step; if
-    it did and the time is ``t_start`` or later, each of ``loggers`` records the same context. The simulator's
+    After each step it looks whether ``clock`` (a periodic logger of the simulated diagram) took a sample in that
+    step; if it did and the time is ``t_start`` or later, each of ``loggers`` records the same context. The simulator's
     monitor in place before (a ``DivergenceMonitor``, say) is kept and called after, its verdict returned.
 
     Args:
-        simulator: The Simulator of ``diagram``; its monitor is wrapped.
-        diagram: The root diagram (the loggers' contexts are found from its context).
-        clock: A periodic ``VectorLogSink`` in ``diagram``: its sampling instants are the window's.
-        loggers: ``LogOnDemand`` loggers in ``diagram``.
+        simulator: The Simulator; its monitor is wrapped (the loggers' contexts are found from its root context).
+        clock: A periodic ``VectorLogSink`` in the simulated diagram: its sampling instants are the window's.
+        loggers: ``LogOnDemand`` loggers in the same diagram.
         t_start: The window's first instant [s] (a sample of ``clock`` within 1e-12 s of it counts).
     """
 
-    def __init__(self, simulator, diagram, clock: VectorLogSink, loggers: list, t_start: float):
-        self._diagram, self._clock, self._loggers = diagram, clock, list(loggers)
+    def __init__(self, simulator, clock: VectorLogSink, loggers: list, t_start: float):
+        self._clock, self._loggers = clock, list(loggers)
         self._t_start = float(t_start) - 1e-12
         self._previous = simulator.get_monitor()
         self._seen = 0

@@ -213,7 +213,7 @@ def RunCalibrationPose(scenario: CalibrationPoseScenario) -> dict:
     )
     t_end = scenario.move_time + scenario.settle_time
     in_window = [logger for name, logger in log.items() if name != "voltages"]
-    RecordInWindow(sim, diagram, log["voltages"], in_window, t_start=t_end - scenario.average_time)
+    RecordInWindow(sim, log["voltages"], in_window, t_start=t_end - scenario.average_time)
     AdvanceChecked(sim, monitor, t_end)
 
     def window(name):
