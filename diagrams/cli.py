@@ -22,6 +22,7 @@ Subcommands (each writes metrics.json and PNG plots to ``--out DIR``):
     basesense press --ratio 3 --elastic --limit 2 120 --out out/press_arm  # + the linearized Ĉ/C limit
     basesense press --arm-limits --out out/arm_limits  # every variant of the arm, both compliances
     basesense identify-compliance --out out/ident         # eqs. 18/22 from the elastic arm's pressing
+    basesense identify-compliance --from-log out/ident/pressing_log.csv --out out/ident_log  # from a recorded log
     basesense icub --out out/icub [--attribute]           # the iCub arm paper's Figs. 7c-10 on the iCub arm
     basesense scenarios                                   # every registered scenario, one line each
     basesense run insertion --config my.yaml --set dx=5e-4 --out out/run   # any scenario, metrics + plots
@@ -105,7 +106,12 @@ from basesense.diagrams.studies.insertion_sensitivity import (
     SensitivityMarkdown,
     SensitivityStudyConfig,
 )
-from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
+from basesense.diagrams.studies.pressing_identification import (
+    PRESSED_JOINTS,
+    IdentifyArmCompliance,
+    IdentifyComplianceFromLog,
+    PressingIdentificationScenario,
+)
 from basesense.diagrams.studies.stiff_contact_stability import (
     ArmLimits,
     ArmLimitsMarkdown,
@@ -229,6 +235,10 @@ FIELD_OPTIONS = (
     (("static",), FieldOption("--q", "station.q0", "joint angles [rad]", metavar=("RAD",) * 6)),
     (("estimate",), FieldOption("--motion", "motion", "the arm's motion", choices=("static", "slow", "fast"))),
     (("estimate",), FieldOption("--duration", "duration", "simulated time [s]")),
+    (
+        ("identify-compliance",),
+        FieldOption("--joints", "joints", "the joints (1-based) whose compliance eq. 22 identifies; the others rigid"),
+    ),
     (
         ("track",),
         FieldOption(
@@ -825,17 +835,45 @@ def _run_press_arm(args) -> int:
     return 0
 
 
-def _run_identify_compliance(args) -> int:
+def _identify_compliance_from_log(args) -> int:
+    simulated = [("--config", args.config), ("--set", args.set)]
+    ignored = [option for option, value in simulated if value not in (None, False, [])]
+    if ignored:  # they configure the simulated pressing, which a log replaces
+        raise UsageError(f"--from-log: {', '.join(ignored)} set the simulated pressing, which the log replaces")
+    joints = list(PRESSED_JOINTS) if args.joints is None else args.joints
+    try:
+        r = IdentifyComplianceFromLog(args.from_log, args.arm or "tx90l", joints, args.out)
+    except ConfigError as e:
+        raise UsageError(OptionError(e, FieldOptions("identify-compliance"))) from None
+    c_q = ", ".join(
+        f"{1e6 * c:.4f} ± {1e6 * d:.4f}"
+        for c, d in zip(r["c_q_identified_rad_per_Nm"], r["c_q_std_rad_per_Nm"], strict=True)
+    )
+    print(
+        f"identify-compliance from {args.from_log}: joints {r['joints']} c_q {c_q} µrad/(N·m); the environment "
+        f"{1e3 * r['c_e_identified_m_per_N']:.6f} ± {1e3 * r['c_e_std_m_per_N']:.6f} mm/N; eq. 22 residual "
+        f"{1e9 * r['residual_rms_m']:.2f} nm RMS over {len(r['postures'])} postures -> {args.out}"
+    )
+    return 0
 
-    scenario = _configure(PressingIdentificationScenario(), args)
+
+def _run_identify_compliance(args) -> int:
+    if args.from_log is not None:
+        return _identify_compliance_from_log(args)
+    if args.arm is not None:
+        raise UsageError(
+            "--arm: reads a log's joint positions (with --from-log); the simulated pressing is the TX90L's "
+            "(pressing.station.arm)"
+        )
+    scenario = _configure(PressingIdentificationScenario(), args, options=FieldOptions("identify-compliance"))
     out = _out_dir(args)
-    r = IdentifyArmCompliance(scenario)
+    r = IdentifyArmCompliance(scenario, out=out)
     (out / "metrics.json").write_text(StrictJson(r, indent=2))
     print(
         f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
         f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
         f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f})"
-        f" -> {out}"
+        f" -> {out} (its samples as a log: pressing_log.csv)"
     )
     return 0
 
@@ -1138,7 +1176,20 @@ def _parser() -> argparse.ArgumentParser:
         "joint and table compliance from the elastic arm's pressing data (Lange eqs. 18, 22)",
         _run_identify_compliance,
     )
-    _declare(ic, *RUN_OPTIONS)
+    ic.add_argument(
+        "--from-log",
+        metavar="FILE",
+        help="identify from a recorded pressing log instead of simulating (CSV, a row a sample: the schema is in "
+        "basesense.diagrams.studies.pressing_log; a simulated run leaves one in pressing_log.csv)",
+    )
+    ic.add_argument(
+        "--arm",
+        type=_arm_option,
+        help="with --from-log: the arm whose model reads the log's joint positions (a built-in arm, "
+        + ", ".join(ARMS)
+        + ", or a profile's path; default tx90l)",
+    )
+    _declare(ic, *RUN_OPTIONS, config=PressingIdentificationScenario(), command="identify-compliance")
     icub = _command(
         sub,
         "icub",

@@ -85,7 +85,7 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
 
     Returns:
         {"c_q" [rad/(N·m)] (n), "c_e_z" [m/N] (the environment's normal compliance, TCP frame z),
-        "z_e" [m] per posture, "std"}.
+        "z_e" [m] per posture, "std" (per parameter: z_e per posture, c_q, c_e_z), "residual_rms_m" [m]}.
     """
     rows, rhs = [], []
     n = np.asarray(postures[0]["J"]).shape[1]
@@ -108,4 +108,11 @@ def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
     p = np.zeros(A.shape[1])
     std = np.full(A.shape[1], np.nan)
     p[used], std[used] = _solve_scaled(A[:, used], b)
-    return {"z_e": p[:k], "c_q": p[k : k + n], "c_e_z": float(p[-1]), "std": std, "identified_joints": used[k : k + n]}
+    return {
+        "z_e": p[:k],
+        "c_q": p[k : k + n],
+        "c_e_z": float(p[-1]),
+        "std": std,
+        "identified_joints": used[k : k + n],
+        "residual_rms_m": float(np.sqrt(np.mean((A @ p - b) ** 2))),
+    }

@@ -434,3 +434,48 @@ def test_row27_a_malformed_calibration_log_names_the_row_or_the_column(capsys, t
     binary.write_bytes(b"\xff\xfe\x00\x81")
     _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(binary), "--out", str(out)], "as text")
     assert not out.exists()
+
+
+def _pressing_log(tmp_path, postures=2, steps=3, rows=2):
+    """A pressing log in the schema (numbers plausible, identifying nothing: each case below is refused earlier)."""
+    from basesense.diagrams.studies.pressing_log import PressingPosture, PressingStep, WritePressingLog
+
+    q = np.array([0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    made = [
+        PressingPosture(
+            p,
+            [
+                PressingStep(s, 0.1 * np.arange(rows), np.tile(q, (rows, 1)), np.tile([0.0, 0.0, 20.0 * s], (rows, 1)))
+                for s in range(steps)
+            ],
+        )
+        for p in range(postures)
+    ]
+    return WritePressingLog(tmp_path / "pressing.csv", made)
+
+
+def test_row28_a_malformed_pressing_log_names_the_row_or_the_column(capsys, tmp_path):
+    out = tmp_path / "o"
+    log = _pressing_log(tmp_path)
+    text = log.read_text().splitlines()  # posture 0: rows 2-7 (steps 0-2, two rows each), posture 1: rows 8-13
+    cases = {
+        "missing column": ([text[0].replace("f_z [N]", "f_w [N]")] + text[1:], "column 'f_z' is missing"),
+        "unit": ([text[0].replace("q3 [rad]", "q3 [grad]")] + text[1:], "column 'q3': unit 'grad'"),
+        "NaN row": (text[:4] + [text[4].replace("20.0", "nan")] + text[5:], "row 5, column 'f_z'"),
+        "too few steps": (text[:5] + text[7:], "posture 0 (row 2) has 2 step(s)"),
+        "one posture": (text[:7], "1 posture(s) in column 'posture'"),
+        "not an integer": (text[:2] + [text[2].replace("0,0,", "0,one,", 1)] + text[3:], "row 3, column 'step'"),
+    }
+    for name, (lines, expected) in cases.items():
+        bad = tmp_path / f"{name.replace(' ', '_')}.csv"
+        bad.write_text("\n".join(lines) + "\n")
+        _refused(capsys, ["identify-compliance", "--from-log", str(bad), "--out", str(out)], expected)
+    for option in (["--set", "step_time=1"], ["--config", "x.yaml"]):  # they set a simulation that never runs
+        _refused(capsys, ["identify-compliance", "--from-log", str(log), *option, "--out", str(out)], option[0])
+    _refused(
+        capsys, ["identify-compliance", "--from-log", str(log), "--joints", "2", "2", "--out", str(out)], "--joints"
+    )
+    _refused(capsys, ["identify-compliance", "--arm", "titan2", "--out", str(out)], "--arm", "--from-log")
+    # Every posture with the same joint positions: eq. 22 cannot separate the joints from the environment.
+    _refused(capsys, ["identify-compliance", "--from-log", str(log), "--out", str(out)], "rank deficient")
+    assert not out.exists()

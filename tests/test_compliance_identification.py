@@ -1,8 +1,11 @@
 """Compliance identification from pressing data (Lange et al. eqs. 18, 22)."""
 
+import json
+
 import numpy as np
 import pytest
 
+from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.press_loop import PressLoopPoles, PressLoopScenario, SimulatePressLoop
 from basesense.diagrams.studies.pressing_identification import IdentifyArmCompliance, PressingIdentificationScenario
 from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
@@ -60,11 +63,12 @@ def test_identified_compliance_makes_the_pressing_loop_deadbeat():
 
 
 @pytest.mark.slow
-def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_table():
+def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_table(tmp_path):
     """Eqs. 18 and 22 on simulated pressing data (motor-side encoders, elastic joints, three postures):
-    joints 2 and 3 come out as K⁻¹ and the table as its compliance."""
+    joints 2 and 3 come out as K⁻¹ and the table as its compliance; the run's samples, written as a user's log
+    and read back by ``identify-compliance --from-log``, identify the same compliances."""
 
-    r = IdentifyArmCompliance(PressingIdentificationScenario())
+    r = IdentifyArmCompliance(PressingIdentificationScenario(), out=tmp_path / "sim")
     assert r["joints"] == [2, 3]
     np.testing.assert_allclose(r["c_q_identified_rad_per_Nm"], r["c_q_true_rad_per_Nm"], rtol=0.03)
     assert r["c_e_identified_m_per_N"] == pytest.approx(r["c_e_true_m_per_N"], rel=0.02)
@@ -74,3 +78,18 @@ def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_tab
         # lateral spring holds the TCP sideways (eq. 22 accounts for the lateral force, eq. 18 does not).
         assert p["c_zz_identified_m_per_N"] == pytest.approx(p["c_zz_true_m_per_N"], rel=0.06)
         assert p["c_zz_identified_m_per_N"] < p["c_zz_true_m_per_N"]
+        # Eq. 22's prediction at the posture against the truth J K⁻¹ Jᵀ + c_e: the identified c_q and c_e above
+        # (3 % and 2 %) bound it; it is closer because the two errors trade against each other along the data.
+        assert p["c_zz_eq22_m_per_N"] == pytest.approx(p["c_zz_true_m_per_N"], rel=0.03)
+    # The round trip: the log holds every sample as its exact repr, so the same arithmetic gives the same bits;
+    # the comparison allows 1e-12 relative only against a platform's CSV float parsing.
+    out = tmp_path / "from_log"
+    assert (
+        main(["identify-compliance", "--from-log", str(tmp_path / "sim" / "pressing_log.csv"), "--out", str(out)]) == 0
+    )
+    from_log = json.loads((out / "metrics.json").read_text())
+    assert from_log["joints"] == r["joints"]
+    for key in ("c_q_identified_rad_per_Nm", "c_q_std_rad_per_Nm", "c_e_identified_m_per_N", "residual_rms_m"):
+        np.testing.assert_allclose(from_log[key], r[key], rtol=1e-12, err_msg=key)
+    for logged, simulated in zip(from_log["postures"], r["postures"], strict=True):
+        assert logged["c_zz_identified_m_per_N"] == pytest.approx(simulated["c_zz_identified_m_per_N"], rel=1e-12)

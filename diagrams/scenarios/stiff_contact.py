@@ -181,7 +181,9 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     """(diagram, handles) of the pressing run.
 
     ``path`` replaces the approach (a TcpPath from the start pose, position [m] and rotation vector
-    [rad]); ``sensed`` are the force-controlled axes of W (eq. 33; none: pure position control).
+    [rad]); ``sensed`` are the force-controlled axes of W (eq. 33; none: pure position control). The handle
+    ``log`` records, each time step, the table's force on the TCP [N] (W, 3), the model's TCP position from the
+    encoders [m] (3) and the encoders' state [rad, rad/s] (12: motor side with elastic joints).
     """
     s.validate()
     cfg = copy.deepcopy(s.station)
@@ -243,9 +245,10 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     ff = b.AddNamedSystem("gravity_feedforward", ConstantVectorSource(gravity))
     b.Connect(ff.get_output_port(), pd.GetInputPort("feedforward_torque"))
     b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    both = b.AddNamedSystem("log_mux", Multiplexer([3, 3]))
+    both = b.AddNamedSystem("log_mux", Multiplexer([3, 3, 12]))
     b.Connect(table.GetOutputPort("force"), both.get_input_port(0))
     b.Connect(tcp.get_output_port(), both.get_input_port(1))
+    b.Connect(sd.GetOutputPort("motor_state"), both.get_input_port(2))
     log = LogVectorOutput(both.get_output_port(), b, h)
     diagram = b.Build()
     return diagram, {"station": station, "pd": pd, "gravity": gravity, "G": G, "q0": q0, "log": log}

@@ -19,43 +19,30 @@ in the header:
 
 A calibration pose needs at least ``MIN_CALIBRATION_ROWS`` rows (both approaches), a validation pose one. A
 missing column, a unit that does not parse, a pose with too few rows, a row with an empty or non-finite value:
-each is refused by ``CalibrationLogError`` naming the row (the file's line) or the column. A log with
-``motor_current_2`` [A] gives ``torque_constant_2`` [N·m/A] beside it.
+each is refused by ``LogError`` naming the row (the file's line) or the column (the table's form: ``log_table``).
+A log with ``motor_current_2`` [A] gives ``torque_constant_2`` [N·m/A] beside it.
 ``WriteCalibrationLog`` writes a simulated calibration's measurements in this schema (``basesense calibrate``
 leaves one in ``calibration_log.csv``), which is how the round trip is tested.
 
 Examples:
-    >>> from basesense.diagrams.studies.calibration_log import ParseHeader
-    >>> ParseHeader("q2 [deg]")
-    ('q2', 'deg')
+    >>> from basesense.diagrams.studies.calibration_log import BRIDGE_CHANNELS
+    >>> BRIDGE_CHANNELS["spoke_plate"]  # the plate's log carries u1 ... u4
+    4
 """
 
 import csv
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from basesense.plants.validation import ConfigError
+from basesense.diagrams.studies.log_table import LogError, LogTable
 
 #: Rows a calibration pose needs: one from each side (the paper approaches each pose twice against friction).
 MIN_CALIBRATION_ROWS = 2
 SETS = ("calibration", "validation")
 #: The bridge voltages each calibrated sensor's log carries (u1 ... un).
 BRIDGE_CHANNELS = {"load_cells": 3, "spoke_plate": 4}
-#: Each quantity's accepted units and their factor to SI.
-UNITS = {
-    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
-    "voltage": {"V": 1.0, "mV": 1e-3},
-    "torque": {"N·m": 1.0, "N*m": 1.0, "Nm": 1.0},
-    "current": {"A": 1.0},
-    "torque_constant": {"N·m/A": 1.0, "N*m/A": 1.0, "Nm/A": 1.0},
-    "mass": {"kg": 1.0},
-    "time": {"s": 1.0},
-    "ratio": {"-": 1.0, "": 1.0},
-}
 _KIND = {
     **{f"q{i}": "angle" for i in range(1, 7)},
     **{f"u{i}": "voltage" for i in range(1, 5)},
@@ -66,18 +53,6 @@ _KIND = {
     "time": "time",
     "gear_ratio_2": "ratio",
 }
-
-
-class CalibrationLogError(ConfigError):
-    """A log that does not follow the schema; the message names the file, and the row or the column."""
-
-
-def ParseHeader(cell: str) -> tuple[str, str]:
-    """(name, unit) of a header cell ``name [unit]`` (``pose`` and ``set`` have none)."""
-    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*", cell)
-    if m is None:
-        raise ValueError(cell)
-    return m.group(1), (m.group(2) or "").strip()
 
 
 @dataclass
@@ -112,78 +87,35 @@ def ReadCalibrationLog(path: str | Path, sensor: str) -> CalibrationLog:
     """Reads and checks a log (module docstring) for ``sensor`` (``load_cells``: u1-u3; ``spoke_plate``: u1-u4).
 
     Raises:
-        CalibrationLogError: naming the column, or the row (the file's line number), that breaks the schema.
+        LogError: naming the column, or the row (the file's line number), that breaks the schema.
     """
-    path = Path(path)
     n_u = BRIDGE_CHANNELS.get(sensor)
     if n_u is None:
-        raise CalibrationLogError(f"sensor: '{sensor}' has no calibration from a log ({', '.join(BRIDGE_CHANNELS)})")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise CalibrationLogError(f"--from-log: cannot read {path} as text ({e.__class__.__name__})") from None
-    reader = csv.reader(text.splitlines())
-    header = next(reader, None)
-    if not header:
-        raise CalibrationLogError(f"--from-log: {path} is empty")
-    columns = {}
-    for index, cell in enumerate(header):
-        try:
-            name, unit = ParseHeader(cell)
-        except ValueError:
-            raise CalibrationLogError(f"{path}: column {index + 1} '{cell}' is not 'name [unit]'") from None
-        kind = _KIND.get(name)
-        if kind is not None and unit not in UNITS[kind]:
-            accepted = ", ".join(u for u in UNITS[kind] if u) or "none"
-            raise CalibrationLogError(f"{path}: column '{name}': unit '{unit}' does not parse (accepted: {accepted})")
-        columns[name] = (index, UNITS[kind][unit] if kind else None)
-    torque = ["motor_torque_2"] if "motor_torque_2" in columns else ["motor_current_2", "torque_constant_2"]
+        raise LogError(f"sensor: '{sensor}' has no calibration from a log ({', '.join(BRIDGE_CHANNELS)})")
+    table = LogTable(path, _KIND)
+    torque = ["motor_torque_2"] if table.has("motor_torque_2") else ["motor_current_2", "torque_constant_2"]
     needed = ["pose", "set", "time", *(f"q{i}" for i in range(1, 7)), "payload", "gear_ratio_2", *torque]
     needed += [f"u{i}" for i in range(1, n_u + 1)]
-    for name in needed:
-        if name not in columns:
-            hint = " (or motor_torque_2)" if name.startswith(("motor_current", "torque_constant")) else ""
-            raise CalibrationLogError(f"{path}: column '{name}' is missing{hint}")
+    hint = " (or motor_torque_2)"
+    table.require(needed, hints={"motor_current_2": hint, "torque_constant_2": hint})
     numeric = [n for n in needed if n not in ("pose", "set")]
     order, by_pose = [], {}
-    for line, row in enumerate(reader, start=2):
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != len(header):
-            raise CalibrationLogError(f"{path}: row {line} has {len(row)} fields where the header has {len(header)}")
-        pose_text, which = row[columns["pose"][0]].strip(), row[columns["set"][0]].strip()
-        try:
-            pose = int(pose_text)
-        except ValueError:
-            raise CalibrationLogError(f"{path}: row {line}, column 'pose': '{pose_text}' is not an integer") from None
-        if which not in SETS:
-            raise CalibrationLogError(f"{path}: row {line}, column 'set': '{which}' is not one of {', '.join(SETS)}")
-        values = {}
-        for name in numeric:
-            index, factor = columns[name]
-            try:
-                value = float(row[index])
-            except ValueError:
-                value = float("nan")
-            if not math.isfinite(value):
-                raise CalibrationLogError(f"{path}: row {line}, column '{name}': '{row[index]}' is not a finite number")
-            values[name] = value * factor
+    for row in table.rows(numeric, integers=("pose",), choices={"set": SETS}):
+        pose, which, line = row.labels["pose"], row.labels["set"], row.line
         if pose not in by_pose:
             order.append(pose)
             by_pose[pose] = {"set": which, "line": line, "rows": []}
         elif by_pose[pose]["set"] != which:
-            raise CalibrationLogError(
+            raise LogError(
                 f"{path}: row {line}: pose {pose} is in set '{which}' here and '{by_pose[pose]['set']}' at row "
                 f"{by_pose[pose]['line']}"
             )
-        by_pose[pose]["rows"].append(values)
-    if not order:
-        raise CalibrationLogError(f"{path}: no rows under the header")
+        by_pose[pose]["rows"].append(row.values)
     for pose in order:
         entry = by_pose[pose]
         least = MIN_CALIBRATION_ROWS if entry["set"] == "calibration" else 1
         if len(entry["rows"]) < least:
-            raise CalibrationLogError(
+            raise LogError(
                 f"{path}: pose {pose} (row {entry['line']}) has {len(entry['rows'])} row(s); a calibration pose needs "
                 f"{MIN_CALIBRATION_ROWS}, one from each side"
             )

@@ -35,7 +35,8 @@ from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.sweep import RunSweep, StudyExecutor, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
-from basesense.diagrams.studies.calibration_log import CalibrationLogError, ReadCalibrationLog, WriteCalibrationLog
+from basesense.diagrams.studies.calibration_log import ReadCalibrationLog, WriteCalibrationLog
+from basesense.diagrams.studies.log_table import LogError
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig
@@ -662,14 +663,14 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
         "calibration_residual" and "validation" ({"rms_error", "max_error"} per component [N, N·m])}.
 
     Raises:
-        CalibrationLogError: the log breaks its schema (names the row or the column).
+        LogError: the log breaks its schema (names the row or the column).
         CalibrationError: the log's poses do not identify the sensor (names what).
     """
     data = ReadCalibrationLog(log, sensor)
     m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(sensor)
     cal_set, val_set = data.select("calibration"), data.select("validation")
     if cal_set["u"].shape[0] == 0:
-        raise CalibrationLogError(f"{log}: no pose in set 'calibration'")
+        raise LogError(f"{log}: no pose in set 'calibration'")
     Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_set["payload"], s, m0, y_pay)
     cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1, corrected=True)
     offsets = np.array([cal.parameter("M_x_off"), cal.parameter("M_y_off")])

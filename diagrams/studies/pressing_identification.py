@@ -20,10 +20,12 @@ Examples:
 
 import copy
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.diagrams.scenarios.stiff_contact import (
     MakeStiffContactDiagram,
@@ -31,15 +33,27 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.diagrams.studies.pressing_log import PressingPosture, PressingStep, ReadPressingLog, WritePressingLog
 from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
 from basesense.systems.differential_ik import SolvePose
 from basesense.systems.tcp_path import TcpPath
 
-#: Joints whose compliance vertical pressing with the TCP pointing down excites: 2 and 3 (0-based; the
+#: Joints whose compliance vertical pressing with the TCP pointing down excites on the TX90L: 2 and 3 (the
 #: paper: "only joints 2 and 3 are involved"). Joint 5 sits right above the TCP and only moves it sideways.
-PRESSED_JOINTS = (1, 2)
+PRESSED_JOINTS = (2, 3)
+
+
+def _check_joints(joints: list[int], field: str = "joints") -> None:
+    """Refuses a joint list that is empty, repeats a joint or names one outside 1-6."""
+    if not joints:
+        raise ConfigError(f"{field}: name at least one joint (1-6) whose compliance is identified")
+    for j in joints:
+        if isinstance(j, bool) or not isinstance(j, int) or not 1 <= j <= 6:
+            raise ConfigError(f"{field}: {j!r} is not a joint number 1-6")
+    if len(set(joints)) != len(joints):
+        raise ConfigError(f"{field}: {list(joints)} names a joint twice")
 
 
 def _pressing() -> StiffContactScenario:
@@ -58,6 +72,7 @@ class PressingIdentificationScenario:
         depths: Motor-side steps below the predicted contact [m].
         step_time: Time per step [s]; the last ``average_time`` of it is averaged.
         average_time: Averaging window [s].
+        joints: The joints (1-based) whose compliance eq. 22 identifies; the others are taken as rigid.
     """
 
     pressing: StiffContactScenario = field(default_factory=_pressing)
@@ -65,6 +80,7 @@ class PressingIdentificationScenario:
     depths: list[float] = field(default_factory=lambda: [5e-5, 1e-4, 2e-4, 3e-4, 4e-4])
     step_time: float = 0.6
     average_time: float = 0.05
+    joints: list[int] = field(default_factory=lambda: list(PRESSED_JOINTS))
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -85,6 +101,7 @@ class PressingIdentificationScenario:
         check_scalar("average_time", self.average_time, positive=True)
         if self.average_time >= self.step_time:
             raise ConfigError("average_time: must be shorter than step_time")
+        _check_joints(self.joints)
 
 
 def _contact_height_motor_side(s: StiffContactScenario, model: ArmModel, q: np.ndarray) -> float:
@@ -96,9 +113,12 @@ def _contact_height_motor_side(s: StiffContactScenario, model: ArmModel, q: np.n
     return s.table_height - sag[2]
 
 
-def PressPosture(s: StiffContactScenario, depths, step_time: float, average_time: float) -> dict:
-    """Steps the TCP down by ``depths`` [m] below the contact at ``s.tcp_xy``; the settled motor-side TCP
-    heights [m] and sensed forces [N] (W), with the posture's motor-side joint angles [rad]."""
+def PressPosture(
+    s: StiffContactScenario, depths, step_time: float, average_time: float, posture: int = 0
+) -> tuple[PressingPosture, float]:
+    """Steps the TCP down by ``depths`` [m] below the contact at ``s.tcp_xy``. Returns the posture's settled
+    samples (each step's last ``average_time`` [s]: motor-side joint positions [rad] and the table's force on the
+    TCP [N], W = B), as a log records them, and the motor-side TCP height at which the contact was predicted [m]."""
     model = ArmModel(s.station.arm)
     x_t, y_t = s.tcp_xy
     z0 = s.table_height + s.start_height
@@ -118,63 +138,136 @@ def PressPosture(s: StiffContactScenario, depths, step_time: float, average_time
     AdvanceChecked(sim, MonitorDivergence(sim, diagram, 1e6, check_every=25), t.duration)
     lg = hd["log"].FindLog(ctx)
     time, data = lg.sample_times(), lg.data()
-    z, f = [], []
-    for t_end in t_steps:
+    steps = []
+    for k, t_end in enumerate(t_steps):
         w = (time > t_end - average_time) & (time <= t_end)
-        f.append(data[0:3, w].mean(axis=1))
-        z.append(data[5, w].mean())
-    motors = diagram.GetSubsystemByName("station").GetOutputPort("motor_state")
-    q = motors.Eval(diagram.GetSubsystemByName("station").GetMyContextFromRoot(ctx))[:6]
-    return {"z": np.array(z), "f_W": np.array(f), "q": q, "predicted_contact_z_m": z_c}
+        steps.append(PressingStep(step=k, time=time[w], q=data[6:12, w].T.copy(), f_B=data[0:3, w].T.copy()))
+    return PressingPosture(posture, steps), z_c
 
 
-def IdentifyArmCompliance(s: PressingIdentificationScenario) -> dict:
-    """Presses at every posture, identifies eqs. 18 and 22 and compares with the model's truth.
+def _tcp_height(model: ArmModel, q: np.ndarray) -> float:
+    """The model's TCP height [m] (B) at joint positions ``q`` [rad]."""
+    model.set_q(q)
+    return float(model.p_BoEo()[2])
 
-    Returns (JSON-ready; m/N, rad/(N·m), m): per posture the eq. 18 fit and its truth
-    r_z (J K⁻¹ Jᵀ + C_e) at the posture, and the eq. 22 joint and table compliances with their truth.
+
+def IdentifyFromPressing(model: ArmModel, postures: list[PressingPosture], joints: list[int]) -> dict:
+    """Eqs. 18 and 22 on recorded (or simulated) pressing steps, with the fits' own checks; no truth.
+
+    Args:
+        model: The arm's model: the TCP height and the Jacobian from the motor-side joint positions.
+        postures: Two or more postures of two or more settled steps (``pressing_log``).
+        joints: The joints (1-based) whose compliance eq. 22 identifies; the others are taken as rigid.
+
+    Returns:
+        (JSON-ready; m/N, rad/(N·m), m) ``postures``: per posture the eq. 18 fit (``c_zz_identified_m_per_N``,
+        ``z_e_m``, its ``residual_rms_m``), the largest force [N] and ``c_zz_eq22_m_per_N``, the local
+        compliance r_z (J C_q Jᵀ + C_e) that the eq. 22 fit predicts at the posture (eq. 18 against it is the
+        model's consistency); ``c_q_identified_rad_per_Nm`` and ``c_e_identified_m_per_N`` with their standard
+        deviations from the residual, and the eq. 22 ``residual_rms_m``.
+
+    Raises:
+        ValueError: the data do not separate the parameters (names why).
+    """
+    idx = [j - 1 for j in joints]
+    local, fits = [], []
+    for p in postures:
+        z = np.array([np.mean([_tcp_height(model, q) for q in step.q]) for step in p.steps])
+        f_B = np.array([step.mean_force() for step in p.steps])
+        model.set_q(p.held_q())
+        X = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), model.tcp)
+        R_TB = X.rotation().matrix().T
+        J_B = model.jacobian()
+        J_T = np.vstack([R_TB @ J_B[:3], R_TB @ J_B[3:]])
+        F_T = np.array([np.r_[np.zeros(3), R_TB @ f] for f in f_B])
+        fit = IdentifyContactCompliance(z, f_B)
+        local.append(
+            {
+                "posture": p.posture,
+                "steps": len(p.steps),
+                "c_zz_identified_m_per_N": float(fit["c_z"][2]),
+                "z_e_m": fit["z_e"],
+                "max_force_N": float(f_B[:, 2].max()),
+                "residual_rms_m": fit["residual_rms_m"],
+            }
+        )
+        fits.append({"z": z, "f": F_T, "J": J_T, "r_z": X.rotation().matrix()[2], "J_B": J_B})
+    fit = IdentifyJointCompliance(fits, joints=idx)
+    c_q = np.zeros(model.plant.num_velocities())
+    c_q[idx] = fit["c_q"][idx]
+    for entry, posture in zip(local, fits, strict=True):
+        Jp = posture["J_B"][3:]
+        entry["c_zz_eq22_m_per_N"] = float((Jp @ np.diag(c_q) @ Jp.T)[2, 2] + fit["c_e_z"])
+    k = len(postures)
+    return {
+        "postures": local,
+        "joints": list(joints),
+        "c_q_identified_rad_per_Nm": fit["c_q"][idx].tolist(),
+        "c_q_std_rad_per_Nm": fit["std"][k:][idx].tolist(),
+        "c_e_identified_m_per_N": fit["c_e_z"],
+        "c_e_std_m_per_N": float(fit["std"][-1]),
+        "residual_rms_m": fit["residual_rms_m"],
+    }
+
+
+def IdentifyArmCompliance(s: PressingIdentificationScenario, out: str | Path | None = None) -> dict:
+    """Presses at every posture, identifies eqs. 18 and 22 (``IdentifyFromPressing``) and compares with the
+    model's truth; with ``out``, writes the pressing's samples there as a user's log (``pressing_log.csv``).
+
+    Returns:
+        ``IdentifyFromPressing``'s report, with the truth beside it (m/N, rad/(N·m), m): per posture its
+        ``tcp_x_m``, ``predicted_contact_z_m`` and ``c_zz_true_m_per_N`` (r_z (J K⁻¹ Jᵀ + C_e) at the posture);
+        ``c_q_true_rad_per_Nm``, ``c_e_true_m_per_N`` and the relative errors.
     """
     s.validate()
     K, _ = s.pressing.station.elastic_joints.resolved(s.pressing.station.arm)
     model = ArmModel(s.pressing.station.arm)
     c_e = s.pressing.compliance
-    postures, local = [], []
-    for x in s.tcp_x:
+    postures, predicted = [], []
+    for k, x in enumerate(s.tcp_x):
         p = copy.deepcopy(s.pressing)
         p.tcp_xy = [float(x), p.tcp_xy[1]]
-        run = PressPosture(p, s.depths, s.step_time, s.average_time)
-        model.set_q(run["q"])
-        X = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), model.tcp)
-        R_TW = X.rotation().matrix().T
-        J_W = model.jacobian()
-        J_T = np.vstack([R_TW @ J_W[:3], R_TW @ J_W[3:]])
-        F_T = np.array([np.r_[np.zeros(3), R_TW @ fw] for fw in run["f_W"]])
-        r_z = X.rotation().matrix()[2]
-        fit = IdentifyContactCompliance(run["z"], run["f_W"])
-        truth = (J_W[3:] @ np.diag(1 / K) @ J_W[3:].T)[2, 2] + c_e  # eq. 5 plus the table, z row
-        local.append(
-            {
-                "tcp_x_m": float(x),
-                "c_zz_identified_m_per_N": float(fit["c_z"][2]),
-                "c_zz_true_m_per_N": float(truth),
-                "z_e_m": fit["z_e"],
-                "predicted_contact_z_m": run["predicted_contact_z_m"],
-                "max_force_N": float(run["f_W"][:, 2].max()),
-                "residual_rms_m": fit["residual_rms_m"],
-            }
-        )
-        postures.append({"z": run["z"], "f": F_T, "J": J_T, "r_z": r_z})
-    fit = IdentifyJointCompliance(postures, joints=PRESSED_JOINTS)
-    idx = list(PRESSED_JOINTS)
+        posture, z_c = PressPosture(p, s.depths, s.step_time, s.average_time, posture=k)
+        postures.append(posture)
+        predicted.append(z_c)
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        WritePressingLog(Path(out) / "pressing_log.csv", postures)
+    r = IdentifyFromPressing(model, postures, s.joints)
+    for entry, posture, x, z_c in zip(r["postures"], postures, s.tcp_x, predicted, strict=True):
+        model.set_q(posture.held_q())
+        Jp = model.jacobian()[3:]
+        entry["tcp_x_m"] = float(x)
+        entry["predicted_contact_z_m"] = z_c
+        entry["c_zz_true_m_per_N"] = float((Jp @ np.diag(1 / K) @ Jp.T)[2, 2] + c_e)  # eq. 5 plus the table, z row
+    idx = [j - 1 for j in s.joints]
     c_q_true = 1.0 / K[idx]
-    rel = fit["c_q"][idx] / c_q_true - 1.0
-    return {
-        "postures": local,
-        "joints": [i + 1 for i in idx],
-        "c_q_identified_rad_per_Nm": fit["c_q"][idx].tolist(),
-        "c_q_true_rad_per_Nm": c_q_true.tolist(),
-        "joint_compliance_relative_error": rel.tolist(),
-        "c_e_identified_m_per_N": fit["c_e_z"],
-        "c_e_true_m_per_N": c_e,
-        "c_e_relative_error": fit["c_e_z"] / c_e - 1.0,
-    }
+    r["c_q_true_rad_per_Nm"] = c_q_true.tolist()
+    r["joint_compliance_relative_error"] = (np.array(r["c_q_identified_rad_per_Nm"]) / c_q_true - 1.0).tolist()
+    r["c_e_true_m_per_N"] = c_e
+    r["c_e_relative_error"] = r["c_e_identified_m_per_N"] / c_e - 1.0
+    return r
+
+
+def IdentifyComplianceFromLog(log: str | Path, arm: str, joints: list[int], out: str | Path) -> dict:
+    """Eqs. 18 and 22 on a user's recorded pressing (``pressing_log``: the schema), read through ``arm``'s model
+    (a built-in arm's name or a profile's path); writes ``metrics.json`` into ``out``.
+
+    Returns:
+        ``IdentifyFromPressing``'s report, with ``log`` and ``arm``.
+
+    Raises:
+        LogError: the log breaks its schema (names the row or the column).
+        ConfigError: ``joints`` are not joints of the arm, or the log's postures do not separate them (names why).
+    """
+    _check_joints(joints)
+    postures = ReadPressingLog(log)
+    try:
+        r = IdentifyFromPressing(ArmModel(arm), postures, joints)
+    except ValueError as e:
+        raise ConfigError(f"--from-log: {log}: {e}") from None
+    report = {"log": str(log), "arm": str(arm), **r}
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(StrictJson(report, indent=2))
+    return report
