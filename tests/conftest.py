@@ -1,4 +1,4 @@
-"""The suite's set-up: a temporary folder of its own, and the heaviest modules first.
+"""The suite's set-up: a temporary folder of its own, the heaviest modules first, every saved figure checked.
 
 The temporary folder: the library caches holder meshes, tool-change states and calibrations in the system's
 temporary folder. The suite points that at a folder made for the run (``BASESENSE_SUITE_TMP``, inherited by the
@@ -47,6 +47,26 @@ HEAVY_FIRST = (
 )
 #: Modules whose tests share a module-scoped fixture: each runs on one worker.
 XDIST_GROUP = ("test_tracking.py", "test_icub_arm.py", "test_friction_and_drive.py", "test_packaging.py")
+
+
+@pytest.fixture(autouse=True)
+def every_saved_figure_meets_the_standard(monkeypatch):
+    """Every figure a test's process writes (a command's PNGs, a Plot function's) is checked against the figure
+    standard (``FigureProblems``: a title, labels with units, a legend entry for every line, axes set by the
+    data); the test fails naming the file and the fault."""
+    from matplotlib.figure import Figure
+
+    from basesense.diagrams.analysis.plots import FigureProblems
+
+    faults, save = [], Figure.savefig
+
+    def checked(fig, path, *args, **kwargs):
+        faults.extend(f"{path}: {problem}" for problem in FigureProblems(fig))
+        return save(fig, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", checked)
+    yield
+    assert not faults, "figures below the standard:\n" + "\n".join(faults)
 
 
 def pytest_collection_modifyitems(config, items):

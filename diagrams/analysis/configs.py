@@ -440,3 +440,63 @@ def ApplyOverride(obj, assignment: str) -> None:
         raise ConfigError(f"{assignment}: expected key=value")
     key, text = assignment.split("=", 1)
     SetField(obj, key.strip(), ReadValue(key, text))
+
+
+def FieldUnit(config_type: type, path: str) -> str | None:
+    """The unit a config field is documented in: the first ``[unit]`` of field ``path``'s entry (dotted, through
+    nested configs; a list index is ignored) in its dataclass's ``Attributes:`` docstring, or None.
+
+    Examples:
+        >>> from basesense.diagrams.analysis.configs import FieldUnit
+        >>> from basesense.diagrams.scenarios.static import StaticScenario
+        >>> FieldUnit(StaticScenario, "kd")
+        'N·m·s/rad'
+    """
+    *parents, leaf = [_LEAF.match(part).group(1) if _LEAF.match(part) else part for part in path.split(".")]
+    for part in parents:
+        try:
+            hint = typing.get_type_hints(config_type).get(part)
+        except (NameError, TypeError):
+            return None
+        nested = [a for a in (typing.get_args(hint) or (hint,)) if dataclasses.is_dataclass(a)]
+        if not nested:
+            return None
+        config_type = nested[0]
+    doc = config_type.__doc__ or ""
+    entry = re.search(rf"^(\s+){re.escape(leaf)}(?: \([^)]*\))?:(.*(?:\n\1\s+\S.*)*)", doc, re.MULTILINE)
+    unit = re.search(r"\[([^\]]+)\]", entry.group(2)) if entry else None
+    return unit.group(1) if unit else None
+
+
+#: A metric's unit from its name's suffix (``settling_time_s``, ``rms_error_deg``), the longest suffix first.
+_METRIC_SUFFIXES = (
+    ("_rad_s", "rad/s"),
+    ("_m_per_N", "m/N"),
+    ("_Nm", "N·m"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_mm", "mm"),
+    ("_um", "µm"),
+    ("_hz", "Hz"),
+    ("_Hz", "Hz"),
+    ("_s", "s"),
+    ("_N", "N"),
+    ("_m", "m"),
+)
+#: Metrics without a suffix that are ratios, fractions or flags (unit ``-``).
+_DIMENSIONLESS = ("overshoot", "relative", "ratio", "radius", "converged", "saturated", "fraction", "margin")
+
+
+def MetricUnit(name: str) -> str | None:
+    """A metric's unit read off its name (``settling_time_s``: ``s``; ``overshoot``: ``-``), or None if the name
+    does not say.
+
+    Examples:
+        >>> from basesense.diagrams.analysis.configs import MetricUnit
+        >>> MetricUnit("settling_time_s"), MetricUnit("overshoot"), MetricUnit("rms_error_f_Bz")
+        ('s', '-', None)
+    """
+    for suffix, unit in _METRIC_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return "-" if any(word in name for word in _DIMENSIONLESS) else None

@@ -12,13 +12,105 @@ Examples:
     >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], PORT_UNITS), "out/eig.png")  # doctest: +SKIP
 """
 
+import re
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 
 STATUS_COLORS = {"ok": "tab:green", "unstable": "tab:red", "failed": "tab:gray"}
+
+
+#: A unit in an axis label: ``[unit]`` (``[-]`` for a ratio or a count).
+_UNIT = re.compile(r"\[[^\]]+\]")
+
+
+def _has_data(ax) -> bool:
+    return bool(ax.lines or ax.collections or ax.images or ax.patches)
+
+
+def FigureProblems(fig: Figure) -> list[str]:
+    """What keeps ``fig`` from the library's figure standard, one line a fault (none: it meets it).
+
+    The standard: the figure has a title (its own or its top panel's); every panel with data has a y label
+    and an x label (or shares its x axis with a labelled panel), each with its unit in brackets (``[N]``,
+    ``[-]`` for a ratio or a count, categorical axes excepted); in a panel of more than one line or marker
+    set, every one has a legend entry (one entry names the lines drawn alike); a linear y axis is set by its
+    data (the named lines span at least a fifth of it).
+
+    Examples:
+        >>> import matplotlib.pyplot as plt
+        >>> from basesense.diagrams.analysis.plots import FigureProblems
+        >>> fig, ax = plt.subplots()
+        >>> _ = ax.plot([0, 1], [0, 2], label="f_z")
+        >>> FigureProblems(fig)
+        ['no title', 'panel 1: no x label', 'panel 1: no y label']
+    """
+    fig.draw_without_rendering()  # the tick labels, which tell a categorical axis, exist once drawn
+    problems = []
+    panels = [ax for ax in fig.axes if ax.get_visible() and _has_data(ax) and ax.get_label() != "<colorbar>"]
+    titled = fig._suptitle is not None and fig._suptitle.get_text()
+    if not (titled or any(ax.get_title() or ax.get_title(loc="left") for ax in fig.axes)):
+        problems.append("no title")
+    for k, ax in enumerate(panels, start=1):
+        name = f"panel {k}" + (f" ({ax.get_title()[:40]})" if ax.get_title() else "")
+        shared = ax.get_shared_x_axes().get_siblings(ax)
+        x_label = ax.get_xlabel() or next((a.get_xlabel() for a in shared if a.get_xlabel()), "")
+        for axis, label, ticks in (
+            ("x", x_label, ax.get_xticklabels()),
+            ("y", ax.get_ylabel(), ax.get_yticklabels()),
+        ):
+            categorical = any(t.get_text() and not _numeric(t.get_text()) for t in ticks)
+            if not label:
+                problems.append(f"{name}: no {axis} label")
+            elif not _UNIT.search(label) and not categorical:
+                problems.append(f"{name}: {axis} label '{label}' has no [unit]")
+        markers = [c for c in ax.collections if isinstance(c, PathCollection)]  # scatter, not a heatmap or contour
+        drawn = [a for a in [*ax.lines, *markers] if _artist_size(a) > 0]
+        if len(drawn) > 1:
+            named = {_style(a) for a in drawn if not a.get_label().startswith("_")}
+            unnamed = [a for a in drawn if a.get_label().startswith("_") and _style(a) not in named]
+            if unnamed:
+                problems.append(f"{name}: {len(unnamed)} of {len(drawn)} lines or marker sets have no legend entry")
+            elif ax.get_legend() is None and not fig.legends:
+                problems.append(f"{name}: no legend")
+        if ax.get_yscale() == "linear":
+            ys = [np.asarray(line.get_ydata(), float) for line in ax.lines if not line.get_label().startswith("_")]
+            ys = [y[np.isfinite(y)] for y in ys if np.size(y) > 1]
+            ys = [y for y in ys if y.size]
+            if ys:
+                lo, hi = min(float(y.min()) for y in ys), max(float(y.max()) for y in ys)
+                bottom, top = ax.get_ylim()
+                if hi > lo and hi - lo < 0.2 * abs(top - bottom):
+                    problems.append(
+                        f"{name}: the data span {lo:.3g} to {hi:.3g} of a y axis from {bottom:.3g} to {top:.3g}"
+                    )
+    return problems
+
+
+def _numeric(text: str) -> bool:
+    try:
+        float(text.replace("−", "-").replace("$", "").replace("\\mathdefault{", "").replace("}", "").replace("^", "e"))
+    except ValueError:
+        return False
+    return True
+
+
+def _style(artist) -> tuple:
+    """How a line or marker set looks: one legend entry names every artist drawn alike (three dotted limits)."""
+    if hasattr(artist, "get_linestyle") and hasattr(artist, "get_marker"):
+        return (str(artist.get_color()), artist.get_linestyle(), str(artist.get_marker()))
+    return (id(artist),)
+
+
+def _artist_size(artist) -> int:
+    if hasattr(artist, "get_xdata"):
+        return int(np.size(artist.get_xdata()))
+    if hasattr(artist, "get_offsets"):
+        return int(len(artist.get_offsets()))
+    return 1
 
 
 def SaveFigure(fig, path=None, dpi: int = 110) -> Figure:
@@ -38,17 +130,18 @@ def PlotEigenvalues(lin, path=None) -> Figure:
     fig, ax = plt.subplots(figsize=(5.5, 5))
     if lin.time_step > 0:
         t = np.linspace(0, 2 * np.pi, 400)
-        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="|z| = 1")
-        ax.set_xlabel("Re z")
-        ax.set_ylabel("Im z")
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="|z| = 1: the stability limit")
+        ax.set_xlabel("Re z [-]")
+        ax.set_ylabel("Im z [-]")
         ax.set_aspect("equal")
         title = f"discrete eigenvalues (h = {lin.time_step:g} s)"
     else:
-        ax.axvline(0, color="k", lw=0.8)
+        ax.axvline(0, color="k", lw=0.8, label="Re s = 0: the stability limit")
         ax.set_xlabel("Re s [1/s]")
         ax.set_ylabel("Im s [rad/s]")
         title = "continuous eigenvalues"
-    ax.plot(lam.real, lam.imag, "x", color="tab:blue")
+    ax.plot(lam.real, lam.imag, "x", color="tab:blue", label=f"eigenvalues ({lam.size})")
+    ax.legend(fontsize=8, loc="best")
     st = lin.stability()
     ax.set_title(f"{title}\n{st['verdict']}, margin {st['margin']:.3g}", fontsize=9)
     ax.grid(alpha=0.3)
@@ -107,20 +200,46 @@ def PlotSweep1D(result, key: str, metric: str, path=None) -> Figure:
             ax.plot(x[sel], yy[sel], "o", color=color, label=f"simulated: {status}")
     ok = np.isfinite(y)
     if ok.any():
-        ax.plot(x[ok], y[ok], "-", color="tab:blue", lw=0.8, alpha=0.6)
+        ax.plot(x[ok], y[ok], "-", color="tab:blue", lw=0.8, alpha=0.6, label="simulated (finite values)")
     if rows and "lin_spectral_radius" in rows[0]:
         radius = np.array([r["lin_spectral_radius"] for r in rows], float)
         for b in StabilityBoundary1D(x, radius):
             ax.axvline(b, color="k", ls="--", label=f"linearized limit {b:.4g}")
         ax2 = ax.twinx()
-        ax2.plot(x, radius, "k:", lw=1)
-        ax2.axhline(1.0, color="k", lw=0.5)
-        ax2.set_ylabel("linearized spectral radius")
-    ax.set_xlabel(key)
-    ax.set_ylabel(metric)
+        ax2.plot(x, radius, "k:", lw=1, label="linearized spectral radius")
+        ax2.axhline(1.0, color="k", lw=0.5, label="radius 1: the stability limit")
+        ax2.set_ylabel("linearized spectral radius [-]")
+        ax2.legend(fontsize=8, loc="lower right")
+    ax.set_xlabel(_SweptLabel(result, key))
+    ax.set_ylabel(_MetricLabel(metric))
+    ax.set_title(f"{_Scenario(result)}: {metric} along {key}", fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     return SaveFigure(fig, path)
+
+
+def _Scenario(result) -> str:
+    return str(result.header.get("spec", {}).get("scenario", "sweep"))
+
+
+def _SweptLabel(result, key: str) -> str:
+    """A swept field's axis label with its documented unit (``FieldUnit``) where the scenario's config gives one."""
+    from basesense.diagrams.analysis.configs import FieldUnit
+    from basesense.diagrams.analysis.registry import GetScenario
+    from basesense.plants.validation import ConfigError
+
+    try:
+        unit = FieldUnit(GetScenario(_Scenario(result)).config_type, key)
+    except ConfigError:  # a sweep read back without its scenario registered: the name alone
+        unit = None
+    return f"{key} [{unit}]" if unit else key
+
+
+def _MetricLabel(metric: str) -> str:
+    from basesense.diagrams.analysis.configs import MetricUnit
+
+    unit = MetricUnit(metric)
+    return f"{metric} [{unit}]" if unit else metric
 
 
 def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figure:
@@ -131,19 +250,24 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figur
     Z = np.full((len(ys), len(xs)), np.nan)
     R = np.full((len(ys), len(xs)), np.nan)
     fig, ax = plt.subplots(figsize=(7, 5))
+    marked = set()
     for r in rows:
         i, j = ys.index(r[key_y]), xs.index(r[key_x])
         Z[i, j] = r.get(metric, np.nan) if r["status"] == "ok" else np.nan
         R[i, j] = r.get("lin_spectral_radius", np.nan)
         if r["status"] != "ok":
-            ax.plot(r[key_x], r[key_y], "x", color=STATUS_COLORS[r["status"]], ms=8)
+            label = "_" if r["status"] in marked else f"simulated: {r['status']}"
+            marked.add(r["status"])
+            ax.plot(r[key_x], r[key_y], "x", color=STATUS_COLORS[r["status"]], ms=8, label=label)
     mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=metric)
+    fig.colorbar(mesh, ax=ax, label=_MetricLabel(metric))
     if np.isfinite(R).sum() >= 4 and np.nanmin(R) < 1 < np.nanmax(R):
         ax.contour(xs, ys, R, levels=[1.0], colors="w", linestyles="--")
-    ax.set_xlabel(key_x)
-    ax.set_ylabel(key_y)
-    ax.set_title("x: unstable (red) / failed (grey); dashed: linearized boundary", fontsize=9)
+    ax.set_xlabel(_SweptLabel(result, key_x))
+    ax.set_ylabel(_SweptLabel(result, key_y))
+    ax.set_title(f"{_Scenario(result)}: {metric} (dashed: the linearized boundary)", fontsize=9)
+    if marked:
+        ax.legend(fontsize=8, loc="best")
     return SaveFigure(fig, path)
 
 
@@ -163,7 +287,7 @@ def PlotObservability(results: dict, path=None, title: str = "") -> Figure:
     ax.set_ylim(1e-8, None)
     ax.set_xticks(np.arange(6) + 0.4 - width / 2)
     ax.set_xticklabels([f"σ{i + 1}" for i in range(6)])
-    ax.set_ylabel("singular value (N·m and N per unit EE wrench)")
+    ax.set_ylabel("singular value [N·m, N per N·m, N of EE wrench]")
     ax.set_title(title or "what each sensor layout sees of the EE wrench", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="y")

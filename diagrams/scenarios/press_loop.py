@@ -250,7 +250,7 @@ def PlotPressLoop(run: RunResult, scenario: PressLoopScenario, path=None) -> Fig
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for i in range(F.shape[0]):
         ax.step(t, F[i], where="post", lw=0.9, label=f"f[{i}]")
-        ax.axhline(metrics["force_desired_N"][i], color=f"C{i}", ls="--", lw=0.7)
+        ax.axhline(metrics["force_desired_N"][i], color=f"C{i}", ls="--", lw=0.7, label=f"f_d[{i}]")
     verdict = "diverged" if metrics["diverged"] else ("converged" if metrics["converged"] else "not settled")
     ratio = np.diag(scenario.C_hat() @ np.linalg.inv(scenario.C()))
     ax.set_title(

@@ -330,8 +330,9 @@ def PlotBaseWrench(logs: dict, metrics: dict, path=None) -> Figure:
         axes[1].plot(t, w[3 + i], label=label)
     expected = metrics["base_wrench_expected"]
     for i in range(3):
-        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8)
-        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8)
+        label = "expected" if i == 0 else "_expected"  # one legend entry for the three dotted lines
+        axes[0].axhline(expected[i], ls=":", c="k", lw=0.8, label=label)
+        axes[1].axhline(expected[3 + i], ls=":", c="k", lw=0.8, label=label)
     axes[0].set_ylabel("base torque at Bo in B [N·m]")
     axes[1].set_ylabel("base force in B [N]")
     axes[1].set_xlabel("time [s]")

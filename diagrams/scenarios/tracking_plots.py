@@ -45,9 +45,9 @@ def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: di
     count = first.metrics["joints"][str(j + 1)]["encoder_count_deg"]
     if count:
         for s in (-1, 1):
-            a2.axhline(s * count, color="k", lw=0.6, ls=":")
+            a2.axhline(s * count, color="k", lw=0.6, ls=":", label=f"± one count ({count:.4f}°)" if s > 0 else "_")
     a1.set_ylabel(f"joint {j + 1} - q0 [deg]")
-    a2.set_ylabel("error [deg] (dotted: one count)")
+    a2.set_ylabel("error [deg]")
     a2.set_xlabel("t [s]")
     a1.legend(fontsize=8)
     a2.legend(fontsize=7)

@@ -770,7 +770,7 @@ def PlotICub(metrics: dict, path) -> None:
     ):
         ax[0].bar(x + 0.2 * i - 0.3, values, 0.2, label=label)
     ax[0].set_xticks(x, ["sh. pitch", "sh. roll", "sh. yaw", "elbow"])
-    ax[0].set_ylabel("N·m")
+    ax[0].set_ylabel("error standard deviation [N·m]")
     ax[0].set_title("Fig. 8: pushed arm held in place", fontsize=9)
     ax[0].legend(fontsize=7)
     for speed, m in metrics["fig9_elbow_motion"].items():
