@@ -128,3 +128,16 @@ class BaseWrenchCompensator(LeafSystem):
 
     def _calc(self, context, output) -> None:
         output.SetFromVector(self._F.Eval(context) - self.robot_wrench(context))
+
+    def robot_wrench_along(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+        """``robot_wrench`` at each sample of a recorded path, q [rad], q̇ [rad/s], q̈ [rad/s²] (6 x n each):
+        the model's part (3 or 6 x n), as the system subtracts it at those inputs (an offline estimate of a log
+        goes through the same compensator as the diagram)."""
+        context = self.CreateDefaultContext()
+        state, accel = self.GetInputPort("joint_state"), self.GetInputPort("joint_acceleration")
+        out = []
+        for k in range(np.shape(q)[1]):
+            state.FixValue(context, np.concatenate([q[:, k], v[:, k]]))
+            accel.FixValue(context, vdot[:, k])
+            out.append(self.robot_wrench(context))
+        return np.array(out).T

@@ -326,8 +326,16 @@ def test_load_cell_bridges_gain_noise_and_saturation():
     forces = np.array([1000.0, 5.0, -3.0, 400.0, 0.0, 0.0, 2000.0, 0.0, 1.0])
     v_true, over = cfg.bridge_voltages(forces)
     assert not np.any(over)
-    # 6.8 µV/N nominal, within the seeded ±0.2 % gain and ±0.2 mV offset.
-    assert abs(v_true[0] / (cfg.volts_per_newton() * 1000.0) - 1) < 0.03
+    # The datasheet's model, by hand: S V_ex / F_rated = 2 mV/V x 10 V / 2942 N = 6.80 µV/N. With no load a cell
+    # reads its zero offset, within ±0.02 mV/V x 10 V; the slope between 0 and the axial load is the nominal one
+    # within the ±0.2 % gain tolerance (the offset and the cross-sensitivity cancel in the difference: purely axial).
+    axial = np.array([1000.0, 0, 0, 400.0, 0, 0, 2000.0, 0, 0])
+    zero, _ = cfg.bridge_voltages(np.zeros(9))
+    assert np.all(np.abs(zero) <= 0.02e-3 * 10.0)
+    slope = (cfg.bridge_voltages(axial)[0] - zero) / axial[::3]
+    nominal = 2e-3 * 10.0 / (300.0 * 9.80665)
+    assert np.all(np.abs(slope / nominal - 1) <= 0.004e-3 / 2e-3)
+    assert np.ptp(slope) > 0  # the three cells are seeded apart: a gain error to calibrate away
     volts, sat = _sample(LoadCellBridges(cfg, 4e-4), "cell_forces", forces, 4000)
     sigma = cfg.channel.reading_sigma(4e-4)
     np.testing.assert_allclose(volts.mean(axis=1), v_true, atol=5 * sigma / np.sqrt(volts.shape[1]))

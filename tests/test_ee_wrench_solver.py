@@ -87,3 +87,25 @@ def test_solver_system_ports_and_modes():
         np.testing.assert_allclose(solver.GetOutputPort("F_E_B").Eval(ctx), F, atol=1e-9)
     with pytest.raises(ValueError, match="mode"):
         EEWrenchSolver("nope")
+
+
+def test_a_reduced_sensor_reading_about_a_point_away_from_bo_is_solved_from_that_point():
+    """The load cells read their moments about their own plane, Bs, 60 mm above Bo here. A pure force through a
+    known contact at the EE, its reading formed by hand (M_Bs = p_BsEo × f, f_z: no Shift matrix), comes back exactly
+    from the solver told where Bs is; told Bs = Bo, the solver's lever arms are 60 mm too long and the force wrong."""
+    p_BoBs = np.array([0.0, 0.0, 0.06])
+    p_BoEo = np.array([0.8, -0.3, 0.7])
+    f = np.array([5.0, -8.0, -30.0])
+    M_Bs = np.cross(p_BoEo - p_BoBs, f)
+    h = np.array([f[2], M_Bs[0], M_Bs[1]])
+    F = np.r_[np.zeros(3), f]  # the contact at Eo: no EE moment
+
+    def solve(p_BoBs_B):
+        solver = EEWrenchSolver("contact_point", p_BoBs_B=p_BoBs_B)
+        ctx = solver.CreateDefaultContext()
+        solver.GetInputPort("h_B_red").FixValue(ctx, h)
+        solver.GetInputPort("p_BoEo_B").FixValue(ctx, p_BoEo)
+        return solver.GetOutputPort("F_E_B").Eval(ctx)
+
+    np.testing.assert_allclose(solve(p_BoBs), F, atol=1e-9)  # 1e-9 N: a 3x3 solve's rounding
+    assert np.abs(solve(np.zeros(3)) - F).max() > 0.5  # N: the 60 mm is not a rounding matter

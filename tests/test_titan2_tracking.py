@@ -73,17 +73,24 @@ def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
         SimulateTitan2(run)
 
 
-def test_bsc_holds_joint_3_against_seal_friction_within_counts():
+def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
     """A short BSC run of the 0.5 deg triangle (6 counts) at the rule's gains (recorded from ``basesense track --arm
-    titan2``, whose search takes minutes): the joint stays within two encoder counts of the reference. Without the
-    torque loop the seal's 36.6 N·m Coulomb friction would hold the joint until the P term beat it, 0.8 counts of
-    error at this Kp, at every reversal; the valve never saturates."""
-    m = RunTitan2Tracking(
-        HydraulicTracking(task="small_triangle", controller="bsc", duration=3.0, kp=30656.0, bsc_ki=2660.0)
-    ).metrics
-    j = m["joints"]["3"]
-    assert j["max_error_deg"] < 2 * j["encoder_count_deg"]
-    assert not m["valve_saturated"]["any"]
+    titan2``, whose search takes minutes) against plain P at the same Kp, the loop without its torque integral: the
+    seal's 36.6 N·m Coulomb friction holds the P-controlled joint at every reversal until the valve's pressure beats
+    it, which the torque loop removes. BSC's RMS error must come out below two thirds of plain P's (measured 0.020°
+    against 0.044°; with the torque integral removed the two runs are the same, ratio 1); both stay within two
+    encoder counts, and the valve never saturates."""
+    runs = {
+        c: RunTitan2Tracking(
+            HydraulicTracking(task="small_triangle", controller=c, duration=3.0, kp=30656.0, **extra)
+        ).metrics
+        for c, extra in (("bsc", {"bsc_ki": 2660.0}), ("p", {}))
+    }
+    bsc, p = runs["bsc"]["joints"]["3"], runs["p"]["joints"]["3"]
+    assert bsc["rms_error_deg"] < 2 / 3 * p["rms_error_deg"]
+    for m in runs.values():
+        assert m["joints"]["3"]["max_error_deg"] < 2 * m["joints"]["3"]["encoder_count_deg"]
+        assert not m["valve_saturated"]["any"]
 
 
 def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():

@@ -20,6 +20,10 @@ import numpy as np
 from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 
+from basesense.diagrams.analysis.configs import FieldUnit, MetricUnit
+from basesense.diagrams.analysis.registry import GetScenario
+from basesense.plants.validation import ConfigError
+
 STATUS_COLORS = {"ok": "tab:green", "unstable": "tab:red", "failed": "tab:gray"}
 
 
@@ -74,7 +78,7 @@ def FigureProblems(fig: Figure) -> list[str]:
             unnamed = [a for a in drawn if a.get_label().startswith("_") and _style(a) not in named]
             if unnamed:
                 problems.append(f"{name}: {len(unnamed)} of {len(drawn)} lines or marker sets have no legend entry")
-            elif ax.get_legend() is None and not fig.legends:
+            elif ax.get_legend() is None and not fig.legends and not _named_elsewhere(ax, fig):
                 problems.append(f"{name}: no legend")
         if ax.get_yscale() == "linear":
             ys = [np.asarray(line.get_ydata(), float) for line in ax.lines if not line.get_label().startswith("_")]
@@ -96,6 +100,14 @@ def _numeric(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def _named_elsewhere(ax, fig) -> bool:
+    """Whether another panel's legend names every line of ``ax`` (stacked panels of the same quantities share the
+    top panel's legend)."""
+    entries = {t.get_text() for other in fig.axes if other.get_legend() for t in other.get_legend().get_texts()}
+    labels = {a.get_label() for a in [*ax.lines, *ax.collections] if not a.get_label().startswith("_")}
+    return bool(labels) and labels <= entries
 
 
 def _style(artist) -> tuple:
@@ -211,7 +223,7 @@ def PlotSweep1D(result, key: str, metric: str, path=None) -> Figure:
         ax2.set_ylabel("linearized spectral radius [-]")
         ax2.legend(fontsize=8, loc="lower right")
     ax.set_xlabel(_SweptLabel(result, key))
-    ax.set_ylabel(_MetricLabel(metric))
+    ax.set_ylabel(_MetricLabel(metric, result))
     ax.set_title(f"{_Scenario(result)}: {metric} along {key}", fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
@@ -224,10 +236,6 @@ def _Scenario(result) -> str:
 
 def _SweptLabel(result, key: str) -> str:
     """A swept field's axis label with its documented unit (``FieldUnit``) where the scenario's config gives one."""
-    from basesense.diagrams.analysis.configs import FieldUnit
-    from basesense.diagrams.analysis.registry import GetScenario
-    from basesense.plants.validation import ConfigError
-
     try:
         unit = FieldUnit(GetScenario(_Scenario(result)).config_type, key)
     except ConfigError:  # a sweep read back without its scenario registered: the name alone
@@ -235,10 +243,15 @@ def _SweptLabel(result, key: str) -> str:
     return f"{key} [{unit}]" if unit else key
 
 
-def _MetricLabel(metric: str) -> str:
-    from basesense.diagrams.analysis.configs import MetricUnit
-
-    unit = MetricUnit(metric)
+def _MetricLabel(metric: str, result=None) -> str:
+    """A metric's axis label with its unit: the scenario's ``metric_units``, else read off the name."""
+    unit = None
+    if result is not None:
+        try:
+            unit = GetScenario(_Scenario(result)).metric_units.get(metric)
+        except ConfigError:  # a sweep read back without its scenario registered
+            pass
+    unit = unit or MetricUnit(metric)
     return f"{metric} [{unit}]" if unit else metric
 
 
@@ -260,7 +273,7 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figur
             marked.add(r["status"])
             ax.plot(r[key_x], r[key_y], "x", color=STATUS_COLORS[r["status"]], ms=8, label=label)
     mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=_MetricLabel(metric))
+    fig.colorbar(mesh, ax=ax, label=_MetricLabel(metric, result))
     if np.isfinite(R).sum() >= 4 and np.nanmin(R) < 1 < np.nanmax(R):
         ax.contour(xs, ys, R, levels=[1.0], colors="w", linestyles="--")
     ax.set_xlabel(_SweptLabel(result, key_x))

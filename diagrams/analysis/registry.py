@@ -75,6 +75,8 @@ class ScenarioSpec:
             scenario's plots into out_dir (``basesense run``); without it ``run``'s metrics are written.
         study: A study (many runs behind one config; ``run`` gives its headline scalars, ``report`` writes its
             tables and plots) rather than one scenario run; ``basesense scenarios`` lists the two apart.
+        metric_units: A metric's unit where its name does not end in one (``settling_time_s`` does): the
+            sweep's plots label their axes with it.
     """
 
     name: str
@@ -89,6 +91,7 @@ class ScenarioSpec:
     seed_fields: tuple = field(default_factory=tuple)
     report: Callable | None = None
     study: bool = False
+    metric_units: dict = field(default_factory=dict)
 
 
 def StudySpec(

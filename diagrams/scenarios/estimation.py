@@ -60,8 +60,8 @@ from basesense.plants.validation import (
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import AxisProjection
 from basesense.systems.base_sensors import HasSensor, SensorFor
-from basesense.systems.base_wrench_compensator import REDUCED_ROWS
-from basesense.systems.calibration import FitStaticPathModel, PredictStaticPathModel
+from basesense.systems.base_wrench_compensator import REDUCED_ROWS, BaseWrenchCompensator
+from basesense.systems.calibration import FitStaticPathModel
 from basesense.systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
 from basesense.systems.encoder_differentiator import DifferentiateLog
 from basesense.systems.joint_pd_controller import JointPdController
@@ -221,30 +221,30 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     hs = h * sample_every
     k0 = int(np.searchsorted(times[idx], scenario.t_on - 0.05))  # a rest reading just before the load
     window = times[idx] >= scenario.t_on + scenario.settle
-    # The estimator model along the measured path, once: (F_B, τ) dynamic and gravity-only, A(q), p_BoEo.
-    F_dyn, tau_dyn, F_grav, tau_grav, A_q, p_E = [], [], [], [], [], []
+    # The estimator model along the measured path, once: the joint torques dynamic and gravity-only, A(q), p_BoEo.
+    tau_dyn, tau_grav, A_q, p_E = [], [], [], []
     for k in idx:
-        F, tau = model.inverse_dynamics(q[:, k], V[:, k], A[:, k])
-        Fg, taug = model.inverse_dynamics(q[:, k])
-        F_dyn.append(F), tau_dyn.append(tau), F_grav.append(Fg), tau_grav.append(taug)
         model.set_q(q[:, k])
         p_E.append(model.p_BoEo())
         if not reduced:
+            tau_dyn.append(model.inverse_dynamics(q[:, k], V[:, k], A[:, k])[1])
+            tau_grav.append(model.inverse_dynamics(q[:, k])[1])
             A_q.append(AxisProjection(model, q[:, k]))
-    F_dyn, F_grav, p_E = np.array(F_dyn).T, np.array(F_grav).T, np.array(p_E)
+    p_E = np.array(p_E)
     meas = measured[:, idx]
-    robot = {"dynamic": F_dyn, "quasi_static": F_grav, "static_offset": np.repeat(meas[:, k0 : k0 + 1], idx.size, 1)}
     p_BoBs = sensor.sensing_point(st_cfg.mount) if sensor is not None else np.zeros(3)  # a reduced sensor: about Bs
+    # The robot's own wrench by each model, through the one compensator the diagrams use (BaseWrenchCompensator).
+    kinds = {"dynamic": "dynamics", "quasi_static": "quasi_static", "static_offset": "static_offset"}
+    extra = {"static_offset": {"static_base_wrench": meas[:, k0]}}
     if reduced:
-        robot = {
-            name: (
-                F
-                if name == "static_offset"
-                else (F + np.vstack([np.cross(-p_BoBs, F[3:].T).T, np.zeros_like(F[3:])]))[REDUCED_ROWS]
-            )
-            for name, F in robot.items()
-        }
-        robot["linear"] = PredictStaticPathModel(_linear_fit(model, q0, amp, scenario.model_seed), p_E).T
+        kinds["linear"] = "linear_model"
+        extra["linear"] = {"linear_fit": _linear_fit(model, q0, amp, scenario.model_seed)}
+    robot = {
+        name: BaseWrenchCompensator(
+            model, kind, reduced=reduced, p_BoBs_B=p_BoBs if reduced else np.zeros(3), **extra.get(name, {})
+        ).robot_wrench_along(q[:, idx], V[:, idx], A[:, idx])
+        for name, kind in kinds.items()
+    }
     order = [scenario.compensation] + [c for c in robot if c != scenario.compensation]
     F_true = np.asarray(scenario.ee_wrench, float)
     if not reduced:

@@ -170,4 +170,6 @@ SPEC = ScenarioSpec(
     metrics=("rms_error", "max_error", "saturated_any"),
     seed_fields=("noise_seed",),
     report=_report,
+    # A joint's error; the Titan II's circle reports its TCP's.
+    metric_units={"rms_error": "deg; mm on the Titan II's circle", "max_error": "deg; mm on the Titan II's circle"},
 )
