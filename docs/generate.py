@@ -9,7 +9,8 @@ then `mkdocs build --strict`).
   docstrings), and ``docs/api/index.md`` listing them;
 - ``build/docs_src/basesense``: the package as its import name, for mkdocstrings' static reading;
 - ``docs/notebooks/*.ipynb`` (with ``--notebooks``): every notebook executed in its short mode
-  (``BASESENSE_SHORT=1``, as the tests run them, from the repository's root), outputs kept, for mkdocs-jupyter.
+  (``BASESENSE_SHORT=1``, as the tests run them, from the repository's root), outputs kept, for mkdocs-jupyter;
+  and ``docs/generated/figures``: ``basesense demo --short``'s plots, which the study pages show.
 
 Run from the repository's root: ``python docs/generate.py [--notebooks]``.
 """
@@ -21,6 +22,7 @@ import io
 import os
 import pkgutil
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -198,6 +200,15 @@ def _notebooks() -> list[str]:
         return list(pool.map(run, paths))
 
 
+def _start_figures() -> subprocess.Popen:
+    """Starts ``basesense demo --short`` into ``docs/generated/figures`` (about a minute, beside the notebooks): the
+    study pages show its plots, drawn by the code they document."""
+    target = GENERATED / "figures"
+    shutil.rmtree(target, ignore_errors=True)
+    command = [sys.executable, "-m", "basesense.diagrams", "demo", "--short", "--out", str(target)]
+    return subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--notebooks", action="store_true", help="also execute the notebooks into docs/notebooks")
@@ -212,7 +223,12 @@ def main() -> None:
     modules = _api_pages()
     print(f"docs/generate.py: {len(modules)} API pages, the command and registry references, the pipeline graph")
     if args.notebooks:
+        figures = _start_figures()
         print(f"docs/generate.py: executed {', '.join(_notebooks())}")
+        _, err = figures.communicate()
+        if figures.returncode != 0:
+            raise SystemExit(f"docs/generate.py: basesense demo --short failed:\n{err}")
+        print("docs/generate.py: the study pages' plots (basesense demo --short)")
 
 
 if __name__ == "__main__":

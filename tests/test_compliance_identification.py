@@ -93,3 +93,32 @@ def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_tab
         np.testing.assert_allclose(from_log[key], r[key], rtol=1e-12, err_msg=key)
     for logged, simulated in zip(from_log["postures"], r["postures"], strict=True):
         assert logged["c_zz_identified_m_per_N"] == pytest.approx(simulated["c_zz_identified_m_per_N"], rel=1e-12)
+
+
+def test_a_pressing_log_in_degrees_and_kilonewtons_reads_as_the_same_samples(tmp_path):
+    """The header's units convert each column to SI: the same samples written in rad and N, then in deg and kN
+    (the numbers rescaled by hand, 180/π and 1/1000), read back to the same arrays (to a few ulp of the scaling)."""
+    from basesense.diagrams.studies.pressing_log import PressingPosture, PressingStep, ReadPressingLog, WritePressingLog
+
+    rng = np.random.default_rng(1)
+    postures = [
+        PressingPosture(
+            p, [PressingStep(s, np.arange(2.0), rng.normal(size=(2, 6)), rng.normal(size=(2, 3))) for s in range(3)]
+        )
+        for p in range(2)
+    ]
+    si = WritePressingLog(tmp_path / "si.csv", postures)
+    lines = si.read_text().splitlines()
+    header = lines[0].replace("[rad]", "[deg]").replace("[N]", "[kN]")
+    rows = []
+    for line in lines[1:]:
+        cells = line.split(",")
+        cells[3:9] = [repr(float(c) * 180.0 / np.pi) for c in cells[3:9]]
+        cells[9:12] = [repr(float(c) / 1000.0) for c in cells[9:12]]
+        rows.append(",".join(cells))
+    other = tmp_path / "deg_kN.csv"
+    other.write_text("\n".join([header, *rows]) + "\n")
+    for a, b in zip(ReadPressingLog(si), ReadPressingLog(other), strict=True):
+        for sa, sb in zip(a.steps, b.steps, strict=True):
+            np.testing.assert_allclose(sb.q, sa.q, rtol=1e-14)
+            np.testing.assert_allclose(sb.f_B, sa.f_B, rtol=1e-14)
