@@ -49,7 +49,7 @@ from basesense.diagrams.scenarios.tracking import (
     TrackingSummary,
 )
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
-from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.calibration_run import DESIGN_COMPLIANCE_OFF, CalibrationRunConfig, RunCalibration
 from basesense.diagrams.studies.icub_arm import ICubMarkdown, ICubStudyConfig, PlotICub, RunICubStudy
 from basesense.diagrams.studies.insertion_envelope import (
     PAPER_ENVELOPE,
@@ -317,6 +317,12 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
             f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
             f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
             f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
+            *(
+                f"| {sensor} | tilt-aware, the design compliance x{k:g} | "
+                f"{fmt(t[f'design_compliance_x{k:g}_rms_error'])} | {c['mount_true'][0] * k * 1e6:.2f}, "
+                f"{c['mount_true'][1] * k * 1e6:.2f} (given, {100 * (k - 1):+.0f} %) |"
+                for k in DESIGN_COMPLIANCE_OFF
+            ),
             f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",
         ]
     lines = [

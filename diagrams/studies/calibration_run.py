@@ -59,6 +59,10 @@ from basesense.systems.calibration import (
 
 COMPONENTS = ("f_Bz", "M_Bx", "M_By")
 
+#: The tilt-aware reference's design compliance taken 20 % off either way (``tilt_aware``'s
+#: ``design_compliance_x0.8_rms_error`` and ``_x1.2_``): the floor's sensitivity to a compliance the design gets wrong.
+DESIGN_COMPLIANCE_OFF = (0.8, 1.2)
+
 
 @dataclass
 class CalibrationRunConfig:
@@ -451,12 +455,14 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
             zip(COMPONENTS, (100 * np.sqrt(np.mean(err**2, axis=0)) / rng_comp).tolist(), strict=True)
         ),
     }
-    report["tilt_aware"] = {k: v for k, v in tilt.items() if k not in ("cal", "rigid", "design")}
-    for key, fit in (
+    report["tilt_aware"] = {k: v for k, v in tilt.items() if k not in ("cal", "rigid", "design", "design_off")}
+    fits = [
         ("rms_error", tilt["cal"]),
         ("rigid_rms_error", tilt["rigid"]),
         ("design_compliance_rms_error", tilt["design"]),
-    ):
+    ]
+    fits += [(f"design_compliance_x{scale:g}_rms_error", fit) for scale, fit in tilt["design_off"].items()]
+    for key, fit in fits:
         e_t = fit.reduced_wrench(val["u"], theta1) - val["truth"]
         report["tilt_aware"][key] = dict(zip(COMPONENTS, np.sqrt(np.mean(e_t**2, axis=0)).tolist(), strict=True))
     if uncorrected is not None:
@@ -531,9 +537,16 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
     rigid = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1)
     cal = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B)
     k_rot = mount.stiffness().diagonal()[3:5]
-    design = IdentifySensorTiltAware(
-        config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B, compliance=1.0 / k_rot
-    )
+
+    def design_fit(scale: float):
+        return IdentifySensorTiltAware(
+            config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B, compliance=scale / k_rot
+        )
+
+    design = design_fit(1.0)
+    # The design value is the plant's own (the mount is built from it): 20 % off either way is what a designer's
+    # beam model or a datasheet's deflection range leaves, the floor reported at both.
+    design_off = {scale: design_fit(scale) for scale in DESIGN_COMPLIANCE_OFF}
     i = [cal.fit.names.index(n) for n in TILT_NAMES]
     return {
         "calibration_sets": use,
@@ -541,6 +554,7 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
         "cal": cal,
         "rigid": rigid,
         "design": design,
+        "design_off": design_off,
         "compliance_rad_per_Nm": {
             "identified": cal.fit.parameters[i].tolist(),
             "standard_error": cal.fit.standard_errors[i].tolist(),
