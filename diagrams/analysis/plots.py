@@ -55,8 +55,7 @@ def FigureProblems(fig: Figure) -> list[str]:
     fig.draw_without_rendering()  # the tick labels, which tell a categorical axis, exist once drawn
     problems = []
     panels = [ax for ax in fig.axes if ax.get_visible() and _has_data(ax) and ax.get_label() != "<colorbar>"]
-    titled = fig._suptitle is not None and fig._suptitle.get_text()
-    if not (titled or any(ax.get_title() or ax.get_title(loc="left") for ax in fig.axes)):
+    if not (fig.get_suptitle() or any(ax.get_title() or ax.get_title(loc="left") for ax in fig.axes)):
         problems.append("no title")
     for k, ax in enumerate(panels, start=1):
         name = f"panel {k}" + (f" ({ax.get_title()[:40]})" if ax.get_title() else "")
@@ -222,33 +221,33 @@ def PlotSweep1D(result, key: str, metric: str, path=None) -> Figure:
         ax2.axhline(1.0, color="k", lw=0.5, label="radius 1: the stability limit")
         ax2.set_ylabel("linearized spectral radius [-]")
         ax2.legend(fontsize=8, loc="lower right")
-    ax.set_xlabel(_SweptLabel(result, key))
-    ax.set_ylabel(_MetricLabel(metric, result))
-    ax.set_title(f"{_Scenario(result)}: {metric} along {key}", fontsize=9)
+    ax.set_xlabel(_swept_label(result, key))
+    ax.set_ylabel(_metric_label(metric, result))
+    ax.set_title(f"{_scenario_name(result)}: {metric} along {key}", fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     return SaveFigure(fig, path)
 
 
-def _Scenario(result) -> str:
+def _scenario_name(result) -> str:
     return str(result.header.get("spec", {}).get("scenario", "sweep"))
 
 
-def _SweptLabel(result, key: str) -> str:
+def _swept_label(result, key: str) -> str:
     """A swept field's axis label with its documented unit (``FieldUnit``) where the scenario's config gives one."""
     try:
-        unit = FieldUnit(GetScenario(_Scenario(result)).config_type, key)
+        unit = FieldUnit(GetScenario(_scenario_name(result)).config_type, key)
     except ConfigError:  # a sweep read back without its scenario registered: the name alone
         unit = None
     return f"{key} [{unit}]" if unit else key
 
 
-def _MetricLabel(metric: str, result=None) -> str:
+def _metric_label(metric: str, result=None) -> str:
     """A metric's axis label with its unit: the scenario's ``metric_units``, else read off the name."""
     unit = None
     if result is not None:
         try:
-            unit = GetScenario(_Scenario(result)).metric_units.get(metric)
+            unit = GetScenario(_scenario_name(result)).metric_units.get(metric)
         except ConfigError:  # a sweep read back without its scenario registered
             pass
     unit = unit or MetricUnit(metric)
@@ -273,12 +272,12 @@ def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figur
             marked.add(r["status"])
             ax.plot(r[key_x], r[key_y], "x", color=STATUS_COLORS[r["status"]], ms=8, label=label)
     mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=_MetricLabel(metric, result))
+    fig.colorbar(mesh, ax=ax, label=_metric_label(metric, result))
     if np.isfinite(R).sum() >= 4 and np.nanmin(R) < 1 < np.nanmax(R):
         ax.contour(xs, ys, R, levels=[1.0], colors="w", linestyles="--")
-    ax.set_xlabel(_SweptLabel(result, key_x))
-    ax.set_ylabel(_SweptLabel(result, key_y))
-    ax.set_title(f"{_Scenario(result)}: {metric} (dashed: the linearized boundary)", fontsize=9)
+    ax.set_xlabel(_swept_label(result, key_x))
+    ax.set_ylabel(_swept_label(result, key_y))
+    ax.set_title(f"{_scenario_name(result)}: {metric} (dashed: the linearized boundary)", fontsize=9)
     if marked:
         ax.legend(fontsize=8, loc="best")
     return SaveFigure(fig, path)

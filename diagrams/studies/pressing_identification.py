@@ -156,7 +156,7 @@ def IdentifyFromPressing(model: ArmModel, postures: list[PressingPosture], joint
 
     Args:
         model: The arm's model: the TCP height and the Jacobian from the motor-side joint positions.
-        postures: Two or more postures of two or more settled steps (``pressing_log``).
+        postures: Two or more postures of three or more settled steps each (``pressing_log``: MIN_POSTURES, MIN_STEPS).
         joints: The joints (1-based) whose compliance eq. 22 identifies; the others are taken as rigid.
 
     Returns:
