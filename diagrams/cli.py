@@ -840,9 +840,9 @@ def _identify_compliance_from_log(args) -> int:
     ignored = [option for option, value in simulated if value not in (None, False, [])]
     if ignored:  # they configure the simulated pressing, which a log replaces
         raise UsageError(f"--from-log: {', '.join(ignored)} set the simulated pressing, which the log replaces")
-    joints = list(PRESSED_JOINTS) if args.joints is None else args.joints
+    joints = PRESSED_JOINTS if args.joints is None else args.joints
     try:
-        r = IdentifyComplianceFromLog(args.from_log, args.arm or "tx90l", joints, args.out)
+        r = IdentifyComplianceFromLog(args.from_log, args.out, arm=args.arm or "tx90l", joints=joints)
     except ConfigError as e:
         raise UsageError(OptionError(e, FieldOptions("identify-compliance"))) from None
     c_q = ", ".join(

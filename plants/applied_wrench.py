@@ -19,13 +19,19 @@ Examples:
     'spatial_forces'
 """
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
 from basesense.plants.validation import check_scalar, check_vector
+
+if TYPE_CHECKING:  # the station imports this module
+    from basesense.plants.station import Station
 
 
 class StepWrench(LeafSystem):
@@ -96,7 +102,9 @@ class WrenchOnBody(LeafSystem):
         output.set_value([f])
 
 
-def AddStepWrenchOnTcp(builder, station_system, station, *, F_W, t_on: float) -> StepWrench:
+def AddStepWrenchOnTcp(
+    builder: DiagramBuilder, station_system: Diagram, station: "Station", *, F_W: Sequence[float], t_on: float
+) -> StepWrench:
     """Adds a ``StepWrench`` named "tcp_load" at the station's TCP and connects it to ``applied_spatial_force``.
 
     Args:

@@ -39,6 +39,7 @@ Examples:
 """
 
 import contextlib
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
@@ -47,9 +48,9 @@ import numpy as np
 from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains, SpatialInertia
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import Context, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer, PassThrough, Saturation
 
 from basesense.plants.arm_profile import BUILTIN_ARMS, LoadArm
@@ -280,7 +281,9 @@ class Station:
         """The six motors' effort limits, joint side [N·m]."""
         return LoadArm(self.config.arm).effort_limits()  # as in the URDF
 
-    def SetInitialState(self, root_context, q0=None, mount_at_rest: bool = False) -> None:
+    def SetInitialState(
+        self, root_context: Context, q0: Sequence[float] | None = None, mount_at_rest: bool = False
+    ) -> None:
         """Sets arm joint angles q0 [rad] (default config.q0) and zero velocities.
 
         With ``mount_at_rest`` the compliant mount starts deflected to its static equilibrium
@@ -348,7 +351,11 @@ def StationHook(hook):
         _STATION_HOOKS.remove(hook)
 
 
-def MakeStation(config: StationConfig, builder: DiagramBuilder | None = None, before_finalize=None) -> Station:
+def MakeStation(
+    config: StationConfig,
+    builder: DiagramBuilder | None = None,
+    before_finalize: Callable[[MultibodyPlant], None] | None = None,
+) -> Station:
     """Builds the arm-on-mount world described by ``config``.
 
     The steps, each a function below: the friction in use (``_ResolveFriction``); the plant, the mount

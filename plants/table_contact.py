@@ -25,7 +25,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 
 from basesense.plants.validation import check_scalar
 
@@ -121,7 +122,9 @@ class TableContact(LeafSystem):
         output.set_value([f])
 
 
-def AddTableContact(builder, station_system, frame, *, config: TableContactConfig, period: float) -> TableContact:
+def AddTableContact(
+    builder: DiagramBuilder, station_system: Diagram, frame: Frame, *, config: TableContactConfig, period: float
+) -> TableContact:
     """Adds a ``TableContact`` named "table" under ``frame``'s origin and wires it to the station.
 
     Args:

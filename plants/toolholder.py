@@ -44,6 +44,7 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -61,9 +62,9 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ContactResults, CoulombFriction
-from pydrake.multibody.tree import SpatialInertia
-from pydrake.systems.framework import LeafSystem
+from pydrake.multibody.plant import ContactResults, CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex, RigidBody, SpatialInertia
+from pydrake.systems.framework import Context, LeafSystem
 
 from basesense.plants.validation import ConfigError, check_choice, check_scalar
 
@@ -247,7 +248,9 @@ def HolderMeshPath(config: ToolholderConfig) -> str:
     return str(path)
 
 
-def AddToolholder(plant, config: ToolholderConfig, X_WH: RigidTransform, *, body=None) -> list:
+def AddToolholder(
+    plant: MultibodyPlant, config: ToolholderConfig, X_WH: RigidTransform, *, body: RigidBody | None = None
+) -> list:
     """Registers the holder on ``body`` (default: the world) at X_WH, as ``config.contact`` says: a rigid
     hydroelastic mesh, or the point model's convex boxes (``HolderBoxes``). Returns the collision geometry ids."""
     body = plant.world_body() if body is None else body
@@ -323,7 +326,7 @@ def HolderBoxes(config: ToolholderConfig) -> list[tuple[Box, RigidTransform]]:
     return boxes
 
 
-def AddTool(plant, config: ToolholderConfig, instance=None):
+def AddTool(plant: MultibodyPlant, config: ToolholderConfig, instance: ModelInstanceIndex | None = None) -> RigidBody:
     """Adds the tool body (its frame at the shank's centre, axis z) with its contact geometry: two compliant
     hydroelastic bands, or the point model's two rings of rim spheres (``RimSpheres``)."""
     args = ("tool_shank",) if instance is None else ("tool_shank", instance)
@@ -418,12 +421,14 @@ def _wrench_on(results, tool_geometries: set, p_WQ: np.ndarray) -> SpatialForce:
     return total
 
 
-def ToolGeometries(plant, tool) -> set:
+def ToolGeometries(plant: MultibodyPlant, tool: RigidBody) -> set:
     """Collision geometry ids of the tool body."""
     return set(plant.GetCollisionGeometriesForBody(tool))
 
 
-def ContactWrenchOnTool(plant, plant_context, tool, p_ToQ=(0.0, 0.0, 0.0)) -> SpatialForce:
+def ContactWrenchOnTool(
+    plant: MultibodyPlant, plant_context: Context, tool: RigidBody, p_ToQ: Sequence[float] = (0.0, 0.0, 0.0)
+) -> SpatialForce:
     """The holder's wrench on the tool at point Q (p_ToQ in the tool frame; default its origin), in W."""
     results = plant.get_contact_results_output_port().Eval(plant_context)
     X_WT = tool.EvalPoseInWorld(plant_context)

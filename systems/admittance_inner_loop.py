@@ -53,7 +53,8 @@ class AdmittanceInnerLoopConfig:
     Attributes:
         mass, damping, stiffness: The admittance's M, D, K per axis (rx, ry, rz, x, y, z)
             [kg·m², N·m·s/rad, N·m/rad; kg, N·s/m, N/m].
-        axes: 1 where the axis is compliant (admittance), 0 where it is position-controlled.
+        axes: 1 where the axis is compliant (admittance), 0 where it is position-controlled; None: the
+            scenario's own choice (the insertion's: by its wrench source), which it fills in before it builds.
         deadband: Per-component deadband of the measured wrench [N·m, N].
         filter_hz: Low-pass of the measured wrench [Hz] (0: none).
         ik_gain: The differential IK's pull-in gain [1/s].
@@ -66,7 +67,7 @@ class AdmittanceInnerLoopConfig:
     mass: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5, 10.0, 10.0, 10.0])
     damping: list[float] = field(default_factory=lambda: [200.0, 200.0, 200.0, 2e4, 2e4, 2e4])
     stiffness: list[float] = field(default_factory=lambda: [0.0] * 6)
-    axes: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 1.0, 1.0, 0.0])
+    axes: list[float] | None = field(default_factory=lambda: [0.0, 0.0, 0.0, 1.0, 1.0, 0.0])
     deadband: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.2, 2.0, 2.0, 2.0])
     filter_hz: float = 100.0
     ik_gain: float = 100.0
@@ -78,6 +79,8 @@ class AdmittanceInnerLoopConfig:
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         check_vector("mass", self.mass, size=6, positive=True)
+        if self.axes is None:
+            raise ConfigError("axes: None leaves the compliant axes to a scenario; the inner loop needs 6 of 0 or 1")
         for name in ("damping", "stiffness", "axes", "deadband", "joint_kp", "joint_kd", "joint_ki"):
             check_vector(name, getattr(self, name), size=6, nonnegative=True)
         check_scalar("filter_hz", self.filter_hz, nonnegative=True)

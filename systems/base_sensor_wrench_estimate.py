@@ -46,9 +46,10 @@ Examples:
 """
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from basesense.plants.validation import (
@@ -74,6 +75,9 @@ from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWren
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tare import Tare
 from basesense.systems.wrench_sources import LoadCellSource
+
+if TYPE_CHECKING:  # the station is built before the estimate; this module does not need it at run time
+    from basesense.plants.station import Station
 
 COMPENSATIONS = ("quasi_static", "dynamics", "linear_model")
 SOLVERS = ("contact_point", "min_norm")
@@ -166,15 +170,15 @@ class BaseSensorWrenchEstimate:
 
 
 def AddBaseSensorWrenchEstimate(
-    builder,
-    station_system,
-    station,
+    builder: DiagramBuilder,
+    station_system: Diagram,
+    station: "Station",
     *,
     model: ArmModel,
     config: BaseSensorWrenchEstimateConfig,
     free_model: ArmModel | None = None,
-    true_ee_wrench=None,
-    joint_acceleration=None,
+    true_ee_wrench: OutputPort | None = None,
+    joint_acceleration: OutputPort | None = None,
     calibration: dict | None = None,
     prefix: str = "",
 ) -> BaseSensorWrenchEstimate:

@@ -27,6 +27,7 @@ Examples:
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def _solve_scaled(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -47,7 +48,7 @@ def _solve_scaled(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return p / scale, np.sqrt(np.diag(cov)) / scale
 
 
-def IdentifyContactCompliance(z, f, force_components=(2,)) -> dict:
+def IdentifyContactCompliance(z: ArrayLike, f: ArrayLike, force_components: tuple[int, ...] = (2,)) -> dict:
     """Eq. (18) at one contact point.
 
     Args:
@@ -71,7 +72,7 @@ def IdentifyContactCompliance(z, f, force_components=(2,)) -> dict:
     return {"z_e": float(p[0]), "c_z": c, "std": std, "residual_rms_m": float(np.sqrt(np.mean((A @ p - z) ** 2)))}
 
 
-def IdentifyJointCompliance(postures: list[dict], joints=None) -> dict:
+def IdentifyJointCompliance(postures: list[dict], joints: list[int] | None = None) -> dict:
     """Eq. (22) over several contact postures.
 
     Args:

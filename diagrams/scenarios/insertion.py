@@ -198,7 +198,7 @@ class InsertionScenario(KindShorthand):
         admittance: The inner loop (``AdmittanceInnerLoopConfig``: the admittance's M, D, K and deadband per axis
             [rx, ry, rz, x, y, z], its wrench low-pass, the differential IK's gain, the sampled joint PD's gains,
             used only with ``station.actuation: drive``, the servo's tuning being ``station.servo``). Its
-            ``axes`` (1 where an axis is compliant) left empty: the sensor's default (``axes()``); ignored
+            ``axes`` (1 where an axis is compliant) None, the default: the sensor's choice (``axes()``); ignored
             without a sensor.
         filter_ms: Low-pass of the true contact wrench for the success criterion [ms].
         seat_tolerance: Tool bottom above the seat at the end that still counts as seated [m].
@@ -233,7 +233,7 @@ class InsertionScenario(KindShorthand):
     acceleration: float = 0.1
     hold: float = 0.2
     standoff: float = 1e-4
-    admittance: AdmittanceInnerLoopConfig = field(default_factory=lambda: AdmittanceInnerLoopConfig(axes=[]))
+    admittance: AdmittanceInnerLoopConfig = field(default_factory=lambda: AdmittanceInnerLoopConfig(axes=None))
     filter_ms: float = 2.0
     seat_tolerance: float = 3e-4
     settle: float = 0.3
@@ -272,7 +272,7 @@ class InsertionScenario(KindShorthand):
             check_scalar(name, getattr(self, name), positive=True)
         check_scalar("hold", self.hold, nonnegative=True)
         check_choice("chain", self.chain, CHAINS)
-        if self.admittance.axes:
+        if self.admittance.axes is not None:
             axes = check_vector("admittance.axes", self.admittance.axes, size=6)
             if not np.all((axes == 0) | (axes == 1)):
                 raise ConfigError(
@@ -306,7 +306,7 @@ class InsertionScenario(KindShorthand):
         sensor, x and y from the base sensors (the paper's horizontal axes), the tilts too from the EE sensor."""
         if isinstance(self.sensor, NoSensor):
             return [0.0] * 6
-        if self.admittance.axes:
+        if self.admittance.axes is not None:
             return [float(a) for a in self.admittance.axes]
         if IsBaseSource(self.sensor):
             return [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]

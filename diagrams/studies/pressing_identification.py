@@ -249,7 +249,9 @@ def IdentifyArmCompliance(s: PressingIdentificationScenario, out: str | Path | N
     return r
 
 
-def IdentifyComplianceFromLog(log: str | Path, arm: str, joints: list[int], out: str | Path) -> dict:
+def IdentifyComplianceFromLog(
+    log: str | Path, out: str | Path, *, arm: str = "tx90l", joints: tuple | list = PRESSED_JOINTS
+) -> dict:
     """Eqs. 18 and 22 on a user's recorded pressing (``pressing_log``: the schema), read through ``arm``'s model
     (a built-in arm's name or a profile's path); writes ``metrics.json`` into ``out``.
 
@@ -259,7 +261,13 @@ def IdentifyComplianceFromLog(log: str | Path, arm: str, joints: list[int], out:
     Raises:
         LogError: the log breaks its schema (names the row or the column).
         ConfigError: ``joints`` are not joints of the arm, or the log's postures do not separate them (names why).
+
+    Examples:
+        >>> from basesense.diagrams.studies.pressing_identification import IdentifyComplianceFromLog
+        >>> r = IdentifyComplianceFromLog("my_pressing.csv", "out/ident", joints=[2, 3])  # doctest: +SKIP
+        >>> r["c_q_identified_rad_per_Nm"], r["c_q_std_rad_per_Nm"]  # doctest: +SKIP
     """
+    joints = list(joints)
     _check_joints(joints)
     postures = ReadPressingLog(log)
     try:
