@@ -46,6 +46,11 @@ def test_triangle_pd_barely_moves_bsc_beats_pid_below_one_count(triangle):
     assert pid["rms_error_deg"] > 4 * bsc["rms_error_deg"] and pid["max_error_deg"] > 4 * bsc["max_error_deg"]
     # BSC compensates friction at the reversals at once; PID needs its integral to wind up first.
     assert max(bsc["recovery_times_s"]) < 0.1 < max(pid["recovery_times_s"])
+    # The papers' measure, how long friction holds the joint behind its reference at a reversal: BSC frees it
+    # before PID's integral does, PD not at all (measured on 20 s: BSC 0.09-0.10 s, PID 0.33-0.64 s, PD the
+    # whole half period; BSC 2000 §3: about 50 ms and 2.5 s).
+    assert max(bsc["breakaway_delay_s"]) < min(pid["breakaway_delay_s"]) < max(pid["breakaway_delay_s"]) < 1.0
+    assert min(pd["breakaway_delay_s"]) > 1.0
     for m in triangle.values():
         assert not m["saturation"]["saturated"]["any"]
 

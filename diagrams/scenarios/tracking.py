@@ -609,6 +609,28 @@ def RecoveryTime(t: np.ndarray, error: np.ndarray, t_reversal: float, t_next: fl
     return float(tw[out[0] + back[0]] - t_reversal) if back.size else float(t_next - t_reversal)
 
 
+def BreakawayDelay(
+    t: np.ndarray, q_deg: np.ndarray, t_reversal: float, t_next: float, direction: float, count_deg: float
+) -> float:
+    """Seconds after the reference reverses at ``t_reversal`` until the joint has moved one encoder count
+    ``count_deg`` [deg] in the new ``direction`` (+1 or -1) from the farthest point it reached the old way: how long
+    friction holds it at the reversal, the BSC papers' measure (BSC 2000 §3: PID "requires a long time (2.5 s) to
+    compensate for the friction", BSC "rapidly (≈50 ms)"). The whole interval to ``t_next`` if it never moves.
+
+    Examples:
+        >>> import numpy as np
+        >>> from basesense.diagrams.scenarios.tracking import BreakawayDelay
+        >>> t = np.linspace(0.0, 1.0, 101)
+        >>> q = np.where(t < 0.3, -0.01 * t, -0.003 + 0.1 * (t - 0.3))  # still going down until 0.3 s, then up
+        >>> round(BreakawayDelay(t, q, 0.0, 1.0, +1.0, 0.0058), 2)  # 0.3 s, then 0.058 s for one count
+        0.36
+    """
+    w = (t >= t_reversal) & (t < t_next)
+    tw, qw = t[w], direction * np.asarray(q_deg, float)[w]
+    moved = np.nonzero(qw - np.minimum.accumulate(qw) >= count_deg)[0]
+    return float(tw[moved[0]] - t_reversal) if moved.size else float(t_next - t_reversal)
+
+
 def _saturation(logs: dict) -> dict:
     out = {}
     for name in ("saturated", "bsc_saturated"):
@@ -624,9 +646,10 @@ def RunTracking(scenario: ElectricTracking) -> loop.TrackingRun:
 
     Per moved joint: RMS, max and integral-square error of the true angle (and of the encoder
     reading), recovery time after each reference velocity reversal (back within two encoder
-    counts). Circle: the TCP's Cartesian error (model kinematics of the true angles, in B).
-    Torque task: error of the transmitted joint-1 torque against the desired one, peak motor
-    torque.
+    counts) and the breakaway delay after it (``BreakawayDelay``: until the joint has moved one count the new
+    way, less the reference's own time to move one count). Circle: the TCP's Cartesian error (model kinematics of
+    the true angles, in B). Torque task: error of the transmitted joint-1 torque against the desired one, peak
+    motor torque.
 
     Raises:
         DivergenceError: the run diverged (named signal and time).
@@ -680,11 +703,20 @@ def RunTracking(scenario: ElectricTracking) -> loop.TrackingRun:
             rev = _reversals(scenario) if scenario.task != "circle" else _joint_reversals(t, ref[6 + j])
             edges = list(rev) + [scenario.duration]
             recovery = [RecoveryTime(t, e, a, b, band) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+            # The joint's breakaway delay less the reference's own (one count at the reference's speed, 73 ms on
+            # the ±0.1° triangle): the time friction holds the joint behind its reference at each reversal.
+            q_deg, q_ref_deg, v_ref = np.degrees(x[j]), np.degrees(ref[j]), ref[6 + j]
+            breakaway = []
+            for a, b in zip(edges[:-1], edges[1:], strict=True):
+                direction = float(np.sign(v_ref[np.searchsorted(t, (a + b) / 2)]))
+                delay = BreakawayDelay(t, q_deg, a, b, direction, band / 2)
+                breakaway.append(delay - BreakawayDelay(t, q_ref_deg, a, b, direction, band / 2))
             metrics["joints"][str(j + 1)] = {
                 **joint,
                 "ise_deg2_s": float(np.sum(e**2) * h),
                 "recovery_band_deg": float(band),
                 "recovery_times_s": recovery,
+                "breakaway_delay_s": breakaway,
             }
         if scenario.task == "circle":
             metrics["circle"] = _circle_metrics(scenario, t, x)
