@@ -142,3 +142,37 @@ def test_track_refuses_the_other_arms_tasks_and_bad_fields(argv, message, tmp_pa
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1, err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_payload_task_hangs_its_210_N_on_the_tool_of_the_plant_and_of_the_controllers_model():
+    """The payload path of Fig. 13: joint 3's holding torque at q0 rises by the weight's moment about its axis,
+    -a · ((p_cm − o₃) × F) with F = (0, 0, −210 N) at the tool's COM (``tool.p_TcpToolcm`` from the TCP), formed by
+    hand from the joint's axis and origin and the TCP's pose of the unloaded model; both in the plant the task
+    builds (its gravity forces at q0) and in the controller's model, which is told of the payload. 1e-9 N·m: rounding
+    of the kinematics."""
+    from basesense.plants.station import MakeStation
+    from basesense.systems.arm_model import ArmModel
+
+    triangle, payload = HydraulicTracking(task="triangle"), HydraulicTracking(task="payload")
+    q0 = np.asarray(payload.station.q0, float)
+
+    def plant_holding_torque(s: HydraulicTracking) -> float:
+        station = MakeStation(s.plant_config())
+        plant = station.plant
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, station.arm_instance, q0)
+        return -plant.GetVelocitiesFromArray(station.arm_instance, plant.CalcGravityGeneralizedForces(ctx))[2]
+
+    model = ArmModel("titan2")
+    model.set_q(q0)
+    axis, origin = model.joint_axis_W(3)
+    X_WT = model.plant.CalcRelativeTransform(model.context, model.plant.world_frame(), model.tcp)
+    p_cm = X_WT @ np.asarray(payload.plant_config().tool.p_TcpToolcm, float)
+    expected = -axis @ np.cross(p_cm - origin, [0.0, 0.0, -payload.payload_force])
+    assert abs(expected) > 10.0  # N·m: the weight has a lever about joint 3 at q0
+    plant_rise = plant_holding_torque(payload) - plant_holding_torque(triangle)
+    assert plant_rise == pytest.approx(expected, abs=1e-9)
+    model_rise = (
+        ControllerModel(payload).inverse_dynamics(q0)[1][2] - ControllerModel(triangle).inverse_dynamics(q0)[1][2]
+    )
+    assert model_rise == pytest.approx(expected, abs=1e-9)
