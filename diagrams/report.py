@@ -152,30 +152,38 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         )
     lines.append("")
     wall = {"static": time.perf_counter() - t_start}
-    # The insertion envelope (the longest part) runs beside the other sections, on the second core.
-    beside = None if short else _StartBeside(_envelope_section, out)
+    # The insertion envelope and then the calibration (the two longest parts after the tracking, ~5 and ~3.5 min)
+    # run beside the other sections, on the second core: the two cores then finish within a minute of each other.
+    beside = None if short else _StartBeside(_envelope_and_calibration, out)
     if beside is not None:
-        _progress("the insertion envelope runs beside the other sections (progress bars on stderr)")
+        _progress("the insertion envelope, then the calibration, run beside the other sections (progress on stderr)")
     parts = {}
-    for key, section in (
+    main_sections = [
         ("tracking_triangle", _tracking_section),
         ("tool_change", _insertion_section),
         ("stability", _stability_section),
         ("calibration", _calibration_section),
         ("icub", _icub_section),
         ("titan2", _titan2_section),
-    ):
+    ]
+    for key, section in main_sections:
+        if beside is not None and key == "calibration":
+            continue
         _progress(f"{key} ...")
         t0 = time.perf_counter()
         parts[key] = section(out, short)
         wall[key] = time.perf_counter() - t0
         _progress(f"{key} done ({wall[key]:.0f} s)")
     if beside is not None:
-        _progress("waiting for the insertion envelope ...")
-        (envelopes, envelope_lines), wall["envelope (beside the others)"] = _Join(beside)
-        _progress(f"insertion envelope done ({wall['envelope (beside the others)']:.0f} s)")
+        _progress("waiting for the insertion envelope and the calibration ...")
+        beside_parts, beside_wall = _Join(beside)
+        for key, label in (("envelope", "envelope (beside the others)"), ("calibration", "calibration (beside, next)")):
+            wall[label] = beside_wall[key]
+        _progress(f"insertion envelope and calibration done ({sum(beside_wall.values()):.0f} s)")
+        envelopes, envelope_lines = beside_parts["envelope"]
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
+        parts["calibration"] = tuple(beside_parts["calibration"])
     for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub", "titan2"):
         results[key], section_lines = parts[key]
         lines += section_lines
@@ -215,16 +223,35 @@ def _Titled(lines: list[str], short: bool) -> str:
     return "\n".join(head + body)
 
 
+def _envelope_and_calibration(out: Path, short: bool) -> tuple[dict, dict]:
+    """The two sections the demo runs beside the others, one after the other: ({"envelope": its (dict, lines),
+    "calibration": its (dict, lines)}, the wall time of each [s])."""
+    parts, wall = {}, {}
+    for key, section in (("envelope", _envelope_section), ("calibration", _calibration_section)):
+        t0 = time.perf_counter()
+        parts[key] = section(out, short)
+        wall[key] = time.perf_counter() - t0
+        _progress(f"{key} done beside ({wall[key]:.0f} s)")
+    return parts, wall
+
+
 def _run_section(section, out: Path, result_file: Path) -> None:
-    t0 = time.perf_counter()
-    result = section(out, False)
+    parts, wall = section(out, False)
     # JSON, not a pickle: nothing the library reads back from disk can run code. Python's own JSON (NaN kept): only
-    # this process's parent reads it back.
-    result_file.write_text(json.dumps({"result": result, "wall_s": time.perf_counter() - t0}))
+    # this process's parent reads it back; numpy scalars and arrays go as Python numbers and lists.
+    result_file.write_text(json.dumps({"result": parts, "wall_s": wall}, default=_plain))
+
+
+def _plain(value):
+    """A numpy value as JSON's (a number or a list)."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"demo: {type(value).__name__} does not go to JSON")
 
 
 def _StartBeside(section, out: Path):
-    """Starts ``section(out, False)`` in a spawned process (not a daemon: it may start its own workers)."""
+    """Starts ``section(out, False)`` (it returns (parts, wall times)) in a spawned process (not a daemon: it may
+    start its own workers)."""
 
     result_file = out / f".{section.__name__}.json"
     result_file.unlink(missing_ok=True)
@@ -234,15 +261,14 @@ def _StartBeside(section, out: Path):
 
 
 def _Join(beside) -> tuple:
-    """(the section's (dict, lines), its wall time [s]); a failed section raises, naming it."""
+    """(the sections' parts, their wall times [s]); a failed process raises, naming what it ran."""
     proc, result_file, name = beside
     proc.join()
     if proc.exitcode != 0 or not result_file.exists():
         raise RuntimeError(f"demo: {name} failed in its process (exit code {proc.exitcode}); see the output above")
     data = json.loads(result_file.read_text())
     result_file.unlink()
-    (envelopes, lines), wall = data["result"], data["wall_s"]
-    return (envelopes, lines), wall
+    return data["result"], data["wall_s"]
 
 
 def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
