@@ -20,7 +20,6 @@ Examples:
 """
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -28,10 +27,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
+from basesense.plants.station import Station
 from basesense.plants.validation import check_scalar, check_vector
-
-if TYPE_CHECKING:  # the station imports this module
-    from basesense.plants.station import Station
 
 
 class StepWrench(LeafSystem):
@@ -103,7 +100,7 @@ class WrenchOnBody(LeafSystem):
 
 
 def AddStepWrenchOnTcp(
-    builder: DiagramBuilder, station_system: Diagram, station: "Station", *, F_W: Sequence[float], t_on: float
+    builder: DiagramBuilder, station_system: Diagram, station: Station, *, F_W: Sequence[float], t_on: float
 ) -> StepWrench:
     """Adds a ``StepWrench`` named "tcp_load" at the station's TCP and connects it to ``applied_spatial_force``.
 

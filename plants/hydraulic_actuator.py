@@ -44,16 +44,13 @@ Examples:
 """
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
 from basesense.plants.arm_specs import arm_spec
+from basesense.plants.station import Station
 from basesense.plants.validation import ConfigError, check_scalar, check_vector
-
-if TYPE_CHECKING:  # the station imports this module
-    from basesense.plants.station import Station
 
 
 @dataclass
@@ -175,7 +172,7 @@ class HydraulicActuators(LeafSystem):
 
 
 def AddHydraulicActuators(
-    builder: DiagramBuilder, station_system: Diagram, station: "Station", *, config: HydraulicConfig
+    builder: DiagramBuilder, station_system: Diagram, station: Station, *, config: HydraulicConfig
 ) -> HydraulicActuators:
     """Adds ``HydraulicActuators`` named "hydraulics" between the station's joint state and its motor torque command
     (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the

@@ -46,12 +46,13 @@ Examples:
 """
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
+from basesense.plants.station import Station
 from basesense.plants.validation import (
     ConfigError,
     KindShorthand,
@@ -75,9 +76,6 @@ from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWren
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tare import Tare
 from basesense.systems.wrench_sources import LoadCellSource
-
-if TYPE_CHECKING:  # the station is built before the estimate; this module does not need it at run time
-    from basesense.plants.station import Station
 
 COMPENSATIONS = ("quasi_static", "dynamics", "linear_model")
 SOLVERS = ("contact_point", "min_norm")
@@ -172,7 +170,7 @@ class BaseSensorWrenchEstimate:
 def AddBaseSensorWrenchEstimate(
     builder: DiagramBuilder,
     station_system: Diagram,
-    station: "Station",
+    station: Station,
     *,
     model: ArmModel,
     config: BaseSensorWrenchEstimateConfig,
