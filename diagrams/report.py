@@ -152,8 +152,8 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         )
     lines.append("")
     wall = {"static": time.perf_counter() - t_start}
-    # The insertion envelope and then the calibration (the two longest parts after the tracking, ~5 and ~3.5 min)
-    # run beside the other sections, on the second core: the two cores then finish within a minute of each other.
+    # The insertion envelope and then the calibration (the two longest parts after the tracking, ~3 and ~3.5 min on
+    # a quiet machine) run beside the other sections, on the second core: the two cores finish close together.
     beside = None if short else _StartBeside(_envelope_and_calibration, out)
     if beside is not None:
         _progress("the insertion envelope, then the calibration, run beside the other sections (progress on stderr)")
