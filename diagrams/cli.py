@@ -487,14 +487,19 @@ def _validate_study(config) -> None:
         CheckScheduler(config.execution.scheduler, field="execution.scheduler")
 
 
+def _RefuseSimulationOptions(args, options: list[str], what: str) -> None:
+    """With ``--from-log``, refuses the given ``options`` that set the simulated ``what``, which the log replaces
+    (they would be silently ignored)."""
+    given = [o for o in options if getattr(args, o.lstrip("-").replace("-", "_"), None) not in (None, False, [])]
+    if given:
+        raise UsageError(f"--from-log: {', '.join(given)} set the simulated {what}, which the log replaces")
+
+
 def _calibrate_from_log(args) -> int:
     if args.sensor == "both":
         raise UsageError("--from-log: a log is one sensor's; give --sensor load_cells or spoke_plate")
-    simulated = [("--short", args.short), ("--config", args.config), ("--set", args.set)]
-    simulated += [(row.option, getattr(args, row.dest, None)) for row in FieldOptions("calibrate")]
-    ignored = [option for option, value in simulated if value not in (None, False, [])]
-    if ignored:  # they configure the simulated run, which a log replaces
-        raise UsageError(f"--from-log: {', '.join(ignored)} set the simulated calibration, which the log replaces")
+    options = ["--short", "--config", "--set", *(row.option for row in FieldOptions("calibrate"))]
+    _RefuseSimulationOptions(args, options, "calibration")
     try:
         report = CalibrateFromLog(args.sensor, args.from_log, args.out)
     except (ConfigError, CalibrationError) as e:
@@ -836,10 +841,7 @@ def _run_press_arm(args) -> int:
 
 
 def _identify_compliance_from_log(args) -> int:
-    simulated = [("--config", args.config), ("--set", args.set)]
-    ignored = [option for option, value in simulated if value not in (None, False, [])]
-    if ignored:  # they configure the simulated pressing, which a log replaces
-        raise UsageError(f"--from-log: {', '.join(ignored)} set the simulated pressing, which the log replaces")
+    _RefuseSimulationOptions(args, ["--config", "--set"], "pressing")
     joints = PRESSED_JOINTS if args.joints is None else args.joints
     try:
         r = IdentifyComplianceFromLog(args.from_log, args.out, arm=args.arm or "tx90l", joints=joints)
