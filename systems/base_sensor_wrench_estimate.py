@@ -73,6 +73,7 @@ from basesense.systems.base_sensors import (
 from basesense.systems.base_wrench_compensator import BaseWrenchCompensator
 from basesense.systems.calibration import StaticPathModel
 from basesense.systems.ee_wrench_solver import PAPER_WEIGHTS_FORCE_FIRST, EEWrenchSolver
+from basesense.systems.notch_filter import NotchFilter, NotchFilterConfig
 from basesense.systems.parameter_switch import ParameterSwitch
 from basesense.systems.tare import Tare
 from basesense.systems.wrench_sources import LoadCellSource
@@ -114,6 +115,8 @@ class BaseSensorWrenchEstimateConfig(KindShorthand):
         solver: Reduced sources: ``contact_point`` (a pure force through ``contact_point``) or
             ``min_norm`` (eqs. 24-27 with the paper's weights).
         contact_point: p_EoC_B, the contact from Eo in B [m] (3) (``contact_point`` solver).
+        notch: A notch on the compensated base wrench, before the tare (``systems/notch_filter.py``: tune it to
+            the base's lowest mode, ``plants/mount_modes.py``), where a dynamic use excites the base; None: none.
     """
 
     KIND_FIELDS: ClassVar[dict] = {"source": SOURCE_TYPES}  # a kind's name is shorthand for that source
@@ -123,11 +126,15 @@ class BaseSensorWrenchEstimateConfig(KindShorthand):
     solver: str = "contact_point"
     contact_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     static_model: list[float] | None = None
+    notch: NotchFilterConfig | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         with field_prefix("source."):
             self.source.validate()
+        if self.notch is not None:
+            with field_prefix("notch."):
+                self.notch.validate()
         check_choice("compensation", self.compensation, COMPENSATIONS)
         check_choice("solver", self.solver, SOLVERS)
         if self.tare_time is not None:
@@ -261,6 +268,11 @@ def AddBaseSensorWrenchEstimate(
         b.Connect(free, switch.GetInputPort("off"))
         b.Connect(external, switch.GetInputPort("on"))
         external = switch.get_output_port()
+    if config.notch is not None:
+        with field_prefix("notch."):
+            notch = add("notch", NotchFilter(config.notch, 3 if reduced else 6, h))
+        b.Connect(external, notch.get_input_port())
+        external = notch.get_output_port()
     if config.tare_time is not None:
         tare = add("tare", Tare(3 if reduced else 6, h, config.tare_time))
         b.Connect(external, tare.get_input_port())

@@ -100,6 +100,14 @@ class SpokePlateSensor(BaseSensor):
         builder.Connect(saturated, rec.GetInputPort("saturated"))
         return SensorReading(rec.GetOutputPort("h_B_red"), rec.GetOutputPort("valid"))
 
+    def truth_reading(self, mount: SpokePlateMountConfig, truth: dict) -> np.ndarray:
+        # The exact model calibration of the default bridges on their noise-free output (S_m G ε: the offsets
+        # cancel), less the hub's own weight, as the load cells' reading drops their plate's.
+        gauges = SpokePlateSource().bridges
+        G, _ = gauges.strain_to_bridge()
+        reading = PlateModelCalibration(mount, gauges)["S_m"] @ G @ truth["true_gauge_strains"]
+        return reading - np.array([[-mount.top_mass * 9.81], [0.0], [0.0]])
+
 
 class SixAxisSensor(BaseSensor):
     """The six-axis sensor: the full wrench at Bo with its noise (``SixAxisSensorNoise``)."""

@@ -65,6 +65,7 @@ from basesense.systems.calibration import FitStaticPathModel
 from basesense.systems.ee_wrench_solver import ContactForceEEWrench, FullEEWrench
 from basesense.systems.encoder_differentiator import DifferentiateLog
 from basesense.systems.joint_pd_controller import JointPdController
+from basesense.systems.notch_filter import NotchFilterConfig, NotchFilterSignal
 
 MOTIONS = ("static", "slow", "fast")
 COMPENSATIONS = ("dynamic", "quasi_static", "static_offset", "linear")
@@ -82,7 +83,7 @@ class EstimationScenario:
     """A known EE wrench during a motion.
 
     Attributes:
-        station: Arm, mount (six_axis, ideal or load_cells), friction.
+        station: Arm, mount (six_axis, ideal, load_cells or spoke_plate), friction.
         motion: static, slow or fast.
         compensation: The model listed first: dynamic, quasi_static, static_offset or linear (load cells).
         ee_wrench: The environment's wrench on the EE from t_on, [τ (N·m); f (N)] in W at the TCP.
@@ -92,6 +93,9 @@ class EstimationScenario:
         bandwidth_hz: First-order low-pass of the estimate [Hz].
         encoder_bandwidth_hz: Differentiator bandwidth [Hz].
         model_mass_error, model_com_error, model_seed: The estimator model's seeded errors.
+        notch_quality: With a compliant mount: also score the estimate through a notch (``systems/notch_filter.py``)
+            at the base's lowest mode at q0 (``MountModes``), of this Q [-], instead of the low-pass
+            (``*_notched``); None: no notch.
     """
 
     station: StationConfig = field(default_factory=_station)
@@ -106,6 +110,7 @@ class EstimationScenario:
     model_mass_error: float = 0.0
     model_com_error: float = 0.0
     model_seed: int = 0
+    notch_quality: float | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -130,6 +135,10 @@ class EstimationScenario:
             )
         check_scalar("model_com_error", self.model_com_error, nonnegative=True)
         check_scalar("model_seed", self.model_seed, nonnegative=True)
+        if self.notch_quality is not None:
+            check_scalar("notch_quality", self.notch_quality, positive=True)
+            if not self.station.mount.COMPLIANT:
+                raise ConfigError("notch_quality: a notch at the base's lowest mode needs a compliant mount")
         if self.compensation == "linear" and not (HasSensor(mount) and SensorFor(mount).reduced):
             raise ConfigError(
                 "compensation: 'linear' (eq. 20) is a reduced-wrench model; use a reduced sensor's mount (load_cells)"
@@ -270,10 +279,18 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         "models": {},
     }
     series = {"t": times[idx].tolist(), "ee_wrench_true": F_true.tolist()}
+    modes = MountModes(st_cfg.arm, st_cfg.mount_config(), q0, st_cfg.tool.mass) if st_cfg.mount.COMPLIANT else None
+    notch = None
+    if scenario.notch_quality is not None:
+        notch = NotchFilterConfig(frequency_hz=modes.lowest_frequency_hz(), quality=scenario.notch_quality)
+        metrics["notch_frequency_hz"] = notch.frequency_hz
     for name in order:
         raw = meas - robot[name]
         est = {}
-        for tag, ext in (("", _lowpass(raw, hs, scenario.bandwidth_hz)), ("_unfiltered", raw)):
+        filters = [("", _lowpass(raw, hs, scenario.bandwidth_hz)), ("_unfiltered", raw)]
+        if notch is not None:
+            filters.append(("_notched", NotchFilterSignal(raw, notch, hs)))
+        for tag, ext in filters:
             cols = [
                 ContactForceEEWrench(ext[:, j], p_E[j] - p_BoBs, np.zeros(3))
                 if reduced
@@ -287,6 +304,8 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         m = {**_stats(est[""][3:], "ee_force", "N"), **_stats(est[""][:3], "ee_torque", "Nm")}
         m["ee_force_error_std_unfiltered_N"] = est["_unfiltered"][3:].std(axis=1).tolist()
         m["ee_force_error_dominant_frequency_unfiltered_hz"] = _dominant_frequency_hz(est["_unfiltered"][3:], hs)
+        if notch is not None:
+            m["ee_force_error_std_notched_N"] = est["_notched"][3:].std(axis=1).tolist()
         if not reduced:
             if name == "static_offset":
                 tau = np.array([A_q[j] @ (meas[:, j] - meas[:, k0]) for j in range(idx.size)]).T
@@ -300,8 +319,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     if not reduced:
         gap = _lowpass(motor, hs, scenario.bandwidth_hz) - _lowpass(truth_tau, hs, scenario.bandwidth_hz)
         metrics["motor_torque_minus_transmitted_rms_Nm"] = np.sqrt(np.mean(gap[:, window] ** 2, axis=1)).tolist()
-    if st_cfg.mount.COMPLIANT:
-        modes = MountModes(st_cfg.arm, st_cfg.mount_config(), q0, st_cfg.tool.mass)
+    if modes is not None:
         metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
         metrics["mount_lowest_mode_shape"] = modes.lowest_mode_shape().tolist()
     if with_series:

@@ -94,6 +94,7 @@ from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
 from basesense.systems.base_sensors import SOURCE_TYPES, IsBaseSource, SensorFor
 from basesense.systems.differential_ik import SolvePose
+from basesense.systems.notch_filter import NotchFilterConfig
 from basesense.systems.tcp_path import TcpPath
 from basesense.systems.wrench_sources import EeFtSource, NoSensor
 
@@ -214,6 +215,7 @@ class InsertionScenario(KindShorthand):
             identifies and fits both (``PaperChainOverrides``). ``ee_ft`` and ``none`` have no chain.
         static_model: The eq. 20 model's 12 parameters (``BaseSensorWrenchEstimateConfig.static_model``; ``paper``);
             None: not fitted.
+        notch: A base sensor's notch on its compensated wrench (``BaseSensorWrenchEstimateConfig.notch``); None: none.
         log_period: Sampling of the logged and scored signals (the true contact wrench, the estimate, the
             pose offset, the joint state) [s]: None = every control tick (``station.time_step``), else a
             whole multiple of it. The drives' saturation is logged every tick regardless (a clamp between
@@ -240,6 +242,7 @@ class InsertionScenario(KindShorthand):
     log_period: float | None = None
     chain: str = "ideal"
     static_model: list[float] | None = None
+    notch: NotchFilterConfig | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -255,6 +258,9 @@ class InsertionScenario(KindShorthand):
             )
         with field_prefix("sensor."):
             self.sensor.validate()
+        if self.notch is not None:
+            with field_prefix("notch."):
+                self.notch.validate(self.station.time_step)
         if IsHydraulic(self.station.arm):
             raise ConfigError(
                 f"station.arm: {self.station.arm!r} has hydraulic drives; the insertion runs an "
@@ -324,6 +330,7 @@ class InsertionScenario(KindShorthand):
                 static_model=list(self.static_model),
                 tare_time=None,
                 solver="min_norm",
+                notch=self.notch,
             )
         return BaseSensorWrenchEstimateConfig(
             source=self.sensor if IsBaseSource(self.sensor) else EeFtSource(),
@@ -331,6 +338,7 @@ class InsertionScenario(KindShorthand):
             tare_time=5 * self.settle / 6,
             solver="contact_point",
             contact_point=[0.0, 0.0, -self.toolholder.tool_length],
+            notch=self.notch if IsBaseSource(self.sensor) else None,
         )
 
     def calibration(self) -> dict | None:
@@ -552,6 +560,7 @@ def RunInsertion(s: InsertionScenario, meshcat=None) -> RunResult:
             and not fault["encoder_fault"]
         ),
         "within_force_limit": bool(f_abs.max() < FORCE_LIMIT_N and m_abs.max() < MOMENT_LIMIT_NM),
+        **EstimateErrorReport(s, data),
         "final_offset_m": data["pose_offset"][1][3:6, -1].tolist(),
         "taught_offset_m": hd["taught"].tolist(),
         **fault,
@@ -560,6 +569,24 @@ def RunInsertion(s: InsertionScenario, meshcat=None) -> RunResult:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
     return RunResult(metrics, {"t": np.asarray(t), "contact_wrench_filtered": np.asarray(Ff)})
+
+
+def EstimateErrorReport(s: InsertionScenario, data: dict) -> dict:
+    """The base sensor's EE force estimate against the true contact force over the motion (from the end of the
+    settle), both through the scoring's ``filter_ms`` low-pass: {"estimate_lateral_error_rms_N",
+    "estimate_lateral_error_max_N"} (|error| in the horizontal plane, the admittance's axes [N]); NaN without a
+    base sensor (the EE sensor reads the truth; position control reads nothing)."""
+    if not IsBaseSource(s.sensor):
+        return {"estimate_lateral_error_rms_N": float("nan"), "estimate_lateral_error_max_N": float("nan")}
+    t, F = data["contact_wrench"]
+    _, M = data["measured_wrench"]
+    p = LogPeriod(s.log_period, s.station.time_step)
+    err = LowPass(M[3:5] - F[3:5], p, s.filter_ms * 1e-3)[:, t >= s.settle]
+    norm = np.linalg.norm(err, axis=0)
+    return {
+        "estimate_lateral_error_rms_N": float(np.sqrt(np.mean(norm**2))),
+        "estimate_lateral_error_max_N": float(norm.max()),
+    }
 
 
 def SensorFaultReport(data: dict) -> dict:
