@@ -96,6 +96,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
 from basesense.diagrams.scenarios.tool_change import RunToolChange, ToolChangeScenario
 from basesense.diagrams.scenarios.tracking_scenario import FAMILIES, TrackingScenario
 from basesense.diagrams.studies.calibration_run import CalibrateFromLog, CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.design_study import DESIGN_FIELDS, DesignReport, DesignStudyConfig, RunDesignStudy
 from basesense.diagrams.studies.icub_arm import SOURCES, ICubStudyConfig, WriteICubStudy
 from basesense.diagrams.studies.insertion_envelope import AXES as ENVELOPE_AXES
 from basesense.diagrams.studies.insertion_envelope import CYCLES as ENVELOPE_CYCLES
@@ -123,7 +124,7 @@ from basesense.plants.arm_profile import LoadArm
 from basesense.plants.mounts import MOUNTS
 from basesense.plants.station import ARMS
 from basesense.plants.validation import ConfigError
-from basesense.systems.base_sensors import BASE_SENSORS
+from basesense.systems.base_sensors import BASE_SENSORS, SensorFor
 from basesense.systems.calibration import CalibrationError
 
 
@@ -319,22 +320,22 @@ FIELD_OPTIONS = (
         FieldOption("--parameter", "parameters", "the parameters scaled", choices=tuple(PARAMETERS)),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub", "design"),
         FieldOption(
             "--seed",
             "seed",
             "the run's seed (calibrate: the physical sensor and the held-out poses; envelope and sensitivity: the "
-            "directions; icub: noise, raw sensor gains, model errors, the push)",
+            "directions; icub: noise, raw sensor gains, model errors, the push; design: the random draw, the noise)",
         ),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub", "design"),
         FieldOption(
             "--workers", "execution.workers", "worker processes of the local pool or a LocalCluster (one per core)"
         ),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub", "design"),
         FieldOption(
             "--executor",
             "execution.executor",
@@ -343,7 +344,7 @@ FIELD_OPTIONS = (
         ),
     ),
     (
-        ("calibrate", "insert-envelope", "insert-sensitivity", "icub"),
+        ("calibrate", "insert-envelope", "insert-sensitivity", "icub", "design"),
         FieldOption("--scheduler", "execution.scheduler", "the Dask scheduler's address, tcp://HOST:PORT"),
     ),
 )
@@ -735,6 +736,34 @@ def _run_insert_sensitivity(args) -> int:
         raise UsageError(str(e)) from None
     print(SensitivityMarkdown(result))
     print(f"-> {out / 'sensitivity.json'}")
+    return 0
+
+
+def _run_design(args) -> int:
+    config = DesignStudyConfig()
+    config.design.arm = args.arm
+
+    def family_and_grid(c):
+        if args.mount is not None:
+            c.design.mount = next(t() for t in DESIGN_FIELDS if t.KIND == args.mount)
+            c.design.sensor = SensorFor(c.design.mount).source_type()
+        if args.grid:
+            c.grid = _unique("--grid", [ParseGridArgument(g) for g in args.grid])
+        if args.range or args.random is not None:
+            if not (args.range and args.random):
+                raise ConfigError("--random: N random designs need --range KEY=LOW:HIGH (and --range needs --random)")
+            c.random = _unique("--range", [ParseRangeArgument(r) for r in args.range])
+            c.samples = args.random
+
+    config = _configure(config, args, _validate_study, options=FieldOptions("design"), apply=family_and_grid)
+    _claim(args.out, "design", args.resume)
+    out = _out_dir(args)
+    try:
+        result = RunDesignStudy(config, out, progress=not args.no_progress, resume=args.resume)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    print(DesignReport(result))
+    print(f"-> {out / 'report.md'}, {out / 'results.csv'}, {out / 'pareto.png'}")
     return 0
 
 
@@ -1204,6 +1233,33 @@ def _parser() -> argparse.ArgumentParser:
     icub.add_argument("--without", nargs="+", metavar="SOURCE", help=f"switch error sources off: {', '.join(SOURCES)}")
     icub.add_argument("--attribute", action="store_true", help="also run each error source alone (7 more runs)")
     _declare(icub, "--short", *RUN_OPTIONS, config=ICubStudyConfig(), command="icub")
+    de = _command(
+        sub,
+        "design",
+        "a base sensor's layout over a grid of its family's geometry: strength, modes, sag, noise floor, the "
+        "estimate's errors; Pareto fronts against the paper's designs",
+        _run_design,
+    )
+    de.add_argument("--mount", choices=[t.KIND for t in DESIGN_FIELDS], help="the mount family (default spoke_plate)")
+    de.add_argument(
+        "--grid",
+        action="append",
+        metavar="FIELD=START:STOP:N",
+        help="a design field's values (or FIELD=v1,v2,...): "
+        + "; ".join(f"{t.KIND}: {', '.join(f)}" for t, f in DESIGN_FIELDS.items()),
+    )
+    de.add_argument("--random", type=int, metavar="N", help="N random designs (with --range) instead of a grid")
+    de.add_argument("--range", action="append", metavar="FIELD=LOW:HIGH", help="a design field's range for --random")
+    _declare(
+        de,
+        "--arm",
+        "--resume",
+        "--no-progress",
+        *RUN_OPTIONS,
+        config=DesignStudyConfig(),
+        command="design",
+        arm="tx90l",
+    )
     _command(sub, "scenarios", "list every registered scenario and study with a one-line description", _run_scenarios)
     run = _command(
         sub, "run", "run any registered scenario or study from its config: metrics.json and its plots", _run_scenario

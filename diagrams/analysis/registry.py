@@ -45,6 +45,7 @@ BUILTIN_SCENARIOS = {
     "press_loop": "basesense.diagrams.scenarios.press_loop:SPEC",
     "admittance_contact_loop": "basesense.diagrams.scenarios.admittance_contact_loop:SPEC",
     "stiff_contact": "basesense.diagrams.scenarios.stiff_contact:SPEC",
+    "mount_design": "basesense.diagrams.studies.mount_design:SPEC",
 }
 #: The built-in studies (many runs behind one config, writing their tables and plots into a folder).
 BUILTIN_STUDIES = {
@@ -53,6 +54,7 @@ BUILTIN_STUDIES = {
     "calibration_run": "basesense.diagrams.studies.calibration_run:SPEC",
     "icub_study": "basesense.diagrams.studies.icub_arm:SPEC",
     "titan2_tables": "basesense.diagrams.scenarios.titan2_tracking:TABLES_SPEC",
+    "design": "basesense.diagrams.studies.design_study:SPEC",
 }
 
 

@@ -384,6 +384,16 @@ def ControllerModel(s: InsertionScenario) -> ArmModel:
     return ArmModel(s.station.arm, tool_mass=h.tool_mass, p_TcpToolcm=(0.0, 0.0, h.tool_length / 2))
 
 
+def InsertionStartPose(s: InsertionScenario, model: ArmModel | None = None) -> np.ndarray:
+    """The joint angles [rad] that put the nominal tool above the bore at the start height, the TCP pointing down
+    (the arm's profile home pose, or the TX90L's guess, as the solver's start); ``model``: the controller's."""
+    model = model if model is not None else ControllerModel(s)
+    z0, _ = TcpHeights(s)
+    x_h, y_h = s.holder_position[:2]
+    home = LoadArm(s.station.arm).profile.home
+    return SolvePose(model, [x_h, y_h, z0], R_WTCP, home if home is not None else TX90L_START_GUESS)
+
+
 def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     """(diagram, handles) of one insertion; handles: station, ik, law, q_start, logs, seated height."""
     s.validate()
@@ -391,8 +401,7 @@ def MakeInsertionDiagram(s: InsertionScenario, meshcat=None):
     model = ControllerModel(s)
     z0, z1 = TcpHeights(s)
     x_h, y_h = s.holder_position[:2]
-    home = LoadArm(s.station.arm).profile.home
-    q_start = SolvePose(model, [x_h, y_h, z0], R_WTCP, home if home is not None else TX90L_START_GUESS)
+    q_start = InsertionStartPose(s, model)
     st_cfg.q0 = q_start.tolist()
     h = st_cfg.time_step
 
