@@ -136,18 +136,19 @@ class MountDesignConfig(KindShorthand):
         if self.runs_insertion() and self.arm != "tx90l":
             raise ConfigError(f"insertion: the tool-change cell is laid out for the tx90l, not {self.arm}")
         if isinstance(self.mount, SpokePlateMountConfig):
-            outer = self.mount.hub_radius + self.mount.spoke_length + self.ring_width
+            outer = round(self.mount.hub_radius + self.mount.spoke_length + self.ring_width, 9)
+            chord = round(2 * self.mount.hub_radius * np.sin(np.pi / 4), 9)
             if outer > self.footprint_radius:
                 raise ConfigError(
-                    f"mount.spoke_length: {show(self.mount.spoke_length)} m makes the plate {show(round(outer, 9))} m in "
+                    f"mount.spoke_length: {show(self.mount.spoke_length)} m makes the plate {show(outer)} m in "
                     f"radius (hub_radius + spoke_length + ring_width), beyond footprint_radius "
                     f"{show(self.footprint_radius)} m",
                     field="mount.spoke_length",
                 )
-            if self.mount.spoke_width > 2 * self.mount.hub_radius * np.sin(np.pi / 4):
+            if self.mount.spoke_width > chord:
                 raise ConfigError(
                     f"mount.spoke_width: {show(self.mount.spoke_width)} m is wider than the hub's quarter "
-                    f"({show(round(2 * self.mount.hub_radius * np.sin(np.pi / 4), 9))} m): neighbouring spokes would meet",
+                    f"({show(chord)} m): neighbouring spokes would meet",
                     field="mount.spoke_width",
                 )
 
