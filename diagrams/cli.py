@@ -121,7 +121,7 @@ from basesense.diagrams.studies.stiff_contact_stability import (
     PressingStabilityLimit,
 )
 from basesense.plants.arm_profile import LoadArm
-from basesense.plants.mounts import MOUNTS
+from basesense.plants.mounts import MOUNTS, ResolveMount
 from basesense.plants.station import ARMS
 from basesense.plants.validation import ConfigError
 from basesense.systems.base_sensors import BASE_SENSORS, SensorFor
@@ -745,7 +745,7 @@ def _run_design(args) -> int:
 
     def family_and_grid(c):
         if args.mount is not None:
-            c.design.mount = next(t() for t in DESIGN_FIELDS if t.KIND == args.mount)
+            c.design.mount = ResolveMount(args.mount)
             c.design.sensor = SensorFor(c.design.mount).source_type()
         if args.grid:
             c.grid = _unique("--grid", [ParseGridArgument(g) for g in args.grid])
@@ -753,10 +753,10 @@ def _run_design(args) -> int:
             if not (args.range and args.random):
                 raise ConfigError("--random: N random designs need --range KEY=LOW:HIGH (and --range needs --random)")
             c.random = _unique("--range", [ParseRangeArgument(r) for r in args.range])
-            c.samples = args.random
+            c.samples, c.grid = args.random, None  # a random sample instead of the (default) grid
 
     config = _configure(config, args, _validate_study, options=FieldOptions("design"), apply=family_and_grid)
-    _claim(args.out, "design", args.resume)
+    _claim(args.out, "base_sensor_design", args.resume)
     out = _out_dir(args)
     try:
         result = RunDesignStudy(config, out, progress=not args.no_progress, resume=args.resume)

@@ -42,8 +42,8 @@ class LoadCase:
         M_x, M_y: The moments [N·m] (each also taken with the opposite sign).
     """
 
-    name: str
-    f_z: float
+    name: str = "load case"
+    f_z: float = 0.0
     M_x: float = 0.0
     M_y: float = 0.0
 

@@ -152,3 +152,25 @@ titan2_tables:
     scenario: {kp: 30642.6, ki: 711766.7, bsc_ki: 2660.3, duration: 10.0}
     tasks: [small_triangle]
     controllers: [bsc]
+mount_design:
+  defaults: {}
+  everything:
+    arm: puma560
+    mount: !SpokePlateMountConfig {thickness: 0.01, spoke_width: 0.04}
+    sensor: !SpokePlateSource {bridges: {gauge_factor: 3.0, channel: {noise_density: 2.0e-8}}}
+    load_cases: [{name: heavy, f_z: 2000.0, M_x: 900.0}]
+    yield_strength: 2.35e8
+    safety_factor: 2.0
+    stress_concentration: 1.3
+    insertion: false
+    insertion_dx: 1.0e-3
+    dynamic: false
+    notch_quality: 2.0
+base_sensor_design:
+  defaults: {}
+  everything:
+    design: {mount: load_cells, sensor: load_cells, insertion: false}
+    grid: {b_B: [0.25, 0.35], rated_force: [2942.0, 4413.0]}
+    seed: 4
+    references: false
+    execution: {workers: 1}

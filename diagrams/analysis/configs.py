@@ -117,6 +117,8 @@ def _check_fields(config, data, prefix: str, where: str) -> None:
                 f"{where}{prefix}{key}: {value!r} where a {' or '.join(t.__name__ for t in nested)} belongs; give a "
                 f"mapping of its fields, or set one ({prefix}{key}.FIELD=VALUE)"
             )
+        if value is not None and not isinstance(value, dict) and _MappingField(type(config), key):
+            raise ConfigError(f"{where}{prefix}{key}: {value!r} where a mapping belongs; give key: value pairs")
         element = _ListOfDataclass(type(config), key)
         if element is not None and isinstance(value, list):
             for i, item in enumerate(value):
@@ -237,6 +239,13 @@ def _NestedTypes(config_type: type, name: str) -> tuple[tuple[type, ...], bool]:
     if kinds and all(dataclasses.is_dataclass(a) for a in kinds):
         return kinds, type(None) in args
     return (), False
+
+
+def _MappingField(config_type: type, name: str) -> bool:
+    """Whether field ``name`` of ``config_type`` is a ``dict`` (or ``dict | None``)."""
+    hint = _hint(config_type, name)
+    args = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
+    return any(typing.get_origin(a) is dict or a is dict for a in args)
 
 
 def _ListOfDataclass(config_type: type, name: str):

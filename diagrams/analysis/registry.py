@@ -54,7 +54,7 @@ BUILTIN_STUDIES = {
     "calibration_run": "basesense.diagrams.studies.calibration_run:SPEC",
     "icub_study": "basesense.diagrams.studies.icub_arm:SPEC",
     "titan2_tables": "basesense.diagrams.scenarios.titan2_tracking:TABLES_SPEC",
-    "design": "basesense.diagrams.studies.design_study:SPEC",
+    "base_sensor_design": "basesense.diagrams.studies.design_study:SPEC",
 }
 
 

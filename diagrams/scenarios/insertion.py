@@ -506,8 +506,9 @@ def TaughtStart(station, model: ArmModel, p_nominal, q_guess) -> tuple[np.ndarra
 
 
 def RunInsertion(s: InsertionScenario, meshcat=None) -> RunResult:
-    """Simulates one insertion and scores it: JSON-ready metrics (N, N·m, m, s) and the logs ``t`` [s] (k) and
-    ``contact_wrench_filtered`` (6 x k: the TCP's contact wrench [τ (N·m); f (N)], filtered as scored).
+    """Simulates one insertion and scores it: JSON-ready metrics (N, N·m, m, s) and the logs ``t`` [s] (k),
+    ``contact_wrench_filtered`` (6 x k: the TCP's contact wrench [τ (N·m); f (N)], filtered as scored) and
+    ``estimate`` (6 x k: the wrench source's estimate the admittance reads, unfiltered).
 
     Raises:
         DivergenceError: the simulation diverged (named signal and time).
@@ -577,7 +578,9 @@ def RunInsertion(s: InsertionScenario, meshcat=None) -> RunResult:
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()  # replay it in the browser
-    return RunResult(metrics, {"t": np.asarray(t), "contact_wrench_filtered": np.asarray(Ff)})
+    return RunResult(
+        metrics, {"t": np.asarray(t), "contact_wrench_filtered": np.asarray(Ff), "estimate": data["measured_wrench"][1]}
+    )
 
 
 def EstimateErrorReport(s: InsertionScenario, data: dict) -> dict:

@@ -76,6 +76,14 @@ DESIGN_FIELDS = {
         f: (f"mount.{f}",) for f in ("a", "b", "sensor_depth", "sensor_axial_stiffness", "sensor_shear_stiffness")
     },
 }
+#: Each family's grid when none is given: the plate's thickness from 6 to 12 mm (the paper weighed 8 and 10 mm), the
+#: cells' rating from 150 to 600 kg at the PSD-S1's rated deflection (a stiffer cell is a larger one), the force
+#: plate's sensor spacing.
+DEFAULT_GRIDS = {
+    SpokePlateMountConfig: {"thickness": [round(0.006 + 0.001 * i, 3) for i in range(7)]},
+    LoadCellMountConfig: {"rated_force": [float(kg * 9.80665) for kg in (150, 225, 300, 450, 600)]},
+    ForcePlateMountConfig: {"a": [0.08, 0.10, 0.12, 0.14, 0.16]},
+}
 #: The paper's designs the study scores beside the grid: name -> (family, design fields set).
 REFERENCES = {
     "paper 8 mm plate": (SpokePlateMountConfig, {"thickness": 0.008}),
@@ -106,7 +114,8 @@ class DesignStudyConfig:
     Attributes:
         design: The scored design's arm, its family's defaults (``mount`` and ``sensor``: every field not swept
             keeps its value here) and the scoring (``MountDesignConfig``).
-        grid: Design field -> values: the designs are the cartesian product (first field slowest).
+        grid: Design field -> values: the designs are the cartesian product (first field slowest); None: the
+            family's ``DEFAULT_GRIDS`` (unless ``random`` is given).
         random: Design field -> [low, high]: ``samples`` designs drawn uniformly (instead of a grid).
         samples: Number of random designs.
         seed: Seeds the random draw and the sensors' noise (every design the same noise: common random numbers).
@@ -115,7 +124,7 @@ class DesignStudyConfig:
     """
 
     design: MountDesignConfig = field(default_factory=MountDesignConfig)
-    grid: dict[str, list[float]] = field(default_factory=dict)
+    grid: dict[str, list[float]] | None = None
     random: dict[str, list[float]] = field(default_factory=dict)
     samples: int = 0
     seed: int = 0
@@ -128,15 +137,17 @@ class DesignStudyConfig:
             self.design.validate()
         with field_prefix("execution."):
             self.execution.validate()
-        if bool(self.grid) == bool(self.random):
-            raise ConfigError("grid: give a grid or a random sample (random with samples), one of the two")
+        if self.grid is not None and self.random:
+            raise ConfigError("grid: give a grid or a random sample (random with samples), not both")
+        if self.grid is not None and not self.grid:
+            raise ConfigError("grid: empty (None: the family's default grid)")
         check_scalar("seed", self.seed, nonnegative=True)
         fields = _family_fields(self.design.mount)
         family = MountName(self.design.mount)
         if not fields:
             raise ConfigError(f"design.mount: the {family} mount has no design fields here")
-        which = "grid" if self.grid else "random"
-        for name, values in getattr(self, which).items():
+        which = "random" if self.random else "grid"
+        for name, values in (self.random or self.designs_grid()).items():
             if name not in fields:
                 owners = [t.KIND for t, f in DESIGN_FIELDS.items() if name in f]
                 where = f"a design field of {', '.join(owners)}, not of {family}" if owners else "not a design field"
@@ -149,17 +160,24 @@ class DesignStudyConfig:
                 raise ConfigError(f"random.{name}: needs [low, high] with low < high, got {values}")
         if self.random and (isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1):
             raise ConfigError(f"samples: {self.samples!r} must be a positive integer with random")
-        count = math.prod(map(len, self.grid.values())) if self.grid else self.samples
+        count = self.samples if self.random else math.prod(map(len, self.designs_grid().values()))
         if count > MAX_SWEEP_POINTS:
             raise ConfigError(f"{which}: {count:,} designs; a study takes at most {MAX_SWEEP_POINTS:,}")
         for values in self.designs():
             self.design_config(values)
 
+    def designs_grid(self) -> dict:
+        """The grid the designs come from: ``grid``, or the family's default (``DEFAULT_GRIDS``); {} with ``random``."""
+        if self.random:
+            return {}
+        return self.grid if self.grid is not None else DEFAULT_GRIDS.get(type(self.design.mount), {})
+
     def designs(self) -> list[dict]:
         """Every design as {design field: value}, in order."""
-        if self.grid:
-            keys = list(self.grid)
-            return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*self.grid.values())]
+        if not self.random:
+            grid = self.designs_grid()
+            keys = list(grid)
+            return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values())]
         rng = np.random.default_rng(self.seed)
         keys = list(self.random)
         lows, highs = (np.array([self.random[k][i] for k in keys], float) for i in (0, 1))
@@ -186,7 +204,7 @@ class DesignStudyConfig:
             config.validate()
         except ConfigError as e:
             named = next((n for n in values for p in fields[n] if str(e).startswith(p)), next(iter(values), ""))
-            which = "grid" if self.grid or not self.random else "random"
+            which = "random" if self.random else "grid"
             shown = ", ".join(f"{n}={show(v)}" for n, v in values.items())
             raise ConfigError(f"{which}.{named}: the design {shown}: {e}", field=f"{which}.{named}") from None
         return config
@@ -208,7 +226,7 @@ def RunDesignStudy(config: DesignStudyConfig, out, *, progress: bool = True, res
     """
     config.validate()
     out = Path(out)
-    ClaimStudyFolder(out, "design", resume, write=False)
+    ClaimStudyFolder(out, "base_sensor_design", resume, write=False)
     family = type(config.design.mount)
     fields = _family_fields(config.design.mount)
     named = {f"design {i + 1}": values for i, values in enumerate(config.designs())}
@@ -220,7 +238,7 @@ def RunDesignStudy(config: DesignStudyConfig, out, *, progress: bool = True, res
             sweeps.append((f"references_{ref_family.KIND}", _design_default(config.design, ref_family), members))
     jobs = {}
     with StudyExecutor(config.execution) as executor:
-        ClaimStudyFolder(out, "design", resume)
+        ClaimStudyFolder(out, "base_sensor_design", resume)
         for folder, base, members in sweeps:
             fam_fields = DESIGN_FIELDS[type(base.mount)]
             keys = {n for v in members.values() for n in v}
@@ -412,7 +430,7 @@ def _scalars(result: dict) -> dict:
 
 
 SPEC = StudySpec(
-    name="design",
+    name="base_sensor_design",
     description="a base sensor's layout over a grid of its family's geometry: Pareto fronts against the paper's",
     config_type=DesignStudyConfig,
     study=lambda config, out, progress: RunDesignStudy(config, out, progress=progress),

@@ -10,7 +10,7 @@ left "the optimization of the mechanical layout" to future work; these are the f
   von Mises at the spokes' ends, ``plants/mount_strength.py``), or the cells' peak load against their rating;
 - stiffness: the mount's six stiffnesses at its elastic centre (diagonal by construction);
 - modes: the lowest natural frequency of the arm held rigid on the mount (``MountModes``) at the working poses: the
-  task's pose (the insertion's start for the TX90L, else the profile's home) and the arm stretched out (the pose of
+  task's pose (the insertion's start, else the profile's home) and the arm stretched out (the pose of
   the largest gravity moment at the base over joints 2 and 3, Gattringer's load case 2);
 - the TCP's static deflection: at the stretched pose, the mount's deflection under the arm's weight moved to the TCP
   (u + θ × r, small angles); at the task's pose, the lateral compliance the mount adds at the TCP;
@@ -20,8 +20,8 @@ left "the optimization of the mechanical layout" to future work; these are the f
   density over the sampling bandwidth and the ADC's quantization) through the sensor's inverse (the plate's exact
   model calibration, the cells' Θ1) to the reduced base wrench, per sample, and as the lateral EE force it
   equals at the task's TCP height after a first-order low-pass at ``noise_bandwidth_hz`` (noise bandwidth πB/2);
-- the insertion (TX90L): one cycle of the tool change's subtask 6 at ``insertion_dx`` with admittance from this
-  sensor, its estimate against the true contact force (``EstimateErrorReport``);
+- the insertion (the TX90L's tool-change cell): one cycle of the tool change's subtask 6 at ``insertion_dx`` with
+  admittance from this sensor, its estimate against the true contact force (``EstimateErrorReport``);
 - a dynamic motion: the estimation scenario's ``fast`` motion (every joint 0.2 rad at 0.8 Hz) with the dynamic
   compensation, the EE force error unfiltered and through a notch at the base's lowest mode at that pose.
 
@@ -87,7 +87,8 @@ class MountDesignConfig(KindShorthand):
         footprint_radius: The radius the arm's base offers the plate, hub, spokes and ring [m] [EST].
         ring_width: The plate's outer ring, bolted to the floor [m] [EST].
         noise_bandwidth_hz: The estimate's low-pass for the noise floor [Hz] (at most the Nyquist frequency).
-        insertion: Run one insertion cycle (TX90L's tool-change cell); None: where the arm is the TX90L.
+        insertion: Run one insertion cycle in the tool-change cell (laid out for the TX90L: another arm must reach
+            its bore, from its profile's home pose).
         insertion_dx: Its tool misalignment in the gripper, TCP x [m] (at most 2 mm).
         dynamic: Run the dynamic motion with and without the notch (sensors with a noise-free offline reading).
         notch_quality: The notch's Q [-] (``systems/notch_filter.py``).
@@ -104,7 +105,7 @@ class MountDesignConfig(KindShorthand):
     footprint_radius: float = 0.30
     ring_width: float = 0.04
     noise_bandwidth_hz: float = 10.0
-    insertion: bool | None = None
+    insertion: bool = True
     insertion_dx: float = 5e-4
     dynamic: bool = True
     notch_quality: float = 1.0
@@ -133,8 +134,15 @@ class MountDesignConfig(KindShorthand):
             )
         if check_scalar("insertion_dx", self.insertion_dx, nonnegative=True) > 2e-3:
             raise ConfigError(f"insertion_dx: {show(self.insertion_dx)} m is beyond 2 mm (the envelope's outer end)")
-        if self.runs_insertion() and self.arm != "tx90l":
-            raise ConfigError(f"insertion: the tool-change cell is laid out for the tx90l, not {self.arm}")
+        if self.insertion:
+            with field_prefix("insertion."):
+                self.insertion_scenario().validate()
+            try:
+                InsertionStartPose(self.insertion_scenario())
+            except RuntimeError:
+                raise ConfigError(
+                    f"insertion: the tool-change cell's bore is out of {self.arm}'s reach; set insertion false"
+                ) from None
         if isinstance(self.mount, SpokePlateMountConfig):
             outer = round(self.mount.hub_radius + self.mount.spoke_length + self.ring_width, 9)
             chord = round(2 * self.mount.hub_radius * np.sin(np.pi / 4), 9)
@@ -147,14 +155,17 @@ class MountDesignConfig(KindShorthand):
                 )
             if self.mount.spoke_width > chord:
                 raise ConfigError(
-                    f"mount.spoke_width: {show(self.mount.spoke_width)} m is wider than the hub's quarter "
-                    f"({show(chord)} m): neighbouring spokes would meet",
+                    f"mount.spoke_width: {show(self.mount.spoke_width)} m is wider than the hub's quarter chord "
+                    f"(√2 hub_radius = {show(chord)} m): neighbouring spokes would meet",
                     field="mount.spoke_width",
                 )
 
-    def runs_insertion(self) -> bool:
-        """Whether the insertion cycle runs (``insertion``, None: the TX90L)."""
-        return self.arm == "tx90l" if self.insertion is None else bool(self.insertion)
+    def insertion_scenario(self) -> InsertionScenario:
+        """The insertion cycle this design runs: subtask 6 at ``insertion_dx``, admittance from this sensor."""
+        s = InsertionScenario(sensor=copy.deepcopy(self.sensor), dx=self.insertion_dx)
+        s.station.use_arm(self.arm)
+        s.station.mount = copy.deepcopy(self.mount)
+        return s
 
 
 #: The figures (the sweep's columns) and their units.
@@ -211,10 +222,10 @@ def StretchedPose(arm: str) -> tuple[float, ...]:
 
 
 def TaskPose(config: MountDesignConfig) -> tuple[np.ndarray, float]:
-    """(the task's pose [rad], the tool mass it holds [kg]): the insertion's start with its tool for the TX90L's
-    tool change, else the profile's home pose (or zeros) without a tool."""
-    if config.runs_insertion():
-        s = InsertionScenario()
+    """(the task's pose [rad], the tool mass it holds [kg]): the insertion's start with its tool (``insertion``),
+    else the profile's home pose (or zeros) without a tool."""
+    if config.insertion:
+        s = config.insertion_scenario()
         return InsertionStartPose(s), s.toolholder.tool_mass
     station = StationConfig()
     station.use_arm(config.arm)
@@ -286,10 +297,8 @@ def _tcp_shift(x: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _insertion(config: MountDesignConfig) -> dict:
-    s = InsertionScenario(sensor=copy.deepcopy(config.sensor), dx=config.insertion_dx)
-    s.station.mount = copy.deepcopy(config.mount)
     try:
-        m = RunInsertion(s).metrics
+        m = RunInsertion(config.insertion_scenario()).metrics
     except DivergenceError:
         return {"insertion_success": 0.0}
     return {
@@ -332,7 +341,7 @@ def ScoreDesign(config: MountDesignConfig) -> dict:
     figures["lowest_mode_task_hz"] = task.lowest_frequency_hz()
     figures["lowest_mode_stretched_hz"] = stretched.lowest_frequency_hz()
     figures["lowest_mode_hz"] = min(figures["lowest_mode_task_hz"], figures["lowest_mode_stretched_hz"])
-    model = ControllerModel(InsertionScenario()) if tool_mass > 0 else ArmModel(config.arm)
+    model = ControllerModel(config.insertion_scenario()) if config.insertion else ArmModel(config.arm)
     p_Co = mount.p_BoCo_B()
     model.set_q(q_stretched)
     figures["tcp_sag_stretched_mm"] = 1e3 * float(
@@ -348,7 +357,7 @@ def ScoreDesign(config: MountDesignConfig) -> dict:
     figures["tcp_lateral_compliance_um_per_N"] = 1e6 * max(lateral)
     height = float(model.p_BoEo()[2] - SensorFor(mount).sensing_point(mount)[2])
     figures.update(_sensitivity(config, StationConfig().time_step, height))
-    if config.runs_insertion():
+    if config.insertion:
         figures.update(_insertion(config))
     if config.dynamic and SensorFor(mount).offline_reading:
         figures.update(_dynamic(config))
