@@ -747,6 +747,8 @@ def _run_design(args) -> int:
         if args.mount is not None:
             c.design.mount = ResolveMount(args.mount)
             c.design.sensor = SensorFor(c.design.mount).source_type()
+        if args.grid and (args.range or args.random is not None):
+            raise ConfigError("--random: give --grid or --random with --range, not both")
         if args.grid:
             c.grid = _unique("--grid", [ParseGridArgument(g) for g in args.grid])
         if args.range or args.random is not None:
