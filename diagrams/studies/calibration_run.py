@@ -23,6 +23,7 @@ Examples:
     True
 """
 
+import copy
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +41,7 @@ from basesense.diagrams.studies.log_table import LogError
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig
-from basesense.plants.mounts import ResolveMount
+from basesense.plants.mounts import MountConfig, ResolveMount
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError, check_choice, check_scalar, field_prefix
 from basesense.systems.base_sensors import BASE_SENSORS, CalibrationName
@@ -70,6 +71,8 @@ class CalibrationRunConfig:
 
     Attributes:
         sensor: ``load_cells`` or ``spoke_plate``.
+        mount: The sensor's mount (a design of ``basesense design``: its geometry, not its kind, may differ); None:
+            the sensor's own at its defaults (the paper's).
         seed: The physical sensor (its true gains/offsets/mismatch) and the validation poses.
         q1_deg: Joint-1 angles of the paper's grid [deg].
         q2_deg: Joint-2 angles of the paper's grid [deg], in measurement order.
@@ -86,6 +89,7 @@ class CalibrationRunConfig:
     """
 
     sensor: str = "load_cells"
+    mount: MountConfig | None = None
     seed: int = 0
     q1_deg: list[float] = field(default_factory=lambda: [-135.0, -90.0, -45.0, 0.0, 45.0, 90.0, 135.0])
     q2_deg: list[float] = field(default_factory=lambda: [90.0 - 5.0 * k for k in range(20)])
@@ -103,6 +107,11 @@ class CalibrationRunConfig:
         """Raises ConfigError naming the first bad field."""
         check_choice("sensor", self.sensor, tuple(t.KIND for t in BASE_SENSORS))
         CalibrationName(ResolveMount(self.sensor), "sensor")  # refused, with the reason, where there is none
+        if self.mount is not None:
+            if not isinstance(self.mount, type(ResolveMount(self.sensor))):
+                raise ConfigError(f"mount: a {self.mount.KIND} mount under the {self.sensor} sensor; give its own kind")
+            with field_prefix("mount."):
+                self.mount.validate()
         check_scalar("seed", self.seed, nonnegative=True)
         check_scalar("validation_poses", self.validation_poses, positive=True)
         check_scalar("path_points", self.path_points, positive=True)
@@ -235,9 +244,15 @@ def CalibrationPoses(config: CalibrationRunConfig) -> dict:
     return {"grid": grid, "extension": ext, "validation": val, "path": path}
 
 
+def _mount(config: CalibrationRunConfig):
+    """The mount config the run stands on (``mount``, or the sensor's own at its defaults), a copy."""
+    return copy.deepcopy(config.mount) if config.mount is not None else ResolveMount(config.sensor)
+
+
 def _base_scenario(config: CalibrationRunConfig) -> CalibrationPoseScenario:
     s = CalibrationPoseScenario()
-    s.station.mount = s.sensor = config.sensor
+    s.sensor = config.sensor
+    s.station.mount = _mount(config)
     s.station.friction_enabled = bool(config.friction)
     s.station.drive.motor_torque_noise = float(config.motor_torque_noise if config.noise else 0.0)
     s.sensor.bridges.seed = int(config.seed)
@@ -364,14 +379,14 @@ def _dh_du(cal, u, theta1, sensor) -> np.ndarray:
     return np.kron(np.eye(n), J)
 
 
-def _ReferenceModel(sensor: str) -> tuple:
+def _ReferenceModel(sensor: str, mount=None) -> tuple:
     """What the reference wrench (eq. 16) and the reconstruction take from the TX90L's model: m_rob [kg], a1 [m],
     the reach sign, the base's static moment [N·m] (2), the payload's lateral offset [m], and the cells' Θ1
     (None for the plate)."""
     spec = arm_spec("tx90l")
     m_rob, a1, s = spec.total_mass(), float(TX90L_DH[0, 2]), ReachSign("tx90l")
     m0, y_pay = BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
-    theta1 = LoadCellMountConfig().theta1() if sensor == "load_cells" else None
+    theta1 = (mount if mount is not None else LoadCellMountConfig()).theta1() if sensor == "load_cells" else None
     return m_rob, a1, s, m0, y_pay, theta1
 
 
@@ -388,9 +403,9 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         out.mkdir(parents=True, exist_ok=True)
         poses = CalibrationPoses(config)
         data = _measure(config, poses, out, progress, executor)
-    st = MakeStation(StationConfig(arm="tx90l", mount=config.sensor))
+    st = MakeStation(StationConfig(arm="tx90l", mount=_mount(config)))
     gear2 = st.plant.GetJointActuatorByName("joint_2_motor").default_gear_ratio()
-    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(config.sensor)
+    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(config.sensor, _mount(config))
     sets = {
         "grid": _arrays(data["grid"], config.sensor, gear2),
         "extension": _arrays(data["extension"], config.sensor, gear2),
