@@ -22,6 +22,7 @@ from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_wrench_estimate import AddBaseSensorWrenchEstimate, BaseSensorWrenchEstimateConfig
+from basesense.systems.base_sensors import SensorFor
 from basesense.systems.joint_pd_controller import JointPdController
 from basesense.systems.notch_filter import NotchFilterConfig, NotchResponse
 from basesense.systems.strain_gauge_plate import PlateModelCalibration, StrainGaugePlate
@@ -155,6 +156,33 @@ def test_the_online_notch_takes_the_base_mode_out_of_the_estimate():
     assert fast["plain"] > 5.0  # the estimate does carry the shake (amplified by the base's resonance)
     assert fast["notched"] < 0.1 * fast["plain"], fast
     assert slow["notched"] == pytest.approx(slow["plain"] * abs(NotchResponse(notch, H, f0 / 10)), rel=0.02)
+
+
+def test_the_plates_offline_reading_is_the_load_it_carries():
+    """The plate's noise-free reading (the dynamic figure's input: its gauges' true strains through the exact model
+    calibration, less the hub's weight) against the plant's own wrench of the arm on the sensor, moved to the
+    plate's sensing point Bs: equal at rest to the settling's residue (the model calibration inverts the beam
+    model exactly; no lateral force to leak through its cross-talk)."""
+    st = StationConfig(arm="tx90l", mount="spoke_plate", q0=[0.3, 0.5, 0.4, 0.2, 0.6, 0.1], friction_enabled=False)
+    station = MakeStation(st)
+    b = DiagramBuilder()
+    sd = b.AddNamedSystem("station", station.diagram)
+    kp, kd = DEFAULT_GAINS["tx90l"]
+    pd = b.AddSystem(JointPdController(kp, kd, station.gear_ratios(), H))
+    hold = b.AddSystem(ConstantVectorSource(np.r_[st.q0, np.zeros(6)]))
+    b.Connect(hold.get_output_port(), pd.GetInputPort("desired_state"))
+    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
+    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    logs = {n: LogVectorOutput(sd.GetOutputPort(n), b, H) for n in ("true_base_wrench", "true_gauge_strains")}
+    sim = Simulator(b.Build())
+    station.SetInitialState(sim.get_mutable_context(), mount_at_rest=True)
+    sim.AdvanceTo(1.0)
+    data = {n: lg.FindLog(sim.get_context()).data()[:, -1:] for n, lg in logs.items()}
+    reading = SensorFor(st.mount).truth_reading(st.mount, data)[:, 0]
+    tau, f = data["true_base_wrench"][:3, 0], data["true_base_wrench"][3:, 0]
+    M_Bs = tau - np.cross(st.mount.p_BoBs_B(), f)
+    # A 1177 N, ~360 N·m load; after 1 s the hub still settles by a few mN·m (seen: 0.4 mN, 2.7 mN·m).
+    np.testing.assert_allclose(reading, [f[2], M_Bs[0], M_Bs[1]], atol=0.01)
 
 
 def test_pareto_front_by_inspection():

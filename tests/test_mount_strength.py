@@ -6,7 +6,7 @@ import pytest
 
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
-from basesense.plants.mount_strength import LOAD_CASES, LoadCase, LoadCellLoads, SpokePlateStress
+from basesense.plants.mount_strength import LOAD_CASES, LoadCase, LoadCellLoads, SpokeEndStresses, SpokePlateStress
 
 
 def _bending(plate):
@@ -43,6 +43,12 @@ def test_moment_case_against_an_independent_spoke_root_computation():
     stress = SpokePlateStress(plate, (LoadCase("weight and M_x", 1500.0, M_x=700.0),))
     assert stress.peak_von_mises == pytest.approx(expected, rel=1e-9)
     assert stress.peak_at[1].end == "hub"
+    # The spokes along ±x carry M_x in torsion alone (no f_z in this case): τ = G t θ / L, no normal stress.
+    x_spoke = [s for s in SpokeEndStresses(plate, np.r_[0, 0, 0, 700.0, 0, 0]) if s.spoke == 0]
+    for s in x_spoke:
+        assert abs(s.torsion_shear) == pytest.approx(tau, rel=1e-9)
+        assert abs(s.bending_out_of_plane) + abs(s.axial) + abs(s.bending_in_plane) < 1e-6 * tau
+        assert s.von_mises == pytest.approx(np.sqrt(3) * tau, rel=1e-9)
     # K_t scales it.
     assert SpokePlateStress(plate, LOAD_CASES[1:2], 1.5).peak_von_mises == pytest.approx(1.5 * expected, rel=1e-9)
 
