@@ -177,7 +177,8 @@ class DesignStudyConfig:
         if not self.random:
             grid = self.designs_grid()
             keys = list(grid)
-            return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*grid.values())]
+            combos = itertools.product(*([_tidy(v) for v in values] for values in grid.values()))
+            return [dict(zip(keys, combo, strict=True)) for combo in combos]
         rng = np.random.default_rng(self.seed)
         keys = list(self.random)
         lows, highs = (np.array([self.random[k][i] for k in keys], float) for i in (0, 1))
@@ -208,6 +209,11 @@ class DesignStudyConfig:
             shown = ", ".join(f"{n}={show(v)}" for n, v in values.items())
             raise ConfigError(f"{which}.{named}: the design {shown}: {e}", field=f"{which}.{named}") from None
         return config
+
+
+def _tidy(value) -> float:
+    """A grid value to 12 significant digits (``0.006:0.012:7`` gives 0.009000000000000001 from linspace)."""
+    return float(f"{float(value):.12g}")
 
 
 def _cases(designs: dict, fields: dict) -> list[dict]:
@@ -275,12 +281,28 @@ def RunDesignStudy(config: DesignStudyConfig, out, *, progress: bool = True, res
                 }
             )
     fronts = {x: ParetoFront(rows, x, maximize) for x, maximize in TRADE_OFFS}
-    result = {"arm": config.design.arm, "family": family.KIND, "fields": list(fields), "rows": rows, "fronts": fronts}
+    swept = list(config.random or config.designs_grid())
+    for r in rows:  # a grid design that is one of the references: said so
+        same = [q["name"] for q in rows if q["reference"] and q["family"] == r["family"] and not r["reference"]]
+        r["same_as"] = next((n for n in same if all(rows_by(rows, n)[f] == r[f] for f in fields)), None)
+    result = {
+        "arm": config.design.arm,
+        "family": family.KIND,
+        "fields": list(fields),
+        "swept": swept,
+        "rows": rows,
+        "fronts": fronts,
+    }
     _write_csv(out / "results.csv", rows, list(fields))
     PlotPareto(result, out / "pareto.png")
     (out / "report.md").write_text(DesignReport(result))
     (out / "design.json").write_text(StrictJson(result, indent=1))
     return result
+
+
+def rows_by(rows: list[dict], name: str) -> dict:
+    """The row of design ``name``."""
+    return next(r for r in rows if r["name"] == name)
 
 
 def _value(config, path: str):
@@ -354,7 +376,7 @@ def DesignReport(result: dict) -> str:
     """The study's report (markdown): the designs on the fronts and what each gains and costs against the paper's
     8 mm plate."""
     rows = {r["name"]: r for r in result["rows"]}
-    fields = result["fields"]
+    fields = result["swept"]
     lines = [
         f"# Base-sensor design study: {result['arm']} on the {result['family']} family",
         "",
@@ -375,6 +397,7 @@ def DesignReport(result: dict) -> str:
     for name in on_front + [n for n in _MARKERS if n in rows and n not in on_front]:
         r = rows[name]
         mark = "" if name in on_front else " (off the fronts)"
+        mark += f" (= {r['same_as']})" if r.get("same_as") else ""
         lines.append(
             f"| {name}{mark} | "
             + " | ".join(show(r[n]) for n in fields)
@@ -388,7 +411,7 @@ def DesignReport(result: dict) -> str:
         lines.append("(the references were not scored)")
     for name in on_front:
         r = rows[name]
-        if ref is None or name == "paper 8 mm plate":
+        if ref is None or name == "paper 8 mm plate" or r.get("same_as") == "paper 8 mm plate":
             continue
         gains, costs = [], []
         for key, label, unit, high in (
