@@ -77,3 +77,28 @@ def test_an_envelope_on_a_real_cluster_survives_a_killed_worker_and_matches_the_
     for key in ("envelope", "first_failure", "magnitudes_tried", "cycles", "tried"):
         assert on_cluster["none/lateral"][key] == local["none/lateral"][key], key  # the same seeds: identical
     assert on_cluster["none/lateral"]["cycles"] == 4
+
+
+def test_the_design_study_runs_on_a_real_cluster_with_sweeps_options(cluster, tmp_path, capsys):
+    """``basesense design`` with ``--executor dask --scheduler ADDR`` (sweep's options): two plates scored on the
+    cluster's workers give the figures the same designs score in this process."""
+    from basesense.diagrams.cli import main
+    from basesense.diagrams.studies.mount_design import FIGURES, MountDesignConfig, ScoreDesign
+    from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
+
+    address, _ = cluster
+    out = tmp_path / "design"
+    argv = ["design", "--grid", "thickness=0.008,0.011", "--executor", "dask", "--scheduler", address]
+    argv += ["--set", "design.insertion=false", "--set", "design.dynamic=false", "--set", "references=false"]
+    assert main([*argv, "--no-progress", "--out", str(out)]) == 0
+    capsys.readouterr()
+    import csv
+
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for r, t in zip(rows, (0.008, 0.011), strict=True):
+        local = ScoreDesign(MountDesignConfig(mount=SpokePlateMountConfig(thickness=t), insertion=False, dynamic=False))
+        for key, unit in FIGURES.items():
+            value = float(r[f"{key} [{unit}]"])
+            assert value == pytest.approx(local[key], rel=1e-12, nan_ok=True), key
