@@ -66,6 +66,7 @@ nav:
       - The iCub arm: studies/icub.md
       - Tool change and insertion: studies/insertion.md
       - Stiff contact and stability: studies/stability.md
+      - Base-sensor design: studies/design.md
       - On a cluster: studies/cluster.md
   - Notebooks:
       - Getting started: notebooks/00_getting_started.ipynb

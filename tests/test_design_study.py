@@ -51,7 +51,7 @@ def test_noise_floor_is_what_the_simulated_bridges_give():
     h = PlateModelCalibration(config.mount, gauges)["S_m"] @ v
     assert h[0].std() == pytest.approx(figures["noise_f_z_N"], rel=0.03)
     assert h[1].std() == pytest.approx(figures["noise_M_Nm"], rel=0.03)
-    model = ArmModel("tx90l")  # no tool: the quick design scores at the arm's home pose
+    model = ArmModel("tx90l")  # the insertion's start pose (the tool's mass moves no frame)
     model.set_q(TaskPose(config)[0])
     height = model.p_BoEo()[2] - config.mount.p_BoBs_B()[2]
     filtered = LowPass(h[1:2], H, 1 / (2 * np.pi * config.noise_bandwidth_hz))[0, 2500:]
@@ -212,11 +212,9 @@ def test_small_study_end_to_end(tmp_path):
     for key in ("lowest_mode_hz", "ee_force_floor_N", "peak_stress_MPa", "tcp_sag_stretched_mm"):
         assert rows["design 1"][key] == rows["paper 8 mm plate"][key]
     assert rows["design 2"]["k_z"] == pytest.approx(rows["design 1"]["k_z"] * 1.5**3)
-    q_task = TaskPose(MountDesignConfig(insertion=False))[0]
-    assert (
-        rows["paper 8 mm plate"]["lowest_mode_task_hz"]
-        == MountModes("tx90l", SpokePlateMountConfig(), q_task).lowest_frequency_hz()
-    )
+    q_task, tool_mass = TaskPose(MountDesignConfig(insertion=False))
+    modes = MountModes("tx90l", SpokePlateMountConfig(), q_task, tool_mass)
+    assert rows["paper 8 mm plate"]["lowest_mode_task_hz"] == modes.lowest_frequency_hz()
     with open(tmp_path / "results.csv") as f:
         header = next(csv.reader(f))
     assert "lowest_mode_hz [Hz]" in header and "ee_force_floor_N [N]" in header and "thickness" in header

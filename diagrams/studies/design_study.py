@@ -381,8 +381,9 @@ def DesignReport(result: dict) -> str:
         f"# Base-sensor design study: {result['arm']} on the {result['family']} family",
         "",
         f"{sum(not r['reference'] for r in result['rows'])} designs and {sum(r['reference'] for r in result['rows'])} "
-        "references (the paper's 8 mm plate, the 10 mm alternative, its load cells), each scored by the "
-        "`mount_design` scenario. Failed designs: "
+        "references (of the paper's 8 mm plate, its 10 mm alternative and its load cells), each scored by the "
+        "`mount_design` scenario; the table lists the designs on either front (every design when no front can be "
+        "drawn: a family without a noise model), then the references. Failed designs: "
         + (
             ", ".join(f"{r['name']} ({r['status']}: {r['message']})" for r in result["rows"] if r["status"] != "ok")
             or "none"
@@ -394,9 +395,10 @@ def DesignReport(result: dict) -> str:
         "|---|" + "---|" * (len(fields) + 7),
     ]
     on_front = list(dict.fromkeys(n for front in result["fronts"].values() for n in front))
-    for name in on_front + [n for n in _MARKERS if n in rows and n not in on_front]:
+    shown = on_front or [r["name"] for r in result["rows"] if not r["reference"]]  # no front: every design
+    for name in shown + [n for n in _MARKERS if n in rows and n not in shown]:
         r = rows[name]
-        mark = "" if name in on_front else " (off the fronts)"
+        mark = "" if name in on_front or not on_front else " (off the fronts)"
         mark += f" (= {r['same_as']})" if r.get("same_as") else ""
         lines.append(
             f"| {name}{mark} | "

@@ -10,8 +10,9 @@ left "the optimization of the mechanical layout" to future work; these are the f
   von Mises at the spokes' ends, ``plants/mount_strength.py``), or the cells' peak load against their rating;
 - stiffness: the mount's six stiffnesses at its elastic centre (diagonal by construction);
 - modes: the lowest natural frequency of the arm held rigid on the mount (``MountModes``) at the working poses: the
-  task's pose (the insertion's start, else the profile's home) and the arm stretched out (the pose of
-  the largest gravity moment at the base over joints 2 and 3, Gattringer's load case 2);
+  task's pose (the insertion's start with its tool where the arm reaches the bore, else the profile's home) and the
+  arm stretched out (the pose of the largest gravity moment at the base over joints 2 and 3, Gattringer's load case
+  2);
 - the TCP's static deflection: at the stretched pose, the mount's deflection under the arm's weight moved to the TCP
   (u + θ × r, small angles); at the task's pose, the lateral compliance the mount adds at the TCP;
 - sensitivity: the sensor's output per kN·m of base moment and per kN of vertical force [µV/V] (the bridges'
@@ -222,14 +223,17 @@ def StretchedPose(arm: str) -> tuple[float, ...]:
 
 
 def TaskPose(config: MountDesignConfig) -> tuple[np.ndarray, float]:
-    """(the task's pose [rad], the tool mass it holds [kg]): the insertion's start with its tool (``insertion``),
-    else the profile's home pose (or zeros) without a tool."""
-    if config.insertion:
-        s = config.insertion_scenario()
+    """(the task's pose [rad], the tool mass it holds [kg]): the insertion's start with its tool where the arm
+    reaches the tool-change cell's bore (whether or not ``insertion`` runs the cycle), else the profile's home pose
+    (or zeros) without a tool."""
+    s = config.insertion_scenario()
+    try:
+        s.validate()
         return InsertionStartPose(s), s.toolholder.tool_mass
-    station = StationConfig()
-    station.use_arm(config.arm)
-    return np.asarray(station.q0, float), 0.0
+    except (ConfigError, RuntimeError):  # a hydraulic arm, or the bore out of reach: the arm's own home
+        station = StationConfig()
+        station.use_arm(config.arm)
+        return np.asarray(station.q0, float), 0.0
 
 
 def _strength(config: MountDesignConfig) -> dict:
@@ -341,7 +345,7 @@ def ScoreDesign(config: MountDesignConfig) -> dict:
     figures["lowest_mode_task_hz"] = task.lowest_frequency_hz()
     figures["lowest_mode_stretched_hz"] = stretched.lowest_frequency_hz()
     figures["lowest_mode_hz"] = min(figures["lowest_mode_task_hz"], figures["lowest_mode_stretched_hz"])
-    model = ControllerModel(config.insertion_scenario()) if config.insertion else ArmModel(config.arm)
+    model = ControllerModel(config.insertion_scenario()) if tool_mass > 0 else ArmModel(config.arm)
     p_Co = mount.p_BoCo_B()
     model.set_q(q_stretched)
     figures["tcp_sag_stretched_mm"] = 1e3 * float(
