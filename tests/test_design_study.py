@@ -100,15 +100,10 @@ def test_stretched_pose_is_the_largest_gravity_moment():
     assert best == pytest.approx(weight * np.linalg.norm(com[:2]), rel=1e-6)
 
 
-def test_the_online_notch_takes_the_base_mode_out_of_the_estimate():
-    """The TX90L held on the plate, shaken at its TCP by 20 N at the base's lowest mode f₀ on top of a slow 40 N
-    sway at f₀/10: the base vibrates at f₀. Two estimates of one run, with and without a notch at f₀ (Q 1): the
-    f₀ component of the estimate (a least-squares sine fit over the last second, the notch's transient ~Q/(π f₀)
-    long gone) falls more than tenfold through the notch, the sway passes at the section's gain there
-    (|H(f₀/10)| = 0.990, to 2 %: the fit's leakage between the two). A step would not do: the notch rings at its
-    own poles near f₀ after a step."""
+def _held_on_the_plate():
+    """(station config, station, builder, its diagram in the builder): the TX90L on the spoke plate, friction off,
+    held at the estimation scenario's pose by its default joint PD."""
     st = StationConfig(arm="tx90l", mount="spoke_plate", q0=[0.3, 0.5, 0.4, 0.2, 0.6, 0.1], friction_enabled=False)
-    f0 = MountModes("tx90l", st.mount, np.array(st.q0)).lowest_frequency_hz()
     station = MakeStation(st)
     b = DiagramBuilder()
     sd = b.AddNamedSystem("station", station.diagram)
@@ -118,6 +113,18 @@ def test_the_online_notch_takes_the_base_mode_out_of_the_estimate():
     b.Connect(hold.get_output_port(), pd.GetInputPort("desired_state"))
     b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
     b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    return st, station, b, sd
+
+
+def test_the_online_notch_takes_the_base_mode_out_of_the_estimate():
+    """The TX90L held on the plate, shaken at its TCP by 20 N at the base's lowest mode f₀ on top of a slow 40 N
+    sway at f₀/10: the base vibrates at f₀. Two estimates of one run, with and without a notch at f₀ (Q 1): the
+    f₀ component of the estimate (a least-squares sine fit over the last second, the notch's transient ~Q/(π f₀)
+    long gone) falls more than tenfold through the notch, the sway passes at the section's gain there
+    (|H(f₀/10)| = 0.990, to 2 %: the fit's leakage between the two). A step would not do: the notch rings at its
+    own poles near f₀ after a step."""
+    st, station, b, sd = _held_on_the_plate()
+    f0 = MountModes("tx90l", st.mount, np.array(st.q0)).lowest_frequency_hz()
     frame = station.tcp_frame
     push = b.AddSystem(WrenchOnBody(frame.body().index(), frame.GetFixedPoseInBodyFrame().translation()))
     shake = b.AddSystem(Sine(np.array([0, 0, 0, 20.0, 0, 0]), np.full(6, 2 * np.pi * f0), np.zeros(6), 6))
@@ -163,16 +170,7 @@ def test_the_plates_offline_reading_is_the_load_it_carries():
     calibration, less the hub's weight) against the plant's own wrench of the arm on the sensor, moved to the
     plate's sensing point Bs: equal at rest to the settling's residue (the model calibration inverts the beam
     model exactly; no lateral force to leak through its cross-talk)."""
-    st = StationConfig(arm="tx90l", mount="spoke_plate", q0=[0.3, 0.5, 0.4, 0.2, 0.6, 0.1], friction_enabled=False)
-    station = MakeStation(st)
-    b = DiagramBuilder()
-    sd = b.AddNamedSystem("station", station.diagram)
-    kp, kd = DEFAULT_GAINS["tx90l"]
-    pd = b.AddSystem(JointPdController(kp, kd, station.gear_ratios(), H))
-    hold = b.AddSystem(ConstantVectorSource(np.r_[st.q0, np.zeros(6)]))
-    b.Connect(hold.get_output_port(), pd.GetInputPort("desired_state"))
-    b.Connect(sd.GetOutputPort("joint_state"), pd.GetInputPort("joint_state"))
-    b.Connect(pd.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    st, station, b, sd = _held_on_the_plate()
     logs = {n: LogVectorOutput(sd.GetOutputPort(n), b, H) for n in ("true_base_wrench", "true_gauge_strains")}
     sim = Simulator(b.Build())
     station.SetInitialState(sim.get_mutable_context(), mount_at_rest=True)
