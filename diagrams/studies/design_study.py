@@ -77,8 +77,8 @@ DESIGN_FIELDS = {
     },
 }
 #: Each family's grid when none is given: the plate's thickness from 6 to 12 mm (the paper weighed 8 and 10 mm), the
-#: cells' rating from 150 to 600 kg at the PSD-S1's rated deflection (a stiffer cell is a larger one), the force
-#: plate's sensor spacing.
+#: cells' rating from 150 to 600 kg (their bridges' full scale with it; their stiffness is a field of its own), the
+#: force plate's sensor spacing.
 DEFAULT_GRIDS = {
     SpokePlateMountConfig: {"thickness": [round(0.006 + 0.001 * i, 3) for i in range(7)]},
     LoadCellMountConfig: {"rated_force": [float(kg * 9.80665) for kg in (150, 225, 300, 450, 600)]},

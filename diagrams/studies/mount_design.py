@@ -42,7 +42,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
 from basesense.diagrams.scenarios.insertion import ControllerModel, InsertionScenario, InsertionStartPose, RunInsertion
@@ -301,10 +300,7 @@ def _tcp_shift(x: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _insertion(config: MountDesignConfig) -> dict:
-    try:
-        m = RunInsertion(config.insertion_scenario()).metrics
-    except DivergenceError:
-        return {"insertion_success": 0.0}
+    m = RunInsertion(config.insertion_scenario()).metrics  # a divergence is raised: the sweep records it
     return {
         "insertion_success": float(m["success"]),
         "insertion_max_lateral_force_N": m["max_lateral_force_N"],
@@ -331,6 +327,7 @@ def ScoreDesign(config: MountDesignConfig) -> dict:
 
     Raises:
         ConfigError: a bad config (before anything runs).
+        DivergenceError: the insertion or the dynamic motion diverged (the sweep records the design as unstable).
     """
     config.validate()
     figures = dict.fromkeys(FIGURES, NAN)
