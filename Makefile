@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(PY) -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json
 	$(PY) -m tests.benchmarks.bench_context_gains --out out/bench_context_gains.json
 	$(PY) -m tests.benchmarks.bench_cluster --out out/bench_cluster.json
+	$(PY) -m tests.benchmarks.bench_design --out out/bench_design.json
 
 DOCS_STAMP := $(VENV)/.docs-installed
 $(DOCS_STAMP): pyproject.toml $(STAMP)

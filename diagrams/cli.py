@@ -339,7 +339,8 @@ FIELD_OPTIONS = (
         FieldOption(
             "--executor",
             "execution.executor",
-            "where the runs go: local (a process pool) or dask (a cluster: --scheduler, or a LocalCluster)",
+            "where the runs go: local (a process pool), dask (a cluster: --scheduler, or a LocalCluster) or serial "
+            "(this process, one run after another)",
             choices=EXECUTORS,
         ),
     ),

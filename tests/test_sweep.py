@@ -16,7 +16,14 @@ from basesense.diagrams.analysis.configs import DumpConfig
 from basesense.diagrams.analysis.plots import PlotSweep1D, PlotSweep2D, StabilityBoundary1D
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.diagrams.analysis.stability import StabilityLimit
-from basesense.diagrams.analysis.sweep import LoadSweep, ParseGridArgument, PointSeed, RunSweep, SweepSpec
+from basesense.diagrams.analysis.sweep import (
+    LoadSweep,
+    ParseGridArgument,
+    PointSeed,
+    RunSweep,
+    SweepExecution,
+    SweepSpec,
+)
 from basesense.diagrams.scenarios.single_joint import SingleJointScenario
 from basesense.diagrams.scenarios.static import StaticScenario
 from basesense.plants.station import StationConfig
@@ -68,6 +75,17 @@ def test_same_results_local_pool_and_dask_local_cluster(tmp_path):
     header = json.loads((tmp_path / "local" / "sweep.json").read_text())
     assert header["versions"]["drake"] and header["spec"]["grid"]["kd"][0] == 5.0
     assert 0 < local.summary["worker_peak_rss_mib_max"] < 1536
+
+
+def test_serial_executor_runs_the_points_here_with_the_pools_results(tmp_path):
+    """``serial``: every point in this process (a thread beside the caller, one at a time), the local pool's
+    figures for the same seeds; a worker count is refused with it (there are none)."""
+    local = RunSweep(SINGLE, tmp_path / "local", executor="local", workers=2, progress=False)
+    serial = RunSweep(SINGLE, tmp_path / "serial", executor="serial", progress=False)
+    assert _signature(serial) == _signature(local)
+    assert {r["worker_peak_rss_mib"] for r in serial.rows} and all(r["attempts"] == 1 for r in serial.rows)
+    with pytest.raises(ConfigError, match="^workers: serial"):
+        SweepExecution(executor="serial", workers=2).validate()
 
 
 def test_interrupted_sweep_resumes_to_the_same_results(tmp_path):

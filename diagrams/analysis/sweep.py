@@ -15,7 +15,8 @@ synced, as soon as it finishes; ``resume=True`` skips the points already in the 
 (and refuses a file written for a different sweep); a worker that dies is retried once,
 then its point is recorded as failed; Ctrl-C stops the sweep between lines.
 
-Executors: any ``concurrent.futures.Executor``; ``"local"`` is a process pool with one
+Executors: any ``concurrent.futures.Executor``; ``"serial"`` runs the points in this process, one after another;
+``"local"`` is a process pool with one
 worker per core (spawned processes: each imports pydrake once); ``"dask"`` connects to
 a Dask scheduler (or starts a LocalCluster when no address is given).
 
@@ -60,8 +61,8 @@ from basesense.diagrams.analysis.linearize import LinearizeSampled
 from basesense.diagrams.analysis.registry import GetScenario, MakeConfig
 from basesense.plants.validation import ConfigError, field_prefix
 
-#: Where a sweep can run: a process pool on this machine, or a Dask cluster.
-EXECUTORS = ("local", "dask")
+#: Where a sweep can run: a process pool on this machine, a Dask cluster, or this process one point after another.
+EXECUTORS = ("local", "dask", "serial")
 
 
 @dataclass
@@ -69,7 +70,9 @@ class SweepExecution:
     """Where a sweep, or every sweep of a study, runs.
 
     Attributes:
-        executor: ``local`` (a process pool on this machine) or ``dask`` (a Dask cluster).
+        executor: ``local`` (a process pool on this machine), ``dask`` (a Dask cluster) or ``serial`` (this process,
+            one point after another: a debugger sees every point, and a study can run inside another sweep's worker,
+            which cannot start a pool of its own).
         scheduler: The Dask scheduler's address (``tcp://HOST:PORT``), with ``executor: dask``; None starts a
             LocalCluster on this machine. With a scheduler the cluster's workers run the points (``workers`` must be
             None) and every point is submitted at once: the scheduler queues them.
@@ -99,6 +102,8 @@ class SweepExecution:
                 raise ConfigError(
                     "workers: the scheduler's cluster has its own workers; leave workers unset with a scheduler"
                 )
+            if self.executor == "serial":
+                raise ConfigError("workers: serial runs one point at a time in this process; leave workers unset")
 
 
 #: Points a local worker runs before it is replaced by a fresh one (bounds its memory; see ``_Executor._make``).
@@ -404,8 +409,8 @@ class _Executor:
         self.workers = workers or os.cpu_count() or 1
         self._scheduler = scheduler
         self._client = self._cluster = None
-        if self._kind not in ("local", "dask", "given"):
-            raise ConfigError(f"executor: '{executor}' is not one of local, dask")
+        if self._kind not in (*EXECUTORS, "given"):
+            raise ConfigError(f"executor: '{executor}' is not one of {', '.join(EXECUTORS)}")
         self.pool = self._make()
 
     @property
@@ -413,11 +418,13 @@ class _Executor:
         """Points submitted at a time: one a worker for the local pool (the rest wait in the queue, so a point that
         kills its worker is known); every point for Dask or a given executor, which queue them (a cluster of many
         workers then has work)."""
-        return self.workers if self._kind == "local" else math.inf
+        return {"local": self.workers, "serial": 1}.get(self._kind, math.inf)
 
     def _make(self):
         if self._kind == "given":
             return self._given
+        if self._kind == "serial":  # one thread beside this one: the points run here, in turn
+            return cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="serial-point")
         if self._kind == "local":
             # Workers restart after WORKER_TASKS points: a built diagram is not freed when it goes out of scope
             # (Python systems that keep the plant they read form a cycle through C++ ownership that Python's
@@ -450,6 +457,8 @@ class _Executor:
             self.pool = self._make()
 
     def close(self, cancel: bool = False):
+        if self._kind == "serial":
+            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
         if self._kind == "local":
             # The worker processes, taken before shutdown (which drops the pool's table of them).
             processes = list((getattr(self.pool, "_processes", None) or {}).values())
@@ -530,9 +539,10 @@ def StudyExecutor(execution: SweepExecution, *, field: str = "execution"):
     """One executor for every sweep of a study (its rounds, its sources), as a context manager.
 
     Yields what ``RunSweep``'s ``executor`` takes: ``"local"`` (each sweep its own process pool on this machine),
-    or the executor of one Dask client, connected to ``execution.scheduler`` (checked first, within seconds: see
-    ``CheckScheduler``) or to a LocalCluster of ``execution.workers`` processes, closed on exit. A Dask worker that
-    dies mid-study loses nothing: the scheduler runs its points again on the others, with the same seeds.
+    ``"serial"`` (each sweep in this process, a point at a time), or the executor of one Dask client, connected to
+    ``execution.scheduler`` (checked first, within seconds: see ``CheckScheduler``) or to a LocalCluster of
+    ``execution.workers`` processes, closed on exit. A Dask worker that dies mid-study loses nothing: the scheduler
+    runs its points again on the others, with the same seeds.
 
     Args:
         execution: Where the study runs (validated here).
@@ -550,8 +560,8 @@ def StudyExecutor(execution: SweepExecution, *, field: str = "execution"):
         execution.validate()
         if execution.scheduler is not None:
             CheckScheduler(execution.scheduler, field="scheduler")
-    if execution.executor == "local":
-        yield "local"
+    if execution.executor in ("local", "serial"):
+        yield execution.executor
         return
     ex = _Executor("dask", execution.workers, execution.scheduler)
     try:
@@ -564,7 +574,8 @@ def RunConcurrently(jobs: dict, executor, done=None) -> dict:
     """Runs a study's independent parts, ``jobs`` ({name: a callable of no arguments whose sweeps run on
     ``executor``}), and returns {name: its result} in the jobs' order.
 
-    On the local executor one after another (each sweep has a process pool of every core); on a Dask one all at
+    On the local and serial executors one after another (each sweep has a process pool of every core, or this
+    process); on a Dask one all at
     once, each in a thread of its own, so that the cluster holds every part's points at once (the parts of a
     bisection wait on each other; different sources, axes or factors need not). ``done(name, result)`` is told
     each as it ends. The first part that raises stops the rest from starting and is raised.
@@ -574,7 +585,7 @@ def RunConcurrently(jobs: dict, executor, done=None) -> dict:
         {'a': 1, 'b': 2}
     """
     results = {}
-    if executor == "local":
+    if executor in ("local", "serial"):
         for name, job in jobs.items():
             results[name] = job()
             if done is not None:
@@ -608,7 +619,7 @@ def RunSweep(
     Args:
         spec: What to sweep; validated here (every point's config too).
         out: Output directory.
-        executor: "local" (process pool), "dask", or any concurrent.futures.Executor.
+        executor: "local" (process pool), "dask", "serial" (this process), or any concurrent.futures.Executor.
         workers: Worker processes of the local pool or the LocalCluster (default: one per core); unused with a
             given executor (``StudyExecutor`` made it with its workers).
         scheduler: Dask scheduler address (``executor="dask"``); none starts a LocalCluster.

@@ -26,6 +26,11 @@ left "the optimization of the mechanical layout" to future work; these are the f
 - a dynamic motion: the estimation scenario's ``fast`` motion (every joint 0.2 rad at 0.8 Hz) with the dynamic
   compensation, the EE force error unfiltered and through a notch at the base's lowest mode at that pose.
 
+Optional, because each costs minutes a design (``calibration``, ``envelope``): the calibration's held-out errors on
+the reduced grid and the lateral insertion envelope, each run in the design's own worker (the ``serial`` executor:
+a sweep's worker cannot start a pool of its own). The BSC integral-gain limit is not among them: BSC needs the full
+base wrench, which neither the plate nor the cells measure.
+
 Families without a strength or noise model here (the force plate) report NaN for those figures.
 
 Examples:
@@ -36,15 +41,21 @@ Examples:
 """
 
 import copy
+import dataclasses
 import functools
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.sweep import SweepExecution
 from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
 from basesense.diagrams.scenarios.insertion import ControllerModel, InsertionScenario, InsertionStartPose, RunInsertion
+from basesense.diagrams.studies.calibration_run import CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig, RunEnvelopeStudy
 from basesense.plants.arm_profile import LoadArm
 from basesense.plants.mount_load_cells import LoadCellMountConfig
 from basesense.plants.mount_modes import MountModes
@@ -92,6 +103,10 @@ class MountDesignConfig(KindShorthand):
         insertion_dx: Its tool misalignment in the gripper, TCP x [m] (at most 2 mm).
         dynamic: Run the dynamic motion with and without the notch (sensors with a noise-free offline reading).
         notch_quality: The notch's Q [-] (``systems/notch_filter.py``).
+        calibration: Also run the sensor's calibration on the reduced grid (``calibrate --short``: minutes a design)
+            for its held-out errors (sensors with an identification here, at their family's default electronics).
+        envelope: Also find the lateral insertion envelope (insertion cycles, the ideal chain, 2 cycles a magnitude,
+            bisection to 20 %: a minute or two a design).
     """
 
     KIND_FIELDS: ClassVar[dict] = {"mount": MOUNT_TYPES, "sensor": SOURCE_TYPES}
@@ -109,6 +124,8 @@ class MountDesignConfig(KindShorthand):
     insertion_dx: float = 5e-4
     dynamic: bool = True
     notch_quality: float = 1.0
+    calibration: bool = False
+    envelope: bool = False
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -199,6 +216,9 @@ FIGURES = {
     "dynamic_error_std_N": "N",
     "dynamic_error_std_notched_N": "N",
     "notch_frequency_hz": "Hz",
+    "calibration_f_z_rms_N": "N",
+    "calibration_M_rms_Nm": "N·m",
+    "envelope_lateral_mm": "mm",
 }
 NAN = float("nan")
 
@@ -322,6 +342,30 @@ def _dynamic(config: MountDesignConfig) -> dict:
     }
 
 
+def _calibration(config: MountDesignConfig, folder: Path) -> dict:
+    run = CalibrationRunConfig(
+        sensor=config.mount.KIND, mount=copy.deepcopy(config.mount), short=True, execution=SweepExecution("serial")
+    )
+    errors = RunCalibration(run, folder, progress=False)["validation"]["rms_error"]
+    return {"calibration_f_z_rms_N": errors["f_Bz"], "calibration_M_rms_Nm": max(errors["M_Bx"], errors["M_By"])}
+
+
+def _envelope(config: MountDesignConfig, folder: Path) -> dict:
+    mount = config.mount
+    study = EnvelopeStudyConfig(
+        sensors=[config.sensor.KIND],
+        axes=["lateral"],
+        samples=2,
+        cycle="insertion",
+        chain="ideal",
+        rel_tol=0.2,
+        overrides=[f"station.mount.{f.name}={getattr(mount, f.name)!r}" for f in dataclasses.fields(mount)],
+        execution=SweepExecution("serial"),
+    )
+    found = RunEnvelopeStudy(study, folder)
+    return {"envelope_lateral_mm": 1e3 * found[f"{config.sensor.KIND}/lateral"]["envelope"]}
+
+
 def ScoreDesign(config: MountDesignConfig) -> dict:
     """The design's figures (``FIGURES``, SI units as named; NaN where the family has no model for one).
 
@@ -362,6 +406,11 @@ def ScoreDesign(config: MountDesignConfig) -> dict:
         figures.update(_insertion(config))
     if config.dynamic and SensorFor(mount).offline_reading:
         figures.update(_dynamic(config))
+    with tempfile.TemporaryDirectory(prefix="basesense-design-") as folder:
+        if config.calibration and SensorFor(mount).calibration is not None:
+            figures.update(_calibration(config, Path(folder) / "calibration"))
+        if config.envelope:
+            figures.update(_envelope(config, Path(folder) / "envelope"))
     return {name: float(value) for name, value in figures.items()}
 
 
