@@ -95,8 +95,8 @@ class MountDesignConfig(KindShorthand):
             whose loads already carry the paper's margin).
         stress_concentration: K_t at the spokes' narrowing [-] (1: the beam's nominal stress; the outline's
             fillets are not modelled).
-        footprint_radius: The radius the arm's base offers the plate, hub, spokes and ring [m] [EST].
-        ring_width: The plate's outer ring, bolted to the floor [m] [EST].
+        footprint_radius: The radius the arm's base offers the plate, hub, spokes and ring [m], [EST].
+        ring_width: The plate's outer ring, bolted to the floor [m], [EST].
         noise_bandwidth_hz: The estimate's low-pass for the noise floor [Hz] (at most the Nyquist frequency).
         insertion: Run one insertion cycle in the tool-change cell (laid out for the TX90L: another arm must reach
             its bore, from its profile's home pose).
