@@ -399,9 +399,11 @@ def _run_linearize(args) -> int:
     op = {"scenario": spec.name, "at": list(args.at or []) + list(args.set or []), "config": DumpConfig(config)}
     try:
         if args.continuous:
-            lin = LinearizeContinuous(diagram, context, inputs, outputs, spec.units, op)
+            lin = LinearizeContinuous(diagram, context, inputs, outputs, units=spec.units, operating_point=op)
         else:
-            lin = LinearizeSampled(diagram, context, inputs, outputs, spec.units, op, jacobian=args.jacobian)
+            lin = LinearizeSampled(
+                diagram, context, inputs, outputs, units=spec.units, operating_point=op, jacobian=args.jacobian
+            )
     except LinearizationError as e:
         raise UsageError(str(e)) from None
     out = _out_dir(args)  # made once the ports and the model are known to be good
@@ -471,9 +473,9 @@ def _run_sweep(args) -> int:
     keys = spec.keys()
     for metric in spec_s.metrics:
         if len(keys) == 1:
-            PlotSweep1D(result, keys[0], metric, out / f"sweep_{metric}.png")
+            PlotSweep1D(result, keys[0], metric, path=out / f"sweep_{metric}.png")
         elif len(keys) == 2 and grid:
-            PlotSweep2D(result, keys[0], keys[1], metric, out / f"heatmap_{metric}.png")
+            PlotSweep2D(result, keys[0], keys[1], metric, path=out / f"heatmap_{metric}.png")
     s = result.summary
     print(
         f"sweep {spec.scenario}: {s['recorded']}/{s['points']} points, ok {s['ok']}, unstable {s['unstable']}, "

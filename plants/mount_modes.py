@@ -141,7 +141,7 @@ class MountModes:
         return v / np.max(np.abs(v))
 
 
-def MountRingdown(modes: MountModes, time_step: float = 2e-5, amplitude: float = 1e-5, cycles: int = 6) -> float:
+def MountRingdown(modes: MountModes, time_step: float = 2e-5, amplitude: float = 1e-5, *, cycles: int = 6) -> float:
     """Frequency [Hz] of a simulated ringdown of the discrete SAP mount.
 
     Args:

@@ -427,7 +427,7 @@ def ToolGeometries(plant: MultibodyPlant, tool: RigidBody) -> set:
 
 
 def ContactWrenchOnTool(
-    plant: MultibodyPlant, plant_context: Context, tool: RigidBody, p_ToQ: Sequence[float] = (0.0, 0.0, 0.0)
+    plant: MultibodyPlant, plant_context: Context, tool: RigidBody, *, p_ToQ: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> SpatialForce:
     """The holder's wrench on the tool at point Q (p_ToQ in the tool frame; default its origin), in W."""
     results = plant.get_contact_results_output_port().Eval(plant_context)

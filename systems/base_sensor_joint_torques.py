@@ -81,7 +81,7 @@ def Accelerations(model: ArmModel, vdot) -> list:
     return model.plant.CalcSpatialAccelerationsFromVdot(model.context, vdot)
 
 
-def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, v=None, vdot=None, dynamic: bool = True) -> np.ndarray:
+def JointTorquesFromBaseWrench(model: ArmModel, q, F_B, *, v=None, vdot=None, dynamic: bool = True) -> np.ndarray:
     """τ_i [N·m] from the arm's wrench on the sensor F_B = [τ; f] at Bo in B (see the module docstring).
 
     Args:

@@ -57,7 +57,10 @@ class LoadCellSensor(BaseSensor):
         cal = calibration or source.bridges.true_calibration()
         stuck = source.stuck_samples if source.bridges.channel.noise_density > 0 else 0
         rec = add(
-            "reconstruction", BaseWrenchReconstruction.ForLoadCells(cal["k_w"], cal["d_w"], mount.theta1(), stuck, h)
+            "reconstruction",
+            BaseWrenchReconstruction.ForLoadCells(
+                cal["k_w"], cal["d_w"], mount.theta1(), stuck_samples=stuck, period=h
+            ),
         )
         builder.Connect(voltages, rec.GetInputPort("voltages"))
         builder.Connect(saturated, rec.GetInputPort("saturated"))
@@ -95,7 +98,7 @@ class SpokePlateSensor(BaseSensor):
         voltages, saturated = self.add_electronics(add, builder, station_system, source, h)
         cal = calibration or PlateModelCalibration(mount, source.bridges)
         stuck = source.stuck_samples if source.bridges.channel.noise_density > 0 else 0
-        rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"], stuck, h))
+        rec = add("reconstruction", BaseWrenchReconstruction.ForPlate(cal["S_m"], cal["h_off"], stuck, period=h))
         builder.Connect(voltages, rec.GetInputPort("voltages"))
         builder.Connect(saturated, rec.GetInputPort("saturated"))
         return SensorReading(rec.GetOutputPort("h_B_red"), rec.GetOutputPort("valid"))

@@ -46,7 +46,7 @@ MODELS = ("dynamics", "quasi_static", "static_offset", "linear_model")
 REDUCED_ROWS = [5, 0, 1]
 
 
-def RobotBaseWrench(model: ArmModel, q, v=None, vdot=None, dynamic: bool = True) -> np.ndarray:
+def RobotBaseWrench(model: ArmModel, q, v=None, *, vdot=None, dynamic: bool = True) -> np.ndarray:
     """F_B,rob [τ (N·m); f (N)] at Bo in B: the arm's own wrench on the sensor (eq. 18).
 
     At no external load the sensor balances the whole arm: F_B = Σ_k (G_k - D_k).

@@ -73,7 +73,7 @@ class BaseWrenchReconstruction(LeafSystem):
 
     @classmethod
     def ForLoadCells(
-        cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray, stuck_samples: int = 0, period: float = 0.0
+        cls, k_w: np.ndarray, d_w: np.ndarray, theta1: np.ndarray, *, stuck_samples: int = 0, period: float = 0.0
     ) -> "BaseWrenchReconstruction":
         """Eqs. (2)-(4): gains k_w [N/V], offsets d_w [N], footprint Θ1; stuck detection as in ``__init__``."""
         theta1 = np.asarray(theta1, float)
@@ -87,7 +87,7 @@ class BaseWrenchReconstruction(LeafSystem):
 
     @classmethod
     def ForPlate(
-        cls, S_m: np.ndarray, h_off: np.ndarray, stuck_samples: int = 0, period: float = 0.0
+        cls, S_m: np.ndarray, h_off: np.ndarray, stuck_samples: int = 0, *, period: float = 0.0
     ) -> "BaseWrenchReconstruction":
         """Eq. (10): sensor matrix S_m (3 x 4) [N/V, N·m/V], offsets h_B,red,off (3); stuck detection as in
         ``__init__``."""

@@ -124,6 +124,7 @@ def SolveLeastSquares(
     Theta: np.ndarray,
     Q: np.ndarray,
     names: list,
+    *,
     rcond: float = RCOND,
     fixed_combinations: np.ndarray | None = None,
     fixed_names: list | None = None,
@@ -192,6 +193,7 @@ def ReferenceWrench(
     joint2_torque: np.ndarray,
     total_mass: float,
     shoulder_offset: float,
+    *,
     payload_mass: np.ndarray | None = None,
     reach_sign: float = 1.0,
     static_moment: np.ndarray | None = None,
@@ -323,6 +325,7 @@ def IdentifySensor(
     u: np.ndarray,
     reference: np.ndarray,
     offset_columns: np.ndarray,
+    *,
     theta1: np.ndarray | None = None,
     corrected: bool = True,
     rcond: float = RCOND,
@@ -378,6 +381,7 @@ def TiltColumns(
     q1: np.ndarray,
     moment_B: np.ndarray,
     heights: np.ndarray,
+    *,
     f_Bz: np.ndarray | None = None,
     p_CoBs_B=(0.0, 0.0, 0.0),
     g: float = GRAVITY,
@@ -428,6 +432,7 @@ def IdentifySensorTiltAware(
     offset_columns: np.ndarray,
     q1: np.ndarray,
     heights: np.ndarray,
+    *,
     theta1: np.ndarray | None = None,
     p_CoBs_B=(0.0, 0.0, 0.0),
     compliance=None,
@@ -456,19 +461,19 @@ def IdentifySensorTiltAware(
     """
     Q = np.asarray(reference, float).ravel()
     f_Bz = Q[0::3]
-    cal = IdentifySensor(sensor, u, Q, offset_columns, theta1, rcond=rcond)
+    cal = IdentifySensor(sensor, u, Q, offset_columns, theta1=theta1, rcond=rcond)
     m_off = cal.fit.parameters[-2:]
     tilt = np.zeros((Q.size, 2))
     known = compliance is not None
     C = np.asarray(compliance, float) if known else np.zeros(2)
     for _ in range(int(iterations)):
         moment = (Q + offset_columns @ m_off + tilt @ C).reshape(-1, 3)[:, 1:]
-        tilt = TiltColumns(q1, moment, heights, f_Bz, p_CoBs_B)
+        tilt = TiltColumns(q1, moment, heights, f_Bz=f_Bz, p_CoBs_B=p_CoBs_B)
         if known:
-            cal = IdentifySensor(sensor, u, Q + tilt @ C, offset_columns, theta1, rcond=rcond)
+            cal = IdentifySensor(sensor, u, Q + tilt @ C, offset_columns, theta1=theta1, rcond=rcond)
             new_off = cal.fit.parameters[-2:]
         else:
-            cal = IdentifySensor(sensor, u, Q, offset_columns, theta1, rcond=rcond, tilt_columns=tilt)
+            cal = IdentifySensor(sensor, u, Q, offset_columns, theta1=theta1, rcond=rcond, tilt_columns=tilt)
             new_off, C = cal.fit.parameters[-4:-2], cal.fit.parameters[-2:]
         if np.max(np.abs(new_off - m_off)) <= tol * max(1.0, np.max(np.abs(new_off))):
             return cal

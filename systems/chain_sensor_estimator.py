@@ -51,7 +51,7 @@ def SensorBody(model: ArmModel, sensor: int | str):
     return model.plant.GetBodyByName(f"link_{int(sensor)}", model.instance)
 
 
-def FromChainSensor(model: ArmModel, k: int | str, q, F_S_L, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
+def FromChainSensor(model: ArmModel, k: int | str, q, F_S_L, *, v=None, vdot=None) -> tuple[np.ndarray, np.ndarray]:
     """(τ [N·m] for the six joints, F_E_W [τ; f] at the TCP in W) from the sensor at link k.
 
     Args:
@@ -129,5 +129,5 @@ class ChainSensorEstimator(LeafSystem):
         F = self._F.Eval(context)
         key = (x.tobytes(), F.tobytes(), None if vdot is None else np.asarray(vdot).tobytes())
         if getattr(self, "_last_key", None) != key:
-            self._last_key, self._last = key, FromChainSensor(self._model, self._k, x[:6], F, x[6:], vdot)
+            self._last_key, self._last = key, FromChainSensor(self._model, self._k, x[:6], F, v=x[6:], vdot=vdot)
         return self._last

@@ -105,7 +105,7 @@ class DampedLeastSquaresIK(LeafSystem):
         context.SetDiscreteState(self._state, np.concatenate([np.asarray(q, float), np.zeros(6)]))
 
 
-def SolvePose(model: ArmModel, p_d, R_d, q_start, iterations: int = 200, tol: float = 1e-10) -> np.ndarray:
+def SolvePose(model: ArmModel, p_d, R_d, q_start, *, iterations: int = 200, tol: float = 1e-10) -> np.ndarray:
     """Joint angles [rad] putting the model's TCP at (p_d, R_d), by damped Newton from q_start.
 
     Raises:

@@ -52,7 +52,7 @@ class Observability:
 
 
 def MeasurementMap(
-    layout: str, model: ArmModel, q, link: int | str | None = None, joints: list[int] | None = None
+    layout: str, model: ArmModel, q, *, link: int | str | None = None, joints: list[int] | None = None
 ) -> np.ndarray:
     """The matrix from F_E_W [τ; f] to the layout's measurements at pose q.
 
@@ -84,7 +84,13 @@ def MeasurementMap(
 
 
 def EEWrenchObservability(
-    layout: str, model: ArmModel, q, link: int | str | None = None, tol: float = 1e-6, joints: list[int] | None = None
+    layout: str,
+    model: ArmModel,
+    q,
+    *,
+    link: int | str | None = None,
+    tol: float = 1e-6,
+    joints: list[int] | None = None,
 ) -> Observability:
     """Singular values and unobservable directions of ``layout`` at pose q [rad] (``link``, ``joints``: as in
     ``MeasurementMap``).
@@ -92,7 +98,7 @@ def EEWrenchObservability(
     The torque and force parts of F have different units; the analysis uses them as they
     are (N·m and N), which is the natural scale for arm-sized lever arms (~1 m).
     """
-    A = MeasurementMap(layout, model, q, link, joints)
+    A = MeasurementMap(layout, model, q, link=link, joints=joints)
     _, s, vt = np.linalg.svd(A)
     rank = int(np.sum(s > tol * s[0]))
     cond = float(s[0] / s[-1]) if rank == 6 and s[-1] > 0 else float("inf")

@@ -63,7 +63,7 @@ def test_moving_arm_needs_the_dynamic_terms_of_eq_21():
     x, model = r["joint_state"], ArmModel("tx90l")
     assert np.max(np.abs(x[6:])) > 0.3
     truth = r["true_joint_torque"]
-    dyn = JointTorquesFromBaseWrench(model, x[:6], r["true_base_wrench"], x[6:], r["vdot"])
+    dyn = JointTorquesFromBaseWrench(model, x[:6], r["true_base_wrench"], v=x[6:], vdot=r["vdot"])
     static = JointTorquesFromBaseWrench(model, x[:6], r["true_base_wrench"], dynamic=False)
     np.testing.assert_allclose(dyn, truth, atol=1e-5 * np.max(np.abs(truth)))
     assert np.max(np.abs(static - truth)) > 5.0  # N·m: gravity alone misses the proximal links' inertia
@@ -136,6 +136,6 @@ def test_estimator_system_fast_form_equals_newton_euler(mode):
     est.GetInputPort("joint_acceleration").FixValue(ctx, a)
     dynamic = mode == "dynamic"
     reference = JointTorquesFromBaseWrench(
-        model, x[:6], F, x[6:] if dynamic else None, a if dynamic else None, dynamic=dynamic
+        model, x[:6], F, v=x[6:] if dynamic else None, vdot=a if dynamic else None, dynamic=dynamic
     )
     np.testing.assert_allclose(est.GetOutputPort("joint_torque_estimate").Eval(ctx), reference, atol=1e-9)

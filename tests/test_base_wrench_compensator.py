@@ -18,13 +18,13 @@ def test_dynamic_model_removes_the_moving_arms_own_wrench():
     r = _run(friction=False, amplitude=0.3)
     x, F = r["joint_state"], r["true_base_wrench"]
     exact = ArmModel("tx90l")
-    residual = F - RobotBaseWrench(exact, x[:6], x[6:], r["vdot"])
+    residual = F - RobotBaseWrench(exact, x[:6], x[6:], vdot=r["vdot"])
     assert np.max(np.abs(residual)) < 1e-5 * np.max(np.abs(F))
     quasi = F - RobotBaseWrench(exact, x[:6], dynamic=False)
     assert np.max(np.abs(quasi)) > 5.0  # the inertial part gravity cannot account for
     # The estimator's own model is never exact: 3 % masses and 5 mm COMs leave a residual.
     wrong = ArmModel("tx90l", mass_error=0.03, com_error=0.005, seed=1)
-    off = F - RobotBaseWrench(wrong, x[:6], x[6:], r["vdot"])
+    off = F - RobotBaseWrench(wrong, x[:6], x[6:], vdot=r["vdot"])
     assert 1.0 < np.max(np.abs(off)) < 0.1 * np.max(np.abs(F))
 
 
@@ -94,5 +94,5 @@ def test_differentiator_recovers_ramp_speed_and_parabola_acceleration(order):
 def test_inverse_dynamics_base_wrench_equals_the_newton_euler_sum():
     model = ArmModel("tx90l", mass_error=0.03, com_error=0.005, seed=1)
     q, v, a = Q0, 0.4 * np.ones(6), np.array([0.5, -1.0, 2.0, 0.3, -0.7, 1.1])
-    np.testing.assert_allclose(model.base_wrench(q, v, a), RobotBaseWrench(model, q, v, a), atol=1e-9)
+    np.testing.assert_allclose(model.base_wrench(q, v, a), RobotBaseWrench(model, q, v, vdot=a), atol=1e-9)
     np.testing.assert_allclose(model.base_wrench(q), RobotBaseWrench(model, q, dynamic=False), atol=1e-9)

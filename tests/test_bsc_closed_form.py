@@ -72,13 +72,13 @@ def test_continuous_pid_limit_is_routh():
             q_ref=0.0,
         )
         diagram, context = SingleJointOperatingPoint(s)
-        eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], PORT_UNITS).A)
+        eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], units=PORT_UNITS).A)
         assert (np.max(eig.real) < 0) == stable
     s = SingleJointScenario(
         inertia=J, damping=B, kp=KP, kd=KD, controller="pid", ki=limit, period=0.0, plant_time_step=0.0, q_ref=0.0
     )
     diagram, context = SingleJointOperatingPoint(s)
-    eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], PORT_UNITS).A)
+    eig = np.linalg.eigvals(LinearizeContinuous(diagram, context, [], [], units=PORT_UNITS).A)
     crossing = eig[np.argmax(eig.real)]
     # On the imaginary axis at ω² = Ki / (Kd + b).
     assert abs(crossing.real) < 1e-6 * abs(crossing)
@@ -90,7 +90,7 @@ def test_torque_loop_alone_has_the_pole_one_minus_h_ki_times_phi():
     # (1 - h K_I) e^{-bh/J}; so the closed-form limit is K_I = (1 + e^{bh/J}) / h.
     ki = 350.0
     diagram, context = SingleJointOperatingPoint(_bsc(ki, kp=0.0, kd=0.0))
-    eig = np.linalg.eigvals(LinearizeSampled(diagram, context, [], [], PORT_UNITS).A)
+    eig = np.linalg.eigvals(LinearizeSampled(diagram, context, [], [], units=PORT_UNITS).A)
     expected = (1 - H * ki) * np.exp(-B * H / J)
     assert np.min(np.abs(eig - expected)) < 1e-9
     # The diagram has one more state than the hand model: the loop's saturation flag (an eigenvalue 0).
@@ -101,7 +101,7 @@ def test_torque_loop_alone_has_the_pole_one_minus_h_ki_times_phi():
 def test_sampled_bsc_loop_matches_the_hand_model_and_jurys_limit():
     ki = 300.0
     diagram, context = SingleJointOperatingPoint(_bsc(ki))
-    lin = LinearizeSampled(diagram, context, [], [], PORT_UNITS)
+    lin = LinearizeSampled(diagram, context, [], [], units=PORT_UNITS)
     hand = _hand_model(ki)
     expected = np.r_[np.linalg.eigvals(hand), 0.0]  # and the saturation flag
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(lin.A)), np.sort_complex(expected), atol=1e-8)

@@ -142,8 +142,8 @@ def test_load_cells_recovered_exactly_with_the_corrections_and_biased_without():
     poses = _paper_grid(5.0)
     u, q1, t2, mp, _ = _dataset(poses, lambda h: _cells_voltages(h, bridges, mount))
     s, m0 = ReachSign("tx90l"), BaseStaticMoment("tx90l")
-    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, s, m0)
-    cal = IdentifySensor("load_cells", u, Q, cols, mount.theta1())
+    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, payload_mass=mp, reach_sign=s, static_moment=m0)
+    cal = IdentifySensor("load_cells", u, Q, cols, theta1=mount.theta1())
     truth = bridges.true_calibration()
     k, d = cal.fit.parameters[0:6:2], cal.fit.parameters[1:6:2]
     np.testing.assert_allclose(k, truth["k_w"], rtol=1e-6)
@@ -156,7 +156,7 @@ def test_load_cells_recovered_exactly_with_the_corrections_and_biased_without():
     assert cal.parameter("M_x_off") == pytest.approx(lateral, rel=1e-6)
     assert cal.parameter("M_y_off") == pytest.approx(reach, rel=1e-6)
     # The paper's eq. 15 as printed (no M_y,off column) on the same data: gains visibly off.
-    bad = IdentifySensor("load_cells", u, Q, cols, mount.theta1(), corrected=False)
+    bad = IdentifySensor("load_cells", u, Q, cols, theta1=mount.theta1(), corrected=False)
     assert np.max(np.abs(bad.fit.parameters[0:6:2] / truth["k_w"] - 1)) > 0.01
 
 
@@ -167,13 +167,22 @@ def test_plate_needs_the_extra_poses_and_reports_what_stays_unidentifiable():
     s, m0 = ReachSign("tx90l"), BaseStaticMoment("tx90l")
     poses = _paper_grid(5.0)
     u, q1, t2, mp, _ = _dataset(poses, volts)
-    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, s, m0)
+    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, payload_mass=mp, reach_sign=s, static_moment=m0)
     # On the paper's grid f_Bz never changes: the scale of Σu cannot be told from the offsets.
     with pytest.raises(CalibrationError, match="not identifiable: .*off"):
         IdentifySensor("spoke_plate", u, Q, cols)
     ext_poses, ext_mp = zip(*_extension(), strict=True)
     u2, q12, t22, mp2, _ = _dataset(list(poses) + list(ext_poses), volts, [0.0] * len(poses) + list(ext_mp))
-    Q2, cols2 = ReferenceWrench(q12, t22, SPEC.total_mass(), A1, mp2, s, m0, PayloadLateralOffset("tx90l"))
+    Q2, cols2 = ReferenceWrench(
+        q12,
+        t22,
+        SPEC.total_mass(),
+        A1,
+        payload_mass=mp2,
+        reach_sign=s,
+        static_moment=m0,
+        payload_lateral_offset=PayloadLateralOffset("tx90l"),
+    )
     cal = IdentifySensor("spoke_plate", u2, Q2, cols2)
     assert cal.fit.rank == 14 and len(cal.fit.fixed) == 3  # 17 parameters, 3 saddle combinations fixed
     # Held-out poses (all joints, payloads) reproduce the rigid-base truth to 1e-6.
@@ -190,7 +199,7 @@ def test_plate_needs_the_extra_poses_and_reports_what_stays_unidentifiable():
 def _cells_args(poses, s, m0):
     bridges, mount = LoadCellBridgeConfig(seed=4, cross_sensitivity=0.0), LoadCellMountConfig()
     u, q1, t2, mp, _ = _dataset(poses, lambda h: _cells_voltages(h, bridges, mount))
-    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, mp, s, m0)
+    Q, cols = ReferenceWrench(q1, t2, SPEC.total_mass(), A1, payload_mass=mp, reach_sign=s, static_moment=m0)
     return u, Q, cols, mount.theta1()
 
 
@@ -236,11 +245,18 @@ def test_the_tilt_aware_reference_recovers_the_cells_and_the_compliance_of_a_til
     u, q1, t2, _ = dataset(poses)
     mp = np.array([m for _, m in poses])
     Q, cols = ReferenceWrench(
-        q1, t2, SPEC.total_mass(), A1, mp, ReachSign("tx90l"), BaseStaticMoment("tx90l"), PayloadLateralOffset("tx90l")
+        q1,
+        t2,
+        SPEC.total_mass(),
+        A1,
+        payload_mass=mp,
+        reach_sign=ReachSign("tx90l"),
+        static_moment=BaseStaticMoment("tx90l"),
+        payload_lateral_offset=PayloadLateralOffset("tx90l"),
     )
-    rigid = IdentifySensor("load_cells", u, Q, cols, mount.theta1())
+    rigid = IdentifySensor("load_cells", u, Q, cols, theta1=mount.theta1())
     heights = TiltHeights([{"q": q, "payload_mass": m} for q, m in poses], mount.p_BoBs_B())
-    tilt = IdentifySensorTiltAware("load_cells", u, Q, cols, q1, heights, mount.theta1())
+    tilt = IdentifySensorTiltAware("load_cells", u, Q, cols, q1, heights, theta1=mount.theta1())
     k_true = bridges.true_calibration()["k_w"]
     assert np.max(np.abs(rigid.fit.parameters[0:6:2] / k_true - 1)) > 5e-4
     np.testing.assert_allclose(tilt.fit.parameters[0:6:2], k_true, rtol=1e-5)
@@ -271,7 +287,7 @@ def test_the_tilt_aware_reference_explains_the_plants_reach_moment(sensor):
     mount = s.station.mount
     top = MakeStation(s.station_config()).mount.top_body
     poses = [{"q": [0.0, q2, 0.0, 0.0, 0.0, 0.0], "payload_mass": 0.0} for q2 in (0.0, 1.4)]
-    heights = TiltHeights(poses, mount.p_BoBs_B(), top.default_mass(), top.default_com())
+    heights = TiltHeights(poses, mount.p_BoBs_B(), top.default_mass(), p_BoTopcm_B=top.default_com())
     M = np.array([[r["true_M_Bx"], r["true_M_By"]] for r in runs])
     lean = TiltColumns([0.0, 0.0], M, heights) @ (1.0 / mount.stiffness().diagonal()[3:5])
     change = M[1, 1] - M[0, 1]

@@ -90,7 +90,7 @@ def test_moving_arm_distal_torques_and_no_phantom_ee_wrench():
     vdot = st.plant.get_generalized_acceleration_output_port().Eval(pc)
     truth = st.diagram.GetOutputPort("true_joint_torque").Eval(sc)
     F_S = st.diagram.GetOutputPort("true_chain_sensor_wrench").Eval(sc)
-    tau, F_est = FromChainSensor(ArmModel("tx90l"), K, x[:6], F_S, x[6:], vdot)
+    tau, F_est = FromChainSensor(ArmModel("tx90l"), K, x[:6], F_S, v=x[6:], vdot=vdot)
     np.testing.assert_allclose(tau[K:], truth[K:], atol=1e-5 * np.max(np.abs(truth)))
     # Joint k: its reading about its axis; the flange sits on that axis, so only its 1e-5 kg·m² spins with q̈_k.
     assert abs(tau[K - 1] - truth[K - 1]) < 1e-5 * np.max(np.abs(truth)) + FLANGE_INERTIA * abs(vdot[K - 1])

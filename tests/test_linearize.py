@@ -49,7 +49,7 @@ def _zoh_closed_form(s: SingleJointScenario):
 def test_sampled_single_joint_matches_zero_order_hold_closed_form():
     s = SingleJointScenario(inertia=0.05, damping=0.1, kp=200.0, kd=4.0, period=4e-4)
     diagram, context = SingleJointOperatingPoint(s)
-    lin = LinearizeSampled(diagram, context, INPUTS, OUTPUTS, PORT_UNITS)
+    lin = LinearizeSampled(diagram, context, INPUTS, OUTPUTS, units=PORT_UNITS)
     A, B, C, D = _zoh_closed_form(s)
     assert lin.time_step == pytest.approx(4e-4)
     assert lin.operating_point["jacobian_method"] == "autodiff"
@@ -64,7 +64,7 @@ def test_continuous_single_joint_matches_closed_form():
     s = SingleJointScenario(inertia=0.05, damping=0.1, kp=200.0, kd=4.0, period=0.0)
     diagram, context = SingleJointOperatingPoint(s)
     lin = LinearizeContinuous(
-        diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"], PORT_UNITS
+        diagram, context, ["desired_state[0]", "disturbance_torque"], ["joint_state[0]"], units=PORT_UNITS
     )
     J = s.inertia
     np.testing.assert_allclose(lin.A, [[0, 1], [-s.kp / J, -(s.damping + s.kd) / J]], atol=1e-9)
@@ -83,7 +83,7 @@ def test_sampled_stability_limit_of_derivative_gain_is_found():
         s = SingleJointScenario(kd=kd, **base)
         A = _zoh_closed_form(s)[0]
         d, c = SingleJointOperatingPoint(s)
-        lin = LinearizeSampled(d, c, [], [], PORT_UNITS)
+        lin = LinearizeSampled(d, c, [], [], units=PORT_UNITS)
         np.testing.assert_allclose(np.sort(np.abs(lin.eigenvalues())), np.sort(np.abs(np.linalg.eigvals(A))), atol=1e-9)
         # kp = 0: the angle is a free integrator, a pole at z = 1 exactly, so the stable side is "marginal".
         assert lin.stability()["verdict"] == ("marginal" if verdict == "stable" else verdict)
@@ -134,7 +134,7 @@ def test_sap_pd_actuator_is_linearized_by_its_implicit_closed_form():
     """
     m, h, kp, kd = 2.0, 4e-4, 5e5, 40.0
     diagram, context = _sap_pd_plant(kp, kd, m, h)
-    lin = LinearizeSampled(diagram, context, ["force"], ["state"], {"force": ["N"], "state": ["m", "m/s"]})
+    lin = LinearizeSampled(diagram, context, ["force"], ["state"], units={"force": ["N"], "state": ["m", "m/s"]})
     den = m + h * h * kp + h * kd
     dv = np.array([-h * kp, m]) / den
     A = np.array([[1 + h * dv[0], h * dv[1]], dv])
@@ -173,7 +173,7 @@ def test_mat_npz_and_python_control_exports_reproduce_the_poles(tmp_path):
     control = pytest.importorskip("control")
     s = SingleJointScenario()
     d, c = SingleJointOperatingPoint(s)
-    lin = LinearizeSampled(d, c, INPUTS, OUTPUTS, PORT_UNITS, operating_point={"scenario": "single_joint"})
+    lin = LinearizeSampled(d, c, INPUTS, OUTPUTS, units=PORT_UNITS, operating_point={"scenario": "single_joint"})
     eig = np.sort_complex(lin.eigenvalues())
     mat = scipy.io.loadmat(lin.to_mat(tmp_path / "lin.mat"))
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(mat["A"])), eig, atol=1e-12)
@@ -226,7 +226,7 @@ def test_a_noisy_loop_is_refused_rather_than_differentiated():
     config = MakeConfig(hold, "station: {friction_enabled: false, drive: {motor_torque_noise: 0.01}}")
     diagram, context = hold.operating_point(config, False)
     with pytest.raises(LinearizationError, match="noise source"):
-        LinearizeSampled(diagram, context, [], [], hold.units)
+        LinearizeSampled(diagram, context, [], [], units=hold.units)
 
 
 def _two_holds(fast, slow):
@@ -256,9 +256,9 @@ def test_incommensurate_periods_and_bad_channels_are_refused():
         LinearizeSampled(*_two_holds(1e-3, 2.5e-3), ["u"], ["y"])
     d, c = SingleJointOperatingPoint(SingleJointScenario())
     with pytest.raises(LinearizationError, match="no input port 'torque'"):
-        LinearizeSampled(d, c, ["torque"], [], PORT_UNITS)
+        LinearizeSampled(d, c, ["torque"], [], units=PORT_UNITS)
     with pytest.raises(LinearizationError, match="index 5 outside port 'joint_state' of size 2"):
-        LinearizeSampled(d, c, [], ["joint_state[5]"], PORT_UNITS)
+        LinearizeSampled(d, c, [], ["joint_state[5]"], units=PORT_UNITS)
 
 
 def test_fixed_point_refinement_reaches_the_equilibrium_of_an_unstable_loop():
@@ -270,7 +270,7 @@ def test_fixed_point_refinement_reaches_the_equilibrium_of_an_unstable_loop():
     residual = RefineFixedPoint(d, c)
     assert residual < 1e-12
     assert plant.GetPositions(plant.GetMyContextFromRoot(c))[0] == pytest.approx(0.02, abs=1e-10)
-    assert LinearizeSampled(d, c, [], [], PORT_UNITS).stability()["verdict"] == "unstable"
+    assert LinearizeSampled(d, c, [], [], units=PORT_UNITS).stability()["verdict"] == "unstable"
 
 
 @pytest.mark.slow
@@ -278,8 +278,8 @@ def test_sampled_and_continuous_hold_linearizations_agree_on_the_slow_arm_modes(
     """Two independent routes (Jacobian of the SAP period map vs Drake Linearize of a continuous build)."""
     hold = GetScenario("hold")
     config = MakeConfig(hold, "station: {friction_enabled: false}")
-    sampled = LinearizeSampled(*hold.operating_point(config, False), [], [], hold.units)
-    continuous = LinearizeContinuous(*hold.operating_point(config, True), [], [], hold.units)
+    sampled = LinearizeSampled(*hold.operating_point(config, False), [], [], units=hold.units)
+    continuous = LinearizeContinuous(*hold.operating_point(config, True), [], [], units=hold.units)
     assert sampled.equilibrium_residual < 1e-10
     s = sampled.s_plane_eigenvalues()
     slow_sampled = np.sort(np.abs(s[np.isfinite(s)]))[:5]

@@ -187,7 +187,7 @@ def test_a_worker_that_dies_is_retried_once_then_recorded_failed(tmp_path):
 @pytest.mark.slow
 def test_hold_sweep_straddling_the_linearized_limit_marks_the_points_past_it_unstable(tmp_path):
     base = DumpConfig(StaticScenario(station=StationConfig(friction_enabled=False), settle_time=1.2))
-    limit = StabilityLimit("hold", "kd_scale", 1.0, 8.0, base, rel_tol=1e-3)
+    limit = StabilityLimit("hold", "kd_scale", 1.0, 8.0, base=base, rel_tol=1e-3)
     factors = 1 + 0.05 * (np.arange(-2, 2) + 0.5)  # 0.925, 0.975, 1.025, 1.075: step 5 % of the limit
     spec = SweepSpec(
         scenario="hold", grid={"kd_scale": [float(limit.value * f) for f in factors]}, base=base, linearize=True
@@ -228,9 +228,9 @@ def test_sweep_plots_and_the_linearized_boundary_of_the_single_joint(tmp_path):
     # Without kp the angle is a free integrator: z = 1 exactly, "marginal" below the limit.
     free = [r for r in result.rows if r["kp"] == 0.0]
     assert [r["lin_verdict"] for r in free] == ["marginal", "marginal", "unstable", "unstable"]
-    fig = PlotSweep1D(result, "kd", "overshoot", tmp_path / "curve.png")
+    fig = PlotSweep1D(result, "kd", "overshoot", path=tmp_path / "curve.png")
     assert fig.axes and (tmp_path / "curve.png").stat().st_size > 1000  # returns the Figure, writes the PNG
-    PlotSweep2D(result, "kd", "kp", "overshoot", tmp_path / "map.png")
+    PlotSweep2D(result, "kd", "kp", "overshoot", path=tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 1000
 
 

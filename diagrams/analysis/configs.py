@@ -313,7 +313,7 @@ def _with_variant_tags(config, data, prefix: str):
 
 
 def LoadConfig(
-    config_type: type, base: str | None = None, filename: str | None = None, defaults=None, where: str | None = None
+    config_type: type, base: str | None = None, filename: str | None = None, *, defaults=None, where: str | None = None
 ):
     """``config_type`` loaded from YAML text ``base`` or a file on top of ``defaults`` (default: the type's
     defaults); not validated. Bad YAML, unknown keys and wrong types raise ConfigError naming ``where``

@@ -163,7 +163,13 @@ class DivergenceMonitor:
 
 
 def MonitorDivergence(
-    simulator, diagram, limit: float, check_every: int = 1, watch: dict | None = None, check_period: float | None = None
+    simulator,
+    diagram,
+    limit: float,
+    *,
+    check_every: int = 1,
+    watch: dict | None = None,
+    check_period: float | None = None,
 ) -> DivergenceMonitor:
     """Installs a DivergenceMonitor on ``simulator`` and returns it (see the class)."""
     return DivergenceMonitor(simulator, diagram, limit, check_every, watch, check_period)

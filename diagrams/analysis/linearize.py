@@ -26,7 +26,7 @@ Examples:
     >>> from basesense.diagrams.scenarios.single_joint import PORT_UNITS, SingleJointOperatingPoint, SingleJointScenario
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> diagram, context = SingleJointOperatingPoint(SingleJointScenario())
-    >>> lin = LinearizeSampled(diagram, context, ["desired_state[0]"], ["joint_state[0]"], PORT_UNITS)
+    >>> lin = LinearizeSampled(diagram, context, ["desired_state[0]"], ["joint_state[0]"], units=PORT_UNITS)
     >>> lin.stability()["verdict"]
     'stable'
 """
@@ -75,7 +75,7 @@ class Channel:
 _SPEC = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)(?::(\d+))?\])?$")
 
 
-def ParseChannels(system, specs: list[str], kind: str, units: dict | None = None) -> list[Channel]:
+def ParseChannels(system, specs: list[str], kind: str, *, units: dict | None = None) -> list[Channel]:
     """Reads channel specs (``port``, ``port[i]``, ``port[i:j]``) against a system's ports.
 
     Args:
@@ -506,6 +506,7 @@ def LinearizeSampled(
     context,
     inputs: list[str],
     outputs: list[str],
+    *,
     units: dict | None = None,
     operating_point: dict | None = None,
     substeps: int = 40,
@@ -556,8 +557,8 @@ def LinearizeSampled(
     """
     if jacobian not in ("auto", "autodiff", "central_difference"):
         raise LinearizationError(f"jacobian: '{jacobian}' is not one of auto, autodiff, central_difference")
-    in_ch = ParseChannels(diagram, inputs, "input", units)
-    out_ch = ParseChannels(diagram, outputs, "output", units)
+    in_ch = ParseChannels(diagram, inputs, "input", units=units)
+    out_ch = ParseChannels(diagram, outputs, "output", units=units)
     h = _periodic_update_period(diagram)
     if ticks is None:
         ticks = math.lcm(
@@ -803,6 +804,7 @@ def LinearizeContinuous(
     context,
     inputs: list[str],
     outputs: list[str],
+    *,
     units: dict | None = None,
     operating_point: dict | None = None,
 ) -> Linearization:
@@ -810,8 +812,8 @@ def LinearizeContinuous(
 
     Args and Raises: as ``LinearizeSampled``; the diagram must have no discrete state.
     """
-    in_ch = ParseChannels(diagram, inputs, "input", units)
-    out_ch = ParseChannels(diagram, outputs, "output", units)
+    in_ch = ParseChannels(diagram, inputs, "input", units=units)
+    out_ch = ParseChannels(diagram, outputs, "output", units=units)
     if context.num_discrete_state_groups() and _discrete_vector(context).size:
         raise LinearizationError(
             "continuous linearization: the diagram has discrete state; build it with "
@@ -869,7 +871,7 @@ def LinearizeContinuous(
     )
 
 
-def RefineFixedPoint(diagram, context, max_iterations: int = 8, tolerance: float = 1e-12) -> float:
+def RefineFixedPoint(diagram, context, max_iterations: int = 8, *, tolerance: float = 1e-12) -> float:
     """Moves ``context``'s state onto a fixed point of one period of the discrete update.
 
     Newton's method on F(x) - x = 0 with the central-difference Jacobian A of the period

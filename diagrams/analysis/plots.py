@@ -9,7 +9,7 @@ Examples:
     >>> from basesense.diagrams.analysis.linearize import LinearizeSampled
     >>> from basesense.diagrams.analysis.plots import PlotEigenvalues
     >>> d, c = SingleJointOperatingPoint(SingleJointScenario())
-    >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], PORT_UNITS), "out/eig.png")  # doctest: +SKIP
+    >>> PlotEigenvalues(LinearizeSampled(d, c, [], [], units=PORT_UNITS), "out/eig.png")  # doctest: +SKIP
 """
 
 import re
@@ -198,7 +198,7 @@ def StabilityBoundary1D(x: np.ndarray, radius: np.ndarray) -> list[float]:
     return out
 
 
-def PlotSweep1D(result, key: str, metric: str, path=None) -> Figure:
+def PlotSweep1D(result, key: str, metric: str, *, path=None) -> Figure:
     """A metric along one swept field, coloured by status, with the linearized boundary; PNG."""
     rows = [r for r in result.rows if isinstance(r[key], int | float)]
     x = np.array([r[key] for r in rows], float)
@@ -254,7 +254,7 @@ def _metric_label(metric: str, result=None) -> str:
     return f"{metric} [{unit}]" if unit else metric
 
 
-def PlotSweep2D(result, key_x: str, key_y: str, metric: str, path=None) -> Figure:
+def PlotSweep2D(result, key_x: str, key_y: str, metric: str, *, path=None) -> Figure:
     """Heatmap of a metric over two swept fields, unstable/failed points marked, boundary contour; PNG."""
     rows = result.rows
     xs = sorted({r[key_x] for r in rows})

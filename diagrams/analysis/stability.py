@@ -42,12 +42,12 @@ class StabilityLimitResult:
     evaluations: int
 
 
-def SpectralRadius(scenario: str, key: str, value: float, base: str | None = None) -> float:
+def SpectralRadius(scenario: str, key: str, value: float, *, base: str | None = None) -> float:
     """max|z| of the scenario's sampled loop with ``key = value`` (other fields from the YAML ``base``)."""
     spec = GetScenario(scenario)
     config = MakeConfig(spec, base, {key: float(value)})
     diagram, context = spec.operating_point(config, False)
-    return LinearizeSampled(diagram, context, [], [], spec.units).stability()["spectral_radius"]
+    return LinearizeSampled(diagram, context, [], [], units=spec.units).stability()["spectral_radius"]
 
 
 def PolesWithoutHeldStates(A) -> np.ndarray:
@@ -64,7 +64,7 @@ def PolesWithoutHeldStates(A) -> np.ndarray:
 
 
 def BisectStabilityLimit(
-    radius, stable_value: float, unstable_value: float, rel_tol: float = 1e-4, name: str = "value"
+    radius, stable_value: float, unstable_value: float, *, rel_tol: float = 1e-4, name: str = "value"
 ) -> StabilityLimitResult:
     """Bisects a scalar x between a stable and an unstable value of ``radius(x)`` (a spectral radius).
 
@@ -90,7 +90,13 @@ def BisectStabilityLimit(
 
 
 def StabilityLimit(
-    scenario: str, key: str, stable_value: float, unstable_value: float, base: str | None = None, rel_tol: float = 1e-4
+    scenario: str,
+    key: str,
+    stable_value: float,
+    unstable_value: float,
+    *,
+    base: str | None = None,
+    rel_tol: float = 1e-4,
 ) -> StabilityLimitResult:
     """Bisects ``key`` of a registered scenario between a stable and an unstable value until the bracket
     is ``rel_tol`` wide; ``base``: YAML of the other fields (``DumpConfig``).
@@ -99,7 +105,7 @@ def StabilityLimit(
         ConfigError: if the ends do not bracket the boundary (names both radii).
     """
     return BisectStabilityLimit(
-        lambda x: SpectralRadius(scenario, key, x, base), stable_value, unstable_value, rel_tol, key
+        lambda x: SpectralRadius(scenario, key, x, base=base), stable_value, unstable_value, rel_tol=rel_tol, name=key
     )
 
 
@@ -172,6 +178,7 @@ def ConfirmLimit(
     limit: float,
     simulate: Callable[[list], list],
     factors=(0.95, 1.05),
+    *,
     stable_below: bool = True,
     parameter: str = "value",
     loop: str = "",
@@ -201,7 +208,7 @@ def ConfirmLimit(
 
 
 def BisectEnvelope(
-    succeeds, inside: float, outside: float, rel_tol: float = 0.1, check_outside: bool = True
+    succeeds, inside: float, outside: float, *, rel_tol: float = 0.1, check_outside: bool = True
 ) -> tuple[float, float, int]:
     """Bisects the boundary of ``succeeds(magnitude) -> bool`` between a magnitude that succeeds and one
     that does not, until the bracket is ``rel_tol`` of the outside end wide. ``check_outside=False``: the

@@ -247,7 +247,7 @@ def _peak_rss_mib() -> float:
         return float("nan")
 
 
-def RunPoint(scenario: str, base: str, values: dict, seed: int, linearize: bool = False) -> dict:
+def RunPoint(scenario: str, base: str, values: dict, seed: int, *, linearize: bool = False) -> dict:
     """Runs one point (in a worker): status, message, metrics, linearized verdict, time, memory."""
     t0 = time.perf_counter()
     out = {"status": "ok", "message": "", "metrics": {}}
@@ -271,7 +271,7 @@ def _linearized_verdict(scenario, base, values, seed) -> dict:
         spec = GetScenario(scenario)
         config = MakeConfig(spec, base, values, seed=seed)
         diagram, context = spec.operating_point(config, False)
-        st = LinearizeSampled(diagram, context, [], [], spec.units).stability()
+        st = LinearizeSampled(diagram, context, [], [], units=spec.units).stability()
         return {"lin_spectral_radius": st["spectral_radius"], "lin_verdict": st["verdict"]}
     except Exception as e:
         return {"lin_spectral_radius": float("nan"), "lin_verdict": f"error: {type(e).__name__}: {e}"}
@@ -609,6 +609,7 @@ def RunSweep(
     spec: SweepSpec,
     out,
     executor="local",
+    *,
     workers: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
@@ -723,12 +724,12 @@ def _run_points(spec, points, todo, columns, results_path, executor, workers, sc
     def submit(pid):
         seed = spec.point_seed(pid)
         try:
-            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
+            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, linearize=spec.linearize)
         except BrokenProcessPool:
             # A worker died after the last result was read (the pool breaks between wait and submit under
             # load): this point never ran, so it uses no attempt; the ones in flight do, as below.
             rebuild_broken_pool()
-            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, spec.linearize)
+            fut = ex.pool.submit(RunPoint, spec.scenario, spec.base, points[pid], seed, linearize=spec.linearize)
         attempts[pid] += 1
         pending[fut] = pid
 

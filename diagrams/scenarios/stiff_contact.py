@@ -306,7 +306,7 @@ def RunStiffContact(s: StiffContactScenario) -> RunResult:
     return RunResult(m, logs)
 
 
-def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_tol: float = 0.05) -> dict:
+def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, *, rel_tol: float = 0.05) -> dict:
     """Bisects by simulation the largest Ĉ/C at which the pressing still settles at f_d (the real position
     loop has no closed form): between a ratio that settles and one that does not (rings, bounces off the
     table or diverges). Returns {"largest_settling", "smallest_failing", "runs"}."""
@@ -317,7 +317,7 @@ def StableRatioRange(s: StiffContactScenario, settles: float, fails: float, rel_
         m = RunStiffContact(t).metrics
         return bool(m.get("contact") and m.get("settled") and not m["diverged"])
 
-    lo, hi, n = BisectEnvelope(ok, settles, fails, rel_tol)
+    lo, hi, n = BisectEnvelope(ok, settles, fails, rel_tol=rel_tol)
     return {"largest_settling": lo, "smallest_failing": hi, "runs": n}
 
 

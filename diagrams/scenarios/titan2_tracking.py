@@ -547,7 +547,7 @@ def LinearKpLimit(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> np.ndar
 
         limits = np.zeros(6)
         name = f"kp (joints {[j + 1 for j in moved]}, as Kp/S [1/s])"
-        limits[moved] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol, name).value * S[moved]
+        limits[moved] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol=rel_tol, name=name).value * S[moved]
         _LIMITS[key_kp] = limits
     return _LIMITS[key_kp].copy()
 
@@ -574,7 +574,7 @@ def LinearGainLimits(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> dict
         lo, hi = (1e-2, 1e3) if scenario.controller == "pi" else (1.0, 1e5)
         name = f"{'ki (as Ki/Kp [1/s])' if scenario.controller == 'pi' else 'bsc_ki [1/s]'} (joints {moved})"
         limits = np.zeros(6)
-        limits[moved] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value * unit[moved]
+        limits[moved] = BisectStabilityLimit(radius, lo, hi, rel_tol=rel_tol, name=name).value * unit[moved]
         _LIMITS[key_ki] = limits
     out["ki"] = _LIMITS[key_ki].copy()
     return out
@@ -949,7 +949,7 @@ def PaperJointFigures(task: str) -> dict | None:
     return {c: {"rms_error_deg": paper[c]["rms"], "max_error_deg": paper[c]["max"]} for c in PAPER_CONTROLLERS}
 
 
-def PlotTitan2Runs(scenario: HydraulicTracking, runs: dict, out, prefix: str = "") -> None:
+def PlotTitan2Runs(scenario: HydraulicTracking, runs: dict, out, *, prefix: str = "") -> None:
     """Writes the runs' plots into ``out``: ``<prefix>tracking_joint<j>.png`` per moved joint (the paper's figures
     in the legend) and, on the circle, ``<prefix>circle_plane.png``."""
     out = Path(out)

@@ -477,7 +477,7 @@ def IntegralGainLimit(scenario: ElectricTracking, controller: str, rel_tol: floa
                 return at_rest.radius(ki)
 
             name = f"{'pid_ki_factor' if controller == 'pid' else 'bsc_ki'} (joint {j + 1})"
-            limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol, name).value
+            limits[j] = BisectStabilityLimit(radius, lo, hi, rel_tol=rel_tol, name=name).value
         _LIMITS[key] = limits
     return _LIMITS[key].copy()
 
@@ -494,7 +494,7 @@ def LimitPole(scenario: ElectricTracking, controller: str, factor: float = 1.05)
     s = copy.deepcopy(scenario)
     s.controller = controller
     diagram, context = TrackingOperatingPoint(s, ki)
-    lin = LinearizeSampled(diagram, context, [], [], PORT_UNITS, jacobian="central_difference")
+    lin = LinearizeSampled(diagram, context, [], [], units=PORT_UNITS, jacobian="central_difference")
     w = np.linalg.eigvals(lin.A)
     top = w[np.argmax(np.abs(w))]
     return {"magnitude": float(abs(top)), "frequency_hz": float(abs(np.angle(top)) / (2 * np.pi * lin.time_step))}

@@ -130,7 +130,9 @@ def TriangleReference(q0, *, joint: int, amplitude: float, period: float, durati
     return PiecewisePolynomial.FirstOrderHold(corners, Q)
 
 
-def SolveJointPath(model, q0, tcp_path: np.ndarray, joints: list[int], plane: np.ndarray | None = None) -> np.ndarray:
+def SolveJointPath(
+    model, q0, tcp_path: np.ndarray, joints: list[int], *, plane: np.ndarray | None = None
+) -> np.ndarray:
     """Joint angles (6 x N) [rad] putting the model's TCP on each point of ``tcp_path`` (N x 3, in B [m]) by
     Newton steps on the consecutive ``joints`` (0-based; the others stay at ``q0``), each point starting from
     the last. ``plane`` (2 x 3, orthonormal rows): only the position within that plane is solved for (two
@@ -337,7 +339,7 @@ def QuietLoop(scenario):
 
 def SpectralRadius(diagram, context, **linearize_options) -> float:
     """max|z| of the sampled linearization of ``diagram`` about ``context`` (central-difference Jacobian)."""
-    lin = LinearizeSampled(diagram, context, [], [], None, jacobian="central_difference", **linearize_options)
+    lin = LinearizeSampled(diagram, context, [], [], units=None, jacobian="central_difference", **linearize_options)
     return lin.stability()["spectral_radius"]
 
 

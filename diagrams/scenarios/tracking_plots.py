@@ -25,7 +25,7 @@ def _series(run, name: str):
     return np.asarray(t), np.asarray(x)
 
 
-def PlotJointTracking(runs: dict, path=None, joint: int | None = None, paper: dict | None = None) -> Figure:
+def PlotJointTracking(runs: dict, path=None, joint: int | None = None, *, paper: dict | None = None) -> Figure:
     """Reference and true angle (offset from the start, deg) above the error (deg), per controller."""
     first = next(iter(runs.values()))
     j = (joint or int(next(iter(first.metrics["joints"])))) - 1

@@ -171,6 +171,7 @@ def TiltHeights(
     poses: list,
     p_BoBs_B,
     top_mass: float = 0.0,
+    *,
     p_BoTopcm_B=(0.0, 0.0, 0.0),
     arm: str = "tx90l",
     p_TcpPayload=(0.0, 0.0, 0.05),
@@ -333,7 +334,7 @@ def _noise_prediction(cal, sets: dict, sigma_u: float, sigma_tau: float, theta1,
     n_sensor = A_fit.shape[1]
     p = cal.fit.parameters
     # The fitted regressor (sensor part and offset columns) and its constrained pseudo-inverse.
-    Q, cols = ReferenceWrench(sets["cal"]["q1"], sets["cal"]["tau2"], 1.0, 0.0, None, 1.0)
+    Q, cols = ReferenceWrench(sets["cal"]["q1"], sets["cal"]["tau2"], 1.0, 0.0, payload_mass=None, reach_sign=1.0)
     full = np.hstack([A_fit, -cols[:, : len(p) - n_sensor]])
     N = _free_basis(cal, len(p))
     pinv = N @ np.linalg.pinv(full @ N)
@@ -421,8 +422,17 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1", "truth")}
     cal_payload = np.concatenate([payload_of[g] for g in use])
     sets["cal"] = cal_set
-    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_payload, s, m0, y_pay)
-    cal = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=True)
+    Q, cols = ReferenceWrench(
+        cal_set["q1"],
+        cal_set["tau2"],
+        m_rob,
+        a1,
+        payload_mass=cal_payload,
+        reach_sign=s,
+        static_moment=m0,
+        payload_lateral_offset=y_pay,
+    )
+    cal = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
     report: dict = {
         "excluded_poses": data["excluded"],
         "sensor": config.sensor,
@@ -441,7 +451,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "M_y_off_Nm": cal.parameter("M_y_off"),
     }
     try:
-        uncorrected = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1, corrected=False)
+        uncorrected = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=False)
         report["uncorrected_fit"] = uncorrected.fit.as_dict()
     except Exception as e:  # the uncorrected model may not even be identifiable
         uncorrected = None
@@ -449,7 +459,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     if config.sensor == "spoke_plate":  # correction (b): the paper's grid alone cannot identify the plate
         try:
             g = sets["grid"]
-            Qg, cg = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, None, s, m0)
+            Qg, cg = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, payload_mass=None, reach_sign=s, static_moment=m0)
             IdentifySensor("spoke_plate", g["u"], Qg, cg)
             report["paper_grid_only"] = "identifiable"
         except Exception as e:
@@ -544,18 +554,39 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
     use = ["grid", "extension"]
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1")}
     payload = np.concatenate([payload_of[g] for g in use])
-    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, payload, s, m0, y_pay)
+    Q, cols = ReferenceWrench(
+        cal_set["q1"],
+        cal_set["tau2"],
+        m_rob,
+        a1,
+        payload_mass=payload,
+        reach_sign=s,
+        static_moment=m0,
+        payload_lateral_offset=y_pay,
+    )
     mount = _base_scenario(config).station.mount
     top = st.mount.top_body
-    heights = TiltHeights([e for g in use for e in poses[g]], mount.p_BoBs_B(), top.default_mass(), top.default_com())
+    heights = TiltHeights(
+        [e for g in use for e in poses[g]], mount.p_BoBs_B(), top.default_mass(), p_BoTopcm_B=top.default_com()
+    )
     p_CoBs_B = mount.p_BoBs_B() - mount.p_BoCo_B()
-    rigid = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1)
-    cal = IdentifySensorTiltAware(config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B)
+    rigid = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1=theta1)
+    cal = IdentifySensorTiltAware(
+        config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1=theta1, p_CoBs_B=p_CoBs_B
+    )
     k_rot = mount.stiffness().diagonal()[3:5]
 
     def design_fit(scale: float):
         return IdentifySensorTiltAware(
-            config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1, p_CoBs_B, compliance=scale / k_rot
+            config.sensor,
+            cal_set["u"],
+            Q,
+            cols,
+            cal_set["q1"],
+            heights,
+            theta1=theta1,
+            p_CoBs_B=p_CoBs_B,
+            compliance=scale / k_rot,
         )
 
     design = design_fit(1.0)
@@ -603,7 +634,7 @@ def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
 
     # Fig. 9 analogue: calibrated estimate minus eq. (15) reference, and minus plant truth.
     g = sets["grid"]
-    Q, cols = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, None, s, m0)
+    Q, cols = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, payload_mass=None, reach_sign=s, static_moment=m0)
     ref = (Q + cols @ [cal.parameter("M_x_off"), cal.parameter("M_y_off")]).reshape(-1, 3)
     est = cal.reduced_wrench(g["u"], theta1)
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
@@ -700,12 +731,30 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
     cal_set, val_set = data.select("calibration"), data.select("validation")
     if cal_set["u"].shape[0] == 0:
         raise LogError(f"{log}: no pose in set 'calibration'")
-    Q, cols = ReferenceWrench(cal_set["q1"], cal_set["tau2"], m_rob, a1, cal_set["payload"], s, m0, y_pay)
-    cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1, corrected=True)
+    Q, cols = ReferenceWrench(
+        cal_set["q1"],
+        cal_set["tau2"],
+        m_rob,
+        a1,
+        payload_mass=cal_set["payload"],
+        reach_sign=s,
+        static_moment=m0,
+        payload_lateral_offset=y_pay,
+    )
+    cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
     offsets = np.array([cal.parameter("M_x_off"), cal.parameter("M_y_off")])
 
     def errors(part) -> dict:
-        q_ref, c_ref = ReferenceWrench(part["q1"], part["tau2"], m_rob, a1, part["payload"], s, m0, y_pay)
+        q_ref, c_ref = ReferenceWrench(
+            part["q1"],
+            part["tau2"],
+            m_rob,
+            a1,
+            payload_mass=part["payload"],
+            reach_sign=s,
+            static_moment=m0,
+            payload_lateral_offset=y_pay,
+        )
         e = cal.reduced_wrench(part["u"], theta1) - (q_ref + c_ref @ offsets).reshape(-1, 3)
         return {
             "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e**2, axis=0)).tolist(), strict=True)),

@@ -554,7 +554,8 @@ def _elbow_motion(config: ICubStudyConfig, inst: _Instruments, cal_A) -> dict:
             sensor = inst.spec.ft_sensor
             e_static.append(tau_j[:, ki] - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di])[0][:4])
             e_dyn_ft.append(
-                tau_j[:, ki] - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di], V[:, di], A[:, di])[0][:4]
+                tau_j[:, ki]
+                - FromChainSensor(inst.model, sensor, q[:, di], F_S[:, di], v=V[:, di], vdot=A[:, di])[0][:4]
             )
             e_model.append(tau_j[:, ki] - _model_torques(inst.model, q[:, di], V[:, di], A[:, di], w_e[:, di])[:4])
         rms = lambda e: np.sqrt(np.mean(np.array(e) ** 2, axis=0)).tolist()  # noqa: E731

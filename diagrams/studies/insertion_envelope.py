@@ -287,7 +287,9 @@ def InsertionEnvelope(
             inside = lo_s
         else:
             outside, known_out = lo_s, True
-    lo, hi, n = BisectEnvelope(succeeds, inside, outside, config.rel_tol, check_outside=not (cycles > 0 and known_out))
+    lo, hi, n = BisectEnvelope(
+        succeeds, inside, outside, rel_tol=config.rel_tol, check_outside=not (cycles > 0 and known_out)
+    )
     return {
         "sensor": sensor,
         "axis": axis,

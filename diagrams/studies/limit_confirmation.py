@@ -32,6 +32,7 @@ def ConfirmIntegralGainLimit(
     scenario: ElectricTracking,
     controller: str,
     out,
+    *,
     factors=CONFIRM_FACTORS,
     workers: int = 2,
     duration: float = 1.5,

@@ -105,7 +105,7 @@ def CachedCalibrationRun(config: CalibrationRunConfig, cache_dir=None, *, progre
     return json.loads(metrics.read_text()), folder
 
 
-def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=None, progress: bool = False) -> dict:
+def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=None, *, progress: bool = False) -> dict:
     """A base sensor's calibration identified by the paper's calibration run on physical sensor ``seed``.
 
     Returns, for the load cells, {"k_w": gains [N/V] (3), "d_w": offsets [N] (3)}, for the plate {"S_m": sensor
@@ -126,7 +126,7 @@ def IdentifiedCalibration(sensor: str = "load_cells", seed: int = 0, cache_dir=N
 
 
 def FitInsertionStaticModel(
-    s: InsertionScenario, calibration: dict, points: int = 5, lateral: float = 2e-3
+    s: InsertionScenario, calibration: dict, points: int = 5, *, lateral: float = 2e-3
 ) -> LeastSquaresResult:
     """Eq. 20 fitted along the insertion's path: ``points`` heights from the start to the seated height, and at the
     start and 5 and 10 mm above it four points ``lateral`` [m] beside the path in ±x, ±y (module docstring);
@@ -167,12 +167,12 @@ def FitInsertionStaticModel(
     return FitStaticPathModel(np.array(r_BE), np.array(h))
 
 
-def PaperChainOverrides(s: InsertionScenario, cache_dir=None, points: int = 5, progress: bool = False) -> list[str]:
+def PaperChainOverrides(s: InsertionScenario, cache_dir=None, points: int = 5, *, progress: bool = False) -> list[str]:
     """``key=value`` overrides that put ``s`` (load cells or spoke plate) on the paper's chain: ``chain=paper``,
     the identified calibration of its physical sensor (``s.sensor.bridges.seed``) and the eq. 20 model along its
     path."""
     check_choice("sensor", s.sensor.KIND, PAPER_CHAIN_SENSORS)
-    cal = IdentifiedCalibration(s.sensor.KIND, s.sensor.bridges.seed, cache_dir, progress)
+    cal = IdentifiedCalibration(s.sensor.KIND, s.sensor.bridges.seed, cache_dir, progress=progress)
     fit = FitInsertionStaticModel(s, cal, points)
 
     def vec(x) -> str:

@@ -114,7 +114,7 @@ def _contact_height_motor_side(s: StiffContactScenario, model: ArmModel, q: np.n
 
 
 def PressPosture(
-    s: StiffContactScenario, depths, step_time: float, average_time: float, posture: int = 0
+    s: StiffContactScenario, depths, step_time: float, average_time: float, *, posture: int = 0
 ) -> tuple[PressingPosture, float]:
     """Steps the TCP down by ``depths`` [m] below the contact at ``s.tcp_xy``. Returns the posture's settled
     samples (each step's last ``average_time`` [s]: motor-side joint positions [rad] and the table's force on the

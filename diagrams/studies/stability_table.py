@@ -60,12 +60,18 @@ def _row(loop, parameter, radius, make, simulate, stable, unstable, paper, margi
     stable_below = unstable > stable
     factors = (1 - margin, 1 + margin) if stable_below else (1 + margin, 1 - margin)  # inside first
     return ConfirmLimit(
-        found.value, lambda values: [simulate(make(v)) for v in values], factors, stable_below, parameter, loop, paper
+        found.value,
+        lambda values: [simulate(make(v)) for v in values],
+        factors,
+        stable_below=stable_below,
+        parameter=parameter,
+        loop=loop,
+        paper=paper,
     )
 
 
 def StabilityTable(
-    include_bsc: bool = False, margin: float = 0.05, out=None, include_arm: bool = False
+    include_bsc: bool = False, margin: float = 0.05, out=None, *, include_arm: bool = False
 ) -> list[ConfirmedLimit]:
     """The rows (module docstring); ``out``: the folder for the BSC confirmation sweep."""
     rows = []
@@ -154,7 +160,7 @@ def _arm_rows(margin: float) -> list[ConfirmedLimit]:
         op = PressingOperatingPoint(s)
 
         def simulate(r, s=s, op=op):  # long enough for the linear mode to grow or decay tenfold
-            v = SimulateFromOperatingPoint(s, r, op, SimulationLength(s, r, op))["verdict"]
+            v = SimulateFromOperatingPoint(s, r, op, duration=SimulationLength(s, r, op))["verdict"]
             return {"converged": v == "converging", "diverged": v == "diverging"}
 
         row = _row(

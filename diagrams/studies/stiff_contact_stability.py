@@ -60,16 +60,25 @@ def PressingPoles(s: StiffContactScenario, ratio: float, op: dict) -> np.ndarray
 
 
 def PressingStabilityLimit(
-    s: StiffContactScenario, stable_ratio: float, unstable_ratio: float, rel_tol: float = 1e-3, op: dict | None = None
+    s: StiffContactScenario,
+    stable_ratio: float,
+    unstable_ratio: float,
+    *,
+    rel_tol: float = 1e-3,
+    op: dict | None = None,
 ) -> StabilityLimitResult:
     """The Ĉ/C at which the arm's pressing loop's spectral radius reaches 1, by bisection."""
     op = op or PressingOperatingPoint(s)
     return BisectStabilityLimit(
-        lambda r: float(np.max(np.abs(PressingPoles(s, r, op)))), stable_ratio, unstable_ratio, rel_tol, name="ratio"
+        lambda r: float(np.max(np.abs(PressingPoles(s, r, op)))),
+        stable_ratio,
+        unstable_ratio,
+        rel_tol=rel_tol,
+        name="ratio",
     )
 
 
-def SimulatorAtOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, force_desired: float | None = None):
+def SimulatorAtOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, *, force_desired: float | None = None):
     """(simulator, diagram, handles) of the pressing at Ĉ/C = ``ratio``, initialized at the equilibrium ``op``
     exactly as the linearization sees it; ``force_desired`` [N] replaces f_d from then on.
 
@@ -91,7 +100,7 @@ def SimulatorAtOperatingPoint(s: StiffContactScenario, ratio: float, op: dict, f
 
 
 def SimulateFromOperatingPoint(
-    s: StiffContactScenario, ratio: float, op: dict, duration: float = 1.0, step: float = 0.02
+    s: StiffContactScenario, ratio: float, op: dict, *, duration: float = 1.0, step: float = 0.02
 ) -> dict:
     """Simulates the pressing at Ĉ/C = ``ratio`` from the equilibrium ``op`` after a small step of f_d
     (``step``·f_d): the linear question, free of the approach's impact, as long as the step keeps the stuck
@@ -124,7 +133,13 @@ def SimulateFromOperatingPoint(
 
 
 def SimulationLength(
-    s: StiffContactScenario, ratio: float, op: dict, growth: float = 10.0, shortest: float = 1.0, longest: float = 8.0
+    s: StiffContactScenario,
+    ratio: float,
+    op: dict,
+    *,
+    growth: float = 10.0,
+    shortest: float = 1.0,
+    longest: float = 8.0,
 ) -> float:
     """How long [s] a run from ``op`` at Ĉ/C = ``ratio`` must be for the linearization's least stable mode to
     change by ``growth`` (x10 up, or down, after 0.5 s of the step's transient), within [shortest, longest].
@@ -137,7 +152,7 @@ def SimulationLength(
 
 
 def CompareWithSimulation(
-    s: StiffContactScenario, limit: float, op: dict, margin: float = 0.05, duration: float | None = None
+    s: StiffContactScenario, limit: float, op: dict, *, margin: float = 0.05, duration: float | None = None
 ) -> ConfirmedLimit:
     """The linear verdict against simulation from the equilibrium at (1 ∓ margin)·limit: a ``ConfirmedLimit``
     whose checks' details are ``SimulateFromOperatingPoint``'s results (agree: converging inside, diverging
@@ -147,7 +162,7 @@ def CompareWithSimulation(
         out = []
         for r in ratios:
             length = duration if duration is not None else SimulationLength(s, r, op)
-            v = SimulateFromOperatingPoint(s, r, op, length)
+            v = SimulateFromOperatingPoint(s, r, op, duration=length)
             out.append(
                 {
                     **v,
@@ -212,7 +227,7 @@ def ArmLimitScenario(joints: str, law: str, friction: str) -> StiffContactScenar
 
 
 def ArmLimits(
-    variants=ARM_LIMIT_VARIANTS, bracket=(2.0, 200.0), rel_tol: float = 1e-3, margin: float = 0.05
+    variants=ARM_LIMIT_VARIANTS, bracket=(2.0, 200.0), rel_tol: float = 1e-3, *, margin: float = 0.05
 ) -> list[dict]:
     """Ĉ/C limits of the arm's pressing loop per variant, each against the table's and the total compliance and
     checked by simulation from the equilibrium (1 ∓ ``margin``)·limit. Rows: {"joints", "law", "friction",
@@ -223,7 +238,7 @@ def ArmLimits(
         op = PressingOperatingPoint(s)
         limit = PressingStabilityLimit(s, *bracket, rel_tol=rel_tol, op=op).value
         C = PressingCompliance(s, op)
-        check = CompareWithSimulation(s, limit, op, margin)
+        check = CompareWithSimulation(s, limit, op, margin=margin)
         rows.append(
             {
                 "joints": joints,

@@ -41,7 +41,7 @@ def _puma_search_rebuilding(scenario: tracking.ElectricTracking, controller: str
         ki[0] = x * unit[0]
         return tracking.LoopSpectralRadius(s, ki)
 
-    return BisectStabilityLimit(radius, lo, hi, 2e-3, "ki").value
+    return BisectStabilityLimit(radius, lo, hi, rel_tol=2e-3, name="ki").value
 
 
 class _TitanRebuilding(titan.Titan2Loop):
