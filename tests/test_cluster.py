@@ -3,6 +3,7 @@ on 127.0.0.1 (not a LocalCluster inside the test process). One worker is killed 
 must still complete, with the same result as the local executor gives for the same seeds (each point's seed is
 derived from the sweep's seed and its index, not from the worker or the order: ``sweep.PointSeed``)."""
 
+import csv
 import os
 import signal
 import threading
@@ -12,7 +13,10 @@ from pathlib import Path
 import pytest
 
 from basesense.diagrams.analysis.sweep import RESULTS_FILE, SweepExecution
+from basesense.diagrams.cli import main
 from basesense.diagrams.studies.insertion_envelope import EnvelopeStudyConfig, RunEnvelopeStudy
+from basesense.diagrams.studies.mount_design import FIGURES, MountDesignConfig, ScoreDesign
+from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from tests.dask_processes import START_TIMEOUT_S, DaskProcesses
 
 distributed = pytest.importorskip("distributed")
@@ -82,18 +86,12 @@ def test_an_envelope_on_a_real_cluster_survives_a_killed_worker_and_matches_the_
 def test_the_design_study_runs_on_a_real_cluster_with_sweeps_options(cluster, tmp_path, capsys):
     """``basesense design`` with ``--executor dask --scheduler ADDR`` (sweep's options): two plates scored on the
     cluster's workers give the figures the same designs score in this process."""
-    from basesense.diagrams.cli import main
-    from basesense.diagrams.studies.mount_design import FIGURES, MountDesignConfig, ScoreDesign
-    from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
-
     address, _ = cluster
     out = tmp_path / "design"
     argv = ["design", "--grid", "thickness=0.008,0.011", "--executor", "dask", "--scheduler", address]
     argv += ["--set", "design.insertion=false", "--set", "design.dynamic=false", "--set", "references=false"]
     assert main([*argv, "--no-progress", "--out", str(out)]) == 0
     capsys.readouterr()
-    import csv
-
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["status"] for r in rows] == ["ok", "ok"]

@@ -215,7 +215,7 @@ def test_small_study_end_to_end(tmp_path):
     assert rows["paper 8 mm plate"]["lowest_mode_task_hz"] == modes.lowest_frequency_hz()
     with open(tmp_path / "results.csv") as f:
         header = next(csv.reader(f))
-    assert "lowest_mode_hz [Hz]" in header and "ee_force_floor_N [N]" in header and "thickness" in header
+    assert "lowest_mode_hz [Hz]" in header and "ee_force_floor_N [N]" in header and "thickness [m]" in header
     report = (tmp_path / "report.md").read_text()
     assert all(name in report for name in result["fronts"]["lowest_mode_hz"])
     assert (tmp_path / "pareto.png").stat().st_size > 0

@@ -9,7 +9,7 @@ its 8 mm four-spoke plate, the 10 mm alternative its FE runs weighed, and its th
 - ``pareto.png``: the estimate's noise floor against the lowest base mode and against the TCP's sag at reach,
   the fronts drawn, the references marked;
 - ``report.md``: the designs on either front and what each gains and costs against the paper's 8 mm plate;
-- ``designs/`` and ``references/``: the sweeps' own records (``--resume`` continues them).
+- ``designs/`` and ``references_<family>/``: the sweeps' own records (``--resume`` continues them).
 
 The design fields of each family (``DESIGN_FIELDS``): a name and the config fields it sets (a cell's rating sets
 the mount's rating and its bridges' full scale together). A field of another family, a value the family's
@@ -75,6 +75,18 @@ DESIGN_FIELDS = {
     ForcePlateMountConfig: {
         f: (f"mount.{f}",) for f in ("a", "b", "sensor_depth", "sensor_axial_stiffness", "sensor_shear_stiffness")
     },
+}
+#: The design fields' units (the header of ``results.csv``).
+FIELD_UNITS = {
+    **dict.fromkeys(("thickness", "hub_radius", "spoke_length", "spoke_width", "gauge_distance"), "m"),
+    **dict.fromkeys(("b_B", "l_B1", "l_B2", "cell_depth", "a", "b", "sensor_depth"), "m"),
+    **dict.fromkeys(("vertical_stiffness", "transverse_stiffness", "sensor_axial_stiffness"), "N/m"),
+    "sensor_shear_stiffness": "N/m",
+    "gauge_factor": "-",
+    "supply_voltage": "V",
+    "noise_density": "V/√Hz",
+    "rated_force": "N",
+    "sensitivity": "V/V",
 }
 #: Each family's grid when none is given: the plate's thickness from 6 to 12 mm (the paper weighed 8 and 10 mm), the
 #: cells' rating from 150 to 600 kg (their bridges' full scale with it; their stiffness is a field of its own), the
@@ -284,7 +296,7 @@ def RunDesignStudy(config: DesignStudyConfig, out, *, progress: bool = True, res
     swept = list(config.random or config.designs_grid())
     for r in rows:  # a grid design that is one of the references: said so
         same = [q["name"] for q in rows if q["reference"] and q["family"] == r["family"] and not r["reference"]]
-        r["same_as"] = next((n for n in same if all(rows_by(rows, n)[f] == r[f] for f in fields)), None)
+        r["same_as"] = next((n for n in same if all(_row(rows, n)[f] == r[f] for f in fields)), None)
     result = {
         "arm": config.design.arm,
         "family": family.KIND,
@@ -300,7 +312,7 @@ def RunDesignStudy(config: DesignStudyConfig, out, *, progress: bool = True, res
     return result
 
 
-def rows_by(rows: list[dict], name: str) -> dict:
+def _row(rows: list[dict], name: str) -> dict:
     """The row of design ``name``."""
     return next(r for r in rows if r["name"] == name)
 
@@ -312,7 +324,8 @@ def _value(config, path: str):
 
 
 def _write_csv(path: Path, rows: list[dict], fields: list[str]) -> None:
-    header = ["name", "reference", "family", *fields, *(f"{k} [{u}]" for k, u in FIGURES.items()), "status"]
+    units = [f"{n} [{FIELD_UNITS[n]}]" for n in fields]
+    header = ["name", "reference", "family", *units, *(f"{k} [{u}]" for k, u in FIGURES.items()), "status"]
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
