@@ -192,7 +192,8 @@ def test_plate_needs_the_extra_poses_and_reports_what_stays_unidentifiable():
     est = cal.reduced_wrench(uh)
     assert np.all(np.max(np.abs(est - truth), axis=0) < 1e-6 * np.max(np.abs(truth), axis=0))
     lateral = cal.parameter("M_x_off")
-    load_cell_cal = IdentifySensor("load_cells", *_cells_args(poses, s, m0))
+    u_cells, Q_cells, cols_cells, theta1 = _cells_args(poses, s, m0)
+    load_cell_cal = IdentifySensor("load_cells", u_cells, Q_cells, cols_cells, theta1=theta1)
     assert lateral == pytest.approx(load_cell_cal.parameter("M_x_off"), rel=1e-6)
 
 
