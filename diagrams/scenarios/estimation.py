@@ -94,8 +94,8 @@ class EstimationScenario:
         encoder_bandwidth_hz: Differentiator bandwidth [Hz].
         model_mass_error, model_com_error, model_seed: The estimator model's seeded errors.
         notch_quality: With a compliant mount: also score the estimate through a notch (``systems/notch_filter.py``)
-            at the base's lowest mode at q0 (``MountModes``), of this Q [-], instead of the low-pass
-            (``*_notched``); None: no notch.
+            at the base's lowest mode at q0 (``MountModes``), of this Q [-], the notch alone without the low-pass
+            (``*_notched``, beside the other scores); None: no notch.
     """
 
     station: StationConfig = field(default_factory=_station)
