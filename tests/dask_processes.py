@@ -49,8 +49,9 @@ def DaskProcesses(workers: int = 2):
         for p in reversed(procs):
             if p.poll() is None:
                 p.terminate()
-        for p in procs:
+        for p in procs:  # seen: workers that ran the design test took 30 s each over SIGTERM; 5 s, then kill
             try:
-                p.wait(timeout=30)
+                p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
