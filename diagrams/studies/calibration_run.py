@@ -731,21 +731,9 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
     cal_set, val_set = data.select("calibration"), data.select("validation")
     if cal_set["u"].shape[0] == 0:
         raise LogError(f"{log}: no pose in set 'calibration'")
-    Q, cols = ReferenceWrench(
-        cal_set["q1"],
-        cal_set["tau2"],
-        m_rob,
-        a1,
-        payload_mass=cal_set["payload"],
-        reach_sign=s,
-        static_moment=m0,
-        payload_lateral_offset=y_pay,
-    )
-    cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
-    offsets = np.array([cal.parameter("M_x_off"), cal.parameter("M_y_off")])
 
-    def errors(part) -> dict:
-        q_ref, c_ref = ReferenceWrench(
+    def reference(part) -> tuple:
+        return ReferenceWrench(
             part["q1"],
             part["tau2"],
             m_rob,
@@ -755,6 +743,13 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
             static_moment=m0,
             payload_lateral_offset=y_pay,
         )
+
+    Q, cols = reference(cal_set)
+    cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
+    offsets = np.array([cal.parameter("M_x_off"), cal.parameter("M_y_off")])
+
+    def errors(part) -> dict:
+        q_ref, c_ref = reference(part)
         e = cal.reduced_wrench(part["u"], theta1) - (q_ref + c_ref @ offsets).reshape(-1, 3)
         return {
             "rms_error": dict(zip(COMPONENTS, np.sqrt(np.mean(e**2, axis=0)).tolist(), strict=True)),
