@@ -391,6 +391,15 @@ def _ReferenceModel(sensor: str, mount=None) -> tuple:
     return m_rob, a1, s, m0, y_pay, theta1
 
 
+def _Reference(model: tuple, q1, tau2, payload=None) -> tuple:
+    """(Q, offset columns) of eq. (16) for poses of joint-1 angles q1 [rad], held joint-2 torques τ2 [N·m] and
+    payloads [kg] (None: none), with the arm's figures of ``_ReferenceModel`` (``model``)."""
+    m_rob, a1, s, m0, y_pay, _ = model
+    return ReferenceWrench(
+        q1, tau2, m_rob, a1, payload_mass=payload, reach_sign=s, static_moment=m0, payload_lateral_offset=y_pay
+    )
+
+
 def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> dict:
     """Measures, identifies, validates; writes metrics.json and plots to ``out``; returns the metrics.
 
@@ -406,7 +415,8 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         data = _measure(config, poses, out, progress, executor)
     st = MakeStation(StationConfig(arm="tx90l", mount=_mount(config)))
     gear2 = st.plant.GetJointActuatorByName("joint_2_motor").default_gear_ratio()
-    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(config.sensor, _mount(config))
+    model = _ReferenceModel(config.sensor, _mount(config))
+    m_rob, a1, s, m0, y_pay, theta1 = model
     sets = {
         "grid": _arrays(data["grid"], config.sensor, gear2),
         "extension": _arrays(data["extension"], config.sensor, gear2),
@@ -422,16 +432,7 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1", "truth")}
     cal_payload = np.concatenate([payload_of[g] for g in use])
     sets["cal"] = cal_set
-    Q, cols = ReferenceWrench(
-        cal_set["q1"],
-        cal_set["tau2"],
-        m_rob,
-        a1,
-        payload_mass=cal_payload,
-        reach_sign=s,
-        static_moment=m0,
-        payload_lateral_offset=y_pay,
-    )
+    Q, cols = _Reference(model, cal_set["q1"], cal_set["tau2"], cal_payload)
     cal = IdentifySensor(config.sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
     report: dict = {
         "excluded_poses": data["excluded"],
@@ -459,13 +460,13 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
     if config.sensor == "spoke_plate":  # correction (b): the paper's grid alone cannot identify the plate
         try:
             g = sets["grid"]
-            Qg, cg = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, payload_mass=None, reach_sign=s, static_moment=m0)
+            Qg, cg = _Reference(model, g["q1"], g["tau2"])
             IdentifySensor("spoke_plate", g["u"], Qg, cg)
             report["paper_grid_only"] = "identifiable"
         except Exception as e:
             report["paper_grid_only"] = str(e)
     report["true_sensor"] = _true_sensor(config)
-    tilt = _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, theta1)
+    tilt = _tilt_aware(config, poses, sets, payload_of, st, model)
     # Validation against the plant's truth on held-out poses.
     val = sets["val"]
     pred = cal.reduced_wrench(val["u"], theta1)
@@ -536,12 +537,12 @@ def RunCalibration(config: CalibrationRunConfig, out, progress: bool = True) -> 
         "fit": static.as_dict(),
     }
     (out / "metrics.json").write_text(StrictJson(report, indent=1))
-    _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0)
+    _plots(out, config, poses, sets, cal, model)
     _plot_path(out, h_path, PredictStaticPathModel(static, path["tcp"]), path["truth"])
     return report
 
 
-def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, theta1) -> dict:
+def _tilt_aware(config, poses, sets, payload_of, st, model: tuple) -> dict:
     """The tilt-aware reference on the grid and the extension poses: the compliance identified, and taken from the
     mount's design (its 1/k_rx, 1/k_ry); beside them the rigid reference on the same poses.
 
@@ -554,16 +555,8 @@ def _tilt_aware(config, poses, sets, payload_of, st, m_rob, a1, s, m0, y_pay, th
     use = ["grid", "extension"]
     cal_set = {k: np.concatenate([sets[g][k] for g in use]) for k in ("u", "tau2", "q1")}
     payload = np.concatenate([payload_of[g] for g in use])
-    Q, cols = ReferenceWrench(
-        cal_set["q1"],
-        cal_set["tau2"],
-        m_rob,
-        a1,
-        payload_mass=payload,
-        reach_sign=s,
-        static_moment=m0,
-        payload_lateral_offset=y_pay,
-    )
+    Q, cols = _Reference(model, cal_set["q1"], cal_set["tau2"], payload)
+    theta1 = model[-1]
     mount = _base_scenario(config).station.mount
     top = st.mount.top_body
     heights = TiltHeights(
@@ -630,11 +623,12 @@ def _true_sensor(config: CalibrationRunConfig) -> dict:
     }
 
 
-def _plots(out, config, poses, sets, cal, theta1, m_rob, a1, s, m0) -> None:
+def _plots(out, config, poses, sets, cal, model: tuple) -> None:
 
     # Fig. 9 analogue: calibrated estimate minus eq. (15) reference, and minus plant truth.
     g = sets["grid"]
-    Q, cols = ReferenceWrench(g["q1"], g["tau2"], m_rob, a1, payload_mass=None, reach_sign=s, static_moment=m0)
+    Q, cols = _Reference(model, g["q1"], g["tau2"])
+    theta1 = model[-1]
     ref = (Q + cols @ [cal.parameter("M_x_off"), cal.parameter("M_y_off")]).reshape(-1, 3)
     est = cal.reduced_wrench(g["u"], theta1)
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
@@ -727,22 +721,14 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
         CalibrationError: the log's poses do not identify the sensor (names what).
     """
     data = ReadCalibrationLog(log, sensor)
-    m_rob, a1, s, m0, y_pay, theta1 = _ReferenceModel(sensor)
+    model = _ReferenceModel(sensor)
+    theta1 = model[-1]
     cal_set, val_set = data.select("calibration"), data.select("validation")
     if cal_set["u"].shape[0] == 0:
         raise LogError(f"{log}: no pose in set 'calibration'")
 
     def reference(part) -> tuple:
-        return ReferenceWrench(
-            part["q1"],
-            part["tau2"],
-            m_rob,
-            a1,
-            payload_mass=part["payload"],
-            reach_sign=s,
-            static_moment=m0,
-            payload_lateral_offset=y_pay,
-        )
+        return _Reference(model, part["q1"], part["tau2"], part["payload"])
 
     Q, cols = reference(cal_set)
     cal = IdentifySensor(sensor, cal_set["u"], Q, cols, theta1=theta1, corrected=True)
