@@ -442,12 +442,45 @@ def _discrete_vector(source) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def _set_discrete_vector(context, x) -> None:
+def _set_discrete_vector(context, x, sizes: tuple | None = None) -> None:
+    """Sets every discrete state group of ``context`` from one vector; ``sizes`` the groups' sizes where known."""
+    if sizes is None:
+        sizes = _group_sizes(context)
     k = 0
-    for g in range(context.num_discrete_state_groups()):
-        n = context.get_discrete_state(g).size()
+    for g, n in enumerate(sizes):
         context.SetDiscreteState(g, x[k : k + n])
         k += n
+
+
+def _group_sizes(context) -> tuple:
+    return tuple(context.get_discrete_state(g).size() for g in range(context.num_discrete_state_groups()))
+
+
+@dataclass(frozen=True)
+class _PeriodPlan:
+    """What one period map of a system needs to know about its events, found once per linearization (a Diagram's
+    event attributes and a context walk cost tens of microseconds a call; a Jacobian takes hundreds of maps).
+
+    ``single_rate``: the system has one unique periodic discrete update; otherwise ``fast`` [s] and ``due`` are
+    ``_multirate_schedule``'s and ``leaves`` the leaves with discrete state, in the state's order. ``sizes``: the
+    root context's discrete state group sizes."""
+
+    single_rate: bool
+    sizes: tuple
+    fast: float = 0.0
+    due: tuple = ()
+    leaves: tuple = ()
+
+
+def _period_plan(system, ctx) -> _PeriodPlan:
+    sizes = _group_sizes(ctx)
+    if system.GetUniquePeriodicDiscreteUpdateAttribute() is not None:
+        return _PeriodPlan(single_rate=True, sizes=sizes)
+    fast, due = _multirate_schedule(system)
+    leaves = tuple(
+        leaf for leaf in _leaf_systems(system) if _leaf_context(system, leaf, ctx).num_discrete_state_groups()
+    )
+    return _PeriodPlan(single_rate=False, sizes=sizes, fast=fast, due=tuple(map(tuple, due)), leaves=leaves)
 
 
 def _periodic_update_period(diagram) -> float:
@@ -580,8 +613,12 @@ def LinearizeSampled(
     work = diagram.CreateDefaultContext()
     work.SetTimeStateAndParametersFrom(context)
 
+    plan = _period_plan(diagram, work)
+
     def f_double(z):
-        xn, y = _period_map(diagram, work, context.get_time(), fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks)
+        xn, y = _period_map(
+            diagram, work, context.get_time(), fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks, plan
+        )
         return np.concatenate([xn, y]).astype(float)
 
     fz0 = f_double(z0)
@@ -644,26 +681,28 @@ def LinearizeSampled(
     )
 
 
-def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks=1):
+def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, ticks=1, plan=None):
     """(x[k+1], y[k]) of one period (``ticks`` unique periods) from z = [x_c; x_d; u], on a context of
-    ``system``'s scalar type."""
+    ``system``'s scalar type; ``plan``: ``_period_plan(system, ctx)``, found here where not given."""
+    if plan is None:
+        plan = _period_plan(system, ctx)
     ctx.SetTime(t0)
     _fix_inputs_scalar(system, ctx, fixed, in_ch, z[nx:])
     if nc:
         ctx.SetContinuousState(z[:nc])
-    _set_discrete_vector(ctx, z[nc:nx])
+    _set_discrete_vector(ctx, z[nc:nx], plan.sizes)
     y = np.array([system.GetOutputPort(c.port).Eval(ctx)[c.index] for c in out_ch], dtype=object)
-    if system.GetUniquePeriodicDiscreteUpdateAttribute() is None:
+    if not plan.single_rate:
         if nc:
             raise LinearizationError(
                 "sampled linearization: a multi-rate diagram with continuous state is not "
                 "supported; make the plant discrete"
             )
-        return _multirate_period(system, ctx, t0, z[nc:nx]), y
+        return _multirate_period(system, ctx, t0, z[nc:nx], plan), y
     xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
     for j in range(1, ticks):  # the following ticks of the cycle (single rate, no continuous state)
         ctx.SetTime(t0 + j * h)
-        _set_discrete_vector(ctx, xd_next)
+        _set_discrete_vector(ctx, xd_next, plan.sizes)
         xd_next = _discrete_vector(system.EvalUniquePeriodicDiscreteUpdate(ctx))
     if ticks > 1:
         ctx.SetTime(t0)
@@ -674,15 +713,13 @@ def _period_map(system, ctx, t0, fixed, in_ch, out_ch, z, nc, nx, h, substeps, t
     return xd_next, y
 
 
-def _multirate_period(system, ctx, t0, xd):
+def _multirate_period(system, ctx, t0, xd, plan: _PeriodPlan):
     """Discrete state after one slow period: fast sub-steps, each leaf updating when it is due."""
-    fast, due = _multirate_schedule(system)
-    leaves = [leaf for leaf in _leaf_systems(system) if _leaf_context(system, leaf, ctx).num_discrete_state_groups()]
-    for j, due_now in enumerate(due):
-        ctx.SetTime(t0 + j * fast)
-        _set_discrete_vector(ctx, xd)
+    for j, due_now in enumerate(plan.due):
+        ctx.SetTime(t0 + j * plan.fast)
+        _set_discrete_vector(ctx, xd, plan.sizes)
         parts = []
-        for leaf, fire in zip(leaves, due_now, strict=True):
+        for leaf, fire in zip(plan.leaves, due_now, strict=True):
             leaf_ctx = _leaf_context(system, leaf, ctx)
             parts.append(_discrete_vector(leaf.EvalUniquePeriodicDiscreteUpdate(leaf_ctx) if fire else leaf_ctx))
         xd = np.concatenate(parts)
@@ -892,11 +929,12 @@ def RefineFixedPoint(diagram, context, max_iterations: int = 8, *, tolerance: fl
     nc = context.num_continuous_states()
     work = diagram.CreateDefaultContext()
     work.SetTimeStateAndParametersFrom(context)
+    plan = _period_plan(diagram, work)
     x = np.concatenate([context.get_continuous_state_vector().CopyToVector(), _discrete_vector(context)])
     nx = x.size
 
     def F(z):
-        xn, _ = _period_map(diagram, work, context.get_time(), fixed, [], [], z, nc, nx, h, 40)
+        xn, _ = _period_map(diagram, work, context.get_time(), fixed, [], [], z, nc, nx, h, 40, plan=plan)
         return np.asarray(xn, dtype=float)
 
     offset = _sap_offset(diagram, context, nc, nx)
