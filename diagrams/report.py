@@ -152,11 +152,15 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         )
     lines.append("")
     wall = {"static": time.perf_counter() - t_start}
-    # The insertion envelope and then the calibration (the two longest parts after the tracking, ~3 and ~3.5 min on
-    # a quiet machine) run beside the other sections, on the second core: the two cores finish close together.
+    # The insertion envelope and the first sensor's calibration (~2.5 and ~1.5 min on a quiet machine) run beside
+    # the other sections on the second core; the second sensor's calibration follows them here, so that the two
+    # cores finish close together.
     beside = None if short else _StartBeside(_envelope_and_calibration, out)
     if beside is not None:
-        _progress("the insertion envelope, then the calibration, run beside the other sections (progress on stderr)")
+        _progress(
+            f"the insertion envelope, then the {CALIBRATED_SENSORS[0]} calibration, run beside the other sections "
+            "(progress on stderr)"
+        )
     parts = {}
     main_sections = [
         ("tracking_triangle", _tracking_section),
@@ -175,15 +179,24 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
         wall[key] = time.perf_counter() - t0
         _progress(f"{key} done ({wall[key]:.0f} s)")
     if beside is not None:
-        _progress("waiting for the insertion envelope and the calibration ...")
+        second = CALIBRATED_SENSORS[1]
+        _progress(f"calibration {second} ...")
+        t0 = time.perf_counter()
+        here = dict([_calibrate_sensor(out, second)])
+        wall[f"calibration {second}"] = time.perf_counter() - t0
+        _progress(f"calibration {second} done ({wall[f'calibration {second}']:.0f} s)")
+        _progress("waiting for the insertion envelope and the other calibration ...")
         beside_parts, beside_wall = _Join(beside)
-        for key, label in (("envelope", "envelope (beside the others)"), ("calibration", "calibration (beside, next)")):
+        for key, label in (
+            ("envelope", "envelope (beside the others)"),
+            ("calibration", f"calibration {CALIBRATED_SENSORS[0]} (beside, next)"),
+        ):
             wall[label] = beside_wall[key]
         _progress(f"insertion envelope and calibration done ({sum(beside_wall.values()):.0f} s)")
         envelopes, envelope_lines = beside_parts["envelope"]
         parts["tool_change"][0]["envelopes"] = envelopes
         parts["tool_change"][1].extend(envelope_lines)
-        parts["calibration"] = tuple(beside_parts["calibration"])
+        parts["calibration"] = _CalibrationLines({**beside_parts["calibration"], **here})
     for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub", "titan2"):
         results[key], section_lines = parts[key]
         lines += section_lines
@@ -224,10 +237,14 @@ def _Titled(lines: list[str], short: bool) -> str:
 
 
 def _envelope_and_calibration(out: Path, short: bool) -> tuple[dict, dict]:
-    """The two sections the demo runs beside the others, one after the other: ({"envelope": its (dict, lines),
-    "calibration": its (dict, lines)}, the wall time of each [s])."""
+    """What the demo runs beside the other sections, one after the other: ({"envelope": its (dict, lines),
+    "calibration": {the first sensor: (its report, its rows)}}, the wall time of each [s])."""
     parts, wall = {}, {}
-    for key, section in (("envelope", _envelope_section), ("calibration", _calibration_section)):
+    first = CALIBRATED_SENSORS[0]
+    for key, section in (
+        ("envelope", _envelope_section),
+        ("calibration", lambda out, short: dict([_calibrate_sensor(out, first)])),
+    ):
         t0 = time.perf_counter()
         parts[key] = section(out, short)
         wall[key] = time.perf_counter() - t0
@@ -321,36 +338,49 @@ def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
     rigid eq. (15) and with the tilt-aware reference; the full grid is ``basesense calibrate --sensor both``."""
     if short:
         return {}, []
-    reports, rows = {}, []
-    for sensor in ("load_cells", "spoke_plate"):
-        r = RunCalibration(
-            CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(workers=1)),
-            out / "calibration" / sensor,
-            progress=False,
-        )
-        reports[sensor] = {"validation": r["validation"], "tilt_aware": r["tilt_aware"]}
-        v, t = r["validation"], r["tilt_aware"]
-        c = t["compliance_rad_per_Nm"]
-        fmt = lambda d: " | ".join(f"{d[k]:.3f}" for k in ("f_Bz", "M_Bx", "M_By"))  # noqa: E731
-        sets = " + ".join(r["calibration_sets"])
-        rows.append(f"| {sensor} | rigid eq. 15 (corrected), {sets} | {fmt(v['rms_error'])} | |")
-        if r["calibration_sets"] != t["calibration_sets"]:
-            rows.append(f"| {sensor} | rigid, grid + extension | {fmt(t['rigid_rms_error'])} | |")
-        rows += [
-            f"| {sensor} | tilt-aware, grid + extension | {fmt(t['rms_error'])} | "
-            f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
-            f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
-            f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
-            f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
-            f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
-            *(
-                f"| {sensor} | tilt-aware, the design compliance x{k:g} | "
-                f"{fmt(t[f'design_compliance_x{k:g}_rms_error'])} | {c['mount_true'][0] * k * 1e6:.2f}, "
-                f"{c['mount_true'][1] * k * 1e6:.2f} (given, {100 * (k - 1):+.0f} %) |"
-                for k in DESIGN_COMPLIANCE_OFF
-            ),
-            f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",
-        ]
+    return _CalibrationLines(dict(_calibrate_sensor(out, sensor) for sensor in CALIBRATED_SENSORS))
+
+
+#: The base sensors the demo calibrates, in the report's order.
+CALIBRATED_SENSORS = ("load_cells", "spoke_plate")
+
+
+def _calibrate_sensor(out: Path, sensor: str) -> tuple[str, tuple[dict, list]]:
+    """(sensor, (its calibration's report, its table rows)) on the reduced grid."""
+    r = RunCalibration(
+        CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(workers=1)),
+        out / "calibration" / sensor,
+        progress=False,
+    )
+    v, t = r["validation"], r["tilt_aware"]
+    c = t["compliance_rad_per_Nm"]
+    fmt = lambda d: " | ".join(f"{d[k]:.3f}" for k in ("f_Bz", "M_Bx", "M_By"))  # noqa: E731
+    sets = " + ".join(r["calibration_sets"])
+    rows = [f"| {sensor} | rigid eq. 15 (corrected), {sets} | {fmt(v['rms_error'])} | |"]
+    if r["calibration_sets"] != t["calibration_sets"]:
+        rows.append(f"| {sensor} | rigid, grid + extension | {fmt(t['rigid_rms_error'])} | |")
+    rows += [
+        f"| {sensor} | tilt-aware, grid + extension | {fmt(t['rms_error'])} | "
+        f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
+        f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
+        f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
+        f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
+        f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
+        *(
+            f"| {sensor} | tilt-aware, the design compliance x{k:g} | "
+            f"{fmt(t[f'design_compliance_x{k:g}_rms_error'])} | {c['mount_true'][0] * k * 1e6:.2f}, "
+            f"{c['mount_true'][1] * k * 1e6:.2f} (given, {100 * (k - 1):+.0f} %) |"
+            for k in DESIGN_COMPLIANCE_OFF
+        ),
+        f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",
+    ]
+    return sensor, ({"validation": v, "tilt_aware": t}, rows)
+
+
+def _CalibrationLines(per_sensor: dict) -> tuple[dict, list]:
+    """The calibration section (its reports by sensor, its markdown lines) from ``_calibrate_sensor``'s parts."""
+    reports = {sensor: per_sensor[sensor][0] for sensor in CALIBRATED_SENSORS}
+    rows = [row for sensor in CALIBRATED_SENSORS for row in per_sensor[sensor][1]]
     lines = [
         "# Base-sensor calibration floor (Gattringer et al. 2021 §4)",
         "",
