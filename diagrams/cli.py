@@ -367,9 +367,10 @@ def _load_scenario(args) -> StaticScenario:
 def _run_static(args) -> int:
     scenario = _load_scenario(args)
     out = _out_dir(args)
-    metrics, logs = RunStatic(scenario)
+    run = RunStatic(scenario)
+    metrics = run.metrics
     (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
-    PlotBaseWrench(logs, metrics, out / "base_wrench.png")
+    PlotBaseWrench(run, out / "base_wrench.png")
     print(
         f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
         f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
@@ -563,7 +564,7 @@ def _run_estimate(args) -> int:
     scenario.station.use_arm(args.arm)
     scenario = _configure(scenario, args, options=FieldOptions("estimate"))
     out = _out_dir(args)
-    metrics = RunEstimation(scenario)
+    metrics = RunEstimation(scenario).metrics
     if args.compensation != "all":
         metrics["models"] = {first: metrics["models"][first]}
     (out / "metrics.json").write_text(StrictJson(metrics, indent=2))

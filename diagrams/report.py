@@ -100,7 +100,8 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             scenario = StaticScenario(station=StationConfig(arm=arm, mount=mount, q0=DEMO_POSES[arm]))
             scenario.settle_time = 1.0 if short else 8.0
             t0 = time.perf_counter()
-            metrics, logs = RunStatic(scenario)
+            run = RunStatic(scenario)
+            metrics = run.metrics
             _progress(
                 f"static {arm} on {mount}: relative error {metrics['base_wrench_relative_error']:.1e} "
                 f"({time.perf_counter() - t0:.0f} s)"
@@ -108,7 +109,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             key = f"{arm}/{mount}"
             results[key] = metrics
             png = f"base_wrench_{arm}_{mount}.png"
-            PlotBaseWrench(logs, metrics, out / png)
+            PlotBaseWrench(run, out / png)
             f0 = metrics.get("mount_lowest_natural_frequency_hz", float("nan"))
             rows.append(
                 (

@@ -88,7 +88,7 @@ def test_ur10_static_base_wrench_against_pinocchio(q):
     # The plant's ground truth on the ideal mount (a weld read through its reaction force) against Pinocchio's own
     # reading of the unmodified URDF (urdfdom): total mass and COM at the settled pose, f = -m g, τ = p_Cm × f.
     scenario = StaticScenario(station=StationConfig(arm="ur10", mount="ideal", q0=q), settle_time=1.0)
-    metrics, _ = RunStatic(scenario)
+    metrics = RunStatic(scenario).metrics
     q_settled = np.array(metrics["q_settled_rad"])
     model = pin.buildModelFromUrdf(_ur10_urdf_path(LoadArm("ur10").profile.model))
     data = model.createData()

@@ -16,7 +16,7 @@ def _run(mount="six_axis", motion="slow", friction=True, duration=2.0, mass_erro
     s = EstimationScenario(motion=motion, duration=duration, model_mass_error=mass_error, model_com_error=mass_error)
     s.station.mount = mount
     s.station.friction_enabled = friction
-    return RunEstimation(s)
+    return RunEstimation(s).metrics
 
 
 def test_static_arm_ideal_sensor_exact_model_is_exact():
@@ -40,7 +40,7 @@ def test_static_arm_ideal_sensor_exact_model_is_exact():
 def test_perturbed_model_error_is_the_models_gravity_error_and_the_offset_reading_is_immune():
     s = EstimationScenario(motion="static", duration=2.0, model_mass_error=0.05, model_com_error=0.05, model_seed=3)
     s.station.mount = "ideal"
-    run = RunEstimation(s)
+    run = RunEstimation(s).metrics
     m = run["models"]
     q1 = np.asarray(run["window_mean_q_rad"])  # the loaded pose
     exact, perturbed = ArmModel("tx90l"), ArmModel("tx90l", 0.05, 0.05, 3)

@@ -58,7 +58,7 @@ def test_plate_reading_matches_the_plants_base_wrench(arm):
     # formulae, less the top plate's weight, against the weld's reaction force (true_base_wrench) after settling.
     q0 = [0.3, 0.5, 0.4, 0.2, 0.6, 0.1] if arm == "tx90l" else [0.0, -1.2, 1.4, -1.8, -1.5708, 0.0]
     scenario = StaticScenario(station=StationConfig(arm=arm, mount="force_plate", q0=q0), settle_time=1.0)
-    metrics, logs = RunStatic(scenario, with_modes=False)
+    metrics = RunStatic(scenario, with_modes=False).metrics
     truth = {"true_piezo_forces": np.array(metrics["true_piezo_forces"])[:, None]}
     reading = SensorFor(scenario.station.mount).truth_reading(scenario.station.mount, truth)[:, 0]
     measured = np.array(metrics["base_wrench_measured"])

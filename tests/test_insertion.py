@@ -65,7 +65,7 @@ def test_plate_model_calibration_reads_the_plants_true_plate_wrench():
     # separately; the bridges (noise-free) and S_m must turn the first into the second.
 
     cfg = StationConfig(arm="tx90l", mount="spoke_plate", q0=[0.3, 0.6, 1.6, 0.2, 0.9, 0.0])
-    m, _ = RunStatic(StaticScenario(station=cfg, settle_time=3.0), with_modes=False)  # settled under joint PD
+    m = RunStatic(StaticScenario(station=cfg, settle_time=3.0), with_modes=False).metrics  # settled under joint PD
     eps, w = np.array(m["true_gauge_strains"]), np.array(m["true_sensor_wrench"])  # w: [τ; f] at Bo in B
     gauges = StrainGaugePlateConfig(seed=3)
     cal = PlateModelCalibration(cfg.mount, gauges)

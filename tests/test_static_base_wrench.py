@@ -17,7 +17,7 @@ MOUNTS = ["six_axis", "load_cells", "spoke_plate", "ideal"]
 def _settle(arm, mount, q, t=6.0):
     s = StaticScenario(station=StationConfig(arm=arm, mount=mount, q0=q))
     s.settle_time = t
-    return RunStatic(s, with_modes=False)[0]
+    return RunStatic(s, with_modes=False).metrics
 
 
 @pytest.mark.parametrize("mount", MOUNTS)

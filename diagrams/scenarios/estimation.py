@@ -28,8 +28,8 @@ component (the iCub paper's Fig. 10 layout).
 
 Examples:
     >>> from basesense.diagrams.scenarios.estimation import EstimationScenario, RunEstimation
-    >>> m = RunEstimation(EstimationScenario(duration=1.0))  # doctest: +SKIP
-    >>> m["models"]["dynamic"]["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP
+    >>> run = RunEstimation(EstimationScenario(duration=1.0))  # doctest: +SKIP
+    >>> run.metrics["models"]["dynamic"]["ee_force_error_std_N"][2] < 1.0  # doctest: +SKIP
     True
 """
 
@@ -43,6 +43,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.signals import LowPass
 from basesense.diagrams.scenarios.static import DEFAULT_GAINS
 from basesense.plants.applied_wrench import StepWrench
@@ -176,14 +177,16 @@ def _dominant_frequency_hz(x: np.ndarray, h: float) -> float:
     return float(f[1 + np.argmax(X[1:])])
 
 
-def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_series: bool = False) -> dict:
-    """Simulates once and scores every applicable compensation model; returns JSON-ready metrics (SI units).
+def RunEstimation(scenario: EstimationScenario, sample_every: int = 5) -> RunResult:
+    """Simulates once and scores every applicable compensation model.
 
-    ``metrics["models"][name]`` holds, per compensation, the EE force and torque error mean and std
-    per component and (six-axis mounts) the BSC joint torque errors; ``scenario.compensation`` is
-    listed first. The estimate is scored at ``bandwidth_hz``; ``*_unfiltered`` adds the error
-    std before that low-pass, with its dominant frequency. ``with_series`` adds ``series``: the
-    sample times [s] and, per model, the estimated EE wrench [τ; f] (6 x N, filtered), for plots.
+    Returns:
+        The run. Its metrics are JSON-ready (SI units): ``metrics["models"][name]`` holds, per compensation, the
+        EE force and torque error mean and std per component and (six-axis mounts) the BSC joint torque errors;
+        ``scenario.compensation`` is listed first. The estimate is scored at ``bandwidth_hz``; ``*_unfiltered``
+        adds the error std before that low-pass, with its dominant frequency. Its logs: ``t`` the sample times
+        [s] (N), ``ee_wrench_true`` the applied EE wrench [τ; f] [N·m, N] (6), and ``ee_wrench_<model>`` per
+        model the estimated EE wrench [τ; f] (6 x N, filtered at ``bandwidth_hz``).
     """
     scenario.validate()
     st_cfg = copy.deepcopy(scenario.station)
@@ -278,7 +281,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
         "static_offset: its change since the rest reading",
         "models": {},
     }
-    series = {"t": times[idx].tolist(), "ee_wrench_true": F_true.tolist()}
+    logs = {"t": times[idx].copy(), "ee_wrench_true": F_true.copy()}
     modes = MountModes(st_cfg.arm, st_cfg.mount_config(), q0, st_cfg.tool.mass) if st_cfg.mount.COMPLIANT else None
     notch = None
     if scenario.notch_quality is not None:
@@ -298,8 +301,8 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
                 for j in range(idx.size)
             ]
             est[tag] = np.array(cols).T
-            if with_series and tag == "":
-                series[name] = est[tag].tolist()
+            if tag == "":
+                logs[f"ee_wrench_{name}"] = est[tag].copy()
             est[tag] = est[tag][:, window] - F_true[:, None]
         m = {**_stats(est[""][3:], "ee_force", "N"), **_stats(est[""][:3], "ee_torque", "Nm")}
         m["ee_force_error_std_unfiltered_N"] = est["_unfiltered"][3:].std(axis=1).tolist()
@@ -322,13 +325,11 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5, with_seri
     if modes is not None:
         metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
         metrics["mount_lowest_mode_shape"] = modes.lowest_mode_shape().tolist()
-    if with_series:
-        metrics["series"] = series
-    return metrics
+    return RunResult(metrics=metrics, logs=logs)
 
 
 def _run(config: EstimationScenario) -> dict:
-    return _scalars(config, RunEstimation(config))
+    return _scalars(config, RunEstimation(config).metrics)
 
 
 def _scalars(config: EstimationScenario, metrics: dict) -> dict:
@@ -344,7 +345,7 @@ def _scalars(config: EstimationScenario, metrics: dict) -> dict:
 
 
 def _report(config: EstimationScenario, out) -> dict:
-    metrics = RunEstimation(config)  # every model's errors (no plots: notebook 03 draws them)
+    metrics = RunEstimation(config).metrics  # every model's errors (no plots: notebook 03 draws them)
     return {**_scalars(config, metrics), **metrics}
 
 

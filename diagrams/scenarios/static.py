@@ -9,8 +9,8 @@ Examples:
     >>> from basesense.plants.station import StationConfig
     >>> s = StaticScenario(station=StationConfig(arm="puma560", mount="six_axis"))
     >>> s.settle_time = 0.5
-    >>> metrics, _ = RunStatic(s)
-    >>> metrics["base_wrench_relative_error"] < 1e-3
+    >>> run = RunStatic(s)
+    >>> run.metrics["base_wrench_relative_error"] < 1e-3
     True
 """
 
@@ -30,6 +30,7 @@ from basesense.diagrams.analysis.divergence import AdvanceChecked, CheckFinite, 
 from basesense.diagrams.analysis.linearize import RefineFixedPoint
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.registry import ScenarioSpec
+from basesense.diagrams.analysis.run_result import RunResult
 from basesense.plants.arm_profile import BUILTIN_ARMS, LoadArm
 from basesense.plants.chain_kinematics import arm_com, rot_axis, transform
 from basesense.plants.drive import SaturationFlags
@@ -260,12 +261,12 @@ def ExpectedBaseWrench(station, q, X_WB) -> np.ndarray:
     return np.concatenate([R_BW @ tau_W, R_BW @ f_W])
 
 
-def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, dict]:
+def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> RunResult:
     """Runs the static scenario.
 
     Returns:
-        (metrics, logs): metrics is JSON-ready (lists, SI units); logs maps a signal name
-        to (times [s], data [n x samples]).
+        The run: its metrics JSON-ready (lists, SI units); its logs map a signal name to (times [s],
+        data [n x samples]).
 
     Raises:
         DivergenceError: if a logged signal becomes non-finite (names it and the time).
@@ -316,13 +317,14 @@ def RunStatic(scenario: StaticScenario, with_modes: bool = True) -> tuple[dict, 
         modes = MountModes(scenario.station.arm, scenario.station.mount_config(), q, scenario.station.tool.mass)
         metrics["mount_natural_frequencies_hz"] = modes.natural_frequencies_hz().tolist()
         metrics["mount_lowest_natural_frequency_hz"] = modes.lowest_frequency_hz()
-    return metrics, logs
+    return RunResult(metrics=metrics, logs=logs)
 
 
-def PlotBaseWrench(logs: dict, metrics: dict, path=None) -> Figure:
-    """The logged true base wrench with the expected values dotted (``RunStatic``'s logs and metrics);
-    a matplotlib Figure, also written as PNG to ``path`` if given."""
-    t, w = logs["true_base_wrench"]
+def PlotBaseWrench(run: RunResult, path=None) -> Figure:
+    """The logged true base wrench with the expected values dotted (a ``RunStatic`` run); a matplotlib Figure, also
+    written as PNG to ``path`` if given."""
+    metrics = run.metrics
+    t, w = run.logs["true_base_wrench"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i, label in enumerate(["τx", "τy", "τz"]):
         axes[0].plot(t, w[i], label=label)
@@ -343,7 +345,7 @@ def PlotBaseWrench(logs: dict, metrics: dict, path=None) -> Figure:
 
 
 def _hold_run(config: StaticScenario) -> dict:
-    return _hold_run_metrics(RunStatic(config, with_modes=False)[0])
+    return _hold_run_metrics(RunStatic(config, with_modes=False).metrics)
 
 
 def _hold_operating_point(config: StaticScenario, continuous: bool):
@@ -351,7 +353,7 @@ def _hold_operating_point(config: StaticScenario, continuous: bool):
 
 
 def _static_run(config: StaticScenario) -> dict:
-    metrics, _ = RunStatic(config)
+    metrics = RunStatic(config).metrics
     return {
         **_hold_run_metrics(metrics),
         "mount_lowest_natural_frequency_hz": metrics.get("mount_lowest_natural_frequency_hz", float("nan")),
@@ -366,9 +368,9 @@ def _hold_run_metrics(metrics: dict) -> dict:
 
 
 def _static_report(config: StaticScenario, out) -> dict:
-    metrics, logs = RunStatic(config)
-    PlotBaseWrench(logs, metrics, Path(out) / "base_wrench.png")
-    return metrics
+    run = RunStatic(config)
+    PlotBaseWrench(run, Path(out) / "base_wrench.png")
+    return run.metrics
 
 
 #: The hold loop for the analysis engine (``basesense linearize hold``, ``basesense sweep hold``).

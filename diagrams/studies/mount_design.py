@@ -333,7 +333,7 @@ def _dynamic(config: MountDesignConfig) -> dict:
     station = StationConfig(arm="tx90l", mount=copy.deepcopy(config.mount), q0=list(TX90L_DYNAMIC_POSE))
     station.use_arm(config.arm)
     scenario = EstimationScenario(station=station, motion="fast", notch_quality=config.notch_quality)
-    m = RunEstimation(scenario)
+    m = RunEstimation(scenario).metrics
     errors = m["models"]["dynamic"]
     return {
         "dynamic_error_std_N": max(errors["ee_force_error_std_unfiltered_N"]),
