@@ -8,14 +8,22 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 
 from basesense.diagrams.cli import main
-from basesense.diagrams.studies.icub_arm import SENSED, AttributeSources, ICubStudyConfig, RunICubStudy
+from basesense.diagrams.studies.icub_arm import (
+    SENSED,
+    AttributeSources,
+    ICubStudyConfig,
+    RunICubStudy,
+    _Instruments,
+)
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.base_sensor_joint_torques import JointTorquesFromBaseWrench
 from basesense.systems.chain_sensor_estimator import FromChainSensor
+from basesense.systems.joint_torque_sensors import JointTorqueSensorCalibration
 from basesense.systems.observability import MeasurementMap
+from basesense.systems.strain_gauge_bridges import BridgeLayout, HalfBridge
 
 Q = np.array([-0.5, 0.6, 0.3, 1.2, 0.2, -0.3])
 
@@ -116,6 +124,35 @@ def test_the_four_joint_sensors_barely_see_a_force_the_ft_sensor_reads():
     np.testing.assert_allclose(F_est[3:], f, atol=1e-6)
 
 
+def test_the_pitch_reads_motor_0s_shaft_less_the_roll_so_it_scatters_root_two_more():
+    """Eqs. 4, 5, 7, 8 through the study's own instruments, joint-sensor noise alone, the raw gains and offsets
+    undone exactly: every part reads its torque with σ = joint_sensor_noise (the elbow's one bridge, the roll's
+    two), and the pitch, the shaft's τ_pitch + τ_roll less the calibrated roll, with √2 σ: the paper's
+    σ_pitch / σ_roll (0.186 / 0.131 N·m = 1.42). No bias under a large roll torque: the subtraction takes the roll
+    out of the shaft's reading. 3 %: the sampling error of a standard deviation over 20 000 samples is 0.5 %."""
+    inst = _Instruments(ICubStudyConfig(sources=["joint_sensor_noise"]))
+    n = 20000
+    tau = np.zeros((6, n))
+    tau[0], tau[1], tau[3] = 1.0, 3.0, -0.5  # pitch, roll, elbow [N·m]: the roll large, to expose a missed coupling
+    exact = JointTorqueSensorCalibration(gains=inst.raw_gain, offsets=inst.raw_offset, rms_residual=None)
+    err = inst.joint_sensors(exact, tau, np.zeros((6, n)), np.zeros((6, n)))[[0, 1, 3]] - tau[[0, 1, 3]]
+    sigma = inst.config.joint_sensor_noise
+    np.testing.assert_allclose(err.std(axis=1), [np.sqrt(2) * sigma, sigma, sigma], rtol=0.03)
+    np.testing.assert_allclose(err.mean(axis=1), 0.0, atol=5 * np.sqrt(2) * sigma / np.sqrt(n))
+
+
+def test_a_bridge_layout_refuses_shares_that_do_not_add_up_and_parts_that_hide_a_joint():
+    with pytest.raises(ValueError, match="shares of part shaft sum to 0.5"):
+        BridgeLayout(joints=("a",), parts=((1.0,),), part_names=("shaft",), channels=(HalfBridge(0, 0.5, "s1"),))
+    with pytest.raises(ValueError, match="singular parts"):
+        BridgeLayout(
+            joints=("a", "b"),
+            parts=((1.0, 1.0), (1.0, 1.0)),
+            part_names=("p", "q"),
+            channels=(HalfBridge(0, 1.0, "s1"), HalfBridge(1, 1.0, "s2")),
+        )
+
+
 def test_the_icub_station_refuses_a_second_chain_sensor():
     with pytest.raises(ConfigError, match="chain_sensor_link: the icub arm has its F/T sensor built in"):
         StationConfig(arm="icub", mount="ideal", q0=list(Q), chain_sensor_link=3).validate()
@@ -148,6 +185,33 @@ def test_with_every_error_source_off_the_ft_route_is_exact_and_only_the_differen
         assert fast["model_rms_Nm"][joint] > 1.5 * slow["model_rms_Nm"][joint]
         assert fast["ft_static_rms_Nm"][joint] < 0.25 * fast["model_rms_Nm"][joint]
     assert exact_study["observability"]["joint_sensors_rank"] == 4 and exact_study["observability"]["ft_rank"] == 6
+
+
+def test_fig8s_scatter_with_the_sensors_noise_on_is_the_noise_carried_through_the_two_routes():
+    """Fig. 8 with the F/T sensor's and the joint sensors' noise on (the other sources off), against the closed
+    form: τ_j − τ_ft scatters by √(σ_j² + Σ_k (∂τ_ft,j/∂F_S,k σ_k)²), σ_j the joint reading's noise (the pitch √2
+    x the parts' by eq. 8) and ∂τ_ft/∂F_S the estimator's map of the F/T reading at the pose (linear in F_S,
+    by differences); the yaw, read from the same F/T reading (eq. 6), carries neither. 15 %: 500 observer samples
+    give a standard deviation to 3 % (1σ), and the arm's residual motion under the push adds 2 mN·m (the exact
+    study) in quadrature."""
+    config = ICubStudyConfig(
+        sources=["ft_noise", "joint_sensor_noise"], push_duration=6.0, motion_duration=2.0, calibration_poses=3
+    )
+    f8 = RunICubStudy(config)["fig8_joint_torques"]
+    model, q = ArmModel("icub"), np.asarray(config.pose, float)
+    sigma_ft = np.r_[[config.ft_torque_noise] * 3, [config.ft_force_noise] * 3]
+    A = np.column_stack(
+        [
+            FromChainSensor(model, "upper_arm", q, e)[0][:4] - FromChainSensor(model, "upper_arm", q, 0 * e)[0][:4]
+            for e in np.eye(6)
+        ]
+    )
+    joint = config.joint_sensor_noise * np.array([np.sqrt(2), 1.0, 0.0, 1.0])
+    expected = np.sqrt(joint**2 + (A**2) @ sigma_ft**2)
+    expected[2] = 0.0  # the yaw: the same reading on both sides
+    np.testing.assert_allclose(np.asarray(f8["ft_std_Nm"])[[0, 1, 3]], expected[[0, 1, 3]], rtol=0.15)
+    assert f8["ft_std_Nm"][2] < 0.2 * expected[3]  # the residual motion alone
+    assert f8["samples"] >= 490
 
 
 def test_the_attribution_runs_on_the_sweep_engine_each_run_as_the_study_alone(exact_study, tmp_path):

@@ -185,7 +185,7 @@ def RunEstimation(scenario: EstimationScenario, sample_every: int = 5) -> RunRes
         EE force and torque error mean and std per component and (six-axis mounts) the BSC joint torque errors;
         ``scenario.compensation`` is listed first. The estimate is scored at ``bandwidth_hz``; ``*_unfiltered``
         adds the error std before that low-pass, with its dominant frequency. Its logs: ``t`` the sample times
-        [s] (N), ``ee_wrench_true`` the applied EE wrench [τ; f] [N·m, N] (6), and ``ee_wrench_<model>`` per
+        [s] (N), ``ee_wrench_true`` the applied EE wrench [τ; f] in N·m and N (6), and ``ee_wrench_<model>`` per
         model the estimated EE wrench [τ; f] (6 x N, filtered at ``bandwidth_hz``).
     """
     scenario.validate()

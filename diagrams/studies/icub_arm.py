@@ -4,15 +4,18 @@ The arm (``arm="icub"``: the iCubGenova04 model, six joints, its six-axis F/T se
 shoulder and the elbow) stands on a rigid stand under Drake's joint PD (the iCub's position
 control). From the logs, offline at the observer's rate:
 
-- **The joint torque sensors** (§II-B). The shoulder pitch, roll and the elbow carry strain gauges:
-  raw readings s = g τ + o + noise, with τ the torque the joint transmits to its link. The shoulder
-  yaw has none: its torque is the F/T reading's moment about the yaw axis (eq. 6), as on the robot.
-- **Fig. 7c, joint torque sensor calibration** (§III), of the three strain-gauge sensors. Method A
-  fits g, o against known torques (the paper's known weights on a cylinder of known mass; here the
-  plant's true torque) at static poses
-  with 0, 0.5 and 1 kg at the hand. Method B fits them against the F/T-based estimate at static poses
-  with no weight (§III-B). Reported: the largest difference between the two calibrated sensors over
-  method A's range (the paper: within 0.1 N·m).
+- **The joint torque sensors** (§II-B, ``systems/strain_gauge_bridges.py``). The shoulder pitch, roll and the
+  elbow carry strain-gauge half-bridges, each channel raw s_i = g_i r_i + o_i + noise, r_i its share of the torque
+  of the part it is glued on: the elbow's one bridge on its spokes (eq. 5), the roll's two on its pulley's beams
+  after the cable coupling (eq. 7), the pitch's two on motor 0's shaft ahead of it, which carries τ_pitch + τ_roll
+  (eq. 4), so that the pitch reads the shaft less the calibrated roll (eq. 8). τ is the torque each joint
+  transmits to its link. The shoulder yaw has none: its torque is the F/T reading's moment about the yaw axis
+  (eq. 6), as on the robot.
+- **Fig. 7c, joint torque sensor calibration** (§III), of the five half-bridges. Method A fits each channel's
+  g, o against its share of known torques (the paper's known weights on a cylinder of known mass; here the
+  plant's true torque) at static poses with 0, 0.5 and 1 kg at the hand. Method B fits them against their
+  shares of the F/T-based estimate at static poses with no weight (§III-B). Reported: the largest difference
+  between the joint torques of the two calibrations over method A's range (the paper: within 0.1 N·m).
 - **Fig. 8 and Fig. 10, a pushed arm held in place** (§IV-A, §IV-C). A smooth random wrench (a hand
   pushing) acts on the hand while the joint PD holds the pose. An EE F/T sensor measures it, w_e.
   Compared per joint 1-4, mean and standard deviation: the calibrated joint sensors τ_j against the
@@ -65,6 +68,7 @@ from basesense.systems.chain_sensor_estimator import FromChainSensor
 from basesense.systems.encoder_differentiator import DifferentiateLog
 from basesense.systems.joint_torque_sensors import CalibrateJointTorqueSensors
 from basesense.systems.observability import EEWrenchObservability, MeasurementMap
+from basesense.systems.strain_gauge_bridges import ICUB_SHOULDER_AND_ELBOW as BRIDGES
 
 #: The joints with a torque sensor on the paper's arm (three at the shoulder, the elbow).
 SENSED = (1, 2, 3, 4)
@@ -108,9 +112,12 @@ class ICubStudyConfig:
             ADC over ±100 N and ±3 N·m resolves 3 mN and 0.1 mN·m; strain-gauge bridges of this size
             show 0.05-0.1 N and 2-5 mN·m noise].
         ee_force_noise, ee_torque_noise: The EE F/T sensor of Fig. 6e [N, N·m], [EST: the same class].
-        joint_sensor_noise: The joint torque sensors, white [N·m], [PUB: §III-A, "about 0.02 Nm"].
-        joint_sensor_gain_spread, joint_sensor_offset_spread: The raw sensors' gain and offset before
-            calibration, uniform ± these [-, N·m], [EST: what calibration must remove; any values do].
+        joint_sensor_noise: Each sensorised part's torque as its half-bridges read it, white [N·m], [PUB: §III-A,
+            "about 0.02 Nm"], split evenly over a part's bridges (each of two: 0.02/√2 of the part's torque); the
+            shoulder pitch's reading, the shaft's less the roll's (eq. 8), carries both: √2 x this.
+        joint_sensor_gain_spread, joint_sensor_offset_spread: Each half-bridge's raw gain and offset before
+            calibration, uniform ± these [-, N·m], [EST: what calibration must remove; any values do; the paper's
+            "small mismatch in sensitivity due to the manual gluing" of a joint's two bridges among them].
         model_mass_error, model_com_error: The estimator model's link mass (relative) and COM (m)
             errors, uniform ± these [EST: a CAD model against the built arm, cables and covers
             missing: 10 % and 5 mm].
@@ -329,8 +336,9 @@ class _Instruments:
         self.config = config
         self.rng = np.random.default_rng([int(config.seed), 2011])
         g, o = config.joint_sensor_gain_spread, config.joint_sensor_offset_spread
-        self.raw_gain = 1.0 + self.rng.uniform(-g, g, len(STRAIN_GAUGED))
-        self.raw_offset = self.rng.uniform(-o, o, len(STRAIN_GAUGED))
+        n = len(BRIDGES.channels)
+        self.raw_gain = 1.0 + self.rng.uniform(-g, g, n)
+        self.raw_offset = self.rng.uniform(-o, o, n)
         on = config.on("model")
         self.model = ArmModel(
             "icub",
@@ -351,16 +359,18 @@ class _Instruments:
         return F_S + self.noise("ft_noise", [c.ft_torque_noise] * 3 + [c.ft_force_noise] * 3, F_S.shape)
 
     def raw_joint_sensors(self, tau: np.ndarray) -> np.ndarray:
-        """The raw strain-gauge sensors (3 x N) from the transmitted torques (6 x N)."""
-        rows = [j - 1 for j in STRAIN_GAUGED]
-        s = self.raw_gain[:, None] * tau[rows] + self.raw_offset[:, None]
-        return s + self.noise("joint_sensor_noise", self.config.joint_sensor_noise, s.shape)
+        """The raw half-bridge channels (5 x N, ``BRIDGES.channels``) from the transmitted torques (6 x N)."""
+        r = BRIDGES.channel_torques(tau[[j - 1 for j in STRAIN_GAUGED]])
+        sigma = self.config.joint_sensor_noise * np.sqrt([c.share for c in BRIDGES.channels])  # referred to torque
+        return (
+            self.raw_gain[:, None] * (r + self.noise("joint_sensor_noise", sigma, r.shape)) + self.raw_offset[:, None]
+        )
 
     def joint_sensors(self, cal, tau: np.ndarray, F_S: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """τ_j (4 x N): the calibrated strain-gauge sensors, and the shoulder yaw from the F/T reading F_S (eq. 6:
-        its moment about the yaw axis, no model terms) at the encoder angles q."""
+        """τ_j (4 x N): the calibrated half-bridges combined by eqs. 5, 7, 8, and the shoulder yaw from the F/T
+        reading F_S (eq. 6: its moment about the yaw axis, no model terms) at the encoder angles q."""
         out = np.empty((4, tau.shape[1]))
-        out[[j - 1 for j in STRAIN_GAUGED]] = cal.apply(self.raw_joint_sensors(tau).T).T
+        out[[j - 1 for j in STRAIN_GAUGED]] = BRIDGES.joint_torques(cal.apply(self.raw_joint_sensors(tau).T).T)
         out[2] = [_moment_about_joint(self.model, 3, q[:, k], F_S[:, k]) for k in range(tau.shape[1])]
         return out
 
@@ -456,29 +466,33 @@ def _calibration(config: ICubStudyConfig, inst: _Instruments) -> tuple[dict, obj
             logs = _simulate(config, traj, config.settle + 0.2, payload=w)
             window = slice(n_settle, n_settle + n_avg)
             readings[w].append(inst.raw_joint_sensors(logs["true_joint_torque"][:, window]).mean(axis=1))
-            truth[w].append(logs["true_joint_torque"][[j - 1 for j in STRAIN_GAUGED], window].mean(axis=1))
+            truth[w].append(logs["true_joint_torque"][[j - 1 for j in STRAIN_GAUGED], window].mean(axis=1))  # (3)
             if w == 0.0:
                 F_S = inst.ft_reading(logs["true_chain_sensor_wrench"][:, window]).mean(axis=1)
                 q_enc = inst.encoders(logs["joint_state"][:6, window]).mean(axis=1)
                 tau_ft = FromChainSensor(inst.model, spec.ft_sensor, q_enc, F_S)[0]
                 ft_estimate.append(tau_ft[[j - 1 for j in STRAIN_GAUGED]])
     s_all = np.vstack([np.array(readings[w]) for w in config.calibration_weights])
-    cal_A = CalibrateJointTorqueSensors(s_all, np.vstack([np.array(truth[w]) for w in config.calibration_weights]))
+    known = np.vstack([np.array(truth[w]) for w in config.calibration_weights])  # the sensed joints' torques
+    # Each half-bridge is fitted against its share of its part's torque, formed from the joints' (eq. 4's coupling)
+    cal_A = CalibrateJointTorqueSensors(s_all, BRIDGES.channel_torques(known.T).T)
+
+    def joints(cal) -> np.ndarray:  # every calibration pose's joint torques through ``cal`` (N x 3)
+        return BRIDGES.joint_torques(cal.apply(s_all).T).T
+
     metrics = {
         "method_A_gain_error": (cal_A.gains / inst.raw_gain - 1).tolist(),
         "method_A_rms_residual_Nm": cal_A.rms_residual.tolist(),
     }
     if 0.0 in readings:
-        cal_B = CalibrateJointTorqueSensors(np.array(readings[0.0]), np.array(ft_estimate))
-        diff = np.abs(cal_A.apply(s_all) - cal_B.apply(s_all))
+        cal_B = CalibrateJointTorqueSensors(np.array(readings[0.0]), BRIDGES.channel_torques(np.array(ft_estimate).T).T)
+        diff = np.abs(joints(cal_A) - joints(cal_B))
         metrics.update(
             {
                 "method_B_gain_error": (cal_B.gains / inst.raw_gain - 1).tolist(),
                 "method_B_rms_residual_Nm": cal_B.rms_residual.tolist(),
                 "max_difference_Nm": diff.max(axis=0).tolist(),
-                "range_A_Nm": np.ptp(
-                    np.vstack([np.array(truth[w]) for w in config.calibration_weights]), axis=0
-                ).tolist(),
+                "range_A_Nm": np.ptp(known, axis=0).tolist(),
                 "range_B_Nm": np.ptp(np.array(ft_estimate), axis=0).tolist(),
             }
         )
@@ -516,6 +530,7 @@ def _pushed_arm(config: ICubStudyConfig, inst: _Instruments, cal_A) -> tuple[dic
         "model_std_Nm": err_model.std(axis=0).tolist(),
         "ft_max_abs_Nm": np.abs(err_ft).max(axis=0).tolist(),
         "torque_range_Nm": np.ptp(tau_j[:, k], axis=1).tolist(),
+        "torque_std_Nm": tau_j[:, k].std(axis=1).tolist(),  # what the push loads each joint with
         "samples": int(k.size),
     }
     fig10 = {
@@ -620,6 +635,19 @@ def _row(values, fmt="{:+.3f}") -> str:
     return " | ".join(fmt.format(v) for v in values)
 
 
+def PaperFig10Largest(paper: dict = PAPER) -> tuple[float, float]:
+    """The largest |E| + σ of the paper's own Fig. 10 table (forces [N], moments [N·m]): the measure our
+    ``fig10_ee_wrench`` reports, for a like-for-like comparison (the text's "max error" is another figure).
+
+    Examples:
+        >>> from basesense.diagrams.studies.icub_arm import PaperFig10Largest
+        >>> [round(x, 3) for x in PaperFig10Largest()]
+        [0.891, 0.228]
+    """
+    e = np.abs(paper["fig10_mean"]) + np.asarray(paper["fig10_std"])  # F1-F3, then μ1-μ3
+    return float(e[:3].max()), float(e[3:].max())
+
+
 def ICubMarkdown(metrics: dict) -> str:
     """The study's tables, ours beside the paper's (markdown)."""
     p, f8, f10, f7 = (
@@ -628,6 +656,7 @@ def ICubMarkdown(metrics: dict) -> str:
         metrics["fig10_ee_wrench"],
         metrics["fig7c_calibration"],
     )
+    paper_force, paper_moment = PaperFig10Largest(p)
     lines = [
         "### iCub arm: joint torques from the proximal F/T sensor (iCub paper Figs. 7c-10)",
         "",
@@ -655,7 +684,8 @@ def ICubMarkdown(metrics: dict) -> str:
         f"| σ(w_e − w_ft), ours | {_row(f10['std'][3:] + f10['std'][:3], '{:.3f}')} |",
         f"| paper | {_row(p['fig10_std'], '{:.3f}')} |",
         "",
-        f"Largest |E| + σ: {f10['max_force_N']:.2f} N, {f10['max_moment_Nm']:.3f} N·m (paper: max error "
+        f"Largest |E| + σ: {f10['max_force_N']:.2f} N, {f10['max_moment_Nm']:.3f} N·m; the paper's table by the "
+        f'same measure: {paper_force:.2f} N, {paper_moment:.3f} N·m (its text\'s "max error": '
         f"{p['fig10_max_force_N']} N, {p['fig10_max_moment_Nm']} N·m).",
         "",
         "**Fig. 9** (elbow swing, 1 kg at the hand), RMS error, joints 0 / 1 / 2 / 3 [N·m]:",
