@@ -81,10 +81,13 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     """Runs the static scenario for both arms on every mount, the BSC triangle, the tool change, the stability table,
     the calibration floor of both base sensors (reduced grid) and the iCub arm's experiments; writes report.md.
 
+    The parts run on two cores: this process and one spawned beside it take the next part from one list, longest
+    first, so that the two finish together whatever the machine's speed; each part's result is the same in either.
+
     Args:
         out: Output folder (created).
         short: Short settling (1 s instead of 8 s), a 5 s triangle instead of 20 s, one insertion instead of
-            the tool-change cycle and envelope, and no calibration or iCub section, for tests.
+            the tool-change cycle and envelope, and no calibration or iCub section, for tests (all in this process).
 
     Returns:
         The metrics of every run, keyed "arm/mount".
@@ -93,6 +96,58 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     for previous in ("envelope", "bsc_confirm"):  # the sweeps of a previous report: this one runs them afresh
         shutil.rmtree(out / previous, ignore_errors=True)
+    if short:
+        parts, wall = {}, {}
+        for name in PARTS:
+            if name in FULL_ONLY:
+                continue
+            t0 = time.perf_counter()
+            parts[name] = PARTS[name](out, short)
+            wall[name] = time.perf_counter() - t0
+    else:
+        _progress("the parts run on two cores, longest first (each part's progress as it ends)")
+        parts, wall = _RunOnTwoCores(out)
+    static, lines = parts["static"]
+    results = dict(static)
+    tool_change = parts["tool_change"]
+    if "envelope" in parts:
+        tool_change[0]["envelopes"], envelope_lines = parts["envelope"]
+        tool_change[1].extend(envelope_lines)
+    calibration = (
+        _CalibrationLines({sensor: parts[f"calibration {sensor}"] for sensor in CALIBRATED_SENSORS})
+        if not short
+        else ({}, [])
+    )
+    for key, part in (
+        ("tracking_triangle", parts["tracking_triangle"]),
+        ("tool_change", tool_change),
+        ("stability", parts["stability"]),
+        ("calibration", calibration),
+        ("icub", parts["icub"]),
+        ("titan2", parts["titan2"]),
+    ):
+        results[key], section_lines = part
+        lines += section_lines
+    results["wall_time_s"] = wall
+    lines += [
+        "# Wall time of this report",
+        "",
+        "Each part's wall time on the core that ran it (two at once: the total is the longer core's).",
+        "",
+        "| part | wall [s] |",
+        "|---|---|",
+        *[f"| {k} | {v:.0f} |" for k, v in wall.items()],
+        f"| total | {time.perf_counter() - t_start:.0f} |",
+        "",
+    ]
+    (out / "metrics.json").write_text(StrictJson(results, indent=2))
+    (out / "report.md").write_text(_Titled(lines, short))
+    print(f"wrote {out / 'report.md'}")
+    return results
+
+
+def _static_section(out: Path, short: bool) -> tuple[dict, list]:
+    """Both arms held at their demo poses on every mount: ({"arm/mount": metrics}, the section's lines)."""
     results = {}
     rows = []
     for arm in ("puma560", "tx90l"):
@@ -152,69 +207,7 @@ def WriteDemoReport(out: Path, short: bool = False) -> dict:
             f"| {arm} | " + " | ".join(f"![{arm} on {m}]({cells[m]})" if m in cells else "" for m in mounts) + " |"
         )
     lines.append("")
-    wall = {"static": time.perf_counter() - t_start}
-    # The insertion envelope and the first sensor's calibration (~2.5 and ~1.5 min on a quiet machine) run beside
-    # the other sections on the second core; the second sensor's calibration follows them here, so that the two
-    # cores finish close together.
-    beside = None if short else _StartBeside(_envelope_and_calibration, out)
-    if beside is not None:
-        _progress(
-            f"the insertion envelope, then the {CALIBRATED_SENSORS[0]} calibration, run beside the other sections "
-            "(progress on stderr)"
-        )
-    parts = {}
-    main_sections = [
-        ("tracking_triangle", _tracking_section),
-        ("tool_change", _insertion_section),
-        ("stability", _stability_section),
-        ("calibration", _calibration_section),
-        ("icub", _icub_section),
-        ("titan2", _titan2_section),
-    ]
-    for key, section in main_sections:
-        if beside is not None and key == "calibration":
-            continue
-        _progress(f"{key} ...")
-        t0 = time.perf_counter()
-        parts[key] = section(out, short)
-        wall[key] = time.perf_counter() - t0
-        _progress(f"{key} done ({wall[key]:.0f} s)")
-    if beside is not None:
-        second = CALIBRATED_SENSORS[1]
-        _progress(f"calibration {second} ...")
-        t0 = time.perf_counter()
-        here = dict([_calibrate_sensor(out, second)])
-        wall[f"calibration {second}"] = time.perf_counter() - t0
-        _progress(f"calibration {second} done ({wall[f'calibration {second}']:.0f} s)")
-        _progress("waiting for the insertion envelope and the other calibration ...")
-        beside_parts, beside_wall = _Join(beside)
-        for key, label in (
-            ("envelope", "envelope (beside the others)"),
-            ("calibration", f"calibration {CALIBRATED_SENSORS[0]} (beside, next)"),
-        ):
-            wall[label] = beside_wall[key]
-        _progress(f"insertion envelope and calibration done ({sum(beside_wall.values()):.0f} s)")
-        envelopes, envelope_lines = beside_parts["envelope"]
-        parts["tool_change"][0]["envelopes"] = envelopes
-        parts["tool_change"][1].extend(envelope_lines)
-        parts["calibration"] = _CalibrationLines({**beside_parts["calibration"], **here})
-    for key in ("tracking_triangle", "tool_change", "stability", "calibration", "icub", "titan2"):
-        results[key], section_lines = parts[key]
-        lines += section_lines
-    results["wall_time_s"] = wall
-    lines += [
-        "# Wall time of this report",
-        "",
-        "| section | wall [s] |",
-        "|---|---|",
-        *[f"| {k} | {v:.0f} |" for k, v in wall.items()],
-        f"| total | {time.perf_counter() - t_start:.0f} |",
-        "",
-    ]
-    (out / "metrics.json").write_text(StrictJson(results, indent=2))
-    (out / "report.md").write_text(_Titled(lines, short))
-    print(f"wrote {out / 'report.md'}")
-    return results
+    return results, lines
 
 
 def _Titled(lines: list[str], short: bool) -> str:
@@ -237,27 +230,62 @@ def _Titled(lines: list[str], short: bool) -> str:
     return "\n".join(head + body)
 
 
-def _envelope_and_calibration(out: Path, short: bool) -> tuple[dict, dict]:
-    """What the demo runs beside the other sections, one after the other: ({"envelope": its (dict, lines),
-    "calibration": {the first sensor: (its report, its rows)}}, the wall time of each [s])."""
-    parts, wall = {}, {}
-    first = CALIBRATED_SENSORS[0]
-    for key, section in (
-        ("envelope", _envelope_section),
-        ("calibration", lambda out, short: dict([_calibrate_sensor(out, first)])),
-    ):
-        t0 = time.perf_counter()
-        parts[key] = section(out, short)
-        wall[key] = time.perf_counter() - t0
-        _progress(f"{key} done beside ({wall[key]:.0f} s)")
+def _RunOnTwoCores(out: Path) -> tuple[dict, dict]:
+    """Every part of ``PARTS`` (full horizons) on two cores: this process and one spawned process take the next
+    part of ``LONGEST_FIRST`` in turn from one shared counter until none is left. Returns ({part: (dict, lines)},
+    {part label: wall time [s]}), the spawned process's parts labelled so. A part that fails there raises here,
+    naming it."""
+    ctx = multiprocessing.get_context("spawn")
+    counter = ctx.Value("i", 0)
+    folder = out / ".demo_parts"
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir()
+    helper = ctx.Process(target=_TakeParts, args=(out, counter, folder))  # not a daemon: it may start workers
+    helper.start()
+    mine = _TakeParts(out, counter, None)
+    helper.join()
+    theirs = {}
+    for name in LONGEST_FIRST:
+        path = folder / f"{name}.json"
+        if name not in mine and not path.exists():
+            raise RuntimeError(
+                f"demo: {name} failed in the second process (exit code {helper.exitcode}); see the output above"
+            )
+        if path.exists():
+            theirs[name] = json.loads(path.read_text())
+    shutil.rmtree(folder, ignore_errors=True)
+    parts = {name: mine[name][0] if name in mine else theirs[name]["result"] for name in LONGEST_FIRST}
+    wall = {}
+    for name in PARTS:
+        if name in mine:
+            wall[name] = mine[name][1]
+        else:
+            wall[f"{name} (second core)"] = theirs[name]["wall_s"]
     return parts, wall
 
 
-def _run_section(section, out: Path, result_file: Path) -> None:
-    parts, wall = section(out, False)
-    # JSON, not a pickle: nothing the library reads back from disk can run code. Python's own JSON (NaN kept): only
-    # this process's parent reads it back; numpy scalars and arrays go as Python numbers and lists.
-    result_file.write_text(json.dumps({"result": parts, "wall_s": wall}, default=_plain))
+def _TakeParts(out: Path, counter, folder: Path | None) -> dict:
+    """Runs the next part of ``LONGEST_FIRST`` that ``counter`` hands out until none is left: {part: (its (dict,
+    lines), wall time [s])}; with ``folder`` (the spawned process) each part's result is written there as JSON
+    instead (Python's own JSON, NaN kept: only the demo's own process reads it back; not a pickle, so that nothing
+    read back from disk can run code)."""
+    done = {}
+    while True:
+        with counter.get_lock():
+            k = counter.value
+            counter.value += 1
+        if k >= len(LONGEST_FIRST):
+            return done
+        name = LONGEST_FIRST[k]
+        _progress(f"{name} ...{' (second core)' if folder is not None else ''}")
+        t0 = time.perf_counter()
+        result = PARTS[name](out, False)
+        wall = time.perf_counter() - t0
+        _progress(f"{name} done ({wall:.0f} s)")
+        if folder is None:
+            done[name] = (result, wall)
+        else:
+            (folder / f"{name}.json").write_text(json.dumps({"result": result, "wall_s": wall}, default=_plain))
 
 
 def _plain(value):
@@ -265,28 +293,6 @@ def _plain(value):
     if hasattr(value, "tolist"):
         return value.tolist()
     raise TypeError(f"demo: {type(value).__name__} does not go to JSON")
-
-
-def _StartBeside(section, out: Path):
-    """Starts ``section(out, False)`` (it returns (parts, wall times)) in a spawned process (not a daemon: it may
-    start its own workers)."""
-
-    result_file = out / f".{section.__name__}.json"
-    result_file.unlink(missing_ok=True)
-    proc = multiprocessing.get_context("spawn").Process(target=_run_section, args=(section, out, result_file))
-    proc.start()
-    return proc, result_file, section.__name__
-
-
-def _Join(beside) -> tuple:
-    """(the sections' parts, their wall times [s]); a failed process raises, naming what it ran."""
-    proc, result_file, name = beside
-    proc.join()
-    if proc.exitcode != 0 or not result_file.exists():
-        raise RuntimeError(f"demo: {name} failed in its process (exit code {proc.exitcode}); see the output above")
-    data = json.loads(result_file.read_text())
-    result_file.unlink()
-    return data["result"], data["wall_s"]
 
 
 def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
@@ -332,14 +338,6 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
         "",
     ]
     return summary, lines
-
-
-def _calibration_section(out: Path, short: bool) -> tuple[dict, list]:
-    """Both base sensors calibrated on the reduced grid (``CalibrationRunConfig.short``), the held-out floor with the
-    rigid eq. (15) and with the tilt-aware reference; the full grid is ``basesense calibrate --sensor both``."""
-    if short:
-        return {}, []
-    return _CalibrationLines(dict(_calibrate_sensor(out, sensor) for sensor in CALIBRATED_SENSORS))
 
 
 #: The base sensors the demo calibrates, in the report's order.
@@ -632,3 +630,41 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
         "identification": identification,
         "table": [r.as_dict() for r in rows],
     }, lines
+
+
+def _calibration_load_cells(out: Path, short: bool) -> tuple[dict, list]:
+    return _calibrate_sensor(out, "load_cells")[1]
+
+
+def _calibration_spoke_plate(out: Path, short: bool) -> tuple[dict, list]:
+    return _calibrate_sensor(out, "spoke_plate")[1]
+
+
+#: The demo's parts by name, in the report's order: each (out, short) -> (its JSON-ready results, its lines).
+PARTS = {
+    "static": _static_section,
+    "tracking_triangle": _tracking_section,
+    "tool_change": _insertion_section,
+    "envelope": _envelope_section,
+    "stability": _stability_section,
+    "calibration load_cells": _calibration_load_cells,
+    "calibration spoke_plate": _calibration_spoke_plate,
+    "icub": _icub_section,
+    "titan2": _titan2_section,
+}
+#: The parts the short version leaves out.
+FULL_ONLY = ("envelope", "calibration load_cells", "calibration spoke_plate")
+#: The order in which the two cores take the parts: longest first (their wall times on this 2-core machine, two
+#: parts at once: envelope 160-200 s, stability 95-137, each calibration 80-135, tracking 80-90, static 30-38, the
+#: rest under 20), so that the last to start are the shortest.
+LONGEST_FIRST = (
+    "envelope",
+    "stability",
+    "calibration spoke_plate",
+    "calibration load_cells",
+    "tracking_triangle",
+    "static",
+    "titan2",
+    "icub",
+    "tool_change",
+)
