@@ -1280,10 +1280,9 @@ def _parser() -> argparse.ArgumentParser:
         "the main job (make demo), into out/report.md with plots, in seven sections: the PUMA and the TX90L at rest "
         "on every mount (base wrench against an independent computation, mount modes); BSC against friction on "
         "the PUMA (Table 1, rigid and elastic gears); the tool change with a small insertion envelope; every loop's "
-        "stability limit; both base sensors calibrated (reduced grid; it and the envelope run beside the others, "
-        "on the second core); the iCub arm's "
-        "experiments (short version); the Titan II's 0.5 deg triangle under PI and BSC-based P. --short: short "
-        "horizons (tests)",
+        "stability limit; both base sensors calibrated (reduced grid); the iCub arm's experiments (short version); "
+        "the Titan II's 0.5 deg triangle under PI and BSC-based P. The parts run on two cores, longest first. "
+        "--short: short horizons (tests)",
     )
     _declare(demo, "--short")
     demo.add_argument("--out", default="out", help="the folder the report is written into")

@@ -347,7 +347,8 @@ CALIBRATED_SENSORS = ("load_cells", "spoke_plate")
 def _calibrate_sensor(out: Path, sensor: str) -> tuple[str, tuple[dict, list]]:
     """(sensor, (its calibration's report, its table rows)) on the reduced grid."""
     r = RunCalibration(
-        CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(workers=1)),
+        # In this process, a pose at a time (the demo's two cores are both busy: a pool would only add its start)
+        CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(executor="serial")),
         out / "calibration" / sensor,
         progress=False,
     )
@@ -520,6 +521,7 @@ def _envelope_section(out: Path, short: bool) -> tuple[dict, list]:
         rel_tol=0.4,
         cycle="tool_change",
         chain="ideal",
+        execution=SweepExecution(executor="serial"),  # its cycles in this process (both cores are busy)
     )
     for axis in config.axes:
         for sensor in config.sensors:
