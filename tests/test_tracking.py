@@ -10,16 +10,19 @@ import numpy as np
 import pytest
 
 from basesense.diagrams.scenarios.tracking import (
+    BreakawayDelay,
     ControllersFor,
     ElectricTracking,
     IntegralGainLimit,
     LimitPole,
+    PidBreakawayTime,
     RunControllers,
     RunTracking,
 )
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.elastic_joints import ElasticJointConfig
+from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.bsc_torque_loop import BSCTorqueLoop
@@ -82,6 +85,35 @@ def test_linearized_bsc_limit_is_confirmed_by_simulation(tmp_path):
     # The bare torque loop's closed form bounds it: K_I h α < 1 + e^{-bh/J} with α the link's share
     # of joint 1's inertia (reflected rotor excluded from what the base sensor sees).
     assert 0.5 / s.control_period < IntegralGainLimit(s, "bsc")[0] < 2.0 / s.control_period / 0.7
+
+
+@pytest.mark.parametrize("ki_factor", [0.035, 0.3])
+def test_the_pids_breakaway_after_a_reversal_is_the_closed_form(ki_factor):
+    """BSC 2000 §3.3's PID recovery: where the ±0.1° triangle reverses, joint 1 sticks, and breaks away when the PID
+    has added Kp v t + Ki v t²/2 + Kd v to the torque that held it sliding, the friction's change from its sliding
+    level one way to its breakaway level the other (``PidBreakawayTime``, with the levels of the PUMA's friction
+    file at the reference's speed, formed by ``FrictionConfig.sliding_torque``). Against the simulated joint with
+    exact encoders and no sensor noise (the closed form has neither), at the second reversal (the first follows a
+    start from rest): the time until it has moved 60 µrad the new way, past the give of its presliding spring
+    (2 x 20 µrad). At Ki = 0.035 Kp·Kd/J it is the paper's 2.5 s; at the rule's 0.897, 0.54 s. 10 %: the closed
+    form leaves out the link's inertia, the presliding give before the break and the 300 Hz loop's hold
+    (measured: 4-7 % later)."""
+    s = ElectricTracking(task="triangle", controller="pid", duration=12.5, pid_ki_factor=ki_factor)
+    s.encoder_resolution, s.sensor_noise = [0.0] * 6, [0.0] * 6
+    run = RunTracking(s)
+    t, x = run.logs["joint_state"]
+    _, ref = run.logs["reference"]
+    reversals = t[1:][np.diff(np.sign(ref[6])) != 0]
+    a = reversals[1]
+    direction = float(np.sign(ref[6][np.searchsorted(t, a + 0.5)]))
+    v = float(np.max(np.abs(ref[6])))
+    friction = LoadFrictionConfig("puma560")
+    breakaway = friction.breakaway_pos[0] if direction > 0 else friction.breakaway_neg[0]
+    change = abs(friction.sliding_torque(np.full(6, -direction * v))[0]) + breakaway
+    m = run.metrics
+    expected = PidBreakawayTime(m["kp"][0], m["ki"][0], m["kd"][0], v, change)
+    simulated = BreakawayDelay(t, np.degrees(x[0]), a, a + 5.0, direction, np.degrees(60e-6))
+    assert simulated == pytest.approx(expected, rel=0.10)
 
 
 def test_torque_tracking_against_friction_larger_than_the_command():

@@ -609,6 +609,36 @@ def RecoveryTime(t: np.ndarray, error: np.ndarray, t_reversal: float, t_next: fl
     return float(tw[out[0] + back[0]] - t_reversal) if back.size else float(t_next - t_reversal)
 
 
+def PidBreakawayTime(kp: float, ki: float, kd: float, speed: float, torque_change: float) -> float:
+    """Seconds after a reversal until a PID breaks a stuck joint away [s], in closed form.
+
+    The joint sticks where the reference reverses; the reference leaves it at ``speed`` v [rad/s], so the error
+    grows as v t and the PID adds Kp v t + Ki v t²/2 + Kd v [N·m] to the torque that held the sliding joint. It
+    breaks away when that sum reaches ``torque_change`` ΔF [N·m]: from the sliding (Coulomb) level one way to the
+    breakaway level the other. The root of (Ki v / 2) t² + Kp v t + Kd v − ΔF = 0 (inertia, viscous friction and
+    the presliding spring neglected: the joint does not move before it breaks away). BSC 2000 §3.3 reads this time
+    off its PUMA's PID as ~2.5 s.
+
+    Args:
+        kp, ki, kd: The joint's PID gains [N·m/rad, N·m/(rad·s), N·m·s/rad].
+        speed: The reference's speed after the reversal [rad/s] (> 0).
+        torque_change: ΔF [N·m] (> 0).
+
+    Examples:
+        >>> from basesense.diagrams.scenarios.tracking import PidBreakawayTime
+        >>> round(PidBreakawayTime(100.0, 0.0, 0.0, 0.01, 2.0), 6)  # P alone: ΔF / (Kp v)
+        2.0
+        >>> round(PidBreakawayTime(0.0, 400.0, 0.0, 0.01, 2.0), 6)  # I alone: √(2 ΔF / (Ki v))
+        1.0
+    """
+    a, b, c = ki * speed / 2, kp * speed, kd * speed - torque_change
+    if c >= 0:
+        return 0.0
+    if a == 0:
+        return -c / b
+    return float((-b + np.sqrt(b * b - 4 * a * c)) / (2 * a))
+
+
 def BreakawayDelay(
     t: np.ndarray, q_deg: np.ndarray, t_reversal: float, t_next: float, direction: float, count_deg: float
 ) -> float:
