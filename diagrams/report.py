@@ -242,7 +242,12 @@ def _RunOnTwoCores(out: Path) -> tuple[dict, dict]:
     folder.mkdir()
     helper = ctx.Process(target=_TakeParts, args=(out, counter, folder))  # not a daemon: it may start workers
     helper.start()
-    mine = _TakeParts(out, counter, None)
+    try:
+        mine = _TakeParts(out, counter, None)
+    except BaseException:  # this core's part failed (or Ctrl-C): the other core's work is moot
+        helper.terminate()
+        helper.join()
+        raise
     helper.join()
     theirs = {}
     for name in LONGEST_FIRST:
