@@ -352,7 +352,9 @@ def test_load_cell_bridges_gain_noise_and_saturation():
     slope = (cfg.bridge_voltages(axial)[0] - zero) / axial[::3]
     nominal = 2e-3 * 10.0 / (300.0 * 9.80665)
     assert np.all(np.abs(slope / nominal - 1) <= 0.004e-3 / 2e-3)
-    assert np.ptp(slope) > 0  # the three cells are seeded apart: a gain error to calibrate away
+    # The three cells are seeded apart (seed 3: -0.19 %, -0.03 %, -0.03 %): a gain error to calibrate away. A tenth
+    # of the tolerance, so that rounding (1e-15) cannot pass for it.
+    assert np.ptp(slope / nominal) > 0.1 * 0.004e-3 / 2e-3
     volts, sat = _sample(LoadCellBridges(cfg, 4e-4), "cell_forces", forces, 4000)
     sigma = cfg.channel.reading_sigma(4e-4)
     np.testing.assert_allclose(volts.mean(axis=1), v_true, atol=5 * sigma / np.sqrt(volts.shape[1]))
