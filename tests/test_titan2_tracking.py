@@ -89,8 +89,12 @@ def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
     bsc, p = runs["bsc"]["joints"]["3"], runs["p"]["joints"]["3"]
     assert bsc["rms_error_deg"] < 2 / 3 * p["rms_error_deg"]
     for m in runs.values():
-        assert m["joints"]["3"]["max_error_deg"] < 2 * m["joints"]["3"]["encoder_count_deg"]
+        j3 = m["joints"]["3"]
+        assert j3["max_error_deg"] < 2 * j3["encoder_count_deg"]
         assert not m["valve_saturated"]["any"]
+        # Read through the resolver (the tables' first figure, the paper's measurement), each sample is off the
+        # true angle by less than one count: the two max errors differ by at most that.
+        assert abs(j3["encoder_max_error_deg"] - j3["max_error_deg"]) <= j3["encoder_count_deg"]
 
 
 def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():

@@ -832,20 +832,24 @@ def RunTitan2Tracking(scenario: HydraulicTracking) -> loop.TrackingRun:
             "zero_error_times_s": ZeroErrorTimes(t, e, reversals, scenario.task_duration(), count),
         }
     if scenario.task == "circle":
-        metrics["circle"] = _circle_metrics(scenario, t, x)
+        metrics["circle"] = _circle_metrics(scenario, t, x, logs["measured_joint_state"][1])
     return loop.TrackingRun(metrics, logs)
 
 
-def _circle_metrics(scenario: HydraulicTracking, t: np.ndarray, x: np.ndarray) -> dict:
+def _circle_metrics(scenario: HydraulicTracking, t: np.ndarray, x: np.ndarray, x_measured: np.ndarray) -> dict:
     desired = CircleTcpPath(scenario, t)
     p, err = loop.TcpError(ControllerModel(scenario), x, desired)
     err = err * 1e3
+    _, err_resolver = loop.TcpError(ControllerModel(scenario), x_measured, desired)  # as the arm's resolvers read it
+    err_resolver = err_resolver * 1e3
     p0, e1, e2 = CirclePlane(scenario)
     c = p0 - scenario.circle_radius * e1
     plane = np.stack([e1, e2], axis=1)
     return {
         "rms_error_mm": float(np.sqrt(np.mean(err**2))),
         "max_error_mm": float(np.max(err)),
+        "resolver_rms_error_mm": float(np.sqrt(np.mean(err_resolver**2))),
+        "resolver_max_error_mm": float(np.max(err_resolver)),
         "radius_mm": scenario.circle_radius * 1e3,
         "plane_actual_mm": ((p - c) @ plane * 1e3).tolist(),
         "plane_desired_mm": ((desired - c) @ plane * 1e3).tolist(),
@@ -904,34 +908,41 @@ def Titan2Summary(scenario: HydraulicTracking, runs: dict) -> dict:
     return out
 
 
-def Headline(summary: dict, controller: str) -> tuple[float, float, str]:
-    """(RMS, max, unit) of a controller's run: the circle's TCP error [mm], else joint 3's [deg]."""
+def Headline(summary: dict, controller: str, *, resolver: bool = False) -> tuple[float, float, str]:
+    """(RMS, max, unit) of a controller's run: the circle's TCP error [mm], else joint 3's [deg]; of the true angles,
+    or with ``resolver`` as the arm's resolvers read them (the paper's measurement: its arm had no other)."""
     m = summary["controllers"][controller]
     if "circle" in m:
-        return m["circle"]["rms_error_mm"], m["circle"]["max_error_mm"], "mm"
-    j = m["joints"]["3"]
-    return j["rms_error_deg"], j["max_error_deg"], "deg"
+        c, k = m["circle"], "resolver_" if resolver else ""
+        return c[f"{k}rms_error_mm"], c[f"{k}max_error_mm"], "mm"
+    j, k = m["joints"]["3"], "encoder_" if resolver else ""
+    return j[f"{k}rms_error_deg"], j[f"{k}max_error_deg"], "deg"
 
 
 def Titan2Markdown(summaries: dict) -> str:
     """A markdown table of {task: Titan2Summary}: ours beside the paper's, per controller."""
     lines = [
-        "| task | controller | RMS ours | RMS paper | max ours | max paper | zero-error time per reversal [s] |",
+        "| task | controller | RMS ours, resolver (true) | RMS paper | max ours, resolver (true) | max paper | "
+        "zero-error time per reversal [s] |",
         "|---|---|---|---|---|---|---|",
     ]
     for task, summ in summaries.items():
         paper = summ.get("paper") or {}
         for name in summ["controllers"]:
             rms, mx, unit = Headline(summ, name)
+            rms_r, mx_r, _ = Headline(summ, name, resolver=True)
             p = paper.get(name, {})
             times = summ["controllers"][name]["joints"]["3"]["zero_error_times_s"]
             pr = f"{p['rms']:g} {unit}" if p else "-"
             pm = f"{p['max']:g} {unit}" if p else "-"
             lines.append(
-                f"| {task} | {name} | {rms:.4g} {unit} | {pr} | {mx:.4g} {unit} | {pm} | "
+                f"| {task} | {name} | {rms_r:.4g} ({rms:.4g}) {unit} | {pr} | {mx_r:.4g} ({mx:.4g}) {unit} | {pm} | "
                 f"{', '.join(f'{x:.2f}' for x in times)} |"
             )
     lines += [
+        "",
+        "Resolver: the error as the arm's resolvers read it (0.0873° counts), the paper's measurement; true: of the "
+        "plant's angles.",
         "",
         "Zero-error time: the seconds after each reversal until joint 3's error stays within one resolver count "
         f"({np.degrees(TITAN2_ENCODER_RESOLUTION):.4f}°) up to the next; 0.00 where it never leaves that band (the "
