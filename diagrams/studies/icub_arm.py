@@ -466,7 +466,7 @@ def _calibration(config: ICubStudyConfig, inst: _Instruments) -> tuple[dict, obj
             logs = _simulate(config, traj, config.settle + 0.2, payload=w)
             window = slice(n_settle, n_settle + n_avg)
             readings[w].append(inst.raw_joint_sensors(logs["true_joint_torque"][:, window]).mean(axis=1))
-            truth[w].append(logs["true_joint_torque"][[j - 1 for j in STRAIN_GAUGED], window].mean(axis=1))  # (3)
+            truth[w].append(logs["true_joint_torque"][[j - 1 for j in STRAIN_GAUGED], window].mean(axis=1))
             if w == 0.0:
                 F_S = inst.ft_reading(logs["true_chain_sensor_wrench"][:, window]).mean(axis=1)
                 q_enc = inst.encoders(logs["joint_state"][:6, window]).mean(axis=1)
