@@ -8,6 +8,7 @@ Examples:
 """
 
 import copy
+import functools
 import json
 import multiprocessing
 import shutil
@@ -349,8 +350,9 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
 CALIBRATED_SENSORS = ("load_cells", "spoke_plate")
 
 
-def _calibrate_sensor(out: Path, sensor: str) -> tuple[str, tuple[dict, list]]:
-    """(sensor, (its calibration's report, its table rows)) on the reduced grid."""
+def _calibrate_sensor(out: Path, short: bool, *, sensor: str) -> tuple[dict, list]:
+    """One base sensor's part of the calibration section: (its calibration's report, its table rows), on the
+    reduced grid (a full-horizon part only: ``short`` is the parts' common signature)."""
     r = RunCalibration(
         # In this process, a pose at a time (the demo's two cores are both busy: a pool would only add its start)
         CalibrationRunConfig(sensor=sensor, short=True, execution=SweepExecution(executor="serial")),
@@ -379,7 +381,7 @@ def _calibrate_sensor(out: Path, sensor: str) -> tuple[str, tuple[dict, list]]:
         ),
         f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",
     ]
-    return sensor, ({"validation": v, "tilt_aware": t}, rows)
+    return {"validation": v, "tilt_aware": t}, rows
 
 
 def _CalibrationLines(per_sensor: dict) -> tuple[dict, list]:
@@ -639,14 +641,6 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     }, lines
 
 
-def _calibration_load_cells(out: Path, short: bool) -> tuple[dict, list]:
-    return _calibrate_sensor(out, "load_cells")[1]
-
-
-def _calibration_spoke_plate(out: Path, short: bool) -> tuple[dict, list]:
-    return _calibrate_sensor(out, "spoke_plate")[1]
-
-
 #: The demo's parts by name, in the report's order: each (out, short) -> (its JSON-ready results, its lines).
 PARTS = {
     "static": _static_section,
@@ -654,8 +648,7 @@ PARTS = {
     "tool_change": _insertion_section,
     "envelope": _envelope_section,
     "stability": _stability_section,
-    "calibration load_cells": _calibration_load_cells,
-    "calibration spoke_plate": _calibration_spoke_plate,
+    **{f"calibration {sensor}": functools.partial(_calibrate_sensor, sensor=sensor) for sensor in CALIBRATED_SENSORS},
     "icub": _icub_section,
     "titan2": _titan2_section,
 }

@@ -200,12 +200,8 @@ def test_fig8s_scatter_with_the_sensors_noise_on_is_the_noise_carried_through_th
     f8 = RunICubStudy(config)["fig8_joint_torques"]
     model, q = ArmModel("icub"), np.asarray(config.pose, float)
     sigma_ft = np.r_[[config.ft_torque_noise] * 3, [config.ft_force_noise] * 3]
-    A = np.column_stack(
-        [
-            FromChainSensor(model, "upper_arm", q, e)[0][:4] - FromChainSensor(model, "upper_arm", q, 0 * e)[0][:4]
-            for e in np.eye(6)
-        ]
-    )
+    tau_0 = FromChainSensor(model, "upper_arm", q, np.zeros(6))[0][:4]  # affine in F_S: the columns of its map
+    A = np.column_stack([FromChainSensor(model, "upper_arm", q, e)[0][:4] - tau_0 for e in np.eye(6)])
     joint = config.joint_sensor_noise * np.array([np.sqrt(2), 1.0, 0.0, 1.0])
     expected = np.sqrt(joint**2 + (A**2) @ sigma_ft**2)
     expected[2] = 0.0  # the yaw: the same reading on both sides
