@@ -50,7 +50,12 @@ from basesense.diagrams.scenarios.tracking import (
     TrackingSummary,
 )
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
-from basesense.diagrams.studies.calibration_run import DESIGN_COMPLIANCE_OFF, CalibrationRunConfig, RunCalibration
+from basesense.diagrams.studies.calibration_run import (
+    DESIGN_COMPLIANCE_OFF,
+    DESIGN_SOURCE,
+    CalibrationRunConfig,
+    RunCalibration,
+)
 from basesense.diagrams.studies.icub_arm import ICubMarkdown, ICubStudyConfig, PlotICub, RunICubStudy
 from basesense.diagrams.studies.insertion_envelope import (
     PAPER_ENVELOPE,
@@ -371,12 +376,13 @@ def _calibrate_sensor(out: Path, short: bool, *, sensor: str) -> tuple[dict, lis
         f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
         f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
         f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
-        f"| {sensor} | tilt-aware, the mount's design compliance | {fmt(t['design_compliance_rms_error'])} | "
-        f"{c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f} (given) |",
+        f"| {sensor} | tilt-aware, the mount's design compliance ({DESIGN_SOURCE[sensor]}) | "
+        f"{fmt(t['design_compliance_rms_error'])} | {c['design'][0] * 1e6:.2f}, {c['design'][1] * 1e6:.2f} "
+        f"(given) |",
         *(
             f"| {sensor} | tilt-aware, the design compliance x{k:g} | "
-            f"{fmt(t[f'design_compliance_x{k:g}_rms_error'])} | {c['mount_true'][0] * k * 1e6:.2f}, "
-            f"{c['mount_true'][1] * k * 1e6:.2f} (given, {100 * (k - 1):+.0f} %) |"
+            f"{fmt(t[f'design_compliance_x{k:g}_rms_error'])} | {c['design'][0] * k * 1e6:.2f}, "
+            f"{c['design'][1] * k * 1e6:.2f} (given, {100 * (k - 1):+.0f} %) |"
             for k in DESIGN_COMPLIANCE_OFF
         ),
         f"| {sensor} | the injected noise alone predicts | {fmt(v['predicted_rms_from_noise'])} | |",

@@ -54,6 +54,8 @@ class LoadCellMountConfig:
         vertical_stiffness: Each cell's axial stiffness [N/m].
         transverse_stiffness: Each cell's stiffness across its axis [N/m], [EST].
         rated_force: Each cell's rated capacity [N].
+        rated_deflection: Each cell's deflection at rated load [m], the datasheet's (the design compliance's
+            source; ``vertical_stiffness`` is the plant's own).
         damping_beta: Stiffness-proportional damping [s].
         top_radius: Radius of the disc that gives the top body its inertia [m].
         top_mass: Mass of the mounting plate resting on the cells [kg].
@@ -71,13 +73,23 @@ class LoadCellMountConfig:
     vertical_stiffness: float = PSD_S1_RATED_FORCE / PSD_S1_RATED_DEFLECTION
     transverse_stiffness: float = 1.0e6
     rated_force: float = PSD_S1_RATED_FORCE
+    rated_deflection: float = PSD_S1_RATED_DEFLECTION
     damping_beta: float = 6.0e-4
     top_mass: float = 15.0
     top_radius: float = 0.25
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
-        for name in ("b_B", "l_B1", "l_B2", "vertical_stiffness", "transverse_stiffness", "rated_force", "top_mass"):
+        for name in (
+            "b_B",
+            "l_B1",
+            "l_B2",
+            "vertical_stiffness",
+            "transverse_stiffness",
+            "rated_force",
+            "rated_deflection",
+            "top_mass",
+        ):
             check_scalar(f"mount.{name}", getattr(self, name), positive=True)
         check_scalar("mount.cell_depth", self.cell_depth, nonnegative=True)
         check_scalar("mount.damping_beta", self.damping_beta, nonnegative=True)
@@ -113,6 +125,14 @@ class LoadCellMountConfig:
             rotational=[kv * np.sum(r[:, 1] ** 2), kv * np.sum(r[:, 0] ** 2), kt * np.sum(r[:, 0] ** 2 + r[:, 1] ** 2)],
             beta=self.damping_beta,
         )
+
+    def design_compliance(self) -> np.ndarray:
+        """The designer's rotational compliance (1/k_rx, 1/k_ry) at Co [rad/(N·m)] from the cells' datasheet
+        deflection at rated load (``rated_force / rated_deflection`` a cell, the top plate rigid), not from the
+        plant's ``vertical_stiffness``: the same at the defaults, the plant's stiffness being the datasheet's."""
+        r = self.cell_positions_B() - self.p_BoCo_B()
+        k_v = self.rated_force / self.rated_deflection
+        return 1.0 / (k_v * np.array([np.sum(r[:, 1] ** 2), np.sum(r[:, 0] ** 2)]))
 
     def sensing_outputs(self) -> dict:
         """Ground-truth ports of the sensing elements: ``true_cell_forces`` (9), per cell [f_w (compression),

@@ -150,6 +150,14 @@ class SpokePlateMountConfig:
             raise ConfigError("mount: the plate's geometry gives a non-diagonal stiffness")
         return MountStiffness(list(d[:3]), list(d[3:]), self.damping_beta)
 
+    def design_compliance(self) -> np.ndarray:
+        """The designer's rotational compliance (1/k_rx, 1/k_ry) at Co [rad/(N·m)], from a computation that does
+        not use ``stiffness()``: the plate FE model of the spokes (``plants/spoke_plate_fe.py``; 4.2 % below the
+        beam model's at the defaults, mostly the plate's Poisson stiffening)."""
+        from basesense.plants.spoke_plate_fe import PlateOutOfPlaneStiffness  # it imports this module
+
+        return 1.0 / PlateOutOfPlaneStiffness(self)[1:]
+
     def sensing_outputs(self) -> dict:
         """Ground-truth ports of the sensing elements: ``true_gauge_strains`` (8) [-], a linear map of the hub's
         twist (the mount deflection) (``gauge_strain_matrix``)."""

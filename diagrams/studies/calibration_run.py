@@ -60,9 +60,12 @@ from basesense.systems.calibration import (
 
 COMPONENTS = ("f_Bz", "M_Bx", "M_By")
 
-#: The tilt-aware reference's design compliance taken 20 % off either way (``tilt_aware``'s
-#: ``design_compliance_x0.8_rms_error`` and ``_x1.2_``): the floor's sensitivity to a compliance the design gets wrong.
+#: The tilt-aware reference's design compliance (the mount's ``design_compliance``: the plate's FE model, the cells'
+#: datasheet) taken 20 % off either way (``tilt_aware``'s ``design_compliance_x0.8_rms_error`` and ``_x1.2_``): the
+#: floor's sensitivity to a compliance the design gets wrong.
 DESIGN_COMPLIANCE_OFF = (0.8, 1.2)
+#: Where each calibrated sensor's design compliance comes from (its mount's ``design_compliance``), for reports.
+DESIGN_SOURCE = {"load_cells": "the cells' datasheet deflection", "spoke_plate": "the plate FE model"}
 
 
 @dataclass
@@ -568,6 +571,9 @@ def _tilt_aware(config, poses, sets, payload_of, st, model: tuple) -> dict:
         config.sensor, cal_set["u"], Q, cols, cal_set["q1"], heights, theta1=theta1, p_CoBs_B=p_CoBs_B
     )
     k_rot = mount.stiffness().diagonal()[3:5]
+    # The design's compliance is the designer's computation, not the plant's spring (``design_compliance``: the
+    # plate's FE model, the cells' datasheet deflection); 20 % off either way is the floor's sensitivity to it.
+    design_compliance = mount.design_compliance()
 
     def design_fit(scale: float):
         return IdentifySensorTiltAware(
@@ -579,12 +585,10 @@ def _tilt_aware(config, poses, sets, payload_of, st, model: tuple) -> dict:
             heights,
             theta1=theta1,
             p_CoBs_B=p_CoBs_B,
-            compliance=scale / k_rot,
+            compliance=scale * design_compliance,
         )
 
     design = design_fit(1.0)
-    # The design value is the plant's own (the mount is built from it): 20 % off either way is what a designer's
-    # beam model or a datasheet's deflection range leaves, the floor reported at both.
     design_off = {scale: design_fit(scale) for scale in DESIGN_COMPLIANCE_OFF}
     i = [cal.fit.names.index(n) for n in TILT_NAMES]
     return {
@@ -598,6 +602,7 @@ def _tilt_aware(config, poses, sets, payload_of, st, model: tuple) -> dict:
             "identified": cal.fit.parameters[i].tolist(),
             "standard_error": cal.fit.standard_errors[i].tolist(),
             "mount_true": (1.0 / k_rot).tolist(),
+            "design": design_compliance.tolist(),
         },
         "heights_kg_m": {
             "Z_lat_range": [float(heights[:, 0].min()), float(heights[:, 0].max())],
