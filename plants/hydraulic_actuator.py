@@ -50,7 +50,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
 from basesense.plants.arm_specs import arm_spec
 from basesense.plants.station import Station
-from basesense.plants.validation import ConfigError, check_scalar, check_vector
+from basesense.plants.validation import ConfigError, check_choice, check_scalar, check_vector
+
+#: The valve's flow laws (``HydraulicConfig.flow_law``).
+FLOW_LAWS = ("linear", "orifice")
 
 
 @dataclass
@@ -65,6 +68,12 @@ class HydraulicConfig:
         valve_gain: K_q per joint, the flow at full opening [m³/s].
         leakage: C per joint, leakage plus the valve's flow-pressure coefficient [m³/(s·Pa)].
         deadband: δ, the spool's overlap as a fraction of full opening [-] (the same on every joint).
+        flow_law: "linear" (Q = K_q u, the valve linearized about its null) or "orifice" (Q = K_q u
+            √((P_s − sign(u) P) / P_s): the metering edges' turbulent flow, supply to one chamber and the other to a
+            tank at 0, so a load pressure helping the motion speeds it and one opposing it slows it; K_q is the
+            no-load flow either way).
+        spool_bandwidth: The spool's first-order bandwidth [Hz] (the command reaches the spool through
+            1 / (1 + s / (2π f))); None: the spool follows the command at once.
     """
 
     supply_pressure: float = 20.7e6
@@ -74,6 +83,8 @@ class HydraulicConfig:
     valve_gain: list[float] = field(default_factory=list)
     leakage: list[float] = field(default_factory=list)
     deadband: float = 0.0
+    flow_law: str = "linear"
+    spool_bandwidth: float | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -85,6 +96,9 @@ class HydraulicConfig:
         check_scalar("deadband", self.deadband, nonnegative=True)
         if not self.deadband < 1.0:
             raise ConfigError(f"deadband: {self.deadband:g} leaves no opening (it is a fraction of full opening, < 1)")
+        check_choice("flow_law", self.flow_law, FLOW_LAWS)
+        if self.spool_bandwidth is not None:
+            check_scalar("spool_bandwidth", self.spool_bandwidth, positive=True)
 
     def oil_stiffness(self) -> np.ndarray:
         """k_h = 4 β D² / V per joint [N·m/rad]: the held valve's torsional stiffness."""
@@ -122,20 +136,21 @@ class HydraulicActuators(LeafSystem):
         config.validate()
         if not period > 0:
             raise ConfigError(f"period: {period!r} s must be positive")
-        self._h = float(period)
+        self._h = h = float(period)
         self._c = 4.0 * config.bulk_modulus / np.asarray(config.volume, float)
         self._D = np.asarray(config.displacement, float)
         self._Kq = np.asarray(config.valve_gain, float)
         self._C = np.asarray(config.leakage, float)
         self._deadband = float(config.deadband)
         self._Ps = float(config.supply_pressure)
+        self._orifice = config.flow_law == "orifice"
+        # The spool's step response per period h: 1 - exp(-2π f h) of the way to the command (1: no lag).
+        self._spool_step = 1.0 if config.spool_bandwidth is None else -np.expm1(-2 * np.pi * config.spool_bandwidth * h)
         P0 = np.zeros(6) if initial_pressure is None else check_vector("initial_pressure", initial_pressure, size=6)
         self._u = self.DeclareVectorInputPort("valve_command", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
-        # State: [τ = D P (6) [N·m], saturated flags (6)].
-        self._state = self.DeclareDiscreteState(
-            np.concatenate([self._D * np.clip(P0, -self._Ps, self._Ps), np.zeros(6)])
-        )
+        # State: [τ = D P (6) [N·m], saturated flags (6), spool position (6) [-]].
+        self._state = self.DeclareDiscreteState(self.rest_state(self._D * np.clip(P0, -self._Ps, self._Ps)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
         self.DeclareVectorOutputPort(
             "joint_torque",
@@ -147,7 +162,7 @@ class HydraulicActuators(LeafSystem):
         self.DeclareVectorOutputPort(
             "valve_saturated",
             6,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[6:]),
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[6:12]),
             {self.xd_ticket()},
         )
 
@@ -155,19 +170,35 @@ class HydraulicActuators(LeafSystem):
         return context.get_discrete_state(self._state).get_value()[:6] / self._D
 
     def state_index(self) -> int:
-        """Discrete state group [τ = D P (6) [N·m]; saturated flags (6)]: set τ to start from a holding pressure."""
+        """Discrete state group [τ = D P (6) [N·m]; saturated flags (6); spool position (6) [-]]: set it with
+        ``rest_state`` to start from a holding pressure."""
         return int(self._state)
+
+    def rest_state(self, torque, spool=None) -> np.ndarray:
+        """The discrete state of a rest: joint torques ``torque`` = D P [N·m] (6), the spool at ``spool`` [-] (6;
+        None: at its null), no saturation."""
+        spool = np.zeros(6) if spool is None else np.clip(np.asarray(spool, float), -1.0, 1.0)
+        return np.concatenate([np.asarray(torque, float), np.zeros(6), spool])
 
     def _update(self, context, state) -> None:
         u_cmd = self._u.Eval(context)
-        u = np.clip(u_cmd, -1.0, 1.0)
-        u = np.sign(u) * np.maximum(np.abs(u) - self._deadband, 0.0)
+        spool = context.get_discrete_state(self._state).get_value()[12:]
+        spool = spool + self._spool_step * (np.clip(u_cmd, -1.0, 1.0) - spool)
+        u = np.sign(spool) * np.maximum(np.abs(spool) - self._deadband, 0.0)
         qdot = self._x.Eval(context)[6:]
-        h, c = self._h, self._c
-        P = (self._P(context) + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
+        h, c, P = self._h, self._c, self._P(context)
+        if self._orifice:
+            # Q = K_q u √((P_s − sign(u) P) / P_s), linearized about this step's P so that its flow-pressure slope
+            # K_c = K_q |u| / (2 P_s √·) enters implicitly beside the leakage (the root floored where the load
+            # pressure reaches the supply, whose flow is zero).
+            root = np.sqrt(np.maximum((self._Ps - np.sign(u) * P) / self._Ps, 1e-6))
+            kc = self._Kq * np.abs(u) / (2.0 * self._Ps * root)
+            P = (P + h * c * (self._Kq * u * root + kc * P - self._D * qdot)) / (1.0 + h * c * (self._C + kc))
+        else:
+            P = (P + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
         flags = (np.abs(u_cmd) > 1.0).astype(float)
         state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps), flags])
+            np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps), flags, spool])
         )
 
 
@@ -202,10 +233,22 @@ TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005
 TITAN2_OIL_DAMPING_RATIO = 0.3
 
 
-def Titan2Hydraulics(bulk_modulus: float = 1.0e9, deadband: float = 0.0) -> HydraulicConfig:
+#: The Titan II's valves from their mechanisms (``Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)``), each [EST] with
+#: its reasoning in ``Titan2Hydraulics``: the orifice law, a 100 Hz spool, a null leakage of 1.5 % of the no-load flow.
+TITAN2_VALVE_MECHANISMS = {"flow_law": "orifice", "spool_bandwidth": 100.0, "null_leakage": 0.015}
+
+
+def Titan2Hydraulics(
+    bulk_modulus: float = 1.0e9,
+    deadband: float = 0.0,
+    *,
+    flow_law: str = "linear",
+    spool_bandwidth: float | None = None,
+    null_leakage: float | None = None,
+) -> HydraulicConfig:
     """The Titan II's actuators [EST], each figure's reasoning here (``bulk_modulus`` [Pa] and ``deadband`` [-] for
     sensitivities; the leakage follows the bulk modulus, so the damping ratio stays 0.3 while the oil column
-    softens):
+    softens; ``flow_law``, ``spool_bandwidth`` [Hz] and ``null_leakage`` [-] as in ``TITAN2_VALVE_MECHANISMS``):
 
     - supply 20.7 MPa (3000 psi, the usual supply of subsea manipulators of this class);
     - displacement D = effort limit / supply (the joint's effort limit is what full pressure gives);
@@ -218,19 +261,43 @@ def Titan2Hydraulics(bulk_modulus: float = 1.0e9, deadband: float = 0.0) -> Hydr
 
     The held-valve stiffness is then 4βD²/V = 2βD: 1.16e5 N·m/rad on joints 1-2, 5.9e4 on joint 3, whose mode is
     near 12 Hz at the reference pose.
+
+    The valve from its mechanisms instead (``TITAN2_VALVE_MECHANISMS``), each fixed before any table ran:
+
+    - ``flow_law="orifice"``: the metering edges' square-root law (Merritt, Hydraulic Control Systems, ch. 5);
+    - ``spool_bandwidth``: 100 Hz, first order: two-stage servo valves of this flow class (tens of L/min) give
+      their -90° phase at 100-200 Hz at small input, less at full stroke (x0.5 and x2 span the class);
+    - ``null_leakage`` λ: the leakage as the critically lapped spool's flow-pressure coefficient at null,
+      C = λ K_q / P_s, of the order of its null leakage over the supply; λ = 1.5 %: a servo valve of this class
+      leaks 0.6-1 L/min at 21 MPa beside a no-load flow near 60 L/min (the piston seals' cross-port leakage is an
+      order smaller). The damping ratio it leaves is well below 0.3 (``OilDampingRatio``).
     """
     supply, beta = 20.7e6, check_scalar("bulk_modulus", bulk_modulus, positive=True)
     D = np.array([j.effort for j in arm_spec("titan2").joints]) / supply
     V = 2.0 * D
     k_h = 4.0 * beta * D**2 / V
     omega = np.sqrt(k_h / TITAN2_REFERENCE_INERTIA)
-    C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
+    Kq = D * 1.0
+    if null_leakage is None:
+        C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
+    else:
+        C = check_scalar("null_leakage", null_leakage, nonnegative=True) * Kq / supply
     return HydraulicConfig(
         supply_pressure=supply,
         bulk_modulus=beta,
         displacement=D.tolist(),
         volume=V.tolist(),
-        valve_gain=(D * 1.0).tolist(),
+        valve_gain=Kq.tolist(),
         leakage=C.tolist(),
         deadband=deadband,
+        flow_law=flow_law,
+        spool_bandwidth=spool_bandwidth,
     )
+
+
+def OilDampingRatio(config: HydraulicConfig, inertia=TITAN2_REFERENCE_INERTIA) -> np.ndarray:
+    """ζ = (4β/V) C / (2 ω_h), ω_h = √(k_h / J), of each joint's oil-column mode held at the valve's null with the
+    link inertia ``inertia`` [kg·m²] (the Titan II's at its reference pose) [-]: the leakage's damping alone."""
+    c = 4.0 * config.bulk_modulus / np.asarray(config.volume, float)
+    omega = np.sqrt(config.oil_stiffness() / np.asarray(inertia, float))
+    return c * np.asarray(config.leakage, float) / (2.0 * omega)

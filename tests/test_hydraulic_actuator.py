@@ -1,6 +1,8 @@
 """The Titan II model and its valve-controlled actuators against closed forms: the valve's pressure build-up, the
 held valve's oil spring and the structural mode it sets."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
@@ -13,8 +15,10 @@ from basesense.plants.hydraulic_actuator import (
     TITAN2_OIL_DAMPING_RATIO,
     TITAN2_REFERENCE_INERTIA,
     TITAN2_REFERENCE_POSE,
+    TITAN2_VALVE_MECHANISMS,
     AddHydraulicActuators,
     HydraulicActuators,
+    OilDampingRatio,
     Titan2Hydraulics,
 )
 from basesense.plants.models.generate_urdfs import gravity_torques
@@ -159,3 +163,69 @@ def test_an_overlapped_spool_passes_no_flow_inside_its_deadband():
     np.testing.assert_array_equal(P["inside"], 0.0)
     np.testing.assert_allclose(P["past"], expected, rtol=1e-12)
     np.testing.assert_allclose(P["reference"], expected, rtol=1e-12)
+
+
+def _held(config, u, h=4e-4, until=None, initial_pressure=None):
+    """One actuator bank on a still joint, its command held at ``u``, advanced to ``until`` [s]; returns the
+    simulator."""
+    act = HydraulicActuators(config, h, initial_pressure=initial_pressure)
+    ctx = act.CreateDefaultContext()
+    act.GetInputPort("valve_command").FixValue(ctx, np.asarray(u, float))
+    act.GetInputPort("joint_state").FixValue(ctx, np.zeros(12))
+    sim = Simulator(act, ctx)
+    sim.AdvanceTo(until if until is not None else h)
+    return act, sim
+
+
+def test_the_orifice_valve_balances_its_leak_at_the_square_root_law():
+    """A still joint, the valve held at ±0.01 with the orifice law: the pressure settles where the flow through the
+    metering edge, K_q |u| √((P_s − |P|) / P_s), meets the leak C |P| (the root of C² P² P_s + K_q² u² P − K_q² u²
+    P_s = 0), below the linear law's K_q u / C: a load pressure opposing the flow throttles it. To 1e-6 of the
+    value (the implicit step's error has decayed by then: 40 time constants)."""
+    cfg = Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)
+    Ps, C, Kq = cfg.supply_pressure, np.asarray(cfg.leakage), np.asarray(cfg.valve_gain)
+    u = np.array([0.01, -0.01, 0.01, -0.01, 0.01, -0.01])
+    T = np.asarray(cfg.volume) / (4 * cfg.bulk_modulus * (C + Kq * 0.01 / (2 * Ps)))  # the balance's time constant
+    act, sim = _held(cfg, u, until=40 * T[:3].max())
+    P = act.GetOutputPort("load_pressure").Eval(sim.get_context())
+    a, b = C**2 * Ps, (Kq * u) ** 2
+    expected = np.sign(u) * (-b + np.sqrt(b**2 + 4 * a * b * Ps)) / (2 * a)
+    np.testing.assert_allclose(P[:3], expected[:3], rtol=1e-6)
+    assert np.all(np.abs(expected) < Kq * 0.01 / C)
+
+
+def test_the_spool_follows_its_first_order_lag():
+    """A step to 0.2 on a still, leak-free joint: the spool is at 0.2 (1 − e^{−2π f t}) at each sample (exact: the
+    lag's discrete step is its continuous solution), so the pressure, the integral of its flow, trails the
+    lag-free valve's by the lag's time constant (8 % at 20 ms): P(t) = (4β/V) K_q 0.2 (t − τ (1 − e^{−t/τ})), τ = 1 / (2π f),
+    to the sum's first-order error in h / τ (the flow of a step uses the spool at its end)."""
+    f, h = 100.0, 4e-4
+    cfg = replace(Titan2Hydraulics(spool_bandwidth=f, flow_law="linear"), leakage=[0.0] * 6)
+    act, sim = _held(cfg, np.full(6, 0.2), h=h, until=50 * h)
+    t, tau = sim.get_context().get_time(), 1 / (2 * np.pi * f)
+    spool = sim.get_context().get_discrete_state(act.state_index()).get_value()[12:]
+    np.testing.assert_allclose(spool, 0.2 * (1 - np.exp(-t / tau)), rtol=1e-12)
+    c = 4 * cfg.bulk_modulus / np.asarray(cfg.volume)
+    exact = c * np.asarray(cfg.valve_gain) * 0.2 * (t - tau * (1 - np.exp(-t / tau)))
+    P = act.GetOutputPort("load_pressure").Eval(sim.get_context())
+    np.testing.assert_allclose(P, exact, rtol=h / tau)
+    bare, no_lag = _held(replace(cfg, spool_bandwidth=None), np.full(6, 0.2), h=h, until=50 * h)
+    assert np.all(P < 0.95 * bare.GetOutputPort("load_pressure").Eval(no_lag.get_context()))
+
+
+def test_the_mechanisms_leakage_leaves_the_oil_column_lightly_damped():
+    """C = λ K_q / P_s with the servo valve's null leakage λ = 1.5 %: the oil-column mode's damping from leakage
+    alone, (4β/V) C / (2 ω_h), is a few hundredths on joints 1-3 (the ζ = 0.3 of the fitted leakage needs 20-30x
+    more leak than a servo valve has)."""
+    mech = Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)
+    np.testing.assert_allclose(mech.leakage, 0.015 * np.asarray(mech.valve_gain) / mech.supply_pressure, rtol=1e-12)
+    zeta = OilDampingRatio(mech)
+    assert np.all(zeta[:3] < 0.03) and np.all(zeta[:3] > 0.005)
+    np.testing.assert_allclose(OilDampingRatio(Titan2Hydraulics()), TITAN2_OIL_DAMPING_RATIO, rtol=1e-12)
+
+
+def test_the_valve_refuses_unknown_laws_and_bandwidths():
+    with pytest.raises(ConfigError, match="flow_law"):
+        replace(Titan2Hydraulics(), flow_law="poiseuille").validate()
+    with pytest.raises(ConfigError, match="spool_bandwidth"):
+        replace(Titan2Hydraulics(), spool_bandwidth=0.0).validate()

@@ -254,13 +254,15 @@ def ControllerModel(scenario: HydraulicTracking) -> ArmModel:
 
 def RestHolding(scenario: HydraulicTracking) -> dict:
     """The rest at q0 of the actuators: {"gravity": g(q0) [N·m], "pressure": P₀ = g / D [Pa],
-    "null_opening": u₀ = C P₀ / K_q [-] (plus the valve's deadband, with the sign of P₀), "rated_torque":
-    S = D P_s [N·m]} per joint."""
+    "null_opening": u₀ = C P₀ / K_q [-] (the orifice law: over √(1 − |P₀| / P_s), the leak fed against the load;
+    plus the valve's deadband, with the sign of P₀), "rated_torque": S = D P_s [N·m]} per joint."""
     hyd = scenario.hydraulic_config()
     g = ControllerModel(scenario).inverse_dynamics(np.asarray(scenario.station.q0, float))[1]
     D = np.asarray(hyd.displacement, float)
     P0 = g / D
     u0 = np.asarray(hyd.leakage) * P0 / np.asarray(hyd.valve_gain)
+    if hyd.flow_law == "orifice":
+        u0 = u0 / np.sqrt(1.0 - np.minimum(np.abs(P0) / hyd.supply_pressure, 1.0 - 1e-6))
     u0 = u0 + np.sign(u0) * hyd.deadband  # past the spool's overlap
     return {"gravity": g, "pressure": P0, "null_opening": u0, "rated_torque": hyd.torque_limit()}
 
@@ -436,8 +438,8 @@ def _initialize(diagram, handles: Titan2Handles, scenario: HydraulicTracking, co
     loop.StartAtRest(context, handles, scenario)
     rest = handles.rest
     hctx = handles.hydraulics.GetMyMutableContextFromRoot(context)
-    hctx.SetDiscreteState(handles.hydraulics.state_index(), np.concatenate([rest["gravity"], np.zeros(6)]))
     S, u0 = rest["rated_torque"], rest["null_opening"]
+    hctx.SetDiscreteState(handles.hydraulics.state_index(), handles.hydraulics.rest_state(rest["gravity"], u0))
     # The joints with an integral start it at the null opening (the others have it as their valve_null bias).
     start = np.where(ki > 0, u0 * S, 0.0)
     if handles.bsc_loop is not None:
