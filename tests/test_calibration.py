@@ -410,10 +410,11 @@ def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
         # The moments gain 5x from calibration; f_Bz is not made worse (on the plate the two are equal to
         # ~1e-11 relative, so the comparison allows rounding: 1e-9).
         assert val["uncorrected_rms_error"][c] >= val["rms_error"][c] * (5 if c != "f_Bz" else 1 - 1e-9)
-    # The error in the moments falls from the rigid reference (no lean) to the design compliance, which is the
-    # plant's own rotational spring: nothing in the plant leans less. A reference between the two, 20 % short of
-    # the design, errs more than the design (measured on this grid: 0.19 / 0.18 against 0.15 / 0.14 N·m on the
-    # cells, 0.33 / 0.38 against 0.24 / 0.31 on the plate).
+    # The error in the moments falls from the rigid reference (no lean) to the design compliance (the cells'
+    # datasheet, the plant's spring too; the plate's FE model, 4.3 % stiffer than the plant's beams): nothing in
+    # the plant leans less. A reference between the two, 20 % short of the design, errs more than the design
+    # (measured on this grid: 0.19 / 0.18 against 0.15 / 0.14 N·m on the cells, 0.33 / 0.38 against 0.24 / 0.31 on
+    # the plate with the beams' compliance).
     tilt = report["tilt_aware"]
     for c in ("M_Bx", "M_By"):
         assert tilt["design_compliance_x0.8_rms_error"][c] > tilt["design_compliance_rms_error"][c]

@@ -549,7 +549,10 @@ def LinearKpLimit(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> np.ndar
 
         limits = np.zeros(6)
         name = f"kp (joints {[j + 1 for j in moved]}, as Kp/S [1/s])"
-        limits[moved] = BisectStabilityLimit(radius, 5.0, 2000.0, rel_tol=rel_tol, name=name).value * S[moved]
+        lo, hi = 5.0, 2000.0  # a hydraulic servo's velocity gains; a lightly damped oil column's limit lies lower:
+        while lo > 0.01 and radius(lo) >= 1.0:  # the bracket stepped down by 4x until its stable end is stable
+            lo, hi = lo / 4.0, lo
+        limits[moved] = BisectStabilityLimit(radius, lo, hi, rel_tol=rel_tol, name=name).value * S[moved]
         _LIMITS[key_kp] = limits
     return _LIMITS[key_kp].copy()
 
