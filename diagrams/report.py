@@ -324,8 +324,9 @@ def _icub_section(out: Path, short: bool) -> tuple[dict, list]:
 
 
 def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
-    """The Titan II's 0.5 deg triangle (BSC 2000 Table 3) under PI and BSC-based P for one period, at the rule's gains
-    as ``basesense track --arm titan2`` records them (``RECORDED_RULE_GAINS``; its search takes minutes per task)."""
+    """The Titan II's 0.5 deg triangle (BSC 2000 Table 3) under PI, BSC-based P and plain P for one period, at the
+    rule's gains as ``basesense track --arm titan2`` records them (``RECORDED_RULE_GAINS``; its search takes minutes
+    per task)."""
     if short:
         return {}, []
     scenario = HydraulicTracking(task="small_triangle", duration=10.0)
@@ -335,12 +336,14 @@ def _titan2_section(out: Path, short: bool) -> tuple[dict, list]:
     summary = Titan2Summary(scenario, runs)
     PlotJointTracking(runs, out / "titan2_small_triangle.png", joint=3, paper=PaperJointFigures(scenario.task))
     lines = [
-        "# The hydraulic Titan II: PI against BSC-based P (BSC 2000 §4)",
+        "# The hydraulic Titan II: PI against BSC-based P, plain P beside (BSC 2000 §4)",
         "",
-        "Joint 3 of the Titan II (flow-valve actuators, seal friction with stiction, 0.0873° counts, the six-axis "
+        "Joint 3 of the Titan II (servo valves: orifice flow, a 100 Hz spool, a servo valve's null leakage; seal "
+        "friction with stiction, rising with the held pressure; 0.0873° counts; the six-axis "
         "base sensor) follows the 0.5° triangle at 0.1 Hz for one period (the paper's Table 3 is over its whole "
         "run). Gains at 75 % of the onset of oscillation, as `basesense track --arm titan2` searches them "
-        f"(Kp {g['kp']:.0f} N·m/rad, PI Ki {g['pi_ki']:.3g} N·m/(rad·s), BSC K_I {g['bsc_ki']:.0f} 1/s). "
+        f"(Kp {g['kp']:.0f} N·m/rad, PI Ki {g['pi_ki']:.3g} N·m/(rad·s), BSC K_I {g['bsc_ki']:.3g} 1/s; plain P "
+        "at the same Kp). "
         "`basesense track --arm titan2 --task triangle|small_triangle|circle|payload` runs each table in full; "
         "the documentation (docs/studies/titan2.md) gives them all and what sets the differences.",
         "",

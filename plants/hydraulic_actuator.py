@@ -228,49 +228,50 @@ def AddHydraulicActuators(
 TITAN2_REFERENCE_POSE = np.radians([0.0, -30.0, 60.0, -30.0, 0.0, 0.0]).tolist()
 #: M_ii of the Titan II model at that pose [kg·m²], [DER: from its URDF; a test recomputes them].
 TITAN2_REFERENCE_INERTIA = np.array([50.152, 38.577, 10.894, 0.262, 0.130, 0.005])
-#: Damping ratio of each joint's oil-column mode at the reference pose [EST]: the paper's "high inherent damping"
-#: (underlapped valves and leakage); 0.3.
+#: Damping ratio of each joint's oil-column mode at the reference pose in the earlier, fitted valve
+#: (``TITAN2_FITTED_VALVE``), read as the paper's "high inherent damping"; 0.3.
 TITAN2_OIL_DAMPING_RATIO = 0.3
 
 
-#: The Titan II's valves from their mechanisms (``Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)``), each [EST] with
-#: its reasoning in ``Titan2Hydraulics``: the orifice law, a 100 Hz spool, a null leakage of 1.5 % of the no-load flow.
-TITAN2_VALVE_MECHANISMS = {"flow_law": "orifice", "spool_bandwidth": 100.0, "null_leakage": 0.015}
+#: Seal friction's rise with the load pressure, as a fraction of the load torque D |P| [-] [EST]: a piston seal's
+#: friction grows with the pressure across it, μ_s · (contact width b) · (pressure) around the bore, which over the
+#: pressure's force on the piston is 4 μ_s b / d: 1.6 % for μ_s = 0.1 on a 2 mm lip in a 50 mm bore; 2 % here.
+TITAN2_SEAL_PRESSURE_FRICTION = 0.02
+#: The earlier, fitted valve (``Titan2Hydraulics(**TITAN2_FITTED_VALVE)``): linear, no spool lag, a leakage set for
+#: a damping ratio of 0.3; kept to compare with (it left friction inert: docs/studies/titan2.md).
+TITAN2_FITTED_VALVE = {"flow_law": "linear", "spool_bandwidth": None, "fitted_damping": TITAN2_OIL_DAMPING_RATIO}
 
 
 def Titan2Hydraulics(
     bulk_modulus: float = 1.0e9,
     deadband: float = 0.0,
     *,
-    flow_law: str = "linear",
-    spool_bandwidth: float | None = None,
-    null_leakage: float | None = None,
+    flow_law: str = "orifice",
+    spool_bandwidth: float | None = 100.0,
+    null_leakage: float = 0.015,
+    fitted_damping: float | None = None,
 ) -> HydraulicConfig:
-    """The Titan II's actuators [EST], each figure's reasoning here (``bulk_modulus`` [Pa] and ``deadband`` [-] for
-    sensitivities; the leakage follows the bulk modulus, so the damping ratio stays 0.3 while the oil column
-    softens; ``flow_law``, ``spool_bandwidth`` [Hz] and ``null_leakage`` [-] as in ``TITAN2_VALVE_MECHANISMS``):
+    """The Titan II's actuators [EST], each figure's reasoning here, fixed before any table ran (``bulk_modulus``
+    [Pa], ``deadband`` [-], ``spool_bandwidth`` [Hz] and ``null_leakage`` [-] for sensitivities; ``fitted_damping``
+    [-]: the leakage set for that damping ratio instead, the earlier model, ``TITAN2_FITTED_VALVE``):
 
     - supply 20.7 MPa (3000 psi, the usual supply of subsea manipulators of this class);
     - displacement D = effort limit / supply (the joint's effort limit is what full pressure gives);
     - trapped volume V = 2 rad × D (the chambers of a ±1 rad stroke; hose volume folded in);
     - bulk modulus 1 GPa (mineral oil 1.4-1.6 GPa, less with entrained air and hose compliance);
     - valve gain: full opening drives the unloaded joint at 1 rad/s;
-    - no deadband (servo valves are critically lapped);
-    - leakage C for a damping ratio of 0.3 of each oil-column mode at the reference pose:
-      ζ = (4β/V) C / (2 ω_h), ω_h = √(k_h / M_ii).
-
-    The held-valve stiffness is then 4βD²/V = 2βD: 1.16e5 N·m/rad on joints 1-2, 5.9e4 on joint 3, whose mode is
-    near 12 Hz at the reference pose.
-
-    The valve from its mechanisms instead (``TITAN2_VALVE_MECHANISMS``), each fixed before any table ran:
-
     - ``flow_law="orifice"``: the metering edges' square-root law (Merritt, Hydraulic Control Systems, ch. 5);
     - ``spool_bandwidth``: 100 Hz, first order: two-stage servo valves of this flow class (tens of L/min) give
       their -90° phase at 100-200 Hz at small input, less at full stroke (x0.5 and x2 span the class);
     - ``null_leakage`` λ: the leakage as the critically lapped spool's flow-pressure coefficient at null,
       C = λ K_q / P_s, of the order of its null leakage over the supply; λ = 1.5 %: a servo valve of this class
       leaks 0.6-1 L/min at 21 MPa beside a no-load flow near 60 L/min (the piston seals' cross-port leakage is an
-      order smaller). The damping ratio it leaves is well below 0.3 (``OilDampingRatio``).
+      order smaller);
+    - no deadband (servo valves are critically lapped).
+
+    The held-valve stiffness is then 4βD²/V = 2βD: 1.16e5 N·m/rad on joints 1-2, 5.9e4 on joint 3, whose mode is
+    near 12 Hz at the reference pose, damped by the leakage to ζ ≈ 0.01 (``OilDampingRatio``) and by the seals'
+    viscous friction: the lightly damped "structural oscillation" that bounds the gains.
     """
     supply, beta = 20.7e6, check_scalar("bulk_modulus", bulk_modulus, positive=True)
     D = np.array([j.effort for j in arm_spec("titan2").joints]) / supply
@@ -278,10 +279,10 @@ def Titan2Hydraulics(
     k_h = 4.0 * beta * D**2 / V
     omega = np.sqrt(k_h / TITAN2_REFERENCE_INERTIA)
     Kq = D * 1.0
-    if null_leakage is None:
-        C = 2.0 * TITAN2_OIL_DAMPING_RATIO * omega / (4.0 * beta / V)
-    else:
+    if fitted_damping is None:
         C = check_scalar("null_leakage", null_leakage, nonnegative=True) * Kq / supply
+    else:
+        C = 2.0 * check_scalar("fitted_damping", fitted_damping, positive=True) * omega / (4.0 * beta / V)
     return HydraulicConfig(
         supply_pressure=supply,
         bulk_modulus=beta,

@@ -117,6 +117,8 @@ class StationConfig(KindShorthand):
         friction_file: Friction YAML; None: the arm's packaged default (its profile's).
         friction_scale: Multiplies the static (breakaway) and Coulomb levels of every joint
             (1: the file's values; 2: "friction doubled"); viscous friction unchanged.
+        friction_added: Added to each joint's static and Coulomb levels, after ``friction_scale`` [N·m] (6), e.g.
+            the seal friction a held load pressure adds (``diagrams/scenarios/titan2_tracking.py``); None: nothing.
         friction_enabled: False removes static, Coulomb and Stribeck friction (viscous
             friction stays as joint damping).
         actuation: ``drive`` (motor torque command through basesense.plants.drive.Drive),
@@ -144,6 +146,7 @@ class StationConfig(KindShorthand):
     tool: ToolConfig = field(default_factory=ToolConfig)
     friction_file: str | None = None
     friction_scale: float = 1.0
+    friction_added: list[float] | None = None
     friction_enabled: bool = True
     actuation: str = "drive"
     builtin_pd_kp: list[float] = field(default_factory=lambda: [0.0] * 6)
@@ -166,6 +169,8 @@ class StationConfig(KindShorthand):
                 "lowest modes (9 Hz on the load cells) need ten steps per period or more"
             )
         check_scalar("friction_scale", self.friction_scale, nonnegative=True)
+        if self.friction_added is not None:
+            check_vector("friction_added", self.friction_added, size=6, nonnegative=True)
         q0 = check_vector("q0", self.q0, size=6)
         spec = loaded.spec
         for i, (qi, j) in enumerate(zip(q0, spec.joints, strict=True)):
@@ -431,7 +436,10 @@ def _ResolveFriction(config: StationConfig) -> FrictionConfig:
     """The friction in use: the arm's file, scaled, or viscous only when friction is off."""
     friction = LoadFrictionConfig(config.arm, config.friction_file)
     for name in ("breakaway_pos", "breakaway_neg", "coulomb_pos", "coulomb_neg"):
-        setattr(friction, name, [config.friction_scale * x for x in getattr(friction, name)])
+        added = [0.0] * 6 if config.friction_added is None else config.friction_added
+        setattr(
+            friction, name, [config.friction_scale * x + a for x, a in zip(getattr(friction, name), added, strict=True)]
+        )
     if not config.friction_enabled:
         friction = FrictionConfig(viscous=list(friction.viscous))
     if config.time_step <= 0 and np.any(friction.has_friction()):

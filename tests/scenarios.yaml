@@ -149,7 +149,7 @@ icub_study:
 titan2_tables:
   defaults: {}
   everything:
-    scenario: {kp: 30642.6, ki: 711766.7, bsc_ki: 2660.3, duration: 10.0}
+    scenario: {kp: 2250.64, ki: 70742.8, bsc_ki: 13.4993, duration: 10.0}
     tasks: [small_triangle]
     controllers: [bsc]
 mount_design:

@@ -12,10 +12,9 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from basesense.plants.arm_specs import TITAN2_EFFORT, TITAN2_PAYLOAD_N, arm_spec
 from basesense.plants.chain_kinematics import link_poses
 from basesense.plants.hydraulic_actuator import (
-    TITAN2_OIL_DAMPING_RATIO,
+    TITAN2_FITTED_VALVE,
     TITAN2_REFERENCE_INERTIA,
     TITAN2_REFERENCE_POSE,
-    TITAN2_VALVE_MECHANISMS,
     AddHydraulicActuators,
     HydraulicActuators,
     OilDampingRatio,
@@ -57,8 +56,9 @@ def test_the_reference_inertias_are_the_models():
 
 def test_an_opened_valve_on_a_still_joint_builds_pressure_to_the_leak_balance():
     """q̇ = 0, u held: Ṗ = (4β/V)(K_q u - C P), so P = (K_q u / C)(1 - e^{-t/T}), T = V / (4β C). The implicit
-    step differs from it by at most h/(2T) of the final value (first order in h/T)."""
-    cfg = Titan2Hydraulics()
+    step differs from it by at most h/(2T) of the final value (first order in h/T). The valve linear, its spool
+    without lag (the closed form's)."""
+    cfg = Titan2Hydraulics(flow_law="linear", spool_bandwidth=None)
     h = 4e-4
     act = HydraulicActuators(cfg, h)
     ctx = act.CreateDefaultContext()
@@ -91,10 +91,11 @@ def test_a_command_beyond_full_opening_is_clamped_and_flagged():
 def test_the_held_valve_is_the_oil_spring_and_sets_the_structural_mode():
     """Joint 3 alone (the others locked) at the reference pose, its valve at the offset that balances the leak
     under the gravity load, kicked: it rings at ω_h √(1 - ζ²), ω_h = √(2βD / M_33) with the oil spring
-    4βD²/V = 2βD, and decays with the damping ratio the leakage was set for (0.3). Tolerances: 2 % on the
-    frequency (gravity's own stiffness, 0.25 % of the oil's, and the step's (ω h)² / 24), 0.03 on ζ (the
-    log decrement over one period of a sampled signal)."""
-    cfg = Titan2Hydraulics()
+    4βD²/V = 2βD, and decays with the leakage's damping ratio (``OilDampingRatio``, 0.01) and the seals' viscous
+    friction's. The valve linear (its hold opening the closed form's). Tolerances: 1 % on the frequency (gravity's
+    own stiffness, 0.25 % of the oil's, and the step's (ω h)² / 24), 0.025 on ζ (the log decrement over one period
+    of a sampled signal)."""
+    cfg = Titan2Hydraulics(flow_law="linear")
     st = MakeStation(StationConfig(arm="titan2", mount="ideal", friction_enabled=False, q0=TITAN2_REFERENCE_POSE))
     q0 = np.asarray(TITAN2_REFERENCE_POSE)
     ctx0 = st.plant.CreateDefaultContext()
@@ -132,7 +133,7 @@ def test_the_held_valve_is_the_oil_spring_and_sets_the_structural_mode():
     w0 = np.sqrt(2 * cfg.bulk_modulus * D[2] / TITAN2_REFERENCE_INERTIA[2])
     viscous = st.friction.viscous[2]  # the joint's own viscous friction adds b / (2 ω M_33)
     assert abs(s) == pytest.approx(w0, rel=0.01)
-    zeta = TITAN2_OIL_DAMPING_RATIO + viscous / (2 * w0 * TITAN2_REFERENCE_INERTIA[2])
+    zeta = OilDampingRatio(cfg)[2] + viscous / (2 * w0 * TITAN2_REFERENCE_INERTIA[2])
     assert -s.real / abs(s) == pytest.approx(zeta, abs=0.025)
 
 
@@ -148,9 +149,14 @@ def test_an_overlapped_spool_passes_no_flow_inside_its_deadband():
     """δ = 0.05: a command of 0.04 leaves the pressure at 0; 0.09 builds it as 0.04 would without the overlap
     (the flow is K_q (|u| − δ)), one implicit step compared to its closed form."""
     h = 4e-4
-    cfg = Titan2Hydraulics(deadband=0.05)
+    linear = {"flow_law": "linear", "spool_bandwidth": None}  # the closed form's valve
+    cfg = Titan2Hydraulics(deadband=0.05, **linear)
     P = {}
-    for label, config, u in (("inside", cfg, 0.04), ("past", cfg, 0.09), ("reference", Titan2Hydraulics(), 0.04)):
+    for label, config, u in (
+        ("inside", cfg, 0.04),
+        ("past", cfg, 0.09),
+        ("reference", Titan2Hydraulics(**linear), 0.04),
+    ):
         act = HydraulicActuators(config, h)
         ctx = act.CreateDefaultContext()
         act.GetInputPort("valve_command").FixValue(ctx, np.full(6, u))
@@ -182,7 +188,7 @@ def test_the_orifice_valve_balances_its_leak_at_the_square_root_law():
     metering edge, K_q |u| √((P_s − |P|) / P_s), meets the leak C |P| (the root of C² P² P_s + K_q² u² P − K_q² u²
     P_s = 0), below the linear law's K_q u / C: a load pressure opposing the flow throttles it. To 1e-6 of the
     value (the implicit step's error has decayed by then: 40 time constants)."""
-    cfg = Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)
+    cfg = Titan2Hydraulics()  # the orifice law, a 100 Hz spool
     Ps, C, Kq = cfg.supply_pressure, np.asarray(cfg.leakage), np.asarray(cfg.valve_gain)
     u = np.array([0.01, -0.01, 0.01, -0.01, 0.01, -0.01])
     T = np.asarray(cfg.volume) / (4 * cfg.bulk_modulus * (C + Kq * 0.01 / (2 * Ps)))  # the balance's time constant
@@ -197,8 +203,8 @@ def test_the_orifice_valve_balances_its_leak_at_the_square_root_law():
 def test_the_spool_follows_its_first_order_lag():
     """A step to 0.2 on a still, leak-free joint: the spool is at 0.2 (1 − e^{−2π f t}) at each sample (exact: the
     lag's discrete step is its continuous solution), so the pressure, the integral of its flow, trails the
-    lag-free valve's by the lag's time constant (8 % at 20 ms): P(t) = (4β/V) K_q 0.2 (t − τ (1 − e^{−t/τ})), τ = 1 / (2π f),
-    to the sum's first-order error in h / τ (the flow of a step uses the spool at its end)."""
+    lag-free valve's by the lag's time constant (8 % at 20 ms): P(t) = (4β/V) K_q 0.2 (t − τ (1 − e^{−t/τ})),
+    τ = 1 / (2π f), to the sum's first-order error in h / τ (the flow of a step uses the spool at its end)."""
     f, h = 100.0, 4e-4
     cfg = replace(Titan2Hydraulics(spool_bandwidth=f, flow_law="linear"), leakage=[0.0] * 6)
     act, sim = _held(cfg, np.full(6, 0.2), h=h, until=50 * h)
@@ -217,11 +223,11 @@ def test_the_mechanisms_leakage_leaves_the_oil_column_lightly_damped():
     """C = λ K_q / P_s with the servo valve's null leakage λ = 1.5 %: the oil-column mode's damping from leakage
     alone, (4β/V) C / (2 ω_h), is a few hundredths on joints 1-3 (the ζ = 0.3 of the fitted leakage needs 20-30x
     more leak than a servo valve has)."""
-    mech = Titan2Hydraulics(**TITAN2_VALVE_MECHANISMS)
+    mech = Titan2Hydraulics()
     np.testing.assert_allclose(mech.leakage, 0.015 * np.asarray(mech.valve_gain) / mech.supply_pressure, rtol=1e-12)
     zeta = OilDampingRatio(mech)
     assert np.all(zeta[:3] < 0.03) and np.all(zeta[:3] > 0.005)
-    np.testing.assert_allclose(OilDampingRatio(Titan2Hydraulics()), TITAN2_OIL_DAMPING_RATIO, rtol=1e-12)
+    np.testing.assert_allclose(OilDampingRatio(Titan2Hydraulics(**TITAN2_FITTED_VALVE)), 0.3, rtol=1e-12)
 
 
 def test_the_valve_refuses_unknown_laws_and_bandwidths():

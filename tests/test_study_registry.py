@@ -78,7 +78,7 @@ def test_sweep_reaches_a_titan2_gain(tmp_path):
     with its gain (the errors differ), the first one as the scenario run directly at that gain (--common-seed: the
     noise seed 0 at every point, as in the direct run)."""
     out = tmp_path / "sw"
-    argv = ["sweep", "tracking", "--config", "titan2_small_triangle", "--grid", "family.bsc_ki=500,2660.3"]
+    argv = ["sweep", "tracking", "--config", "titan2_small_triangle", "--grid", "family.bsc_ki=5,13.4993"]
     argv += ["--set", "family.duration=1.0", "--common-seed", "--workers", "1", "--no-progress", "--out", str(out)]
     assert main(argv) == 0
     with open(out / "results.csv") as f:
@@ -88,9 +88,7 @@ def test_sweep_reaches_a_titan2_gain(tmp_path):
     assert np.all(np.isfinite(rms)) and rms[0] != rms[1]
     g = RECORDED_RULE_GAINS["small_triangle"]
     direct = RunTitan2Tracking(
-        HydraulicTracking(
-            task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], ki=g["pi_ki"], bsc_ki=500.0
-        )
+        HydraulicTracking(task="small_triangle", controller="bsc", duration=1.0, kp=g["kp"], ki=g["pi_ki"], bsc_ki=5.0)
     ).metrics
     assert rms[0] == pytest.approx(direct["joints"]["3"]["rms_error_deg"], rel=1e-12)  # the same run, so equal
 

@@ -13,16 +13,21 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
+    RECORDED_RULE_GAINS,
     CircleJointPath,
     CirclePlane,
     ControllerModel,
     HydraulicTracking,
     LinearKpLimit,
     OscillationAmplitude,
+    PlantModel,
     RestHolding,
     RunTitan2Tracking,
     SimulateTitan2,
+    TuningScenario,
 )
+from basesense.plants.friction import LoadFrictionConfig
+from basesense.plants.hydraulic_actuator import TITAN2_REFERENCE_INERTIA, TITAN2_SEAL_PRESSURE_FRICTION
 
 
 def _linear(s: HydraulicTracking) -> HydraulicTracking:
@@ -36,36 +41,52 @@ def _linear(s: HydraulicTracking) -> HydraulicTracking:
 
 @pytest.mark.parametrize("controller", ["p", "pi"])
 def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error(controller):
-    """A flow valve under P control (the plain-P reference, and PI with no integral gain): at a steady ramp the valve
-    passes the piston's flow D q̇ plus the leakage of the pressure change the pose needs, K_q (Kp e / S + u₀) =
-    D q̇ + C P, so e = S (D q̇ + C Δg / D) / (K_q Kp). Checked mid-ramp on joint 3 (after 6 time constants 1/Kv of
-    the servo); 2 %: the oil's compression flow (V / 4β) Ṗ and the link's inertia, both below 1 % at this speed."""
-    kv = 20.0
+    """A servo valve under P control (the plain-P reference, and PI with no integral gain): at a steady ramp the
+    valve passes the piston's flow D q̇ plus the leakage C P at the pressure P the pose needs, through its metering
+    edge's square root: K_q (Kp e / S + u₀) √(1 − sign(u) P / P_s) = D q̇ + C P, u₀ the trimmed null. Checked on
+    joint 3 near the ramp's end (6 time constants 1/Kv of the servo); 2 %: the oil's compression flow (V / 4β) Ṗ,
+    the link's inertia, the spool's 1.6 ms lag, each below 1 % at this speed."""
+    kv = 2.5  # [1/s], below the oil column's limit (about 4.9)
     ki = 0.0 if controller == "pi" else None  # plain P takes no integral gain
-    s = _linear(HydraulicTracking(task="triangle", controller=controller, kp=kv * 610.0, ki=ki, duration=2.2))
+    s = _linear(HydraulicTracking(task="triangle", controller=controller, kp=kv * 610.0, ki=ki, duration=2.45))
     logs, handles = SimulateTitan2(s)
     assert handles.bsc_loop is None and not np.any(handles.ki)
     t, x = logs["joint_state"]
     _, ref = logs["reference"]
-    k = int(np.searchsorted(t, 2.0))
+    k = int(np.searchsorted(t, 2.4))
     hyd = s.hydraulic_config()
-    D, Kq, C = hyd.displacement[2], hyd.valve_gain[2], hyd.leakage[2]
-    S = RestHolding(s)["rated_torque"][2]
-    model = ControllerModel(s)
-    dg = model.inverse_dynamics(x[:6, k])[1][2] - model.inverse_dynamics(np.asarray(s.station.q0))[1][2]
-    expected = S * (D * ref[8, k] + C * dg / D) / (Kq * kv * S)
+    D, Kq, C, Ps = hyd.displacement[2], hyd.valve_gain[2], hyd.leakage[2], hyd.supply_pressure
+    rest = RestHolding(s)
+    S, u0 = rest["rated_torque"][2], rest["null_opening"][2]
+    model = PlantModel(s)
+    P = model.inverse_dynamics(x[:6, k])[1][2] / D  # the pressure that holds the pose (quasi-static)
+    flow = D * ref[8, k] + C * P
+    expected = S / (kv * S) * (flow / (Kq * np.sqrt(1 - np.sign(flow) * P / Ps)) - u0)
     assert ref[8, k] > 0.01  # the 1.5 deg / 2.5 s ramp [rad/s]
     assert ref[2, k] - x[2, k] == pytest.approx(expected, rel=0.02)
 
 
-def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
-    """The linearization's Kp limit against the nonlinear simulation (friction and quantization off): a kicked joint 3
-    settles at the rule's 75 % and oscillates with growing amplitude 20 % above the limit."""
+def test_the_rules_p_limit_is_the_oil_columns_and_where_the_simulated_arm_starts_to_oscillate():
+    """The linearization's Kp limit against closed form and simulation (friction and quantization off). A flow servo
+    on a lightly damped oil column loses stability at the velocity gain K_v = 2 ζ ω_h (Merritt's third-order
+    servo), ω_h = √(k_h / M_33) and ζ from the leakage, the valve's flow-pressure slope at its hold opening
+    (K_c = K_q u₀ / (2 P_s √(1 − P₀/P_s))) and the seals' viscous friction. To 25 %: the closed form is joint 3
+    alone, the loop the whole arm, whose held joints' servos couple in (measured: 1.10x the closed form at the
+    held joints' 1 1/s, 1.5x at 0.1 1/s; the linear valve's 3.1 against its closed form's 4.25). The fitted valve's
+    ζ = 0.3 would put the limit near 45 1/s. A kicked joint 3 settles at the rule's 75 % and oscillates with growing
+    amplitude 20 % above the limit."""
     s = _linear(HydraulicTracking(task="triangle", controller="pi"))
     limit = LinearKpLimit(s, rel_tol=0.02)[2]
-    assert 20.0 < limit / RestHolding(s)["rated_torque"][2] < 200.0  # a velocity gain [1/s] of a hydraulic servo
+    hyd, rest = s.hydraulic_config(), RestHolding(s)
+    Kq, C, Ps = hyd.valve_gain[2], hyd.leakage[2], hyd.supply_pressure
+    P0, u0, S = rest["pressure"][2], rest["null_opening"][2], rest["rated_torque"][2]
+    M33, b = TITAN2_REFERENCE_INERTIA[2], LoadFrictionConfig("titan2").viscous[2]
+    w = np.sqrt(hyd.oil_stiffness()[2] / M33)
+    kc = Kq * abs(u0) / (2 * Ps * np.sqrt(1 - abs(P0) / Ps))
+    zeta = (4 * hyd.bulk_modulus / hyd.volume[2]) * (C + kc) / (2 * w) + b / (2 * w * M33)
+    assert limit / S == pytest.approx(2 * zeta * w, rel=0.25)
     run = copy.deepcopy(s)
-    run.reference, run.kick, run.duration, run.ki = "hold", 0.01, 1.5, 0.0
+    run.reference, run.kick, run.duration, run.ki = "hold", 0.01, 3.0, 0.0
     run.kp = GAIN_RULE * limit
     SimulateTitan2(run)  # settles: no DivergenceError
     run.kp = 1.2 * limit
@@ -74,23 +95,26 @@ def test_the_rules_p_limit_is_where_the_simulated_arm_starts_to_oscillate():
 
 
 def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
-    """A short BSC run of the 0.5 deg triangle (6 counts) at the rule's gains (recorded from ``basesense track --arm
-    titan2``, whose search takes minutes) against plain P at the same Kp, the loop without its torque integral: the
-    seal's 36.6 N·m Coulomb friction holds the P-controlled joint at every reversal until the valve's pressure beats
-    it, which the torque loop removes. BSC's RMS error must come out below two thirds of plain P's (measured 0.020°
-    against 0.044°; with the torque integral removed the two runs are the same, ratio 1); both stay within two
-    encoder counts, and the valve never saturates."""
+    """The first 4 s of the 1.5 deg triangle (Table 2's task: the ramp up and the first reversal) at the rule's
+    gains (``RECORDED_RULE_GAINS``, from ``basesense track --arm titan2``, whose search takes minutes) against plain P
+    at the same Kp, the loop without its torque integral. At the velocity gain the oil column allows (3.7 1/s) the
+    P servo trails the ramp by its flow balance, v / K_v ≈ 0.16 deg, and the seal's friction holds it at the
+    reversal; BSC's torque loop removes both. BSC's RMS error must come out below half plain P's (measured 0.062
+    against 0.170 deg; with the torque integral removed the two runs are the same, ratio 1), plain P's above the
+    following error's two thirds; the valve never saturates."""
+    g = RECORDED_RULE_GAINS["triangle"]
     runs = {
         c: RunTitan2Tracking(
-            HydraulicTracking(task="small_triangle", controller=c, duration=3.0, kp=30656.0, **extra)
+            HydraulicTracking(task="triangle", controller=c, duration=4.0, kp=g["kp"], **extra)
         ).metrics
-        for c, extra in (("bsc", {"bsc_ki": 2660.0}), ("p", {}))
+        for c, extra in (("bsc", {"bsc_ki": g["bsc_ki"]}), ("p", {}))
     }
     bsc, p = runs["bsc"]["joints"]["3"], runs["p"]["joints"]["3"]
-    assert bsc["rms_error_deg"] < 2 / 3 * p["rms_error_deg"]
+    assert bsc["rms_error_deg"] < 0.5 * p["rms_error_deg"]
+    following = 0.6 / (g["kp"] / RestHolding(HydraulicTracking(task="triangle"))["rated_torque"][2])  # [deg]
+    assert p["rms_error_deg"] > 2 / 3 * following
     for m in runs.values():
         j3 = m["joints"]["3"]
-        assert j3["max_error_deg"] < 2 * j3["encoder_count_deg"]
         assert not m["valve_saturated"]["any"]
         # Read through the resolver (the tables' first figure, the paper's measurement), each sample is off the
         # true angle by less than one count: the two max errors differ by at most that.
@@ -148,11 +172,13 @@ def test_track_refuses_the_other_arms_tasks_and_bad_fields(argv, message, tmp_pa
     assert not (tmp_path / "o").exists()
 
 
-def test_the_payload_task_hangs_its_210_N_on_the_tool_of_the_plant_and_of_the_controllers_model():
+def test_the_payload_task_hangs_its_210_N_on_the_plant_and_not_on_the_controller():
     """The payload path of Fig. 13: joint 3's holding torque at q0 rises by the weight's moment about its axis,
     -a · ((p_cm − o₃) × F) with F = (0, 0, −210 N) at the tool's COM (``tool.p_TcpToolcm`` from the TCP), formed by
-    hand from the joint's axis and origin and the TCP's pose of the unloaded model; both in the plant the task
-    builds (its gravity forces at q0) and in the controller's model, which is told of the payload. 1e-9 N·m: rounding
+    hand from the joint's axis and origin and the TCP's pose of the unloaded model: in the plant the task builds
+    (its gravity forces at q0) and in the rest the actuators start from (``PlantModel``), not in the controller's
+    model, nor in the gains (tuned on the unloaded arm, ``TuningScenario``): the paper's payload is a load the
+    controller is not told about. The seals' friction rises by 2 % of the added holding torque. 1e-9 N·m: rounding
     of the kinematics."""
     from basesense.plants.station import MakeStation
     from basesense.systems.arm_model import ArmModel
@@ -176,7 +202,13 @@ def test_the_payload_task_hangs_its_210_N_on_the_tool_of_the_plant_and_of_the_co
     assert abs(expected) > 10.0  # N·m: the weight has a lever about joint 3 at q0
     plant_rise = plant_holding_torque(payload) - plant_holding_torque(triangle)
     assert plant_rise == pytest.approx(expected, abs=1e-9)
+    rest_rise = RestHolding(payload)["gravity"][2] - RestHolding(triangle)["gravity"][2]
+    assert rest_rise == pytest.approx(expected, abs=1e-9)
     model_rise = (
         ControllerModel(payload).inverse_dynamics(q0)[1][2] - ControllerModel(triangle).inverse_dynamics(q0)[1][2]
     )
-    assert model_rise == pytest.approx(expected, abs=1e-9)
+    assert model_rise == 0.0
+    assert TuningScenario(payload).payload_mass() == 0.0 and TuningScenario(triangle) is triangle
+    friction_rise = payload.plant_config().friction_added[2] - triangle.plant_config().friction_added[2]
+    g0 = RestHolding(triangle)["gravity"][2]
+    assert friction_rise == pytest.approx(TITAN2_SEAL_PRESSURE_FRICTION * (abs(g0 + expected) - abs(g0)), abs=1e-9)

@@ -2,8 +2,8 @@
 # rule's recorded gains (see titan2_table3.yaml).
 #   basesense run titan2_tables --config titan2_table2 --out out/table2
 tasks: [triangle]
-controllers: [pi, bsc]
+controllers: [pi, bsc, p]
 scenario:
-  kp: 30642.6
-  ki: 674373.0
-  bsc_ki: 2660.3
+  kp: 2250.64
+  ki: 72677.6
+  bsc_ki: 13.4993

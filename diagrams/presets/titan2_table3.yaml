@@ -3,8 +3,8 @@
 # diagrams/scenarios/titan2_tracking.py); remove the three gains to search them again (minutes).
 #   basesense run titan2_tables --config titan2_table3 --out out/table3
 tasks: [small_triangle]
-controllers: [pi, bsc]
+controllers: [pi, bsc, p]
 scenario:
-  kp: 30642.6
-  ki: 711766.7
-  bsc_ki: 2660.3
+  kp: 2250.64
+  ki: 70742.8
+  bsc_ki: 13.4993

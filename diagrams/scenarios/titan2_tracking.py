@@ -53,7 +53,7 @@ Examples:
     >>> s.validate()
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
-    >>> s.kp, s.bsc_ki = 30642.6, 2660.3  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
+    >>> s.kp, s.bsc_ki = 2250.64, 13.4993  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
     >>> run = RunTitan2Tracking(s)  # doctest: +SKIP
     >>> run.metrics["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True
@@ -79,6 +79,7 @@ from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking, PlotT
 from basesense.diagrams.scenarios.tracking_tasks import Task, TaskNames
 from basesense.plants.hydraulic_actuator import (
     TITAN2_REFERENCE_POSE,
+    TITAN2_SEAL_PRESSURE_FRICTION,
     AddHydraulicActuators,
     HydraulicConfig,
     Titan2Hydraulics,
@@ -123,8 +124,8 @@ PAPER_REMARKS = {name: Task("hydraulic", name).remark for name in TASKS}
 #: the short runs of the notebook and the demo report, whose budget the search (minutes per task) does not fit:
 #: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
 RECORDED_RULE_GAINS = {
-    "triangle": {"kp": 30642.6, "pi_ki": 674373.0, "bsc_ki": 2660.3},
-    "small_triangle": {"kp": 30642.6, "pi_ki": 711766.7, "bsc_ki": 2660.3},
+    "triangle": {"kp": 2250.64, "pi_ki": 72677.6, "bsc_ki": 13.4993},
+    "small_triangle": {"kp": 2250.64, "pi_ki": 70742.8, "bsc_ki": 13.4993},
 }
 
 
@@ -149,7 +150,11 @@ class HydraulicFamily:
         kp: Kp [N·m/rad] on the moved joints; None: the rule.
         ki: PI's Ki [N·m/(rad·s)] on the moved joints; None: the rule.
         bsc_ki: BSC's K_I [1/s] on the moved joints; None: the rule.
-        hold_kv: Velocity gain of the held joints' P servo [1/s] (Kp = hold_kv · S).
+        hold_kv: Velocity gain of the held joints' P servo [1/s] (Kp = hold_kv · S): 1, below the most lightly
+            damped held joint's oil-column limit (the azimuth's, between 1 and 3 1/s in the sampled linear loop).
+        seal_pressure_friction: Seal friction's rise with the held load pressure, a fraction of each joint's
+            holding torque |g(q0)| (with the payload) added to its static and Coulomb levels [-]
+            (``TITAN2_SEAL_PRESSURE_FRICTION``); quasi-static: the small motions change the pressure little.
         encoder_resolution: Per joint [rad/count]; 0 = unquantized (the resolvers' 0.0873° counts by default).
     """
 
@@ -164,7 +169,8 @@ class HydraulicFamily:
     kp: float | None = None
     ki: float | None = None
     bsc_ki: float | None = None
-    hold_kv: float = 10.0
+    hold_kv: float = 1.0
+    seal_pressure_friction: float = TITAN2_SEAL_PRESSURE_FRICTION
     encoder_resolution: list[float] = field(default_factory=lambda: [TITAN2_ENCODER_RESOLUTION] * 6)
 
 
@@ -205,6 +211,7 @@ class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
                 )
         for name in ("period_s", "circle_radius", "circle_rpm", "hold_kv"):
             check_scalar(name, getattr(self, name), positive=True)
+        check_scalar("seal_pressure_friction", self.seal_pressure_friction, nonnegative=True)
         if self.duration is not None:
             check_duration("duration", self.duration)
         elif self.task_duration() > MAX_SIMULATED_TIME:
@@ -243,12 +250,23 @@ class HydraulicTracking(HydraulicFamily, loop.LoopConfig):
         return self.hydraulics
 
     def plant_config(self) -> StationConfig:
-        """The station config with the plant step and (payload task) the payload at the tool."""
-        return loop.LoopPlantConfig(self, self.payload_mass())
+        """The station config with the plant step, (payload task) the payload at the tool, and the seals' friction
+        raised by ``seal_pressure_friction`` of each joint's holding torque."""
+        st = loop.LoopPlantConfig(self, self.payload_mass())
+        g = np.abs(PlantModel(self).inverse_dynamics(np.asarray(self.station.q0, float))[1])
+        added = np.zeros(6) if st.friction_added is None else np.asarray(st.friction_added, float)
+        st.friction_added = (added + self.seal_pressure_friction * g).tolist()
+        return st
 
 
 def ControllerModel(scenario: HydraulicTracking) -> ArmModel:
-    """The controller's arm model (the payload declared)."""
+    """The controller's arm model: the arm alone, the payload not declared (the paper's is a load the controller
+    is not told about)."""
+    return ArmModel("titan2")
+
+
+def PlantModel(scenario: HydraulicTracking) -> ArmModel:
+    """The arm as the plant has it (the payload at the tool in the payload task): for its rest, not for control."""
     return ArmModel("titan2", tool_mass=scenario.payload_mass())
 
 
@@ -257,7 +275,7 @@ def RestHolding(scenario: HydraulicTracking) -> dict:
     "null_opening": u₀ = C P₀ / K_q [-] (the orifice law: over √(1 − |P₀| / P_s), the leak fed against the load;
     plus the valve's deadband, with the sign of P₀), "rated_torque": S = D P_s [N·m]} per joint."""
     hyd = scenario.hydraulic_config()
-    g = ControllerModel(scenario).inverse_dynamics(np.asarray(scenario.station.q0, float))[1]
+    g = PlantModel(scenario).inverse_dynamics(np.asarray(scenario.station.q0, float))[1]
     D = np.asarray(hyd.displacement, float)
     P0 = g / D
     u0 = np.asarray(hyd.leakage) * P0 / np.asarray(hyd.valve_gain)
@@ -712,17 +730,29 @@ def GainLimits(scenario: HydraulicTracking) -> dict:
     return {"kp": kp, "ki": _ONSETS[key].copy(), "kp_linear": linear["kp"], "ki_linear": linear["ki"]}
 
 
+def TuningScenario(scenario: HydraulicTracking) -> HydraulicTracking:
+    """The scenario the rule's gains are found on: the scenario itself, or for the payload task the same task on the
+    unloaded arm (the paper tuned its gains once and carried the 210 N with them, "robust to variations in the
+    effective load"; retuning on the loaded arm would tell the controller about the payload)."""
+    if scenario.task != "payload" or scenario.payload_force == 0.0:
+        return scenario
+    unloaded = copy.deepcopy(scenario)
+    unloaded.payload_force = 0.0
+    return unloaded
+
+
 def Titan2Gains(scenario: HydraulicTracking) -> dict:
     """{"kp", "ki"} per joint: the scenario's given gains on the moved joints, or the rule's GAIN_RULE of
-    ``GainLimits``; the held joints' P servo (``hold_kv``) elsewhere."""
+    ``GainLimits`` (on ``TuningScenario``); the held joints' P servo (``hold_kv``) elsewhere."""
     kp, ki = _hold_gains(scenario)
     moved = scenario.moved_joints()
+    tuning = TuningScenario(scenario)
     if scenario.controller == "p":  # no integral: the rule's Kp (the P loop's, ``_kp_limit``) or the given one
-        kp[moved] = scenario.kp if scenario.kp is not None else GAIN_RULE * _kp_limit(scenario)[moved]
+        kp[moved] = scenario.kp if scenario.kp is not None else GAIN_RULE * _kp_limit(tuning)[moved]
         return {"kp": kp, "ki": ki}
     integral = scenario.ki if scenario.controller == "pi" else scenario.bsc_ki
     if scenario.kp is None or integral is None:
-        limits = GainLimits(scenario) if scenario.kp is None else None
+        limits = GainLimits(tuning) if scenario.kp is None else None
         if scenario.kp is None:
             kp[moved] = GAIN_RULE * limits["kp"][moved]
         else:
@@ -894,7 +924,7 @@ def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> d
     }
 
 
-def RunTitan2Controllers(scenario: HydraulicTracking, controllers=PAPER_CONTROLLERS) -> dict:
+def RunTitan2Controllers(scenario: HydraulicTracking, controllers=CONTROLLERS) -> dict:
     """{controller: RunTitan2Tracking's TrackingRun} for the scenario under each controller (gain limits cached)."""
     return loop.RunEachController(scenario, controllers, RunTitan2Tracking)
 
@@ -1015,7 +1045,7 @@ FAMILY = loop.TrackingFamily(
     paper_arm="titan2",
     tasks=TASKS,
     controllers=CONTROLLERS,
-    each=lambda task: PAPER_CONTROLLERS,
+    each=lambda task: CONTROLLERS,
     run_each=RunTitan2Controllers,
     summary=Titan2Summary,
     scalars=_run_scalars,
@@ -1032,12 +1062,13 @@ class Titan2TablesConfig:
         scenario: The runs' common config (its ``task`` and ``controller`` are set per run); its gains None
             search the paper's rule per task (minutes a task), given they are used as they are.
         tasks: The tasks (``TASKS``): triangle (Table 2), small_triangle (Table 3), circle (Table 4), payload.
-        controllers: The controllers (the paper's two, ``PAPER_CONTROLLERS``; ``p`` too: ``CONTROLLERS``).
+        controllers: The controllers (``CONTROLLERS``: the paper's two and plain P, the reference without an
+            integral or the torque loop).
     """
 
     scenario: HydraulicTracking = field(default_factory=HydraulicTracking)
     tasks: list[str] = field(default_factory=lambda: list(TASKS))
-    controllers: list[str] = field(default_factory=lambda: list(PAPER_CONTROLLERS))
+    controllers: list[str] = field(default_factory=lambda: list(CONTROLLERS))
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field (every task's and controller's run checked)."""
@@ -1098,12 +1129,12 @@ def _tables_report(config: Titan2TablesConfig, out) -> dict:
 
 TABLES_SPEC = ScenarioSpec(
     name="titan2_tables",
-    description="the Titan II's Tables 2-4 and Fig. 13: every task under PI and BSC",
+    description="the Titan II's Tables 2-4 and Fig. 13: every task under PI, BSC and plain P",
     config_type=Titan2TablesConfig,
     run=lambda config: _tables_scalars(RunTitan2Tables(config)),
     operating_point=None,
     units={},
-    metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in PAPER_CONTROLLERS for n in ("rms", "max")),
+    metrics=tuple(f"{n}_{t}_{c}" for t in TASKS for c in CONTROLLERS for n in ("rms", "max")),
     seed_fields=("scenario.noise_seed",),
     report=_tables_report,
     study=True,

@@ -30,7 +30,7 @@ Examples:
     >>> type(s.resolved()).__name__, s.resolved().moved_joints()
     ('HydraulicTracking', [2])
     >>> s.family = "hydraulic"  # a kind's name selects that family (the settings held kept if it is held)
-    >>> s.family.kp, s.family.bsc_ki = 30642.6, 2660.3  # the rule's gains on joint 3 (None searches them)
+    >>> s.family.kp, s.family.bsc_ki = 2250.64, 13.4993  # the rule's gains on joint 3 (None searches them)
     >>> TrackingScenario().resolved().controller, type(TrackingScenario().resolved()).__name__
     ('bsc', 'ElectricTracking')
 """
