@@ -20,24 +20,24 @@ torque command scaled so that the rated torque opens the valve fully.
 
 **The valve is a flow valve, no pressure loop closed around it** [EST]. The paper names no
 pressure sensing on the Titan and says its control hardware was the PUMA's; the Titan's joints
-have flow-control servo valves. So the command sets a flow: a valve held open drives the joint
-(u S = Kp e alone is already the classic hydraulic position servo, type 1, and the "high
-damping inherent in the system" that lets the paper drop the derivative term is the valve's
-flow-pressure damping), while the pressure behind a stuck joint rises only to K_q u / C (the
-leakage C drains it), so friction leaves a stall error that only an integral removes. The
-torque loop therefore integrates twice below the leakage corner C·4β/V (≈ 45 rad/s); the τ_d
-feedforward of Fig. 7 (``bsc_feedforward``, kept) passes the P servo through the valve, so the
-position loop has the valve's damping under BSC as under PI.
+have servo valves (``Titan2Hydraulics``: the orifice law, a 100 Hz spool, a servo valve's null
+leakage). So the command sets a flow: a valve held open drives the joint (u S = Kp e alone is
+already the classic hydraulic position servo, type 1, whose velocity gain the lightly damped oil
+column bounds, K_v < 2 ζ ω_h: the "structural oscillation" of the paper's rule), and the pressure
+behind a stuck joint rises until the seal breaks away (the leak drains little of it: the leakage
+corner C·4β/V is near 1.5 rad/s). The torque loop integrates twice below that corner; the τ_d
+feedforward of Fig. 7 (``bsc_feedforward``, kept) passes the P servo through the valve.
 
 The joints the task does not move are held by the P servo with the valve's null trimmed to
-the opening that replaces the leakage at the rest pose (u₀ = C P₀ / K_q, P₀ the holding
-pressure): what a technician's null adjustment does. Every run starts from that rest: the
-arm settled on its mount, the actuators at P₀, integrals at u₀ S (bumpless).
+the opening that replaces the leakage at the rest pose (u₀ = C P₀ / (K_q √(1 − |P₀|/P_s)), P₀ the
+holding pressure): what a technician's null adjustment does. Every run starts from that rest: the
+arm settled on its mount, the actuators at P₀, the spools at u₀, integrals at u₀ S (bumpless).
 
 Tasks (joint 3 is index 2): ``triangle`` (Table 2: 1.5° triangle at 0.1 Hz, "17 counts"),
 ``small_triangle`` (Table 3: 0.5°), ``circle`` (Table 4: the TCP on a 15 mm radius circle in
 the plane of joints 2 and 3 at 0.166 rpm, one turn in 361 s) and ``payload`` (Fig. 13: a 1°
-sine at 0.1 Hz on joint 3 with 210 N at the tool, declared to the model).
+sine at 0.1 Hz on joint 3 with 210 N at the tool: in the plant, its rest and its seals' friction, not in the
+controller's model nor in its gains, tuned on the unloaded arm: ``TuningScenario``).
 
 Gains by the paper's rule (``Titan2Gains``, ``GainLimits``): "tuned to 75 % of the level causing
 structural oscillation", that level the lower of the sampled linear loop's limit (friction,
@@ -139,8 +139,8 @@ class HydraulicFamily:
     as its ``family``; ``HydraulicTracking`` is a run's whole config).
 
     Attributes:
-        hydraulics: The actuators (``Titan2Hydraulics()``; its leakage is set for the damping at the default
-            bulk modulus and volumes: change those and the damping ratio changes with them).
+        hydraulics: The actuators (``Titan2Hydraulics()``: the servo valves' mechanisms, each [EST] reasoned
+            there; ``Titan2Hydraulics(**TITAN2_FITTED_VALVE)``: the earlier, fitted valve).
         duration: Simulated time [s]; None: the task's own (two periods; the circle one turn); either at most
             ``MAX_SIMULATED_TIME`` (3600 s).
         amplitude_deg: Triangle or sine amplitude [deg]; None: the task's (1.5, 0.5, -, 1.0).
@@ -848,7 +848,7 @@ def RunTitan2Tracking(scenario: HydraulicTracking) -> loop.TrackingRun:
         "ki_units": "N·m/(rad·s) (pi; 0 under p), 1/s (bsc)",
         "kp_velocity_gain_per_s": (handles.kp / handles.rest["rated_torque"]).tolist(),
         "gain_limits": (
-            {k: v.tolist() for k, v in GainLimits(scenario).items()}
+            {k: v.tolist() for k, v in GainLimits(TuningScenario(scenario)).items()}  # the limits the rule used
             if scenario.kp is None and scenario.controller != "p"
             else None
         ),

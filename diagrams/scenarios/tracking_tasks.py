@@ -141,7 +141,7 @@ TRACKING_TASKS = (
         "hydraulic",
         "payload",
         (3,),
-        "a 1° sine at 0.1 Hz on joint 3 with 210 N at the tool, declared to the model",
+        "a 1° sine at 0.1 Hz on joint 3 with 210 N at the tool, which the controller is not told of",
         "BSC 2000 Fig. 13",
         "deg",
         remark="Fig. 13, no table: PI 'substantially degraded' by the payload; BSC zero-error tracking",

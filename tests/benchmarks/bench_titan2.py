@@ -1,17 +1,19 @@
 """Benchmark: the Titan II's Tables 2-4 and Fig. 13 (BSC 2000 §4), ours beside the paper's, and what sets them.
 
-Runs every task under PI and BSC-based P with the paper's gain rule (75 % of the onset of oscillation, searched on
-each task), then three sensitivities on the 1.5 deg triangle:
+Runs every task under PI, BSC-based P and plain P with the paper's gain rule (75 % of the onset of oscillation,
+searched on each task; the payload's on the unloaded arm), then each [EST] of the valve and the seals x0.5 and x2
+on the 1.5 deg triangle (Table 2), the rule's gains searched again on each variant (what the experimenters' tuning
+on that arm would give):
 
-- the seal friction at 30 % of the rated torque instead of 8 % (``friction_scale`` 3.75): Lischinsky, Canudas de Wit
-  and Morel (1999) report friction up to about 30 % of the nominal torque on this arm (at the default model's
-  gains: with this friction the stick-slip alone reads as oscillation to the onset search);
-- a valve spool overlapped by 5 % of full opening (``hydraulics.deadband``; the Titan's valves are servo valves,
-  critically lapped, in the default): no flow about the null, as in an industrial proportional valve (at the default
-  model's gains: inside the deadband the joints without gravity have no position feedback, the linear search none);
-- the gains of the linear rule alone (75 % of the sampled linear loop's limits, no simulated onset).
+- ``bulk_modulus`` (1 GPa; the oil column's stiffness 4βD²/V, the trapped volume V alike);
+- ``spool_bandwidth`` (100 Hz);
+- ``null_leakage`` (1.5 % of the no-load flow at the supply; the oil column's damping);
+- ``valve_gain`` (full opening drives the unloaded joint at 1 rad/s; the null leakage scaled with it);
+- ``seal_pressure_friction`` (2 % of the held torque);
+- ``friction_level`` (the seals' friction table, ``friction_scale``).
 
-Writes the JSON and a markdown table beside it; about 40 min on one core (the circle is one 361 s turn).
+Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
+361 s turn), ``--part sensitivities`` about 25 min on two.
 
     python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json [--part tables|sensitivities]
 """
@@ -19,21 +21,54 @@ Writes the JSON and a markdown table beside it; about 40 min on one core (the ci
 import argparse
 import copy
 import json
+import multiprocessing
 import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 from basesense.diagrams.scenarios.titan2_tracking import (
-    GAIN_RULE,
-    RECORDED_RULE_GAINS,
     TASKS,
     CircleStaticPError,
+    Headline,
     HydraulicTracking,
-    LinearGainLimits,
     RunTitan2Controllers,
+    Titan2Gains,
     Titan2Markdown,
     Titan2Summary,
 )
-from basesense.plants.hydraulic_actuator import Titan2Hydraulics
+from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION, Titan2Hydraulics
+
+
+def _valve_gain(k: float) -> dict:
+    h = Titan2Hydraulics()
+    return {"hydraulics": replace(h, valve_gain=[k * x for x in h.valve_gain], leakage=[k * x for x in h.leakage])}
+
+
+#: Each [EST] of the valve and the seals: its variant scenario's fields at a factor k.
+SENSITIVITIES = {
+    "bulk_modulus": lambda k: {"hydraulics": Titan2Hydraulics(bulk_modulus=1.0e9 * k)},
+    "spool_bandwidth": lambda k: {"hydraulics": Titan2Hydraulics(spool_bandwidth=100.0 * k)},
+    "null_leakage": lambda k: {"hydraulics": Titan2Hydraulics(null_leakage=0.015 * k)},
+    "valve_gain": _valve_gain,
+    "seal_pressure_friction": lambda k: {"seal_pressure_friction": TITAN2_SEAL_PRESSURE_FRICTION * k},
+    "friction_level": lambda k: {},
+}
+
+
+def _sensitivity(job: tuple) -> tuple[dict, float]:
+    """(Titan2Summary of the triangle under the three controllers, the rule's Kp / S of joint 3 [1/s]) for one
+    [EST] at one factor."""
+    name, k = job
+    s = HydraulicTracking(task="triangle", **SENSITIVITIES[name](k))
+    if name == "friction_level":
+        s.station.friction_scale = k
+    try:
+        summary = Titan2Summary(s, RunTitan2Controllers(s))
+        kv = float(Titan2Gains(copy.deepcopy(s))["kp"][2] / s.hydraulic_config().torque_limit()[2])
+    except Exception as e:  # a variant whose search or run fails is reported, not dropped
+        return {"controllers": {}, "error": repr(e)}, float("nan")
+    return summary, kv
 
 
 def main() -> None:
@@ -64,43 +99,20 @@ def main() -> None:
     if tables:
         text = "## Tables 2-4 and Fig. 13 (rule: 75 % of the onset of oscillation)\n\n" + Titan2Markdown(tables)
     if args.part != "tables":
-        rule = RECORDED_RULE_GAINS["triangle"]
-
-        def at_rule_gains(s: HydraulicTracking) -> HydraulicTracking:
-            s.kp, s.ki, s.bsc_ki = rule["kp"], rule["pi_ki"], rule["bsc_ki"]
-            return s
-
-        cases = {
-            "friction_30_percent": (
-                "seal friction at 30 % of rated torque, the default model's gains",
-                at_rule_gains(HydraulicTracking(task="triangle")),
-            ),
-            "valve_deadband_5_percent": (
-                "a 5 % valve deadband, the default model's gains",
-                at_rule_gains(HydraulicTracking(task="triangle", hydraulics=Titan2Hydraulics(deadband=0.05))),
-            ),
-        }
-        cases["friction_30_percent"][1].station.friction_scale = 3.75
-        for key, (title, s) in cases.items():
-            summary = Titan2Summary(s, RunTitan2Controllers(s))
-            report[key] = summary
-            part = f"\n## The 1.5 deg triangle with {title}\n\n" + Titan2Markdown({"triangle": summary})
-            text += part
-            print(part, flush=True)
-        linear = {}
-        for c in ("pi", "bsc"):
-            s = HydraulicTracking(task="triangle", controller=c)
-            lim = LinearGainLimits(s)
-            s.kp, integral = GAIN_RULE * lim["kp"][2], GAIN_RULE * lim["ki"][2]
-            if c == "pi":
-                s.ki = integral
-            else:
-                s.bsc_ki = integral
-            linear.update(RunTitan2Controllers(copy.deepcopy(s), (c,)))
-        report["linear_rule"] = Titan2Summary(s, linear)
-        text += "\n## The 1.5 deg triangle with the linear rule's gains\n\n" + Titan2Markdown(
-            {"triangle": report["linear_rule"]}
-        )
+        jobs = [(name, k) for name in SENSITIVITIES for k in (0.5, 2.0)]
+        with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as pool:
+            results = list(pool.map(_sensitivity, jobs))
+        text += "\n## Table 2 (the 1.5 deg triangle) with each [EST] x0.5 and x2, the rule's gains searched on each\n\n"
+        text += "| [EST] | x | plain P RMS / max [deg] | PI RMS / max | BSC-based P RMS / max | Kp/S [1/s] |\n"
+        text += "|---|---|---|---|---|---|\n"
+        for (name, k), (summary, kv) in zip(jobs, results, strict=True):
+            report[f"{name}_x{k:g}"] = summary
+            cells = []
+            for c in ("p", "pi", "bsc"):
+                rms, mx, _ = Headline(summary, c, resolver=True) if c in summary["controllers"] else (float("nan"),) * 3
+                cells.append(f"{rms:.3f} / {mx:.3f}")
+            text += f"| {name} | {k:g} | {' | '.join(cells)} | {kv:.2f} |\n"
+        print(text, flush=True)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2))
     Path(args.out).with_suffix(".md").write_text(text)
