@@ -36,12 +36,11 @@ from typing import ClassVar
 import numpy as np
 
 from basesense.plants.compliant_mount import MountStiffness
+from basesense.plants.spoke_plate_fe import SPOKE_ANGLES, PlateOutOfPlaneStiffness
 from basesense.plants.validation import ConfigError, check_scalar
 
 STEEL_YOUNGS_MODULUS = 210e9  # Pa
 STEEL_SHEAR_MODULUS = 81e9  # Pa
-#: Spoke directions in B: +x, +y, -x, -y (spoke i = 1..4).
-SPOKE_ANGLES = np.array([0.0, 0.5 * np.pi, np.pi, 1.5 * np.pi])
 
 
 @dataclass
@@ -154,8 +153,6 @@ class SpokePlateMountConfig:
         """The designer's rotational compliance (1/k_rx, 1/k_ry) at Co [rad/(N·m)], from a computation that does
         not use ``stiffness()``: the plate FE model of the spokes (``plants/spoke_plate_fe.py``; 4.2 % below the
         beam model's at the defaults, mostly the plate's Poisson stiffening)."""
-        from basesense.plants.spoke_plate_fe import PlateOutOfPlaneStiffness  # it imports this module
-
         return 1.0 / PlateOutOfPlaneStiffness(self)[1:]
 
     def sensing_outputs(self) -> dict:

@@ -31,8 +31,10 @@ Examples:
 import numpy as np
 import scipy.linalg
 
-from basesense.plants.mount_spoke_plate import SPOKE_ANGLES, SpokePlateMountConfig
 from basesense.plants.validation import ConfigError
+
+#: Spoke directions in B: +x, +y, -x, -y (spoke i = 1..4) [rad].
+SPOKE_ANGLES = np.array([0.0, 0.5 * np.pi, np.pi, 1.5 * np.pi])
 
 #: Transverse shear correction factor of a homogeneous plate [-].
 SHEAR_CORRECTION = 5.0 / 6.0
@@ -130,10 +132,10 @@ def SpokeHubStiffness(
     return T.T @ condensed @ T
 
 
-def PlateOutOfPlaneStiffness(config: SpokePlateMountConfig, *, nx: int | None = None, ny: int | None = None):
+def PlateOutOfPlaneStiffness(config, *, nx: int | None = None, ny: int | None = None) -> np.ndarray:
     """(k_z [N/m], k_rx [N·m/rad], k_ry [N·m/rad]) of the hub at Co from the plate FE model of the four spokes
-    (``nx`` x ``ny`` elements a spoke; ``DEFAULT_MESH`` if not given), from the config's geometry and material
-    (not its beam ``stiffness()``).
+    (``nx`` x ``ny`` elements a spoke; ``DEFAULT_MESH`` if not given), from the geometry and material of ``config``
+    (a ``SpokePlateMountConfig``; not its beam ``stiffness()``).
 
     Raises:
         ConfigError: a bad config field or mesh (named).
