@@ -209,6 +209,10 @@ def test_the_payload_task_hangs_its_210_N_on_the_plant_and_not_on_the_controller
     )
     assert model_rise == 0.0
     assert TuningScenario(payload).payload_mass() == 0.0 and TuningScenario(triangle) is triangle
-    friction_rise = payload.plant_config().friction_added[2] - triangle.plant_config().friction_added[2]
+    # The seals' friction in use in each plant (the station's resolved friction, not the config's request).
+    coulomb = {
+        name: MakeStation(s.plant_config()).friction.coulomb_pos[2] for name, s in (("p", payload), ("t", triangle))
+    }
     g0 = RestHolding(triangle)["gravity"][2]
-    assert friction_rise == pytest.approx(TITAN2_SEAL_PRESSURE_FRICTION * (abs(g0 + expected) - abs(g0)), abs=1e-9)
+    rise = TITAN2_SEAL_PRESSURE_FRICTION * (abs(g0 + expected) - abs(g0))
+    assert coulomb["p"] - coulomb["t"] == pytest.approx(rise, abs=1e-9)
