@@ -216,3 +216,16 @@ def test_the_payload_task_hangs_its_210_N_on_the_plant_and_not_on_the_controller
     g0 = RestHolding(triangle)["gravity"][2]
     rise = TITAN2_SEAL_PRESSURE_FRICTION * (abs(g0 + expected) - abs(g0))
     assert coulomb["p"] - coulomb["t"] == pytest.approx(rise, abs=1e-9)
+
+
+def test_the_rest_is_an_equilibrium_of_the_orifice_valves():
+    """From the settled rest (the actuators at the holding pressure P₀, the spools at the trimmed null
+    u₀ = C P₀ / (K_q √(1 − |P₀| / P_s)), which replaces the leak through the throttled metering edge), held by plain
+    P with friction and noise off, no joint moves: within 1e-5 rad over 2 s (the settle's own residual). The trim
+    of the linear law, C P₀ / K_q, would leave the valve short by the root's factor and let the held joints sag by
+    Δu₀ S / Kp, about 3e-3 rad at the held joints' 1 1/s."""
+    s = _linear(HydraulicTracking(task="triangle", controller="p", reference="hold", duration=2.0))
+    logs, _ = SimulateTitan2(s)
+    _, x = logs["joint_state"]
+    q0 = np.asarray(s.station.q0, float)
+    assert np.max(np.abs(x[:6] - q0[:, None])) < 1e-5
