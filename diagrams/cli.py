@@ -1122,11 +1122,11 @@ def _parser() -> argparse.ArgumentParser:
     tr = _command(
         sub,
         "track",
-        "friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II under PI and BSC-based P "
-        "(BSC papers)",
+        "friction-dominated tracking: the PUMA under PD, PID and BSC, the Titan II under PI, BSC-based P and "
+        "plain P (BSC papers)",
         _run_track,
         "friction-dominated tracking on any arm; its drive kind picks the controller family: the electric arms "
-        "(the PUMA: the paper's) under PD, PID and BSC, the hydraulic Titan II under PI and BSC-based P "
+        "(the PUMA: the paper's) under PD, PID and BSC, the hydraulic Titan II under PI, BSC-based P and plain P "
         "(Tables 2-4)",
     )
     electric, hydraulic = FAMILIES["electric"], FAMILIES["hydraulic"]
@@ -1281,7 +1281,7 @@ def _parser() -> argparse.ArgumentParser:
         "on every mount (base wrench against an independent computation, mount modes); BSC against friction on "
         "the PUMA (Table 1, rigid and elastic gears); the tool change with a small insertion envelope; every loop's "
         "stability limit; both base sensors calibrated (reduced grid); the iCub arm's experiments (short version); "
-        "the Titan II's 0.5 deg triangle under PI and BSC-based P. The parts run on two cores, longest first. "
+        "the Titan II's 0.5 deg triangle under PI, BSC-based P and plain P. The parts run on two cores, longest first. "
         "--short: short horizons (tests)",
     )
     _declare(demo, "--short")

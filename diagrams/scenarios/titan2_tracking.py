@@ -1037,7 +1037,7 @@ def _operating_point(config: HydraulicTracking):
     return Titan2OperatingPoint(config, Titan2Gains(config))
 
 
-#: The hydraulic family: PI and BSC-based P on the Titan II's valve-controlled joints (BSC 2000 §4).
+#: The hydraulic family: PI, BSC-based P and plain P on the Titan II's valve-controlled joints (BSC 2000 §4).
 FAMILY = loop.TrackingFamily(
     settings=HydraulicFamily,
     config=HydraulicTracking,
