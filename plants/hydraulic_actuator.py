@@ -1,16 +1,18 @@
 """Valve-controlled hydraulic joint actuators (the Schilling Titan II of the BSC paper, §4).
 
 Per joint, a servo valve feeds a rotary-equivalent actuator of displacement D [m³/rad] (a cylinder
-on a linkage is the same to first order about a pose). For the slow, small motions of the paper
-the valve is linear about its null (Merritt's flow gain and flow-pressure coefficient), and the
-oil between valve and piston is a spring (bulk modulus β over the trapped volume V):
+on a linkage is the same to first order about a pose); the oil between valve and piston is a spring
+(bulk modulus β over the trapped volume V):
 
-    Q = K_q dz(u),             u ∈ [-1, 1] the valve command (full opening at ±1)
+    x_s = u / (1 + s / (2π f_s))      the spool follows the command u ∈ [-1, 1] (full opening at ±1)
+    Q = K_q dz(x_s) r(P)             r = √((P_s − sign(x_s) P) / P_s) (``flow_law="orifice"``), or 1 ("linear")
     Ṗ = (4β / V) (Q − D q̇ − C P)      P the load pressure [Pa], C the leakage and flow-pressure coefficient
     τ = D P                          the torque on the joint [N·m]
 
-dz(u) = sign(u) max(|u| − δ, 0) is the spool's overlap δ (``deadband``, 0 by default: a servo valve is
-critically lapped; an overlapped proportional valve passes no flow about its null). So a held valve
+The orifice law is the metering edges' turbulent flow (Merritt, ch. 5): a load pressure opposing the motion
+throttles it. dz(x) = sign(x) max(|x| − δ, 0) is the spool's overlap δ (``deadband``, 0 by default: a servo valve is
+critically lapped; an overlapped proportional valve passes no flow about its null); f_s is
+``spool_bandwidth`` (None: no lag). So a held valve
 (u = 0) is a torsional spring of stiffness k_h = 4 β D² / V [N·m/rad] with a
 leak-off, and an open valve drives the joint at Q / D. The link on that spring is the structure's
 lowest mode, ω_h = √(k_h / J): the "structural oscillation" whose onset the paper tunes its gains
@@ -22,7 +24,9 @@ the station's ``motor_torque_command`` (the arm's gear ratios are 1 and its roto
 there is no motor), its input is the joint state. The pressure advances implicitly in its own
 leak-off, the joint held at its last sampled speed,
 
-    P⁺ = (P + h (4β/V)(K_q u − D q̇)) / (1 + h (4β/V) C),
+    P⁺ = (P + h (4β/V)(K_q u − D q̇)) / (1 + h (4β/V) C)
+
+(with the orifice law its flow linearized about P, the slope K_c = K_q |u| / (2 P_s r) beside C),
 
 which with the plant's update is symplectic Euler on the oil spring: stable for ω_h h < 2. The state is
 kept as the torque D P [N·m], not the pressure: a sampled linearization perturbs each state in
@@ -296,7 +300,7 @@ def Titan2Hydraulics(
     )
 
 
-def OilDampingRatio(config: HydraulicConfig, inertia=TITAN2_REFERENCE_INERTIA) -> np.ndarray:
+def OilDampingRatio(config: HydraulicConfig, inertia: np.ndarray = TITAN2_REFERENCE_INERTIA) -> np.ndarray:
     """ζ = (4β/V) C / (2 ω_h), ω_h = √(k_h / J), of each joint's oil-column mode held at the valve's null with the
     link inertia ``inertia`` [kg·m²] (the Titan II's at its reference pose) [-]: the leakage's damping alone."""
     c = 4.0 * config.bulk_modulus / np.asarray(config.volume, float)
