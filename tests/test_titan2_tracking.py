@@ -28,6 +28,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
 )
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.hydraulic_actuator import TITAN2_REFERENCE_INERTIA, TITAN2_SEAL_PRESSURE_FRICTION
+from basesense.plants.validation import ConfigError
 
 
 def _linear(s: HydraulicTracking) -> HydraulicTracking:
@@ -229,3 +230,11 @@ def test_the_rest_is_an_equilibrium_of_the_orifice_valves():
     _, x = logs["joint_state"]
     q0 = np.asarray(s.station.q0, float)
     assert np.max(np.abs(x[:6] - q0[:, None])) < 1e-5
+
+
+def test_a_held_servo_past_its_oil_columns_limit_is_named():
+    """The held joints at 10 1/s, past the azimuth's oil-column limit (1-3 1/s): the loop at rest is unstable
+    whatever joint 3's gain (spectral radius 1.0136 measured), and the rule's search says which field, not that its
+    bracket failed."""
+    with pytest.raises(ConfigError, match="hold_kv: the loop at rest is unstable"):
+        LinearKpLimit(_linear(HydraulicTracking(task="triangle", controller="pi", hold_kv=10.0)), rel_tol=0.05)

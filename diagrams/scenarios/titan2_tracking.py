@@ -568,8 +568,16 @@ def LinearKpLimit(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> np.ndar
         limits = np.zeros(6)
         name = f"kp (joints {[j + 1 for j in moved]}, as Kp/S [1/s])"
         lo, hi = 5.0, 2000.0  # a hydraulic servo's velocity gains; a lightly damped oil column's limit lies lower:
-        while lo > 0.01 and radius(lo) >= 1.0:  # the bracket stepped down by 4x until its stable end is stable
+        r = radius(lo)
+        while lo > 0.01 and r >= 1.0:  # the bracket stepped down by 4x until its stable end is stable
             lo, hi = lo / 4.0, lo
+            r = radius(lo)
+        if r >= 1.0:  # unstable whatever the moved joints' gain: the held joints' servo is
+            raise ConfigError(
+                f"hold_kv: the loop at rest is unstable with the moved joints at {lo:.3g} 1/s (spectral radius "
+                f"{r:.6g}): the held joints' P servo at {scenario.hold_kv:g} 1/s is past their own limit "
+                "(a lightly damped oil column, or a plant step too long for it: plant_substeps); lower hold_kv"
+            )
         limits[moved] = BisectStabilityLimit(radius, lo, hi, rel_tol=rel_tol, name=name).value * S[moved]
         _LIMITS[key_kp] = limits
     return _LIMITS[key_kp].copy()
