@@ -54,8 +54,9 @@ class LoadCellMountConfig:
         vertical_stiffness: Each cell's axial stiffness [N/m].
         transverse_stiffness: Each cell's stiffness across its axis [N/m], [EST].
         rated_force: Each cell's rated capacity [N].
-        rated_deflection: Each cell's deflection at rated load [m], the datasheet's (the design compliance's
-            source; ``vertical_stiffness`` is the plant's own).
+        rated_deflection: Each cell's deflection at rated load [m] as its datasheet gives it, the design
+            compliance's source; None: the plant's own cells', ``rated_force / vertical_stiffness`` (the default
+            cells are built from the datasheet's 0.3 mm; a design that changes the cells changes both).
         damping_beta: Stiffness-proportional damping [s].
         top_radius: Radius of the disc that gives the top body its inertia [m].
         top_mass: Mass of the mounting plate resting on the cells [kg].
@@ -73,7 +74,7 @@ class LoadCellMountConfig:
     vertical_stiffness: float = PSD_S1_RATED_FORCE / PSD_S1_RATED_DEFLECTION
     transverse_stiffness: float = 1.0e6
     rated_force: float = PSD_S1_RATED_FORCE
-    rated_deflection: float = PSD_S1_RATED_DEFLECTION
+    rated_deflection: float | None = None
     damping_beta: float = 6.0e-4
     top_mass: float = 15.0
     top_radius: float = 0.25
@@ -87,10 +88,11 @@ class LoadCellMountConfig:
             "vertical_stiffness",
             "transverse_stiffness",
             "rated_force",
-            "rated_deflection",
             "top_mass",
         ):
             check_scalar(f"mount.{name}", getattr(self, name), positive=True)
+        if self.rated_deflection is not None:
+            check_scalar("mount.rated_deflection", self.rated_deflection, positive=True)
         check_scalar("mount.cell_depth", self.cell_depth, nonnegative=True)
         check_scalar("mount.damping_beta", self.damping_beta, nonnegative=True)
         if self.vertical_stiffness < self.transverse_stiffness:
@@ -128,10 +130,10 @@ class LoadCellMountConfig:
 
     def design_compliance(self) -> np.ndarray:
         """The designer's rotational compliance (1/k_rx, 1/k_ry) at Co [rad/(N·m)] from the cells' datasheet
-        deflection at rated load (``rated_force / rated_deflection`` a cell, the top plate rigid), not from the
-        plant's ``vertical_stiffness``: the same at the defaults, the plant's stiffness being the datasheet's."""
+        deflection at rated load (``rated_force / rated_deflection`` a cell, the top plate rigid); with
+        ``rated_deflection`` None, the plant's cells' (the default cells are the datasheet's)."""
         r = self.cell_positions_B() - self.p_BoCo_B()
-        k_v = self.rated_force / self.rated_deflection
+        k_v = self.vertical_stiffness if self.rated_deflection is None else self.rated_force / self.rated_deflection
         return 1.0 / (k_v * np.array([np.sum(r[:, 1] ** 2), np.sum(r[:, 0] ** 2)]))
 
     def sensing_outputs(self) -> dict:

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from basesense.plants.mount_load_cells import LoadCellMountConfig
+from basesense.plants.mount_load_cells import PSD_S1_RATED_DEFLECTION, LoadCellMountConfig
 from basesense.plants.mount_spoke_plate import SpokePlateMountConfig
 from basesense.plants.spoke_plate_fe import PlateOutOfPlaneStiffness, SpokeHubStiffness
 from basesense.plants.validation import ConfigError
@@ -63,15 +63,18 @@ def test_plate_design_compliance_is_the_fe_not_the_beam():
 
 
 def test_cells_design_compliance_is_the_datasheet_not_the_plant_spring():
-    # 1/(k_v Σ y²), 1/(k_v Σ x²) about the cells' centroid with k_v the datasheet's rated force over its deflection;
-    # a plant whose cells are twice as stiff leaves the design where the datasheet puts it.
-    cfg = LoadCellMountConfig()
+    # 1/(k_v Σ y²), 1/(k_v Σ x²) about the cells' centroid with k_v the datasheet's rated force over its deflection
+    # at rated load: a plant whose cells are twice as stiff as their datasheet says leaves the design where the
+    # datasheet puts it. Without a datasheet figure the design is the plant's cells' (the defaults are built from
+    # the PSD-S1's 0.3 mm).
+    cfg = LoadCellMountConfig(rated_deflection=PSD_S1_RATED_DEFLECTION)
     r = cfg.cell_positions_B() - cfg.cell_positions_B().mean(axis=0)
-    k_v = cfg.rated_force / cfg.rated_deflection
+    k_v = cfg.rated_force / PSD_S1_RATED_DEFLECTION
     expected = 1 / (k_v * np.array([np.sum(r[:, 1] ** 2), np.sum(r[:, 0] ** 2)]))
     stiffer = dataclasses.replace(cfg, vertical_stiffness=2 * cfg.vertical_stiffness)
     np.testing.assert_allclose(stiffer.design_compliance(), expected, rtol=1e-12)
     np.testing.assert_allclose(1 / np.array(stiffer.stiffness().rotational[:2]), expected / 2, rtol=1e-12)
+    np.testing.assert_allclose(LoadCellMountConfig().design_compliance(), expected, rtol=1e-12)
 
 
 def test_bad_mesh_and_material_are_named():
