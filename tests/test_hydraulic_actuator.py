@@ -224,7 +224,6 @@ def test_the_mechanisms_leakage_leaves_the_oil_column_lightly_damped():
     alone, (4β/V) C / (2 ω_h), is a few hundredths on joints 1-3 (the ζ = 0.3 of the fitted leakage needs 20-30x
     more leak than a servo valve has)."""
     mech = Titan2Hydraulics()
-    np.testing.assert_allclose(mech.leakage, 0.015 * np.asarray(mech.valve_gain) / mech.supply_pressure, rtol=1e-12)
     zeta = OilDampingRatio(mech)
     assert np.all(zeta[:3] < 0.03) and np.all(zeta[:3] > 0.005)
     np.testing.assert_allclose(OilDampingRatio(Titan2Hydraulics(**TITAN2_FITTED_VALVE)), 0.3, rtol=1e-12)

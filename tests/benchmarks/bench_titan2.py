@@ -40,19 +40,23 @@ from basesense.diagrams.scenarios.titan2_tracking import (
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION, Titan2Hydraulics
 
 
-def _valve_gain(k: float) -> dict:
-    h = Titan2Hydraulics()
-    return {"hydraulics": replace(h, valve_gain=[k * x for x in h.valve_gain], leakage=[k * x for x in h.leakage])}
+def _scaled_valve(s: HydraulicTracking, k: float) -> None:
+    h = s.hydraulics
+    s.hydraulics = replace(h, valve_gain=[k * x for x in h.valve_gain], leakage=[k * x for x in h.leakage])
 
 
-#: Each [EST] of the valve and the seals: its variant scenario's fields at a factor k.
+def _friction(s: HydraulicTracking, k: float) -> None:
+    s.station.friction_scale = k
+
+
+#: Each [EST] of the valve and the seals: how its variant changes the triangle's scenario at a factor k.
 SENSITIVITIES = {
-    "bulk_modulus": lambda k: {"hydraulics": Titan2Hydraulics(bulk_modulus=1.0e9 * k)},
-    "spool_bandwidth": lambda k: {"hydraulics": Titan2Hydraulics(spool_bandwidth=100.0 * k)},
-    "null_leakage": lambda k: {"hydraulics": Titan2Hydraulics(null_leakage=0.015 * k)},
-    "valve_gain": _valve_gain,
-    "seal_pressure_friction": lambda k: {"seal_pressure_friction": TITAN2_SEAL_PRESSURE_FRICTION * k},
-    "friction_level": lambda k: {},
+    "bulk_modulus": lambda s, k: setattr(s, "hydraulics", Titan2Hydraulics(bulk_modulus=1.0e9 * k)),
+    "spool_bandwidth": lambda s, k: setattr(s, "hydraulics", Titan2Hydraulics(spool_bandwidth=100.0 * k)),
+    "null_leakage": lambda s, k: setattr(s, "hydraulics", Titan2Hydraulics(null_leakage=0.015 * k)),
+    "valve_gain": _scaled_valve,
+    "seal_pressure_friction": lambda s, k: setattr(s, "seal_pressure_friction", TITAN2_SEAL_PRESSURE_FRICTION * k),
+    "friction_level": _friction,
 }
 
 
@@ -60,9 +64,8 @@ def _sensitivity(job: tuple) -> tuple[dict, float]:
     """(Titan2Summary of the triangle under the three controllers, the rule's Kp / S of joint 3 [1/s]) for one
     [EST] at one factor."""
     name, k = job
-    s = HydraulicTracking(task="triangle", **SENSITIVITIES[name](k))
-    if name == "friction_level":
-        s.station.friction_scale = k
+    s = HydraulicTracking(task="triangle")
+    SENSITIVITIES[name](s, k)
     try:
         summary = Titan2Summary(s, RunTitan2Controllers(s))
         kv = float(Titan2Gains(copy.deepcopy(s))["kp"][2] / s.hydraulic_config().torque_limit()[2])
