@@ -612,8 +612,9 @@ def LinearGainLimits(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> dict
 
 
 #: The simulated onset of oscillation (``GainLimits``): runs of ONSET_DURATION [s] on the task's reference, the error
-#: above ONSET_CUTOFF_HZ [Hz] (above the 0.1 Hz references' content, below the 5-25 Hz of the arm's modes and
-#: hunting) over the run's second half; "oscillating" past one encoder count of amplitude, a motion the encoder shows.
+#: above ONSET_CUTOFF_HZ [Hz] (above the 0.1 Hz references' content, below the oil column's 12 Hz) over the run's
+#: second half; "oscillating" past one encoder count of amplitude, a motion the encoder shows. Known to miss the
+#: circle's coupled PI hunt at 1.2 Hz (docs/studies/titan2.md): a task-aware cut-off is still to come.
 ONSET_DURATION, ONSET_CUTOFF_HZ = 6.0, 2.0
 #: Bisection of the onset: on log(gain), down to a bracket this wide (ratio) [-].
 ONSET_REL_TOL = 0.05
