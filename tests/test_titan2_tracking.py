@@ -74,8 +74,8 @@ def test_the_rules_p_limit_is_the_oil_columns_and_where_the_simulated_arm_starts
     (K_c = K_q u₀ / (2 P_s √(1 − P₀/P_s))) and the seals' viscous friction. To 25 %: the closed form is joint 3
     alone, the loop the whole arm, whose held joints' servos couple in (measured: 1.10x the closed form at the
     held joints' 1 1/s, 1.5x at 0.1 1/s; the linear valve's 3.1 against its closed form's 4.25). The fitted valve's
-    ζ = 0.3 put it at 67 1/s (the earlier model's measured limit). A kicked joint 3 settles at the rule's 75 % and oscillates with growing
-    amplitude 20 % above the limit."""
+    ζ = 0.3 put it at 67 1/s (the earlier model's measured limit). A kicked joint 3 settles at the rule's 75 % and
+    oscillates with growing amplitude 20 % above the limit."""
     s = _linear(HydraulicTracking(task="triangle", controller="pi"))
     limit = LinearKpLimit(s, rel_tol=0.02)[2]
     hyd, rest = s.hydraulic_config(), RestHolding(s)
