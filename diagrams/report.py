@@ -52,7 +52,6 @@ from basesense.diagrams.scenarios.tracking import (
 from basesense.diagrams.scenarios.tracking_plots import PlotJointTracking
 from basesense.diagrams.studies.calibration_run import (
     DESIGN_COMPLIANCE_OFF,
-    DESIGN_SOURCE,
     CalibrationRunConfig,
     RunCalibration,
 )
@@ -379,7 +378,7 @@ def _calibrate_sensor(out: Path, short: bool, *, sensor: str) -> tuple[dict, lis
         f"{c['identified'][0] * 1e6:.2f} ± {c['standard_error'][0] * 1e6:.2f}, "
         f"{c['identified'][1] * 1e6:.2f} ± {c['standard_error'][1] * 1e6:.2f} "
         f"(mount: {c['mount_true'][0] * 1e6:.2f}, {c['mount_true'][1] * 1e6:.2f}) |",
-        f"| {sensor} | tilt-aware, the mount's design compliance ({DESIGN_SOURCE[sensor]}) | "
+        f"| {sensor} | tilt-aware, the mount's design compliance ({c['design_source']}) | "
         f"{fmt(t['design_compliance_rms_error'])} | {c['design'][0] * 1e6:.2f}, {c['design'][1] * 1e6:.2f} "
         f"(given) |",
         *(

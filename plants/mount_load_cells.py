@@ -66,6 +66,8 @@ class LoadCellMountConfig:
     KIND: ClassVar[str] = "load_cells"
     #: A compliant mount (six joints at its elastic centre, ``plants/compliant_mount.py``).
     COMPLIANT: ClassVar[bool] = True
+    #: Where ``design_compliance`` comes from (reports name it).
+    DESIGN_COMPLIANCE_SOURCE: ClassVar[str] = "the cells' datasheet deflection"
 
     b_B: float = 0.30
     l_B1: float = 0.20

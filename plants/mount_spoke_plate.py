@@ -64,6 +64,8 @@ class SpokePlateMountConfig:
     KIND: ClassVar[str] = "spoke_plate"
     #: A compliant mount (six joints at its elastic centre, ``plants/compliant_mount.py``).
     COMPLIANT: ClassVar[bool] = True
+    #: Where ``design_compliance`` comes from (reports name it).
+    DESIGN_COMPLIANCE_SOURCE: ClassVar[str] = "the plate FE model"
 
     thickness: float = 0.008
     hub_radius: float = 0.12

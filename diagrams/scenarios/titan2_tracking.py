@@ -60,6 +60,7 @@ Examples:
 """
 
 import copy
+import functools
 import json
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -560,6 +561,7 @@ def LinearKpLimit(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> np.ndar
         s.controller = "pi"
         at_rest = Titan2Loop(s, quiet=True)
 
+        @functools.cache  # the bracket's ends, found below, are not linearized again by the bisection
         def radius(kv):
             kp, ki = _hold_gains(scenario)
             kp[moved] = kv * S[moved]

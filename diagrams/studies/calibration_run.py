@@ -64,8 +64,6 @@ COMPONENTS = ("f_Bz", "M_Bx", "M_By")
 #: datasheet) taken 20 % off either way (``tilt_aware``'s ``design_compliance_x0.8_rms_error`` and ``_x1.2_``): the
 #: floor's sensitivity to a compliance the design gets wrong.
 DESIGN_COMPLIANCE_OFF = (0.8, 1.2)
-#: Where each calibrated sensor's design compliance comes from (its mount's ``design_compliance``), for reports.
-DESIGN_SOURCE = {"load_cells": "the cells' datasheet deflection", "spoke_plate": "the plate FE model"}
 
 
 @dataclass
@@ -603,6 +601,7 @@ def _tilt_aware(config, poses, sets, payload_of, st, model: tuple) -> dict:
             "standard_error": cal.fit.standard_errors[i].tolist(),
             "mount_true": (1.0 / k_rot).tolist(),
             "design": design_compliance.tolist(),
+            "design_source": type(mount).DESIGN_COMPLIANCE_SOURCE,
         },
         "heights_kg_m": {
             "Z_lat_range": [float(heights[:, 0].min()), float(heights[:, 0].max())],

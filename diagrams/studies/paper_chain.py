@@ -63,6 +63,7 @@ _CALIBRATION_SOURCES = (
     "systems/bridge_electronics.py",
     "plants/mount_load_cells.py",
     "plants/mount_spoke_plate.py",
+    "plants/spoke_plate_fe.py",
     "diagrams/studies/calibration_run.py",
     "diagrams/scenarios/calibration_pose.py",
 )
