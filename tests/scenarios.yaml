@@ -66,6 +66,7 @@ stiff_contact:
     joint_kd: [200.0, 200.0, 150.0, 30.0, 30.0, 10.0]
     joint_ki: [1.0e5, 1.0e5, 5.0e4, 5.0e3, 5.0e3, 1.0e3]
     tcp_xy: [0.6, 0.1]
+    limit: [2.0, 120.0]
 tool_change:
   defaults: {}
   everything:
@@ -146,6 +147,7 @@ icub_study:
     calibration_poses: 4
     seed: 3
     execution: {workers: 1}
+    attribute: true
 titan2_tables:
   defaults: {}
   everything:
@@ -174,3 +176,17 @@ base_sensor_design:
     seed: 4
     references: false
     execution: {workers: 1}
+arm_limits:
+  defaults: {}
+  everything:
+    bracket: [3.0, 150.0]
+    rel_tol: 1.0e-2
+    margin: 0.1
+pressing_identification:
+  defaults: {}
+  everything:
+    tcp_x: [0.6, 0.8]
+    depths: [1.0e-4, 2.0e-4, 3.0e-4]
+    step_time: 0.5
+    average_time: 0.04
+    joints: [2]

@@ -435,7 +435,7 @@ def test_simulated_calibration_validates_against_plant_truth(sensor, tmp_path):
         main(["calibrate", "--sensor", sensor, "--from-log", str(folder / "calibration_log.csv"), "--out", str(out)])
         == 0
     )
-    from_log = json.loads((out / "metrics.json").read_text())
+    from_log = json.loads((out / "metrics.json").read_text())["calibration"]  # the study's result in the run's
     assert from_log["fit"]["names"] == report["fit"]["names"]
     np.testing.assert_allclose(from_log["fit"]["parameters"], report["fit"]["parameters"], rtol=1e-9, atol=1e-12)
     assert from_log["M_x_off_Nm"] == pytest.approx(report["M_x_off_Nm"], rel=1e-9)

@@ -112,7 +112,7 @@ def test_run_drives_any_scenario_from_a_config_file(tmp_path, capsys):
     assert metrics["spectral_radius"] == pytest.approx(0.5, abs=1e-6)
     assert (tmp_path / "p" / "press_force.png").is_file()
     assert "ratio" in (tmp_path / "p" / "config.yaml").read_text()
-    assert "run press_loop" in capsys.readouterr().out
+    assert "press (Ĉ/C 1.5, delay loop, lag 0)" in capsys.readouterr().out  # the scenario's own summary
 
 
 def test_run_reports_a_diverged_scenario_with_exit_1(tmp_path, capsys):

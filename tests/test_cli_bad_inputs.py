@@ -427,9 +427,9 @@ def test_row27_a_malformed_calibration_log_names_the_row_or_the_column(capsys, t
         bad.write_text("\n".join(lines) + "\n")
         _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(bad), "--out", str(out)], expected)
     _refused(capsys, ["calibrate", "--sensor", "both", "--from-log", str(log), "--out", str(out)], "--from-log")
-    for option in (["--short"], ["--seed", "3"], ["--set", "noise=false"]):  # they set a simulation that never runs
+    for option, field in ((["--short"], "short"), (["--seed", "3"], "--seed"), (["--set", "noise=false"], "noise")):
         argv = ["calibrate", "--sensor", "load_cells", "--from-log", str(log), *option, "--out", str(out)]
-        _refused(capsys, argv, "--from-log", option[0])
+        _refused(capsys, argv, "from_log", field)  # they set a simulation that never runs: the field named
     binary = tmp_path / "binary.csv"
     binary.write_bytes(b"\xff\xfe\x00\x81")
     _refused(capsys, ["calibrate", "--sensor", "load_cells", "--from-log", str(binary), "--out", str(out)], "as text")
@@ -470,12 +470,12 @@ def test_row28_a_malformed_pressing_log_names_the_row_or_the_column(capsys, tmp_
         bad = tmp_path / f"{name.replace(' ', '_')}.csv"
         bad.write_text("\n".join(lines) + "\n")
         _refused(capsys, ["identify-compliance", "--from-log", str(bad), "--out", str(out)], expected)
-    for option in (["--set", "step_time=1"], ["--config", "x.yaml"]):  # they set a simulation that never runs
-        _refused(capsys, ["identify-compliance", "--from-log", str(log), *option, "--out", str(out)], option[0])
+    for option, field in ((["--set", "step_time=1"], "step_time"), (["--config", "x.yaml"], "--config")):
+        _refused(capsys, ["identify-compliance", "--from-log", str(log), *option, "--out", str(out)], field)
     _refused(
         capsys, ["identify-compliance", "--from-log", str(log), "--joints", "2", "2", "--out", str(out)], "--joints"
     )
-    _refused(capsys, ["identify-compliance", "--arm", "titan2", "--out", str(out)], "--arm", "--from-log")
+    _refused(capsys, ["identify-compliance", "--arm", "titan2", "--out", str(out)], "--arm", "from_log")
     # Every posture with the same joint positions: eq. 22 cannot separate the joints from the environment.
     _refused(capsys, ["identify-compliance", "--from-log", str(log), "--out", str(out)], "rank deficient")
     assert not out.exists()

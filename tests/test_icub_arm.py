@@ -227,8 +227,10 @@ def test_the_attribution_runs_on_the_sweep_engine_each_run_as_the_study_alone(ex
 
 
 def test_the_icub_command_refuses_bad_input_before_running(tmp_path, capsys):
+    with pytest.raises(SystemExit, match="2"):  # argparse's choices
+        main(["icub", "--without", "nope", "--out", str(tmp_path / "x")])
+    assert "argument --without: invalid choice: 'nope'" in capsys.readouterr().err
     for argv, message in (
-        (["--without", "nope"], "--without: 'nope' is not one of"),
         (["--set", "elbow_amplitude=1.0"], "elbow_center, elbow_amplitude: the swing"),
         (["--set", "push_band_hz=[1.0, 0.5]"], "push_band_hz: [1, 0.5] must rise"),
         # Fig. 9 is read after the swing's 1 s ramp and the differentiator's settling: 1.2 s left nothing to score

@@ -57,5 +57,7 @@ def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_t
 
 def test_cli_press_refuses_the_arm_options_on_the_analytic_model(tmp_path, capsys):
 
-    assert main(["press", "--ratio", "1", "--model", "analytic", "--elastic", "--out", str(tmp_path)]) == 2
-    assert "only with --model arm" in capsys.readouterr().err
+    for option in (["--elastic"], ["--limit", "2", "120"]):
+        assert main(["press", "--ratio", "1", "--model", "analytic", *option, "--out", str(tmp_path / "x")]) == 2
+        assert f"{option[0]}: not an option of press_loop, which --model analytic runs" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

@@ -144,7 +144,7 @@ def test_a_study_spec_runs_in_a_temporary_folder_and_reports_into_the_runs_folde
 
     folders = []
 
-    def study(config, out, progress):
+    def study(config, out, progress, resume):
         folders.append(Path(out))
         (Path(out) / "table.md").write_text("x" * config.n)
         return {"rows": list(range(config.n)), "progress": progress}

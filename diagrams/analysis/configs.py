@@ -40,6 +40,20 @@ from basesense.plants.validation import ConfigError
 _LEAF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
 
 
+def ChangedFields(config, defaults, prefix: str = "") -> list[str]:
+    """The dotted paths where the dataclass ``config`` differs from ``defaults`` (of its type), nested dataclasses
+    compared field by field, in declaration order."""
+    changed = []
+    for f in dataclasses.fields(config):
+        mine, theirs = getattr(config, f.name), getattr(defaults, f.name)
+        path = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(mine) and type(mine) is type(theirs):
+            changed += ChangedFields(mine, theirs, path + ".")
+        elif mine != theirs:
+            changed.append(path)
+    return changed
+
+
 def DumpConfig(config) -> str:
     """The YAML of ``config``'s fields that differ from its type's defaults (``yaml_dump_typed``), every typed
     variant written with its tag (Drake leaves the first alternative's out, which ``LoadConfig`` would read as

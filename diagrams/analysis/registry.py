@@ -44,7 +44,7 @@ BUILTIN_SCENARIOS = {
     "tool_change": "basesense.diagrams.scenarios.tool_change:SPEC",
     "press_loop": "basesense.diagrams.scenarios.press_loop:SPEC",
     "admittance_contact_loop": "basesense.diagrams.scenarios.admittance_contact_loop:SPEC",
-    "stiff_contact": "basesense.diagrams.scenarios.stiff_contact:SPEC",
+    "stiff_contact": "basesense.diagrams.studies.stiff_contact_stability:SPEC",
     "mount_design": "basesense.diagrams.studies.mount_design:SPEC",
 }
 #: The built-in studies (many runs behind one config, writing their tables and plots into a folder).
@@ -55,6 +55,8 @@ BUILTIN_STUDIES = {
     "icub_study": "basesense.diagrams.studies.icub_arm:SPEC",
     "titan2_tables": "basesense.diagrams.scenarios.titan2_tracking:TABLES_SPEC",
     "base_sensor_design": "basesense.diagrams.studies.design_study:SPEC",
+    "arm_limits": "basesense.diagrams.studies.stiff_contact_stability:ARM_LIMITS_SPEC",
+    "pressing_identification": "basesense.diagrams.studies.pressing_identification:SPEC",
 }
 
 
@@ -79,6 +81,11 @@ class ScenarioSpec:
             tables and plots) rather than one scenario run; ``basesense scenarios`` lists the two apart.
         metric_units: A metric's unit where its name does not end in one (``settling_time_s`` does): the
             sweep's plots label their axes with it.
+        summary: Optional (config, metrics) -> str: what ``basesense run`` (and the command presetting the
+            scenario) prints of ``report``'s metrics; without it the ``metrics`` scalars are listed.
+        failure: Optional (config, metrics) -> str or None: the line a run that ended in a fault prints on stderr
+            (exit code 1); without it a run whose metrics say ``diverged`` fails.
+        viewable: Draws one arm in this process (``--meshcat``); a study's runs, in worker processes, do not.
     """
 
     name: str
@@ -94,6 +101,34 @@ class ScenarioSpec:
     report: Callable | None = None
     study: bool = False
     metric_units: dict = field(default_factory=dict)
+    summary: Callable | None = None
+    failure: Callable | None = None
+    viewable: bool = True
+
+    def write_report(self, config, out, *, progress: bool = True, resume: bool = False) -> dict:
+        """``report``'s metrics of a run into the folder ``out`` (``run``'s where there is no report); a study
+        runs with a progress bar if ``progress`` and, if ``resume``, reuses what an interrupted run left in
+        ``out``."""
+        if self.report is None:
+            return self.run(config)
+        if self.study:
+            return self.report(config, out, progress=progress, resume=resume)
+        return self.report(config, out)
+
+    def summarize(self, config, metrics: dict) -> str:
+        """The lines ``basesense run`` prints of a run's ``metrics`` (``summary``, or its scalars)."""
+        if self.summary is not None:
+            return self.summary(config, metrics)
+        shown = ", ".join(f"{k} {metrics[k]:.4g}" for k in self.metrics if isinstance(metrics.get(k), int | float))
+        return f"run {self.name}: {shown or 'done'}"
+
+    def failed(self, config, metrics: dict) -> str | None:
+        """The stderr line of a run that ended in a fault or diverged (``failure``), else None."""
+        if self.failure is not None:
+            return self.failure(config, metrics)
+        if metrics.get("diverged") is True:  # a report that records divergence instead of raising it
+            return f"simulation diverged ({self.name})"
+        return None
 
 
 def StudySpec(
@@ -106,18 +141,20 @@ def StudySpec(
     metrics: tuple,
     result_key: str,
     seed_fields: tuple = ("seed",),
+    summary: Callable | None = None,
 ) -> ScenarioSpec:
-    """The ``ScenarioSpec`` of a study that writes into a folder: ``study(config, out_dir, progress)`` runs it and
-    returns its result, ``scalars(result)`` its headline figures (the sweep's columns, ``metrics``). Its ``run``
-    runs the study in a temporary folder and gives the scalars; its ``report`` runs it into the run's folder and
-    gives the scalars with the whole result under ``result_key``."""
+    """The ``ScenarioSpec`` of a study that writes into a folder: ``study(config, out_dir, progress, resume)`` runs
+    it and returns its result, ``scalars(result)`` its headline figures (the sweep's columns, ``metrics``). Its
+    ``run`` runs the study in a temporary folder and gives the scalars; its ``report`` runs it into the run's folder
+    and gives the scalars with the whole result under ``result_key``; ``summary(config, result)`` the lines it
+    prints."""
 
     def run(config) -> dict:
         with tempfile.TemporaryDirectory(prefix=f"basesense-{name}-") as folder:
-            return scalars(study(config, folder, False))
+            return scalars(study(config, folder, False, False))
 
-    def report(config, out) -> dict:
-        result = study(config, out, True)
+    def report(config, out, *, progress: bool = True, resume: bool = False) -> dict:
+        result = study(config, out, progress, resume)
         return {**scalars(result), result_key: result}
 
     return ScenarioSpec(
@@ -131,6 +168,8 @@ def StudySpec(
         seed_fields=seed_fields,
         report=report,
         study=True,
+        summary=None if summary is None else lambda config, metrics: summary(config, metrics[result_key]),
+        viewable=False,
     )
 
 

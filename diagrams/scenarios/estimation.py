@@ -349,6 +349,21 @@ def _report(config: EstimationScenario, out) -> dict:
     return {**_scalars(config, metrics), **metrics}
 
 
+def _summary(config: EstimationScenario, metrics: dict) -> str:
+    lines = [
+        f"estimate {config.station.arm} on {config.station.mount_name()}, {config.motion} motion "
+        f"({metrics['max_joint_speed_deg_s']:.1f} deg/s peak), estimate at {config.bandwidth_hz:g} Hz; "
+        "error mean ± std:"
+    ]
+    for name, m in metrics["models"].items():
+        pairs = zip(m["ee_force_error_mean_N"], m["ee_force_error_std_N"], strict=True)
+        line = f"  {name:13s} EE force [N] " + " ".join(f"{a:+7.2f}±{b:5.2f}" for a, b in pairs)
+        if "joint_torque_error_std_Nm" in m:
+            line += f"   joint torque std max {max(m['joint_torque_error_std_Nm']):.2f} N·m"
+        lines.append(line)
+    return "\n".join(lines)
+
+
 SPEC = ScenarioSpec(
     name="estimation",
     description="a known EE wrench during a motion, estimated from the base sensor against truth",
@@ -364,4 +379,5 @@ SPEC = ScenarioSpec(
     ),
     seed_fields=("model_seed",),
     report=_report,
+    summary=_summary,
 )

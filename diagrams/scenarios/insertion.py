@@ -726,6 +726,40 @@ def _report(config: InsertionScenario, out) -> dict:
     return run.metrics
 
 
+def InsertionOutcome(metrics: dict) -> str:
+    """The one-line outcome of an insertion's (or a tool change's) ``metrics``: success, seated, peak wrench."""
+    return (
+        f"{'success' if metrics['success'] else 'failure'}; seated {metrics['seated']}, max |F| "
+        f"{metrics['max_force_N']:.1f} N, max |M| {metrics['max_moment_Nm']:.2f} N·m"
+    )
+
+
+def InsertionFault(config, metrics: dict) -> str | None:
+    """The line an insertion or a tool change that stopped on a sensor or an encoder fault prints (exit code 1), or
+    None: which channel or joint, when, and the peak force."""
+    if metrics.get("encoder_fault"):
+        joints = ", ".join(str(j + 1) for j in metrics["encoder_fault_joints"])
+        return (
+            f"encoder fault at t = {metrics['encoder_fault_time_s']:.4f} s (joint {joints} stopped counting): the "
+            f"drives stopped; peak |F| {metrics['max_force_N']:.1f} N"
+        )
+    if not metrics.get("sensor_fault"):
+        return None
+    channels = ", ".join(str(c + 1) for c in metrics["sensor_fault_channels"]) or "the sensor"
+    return (
+        f"sensor fault at t = {metrics['sensor_fault_time_s']:.4f} s (channel {channels}): the robot stopped where it "
+        f"was commanded; peak |F| {metrics['max_force_N']:.1f} N"
+    )
+
+
+def _summary(config: InsertionScenario, m: dict) -> str:
+    return (
+        f"insert ({config.sensor.KIND}, dx {config.dx * 1e3:g} mm, dy {config.dy * 1e3:g} mm, "
+        f"dθ {np.degrees(config.dtheta):g}°): {InsertionOutcome(m)}, lateral peak {m['max_lateral_force_N']:.1f} N, "
+        f"{m['time_lateral_above_25N_s']:.3f} s above 25 N"
+    )
+
+
 SPEC = ScenarioSpec(
     name="insertion",
     description="one tool insertion (subtask 6) with a misalignment, admittance or position",
@@ -736,4 +770,6 @@ SPEC = ScenarioSpec(
     metrics=INSERTION_METRICS,
     seed_fields=("sensor.bridges.noise_seed", "sensor.noise_seed"),
     report=_report,
+    summary=_summary,
+    failure=InsertionFault,
 )

@@ -287,9 +287,31 @@ def _operating_point(config: PressLoopScenario, continuous: bool):
 
 def _report(config: PressLoopScenario, out) -> dict:
     run = SimulatePressLoop(config)
-    run.metrics["spectral_radius"] = float(np.max(np.abs(PressLoopPoles(config))))
+    poles = PressLoopPoles(config)
+    m = run.metrics
+    m["spectral_radius"] = float(np.max(np.abs(poles)))
+    m["poles"] = [[float(p.real), float(p.imag)] for p in poles]
+    try:
+        m["analytic_limit_ratio"] = AnalyticLimit(config.position_loop, config.pole, config.lag)
+    except ConfigError:  # a loop without a closed-form limit
+        m["analytic_limit_ratio"] = None
     PlotPressLoop(run, config, Path(out) / "press_force.png")
-    return run.metrics
+    return m
+
+
+def _summary(config: PressLoopScenario, m: dict) -> str:
+    verdict = "diverged" if m["diverged"] else ("converged" if m["converged"] else "not settled")
+    ratios = ", ".join(f"{r:g}" for r in config.ratio)
+    return (
+        f"press (Ĉ/C {ratios}, {config.position_loop} loop, lag {config.lag}): max|z| {m['spectral_radius']:.6f}, "
+        f"{verdict}; final force {np.round(m['final_force_N'], 3).tolist()} N (f_d {m['force_desired_N']})"
+    )
+
+
+def _failure(config: PressLoopScenario, m: dict) -> str | None:
+    if not m.get("diverged"):
+        return None
+    return f"simulation diverged (press, Ĉ/C {', '.join(f'{r:g}' for r in config.ratio)})"
 
 
 SPEC = ScenarioSpec(
@@ -303,4 +325,7 @@ SPEC = ScenarioSpec(
     default_inputs=("force_desired",),
     default_outputs=("force",),
     report=_report,
+    summary=_summary,
+    failure=_failure,
+    viewable=False,  # the analytic loop draws no arm
 )

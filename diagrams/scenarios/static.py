@@ -373,6 +373,14 @@ def _static_report(config: StaticScenario, out) -> dict:
     return run.metrics
 
 
+def _static_summary(config: StaticScenario, metrics: dict) -> str:
+    return (
+        f"static {metrics['arm']} on {metrics['mount']}: base wrench relative error "
+        f"{metrics['base_wrench_relative_error']:.2e}, lowest mount mode "
+        f"{metrics.get('mount_lowest_natural_frequency_hz', float('nan')):.1f} Hz"
+    )
+
+
 #: The hold loop for the analysis engine (``basesense linearize hold``, ``basesense sweep hold``).
 SPEC = ScenarioSpec(
     name="hold",
@@ -386,6 +394,7 @@ SPEC = ScenarioSpec(
     default_outputs=("joint_state[0:6]", "true_base_wrench"),
     seed_fields=("station.drive.seed",),
     report=_static_report,
+    summary=_static_summary,
 )
 
 #: The static job: settle, the base wrench against the independent computation, the mount's modes.
@@ -406,4 +415,5 @@ STATIC_SPEC = ScenarioSpec(
     default_outputs=("joint_state[0:6]", "true_base_wrench"),
     seed_fields=("station.drive.seed",),
     report=_static_report,
+    summary=_static_summary,
 )

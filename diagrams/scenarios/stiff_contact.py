@@ -32,7 +32,6 @@ Examples:
 
 import copy
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -50,7 +49,6 @@ from pydrake.systems.primitives import (
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
 from basesense.diagrams.analysis.linearize import _discrete_vector, _set_discrete_vector
 from basesense.diagrams.analysis.plots import SaveFigure
-from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.stability import BisectEnvelope
 from basesense.diagrams.scenarios.insertion import R_WTCP
@@ -96,6 +94,9 @@ class StiffContactScenario:
         ik_gain: Differential IK gain [1/s].
         duration: Simulated time [s] (at most ``MAX_SIMULATED_TIME``, 3600 s).
         settle_band: Band around f_d for the settling time [-] (0.02: ±2 %).
+        limit: None, or a bracket [stable, unstable] of Ĉ/C: the run's report (``basesense press --limit``,
+            ``basesense run stiff_contact``) also bisects the linearized loop's Ĉ/C limit between them and checks
+            it by simulation from the equilibrium (``diagrams/studies/stiff_contact_stability.py``).
     """
 
     station: StationConfig = field(default_factory=_station)
@@ -118,11 +119,18 @@ class StiffContactScenario:
     ik_gain: float = 100.0
     duration: float = 1.0
     settle_band: float = 0.02
+    limit: list[float] | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         with field_prefix("station."):
             self.station.validate()
+        if self.limit is not None:
+            check_vector("limit", self.limit, size=2, positive=True)
+            if not self.limit[0] < self.limit[1]:
+                raise ConfigError(
+                    f"limit: STABLE {self.limit[0]:g} and UNSTABLE {self.limit[1]:g} need 0 < STABLE < UNSTABLE"
+                )
         check_vector("tcp_xy", self.tcp_xy, size=2)
         for name in (
             "start_height",
@@ -378,42 +386,3 @@ def PressingContext(s: StiffContactScenario, op: dict):
     ctx.SetTime(op["time"])
     _set_discrete_vector(ctx, op["state"])
     return diagram, ctx
-
-
-def _run(config: StiffContactScenario) -> dict:
-    m = RunStiffContact(config).metrics
-    if m["diverged"]:
-        raise DivergenceError(
-            f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} within {config.duration:g} s"
-        )
-    keys = ("impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N")
-    return {
-        "contact": float(m["contact"]),
-        "settled": float(m.get("settled", False)),
-        **{k: float(m.get(k, float("nan"))) for k in keys},
-    }
-
-
-def _operating_point(config: StiffContactScenario, continuous: bool):
-    if continuous:
-        raise ConfigError("stiff_contact: no continuous build (a SAP plant with stiction); use the sampled one")
-    return PressingContext(config, PressingOperatingPoint(config))
-
-
-def _report(config: StiffContactScenario, out) -> dict:
-    run = RunStiffContact(config)
-    if run.metrics.get("contact"):
-        PlotStiffContact(run, Path(out) / "stiff_contact.png")
-    return run.metrics
-
-
-SPEC = ScenarioSpec(
-    name="stiff_contact",
-    description="the TX90L pressing on a stiff table under position-based force control (DLS IK, joint PI loop)",
-    config_type=StiffContactScenario,
-    run=_run,
-    operating_point=_operating_point,
-    units={},
-    metrics=("contact", "settled", "impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N"),
-    report=_report,
-)

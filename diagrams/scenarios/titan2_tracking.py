@@ -1033,15 +1033,18 @@ def _run_scalars(config: HydraulicTracking, run: loop.TrackingRun) -> dict:
     return _scalars(Titan2Summary(config, {config.controller: run}), config.controller)
 
 
-def WriteTitan2Tracking(scenario: HydraulicTracking, runs: dict, summary: dict, out) -> list[str]:
-    """Writes ``report.md`` (the task's table beside the paper's) and the runs' plots into ``out``; returns the lines
-    ``basesense track`` prints."""
+def WriteTitan2Tracking(scenario: HydraulicTracking, runs: dict, summary: dict, out) -> None:
+    """Writes ``report.md`` (the task's table beside the paper's) and the runs' plots into ``out``."""
     out = Path(out)
     text = Titan2Markdown({scenario.task: summary})
     (out / "report.md").write_text(f"# Titan II, {scenario.task}\n\n{text}\n{summary['paper_remark']}\n")
     PlotTitan2Runs(scenario, runs, out)
+
+
+def Titan2TrackingLines(scenario: HydraulicTracking, summary: dict) -> list[str]:
+    """The lines ``basesense track`` prints of a summary (``Titan2Summary``): the task's table beside the paper's."""
     head = f"track titan2 {scenario.task} ({scenario.task_duration():g} s at {1 / scenario.control_period:g} Hz):"
-    return [head, text, f"-> {out / 'report.md'}"]
+    return [head, Titan2Markdown({scenario.task: summary})]
 
 
 def _operating_point(config: HydraulicTracking):
@@ -1061,6 +1064,7 @@ FAMILY = loop.TrackingFamily(
     summary=Titan2Summary,
     scalars=_run_scalars,
     write=WriteTitan2Tracking,
+    lines=Titan2TrackingLines,
     operating_point=_operating_point,
 )
 
@@ -1133,7 +1137,7 @@ def _tables_scalars(summaries: dict) -> dict:
     }
 
 
-def _tables_report(config: Titan2TablesConfig, out) -> dict:
+def _tables_report(config: Titan2TablesConfig, out, *, progress: bool = True, resume: bool = False) -> dict:
     summaries = RunTitan2Tables(config, out)
     return {**_tables_scalars(summaries), "tables": summaries}
 
@@ -1149,4 +1153,6 @@ TABLES_SPEC = ScenarioSpec(
     seed_fields=("scenario.noise_seed",),
     report=_tables_report,
     study=True,
+    summary=lambda config, metrics: Titan2Markdown(metrics["tables"]),
+    viewable=False,
 )

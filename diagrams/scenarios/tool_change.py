@@ -71,6 +71,8 @@ from basesense.diagrams.scenarios.insertion import (
     R_WTCP,
     CheckMisalignment,
     EncoderFaultReport,
+    InsertionFault,
+    InsertionOutcome,
     InsertionScenario,
     LogPeriod,
     PlotInsertion,
@@ -524,6 +526,19 @@ def _report(config: ToolChangeScenario, out) -> dict:
     return run.metrics
 
 
+def _summary(config: ToolChangeScenario, m: dict) -> str:
+    lines = [
+        f"tool change ({config.insertion.sensor.KIND}, dx {config.dx * 1e3:g} mm, dy {config.dy * 1e3:g} mm, "
+        f"dθ {np.degrees(config.dtheta):g}°): {InsertionOutcome(m)}"
+    ]
+    for name, v in m["subtasks"].items():
+        lines.append(
+            f"  {name:11s} {v['t_end_s'] - v['t_start_s']:5.2f} s simulated, {v['wall_s']:6.1f} s wall, "
+            f"peak |F| {v['max_force_N']:6.1f} N"
+        )
+    return "\n".join(lines)
+
+
 SPEC = ScenarioSpec(
     name="tool_change",
     description="the nine tool-change subtasks (stop_after=6: the Monte Carlo's insertion "
@@ -535,4 +550,6 @@ SPEC = ScenarioSpec(
     metrics=(*INSERTION_METRICS, "restored", "insert_wall_s"),
     seed_fields=(),  # the noise seeds are part of the cached state's key: one realization per configuration
     report=_report,
+    summary=_summary,
+    failure=InsertionFault,
 )

@@ -820,9 +820,9 @@ def _scalars(config: ElectricTracking, run: loop.TrackingRun) -> dict:
     return out
 
 
-def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) -> list[str]:
-    """Writes the runs' plots into ``out`` (per moved joint, the paper's Table 1 beside the PUMA's triangle; the
-    circle's path; the torque task's torque) and returns the lines ``basesense track`` prints."""
+def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) -> None:
+    """Writes the runs' plots into ``out``: per moved joint, the paper's Table 1 beside the PUMA's triangle; the
+    circle's path; the torque task's torque."""
     out = Path(out)
     if scenario.task == "torque":
         PlotTorqueTracking(runs, out / "torque_tracking.png")
@@ -831,6 +831,10 @@ def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) ->
             PlotJointTracking(runs, out / f"tracking_joint{j + 1}.png", joint=j + 1, paper=summary.get("paper_table_1"))
         if scenario.task == "circle":
             PlotCircle(runs, out / "circle_xy.png")
+
+
+def TrackingLines(scenario: ElectricTracking, summary: dict) -> list[str]:
+    """The lines ``basesense track`` prints of a summary (``TrackingSummary``): each controller's errors."""
     lines = [f"track {scenario.task} ({scenario.duration:g} s at {1 / scenario.control_period:g} Hz):"]
     for name, m in summary["controllers"].items():
         if m["joints"]:
@@ -843,7 +847,7 @@ def WriteTracking(scenario: ElectricTracking, runs: dict, summary: dict, out) ->
         if "circle" in m:
             line += f"; TCP max {m['circle']['max_error_um']:.1f} um"
         lines.append(f"  {name:5s} {line}")
-    return [*lines, f"-> {out / 'metrics.json'}"]
+    return lines
 
 
 #: The electric family: PD, PID, BSC + PD and open loop on any electric arm (the papers' PUMA).
@@ -859,5 +863,6 @@ FAMILY = loop.TrackingFamily(
     summary=TrackingSummary,
     scalars=_scalars,
     write=WriteTracking,
+    lines=TrackingLines,
     operating_point=TrackingOperatingPoint,
 )

@@ -473,7 +473,8 @@ class TrackingFamily:
         run_each: (config, controllers) -> {controller: TrackingRun}.
         summary: (config, runs) -> the JSON-ready summary (metrics.json).
         scalars: (config, run) -> {"rms_error", "max_error", "saturated_any"} of one run (a sweep's columns).
-        write: (config, runs, summary, out) -> the lines to print; writes the plots (and a report) into ``out``.
+        write: (config, runs, summary, out): writes the plots (and a report) into ``out``.
+        lines: (config, summary) -> the lines ``basesense track`` prints.
         operating_point: config -> (diagram, context) of the sampled loop to linearize about.
     """
 
@@ -488,4 +489,5 @@ class TrackingFamily:
     summary: Callable
     scalars: Callable
     write: Callable
+    lines: Callable
     operating_point: Callable

@@ -52,6 +52,8 @@ from basesense.plants.validation import ConfigError, KindShorthand
 FAMILIES = {f.settings.KIND: f for f in (electric.FAMILY, hydraulic.FAMILY)}
 #: The settings types ``TrackingScenario.family`` holds (None: the arm's family at its defaults).
 FAMILY_SETTINGS = tuple(f.settings for f in FAMILIES.values())
+#: ``controller`` naming every controller the family compares on the task (``basesense track``'s default).
+ALL_CONTROLLERS = "all"
 
 
 def FamilyOfArm(arm: str) -> loop.TrackingFamily:
@@ -71,7 +73,8 @@ class TrackingScenario(KindShorthand, loop.LoopConfig):
         station: The physical world (the PUMA on six_axis by default: the electric family's station); the arm's
             drive kind picks the family.
         task, controller: The family's names (electric: triangle, circle, payload, torque; pd, pid, bsc, open;
-            hydraulic: triangle, small_triangle, circle, payload; pi, bsc).
+            hydraulic: triangle, small_triangle, circle, payload; pi, bsc, p); controller ``all``: every controller
+            the family compares on the task, one run each (a report's; a sweep point runs one).
         family: The family's settings (``ElectricFamily`` or ``HydraulicFamily``: gains, task sizes, encoders,
             model errors or hydraulics), or None: the station's arm's family at its defaults.
         (the others): ``tracking_loop.LoopConfig``'s.
@@ -119,38 +122,65 @@ class TrackingScenario(KindShorthand, loop.LoopConfig):
             )
         return family
 
+    def controllers(self) -> tuple[str, ...]:
+        """The controllers a report runs: ``controller``, or with ``all`` every one the family compares on the
+        task."""
+        return tuple(self.Family().each(self.task)) if self.controller == ALL_CONTROLLERS else (self.controller,)
+
     def resolved(self):
         """The run's whole config: the family's (``ElectricTracking``, ``HydraulicTracking``) with this scenario's
-        loop fields and its family's settings (the defaults where ``family`` is None)."""
+        loop fields and its family's settings (the defaults where ``family`` is None); with controller ``all``, the
+        first of ``controllers()``."""
         family = self.Family()
         settings = self.family if self.family is not None else family.settings()
         values = {n: copy.deepcopy(getattr(self, n)) for n in _loop_fields()}
+        if self.controller == ALL_CONTROLLERS and self.task in family.tasks:
+            values["controller"] = self.controllers()[0]
         values.update({f.name: copy.deepcopy(getattr(settings, f.name)) for f in dataclasses.fields(settings)})
         return family.config(**values)
 
     def validate(self) -> None:
-        """Raises ConfigError naming the first bad field (a family setting under ``family.``)."""
-        config = self.resolved()
-        try:
-            config.validate()
-        except ConfigError as e:
-            own = {f.name for f in dataclasses.fields(type(config))} - set(_loop_fields())
-            if e.field is None or e.field.split(".")[0].split("[")[0] not in own:
-                raise
-            raise ConfigError(f"family.{e}", field=f"family.{e.field}") from None
+        """Raises ConfigError naming the first bad field (a family setting under ``family.``; a task or a
+        controller of the other family with where it belongs)."""
+        family = self.Family()
+        for name, value, known in (
+            ("task", self.task, family.tasks),
+            ("controller", self.controller, (*family.controllers, ALL_CONTROLLERS)),
+        ):
+            if value not in known:
+                other = next(f for f in FAMILIES.values() if f is not family)
+                takes = value in other.tasks + other.controllers
+                where = f"; {other.name} takes it (station.arm {other.paper_arm})" if takes else ""
+                raise ConfigError(f"{name}: '{value}' is not one for {family.name} ({', '.join(known)}){where}")
+        for controller in self.controllers():
+            config = self.resolved()
+            config.controller = controller
+            try:
+                config.validate()
+            except ConfigError as e:
+                own = {f.name for f in dataclasses.fields(type(config))} - set(_loop_fields())
+                if e.field is None or e.field.split(".")[0].split("[")[0] not in own:
+                    raise
+                raise ConfigError(f"family.{e}", field=f"family.{e.field}") from None
 
 
 def _run(config: TrackingScenario) -> dict:
+    if config.controller == ALL_CONTROLLERS:
+        raise ConfigError(f"controller: 'all' runs {', '.join(config.controllers())}; a sweep point runs one of them")
     family, c = config.Family(), config.resolved()
     return family.scalars(c, family.run_each(c, (c.controller,))[c.controller])
 
 
 def _report(config: TrackingScenario, out) -> dict:
     family, c = config.Family(), config.resolved()
-    runs = family.run_each(c, (c.controller,))
+    runs = family.run_each(c, config.controllers())
     summary = family.summary(c, runs)
     family.write(c, runs, summary, out)
     return {**family.scalars(c, runs[c.controller]), **summary}
+
+
+def _summary(config: TrackingScenario, metrics: dict) -> str:
+    return "\n".join(config.Family().lines(config.resolved(), metrics))
 
 
 def _operating_point(config: TrackingScenario, continuous: bool):
@@ -170,6 +200,7 @@ SPEC = ScenarioSpec(
     metrics=("rms_error", "max_error", "saturated_any"),
     seed_fields=("noise_seed",),
     report=_report,
+    summary=_summary,
     # A joint's error; the Titan II's circle reports its TCP's.
     metric_units={"rms_error": "deg; mm on the Titan II's circle", "max_error": "deg; mm on the Titan II's circle"},
 )

@@ -31,13 +31,13 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from basesense.diagrams.analysis.configs import DumpConfig
+from basesense.diagrams.analysis.configs import ChangedFields, DumpConfig
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import StudySpec
 from basesense.diagrams.analysis.sweep import RunSweep, StudyExecutor, SweepExecution, SweepSpec
 from basesense.diagrams.scenarios.calibration_pose import CalibrationPoseScenario
 from basesense.diagrams.studies.calibration_log import ReadCalibrationLog, WriteCalibrationLog
-from basesense.diagrams.studies.log_table import LogError
+from basesense.diagrams.studies.log_table import CheckLog, LogError
 from basesense.plants.arm_specs import TX90L_DH, arm_spec
 from basesense.plants.chain_kinematics import arm_com, link_poses
 from basesense.plants.mount_load_cells import LoadCellMountConfig
@@ -87,6 +87,9 @@ class CalibrationRunConfig:
             rigid base, and the base's tilt under the arm's moment is its main model error.
         short: A reduced grid (q1 in {-90, 0, 90}, q2 in 15 deg steps) for tests.
         execution: Where the poses run (``SweepExecution``): a local process pool, or a Dask cluster.
+        from_log: None, or a recorded log (CSV, ``calibration_log``'s schema; a simulated run leaves one in
+            ``calibration_log.csv``) to identify ``sensor`` from instead of simulating (``CalibrateFromLog``); the
+            simulated calibration's fields must then keep their defaults (the log replaces them).
     """
 
     sensor: str = "load_cells"
@@ -103,11 +106,21 @@ class CalibrationRunConfig:
     mount_stiffness_scale: float = 1.0
     short: bool = False
     execution: SweepExecution = field(default_factory=SweepExecution)
+    from_log: str | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
         check_choice("sensor", self.sensor, tuple(t.KIND for t in BASE_SENSORS))
         CalibrationName(ResolveMount(self.sensor), "sensor")  # refused, with the reason, where there is none
+        if self.from_log is not None:
+            kept = ("from_log", "sensor")
+            changed = [f for f in ChangedFields(self, type(self)()) if f not in kept and not f.startswith("execution")]
+            if changed:
+                raise ConfigError(
+                    f"{changed[0]}: sets the simulated calibration, which from_log's recorded log replaces",
+                    field=changed[0],
+                )
+            CheckLog("from_log", lambda: ReadCalibrationLog(self.from_log, self.sensor))  # before anything is written
         if self.mount is not None:
             if not isinstance(self.mount, type(ResolveMount(self.sensor))):
                 raise ConfigError(f"mount: a {self.mount.KIND} mount under the {self.sensor} sensor; give its own kind")
@@ -764,17 +777,47 @@ def CalibrateFromLog(sensor: str, log: str | Path, out) -> dict:
 
 
 def _metrics(report: dict) -> dict:
-    """The study's scalars: the held-out RMS error of each identified component [N, N·m] and M_x,off [N·m]."""
-    rms = report["validation"]["rms_error"]
+    """The study's scalars: the held-out RMS error of each identified component [N, N·m] (NaN: a log without
+    held-out poses) and M_x,off [N·m]."""
+    rms = (report["validation"] or {}).get("rms_error", dict.fromkeys(("f_Bz", "M_Bx", "M_By"), float("nan")))
     return {**{f"rms_error_{k}": float(v) for k, v in rms.items()}, "M_x_off_Nm": float(report["M_x_off_Nm"])}
+
+
+def _study(config: CalibrationRunConfig, out, progress: bool, resume: bool) -> dict:
+    if config.from_log is not None:
+        config.validate()
+        return CalibrateFromLog(config.sensor, config.from_log, out)
+    return RunCalibration(config, out, progress=progress)
+
+
+def _summary(config: CalibrationRunConfig, report: dict) -> str:
+    def rms(errors: dict) -> str:
+        e = errors["rms_error"]
+        return f"f_Bz {e['f_Bz']:.3f} N, M_Bx {e['M_Bx']:.3f} N·m, M_By {e['M_By']:.3f} N·m"
+
+    offsets = f"M_x,off {report['M_x_off_Nm']:.2f} N·m"
+    if config.from_log is None:
+        pred = report["validation"]["predicted_rms_from_noise"]
+        return (
+            f"calibrate {config.sensor}: held-out RMS {rms(report['validation'])} (noise alone predicts "
+            f"{pred['f_Bz']:.3f}, {pred['M_Bx']:.3f}, {pred['M_By']:.3f}); {offsets}"
+        )
+    parts = [("calibration poses, residual", report["calibration_residual"]), ("held-out", report["validation"])]
+    lines = [
+        f"calibrate {config.sensor} from {config.from_log}: {what} RMS against the model {rms(errors)}"
+        for what, errors in parts
+        if errors is not None
+    ]
+    return "\n".join([*lines, f"  {offsets}, M_y,off {report['M_y_off_Nm']:.2f} N·m"])
 
 
 SPEC = StudySpec(
     name="calibration_run",
     description="a base sensor's calibration against the robot model (Gattringer §4)",
     config_type=CalibrationRunConfig,
-    study=lambda config, out, progress: RunCalibration(config, out, progress=progress),
+    study=_study,
     scalars=_metrics,
     metrics=("rms_error_f_Bz", "rms_error_M_Bx", "rms_error_M_By", "M_x_off_Nm"),
     result_key="calibration",
+    summary=_summary,
 )

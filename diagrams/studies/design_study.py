@@ -170,6 +170,8 @@ class DesignStudyConfig:
                 check_scalar(f"{which}.{name}", v)
             if which == "random" and (len(values) != 2 or not values[0] < values[1]):
                 raise ConfigError(f"random.{name}: needs [low, high] with low < high, got {values}")
+        if self.samples and not self.random:
+            raise ConfigError(f"samples: {self.samples!r} random designs need random (FIELD: [LOW, HIGH])")
         if self.random and (isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1):
             raise ConfigError(f"samples: {self.samples!r} must be a positive integer with random")
         count = self.samples if self.random else math.prod(map(len, self.designs_grid().values()))
@@ -471,8 +473,9 @@ SPEC = StudySpec(
     name="base_sensor_design",
     description="a base sensor's layout over a grid of its family's geometry: Pareto fronts against the paper's",
     config_type=DesignStudyConfig,
-    study=lambda config, out, progress: RunDesignStudy(config, out, progress=progress),
+    study=lambda config, out, progress, resume: RunDesignStudy(config, out, progress=progress, resume=resume),
     scalars=_scalars,
     metrics=("designs", "front_size", "best_floor_N"),
     result_key="design",
+    summary=lambda config, result: DesignReport(result),
 )

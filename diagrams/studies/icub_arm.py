@@ -139,6 +139,8 @@ class ICubStudyConfig:
         seed: Seeds the noise, the sensors' raw gains, the model's errors and the push.
         execution: Where the attribution's runs go (``AttributeSources``, ``basesense icub --attribute``): a local
             process pool, or a Dask cluster (``SweepExecution``); the study's own run is one process.
+        attribute: The report also runs each error source alone (``AttributeSources``: 7 more runs, in
+            ``attribution/``).
     """
 
     pose: list[float] = field(default_factory=lambda: [-0.5, 0.6, 0.3, 1.2, 0.0, -0.3])
@@ -170,6 +172,7 @@ class ICubStudyConfig:
     sources: list[str] = field(default_factory=lambda: list(SOURCES))
     seed: int = 0
     execution: SweepExecution = field(default_factory=SweepExecution)
+    attribute: bool = False
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field, before any simulation."""
@@ -753,6 +756,7 @@ def AttributeSources(config: ICubStudyConfig, out, *, progress: bool = False) ->
     cases = [{"sources": [] if source == "none" else [source]} for source in names]
     execution, base = config.execution, copy.deepcopy(config)
     base.execution = SweepExecution()  # a run's own config: where it runs is not its business
+    base.attribute = False
     spec = SweepSpec(scenario="icub_study", cases=cases, base=DumpConfig(base), seed=int(config.seed), common_seed=True)
     with StudyExecutor(execution) as executor:
         rows = RunSweep(spec, out, executor=executor, workers=execution.workers, progress=progress).rows
@@ -816,21 +820,29 @@ def PlotICub(metrics: dict, path) -> None:
     plt.close(fig)
 
 
-def WriteICubStudy(config: ICubStudyConfig, out, *, attribute: bool = False) -> tuple[dict, str]:
-    """Runs the study (and, with ``attribute``, each error source alone, ``AttributeSources``, its sweep in
+def WriteICubStudy(config: ICubStudyConfig, out) -> tuple[dict, str]:
+    """Runs the study (and, with ``config.attribute``, each error source alone, ``AttributeSources``, its sweep in
     ``out/attribution`` on ``config.execution``) and writes ``metrics.json``, ``report.md`` and ``icub.png`` into
     ``out``; returns (metrics, the report's markdown)."""
     metrics = RunICubStudy(config)
-    text = ICubMarkdown(metrics)
-    if attribute:
+    if config.attribute:
         metrics["attribution"] = AttributeSources(config, Path(out) / "attribution")
-        text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
+    text = ICubReportText(metrics)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(StrictJson(metrics, indent=2))
     (out / "report.md").write_text(text)
     PlotICub(metrics, out / "icub.png")
     return metrics, text
+
+
+def ICubReportText(metrics: dict) -> str:
+    """The study's markdown report of ``RunICubStudy``'s metrics (with the attribution's table where they hold
+    one)."""
+    text = ICubMarkdown(metrics)
+    if "attribution" in metrics:
+        text += "\nEach error source alone (joints 0 / 1 / 2 / 3):\n\n" + AttributionMarkdown(metrics["attribution"])
+    return text
 
 
 def _scalars(metrics: dict) -> dict:
@@ -855,7 +867,7 @@ def _scalars(metrics: dict) -> dict:
     }
 
 
-def _report(config: ICubStudyConfig, out) -> dict:
+def _report(config: ICubStudyConfig, out, *, progress: bool = True, resume: bool = False) -> dict:
     metrics, _ = WriteICubStudy(config, out)
     return {**_scalars(metrics), **metrics}
 
@@ -871,4 +883,6 @@ SPEC = ScenarioSpec(
     seed_fields=("seed",),
     report=_report,
     study=True,
+    summary=lambda config, metrics: ICubReportText(metrics),
+    viewable=False,
 )

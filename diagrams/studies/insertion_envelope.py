@@ -451,9 +451,14 @@ SPEC = StudySpec(
     name="insertion_envelope",
     description="the misalignment envelope per wrench source and axis (Gattringer §7.2)",
     config_type=EnvelopeStudyConfig,
-    study=lambda config, out, progress: RunEnvelopeStudy(config, out, progress=progress),
+    study=lambda config, out, progress, resume: RunEnvelopeStudy(
+        config, out, progress=progress, resume=resume, echo=print if progress else None
+    ),
     scalars=EnvelopeMetrics,
     result_key="envelopes",
+    summary=lambda config, results: (
+        f"insert-envelope ({config.cycle} cycles, {config.resolved_chain()} chain):\n{EnvelopeMarkdown(results)}"
+    ),
     metrics=(
         "cycles",
         "envelope_none_lateral",

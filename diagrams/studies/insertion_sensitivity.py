@@ -271,8 +271,9 @@ SPEC = StudySpec(
     name="insertion_sensitivity",
     description="the insertion envelope's sensitivity to the estimated figures",
     config_type=SensitivityStudyConfig,
-    study=lambda config, out, progress: InsertionSensitivity(config, out, progress=progress),
+    study=lambda config, out, progress, resume: InsertionSensitivity(config, out, progress=progress, resume=resume),
     scalars=SensitivityMetrics,
     metrics=tuple(f"envelope_{s}_{p}_x{f:g}" for p in PARAMETERS for f in FACTORS for s in ("none", "load_cells")),
     result_key="sensitivity",
+    summary=lambda config, result: SensitivityMarkdown(result),
 )

@@ -40,6 +40,15 @@ class LogError(ConfigError):
     """A log that does not follow its schema; the message names the file, and the row or the column."""
 
 
+def CheckLog(field: str, read) -> None:
+    """Raises ConfigError naming ``field`` (the config's path of the log) if ``read()`` finds the log out of its
+    schema (a ``LogError``), or the path empty."""
+    try:
+        read()
+    except LogError as e:
+        raise ConfigError(f"{field}: {e}", field=field) from None
+
+
 def ParseHeader(cell: str) -> tuple[str, str]:
     """(name, unit) of a header cell ``name [unit]``; the unit is ``""`` where the cell has none.
 
@@ -81,11 +90,11 @@ class LogTable:
         try:
             text = self.path.read_text()
         except (OSError, UnicodeDecodeError) as e:
-            raise LogError(f"--from-log: cannot read {self.path} as text ({e.__class__.__name__})") from None
+            raise LogError(f"cannot read {self.path} as text ({e.__class__.__name__})") from None
         self._reader = csv.reader(text.splitlines())
         header = next(self._reader, None)
         if not header:
-            raise LogError(f"--from-log: {self.path} is empty")
+            raise LogError(f"{self.path} is empty")
         self._width = len(header)
         self._columns = {}
         for index, cell in enumerate(header):

@@ -19,13 +19,16 @@ Examples:
 """
 
 import copy
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from basesense.diagrams.analysis.configs import ChangedFields
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.json_output import StrictJson
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.scenarios.insertion import R_WTCP
 from basesense.diagrams.scenarios.stiff_contact import (
     MakeStiffContactDiagram,
@@ -33,7 +36,9 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.diagrams.studies.log_table import CheckLog
 from basesense.diagrams.studies.pressing_log import PressingPosture, PressingStep, ReadPressingLog, WritePressingLog
+from basesense.plants.arm_profile import LoadArm
 from basesense.plants.validation import ConfigError, check_scalar, check_vector, field_prefix
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.compliance_identification import IdentifyContactCompliance, IdentifyJointCompliance
@@ -73,6 +78,9 @@ class PressingIdentificationScenario:
         step_time: Time per step [s]; the last ``average_time`` of it is averaged.
         average_time: Averaging window [s].
         joints: The joints (1-based) whose compliance eq. 22 identifies; the others are taken as rigid.
+        from_log: None, or a recorded pressing log (CSV, ``pressing_log``'s schema; a simulated run leaves one in
+            ``pressing_log.csv``) to identify from instead of simulating, read through ``pressing.station.arm``'s
+            model; the simulated pressing's other fields must then keep their defaults (the log replaces them).
     """
 
     pressing: StiffContactScenario = field(default_factory=_pressing)
@@ -81,9 +89,27 @@ class PressingIdentificationScenario:
     step_time: float = 0.6
     average_time: float = 0.05
     joints: list[int] = field(default_factory=lambda: list(PRESSED_JOINTS))
+    from_log: str | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
+        if self.from_log is not None:
+            _check_joints(self.joints)
+            LoadArm(self.pressing.station.arm)
+            kept = ("from_log", "joints", "pressing.station.arm", "pressing.station.q0")
+            changed = [f for f in ChangedFields(self, type(self)()) if f not in kept]
+            if changed:
+                raise ConfigError(
+                    f"{changed[0]}: sets the simulated pressing, which from_log's recorded log replaces",
+                    field=changed[0],
+                )
+            CheckLog("from_log", lambda: ReadPressingLog(self.from_log))  # its schema, before anything is written
+            return
+        if self.pressing.station.arm != _pressing().station.arm:
+            raise ConfigError(
+                "pressing.station.arm: the simulated pressing is the TX90L's (its elastic joints and retuned loop); "
+                "another arm's model reads a recorded log (from_log)"
+            )
         with field_prefix("pressing."):
             self.pressing.validate()
         if not self.pressing.station.elastic_joints.enabled:
@@ -273,9 +299,68 @@ def IdentifyComplianceFromLog(
     try:
         r = IdentifyFromPressing(ArmModel(arm), postures, joints)
     except ValueError as e:
-        raise ConfigError(f"--from-log: {log}: {e}") from None
+        raise ConfigError(f"from_log: {log}: {e}", field="from_log") from None
     report = {"log": str(log), "arm": str(arm), **r}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(StrictJson(report, indent=2))
     return report
+
+
+def _report(config: PressingIdentificationScenario, out, *, progress: bool = True, resume: bool = False) -> dict:
+    config.validate()
+    if config.from_log is not None:
+        return IdentifyComplianceFromLog(config.from_log, out, arm=config.pressing.station.arm, joints=config.joints)
+    return IdentifyArmCompliance(config, out=out)
+
+
+def _scalars(report: dict) -> dict:
+    return {
+        **{
+            f"c_q_joint{j}_rad_per_Nm": float(c)
+            for j, c in zip(report["joints"], report["c_q_identified_rad_per_Nm"], strict=True)
+        },
+        "c_e_identified_m_per_N": float(report["c_e_identified_m_per_N"]),
+        "residual_rms_m": float(report["residual_rms_m"]),
+    }
+
+
+def _run(config: PressingIdentificationScenario) -> dict:
+    with tempfile.TemporaryDirectory(prefix="basesense-pressing-") as folder:
+        return _scalars(_report(config, folder))
+
+
+def _summary(config: PressingIdentificationScenario, r: dict) -> str:
+    if config.from_log is not None:
+        c_q = ", ".join(
+            f"{1e6 * c:.4f} ± {1e6 * d:.4f}"
+            for c, d in zip(r["c_q_identified_rad_per_Nm"], r["c_q_std_rad_per_Nm"], strict=True)
+        )
+        return (
+            f"identify-compliance from {config.from_log}: joints {r['joints']} c_q {c_q} µrad/(N·m); the environment "
+            f"{1e3 * r['c_e_identified_m_per_N']:.6f} ± {1e3 * r['c_e_std_m_per_N']:.6f} mm/N; eq. 22 residual "
+            f"{1e9 * r['residual_rms_m']:.2f} nm RMS over {len(r['postures'])} postures"
+        )
+    return (
+        f"identify-compliance: joints {r['joints']} c_q {np.round(1e6 * np.array(r['c_q_identified_rad_per_Nm']), 4)}"
+        f" µrad/(N·m) (true {np.round(1e6 * np.array(r['c_q_true_rad_per_Nm']), 4)}); table "
+        f"{1e3 * r['c_e_identified_m_per_N']:.6f} mm/N (true {1e3 * r['c_e_true_m_per_N']:.6f}); its samples as a "
+        "log: pressing_log.csv"
+    )
+
+
+#: Lange's eqs. 18 and 22 from the elastic arm's pressing, or from a recorded log (``basesense identify-compliance``).
+SPEC = ScenarioSpec(
+    name="pressing_identification",
+    description="joint and table compliance from the elastic arm's pressing at several postures (Lange eqs. 18, "
+    "22), or from a recorded log (from_log)",
+    config_type=PressingIdentificationScenario,
+    run=_run,
+    operating_point=None,
+    units={},
+    metrics=(*(f"c_q_joint{j}_rad_per_Nm" for j in PRESSED_JOINTS), "c_e_identified_m_per_N", "residual_rms_m"),
+    report=_report,
+    study=True,
+    summary=_summary,
+    viewable=False,
+)

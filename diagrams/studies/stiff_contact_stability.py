@@ -19,13 +19,17 @@ Examples:
 """
 
 import copy
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import InitializeParams, Simulator
 
 from basesense.diagrams.analysis.divergence import AdvanceChecked, DivergenceError, MonitorDivergence
+from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizeSampled, _set_discrete_vector
+from basesense.diagrams.analysis.registry import ScenarioSpec
 from basesense.diagrams.analysis.stability import (
     BisectStabilityLimit,
     ConfirmedLimit,
@@ -35,11 +39,14 @@ from basesense.diagrams.analysis.stability import (
 )
 from basesense.diagrams.scenarios.stiff_contact import (
     MakeStiffContactDiagram,
+    PlotStiffContact,
     PressingContext,
     PressingOperatingPoint,
+    RunStiffContact,
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.plants.validation import ConfigError, check_scalar, check_vector
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
 #: (breakaway / kd = 5e-3 rad/s for the TX90L), above SAP's convergence tolerance (1e-4 and 1e-5 agree).
@@ -269,3 +276,142 @@ def ArmLimitsMarkdown(rows: list[dict]) -> list[str]:
             f"{r['inside']['verdict']} / {r['outside']['verdict']} |"
         )
     return lines
+
+
+def _run(config: StiffContactScenario) -> dict:
+    m = RunStiffContact(config).metrics
+    if m["diverged"]:
+        raise DivergenceError(
+            f"simulation diverged: the pressing at Ĉ/C = {config.ratio:g} within {config.duration:g} s"
+        )
+    keys = ("impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N")
+    return {
+        "contact": float(m["contact"]),
+        "settled": float(m.get("settled", False)),
+        **{k: float(m.get(k, float("nan"))) for k in keys},
+    }
+
+
+def _operating_point(config: StiffContactScenario, continuous: bool):
+    if continuous:
+        raise ConfigError("stiff_contact: no continuous build (a SAP plant with stiction); use the sampled one")
+    return PressingContext(config, PressingOperatingPoint(config))
+
+
+def _report(config: StiffContactScenario, out) -> dict:
+    run = RunStiffContact(config)
+    m = run.metrics
+    if config.limit is not None:  # the linearized limit about the equilibrium, checked by simulation
+        op = PressingOperatingPoint(config)
+        limit = PressingStabilityLimit(config, *config.limit, rel_tol=1e-3, op=op)
+        m["linearized_limit_ratio"] = limit.value
+        check = CompareWithSimulation(config, limit.value, op)
+        nearest = {
+            side: {"value": c.value, "detail": c.detail}
+            for side, c in (("inside", check.inside), ("outside", check.outside))
+        }
+        m["limit_check"] = {**check.as_dict(), **nearest}
+    if m.get("contact"):
+        PlotStiffContact(run, Path(out) / "stiff_contact.png")
+    return m
+
+
+def _summary(config: StiffContactScenario, m: dict) -> str:
+    lines = []
+    if "limit_check" in m:
+        check = m["limit_check"]
+        inside, outside = check["inside"], check["outside"]
+        lines.append(
+            f"press: linearized Ĉ/C limit {m['linearized_limit_ratio']:.3f}; from the equilibrium, simulation at "
+            f"{inside['value']:.3f} {inside['detail']['verdict']}, at {outside['value']:.3f} "
+            f"{outside['detail']['verdict']} ({'agrees' if check['agree'] else 'DISAGREES'})"
+        )
+    if not m.get("contact"):
+        return "\n".join([*lines, f"press (arm, Ĉ/C {config.ratio:g}): the TCP never touched the table"])
+    verdict = "diverged" if m["diverged"] else "settled" if m["settled"] else "not settled"
+    lines.append(
+        f"press ({config.station.arm} on the table, Ĉ/C {config.ratio:g}, lag {config.lag}): {verdict}; overshoot "
+        f"{100 * m['overshoot']:.0f} %, settling {m['settling_time_s']:.3f} s, steady-state error "
+        f"{m['steady_state_error_N']:.3f} N, impact peak {m['impact_peak_N']:.1f} N"
+    )
+    return "\n".join(lines)
+
+
+def _failure(config: StiffContactScenario, m: dict) -> str | None:
+    return f"simulation diverged (press, the arm at Ĉ/C {config.ratio:g})" if m.get("diverged") else None
+
+
+#: The pressing scenario for the engine (``basesense press``, ``run``, ``sweep``, ``linearize stiff_contact``).
+SPEC = ScenarioSpec(
+    name="stiff_contact",
+    description="the TX90L pressing on a stiff table under position-based force control (DLS IK, joint PI loop); "
+    "limit=[STABLE, UNSTABLE]: its linearized Ĉ/C limit too",
+    config_type=StiffContactScenario,
+    run=_run,
+    operating_point=_operating_point,
+    units={},
+    metrics=("contact", "settled", "impact_peak_N", "overshoot", "settling_time_s", "steady_state_error_N"),
+    report=_report,
+    summary=_summary,
+    failure=_failure,
+)
+
+
+@dataclass
+class ArmLimitsConfig:
+    """The arm's pressing limits over ``ARM_LIMIT_VARIANTS`` (``ArmLimits``).
+
+    Attributes:
+        bracket: [stable, unstable] Ĉ/C between which each variant's limit is bisected [-].
+        rel_tol: The bisection stops at this bracket width over its outer end [-].
+        margin: The simulation checks at (1 ∓ margin)·limit [-].
+    """
+
+    bracket: list[float] = field(default_factory=lambda: [2.0, 200.0])
+    rel_tol: float = 1e-3
+    margin: float = 0.05
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the first bad field."""
+        check_vector("bracket", self.bracket, size=2, positive=True)
+        if not self.bracket[0] < self.bracket[1]:
+            raise ConfigError("bracket: needs STABLE < UNSTABLE")
+        check_scalar("rel_tol", self.rel_tol, positive=True)
+        check_scalar("margin", self.margin, positive=True)
+        if self.margin >= 1:
+            raise ConfigError("margin: must be below 1 (a fraction of the limit)")
+
+
+def _arm_limits_rows(config: ArmLimitsConfig) -> list[dict]:
+    config.validate()
+    return ArmLimits(bracket=tuple(config.bracket), rel_tol=config.rel_tol, margin=config.margin)
+
+
+def _arm_limits_scalars(rows: list[dict]) -> dict:
+    return {f"limit_{r['joints']}_{r['law']}_{r['friction']}": float(r["limit_vs_table"]) for r in rows}
+
+
+def _arm_limits_report(config: ArmLimitsConfig, out, *, progress: bool = True, resume: bool = False) -> dict:
+    rows = _arm_limits_rows(config)
+    out = Path(out)
+    (out / "arm_limits.json").write_text(StrictJson(rows, indent=2))
+    (out / "arm_limits.md").write_text("\n".join(ArmLimitsMarkdown(rows)) + "\n")
+    return {**_arm_limits_scalars(rows), "rows": rows}
+
+
+#: Every variant's pressing limit (``basesense press --arm-limits``, ``basesense run arm_limits``; ~8 min).
+ARM_LIMITS_SPEC = ScenarioSpec(
+    name="arm_limits",
+    description="the pressing loop's Ĉ/C limit of every variant of the arm (rigid/elastic joints, law held/fed "
+    "through, friction locked/off), against the table's and the total compliance",
+    config_type=ArmLimitsConfig,
+    run=lambda config: _arm_limits_scalars(_arm_limits_rows(config)),
+    operating_point=None,
+    units={},
+    metrics=tuple(f"limit_{j}_{law}_{f}" for j, law, f in ARM_LIMIT_VARIANTS),
+    seed_fields=(),
+    report=_arm_limits_report,
+    study=True,
+    summary=lambda config, metrics: "\n".join(ArmLimitsMarkdown(metrics["rows"])),
+    viewable=False,
+)
