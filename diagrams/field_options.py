@@ -6,7 +6,9 @@ field's annotation (``int``, ``float``, ``str``, a ``list`` of them taking one o
 with ``metavar`` a tuple, ``X | None`` as ``X``) and showing the field's default; ``ApplyFieldOptions`` sets the
 fields of the options given, leaving the others as the config (its defaults, or a ``--config`` file) has them;
 ``OptionError`` reports a ``ConfigError`` under the option that sets its field (``ConfigError.field``), so a
-message never has to be parsed back into an option name.
+message never has to be parsed back into an option name. A bool field is a flag; ``remove=True`` takes the values
+given out of a list field (``--without``). ``SettingOption`` is the row of an option that sets several fields
+(``apply(config, value)``: ``--elastic``, the elastic joints and the loop retuned for them).
 
 Examples:
     >>> import argparse

@@ -109,5 +109,7 @@ def test_controller_all_is_every_controller_of_the_family():
     titan.validate()
     with pytest.raises(ConfigError, match="controller: 'all' runs pi, bsc, p; a sweep point runs one"):
         TRACKING.run(titan)
+    with pytest.raises(ConfigError, match="controller: 'all' runs pi, bsc, p; a linearization takes one"):
+        TRACKING.operating_point(titan, False)
     with pytest.raises(ConfigError, match="controller: 'pid' is not one for the Titan II .*an electric arm takes it"):
         TrackingScenario.ForArm("titan2", controller="pid").validate()

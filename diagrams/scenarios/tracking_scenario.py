@@ -164,9 +164,13 @@ class TrackingScenario(KindShorthand, loop.LoopConfig):
                 raise ConfigError(f"family.{e}", field=f"family.{e.field}") from None
 
 
-def _run(config: TrackingScenario) -> dict:
+def _one_controller(config: TrackingScenario, what: str) -> None:
     if config.controller == ALL_CONTROLLERS:
-        raise ConfigError(f"controller: 'all' runs {', '.join(config.controllers())}; a sweep point runs one of them")
+        raise ConfigError(f"controller: 'all' runs {', '.join(config.controllers())}; {what} one of them")
+
+
+def _run(config: TrackingScenario) -> dict:
+    _one_controller(config, "a sweep point runs")
     family, c = config.Family(), config.resolved()
     return family.scalars(c, family.run_each(c, (c.controller,))[c.controller])
 
@@ -186,6 +190,7 @@ def _summary(config: TrackingScenario, metrics: dict) -> str:
 def _operating_point(config: TrackingScenario, continuous: bool):
     if continuous:
         raise ConfigError("tracking: no continuous build (a SAP plant with stiction); use the sampled linearization")
+    _one_controller(config, "a linearization takes")
     return config.Family().operating_point(config.resolved())
 
 
