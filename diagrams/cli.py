@@ -215,8 +215,12 @@ def _preset_config(command: PresetCommand, spec, args):
                 for s in command.switches
                 if _given(args, s)
             ]
-            why = f", which {', '.join(picked)} runs" if picked else ""
-            raise UsageError(f"{o.option}: not an option of {spec.name}{why} (only of {command.scenario})")
+            if picked:
+                raise UsageError(f"{o.option}: not an option of {spec.name}, which {', '.join(picked)} runs")
+            raise UsageError(
+                f"{o.option}: this {spec.name} config has no {getattr(o, 'field', o.option)} (its help says "
+                "where it applies)"
+            )
 
     def short(c):
         if getattr(args, "short", False):
@@ -296,12 +300,12 @@ def _options_of(args) -> tuple:
 
 def _scenario_config(args, assignments):
     """(spec, config) of ``args.scenario``: its defaults, ``--config FILE``, then the ``key=value``
-    assignments, validated."""
+    assignments, validated (a study's Dask scheduler reached)."""
     try:
         spec = GetScenario(args.scenario)
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    config = _configure(spec.config_type(), argparse.Namespace(config=args.config, set=assignments))
+    config = _configure(spec.config_type(), argparse.Namespace(config=args.config, set=assignments), _validate)
     return spec, config
 
 
@@ -428,8 +432,6 @@ def _run_scenarios(args) -> int:
 
 def _run_scenario(args) -> int:
     spec, config = _scenario_config(args, args.set)
-    if spec.study and getattr(config, "execution", None) is not None and config.execution.scheduler is not None:
-        CheckScheduler(config.execution.scheduler, field="execution.scheduler")
     return _report(spec, config, Path(args.out).expanduser(), args)[0]
 
 
