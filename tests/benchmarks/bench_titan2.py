@@ -12,10 +12,16 @@ on that arm would give):
 - ``seal_pressure_friction`` (2 % of the held torque);
 - ``friction_level`` (the seals' friction table, ``friction_scale``).
 
-Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
-361 s turn), ``--part sensitivities`` about 25 min on two.
+``--part loop_gain`` asks what PI's gap to the paper on Table 2 follows. It runs the triangle at the rule's
+recorded gains with the P gain (and the integrals) at a fraction of the rule's: the paper's plain-P-like max error
+points to a loop gain ~4.6x below the model's limit. It also runs the triangle with the valve's null leakage at a
+quarter (a less damped oil column: the rule's gains searched on it, the held joints slowed alike). These are
+sensitivities, reported beside the tables; the model's defaults are not changed by them.
 
-    python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json [--part tables|sensitivities]
+Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
+361 s turn), ``--part sensitivities`` about 25 min on two, ``--part loop_gain`` about 4 min.
+
+    python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json [--part tables|sensitivities|loop_gain]
 """
 
 import argparse
@@ -28,10 +34,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from basesense.diagrams.scenarios.titan2_tracking import (
+    ONSET_CUTOFF_HZ,
+    RECORDED_RULE_GAINS,
     TASKS,
     CircleStaticPError,
     Headline,
     HydraulicTracking,
+    OscillationAmplitude,
     RunTitan2Controllers,
     Titan2Gains,
     Titan2Markdown,
@@ -74,17 +83,62 @@ def _sensitivity(job: tuple) -> tuple[dict, float]:
     return summary, kv
 
 
+#: (P gain factor, integral gain factor) on the rule's recorded triangle gains (``--part loop_gain``).
+LOOP_GAIN_POINTS = ((1.0, 1.0), (0.3, 1.0), (0.3, 0.3), (0.3, 0.1))
+
+
+def _hunt_counts(s: HydraulicTracking, run) -> float:
+    """Joint 3's motion above the onset measure's cut-off over the run's second half [encoder counts]."""
+    t, x = run.logs["joint_state"]
+    _, ref = run.logs["reference"]
+    return OscillationAmplitude(t, ref[2] - x[2]) / s.encoder_resolution[2]
+
+
+def _loop_gain_row(label: str, s: HydraulicTracking, kv: float, report: dict) -> str:
+    runs = RunTitan2Controllers(s)
+    summary = Titan2Summary(s, runs)
+    report[label] = {**summary, "hunt_counts": {c: _hunt_counts(s, r) for c, r in runs.items()}}
+    heads = {c: Headline(summary, c, resolver=True)[:2] for c in ("p", "pi", "bsc")}
+    cells = " | ".join(f"{heads[c][0]:.3f} / {heads[c][1]:.3f}" for c in ("p", "pi", "bsc"))
+    hunts = " / ".join(f"{report[label]['hunt_counts'][c]:.2f}" for c in ("pi", "bsc"))
+    return f"| {label} | {kv:.2f} | {cells} | {heads['pi'][0] / heads['bsc'][0]:.2f} | {hunts} |\n"
+
+
+def _loop_gain_part() -> tuple[dict, str]:
+    """Table 2 at fractions of the rule's gains, and at a quarter of the null leakage (``--part loop_gain``)."""
+    rule, report = RECORDED_RULE_GAINS["triangle"], {}
+    text = "\n## Table 2 at fractions of the rule's gains (resolver RMS / max [deg]; the paper: PI 0.367 / 0.786, "
+    text += "BSC 0.086 / 0.346)\n\n| gains | K_v [1/s] | plain P | PI | BSC-based P | PI / BSC "
+    text += f"| hunt PI / BSC [counts above {ONSET_CUTOFF_HZ:g} Hz] |\n|---|---|---|---|---|---|---|\n"
+    for fk, fi in LOOP_GAIN_POINTS:
+        s = HydraulicTracking(task="triangle", kp=rule["kp"] * fk, ki=rule["pi_ki"] * fi, bsc_ki=rule["bsc_ki"] * fi)
+        kv = rule["kp"] * fk / s.hydraulic_config().torque_limit()[2]
+        text += _loop_gain_row(f"Kp x{fk:g}, integral x{fi:g}", s, kv, report)
+    s = HydraulicTracking(task="triangle", hydraulics=Titan2Hydraulics(null_leakage=0.015 * 0.25), hold_kv=0.225)
+    kv = float(Titan2Gains(copy.deepcopy(s))["kp"][2] / s.hydraulic_config().torque_limit()[2])
+    text += _loop_gain_row("null leakage x0.25, the rule searched", s, kv, report)
+    return report, text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="out/bench_titan2.json")
     parser.add_argument(
         "--part",
         default="all",
-        choices=["all", "tables", "sensitivities"],
-        help="the four tasks, the three sensitivities on the triangle, or both",
+        choices=["all", "tables", "sensitivities", "loop_gain"],
+        help="the four tasks, the [EST]s' sensitivities on the triangle, both, or the triangle at fractions of the "
+        "rule's gains",
     )
     args = parser.parse_args()
     report, tables = {}, {}
+    if args.part == "loop_gain":
+        report, text = _loop_gain_part()
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(report, indent=2))
+        Path(args.out).with_suffix(".md").write_text(text)
+        print(text)
+        return
     for task in TASKS if args.part != "sensitivities" else ():
         t0 = time.perf_counter()
         s = HydraulicTracking(task=task)
