@@ -54,7 +54,7 @@ from pathlib import Path
 
 import matplotlib
 
-from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig, LoadConfig
+from basesense.diagrams.analysis.configs import ApplyOverrides, DumpConfig, HasField, LoadConfig
 from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.linearize import LinearizationError, LinearizeContinuous, LinearizeSampled
@@ -204,9 +204,10 @@ def _preset_config(command: PresetCommand, spec, args):
             config.station.use_arm(arm)
     options = []
     for o in command.options:
-        applies = (spec.name in o.scenarios if isinstance(o, SettingOption) and o.scenarios is not None else True) and (
-            isinstance(o, SettingOption) or _has_field(config, o.field)
-        )
+        if isinstance(o, SettingOption):
+            applies = o.scenarios is None or spec.name in o.scenarios
+        else:
+            applies = HasField(config, o.field)
         if applies:
             options.append(o)
         elif _given(args, o):
@@ -229,14 +230,6 @@ def _preset_config(command: PresetCommand, spec, args):
     set_row = FieldOption("--set", command.set_field, "") if command.set_field else None
     named = (FieldOption("--arm", command.arm_field, ""),) if arm is not None else ()
     return _configure(config, args, _validate, options=tuple(options), apply=short, set_row=set_row, named=named)
-
-
-def _has_field(config, path: str) -> bool:
-    for part in path.split("."):
-        if not hasattr(config, part):
-            return False
-        config = getattr(config, part)
-    return True
 
 
 def _run_preset(args) -> int:

@@ -18,6 +18,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from basesense.diagrams.analysis.configs import GetField, SetField
 from basesense.diagrams.analysis.sweep import EXECUTORS, ParseGridArgument, ParseRangeArgument
 from basesense.diagrams.field_options import FieldOption, SettingOption
 from basesense.diagrams.scenarios.calibration_pose import SENSORS as CALIBRATION_SENSORS
@@ -140,10 +141,7 @@ STUDY = ("--resume", "--no-progress")
 
 def _put_arm(config, arm: str | None, where: str = "station"):
     if arm is not None:
-        station = config
-        for part in where.split("."):
-            station = getattr(station, part)
-        station.use_arm(arm)
+        GetField(config, where).use_arm(arm)
     return config
 
 
@@ -158,15 +156,8 @@ def _sensor_and_mount(station_path: str, sensor_path: str):
     """``--sensor``'s apply: the wrench source, and its mount under the arm (a base sensor's own mount)."""
 
     def apply(config, value):
-        holder = config
-        for part in sensor_path.split(".")[:-1]:
-            holder = getattr(holder, part)
-        setattr(holder, sensor_path.split(".")[-1], value)
-        held = getattr(holder, sensor_path.split(".")[-1])
-        station = config
-        for part in station_path.split("."):
-            station = getattr(station, part)
-        station.mount = MountForSensor(held)
+        SetField(config, sensor_path, value)
+        GetField(config, station_path).mount = MountForSensor(GetField(config, sensor_path))
 
     return apply
 

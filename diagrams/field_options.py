@@ -29,7 +29,7 @@ import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from basesense.diagrams.analysis.configs import SetField
+from basesense.diagrams.analysis.configs import GetField, SetField
 from basesense.plants.validation import ConfigError, show
 
 
@@ -74,12 +74,6 @@ def FieldType(config, path: str):
     return hint
 
 
-def _field_value(config, path: str):
-    for part in path.split("."):
-        config = getattr(config, part)
-    return config
-
-
 def AddFieldOptions(parser: argparse.ArgumentParser, config, options: tuple) -> None:
     """Declares ``options`` (FieldOption rows) on ``parser``, each typed by its field of ``config`` (a config
     instance: its values are the defaults shown). An option left out parses as None."""
@@ -104,7 +98,7 @@ def AddFieldOptions(parser: argparse.ArgumentParser, config, options: tuple) -> 
             kwargs["choices"] = list(o.choices)
         if o.metavar is not None:
             kwargs["metavar"] = o.metavar
-        default = _field_value(config, o.field)
+        default = GetField(config, o.field)
         shown = default if not hasattr(default, "KIND") else default.KIND  # a typed variant by its kind's name
         help_text = o.help if default is None or "default" in o.help else f"{o.help} (default {show(shown)})"
         parser.add_argument(o.option, help=help_text, **kwargs)
@@ -169,7 +163,7 @@ def ApplyFieldOptions(config, args: argparse.Namespace, options: tuple) -> None:
         if isinstance(o, SettingOption):
             o.apply(config, value)
         elif o.remove:
-            SetField(config, o.field, [v for v in _field_value(config, o.field) if v not in value])
+            SetField(config, o.field, [v for v in GetField(config, o.field) if v not in value])
         else:
             SetField(config, o.field, value)
 

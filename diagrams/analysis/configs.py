@@ -411,6 +411,18 @@ def _has_path(obj, parts: list[str]) -> bool:
     return True
 
 
+def HasField(obj, key: str) -> bool:
+    """Whether the dataclass ``obj`` has a field at dotted path ``key`` (through the alternatives it holds now)."""
+    return _has_path(obj, key.split("."))
+
+
+def GetField(obj, key: str):
+    """The value at dotted path ``key`` (``a.b``) of ``obj``."""
+    for part in key.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
 def SetField(obj, key: str, value) -> None:
     """Sets the field at dotted path ``key`` (``a.b``, ``a.b[2]``) of dataclass ``obj``, in place, through
     Drake's loader (``LoadConfig``); ConfigError naming ``key`` if there is no such field or the value
