@@ -68,11 +68,15 @@ class ElasticJointConfig:
         stiffness: Joint spring K per joint [N·m/rad]; None: the arm's default (its profile's
             ``joint_stiffness``).
         damping: Joint spring damping D per joint [N·m·s/rad]; None: the arm's default.
+        motor_inertia: The inertia B on the motor side of each spring, joint units [kg·m²]; None: the motors'
+            reflected rotor inertia G² J_m. An arm without motors (a hydraulic arm, whose rotor inertias are 0)
+            must give it: its actuators' side of the structure (``plants/titan2_structure.py``).
     """
 
     enabled: bool = False
     stiffness: list[float] | None = None
     damping: list[float] | None = None
+    motor_inertia: list[float] | None = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first bad field."""
@@ -82,6 +86,10 @@ class ElasticJointConfig:
                 raise ConfigError("elastic_joints.stiffness: every joint spring needs K > 0 [N·m/rad]")
         if self.damping is not None:
             check_vector("elastic_joints.damping", self.damping, size=6, nonnegative=True)
+        if self.motor_inertia is not None:
+            b = check_vector("elastic_joints.motor_inertia", self.motor_inertia, size=6, nonnegative=True)
+            if np.any(b <= 0):
+                raise ConfigError("elastic_joints.motor_inertia: every motor side needs B > 0 [kg·m²]")
 
     def resolved(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         """(K [N·m/rad], D [N·m·s/rad]) for ``arm`` (a built-in name or a profile's path), defaults filled in."""
@@ -89,6 +97,12 @@ class ElasticJointConfig:
         k = self.stiffness if self.stiffness is not None else profile.joint_stiffness
         d = self.damping if self.damping is not None else profile.joint_damping
         return np.asarray(k, dtype=float), np.asarray(d, dtype=float)
+
+    def motor_side_inertia(self, reflected_rotor_inertia) -> np.ndarray:
+        """B per joint [kg·m²]: ``motor_inertia``, else ``reflected_rotor_inertia`` (G² J_m, the motors')."""
+        if self.motor_inertia is not None:
+            return np.asarray(self.motor_inertia, dtype=float)
+        return np.asarray(reflected_rotor_inertia, dtype=float)
 
 
 @TemplateSystem.define("ElasticJointMotors_", T_list=[float, AutoDiffXd])

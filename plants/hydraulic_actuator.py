@@ -209,7 +209,7 @@ class HydraulicActuators(LeafSystem):
 def AddHydraulicActuators(
     builder: DiagramBuilder, station_system: Diagram, station: Station, *, config: HydraulicConfig
 ) -> HydraulicActuators:
-    """Adds ``HydraulicActuators`` named "hydraulics" between the station's joint state and its motor torque command
+    """Adds ``HydraulicActuators`` named "hydraulics" between the station's motor state and its motor torque command
     (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the
     controller's.
 
@@ -222,7 +222,9 @@ def AddHydraulicActuators(
             "a hydraulic arm's joints are ungeared (gear ratio 1)"
         )
     act = builder.AddNamedSystem("hydraulics", HydraulicActuators(config, station.config.time_step))
-    builder.Connect(station_system.GetOutputPort("joint_state"), act.GetInputPort("joint_state"))
+    # The actuator drives the motor side: with elastic joints (the structure of ``plants/titan2_structure.py``) the
+    # piston moves with θ, before the structure's spring; without them motor_state is the joint state.
+    builder.Connect(station_system.GetOutputPort("motor_state"), act.GetInputPort("joint_state"))
     builder.Connect(act.GetOutputPort("joint_torque"), station_system.GetInputPort("motor_torque_command"))
     return act
 

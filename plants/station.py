@@ -204,6 +204,16 @@ class StationConfig(KindShorthand):
                 "damping; give six values of each [N·m/rad, N·m·s/rad]"
             )
         self.elastic_joints.validate()
+        if (
+            self.elastic_joints.enabled
+            and self.elastic_joints.motor_inertia is None
+            and np.any(loaded.reflected_rotor_inertia() <= 0)
+        ):
+            raise ConfigError(
+                f"elastic_joints.motor_inertia: the {self.arm} arm's joints have no rotor inertia "
+                f"({loaded.reflected_rotor_inertia().tolist()} kg·m²); give the motor side's inertia of each "
+                "spring (six values > 0 [kg·m²])"
+            )
         if self.elastic_joints.enabled and (self.actuation == "builtin_pd" or self.time_step == 0):
             raise ConfigError(
                 "elastic_joints.enabled: needs actuation 'drive' or 'servo' and a discrete plant (time_step > 0)"
@@ -514,7 +524,9 @@ def _ConfigureMotors(plant, config: StationConfig, arm: _Arm, friction: Friction
         # The motor actuator becomes the joint spring (module plants/elastic_joints.py); the rotor
         # inertia moves to ElasticJointMotors.
         K_spring, D_spring = config.elastic_joints.resolved(config.arm)
-        rotor_B = np.array([m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in arm.motors])
+        rotor_B = config.elastic_joints.motor_side_inertia(
+            [m.default_rotor_inertia() * m.default_gear_ratio() ** 2 for m in arm.motors]
+        )
         for motor, k, d in zip(arm.motors, K_spring, D_spring, strict=True):
             motor.set_controller_gains(PdControllerGains(p=float(k), d=float(d)))
             motor.set_effort_limit(SPRING_EFFORT_LIMIT)

@@ -368,7 +368,8 @@ def MakeTitan2Diagram(scenario: HydraulicTracking, gains: dict | None = None):
     kp, ki = np.asarray(gains["kp"], float), np.asarray(gains["ki"], float)
     bias = NullBias(rest, ki)
     encoder = b.AddNamedSystem("encoder", QuantizedEncoder(scenario.encoder_resolution, h, 10.0))
-    b.Connect(sd.GetOutputPort("joint_state"), encoder.get_input_port())
+    # The resolvers sit at the joints: with the structure's elastic joints they read the actuator side θ.
+    b.Connect(sd.GetOutputPort("motor_state"), encoder.get_input_port())
     src = b.AddNamedSystem("reference", TrajectorySource(_reference(scenario), output_derivative_order=1))
     null = b.AddNamedSystem("valve_null", ConstantVectorSource(bias))
     rest_state, static_wrench = SettledRest(scenario, rest["gravity"])

@@ -18,10 +18,16 @@ points to a loop gain ~4.6x below the model's limit. It also runs the triangle w
 quarter (a less damped oil column: the rule's gains searched on it, the held joints slowed alike). These are
 sensitivities, reported beside the tables; the model's defaults are not changed by them.
 
-Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
-361 s turn), ``--part sensitivities`` about 25 min on two, ``--part loop_gain`` about 4 min.
+``--part plant_step`` asks whether the rule's limit is the model's or its time step's: the linear P loop's Kp limit
+on Table 2's joint 3 at 8 (the default), 16, 32 and 64 plant steps per control period, on the rigid arm and with the
+structure of ``plants/titan2_structure.py`` (a bracket that fails is reported as such, not dropped).
 
-    python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json [--part tables|sensitivities|loop_gain]
+Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
+361 s turn), ``--part sensitivities`` about 25 min on two, ``--part loop_gain`` about 4 min, ``--part plant_step``
+about 5 min.
+
+    python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json \
+        [--part tables|sensitivities|loop_gain|plant_step]
 """
 
 import argparse
@@ -40,6 +46,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     CircleStaticPError,
     Headline,
     HydraulicTracking,
+    LinearKpLimit,
     OscillationAmplitude,
     RunTitan2Controllers,
     Titan2Gains,
@@ -47,6 +54,8 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     Titan2Summary,
 )
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION, Titan2Hydraulics
+from basesense.plants.titan2_structure import Titan2Structure
+from basesense.plants.validation import ConfigError
 
 
 def _scaled_valve(s: HydraulicTracking, k: float) -> None:
@@ -120,20 +129,50 @@ def _loop_gain_part() -> tuple[dict, str]:
     return report, text
 
 
+#: Plant steps per control period of ``--part plant_step`` (8: the default).
+PLANT_STEPS = (8, 16, 32, 64)
+
+
+def _plant_step_part() -> tuple[dict, str]:
+    """The linear P loop's Kp limit on joint 3 against the plant step, rigid and with the structure."""
+    report = {}
+    text = "\n## The linear P loop's limit on joint 3 (Table 2's loop) against the plant step (K_v = Kp / S [1/s])\n\n"
+    text += "| plant steps per control period | plant step [µs] | rigid arm | with the structure |\n|---|---|---|---|\n"
+    for n in PLANT_STEPS:
+        row = {}
+        for name, structure in (("rigid", None), ("structure", Titan2Structure())):
+            s = HydraulicTracking(task="triangle", controller="p", plant_substeps=n)
+            if structure is not None:
+                s.station.elastic_joints = structure
+            t0 = time.perf_counter()
+            try:
+                row[name] = float(LinearKpLimit(s)[2] / s.hydraulic_config().torque_limit()[2])
+            except ConfigError as e:
+                row[name] = str(e)
+            row[f"{name}_wall_s"] = time.perf_counter() - t0
+        report[str(n)] = row
+        cells = [
+            f"{v:.2f}" if isinstance(v, float) else f"no limit found ({v})" for v in (row["rigid"], row["structure"])
+        ]
+        text += f"| {n} | {1e6 * s.control_period / n:.0f} | {cells[0]} | {cells[1]} |\n"
+        print(text.splitlines()[-1], flush=True)
+    return report, text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="out/bench_titan2.json")
     parser.add_argument(
         "--part",
         default="all",
-        choices=["all", "tables", "sensitivities", "loop_gain"],
-        help="the four tasks, the [EST]s' sensitivities on the triangle, both, or the triangle at fractions of the "
-        "rule's gains",
+        choices=["all", "tables", "sensitivities", "loop_gain", "plant_step"],
+        help="the four tasks, the [EST]s' sensitivities on the triangle, both, the triangle at fractions of the "
+        "rule's gains, or the rule's limit against the plant step",
     )
     args = parser.parse_args()
     report, tables = {}, {}
-    if args.part == "loop_gain":
-        report, text = _loop_gain_part()
+    if args.part in ("loop_gain", "plant_step"):
+        report, text = _loop_gain_part() if args.part == "loop_gain" else _plant_step_part()
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(report, indent=2))
         Path(args.out).with_suffix(".md").write_text(text)
