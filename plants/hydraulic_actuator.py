@@ -22,13 +22,19 @@ clamped and flagged (``valve_saturated``), never silently.
 The actuator is a discrete system at the plant step h, outside the station: its torque goes to
 the station's ``motor_torque_command`` (the arm's gear ratios are 1 and its rotor inertias 0:
 there is no motor), its input is the joint state. The pressure advances implicitly in its own
-leak-off, the joint held at its last sampled speed,
+leak-off over a step h, with the joint speed q̇ now,
 
     P⁺ = (P + h (4β/V)(K_q u − D q̇)) / (1 + h (4β/V) C)
 
-(with the orifice law its flow linearized about P, the slope K_c = K_q |u| / (2 P_s r) beside C),
-
-which with the plant's update is symplectic Euler on the oil spring: stable for ω_h h < 2. The state is
+(with the orifice law its flow linearized about P, the slope K_c = K_q |u| / (2 P_s r) beside C). The
+outputs take that step (from the stored P and spool and the speed the plant has now) and the update stores
+it, so the plant's step, which reads this torque, and the pressure's alternate as symplectic Euler on the
+oil spring: the pressure from the velocity just reached, the next velocity from that pressure. Stable for
+ω_h h < 2, and without the growth of forward Euler: an earlier version advanced the pressure with the speed
+of the step's start while the plant used the pressure of the step's start (|z| = √(1 + ω_h² h²) per step,
+an anti-damping of ω_h h / 2 in damping ratio), which at the Titan's 417 µs plant step cut the P loop's Kp
+limit to 62 % of the step-converged one (``tests/benchmarks/bench_titan2.py --part plant_step``). The
+spool moves in the update, so the torque does not feed through from the valve command. The state is
 kept as the torque D P [N·m], not the pressure: a sampled linearization perturbs each state in
 proportion to its own size, and pressures of 10⁷ Pa beside a pressure at 0 would make that step
 (1e-9 Pa) fall below the others' rounding, which fills the Jacobian with noise. Seal
@@ -153,16 +159,17 @@ class HydraulicActuators(LeafSystem):
         P0 = np.zeros(6) if initial_pressure is None else check_vector("initial_pressure", initial_pressure, size=6)
         self._u = self.DeclareVectorInputPort("valve_command", 6)
         self._x = self.DeclareVectorInputPort("joint_state", 12)
-        # State: [τ = D P (6) [N·m], saturated flags (6), spool position (6) [-]].
+        # State: [τ = D P (6) [N·m], saturated flags (6), spool position (6) [-]]: the pressure before this step's
+        # joint speed is taken in (module docstring: the step is the outputs', the update stores it).
         self._state = self.DeclareDiscreteState(self.rest_state(self._D * np.clip(P0, -self._Ps, self._Ps)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "joint_torque",
-            6,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).get_value()[:6]),
-            {self.xd_ticket()},
+        # The torque and the pressure depend on the state and the joint speed now, not on the valve command (the
+        # spool moves in the update): no algebraic loop through a controller that reads the plant.
+        now = {self.xd_ticket(), self._x.ticket()}
+        self._torque = self.DeclareVectorOutputPort(
+            "joint_torque", 6, lambda c, o: o.SetFromVector(self._D * self._stepped_pressure(c)), now
         )
-        self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._P(c)), {self.xd_ticket()})
+        self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._stepped_pressure(c)), now)
         self.DeclareVectorOutputPort(
             "valve_saturated",
             6,
@@ -184,15 +191,14 @@ class HydraulicActuators(LeafSystem):
         spool = np.zeros(6) if spool is None else np.clip(np.asarray(spool, float), -1.0, 1.0)
         return np.concatenate([np.asarray(torque, float), np.zeros(6), spool])
 
-    def _update(self, context, state) -> None:
-        u_cmd = self._u.Eval(context)
+    def _stepped_pressure(self, context) -> np.ndarray:
+        """P⁺ [Pa]: the stored pressure advanced one step h by the stored spool's flow and the joint speed now."""
         spool = context.get_discrete_state(self._state).get_value()[12:]
-        spool = spool + self._spool_step * (np.clip(u_cmd, -1.0, 1.0) - spool)
         u = np.sign(spool) * np.maximum(np.abs(spool) - self._deadband, 0.0)
         qdot = self._x.Eval(context)[6:]
         h, c, P = self._h, self._c, self._P(context)
         if self._orifice:
-            # Q = K_q u √((P_s − sign(u) P) / P_s), linearized about this step's P so that its flow-pressure slope
+            # Q = K_q u √((P_s − sign(u) P) / P_s), linearized about the stored P so that its flow-pressure slope
             # K_c = K_q |u| / (2 P_s √·) enters implicitly beside the leakage (the root floored where the load
             # pressure reaches the supply, whose flow is zero).
             root = np.sqrt(np.maximum((self._Ps - np.sign(u) * P) / self._Ps, 1e-6))
@@ -200,10 +206,14 @@ class HydraulicActuators(LeafSystem):
             P = (P + h * c * (self._Kq * u * root + kc * P - self._D * qdot)) / (1.0 + h * c * (self._C + kc))
         else:
             P = (P + h * c * (self._Kq * u - self._D * qdot)) / (1.0 + h * c * self._C)
+        return np.clip(P, -self._Ps, self._Ps)
+
+    def _update(self, context, state) -> None:
+        u_cmd = self._u.Eval(context)
+        spool = context.get_discrete_state(self._state).get_value()[12:]
+        spool = spool + self._spool_step * (np.clip(u_cmd, -1.0, 1.0) - spool)
         flags = (np.abs(u_cmd) > 1.0).astype(float)
-        state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([self._D * np.clip(P, -self._Ps, self._Ps), flags, spool])
-        )
+        state.get_mutable_vector(self._state).SetFromVector(np.concatenate([self._torque.Eval(context), flags, spool]))
 
 
 def AddHydraulicActuators(

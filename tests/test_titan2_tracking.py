@@ -27,8 +27,9 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     TuningScenario,
 )
 from basesense.plants.friction import LoadFrictionConfig
-from basesense.plants.hydraulic_actuator import TITAN2_REFERENCE_INERTIA, TITAN2_SEAL_PRESSURE_FRICTION
+from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION
 from basesense.plants.validation import ConfigError
+from basesense.systems.arm_model import ArmModel
 
 
 def _linear(s: HydraulicTracking) -> HydraulicTracking:
@@ -67,25 +68,64 @@ def test_the_p_servo_follows_a_ramp_with_the_flow_balance_error(controller):
     assert ref[2, k] - x[2, k] == pytest.approx(expected, rel=0.02)
 
 
+def _continuous_p_limit(s: HydraulicTracking) -> tuple[float, float]:
+    """Joint 3's velocity-gain limit [1/s] of the whole arm's continuous linear model at the rest, and the frequency
+    [Hz] of the mode that loses stability there: M(q0) and the gravity stiffness from the arm's model, per joint the
+    oil spring with the leakage and the orifice's slope at the trimmed null, the seals' viscous friction, the spool's
+    first-order lag, the P servos (joint 3 at K_v, the others at ``hold_kv``). Formed with numpy, not the diagram."""
+    hyd, rest = s.hydraulic_config(), RestHolding(s)
+    q0 = np.asarray(s.station.q0, float)
+    model = ArmModel("titan2")
+    model.set_q(q0)
+    M = model.plant.CalcMassMatrix(model.context)[-6:, -6:]
+    g = lambda q: model.inverse_dynamics(q)[1]  # noqa: E731
+    Kg = np.column_stack([(g(q0 + 1e-6 * e) - g(q0 - 1e-6 * e)) / 2e-6 for e in np.eye(6)])
+    b = np.asarray(LoadFrictionConfig("titan2").viscous)
+    D, Kq, C = (np.asarray(v, float) for v in (hyd.displacement, hyd.valve_gain, hyd.leakage))
+    c, Ps = 4 * hyd.bulk_modulus / np.asarray(hyd.volume, float), hyd.supply_pressure
+    P0, u0 = rest["pressure"], rest["null_opening"]
+    r0 = np.sqrt(1 - np.sign(u0) * P0 / Ps)
+    kc = Kq * np.abs(u0) / (2 * Ps * r0)
+    ws, Mi, Z, eye = 2 * np.pi * hyd.spool_bandwidth, np.linalg.inv(M), np.zeros((6, 6)), np.eye(6)
+
+    def eigenvalues(kv3: float) -> np.ndarray:  # x = [q, q̇, P, spool]
+        kv = np.full(6, s.hold_kv)
+        kv[2] = kv3
+        return np.linalg.eigvals(
+            np.block(
+                [
+                    [Z, eye, Z, Z],
+                    [-Mi @ Kg, -Mi @ np.diag(b), Mi @ np.diag(D), Z],
+                    [Z, -np.diag(c * D), -np.diag(c * (C + kc)), np.diag(c * Kq * r0)],
+                    [-np.diag(ws * kv), Z, Z, -ws * eye],
+                ]
+            )
+        )
+
+    lo, hi = 0.5, 50.0
+    for _ in range(50):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if np.max(eigenvalues(mid).real) < 0 else (lo, mid)
+    ev = eigenvalues(hi)
+    return lo, float(abs(ev[np.argmax(ev.real)].imag) / (2 * np.pi))
+
+
 def test_the_rules_p_limit_is_the_oil_columns_and_where_the_simulated_arm_starts_to_oscillate():
-    """The linearization's Kp limit against closed form and simulation (friction and quantization off). A flow servo
-    on a lightly damped oil column loses stability at the velocity gain K_v = 2 ζ ω_h (Merritt's third-order
-    servo), ω_h = √(k_h / M_33) and ζ from the leakage, the valve's flow-pressure slope at its hold opening
-    (K_c = K_q u₀ / (2 P_s √(1 − P₀/P_s))) and the seals' viscous friction. To 25 %: the closed form is joint 3
-    alone, the loop the whole arm, whose held joints' servos couple in (measured: 1.10x the closed form at the
-    held joints' 1 1/s, 1.5x at 0.1 1/s; the linear valve's 3.1 against its closed form's 4.25). The fitted valve's
-    ζ = 0.3 put it at 67 1/s (the earlier model's measured limit). A kicked joint 3 settles at the rule's 75 % and
-    oscillates with growing amplitude 20 % above the limit."""
+    """The linearization's Kp limit against an independent linear model and against simulation (friction and
+    quantization off). A flow servo on lightly damped oil columns loses stability where one of the arm's coupled
+    oil-column modes does (here joints 2 and 3 together, 7.2 Hz: not joint 3's own 11.7 Hz on M_33); the whole
+    arm's continuous linear model (``_continuous_p_limit``) puts it at K_v = 7.98 1/s. To 3 %: the diagram samples
+    the controller at 300 Hz, whose hold and one-period delay cost 1 % here (measured 7.91), and its bisection
+    stops at 2 %. The pressure's step alternating with the plant's is what holds it there: the earlier
+    forward-Euler coupling read 4.92 at the 417 µs plant step (``bench_titan2 --part plant_step``). The fitted
+    valve's ζ = 0.3 put it at 67 1/s. A kicked joint 3 settles at the rule's 75 % and oscillates with growing
+    amplitude 20 % above the limit."""
     s = _linear(HydraulicTracking(task="triangle", controller="pi"))
     limit = LinearKpLimit(s, rel_tol=0.02)[2]
-    hyd, rest = s.hydraulic_config(), RestHolding(s)
-    Kq, C, Ps = hyd.valve_gain[2], hyd.leakage[2], hyd.supply_pressure
-    P0, u0, S = rest["pressure"][2], rest["null_opening"][2], rest["rated_torque"][2]
-    M33, b = TITAN2_REFERENCE_INERTIA[2], LoadFrictionConfig("titan2").viscous[2]
-    w = np.sqrt(hyd.oil_stiffness()[2] / M33)
-    kc = Kq * abs(u0) / (2 * Ps * np.sqrt(1 - abs(P0) / Ps))
-    zeta = (4 * hyd.bulk_modulus / hyd.volume[2]) * (C + kc) / (2 * w) + b / (2 * w * M33)
-    assert limit / S == pytest.approx(2 * zeta * w, rel=0.25)
+    S = RestHolding(s)["rated_torque"][2]
+    expected, hz = _continuous_p_limit(s)
+    assert hz == pytest.approx(7.2, abs=0.1)
+    assert limit / S == pytest.approx(expected, rel=0.03)
     run = copy.deepcopy(s)
     run.reference, run.kick, run.duration, run.ki = "hold", 0.01, 3.0, 0.0
     run.kp = GAIN_RULE * limit
@@ -98,11 +138,11 @@ def test_the_rules_p_limit_is_the_oil_columns_and_where_the_simulated_arm_starts
 def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
     """The first 4 s of the 1.5 deg triangle (Table 2's task: the ramp up and the first reversal) at the rule's
     gains (``RECORDED_RULE_GAINS``, from ``basesense track --arm titan2``, whose search takes minutes) against plain P
-    at the same Kp, the loop without its torque integral. At the velocity gain the oil column allows (3.7 1/s) the
-    P servo trails the ramp by its flow balance, v / K_v ≈ 0.16 deg, and the seal's friction holds it at the
-    reversal; BSC's torque loop removes both. BSC's RMS error must come out below half plain P's (measured 0.062
-    against 0.170 deg; with the torque integral removed the two runs are the same, ratio 1), plain P's above the
-    following error's two thirds; the valve never saturates."""
+    at the same Kp, the loop without its torque integral. At the velocity gain the oil column allows (5.9 1/s) the
+    P servo trails the ramp by its flow balance, v / K_v ≈ 0.10 deg, and the seal's friction holds it at the
+    reversal; BSC's torque loop removes both. BSC's RMS error must come out below two thirds of plain P's (measured
+    0.064 against 0.114 deg; with the torque integral removed the two runs are the same, ratio 1), plain P's above
+    the following error's two thirds; the valve never saturates."""
     g = RECORDED_RULE_GAINS["triangle"]
     runs = {
         c: RunTitan2Tracking(
@@ -111,7 +151,7 @@ def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
         for c, extra in (("bsc", {"bsc_ki": g["bsc_ki"]}), ("p", {}))
     }
     bsc, p = runs["bsc"]["joints"]["3"], runs["p"]["joints"]["3"]
-    assert bsc["rms_error_deg"] < 0.5 * p["rms_error_deg"]
+    assert bsc["rms_error_deg"] < 2 / 3 * p["rms_error_deg"]
     following = 0.6 / (g["kp"] / RestHolding(HydraulicTracking(task="triangle"))["rated_torque"][2])  # [deg]
     assert p["rms_error_deg"] > 2 / 3 * following
     for m in runs.values():

@@ -4,6 +4,6 @@
 tasks: [triangle]
 controllers: [pi, bsc, p]
 scenario:
-  kp: 2250.64
-  ki: 72677.6
-  bsc_ki: 13.4993
+  kp: 3617.52
+  ki: 93877.0
+  bsc_ki: 62.9766

@@ -5,6 +5,6 @@
 tasks: [small_triangle]
 controllers: [pi, bsc, p]
 scenario:
-  kp: 2250.64
-  ki: 70742.8
-  bsc_ki: 13.4993
+  kp: 3617.52
+  ki: 88945.0
+  bsc_ki: 55.7757

@@ -53,7 +53,7 @@ Examples:
     >>> s.validate()
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
-    >>> s.kp, s.bsc_ki = 2250.64, 13.4993  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
+    >>> s.kp, s.bsc_ki = 3617.52, 62.9766  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
     >>> run = RunTitan2Tracking(s)  # doctest: +SKIP
     >>> run.metrics["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True
@@ -121,12 +121,13 @@ PAPER_TABLES = {
 PAPER_REMARKS = {name: Task("hydraulic", name).remark for name in TASKS}
 
 
-#: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (commit of 2026-12-17), for
-#: the short runs of the notebook and the demo report, whose budget the search (minutes per task) does not fit:
+#: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (2026-12-25, the actuators'
+#: pressure step alternating with the plant's), for the short runs of the notebook and the demo report, whose budget
+#: the search (minutes per task) does not fit:
 #: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
 RECORDED_RULE_GAINS = {
-    "triangle": {"kp": 2250.64, "pi_ki": 72677.6, "bsc_ki": 13.4993},
-    "small_triangle": {"kp": 2250.64, "pi_ki": 70742.8, "bsc_ki": 13.4993},
+    "triangle": {"kp": 3617.52, "pi_ki": 93877.0, "bsc_ki": 62.9766},
+    "small_triangle": {"kp": 3617.52, "pi_ki": 88945.0, "bsc_ki": 55.7757},
 }
 
 
