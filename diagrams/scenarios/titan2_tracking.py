@@ -153,7 +153,7 @@ class HydraulicFamily:
         ki: PI's Ki [N·m/(rad·s)] on the moved joints; None: the rule.
         bsc_ki: BSC's K_I [1/s] on the moved joints; None: the rule.
         hold_kv: Velocity gain of the held joints' P servo [1/s] (Kp = hold_kv · S): 1, below the most lightly
-            damped held joint's oil-column limit (the azimuth's, between 1 and 3 1/s in the sampled linear loop).
+            damped held joint's oil-column limit (the azimuth's: at 10 1/s the loop at rest is unstable).
         seal_pressure_friction: Seal friction's rise with the held load pressure, a fraction of each joint's
             holding torque |g(q0)| (with the payload) added to its static and Coulomb levels [-]
             (``TITAN2_SEAL_PRESSURE_FRICTION``); quasi-static: the small motions change the pressure little.

@@ -14,7 +14,7 @@ on that arm would give):
 
 ``--part loop_gain`` asks what PI's gap to the paper on Table 2 follows. It runs the triangle at the rule's
 recorded gains with the P gain (and the integrals) at a fraction of the rule's: the paper's plain-P-like max error
-points to a loop gain ~4.6x below the model's limit. It also runs the triangle with the valve's null leakage at a
+points to a loop gain ~7x below the rule's. It also runs the triangle with the valve's null leakage at a
 quarter (a less damped oil column: the rule's gains searched on it, the held joints slowed alike). These are
 sensitivities, reported beside the tables; the model's defaults are not changed by them.
 
