@@ -219,8 +219,8 @@ class HydraulicActuators(LeafSystem):
 def AddHydraulicActuators(
     builder: DiagramBuilder, station_system: Diagram, station: Station, *, config: HydraulicConfig
 ) -> HydraulicActuators:
-    """Adds ``HydraulicActuators`` named "hydraulics" between the station's motor state and its motor torque command
-    (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the
+    """Adds ``HydraulicActuators`` named "hydraulics" between the station's true motor state and its motor torque
+    command (the arm must have gear ratio 1: the torque passes as it is). Returns it; its ``valve_command`` input is the
     controller's.
 
     Raises:
@@ -233,8 +233,9 @@ def AddHydraulicActuators(
         )
     act = builder.AddNamedSystem("hydraulics", HydraulicActuators(config, station.config.time_step))
     # The actuator drives the motor side: with elastic joints (the structure of ``plants/titan2_structure.py``) the
-    # piston moves with θ, before the structure's spring; without them motor_state is the joint state.
-    builder.Connect(station_system.GetOutputPort("motor_state"), act.GetInputPort("joint_state"))
+    # piston moves with θ, before the structure's spring; without them it is the joint state. The true one: an
+    # encoder fault changes what the controller reads, not the oil's flow.
+    builder.Connect(station_system.GetOutputPort("true_motor_state"), act.GetInputPort("joint_state"))
     builder.Connect(act.GetOutputPort("joint_torque"), station_system.GetInputPort("motor_torque_command"))
     return act
 

@@ -18,6 +18,8 @@ Exported output ports:
     joint_state: Arm joint [q (rad); v (rad/s)] (12), link side.
     motor_state: The encoders [θ (rad); θ̇ (rad/s)] (12): motor side over the gear ratio with
         elastic joints (``plants/elastic_joints.py``), else equal to joint_state.
+    true_motor_state: The motor side's true state [θ (rad); θ̇ (rad/s)] (12), motor_state before any encoder
+        fault: what an actuator outside the station (``plants/hydraulic_actuator.py``) moves with.
     spring_torque: Elastic joints only: the torque each joint spring puts on its link [N·m].
     measured_motor_torque: Drive's motor torque readout, motor side [N·m] (drive and servo; the servo's is
         noise-free).
@@ -761,6 +763,7 @@ def _ExportPorts(builder, plant, scene_graph, config: StationConfig, wiring: _Wi
         if elastic_motors is not None
         else wiring.arm_state.get_output_port()
     )
+    builder.ExportOutput(encoders, "true_motor_state")  # for actuators outside the station (the Titan's hydraulics)
     if config.encoder_faults:  # only what the controller reads; the station's own loops see the truth
         faulty = builder.AddNamedSystem("faulty_encoders", FaultyEncoders(config.encoder_faults, config.time_step))
         builder.Connect(encoders, faulty.GetInputPort("motor_state"))

@@ -1,13 +1,22 @@
 """The Titan II's structure lumped at its joints (``plants/titan2_structure.py``): the stiffness rule against the
 rated load's sag, formed with the URDF's Jacobian, and the held arm hanging in its structural springs with the
-resolvers on the actuator side."""
+resolvers on the actuator side; and the actuators' flow taking the true motor-side speed whatever the resolvers
+read."""
 
 import copy
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 
-from basesense.diagrams.scenarios.titan2_tracking import HydraulicTracking, RestHolding, SimulateTitan2
+from basesense.diagrams.scenarios.titan2_tracking import (
+    HydraulicTracking,
+    MakeTitan2Diagram,
+    RestHolding,
+    SimulateTitan2,
+    _initialize,
+)
+from basesense.plants.encoder_faults import EncoderFault
 from basesense.plants.hydraulic_actuator import TITAN2_REFERENCE_INERTIA
 from basesense.plants.titan2_structure import (
     TITAN2_EXTENDED_LEVER,
@@ -67,3 +76,25 @@ def test_an_arm_without_rotors_needs_the_motor_side_inertia_of_its_elastic_joint
     s.station.elastic_joints.motor_inertia = None
     with pytest.raises(ConfigError, match="elastic_joints.motor_inertia: the titan2 arm's joints have no rotor"):
         s.station.validate()
+
+
+def test_a_frozen_resolver_changes_what_the_controller_reads_not_the_oils_flow():
+    """Joint 3's resolver stops counting at once while the joint moves (a kick of 0.01 rad/s): the controller's
+    motor_state reads it still, and the actuator's flow takes the true speed (the station's true_motor_state), as the
+    oil does. Equal to the bit: both are the plant's state, passed through."""
+    s = HydraulicTracking(task="triangle", controller="p", reference="hold", kick=0.01, duration=0.1)
+    s.station.encoder_faults = [EncoderFault(joint=2, time=0.0)]
+    kp = s.hold_kv * RestHolding(s)["rated_torque"]  # every joint at 1 1/s (no search: a frozen resolver fails it)
+    diagram, handles = MakeTitan2Diagram(s, {"kp": kp, "ki": np.zeros(6)})
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    _initialize(diagram, handles, s, context)
+    sim.Initialize()
+    _initialize(diagram, handles, s, context)
+    sim.AdvanceTo(0.02)
+    station_ctx = handles.station.diagram.GetMyContextFromRoot(context)
+    truth = handles.station.diagram.GetOutputPort("joint_state").Eval(station_ctx)
+    read = handles.station.diagram.GetOutputPort("motor_state").Eval(station_ctx)
+    flow_speed = handles.hydraulics.GetInputPort("joint_state").Eval(handles.hydraulics.GetMyContextFromRoot(context))
+    assert abs(truth[8]) > 1e-4 and read[8] == 0.0  # [rad/s]: joint 3 moves; its frozen resolver reads no speed
+    assert flow_speed[8] == truth[8]
