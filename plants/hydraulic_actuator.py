@@ -169,7 +169,10 @@ class HydraulicActuators(LeafSystem):
         self._torque = self.DeclareVectorOutputPort(
             "joint_torque", 6, lambda c, o: o.SetFromVector(self._D * self._stepped_pressure(c)), now
         )
-        self.DeclareVectorOutputPort("load_pressure", 6, lambda c, o: o.SetFromVector(self._stepped_pressure(c)), now)
+        # The pressure is the torque's (cached) step over D, not a second evaluation of it.
+        self.DeclareVectorOutputPort(
+            "load_pressure", 6, lambda c, o: o.SetFromVector(self._torque.Eval(c) / self._D), now
+        )
         self.DeclareVectorOutputPort(
             "valve_saturated",
             6,
