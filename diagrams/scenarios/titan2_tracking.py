@@ -53,7 +53,7 @@ Examples:
     >>> s.validate()
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
-    >>> s.kp, s.bsc_ki = 3617.52, 62.9766  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
+    >>> s.kp, s.bsc_ki = 3617.52, 55.7757  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
     >>> run = RunTitan2Tracking(s)  # doctest: +SKIP
     >>> run.metrics["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True

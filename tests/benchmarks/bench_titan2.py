@@ -24,7 +24,7 @@ structure of ``plants/titan2_structure.py`` (a bracket that fails is reported as
 
 Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
 361 s turn), ``--part sensitivities`` about 25 min on two, ``--part loop_gain`` about 4 min, ``--part plant_step``
-about 5 min.
+about 10 min.
 
     python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json \
         [--part tables|sensitivities|loop_gain|plant_step]
