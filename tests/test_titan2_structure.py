@@ -78,12 +78,16 @@ def test_an_arm_without_rotors_needs_the_motor_side_inertia_of_its_elastic_joint
         s.station.validate()
 
 
-def test_a_frozen_resolver_changes_what_the_controller_reads_not_the_oils_flow():
+@pytest.mark.parametrize("structure", [False, True])
+def test_a_frozen_resolver_changes_what_the_controller_reads_not_the_oils_flow(structure):
     """Joint 3's resolver stops counting at once while the joint moves (a kick of 0.01 rad/s): the controller's
-    motor_state reads it still, and the actuator's flow takes the true speed (the station's true_motor_state), as the
-    oil does. Equal to the bit: both are the plant's state, passed through."""
+    motor_state reads it still, and the actuator's flow takes the true speed of the actuator's side, as the oil does:
+    the joint's on the rigid arm; with the structure the elastic joint's motor side θ̇, not the link's q̇, which its
+    spring lets differ. Equal to the bit: both are states passed through."""
     s = HydraulicTracking(task="triangle", controller="p", reference="hold", kick=0.01, duration=0.1)
     s.station.encoder_faults = [EncoderFault(joint=2, time=0.0)]
+    if structure:
+        s.station.elastic_joints = Titan2Structure()
     kp = s.hold_kv * RestHolding(s)["rated_torque"]  # every joint at 1 1/s (no search: a frozen resolver fails it)
     diagram, handles = MakeTitan2Diagram(s, {"kp": kp, "ki": np.zeros(6)})
     sim = Simulator(diagram)
@@ -93,8 +97,13 @@ def test_a_frozen_resolver_changes_what_the_controller_reads_not_the_oils_flow()
     _initialize(diagram, handles, s, context)
     sim.AdvanceTo(0.02)
     station_ctx = handles.station.diagram.GetMyContextFromRoot(context)
-    truth = handles.station.diagram.GetOutputPort("joint_state").Eval(station_ctx)
+    link = handles.station.diagram.GetOutputPort("joint_state").Eval(station_ctx)
     read = handles.station.diagram.GetOutputPort("motor_state").Eval(station_ctx)
     flow_speed = handles.hydraulics.GetInputPort("joint_state").Eval(handles.hydraulics.GetMyContextFromRoot(context))
+    truth = link
+    if structure:
+        motors = handles.station.elastic_motors
+        truth = motors.GetMyContextFromRoot(context).get_discrete_state(0).CopyToVector()
+        assert abs(truth[8] - link[8]) > 1e-6  # [rad/s]: the two sides of joint 3's spring move apart
     assert abs(truth[8]) > 1e-4 and read[8] == 0.0  # [rad/s]: joint 3 moves; its frozen resolver reads no speed
     assert flow_speed[8] == truth[8]
