@@ -38,16 +38,15 @@ Examples:
 """
 
 import numpy as np
+from pydrake.multibody.tree import UniformGravityFieldElement
 
 from basesense.plants.elastic_joints import ElasticJointConfig
 from basesense.plants.hydraulic_actuator import TITAN2_REFERENCE_INERTIA, Titan2Hydraulics
 from basesense.plants.validation import check_scalar
 
-#: Standard gravity [m/s²].
-_G = 9.81
 #: The rated load at full extension [N], [EST]: the Titan 4's 122 kg (reference/parameters.md, a recollection of
 #: the Schilling datasheet).
-TITAN2_RATED_LOAD = 122.0 * _G
+TITAN2_RATED_LOAD = 122.0 * UniformGravityFieldElement.kDefaultStrength  # the plant's gravity [m/s²]
 #: The TCP's sag under the rated load at full horizontal extension [m], [EST]: 0.5 % of the 1.9 m reach.
 TITAN2_RATED_SAG = 0.010
 #: Damping ratio of each joint's structural mode with its actuator locked [-], [EST]: bolted metal, 1-5 %.

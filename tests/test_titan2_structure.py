@@ -3,8 +3,6 @@ rated load's sag, formed with the URDF's Jacobian, and the held arm hanging in i
 resolvers on the actuator side; and the actuators' flow taking the true motor-side speed whatever the resolvers
 read."""
 
-import copy
-
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
@@ -72,7 +70,7 @@ def test_an_arm_without_rotors_needs_the_motor_side_inertia_of_its_elastic_joint
     """The Titan II's joints have no motor (rotor inertia 0): elastic joints on it without ``motor_inertia`` are
     refused by name, before anything is built."""
     s = HydraulicTracking(task="triangle")
-    s.station.elastic_joints = copy.deepcopy(Titan2Structure())
+    s.station.elastic_joints = Titan2Structure()
     s.station.elastic_joints.motor_inertia = None
     with pytest.raises(ConfigError, match="elastic_joints.motor_inertia: the titan2 arm's joints have no rotor"):
         s.station.validate()
