@@ -13,19 +13,25 @@ the TCP moves J K⁻¹ Jᵀ f (eqs. 4-5) while the motor encoders stand still: t
 
 How it is built (a stiff spring must be implicit in the discrete SAP plant, CONVENTIONS.md): the
 spring is the joint's motor actuator turned into a PD actuator with gains (K, D) whose desired
-state is the motor state [θ; θ̇]; SAP integrates it implicitly. The motor is this module's
-``ElasticJointMotors``, a discrete system at the plant step h that advances θ by implicit Euler
-in its own spring with the link held at its last sampled state:
+state is the motor's state at the end of the step [θ⁺; θ̇⁺]; SAP integrates it implicitly in q. The
+motor is this module's ``ElasticJointMotors``, a discrete system at the plant step h. It takes its
+step in its ``spring_reference`` output, implicit Euler in its own spring against the link carried
+on at its present speed (q + h q̇, the link's own position at the step's end to first order):
 
-    (B + h D + h² K) θ̇⁺ = B θ̇ + h (G τ_m − K (θ − q) + D q̇),      θ⁺ = θ + h θ̇⁺
+    (B + h D + h² K) θ̇⁺ = B θ̇ + h (G τ_m − K (θ − q − h q̇) + D q̇),      θ⁺ = θ + h θ̇⁺
 
-The two implicit halves, each holding the other at its previous value, are stable for every
-B, M, K, D (checked over B 0.01-1 kg·m², M 0.001-50 kg·m², K 1e4-1e7 N·m/rad); like any
-implicit Euler they damp the joint mode numerically, by about ω h / 2 in damping ratio (ω h ≈
-0.1-0.5 for the defaults, so use ``damping`` as the physical part only). The rotor inertia moves
-from the joint (Drake's reflected inertia, rigid mode) to the motor. Joint friction stays on the
-link side of the spring (the friction actuator of ``plants/friction.py``), i.e. it is the
-gearbox's output friction.
+and its update stores that output (the pattern of ``plants/hydraulic_actuator.py``). A motion of the
+joint as a whole (θ̇ = q̇, the spring at rest) then passes through the step unchanged, and the pair's
+step is stable for every B, M, K, D (checked over B 0.01-1 kg·m², M 0.001-50 kg·m², K 1e4-1e7
+N·m/rad, D 0-100 N·m·s/rad, h 0.1-1 ms). The earlier split, in which the motor and the plant each
+held the other at its value at the step's start, was also stable but was a damper to ground of
+about K h on each side (the spring, anchored where the partner was, drags it back by K h q̇): 120
+N·m·s/rad on the TX90L's joint 1 at 0.4 ms; on the Titan II's structure it stopped a coasting joint
+within 1 s and hid the loop's real gain limit. Like any implicit Euler the step damps the joint's
+own mode numerically, by about ω h / 2 in damping ratio, so ``damping`` is the physical part
+only. The rotor inertia moves from the joint (Drake's reflected inertia, rigid mode) to the motor.
+Joint friction stays on the link side of the spring (the friction actuator of
+``plants/friction.py``), i.e. it is the gearbox's output friction.
 
 Default stiffnesses are estimates [EST]: neither Stäubli nor the PUMA literature publishes the
 TX90L's; industrial arms of the 15-20 kg payload class (the KR16 of Lange et al.) identify
@@ -124,7 +130,9 @@ def ElasticJointMotors_(T):
 
         Output ports:
             motor_state: [θ (rad); θ̇ (rad/s)] (12), motor angle over the gear ratio: the motor-side
-                encoders in joint units, and the desired state of the spring actuators.
+                encoders in joint units (the state: the step's start).
+            spring_reference: [θ⁺ (rad); θ̇⁺ (rad/s)] (12), the motor's state at the step's end (the
+                module docstring's step, taken with the inputs now): the spring actuators' desired state.
             spring_torque: τ_s = K (θ − q) + D (θ̇ − q̇), the torque the spring puts on the link [N·m] (6).
             drive_torque (speed-controlled only): [G τ_m applied over the last step, joint side (6);
                 command minus applied (6), zero inside the limits], [N·m] (12), a state output.
@@ -167,6 +175,12 @@ def ElasticJointMotors_(T):
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update_speed_loop)
                 self.DeclareStateOutputPort("drive_torque", self._drive)
             self.DeclareStateOutputPort("motor_state", self._state)
+            self._reference = self.DeclareVectorOutputPort(
+                "spring_reference",
+                12,
+                self._calc_reference,
+                {self.xd_ticket(), self.all_input_ports_ticket()},
+            )
             self.DeclareVectorOutputPort("spring_torque", 6, self._calc_spring)
 
         def _construct_copy(self, other, converter=None):
@@ -177,30 +191,44 @@ def ElasticJointMotors_(T):
             x = self._x.Eval(context)
             return self._K * (s[:6] - x[:6]) + self._D * (s[6:] - x[6:])
 
-        def _update(self, context, discrete_state) -> None:
+        def _free_step(self, context):
+            """(θ, B θ̇ + h (−K (θ − q − h q̇) + D q̇), B + h D + h² K): the module docstring's step without the
+            drive's torque, against the link carried on at its present speed."""
             s = context.get_discrete_state(self._state).CopyToVector()
             x = self._x.Eval(context)
             th, w = s[:6], s[6:]
             h, K, D, B = self._h, self._K, self._D, self._B
-            w_new = (B * w + h * (self._tau.Eval(context) - K * (th - x[:6]) + D * x[6:])) / (B + h * D + h * h * K)
-            discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([th + h * w_new, w_new]))
+            rest = B * w + h * (-K * (th - x[:6] - h * x[6:]) + D * x[6:])
+            return th, rest, B + h * D + h * h * K
 
-        def _update_speed_loop(self, context, discrete_state) -> None:
-            s = context.get_discrete_state(self._state).CopyToVector()
-            x = self._x.Eval(context)
-            th, w = s[:6], s[6:]
-            h, K, D, B, Kv = self._h, self._K, self._D, self._B, self._Kv
+        def _speed_step(self, context):
+            """(θ̇⁺, applied, command): the speed loop's step, implicit in θ̇⁺ unless the drive is at its limit."""
+            _, rest, free = self._free_step(context)
+            h, Kv = self._h, self._Kv
             v_ref, tau_ff = self._v_ref.Eval(context), self._tau_ff.Eval(context)
-            rest = B * w + h * (-K * (th - x[:6]) + D * x[6:])  # the module docstring's step without the motor
-            free = B + h * D + h * h * K
             w_cmd = (rest + h * (Kv * v_ref + tau_ff)) / (free + h * Kv)
             command = Kv * (v_ref - w_cmd) + tau_ff
             applied = np.array(
                 [c if -m <= c <= m else T(m if c > 0 else -m) for c, m in zip(command, self._limit, strict=True)]
             )
             clamped = np.array([not (-m <= c <= m) for c, m in zip(command, self._limit, strict=True)])
-            w_new = np.where(clamped, (rest + h * applied) / free, w_cmd)
-            discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([th + h * w_new, w_new]))
+            return np.where(clamped, (rest + h * applied) / free, w_cmd), applied, command
+
+        def _calc_reference(self, context, output: BasicVector_[T]) -> None:
+            th = context.get_discrete_state(self._state).CopyToVector()[:6]
+            if self._Kv is None:
+                _, rest, free = self._free_step(context)
+                w_new = (rest + self._h * self._tau.Eval(context)) / free
+            else:
+                w_new = self._speed_step(context)[0]
+            output.SetFromVector(np.concatenate([th + self._h * w_new, w_new]))
+
+        def _update(self, context, discrete_state) -> None:
+            discrete_state.get_mutable_vector(self._state).SetFromVector(self._reference.Eval(context))
+
+        def _update_speed_loop(self, context, discrete_state) -> None:
+            _, applied, command = self._speed_step(context)
+            discrete_state.get_mutable_vector(self._state).SetFromVector(self._reference.Eval(context))
             discrete_state.get_mutable_vector(self._drive).SetFromVector(np.concatenate([applied, command - applied]))
 
         def speed_gain(self) -> np.ndarray | None:

@@ -694,7 +694,7 @@ def _WireDesiredStates(
     builder.Connect(fric_des_mux.get_output_port(), permute.get_input_port())
     builder.Connect(permute.get_output_port(), plant.get_desired_state_input_port(arm.instance))
     if wiring.elastic_motors is not None:
-        builder.Connect(wiring.elastic_motors.GetOutputPort("motor_state"), fric_des_mux.get_input_port(0))
+        builder.Connect(wiring.elastic_motors.GetOutputPort("spring_reference"), fric_des_mux.get_input_port(0))
         builder.RemoveSystem(motor_des)
         motor_des = None
     elif config.actuation == "drive":

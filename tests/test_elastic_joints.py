@@ -21,13 +21,15 @@ from basesense.systems.joint_pd_controller import JointPdController
 Q0 = np.array([0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
 
 
-def _station(gravity: bool = True):
+def _station(gravity: bool = True, time_step: float = 4e-4, friction_file: str | None = None):
     cfg = StationConfig(
         arm="tx90l",
         mount="ideal",
         q0=Q0.tolist(),
         friction_enabled=False,
         elastic_joints=ElasticJointConfig(enabled=True),
+        time_step=time_step,
+        friction_file=friction_file,
     )
 
     def no_gravity(plant, instance, tcp):
@@ -68,7 +70,9 @@ def test_the_motors_start_at_q0_and_the_links_hang_in_the_springs_by_K_inverse_t
 
 def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
     """Eqs. 4-5: a PI loop on the motor-side encoders holds the motors; a TCP force moves the TCP by
-    J K⁻¹ Jᵀ f (gravity off, so the gravity stiffness does not enter)."""
+    J K⁻¹ Jᵀ f (gravity off, so the gravity stiffness does not enter). The integral at Ki/Kp = 3 1/s settles the
+    encoders to 1 µrad in 3 s; at 10 1/s the zero-gravity arm rings near 0.5 Hz for seconds (it did so at plant
+    steps of 0.1 and 0.05 ms alike: the loop's own, once the motor's step no longer drags the joints to ground)."""
     cfg, st = _station(gravity=False)
     K, _ = cfg.elastic_joints.resolved("tx90l")
     f_W = np.array([20.0, -10.0, 50.0])
@@ -81,7 +85,7 @@ def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
             [250, 250, 180, 40, 40, 15],
             st.gear_ratios(),
             4e-4,
-            ki=[1.2e6, 1.2e6, 6e5, 6e4, 6e4, 1.6e4],
+            ki=[3.6e5, 3.6e5, 1.8e5, 1.8e4, 1.8e4, 4.8e3],
         )
     )
     ref = b.AddSystem(ConstantVectorSource(np.r_[Q0, np.zeros(6)]))
@@ -96,7 +100,7 @@ def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
     sim = Simulator(b.Build())
     ctx = sim.get_mutable_context()
     st.SetInitialState(ctx)
-    sim.AdvanceTo(2.0)
+    sim.AdvanceTo(3.0)
     motors = sd.GetOutputPort("motor_state").Eval(sd.GetMyContextFromRoot(ctx))
     assert np.abs(motors[:6] - Q0).max() < 1e-6  # the encoders back at their reference
     pc = st.plant.GetMyContextFromRoot(ctx)
@@ -112,8 +116,11 @@ def test_tcp_compliance_with_the_motors_held_is_J_K_inverse_J_transpose():
 
 def test_free_motor_mode_matches_the_two_mass_eigenvalue():
     """With the motors free (no torque, no gravity), a modal initial twist rings at the lowest nonzero
-    frequency of diag(B, M(q)) against [[K, −K], [−K, K]], M from a separate rigid plant of the URDF."""
-    cfg, st = _station(gravity=False)
+    frequency of diag(B, M(q)) against [[K, −K], [−K, K]], M from a separate rigid plant of the URDF. At a
+    0.1 ms step, to 1 %: the step is implicit Euler on this mode, which rings at atan(ω h) / h, 0.3 % low at
+    ω h = 0.1 (5 % at the default 0.4 ms; the crossings' count over 0.06 s resolves 0.2 %)."""
+    h = 1e-4
+    cfg, st = _station(gravity=False, time_step=h)
     rigid = MultibodyPlant(0.0)
     Parser(rigid).AddModelsFromString(LoadArm("tx90l").urdf_text, "urdf")
     rigid.WeldFrames(rigid.world_frame(), rigid.GetFrameByName("base_link"))
@@ -133,7 +140,7 @@ def test_free_motor_mode_matches_the_two_mass_eigenvalue():
     sd = b.AddSystem(st.diagram)
     off = b.AddSystem(ConstantVectorSource(np.zeros(6)))
     b.Connect(off.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    spring = LogVectorOutput(sd.GetOutputPort("spring_torque"), b, 4e-4)
+    spring = LogVectorOutput(sd.GetOutputPort("spring_torque"), b, h)
     sim = Simulator(b.Build())
     ctx = sim.get_mutable_context()
     st.SetInitialState(ctx, q0=Q0 + mode[6:])
@@ -145,7 +152,41 @@ def test_free_motor_mode_matches_the_two_mass_eigenvalue():
     f_sim = 1.0 / (2 * np.mean(np.diff(crossings)))
     f_expected = np.sqrt(w2[k]) / (2 * np.pi)
     assert 100 < f_expected < 300  # the rotor against its link, ~160 Hz
-    assert f_sim == pytest.approx(f_expected, rel=0.03)
+    assert f_sim == pytest.approx(f_expected, rel=0.01)
+
+
+def test_a_joint_coasting_as_a_whole_keeps_its_speed(tmp_path):
+    """No gravity, no friction (viscous too), no torque: joint 1 turning as a whole (motor and link at 0.1 rad/s, the spring at
+    rest) coasts on. Its angular momentum about the vertical axis, B θ̇₁ + the arm's (from the plant), holds for
+    0.2 s to 1e-3: the other joints' centrifugal coupling at this speed moves them by ~1e-7 rad. A motor step that
+    holds the link where it was at the step's start drags the joint to ground with K h (120 N·m·s/rad here) and
+    stops it within a few tenths of a second."""
+    no_friction = tmp_path / "none.yaml"
+    no_friction.write_text("viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n")
+    cfg, st = _station(gravity=False, friction_file=str(no_friction))
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    off = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    b.Connect(off.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    pc = st.plant.GetMyMutableContextFromRoot(ctx)
+    v = np.zeros(6)
+    v[0] = 0.1  # [rad/s]
+    st.plant.SetVelocities(pc, st.arm_instance, v)
+    motors = st.elastic_motors.GetMyMutableContextFromRoot(ctx)
+    motors.SetDiscreteState(np.r_[motors.get_discrete_state_vector().CopyToVector()[:6], v])
+    B1 = st.elastic_motors.rotor_inertia()[0]
+
+    def momentum() -> float:
+        p_W = st.plant.CalcSpatialMomentumInWorldAboutPoint(pc, [st.arm_instance], np.zeros(3))
+        return B1 * motors.get_discrete_state_vector().CopyToVector()[6] + p_W.rotational()[2]
+
+    start = momentum()
+    sim.AdvanceTo(0.2)
+    assert momentum() == pytest.approx(start, rel=1e-3)
+    assert st.plant.GetVelocities(pc, st.arm_instance)[0] == pytest.approx(0.1, rel=1e-2)
 
 
 def test_elastic_joints_need_the_drive_and_a_discrete_plant():

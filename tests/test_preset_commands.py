@@ -12,6 +12,7 @@ from basesense.diagrams import cli
 from basesense.diagrams.analysis.configs import LoadConfig
 from basesense.diagrams.analysis.registry import GetScenario
 from basesense.diagrams.cli import main
+from basesense.diagrams.scenarios.stiff_contact import ELASTIC_JOINT_KI_RATE
 from basesense.diagrams.scenarios.tracking_scenario import SPEC as TRACKING
 from basesense.diagrams.scenarios.tracking_scenario import TrackingScenario
 from basesense.diagrams.studies.calibration_run import CalibrationRunConfig
@@ -56,7 +57,7 @@ def test_options_that_set_several_fields_and_remove_values(recorded, tmp_path):
     assert main(["press", "--ratio", "2.5", "--elastic", "--out", str(tmp_path / "p")]) == 0
     press = configs[-1]
     assert press.ratio == 2.5 and press.station.elastic_joints.enabled  # WithElasticJoints: joints and the loop
-    assert press.joint_ki == pytest.approx([20.0 * k for k in press.joint_kp])
+    assert press.joint_ki == pytest.approx([ELASTIC_JOINT_KI_RATE * k for k in press.joint_kp])
     assert main(["icub", "--without", "delay", "model", "--attribute", "--short", "--out", str(tmp_path / "i")]) == 0
     icub = configs[-1]
     assert "delay" not in icub.sources and "model" not in icub.sources and "encoders" in icub.sources

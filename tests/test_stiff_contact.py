@@ -42,8 +42,10 @@ def test_a_pd_position_loop_leaves_the_bias_its_servo_compliance_predicts():
 
 @pytest.mark.slow
 def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_the_gravity_sag():
-
-    rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.5))
+    """The TX90L pressing with elastic joints (WithElasticJoints' loop: the integral at 8 1/s, within its Routh bound
+    Kd / M of 17.7 1/s on joint 2) settles to f_d within 0.5 N in 3 s, and its links, hanging K⁻¹ τ_g below the
+    motors, meet the table earlier than the rigid arm's."""
+    rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=3.0))
     m = RunStiffContact(elastic).metrics
     assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
     # The encoders command the motors; the links hang K⁻¹ τ_g lower, so the TCP meets the table sooner

@@ -8,6 +8,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from basesense.diagrams.scenarios.titan2_tracking import (
+    RECORDED_RULE_GAINS,
     HydraulicTracking,
     MakeTitan2Diagram,
     RestHolding,
@@ -51,7 +52,8 @@ def test_held_with_the_structure_the_link_hangs_below_the_resolver_by_its_spring
     torque at the pose: 0.68 mrad), and the resolver reads the actuator side (it sits at the joint). The mean over the
     second half second, to 1 %: the gravity torque moves with the link's own sag (0.1 %), and a structural vibration
     of 2 % of the deflection stays in the samples (measured: 1.5e-5 rad RMS about the mean)."""
-    s = HydraulicTracking(task="triangle", controller="p", reference="hold", duration=1.0)
+    kp = RECORDED_RULE_GAINS["triangle"]["kp"]  # the rigid arm's rule (no search: this is statics)
+    s = HydraulicTracking(task="triangle", controller="p", reference="hold", duration=1.0, kp=kp)
     s.station.friction_enabled = False
     s.encoder_resolution = [0.0] * 6
     s.sensor_noise = [0.0] * 6

@@ -170,18 +170,23 @@ def RotorInertia(arm: str) -> np.ndarray:
 #: Joint loop damping for the TX90L with elastic joints at the 400 µs step: B/(2h) [N·m·s/rad].
 ELASTIC_JOINT_KD = [250.0, 250.0, 187.5, 40.0, 40.0, 15.6]
 #: Joint loop stiffness with elastic joints: a fifth of the rigid default, so that the motor-side damping
-#: still damps the links [N·m/rad]; the integral gain is 20/s times it.
+#: still damps the links [N·m/rad].
 ELASTIC_JOINT_KP = [2.4e4, 2.4e4, 1.2e4, 1.2e3, 1.2e3, 320.0]
+#: Ki / Kp of the joint loop with elastic joints [1/s]. A PID on an axis of inertia M is stable only while
+#: Ki / Kp < Kd / M (Routh on M s³ + Kd s² + Kp s + Ki); with Kd capped at B/(2h) that is 17.7 1/s on joint 2 at the
+#: pressing pose (M₂₂ 14.1 kg·m²), so 8 1/s leaves a margin of 2.2. The 20 1/s used before held only because the
+#: motors' step then dragged the joints to ground (``plants/elastic_joints.py``).
+ELASTIC_JOINT_KI_RATE = 8.0
 
 
 def WithElasticJoints(s: "StiffContactScenario") -> "StiffContactScenario":
     """A copy of ``s`` on elastic joints (``plants/elastic_joints.py``) with the joint loop retuned for them
-    (``ELASTIC_JOINT_KP``, ``ELASTIC_JOINT_KD``, Ki = 20/s · Kp): the compliance C then has a joint part
+    (``ELASTIC_JOINT_KP``, ``ELASTIC_JOINT_KD``, Ki = ``ELASTIC_JOINT_KI_RATE`` · Kp): the compliance C then has a joint part
     J K⁻¹ Jᵀ besides the table's (Ĉ/C stays relative to the table's, ``compliance``)."""
     t = copy.deepcopy(s)
     t.station.elastic_joints.enabled = True
     t.joint_kp, t.joint_kd = list(ELASTIC_JOINT_KP), list(ELASTIC_JOINT_KD)
-    t.joint_ki = [20.0 * k for k in ELASTIC_JOINT_KP]
+    t.joint_ki = [ELASTIC_JOINT_KI_RATE * k for k in ELASTIC_JOINT_KP]
     return t
 
 

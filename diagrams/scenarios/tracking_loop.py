@@ -244,7 +244,12 @@ def SettledRest(scenario, gravity: np.ndarray) -> tuple[list, np.ndarray]:
     ctx = sim.get_mutable_context()
     station.SetInitialState(ctx, mount_at_rest=True)
     G = station.gear_ratios()
-    station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, gravity / G)
+    holding = np.asarray(gravity, float)
+    if station.elastic_motors is not None:
+        # The motors held where they start: the springs' torque at the station's equilibrium (the links sagged by
+        # K⁻¹ τ_g). The gravity at q0 would leave the pair a small net torque, and a motor with no servo drifts on it.
+        holding = station.diagram.GetOutputPort("spring_torque").Eval(station.diagram.GetMyContextFromRoot(ctx))
+    station.diagram.GetInputPort("motor_torque_command").FixValue(ctx, holding / G)
     sim.Initialize()
     h = scenario.control_period
     n = max(int(round(SETTLE_AVERAGE / h)), 1)
