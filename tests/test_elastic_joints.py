@@ -156,8 +156,8 @@ def test_free_motor_mode_matches_the_two_mass_eigenvalue():
 
 
 def test_a_joint_coasting_as_a_whole_keeps_its_speed(tmp_path):
-    """No gravity, no friction (viscous too), no torque: joint 1 turning as a whole (motor and link at 0.1 rad/s, the spring at
-    rest) coasts on. Its angular momentum about the vertical axis, B θ̇₁ + the arm's (from the plant), holds for
+    """No gravity, no friction (viscous too), no torque: joint 1 turning as a whole (motor and link at 0.1 rad/s,
+    the spring at rest) coasts on. Its angular momentum about the vertical axis, B θ̇₁ + the arm's (from the plant), holds for
     0.2 s to 1e-3: the other joints' centrifugal coupling at this speed moves them by ~1e-7 rad. A motor step that
     holds the link where it was at the step's start drags the joint to ground with K h (120 N·m·s/rad here) and
     stops it within a few tenths of a second."""

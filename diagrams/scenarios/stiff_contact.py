@@ -181,8 +181,8 @@ ELASTIC_JOINT_KI_RATE = 8.0
 
 def WithElasticJoints(s: "StiffContactScenario") -> "StiffContactScenario":
     """A copy of ``s`` on elastic joints (``plants/elastic_joints.py``) with the joint loop retuned for them
-    (``ELASTIC_JOINT_KP``, ``ELASTIC_JOINT_KD``, Ki = ``ELASTIC_JOINT_KI_RATE`` · Kp): the compliance C then has a joint part
-    J K⁻¹ Jᵀ besides the table's (Ĉ/C stays relative to the table's, ``compliance``)."""
+    (``ELASTIC_JOINT_KP``, ``ELASTIC_JOINT_KD``, Ki = ``ELASTIC_JOINT_KI_RATE`` · Kp): the compliance C then has a
+    joint part J K⁻¹ Jᵀ besides the table's (Ĉ/C stays relative to the table's, ``compliance``)."""
     t = copy.deepcopy(s)
     t.station.elastic_joints.enabled = True
     t.joint_kp, t.joint_kd = list(ELASTIC_JOINT_KP), list(ELASTIC_JOINT_KD)
