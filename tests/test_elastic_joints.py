@@ -157,10 +157,10 @@ def test_free_motor_mode_matches_the_two_mass_eigenvalue():
 
 def test_a_joint_coasting_as_a_whole_keeps_its_speed(tmp_path):
     """No gravity, no friction (viscous too), no torque: joint 1 turning as a whole (motor and link at 0.1 rad/s,
-    the spring at rest) coasts on. Its angular momentum about the vertical axis, B θ̇₁ + the arm's (from the plant), holds for
-    0.2 s to 1e-3: the other joints' centrifugal coupling at this speed moves them by ~1e-7 rad. A motor step that
-    holds the link where it was at the step's start drags the joint to ground with K h (120 N·m·s/rad here) and
-    stops it within a few tenths of a second."""
+    the spring at rest) coasts on. Its angular momentum about the vertical axis, B θ̇₁ + the arm's (from the plant),
+    holds for 0.2 s to 1e-3 (room for the other joints' centrifugal coupling, which the motors' joint-space model
+    leaves out of the balance), its speed to 1 %. A motor step that holds the link where it was at the step's start
+    drags the joint to ground with K h (120 N·m·s/rad here) and loses most of the momentum in that time."""
     no_friction = tmp_path / "none.yaml"
     no_friction.write_text("viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n")
     cfg, st = _station(gravity=False, friction_file=str(no_friction))
