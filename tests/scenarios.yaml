@@ -151,7 +151,7 @@ icub_study:
 titan2_tables:
   defaults: {}
   everything:
-    scenario: {kp: 3617.52, ki: 88945.0, bsc_ki: 55.7757, duration: 10.0}
+    scenario: {kp: 3617.52, ki: 37507.8, bsc_ki: 14.086, duration: 10.0}
     tasks: [small_triangle]
     controllers: [bsc]
 mount_design:

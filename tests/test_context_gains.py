@@ -92,7 +92,7 @@ def test_a_reused_titan2_build_runs_exactly_as_a_fresh_build_for_its_gains():
     null, which depends on which joints integrate) equals a build for the gains."""
     s = titan.HydraulicTracking(task="small_triangle", controller="pi", duration=0.5)
     kp, ki = titan._hold_gains(s)
-    kp[2], ki[2] = 3617.52, 88945.0
+    kp[2], ki[2] = 3617.52, 37507.8
     gains = {"kp": kp, "ki": ki}
     fresh_diagram, fresh_handles = titan.MakeTitan2Diagram(s, gains)
     from basesense.diagrams.scenarios import tracking_loop as loop

@@ -78,7 +78,7 @@ def test_sweep_reaches_a_titan2_gain(tmp_path):
     with its gain (the errors differ), the first one as the scenario run directly at that gain (--common-seed: the
     noise seed 0 at every point, as in the direct run)."""
     out = tmp_path / "sw"
-    argv = ["sweep", "tracking", "--config", "titan2_small_triangle", "--grid", "family.bsc_ki=5,55.7757"]
+    argv = ["sweep", "tracking", "--config", "titan2_small_triangle", "--grid", "family.bsc_ki=5,14.086"]
     argv += ["--set", "family.duration=1.0", "--common-seed", "--workers", "1", "--no-progress", "--out", str(out)]
     assert main(argv) == 0
     with open(out / "results.csv") as f:

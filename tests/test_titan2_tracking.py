@@ -13,7 +13,10 @@ from basesense.diagrams.analysis.divergence import DivergenceError
 from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
+    ONSET_CUTOFF_HZ,
+    ONSET_DURATION,
     RECORDED_RULE_GAINS,
+    TITAN2_ENCODER_RESOLUTION,
     CircleJointPath,
     CirclePlane,
     ControllerModel,
@@ -25,6 +28,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     RunTitan2Tracking,
     SimulateTitan2,
     TuningScenario,
+    VelocityReversals,
 )
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION
@@ -141,7 +145,7 @@ def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
     at the same Kp, the loop without its torque integral. At the velocity gain the oil column allows (5.9 1/s) the
     P servo trails the ramp by its flow balance, v / K_v ≈ 0.10 deg, and the seal's friction holds it at the
     reversal; BSC's torque loop removes both. BSC's RMS error must come out below two thirds of plain P's (measured
-    0.064 against 0.114 deg; with the torque integral removed the two runs are the same, ratio 1), plain P's above
+    0.044 against 0.114 deg; with the torque integral removed the two runs are the same, ratio 1), plain P's above
     the following error's two thirds; the valve never saturates."""
     g = RECORDED_RULE_GAINS["triangle"]
     runs = {
@@ -163,16 +167,32 @@ def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():
 
 
 def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
-    """The onset criterion's measure: a 5 Hz, 0.1 deg oscillation reads 0.1 deg times the filter's closed-form gain
-    r⁴ / (1 + r⁴) at r = 5 / 2 (to 1 %: the record's ends); a 1.5 deg, 0.1 Hz triangle with a corner in the window
-    reads under 2 % of its amplitude (the corner's transient)."""
-    t = np.arange(0.0, 8.0, 1 / 300)
-    r = 5.0 / 2.0
-    assert OscillationAmplitude(t, 0.1 * np.sin(2 * np.pi * 5.0 * t)) == pytest.approx(
+    """The onset criterion's measure. A 1.2 Hz, 0.1 deg oscillation (the circle's PI hunt) reads 0.1 deg times the
+    filter's closed-form gain r⁴ / (1 + r⁴) at r = 1.2 / 0.5 (to 1 %: the record's ends). A first-order loop's error
+    on the 1.5 deg triangle (ė = v_ref − K_v e, stepped exactly) at K_v = 2.5 1/s, the slowest loop the rule gives
+    (the circle's), reads under 0.2 counts beyond the reversals' windows: the loop's response to a reversal is not a
+    hunt. Measured without the windows it reads over one count (a false onset). The same error with a one-count,
+    1.1 Hz hunt on it (BSC's at 13.5 1/s) reads that hunt within the filter's gain and 0.2 counts."""
+    dt = 1 / 300
+    t = np.arange(0.0, ONSET_DURATION, dt)
+    r = 1.2 / ONSET_CUTOFF_HZ
+    assert OscillationAmplitude(t, 0.1 * np.sin(2 * np.pi * 1.2 * t)) == pytest.approx(
         0.1 * r**4 / (1 + r**4), rel=0.01
     )
-    tri = 1.5 * (2 / np.pi) * np.arcsin(np.sin(2 * np.pi * 0.1 * t))
-    assert OscillationAmplitude(t, tri) < 0.02 * 1.5
+    tri = 1.5 * (2 / np.pi) * np.arcsin(np.sin(2 * np.pi * 0.1 * t))  # [deg]
+    v = np.where(np.cos(2 * np.pi * 0.1 * t) >= 0, 1.0, -1.0) * 4 * 1.5 * 0.1  # its speed [deg/s]
+    reversals = VelocityReversals(t, v)
+    kv, count = 2.5, np.degrees(TITAN2_ENCODER_RESOLUTION)
+    decay = np.exp(-kv * dt)
+    e = np.zeros_like(t)
+    for k in range(1, t.size):
+        e[k] = decay * e[k - 1] + (1 - decay) * v[k - 1] / kv
+    assert OscillationAmplitude(t, e, reversals) / count < 0.2
+    assert OscillationAmplitude(t, e) / count > 1.0
+    assert OscillationAmplitude(t, tri, reversals) < 0.02 * 1.5  # the reference itself: its corners' tails
+    hunt = count * np.sin(2 * np.pi * 1.1 * t)
+    r = 1.1 / ONSET_CUTOFF_HZ
+    assert OscillationAmplitude(t, e + hunt, reversals) / count == pytest.approx(r**4 / (1 + r**4), abs=0.2)
 
 
 def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():

@@ -2,12 +2,12 @@
 # under BSC-based P at the paper's rule's gains as recorded (RECORDED_RULE_GAINS in
 # diagrams/scenarios/titan2_tracking.py): the one tracking scenario, its hydraulic family. A gain sweep:
 #   basesense run tracking --config titan2_small_triangle --out out/titan2
-#   basesense sweep tracking --config titan2_small_triangle --grid family.bsc_ki=20,55.7757,80 --out out/sweep
+#   basesense sweep tracking --config titan2_small_triangle --grid family.bsc_ki=5,14.086,30 --out out/sweep
 station:
   arm: titan2
   q0: [0.0, -0.5235987755982988, 1.0471975511965976, -0.5235987755982988, 0.0, 0.0]
 task: small_triangle
 family: !HydraulicFamily
   kp: 3617.52
-  ki: 88945.0
-  bsc_ki: 55.7757
+  ki: 37507.8
+  bsc_ki: 14.086

@@ -5,5 +5,5 @@ tasks: [triangle]
 controllers: [pi, bsc, p]
 scenario:
   kp: 3617.52
-  ki: 93877.0
-  bsc_ki: 62.9766
+  ki: 51849.7
+  bsc_ki: 17.0145

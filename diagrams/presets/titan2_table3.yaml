@@ -6,5 +6,5 @@ tasks: [small_triangle]
 controllers: [pi, bsc, p]
 scenario:
   kp: 3617.52
-  ki: 88945.0
-  bsc_ki: 55.7757
+  ki: 37507.8
+  bsc_ki: 14.086

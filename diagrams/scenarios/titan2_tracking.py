@@ -42,8 +42,9 @@ controller's model nor in its gains, tuned on the unloaded arm: ``TuningScenario
 Gains by the paper's rule (``Titan2Gains``, ``GainLimits``): "tuned to 75 % of the level causing
 structural oscillation", that level the lower of the sampled linear loop's limit (friction,
 quantization and noise off) and the onset of oscillation in simulation of the arm as it is (more
-than one encoder count of motion above 2 Hz on the task): Kp at 75 % of the P loop's level; then,
-with that Kp, PI's Ki and BSC's K_I at 75 % of theirs. The moved joints are raised together.
+than one encoder count of motion above 0.5 Hz on the task, away from its reversals: ``Oscillates``):
+Kp at 75 % of the P loop's level; then, with that Kp, PI's Ki and BSC's K_I at 75 % of theirs. The
+moved joints are raised together.
 
 Units: rad, deg (metrics), N·m, mm (circle), s.
 
@@ -53,7 +54,7 @@ Examples:
     >>> s.validate()
     >>> s.moved_joints(), s.task_duration(), round(float(s.task_amplitude()), 5)  # joint 3, two periods, 0.5° [rad]
     ([2], 20.0, 0.00873)
-    >>> s.kp, s.bsc_ki = 3617.52, 55.7757  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
+    >>> s.kp, s.bsc_ki = 3617.52, 14.086  # the rule's gains (RECORDED_RULE_GAINS); None searches them (minutes)
     >>> run = RunTitan2Tracking(s)  # doctest: +SKIP
     >>> run.metrics["joints"]["3"]["rms_error_deg"] < 0.0873  # within one count  # doctest: +SKIP
     True
@@ -121,13 +122,14 @@ PAPER_TABLES = {
 PAPER_REMARKS = {name: Task("hydraulic", name).remark for name in TASKS}
 
 
-#: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (2026-12-25, the actuators'
-#: pressure step alternating with the plant's), for the short runs of the notebook and the demo report, whose budget
-#: the search (minutes per task) does not fit:
+#: The rule's gains on joint 3 as ``basesense track --arm titan2 --task ...`` found them (2026-12-25: the actuators'
+#: pressure step alternating with the plant's; the onset measure over the task's 20 s above 0.5 Hz away from its
+#: reversals), for the short runs of the notebook and the demo report, whose budget the search (minutes per task)
+#: does not fit:
 #: Kp [N·m/rad], PI's Ki [N·m/(rad·s)], BSC's K_I [1/s].
 RECORDED_RULE_GAINS = {
-    "triangle": {"kp": 3617.52, "pi_ki": 93877.0, "bsc_ki": 62.9766},
-    "small_triangle": {"kp": 3617.52, "pi_ki": 88945.0, "bsc_ki": 55.7757},
+    "triangle": {"kp": 3617.52, "pi_ki": 51849.7, "bsc_ki": 17.0145},
+    "small_triangle": {"kp": 3617.52, "pi_ki": 37507.8, "bsc_ki": 14.086},
 }
 
 
@@ -615,23 +617,49 @@ def LinearGainLimits(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> dict
     return out
 
 
-#: The simulated onset of oscillation (``GainLimits``): runs of ONSET_DURATION [s] on the task's reference, the error
-#: above ONSET_CUTOFF_HZ [Hz] (above the 0.1 Hz references' content, below the oil column's 12 Hz) over the run's
-#: second half; "oscillating" past one encoder count of amplitude, a motion the encoder shows. Known to miss the
-#: circle's coupled PI hunt at 1.2 Hz (docs/studies/titan2.md): a task-aware cut-off is still to come.
-ONSET_DURATION, ONSET_CUTOFF_HZ = 6.0, 2.0
+#: The simulated onset of oscillation (``GainLimits``): runs of ONSET_DURATION [s] on the task's reference (the
+#: triangle tasks' own run, two periods), the error above ONSET_CUTOFF_HZ [Hz] (above the 0.1 Hz references'
+#: fundamental, below the hunts the rule must see: PI's on the circle at 1.2 Hz, BSC's on the triangle at 1.1-2.2 Hz)
+#: over the run's second half, less ONSET_REVERSAL_WINDOW [s] (before, after) about each of the reference's velocity
+#: reversals: the loop's own response to a reversal, a transient, not a hunt (a first-order loop at K_v = 2.5 1/s
+#: on the 1.5 deg triangle reads 0.14 counts beyond these windows and 1.2 with them; the zero-phase filter reaches
+#: before the reversal too).
+#: "Oscillating" past one encoder count of amplitude, a motion the encoder shows.
+ONSET_DURATION, ONSET_CUTOFF_HZ, ONSET_REVERSAL_WINDOW = 20.0, 0.5, (0.5, 1.5)
 #: Bisection of the onset: on log(gain), down to a bracket this wide (ratio) [-].
 ONSET_REL_TOL = 0.05
 _ONSETS: dict = {}
 
 
-def OscillationAmplitude(t: np.ndarray, error: np.ndarray, cutoff_hz: float = ONSET_CUTOFF_HZ) -> float:
+def OscillationAmplitude(
+    t: np.ndarray,
+    error: np.ndarray,
+    reversals=(),
+    cutoff_hz: float = ONSET_CUTOFF_HZ,
+    reversal_window: tuple[float, float] = ONSET_REVERSAL_WINDOW,
+) -> float:
     """Half the peak-to-peak of ``error`` through a zero-phase second-order Butterworth high-pass at ``cutoff_hz``
     [Hz] (``sosfiltfilt``: gain r⁴ / (1 + r⁴) at r = f / cutoff), over the record's second half less its last
-    1 / cutoff (the filter's end transient); ``error`` sampled uniformly at times ``t`` [s], the result in its unit."""
+    1 / cutoff (the filter's end transient) and less ``reversal_window`` (before, after) [s] about each time in
+    ``reversals`` [s] (the reference's velocity reversals: the loop's response to them is not a hunt); ``error``
+    sampled uniformly at times ``t`` [s], the result in its unit. 0 if nothing of the record is left."""
     sos = butter(2, cutoff_hz, "highpass", fs=1.0 / (t[1] - t[0]), output="sos")
-    z = sosfiltfilt(sos, error)[(t >= t[-1] / 2) & (t <= t[-1] - 1.0 / cutoff_hz)]
+    keep = (t >= t[-1] / 2) & (t <= t[-1] - 1.0 / cutoff_hz)
+    for r in reversals:
+        keep &= ~((t > r - reversal_window[0]) & (t < r + reversal_window[1]))
+    if not np.any(keep):
+        return 0.0
+    z = sosfiltfilt(sos, error)[keep]
     return float(0.5 * (z.max() - z.min()))
+
+
+def JointHuntCounts(scenario: HydraulicTracking, logs: dict, j: int) -> float:
+    """Joint ``j``'s (0-based) hunt in a run's ``logs``: ``OscillationAmplitude`` of its true error about its
+    reference's velocity reversals, in encoder counts (``encoder_resolution``; the resolvers' when unquantized)."""
+    t, x = logs["joint_state"]
+    _, ref = logs["reference"]
+    count = scenario.encoder_resolution[j] or TITAN2_ENCODER_RESOLUTION
+    return OscillationAmplitude(t, ref[j] - x[j], VelocityReversals(t, ref[6 + j])) / count
 
 
 def OnsetLoop(scenario: HydraulicTracking) -> Titan2Loop:
@@ -643,19 +671,14 @@ def OnsetLoop(scenario: HydraulicTracking) -> Titan2Loop:
 
 def Oscillates(scenario: HydraulicTracking, gains: dict, onset_loop: Titan2Loop | None = None) -> tuple[bool, float]:
     """(oscillating, amplitude [counts]) over ONSET_DURATION of the task with ``gains``, friction, quantization and
-    noise as the scenario has them: the largest ``OscillationAmplitude`` of the moved joints' errors, in encoder
-    counts; oscillating past one. A diverging run oscillates (amplitude inf). ``onset_loop``: the scenario's
-    ``OnsetLoop``, when a search has built it."""
+    noise as the scenario has them: the largest ``JointHuntCounts`` of the moved joints; oscillating past one
+    count. A diverging run oscillates (amplitude inf). ``onset_loop``: the scenario's ``OnsetLoop``, when a search
+    has built it."""
     try:
         logs = (onset_loop or OnsetLoop(scenario)).simulate(gains)
     except DivergenceError:
         return True, float("inf")
-    t, x = logs["joint_state"]
-    _, ref = logs["reference"]
-    a = max(
-        OscillationAmplitude(t, ref[j] - x[j]) / (scenario.encoder_resolution[j] or TITAN2_ENCODER_RESOLUTION)
-        for j in scenario.moved_joints()
-    )
+    a = max(JointHuntCounts(scenario, logs, j) for j in scenario.moved_joints())
     return a > 1.0, float(a)
 
 
@@ -716,12 +739,12 @@ def GainLimits(scenario: HydraulicTracking) -> dict:
     - "kp_linear", "ki_linear": the sampled linear loop's limits (``LinearGainLimits``).
 
     Each is the lower of the linear limit and the simulated onset of oscillation (``Oscillates``: the arm with its
-    friction, encoder and noise on the task, more than one count of motion above 2 Hz), searched as a fraction of
-    the linear limit. The paper's experimenters raised the gain on the real arm until it oscillated; stiction and
-    quantization make an arm hunt well below the linear limit of an integral gain (PI at 30 % of its linear limit
-    hunts 0.15 deg on the 1.5 deg triangle here). The moved joints are raised together (the circle's joints 2 and
-    3 couple through the arm and, for BSC, through the base wrench); the others are held by their P servo. Cached
-    per scenario.
+    friction, encoder and noise on the task, more than one count of motion above 0.5 Hz away from its reversals),
+    searched as a fraction of the linear limit. The paper's experimenters raised the gain on the real arm until it
+    oscillated; stiction and quantization make an arm hunt well below the linear limit of an integral gain (PI's
+    onset on the 1.5 deg triangle is at 22 % of its linear limit here). The moved joints are raised together (the
+    circle's joints 2 and 3 couple through the arm and, for BSC, through the base wrench); the others are held by
+    their P servo. Cached per scenario.
     """
     if scenario.controller == "p":
         raise ConfigError("controller: plain P has no integral gain to limit; its Kp is the P loop's (LinearKpLimit)")

@@ -46,8 +46,8 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     CircleStaticPError,
     Headline,
     HydraulicTracking,
+    JointHuntCounts,
     LinearKpLimit,
-    OscillationAmplitude,
     RunTitan2Controllers,
     Titan2Gains,
     Titan2Markdown,
@@ -97,10 +97,9 @@ LOOP_GAIN_POINTS = ((1.0, 1.0), (0.3, 1.0), (0.3, 0.3), (0.3, 0.1))
 
 
 def _hunt_counts(s: HydraulicTracking, run) -> float:
-    """Joint 3's motion above the onset measure's cut-off over the run's second half [encoder counts]."""
-    t, x = run.logs["joint_state"]
-    _, ref = run.logs["reference"]
-    return OscillationAmplitude(t, ref[2] - x[2]) / s.encoder_resolution[2]
+    """Joint 3's motion above the onset measure's cut-off over the run's second half, away from the reversals
+    [encoder counts] (``JointHuntCounts``)."""
+    return JointHuntCounts(s, run.logs, 2)
 
 
 def _loop_gain_row(label: str, s: HydraulicTracking, kv: float, report: dict) -> str:
