@@ -24,9 +24,13 @@ of the reference folder and the pages corpus found no natural frequency of a Tit
 - B = β M_ii at the reference pose, β = 0.1 (``TITAN2_ACTUATOR_SHARE``: the piston, the linkage and the root of
   the link move with the actuator).
 
-Not the tracking tasks' default: with it the sampled P loop's Kp limit on joint 3 depends on the plant step far more
-than the rigid arm's (``python -m tests.benchmarks.bench_titan2 --part plant_step``; docs/studies/titan2.md), so the
-tables keep the rigid arm. Set it with ``HydraulicTracking(...).station.elastic_joints = Titan2Structure()``.
+What it does to the loop: the resolver and the actuator sit on the actuator side, so the structure raises the P
+loop's Kp limit on joint 3 rather than lowering it (the continuous model's K_v 9.69 1/s against the rigid arm's
+7.98; sampled at the default plant step 10.13, first order in the step: 9.82 at half of it). The mode that goes
+unstable is still the oil columns' (6.3 Hz), not the structure's 22 Hz. So the tracking tasks keep the rigid arm,
+whose limit is the lower one; ``python -m tests.benchmarks.bench_titan2 --part sensitivities`` runs Table 2 with
+the structure added, the rule's gains searched on it (docs/studies/titan2.md). Set it with
+``HydraulicTracking(...).station.elastic_joints = Titan2Structure()``.
 
 Units: m, N, N·m, rad, kg·m².
 

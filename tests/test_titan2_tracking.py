@@ -32,6 +32,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
 )
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION
+from basesense.plants.titan2_structure import Titan2Structure
 from basesense.plants.validation import ConfigError
 from basesense.systems.arm_model import ArmModel
 
@@ -76,7 +77,10 @@ def _continuous_p_limit(s: HydraulicTracking) -> tuple[float, float]:
     """Joint 3's velocity-gain limit [1/s] of the whole arm's continuous linear model at the rest, and the frequency
     [Hz] of the mode that loses stability there: M(q0) and the gravity stiffness from the arm's model, per joint the
     oil spring with the leakage and the orifice's slope at the trimmed null, the seals' viscous friction, the spool's
-    first-order lag, the P servos (joint 3 at K_v, the others at ``hold_kv``). Formed with numpy, not the diagram."""
+    first-order lag, the P servos (joint 3 at K_v, the others at ``hold_kv``). With ``s.station.elastic_joints``
+    enabled (the structure), each joint's actuator side θ (inertia B, the oil's piston, read by the resolver and
+    servoed) drives the link q (M(q0), gravity, the seals) through the spring K and damper D. Formed with numpy, not
+    the diagram."""
     hyd, rest = s.hydraulic_config(), RestHolding(s)
     q0 = np.asarray(s.station.q0, float)
     model = ArmModel("titan2")
@@ -91,20 +95,32 @@ def _continuous_p_limit(s: HydraulicTracking) -> tuple[float, float]:
     r0 = np.sqrt(1 - np.sign(u0) * P0 / Ps)
     kc = Kq * np.abs(u0) / (2 * Ps * r0)
     ws, Mi, Z, eye = 2 * np.pi * hyd.spool_bandwidth, np.linalg.inv(M), np.zeros((6, 6)), np.eye(6)
+    structure = s.station.elastic_joints
+    if structure.enabled:
+        Ks, Ds = (np.diag(v) for v in structure.resolved("titan2"))
+        Bi = np.diag(1 / np.asarray(structure.motor_inertia, float))
 
-    def eigenvalues(kv3: float) -> np.ndarray:  # x = [q, q̇, P, spool]
+    def eigenvalues(kv3: float) -> np.ndarray:
         kv = np.full(6, s.hold_kv)
         kv[2] = kv3
-        return np.linalg.eigvals(
-            np.block(
-                [
-                    [Z, eye, Z, Z],
-                    [-Mi @ Kg, -Mi @ np.diag(b), Mi @ np.diag(D), Z],
-                    [Z, -np.diag(c * D), -np.diag(c * (C + kc)), np.diag(c * Kq * r0)],
-                    [-np.diag(ws * kv), Z, Z, -ws * eye],
-                ]
-            )
-        )
+        servo, oil = [-np.diag(ws * kv), -ws * eye], [-np.diag(c * (C + kc)), np.diag(c * Kq * r0)]
+        if not structure.enabled:  # x = [q, q̇, P, spool]
+            A = [
+                [Z, eye, Z, Z],
+                [-Mi @ Kg, -Mi @ np.diag(b), Mi @ np.diag(D), Z],
+                [Z, -np.diag(c * D), *oil],
+                [servo[0], Z, Z, servo[1]],
+            ]
+        else:  # x = [θ, q, θ̇, q̇, P, spool]
+            A = [
+                [Z, Z, eye, Z, Z, Z],
+                [Z, Z, Z, eye, Z, Z],
+                [-Bi @ Ks, Bi @ Ks, -Bi @ Ds, Bi @ Ds, Bi @ np.diag(D), Z],
+                [Mi @ Ks, -Mi @ (Kg + Ks), Mi @ Ds, -Mi @ (np.diag(b) + Ds), Z, Z],
+                [Z, Z, -np.diag(c * D), Z, *oil],
+                [servo[0], Z, Z, Z, Z, servo[1]],
+            ]
+        return np.linalg.eigvals(np.block(A))
 
     lo, hi = 0.5, 50.0
     for _ in range(50):
@@ -137,6 +153,23 @@ def test_the_rules_p_limit_is_the_oil_columns_and_where_the_simulated_arm_starts
     run.kp = 1.2 * limit
     with pytest.raises(DivergenceError, match="grows"):
         SimulateTitan2(run)
+
+
+def test_with_the_structure_the_p_limit_is_the_continuous_models_and_the_oil_column_still_sets_it():
+    """The structure (``Titan2Structure``: 10 mm sag under the rated load, joint 3's locked-actuator mode at 22 Hz)
+    in the same comparison: the sampled loop's Kp limit against the continuous model with the elastic joints
+    (``_continuous_p_limit``: K_v 9.69 1/s, the mode that goes unstable still the oil columns' at 6.3 Hz, not the
+    structure's). The resolver and the actuator sit on the actuator side, so the structure raises the limit above
+    the rigid arm's 7.98 rather than lowering it. To 7 %: the elastic joints' step is first order in the plant step
+    (measured 10.13 at 8 plant steps a period, 9.82 at 16), and the bisection stops at 2 %. The elastic joints' old
+    split step, a damper to ground of K h, read 77.5 here."""
+    rigid = _linear(HydraulicTracking(task="triangle", controller="pi"))
+    s = copy.deepcopy(rigid)
+    s.station.elastic_joints = Titan2Structure()
+    expected, hz = _continuous_p_limit(s)
+    assert hz == pytest.approx(6.3, abs=0.1)
+    assert expected > 1.15 * _continuous_p_limit(rigid)[0]
+    assert LinearKpLimit(s, rel_tol=0.02)[2] / RestHolding(s)["rated_torque"][2] == pytest.approx(expected, rel=0.07)
 
 
 def test_bsc_holds_joint_3_against_seal_friction_better_than_plain_p():

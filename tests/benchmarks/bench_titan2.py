@@ -10,7 +10,9 @@ on that arm would give):
 - ``null_leakage`` (1.5 % of the no-load flow at the supply; the oil column's damping);
 - ``valve_gain`` (full opening drives the unloaded joint at 1 rad/s; the null leakage scaled with it);
 - ``seal_pressure_friction`` (2 % of the held torque);
-- ``friction_level`` (the seals' friction table, ``friction_scale``).
+- ``friction_level`` (the seals' friction table, ``friction_scale``);
+- ``structure``: the opt-in structure of ``plants/titan2_structure.py`` added at its estimate (10 mm sag under the
+  rated load; not in the tables).
 
 ``--part loop_gain`` asks what PI's gap to the paper on Table 2 follows. It runs the triangle at the rule's
 recorded gains with the P gain (and the integrals) at a fraction of the rule's: the paper's plain-P-like max error
@@ -54,7 +56,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     Titan2Summary,
 )
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION, Titan2Hydraulics
-from basesense.plants.titan2_structure import Titan2Structure
+from basesense.plants.titan2_structure import TITAN2_RATED_SAG, Titan2Structure
 from basesense.plants.validation import ConfigError
 
 
@@ -75,7 +77,10 @@ SENSITIVITIES = {
     "valve_gain": _scaled_valve,
     "seal_pressure_friction": lambda s, k: setattr(s, "seal_pressure_friction", TITAN2_SEAL_PRESSURE_FRICTION * k),
     "friction_level": _friction,
+    "structure": lambda s, k: setattr(s.station, "elastic_joints", Titan2Structure(sag=TITAN2_RATED_SAG * k)),
 }
+#: The factors each [EST] is run at; the structure (opt-in, not in the tables) is added at its estimate.
+SENSITIVITY_FACTORS = {**{name: (0.5, 2.0) for name in SENSITIVITIES}, "structure": (1.0,)}
 
 
 def _sensitivity(job: tuple) -> tuple[dict, float]:
@@ -194,7 +199,7 @@ def main() -> None:
     if tables:
         text = "## Tables 2-4 and Fig. 13 (rule: 75 % of the onset of oscillation)\n\n" + Titan2Markdown(tables)
     if args.part != "tables":
-        jobs = [(name, k) for name in SENSITIVITIES for k in (0.5, 2.0)]
+        jobs = [(name, k) for name, ks in SENSITIVITY_FACTORS.items() for k in ks]
         with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as pool:
             results = list(pool.map(_sensitivity, jobs))
         text += "\n## Table 2 (the 1.5 deg triangle) with each [EST] x0.5 and x2, the rule's gains searched on each\n\n"
