@@ -15,6 +15,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     GAIN_RULE,
     ONSET_CUTOFF_HZ,
     ONSET_DURATION,
+    ONSET_REL_TOL,
     RECORDED_RULE_GAINS,
     TITAN2_ENCODER_RESOLUTION,
     CircleJointPath,
@@ -29,6 +30,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     SimulateTitan2,
     TuningScenario,
     VelocityReversals,
+    _onset,
 )
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION
@@ -226,6 +228,30 @@ def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
     hunt = count * np.sin(2 * np.pi * 1.1 * t)
     r = 1.1 / ONSET_CUTOFF_HZ
     assert OscillationAmplitude(t, e + hunt, reversals) / count == pytest.approx(r**4 / (1 + r**4), abs=0.2)
+
+
+def test_the_onset_search_finds_where_oscillation_starts_and_refuses_a_bottom_that_oscillates():
+    """The rule's search for the onset (``_onset``, bisection on log of the gain's fraction of the linear limit)
+    against arms whose onset is known: quiet below f* = 0.3 and oscillating above, it returns f* to its stated
+    ONSET_REL_TOL (ratio of the last bracket); an arm quiet up to the linear limit gives the linear limit; one that
+    oscillates at the bottom of the search is refused by the gain's name (its onset is below what was searched). Each
+    simulated point costs a 20 s run, so the search is also checked to take no more points than its bracket
+    needs."""
+    calls = []
+
+    def arm(f_star):
+        def oscillates(f):
+            calls.append(f)
+            return f > f_star
+
+        return oscillates
+
+    f = _onset(arm(0.3), 0.05, 1.0, "kp")
+    assert 1 / (1 + ONSET_REL_TOL) <= f / 0.3 <= 1 + ONSET_REL_TOL
+    assert len(calls) <= 2 + int(np.ceil(np.log2(np.log(1.0 / 0.05) / np.log(1 + ONSET_REL_TOL))))
+    assert _onset(arm(2.0), 0.05, 1.0, "kp") == 1.0
+    with pytest.raises(ConfigError, match="bsc_ki"):
+        _onset(arm(0.01), 0.05, 1.0, "bsc_ki")
 
 
 def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
