@@ -20,6 +20,8 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     TITAN2_ENCODER_RESOLUTION,
     CircleJointPath,
     CirclePlane,
+    CircleStaticStandOff,
+    CircleTcpPath,
     ControllerModel,
     HydraulicTracking,
     LinearKpLimit,
@@ -32,6 +34,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     VelocityReversals,
     _onset,
 )
+from basesense.diagrams.scenarios.tracking_loop import TcpError
 from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.hydraulic_actuator import TITAN2_SEAL_PRESSURE_FRICTION
 from basesense.plants.titan2_structure import Titan2Structure
@@ -271,6 +274,25 @@ def test_the_circle_is_traced_by_joints_2_and_3_in_their_plane():
         assert abs(d @ normal) < 1e-9
     assert np.allclose(Q[[0, 3, 4, 5]], np.asarray(s.station.q0)[[0, 3, 4, 5], None])
     assert np.ptp(Q[1]) > 1e-3 and np.ptp(Q[2]) > 1e-3
+
+
+def test_on_the_circle_bsc_based_p_stands_off_by_what_eq_23_reads_over_kp():
+    """BSC-based P has no position integral: on the circle each moved joint stands off by τ_d / Kp with τ_d = Δτ̂,
+    the torque change eq. 23 reads off the base wrench (``CircleStaticStandOff``, from the controller's model alone,
+    statics). The first 30 s of the circle (friction, quantization and noise off; Kp 2.5 S₃ on joints 2 and 3, K_I
+    5 1/s) against it, the TCP error from the plant's true angles: within 15 % over the last 10 s, where the
+    stand-off grows from 0.1 to 0.4 mm. The loop lags that growth (1/K_v of 0.4-0.8 s at ~0.04 mm/s: 5-8 % low;
+    measured 4-10 %). The tables' circle figure for BSC (6.9x the paper's) is this stand-off."""
+    s = _linear(HydraulicTracking(task="circle", controller="bsc", duration=30.0, bsc_ki=5.0))
+    s.kp = 2.5 * RestHolding(s)["rated_torque"][2]
+    t, x = RunTitan2Tracking(s).logs["joint_state"]
+    _, err = TcpError(ControllerModel(s), x, CircleTcpPath(s, t))
+    kp = np.zeros(6)
+    kp[s.moved_joints()] = s.kp
+    at = np.linspace(20.0, 30.0, 6)
+    predicted = CircleStaticStandOff(s, kp, at)[0]
+    assert predicted[-1] > 3 * predicted[0] > 0.2  # [mm]: a growing stand-off, well above the loop's noise
+    assert np.interp(at, t, err * 1e3) == pytest.approx(predicted, rel=0.15)
 
 
 @pytest.mark.parametrize(

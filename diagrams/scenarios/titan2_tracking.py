@@ -927,15 +927,11 @@ def _circle_metrics(scenario: HydraulicTracking, t: np.ndarray, x: np.ndarray, x
     }
 
 
-def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> dict:
-    """The TCP error [mm] BSC-based P must leave on the circle with no friction, no noise and exact counts: it has
-    no position integral, so each joint stands off by τ_d / Kp, τ_d = Δτ̂ the torque change eq. 23 reads off the
-    static base wrench along the path (the model's, independent of the simulation; at 0.166 rpm the dynamics are
-    negligible). Joint 3's reading carries link 2's gravity change as joint 2 turns (the published eq. 23's
-    simplification): {"rms_error_mm", "max_error_mm", "max_needed_Nm" (the joints' true torque change, joints 2-3),
-    "max_misread_Nm" (Δτ̂ minus it)}. ``kp``: per joint [N·m/rad]."""
-    t = np.linspace(0.0, scenario.task_duration(), samples)
-    Q = CircleJointPath(scenario, t)
+def CircleStaticStandOff(scenario: HydraulicTracking, kp, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The TCP's static stand-off [mm] of BSC-based P at times ``t`` [s] of the circle (``CircleStaticPError``), with
+    per time the moved joints' true torque change and eq. 23's misreading of it [N·m] (rows: times; columns: the
+    moved joints). ``kp``: per joint [N·m/rad]."""
+    Q = CircleJointPath(scenario, np.asarray(t, float))
     model = ControllerModel(scenario)
     q0 = np.asarray(scenario.station.q0, float)
     F0, tau0 = model.inverse_dynamics(q0)
@@ -951,7 +947,17 @@ def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> d
         err.append(np.linalg.norm(model.jacobian()[3:, :] @ e) * 1e3)
         need.append(np.abs(tau - tau0)[moved])
         misread.append(np.abs(read - (tau - tau0))[moved])
-    err = np.asarray(err)
+    return np.asarray(err), np.asarray(need), np.asarray(misread)
+
+
+def CircleStaticPError(scenario: HydraulicTracking, kp, samples: int = 721) -> dict:
+    """The TCP error [mm] BSC-based P must leave on the circle with no friction, no noise and exact counts: it has
+    no position integral, so each joint stands off by τ_d / Kp, τ_d = Δτ̂ the torque change eq. 23 reads off the
+    static base wrench along the path (the model's, independent of the simulation; at 0.166 rpm the dynamics are
+    negligible). Joint 3's reading carries link 2's gravity change as joint 2 turns (the published eq. 23's
+    simplification): {"rms_error_mm", "max_error_mm", "max_needed_Nm" (the joints' true torque change, joints 2-3),
+    "max_misread_Nm" (Δτ̂ minus it)}. ``kp``: per joint [N·m/rad]."""
+    err, need, misread = CircleStaticStandOff(scenario, kp, np.linspace(0.0, scenario.task_duration(), samples))
     return {
         "rms_error_mm": float(np.sqrt(np.mean(err**2))),
         "max_error_mm": float(np.max(err)),
