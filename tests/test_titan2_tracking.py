@@ -24,6 +24,7 @@ from basesense.diagrams.scenarios.titan2_tracking import (
     CircleTcpPath,
     ControllerModel,
     HydraulicTracking,
+    JointHuntCounts,
     LinearKpLimit,
     OscillationAmplitude,
     PlantModel,
@@ -210,7 +211,8 @@ def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
     on the 1.5 deg triangle (ė = v_ref − K_v e, stepped exactly) at K_v = 2.5 1/s, the slowest loop the rule gives
     (the circle's), reads under 0.2 counts beyond the reversals' windows: the loop's response to a reversal is not a
     hunt. Measured without the windows it reads over one count (a false onset). The same error with a one-count,
-    1.1 Hz hunt on it (BSC's at 13.5 1/s) reads that hunt within the filter's gain and 0.2 counts."""
+    1.1 Hz hunt on it (BSC's at 13.5 1/s) reads that hunt within the filter's gain and 0.2 counts. A run's joint
+    (``JointHuntCounts``, what the search reads) finds the windows from its reference's speed."""
     dt = 1 / 300
     t = np.arange(0.0, ONSET_DURATION, dt)
     r = 1.2 / ONSET_CUTOFF_HZ
@@ -231,6 +233,12 @@ def test_the_oscillation_measure_reads_a_hunt_and_ignores_the_reference():
     hunt = count * np.sin(2 * np.pi * 1.1 * t)
     r = 1.1 / ONSET_CUTOFF_HZ
     assert OscillationAmplitude(t, e + hunt, reversals) / count == pytest.approx(r**4 / (1 + r**4), abs=0.2)
+    # A run's logs [rad] read through JointHuntCounts, which finds the reversals from the reference's speed itself:
+    # the loop without its hunt stays quiet there too.
+    x, ref = np.zeros((12, t.size)), np.zeros((12, t.size))
+    ref[2], ref[8], x[2] = np.radians(tri), np.radians(v), np.radians(tri - e)
+    logs = {"joint_state": (t, x), "reference": (t, ref)}
+    assert JointHuntCounts(HydraulicTracking(task="triangle"), logs, 2) < 0.2
 
 
 def test_the_onset_search_finds_where_oscillation_starts_and_refuses_a_bottom_that_oscillates():
