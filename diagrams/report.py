@@ -28,6 +28,7 @@ from basesense.diagrams.scenarios.press_loop import (
 )
 from basesense.diagrams.scenarios.static import PlotBaseWrench, RunStatic, StaticScenario
 from basesense.diagrams.scenarios.stiff_contact import (
+    ELASTIC_JOINT_PRESS_DURATION,
     PlotStiffContact,
     RunStiffContact,
     StiffContactScenario,
@@ -591,7 +592,9 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
     run = RunStiffContact(StiffContactScenario(ratio=3.0, duration=0.7 if short else 1.0))
     PlotStiffContact(run, out / "stiff_contact.png")
     arm = run.metrics
-    run = RunStiffContact(WithElasticJoints(StiffContactScenario(ratio=3.0, duration=1.0 if short else 1.5)))
+    run = RunStiffContact(
+        WithElasticJoints(StiffContactScenario(ratio=3.0, duration=2.0 if short else ELASTIC_JOINT_PRESS_DURATION))
+    )
     PlotStiffContact(run, out / "stiff_contact_elastic.png")
     elastic = run.metrics
     identification = None

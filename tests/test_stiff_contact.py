@@ -5,7 +5,12 @@ import pytest
 
 from basesense.diagrams.cli import main
 from basesense.diagrams.scenarios.insertion import R_WTCP
-from basesense.diagrams.scenarios.stiff_contact import RunStiffContact, StiffContactScenario, WithElasticJoints
+from basesense.diagrams.scenarios.stiff_contact import (
+    ELASTIC_JOINT_PRESS_DURATION,
+    RunStiffContact,
+    StiffContactScenario,
+    WithElasticJoints,
+)
 from basesense.systems.arm_model import ArmModel
 from basesense.systems.differential_ik import SolvePose
 
@@ -45,7 +50,10 @@ def test_with_elastic_joints_the_pressing_still_settles_and_touches_earlier_by_t
     """The TX90L pressing with elastic joints (WithElasticJoints' loop: the integral at 8 1/s, within its Routh bound
     Kd / M of 17.7 1/s on joint 2) settles to f_d within 0.5 N in 3 s, and its links, hanging K⁻¹ τ_g below the
     motors, meet the table earlier than the rigid arm's."""
-    rigid, elastic = StiffContactScenario(ratio=3.0), WithElasticJoints(StiffContactScenario(ratio=3.0, duration=3.0))
+    rigid, elastic = (
+        StiffContactScenario(ratio=3.0),
+        WithElasticJoints(StiffContactScenario(ratio=3.0, duration=ELASTIC_JOINT_PRESS_DURATION)),
+    )
     m = RunStiffContact(elastic).metrics
     assert m["settled"] and not m["diverged"] and abs(m["steady_state_error_N"]) < 0.5
     # The encoders command the motors; the links hang K⁻¹ τ_g lower, so the TCP meets the table sooner

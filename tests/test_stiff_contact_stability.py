@@ -14,6 +14,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from basesense.diagrams.analysis.linearize import _discrete_vector
 from basesense.diagrams.scenarios.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
 from basesense.diagrams.studies.stiff_contact_stability import (
+    ArmLimitScenario,
     CompareWithSimulation,
     PressingOperatingPoint,
     PressingPoles,
@@ -67,6 +68,15 @@ def test_beyond_presliding_the_friction_free_limit_holds():
     assert _radius(s, ratio, op) < 1 < _radius(free, ratio, PressingOperatingPoint(free))
     assert SimulateFromOperatingPoint(s, ratio, op, step=0.02)["verdict"] == "converging"
     assert SimulateFromOperatingPoint(s, ratio, op, step=0.2)["verdict"] == "diverging"
+
+
+def test_with_elastic_joints_the_pressing_reaches_the_operating_point_the_limits_linearize_about():
+    """The elastic-joint variant of the arm's limits (``ArmLimitScenario``, also the stability table's row): its
+    settle run ends within 2 % of f_d (``PressingOperatingPoint`` refuses it otherwise). With the joint loop's
+    integral within its Routh bound the force settles in 1.7 s (±2 %), so a run of 1.5 s, as before that retune,
+    ends 4 % short (47.97 N) and the demo's stability table failed on it."""
+    op = PressingOperatingPoint(ArmLimitScenario("elastic", "held", "locked"))
+    assert op["force_N"] == pytest.approx(50.0, rel=0.02)
 
 
 def test_the_simulation_starts_from_the_equilibrium_the_linearization_sees():

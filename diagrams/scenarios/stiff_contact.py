@@ -177,6 +177,9 @@ ELASTIC_JOINT_KP = [2.4e4, 2.4e4, 1.2e4, 1.2e3, 1.2e3, 320.0]
 #: pressing pose (M₂₂ 14.1 kg·m²), so 8 1/s leaves a margin of 2.2. The 20 1/s used before held only because the
 #: motors' step then dragged the joints to ground (``plants/elastic_joints.py``).
 ELASTIC_JOINT_KI_RATE = 8.0
+#: A pressing run with elastic joints long enough to settle [s]: at that integral the force settles to ±2 % in
+#: 1.7 s from the 20 mm/s approach (Ĉ = 3 C), and the operating point must lie within 2 % of f_d.
+ELASTIC_JOINT_PRESS_DURATION = 3.0
 
 
 def WithElasticJoints(s: "StiffContactScenario") -> "StiffContactScenario":

@@ -38,10 +38,10 @@ from basesense.diagrams.scenarios.admittance_contact_loop import (
     SimulateAdmittanceContact,
 )
 from basesense.diagrams.scenarios.press_loop import AnalyticLimit, PressLoopPoles, PressLoopScenario, SimulatePressLoop
-from basesense.diagrams.scenarios.stiff_contact import StiffContactScenario, WithElasticJoints
 from basesense.diagrams.scenarios.tracking import ElectricTracking
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.diagrams.studies.stiff_contact_stability import (
+    ArmLimitScenario,
     PressingCompliance,
     PressingOperatingPoint,
     PressingPoles,
@@ -150,10 +150,14 @@ def StabilityTable(
 def _arm_rows(margin: float) -> list[ConfirmedLimit]:
     rows = []
     for loop, s, bracket in (
-        ("Lange, TX90L on the table (rigid joints, force law held 4 ms)", StiffContactScenario(), (2.0, 40.0)),
+        (
+            "Lange, TX90L on the table (rigid joints, force law held 4 ms)",
+            ArmLimitScenario("rigid", "held", "locked"),
+            (2.0, 40.0),
+        ),
         (
             "Lange, TX90L on the table (elastic joints, force law held 4 ms)",
-            WithElasticJoints(StiffContactScenario(duration=1.5)),
+            ArmLimitScenario("elastic", "held", "locked"),
             (2.0, 200.0),
         ),
     ):

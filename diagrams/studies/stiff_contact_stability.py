@@ -38,6 +38,7 @@ from basesense.diagrams.analysis.stability import (
     StabilityLimitResult,
 )
 from basesense.diagrams.scenarios.stiff_contact import (
+    ELASTIC_JOINT_PRESS_DURATION,
     MakeStiffContactDiagram,
     PlotStiffContact,
     PressingContext,
@@ -228,7 +229,7 @@ def ArmLimitScenario(joints: str, law: str, friction: str) -> StiffContactScenar
     linearize friction-locked: their presliding springs, ~2e-5 rad) or off (free joints)."""
     s = StiffContactScenario(hold_force_law=law == "held")
     if joints == "elastic":
-        s = WithElasticJoints(StiffContactScenario(hold_force_law=law == "held", duration=1.5))
+        s = WithElasticJoints(StiffContactScenario(hold_force_law=law == "held", duration=ELASTIC_JOINT_PRESS_DURATION))
     s.station.friction_enabled = friction == "locked"
     return s
 
