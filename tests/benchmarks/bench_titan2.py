@@ -24,9 +24,9 @@ sensitivities, reported beside the tables; the model's defaults are not changed 
 on Table 2's joint 3 at 8 (the default), 16, 32 and 64 plant steps per control period, on the rigid arm and with the
 structure of ``plants/titan2_structure.py`` (a bracket that fails is reported as such, not dropped).
 
-Writes the JSON and a markdown table beside it; ``--part tables`` about 15 min on one core (the circle is one
-361 s turn), ``--part sensitivities`` about 25 min on two, ``--part loop_gain`` about 4 min, ``--part plant_step``
-about 10 min.
+Writes the JSON and a markdown table beside it; ``--part tables`` 71 min on one core shared with four other jobs
+(the circle, three 361 s turns, 34 of them; the onset searches run 20 s of each task a point), ``--part
+sensitivities`` an hour or more on two, ``--part loop_gain`` about 6 min, ``--part plant_step`` 10 min or more.
 
     python -m tests.benchmarks.bench_titan2 --out out/bench_titan2.json \
         [--part tables|sensitivities|loop_gain|plant_step]
