@@ -622,7 +622,7 @@ def LinearGainLimits(scenario: HydraulicTracking, rel_tol: float = 5e-3) -> dict
 #: fundamental, below the hunts the rule must see: PI's on the circle at 1.2 Hz, BSC's on the triangle at 1.1-2.2 Hz)
 #: over the run's second half, less ONSET_REVERSAL_WINDOW [s] (before, after) about each of the reference's velocity
 #: reversals: the loop's own response to a reversal, a transient, not a hunt (a first-order loop at K_v = 2.5 1/s
-#: on the 1.5 deg triangle reads 0.14 counts beyond these windows and 1.2 with them; the zero-phase filter reaches
+#: on the 1.5 deg triangle reads 0.14 counts beyond these windows and 1.2 without them; the zero-phase filter reaches
 #: before the reversal too).
 #: "Oscillating" past one encoder count of amplitude, a motion the encoder shows.
 ONSET_DURATION, ONSET_CUTOFF_HZ, ONSET_REVERSAL_WINDOW = 20.0, 0.5, (0.5, 1.5)
