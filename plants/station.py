@@ -710,6 +710,10 @@ def _WireDesiredStates(
         builder.AddNamedSystem("friction_anchor", anchor)
         select = np.zeros((6, wiring.n_arm_act))
         select[:, 6:] = np.eye(6)
+        # Known defect (docs/studies/titan2.md, the structure's settle): on elastic joints Drake 1.51 reports each
+        # joint's total actuation (spring plus friction) in both its actuators' slots, so this reads a loaded
+        # joint's friction as sliding. Subtracting the motors' spring_torque mends it, but the pressing's compliance
+        # identification relies on the sliding and must be reworked with it.
         fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
         builder.Connect(plant.get_net_actuation_output_port(arm.instance), fric_effort.get_input_port())
         builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
