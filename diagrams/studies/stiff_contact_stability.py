@@ -229,7 +229,8 @@ def ArmLimitScenario(joints: str, law: str, friction: str) -> StiffContactScenar
     linearize friction-locked: their presliding springs, ~2e-5 rad) or off (free joints)."""
     s = StiffContactScenario(hold_force_law=law == "held")
     if joints == "elastic":
-        s = WithElasticJoints(StiffContactScenario(hold_force_law=law == "held", duration=ELASTIC_JOINT_PRESS_DURATION))
+        s.duration = ELASTIC_JOINT_PRESS_DURATION
+        s = WithElasticJoints(s)
     s.station.friction_enabled = friction == "locked"
     return s
 

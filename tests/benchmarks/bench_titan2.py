@@ -101,16 +101,10 @@ def _sensitivity(job: tuple) -> tuple[dict, float]:
 LOOP_GAIN_POINTS = ((1.0, 1.0), (0.3, 1.0), (0.3, 0.3), (0.3, 0.1))
 
 
-def _hunt_counts(s: HydraulicTracking, run) -> float:
-    """Joint 3's motion above the onset measure's cut-off over the run's second half, away from the reversals
-    [encoder counts] (``JointHuntCounts``)."""
-    return JointHuntCounts(s, run.logs, 2)
-
-
 def _loop_gain_row(label: str, s: HydraulicTracking, kv: float, report: dict) -> str:
     runs = RunTitan2Controllers(s)
     summary = Titan2Summary(s, runs)
-    report[label] = {**summary, "hunt_counts": {c: _hunt_counts(s, r) for c, r in runs.items()}}
+    report[label] = {**summary, "hunt_counts": {c: JointHuntCounts(s, r.logs, 2) for c, r in runs.items()}}
     heads = {c: Headline(summary, c, resolver=True)[:2] for c in ("p", "pi", "bsc")}
     cells = " | ".join(f"{heads[c][0]:.3f} / {heads[c][1]:.3f}" for c in ("p", "pi", "bsc"))
     hunts = " / ".join(f"{report[label]['hunt_counts'][c]:.2f}" for c in ("pi", "bsc"))
