@@ -710,12 +710,18 @@ def _WireDesiredStates(
         builder.AddNamedSystem("friction_anchor", anchor)
         select = np.zeros((6, wiring.n_arm_act))
         select[:, 6:] = np.eye(6)
-        # Known defect (docs/studies/titan2.md, the structure's settle): on elastic joints Drake 1.51 reports each
-        # joint's total actuation (spring plus friction) in both its actuators' slots, so this reads a loaded
-        # joint's friction as sliding. Subtracting the motors' spring_torque mends it, but the pressing's compliance
-        # identification relies on the sliding and must be reworked with it.
-        fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
-        builder.Connect(plant.get_net_actuation_output_port(arm.instance), fric_effort.get_input_port())
+        net = plant.get_net_actuation_output_port(arm.instance)
+        if wiring.elastic_motors is None:
+            fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(select))
+            builder.Connect(net, fric_effort.get_input_port())
+        else:
+            # On a joint with two actuators Drake 1.51 reports the joint's total actuation (spring plus friction) in
+            # both actuators' slots, so the friction's own effort is that total less the spring's torque.
+            both = builder.AddNamedSystem("friction_effort_inputs", Multiplexer([wiring.n_arm_act, 6]))
+            builder.Connect(net, both.get_input_port(0))
+            builder.Connect(wiring.elastic_motors.GetOutputPort("spring_torque"), both.get_input_port(1))
+            fric_effort = builder.AddNamedSystem("friction_effort", MatrixGain(np.hstack([select, -np.eye(6)])))
+            builder.Connect(both.get_output_port(), fric_effort.get_input_port())
         builder.Connect(fric_effort.get_output_port(), anchor.GetInputPort("friction_effort"))
         builder.Connect(wiring.arm_state.get_output_port(), anchor.GetInputPort("joint_state"))
         builder.Connect(anchor.GetOutputPort("friction_desired_state"), fric_des_mux.get_input_port(1))

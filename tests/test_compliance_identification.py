@@ -62,13 +62,18 @@ def test_identified_compliance_makes_the_pressing_loop_deadbeat():
     assert np.max(np.abs(poles)) < 1e-6
 
 
+#: Motor-side steps below the contact of the tests' pressing [m] (three, the fewest eq. 18 takes).
+SHORT_DEPTHS = [1e-4, 2e-4, 4e-4]
+
+
 @pytest.mark.slow
 def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_table(tmp_path):
     """Eqs. 18 and 22 on simulated pressing data (motor-side encoders, elastic joints, three postures):
     joints 2 and 3 come out as K⁻¹ and the table as its compliance; the run's samples, written as a user's log
     and read back by ``identify-compliance --from-log``, identify the same compliances."""
 
-    r = IdentifyArmCompliance(PressingIdentificationScenario(), out=tmp_path / "sim")
+    # The study's short version: three settled steps per posture (the study presses five).
+    r = IdentifyArmCompliance(PressingIdentificationScenario(depths=SHORT_DEPTHS), out=tmp_path / "sim")
     assert r["joints"] == [2, 3]
     np.testing.assert_allclose(r["c_q_identified_rad_per_Nm"], r["c_q_true_rad_per_Nm"], rtol=0.03)
     assert r["c_e_identified_m_per_N"] == pytest.approx(r["c_e_true_m_per_N"], rel=0.02)
@@ -93,6 +98,40 @@ def test_pressing_the_elastic_joint_arm_identifies_its_joint_springs_and_the_tab
         np.testing.assert_allclose(from_log[key], r[key], rtol=1e-12, err_msg=key)
     for logged, simulated in zip(from_log["postures"], r["postures"], strict=True):
         assert logged["c_zz_identified_m_per_N"] == pytest.approx(simulated["c_zz_identified_m_per_N"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_with_the_gears_friction_on_eq22_loses_the_joint_compliances_and_its_deviations_say_so():
+    """Lange's identification assumes the gears' friction "not significant"; the model's sits on the link side of
+    the springs, so a stuck joint's friction torque τ_f moves every settled sample by r_z J K⁻¹ τ_f. With the
+    TX90L's friction on: eq. 22's residual stays below that closed-form bound, Σ_j |J_z,j| e_j / K_j at the
+    posture (e_j the breakaway, the most a stuck joint holds); the joint compliances it fits miss the springs by
+    more than 10 % (the frictionless pressing: 3 %), and each error lies within three of the standard deviations
+    the fit reports from its residual: the identification does not hide the friction. Eq. 18's local compliance,
+    the slope through a posture's steps, keeps within 6 % of the truth."""
+    from basesense.diagrams.scenarios.insertion import R_WTCP
+    from basesense.plants.friction import LoadFrictionConfig
+    from basesense.systems.arm_model import ArmModel
+    from basesense.systems.differential_ik import SolvePose
+
+    Q_SEED = [0.0, 0.6, 1.6, 0.0, 0.9, 0.0]  # the pressing's own seed (PressPosture)
+
+    s = PressingIdentificationScenario(depths=SHORT_DEPTHS)
+    s.pressing.station.friction_enabled = True
+    r = IdentifyArmCompliance(s)
+    model = ArmModel("tx90l")
+    K, _ = s.pressing.station.elastic_joints.resolved("tx90l")
+    e = np.maximum(LoadFrictionConfig("tx90l").breakaway_pos, LoadFrictionConfig("tx90l").breakaway_neg)
+    bounds = []
+    for p in r["postures"]:
+        assert p["c_zz_identified_m_per_N"] == pytest.approx(p["c_zz_true_m_per_N"], rel=0.06)
+        q = SolvePose(model, [p["tcp_x_m"], s.pressing.tcp_xy[1], p["predicted_contact_z_m"]], R_WTCP, Q_SEED)
+        model.set_q(q)
+        bounds.append(float(np.abs(model.jacobian()[5]) @ (e / K)))
+    assert r["residual_rms_m"] < min(bounds)
+    errors = np.array(r["c_q_identified_rad_per_Nm"]) - np.array(r["c_q_true_rad_per_Nm"])
+    assert np.max(np.abs(errors) / np.array(r["c_q_true_rad_per_Nm"])) > 0.10
+    assert np.all(np.abs(errors) < 3 * np.array(r["c_q_std_rad_per_Nm"]))
 
 
 def test_a_pressing_log_in_degrees_and_kilonewtons_reads_as_the_same_samples(tmp_path):

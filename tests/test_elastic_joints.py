@@ -189,6 +189,45 @@ def test_a_joint_coasting_as_a_whole_keeps_its_speed(tmp_path):
     assert st.plant.GetVelocities(pc, st.arm_instance)[0] == pytest.approx(0.1, rel=1e-2)
 
 
+def test_with_friction_on_held_motors_keep_the_links_stuck_and_a_torque_past_breakaway_slides_them():
+    """The friction actuators' stick-slip on elastic joints: with the motors held (G τ_m = −τ_g) each loaded link,
+    its spring carrying gravity (joint 2: over 20x its 4.1 N·m breakaway), stays where the springs hold it (within
+    the presliding displacement, 2e-5 rad, over 0.5 s) with its stick anchor unmoved; joint 1 (no gravity load)
+    then given 3x its breakaway through its motor slides (more than 1 mrad in 0.3 s). The friction's own effort is
+    the joint's net actuation less the spring's torque: Drake reports the joint's total in both actuators' slots,
+    which read as the friction's makes every loaded joint slide (joint 2 then drifts 32 mrad in the 0.5 s)."""
+    cfg, _ = _station()
+    cfg.friction_enabled = True
+    st = MakeStation(cfg)
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    G = st.gear_ratios()
+    hold = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    b.Connect(hold.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    pc = st.plant.GetMyContextFromRoot(ctx)
+    q_link = st.plant.GetPositions(pc, st.arm_instance)
+    tau_g = st.plant.CalcGravityGeneralizedForces(pc)
+    hold.get_mutable_source_value(hold.GetMyMutableContextFromRoot(ctx)).set_value(-tau_g / G)
+    anchor = sd.GetSubsystemByName("friction_anchor")
+    sim.Initialize()
+    anchors = anchor.GetMyContextFromRoot(ctx).get_discrete_state_vector().CopyToVector()[:6]
+    assert np.abs(tau_g[1]) > 20 * st.friction.breakaway_pos[1]
+    sim.AdvanceTo(0.5)
+    # Within the presliding displacement (the stick's elastic range): the asymmetry bias alone moves a link 1 µrad.
+    moved = st.plant.GetPositions(pc, st.arm_instance) - q_link
+    np.testing.assert_allclose(moved, 0.0, rtol=0, atol=st.friction.presliding_displacement)
+    anchors_now = anchor.GetMyContextFromRoot(ctx).get_discrete_state_vector().CopyToVector()[:6]
+    np.testing.assert_array_equal(anchors_now, anchors)
+    push = -tau_g / G
+    push[0] += 3 * st.friction.breakaway_pos[0] / G[0]
+    hold.get_mutable_source_value(hold.GetMyMutableContextFromRoot(ctx)).set_value(push)
+    sim.AdvanceTo(0.8)
+    assert st.plant.GetPositions(pc, st.arm_instance)[0] - q_link[0] > 1e-3
+
+
 def test_elastic_joints_need_the_drive_and_a_discrete_plant():
     with pytest.raises(ConfigError, match="elastic_joints.enabled"):
         StationConfig(actuation="builtin_pd", elastic_joints=ElasticJointConfig(enabled=True)).validate()

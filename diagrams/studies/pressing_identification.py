@@ -9,7 +9,15 @@ each posture; eq. (22) over the postures separates the joint compliances C_q fro
 
 The truth is known here: C_q = K⁻¹ (the joint springs) and c_e = the table's vertical compliance.
 The ideal base is deliberate: eq. (22) has no term for a base compliance, which would otherwise be
-attributed to the joints and the table.
+attributed to the joints and the table. So is the joints' friction off (``friction_enabled``): the
+paper's identification assumes friction in the gears "is not significant", and the model's friction sits
+on the link side of the springs (``plants/elastic_joints.py``), where a stuck joint's friction torque τ_f
+moves each settled sample by r_z J K⁻¹ τ_f, anything up to Σ_j |J_z,j| e_j / K_j (e_j the breakaway):
+18 µm at the TX90L's first posture, against a joint deflection of 0.2 mm at 80 N. Joint 3 reverses
+during the pressing and stays stuck, so no branch of the steps holds its friction constant. With the
+friction on, eq. 18's local compliances still come out within 3 % (the slope through the steps), but
+eq. 22's joint compliances do not (errors of 50-150 %, for 1-3 µm of residual), and its standard
+deviations say so (they are as large as the errors).
 
 Examples:
     >>> from basesense.diagrams.studies.pressing_identification import (
@@ -64,6 +72,7 @@ def _check_joints(joints: list[int], field: str = "joints") -> None:
 def _pressing() -> StiffContactScenario:
     s = WithElasticJoints(StiffContactScenario(start_height=0.002))
     s.station.mount = "ideal"
+    s.station.friction_enabled = False  # the paper's assumption (the module docstring)
     return s
 
 
@@ -75,7 +84,10 @@ class PressingIdentificationScenario:
         pressing: The arm, table and joint loop (``StiffContactScenario``; its force law is unused).
         tcp_x: x of the contact at each posture [m] (W; y from ``pressing.tcp_xy``).
         depths: Motor-side steps below the predicted contact [m].
-        step_time: Time per step [s]; the last ``average_time`` of it is averaged.
+        step_time: Time per step [s]; the last ``average_time`` of it is averaged. The joint loop's integral still
+            creeps the motors along the contact for seconds (1-5 µm per 50 ms at 0.6 s), and each step must have
+            settled: eq. 22's joint compliances come out -2.8 / +5.6 % at 0.6 s, -1.5 / +2.8 % at 1.2 s, -1.1 /
+            +1.8 % at 2.4 s (joints 2 / 3, the default depths).
         average_time: Averaging window [s].
         joints: The joints (1-based) whose compliance eq. 22 identifies; the others are taken as rigid.
         from_log: None, or a recorded pressing log (CSV, ``pressing_log``'s schema; a simulated run leaves one in
@@ -86,7 +98,7 @@ class PressingIdentificationScenario:
     pressing: StiffContactScenario = field(default_factory=_pressing)
     tcp_x: list[float] = field(default_factory=lambda: [0.55, 0.7, 0.85])
     depths: list[float] = field(default_factory=lambda: [5e-5, 1e-4, 2e-4, 3e-4, 4e-4])
-    step_time: float = 0.6
+    step_time: float = 2.0
     average_time: float = 0.05
     joints: list[int] = field(default_factory=lambda: list(PRESSED_JOINTS))
     from_log: str | None = None
