@@ -629,7 +629,8 @@ def _stability_section(out: Path, short: bool) -> tuple[dict, list]:
         r = identification
         lines += [
             "Compliance identification from pressing data (eqs. 18, 22; elastic joints, motor-side encoders, "
-            f"three postures): joints {r['joints']}: c_q = "
+            "the gears' friction off as the method assumes, three postures of five settled steps): "
+            f"joints {r['joints']}: c_q = "
             + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_identified_rad_per_Nm"])
             + " µrad/(N·m) (true "
             + ", ".join(f"{1e6 * c:.3f}" for c in r["c_q_true_rad_per_Nm"])

@@ -6,16 +6,18 @@ import copy
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, ZeroOrderHold
 from pydrake.trajectories import PiecewisePolynomial
 
-from basesense.diagrams.analysis.linearize import _discrete_vector
+from basesense.diagrams.analysis.linearize import _discrete_vector, _set_discrete_vector
 from basesense.diagrams.scenarios.stiff_contact import MakeStiffContactDiagram, StartPressing, StiffContactScenario
 from basesense.diagrams.studies.stiff_contact_stability import (
     ArmLimitScenario,
     CompareWithSimulation,
+    JointsAtBreakaway,
     PressingOperatingPoint,
     PressingPoles,
     PressingStabilityLimit,
@@ -73,10 +75,33 @@ def test_beyond_presliding_the_friction_free_limit_holds():
 def test_with_elastic_joints_the_pressing_reaches_the_operating_point_the_limits_linearize_about():
     """The elastic-joint variant of the arm's limits (``ArmLimitScenario``, also the stability table's row): its
     settle run ends within 2 % of f_d (``PressingOperatingPoint`` refuses it otherwise). With the joint loop's
-    integral within its Routh bound the force settles in 1.7 s (±2 %), so a run of 1.5 s, as before that retune,
+    integral within its Routh bound the force settles in 2.1 s (±2 %), so a run of 1.5 s, as before that retune,
     ends 4 % short (47.97 N) and the demo's stability table failed on it."""
-    op = PressingOperatingPoint(ArmLimitScenario("elastic", "held", "locked"))
+    s = ArmLimitScenario("elastic", "held", "locked")
+    op = PressingOperatingPoint(s)
     assert op["force_N"] == pytest.approx(50.0, rel=0.02)
+    # At that equilibrium joint 3's friction holds its breakaway (it slid into the contact), which the
+    # friction-locked linearization does not describe. Checked by the statics, independently of the net
+    # actuation JointsAtBreakaway reads: at rest the friction actuator holds what the springs, gravity, the
+    # explicit bias and the table's force leave, τ_f = −(τ_s + τ_g + c + Jᵀ f).
+    assert JointsAtBreakaway(s, op) == [3]
+    diagram, hd = MakeStiffContactDiagram(s)
+    ctx = diagram.CreateDefaultContext()
+    ctx.SetTime(op["time"])
+    _set_discrete_vector(ctx, op["state"])
+    st = hd["station"]
+    pc = st.plant.GetMyContextFromRoot(ctx)
+    assert np.abs(st.plant.GetVelocities(pc, st.arm_instance)).max() < 1e-4  # [rad/s] at rest
+    W, arm = st.plant.world_frame(), slice(st.arm_joints[0].velocity_start(), st.arm_joints[0].velocity_start() + 6)
+    J = st.plant.CalcJacobianTranslationalVelocity(pc, JacobianWrtVariable.kV, st.tcp_frame, np.zeros(3), W, W)
+    table = diagram.GetSubsystemByName("table")
+    f = table.GetOutputPort("force").Eval(table.GetMyContextFromRoot(ctx))
+    tau_s = st.elastic_motors.GetOutputPort("spring_torque").Eval(st.elastic_motors.GetMyContextFromRoot(ctx))
+    e, c = st.friction.limit_and_bias()
+    tau_f = -(tau_s + st.plant.CalcGravityGeneralizedForces(pc)[arm] + c + J[:, arm].T @ f)
+    # 0.1 % of the breakaway: the residual motion's inertia and viscous forces at 1e-4 rad/s are below 1e-3 N·m.
+    assert abs(tau_f[2]) == pytest.approx(e[2], rel=1e-3)
+    assert np.all(np.abs(tau_f[[0, 1, 3, 4, 5]]) < 0.99 * e[[0, 1, 3, 4, 5]])
 
 
 def test_the_simulation_starts_from_the_equilibrium_the_linearization_sees():

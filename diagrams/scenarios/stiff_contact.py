@@ -178,7 +178,8 @@ ELASTIC_JOINT_KP = [2.4e4, 2.4e4, 1.2e4, 1.2e3, 1.2e3, 320.0]
 #: motors' step then dragged the joints to ground (``plants/elastic_joints.py``).
 ELASTIC_JOINT_KI_RATE = 8.0
 #: A pressing run with elastic joints long enough to settle [s]: at that integral the force settles to ±2 % in
-#: 1.7 s from the 20 mm/s approach (Ĉ = 3 C), and the operating point must lie within 2 % of f_d.
+#: 2.1 s from the 20 mm/s approach (Ĉ = 3 C; 1.7 s while the friction anchor let loaded elastic joints slide), and
+#: the operating point must lie within 2 % of f_d.
 ELASTIC_JOINT_PRESS_DURATION = 3.0
 
 

@@ -42,6 +42,7 @@ from basesense.diagrams.scenarios.tracking import ElectricTracking
 from basesense.diagrams.studies.limit_confirmation import ConfirmIntegralGainLimit
 from basesense.diagrams.studies.stiff_contact_stability import (
     ArmLimitScenario,
+    JointsAtBreakaway,
     PressingCompliance,
     PressingOperatingPoint,
     PressingPoles,
@@ -179,9 +180,16 @@ def _arm_rows(margin: float) -> list[ConfirmedLimit]:
             rel_tol=5e-3,
         )
         C = PressingCompliance(s, op)
+        sliding = JointsAtBreakaway(s, op)
         row.paper = (
             f"— (no closed form); against the total C = table + unseen {C['unseen'] * 1e6:.2f} µm/N: "
             f"Ĉ/C = {row.limit * C['table'] / C['total']:.4g}"
+            + (
+                f"; joint{'s' if len(sliding) > 1 else ''} {', '.join(map(str, sliding))} at breakaway, which the "
+                "friction-locked linearization does not describe"
+                if sliding
+                else ""
+            )
         )
         rows.append(row)
     return rows

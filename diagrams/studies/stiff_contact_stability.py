@@ -47,6 +47,7 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
+from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.validation import ConfigError, check_scalar, check_vector
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
@@ -214,6 +215,33 @@ def PressingCompliance(s: StiffContactScenario, op: dict) -> dict:
     return {"table": s.compliance, "unseen": unseen, "total": s.compliance + unseen}
 
 
+#: Fraction of its effort limit at which a friction actuator counts as at breakaway (``JointsAtBreakaway``).
+AT_BREAKAWAY = 1 - 1e-3
+
+
+def JointsAtBreakaway(s: StiffContactScenario, op: dict) -> list[int]:
+    """The joints (1-based) whose friction holds its breakaway torque (within 0.1 %) at the equilibrium ``op``:
+    they were sliding when the pressing settled, so a small load change one way slides them on and the other way
+    sticks them. The friction-locked linearization (their presliding springs, both ways) describes neither, and
+    its verdict need not hold for such a joint. [] with friction off.
+
+    Examples:
+        >>> from basesense.diagrams.studies.stiff_contact_stability import ArmLimitScenario, JointsAtBreakaway
+        >>> from basesense.diagrams.scenarios.stiff_contact import PressingOperatingPoint
+        >>> s = ArmLimitScenario("elastic", "held", "locked")
+        >>> JointsAtBreakaway(s, PressingOperatingPoint(s))  # doctest: +SKIP
+        [3]
+    """
+    diagram, ctx = PressingContext(s, op)
+    station = diagram.GetSubsystemByName("station")
+    if not station.HasSubsystemNamed("friction_effort"):
+        return []
+    effort = station.GetSubsystemByName("friction_effort")
+    u = effort.get_output_port().Eval(effort.GetMyContextFromRoot(ctx))
+    e, _ = LoadFrictionConfig(s.station.arm, s.station.friction_file).limit_and_bias()
+    return [j + 1 for j in range(6) if e[j] > 0 and abs(u[j]) >= AT_BREAKAWAY * e[j]]
+
+
 #: The arm's pressing-limit variants: (joints, force law, friction) -> what is changed.
 ARM_LIMIT_VARIANTS = tuple(
     (joints, law, friction)
@@ -240,7 +268,8 @@ def ArmLimits(
 ) -> list[dict]:
     """Ĉ/C limits of the arm's pressing loop per variant, each against the table's and the total compliance and
     checked by simulation from the equilibrium (1 ∓ ``margin``)·limit. Rows: {"joints", "law", "friction",
-    "limit_vs_table", "limit_vs_total", "compliance" (``PressingCompliance``), "agree", "inside", "outside"}."""
+    "at_breakaway" (``JointsAtBreakaway``), "limit_vs_table", "limit_vs_total", "compliance"
+    (``PressingCompliance``), "agree", "inside", "outside"}."""
     rows = []
     for joints, law, friction in variants:
         s = ArmLimitScenario(joints, law, friction)
@@ -253,6 +282,7 @@ def ArmLimits(
                 "joints": joints,
                 "law": law,
                 "friction": friction,
+                "at_breakaway": JointsAtBreakaway(s, op),
                 "limit_vs_table": limit,
                 "limit_vs_total": limit * C["table"] / C["total"],
                 "compliance": C,
@@ -268,14 +298,15 @@ def ArmLimitsMarkdown(rows: list[dict]) -> list[str]:
     """``ArmLimits``' rows as a markdown table."""
     lines = [
         "| joints | force law | joint friction | Ĉ/C limit, C the table's | Ĉ/C limit, C total (unseen µm/N) "
-        "| simulation 5 % inside / outside |",
-        "|---|---|---|---|---|---|",
+        "| simulation 5 % inside / outside | joints at breakaway |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['joints']} | {r['law']} | {r['friction']} | {r['limit_vs_table']:.3f} | "
             f"{r['limit_vs_total']:.3f} ({r['compliance']['unseen'] * 1e6:.2f}) | "
-            f"{r['inside']['verdict']} / {r['outside']['verdict']} |"
+            f"{r['inside']['verdict']} / {r['outside']['verdict']} | "
+            f"{', '.join(str(j) for j in r['at_breakaway']) or '-'} |"
         )
     return lines
 
