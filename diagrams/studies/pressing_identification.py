@@ -12,12 +12,12 @@ The ideal base is deliberate: eq. (22) has no term for a base compliance, which 
 attributed to the joints and the table. So is the joints' friction off (``friction_enabled``): the
 paper's identification assumes friction in the gears "is not significant", and the model's friction sits
 on the link side of the springs (``plants/elastic_joints.py``), where a stuck joint's friction torque τ_f
-moves each settled sample by r_z J K⁻¹ τ_f, anything up to Σ_j |J_z,j| e_j / K_j (e_j the breakaway):
-18 µm at the TX90L's first posture, against a joint deflection of 0.2 mm at 80 N. Joint 3 reverses
-during the pressing and stays stuck, so no branch of the steps holds its friction constant. With the
-friction on, eq. 18's local compliances still come out within 3 % (the slope through the steps), but
-eq. 22's joint compliances do not (errors of 50-150 %, for 1-3 µm of residual), and its standard
-deviations say so (they are as large as the errors).
+moves each settled sample by r_z J K⁻¹ τ_f, anything up to Σ_j |J_z,j| e_j / K_j (e_j the breakaway): 12-18 µm
+over the three postures, against 0.13-0.21 mm of joint deflection at the largest force. Joint 3 reverses during
+the pressing and stays stuck, so no branch of the steps holds its friction constant. With the friction on, eq.
+18's local compliances still come out within 2 % (the slope through a posture's steps), but eq. 22's joint
+compliances do not (joint 2 5.8x its spring's, joint 3 negative, for 3.4 µm of residual), and its standard
+deviations say so (the errors are 1.5 of them).
 
 Examples:
     >>> from basesense.diagrams.studies.pressing_identification import (
