@@ -218,6 +218,10 @@ def FrictionAnchor_(T):
             ]
             discrete_state.get_mutable_vector(self._index).set_value(np.array(new + [T(0.0)] * 6))
 
+        def effort_limit(self) -> np.ndarray:
+            """The friction actuators' effort limits e [N·m]: the stick holds up to e, and slides at it."""
+            return self._limit.copy()
+
         def friction_gains(self) -> tuple[np.ndarray, np.ndarray]:
             """(kp [N·m/rad], kd [N·m·s/rad]) of the friction actuators."""
             return self._kp, self._kp * self._config.stick_damping_time

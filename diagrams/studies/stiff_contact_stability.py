@@ -47,7 +47,6 @@ from basesense.diagrams.scenarios.stiff_contact import (
     StiffContactScenario,
     WithElasticJoints,
 )
-from basesense.plants.friction import LoadFrictionConfig
 from basesense.plants.validation import ConfigError, check_scalar, check_vector
 
 #: Plant velocity offset of the central differences [rad/s, m/s]: below the friction actuators' saturation
@@ -238,7 +237,7 @@ def JointsAtBreakaway(s: StiffContactScenario, op: dict) -> list[int]:
         return []
     effort = station.GetSubsystemByName("friction_effort")
     u = effort.get_output_port().Eval(effort.GetMyContextFromRoot(ctx))
-    e, _ = LoadFrictionConfig(s.station.arm, s.station.friction_file).limit_and_bias()
+    e = station.GetSubsystemByName("friction_anchor").effort_limit()
     return [j + 1 for j in range(6) if e[j] > 0 and abs(u[j]) >= AT_BREAKAWAY * e[j]]
 
 
