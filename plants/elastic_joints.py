@@ -31,7 +31,9 @@ within 1 s and hid the loop's real gain limit. Like any implicit Euler the step 
 own mode numerically, by about ω h / 2 in damping ratio, so ``damping`` is the physical part
 only. The rotor inertia moves from the joint (Drake's reflected inertia, rigid mode) to the motor.
 Joint friction stays on the link side of the spring (the friction actuator of
-``plants/friction.py``), i.e. it is the gearbox's output friction.
+``plants/friction.py``), i.e. it is the gearbox's output friction. So a stuck joint's friction torque τ_f
+offsets the link from the motor by K⁻¹ τ_f, which the pressing identification cannot tell from compliance (it
+runs with the friction off, ``diagrams/studies/pressing_identification.py``).
 
 Default stiffnesses are estimates [EST]: neither Stäubli nor the PUMA literature publishes the
 TX90L's; industrial arms of the 15-20 kg payload class (the KR16 of Lange et al.) identify
