@@ -109,12 +109,10 @@ def test_with_the_gears_friction_on_eq22_loses_the_joint_compliances_and_its_dev
     more than 10 % (the frictionless pressing: 3 %), and each error lies within three of the standard deviations
     the fit reports from its residual: the identification does not hide the friction. Eq. 18's local compliance,
     the slope through a posture's steps, keeps within 6 % of the truth."""
-    from basesense.diagrams.scenarios.insertion import R_WTCP
+    from basesense.diagrams.scenarios.insertion import R_WTCP, TX90L_START_GUESS
     from basesense.plants.friction import LoadFrictionConfig
     from basesense.systems.arm_model import ArmModel
     from basesense.systems.differential_ik import SolvePose
-
-    Q_SEED = [0.0, 0.6, 1.6, 0.0, 0.9, 0.0]  # the pressing's own seed (PressPosture)
 
     s = PressingIdentificationScenario(depths=SHORT_DEPTHS)
     s.pressing.station.friction_enabled = True
@@ -125,7 +123,8 @@ def test_with_the_gears_friction_on_eq22_loses_the_joint_compliances_and_its_dev
     bounds = []
     for p in r["postures"]:
         assert p["c_zz_identified_m_per_N"] == pytest.approx(p["c_zz_true_m_per_N"], rel=0.06)
-        q = SolvePose(model, [p["tcp_x_m"], s.pressing.tcp_xy[1], p["predicted_contact_z_m"]], R_WTCP, Q_SEED)
+        p_contact = [p["tcp_x_m"], s.pressing.tcp_xy[1], p["predicted_contact_z_m"]]
+        q = SolvePose(model, p_contact, R_WTCP, TX90L_START_GUESS)
         model.set_q(q)
         bounds.append(float(np.abs(model.jacobian()[5]) @ (e / K)))
     assert r["residual_rms_m"] < min(bounds)

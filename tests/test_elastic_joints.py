@@ -39,6 +39,20 @@ def _station(gravity: bool = True, time_step: float = 4e-4, friction_file: str |
     return cfg, MakeStation(cfg, before_finalize=None if gravity else no_gravity)
 
 
+def _commanded(st):
+    """(simulator, root context, the constant motor-torque command's source [N·m, motor side], the station in the
+    diagram) of ``st`` driven by a constant command, set to its initial state (the motors at q0, the links hanging
+    in their springs)."""
+    b = DiagramBuilder()
+    sd = b.AddSystem(st.diagram)
+    command = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    b.Connect(command.get_output_port(), sd.GetInputPort("motor_torque_command"))
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    st.SetInitialState(ctx)
+    return sim, ctx, command, sd
+
+
 def test_the_motors_start_at_q0_and_the_links_hang_in_the_springs_by_K_inverse_tau_g():
     cfg, st = _station()
     b = DiagramBuilder()
@@ -164,13 +178,7 @@ def test_a_joint_coasting_as_a_whole_keeps_its_speed(tmp_path):
     no_friction = tmp_path / "none.yaml"
     no_friction.write_text("viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n")
     cfg, st = _station(gravity=False, friction_file=str(no_friction))
-    b = DiagramBuilder()
-    sd = b.AddSystem(st.diagram)
-    off = b.AddSystem(ConstantVectorSource(np.zeros(6)))
-    b.Connect(off.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    sim = Simulator(b.Build())
-    ctx = sim.get_mutable_context()
-    st.SetInitialState(ctx)
+    sim, ctx, _, _ = _commanded(st)
     pc = st.plant.GetMyMutableContextFromRoot(ctx)
     v = np.zeros(6)
     v[0] = 0.1  # [rad/s]
@@ -199,14 +207,8 @@ def test_with_friction_on_held_motors_keep_the_links_stuck_and_a_torque_past_bre
     cfg, _ = _station()
     cfg.friction_enabled = True
     st = MakeStation(cfg)
-    b = DiagramBuilder()
-    sd = b.AddSystem(st.diagram)
     G = st.gear_ratios()
-    hold = b.AddSystem(ConstantVectorSource(np.zeros(6)))
-    b.Connect(hold.get_output_port(), sd.GetInputPort("motor_torque_command"))
-    sim = Simulator(b.Build())
-    ctx = sim.get_mutable_context()
-    st.SetInitialState(ctx)
+    sim, ctx, hold, sd = _commanded(st)
     pc = st.plant.GetMyContextFromRoot(ctx)
     q_link = st.plant.GetPositions(pc, st.arm_instance)
     tau_g = st.plant.CalcGravityGeneralizedForces(pc)

@@ -51,7 +51,7 @@ from basesense.diagrams.analysis.linearize import _discrete_vector, _set_discret
 from basesense.diagrams.analysis.plots import SaveFigure
 from basesense.diagrams.analysis.run_result import RunResult
 from basesense.diagrams.analysis.stability import BisectEnvelope
-from basesense.diagrams.scenarios.insertion import R_WTCP
+from basesense.diagrams.scenarios.insertion import R_WTCP, TX90L_START_GUESS
 from basesense.plants.arm_profile import LoadArm
 from basesense.plants.station import MakeStation, StationConfig
 from basesense.plants.table_contact import AddTableContact, TableContactConfig
@@ -207,7 +207,7 @@ def MakeStiffContactDiagram(s: StiffContactScenario, path: TcpPath | None = None
     model = ArmModel(cfg.arm)
     x_t, y_t = s.tcp_xy
     z0 = s.table_height + s.start_height
-    q0 = SolvePose(model, [x_t, y_t, z0], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    q0 = SolvePose(model, [x_t, y_t, z0], R_WTCP, TX90L_START_GUESS)
     cfg.q0 = q0.tolist()
     station = MakeStation(cfg)
     h = cfg.time_step

@@ -37,7 +37,7 @@ from basesense.diagrams.analysis.configs import ChangedFields
 from basesense.diagrams.analysis.divergence import AdvanceChecked, MonitorDivergence
 from basesense.diagrams.analysis.json_output import StrictJson
 from basesense.diagrams.analysis.registry import ScenarioSpec
-from basesense.diagrams.scenarios.insertion import R_WTCP
+from basesense.diagrams.scenarios.insertion import R_WTCP, TX90L_START_GUESS
 from basesense.diagrams.scenarios.stiff_contact import (
     MakeStiffContactDiagram,
     StartPressing,
@@ -160,7 +160,7 @@ def PressPosture(
     model = ArmModel(s.station.arm)
     x_t, y_t = s.tcp_xy
     z0 = s.table_height + s.start_height
-    q_start = SolvePose(model, [x_t, y_t, z0], R_WTCP, [0.0, 0.6, 1.6, 0.0, 0.9, 0.0])
+    q_start = SolvePose(model, [x_t, y_t, z0], R_WTCP, TX90L_START_GUESS)
     z_c = _contact_height_motor_side(s, model, q_start)
     path = TcpPath(np.r_[x_t, y_t, z0, 0, 0, 0])
     path.move_to(np.r_[x_t, y_t, z_c + 5e-5, 0, 0, 0], s.approach_speed, 0.5).dwell(0.05)

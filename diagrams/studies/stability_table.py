@@ -180,14 +180,15 @@ def _arm_rows(margin: float) -> list[ConfirmedLimit]:
             rel_tol=5e-3,
         )
         C = PressingCompliance(s, op)
-        sliding = JointsAtBreakaway(s, op)
+        at_breakaway = JointsAtBreakaway(s, op)
         row.paper = (
             f"— (no closed form); against the total C = table + unseen {C['unseen'] * 1e6:.2f} µm/N: "
             f"Ĉ/C = {row.limit * C['table'] / C['total']:.4g}"
             + (
-                f"; joint{'s' if len(sliding) > 1 else ''} {', '.join(map(str, sliding))} at breakaway, which the "
+                f"; joint{'s' if len(at_breakaway) > 1 else ''} {', '.join(map(str, at_breakaway))} at breakaway, "
+                "which the "
                 "friction-locked linearization does not describe"
-                if sliding
+                if at_breakaway
                 else ""
             )
         )
